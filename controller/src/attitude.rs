@@ -1,0 +1,318 @@
+//! Attitude conventions for all of lyra. Every other module uses these and no other.
+//!
+//! # Frames
+//! - **Inertial** (the seed's ISK): Earth centre, Y1 to the J2000 vernal equinox, Y3 normal to
+//!   the equator.
+//! - **Body** (SSK): axes fixed in the spacecraft. The inertia tensor `J` is given in them.
+//! - **Reference** (OSK): the frame the body must follow; `B(t)` maps inertial components to
+//!   reference components, `r_ref = B r_in`, and `Ḃ = −[ω_ref]× B` (1.1), `ω_ref` in reference axes.
+//!
+//! # Quaternions
+//! Scalar first, `Λ = (q0, q1, q2, q3)`, Hamilton product
+//! `(l0,l)∘(n0,n) = (l0 n0 − (l,n), l0 n + n0 l + l×n)`.
+//!
+//! An [`Attitude`] is the quaternion Λ of the **body relative to inertial**. Its kinematics are
+//! `Λ̇ = ½ Λ∘ω` (1.2) with ω the body rate in body axes. It is the seed's `D`: [`Attitude::dcm`]
+//! returns the matrix that takes inertial components to body components, `r_body = D r_in`, with
+//! `Ḋ = −[ω]× D`.
+//!
+//! nalgebra's [`UnitQuaternion`] is an *active* rotation. Λ read as a nalgebra quaternion
+//! rotates body-frame vectors into the inertial frame: `r_in = Λ r_body Λ̃`. Hence
+//! `D = R(Λ)ᵀ`, where `R` is nalgebra's rotation matrix, and
+//! `D = (2q0²−1)E − 2q0[q]× + 2qqᵀ` (tested below).
+//!
+//! The relative attitude of the body with respect to the reference is `Q = Λ_ref̃ ∘ Λ`, whose
+//! matrix is `A = D Bᵀ` (reference components to body components), see [`Attitude::relative_to`].
+//!
+//! # Units and signs
+//! SI throughout: rad, rad/s, N·m, N·m·s, kg·m². Angles in user files carry a `_deg` suffix and are
+//! converted once, on reading. Torques are on the body; wheel momentum `H` is the wheels' momentum
+//! relative to the body, in body axes.
+
+use nalgebra::{Matrix3, Quaternion, Rotation3, Unit, UnitQuaternion, Vector3, Vector4};
+
+/// The cross-product matrix `[a]×`, so that `[a]× b = a × b`.
+#[inline]
+pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
+}
+
+/// Attitude of the body relative to the inertial frame: the unit quaternion Λ, scalar first.
+///
+/// See the module documentation for the conventions.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Attitude {
+    quat: UnitQuaternion<f64>,
+}
+
+impl Default for Attitude {
+    fn default() -> Self {
+        Self::identity()
+    }
+}
+
+impl Attitude {
+    /// Body axes aligned with inertial axes.
+    pub fn identity() -> Self {
+        Self {
+            quat: UnitQuaternion::identity(),
+        }
+    }
+
+    /// From scalar-first components `[q0, q1, q2, q3]`. The quaternion is normalised; `None` if its
+    /// norm is zero or not finite.
+    pub fn from_scalar_first(q: [f64; 4]) -> Option<Self> {
+        let raw = Quaternion::new(q[0], q[1], q[2], q[3]);
+        let n = raw.norm();
+        if !n.is_finite() || n < 1e-12 {
+            return None;
+        }
+        Some(Self {
+            quat: UnitQuaternion::new_unchecked(raw / n),
+        })
+    }
+
+    /// From a unit quaternion already known to be normalised (hot path of the plant).
+    #[inline]
+    pub fn from_unit_vector4(q: &Vector4<f64>) -> Self {
+        Self {
+            quat: UnitQuaternion::new_unchecked(Quaternion::new(q[0], q[1], q[2], q[3])),
+        }
+    }
+
+    /// The body turned by `angle` (rad) about `axis` (inertial = body axes at identity).
+    /// `None` for a zero axis.
+    pub fn from_axis_angle(axis: &Vector3<f64>, angle: f64) -> Option<Self> {
+        let axis = Unit::try_new(*axis, 1e-12)?;
+        Some(Self {
+            quat: UnitQuaternion::from_axis_angle(&axis, angle),
+        })
+    }
+
+    /// From the seed's `D` (inertial to body components). The matrix must be a rotation.
+    pub fn from_dcm(d: &Matrix3<f64>) -> Self {
+        let r = Rotation3::from_matrix_unchecked(d.transpose());
+        Self {
+            quat: UnitQuaternion::from_rotation_matrix(&r),
+        }
+    }
+
+    /// From modified Rodrigues parameters `σ = q/(1+q0)`.
+    pub fn from_mrp(sigma: &Vector3<f64>) -> Self {
+        let s2 = sigma.norm_squared();
+        let q0 = (1.0 - s2) / (1.0 + s2);
+        let q = sigma * (2.0 / (1.0 + s2));
+        Self {
+            quat: UnitQuaternion::new_unchecked(Quaternion::new(q0, q.x, q.y, q.z)),
+        }
+    }
+
+    /// Scalar-first components `[q0, q1, q2, q3]`.
+    #[inline]
+    pub fn scalar_first(&self) -> [f64; 4] {
+        let q = self.quat.quaternion();
+        [q.w, q.i, q.j, q.k]
+    }
+
+    /// Scalar-first components as a vector (the plant's state layout).
+    #[inline]
+    pub fn as_vector4(&self) -> Vector4<f64> {
+        let q = self.quat.quaternion();
+        Vector4::new(q.w, q.i, q.j, q.k)
+    }
+
+    /// The scalar part q0.
+    #[inline]
+    pub fn q0(&self) -> f64 {
+        self.quat.quaternion().w
+    }
+
+    /// The vector part q.
+    #[inline]
+    pub fn vector(&self) -> Vector3<f64> {
+        self.quat.quaternion().imag()
+    }
+
+    /// The same quaternion as nalgebra's active rotation (body → inertial).
+    #[inline]
+    pub fn as_unit_quaternion(&self) -> &UnitQuaternion<f64> {
+        &self.quat
+    }
+
+    /// The seed's `D`: inertial components to body components.
+    #[inline]
+    pub fn dcm(&self) -> Matrix3<f64> {
+        self.quat.to_rotation_matrix().into_inner().transpose()
+    }
+
+    /// Inertial components of a vector → body components (`D v`).
+    #[inline]
+    pub fn to_body(&self, v_inertial: &Vector3<f64>) -> Vector3<f64> {
+        self.quat.inverse_transform_vector(v_inertial)
+    }
+
+    /// Body components of a vector → inertial components (`Dᵀ v`).
+    #[inline]
+    pub fn to_inertial(&self, v_body: &Vector3<f64>) -> Vector3<f64> {
+        self.quat.transform_vector(v_body)
+    }
+
+    /// The attitude of `self` relative to `reference`: `Q = Λ_ref̃ ∘ Λ`, whose matrix is
+    /// `A = D Bᵀ` (reference components to body components).
+    #[inline]
+    pub fn relative_to(&self, reference: &Attitude) -> Attitude {
+        Attitude {
+            quat: reference.quat.inverse() * self.quat,
+        }
+    }
+
+    /// Composition `self ∘ other`: if `other` is the attitude of frame C relative to the body,
+    /// the result is C relative to inertial.
+    #[inline]
+    pub fn compose(&self, other: &Attitude) -> Attitude {
+        Attitude {
+            quat: self.quat * other.quat,
+        }
+    }
+
+    /// The representative with q0 ≥ 0 (the same attitude).
+    pub fn positive_scalar(&self) -> Attitude {
+        if self.q0() < 0.0 {
+            Attitude {
+                quat: UnitQuaternion::new_unchecked(-self.quat.into_inner()),
+            }
+        } else {
+            *self
+        }
+    }
+
+    /// Principal rotation angle in [0, π] rad: `2 acos|q0|`, computed through atan2 so that small
+    /// angles keep full precision.
+    #[inline]
+    pub fn angle(&self) -> f64 {
+        let q = self.quat.quaternion();
+        2.0 * q.imag().norm().atan2(q.w.abs())
+    }
+
+    /// Modified Rodrigues parameters `σ = q/(1+q0)` of the q0 ≥ 0 representative, so |σ| ≤ 1
+    /// (the "shadow set" switch is built in).
+    pub fn mrp(&self) -> Vector3<f64> {
+        let p = self.positive_scalar();
+        p.vector() / (1.0 + p.q0())
+    }
+}
+
+/// Quaternion kinematics `Λ̇ = ½ Λ∘ω` (1.2) in scalar-first components, ω in body axes (rad/s).
+#[inline]
+pub fn quaternion_rate(q: &Vector4<f64>, w: &Vector3<f64>) -> Vector4<f64> {
+    let (q0, q1, q2, q3) = (q[0], q[1], q[2], q[3]);
+    0.5 * Vector4::new(
+        -q1 * w.x - q2 * w.y - q3 * w.z,
+        q0 * w.x + q2 * w.z - q3 * w.y,
+        q0 * w.y + q3 * w.x - q1 * w.z,
+        q0 * w.z + q1 * w.y - q2 * w.x,
+    )
+}
+
+/// The relation the seed gives for the matrix of a quaternion,
+/// `A = (2q0²−1)E − 2q0[q]× + 2qqᵀ`, written out independently of nalgebra; used to test
+/// [`Attitude::dcm`].
+pub fn dcm_from_components(q0: f64, q: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::identity() * (2.0 * q0 * q0 - 1.0) - skew(q) * (2.0 * q0) + q * q.transpose() * 2.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn arb_attitude() -> impl Strategy<Value = Attitude> {
+        (
+            -1.0f64..1.0,
+            -1.0f64..1.0,
+            -1.0f64..1.0,
+            -1.0f64..1.0,
+        )
+            .prop_filter_map("non-zero quaternion", |(a, b, c, d)| {
+                Attitude::from_scalar_first([a, b, c, d])
+            })
+    }
+
+    proptest! {
+        #[test]
+        fn dcm_matches_seed_relation(att in arb_attitude()) {
+            let d = att.dcm();
+            let seed = dcm_from_components(att.q0(), &att.vector());
+            prop_assert!((d - seed).abs().max() < 1e-14);
+        }
+
+        #[test]
+        fn dcm_round_trip(att in arb_attitude()) {
+            let back = Attitude::from_dcm(&att.dcm());
+            // Same attitude up to the sign of the quaternion.
+            prop_assert!(back.relative_to(&att).angle() < 1e-7);
+        }
+
+        #[test]
+        fn mrp_round_trip_and_shadow_set(att in arb_attitude()) {
+            let s = att.mrp();
+            prop_assert!(s.norm() <= 1.0 + 1e-12);
+            prop_assert!(Attitude::from_mrp(&s).relative_to(&att).angle() < 1e-7);
+        }
+
+        #[test]
+        fn relative_attitude_matrix_is_d_times_b_transpose(a in arb_attitude(), b in arb_attitude()) {
+            let rel = a.relative_to(&b);
+            let expected = a.dcm() * b.dcm().transpose();
+            prop_assert!((rel.dcm() - expected).abs().max() < 1e-13);
+        }
+
+        #[test]
+        fn to_body_is_d(att in arb_attitude(), x in -1.0f64..1.0, y in -1.0f64..1.0, z in -1.0f64..1.0) {
+            let v = Vector3::new(x, y, z);
+            prop_assert!((att.to_body(&v) - att.dcm() * v).norm() < 1e-14);
+            prop_assert!((att.to_inertial(&att.to_body(&v)) - v).norm() < 1e-14);
+        }
+    }
+
+    /// Λ̇ = ½Λ∘ω must give Ḋ = −[ω]×D (1.2): check by a finite difference of D along the
+    /// quaternion rate.
+    #[test]
+    fn quaternion_rate_gives_dcm_kinematics() {
+        let att = Attitude::from_scalar_first([0.3, -0.5, 0.7, 0.2]).unwrap();
+        let w = Vector3::new(0.3, -0.2, 0.5);
+        let q = att.as_vector4();
+        let h = 1e-6;
+        let qp = Attitude::from_scalar_first((q + quaternion_rate(&q, &w) * h).into()).unwrap();
+        let qm = Attitude::from_scalar_first((q - quaternion_rate(&q, &w) * h).into()).unwrap();
+        let d_dot = (qp.dcm() - qm.dcm()) / (2.0 * h);
+        let expected = -skew(&w) * att.dcm();
+        assert!((d_dot - expected).abs().max() < 1e-8, "{d_dot} vs {expected}");
+    }
+
+    /// The body turned +90° about inertial z: the inertial x axis then reads (0, −1, 0) in body
+    /// components (passive reading of an active turn).
+    #[test]
+    fn sign_convention_of_a_positive_turn() {
+        let att = Attitude::from_axis_angle(&Vector3::z(), std::f64::consts::FRAC_PI_2).unwrap();
+        let x_in_body = att.to_body(&Vector3::x());
+        assert!((x_in_body - Vector3::new(0.0, -1.0, 0.0)).norm() < 1e-15);
+        let [q0, _, _, q3] = att.scalar_first();
+        assert!((q0 - q3).abs() < 1e-15 && q0 > 0.0);
+    }
+
+    #[test]
+    fn small_angle_keeps_precision() {
+        let att = Attitude::from_axis_angle(&Vector3::x(), 1e-10).unwrap();
+        assert!((att.angle() - 1e-10).abs() < 1e-24);
+        let big = Attitude::from_axis_angle(&Vector3::y(), 3.0).unwrap();
+        assert!((big.angle() - 3.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn rejects_zero_or_nan_quaternion() {
+        assert!(Attitude::from_scalar_first([0.0; 4]).is_none());
+        assert!(Attitude::from_scalar_first([f64::NAN, 0.0, 0.0, 1.0]).is_none());
+        assert!(Attitude::from_axis_angle(&Vector3::zeros(), 1.0).is_none());
+    }
+}

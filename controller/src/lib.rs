@@ -1,0 +1,20 @@
+//! lyra-controller: attitude conventions, the Lyapunov laws of Mashtakov's dissertation, their
+//! realisation with reaction wheels, and their accuracy bounds.
+//!
+//! Pure computation: no I/O, and no allocation on the per-sample path.
+//!
+//! - [`attitude`]: frames, quaternion order and sign conventions for all of lyra;
+//! - [`three_axis`]: the DCM (1.5), quaternion (1.6) and MRP tracking laws;
+//! - [`wheels`]: the wheel realisation (1.7)–(1.8) with limits and distribution;
+//! - [`bounds`]: accuracy under bounded disturbance (sec. 1.5–1.6) and gain design;
+//! - [`guidance`]: references over time.
+
+pub mod attitude;
+pub mod bounds;
+pub mod guidance;
+pub mod three_axis;
+pub mod wheels;
+
+pub use attitude::Attitude;
+pub use three_axis::{BodyState, LawOutput, Reference, ThreeAxisLaw, Unwinding};
+pub use wheels::{MinimumTorque, Realisation, Saturation, Wheel, WheelArray};

@@ -1,0 +1,294 @@
+//! Three-axis Lyapunov tracking laws of chapter 1: the DCM law (1.4)–(1.5), the quaternion law
+//! (1.6) and the MRP feedback law in the form of Basilisk's `mrpFeedback` (`controlLawType = 1`).
+//!
+//! All three share one structure. With `A = D Bᵀ`, `ω_r = A ω_ref` (the reference rate in body
+//! axes) and `ω_rel = ω − ω_r` (1.3), the closed loop `J ω̇ + ω×Jω = M_ctrl + M_ext` under
+//!
+//! ```text
+//! M_ctrl = −M_ext + ω×Jω − J(ω_rel × ω_r) + J A ω̇_ref − k_ω ω_rel − ∇
+//! ```
+//!
+//! gives `J ω̇_rel = −k_ω ω_rel − ∇`, where ∇ is the attitude-restoring term of each law. Each
+//! law's Lyapunov function `V = ½(ω_rel, Jω_rel) + U(A)` then has `V̇ = −k_ω |ω_rel|²`, because
+//! `U̇ = (∇, ω_rel)` along `Ȧ = −[ω_rel]× A`.
+//!
+//! | law | ∇ | U |
+//! |---|---|---|
+//! | DCM (1.5) | `k_a S`, `S = (A23−A32, A31−A13, A12−A21) = 4 q0 q` | `k_a (3 − Tr A)` |
+//! | quaternion (1.6) | `k_q q` | `2 k_q (1 − q0)` |
+//! | MRP | `K σ` | `2 K ln(1 + |σ|²)` |
+//!
+//! **Derived, not transcribed:** the digest prints `V_q = ½(ω_rel,Jω_rel) + k_q(1 − q0)` for the
+//! quaternion law. With the torque `−k_q q` and `q̇0 = −½(q, ω_rel)` the potential whose rate
+//! cancels the feedback is `2 k_q (1 − q0)`; only that choice gives `V̇ = −k_ω|ω_rel|²`, which the
+//! tests check numerically.
+//!
+//! **Basilisk's MRP law.** `mrpFeedback` (controlLawType 1) commands the body torque
+//! `u = −Kσ − Pω_rel + ω×(Jω + H) − J(ω×ω_r − ω̇_r) − L`. lyra's `M_ctrl` leaves out the `ω×H`
+//! part because the wheel realisation (1.8), `Ḣ = −M_ctrl − ω×H`, supplies it; so
+//! `u = M_ctrl + ω×H` and `Ḣ = −u`: the two loops are the same. [`basilisk_torque`] converts.
+//! Basilisk's `ω×ω_r` equals lyra's `ω_rel×ω_r`, and its `ω̇_r` (inertial derivative in body axes)
+//! is `A ω̇_ref`.
+
+use crate::attitude::{Attitude, skew};
+use nalgebra::{Matrix3, Vector3};
+
+/// The body's kinematic state as the controller sees it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodyState {
+    /// Attitude of the body relative to inertial (the seed's D).
+    pub attitude: Attitude,
+    /// Body rate ω, body axes, rad/s.
+    pub w: Vector3<f64>,
+    /// Total wheel momentum H relative to the body, body axes, N·m·s.
+    pub h: Vector3<f64>,
+}
+
+/// A moving three-axis reference: B(t), ω_ref, ω̇_ref.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reference {
+    /// Attitude of the reference frame relative to inertial (its matrix is B).
+    pub attitude: Attitude,
+    /// ω_ref, reference axes, rad/s.
+    pub w: Vector3<f64>,
+    /// ω̇_ref, reference axes, rad/s².
+    pub dw: Vector3<f64>,
+}
+
+impl Reference {
+    /// A fixed inertial attitude.
+    pub fn inertial(attitude: Attitude) -> Self {
+        Self {
+            attitude,
+            w: Vector3::zeros(),
+            dw: Vector3::zeros(),
+        }
+    }
+}
+
+/// How the quaternion law picks between Q and −Q (the unwinding problem, sec. 1.6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Unwinding {
+    /// Use Q as given: globally asymptotically stable in the quaternion sphere, but it may turn
+    /// the long way round (up to 360°) to reach +Q.
+    None,
+    /// `k_q sign(q0) q`, with sign(0) = 0: discontinuous at q0 = 0.
+    SignQ0,
+    /// Always the q0 ≥ 0 representative of Q. Identical to `SignQ0` except on q0 = 0, where it
+    /// keeps the torque `−k_q q` instead of zero.
+    #[default]
+    PositiveScalar,
+}
+
+/// A three-axis Lyapunov law and its gains.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ThreeAxisLaw {
+    /// The DCM law (1.5): attitude gain `k_a` (N·m), rate gain `k_w` (N·m·s).
+    Dcm { k_a: f64, k_w: f64 },
+    /// The quaternion law (1.6): `k_q` (N·m), `k_w` (N·m·s).
+    Quaternion {
+        k_q: f64,
+        k_w: f64,
+        unwinding: Unwinding,
+    },
+    /// Basilisk's `mrpFeedback`, controlLawType 1: `k` (N·m) on σ, `p` (N·m·s) on ω_rel.
+    Mrp { k: f64, p: f64 },
+}
+
+/// What a law returns for one sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LawOutput {
+    /// Commanded control torque on the body, body axes, N·m.
+    pub m_ctrl: Vector3<f64>,
+    /// The law's Lyapunov function value, J.
+    pub lyapunov: f64,
+    /// Principal angle of the attitude error, rad in [0, π].
+    pub err_angle: f64,
+    /// ω_rel = ω − A ω_ref, body axes, rad/s.
+    pub w_rel: Vector3<f64>,
+}
+
+impl ThreeAxisLaw {
+    /// The rate-damping gain (k_ω, or P for the MRP law), N·m·s.
+    pub fn damping(&self) -> f64 {
+        match *self {
+            ThreeAxisLaw::Dcm { k_w, .. } | ThreeAxisLaw::Quaternion { k_w, .. } => k_w,
+            ThreeAxisLaw::Mrp { p, .. } => p,
+        }
+    }
+
+    /// Evaluate the law.
+    ///
+    /// - `inertia`: J, body axes, kg·m² (the whole spacecraft with the wheels locked);
+    /// - `m_ext`: the *modelled* external torque that the law cancels, body axes, N·m.
+    pub fn evaluate(
+        &self,
+        state: &BodyState,
+        reference: &Reference,
+        inertia: &Matrix3<f64>,
+        m_ext: &Vector3<f64>,
+    ) -> LawOutput {
+        let rel = state.attitude.relative_to(&reference.attitude);
+        // A maps reference components to body components.
+        let w_r = rel.to_body(&reference.w);
+        let dw_r = rel.to_body(&reference.dw);
+        let w = state.w;
+        let w_rel = w - w_r;
+        let jw = inertia * w;
+        let feedforward = -m_ext + w.cross(&jw) - inertia * w_rel.cross(&w_r) + inertia * dw_r;
+        let kinetic = 0.5 * w_rel.dot(&(inertia * w_rel));
+        let err_angle = rel.angle();
+        let (restoring, potential, damping) = match *self {
+            ThreeAxisLaw::Dcm { k_a, k_w } => {
+                let a = rel.dcm();
+                let s = Vector3::new(
+                    a[(1, 2)] - a[(2, 1)],
+                    a[(2, 0)] - a[(0, 2)],
+                    a[(0, 1)] - a[(1, 0)],
+                );
+                (k_a * s, k_a * (3.0 - a.trace()), k_w)
+            }
+            ThreeAxisLaw::Quaternion { k_q, k_w, unwinding } => {
+                let q0 = rel.q0();
+                let q = rel.vector();
+                match unwinding {
+                    Unwinding::None => (k_q * q, 2.0 * k_q * (1.0 - q0), k_w),
+                    Unwinding::SignQ0 => {
+                        let s = if q0 > 0.0 {
+                            1.0
+                        } else if q0 < 0.0 {
+                            -1.0
+                        } else {
+                            0.0
+                        };
+                        (k_q * s * q, 2.0 * k_q * (1.0 - q0.abs()), k_w)
+                    }
+                    Unwinding::PositiveScalar => {
+                        let s = if q0 < 0.0 { -1.0 } else { 1.0 };
+                        (k_q * s * q, 2.0 * k_q * (1.0 - q0.abs()), k_w)
+                    }
+                }
+            }
+            ThreeAxisLaw::Mrp { k, p } => {
+                let sigma = rel.mrp();
+                (k * sigma, 2.0 * k * (1.0 + sigma.norm_squared()).ln(), p)
+            }
+        };
+        LawOutput {
+            m_ctrl: feedforward - damping * w_rel - restoring,
+            lyapunov: kinetic + potential,
+            err_angle,
+            w_rel,
+        }
+    }
+}
+
+/// Basilisk's commanded body torque `u` (mrpFeedback's output) for a lyra `M_ctrl`:
+/// `u = M_ctrl + ω×H`. The wheel realisation then satisfies `Ḣ = −u`.
+pub fn basilisk_torque(m_ctrl: &Vector3<f64>, w: &Vector3<f64>, h: &Vector3<f64>) -> Vector3<f64> {
+    m_ctrl + skew(w) * h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::attitude::quaternion_rate;
+    use nalgebra::Vector4;
+
+    fn inertia() -> Matrix3<f64> {
+        Matrix3::new(2.0, 0.1, -0.05, 0.1, 3.0, 0.2, -0.05, 0.2, 4.0)
+    }
+
+    /// A moving reference with a non-zero ω̇_ref, and its exact propagation.
+    fn moving_reference(t: f64) -> Reference {
+        let axis = Vector3::new(0.2, -0.6, 0.7).normalize();
+        let angle = 0.4 * (0.05 * t).sin() + 0.01 * t;
+        let rate = 0.4 * 0.05 * (0.05 * t).cos() + 0.01;
+        let acc = -0.4 * 0.05 * 0.05 * (0.05 * t).sin();
+        let base = Attitude::from_scalar_first([0.9, 0.1, -0.3, 0.2]).unwrap();
+        Reference {
+            attitude: base.compose(&Attitude::from_axis_angle(&axis, angle).unwrap()),
+            w: axis * rate,
+            dw: axis * acc,
+        }
+    }
+
+    /// Right-hand side of the closed loop `J ω̇ + ω×Jω = M_ctrl` (no wheels, no disturbance).
+    fn closed_loop_rate(law: &ThreeAxisLaw, t: f64, q: &Vector4<f64>, w: &Vector3<f64>) -> (Vector4<f64>, Vector3<f64>, LawOutput) {
+        let j = inertia();
+        let state = BodyState {
+            attitude: Attitude::from_unit_vector4(q),
+            w: *w,
+            h: Vector3::zeros(),
+        };
+        let out = law.evaluate(&state, &moving_reference(t), &j, &Vector3::zeros());
+        let dw = j.try_inverse().unwrap() * (out.m_ctrl - w.cross(&(j * w)));
+        (quaternion_rate(q, w), dw, out)
+    }
+
+    /// dV/dt computed by a central difference along the exact closed-loop flow must equal
+    /// −k_ω|ω_rel|². This checks the sign of every term of every law and the factor 2 in V_q.
+    #[test]
+    fn lyapunov_rate_equals_minus_damping_times_rate_error_squared() {
+        let laws = [
+            ThreeAxisLaw::Dcm { k_a: 0.3, k_w: 0.7 },
+            ThreeAxisLaw::Quaternion { k_q: 0.8, k_w: 0.5, unwinding: Unwinding::None },
+            ThreeAxisLaw::Quaternion { k_q: 0.8, k_w: 0.5, unwinding: Unwinding::PositiveScalar },
+            ThreeAxisLaw::Quaternion { k_q: 0.8, k_w: 0.5, unwinding: Unwinding::SignQ0 },
+            ThreeAxisLaw::Mrp { k: 0.4, p: 0.9 },
+        ];
+        let q = Attitude::from_scalar_first([0.4, 0.5, -0.6, 0.3]).unwrap().as_vector4();
+        let w = Vector3::new(0.05, -0.08, 0.03);
+        let t = 7.0;
+        for law in laws {
+            let (dq, dw, out) = closed_loop_rate(&law, t, &q, &w);
+            let h = 1e-5;
+            let v_at = |s: f64| {
+                let qs = (q + dq * s).normalize();
+                closed_loop_rate(&law, t + s, &qs, &(w + dw * s)).2.lyapunov
+            };
+            let v_dot = (v_at(h) - v_at(-h)) / (2.0 * h);
+            let expected = -law.damping() * out.w_rel.norm_squared();
+            assert!(
+                (v_dot - expected).abs() < 1e-6 * expected.abs(),
+                "{law:?}: dV/dt = {v_dot}, expected {expected}"
+            );
+        }
+    }
+
+    #[test]
+    fn dcm_restoring_vector_is_four_q0_q() {
+        let rel = Attitude::from_scalar_first([0.6, 0.2, -0.7, 0.33]).unwrap();
+        let state = BodyState { attitude: rel, w: Vector3::zeros(), h: Vector3::zeros() };
+        let k_a = 1.0;
+        let out = ThreeAxisLaw::Dcm { k_a, k_w: 1.0 }.evaluate(&state, &Reference::inertial(Attitude::identity()), &Matrix3::identity(), &Vector3::zeros());
+        let expected = -4.0 * rel.q0() * rel.vector() * k_a;
+        assert!((out.m_ctrl - expected).norm() < 1e-14);
+    }
+
+    #[test]
+    fn remedies_pick_the_short_way_round() {
+        // 200° about x is the same attitude as −160°: the remedies must push towards −x rotation.
+        let att = Attitude::from_axis_angle(&Vector3::x(), 200f64.to_radians()).unwrap();
+        let state = BodyState { attitude: att, w: Vector3::zeros(), h: Vector3::zeros() };
+        let r = Reference::inertial(Attitude::identity());
+        let j = Matrix3::identity();
+        let z = Vector3::zeros();
+        let none = ThreeAxisLaw::Quaternion { k_q: 1.0, k_w: 1.0, unwinding: Unwinding::None }.evaluate(&state, &r, &j, &z);
+        let pos = ThreeAxisLaw::Quaternion { k_q: 1.0, k_w: 1.0, unwinding: Unwinding::PositiveScalar }.evaluate(&state, &r, &j, &z);
+        let sign = ThreeAxisLaw::Quaternion { k_q: 1.0, k_w: 1.0, unwinding: Unwinding::SignQ0 }.evaluate(&state, &r, &j, &z);
+        assert!(none.m_ctrl.x < 0.0, "unremedied law unwinds the long way: {}", none.m_ctrl);
+        assert!(pos.m_ctrl.x > 0.0 && sign.m_ctrl.x > 0.0);
+        assert!((pos.m_ctrl - sign.m_ctrl).norm() < 1e-15);
+        assert!((pos.err_angle - 160f64.to_radians()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn basilisk_torque_is_minus_wheel_rate() {
+        let w = Vector3::new(0.1, -0.2, 0.3);
+        let h = Vector3::new(1.0, 2.0, -0.5);
+        let m = Vector3::new(0.01, 0.02, -0.03);
+        let hdot = -m - w.cross(&h);
+        assert!((basilisk_torque(&m, &w, &h) + hdot).norm() < 1e-15);
+    }
+}

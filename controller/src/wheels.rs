@@ -1,0 +1,388 @@
+//! Realisation of a control torque by reaction wheels, (1.7)–(1.8).
+//!
+//! With H the wheels' momentum relative to the body (body axes), the plant is
+//! `J ω̇ + ω×Jω = M_ext − Ḣ − ω×H` (1.7), so commanding `Ḣ = −M_ctrl − ω×H` (1.8) makes the body see
+//! exactly `M_ctrl`. This module turns that Ḣ into per-wheel commands ḣ_i (N·m, the rate of each
+//! wheel's relative axial momentum h_i = I_a Ω_i), honouring, in this order:
+//!
+//! 1. the body torque limit `|Ḣ| ≤ M0`, by scaling the vector (its direction is kept);
+//! 2. the minimum-norm distribution over N ≥ 3 wheels, `ḣ = Aᵀ(AAᵀ)⁻¹ Ḣ` (A = [a_1 … a_N]);
+//! 3. the per-wheel torque limit, again by scaling the whole command;
+//! 4. the per-wheel momentum limit |h_i| ≤ H_max: a wheel is never commanded past it within the
+//!    hold, `h_i + ḣ_i T ∈ [−H_max, H_max]`, because ḣ is held constant over the control period T;
+//! 5. the minimum realisable torque, per wheel, as a dead band or a quantum (rounded toward zero);
+//! 6. `|Ḣ| ≤ M0` once more on the realised vector, which steps 4–5 can change on non-orthogonal
+//!    arrays (the limit takes precedence over the quantum).
+//!
+//! Each limit that changed the command is flagged in [`Realisation`], so a run can count them.
+
+use nalgebra::{Matrix3, Vector3};
+use thiserror::Error;
+
+/// How the smallest realisable wheel torque acts.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MinimumTorque {
+    /// Every torque is realisable.
+    None,
+    /// |ḣ_i| below the value (N·m) is realised as zero.
+    DeadBand(f64),
+    /// ḣ_i is realised in whole multiples of the value (N·m), rounded toward zero.
+    Quantum(f64),
+}
+
+/// One reaction wheel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Wheel {
+    /// Spin axis, unit vector in body axes.
+    pub axis: Vector3<f64>,
+    /// Axial moment of inertia I_a, kg·m².
+    pub axial_inertia: f64,
+    /// Largest |ḣ_i|, N·m (`f64::INFINITY` for none).
+    pub max_torque: f64,
+    /// Largest |h_i|, N·m·s (`f64::INFINITY` for none).
+    pub max_momentum: f64,
+}
+
+/// Why a wheel array cannot be built.
+#[derive(Debug, Error, PartialEq)]
+pub enum WheelError {
+    #[error("wheel {index}: axis {axis:?} has zero length")]
+    ZeroAxis { index: usize, axis: [f64; 3] },
+    #[error("wheel {index}: {field} = {value} must be finite and positive")]
+    BadLimit {
+        index: usize,
+        field: &'static str,
+        value: f64,
+    },
+    #[error("the {count} wheel axes do not span 3-D (smallest singular value {sigma_min:.3e})")]
+    NotSpanning { count: usize, sigma_min: f64 },
+    #[error("{field} = {value} must be positive")]
+    BadArrayLimit { field: &'static str, value: f64 },
+}
+
+/// A set of N ≥ 3 wheels with its limits and its minimum-norm distribution matrix.
+#[derive(Clone, Debug)]
+pub struct WheelArray {
+    wheels: Vec<Wheel>,
+    /// Rows of Aᵀ(AAᵀ)⁻¹, one per wheel.
+    distribution: Vec<Vector3<f64>>,
+    /// M0, the bound on |Ḣ|, N·m.
+    body_torque_limit: f64,
+    minimum: MinimumTorque,
+}
+
+/// Which limits acted on one command.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Saturation {
+    /// |Ḣ| was scaled down to M0, or a wheel's torque limit scaled the command.
+    pub torque: bool,
+    /// At least one wheel was held at its momentum limit.
+    pub momentum: bool,
+}
+
+/// The realised command for one control period.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Realisation {
+    /// Ḣ actually realised, body axes, N·m (= Σ ḣ_i a_i).
+    pub hdot: Vector3<f64>,
+    /// Which limits acted.
+    pub saturation: Saturation,
+}
+
+impl WheelArray {
+    /// Build an array. Axes are normalised here.
+    ///
+    /// - `body_torque_limit`: M0 in N·m (`f64::INFINITY` for none);
+    /// - `minimum`: the smallest realisable torque per wheel.
+    pub fn new(
+        wheels: Vec<Wheel>,
+        body_torque_limit: f64,
+        minimum: MinimumTorque,
+    ) -> Result<Self, WheelError> {
+        if body_torque_limit.is_nan() || body_torque_limit <= 0.0 {
+            return Err(WheelError::BadArrayLimit {
+                field: "max_torque",
+                value: body_torque_limit,
+            });
+        }
+        match minimum {
+            MinimumTorque::DeadBand(v) | MinimumTorque::Quantum(v) if !(v.is_finite() && v > 0.0) => {
+                return Err(WheelError::BadArrayLimit {
+                    field: "min_torque",
+                    value: v,
+                });
+            }
+            _ => {}
+        }
+        let mut normalised = Vec::with_capacity(wheels.len());
+        for (index, w) in wheels.into_iter().enumerate() {
+            let n = w.axis.norm();
+            if !n.is_finite() || n < 1e-9 {
+                return Err(WheelError::ZeroAxis {
+                    index,
+                    axis: w.axis.into(),
+                });
+            }
+            for (field, value) in [
+                ("axial_inertia", w.axial_inertia),
+                ("max_torque", w.max_torque),
+                ("max_momentum", w.max_momentum),
+            ] {
+                let finite_required = field == "axial_inertia";
+                if value.is_nan() || value <= 0.0 || (finite_required && value.is_infinite()) {
+                    return Err(WheelError::BadLimit {
+                        index,
+                        field,
+                        value,
+                    });
+                }
+            }
+            normalised.push(Wheel {
+                axis: w.axis / n,
+                ..w
+            });
+        }
+        let aat: Matrix3<f64> = normalised.iter().map(|w| w.axis * w.axis.transpose()).sum();
+        let sigma_min = aat.symmetric_eigenvalues().min().max(0.0).sqrt();
+        if normalised.len() < 3 || sigma_min < 1e-6 {
+            return Err(WheelError::NotSpanning {
+                count: normalised.len(),
+                sigma_min,
+            });
+        }
+        let aat_inv = aat.try_inverse().ok_or(WheelError::NotSpanning {
+            count: normalised.len(),
+            sigma_min,
+        })?;
+        let distribution = normalised.iter().map(|w| aat_inv * w.axis).collect();
+        Ok(Self {
+            wheels: normalised,
+            distribution,
+            body_torque_limit,
+            minimum,
+        })
+    }
+
+    /// Three wheels along the body axes with common limits.
+    pub fn orthogonal(
+        axial_inertia: f64,
+        max_torque: f64,
+        max_momentum: f64,
+        minimum: MinimumTorque,
+    ) -> Result<Self, WheelError> {
+        let wheels = [Vector3::x(), Vector3::y(), Vector3::z()]
+            .into_iter()
+            .map(|axis| Wheel {
+                axis,
+                axial_inertia,
+                max_torque,
+                max_momentum,
+            })
+            .collect();
+        Self::new(wheels, max_torque, minimum)
+    }
+
+    /// The wheels, axes normalised.
+    pub fn wheels(&self) -> &[Wheel] {
+        &self.wheels
+    }
+
+    /// Number of wheels.
+    pub fn len(&self) -> usize {
+        self.wheels.len()
+    }
+
+    /// Always false: an array has at least three wheels.
+    pub fn is_empty(&self) -> bool {
+        self.wheels.is_empty()
+    }
+
+    /// M0, N·m.
+    pub fn body_torque_limit(&self) -> f64 {
+        self.body_torque_limit
+    }
+
+    /// Body momentum `H = Σ h_i a_i` of per-wheel momenta, N·m·s.
+    pub fn body_momentum(&self, wheel_momenta: &[f64]) -> Vector3<f64> {
+        self.wheels
+            .iter()
+            .zip(wheel_momenta)
+            .map(|(w, h)| w.axis * *h)
+            .sum()
+    }
+
+    /// Minimum-norm per-wheel split of a body vector (momentum or torque), written into `out`.
+    pub fn distribute(&self, body: &Vector3<f64>, out: &mut [f64]) {
+        for (o, row) in out.iter_mut().zip(&self.distribution) {
+            *o = row.dot(body);
+        }
+    }
+
+    /// Realise `M_ctrl` through (1.8) for one hold of `hold` seconds.
+    ///
+    /// - `w`, `h`: body rate (rad/s) and wheel momentum (N·m·s), body axes;
+    /// - `wheel_momenta`: each wheel's h_i now, N·m·s;
+    /// - `wheel_rates`: filled with the per-wheel commands ḣ_i, N·m.
+    pub fn realise(
+        &self,
+        m_ctrl: &Vector3<f64>,
+        w: &Vector3<f64>,
+        h: &Vector3<f64>,
+        wheel_momenta: &[f64],
+        hold: f64,
+        wheel_rates: &mut [f64],
+    ) -> Realisation {
+        let mut saturation = Saturation::default();
+        let mut hdot = -m_ctrl - w.cross(h);
+        let norm = hdot.norm();
+        if norm > self.body_torque_limit {
+            hdot *= self.body_torque_limit / norm;
+            saturation.torque = true;
+        }
+        self.distribute(&hdot, wheel_rates);
+        let worst = self
+            .wheels
+            .iter()
+            .zip(wheel_rates.iter())
+            .map(|(wh, r)| r.abs() / wh.max_torque)
+            .fold(0.0, f64::max);
+        if worst > 1.0 {
+            wheel_rates.iter_mut().for_each(|r| *r /= worst);
+            saturation.torque = true;
+        }
+        for ((rate, wheel), h_i) in wheel_rates.iter_mut().zip(&self.wheels).zip(wheel_momenta) {
+            if wheel.max_momentum.is_finite() {
+                let upper = (wheel.max_momentum - h_i) / hold;
+                let lower = (-wheel.max_momentum - h_i) / hold;
+                if *rate > upper {
+                    *rate = upper.max(0.0_f64.min(*rate));
+                    saturation.momentum = true;
+                } else if *rate < lower {
+                    *rate = lower.min(0.0_f64.max(*rate));
+                    saturation.momentum = true;
+                }
+            }
+            match self.minimum {
+                MinimumTorque::None => {}
+                MinimumTorque::DeadBand(m) => {
+                    if rate.abs() < m {
+                        *rate = 0.0;
+                    }
+                }
+                MinimumTorque::Quantum(m) => *rate = (*rate / m).trunc() * m,
+            }
+        }
+        let mut realised = self.body_momentum(wheel_rates);
+        let norm = realised.norm();
+        if norm > self.body_torque_limit {
+            let s = self.body_torque_limit / norm;
+            wheel_rates.iter_mut().for_each(|r| *r *= s);
+            realised *= s;
+            saturation.torque = true;
+        }
+        Realisation {
+            hdot: realised,
+            saturation,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pyramid(beta_deg: f64) -> WheelArray {
+        let b = beta_deg.to_radians();
+        let wheels = (0..4)
+            .map(|k| {
+                let az = std::f64::consts::FRAC_PI_2 * k as f64;
+                Wheel {
+                    axis: Vector3::new(b.cos() * az.cos(), b.cos() * az.sin(), b.sin()),
+                    axial_inertia: 0.05,
+                    max_torque: 1.0,
+                    max_momentum: 10.0,
+                }
+            })
+            .collect();
+        WheelArray::new(wheels, 1.0, MinimumTorque::None).unwrap()
+    }
+
+    #[test]
+    fn realisation_cancels_gyroscopic_wheel_term() {
+        let arr = WheelArray::orthogonal(0.1, 10.0, 100.0, MinimumTorque::None).unwrap();
+        let (m, w, h) = (Vector3::new(0.01, -0.02, 0.03), Vector3::new(0.1, 0.2, -0.1), Vector3::new(1.0, -2.0, 0.5));
+        let mut rates = [0.0; 3];
+        let r = arr.realise(&m, &w, &h, &[1.0, -2.0, 0.5], 0.1, &mut rates);
+        // The body sees M_ext − Ḣ − ω×H = M_ctrl.
+        assert!((-r.hdot - w.cross(&h) - m).norm() < 1e-15);
+        assert_eq!(r.saturation, Saturation::default());
+    }
+
+    #[test]
+    fn torque_limit_scales_and_keeps_direction() {
+        let arr = WheelArray::orthogonal(0.1, 0.2, 100.0, MinimumTorque::None).unwrap();
+        let m = Vector3::new(3.0, -1.0, 2.0);
+        let mut rates = [0.0; 3];
+        let r = arr.realise(&m, &Vector3::zeros(), &Vector3::zeros(), &[0.0; 3], 0.1, &mut rates);
+        assert!((r.hdot.norm() - 0.2).abs() < 1e-14);
+        assert!((r.hdot.normalize() + m.normalize()).norm() < 1e-14);
+        assert!(r.saturation.torque);
+    }
+
+    #[test]
+    fn momentum_limit_lands_on_the_limit_and_no_further() {
+        let arr = WheelArray::orthogonal(0.1, 1.0, 5.0, MinimumTorque::None).unwrap();
+        let mut rates = [0.0; 3];
+        let h = [4.95, 0.0, -5.0];
+        let m = Vector3::new(-1.0, 0.0, 1.0); // asks ḣ = (+1, 0, −1)
+        let r = arr.realise(&m, &Vector3::zeros(), &Vector3::new(4.95, 0.0, -5.0), &h, 0.1, &mut rates);
+        assert!(r.saturation.momentum);
+        assert!((h[0] + rates[0] * 0.1 - 5.0).abs() < 1e-12);
+        assert_eq!(rates[2], 0.0);
+    }
+
+    #[test]
+    fn dead_band_and_quantum() {
+        let dead = WheelArray::orthogonal(0.1, 1.0, 5.0, MinimumTorque::DeadBand(1e-7)).unwrap();
+        let quantum = WheelArray::orthogonal(0.1, 1.0, 5.0, MinimumTorque::Quantum(1e-7)).unwrap();
+        let m = Vector3::new(-5e-8, -2.5e-7, 3.0e-7);
+        let mut rates = [0.0; 3];
+        dead.realise(&m, &Vector3::zeros(), &Vector3::zeros(), &[0.0; 3], 0.1, &mut rates);
+        assert_eq!(rates[0], 0.0);
+        assert!((rates[1] - 2.5e-7).abs() < 1e-20);
+        quantum.realise(&m, &Vector3::zeros(), &Vector3::zeros(), &[0.0; 3], 0.1, &mut rates);
+        assert_eq!(rates[0], 0.0);
+        assert!((rates[1] - 2e-7).abs() < 1e-20 && (rates[2] + 3e-7).abs() < 1e-20);
+    }
+
+    #[test]
+    fn pyramid_delivers_the_same_body_torque_as_orthogonal_wheels() {
+        let pyr = pyramid(35.26);
+        let ortho = WheelArray::orthogonal(0.05, 1.0, 10.0, MinimumTorque::None).unwrap();
+        let (m, w, h) = (Vector3::new(0.1, -0.05, 0.2), Vector3::new(0.01, 0.02, 0.0), Vector3::new(0.3, 0.1, -0.2));
+        let mut r4 = [0.0; 4];
+        let mut r3 = [0.0; 3];
+        let a = pyr.realise(&m, &w, &h, &[0.0; 4], 0.1, &mut r4);
+        let b = ortho.realise(&m, &w, &h, &[0.0; 3], 0.1, &mut r3);
+        assert!((a.hdot - b.hdot).norm() < 1e-14);
+        // Minimum norm: no null-space component (Σ of the pyramid's null vector (1,−1,1,−1)).
+        assert!((r4[0] - r4[1] + r4[2] - r4[3]).abs() < 1e-14);
+    }
+
+    #[test]
+    fn rejects_bad_geometry() {
+        let w = |axis: Vector3<f64>| Wheel { axis, axial_inertia: 0.1, max_torque: 1.0, max_momentum: 1.0 };
+        assert!(matches!(
+            WheelArray::new(vec![w(Vector3::x()), w(Vector3::zeros()), w(Vector3::z())], 1.0, MinimumTorque::None),
+            Err(WheelError::ZeroAxis { index: 1, .. })
+        ));
+        assert!(matches!(
+            WheelArray::new(vec![w(Vector3::x()), w(Vector3::y()), w(Vector3::new(1.0, 1.0, 0.0))], 1.0, MinimumTorque::None),
+            Err(WheelError::NotSpanning { .. })
+        ));
+        assert!(matches!(
+            WheelArray::new(vec![w(Vector3::x()), w(Vector3::y())], 1.0, MinimumTorque::None),
+            Err(WheelError::NotSpanning { count: 2, .. })
+        ));
+    }
+}
