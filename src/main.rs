@@ -1,1 +1,187 @@
-fn main(){}
+//! The `lyra` command line.
+
+use clap::{Parser, Subcommand, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
+use lyra::output;
+use lyra::runner::Simulation;
+use lyra::scenario::{validate_inertia, Scenario};
+use lyra_controller::bounds::{self, AxisLoop, Damping};
+use nalgebra::Matrix3;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "lyra", version, about = "Lyapunov-based spacecraft attitude control")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq)]
+enum LawArg {
+    Dcm,
+    Quaternion,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scenario and write timeseries.csv, summary.json and plots.
+    Run {
+        /// Scenario TOML file.
+        file: PathBuf,
+        /// Output directory (default: out/<scenario name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Accuracy bounds under a bounded disturbance (sec. 1.5–1.6), as JSON.
+    Bounds {
+        /// Principal inertias A,B,C in kg·m².
+        #[arg(long, value_delimiter = ',', required = true)]
+        inertia: Vec<f64>,
+        /// Law: dcm (uses --k-a) or quaternion (uses --k-q).
+        #[arg(long, value_enum, default_value = "dcm")]
+        law: LawArg,
+        /// DCM attitude gain k_a, N·m.
+        #[arg(long)]
+        k_a: Option<f64>,
+        /// Quaternion attitude gain k_q, N·m.
+        #[arg(long)]
+        k_q: Option<f64>,
+        /// Rate gain k_ω, N·m·s.
+        #[arg(long)]
+        k_w: f64,
+        /// Disturbance bound M_max, N·m.
+        #[arg(long)]
+        m_max: f64,
+    },
+    /// The smallest gains meeting an accuracy requirement, as JSON.
+    Design {
+        /// Principal inertias A,B,C in kg·m².
+        #[arg(long, value_delimiter = ',', required = true)]
+        inertia: Vec<f64>,
+        /// Disturbance bound M_max, N·m.
+        #[arg(long)]
+        m_max: f64,
+        /// Required attitude accuracy per axis, rad.
+        #[arg(long)]
+        attitude_rad: f64,
+        /// Required rate accuracy per axis, rad/s.
+        #[arg(long)]
+        rate_rad_s: f64,
+    },
+}
+
+/// Bad input: message on stderr, exit code 2.
+fn bad_input(msg: impl std::fmt::Display) -> ExitCode {
+    eprintln!("error: {msg}");
+    ExitCode::from(2)
+}
+
+fn check_inertia(inertia: &[f64]) -> Result<[f64; 3], String> {
+    if inertia.len() != 3 {
+        return Err(format!("--inertia takes three principal moments A,B,C; got {inertia:?}"));
+    }
+    let j = [inertia[0], inertia[1], inertia[2]];
+    validate_inertia(&Matrix3::from_diagonal(&j.into())).map_err(|m| format!("--inertia: {m}"))?;
+    Ok(j)
+}
+
+fn check_positive(name: &str, v: f64) -> Result<f64, String> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("{name} = {v} must be finite and positive"))
+    }
+}
+
+fn damping_name(d: Damping) -> &'static str {
+    match d {
+        Damping::Over => "over",
+        Damping::Critical => "critical",
+        Damping::Under => "under",
+    }
+}
+
+fn bounds_cmd(inertia: &[f64], law: LawArg, k_a: Option<f64>, k_q: Option<f64>, k_w: f64, m_max: f64) -> Result<serde_json::Value, String> {
+    let j = check_inertia(inertia)?;
+    let k_w = check_positive("--k-w", k_w)?;
+    let m_max = check_positive("--m-max", m_max)?;
+    let k_a = match (law, k_a, k_q) {
+        (LawArg::Dcm, Some(k), None) => check_positive("--k-a", k)?,
+        (LawArg::Quaternion, None, Some(k)) => check_positive("--k-q", k)? / 4.0,
+        (LawArg::Dcm, _, _) => return Err("the dcm law takes --k-a (and not --k-q)".into()),
+        (LawArg::Quaternion, _, _) => return Err("the quaternion law takes --k-q (and not --k-a)".into()),
+    };
+    let b = bounds::bounds(j, k_a, k_w, m_max);
+    let damping: Vec<&str> = j.iter().map(|&jj| damping_name(AxisLoop { inertia: jj, k_a, k_w }.damping())).collect();
+    Ok(serde_json::json!({
+        "law": if law == LawArg::Dcm { "dcm" } else { "quaternion" },
+        "k_a_equivalent": k_a,
+        "attitude_rad": b.attitude_rad,
+        "rate_rad_s": b.rate_rad_s,
+        "damping": damping,
+    }))
+}
+
+fn design_cmd(inertia: &[f64], m_max: f64, att: f64, rate: f64) -> Result<serde_json::Value, String> {
+    let j = check_inertia(inertia)?;
+    let d = bounds::design(j, m_max, att, rate).map_err(|e| e.to_string())?;
+    Ok(serde_json::json!({
+        "k_a": d.k_a,
+        "k_q": d.k_q,
+        "k_w": d.k_w,
+        "attitude_rad": d.bounds.attitude_rad,
+        "rate_rad_s": d.bounds.rate_rad_s,
+    }))
+}
+
+fn run_cmd(file: &PathBuf, out: Option<PathBuf>) -> Result<(), (u8, String)> {
+    let scenario = Scenario::load(file).map_err(|e| (2, e.to_string()))?;
+    let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
+    let (name, duration, period, plots) = (scenario.name.clone(), scenario.duration, scenario.control_period, scenario.plots);
+    let mut sim = Simulation::from_scenario(scenario).map_err(|e| (2, format!("{}: {e}", file.display())))?;
+    let samples = (duration / period).round() as u64;
+    let bar = if samples >= 20_000 {
+        let b = ProgressBar::new(1000);
+        b.set_style(ProgressStyle::with_template("{msg} [{bar:40}] {percent}% eta {eta}").unwrap_or_else(|_| ProgressStyle::default_bar()));
+        b.set_message(name.clone());
+        b
+    } else {
+        ProgressBar::hidden()
+    };
+    let (rec, stats) = sim.run(|f| bar.set_position((f * 1000.0) as u64)).map_err(|e| (1, format!("simulation failed: {e}")))?;
+    bar.finish_and_clear();
+    output::write_all(&dir, &name, duration, period, &rec, &stats, plots).map_err(|e| (1, format!("writing {}: {e}", dir.display())))?;
+    println!(
+        "{name}: {} steps in {:.3} s ({:.3} µs/step); final error {:.3e} rad; results in {}",
+        stats.steps, stats.sim_wall_s, stats.us_per_step, stats.final_err_angle_rad, dir.display()
+    );
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Run { file, out } => match run_cmd(&file, out) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err((code, msg)) => {
+                eprintln!("error: {msg}");
+                ExitCode::from(code)
+            }
+        },
+        Command::Bounds { inertia, law, k_a, k_q, k_w, m_max } => match bounds_cmd(&inertia, law, k_a, k_q, k_w, m_max) {
+            Ok(v) => {
+                println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+                ExitCode::SUCCESS
+            }
+            Err(m) => bad_input(m),
+        },
+        Command::Design { inertia, m_max, attitude_rad, rate_rad_s } => match design_cmd(&inertia, m_max, attitude_rad, rate_rad_s) {
+            Ok(v) => {
+                println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+                ExitCode::SUCCESS
+            }
+            Err(m) => bad_input(m),
+        },
+    }
+}

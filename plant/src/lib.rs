@@ -1,1 +1,60 @@
-//! placeholder
+//! lyra-plant: the spacecraft plants, their integrators and their environment.
+//!
+//! - [`analytic`]: the rigid body with reaction wheels, (1.2) and (1.7);
+//! - [`integrate`]: fixed-step RK4 and adaptive Dormand–Prince 5(4);
+//! - [`env`]: orbits and external torques.
+//!
+//! Every plant implements [`Plant`], so a runner or an FMU can swap fidelity without other change.
+
+pub mod analytic;
+pub mod env;
+pub mod integrate;
+
+use env::torque::TorqueModel;
+use integrate::IntegrateError;
+use lyra_controller::BodyState;
+use nalgebra::Vector3;
+use thiserror::Error;
+
+/// The wheel command held over one control period.
+#[derive(Clone, Copy, Debug)]
+pub struct WheelCommand<'a> {
+    /// Ḣ = Σ ḣ_i a_i, body axes, N·m.
+    pub hdot: Vector3<f64>,
+    /// Per-wheel ḣ_i, N·m (rate of each wheel's relative axial momentum).
+    pub wheel_rates: &'a [f64],
+}
+
+/// Why a plant could not advance.
+#[derive(Debug, Error, PartialEq)]
+pub enum PlantError {
+    #[error("{0} is singular")]
+    Singular(&'static str),
+    #[error("{what} differ in number")]
+    Mismatch { what: &'static str },
+    #[error("the control period {period} s is not a whole number of integration steps of {step} s")]
+    StepMismatch { period: f64, step: f64 },
+    #[error("integration failed: {0}")]
+    Integration(IntegrateError),
+    #[error("the plant state became non-finite at t = {t} s")]
+    NonFinite { t: f64 },
+}
+
+/// A spacecraft plant driven by wheel commands under an external torque.
+pub trait Plant {
+    /// Current time, s.
+    fn time(&self) -> f64;
+    /// Attitude, rate and total wheel momentum now.
+    fn body_state(&self) -> BodyState;
+    /// Each wheel's relative axial momentum h_i, N·m·s.
+    fn wheel_momenta(&self) -> &[f64];
+    /// Advance by `dt` seconds with the command held and `env` acting.
+    fn advance(
+        &mut self,
+        dt: f64,
+        cmd: &WheelCommand,
+        env: &dyn TorqueModel,
+    ) -> Result<(), PlantError>;
+    /// Integration steps taken so far.
+    fn integration_steps(&self) -> u64;
+}

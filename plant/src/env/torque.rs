@@ -1,0 +1,188 @@
+//! External torques on the body, in body axes (N·m).
+
+use super::orbit::Orbit;
+use lyra_controller::Attitude;
+use nalgebra::{Matrix3, Vector3};
+use std::sync::Arc;
+
+/// An external torque as a function of time and the body's state.
+pub trait TorqueModel: Send + Sync {
+    /// Torque in body axes, N·m, at time `t` (s) for the attitude and body rate (rad/s).
+    fn torque(&self, t: f64, attitude: &Attitude, w: &Vector3<f64>) -> Vector3<f64>;
+}
+
+/// No torque.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NoTorque;
+
+impl TorqueModel for NoTorque {
+    fn torque(&self, _t: f64, _a: &Attitude, _w: &Vector3<f64>) -> Vector3<f64> {
+        Vector3::zeros()
+    }
+}
+
+/// A constant torque, body axes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConstantTorque(pub Vector3<f64>);
+
+impl TorqueModel for ConstantTorque {
+    fn torque(&self, _t: f64, _a: &Attitude, _w: &Vector3<f64>) -> Vector3<f64> {
+        self.0
+    }
+}
+
+/// `M_i(t) = amplitude_i sin(2π t / period + phase_i)`, body axes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HarmonicTorque {
+    /// Amplitude per axis, N·m.
+    pub amplitude: Vector3<f64>,
+    /// Period, s.
+    pub period: f64,
+    /// Phase per axis, rad.
+    pub phase: Vector3<f64>,
+}
+
+impl TorqueModel for HarmonicTorque {
+    fn torque(&self, t: f64, _a: &Attitude, _w: &Vector3<f64>) -> Vector3<f64> {
+        let arg = 2.0 * std::f64::consts::PI * t / self.period;
+        Vector3::new(
+            self.amplitude.x * (arg + self.phase.x).sin(),
+            self.amplitude.y * (arg + self.phase.y).sin(),
+            self.amplitude.z * (arg + self.phase.z).sin(),
+        )
+    }
+}
+
+/// How a tabulated torque is read between its samples.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Interpolation {
+    /// Hold each sample until the next (piecewise constant).
+    Hold,
+    /// Straight lines between samples.
+    Linear,
+}
+
+/// A user-supplied torque history: strictly increasing times (s) and torques (N·m, body axes).
+/// Before the first sample and after the last, the end values hold.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TabulatedTorque {
+    times: Vec<f64>,
+    torques: Vec<Vector3<f64>>,
+    interpolation: Interpolation,
+}
+
+impl TabulatedTorque {
+    /// Build a table. `Err` names the first sample whose time does not increase.
+    pub fn new(
+        times: Vec<f64>,
+        torques: Vec<Vector3<f64>>,
+        interpolation: Interpolation,
+    ) -> Result<Self, String> {
+        if times.is_empty() || times.len() != torques.len() {
+            return Err(format!(
+                "a torque table needs as many times as torques, at least one (got {} and {})",
+                times.len(),
+                torques.len()
+            ));
+        }
+        if let Some(k) = times.windows(2).position(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater)) {
+            return Err(format!(
+                "torque table times must increase: sample {} (t = {}) follows t = {}",
+                k + 2,
+                times[k + 1],
+                times[k]
+            ));
+        }
+        Ok(Self { times, torques, interpolation })
+    }
+}
+
+impl TorqueModel for TabulatedTorque {
+    fn torque(&self, t: f64, _a: &Attitude, _w: &Vector3<f64>) -> Vector3<f64> {
+        let k = self.times.partition_point(|&s| s <= t);
+        if k == 0 {
+            return self.torques[0];
+        }
+        if k == self.times.len() {
+            return self.torques[k - 1];
+        }
+        match self.interpolation {
+            Interpolation::Hold => self.torques[k - 1],
+            Interpolation::Linear => {
+                let s = (t - self.times[k - 1]) / (self.times[k] - self.times[k - 1]);
+                self.torques[k - 1] * (1.0 - s) + self.torques[k] * s
+            }
+        }
+    }
+}
+
+/// A torque given by a closure of time (for tests and library users).
+pub struct FnTorque<F: Fn(f64) -> Vector3<f64> + Send + Sync>(pub F);
+
+impl<F: Fn(f64) -> Vector3<f64> + Send + Sync> TorqueModel for FnTorque<F> {
+    fn torque(&self, t: f64, _a: &Attitude, _w: &Vector3<f64>) -> Vector3<f64> {
+        (self.0)(t)
+    }
+}
+
+/// Gravity-gradient torque `3μ/r⁵ (r × J r)`, r the position in body axes.
+pub struct GravityGradient {
+    /// The orbit of the centre of mass.
+    pub orbit: Box<dyn Orbit>,
+    /// J, body axes, kg·m².
+    pub inertia: Matrix3<f64>,
+    /// Gravitational parameter, m³/s².
+    pub mu: f64,
+}
+
+impl TorqueModel for GravityGradient {
+    fn torque(&self, t: f64, attitude: &Attitude, _w: &Vector3<f64>) -> Vector3<f64> {
+        let r = attitude.to_body(&self.orbit.position(t));
+        let rn = r.norm();
+        r.cross(&(self.inertia * r)) * (3.0 * self.mu / rn.powi(5))
+    }
+}
+
+/// The sum of several torques. Models are shared, so the plant and the law's feed-forward can
+/// hold the same one.
+#[derive(Default, Clone)]
+pub struct TorqueSum(pub Vec<Arc<dyn TorqueModel>>);
+
+impl TorqueModel for TorqueSum {
+    fn torque(&self, t: f64, attitude: &Attitude, w: &Vector3<f64>) -> Vector3<f64> {
+        self.0
+            .iter()
+            .fold(Vector3::zeros(), |acc, m| acc + m.torque(t, attitude, w))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::{orbit::CircularOrbit, MU_EARTH};
+
+    #[test]
+    fn gravity_gradient_vanishes_on_principal_alignment_and_matches_small_angle_law() {
+        let j = Matrix3::from_diagonal(&Vector3::new(2.0, 3.0, 4.0));
+        let orbit = CircularOrbit::earth(7.0e6, 0.0);
+        let n2 = orbit.mean_motion().powi(2);
+        let gg = GravityGradient { orbit: Box::new(orbit), inertia: j, mu: MU_EARTH };
+        // At t = 0 the radius is inertial x. Body aligned: no torque.
+        assert!(gg.torque(0.0, &Attitude::identity(), &Vector3::zeros()).norm() < 1e-20);
+        // A small turn θ about z: M_z = −3n²(B − A)θ for the radius along body x (restoring).
+        let theta = 1e-4;
+        let m = gg.torque(0.0, &Attitude::from_axis_angle(&Vector3::z(), theta).unwrap(), &Vector3::zeros());
+        let expected = -3.0 * n2 * (3.0 - 2.0) * theta;
+        assert!((m.z - expected).abs() < 1e-6 * expected.abs(), "{} vs {expected}", m.z);
+    }
+
+    #[test]
+    fn table_interpolates_and_rejects_unordered_times() {
+        let tab = TabulatedTorque::new(vec![0.0, 10.0], vec![Vector3::zeros(), Vector3::new(1.0, 2.0, 3.0)], Interpolation::Linear).unwrap();
+        let a = Attitude::identity();
+        assert!((tab.torque(5.0, &a, &Vector3::zeros()) - Vector3::new(0.5, 1.0, 1.5)).norm() < 1e-15);
+        assert_eq!(tab.torque(50.0, &a, &Vector3::zeros()), Vector3::new(1.0, 2.0, 3.0));
+        let err = TabulatedTorque::new(vec![0.0, 0.0], vec![Vector3::zeros(); 2], Interpolation::Hold).unwrap_err();
+        assert!(err.contains("sample 2"), "{err}");
+    }
+}

@@ -1,0 +1,13 @@
+//! lyra: Lyapunov-based spacecraft attitude control (after Y. V. Mashtakov's dissertation).
+//!
+//! This crate is the scenario runner and CLI. The laws live in [`lyra_controller`], the plants in
+//! [`lyra_plant`].
+
+pub mod error;
+pub mod output;
+pub mod plots;
+pub mod runner;
+pub mod scenario;
+
+pub use lyra_controller as controller;
+pub use lyra_plant as plant;

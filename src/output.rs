@@ -1,0 +1,114 @@
+//! Run outputs: `timeseries.csv`, `summary.json` and PNG plots, written all-or-nothing.
+//!
+//! Files are first written under `DIR/.partial/` and moved into `DIR` only when every one is
+//! complete, so an interrupted or failed run never leaves a half-written result.
+
+use crate::plots;
+use crate::runner::{Recording, RunStats};
+use std::fmt::Write as _;
+use std::fs;
+use std::path::Path;
+
+/// `summary.json`'s content.
+#[derive(serde::Serialize)]
+pub struct Summary<'a> {
+    /// Scenario name.
+    pub scenario: &'a str,
+    /// lyra's version.
+    pub lyra_version: &'static str,
+    /// Simulated time, s.
+    pub duration_s: f64,
+    /// Control period, s.
+    pub control_period_s: f64,
+    /// The run's figures.
+    #[serde(flatten)]
+    pub stats: &'a RunStats,
+    /// Time after which the attitude error stays below 1°, s (null if it never does).
+    pub settle_1deg_s: Option<f64>,
+    /// The plot files written, or why none were.
+    pub plots: Vec<String>,
+}
+
+/// Time after which `err` (rad) stays below `threshold` (rad).
+pub fn settling_time(t: &[f64], err: &[f64], threshold: f64) -> Option<f64> {
+    match err.iter().rposition(|e| *e >= threshold) {
+        None => t.first().copied(),
+        Some(k) if k + 1 < t.len() => Some(t[k + 1]),
+        Some(_) => None,
+    }
+}
+
+fn csv(rec: &Recording) -> String {
+    let mut s = rec.columns.join(",");
+    s.push('\n');
+    for i in 0..rec.rows() {
+        let row = rec.row(i);
+        for (k, v) in row.iter().enumerate() {
+            if k > 0 {
+                s.push(',');
+            }
+            let _ = write!(s, "{v:e}");
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Write every output of a run into `dir`.
+pub fn write_all(
+    dir: &Path,
+    name: &str,
+    duration: f64,
+    control_period: f64,
+    rec: &Recording,
+    stats: &RunStats,
+    with_plots: bool,
+) -> Result<(), String> {
+    let partial = dir.join(".partial");
+    let _ = fs::remove_dir_all(&partial);
+    fs::create_dir_all(&partial).map_err(|e| format!("cannot create {}: {e}", partial.display()))?;
+    let result = (|| {
+        fs::write(partial.join("timeseries.csv"), csv(rec)).map_err(|e| e.to_string())?;
+        let mut written = Vec::new();
+        if with_plots {
+            match plots::time_series(&partial, rec) {
+                Ok(files) => written = files,
+                Err(e) => written.push(format!("skipped: {e}")),
+            }
+        }
+        let t = rec.column("t").unwrap_or_default();
+        let err = rec.column("err_angle").unwrap_or_default();
+        let summary = Summary {
+            scenario: name,
+            lyra_version: env!("CARGO_PKG_VERSION"),
+            duration_s: duration,
+            control_period_s: control_period,
+            stats,
+            settle_1deg_s: settling_time(&t, &err, 1f64.to_radians()),
+            plots: written,
+        };
+        let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
+        fs::write(partial.join("summary.json"), json).map_err(|e| e.to_string())?;
+        for entry in fs::read_dir(&partial).map_err(|e| e.to_string())? {
+            let entry = entry.map_err(|e| e.to_string())?;
+            fs::rename(entry.path(), dir.join(entry.file_name())).map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    })();
+    let _ = fs::remove_dir_all(&partial);
+    result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn settling_time_is_the_last_crossing() {
+        let t = [0.0, 1.0, 2.0, 3.0, 4.0];
+        let e = [5.0, 0.5, 2.0, 0.5, 0.1];
+        assert_eq!(settling_time(&t, &e, 1.0), Some(3.0));
+        assert_eq!(settling_time(&t, &[2.0; 5], 1.0), None);
+        assert_eq!(settling_time(&t, &[0.0; 5], 1.0), Some(0.0));
+    }
+}

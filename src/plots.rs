@@ -1,0 +1,123 @@
+//! PNG plots of a run (plotters, bitmap backend).
+//!
+//! Text needs a TrueType font; plotters' ab_glyph backend is given the first DejaVu or Liberation
+//! sans font found on the system. Without one, plots are skipped and `summary.json` says so.
+
+use crate::runner::Recording;
+use plotters::prelude::*;
+use std::path::Path;
+use std::sync::OnceLock;
+
+const FONT_PATHS: [&str; 4] = [
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
+    "/usr/share/fonts/TTF/DejaVuSans.ttf",
+];
+
+fn ensure_font() -> Result<(), String> {
+    static FONT: OnceLock<Result<(), String>> = OnceLock::new();
+    FONT.get_or_init(|| {
+        let bytes = FONT_PATHS
+            .iter()
+            .find_map(|p| std::fs::read(p).ok())
+            .ok_or_else(|| format!("no TrueType font found (looked in {FONT_PATHS:?})"))?;
+        let leaked: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+        plotters::style::register_font("sans-serif", FontStyle::Normal, leaked)
+            .map_err(|_| "the font could not be loaded".to_string())
+    })
+    .clone()
+}
+
+/// One line series.
+pub struct Series<'a> {
+    /// Legend label.
+    pub label: &'a str,
+    /// Points.
+    pub points: Vec<(f64, f64)>,
+}
+
+const COLOURS: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+];
+
+/// Draw a line plot to `path`. With `log_y`, non-positive values are left out.
+pub fn line_plot(path: &Path, title: &str, x_label: &str, y_label: &str, series: &[Series], log_y: bool) -> Result<(), String> {
+    ensure_font()?;
+    let e = |x: &dyn std::fmt::Display| format!("{}: {x}", path.display());
+    let pts = |s: &Series| -> Vec<(f64, f64)> {
+        s.points.iter().copied().filter(|(_, y)| y.is_finite() && (!log_y || *y > 0.0)).collect()
+    };
+    let all: Vec<(f64, f64)> = series.iter().flat_map(pts).collect();
+    if all.is_empty() {
+        return Err(format!("{}: nothing to plot", path.display()));
+    }
+    let (x0, x1) = all.iter().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    let (mut y0, mut y1) = all.iter().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
+    if y1 <= y0 {
+        let pad = if y0 == 0.0 { 1.0 } else { y0.abs() * 0.1 };
+        y0 -= pad;
+        y1 += pad;
+    }
+    let x1 = if x1 > x0 { x1 } else { x0 + 1.0 };
+    let root = BitMapBackend::new(path, (1000, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+    let mut builder = ChartBuilder::on(&root);
+    builder.caption(title, ("sans-serif", 24)).margin(12).x_label_area_size(45).y_label_area_size(80);
+    macro_rules! draw {
+        ($chart:expr) => {{
+            let mut chart = $chart;
+            chart.configure_mesh().x_desc(x_label).y_desc(y_label).draw().map_err(|x| e(&x))?;
+            for (i, s) in series.iter().enumerate() {
+                let c = COLOURS[i % COLOURS.len()];
+                chart
+                    .draw_series(LineSeries::new(pts(s), c.stroke_width(2)))
+                    .map_err(|x| e(&x))?
+                    .label(s.label)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+            }
+            chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(|x| e(&x))?;
+        }};
+    }
+    if log_y {
+        draw!(builder.build_cartesian_2d(x0..x1, (y0..y1 * 1.5).log_scale()).map_err(|x| e(&x))?);
+    } else {
+        let pad = 0.05 * (y1 - y0);
+        draw!(builder.build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad)).map_err(|x| e(&x))?);
+    }
+    root.present().map_err(|x| e(&x))?;
+    Ok(())
+}
+
+/// The standard plots of a three-axis run: attitude error, rate error, wheel momentum and the
+/// Lyapunov function. Returns the file names written.
+pub fn time_series(dir: &Path, rec: &Recording) -> Result<Vec<String>, String> {
+    let t = rec.column("t").ok_or("no time column")?;
+    let col = |name: &str, scale: f64| -> Vec<(f64, f64)> {
+        rec.column(name).unwrap_or_default().iter().zip(&t).map(|(v, t)| (*t, v * scale)).collect()
+    };
+    let deg = 180.0 / std::f64::consts::PI;
+    let s = |label, points| Series { label, points };
+    let plots: [(&str, &str, &str, Vec<Series>, bool); 5] = [
+        ("attitude_error.png", "Attitude error", "error angle, deg", vec![s("err_angle", col("err_angle", deg))], false),
+        ("attitude_error_log.png", "Attitude error (log)", "error angle, deg", vec![s("err_angle", col("err_angle", deg))], true),
+        ("rates.png", "Rate error ω − Aω_ref", "rad/s", vec![s("x", col("w_rel_x", 1.0)), s("y", col("w_rel_y", 1.0)), s("z", col("w_rel_z", 1.0))], false),
+        ("wheel_momentum.png", "Wheel momentum H (body axes)", "N·m·s", vec![s("h_x", col("h_x", 1.0)), s("h_y", col("h_y", 1.0)), s("h_z", col("h_z", 1.0))], false),
+        ("lyapunov.png", "Lyapunov function V", "V, J", vec![s("V", col("lyapunov", 1.0))], true),
+    ];
+    let mut written = Vec::new();
+    for (file, title, y, series, log) in plots {
+        match line_plot(&dir.join(file), title, "t, s", y, &series, log) {
+            Ok(()) => written.push(file.to_string()),
+            // A log plot of a run that ends exactly at zero has nothing to show; others must draw.
+            Err(_) if log => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(written)
+}

@@ -1,0 +1,748 @@
+//! Scenario files: TOML in, validated simulation objects out.
+//!
+//! Every error names the file, the TOML line, the field's path and its value. Validation is
+//! complete before anything runs or is written.
+//!
+//! Units: SI. Angles carry `_deg` and rates `_deg_s` suffixes in files; they are converted to
+//! radians here, once. See `scenarios/README.md` for the schema by example.
+
+use crate::error::ScenarioError;
+use lyra_controller::guidance::profiles::{AxisProfile, InertialHold};
+use lyra_controller::guidance::ReferenceGenerator;
+use lyra_controller::{Attitude, MinimumTorque, ThreeAxisLaw, Unwinding, Wheel, WheelArray};
+use lyra_plant::analytic::Integrator;
+use lyra_plant::env::orbit::CircularOrbit;
+use lyra_plant::env::torque::{
+    ConstantTorque, GravityGradient, HarmonicTorque, Interpolation, TabulatedTorque, TorqueModel,
+    TorqueSum,
+};
+use lyra_plant::env::MU_EARTH;
+use lyra_plant::integrate::DormandPrince;
+use nalgebra::{Matrix3, Unit, Vector3};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+// ---------------------------------------------------------------------------------------------
+// The file's shape (serde). Unknown keys are errors everywhere.
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct File {
+    name: String,
+    #[serde(default)]
+    description: String,
+    duration: f64,
+    control_period: f64,
+    spacecraft: SpacecraftFile,
+    wheels: Vec<WheelFile>,
+    #[serde(default)]
+    actuator: ActuatorFile,
+    controller: ControllerFile,
+    initial: InitialFile,
+    reference: ReferenceFile,
+    #[serde(default)]
+    disturbance: Vec<DisturbanceFile>,
+    integrator: IntegratorFile,
+    #[serde(default)]
+    output: OutputFile,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SpacecraftFile {
+    inertia: InertiaFile,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum InertiaFile {
+    Principal([f64; 3]),
+    Full([[f64; 3]; 3]),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WheelFile {
+    axis: [f64; 3],
+    axial_inertia: f64,
+    max_torque: f64,
+    max_momentum: f64,
+    #[serde(default)]
+    momentum0: f64,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ActuatorFile {
+    max_torque: Option<f64>,
+    min_torque: Option<f64>,
+    #[serde(default)]
+    min_torque_mode: MinTorqueMode,
+}
+
+#[derive(Debug, Default, Deserialize, Clone, Copy)]
+#[serde(rename_all = "snake_case")]
+enum MinTorqueMode {
+    #[default]
+    DeadBand,
+    Quantum,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ControllerFile {
+    law: LawName,
+    k_a: Option<f64>,
+    k_q: Option<f64>,
+    k_w: Option<f64>,
+    k: Option<f64>,
+    p: Option<f64>,
+    #[serde(default)]
+    unwinding: UnwindingName,
+}
+
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq)]
+#[serde(rename_all = "snake_case")]
+enum LawName {
+    Dcm,
+    Quaternion,
+    Mrp,
+}
+
+#[derive(Debug, Default, Deserialize, Clone, Copy)]
+#[serde(rename_all = "snake_case")]
+enum UnwindingName {
+    None,
+    SignQ0,
+    #[default]
+    PositiveScalar,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AttitudeFile {
+    quaternion: Option<[f64; 4]>,
+    axis: Option<[f64; 3]>,
+    angle_deg: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct InitialFile {
+    attitude: AttitudeFile,
+    #[serde(default)]
+    w_deg_s: [f64; 3],
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+enum ReferenceFile {
+    Inertial {
+        attitude: AttitudeFile,
+    },
+    Axis {
+        initial: AttitudeFile,
+        axis: [f64; 3],
+        #[serde(default)]
+        rate_deg_s: f64,
+        #[serde(default)]
+        amplitude_deg: f64,
+        #[serde(default = "default_period")]
+        period: f64,
+    },
+}
+
+fn default_period() -> f64 {
+    1.0
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct OrbitFile {
+    radius: f64,
+    #[serde(default)]
+    inclination_deg: f64,
+    #[serde(default)]
+    raan_deg: f64,
+    #[serde(default)]
+    arg_latitude_deg: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+enum DisturbanceFile {
+    Constant {
+        torque: [f64; 3],
+        #[serde(default)]
+        known: bool,
+    },
+    Harmonic {
+        amplitude: [f64; 3],
+        period: f64,
+        #[serde(default)]
+        phase_deg: [f64; 3],
+        #[serde(default)]
+        known: bool,
+    },
+    Table {
+        file: String,
+        #[serde(default)]
+        interpolation: InterpolationName,
+        #[serde(default)]
+        known: bool,
+    },
+    GravityGradient {
+        orbit: OrbitFile,
+        #[serde(default)]
+        known: bool,
+    },
+}
+
+#[derive(Debug, Default, Deserialize, Clone, Copy)]
+#[serde(rename_all = "snake_case")]
+enum InterpolationName {
+    #[default]
+    Hold,
+    Linear,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+enum IntegratorFile {
+    Rk4 {
+        dt: f64,
+    },
+    Dopri5 {
+        #[serde(default = "default_rtol")]
+        rtol: f64,
+        #[serde(default = "default_atol")]
+        atol: f64,
+        max_step: Option<f64>,
+    },
+}
+
+fn default_rtol() -> f64 {
+    1e-10
+}
+fn default_atol() -> f64 {
+    1e-12
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct OutputFile {
+    #[serde(default = "default_every")]
+    every: u64,
+    #[serde(default = "default_true")]
+    plots: bool,
+}
+
+impl Default for OutputFile {
+    fn default() -> Self {
+        Self {
+            every: 1,
+            plots: true,
+        }
+    }
+}
+
+fn default_every() -> u64 {
+    1
+}
+fn default_true() -> bool {
+    true
+}
+
+// ---------------------------------------------------------------------------------------------
+// The validated scenario.
+
+/// A disturbance torque and whether the law knows (and cancels) it.
+pub struct Disturbance {
+    /// The torque model.
+    pub model: Arc<dyn TorqueModel>,
+    /// If true, the law receives it as M_ext and cancels it.
+    pub known: bool,
+}
+
+/// A validated scenario, ready to build a simulation.
+pub struct Scenario {
+    /// Scenario name.
+    pub name: String,
+    /// Free text.
+    pub description: String,
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Control period (zero-order hold), s.
+    pub control_period: f64,
+    /// J, kg·m².
+    pub inertia: Matrix3<f64>,
+    /// The wheels and actuator limits.
+    pub wheels: WheelArray,
+    /// Initial h_i, N·m·s.
+    pub wheel_momenta0: Vec<f64>,
+    /// The tracking law.
+    pub law: ThreeAxisLaw,
+    /// Initial attitude.
+    pub attitude0: Attitude,
+    /// Initial body rate, rad/s.
+    pub w0: Vector3<f64>,
+    /// The reference.
+    pub reference: Box<dyn ReferenceGenerator>,
+    /// Torques acting on the plant.
+    pub disturbances: Vec<Disturbance>,
+    /// The plant's integrator.
+    pub integrator: Integrator,
+    /// Record every n-th control sample.
+    pub record_every: u64,
+    /// Write PNG plots.
+    pub plots: bool,
+}
+
+impl Scenario {
+    /// Read and validate a scenario file.
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+            file: path.display().to_string(),
+            line: None,
+            field: String::new(),
+            message: format!("cannot read the file: {e}"),
+        })?;
+        let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        Self::from_toml(&text, &path.display().to_string(), &base)
+    }
+
+    /// Validate a scenario given as TOML text. `file` names it in errors; `base` resolves
+    /// relative paths inside it.
+    pub fn from_toml(text: &str, file: &str, base: &Path) -> Result<Self, ScenarioError> {
+        let locator = Locator::new(text, file)?;
+        locator.reject_non_finite()?;
+        let raw: File = toml::from_str(text).map_err(|e| locator.from_toml_error(&e))?;
+        build(raw, &locator, base)
+    }
+}
+
+/// Maps a dotted field path to its line in the file.
+struct Locator<'a> {
+    text: &'a str,
+    file: String,
+    root: toml::Spanned<toml::de::DeTable<'a>>,
+}
+
+impl<'a> Locator<'a> {
+    fn new(text: &'a str, file: &str) -> Result<Self, ScenarioError> {
+        let root = toml::de::DeTable::parse(text).map_err(|e| ScenarioError {
+            file: file.to_string(),
+            line: e.span().map(|s| line_of(text, s.start)),
+            field: String::new(),
+            message: e.message().to_string(),
+        })?;
+        Ok(Self {
+            text,
+            file: file.to_string(),
+            root,
+        })
+    }
+
+    fn error(&self, field: &str, message: String) -> ScenarioError {
+        ScenarioError {
+            file: self.file.clone(),
+            line: self.line(field),
+            field: field.to_string(),
+            message,
+        }
+    }
+
+    fn from_toml_error(&self, e: &toml::de::Error) -> ScenarioError {
+        ScenarioError {
+            file: self.file.clone(),
+            line: e.span().map(|s| line_of(self.text, s.start)),
+            field: String::new(),
+            message: e.message().trim().to_string(),
+        }
+    }
+
+    /// The line of `field` (like `wheels[1].axis`), or of its nearest existing parent.
+    fn line(&self, field: &str) -> Option<usize> {
+        let mut best = None;
+        let mut node: Option<&toml::de::DeValue> = None;
+        let mut table = Some(self.root.get_ref());
+        for part in field.split('.') {
+            let (key, index) = match part.find('[') {
+                Some(k) => (&part[..k], part[k + 1..part.len() - 1].parse::<usize>().ok()),
+                None => (part, None),
+            };
+            let current = match (table, node) {
+                (Some(t), _) => t.get(key),
+                _ => None,
+            };
+            let Some(value) = current else { break };
+            best = Some(value.span().start);
+            let mut v = value.get_ref();
+            if let (Some(i), toml::de::DeValue::Array(items)) = (index, v) {
+                match items.get(i) {
+                    Some(item) => {
+                        best = Some(item.span().start);
+                        v = item.get_ref();
+                    }
+                    None => break,
+                }
+            }
+            node = Some(v);
+            table = v.as_table();
+        }
+        best.map(|offset| line_of(self.text, offset))
+    }
+
+    /// NaN or Inf anywhere is an error, named by its path.
+    fn reject_non_finite(&self) -> Result<(), ScenarioError> {
+        fn walk(
+            loc: &Locator,
+            path: &str,
+            value: &toml::Spanned<toml::de::DeValue>,
+        ) -> Result<(), ScenarioError> {
+            match value.get_ref() {
+                toml::de::DeValue::Float(f) => {
+                    let s = f.as_str().to_ascii_lowercase();
+                    if s.contains("nan") || s.contains("inf") {
+                        return Err(ScenarioError {
+                            file: loc.file.clone(),
+                            line: Some(line_of(loc.text, value.span().start)),
+                            field: path.to_string(),
+                            message: format!("{s} is not a finite number"),
+                        });
+                    }
+                }
+                toml::de::DeValue::Array(items) => {
+                    for (i, item) in items.iter().enumerate() {
+                        walk(loc, &format!("{path}[{i}]"), item)?;
+                    }
+                }
+                toml::de::DeValue::Table(t) => {
+                    for (k, v) in t.iter() {
+                        let p = if path.is_empty() {
+                            k.get_ref().to_string()
+                        } else {
+                            format!("{path}.{}", k.get_ref())
+                        };
+                        walk(loc, &p, v)?;
+                    }
+                }
+                _ => {}
+            }
+            Ok(())
+        }
+        for (k, v) in self.root.get_ref().iter() {
+            walk(self, k.get_ref(), v)?;
+        }
+        Ok(())
+    }
+}
+
+fn line_of(text: &str, offset: usize) -> usize {
+    text[..offset.min(text.len())].matches('\n').count() + 1
+}
+
+fn positive(loc: &Locator, field: &str, value: f64) -> Result<f64, ScenarioError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(loc.error(field, format!("{value} must be positive")))
+    }
+}
+
+fn vector(v: [f64; 3]) -> Vector3<f64> {
+    Vector3::new(v[0], v[1], v[2])
+}
+
+/// Validate an inertia tensor: symmetric, positive-definite, triangle inequality on the
+/// principal moments.
+pub fn validate_inertia(j: &Matrix3<f64>) -> Result<(), String> {
+    let scale = j.abs().max();
+    if (j - j.transpose()).abs().max() > 1e-12 * scale {
+        return Err(format!("{j} is not symmetric"));
+    }
+    let eig = j.symmetric_eigenvalues();
+    let (a, b, c) = (eig[0], eig[1], eig[2]);
+    if eig.min() <= 0.0 {
+        return Err(format!(
+            "principal moments ({a}, {b}, {c}) are not all positive: not positive-definite"
+        ));
+    }
+    let tol = 1e-12 * (a + b + c);
+    if a + b < c - tol || b + c < a - tol || a + c < b - tol {
+        return Err(format!(
+            "principal moments ({a}, {b}, {c}) break the triangle inequality (each must be at most the sum of the other two)"
+        ));
+    }
+    Ok(())
+}
+
+fn attitude(loc: &Locator, field: &str, a: &AttitudeFile) -> Result<Attitude, ScenarioError> {
+    match (a.quaternion, a.axis, a.angle_deg) {
+        (Some(q), None, None) => Attitude::from_scalar_first(q)
+            .ok_or_else(|| loc.error(&format!("{field}.quaternion"), format!("{q:?} has zero norm"))),
+        (None, Some(axis), Some(angle)) => Attitude::from_axis_angle(&vector(axis), angle.to_radians())
+            .ok_or_else(|| loc.error(&format!("{field}.axis"), format!("{axis:?} has zero length"))),
+        (None, None, None) => Ok(Attitude::identity()),
+        _ => Err(loc.error(
+            field,
+            "give either `quaternion = [q0, q1, q2, q3]` or both `axis` and `angle_deg`".into(),
+        )),
+    }
+}
+
+fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioError> {
+    let duration = positive(loc, "duration", raw.duration)?;
+    let control_period = positive(loc, "control_period", raw.control_period)?;
+    let inertia = match raw.spacecraft.inertia {
+        InertiaFile::Principal(d) => Matrix3::from_diagonal(&vector(d)),
+        InertiaFile::Full(m) => Matrix3::from_fn(|i, k| m[i][k]),
+    };
+    validate_inertia(&inertia).map_err(|m| loc.error("spacecraft.inertia", m))?;
+
+    let mut wheels = Vec::new();
+    let mut wheel_momenta0 = Vec::new();
+    for (i, w) in raw.wheels.iter().enumerate() {
+        let f = |name: &str| format!("wheels[{i}].{name}");
+        if vector(w.axis).norm() < 1e-9 {
+            return Err(loc.error(&f("axis"), format!("{:?} has zero length", w.axis)));
+        }
+        positive(loc, &f("axial_inertia"), w.axial_inertia)?;
+        positive(loc, &f("max_torque"), w.max_torque)?;
+        positive(loc, &f("max_momentum"), w.max_momentum)?;
+        if w.momentum0.abs() > w.max_momentum {
+            return Err(loc.error(
+                &f("momentum0"),
+                format!("{} exceeds max_momentum = {}", w.momentum0, w.max_momentum),
+            ));
+        }
+        wheels.push(Wheel {
+            axis: vector(w.axis),
+            axial_inertia: w.axial_inertia,
+            max_torque: w.max_torque,
+            max_momentum: w.max_momentum,
+        });
+        wheel_momenta0.push(w.momentum0);
+    }
+    let m0 = match raw.actuator.max_torque {
+        Some(m) => positive(loc, "actuator.max_torque", m)?,
+        None => f64::INFINITY,
+    };
+    let minimum = match raw.actuator.min_torque {
+        None => MinimumTorque::None,
+        Some(m) => {
+            let m = positive(loc, "actuator.min_torque", m)?;
+            match raw.actuator.min_torque_mode {
+                MinTorqueMode::DeadBand => MinimumTorque::DeadBand(m),
+                MinTorqueMode::Quantum => MinimumTorque::Quantum(m),
+            }
+        }
+    };
+    let wheels = WheelArray::new(wheels, m0, minimum).map_err(|e| loc.error("wheels", e.to_string()))?;
+
+    let c = &raw.controller;
+    let gain = |name: &str, v: Option<f64>| -> Result<f64, ScenarioError> {
+        let field = format!("controller.{name}");
+        match v {
+            Some(v) => positive(loc, &field, v),
+            None => Err(loc.error(
+                "controller",
+                format!("the {:?} law needs `{name}`", c.law).to_lowercase(),
+            )),
+        }
+    };
+    let law = match c.law {
+        LawName::Dcm => ThreeAxisLaw::Dcm {
+            k_a: gain("k_a", c.k_a)?,
+            k_w: gain("k_w", c.k_w)?,
+        },
+        LawName::Quaternion => ThreeAxisLaw::Quaternion {
+            k_q: gain("k_q", c.k_q)?,
+            k_w: gain("k_w", c.k_w)?,
+            unwinding: match c.unwinding {
+                UnwindingName::None => Unwinding::None,
+                UnwindingName::SignQ0 => Unwinding::SignQ0,
+                UnwindingName::PositiveScalar => Unwinding::PositiveScalar,
+            },
+        },
+        LawName::Mrp => ThreeAxisLaw::Mrp {
+            k: gain("k", c.k)?,
+            p: gain("p", c.p)?,
+        },
+    };
+    let extra: Vec<&str> = [
+        ("k_a", c.k_a.is_some() && c.law != LawName::Dcm),
+        ("k_q", c.k_q.is_some() && c.law != LawName::Quaternion),
+        ("k_w", c.k_w.is_some() && c.law == LawName::Mrp),
+        ("k", c.k.is_some() && c.law != LawName::Mrp),
+        ("p", c.p.is_some() && c.law != LawName::Mrp),
+    ]
+    .into_iter()
+    .filter_map(|(n, bad)| bad.then_some(n))
+    .collect();
+    if let Some(first) = extra.first() {
+        return Err(loc.error(
+            &format!("controller.{first}"),
+            format!("the {:?} law does not use `{first}`", c.law).to_lowercase(),
+        ));
+    }
+
+    let attitude0 = attitude(loc, "initial.attitude", &raw.initial.attitude)?;
+    let w0 = vector(raw.initial.w_deg_s) * std::f64::consts::PI / 180.0;
+    let reference: Box<dyn ReferenceGenerator> = match &raw.reference {
+        ReferenceFile::Inertial { attitude: a } => Box::new(InertialHold {
+            attitude: attitude(loc, "reference.attitude", a)?,
+        }),
+        ReferenceFile::Axis {
+            initial,
+            axis,
+            rate_deg_s,
+            amplitude_deg,
+            period,
+        } => {
+            let axis = Unit::try_new(vector(*axis), 1e-9)
+                .ok_or_else(|| loc.error("reference.axis", format!("{axis:?} has zero length")))?;
+            if *amplitude_deg != 0.0 {
+                positive(loc, "reference.period", *period)?;
+            }
+            Box::new(AxisProfile {
+                initial: attitude(loc, "reference.initial", initial)?,
+                axis,
+                rate: rate_deg_s.to_radians(),
+                amplitude: amplitude_deg.to_radians(),
+                period: *period,
+            })
+        }
+    };
+
+    let mut disturbances = Vec::new();
+    for (i, d) in raw.disturbance.iter().enumerate() {
+        let f = |name: &str| format!("disturbance[{i}].{name}");
+        let (model, known): (Arc<dyn TorqueModel>, bool) = match d {
+            DisturbanceFile::Constant { torque, known } => (Arc::new(ConstantTorque(vector(*torque))), *known),
+            DisturbanceFile::Harmonic { amplitude, period, phase_deg, known } => (
+                Arc::new(HarmonicTorque {
+                    amplitude: vector(*amplitude),
+                    period: positive(loc, &f("period"), *period)?,
+                    phase: vector(*phase_deg) * std::f64::consts::PI / 180.0,
+                }),
+                *known,
+            ),
+            DisturbanceFile::Table { file, interpolation, known } => {
+                let path = base.join(file);
+                let interpolation = match interpolation {
+                    InterpolationName::Hold => Interpolation::Hold,
+                    InterpolationName::Linear => Interpolation::Linear,
+                };
+                let table = read_torque_table(&path, interpolation)
+                    .map_err(|m| loc.error(&f("file"), m))?;
+                (Arc::new(table), *known)
+            }
+            DisturbanceFile::GravityGradient { orbit, known } => {
+                let radius = positive(loc, &f("orbit.radius"), orbit.radius)?;
+                if radius <= 6.356e6 {
+                    return Err(loc.error(&f("orbit.radius"), format!("{radius} m is inside the Earth")));
+                }
+                let o = CircularOrbit {
+                    radius,
+                    inclination: orbit.inclination_deg.to_radians(),
+                    raan: orbit.raan_deg.to_radians(),
+                    arg_latitude0: orbit.arg_latitude_deg.to_radians(),
+                    mu: MU_EARTH,
+                };
+                (Arc::new(GravityGradient { orbit: Box::new(o), inertia, mu: MU_EARTH }), *known)
+            }
+        };
+        disturbances.push(Disturbance { model, known });
+    }
+
+    let integrator = match raw.integrator {
+        IntegratorFile::Rk4 { dt } => {
+            let dt = positive(loc, "integrator.dt", dt)?;
+            let n = (control_period / dt).round();
+            if n < 1.0 || (n * dt - control_period).abs() > 1e-9 * control_period {
+                return Err(loc.error(
+                    "integrator.dt",
+                    format!("{dt} s does not divide control_period = {control_period} s into whole steps"),
+                ));
+            }
+            Integrator::Rk4 { dt }
+        }
+        IntegratorFile::Dopri5 { rtol, atol, max_step } => {
+            let rtol = positive(loc, "integrator.rtol", rtol)?;
+            let atol = positive(loc, "integrator.atol", atol)?;
+            let h_max = match max_step {
+                Some(h) => positive(loc, "integrator.max_step", h)?,
+                None => control_period,
+            };
+            Integrator::Adaptive(DormandPrince::new(rtol, atol, h_max))
+        }
+    };
+    if raw.output.every == 0 {
+        return Err(loc.error("output.every", "0 must be at least 1".into()));
+    }
+    Ok(Scenario {
+        name: raw.name,
+        description: raw.description,
+        duration,
+        control_period,
+        inertia,
+        wheels,
+        wheel_momenta0,
+        law,
+        attitude0,
+        w0,
+        reference,
+        disturbances,
+        integrator,
+        record_every: raw.output.every,
+        plots: raw.output.plots,
+    })
+}
+
+/// Read a torque table: CSV lines `t, m_x, m_y, m_z` (s, N·m), `#` comments and one optional
+/// header line. Errors name the line.
+pub fn read_torque_table(path: &PathBuf, interpolation: Interpolation) -> Result<TabulatedTorque, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let (mut times, mut torques) = (Vec::new(), Vec::new());
+    for (n, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        let parsed: Result<Vec<f64>, _> = fields.iter().map(|s| s.parse::<f64>()).collect();
+        match parsed {
+            Err(_) if times.is_empty() && n == 0 => continue, // header
+            Err(_) => return Err(format!("{}:{}: `{line}` is not four numbers", path.display(), n + 1)),
+            Ok(v) if v.len() != 4 => {
+                return Err(format!("{}:{}: expected 4 columns (t, m_x, m_y, m_z), found {}", path.display(), n + 1, v.len()))
+            }
+            Ok(v) if v.iter().any(|x| !x.is_finite()) => {
+                return Err(format!("{}:{}: `{line}` holds a non-finite number", path.display(), n + 1))
+            }
+            Ok(v) => {
+                times.push(v[0]);
+                torques.push(Vector3::new(v[1], v[2], v[3]));
+            }
+        }
+    }
+    TabulatedTorque::new(times, torques, interpolation).map_err(|m| format!("{}: {m}", path.display()))
+}
+
+impl Scenario {
+    /// The torques acting on the plant (all of them) and the part the law cancels (the known
+    /// ones), sharing the same models.
+    pub fn torque_sums(&self) -> (TorqueSum, TorqueSum) {
+        let all = TorqueSum(self.disturbances.iter().map(|d| d.model.clone()).collect());
+        let known = TorqueSum(
+            self.disturbances
+                .iter()
+                .filter(|d| d.known)
+                .map(|d| d.model.clone())
+                .collect(),
+        );
+        (all, known)
+    }
+}
