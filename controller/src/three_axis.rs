@@ -146,13 +146,19 @@ impl ThreeAxisLaw {
                     a[(2, 0)] - a[(0, 2)],
                     a[(0, 1)] - a[(1, 0)],
                 );
-                (k_a * s, k_a * (3.0 - a.trace()), k_w)
+                // 3 − Tr A = 4|q|², written so that small errors keep full precision.
+                (k_a * s, 4.0 * k_a * rel.vector().norm_squared(), k_w)
             }
             ThreeAxisLaw::Quaternion { k_q, k_w, unwinding } => {
                 let q0 = rel.q0();
                 let q = rel.vector();
+                // 1 − |q0| = |q|²/(1 + |q0|): no cancellation near zero error.
+                let one_minus_abs_q0 = q.norm_squared() / (1.0 + q0.abs());
                 match unwinding {
-                    Unwinding::None => (k_q * q, 2.0 * k_q * (1.0 - q0), k_w),
+                    Unwinding::None => {
+                        let one_minus_q0 = if q0 >= 0.0 { one_minus_abs_q0 } else { 1.0 - q0 };
+                        (k_q * q, 2.0 * k_q * one_minus_q0, k_w)
+                    }
                     Unwinding::SignQ0 => {
                         let s = if q0 > 0.0 {
                             1.0
@@ -161,17 +167,17 @@ impl ThreeAxisLaw {
                         } else {
                             0.0
                         };
-                        (k_q * s * q, 2.0 * k_q * (1.0 - q0.abs()), k_w)
+                        (k_q * s * q, 2.0 * k_q * one_minus_abs_q0, k_w)
                     }
                     Unwinding::PositiveScalar => {
                         let s = if q0 < 0.0 { -1.0 } else { 1.0 };
-                        (k_q * s * q, 2.0 * k_q * (1.0 - q0.abs()), k_w)
+                        (k_q * s * q, 2.0 * k_q * one_minus_abs_q0, k_w)
                     }
                 }
             }
             ThreeAxisLaw::Mrp { k, p } => {
                 let sigma = rel.mrp();
-                (k * sigma, 2.0 * k * (1.0 + sigma.norm_squared()).ln(), p)
+                (k * sigma, 2.0 * k * sigma.norm_squared().ln_1p(), p)
             }
         };
         LawOutput {

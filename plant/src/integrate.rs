@@ -46,7 +46,7 @@ pub struct StepStats {
 }
 
 /// Adaptive Dormand–Prince 5(4) with FSAL, local extrapolation and a per-component mixed
-/// absolute/relative error norm (RMS).
+/// absolute/relative error norm (the maximum over components).
 #[derive(Clone, Debug)]
 pub struct DormandPrince {
     /// Relative tolerance.
@@ -122,13 +122,12 @@ impl DormandPrince {
         x0: &SVector<f64, N>,
         x1: &SVector<f64, N>,
     ) -> f64 {
-        let mut acc = 0.0;
+        let mut worst: f64 = 0.0;
         for i in 0..N {
             let scale = self.atol + self.rtol * x0[i].abs().max(x1[i].abs());
-            let r = err[i] / scale;
-            acc += r * r;
+            worst = worst.max((err[i] / scale).abs());
         }
-        (acc / N as f64).sqrt()
+        worst
     }
 
     fn initial_step<const N: usize>(

@@ -1,0 +1,84 @@
+//! Helpers shared by the closed-loop tests: build a loop by hand, without a scenario file.
+#![allow(dead_code)]
+
+use lyra::runner::{Recording, RunStats, Simulation};
+use lyra_controller::guidance::profiles::InertialHold;
+use lyra_controller::guidance::ReferenceGenerator;
+use lyra_controller::{Attitude, MinimumTorque, ThreeAxisLaw, WheelArray};
+use lyra_plant::analytic::{AnalyticPlant, Integrator};
+use lyra_plant::env::torque::{TorqueModel, TorqueSum};
+use nalgebra::{Matrix3, Vector3};
+use std::sync::Arc;
+
+pub fn diag(a: f64, b: f64, c: f64) -> Matrix3<f64> {
+    Matrix3::from_diagonal(&Vector3::new(a, b, c))
+}
+
+/// Unlimited orthogonal wheels, so the loop is exactly the law.
+pub fn free_wheels() -> WheelArray {
+    WheelArray::orthogonal(0.05, f64::INFINITY, f64::INFINITY, MinimumTorque::None).unwrap()
+}
+
+pub struct Loop {
+    pub inertia: Matrix3<f64>,
+    pub law: ThreeAxisLaw,
+    pub wheels: WheelArray,
+    pub attitude0: Attitude,
+    pub w0: Vector3<f64>,
+    pub reference: Box<dyn ReferenceGenerator>,
+    pub disturbance: Option<Arc<dyn TorqueModel>>,
+    pub control_period: f64,
+    pub dt: f64,
+    pub duration: f64,
+}
+
+impl Loop {
+    pub fn regulate(inertia: Matrix3<f64>, law: ThreeAxisLaw, attitude0: Attitude, w0: Vector3<f64>) -> Self {
+        Self {
+            inertia,
+            law,
+            wheels: free_wheels(),
+            attitude0,
+            w0,
+            reference: Box::new(InertialHold { attitude: Attitude::identity() }),
+            disturbance: None,
+            control_period: 0.1,
+            dt: 0.05,
+            duration: 600.0,
+        }
+    }
+
+    pub fn run(self) -> (Recording, RunStats) {
+        let n = self.wheels.len();
+        let plant = AnalyticPlant::new(
+            self.inertia,
+            self.attitude0,
+            self.w0,
+            self.wheels.wheels().iter().map(|w| w.axis).collect(),
+            self.wheels.wheels().iter().map(|w| w.axial_inertia).collect(),
+            vec![0.0; n],
+            Integrator::Rk4 { dt: self.dt },
+        )
+        .unwrap();
+        let environment = TorqueSum(self.disturbance.into_iter().collect());
+        let mut sim = Simulation {
+            plant: Box::new(plant),
+            law: self.law,
+            inertia: self.inertia,
+            wheels: self.wheels,
+            reference: self.reference,
+            environment,
+            known: TorqueSum::default(),
+            control_period: self.control_period,
+            duration: self.duration,
+            record_every: 1,
+        };
+        sim.run(|_| {}).unwrap()
+    }
+}
+
+/// Largest |x| of a column over rows with t ≥ t0.
+pub fn max_abs_after(rec: &Recording, name: &str, t0: f64) -> f64 {
+    let t = rec.column("t").unwrap();
+    rec.column(name).unwrap().iter().zip(&t).filter(|(_, t)| **t >= t0).map(|(v, _)| v.abs()).fold(0.0, f64::max)
+}
