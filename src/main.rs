@@ -34,6 +34,7 @@ enum Command {
         out: Option<PathBuf>,
     },
     /// Accuracy bounds under a bounded disturbance (sec. 1.5–1.6), as JSON.
+    #[command(allow_negative_numbers = true)]
     Bounds {
         /// Principal inertias A,B,C in kg·m².
         #[arg(long, value_delimiter = ',', required = true)]
@@ -55,6 +56,7 @@ enum Command {
         m_max: f64,
     },
     /// The smallest gains meeting an accuracy requirement, as JSON.
+    #[command(allow_negative_numbers = true)]
     Design {
         /// Principal inertias A,B,C in kg·m².
         #[arg(long, value_delimiter = ',', required = true)]
