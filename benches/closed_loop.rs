@@ -1,1 +1,54 @@
-fn main(){}
+//! Cost of one closed-loop step (law + wheel realisation + RK4 plant step) and of its parts, on
+//! the peer_basilisk configuration. `cargo bench --bench closed_loop`.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use lyra::runner::Simulation;
+use lyra::scenario::Scenario;
+use lyra_controller::{Attitude, BodyState, Reference, ThreeAxisLaw};
+use lyra_plant::env::torque::NoTorque;
+use lyra_plant::{Plant, WheelCommand};
+use nalgebra::{Matrix3, Vector3};
+use std::hint::black_box;
+use std::path::Path;
+
+fn peer() -> Scenario {
+    Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/peer_basilisk.toml")).unwrap()
+}
+
+fn parts(c: &mut Criterion) {
+    let j = Matrix3::from_diagonal(&Vector3::new(2.0, 3.0, 4.0));
+    let state = BodyState {
+        attitude: Attitude::from_axis_angle(&Vector3::new(1.0, 1.0, 1.0), 0.7).unwrap(),
+        w: Vector3::new(0.01, -0.02, 0.005),
+        h: Vector3::new(0.1, 0.0, -0.05),
+    };
+    let r = Reference::inertial(Attitude::identity());
+    let law = ThreeAxisLaw::Mrp { k: 0.05, p: 0.5 };
+    c.bench_function("law_mrp_evaluate", |b| b.iter(|| black_box(law.evaluate(black_box(&state), &r, &j, &Vector3::zeros()))));
+    let s = peer();
+    let wheels = s.wheels.clone();
+    let mut rates = [0.0; 3];
+    c.bench_function("wheel_realise_3", |b| {
+        b.iter(|| black_box(wheels.realise(black_box(&Vector3::new(0.01, 0.02, -0.01)), &state.w, &state.h, &[0.1, 0.0, -0.05], 0.1, &mut rates)))
+    });
+    let mut sim = Simulation::from_scenario(peer()).unwrap();
+    let cmd_rates = [0.0; 3];
+    let cmd = WheelCommand { hdot: Vector3::zeros(), wheel_rates: &cmd_rates };
+    c.bench_function("plant_rk4_step", |b| b.iter(|| sim.plant.advance(0.1, black_box(&cmd), &NoTorque).unwrap()));
+}
+
+/// A whole run of peer_basilisk (36 000 steps), reported per step by dividing by the steps.
+fn whole_run(c: &mut Criterion) {
+    let mut g = c.benchmark_group("peer_basilisk_run");
+    g.sample_size(20);
+    g.bench_function("3600s_36000_steps", |b| {
+        b.iter(|| {
+            let mut sim = Simulation::from_scenario(peer()).unwrap();
+            black_box(sim.run(|_| {}).unwrap().1.steps)
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, parts, whole_run);
+criterion_main!(benches);

@@ -29,6 +29,9 @@ fn ensure_font() -> Result<(), String> {
     .clone()
 }
 
+/// Decades shown on a log axis.
+const LOG_DECADES: i32 = 40;
+
 /// One line series.
 pub struct Series<'a> {
     /// Legend label.
@@ -53,7 +56,16 @@ pub fn line_plot(path: &Path, title: &str, x_label: &str, y_label: &str, series:
     let pts = |s: &Series| -> Vec<(f64, f64)> {
         s.points.iter().copied().filter(|(_, y)| y.is_finite() && (!log_y || *y > 0.0)).collect()
     };
-    let all: Vec<(f64, f64)> = series.iter().flat_map(pts).collect();
+    let mut all: Vec<(f64, f64)> = series.iter().flat_map(pts).collect();
+    // A log axis shows at most LOG_DECADES decades below the largest value: errors that decay
+    // into subnormal numbers would otherwise ask for hundreds of decades of ticks.
+    let floor = if log_y {
+        all.iter().map(|p| p.1).fold(0.0, f64::max) * 10f64.powi(-LOG_DECADES)
+    } else {
+        f64::MIN
+    };
+    all.retain(|p| p.1 >= floor);
+    let pts = |s: &Series| -> Vec<(f64, f64)> { pts(s).into_iter().filter(|p| p.1 >= floor).collect() };
     if all.is_empty() {
         return Err(format!("{}: nothing to plot", path.display()));
     }

@@ -130,8 +130,10 @@ impl ThreeAxisLaw {
     ) -> LawOutput {
         let rel = state.attitude.relative_to(&reference.attitude);
         // A maps reference components to body components.
-        let w_r = rel.to_body(&reference.w);
-        let dw_r = rel.to_body(&reference.dw);
+        // An inertial hold (the common case) skips two rotations.
+        let zero = Vector3::zeros();
+        let w_r = if reference.w == zero { zero } else { rel.to_body(&reference.w) };
+        let dw_r = if reference.dw == zero { zero } else { rel.to_body(&reference.dw) };
         let w = state.w;
         let w_rel = w - w_r;
         let jw = inertia * w;

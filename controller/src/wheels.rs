@@ -247,13 +247,15 @@ impl WheelArray {
             .map(|(wh, r)| r.abs() / wh.max_torque)
             .fold(0.0, f64::max);
         if worst > 1.0 {
-            wheel_rates.iter_mut().for_each(|r| *r /= worst);
+            let s = 1.0 / worst;
+            wheel_rates.iter_mut().for_each(|r| *r *= s);
             saturation.torque = true;
         }
+        let inv_hold = 1.0 / hold;
         for ((rate, wheel), h_i) in wheel_rates.iter_mut().zip(&self.wheels).zip(wheel_momenta) {
             if wheel.max_momentum.is_finite() {
-                let upper = (wheel.max_momentum - h_i) / hold;
-                let lower = (-wheel.max_momentum - h_i) / hold;
+                let upper = (wheel.max_momentum - h_i) * inv_hold;
+                let lower = (-wheel.max_momentum - h_i) * inv_hold;
                 if *rate > upper {
                     *rate = upper.max(0.0_f64.min(*rate));
                     saturation.momentum = true;

@@ -83,10 +83,28 @@ pub fn derivatives(
     ])
 }
 
-fn normalise_quaternion(x: &mut StateVector) {
-    let n = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3]).sqrt();
+/// State components smaller than this are set to zero after each step.
+///
+/// A converging loop drives its errors toward zero exponentially; below about 1e-154 their
+/// products fall into subnormal numbers, which x86 processors handle many times slower (a 10×
+/// longer run of peer_basilisk slowed by 50% over its middle third). Keeping every state
+/// component either zero or ≥ 1e-150 keeps every product of two of them normal, and changes
+/// nothing measurable: 1e-150 is 134 orders of magnitude below rounding of an O(1) state.
+pub const FLUSH_BELOW: f64 = 1e-150;
+
+fn flush(values: &mut [f64]) {
+    for v in values {
+        if v.abs() < FLUSH_BELOW {
+            *v = 0.0;
+        }
+    }
+}
+
+fn normalise_and_flush(x: &mut StateVector) {
+    flush(x.as_mut_slice());
+    let inv = 1.0 / (x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3]).sqrt();
     for k in 0..4 {
-        x[k] /= n;
+        x[k] *= inv;
     }
 }
 
@@ -191,9 +209,14 @@ impl Plant for AnalyticPlant {
         env: &dyn TorqueModel,
     ) -> Result<(), PlantError> {
         let (j, j_inv, hdot) = (self.inertia, self.inertia_inv, cmd.hdot);
+        let torque_free = env.is_zero();
         let mut f = |t: f64, x: &StateVector| {
-            let s = unpack(x);
-            let m = env.torque(t, &s.attitude, &s.w);
+            let m = if torque_free {
+                Vector3::zeros()
+            } else {
+                let s = unpack(x);
+                env.torque(t, &s.attitude, &s.w)
+            };
             derivatives(&j, &j_inv, x, &hdot, &m)
         };
         let t0 = self.t;
@@ -208,7 +231,7 @@ impl Plant for AnalyticPlant {
                 let mut x = self.x;
                 for k in 0..n {
                     x = rk4_step(&mut f, t0 + k as f64 * h, &x, h);
-                    normalise_quaternion(&mut x);
+                    normalise_and_flush(&mut x);
                 }
                 self.x = x;
                 self.steps += n;
@@ -218,7 +241,7 @@ impl Plant for AnalyticPlant {
                 let mut x = dp
                     .integrate(&mut f, t0, &self.x, t0 + dt)
                     .map_err(PlantError::Integration)?;
-                normalise_quaternion(&mut x);
+                normalise_and_flush(&mut x);
                 self.x = x;
                 self.steps += dp.stats.accepted - before;
             }
@@ -229,6 +252,7 @@ impl Plant for AnalyticPlant {
         for (h, r) in self.wheel_momenta.iter_mut().zip(cmd.wheel_rates) {
             *h += r * dt;
         }
+        flush(&mut self.wheel_momenta);
         // Keep H exactly Σ h_i a_i, so per-wheel and body momentum never drift apart.
         let h: Vector3<f64> = self
             .axes

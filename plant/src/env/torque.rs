@@ -9,6 +9,11 @@ use std::sync::Arc;
 pub trait TorqueModel: Send + Sync {
     /// Torque in body axes, N·m, at time `t` (s) for the attitude and body rate (rad/s).
     fn torque(&self, t: f64, attitude: &Attitude, w: &Vector3<f64>) -> Vector3<f64>;
+
+    /// True if the torque is identically zero, so integrators may skip evaluating it.
+    fn is_zero(&self) -> bool {
+        false
+    }
 }
 
 /// No torque.
@@ -18,6 +23,10 @@ pub struct NoTorque;
 impl TorqueModel for NoTorque {
     fn torque(&self, _t: f64, _a: &Attitude, _w: &Vector3<f64>) -> Vector3<f64> {
         Vector3::zeros()
+    }
+
+    fn is_zero(&self) -> bool {
+        true
     }
 }
 
@@ -153,6 +162,10 @@ impl TorqueModel for TorqueSum {
         self.0
             .iter()
             .fold(Vector3::zeros(), |acc, m| acc + m.torque(t, attitude, w))
+    }
+
+    fn is_zero(&self) -> bool {
+        self.0.iter().all(|m| m.is_zero())
     }
 }
 
