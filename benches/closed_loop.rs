@@ -6,7 +6,7 @@ use lyra::runner::Simulation;
 use lyra::scenario::Scenario;
 use lyra_controller::{Attitude, BodyState, Reference, ThreeAxisLaw};
 use lyra_plant::env::torque::NoTorque;
-use lyra_plant::{Plant, WheelCommand};
+use lyra_plant::WheelCommand;
 use nalgebra::{Matrix3, Vector3};
 use std::hint::black_box;
 use std::path::Path;
@@ -25,6 +25,7 @@ fn parts(c: &mut Criterion) {
     let r = Reference::inertial(Attitude::identity());
     let law = ThreeAxisLaw::Mrp { k: 0.05, p: 0.5 };
     c.bench_function("law_mrp_evaluate", |b| b.iter(|| black_box(law.evaluate(black_box(&state), &r, &j, &Vector3::zeros()))));
+    c.bench_function("law_mrp_torque", |b| b.iter(|| black_box(law.torque(black_box(&state), &r, &j, &Vector3::zeros()))));
     let s = peer();
     let wheels = s.wheels.clone();
     let mut rates = [0.0; 3];
@@ -37,16 +38,23 @@ fn parts(c: &mut Criterion) {
     c.bench_function("plant_rk4_step", |b| b.iter(|| sim.plant.advance(0.1, black_box(&cmd), &NoTorque).unwrap()));
 }
 
-/// A whole run of peer_basilisk (36 000 steps), reported per step by dividing by the steps.
+/// Whole runs of peer_basilisk, 3600 s and 36000 s (36 000 and 360 000 steps): divide by the
+/// steps for µs/step. The long run's errors decay through the subnormal range; its cost per step
+/// must match the short run's.
 fn whole_run(c: &mut Criterion) {
     let mut g = c.benchmark_group("peer_basilisk_run");
-    g.sample_size(20);
-    g.bench_function("3600s_36000_steps", |b| {
-        b.iter(|| {
-            let mut sim = Simulation::from_scenario(peer()).unwrap();
-            black_box(sim.run(|_| {}).unwrap().1.steps)
-        })
-    });
+    g.sample_size(10);
+    for duration in [3600.0, 36000.0] {
+        g.bench_function(format!("{duration}s"), |b| {
+            b.iter(|| {
+                let mut s = peer();
+                s.duration = duration;
+                s.record_every = 100;
+                let mut sim = Simulation::from_scenario(s).unwrap();
+                black_box(sim.run(|_| {}).unwrap().1.steps)
+            })
+        });
+    }
     g.finish();
 }
 

@@ -150,42 +150,45 @@ impl Simulation {
         let mut rates = vec![0.0; n_wheels];
         let tick = (samples / 100).max(1);
         let steps0 = self.plant.integration_steps();
+        let mut min_abs_q0: f64 = 1.0;
         let start = Instant::now();
         for k in 0..=samples {
             let t = k as f64 * self.control_period;
             let state = self.plant.body_state();
             let reference = self.reference.at(t);
             let m_known = self.known.torque(t, &state.attitude, &state.w);
-            let out = self.law.evaluate(&state, &reference, &self.inertia, &m_known);
+            let out = self.law.torque(&state, &reference, &self.inertia, &m_known);
             let hold = self.control_period;
             let real = self.wheels.realise(&out.m_ctrl, &state.w, &state.h, self.plant.wheel_momenta(), hold, &mut rates);
             stats.torque_saturation_samples += real.saturation.torque as u64;
             stats.momentum_saturation_samples += real.saturation.momentum as u64;
-            if k == 0 {
-                stats.lyapunov_initial = out.lyapunov;
-            }
-            stats.max_err_angle_rad = stats.max_err_angle_rad.max(out.err_angle);
+            // The largest error is the smallest |q0|; the angle is taken once, at the end.
+            min_abs_q0 = min_abs_q0.min(out.error.q0().abs());
             for h in self.plant.wheel_momenta() {
                 stats.max_wheel_momentum = stats.max_wheel_momentum.max(h.abs());
             }
+            if k == 0 {
+                stats.lyapunov_initial = self.law.diagnose(&out, &self.inertia).lyapunov;
+            }
             if k % self.record_every == 0 || k == samples {
+                let full = self.law.diagnose(&out, &self.inertia);
                 let q = state.attitude.scalar_first();
-                let rel = state.attitude.relative_to(&reference.attitude).positive_scalar();
-                let v = rel.vector();
-                let err = if v.norm() > 0.0 { v * (out.err_angle / v.norm()) } else { v };
+                let v = out.error.positive_scalar().vector();
+                let err = if v.norm() > 0.0 { v * (full.err_angle / v.norm()) } else { v };
                 rec.data.extend_from_slice(&[
                     t, q[0], q[1], q[2], q[3], state.w.x, state.w.y, state.w.z, state.h.x, state.h.y, state.h.z,
-                    out.m_ctrl.x, out.m_ctrl.y, out.m_ctrl.z, out.err_angle, out.lyapunov, out.w_rel.x, out.w_rel.y,
-                    out.w_rel.z, real.hdot.x, real.hdot.y, real.hdot.z, real.saturation.torque as u8 as f64,
-                    real.saturation.momentum as u8 as f64, err.x, err.y, err.z,
+                    full.m_ctrl.x, full.m_ctrl.y, full.m_ctrl.z, full.err_angle, full.lyapunov, full.w_rel.x,
+                    full.w_rel.y, full.w_rel.z, real.hdot.x, real.hdot.y, real.hdot.z,
+                    real.saturation.torque as u8 as f64, real.saturation.momentum as u8 as f64, err.x, err.y,
+                    err.z,
                 ]);
                 rec.data.extend_from_slice(self.plant.wheel_momenta());
-            }
-            if k == samples {
-                stats.final_err_angle_rad = out.err_angle;
-                stats.final_w_rel_rad_s = out.w_rel.norm();
-                stats.lyapunov_final = out.lyapunov;
-                break;
+                if k == samples {
+                    stats.final_err_angle_rad = full.err_angle;
+                    stats.final_w_rel_rad_s = full.w_rel.norm();
+                    stats.lyapunov_final = full.lyapunov;
+                    break;
+                }
             }
             let cmd = WheelCommand { hdot: real.hdot, wheel_rates: &rates };
             self.plant.advance(hold, &cmd, &self.environment)?;
@@ -195,6 +198,7 @@ impl Simulation {
             }
         }
         stats.sim_wall_s = start.elapsed().as_secs_f64();
+        stats.max_err_angle_rad = 2.0 * min_abs_q0.min(1.0).acos();
         stats.steps = self.plant.integration_steps() - steps0;
         stats.us_per_step = 1e6 * stats.sim_wall_s / stats.steps.max(1) as f64;
         progress(1.0);

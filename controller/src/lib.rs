@@ -16,5 +16,5 @@ pub mod three_axis;
 pub mod wheels;
 
 pub use attitude::Attitude;
-pub use three_axis::{BodyState, LawOutput, Reference, ThreeAxisLaw, Unwinding};
+pub use three_axis::{BodyState, LawOutput, LawTorque, Reference, ThreeAxisLaw, Unwinding};
 pub use wheels::{MinimumTorque, Realisation, Saturation, Wheel, WheelArray};

@@ -117,10 +117,71 @@ impl ThreeAxisLaw {
         }
     }
 
-    /// Evaluate the law.
+    /// The control torque alone (the per-sample hot path).
     ///
     /// - `inertia`: J, body axes, kg·m² (the whole spacecraft with the wheels locked);
     /// - `m_ext`: the *modelled* external torque that the law cancels, body axes, N·m.
+    pub fn torque(
+        &self,
+        state: &BodyState,
+        reference: &Reference,
+        inertia: &Matrix3<f64>,
+        m_ext: &Vector3<f64>,
+    ) -> LawTorque {
+        let rel = state.attitude.relative_to(&reference.attitude);
+        // A maps reference components to body components; an inertial hold (the common case)
+        // skips both rotations.
+        let zero = Vector3::zeros();
+        let w_r = if reference.w == zero { zero } else { rel.to_body(&reference.w) };
+        let dw_r = if reference.dw == zero { zero } else { rel.to_body(&reference.dw) };
+        let w = state.w;
+        let w_rel = w - w_r;
+        let mut feedforward = w.cross(&(inertia * w)) - m_ext;
+        if w_r != zero || dw_r != zero {
+            feedforward += inertia * (dw_r - w_rel.cross(&w_r));
+        }
+        let (restoring, damping) = match *self {
+            ThreeAxisLaw::Dcm { k_a, k_w } => {
+                // S = (A23 − A32, A31 − A13, A12 − A21) = 4 q0 q.
+                (rel.vector() * (4.0 * k_a * rel.q0()), k_w)
+            }
+            ThreeAxisLaw::Quaternion { k_q, k_w, unwinding } => {
+                let q0 = rel.q0();
+                let s = match unwinding {
+                    Unwinding::None => 1.0,
+                    Unwinding::SignQ0 if q0 == 0.0 => 0.0,
+                    Unwinding::SignQ0 | Unwinding::PositiveScalar if q0 < 0.0 => -1.0,
+                    _ => 1.0,
+                };
+                (rel.vector() * (k_q * s), k_w)
+            }
+            ThreeAxisLaw::Mrp { k, p } => (rel.mrp() * k, p),
+        };
+        LawTorque {
+            m_ctrl: feedforward - w_rel * damping - restoring,
+            w_rel,
+            error: rel,
+        }
+    }
+
+    /// The attitude part U of the Lyapunov function for an error attitude `A` (see the table
+    /// in the module documentation), J.
+    pub fn potential(&self, error: &Attitude) -> f64 {
+        let q = error.vector();
+        let q0 = error.q0();
+        // 1 − |q0| = |q|²/(1 + |q0|) and 3 − Tr A = 4|q|²: no cancellation near zero error.
+        let one_minus_abs_q0 = q.norm_squared() / (1.0 + q0.abs());
+        match *self {
+            ThreeAxisLaw::Dcm { k_a, .. } => 4.0 * k_a * q.norm_squared(),
+            ThreeAxisLaw::Quaternion { k_q, unwinding, .. } => match unwinding {
+                Unwinding::None if q0 < 0.0 => 2.0 * k_q * (1.0 - q0),
+                _ => 2.0 * k_q * one_minus_abs_q0,
+            },
+            ThreeAxisLaw::Mrp { k, .. } => 2.0 * k * error.mrp().norm_squared().ln_1p(),
+        }
+    }
+
+    /// The torque with the Lyapunov function value and the error angle.
     pub fn evaluate(
         &self,
         state: &BodyState,
@@ -128,67 +189,30 @@ impl ThreeAxisLaw {
         inertia: &Matrix3<f64>,
         m_ext: &Vector3<f64>,
     ) -> LawOutput {
-        let rel = state.attitude.relative_to(&reference.attitude);
-        // A maps reference components to body components.
-        // An inertial hold (the common case) skips two rotations.
-        let zero = Vector3::zeros();
-        let w_r = if reference.w == zero { zero } else { rel.to_body(&reference.w) };
-        let dw_r = if reference.dw == zero { zero } else { rel.to_body(&reference.dw) };
-        let w = state.w;
-        let w_rel = w - w_r;
-        let jw = inertia * w;
-        let feedforward = -m_ext + w.cross(&jw) - inertia * w_rel.cross(&w_r) + inertia * dw_r;
-        let kinetic = 0.5 * w_rel.dot(&(inertia * w_rel));
-        let err_angle = rel.angle();
-        let (restoring, potential, damping) = match *self {
-            ThreeAxisLaw::Dcm { k_a, k_w } => {
-                let a = rel.dcm();
-                let s = Vector3::new(
-                    a[(1, 2)] - a[(2, 1)],
-                    a[(2, 0)] - a[(0, 2)],
-                    a[(0, 1)] - a[(1, 0)],
-                );
-                // 3 − Tr A = 4|q|², written so that small errors keep full precision.
-                (k_a * s, 4.0 * k_a * rel.vector().norm_squared(), k_w)
-            }
-            ThreeAxisLaw::Quaternion { k_q, k_w, unwinding } => {
-                let q0 = rel.q0();
-                let q = rel.vector();
-                // 1 − |q0| = |q|²/(1 + |q0|): no cancellation near zero error.
-                let one_minus_abs_q0 = q.norm_squared() / (1.0 + q0.abs());
-                match unwinding {
-                    Unwinding::None => {
-                        let one_minus_q0 = if q0 >= 0.0 { one_minus_abs_q0 } else { 1.0 - q0 };
-                        (k_q * q, 2.0 * k_q * one_minus_q0, k_w)
-                    }
-                    Unwinding::SignQ0 => {
-                        let s = if q0 > 0.0 {
-                            1.0
-                        } else if q0 < 0.0 {
-                            -1.0
-                        } else {
-                            0.0
-                        };
-                        (k_q * s * q, 2.0 * k_q * one_minus_abs_q0, k_w)
-                    }
-                    Unwinding::PositiveScalar => {
-                        let s = if q0 < 0.0 { -1.0 } else { 1.0 };
-                        (k_q * s * q, 2.0 * k_q * one_minus_abs_q0, k_w)
-                    }
-                }
-            }
-            ThreeAxisLaw::Mrp { k, p } => {
-                let sigma = rel.mrp();
-                (k * sigma, 2.0 * k * sigma.norm_squared().ln_1p(), p)
-            }
-        };
+        self.diagnose(&self.torque(state, reference, inertia, m_ext), inertia)
+    }
+
+    /// Complete a [`LawTorque`] with the Lyapunov function value and the error angle.
+    pub fn diagnose(&self, t: &LawTorque, inertia: &Matrix3<f64>) -> LawOutput {
+        let kinetic = 0.5 * t.w_rel.dot(&(inertia * t.w_rel));
         LawOutput {
-            m_ctrl: feedforward - damping * w_rel - restoring,
-            lyapunov: kinetic + potential,
-            err_angle,
-            w_rel,
+            m_ctrl: t.m_ctrl,
+            lyapunov: kinetic + self.potential(&t.error),
+            err_angle: t.error.angle(),
+            w_rel: t.w_rel,
         }
     }
+}
+
+/// What [`ThreeAxisLaw::torque`] returns.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LawTorque {
+    /// Commanded control torque on the body, body axes, N·m.
+    pub m_ctrl: Vector3<f64>,
+    /// ω_rel = ω − A ω_ref, body axes, rad/s.
+    pub w_rel: Vector3<f64>,
+    /// The error attitude Q = Λ_ref̃ ∘ Λ (its matrix is A).
+    pub error: Attitude,
 }
 
 /// Basilisk's commanded body torque `u` (mrpFeedback's output) for a lyra `M_ctrl`:
@@ -264,14 +288,18 @@ mod tests {
         }
     }
 
+    /// The DCM law's restoring torque is −k_a S with S read off the matrix A itself (1.5); the
+    /// law computes it as 4 q0 q.
     #[test]
-    fn dcm_restoring_vector_is_four_q0_q() {
+    fn dcm_restoring_torque_is_minus_ka_s_from_the_matrix() {
         let rel = Attitude::from_scalar_first([0.6, 0.2, -0.7, 0.33]).unwrap();
         let state = BodyState { attitude: rel, w: Vector3::zeros(), h: Vector3::zeros() };
-        let k_a = 1.0;
+        let k_a = 0.7;
         let out = ThreeAxisLaw::Dcm { k_a, k_w: 1.0 }.evaluate(&state, &Reference::inertial(Attitude::identity()), &Matrix3::identity(), &Vector3::zeros());
-        let expected = -4.0 * rel.q0() * rel.vector() * k_a;
-        assert!((out.m_ctrl - expected).norm() < 1e-14);
+        let a = rel.dcm();
+        let s = Vector3::new(a[(1, 2)] - a[(2, 1)], a[(2, 0)] - a[(0, 2)], a[(0, 1)] - a[(1, 0)]);
+        assert!((out.m_ctrl + k_a * s).norm() < 1e-14);
+        assert!((out.lyapunov - k_a * (3.0 - a.trace())).abs() < 1e-14);
     }
 
     #[test]

@@ -66,6 +66,8 @@ pub struct WheelArray {
     wheels: Vec<Wheel>,
     /// Rows of Aᵀ(AAᵀ)⁻¹, one per wheel.
     distribution: Vec<Vector3<f64>>,
+    /// 1 / max_torque per wheel (0 for unlimited wheels).
+    inverse_torque_limits: Vec<f64>,
     /// M0, the bound on |Ḣ|, N·m.
     body_torque_limit: f64,
     minimum: MinimumTorque,
@@ -155,9 +157,11 @@ impl WheelArray {
             sigma_min,
         })?;
         let distribution = normalised.iter().map(|w| aat_inv * w.axis).collect();
+        let inverse_torque_limits = normalised.iter().map(|w| 1.0 / w.max_torque).collect();
         Ok(Self {
             wheels: normalised,
             distribution,
+            inverse_torque_limits,
             body_torque_limit,
             minimum,
         })
@@ -233,18 +237,20 @@ impl WheelArray {
         wheel_rates: &mut [f64],
     ) -> Realisation {
         let mut saturation = Saturation::default();
+        let limit2 = self.body_torque_limit * self.body_torque_limit;
         let mut hdot = -m_ctrl - w.cross(h);
-        let norm = hdot.norm();
-        if norm > self.body_torque_limit {
-            hdot *= self.body_torque_limit / norm;
+        // Squared norms: the square root is paid only when a limit acts.
+        let norm2 = hdot.norm_squared();
+        if norm2 > limit2 {
+            hdot *= self.body_torque_limit / norm2.sqrt();
             saturation.torque = true;
         }
         self.distribute(&hdot, wheel_rates);
         let worst = self
-            .wheels
+            .inverse_torque_limits
             .iter()
             .zip(wheel_rates.iter())
-            .map(|(wh, r)| r.abs() / wh.max_torque)
+            .map(|(inv, r)| r.abs() * inv)
             .fold(0.0, f64::max);
         if worst > 1.0 {
             let s = 1.0 / worst;
@@ -275,9 +281,9 @@ impl WheelArray {
             }
         }
         let mut realised = self.body_momentum(wheel_rates);
-        let norm = realised.norm();
-        if norm > self.body_torque_limit {
-            let s = self.body_torque_limit / norm;
+        let norm2 = realised.norm_squared();
+        if norm2 > limit2 {
+            let s = self.body_torque_limit / norm2.sqrt();
             wheel_rates.iter_mut().for_each(|r| *r *= s);
             realised *= s;
             saturation.torque = true;

@@ -222,11 +222,11 @@ impl Plant for AnalyticPlant {
         let t0 = self.t;
         match &mut self.integrator {
             Integrator::Rk4 { dt: h } => {
-                let n = (dt / *h).round();
-                if n < 1.0 || ((n * *h) - dt).abs() > 1e-9 * dt {
+                // `as` truncation, not round(): the latter is a libm call on baseline x86-64.
+                let n = (dt / *h + 0.5) as u64;
+                if n < 1 || ((n as f64 * *h) - dt).abs() > 1e-9 * dt {
                     return Err(PlantError::StepMismatch { period: dt, step: *h });
                 }
-                let n = n as u64;
                 let h = dt / n as f64;
                 let mut x = self.x;
                 for k in 0..n {
