@@ -12,7 +12,8 @@ use std::hint::black_box;
 use std::path::Path;
 
 fn peer() -> Scenario {
-    Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/peer_basilisk.toml")).unwrap()
+    Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/peer_basilisk.toml"))
+        .unwrap()
 }
 
 fn parts(c: &mut Criterion) {
@@ -24,18 +25,36 @@ fn parts(c: &mut Criterion) {
     };
     let r = Reference::inertial(Attitude::identity());
     let law = ThreeAxisLaw::Mrp { k: 0.05, p: 0.5 };
-    c.bench_function("law_mrp_evaluate", |b| b.iter(|| black_box(law.evaluate(black_box(&state), &r, &j, &Vector3::zeros()))));
-    c.bench_function("law_mrp_torque", |b| b.iter(|| black_box(law.torque(black_box(&state), &r, &j, &Vector3::zeros()))));
+    c.bench_function("law_mrp_evaluate", |b| {
+        b.iter(|| black_box(law.evaluate(black_box(&state), &r, &j, &Vector3::zeros())))
+    });
+    c.bench_function("law_mrp_torque", |b| {
+        b.iter(|| black_box(law.torque(black_box(&state), &r, &j, &Vector3::zeros())))
+    });
     let s = peer();
     let wheels = s.wheels.clone();
     let mut rates = [0.0; 3];
     c.bench_function("wheel_realise_3", |b| {
-        b.iter(|| black_box(wheels.realise(black_box(&Vector3::new(0.01, 0.02, -0.01)), &state.w, &state.h, &[0.1, 0.0, -0.05], 0.1, &mut rates)))
+        b.iter(|| {
+            black_box(wheels.realise(
+                black_box(&Vector3::new(0.01, 0.02, -0.01)),
+                &state.w,
+                &state.h,
+                &[0.1, 0.0, -0.05],
+                0.1,
+                &mut rates,
+            ))
+        })
     });
     let mut sim = Simulation::from_scenario(peer()).unwrap();
     let cmd_rates = [0.0; 3];
-    let cmd = WheelCommand { hdot: Vector3::zeros(), wheel_rates: &cmd_rates };
-    c.bench_function("plant_rk4_step", |b| b.iter(|| sim.plant.advance(0.1, black_box(&cmd), &NoTorque).unwrap()));
+    let cmd = WheelCommand {
+        hdot: Vector3::zeros(),
+        wheel_rates: &cmd_rates,
+    };
+    c.bench_function("plant_rk4_step", |b| {
+        b.iter(|| sim.plant.advance(0.1, black_box(&cmd), &NoTorque).unwrap())
+    });
 }
 
 /// Whole runs of peer_basilisk, 3600 s and 36000 s (36 000 and 360 000 steps): divide by the

@@ -11,7 +11,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "lyra", version, about = "Lyapunov-based spacecraft attitude control")]
+#[command(
+    name = "lyra",
+    version,
+    about = "Lyapunov-based spacecraft attitude control"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -81,7 +85,9 @@ fn bad_input(msg: impl std::fmt::Display) -> ExitCode {
 
 fn check_inertia(inertia: &[f64]) -> Result<[f64; 3], String> {
     if inertia.len() != 3 {
-        return Err(format!("--inertia takes three principal moments A,B,C; got {inertia:?}"));
+        return Err(format!(
+            "--inertia takes three principal moments A,B,C; got {inertia:?}"
+        ));
     }
     let j = [inertia[0], inertia[1], inertia[2]];
     validate_inertia(&Matrix3::from_diagonal(&j.into())).map_err(|m| format!("--inertia: {m}"))?;
@@ -104,7 +110,14 @@ fn damping_name(d: Damping) -> &'static str {
     }
 }
 
-fn bounds_cmd(inertia: &[f64], law: LawArg, k_a: Option<f64>, k_q: Option<f64>, k_w: f64, m_max: f64) -> Result<serde_json::Value, String> {
+fn bounds_cmd(
+    inertia: &[f64],
+    law: LawArg,
+    k_a: Option<f64>,
+    k_q: Option<f64>,
+    k_w: f64,
+    m_max: f64,
+) -> Result<serde_json::Value, String> {
     let j = check_inertia(inertia)?;
     let k_w = check_positive("--k-w", k_w)?;
     let m_max = check_positive("--m-max", m_max)?;
@@ -112,10 +125,24 @@ fn bounds_cmd(inertia: &[f64], law: LawArg, k_a: Option<f64>, k_q: Option<f64>, 
         (LawArg::Dcm, Some(k), None) => check_positive("--k-a", k)?,
         (LawArg::Quaternion, None, Some(k)) => check_positive("--k-q", k)? / 4.0,
         (LawArg::Dcm, _, _) => return Err("the dcm law takes --k-a (and not --k-q)".into()),
-        (LawArg::Quaternion, _, _) => return Err("the quaternion law takes --k-q (and not --k-a)".into()),
+        (LawArg::Quaternion, _, _) => {
+            return Err("the quaternion law takes --k-q (and not --k-a)".into())
+        }
     };
     let b = bounds::bounds(j, k_a, k_w, m_max);
-    let damping: Vec<&str> = j.iter().map(|&jj| damping_name(AxisLoop { inertia: jj, k_a, k_w }.damping())).collect();
+    let damping: Vec<&str> = j
+        .iter()
+        .map(|&jj| {
+            damping_name(
+                AxisLoop {
+                    inertia: jj,
+                    k_a,
+                    k_w,
+                }
+                .damping(),
+            )
+        })
+        .collect();
     Ok(serde_json::json!({
         "law": if law == LawArg::Dcm { "dcm" } else { "quaternion" },
         "k_a_equivalent": k_a,
@@ -125,7 +152,12 @@ fn bounds_cmd(inertia: &[f64], law: LawArg, k_a: Option<f64>, k_q: Option<f64>, 
     }))
 }
 
-fn design_cmd(inertia: &[f64], m_max: f64, att: f64, rate: f64) -> Result<serde_json::Value, String> {
+fn design_cmd(
+    inertia: &[f64],
+    m_max: f64,
+    att: f64,
+    rate: f64,
+) -> Result<serde_json::Value, String> {
     let j = check_inertia(inertia)?;
     let d = bounds::design(j, m_max, att, rate).map_err(|e| e.to_string())?;
     Ok(serde_json::json!({
@@ -137,26 +169,42 @@ fn design_cmd(inertia: &[f64], m_max: f64, att: f64, rate: f64) -> Result<serde_
     }))
 }
 
-fn run_cmd(file: &PathBuf, out: Option<PathBuf>) -> Result<(), (u8, String)> {
+fn run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), (u8, String)> {
     let scenario = Scenario::load(file).map_err(|e| (2, e.to_string()))?;
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
-    let (name, duration, period, plots) = (scenario.name.clone(), scenario.duration, scenario.control_period, scenario.plots);
-    let mut sim = Simulation::from_scenario(scenario).map_err(|e| (2, format!("{}: {e}", file.display())))?;
+    let (name, duration, period, plots) = (
+        scenario.name.clone(),
+        scenario.duration,
+        scenario.control_period,
+        scenario.plots,
+    );
+    let mut sim =
+        Simulation::from_scenario(scenario).map_err(|e| (2, format!("{}: {e}", file.display())))?;
     let samples = (duration / period).round() as u64;
     let bar = if samples >= 20_000 {
         let b = ProgressBar::new(1000);
-        b.set_style(ProgressStyle::with_template("{msg} [{bar:40}] {percent}% eta {eta}").unwrap_or_else(|_| ProgressStyle::default_bar()));
+        b.set_style(
+            ProgressStyle::with_template("{msg} [{bar:40}] {percent}% eta {eta}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
         b.set_message(name.clone());
         b
     } else {
         ProgressBar::hidden()
     };
-    let (rec, stats) = sim.run(|f| bar.set_position((f * 1000.0) as u64)).map_err(|e| (1, format!("simulation failed: {e}")))?;
+    let (rec, stats) = sim
+        .run(|f| bar.set_position((f * 1000.0) as u64))
+        .map_err(|e| (1, format!("simulation failed: {e}")))?;
     bar.finish_and_clear();
-    output::write_all(&dir, &name, duration, period, &rec, &stats, plots).map_err(|e| (1, format!("writing {}: {e}", dir.display())))?;
+    output::write_all(&dir, &name, duration, period, &rec, &stats, plots)
+        .map_err(|e| (1, format!("writing {}: {e}", dir.display())))?;
     println!(
         "{name}: {} steps in {:.3} s ({:.3} µs/step); final error {:.3e} rad; results in {}",
-        stats.steps, stats.sim_wall_s, stats.us_per_step, stats.final_err_angle_rad, dir.display()
+        stats.steps,
+        stats.sim_wall_s,
+        stats.us_per_step,
+        stats.final_err_angle_rad,
+        dir.display()
     );
     Ok(())
 }
@@ -171,14 +219,26 @@ fn main() -> ExitCode {
                 ExitCode::from(code)
             }
         },
-        Command::Bounds { inertia, law, k_a, k_q, k_w, m_max } => match bounds_cmd(&inertia, law, k_a, k_q, k_w, m_max) {
+        Command::Bounds {
+            inertia,
+            law,
+            k_a,
+            k_q,
+            k_w,
+            m_max,
+        } => match bounds_cmd(&inertia, law, k_a, k_q, k_w, m_max) {
             Ok(v) => {
                 println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
                 ExitCode::SUCCESS
             }
             Err(m) => bad_input(m),
         },
-        Command::Design { inertia, m_max, attitude_rad, rate_rad_s } => match design_cmd(&inertia, m_max, attitude_rad, rate_rad_s) {
+        Command::Design {
+            inertia,
+            m_max,
+            attitude_rad,
+            rate_rad_s,
+        } => match design_cmd(&inertia, m_max, attitude_rad, rate_rad_s) {
             Ok(v) => {
                 println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
                 ExitCode::SUCCESS

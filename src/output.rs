@@ -66,7 +66,8 @@ pub fn write_all(
 ) -> Result<(), String> {
     let partial = dir.join(".partial");
     let _ = fs::remove_dir_all(&partial);
-    fs::create_dir_all(&partial).map_err(|e| format!("cannot create {}: {e}", partial.display()))?;
+    fs::create_dir_all(&partial)
+        .map_err(|e| format!("cannot create {}: {e}", partial.display()))?;
     let result = (|| {
         fs::write(partial.join("timeseries.csv"), csv(rec)).map_err(|e| e.to_string())?;
         let mut written = Vec::new();

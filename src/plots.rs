@@ -50,11 +50,22 @@ const COLOURS: [RGBColor; 6] = [
 ];
 
 /// Draw a line plot to `path`. With `log_y`, non-positive values are left out.
-pub fn line_plot(path: &Path, title: &str, x_label: &str, y_label: &str, series: &[Series], log_y: bool) -> Result<(), String> {
+pub fn line_plot(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+    log_y: bool,
+) -> Result<(), String> {
     ensure_font()?;
     let e = |x: &dyn std::fmt::Display| format!("{}: {x}", path.display());
     let pts = |s: &Series| -> Vec<(f64, f64)> {
-        s.points.iter().copied().filter(|(_, y)| y.is_finite() && (!log_y || *y > 0.0)).collect()
+        s.points
+            .iter()
+            .copied()
+            .filter(|(_, y)| y.is_finite() && (!log_y || *y > 0.0))
+            .collect()
     };
     let mut all: Vec<(f64, f64)> = series.iter().flat_map(pts).collect();
     // A log axis shows at most LOG_DECADES decades below the largest value: errors that decay
@@ -65,12 +76,17 @@ pub fn line_plot(path: &Path, title: &str, x_label: &str, y_label: &str, series:
         f64::MIN
     };
     all.retain(|p| p.1 >= floor);
-    let pts = |s: &Series| -> Vec<(f64, f64)> { pts(s).into_iter().filter(|p| p.1 >= floor).collect() };
+    let pts =
+        |s: &Series| -> Vec<(f64, f64)> { pts(s).into_iter().filter(|p| p.1 >= floor).collect() };
     if all.is_empty() {
         return Err(format!("{}: nothing to plot", path.display()));
     }
-    let (x0, x1) = all.iter().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
-    let (mut y0, mut y1) = all.iter().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
+    let (x0, x1) = all
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    let (mut y0, mut y1) = all
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
     if y1 <= y0 {
         let pad = if y0 == 0.0 { 1.0 } else { y0.abs() * 0.1 };
         y0 -= pad;
@@ -80,27 +96,47 @@ pub fn line_plot(path: &Path, title: &str, x_label: &str, y_label: &str, series:
     let root = BitMapBackend::new(path, (1000, 600)).into_drawing_area();
     root.fill(&WHITE).map_err(|x| e(&x))?;
     let mut builder = ChartBuilder::on(&root);
-    builder.caption(title, ("sans-serif", 24)).margin(12).x_label_area_size(45).y_label_area_size(80);
+    builder
+        .caption(title, ("sans-serif", 24))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(80);
     macro_rules! draw {
         ($chart:expr) => {{
             let mut chart = $chart;
-            chart.configure_mesh().x_desc(x_label).y_desc(y_label).draw().map_err(|x| e(&x))?;
+            chart
+                .configure_mesh()
+                .x_desc(x_label)
+                .y_desc(y_label)
+                .draw()
+                .map_err(|x| e(&x))?;
             for (i, s) in series.iter().enumerate() {
                 let c = COLOURS[i % COLOURS.len()];
                 chart
                     .draw_series(LineSeries::new(pts(s), c.stroke_width(2)))
                     .map_err(|x| e(&x))?
                     .label(s.label)
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                    });
             }
-            chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(|x| e(&x))?;
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()
+                .map_err(|x| e(&x))?;
         }};
     }
     if log_y {
-        draw!(builder.build_cartesian_2d(x0..x1, (y0..y1 * 1.5).log_scale()).map_err(|x| e(&x))?);
+        draw!(builder
+            .build_cartesian_2d(x0..x1, (y0..y1 * 1.5).log_scale())
+            .map_err(|x| e(&x))?);
     } else {
         let pad = 0.05 * (y1 - y0);
-        draw!(builder.build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad)).map_err(|x| e(&x))?);
+        draw!(builder
+            .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
+            .map_err(|x| e(&x))?);
     }
     root.present().map_err(|x| e(&x))?;
     Ok(())
@@ -111,16 +147,59 @@ pub fn line_plot(path: &Path, title: &str, x_label: &str, y_label: &str, series:
 pub fn time_series(dir: &Path, rec: &Recording) -> Result<Vec<String>, String> {
     let t = rec.column("t").ok_or("no time column")?;
     let col = |name: &str, scale: f64| -> Vec<(f64, f64)> {
-        rec.column(name).unwrap_or_default().iter().zip(&t).map(|(v, t)| (*t, v * scale)).collect()
+        rec.column(name)
+            .unwrap_or_default()
+            .iter()
+            .zip(&t)
+            .map(|(v, t)| (*t, v * scale))
+            .collect()
     };
     let deg = 180.0 / std::f64::consts::PI;
     let s = |label, points| Series { label, points };
     let plots: [(&str, &str, &str, Vec<Series>, bool); 5] = [
-        ("attitude_error.png", "Attitude error", "error angle, deg", vec![s("err_angle", col("err_angle", deg))], false),
-        ("attitude_error_log.png", "Attitude error (log)", "error angle, deg", vec![s("err_angle", col("err_angle", deg))], true),
-        ("rates.png", "Rate error ω − Aω_ref", "rad/s", vec![s("x", col("w_rel_x", 1.0)), s("y", col("w_rel_y", 1.0)), s("z", col("w_rel_z", 1.0))], false),
-        ("wheel_momentum.png", "Wheel momentum H (body axes)", "N·m·s", vec![s("h_x", col("h_x", 1.0)), s("h_y", col("h_y", 1.0)), s("h_z", col("h_z", 1.0))], false),
-        ("lyapunov.png", "Lyapunov function V", "V, J", vec![s("V", col("lyapunov", 1.0))], true),
+        (
+            "attitude_error.png",
+            "Attitude error",
+            "error angle, deg",
+            vec![s("err_angle", col("err_angle", deg))],
+            false,
+        ),
+        (
+            "attitude_error_log.png",
+            "Attitude error (log)",
+            "error angle, deg",
+            vec![s("err_angle", col("err_angle", deg))],
+            true,
+        ),
+        (
+            "rates.png",
+            "Rate error ω − Aω_ref",
+            "rad/s",
+            vec![
+                s("x", col("w_rel_x", 1.0)),
+                s("y", col("w_rel_y", 1.0)),
+                s("z", col("w_rel_z", 1.0)),
+            ],
+            false,
+        ),
+        (
+            "wheel_momentum.png",
+            "Wheel momentum H (body axes)",
+            "N·m·s",
+            vec![
+                s("h_x", col("h_x", 1.0)),
+                s("h_y", col("h_y", 1.0)),
+                s("h_z", col("h_z", 1.0)),
+            ],
+            false,
+        ),
+        (
+            "lyapunov.png",
+            "Lyapunov function V",
+            "V, J",
+            vec![s("V", col("lyapunov", 1.0))],
+            true,
+        ),
     ];
     let mut written = Vec::new();
     for (file, title, y, series, log) in plots {

@@ -13,15 +13,38 @@ use std::time::Instant;
 
 /// Names of the fixed columns of `timeseries.csv` (ARCHITECTURE.md: add, never rename).
 pub const BASE_COLUMNS: [&str; 16] = [
-    "t", "q_w", "q_x", "q_y", "q_z", "w_x", "w_y", "w_z", "h_x", "h_y", "h_z", "m_ctrl_x",
-    "m_ctrl_y", "m_ctrl_z", "err_angle", "lyapunov",
+    "t",
+    "q_w",
+    "q_x",
+    "q_y",
+    "q_z",
+    "w_x",
+    "w_y",
+    "w_z",
+    "h_x",
+    "h_y",
+    "h_z",
+    "m_ctrl_x",
+    "m_ctrl_y",
+    "m_ctrl_z",
+    "err_angle",
+    "lyapunov",
 ];
 /// Columns added after the base ones.
 /// `err_x,err_y,err_z` is the rotation vector (axis × angle, rad, body axes) of the attitude
 /// error, the per-axis δα of the accuracy bounds.
 pub const EXTRA_COLUMNS: [&str; 11] = [
-    "w_rel_x", "w_rel_y", "w_rel_z", "hdot_x", "hdot_y", "hdot_z", "sat_torque", "sat_momentum",
-    "err_x", "err_y", "err_z",
+    "w_rel_x",
+    "w_rel_y",
+    "w_rel_z",
+    "hdot_x",
+    "hdot_y",
+    "hdot_z",
+    "sat_torque",
+    "sat_momentum",
+    "err_x",
+    "err_y",
+    "err_z",
 ];
 
 /// Recorded samples, row-major, with the column names.
@@ -135,7 +158,10 @@ impl Simulation {
     }
 
     /// Run to the end. `progress` is called with the fraction done, about a hundred times.
-    pub fn run(&mut self, mut progress: impl FnMut(f64)) -> Result<(Recording, RunStats), PlantError> {
+    pub fn run(
+        &mut self,
+        mut progress: impl FnMut(f64),
+    ) -> Result<(Recording, RunStats), PlantError> {
         let n_wheels = self.wheels.len();
         let mut columns: Vec<String> = BASE_COLUMNS.iter().map(|s| s.to_string()).collect();
         columns.extend(EXTRA_COLUMNS.iter().map(|s| s.to_string()));
@@ -159,7 +185,14 @@ impl Simulation {
             let m_known = self.known.torque(t, &state.attitude, &state.w);
             let out = self.law.torque(&state, &reference, &self.inertia, &m_known);
             let hold = self.control_period;
-            let real = self.wheels.realise(&out.m_ctrl, &state.w, &state.h, self.plant.wheel_momenta(), hold, &mut rates);
+            let real = self.wheels.realise(
+                &out.m_ctrl,
+                &state.w,
+                &state.h,
+                self.plant.wheel_momenta(),
+                hold,
+                &mut rates,
+            );
             stats.torque_saturation_samples += real.saturation.torque as u64;
             stats.momentum_saturation_samples += real.saturation.momentum as u64;
             // The largest error is the smallest |q0|; the angle is taken once, at the end.
@@ -174,12 +207,38 @@ impl Simulation {
                 let full = self.law.diagnose(&out, &self.inertia);
                 let q = state.attitude.scalar_first();
                 let v = out.error.positive_scalar().vector();
-                let err = if v.norm() > 0.0 { v * (full.err_angle / v.norm()) } else { v };
+                let err = if v.norm() > 0.0 {
+                    v * (full.err_angle / v.norm())
+                } else {
+                    v
+                };
                 rec.data.extend_from_slice(&[
-                    t, q[0], q[1], q[2], q[3], state.w.x, state.w.y, state.w.z, state.h.x, state.h.y, state.h.z,
-                    full.m_ctrl.x, full.m_ctrl.y, full.m_ctrl.z, full.err_angle, full.lyapunov, full.w_rel.x,
-                    full.w_rel.y, full.w_rel.z, real.hdot.x, real.hdot.y, real.hdot.z,
-                    real.saturation.torque as u8 as f64, real.saturation.momentum as u8 as f64, err.x, err.y,
+                    t,
+                    q[0],
+                    q[1],
+                    q[2],
+                    q[3],
+                    state.w.x,
+                    state.w.y,
+                    state.w.z,
+                    state.h.x,
+                    state.h.y,
+                    state.h.z,
+                    full.m_ctrl.x,
+                    full.m_ctrl.y,
+                    full.m_ctrl.z,
+                    full.err_angle,
+                    full.lyapunov,
+                    full.w_rel.x,
+                    full.w_rel.y,
+                    full.w_rel.z,
+                    real.hdot.x,
+                    real.hdot.y,
+                    real.hdot.z,
+                    real.saturation.torque as u8 as f64,
+                    real.saturation.momentum as u8 as f64,
+                    err.x,
+                    err.y,
                     err.z,
                 ]);
                 rec.data.extend_from_slice(self.plant.wheel_momenta());
@@ -190,7 +249,10 @@ impl Simulation {
                     break;
                 }
             }
-            let cmd = WheelCommand { hdot: real.hdot, wheel_rates: &rates };
+            let cmd = WheelCommand {
+                hdot: real.hdot,
+                wheel_rates: &rates,
+            };
             self.plant.advance(hold, &cmd, &self.environment)?;
             stats.control_samples += 1;
             if k % tick == 0 {

@@ -20,7 +20,7 @@ use lyra_plant::env::MU_EARTH;
 use lyra_plant::integrate::DormandPrince;
 use nalgebra::{Matrix3, Unit, Vector3};
 use serde::Deserialize;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
 
 // ---------------------------------------------------------------------------------------------
@@ -317,7 +317,7 @@ impl Scenario {
     pub fn from_toml(text: &str, file: &str, base: &Path) -> Result<Self, ScenarioError> {
         let locator = Locator::new(text, file)?;
         locator.reject_non_finite()?;
-        let raw: File = toml::from_str(text).map_err(|e| locator.from_toml_error(&e))?;
+        let raw: File = toml::from_str(text).map_err(|e| locator.toml_error(&e))?;
         build(raw, &locator, base)
     }
 }
@@ -353,7 +353,7 @@ impl<'a> Locator<'a> {
         }
     }
 
-    fn from_toml_error(&self, e: &toml::de::Error) -> ScenarioError {
+    fn toml_error(&self, e: &toml::de::Error) -> ScenarioError {
         ScenarioError {
             file: self.file.clone(),
             line: e.span().map(|s| line_of(self.text, s.start)),
@@ -369,7 +369,10 @@ impl<'a> Locator<'a> {
         let mut table = Some(self.root.get_ref());
         for part in field.split('.') {
             let (key, index) = match part.find('[') {
-                Some(k) => (&part[..k], part[k + 1..part.len() - 1].parse::<usize>().ok()),
+                Some(k) => (
+                    &part[..k],
+                    part[k + 1..part.len() - 1].parse::<usize>().ok(),
+                ),
                 None => (part, None),
             };
             let current = match (table, node) {
@@ -480,10 +483,20 @@ pub fn validate_inertia(j: &Matrix3<f64>) -> Result<(), String> {
 
 fn attitude(loc: &Locator, field: &str, a: &AttitudeFile) -> Result<Attitude, ScenarioError> {
     match (a.quaternion, a.axis, a.angle_deg) {
-        (Some(q), None, None) => Attitude::from_scalar_first(q)
-            .ok_or_else(|| loc.error(&format!("{field}.quaternion"), format!("{q:?} has zero norm"))),
-        (None, Some(axis), Some(angle)) => Attitude::from_axis_angle(&vector(axis), angle.to_radians())
-            .ok_or_else(|| loc.error(&format!("{field}.axis"), format!("{axis:?} has zero length"))),
+        (Some(q), None, None) => Attitude::from_scalar_first(q).ok_or_else(|| {
+            loc.error(
+                &format!("{field}.quaternion"),
+                format!("{q:?} has zero norm"),
+            )
+        }),
+        (None, Some(axis), Some(angle)) => {
+            Attitude::from_axis_angle(&vector(axis), angle.to_radians()).ok_or_else(|| {
+                loc.error(
+                    &format!("{field}.axis"),
+                    format!("{axis:?} has zero length"),
+                )
+            })
+        }
         (None, None, None) => Ok(Attitude::identity()),
         _ => Err(loc.error(
             field,
@@ -539,7 +552,8 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
             }
         }
     };
-    let wheels = WheelArray::new(wheels, m0, minimum).map_err(|e| loc.error("wheels", e.to_string()))?;
+    let wheels =
+        WheelArray::new(wheels, m0, minimum).map_err(|e| loc.error("wheels", e.to_string()))?;
 
     let c = &raw.controller;
     let gain = |name: &str, v: Option<f64>| -> Result<f64, ScenarioError> {
@@ -620,8 +634,15 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
     for (i, d) in raw.disturbance.iter().enumerate() {
         let f = |name: &str| format!("disturbance[{i}].{name}");
         let (model, known): (Arc<dyn TorqueModel>, bool) = match d {
-            DisturbanceFile::Constant { torque, known } => (Arc::new(ConstantTorque(vector(*torque))), *known),
-            DisturbanceFile::Harmonic { amplitude, period, phase_deg, known } => (
+            DisturbanceFile::Constant { torque, known } => {
+                (Arc::new(ConstantTorque(vector(*torque))), *known)
+            }
+            DisturbanceFile::Harmonic {
+                amplitude,
+                period,
+                phase_deg,
+                known,
+            } => (
                 Arc::new(HarmonicTorque {
                     amplitude: vector(*amplitude),
                     period: positive(loc, &f("period"), *period)?,
@@ -629,7 +650,11 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
                 }),
                 *known,
             ),
-            DisturbanceFile::Table { file, interpolation, known } => {
+            DisturbanceFile::Table {
+                file,
+                interpolation,
+                known,
+            } => {
                 let path = base.join(file);
                 let interpolation = match interpolation {
                     InterpolationName::Hold => Interpolation::Hold,
@@ -642,7 +667,10 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
             DisturbanceFile::GravityGradient { orbit, known } => {
                 let radius = positive(loc, &f("orbit.radius"), orbit.radius)?;
                 if radius <= 6.356e6 {
-                    return Err(loc.error(&f("orbit.radius"), format!("{radius} m is inside the Earth")));
+                    return Err(loc.error(
+                        &f("orbit.radius"),
+                        format!("{radius} m is inside the Earth"),
+                    ));
                 }
                 let o = CircularOrbit {
                     radius,
@@ -651,7 +679,14 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
                     arg_latitude0: orbit.arg_latitude_deg.to_radians(),
                     mu: MU_EARTH,
                 };
-                (Arc::new(GravityGradient { orbit: Box::new(o), inertia, mu: MU_EARTH }), *known)
+                (
+                    Arc::new(GravityGradient {
+                        orbit: Box::new(o),
+                        inertia,
+                        mu: MU_EARTH,
+                    }),
+                    *known,
+                )
             }
         };
         disturbances.push(Disturbance { model, known });
@@ -669,7 +704,11 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
             }
             Integrator::Rk4 { dt }
         }
-        IntegratorFile::Dopri5 { rtol, atol, max_step } => {
+        IntegratorFile::Dopri5 {
+            rtol,
+            atol,
+            max_step,
+        } => {
             let rtol = positive(loc, "integrator.rtol", rtol)?;
             let atol = positive(loc, "integrator.atol", atol)?;
             let h_max = match max_step {
@@ -703,8 +742,12 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
 
 /// Read a torque table: CSV lines `t, m_x, m_y, m_z` (s, N·m), `#` comments and one optional
 /// header line. Errors name the line.
-pub fn read_torque_table(path: &PathBuf, interpolation: Interpolation) -> Result<TabulatedTorque, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+pub fn read_torque_table(
+    path: &Path,
+    interpolation: Interpolation,
+) -> Result<TabulatedTorque, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     let (mut times, mut torques) = (Vec::new(), Vec::new());
     for (n, line) in text.lines().enumerate() {
         let line = line.trim();
@@ -715,12 +758,27 @@ pub fn read_torque_table(path: &PathBuf, interpolation: Interpolation) -> Result
         let parsed: Result<Vec<f64>, _> = fields.iter().map(|s| s.parse::<f64>()).collect();
         match parsed {
             Err(_) if times.is_empty() && n == 0 => continue, // header
-            Err(_) => return Err(format!("{}:{}: `{line}` is not four numbers", path.display(), n + 1)),
+            Err(_) => {
+                return Err(format!(
+                    "{}:{}: `{line}` is not four numbers",
+                    path.display(),
+                    n + 1
+                ))
+            }
             Ok(v) if v.len() != 4 => {
-                return Err(format!("{}:{}: expected 4 columns (t, m_x, m_y, m_z), found {}", path.display(), n + 1, v.len()))
+                return Err(format!(
+                    "{}:{}: expected 4 columns (t, m_x, m_y, m_z), found {}",
+                    path.display(),
+                    n + 1,
+                    v.len()
+                ))
             }
             Ok(v) if v.iter().any(|x| !x.is_finite()) => {
-                return Err(format!("{}:{}: `{line}` holds a non-finite number", path.display(), n + 1))
+                return Err(format!(
+                    "{}:{}: `{line}` holds a non-finite number",
+                    path.display(),
+                    n + 1
+                ))
             }
             Ok(v) => {
                 times.push(v[0]);
@@ -728,7 +786,8 @@ pub fn read_torque_table(path: &PathBuf, interpolation: Interpolation) -> Result
             }
         }
     }
-    TabulatedTorque::new(times, torques, interpolation).map_err(|m| format!("{}: {m}", path.display()))
+    TabulatedTorque::new(times, torques, interpolation)
+        .map_err(|m| format!("{}: {m}", path.display()))
 }
 
 impl Scenario {

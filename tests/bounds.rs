@@ -21,13 +21,31 @@ const SAMPLED_MARGIN: f64 = 1.003;
 /// (law, equivalent k_a, k_w): an underdamped quaternion loop and an overdamped DCM loop.
 fn loops() -> [(ThreeAxisLaw, f64, f64); 2] {
     [
-        (ThreeAxisLaw::Quaternion { k_q: 0.4, k_w: 1.2, unwinding: Unwinding::PositiveScalar }, 0.1, 1.2),
+        (
+            ThreeAxisLaw::Quaternion {
+                k_q: 0.4,
+                k_w: 1.2,
+                unwinding: Unwinding::PositiveScalar,
+            },
+            0.1,
+            1.2,
+        ),
         (ThreeAxisLaw::Dcm { k_a: 0.1, k_w: 3.0 }, 0.1, 3.0),
     ]
 }
 
-fn disturbed(law: ThreeAxisLaw, torque: Arc<dyn TorqueModel>, duration: f64, period: f64) -> lyra::runner::Recording {
-    let mut l = Loop::regulate(diag(J[0], J[1], J[2]), law, Attitude::identity(), Vector3::zeros());
+fn disturbed(
+    law: ThreeAxisLaw,
+    torque: Arc<dyn TorqueModel>,
+    duration: f64,
+    period: f64,
+) -> lyra::runner::Recording {
+    let mut l = Loop::regulate(
+        diag(J[0], J[1], J[2]),
+        law,
+        Attitude::identity(),
+        Vector3::zeros(),
+    );
     l.disturbance = Some(torque);
     l.duration = duration;
     l.control_period = period;
@@ -43,7 +61,10 @@ fn constant_disturbance_gives_steady_error_m_over_2ka() {
         for (i, axis) in ["err_x", "err_y", "err_z"].iter().enumerate() {
             let steady = *rec.column(axis).unwrap().last().unwrap();
             let expected = m[i] / (2.0 * k_a);
-            assert!((steady - expected).abs() < 0.01 * expected.abs(), "{law:?} {axis}: {steady:e} vs {expected:e}");
+            assert!(
+                (steady - expected).abs() < 0.01 * expected.abs(),
+                "{law:?} {axis}: {steady:e} vs {expected:e}"
+            );
         }
     }
 }
@@ -62,7 +83,12 @@ impl SplitMix64 {
 }
 
 /// Piecewise-constant levels in [−M, M] or ±M bang-bang, switching on the control grid at random.
-fn random_disturbance(rng: &mut SplitMix64, bang_bang: bool, duration: f64, period: f64) -> Arc<dyn TorqueModel> {
+fn random_disturbance(
+    rng: &mut SplitMix64,
+    bang_bang: bool,
+    duration: f64,
+    period: f64,
+) -> Arc<dyn TorqueModel> {
     let mut uniform = move || rng.uniform();
     let mut times = vec![0.0];
     let mut levels = Vec::new();
@@ -70,14 +96,21 @@ fn random_disturbance(rng: &mut SplitMix64, bang_bang: bool, duration: f64, peri
     while t < duration {
         let level = Vector3::from_fn(|_, _| {
             let u: f64 = 2.0 * uniform() - 1.0;
-            if bang_bang { M_MAX * u.signum() } else { M_MAX * u }
+            if bang_bang {
+                M_MAX * u.signum()
+            } else {
+                M_MAX * u
+            }
         });
         levels.push(level);
         t += period * (1.0 + (uniform() * 200.0).floor());
         times.push(t);
     }
     Arc::new(FnTorque(move |t: f64| {
-        let k = times.partition_point(|&s| s <= t).saturating_sub(1).min(levels.len() - 1);
+        let k = times
+            .partition_point(|&s| s <= t)
+            .saturating_sub(1)
+            .min(levels.len() - 1);
         levels[k]
     }))
 }
@@ -95,13 +128,26 @@ fn random_bounded_disturbances_never_exceed_the_bounds() {
         for i in 0..3 {
             let att = max_abs_after(&rec, ["err_x", "err_y", "err_z"][i], 0.0);
             let rate = max_abs_after(&rec, ["w_rel_x", "w_rel_y", "w_rel_z"][i], 0.0);
-            assert!(att <= b.attitude_rad[i] * SAMPLED_MARGIN, "case {case} axis {i}: attitude {att:e} > {:e}", b.attitude_rad[i]);
-            assert!(rate <= b.rate_rad_s[i] * SAMPLED_MARGIN, "case {case} axis {i}: rate {rate:e} > {:e}", b.rate_rad_s[i]);
-            closest = closest.max(att / b.attitude_rad[i]).max(rate / b.rate_rad_s[i]);
+            assert!(
+                att <= b.attitude_rad[i] * SAMPLED_MARGIN,
+                "case {case} axis {i}: attitude {att:e} > {:e}",
+                b.attitude_rad[i]
+            );
+            assert!(
+                rate <= b.rate_rad_s[i] * SAMPLED_MARGIN,
+                "case {case} axis {i}: rate {rate:e} > {:e}",
+                b.rate_rad_s[i]
+            );
+            closest = closest
+                .max(att / b.attitude_rad[i])
+                .max(rate / b.rate_rad_s[i]);
         }
     }
     // The test must be able to fail: random cases come near the bounds.
-    assert!(closest > 0.5, "random cases reached only {closest} of the bounds");
+    assert!(
+        closest > 0.5,
+        "random cases reached only {closest} of the bounds"
+    );
 }
 
 /// `M sign g(T − t)` drives the error at T to `M ∫|g|`, the bound; the loop reaches ≥ 95% of it.
@@ -111,14 +157,22 @@ fn bang_bang_from_the_impulse_response_reaches_the_bounds() {
     for (law, k_a, k_w) in loops() {
         let b = bounds(J, k_a, k_w, M_MAX);
         for i in 0..3 {
-            let axis = AxisLoop { inertia: J[i], k_a, k_w };
+            let axis = AxisLoop {
+                inertia: J[i],
+                k_a,
+                k_w,
+            };
             let horizon = (axis.settling_horizon() * 0.5 / period).round() * period;
             for rate in [false, true] {
                 let d = Arc::new(FnTorque(move |t: f64| {
                     let (g, gd) = axis.impulse_response(horizon - t);
                     let s = if rate { gd } else { g };
                     let mut m = Vector3::zeros();
-                    m[i] = if t <= horizon { M_MAX * s.signum() } else { 0.0 };
+                    m[i] = if t <= horizon {
+                        M_MAX * s.signum()
+                    } else {
+                        0.0
+                    };
                     m
                 }));
                 let rec = disturbed(law, d, horizon, period);
@@ -128,8 +182,14 @@ fn bang_bang_from_the_impulse_response_reaches_the_bounds() {
                     (["err_x", "err_y", "err_z"][i], b.attitude_rad[i])
                 };
                 let reached = rec.column(name).unwrap().last().unwrap().abs();
-                assert!(reached >= 0.95 * bound, "{law:?} axis {i} {name}: reached {reached:e} of {bound:e}");
-                assert!(reached <= SAMPLED_MARGIN * bound, "{law:?} axis {i} {name}: {reached:e} beyond the bound {bound:e}");
+                assert!(
+                    reached >= 0.95 * bound,
+                    "{law:?} axis {i} {name}: reached {reached:e} of {bound:e}"
+                );
+                assert!(
+                    reached <= SAMPLED_MARGIN * bound,
+                    "{law:?} axis {i} {name}: {reached:e} beyond the bound {bound:e}"
+                );
             }
         }
     }

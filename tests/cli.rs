@@ -9,11 +9,17 @@ fn lyra() -> Command {
 }
 
 fn scenario(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(name)
 }
 
 fn json(out: &std::process::Output) -> serde_json::Value {
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
@@ -21,17 +27,35 @@ fn json(out: &std::process::Output) -> serde_json::Value {
 fn run_writes_the_documented_outputs() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("res");
-    let st = lyra().args(["run", scenario("quaternion_179.toml").to_str().unwrap(), "--out", out.to_str().unwrap()]).output().unwrap();
-    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    let st = lyra()
+        .args([
+            "run",
+            scenario("quaternion_179.toml").to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
     let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
     let header = csv.lines().next().unwrap();
     assert!(header.starts_with("t,q_w,q_x,q_y,q_z,w_x,w_y,w_z,h_x,h_y,h_z,m_ctrl_x,m_ctrl_y,m_ctrl_z,err_angle,lyapunov,"), "{header}");
     assert_eq!(csv.lines().count(), 1 + 12001);
-    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["scenario"], "quaternion_179");
     assert_eq!(summary["steps"], 24000);
     assert!(summary["sim_wall_s"].as_f64().unwrap() > 0.0);
-    for png in ["attitude_error.png", "rates.png", "wheel_momentum.png", "lyapunov.png"] {
+    for png in [
+        "attitude_error.png",
+        "rates.png",
+        "wheel_momentum.png",
+        "lyapunov.png",
+    ] {
         let bytes = std::fs::read(out.join(png)).unwrap();
         assert_eq!(&bytes[1..4], b"PNG", "{png}");
     }
@@ -42,20 +66,53 @@ fn run_writes_the_documented_outputs() {
 #[test]
 fn bad_scenarios_are_refused_clearly_and_write_nothing() {
     let base = std::fs::read_to_string(scenario("peer_basilisk.toml")).unwrap();
-    let line_of = |text: &str, needle: &str| text.lines().position(|l| l.contains(needle)).unwrap() + 1;
+    let line_of =
+        |text: &str, needle: &str| text.lines().position(|l| l.contains(needle)).unwrap() + 1;
     let cases: [(&str, &str, &[&str]); 12] = [
-        ("inertia = [2.0, 3.0, 4.0]", "inertia = [[2.0, 2.5, 0.0], [2.5, 3.0, 0.0], [0.0, 0.0, 4.0]]", &["spacecraft.inertia", "positive-definite"]),
-        ("inertia = [2.0, 3.0, 4.0]", "inertia = [[2.0, 0.1, 0.0], [0.0, 3.0, 0.0], [0.0, 0.0, 4.0]]", &["spacecraft.inertia", "not symmetric"]),
-        ("inertia = [2.0, 3.0, 4.0]", "inertia = [1.0, 1.0, 3.0]", &["spacecraft.inertia", "triangle inequality", "3"]),
+        (
+            "inertia = [2.0, 3.0, 4.0]",
+            "inertia = [[2.0, 2.5, 0.0], [2.5, 3.0, 0.0], [0.0, 0.0, 4.0]]",
+            &["spacecraft.inertia", "positive-definite"],
+        ),
+        (
+            "inertia = [2.0, 3.0, 4.0]",
+            "inertia = [[2.0, 0.1, 0.0], [0.0, 3.0, 0.0], [0.0, 0.0, 4.0]]",
+            &["spacecraft.inertia", "not symmetric"],
+        ),
+        (
+            "inertia = [2.0, 3.0, 4.0]",
+            "inertia = [1.0, 1.0, 3.0]",
+            &["spacecraft.inertia", "triangle inequality", "3"],
+        ),
         ("k = 0.05", "k = nan", &["controller.k", "nan", "finite"]),
         ("p = 0.5", "p = inf", &["controller.p", "inf"]),
-        ("p = 0.5", "p = 0.0", &["controller.p", "0 must be positive"]),
+        (
+            "p = 0.5",
+            "p = 0.0",
+            &["controller.p", "0 must be positive"],
+        ),
         ("p = 0.5", "p = -0.5", &["controller.p", "-0.5"]),
         ("dt = 0.1", "dt = -0.1", &["integrator.dt", "-0.1"]),
-        ("dt = 0.1", "dt = 0.03", &["integrator.dt", "does not divide"]),
-        ("axis = [0.0, 1.0, 0.0]", "axis = [0.0, 0.0, 0.0]", &["wheels[1].axis", "zero length"]),
-        ("axis = [0.0, 0.0, 1.0]", "axis = [1.0, 1.0, 0.0]", &["wheels", "do not span 3-D"]),
-        ("p = 0.5", "p = 0.5\ngain_typo = 3.0", &["unknown field", "gain_typo"]),
+        (
+            "dt = 0.1",
+            "dt = 0.03",
+            &["integrator.dt", "does not divide"],
+        ),
+        (
+            "axis = [0.0, 1.0, 0.0]",
+            "axis = [0.0, 0.0, 0.0]",
+            &["wheels[1].axis", "zero length"],
+        ),
+        (
+            "axis = [0.0, 0.0, 1.0]",
+            "axis = [1.0, 1.0, 0.0]",
+            &["wheels", "do not span 3-D"],
+        ),
+        (
+            "p = 0.5",
+            "p = 0.5\ngain_typo = 3.0",
+            &["unknown field", "gain_typo"],
+        ),
     ];
     let dir = tempfile::tempdir().unwrap();
     for (from, to, needles) in cases {
@@ -64,39 +121,128 @@ fn bad_scenarios_are_refused_clearly_and_write_nothing() {
         let file = dir.path().join("bad.toml");
         std::fs::write(&file, &text).unwrap();
         let out = dir.path().join("out");
-        let st = lyra().args(["run", file.to_str().unwrap(), "--out", out.to_str().unwrap()]).output().unwrap();
+        let st = lyra()
+            .args([
+                "run",
+                file.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
         let err = String::from_utf8_lossy(&st.stderr);
         assert_eq!(st.status.code(), Some(2), "{to}: {err}");
         for n in needles {
             assert!(err.contains(n), "{to}: `{err}` lacks `{n}`");
         }
         // A set-wide wheel error points at the first wheel; others at the changed line.
-        let needle = if needles[0] == "wheels" { "[[wheels]]" } else { to.lines().last().unwrap() };
+        let needle = if needles[0] == "wheels" {
+            "[[wheels]]"
+        } else {
+            to.lines().last().unwrap()
+        };
         let line = line_of(&text, needle);
-        assert!(err.contains(&format!("bad.toml:{line}")), "{to}: `{err}` lacks line {line}");
+        assert!(
+            err.contains(&format!("bad.toml:{line}")),
+            "{to}: `{err}` lacks line {line}"
+        );
         assert!(!out.exists(), "{to}: output written");
     }
 }
 
 #[test]
 fn bounds_command_matches_the_library_and_accepts_the_quaternion_gain() {
-    let dcm = json(&lyra().args(["bounds", "--inertia", "2,3,4", "--k-a", "0.1", "--k-w", "1.2", "--m-max", "1e-3"]).output().unwrap());
-    let quat = json(&lyra().args(["bounds", "--inertia", "2,3,4", "--law", "quaternion", "--k-q", "0.4", "--k-w", "1.2", "--m-max", "1e-3"]).output().unwrap());
+    let dcm = json(
+        &lyra()
+            .args([
+                "bounds",
+                "--inertia",
+                "2,3,4",
+                "--k-a",
+                "0.1",
+                "--k-w",
+                "1.2",
+                "--m-max",
+                "1e-3",
+            ])
+            .output()
+            .unwrap(),
+    );
+    let quat = json(
+        &lyra()
+            .args([
+                "bounds",
+                "--inertia",
+                "2,3,4",
+                "--law",
+                "quaternion",
+                "--k-q",
+                "0.4",
+                "--k-w",
+                "1.2",
+                "--m-max",
+                "1e-3",
+            ])
+            .output()
+            .unwrap(),
+    );
     let lib = lyra_controller::bounds::bounds([2.0, 3.0, 4.0], 0.1, 1.2, 1e-3);
     for i in 0..3 {
         // serde_json's default float parser may be one ulp off.
-        assert!((dcm["attitude_rad"][i].as_f64().unwrap() - lib.attitude_rad[i]).abs() <= 1e-15 * lib.attitude_rad[i]);
-        assert!((dcm["rate_rad_s"][i].as_f64().unwrap() - lib.rate_rad_s[i]).abs() <= 1e-15 * lib.rate_rad_s[i]);
-        let (a, b) = (quat["attitude_rad"][i].as_f64().unwrap(), dcm["attitude_rad"][i].as_f64().unwrap());
-        assert!((a - b).abs() <= 1e-14 * b, "k_q = 4 k_a must give the same bound: {a} vs {b}");
+        assert!(
+            (dcm["attitude_rad"][i].as_f64().unwrap() - lib.attitude_rad[i]).abs()
+                <= 1e-15 * lib.attitude_rad[i]
+        );
+        assert!(
+            (dcm["rate_rad_s"][i].as_f64().unwrap() - lib.rate_rad_s[i]).abs()
+                <= 1e-15 * lib.rate_rad_s[i]
+        );
+        let (a, b) = (
+            quat["attitude_rad"][i].as_f64().unwrap(),
+            dcm["attitude_rad"][i].as_f64().unwrap(),
+        );
+        assert!(
+            (a - b).abs() <= 1e-14 * b,
+            "k_q = 4 k_a must give the same bound: {a} vs {b}"
+        );
     }
 }
 
 #[test]
 fn design_command_gains_meet_the_requirement() {
-    let d = json(&lyra().args(["design", "--inertia", "2,3,4", "--m-max", "1e-3", "--attitude-rad", "2e-3", "--rate-rad-s", "2e-4"]).output().unwrap());
+    let d = json(
+        &lyra()
+            .args([
+                "design",
+                "--inertia",
+                "2,3,4",
+                "--m-max",
+                "1e-3",
+                "--attitude-rad",
+                "2e-3",
+                "--rate-rad-s",
+                "2e-4",
+            ])
+            .output()
+            .unwrap(),
+    );
     let (k_a, k_w) = (d["k_a"].as_f64().unwrap(), d["k_w"].as_f64().unwrap());
-    let b = json(&lyra().args(["bounds", "--inertia", "2,3,4", "--k-a", &k_a.to_string(), "--k-w", &k_w.to_string(), "--m-max", "1e-3"]).output().unwrap());
+    let b = json(
+        &lyra()
+            .args([
+                "bounds",
+                "--inertia",
+                "2,3,4",
+                "--k-a",
+                &k_a.to_string(),
+                "--k-w",
+                &k_w.to_string(),
+                "--m-max",
+                "1e-3",
+            ])
+            .output()
+            .unwrap(),
+    );
     for i in 0..3 {
         assert!(b["attitude_rad"][i].as_f64().unwrap() <= 2e-3 * (1.0 + 1e-9));
         assert!(b["rate_rad_s"][i].as_f64().unwrap() <= 2e-4 * (1.0 + 1e-9));
@@ -107,10 +253,62 @@ fn design_command_gains_meet_the_requirement() {
 #[test]
 fn bad_cli_numbers_exit_with_code_2_and_name_the_argument() {
     let cases: [(&[&str], &str); 4] = [
-        (&["bounds", "--inertia", "1,1,3", "--k-a", "0.1", "--k-w", "1", "--m-max", "1e-3"], "triangle"),
-        (&["bounds", "--inertia", "2,3,4", "--k-a", "0.1", "--k-w", "-1", "--m-max", "1e-3"], "--k-w = -1"),
-        (&["bounds", "--inertia", "2,3", "--k-a", "0.1", "--k-w", "1", "--m-max", "1e-3"], "--inertia"),
-        (&["design", "--inertia", "2,3,4", "--m-max", "1e-3", "--attitude-rad", "0", "--rate-rad-s", "1e-3"], "attitude_rad = 0"),
+        (
+            &[
+                "bounds",
+                "--inertia",
+                "1,1,3",
+                "--k-a",
+                "0.1",
+                "--k-w",
+                "1",
+                "--m-max",
+                "1e-3",
+            ],
+            "triangle",
+        ),
+        (
+            &[
+                "bounds",
+                "--inertia",
+                "2,3,4",
+                "--k-a",
+                "0.1",
+                "--k-w",
+                "-1",
+                "--m-max",
+                "1e-3",
+            ],
+            "--k-w = -1",
+        ),
+        (
+            &[
+                "bounds",
+                "--inertia",
+                "2,3",
+                "--k-a",
+                "0.1",
+                "--k-w",
+                "1",
+                "--m-max",
+                "1e-3",
+            ],
+            "--inertia",
+        ),
+        (
+            &[
+                "design",
+                "--inertia",
+                "2,3,4",
+                "--m-max",
+                "1e-3",
+                "--attitude-rad",
+                "0",
+                "--rate-rad-s",
+                "1e-3",
+            ],
+            "attitude_rad = 0",
+        ),
     ];
     for (args, needle) in cases {
         let st = lyra().args(args).output().unwrap();
@@ -125,20 +323,65 @@ fn bad_cli_numbers_exit_with_code_2_and_name_the_argument() {
 fn bounds_demo_scenario_stays_within_lyra_bounds() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("demo");
-    let st = lyra().args(["run", scenario("bounds_demo.toml").to_str().unwrap(), "--out", out.to_str().unwrap()]).output().unwrap();
+    let st = lyra()
+        .args([
+            "run",
+            scenario("bounds_demo.toml").to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
     assert!(st.status.success());
-    let b = json(&lyra().args(["bounds", "--inertia", "2,3,4", "--law", "quaternion", "--k-q", "0.4", "--k-w", "1.2", "--m-max", "5e-4"]).output().unwrap());
+    let b = json(
+        &lyra()
+            .args([
+                "bounds",
+                "--inertia",
+                "2,3,4",
+                "--law",
+                "quaternion",
+                "--k-q",
+                "0.4",
+                "--k-w",
+                "1.2",
+                "--m-max",
+                "5e-4",
+            ])
+            .output()
+            .unwrap(),
+    );
     let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
     let mut lines = csv.lines();
     let cols: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
-    for (i, (att, rate)) in [("err_x", "w_rel_x"), ("err_y", "w_rel_y"), ("err_z", "w_rel_z")].iter().enumerate() {
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    for (i, (att, rate)) in [
+        ("err_x", "w_rel_x"),
+        ("err_y", "w_rel_y"),
+        ("err_z", "w_rel_z"),
+    ]
+    .iter()
+    .enumerate()
+    {
         let max = |name: &str| {
             let k = cols.iter().position(|c| c == &name).unwrap();
             rows.iter().map(|r| r[k].abs()).fold(0.0, f64::max)
         };
-        let (ba, br) = (b["attitude_rad"][i].as_f64().unwrap(), b["rate_rad_s"][i].as_f64().unwrap());
-        assert!(max(att) <= ba * 1.003 && max(att) >= 0.4 * ba, "{att}: {} vs bound {ba}", max(att));
-        assert!(max(rate) <= br * 1.003 && max(rate) >= 0.3 * br, "{rate}: {} vs bound {br}", max(rate));
+        let (ba, br) = (
+            b["attitude_rad"][i].as_f64().unwrap(),
+            b["rate_rad_s"][i].as_f64().unwrap(),
+        );
+        assert!(
+            max(att) <= ba * 1.003 && max(att) >= 0.4 * ba,
+            "{att}: {} vs bound {ba}",
+            max(att)
+        );
+        assert!(
+            max(rate) <= br * 1.003 && max(rate) >= 0.3 * br,
+            "{rate}: {} vs bound {br}",
+            max(rate)
+        );
     }
 }

@@ -33,7 +33,10 @@ fn torque_free_gyrostat_conserves_momentum_and_energy_over_1e4_s() {
         0.5 * s.w.dot(&(p.inertia() * s.w))
     };
     let (k0, e0) = (plant.total_momentum_inertial(), energy(&plant));
-    let cmd = WheelCommand { hdot: Vector3::zeros(), wheel_rates: &[0.0; 3] };
+    let cmd = WheelCommand {
+        hdot: Vector3::zeros(),
+        wheel_rates: &[0.0; 3],
+    };
     let mut worst_k: f64 = 0.0;
     let mut worst_e: f64 = 0.0;
     for _ in 0..100 {
@@ -53,17 +56,26 @@ fn torque_free_gyrostat_conserves_momentum_and_energy_over_1e4_s() {
 fn rk4_error_falls_sixteenfold_when_dt_halves() {
     let reference = {
         let mut p = tumbling_gyrostat(Integrator::Adaptive(DormandPrince::new(1e-14, 1e-16, 1.0)));
-        let cmd = WheelCommand { hdot: Vector3::new(1e-3, -2e-3, 5e-4), wheel_rates: &[1e-3, -2e-3, 5e-4] };
+        let cmd = WheelCommand {
+            hdot: Vector3::new(1e-3, -2e-3, 5e-4),
+            wheel_rates: &[1e-3, -2e-3, 5e-4],
+        };
         p.advance(50.0, &cmd, &NoTorque).unwrap();
         *p.state_vector()
     };
     let err = |dt: f64| {
         let mut p = tumbling_gyrostat(Integrator::Rk4 { dt });
-        let cmd = WheelCommand { hdot: Vector3::new(1e-3, -2e-3, 5e-4), wheel_rates: &[1e-3, -2e-3, 5e-4] };
+        let cmd = WheelCommand {
+            hdot: Vector3::new(1e-3, -2e-3, 5e-4),
+            wheel_rates: &[1e-3, -2e-3, 5e-4],
+        };
         p.advance(50.0, &cmd, &NoTorque).unwrap();
         (p.state_vector() - reference).norm()
     };
     let (e1, e2) = (err(0.5), err(0.25));
     let ratio = e1 / e2;
-    assert!((13.0..19.0).contains(&ratio), "RK4 error ratio {ratio} ({e1:e} → {e2:e})");
+    assert!(
+        (13.0..19.0).contains(&ratio),
+        "RK4 error ratio {ratio} ({e1:e} → {e2:e})"
+    );
 }

@@ -21,11 +21,21 @@ fn arb_start() -> impl Strategy<Value = (Attitude, Vector3<f64>)> {
         })
 }
 
-fn converges(law: ThreeAxisLaw, attitude: Attitude, w: Vector3<f64>, duration: f64) -> Result<(), TestCaseError> {
+fn converges(
+    law: ThreeAxisLaw,
+    attitude: Attitude,
+    w: Vector3<f64>,
+    duration: f64,
+) -> Result<(), TestCaseError> {
     let mut l = Loop::regulate(diag(2.0, 3.0, 4.0), law, attitude, w);
     l.duration = duration;
     let (_, stats) = l.run();
-    prop_assert!(stats.final_err_angle_rad < 1e-4, "{law:?} from {:.1}°: final error {:e}", attitude.angle().to_degrees(), stats.final_err_angle_rad);
+    prop_assert!(
+        stats.final_err_angle_rad < 1e-4,
+        "{law:?} from {:.1}°: final error {:e}",
+        attitude.angle().to_degrees(),
+        stats.final_err_angle_rad
+    );
     prop_assert!(stats.final_w_rel_rad_s < 1e-5);
     Ok(())
 }
@@ -61,7 +71,15 @@ proptest! {
 #[test]
 fn dcm_law_started_at_180_deg_stays_there() {
     let att = Attitude::from_scalar_first([0.0, 0.0, 0.0, 1.0]).unwrap();
-    let mut l = Loop::regulate(diag(2.0, 3.0, 4.0), ThreeAxisLaw::Dcm { k_a: 0.05, k_w: 1.0 }, att, Vector3::zeros());
+    let mut l = Loop::regulate(
+        diag(2.0, 3.0, 4.0),
+        ThreeAxisLaw::Dcm {
+            k_a: 0.05,
+            k_w: 1.0,
+        },
+        att,
+        Vector3::zeros(),
+    );
     l.duration = 600.0;
     let (rec, _) = l.run();
     let err = rec.column("err_angle").unwrap();
@@ -69,7 +87,9 @@ fn dcm_law_started_at_180_deg_stays_there() {
 }
 
 fn shipped(name: &str) -> lyra::runner::Recording {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios").join(name);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(name);
     let mut sim = Simulation::from_scenario(Scenario::load(&path).unwrap()).unwrap();
     sim.run(|_| {}).unwrap().0
 }
@@ -77,7 +97,9 @@ fn shipped(name: &str) -> lyra::runner::Recording {
 fn first_time_below(rec: &lyra::runner::Recording, deg: f64) -> f64 {
     let t = rec.column("t").unwrap();
     let e = rec.column("err_angle").unwrap();
-    t[e.iter().position(|x| *x < deg.to_radians()).expect("never got there")]
+    t[e.iter()
+        .position(|x| *x < deg.to_radians())
+        .expect("never got there")]
 }
 
 /// From 179° the DCM law leaves slowly, at the rate of the linearised unstable pendulum
@@ -93,7 +115,10 @@ fn quaternion_law_leaves_179_deg_much_faster_than_dcm_law() {
     // From 1° to 10° away from 180° on the unstable manifold: δ grows as e^{λt}.
     let predicted = 10f64.ln() / lambda;
     let t170_dcm = first_time_below(&dcm, 170.0);
-    assert!((t170_dcm - predicted).abs() < 0.2 * predicted, "DCM left 170° at {t170_dcm} s, predicted {predicted} s");
+    assert!(
+        (t170_dcm - predicted).abs() < 0.2 * predicted,
+        "DCM left 170° at {t170_dcm} s, predicted {predicted} s"
+    );
     let t170_q = first_time_below(&quat, 170.0);
     assert!(t170_dcm > 5.0 * t170_q, "{t170_dcm} vs {t170_q}");
     let (t90_d, t90_q) = (first_time_below(&dcm, 90.0), first_time_below(&quat, 90.0));

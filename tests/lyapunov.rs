@@ -19,9 +19,20 @@ fn inertia() -> Matrix3<f64> {
 
 fn laws() -> [ThreeAxisLaw; 4] {
     [
-        ThreeAxisLaw::Dcm { k_a: 0.05, k_w: 0.6 },
-        ThreeAxisLaw::Quaternion { k_q: 0.2, k_w: 0.6, unwinding: Unwinding::PositiveScalar },
-        ThreeAxisLaw::Quaternion { k_q: 0.2, k_w: 0.6, unwinding: Unwinding::None },
+        ThreeAxisLaw::Dcm {
+            k_a: 0.05,
+            k_w: 0.6,
+        },
+        ThreeAxisLaw::Quaternion {
+            k_q: 0.2,
+            k_w: 0.6,
+            unwinding: Unwinding::PositiveScalar,
+        },
+        ThreeAxisLaw::Quaternion {
+            k_q: 0.2,
+            k_w: 0.6,
+            unwinding: Unwinding::None,
+        },
         ThreeAxisLaw::Mrp { k: 0.1, p: 0.6 },
     ]
 }
@@ -37,12 +48,19 @@ fn reference() -> AxisProfile {
 }
 
 /// The continuous closed loop: (1.7) with Ḣ = −M_ctrl − ω×H evaluated at every stage.
-fn closed_loop(law: &ThreeAxisLaw, t: f64, x: &StateVector) -> (StateVector, lyra_controller::LawOutput) {
+fn closed_loop(
+    law: &ThreeAxisLaw,
+    t: f64,
+    x: &StateVector,
+) -> (StateVector, lyra_controller::LawOutput) {
     let j = inertia();
     let s = unpack(x);
     let out = law.evaluate(&s, &reference().at(t), &j, &Vector3::zeros());
     let hdot = -out.m_ctrl - s.w.cross(&s.h);
-    (derivatives(&j, &j.try_inverse().unwrap(), x, &hdot, &Vector3::zeros()), out)
+    (
+        derivatives(&j, &j.try_inverse().unwrap(), x, &hdot, &Vector3::zeros()),
+        out,
+    )
 }
 
 #[test]
@@ -66,7 +84,11 @@ fn lyapunov_never_increases_and_its_rate_is_minus_kw_w_rel_squared() {
             x.fixed_rows_mut::<4>(0).copy_from(&q);
             t += 0.5;
             let (dx, out) = closed_loop(&law, t, &x);
-            assert!(out.lyapunov <= v_prev + 1e-11 * v0, "{law:?}: V rose from {v_prev:e} to {:e} at t = {t}", out.lyapunov);
+            assert!(
+                out.lyapunov <= v_prev + 1e-11 * v0,
+                "{law:?}: V rose from {v_prev:e} to {:e} at t = {t}",
+                out.lyapunov
+            );
             v_prev = out.lyapunov;
             // dV/dt along the flow, by a central difference in time and state.
             let expected = -law.damping() * out.w_rel.norm_squared();
@@ -87,8 +109,14 @@ fn lyapunov_never_increases_and_its_rate_is_minus_kw_w_rel_squared() {
             }
         }
         assert!(checked >= 100, "{law:?}: only {checked} points checked");
-        assert!(worst_rate_error < 1e-6, "{law:?}: dV/dt differs from −k_ω|ω_rel|² by {worst_rate_error:e}");
-        assert!(v_prev < 1e-6 * v0, "{law:?}: V only fell to {v_prev:e} of {v0:e}");
+        assert!(
+            worst_rate_error < 1e-6,
+            "{law:?}: dV/dt differs from −k_ω|ω_rel|² by {worst_rate_error:e}"
+        );
+        assert!(
+            v_prev < 1e-6 * v0,
+            "{law:?}: V only fell to {v_prev:e} of {v0:e}"
+        );
     }
 }
 
@@ -97,12 +125,21 @@ fn lyapunov_never_increases_and_its_rate_is_minus_kw_w_rel_squared() {
 #[test]
 fn sampled_loop_keeps_lyapunov_decrease() {
     for law in laws() {
-        let mut l = Loop::regulate(inertia(), law, Attitude::from_axis_angle(&Vector3::new(1.0, 2.0, -1.0), 2.0).unwrap(), Vector3::new(0.01, 0.0, -0.02));
+        let mut l = Loop::regulate(
+            inertia(),
+            law,
+            Attitude::from_axis_angle(&Vector3::new(1.0, 2.0, -1.0), 2.0).unwrap(),
+            Vector3::new(0.01, 0.0, -0.02),
+        );
         l.duration = 400.0;
         let (rec, _) = l.run();
         let v = rec.column("lyapunov").unwrap();
         let rise = v.windows(2).map(|w| w[1] - w[0]).fold(f64::MIN, f64::max);
-        assert!(rise <= 1e-4 * v[0], "{law:?}: V rose by {rise:e} (V0 = {:e})", v[0]);
+        assert!(
+            rise <= 1e-4 * v[0],
+            "{law:?}: V rose by {rise:e} (V0 = {:e})",
+            v[0]
+        );
         assert!(v.last().unwrap() < &(1e-6 * v[0]));
     }
 }

@@ -227,12 +227,7 @@ mod tests {
     use proptest::prelude::*;
 
     fn arb_attitude() -> impl Strategy<Value = Attitude> {
-        (
-            -1.0f64..1.0,
-            -1.0f64..1.0,
-            -1.0f64..1.0,
-            -1.0f64..1.0,
-        )
+        (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0)
             .prop_filter_map("non-zero quaternion", |(a, b, c, d)| {
                 Attitude::from_scalar_first([a, b, c, d])
             })
@@ -287,7 +282,10 @@ mod tests {
         let qm = Attitude::from_scalar_first((q - quaternion_rate(&q, &w) * h).into()).unwrap();
         let d_dot = (qp.dcm() - qm.dcm()) / (2.0 * h);
         let expected = -skew(&w) * att.dcm();
-        assert!((d_dot - expected).abs().max() < 1e-8, "{d_dot} vs {expected}");
+        assert!(
+            (d_dot - expected).abs().max() < 1e-8,
+            "{d_dot} vs {expected}"
+        );
     }
 
     /// The body turned +90° about inertial z: the inertial x axis then reads (0, −1, 0) in body

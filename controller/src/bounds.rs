@@ -74,8 +74,7 @@ impl AxisLoop {
             Damping::Critical => 4.0 * m_max / (std::f64::consts::E * kw),
             Damping::Over => {
                 let sd = self.discriminant().sqrt();
-                2.0 * m_max / (2.0 * j * ka).sqrt()
-                    * ((kw + sd) / (kw - sd)).powf(-kw / (2.0 * sd))
+                2.0 * m_max / (2.0 * j * ka).sqrt() * ((kw + sd) / (kw - sd)).powf(-kw / (2.0 * sd))
             }
             Damping::Under => {
                 let sq = (-self.discriminant()).sqrt();
@@ -100,7 +99,10 @@ impl AxisLoop {
                 let r = self.discriminant().sqrt() / (2.0 * j);
                 let (s1, s2) = (-c + r, -c - r);
                 let (e1, e2) = ((s1 * t).exp(), (s2 * t).exp());
-                ((e1 - e2) / (2.0 * r * j), (s1 * e1 - s2 * e2) / (2.0 * r * j))
+                (
+                    (e1 - e2) / (2.0 * r * j),
+                    (s1 * e1 - s2 * e2) / (2.0 * r * j),
+                )
             }
             Damping::Under => {
                 let wd = (-self.discriminant()).sqrt() / (2.0 * j);
@@ -134,20 +136,15 @@ pub struct Bounds {
 /// The bounds for principal inertias `inertia` (kg·m²), DCM gains `k_a`, `k_w` and disturbance
 /// bound `m_max` (N·m). For the quaternion law pass `k_a = k_q/4`.
 pub fn bounds(inertia: [f64; 3], k_a: f64, k_w: f64, m_max: f64) -> Bounds {
-    let mut out = Bounds {
-        attitude_rad: [0.0; 3],
-        rate_rad_s: [0.0; 3],
+    let axis = |i: usize| AxisLoop {
+        inertia: inertia[i],
+        k_a,
+        k_w,
     };
-    for i in 0..3 {
-        let axis = AxisLoop {
-            inertia: inertia[i],
-            k_a,
-            k_w,
-        };
-        out.attitude_rad[i] = axis.attitude_bound(m_max);
-        out.rate_rad_s[i] = axis.rate_bound(m_max);
+    Bounds {
+        attitude_rad: std::array::from_fn(|i| axis(i).attitude_bound(m_max)),
+        rate_rad_s: std::array::from_fn(|i| axis(i).rate_bound(m_max)),
     }
-    out
 }
 
 /// Gains found by [`design`].
@@ -243,7 +240,13 @@ mod tests {
         let h = horizon / n as f64;
         let (mut ig, mut id) = (0.0, 0.0);
         for k in 0..=n {
-            let w = if k == 0 || k == n { 1.0 } else if k % 2 == 1 { 4.0 } else { 2.0 };
+            let w = if k == 0 || k == n {
+                1.0
+            } else if k % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
             let (g, gd) = axis.impulse_response(k as f64 * h);
             ig += w * g.abs();
             id += w * gd.abs();
@@ -256,17 +259,43 @@ mod tests {
     #[test]
     fn table_equals_integral_of_impulse_response() {
         let cases = [
-            AxisLoop { inertia: 3.0, k_a: 0.1, k_w: 3.0 },        // D > 0
-            AxisLoop { inertia: 3.0, k_a: 0.1, k_w: 2.4f64.sqrt() }, // D = 0
-            AxisLoop { inertia: 3.0, k_a: 0.1, k_w: 0.5 },        // D < 0
-            AxisLoop { inertia: 2.0, k_a: 0.5, k_w: 0.2 },        // lightly damped
+            AxisLoop {
+                inertia: 3.0,
+                k_a: 0.1,
+                k_w: 3.0,
+            }, // D > 0
+            AxisLoop {
+                inertia: 3.0,
+                k_a: 0.1,
+                k_w: 2.4f64.sqrt(),
+            }, // D = 0
+            AxisLoop {
+                inertia: 3.0,
+                k_a: 0.1,
+                k_w: 0.5,
+            }, // D < 0
+            AxisLoop {
+                inertia: 2.0,
+                k_a: 0.5,
+                k_w: 0.2,
+            }, // lightly damped
         ];
         let m = 0.01;
         for axis in cases {
             let (ig, id) = integrate_abs(&axis);
             let (att, rate) = (axis.attitude_bound(m), axis.rate_bound(m));
-            assert!((att - m * ig).abs() < 2e-6 * att, "{axis:?} ({:?}): attitude {att} vs {}", axis.damping(), m * ig);
-            assert!((rate - m * id).abs() < 2e-6 * rate, "{axis:?} ({:?}): rate {rate} vs {}", axis.damping(), m * id);
+            assert!(
+                (att - m * ig).abs() < 2e-6 * att,
+                "{axis:?} ({:?}): attitude {att} vs {}",
+                axis.damping(),
+                m * ig
+            );
+            assert!(
+                (rate - m * id).abs() < 2e-6 * rate,
+                "{axis:?} ({:?}): rate {rate} vs {}",
+                axis.damping(),
+                m * id
+            );
         }
     }
 
@@ -274,7 +303,11 @@ mod tests {
     fn bounds_are_continuous_across_critical_damping() {
         let k_c = (8.0f64 * 0.1 * 3.0).sqrt();
         let at = |k_w: f64| {
-            let a = AxisLoop { inertia: 3.0, k_a: 0.1, k_w };
+            let a = AxisLoop {
+                inertia: 3.0,
+                k_a: 0.1,
+                k_w,
+            };
             (a.attitude_bound(1.0), a.rate_bound(1.0))
         };
         let (c_att, c_rate) = at(k_c);
@@ -296,7 +329,8 @@ mod tests {
             assert!(b.rate_rad_s[i] <= rate * (1.0 + 1e-9));
         }
         let worse = |bb: Bounds| {
-            bb.attitude_rad.iter().any(|&x| x > att * (1.0 + 1e-9)) || bb.rate_rad_s.iter().any(|&x| x > rate * (1.0 + 1e-9))
+            bb.attitude_rad.iter().any(|&x| x > att * (1.0 + 1e-9))
+                || bb.rate_rad_s.iter().any(|&x| x > rate * (1.0 + 1e-9))
         };
         assert!(worse(bounds(inertia, 0.99 * d.k_a, d.k_w, m)));
         assert!(worse(bounds(inertia, d.k_a, 0.99 * d.k_w, m)));
@@ -307,7 +341,10 @@ mod tests {
     fn design_rejects_non_positive_requirements() {
         assert_eq!(
             design([1.0, 1.0, 1.0], 1e-3, 0.0, 1e-3),
-            Err(DesignError::NotPositive { field: "attitude_rad", value: 0.0 })
+            Err(DesignError::NotPositive {
+                field: "attitude_rad",
+                value: 0.0
+            })
         );
         assert!(design([1.0, f64::NAN, 1.0], 1e-3, 1e-3, 1e-3).is_err());
     }

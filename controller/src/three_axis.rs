@@ -30,7 +30,7 @@
 //! Basilisk's `ω×ω_r` equals lyra's `ω_rel×ω_r`, and its `ω̇_r` (inertial derivative in body axes)
 //! is `A ω̇_ref`.
 
-use crate::attitude::{Attitude, skew};
+use crate::attitude::{skew, Attitude};
 use nalgebra::{Matrix3, Vector3};
 
 /// The body's kinematic state as the controller sees it.
@@ -132,8 +132,16 @@ impl ThreeAxisLaw {
         // A maps reference components to body components; an inertial hold (the common case)
         // skips both rotations.
         let zero = Vector3::zeros();
-        let w_r = if reference.w == zero { zero } else { rel.to_body(&reference.w) };
-        let dw_r = if reference.dw == zero { zero } else { rel.to_body(&reference.dw) };
+        let w_r = if reference.w == zero {
+            zero
+        } else {
+            rel.to_body(&reference.w)
+        };
+        let dw_r = if reference.dw == zero {
+            zero
+        } else {
+            rel.to_body(&reference.dw)
+        };
         let w = state.w;
         let w_rel = w - w_r;
         let mut feedforward = w.cross(&(inertia * w)) - m_ext;
@@ -145,7 +153,11 @@ impl ThreeAxisLaw {
                 // S = (A23 − A32, A31 − A13, A12 − A21) = 4 q0 q.
                 (rel.vector() * (4.0 * k_a * rel.q0()), k_w)
             }
-            ThreeAxisLaw::Quaternion { k_q, k_w, unwinding } => {
+            ThreeAxisLaw::Quaternion {
+                k_q,
+                k_w,
+                unwinding,
+            } => {
                 let q0 = rel.q0();
                 let s = match unwinding {
                     Unwinding::None => 1.0,
@@ -246,7 +258,12 @@ mod tests {
     }
 
     /// Right-hand side of the closed loop `J ω̇ + ω×Jω = M_ctrl` (no wheels, no disturbance).
-    fn closed_loop_rate(law: &ThreeAxisLaw, t: f64, q: &Vector4<f64>, w: &Vector3<f64>) -> (Vector4<f64>, Vector3<f64>, LawOutput) {
+    fn closed_loop_rate(
+        law: &ThreeAxisLaw,
+        t: f64,
+        q: &Vector4<f64>,
+        w: &Vector3<f64>,
+    ) -> (Vector4<f64>, Vector3<f64>, LawOutput) {
         let j = inertia();
         let state = BodyState {
             attitude: Attitude::from_unit_vector4(q),
@@ -264,12 +281,26 @@ mod tests {
     fn lyapunov_rate_equals_minus_damping_times_rate_error_squared() {
         let laws = [
             ThreeAxisLaw::Dcm { k_a: 0.3, k_w: 0.7 },
-            ThreeAxisLaw::Quaternion { k_q: 0.8, k_w: 0.5, unwinding: Unwinding::None },
-            ThreeAxisLaw::Quaternion { k_q: 0.8, k_w: 0.5, unwinding: Unwinding::PositiveScalar },
-            ThreeAxisLaw::Quaternion { k_q: 0.8, k_w: 0.5, unwinding: Unwinding::SignQ0 },
+            ThreeAxisLaw::Quaternion {
+                k_q: 0.8,
+                k_w: 0.5,
+                unwinding: Unwinding::None,
+            },
+            ThreeAxisLaw::Quaternion {
+                k_q: 0.8,
+                k_w: 0.5,
+                unwinding: Unwinding::PositiveScalar,
+            },
+            ThreeAxisLaw::Quaternion {
+                k_q: 0.8,
+                k_w: 0.5,
+                unwinding: Unwinding::SignQ0,
+            },
             ThreeAxisLaw::Mrp { k: 0.4, p: 0.9 },
         ];
-        let q = Attitude::from_scalar_first([0.4, 0.5, -0.6, 0.3]).unwrap().as_vector4();
+        let q = Attitude::from_scalar_first([0.4, 0.5, -0.6, 0.3])
+            .unwrap()
+            .as_vector4();
         let w = Vector3::new(0.05, -0.08, 0.03);
         let t = 7.0;
         for law in laws {
@@ -293,11 +324,24 @@ mod tests {
     #[test]
     fn dcm_restoring_torque_is_minus_ka_s_from_the_matrix() {
         let rel = Attitude::from_scalar_first([0.6, 0.2, -0.7, 0.33]).unwrap();
-        let state = BodyState { attitude: rel, w: Vector3::zeros(), h: Vector3::zeros() };
+        let state = BodyState {
+            attitude: rel,
+            w: Vector3::zeros(),
+            h: Vector3::zeros(),
+        };
         let k_a = 0.7;
-        let out = ThreeAxisLaw::Dcm { k_a, k_w: 1.0 }.evaluate(&state, &Reference::inertial(Attitude::identity()), &Matrix3::identity(), &Vector3::zeros());
+        let out = ThreeAxisLaw::Dcm { k_a, k_w: 1.0 }.evaluate(
+            &state,
+            &Reference::inertial(Attitude::identity()),
+            &Matrix3::identity(),
+            &Vector3::zeros(),
+        );
         let a = rel.dcm();
-        let s = Vector3::new(a[(1, 2)] - a[(2, 1)], a[(2, 0)] - a[(0, 2)], a[(0, 1)] - a[(1, 0)]);
+        let s = Vector3::new(
+            a[(1, 2)] - a[(2, 1)],
+            a[(2, 0)] - a[(0, 2)],
+            a[(0, 1)] - a[(1, 0)],
+        );
         assert!((out.m_ctrl + k_a * s).norm() < 1e-14);
         assert!((out.lyapunov - k_a * (3.0 - a.trace())).abs() < 1e-14);
     }
@@ -306,14 +350,37 @@ mod tests {
     fn remedies_pick_the_short_way_round() {
         // 200° about x is the same attitude as −160°: the remedies must push towards −x rotation.
         let att = Attitude::from_axis_angle(&Vector3::x(), 200f64.to_radians()).unwrap();
-        let state = BodyState { attitude: att, w: Vector3::zeros(), h: Vector3::zeros() };
+        let state = BodyState {
+            attitude: att,
+            w: Vector3::zeros(),
+            h: Vector3::zeros(),
+        };
         let r = Reference::inertial(Attitude::identity());
         let j = Matrix3::identity();
         let z = Vector3::zeros();
-        let none = ThreeAxisLaw::Quaternion { k_q: 1.0, k_w: 1.0, unwinding: Unwinding::None }.evaluate(&state, &r, &j, &z);
-        let pos = ThreeAxisLaw::Quaternion { k_q: 1.0, k_w: 1.0, unwinding: Unwinding::PositiveScalar }.evaluate(&state, &r, &j, &z);
-        let sign = ThreeAxisLaw::Quaternion { k_q: 1.0, k_w: 1.0, unwinding: Unwinding::SignQ0 }.evaluate(&state, &r, &j, &z);
-        assert!(none.m_ctrl.x < 0.0, "unremedied law unwinds the long way: {}", none.m_ctrl);
+        let none = ThreeAxisLaw::Quaternion {
+            k_q: 1.0,
+            k_w: 1.0,
+            unwinding: Unwinding::None,
+        }
+        .evaluate(&state, &r, &j, &z);
+        let pos = ThreeAxisLaw::Quaternion {
+            k_q: 1.0,
+            k_w: 1.0,
+            unwinding: Unwinding::PositiveScalar,
+        }
+        .evaluate(&state, &r, &j, &z);
+        let sign = ThreeAxisLaw::Quaternion {
+            k_q: 1.0,
+            k_w: 1.0,
+            unwinding: Unwinding::SignQ0,
+        }
+        .evaluate(&state, &r, &j, &z);
+        assert!(
+            none.m_ctrl.x < 0.0,
+            "unremedied law unwinds the long way: {}",
+            none.m_ctrl
+        );
         assert!(pos.m_ctrl.x > 0.0 && sign.m_ctrl.x > 0.0);
         assert!((pos.m_ctrl - sign.m_ctrl).norm() < 1e-15);
         assert!((pos.err_angle - 160f64.to_radians()).abs() < 1e-12);

@@ -108,7 +108,9 @@ impl WheelArray {
             });
         }
         match minimum {
-            MinimumTorque::DeadBand(v) | MinimumTorque::Quantum(v) if !(v.is_finite() && v > 0.0) => {
+            MinimumTorque::DeadBand(v) | MinimumTorque::Quantum(v)
+                if !(v.is_finite() && v > 0.0) =>
+            {
                 return Err(WheelError::BadArrayLimit {
                     field: "min_torque",
                     value: v,
@@ -318,7 +320,11 @@ mod tests {
     #[test]
     fn realisation_cancels_gyroscopic_wheel_term() {
         let arr = WheelArray::orthogonal(0.1, 10.0, 100.0, MinimumTorque::None).unwrap();
-        let (m, w, h) = (Vector3::new(0.01, -0.02, 0.03), Vector3::new(0.1, 0.2, -0.1), Vector3::new(1.0, -2.0, 0.5));
+        let (m, w, h) = (
+            Vector3::new(0.01, -0.02, 0.03),
+            Vector3::new(0.1, 0.2, -0.1),
+            Vector3::new(1.0, -2.0, 0.5),
+        );
         let mut rates = [0.0; 3];
         let r = arr.realise(&m, &w, &h, &[1.0, -2.0, 0.5], 0.1, &mut rates);
         // The body sees M_ext − Ḣ − ω×H = M_ctrl.
@@ -331,7 +337,14 @@ mod tests {
         let arr = WheelArray::orthogonal(0.1, 0.2, 100.0, MinimumTorque::None).unwrap();
         let m = Vector3::new(3.0, -1.0, 2.0);
         let mut rates = [0.0; 3];
-        let r = arr.realise(&m, &Vector3::zeros(), &Vector3::zeros(), &[0.0; 3], 0.1, &mut rates);
+        let r = arr.realise(
+            &m,
+            &Vector3::zeros(),
+            &Vector3::zeros(),
+            &[0.0; 3],
+            0.1,
+            &mut rates,
+        );
         assert!((r.hdot.norm() - 0.2).abs() < 1e-14);
         assert!((r.hdot.normalize() + m.normalize()).norm() < 1e-14);
         assert!(r.saturation.torque);
@@ -343,7 +356,14 @@ mod tests {
         let mut rates = [0.0; 3];
         let h = [4.95, 0.0, -5.0];
         let m = Vector3::new(-1.0, 0.0, 1.0); // asks ḣ = (+1, 0, −1)
-        let r = arr.realise(&m, &Vector3::zeros(), &Vector3::new(4.95, 0.0, -5.0), &h, 0.1, &mut rates);
+        let r = arr.realise(
+            &m,
+            &Vector3::zeros(),
+            &Vector3::new(4.95, 0.0, -5.0),
+            &h,
+            0.1,
+            &mut rates,
+        );
         assert!(r.saturation.momentum);
         assert!((h[0] + rates[0] * 0.1 - 5.0).abs() < 1e-12);
         assert_eq!(rates[2], 0.0);
@@ -355,10 +375,24 @@ mod tests {
         let quantum = WheelArray::orthogonal(0.1, 1.0, 5.0, MinimumTorque::Quantum(1e-7)).unwrap();
         let m = Vector3::new(-5e-8, -2.5e-7, 3.0e-7);
         let mut rates = [0.0; 3];
-        dead.realise(&m, &Vector3::zeros(), &Vector3::zeros(), &[0.0; 3], 0.1, &mut rates);
+        dead.realise(
+            &m,
+            &Vector3::zeros(),
+            &Vector3::zeros(),
+            &[0.0; 3],
+            0.1,
+            &mut rates,
+        );
         assert_eq!(rates[0], 0.0);
         assert!((rates[1] - 2.5e-7).abs() < 1e-20);
-        quantum.realise(&m, &Vector3::zeros(), &Vector3::zeros(), &[0.0; 3], 0.1, &mut rates);
+        quantum.realise(
+            &m,
+            &Vector3::zeros(),
+            &Vector3::zeros(),
+            &[0.0; 3],
+            0.1,
+            &mut rates,
+        );
         assert_eq!(rates[0], 0.0);
         assert!((rates[1] - 2e-7).abs() < 1e-20 && (rates[2] + 3e-7).abs() < 1e-20);
     }
@@ -367,7 +401,11 @@ mod tests {
     fn pyramid_delivers_the_same_body_torque_as_orthogonal_wheels() {
         let pyr = pyramid(35.26);
         let ortho = WheelArray::orthogonal(0.05, 1.0, 10.0, MinimumTorque::None).unwrap();
-        let (m, w, h) = (Vector3::new(0.1, -0.05, 0.2), Vector3::new(0.01, 0.02, 0.0), Vector3::new(0.3, 0.1, -0.2));
+        let (m, w, h) = (
+            Vector3::new(0.1, -0.05, 0.2),
+            Vector3::new(0.01, 0.02, 0.0),
+            Vector3::new(0.3, 0.1, -0.2),
+        );
         let mut r4 = [0.0; 4];
         let mut r3 = [0.0; 3];
         let a = pyr.realise(&m, &w, &h, &[0.0; 4], 0.1, &mut r4);
@@ -379,17 +417,38 @@ mod tests {
 
     #[test]
     fn rejects_bad_geometry() {
-        let w = |axis: Vector3<f64>| Wheel { axis, axial_inertia: 0.1, max_torque: 1.0, max_momentum: 1.0 };
+        let w = |axis: Vector3<f64>| Wheel {
+            axis,
+            axial_inertia: 0.1,
+            max_torque: 1.0,
+            max_momentum: 1.0,
+        };
         assert!(matches!(
-            WheelArray::new(vec![w(Vector3::x()), w(Vector3::zeros()), w(Vector3::z())], 1.0, MinimumTorque::None),
+            WheelArray::new(
+                vec![w(Vector3::x()), w(Vector3::zeros()), w(Vector3::z())],
+                1.0,
+                MinimumTorque::None
+            ),
             Err(WheelError::ZeroAxis { index: 1, .. })
         ));
         assert!(matches!(
-            WheelArray::new(vec![w(Vector3::x()), w(Vector3::y()), w(Vector3::new(1.0, 1.0, 0.0))], 1.0, MinimumTorque::None),
+            WheelArray::new(
+                vec![
+                    w(Vector3::x()),
+                    w(Vector3::y()),
+                    w(Vector3::new(1.0, 1.0, 0.0))
+                ],
+                1.0,
+                MinimumTorque::None
+            ),
             Err(WheelError::NotSpanning { .. })
         ));
         assert!(matches!(
-            WheelArray::new(vec![w(Vector3::x()), w(Vector3::y())], 1.0, MinimumTorque::None),
+            WheelArray::new(
+                vec![w(Vector3::x()), w(Vector3::y())],
+                1.0,
+                MinimumTorque::None
+            ),
             Err(WheelError::NotSpanning { count: 2, .. })
         ));
     }

@@ -225,7 +225,10 @@ impl Plant for AnalyticPlant {
                 // `as` truncation, not round(): the latter is a libm call on baseline x86-64.
                 let n = (dt / *h + 0.5) as u64;
                 if n < 1 || ((n as f64 * *h) - dt).abs() > 1e-9 * dt {
-                    return Err(PlantError::StepMismatch { period: dt, step: *h });
+                    return Err(PlantError::StepMismatch {
+                        period: dt,
+                        step: *h,
+                    });
                 }
                 let h = dt / n as f64;
                 let mut x = self.x;

@@ -11,7 +11,9 @@ use thiserror::Error;
 /// Why an adaptive integration stopped.
 #[derive(Debug, Error, PartialEq)]
 pub enum IntegrateError {
-    #[error("step size {h:.3e} s fell below the minimum at t = {t} s (error tolerance unreachable)")]
+    #[error(
+        "step size {h:.3e} s fell below the minimum at t = {t} s (error tolerance unreachable)"
+    )]
     StepTooSmall { t: f64, h: f64 },
     #[error("more than {max} steps between t = {t0} s and t = {t1} s")]
     TooManySteps { max: u64, t0: f64, t1: f64 },
@@ -190,12 +192,11 @@ impl DormandPrince {
                 t + C[5] * h_step,
                 &(x + (k1 * A6[0] + k2 * A6[1] + k3 * A6[2] + k4 * A6[3] + k5 * A6[4]) * h_step),
             );
-            let x_new =
-                x + (k1 * B[0] + k3 * B[2] + k4 * B[3] + k5 * B[4] + k6 * B[5]) * h_step;
+            let x_new = x + (k1 * B[0] + k3 * B[2] + k4 * B[3] + k5 * B[4] + k6 * B[5]) * h_step;
             let k7 = f(t + h_step, &x_new);
             self.stats.evaluations += 6;
-            let err = (k1 * E[0] + k3 * E[2] + k4 * E[3] + k5 * E[4] + k6 * E[5] + k7 * E[6])
-                * h_step;
+            let err =
+                (k1 * E[0] + k3 * E[2] + k4 * E[3] + k5 * E[4] + k6 * E[5] + k7 * E[6]) * h_step;
             let norm = self.error_norm(&err, &x, &x_new);
             if !norm.is_finite() {
                 if !x_new.iter().all(|v| v.is_finite()) && h_step <= self.h_min {
@@ -278,8 +279,13 @@ mod tests {
         let run = |tol: f64| {
             let mut dp = DormandPrince::new(tol, tol * 1e-2, 10.0);
             let mut f = oscillator;
-            let x = dp.integrate(&mut f, 0.0, &Vector2::new(1.0, 0.0), 20.0).unwrap();
-            ((x - Vector2::new(20f64.cos(), -20f64.sin())).norm(), dp.stats.accepted)
+            let x = dp
+                .integrate(&mut f, 0.0, &Vector2::new(1.0, 0.0), 20.0)
+                .unwrap();
+            (
+                (x - Vector2::new(20f64.cos(), -20f64.sin())).norm(),
+                dp.stats.accepted,
+            )
         };
         let (e1, n1) = run(1e-6);
         let (e2, n2) = run(1e-11);

@@ -32,7 +32,9 @@ pub enum PlantError {
     Singular(&'static str),
     #[error("{what} differ in number")]
     Mismatch { what: &'static str },
-    #[error("the control period {period} s is not a whole number of integration steps of {step} s")]
+    #[error(
+        "the control period {period} s is not a whole number of integration steps of {step} s"
+    )]
     StepMismatch { period: f64, step: f64 },
     #[error("integration failed: {0}")]
     Integration(IntegrateError),

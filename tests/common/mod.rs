@@ -33,14 +33,21 @@ pub struct Loop {
 }
 
 impl Loop {
-    pub fn regulate(inertia: Matrix3<f64>, law: ThreeAxisLaw, attitude0: Attitude, w0: Vector3<f64>) -> Self {
+    pub fn regulate(
+        inertia: Matrix3<f64>,
+        law: ThreeAxisLaw,
+        attitude0: Attitude,
+        w0: Vector3<f64>,
+    ) -> Self {
         Self {
             inertia,
             law,
             wheels: free_wheels(),
             attitude0,
             w0,
-            reference: Box::new(InertialHold { attitude: Attitude::identity() }),
+            reference: Box::new(InertialHold {
+                attitude: Attitude::identity(),
+            }),
             disturbance: None,
             control_period: 0.1,
             dt: 0.05,
@@ -55,7 +62,11 @@ impl Loop {
             self.attitude0,
             self.w0,
             self.wheels.wheels().iter().map(|w| w.axis).collect(),
-            self.wheels.wheels().iter().map(|w| w.axial_inertia).collect(),
+            self.wheels
+                .wheels()
+                .iter()
+                .map(|w| w.axial_inertia)
+                .collect(),
             vec![0.0; n],
             Integrator::Rk4 { dt: self.dt },
         )
@@ -80,5 +91,11 @@ impl Loop {
 /// Largest |x| of a column over rows with t ≥ t0.
 pub fn max_abs_after(rec: &Recording, name: &str, t0: f64) -> f64 {
     let t = rec.column("t").unwrap();
-    rec.column(name).unwrap().iter().zip(&t).filter(|(_, t)| **t >= t0).map(|(v, _)| v.abs()).fold(0.0, f64::max)
+    rec.column(name)
+        .unwrap()
+        .iter()
+        .zip(&t)
+        .filter(|(_, t)| **t >= t0)
+        .map(|(v, _)| v.abs())
+        .fold(0.0, f64::max)
 }

@@ -68,7 +68,13 @@ mod tests {
 
     #[test]
     fn circular_orbit_is_circular_and_keplerian() {
-        let o = CircularOrbit { radius: 7.0e6, inclination: 1.0, raan: 0.4, arg_latitude0: 0.2, mu: MU_EARTH };
+        let o = CircularOrbit {
+            radius: 7.0e6,
+            inclination: 1.0,
+            raan: 0.4,
+            arg_latitude0: 0.2,
+            mu: MU_EARTH,
+        };
         for t in [0.0, 123.0, 4000.0] {
             let (r, v) = (o.position(t), o.velocity(t));
             assert!((r.norm() - 7.0e6).abs() < 1e-6);

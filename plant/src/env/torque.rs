@@ -94,7 +94,10 @@ impl TabulatedTorque {
                 torques.len()
             ));
         }
-        if let Some(k) = times.windows(2).position(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater)) {
+        if let Some(k) = times
+            .windows(2)
+            .position(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+        {
             return Err(format!(
                 "torque table times must increase: sample {} (t = {}) follows t = {}",
                 k + 2,
@@ -102,7 +105,11 @@ impl TabulatedTorque {
                 times[k]
             ));
         }
-        Ok(Self { times, torques, interpolation })
+        Ok(Self {
+            times,
+            torques,
+            interpolation,
+        })
     }
 }
 
@@ -179,23 +186,54 @@ mod tests {
         let j = Matrix3::from_diagonal(&Vector3::new(2.0, 3.0, 4.0));
         let orbit = CircularOrbit::earth(7.0e6, 0.0);
         let n2 = orbit.mean_motion().powi(2);
-        let gg = GravityGradient { orbit: Box::new(orbit), inertia: j, mu: MU_EARTH };
+        let gg = GravityGradient {
+            orbit: Box::new(orbit),
+            inertia: j,
+            mu: MU_EARTH,
+        };
         // At t = 0 the radius is inertial x. Body aligned: no torque.
-        assert!(gg.torque(0.0, &Attitude::identity(), &Vector3::zeros()).norm() < 1e-20);
+        assert!(
+            gg.torque(0.0, &Attitude::identity(), &Vector3::zeros())
+                .norm()
+                < 1e-20
+        );
         // A small turn θ about z: M_z = −3n²(B − A)θ for the radius along body x (restoring).
         let theta = 1e-4;
-        let m = gg.torque(0.0, &Attitude::from_axis_angle(&Vector3::z(), theta).unwrap(), &Vector3::zeros());
+        let m = gg.torque(
+            0.0,
+            &Attitude::from_axis_angle(&Vector3::z(), theta).unwrap(),
+            &Vector3::zeros(),
+        );
         let expected = -3.0 * n2 * (3.0 - 2.0) * theta;
-        assert!((m.z - expected).abs() < 1e-6 * expected.abs(), "{} vs {expected}", m.z);
+        assert!(
+            (m.z - expected).abs() < 1e-6 * expected.abs(),
+            "{} vs {expected}",
+            m.z
+        );
     }
 
     #[test]
     fn table_interpolates_and_rejects_unordered_times() {
-        let tab = TabulatedTorque::new(vec![0.0, 10.0], vec![Vector3::zeros(), Vector3::new(1.0, 2.0, 3.0)], Interpolation::Linear).unwrap();
+        let tab = TabulatedTorque::new(
+            vec![0.0, 10.0],
+            vec![Vector3::zeros(), Vector3::new(1.0, 2.0, 3.0)],
+            Interpolation::Linear,
+        )
+        .unwrap();
         let a = Attitude::identity();
-        assert!((tab.torque(5.0, &a, &Vector3::zeros()) - Vector3::new(0.5, 1.0, 1.5)).norm() < 1e-15);
-        assert_eq!(tab.torque(50.0, &a, &Vector3::zeros()), Vector3::new(1.0, 2.0, 3.0));
-        let err = TabulatedTorque::new(vec![0.0, 0.0], vec![Vector3::zeros(); 2], Interpolation::Hold).unwrap_err();
+        assert!(
+            (tab.torque(5.0, &a, &Vector3::zeros()) - Vector3::new(0.5, 1.0, 1.5)).norm() < 1e-15
+        );
+        assert_eq!(
+            tab.torque(50.0, &a, &Vector3::zeros()),
+            Vector3::new(1.0, 2.0, 3.0)
+        );
+        let err = TabulatedTorque::new(
+            vec![0.0, 0.0],
+            vec![Vector3::zeros(); 2],
+            Interpolation::Hold,
+        )
+        .unwrap_err();
         assert!(err.contains("sample 2"), "{err}");
     }
 }
