@@ -17,7 +17,11 @@ echo "== format"
 cargo fmt --all --check
 echo "== clippy"
 cargo clippy --workspace --all-targets --quiet -- -D warnings
-echo "== tests"
-cargo test --workspace
 echo "== benches compile"
 cargo bench --workspace --no-run --quiet
+echo "== tests"
+log=$(mktemp)
+trap 'rm -f "$log"' EXIT
+cargo test --workspace 2>&1 | tee "$log"
+# One closing line for the whole suite (cargo prints one per test binary).
+awk '/^test result:/ { p += $4; f += $6 } END { printf "lyra: %d passed, %d failed\n", p, f; exit (f > 0) }' "$log"
