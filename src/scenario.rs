@@ -458,28 +458,7 @@ fn vector(v: [f64; 3]) -> Vector3<f64> {
     Vector3::new(v[0], v[1], v[2])
 }
 
-/// Validate an inertia tensor: symmetric, positive-definite, triangle inequality on the
-/// principal moments.
-pub fn validate_inertia(j: &Matrix3<f64>) -> Result<(), String> {
-    let scale = j.abs().max();
-    if (j - j.transpose()).abs().max() > 1e-12 * scale {
-        return Err(format!("{j} is not symmetric"));
-    }
-    let eig = j.symmetric_eigenvalues();
-    let (a, b, c) = (eig[0], eig[1], eig[2]);
-    if eig.min() <= 0.0 {
-        return Err(format!(
-            "principal moments ({a}, {b}, {c}) are not all positive: not positive-definite"
-        ));
-    }
-    let tol = 1e-12 * (a + b + c);
-    if a + b < c - tol || b + c < a - tol || a + c < b - tol {
-        return Err(format!(
-            "principal moments ({a}, {b}, {c}) break the triangle inequality (each must be at most the sum of the other two)"
-        ));
-    }
-    Ok(())
-}
+pub use lyra_controller::inertia::validate as validate_inertia;
 
 fn attitude(loc: &Locator, field: &str, a: &AttitudeFile) -> Result<Attitude, ScenarioError> {
     match (a.quaternion, a.axis, a.angle_deg) {

@@ -7,11 +7,13 @@
 //! - [`three_axis`]: the DCM (1.5), quaternion (1.6) and MRP tracking laws;
 //! - [`wheels`]: the wheel realisation (1.7)–(1.8) with limits and distribution;
 //! - [`bounds`]: accuracy under bounded disturbance (sec. 1.5–1.6) and gain design;
-//! - [`guidance`]: references over time.
+//! - [`guidance`]: references over time;
+//! - [`inertia`]: admissibility of an inertia tensor.
 
 pub mod attitude;
 pub mod bounds;
 pub mod guidance;
+pub mod inertia;
 pub mod three_axis;
 pub mod wheels;
 

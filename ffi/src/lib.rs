@@ -1,8 +1,16 @@
-//! lyra-ffi: lyra's C ABI.
+//! lyra-ffi: lyra's C ABI, one thin layer over `lyra-controller` and `lyra-plant`.
 //!
-//! This crate is the thin layer that FMI 2.0 exports and the native C API sit in (issue 3); every
-//! function here calls `lyra-controller` and `lyra-plant` and writes no mathematics of its own.
-//! Today it exports the library's version, so that a C program can check what it linked.
+//! - [`fmi2`]: FMI 2.0 exports for two FMUs, **LyraController** (Co-Simulation) and
+//!   **LyraPlant** (Co-Simulation and Model Exchange), served by this one shared library;
+//! - [`models`]: the two models, which only call the core crates;
+//! - [`variables`]: the one variable table per model, from which `modelDescription.xml` is
+//!   generated.
+//!
+//! No mathematics is written here.
+
+pub mod fmi2;
+pub mod models;
+pub mod variables;
 
 use std::ffi::c_char;
 

@@ -156,6 +156,23 @@ impl AnalyticPlant {
         &self.x
     }
 
+    /// Overwrite the state: time (s), ODE state and per-wheel momenta (N·m·s). Used to roll a
+    /// plant back to a saved state (FMI get/set FMU state); H is recomputed from the wheels.
+    pub fn restore(&mut self, t: f64, x: &StateVector, wheel_momenta: &[f64]) {
+        self.t = t;
+        self.x = *x;
+        self.wheel_momenta.copy_from_slice(wheel_momenta);
+        let h: Vector3<f64> = self
+            .axes
+            .iter()
+            .zip(&self.wheel_momenta)
+            .map(|(a, h)| a * *h)
+            .sum();
+        self.x[7] = h.x;
+        self.x[8] = h.y;
+        self.x[9] = h.z;
+    }
+
     /// Adaptive-integrator counters, if adaptive.
     pub fn adaptive_stats(&self) -> Option<StepStats> {
         match &self.integrator {

@@ -1,0 +1,147 @@
+//! `modelDescription.xml`, generated from the same variable tables the code reads and writes.
+
+use super::instance::CATEGORIES;
+use super::Fmu;
+use crate::variables::{Causality, Kind, Variability, Variable};
+use std::fmt::Write as _;
+
+/// SI base-unit exponents (kg, m, s, rad) of every unit the tables use.
+const UNITS: [(&str, [i32; 4]); 9] = [
+    ("kg.m2", [1, 2, 0, 0]),
+    ("N.m", [1, 2, -2, 0]),
+    ("N.m.s", [1, 2, -1, 0]),
+    ("J", [1, 2, -2, 0]),
+    ("rad", [0, 0, 0, 1]),
+    ("rad/s", [0, 0, -1, 1]),
+    ("rad/s2", [0, 0, -2, 1]),
+    ("s", [0, 0, 1, 0]),
+    ("1/s", [0, 0, -1, 0]),
+];
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// Shortest round-trip text of a number (Rust's `{}` for f64 is exact).
+fn num(x: f64) -> String {
+    format!("{x:?}")
+}
+
+fn variable_xml(out: &mut String, vr: usize, v: &Variable) {
+    let causality = match v.causality {
+        Causality::Parameter => "parameter",
+        Causality::Input => "input",
+        Causality::Output => "output",
+        Causality::Local => "local",
+    };
+    let variability = match v.variability {
+        Variability::Fixed => "fixed",
+        Variability::Continuous => "continuous",
+        Variability::Discrete => "discrete",
+    };
+    let initial = match v.causality {
+        Causality::Parameter => " initial=\"exact\"",
+        Causality::Output | Causality::Local => " initial=\"calculated\"",
+        Causality::Input => "",
+    };
+    let _ = write!(
+        out,
+        "    <ScalarVariable name=\"{}\" valueReference=\"{vr}\" causality=\"{causality}\" variability=\"{variability}\"{initial} description=\"{}\">\n      ",
+        escape(&v.name),
+        escape(&v.description)
+    );
+    let start = match v.causality {
+        Causality::Parameter | Causality::Input => match v.kind {
+            Kind::Real => format!(" start=\"{}\"", num(v.start)),
+            Kind::Integer => format!(" start=\"{}\"", v.start as i64),
+        },
+        _ => String::new(),
+    };
+    match v.kind {
+        Kind::Real => {
+            let unit = v.unit.map(|u| format!(" unit=\"{u}\"")).unwrap_or_default();
+            let der = v
+                .derivative_of
+                .map(|i| format!(" derivative=\"{}\"", i + 1))
+                .unwrap_or_default();
+            let _ = writeln!(out, "<Real{start}{unit}{der}/>");
+        }
+        Kind::Integer => {
+            let _ = writeln!(out, "<Integer{start}/>");
+        }
+    }
+    out.push_str("    </ScalarVariable>\n");
+}
+
+/// The whole `modelDescription.xml` of an FMU.
+pub fn model_description(fmu: Fmu) -> String {
+    let table = fmu.table();
+    let id = fmu.model_identifier();
+    let mut x = String::new();
+    x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    let (description, n_states) = match fmu {
+        Fmu::Controller => ("lyra three-axis Lyapunov controller (Mashtakov, ch. 1) with reaction-wheel realisation", 0),
+        Fmu::Plant => ("lyra analytic rigid body with three orthogonal reaction wheels, equations (1.2) and (1.7)", 10),
+    };
+    let _ = writeln!(
+        x,
+        "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"{id}\" guid=\"{}\" description=\"{description}\" author=\"lyra\" version=\"{}\" generationTool=\"lyra-ffi {}\" variableNamingConvention=\"structured\" numberOfEventIndicators=\"0\">",
+        fmu.guid(),
+        env!("CARGO_PKG_VERSION"),
+        env!("CARGO_PKG_VERSION"),
+    );
+    if fmu.model_exchange() {
+        let _ = writeln!(x, "  <ModelExchange modelIdentifier=\"{id}\" completedIntegratorStepNotNeeded=\"true\" canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\"/>");
+    }
+    let _ = writeln!(x, "  <CoSimulation modelIdentifier=\"{id}\" canHandleVariableCommunicationStepSize=\"true\" canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\"/>");
+    x.push_str("  <UnitDefinitions>\n");
+    for (name, [kg, m, s, rad]) in UNITS {
+        if table.iter().any(|v| v.unit == Some(name)) {
+            let mut attrs = String::new();
+            for (k, e) in [("kg", kg), ("m", m), ("s", s), ("rad", rad)] {
+                if e != 0 {
+                    let _ = write!(attrs, " {k}=\"{e}\"");
+                }
+            }
+            let _ = writeln!(x, "    <Unit name=\"{name}\"><BaseUnit{attrs}/></Unit>");
+        }
+    }
+    x.push_str("  </UnitDefinitions>\n  <LogCategories>\n");
+    for c in CATEGORIES {
+        let _ = writeln!(x, "    <Category name=\"{c}\"/>");
+    }
+    x.push_str("  </LogCategories>\n");
+    x.push_str("  <DefaultExperiment startTime=\"0.0\" stopTime=\"600.0\" stepSize=\"0.1\"/>\n");
+    x.push_str("  <ModelVariables>\n");
+    for (vr, v) in table.iter().enumerate() {
+        variable_xml(&mut x, vr, v);
+    }
+    x.push_str("  </ModelVariables>\n  <ModelStructure>\n");
+    let list = |x: &mut String, tag: &str, pick: &dyn Fn(&Variable) -> bool| {
+        let idx: Vec<usize> = table
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| pick(v))
+            .map(|(i, _)| i + 1)
+            .collect();
+        if !idx.is_empty() {
+            let _ = writeln!(x, "    <{tag}>");
+            for i in idx {
+                let _ = writeln!(x, "      <Unknown index=\"{i}\"/>");
+            }
+            let _ = writeln!(x, "    </{tag}>");
+        }
+    };
+    list(&mut x, "Outputs", &|v| v.causality == Causality::Output);
+    if n_states > 0 {
+        list(&mut x, "Derivatives", &|v| v.derivative_of.is_some());
+    }
+    list(&mut x, "InitialUnknowns", &|v| {
+        matches!(v.causality, Causality::Output | Causality::Local)
+    });
+    x.push_str("  </ModelStructure>\n</fmiModelDescription>\n");
+    x
+}

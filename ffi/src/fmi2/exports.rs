@@ -1,0 +1,838 @@
+//! The 44 FMI 2.0 entry points: the 25 common ones, the 9 of Co-Simulation and the 10 of Model
+//! Exchange. Each one converts C arguments, runs inside `catch_unwind` (a panic becomes
+//! fmi2Fatal and the instance is marked fatal, so no panic ever unwinds into the host), and calls
+//! [`Instance`]. No mathematics here.
+#![allow(clippy::missing_safety_doc)]
+
+use super::instance::{states::*, Instance, Snapshot, ALIVE};
+use super::types::*;
+use super::Fmu;
+use crate::variables::Kind;
+use std::ffi::{c_char, CStr, CString};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+fn panic_message(payload: &Box<dyn std::any::Any + Send>) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into())
+}
+
+/// Run `f` on the instance behind `c`, turning a panic into fmi2Fatal.
+unsafe fn with(c: Fmi2Component, f: impl FnOnce(&mut Instance) -> Fmi2Status) -> Fmi2Status {
+    if c.is_null() {
+        return FMI2_ERROR;
+    }
+    let p = c as *mut Instance;
+    if (*p).state == FATAL {
+        return FMI2_FATAL;
+    }
+    match catch_unwind(AssertUnwindSafe(|| f(&mut *p))) {
+        Ok(s) => s,
+        Err(payload) => {
+            let inst = &mut *p;
+            inst.state = FATAL;
+            inst.log(
+                FMI2_FATAL,
+                "logStatusError",
+                &format!("internal error (panic): {}", panic_message(&payload)),
+            );
+            FMI2_FATAL
+        }
+    }
+}
+
+unsafe fn slice<'a, T>(p: *const T, n: usize) -> &'a [T] {
+    if n == 0 || p.is_null() {
+        &[]
+    } else {
+        std::slice::from_raw_parts(p, n)
+    }
+}
+
+unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> &'a mut [T] {
+    if n == 0 || p.is_null() {
+        &mut []
+    } else {
+        std::slice::from_raw_parts_mut(p, n)
+    }
+}
+
+fn unsupported(inst: &Instance, function: &str) -> Fmi2Status {
+    inst.log(
+        FMI2_ERROR,
+        "logStatusError",
+        &format!("{function} is not supported by this FMU"),
+    );
+    FMI2_ERROR
+}
+
+fn require_type(inst: &Instance, function: &str, t: Fmi2Type) -> Result<(), Fmi2Status> {
+    if inst.fmu_type == t {
+        Ok(())
+    } else {
+        let kind = if t == FMI2_MODEL_EXCHANGE {
+            "Model Exchange"
+        } else {
+            "Co-Simulation"
+        };
+        inst.log(
+            FMI2_ERROR,
+            "logStatusError",
+            &format!("{function}: only for a {kind} instance"),
+        );
+        Err(FMI2_ERROR)
+    }
+}
+
+macro_rules! try_status {
+    ($e:expr) => {
+        match $e {
+            Ok(v) => v,
+            Err(s) => return s,
+        }
+    };
+}
+
+// ---------------------------------------------------------------------------------------------
+// Common functions.
+
+#[no_mangle]
+pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
+    c"default".as_ptr()
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetVersion() -> *const c_char {
+    c"2.0".as_ptr()
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetDebugLogging(
+    c: Fmi2Component,
+    logging_on: Fmi2Boolean,
+    n: usize,
+    categories: *const Fmi2String,
+) -> Fmi2Status {
+    with(c, |inst| {
+        try_status!(inst.allow("fmi2SetDebugLogging", ALIVE));
+        let cats: Vec<&CStr> = slice(categories, n)
+            .iter()
+            .filter(|p| !p.is_null())
+            .map(|p| CStr::from_ptr(*p))
+            .collect();
+        inst.set_debug_logging(logging_on != 0, &cats)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2Instantiate(
+    instance_name: Fmi2String,
+    fmu_type: Fmi2Type,
+    guid: Fmi2String,
+    _resource_location: Fmi2String,
+    callbacks: *const Fmi2CallbackFunctions,
+    _visible: Fmi2Boolean,
+    logging_on: Fmi2Boolean,
+) -> Fmi2Component {
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        let callbacks = callbacks.as_ref();
+        let name = if instance_name.is_null() {
+            CString::default()
+        } else {
+            CStr::from_ptr(instance_name).to_owned()
+        };
+        let guid = if guid.is_null() {
+            String::new()
+        } else {
+            CStr::from_ptr(guid).to_string_lossy().into_owned()
+        };
+        let fmu = Fmu::from_guid(&guid);
+        // An instance to log through, even when instantiation is refused.
+        let model = fmu.unwrap_or(Fmu::Controller).new_model();
+        let inst = Instance::new(name, fmu_type, model, callbacks, logging_on != 0);
+        let Some(fmu) = fmu else {
+            inst.log(
+                FMI2_ERROR,
+                "logStatusError",
+                &format!("fmi2Instantiate: GUID {guid} is not a lyra FMU's"),
+            );
+            return std::ptr::null_mut();
+        };
+        let type_ok = fmu_type == FMI2_CO_SIMULATION
+            || (fmu_type == FMI2_MODEL_EXCHANGE && fmu.model_exchange());
+        if !type_ok {
+            inst.log(
+                FMI2_ERROR,
+                "logStatusError",
+                &format!(
+                    "fmi2Instantiate: {} does not offer FMU type {fmu_type}",
+                    fmu.model_identifier()
+                ),
+            );
+            return std::ptr::null_mut();
+        }
+        Box::into_raw(Box::new(inst)) as Fmi2Component
+    }));
+    result.unwrap_or(std::ptr::null_mut())
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2FreeInstance(c: Fmi2Component) {
+    if !c.is_null() {
+        let _ = catch_unwind(AssertUnwindSafe(|| drop(Box::from_raw(c as *mut Instance))));
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetupExperiment(
+    c: Fmi2Component,
+    _tolerance_defined: Fmi2Boolean,
+    _tolerance: Fmi2Real,
+    start_time: Fmi2Real,
+    _stop_time_defined: Fmi2Boolean,
+    _stop_time: Fmi2Real,
+) -> Fmi2Status {
+    with(c, |inst| {
+        try_status!(inst.allow("fmi2SetupExperiment", INSTANTIATED));
+        if !start_time.is_finite() {
+            return inst.fail(
+                "fmi2SetupExperiment",
+                &format!("startTime = {start_time} is not finite"),
+            );
+        }
+        inst.start_time = start_time;
+        FMI2_OK
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> Fmi2Status {
+    with(c, |inst| {
+        try_status!(inst.allow("fmi2EnterInitializationMode", INSTANTIATED));
+        inst.state = INITIALIZATION;
+        FMI2_OK
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> Fmi2Status {
+    with(c, |inst| inst.exit_initialization())
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2Terminate(c: Fmi2Component) -> Fmi2Status {
+    with(c, |inst| {
+        try_status!(inst.allow(
+            "fmi2Terminate",
+            STEP_COMPLETE | STEP_FAILED | EVENT | CONTINUOUS
+        ));
+        inst.state = TERMINATED;
+        FMI2_OK
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2Reset(c: Fmi2Component) -> Fmi2Status {
+    with(c, |inst| {
+        try_status!(inst.allow("fmi2Reset", ALIVE));
+        inst.reset();
+        FMI2_OK
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetReal(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    n: usize,
+    value: *mut Fmi2Real,
+) -> Fmi2Status {
+    with(c, |inst| {
+        inst.get("fmi2GetReal", Kind::Real, slice(vr, n), slice_mut(value, n))
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetInteger(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    n: usize,
+    value: *mut Fmi2Integer,
+) -> Fmi2Status {
+    with(c, |inst| {
+        let mut tmp = vec![0.0; n];
+        let s = inst.get("fmi2GetInteger", Kind::Integer, slice(vr, n), &mut tmp);
+        for (o, v) in slice_mut(value, n).iter_mut().zip(&tmp) {
+            *o = *v as Fmi2Integer;
+        }
+        s
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetBoolean(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    n: usize,
+    _value: *mut Fmi2Boolean,
+) -> Fmi2Status {
+    with(c, |inst| {
+        no_variables(inst, "fmi2GetBoolean", n, slice(vr, n))
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetString(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    n: usize,
+    _value: *mut Fmi2String,
+) -> Fmi2Status {
+    with(c, |inst| {
+        no_variables(inst, "fmi2GetString", n, slice(vr, n))
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetReal(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    n: usize,
+    value: *const Fmi2Real,
+) -> Fmi2Status {
+    with(c, |inst| {
+        inst.set("fmi2SetReal", Kind::Real, slice(vr, n), slice(value, n))
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetInteger(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    n: usize,
+    value: *const Fmi2Integer,
+) -> Fmi2Status {
+    with(c, |inst| {
+        let tmp: Vec<f64> = slice(value, n).iter().map(|v| *v as f64).collect();
+        inst.set("fmi2SetInteger", Kind::Integer, slice(vr, n), &tmp)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetBoolean(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    n: usize,
+    _value: *const Fmi2Boolean,
+) -> Fmi2Status {
+    with(c, |inst| {
+        no_variables(inst, "fmi2SetBoolean", n, slice(vr, n))
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetString(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    n: usize,
+    _value: *const Fmi2String,
+) -> Fmi2Status {
+    with(c, |inst| {
+        no_variables(inst, "fmi2SetString", n, slice(vr, n))
+    })
+}
+
+/// Neither FMU has Boolean or String variables: an empty request is fine, any other an error.
+fn no_variables(inst: &mut Instance, function: &str, n: usize, vrs: &[u32]) -> Fmi2Status {
+    let mask = if function.starts_with("fmi2Get") {
+        super::instance::READABLE
+    } else {
+        super::instance::WRITABLE
+    };
+    try_status!(inst.allow(function, mask));
+    if n == 0 {
+        FMI2_OK
+    } else {
+        inst.fail(
+            function,
+            &format!(
+                "value reference {} is not of this type (the FMU has none)",
+                vrs[0]
+            ),
+        )
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
+    with(c, |inst| {
+        try_status!(inst.allow("fmi2GetFMUstate", ALIVE));
+        if state.is_null() {
+            return inst.fail("fmi2GetFMUstate", "FMUstate pointer is null");
+        }
+        let snap = inst.snapshot();
+        if (*state).is_null() {
+            *state = Box::into_raw(Box::new(snap)) as Fmi2FmuState;
+        } else {
+            *((*state) as *mut Snapshot) = snap;
+        }
+        FMI2_OK
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, state: Fmi2FmuState) -> Fmi2Status {
+    with(c, |inst| {
+        try_status!(inst.allow("fmi2SetFMUstate", ALIVE));
+        if state.is_null() {
+            return inst.fail("fmi2SetFMUstate", "FMUstate is null");
+        }
+        let snap = (*(state as *const Snapshot)).clone();
+        match inst.restore(&snap) {
+            Ok(()) => FMI2_OK,
+            Err(m) => inst.fail("fmi2SetFMUstate", &m),
+        }
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2FreeFMUstate(
+    c: Fmi2Component,
+    state: *mut Fmi2FmuState,
+) -> Fmi2Status {
+    with(c, |inst| {
+        try_status!(inst.allow("fmi2FreeFMUstate", ALIVE));
+        if !state.is_null() && !(*state).is_null() {
+            drop(Box::from_raw(*state as *mut Snapshot));
+            *state = std::ptr::null_mut();
+        }
+        FMI2_OK
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+    c: Fmi2Component,
+    state: Fmi2FmuState,
+    size: *mut usize,
+) -> Fmi2Status {
+    with(c, |inst| {
+        try_status!(inst.allow("fmi2SerializedFMUstateSize", ALIVE));
+        if state.is_null() || size.is_null() {
+            return inst.fail("fmi2SerializedFMUstateSize", "null argument");
+        }
+        *size = (*(state as *const Snapshot)).to_bytes().len();
+        FMI2_OK
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SerializeFMUstate(
+    c: Fmi2Component,
+    state: Fmi2FmuState,
+    bytes: *mut Fmi2Byte,
+    size: usize,
+) -> Fmi2Status {
+    with(c, |inst| {
+        try_status!(inst.allow("fmi2SerializeFMUstate", ALIVE));
+        if state.is_null() || bytes.is_null() {
+            return inst.fail("fmi2SerializeFMUstate", "null argument");
+        }
+        let data = (*(state as *const Snapshot)).to_bytes();
+        if data.len() != size {
+            return inst.fail(
+                "fmi2SerializeFMUstate",
+                &format!("buffer of {size} bytes, the state needs {}", data.len()),
+            );
+        }
+        std::ptr::copy_nonoverlapping(data.as_ptr() as *const Fmi2Byte, bytes, size);
+        FMI2_OK
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
+    c: Fmi2Component,
+    bytes: *const Fmi2Byte,
+    size: usize,
+    state: *mut Fmi2FmuState,
+) -> Fmi2Status {
+    with(c, |inst| {
+        try_status!(inst.allow("fmi2DeSerializeFMUstate", ALIVE));
+        if state.is_null() {
+            return inst.fail("fmi2DeSerializeFMUstate", "null FMUstate pointer");
+        }
+        let data = slice(bytes as *const u8, size);
+        let Some(snap) = Snapshot::from_bytes(data) else {
+            return inst.fail(
+                "fmi2DeSerializeFMUstate",
+                "the bytes are not a serialized lyra FMU state",
+            );
+        };
+        if snap.values.len() != inst.model.values().len() {
+            return inst.fail(
+                "fmi2DeSerializeFMUstate",
+                "the serialized state belongs to another model",
+            );
+        }
+        if !(*state).is_null() {
+            drop(Box::from_raw(*state as *mut Snapshot));
+        }
+        *state = Box::into_raw(Box::new(snap)) as Fmi2FmuState;
+        FMI2_OK
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
+    c: Fmi2Component,
+    _unknown: *const Fmi2ValueReference,
+    _n_unknown: usize,
+    _known: *const Fmi2ValueReference,
+    _n_known: usize,
+    _dv_known: *const Fmi2Real,
+    _dv_unknown: *mut Fmi2Real,
+) -> Fmi2Status {
+    with(c, |inst| unsupported(inst, "fmi2GetDirectionalDerivative"))
+}
+
+// ---------------------------------------------------------------------------------------------
+// Co-Simulation.
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
+    c: Fmi2Component,
+    _vr: *const Fmi2ValueReference,
+    _n: usize,
+    _order: *const Fmi2Integer,
+    _value: *const Fmi2Real,
+) -> Fmi2Status {
+    with(c, |inst| unsupported(inst, "fmi2SetRealInputDerivatives"))
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
+    c: Fmi2Component,
+    _vr: *const Fmi2ValueReference,
+    _n: usize,
+    _order: *const Fmi2Integer,
+    _value: *mut Fmi2Real,
+) -> Fmi2Status {
+    with(c, |inst| unsupported(inst, "fmi2GetRealOutputDerivatives"))
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2DoStep(
+    c: Fmi2Component,
+    t: Fmi2Real,
+    h: Fmi2Real,
+    _no_prior: Fmi2Boolean,
+) -> Fmi2Status {
+    with(c, |inst| {
+        try_status!(require_type(inst, "fmi2DoStep", FMI2_CO_SIMULATION));
+        inst.do_step(t, h)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2CancelStep(c: Fmi2Component) -> Fmi2Status {
+    with(c, |inst| {
+        unsupported(inst, "fmi2CancelStep (steps are never asynchronous)")
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetStatus(
+    c: Fmi2Component,
+    _kind: Fmi2StatusKind,
+    _value: *mut Fmi2Status,
+) -> Fmi2Status {
+    with(c, |inst| {
+        unsupported(inst, "fmi2GetStatus (steps are never asynchronous)")
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetRealStatus(
+    c: Fmi2Component,
+    kind: Fmi2StatusKind,
+    value: *mut Fmi2Real,
+) -> Fmi2Status {
+    with(c, |inst| {
+        try_status!(inst.allow(
+            "fmi2GetRealStatus",
+            STEP_COMPLETE | STEP_FAILED | TERMINATED | ERROR
+        ));
+        if kind != FMI2_LAST_SUCCESSFUL_TIME || value.is_null() {
+            return unsupported(inst, "fmi2GetRealStatus for this status kind");
+        }
+        *value = inst.time;
+        FMI2_OK
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetIntegerStatus(
+    c: Fmi2Component,
+    _kind: Fmi2StatusKind,
+    _value: *mut Fmi2Integer,
+) -> Fmi2Status {
+    with(c, |inst| unsupported(inst, "fmi2GetIntegerStatus"))
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetBooleanStatus(
+    c: Fmi2Component,
+    kind: Fmi2StatusKind,
+    value: *mut Fmi2Boolean,
+) -> Fmi2Status {
+    with(c, |inst| {
+        try_status!(inst.allow(
+            "fmi2GetBooleanStatus",
+            STEP_COMPLETE | STEP_FAILED | TERMINATED | ERROR
+        ));
+        if kind != FMI2_TERMINATED || value.is_null() {
+            return unsupported(inst, "fmi2GetBooleanStatus for this status kind");
+        }
+        *value = 0;
+        FMI2_OK
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetStringStatus(
+    c: Fmi2Component,
+    _kind: Fmi2StatusKind,
+    _value: *mut Fmi2String,
+) -> Fmi2Status {
+    with(c, |inst| unsupported(inst, "fmi2GetStringStatus"))
+}
+
+// ---------------------------------------------------------------------------------------------
+// Model Exchange (LyraPlant only).
+
+const ME_READ: u32 = EVENT | CONTINUOUS | TERMINATED | ERROR;
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2EnterEventMode(c: Fmi2Component) -> Fmi2Status {
+    with(c, |inst| {
+        try_status!(require_type(
+            inst,
+            "fmi2EnterEventMode",
+            FMI2_MODEL_EXCHANGE
+        ));
+        try_status!(inst.allow("fmi2EnterEventMode", EVENT | CONTINUOUS));
+        inst.state = EVENT;
+        FMI2_OK
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2NewDiscreteStates(
+    c: Fmi2Component,
+    info: *mut Fmi2EventInfo,
+) -> Fmi2Status {
+    with(c, |inst| {
+        try_status!(require_type(
+            inst,
+            "fmi2NewDiscreteStates",
+            FMI2_MODEL_EXCHANGE
+        ));
+        try_status!(inst.allow("fmi2NewDiscreteStates", EVENT));
+        if let Some(info) = info.as_mut() {
+            *info = Fmi2EventInfo {
+                new_discrete_states_needed: 0,
+                terminate_simulation: 0,
+                nominals_of_continuous_states_changed: 0,
+                values_of_continuous_states_changed: 0,
+                next_event_time_defined: 0,
+                next_event_time: 0.0,
+            };
+        }
+        FMI2_OK
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: Fmi2Component) -> Fmi2Status {
+    with(c, |inst| {
+        try_status!(require_type(
+            inst,
+            "fmi2EnterContinuousTimeMode",
+            FMI2_MODEL_EXCHANGE
+        ));
+        try_status!(inst.allow("fmi2EnterContinuousTimeMode", EVENT));
+        inst.state = CONTINUOUS;
+        FMI2_OK
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+    c: Fmi2Component,
+    _no_prior: Fmi2Boolean,
+    enter_event_mode: *mut Fmi2Boolean,
+    terminate: *mut Fmi2Boolean,
+) -> Fmi2Status {
+    with(c, |inst| {
+        try_status!(require_type(
+            inst,
+            "fmi2CompletedIntegratorStep",
+            FMI2_MODEL_EXCHANGE
+        ));
+        try_status!(inst.allow("fmi2CompletedIntegratorStep", CONTINUOUS));
+        if let Some(e) = enter_event_mode.as_mut() {
+            *e = 0;
+        }
+        if let Some(t) = terminate.as_mut() {
+            *t = 0;
+        }
+        FMI2_OK
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetTime(c: Fmi2Component, t: Fmi2Real) -> Fmi2Status {
+    with(c, |inst| {
+        try_status!(require_type(inst, "fmi2SetTime", FMI2_MODEL_EXCHANGE));
+        try_status!(inst.allow(
+            "fmi2SetTime",
+            INSTANTIATED | INITIALIZATION | EVENT | CONTINUOUS
+        ));
+        if !t.is_finite() {
+            return inst.fail("fmi2SetTime", &format!("time {t} is not finite"));
+        }
+        inst.time = t;
+        FMI2_OK
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetContinuousStates(
+    c: Fmi2Component,
+    x: *const Fmi2Real,
+    nx: usize,
+) -> Fmi2Status {
+    with(c, |inst| {
+        const F: &str = "fmi2SetContinuousStates";
+        try_status!(require_type(inst, F, FMI2_MODEL_EXCHANGE));
+        try_status!(inst.allow(F, CONTINUOUS));
+        let x = slice(x, nx);
+        if nx != inst.model.continuous_states() {
+            return inst.fail(
+                F,
+                &format!(
+                    "{nx} states given, the model has {}",
+                    inst.model.continuous_states()
+                ),
+            );
+        }
+        if let Some(bad) = x.iter().find(|v| !v.is_finite()) {
+            return inst.fail(F, &format!("state value {bad} is not finite"));
+        }
+        match inst.model.set_states(x) {
+            Ok(()) => FMI2_OK,
+            Err(m) => inst.fail(F, &m),
+        }
+    })
+}
+
+unsafe fn read_states(
+    c: Fmi2Component,
+    function: &'static str,
+    out: *mut Fmi2Real,
+    n: usize,
+    derivative: bool,
+) -> Fmi2Status {
+    with(c, |inst| {
+        try_status!(require_type(inst, function, FMI2_MODEL_EXCHANGE));
+        try_status!(inst.allow(function, ME_READ));
+        if n != inst.model.continuous_states() {
+            return inst.fail(
+                function,
+                &format!(
+                    "{n} states asked for, the model has {}",
+                    inst.model.continuous_states()
+                ),
+            );
+        }
+        let out = slice_mut(out, n);
+        let r = if derivative {
+            inst.model.derivatives(out)
+        } else {
+            inst.model.get_states(out)
+        };
+        match r {
+            Ok(()) => FMI2_OK,
+            Err(m) => inst.fail(function, &m),
+        }
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetDerivatives(
+    c: Fmi2Component,
+    dx: *mut Fmi2Real,
+    nx: usize,
+) -> Fmi2Status {
+    read_states(c, "fmi2GetDerivatives", dx, nx, true)
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetContinuousStates(
+    c: Fmi2Component,
+    x: *mut Fmi2Real,
+    nx: usize,
+) -> Fmi2Status {
+    read_states(c, "fmi2GetContinuousStates", x, nx, false)
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetEventIndicators(
+    c: Fmi2Component,
+    _z: *mut Fmi2Real,
+    ni: usize,
+) -> Fmi2Status {
+    with(c, |inst| {
+        try_status!(require_type(
+            inst,
+            "fmi2GetEventIndicators",
+            FMI2_MODEL_EXCHANGE
+        ));
+        try_status!(inst.allow("fmi2GetEventIndicators", INITIALIZATION | ME_READ));
+        if ni == 0 {
+            FMI2_OK
+        } else {
+            inst.fail(
+                "fmi2GetEventIndicators",
+                &format!("{ni} event indicators asked for, the model has none"),
+            )
+        }
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
+    c: Fmi2Component,
+    x: *mut Fmi2Real,
+    nx: usize,
+) -> Fmi2Status {
+    with(c, |inst| {
+        const F: &str = "fmi2GetNominalsOfContinuousStates";
+        try_status!(require_type(inst, F, FMI2_MODEL_EXCHANGE));
+        try_status!(inst.allow(F, INSTANTIATED | ME_READ));
+        if nx != inst.model.continuous_states() {
+            return inst.fail(
+                F,
+                &format!(
+                    "{nx} states asked for, the model has {}",
+                    inst.model.continuous_states()
+                ),
+            );
+        }
+        slice_mut(x, nx).iter_mut().for_each(|v| *v = 1.0);
+        FMI2_OK
+    })
+}

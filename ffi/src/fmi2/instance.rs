@@ -1,0 +1,381 @@
+//! One FMI 2.0 instance: its state machine, logging, and the checks every call makes before the
+//! model sees it. The `extern "C"` entry points in `exports.rs` are one line each over these
+//! methods.
+
+use super::types::*;
+use crate::models::{settable, Model};
+use crate::variables::{Kind, Variable};
+use std::ffi::{CStr, CString};
+
+/// The FMI 2.0 states (standard, sec. 3.2.3 and 4.2.4), one bit each so a function's legal
+/// states are a mask.
+pub mod states {
+    pub const INSTANTIATED: u32 = 1 << 0;
+    pub const INITIALIZATION: u32 = 1 << 1;
+    /// Co-simulation: between steps.
+    pub const STEP_COMPLETE: u32 = 1 << 2;
+    /// Model Exchange: event mode.
+    pub const EVENT: u32 = 1 << 3;
+    /// Model Exchange: continuous-time mode.
+    pub const CONTINUOUS: u32 = 1 << 4;
+    pub const TERMINATED: u32 = 1 << 5;
+    pub const ERROR: u32 = 1 << 6;
+    pub const FATAL: u32 = 1 << 7;
+    /// Co-simulation: a step failed.
+    pub const STEP_FAILED: u32 = 1 << 8;
+}
+use states::*;
+
+/// Everything but FATAL.
+pub const ALIVE: u32 = INSTANTIATED
+    | INITIALIZATION
+    | STEP_COMPLETE
+    | EVENT
+    | CONTINUOUS
+    | TERMINATED
+    | ERROR
+    | STEP_FAILED;
+/// Where variables can be read.
+pub const READABLE: u32 =
+    INITIALIZATION | STEP_COMPLETE | EVENT | CONTINUOUS | TERMINATED | ERROR | STEP_FAILED;
+/// Where variables can be written.
+pub const WRITABLE: u32 = INSTANTIATED | INITIALIZATION | STEP_COMPLETE | EVENT | CONTINUOUS;
+
+/// Log categories declared in the model description.
+pub const CATEGORIES: [&str; 3] = ["logStatusError", "logStatusWarning", "logCalls"];
+
+/// A saved FMU state (fmi2GetFMUstate).
+#[derive(Clone, Debug)]
+pub struct Snapshot {
+    pub state: u32,
+    pub time: f64,
+    pub values: Vec<f64>,
+    pub internal: Vec<f64>,
+}
+
+/// One instance.
+pub struct Instance {
+    pub name: CString,
+    pub fmu_type: Fmi2Type,
+    pub model: Box<dyn Model>,
+    pub state: u32,
+    pub time: f64,
+    pub start_time: f64,
+    logger: Option<Fmi2CallbackLogger>,
+    environment: Fmi2ComponentEnvironment,
+    logging_on: bool,
+    enabled: [bool; 3],
+}
+
+impl Instance {
+    pub fn new(
+        name: CString,
+        fmu_type: Fmi2Type,
+        model: Box<dyn Model>,
+        callbacks: Option<&Fmi2CallbackFunctions>,
+        logging_on: bool,
+    ) -> Self {
+        Self {
+            name,
+            fmu_type,
+            model,
+            state: INSTANTIATED,
+            time: 0.0,
+            start_time: 0.0,
+            logger: callbacks.and_then(|c| c.logger),
+            environment: callbacks.map_or(std::ptr::null_mut(), |c| c.component_environment),
+            logging_on,
+            enabled: [true; 3],
+        }
+    }
+
+    /// Send one message to the host's logger. The format is always "%s", so a message holding
+    /// '%' is never read as a format.
+    pub fn log(&self, status: Fmi2Status, category: &str, message: &str) {
+        let Some(logger) = self.logger else { return };
+        let k = CATEGORIES.iter().position(|c| *c == category);
+        let wanted = status >= FMI2_ERROR || (self.logging_on && k.is_none_or(|k| self.enabled[k]));
+        if !wanted {
+            return;
+        }
+        let category = CString::new(category).unwrap_or_default();
+        let message = CString::new(message.replace('\0', " ")).unwrap_or_default();
+        // SAFETY: the host gave this logger with this environment; all strings are NUL-terminated
+        // and outlive the call.
+        unsafe {
+            logger(
+                self.environment,
+                self.name.as_ptr(),
+                status,
+                category.as_ptr(),
+                c"%s".as_ptr(),
+                message.as_ptr(),
+            )
+        };
+    }
+
+    /// Check that `function` may be called now; otherwise log and return fmi2Error.
+    pub fn allow(&self, function: &str, mask: u32) -> Result<(), Fmi2Status> {
+        if self.state & mask != 0 {
+            if self.logging_on {
+                self.log(FMI2_OK, "logCalls", function);
+            }
+            Ok(())
+        } else {
+            self.log(
+                FMI2_ERROR,
+                "logStatusError",
+                &format!(
+                    "{function}: illegal call sequence (state {})",
+                    state_name(self.state)
+                ),
+            );
+            Err(FMI2_ERROR)
+        }
+    }
+
+    /// Log an error, enter the error state, and return fmi2Error.
+    pub fn fail(&mut self, function: &str, message: &str) -> Fmi2Status {
+        self.log(
+            FMI2_ERROR,
+            "logStatusError",
+            &format!("{function}: {message}"),
+        );
+        self.state = ERROR;
+        FMI2_ERROR
+    }
+
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[&CStr]) -> Fmi2Status {
+        self.logging_on = on;
+        if categories.is_empty() {
+            self.enabled = [on; 3];
+            return FMI2_OK;
+        }
+        for c in categories {
+            let c = c.to_string_lossy();
+            match CATEGORIES.iter().position(|k| *k == c) {
+                Some(k) => self.enabled[k] = on,
+                None => {
+                    self.log(
+                        FMI2_ERROR,
+                        "logStatusError",
+                        &format!("fmi2SetDebugLogging: unknown category {c}"),
+                    );
+                    return FMI2_ERROR;
+                }
+            }
+        }
+        FMI2_OK
+    }
+
+    fn variable(&self, function: &str, vr: u32, kind: Kind) -> Result<&'static Variable, String> {
+        let table = self.model.table();
+        match table.get(vr as usize) {
+            Some(v) if v.kind == kind => Ok(v),
+            Some(v) => Err(format!(
+                "{function}: value reference {vr} ({}) is not of this type",
+                v.name
+            )),
+            None => Err(format!("{function}: unknown value reference {vr}")),
+        }
+    }
+
+    pub fn get(&mut self, function: &str, kind: Kind, vrs: &[u32], out: &mut [f64]) -> Fmi2Status {
+        if let Err(s) = self.allow(function, READABLE) {
+            return s;
+        }
+        if let Err(m) = self.model.refresh_outputs() {
+            return self.fail(function, &m);
+        }
+        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+            match self.variable(function, *vr, kind) {
+                Ok(_) => *o = self.model.values()[*vr as usize],
+                Err(m) => return self.fail(function, &m),
+            }
+        }
+        FMI2_OK
+    }
+
+    pub fn set(&mut self, function: &str, kind: Kind, vrs: &[u32], values: &[f64]) -> Fmi2Status {
+        if let Err(s) = self.allow(function, WRITABLE) {
+            return s;
+        }
+        let initialising = self.state & (INSTANTIATED | INITIALIZATION) != 0;
+        for (vr, value) in vrs.iter().zip(values) {
+            let v = match self.variable(function, *vr, kind) {
+                Ok(v) => v,
+                Err(m) => return self.fail(function, &m),
+            };
+            if !settable(v, initialising) {
+                return self.fail(
+                    function,
+                    &format!(
+                        "{} cannot be set in state {}",
+                        v.name,
+                        state_name(self.state)
+                    ),
+                );
+            }
+            if !value.is_finite() {
+                return self.fail(function, &format!("{} = {value} is not finite", v.name));
+            }
+            self.model.values_mut()[*vr as usize] = *value;
+        }
+        if self.state & (STEP_COMPLETE | EVENT | CONTINUOUS) != 0 {
+            if let Err(m) = self.model.refresh_outputs() {
+                return self.fail(function, &m);
+            }
+        }
+        FMI2_OK
+    }
+
+    pub fn exit_initialization(&mut self) -> Fmi2Status {
+        if let Err(s) = self.allow("fmi2ExitInitializationMode", INITIALIZATION) {
+            return s;
+        }
+        if let Err(m) = self.model.initialise(self.start_time) {
+            return self.fail("fmi2ExitInitializationMode", &m);
+        }
+        self.time = self.start_time;
+        self.state = if self.fmu_type == FMI2_MODEL_EXCHANGE {
+            EVENT
+        } else {
+            STEP_COMPLETE
+        };
+        FMI2_OK
+    }
+
+    pub fn do_step(&mut self, t: f64, h: f64) -> Fmi2Status {
+        const F: &str = "fmi2DoStep";
+        if let Err(s) = self.allow(F, STEP_COMPLETE) {
+            return s;
+        }
+        if !(h.is_finite() && h > 0.0) {
+            return self.fail(F, &format!("communication step {h} must be positive"));
+        }
+        if (t - self.time).abs() > 1e-9 * (1.0 + self.time.abs()) {
+            return self.fail(
+                F,
+                &format!(
+                    "current communication point {t} is not the FMU time {}",
+                    self.time
+                ),
+            );
+        }
+        if std::env::var_os("LYRA_FMU_TEST_PANIC").is_some() {
+            panic!("forced panic (LYRA_FMU_TEST_PANIC is set)");
+        }
+        match self.model.do_step(t, h) {
+            Ok(()) => {
+                self.time = t + h;
+                FMI2_OK
+            }
+            Err(m) => {
+                self.log(FMI2_ERROR, "logStatusError", &format!("{F}: {m}"));
+                self.state = STEP_FAILED;
+                FMI2_ERROR
+            }
+        }
+    }
+
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            state: self.state,
+            time: self.time,
+            values: self.model.values().to_vec(),
+            internal: self.model.internal_state(),
+        }
+    }
+
+    pub fn restore(&mut self, s: &Snapshot) -> Result<(), String> {
+        if s.values.len() != self.model.values().len() {
+            return Err("the FMU state belongs to another model".into());
+        }
+        self.model.values_mut().copy_from_slice(&s.values);
+        self.model.restore_internal_state(&s.internal)?;
+        self.model.values_mut().copy_from_slice(&s.values);
+        self.state = s.state;
+        self.time = s.time;
+        Ok(())
+    }
+
+    pub fn reset(&mut self) {
+        let table = self.model.table();
+        let fresh: Vec<f64> = table.iter().map(|v| v.start).collect();
+        self.model.values_mut().copy_from_slice(&fresh);
+        let _ = self
+            .model
+            .restore_internal_state(&self.model_initial_internal());
+        self.state = INSTANTIATED;
+        self.time = 0.0;
+        self.start_time = 0.0;
+    }
+
+    fn model_initial_internal(&self) -> Vec<f64> {
+        let mut v = vec![0.0];
+        v.extend(std::iter::repeat_n(0.0, self.model.continuous_states()));
+        v
+    }
+}
+
+impl Snapshot {
+    /// Little-endian bytes: a magic word, the state, the time, then the two f64 arrays with
+    /// their lengths.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut b = Vec::with_capacity(32 + 8 * (self.values.len() + self.internal.len()));
+        b.extend_from_slice(b"LYRAFMU1");
+        b.extend_from_slice(&(self.state as u64).to_le_bytes());
+        b.extend_from_slice(&self.time.to_le_bytes());
+        for part in [&self.values, &self.internal] {
+            b.extend_from_slice(&(part.len() as u64).to_le_bytes());
+            for v in part.iter() {
+                b.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+        b
+    }
+
+    /// Parse [`Snapshot::to_bytes`]; `None` if the bytes are not such a state.
+    pub fn from_bytes(b: &[u8]) -> Option<Self> {
+        let word = |k: usize| -> Option<[u8; 8]> { b.get(k..k + 8)?.try_into().ok() };
+        if b.get(..8)? != b"LYRAFMU1" {
+            return None;
+        }
+        let state = u64::from_le_bytes(word(8)?) as u32;
+        let time = f64::from_le_bytes(word(16)?);
+        let mut at = 24;
+        let mut parts = Vec::new();
+        for _ in 0..2 {
+            let n = u64::from_le_bytes(word(at)?) as usize;
+            at += 8;
+            let mut v = Vec::with_capacity(n.min(1 << 16));
+            for _ in 0..n {
+                v.push(f64::from_le_bytes(word(at)?));
+                at += 8;
+            }
+            parts.push(v);
+        }
+        (at == b.len()).then(|| Snapshot {
+            state,
+            time,
+            internal: parts.pop().unwrap_or_default(),
+            values: parts.pop().unwrap_or_default(),
+        })
+    }
+}
+
+/// Name of a state bit, for messages.
+pub fn state_name(state: u32) -> &'static str {
+    match state {
+        INSTANTIATED => "instantiated",
+        INITIALIZATION => "initializationMode",
+        STEP_COMPLETE => "stepComplete",
+        EVENT => "eventMode",
+        CONTINUOUS => "continuousTimeMode",
+        TERMINATED => "terminated",
+        ERROR => "error",
+        FATAL => "fatal",
+        STEP_FAILED => "stepFailed",
+        _ => "unknown",
+    }
+}

@@ -1,0 +1,235 @@
+//! LyraController: the chapter-1 three-axis laws and the wheel realisation (1.8), as an FMU.
+//!
+//! Outputs are functions of the inputs at the same instant (direct feedthrough, like the runner's
+//! sample): a master sets `q, w, h, q_ref, w_ref, dw_ref, m_ext`, reads `hdot, m_ctrl, V,
+//! err_angle`, and holds `hdot` over the step. `hold` is the control period the momentum limit
+//! plans for (a wheel never passes `H_max` within it).
+
+use super::{start_values, Model};
+use crate::variables::{index, Causality as C, TableBuilder, Variable};
+use lyra_controller::{
+    Attitude, BodyState, MinimumTorque, Reference, ThreeAxisLaw, Unwinding, WheelArray,
+};
+use nalgebra::{Matrix3, Vector3};
+use std::sync::OnceLock;
+
+/// The controller's variable table.
+pub fn table() -> &'static [Variable] {
+    static TABLE: OnceLock<Vec<Variable>> = OnceLock::new();
+    TABLE.get_or_init(|| {
+        TableBuilder::default()
+            .matrix("J", [[2.0, 0.0, 0.0], [0.0, 3.0, 0.0], [0.0, 0.0, 4.0]], "kg.m2", "inertia tensor, body axes")
+            .integer("law", 0, "0 = quaternion (1.6), 1 = DCM (1.5), 2 = MRP (Basilisk mrpFeedback, controlLawType 1)")
+            .scalar("k_q", 0.2, C::Parameter, Some("N.m"), "quaternion law attitude gain")
+            .scalar("k_a", 0.05, C::Parameter, Some("N.m"), "DCM law attitude gain")
+            .scalar("k_w", 1.0, C::Parameter, Some("N.m.s"), "rate gain of the quaternion and DCM laws")
+            .scalar("K", 0.05, C::Parameter, Some("N.m"), "MRP law attitude gain")
+            .scalar("P", 0.5, C::Parameter, Some("N.m.s"), "MRP law rate gain")
+            .scalar("M0", 0.2, C::Parameter, Some("N.m"), "wheel torque limit, on |hdot| and on each wheel")
+            .scalar("H_max", 50.0, C::Parameter, Some("N.m.s"), "wheel momentum limit, each wheel")
+            .scalar("hold", 0.1, C::Parameter, Some("s"), "control period the momentum limit plans for")
+            .vector("q", &[1.0, 0.0, 0.0, 0.0], C::Input, None, "attitude of the body relative to inertial, scalar first")
+            .vector("w", &[0.0; 3], C::Input, Some("rad/s"), "body rate, body axes")
+            .vector("h", &[0.0; 3], C::Input, Some("N.m.s"), "wheel momentum relative to the body, body axes")
+            .vector("q_ref", &[1.0, 0.0, 0.0, 0.0], C::Input, None, "reference attitude relative to inertial, scalar first")
+            .vector("w_ref", &[0.0; 3], C::Input, Some("rad/s"), "reference rate, reference axes")
+            .vector("dw_ref", &[0.0; 3], C::Input, Some("rad/s2"), "reference angular acceleration, reference axes")
+            .vector("m_ext", &[0.0; 3], C::Input, Some("N.m"), "modelled external torque the law cancels, body axes")
+            .vector("hdot", &[0.0; 3], C::Output, Some("N.m"), "wheel momentum rate command, limits applied, body axes")
+            .vector("m_ctrl", &[0.0; 3], C::Output, Some("N.m"), "control torque before the limits, body axes")
+            .scalar("V", 0.0, C::Output, Some("J"), "the law's Lyapunov function")
+            .scalar("err_angle", 0.0, C::Output, Some("rad"), "principal angle of the attitude error")
+            .build()
+    })
+}
+
+struct Slots {
+    j: usize,
+    law: usize,
+    k_q: usize,
+    k_a: usize,
+    k_w: usize,
+    k: usize,
+    p: usize,
+    m0: usize,
+    h_max: usize,
+    hold: usize,
+    q: usize,
+    w: usize,
+    h: usize,
+    q_ref: usize,
+    w_ref: usize,
+    dw_ref: usize,
+    m_ext: usize,
+    hdot: usize,
+    m_ctrl: usize,
+    v: usize,
+    err: usize,
+}
+
+fn slots() -> &'static Slots {
+    static SLOTS: OnceLock<Slots> = OnceLock::new();
+    SLOTS.get_or_init(|| {
+        let t = table();
+        Slots {
+            j: index(t, "J[1,1]"),
+            law: index(t, "law"),
+            k_q: index(t, "k_q"),
+            k_a: index(t, "k_a"),
+            k_w: index(t, "k_w"),
+            k: index(t, "K"),
+            p: index(t, "P"),
+            m0: index(t, "M0"),
+            h_max: index(t, "H_max"),
+            hold: index(t, "hold"),
+            q: index(t, "q[1]"),
+            w: index(t, "w[1]"),
+            h: index(t, "h[1]"),
+            q_ref: index(t, "q_ref[1]"),
+            w_ref: index(t, "w_ref[1]"),
+            dw_ref: index(t, "dw_ref[1]"),
+            m_ext: index(t, "m_ext[1]"),
+            hdot: index(t, "hdot[1]"),
+            m_ctrl: index(t, "m_ctrl[1]"),
+            v: index(t, "V"),
+            err: index(t, "err_angle"),
+        }
+    })
+}
+
+/// The controller FMU's model.
+pub struct ControllerModel {
+    values: Vec<f64>,
+    law: Option<(ThreeAxisLaw, WheelArray, Matrix3<f64>)>,
+}
+
+impl Default for ControllerModel {
+    fn default() -> Self {
+        Self {
+            values: start_values(table()),
+            law: None,
+        }
+    }
+}
+
+fn v3(v: &[f64], at: usize) -> Vector3<f64> {
+    Vector3::new(v[at], v[at + 1], v[at + 2])
+}
+
+fn positive(v: &[f64], at: usize, name: &str) -> Result<f64, String> {
+    let x = v[at];
+    if x.is_finite() && x > 0.0 {
+        Ok(x)
+    } else {
+        Err(format!("{name} = {x} must be positive"))
+    }
+}
+
+impl ControllerModel {
+    fn build(&self) -> Result<(ThreeAxisLaw, WheelArray, Matrix3<f64>), String> {
+        let s = slots();
+        let v = &self.values;
+        let j = Matrix3::from_fn(|r, c| v[s.j + 3 * r + c]);
+        lyra_controller::inertia::validate(&j).map_err(|m| format!("J: {m}"))?;
+        let law = match v[s.law] as i32 {
+            0 => ThreeAxisLaw::Quaternion {
+                k_q: positive(v, s.k_q, "k_q")?,
+                k_w: positive(v, s.k_w, "k_w")?,
+                unwinding: Unwinding::PositiveScalar,
+            },
+            1 => ThreeAxisLaw::Dcm {
+                k_a: positive(v, s.k_a, "k_a")?,
+                k_w: positive(v, s.k_w, "k_w")?,
+            },
+            2 => ThreeAxisLaw::Mrp {
+                k: positive(v, s.k, "K")?,
+                p: positive(v, s.p, "P")?,
+            },
+            other => {
+                return Err(format!(
+                    "law = {other} must be 0 (quaternion), 1 (DCM) or 2 (MRP)"
+                ))
+            }
+        };
+        let wheels = WheelArray::orthogonal(
+            1.0,
+            positive(v, s.m0, "M0")?,
+            positive(v, s.h_max, "H_max")?,
+            MinimumTorque::None,
+        )
+        .map_err(|e| e.to_string())?;
+        positive(v, s.hold, "hold")?;
+        Ok((law, wheels, j))
+    }
+}
+
+impl Model for ControllerModel {
+    fn table(&self) -> &'static [Variable] {
+        table()
+    }
+
+    fn values(&self) -> &[f64] {
+        &self.values
+    }
+
+    fn values_mut(&mut self) -> &mut [f64] {
+        &mut self.values
+    }
+
+    fn initialise(&mut self, _start_time: f64) -> Result<(), String> {
+        self.law = Some(self.build()?);
+        self.refresh_outputs()
+    }
+
+    fn refresh_outputs(&mut self) -> Result<(), String> {
+        let Some((law, wheels, j)) = &self.law else {
+            return Ok(());
+        };
+        let s = slots();
+        let v = &self.values;
+        let q = [v[s.q], v[s.q + 1], v[s.q + 2], v[s.q + 3]];
+        let attitude =
+            Attitude::from_scalar_first(q).ok_or_else(|| format!("q = {q:?} has zero norm"))?;
+        let qr = [v[s.q_ref], v[s.q_ref + 1], v[s.q_ref + 2], v[s.q_ref + 3]];
+        let reference = Attitude::from_scalar_first(qr)
+            .ok_or_else(|| format!("q_ref = {qr:?} has zero norm"))?;
+        let state = BodyState {
+            attitude,
+            w: v3(v, s.w),
+            h: v3(v, s.h),
+        };
+        let r = Reference {
+            attitude: reference,
+            w: v3(v, s.w_ref),
+            dw: v3(v, s.dw_ref),
+        };
+        let out = law.evaluate(&state, &r, j, &v3(v, s.m_ext));
+        let mut rates = [0.0; 3];
+        let h = [state.h.x, state.h.y, state.h.z];
+        let real = wheels.realise(&out.m_ctrl, &state.w, &state.h, &h, v[s.hold], &mut rates);
+        let v = &mut self.values;
+        v[s.hdot..s.hdot + 3].copy_from_slice(real.hdot.as_slice());
+        v[s.m_ctrl..s.m_ctrl + 3].copy_from_slice(out.m_ctrl.as_slice());
+        v[s.v] = out.lyapunov;
+        v[s.err] = out.err_angle;
+        Ok(())
+    }
+
+    fn do_step(&mut self, _t: f64, _h: f64) -> Result<(), String> {
+        // Stateless: the outputs already follow the inputs.
+        self.refresh_outputs()
+    }
+
+    fn internal_state(&self) -> Vec<f64> {
+        vec![self.law.is_some() as u8 as f64]
+    }
+
+    fn restore_internal_state(&mut self, state: &[f64]) -> Result<(), String> {
+        self.law = if state.first() == Some(&1.0) {
+            Some(self.build()?)
+        } else {
+            None
+        };
+        Ok(())
+    }
+}

@@ -1,0 +1,291 @@
+//! LyraPlant: the analytic rigid body with three orthogonal reaction wheels along the body axes,
+//! equations (1.2) and (1.7), as a co-simulation FMU (lyra's own integrator) and a Model
+//! Exchange FMU (the master's integrator, through the same right-hand side).
+//!
+//! Wheel i spins about body axis i, so `h[i]` is both the body momentum component and wheel i's
+//! relative axial momentum, and `hdot[i]` its rate, held over each step.
+
+use super::{start_values, Model};
+use crate::variables::{index, Causality as C, TableBuilder, Variable};
+use lyra_controller::Attitude;
+use lyra_plant::analytic::{derivatives, pack, AnalyticPlant, Integrator, StateVector};
+use lyra_plant::env::torque::ConstantTorque;
+use lyra_plant::integrate::DormandPrince;
+use lyra_plant::{Plant, WheelCommand};
+use nalgebra::{Matrix3, Vector3};
+use std::sync::OnceLock;
+
+const Q0: [f64; 4] = [
+    std::f64::consts::FRAC_1_SQRT_2,
+    0.408_248_290_463_863,
+    0.408_248_290_463_863,
+    0.408_248_290_463_863,
+];
+
+/// The plant's variable table.
+pub fn table() -> &'static [Variable] {
+    static TABLE: OnceLock<Vec<Variable>> = OnceLock::new();
+    TABLE.get_or_init(|| {
+        TableBuilder::default()
+            .matrix("J", [[2.0, 0.0, 0.0], [0.0, 3.0, 0.0], [0.0, 0.0, 4.0]], "kg.m2", "inertia tensor with the wheels locked, body axes")
+            .vector("q0", &Q0, C::Parameter, None, "initial attitude relative to inertial, scalar first (default 90 deg about (1,1,1))")
+            .vector("w0", &[0.0; 3], C::Parameter, Some("rad/s"), "initial body rate, body axes")
+            .vector("h0", &[0.0; 3], C::Parameter, Some("N.m.s"), "initial wheel momentum, body axes")
+            .scalar("wheel_inertia", 0.05, C::Parameter, Some("kg.m2"), "axial inertia of each wheel")
+            .integer("integrator", 0, "co-simulation integrator: 0 = RK4 with step dt, 1 = Dormand-Prince 5(4)")
+            .scalar("dt", 0.1, C::Parameter, Some("s"), "RK4 step; each communication step must be a whole number of them")
+            .scalar("rtol", 1e-10, C::Parameter, None, "Dormand-Prince relative tolerance")
+            .vector("hdot", &[0.0; 3], C::Input, Some("N.m"), "wheel momentum rate, held over the step, body axes")
+            .vector("m_dist", &[0.0; 3], C::Input, Some("N.m"), "external torque, held over the step, body axes")
+            .vector("q", &Q0, C::Output, None, "attitude relative to inertial, scalar first")
+            .vector("w", &[0.0; 3], C::Output, Some("rad/s"), "body rate, body axes")
+            .vector("h", &[0.0; 3], C::Output, Some("N.m.s"), "wheel momentum relative to the body, body axes")
+            .derivatives(&["q", "w", "h"], |name| match name.as_bytes()[0] {
+                b'q' => Some("1/s"),
+                b'w' => Some("rad/s2"),
+                _ => Some("N.m"),
+            })
+            .build()
+    })
+}
+
+struct Slots {
+    j: usize,
+    q0: usize,
+    w0: usize,
+    h0: usize,
+    wheel_inertia: usize,
+    integrator: usize,
+    dt: usize,
+    rtol: usize,
+    hdot: usize,
+    m_dist: usize,
+    q: usize,
+    der: usize,
+}
+
+fn slots() -> &'static Slots {
+    static SLOTS: OnceLock<Slots> = OnceLock::new();
+    SLOTS.get_or_init(|| {
+        let t = table();
+        Slots {
+            j: index(t, "J[1,1]"),
+            q0: index(t, "q0[1]"),
+            w0: index(t, "w0[1]"),
+            h0: index(t, "h0[1]"),
+            wheel_inertia: index(t, "wheel_inertia"),
+            integrator: index(t, "integrator"),
+            dt: index(t, "dt"),
+            rtol: index(t, "rtol"),
+            hdot: index(t, "hdot[1]"),
+            m_dist: index(t, "m_dist[1]"),
+            q: index(t, "q[1]"),
+            der: index(t, "der(q[1])"),
+        }
+    })
+}
+
+/// The plant FMU's model.
+pub struct PlantModel {
+    values: Vec<f64>,
+    plant: Option<AnalyticPlant>,
+    /// Model Exchange: the states the master set last.
+    me_states: StateVector,
+    inertia: Matrix3<f64>,
+    inertia_inv: Matrix3<f64>,
+}
+
+impl Default for PlantModel {
+    fn default() -> Self {
+        Self {
+            values: start_values(table()),
+            plant: None,
+            me_states: StateVector::zeros(),
+            inertia: Matrix3::identity(),
+            inertia_inv: Matrix3::identity(),
+        }
+    }
+}
+
+fn v3(v: &[f64], at: usize) -> Vector3<f64> {
+    Vector3::new(v[at], v[at + 1], v[at + 2])
+}
+
+impl PlantModel {
+    fn write_outputs(&mut self, x: &StateVector) {
+        let at = slots().q;
+        self.values[at..at + 10].copy_from_slice(x.as_slice());
+    }
+}
+
+impl Model for PlantModel {
+    fn table(&self) -> &'static [Variable] {
+        table()
+    }
+
+    fn values(&self) -> &[f64] {
+        &self.values
+    }
+
+    fn values_mut(&mut self) -> &mut [f64] {
+        &mut self.values
+    }
+
+    fn initialise(&mut self, start_time: f64) -> Result<(), String> {
+        let s = slots();
+        let v = &self.values;
+        let j = Matrix3::from_fn(|r, c| v[s.j + 3 * r + c]);
+        lyra_controller::inertia::validate(&j).map_err(|m| format!("J: {m}"))?;
+        let q0 = [v[s.q0], v[s.q0 + 1], v[s.q0 + 2], v[s.q0 + 3]];
+        let attitude =
+            Attitude::from_scalar_first(q0).ok_or_else(|| format!("q0 = {q0:?} has zero norm"))?;
+        let ia = v[s.wheel_inertia];
+        if !(ia.is_finite() && ia > 0.0) {
+            return Err(format!("wheel_inertia = {ia} must be positive"));
+        }
+        let integrator = match v[s.integrator] as i32 {
+            0 => {
+                let dt = v[s.dt];
+                if !(dt.is_finite() && dt > 0.0) {
+                    return Err(format!("dt = {dt} must be positive"));
+                }
+                Integrator::Rk4 { dt }
+            }
+            1 => {
+                let rtol = v[s.rtol];
+                if !(rtol.is_finite() && rtol > 0.0) {
+                    return Err(format!("rtol = {rtol} must be positive"));
+                }
+                Integrator::Adaptive(DormandPrince::new(rtol, rtol * 1e-2, f64::INFINITY))
+            }
+            other => {
+                return Err(format!(
+                    "integrator = {other} must be 0 (RK4) or 1 (Dormand-Prince)"
+                ))
+            }
+        };
+        let h0 = v3(v, s.h0);
+        let mut plant = AnalyticPlant::new(
+            j,
+            attitude,
+            v3(v, s.w0),
+            vec![Vector3::x(), Vector3::y(), Vector3::z()],
+            vec![ia; 3],
+            vec![h0.x, h0.y, h0.z],
+            integrator,
+        )
+        .map_err(|e| e.to_string())?;
+        let x = *plant.state_vector();
+        plant.restore(start_time, &x, &[h0.x, h0.y, h0.z]);
+        self.inertia = j;
+        self.inertia_inv = j.try_inverse().ok_or("J is singular")?;
+        self.me_states = pack(&attitude, &v3(v, s.w0), &h0);
+        self.write_outputs(&x);
+        self.plant = Some(plant);
+        Ok(())
+    }
+
+    /// The state derivatives `der(…)` at the current outputs and inputs.
+    fn refresh_outputs(&mut self) -> Result<(), String> {
+        if self.plant.is_none() {
+            return Ok(());
+        }
+        let s = slots();
+        let x = StateVector::from_column_slice(&self.values[s.q..s.q + 10]);
+        let d = derivatives(
+            &self.inertia,
+            &self.inertia_inv,
+            &x,
+            &v3(&self.values, s.hdot),
+            &v3(&self.values, s.m_dist),
+        );
+        self.values[s.der..s.der + 10].copy_from_slice(d.as_slice());
+        Ok(())
+    }
+
+    fn do_step(&mut self, _t: f64, h: f64) -> Result<(), String> {
+        let s = slots();
+        let hdot = v3(&self.values, s.hdot);
+        let env = ConstantTorque(v3(&self.values, s.m_dist));
+        let plant = self.plant.as_mut().ok_or("the plant is not initialised")?;
+        let rates = [hdot.x, hdot.y, hdot.z];
+        plant
+            .advance(
+                h,
+                &WheelCommand {
+                    hdot,
+                    wheel_rates: &rates,
+                },
+                &env,
+            )
+            .map_err(|e| e.to_string())?;
+        let x = *plant.state_vector();
+        self.write_outputs(&x);
+        Ok(())
+    }
+
+    fn internal_state(&self) -> Vec<f64> {
+        let mut out = Vec::with_capacity(24);
+        match &self.plant {
+            Some(p) => {
+                out.push(1.0);
+                out.push(p.time());
+                out.extend_from_slice(p.state_vector().as_slice());
+                out.extend_from_slice(p.wheel_momenta());
+            }
+            None => out.push(0.0),
+        }
+        out.extend_from_slice(self.me_states.as_slice());
+        out
+    }
+
+    fn restore_internal_state(&mut self, state: &[f64]) -> Result<(), String> {
+        let bad = || "the saved plant state has the wrong size".to_string();
+        match state.first() {
+            Some(&1.0) if state.len() == 1 + 1 + 10 + 3 + 10 => {
+                self.initialise(state[1])?;
+                let x = StateVector::from_column_slice(&state[2..12]);
+                if let Some(p) = self.plant.as_mut() {
+                    p.restore(state[1], &x, &state[12..15]);
+                }
+                self.me_states = StateVector::from_column_slice(&state[15..25]);
+                Ok(())
+            }
+            Some(&0.0) if state.len() == 11 => {
+                self.plant = None;
+                self.me_states = StateVector::from_column_slice(&state[1..11]);
+                Ok(())
+            }
+            _ => Err(bad()),
+        }
+    }
+
+    fn continuous_states(&self) -> usize {
+        10
+    }
+
+    fn get_states(&self, x: &mut [f64]) -> Result<(), String> {
+        x.copy_from_slice(self.me_states.as_slice());
+        Ok(())
+    }
+
+    fn set_states(&mut self, x: &[f64]) -> Result<(), String> {
+        self.me_states = StateVector::from_column_slice(x);
+        let states = self.me_states;
+        self.write_outputs(&states);
+        Ok(())
+    }
+
+    fn derivatives(&self, dx: &mut [f64]) -> Result<(), String> {
+        let s = slots();
+        let d = derivatives(
+            &self.inertia,
+            &self.inertia_inv,
+            &self.me_states,
+            &v3(&self.values, s.hdot),
+            &v3(&self.values, s.m_dist),
+        );
+        dx.copy_from_slice(d.as_slice());
+        Ok(())
+    }
+}

@@ -1,0 +1,187 @@
+//! The one table of FMU variables. Getters, setters, defaults and the generated
+//! `modelDescription.xml` all read it; a test checks the XML against it.
+
+/// FMI causality.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    Input,
+    Output,
+    /// A state derivative (Model Exchange).
+    Local,
+}
+
+/// FMI variability.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    Fixed,
+    Continuous,
+    Discrete,
+}
+
+/// FMI base type.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    Real,
+    Integer,
+}
+
+/// One scalar variable. Its value reference is its index in the model's table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Variable {
+    /// FMI structured name, 1-based: `q[1]`, `J[2,3]`.
+    pub name: String,
+    pub kind: Kind,
+    pub causality: Causality,
+    pub variability: Variability,
+    /// Unit name as declared in the model description (`None` for dimensionless).
+    pub unit: Option<&'static str>,
+    /// Start value (Integer variables hold whole numbers).
+    pub start: f64,
+    pub description: String,
+    /// For a state derivative: the value reference of its state.
+    pub derivative_of: Option<usize>,
+}
+
+/// Builds a table in value-reference order.
+#[derive(Default)]
+pub struct TableBuilder {
+    vars: Vec<Variable>,
+}
+
+impl TableBuilder {
+    /// Add `n` elements `name[1..n]` (or one scalar `name` when `n == 0`).
+    pub fn vector(
+        mut self,
+        name: &str,
+        starts: &[f64],
+        causality: Causality,
+        unit: Option<&'static str>,
+        description: &str,
+    ) -> Self {
+        let variability = match causality {
+            Causality::Parameter => Variability::Fixed,
+            _ => Variability::Continuous,
+        };
+        for (i, s) in starts.iter().enumerate() {
+            self.vars.push(Variable {
+                name: format!("{name}[{}]", i + 1),
+                kind: Kind::Real,
+                causality,
+                variability,
+                unit,
+                start: *s,
+                description: format!("{description}, component {}", i + 1),
+                derivative_of: None,
+            });
+        }
+        self
+    }
+
+    /// Add one Real scalar.
+    pub fn scalar(
+        mut self,
+        name: &str,
+        start: f64,
+        causality: Causality,
+        unit: Option<&'static str>,
+        description: &str,
+    ) -> Self {
+        let variability = match causality {
+            Causality::Parameter => Variability::Fixed,
+            _ => Variability::Continuous,
+        };
+        self.vars.push(Variable {
+            name: name.to_string(),
+            kind: Kind::Real,
+            causality,
+            variability,
+            unit,
+            start,
+            description: description.to_string(),
+            derivative_of: None,
+        });
+        self
+    }
+
+    /// Add one Integer parameter.
+    pub fn integer(mut self, name: &str, start: i32, description: &str) -> Self {
+        self.vars.push(Variable {
+            name: name.to_string(),
+            kind: Kind::Integer,
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            unit: None,
+            start: start as f64,
+            description: description.to_string(),
+            derivative_of: None,
+        });
+        self
+    }
+
+    /// The 3×3 matrix `name[i,j]`, row-major.
+    pub fn matrix(
+        mut self,
+        name: &str,
+        start: [[f64; 3]; 3],
+        unit: &'static str,
+        description: &str,
+    ) -> Self {
+        for (i, row) in start.iter().enumerate() {
+            for (j, v) in row.iter().enumerate() {
+                self.vars.push(Variable {
+                    name: format!("{name}[{},{}]", i + 1, j + 1),
+                    kind: Kind::Real,
+                    causality: Causality::Parameter,
+                    variability: Variability::Fixed,
+                    unit: Some(unit),
+                    start: *v,
+                    description: format!("{description}, row {}, column {}", i + 1, j + 1),
+                    derivative_of: None,
+                });
+            }
+        }
+        self
+    }
+
+    /// Add `der(x)` for every variable `x` already in the table whose name starts with one of
+    /// `states` followed by `[` (the continuous states, in table order).
+    pub fn derivatives(
+        mut self,
+        states: &[&str],
+        unit_of: impl Fn(&str) -> Option<&'static str>,
+    ) -> Self {
+        let found: Vec<(usize, String)> = self
+            .vars
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| states.iter().any(|s| v.name.starts_with(&format!("{s}["))))
+            .map(|(i, v)| (i, v.name.clone()))
+            .collect();
+        for (i, name) in found {
+            self.vars.push(Variable {
+                name: format!("der({name})"),
+                kind: Kind::Real,
+                causality: Causality::Local,
+                variability: Variability::Continuous,
+                unit: unit_of(&name),
+                start: 0.0,
+                description: format!("time derivative of {name}"),
+                derivative_of: Some(i),
+            });
+        }
+        self
+    }
+
+    pub fn build(self) -> Vec<Variable> {
+        self.vars
+    }
+}
+
+/// Index of the variable named `name` (panics if absent: tables are static and tested).
+pub fn index(table: &[Variable], name: &str) -> usize {
+    table
+        .iter()
+        .position(|v| v.name == name)
+        .unwrap_or_else(|| panic!("no FMU variable {name}"))
+}

@@ -1,0 +1,87 @@
+//! `cargo xtask fmu [--debug]`: build lyra-ffi and package `target/fmu/LyraController.fmu` and
+//! `target/fmu/LyraPlant.fmu`.
+//!
+//! Each .fmu is a zip holding `modelDescription.xml` (generated from the variable tables by
+//! `lyra_ffi::fmi2::description`) and `binaries/linux64/<modelIdentifier>.so` (the one lyra-ffi
+//! shared library, under each model's name). Archives are written to a temporary name and
+//! renamed, so a failed run never leaves a half-written FMU.
+
+use lyra_ffi::fmi2::{description::model_description, Fmu};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("xtask sits in the workspace")
+        .to_path_buf()
+}
+
+fn package(fmu: Fmu, library: &Path, out_dir: &Path) -> Result<PathBuf, String> {
+    let id = fmu.model_identifier();
+    let target = out_dir.join(format!("{id}.fmu"));
+    let partial = out_dir.join(format!(".{id}.fmu.partial"));
+    let binary =
+        std::fs::read(library).map_err(|e| format!("cannot read {}: {e}", library.display()))?;
+    let file = std::fs::File::create(&partial)
+        .map_err(|e| format!("cannot create {}: {e}", partial.display()))?;
+    let mut zip = zip::ZipWriter::new(file);
+    let options = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated);
+    let so_options = options.unix_permissions(0o755);
+    let z = |e: zip::result::ZipError| e.to_string();
+    zip.start_file("modelDescription.xml", options).map_err(z)?;
+    zip.write_all(model_description(fmu).as_bytes())
+        .map_err(|e| e.to_string())?;
+    zip.add_directory("binaries/", options).map_err(z)?;
+    zip.add_directory("binaries/linux64/", options).map_err(z)?;
+    zip.start_file(format!("binaries/linux64/{id}.so"), so_options)
+        .map_err(z)?;
+    zip.write_all(&binary).map_err(|e| e.to_string())?;
+    zip.finish().map_err(z)?;
+    std::fs::rename(&partial, &target).map_err(|e| e.to_string())?;
+    Ok(target)
+}
+
+fn fmu(debug: bool) -> Result<(), String> {
+    let root = workspace_root();
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let mut build = Command::new(cargo);
+    build
+        .current_dir(&root)
+        .args(["build", "--quiet", "-p", "lyra-ffi"]);
+    if !debug {
+        build.arg("--release");
+    }
+    let status = build
+        .status()
+        .map_err(|e| format!("cannot run cargo: {e}"))?;
+    if !status.success() {
+        return Err("building lyra-ffi failed".into());
+    }
+    let profile = if debug { "debug" } else { "release" };
+    let library = root.join("target").join(profile).join("liblyra_ffi.so");
+    let out_dir = root.join("target").join("fmu");
+    std::fs::create_dir_all(&out_dir).map_err(|e| e.to_string())?;
+    for f in Fmu::ALL {
+        let path = package(f, &library, &out_dir)?;
+        println!("{}", path.display());
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let result = match args.first().map(String::as_str) {
+        Some("fmu") => fmu(args.iter().any(|a| a == "--debug")),
+        _ => Err("usage: cargo xtask fmu [--debug]".into()),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("xtask: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
