@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # lyra's whole test suite, set-up included. CI (.ci/run) calls exactly this.
 #
-# It needs only the Rust toolchain that the machine image ships (cargo, rustfmt, clippy).
+# Needs the Rust toolchain and python3 of the machine image. It packages the FMUs
+# (cargo xtask fmu), makes a Python venv in .venv with the pinned fmpy and friends
+# (python/requirements-test.txt), and runs the Rust tests, then the fmpy cross-checks.
 # Font files for the PNG plots come with the image (fonts-dejavu-core); when they are missing
 # they are installed here from Debian's packages.
 set -euo pipefail
@@ -13,15 +15,32 @@ if ! ls /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf >/dev/null 2>&1; then
   fi
 fi
 
+echo "== python venv"
+if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import fmpy" 2>/dev/null; then
+  python3 -m venv .venv
+fi
+.venv/bin/pip install --quiet --disable-pip-version-check -r python/requirements-test.txt
+
 echo "== format"
 cargo fmt --all --check
 echo "== clippy"
 cargo clippy --workspace --all-targets --quiet -- -D warnings
-echo "== benches compile"
+echo "== build: FMUs, CLI, benches"
+cargo xtask fmu
+cargo build --release --quiet --bin lyra
 cargo bench --workspace --no-run --quiet
-echo "== tests"
+
 log=$(mktemp)
 trap 'rm -f "$log"' EXIT
+echo "== Rust tests"
 cargo test --workspace 2>&1 | tee "$log"
-# One closing line for the whole suite (cargo prints one per test binary).
-awk '/^test result:/ { p += $4; f += $6 } END { printf "lyra: %d passed, %d failed\n", p, f; exit (f > 0) }' "$log"
+echo "== fmpy cross-checks"
+(cd python && ../.venv/bin/python -m pytest -q tests) 2>&1 | tee -a "$log"
+
+# One closing line for the whole suite (cargo prints one per test binary, pytest one).
+awk '
+  /^test result:/ { p += $4; f += $6 }
+  /^[0-9]+ (passed|failed)/ || / passed in / {
+    for (i = 1; i < NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i }
+  }
+  END { printf "lyra: %d passed, %d failed\n", p, f; exit (f > 0) }' "$log"

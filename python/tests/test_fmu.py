@@ -1,0 +1,226 @@
+"""Cross-checks of lyra's FMUs from fmpy: conformity, the coupled loop against `lyra run`,
+Model Exchange under fmpy's CVode against lyra's own adaptive integrator, a recorded-input
+replay, illegal call sequences and a forced panic."""
+import csv
+import ctypes
+import os
+import subprocess
+import sys
+import tempfile
+import zipfile
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave
+from fmpy.validation import validate_fmu
+
+from conftest import LYRA, ROOT
+
+# The 25 common and 9 co-simulation functions every FMI 2.0 CS tool binds.
+FMI2_CS = """GetTypesPlatform GetVersion SetDebugLogging Instantiate FreeInstance SetupExperiment
+EnterInitializationMode ExitInitializationMode Terminate Reset GetReal GetInteger GetBoolean
+GetString SetReal SetInteger SetBoolean SetString GetFMUstate SetFMUstate FreeFMUstate
+SerializedFMUstateSize SerializeFMUstate DeSerializeFMUstate GetDirectionalDerivative
+SetRealInputDerivatives GetRealOutputDerivatives DoStep CancelStep GetStatus GetRealStatus
+GetIntegerStatus GetBooleanStatus GetStringStatus""".split()
+FMI2_ME = """EnterEventMode NewDiscreteStates EnterContinuousTimeMode CompletedIntegratorStep SetTime
+SetContinuousStates GetDerivatives GetEventIndicators GetContinuousStates
+GetNominalsOfContinuousStates""".split()
+
+STATE = ["q[1]", "q[2]", "q[3]", "q[4]", "w[1]", "w[2]", "w[3]", "h[1]", "h[2]", "h[3]"]
+CSV_STATE = ["q_w", "q_x", "q_y", "q_z", "w_x", "w_y", "w_z", "h_x", "h_y", "h_z"]
+
+
+def slave(path, name):
+    md = read_model_description(path)
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    return fmu, vr
+
+
+def lyra_run(scenario):
+    out = tempfile.mkdtemp()
+    subprocess.run([str(LYRA), "run", str(ROOT / "scenarios" / scenario), "--out", out], check=True, capture_output=True)
+    with open(os.path.join(out, "timeseries.csv")) as f:
+        return list(csv.DictReader(f))
+
+
+@pytest.mark.parametrize("name", ["LyraController", "LyraPlant"])
+def test_fmpy_validate_is_clean(name, controller_fmu, plant_fmu):
+    path = controller_fmu if name == "LyraController" else plant_fmu
+    assert validate_fmu(path) == []
+
+
+@pytest.mark.parametrize("name", ["LyraController", "LyraPlant"])
+def test_fmutool_check_is_clean(name, controller_fmu, plant_fmu):
+    path = controller_fmu if name == "LyraController" else plant_fmu
+    fmutool = os.path.join(os.path.dirname(sys.executable), "fmutool")
+    r = subprocess.run([fmutool, "-input", path, "-check"], capture_output=True, text=True)
+    log = r.stdout + r.stderr
+    assert r.returncode == 0, log
+    assert "compliant with FMI-2.0" in log and "No semantic error" in log, log
+    assert "ERROR" not in log, log
+
+
+@pytest.mark.parametrize("name,me", [("LyraController", False), ("LyraPlant", True)])
+def test_shared_library_exports_every_fmi2_symbol(name, me, controller_fmu, plant_fmu):
+    path = controller_fmu if name == "LyraController" else plant_fmu
+    with zipfile.ZipFile(path) as z:
+        assert f"binaries/linux64/{name}.so" in z.namelist()
+    lib = ctypes.CDLL(os.path.join(extract(path), "binaries", "linux64", f"{name}.so"))
+    needed = FMI2_CS + (FMI2_ME if me else [])
+    missing = [f for f in needed if not hasattr(lib, "fmi2" + f)]
+    assert missing == []
+    assert len(needed) == (44 if me else 34)
+
+
+def test_coupled_fmus_reproduce_lyra_run_to_1e9(controller_fmu, plant_fmu):
+    """Plant and controller, coupled by this master at 0.1 s with their default parameters, are
+    the loop of scenarios/fmu_loop.toml."""
+    rows = lyra_run("fmu_loop.toml")
+    ctrl, cv = slave(controller_fmu, "controller")
+    plant, pv = slave(plant_fmu, "plant")
+    for f in (ctrl, plant):
+        f.instantiate()
+        f.setupExperiment(startTime=0.0)
+        f.enterInitializationMode()
+        f.exitInitializationMode()
+    state_vr = [pv[n] for n in STATE]
+    ctrl_in = [cv[n] for n in STATE]
+    hdot_out = [cv[f"hdot[{i}]"] for i in (1, 2, 3)]
+    hdot_in = [pv[f"hdot[{i}]"] for i in (1, 2, 3)]
+    worst = 0.0
+    h = 0.1
+    for k, row in enumerate(rows):
+        t = k * h
+        assert abs(float(row["t"]) - t) < 1e-9
+        y = plant.getReal(state_vr)
+        worst = max(worst, max(abs(a - float(row[c])) for a, c in zip(y, CSV_STATE)))
+        if k == len(rows) - 1:
+            break
+        ctrl.setReal(ctrl_in, y)
+        plant.setReal(hdot_in, ctrl.getReal(hdot_out))
+        ctrl.doStep(t, h)
+        plant.doStep(t, h)
+    assert len(rows) == 6001
+    assert worst <= 1e-9, worst
+    # The run must have done something: it converges from 90 degrees.
+    assert float(rows[0]["err_angle"]) > 1.5 and float(rows[-1]["err_angle"]) < 1e-3
+    for f in (ctrl, plant):
+        f.terminate()
+        f.freeInstance()
+
+
+def test_model_exchange_under_cvode_matches_lyra_adaptive_integrator(plant_fmu):
+    """A torque-driven run (held wheel torque and disturbance, tumbling start) of the plant as
+    Model Exchange, integrated by fmpy's CVode, against the same plant as Co-Simulation
+    integrated by lyra's Dormand-Prince 5(4)."""
+    start = {"w0[1]": 0.05, "w0[2]": -0.1, "w0[3]": 0.02, "h0[3]": 0.4,
+             "hdot[1]": 2e-3, "hdot[2]": -1e-3, "m_dist[3]": 5e-4}
+    kw = dict(stop_time=300.0, output_interval=1.0, start_values=start, output=STATE)
+    me = simulate_fmu(plant_fmu, fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-12, **kw)
+    cs = simulate_fmu(plant_fmu, fmi_type="CoSimulation", stop_time=300.0, output_interval=1.0, output=STATE,
+                      start_values={**start, "integrator": 1, "rtol": 1e-13})
+    assert len(me) == len(cs) == 301
+    diff = max(np.max(np.abs(me[n] - cs[n])) for n in STATE)
+    assert diff <= 1e-7, diff
+    # And the run moved: the body turned by more than a radian.
+    assert abs(me["q[1]"][-1] - me["q[1]"][0]) > 0.1
+
+
+def test_simulate_fmu_replays_recorded_controller_inputs(controller_fmu):
+    """fmpy drives the controller from the input table of a recorded `lyra run` and gets the
+    recorded outputs back."""
+    rows = lyra_run("fmu_loop.toml")[:600]
+    names = STATE
+    dtype = [("time", np.float64)] + [(n, np.float64) for n in names]
+    table = np.array([tuple([float(r["t"])] + [float(r[c]) for c in CSV_STATE]) for r in rows], dtype=dtype)
+    res = simulate_fmu(controller_fmu, stop_time=float(rows[-1]["t"]), output_interval=0.1, input=table,
+                       output=["hdot[1]", "hdot[2]", "hdot[3]", "m_ctrl[1]", "m_ctrl[2]", "m_ctrl[3]", "V", "err_angle"])
+    worst = 0.0
+    for k, r in enumerate(rows[:-1]):
+        # fmpy records after each step the outputs for the inputs applied at its start.
+        got = res[k + 1] if abs(res["time"][k + 1] - float(r["t"]) - 0.1) < 1e-9 else None
+        assert got is not None
+        for out, col in [("hdot[1]", "hdot_x"), ("hdot[2]", "hdot_y"), ("hdot[3]", "hdot_z"),
+                         ("m_ctrl[1]", "m_ctrl_x"), ("m_ctrl[2]", "m_ctrl_y"), ("m_ctrl[3]", "m_ctrl_z"),
+                         ("V", "lyapunov"), ("err_angle", "err_angle")]:
+            worst = max(worst, abs(got[out] - float(r[col])))
+    assert worst <= 1e-12, worst
+
+
+def test_illegal_call_sequences_raise_and_python_survives(controller_fmu):
+    ctrl, cv = slave(controller_fmu, "illegal")
+    ctrl.instantiate()
+    with pytest.raises(FMICallException):
+        ctrl.doStep(0.0, 0.1)  # before initialisation
+    with pytest.raises(FMICallException):
+        ctrl.exitInitializationMode()  # not in initialisation mode
+    ctrl.setupExperiment(startTime=0.0)
+    ctrl.enterInitializationMode()
+    ctrl.exitInitializationMode()
+    with pytest.raises(FMICallException):
+        ctrl.setReal([cv["k_q"]], [1.0])  # a fixed parameter after initialisation
+    # Non-finite input: an error with a message, then usable again after reset.
+    ctrl.reset()
+    ctrl.setupExperiment(startTime=0.0)
+    ctrl.enterInitializationMode()
+    ctrl.exitInitializationMode()
+    with pytest.raises(FMICallException):
+        ctrl.setReal([cv["w[1]"]], [float("nan")])
+    ctrl.reset()
+    ctrl.setupExperiment(startTime=0.0)
+    ctrl.enterInitializationMode()
+    ctrl.exitInitializationMode()
+    ctrl.setReal([cv["q[1]"], cv["q[2]"]], [0.9, 0.1])
+    ctrl.doStep(0.0, 0.1)
+    assert ctrl.getReal([cv["err_angle"]])[0] > 0.2
+    ctrl.terminate()
+    ctrl.freeInstance()
+
+
+def test_forced_panic_returns_fatal_and_python_survives(plant_fmu):
+    plant, pv = slave(plant_fmu, "panic")
+    plant.instantiate()
+    plant.setupExperiment(startTime=0.0)
+    plant.enterInitializationMode()
+    plant.exitInitializationMode()
+    os.environ["LYRA_FMU_TEST_PANIC"] = "1"
+    try:
+        with pytest.raises(FMICallException) as e:
+            plant.doStep(0.0, 0.1)
+        assert e.value.status == 4  # fmi2Fatal
+    finally:
+        del os.environ["LYRA_FMU_TEST_PANIC"]
+    # The instance is now fatal: every call but free fails, and the process is alive.
+    with pytest.raises(FMICallException):
+        plant.getReal([pv["q[1]"]])
+    plant.freeInstance()
+
+
+def test_fmu_state_rolls_back_a_step(plant_fmu):
+    plant, pv = slave(plant_fmu, "rollback")
+    plant.instantiate()
+    plant.setupExperiment(startTime=0.0)
+    plant.enterInitializationMode()
+    plant.exitInitializationMode()
+    plant.setReal([pv["hdot[1]"]], [0.01])
+    plant.doStep(0.0, 0.1)
+    saved = plant.getFMUstate()
+    blob = plant.serializeFMUstate(saved)
+    y0 = plant.getReal([pv[n] for n in STATE])
+    plant.doStep(0.1, 0.1)
+    y1 = plant.getReal([pv[n] for n in STATE])
+    plant.setFMUstate(saved)
+    assert plant.getReal([pv[n] for n in STATE]) == y0
+    plant.doStep(0.1, 0.1)
+    assert plant.getReal([pv[n] for n in STATE]) == y1
+    restored = plant.deSerializeFMUstate(blob)
+    plant.setFMUstate(restored)
+    assert plant.getReal([pv[n] for n in STATE]) == y0
+    plant.freeFMUstate(saved)
+    plant.freeFMUstate(restored)
+    plant.terminate()
+    plant.freeInstance()
