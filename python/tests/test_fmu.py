@@ -182,18 +182,18 @@ def test_illegal_call_sequences_raise_and_python_survives(controller_fmu):
 
 
 def test_forced_panic_returns_fatal_and_python_survives(plant_fmu):
-    plant, pv = slave(plant_fmu, "panic")
-    plant.instantiate()
+    os.environ["LYRA_FMU_TEST_PANIC"] = "1"  # read by fmi2Instantiate
+    try:
+        plant, pv = slave(plant_fmu, "panic")
+        plant.instantiate()
+    finally:
+        del os.environ["LYRA_FMU_TEST_PANIC"]
     plant.setupExperiment(startTime=0.0)
     plant.enterInitializationMode()
     plant.exitInitializationMode()
-    os.environ["LYRA_FMU_TEST_PANIC"] = "1"
-    try:
-        with pytest.raises(FMICallException) as e:
-            plant.doStep(0.0, 0.1)
-        assert e.value.status == 4  # fmi2Fatal
-    finally:
-        del os.environ["LYRA_FMU_TEST_PANIC"]
+    with pytest.raises(FMICallException) as e:
+        plant.doStep(0.0, 0.1)
+    assert e.value.status == 4  # fmi2Fatal
     # The instance is now fatal: every call but free fails, and the process is alive.
     with pytest.raises(FMICallException):
         plant.getReal([pv["q[1]"]])
@@ -224,3 +224,51 @@ def test_fmu_state_rolls_back_a_step(plant_fmu):
     plant.freeFMUstate(restored)
     plant.terminate()
     plant.freeInstance()
+
+
+def recording_callbacks(messages):
+    """fmi2 callbacks whose logger (behind fmpy's varargs proxy) records what the FMU says."""
+    from ctypes import byref
+    from fmpy.fmi2 import (calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                           fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free)
+    from fmpy.logging import addLoggerProxy
+
+    def logger(env, name, status, category, message):
+        messages.append((status, category.decode(), message.decode()))
+
+    cb = fmi2CallbackFunctions()
+    cb.logger = fmi2CallbackLoggerTYPE(logger)
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    addLoggerProxy(byref(cb))
+    return cb
+
+
+def test_debug_logging_categories_and_safe_format(controller_fmu):
+    messages = []
+    cb = recording_callbacks(messages)
+    ctrl, cv = slave(controller_fmu, "logging")
+    ctrl.instantiate(callbacks=cb, loggingOn=True)
+    ctrl.setDebugLogging(True, ["logCalls"])
+    ctrl.setupExperiment(startTime=0.0)
+    assert any(c == "logCalls" and "fmi2SetupExperiment" in m for _, c, m in messages), messages
+    ctrl.setDebugLogging(False, [])
+    messages.clear()
+    ctrl.enterInitializationMode()
+    assert not any(c == "logCalls" for _, c, m in messages), messages
+    with pytest.raises(FMICallException):
+        ctrl.setDebugLogging(True, ["noSuchCategory"])
+    assert any(s == 3 and "unknown category noSuchCategory" in m for s, _, m in messages), messages
+    # Errors are logged even with debug logging off, and name the call.
+    with pytest.raises(FMICallException):
+        ctrl.doStep(0.0, 0.1)
+    assert any("fmi2DoStep: illegal call sequence" in m for _, _, m in messages), messages
+    ctrl.freeInstance()
+    # A host string full of format directives reaches the logger verbatim: the format is "%s".
+    messages.clear()
+    md = read_model_description(controller_fmu)
+    bad = FMU2Slave(guid="{%s%n%s%d}", unzipDirectory=extract(controller_fmu),
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="bad-guid")
+    with pytest.raises(Exception):
+        bad.instantiate(callbacks=cb)
+    assert any("{%s%n%s%d} is not a lyra FMU" in m for _, _, m in messages), messages

@@ -1,5 +1,9 @@
-//! `cargo xtask fmu [--debug]`: build lyra-ffi and package `target/fmu/LyraController.fmu` and
-//! `target/fmu/LyraPlant.fmu`.
+//! lyra's build tasks.
+//!
+//! - `cargo xtask fmu [--debug]`: build lyra-ffi and package `target/fmu/LyraController.fmu`
+//!   and `target/fmu/LyraPlant.fmu`;
+//! - `cargo xtask header`: regenerate `ffi/include/lyra.h` from `ffi/src/capi.rs` (cbindgen).
+//!   A test fails while the committed header differs from what cbindgen makes.
 //!
 //! Each .fmu is a zip holding `modelDescription.xml` (generated from the variable tables by
 //! `lyra_ffi::fmi2::description`) and `binaries/linux64/<modelIdentifier>.so` (the one lyra-ffi
@@ -71,11 +75,35 @@ fn fmu(debug: bool) -> Result<(), String> {
     Ok(())
 }
 
+/// The text of `ffi/include/lyra.h` as cbindgen makes it from the C API's source now.
+fn header_text() -> Result<String, String> {
+    let ffi = workspace_root().join("ffi");
+    let config =
+        cbindgen::Config::from_file(ffi.join("cbindgen.toml")).map_err(|e| e.to_string())?;
+    let bindings = cbindgen::Builder::new()
+        .with_config(config)
+        .with_src(ffi.join("src/capi.rs"))
+        .generate()
+        .map_err(|e| e.to_string())?;
+    let mut out = Vec::new();
+    bindings.write(&mut out);
+    String::from_utf8(out).map_err(|e| e.to_string())
+}
+
+fn header() -> Result<(), String> {
+    let path = workspace_root().join("ffi/include/lyra.h");
+    std::fs::create_dir_all(path.parent().unwrap_or(&path)).map_err(|e| e.to_string())?;
+    std::fs::write(&path, header_text()?).map_err(|e| e.to_string())?;
+    println!("{}", path.display());
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = match args.first().map(String::as_str) {
         Some("fmu") => fmu(args.iter().any(|a| a == "--debug")),
-        _ => Err("usage: cargo xtask fmu [--debug]".into()),
+        Some("header") => header(),
+        _ => Err("usage: cargo xtask fmu [--debug] | cargo xtask header".into()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -83,5 +111,18 @@ fn main() -> ExitCode {
             eprintln!("xtask: {e}");
             ExitCode::from(2)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn committed_c_header_is_what_cbindgen_generates() {
+        let committed = std::fs::read_to_string(super::workspace_root().join("ffi/include/lyra.h"))
+            .unwrap_or_default();
+        assert!(
+            committed == super::header_text().unwrap(),
+            "ffi/include/lyra.h is out of date: run `cargo xtask header`"
+        );
     }
 }

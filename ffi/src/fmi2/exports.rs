@@ -733,7 +733,10 @@ pub unsafe extern "C" fn fmi2SetContinuousStates(
             return inst.fail(F, &format!("state value {bad} is not finite"));
         }
         match inst.model.set_states(x) {
-            Ok(()) => FMI2_OK,
+            Ok(()) => {
+                inst.mark_dirty();
+                FMI2_OK
+            }
             Err(m) => inst.fail(F, &m),
         }
     })

@@ -65,6 +65,11 @@ pub struct Instance {
     environment: Fmi2ComponentEnvironment,
     logging_on: bool,
     enabled: [bool; 3],
+    /// Inputs or parameters changed since the outputs were last computed.
+    dirty: bool,
+    /// Test-only hook, read once at instantiation: `LYRA_FMU_TEST_PANIC` set makes every
+    /// doStep panic, to prove that no panic reaches the host.
+    forced_panic: bool,
 }
 
 impl Instance {
@@ -86,6 +91,8 @@ impl Instance {
             environment: callbacks.map_or(std::ptr::null_mut(), |c| c.component_environment),
             logging_on,
             enabled: [true; 3],
+            dirty: true,
+            forced_panic: std::env::var_os("LYRA_FMU_TEST_PANIC").is_some(),
         }
     }
 
@@ -134,6 +141,11 @@ impl Instance {
         }
     }
 
+    /// The outputs must be recomputed before they are next read.
+    pub fn mark_dirty(&mut self) {
+        self.dirty = true;
+    }
+
     /// Log an error, enter the error state, and return fmi2Error.
     pub fn fail(&mut self, function: &str, message: &str) -> Fmi2Status {
         self.log(
@@ -168,15 +180,18 @@ impl Instance {
         FMI2_OK
     }
 
-    fn variable(&self, function: &str, vr: u32, kind: Kind) -> Result<&'static Variable, String> {
-        let table = self.model.table();
+    fn lookup(
+        table: &'static [Variable],
+        vr: u32,
+        kind: Kind,
+    ) -> Result<&'static Variable, String> {
         match table.get(vr as usize) {
             Some(v) if v.kind == kind => Ok(v),
             Some(v) => Err(format!(
-                "{function}: value reference {vr} ({}) is not of this type",
+                "value reference {vr} ({}) is not of this type",
                 v.name
             )),
-            None => Err(format!("{function}: unknown value reference {vr}")),
+            None => Err(format!("unknown value reference {vr}")),
         }
     }
 
@@ -184,12 +199,17 @@ impl Instance {
         if let Err(s) = self.allow(function, READABLE) {
             return s;
         }
-        if let Err(m) = self.model.refresh_outputs() {
-            return self.fail(function, &m);
+        if self.dirty {
+            if let Err(m) = self.model.refresh_outputs() {
+                return self.fail(function, &m);
+            }
+            self.dirty = false;
         }
+        let table = self.model.table();
+        let values = self.model.values();
         for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            match self.variable(function, *vr, kind) {
-                Ok(_) => *o = self.model.values()[*vr as usize],
+            match Self::lookup(table, *vr, kind) {
+                Ok(_) => *o = values[*vr as usize],
                 Err(m) => return self.fail(function, &m),
             }
         }
@@ -201,8 +221,10 @@ impl Instance {
             return s;
         }
         let initialising = self.state & (INSTANTIATED | INITIALIZATION) != 0;
+        let table = self.model.table();
+        // Check everything first, so a refused call changes nothing.
         for (vr, value) in vrs.iter().zip(values) {
-            let v = match self.variable(function, *vr, kind) {
+            let v = match Self::lookup(table, *vr, kind) {
                 Ok(v) => v,
                 Err(m) => return self.fail(function, &m),
             };
@@ -219,13 +241,12 @@ impl Instance {
             if !value.is_finite() {
                 return self.fail(function, &format!("{} = {value} is not finite", v.name));
             }
-            self.model.values_mut()[*vr as usize] = *value;
         }
-        if self.state & (STEP_COMPLETE | EVENT | CONTINUOUS) != 0 {
-            if let Err(m) = self.model.refresh_outputs() {
-                return self.fail(function, &m);
-            }
+        let store = self.model.values_mut();
+        for (vr, value) in vrs.iter().zip(values) {
+            store[*vr as usize] = *value;
         }
+        self.dirty = true;
         FMI2_OK
     }
 
@@ -237,6 +258,7 @@ impl Instance {
             return self.fail("fmi2ExitInitializationMode", &m);
         }
         self.time = self.start_time;
+        self.dirty = true;
         self.state = if self.fmu_type == FMI2_MODEL_EXCHANGE {
             EVENT
         } else {
@@ -262,11 +284,12 @@ impl Instance {
                 ),
             );
         }
-        if std::env::var_os("LYRA_FMU_TEST_PANIC").is_some() {
+        if self.forced_panic {
             panic!("forced panic (LYRA_FMU_TEST_PANIC is set)");
         }
         match self.model.do_step(t, h) {
             Ok(()) => {
+                self.dirty = true;
                 self.time = t + h;
                 FMI2_OK
             }
@@ -296,6 +319,7 @@ impl Instance {
         self.model.values_mut().copy_from_slice(&s.values);
         self.state = s.state;
         self.time = s.time;
+        self.dirty = true;
         Ok(())
     }
 
@@ -309,6 +333,7 @@ impl Instance {
         self.state = INSTANTIATED;
         self.time = 0.0;
         self.start_time = 0.0;
+        self.dirty = true;
     }
 
     fn model_initial_internal(&self) -> Vec<f64> {

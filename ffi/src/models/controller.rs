@@ -216,8 +216,8 @@ impl Model for ControllerModel {
     }
 
     fn do_step(&mut self, _t: f64, _h: f64) -> Result<(), String> {
-        // Stateless: the outputs already follow the inputs.
-        self.refresh_outputs()
+        // Stateless: the outputs follow the inputs whenever they are read.
+        Ok(())
     }
 
     fn internal_state(&self) -> Vec<f64> {
