@@ -3,7 +3,8 @@
 //! - `cargo xtask fmu [--debug]`: build lyra-ffi and package `target/fmu/LyraController.fmu`
 //!   and `target/fmu/LyraPlant.fmu`;
 //! - `cargo xtask header`: regenerate `ffi/include/lyra.h` from `ffi/src/capi.rs` (cbindgen).
-//!   A test fails while the committed header differs from what cbindgen makes.
+//!   A test fails while the committed header differs from what cbindgen makes;
+//! - `cargo xtask variables`: the README's tables of FMU variables (a test keeps them current).
 //!
 //! Each .fmu is a zip holding `modelDescription.xml` (generated from the variable tables by
 //! `lyra_ffi::fmi2::description`) and `binaries/linux64/<modelIdentifier>.so` (the one lyra-ffi
@@ -98,12 +99,40 @@ fn header() -> Result<(), String> {
     Ok(())
 }
 
+/// The README's table of FMU variables, generated from the tables so the two cannot drift.
+fn variables_markdown() -> String {
+    use lyra_ffi::variables::{Causality, Kind};
+    let mut out = String::new();
+    for f in Fmu::ALL {
+        out.push_str(&format!("\n**{}** ({})\n\n| variable | causality | type | unit | start | meaning |\n|---|---|---|---|---|---|\n", f.model_identifier(), if f.model_exchange() { "Co-Simulation and Model Exchange" } else { "Co-Simulation" }));
+        for v in f.table() {
+            let causality = match v.causality {
+                Causality::Parameter => "parameter",
+                Causality::Input => "input",
+                Causality::Output => "output",
+                Causality::Local => "local",
+            };
+            let (kind, start) = match (v.kind, v.causality) {
+                (Kind::Integer, _) => ("Integer", format!("{}", v.start as i64)),
+                (Kind::Real, Causality::Parameter | Causality::Input) => ("Real", format!("{}", v.start)),
+                (Kind::Real, _) => ("Real", "calculated".to_string()),
+            };
+            out.push_str(&format!("| `{}` | {causality} | {kind} | {} | {start} | {} |\n", v.name, v.unit.unwrap_or("1"), v.description));
+        }
+    }
+    out
+}
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = match args.first().map(String::as_str) {
         Some("fmu") => fmu(args.iter().any(|a| a == "--debug")),
         Some("header") => header(),
-        _ => Err("usage: cargo xtask fmu [--debug] | cargo xtask header".into()),
+        Some("variables") => {
+            print!("{}", variables_markdown());
+            Ok(())
+        }
+        _ => Err("usage: cargo xtask fmu [--debug] | cargo xtask header | cargo xtask variables".into()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -116,6 +145,12 @@ fn main() -> ExitCode {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn readme_lists_the_fmu_variables_as_the_tables_do() {
+        let readme = std::fs::read_to_string(super::workspace_root().join("README.md")).unwrap();
+        assert!(readme.contains(&super::variables_markdown()), "README.md's FMU variable tables are stale: paste `cargo xtask variables`");
+    }
+
     #[test]
     fn committed_c_header_is_what_cbindgen_generates() {
         let committed = std::fs::read_to_string(super::workspace_root().join("ffi/include/lyra.h"))
