@@ -114,10 +114,17 @@ fn variables_markdown() -> String {
             };
             let (kind, start) = match (v.kind, v.causality) {
                 (Kind::Integer, _) => ("Integer", format!("{}", v.start as i64)),
-                (Kind::Real, Causality::Parameter | Causality::Input) => ("Real", format!("{}", v.start)),
+                (Kind::Real, Causality::Parameter | Causality::Input) => {
+                    ("Real", format!("{}", v.start))
+                }
                 (Kind::Real, _) => ("Real", "calculated".to_string()),
             };
-            out.push_str(&format!("| `{}` | {causality} | {kind} | {} | {start} | {} |\n", v.name, v.unit.unwrap_or("1"), v.description));
+            out.push_str(&format!(
+                "| `{}` | {causality} | {kind} | {} | {start} | {} |\n",
+                v.name,
+                v.unit.unwrap_or("1"),
+                v.description
+            ));
         }
     }
     out
@@ -132,7 +139,9 @@ fn main() -> ExitCode {
             print!("{}", variables_markdown());
             Ok(())
         }
-        _ => Err("usage: cargo xtask fmu [--debug] | cargo xtask header | cargo xtask variables".into()),
+        _ => Err(
+            "usage: cargo xtask fmu [--debug] | cargo xtask header | cargo xtask variables".into(),
+        ),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -148,7 +157,10 @@ mod tests {
     #[test]
     fn readme_lists_the_fmu_variables_as_the_tables_do() {
         let readme = std::fs::read_to_string(super::workspace_root().join("README.md")).unwrap();
-        assert!(readme.contains(&super::variables_markdown()), "README.md's FMU variable tables are stale: paste `cargo xtask variables`");
+        assert!(
+            readme.contains(&super::variables_markdown()),
+            "README.md's FMU variable tables are stale: paste `cargo xtask variables`"
+        );
     }
 
     #[test]
