@@ -61,14 +61,21 @@ impl Attitude {
 
     /// From scalar-first components `[q0, q1, q2, q3]`. The quaternion is normalised; `None` if its
     /// norm is zero or not finite.
+    #[inline]
     pub fn from_scalar_first(q: [f64; 4]) -> Option<Self> {
         let raw = Quaternion::new(q[0], q[1], q[2], q[3]);
-        let n = raw.norm();
-        if !n.is_finite() || n < 1e-12 {
+        let n2 = raw.norm_squared();
+        if !n2.is_finite() || n2 < 1e-24 {
             return None;
         }
+        // An exactly unit input (the identity, a stored state) is kept bit for bit.
+        let unit = if n2 == 1.0 {
+            raw
+        } else {
+            raw * (1.0 / n2.sqrt())
+        };
         Some(Self {
-            quat: UnitQuaternion::new_unchecked(raw / n),
+            quat: UnitQuaternion::new_unchecked(unit),
         })
     }
 

@@ -222,24 +222,31 @@ impl Instance {
         }
         let initialising = self.state & (INSTANTIATED | INITIALIZATION) != 0;
         let table = self.model.table();
-        // Check everything first, so a refused call changes nothing.
-        for (vr, value) in vrs.iter().zip(values) {
-            let v = match Self::lookup(table, *vr, kind) {
-                Ok(v) => v,
-                Err(m) => return self.fail(function, &m),
-            };
-            if !settable(v, initialising) {
-                return self.fail(
-                    function,
-                    &format!(
+        // Check everything first, so a refused call changes nothing. The common case (valid
+        // inputs) takes one pass of cheap tests; messages are built only on failure.
+        let valid = |vr: &u32, value: &f64| {
+            table
+                .get(*vr as usize)
+                .is_some_and(|v| v.kind == kind && settable(v, initialising))
+                && value.is_finite()
+        };
+        if !vrs.iter().zip(values).all(|(vr, value)| valid(vr, value)) {
+            for (vr, value) in vrs.iter().zip(values) {
+                let v = match Self::lookup(table, *vr, kind) {
+                    Ok(v) => v,
+                    Err(m) => return self.fail(function, &m),
+                };
+                if !settable(v, initialising) {
+                    let m = format!(
                         "{} cannot be set in state {}",
                         v.name,
                         state_name(self.state)
-                    ),
-                );
-            }
-            if !value.is_finite() {
-                return self.fail(function, &format!("{} = {value} is not finite", v.name));
+                    );
+                    return self.fail(function, &m);
+                }
+                if !value.is_finite() {
+                    return self.fail(function, &format!("{} = {value} is not finite", v.name));
+                }
             }
         }
         let store = self.model.values_mut();
