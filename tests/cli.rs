@@ -23,19 +23,24 @@ fn json(out: &std::process::Output) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
-#[test]
-fn run_writes_the_documented_outputs() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("res");
-    let st = lyra()
+/// `lyra run scenarios/NAME --out OUT`.
+fn run_shipped(name: &str, out: &Path) -> std::process::Output {
+    lyra()
         .args([
             "run",
-            scenario("quaternion_179.toml").to_str().unwrap(),
+            scenario(name).to_str().unwrap(),
             "--out",
             out.to_str().unwrap(),
         ])
         .output()
-        .unwrap();
+        .unwrap()
+}
+
+#[test]
+fn run_writes_the_documented_outputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("res");
+    let st = run_shipped("quaternion_179.toml", &out);
     assert!(
         st.status.success(),
         "{}",
@@ -323,15 +328,7 @@ fn bad_cli_numbers_exit_with_code_2_and_name_the_argument() {
 fn bounds_demo_scenario_stays_within_lyra_bounds() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("demo");
-    let st = lyra()
-        .args([
-            "run",
-            scenario("bounds_demo.toml").to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
+    let st = run_shipped("bounds_demo.toml", &out);
     assert!(st.status.success());
     let b = json(
         &lyra()

@@ -162,6 +162,11 @@ impl AnalyticPlant {
         self.t = t;
         self.x = *x;
         self.wheel_momenta.copy_from_slice(wheel_momenta);
+        self.sync_body_momentum();
+    }
+
+    /// Set H = Σ h_i a_i, so per-wheel and body momentum never drift apart.
+    fn sync_body_momentum(&mut self) {
         let h: Vector3<f64> = self
             .axes
             .iter()
@@ -273,16 +278,7 @@ impl Plant for AnalyticPlant {
             *h += r * dt;
         }
         flush(&mut self.wheel_momenta);
-        // Keep H exactly Σ h_i a_i, so per-wheel and body momentum never drift apart.
-        let h: Vector3<f64> = self
-            .axes
-            .iter()
-            .zip(&self.wheel_momenta)
-            .map(|(a, h)| a * *h)
-            .sum();
-        self.x[7] = h.x;
-        self.x[8] = h.y;
-        self.x[9] = h.z;
+        self.sync_body_momentum();
         self.t = t0 + dt;
         Ok(())
     }
