@@ -7,6 +7,7 @@
 //! - [`three_axis`]: the DCM (1.5), quaternion (1.6) and MRP tracking laws;
 //! - [`wheels`]: the wheel realisation (1.7)–(1.8) with limits and distribution;
 //! - [`bounds`]: accuracy under bounded disturbance (sec. 1.5–1.6) and gain design;
+//! - [`keepout`]: keep-out cones and the slew law of sec. 2.4 (errata 1 sign);
 //! - [`single_axis`]: single-axis pointing, the standard (2.3) and half-angle (2.4) laws;
 //! - [`guidance`]: references over time;
 //! - [`inertia`]: admissibility of an inertia tensor.
@@ -15,6 +16,7 @@ pub mod attitude;
 pub mod bounds;
 pub mod guidance;
 pub mod inertia;
+pub mod keepout;
 pub mod single_axis;
 pub mod three_axis;
 pub mod wheels;
