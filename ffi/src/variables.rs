@@ -43,6 +43,14 @@ pub struct Variable {
     pub derivative_of: Option<usize>,
 }
 
+/// Parameters are fixed; inputs and outputs vary continuously.
+fn variability_of(causality: Causality) -> Variability {
+    match causality {
+        Causality::Parameter => Variability::Fixed,
+        _ => Variability::Continuous,
+    }
+}
+
 /// Builds a table in value-reference order.
 #[derive(Default)]
 pub struct TableBuilder {
@@ -50,7 +58,7 @@ pub struct TableBuilder {
 }
 
 impl TableBuilder {
-    /// Add `n` elements `name[1..n]` (or one scalar `name` when `n == 0`).
+    /// Add the elements `name[1..n]`, one per start value.
     pub fn vector(
         mut self,
         name: &str,
@@ -59,10 +67,7 @@ impl TableBuilder {
         unit: Option<&'static str>,
         description: &str,
     ) -> Self {
-        let variability = match causality {
-            Causality::Parameter => Variability::Fixed,
-            _ => Variability::Continuous,
-        };
+        let variability = variability_of(causality);
         for (i, s) in starts.iter().enumerate() {
             self.vars.push(Variable {
                 name: format!("{name}[{}]", i + 1),
@@ -87,10 +92,7 @@ impl TableBuilder {
         unit: Option<&'static str>,
         description: &str,
     ) -> Self {
-        let variability = match causality {
-            Causality::Parameter => Variability::Fixed,
-            _ => Variability::Continuous,
-        };
+        let variability = variability_of(causality);
         self.vars.push(Variable {
             name: name.to_string(),
             kind: Kind::Real,
