@@ -4,6 +4,7 @@
 //! [`lyra_plant`].
 
 pub mod error;
+pub mod keepout_mc;
 pub mod output;
 pub mod plots;
 pub mod runner;

@@ -59,6 +59,22 @@ enum Command {
         #[arg(long)]
         m_max: f64,
     },
+    /// The keep-out Monte Carlo (issue 5): random slews around 1–3 random cones, on all cores.
+    /// Writes cases.csv and report.json; prints the report.
+    KeepoutMc {
+        /// Number of cases.
+        #[arg(long, default_value_t = 10_000)]
+        cases: usize,
+        /// Seed (results depend on it and the case index only).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Worker threads (0: all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Output directory.
+        #[arg(long, default_value = "out/keepout_mc")]
+        out: PathBuf,
+    },
     /// The smallest gains meeting an accuracy requirement, as JSON.
     #[command(allow_negative_numbers = true)]
     Design {
@@ -178,6 +194,11 @@ fn run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), (u8, Stri
         scenario.control_period,
         scenario.plots,
     );
+    if let lyra::runner::Control::Slew(slew) = &scenario.control {
+        for w in &slew.report.warnings {
+            eprintln!("warning: {w}");
+        }
+    }
     let mut sim =
         Simulation::from_scenario(scenario).map_err(|e| (2, format!("{}: {e}", file.display())))?;
     let samples = (duration / period).round() as u64;
@@ -196,7 +217,33 @@ fn run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), (u8, Stri
         .run(|f| bar.set_position((f * 1000.0) as u64))
         .map_err(|e| (1, format!("simulation failed: {e}")))?;
     bar.finish_and_clear();
-    output::write_all(&dir, &name, duration, period, &rec, &stats, plots)
+    if let Some(slew) = &stats.slew {
+        if slew.lingered_near_saddle {
+            let hint = if slew.m_add_active_s > 0.0 {
+                "despite M_add: a stable spurious equilibrium, or too weak an escape torque"
+            } else {
+                "set keepout.escape_torque to add the escape torque M_add"
+            };
+            eprintln!(
+                "warning: the axis lingered {:.0} s near a saddle ({hint})",
+                slew.near_saddle_s
+            );
+        }
+        if slew.violation_samples > 0 {
+            eprintln!(
+                "warning: the axis was inside a keep-out zone for {} samples",
+                slew.violation_samples
+            );
+        }
+    }
+    let sky = sim.sky_map();
+    let meta = output::RunMeta {
+        name: &name,
+        duration,
+        control_period: period,
+        plots,
+    };
+    output::write_all(&dir, &meta, &rec, &stats, sky.as_ref())
         .map_err(|e| (1, format!("writing {}: {e}", dir.display())))?;
     println!(
         "{name}: {} steps in {:.3} s ({:.3} µs/step); final error {:.3e} rad; results in {}",
@@ -209,9 +256,78 @@ fn run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), (u8, Stri
     Ok(())
 }
 
+fn keepout_mc_cmd(
+    cases: usize,
+    seed: u64,
+    threads: usize,
+    out: &std::path::Path,
+) -> Result<(), (u8, String)> {
+    if cases == 0 {
+        return Err((2, "--cases: 0 must be at least 1".into()));
+    }
+    let bar = ProgressBar::new(cases as u64);
+    bar.set_style(
+        ProgressStyle::with_template("keep-out Monte Carlo [{bar:40}] {pos}/{len} eta {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let (results, report) = lyra::keepout_mc::run(cases, seed, threads, |n| {
+        if n % 50 == 0 {
+            bar.set_position(n as u64)
+        }
+    })
+    .map_err(|e| (2, format!("--threads: {e}")))?;
+    bar.finish_and_clear();
+    let mut csv = String::from(
+        "index,cones,planned_zones,refused_draws,initial_err_rad,final_err_rad,converged_s,min_margin_rad,violation_samples,max_requested_torque,torque_over_limit_samples,near_saddle_s,steps\n",
+    );
+    for r in &results {
+        csv.push_str(&format!(
+            "{},{},{},{},{:e},{:e},{},{:e},{},{:e},{},{},{}\n",
+            r.index,
+            r.cones,
+            r.planned_zones,
+            r.refused_draws,
+            r.initial_err_rad,
+            r.final_err_rad,
+            r.converged_s.map_or("".into(), |t| t.to_string()),
+            r.min_margin_rad,
+            r.violation_samples,
+            r.max_requested_torque,
+            r.torque_over_limit_samples,
+            r.near_saddle_s,
+            r.steps
+        ));
+    }
+    let json = serde_json::to_string_pretty(&report).map_err(|e| (1, e.to_string()))?;
+    let partial = out.join(".partial");
+    let write = || -> std::io::Result<()> {
+        std::fs::create_dir_all(&partial)?;
+        std::fs::write(partial.join("cases.csv"), &csv)?;
+        std::fs::write(partial.join("report.json"), &json)?;
+        std::fs::rename(partial.join("cases.csv"), out.join("cases.csv"))?;
+        std::fs::rename(partial.join("report.json"), out.join("report.json"))?;
+        std::fs::remove_dir_all(&partial)
+    };
+    write().map_err(|e| (1, format!("writing {}: {e}", out.display())))?;
+    println!("{json}");
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
+        Command::KeepoutMc {
+            cases,
+            seed,
+            threads,
+            out,
+        } => match keepout_mc_cmd(cases, seed, threads, &out) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err((code, msg)) => {
+                eprintln!("error: {msg}");
+                ExitCode::from(code)
+            }
+        },
         Command::Run { file, out } => match run_cmd(&file, out) {
             Ok(()) => ExitCode::SUCCESS,
             Err((code, msg)) => {

@@ -54,16 +54,28 @@ fn csv(rec: &Recording) -> String {
     s
 }
 
-/// Write every output of a run into `dir`.
+/// What `summary.json` says about the run besides its figures.
+pub struct RunMeta<'a> {
+    /// Scenario name.
+    pub name: &'a str,
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Control period, s.
+    pub control_period: f64,
+    /// Write PNG plots.
+    pub plots: bool,
+}
+
+/// Write every output of a run into `dir`; a slew's sky map when `sky` is given.
 pub fn write_all(
     dir: &Path,
-    name: &str,
-    duration: f64,
-    control_period: f64,
+    meta: &RunMeta,
     rec: &Recording,
     stats: &RunStats,
-    with_plots: bool,
+    sky: Option<&plots::SkyMap>,
 ) -> Result<(), String> {
+    let (name, duration, control_period, with_plots) =
+        (meta.name, meta.duration, meta.control_period, meta.plots);
     let partial = dir.join(".partial");
     let _ = fs::remove_dir_all(&partial);
     fs::create_dir_all(&partial)
@@ -75,6 +87,18 @@ pub fn write_all(
             match plots::time_series(&partial, rec) {
                 Ok(files) => written = files,
                 Err(e) => written.push(format!("skipped: {e}")),
+            }
+            if let (Some(map), Some(x), Some(y), Some(z)) =
+                (sky, rec.column("n_x"), rec.column("n_y"), rec.column("n_z"))
+            {
+                let n: Vec<nalgebra::Vector3<f64>> = (0..x.len())
+                    .map(|i| nalgebra::Vector3::new(x[i], y[i], z[i]))
+                    .collect();
+                let title = format!("{name}: axis path (Hammer equal-area, inertial axes)");
+                match plots::sky_map(&partial.join("sky_map.png"), &title, &n, map) {
+                    Ok(()) => written.push("sky_map.png".into()),
+                    Err(e) => written.push(format!("sky map skipped: {e}")),
+                }
             }
         }
         let t = rec.column("t").unwrap_or_default();

@@ -3,6 +3,10 @@
 //! Text needs a TrueType font; plotters' ab_glyph backend is given the first DejaVu or Liberation
 //! sans font found on the system. Without one, plots are skipped and `summary.json` says so.
 
+mod sky_map;
+
+pub use sky_map::{sky_map, SkyMap};
+
 use crate::runner::Recording;
 use plotters::prelude::*;
 use std::path::Path;
@@ -15,7 +19,7 @@ const FONT_PATHS: [&str; 4] = [
     "/usr/share/fonts/TTF/DejaVuSans.ttf",
 ];
 
-fn ensure_font() -> Result<(), String> {
+pub(crate) fn ensure_font() -> Result<(), String> {
     static FONT: OnceLock<Result<(), String>> = OnceLock::new();
     FONT.get_or_init(|| {
         let bytes = FONT_PATHS
@@ -40,7 +44,7 @@ pub struct Series<'a> {
     pub points: Vec<(f64, f64)>,
 }
 
-const COLOURS: [RGBColor; 6] = [
+pub(crate) const COLOURS: [RGBColor; 6] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -201,6 +205,25 @@ pub fn time_series(dir: &Path, rec: &Recording) -> Result<Vec<String>, String> {
             true,
         ),
     ];
+    let mut plots: Vec<(&str, &str, &str, Vec<Series>, bool)> = plots.into_iter().collect();
+    let margins: Vec<String> = rec
+        .columns
+        .iter()
+        .filter(|c| c.starts_with("margin_"))
+        .cloned()
+        .collect();
+    if !margins.is_empty() {
+        plots.push((
+            "zone_margins.png",
+            "Angular margin to each keep-out zone (negative = inside)",
+            "margin, deg",
+            margins
+                .iter()
+                .map(|m| s(&m["margin_".len()..], col(m, deg)))
+                .collect(),
+            false,
+        ));
+    }
     let mut written = Vec::new();
     for (file, title, y, series, log) in plots {
         match line_plot(&dir.join(file), title, "t, s", y, &series, log) {

@@ -4,11 +4,13 @@
 
 use crate::scenario::Scenario;
 use lyra_controller::guidance::ReferenceGenerator;
+use lyra_controller::keepout::plan::{PlanReport, ZoneSpec};
+use lyra_controller::keepout::{KeepOutLaw, Region};
 use lyra_controller::{ThreeAxisLaw, WheelArray};
 use lyra_plant::analytic::AnalyticPlant;
 use lyra_plant::env::torque::{TorqueModel, TorqueSum};
 use lyra_plant::{Plant, PlantError, WheelCommand};
-use nalgebra::Matrix3;
+use nalgebra::{Matrix3, Vector3};
 use std::time::Instant;
 
 /// Names of the fixed columns of `timeseries.csv` (ARCHITECTURE.md: add, never rename).
@@ -103,20 +105,148 @@ pub struct RunStats {
     pub lyapunov_final: f64,
     /// Largest per-wheel |h_i| seen, N·m·s.
     pub max_wheel_momentum: f64,
+    /// Largest |M_ctrl| the law asked for, N·m.
+    pub max_requested_torque: f64,
+    /// Samples where the law asked for more than the actuators' torque limit M0.
+    pub torque_demand_over_limit_samples: u64,
+    /// True when the run stopped early on its convergence rule.
+    pub stopped_converged: bool,
+    /// Keep-out slew figures (slews only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub slew: Option<SlewStats>,
+}
+
+/// Columns a slew adds: the axis in inertial axes, and M_add.
+pub const SLEW_COLUMNS: [&str; 7] = [
+    "n_x",
+    "n_y",
+    "n_z",
+    "m_add_x",
+    "m_add_y",
+    "m_add_z",
+    "near_saddle",
+];
+
+/// The law and its reference.
+pub enum Control {
+    /// A chapter-1 tracking law following a three-axis reference.
+    ThreeAxis {
+        /// The law.
+        law: ThreeAxisLaw,
+        /// The reference.
+        reference: Box<dyn ReferenceGenerator>,
+    },
+    /// A chapter-2 keep-out slew.
+    Slew(Box<Slew>),
+}
+
+/// A planned keep-out slew.
+pub struct Slew {
+    /// The law, with the planned (possibly merged) zones.
+    pub law: KeepOutLaw,
+    /// What planning found.
+    pub report: PlanReport,
+    /// The zones as the user gave them: margins and violations are measured against these.
+    pub user_zones: Vec<ZoneSpec>,
+    /// Within this angle of a saddle the axis counts as near it (the escape radius d), rad.
+    pub saddle_radius: f64,
+}
+
+/// Figures of a slew (part of `summary.json`).
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct SlewStats {
+    /// Per user zone: (name, least margin over the run in rad; negative means it was entered).
+    pub min_margin_rad: Vec<(String, f64)>,
+    /// Samples with the axis inside any user zone.
+    pub violation_samples: u64,
+    /// Time within the escape radius of a saddle, s.
+    pub near_saddle_s: f64,
+    /// True when that time exceeded [`LINGER_S`].
+    pub lingered_near_saddle: bool,
+    /// Time with M_add acting, s.
+    pub m_add_active_s: f64,
+    /// Largest rise of V between samples, J (≤ 0 means V never rose).
+    pub lyapunov_max_rise: f64,
+    /// Largest rise of V between samples while M_add was off, J.
+    pub lyapunov_max_rise_without_m_add: f64,
+    /// Largest V over the run divided by V(0).
+    pub lyapunov_peak_over_initial: f64,
+    /// Time after which the pointing error stays under 0.1°, s (None if it never does).
+    pub converged_0p1deg_s: Option<f64>,
+    /// The plan: heights, merges, saddles, warnings.
+    pub plan: PlanSummary,
+}
+
+/// The plan's findings, serialisable.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct PlanSummary {
+    /// V(0), J.
+    pub v0: f64,
+    /// Per planned zone: (name, H, least V inside, J).
+    pub heights: Vec<(String, f64, f64)>,
+    /// Merged zones: (name, member names, area over the union of the members).
+    pub merged: Vec<(String, Vec<String>, f64)>,
+    /// Spurious equilibria: (direction, inertial; zone name; stable).
+    pub saddles: Vec<([f64; 3], String, bool)>,
+    /// Guaranteed safe time with moving zones, s.
+    pub safe_time_s: Option<f64>,
+    /// Warnings.
+    pub warnings: Vec<String>,
+}
+
+/// Time near a saddle above which a run is reported as having lingered there, s.
+pub const LINGER_S: f64 = 50.0;
+
+impl Slew {
+    fn plan_summary(&self) -> PlanSummary {
+        let r = &self.report;
+        PlanSummary {
+            v0: r.v0,
+            heights: r.heights.clone(),
+            merged: r
+                .merged
+                .iter()
+                .map(|m| (m.name.clone(), m.members.clone(), m.area_ratio))
+                .collect(),
+            saddles: r
+                .saddles
+                .iter()
+                .map(|s| {
+                    (
+                        s.direction.into_inner().into(),
+                        self.law.zones[s.zone].name.clone(),
+                        s.stable,
+                    )
+                })
+                .collect(),
+            safe_time_s: r.safe_time,
+            warnings: r.warnings.clone(),
+        }
+    }
+}
+
+/// Stop a run early once the pointing error stays below `err_angle` (rad) with the rate below
+/// `rate` (rad/s) for `hold` seconds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StopRule {
+    /// rad.
+    pub err_angle: f64,
+    /// rad/s.
+    pub rate: f64,
+    /// s.
+    pub hold: f64,
 }
 
 /// The closed loop, built from a scenario or by hand.
 pub struct Simulation {
     /// The plant.
     pub plant: Box<dyn Plant>,
-    /// The law.
-    pub law: ThreeAxisLaw,
+    /// The law and its reference.
+    pub control: Control,
     /// The controller's model of J, kg·m².
     pub inertia: Matrix3<f64>,
     /// The wheels and limits.
     pub wheels: WheelArray,
-    /// The reference.
-    pub reference: Box<dyn ReferenceGenerator>,
     /// Every torque on the plant.
     pub environment: TorqueSum,
     /// The torques the law knows and cancels.
@@ -127,6 +257,18 @@ pub struct Simulation {
     pub duration: f64,
     /// Record every n-th sample (the last sample is always recorded).
     pub record_every: u64,
+    /// Stop early once converged (None: run the whole duration).
+    pub stop: Option<StopRule>,
+}
+
+/// What every law reports at a recorded sample.
+struct Sample {
+    m_ctrl: Vector3<f64>,
+    lyapunov: f64,
+    err_angle: f64,
+    w_rel: Vector3<f64>,
+    /// Rotation vector of the error, body axes, rad.
+    err: Vector3<f64>,
 }
 
 impl Simulation {
@@ -145,16 +287,65 @@ impl Simulation {
         )?;
         Ok(Self {
             plant: Box::new(plant),
-            law: s.law,
+            control: s.control,
             inertia: s.inertia,
             wheels,
-            reference: s.reference,
             environment,
             known,
             control_period: s.control_period,
             duration: s.duration,
             record_every: s.record_every,
+            stop: None,
         })
+    }
+
+    /// What a sky map of this run shows (slews only).
+    pub fn sky_map(&self) -> Option<crate::plots::SkyMap> {
+        let Control::Slew(slew) = &self.control else {
+            return None;
+        };
+        let end = self.duration;
+        Some(crate::plots::SkyMap {
+            zones: slew
+                .user_zones
+                .iter()
+                .map(|z| {
+                    let at_end = match &z.motion {
+                        None => z.region,
+                        Some(m) => z.region.rotated(&m.at(end)),
+                    };
+                    (z.name.clone(), z.region, at_end)
+                })
+                .collect(),
+            merged: slew
+                .report
+                .merged
+                .iter()
+                .filter_map(|m| {
+                    let z = slew.law.zones.iter().find(|z| z.name == m.name)?;
+                    Some((m.name.clone(), z.region))
+                })
+                .collect(),
+            target: slew.law.target.into_inner(),
+            saddles: slew
+                .report
+                .saddles
+                .iter()
+                .map(|s| s.direction.into_inner())
+                .collect(),
+        })
+    }
+
+    /// The column names of the recording.
+    pub fn columns(&self) -> Vec<String> {
+        let mut columns: Vec<String> = BASE_COLUMNS.iter().map(|s| s.to_string()).collect();
+        columns.extend(EXTRA_COLUMNS.iter().map(|s| s.to_string()));
+        columns.extend((1..=self.wheels.len()).map(|i| format!("h_wheel_{i}")));
+        if let Control::Slew(slew) = &self.control {
+            columns.extend(SLEW_COLUMNS.iter().map(|s| s.to_string()));
+            columns.extend(slew.user_zones.iter().map(|z| format!("margin_{}", z.name)));
+        }
+        columns
     }
 
     /// Run to the end. `progress` is called with the fraction done, about a hundred times.
@@ -163,9 +354,7 @@ impl Simulation {
         mut progress: impl FnMut(f64),
     ) -> Result<(Recording, RunStats), PlantError> {
         let n_wheels = self.wheels.len();
-        let mut columns: Vec<String> = BASE_COLUMNS.iter().map(|s| s.to_string()).collect();
-        columns.extend(EXTRA_COLUMNS.iter().map(|s| s.to_string()));
-        columns.extend((1..=n_wheels).map(|i| format!("h_wheel_{i}")));
+        let columns = self.columns();
         let width = columns.len();
         let samples = (self.duration / self.control_period).round() as u64;
         let mut rec = Recording {
@@ -173,20 +362,141 @@ impl Simulation {
             data: Vec::with_capacity(width * (samples / self.record_every + 2) as usize),
         };
         let mut stats = RunStats::default();
+        let mut slew_stats = match &self.control {
+            Control::Slew(s) => Some(SlewStats {
+                min_margin_rad: s
+                    .user_zones
+                    .iter()
+                    .map(|z| (z.name.clone(), f64::INFINITY))
+                    .collect(),
+                lyapunov_max_rise: f64::NEG_INFINITY,
+                lyapunov_max_rise_without_m_add: f64::NEG_INFINITY,
+                plan: s.plan_summary(),
+                ..Default::default()
+            }),
+            Control::ThreeAxis { .. } => None,
+        };
+        let mut v_prev = f64::NAN;
+        let mut v_peak: f64 = 0.0;
+        let mut last_above_0p1deg: Option<f64> = None;
+        let mut settled_since: Option<f64> = None;
         let mut rates = vec![0.0; n_wheels];
         let tick = (samples / 100).max(1);
         let steps0 = self.plant.integration_steps();
+        let torque_limit = self.wheels.body_torque_limit();
         let mut min_abs_q0: f64 = 1.0;
+        let mut max_err: f64 = 0.0;
         let start = Instant::now();
         for k in 0..=samples {
             let t = k as f64 * self.control_period;
             let state = self.plant.body_state();
-            let reference = self.reference.at(t);
             let m_known = self.known.torque(t, &state.attitude, &state.w);
-            let out = self.law.torque(&state, &reference, &self.inertia, &m_known);
+            let record = k % self.record_every == 0 || k == samples;
+            let mut slew_row: Option<(Vector3<f64>, Vector3<f64>, f64)> = None;
+            let (m_ctrl, sample) = match &mut self.control {
+                Control::ThreeAxis { law, reference } => {
+                    let reference = reference.at(t);
+                    let out = law.torque(&state, &reference, &self.inertia, &m_known);
+                    // The largest error is the smallest |q0|; the angle is taken once, at the end.
+                    min_abs_q0 = min_abs_q0.min(out.error.q0().abs());
+                    let sample = (record || k == 0 || self.stop.is_some()).then(|| {
+                        let full = law.diagnose(&out, &self.inertia);
+                        let v = out.error.positive_scalar().vector();
+                        let err = if v.norm() > 0.0 {
+                            v * (full.err_angle / v.norm())
+                        } else {
+                            v
+                        };
+                        Sample {
+                            m_ctrl: full.m_ctrl,
+                            lyapunov: full.lyapunov,
+                            err_angle: full.err_angle,
+                            w_rel: full.w_rel,
+                            err,
+                        }
+                    });
+                    (out.m_ctrl, sample)
+                }
+                Control::Slew(slew) => {
+                    let out =
+                        slew.law
+                            .evaluate(t, &state.attitude, &state.w, &self.inertia, &m_known);
+                    let st = slew_stats.as_mut().expect("slew stats exist for slews");
+                    let n = out.axis_inertial;
+                    let mut inside = false;
+                    for (z, (_, m)) in slew.user_zones.iter().zip(st.min_margin_rad.iter_mut()) {
+                        let region = match &z.motion {
+                            None => z.region,
+                            Some(mo) => z.region.rotated(&mo.at(t)),
+                        };
+                        // A cone's margin falls as (n, h) rises: compare cosines, and take the
+                        // arc cosine only when the record is beaten.
+                        if let Region::Cone { axis, alpha, .. } = region {
+                            let cos_bound = (m.min(std::f64::consts::PI) + alpha).cos();
+                            if n.dot(&axis) <= cos_bound && m.is_finite() {
+                                inside |= *m < 0.0 && n.dot(&axis) > alpha.cos();
+                                continue;
+                            }
+                        }
+                        let margin = region.margin(&n);
+                        *m = m.min(margin);
+                        inside |= margin < 0.0;
+                    }
+                    st.violation_samples += inside as u64;
+                    let dt = self.control_period;
+                    let near = out.near_saddle.is_some()
+                        || slew.report.saddles.iter().any(|sd| {
+                            n.dot(&sd.direction_at(t)).clamp(-1.0, 1.0).acos() < slew.saddle_radius
+                        });
+                    if near {
+                        st.near_saddle_s += dt;
+                    }
+                    let add_on = out.m_add.norm() > 0.0;
+                    if add_on {
+                        st.m_add_active_s += dt;
+                    }
+                    if v_prev.is_finite() {
+                        let rise = out.lyapunov - v_prev;
+                        st.lyapunov_max_rise = st.lyapunov_max_rise.max(rise);
+                        if !add_on {
+                            st.lyapunov_max_rise_without_m_add =
+                                st.lyapunov_max_rise_without_m_add.max(rise);
+                        }
+                    }
+                    v_prev = out.lyapunov;
+                    v_peak = v_peak.max(out.lyapunov);
+                    let b = state.attitude.to_body(&slew.law.target);
+                    let axis = slew.law.body_axis.cross(&b);
+                    let err = if axis.norm() > 0.0 {
+                        axis * (out.err_angle / axis.norm())
+                    } else {
+                        axis
+                    };
+                    slew_row = Some((n, out.m_add, near as u8 as f64));
+                    (
+                        out.m_ctrl,
+                        Some(Sample {
+                            m_ctrl: out.m_ctrl,
+                            lyapunov: out.lyapunov,
+                            err_angle: out.err_angle,
+                            w_rel: state.w,
+                            err,
+                        }),
+                    )
+                }
+            };
+            let m_norm = m_ctrl.norm();
+            stats.max_requested_torque = stats.max_requested_torque.max(m_norm);
+            stats.torque_demand_over_limit_samples += (m_norm > torque_limit) as u64;
+            if let Some(s) = &sample {
+                max_err = max_err.max(s.err_angle);
+                if s.err_angle >= 0.1f64.to_radians() {
+                    last_above_0p1deg = Some(t);
+                }
+            }
             let hold = self.control_period;
             let real = self.wheels.realise(
-                &out.m_ctrl,
+                &m_ctrl,
                 &state.w,
                 &state.h,
                 self.plant.wheel_momenta(),
@@ -195,23 +505,28 @@ impl Simulation {
             );
             stats.torque_saturation_samples += real.saturation.torque as u64;
             stats.momentum_saturation_samples += real.saturation.momentum as u64;
-            // The largest error is the smallest |q0|; the angle is taken once, at the end.
-            min_abs_q0 = min_abs_q0.min(out.error.q0().abs());
             for h in self.plant.wheel_momenta() {
                 stats.max_wheel_momentum = stats.max_wheel_momentum.max(h.abs());
             }
+            let sample_ref = sample.as_ref();
             if k == 0 {
-                stats.lyapunov_initial = self.law.diagnose(&out, &self.inertia).lyapunov;
+                stats.lyapunov_initial = sample_ref.map_or(0.0, |s| s.lyapunov);
             }
-            if k % self.record_every == 0 || k == samples {
-                let full = self.law.diagnose(&out, &self.inertia);
-                let q = state.attitude.scalar_first();
-                let v = out.error.positive_scalar().vector();
-                let err = if v.norm() > 0.0 {
-                    v * (full.err_angle / v.norm())
+            let mut stop_now = k == samples;
+            if let (Some(rule), Some(s)) = (&self.stop, sample_ref) {
+                if s.err_angle < rule.err_angle && s.w_rel.norm() < rule.rate {
+                    let since = *settled_since.get_or_insert(t);
+                    if t - since >= rule.hold {
+                        stop_now = true;
+                        stats.stopped_converged = true;
+                    }
                 } else {
-                    v
-                };
+                    settled_since = None;
+                }
+            }
+            if record || stop_now {
+                let s = sample_ref.expect("recorded samples are evaluated in full");
+                let q = state.attitude.scalar_first();
                 rec.data.extend_from_slice(&[
                     t,
                     q[0],
@@ -224,28 +539,43 @@ impl Simulation {
                     state.h.x,
                     state.h.y,
                     state.h.z,
-                    full.m_ctrl.x,
-                    full.m_ctrl.y,
-                    full.m_ctrl.z,
-                    full.err_angle,
-                    full.lyapunov,
-                    full.w_rel.x,
-                    full.w_rel.y,
-                    full.w_rel.z,
+                    s.m_ctrl.x,
+                    s.m_ctrl.y,
+                    s.m_ctrl.z,
+                    s.err_angle,
+                    s.lyapunov,
+                    s.w_rel.x,
+                    s.w_rel.y,
+                    s.w_rel.z,
                     real.hdot.x,
                     real.hdot.y,
                     real.hdot.z,
                     real.saturation.torque as u8 as f64,
                     real.saturation.momentum as u8 as f64,
-                    err.x,
-                    err.y,
-                    err.z,
+                    s.err.x,
+                    s.err.y,
+                    s.err.z,
                 ]);
                 rec.data.extend_from_slice(self.plant.wheel_momenta());
-                if k == samples {
-                    stats.final_err_angle_rad = full.err_angle;
-                    stats.final_w_rel_rad_s = full.w_rel.norm();
-                    stats.lyapunov_final = full.lyapunov;
+                if let (Some((n, m_add, near)), Control::Slew(slew)) = (slew_row, &self.control) {
+                    rec.data
+                        .extend_from_slice(&[n.x, n.y, n.z, m_add.x, m_add.y, m_add.z, near]);
+                    for z in &slew.user_zones {
+                        let region = match &z.motion {
+                            None => z.region,
+                            Some(mo) => z.region.rotated(&mo.at(t)),
+                        };
+                        rec.data.push(region.margin(&n));
+                    }
+                }
+                if stop_now {
+                    stats.final_err_angle_rad = s.err_angle;
+                    stats.final_w_rel_rad_s = s.w_rel.norm();
+                    stats.lyapunov_final = s.lyapunov;
+                    if let Some(st) = slew_stats.as_mut() {
+                        st.converged_0p1deg_s = (s.err_angle < 0.1f64.to_radians())
+                            .then(|| last_above_0p1deg.map_or(0.0, |t| t + self.control_period));
+                    }
                     break;
                 }
             }
@@ -260,9 +590,17 @@ impl Simulation {
             }
         }
         stats.sim_wall_s = start.elapsed().as_secs_f64();
-        stats.max_err_angle_rad = 2.0 * min_abs_q0.min(1.0).acos();
+        stats.max_err_angle_rad = match &self.control {
+            Control::ThreeAxis { .. } => 2.0 * min_abs_q0.min(1.0).acos(),
+            Control::Slew(_) => max_err,
+        };
         stats.steps = self.plant.integration_steps() - steps0;
         stats.us_per_step = 1e6 * stats.sim_wall_s / stats.steps.max(1) as f64;
+        if let Some(mut st) = slew_stats {
+            st.lingered_near_saddle = st.near_saddle_s > LINGER_S;
+            st.lyapunov_peak_over_initial = v_peak / stats.lyapunov_initial.max(f64::MIN_POSITIVE);
+            stats.slew = Some(st);
+        }
         progress(1.0);
         Ok((rec, stats))
     }

@@ -6,9 +6,11 @@
 //! Units: SI. Angles carry `_deg` and rates `_deg_s` suffixes in files; they are converted to
 //! radians here, once. See `scenarios/README.md` for the schema by example.
 
+mod slew;
+
 use crate::error::ScenarioError;
+use crate::runner::Control;
 use lyra_controller::guidance::profiles::{AxisProfile, InertialHold};
-use lyra_controller::guidance::ReferenceGenerator;
 use lyra_controller::{Attitude, MinimumTorque, ThreeAxisLaw, Unwinding, Wheel, WheelArray};
 use lyra_plant::analytic::Integrator;
 use lyra_plant::env::orbit::CircularOrbit;
@@ -46,6 +48,7 @@ struct File {
     integrator: IntegratorFile,
     #[serde(default)]
     output: OutputFile,
+    keepout: Option<slew::KeepoutFile>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -96,6 +99,7 @@ struct ControllerFile {
     k_a: Option<f64>,
     k_q: Option<f64>,
     k_w: Option<f64>,
+    k_r: Option<f64>,
     k: Option<f64>,
     p: Option<f64>,
     #[serde(default)]
@@ -108,6 +112,7 @@ enum LawName {
     Dcm,
     Quaternion,
     Mrp,
+    Keepout,
 }
 
 #[derive(Debug, Default, Deserialize, Clone, Copy)]
@@ -125,6 +130,12 @@ struct AttitudeFile {
     quaternion: Option<[f64; 4]>,
     axis: Option<[f64; 3]>,
     angle_deg: Option<f64>,
+    /// The shortest turn taking the body axis (`body_axis`, default the slew's axis or z) to
+    /// this inertial direction.
+    points_to: Option<[f64; 3]>,
+    /// The same with the direction as (θ, φ), deg: `(cos φ sin θ, sin φ sin θ, cos θ)`.
+    points_to_polar_deg: Option<[f64; 2]>,
+    body_axis: Option<[f64; 3]>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -151,6 +162,17 @@ enum ReferenceFile {
         #[serde(default = "default_period")]
         period: f64,
     },
+    /// A body axis pointed at a fixed inertial target (the keep-out slew).
+    Pointing {
+        #[serde(default = "default_z")]
+        body_axis: [f64; 3],
+        target: Option<[f64; 3]>,
+        target_polar_deg: Option<[f64; 2]>,
+    },
+}
+
+fn default_z() -> [f64; 3] {
+    [0.0, 0.0, 1.0]
 }
 
 fn default_period() -> f64 {
@@ -281,14 +303,12 @@ pub struct Scenario {
     pub wheels: WheelArray,
     /// Initial h_i, N·m·s.
     pub wheel_momenta0: Vec<f64>,
-    /// The tracking law.
-    pub law: ThreeAxisLaw,
+    /// The law and its reference.
+    pub control: Control,
     /// Initial attitude.
     pub attitude0: Attitude,
     /// Initial body rate, rad/s.
     pub w0: Vector3<f64>,
-    /// The reference.
-    pub reference: Box<dyn ReferenceGenerator>,
     /// Torques acting on the plant.
     pub disturbances: Vec<Disturbance>,
     /// The plant's integrator.
@@ -460,7 +480,84 @@ fn vector(v: [f64; 3]) -> Vector3<f64> {
 
 pub use lyra_controller::inertia::validate as validate_inertia;
 
+/// `(cos φ sin θ, sin φ sin θ, cos θ)` for (θ, φ) in degrees (errata 2's corrected form).
+pub fn polar_deg(theta_phi: [f64; 2]) -> Vector3<f64> {
+    let (t, p) = (theta_phi[0].to_radians(), theta_phi[1].to_radians());
+    Vector3::new(p.cos() * t.sin(), p.sin() * t.sin(), t.cos())
+}
+
+/// The shortest turn taking body vector `from` to inertial `to` (both non-zero).
+pub fn shortest_turn(from: &Vector3<f64>, to: &Vector3<f64>) -> Attitude {
+    let (a, b) = (from.normalize(), to.normalize());
+    let axis = a.cross(&b);
+    let angle = axis.norm().atan2(a.dot(&b));
+    if axis.norm() > 1e-12 {
+        return Attitude::from_axis_angle(&axis, angle).unwrap_or_else(Attitude::identity);
+    }
+    if a.dot(&b) > 0.0 {
+        return Attitude::identity();
+    }
+    let other = if a.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    Attitude::from_axis_angle(&a.cross(&other), std::f64::consts::PI)
+        .unwrap_or_else(Attitude::identity)
+}
+
 fn attitude(loc: &Locator, field: &str, a: &AttitudeFile) -> Result<Attitude, ScenarioError> {
+    attitude_with_axis(loc, field, a, &Vector3::z())
+}
+
+fn attitude_with_axis(
+    loc: &Locator,
+    field: &str,
+    a: &AttitudeFile,
+    default_axis: &Vector3<f64>,
+) -> Result<Attitude, ScenarioError> {
+    let pointing = match (a.points_to, a.points_to_polar_deg) {
+        (Some(v), None) => Some(("points_to", vector(v))),
+        (None, Some(tp)) => Some(("points_to_polar_deg", polar_deg(tp))),
+        (None, None) => None,
+        _ => {
+            return Err(loc.error(
+                field,
+                "give `points_to` or `points_to_polar_deg`, not both".into(),
+            ))
+        }
+    };
+    if let Some((name, to)) = pointing {
+        if a.quaternion.is_some() || a.axis.is_some() || a.angle_deg.is_some() {
+            return Err(loc.error(
+                field,
+                format!("`{name}` cannot be combined with `quaternion`, `axis` or `angle_deg`"),
+            ));
+        }
+        if to.norm() < 1e-9 {
+            return Err(loc.error(
+                &format!("{field}.{name}"),
+                format!("{to:?} has zero length"),
+            ));
+        }
+        let from = match a.body_axis {
+            Some(b) if vector(b).norm() < 1e-9 => {
+                return Err(loc.error(
+                    &format!("{field}.body_axis"),
+                    format!("{b:?} has zero length"),
+                ))
+            }
+            Some(b) => vector(b),
+            None => *default_axis,
+        };
+        return Ok(shortest_turn(&from, &to));
+    }
+    if a.body_axis.is_some() {
+        return Err(loc.error(
+            &format!("{field}.body_axis"),
+            "`body_axis` only goes with `points_to` or `points_to_polar_deg`".into(),
+        ));
+    }
     match (a.quaternion, a.axis, a.angle_deg) {
         (Some(q), None, None) => Attitude::from_scalar_first(q).ok_or_else(|| {
             loc.error(
@@ -545,12 +642,12 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
             )),
         }
     };
-    let law = match c.law {
-        LawName::Dcm => ThreeAxisLaw::Dcm {
+    let three_axis = match c.law {
+        LawName::Dcm => Some(ThreeAxisLaw::Dcm {
             k_a: gain("k_a", c.k_a)?,
             k_w: gain("k_w", c.k_w)?,
-        },
-        LawName::Quaternion => ThreeAxisLaw::Quaternion {
+        }),
+        LawName::Quaternion => Some(ThreeAxisLaw::Quaternion {
             k_q: gain("k_q", c.k_q)?,
             k_w: gain("k_w", c.k_w)?,
             unwinding: match c.unwinding {
@@ -558,16 +655,18 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
                 UnwindingName::SignQ0 => Unwinding::SignQ0,
                 UnwindingName::PositiveScalar => Unwinding::PositiveScalar,
             },
-        },
-        LawName::Mrp => ThreeAxisLaw::Mrp {
+        }),
+        LawName::Mrp => Some(ThreeAxisLaw::Mrp {
             k: gain("k", c.k)?,
             p: gain("p", c.p)?,
-        },
+        }),
+        LawName::Keepout => None,
     };
     let extra: Vec<&str> = [
         ("k_a", c.k_a.is_some() && c.law != LawName::Dcm),
         ("k_q", c.k_q.is_some() && c.law != LawName::Quaternion),
         ("k_w", c.k_w.is_some() && c.law == LawName::Mrp),
+        ("k_r", c.k_r.is_some() && c.law != LawName::Keepout),
         ("k", c.k.is_some() && c.law != LawName::Mrp),
         ("p", c.p.is_some() && c.law != LawName::Mrp),
     ]
@@ -581,31 +680,100 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         ));
     }
 
-    let attitude0 = attitude(loc, "initial.attitude", &raw.initial.attitude)?;
+    let pointing_axis = match &raw.reference {
+        ReferenceFile::Pointing { body_axis, .. } => vector(*body_axis),
+        _ => Vector3::z(),
+    };
+    let attitude0 = attitude_with_axis(
+        loc,
+        "initial.attitude",
+        &raw.initial.attitude,
+        &pointing_axis,
+    )?;
     let w0 = vector(raw.initial.w_deg_s) * std::f64::consts::PI / 180.0;
-    let reference: Box<dyn ReferenceGenerator> = match &raw.reference {
-        ReferenceFile::Inertial { attitude: a } => Box::new(InertialHold {
-            attitude: attitude(loc, "reference.attitude", a)?,
-        }),
-        ReferenceFile::Axis {
-            initial,
-            axis,
-            rate_deg_s,
-            amplitude_deg,
-            period,
-        } => {
+    if raw.keepout.is_some() && c.law != LawName::Keepout {
+        return Err(loc.error(
+            "keepout",
+            format!("keep-out zones need law = \"keepout\", not {:?}", c.law).to_lowercase(),
+        ));
+    }
+    let control = match (&raw.reference, three_axis) {
+        (ReferenceFile::Pointing { .. }, Some(_)) => {
+            return Err(loc.error(
+                "reference.kind",
+                "a \"pointing\" reference needs law = \"keepout\"".into(),
+            ))
+        }
+        (
+            ReferenceFile::Pointing {
+                body_axis,
+                target,
+                target_polar_deg,
+            },
+            None,
+        ) => {
+            let target = match (target, target_polar_deg) {
+                (Some(v), None) => ("reference.target", vector(*v)),
+                (None, Some(tp)) => ("reference.target_polar_deg", polar_deg(*tp)),
+                _ => {
+                    return Err(loc.error(
+                        "reference",
+                        "give one of `target` or `target_polar_deg`".into(),
+                    ))
+                }
+            };
+            let gains = (gain("k_r", c.k_r)?, gain("k_w", c.k_w)?);
+            slew::build(
+                loc,
+                raw.keepout.as_ref(),
+                slew::Setup {
+                    gains,
+                    body_axis: *body_axis,
+                    target,
+                    start: attitude0,
+                    w0,
+                    inertia,
+                    duration,
+                },
+            )?
+        }
+        (_, None) => {
+            return Err(loc.error(
+                "controller.law",
+                "the keepout law needs `[reference] kind = \"pointing\"`".into(),
+            ))
+        }
+        (ReferenceFile::Inertial { attitude: a }, Some(law)) => Control::ThreeAxis {
+            law,
+            reference: Box::new(InertialHold {
+                attitude: attitude(loc, "reference.attitude", a)?,
+            }),
+        },
+        (
+            ReferenceFile::Axis {
+                initial,
+                axis,
+                rate_deg_s,
+                amplitude_deg,
+                period,
+            },
+            Some(law),
+        ) => {
             let axis = Unit::try_new(vector(*axis), 1e-9)
                 .ok_or_else(|| loc.error("reference.axis", format!("{axis:?} has zero length")))?;
             if *amplitude_deg != 0.0 {
                 positive(loc, "reference.period", *period)?;
             }
-            Box::new(AxisProfile {
-                initial: attitude(loc, "reference.initial", initial)?,
-                axis,
-                rate: rate_deg_s.to_radians(),
-                amplitude: amplitude_deg.to_radians(),
-                period: *period,
-            })
+            Control::ThreeAxis {
+                law,
+                reference: Box::new(AxisProfile {
+                    initial: attitude(loc, "reference.initial", initial)?,
+                    axis,
+                    rate: rate_deg_s.to_radians(),
+                    amplitude: amplitude_deg.to_radians(),
+                    period: *period,
+                }),
+            }
         }
     };
 
@@ -708,10 +876,9 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         inertia,
         wheels,
         wheel_momenta0,
-        law,
+        control,
         attitude0,
         w0,
-        reference,
         disturbances,
         integrator,
         record_every: raw.output.every,

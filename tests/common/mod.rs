@@ -1,7 +1,7 @@
 //! Helpers shared by the closed-loop tests: build a loop by hand, without a scenario file.
 #![allow(dead_code)]
 
-use lyra::runner::{Recording, RunStats, Simulation};
+use lyra::runner::{Control, Recording, RunStats, Simulation};
 use lyra_controller::guidance::profiles::InertialHold;
 use lyra_controller::guidance::ReferenceGenerator;
 use lyra_controller::{Attitude, MinimumTorque, ThreeAxisLaw, WheelArray};
@@ -74,15 +74,18 @@ impl Loop {
         let environment = TorqueSum(self.disturbance.into_iter().collect());
         let mut sim = Simulation {
             plant: Box::new(plant),
-            law: self.law,
+            control: Control::ThreeAxis {
+                law: self.law,
+                reference: self.reference,
+            },
             inertia: self.inertia,
             wheels: self.wheels,
-            reference: self.reference,
             environment,
             known: TorqueSum::default(),
             control_period: self.control_period,
             duration: self.duration,
             record_every: 1,
+            stop: None,
         };
         sim.run(|_| {}).unwrap()
     }

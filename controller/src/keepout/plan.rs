@@ -22,6 +22,13 @@
 //! example's start (θ = 162°, at rest) has `V(0)/k_r = 1 − cos 162° = 1.95`, so lyra's rule
 //! gives a larger H there.
 //!
+//! # A target inside a ring
+//!
+//! P vanishes at the target, but a ring holding the target raises P between the target and the
+//! ring's outer edge: a ridge, with a stable spurious equilibrium on the edge (found in the
+//! Monte Carlo). So a fixed zone's ring is narrowed to end 90% of the way from the zone to the
+//! target, with a warning; for a moving zone only the warning is given.
+//!
 //! # Moving zones
 //!
 //! A zone turning at rate ω_z adds `∂V/∂t = k_r g f' ∂λ/∂t` with `|∂V/∂t| ≤ 3 k_r H ω_z m/w`
@@ -246,15 +253,31 @@ fn influences_meet(a: &Region, b: &Region) -> bool {
 fn path_exists(regions: &[Region], start: &Vector3<f64>, target: &Vector3<f64>) -> bool {
     const NLAT: usize = 180;
     const NLON: usize = 360;
-    let centre = |i: usize, j: usize| {
-        let lat = ((i as f64 + 0.5) - 90.0).to_radians();
-        let lon = ((j as f64 + 0.5) - 180.0).to_radians();
-        Vector3::new(lat.cos() * lon.cos(), lat.cos() * lon.sin(), lat.sin())
-    };
-    let free: Vec<bool> = (0..NLAT * NLON)
-        .map(|k| {
-            let x = centre(k / NLON, k % NLON);
-            regions.iter().all(|r| r.margin(&x) > 0.0)
+    static CENTRES: std::sync::OnceLock<Vec<Vector3<f64>>> = std::sync::OnceLock::new();
+    let centres = CENTRES.get_or_init(|| {
+        (0..NLAT * NLON)
+            .map(|k| {
+                let lat = ((k / NLON) as f64 + 0.5 - 90.0).to_radians();
+                let lon = ((k % NLON) as f64 + 0.5 - 180.0).to_radians();
+                Vector3::new(lat.cos() * lon.cos(), lat.cos() * lon.sin(), lat.sin())
+            })
+            .collect()
+    });
+    // Cones by a dot product against a cosine computed once.
+    let cones: Vec<(Vector3<f64>, f64)> = regions
+        .iter()
+        .filter_map(|r| match r {
+            Region::Cone { axis, alpha, .. } => Some((axis.into_inner(), alpha.cos())),
+            Region::Ellipse { .. } => None,
+        })
+        .collect();
+    let free: Vec<bool> = centres
+        .iter()
+        .map(|x| {
+            !cones.iter().any(|(h, c)| x.dot(h) >= *c)
+                && !regions
+                    .iter()
+                    .any(|r| matches!(r, Region::Ellipse { .. }) && r.contains(x))
         })
         .collect();
     let cell = |x: &Vector3<f64>| {
@@ -311,6 +334,37 @@ fn path_exists(regions: &[Region], start: &Vector3<f64>, target: &Vector3<f64>) 
 /// Lower bound of the angular distance from `x` to the region (negative inside).
 fn distance_lower_bound(region: &Region, x: &Vector3<f64>) -> f64 {
     region.margin(x)
+}
+
+/// The fraction of the way from the zone's edge to a direction that a narrowed ring keeps.
+const RING_KEEP: f64 = 0.9;
+
+/// The region with its ring narrowed so that it ends at `keep` of the way from the keep-out
+/// boundary to `x` (which lies outside the keep-out region).
+fn narrowed(region: &Region, x: &Vector3<f64>, keep: f64) -> Region {
+    match *region {
+        Region::Cone { axis, alpha, beta } => {
+            let to_x = angle_between(x, &axis);
+            let b = (alpha + keep * (to_x - alpha)).min(beta);
+            Region::cone(axis.into_inner(), alpha, b.max(alpha * (1.0 + 1e-9))).unwrap_or(*region)
+        }
+        Region::Ellipse {
+            focus1,
+            focus2,
+            size,
+            influence,
+        } => {
+            let to_x = angle_between(x, &focus1) + angle_between(x, &focus2);
+            let b = (size + keep * (to_x - size)).min(influence);
+            Region::ellipse(
+                focus1.into_inner(),
+                focus2.into_inner(),
+                size,
+                b.max(size * (1.0 + 1e-9)),
+            )
+            .unwrap_or(*region)
+        }
+    }
 }
 
 /// Plan a slew: validate, merge, set heights, find saddles, build the law.
@@ -437,7 +491,7 @@ pub fn plan(spec: &SlewSpec) -> Result<SlewPlan, PlanError> {
                 .iter()
                 .any(|&i| spec.zones[i].region.margin(x) <= 0.0)
         });
-        let area = area_fraction(40_000, |x| z.region.margin(x) <= 0.0);
+        let area = area_fraction(40_000, |x| z.region.contains(x));
         let ratio = area / union.max(1e-12);
         let members: Vec<String> = cluster
             .iter()
@@ -454,6 +508,29 @@ pub fn plan(spec: &SlewSpec) -> Result<SlewPlan, PlanError> {
             members,
             area_ratio: ratio,
         });
+    }
+    // A target inside a ring puts a ridge of the potential between it and the ring's outer
+    // edge, and a stable spurious equilibrium on that edge: narrow such rings to end short of
+    // the target.
+    for z in planned.iter_mut() {
+        if z.region.lambda(&target) >= 1.0 {
+            continue;
+        }
+        if z.motion.is_some() {
+            report.warnings.push(format!(
+                "the target lies in the influence ring of the moving zone `{}`: a stable spurious equilibrium may exist",
+                z.name
+            ));
+            continue;
+        }
+        let old = z.region;
+        z.region = narrowed(&old, &target, RING_KEEP);
+        report.warnings.push(format!(
+            "the target lies in the influence ring of `{}`: its ring was narrowed from {:.2}° to {:.2}°",
+            z.name,
+            ring_angle(&old).to_degrees(),
+            ring_angle(&z.region).to_degrees()
+        ));
     }
     let regions0: Vec<Region> = planned.iter().map(|z| z.region).collect();
     if !path_exists(&regions0, &n0, &target) {
@@ -512,26 +589,7 @@ pub fn plan(spec: &SlewSpec) -> Result<SlewPlan, PlanError> {
                     continue;
                 }
                 let old = z.region;
-                z.region = match old {
-                    Region::Cone { axis, alpha, .. } => Region::cone(
-                        axis.into_inner(),
-                        alpha,
-                        angle_between(&n0, &axis).max(alpha * (1.0 + 1e-9)),
-                    )
-                    .unwrap_or(old),
-                    Region::Ellipse {
-                        focus1,
-                        focus2,
-                        size,
-                        ..
-                    } => Region::ellipse(
-                        focus1.into_inner(),
-                        focus2.into_inner(),
-                        size,
-                        angle_between(&n0, &focus1) + angle_between(&n0, &focus2),
-                    )
-                    .unwrap_or(old),
-                };
+                z.region = narrowed(&old, &n0, 1.0);
                 report.warnings.push(format!(
                     "the start lies deep in the influence ring of `{}`: its ring was narrowed from {:.2}° to {:.2}° so the height rule has a solution",
                     z.name,

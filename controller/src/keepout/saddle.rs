@@ -157,7 +157,7 @@ pub fn find(law: &KeepOutLaw, t: f64) -> Vec<Saddle> {
             .map(|u| u.into_inner())
             .unwrap_or(fallback);
         let on_circle = |s: f64| target * s.cos() + u * s.sin();
-        const SAMPLES: usize = 7200;
+        const SAMPLES: usize = 2048;
         let values: Vec<f64> = (0..SAMPLES)
             .map(|k| p(&on_circle(2.0 * PI * k as f64 / SAMPLES as f64)))
             .collect();

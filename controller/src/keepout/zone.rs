@@ -247,6 +247,15 @@ impl Region {
         }
     }
 
+    /// True when `x` (unit) is in the closed keep-out region; cheaper than [`Region::margin`]
+    /// for a cone (one dot product).
+    pub fn contains(&self, x: &Vector3<f64>) -> bool {
+        match self {
+            Region::Cone { axis, alpha, .. } => x.dot(axis) >= alpha.cos(),
+            Region::Ellipse { .. } => self.margin(x) <= 0.0,
+        }
+    }
+
     /// The inertial directions whose angles from `n` sum into λ (one for a cone, two for an
     /// ellipse), padded with `None`.
     pub fn directions(&self) -> [Option<Unit<Vector3<f64>>>; 2] {

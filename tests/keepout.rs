@@ -1,0 +1,370 @@
+//! Chapter 2 keep-out slews through the wheels and the analytic plant: the shipped scenarios of
+//! Figs. 2.4–2.6, 2.8 and 2.9 against the seed's claims, V never rising, the worked example's
+//! torque budget, the outputs, bad input, and the 10,000-case Monte Carlo.
+
+use lyra::runner::{Recording, RunStats, Simulation, LINGER_S};
+use lyra::scenario::Scenario;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn scenario(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(name)
+}
+
+fn run(name: &str) -> (Recording, RunStats) {
+    let s = Scenario::load(&scenario(name)).unwrap();
+    Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap()
+}
+
+fn deg(x: f64) -> f64 {
+    x.to_degrees()
+}
+
+/// Without M_add V never rises beyond the sampled loop's round-off (1e-7 of V(0)); with it, V
+/// never exceeds V(0), the gate that keeps every zone out of reach.
+fn assert_lyapunov(name: &str, stats: &RunStats) {
+    let s = stats.slew.as_ref().unwrap();
+    assert!(
+        s.lyapunov_max_rise_without_m_add <= 1e-7 * stats.lyapunov_initial,
+        "{name}: V rose by {:e} without M_add (V0 = {:e})",
+        s.lyapunov_max_rise_without_m_add,
+        stats.lyapunov_initial
+    );
+    assert!(
+        s.lyapunov_peak_over_initial <= 1.0 + 1e-6,
+        "{name}: V reached {} V(0)",
+        s.lyapunov_peak_over_initial
+    );
+}
+
+fn assert_outside(name: &str, stats: &RunStats) {
+    let s = stats.slew.as_ref().unwrap();
+    assert_eq!(s.violation_samples, 0, "{name}");
+    for (zone, m) in &s.min_margin_rad {
+        assert!(*m > 0.0, "{name}: entered {zone} (margin {m})");
+    }
+}
+
+/// Fig. 2.4: on the stable manifold (φ = 0) the axis runs into the saddle and stays there.
+#[test]
+fn fig2_4_start_on_the_stable_manifold_stalls_at_the_saddle() {
+    let (rec, stats) = run("keepout_fig2_4.toml");
+    let s = stats.slew.as_ref().unwrap();
+    assert_outside("fig2_4", &stats);
+    assert_lyapunov("fig2_4", &stats);
+    assert!(
+        deg(stats.final_err_angle_rad) > 100.0,
+        "{}",
+        deg(stats.final_err_angle_rad)
+    );
+    assert!(
+        s.lingered_near_saddle && s.near_saddle_s > 3000.0,
+        "{}",
+        s.near_saddle_s
+    );
+    // It ends at the saddle the planner located, at rest.
+    let saddle = s.plan.saddles[0].0;
+    let last = rec.rows() - 1;
+    let n = [
+        rec.column("n_x").unwrap()[last],
+        rec.column("n_y").unwrap()[last],
+        rec.column("n_z").unwrap()[last],
+    ];
+    let cos: f64 = (0..3).map(|i| n[i] * saddle[i]).sum();
+    assert!(
+        deg(cos.clamp(-1.0, 1.0).acos()) < 0.5,
+        "{n:?} vs {saddle:?}"
+    );
+    assert!(stats.final_w_rel_rad_s < 1e-5);
+}
+
+/// Fig. 2.5: a 1° offset lingers near the saddle, then slides off and converges; Fig. 2.6: the
+/// escape torque cuts the time near the saddle, from either start. The times are measured.
+#[test]
+fn fig2_5_lingers_and_fig2_6_escapes_with_m_add() {
+    let (_, lingering) = run("keepout_fig2_5.toml");
+    let l = lingering.slew.as_ref().unwrap();
+    assert_outside("fig2_5", &lingering);
+    assert_lyapunov("fig2_5", &lingering);
+    assert!(l.converged_0p1deg_s.is_some());
+    assert!(
+        l.lingered_near_saddle && l.near_saddle_s > LINGER_S,
+        "{}",
+        l.near_saddle_s
+    );
+    for name in ["keepout_fig2_6.toml", "keepout_fig2_6_phi0.toml"] {
+        let (_, esc) = run(name);
+        let e = esc.slew.as_ref().unwrap();
+        assert_outside(name, &esc);
+        assert_lyapunov(name, &esc);
+        assert!(e.m_add_active_s > 0.0);
+        assert!(!e.lingered_near_saddle);
+        assert!(
+            e.near_saddle_s < 0.25 * l.near_saddle_s,
+            "{name}: {} s near the saddle against {} s without M_add",
+            e.near_saddle_s,
+            l.near_saddle_s
+        );
+        let t = e.converged_0p1deg_s.expect("converges");
+        assert!(t < l.converged_0p1deg_s.unwrap(), "{name}: {t}");
+        println!(
+            "{name}: {:.1} s near the saddle, converged (0.1°) at {t:.0} s; without M_add (φ = 1°) {:.1} s and {:.0} s",
+            e.near_saddle_s,
+            l.near_saddle_s,
+            l.converged_0p1deg_s.unwrap()
+        );
+    }
+}
+
+/// The documented gain and height choice keeps the worked example within its torque limit:
+/// 0.05 N·m, asked for and delivered without saturation.
+#[test]
+fn worked_example_stays_within_its_torque_limit() {
+    for name in [
+        "keepout_fig2_4.toml",
+        "keepout_fig2_5.toml",
+        "keepout_fig2_6.toml",
+        "keepout_fig2_6_phi0.toml",
+    ] {
+        let (_, stats) = run(name);
+        assert!(
+            stats.max_requested_torque < 0.05,
+            "{name}: {}",
+            stats.max_requested_torque
+        );
+        assert_eq!(stats.torque_demand_over_limit_samples, 0, "{name}");
+        assert_eq!(stats.torque_saturation_samples, 0, "{name}");
+    }
+}
+
+/// Fig. 2.8: unmerged, the two intersecting zones hold a stable spurious equilibrium that even
+/// M_add cannot leave; merged into one ellipse, the same slew converges without entering
+/// either cone.
+#[test]
+fn fig2_8_intersecting_zones_trap_the_slew_unless_merged() {
+    let (rec, apart) = run("keepout_fig2_8.toml");
+    let a = apart.slew.as_ref().unwrap();
+    assert_outside("fig2_8", &apart);
+    let stable = a
+        .plan
+        .saddles
+        .iter()
+        .find(|s| s.2)
+        .expect("the planner finds the stable point")
+        .0;
+    assert!(
+        deg(apart.final_err_angle_rad) > 60.0,
+        "{}",
+        deg(apart.final_err_angle_rad)
+    );
+    // Over the last 1000 s M_add only rocks the axis about that point (its radius is 5°).
+    let t = rec.column("t").unwrap();
+    let (x, y, z) = (
+        rec.column("n_x").unwrap(),
+        rec.column("n_y").unwrap(),
+        rec.column("n_z").unwrap(),
+    );
+    for i in (0..rec.rows()).filter(|&i| t[i] > 3000.0) {
+        let cos = (x[i] * stable[0] + y[i] * stable[1] + z[i] * stable[2]).clamp(-1.0, 1.0);
+        assert!(
+            deg(cos.acos()) < 10.0,
+            "t = {}: {}° from the stable point",
+            t[i],
+            deg(cos.acos())
+        );
+    }
+    let (_, merged) = run("keepout_fig2_8_merged.toml");
+    let m = merged.slew.as_ref().unwrap();
+    assert_eq!(m.plan.merged.len(), 1);
+    assert_outside("fig2_8_merged", &merged);
+    assert_lyapunov("fig2_8_merged", &merged);
+    assert!(m.converged_0p1deg_s.is_some());
+    assert!(m.plan.saddles.iter().all(|s| !s.2));
+}
+
+/// Fig. 2.9: cones, an ellipse and a moving Sun together; the slew converges and never enters.
+#[test]
+fn fig2_9_general_case_converges_outside_every_zone() {
+    let (_, stats) = run("keepout_fig2_9.toml");
+    let s = stats.slew.as_ref().unwrap();
+    assert_outside("fig2_9", &stats);
+    assert!(s.converged_0p1deg_s.is_some());
+    assert!(s.plan.safe_time_s.unwrap() > 4000.0);
+    // The Sun's motion is the only source of rise in V without M_add, within its bound.
+    assert!(s.lyapunov_peak_over_initial <= 1.0 + 1e-6);
+}
+
+/// The columns of a slew: the axis, M_add, and a margin per user zone that matches the axis.
+#[test]
+fn slew_outputs_carry_axis_and_margin_columns() {
+    let (rec, _) = run("keepout_fig2_9.toml");
+    for c in [
+        "n_x",
+        "n_y",
+        "n_z",
+        "m_add_x",
+        "near_saddle",
+        "margin_sun",
+        "margin_moon",
+        "margin_earth",
+    ] {
+        assert!(
+            rec.columns.iter().any(|x| x == c),
+            "{c} missing: {:?}",
+            rec.columns
+        );
+    }
+    let (x, z, m) = (
+        rec.column("n_x").unwrap(),
+        rec.column("n_z").unwrap(),
+        rec.column("margin_moon").unwrap(),
+    );
+    let y = rec.column("n_y").unwrap();
+    let h = [-0.492403876506, 0.852868531952, -0.173648177667];
+    for i in 0..rec.rows() {
+        let cos = (x[i] * h[0] + y[i] * h[1] + z[i] * h[2]).clamp(-1.0, 1.0);
+        assert!((cos.acos() - 10f64.to_radians() - m[i]).abs() < 1e-9);
+        assert!(((x[i] * x[i] + y[i] * y[i] + z[i] * z[i]).sqrt() - 1.0).abs() < 1e-12);
+    }
+}
+
+/// `lyra run` draws the sky map and the margins plot for a slew.
+#[test]
+fn slew_run_writes_a_sky_map() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("res");
+    let st = Command::new(env!("CARGO_BIN_EXE_lyra"))
+        .args([
+            "run",
+            scenario("keepout_fig2_6.toml").to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let plots: Vec<&str> = summary["plots"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p.as_str().unwrap())
+        .collect();
+    if plots.iter().any(|p| p.starts_with("skipped")) {
+        return; // No font on this machine: the summary says so.
+    }
+    for png in ["sky_map.png", "zone_margins.png"] {
+        assert!(plots.contains(&png), "{plots:?}");
+        let bytes = std::fs::read(out.join(png)).unwrap();
+        assert_eq!(&bytes[1..4], b"PNG");
+    }
+}
+
+#[test]
+fn bad_zones_are_refused_clearly_and_write_nothing() {
+    let base = std::fs::read_to_string(scenario("keepout_fig2_9.toml")).unwrap();
+    let cone = "half_angle_deg = 15.0\ninfluence_deg = 25.0";
+    let ellipse = "size_deg = 70.0\ninfluence_deg = 90.0";
+    let cases: [(&str, &str, &[&str]); 10] = [
+        (
+            cone,
+            "half_angle_deg = 15.0\ninfluence_deg = 15.0",
+            &["keepout.zones[0].influence_deg", "15 must exceed"],
+        ),
+        (
+            cone,
+            "half_angle_deg = 0.0\ninfluence_deg = 25.0",
+            &["keepout.zones[0].half_angle_deg", "(0, 180)"],
+        ),
+        (
+            cone,
+            "half_angle_deg = 180.0\ninfluence_deg = 190.0",
+            &["keepout.zones[0].half_angle_deg", "180"],
+        ),
+        (
+            "axis = [1.0, 0.0, 0.0]\nhalf",
+            "axis = [0.0, 0.0, 0.0]\nhalf",
+            &["keepout.zones[0].axis", "zero length"],
+        ),
+        (
+            "focus2 = [-0.078989928337, -0.902859012285, -0.422618261741]",
+            "focus2 = [-0.791240115236, -0.554032293222, -0.258819045103]",
+            &["keepout.zones[2].focus2", "coincident"],
+        ),
+        (
+            "focus2 = [-0.078989928337, -0.902859012285, -0.422618261741]",
+            "focus2 = [0.791240115236, 0.554032293222, 0.258819045103]",
+            &["keepout.zones[2].focus2", "antipodal"],
+        ),
+        (
+            ellipse,
+            "size_deg = 30.0\ninfluence_deg = 90.0",
+            &["keepout.zones[2].size_deg", "distance between the foci"],
+        ),
+        (
+            "points_to_polar_deg = [170.0, 20.0]",
+            "points_to_polar_deg = [95.0, 5.0]",
+            &["initial.attitude", "inside zone `sun`"],
+        ),
+        (
+            "target = [0.0, 0.0, 1.0]",
+            "target = [0.99, 0.1, 0.05]",
+            &["reference.target", "inside zone `sun`"],
+        ),
+        (
+            "name = \"moon\"",
+            "name = \"sun\"",
+            &["keepout.zones[1].name", "already used"],
+        ),
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    for (from, to, needles) in cases {
+        assert!(base.contains(from), "{from}");
+        let text = base.replacen(from, to, 1);
+        let file = dir.path().join("bad.toml");
+        std::fs::write(&file, &text).unwrap();
+        let out = dir.path().join("out");
+        let st = Command::new(env!("CARGO_BIN_EXE_lyra"))
+            .args([
+                "run",
+                file.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&st.stderr);
+        assert_eq!(st.status.code(), Some(2), "{to}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{to}: `{err}` lacks `{n}`");
+        }
+        assert!(err.contains("bad.toml:"), "{to}: no line in `{err}`");
+        assert!(!out.exists(), "{to}: output written");
+    }
+}
+
+/// Issue 5's campaign: 10,000 random slews around 1–3 random cones, flown through the wheels
+/// on every core. Zero violations, every case converges; the percentiles are printed (and in
+/// BENCHMARKS.md). The results do not depend on the thread count.
+#[test]
+fn keepout_monte_carlo_ten_thousand_cases() {
+    let (results, report) = lyra::keepout_mc::run(10_000, 1, 0, |_| {}).unwrap();
+    println!("{}", serde_json::to_string_pretty(&report).unwrap());
+    assert_eq!(report.violating_cases, 0, "{report:?}");
+    assert!(report.min_margin_rad > 0.0);
+    assert_eq!(report.unconverged_cases, 0, "{report:?}");
+    assert!(results.iter().all(|r| r.converged_s.is_some()));
+    assert!(
+        results.iter().any(|r| r.planned_zones < r.cones),
+        "some draws were merged"
+    );
+    let (again, _) = lyra::keepout_mc::run(64, 1, 1, |_| {}).unwrap();
+    assert_eq!(&results[..64], &again[..]);
+}
