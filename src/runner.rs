@@ -9,6 +9,7 @@ use lyra_controller::keepout::{KeepOutLaw, Region};
 use lyra_controller::{ThreeAxisLaw, WheelArray};
 use lyra_plant::analytic::AnalyticPlant;
 use lyra_plant::env::torque::{TorqueModel, TorqueSum};
+use lyra_plant::rapier::RapierPlant;
 use lyra_plant::{Plant, PlantError, WheelCommand};
 use nalgebra::{Matrix3, Vector3};
 use std::time::Instant;
@@ -276,17 +277,23 @@ impl Simulation {
     pub fn from_scenario(s: Scenario) -> Result<Self, PlantError> {
         let (environment, known) = s.torque_sums();
         let wheels = s.wheels;
-        let plant = AnalyticPlant::new(
-            s.inertia,
-            s.attitude0,
-            s.w0,
-            wheels.wheels().iter().map(|w| w.axis).collect(),
-            wheels.wheels().iter().map(|w| w.axial_inertia).collect(),
-            s.wheel_momenta0,
-            s.integrator,
-        )?;
+        let plant: Box<dyn Plant> = match &s.rapier {
+            None => Box::new(AnalyticPlant::new(
+                s.inertia,
+                s.attitude0,
+                s.w0,
+                wheels.wheels().iter().map(|w| w.axis).collect(),
+                wheels.wheels().iter().map(|w| w.axial_inertia).collect(),
+                s.wheel_momenta0,
+                s.integrator,
+            )?),
+            Some(spec) => Box::new(
+                RapierPlant::new(spec, s.attitude0, s.w0, &s.wheel_momenta0)
+                    .map_err(|e| PlantError::Scene(e.to_string()))?,
+            ),
+        };
         Ok(Self {
-            plant: Box::new(plant),
+            plant,
             control: s.control,
             inertia: s.inertia,
             wheels,

@@ -6,6 +6,7 @@
 //! Units: SI. Angles carry `_deg` and rates `_deg_s` suffixes in files; they are converted to
 //! radians here, once. See `scenarios/README.md` for the schema by example.
 
+mod rapier;
 mod slew;
 
 use crate::error::ScenarioError;
@@ -49,6 +50,9 @@ struct File {
     #[serde(default)]
     output: OutputFile,
     keepout: Option<slew::KeepoutFile>,
+    #[serde(default)]
+    plant: rapier::PlantName,
+    rapier: Option<rapier::RapierFile>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -311,8 +315,10 @@ pub struct Scenario {
     pub w0: Vector3<f64>,
     /// Torques acting on the plant.
     pub disturbances: Vec<Disturbance>,
-    /// The plant's integrator.
+    /// The analytic plant's integrator.
     pub integrator: Integrator,
+    /// The Rapier scene, when the scenario picks `plant = "rapier"`.
+    pub rapier: Option<lyra_plant::rapier::RapierSpec>,
     /// Record every n-th control sample.
     pub record_every: u64,
     /// Write PNG plots.
@@ -865,6 +871,36 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
             Integrator::Adaptive(DormandPrince::new(rtol, atol, h_max))
         }
     };
+    if raw.rapier.is_some() && raw.plant != rapier::PlantName::Rapier {
+        return Err(loc.error(
+            "rapier",
+            "a [rapier] section needs plant = \"rapier\"".into(),
+        ));
+    }
+    let rapier_spec = match raw.plant {
+        rapier::PlantName::Analytic => None,
+        rapier::PlantName::Rapier => Some(rapier::build(
+            loc,
+            raw.rapier.as_ref(),
+            &inertia,
+            &wheels,
+            control_period,
+        )?),
+    };
+    if let Some(spec) = &rapier_spec {
+        // Build the scene once here, so its errors carry the file and line.
+        use lyra_plant::rapier::{RapierPlant, SceneError};
+        if let Err(e) = RapierPlant::new(spec, attitude0, w0, &wheel_momenta0) {
+            let field = match &e {
+                SceneError::ZeroAxis { index, .. } => format!("wheels[{index}].axis"),
+                SceneError::NotPositive { field, .. }
+                | SceneError::Negative { field, .. }
+                | SceneError::Inertia { field, .. } => field.clone(),
+                SceneError::StepTooLarge { .. } => "rapier.dt".into(),
+            };
+            return Err(loc.error(&field, e.to_string()));
+        }
+    }
     if raw.output.every == 0 {
         return Err(loc.error("output.every", "0 must be at least 1".into()));
     }
@@ -881,6 +917,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         w0,
         disturbances,
         integrator,
+        rapier: rapier_spec,
         record_every: raw.output.every,
         plots: raw.output.plots,
     })

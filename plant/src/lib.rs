@@ -2,13 +2,15 @@
 //!
 //! - [`analytic`]: the rigid body with reaction wheels, (1.2) and (1.7);
 //! - [`integrate`]: fixed-step RK4 and adaptive Dormand–Prince 5(4);
-//! - [`env`]: orbits and external torques.
+//! - [`env`]: orbits and external torques;
+//! - [`rapier`]: the Rapier multibody plant (bus, compliant wheel platform, wheels on joints).
 //!
 //! Every plant implements [`Plant`], so a runner or an FMU can swap fidelity without other change.
 
 pub mod analytic;
 pub mod env;
 pub mod integrate;
+pub mod rapier;
 
 use env::torque::TorqueModel;
 use integrate::IntegrateError;
@@ -40,6 +42,8 @@ pub enum PlantError {
     Integration(IntegrateError),
     #[error("the plant state became non-finite at t = {t} s")]
     NonFinite { t: f64 },
+    #[error("{0}")]
+    Scene(String),
 }
 
 /// A spacecraft plant driven by wheel commands under an external torque.

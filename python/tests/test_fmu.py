@@ -113,6 +113,42 @@ def test_coupled_fmus_reproduce_lyra_run_to_1e9(controller_fmu, plant_fmu):
         f.freeInstance()
 
 
+def test_plant_fmu_swaps_to_rapier_with_one_parameter(controller_fmu, plant_fmu):
+    """The same coupled loop with the plant FMU's `plant` parameter set to 1 (Rapier) instead of
+    0 (analytic): fidelity changes, nothing else, and the two agree to 1e-3 over 60 s."""
+    rows = lyra_run("fmu_loop.toml")[:601]
+    runs = {}
+    for fidelity in (0, 1):
+        ctrl, cv = slave(controller_fmu, "controller")
+        plant, pv = slave(plant_fmu, f"plant{fidelity}")
+        for f in (ctrl, plant):
+            f.instantiate()
+            f.setupExperiment(startTime=0.0)
+        plant.setInteger([pv["plant"]], [fidelity])
+        for f in (ctrl, plant):
+            f.enterInitializationMode()
+            f.exitInitializationMode()
+        state_vr = [pv[n] for n in STATE]
+        out = []
+        for k in range(len(rows)):
+            y = plant.getReal(state_vr)
+            out.append(y)
+            if k == len(rows) - 1:
+                break
+            ctrl.setReal([cv[n] for n in STATE], y)
+            plant.setReal([pv[f"hdot[{i}]"] for i in (1, 2, 3)], ctrl.getReal([cv[f"hdot[{i}]"] for i in (1, 2, 3)]))
+            ctrl.doStep(k * 0.1, 0.1)
+            plant.doStep(k * 0.1, 0.1)
+        runs[fidelity] = out
+        for f in (ctrl, plant):
+            f.terminate()
+            f.freeInstance()
+    worst = max(abs(a - b) for ya, yb in zip(runs[0], runs[1]) for a, b in zip(ya[:7], yb[:7]))
+    moved = max(abs(a - b) for a, b in zip(runs[1][0][:4], runs[1][-1][:4]))
+    assert moved > 0.1, moved
+    assert worst < 1e-3, worst
+
+
 def test_model_exchange_under_cvode_matches_lyra_adaptive_integrator(plant_fmu):
     """A torque-driven run (held wheel torque and disturbance, tumbling start) of the plant as
     Model Exchange, integrated by fmpy's CVode, against the same plant as Co-Simulation

@@ -4,6 +4,13 @@
 //!
 //! Wheel i spins about body axis i, so `h[i]` is both the body momentum component and wheel i's
 //! relative axial momentum, and `hdot[i]` its rate, held over each step.
+//!
+//! The parameter `plant` swaps fidelity: 0 is the analytic plant, 1 the Rapier multibody plant
+//! (the bus with three balanced thin-disc wheels on revolute joints at its centre, the bus's
+//! inertia being J less the wheels', so the locked spacecraft is J; step `rapier_dt`,
+//! `rapier_substeps` iterations). Model Exchange always offers the analytic right-hand side
+//! (Rapier has no continuous-state form), and FMU states can be got and set for the analytic
+//! plant only.
 
 use super::{start_values, Model};
 use crate::variables::{index, Causality as C, TableBuilder, Variable};
@@ -11,6 +18,7 @@ use lyra_controller::Attitude;
 use lyra_plant::analytic::{derivatives, pack, AnalyticPlant, Integrator, StateVector};
 use lyra_plant::env::torque::ConstantTorque;
 use lyra_plant::integrate::DormandPrince;
+use lyra_plant::rapier::{MassModel, Mount, RapierPlant, RapierSpec, RapierWheel, WheelDrive};
 use lyra_plant::{Plant, WheelCommand};
 use nalgebra::{Matrix3, Vector3};
 use std::sync::OnceLock;
@@ -32,9 +40,12 @@ pub fn table() -> &'static [Variable] {
             .vector("w0", &[0.0; 3], C::Parameter, Some("rad/s"), "initial body rate, body axes")
             .vector("h0", &[0.0; 3], C::Parameter, Some("N.m.s"), "initial wheel momentum, body axes")
             .scalar("wheel_inertia", 0.05, C::Parameter, Some("kg.m2"), "axial inertia of each wheel")
-            .integer("integrator", 0, "co-simulation integrator: 0 = RK4 with step dt, 1 = Dormand-Prince 5(4)")
+            .integer("plant", 0, "co-simulation plant: 0 = analytic (Euler equations), 1 = Rapier multibody")
+            .integer("integrator", 0, "co-simulation integrator of the analytic plant: 0 = RK4 with step dt, 1 = Dormand-Prince 5(4)")
             .scalar("dt", 0.1, C::Parameter, Some("s"), "RK4 step; each communication step must be a whole number of them")
             .scalar("rtol", 1e-10, C::Parameter, None, "Dormand-Prince relative tolerance")
+            .scalar("rapier_dt", 0.002, C::Parameter, Some("s"), "Rapier step; each communication step must be a whole number of them")
+            .integer("rapier_substeps", 4, "Rapier solver iterations per step")
             .vector("hdot", &[0.0; 3], C::Input, Some("N.m"), "wheel momentum rate, held over the step, body axes")
             .vector("m_dist", &[0.0; 3], C::Input, Some("N.m"), "external torque, held over the step, body axes")
             .vector("q", &Q0, C::Output, None, "attitude relative to inertial, scalar first")
@@ -55,9 +66,12 @@ struct Slots {
     w0: usize,
     h0: usize,
     wheel_inertia: usize,
+    plant: usize,
     integrator: usize,
     dt: usize,
     rtol: usize,
+    rapier_dt: usize,
+    rapier_substeps: usize,
     hdot: usize,
     m_dist: usize,
     q: usize,
@@ -74,7 +88,10 @@ fn slots() -> &'static Slots {
             w0: index(t, "w0[1]"),
             h0: index(t, "h0[1]"),
             wheel_inertia: index(t, "wheel_inertia"),
+            plant: index(t, "plant"),
             integrator: index(t, "integrator"),
+            rapier_dt: index(t, "rapier_dt"),
+            rapier_substeps: index(t, "rapier_substeps"),
             dt: index(t, "dt"),
             rtol: index(t, "rtol"),
             hdot: index(t, "hdot[1]"),
@@ -89,6 +106,8 @@ fn slots() -> &'static Slots {
 pub struct PlantModel {
     values: Vec<f64>,
     plant: Option<AnalyticPlant>,
+    /// The Rapier plant, when `plant = 1` (it then runs co-simulation steps instead).
+    rapier: Option<Box<RapierPlant>>,
     /// Model Exchange: the states the master set last.
     me_states: StateVector,
     inertia: Matrix3<f64>,
@@ -100,6 +119,7 @@ impl Default for PlantModel {
         Self {
             values: start_values(table()),
             plant: None,
+            rapier: None,
             me_states: StateVector::zeros(),
             inertia: Matrix3::identity(),
             inertia_inv: Matrix3::identity(),
@@ -177,6 +197,45 @@ impl Model for PlantModel {
         .map_err(|e| e.to_string())?;
         let x = *plant.state_vector();
         plant.restore(start_time, &x, &[h0.x, h0.y, h0.z]);
+        self.rapier = match v[s.plant] as i32 {
+            0 => None,
+            1 => {
+                let substeps = v[s.rapier_substeps];
+                if !(substeps >= 1.0) {
+                    return Err(format!("rapier_substeps = {substeps} must be at least 1"));
+                }
+                let wheels: Vec<RapierWheel> = (0..3)
+                    .map(|k| RapierWheel {
+                        axis: Vector3::ith(k, 1.0),
+                        position: Vector3::zeros(),
+                        mass: 1.0,
+                        axial_inertia: ia,
+                        transverse_inertia: ia / 2.0,
+                        static_imbalance: None,
+                        dynamic_imbalance: 0.0,
+                    })
+                    .collect();
+                let spec = RapierSpec {
+                    bus: MassModel::Explicit {
+                        mass: 100.0,
+                        inertia: j - Matrix3::identity() * (2.0 * ia),
+                    },
+                    mount: Mount::Rigid,
+                    wheels,
+                    dt: v[s.rapier_dt],
+                    substeps: substeps as usize,
+                    drive: WheelDrive::Torque,
+                };
+                let r = RapierPlant::new(&spec, attitude, v3(v, s.w0), &[h0.x, h0.y, h0.z])
+                    .map_err(|e| e.to_string())?;
+                Some(Box::new(r))
+            }
+            other => {
+                return Err(format!(
+                    "plant = {other} must be 0 (analytic) or 1 (Rapier)"
+                ))
+            }
+        };
         self.inertia = j;
         self.inertia_inv = j.try_inverse().ok_or("J is singular")?;
         self.me_states = pack(&attitude, &v3(v, s.w0), &h0);
@@ -207,8 +266,23 @@ impl Model for PlantModel {
         let s = slots();
         let hdot = v3(&self.values, s.hdot);
         let env = ConstantTorque(v3(&self.values, s.m_dist));
-        let plant = self.plant.as_mut().ok_or("the plant is not initialised")?;
         let rates = [hdot.x, hdot.y, hdot.z];
+        if let Some(r) = self.rapier.as_mut() {
+            r.advance(
+                h,
+                &WheelCommand {
+                    hdot,
+                    wheel_rates: &rates,
+                },
+                &env,
+            )
+            .map_err(|e| e.to_string())?;
+            let b = r.body_state();
+            let x = pack(&b.attitude, &b.w, &b.h);
+            self.write_outputs(&x);
+            return Ok(());
+        }
+        let plant = self.plant.as_mut().ok_or("the plant is not initialised")?;
         plant
             .advance(
                 h,
@@ -225,6 +299,10 @@ impl Model for PlantModel {
     }
 
     fn internal_state(&self) -> Vec<f64> {
+        if self.rapier.is_some() {
+            // Marks a Rapier plant, whose state cannot be restored (see the module's doc).
+            return vec![2.0];
+        }
         let mut out = Vec::with_capacity(24);
         match &self.plant {
             Some(p) => {
@@ -255,6 +333,9 @@ impl Model for PlantModel {
                 self.plant = None;
                 self.me_states = StateVector::from_column_slice(&state[1..11]);
                 Ok(())
+            }
+            Some(&2.0) => {
+                Err("FMU states of the Rapier plant (plant = 1) cannot be restored".into())
             }
             _ => Err(bad()),
         }

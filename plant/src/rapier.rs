@@ -1,0 +1,923 @@
+//! The Rapier multibody plant: the bus, an optional compliant wheel platform, and N reaction
+//! wheels on revolute joints, as rigid bodies of rapier3d-f64 (a reduced-coordinate multibody
+//! rooted at the bus).
+//!
+//! # The scene
+//!
+//! - The **bus** is the multibody root (a free 6-DoF joint). Its mass properties come from
+//!   parry3d shapes and densities (boxes, cylinders, balls: bus, panels…) or are given
+//!   explicitly.
+//! - The **mount**: either rigid (the wheels sit on the bus), or a **platform** body on a
+//!   6-DoF joint with a passive spring on every axis (stiffness and damping per axis, integrated
+//!   implicitly by the multibody solver).
+//! - Each **wheel** is a thin disc (or any given mass properties) on a revolute joint about its
+//!   axis, at its position on the mount, with optional **static imbalance** (a point mass m at
+//!   radius r from the axis) and **dynamic imbalance** (a product of inertia between the axis
+//!   and a transverse direction). These are the jitter sources the analytic plant cannot have.
+//!
+//! # Coupling to the controller
+//!
+//! The controller commands each wheel's relative axial momentum rate ḣ_i (h_i = I_a Ω_i, Ω_i the
+//! wheel's rate relative to its mount). The motor torque that achieves it is not ḣ_i: the
+//! wheel's absolute axial momentum is `I_a(a_iᵀω + Ω_i)`, so
+//!
+//! ```text
+//! τ_i = ḣ_i + I_a a_iᵀ ω̇,    ω̇ = J⁻¹(M_ext − Ḣ − ω × (Jω + H))      (1.7)
+//! ```
+//!
+//! evaluated every Rapier step with the current ω and H, J being the whole spacecraft with the
+//! wheels locked. For a rigid mount and balanced wheels this makes Rapier's motion that of the
+//! analytic plant (tested against it). τ_i is applied exactly, as equal and opposite torques on
+//! the wheel and its mount. The optional speed servo instead drives each joint's velocity motor
+//! to the commanded Ω_i(t).
+//!
+//! # Facts about rapier3d-f64 0.36 this relies on (see ARCHITECTURE.md)
+//!
+//! Multibody joints, not impulse joints (those lose angular momentum once wheels spin); the
+//! multibody's default 0.1 damping on every DoF zeroed; sleeping off and fast rotation allowed;
+//! user torques persist and are reset every step; initial rates go in through the generalized
+//! velocities; wheel speed is read from `joint_velocity`. Rapier's integration is first order
+//! in dt.
+
+use crate::env::torque::TorqueModel;
+use crate::{Plant, PlantError, WheelCommand};
+use ::nalgebra::{Matrix3, Vector3};
+use lyra_controller::{Attitude, BodyState};
+use rapier3d_f64::glamx::{DMat3, DQuat, DVec3};
+use rapier3d_f64::prelude::*;
+use thiserror::Error;
+
+/// The documented default Rapier step, s: with [`DEFAULT_SUBSTEPS`] it keeps a 600 s chapter-1
+/// slew within 1e-3 rad and 1e-3 relative rate of the analytic plant (tested).
+pub const DEFAULT_DT: f64 = 0.002;
+/// The documented default solver iterations per step.
+pub const DEFAULT_SUBSTEPS: usize = 4;
+
+/// A solid piece of a body, its mass from a density.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Part {
+    /// The shape.
+    pub shape: PartShape,
+    /// Centre of the shape in the body's frame, m.
+    pub position: Vector3<f64>,
+    /// Density, kg/m³.
+    pub density: f64,
+}
+
+/// The shapes a part can have.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PartShape {
+    /// A box with these half-extents, m.
+    Cuboid {
+        /// Half-extents along the body's x, y, z, m.
+        half_extents: Vector3<f64>,
+    },
+    /// A cylinder about `axis` (body frame), m.
+    Cylinder {
+        /// Axis direction.
+        axis: Vector3<f64>,
+        /// Radius, m.
+        radius: f64,
+        /// Half of the length, m.
+        half_height: f64,
+    },
+    /// A ball, m.
+    Ball {
+        /// Radius, m.
+        radius: f64,
+    },
+}
+
+/// How a body's mass properties are given.
+#[derive(Clone, Debug, PartialEq)]
+pub enum MassModel {
+    /// Computed from parry3d shapes and densities.
+    Parts(Vec<Part>),
+    /// Explicit: mass (kg) and the inertia tensor about the body's origin, which is its centre
+    /// of mass (kg·m², body frame).
+    Explicit {
+        /// kg.
+        mass: f64,
+        /// kg·m².
+        inertia: Matrix3<f64>,
+    },
+}
+
+/// How the wheels are attached to the bus.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Mount {
+    /// Directly on the bus.
+    Rigid,
+    /// On a platform joined to the bus by a spring–damper on all six degrees of freedom.
+    Spring {
+        /// The platform's mass properties (its origin is the joint's anchor, at `position`).
+        platform: Box<MassModel>,
+        /// Where the platform's origin sits in the bus frame, m.
+        position: Vector3<f64>,
+        /// Translational stiffness per axis, N/m.
+        linear_stiffness: Vector3<f64>,
+        /// Rotational stiffness per axis, N·m/rad.
+        angular_stiffness: Vector3<f64>,
+        /// Translational damping per axis, N·s/m.
+        linear_damping: Vector3<f64>,
+        /// Rotational damping per axis, N·m·s/rad.
+        angular_damping: Vector3<f64>,
+    },
+}
+
+/// A reaction wheel of the Rapier scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RapierWheel {
+    /// Spin axis in the mount's frame (any length > 0).
+    pub axis: Vector3<f64>,
+    /// Centre in the mount's frame, m.
+    pub position: Vector3<f64>,
+    /// Mass, kg.
+    pub mass: f64,
+    /// Axial moment of inertia I_a, kg·m².
+    pub axial_inertia: f64,
+    /// Transverse moment of inertia, kg·m² (a thin disc has I_a/2).
+    pub transverse_inertia: f64,
+    /// Static imbalance: a point mass (kg) at this distance from the axis (m).
+    pub static_imbalance: Option<(f64, f64)>,
+    /// Dynamic imbalance: the product of inertia between the axis and a transverse direction,
+    /// kg·m².
+    pub dynamic_imbalance: f64,
+}
+
+/// How wheel commands reach the joints.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum WheelDrive {
+    /// The exact motor torque τ_i = ḣ_i + I_a a_iᵀω̇, equal and opposite on wheel and mount.
+    Torque,
+    /// Rapier's joint velocity motor, tracking Ω_i(t) with this gain (1/s).
+    SpeedServo {
+        /// Motor velocity gain.
+        gain: f64,
+    },
+}
+
+/// Everything the Rapier plant is built from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RapierSpec {
+    /// The bus.
+    pub bus: MassModel,
+    /// The wheels' mount.
+    pub mount: Mount,
+    /// The wheels.
+    pub wheels: Vec<RapierWheel>,
+    /// Rapier's step, s.
+    pub dt: f64,
+    /// Solver iterations (substeps) per step.
+    pub substeps: usize,
+    /// How the wheels are driven.
+    pub drive: WheelDrive,
+}
+
+/// Why a Rapier scene is refused. Each names the field.
+#[derive(Debug, Error, PartialEq)]
+pub enum SceneError {
+    /// A zero-length or non-finite wheel axis.
+    #[error("wheels[{index}].axis {axis:?} has zero length")]
+    ZeroAxis {
+        /// Wheel index.
+        index: usize,
+        /// The axis.
+        axis: [f64; 3],
+    },
+    /// A negative, zero or non-finite size, density or mass.
+    #[error("{field} = {value} must be positive")]
+    NotPositive {
+        /// Field name.
+        field: String,
+        /// Its value.
+        value: f64,
+    },
+    /// A mount stiffness or damping that is NaN or negative.
+    #[error("{field} = {value} must be zero or positive")]
+    Negative {
+        /// Field name.
+        field: String,
+        /// Its value.
+        value: f64,
+    },
+    /// A step too coarse for the mount's frequency.
+    #[error("dt = {dt} s is too large for the mount's natural frequency of {frequency_hz:.3} Hz (period {period:.4} s): use dt ≤ {suggested:.3e} s (a twentieth of the period)")]
+    StepTooLarge {
+        /// The step, s.
+        dt: f64,
+        /// Highest mount frequency, Hz.
+        frequency_hz: f64,
+        /// Its period, s.
+        period: f64,
+        /// The suggested step, s.
+        suggested: f64,
+    },
+    /// An inertia that is not physical.
+    #[error("{field}: {message}")]
+    Inertia {
+        /// Field name.
+        field: String,
+        /// Why.
+        message: String,
+    },
+}
+
+fn dvec(v: &Vector3<f64>) -> DVec3 {
+    DVec3::new(v.x, v.y, v.z)
+}
+
+fn nvec(v: DVec3) -> Vector3<f64> {
+    Vector3::new(v.x, v.y, v.z)
+}
+
+fn nmat(m: &DMat3) -> Matrix3<f64> {
+    Matrix3::from_columns(&[nvec(m.x_axis), nvec(m.y_axis), nvec(m.z_axis)])
+}
+
+fn positive(field: impl Into<String>, value: f64) -> Result<f64, SceneError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(SceneError::NotPositive {
+            field: field.into(),
+            value,
+        })
+    }
+}
+
+fn non_negative(field: impl Into<String>, value: f64) -> Result<f64, SceneError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(SceneError::Negative {
+            field: field.into(),
+            value,
+        })
+    }
+}
+
+fn collider_of(part: &Part) -> Collider {
+    let builder = match part.shape {
+        PartShape::Cuboid { half_extents: h } => ColliderBuilder::cuboid(h.x, h.y, h.z),
+        PartShape::Cylinder {
+            axis,
+            radius,
+            half_height,
+        } => {
+            let rot = DQuat::from_rotation_arc(DVec3::Y, dvec(&axis.normalize()));
+            ColliderBuilder::cylinder(half_height, radius).rotation(rot.to_scaled_axis())
+        }
+        PartShape::Ball { radius } => ColliderBuilder::ball(radius),
+    };
+    builder
+        .translation(dvec(&part.position))
+        .density(part.density)
+        .collision_groups(InteractionGroups::none())
+        .build()
+}
+
+fn validate_mass(field: &str, m: &MassModel) -> Result<(), SceneError> {
+    match m {
+        MassModel::Parts(parts) => {
+            if parts.is_empty() {
+                return Err(SceneError::NotPositive {
+                    field: format!("{field}.parts (count)"),
+                    value: 0.0,
+                });
+            }
+            for (i, p) in parts.iter().enumerate() {
+                let f = |n: &str| format!("{field}.parts[{i}].{n}");
+                positive(f("density"), p.density)?;
+                match p.shape {
+                    PartShape::Cuboid { half_extents: h } => {
+                        for (k, v) in h.iter().enumerate() {
+                            positive(f(&format!("size[{k}]")), 2.0 * v)?;
+                        }
+                    }
+                    PartShape::Cylinder {
+                        axis,
+                        radius,
+                        half_height,
+                    } => {
+                        positive(f("radius"), radius)?;
+                        positive(f("length"), 2.0 * half_height)?;
+                        if axis.norm().is_nan() || axis.norm() <= 1e-12 {
+                            return Err(SceneError::NotPositive {
+                                field: f("axis (length)"),
+                                value: axis.norm(),
+                            });
+                        }
+                    }
+                    PartShape::Ball { radius } => {
+                        positive(f("radius"), radius)?;
+                    }
+                }
+            }
+        }
+        MassModel::Explicit { mass, inertia } => {
+            positive(format!("{field}.mass"), *mass)?;
+            lyra_controller::inertia::validate(inertia).map_err(|message| SceneError::Inertia {
+                field: format!("{field}.inertia"),
+                message,
+            })?;
+        }
+    }
+    Ok(())
+}
+
+/// One body's motion, inertial axes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodyKinematics {
+    /// kg.
+    pub mass: f64,
+    /// Centre of mass, m.
+    pub com: Vector3<f64>,
+    /// Its velocity, m/s.
+    pub com_velocity: Vector3<f64>,
+    /// Angular velocity, rad/s.
+    pub angvel: Vector3<f64>,
+    /// Inertia tensor about the centre of mass, kg·m².
+    pub inertia: Matrix3<f64>,
+}
+
+/// The Rapier plant.
+pub struct RapierPlant {
+    world: PhysicsWorld,
+    bus: RigidBodyHandle,
+    mount: RigidBodyHandle,
+    wheels: Vec<WheelLink>,
+    /// Whole-spacecraft inertia with the wheels locked, bus frame, about the system CoM.
+    inertia: Matrix3<f64>,
+    inertia_inv: Matrix3<f64>,
+    wheel_momenta: Vec<f64>,
+    t: f64,
+    steps: u64,
+    drive: WheelDrive,
+    /// Lower bounds of the mount's natural frequencies, Hz.
+    mount_frequencies_hz: Vec<f64>,
+    /// The mount joint, if the mount is compliant.
+    mount_joint: Option<(MultibodyJointHandle, ())>,
+}
+
+struct WheelLink {
+    body: RigidBodyHandle,
+    joint: MultibodyJointHandle,
+    /// Axis in the mount frame, unit.
+    axis: Vector3<f64>,
+    /// Axial inertia about the joint axis including any imbalance mass, kg·m².
+    axial_inertia: f64,
+}
+
+/// Mass properties from an inertia tensor about `com`, through its principal frame (computed
+/// here with nalgebra, right-handed), since parry's own decomposition of a tensor with repeated
+/// principal moments does not keep it.
+fn mass_properties(com: DVec3, mass: f64, inertia: &Matrix3<f64>) -> MassProperties {
+    let eig = ::nalgebra::SymmetricEigen::new(*inertia);
+    let mut frame = eig.eigenvectors;
+    if frame.determinant() < 0.0 {
+        let c = -frame.column(2);
+        frame.set_column(2, &c);
+    }
+    let rot = ::nalgebra::UnitQuaternion::from_matrix(&frame);
+    let q = rot.quaternion();
+    MassProperties::with_principal_inertia_frame(
+        com,
+        mass,
+        dvec(&eig.eigenvalues),
+        DQuat::from_xyzw(q.i, q.j, q.k, q.w),
+    )
+}
+
+/// Mass properties of a body model, and the colliders that carry them (if any).
+fn body_mass(model: &MassModel) -> (MassProperties, Vec<Collider>) {
+    match model {
+        MassModel::Parts(parts) => {
+            let colliders: Vec<Collider> = parts.iter().map(collider_of).collect();
+            let total = colliders
+                .iter()
+                .map(|c| c.mass_properties())
+                .fold(MassProperties::default(), |a, b| a + b);
+            (total, colliders)
+        }
+        MassModel::Explicit { mass, inertia } => {
+            (mass_properties(DVec3::ZERO, *mass, inertia), Vec::new())
+        }
+    }
+}
+
+fn wheel_mass(w: &RapierWheel) -> MassProperties {
+    let a = w.axis.normalize();
+    let seed = if a.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let t1 = a.cross(&seed).normalize();
+    // Inertia in the wheel frame (origin at its centre), with the product of inertia between a
+    // and t1 for dynamic imbalance.
+    let mut i = Matrix3::identity() * w.transverse_inertia
+        + a * a.transpose() * (w.axial_inertia - w.transverse_inertia);
+    i -= (a * t1.transpose() + t1 * a.transpose()) * w.dynamic_imbalance;
+    let mut mp = mass_properties(DVec3::ZERO, w.mass, &i);
+    if let Some((m, r)) = w.static_imbalance {
+        mp += MassProperties::new(dvec(&(t1 * r)), m, DVec3::ZERO);
+    }
+    mp
+}
+
+impl RapierPlant {
+    /// Build the scene, at attitude `attitude`, bus rate `w0` (body axes, rad/s) and wheel
+    /// momenta `h0` (N·m·s).
+    pub fn new(
+        spec: &RapierSpec,
+        attitude: Attitude,
+        w0: Vector3<f64>,
+        h0: &[f64],
+    ) -> Result<Self, SceneError> {
+        positive("rapier.dt", spec.dt)?;
+        if spec.substeps == 0 {
+            return Err(SceneError::NotPositive {
+                field: "rapier.substeps".into(),
+                value: 0.0,
+            });
+        }
+        validate_mass("rapier.bus", &spec.bus)?;
+        for (i, w) in spec.wheels.iter().enumerate() {
+            if !(w.axis.iter().all(|x| x.is_finite()) && w.axis.norm() > 1e-12) {
+                return Err(SceneError::ZeroAxis {
+                    index: i,
+                    axis: w.axis.into(),
+                });
+            }
+            let f = |n: &str| format!("wheels[{i}].{n}");
+            positive(f("mass"), w.mass)?;
+            positive(f("axial_inertia"), w.axial_inertia)?;
+            positive(f("transverse_inertia"), w.transverse_inertia)?;
+            if let Some((m, r)) = w.static_imbalance {
+                positive(f("static_imbalance_mass"), m)?;
+                positive(f("static_imbalance_radius"), r)?;
+            }
+            if !w.dynamic_imbalance.is_finite() {
+                return Err(SceneError::Negative {
+                    field: f("dynamic_imbalance"),
+                    value: w.dynamic_imbalance,
+                });
+            }
+        }
+        let mut world = PhysicsWorld::new();
+        world.gravity = DVec3::ZERO;
+        world.integration_parameters.dt = spec.dt;
+        world.integration_parameters.num_solver_iterations = spec.substeps;
+
+        let q = attitude.scalar_first();
+        let rot = DQuat::from_xyzw(q[1], q[2], q[3], q[0]);
+        let pose = Pose::from_parts(DVec3::ZERO, rot);
+        let (bus_mass, bus_colliders) = body_mass(&spec.bus);
+        let mut bus_builder = RigidBodyBuilder::dynamic().pose(pose).can_sleep(false);
+        if bus_colliders.is_empty() {
+            bus_builder = bus_builder.additional_mass_properties(bus_mass);
+        }
+        let bus = world.bodies.insert(bus_builder.build());
+        world.bodies[bus].set_allow_fast_rotation(true);
+        for c in bus_colliders {
+            world
+                .colliders
+                .insert_with_parent(c, bus, &mut world.bodies);
+        }
+
+        // The mount: the bus itself, or a platform on a 6-DoF spring joint.
+        let mut total = bus_mass;
+        let mut mount_frequencies_hz = Vec::new();
+        let (mount, mount_offset, spring) = match &spec.mount {
+            Mount::Rigid => (bus, Vector3::zeros(), None),
+            Mount::Spring {
+                platform,
+                position,
+                linear_stiffness,
+                angular_stiffness,
+                linear_damping,
+                angular_damping,
+            } => {
+                validate_mass("rapier.mount.platform", platform)?;
+                for k in 0..3 {
+                    non_negative(
+                        format!("rapier.mount.linear_stiffness[{k}]"),
+                        linear_stiffness[k],
+                    )?;
+                    non_negative(
+                        format!("rapier.mount.angular_stiffness[{k}]"),
+                        angular_stiffness[k],
+                    )?;
+                    non_negative(
+                        format!("rapier.mount.linear_damping[{k}]"),
+                        linear_damping[k],
+                    )?;
+                    non_negative(
+                        format!("rapier.mount.angular_damping[{k}]"),
+                        angular_damping[k],
+                    )?;
+                }
+                let (pm, pc) = body_mass(platform);
+                let world_pos = rot * dvec(position);
+                let mut b = RigidBodyBuilder::dynamic()
+                    .pose(Pose::from_parts(world_pos, rot))
+                    .can_sleep(false);
+                if pc.is_empty() {
+                    b = b.additional_mass_properties(pm);
+                }
+                let h = world.bodies.insert(b.build());
+                world.bodies[h].set_allow_fast_rotation(true);
+                for c in pc {
+                    world.colliders.insert_with_parent(c, h, &mut world.bodies);
+                }
+                total += pm.transform_by(&Pose::from_parts(dvec(position), DQuat::IDENTITY));
+                // Natural frequencies bound: stiffness over the platform's own mass and
+                // principal inertia (the bus only raises them through the reduced mass, so
+                // this is a lower bound; the check uses the largest).
+                let m = pm.mass();
+                let ip = pm.principal_inertia();
+                for k in 0..3 {
+                    mount_frequencies_hz
+                        .push((linear_stiffness[k] / m).sqrt() / std::f64::consts::TAU);
+                    mount_frequencies_hz
+                        .push((angular_stiffness[k] / ip[k]).sqrt() / std::f64::consts::TAU);
+                }
+                let joint = GenericJointBuilder::new(JointAxesMask::empty())
+                    .local_anchor1(dvec(position))
+                    .local_anchor2(DVec3::ZERO)
+                    .contacts_enabled(false)
+                    .build();
+                let jh = world
+                    .multibody_joints
+                    .insert(bus, h, joint, true)
+                    .expect("a platform joins the bus's multibody");
+                (
+                    h,
+                    *position,
+                    Some((
+                        jh,
+                        [
+                            linear_stiffness.x,
+                            linear_stiffness.y,
+                            linear_stiffness.z,
+                            angular_stiffness.x,
+                            angular_stiffness.y,
+                            angular_stiffness.z,
+                        ],
+                        [
+                            linear_damping.x,
+                            linear_damping.y,
+                            linear_damping.z,
+                            angular_damping.x,
+                            angular_damping.y,
+                            angular_damping.z,
+                        ],
+                    )),
+                )
+            }
+        };
+        if let Some(f) = mount_frequencies_hz
+            .iter()
+            .copied()
+            .fold(None, |a: Option<f64>, f| Some(a.map_or(f, |a| a.max(f))))
+        {
+            let period = 1.0 / f;
+            if spec.dt > period / 20.0 {
+                return Err(SceneError::StepTooLarge {
+                    dt: spec.dt,
+                    frequency_hz: f,
+                    period,
+                    suggested: period / 20.0,
+                });
+            }
+        }
+
+        let mut wheels = Vec::new();
+        for w in &spec.wheels {
+            let axis = w.axis.normalize();
+            let mp = wheel_mass(w);
+            let in_bus = mount_offset + w.position;
+            let b = RigidBodyBuilder::dynamic()
+                .pose(Pose::from_parts(rot * dvec(&in_bus), rot))
+                .additional_mass_properties(mp)
+                .can_sleep(false)
+                .build();
+            let body = world.bodies.insert(b);
+            world.bodies[body].set_allow_fast_rotation(true);
+            total += mp.transform_by(&Pose::from_parts(dvec(&in_bus), DQuat::IDENTITY));
+            let joint = RevoluteJointBuilder::new(dvec(&axis))
+                .local_anchor1(dvec(&w.position))
+                .local_anchor2(DVec3::ZERO)
+                .contacts_enabled(false);
+            let jh = world
+                .multibody_joints
+                .insert(mount, body, joint, true)
+                .expect("a wheel joins the bus's multibody");
+            let imbalance = w.static_imbalance.map_or(0.0, |(m, r)| m * r * r);
+            wheels.push(WheelLink {
+                body,
+                joint: jh,
+                axis,
+                axial_inertia: w.axial_inertia + imbalance,
+            });
+        }
+
+        // Zero every DoF's default damping, then set the mount's springs and dampers.
+        let any = wheels
+            .first()
+            .map(|w| w.joint)
+            .or(spring.as_ref().map(|s| s.0));
+        if let Some(h) = any {
+            let (mb, _) = world.multibody_joints.get_mut(h).expect("joint exists");
+            mb.damping_mut().fill(0.0);
+        }
+        let mount_joint = spring.as_ref().map(|s| (s.0, ()));
+        if let Some((jh, k, c)) = spring {
+            let (mb, link) = world.multibody_joints.get_mut(jh).expect("joint exists");
+            let first_dof = mb.link(link).expect("link exists").assembly_id();
+            for axis in 0..6 {
+                mb.link_mut(link)
+                    .expect("link exists")
+                    .joint
+                    .set_spring(axis, k[axis], 0.0);
+                mb.damping_mut()[first_dof + axis] = c[axis];
+            }
+        }
+
+        // Initial rates through the generalized velocities: the root's angular DoFs, then
+        // each wheel joint's.
+        let inertia = nmat(&total.reconstruct_inertia_matrix());
+        let inertia_inv = inertia.try_inverse().ok_or(SceneError::Inertia {
+            field: "rapier".into(),
+            message: "the assembled inertia is singular".into(),
+        })?;
+        let mut plant = Self {
+            world,
+            bus,
+            mount,
+            wheels,
+            inertia,
+            inertia_inv,
+            wheel_momenta: h0.to_vec(),
+            t: 0.0,
+            steps: 0,
+            drive: spec.drive,
+            mount_frequencies_hz,
+            mount_joint,
+        };
+        plant.set_rates(&w0, h0);
+        Ok(plant)
+    }
+
+    fn set_rates(&mut self, w0: &Vector3<f64>, h0: &[f64]) {
+        let rot = *self.world.bodies[self.bus].rotation();
+        let w_world = rot * dvec(w0);
+        let Some(first) = self.wheels.first().map(|w| w.joint) else {
+            self.world.bodies[self.bus].set_angvel(w_world, true);
+            return;
+        };
+        let links: Vec<(usize, f64)> = self
+            .wheels
+            .iter()
+            .zip(h0)
+            .map(|(w, h)| {
+                let (mb, link) = self.world.multibody_joints.get(w.joint).expect("joint");
+                (
+                    mb.link(link).expect("link").assembly_id(),
+                    h / w.axial_inertia,
+                )
+            })
+            .collect();
+        let (mb, _) = self.world.multibody_joints.get_mut(first).expect("joint");
+        let mut v = mb.generalized_velocity_mut();
+        v.fill(0.0);
+        v[3] = w_world.x;
+        v[4] = w_world.y;
+        v[5] = w_world.z;
+        for (dof, rate) in links {
+            v[dof] = rate;
+        }
+    }
+
+    /// The whole spacecraft's inertia with the wheels locked (bus frame), kg·m².
+    pub fn inertia(&self) -> Matrix3<f64> {
+        self.inertia
+    }
+
+    /// Lower bounds of the mount's natural frequencies (per DoF), Hz; empty for a rigid mount.
+    pub fn mount_frequencies_hz(&self) -> &[f64] {
+        &self.mount_frequencies_hz
+    }
+
+    /// Total angular momentum about the system's centre of mass, inertial axes, N·m·s. Valid
+    /// after the first step.
+    pub fn angular_momentum(&self) -> Vector3<f64> {
+        let bodies = self.body_kinematics();
+        let m: f64 = bodies.iter().map(|b| b.mass).sum();
+        let c = bodies.iter().map(|b| b.com * b.mass).sum::<Vector3<f64>>() / m;
+        bodies
+            .iter()
+            .map(|b| b.inertia * b.angvel + (b.com - c).cross(&(b.com_velocity * b.mass)))
+            .sum()
+    }
+
+    /// Mass, centre of mass and its velocity, angular velocity and inertia tensor (all inertial
+    /// axes) of every body: bus, platform (if any), wheels. Valid after the first step.
+    pub fn body_kinematics(&self) -> Vec<BodyKinematics> {
+        std::iter::once(self.bus)
+            .chain((self.mount != self.bus).then_some(self.mount))
+            .chain(self.wheels.iter().map(|w| w.body))
+            .map(|h| {
+                let b = &self.world.bodies[h];
+                let r = DMat3::from_quat(*b.rotation());
+                let i = r
+                    * b.mass_properties()
+                        .local_mprops
+                        .reconstruct_inertia_matrix()
+                    * r.transpose();
+                BodyKinematics {
+                    mass: b.mass(),
+                    com: nvec(b.center_of_mass()),
+                    com_velocity: nvec(b.linvel()),
+                    angvel: nvec(b.angvel()),
+                    inertia: nmat(&i),
+                }
+            })
+            .collect()
+    }
+
+    /// The mount joint's six generalized velocities (linear, then angular), or None for a rigid
+    /// mount.
+    pub fn mount_velocities(&self) -> Option<[f64; 6]> {
+        let (jh, _) = self.mount_joint?;
+        let (mb, link) = self.world.multibody_joints.get(jh)?;
+        let v = mb.joint_velocity(mb.link(link)?);
+        Some([v[0], v[1], v[2], v[3], v[4], v[5]])
+    }
+
+    /// Add `velocity` to the mount joint's generalized velocity `dof` (0–2 linear, 3–5
+    /// angular): a kick for free-decay tests.
+    pub fn kick_mount(&mut self, dof: usize, velocity: f64) {
+        let Some((jh, _)) = self.mount_joint else {
+            return;
+        };
+        if let Some((mb, link)) = self.world.multibody_joints.get_mut(jh) {
+            let first = mb.link(link).map(|l| l.assembly_id()).unwrap_or(0);
+            mb.generalized_velocity_mut()[first + dof.min(5)] += velocity;
+        }
+    }
+
+    /// Position (inertial, m) and attitude of every body: bus, platform (if any), wheels.
+    pub fn body_poses(&self) -> Vec<(Vector3<f64>, Attitude)> {
+        std::iter::once(self.bus)
+            .chain((self.mount != self.bus).then_some(self.mount))
+            .chain(self.wheels.iter().map(|w| w.body))
+            .map(|h| {
+                let p = self.world.bodies[h].position();
+                let q = p.rotation;
+                (
+                    nvec(p.translation),
+                    Attitude::from_scalar_first([q.w, q.x, q.y, q.z])
+                        .unwrap_or_else(Attitude::identity),
+                )
+            })
+            .collect()
+    }
+
+    fn wheel_rate(&self, w: &WheelLink) -> f64 {
+        let (mb, link) = self.world.multibody_joints.get(w.joint).expect("joint");
+        mb.joint_velocity(mb.link(link).expect("link"))[0]
+    }
+
+    fn refresh_momenta(&mut self) {
+        for i in 0..self.wheels.len() {
+            self.wheel_momenta[i] = self.wheels[i].axial_inertia * self.wheel_rate(&self.wheels[i]);
+        }
+    }
+
+    /// The bus's attitude, its rate (body axes) and its rapier rotation. The rate is read from
+    /// the multibody's generalized velocities (the root's angular DoFs, world axes), which are
+    /// current even before the first step.
+    fn attitude_and_rate(&self) -> (Attitude, Vector3<f64>, DQuat) {
+        let b = &self.world.bodies[self.bus];
+        let r = *b.rotation();
+        let w_world = match self.wheels.first() {
+            Some(w) => {
+                let (mb, _) = self.world.multibody_joints.get(w.joint).expect("joint");
+                let v = mb.generalized_velocity();
+                DVec3::new(v[3], v[4], v[5])
+            }
+            None => b.angvel(),
+        };
+        (attitude_of(&r), nvec(r.inverse() * w_world), r)
+    }
+
+    /// H in bus axes from the wheels' current momenta and axes.
+    fn body_momentum(&self, bus_rot: &DQuat) -> Vector3<f64> {
+        let mount_rot = *self.world.bodies[self.mount].rotation();
+        let to_bus = bus_rot.inverse() * mount_rot;
+        self.wheels
+            .iter()
+            .zip(&self.wheel_momenta)
+            .map(|(w, h)| nvec(to_bus * dvec(&w.axis)) * *h)
+            .sum()
+    }
+}
+
+impl Plant for RapierPlant {
+    fn time(&self) -> f64 {
+        self.t
+    }
+
+    fn body_state(&self) -> BodyState {
+        let (attitude, w, rot) = self.attitude_and_rate();
+        BodyState {
+            attitude,
+            w,
+            h: self.body_momentum(&rot),
+        }
+    }
+
+    fn wheel_momenta(&self) -> &[f64] {
+        &self.wheel_momenta
+    }
+
+    fn advance(
+        &mut self,
+        dt: f64,
+        cmd: &WheelCommand,
+        env: &dyn TorqueModel,
+    ) -> Result<(), PlantError> {
+        if cmd.wheel_rates.len() != self.wheels.len() {
+            return Err(PlantError::Mismatch {
+                what: "wheel commands and wheels",
+            });
+        }
+        let step = self.world.integration_parameters.dt;
+        let n = (dt / step).round();
+        if n < 1.0 || (n * step - dt).abs() > 1e-9 * dt {
+            return Err(PlantError::StepMismatch { period: dt, step });
+        }
+        let t0 = self.t;
+        if let WheelDrive::SpeedServo { gain } = self.drive {
+            // Velocity motors tracking Ω_i at the end of each step.
+            for (i, w) in self.wheels.iter().enumerate() {
+                let target = (self.wheel_momenta[i] + cmd.wheel_rates[i] * dt) / w.axial_inertia;
+                let (mb, link) = self.world.multibody_joints.get_mut(w.joint).expect("joint");
+                mb.link_mut(link)
+                    .expect("link")
+                    .joint
+                    .data
+                    .set_motor_velocity(JointAxis::AngX, target, gain);
+            }
+        }
+        for k in 0..n as usize {
+            let t = t0 + k as f64 * step;
+            let (attitude, w, bus_rot) = self.attitude_and_rate();
+            let h = self.body_momentum(&bus_rot);
+            let m_ext = env.torque(t, &attitude, &w);
+            for h in [self.bus, self.mount] {
+                self.world.bodies[h].reset_torques(false);
+            }
+            for wl in &self.wheels {
+                self.world.bodies[wl.body].reset_torques(false);
+            }
+            if !env.is_zero() {
+                self.world.bodies[self.bus].add_torque(bus_rot * dvec(&m_ext), false);
+            }
+            if self.drive == WheelDrive::Torque {
+                let w_dot =
+                    self.inertia_inv * (m_ext - cmd.hdot - w.cross(&(self.inertia * w + h)));
+                let mount_rot = *self.world.bodies[self.mount].rotation();
+                let to_bus = bus_rot.inverse() * mount_rot;
+                for (i, wl) in self.wheels.iter().enumerate() {
+                    let a_bus = nvec(to_bus * dvec(&wl.axis));
+                    let tau = cmd.wheel_rates[i] + wl.axial_inertia * a_bus.dot(&w_dot);
+                    let a_world = mount_rot * dvec(&wl.axis);
+                    self.world.bodies[wl.body].add_torque(a_world * tau, false);
+                    self.world.bodies[self.mount].add_torque(-a_world * tau, false);
+                }
+            }
+            self.world.step();
+            self.steps += 1;
+            self.refresh_momenta();
+        }
+        self.t = t0 + dt;
+        let (_, w, _) = self.attitude_and_rate();
+        if !(w.iter().all(|x| x.is_finite()) && self.wheel_momenta.iter().all(|x| x.is_finite())) {
+            return Err(PlantError::NonFinite { t: self.t });
+        }
+        Ok(())
+    }
+
+    fn integration_steps(&self) -> u64 {
+        self.steps
+    }
+}
+
+/// Conversions kept in one place: the bus's rapier rotation is the attitude Λ (body → inertial,
+/// active), scalar last in glam.
+pub fn attitude_of(rot: &DQuat) -> Attitude {
+    Attitude::from_scalar_first([rot.w, rot.x, rot.y, rot.z]).unwrap_or_else(Attitude::identity)
+}

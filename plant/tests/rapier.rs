@@ -1,0 +1,356 @@
+//! The Rapier multibody plant against the analytic plant and against closed-form mechanics:
+//! the torque mapping, first-order convergence, momentum conservation, the mount's natural
+//! frequency, the static imbalance torque, and bad scenes.
+
+use lyra_controller::Attitude;
+use lyra_plant::analytic::{AnalyticPlant, Integrator};
+use lyra_plant::env::torque::TorqueSum;
+use lyra_plant::rapier::*;
+use lyra_plant::{Plant, WheelCommand};
+use nalgebra::{Matrix3, Vector3};
+
+const I_A: f64 = 0.0796;
+
+fn wheel(axis: Vector3<f64>, position: Vector3<f64>) -> RapierWheel {
+    RapierWheel {
+        axis,
+        position,
+        mass: 1.0,
+        axial_inertia: I_A,
+        transverse_inertia: I_A / 2.0,
+        static_imbalance: None,
+        dynamic_imbalance: 0.0,
+    }
+}
+
+/// J = diag(2, 3, 4) with three orthogonal wheels at the bus's centre of mass.
+fn peer(dt: f64, substeps: usize) -> RapierSpec {
+    let bus =
+        Matrix3::from_diagonal(&Vector3::new(2.0, 3.0, 4.0)) - Matrix3::identity() * (2.0 * I_A);
+    RapierSpec {
+        bus: MassModel::Explicit {
+            mass: 50.0,
+            inertia: bus,
+        },
+        mount: Mount::Rigid,
+        wheels: (0..3)
+            .map(|k| wheel(Vector3::ith(k, 1.0), Vector3::zeros()))
+            .collect(),
+        dt,
+        substeps,
+        drive: WheelDrive::Torque,
+    }
+}
+
+fn analytic(att: Attitude, w0: Vector3<f64>, h0: &[f64]) -> AnalyticPlant {
+    AnalyticPlant::new(
+        Matrix3::from_diagonal(&Vector3::new(2.0, 3.0, 4.0)),
+        att,
+        w0,
+        (0..3).map(|k| Vector3::ith(k, 1.0)).collect(),
+        vec![I_A; 3],
+        h0.to_vec(),
+        Integrator::Rk4 { dt: 0.001 },
+    )
+    .unwrap()
+}
+
+/// Open-loop wheel commands for 100 s (ḣ on for the first half), Rapier against analytic RK4:
+/// (attitude difference rad, relative rate difference, wheel momentum difference N·m·s).
+fn open_loop_errors(dt: f64, substeps: usize) -> (f64, f64, f64) {
+    let att = Attitude::from_axis_angle(&Vector3::new(1.0, 1.0, 1.0), 0.5).unwrap();
+    let w0 = Vector3::new(0.01, -0.02, 0.03);
+    let h0 = [0.5, -0.3, 0.2];
+    let mut r = RapierPlant::new(&peer(dt, substeps), att, w0, &h0).unwrap();
+    let mut a = analytic(att, w0, &h0);
+    let env = TorqueSum::default();
+    let rates = [0.001, -0.002, 0.0005];
+    for i in 0..100 {
+        let on = i < 50;
+        let cmd = WheelCommand {
+            hdot: if on {
+                Vector3::new(0.001, -0.002, 0.0005)
+            } else {
+                Vector3::zeros()
+            },
+            wheel_rates: if on { &rates } else { &[0.0; 3] },
+        };
+        r.advance(1.0, &cmd, &env).unwrap();
+        a.advance(1.0, &cmd, &env).unwrap();
+    }
+    let (sr, sa) = (r.body_state(), a.body_state());
+    (
+        sr.attitude.relative_to(&sa.attitude).angle(),
+        (sr.w - sa.w).norm() / sa.w.norm(),
+        (sr.h - sa.h).norm(),
+    )
+}
+
+/// The exact torque mapping τ = ḣ + I_a aᵀω̇ makes Rapier follow the analytic plant, with an
+/// error that halves with dt: first order, as Rapier's integrator is.
+#[test]
+fn rapier_follows_the_analytic_plant_to_first_order_in_dt() {
+    let errs: Vec<(f64, (f64, f64, f64))> = [0.02, 0.01, 0.005]
+        .iter()
+        .map(|&dt| (dt, open_loop_errors(dt, 4)))
+        .collect();
+    for (dt, e) in &errs {
+        println!(
+            "dt {dt}: attitude {:.3e} rad, rate {:.3e} rel, h {:.3e} N·m·s",
+            e.0, e.1, e.2
+        );
+    }
+    for k in 0..2 {
+        let order_att = (errs[k].1 .0 / errs[k + 1].1 .0).log2();
+        let order_rate = (errs[k].1 .1 / errs[k + 1].1 .1).log2();
+        println!(
+            "order {}→{}: attitude {order_att:.2}, rate {order_rate:.2}",
+            errs[k].0,
+            errs[k + 1].0
+        );
+        assert!(
+            (0.8..1.3).contains(&order_att),
+            "attitude order {order_att}"
+        );
+        assert!((0.8..1.3).contains(&order_rate), "rate order {order_rate}");
+    }
+    // The wheels' momenta follow the command exactly, whatever dt.
+    assert!(errs.iter().all(|(_, e)| e.2 < 1e-4), "{errs:?}");
+}
+
+/// Torque-free with the wheels spinning (12–25 rad/s): the total angular momentum drifts
+/// ≤ 1e-4 relative over 1000 s. Rapier's drift is first order in its substep dt/substeps
+/// (linearised implicit gyroscopic term): the default 0.002 s × 4 drifts 2.3e-4 over 1000 s, so
+/// this runs 0.002 s × 16 (an effective 1.25e-4 s).
+#[test]
+fn angular_momentum_is_kept_with_the_wheels_spinning() {
+    let att = Attitude::from_axis_angle(&Vector3::new(0.2, -1.0, 0.4), 1.0).unwrap();
+    let mut r = RapierPlant::new(
+        &peer(0.002, 16),
+        att,
+        Vector3::new(0.02, 0.01, -0.03),
+        &[1.0, -2.0, 1.5],
+    )
+    .unwrap();
+    let env = TorqueSum::default();
+    let idle = WheelCommand {
+        hdot: Vector3::zeros(),
+        wheel_rates: &[0.0; 3],
+    };
+    r.advance(1.0, &idle, &env).unwrap();
+    let k0 = r.angular_momentum();
+    for _ in 0..999 {
+        r.advance(1.0, &idle, &env).unwrap();
+    }
+    let drift = (r.angular_momentum() - k0).norm() / k0.norm();
+    println!("|K| drift over 1000 s: {drift:.3e}");
+    assert!(drift <= 1e-4, "{drift:e}");
+}
+
+/// A free-decay test of the compliant mount: the measured frequency of each kicked DoF equals
+/// √(k/μ) with μ the reduced mass (or inertia) of the platform-with-wheel against the bus,
+/// within 2%.
+#[test]
+fn mount_free_decay_frequency_matches_the_analytic_value() {
+    let (m_bus, i_bus) = (40.0, Vector3::new(2.0, 3.0, 4.0));
+    let (m_p, i_p) = (5.0, Vector3::new(0.05, 0.06, 0.07));
+    // One wheel on the platform's centre, spinning about z at zero speed; rotation is tested
+    // about x, away from the wheel's free axis.
+    let w = wheel(Vector3::z(), Vector3::zeros());
+    let (k_lin, k_ang) = (2.0e4, 50.0);
+    let spec = RapierSpec {
+        bus: MassModel::Explicit {
+            mass: m_bus,
+            inertia: Matrix3::from_diagonal(&i_bus),
+        },
+        mount: Mount::Spring {
+            platform: Box::new(MassModel::Explicit {
+                mass: m_p,
+                inertia: Matrix3::from_diagonal(&i_p),
+            }),
+            position: Vector3::zeros(),
+            linear_stiffness: Vector3::repeat(k_lin),
+            angular_stiffness: Vector3::repeat(k_ang),
+            linear_damping: Vector3::zeros(),
+            angular_damping: Vector3::zeros(),
+        },
+        wheels: vec![w.clone()],
+        dt: 1e-4,
+        substeps: 4,
+        drive: WheelDrive::Torque,
+    };
+    let env = TorqueSum::default();
+    let idle = WheelCommand {
+        hdot: Vector3::zeros(),
+        wheel_rates: &[0.0],
+    };
+    // (dof, expected ω_n in rad/s)
+    let m_top = m_p + w.mass;
+    let i_top_x = i_p.x + w.transverse_inertia;
+    let cases = [
+        (0usize, (k_lin * (1.0 / m_top + 1.0 / m_bus)).sqrt()),
+        (3usize, (k_ang * (1.0 / i_top_x + 1.0 / i_bus.x)).sqrt()),
+    ];
+    for (dof, expected) in cases {
+        let mut r =
+            RapierPlant::new(&spec, Attitude::identity(), Vector3::zeros(), &[0.0]).unwrap();
+        r.kick_mount(dof, 1e-3);
+        // Zero crossings of the joint velocity over 20 periods.
+        let period = std::f64::consts::TAU / expected;
+        let mut crossings = Vec::new();
+        let mut prev = r.mount_velocities().unwrap()[dof];
+        let mut t = 0.0;
+        while t < 20.0 * period {
+            r.advance(1e-4, &idle, &env).unwrap();
+            t += 1e-4;
+            let v = r.mount_velocities().unwrap()[dof];
+            if prev > 0.0 && v <= 0.0 {
+                crossings.push(t - 1e-4 * v / (v - prev));
+            }
+            prev = v;
+        }
+        let measured = std::f64::consts::TAU * (crossings.len() - 1) as f64
+            / (crossings.last().unwrap() - crossings[0]);
+        println!("mount dof {dof}: measured {measured:.4} rad/s, analytic {expected:.4} rad/s");
+        assert!(
+            (measured / expected - 1.0).abs() < 0.02,
+            "dof {dof}: {measured} vs {expected}"
+        );
+    }
+}
+
+/// A static imbalance m at radius r on a wheel spinning at Ω, at lever arm L from the centre of
+/// mass, torques the rest of the spacecraft with amplitude m r Ω² L (within 2%): measured as
+/// the rate of change of the wheel's angular momentum about the system's centre of mass.
+#[test]
+fn static_imbalance_torque_has_the_expected_amplitude() {
+    let (m, r, l, omega) = (0.002, 0.05, 0.4, 300.0);
+    let mut w = wheel(Vector3::z(), Vector3::new(0.0, 0.0, l));
+    w.static_imbalance = Some((m, r));
+    let spec = RapierSpec {
+        // A heavy bus, so the system's centre of mass stays at the bus's.
+        bus: MassModel::Explicit {
+            mass: 1.0e5,
+            inertia: Matrix3::from_diagonal(&Vector3::new(1.0e4, 1.0e4, 1.0e4)),
+        },
+        mount: Mount::Rigid,
+        wheels: vec![w],
+        dt: 1e-4,
+        substeps: 4,
+        drive: WheelDrive::Torque,
+    };
+    let i_axis = I_A + m * r * r;
+    let mut p = RapierPlant::new(
+        &spec,
+        Attitude::identity(),
+        Vector3::zeros(),
+        &[i_axis * omega],
+    )
+    .unwrap();
+    let env = TorqueSum::default();
+    let idle = WheelCommand {
+        hdot: Vector3::zeros(),
+        wheel_rates: &[0.0],
+    };
+    p.advance(1e-4, &idle, &env).unwrap();
+    let wheel_k = |p: &RapierPlant| {
+        let b = p.body_kinematics();
+        let mt: f64 = b.iter().map(|x| x.mass).sum();
+        let c = b.iter().map(|x| x.com * x.mass).sum::<Vector3<f64>>() / mt;
+        let wb = &b[1];
+        wb.inertia * wb.angvel + (wb.com - c).cross(&(wb.com_velocity * wb.mass))
+    };
+    let h = 1e-4;
+    let mut k_prev = wheel_k(&p);
+    let mut peak: f64 = 0.0;
+    let turns = 20.0;
+    let steps = (turns * std::f64::consts::TAU / omega / h) as usize;
+    for _ in 0..steps {
+        p.advance(h, &idle, &env).unwrap();
+        let k = wheel_k(&p);
+        let torque = (k - k_prev) / h;
+        peak = peak.max(Vector3::new(torque.x, torque.y, 0.0).norm());
+        k_prev = k;
+    }
+    let expected = m * r * omega * omega * l;
+    println!("imbalance torque amplitude {peak:.5e} N·m, expected m r Ω² L = {expected:.5e}");
+    assert!((peak / expected - 1.0).abs() < 0.02, "{peak} vs {expected}");
+}
+
+#[test]
+fn bad_scenes_are_refused_naming_the_field() {
+    let base = peer(0.01, 4);
+    let mut s = base.clone();
+    s.wheels[1].axis = Vector3::zeros();
+    assert!(matches!(
+        RapierPlant::new(&s, Attitude::identity(), Vector3::zeros(), &[0.0; 3]),
+        Err(SceneError::ZeroAxis { index: 1, .. })
+    ));
+    let mut s = base.clone();
+    s.bus = MassModel::Parts(vec![Part {
+        shape: PartShape::Cuboid {
+            half_extents: Vector3::new(0.5, 0.5, 0.5),
+        },
+        position: Vector3::zeros(),
+        density: -1.0,
+    }]);
+    let e = RapierPlant::new(&s, Attitude::identity(), Vector3::zeros(), &[0.0; 3])
+        .err()
+        .unwrap();
+    assert!(
+        e.to_string().contains("rapier.bus.parts[0].density = -1"),
+        "{e}"
+    );
+    let mut s = base.clone();
+    s.bus = MassModel::Parts(vec![Part {
+        shape: PartShape::Cuboid {
+            half_extents: Vector3::new(0.5, -0.5, 0.5),
+        },
+        position: Vector3::zeros(),
+        density: 100.0,
+    }]);
+    let e = RapierPlant::new(&s, Attitude::identity(), Vector3::zeros(), &[0.0; 3])
+        .err()
+        .unwrap();
+    assert!(
+        e.to_string().contains("rapier.bus.parts[0].size[1] = -1"),
+        "{e}"
+    );
+    let spring = |k: f64| Mount::Spring {
+        platform: Box::new(MassModel::Explicit {
+            mass: 5.0,
+            inertia: Matrix3::identity() * 0.05,
+        }),
+        position: Vector3::zeros(),
+        linear_stiffness: Vector3::new(1.0e4, k, 1.0e4),
+        angular_stiffness: Vector3::repeat(10.0),
+        linear_damping: Vector3::zeros(),
+        angular_damping: Vector3::zeros(),
+    };
+    let mut s = base.clone();
+    s.mount = spring(f64::NAN);
+    let e = RapierPlant::new(&s, Attitude::identity(), Vector3::zeros(), &[0.0; 3])
+        .err()
+        .unwrap();
+    assert!(
+        e.to_string()
+            .contains("rapier.mount.linear_stiffness[1] = NaN"),
+        "{e}"
+    );
+    s.mount = spring(-5.0);
+    let e = RapierPlant::new(&s, Attitude::identity(), Vector3::zeros(), &[0.0; 3])
+        .err()
+        .unwrap();
+    assert!(
+        e.to_string()
+            .contains("rapier.mount.linear_stiffness[1] = -5"),
+        "{e}"
+    );
+    // 1e4 N/m on 5 kg is 7.1 Hz: dt = 0.01 s is too coarse, and the message suggests a step.
+    s.mount = spring(1.0e4);
+    let e = RapierPlant::new(&s, Attitude::identity(), Vector3::zeros(), &[0.0; 3])
+        .err()
+        .unwrap();
+    assert!(matches!(e, SceneError::StepTooLarge { .. }), "{e}");
+    assert!(e.to_string().contains("use dt ≤"), "{e}");
+}

@@ -1,0 +1,158 @@
+//! Plant fidelity is swappable: the same scenario file flown on the Rapier multibody plant and
+//! on the analytic plant, and the Rapier scene's bad input.
+
+use lyra::runner::{Recording, Simulation};
+use lyra::scenario::Scenario;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn scenario(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(name)
+}
+
+fn run_text(text: &str) -> Recording {
+    let s = Scenario::from_toml(text, "inline.toml", Path::new(".")).unwrap();
+    Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap().0
+}
+
+/// The chapter-1 slew of 600 s on both plants, from one file changed only in `plant`: both
+/// reach the reference, the outputs have the same columns, and at the documented default
+/// (dt = 0.002 s, 4 substeps) they agree to 1e-3 rad in attitude and 1e-3 of the peak rate.
+#[test]
+fn rapier_and_analytic_plants_agree_on_a_600_s_slew() {
+    let text = std::fs::read_to_string(scenario("rapier_slew.toml")).unwrap();
+    let rapier = run_text(&text);
+    let analytic = run_text(
+        &text
+            .replacen("plant = \"rapier\"", "plant = \"analytic\"", 1)
+            .replace("[rapier]\ndt = 0.002\nsubsteps = 4\n", ""),
+    );
+    assert_eq!(rapier.columns, analytic.columns);
+    assert_eq!(rapier.rows(), analytic.rows());
+    let col = |r: &Recording, c: &str| r.column(c).unwrap();
+    let (mut att, mut dw, mut w_peak) = (0.0f64, 0.0f64, 0.0f64);
+    for i in 0..rapier.rows() {
+        let qa: Vec<f64> = ["q_w", "q_x", "q_y", "q_z"]
+            .iter()
+            .map(|c| col(&analytic, c)[i])
+            .collect();
+        let qr: Vec<f64> = ["q_w", "q_x", "q_y", "q_z"]
+            .iter()
+            .map(|c| col(&rapier, c)[i])
+            .collect();
+        let dot: f64 = qa.iter().zip(&qr).map(|(a, b)| a * b).sum();
+        att = att.max(2.0 * dot.abs().min(1.0).acos());
+        let wa: Vec<f64> = ["w_x", "w_y", "w_z"]
+            .iter()
+            .map(|c| col(&analytic, c)[i])
+            .collect();
+        let wr: Vec<f64> = ["w_x", "w_y", "w_z"]
+            .iter()
+            .map(|c| col(&rapier, c)[i])
+            .collect();
+        dw = dw.max(
+            wa.iter()
+                .zip(&wr)
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f64>()
+                .sqrt(),
+        );
+        w_peak = w_peak.max(wa.iter().map(|a| a * a).sum::<f64>().sqrt());
+    }
+    println!(
+        "Rapier against analytic over 600 s: attitude {att:.3e} rad, rate {:.3e} of the peak",
+        dw / w_peak
+    );
+    assert!(att <= 1e-3, "{att}");
+    assert!(dw / w_peak <= 1e-3, "{}", dw / w_peak);
+    for r in [&rapier, &analytic] {
+        assert!(col(r, "err_angle")[0] > 1.0);
+        assert!(*col(r, "err_angle").last().unwrap() < 1e-6);
+    }
+}
+
+/// The flexible scenario (spring mount, imbalanced wheels) runs and converges, with a jitter
+/// the analytic plant cannot show.
+#[test]
+fn flexible_scene_converges_with_jitter() {
+    let text = std::fs::read_to_string(scenario("rapier_flexible.toml")).unwrap();
+    let rec = run_text(&text);
+    let err = rec.column("err_angle").unwrap();
+    let t = rec.column("t").unwrap();
+    assert!(err[0] > 1.0);
+    let tail: Vec<f64> = err
+        .iter()
+        .zip(&t)
+        .filter(|(_, t)| **t > 250.0)
+        .map(|(e, _)| *e)
+        .collect();
+    let worst = tail.iter().cloned().fold(0.0, f64::max);
+    assert!(worst < 1e-3, "did not settle: {worst}");
+    // The imbalance keeps the rate from settling to zero, unlike the analytic plant.
+    let w = rec.column("w_x").unwrap();
+    let jitter = w
+        .iter()
+        .zip(&t)
+        .filter(|(_, t)| **t > 250.0)
+        .map(|(w, _)| w.abs())
+        .fold(0.0, f64::max);
+    assert!(jitter > 1e-9, "{jitter}");
+}
+
+#[test]
+fn bad_rapier_scenes_are_refused_naming_the_field_and_line() {
+    let base = std::fs::read_to_string(scenario("rapier_flexible.toml")).unwrap();
+    let cases: [(&str, &str, &[&str]); 5] = [
+        (
+            "density = 50.0",
+            "density = -50.0",
+            &["rapier.bus_parts[0].density", "-50"],
+        ),
+        (
+            "size = [1.0, 1.2, 1.4]",
+            "size = [1.0, -1.2, 1.4]",
+            &["rapier.bus_parts[0].size[1]", "-1.2"],
+        ),
+        (
+            "linear_stiffness = [2.0e4, 2.0e4, 2.0e4]",
+            "linear_stiffness = [2.0e4, -1.0, 2.0e4]",
+            &["rapier.mount.linear_stiffness[1]", "-1"],
+        ),
+        (
+            "linear_stiffness = [2.0e4, 2.0e4, 2.0e4]",
+            "linear_stiffness = [2.0e4, nan, 2.0e4]",
+            &["rapier.mount.linear_stiffness[1]", "nan"],
+        ),
+        (
+            "dt = 0.002",
+            "dt = 0.05",
+            &["rapier.dt", "too large", "use dt ≤"],
+        ),
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    for (from, to, needles) in cases {
+        assert!(base.contains(from), "{from}");
+        let text = base.replacen(from, to, 1);
+        let file = dir.path().join("bad.toml");
+        std::fs::write(&file, &text).unwrap();
+        let out = dir.path().join("out");
+        let st = Command::new(env!("CARGO_BIN_EXE_lyra"))
+            .args([
+                "run",
+                file.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&st.stderr);
+        assert_eq!(st.status.code(), Some(2), "{to}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{to}: `{err}` lacks `{n}`");
+        }
+        assert!(err.contains("bad.toml:"), "{to}: {err}");
+        assert!(!out.exists());
+    }
+}
