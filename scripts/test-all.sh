@@ -3,7 +3,8 @@
 #
 # Needs the Rust toolchain and python3 of the machine image. It packages the FMUs
 # (cargo xtask fmu), makes a Python venv in .venv with the pinned fmpy and friends
-# (python/requirements-test.txt), and runs the Rust tests, then the fmpy cross-checks.
+# (python/requirements-test.txt), installs the pinned Khronos glTF validator into .node
+# (npm), and runs the Rust tests, then the Python cross-checks.
 # Font files for the PNG plots come with the image (fonts-dejavu-core); when they are missing
 # they are installed here from Debian's packages.
 set -euo pipefail
@@ -20,6 +21,14 @@ if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import fmpy" 2>/dev/null;
   python3 -m venv .venv
 fi
 .venv/bin/pip install --quiet --disable-pip-version-check -r python/requirements-test.txt
+
+echo "== glTF validator (Khronos, from npm) for the Rapier scene export"
+if [ ! -f .node/node_modules/gltf-validator/package.json ]; then
+  if ! command -v npm >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1 && [ "$(id -u)" = 0 ]; then
+    apt-get update -qq && apt-get install -y -qq nodejs npm >/dev/null
+  fi
+  npm install --silent --no-audit --no-fund --prefix .node gltf-validator@2.0.0-dev.3.10
+fi
 
 echo "== format"
 cargo fmt --all --check

@@ -9,6 +9,7 @@ pub mod output;
 pub mod plots;
 pub mod runner;
 pub mod scenario;
+pub mod scene_export;
 
 pub use lyra_controller as controller;
 pub use lyra_plant as plant;

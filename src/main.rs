@@ -243,7 +243,8 @@ fn run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), (u8, Stri
         control_period: period,
         plots,
     };
-    output::write_all(&dir, &meta, &rec, &stats, sky.as_ref())
+    let scene = sim.plant.scene();
+    output::write_all(&dir, &meta, &rec, &stats, sky.as_ref(), &scene)
         .map_err(|e| (1, format!("writing {}: {e}", dir.display())))?;
     println!(
         "{name}: {} steps in {:.3} s ({:.3} µs/step); final error {:.3e} rad; results in {}",

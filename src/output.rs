@@ -73,6 +73,7 @@ pub fn write_all(
     rec: &Recording,
     stats: &RunStats,
     sky: Option<&plots::SkyMap>,
+    scene: &[lyra_plant::SceneBody],
 ) -> Result<(), String> {
     let (name, duration, control_period, with_plots) =
         (meta.name, meta.duration, meta.control_period, meta.plots);
@@ -82,6 +83,13 @@ pub fn write_all(
         .map_err(|e| format!("cannot create {}: {e}", partial.display()))?;
     let result = (|| {
         fs::write(partial.join("timeseries.csv"), csv(rec)).map_err(|e| e.to_string())?;
+        if !scene.is_empty() {
+            fs::write(
+                partial.join("scene.glb"),
+                crate::scene_export::glb(scene, &rec.frames),
+            )
+            .map_err(|e| e.to_string())?;
+        }
         let mut written = Vec::new();
         if with_plots {
             match plots::time_series(&partial, rec) {

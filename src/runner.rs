@@ -57,6 +57,8 @@ pub struct Recording {
     pub columns: Vec<String>,
     /// Row-major values.
     pub data: Vec<f64>,
+    /// Each scene body's pose at the recorded samples (plants with a scene only).
+    pub frames: Vec<crate::scene_export::Frame>,
 }
 
 impl Recording {
@@ -367,7 +369,9 @@ impl Simulation {
         let mut rec = Recording {
             columns,
             data: Vec::with_capacity(width * (samples / self.record_every + 2) as usize),
+            frames: Vec::new(),
         };
+        let has_scene = !self.plant.scene().is_empty();
         let mut stats = RunStats::default();
         let mut slew_stats = match &self.control {
             Control::Slew(s) => Some(SlewStats {
@@ -564,6 +568,9 @@ impl Simulation {
                     s.err.z,
                 ]);
                 rec.data.extend_from_slice(self.plant.wheel_momenta());
+                if has_scene {
+                    rec.frames.push((t, self.plant.body_poses()));
+                }
                 if let (Some((n, m_add, near)), Control::Slew(slew)) = (slew_row, &self.control) {
                     rec.data
                         .extend_from_slice(&[n.x, n.y, n.z, m_add.x, m_add.y, m_add.z, near]);

@@ -63,4 +63,22 @@ pub trait Plant {
     ) -> Result<(), PlantError>;
     /// Integration steps taken so far.
     fn integration_steps(&self) -> u64;
+    /// The bodies a viewer can draw, with their shapes in body frames (empty for a plant
+    /// without geometry, like the analytic one).
+    fn scene(&self) -> Vec<SceneBody> {
+        Vec::new()
+    }
+    /// Each scene body's origin (inertial, m) and attitude now, in [`Plant::scene`]'s order.
+    fn body_poses(&self) -> Vec<(Vector3<f64>, lyra_controller::Attitude)> {
+        Vec::new()
+    }
+}
+
+/// A body of a plant's scene, for export to viewers.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneBody {
+    /// A name ("bus", "platform", "wheel1", …).
+    pub name: String,
+    /// Its shapes and their centres, body frame.
+    pub parts: Vec<(rapier::PartShape, Vector3<f64>)>,
 }

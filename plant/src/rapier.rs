@@ -358,6 +358,26 @@ pub struct RapierPlant {
     mount_frequencies_hz: Vec<f64>,
     /// The mount joint, if the mount is compliant.
     mount_joint: Option<(MultibodyJointHandle, ())>,
+    /// What a viewer draws.
+    scene: Vec<crate::SceneBody>,
+}
+
+/// Shapes that stand for a body given only by its mass properties: the box with the same mass
+/// and principal moments (`a² = 6(I_y + I_z − I_x)/m`, …), clamped to a small size.
+fn proxy_box(model: &MassModel) -> Vec<(PartShape, Vector3<f64>)> {
+    match model {
+        MassModel::Parts(parts) => parts.iter().map(|p| (p.shape, p.position)).collect(),
+        MassModel::Explicit { mass, inertia } => {
+            let d = inertia.diagonal();
+            let side = |a: f64, b: f64, c: f64| (6.0 * (b + c - a) / mass).max(1e-4).sqrt();
+            let half = Vector3::new(
+                side(d.x, d.y, d.z),
+                side(d.y, d.z, d.x),
+                side(d.z, d.x, d.y),
+            ) / 2.0;
+            vec![(PartShape::Cuboid { half_extents: half }, Vector3::zeros())]
+        }
+    }
 }
 
 struct WheelLink {
@@ -623,6 +643,32 @@ impl RapierPlant {
             });
         }
 
+        let mut scene = vec![crate::SceneBody {
+            name: "bus".into(),
+            parts: proxy_box(&spec.bus),
+        }];
+        if let Mount::Spring { platform, .. } = &spec.mount {
+            scene.push(crate::SceneBody {
+                name: "platform".into(),
+                parts: proxy_box(platform),
+            });
+        }
+        for (i, w) in spec.wheels.iter().enumerate() {
+            // A disc with the wheel's mass and axial inertia: I_a = ½ m r².
+            let radius = (2.0 * w.axial_inertia / w.mass).sqrt();
+            scene.push(crate::SceneBody {
+                name: format!("wheel{}", i + 1),
+                parts: vec![(
+                    PartShape::Cylinder {
+                        axis: w.axis.normalize(),
+                        radius,
+                        half_height: 0.1 * radius,
+                    },
+                    Vector3::zeros(),
+                )],
+            });
+        }
+
         // Zero every DoF's default damping, then set the mount's springs and dampers.
         let any = wheels
             .first()
@@ -665,6 +711,7 @@ impl RapierPlant {
             drive: spec.drive,
             mount_frequencies_hz,
             mount_joint,
+            scene,
         };
         plant.set_rates(&w0, h0);
         Ok(plant)
@@ -913,6 +960,14 @@ impl Plant for RapierPlant {
 
     fn integration_steps(&self) -> u64 {
         self.steps
+    }
+
+    fn scene(&self) -> Vec<crate::SceneBody> {
+        self.scene.clone()
+    }
+
+    fn body_poses(&self) -> Vec<(Vector3<f64>, Attitude)> {
+        RapierPlant::body_poses(self)
     }
 }
 
