@@ -109,7 +109,7 @@ struct Buffer {
 impl Buffer {
     /// Append data as a new buffer view and accessor; returns the accessor index.
     fn push(&mut self, data: &[u8], target: Option<u32>, accessor: serde_json::Value) -> usize {
-        while self.bytes.len() % 4 != 0 {
+        while !self.bytes.len().is_multiple_of(4) {
             self.bytes.push(0);
         }
         let mut view =
@@ -250,14 +250,14 @@ pub fn glb(bodies: &[SceneBody], frames: &[Frame]) -> Vec<u8> {
         }
         gltf["animations"] = json!([{"name": "run", "samplers": samplers, "channels": channels}]);
     }
-    while buf.bytes.len() % 4 != 0 {
+    while !buf.bytes.len().is_multiple_of(4) {
         buf.bytes.push(0);
     }
     gltf["buffers"] = json!([{"byteLength": buf.bytes.len()}]);
     gltf["bufferViews"] = json!(buf.views);
     gltf["accessors"] = json!(buf.accessors);
     let mut text = serde_json::to_vec(&gltf).expect("the glTF document serialises");
-    while text.len() % 4 != 0 {
+    while !text.len().is_multiple_of(4) {
         text.push(b' ');
     }
     let total = 12 + 8 + text.len() + 8 + buf.bytes.len();
