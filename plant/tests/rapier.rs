@@ -354,3 +354,36 @@ fn bad_scenes_are_refused_naming_the_field() {
     assert!(matches!(e, SceneError::StepTooLarge { .. }), "{e}");
     assert!(e.to_string().contains("use dt ≤"), "{e}");
 }
+
+/// The speed-servo drive (Rapier's joint velocity motors tracking Ω_i(t)) realises the commanded
+/// wheel momenta (to 5e-5 N·m·s at gain 100), but the bus follows the analytic plant only to
+/// ~4e-2 rad over 100 s, 40× worse than the exact torque at a coarser step: Rapier's motor
+/// constraint does not pass the reaction exactly. The figures are measured here; the exact
+/// torque drive is the default for that reason.
+#[test]
+fn speed_servo_drive_follows_the_command() {
+    let att = Attitude::from_axis_angle(&Vector3::new(1.0, 1.0, 1.0), 0.5).unwrap();
+    let w0 = Vector3::new(0.01, -0.02, 0.03);
+    let h0 = [0.5, -0.3, 0.2];
+    let mut spec = peer(0.002, 4);
+    spec.drive = WheelDrive::SpeedServo { gain: 100.0 };
+    let mut r = RapierPlant::new(&spec, att, w0, &h0).unwrap();
+    let mut a = analytic(att, w0, &h0);
+    let env = TorqueSum::default();
+    let rates = [0.001, -0.002, 0.0005];
+    let (mut worst_h, mut worst_att): (f64, f64) = (0.0, 0.0);
+    for _ in 0..100 {
+        let cmd = WheelCommand {
+            hdot: Vector3::new(0.001, -0.002, 0.0005),
+            wheel_rates: &rates,
+        };
+        r.advance(1.0, &cmd, &env).unwrap();
+        a.advance(1.0, &cmd, &env).unwrap();
+        let (sr, sa) = (r.body_state(), a.body_state());
+        worst_h = worst_h.max((sr.h - sa.h).norm());
+        worst_att = worst_att.max(sr.attitude.relative_to(&sa.attitude).angle());
+    }
+    println!("speed servo: |Δh| ≤ {worst_h:.3e} N·m·s, attitude ≤ {worst_att:.3e} rad over 100 s");
+    assert!(worst_h < 1e-4, "{worst_h}");
+    assert!(worst_att < 0.1, "{worst_att}");
+}
