@@ -16,6 +16,7 @@ pub mod attitude;
 pub mod bounds;
 pub mod guidance;
 pub mod inertia;
+pub mod jet;
 pub mod keepout;
 pub mod single_axis;
 pub mod three_axis;

@@ -4,6 +4,7 @@
 //! `desaturation` beside them, each producing [`Reference`]s through the same trait.
 
 pub mod profiles;
+pub mod route;
 
 use crate::three_axis::Reference;
 

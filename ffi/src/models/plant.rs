@@ -201,7 +201,7 @@ impl Model for PlantModel {
             0 => None,
             1 => {
                 let substeps = v[s.rapier_substeps];
-                if !(substeps >= 1.0) {
+                if substeps.is_nan() || substeps < 1.0 {
                     return Err(format!("rapier_substeps = {substeps} must be at least 1"));
                 }
                 let wheels: Vec<RapierWheel> = (0..3)
