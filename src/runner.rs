@@ -350,6 +350,9 @@ impl Simulation {
         let mut columns: Vec<String> = BASE_COLUMNS.iter().map(|s| s.to_string()).collect();
         columns.extend(EXTRA_COLUMNS.iter().map(|s| s.to_string()));
         columns.extend((1..=self.wheels.len()).map(|i| format!("h_wheel_{i}")));
+        if let Control::ThreeAxis { reference, .. } = &self.control {
+            columns.extend(reference.columns());
+        }
         if let Control::Slew(slew) = &self.control {
             columns.extend(SLEW_COLUMNS.iter().map(|s| s.to_string()));
             columns.extend(slew.user_zones.iter().map(|z| format!("margin_{}", z.name)));
@@ -568,6 +571,9 @@ impl Simulation {
                     s.err.z,
                 ]);
                 rec.data.extend_from_slice(self.plant.wheel_momenta());
+                if let Control::ThreeAxis { reference, .. } = &self.control {
+                    reference.record(t, &state.attitude, &state.w, &mut rec.data);
+                }
                 if has_scene {
                     rec.frames.push((t, self.plant.body_poses()));
                 }

@@ -128,7 +128,7 @@ enum UnwindingName {
     PositiveScalar,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 struct AttitudeFile {
     quaternion: Option<[f64; 4]>,
@@ -145,7 +145,11 @@ struct AttitudeFile {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct InitialFile {
+    #[serde(default = "AttitudeFile::none")]
     attitude: AttitudeFile,
+    /// Start exactly on the reference (attitude and rate); chapter 3's worked example does.
+    #[serde(default)]
+    on_reference: bool,
     #[serde(default)]
     w_deg_s: [f64; 3],
 }
@@ -166,6 +170,19 @@ enum ReferenceFile {
         #[serde(default = "default_period")]
         period: f64,
     },
+    /// A push-broom camera imaging a ground route (chapter 3).
+    Route {
+        route: RouteShapeFile,
+        #[serde(default)]
+        ellipsoid: EllipsoidName,
+        focal_length: f64,
+        image_speed: f64,
+        #[serde(default = "default_off_nadir")]
+        max_off_nadir_deg: f64,
+        orbit: OrbitFile,
+        #[serde(default)]
+        greenwich_deg: f64,
+    },
     /// A body axis pointed at a fixed inertial target (the keep-out slew).
     Pointing {
         #[serde(default = "default_z")]
@@ -173,6 +190,31 @@ enum ReferenceFile {
         target: Option<[f64; 3]>,
         target_polar_deg: Option<[f64; 2]>,
     },
+}
+
+impl AttitudeFile {
+    fn none() -> Self {
+        Self::default()
+    }
+}
+
+fn default_off_nadir() -> f64 {
+    60.0
+}
+
+#[derive(Debug, Deserialize, Default, Clone, Copy)]
+#[serde(rename_all = "snake_case")]
+enum EllipsoidName {
+    #[default]
+    Krasovsky,
+    Wgs84,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+enum RouteShapeFile {
+    /// (3.10): φ = π/2 − k p, λ = α sin(l p)/sin(k p).
+    Seed { alpha: f64, l: f64, k: f64, p0: f64 },
 }
 
 fn default_z() -> [f64; 3] {
@@ -756,6 +798,77 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
             }),
         },
         (
+            ReferenceFile::Route {
+                route,
+                ellipsoid,
+                focal_length,
+                image_speed,
+                max_off_nadir_deg,
+                orbit,
+                greenwich_deg,
+            },
+            Some(law),
+        ) => {
+            use lyra_controller::guidance::route::{Camera, Ellipsoid, RouteReference, SeedRoute};
+            let radius = positive(loc, "reference.orbit.radius", orbit.radius)?;
+            let o = CircularOrbit {
+                radius,
+                inclination: orbit.inclination_deg.to_radians(),
+                raan: orbit.raan_deg.to_radians(),
+                arg_latitude0: orbit.arg_latitude_deg.to_radians(),
+                mu: MU_EARTH,
+            };
+            use lyra_plant::env::orbit::Orbit;
+            let ephemeris = Box::new(move |t: f64| (o.position(t), o.velocity(t)));
+            let (shape, p0): (Box<dyn lyra_controller::guidance::route::Route>, f64) = match route {
+                RouteShapeFile::Seed { alpha, l, k, p0 } => (
+                    Box::new(SeedRoute {
+                        alpha: *alpha,
+                        l: *l,
+                        k: *k,
+                    }),
+                    *p0,
+                ),
+            };
+            let camera = Camera {
+                focal_length: *focal_length,
+                image_speed: *image_speed,
+                to_body: Matrix3::identity(),
+                max_off_nadir: max_off_nadir_deg.to_radians(),
+            };
+            let earth = match ellipsoid {
+                EllipsoidName::Krasovsky => Ellipsoid::krasovsky(),
+                EllipsoidName::Wgs84 => Ellipsoid::wgs84(),
+            };
+            let reference = RouteReference::synthesise(
+                shape,
+                earth,
+                camera,
+                ephemeris,
+                greenwich_deg.to_radians(),
+                0.0,
+                p0,
+                duration,
+            )
+            .map_err(|e| {
+                let field = match &e {
+                    lyra_controller::guidance::route::RouteError::Input { field, .. } => {
+                        match *field {
+                            "camera.focal_length" => "reference.focal_length",
+                            "camera.image_speed" => "reference.image_speed",
+                            _ => "reference.orbit.radius",
+                        }
+                    }
+                    _ => "reference.route",
+                };
+                loc.error(field, e.to_string())
+            })?;
+            Control::ThreeAxis {
+                law,
+                reference: Box::new(reference),
+            }
+        }
+        (
             ReferenceFile::Axis {
                 initial,
                 axis,
@@ -783,6 +896,20 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         }
     };
 
+    let (attitude0, w0) = match (&control, raw.initial.on_reference) {
+        (_, false) => (attitude0, w0),
+        (Control::ThreeAxis { reference, .. }, true) => {
+            let r = reference.at(0.0);
+            // ω_ref is in reference axes, which are the body's on the reference.
+            (r.attitude, r.w)
+        }
+        (Control::Slew(_), true) => {
+            return Err(loc.error(
+                "initial.on_reference",
+                "a slew has no three-axis reference to start on".into(),
+            ))
+        }
+    };
     let mut disturbances = Vec::new();
     for (i, d) in raw.disturbance.iter().enumerate() {
         let f = |name: &str| format!("disturbance[{i}].{name}");

@@ -7,9 +7,18 @@ pub mod profiles;
 pub mod route;
 
 use crate::three_axis::Reference;
+use crate::Attitude;
+use nalgebra::Vector3;
 
 /// Anything that gives the three-axis reference B(t), ω_ref(t), ω̇_ref(t).
 pub trait ReferenceGenerator: Send + Sync {
     /// The reference at time `t` (s).
     fn at(&self, t: f64) -> Reference;
+    /// Output columns this reference adds (chapter 3: the ground point, deviations, …).
+    fn columns(&self) -> Vec<String> {
+        Vec::new()
+    }
+    /// Their values at time t for the actual attitude and body rate (rad/s): exactly
+    /// `columns().len()` values pushed onto `out`.
+    fn record(&self, _t: f64, _attitude: &Attitude, _w: &Vector3<f64>, _out: &mut Vec<f64>) {}
 }

@@ -454,7 +454,104 @@ impl RouteReference {
     }
 }
 
+/// The columns a route adds to `timeseries.csv` (ARCHITECTURE.md, chapter 3).
+pub const ROUTE_COLUMNS: [&str; 8] = [
+    "lat_deg",
+    "lon_deg",
+    "dev_along_m",
+    "dev_cross_m",
+    "dv2",
+    "dv3",
+    "curvature",
+    "off_nadir_deg",
+];
+
+/// Where the camera actually looks, and how the image moves, for an actual attitude.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Imaging {
+    /// The boresight's ground point, inertial, m (None when it misses the Earth).
+    pub ground_point: Option<Vector3<f64>>,
+    /// Its geocentric latitude and longitude, rad.
+    pub lat_lon: Option<(f64, f64)>,
+    /// Deviation from the route point along the route, m.
+    pub along: f64,
+    /// Deviation across the route on the surface, m.
+    pub cross: f64,
+    /// Image-motion speed error along the focal plane's y2 axis (−V is the required motion),
+    /// m/s: `(V_rel, e2) f/ρ + V`.
+    pub dv2: f64,
+    /// Image-motion speed error across it, m/s: `(V_rel, e3) f/ρ`.
+    pub dv3: f64,
+}
+
+impl RouteReference {
+    /// The imaging at time t for the actual attitude (body relative to inertial) and body rate.
+    pub fn imaging(&self, t: f64, attitude: &Attitude, w: &Vector3<f64>) -> Option<Imaging> {
+        let pt = self.at_time(t)?;
+        let (rs, vs) = (self.ephemeris)(t);
+        // Camera axes in inertial components: body → inertial of G times the unit vectors.
+        let axis = |k: usize| attitude.to_inertial(&(self.camera.to_body * Vector3::ith(k, 1.0)));
+        let (c1, c2, c3) = (axis(0), axis(1), axis(2));
+        let hit = self.earth.ray_hit(&rs, &c1).map(|s| rs + c1 * s);
+        let f = self.camera.focal_length;
+        let (mut along, mut cross, mut dv2, mut dv3) = (f64::NAN, f64::NAN, f64::NAN, f64::NAN);
+        let mut lat_lon = None;
+        if let Some(g) = hit {
+            let n = self.n(t);
+            let (_, tau_g, _) = self.route_derivatives(pt.p);
+            let tangent = (n * tau_g).normalize();
+            let normal = pt.route_point.normalize();
+            let side = normal.cross(&tangent);
+            let d = g - pt.route_point;
+            along = d.dot(&tangent);
+            cross = d.dot(&side);
+            let gg = n.inverse() * g;
+            lat_lon = Some((
+                gg.z.atan2((gg.x * gg.x + gg.y * gg.y).sqrt()),
+                gg.y.atan2(gg.x),
+            ));
+            let rho = g - rs;
+            let w_inertial = attitude.to_inertial(w);
+            let v_rel = (Vector3::z() * self.earth_rate).cross(&g) - vs - w_inertial.cross(&rho);
+            dv2 = v_rel.dot(&c2) * f / rho.norm() + self.camera.image_speed;
+            dv3 = v_rel.dot(&c3) * f / rho.norm();
+        }
+        Some(Imaging {
+            ground_point: hit,
+            lat_lon,
+            along,
+            cross,
+            dv2,
+            dv3,
+        })
+    }
+}
+
 impl ReferenceGenerator for RouteReference {
+    fn columns(&self) -> Vec<String> {
+        ROUTE_COLUMNS.iter().map(|c| c.to_string()).collect()
+    }
+
+    fn record(&self, t: f64, attitude: &Attitude, w: &Vector3<f64>, out: &mut Vec<f64>) {
+        let pt = self.at_time(t);
+        match (self.imaging(t, attitude, w), pt) {
+            (Some(im), Some(pt)) => {
+                let (lat, lon) = im.lat_lon.unwrap_or((f64::NAN, f64::NAN));
+                out.extend_from_slice(&[
+                    lat.to_degrees(),
+                    lon.to_degrees(),
+                    im.along,
+                    im.cross,
+                    im.dv2,
+                    im.dv3,
+                    pt.curvature,
+                    pt.off_nadir.to_degrees(),
+                ]);
+            }
+            _ => out.extend_from_slice(&[f64::NAN; 8]),
+        }
+    }
+
     /// `D_ref = G B`; ω_ref and ω̇_ref in the body's reference axes (G times the OSK ones).
     fn at(&self, t: f64) -> Reference {
         let Some(pt) = self.at_time(t) else {
