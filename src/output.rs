@@ -66,6 +66,39 @@ pub struct RunMeta<'a> {
     pub plots: bool,
 }
 
+/// A route run's ground tracks as GeoJSON (RFC 7946: `[longitude, latitude]` in degrees):
+/// the route the reference aims at and the track the boresight actually imaged.
+pub fn geojson(rec: &Recording) -> Option<Vec<(&'static str, String)>> {
+    let line = |lat: &str, lon: &str, name: &str| -> Option<String> {
+        let (la, lo) = (rec.column(lat)?, rec.column(lon)?);
+        let coords: Vec<[f64; 2]> = lo
+            .iter()
+            .zip(&la)
+            .filter(|(x, y)| x.is_finite() && y.is_finite())
+            .map(|(x, y)| [*x, *y])
+            .collect();
+        let doc = serde_json::json!({
+            "type": "FeatureCollection",
+            "features": [{
+                "type": "Feature",
+                "properties": {"name": name, "source": "lyra"},
+                "geometry": {"type": "LineString", "coordinates": coords},
+            }],
+        });
+        serde_json::to_string_pretty(&doc).ok()
+    };
+    Some(vec![
+        (
+            "route.geojson",
+            line("route_lat_deg", "route_lon_deg", "route")?,
+        ),
+        (
+            "imaged_track.geojson",
+            line("lat_deg", "lon_deg", "imaged track")?,
+        ),
+    ])
+}
+
 /// Write every output of a run into `dir`; a slew's sky map when `sky` is given.
 pub fn write_all(
     dir: &Path,
@@ -83,6 +116,11 @@ pub fn write_all(
         .map_err(|e| format!("cannot create {}: {e}", partial.display()))?;
     let result = (|| {
         fs::write(partial.join("timeseries.csv"), csv(rec)).map_err(|e| e.to_string())?;
+        if let Some(files) = geojson(rec) {
+            for (name, text) in files {
+                fs::write(partial.join(name), text).map_err(|e| e.to_string())?;
+            }
+        }
         if !scene.is_empty() {
             fs::write(
                 partial.join("scene.glb"),

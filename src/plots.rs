@@ -224,6 +224,84 @@ pub fn time_series(dir: &Path, rec: &Recording) -> Result<Vec<String>, String> {
             false,
         ));
     }
+    if rec.columns.iter().any(|c| c == "route_lat_deg") {
+        let pts = |lat: &str, lon: &str| -> Vec<(f64, f64)> {
+            let (la, lo) = (
+                rec.column(lat).unwrap_or_default(),
+                rec.column(lon).unwrap_or_default(),
+            );
+            lo.iter()
+                .zip(&la)
+                .map(|(x, y)| (*x, *y))
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .collect()
+        };
+        let mut written = Vec::new();
+        let map = [
+            s("route", pts("route_lat_deg", "route_lon_deg")),
+            s("imaged track", pts("lat_deg", "lon_deg")),
+            s("satellite sub-point", pts("sub_lat_deg", "sub_lon_deg")),
+        ];
+        line_plot(
+            &dir.join("ground_track.png"),
+            "Ground track (geocentric latitude against longitude, Greenwich)",
+            "longitude, deg",
+            "latitude, deg",
+            &map,
+            false,
+        )?;
+        written.push("ground_track.png".to_string());
+        for (file, title, y, cols) in [
+            (
+                "route_deviation.png",
+                "Boresight deviation from the route point",
+                "m",
+                ["dev_along_m", "dev_cross_m"],
+            ),
+            (
+                "image_motion_error.png",
+                "Image-motion speed errors on the focal plane",
+                "m/s",
+                ["dv2", "dv3"],
+            ),
+        ] {
+            let series: Vec<Series> = cols.iter().map(|c| s(c, col(c, 1.0))).collect();
+            line_plot(&dir.join(file), title, "t, s", y, &series, false)?;
+            written.push(file.to_string());
+        }
+        line_plot(
+            &dir.join("route_curvature.png"),
+            "Route curvature",
+            "t, s",
+            "1/m",
+            &[s("curvature", col("curvature", 1.0))],
+            false,
+        )?;
+        written.push("route_curvature.png".to_string());
+        line_plot(
+            &dir.join("wheel_torque.png"),
+            "Wheel torque use (realised Ḣ, body axes)",
+            "t, s",
+            "N·m",
+            &[
+                s("x", col("hdot_x", 1.0)),
+                s("y", col("hdot_y", 1.0)),
+                s("z", col("hdot_z", 1.0)),
+            ],
+            false,
+        )?;
+        written.push("wheel_torque.png".to_string());
+        let mut rest = Vec::new();
+        for (file, title, y, series, log) in plots {
+            match line_plot(&dir.join(file), title, "t, s", y, &series, log) {
+                Ok(()) => rest.push(file.to_string()),
+                Err(_) if log => {}
+                Err(e) => return Err(e),
+            }
+        }
+        rest.extend(written);
+        return Ok(rest);
+    }
     let mut written = Vec::new();
     for (file, title, y, series, log) in plots {
         match line_plot(&dir.join(file), title, "t, s", y, &series, log) {

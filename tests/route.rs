@@ -64,3 +64,64 @@ fn route_l3000_saturates_the_wheels_and_the_errors_grow() {
     assert!(dev > 15.0, "{dev}");
     assert!(max_abs(&rec, "curvature") > 5e-6);
 }
+
+/// `lyra run` on a route writes the planned route and the imaged track as GeoJSON LineStrings
+/// ([lon, lat] degrees) beside the ground-track map.
+#[test]
+fn route_run_writes_geojson_tracks_and_a_ground_track_map() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("res");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join("route_l1000.toml");
+    let st = std::process::Command::new(env!("CARGO_BIN_EXE_lyra"))
+        .args([
+            "run",
+            path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let (rec, _) = run("route_l1000.toml");
+    for (file, lat, lon) in [
+        ("route.geojson", "route_lat_deg", "route_lon_deg"),
+        ("imaged_track.geojson", "lat_deg", "lon_deg"),
+    ] {
+        let doc: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join(file)).unwrap()).unwrap();
+        let g = &doc["features"][0]["geometry"];
+        assert_eq!(g["type"], "LineString");
+        let coords = g["coordinates"].as_array().unwrap();
+        assert_eq!(coords.len(), rec.rows());
+        let (la, lo) = (rec.column(lat).unwrap(), rec.column(lon).unwrap());
+        for (k, c) in coords.iter().enumerate().step_by(97) {
+            assert!((c[0].as_f64().unwrap() - lo[k]).abs() < 1e-9);
+            assert!((c[1].as_f64().unwrap() - la[k]).abs() < 1e-9);
+        }
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let plots: Vec<&str> = summary["plots"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p.as_str().unwrap())
+        .collect();
+    if !plots.iter().any(|p| p.starts_with("skipped")) {
+        for png in [
+            "ground_track.png",
+            "route_deviation.png",
+            "image_motion_error.png",
+            "route_curvature.png",
+            "wheel_torque.png",
+        ] {
+            assert!(plots.contains(&png), "{plots:?}");
+        }
+    }
+}

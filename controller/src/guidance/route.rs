@@ -455,7 +455,9 @@ impl RouteReference {
 }
 
 /// The columns a route adds to `timeseries.csv` (ARCHITECTURE.md, chapter 3).
-pub const ROUTE_COLUMNS: [&str; 8] = [
+/// `lat_deg, lon_deg` are the boresight's ground point (geocentric, Greenwich), `route_*` the
+/// route point the reference aims at, `sub_*` the satellite's sub-point.
+pub const ROUTE_COLUMNS: [&str; 12] = [
     "lat_deg",
     "lon_deg",
     "dev_along_m",
@@ -464,7 +466,19 @@ pub const ROUTE_COLUMNS: [&str; 8] = [
     "dv3",
     "curvature",
     "off_nadir_deg",
+    "route_lat_deg",
+    "route_lon_deg",
+    "sub_lat_deg",
+    "sub_lon_deg",
 ];
+
+/// Geocentric latitude and longitude (deg) of a Greenwich vector.
+fn lat_lon_deg(g: &Vector3<f64>) -> (f64, f64) {
+    (
+        g.z.atan2((g.x * g.x + g.y * g.y).sqrt()).to_degrees(),
+        g.y.atan2(g.x).to_degrees(),
+    )
+}
 
 /// Where the camera actually looks, and how the image moves, for an actual attitude.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -537,6 +551,9 @@ impl ReferenceGenerator for RouteReference {
         match (self.imaging(t, attitude, w), pt) {
             (Some(im), Some(pt)) => {
                 let (lat, lon) = im.lat_lon.unwrap_or((f64::NAN, f64::NAN));
+                let (route_lat, route_lon) = lat_lon_deg(&pt.route_point_greenwich);
+                let (rs, _) = (self.ephemeris)(t);
+                let (sub_lat, sub_lon) = lat_lon_deg(&(self.n(t).inverse() * rs));
                 out.extend_from_slice(&[
                     lat.to_degrees(),
                     lon.to_degrees(),
@@ -546,9 +563,13 @@ impl ReferenceGenerator for RouteReference {
                     im.dv3,
                     pt.curvature,
                     pt.off_nadir.to_degrees(),
+                    route_lat,
+                    route_lon,
+                    sub_lat,
+                    sub_lon,
                 ]);
             }
-            _ => out.extend_from_slice(&[f64::NAN; 8]),
+            _ => out.extend_from_slice(&[f64::NAN; 12]),
         }
     }
 
