@@ -215,6 +215,9 @@ enum EllipsoidName {
 enum RouteShapeFile {
     /// (3.10): φ = π/2 − k p, λ = α sin(l p)/sin(k p).
     Seed { alpha: f64, l: f64, k: f64, p0: f64 },
+    /// Waypoints from a GeoJSON LineString file (relative to the scenario), smoothly
+    /// interpolated; the pass starts at the fifth (the interpolant bends most at its ends).
+    Geojson { file: String },
 }
 
 fn default_z() -> [f64; 3] {
@@ -829,6 +832,24 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
                     }),
                     *p0,
                 ),
+                RouteShapeFile::Geojson { file } => {
+                    use lyra_controller::guidance::route::{geojson_waypoints, WaypointRoute};
+                    let path = base.join(file);
+                    let text = std::fs::read_to_string(&path).map_err(|e| {
+                        loc.error(
+                            "reference.route.file",
+                            format!("cannot read {}: {e}", path.display()),
+                        )
+                    })?;
+                    let points = geojson_waypoints(&text).map_err(|e| {
+                        loc.error("reference.route.file", format!("{}: {e}", path.display()))
+                    })?;
+                    let route = WaypointRoute::new(&points).map_err(|e| {
+                        loc.error("reference.route.file", format!("{}: {e}", path.display()))
+                    })?;
+                    let start = route.start();
+                    (Box::new(route), start)
+                }
             };
             let camera = Camera {
                 focal_length: *focal_length,

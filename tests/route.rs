@@ -125,3 +125,87 @@ fn route_run_writes_geojson_tracks_and_a_ground_track_map() {
         }
     }
 }
+
+/// A route read from a GeoJSON LineString (60 points of route (3.10)) is imaged as well as the
+/// analytic route (3.10) itself: within 15 m, no saturation.
+#[test]
+fn geojson_route_is_imaged_like_the_analytic_one() {
+    let (rec, stats) = run("route_geojson.toml");
+    let along = rec.column("dev_along_m").unwrap();
+    let cross = rec.column("dev_cross_m").unwrap();
+    let dev = along
+        .iter()
+        .zip(&cross)
+        .map(|(a, c)| a.hypot(*c))
+        .fold(0.0, f64::max);
+    println!(
+        "GeoJSON route: deviation ≤ {dev:.2} m, curvature ≤ {:.2e} 1/m",
+        max_abs(&rec, "curvature")
+    );
+    assert!(dev < 15.0, "{dev}");
+    assert_eq!(stats.torque_saturation_samples, 0);
+}
+
+#[test]
+fn bad_routes_are_refused_naming_the_field_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/route_geojson.toml"),
+    )
+    .unwrap();
+    std::fs::create_dir(dir.path().join("data")).unwrap();
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/data/meander.geojson"),
+        dir.path().join("data/meander.geojson"),
+    )
+    .unwrap();
+    std::fs::write(
+        dir.path().join("poly.geojson"),
+        r#"{"type": "Polygon", "coordinates": [[[0,0],[1,0],[1,1],[0,0]]]}"#,
+    )
+    .unwrap();
+    let cases: [(&str, &str, &[&str]); 4] = [
+        (
+            "file = \"data/meander.geojson\"",
+            "file = \"poly.geojson\"",
+            &["reference.route.file", "Polygon, not a LineString"],
+        ),
+        (
+            "focal_length = 6.0",
+            "focal_length = -6.0",
+            &["reference.focal_length", "must be positive"],
+        ),
+        (
+            "image_speed = 0.05",
+            "image_speed = 0.0",
+            &["reference.image_speed", "must be positive"],
+        ),
+        (
+            "orbit = { radius = 7.0e6",
+            "orbit = { radius = 6.3e6",
+            &["reference.orbit.radius", "not above the ellipsoid"],
+        ),
+    ];
+    for (from, to, needles) in cases {
+        assert!(base.contains(from), "{from}");
+        let file = dir.path().join("bad.toml");
+        std::fs::write(&file, base.replacen(from, to, 1)).unwrap();
+        let out = dir.path().join("out");
+        let st = std::process::Command::new(env!("CARGO_BIN_EXE_lyra"))
+            .args([
+                "run",
+                file.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&st.stderr);
+        assert_eq!(st.status.code(), Some(2), "{to}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{to}: `{err}` lacks `{n}`");
+        }
+        assert!(err.contains("bad.toml:"), "{err}");
+        assert!(!out.exists());
+    }
+}

@@ -55,6 +55,12 @@ impl Jet {
         self.compose([c, -s, -c, s])
     }
 
+    /// exp.
+    pub fn exp(self) -> Self {
+        let e = self.0[0].exp();
+        self.compose([e, e, e, e])
+    }
+
     /// Square root (of a positive value).
     pub fn sqrt(self) -> Self {
         let r = self.0[0].sqrt();
@@ -145,8 +151,9 @@ mod tests {
     fn jets_carry_three_exact_derivatives() {
         // f(x) = sin(x)·√(1 + x²)/cos(x/3) at x = 0.7, checked against high-order central
         // differences of f (independent of the jet rules).
-        let f = |x: Jet| (x.sin() * (x * x + 1.0).sqrt()) / (x * (1.0 / 3.0)).cos();
-        let g = |x: f64| x.sin() * (1.0 + x * x).sqrt() / (x / 3.0).cos();
+        let f =
+            |x: Jet| (x.sin() * (x * x + 1.0).sqrt()) / (x * (1.0 / 3.0)).cos() + (x * -0.5).exp();
+        let g = |x: f64| x.sin() * (1.0 + x * x).sqrt() / (x / 3.0).cos() + (-0.5 * x).exp();
         let x0 = 0.7;
         let j = f(Jet::variable(x0));
         let h = 1e-3;

@@ -119,6 +119,163 @@ impl Route for SeedRoute {
     }
 }
 
+/// A route through waypoints (geocentric latitude, longitude), interpolated by Gaussian radial
+/// basis functions plus a linear term in the cumulative arc length p (rad): infinitely smooth,
+/// so r_p is three times differentiable as the method needs, and exact at every waypoint.
+/// The width is twice the mean spacing (the smallest that keeps the curvature of a
+/// well-sampled route: measured on route (3.10)). Refused: fewer than 4 points, a repeated point, spacing that
+/// varies more than 10× between neighbours (the interpolant would oscillate), or a system too
+/// ill-conditioned to solve.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WaypointRoute {
+    knots: Vec<f64>,
+    width: f64,
+    lat: (Vec<f64>, f64, f64),
+    lon: (Vec<f64>, f64, f64),
+    /// The last knot (the route's length in arc, rad).
+    pub length: f64,
+}
+
+impl WaypointRoute {
+    /// Interpolate `(lat, lon)` waypoints (rad), in order.
+    pub fn new(points: &[(f64, f64)]) -> Result<Self, String> {
+        if points.len() < 4 {
+            return Err(format!(
+                "{} waypoints: a route needs at least 4",
+                points.len()
+            ));
+        }
+        let unit =
+            |(la, lo): (f64, f64)| Vector3::new(la.cos() * lo.cos(), la.cos() * lo.sin(), la.sin());
+        let mut knots = vec![0.0];
+        let mut lons = vec![points[0].1];
+        for i in 1..points.len() {
+            let d = unit(points[i - 1])
+                .cross(&unit(points[i]))
+                .norm()
+                .atan2(unit(points[i - 1]).dot(&unit(points[i])));
+            if d < 1e-9 {
+                return Err(format!("waypoints {} and {} coincide", i - 1, i));
+            }
+            knots.push(knots[i - 1] + d);
+            // Unwrap the longitude across ±180°.
+            let mut lo = points[i].1;
+            while lo - lons[i - 1] > std::f64::consts::PI {
+                lo -= std::f64::consts::TAU;
+            }
+            while lo - lons[i - 1] < -std::f64::consts::PI {
+                lo += std::f64::consts::TAU;
+            }
+            lons.push(lo);
+        }
+        for i in 1..knots.len() - 1 {
+            let (a, b) = (knots[i] - knots[i - 1], knots[i + 1] - knots[i]);
+            if a / b > 10.0 || b / a > 10.0 {
+                return Err(format!(
+                    "the spacing changes {:.1}× at waypoint {i}: resample the route more evenly (the interpolant would oscillate, not smooth enough)",
+                    (a / b).max(b / a)
+                ));
+            }
+        }
+        let n = knots.len();
+        let length = knots[n - 1];
+        let width = 2.0 * length / (n - 1) as f64;
+        // [Φ P; Pᵀ 0] [c; a] = [f; 0] with P = [1, p].
+        let mut m = nalgebra::DMatrix::zeros(n + 2, n + 2);
+        for i in 0..n {
+            for k in 0..n {
+                let d = (knots[i] - knots[k]) / width;
+                m[(i, k)] = (-0.5 * d * d).exp();
+            }
+            m[(i, n)] = 1.0;
+            m[(i, n + 1)] = knots[i];
+            m[(n, i)] = 1.0;
+            m[(n + 1, i)] = knots[i];
+        }
+        let lu = m.lu();
+        let solve = |values: &[f64]| -> Result<(Vec<f64>, f64, f64), String> {
+            let mut rhs = nalgebra::DVector::zeros(n + 2);
+            for i in 0..n {
+                rhs[i] = values[i];
+            }
+            let x = lu
+                .solve(&rhs)
+                .ok_or("the waypoint interpolation is singular")?;
+            if !x.iter().all(|v| v.is_finite()) {
+                return Err("the waypoint interpolation is ill-conditioned".into());
+            }
+            Ok((x.rows(0, n).iter().copied().collect(), x[n], x[n + 1]))
+        };
+        let lats: Vec<f64> = points.iter().map(|p| p.0).collect();
+        Ok(Self {
+            lat: solve(&lats)?,
+            lon: solve(&lons)?,
+            knots,
+            width,
+            length,
+        })
+    }
+
+    /// Where a pass should start: the fifth waypoint (or the first for short routes), since an
+    /// interpolant bends most near its ends.
+    pub fn start(&self) -> f64 {
+        self.knots[if self.knots.len() >= 12 { 4 } else { 0 }]
+    }
+
+    fn eval(&self, coef: &(Vec<f64>, f64, f64), p: Jet) -> Jet {
+        let mut f = Jet::constant(coef.1) + p * coef.2;
+        for (c, k) in coef.0.iter().zip(&self.knots) {
+            let d = (p + (-k)) * (1.0 / self.width);
+            f = f + (d * d * -0.5).exp() * *c;
+        }
+        f
+    }
+}
+
+impl Route for WaypointRoute {
+    fn lat_lon(&self, p: Jet) -> (Jet, Jet) {
+        (self.eval(&self.lat, p), self.eval(&self.lon, p))
+    }
+}
+
+/// Waypoints `(lat, lon)` (rad) from GeoJSON text: a LineString geometry, or a Feature or the
+/// first Feature of a FeatureCollection holding one; coordinates `[lon, lat(, alt)]` in degrees.
+pub fn geojson_waypoints(text: &str) -> Result<Vec<(f64, f64)>, String> {
+    let v: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| format!("not JSON: line {}: {e}", e.line()))?;
+    let geometry = match v["type"].as_str() {
+        Some("FeatureCollection") => v["features"][0]["geometry"].clone(),
+        Some("Feature") => v["geometry"].clone(),
+        _ => v.clone(),
+    };
+    match geometry["type"].as_str() {
+        Some("LineString") => {}
+        Some(other) => return Err(format!("the geometry is a {other}, not a LineString")),
+        None => return Err("no GeoJSON geometry found (expected a LineString)".into()),
+    }
+    let coords = geometry["coordinates"]
+        .as_array()
+        .ok_or("the LineString has no coordinates")?;
+    coords
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let lon = c[0]
+                .as_f64()
+                .ok_or(format!("coordinate {i}: longitude is not a number"))?;
+            let lat = c[1]
+                .as_f64()
+                .ok_or(format!("coordinate {i}: latitude is not a number"))?;
+            if !(-90.0..=90.0).contains(&lat) || !lon.is_finite() {
+                return Err(format!(
+                    "coordinate {i}: [{lon}, {lat}] is not a longitude and latitude in degrees"
+                ));
+            }
+            Ok((lat.to_radians(), lon.to_radians()))
+        })
+        .collect()
+}
+
 /// The push-broom camera.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
@@ -739,6 +896,69 @@ mod tests {
             println!("l = {l}: peak curvature {peak:.3e} 1/m");
             assert!((peak / expected - 1.0).abs() < 0.25, "l = {l}: {peak:e}");
         }
+    }
+
+    /// A GeoJSON LineString through points of route (3.10) gives a route through the same
+    /// waypoints whose reference also meets (3.2), and bad GeoJSON is refused clearly.
+    #[test]
+    fn geojson_waypoint_route_interpolates_and_is_refused_when_bad() {
+        let seed = SeedRoute {
+            alpha: 0.05,
+            l: 1000.0,
+            k: 100.0,
+        };
+        let coords: Vec<String> = (0..40)
+            .map(|i| {
+                let (la, lo) = seed.lat_lon(Jet::constant(0.003 + 0.0001 * i as f64));
+                format!("[{}, {}]", lo.value().to_degrees(), la.value().to_degrees())
+            })
+            .collect();
+        let text = format!(
+            r#"{{"type": "Feature", "properties": {{}}, "geometry": {{"type": "LineString", "coordinates": [{}]}}}}"#,
+            coords.join(",")
+        );
+        let points = geojson_waypoints(&text).unwrap();
+        let route = WaypointRoute::new(&points).unwrap();
+        for (i, (la, lo)) in points.iter().enumerate() {
+            let (a, b) = route.lat_lon(Jet::constant(route.knots[i]));
+            assert!((a.value() - la).abs() < 1e-9 && (b.value() - lo).abs() < 1e-9);
+        }
+        let lat0 = FRAC_PI_2 - 0.3;
+        let r = RouteReference::synthesise(
+            Box::new(route),
+            Ellipsoid::krasovsky(),
+            camera(),
+            polar_orbit(7.0e6, PI, PI - lat0 - 0.01),
+            0.0,
+            0.0,
+            0.0,
+            100.0,
+        )
+        .unwrap();
+        for k in 0..10 {
+            let pt = r.at_time(5.0 + 9.0 * k as f64).unwrap();
+            let (a, b) = r.image_motion_residuals(&pt);
+            assert!(a.abs() < 1e-9 * 7.5e3 && b.abs() < 1e-9 * 0.05, "{a} {b}");
+        }
+        assert!(geojson_waypoints(
+            r#"{"type": "Polygon", "coordinates": [[[0,0],[1,0],[1,1],[0,0]]]}"#
+        )
+        .unwrap_err()
+        .contains("Polygon, not a LineString"));
+        assert!(geojson_waypoints("{nope").unwrap_err().contains("not JSON"));
+        assert!(
+            geojson_waypoints(r#"{"type": "LineString", "coordinates": [[0, 95]]}"#)
+                .unwrap_err()
+                .contains("coordinate 0")
+        );
+        let few = [(0.1, 0.1), (0.2, 0.1), (0.3, 0.1)];
+        assert!(WaypointRoute::new(&few).unwrap_err().contains("at least 4"));
+        let dup = [(0.1, 0.1), (0.2, 0.1), (0.2, 0.1), (0.3, 0.1)];
+        assert!(WaypointRoute::new(&dup).unwrap_err().contains("coincide"));
+        let uneven = [(0.1, 0.1), (0.2, 0.1), (0.201, 0.1), (0.3, 0.1)];
+        assert!(WaypointRoute::new(&uneven)
+            .unwrap_err()
+            .contains("not smooth enough"));
     }
 
     #[test]
