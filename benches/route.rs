@@ -10,14 +10,21 @@ use std::hint::black_box;
 use std::path::Path;
 
 fn load(name: &str) -> Scenario {
-    Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios").join(name)).unwrap()
+    Scenario::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenarios")
+            .join(name),
+    )
+    .unwrap()
 }
 
 fn route(c: &mut Criterion) {
     let mut g = c.benchmark_group("route");
     g.sample_size(10);
     // Loading the scenario synthesises the reference: the file is tiny, the ODE is the cost.
-    g.bench_function("synthesise_300s", |b| b.iter(|| black_box(load("route_l1000.toml").duration)));
+    g.bench_function("synthesise_300s", |b| {
+        b.iter(|| black_box(load("route_l1000.toml").duration))
+    });
     g.bench_function("closed_loop_300s", |b| {
         b.iter(|| {
             let mut sim = Simulation::from_scenario(load("route_l1000.toml")).unwrap();

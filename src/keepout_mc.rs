@@ -63,6 +63,10 @@ pub struct CaseResult {
     pub torque_over_limit_samples: u64,
     /// Time near a saddle, s.
     pub near_saddle_s: f64,
+    /// Largest rise of V between samples with M_add off, over V(0).
+    pub v_rise_over_v0: f64,
+    /// Largest V over V(0).
+    pub v_peak_over_v0: f64,
     /// Plant steps.
     pub steps: u64,
 }
@@ -211,6 +215,8 @@ pub fn run_case(index: usize, seed: u64) -> CaseResult {
         max_requested_torque: stats.max_requested_torque,
         torque_over_limit_samples: stats.torque_demand_over_limit_samples,
         near_saddle_s: slew.near_saddle_s,
+        v_rise_over_v0: slew.lyapunov_max_rise_without_m_add / stats.lyapunov_initial,
+        v_peak_over_v0: slew.lyapunov_peak_over_initial,
         steps: stats.steps,
     }
 }
@@ -236,6 +242,18 @@ pub struct Report {
     pub convergence_s: [f64; 4],
     /// Cases where the law asked for more than the torque limit at some sample.
     pub torque_over_limit_cases: usize,
+    /// Cases where V rose between two samples by more than 1e-7 V(0) with M_add off. V̇ ≤ 0
+    /// holds for the continuous law; the zero-order hold on a stiff potential (a large height
+    /// over a narrow ring), and torque saturation, let it rise a little between samples.
+    pub lyapunov_rise_cases: usize,
+    /// The largest such rise over V(0).
+    pub max_lyapunov_rise_over_v0: f64,
+    /// The largest V over V(0) among cases that kept within the torque limit. Safety needs it
+    /// below 1 + ε (the heights' margin, 1.25).
+    pub max_lyapunov_peak_over_v0: f64,
+    /// Cases where saturation let V pass (1 + ε) V(0), so that the Lyapunov guarantee no longer
+    /// covered them (they are counted as violations if they entered a zone).
+    pub guarantee_lost_to_saturation_cases: usize,
     /// Largest torque asked for, N·m.
     pub max_requested_torque: f64,
     /// Wall time, s.
@@ -302,6 +320,17 @@ pub fn run(
         torque_over_limit_cases: results
             .iter()
             .filter(|r| r.torque_over_limit_samples > 0)
+            .count(),
+        lyapunov_rise_cases: results.iter().filter(|r| r.v_rise_over_v0 > 1e-7).count(),
+        max_lyapunov_rise_over_v0: results.iter().map(|r| r.v_rise_over_v0).fold(0.0, f64::max),
+        max_lyapunov_peak_over_v0: results
+            .iter()
+            .filter(|r| r.torque_over_limit_samples == 0)
+            .map(|r| r.v_peak_over_v0)
+            .fold(0.0, f64::max),
+        guarantee_lost_to_saturation_cases: results
+            .iter()
+            .filter(|r| r.torque_over_limit_samples > 0 && r.v_peak_over_v0 > 1.25)
             .count(),
         max_requested_torque: results
             .iter()

@@ -222,7 +222,7 @@ fn run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), (u8, Stri
             let hint = if slew.m_add_active_s > 0.0 {
                 "despite M_add: a stable spurious equilibrium, or too weak an escape torque"
             } else {
-                "set keepout.escape_torque to add the escape torque M_add"
+                "set keepout.escape = true for the escape torque M_add"
             };
             eprintln!(
                 "warning: the axis lingered {:.0} s near a saddle ({hint})",
@@ -279,11 +279,11 @@ fn keepout_mc_cmd(
     .map_err(|e| (2, format!("--threads: {e}")))?;
     bar.finish_and_clear();
     let mut csv = String::from(
-        "index,cones,planned_zones,refused_draws,initial_err_rad,final_err_rad,converged_s,min_margin_rad,violation_samples,max_requested_torque,torque_over_limit_samples,near_saddle_s,steps\n",
+        "index,cones,planned_zones,refused_draws,initial_err_rad,final_err_rad,converged_s,min_margin_rad,violation_samples,max_requested_torque,torque_over_limit_samples,near_saddle_s,v_rise_over_v0,v_peak_over_v0,steps\n",
     );
     for r in &results {
         csv.push_str(&format!(
-            "{},{},{},{},{:e},{:e},{},{:e},{},{:e},{},{},{}\n",
+            "{},{},{},{},{:e},{:e},{},{:e},{},{:e},{},{},{:e},{:e},{}\n",
             r.index,
             r.cones,
             r.planned_zones,
@@ -296,6 +296,8 @@ fn keepout_mc_cmd(
             r.max_requested_torque,
             r.torque_over_limit_samples,
             r.near_saddle_s,
+            r.v_rise_over_v0,
+            r.v_peak_over_v0,
             r.steps
         ));
     }

@@ -387,3 +387,54 @@ fn speed_servo_drive_follows_the_command() {
     assert!(worst_h < 1e-4, "{worst_h}");
     assert!(worst_att < 0.1, "{worst_att}");
 }
+
+/// A dynamic imbalance (product of inertia P between the spin axis and a transverse direction)
+/// on a wheel spinning at Ω torques the rest of the spacecraft with amplitude P Ω² (within 2%).
+#[test]
+fn dynamic_imbalance_torque_has_the_expected_amplitude() {
+    let (p_xz, omega) = (2.0e-5, 300.0);
+    let mut w = wheel(Vector3::z(), Vector3::zeros());
+    w.dynamic_imbalance = p_xz;
+    let spec = RapierSpec {
+        bus: MassModel::Explicit {
+            mass: 1.0e5,
+            inertia: Matrix3::from_diagonal(&Vector3::new(1.0e4, 1.0e4, 1.0e4)),
+        },
+        mount: Mount::Rigid,
+        wheels: vec![w],
+        dt: 1e-4,
+        substeps: 4,
+        drive: WheelDrive::Torque,
+    };
+    let mut p = RapierPlant::new(
+        &spec,
+        Attitude::identity(),
+        Vector3::zeros(),
+        &[I_A * omega],
+    )
+    .unwrap();
+    let env = TorqueSum::default();
+    let idle = WheelCommand {
+        hdot: Vector3::zeros(),
+        wheel_rates: &[0.0],
+    };
+    p.advance(1e-4, &idle, &env).unwrap();
+    let wheel_k = |p: &RapierPlant| {
+        let b = p.body_kinematics();
+        b[1].inertia * b[1].angvel
+    };
+    let h = 1e-4;
+    let mut k_prev = wheel_k(&p);
+    let mut peak: f64 = 0.0;
+    let steps = (20.0 * std::f64::consts::TAU / omega / h) as usize;
+    for _ in 0..steps {
+        p.advance(h, &idle, &env).unwrap();
+        let k = wheel_k(&p);
+        let torque = (k - k_prev) / h;
+        peak = peak.max(Vector3::new(torque.x, torque.y, 0.0).norm());
+        k_prev = k;
+    }
+    let expected = p_xz * omega * omega;
+    println!("dynamic imbalance torque amplitude {peak:.5e} N·m, expected P Ω² = {expected:.5e}");
+    assert!((peak / expected - 1.0).abs() < 0.02, "{peak} vs {expected}");
+}

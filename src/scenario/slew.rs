@@ -4,8 +4,9 @@
 //! [keepout]
 //! merge = true            # replace intersecting zones by enclosing ellipses (default)
 //! height_margin = 0.25    # ε of the height rule (keepout::plan)
-//! escape_torque = 5e-3    # largest |M_add|, N·m; omit for no escape torque
-//! escape_radius_deg = 5   # d
+//! escape = true           # the saddle-escape torque M_add (default on)
+//! escape_torque = 5e-3    # its largest |M_add|, N·m (default: the worked example's 5e-3)
+//! escape_radius_deg = 5   # d, where it acts (default 5°)
 //!
 //! [[keepout.zones]]
 //! name = "sun"
@@ -37,7 +38,10 @@ pub(super) struct KeepoutFile {
     merge: bool,
     #[serde(default = "default_margin")]
     height_margin: f64,
-    escape_torque: Option<f64>,
+    #[serde(default = "default_true")]
+    escape: bool,
+    #[serde(default = "default_escape_torque")]
+    escape_torque: f64,
     #[serde(default = "default_escape_radius")]
     escape_radius_deg: f64,
     #[serde(default)]
@@ -49,6 +53,9 @@ fn default_true() -> bool {
 }
 fn default_margin() -> f64 {
     0.25
+}
+fn default_escape_torque() -> f64 {
+    5e-3
 }
 fn default_escape_radius() -> f64 {
     5.0
@@ -231,7 +238,8 @@ pub(super) fn build(
     let empty = KeepoutFile {
         merge: true,
         height_margin: default_margin(),
-        escape_torque: None,
+        escape: true,
+        escape_torque: default_escape_torque(),
         escape_radius_deg: default_escape_radius(),
         zones: Vec::new(),
     };
@@ -258,9 +266,13 @@ pub(super) fn build(
             format!("{d} must be in (0, 90)"),
         ));
     }
-    let escape = match k.escape_torque {
-        None => None,
-        Some(m) => Some((positive(loc, "keepout.escape_torque", m)?, d.to_radians())),
+    let escape = if k.escape {
+        Some((
+            positive(loc, "keepout.escape_torque", k.escape_torque)?,
+            d.to_radians(),
+        ))
+    } else {
+        None
     };
     let mut names = std::collections::HashSet::new();
     let mut zones = Vec::new();
