@@ -268,6 +268,19 @@ enum DisturbanceFile {
         #[serde(default)]
         known: bool,
     },
+    /// Drag in an exponential atmosphere about a centre-of-pressure offset.
+    Aerodynamic {
+        orbit: OrbitFile,
+        /// kg/m³ at `altitude0`.
+        density0: f64,
+        altitude0: f64,
+        scale_height: f64,
+        area: f64,
+        drag_coefficient: f64,
+        cp_offset: [f64; 3],
+        #[serde(default)]
+        known: bool,
+    },
 }
 
 #[derive(Debug, Default, Deserialize, Clone, Copy)]
@@ -964,6 +977,45 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
                 let table = read_torque_table(&path, interpolation)
                     .map_err(|m| loc.error(&f("file"), m))?;
                 (Arc::new(table), *known)
+            }
+            DisturbanceFile::Aerodynamic {
+                orbit,
+                density0,
+                altitude0,
+                scale_height,
+                area,
+                drag_coefficient,
+                cp_offset,
+                known,
+            } => {
+                let radius = positive(loc, &f("orbit.radius"), orbit.radius)?;
+                if radius <= 6.356e6 {
+                    return Err(loc.error(
+                        &f("orbit.radius"),
+                        format!("{radius} m is inside the Earth"),
+                    ));
+                }
+                let o = CircularOrbit {
+                    radius,
+                    inclination: orbit.inclination_deg.to_radians(),
+                    raan: orbit.raan_deg.to_radians(),
+                    arg_latitude0: orbit.arg_latitude_deg.to_radians(),
+                    mu: MU_EARTH,
+                };
+                (
+                    Arc::new(lyra_plant::env::torque::AerodynamicTorque {
+                        orbit: Box::new(o),
+                        density0: positive(loc, &f("density0"), *density0)?,
+                        altitude0: *altitude0,
+                        scale_height: positive(loc, &f("scale_height"), *scale_height)?,
+                        earth_radius: 6.371e6,
+                        earth_rate: lyra_controller::guidance::route::EARTH_RATE,
+                        area: positive(loc, &f("area"), *area)?,
+                        drag_coefficient: positive(loc, &f("drag_coefficient"), *drag_coefficient)?,
+                        cp_offset: vector(*cp_offset),
+                    }),
+                    *known,
+                )
             }
             DisturbanceFile::GravityGradient { orbit, known } => {
                 let radius = positive(loc, &f("orbit.radius"), orbit.radius)?;

@@ -86,3 +86,206 @@ mod tests {
         }
     }
 }
+
+/// A Keplerian orbit about a point mass: elements at epoch t = 0.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KeplerOrbit {
+    /// Semi-major axis a, m.
+    pub semi_major_axis: f64,
+    /// Eccentricity e, 0 ≤ e < 1.
+    pub eccentricity: f64,
+    /// Inclination, rad.
+    pub inclination: f64,
+    /// Right ascension of the ascending node, rad.
+    pub raan: f64,
+    /// Argument of perigee, rad.
+    pub arg_perigee: f64,
+    /// Mean anomaly at t = 0, rad.
+    pub mean_anomaly0: f64,
+    /// Gravitational parameter, m³/s².
+    pub mu: f64,
+}
+
+/// Why an orbit is refused.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum OrbitError {
+    /// Not an ellipse.
+    #[error("eccentricity {0} must be in [0, 1)")]
+    Eccentricity(f64),
+    /// Perigee inside the body.
+    #[error("perigee radius {perigee} m is under the body's radius {radius} m")]
+    Perigee {
+        /// r_p = a(1 − e), m.
+        perigee: f64,
+        /// The body's radius, m.
+        radius: f64,
+    },
+    /// A non-finite or non-positive size.
+    #[error("{0} must be a positive finite number")]
+    Value(&'static str),
+}
+
+impl KeplerOrbit {
+    /// An Earth orbit from its perigee and apogee radii (m), validated against `body_radius`.
+    pub fn from_radii(
+        perigee: f64,
+        apogee: f64,
+        inclination: f64,
+        body_radius: f64,
+    ) -> Result<Self, OrbitError> {
+        if !(perigee.is_finite() && apogee.is_finite() && perigee > 0.0 && apogee >= perigee) {
+            return Err(OrbitError::Value("perigee ≤ apogee radii"));
+        }
+        let a = 0.5 * (perigee + apogee);
+        Self::new(
+            a,
+            (apogee - perigee) / (apogee + perigee),
+            inclination,
+            0.0,
+            0.0,
+            0.0,
+            body_radius,
+        )
+    }
+
+    /// A validated orbit about the Earth (μ = [`MU_EARTH`]).
+    pub fn new(
+        semi_major_axis: f64,
+        eccentricity: f64,
+        inclination: f64,
+        raan: f64,
+        arg_perigee: f64,
+        mean_anomaly0: f64,
+        body_radius: f64,
+    ) -> Result<Self, OrbitError> {
+        if !(semi_major_axis.is_finite() && semi_major_axis > 0.0) {
+            return Err(OrbitError::Value("semi-major axis"));
+        }
+        if !(0.0..1.0).contains(&eccentricity) {
+            return Err(OrbitError::Eccentricity(eccentricity));
+        }
+        let perigee = semi_major_axis * (1.0 - eccentricity);
+        if perigee <= body_radius {
+            return Err(OrbitError::Perigee {
+                perigee,
+                radius: body_radius,
+            });
+        }
+        Ok(Self {
+            semi_major_axis,
+            eccentricity,
+            inclination,
+            raan,
+            arg_perigee,
+            mean_anomaly0,
+            mu: MU_EARTH,
+        })
+    }
+
+    /// Mean motion n = √(μ/a³), rad/s.
+    pub fn mean_motion(&self) -> f64 {
+        (self.mu / self.semi_major_axis.powi(3)).sqrt()
+    }
+
+    /// Period, s.
+    pub fn period(&self) -> f64 {
+        std::f64::consts::TAU / self.mean_motion()
+    }
+
+    /// The eccentric anomaly E from Kepler's equation M = E − e sin E (Newton's method from
+    /// E0 = M + e sin M, which converges for every e < 1; exact at e = 0).
+    pub fn eccentric_anomaly(&self, mean_anomaly: f64) -> f64 {
+        let e = self.eccentricity;
+        let m = mean_anomaly.rem_euclid(std::f64::consts::TAU);
+        let mut ea = if e > 0.8 {
+            std::f64::consts::PI
+        } else {
+            m + e * m.sin()
+        };
+        for _ in 0..50 {
+            let f = ea - e * ea.sin() - m;
+            let step = f / (1.0 - e * ea.cos());
+            ea -= step;
+            if step.abs() < 1e-15 {
+                break;
+            }
+        }
+        ea
+    }
+
+    fn perifocal(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let (a, e) = (self.semi_major_axis, self.eccentricity);
+        let ea = self.eccentric_anomaly(self.mean_anomaly0 + self.mean_motion() * t);
+        let (s, c) = ea.sin_cos();
+        let b = a * (1.0 - e * e).sqrt();
+        let r = a * (1.0 - e * c);
+        let n = self.mean_motion();
+        (
+            Vector3::new(a * (c - e), b * s, 0.0),
+            Vector3::new(-a * s, b * c, 0.0) * (n * a / r),
+        )
+    }
+
+    fn plane(&self) -> Rotation3<f64> {
+        Rotation3::from_axis_angle(&Vector3::z_axis(), self.raan)
+            * Rotation3::from_axis_angle(&Vector3::x_axis(), self.inclination)
+            * Rotation3::from_axis_angle(&Vector3::z_axis(), self.arg_perigee)
+    }
+}
+
+impl Orbit for KeplerOrbit {
+    fn position(&self, t: f64) -> Vector3<f64> {
+        self.plane() * self.perifocal(t).0
+    }
+
+    fn velocity(&self, t: f64) -> Vector3<f64> {
+        self.plane() * self.perifocal(t).1
+    }
+}
+
+#[cfg(test)]
+mod kepler_tests {
+    use super::*;
+
+    /// Energy and angular momentum are constant, the velocity is the position's derivative,
+    /// and the period is 2π√(a³/μ): errata 5's 61.97 h for 9000 × 150000 km.
+    #[test]
+    fn kepler_orbit_conserves_energy_and_matches_errata_5() {
+        let o = KeplerOrbit::from_radii(9.0e6, 1.5e8, 1.0472, 6.371e6).unwrap();
+        assert!(
+            (o.period() / 3600.0 - 61.97).abs() < 0.01,
+            "{} h",
+            o.period() / 3600.0
+        );
+        let energy = |t: f64| 0.5 * o.velocity(t).norm_squared() - o.mu / o.position(t).norm();
+        let h = |t: f64| o.position(t).cross(&o.velocity(t));
+        let (e0, h0) = (energy(0.0), h(0.0));
+        for k in 0..200 {
+            let t = k as f64 * o.period() / 37.0;
+            assert!(((energy(t) - e0) / e0).abs() < 1e-12);
+            assert!((h(t) - h0).norm() / h0.norm() < 1e-12);
+            let d = 0.01;
+            let fd = (o.position(t + d) - o.position(t - d)) / (2.0 * d);
+            assert!((fd - o.velocity(t)).norm() / o.velocity(t).norm() < 1e-8);
+        }
+        // Near-circular: e = 1e-12 behaves like the circular orbit.
+        let c = KeplerOrbit::new(7.0e6, 1e-12, 0.3, 0.0, 0.0, 0.0, 6.371e6).unwrap();
+        assert!((c.position(1234.0).norm() - 7.0e6).abs() < 1e-3);
+    }
+
+    #[test]
+    fn bad_orbits_are_refused() {
+        assert_eq!(
+            KeplerOrbit::new(7.0e6, 1.0, 0.0, 0.0, 0.0, 0.0, 6.371e6),
+            Err(OrbitError::Eccentricity(1.0))
+        );
+        assert!(matches!(
+            KeplerOrbit::new(7.0e6, 0.2, 0.0, 0.0, 0.0, 0.0, 6.371e6),
+            Err(OrbitError::Perigee { .. })
+        ));
+        assert!(matches!(
+            KeplerOrbit::new(f64::NAN, 0.2, 0.0, 0.0, 0.0, 0.0, 6.371e6),
+            Err(OrbitError::Value(_))
+        ));
+    }
+}

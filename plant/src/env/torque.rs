@@ -141,6 +141,42 @@ impl<F: Fn(f64) -> Vector3<f64> + Send + Sync> TorqueModel for FnTorque<F> {
     }
 }
 
+/// Aerodynamic torque in an exponential atmosphere: `ρ(h) = ρ0 exp(−(h − h0)/H)` over a
+/// spherical Earth of radius R, the flow `v_rel = v − Ω_E ẑ × r` (a co-rotating atmosphere),
+/// drag `F = −½ ρ C_d A |v_rel| v_rel`, and the torque `c × F` about the centre of mass with c
+/// the centre of pressure (body axes). A flat-plate-free model: A is a constant projected area.
+pub struct AerodynamicTorque {
+    /// The orbit of the centre of mass.
+    pub orbit: Box<dyn Orbit>,
+    /// Density at h0, kg/m³.
+    pub density0: f64,
+    /// Reference altitude h0, m.
+    pub altitude0: f64,
+    /// Scale height H, m.
+    pub scale_height: f64,
+    /// Earth radius R, m.
+    pub earth_radius: f64,
+    /// Earth rotation rate, rad/s.
+    pub earth_rate: f64,
+    /// Projected area A, m².
+    pub area: f64,
+    /// Drag coefficient C_d.
+    pub drag_coefficient: f64,
+    /// Centre of pressure relative to the centre of mass, body axes, m.
+    pub cp_offset: Vector3<f64>,
+}
+
+impl TorqueModel for AerodynamicTorque {
+    fn torque(&self, t: f64, attitude: &Attitude, _w: &Vector3<f64>) -> Vector3<f64> {
+        let r = self.orbit.position(t);
+        let v_rel = self.orbit.velocity(t) - Vector3::z().cross(&r) * self.earth_rate;
+        let h = r.norm() - self.earth_radius;
+        let rho = self.density0 * (-(h - self.altitude0) / self.scale_height).exp();
+        let force = v_rel * (-0.5 * rho * self.drag_coefficient * self.area * v_rel.norm());
+        self.cp_offset.cross(&attitude.to_body(&force))
+    }
+}
+
 /// Gravity-gradient torque `3μ/r⁵ (r × J r)`, r the position in body axes.
 pub struct GravityGradient {
     /// The orbit of the centre of mass.
@@ -235,5 +271,41 @@ mod tests {
         )
         .unwrap_err();
         assert!(err.contains("sample 2"), "{err}");
+    }
+}
+
+#[cfg(test)]
+mod aero_tests {
+    use super::*;
+    use crate::env::orbit::CircularOrbit;
+
+    /// The torque is c × F with |F| = ½ρC_dA|v_rel|², F against the flow; zero with c = 0.
+    #[test]
+    fn aerodynamic_torque_is_the_drag_about_the_centre_of_pressure() {
+        let orbit = CircularOrbit::earth(6.771e6, 0.9);
+        let aero = |c: Vector3<f64>| AerodynamicTorque {
+            orbit: Box::new(orbit),
+            density0: 3.0e-12,
+            altitude0: 400e3,
+            scale_height: 60e3,
+            earth_radius: 6.371e6,
+            earth_rate: 7.292_115e-5,
+            area: 0.3,
+            drag_coefficient: 2.2,
+            cp_offset: c,
+        };
+        let att = Attitude::from_axis_angle(&Vector3::new(0.3, 1.0, -0.2), 0.7).unwrap();
+        let c = Vector3::new(0.02, -0.01, 0.05);
+        let m = aero(c).torque(100.0, &att, &Vector3::zeros());
+        let r = orbit.position(100.0);
+        let v_rel = orbit.velocity(100.0) - Vector3::z().cross(&r) * 7.292_115e-5;
+        let f_mag = 0.5 * 3.0e-12 * 2.2 * 0.3 * v_rel.norm_squared();
+        let f_body = att.to_body(&(-v_rel.normalize() * f_mag));
+        assert!((m - c.cross(&f_body)).norm() < 1e-12 * f_mag);
+        assert!(m.dot(&c).abs() < 1e-15 && m.dot(&f_body).abs() < 1e-15);
+        assert_eq!(
+            aero(Vector3::zeros()).torque(100.0, &att, &Vector3::zeros()),
+            Vector3::zeros()
+        );
     }
 }
