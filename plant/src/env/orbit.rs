@@ -251,7 +251,8 @@ mod kepler_tests {
     /// and the period is 2π√(a³/μ): errata 5's 61.97 h for 9000 × 150000 km.
     #[test]
     fn kepler_orbit_conserves_energy_and_matches_errata_5() {
-        let o = KeplerOrbit::from_radii(9.0e6, 1.5e8, 1.0472, 6.371e6).unwrap();
+        let o =
+            KeplerOrbit::from_radii(9.0e6, 1.5e8, std::f64::consts::FRAC_PI_3, 6.371e6).unwrap();
         assert!(
             (o.period() / 3600.0 - 61.97).abs() < 0.01,
             "{} h",
