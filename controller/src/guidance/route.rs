@@ -755,6 +755,37 @@ impl ReferenceGenerator for RouteReference {
     }
 }
 
+/// The linear map of sec. 3.5, `δr_p = M δx`: how the boresight's ground point moves (inertial,
+/// m) for small attitude errors δψ (rad, body axes: the small-angle limit of any Krylov
+/// sequence, 2-3-1 included) and orbit-knowledge errors δr_s (m, inertial), δx = (δψ, δr_s).
+///
+/// With the ray `g = r_s + s d` hitting the ellipsoid `q(g) = 1`, `δd = (Dᵀδψ) × d` and
+/// `∇q·δg = 0` give `δs = −∇q·(δr_s + s δd)/(∇q·d)`, so
+/// `M = (E − d ∇qᵀ/(∇q·d)) [−s [d]× Dᵀ, E]`. None if the ray misses the Earth.
+pub fn ground_point_map(
+    earth: &Ellipsoid,
+    r_s: &Vector3<f64>,
+    attitude: &Attitude,
+    boresight_body: &Vector3<f64>,
+) -> Option<nalgebra::Matrix3x6<f64>> {
+    let d = attitude.to_inertial(boresight_body).normalize();
+    let s = earth.ray_hit(r_s, &d)?;
+    let g = r_s + d * s;
+    let grad = Vector3::new(
+        g.x / (earth.a * earth.a),
+        g.y / (earth.a * earth.a),
+        g.z / (earth.b * earth.b),
+    );
+    let projector = Matrix3::identity() - d * grad.transpose() / grad.dot(&d);
+    let skew_d = Matrix3::new(0.0, -d.z, d.y, d.z, 0.0, -d.x, -d.y, d.x, 0.0);
+    let to_inertial = attitude.dcm().transpose();
+    let mut m = nalgebra::Matrix3x6::zeros();
+    m.fixed_view_mut::<3, 3>(0, 0)
+        .copy_from(&(projector * (-skew_d * to_inertial * s)));
+    m.fixed_view_mut::<3, 3>(0, 3).copy_from(&projector);
+    Some(m)
+}
+
 /// The largest rate the wheels can build against the gyroscopic torque,
 /// `ω_max ≈ √(M0 / max|J_ii − J_jj|)` (sec. 3.6), rad/s.
 pub fn max_rate(inertia: &Matrix3<f64>, max_torque: f64) -> f64 {
@@ -777,6 +808,61 @@ pub fn curvature_limit(inertia: &Matrix3<f64>, max_torque: f64, rho: f64, camera
 mod tests {
     use super::*;
     use std::f64::consts::{FRAC_PI_2, PI};
+
+    /// δr_p = M δx against finite differences of the full ray–ellipsoid geometry, and the
+    /// near-nadir approximation |δr_p| ≈ ρ|δψ| against M, with its error stated.
+    #[test]
+    fn ground_point_map_matches_the_nonlinear_geometry() {
+        let earth = Ellipsoid::krasovsky();
+        let r_s = Vector3::new(1.2e6, -0.8e6, 6.8e6);
+        let ground = |att: &Attitude, rs: &Vector3<f64>| {
+            let d = att.to_inertial(&Vector3::x());
+            rs + d * earth.ray_hit(rs, &d).unwrap()
+        };
+        for (k, off_nadir_deg) in [0.5f64, 10.0, 30.0].iter().enumerate() {
+            // Point body x (the boresight) off nadir by the given angle.
+            let nadir = -r_s.normalize();
+            let tilt =
+                Rotation3::from_axis_angle(&Vector3::y_axis(), off_nadir_deg.to_radians()) * nadir;
+            let att = Attitude::from_axis_angle(
+                &Vector3::x().cross(&tilt),
+                Vector3::x().dot(&tilt).acos(),
+            )
+            .unwrap();
+            assert!((att.to_inertial(&Vector3::x()) - tilt).norm() < 1e-12);
+            let m = ground_point_map(&earth, &r_s, &att, &Vector3::x()).unwrap();
+            let g0 = ground(&att, &r_s);
+            let h = 1e-6;
+            for j in 0..6 {
+                let fd = if j < 3 {
+                    let small = Attitude::from_axis_angle(&Vector3::ith(j, 1.0), h).unwrap();
+                    let small_m = Attitude::from_axis_angle(&Vector3::ith(j, 1.0), -h).unwrap();
+                    (ground(&att.compose(&small), &r_s) - ground(&att.compose(&small_m), &r_s))
+                        / (2.0 * h)
+                } else {
+                    // 1 m steps: the map is near-linear, and metre steps keep round-off small.
+                    let e = Vector3::ith(j - 3, 1.0);
+                    (ground(&att, &(r_s + e)) - ground(&att, &(r_s - e))) / 2.0
+                };
+                let col = m.column(j).into_owned();
+                let scale = if j < 3 { 1e3 } else { 1.0 };
+                assert!(
+                    (fd - col).norm() <= 1e-6 * col.norm().max(scale),
+                    "case {k}, column {j}: {fd:?} vs {col:?}"
+                );
+            }
+            // Near nadir |δr_p| ≈ ρ|δψ| for δψ across the line of sight.
+            let rho = (g0 - r_s).norm();
+            let dpsi = Vector3::new(0.0, 1e-4, 0.0);
+            let exact = (m.fixed_view::<3, 3>(0, 0) * dpsi).norm();
+            let approx = rho * dpsi.norm();
+            let rel = (approx / exact - 1.0).abs();
+            println!("off nadir {off_nadir_deg}°: |δr_p| = {exact:.3} m, ρ|δψ| = {approx:.3} m, error {:.1}%", 100.0 * rel);
+            if *off_nadir_deg < 1.0 {
+                assert!(rel < 1e-3, "{rel}");
+            }
+        }
+    }
 
     /// Errata 4: with the sec. 3.7 spacecraft (M0 = 1e-3 N·m) and ρ ≈ 620 km, (3.9) gives
     /// ω_max ≈ 0.071 rad/s and κ ≲ 9e-6 1/m, not the 1e-6 the text states.
