@@ -600,6 +600,58 @@ impl RouteReference {
         )
     }
 
+    /// The linear map of sec. 3.5 from attitude and rate errors (δψ, δω), body axes, to the
+    /// image-motion errors (δV2, δV3), m/s, at time t about the actual attitude and rate:
+    /// the derivative of [`RouteReference::imaging`]'s `(dv2, dv3)`, in closed form. With
+    /// `φ = Dᵀδψ`: δc_i = φ × c_i, δg = δρ = M_ψ δψ ([`ground_point_map`]),
+    /// δω_in = φ × ω_in + Dᵀδω and `δV_rel = Ω_E ẑ × δg − δω_in × ρ − ω_in × δρ`, then
+    /// `δ(V_rel·c f/|ρ|) = f((δV_rel·c + V_rel·δc)/|ρ| − (V_rel·c)(ρ·δρ)/|ρ|³)`.
+    pub fn image_motion_map(
+        &self,
+        t: f64,
+        attitude: &Attitude,
+        w: &Vector3<f64>,
+    ) -> Option<nalgebra::Matrix2x6<f64>> {
+        let (rs, vs) = (self.ephemeris)(t);
+        let axis = |k: usize| attitude.to_inertial(&(self.camera.to_body * Vector3::ith(k, 1.0)));
+        let (c1, c2, c3) = (axis(0), axis(1), axis(2));
+        let s = self.earth.ray_hit(&rs, &c1)?;
+        let rho = c1 * s;
+        let g = rs + rho;
+        let m = ground_point_map(
+            &self.earth,
+            &rs,
+            attitude,
+            &(self.camera.to_body * Vector3::x()),
+        )?;
+        let m_psi = m.fixed_view::<3, 3>(0, 0).into_owned();
+        let z = Vector3::z() * self.earth_rate;
+        let w_in = attitude.to_inertial(w);
+        let v_rel = z.cross(&g) - vs - w_in.cross(&rho);
+        let f = self.camera.focal_length;
+        let r = rho.norm();
+        let to_inertial = attitude.dcm().transpose();
+        let mut out = nalgebra::Matrix2x6::zeros();
+        for j in 0..6 {
+            let (dpsi, dw) = if j < 3 {
+                (Vector3::ith(j, 1.0), Vector3::zeros())
+            } else {
+                (Vector3::zeros(), Vector3::ith(j - 3, 1.0))
+            };
+            let phi = to_inertial * dpsi;
+            let d_rho = m_psi * dpsi;
+            let d_w_in = phi.cross(&w_in) + to_inertial * dw;
+            let d_v = z.cross(&d_rho) - d_w_in.cross(&rho) - w_in.cross(&d_rho);
+            for (row, c) in [(0usize, c2), (1usize, c3)] {
+                let dc = phi.cross(&c);
+                out[(row, j)] = f
+                    * ((d_v.dot(&c) + v_rel.dot(&dc)) / r
+                        - v_rel.dot(&c) * rho.dot(&d_rho) / (r * r * r));
+            }
+        }
+        Some(out)
+    }
+
     /// The camera.
     pub fn camera(&self) -> &Camera {
         &self.camera
@@ -861,6 +913,59 @@ mod tests {
             if *off_nadir_deg < 1.0 {
                 assert!(rel < 1e-3, "{rel}");
             }
+        }
+    }
+
+    /// The δV map against finite differences of the full image-motion geometry, off the
+    /// reference (a small attitude and rate error) where it matters.
+    #[test]
+    fn image_motion_map_matches_the_nonlinear_geometry() {
+        let r = seed_pass(1000.0);
+        for t in [20.0, 150.0, 280.0] {
+            let reference = r.at(t);
+            let att = reference
+                .attitude
+                .compose(&Attitude::from_axis_angle(&Vector3::new(1.0, -2.0, 0.5), 1e-3).unwrap());
+            let w = reference.w + Vector3::new(1e-5, -2e-5, 3e-5);
+            let m = r.image_motion_map(t, &att, &w).unwrap();
+            let dv = |a: &Attitude, w: &Vector3<f64>| {
+                let im = r.imaging(t, a, w).unwrap();
+                (im.dv2, im.dv3)
+            };
+            for j in 0..6 {
+                let (p, q) = if j < 3 {
+                    let h = 1e-6;
+                    let a = dv(
+                        &att.compose(&Attitude::from_axis_angle(&Vector3::ith(j, 1.0), h).unwrap()),
+                        &w,
+                    );
+                    let b = dv(
+                        &att.compose(
+                            &Attitude::from_axis_angle(&Vector3::ith(j, 1.0), -h).unwrap(),
+                        ),
+                        &w,
+                    );
+                    ((a.0 - b.0) / (2.0 * h), (a.1 - b.1) / (2.0 * h))
+                } else {
+                    let h = 1e-7;
+                    let a = dv(&att, &(w + Vector3::ith(j - 3, h)));
+                    let b = dv(&att, &(w - Vector3::ith(j - 3, h)));
+                    ((a.0 - b.0) / (2.0 * h), (a.1 - b.1) / (2.0 * h))
+                };
+                let scale = m.column(j).norm().max(1e-3);
+                assert!(
+                    (p - m[(0, j)]).abs() < 1e-5 * scale && (q - m[(1, j)]).abs() < 1e-5 * scale,
+                    "t {t}, column {j}: ({p}, {q}) vs ({}, {})",
+                    m[(0, j)],
+                    m[(1, j)]
+                );
+            }
+            // The rate part is f times the rate error across the line of sight: |δV| ≈ f|δω|.
+            assert!(
+                (m.fixed_view::<2, 3>(0, 3).norm() / (6.0 * 2f64.sqrt()) - 1.0).abs() < 0.05,
+                "{}",
+                m.fixed_view::<2, 3>(0, 3)
+            );
         }
     }
 
