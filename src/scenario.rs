@@ -538,6 +538,28 @@ fn positive(loc: &Locator, field: &str, value: f64) -> Result<f64, ScenarioError
     }
 }
 
+/// A circular Earth orbit from its file form, refused when inside the Earth.
+fn circular_orbit(
+    loc: &Locator,
+    field: &str,
+    orbit: &OrbitFile,
+) -> Result<CircularOrbit, ScenarioError> {
+    let radius = positive(loc, &format!("{field}.radius"), orbit.radius)?;
+    if radius <= 6.356e6 {
+        return Err(loc.error(
+            &format!("{field}.radius"),
+            format!("{radius} m is inside the Earth"),
+        ));
+    }
+    Ok(CircularOrbit {
+        radius,
+        inclination: orbit.inclination_deg.to_radians(),
+        raan: orbit.raan_deg.to_radians(),
+        arg_latitude0: orbit.arg_latitude_deg.to_radians(),
+        mu: MU_EARTH,
+    })
+}
+
 fn vector(v: [f64; 3]) -> Vector3<f64> {
     Vector3::new(v[0], v[1], v[2])
 }
@@ -826,14 +848,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
             Some(law),
         ) => {
             use lyra_controller::guidance::route::{Camera, Ellipsoid, RouteReference, SeedRoute};
-            let radius = positive(loc, "reference.orbit.radius", orbit.radius)?;
-            let o = CircularOrbit {
-                radius,
-                inclination: orbit.inclination_deg.to_radians(),
-                raan: orbit.raan_deg.to_radians(),
-                arg_latitude0: orbit.arg_latitude_deg.to_radians(),
-                mu: MU_EARTH,
-            };
+            let o = circular_orbit(loc, "reference.orbit", orbit)?;
             use lyra_plant::env::orbit::Orbit;
             let ephemeris = Box::new(move |t: f64| (o.position(t), o.velocity(t)));
             let (shape, p0): (Box<dyn lyra_controller::guidance::route::Route>, f64) = match route {
@@ -988,20 +1003,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
                 cp_offset,
                 known,
             } => {
-                let radius = positive(loc, &f("orbit.radius"), orbit.radius)?;
-                if radius <= 6.356e6 {
-                    return Err(loc.error(
-                        &f("orbit.radius"),
-                        format!("{radius} m is inside the Earth"),
-                    ));
-                }
-                let o = CircularOrbit {
-                    radius,
-                    inclination: orbit.inclination_deg.to_radians(),
-                    raan: orbit.raan_deg.to_radians(),
-                    arg_latitude0: orbit.arg_latitude_deg.to_radians(),
-                    mu: MU_EARTH,
-                };
+                let o = circular_orbit(loc, &f("orbit"), orbit)?;
                 (
                     Arc::new(lyra_plant::env::torque::AerodynamicTorque {
                         orbit: Box::new(o),
@@ -1018,20 +1020,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
                 )
             }
             DisturbanceFile::GravityGradient { orbit, known } => {
-                let radius = positive(loc, &f("orbit.radius"), orbit.radius)?;
-                if radius <= 6.356e6 {
-                    return Err(loc.error(
-                        &f("orbit.radius"),
-                        format!("{radius} m is inside the Earth"),
-                    ));
-                }
-                let o = CircularOrbit {
-                    radius,
-                    inclination: orbit.inclination_deg.to_radians(),
-                    raan: orbit.raan_deg.to_radians(),
-                    arg_latitude0: orbit.arg_latitude_deg.to_radians(),
-                    mu: MU_EARTH,
-                };
+                let o = circular_orbit(loc, &f("orbit"), orbit)?;
                 (
                     Arc::new(GravityGradient {
                         orbit: Box::new(o),

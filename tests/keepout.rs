@@ -2,6 +2,8 @@
 //! Figs. 2.4–2.6, 2.8 and 2.9 against the seed's claims, V never rising, the worked example's
 //! torque budget, the outputs, bad input, and the 10,000-case Monte Carlo.
 
+mod refused;
+
 use lyra::runner::{Recording, RunStats, Simulation, LINGER_S};
 use lyra::scenario::Scenario;
 use std::path::{Path, PathBuf};
@@ -326,27 +328,7 @@ fn bad_zones_are_refused_clearly_and_write_nothing() {
     ];
     let dir = tempfile::tempdir().unwrap();
     for (from, to, needles) in cases {
-        assert!(base.contains(from), "{from}");
-        let text = base.replacen(from, to, 1);
-        let file = dir.path().join("bad.toml");
-        std::fs::write(&file, &text).unwrap();
-        let out = dir.path().join("out");
-        let st = Command::new(env!("CARGO_BIN_EXE_lyra"))
-            .args([
-                "run",
-                file.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-            ])
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&st.stderr);
-        assert_eq!(st.status.code(), Some(2), "{to}: {err}");
-        for n in needles {
-            assert!(err.contains(n), "{to}: `{err}` lacks `{n}`");
-        }
-        assert!(err.contains("bad.toml:"), "{to}: no line in `{err}`");
-        assert!(!out.exists(), "{to}: output written");
+        refused::assert_refused(dir.path(), &base, from, to, needles);
     }
 }
 

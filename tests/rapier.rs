@@ -1,10 +1,11 @@
 //! Plant fidelity is swappable: the same scenario file flown on the Rapier multibody plant and
 //! on the analytic plant, and the Rapier scene's bad input.
 
+mod refused;
+
 use lyra::runner::{Recording, Simulation};
 use lyra::scenario::Scenario;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 fn scenario(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -133,26 +134,6 @@ fn bad_rapier_scenes_are_refused_naming_the_field_and_line() {
     ];
     let dir = tempfile::tempdir().unwrap();
     for (from, to, needles) in cases {
-        assert!(base.contains(from), "{from}");
-        let text = base.replacen(from, to, 1);
-        let file = dir.path().join("bad.toml");
-        std::fs::write(&file, &text).unwrap();
-        let out = dir.path().join("out");
-        let st = Command::new(env!("CARGO_BIN_EXE_lyra"))
-            .args([
-                "run",
-                file.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-            ])
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&st.stderr);
-        assert_eq!(st.status.code(), Some(2), "{to}: {err}");
-        for n in needles {
-            assert!(err.contains(n), "{to}: `{err}` lacks `{n}`");
-        }
-        assert!(err.contains("bad.toml:"), "{to}: {err}");
-        assert!(!out.exists());
+        refused::assert_refused(dir.path(), &base, from, to, needles);
     }
 }

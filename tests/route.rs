@@ -1,5 +1,7 @@
 //! Chapter 3 in closed loop: the sec. 3.7 scenarios through the wheels, with the seed's claims.
 
+mod refused;
+
 use lyra::runner::{Recording, RunStats, Simulation};
 use lyra::scenario::Scenario;
 use std::path::Path;
@@ -183,29 +185,10 @@ fn bad_routes_are_refused_naming_the_field_and_line() {
         (
             "orbit = { radius = 7.0e6",
             "orbit = { radius = 6.3e6",
-            &["reference.orbit.radius", "not above the ellipsoid"],
+            &["reference.orbit.radius", "inside the Earth"],
         ),
     ];
     for (from, to, needles) in cases {
-        assert!(base.contains(from), "{from}");
-        let file = dir.path().join("bad.toml");
-        std::fs::write(&file, base.replacen(from, to, 1)).unwrap();
-        let out = dir.path().join("out");
-        let st = std::process::Command::new(env!("CARGO_BIN_EXE_lyra"))
-            .args([
-                "run",
-                file.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-            ])
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&st.stderr);
-        assert_eq!(st.status.code(), Some(2), "{to}: {err}");
-        for n in needles {
-            assert!(err.contains(n), "{to}: `{err}` lacks `{n}`");
-        }
-        assert!(err.contains("bad.toml:"), "{err}");
-        assert!(!out.exists());
+        refused::assert_refused(dir.path(), &base, from, to, needles);
     }
 }
