@@ -14,7 +14,7 @@ use crate::runner::Control;
 use lyra_controller::guidance::profiles::{AxisProfile, InertialHold};
 use lyra_controller::{Attitude, MinimumTorque, ThreeAxisLaw, Unwinding, Wheel, WheelArray};
 use lyra_plant::analytic::Integrator;
-use lyra_plant::env::orbit::CircularOrbit;
+use lyra_plant::env::orbit::{CircularOrbit, EarthOrbit};
 use lyra_plant::env::torque::{
     ConstantTorque, GravityGradient, HarmonicTorque, Interpolation, TabulatedTorque, TorqueModel,
     TorqueSum,
@@ -182,6 +182,8 @@ enum ReferenceFile {
         orbit: OrbitFile,
         #[serde(default)]
         greenwich_deg: f64,
+        /// G, rows: body components of a camera-axis vector are `G v_camera`. Default E.
+        camera_to_body: Option<[[f64; 3]; 3]>,
     },
     /// A body axis pointed at a fixed inertial target (the keep-out slew).
     Pointing {
@@ -228,16 +230,29 @@ fn default_period() -> f64 {
     1.0
 }
 
+/// An orbit: circular (`radius`), or Keplerian from `semi_major_axis` and `eccentricity`, or
+/// from `perigee_radius` and `apogee_radius`; exactly one of the three forms.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct OrbitFile {
-    radius: f64,
+    radius: Option<f64>,
+    semi_major_axis: Option<f64>,
+    eccentricity: Option<f64>,
+    perigee_radius: Option<f64>,
+    apogee_radius: Option<f64>,
     #[serde(default)]
     inclination_deg: f64,
     #[serde(default)]
     raan_deg: f64,
+    /// Circular orbits: the argument of latitude at t = 0.
     #[serde(default)]
     arg_latitude_deg: f64,
+    /// Keplerian orbits: the argument of perigee.
+    #[serde(default)]
+    arg_perigee_deg: f64,
+    /// Keplerian orbits: the mean anomaly at t = 0.
+    #[serde(default)]
+    mean_anomaly_deg: f64,
 }
 
 #[derive(Debug, Deserialize)]
@@ -538,26 +553,121 @@ fn positive(loc: &Locator, field: &str, value: f64) -> Result<f64, ScenarioError
     }
 }
 
-/// A circular Earth orbit from its file form, refused when inside the Earth.
-fn circular_orbit(
-    loc: &Locator,
-    field: &str,
-    orbit: &OrbitFile,
-) -> Result<CircularOrbit, ScenarioError> {
-    let radius = positive(loc, &format!("{field}.radius"), orbit.radius)?;
-    if radius <= 6.356e6 {
+/// The Earth's polar radius, m: no orbit may dip under it.
+const EARTH_POLAR_RADIUS: f64 = 6.356e6;
+
+/// An Earth orbit from its file form, refused when it is not an ellipse or dips into the Earth.
+fn earth_orbit(loc: &Locator, field: &str, orbit: &OrbitFile) -> Result<EarthOrbit, ScenarioError> {
+    use lyra_plant::env::orbit::{KeplerOrbit, OrbitError};
+    let angle = |name: &str, deg: f64| {
+        if deg.is_finite() {
+            Ok(deg.to_radians())
+        } else {
+            Err(loc.error(&format!("{field}.{name}"), format!("{deg} must be finite")))
+        }
+    };
+    let (inclination, raan) = (
+        angle("inclination_deg", orbit.inclination_deg)?,
+        angle("raan_deg", orbit.raan_deg)?,
+    );
+    let forms = [
+        orbit.radius.is_some(),
+        orbit.semi_major_axis.is_some() || orbit.eccentricity.is_some(),
+        orbit.perigee_radius.is_some() || orbit.apogee_radius.is_some(),
+    ];
+    if forms.iter().filter(|f| **f).count() != 1 {
         return Err(loc.error(
-            &format!("{field}.radius"),
-            format!("{radius} m is inside the Earth"),
+            field,
+            "give exactly one of radius (circular), semi_major_axis and eccentricity, or perigee_radius and apogee_radius".into(),
         ));
     }
-    Ok(CircularOrbit {
-        radius,
-        inclination: orbit.inclination_deg.to_radians(),
-        raan: orbit.raan_deg.to_radians(),
-        arg_latitude0: orbit.arg_latitude_deg.to_radians(),
-        mu: MU_EARTH,
+    if let Some(radius) = orbit.radius {
+        let radius = positive(loc, &format!("{field}.radius"), radius)?;
+        if radius <= EARTH_POLAR_RADIUS {
+            return Err(loc.error(
+                &format!("{field}.radius"),
+                format!("{radius} m is inside the Earth"),
+            ));
+        }
+        return Ok(EarthOrbit::Circular(CircularOrbit {
+            radius,
+            inclination,
+            raan,
+            arg_latitude0: angle("arg_latitude_deg", orbit.arg_latitude_deg)?,
+            mu: MU_EARTH,
+        }));
+    }
+    let (arg_perigee, mean_anomaly) = (
+        angle("arg_perigee_deg", orbit.arg_perigee_deg)?,
+        angle("mean_anomaly_deg", orbit.mean_anomaly_deg)?,
+    );
+    let (a, e, size_field) = if forms[1] {
+        let need = |name: &str, v: Option<f64>| {
+            v.ok_or_else(|| loc.error(&format!("{field}.{name}"), "is missing".into()))
+        };
+        let a = need("semi_major_axis", orbit.semi_major_axis)?;
+        let e = need("eccentricity", orbit.eccentricity)?;
+        (
+            positive(loc, &format!("{field}.semi_major_axis"), a)?,
+            e,
+            "semi_major_axis",
+        )
+    } else {
+        let need = |name: &str, v: Option<f64>| {
+            let v = v.ok_or_else(|| loc.error(&format!("{field}.{name}"), "is missing".into()))?;
+            positive(loc, &format!("{field}.{name}"), v)
+        };
+        let rp = need("perigee_radius", orbit.perigee_radius)?;
+        let ra = need("apogee_radius", orbit.apogee_radius)?;
+        if ra < rp {
+            return Err(loc.error(
+                &format!("{field}.apogee_radius"),
+                format!("{ra} m is under the perigee radius {rp} m"),
+            ));
+        }
+        (0.5 * (rp + ra), (ra - rp) / (ra + rp), "perigee_radius")
+    };
+    KeplerOrbit::new(
+        a,
+        e,
+        inclination,
+        raan,
+        arg_perigee,
+        mean_anomaly,
+        EARTH_POLAR_RADIUS,
+    )
+    .map(EarthOrbit::Kepler)
+    .map_err(|err| {
+        let name = match err {
+            OrbitError::Eccentricity(_) => "eccentricity",
+            OrbitError::Perigee { .. } => size_field,
+            OrbitError::Value(_) => size_field,
+        };
+        loc.error(&format!("{field}.{name}"), err.to_string())
     })
+}
+
+/// A proper rotation matrix from its rows, refused unless orthonormal (to 1e-9) with det +1.
+fn rotation_matrix(
+    loc: &Locator,
+    field: &str,
+    rows: &[[f64; 3]; 3],
+) -> Result<Matrix3<f64>, ScenarioError> {
+    let m = Matrix3::from_fn(|i, j| rows[i][j]);
+    if !m.iter().all(|x| x.is_finite()) {
+        return Err(loc.error(field, format!("{rows:?} must be finite")));
+    }
+    let defect = (m * m.transpose() - Matrix3::identity()).abs().max();
+    if defect > 1e-9 {
+        return Err(loc.error(
+            field,
+            format!("{rows:?} is not orthonormal (|G Gᵀ − E| = {defect:.1e})"),
+        ));
+    }
+    if m.determinant() < 0.0 {
+        return Err(loc.error(field, format!("{rows:?} is a reflection (det = −1)")));
+    }
+    Ok(m)
 }
 
 fn vector(v: [f64; 3]) -> Vector3<f64> {
@@ -844,11 +954,12 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
                 max_off_nadir_deg,
                 orbit,
                 greenwich_deg,
+                camera_to_body,
             },
             Some(law),
         ) => {
             use lyra_controller::guidance::route::{Camera, Ellipsoid, RouteReference, SeedRoute};
-            let o = circular_orbit(loc, "reference.orbit", orbit)?;
+            let o = earth_orbit(loc, "reference.orbit", orbit)?;
             use lyra_plant::env::orbit::Orbit;
             let ephemeris = Box::new(move |t: f64| (o.position(t), o.velocity(t)));
             let (shape, p0): (Box<dyn lyra_controller::guidance::route::Route>, f64) = match route {
@@ -882,7 +993,10 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
             let camera = Camera {
                 focal_length: *focal_length,
                 image_speed: *image_speed,
-                to_body: Matrix3::identity(),
+                to_body: match camera_to_body {
+                    Some(g) => rotation_matrix(loc, "reference.camera_to_body", g)?,
+                    None => Matrix3::identity(),
+                },
                 max_off_nadir: max_off_nadir_deg.to_radians(),
             };
             let earth = match ellipsoid {
@@ -1003,7 +1117,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
                 cp_offset,
                 known,
             } => {
-                let o = circular_orbit(loc, &f("orbit"), orbit)?;
+                let o = earth_orbit(loc, &f("orbit"), orbit)?;
                 (
                     Arc::new(lyra_plant::env::torque::AerodynamicTorque {
                         orbit: Box::new(o),
@@ -1020,7 +1134,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
                 )
             }
             DisturbanceFile::GravityGradient { orbit, known } => {
-                let o = circular_orbit(loc, &f("orbit"), orbit)?;
+                let o = earth_orbit(loc, &f("orbit"), orbit)?;
                 (
                     Arc::new(GravityGradient {
                         orbit: Box::new(o),

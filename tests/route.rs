@@ -148,6 +148,98 @@ fn geojson_route_is_imaged_like_the_analytic_one() {
     assert_eq!(stats.torque_saturation_samples, 0);
 }
 
+fn run_text(text: &str) -> (Recording, RunStats) {
+    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    Simulation::from_scenario(Scenario::from_toml(text, "edited.toml", &base).unwrap())
+        .unwrap()
+        .run(|_| {})
+        .unwrap()
+}
+
+fn max_deviation(rec: &Recording) -> f64 {
+    let along = rec.column("dev_along_m").unwrap();
+    let cross = rec.column("dev_cross_m").unwrap();
+    along
+        .iter()
+        .zip(&cross)
+        .map(|(a, c)| a.hypot(*c))
+        .fold(0.0, f64::max)
+}
+
+/// A Keplerian orbit (e = 0.001) and a camera mounted along body z (G ≠ E) still meet the 15 m
+/// claim. The camera matrix is really used: the body attitude differs from the G = E run by
+/// G's 120° turn, while the boresight's inertial direction Dᵀ G x̂ agrees with that run's to
+/// the tracking error.
+#[test]
+fn keplerian_orbit_and_mounted_camera_meet_the_15_m_claim() {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/route_kepler_camera.toml"),
+    )
+    .unwrap();
+    let g_line = "camera_to_body = [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]]\n";
+    assert!(text.contains(g_line));
+    let (mounted, stats) = run_text(&text);
+    let (plain, _) = run_text(&text.replace(g_line, ""));
+    let dev = max_deviation(&mounted);
+    println!(
+        "Keplerian orbit, camera along body z: deviation ≤ {dev:.2} m (G = E: {:.2} m)",
+        max_deviation(&plain)
+    );
+    assert!(dev < 15.0, "{dev}");
+    assert_eq!(stats.torque_saturation_samples, 0);
+    let g = nalgebra::Matrix3::new(0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0);
+    let quaternion = |rec: &Recording, i: usize| {
+        let c = |n: &str| rec.column(n).unwrap()[i];
+        lyra_controller::attitude::Attitude::from_scalar_first([
+            c("q_w"),
+            c("q_x"),
+            c("q_y"),
+            c("q_z"),
+        ])
+        .unwrap()
+    };
+    let mut worst: f64 = 0.0;
+    for i in (0..mounted.rows()).step_by(100) {
+        let (a, b) = (quaternion(&mounted, i), quaternion(&plain, i));
+        let turn = a.relative_to(&b).angle();
+        assert!(
+            (turn - 2.0 * std::f64::consts::FRAC_PI_3).abs() < 1e-3,
+            "{turn}"
+        );
+        let boresight_a = a.to_inertial(&(g * nalgebra::Vector3::x()));
+        let boresight_b = b.to_inertial(&nalgebra::Vector3::x());
+        worst = worst.max(boresight_a.angle(&boresight_b));
+    }
+    assert!(worst < 1e-4, "boresights differ by {worst} rad");
+}
+
+/// With e = 0 a Keplerian orbit is the circular one (phase = argument of perigee + mean
+/// anomaly), and the whole closed loop agrees with the circular run.
+#[test]
+fn keplerian_orbit_with_zero_eccentricity_reproduces_the_circular_run() {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/route_l1000.toml"),
+    )
+    .unwrap();
+    let circular = "orbit = { radius = 7.0e6, inclination_deg = 90.0, raan_deg = 180.0, arg_latitude_deg = 106.61577605879387 }";
+    let kepler = "orbit = { semi_major_axis = 7.0e6, eccentricity = 0.0, inclination_deg = 90.0, raan_deg = 180.0, arg_perigee_deg = 100.0, mean_anomaly_deg = 6.61577605879387 }";
+    assert_eq!(text.matches(circular).count(), 3);
+    let (a, _) = run_text(&text);
+    let (b, _) = run_text(&text.replace(circular, kepler));
+    let worst = ["q_w", "q_x", "q_y", "q_z"]
+        .iter()
+        .map(|c| {
+            a.column(c)
+                .unwrap()
+                .iter()
+                .zip(b.column(c).unwrap())
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-9, "{worst}");
+}
+
 #[test]
 fn bad_routes_are_refused_naming_the_field_and_line() {
     let dir = tempfile::tempdir().unwrap();
@@ -166,7 +258,7 @@ fn bad_routes_are_refused_naming_the_field_and_line() {
         r#"{"type": "Polygon", "coordinates": [[[0,0],[1,0],[1,1],[0,0]]]}"#,
     )
     .unwrap();
-    let cases: [(&str, &str, &[&str]); 4] = [
+    let cases: [(&str, &str, &[&str]); 10] = [
         (
             "file = \"data/meander.geojson\"",
             "file = \"poly.geojson\"",
@@ -186,6 +278,36 @@ fn bad_routes_are_refused_naming_the_field_and_line() {
             "orbit = { radius = 7.0e6",
             "orbit = { radius = 6.3e6",
             &["reference.orbit.radius", "inside the Earth"],
+        ),
+        (
+            "orbit = { radius = 7.0e6",
+            "orbit = { semi_major_axis = 7.0e6, eccentricity = 1.0",
+            &["reference.orbit.eccentricity", "must be in [0, 1)"],
+        ),
+        (
+            "orbit = { radius = 7.0e6",
+            "orbit = { radius = 7.0e6, eccentricity = 0.1",
+            &["reference.orbit", "exactly one of"],
+        ),
+        (
+            "orbit = { radius = 7.0e6",
+            "orbit = { perigee_radius = 6.0e6, apogee_radius = 8.0e6",
+            &["reference.orbit.perigee_radius", "under the body's radius"],
+        ),
+        (
+            "image_speed = 0.05\n",
+            "image_speed = 0.05\ncamera_to_body = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]]\n",
+            &["reference.camera_to_body", "reflection"],
+        ),
+        (
+            "image_speed = 0.05\n",
+            "image_speed = 0.05\ncamera_to_body = [[1.0, 0.1, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\n",
+            &["reference.camera_to_body", "not orthonormal"],
+        ),
+        (
+            "image_speed = 0.05\n",
+            "image_speed = 0.05\ncamera_to_body = [[nan, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\n",
+            &["reference.camera_to_body", "finite"],
         ),
     ];
     for (from, to, needles) in cases {

@@ -969,6 +969,51 @@ mod tests {
         }
     }
 
+    /// The near-nadir estimates of sec. 3.5 against the exact linear map on the reference,
+    /// over the part of the pass within 10° of nadir:
+    /// `|δV2| ≈ f|δψ|(|ω⁰| + |Ω_E|) + f|δω|`, `|δV3| ≈ f|δψ|(|ω⁰| + |Ω_E|) + f|δω| + V|δψ|`.
+    /// Per term, as the worst-case gain over error directions: the rate gain of each row is f
+    /// (exact on the reference, where δω × ρ·c f/ρ = f (δω × e1)·c); the attitude gain of δV2 is
+    /// 0.90–1.00 of its estimate and that of δV3 is 0.76–0.78 of it (the estimate adds terms that point along different δψ directions,
+    /// so it overstates δV3 by about a quarter). These windows are the approximation's error.
+    #[test]
+    fn near_nadir_image_motion_estimates_match_the_exact_map_within_stated_error() {
+        let r = seed_pass(1000.0);
+        let cam = camera();
+        let (f, v) = (cam.focal_length, cam.image_speed);
+        let mut worst_rate: f64 = 0.0;
+        let (mut v2, mut v3) = ((f64::MAX, 0.0f64), (f64::MAX, 0.0f64));
+        let mut samples = 0;
+        for k in 0..300 {
+            let t = 0.5 + k as f64;
+            let pt = r.at_time(t).unwrap();
+            if pt.off_nadir > 10f64.to_radians() {
+                continue;
+            }
+            samples += 1;
+            let reference = r.at(t);
+            let m = r
+                .image_motion_map(t, &reference.attitude, &reference.w)
+                .unwrap();
+            let attitude_term = f * (pt.w.norm() + EARTH_RATE);
+            let gain = |row: usize, from: usize| m.fixed_view::<1, 3>(row, from).norm();
+            for row in 0..2 {
+                worst_rate = worst_rate.max((gain(row, 3) / f - 1.0).abs());
+            }
+            let (r2, r3) = (gain(0, 0) / attitude_term, gain(1, 0) / (attitude_term + v));
+            v2 = (v2.0.min(r2), v2.1.max(r2));
+            v3 = (v3.0.min(r3), v3.1.max(r3));
+        }
+        println!(
+            "near nadir ({samples} s within 10°): rate gain = f to {:.2} %; exact/estimate δV2 {:.3}–{:.3}, δV3 {:.3}–{:.3}",
+            100.0 * worst_rate, v2.0, v2.1, v3.0, v3.1
+        );
+        assert!(samples > 50, "{samples}");
+        assert!(worst_rate < 1e-6, "{worst_rate}");
+        assert!(v2.0 > 0.88 && v2.1 < 1.02, "{v2:?}");
+        assert!(v3.0 > 0.74 && v3.1 < 0.81, "{v3:?}");
+    }
+
     /// Errata 4: with the sec. 3.7 spacecraft (M0 = 1e-3 N·m) and ρ ≈ 620 km, (3.9) gives
     /// ω_max ≈ 0.071 rad/s and κ ≲ 9e-6 1/m, not the 1e-6 the text states.
     #[test]

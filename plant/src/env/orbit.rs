@@ -290,3 +290,53 @@ mod kepler_tests {
         ));
     }
 }
+
+/// Either kind of orbit, by value: what scenarios build, so every torque model and the
+/// route's ephemeris can hold their own copy.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum EarthOrbit {
+    /// A circular orbit.
+    Circular(CircularOrbit),
+    /// A Keplerian ellipse.
+    Kepler(KeplerOrbit),
+}
+
+impl Orbit for EarthOrbit {
+    fn position(&self, t: f64) -> Vector3<f64> {
+        match self {
+            Self::Circular(o) => o.position(t),
+            Self::Kepler(o) => o.position(t),
+        }
+    }
+
+    fn velocity(&self, t: f64) -> Vector3<f64> {
+        match self {
+            Self::Circular(o) => o.velocity(t),
+            Self::Kepler(o) => o.velocity(t),
+        }
+    }
+}
+
+#[cfg(test)]
+mod earth_orbit_tests {
+    use super::*;
+
+    /// With e = 0 the Keplerian path is the circular one when the argument of latitude is the
+    /// mean anomaly plus the argument of perigee: two independent formulas agree.
+    #[test]
+    fn kepler_with_zero_eccentricity_is_the_circular_orbit() {
+        let circular = EarthOrbit::Circular(CircularOrbit {
+            radius: 7.0e6,
+            inclination: 1.2,
+            raan: 2.0,
+            arg_latitude0: 0.7,
+            mu: MU_EARTH,
+        });
+        let kepler =
+            EarthOrbit::Kepler(KeplerOrbit::new(7.0e6, 0.0, 1.2, 2.0, 0.3, 0.4, 6.371e6).unwrap());
+        for t in [0.0, 100.0, 3000.0, 86400.0] {
+            assert!((circular.position(t) - kepler.position(t)).norm() < 1e-6);
+            assert!((circular.velocity(t) - kepler.velocity(t)).norm() < 1e-9);
+        }
+    }
+}
