@@ -75,6 +75,11 @@ enum Command {
         #[arg(long, default_value = "out/keepout_mc")]
         out: PathBuf,
     },
+    /// Chapter 4's desaturation tools.
+    Desat {
+        #[command(subcommand)]
+        command: DesatCommand,
+    },
     /// The smallest gains meeting an accuracy requirement, as JSON.
     #[command(allow_negative_numbers = true)]
     Design {
@@ -91,6 +96,44 @@ enum Command {
         #[arg(long)]
         rate_rad_s: f64,
     },
+}
+
+#[derive(Subcommand)]
+enum DesatCommand {
+    /// Solve (4.9), minimise f sin(φ+ψ) + θ(g sin φ − h sin ψ) over |θ| ≤ θ_max, exactly
+    /// (Appendix A) and approximately (4.11); prints JSON, angles in radians.
+    #[command(allow_negative_numbers = true)]
+    Solve {
+        /// f.
+        #[arg(long)]
+        f: f64,
+        /// g.
+        #[arg(long)]
+        g: f64,
+        /// h.
+        #[arg(long)]
+        h: f64,
+        /// θ_max, degrees, in (0, 90).
+        #[arg(long)]
+        theta_max_deg: f64,
+    },
+}
+
+fn desat_solve_cmd(
+    f: f64,
+    g: f64,
+    h: f64,
+    theta_max_deg: f64,
+) -> Result<serde_json::Value, String> {
+    use lyra_controller::guidance::desaturation::solver::{Problem, Solution};
+    let p = Problem::new(f, g, h, theta_max_deg.to_radians()).map_err(|e| match e {
+        lyra_controller::guidance::desaturation::solver::ProblemError::ThetaMax(_) => {
+            format!("--theta-max-deg = {theta_max_deg} must be in (0, 90)")
+        }
+        other => format!("--{other}"),
+    })?;
+    let json = |s: Solution| serde_json::json!({"phi": s.phi, "psi": s.psi, "theta": s.theta, "value": s.value});
+    Ok(serde_json::json!({"exact": json(p.solve_exact()), "approx": json(p.solve_approx())}))
 }
 
 /// Bad input: message on stderr, exit code 2.
@@ -346,6 +389,21 @@ fn main() -> ExitCode {
             k_w,
             m_max,
         } => match bounds_cmd(&inertia, law, k_a, k_q, k_w, m_max) {
+            Ok(v) => {
+                println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+                ExitCode::SUCCESS
+            }
+            Err(m) => bad_input(m),
+        },
+        Command::Desat {
+            command:
+                DesatCommand::Solve {
+                    f,
+                    g,
+                    h,
+                    theta_max_deg,
+                },
+        } => match desat_solve_cmd(f, g, h, theta_max_deg) {
             Ok(v) => {
                 println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
                 ExitCode::SUCCESS

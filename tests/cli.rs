@@ -382,3 +382,64 @@ fn bounds_demo_scenario_stays_within_lyra_bounds() {
         );
     }
 }
+
+/// `lyra desat solve` prints both solutions; each `value` is the objective of (4.9) at its own
+/// angles (recomputed here), θ = θ_max, the approximate value is −|f| − θ_max√(g²+h²), and the
+/// exact one is no worse. Bad numbers exit with code 2 naming the argument.
+#[test]
+fn desat_solve_prints_both_solutions_as_json() {
+    let (f, g, h, t_deg) = (0.8, -1.5, 0.3, 10.0);
+    let out = lyra()
+        .args([
+            "desat",
+            "solve",
+            "--f",
+            "0.8",
+            "--g",
+            "-1.5",
+            "--h",
+            "0.3",
+            "--theta-max-deg",
+            "10",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v = json(&out);
+    let theta_max = f64::to_radians(t_deg);
+    let mut values = Vec::new();
+    for kind in ["exact", "approx"] {
+        let s = &v[kind];
+        let get = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{kind}.{k}: {s}"));
+        let (phi, psi, theta) = (get("phi"), get("psi"), get("theta"));
+        let objective = f * (phi + psi).sin() + theta * (g * phi.sin() - h * psi.sin());
+        assert!((get("value") - objective).abs() < 1e-14, "{kind}: {s}");
+        assert!((theta - theta_max).abs() < 1e-15);
+        values.push(get("value"));
+    }
+    assert!((values[1] - (-f64::abs(f) - theta_max * f64::hypot(g, h))).abs() < 1e-14);
+    assert!(values[0] <= values[1]);
+    for (args, needle) in [
+        (["--f", "nan", "--theta-max-deg", "10"], "--f = NaN"),
+        (
+            ["--f", "1", "--theta-max-deg", "90"],
+            "--theta-max-deg = 90",
+        ),
+        (["--f", "1", "--theta-max-deg", "0"], "--theta-max-deg = 0"),
+    ] {
+        let out = lyra()
+            .args(["desat", "solve", "--g", "1", "--h", "1"])
+            .args(args)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2));
+        assert!(
+            String::from_utf8_lossy(&out.stderr).contains(needle),
+            "{needle}"
+        );
+    }
+}

@@ -3,6 +3,7 @@
 //! Chapter 1 needs simple profiles ([`profiles`]); chapters 3 and 4 add `route` and
 //! `desaturation` beside them, each producing [`Reference`]s through the same trait.
 
+pub mod desaturation;
 pub mod profiles;
 pub mod route;
 

@@ -1,0 +1,3 @@
+//! Fuel-free wheel desaturation with solar-pressure and gravity-gradient torques (chapter 4).
+
+pub mod solver;
