@@ -10,7 +10,8 @@
 //! - [`keepout`]: keep-out cones and the slew law of sec. 2.4 (errata 1 sign);
 //! - [`single_axis`]: single-axis pointing, the standard (2.3) and half-angle (2.4) laws;
 //! - [`guidance`]: references over time;
-//! - [`inertia`]: admissibility of an inertia tensor.
+//! - [`inertia`]: admissibility of an inertia tensor;
+//! - [`solar_pressure`]: solar radiation pressure on flat panels, exact (4.1) and simplified (4.4).
 
 pub mod attitude;
 pub mod bounds;
@@ -19,6 +20,7 @@ pub mod inertia;
 pub mod jet;
 pub mod keepout;
 pub mod single_axis;
+pub mod solar_pressure;
 pub mod three_axis;
 pub mod wheels;
 

@@ -5,6 +5,7 @@
 //! [`orbit::Orbit`] and [`torque::TorqueModel`] traits.
 
 pub mod orbit;
+pub mod sun;
 pub mod torque;
 
 /// Earth's gravitational parameter μ, m³/s² (WGS-84).

@@ -1,6 +1,7 @@
 //! External torques on the body, in body axes (N·m).
 
 use super::orbit::Orbit;
+use super::sun::{in_shadow, SunModel};
 use lyra_controller::Attitude;
 use nalgebra::{Matrix3, Vector3};
 use std::sync::Arc;
@@ -192,6 +193,43 @@ impl TorqueModel for GravityGradient {
         let r = attitude.to_body(&self.orbit.position(t));
         let rn = r.norm();
         r.cross(&(self.inertia * r)) * (3.0 * self.mu / rn.powi(5))
+    }
+}
+
+/// Solar radiation pressure (4.1) on flat panels, with the Sun from a [`SunModel`], the flux
+/// scaled by 1/d² (d in AU; 1 for the uniform Sun) and, optionally, the Earth's cylindrical
+/// shadow.
+pub struct SolarPressureTorque {
+    /// The panels, body axes.
+    pub panels: Vec<lyra_controller::solar_pressure::Panel>,
+    /// The Sun.
+    pub sun: SunModel,
+    /// The orbit (for the shadow).
+    pub orbit: Box<dyn Orbit>,
+    /// Whether the Earth's shadow switches the pressure off.
+    pub eclipse: bool,
+}
+
+impl SolarPressureTorque {
+    /// Φ0/(c d²) at time t, or 0 in shadow, N/m².
+    pub fn pressure(&self, t: f64) -> f64 {
+        use lyra_controller::solar_pressure::{SOLAR_FLUX, SPEED_OF_LIGHT};
+        let sun = self.sun.direction(t);
+        if self.eclipse && in_shadow(&self.orbit.position(t), &sun) {
+            return 0.0;
+        }
+        SOLAR_FLUX / (SPEED_OF_LIGHT * self.sun.distance_au(t).powi(2))
+    }
+}
+
+impl TorqueModel for SolarPressureTorque {
+    fn torque(&self, t: f64, attitude: &Attitude, _w: &Vector3<f64>) -> Vector3<f64> {
+        let pressure = self.pressure(t);
+        if pressure == 0.0 {
+            return Vector3::zeros();
+        }
+        let sun = attitude.to_body(&self.sun.direction(t));
+        lyra_controller::solar_pressure::exact_torque(&self.panels, &sun, pressure)
     }
 }
 
