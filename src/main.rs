@@ -229,6 +229,9 @@ fn design_cmd(
 }
 
 fn run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), (u8, String)> {
+    if std::fs::read_to_string(file).is_ok_and(|t| lyra::scenario::desat::is_desaturation(&t)) {
+        return desat_run_cmd(file, out);
+    }
     let scenario = Scenario::load(file).map_err(|e| (2, e.to_string()))?;
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
     let (name, duration, period, plots) = (
@@ -356,6 +359,37 @@ fn keepout_mc_cmd(
     };
     write().map_err(|e| (1, format!("writing {}: {e}", out.display())))?;
     println!("{json}");
+    Ok(())
+}
+
+/// `lyra run` on a desaturation scenario (chapter 4).
+fn desat_run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), (u8, String)> {
+    let scenario = lyra::scenario::desat::load(file).map_err(|e| (2, e.to_string()))?;
+    let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
+    let bar = ProgressBar::new(1000);
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {percent}% eta {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar.set_message(scenario.name.clone());
+    let (rec, stats) = lyra::desat::run(&scenario, |f| bar.set_position((f * 1000.0) as u64))
+        .map_err(|e| (1, format!("simulation failed: {e}")))?;
+    bar.finish_and_clear();
+    lyra::desat::write_outputs(&dir, &scenario, &rec, &stats)
+        .map_err(|e| (1, format!("writing {}: {e}", dir.display())))?;
+    println!(
+        "{}: {:.1} days in {:.3} s ({} steps); |K| {:.4} -> {:.4} N·m·s, |H| {:.4} -> {:.4} N·m·s; Sun over θ_max {:.2}% of the time; results in {}",
+        scenario.name,
+        scenario.duration / 86400.0,
+        stats.sim_wall_s,
+        stats.steps,
+        stats.initial_k_norm,
+        stats.final_k_norm,
+        stats.initial_h_norm,
+        stats.final_h_norm,
+        100.0 * stats.sun_over_limit_fraction,
+        dir.display()
+    );
     Ok(())
 }
 

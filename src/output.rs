@@ -38,7 +38,8 @@ pub fn settling_time(t: &[f64], err: &[f64], threshold: f64) -> Option<f64> {
     }
 }
 
-fn csv(rec: &Recording) -> String {
+/// The recording as CSV text with a header line.
+pub fn csv(rec: &Recording) -> String {
     let mut s = rec.columns.join(",");
     s.push('\n');
     for i in 0..rec.rows() {

@@ -313,3 +313,99 @@ pub fn time_series(dir: &Path, rec: &Recording) -> Result<Vec<String>, String> {
     }
     Ok(written)
 }
+
+/// The plots of a desaturation run (the kinds of Figs. 4.4–4.19): total momentum K (inertial
+/// components and norm), wheel momentum H (body components and norm), K along and across the
+/// Sun, the Sun angle against θ_max, and the external torques. Time in days.
+pub fn desaturation(dir: &Path, rec: &Recording, theta_max: f64) -> Result<Vec<String>, String> {
+    let t = rec.column("t").ok_or("no time column")?;
+    let col = |name: &str, scale: f64| -> Vec<(f64, f64)> {
+        rec.column(name)
+            .unwrap_or_default()
+            .iter()
+            .zip(&t)
+            .map(|(v, t)| (t / 86_400.0, v * scale))
+            .collect()
+    };
+    let s = |label, name, scale| Series {
+        label,
+        points: col(name, scale),
+    };
+    let mut written = Vec::new();
+    let mut plot = |file: &str, title: &str, y: &str, series: Vec<Series>, log: bool| {
+        line_plot(&dir.join(file), title, "t, days", y, &series, log)?;
+        written.push(file.to_string());
+        Ok::<(), String>(())
+    };
+    plot(
+        "total_momentum.png",
+        "Total momentum K (inertial axes)",
+        "N·m·s",
+        vec![
+            s("K_x", "k_x", 1.0),
+            s("K_y", "k_y", 1.0),
+            s("K_z", "k_z", 1.0),
+            s("|K|", "k_norm", 1.0),
+        ],
+        false,
+    )?;
+    plot(
+        "wheel_momentum.png",
+        "Wheel momentum H (body axes)",
+        "N·m·s",
+        vec![
+            s("H_x", "h_x", 1.0),
+            s("H_y", "h_y", 1.0),
+            s("H_z", "h_z", 1.0),
+            s("|H|", "h_norm", 1.0),
+        ],
+        false,
+    )?;
+    plot(
+        "momentum_sun.png",
+        "K along the Sun and across it",
+        "N·m·s",
+        vec![s("(K, r_s)", "k_sun", 1.0), s("|K⊥|", "k_perp", 1.0)],
+        false,
+    )?;
+    let limit = Series {
+        label: "θ_max",
+        points: t
+            .iter()
+            .map(|t| (t / 86_400.0, theta_max.to_degrees()))
+            .collect(),
+    };
+    plot(
+        "sun_angle.png",
+        "Sun angle from the panels' mean normal",
+        "deg",
+        vec![
+            s("Sun angle", "sun_angle", 180.0 / std::f64::consts::PI),
+            limit,
+        ],
+        false,
+    )?;
+    plot(
+        "external_torque.png",
+        "External torques",
+        "N·m",
+        vec![
+            s("|M_srp|", "m_srp_norm", 1.0),
+            s("|M_gg|", "m_gg_norm", 1.0),
+        ],
+        true,
+    )?;
+    plot(
+        "attitude.png",
+        "Attitude quaternion (scalar first)",
+        "",
+        vec![
+            s("q0", "q_w", 1.0),
+            s("q1", "q_x", 1.0),
+            s("q2", "q_y", 1.0),
+            s("q3", "q_z", 1.0),
+        ],
+        false,
+    )?;
+    Ok(written)
+}

@@ -168,8 +168,12 @@ pub struct Plan {
     pub solution: Solution,
     /// True when the gravity regime was due but skipped at the orbit–Sun singularity.
     pub skipped_singular: bool,
-    /// Solar: inertial → body (D). Gravity: orbit–Sun frame → body (C).
+    /// Solar: inertial → body (D) at `made_at`. Gravity: orbit–Sun frame → body (C).
     rotation: Matrix3<f64>,
+    /// When the plan was made, s.
+    made_at: f64,
+    /// ω_sun when the plan was made, rad/s, inertial.
+    sun_rate: Vector3<f64>,
 }
 
 fn unit_perpendicular(axis: &Vector3<f64>, preferred: &Vector3<f64>) -> Vector3<f64> {
@@ -236,8 +240,16 @@ impl Plan {
         settings.target - u.normalize() * (settings.high_orbit_bias * along.signum())
     }
 
-    /// The solar-regime plan (4.9) for total momentum `k` (inertial, N·m·s).
-    pub fn solar(sc: &Spacecraft, settings: &Settings, k: &Vector3<f64>, g: &Geometry) -> Self {
+    /// The solar-regime plan (4.9) for total momentum `k` (inertial, N·m·s) at time `t`. The
+    /// attitude then turns with the Sun (at ω_sun), so the Sun angle stays θ over the hold
+    /// instead of drifting by |ω_sun| × the re-planning period (0.46° in 40000 s).
+    pub fn solar(
+        sc: &Spacecraft,
+        settings: &Settings,
+        t: f64,
+        k: &Vector3<f64>,
+        g: &Geometry,
+    ) -> Self {
         let dk = k - Self::effective_target(settings, k, g);
         let s = g.sun.into_inner();
         let z1 = unit_perpendicular(&s, &dk.cross(&s));
@@ -260,6 +272,8 @@ impl Plan {
             solution,
             skipped_singular: false,
             rotation: y * c * z,
+            made_at: t,
+            sun_rate: g.sun_rate,
         }
     }
 
@@ -267,6 +281,7 @@ impl Plan {
     pub fn gravity(
         sc: &Spacecraft,
         settings: &Settings,
+        t: f64,
         k: &Vector3<f64>,
         g: &Geometry,
     ) -> Option<Self> {
@@ -295,27 +310,39 @@ impl Plan {
             solution,
             skipped_singular: false,
             rotation: euler_313(psi, solution.theta, phi),
+            made_at: t,
+            sun_rate: g.sun_rate,
         })
     }
 
     /// The plan for the regime the geometry calls for.
-    pub fn make(sc: &Spacecraft, settings: &Settings, k: &Vector3<f64>, g: &Geometry) -> Self {
+    pub fn make(
+        sc: &Spacecraft,
+        settings: &Settings,
+        t: f64,
+        k: &Vector3<f64>,
+        g: &Geometry,
+    ) -> Self {
         if g.position.norm() < settings.regime_radius {
-            if let Some(plan) = Self::gravity(sc, settings, k, g) {
+            if let Some(plan) = Self::gravity(sc, settings, t, k, g) {
                 return plan;
             }
-            let mut plan = Self::solar(sc, settings, k, g);
+            let mut plan = Self::solar(sc, settings, t, k, g);
             plan.skipped_singular = true;
             return plan;
         }
-        Self::solar(sc, settings, k, g)
+        Self::solar(sc, settings, t, k, g)
     }
 
-    /// D (inertial → body) and ω_ref (reference axes, rad/s) for the geometry; None in the
-    /// gravity regime at the singularity (the caller holds the last reference).
-    pub fn attitude(&self, g: &Geometry) -> Option<(Matrix3<f64>, Vector3<f64>)> {
+    /// D (inertial → body) and ω_ref (reference axes, rad/s) at time t for the geometry then;
+    /// None in the gravity regime at the singularity (the caller holds the last reference).
+    pub fn attitude(&self, t: f64, g: &Geometry) -> Option<(Matrix3<f64>, Vector3<f64>)> {
         match self.regime {
-            Regime::Solar => Some((self.rotation, Vector3::zeros())),
+            Regime::Solar => {
+                let turn = nalgebra::Rotation3::new(self.sun_rate * (t - self.made_at));
+                let d = self.rotation * turn.matrix().transpose();
+                Some((d, d * self.sun_rate))
+            }
             Regime::Gravity => {
                 let (z, rate) = orbit_sun_frame(g, 1e-6)?;
                 Some((
@@ -328,14 +355,14 @@ impl Plan {
 
     /// The tracking reference at t, with ω̇_ref by central differences of the geometry.
     pub fn reference(&self, t: f64, geometry: &dyn Fn(f64) -> Geometry) -> Option<Reference> {
-        let (d, w) = self.attitude(&geometry(t))?;
+        let (d, w) = self.attitude(t, &geometry(t))?;
         let dw = match self.regime {
             Regime::Solar => Vector3::zeros(),
             Regime::Gravity => {
                 let step = 1.0;
                 match (
-                    self.attitude(&geometry(t + step)),
-                    self.attitude(&geometry(t - step)),
+                    self.attitude(t + step, &geometry(t + step)),
+                    self.attitude(t - step, &geometry(t - step)),
                 ) {
                     (Some((_, a)), Some((_, b))) => (a - b) / (2.0 * step),
                     _ => Vector3::zeros(),
@@ -430,8 +457,8 @@ mod tests {
             let k = random_unit(&mut u) * (0.2 + 2.0 * u());
             let g = geometry(sun, Vector3::new(5e7, 0.0, 0.0), Vector3::zeros());
             let gap = |theta_max: f64| {
-                let plan = Plan::solar(&sc, &Settings::seed(theta_max), &k, &g);
-                let (d, _) = plan.attitude(&g).unwrap();
+                let plan = Plan::solar(&sc, &Settings::seed(theta_max), 0.0, &k, &g);
+                let (d, _) = plan.attitude(0.0, &g).unwrap();
                 let sun_body = d * sun;
                 let angle = sun_body.angle(&sc.mean_normal());
                 assert!((angle - theta_max).abs() < 1e-9, "{angle} vs {theta_max}");
@@ -439,8 +466,8 @@ mod tests {
                 // Under (4.1) the plan drains K more than the plan made for −K does (both feel
                 // the same windmill torque about the Sun line, which no attitude can cancel).
                 let exact = exact_torque(&panels(), &sun_body, pressure()).dot(&(d * k));
-                let (d_opposite, _) = Plan::solar(&sc, &Settings::seed(theta_max), &-k, &g)
-                    .attitude(&g)
+                let (d_opposite, _) = Plan::solar(&sc, &Settings::seed(theta_max), 0.0, &-k, &g)
+                    .attitude(0.0, &g)
                     .unwrap();
                 let opposite =
                     exact_torque(&panels(), &(d_opposite * sun), pressure()).dot(&(d_opposite * k));
@@ -482,8 +509,8 @@ mod tests {
             let k = random_unit(&mut u) * (0.2 + 2.0 * u());
             let g = geometry(sun, r, random_unit(&mut u) * 9e3);
             let gap = |theta_max: f64| {
-                let plan = Plan::gravity(&sc, &Settings::seed(theta_max), &k, &g).unwrap();
-                let (d, _) = plan.attitude(&g).unwrap();
+                let plan = Plan::gravity(&sc, &Settings::seed(theta_max), 0.0, &k, &g).unwrap();
+                let (d, _) = plan.attitude(0.0, &g).unwrap();
                 assert!(((d * sun).angle(&Vector3::z()) - theta_max).abs() < 1e-9);
                 let rb = d * r;
                 let j = Matrix3::from_diagonal(&sc.principal_inertia);

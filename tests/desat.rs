@@ -1,0 +1,220 @@
+//! Chapter 4 in closed loop: the sec. 4.7 HEO and sec. 4.8 GEO runs, with the seed's claims,
+//! an independent-integrator cross-check, conservation, a momentum bias, and bad input.
+
+mod refused;
+
+use lyra::desat::{run, DesatStats};
+use lyra::runner::Recording;
+use lyra::scenario::desat::from_toml;
+use std::path::Path;
+
+fn text(name: &str) -> String {
+    std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenarios")
+            .join(name),
+    )
+    .unwrap()
+}
+
+fn run_text(text: &str) -> (Recording, DesatStats) {
+    run(&from_toml(text, "edited.toml").unwrap(), |_| {}).unwrap()
+}
+
+/// Sec. 4.7 with the exact planner: |K| falls at every orbit's end, and so, over the run,
+/// does |H|; the Sun stays within θ_max except in counted transients, each started by a
+/// re-plan (a slew) but one that is documented (the body lagging the orbit–Sun frame at
+/// perigee), none longer than 1800 s, together under 1 % of the time.
+#[test]
+fn heo_run_reduces_the_momentum_orbit_over_orbit() {
+    let (_, stats) = run_text(&text("desat_heo.toml"));
+    let k: Vec<f64> = std::iter::once(stats.initial_k_norm)
+        .chain(stats.orbits.iter().map(|o| o.k_norm))
+        .collect();
+    println!(
+        "HEO exact: |K| per orbit {:?}; |H| {:.3} -> {:.3}; Sun over θ_max {:.2} % ({} transients, {} not after a plan, longest {} s)",
+        k.iter().map(|v| format!("{v:.3}")).collect::<Vec<_>>(),
+        stats.initial_h_norm,
+        stats.final_h_norm,
+        100.0 * stats.sun_over_limit_fraction,
+        stats.transients,
+        stats.transients_not_after_a_plan,
+        stats.longest_transient_s
+    );
+    assert_eq!(stats.orbits.len(), 10);
+    assert!(k.windows(2).all(|w| w[1] < w[0]), "{k:?}");
+    assert!(k[10] < 0.6 * k[0], "{k:?}");
+    assert!(stats.final_h_norm < 0.5 * stats.initial_h_norm);
+    assert!(stats.sun_over_limit_fraction < 0.01);
+    assert!(
+        stats.transients_not_after_a_plan <= 1,
+        "{:?}",
+        stats.transient_log
+    );
+    assert!(stats.longest_transient_s <= 1800.0);
+    assert!(stats.gravity_plans >= 10 && stats.gravity_skipped == 0);
+}
+
+/// Figs. 4.10–4.15: the approximate solution (4.11) dumps about as well as the exact one.
+#[test]
+fn approximate_planner_performs_about_as_well_as_the_exact_one() {
+    let (_, exact) = run_text(&text("desat_heo.toml"));
+    let (_, approx) = run_text(&text("desat_heo_approx.toml"));
+    println!(
+        "HEO final |K|: exact {:.4}, approximate {:.4} N·m·s",
+        exact.final_k_norm, approx.final_k_norm
+    );
+    assert!((approx.final_k_norm / exact.final_k_norm - 1.0).abs() < 0.1);
+    let k: Vec<f64> = approx.orbits.iter().map(|o| o.k_norm).collect();
+    assert!(k.windows(2).all(|w| w[1] < w[0]), "{k:?}");
+}
+
+/// Sec. 4.8: on GEO the along-Sun momentum is dumped by the high-orbit technique; once the
+/// perpendicular bias is built (about 25 days) (K, r_s) falls steadily, ending below half of
+/// its start.
+#[test]
+fn geo_run_dumps_the_along_sun_component() {
+    let (rec, stats) = run_text(&text("desat_geo.toml"));
+    let k_sun = rec.column("k_sun").unwrap();
+    let peak = k_sun.iter().copied().fold(f64::MIN, f64::max);
+    let last = *k_sun.last().unwrap();
+    println!(
+        "GEO: (K, r_s) {:.3} -> peak {peak:.3} -> {last:.3} N·m·s; |K⊥| ends at {:.3}",
+        k_sun[0],
+        stats.orbits.last().map_or(f64::NAN, |o| o.k_perp)
+    );
+    assert!(last < 0.5 * k_sun[0] && last < 0.4 * peak, "{last}");
+    assert!(stats.sun_over_limit_fraction < 0.02);
+    assert_eq!(stats.gravity_plans, 0);
+}
+
+/// A momentum bias K0 ≠ 0 is reached: |K − K0| falls to under 40 % of its start.
+#[test]
+fn momentum_bias_is_reached() {
+    let base = text("desat_heo.toml");
+    let edited = base.replacen(
+        "method = \"exact\"\n",
+        "method = \"exact\"\ntarget = [0.6, -0.4, 0.5]\n",
+        1,
+    );
+    assert_ne!(base, edited);
+    let (rec, stats) = run_text(&edited);
+    let k0 = nalgebra::Vector3::new(0.6, -0.4, 0.5);
+    let k_at = |i: usize| {
+        let c = |n: &str| rec.column(n).unwrap()[i];
+        nalgebra::Vector3::new(c("k_x"), c("k_y"), c("k_z"))
+    };
+    let start = (k_at(0) - k0).norm();
+    println!(
+        "bias K0 = {k0:?}: |K − K0| {start:.3} -> {:.3}",
+        stats.final_k_error
+    );
+    assert!(stats.final_k_error < 0.4 * start, "{}", stats.final_k_error);
+    assert!(((k_at(rec.rows() - 1) - k0).norm() - stats.final_k_error).abs() < 0.05);
+}
+
+/// An independent integrator: fixed-step RK4 (1 s) over one orbit gives the same K and H as
+/// the adaptive Dormand–Prince run to 1e-5 N·m·s; and with every external torque off, K is
+/// conserved to 1e-8 N·m·s (the integrator's tolerance) through the slews.
+#[test]
+fn adaptive_run_matches_fixed_step_rk4_and_conserves_momentum_without_torques() {
+    let one_orbit = text("desat_heo.toml").replacen("orbits = 10", "orbits = 1", 1);
+    let (a, sa) = run_text(&one_orbit);
+    let (b, sb) = run_text(&one_orbit.replacen(
+        "[desaturation]",
+        "[integrator]\nkind = \"rk4\"\ndt = 1.0\n\n[desaturation]",
+        1,
+    ));
+    assert_eq!(a.rows(), b.rows());
+    let worst = ["k_x", "k_y", "k_z", "h_x", "h_y", "h_z"]
+        .iter()
+        .map(|c| {
+            a.column(c)
+                .unwrap()
+                .iter()
+                .zip(b.column(c).unwrap())
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max);
+    println!(
+        "one HEO orbit: adaptive {} steps vs RK4 {} steps; largest K/H difference {worst:.2e} N·m·s",
+        sa.steps, sb.steps
+    );
+    assert!(worst < 1e-5, "{worst}");
+    // Torques off: the gravity gradient by its switch, solar pressure by vanishing panels.
+    let free = one_orbit
+        .replacen(
+            "regime_radius = 1.5e7",
+            "regime_radius = 1.5e7\ngravity_gradient = false",
+            1,
+        )
+        .replace("area = 1.5", "area = 1e-300");
+    let (rec, _) = run_text(&free);
+    let k0 = [
+        rec.column("k_x").unwrap(),
+        rec.column("k_y").unwrap(),
+        rec.column("k_z").unwrap(),
+    ];
+    let drift = k0
+        .iter()
+        .map(|c| c.iter().map(|v| (v - c[0]).abs()).fold(0.0, f64::max))
+        .fold(0.0, f64::max);
+    assert!(drift < 1e-8, "{drift}");
+}
+
+#[test]
+fn bad_desaturation_scenarios_are_refused_naming_the_field_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = text("desat_heo.toml");
+    let cases: [(&str, &str, &[&str]); 9] = [
+        (
+            "perigee_radius = 9.0e6\napogee_radius = 1.5e8",
+            "semi_major_axis = 7.95e7\neccentricity = 1.0",
+            &["orbit.eccentricity", "[0, 1)"],
+        ),
+        (
+            "perigee_radius = 9.0e6",
+            "perigee_radius = 6.0e6",
+            &["orbit.perigee_radius", "under the body's radius"],
+        ),
+        (
+            "theta_max_deg = 10.0",
+            "theta_max_deg = 0.0",
+            &["desaturation.theta_max_deg", "(0, 90)"],
+        ),
+        (
+            "theta_max_deg = 10.0",
+            "theta_max_deg = 90.0",
+            &["desaturation.theta_max_deg", "(0, 90)"],
+        ),
+        (
+            "reflectivity = 0.1",
+            "reflectivity = 1.1",
+            &["panel[0].reflectivity", "[0, 1]"],
+        ),
+        (
+            "specular = 0.5",
+            "specular = -0.5",
+            &["panel[0].specular", "[0, 1]"],
+        ),
+        (
+            "normal = [0.075, 0.075, 0.996]",
+            "normal = [0.0, 0.0, 0.0]",
+            &["panel[0].normal", "unit vector"],
+        ),
+        (
+            "normal = [0.075, 0.075, 0.996]",
+            "normal = [0.0, 0.5, 0.5]",
+            &["panel[0].normal", "unit vector"],
+        ),
+        (
+            "k_q = 0.1",
+            "k_q = nan",
+            &["controller.k_q", "not a finite number"],
+        ),
+    ];
+    for (from, to, needles) in cases {
+        refused::assert_refused(dir.path(), &base, from, to, needles);
+    }
+}
