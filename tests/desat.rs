@@ -21,8 +21,7 @@ fn run_text(text: &str) -> (Recording, DesatStats) {
     run(&from_toml(text, "edited.toml").unwrap(), |_| {}).unwrap()
 }
 
-/// Sec. 4.7 with the exact planner: |K| falls at every orbit's end, and so, over the run,
-/// does |H|; the Sun stays within θ_max except in counted transients, each started by a
+/// Sec. 4.7 with the exact planner: |K| and |H| fall from each orbit's end to the next; the Sun stays within θ_max except in counted transients, each started by a
 /// re-plan (a slew) but one that is documented (the body lagging the orbit–Sun frame at
 /// perigee), none longer than 1800 s, together under 1 % of the time.
 #[test]
@@ -44,6 +43,10 @@ fn heo_run_reduces_the_momentum_orbit_over_orbit() {
     assert_eq!(stats.orbits.len(), 10);
     assert!(k.windows(2).all(|w| w[1] < w[0]), "{k:?}");
     assert!(k[10] < 0.6 * k[0], "{k:?}");
+    let h: Vec<f64> = std::iter::once(stats.initial_h_norm)
+        .chain(stats.orbits.iter().map(|o| o.h_norm))
+        .collect();
+    assert!(h.windows(2).all(|w| w[1] < w[0]), "{h:?}");
     assert!(stats.final_h_norm < 0.5 * stats.initial_h_norm);
     assert!(stats.sun_over_limit_fraction < 0.01);
     assert!(

@@ -180,3 +180,49 @@ mod tests {
         assert!(in_shadow(&Vector3::new(-4.2e7, 0.0, 1.0e6), &sun));
     }
 }
+
+#[cfg(test)]
+mod pressure_tests {
+    use super::*;
+    use crate::env::orbit::{CircularOrbit, EarthOrbit};
+    use crate::env::torque::{SolarPressureTorque, TorqueModel};
+    use lyra_controller::solar_pressure::Panel;
+    use lyra_controller::Attitude;
+
+    /// With the shadow on, the pressure is zero exactly while the orbit is behind the Earth
+    /// (a 7000 km equatorial orbit with the Sun in its plane: 35.7 % of the orbit), and the
+    /// torque with it; with the shadow off it never is.
+    #[test]
+    fn eclipse_switches_solar_pressure_off_in_the_shadow() {
+        let orbit = CircularOrbit::earth(7.0e6, 0.0);
+        let panel = Panel::new(1.0, Vector3::new(0.0, 0.5, 0.0), Vector3::x(), 0.2, 0.5).unwrap();
+        let model = |eclipse| SolarPressureTorque {
+            panels: vec![panel],
+            sun: SunModel::uniform(0.0),
+            orbit: Box::new(EarthOrbit::Circular(orbit)),
+            eclipse,
+        };
+        let (on, off) = (model(true), model(false));
+        let period = std::f64::consts::TAU / orbit.mean_motion();
+        let n = 10_000;
+        let mut dark = 0;
+        for k in 0..n {
+            let t = period * k as f64 / n as f64;
+            let m = on.torque(t, &Attitude::identity(), &Vector3::zeros());
+            if on.pressure(t) == 0.0 {
+                dark += 1;
+                assert_eq!(m, Vector3::zeros());
+            } else {
+                assert!(m.norm() > 0.0);
+            }
+            assert!(off.pressure(t) > 0.0);
+        }
+        // Shadow half-width asin(R_E / r): fraction asin(6378.137/7000)/π.
+        let expected = (EARTH_EQUATORIAL_RADIUS / 7.0e6).asin() / std::f64::consts::PI;
+        let fraction = dark as f64 / n as f64;
+        assert!(
+            (fraction - expected).abs() < 2e-4,
+            "{fraction} vs {expected}"
+        );
+    }
+}
