@@ -3,6 +3,7 @@
 //! This crate is the scenario runner and CLI. The laws live in [`lyra_controller`], the plants in
 //! [`lyra_plant`].
 
+pub mod campaign;
 pub mod desat;
 pub mod error;
 pub mod keepout_mc;

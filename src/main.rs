@@ -75,6 +75,25 @@ enum Command {
         #[arg(long, default_value = "out/keepout_mc")]
         out: PathBuf,
     },
+    /// A campaign: a base scenario run many times with dispersed parameters, on all cores.
+    /// Writes runs.csv, report.json, histograms and (when the base maps to the FMUs)
+    /// fmu_plan.json.
+    Campaign {
+        /// Campaign TOML file.
+        file: PathBuf,
+        /// Output directory (default: out/<campaign name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (0: all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Overwrite results already in the output directory.
+        #[arg(long)]
+        force: bool,
+        /// Only draw the runs and write fmu_plan.json (for python/lyra_dask).
+        #[arg(long)]
+        plan_only: bool,
+    },
     /// Chapter 4's desaturation tools.
     Desat {
         #[command(subcommand)]
@@ -362,6 +381,115 @@ fn keepout_mc_cmd(
     Ok(())
 }
 
+fn campaign_cmd(
+    file: &std::path::Path,
+    out: Option<PathBuf>,
+    threads: usize,
+    force: bool,
+    plan_only: bool,
+) -> Result<(), (u8, String)> {
+    use lyra::campaign;
+    let spec = lyra::scenario::campaign::load(file).map_err(|e| (2, e.to_string()))?;
+    let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&spec.name));
+    let held: Vec<&str> = ["runs.csv", "report.json", "fmu_plan.json"]
+        .into_iter()
+        .filter(|f| dir.join(f).exists())
+        .collect();
+    if !held.is_empty() && !force {
+        return Err((
+            2,
+            format!(
+                "{} already holds campaign results ({}); pass --force to overwrite them",
+                dir.display(),
+                held.join(", ")
+            ),
+        ));
+    }
+    let partial = dir.join(".partial");
+    let _ = std::fs::remove_dir_all(&partial);
+    std::fs::create_dir_all(&partial)
+        .map_err(|e| (1, format!("cannot create {}: {e}", partial.display())))?;
+    let result = (|| -> Result<String, (u8, String)> {
+        let write = |name: &str, text: String| {
+            std::fs::write(partial.join(name), text)
+                .map_err(|e| (1, format!("writing {name}: {e}")))
+        };
+        let plan = campaign::fmu_plan(&spec);
+        if plan_only {
+            let plan = plan.map_err(|e| (2, e))?;
+            write(
+                "fmu_plan.json",
+                serde_json::to_string_pretty(&plan).unwrap_or_default(),
+            )?;
+            return Ok(format!(
+                "{}: {} runs drawn; fmu_plan.json in {}",
+                spec.name,
+                spec.runs,
+                dir.display()
+            ));
+        }
+        let bar = ProgressBar::new(spec.runs as u64);
+        bar.set_style(
+            ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} eta {eta}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        bar.set_message(spec.name.clone());
+        let started = std::time::Instant::now();
+        let (results, used) = campaign::run(&spec, threads, |n| bar.set_position(n as u64))
+            .map_err(|e| (2, format!("--threads: {e}")))?;
+        let wall = started.elapsed().as_secs_f64();
+        bar.finish_and_clear();
+        let report = campaign::report(&spec, &results, used, wall);
+        write("runs.csv", campaign::runs_csv(&spec, &results))?;
+        write(
+            "report.json",
+            serde_json::to_string_pretty(&report).unwrap_or_default(),
+        )?;
+        if let Ok(plan) = plan {
+            write(
+                "fmu_plan.json",
+                serde_json::to_string_pretty(&plan).unwrap_or_default(),
+            )?;
+        }
+        for (k, name) in campaign::METRICS.iter().enumerate() {
+            let v: Vec<f64> = results
+                .iter()
+                .filter_map(|r| r.outcome.as_ref().ok().map(|m| m.values()[k]))
+                .collect();
+            let _ = lyra::plots::histogram(
+                &partial.join(format!("hist_{name}.png")),
+                &format!("{}: {name} over {} runs", spec.name, v.len()),
+                name,
+                &v,
+                30,
+            );
+        }
+        Ok(format!(
+            "{}: {} runs ({} ok, {} rejected, {} redraws) in {wall:.2} s on {used} threads; results in {}",
+            spec.name,
+            results.len(),
+            report["ok"],
+            report["rejected"],
+            report["redraws"],
+            dir.display()
+        ))
+    })();
+    let outcome = result.and_then(|msg| {
+        for entry in std::fs::read_dir(&partial).map_err(|e| (1, e.to_string()))? {
+            let entry = entry.map_err(|e| (1, e.to_string()))?;
+            std::fs::rename(entry.path(), dir.join(entry.file_name()))
+                .map_err(|e| (1, e.to_string()))?;
+        }
+        Ok(msg)
+    });
+    let _ = std::fs::remove_dir_all(&partial);
+    if outcome.is_err() && std::fs::read_dir(&dir).is_ok_and(|mut d| d.next().is_none()) {
+        let _ = std::fs::remove_dir(&dir);
+    }
+    println!("{}", outcome?);
+    Ok(())
+}
+
 /// `lyra run` on a desaturation scenario (chapter 4).
 fn desat_run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), (u8, String)> {
     let scenario = lyra::scenario::desat::load(file).map_err(|e| (2, e.to_string()))?;
@@ -428,6 +556,19 @@ fn main() -> ExitCode {
                 ExitCode::SUCCESS
             }
             Err(m) => bad_input(m),
+        },
+        Command::Campaign {
+            file,
+            out,
+            threads,
+            force,
+            plan_only,
+        } => match campaign_cmd(&file, out, threads, force, plan_only) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err((code, msg)) => {
+                eprintln!("error: {msg}");
+                ExitCode::from(code)
+            }
         },
         Command::Desat {
             command:

@@ -6,6 +6,7 @@
 //! Units: SI. Angles carry `_deg` and rates `_deg_s` suffixes in files; they are converted to
 //! radians here, once. See `scenarios/README.md` for the schema by example.
 
+pub mod campaign;
 pub mod desat;
 mod rapier;
 mod slew;

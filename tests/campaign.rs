@@ -1,0 +1,208 @@
+//! Campaigns: determinism whatever the thread count, the inertia policy, dispersions of zone
+//! and route geometry, and refusals (existing results, bad dispersions).
+
+use lyra::campaign::{run, runs_csv};
+use lyra::scenario::campaign::{load, InertiaPolicy, Spread};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn campaign_file() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/campaigns/fmu_loop_mc.toml")
+}
+
+/// The same seed gives the same runs.csv on 1 and 2 threads, byte for byte, and another seed
+/// gives other draws.
+#[test]
+fn campaign_results_do_not_depend_on_the_thread_count() {
+    let mut spec = load(&campaign_file()).unwrap();
+    spec.runs = 60;
+    let (one, t1) = run(&spec, 1, |_| {}).unwrap();
+    let (two, t2) = run(&spec, 2, |_| {}).unwrap();
+    assert_eq!((t1, t2), (1, 2));
+    assert_eq!(runs_csv(&spec, &one), runs_csv(&spec, &two));
+    assert!(one.iter().all(|r| r.outcome.is_ok()));
+    spec.seed += 1;
+    let (other, _) = run(&spec, 2, |_| {}).unwrap();
+    assert_ne!(runs_csv(&spec, &one), runs_csv(&spec, &other));
+}
+
+/// Inertia dispersions wide enough to break the triangle inequality often: "resample" redraws
+/// (counted) until every run is physical; "reject" keeps such runs as rejected, saying why.
+#[test]
+fn non_physical_inertia_is_redrawn_or_rejected_and_counted() {
+    let mut spec = load(&campaign_file()).unwrap();
+    spec.runs = 40;
+    for d in spec
+        .dispersions
+        .iter_mut()
+        .filter(|d| d.field.starts_with("spacecraft.inertia"))
+    {
+        d.spread = Spread::Normal(1.2);
+    }
+    let (resampled, _) = run(&spec, 2, |_| {}).unwrap();
+    let redraws: usize = resampled.iter().map(|r| r.redraws).sum();
+    assert!(resampled.iter().all(|r| r.outcome.is_ok()));
+    assert!(redraws > 5, "{redraws}");
+    spec.inertia_policy = InertiaPolicy::Reject;
+    let (rejected, _) = run(&spec, 2, |_| {}).unwrap();
+    let refused: Vec<&String> = rejected
+        .iter()
+        .filter_map(|r| r.outcome.as_ref().err())
+        .collect();
+    println!(
+        "{redraws} redraws with resample; {} of 40 rejected with reject",
+        refused.len()
+    );
+    assert!(!refused.is_empty() && refused.len() < 40);
+    assert!(
+        refused
+            .iter()
+            .all(|why| why.contains("non-physical inertia") && why.contains("spacecraft.inertia")),
+        "{refused:?}"
+    );
+    assert!(rejected.iter().all(|r| r.redraws == 0));
+}
+
+fn lyra() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_lyra"))
+}
+
+fn write_campaign(dir: &Path, body: &str) -> PathBuf {
+    let path = dir.join("c.toml");
+    std::fs::write(&path, body).unwrap();
+    path
+}
+
+/// Zone and route geometry disperse like any other number: a keep-out slew with the Sun cone's
+/// half-angle drawn and a route with its frequency l drawn both run, every run different.
+#[test]
+fn zone_and_route_geometry_can_be_dispersed() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenarios = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    for (base, field, width) in [
+        (
+            "keepout_fig2_6.toml",
+            "keepout.zones[0].half_angle_deg",
+            3.0,
+        ),
+        ("route_l1000.toml", "reference.route.l", 100.0),
+    ] {
+        let file = write_campaign(
+            dir.path(),
+            &format!(
+                "name = \"g\"\nbase = \"{}\"\nruns = 3\nseed = 5\n\n[[dispersion]]\nfield = \"{field}\"\nkind = \"uniform\"\nhalf_width = {width}\n",
+                scenarios.join(base).display()
+            ),
+        );
+        let mut spec = load(&file).unwrap();
+        spec.runs = 3;
+        let (results, _) = run(&spec, 2, |_| {}).unwrap();
+        let values: Vec<f64> = results.iter().map(|r| r.values[0]).collect();
+        assert!(
+            results.iter().all(|r| r.outcome.is_ok()),
+            "{base}: {:?}",
+            results.iter().map(|r| &r.outcome).collect::<Vec<_>>()
+        );
+        assert!(values[0] != values[1] && values[1] != values[2]);
+        let maxima: Vec<f64> = results
+            .iter()
+            .map(|r| r.outcome.as_ref().unwrap().max_requested_torque)
+            .collect();
+        assert!(
+            maxima[0] != maxima[1],
+            "{base}: the dispersion changed nothing"
+        );
+    }
+}
+
+/// A second campaign into a folder holding results is refused unless --force; with --force it
+/// runs and the CSV has one row per run, a progress bar and histograms notwithstanding.
+#[test]
+fn existing_results_are_refused_unless_forced() {
+    let out = tempfile::tempdir().unwrap();
+    let args = |force: bool| {
+        let mut c = lyra();
+        c.args([
+            "campaign",
+            campaign_file().to_str().unwrap(),
+            "--out",
+            out.path().to_str().unwrap(),
+        ]);
+        if force {
+            c.arg("--force");
+        }
+        c.output().unwrap()
+    };
+    let first = args(false);
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    let text = std::fs::read_to_string(out.path().join("runs.csv")).unwrap();
+    assert_eq!(text.lines().count(), 201);
+    assert!(out.path().join("report.json").exists() && out.path().join("fmu_plan.json").exists());
+    let again = args(false);
+    assert_eq!(again.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&again.stderr);
+    assert!(
+        err.contains("already holds campaign results") && err.contains("--force"),
+        "{err}"
+    );
+    assert!(args(true).status.success());
+}
+
+#[test]
+fn bad_campaigns_are_refused_naming_the_field_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fmu_loop_mc_base.toml");
+    for (body, needles) in [
+        (
+            "[[dispersion]]\nfield = \"controller.k_z\"\nkind = \"normal\"\nsigma = 0.1\n",
+            &[
+                "c.toml:7",
+                "dispersion[0].field",
+                "`controller.k_z` is not in the base scenario",
+            ][..],
+        ),
+        (
+            "[[dispersion]]\nfield = \"controller.law\"\nkind = \"normal\"\nsigma = 0.1\n",
+            &[
+                "dispersion[0].field",
+                "is a string in the base scenario, not a number",
+            ][..],
+        ),
+        (
+            "[[dispersion]]\nfield = \"controller.k_q\"\nkind = \"normal\"\nhalf_width = 0.1\n",
+            &["dispersion[0].kind", "normal takes sigma"][..],
+        ),
+        (
+            "[[dispersion]]\nfield = \"controller.k_q\"\nkind = \"uniform\"\nhalf_width = -1.0\n",
+            &["dispersion[0].half_width", "must be positive"][..],
+        ),
+    ] {
+        let file = write_campaign(
+            dir.path(),
+            &format!(
+                "name = \"bad\"\nbase = \"{}\"\nruns = 3\nseed = 1\n\n{body}",
+                base.display()
+            ),
+        );
+        let out = dir.path().join("out");
+        let st = lyra()
+            .args([
+                "campaign",
+                file.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&st.stderr);
+        assert_eq!(st.status.code(), Some(2), "{err}");
+        for n in needles {
+            assert!(err.contains(n), "`{err}` lacks `{n}`");
+        }
+        assert!(!out.exists());
+    }
+}
