@@ -165,23 +165,9 @@ pub struct DesatStats {
     pub sim_wall_s: f64,
 }
 
-/// Output columns (ARCHITECTURE.md's base columns where they apply, then chapter 4's).
-pub const COLUMNS: [&str; 26] = [
-    "t",
-    "q_w",
-    "q_x",
-    "q_y",
-    "q_z",
-    "w_x",
-    "w_y",
-    "w_z",
-    "h_x",
-    "h_y",
-    "h_z",
-    "m_ctrl_x",
-    "m_ctrl_y",
-    "m_ctrl_z",
-    "err_angle",
+/// Chapter 4's output columns, after the runner's base columns up to `err_angle` (the loop has
+/// no sampled Lyapunov function to record).
+pub const DESAT_COLUMNS: [&str; 11] = [
     "k_x",
     "k_y",
     "k_z",
@@ -194,6 +180,15 @@ pub const COLUMNS: [&str; 26] = [
     "m_srp_norm",
     "m_gg_norm",
 ];
+
+/// Every output column of a desaturation run.
+pub fn columns() -> Vec<String> {
+    crate::runner::BASE_COLUMNS[..15]
+        .iter()
+        .chain(DESAT_COLUMNS.iter())
+        .map(|c| c.to_string())
+        .collect()
+}
 
 struct Loop<'a> {
     s: &'a DesatScenario,
@@ -342,7 +337,7 @@ pub fn run(
     let mut next_replan = s.settings.replan_period;
     let mut reference = lp.reference(&plan, 0.0, &Reference::inertial(s.initial_attitude));
     let mut rec = Recording {
-        columns: COLUMNS.iter().map(|c| c.to_string()).collect(),
+        columns: columns(),
         ..Default::default()
     };
     let mut next_record = 0.0;
@@ -529,15 +524,11 @@ pub fn write_outputs(
     stats: &DesatStats,
 ) -> Result<(), String> {
     use std::fs;
-    let partial = dir.join(".partial");
-    let _ = fs::remove_dir_all(&partial);
-    fs::create_dir_all(&partial)
-        .map_err(|e| format!("cannot create {}: {e}", partial.display()))?;
-    let result = (|| {
+    crate::output::all_or_nothing(dir, |partial| {
         fs::write(partial.join("timeseries.csv"), crate::output::csv(rec))
             .map_err(|e| e.to_string())?;
         let plots = if s.plots {
-            crate::plots::desaturation(&partial, rec, s.settings.theta_max)
+            crate::plots::desaturation(partial, rec, s.settings.theta_max)
                 .unwrap_or_else(|e| vec![format!("skipped: {e}")])
         } else {
             Vec::new()
@@ -553,13 +544,6 @@ pub fn write_outputs(
             "plots": plots,
         });
         let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
-        fs::write(partial.join("summary.json"), json).map_err(|e| e.to_string())?;
-        for entry in fs::read_dir(&partial).map_err(|e| e.to_string())? {
-            let entry = entry.map_err(|e| e.to_string())?;
-            fs::rename(entry.path(), dir.join(entry.file_name())).map_err(|e| e.to_string())?;
-        }
-        Ok(())
-    })();
-    let _ = fs::remove_dir_all(&partial);
-    result
+        fs::write(partial.join("summary.json"), json).map_err(|e| e.to_string())
+    })
 }

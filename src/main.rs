@@ -405,11 +405,10 @@ fn campaign_cmd(
             ),
         ));
     }
-    let partial = dir.join(".partial");
-    let _ = std::fs::remove_dir_all(&partial);
-    std::fs::create_dir_all(&partial)
-        .map_err(|e| (1, format!("cannot create {}: {e}", partial.display())))?;
-    let result = (|| -> Result<String, (u8, String)> {
+    // Bad input found while drawing exits with code 2, write failures with 1.
+    let mut code = 1;
+    let outcome = lyra::output::all_or_nothing(&dir, |partial| {
+        (|| -> Result<String, (u8, String)> {
         let write = |name: &str, text: String| {
             std::fs::write(partial.join(name), text)
                 .map_err(|e| (1, format!("writing {name}: {e}")))
@@ -473,20 +472,17 @@ fn campaign_cmd(
             report["redraws"],
             dir.display()
         ))
-    })();
-    let outcome = result.and_then(|msg| {
-        for entry in std::fs::read_dir(&partial).map_err(|e| (1, e.to_string()))? {
-            let entry = entry.map_err(|e| (1, e.to_string()))?;
-            std::fs::rename(entry.path(), dir.join(entry.file_name()))
-                .map_err(|e| (1, e.to_string()))?;
-        }
-        Ok(msg)
+        })()
+        .map_err(|(c, m)| {
+            code = c;
+            m
+        })
     });
-    let _ = std::fs::remove_dir_all(&partial);
     if outcome.is_err() && std::fs::read_dir(&dir).is_ok_and(|mut d| d.next().is_none()) {
         let _ = std::fs::remove_dir(&dir);
     }
-    println!("{}", outcome?);
+    let message = outcome.map_err(|e| (code, e))?;
+    println!("{message}");
     Ok(())
 }
 

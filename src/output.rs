@@ -100,6 +100,27 @@ pub fn geojson(rec: &Recording) -> Option<Vec<(&'static str, String)>> {
     ])
 }
 
+/// Write a set of files all or nothing: `write` fills `dir/.partial/`, and only when it
+/// succeeds are its files moved into `dir`; the partial folder is removed either way.
+pub fn all_or_nothing<T>(
+    dir: &Path,
+    write: impl FnOnce(&Path) -> Result<T, String>,
+) -> Result<T, String> {
+    let partial = dir.join(".partial");
+    let _ = fs::remove_dir_all(&partial);
+    fs::create_dir_all(&partial)
+        .map_err(|e| format!("cannot create {}: {e}", partial.display()))?;
+    let result = write(&partial).and_then(|value| {
+        for entry in fs::read_dir(&partial).map_err(|e| e.to_string())? {
+            let entry = entry.map_err(|e| e.to_string())?;
+            fs::rename(entry.path(), dir.join(entry.file_name())).map_err(|e| e.to_string())?;
+        }
+        Ok(value)
+    });
+    let _ = fs::remove_dir_all(&partial);
+    result
+}
+
 /// Write every output of a run into `dir`; a slew's sky map when `sky` is given.
 pub fn write_all(
     dir: &Path,
@@ -111,11 +132,7 @@ pub fn write_all(
 ) -> Result<(), String> {
     let (name, duration, control_period, with_plots) =
         (meta.name, meta.duration, meta.control_period, meta.plots);
-    let partial = dir.join(".partial");
-    let _ = fs::remove_dir_all(&partial);
-    fs::create_dir_all(&partial)
-        .map_err(|e| format!("cannot create {}: {e}", partial.display()))?;
-    let result = (|| {
+    all_or_nothing(dir, |partial| {
         fs::write(partial.join("timeseries.csv"), csv(rec)).map_err(|e| e.to_string())?;
         if let Some(files) = geojson(rec) {
             for (name, text) in files {
@@ -131,7 +148,7 @@ pub fn write_all(
         }
         let mut written = Vec::new();
         if with_plots {
-            match plots::time_series(&partial, rec) {
+            match plots::time_series(partial, rec) {
                 Ok(files) => written = files,
                 Err(e) => written.push(format!("skipped: {e}")),
             }
@@ -161,14 +178,8 @@ pub fn write_all(
         };
         let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
         fs::write(partial.join("summary.json"), json).map_err(|e| e.to_string())?;
-        for entry in fs::read_dir(&partial).map_err(|e| e.to_string())? {
-            let entry = entry.map_err(|e| e.to_string())?;
-            fs::rename(entry.path(), dir.join(entry.file_name())).map_err(|e| e.to_string())?;
-        }
         Ok(())
-    })();
-    let _ = fs::remove_dir_all(&partial);
-    result
+    })
 }
 
 #[cfg(test)]

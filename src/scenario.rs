@@ -403,12 +403,7 @@ pub struct Scenario {
 impl Scenario {
     /// Read and validate a scenario file.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
-            file: path.display().to_string(),
-            line: None,
-            field: String::new(),
-            message: format!("cannot read the file: {e}"),
-        })?;
+        let text = read_file(path)?;
         let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
         Self::from_toml(&text, &path.display().to_string(), &base)
     }
@@ -421,6 +416,16 @@ impl Scenario {
         let raw: File = toml::from_str(text).map_err(|e| locator.toml_error(&e))?;
         build(raw, &locator, base)
     }
+}
+
+/// A scenario or campaign file's text, or an error naming the file.
+fn read_file(path: &Path) -> Result<String, ScenarioError> {
+    std::fs::read_to_string(path).map_err(|e| ScenarioError {
+        file: path.display().to_string(),
+        line: None,
+        field: String::new(),
+        message: format!("cannot read the file: {e}"),
+    })
 }
 
 /// Maps a dotted field path to its line in the file.

@@ -108,12 +108,7 @@ pub struct CampaignSpec {
 /// Read and validate a campaign file (the base scenario must exist and be valid).
 pub fn load(path: &Path) -> Result<CampaignSpec, ScenarioError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
-        file: file.clone(),
-        line: None,
-        field: String::new(),
-        message: format!("cannot read the file: {e}"),
-    })?;
+    let text = super::read_file(path)?;
     let loc = Locator::new(&text, &file)?;
     loc.reject_non_finite()?;
     let raw: File = toml::from_str(&text).map_err(|e| loc.toml_error(&e))?;

@@ -176,12 +176,7 @@ pub fn is_desaturation(text: &str) -> bool {
 
 /// Read and validate a desaturation scenario.
 pub fn load(path: &Path) -> Result<DesatScenario, ScenarioError> {
-    let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
-        file: path.display().to_string(),
-        line: None,
-        field: String::new(),
-        message: format!("cannot read the file: {e}"),
-    })?;
+    let text = super::read_file(path)?;
     from_toml(&text, &path.display().to_string())
 }
 
