@@ -38,16 +38,26 @@ pub struct Metrics {
     pub max_requested_torque: f64,
     /// Last time the error rose above 1°, s (NaN if it never settles).
     pub settle_1deg_s: f64,
+    /// Keep-out slews: the least margin to any zone over the run, rad (negative: inside);
+    /// NaN for other runs.
+    pub min_zone_margin_rad: f64,
+    /// Route imaging: the largest distance of the boresight's ground point from the route
+    /// point, m; NaN for other runs.
+    pub max_route_deviation_m: f64,
 }
 
-/// The metric names, in [`Metrics`] order (the columns of `runs.csv`).
-pub const METRICS: [&str; 6] = [
+/// The metric names, in [`Metrics`] order (the columns of `runs.csv`). The first six are
+/// what every run has, and what `python/lyra_dask` computes from the FMUs; the last two are
+/// the keep-out and route runs' own.
+pub const METRICS: [&str; 8] = [
     "final_err_angle_rad",
     "max_err_angle_rad",
     "final_rate_rad_s",
     "max_wheel_momentum",
     "max_requested_torque",
     "settle_1deg_s",
+    "min_zone_margin_rad",
+    "max_route_deviation_m",
 ];
 
 impl Metrics {
@@ -71,11 +81,26 @@ impl Metrics {
                 .fold(0.0, f64::max),
             settle_1deg_s: crate::output::settling_time(&t, &err, 1f64.to_radians())
                 .unwrap_or(f64::NAN),
+            min_zone_margin_rad: rec
+                .columns
+                .iter()
+                .filter(|c| c.starts_with("margin_"))
+                .flat_map(|c| col(c))
+                .fold(f64::NAN, f64::min),
+            max_route_deviation_m: match (rec.column("dev_along_m"), rec.column("dev_cross_m")) {
+                (Some(a), Some(c)) => a
+                    .iter()
+                    .zip(&c)
+                    .map(|(a, c)| a.hypot(*c))
+                    .filter(|d| d.is_finite())
+                    .fold(f64::NAN, f64::max),
+                _ => f64::NAN,
+            },
         }
     }
 
     /// The values in [`METRICS`] order.
-    pub fn values(&self) -> [f64; 6] {
+    pub fn values(&self) -> [f64; 8] {
         [
             self.final_err_angle_rad,
             self.max_err_angle_rad,
@@ -83,6 +108,8 @@ impl Metrics {
             self.max_wheel_momentum,
             self.max_requested_torque,
             self.settle_1deg_s,
+            self.min_zone_margin_rad,
+            self.max_route_deviation_m,
         ]
     }
 }
@@ -373,7 +400,7 @@ pub fn fmu_plan(spec: &CampaignSpec) -> Result<serde_json::Value, String> {
         };
         runs.push(entry);
     }
-    Ok(serde_json::json!({"campaign": spec.name, "metrics": METRICS, "runs": runs}))
+    Ok(serde_json::json!({"campaign": spec.name, "metrics": &METRICS[..6], "runs": runs}))
 }
 
 fn fmu_run(s: &Scenario, table: &toml::Table) -> Result<serde_json::Value, String> {

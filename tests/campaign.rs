@@ -74,7 +74,9 @@ fn write_campaign(dir: &Path, body: &str) -> PathBuf {
 }
 
 /// Zone and route geometry disperse like any other number: a keep-out slew with the Sun cone's
-/// half-angle drawn and a route with its frequency l drawn both run, every run different.
+/// half-angle drawn and a route with its frequency l drawn both run, every run different, and
+/// report their own metrics (the least zone margin, positive: never inside; the largest route
+/// deviation, under the 15 m of sec. 3.7 for l = 1000 ± 100).
 #[test]
 fn zone_and_route_geometry_can_be_dispersed() {
     let dir = tempfile::tempdir().unwrap();

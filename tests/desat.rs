@@ -221,3 +221,26 @@ fn bad_desaturation_scenarios_are_refused_naming_the_field_and_line() {
         refused::assert_refused(dir.path(), &base, from, to, needles);
     }
 }
+
+/// The analytic ephemeris started at the 2026 March equinox (2026-03-20 14:46 UTC, when the
+/// seed's uniform Sun at longitude 0 is where the real one is) gives the uniform Sun's run:
+/// |K| falls every orbit and ends within 5 % of the uniform run's.
+#[test]
+fn ephemeris_sun_gives_the_uniform_suns_result() {
+    let base = text("desat_heo.toml");
+    let edited = base.replacen(
+        "kind = \"uniform\"              # the seed's: one turn a year in the ecliptic\nlongitude_deg = 0.0",
+        "kind = \"ephemeris\"\nepoch_jd = 2461120.115",
+        1,
+    );
+    assert_ne!(base, edited);
+    let (_, uniform) = run_text(&base);
+    let (_, ephemeris) = run_text(&edited);
+    let k: Vec<f64> = ephemeris.orbits.iter().map(|o| o.k_norm).collect();
+    println!(
+        "final |K|: uniform Sun {:.4}, ephemeris {:.4} N·m·s",
+        uniform.final_k_norm, ephemeris.final_k_norm
+    );
+    assert!(k.windows(2).all(|w| w[1] < w[0]), "{k:?}");
+    assert!((ephemeris.final_k_norm / uniform.final_k_norm - 1.0).abs() < 0.05);
+}
