@@ -106,10 +106,30 @@ fn zone_and_route_geometry_can_be_dispersed() {
             results.iter().map(|r| &r.outcome).collect::<Vec<_>>()
         );
         assert!(values[0] != values[1] && values[1] != values[2]);
-        let maxima: Vec<f64> = results
+        let metrics: Vec<_> = results
             .iter()
-            .map(|r| r.outcome.as_ref().unwrap().max_requested_torque)
+            .map(|r| *r.outcome.as_ref().unwrap())
             .collect();
+        let keepout = field.starts_with("keepout");
+        let own: Vec<f64> = metrics
+            .iter()
+            .map(|m| {
+                if keepout {
+                    m.min_zone_margin_rad
+                } else {
+                    m.max_route_deviation_m
+                }
+            })
+            .collect();
+        println!("{base}: {field} = {values:?} gives {own:?}");
+        assert!(own.iter().all(|v| v.is_finite() && *v > 0.0), "{own:?}");
+        if keepout {
+            assert!(metrics.iter().all(|m| m.max_route_deviation_m.is_nan()));
+        } else {
+            assert!(own.iter().all(|v| *v < 15.0), "{own:?}");
+            assert!(metrics.iter().all(|m| m.min_zone_margin_rad.is_nan()));
+        }
+        let maxima: Vec<f64> = metrics.iter().map(|m| m.max_requested_torque).collect();
         assert!(
             maxima[0] != maxima[1],
             "{base}: the dispersion changed nothing"
