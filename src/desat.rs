@@ -354,23 +354,8 @@ pub fn run(
             let k_sun = k.dot(&sun);
             let sun_angle = state.attitude.to_body(&sun).angle(&normal);
             let err = state.attitude.relative_to(&reference.attitude).angle();
-            let q = state.attitude.scalar_first();
+            crate::runner::push_state_columns(&mut rec.data, t, &state, &m_ctrl, err);
             rec.data.extend_from_slice(&[
-                t,
-                q[0],
-                q[1],
-                q[2],
-                q[3],
-                state.w.x,
-                state.w.y,
-                state.w.z,
-                state.h.x,
-                state.h.y,
-                state.h.z,
-                m_ctrl.x,
-                m_ctrl.y,
-                m_ctrl.z,
-                err,
                 k.x,
                 k.y,
                 k.z,
@@ -495,10 +480,7 @@ pub fn run(
                 y
             }
         };
-        let norm = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3]).sqrt();
-        for k in 0..4 {
-            x[k] /= norm;
-        }
+        lyra_plant::analytic::normalise_and_flush(&mut x);
         t = t_next;
     }
     if in_transient {

@@ -50,6 +50,21 @@ pub const EXTRA_COLUMNS: [&str; 11] = [
     "err_z",
 ];
 
+/// Push the first 15 of [`BASE_COLUMNS`] (`t` to `err_angle`) for one sample.
+pub fn push_state_columns(
+    out: &mut Vec<f64>,
+    t: f64,
+    state: &lyra_controller::BodyState,
+    m_ctrl: &Vector3<f64>,
+    err_angle: f64,
+) {
+    let q = state.attitude.scalar_first();
+    out.extend_from_slice(&[
+        t, q[0], q[1], q[2], q[3], state.w.x, state.w.y, state.w.z, state.h.x, state.h.y,
+        state.h.z, m_ctrl.x, m_ctrl.y, m_ctrl.z, err_angle,
+    ]);
+}
+
 /// Recorded samples, row-major, with the column names.
 #[derive(Clone, Debug, Default)]
 pub struct Recording {
@@ -540,23 +555,8 @@ impl Simulation {
             }
             if record || stop_now {
                 let s = sample_ref.expect("recorded samples are evaluated in full");
-                let q = state.attitude.scalar_first();
+                push_state_columns(&mut rec.data, t, &state, &s.m_ctrl, s.err_angle);
                 rec.data.extend_from_slice(&[
-                    t,
-                    q[0],
-                    q[1],
-                    q[2],
-                    q[3],
-                    state.w.x,
-                    state.w.y,
-                    state.w.z,
-                    state.h.x,
-                    state.h.y,
-                    state.h.z,
-                    s.m_ctrl.x,
-                    s.m_ctrl.y,
-                    s.m_ctrl.z,
-                    s.err_angle,
                     s.lyapunov,
                     s.w_rel.x,
                     s.w_rel.y,

@@ -100,7 +100,9 @@ fn flush(values: &mut [f64]) {
     }
 }
 
-fn normalise_and_flush(x: &mut StateVector) {
+/// Flush subnormal-bound components to zero and renormalise the quaternion: what every step
+/// of this plant's state ends with (the desaturation loop's too).
+pub fn normalise_and_flush(x: &mut StateVector) {
     flush(x.as_mut_slice());
     let inv = 1.0 / (x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3]).sqrt();
     for k in 0..4 {

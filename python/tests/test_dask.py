@@ -49,6 +49,7 @@ def test_dask_local_cluster_matches_the_native_campaign_to_1e9():
                 assert math.isnan(a) and math.isnan(b), (i, m, a, b)
                 continue
             worst = max(worst, abs(a - b) / max(1.0, abs(a)))
+    print(f"Dask LocalCluster against rayon, 200 runs: largest metric difference {worst:.1e} (relative to max(1, |value|))")
     assert worst <= 1e-9, worst
     # The runs differ from one another: the dispersions reached the FMUs.
     spread = {float(r["max_err_angle_rad"]) for r in native.values()}

@@ -190,7 +190,7 @@ mod pressure_tests {
     use lyra_controller::Attitude;
 
     /// With the shadow on, the pressure is zero exactly while the orbit is behind the Earth
-    /// (a 7000 km equatorial orbit with the Sun in its plane: 35.7 % of the orbit), and the
+    /// (a 7000 km equatorial orbit with the Sun in its plane: asin(R_E/r)/π = 36.4 % of the orbit), and the
     /// torque with it; with the shadow off it never is.
     #[test]
     fn eclipse_switches_solar_pressure_off_in_the_shadow() {

@@ -213,23 +213,31 @@ pub struct SolarPressureTorque {
 impl SolarPressureTorque {
     /// Φ0/(c d²) at time t, or 0 in shadow, N/m².
     pub fn pressure(&self, t: f64) -> f64 {
+        self.pressure_and_sun(t).0
+    }
+
+    fn pressure_and_sun(&self, t: f64) -> (f64, nalgebra::Unit<Vector3<f64>>) {
         use lyra_controller::solar_pressure::{SOLAR_FLUX, SPEED_OF_LIGHT};
         let sun = self.sun.direction(t);
         if self.eclipse && in_shadow(&self.orbit.position(t), &sun) {
-            return 0.0;
+            return (0.0, sun);
         }
-        SOLAR_FLUX / (SPEED_OF_LIGHT * self.sun.distance_au(t).powi(2))
+        let pressure = SOLAR_FLUX / (SPEED_OF_LIGHT * self.sun.distance_au(t).powi(2));
+        (pressure, sun)
     }
 }
 
 impl TorqueModel for SolarPressureTorque {
     fn torque(&self, t: f64, attitude: &Attitude, _w: &Vector3<f64>) -> Vector3<f64> {
-        let pressure = self.pressure(t);
+        let (pressure, sun) = self.pressure_and_sun(t);
         if pressure == 0.0 {
             return Vector3::zeros();
         }
-        let sun = attitude.to_body(&self.sun.direction(t));
-        lyra_controller::solar_pressure::exact_torque(&self.panels, &sun, pressure)
+        lyra_controller::solar_pressure::exact_torque(
+            &self.panels,
+            &attitude.to_body(&sun),
+            pressure,
+        )
     }
 }
 
