@@ -13,7 +13,7 @@ use crate::runner::Recording;
 use lyra_controller::guidance::desaturation::{Geometry, Plan, Regime, Settings, Spacecraft};
 use lyra_controller::solar_pressure::Panel;
 use lyra_controller::{Attitude, BodyState, Reference, ThreeAxisLaw, WheelArray};
-use lyra_plant::analytic::{derivatives, pack, unpack, StateVector};
+use lyra_plant::analytic::{pack, unpack, RigidBody, StateVector};
 use lyra_plant::env::orbit::{EarthOrbit, Orbit};
 use lyra_plant::env::sun::SunModel;
 use lyra_plant::env::torque::{GravityGradient, SolarPressureTorque, TorqueModel};
@@ -193,7 +193,7 @@ pub fn columns() -> Vec<String> {
 struct Loop<'a> {
     s: &'a DesatScenario,
     wheels: WheelArray,
-    inertia_inv: Matrix3<f64>,
+    body: RigidBody,
     srp: SolarPressureTorque,
     gg: GravityGradient,
 }
@@ -273,6 +273,9 @@ pub enum DesatError {
     /// The integrator gave up.
     #[error("integration failed: {0}")]
     Integration(#[from] IntegrateError),
+    /// The plant could not be built (a singular inertia, which validation refuses first).
+    #[error("{0}")]
+    Plant(#[from] lyra_plant::PlantError),
 }
 
 /// Run the scenario; `progress` gets the fraction done.
@@ -283,7 +286,7 @@ pub fn run(
     let lp = Loop {
         s,
         wheels: s.wheels.clone(),
-        inertia_inv: s.inertia.try_inverse().unwrap_or_else(Matrix3::identity),
+        body: RigidBody::new(s.inertia)?,
         srp: SolarPressureTorque {
             panels: s.panels.clone(),
             sun: s.sun,
@@ -465,7 +468,7 @@ pub fn run(
         let mut rhs = |tt: f64, xx: &StateVector| {
             let r = lp.reference(&plan, tt, &held);
             let [_, hdot, m_srp, m_gg] = lp.torques(tt, xx, &r);
-            derivatives(&s.inertia, &lp.inertia_inv, xx, &hdot, &(m_srp + m_gg))
+            lp.body.derivatives(xx, &hdot, &(m_srp + m_gg))
         };
         x = match s.integrator {
             DesatIntegrator::Adaptive { .. } => dp.integrate(&mut rhs, t, &x, t_next)?,

@@ -411,16 +411,31 @@ impl Simulation {
         let mut settled_since: Option<f64> = None;
         let mut rates = vec![0.0; n_wheels];
         let tick = (samples / 100).max(1);
+        // Countdowns, not `k % n`: a 64-bit division per sample is a tenth of a step's cost.
+        let mut until_record = 0u64;
+        let mut until_tick = 0u64;
+        let known_is_zero = self.known.is_zero();
+        let mut max_requested_torque2: f64 = 0.0;
         let steps0 = self.plant.integration_steps();
         let torque_limit = self.wheels.body_torque_limit();
+        let torque_limit2 = torque_limit * torque_limit;
         let mut min_abs_q0: f64 = 1.0;
         let mut max_err: f64 = 0.0;
         let start = Instant::now();
         for k in 0..=samples {
             let t = k as f64 * self.control_period;
             let state = self.plant.body_state();
-            let m_known = self.known.torque(t, &state.attitude, &state.w);
-            let record = k % self.record_every == 0 || k == samples;
+            let m_known = if known_is_zero {
+                Vector3::zeros()
+            } else {
+                self.known.torque(t, &state.attitude, &state.w)
+            };
+            let record = until_record == 0 || k == samples;
+            until_record = if until_record == 0 {
+                self.record_every - 1
+            } else {
+                until_record - 1
+            };
             let mut slew_row: Option<(Vector3<f64>, Vector3<f64>, f64)> = None;
             let (m_ctrl, sample) = match &mut self.control {
                 Control::ThreeAxis { law, reference } => {
@@ -514,9 +529,10 @@ impl Simulation {
                     )
                 }
             };
-            let m_norm = m_ctrl.norm();
-            stats.max_requested_torque = stats.max_requested_torque.max(m_norm);
-            stats.torque_demand_over_limit_samples += (m_norm > torque_limit) as u64;
+            // Squared: the square root is taken once, after the loop.
+            let m_norm2 = m_ctrl.norm_squared();
+            max_requested_torque2 = max_requested_torque2.max(m_norm2);
+            stats.torque_demand_over_limit_samples += (m_norm2 > torque_limit2) as u64;
             if let Some(s) = &sample {
                 max_err = max_err.max(s.err_angle);
                 if s.err_angle >= 0.1f64.to_radians() {
@@ -605,11 +621,14 @@ impl Simulation {
             };
             self.plant.advance(hold, &cmd, &self.environment)?;
             stats.control_samples += 1;
-            if k % tick == 0 {
+            if until_tick == 0 {
                 progress(k as f64 / samples as f64);
+                until_tick = tick;
             }
+            until_tick -= 1;
         }
         stats.sim_wall_s = start.elapsed().as_secs_f64();
+        stats.max_requested_torque = max_requested_torque2.sqrt();
         stats.max_err_angle_rad = match &self.control {
             Control::ThreeAxis { .. } => 2.0 * min_abs_q0.min(1.0).acos(),
             Control::Slew(_) => max_err,

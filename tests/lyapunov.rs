@@ -9,7 +9,7 @@ use common::Loop;
 use lyra_controller::guidance::profiles::AxisProfile;
 use lyra_controller::guidance::ReferenceGenerator;
 use lyra_controller::{Attitude, ThreeAxisLaw, Unwinding};
-use lyra_plant::analytic::{derivatives, pack, unpack, StateVector};
+use lyra_plant::analytic::{pack, unpack, RigidBody, StateVector};
 use lyra_plant::integrate::DormandPrince;
 use nalgebra::{Matrix3, Unit, Vector3};
 
@@ -58,7 +58,9 @@ fn closed_loop(
     let out = law.evaluate(&s, &reference().at(t), &j, &Vector3::zeros());
     let hdot = -out.m_ctrl - s.w.cross(&s.h);
     (
-        derivatives(&j, &j.try_inverse().unwrap(), x, &hdot, &Vector3::zeros()),
+        RigidBody::new(j)
+            .unwrap()
+            .derivatives(x, &hdot, &Vector3::zeros()),
         out,
     )
 }

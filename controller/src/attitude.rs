@@ -183,6 +183,7 @@ impl Attitude {
     }
 
     /// The representative with q0 ≥ 0 (the same attitude).
+    #[inline]
     pub fn positive_scalar(&self) -> Attitude {
         if self.q0() < 0.0 {
             Attitude {
@@ -203,9 +204,11 @@ impl Attitude {
 
     /// Modified Rodrigues parameters `σ = q/(1+q0)` of the q0 ≥ 0 representative, so |σ| ≤ 1
     /// (the "shadow set" switch is built in).
+    #[inline]
     pub fn mrp(&self) -> Vector3<f64> {
         let p = self.positive_scalar();
-        p.vector() / (1.0 + p.q0())
+        // One division, not three: it sits on the control law's critical path.
+        p.vector() * (1.0 / (1.0 + p.q0()))
     }
 }
 

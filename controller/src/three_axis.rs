@@ -117,10 +117,11 @@ impl ThreeAxisLaw {
         }
     }
 
-    /// The control torque alone (the per-sample hot path).
+    /// The control torque alone (the per-sample hot path, inlined into callers).
     ///
     /// - `inertia`: J, body axes, kg·m² (the whole spacecraft with the wheels locked);
     /// - `m_ext`: the *modelled* external torque that the law cancels, body axes, N·m.
+    #[inline]
     pub fn torque(
         &self,
         state: &BodyState,

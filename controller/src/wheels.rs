@@ -209,6 +209,7 @@ impl WheelArray {
     }
 
     /// Body momentum `H = Σ h_i a_i` of per-wheel momenta, N·m·s.
+    #[inline]
     pub fn body_momentum(&self, wheel_momenta: &[f64]) -> Vector3<f64> {
         self.wheels
             .iter()
@@ -218,6 +219,7 @@ impl WheelArray {
     }
 
     /// Minimum-norm per-wheel split of a body vector (momentum or torque), written into `out`.
+    #[inline]
     pub fn distribute(&self, body: &Vector3<f64>, out: &mut [f64]) {
         for (o, row) in out.iter_mut().zip(&self.distribution) {
             *o = row.dot(body);
@@ -229,6 +231,7 @@ impl WheelArray {
     /// - `w`, `h`: body rate (rad/s) and wheel momentum (N·m·s), body axes;
     /// - `wheel_momenta`: each wheel's h_i now, N·m·s;
     /// - `wheel_rates`: filled with the per-wheel commands ḣ_i, N·m.
+    #[inline]
     pub fn realise(
         &self,
         m_ctrl: &Vector3<f64>,

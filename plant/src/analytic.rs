@@ -17,7 +17,7 @@
 //! renormalised after every fixed step, and at the end of every adaptive interval.
 
 use crate::env::torque::TorqueModel;
-use crate::integrate::{rk4_step, DormandPrince, StepStats};
+use crate::integrate::{rk4_step, DormandPrince, Rhs, StepStats};
 use crate::{Plant, PlantError, WheelCommand};
 use lyra_controller::attitude::quaternion_rate;
 use lyra_controller::{Attitude, BodyState};
@@ -38,15 +38,42 @@ pub enum Integrator {
 /// The rigid body with wheels.
 #[derive(Clone, Debug)]
 pub struct AnalyticPlant {
-    inertia: Matrix3<f64>,
-    inertia_inv: Matrix3<f64>,
+    body: RigidBody,
     axes: Vec<Vector3<f64>>,
     axial_inertia: Vec<f64>,
     wheel_momenta: Vec<f64>,
     x: StateVector,
     t: f64,
     integrator: Integrator,
+    /// The fixed-step split of the last control period, reused while the period repeats.
+    split: Option<StepSplit>,
     steps: u64,
+}
+
+/// A control period cut into whole RK4 steps.
+#[derive(Clone, Copy, Debug)]
+struct StepSplit {
+    /// The period, s.
+    period: f64,
+    /// Steps per period.
+    steps: u64,
+    /// Their length, s (the period over `steps`, so they end on the sample exactly).
+    h: f64,
+}
+
+impl StepSplit {
+    fn new(period: f64, step: f64) -> Result<Self, PlantError> {
+        // `as` truncation, not round(): the latter is a libm call on baseline x86-64.
+        let steps = (period / step + 0.5) as u64;
+        if steps < 1 || ((steps as f64 * step) - period).abs() > 1e-9 * period {
+            return Err(PlantError::StepMismatch { period, step });
+        }
+        Ok(Self {
+            period,
+            steps,
+            h: period / steps as f64,
+        })
+    }
 }
 
 /// Pack a body state into the ODE layout.
@@ -64,23 +91,142 @@ pub fn unpack(x: &StateVector) -> BodyState {
     }
 }
 
-/// The right-hand side of (1.2), (1.7) for a given Ḣ and external torque.
-#[inline]
-pub fn derivatives(
-    inertia: &Matrix3<f64>,
-    inertia_inv: &Matrix3<f64>,
-    x: &StateVector,
-    hdot: &Vector3<f64>,
-    m_ext: &Vector3<f64>,
-) -> StateVector {
-    let q = Vector4::new(x[0], x[1], x[2], x[3]);
-    let w = Vector3::new(x[4], x[5], x[6]);
-    let h = Vector3::new(x[7], x[8], x[9]);
-    let dq = quaternion_rate(&q, &w);
-    let dw = inertia_inv * (m_ext - hdot - w.cross(&(inertia * w + h)));
-    StateVector::from_column_slice(&[
-        dq[0], dq[1], dq[2], dq[3], dw.x, dw.y, dw.z, hdot.x, hdot.y, hdot.z,
-    ])
+/// The rigid body's Euler equation (1.7), `J ω̇ = M_ext − Ḣ − ω × (Jω + H)`, solved for ω̇.
+///
+/// A diagonal J (principal body axes, the common case and the peer scenario's) is solved
+/// componentwise, `ω̇_x = ((J_y − J_z) ω_y ω_z + M_x − Ḣ_x − (ω_y H_z − ω_z H_y)) / J_x` and
+/// cyclically: the same equation in about half the operations and a third of the dependent
+/// ones, which is what bounds a closed-loop step's cost (each RK4 stage waits on the last).
+/// Any other J goes through the full matrices. The two forms agree to rounding (tested).
+#[derive(Clone, Debug)]
+pub struct RigidBody {
+    inertia: Matrix3<f64>,
+    form: InertiaForm,
+}
+
+#[derive(Clone, Debug)]
+enum InertiaForm {
+    Principal(PrincipalAxes),
+    Full(FullInertia),
+}
+
+/// One form of the Euler equation (1.7) solved for ω̇. The fixed-step loop is compiled once per
+/// form, so the choice is made once per hold and not in every stage.
+trait EulerEquation {
+    fn angular_acceleration(
+        &self,
+        w: &Vector3<f64>,
+        h: &Vector3<f64>,
+        hdot: &Vector3<f64>,
+        m_ext: &Vector3<f64>,
+    ) -> Vector3<f64>;
+}
+
+/// A diagonal J: `gyro = ((J_y − J_z)/J_x, (J_z − J_x)/J_y, (J_x − J_y)/J_z)`, `inv = 1/J_i`.
+#[derive(Clone, Copy, Debug)]
+struct PrincipalAxes {
+    gyro: Vector3<f64>,
+    inv: Vector3<f64>,
+}
+
+impl EulerEquation for PrincipalAxes {
+    #[inline(always)]
+    fn angular_acceleration(
+        &self,
+        w: &Vector3<f64>,
+        h: &Vector3<f64>,
+        hdot: &Vector3<f64>,
+        m_ext: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        let drive = m_ext - hdot - w.cross(h);
+        Vector3::new(
+            self.gyro.x * (w.y * w.z) + self.inv.x * drive.x,
+            self.gyro.y * (w.z * w.x) + self.inv.y * drive.y,
+            self.gyro.z * (w.x * w.y) + self.inv.z * drive.z,
+        )
+    }
+}
+
+/// Any J, through the full matrix and its inverse.
+#[derive(Clone, Copy, Debug)]
+struct FullInertia {
+    inertia: Matrix3<f64>,
+    inverse: Matrix3<f64>,
+}
+
+impl EulerEquation for FullInertia {
+    #[inline(always)]
+    fn angular_acceleration(
+        &self,
+        w: &Vector3<f64>,
+        h: &Vector3<f64>,
+        hdot: &Vector3<f64>,
+        m_ext: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        self.inverse * (m_ext - hdot - w.cross(&(self.inertia * w + h)))
+    }
+}
+
+impl RigidBody {
+    /// The body of inertia J (body axes, kg·m², locked wheels included). Only invertibility is
+    /// checked here; physical validity is the scenario's.
+    pub fn new(inertia: Matrix3<f64>) -> Result<Self, PlantError> {
+        let inverse = inertia
+            .try_inverse()
+            .ok_or(PlantError::Singular("inertia"))?;
+        let off_diagonal = (0..3)
+            .flat_map(|r| (0..3).filter(move |c| *c != r).map(move |c| (r, c)))
+            .any(|(r, c)| inertia[(r, c)] != 0.0);
+        let form = if off_diagonal {
+            InertiaForm::Full(FullInertia { inertia, inverse })
+        } else {
+            let d = inertia.diagonal();
+            InertiaForm::Principal(PrincipalAxes {
+                gyro: Vector3::new((d.y - d.z) / d.x, (d.z - d.x) / d.y, (d.x - d.y) / d.z),
+                inv: d.map(|j| 1.0 / j),
+            })
+        };
+        Ok(Self { inertia, form })
+    }
+
+    /// J, kg·m².
+    pub fn inertia(&self) -> &Matrix3<f64> {
+        &self.inertia
+    }
+
+    /// ω̇ (rad/s²) at body rate `w` (rad/s) and wheel momentum `h` (N·m·s) for the wheel torque
+    /// Ḣ `hdot` and the external torque `m_ext` (N·m), body axes.
+    #[inline(always)]
+    pub fn angular_acceleration(
+        &self,
+        w: &Vector3<f64>,
+        h: &Vector3<f64>,
+        hdot: &Vector3<f64>,
+        m_ext: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        match &self.form {
+            InertiaForm::Principal(e) => e.angular_acceleration(w, h, hdot, m_ext),
+            InertiaForm::Full(e) => e.angular_acceleration(w, h, hdot, m_ext),
+        }
+    }
+
+    /// The right-hand side of (1.2), (1.7) on the ODE state for a given Ḣ and external torque.
+    #[inline(always)]
+    pub fn derivatives(
+        &self,
+        x: &StateVector,
+        hdot: &Vector3<f64>,
+        m_ext: &Vector3<f64>,
+    ) -> StateVector {
+        let q = Vector4::new(x[0], x[1], x[2], x[3]);
+        let w = Vector3::new(x[4], x[5], x[6]);
+        let h = Vector3::new(x[7], x[8], x[9]);
+        let dq = quaternion_rate(&q, &w);
+        let dw = self.angular_acceleration(&w, &h, hdot, m_ext);
+        StateVector::from_column_slice(&[
+            dq[0], dq[1], dq[2], dq[3], dw.x, dw.y, dw.z, hdot.x, hdot.y, hdot.z,
+        ])
+    }
 }
 
 /// State components smaller than this are set to zero after each step.
@@ -102,11 +248,25 @@ fn flush(values: &mut [f64]) {
 
 /// Flush subnormal-bound components to zero and renormalise the quaternion: what every step
 /// of this plant's state ends with (the desaturation loop's too).
-pub fn normalise_and_flush(x: &mut StateVector) {
+pub fn normalise_and_flush<const N: usize>(x: &mut SVector<f64, N>) {
     flush(x.as_mut_slice());
-    let inv = 1.0 / (x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3]).sqrt();
+    let n2 = x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3];
+    let inv = inverse_norm(n2);
     for k in 0..4 {
         x[k] *= inv;
+    }
+}
+
+/// `1/√n2`. After a step |Λ|² is 1 + δ with δ of the step's truncation error; one Newton step
+/// from 1, `1 − δ/2`, is then off by `3δ²/8`, below half an ulp for |δ| < 1e-8, and costs a
+/// multiply-add instead of the square root and division on every step's critical path.
+#[inline(always)]
+fn inverse_norm(n2: f64) -> f64 {
+    let delta = n2 - 1.0;
+    if delta.abs() < 1e-8 {
+        1.0 - 0.5 * delta
+    } else {
+        1.0 / n2.sqrt()
     }
 }
 
@@ -126,9 +286,7 @@ impl AnalyticPlant {
         wheel_momenta: Vec<f64>,
         integrator: Integrator,
     ) -> Result<Self, PlantError> {
-        let inertia_inv = inertia
-            .try_inverse()
-            .ok_or(PlantError::Singular("inertia"))?;
+        let body = RigidBody::new(inertia)?;
         if axes.len() != wheel_momenta.len() || axes.len() != axial_inertia.len() {
             return Err(PlantError::Mismatch {
                 what: "wheel axes, axial inertias and momenta",
@@ -136,21 +294,26 @@ impl AnalyticPlant {
         }
         let h: Vector3<f64> = axes.iter().zip(&wheel_momenta).map(|(a, h)| a * *h).sum();
         Ok(Self {
-            inertia,
-            inertia_inv,
+            body,
             axes,
             axial_inertia,
             wheel_momenta,
             x: pack(&attitude, &w, &h),
             t: 0.0,
             integrator,
+            split: None,
             steps: 0,
         })
     }
 
     /// J, kg·m².
     pub fn inertia(&self) -> &Matrix3<f64> {
-        &self.inertia
+        self.body.inertia()
+    }
+
+    /// The rigid body's equations.
+    pub fn body(&self) -> &RigidBody {
+        &self.body
     }
 
     /// The ODE state.
@@ -191,7 +354,7 @@ impl AnalyticPlant {
     /// Total angular momentum `K = Dᵀ(Jω + H)`, inertial axes, N·m·s.
     pub fn total_momentum_inertial(&self) -> Vector3<f64> {
         let s = unpack(&self.x);
-        s.attitude.to_inertial(&(self.inertia * s.w + s.h))
+        s.attitude.to_inertial(&(self.inertia() * s.w + s.h))
     }
 
     /// The motor torques `τ_i = ḣ_i + I_a a_iᵀ ω̇` that realise the command, N·m, given ω̇.
@@ -208,8 +371,86 @@ impl AnalyticPlant {
 
     /// ω̇ at the current state for a command and external torque (rad/s²).
     pub fn angular_acceleration(&self, hdot: &Vector3<f64>, m_ext: &Vector3<f64>) -> Vector3<f64> {
-        let d = derivatives(&self.inertia, &self.inertia_inv, &self.x, hdot, m_ext);
-        Vector3::new(d[4], d[5], d[6])
+        let s = unpack(&self.x);
+        self.body.angular_acceleration(&s.w, &s.h, hdot, m_ext)
+    }
+}
+
+/// Attitude and rate `(q0, q1, q2, q3, ω_x, ω_y, ω_z)`: what the fixed-step integrator carries.
+/// Over a hold Ḣ is constant, so H is known in closed form and needs no stages of its own.
+type MotionVector = SVector<f64, 7>;
+
+/// (1.2) and (1.7) over one hold from `t0`: `H(t) = H(t0) + (t − t0) Ḣ`, and the external
+/// torque from `torque(t, x)`.
+struct Hold<'a, E, M> {
+    equation: &'a E,
+    t0: f64,
+    h0: Vector3<f64>,
+    hdot: Vector3<f64>,
+    torque: M,
+}
+
+impl<E: EulerEquation, M: FnMut(f64, &MotionVector) -> Vector3<f64>> Rhs<7> for Hold<'_, E, M> {
+    // Always inlined into the four stages: a call per stage would pass the state through memory.
+    #[inline(always)]
+    fn derivative(&mut self, t: f64, x: &MotionVector) -> MotionVector {
+        let q = Vector4::new(x[0], x[1], x[2], x[3]);
+        let w = Vector3::new(x[4], x[5], x[6]);
+        let h = self.h0 + self.hdot * (t - self.t0);
+        let m_ext = (self.torque)(t, x);
+        let dq = quaternion_rate(&q, &w);
+        let dw = self
+            .equation
+            .angular_acceleration(&w, &h, &self.hdot, &m_ext);
+        MotionVector::from_column_slice(&[dq[0], dq[1], dq[2], dq[3], dw.x, dw.y, dw.z])
+    }
+}
+
+/// One hold of `split.steps` RK4 steps from `(t0, x)` (the 10-component state; H follows in
+/// closed form), each step ending normalised and flushed.
+fn fixed_steps<E: EulerEquation>(
+    equation: &E,
+    env: &dyn TorqueModel,
+    t0: f64,
+    x: &StateVector,
+    hdot: Vector3<f64>,
+    split: StepSplit,
+) -> MotionVector {
+    #[inline(always)]
+    fn run(f: &mut impl Rhs<7>, t0: f64, x: &MotionVector, split: StepSplit) -> MotionVector {
+        let mut x = *x;
+        for k in 0..split.steps {
+            x = rk4_step(f, t0 + k as f64 * split.h, &x, split.h);
+            normalise_and_flush(&mut x);
+        }
+        x
+    }
+    let motion = MotionVector::from_column_slice(&x.as_slice()[..7]);
+    let h0 = Vector3::new(x[7], x[8], x[9]);
+    if env.is_zero() {
+        let torque = |_: f64, _: &MotionVector| Vector3::zeros();
+        let mut f = Hold {
+            equation,
+            t0,
+            h0,
+            hdot,
+            torque,
+        };
+        run(&mut f, t0, &motion, split)
+    } else {
+        let torque = |t: f64, x: &MotionVector| {
+            let q = Vector4::new(x[0], x[1], x[2], x[3]);
+            let w = Vector3::new(x[4], x[5], x[6]);
+            env.torque(t, &Attitude::from_unit_vector4(&q), &w)
+        };
+        let mut f = Hold {
+            equation,
+            t0,
+            h0,
+            hdot,
+            torque,
+        };
+        run(&mut f, t0, &motion, split)
     }
 }
 
@@ -232,38 +473,28 @@ impl Plant for AnalyticPlant {
         cmd: &WheelCommand,
         env: &dyn TorqueModel,
     ) -> Result<(), PlantError> {
-        let (j, j_inv, hdot) = (self.inertia, self.inertia_inv, cmd.hdot);
-        let torque_free = env.is_zero();
-        let mut f = |t: f64, x: &StateVector| {
-            let m = if torque_free {
-                Vector3::zeros()
-            } else {
-                let s = unpack(x);
-                env.torque(t, &s.attitude, &s.w)
-            };
-            derivatives(&j, &j_inv, x, &hdot, &m)
-        };
+        let (body, hdot) = (&self.body, cmd.hdot);
         let t0 = self.t;
         match &mut self.integrator {
-            Integrator::Rk4 { dt: h } => {
-                // `as` truncation, not round(): the latter is a libm call on baseline x86-64.
-                let n = (dt / *h + 0.5) as u64;
-                if n < 1 || ((n as f64 * *h) - dt).abs() > 1e-9 * dt {
-                    return Err(PlantError::StepMismatch {
-                        period: dt,
-                        step: *h,
-                    });
-                }
-                let h = dt / n as f64;
-                let mut x = self.x;
-                for k in 0..n {
-                    x = rk4_step(&mut f, t0 + k as f64 * h, &x, h);
-                    normalise_and_flush(&mut x);
-                }
-                self.x = x;
-                self.steps += n;
+            Integrator::Rk4 { dt: step } => {
+                // Two divisions and a conversion would otherwise sit before every step's first
+                // stage; a loop's period repeats.
+                let split = match self.split {
+                    Some(split) if split.period == dt => split,
+                    _ => *self.split.insert(StepSplit::new(dt, *step)?),
+                };
+                let motion = match &body.form {
+                    InertiaForm::Principal(e) => fixed_steps(e, env, t0, &self.x, hdot, split),
+                    InertiaForm::Full(e) => fixed_steps(e, env, t0, &self.x, hdot, split),
+                };
+                self.x.as_mut_slice()[..7].copy_from_slice(motion.as_slice());
+                self.steps += split.steps;
             }
             Integrator::Adaptive(dp) => {
+                let mut f = |t: f64, x: &StateVector| {
+                    let s = unpack(x);
+                    body.derivatives(x, &hdot, &env.torque(t, &s.attitude, &s.w))
+                };
                 let before = dp.stats.accepted;
                 let mut x = dp
                     .integrate(&mut f, t0, &self.x, t0 + dt)
@@ -287,5 +518,166 @@ impl Plant for AnalyticPlant {
 
     fn integration_steps(&self) -> u64 {
         self.steps
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::torque::{ConstantTorque, NoTorque};
+    use proptest::prelude::*;
+
+    fn diagonal_j() -> Matrix3<f64> {
+        Matrix3::from_diagonal(&Vector3::new(2.0, 3.0, 4.5))
+    }
+
+    /// The same diagonal J forced through the full-matrix form.
+    fn full_form(j: Matrix3<f64>) -> RigidBody {
+        RigidBody {
+            inertia: j,
+            form: InertiaForm::Full(FullInertia {
+                inertia: j,
+                inverse: j.try_inverse().unwrap(),
+            }),
+        }
+    }
+
+    #[test]
+    fn diagonal_inertia_takes_the_principal_form_and_any_other_the_full_one() {
+        assert!(matches!(
+            RigidBody::new(diagonal_j()).unwrap().form,
+            InertiaForm::Principal(_)
+        ));
+        let mut j = diagonal_j();
+        j[(0, 2)] = 0.1;
+        j[(2, 0)] = 0.1;
+        assert!(matches!(
+            RigidBody::new(j).unwrap().form,
+            InertiaForm::Full(_)
+        ));
+        assert!(RigidBody::new(Matrix3::zeros()).is_err());
+    }
+
+    proptest! {
+        #[test]
+        fn principal_form_agrees_with_full_matrix_form(
+            w in prop::array::uniform3(-2.0f64..2.0),
+            h in prop::array::uniform3(-5.0f64..5.0),
+            hdot in prop::array::uniform3(-0.5f64..0.5),
+            m in prop::array::uniform3(-0.1f64..0.1),
+            d in prop::array::uniform3(0.5f64..20.0),
+        ) {
+            let j = Matrix3::from_diagonal(&Vector3::from(d));
+            let (w, h, hdot, m) =
+                (Vector3::from(w), Vector3::from(h), Vector3::from(hdot), Vector3::from(m));
+            let fast = RigidBody::new(j).unwrap().angular_acceleration(&w, &h, &hdot, &m);
+            let full = full_form(j).angular_acceleration(&w, &h, &hdot, &m);
+            // Both round a handful of products of terms up to |J||ω|² + |ω||H| + |Ḣ| + |M|.
+            let scale = (d[0].max(d[1]).max(d[2]) * w.norm_squared() + w.norm() * h.norm()
+                + hdot.norm() + m.norm()) / d[0].min(d[1]).min(d[2]);
+            prop_assert!((fast - full).norm() <= 1e-14 * scale.max(1e-300), "{fast} vs {full}");
+        }
+    }
+
+    /// A tumbling body with spinning, accelerating wheels under a torque: the plant's fast form
+    /// and the full-matrix form stay together over a long fixed-step run.
+    #[test]
+    fn diagonal_inertia_fast_path_matches_full_matrix_path_over_a_run() {
+        let make = || {
+            AnalyticPlant::new(
+                diagonal_j(),
+                Attitude::from_scalar_first([0.8, 0.2, -0.3, 0.4]).unwrap(),
+                Vector3::new(0.05, -0.3, 0.12),
+                vec![Vector3::x(), Vector3::y(), Vector3::z()],
+                vec![0.05; 3],
+                vec![0.6, -0.4, 0.9],
+                Integrator::Rk4 { dt: 0.05 },
+            )
+            .unwrap()
+        };
+        let mut fast = make();
+        let mut full = make();
+        full.body = full_form(diagonal_j());
+        let rates = [1e-3, -2e-3, 5e-4];
+        let cmd = WheelCommand {
+            hdot: Vector3::from(rates),
+            wheel_rates: &rates,
+        };
+        let env = ConstantTorque(Vector3::new(1e-4, 0.0, -2e-4));
+        for k in 0..10_000 {
+            let torque: &dyn TorqueModel = if k % 2 == 0 { &env } else { &NoTorque };
+            fast.advance(0.1, &cmd, torque).unwrap();
+            full.advance(0.1, &cmd, torque).unwrap();
+        }
+        let start = make();
+        let moved = (fast.state_vector() - start.state_vector()).norm();
+        let gap = (fast.state_vector() - full.state_vector()).norm();
+        eprintln!("over 1000 s the state moved {moved:.3}; the two forms are {gap:e} apart");
+        assert!(
+            moved > 1.0,
+            "the run must exercise the dynamics (moved {moved})"
+        );
+        assert!(
+            gap < 1e-11,
+            "the two forms drifted {gap:e} apart over 1000 s"
+        );
+    }
+
+    #[test]
+    fn newton_normalisation_is_as_good_as_the_square_root() {
+        for k in -1000..=1000 {
+            let n2 = 1.0 + k as f64 * 1e-11;
+            let exact = 1.0 / n2.sqrt();
+            let newton = inverse_norm(n2);
+            assert!(
+                (newton - exact).abs() <= f64::EPSILON * exact,
+                "{n2}: {newton} vs {exact}"
+            );
+        }
+        // Far from unit the square root is taken.
+        assert_eq!(inverse_norm(4.0), 0.5);
+        let mut x = StateVector::from_column_slice(&[
+            0.5,
+            0.5,
+            0.5,
+            0.5 + 1e-9,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        ]);
+        normalise_and_flush(&mut x);
+        let norm = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3]).sqrt();
+        assert!((norm - 1.0).abs() <= 2.0 * f64::EPSILON, "|q| = {norm}");
+    }
+
+    #[test]
+    fn step_split_is_reused_only_for_the_same_period() {
+        let mut p = AnalyticPlant::new(
+            diagonal_j(),
+            Attitude::identity(),
+            Vector3::new(0.01, 0.02, -0.01),
+            vec![Vector3::x(), Vector3::y(), Vector3::z()],
+            vec![0.05; 3],
+            vec![0.0; 3],
+            Integrator::Rk4 { dt: 0.1 },
+        )
+        .unwrap();
+        let cmd = WheelCommand {
+            hdot: Vector3::zeros(),
+            wheel_rates: &[0.0; 3],
+        };
+        p.advance(0.1, &cmd, &NoTorque).unwrap();
+        p.advance(0.5, &cmd, &NoTorque).unwrap();
+        assert_eq!(p.integration_steps(), 6);
+        assert!(matches!(
+            p.advance(0.25, &cmd, &NoTorque),
+            Err(PlantError::StepMismatch { .. })
+        ));
+        p.advance(0.1, &cmd, &NoTorque).unwrap();
+        assert_eq!(p.integration_steps(), 7);
+        assert!((p.time() - 0.7).abs() < 1e-12);
     }
 }

@@ -15,7 +15,7 @@
 use super::{start_values, Model};
 use crate::variables::{index, Causality as C, TableBuilder, Variable};
 use lyra_controller::Attitude;
-use lyra_plant::analytic::{derivatives, pack, AnalyticPlant, Integrator, StateVector};
+use lyra_plant::analytic::{pack, AnalyticPlant, Integrator, RigidBody, StateVector};
 use lyra_plant::env::torque::ConstantTorque;
 use lyra_plant::integrate::DormandPrince;
 use lyra_plant::rapier::{MassModel, Mount, RapierPlant, RapierSpec, RapierWheel, WheelDrive};
@@ -110,8 +110,7 @@ pub struct PlantModel {
     rapier: Option<Box<RapierPlant>>,
     /// Model Exchange: the states the master set last.
     me_states: StateVector,
-    inertia: Matrix3<f64>,
-    inertia_inv: Matrix3<f64>,
+    body: Option<RigidBody>,
 }
 
 impl Default for PlantModel {
@@ -121,8 +120,7 @@ impl Default for PlantModel {
             plant: None,
             rapier: None,
             me_states: StateVector::zeros(),
-            inertia: Matrix3::identity(),
-            inertia_inv: Matrix3::identity(),
+            body: None,
         }
     }
 }
@@ -236,8 +234,7 @@ impl Model for PlantModel {
                 ))
             }
         };
-        self.inertia = j;
-        self.inertia_inv = j.try_inverse().ok_or("J is singular")?;
+        self.body = Some(RigidBody::new(j).map_err(|e| e.to_string())?);
         self.me_states = pack(&attitude, &v3(v, s.w0), &h0);
         self.write_outputs(&x);
         self.plant = Some(plant);
@@ -251,13 +248,10 @@ impl Model for PlantModel {
         }
         let s = slots();
         let x = StateVector::from_column_slice(&self.values[s.q..s.q + 10]);
-        let d = derivatives(
-            &self.inertia,
-            &self.inertia_inv,
-            &x,
-            &v3(&self.values, s.hdot),
-            &v3(&self.values, s.m_dist),
-        );
+        let Some(body) = &self.body else {
+            return Ok(());
+        };
+        let d = body.derivatives(&x, &v3(&self.values, s.hdot), &v3(&self.values, s.m_dist));
         self.values[s.der..s.der + 10].copy_from_slice(d.as_slice());
         Ok(())
     }
@@ -359,9 +353,11 @@ impl Model for PlantModel {
 
     fn derivatives(&self, dx: &mut [f64]) -> Result<(), String> {
         let s = slots();
-        let d = derivatives(
-            &self.inertia,
-            &self.inertia_inv,
+        let body = self
+            .body
+            .as_ref()
+            .ok_or("the derivatives need J, known after fmi2ExitInitializationMode")?;
+        let d = body.derivatives(
             &self.me_states,
             &v3(&self.values, s.hdot),
             &v3(&self.values, s.m_dist),
