@@ -250,20 +250,35 @@ impl WheelArray {
             hdot *= self.body_torque_limit / norm2.sqrt();
             saturation.torque = true;
         }
-        self.distribute(&hdot, wheel_rates);
-        let worst = self
-            .inverse_torque_limits
-            .iter()
-            .zip(wheel_rates.iter())
-            .map(|(inv, r)| r.abs() * inv)
-            .fold(0.0, f64::max);
-        if worst > 1.0 {
-            let s = 1.0 / worst;
-            wheel_rates.iter_mut().for_each(|r| *r *= s);
-            saturation.torque = true;
+        // Two passes over the wheels (this runs every control sample): the split with its worst
+        // torque use, then the limits and the realised Ḣ.
+        let n = self
+            .wheels
+            .len()
+            .min(wheel_rates.len())
+            .min(wheel_momenta.len());
+        let rates = &mut wheel_rates[..n];
+        let (rows, inverse_limits) = (&self.distribution[..n], &self.inverse_torque_limits[..n]);
+        let mut worst: f64 = 0.0;
+        for ((rate, row), inv) in rates.iter_mut().zip(rows).zip(inverse_limits) {
+            *rate = row.dot(&hdot);
+            worst = worst.max(rate.abs() * inv);
         }
+        // Scaling by exactly 1 changes nothing, so one pass serves both cases.
+        let scale = if worst > 1.0 {
+            saturation.torque = true;
+            1.0 / worst
+        } else {
+            1.0
+        };
         let inv_hold = 1.0 / hold;
-        for ((rate, wheel), h_i) in wheel_rates.iter_mut().zip(&self.wheels).zip(wheel_momenta) {
+        let mut realised = Vector3::zeros();
+        for ((rate, wheel), h_i) in rates
+            .iter_mut()
+            .zip(&self.wheels[..n])
+            .zip(&wheel_momenta[..n])
+        {
+            *rate *= scale;
             if wheel.max_momentum.is_finite() {
                 let upper = (wheel.max_momentum - h_i) * inv_hold;
                 let lower = (-wheel.max_momentum - h_i) * inv_hold;
@@ -284,8 +299,8 @@ impl WheelArray {
                 }
                 MinimumTorque::Quantum(m) => *rate = (*rate / m).trunc() * m,
             }
+            realised += wheel.axis * *rate;
         }
-        let mut realised = self.body_momentum(wheel_rates);
         let norm2 = realised.norm_squared();
         if norm2 > limit2 {
             let s = self.body_torque_limit / norm2.sqrt();

@@ -473,6 +473,11 @@ impl Plant for AnalyticPlant {
         cmd: &WheelCommand,
         env: &dyn TorqueModel,
     ) -> Result<(), PlantError> {
+        if cmd.wheel_rates.len() != self.axes.len() {
+            return Err(PlantError::Mismatch {
+                what: "the command's wheel rates and the plant's wheels",
+            });
+        }
         let (body, hdot) = (&self.body, cmd.hdot);
         let t0 = self.t;
         match &mut self.integrator {
@@ -507,10 +512,13 @@ impl Plant for AnalyticPlant {
         if !self.x.iter().all(|v| v.is_finite()) {
             return Err(PlantError::NonFinite { t: t0 + dt });
         }
-        for (h, r) in self.wheel_momenta.iter_mut().zip(cmd.wheel_rates) {
-            *h += r * dt;
+        // Each h_i advances exactly.
+        for (h_i, r) in self.wheel_momenta.iter_mut().zip(cmd.wheel_rates) {
+            *h_i += r * dt;
+            if h_i.abs() < FLUSH_BELOW {
+                *h_i = 0.0;
+            }
         }
-        flush(&mut self.wheel_momenta);
         self.sync_body_momentum();
         self.t = t0 + dt;
         Ok(())
@@ -679,5 +687,28 @@ mod tests {
         p.advance(0.1, &cmd, &NoTorque).unwrap();
         assert_eq!(p.integration_steps(), 7);
         assert!((p.time() - 0.7).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_command_for_the_wrong_number_of_wheels_is_refused() {
+        let mut p = AnalyticPlant::new(
+            diagonal_j(),
+            Attitude::identity(),
+            Vector3::zeros(),
+            vec![Vector3::x(), Vector3::y(), Vector3::z()],
+            vec![0.05; 3],
+            vec![0.0; 3],
+            Integrator::Rk4 { dt: 0.1 },
+        )
+        .unwrap();
+        let cmd = WheelCommand {
+            hdot: Vector3::zeros(),
+            wheel_rates: &[0.0; 2],
+        };
+        assert!(matches!(
+            p.advance(0.1, &cmd, &NoTorque),
+            Err(PlantError::Mismatch { .. })
+        ));
+        assert_eq!(p.time(), 0.0);
     }
 }
