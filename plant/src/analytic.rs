@@ -95,9 +95,9 @@ pub fn unpack(x: &StateVector) -> BodyState {
 ///
 /// A diagonal J (principal body axes, the common case and the peer scenario's) is solved
 /// componentwise, `ω̇_x = ((J_y − J_z) ω_y ω_z + M_x − Ḣ_x − (ω_y H_z − ω_z H_y)) / J_x` and
-/// cyclically: the same equation in about half the operations and a third of the dependent
-/// ones, which is what bounds a closed-loop step's cost (each RK4 stage waits on the last).
-/// Any other J goes through the full matrices. The two forms agree to rounding (tested).
+/// cyclically: the same equation in about half the arithmetic, and a closed-loop step's cost is
+/// mostly this arithmetic, four times per RK4 step (BENCHMARKS.md). Any other J goes through
+/// the full matrices. The two forms agree to rounding (tested).
 #[derive(Clone, Debug)]
 pub struct RigidBody {
     inertia: Matrix3<f64>,
