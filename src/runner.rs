@@ -423,7 +423,8 @@ impl Simulation {
         let mut max_err: f64 = 0.0;
         let start = Instant::now();
         for k in 0..=samples {
-            let t = k as f64 * self.control_period;
+            // Through i64: one conversion instruction, where u64 → f64 takes several.
+            let t = (k as i64) as f64 * self.control_period;
             let state = self.plant.body_state();
             let m_known = if known_is_zero {
                 Vector3::zeros()
@@ -442,7 +443,10 @@ impl Simulation {
                     let reference = reference.at(t);
                     let out = law.torque(&state, &reference, &self.inertia, &m_known);
                     // The largest error is the smallest |q0|; the angle is taken once, at the end.
-                    min_abs_q0 = min_abs_q0.min(out.error.q0().abs());
+                    let abs_q0 = out.error.q0().abs();
+                    if abs_q0 < min_abs_q0 {
+                        min_abs_q0 = abs_q0;
+                    }
                     let sample = (record || k == 0 || self.stop.is_some()).then(|| {
                         let full = law.diagnose(&out, &self.inertia);
                         let v = out.error.positive_scalar().vector();
@@ -531,7 +535,10 @@ impl Simulation {
             };
             // Squared: the square root is taken once, after the loop.
             let m_norm2 = m_ctrl.norm_squared();
-            max_requested_torque2 = max_requested_torque2.max(m_norm2);
+            // `if`, not f64::max: the same for these non-NaN values, and one instruction.
+            if m_norm2 > max_requested_torque2 {
+                max_requested_torque2 = m_norm2;
+            }
             stats.torque_demand_over_limit_samples += (m_norm2 > torque_limit2) as u64;
             if let Some(s) = &sample {
                 max_err = max_err.max(s.err_angle);
@@ -551,7 +558,9 @@ impl Simulation {
             stats.torque_saturation_samples += real.saturation.torque as u64;
             stats.momentum_saturation_samples += real.saturation.momentum as u64;
             for h in self.plant.wheel_momenta() {
-                stats.max_wheel_momentum = stats.max_wheel_momentum.max(h.abs());
+                if h.abs() > stats.max_wheel_momentum {
+                    stats.max_wheel_momentum = h.abs();
+                }
             }
             let sample_ref = sample.as_ref();
             if k == 0 {

@@ -262,7 +262,11 @@ impl WheelArray {
         let mut worst: f64 = 0.0;
         for ((rate, row), inv) in rates.iter_mut().zip(rows).zip(inverse_limits) {
             *rate = row.dot(&hdot);
-            worst = worst.max(rate.abs() * inv);
+            // `if`, not f64::max (which spends instructions on NaN): a NaN use is skipped either way.
+            let use_of_limit = rate.abs() * inv;
+            if use_of_limit > worst {
+                worst = use_of_limit;
+            }
         }
         // Scaling by exactly 1 changes nothing, so one pass serves both cases.
         let scale = if worst > 1.0 {

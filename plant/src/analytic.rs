@@ -17,7 +17,7 @@
 //! renormalised after every fixed step, and at the end of every adaptive interval.
 
 use crate::env::torque::TorqueModel;
-use crate::integrate::{rk4_step, DormandPrince, Rhs, StepStats};
+use crate::integrate::{DormandPrince, StepStats};
 use crate::{Plant, PlantError, WheelCommand};
 use lyra_controller::attitude::quaternion_rate;
 use lyra_controller::{Attitude, BodyState};
@@ -110,15 +110,15 @@ enum InertiaForm {
     Full(FullInertia),
 }
 
-/// One form of the Euler equation (1.7) solved for ω̇. The fixed-step loop is compiled once per
-/// form, so the choice is made once per hold and not in every stage.
+/// One form of the Euler equation (1.7) solved for ω̇, given the net torque `M_ext − Ḣ` (N·m,
+/// body axes). The fixed-step loop is compiled once per form, so the choice is made once per
+/// hold and not in every stage.
 trait EulerEquation {
     fn angular_acceleration(
         &self,
         w: &Vector3<f64>,
         h: &Vector3<f64>,
-        hdot: &Vector3<f64>,
-        m_ext: &Vector3<f64>,
+        net_torque: &Vector3<f64>,
     ) -> Vector3<f64>;
 }
 
@@ -135,10 +135,9 @@ impl EulerEquation for PrincipalAxes {
         &self,
         w: &Vector3<f64>,
         h: &Vector3<f64>,
-        hdot: &Vector3<f64>,
-        m_ext: &Vector3<f64>,
+        net_torque: &Vector3<f64>,
     ) -> Vector3<f64> {
-        let drive = m_ext - hdot - w.cross(h);
+        let drive = net_torque - w.cross(h);
         Vector3::new(
             self.gyro.x * (w.y * w.z) + self.inv.x * drive.x,
             self.gyro.y * (w.z * w.x) + self.inv.y * drive.y,
@@ -160,10 +159,9 @@ impl EulerEquation for FullInertia {
         &self,
         w: &Vector3<f64>,
         h: &Vector3<f64>,
-        hdot: &Vector3<f64>,
-        m_ext: &Vector3<f64>,
+        net_torque: &Vector3<f64>,
     ) -> Vector3<f64> {
-        self.inverse * (m_ext - hdot - w.cross(&(self.inertia * w + h)))
+        self.inverse * (net_torque - w.cross(&(self.inertia * w + h)))
     }
 }
 
@@ -204,9 +202,10 @@ impl RigidBody {
         hdot: &Vector3<f64>,
         m_ext: &Vector3<f64>,
     ) -> Vector3<f64> {
+        let net = m_ext - hdot;
         match &self.form {
-            InertiaForm::Principal(e) => e.angular_acceleration(w, h, hdot, m_ext),
-            InertiaForm::Full(e) => e.angular_acceleration(w, h, hdot, m_ext),
+            InertiaForm::Principal(e) => e.angular_acceleration(w, h, &net),
+            InertiaForm::Full(e) => e.angular_acceleration(w, h, &net),
         }
     }
 
@@ -248,7 +247,7 @@ fn flush(values: &mut [f64]) {
 
 /// Flush subnormal-bound components to zero and renormalise the quaternion: what every step
 /// of this plant's state ends with (the desaturation loop's too).
-pub fn normalise_and_flush<const N: usize>(x: &mut SVector<f64, N>) {
+pub fn normalise_and_flush(x: &mut StateVector) {
     flush(x.as_mut_slice());
     let n2 = x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3];
     let inv = inverse_norm(n2);
@@ -376,82 +375,113 @@ impl AnalyticPlant {
     }
 }
 
-/// Attitude and rate `(q0, q1, q2, q3, ω_x, ω_y, ω_z)`: what the fixed-step integrator carries.
-/// Over a hold Ḣ is constant, so H is known in closed form and needs no stages of its own.
-type MotionVector = SVector<f64, 7>;
-
-/// (1.2) and (1.7) over one hold from `t0`: `H(t) = H(t0) + (t − t0) Ḣ`, and the external
-/// torque from `torque(t, x)`.
-struct Hold<'a, E, M> {
-    equation: &'a E,
-    t0: f64,
-    h0: Vector3<f64>,
-    hdot: Vector3<f64>,
-    torque: M,
+/// The net torque `M_ext − Ḣ` (N·m, body axes) at a stage of a hold.
+trait HoldTorque {
+    fn net(
+        &self,
+        t: f64,
+        q: &Vector4<f64>,
+        w: &Vector3<f64>,
+        neg_hdot: &Vector3<f64>,
+    ) -> Vector3<f64>;
 }
 
-impl<E: EulerEquation, M: FnMut(f64, &MotionVector) -> Vector3<f64>> Rhs<7> for Hold<'_, E, M> {
-    // Always inlined into the four stages: a call per stage would pass the state through memory.
+/// No external torque: the net torque is −Ḣ, with no arithmetic per stage.
+struct TorqueFree;
+
+impl HoldTorque for TorqueFree {
     #[inline(always)]
-    fn derivative(&mut self, t: f64, x: &MotionVector) -> MotionVector {
-        let q = Vector4::new(x[0], x[1], x[2], x[3]);
-        let w = Vector3::new(x[4], x[5], x[6]);
-        let h = self.h0 + self.hdot * (t - self.t0);
-        let m_ext = (self.torque)(t, x);
-        let dq = quaternion_rate(&q, &w);
-        let dw = self
-            .equation
-            .angular_acceleration(&w, &h, &self.hdot, &m_ext);
-        MotionVector::from_column_slice(&[dq[0], dq[1], dq[2], dq[3], dw.x, dw.y, dw.z])
+    fn net(
+        &self,
+        _: f64,
+        _: &Vector4<f64>,
+        _: &Vector3<f64>,
+        neg_hdot: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        *neg_hdot
     }
 }
 
-/// One hold of `split.steps` RK4 steps from `(t0, x)` (the 10-component state; H follows in
-/// closed form), each step ending normalised and flushed.
-fn fixed_steps<E: EulerEquation>(
+/// An environment's torque, evaluated at every stage's attitude and rate.
+struct Environment<'a>(&'a dyn TorqueModel);
+
+impl HoldTorque for Environment<'_> {
+    #[inline(always)]
+    fn net(
+        &self,
+        t: f64,
+        q: &Vector4<f64>,
+        w: &Vector3<f64>,
+        neg_hdot: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        neg_hdot + self.0.torque(t, &Attitude::from_unit_vector4(q), w)
+    }
+}
+
+/// One hold of `split.steps` classical RK4 steps of (1.2) and (1.7) from `(t0, x)`; returns
+/// `(Λ, ω)`, each step ending normalised.
+///
+/// The same tableau as [`crate::integrate::rk4_step`], written out on `(Λ, ω)` because this is the closed loop's
+/// hot path (BENCHMARKS.md): Ḣ is constant over a hold, so H is linear in time and each stage
+/// gets `H(t_stage)` in closed form instead of carrying it as three more integrated states, and
+/// the net torque is formed once per hold when there is no external torque. Checked against
+/// [`crate::integrate::rk4_step`] on [`RigidBody::derivatives`] to rounding (tests below).
+#[inline(always)]
+fn rk4_hold<E: EulerEquation, T: HoldTorque>(
     equation: &E,
-    env: &dyn TorqueModel,
+    torque: &T,
     t0: f64,
     x: &StateVector,
     hdot: Vector3<f64>,
     split: StepSplit,
-) -> MotionVector {
-    #[inline(always)]
-    fn run(f: &mut impl Rhs<7>, t0: f64, x: &MotionVector, split: StepSplit) -> MotionVector {
-        let mut x = *x;
-        for k in 0..split.steps {
-            x = rk4_step(f, t0 + k as f64 * split.h, &x, split.h);
-            normalise_and_flush(&mut x);
-        }
-        x
+) -> (Vector4<f64>, Vector3<f64>) {
+    let rate = |t: f64, q: &Vector4<f64>, w: &Vector3<f64>, h: &Vector3<f64>| {
+        let net = torque.net(t, q, w, &-hdot);
+        (
+            quaternion_rate(q, w),
+            equation.angular_acceleration(w, h, &net),
+        )
+    };
+    let (h, half) = (split.h, 0.5 * split.h);
+    let mut q = Vector4::new(x[0], x[1], x[2], x[3]);
+    let mut w = Vector3::new(x[4], x[5], x[6]);
+    let mut h_start = Vector3::new(x[7], x[8], x[9]);
+    for k in 0..split.steps {
+        let t = t0 + k as f64 * h;
+        let h_mid = h_start + hdot * half;
+        let h_end = h_start + hdot * h;
+        let (q1, w1) = rate(t, &q, &w, &h_start);
+        let (q2, w2) = rate(t + half, &(q + q1 * half), &(w + w1 * half), &h_mid);
+        let (q3, w3) = rate(t + half, &(q + q2 * half), &(w + w2 * half), &h_mid);
+        let (q4, w4) = rate(t + h, &(q + q3 * h), &(w + w3 * h), &h_end);
+        let sixth = h / 6.0;
+        q += (q1 + (q2 + q3) * 2.0 + q4) * sixth;
+        w += (w1 + (w2 + w3) * 2.0 + w4) * sixth;
+        q *= inverse_norm(q.norm_squared());
+        h_start = h_end;
     }
-    let motion = MotionVector::from_column_slice(&x.as_slice()[..7]);
-    let h0 = Vector3::new(x[7], x[8], x[9]);
-    if env.is_zero() {
-        let torque = |_: f64, _: &MotionVector| Vector3::zeros();
-        let mut f = Hold {
-            equation,
-            t0,
-            h0,
-            hdot,
-            torque,
-        };
-        run(&mut f, t0, &motion, split)
+    (q, w)
+}
+
+/// [`rk4_hold`] for this form, with or without an external torque; the state's (Λ, ω) part is
+/// overwritten and flushed.
+fn fixed_hold<E: EulerEquation>(
+    equation: &E,
+    env: &dyn TorqueModel,
+    t0: f64,
+    x: &mut StateVector,
+    hdot: Vector3<f64>,
+    split: StepSplit,
+) {
+    let (q, w) = if env.is_zero() {
+        rk4_hold(equation, &TorqueFree, t0, x, hdot, split)
     } else {
-        let torque = |t: f64, x: &MotionVector| {
-            let q = Vector4::new(x[0], x[1], x[2], x[3]);
-            let w = Vector3::new(x[4], x[5], x[6]);
-            env.torque(t, &Attitude::from_unit_vector4(&q), &w)
-        };
-        let mut f = Hold {
-            equation,
-            t0,
-            h0,
-            hdot,
-            torque,
-        };
-        run(&mut f, t0, &motion, split)
-    }
+        rk4_hold(equation, &Environment(env), t0, x, hdot, split)
+    };
+    let motion = &mut x.as_mut_slice()[..7];
+    motion[..4].copy_from_slice(q.as_slice());
+    motion[4..].copy_from_slice(w.as_slice());
+    flush(motion);
 }
 
 impl Plant for AnalyticPlant {
@@ -488,11 +518,10 @@ impl Plant for AnalyticPlant {
                     Some(split) if split.period == dt => split,
                     _ => *self.split.insert(StepSplit::new(dt, *step)?),
                 };
-                let motion = match &body.form {
-                    InertiaForm::Principal(e) => fixed_steps(e, env, t0, &self.x, hdot, split),
-                    InertiaForm::Full(e) => fixed_steps(e, env, t0, &self.x, hdot, split),
-                };
-                self.x.as_mut_slice()[..7].copy_from_slice(motion.as_slice());
+                match &body.form {
+                    InertiaForm::Principal(e) => fixed_hold(e, env, t0, &mut self.x, hdot, split),
+                    InertiaForm::Full(e) => fixed_hold(e, env, t0, &mut self.x, hdot, split),
+                }
                 self.steps += split.steps;
             }
             Integrator::Adaptive(dp) => {
@@ -629,6 +658,48 @@ mod tests {
             gap < 1e-11,
             "the two forms drifted {gap:e} apart over 1000 s"
         );
+    }
+
+    /// The hot hold against the generic RK4 on the full 10-component right-hand side: the same
+    /// method, so the same numbers to rounding, for both forms of J, with and without torque,
+    /// and with several steps per hold.
+    #[test]
+    fn rk4_hold_is_the_generic_rk4_on_the_full_state() {
+        let mut general = diagonal_j();
+        general[(0, 1)] = 0.2;
+        general[(1, 0)] = 0.2;
+        let torque = ConstantTorque(Vector3::new(3e-3, -1e-3, 2e-3));
+        let envs: [&dyn TorqueModel; 2] = [&NoTorque, &torque];
+        for j in [diagonal_j(), general] {
+            for env in envs {
+                let body = RigidBody::new(j).unwrap();
+                let hdot = Vector3::new(2e-3, -1e-3, 4e-4);
+                let x0 = pack(
+                    &Attitude::from_scalar_first([0.8, 0.2, -0.3, 0.4]).unwrap(),
+                    &Vector3::new(0.05, -0.3, 0.12),
+                    &Vector3::new(0.6, -0.4, 0.9),
+                );
+                let split = StepSplit::new(0.4, 0.1).unwrap();
+                let mut fast = x0;
+                match &body.form {
+                    InertiaForm::Principal(e) => fixed_hold(e, env, 5.0, &mut fast, hdot, split),
+                    InertiaForm::Full(e) => fixed_hold(e, env, 5.0, &mut fast, hdot, split),
+                }
+                let mut f = |t: f64, x: &StateVector| {
+                    let s = unpack(x);
+                    body.derivatives(x, &hdot, &env.torque(t, &s.attitude, &s.w))
+                };
+                let mut slow = x0;
+                for k in 0..4 {
+                    slow = crate::integrate::rk4_step(&mut f, 5.0 + k as f64 * 0.1, &slow, 0.1);
+                    normalise_and_flush(&mut slow);
+                }
+                let gap = (fast.fixed_rows::<7>(0) - slow.fixed_rows::<7>(0)).norm();
+                assert!(gap < 1e-15, "hold and generic RK4 differ by {gap:e}");
+                let moved = (slow - x0).fixed_rows::<7>(0).norm();
+                assert!(moved > 1e-3, "the hold must move the state ({moved:e})");
+            }
+        }
     }
 
     #[test]

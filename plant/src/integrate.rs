@@ -21,43 +21,19 @@ pub enum IntegrateError {
     NonFinite { t: f64 },
 }
 
-/// A right-hand side `ẋ = f(t, x)`.
-///
-/// Every closure `FnMut(t, &x) -> ẋ` is one. A type of its own whose `derivative` is
-/// `#[inline(always)]` is inlined into each of [`rk4_step`]'s four stages, which a closure with
-/// a large body is not; the analytic plant's hot fixed-step loop relies on that.
-pub trait Rhs<const N: usize> {
-    /// ẋ at `(t, x)`.
-    fn derivative(&mut self, t: f64, x: &SVector<f64, N>) -> SVector<f64, N>;
-}
-
-impl<const N: usize, F> Rhs<N> for F
-where
-    F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
-{
-    #[inline(always)]
-    fn derivative(&mut self, t: f64, x: &SVector<f64, N>) -> SVector<f64, N> {
-        self(t, x)
-    }
-}
-
 /// One classical Runge–Kutta step of size `h` from `(t, x)`.
 #[inline]
 pub fn rk4_step<const N: usize>(
-    f: &mut impl Rhs<N>,
+    f: &mut impl FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
     t: f64,
     x: &SVector<f64, N>,
     h: f64,
 ) -> SVector<f64, N> {
-    // Index loops over a constant N unroll into straight-line code; nalgebra's generic
-    // operators here compiled to about half as many instructions again.
-    let along = |k: &SVector<f64, N>, a: f64| SVector::<f64, N>::from_fn(|i, _| x[i] + a * k[i]);
-    let k1 = f.derivative(t, x);
-    let k2 = f.derivative(t + 0.5 * h, &along(&k1, 0.5 * h));
-    let k3 = f.derivative(t + 0.5 * h, &along(&k2, 0.5 * h));
-    let k4 = f.derivative(t + h, &along(&k3, h));
-    let sixth = h / 6.0;
-    SVector::<f64, N>::from_fn(|i, _| x[i] + sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
+    let k1 = f(t, x);
+    let k2 = f(t + 0.5 * h, &(x + k1 * (0.5 * h)));
+    let k3 = f(t + 0.5 * h, &(x + k2 * (0.5 * h)));
+    let k4 = f(t + h, &(x + k3 * h));
+    x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0)
 }
 
 /// Counters of an adaptive integration.
