@@ -95,9 +95,10 @@ pub fn unpack(x: &StateVector) -> BodyState {
 ///
 /// A diagonal J (principal body axes, the common case and the peer scenario's) is solved
 /// componentwise, `ω̇_x = ((J_y − J_z) ω_y ω_z + M_x − Ḣ_x − (ω_y H_z − ω_z H_y)) / J_x` and
-/// cyclically: the same equation in about half the arithmetic, and a closed-loop step's cost is
-/// mostly this arithmetic, four times per RK4 step (BENCHMARKS.md). Any other J goes through
-/// the full matrices. The two forms agree to rounding (tested).
+/// cyclically: the same equation in about half the arithmetic and with a shorter chain of
+/// dependent operations, evaluated four times per RK4 step on the closed loop's critical path
+/// (BENCHMARKS.md). Any other J goes through the full matrices. The two forms agree to rounding
+/// (tested).
 #[derive(Clone, Debug)]
 pub struct RigidBody {
     inertia: Matrix3<f64>,
