@@ -411,7 +411,7 @@ impl Simulation {
         let mut settled_since: Option<f64> = None;
         let mut rates = vec![0.0; n_wheels];
         let tick = (samples / 100).max(1);
-        // Countdowns, not `k % n`: a 64-bit division per sample is a tenth of a step's cost.
+        // Countdowns, not `k % n`: the two 64-bit divisions per sample stood out in the profile.
         let mut until_record = 0u64;
         let mut until_tick = 0u64;
         let known_is_zero = self.known.is_zero();
@@ -433,7 +433,7 @@ impl Simulation {
             };
             let record = until_record == 0 || k == samples;
             until_record = if until_record == 0 {
-                self.record_every - 1
+                self.record_every.max(1) - 1
             } else {
                 until_record - 1
             };
