@@ -218,14 +218,6 @@ impl WheelArray {
             .sum()
     }
 
-    /// Minimum-norm per-wheel split of a body vector (momentum or torque), written into `out`.
-    #[inline]
-    pub fn distribute(&self, body: &Vector3<f64>, out: &mut [f64]) {
-        for (o, row) in out.iter_mut().zip(&self.distribution) {
-            *o = row.dot(body);
-        }
-    }
-
     /// Realise `M_ctrl` through (1.8) for one hold of `hold` seconds.
     ///
     /// - `w`, `h`: body rate (rad/s) and wheel momentum (N·m·s), body axes;
@@ -250,8 +242,8 @@ impl WheelArray {
             hdot *= self.body_torque_limit / norm2.sqrt();
             saturation.torque = true;
         }
-        // Two passes over the wheels (this runs every control sample): the split with its worst
-        // torque use, then the limits and the realised Ḣ.
+        // Two passes over the wheels (this runs every control sample): the minimum-norm split
+        // (rows of (AAᵀ)⁻¹A) with its worst torque use, then the limits and the realised Ḣ.
         let n = self
             .wheels
             .len()

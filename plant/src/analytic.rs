@@ -210,6 +210,22 @@ impl RigidBody {
         }
     }
 
+    /// One fixed-step hold (see [`rk4_hold`]) in this body's form: the state's (Λ, ω) part is
+    /// overwritten and flushed; H is left to the caller.
+    fn fixed_hold(
+        &self,
+        env: &dyn TorqueModel,
+        t0: f64,
+        x: &mut StateVector,
+        hdot: Vector3<f64>,
+        split: StepSplit,
+    ) {
+        match &self.form {
+            InertiaForm::Principal(e) => fixed_hold_in(e, env, t0, x, hdot, split),
+            InertiaForm::Full(e) => fixed_hold_in(e, env, t0, x, hdot, split),
+        }
+    }
+
     /// The right-hand side of (1.2), (1.7) on the ODE state for a given Ḣ and external torque.
     #[inline(always)]
     pub fn derivatives(
@@ -466,7 +482,7 @@ fn rk4_hold<E: EulerEquation, T: HoldTorque>(
 
 /// [`rk4_hold`] for this form, with or without an external torque; the state's (Λ, ω) part is
 /// overwritten and flushed.
-fn fixed_hold<E: EulerEquation>(
+fn fixed_hold_in<E: EulerEquation>(
     equation: &E,
     env: &dyn TorqueModel,
     t0: f64,
@@ -519,10 +535,7 @@ impl Plant for AnalyticPlant {
                     Some(split) if split.period == dt => split,
                     _ => *self.split.insert(StepSplit::new(dt, *step)?),
                 };
-                match &body.form {
-                    InertiaForm::Principal(e) => fixed_hold(e, env, t0, &mut self.x, hdot, split),
-                    InertiaForm::Full(e) => fixed_hold(e, env, t0, &mut self.x, hdot, split),
-                }
+                body.fixed_hold(env, t0, &mut self.x, hdot, split);
                 self.steps += split.steps;
             }
             Integrator::Adaptive(dp) => {
@@ -567,6 +580,25 @@ mod tests {
 
     fn diagonal_j() -> Matrix3<f64> {
         Matrix3::from_diagonal(&Vector3::new(2.0, 3.0, 4.5))
+    }
+
+    /// Three wheels along the body axes (I_a = 0.05 kg·m²) on the diagonal J, RK4 at `dt`.
+    fn three_wheel_plant(
+        attitude: Attitude,
+        w: Vector3<f64>,
+        momenta: [f64; 3],
+        dt: f64,
+    ) -> AnalyticPlant {
+        AnalyticPlant::new(
+            diagonal_j(),
+            attitude,
+            w,
+            vec![Vector3::x(), Vector3::y(), Vector3::z()],
+            vec![0.05; 3],
+            momenta.to_vec(),
+            Integrator::Rk4 { dt },
+        )
+        .unwrap()
     }
 
     /// The same diagonal J forced through the full-matrix form.
@@ -622,16 +654,12 @@ mod tests {
     #[test]
     fn diagonal_inertia_fast_path_matches_full_matrix_path_over_a_run() {
         let make = || {
-            AnalyticPlant::new(
-                diagonal_j(),
+            three_wheel_plant(
                 Attitude::from_scalar_first([0.8, 0.2, -0.3, 0.4]).unwrap(),
                 Vector3::new(0.05, -0.3, 0.12),
-                vec![Vector3::x(), Vector3::y(), Vector3::z()],
-                vec![0.05; 3],
-                vec![0.6, -0.4, 0.9],
-                Integrator::Rk4 { dt: 0.05 },
+                [0.6, -0.4, 0.9],
+                0.05,
             )
-            .unwrap()
         };
         let mut fast = make();
         let mut full = make();
@@ -682,10 +710,7 @@ mod tests {
                 );
                 let split = StepSplit::new(0.4, 0.1).unwrap();
                 let mut fast = x0;
-                match &body.form {
-                    InertiaForm::Principal(e) => fixed_hold(e, env, 5.0, &mut fast, hdot, split),
-                    InertiaForm::Full(e) => fixed_hold(e, env, 5.0, &mut fast, hdot, split),
-                }
+                body.fixed_hold(env, 5.0, &mut fast, hdot, split);
                 let mut f = |t: f64, x: &StateVector| {
                     let s = unpack(x);
                     body.derivatives(x, &hdot, &env.torque(t, &s.attitude, &s.w))
@@ -735,16 +760,12 @@ mod tests {
 
     #[test]
     fn step_split_is_reused_only_for_the_same_period() {
-        let mut p = AnalyticPlant::new(
-            diagonal_j(),
+        let mut p = three_wheel_plant(
             Attitude::identity(),
             Vector3::new(0.01, 0.02, -0.01),
-            vec![Vector3::x(), Vector3::y(), Vector3::z()],
-            vec![0.05; 3],
-            vec![0.0; 3],
-            Integrator::Rk4 { dt: 0.1 },
-        )
-        .unwrap();
+            [0.0; 3],
+            0.1,
+        );
         let cmd = WheelCommand {
             hdot: Vector3::zeros(),
             wheel_rates: &[0.0; 3],
@@ -763,16 +784,7 @@ mod tests {
 
     #[test]
     fn a_command_for_the_wrong_number_of_wheels_is_refused() {
-        let mut p = AnalyticPlant::new(
-            diagonal_j(),
-            Attitude::identity(),
-            Vector3::zeros(),
-            vec![Vector3::x(), Vector3::y(), Vector3::z()],
-            vec![0.05; 3],
-            vec![0.0; 3],
-            Integrator::Rk4 { dt: 0.1 },
-        )
-        .unwrap();
+        let mut p = three_wheel_plant(Attitude::identity(), Vector3::zeros(), [0.0; 3], 0.1);
         let cmd = WheelCommand {
             hdot: Vector3::zeros(),
             wheel_rates: &[0.0; 2],
