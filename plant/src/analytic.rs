@@ -59,6 +59,10 @@ struct StepSplit {
     steps: u64,
     /// Their length, s (the period over `steps`, so they end on the sample exactly).
     h: f64,
+    /// `h/2` and `h/6`, the RK4 tableau's weights, formed once: a division on every step's
+    /// path otherwise.
+    half: f64,
+    sixth: f64,
 }
 
 impl StepSplit {
@@ -68,10 +72,13 @@ impl StepSplit {
         if steps < 1 || ((steps as f64 * step) - period).abs() > 1e-9 * period {
             return Err(PlantError::StepMismatch { period, step });
         }
+        let h = period / steps as f64;
         Ok(Self {
             period,
             steps,
-            h: period / steps as f64,
+            h,
+            half: 0.5 * h,
+            sixth: h / 6.0,
         })
     }
 }
@@ -83,6 +90,7 @@ pub fn pack(attitude: &Attitude, w: &Vector3<f64>, h: &Vector3<f64>) -> StateVec
 }
 
 /// Unpack the ODE layout (the quaternion is taken as unit).
+#[inline]
 pub fn unpack(x: &StateVector) -> BodyState {
     BodyState {
         attitude: Attitude::from_unit_vector4(&Vector4::new(x[0], x[1], x[2], x[3])),
@@ -210,19 +218,20 @@ impl RigidBody {
         }
     }
 
-    /// One fixed-step hold (see [`rk4_hold`]) in this body's form: the state's (Λ, ω) part is
-    /// overwritten and flushed; H is left to the caller.
+    /// One fixed-step hold (see [`rk4_hold`]) in this body's form from `x`: the new (Λ, ω),
+    /// flushed; H is left to the caller.
+    #[inline(always)]
     fn fixed_hold(
         &self,
         env: &dyn TorqueModel,
         t0: f64,
-        x: &mut StateVector,
+        x: &StateVector,
         hdot: Vector3<f64>,
         split: StepSplit,
-    ) {
+    ) -> (Vector4<f64>, Vector3<f64>) {
         match &self.form {
             InertiaForm::Principal(e) => fixed_hold_in(e, env, t0, x, hdot, split),
-            InertiaForm::Full(e) => fixed_hold_in(e, env, t0, x, hdot, split),
+            InertiaForm::Full(e) => fixed_hold_cold(e, env, t0, x, hdot, split),
         }
     }
 
@@ -254,11 +263,20 @@ impl RigidBody {
 /// nothing measurable: 1e-150 is 134 orders of magnitude below rounding of an O(1) state.
 pub const FLUSH_BELOW: f64 = 1e-150;
 
+/// `v`, or zero below [`FLUSH_BELOW`]: a select, not a branch, applied to values still in
+/// registers (reading back a just-stored state to flush it cost the closed loop measurably).
+#[inline(always)]
+fn flushed(v: f64) -> f64 {
+    if v.abs() < FLUSH_BELOW {
+        0.0
+    } else {
+        v
+    }
+}
+
 fn flush(values: &mut [f64]) {
     for v in values {
-        if v.abs() < FLUSH_BELOW {
-            *v = 0.0;
-        }
+        *v = flushed(*v);
     }
 }
 
@@ -347,6 +365,7 @@ impl AnalyticPlant {
     }
 
     /// Set H = Σ h_i a_i, so per-wheel and body momentum never drift apart.
+    #[inline]
     fn sync_body_momentum(&mut self) {
         let h: Vector3<f64> = self
             .axes
@@ -459,7 +478,7 @@ fn rk4_hold<E: EulerEquation, T: HoldTorque>(
             equation.angular_acceleration(w, h, &net),
         )
     };
-    let (h, half) = (split.h, 0.5 * split.h);
+    let (h, half, sixth) = (split.h, split.half, split.sixth);
     let mut q = Vector4::new(x[0], x[1], x[2], x[3]);
     let mut w = Vector3::new(x[4], x[5], x[6]);
     let mut h_start = Vector3::new(x[7], x[8], x[9]);
@@ -471,7 +490,6 @@ fn rk4_hold<E: EulerEquation, T: HoldTorque>(
         let (q2, w2) = rate(t + half, &(q + q1 * half), &(w + w1 * half), &h_mid);
         let (q3, w3) = rate(t + half, &(q + q2 * half), &(w + w2 * half), &h_mid);
         let (q4, w4) = rate(t + h, &(q + q3 * h), &(w + w3 * h), &h_end);
-        let sixth = h / 6.0;
         q += (q1 + (q2 + q3) * 2.0 + q4) * sixth;
         w += (w1 + (w2 + w3) * 2.0 + w4) * sixth;
         q *= inverse_norm(q.norm_squared());
@@ -480,25 +498,69 @@ fn rk4_hold<E: EulerEquation, T: HoldTorque>(
     (q, w)
 }
 
-/// [`rk4_hold`] for this form, with or without an external torque; the state's (Λ, ω) part is
-/// overwritten and flushed.
+#[inline(never)]
+fn rk4_hold_cold<E: EulerEquation, T: HoldTorque>(
+    equation: &E,
+    torque: &T,
+    t0: f64,
+    x: &StateVector,
+    hdot: Vector3<f64>,
+    split: StepSplit,
+) -> (Vector4<f64>, Vector3<f64>) {
+    rk4_hold(equation, torque, t0, x, hdot, split)
+}
+
+#[inline(never)]
+fn fixed_hold_cold<E: EulerEquation>(
+    equation: &E,
+    env: &dyn TorqueModel,
+    t0: f64,
+    x: &StateVector,
+    hdot: Vector3<f64>,
+    split: StepSplit,
+) -> (Vector4<f64>, Vector3<f64>) {
+    fixed_hold_in(equation, env, t0, x, hdot, split)
+}
+
+/// [`rk4_hold`] for this form, with or without an external torque: the new (Λ, ω), flushed.
+#[inline(always)]
 fn fixed_hold_in<E: EulerEquation>(
     equation: &E,
     env: &dyn TorqueModel,
     t0: f64,
-    x: &mut StateVector,
+    x: &StateVector,
     hdot: Vector3<f64>,
     split: StepSplit,
-) {
+) -> (Vector4<f64>, Vector3<f64>) {
     let (q, w) = if env.is_zero() {
         rk4_hold(equation, &TorqueFree, t0, x, hdot, split)
     } else {
-        rk4_hold(equation, &Environment(env), t0, x, hdot, split)
+        rk4_hold_cold(equation, &Environment(env), t0, x, hdot, split)
     };
-    let motion = &mut x.as_mut_slice()[..7];
-    motion[..4].copy_from_slice(q.as_slice());
-    motion[4..].copy_from_slice(w.as_slice());
-    flush(motion);
+    (q.map(flushed), w.map(flushed))
+}
+
+#[inline(never)]
+fn adaptive_hold(
+    body: &RigidBody,
+    dp: &mut DormandPrince,
+    env: &dyn TorqueModel,
+    t0: f64,
+    state: &mut StateVector,
+    hdot: Vector3<f64>,
+    dt: f64,
+) -> Result<u64, PlantError> {
+    let mut f = |t: f64, x: &StateVector| {
+        let s = unpack(x);
+        body.derivatives(x, &hdot, &env.torque(t, &s.attitude, &s.w))
+    };
+    let before = dp.stats.accepted;
+    let mut x = dp
+        .integrate(&mut f, t0, state, t0 + dt)
+        .map_err(PlantError::Integration)?;
+    normalise_and_flush(&mut x);
+    *state = x;
+    Ok(dp.stats.accepted - before)
 }
 
 impl Plant for AnalyticPlant {
@@ -506,14 +568,17 @@ impl Plant for AnalyticPlant {
         self.t
     }
 
+    #[inline(always)]
     fn body_state(&self) -> BodyState {
         unpack(&self.x)
     }
 
+    #[inline]
     fn wheel_momenta(&self) -> &[f64] {
         &self.wheel_momenta
     }
 
+    #[inline(always)]
     fn advance(
         &mut self,
         dt: f64,
@@ -527,7 +592,7 @@ impl Plant for AnalyticPlant {
         }
         let (body, hdot) = (&self.body, cmd.hdot);
         let t0 = self.t;
-        match &mut self.integrator {
+        let (q, w) = match &mut self.integrator {
             Integrator::Rk4 { dt: step } => {
                 // Two divisions and a conversion would otherwise sit before every step's first
                 // stage; a loop's period repeats.
@@ -535,36 +600,45 @@ impl Plant for AnalyticPlant {
                     Some(split) if split.period == dt => split,
                     _ => *self.split.insert(StepSplit::new(dt, *step)?),
                 };
-                body.fixed_hold(env, t0, &mut self.x, hdot, split);
                 self.steps += split.steps;
+                body.fixed_hold(env, t0, &self.x, hdot, split)
             }
             Integrator::Adaptive(dp) => {
-                let mut f = |t: f64, x: &StateVector| {
-                    let s = unpack(x);
-                    body.derivatives(x, &hdot, &env.torque(t, &s.attitude, &s.w))
-                };
-                let before = dp.stats.accepted;
-                let mut x = dp
-                    .integrate(&mut f, t0, &self.x, t0 + dt)
-                    .map_err(PlantError::Integration)?;
-                normalise_and_flush(&mut x);
-                self.x = x;
-                self.steps += dp.stats.accepted - before;
+                self.steps += adaptive_hold(body, dp, env, t0, &mut self.x, hdot, dt)?;
+                (
+                    self.x.fixed_rows::<4>(0).into_owned(),
+                    self.x.fixed_rows::<3>(4).into_owned(),
+                )
             }
-        }
-        if !self.x.iter().all(|v| v.is_finite()) {
+        };
+        // Tested while in registers and before anything is stored, without a branch per
+        // component. A non-finite wheel rate shows here one step later, through H.
+        let finite = q
+            .iter()
+            .chain(w.iter())
+            .fold(true, |all, v| all & v.is_finite());
+        if !finite {
             return Err(PlantError::NonFinite { t: t0 + dt });
         }
-        // Each h_i advances exactly.
-        for (h_i, r) in self.wheel_momenta.iter_mut().zip(cmd.wheel_rates) {
-            *h_i += r * dt;
-            if h_i.abs() < FLUSH_BELOW {
-                *h_i = 0.0;
-            }
+        // Each h_i advances exactly, and H = Σ h_i a_i is formed in the same pass (the sum of
+        // `sync_body_momentum`, in the same order).
+        let mut h = Vector3::zeros();
+        for ((h_i, r), a) in self
+            .wheel_momenta
+            .iter_mut()
+            .zip(cmd.wheel_rates)
+            .zip(&self.axes)
+        {
+            *h_i = flushed(*h_i + r * dt);
+            h += a * *h_i;
         }
-        self.sync_body_momentum();
+        self.x = StateVector::from([q[0], q[1], q[2], q[3], w.x, w.y, w.z, h.x, h.y, h.z]);
         self.t = t0 + dt;
         Ok(())
+    }
+
+    fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
+        self
     }
 
     fn integration_steps(&self) -> u64 {
@@ -709,8 +783,9 @@ mod tests {
                     &Vector3::new(0.6, -0.4, 0.9),
                 );
                 let split = StepSplit::new(0.4, 0.1).unwrap();
-                let mut fast = x0;
-                body.fixed_hold(env, 5.0, &mut fast, hdot, split);
+                let (q, w) = body.fixed_hold(env, 5.0, &x0, hdot, split);
+                let fast =
+                    StateVector::from([q[0], q[1], q[2], q[3], w.x, w.y, w.z, 0.0, 0.0, 0.0]);
                 let mut f = |t: f64, x: &StateVector| {
                     let s = unpack(x);
                     body.derivatives(x, &hdot, &env.torque(t, &s.attitude, &s.w))
@@ -726,6 +801,29 @@ mod tests {
                 assert!(moved > 1e-3, "the hold must move the state ({moved:e})");
             }
         }
+    }
+
+    #[test]
+    fn non_finite_command_is_refused_before_anything_is_stored() {
+        let mut p = three_wheel_plant(
+            Attitude::from_axis_angle(&Vector3::z(), 0.3).unwrap(),
+            Vector3::new(0.01, -0.02, 0.03),
+            [0.1, 0.0, -0.1],
+            0.1,
+        );
+        let (x, momenta) = (*p.state_vector(), p.wheel_momenta().to_vec());
+        let rates = [0.0; 3];
+        let cmd = WheelCommand {
+            hdot: Vector3::new(f64::NAN, 0.0, 0.0),
+            wheel_rates: &rates,
+        };
+        assert!(matches!(
+            p.advance(0.1, &cmd, &NoTorque),
+            Err(PlantError::NonFinite { .. })
+        ));
+        assert_eq!(*p.state_vector(), x);
+        assert_eq!(p.wheel_momenta(), &momenta[..]);
+        assert_eq!(p.time(), 0.0);
     }
 
     #[test]

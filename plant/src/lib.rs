@@ -63,6 +63,9 @@ pub trait Plant {
     ) -> Result<(), PlantError>;
     /// Integration steps taken so far.
     fn integration_steps(&self) -> u64;
+    /// This plant as `Any`, so a caller can reach a concrete plant's statically dispatched
+    /// methods (the closed loop's hot path).
+    fn as_any_mut(&mut self) -> &mut dyn std::any::Any;
     /// The bodies a viewer can draw, with their shapes in body frames (empty for a plant
     /// without geometry, like the analytic one).
     fn scene(&self) -> Vec<SceneBody> {
