@@ -53,6 +53,7 @@ impl Default for Attitude {
 
 impl Attitude {
     /// Body axes aligned with inertial axes.
+    #[inline]
     pub fn identity() -> Self {
         Self {
             quat: UnitQuaternion::identity(),
@@ -241,6 +242,15 @@ mod tests {
             .prop_filter_map("non-zero quaternion", |(a, b, c, d)| {
                 Attitude::from_scalar_first([a, b, c, d])
             })
+    }
+
+    proptest! {
+        /// The three-axis law skips the product for an identity reference; this is why that
+        /// changes nothing.
+        #[test]
+        fn relative_to_identity_is_the_attitude_itself(a in arb_attitude()) {
+            prop_assert_eq!(a.relative_to(&Attitude::identity()), a);
+        }
     }
 
     proptest! {

@@ -121,7 +121,7 @@ impl ThreeAxisLaw {
     ///
     /// - `inertia`: J, body axes, kg·m² (the whole spacecraft with the wheels locked);
     /// - `m_ext`: the *modelled* external torque that the law cancels, body axes, N·m.
-    #[inline]
+    #[inline(always)]
     pub fn torque(
         &self,
         state: &BodyState,
@@ -129,7 +129,13 @@ impl ThreeAxisLaw {
         inertia: &Matrix3<f64>,
         m_ext: &Vector3<f64>,
     ) -> LawTorque {
-        let rel = state.attitude.relative_to(&reference.attitude);
+        // Regulation to the inertial axes (an identity reference) needs no product: it would
+        // return the attitude unchanged.
+        let rel = if reference.attitude == Attitude::identity() {
+            state.attitude
+        } else {
+            state.attitude.relative_to(&reference.attitude)
+        };
         // A maps reference components to body components; an inertial hold (the common case)
         // skips both rotations.
         let zero = Vector3::zeros();

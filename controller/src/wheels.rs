@@ -223,9 +223,36 @@ impl WheelArray {
     /// - `w`, `h`: body rate (rad/s) and wheel momentum (N·m·s), body axes;
     /// - `wheel_momenta`: each wheel's h_i now, N·m·s;
     /// - `wheel_rates`: filled with the per-wheel commands ḣ_i, N·m.
-    #[inline]
+    #[inline(always)]
     pub fn realise(
         &self,
+        m_ctrl: &Vector3<f64>,
+        w: &Vector3<f64>,
+        h: &Vector3<f64>,
+        wheel_momenta: &[f64],
+        hold: f64,
+        wheel_rates: &mut [f64],
+    ) -> Realisation {
+        let n = self
+            .wheels
+            .len()
+            .min(wheel_rates.len())
+            .min(wheel_momenta.len());
+        // The same passes either way; with the usual three wheels their length is a constant,
+        // which lets the compiler unroll them (this runs every control sample).
+        if n == 3 {
+            self.realise_over(3, m_ctrl, w, h, wheel_momenta, hold, wheel_rates)
+        } else {
+            self.realise_over(n, m_ctrl, w, h, wheel_momenta, hold, wheel_rates)
+        }
+    }
+
+    /// [`WheelArray::realise`] over the first `n` wheels.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn realise_over(
+        &self,
+        n: usize,
         m_ctrl: &Vector3<f64>,
         w: &Vector3<f64>,
         h: &Vector3<f64>,
@@ -244,11 +271,6 @@ impl WheelArray {
         }
         // Two passes over the wheels (this runs every control sample): the minimum-norm split
         // (rows of (AAᵀ)⁻¹A) with its worst torque use, then the limits and the realised Ḣ.
-        let n = self
-            .wheels
-            .len()
-            .min(wheel_rates.len())
-            .min(wheel_momenta.len());
         let rates = &mut wheel_rates[..n];
         let (rows, inverse_limits) = (&self.distribution[..n], &self.inverse_torque_limits[..n]);
         let mut worst: f64 = 0.0;
@@ -267,7 +289,6 @@ impl WheelArray {
         } else {
             1.0
         };
-        let inv_hold = 1.0 / hold;
         let mut realised = Vector3::zeros();
         for ((rate, wheel), h_i) in rates
             .iter_mut()
@@ -276,13 +297,15 @@ impl WheelArray {
         {
             *rate *= scale;
             if wheel.max_momentum.is_finite() {
-                let upper = (wheel.max_momentum - h_i) * inv_hold;
-                let lower = (-wheel.max_momentum - h_i) * inv_hold;
-                if *rate > upper {
-                    *rate = upper.max(0.0_f64.min(*rate));
+                // The momentum the hold would add against the room left either way: the rate
+                // limits themselves, a division each, are formed only when one acts.
+                let (room_up, room_down) = (wheel.max_momentum - h_i, -wheel.max_momentum - h_i);
+                let added = *rate * hold;
+                if added > room_up {
+                    *rate = (room_up / hold).max(0.0_f64.min(*rate));
                     saturation.momentum = true;
-                } else if *rate < lower {
-                    *rate = lower.min(0.0_f64.max(*rate));
+                } else if added < room_down {
+                    *rate = (room_down / hold).min(0.0_f64.max(*rate));
                     saturation.momentum = true;
                 }
             }
@@ -300,7 +323,7 @@ impl WheelArray {
         let norm2 = realised.norm_squared();
         if norm2 > limit2 {
             let s = self.body_torque_limit / norm2.sqrt();
-            wheel_rates.iter_mut().for_each(|r| *r *= s);
+            rates.iter_mut().for_each(|r| *r *= s);
             realised *= s;
             saturation.torque = true;
         }

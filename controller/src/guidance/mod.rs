@@ -15,6 +15,10 @@ use nalgebra::Vector3;
 pub trait ReferenceGenerator: Send + Sync {
     /// The reference at time `t` (s).
     fn at(&self, t: f64) -> Reference;
+    /// The reference, if it never changes: a loop can then take it once.
+    fn fixed(&self) -> Option<Reference> {
+        None
+    }
     /// Output columns this reference adds (chapter 3: the ground point, deviations, …).
     fn columns(&self) -> Vec<String> {
         Vec::new()

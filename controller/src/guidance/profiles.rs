@@ -17,6 +17,10 @@ impl ReferenceGenerator for InertialHold {
     fn at(&self, _t: f64) -> Reference {
         Reference::inertial(self.attitude)
     }
+
+    fn fixed(&self) -> Option<Reference> {
+        Some(self.at(0.0))
+    }
 }
 
 /// Turn about a reference-fixed axis by the angle `θ(t) = rate·t + amplitude·sin(2π t / period)`,
