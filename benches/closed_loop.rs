@@ -1,7 +1,7 @@
 //! Cost of one closed-loop step (law + wheel realisation + RK4 plant step) and of its parts, on
 //! the peer_basilisk configuration. `cargo bench --bench closed_loop`.
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use lyra::runner::Simulation;
 use lyra::scenario::Scenario;
 use lyra_controller::{Attitude, BodyState, Reference, ThreeAxisLaw};
@@ -59,19 +59,23 @@ fn parts(c: &mut Criterion) {
 
 /// Whole runs of peer_basilisk, 3600 s and 36000 s (36 000 and 360 000 steps): divide by the
 /// steps for µs/step. The long run's errors decay through the subnormal range; its cost per step
-/// must match the short run's.
+/// must match the short run's. Reading and building the scenario is set-up, outside the timing
+/// (as `sim_wall_s` in summary.json leaves it out); `Simulation::run` is timed whole.
 fn whole_run(c: &mut Criterion) {
     let mut g = c.benchmark_group("peer_basilisk_run");
     g.sample_size(10);
     for duration in [3600.0, 36000.0] {
         g.bench_function(format!("{duration}s"), |b| {
-            b.iter(|| {
-                let mut s = peer();
-                s.duration = duration;
-                s.record_every = 100;
-                let mut sim = Simulation::from_scenario(s).unwrap();
-                black_box(sim.run(|_| {}).unwrap().1.steps)
-            })
+            b.iter_batched(
+                || {
+                    let mut s = peer();
+                    s.duration = duration;
+                    s.record_every = 100;
+                    Simulation::from_scenario(s).unwrap()
+                },
+                |mut sim| black_box(sim.run(|_| {}).unwrap().1.steps),
+                BatchSize::LargeInput,
+            )
         });
     }
     g.finish();

@@ -6,9 +6,9 @@ use crate::scenario::Scenario;
 use lyra_controller::guidance::ReferenceGenerator;
 use lyra_controller::keepout::plan::{PlanReport, ZoneSpec};
 use lyra_controller::keepout::{KeepOutLaw, Region};
-use lyra_controller::{ThreeAxisLaw, WheelArray};
+use lyra_controller::{LawTorque, Realisation, ThreeAxisLaw, WheelArray};
 use lyra_plant::analytic::AnalyticPlant;
-use lyra_plant::env::torque::{TorqueModel, TorqueSum};
+use lyra_plant::env::torque::{NoTorque, TorqueModel, TorqueSum};
 use lyra_plant::rapier::RapierPlant;
 use lyra_plant::{Plant, PlantError, WheelCommand};
 use nalgebra::{Matrix3, Vector3};
@@ -279,6 +279,143 @@ pub struct Simulation {
     pub stop: Option<StopRule>,
 }
 
+/// Running figures of a run that every sample adds to (part of [`RunStats`]).
+#[derive(Clone, Copy, Debug)]
+struct Tally {
+    /// (M0)², N²·m²: demands above it count as over the limit.
+    torque_limit2: f64,
+    /// The smallest |q0| of a three-axis error: the largest error angle, taken once at the end.
+    min_abs_q0: f64,
+    /// Squared, so the square root is taken once, at the end.
+    max_requested_torque2: f64,
+    demand_over_limit: u64,
+    torque_saturation: u64,
+    momentum_saturation: u64,
+    max_wheel_momentum: f64,
+    control_samples: u64,
+}
+
+impl Tally {
+    fn new(torque_limit2: f64) -> Self {
+        Self {
+            torque_limit2,
+            min_abs_q0: 1.0,
+            max_requested_torque2: 0.0,
+            demand_over_limit: 0,
+            torque_saturation: 0,
+            momentum_saturation: 0,
+            max_wheel_momentum: 0.0,
+            control_samples: 0,
+        }
+    }
+
+    // `if`, not f64::max, in these: the same for non-NaN values, and one instruction each.
+
+    /// A three-axis law's error.
+    #[inline(always)]
+    fn error(&mut self, out: &LawTorque) {
+        let abs_q0 = out.error.q0().abs();
+        if abs_q0 < self.min_abs_q0 {
+            self.min_abs_q0 = abs_q0;
+        }
+    }
+
+    /// The torque a law asked for, N·m.
+    #[inline(always)]
+    fn demand(&mut self, m_ctrl: &Vector3<f64>) {
+        let m_norm2 = m_ctrl.norm_squared();
+        if m_norm2 > self.max_requested_torque2 {
+            self.max_requested_torque2 = m_norm2;
+        }
+        self.demand_over_limit += (m_norm2 > self.torque_limit2) as u64;
+    }
+
+    /// What the wheels realised, and their momenta (N·m·s) at the sample.
+    #[inline(always)]
+    fn realised(&mut self, real: &Realisation, wheel_momenta: &[f64]) {
+        self.torque_saturation += real.saturation.torque as u64;
+        self.momentum_saturation += real.saturation.momentum as u64;
+        for h in wheel_momenta {
+            if h.abs() > self.max_wheel_momentum {
+                self.max_wheel_momentum = h.abs();
+            }
+        }
+    }
+
+    fn report(&self, stats: &mut RunStats) {
+        stats.max_requested_torque = self.max_requested_torque2.sqrt();
+        stats.torque_demand_over_limit_samples = self.demand_over_limit;
+        stats.torque_saturation_samples = self.torque_saturation;
+        stats.momentum_saturation_samples = self.momentum_saturation;
+        stats.max_wheel_momentum = self.max_wheel_momentum;
+        stats.control_samples = self.control_samples;
+    }
+}
+
+/// What a three-axis sample needs besides the plant.
+struct ThreeAxisSampling<'a> {
+    law: &'a ThreeAxisLaw,
+    reference: &'a dyn ReferenceGenerator,
+    inertia: &'a Matrix3<f64>,
+    wheels: &'a WheelArray,
+    /// The torques the law cancels; `None` when they are identically zero.
+    known: Option<&'a TorqueSum>,
+    /// Control period, s.
+    period: f64,
+}
+
+impl ThreeAxisSampling<'_> {
+    #[inline(never)]
+    fn run<P: Plant + ?Sized, E: TorqueModel>(
+        &self,
+        plant: &mut P,
+        environment: &E,
+        ks: std::ops::Range<u64>,
+        rates: &mut [f64],
+        tally: &mut Tally,
+    ) -> Result<(), PlantError> {
+        let mut figures = *tally;
+        // A fixed reference is taken once, not called for at every sample.
+        let fixed = self.reference.fixed();
+        for k in ks {
+            let t = (k as i64) as f64 * self.period;
+            let state = plant.body_state();
+            let m_known = match self.known {
+                None => Vector3::zeros(),
+                Some(known) => known.torque(t, &state.attitude, &state.w),
+            };
+            let reference = match fixed {
+                Some(reference) => reference,
+                None => self.reference.at(t),
+            };
+            let out = self.law.torque(&state, &reference, self.inertia, &m_known);
+            figures.error(&out);
+            figures.demand(&out.m_ctrl);
+            let real = self.wheels.realise(
+                &out.m_ctrl,
+                &state.w,
+                &state.h,
+                plant.wheel_momenta(),
+                self.period,
+                rates,
+            );
+            figures.realised(&real, plant.wheel_momenta());
+            let cmd = WheelCommand {
+                hdot: real.hdot,
+                wheel_rates: rates,
+            };
+            let stepped = plant.advance(self.period, &cmd, environment);
+            if stepped.is_err() {
+                *tally = figures;
+                return stepped;
+            }
+            figures.control_samples += 1;
+        }
+        *tally = figures;
+        Ok(())
+    }
+}
+
 /// What every law reports at a recorded sample.
 struct Sample {
     m_ctrl: Vector3<f64>,
@@ -411,18 +548,54 @@ impl Simulation {
         let mut settled_since: Option<f64> = None;
         let mut rates = vec![0.0; n_wheels];
         let tick = (samples / 100).max(1);
-        // Countdowns, not `k % n`: the two 64-bit divisions per sample stood out in the profile.
-        let mut until_record = 0u64;
-        let mut until_tick = 0u64;
+        let record_every = self.record_every.max(1);
         let known_is_zero = self.known.is_zero();
-        let mut max_requested_torque2: f64 = 0.0;
+        let environment_is_zero = self.environment.is_zero();
         let steps0 = self.plant.integration_steps();
         let torque_limit = self.wheels.body_torque_limit();
-        let torque_limit2 = torque_limit * torque_limit;
-        let mut min_abs_q0: f64 = 1.0;
+        let mut tally = Tally::new(torque_limit * torque_limit);
         let mut max_err: f64 = 0.0;
+        // Samples that record nothing, report no progress and face no stop rule go through the
+        // tight loop of `three_axis_samples`; all others through the body below.
+        let tight = matches!(self.control, Control::ThreeAxis { .. }) && self.stop.is_none();
         let start = Instant::now();
-        for k in 0..=samples {
+        let mut k = 0u64;
+        while k <= samples {
+            if tight && k > 0 {
+                let next = |every: u64| k.div_ceil(every) * every;
+                let end = next(record_every).min(next(tick)).min(samples);
+                if end > k {
+                    let Control::ThreeAxis { law, reference } = &self.control else {
+                        unreachable!("tight runs are three-axis runs")
+                    };
+                    let sampling = ThreeAxisSampling {
+                        law,
+                        reference: reference.as_ref(),
+                        inertia: &self.inertia,
+                        wheels: &self.wheels,
+                        known: (!known_is_zero).then_some(&self.known),
+                        period: self.control_period,
+                    };
+                    // The analytic plant's step is compiled into the loop, and so is the
+                    // knowledge that nothing disturbs it; any other plant is called through
+                    // the trait.
+                    let (ks, rates, tally) = (k..end, &mut rates, &mut tally);
+                    match self.plant.as_any_mut().downcast_mut::<AnalyticPlant>() {
+                        Some(analytic) if environment_is_zero => {
+                            sampling.run(analytic, &NoTorque, ks, rates, tally)?
+                        }
+                        Some(analytic) => {
+                            sampling.run(analytic, &self.environment, ks, rates, tally)?
+                        }
+                        None => {
+                            let plant = self.plant.as_mut();
+                            sampling.run(plant, &self.environment, ks, rates, tally)?
+                        }
+                    }
+                    k = end;
+                    continue;
+                }
+            }
             // Through i64: one conversion instruction, where u64 → f64 takes several.
             let t = (k as i64) as f64 * self.control_period;
             let state = self.plant.body_state();
@@ -431,22 +604,13 @@ impl Simulation {
             } else {
                 self.known.torque(t, &state.attitude, &state.w)
             };
-            let record = until_record == 0 || k == samples;
-            until_record = if until_record == 0 {
-                self.record_every.max(1) - 1
-            } else {
-                until_record - 1
-            };
+            let record = k.is_multiple_of(record_every) || k == samples;
             let mut slew_row: Option<(Vector3<f64>, Vector3<f64>, f64)> = None;
             let (m_ctrl, sample) = match &mut self.control {
                 Control::ThreeAxis { law, reference } => {
                     let reference = reference.at(t);
                     let out = law.torque(&state, &reference, &self.inertia, &m_known);
-                    // The largest error is the smallest |q0|; the angle is taken once, at the end.
-                    let abs_q0 = out.error.q0().abs();
-                    if abs_q0 < min_abs_q0 {
-                        min_abs_q0 = abs_q0;
-                    }
+                    tally.error(&out);
                     let sample = (record || k == 0 || self.stop.is_some()).then(|| {
                         let full = law.diagnose(&out, &self.inertia);
                         let v = out.error.positive_scalar().vector();
@@ -533,13 +697,7 @@ impl Simulation {
                     )
                 }
             };
-            // Squared: the square root is taken once, after the loop.
-            let m_norm2 = m_ctrl.norm_squared();
-            // `if`, not f64::max: the same for these non-NaN values, and one instruction.
-            if m_norm2 > max_requested_torque2 {
-                max_requested_torque2 = m_norm2;
-            }
-            stats.torque_demand_over_limit_samples += (m_norm2 > torque_limit2) as u64;
+            tally.demand(&m_ctrl);
             if let Some(s) = &sample {
                 max_err = max_err.max(s.err_angle);
                 if s.err_angle >= 0.1f64.to_radians() {
@@ -555,13 +713,7 @@ impl Simulation {
                 hold,
                 &mut rates,
             );
-            stats.torque_saturation_samples += real.saturation.torque as u64;
-            stats.momentum_saturation_samples += real.saturation.momentum as u64;
-            for h in self.plant.wheel_momenta() {
-                if h.abs() > stats.max_wheel_momentum {
-                    stats.max_wheel_momentum = h.abs();
-                }
-            }
+            tally.realised(&real, self.plant.wheel_momenta());
             let sample_ref = sample.as_ref();
             if k == 0 {
                 stats.lyapunov_initial = sample_ref.map_or(0.0, |s| s.lyapunov);
@@ -629,17 +781,16 @@ impl Simulation {
                 wheel_rates: &rates,
             };
             self.plant.advance(hold, &cmd, &self.environment)?;
-            stats.control_samples += 1;
-            if until_tick == 0 {
+            tally.control_samples += 1;
+            if k.is_multiple_of(tick) {
                 progress(k as f64 / samples as f64);
-                until_tick = tick;
             }
-            until_tick -= 1;
+            k += 1;
         }
         stats.sim_wall_s = start.elapsed().as_secs_f64();
-        stats.max_requested_torque = max_requested_torque2.sqrt();
+        tally.report(&mut stats);
         stats.max_err_angle_rad = match &self.control {
-            Control::ThreeAxis { .. } => 2.0 * min_abs_q0.min(1.0).acos(),
+            Control::ThreeAxis { .. } => 2.0 * tally.min_abs_q0.min(1.0).acos(),
             Control::Slew(_) => max_err,
         };
         stats.steps = self.plant.integration_steps() - steps0;

@@ -1,0 +1,76 @@
+//! The runner takes its unrecorded three-axis samples through a tight loop
+//! (`ThreeAxisSampling`) and every other sample through its general body. Both must make the
+//! same calls in the same order, so a run that records every sample (all general) and one that
+//! records every 25th (mostly tight) must agree exactly at every sample they both record, and
+//! in every running figure.
+
+use lyra::runner::{RunStats, Simulation};
+use lyra::scenario::Scenario;
+use std::path::Path;
+
+fn load(name: &str, duration: f64) -> Scenario {
+    let mut s = Scenario::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenarios")
+            .join(name),
+    )
+    .unwrap();
+    s.duration = duration;
+    s
+}
+
+fn run(mut s: Scenario, every: u64) -> (lyra::runner::Recording, RunStats) {
+    s.record_every = every;
+    Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap()
+}
+
+/// peer_basilisk: analytic plant, no disturbance, fixed inertial reference (the loop compiled
+/// with the plant and without environment torques). bounds_demo: disturbances the law does not
+/// know (the environment path). route_l1000: a moving reference, gravity gradient and drag.
+/// rapier_slew: the Rapier plant, called through the trait.
+#[test]
+fn tight_loop_and_general_body_give_the_same_run() {
+    for (name, duration) in [
+        ("peer_basilisk.toml", 600.0),
+        ("bounds_demo.toml", 300.0),
+        ("route_l1000.toml", 100.0),
+        ("rapier_slew.toml", 20.0),
+    ] {
+        let (every_sample, all_stats) = run(load(name, duration), 1);
+        let (sparse, sparse_stats) = run(load(name, duration), 25);
+        assert!(sparse.rows() > 3, "{name}: too few rows to compare");
+        let last = every_sample.rows() - 1;
+        for i in 0..sparse.rows() {
+            // Row i of the sparse run is sample 25 i, except the last, which is the final one.
+            let k = if i + 1 == sparse.rows() { last } else { 25 * i };
+            assert_eq!(
+                sparse.row(i),
+                every_sample.row(k),
+                "{name}: sample {k} differs between the two paths"
+            );
+        }
+        let figures = |s: &RunStats| {
+            (
+                s.steps,
+                s.control_samples,
+                s.torque_saturation_samples,
+                s.momentum_saturation_samples,
+                s.torque_demand_over_limit_samples,
+                s.max_wheel_momentum,
+                s.max_requested_torque,
+                s.max_err_angle_rad,
+                s.final_err_angle_rad,
+                s.lyapunov_final,
+            )
+        };
+        assert_eq!(
+            figures(&sparse_stats),
+            figures(&all_stats),
+            "{name}: running figures differ"
+        );
+        assert!(
+            all_stats.max_requested_torque > 0.0 && all_stats.steps > 100,
+            "{name}: the compared run must do something"
+        );
+    }
+}
