@@ -310,6 +310,8 @@ impl Tally {
     }
 
     // `if`, not f64::max, in these: the same for non-NaN values, and one instruction each.
+    // Not selects either: a select (maxsd) chains each sample's figure to the last one's,
+    // where a predicted branch does not, and the loop is sensitive to such chains.
 
     /// A three-axis law's error.
     #[inline(always)]
@@ -365,9 +367,39 @@ struct ThreeAxisSampling<'a> {
 }
 
 impl ThreeAxisSampling<'_> {
+    /// Samples `ks` that record nothing: the law, the wheel realisation (1.8), the plant's hold
+    /// and the running figures; the same calls, in the same order, as [`Simulation::run`]'s
+    /// general body makes. Generic over the plant and the environment torque, and one compact
+    /// function per law, so that the law, the realisation and the analytic plant's step are
+    /// compiled together into the loop: the closed loop's cost (issue 2, BENCHMARKS.md) was
+    /// mostly the calls, branches and memory round trips between them when they were not.
     #[inline(never)]
     fn run<P: Plant + ?Sized, E: TorqueModel>(
         &self,
+        plant: &mut P,
+        environment: &E,
+        ks: std::ops::Range<u64>,
+        rates: &mut [f64],
+        tally: &mut Tally,
+    ) -> Result<(), PlantError> {
+        // One copy of the loop per law, in which the law's own match on its kind folds away.
+        match *self.law {
+            law @ ThreeAxisLaw::Mrp { .. } => {
+                self.samples(law, plant, environment, ks, rates, tally)
+            }
+            law @ ThreeAxisLaw::Quaternion { .. } => {
+                self.samples(law, plant, environment, ks, rates, tally)
+            }
+            law @ ThreeAxisLaw::Dcm { .. } => {
+                self.samples(law, plant, environment, ks, rates, tally)
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn samples<P: Plant + ?Sized, E: TorqueModel>(
+        &self,
+        law: ThreeAxisLaw,
         plant: &mut P,
         environment: &E,
         ks: std::ops::Range<u64>,
@@ -388,7 +420,7 @@ impl ThreeAxisSampling<'_> {
                 Some(reference) => reference,
                 None => self.reference.at(t),
             };
-            let out = self.law.torque(&state, &reference, self.inertia, &m_known);
+            let out = law.torque(&state, &reference, self.inertia, &m_known);
             figures.error(&out);
             figures.demand(&out.m_ctrl);
             let real = self.wheels.realise(

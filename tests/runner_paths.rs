@@ -24,6 +24,29 @@ fn run(mut s: Scenario, every: u64) -> (lyra::runner::Recording, RunStats) {
     Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap()
 }
 
+/// A stop rule that never fires sends every sample through the general body.
+#[test]
+fn a_never_firing_stop_rule_changes_nothing() {
+    let (plain_rec, plain) = run(load("peer_basilisk.toml", 300.0), 25);
+    let mut sim = Simulation::from_scenario({
+        let mut s = load("peer_basilisk.toml", 300.0);
+        s.record_every = 25;
+        s
+    })
+    .unwrap();
+    sim.stop = Some(lyra::runner::StopRule {
+        err_angle: -1.0,
+        rate: -1.0,
+        hold: 0.0,
+    });
+    let (general_rec, general) = sim.run(|_| {}).unwrap();
+    assert!(!general.stopped_converged);
+    assert_eq!(plain_rec.data, general_rec.data);
+    assert_eq!(plain.max_wheel_momentum, general.max_wheel_momentum);
+    assert_eq!(plain.max_err_angle_rad, general.max_err_angle_rad);
+    assert_eq!(plain.control_samples, general.control_samples);
+}
+
 /// peer_basilisk: analytic plant, no disturbance, fixed inertial reference (the loop compiled
 /// with the plant and without environment torques). bounds_demo: disturbances the law does not
 /// know (the environment path). route_l1000: a moving reference, gravity gradient and drag.

@@ -136,25 +136,19 @@ impl ThreeAxisLaw {
         } else {
             state.attitude.relative_to(&reference.attitude)
         };
-        // A maps reference components to body components; an inertial hold (the common case)
-        // skips both rotations.
-        let zero = Vector3::zeros();
-        let w_r = if reference.w == zero {
-            zero
-        } else {
-            rel.to_body(&reference.w)
-        };
-        let dw_r = if reference.dw == zero {
-            zero
-        } else {
-            rel.to_body(&reference.dw)
-        };
         let w = state.w;
-        let w_rel = w - w_r;
-        let mut feedforward = w.cross(&(inertia * w)) - m_ext;
-        if w_r != zero || dw_r != zero {
-            feedforward += inertia * (dw_r - w_rel.cross(&w_r));
-        }
+        let gyroscopic = w.cross(&(inertia * w)) - m_ext;
+        // A maps reference components to body components. An inertial hold (the common case)
+        // has ω_r = 0: ω_rel = ω and the tracking terms vanish, so it takes one branch and no
+        // rotation (a branch per term cost the closed loop more than the terms).
+        let (w_rel, feedforward) =
+            if reference.w == Vector3::zeros() && reference.dw == Vector3::zeros() {
+                (w, gyroscopic)
+            } else {
+                let (w_r, dw_r) = (rel.to_body(&reference.w), rel.to_body(&reference.dw));
+                let w_rel = w - w_r;
+                (w_rel, gyroscopic + inertia * (dw_r - w_rel.cross(&w_r)))
+            };
         let (restoring, damping) = match *self {
             ThreeAxisLaw::Dcm { k_a, k_w } => {
                 // S = (A23 − A32, A31 − A13, A12 − A21) = 4 q0 q.
