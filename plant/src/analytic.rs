@@ -326,7 +326,7 @@ impl AnalyticPlant {
                 what: "wheel axes, axial inertias and momenta",
             });
         }
-        let h: Vector3<f64> = axes.iter().zip(&wheel_momenta).map(|(a, h)| a * *h).sum();
+        let h = body_momentum(&axes, &wheel_momenta);
         Ok(Self {
             body,
             axes,
@@ -367,12 +367,7 @@ impl AnalyticPlant {
     /// Set H = Σ h_i a_i, so per-wheel and body momentum never drift apart.
     #[inline]
     fn sync_body_momentum(&mut self) {
-        let h: Vector3<f64> = self
-            .axes
-            .iter()
-            .zip(&self.wheel_momenta)
-            .map(|(a, h)| a * *h)
-            .sum();
+        let h = body_momentum(&self.axes, &self.wheel_momenta);
         self.x[7] = h.x;
         self.x[8] = h.y;
         self.x[9] = h.z;
@@ -498,6 +493,15 @@ fn rk4_hold<E: EulerEquation, T: HoldTorque>(
     (q, w)
 }
 
+/// H = Σ h_i a_i, N·m·s, body axes, from the wheels' axes and relative momenta.
+#[inline(always)]
+fn body_momentum(axes: &[Vector3<f64>], wheel_momenta: &[f64]) -> Vector3<f64> {
+    axes.iter().zip(wheel_momenta).map(|(a, h)| a * *h).sum()
+}
+
+// The forms the closed loop's common case does not take (an external torque, a non-diagonal J)
+// stay out of line, so that the diagonal torque-free hold is small enough to inline.
+
 #[inline(never)]
 fn rk4_hold_cold<E: EulerEquation, T: HoldTorque>(
     equation: &E,
@@ -620,8 +624,8 @@ impl Plant for AnalyticPlant {
         if !finite {
             return Err(PlantError::NonFinite { t: t0 + dt });
         }
-        // Each h_i advances exactly, and H = Σ h_i a_i is formed in the same pass (the sum of
-        // `sync_body_momentum`, in the same order).
+        // Each h_i advances exactly, and H is formed from them in the same pass: the sum of
+        // `body_momentum`, in the same order (a second pass costs the closed loop about 2 %).
         let mut h = Vector3::zeros();
         for ((h_i, r), a) in self
             .wheel_momenta
