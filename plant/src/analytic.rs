@@ -256,12 +256,18 @@ impl RigidBody {
 
 /// State components smaller than this are set to zero after each step.
 ///
-/// A converging loop drives its errors toward zero exponentially; below about 1e-154 their
-/// products fall into subnormal numbers, which x86 processors handle many times slower (a 10×
-/// longer run of peer_basilisk slowed by 50% over its middle third). Keeping every state
-/// component either zero or ≥ 1e-150 keeps every product of two of them normal, and changes
-/// nothing measurable: 1e-150 is 134 orders of magnitude below rounding of an O(1) state.
-pub const FLUSH_BELOW: f64 = 1e-150;
+/// A converging loop drives its errors toward zero exponentially, and once their products fall
+/// into subnormal numbers x86 processors handle each such operation many times slower.
+///
+/// Products of two state components are not the only ones. Once a component of Λ is flushed,
+/// the same component of a stage's ω is made only of products (ω×Jω), and the stage rate
+/// ½ ω⊗Λ multiplies it by another small quantity: a product of about five small factors and
+/// the loop's coefficients. With 1e-150 here, peer_basilisk ran 1.6× slower for a quarter of a
+/// 36 000 s run; with 1e-100 such a product still reached 1e-308. At 1e-50 the fifth power
+/// leaves some fifty decades of room; `tests/long_run.rs` checks the processor's underflow and
+/// denormal flags over that run. 1e-50 is still 34 orders of magnitude below the rounding of
+/// an O(1) state, so no figure that can be measured changes.
+pub const FLUSH_BELOW: f64 = 1e-50;
 
 /// `v`, or zero below [`FLUSH_BELOW`]: a select, not a branch, applied to values still in
 /// registers (reading back a just-stored state to flush it cost the closed loop measurably).
