@@ -6,12 +6,12 @@ use crate::scenario::Scenario;
 use lyra_controller::guidance::ReferenceGenerator;
 use lyra_controller::keepout::plan::{PlanReport, ZoneSpec};
 use lyra_controller::keepout::{KeepOutLaw, Region};
-use lyra_controller::{LawTorque, Realisation, ThreeAxisLaw, WheelArray};
+use lyra_controller::{Attitude, BodyState, LawTorque, Realisation, ThreeAxisLaw, WheelArray};
 use lyra_plant::analytic::AnalyticPlant;
 use lyra_plant::env::torque::{NoTorque, TorqueModel, TorqueSum};
 use lyra_plant::rapier::RapierPlant;
 use lyra_plant::{Plant, PlantError, WheelCommand};
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Vector3, Vector4};
 use std::time::Instant;
 
 /// Names of the fixed columns of `timeseries.csv` (ARCHITECTURE.md: add, never rename).
@@ -354,6 +354,23 @@ impl Tally {
     }
 }
 
+/// The states at the samples a tight stretch records: each row is formed from one afterwards
+/// ([`ThreeAxisSampling::rows`]), so that recording costs the loop a few stores, not a call.
+struct RawSamples {
+    /// Record the samples k that are multiples of this; `u64::MAX`: record none.
+    every: u64,
+    /// Per recorded sample: k, Λ (scalar first), ω and H as the plant gave them, then the
+    /// wheels' momenta.
+    data: Vec<f64>,
+}
+
+impl RawSamples {
+    /// Values per recorded sample.
+    fn stride(n_wheels: usize) -> usize {
+        11 + n_wheels
+    }
+}
+
 /// What a three-axis sample needs besides the plant.
 struct ThreeAxisSampling<'a> {
     law: &'a ThreeAxisLaw,
@@ -367,9 +384,10 @@ struct ThreeAxisSampling<'a> {
 }
 
 impl ThreeAxisSampling<'_> {
-    /// Samples `ks` that record nothing: the law, the wheel realisation (1.8), the plant's hold
-    /// and the running figures; the same calls, in the same order, as [`Simulation::run`]'s
-    /// general body makes. Generic over the plant and the environment torque, and one compact
+    /// Samples `ks` that report no progress and face no stop rule: the law, the wheel
+    /// realisation (1.8), the plant's hold and the running figures; the same calls, in the same
+    /// order, as [`Simulation::run`]'s general body makes. The states of the samples to record
+    /// go to `raw`. Generic over the plant and the environment torque, and one compact
     /// function per law, so that the law, the realisation and the analytic plant's step are
     /// compiled together into the loop: the closed loop's cost (issue 2, BENCHMARKS.md) was
     /// mostly the calls, branches and memory round trips between them when they were not.
@@ -381,21 +399,23 @@ impl ThreeAxisSampling<'_> {
         ks: std::ops::Range<u64>,
         rates: &mut [f64],
         tally: &mut Tally,
+        raw: &mut RawSamples,
     ) -> Result<(), PlantError> {
         // One copy of the loop per law, in which the law's own match on its kind folds away.
         match *self.law {
             law @ ThreeAxisLaw::Mrp { .. } => {
-                self.samples(law, plant, environment, ks, rates, tally)
+                self.samples(law, plant, environment, ks, rates, tally, raw)
             }
             law @ ThreeAxisLaw::Quaternion { .. } => {
-                self.samples(law, plant, environment, ks, rates, tally)
+                self.samples(law, plant, environment, ks, rates, tally, raw)
             }
             law @ ThreeAxisLaw::Dcm { .. } => {
-                self.samples(law, plant, environment, ks, rates, tally)
+                self.samples(law, plant, environment, ks, rates, tally, raw)
             }
         }
     }
 
+    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn samples<P: Plant + ?Sized, E: TorqueModel>(
         &self,
@@ -405,13 +425,30 @@ impl ThreeAxisSampling<'_> {
         ks: std::ops::Range<u64>,
         rates: &mut [f64],
         tally: &mut Tally,
+        raw: &mut RawSamples,
     ) -> Result<(), PlantError> {
         let mut figures = *tally;
         // A fixed reference is taken once, not called for at every sample.
         let fixed = self.reference.fixed();
+        let every = raw.every;
+        let mut next_record = match every {
+            u64::MAX => u64::MAX,
+            every => ks.start.next_multiple_of(every),
+        };
         for k in ks {
             let t = (k as i64) as f64 * self.period;
             let state = plant.body_state();
+            // Only the state: the row's other figures are formed from it afterwards, by the
+            // same calls, which costs the loop less than storing them here.
+            if k == next_record {
+                next_record = next_record.saturating_add(every);
+                let q = state.attitude.as_vector4();
+                raw.data.extend_from_slice(&[
+                    k as f64, q[0], q[1], q[2], q[3], state.w.x, state.w.y, state.w.z, state.h.x,
+                    state.h.y, state.h.z,
+                ]);
+                raw.data.extend_from_slice(plant.wheel_momenta());
+            }
             let m_known = match self.known {
                 None => Vector3::zeros(),
                 Some(known) => known.torque(t, &state.attitude, &state.w),
@@ -446,6 +483,84 @@ impl ThreeAxisSampling<'_> {
         *tally = figures;
         Ok(())
     }
+
+    /// The rows of the samples in `raw`, formed by the calls the general body makes at a
+    /// recorded sample, on the same state (so bit for bit the same rows: tests/runner_paths.rs).
+    fn rows(&self, raw: &RawSamples, n_wheels: usize, rates: &mut [f64], data: &mut Vec<f64>) {
+        for sample in raw.data.chunks_exact(RawSamples::stride(n_wheels)) {
+            let t = (sample[0] as u64 as i64) as f64 * self.period;
+            let state = BodyState {
+                attitude: Attitude::from_unit_vector4(&Vector4::new(
+                    sample[1], sample[2], sample[3], sample[4],
+                )),
+                w: Vector3::new(sample[5], sample[6], sample[7]),
+                h: Vector3::new(sample[8], sample[9], sample[10]),
+            };
+            let wheel_momenta = &sample[11..];
+            let m_known = match self.known {
+                None => Vector3::zeros(),
+                Some(known) => known.torque(t, &state.attitude, &state.w),
+            };
+            let reference = self.reference.at(t);
+            let out = self.law.torque(&state, &reference, self.inertia, &m_known);
+            let s = three_axis_sample(self.law, &out, self.inertia);
+            let real = self.wheels.realise(
+                &out.m_ctrl,
+                &state.w,
+                &state.h,
+                wheel_momenta,
+                self.period,
+                rates,
+            );
+            push_row(data, t, &state, &s, &real, wheel_momenta);
+            self.reference.record(t, &state.attitude, &state.w, data);
+        }
+    }
+}
+
+/// A three-axis law's figures at a recorded sample.
+fn three_axis_sample(law: &ThreeAxisLaw, out: &LawTorque, inertia: &Matrix3<f64>) -> Sample {
+    let full = law.diagnose(out, inertia);
+    let v = out.error.positive_scalar().vector();
+    let err = if v.norm() > 0.0 {
+        v * (full.err_angle / v.norm())
+    } else {
+        v
+    };
+    Sample {
+        m_ctrl: full.m_ctrl,
+        lyapunov: full.lyapunov,
+        err_angle: full.err_angle,
+        w_rel: full.w_rel,
+        err,
+    }
+}
+
+/// The columns every row starts with: [`BASE_COLUMNS`], [`EXTRA_COLUMNS`], the wheels' momenta.
+fn push_row(
+    data: &mut Vec<f64>,
+    t: f64,
+    state: &BodyState,
+    s: &Sample,
+    real: &Realisation,
+    wheel_momenta: &[f64],
+) {
+    push_state_columns(data, t, state, &s.m_ctrl, s.err_angle);
+    data.extend_from_slice(&[
+        s.lyapunov,
+        s.w_rel.x,
+        s.w_rel.y,
+        s.w_rel.z,
+        real.hdot.x,
+        real.hdot.y,
+        real.hdot.z,
+        real.saturation.torque as u8 as f64,
+        real.saturation.momentum as u8 as f64,
+        s.err.x,
+        s.err.y,
+        s.err.z,
+    ]);
+    data.extend_from_slice(wheel_momenta);
 }
 
 /// What every law reports at a recorded sample.
@@ -549,6 +664,17 @@ impl Simulation {
         &mut self,
         mut progress: impl FnMut(f64),
     ) -> Result<(Recording, RunStats), PlantError> {
+        self.run_reporting(&mut progress)
+    }
+
+    /// [`Self::run`], not generic: the loop is compiled once, in this crate, so that the CLI,
+    /// the benchmarks, the FMU and the tests all run the same machine code (as a generic it was
+    /// compiled into each caller, and could be inlined differently in each).
+    #[inline(never)]
+    fn run_reporting(
+        &mut self,
+        progress: &mut dyn FnMut(f64),
+    ) -> Result<(Recording, RunStats), PlantError> {
         let n_wheels = self.wheels.len();
         let columns = self.columns();
         let width = columns.len();
@@ -590,12 +716,33 @@ impl Simulation {
         // Samples that record nothing, report no progress and face no stop rule go through the
         // tight loop of `three_axis_samples`; all others through the body below.
         let tight = matches!(self.control, Control::ThreeAxis { .. }) && self.stop.is_none();
+        // The tight loop keeps the states of the samples to record, unless the plant has a
+        // scene, whose poses only the plant can give at the sample.
+        let mut raw = RawSamples {
+            every: if has_scene { u64::MAX } else { record_every },
+            data: Vec::new(),
+        };
+        if tight && !has_scene {
+            let per_stretch = tick.div_ceil(record_every) + 1;
+            raw.data
+                .reserve(per_stretch as usize * RawSamples::stride(n_wheels));
+        }
+        let mut row_rates = vec![0.0; n_wheels];
+        // The recording's pages are touched before the clock starts: their first-touch faults
+        // cost a run 5 % (BENCHMARKS.md), and whether a run pays them depends on what the
+        // allocator did before, not on the simulation.
+        rec.data.resize(rec.data.capacity(), 0.0);
+        rec.data.clear();
         let start = Instant::now();
         let mut k = 0u64;
         while k <= samples {
             if tight && k > 0 {
                 let next = |every: u64| k.div_ceil(every) * every;
-                let end = next(record_every).min(next(tick)).min(samples);
+                let end = match raw.every {
+                    u64::MAX => next(record_every).min(next(tick)),
+                    _ => next(tick),
+                }
+                .min(samples);
                 if end > k {
                     let Control::ThreeAxis { law, reference } = &self.control else {
                         unreachable!("tight runs are three-axis runs")
@@ -611,19 +758,21 @@ impl Simulation {
                     // The analytic plant's step is compiled into the loop, and so is the
                     // knowledge that nothing disturbs it; any other plant is called through
                     // the trait.
-                    let (ks, rates, tally) = (k..end, &mut rates, &mut tally);
+                    let (ks, rates, tally, raw) = (k..end, &mut rates, &mut tally, &mut raw);
                     match self.plant.as_any_mut().downcast_mut::<AnalyticPlant>() {
                         Some(analytic) if environment_is_zero => {
-                            sampling.run(analytic, &NoTorque, ks, rates, tally)?
+                            sampling.run(analytic, &NoTorque, ks, rates, tally, raw)?
                         }
                         Some(analytic) => {
-                            sampling.run(analytic, &self.environment, ks, rates, tally)?
+                            sampling.run(analytic, &self.environment, ks, rates, tally, raw)?
                         }
                         None => {
                             let plant = self.plant.as_mut();
-                            sampling.run(plant, &self.environment, ks, rates, tally)?
+                            sampling.run(plant, &self.environment, ks, rates, tally, raw)?
                         }
                     }
+                    sampling.rows(raw, n_wheels, &mut row_rates, &mut rec.data);
+                    raw.data.clear();
                     k = end;
                     continue;
                 }
@@ -643,22 +792,8 @@ impl Simulation {
                     let reference = reference.at(t);
                     let out = law.torque(&state, &reference, &self.inertia, &m_known);
                     tally.error(&out);
-                    let sample = (record || k == 0 || self.stop.is_some()).then(|| {
-                        let full = law.diagnose(&out, &self.inertia);
-                        let v = out.error.positive_scalar().vector();
-                        let err = if v.norm() > 0.0 {
-                            v * (full.err_angle / v.norm())
-                        } else {
-                            v
-                        };
-                        Sample {
-                            m_ctrl: full.m_ctrl,
-                            lyapunov: full.lyapunov,
-                            err_angle: full.err_angle,
-                            w_rel: full.w_rel,
-                            err,
-                        }
-                    });
+                    let sample = (record || k == 0 || self.stop.is_some())
+                        .then(|| three_axis_sample(law, &out, &self.inertia));
                     (out.m_ctrl, sample)
                 }
                 Control::Slew(slew) => {
@@ -764,22 +899,14 @@ impl Simulation {
             }
             if record || stop_now {
                 let s = sample_ref.expect("recorded samples are evaluated in full");
-                push_state_columns(&mut rec.data, t, &state, &s.m_ctrl, s.err_angle);
-                rec.data.extend_from_slice(&[
-                    s.lyapunov,
-                    s.w_rel.x,
-                    s.w_rel.y,
-                    s.w_rel.z,
-                    real.hdot.x,
-                    real.hdot.y,
-                    real.hdot.z,
-                    real.saturation.torque as u8 as f64,
-                    real.saturation.momentum as u8 as f64,
-                    s.err.x,
-                    s.err.y,
-                    s.err.z,
-                ]);
-                rec.data.extend_from_slice(self.plant.wheel_momenta());
+                push_row(
+                    &mut rec.data,
+                    t,
+                    &state,
+                    s,
+                    &real,
+                    self.plant.wheel_momenta(),
+                );
                 if let Control::ThreeAxis { reference, .. } = &self.control {
                     reference.record(t, &state.attitude, &state.w, &mut rec.data);
                 }

@@ -1,8 +1,9 @@
-//! The runner takes its unrecorded three-axis samples through a tight loop
-//! (`ThreeAxisSampling`) and every other sample through its general body. Both must make the
-//! same calls in the same order, so a run that records every sample (all general) and one that
-//! records every 25th (mostly tight) must agree exactly at every sample they both record, and
-//! in every running figure.
+//! The runner takes its three-axis samples through a tight loop (`ThreeAxisSampling`), which
+//! keeps the states of the samples to record and forms their rows afterwards, and every other
+//! sample (the first, the last, progress ticks, any sample of a run with a stop rule or a slew)
+//! through its general body. Both must make the same calls in the same order, so a run through
+//! the general body alone and one mostly through the tight loop must agree exactly at every
+//! sample they both record, and in every running figure.
 
 use lyra::runner::{RunStats, Simulation};
 use lyra::scenario::Scenario;
@@ -24,23 +25,25 @@ fn run(mut s: Scenario, every: u64) -> (lyra::runner::Recording, RunStats) {
     Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap()
 }
 
-/// A stop rule that never fires sends every sample through the general body.
-#[test]
-fn a_never_firing_stop_rule_changes_nothing() {
-    let (plain_rec, plain) = run(load("peer_basilisk.toml", 300.0), 25);
-    let mut sim = Simulation::from_scenario({
-        let mut s = load("peer_basilisk.toml", 300.0);
-        s.record_every = 25;
-        s
-    })
-    .unwrap();
+/// The run with a stop rule that never fires, which sends every sample through the general body.
+fn run_general(mut s: Scenario, every: u64) -> (lyra::runner::Recording, RunStats) {
+    s.record_every = every;
+    let mut sim = Simulation::from_scenario(s).unwrap();
     sim.stop = Some(lyra::runner::StopRule {
         err_angle: -1.0,
         rate: -1.0,
         hold: 0.0,
     });
-    let (general_rec, general) = sim.run(|_| {}).unwrap();
-    assert!(!general.stopped_converged);
+    let out = sim.run(|_| {}).unwrap();
+    assert!(!out.1.stopped_converged);
+    out
+}
+
+/// The same recorded samples through the general body and through the tight loop's rows.
+#[test]
+fn a_never_firing_stop_rule_changes_nothing() {
+    let (plain_rec, plain) = run(load("peer_basilisk.toml", 300.0), 25);
+    let (general_rec, general) = run_general(load("peer_basilisk.toml", 300.0), 25);
     assert_eq!(plain_rec.data, general_rec.data);
     assert_eq!(plain.max_wheel_momentum, general.max_wheel_momentum);
     assert_eq!(plain.max_err_angle_rad, general.max_err_angle_rad);
@@ -59,7 +62,7 @@ fn tight_loop_and_general_body_give_the_same_run() {
         ("route_l1000.toml", 100.0),
         ("rapier_slew.toml", 20.0),
     ] {
-        let (every_sample, all_stats) = run(load(name, duration), 1);
+        let (every_sample, all_stats) = run_general(load(name, duration), 1);
         let (sparse, sparse_stats) = run(load(name, duration), 25);
         assert!(sparse.rows() > 3, "{name}: too few rows to compare");
         let last = every_sample.rows() - 1;
