@@ -57,20 +57,28 @@ fn parts(c: &mut Criterion) {
     });
 }
 
-/// Whole runs of peer_basilisk, 3600 s and 36000 s (36 000 and 360 000 steps): divide by the
-/// steps for µs/step. The long run's errors decay through the subnormal range; its cost per step
-/// must match the short run's. Reading and building the scenario is set-up, outside the timing
-/// (as `sim_wall_s` in summary.json leaves it out); `Simulation::run` is timed whole.
+/// Whole runs of peer_basilisk as shipped (recording every 10th sample), 3600 s and 36000 s
+/// (36 000 and 360 000 steps): divide by the steps for µs/step. The long run's errors decay
+/// through the subnormal range; its cost per step must match the short run's. The third run
+/// records every 100th sample, to show what the recorded rows cost. Reading and building the
+/// scenario is set-up, outside the timing (as `sim_wall_s` in summary.json leaves it out);
+/// `Simulation::run` is timed whole.
 fn whole_run(c: &mut Criterion) {
     let mut g = c.benchmark_group("peer_basilisk_run");
     g.sample_size(10);
-    for duration in [3600.0, 36000.0] {
-        g.bench_function(format!("{duration}s"), |b| {
+    for (name, duration, every) in [
+        ("3600s", 3600.0, None),
+        ("36000s", 36000.0, None),
+        ("3600s_every_100", 3600.0, Some(100)),
+    ] {
+        g.bench_function(name, |b| {
             b.iter_batched(
                 || {
                     let mut s = peer();
                     s.duration = duration;
-                    s.record_every = 100;
+                    if let Some(every) = every {
+                        s.record_every = every;
+                    }
                     Simulation::from_scenario(s).unwrap()
                 },
                 |mut sim| black_box(sim.run(|_| {}).unwrap().1.steps),
