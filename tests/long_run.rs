@@ -5,14 +5,19 @@ use lyra::runner::Simulation;
 use lyra::scenario::Scenario;
 use std::path::Path;
 
-#[test]
-fn state_never_holds_subnormal_numbers_as_errors_decay() {
+/// peer_basilisk lengthened to 36 000 s, recording every `every`-th sample.
+fn long_peer(every: u64) -> Simulation {
     let mut s =
         Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/peer_basilisk.toml"))
             .unwrap();
     s.duration = 36000.0;
-    s.record_every = 100;
-    let (rec, stats) = Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap();
+    s.record_every = every;
+    Simulation::from_scenario(s).unwrap()
+}
+
+#[test]
+fn state_never_holds_subnormal_numbers_as_errors_decay() {
+    let (rec, stats) = long_peer(100).run(|_| {}).unwrap();
     assert_eq!(
         stats.final_err_angle_rad, 0.0,
         "the error decays below every normal number"
@@ -73,17 +78,14 @@ mod fp_flags {
 
 /// Not only the state: no operation anywhere in the loop (law, wheels, every RK4 stage, the
 /// recorded samples' diagnostics) may take or produce a subnormal number, or underflow to zero,
-/// as the errors decay through 1e-300 and below. Each such operation costs x86 a microcode
+/// as the errors decay to zero. Each such operation costs x86 a microcode
 /// assist; a flush threshold that only kept the stored state normal let ½ ω⊗Λ in the stages
 /// underflow, and peer_basilisk ran 1.6× slower over a quarter of this run.
 #[cfg(target_arch = "x86_64")]
 #[test]
 fn no_operation_underflows_as_errors_decay() {
-    let mut s =
-        Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/peer_basilisk.toml"))
-            .unwrap();
-    s.duration = 36000.0;
-    let mut sim = Simulation::from_scenario(s).unwrap();
+    // As shipped, every 10th sample recorded, so the rows' diagnostics are watched too.
+    let mut sim = long_peer(10);
     let raised = fp_flags::watch();
     let (_, stats) = sim.run(|_| {}).unwrap();
     let (denormal, underflow) = raised();
