@@ -713,8 +713,8 @@ impl Simulation {
         let torque_limit = self.wheels.body_torque_limit();
         let mut tally = Tally::new(torque_limit * torque_limit);
         let mut max_err: f64 = 0.0;
-        // Samples that record nothing, report no progress and face no stop rule go through the
-        // tight loop of `three_axis_samples`; all others through the body below.
+        // Three-axis samples that report no progress and face no stop rule go through the tight
+        // loop of `ThreeAxisSampling`; all others through the body below.
         let tight = matches!(self.control, Control::ThreeAxis { .. }) && self.stop.is_none();
         // The tight loop keeps the states of the samples to record, unless the plant has a
         // scene, whose poses only the plant can give at the sample.
