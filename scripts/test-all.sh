@@ -9,6 +9,8 @@
 # they are installed here from Debian's packages.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# A fresh build gains nothing from incremental caches, and they take gigabytes of disk.
+export CARGO_INCREMENTAL=0
 
 if ! ls /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf >/dev/null 2>&1; then
   if command -v apt-get >/dev/null 2>&1 && [ "$(id -u)" = 0 ]; then
