@@ -204,24 +204,40 @@ impl Attitude {
     }
 
     /// Modified Rodrigues parameters `σ = q/(1+q0)` of the q0 ≥ 0 representative, so |σ| ≤ 1
-    /// (the "shadow set" switch is built in).
+    /// (the "shadow set" switch is built in). At q0 = ±0, the 180° error where both
+    /// representatives give |σ| = 1, the sign bit of q0 decides.
     #[inline]
     pub fn mrp(&self) -> Vector3<f64> {
-        let p = self.positive_scalar();
-        // One division, not three: it sits on the control law's critical path.
-        p.vector() * (1.0 / (1.0 + p.q0()))
+        self.scaled_mrp(1.0)
+    }
+
+    /// `k σ` ([`Attitude::mrp`]), formed as `q · (±k)/(1 + |q0|)`: the shadow-set sign and the
+    /// factor enter the one division's numerator, so that nothing but the product with q
+    /// follows the division (the MRP law's critical path in the closed loop, BENCHMARKS.md).
+    #[inline]
+    pub fn scaled_mrp(&self, k: f64) -> Vector3<f64> {
+        let q0 = self.q0();
+        self.vector() * (k.copysign(q0) / (1.0 + q0.abs()))
     }
 }
 
 /// Quaternion kinematics `Λ̇ = ½ Λ∘ω` (1.2) in scalar-first components, ω in body axes (rad/s).
 #[inline]
 pub fn quaternion_rate(q: &Vector4<f64>, w: &Vector3<f64>) -> Vector4<f64> {
+    0.5 * times_pure(q, w)
+}
+
+/// `Λ∘v`, the product with the pure quaternion (0, v), scalar first. `quaternion_rate(q, w)`
+/// is `times_pure(q, ½ω)` bit for bit (halving is exact); an integrator that scales ω by its
+/// step first keeps the scaling off the product's dependency chain.
+#[inline]
+pub fn times_pure(q: &Vector4<f64>, v: &Vector3<f64>) -> Vector4<f64> {
     let (q0, q1, q2, q3) = (q[0], q[1], q[2], q[3]);
-    0.5 * Vector4::new(
-        -q1 * w.x - q2 * w.y - q3 * w.z,
-        q0 * w.x + q2 * w.z - q3 * w.y,
-        q0 * w.y + q3 * w.x - q1 * w.z,
-        q0 * w.z + q1 * w.y - q2 * w.x,
+    Vector4::new(
+        -q1 * v.x - q2 * v.y - q3 * v.z,
+        q0 * v.x + q2 * v.z - q3 * v.y,
+        q0 * v.y + q3 * v.x - q1 * v.z,
+        q0 * v.z + q1 * v.y - q2 * v.x,
     )
 }
 

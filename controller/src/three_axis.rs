@@ -168,7 +168,7 @@ impl ThreeAxisLaw {
                 };
                 (rel.vector() * (k_q * s), k_w)
             }
-            ThreeAxisLaw::Mrp { k, p } => (rel.mrp() * k, p),
+            ThreeAxisLaw::Mrp { k, p } => (rel.scaled_mrp(k), p),
         };
         LawTorque {
             m_ctrl: feedforward - w_rel * damping - restoring,
@@ -385,6 +385,44 @@ mod tests {
         assert!(pos.m_ctrl.x > 0.0 && sign.m_ctrl.x > 0.0);
         assert!((pos.m_ctrl - sign.m_ctrl).norm() < 1e-15);
         assert!((pos.err_angle - 160f64.to_radians()).abs() < 1e-12);
+    }
+
+    /// The MRP law forms Kσ with the sign and K inside its division
+    /// ([`Attitude::scaled_mrp`]); it must equal K times σ of the q0 ≥ 0 representative in both
+    /// hemispheres and at q0 = ±0, the 180° error where the switch decides.
+    #[test]
+    fn mrp_restoring_torque_is_minus_k_sigma_of_the_short_representative() {
+        let (k, p) = (0.05, 0.5);
+        let law = ThreeAxisLaw::Mrp { k, p };
+        let w = Vector3::new(0.02, -0.01, 0.03);
+        let j = Matrix3::from_diagonal(&Vector3::new(2.0, 3.0, 4.0));
+        let r = Reference::inertial(Attitude::identity());
+        let z = Vector3::zeros();
+        for q in [
+            [0.6, 0.2, -0.7, 0.33],
+            [-0.6, 0.2, -0.7, 0.33],
+            [0.0, 0.6, 0.0, 0.8],
+            [-0.0, 0.6, 0.0, 0.8],
+            [-0.999, 0.01, 0.02, -0.03],
+        ] {
+            let attitude = Attitude::from_unit_vector4(&Vector4::from(q).normalize());
+            let state = BodyState { attitude, w, h: z };
+            let out = law.torque(&state, &r, &j, &z);
+            let sigma = attitude.mrp();
+            let short = attitude.positive_scalar();
+            let by_definition = short.vector() / (1.0 + short.q0());
+            assert!(
+                (sigma - by_definition).norm() < 1e-16 || q[0] == 0.0,
+                "q = {q:?}: σ = {sigma} against {by_definition}"
+            );
+            assert!(sigma.norm() <= 1.0 + 1e-15, "|σ| = {} > 1", sigma.norm());
+            let expected = w.cross(&(j * w)) - w * p - sigma * k;
+            assert!(
+                (out.m_ctrl - expected).norm() < 1e-16,
+                "q = {q:?}: {} against {expected}",
+                out.m_ctrl
+            );
+        }
     }
 
     #[test]

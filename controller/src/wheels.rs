@@ -282,20 +282,19 @@ impl WheelArray {
                 worst = use_of_limit;
             }
         }
-        // Scaling by exactly 1 changes nothing, so one pass serves both cases.
-        let scale = if worst > 1.0 {
+        // Scaled only when a limit acts: a multiply by 1 would sit on every sample's critical
+        // path.
+        if worst > 1.0 {
             saturation.torque = true;
-            1.0 / worst
-        } else {
-            1.0
-        };
+            let scale = 1.0 / worst;
+            rates.iter_mut().for_each(|r| *r *= scale);
+        }
         let mut realised = Vector3::zeros();
         for ((rate, wheel), h_i) in rates
             .iter_mut()
             .zip(&self.wheels[..n])
             .zip(&wheel_momenta[..n])
         {
-            *rate *= scale;
             if wheel.max_momentum.is_finite() {
                 // The momentum the hold would add against the room left either way: the rate
                 // limits themselves, a division each, are formed only when one acts.

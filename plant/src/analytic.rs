@@ -19,7 +19,7 @@
 use crate::env::torque::TorqueModel;
 use crate::integrate::{DormandPrince, StepStats};
 use crate::{Plant, PlantError, WheelCommand};
-use lyra_controller::attitude::quaternion_rate;
+use lyra_controller::attitude::{quaternion_rate, times_pure};
 use lyra_controller::{Attitude, BodyState};
 use nalgebra::{Matrix3, SVector, Vector3, Vector4};
 
@@ -122,7 +122,10 @@ enum InertiaForm {
 /// One form of the Euler equation (1.7) solved for ω̇, given the net torque `M_ext − Ḣ` (N·m,
 /// body axes). The fixed-step loop is compiled once per form, so the choice is made once per
 /// hold and not in every stage.
-trait EulerEquation {
+trait EulerEquation: Sized {
+    /// The same equation giving `s·ω̇`: the scaling folded into its constants.
+    fn scaled(&self, s: f64) -> Self;
+
     fn angular_acceleration(
         &self,
         w: &Vector3<f64>,
@@ -140,17 +143,28 @@ struct PrincipalAxes {
 
 impl EulerEquation for PrincipalAxes {
     #[inline(always)]
+    fn scaled(&self, s: f64) -> Self {
+        Self {
+            gyro: self.gyro * s,
+            inv: self.inv * s,
+        }
+    }
+
+    #[inline(always)]
     fn angular_acceleration(
         &self,
         w: &Vector3<f64>,
         h: &Vector3<f64>,
         net_torque: &Vector3<f64>,
     ) -> Vector3<f64> {
-        let drive = net_torque - w.cross(h);
+        // ω̇_x = g_x ω_y ω_z + (n_x − ω_y H_z + ω_z H_y)/J_x, grouped so that ω_y multiplies
+        // last: the products with H and n do not wait for ω, and ω's own chain through a stage
+        // is a multiply, a subtraction, a multiply and an addition.
+        let (g, i) = (&self.gyro, &self.inv);
         Vector3::new(
-            self.gyro.x * (w.y * w.z) + self.inv.x * drive.x,
-            self.gyro.y * (w.z * w.x) + self.inv.y * drive.y,
-            self.gyro.z * (w.x * w.y) + self.inv.z * drive.z,
+            w.y * (g.x * w.z - i.x * h.z) + (w.z * (i.x * h.y) + i.x * net_torque.x),
+            w.z * (g.y * w.x - i.y * h.x) + (w.x * (i.y * h.z) + i.y * net_torque.y),
+            w.x * (g.z * w.y - i.z * h.y) + (w.y * (i.z * h.x) + i.z * net_torque.z),
         )
     }
 }
@@ -163,6 +177,14 @@ struct FullInertia {
 }
 
 impl EulerEquation for FullInertia {
+    #[inline(always)]
+    fn scaled(&self, s: f64) -> Self {
+        Self {
+            inertia: self.inertia,
+            inverse: self.inverse * s,
+        }
+    }
+
     #[inline(always)]
     fn angular_acceleration(
         &self,
@@ -472,14 +494,25 @@ fn rk4_hold<E: EulerEquation, T: HoldTorque>(
     hdot: Vector3<f64>,
     split: StepSplit,
 ) -> (Vector4<f64>, Vector3<f64>) {
-    let rate = |t: f64, q: &Vector4<f64>, w: &Vector3<f64>, h: &Vector3<f64>| {
-        let net = torque.net(t, q, w, &-hdot);
-        (
-            quaternion_rate(q, w),
-            equation.angular_acceleration(w, h, &net),
-        )
-    };
+    // Each stage yields its increments over the length s it is weighted by: s·ω̇, and
+    // s·Λ̇ = Λ∘(½sω), so that ω is scaled before the quaternion product and not the product
+    // after it. The last stage's s is h/6, and the first three increments enter the sum as
+    // (d1 + 2 d2 + d3)/3, which the tableau's weights h/6, h/3, h/3 come to.
     let (h, half, sixth) = (split.h, split.half, split.sixth);
+    let (by_half, by_h, by_sixth) = (
+        equation.scaled(half),
+        equation.scaled(h),
+        equation.scaled(sixth),
+    );
+    let increments =
+        |t: f64, q: &Vector4<f64>, w: &Vector3<f64>, h: &Vector3<f64>, s: f64, e: &E| {
+            let net = torque.net(t, q, w, &-hdot);
+            (
+                times_pure(q, &(w * (0.5 * s))),
+                e.angular_acceleration(w, h, &net),
+            )
+        };
+    let third = 1.0 / 3.0;
     let mut q = Vector4::new(x[0], x[1], x[2], x[3]);
     let mut w = Vector3::new(x[4], x[5], x[6]);
     let mut h_start = Vector3::new(x[7], x[8], x[9]);
@@ -487,12 +520,12 @@ fn rk4_hold<E: EulerEquation, T: HoldTorque>(
         let t = t0 + k as f64 * h;
         let h_mid = h_start + hdot * half;
         let h_end = h_start + hdot * h;
-        let (q1, w1) = rate(t, &q, &w, &h_start);
-        let (q2, w2) = rate(t + half, &(q + q1 * half), &(w + w1 * half), &h_mid);
-        let (q3, w3) = rate(t + half, &(q + q2 * half), &(w + w2 * half), &h_mid);
-        let (q4, w4) = rate(t + h, &(q + q3 * h), &(w + w3 * h), &h_end);
-        q += (q1 + (q2 + q3) * 2.0 + q4) * sixth;
-        w += (w1 + (w2 + w3) * 2.0 + w4) * sixth;
+        let (e1, d1) = increments(t, &q, &w, &h_start, half, &by_half);
+        let (e2, d2) = increments(t + half, &(q + e1), &(w + d1), &h_mid, half, &by_half);
+        let (e3, d3) = increments(t + half, &(q + e2), &(w + d2), &h_mid, h, &by_h);
+        let (e4, d4) = increments(t + h, &(q + e3), &(w + d3), &h_end, sixth, &by_sixth);
+        q += (e1 + e2 * 2.0 + e3) * third + e4;
+        w += (d1 + d2 * 2.0 + d3) * third + d4;
         q *= inverse_norm(q.norm_squared());
         h_start = h_end;
     }
