@@ -505,11 +505,11 @@ fn rk4_hold<E: EulerEquation, T: HoldTorque>(
         equation.scaled(sixth),
     );
     let increments =
-        |t: f64, q: &Vector4<f64>, w: &Vector3<f64>, h: &Vector3<f64>, s: f64, e: &E| {
+        |t: f64, q: &Vector4<f64>, w: &Vector3<f64>, h: &Vector3<f64>, s: f64, by_s: &E| {
             let net = torque.net(t, q, w, &-hdot);
             (
                 times_pure(q, &(w * (0.5 * s))),
-                e.angular_acceleration(w, h, &net),
+                by_s.angular_acceleration(w, h, &net),
             )
         };
     let third = 1.0 / 3.0;
