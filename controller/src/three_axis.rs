@@ -411,8 +411,16 @@ mod tests {
             let sigma = attitude.mrp();
             let short = attitude.positive_scalar();
             let by_definition = short.vector() / (1.0 + short.q0());
+            // At q0 = ±0 both representatives are short (|σ| = 1), so either sign is right.
+            let off = if q[0] == 0.0 {
+                (sigma - by_definition)
+                    .norm()
+                    .min((sigma + by_definition).norm())
+            } else {
+                (sigma - by_definition).norm()
+            };
             assert!(
-                (sigma - by_definition).norm() < 1e-16 || q[0] == 0.0,
+                off < 1e-16,
                 "q = {q:?}: σ = {sigma} against {by_definition}"
             );
             assert!(sigma.norm() <= 1.0 + 1e-15, "|σ| = {} > 1", sigma.norm());
