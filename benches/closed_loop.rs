@@ -2,8 +2,9 @@
 //! the peer_basilisk configuration. `cargo bench --bench closed_loop`.
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
-use lyra::runner::Simulation;
+use lyra::plant::Plant;
 use lyra::scenario::Scenario;
+use lyra::simulation::Simulation;
 use lyra_controller::{Attitude, BodyState, Reference, ThreeAxisLaw};
 use lyra_plant::env::torque::NoTorque;
 use lyra_plant::WheelCommand;

@@ -4,8 +4,8 @@
 //! scenario's 3000-sample loop as a baseline.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use lyra::runner::Simulation;
 use lyra::scenario::Scenario;
+use lyra::simulation::Simulation;
 use std::hint::black_box;
 use std::path::Path;
 

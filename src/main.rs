@@ -3,8 +3,9 @@
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use lyra::output;
-use lyra::runner::Simulation;
+use lyra::plant::Plant;
 use lyra::scenario::{validate_inertia, Scenario};
+use lyra::simulation::Simulation;
 use lyra_controller::bounds::{self, AxisLoop, Damping};
 use nalgebra::Matrix3;
 use std::path::PathBuf;
@@ -259,7 +260,7 @@ fn run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), (u8, Stri
         scenario.control_period,
         scenario.plots,
     );
-    if let lyra::runner::Control::Slew(slew) = &scenario.control {
+    if let lyra::control::Control::Slew(slew) = &scenario.control {
         for w in &slew.report.warnings {
             eprintln!("warning: {w}");
         }
@@ -301,7 +302,6 @@ fn run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), (u8, Stri
             );
         }
     }
-    let sky = sim.sky_map();
     let meta = output::RunMeta {
         name: &name,
         duration,
@@ -309,7 +309,7 @@ fn run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), (u8, Stri
         plots,
     };
     let scene = sim.plant.scene();
-    output::write_all(&dir, &meta, &rec, &stats, sky.as_ref(), &scene)
+    output::write_all(&dir, &meta, &rec, &stats, sim.control.slew(), &scene)
         .map_err(|e| (1, format!("writing {}: {e}", dir.display())))?;
     println!(
         "{name}: {} steps in {:.3} s ({:.3} µs/step); final error {:.3e} rad; results in {}",
@@ -499,7 +499,7 @@ fn desat_run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), (u8
     let (rec, stats) = lyra::desat::run(&scenario, |f| bar.set_position((f * 1000.0) as u64))
         .map_err(|e| (1, format!("simulation failed: {e}")))?;
     bar.finish_and_clear();
-    lyra::desat::write_outputs(&dir, &scenario, &rec, &stats)
+    output::write_desaturation(&dir, &scenario, &rec, &stats)
         .map_err(|e| (1, format!("writing {}: {e}", dir.display())))?;
     println!(
         "{}: {:.1} days in {:.3} s ({} steps); |K| {:.4} -> {:.4} N·m·s, |H| {:.4} -> {:.4} N·m·s; Sun over θ_max {:.2}% of the time; results in {}",

@@ -4,7 +4,11 @@
 //! complete, so an interrupted or failed run never leaves a half-written result.
 
 use crate::plots;
-use crate::runner::{Recording, RunStats};
+use lyra_sim::control::Slew;
+use lyra_sim::desat::{DesatScenario, DesatStats};
+use lyra_sim::observe::tally::RunStats;
+pub use lyra_sim::recording::settling_time;
+use lyra_sim::recording::Recording;
 use std::fmt::Write as _;
 use std::fs;
 use std::path::Path;
@@ -27,15 +31,6 @@ pub struct Summary<'a> {
     pub settle_1deg_s: Option<f64>,
     /// The plot files written, or why none were.
     pub plots: Vec<String>,
-}
-
-/// Time after which `err` (rad) stays below `threshold` (rad).
-pub fn settling_time(t: &[f64], err: &[f64], threshold: f64) -> Option<f64> {
-    match err.iter().rposition(|e| *e >= threshold) {
-        None => t.first().copied(),
-        Some(k) if k + 1 < t.len() => Some(t[k + 1]),
-        Some(_) => None,
-    }
 }
 
 /// The recording as CSV text with a header line.
@@ -121,15 +116,17 @@ pub fn all_or_nothing<T>(
     result
 }
 
-/// Write every output of a run into `dir`; a slew's sky map when `sky` is given.
+/// Write every output of a run into `dir`; a slew's sky map when `slew` is given.
 pub fn write_all(
     dir: &Path,
     meta: &RunMeta,
     rec: &Recording,
     stats: &RunStats,
-    sky: Option<&plots::SkyMap>,
+    slew: Option<&Slew>,
     scene: &[lyra_plant::SceneBody],
 ) -> Result<(), String> {
+    let sky = slew.map(|s| plots::SkyMap::of(s, meta.duration));
+    let sky = sky.as_ref();
     let (name, duration, control_period, with_plots) =
         (meta.name, meta.duration, meta.control_period, meta.plots);
     all_or_nothing(dir, |partial| {
@@ -179,6 +176,37 @@ pub fn write_all(
         let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
         fs::write(partial.join("summary.json"), json).map_err(|e| e.to_string())?;
         Ok(())
+    })
+}
+
+/// Write a desaturation run's `timeseries.csv`, `summary.json` and plots into `dir`, all or
+/// nothing.
+pub fn write_desaturation(
+    dir: &Path,
+    s: &DesatScenario,
+    rec: &Recording,
+    stats: &DesatStats,
+) -> Result<(), String> {
+    all_or_nothing(dir, |partial| {
+        fs::write(partial.join("timeseries.csv"), csv(rec)).map_err(|e| e.to_string())?;
+        let plots = if s.plots {
+            plots::desaturation(partial, rec, s.settings.theta_max)
+                .unwrap_or_else(|e| vec![format!("skipped: {e}")])
+        } else {
+            Vec::new()
+        };
+        let summary = serde_json::json!({
+            "scenario": s.name,
+            "description": s.description,
+            "lyra_version": env!("CARGO_PKG_VERSION"),
+            "duration_s": s.duration,
+            "orbit_period_s": s.orbit_period,
+            "theta_max_rad": s.settings.theta_max,
+            "desaturation": stats,
+            "plots": plots,
+        });
+        let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
+        fs::write(partial.join("summary.json"), json).map_err(|e| e.to_string())
     })
 }
 

@@ -7,7 +7,7 @@ mod sky_map;
 
 pub use sky_map::{sky_map, SkyMap};
 
-use crate::runner::Recording;
+use lyra_sim::recording::Recording;
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::OnceLock;

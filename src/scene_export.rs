@@ -11,7 +11,7 @@ use nalgebra::{Rotation3, Vector3};
 use serde_json::json;
 
 /// One recorded instant: time (s) and each body's origin and attitude.
-pub type Frame = (f64, Vec<(Vector3<f64>, Attitude)>);
+pub use lyra_sim::recording::Frame;
 
 /// Triangles of one shape at `centre`, body frame: (positions, indices).
 fn mesh(shape: &PartShape, centre: &Vector3<f64>) -> (Vec<[f32; 3]>, Vec<u32>) {

@@ -39,7 +39,7 @@ fn disturbed(
     torque: Arc<dyn TorqueModel>,
     duration: f64,
     period: f64,
-) -> lyra::runner::Recording {
+) -> lyra::recording::Recording {
     let mut l = Loop::regulate(
         diag(J[0], J[1], J[2]),
         law,

@@ -4,8 +4,8 @@
 mod common;
 
 use common::{diag, Loop};
-use lyra::runner::Simulation;
 use lyra::scenario::Scenario;
+use lyra::simulation::Simulation;
 use lyra_controller::{Attitude, ThreeAxisLaw, Unwinding};
 use nalgebra::Vector3;
 use proptest::prelude::*;
@@ -86,7 +86,7 @@ fn dcm_law_started_at_180_deg_stays_there() {
     assert!(err.iter().all(|e| (e - std::f64::consts::PI).abs() < 1e-12));
 }
 
-fn shipped(name: &str) -> lyra::runner::Recording {
+fn shipped(name: &str) -> lyra::recording::Recording {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scenarios")
         .join(name);
@@ -94,7 +94,7 @@ fn shipped(name: &str) -> lyra::runner::Recording {
     sim.run(|_| {}).unwrap().0
 }
 
-fn first_time_below(rec: &lyra::runner::Recording, deg: f64) -> f64 {
+fn first_time_below(rec: &lyra::recording::Recording, deg: f64) -> f64 {
     let t = rec.column("t").unwrap();
     let e = rec.column("err_angle").unwrap();
     t[e.iter()

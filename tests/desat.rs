@@ -4,7 +4,7 @@
 mod refused;
 
 use lyra::desat::{run, DesatStats};
-use lyra::runner::Recording;
+use lyra::recording::Recording;
 use lyra::scenario::desat::from_toml;
 use std::path::Path;
 

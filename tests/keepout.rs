@@ -4,8 +4,11 @@
 
 mod refused;
 
-use lyra::runner::{Recording, RunStats, Simulation, LINGER_S};
+use lyra::observe::slew::LINGER_S;
+use lyra::observe::tally::RunStats;
+use lyra::recording::Recording;
 use lyra::scenario::Scenario;
+use lyra::simulation::Simulation;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

@@ -1,8 +1,8 @@
 //! A converging run must never compute on subnormal numbers (which slow x86 by up to 100×):
 //! peer_basilisk for 36 000 s drives its errors to zero, through the plant's flush threshold.
 
-use lyra::runner::Simulation;
 use lyra::scenario::Scenario;
+use lyra::simulation::Simulation;
 use std::path::Path;
 
 /// peer_basilisk lengthened to 36 000 s, recording every `every`-th sample.

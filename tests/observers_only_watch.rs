@@ -1,12 +1,11 @@
-//! The runner takes its three-axis samples through a tight loop (`ThreeAxisSampling`), which
-//! keeps the states of the samples to record and forms their rows afterwards, and every other
-//! sample (the first, the last, progress ticks, any sample of a run with a stop rule or a slew)
-//! through its general body. Both must make the same calls in the same order, so a run through
-//! the general body alone and one mostly through the tight loop must agree exactly at every
-//! sample they both record, and in every running figure.
+//! Observers only watch. A run with one more observer (a stop rule that never fires, which
+//! asks for the law's figures at every sample) and runs recorded more or less often must agree
+//! exactly at every sample they both record, and in every running figure: what is watched or
+//! recorded never changes the trajectory.
 
-use lyra::runner::{RunStats, Simulation};
+use lyra::observe::tally::RunStats;
 use lyra::scenario::Scenario;
+use lyra::simulation::Simulation;
 use std::path::Path;
 
 fn load(name: &str, duration: f64) -> Scenario {
@@ -20,16 +19,16 @@ fn load(name: &str, duration: f64) -> Scenario {
     s
 }
 
-fn run(mut s: Scenario, every: u64) -> (lyra::runner::Recording, RunStats) {
+fn run(mut s: Scenario, every: u64) -> (lyra::recording::Recording, RunStats) {
     s.record_every = every;
     Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap()
 }
 
-/// The run with a stop rule that never fires, which sends every sample through the general body.
-fn run_general(mut s: Scenario, every: u64) -> (lyra::runner::Recording, RunStats) {
+/// The run with a stop rule that never fires: one more observer at every sample.
+fn run_general(mut s: Scenario, every: u64) -> (lyra::recording::Recording, RunStats) {
     s.record_every = every;
     let mut sim = Simulation::from_scenario(s).unwrap();
-    sim.stop = Some(lyra::runner::StopRule {
+    sim.stop = Some(lyra::control::StopRule {
         err_angle: -1.0,
         rate: -1.0,
         hold: 0.0,
@@ -39,7 +38,7 @@ fn run_general(mut s: Scenario, every: u64) -> (lyra::runner::Recording, RunStat
     out
 }
 
-/// The same recorded samples through the general body and through the tight loop's rows.
+/// The same recorded samples with and without the extra observer, and recorded at other periods.
 #[test]
 fn a_never_firing_stop_rule_changes_nothing() {
     let (plain_rec, plain) = run(load("peer_basilisk.toml", 300.0), 25);
@@ -55,7 +54,7 @@ fn a_never_firing_stop_rule_changes_nothing() {
 /// know (the environment path). route_l1000: a moving reference, gravity gradient and drag.
 /// rapier_slew: the Rapier plant, called through the trait.
 #[test]
-fn tight_loop_and_general_body_give_the_same_run() {
+fn observers_do_not_change_the_run() {
     for (name, duration) in [
         ("peer_basilisk.toml", 600.0),
         ("bounds_demo.toml", 300.0),

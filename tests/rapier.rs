@@ -3,8 +3,9 @@
 
 mod refused;
 
-use lyra::runner::{Recording, Simulation};
+use lyra::recording::Recording;
 use lyra::scenario::Scenario;
+use lyra::simulation::Simulation;
 use std::path::{Path, PathBuf};
 
 fn scenario(name: &str) -> PathBuf {

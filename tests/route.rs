@@ -2,8 +2,10 @@
 
 mod refused;
 
-use lyra::runner::{Recording, RunStats, Simulation};
+use lyra::observe::tally::RunStats;
+use lyra::recording::Recording;
 use lyra::scenario::Scenario;
+use lyra::simulation::Simulation;
 use std::path::Path;
 
 fn run(name: &str) -> (Recording, RunStats) {

@@ -7,7 +7,7 @@ use common::{diag, Loop};
 use lyra_controller::{Attitude, MinimumTorque, ThreeAxisLaw, Unwinding, Wheel, WheelArray};
 use nalgebra::Vector3;
 
-fn slew(wheels: WheelArray) -> lyra::runner::Recording {
+fn slew(wheels: WheelArray) -> lyra::recording::Recording {
     let law = ThreeAxisLaw::Quaternion {
         k_q: 2.0,
         k_w: 3.0,

@@ -11,7 +11,8 @@
 //! - [`single_axis`]: single-axis pointing, the standard (2.3) and half-angle (2.4) laws;
 //! - [`guidance`]: references over time;
 //! - [`inertia`]: admissibility of an inertia tensor;
-//! - [`solar_pressure`]: solar radiation pressure on flat panels, exact (4.1) and simplified (4.4).
+//! - [`solar_pressure`]: solar radiation pressure on flat panels, exact (4.1) and simplified (4.4);
+//! - [`step`]: the controller's sample step, guidance, law and realisation together.
 
 pub mod attitude;
 pub mod bounds;
@@ -21,6 +22,7 @@ pub mod jet;
 pub mod keepout;
 pub mod single_axis;
 pub mod solar_pressure;
+pub mod step;
 pub mod three_axis;
 pub mod wheels;
 

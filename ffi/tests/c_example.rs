@@ -54,7 +54,7 @@ fn c_example_builds_runs_and_matches_lyra_run() {
         .collect();
 
     let scenario = lyra::scenario::Scenario::load(&root.join("scenarios/fmu_loop.toml")).unwrap();
-    let (rec, _) = lyra::runner::Simulation::from_scenario(scenario)
+    let (rec, _) = lyra::simulation::Simulation::from_scenario(scenario)
         .unwrap()
         .run(|_| {})
         .unwrap();

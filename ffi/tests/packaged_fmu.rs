@@ -158,7 +158,7 @@ fn dlopened_fmus_close_the_loop_like_lyra_run() {
         &Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/fmu_loop.toml"),
     )
     .unwrap();
-    let (rec, _) = lyra::runner::Simulation::from_scenario(scenario)
+    let (rec, _) = lyra::simulation::Simulation::from_scenario(scenario)
         .unwrap()
         .run(|_| {})
         .unwrap();

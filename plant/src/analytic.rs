@@ -18,7 +18,7 @@
 
 use crate::env::torque::TorqueModel;
 use crate::integrate::{DormandPrince, StepStats};
-use crate::{Plant, PlantError, WheelCommand};
+use crate::{Plant, PlantError, StepObserver, WheelCommand};
 use lyra_controller::attitude::{quaternion_rate, times_pure};
 use lyra_controller::{Attitude, BodyState};
 use nalgebra::{Matrix3, SVector, Vector3, Vector4};
@@ -583,6 +583,40 @@ fn fixed_hold_in<E: EulerEquation>(
     (q.map(flushed), w.map(flushed))
 }
 
+/// [`RigidBody::fixed_hold`] one step at a time, reporting the state after each step but the
+/// last: the same step times `t0 + k h` and the same H at each step's start as the hold in
+/// one piece.
+fn observed_fixed_hold(
+    body: &RigidBody,
+    env: &dyn TorqueModel,
+    t0: f64,
+    x: &StateVector,
+    hdot: Vector3<f64>,
+    split: StepSplit,
+    on_step: StepObserver,
+) -> (Vector4<f64>, Vector3<f64>) {
+    let one = StepSplit {
+        period: split.h,
+        steps: 1,
+        ..split
+    };
+    let mut xk = *x;
+    let mut h_start = Vector3::new(x[7], x[8], x[9]);
+    let (mut q, mut w) = (Vector4::zeros(), Vector3::zeros());
+    for k in 0..split.steps {
+        (q, w) = body.fixed_hold(env, t0 + k as f64 * split.h, &xk, hdot, one);
+        h_start += hdot * split.h;
+        xk = StateVector::from([
+            q[0], q[1], q[2], q[3], w.x, w.y, w.z, h_start.x, h_start.y, h_start.z,
+        ]);
+        if k + 1 < split.steps {
+            on_step(t0 + (k + 1) as f64 * split.h, &unpack(&xk));
+        }
+    }
+    (q, w)
+}
+
+#[allow(clippy::too_many_arguments)]
 #[inline(never)]
 fn adaptive_hold(
     body: &RigidBody,
@@ -592,15 +626,25 @@ fn adaptive_hold(
     state: &mut StateVector,
     hdot: Vector3<f64>,
     dt: f64,
+    on_step: Option<StepObserver>,
 ) -> Result<u64, PlantError> {
     let mut f = |t: f64, x: &StateVector| {
         let s = unpack(x);
         body.derivatives(x, &hdot, &env.torque(t, &s.attitude, &s.w))
     };
     let before = dp.stats.accepted;
-    let mut x = dp
-        .integrate(&mut f, t0, state, t0 + dt)
-        .map_err(PlantError::Integration)?;
+    let t1 = t0 + dt;
+    let mut x = match on_step {
+        None => dp.integrate(&mut f, t0, state, t1),
+        Some(on_step) => dp.integrate_observed(&mut f, t0, state, t1, &mut |step| {
+            if step.t1 < t1 {
+                let mut x = step.x1;
+                normalise_and_flush(&mut x);
+                on_step(step.t1, &unpack(&x));
+            }
+        }),
+    }
+    .map_err(PlantError::Integration)?;
     normalise_and_flush(&mut x);
     *state = x;
     Ok(dp.stats.accepted - before)
@@ -628,6 +672,38 @@ impl Plant for AnalyticPlant {
         cmd: &WheelCommand,
         env: &dyn TorqueModel,
     ) -> Result<(), PlantError> {
+        self.hold(dt, cmd, env, None)
+    }
+
+    fn advance_observed(
+        &mut self,
+        dt: f64,
+        cmd: &WheelCommand,
+        env: &dyn TorqueModel,
+        on_step: StepObserver,
+    ) -> Result<(), PlantError> {
+        self.hold(dt, cmd, env, Some(&mut *on_step))?;
+        on_step(self.t, &self.body_state());
+        Ok(())
+    }
+
+    fn integration_steps(&self) -> u64 {
+        self.steps
+    }
+}
+
+impl AnalyticPlant {
+    /// One hold of `dt` seconds. With `on_step`, the state after every integration step but
+    /// the last (which the caller reports) goes to it; the steps are then taken one at a
+    /// time, on the same times and with the same arithmetic as the hold in one piece.
+    #[inline(always)]
+    fn hold(
+        &mut self,
+        dt: f64,
+        cmd: &WheelCommand,
+        env: &dyn TorqueModel,
+        on_step: Option<StepObserver>,
+    ) -> Result<(), PlantError> {
         if cmd.wheel_rates.len() != self.axes.len() {
             return Err(PlantError::Mismatch {
                 what: "the command's wheel rates and the plant's wheels",
@@ -644,10 +720,15 @@ impl Plant for AnalyticPlant {
                     _ => *self.split.insert(StepSplit::new(dt, *step)?),
                 };
                 self.steps += split.steps;
-                body.fixed_hold(env, t0, &self.x, hdot, split)
+                match on_step {
+                    Some(on_step) if split.steps > 1 => {
+                        observed_fixed_hold(body, env, t0, &self.x, hdot, split, on_step)
+                    }
+                    _ => body.fixed_hold(env, t0, &self.x, hdot, split),
+                }
             }
             Integrator::Adaptive(dp) => {
-                self.steps += adaptive_hold(body, dp, env, t0, &mut self.x, hdot, dt)?;
+                self.steps += adaptive_hold(body, dp, env, t0, &mut self.x, hdot, dt, on_step)?;
                 (
                     self.x.fixed_rows::<4>(0).into_owned(),
                     self.x.fixed_rows::<3>(4).into_owned(),
@@ -678,14 +759,6 @@ impl Plant for AnalyticPlant {
         self.x = StateVector::from([q[0], q[1], q[2], q[3], w.x, w.y, w.z, h.x, h.y, h.z]);
         self.t = t0 + dt;
         Ok(())
-    }
-
-    fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
-        self
-    }
-
-    fn integration_steps(&self) -> u64 {
-        self.steps
     }
 }
 

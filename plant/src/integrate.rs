@@ -104,6 +104,44 @@ const E: [f64; 7] = [
     -1.0 / 40.0,
 ];
 
+/// One accepted step: its ends and the derivatives there (the pair is FSAL, so both come
+/// free with the step).
+#[derive(Clone, Copy, Debug)]
+pub struct Step<const N: usize> {
+    /// Start time, s.
+    pub t0: f64,
+    /// State at the start.
+    pub x0: SVector<f64, N>,
+    /// Derivative at the start.
+    pub f0: SVector<f64, N>,
+    /// End time, s.
+    pub t1: f64,
+    /// State at the end.
+    pub x1: SVector<f64, N>,
+    /// Derivative at the end.
+    pub f1: SVector<f64, N>,
+}
+
+impl<const N: usize> Step<N> {
+    /// The state at `t` in [t0, t1] by the cubic Hermite interpolant through both ends and
+    /// their derivatives (dense output). With θ = (t − t0)/h:
+    /// x(θ) = (2θ³ − 3θ² + 1) x0 + (θ³ − 2θ² + θ) h f0 + (3θ² − 2θ³) x1 + (θ³ − θ²) h f1,
+    /// which matches x and ẋ at both ends, so its error is O(h⁴) (third order), and which
+    /// is x1 exactly at θ = 1.
+    pub fn interpolate(&self, t: f64) -> SVector<f64, N> {
+        let h = self.t1 - self.t0;
+        if t >= self.t1 || h <= 0.0 {
+            return self.x1;
+        }
+        let th = (t - self.t0) / h;
+        let (th2, th3) = (th * th, th * th * th);
+        self.x0 * (2.0 * th3 - 3.0 * th2 + 1.0)
+            + self.f0 * ((th3 - 2.0 * th2 + th) * h)
+            + self.x1 * (3.0 * th2 - 2.0 * th3)
+            + self.f1 * ((th3 - th2) * h)
+    }
+}
+
 impl DormandPrince {
     /// An integrator with the given tolerances, no step limit but `h_max`.
     pub fn new(rtol: f64, atol: f64, h_max: f64) -> Self {
@@ -156,6 +194,18 @@ impl DormandPrince {
         t0: f64,
         x0: &SVector<f64, N>,
         t1: f64,
+    ) -> Result<SVector<f64, N>, IntegrateError> {
+        self.integrate_observed(f, t0, x0, t1, &mut |_| {})
+    }
+
+    /// [`Self::integrate`], handing every accepted step to `on_step`, in order.
+    pub fn integrate_observed<const N: usize>(
+        &mut self,
+        f: &mut impl FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+        t0: f64,
+        x0: &SVector<f64, N>,
+        t1: f64,
+        on_step: &mut impl FnMut(&Step<N>),
     ) -> Result<SVector<f64, N>, IntegrateError> {
         let mut t = t0;
         let mut x = *x0;
@@ -212,7 +262,16 @@ impl DormandPrince {
                 (0.9 * norm.powf(-0.2)).clamp(0.2, 5.0)
             };
             if norm <= 1.0 {
-                t = if last { t1 } else { t + h_step };
+                let t_new = if last { t1 } else { t + h_step };
+                on_step(&Step {
+                    t0: t,
+                    x0: x,
+                    f0: k1,
+                    t1: t_new,
+                    x1: x_new,
+                    f1: k7,
+                });
+                t = t_new;
                 x = x_new;
                 k1 = k7;
                 self.stats.accepted += 1;
@@ -272,6 +331,60 @@ mod tests {
         assert_eq!(t, 10.0);
         // Step-size memory across calls: far fewer than one rejected step per call.
         assert!(dp.stats.rejected < 10, "{:?}", dp.stats);
+    }
+
+    /// The dense output is third order: halving the step divides its worst error over a
+    /// step by about 2⁴ = 16 (the interpolant's error term is h⁴ x⁗/384 at its worst).
+    #[test]
+    fn dense_output_is_third_order_and_exact_at_the_ends() {
+        let worst = |h: f64| {
+            let exact = |t: f64| Vector2::new(t.cos(), -t.sin());
+            let step = Step {
+                t0: 0.3,
+                x0: exact(0.3),
+                f0: oscillator(0.3, &exact(0.3)),
+                t1: 0.3 + h,
+                x1: exact(0.3 + h),
+                f1: oscillator(0.3 + h, &exact(0.3 + h)),
+            };
+            assert_eq!(step.interpolate(0.3 + h), step.x1);
+            assert!((step.interpolate(0.3) - step.x0).norm() < 1e-15);
+            (1..100)
+                .map(|i| {
+                    let t = 0.3 + h * i as f64 / 100.0;
+                    (step.interpolate(t) - exact(t)).norm()
+                })
+                .fold(0.0, f64::max)
+        };
+        let (e1, e2) = (worst(0.2), worst(0.1));
+        let ratio = e1 / e2;
+        assert!((ratio - 16.0).abs() < 1.0, "error ratio {ratio}");
+        // The bound h⁴ max|x⁗| / 384 with |x⁗| ≤ 1 for the unit oscillator.
+        assert!(e1 <= 0.2f64.powi(4) / 384.0 * 1.001, "{e1}");
+    }
+
+    /// The observed integration hands over every accepted step, end to end, and lands where
+    /// the plain one does.
+    #[test]
+    fn observed_steps_tile_the_interval() {
+        let mut f = oscillator;
+        let x0 = Vector2::new(1.0, 0.0);
+        let plain = DormandPrince::new(1e-9, 1e-12, 1.0)
+            .integrate(&mut f, 0.0, &x0, 7.0)
+            .unwrap();
+        let mut dp = DormandPrince::new(1e-9, 1e-12, 1.0);
+        let mut steps: Vec<Step<2>> = Vec::new();
+        let x = dp
+            .integrate_observed(&mut f, 0.0, &x0, 7.0, &mut |s| steps.push(*s))
+            .unwrap();
+        assert_eq!(x, plain);
+        assert_eq!(steps.len() as u64, dp.stats.accepted);
+        assert_eq!(steps[0].t0, 0.0);
+        assert_eq!(steps.last().unwrap().t1, 7.0);
+        for pair in steps.windows(2) {
+            assert_eq!(pair[0].t1, pair[1].t0);
+            assert_eq!(pair[0].x1, pair[1].x0);
+        }
     }
 
     #[test]

@@ -61,11 +61,22 @@ pub trait Plant {
         cmd: &WheelCommand,
         env: &dyn TorqueModel,
     ) -> Result<(), PlantError>;
+    /// [`Plant::advance`], calling `on_step` with the time (s) and state at the end of every
+    /// integration step, so that monitors can watch between control samples. A plant whose
+    /// steps cannot be observed one by one reports the end of the hold.
+    fn advance_observed(
+        &mut self,
+        dt: f64,
+        cmd: &WheelCommand,
+        env: &dyn TorqueModel,
+        on_step: StepObserver,
+    ) -> Result<(), PlantError> {
+        self.advance(dt, cmd, env)?;
+        on_step(self.time(), &self.body_state());
+        Ok(())
+    }
     /// Integration steps taken so far.
     fn integration_steps(&self) -> u64;
-    /// This plant as `Any`, so a caller can reach a concrete plant's statically dispatched
-    /// methods (the closed loop's hot path).
-    fn as_any_mut(&mut self) -> &mut dyn std::any::Any;
     /// The bodies a viewer can draw, with their shapes in body frames (empty for a plant
     /// without geometry, like the analytic one).
     fn scene(&self) -> Vec<SceneBody> {
@@ -74,6 +85,88 @@ pub trait Plant {
     /// Each scene body's origin (inertial, m) and attitude now, in [`Plant::scene`]'s order.
     fn body_poses(&self) -> Vec<(Vector3<f64>, lyra_controller::Attitude)> {
         Vec::new()
+    }
+}
+
+/// What a plant calls at the end of each integration step: time (s) and state.
+pub type StepObserver<'a> = &'a mut dyn FnMut(f64, &BodyState);
+
+/// Either plant: a loop matches on it once and runs the concrete plant's statically
+/// dispatched code. The analytic plant is held by value (the closed loop's hot path reads it
+/// with no indirection); a simulation holds one plant, so the enum's size costs nothing.
+#[allow(clippy::large_enum_variant)]
+pub enum AnyPlant {
+    /// The rigid body with reaction wheels.
+    Analytic(analytic::AnalyticPlant),
+    /// The Rapier multibody plant.
+    Rapier(Box<rapier::RapierPlant>),
+}
+
+impl From<analytic::AnalyticPlant> for AnyPlant {
+    fn from(p: analytic::AnalyticPlant) -> Self {
+        AnyPlant::Analytic(p)
+    }
+}
+
+impl From<rapier::RapierPlant> for AnyPlant {
+    fn from(p: rapier::RapierPlant) -> Self {
+        AnyPlant::Rapier(Box::new(p))
+    }
+}
+
+impl AnyPlant {
+    /// The plant as a trait object.
+    pub fn as_plant(&self) -> &dyn Plant {
+        match self {
+            AnyPlant::Analytic(p) => p,
+            AnyPlant::Rapier(p) => p.as_ref(),
+        }
+    }
+
+    /// The plant as a mutable trait object.
+    pub fn as_plant_mut(&mut self) -> &mut dyn Plant {
+        match self {
+            AnyPlant::Analytic(p) => p,
+            AnyPlant::Rapier(p) => p.as_mut(),
+        }
+    }
+}
+
+impl Plant for AnyPlant {
+    fn time(&self) -> f64 {
+        self.as_plant().time()
+    }
+    fn body_state(&self) -> BodyState {
+        self.as_plant().body_state()
+    }
+    fn wheel_momenta(&self) -> &[f64] {
+        self.as_plant().wheel_momenta()
+    }
+    fn advance(
+        &mut self,
+        dt: f64,
+        cmd: &WheelCommand,
+        env: &dyn TorqueModel,
+    ) -> Result<(), PlantError> {
+        self.as_plant_mut().advance(dt, cmd, env)
+    }
+    fn advance_observed(
+        &mut self,
+        dt: f64,
+        cmd: &WheelCommand,
+        env: &dyn TorqueModel,
+        on_step: StepObserver,
+    ) -> Result<(), PlantError> {
+        self.as_plant_mut().advance_observed(dt, cmd, env, on_step)
+    }
+    fn integration_steps(&self) -> u64 {
+        self.as_plant().integration_steps()
+    }
+    fn scene(&self) -> Vec<SceneBody> {
+        self.as_plant().scene()
+    }
+    fn body_poses(&self) -> Vec<(Vector3<f64>, lyra_controller::Attitude)> {
+        self.as_plant().body_poses()
     }
 }
 

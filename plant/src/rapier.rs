@@ -958,10 +958,6 @@ impl Plant for RapierPlant {
         Ok(())
     }
 
-    fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
-        self
-    }
-
     fn integration_steps(&self) -> u64 {
         self.steps
     }

@@ -4,6 +4,8 @@
 
 use super::{ensure_font, COLOURS};
 use lyra_controller::keepout::Region;
+use lyra_sim::control::Slew;
+use lyra_sim::observe::slew::region_at;
 use nalgebra::Vector3;
 use plotters::prelude::*;
 use std::f64::consts::PI;
@@ -19,6 +21,36 @@ pub struct SkyMap {
     pub target: Vector3<f64>,
     /// Spurious equilibria.
     pub saddles: Vec<Vector3<f64>>,
+}
+
+impl SkyMap {
+    /// What a slew's sky map shows: the user's zones at the start and at `end` (s), the
+    /// planner's merged zones, the target and the saddles.
+    pub fn of(slew: &Slew, end: f64) -> Self {
+        SkyMap {
+            zones: slew
+                .user_zones
+                .iter()
+                .map(|z| (z.name.clone(), z.region, region_at(z, end)))
+                .collect(),
+            merged: slew
+                .report
+                .merged
+                .iter()
+                .filter_map(|m| {
+                    let z = slew.law.zones.iter().find(|z| z.name == m.name)?;
+                    Some((m.name.clone(), z.region))
+                })
+                .collect(),
+            target: slew.law.target.into_inner(),
+            saddles: slew
+                .report
+                .saddles
+                .iter()
+                .map(|s| s.direction.into_inner())
+                .collect(),
+        }
+    }
 }
 
 /// Hammer projection of a unit vector.

@@ -1,7 +1,10 @@
 //! Helpers shared by the closed-loop tests: build a loop by hand, without a scenario file.
 #![allow(dead_code)]
 
-use lyra::runner::{Control, Recording, RunStats, Simulation};
+use lyra::control::Control;
+use lyra::observe::tally::RunStats;
+use lyra::recording::Recording;
+use lyra::simulation::Simulation;
 use lyra_controller::guidance::profiles::InertialHold;
 use lyra_controller::guidance::ReferenceGenerator;
 use lyra_controller::{Attitude, MinimumTorque, ThreeAxisLaw, WheelArray};
@@ -73,7 +76,7 @@ impl Loop {
         .unwrap();
         let environment = TorqueSum(self.disturbance.into_iter().collect());
         let mut sim = Simulation {
-            plant: Box::new(plant),
+            plant: plant.into(),
             control: Control::ThreeAxis {
                 law: self.law,
                 reference: self.reference,

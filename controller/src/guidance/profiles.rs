@@ -23,6 +23,18 @@ impl ReferenceGenerator for InertialHold {
     }
 }
 
+/// A reference given as it is now, such as an FMU's inputs: the same at every instant it is
+/// asked for, until its owner changes it.
+impl ReferenceGenerator for Reference {
+    fn at(&self, _t: f64) -> Reference {
+        *self
+    }
+
+    fn fixed(&self) -> Option<Reference> {
+        Some(*self)
+    }
+}
+
 /// Turn about a reference-fixed axis by the angle `θ(t) = rate·t + amplitude·sin(2π t / period)`,
 /// starting from `initial`. ω_ref = θ̇ e and ω̇_ref = θ̈ e, reference axes.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,12 +1,13 @@
 //! LyraController: the chapter-1 three-axis laws and the wheel realisation (1.8), as an FMU.
 //!
-//! Outputs are functions of the inputs at the same instant (direct feedthrough, like the runner's
-//! sample): a master sets `q, w, h, q_ref, w_ref, dw_ref, m_ext`, reads `hdot, m_ctrl, V,
+//! Outputs are the controller's sample step ([`ControllerStep::sample`], the one the simulation
+//! loop takes) on the inputs at the same instant (direct feedthrough): a master sets `q, w, h, q_ref, w_ref, dw_ref, m_ext`, reads `hdot, m_ctrl, V,
 //! err_angle`, and holds `hdot` over the step. `hold` is the control period the momentum limit
 //! plans for (a wheel never passes `H_max` within it).
 
 use super::{start_values, Model};
 use crate::variables::{index, Causality as C, TableBuilder, Variable};
+use lyra_controller::step::{ControllerStep, Guidance, LawSample};
 use lyra_controller::{
     Attitude, BodyState, MinimumTorque, Reference, ThreeAxisLaw, Unwinding, WheelArray,
 };
@@ -203,10 +204,19 @@ impl Model for ControllerModel {
             w: v3(v, s.w_ref),
             dw: v3(v, s.dw_ref),
         };
-        let out = law.evaluate(&state, &r, j, &v3(v, s.m_ext));
+        let step = ControllerStep {
+            guidance: Guidance::track(law, &r),
+            inertia: j,
+            wheels,
+            hold: v[s.hold],
+        };
         let mut rates = [0.0; 3];
         let h = [state.h.x, state.h.y, state.h.z];
-        let real = wheels.realise(&out.m_ctrl, &state.w, &state.h, &h, v[s.hold], &mut rates);
+        let (sample, real) = step.sample(0.0, &state, &h, &v3(v, s.m_ext), &mut rates);
+        let LawSample::Track(torque) = sample else {
+            return Err("the controller FMU tracks a three-axis reference".into());
+        };
+        let out = law.diagnose(&torque, j);
         let v = &mut self.values;
         v[s.hdot..s.hdot + 3].copy_from_slice(real.hdot.as_slice());
         v[s.m_ctrl..s.m_ctrl + 3].copy_from_slice(out.m_ctrl.as_slice());

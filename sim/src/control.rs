@@ -1,0 +1,121 @@
+//! What a run controls by: a chapter-1 law tracking a reference, or a planned chapter-2
+//! keep-out slew with the zones as the user gave them.
+
+use lyra_controller::guidance::ReferenceGenerator;
+use lyra_controller::keepout::plan::{PlanReport, ZoneSpec};
+use lyra_controller::keepout::KeepOutLaw;
+use lyra_controller::step::{ControllerStep, Guidance};
+use lyra_controller::{ThreeAxisLaw, WheelArray};
+use nalgebra::Matrix3;
+
+/// The law and its reference.
+pub enum Control {
+    /// A chapter-1 tracking law following a three-axis reference.
+    ThreeAxis {
+        /// The law.
+        law: ThreeAxisLaw,
+        /// The reference.
+        reference: Box<dyn ReferenceGenerator>,
+    },
+    /// A chapter-2 keep-out slew.
+    Slew(Box<Slew>),
+}
+
+impl Control {
+    /// The controller's sample step over this control, for J, the wheels and the hold (s).
+    pub fn step<'a>(
+        &'a self,
+        inertia: &'a Matrix3<f64>,
+        wheels: &'a WheelArray,
+        hold: f64,
+    ) -> ControllerStep<'a> {
+        let guidance = match self {
+            Control::ThreeAxis { law, reference } => Guidance::track(law, reference.as_ref()),
+            Control::Slew(slew) => Guidance::KeepOut(&slew.law),
+        };
+        ControllerStep {
+            guidance,
+            inertia,
+            wheels,
+            hold,
+        }
+    }
+
+    /// The slew, if this is one.
+    pub fn slew(&self) -> Option<&Slew> {
+        match self {
+            Control::Slew(s) => Some(s),
+            Control::ThreeAxis { .. } => None,
+        }
+    }
+}
+
+/// A planned keep-out slew.
+pub struct Slew {
+    /// The law, with the planned (possibly merged) zones.
+    pub law: KeepOutLaw,
+    /// What planning found.
+    pub report: PlanReport,
+    /// The zones as the user gave them: margins and violations are measured against these.
+    pub user_zones: Vec<ZoneSpec>,
+    /// Within this angle of a saddle the axis counts as near it (the escape radius d), rad.
+    pub saddle_radius: f64,
+}
+
+/// The plan's findings, serialisable (part of `summary.json`).
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct PlanSummary {
+    /// V(0), J.
+    pub v0: f64,
+    /// Per planned zone: (name, H, least V inside, J).
+    pub heights: Vec<(String, f64, f64)>,
+    /// Merged zones: (name, member names, area over the union of the members).
+    pub merged: Vec<(String, Vec<String>, f64)>,
+    /// Spurious equilibria: (direction, inertial; zone name; stable).
+    pub saddles: Vec<([f64; 3], String, bool)>,
+    /// Guaranteed safe time with moving zones, s.
+    pub safe_time_s: Option<f64>,
+    /// Warnings.
+    pub warnings: Vec<String>,
+}
+
+impl Slew {
+    /// The plan's findings.
+    pub fn plan_summary(&self) -> PlanSummary {
+        let r = &self.report;
+        PlanSummary {
+            v0: r.v0,
+            heights: r.heights.clone(),
+            merged: r
+                .merged
+                .iter()
+                .map(|m| (m.name.clone(), m.members.clone(), m.area_ratio))
+                .collect(),
+            saddles: r
+                .saddles
+                .iter()
+                .map(|s| {
+                    (
+                        s.direction.into_inner().into(),
+                        self.law.zones[s.zone].name.clone(),
+                        s.stable,
+                    )
+                })
+                .collect(),
+            safe_time_s: r.safe_time,
+            warnings: r.warnings.clone(),
+        }
+    }
+}
+
+/// Stop a run early once the pointing error stays below `err_angle` (rad) with the rate below
+/// `rate` (rad/s) for `hold` seconds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StopRule {
+    /// rad.
+    pub err_angle: f64,
+    /// rad/s.
+    pub rate: f64,
+    /// s.
+    pub hold: f64,
+}

@@ -1,0 +1,24 @@
+//! lyra-sim: the core every front end calls (the CLI, campaigns, the FMUs where they need
+//! more than the controller, and the Python package).
+//!
+//! Data flows one way: a [`scenario`] (TOML or values) is validated once into objects; a
+//! [`simulation::Simulation`] runs the one closed loop (the controller's sample step, the
+//! plant, the clock), and [`observe`]rs watch every sample and integration step (the
+//! recorder, the run's figures, monitors, stop rules, progress). Writers live with the
+//! front ends.
+//!
+//! - [`control`]: what a run controls by (a tracking law or a planned keep-out slew);
+//! - [`recording`]: the output columns and the recorded rows;
+//! - [`desat`]: chapter 4's event-driven loop (continuous control, adaptive clock);
+//! - [`campaign`], [`keepout_mc`]: dispersed runs on all cores;
+//! - [`error`]: the errors a user sees.
+
+pub mod campaign;
+pub mod control;
+pub mod desat;
+pub mod error;
+pub mod keepout_mc;
+pub mod observe;
+pub mod recording;
+pub mod scenario;
+pub mod simulation;

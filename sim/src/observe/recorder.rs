@@ -1,0 +1,105 @@
+//! The recorder: one row every `every` control samples and at the last, in the columns of
+//! [`crate::recording`]; with a scene, each body's pose at the same instants.
+
+use super::slew::{near_saddle, region_at};
+use super::{Flow, Observer, SampleView};
+use crate::control::Slew;
+use crate::recording::{push_state_columns, Recording};
+use lyra_controller::guidance::ReferenceGenerator;
+use lyra_controller::step::LawSample;
+use lyra_plant::Plant;
+
+/// Records the loop's samples.
+pub struct Recorder<'a> {
+    /// Record the samples k that are multiples of this, and the last.
+    every: u64,
+    next: u64,
+    /// The three-axis reference, which may add columns of its own (chapter 3).
+    reference: Option<&'a dyn ReferenceGenerator>,
+    /// The slew, whose axis, M_add and margins are columns.
+    slew: Option<&'a Slew>,
+    /// Record the plant's bodies' poses too.
+    scene: bool,
+    /// What was recorded.
+    pub recording: Recording,
+}
+
+impl<'a> Recorder<'a> {
+    /// A recorder of every `every`-th sample into `columns`, for about `samples` samples.
+    pub fn new(
+        columns: Vec<String>,
+        every: u64,
+        samples: u64,
+        reference: Option<&'a dyn ReferenceGenerator>,
+        slew: Option<&'a Slew>,
+        scene: bool,
+    ) -> Self {
+        let every = every.max(1);
+        let width = columns.len();
+        let mut recording = Recording::new(columns);
+        // Allocated and touched before the loop's clock starts: first-touch page faults depend
+        // on what the allocator did before, not on the simulation.
+        recording
+            .data
+            .resize(width * (samples / every + 2) as usize, 0.0);
+        recording.data.clear();
+        Self {
+            every,
+            next: 0,
+            reference,
+            slew,
+            scene,
+            recording,
+        }
+    }
+
+    #[inline(never)]
+    fn record<P: Plant + ?Sized>(&mut self, at: &SampleView, plant: &P) {
+        let f = at.figures();
+        let data = &mut self.recording.data;
+        push_state_columns(data, at.t, at.state, &f.m_ctrl, f.err_angle);
+        data.extend_from_slice(&[
+            f.lyapunov,
+            f.w_rel.x,
+            f.w_rel.y,
+            f.w_rel.z,
+            at.real.hdot.x,
+            at.real.hdot.y,
+            at.real.hdot.z,
+            at.real.saturation.torque as u8 as f64,
+            at.real.saturation.momentum as u8 as f64,
+            f.err.x,
+            f.err.y,
+            f.err.z,
+        ]);
+        data.extend_from_slice(at.wheel_momenta);
+        if let Some(reference) = self.reference {
+            reference.record(at.t, &at.state.attitude, &at.state.w, data);
+        }
+        if let (Some(slew), LawSample::KeepOut(out)) = (self.slew, at.law) {
+            let n = out.axis_inertial;
+            let near = near_saddle(slew, out, at.t) as u8 as f64;
+            let m_add = out.m_add;
+            data.extend_from_slice(&[n.x, n.y, n.z, m_add.x, m_add.y, m_add.z, near]);
+            for z in &slew.user_zones {
+                data.push(region_at(z, at.t).margin(&n));
+            }
+        }
+        if self.scene {
+            self.recording.frames.push((at.t, plant.body_poses()));
+        }
+    }
+}
+
+impl Observer for Recorder<'_> {
+    #[inline(always)]
+    fn sample<P: Plant + ?Sized>(&mut self, at: &SampleView, plant: &P) -> Flow {
+        if at.k == self.next || at.last {
+            if at.k == self.next {
+                self.next = self.next.saturating_add(self.every);
+            }
+            self.record(at, plant);
+        }
+        Flow::Continue
+    }
+}

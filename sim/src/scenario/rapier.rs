@@ -1,0 +1,326 @@
+//! The `plant = "rapier"` choice and its `[rapier]` section (issue 4).
+//!
+//! ```toml
+//! plant = "rapier"          # or "analytic" (the default)
+//!
+//! [rapier]                  # optional: every key has a default
+//! dt = 0.002                # Rapier's step, s (divides control_period)
+//! substeps = 4
+//! drive = "torque"          # exact τ_i = ḣ_i + I_a a_iᵀω̇; or "speed_servo" with servo_gain
+//! wheel_mass = 1.0          # kg per wheel (a thin disc: transverse inertia I_a/2)
+//! bus_mass = 100.0          # kg, when the bus has no parts
+//!
+//! [[rapier.bus_parts]]      # the bus from shapes and densities; without parts the bus's
+//! shape = "box"             # inertia is spacecraft.inertia less the wheels'
+//! size = [1.0, 1.2, 1.4]    # full extents, m ("cylinder": radius, length, axis; "ball": radius)
+//! position = [0, 0, 0]
+//! density = 100.0
+//!
+//! [rapier.mount]            # kind = "rigid" (default) or "spring"
+//! kind = "spring"
+//! position = [0, 0, 0.3]
+//! platform_mass = 5.0
+//! platform_inertia = [0.05, 0.06, 0.07]
+//! linear_stiffness = [2e4, 2e4, 2e4]     # N/m
+//! angular_stiffness = [50, 50, 50]       # N·m/rad
+//! linear_damping = [0, 0, 0]             # N·s/m
+//! angular_damping = [0, 0, 0]            # N·m·s/rad
+//!
+//! [[rapier.wheels]]         # optional, one per [[wheels]] entry, in order
+//! position = [0, 0, 0]
+//! static_imbalance_mass = 0.002     # kg
+//! static_imbalance_radius = 0.05    # m
+//! dynamic_imbalance = 1e-6          # kg·m²
+//! ```
+
+use super::{positive, vector, Locator};
+use crate::error::ScenarioError;
+use lyra_controller::WheelArray;
+use lyra_plant::rapier::{
+    MassModel, Mount, Part, PartShape, RapierSpec, RapierWheel, WheelDrive, DEFAULT_DT,
+    DEFAULT_SUBSTEPS,
+};
+use nalgebra::{Matrix3, Vector3};
+use serde::Deserialize;
+
+#[derive(Debug, Deserialize, Default, Clone, Copy, PartialEq)]
+#[serde(rename_all = "snake_case")]
+pub(super) enum PlantName {
+    #[default]
+    Analytic,
+    Rapier,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RapierFile {
+    dt: Option<f64>,
+    substeps: Option<usize>,
+    #[serde(default)]
+    drive: DriveName,
+    servo_gain: Option<f64>,
+    wheel_mass: Option<f64>,
+    bus_mass: Option<f64>,
+    #[serde(default)]
+    bus_parts: Vec<PartFile>,
+    mount: Option<MountFile>,
+    #[serde(default)]
+    wheels: Vec<WheelExtraFile>,
+}
+
+#[derive(Debug, Deserialize, Default, Clone, Copy, PartialEq)]
+#[serde(rename_all = "snake_case")]
+enum DriveName {
+    #[default]
+    Torque,
+    SpeedServo,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PartFile {
+    shape: ShapeName,
+    size: Option<[f64; 3]>,
+    radius: Option<f64>,
+    length: Option<f64>,
+    axis: Option<[f64; 3]>,
+    #[serde(default)]
+    position: [f64; 3],
+    density: f64,
+}
+
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq)]
+#[serde(rename_all = "snake_case")]
+enum ShapeName {
+    Box,
+    Cylinder,
+    Ball,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MountFile {
+    kind: MountName,
+    #[serde(default)]
+    position: [f64; 3],
+    platform_mass: Option<f64>,
+    platform_inertia: Option<[f64; 3]>,
+    #[serde(default)]
+    linear_stiffness: [f64; 3],
+    #[serde(default)]
+    angular_stiffness: [f64; 3],
+    #[serde(default)]
+    linear_damping: [f64; 3],
+    #[serde(default)]
+    angular_damping: [f64; 3],
+}
+
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq)]
+#[serde(rename_all = "snake_case")]
+enum MountName {
+    Rigid,
+    Spring,
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct WheelExtraFile {
+    #[serde(default)]
+    position: [f64; 3],
+    static_imbalance_mass: Option<f64>,
+    static_imbalance_radius: Option<f64>,
+    #[serde(default)]
+    dynamic_imbalance: f64,
+}
+
+fn part(loc: &Locator, i: usize, p: &PartFile) -> Result<Part, ScenarioError> {
+    let f = |n: &str| format!("rapier.bus_parts[{i}].{n}");
+    let density = positive(loc, &f("density"), p.density)?;
+    let shape = match p.shape {
+        ShapeName::Box => {
+            let s = p
+                .size
+                .ok_or_else(|| loc.error(&f("shape"), "a box needs `size`".into()))?;
+            for (k, v) in s.iter().enumerate() {
+                positive(loc, &format!("{}[{k}]", f("size")), *v)?;
+            }
+            PartShape::Cuboid {
+                half_extents: vector(s) / 2.0,
+            }
+        }
+        ShapeName::Cylinder => {
+            let r = p
+                .radius
+                .ok_or_else(|| loc.error(&f("shape"), "a cylinder needs `radius`".into()))?;
+            let l = p
+                .length
+                .ok_or_else(|| loc.error(&f("shape"), "a cylinder needs `length`".into()))?;
+            let axis = vector(p.axis.unwrap_or([0.0, 0.0, 1.0]));
+            if axis.norm() < 1e-9 {
+                return Err(loc.error(&f("axis"), format!("{axis:?} has zero length")));
+            }
+            PartShape::Cylinder {
+                axis,
+                radius: positive(loc, &f("radius"), r)?,
+                half_height: positive(loc, &f("length"), l)? / 2.0,
+            }
+        }
+        ShapeName::Ball => PartShape::Ball {
+            radius: positive(
+                loc,
+                &f("radius"),
+                p.radius
+                    .ok_or_else(|| loc.error(&f("shape"), "a ball needs `radius`".into()))?,
+            )?,
+        },
+    };
+    Ok(Part {
+        shape,
+        position: vector(p.position),
+        density,
+    })
+}
+
+/// The Rapier scene a scenario describes. Without bus parts, the bus's inertia is
+/// `spacecraft.inertia` less the wheels' (thin discs at their positions), so that with the
+/// wheels locked the spacecraft has exactly the analytic plant's J.
+pub(super) fn build(
+    loc: &Locator,
+    file: Option<&RapierFile>,
+    inertia: &Matrix3<f64>,
+    wheels: &WheelArray,
+    control_period: f64,
+) -> Result<RapierSpec, ScenarioError> {
+    let empty = RapierFile {
+        dt: None,
+        substeps: None,
+        drive: DriveName::Torque,
+        servo_gain: None,
+        wheel_mass: None,
+        bus_mass: None,
+        bus_parts: Vec::new(),
+        mount: None,
+        wheels: Vec::new(),
+    };
+    let r = file.unwrap_or(&empty);
+    let dt = match r.dt {
+        Some(dt) => positive(loc, "rapier.dt", dt)?,
+        None => DEFAULT_DT.min(control_period),
+    };
+    let n = (control_period / dt).round();
+    if n < 1.0 || (n * dt - control_period).abs() > 1e-9 * control_period {
+        return Err(loc.error(
+            "rapier.dt",
+            format!("{dt} s does not divide control_period = {control_period} s into whole steps"),
+        ));
+    }
+    let substeps = r.substeps.unwrap_or(DEFAULT_SUBSTEPS);
+    if substeps == 0 {
+        return Err(loc.error("rapier.substeps", "0 must be at least 1".into()));
+    }
+    let wheel_mass = positive(loc, "rapier.wheel_mass", r.wheel_mass.unwrap_or(1.0))?;
+    if !r.wheels.is_empty() && r.wheels.len() != wheels.len() {
+        return Err(loc.error(
+            "rapier.wheels",
+            format!(
+                "{} entries for {} wheels: give one per [[wheels]] or none",
+                r.wheels.len(),
+                wheels.len()
+            ),
+        ));
+    }
+    let mut rapier_wheels = Vec::new();
+    let mut wheels_inertia = Matrix3::zeros();
+    for (i, w) in wheels.wheels().iter().enumerate() {
+        let extra = r.wheels.get(i);
+        let f = |n: &str| format!("rapier.wheels[{i}].{n}");
+        let position = extra.map_or(Vector3::zeros(), |e| vector(e.position));
+        let static_imbalance =
+            match extra.map(|e| (e.static_imbalance_mass, e.static_imbalance_radius)) {
+                None | Some((None, None)) => None,
+                Some((Some(m), Some(rr))) => Some((
+                    positive(loc, &f("static_imbalance_mass"), m)?,
+                    positive(loc, &f("static_imbalance_radius"), rr)?,
+                )),
+                _ => {
+                    return Err(loc.error(
+                        &f("static_imbalance_mass"),
+                        "give both static_imbalance_mass and static_imbalance_radius".into(),
+                    ))
+                }
+            };
+        let a = w.axis.normalize();
+        let ia = w.axial_inertia;
+        wheels_inertia += a * a.transpose() * ia
+            + (Matrix3::identity() - a * a.transpose()) * (ia / 2.0)
+            + (Matrix3::identity() * position.norm_squared() - position * position.transpose())
+                * wheel_mass;
+        rapier_wheels.push(RapierWheel {
+            axis: w.axis,
+            position,
+            mass: wheel_mass,
+            axial_inertia: ia,
+            transverse_inertia: ia / 2.0,
+            static_imbalance,
+            dynamic_imbalance: extra.map_or(0.0, |e| e.dynamic_imbalance),
+        });
+    }
+    let bus = if r.bus_parts.is_empty() {
+        let bus_inertia = inertia - wheels_inertia;
+        lyra_controller::inertia::validate(&bus_inertia).map_err(|m| {
+            loc.error(
+                "spacecraft.inertia",
+                format!("less the wheels' inertia it is not a body's ({m}): give [[rapier.bus_parts]] or smaller wheels"),
+            )
+        })?;
+        MassModel::Explicit {
+            mass: positive(loc, "rapier.bus_mass", r.bus_mass.unwrap_or(100.0))?,
+            inertia: bus_inertia,
+        }
+    } else {
+        let parts = r
+            .bus_parts
+            .iter()
+            .enumerate()
+            .map(|(i, p)| part(loc, i, p))
+            .collect::<Result<Vec<_>, _>>()?;
+        MassModel::Parts(parts)
+    };
+    let mount = match &r.mount {
+        None => Mount::Rigid,
+        Some(m) if m.kind == MountName::Rigid => Mount::Rigid,
+        Some(m) => {
+            let mass = positive(
+                loc,
+                "rapier.mount.platform_mass",
+                m.platform_mass.unwrap_or(5.0),
+            )?;
+            let pi = m.platform_inertia.unwrap_or([0.05, 0.05, 0.05]);
+            let pi = Matrix3::from_diagonal(&vector(pi));
+            lyra_controller::inertia::validate(&pi)
+                .map_err(|msg| loc.error("rapier.mount.platform_inertia", msg))?;
+            Mount::Spring {
+                platform: Box::new(MassModel::Explicit { mass, inertia: pi }),
+                position: vector(m.position),
+                linear_stiffness: vector(m.linear_stiffness),
+                angular_stiffness: vector(m.angular_stiffness),
+                linear_damping: vector(m.linear_damping),
+                angular_damping: vector(m.angular_damping),
+            }
+        }
+    };
+    let drive = match r.drive {
+        DriveName::Torque => WheelDrive::Torque,
+        DriveName::SpeedServo => WheelDrive::SpeedServo {
+            gain: positive(loc, "rapier.servo_gain", r.servo_gain.unwrap_or(50.0))?,
+        },
+    };
+    Ok(RapierSpec {
+        bus,
+        mount,
+        wheels: rapier_wheels,
+        dt,
+        substeps,
+        drive,
+    })
+}

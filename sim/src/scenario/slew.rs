@@ -1,0 +1,319 @@
+//! The `[keepout]` section: zones for a slew (chapter 2), validated and planned.
+//!
+//! ```toml
+//! [keepout]
+//! merge = true            # replace intersecting zones by enclosing ellipses (default)
+//! height_margin = 0.25    # ε of the height rule (keepout::plan)
+//! escape = true           # the saddle-escape torque M_add (default on)
+//! escape_torque = 5e-3    # its largest |M_add|, N·m (default: the worked example's 5e-3)
+//! escape_radius_deg = 5   # d, where it acts (default 5°)
+//!
+//! [[keepout.zones]]
+//! name = "sun"
+//! kind = "cone"           # axis, half_angle_deg, influence_deg
+//! axis = [1, 0, 0]
+//! half_angle_deg = 15
+//! influence_deg = 25
+//! # height = 3.0                  # explicit H instead of the rule
+//! # rotation_axis = [0, 0, 1]     # a moving zone, turning uniformly
+//! # rotation_rate_deg_s = 1.14e-5
+//!
+//! [[keepout.zones]]
+//! kind = "ellipse"        # focus1, focus2, size_deg (A), influence_deg (B)
+//! ```
+
+use super::{positive, vector, Locator};
+use crate::control::{Control, Slew};
+use crate::error::ScenarioError;
+use lyra_controller::keepout::plan::{plan, PlanError, SlewSpec, ZoneSpec};
+use lyra_controller::keepout::{Region, ZoneMotion};
+use lyra_controller::Attitude;
+use nalgebra::{Matrix3, Unit, Vector3};
+use serde::Deserialize;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct KeepoutFile {
+    #[serde(default = "default_true")]
+    merge: bool,
+    #[serde(default = "default_margin")]
+    height_margin: f64,
+    #[serde(default = "default_true")]
+    escape: bool,
+    #[serde(default = "default_escape_torque")]
+    escape_torque: f64,
+    #[serde(default = "default_escape_radius")]
+    escape_radius_deg: f64,
+    #[serde(default)]
+    zones: Vec<ZoneFile>,
+}
+
+fn default_true() -> bool {
+    true
+}
+fn default_margin() -> f64 {
+    0.25
+}
+fn default_escape_torque() -> f64 {
+    5e-3
+}
+fn default_escape_radius() -> f64 {
+    5.0
+}
+
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq)]
+#[serde(rename_all = "snake_case")]
+enum ZoneKind {
+    Cone,
+    Ellipse,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ZoneFile {
+    name: Option<String>,
+    kind: ZoneKind,
+    axis: Option<[f64; 3]>,
+    half_angle_deg: Option<f64>,
+    focus1: Option<[f64; 3]>,
+    focus2: Option<[f64; 3]>,
+    size_deg: Option<f64>,
+    influence_deg: f64,
+    height: Option<f64>,
+    rotation_axis: Option<[f64; 3]>,
+    rotation_rate_deg_s: Option<f64>,
+}
+
+/// What the slew needs from the rest of the scenario.
+pub(super) struct Setup {
+    /// (k_r, k_ω).
+    pub gains: (f64, f64),
+    pub body_axis: [f64; 3],
+    /// The target's field name and value.
+    pub target: (&'static str, Vector3<f64>),
+    pub start: Attitude,
+    pub w0: Vector3<f64>,
+    pub inertia: Matrix3<f64>,
+    pub duration: f64,
+}
+
+fn zone(loc: &Locator, i: usize, z: &ZoneFile) -> Result<ZoneSpec, ScenarioError> {
+    let f = |name: &str| format!("keepout.zones[{i}].{name}");
+    let name = z.name.clone().unwrap_or_else(|| format!("zone{}", i + 1));
+    if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+        return Err(loc.error(
+            &f("name"),
+            format!("{name:?} must be letters, digits and underscores (it names a column)"),
+        ));
+    }
+    let unit = |field: &str, v: [f64; 3]| -> Result<Vector3<f64>, ScenarioError> {
+        let u = vector(v);
+        if u.norm() < 1e-9 {
+            Err(loc.error(&f(field), format!("{v:?} has zero length")))
+        } else {
+            Ok(u)
+        }
+    };
+    let need = |field: &str, v: Option<f64>| -> Result<f64, ScenarioError> {
+        v.ok_or_else(|| {
+            loc.error(
+                &f("kind"),
+                format!("a {:?} zone needs `{field}`", z.kind).to_lowercase(),
+            )
+        })
+    };
+    let refuse = |field: &str, present: bool| -> Result<(), ScenarioError> {
+        if present {
+            Err(loc.error(
+                &f(field),
+                format!("a {:?} zone does not use `{field}`", z.kind).to_lowercase(),
+            ))
+        } else {
+            Ok(())
+        }
+    };
+    let influence = z.influence_deg;
+    let region = match z.kind {
+        ZoneKind::Cone => {
+            refuse("focus1", z.focus1.is_some())?;
+            refuse("focus2", z.focus2.is_some())?;
+            refuse("size_deg", z.size_deg.is_some())?;
+            let axis = unit(
+                "axis",
+                z.axis
+                    .ok_or_else(|| loc.error(&f("kind"), "a cone zone needs `axis`".into()))?,
+            )?;
+            let alpha = need("half_angle_deg", z.half_angle_deg)?;
+            if !(alpha > 0.0 && alpha < 180.0) {
+                return Err(loc.error(&f("half_angle_deg"), format!("{alpha} must be in (0, 180)")));
+            }
+            if !(influence > alpha && influence < 180.0) {
+                return Err(loc.error(
+                    &f("influence_deg"),
+                    format!("{influence} must exceed half_angle_deg = {alpha} and be below 180"),
+                ));
+            }
+            Region::cone(axis, alpha.to_radians(), influence.to_radians())
+                .map_err(|e| loc.error(&f("kind"), e.to_string()))?
+        }
+        ZoneKind::Ellipse => {
+            refuse("axis", z.axis.is_some())?;
+            refuse("half_angle_deg", z.half_angle_deg.is_some())?;
+            let f1 = unit(
+                "focus1",
+                z.focus1.ok_or_else(|| {
+                    loc.error(&f("kind"), "an ellipse zone needs `focus1`".into())
+                })?,
+            )?;
+            let f2 = unit(
+                "focus2",
+                z.focus2.ok_or_else(|| {
+                    loc.error(&f("kind"), "an ellipse zone needs `focus2`".into())
+                })?,
+            )?;
+            let size = need("size_deg", z.size_deg)?;
+            let d = f1
+                .normalize()
+                .cross(&f2.normalize())
+                .norm()
+                .atan2(f1.normalize().dot(&f2.normalize()))
+                .to_degrees();
+            if !(d > 1e-6 && d < 180.0 - 1e-6) {
+                return Err(loc.error(
+                    &f("focus2"),
+                    format!(
+                        "the foci are {d:.6}° apart: they must be neither coincident nor antipodal"
+                    ),
+                ));
+            }
+            if size.is_nan() || size <= d {
+                return Err(loc.error(
+                    &f("size_deg"),
+                    format!("{size} must exceed the distance between the foci, {d:.4}°"),
+                ));
+            }
+            if !(influence > size && influence < 360.0 - d) {
+                return Err(loc.error(
+                    &f("influence_deg"),
+                    format!(
+                        "{influence} must exceed size_deg = {size} and be below 360° − {d:.4}°"
+                    ),
+                ));
+            }
+            Region::ellipse(f1, f2, size.to_radians(), influence.to_radians())
+                .map_err(|e| loc.error(&f("kind"), e.to_string()))?
+        }
+    };
+    let height = match z.height {
+        Some(h) => Some(positive(loc, &f("height"), h)?),
+        None => None,
+    };
+    let motion = match (z.rotation_axis, z.rotation_rate_deg_s) {
+        (None, None) => None,
+        (Some(a), Some(rate)) => Some(
+            ZoneMotion::new(unit("rotation_axis", a)?, rate.to_radians())
+                .map_err(|e| loc.error(&f("rotation_rate_deg_s"), e.to_string()))?,
+        ),
+        _ => {
+            return Err(loc.error(
+                &f("rotation_axis"),
+                "a moving zone needs both `rotation_axis` and `rotation_rate_deg_s`".into(),
+            ))
+        }
+    };
+    Ok(ZoneSpec {
+        name,
+        region,
+        height,
+        motion,
+    })
+}
+
+/// Validate the zones and plan the slew.
+pub(super) fn build(
+    loc: &Locator,
+    file: Option<&KeepoutFile>,
+    setup: Setup,
+) -> Result<Control, ScenarioError> {
+    let empty = KeepoutFile {
+        merge: true,
+        height_margin: default_margin(),
+        escape: true,
+        escape_torque: default_escape_torque(),
+        escape_radius_deg: default_escape_radius(),
+        zones: Vec::new(),
+    };
+    let k = file.unwrap_or(&empty);
+    let body_axis = Unit::try_new(vector(setup.body_axis), 1e-9).ok_or_else(|| {
+        loc.error(
+            "reference.body_axis",
+            format!("{:?} has zero length", setup.body_axis),
+        )
+    })?;
+    let (target_field, target) = setup.target;
+    let target = Unit::try_new(target, 1e-9)
+        .ok_or_else(|| loc.error(target_field, format!("{target:?} has zero length")))?;
+    if !(k.height_margin.is_finite() && k.height_margin >= 0.0) {
+        return Err(loc.error(
+            "keepout.height_margin",
+            format!("{} must be zero or positive", k.height_margin),
+        ));
+    }
+    let d = k.escape_radius_deg;
+    if !(d > 0.0 && d < 90.0) {
+        return Err(loc.error(
+            "keepout.escape_radius_deg",
+            format!("{d} must be in (0, 90)"),
+        ));
+    }
+    let escape = if k.escape {
+        Some((
+            positive(loc, "keepout.escape_torque", k.escape_torque)?,
+            d.to_radians(),
+        ))
+    } else {
+        None
+    };
+    let mut names = std::collections::HashSet::new();
+    let mut zones = Vec::new();
+    for (i, z) in k.zones.iter().enumerate() {
+        let spec = zone(loc, i, z)?;
+        if !names.insert(spec.name.clone()) {
+            return Err(loc.error(
+                &format!("keepout.zones[{i}].name"),
+                format!("{:?} is already used by another zone", spec.name),
+            ));
+        }
+        zones.push(spec);
+    }
+    let spec = SlewSpec {
+        k_r: setup.gains.0,
+        k_w: setup.gains.1,
+        body_axis,
+        target,
+        zones: zones.clone(),
+        start: setup.start,
+        w0: setup.w0,
+        inertia: setup.inertia,
+        merge: k.merge,
+        height_margin: k.height_margin,
+        escape,
+        duration: setup.duration,
+    };
+    let planned = plan(&spec).map_err(|e| {
+        let field = match &e {
+            PlanError::Zone { index, .. } => format!("keepout.zones[{index}]"),
+            PlanError::StartInside { .. } => "initial.attitude".into(),
+            PlanError::TargetInside { .. } => target_field.into(),
+            PlanError::MergeTooLarge { .. } => "keepout.merge".into(),
+            PlanError::NoPath => "keepout.zones".into(),
+        };
+        loc.error(&field, e.to_string())
+    })?;
+    Ok(Control::Slew(Box::new(Slew {
+        law: planned.law,
+        report: planned.report,
+        user_zones: zones,
+        saddle_radius: k.escape_radius_deg.to_radians(),
+    })))
+}

@@ -1,0 +1,295 @@
+//! The closed loop: the controller sampled every control period and held (zero-order hold),
+//! the plant integrated in between, observers watching every sample and integration step.
+//!
+//! There is one loop ([`closed_loop`]), generic over the plant, the environment torque and
+//! the observers, so each combination is compiled into one piece of straight code. An FMU
+//! master coupling the controller and plant FMUs makes the same calls in the same order:
+//! LyraController's sample is [`ControllerStep::sample`], LyraPlant's doStep is
+//! [`Plant::advance`].
+
+use crate::control::{Control, StopRule};
+use crate::observe::progress::Progress;
+use crate::observe::recorder::Recorder;
+use crate::observe::slew::SlewMonitor;
+use crate::observe::stop::StopWatch;
+use crate::observe::tally::{RunStats, Tally};
+use crate::observe::{Flow, Observer, SampleView};
+use crate::recording::{Recording, BASE_COLUMNS, EXTRA_COLUMNS, SLEW_COLUMNS};
+use crate::scenario::Scenario;
+use lyra_controller::step::ControllerStep;
+use lyra_controller::{BodyState, WheelArray};
+use lyra_plant::analytic::AnalyticPlant;
+use lyra_plant::env::torque::{NoTorque, TorqueModel, TorqueSum};
+use lyra_plant::rapier::RapierPlant;
+use lyra_plant::{AnyPlant, Plant, PlantError, WheelCommand};
+use nalgebra::{Matrix3, Vector3};
+use std::time::Instant;
+
+/// The closed loop, built from a scenario or by hand.
+pub struct Simulation {
+    /// The plant.
+    pub plant: AnyPlant,
+    /// The law and its reference.
+    pub control: Control,
+    /// The controller's model of J, kg·m².
+    pub inertia: Matrix3<f64>,
+    /// The wheels and limits.
+    pub wheels: WheelArray,
+    /// Every torque on the plant.
+    pub environment: TorqueSum,
+    /// The torques the law knows and cancels.
+    pub known: TorqueSum,
+    /// Control period, s.
+    pub control_period: f64,
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Record every n-th sample (the last sample is always recorded).
+    pub record_every: u64,
+    /// Stop early once converged (None: run the whole duration).
+    pub stop: Option<StopRule>,
+}
+
+/// Everything that watches a [`Simulation::run`].
+struct RunObservers<'a> {
+    tally: Tally,
+    recorder: Recorder<'a>,
+    slew: Option<SlewMonitor<'a>>,
+    stop: Option<StopWatch>,
+    progress: Progress<'a>,
+}
+
+impl Observer for RunObservers<'_> {
+    #[inline(always)]
+    fn sample<P: Plant + ?Sized>(&mut self, at: &SampleView, plant: &P) -> Flow {
+        // The stop rule decides first, so that every other observer sees its last sample.
+        let stop = match &mut self.stop {
+            Some(watch) => watch.sample(at, plant),
+            None => Flow::Continue,
+        };
+        let at = &SampleView {
+            last: at.last || stop == Flow::Stop,
+            ..*at
+        };
+        self.tally.sample(at, plant);
+        if let Some(slew) = &mut self.slew {
+            slew.sample(at, plant);
+        }
+        self.recorder.sample(at, plant);
+        self.progress.sample(at, plant);
+        stop
+    }
+
+    fn step(&mut self, t: f64, state: &BodyState) {
+        if let Some(slew) = &mut self.slew {
+            slew.step(t, state);
+        }
+    }
+
+    fn watches_steps(&self) -> bool {
+        self.slew.as_ref().is_some_and(|s| s.watches_steps())
+    }
+}
+
+/// The loop over samples `0..=samples` of `period` seconds: at each, the controller's sample,
+/// the observers, then the plant's advance with the command held. Ends after the last sample
+/// or when an observer stops it; returns the number of holds advanced.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn closed_loop<P: Plant + ?Sized, E: TorqueModel, O: Observer>(
+    plant: &mut P,
+    environment: &E,
+    known: Option<&TorqueSum>,
+    step: &ControllerStep,
+    period: f64,
+    samples: u64,
+    rates: &mut [f64],
+    observers: &mut O,
+) -> Result<u64, PlantError> {
+    let watch_steps = observers.watches_steps();
+    for k in 0..=samples {
+        // Through i64: one conversion instruction, where u64 → f64 takes several.
+        let t = (k as i64) as f64 * period;
+        let state = plant.body_state();
+        let m_known = match known {
+            None => Vector3::zeros(),
+            Some(known) => known.torque(t, &state.attitude, &state.w),
+        };
+        let (law, real) = step.sample(t, &state, plant.wheel_momenta(), &m_known, rates);
+        let at = SampleView {
+            k,
+            t,
+            last: k == samples,
+            state: &state,
+            wheel_momenta: plant.wheel_momenta(),
+            law: &law,
+            real: &real,
+            step,
+        };
+        if observers.sample(&at, plant) == Flow::Stop || k == samples {
+            return Ok(k);
+        }
+        let cmd = WheelCommand {
+            hdot: real.hdot,
+            wheel_rates: rates,
+        };
+        if watch_steps {
+            plant.advance_observed(period, &cmd, environment, &mut |t, s| observers.step(t, s))?;
+        } else {
+            plant.advance(period, &cmd, environment)?;
+        }
+    }
+    Ok(samples)
+}
+
+impl Simulation {
+    /// Build the loop a scenario describes.
+    pub fn from_scenario(s: Scenario) -> Result<Self, PlantError> {
+        let (environment, known) = s.torque_sums();
+        let wheels = s.wheels;
+        let plant = match &s.rapier {
+            None => AnyPlant::Analytic(AnalyticPlant::new(
+                s.inertia,
+                s.attitude0,
+                s.w0,
+                wheels.wheels().iter().map(|w| w.axis).collect(),
+                wheels.wheels().iter().map(|w| w.axial_inertia).collect(),
+                s.wheel_momenta0,
+                s.integrator,
+            )?),
+            Some(spec) => AnyPlant::Rapier(Box::new(
+                RapierPlant::new(spec, s.attitude0, s.w0, &s.wheel_momenta0)
+                    .map_err(|e| PlantError::Scene(e.to_string()))?,
+            )),
+        };
+        Ok(Self {
+            plant,
+            control: s.control,
+            inertia: s.inertia,
+            wheels,
+            environment,
+            known,
+            control_period: s.control_period,
+            duration: s.duration,
+            record_every: s.record_every,
+            stop: None,
+        })
+    }
+
+    /// The column names of the recording.
+    pub fn columns(&self) -> Vec<String> {
+        let mut columns: Vec<String> = BASE_COLUMNS.iter().map(|s| s.to_string()).collect();
+        columns.extend(EXTRA_COLUMNS.iter().map(|s| s.to_string()));
+        columns.extend((1..=self.wheels.len()).map(|i| format!("h_wheel_{i}")));
+        match &self.control {
+            Control::ThreeAxis { reference, .. } => columns.extend(reference.columns()),
+            Control::Slew(slew) => {
+                columns.extend(SLEW_COLUMNS.iter().map(|s| s.to_string()));
+                columns.extend(slew.user_zones.iter().map(|z| format!("margin_{}", z.name)));
+            }
+        }
+        columns
+    }
+
+    /// Run to the end. `progress` is called with the fraction done, about a hundred times.
+    pub fn run(
+        &mut self,
+        mut progress: impl FnMut(f64),
+    ) -> Result<(Recording, RunStats), PlantError> {
+        self.run_reporting(&mut progress)
+    }
+
+    /// [`Self::run`], not generic: the loop is compiled once, in this crate, so that the CLI,
+    /// the benchmarks, the FMU and the tests all run the same machine code.
+    #[inline(never)]
+    fn run_reporting(
+        &mut self,
+        progress: &mut dyn FnMut(f64),
+    ) -> Result<(Recording, RunStats), PlantError> {
+        let columns = self.columns();
+        let samples = (self.duration / self.control_period).round() as u64;
+        let Self {
+            plant,
+            control,
+            inertia,
+            wheels,
+            environment,
+            known,
+            control_period,
+            record_every,
+            stop,
+            ..
+        } = self;
+        let period = *control_period;
+        let step = control.step(inertia, wheels, period);
+        let reference = match &*control {
+            Control::ThreeAxis { reference, .. } => Some(reference.as_ref()),
+            Control::Slew(_) => None,
+        };
+        let has_scene = !plant.scene().is_empty();
+        let mut observers = RunObservers {
+            tally: Tally::new(wheels.body_torque_limit()),
+            recorder: Recorder::new(
+                columns,
+                *record_every,
+                samples,
+                reference,
+                control.slew(),
+                has_scene,
+            ),
+            slew: control.slew().map(|s| SlewMonitor::new(s, period)),
+            stop: stop.map(StopWatch::new),
+            progress: Progress::new(progress, samples),
+        };
+        let known = (!known.is_zero()).then_some(&*known);
+        let mut rates = vec![0.0; wheels.len()];
+        let steps0 = plant.integration_steps();
+        let start = Instant::now();
+        let obs = &mut observers;
+        // Each plant's step is compiled into the loop, and so is the knowledge that nothing
+        // disturbs it.
+        let holds = match plant {
+            AnyPlant::Analytic(p) if environment.is_zero() => {
+                closed_loop(p, &NoTorque, known, &step, period, samples, &mut rates, obs)
+            }
+            AnyPlant::Analytic(p) => closed_loop(
+                p,
+                &*environment,
+                known,
+                &step,
+                period,
+                samples,
+                &mut rates,
+                obs,
+            ),
+            AnyPlant::Rapier(p) => closed_loop(
+                p.as_mut(),
+                &*environment,
+                known,
+                &step,
+                period,
+                samples,
+                &mut rates,
+                obs,
+            ),
+        }?;
+        let mut stats = RunStats {
+            sim_wall_s: start.elapsed().as_secs_f64(),
+            control_samples: holds,
+            steps: plant.integration_steps() - steps0,
+            ..Default::default()
+        };
+        stats.us_per_step = 1e6 * stats.sim_wall_s / stats.steps.max(1) as f64;
+        let RunObservers {
+            tally,
+            recorder,
+            slew,
+            stop,
+            mut progress,
+        } = observers;
+        tally.report(&mut stats);
+        stats.stopped_converged = stop.is_some_and(|s| s.fired);
+        stats.slew = slew.map(|s| s.finish(stats.lyapunov_initial));
+        progress.done();
+        Ok((recorder.recording, stats))
+    }
+}
