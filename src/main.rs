@@ -39,38 +39,42 @@ enum Command {
         out: Option<PathBuf>,
     },
     /// Accuracy bounds under a bounded disturbance (sec. 1.5–1.6), as JSON.
-    #[command(allow_negative_numbers = true)]
     Bounds {
         /// Principal inertias A,B,C in kg·m².
-        #[arg(long, value_delimiter = ',', required = true)]
+        #[arg(
+            long,
+            value_delimiter = ',',
+            required = true,
+            allow_hyphen_values = true
+        )]
         inertia: Vec<f64>,
         /// Law: dcm (uses --k-a) or quaternion (uses --k-q).
         #[arg(long, value_enum, default_value = "dcm")]
         law: LawArg,
         /// DCM attitude gain k_a, N·m.
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         k_a: Option<f64>,
         /// Quaternion attitude gain k_q, N·m.
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         k_q: Option<f64>,
         /// Rate gain k_ω, N·m·s.
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         k_w: f64,
         /// Disturbance bound M_max, N·m.
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         m_max: f64,
     },
     /// The keep-out Monte Carlo (issue 5): random slews around 1–3 random cones, on all cores.
     /// Writes cases.csv and report.json; prints the report.
     KeepoutMc {
         /// Number of cases.
-        #[arg(long, default_value_t = 10_000)]
+        #[arg(long, default_value_t = 10_000, allow_hyphen_values = true)]
         cases: usize,
         /// Seed (results depend on it and the case index only).
-        #[arg(long, default_value_t = 1)]
+        #[arg(long, default_value_t = 1, allow_hyphen_values = true)]
         seed: u64,
         /// Worker threads (0: all cores).
-        #[arg(long, default_value_t = 0)]
+        #[arg(long, default_value_t = 0, allow_hyphen_values = true)]
         threads: usize,
         /// Output directory.
         #[arg(long, default_value = "out/keepout_mc")]
@@ -86,7 +90,7 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
         /// Worker threads (0: all cores).
-        #[arg(long, default_value_t = 0)]
+        #[arg(long, default_value_t = 0, allow_hyphen_values = true)]
         threads: usize,
         /// Overwrite results already in the output directory.
         #[arg(long)]
@@ -101,19 +105,23 @@ enum Command {
         command: DesatCommand,
     },
     /// The smallest gains meeting an accuracy requirement, as JSON.
-    #[command(allow_negative_numbers = true)]
     Design {
         /// Principal inertias A,B,C in kg·m².
-        #[arg(long, value_delimiter = ',', required = true)]
+        #[arg(
+            long,
+            value_delimiter = ',',
+            required = true,
+            allow_hyphen_values = true
+        )]
         inertia: Vec<f64>,
         /// Disturbance bound M_max, N·m.
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         m_max: f64,
         /// Required attitude accuracy per axis, rad.
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         attitude_rad: f64,
         /// Required rate accuracy per axis, rad/s.
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         rate_rad_s: f64,
     },
 }
@@ -122,19 +130,18 @@ enum Command {
 enum DesatCommand {
     /// Solve (4.9), minimise f sin(φ+ψ) + θ(g sin φ − h sin ψ) over |θ| ≤ θ_max, exactly
     /// (Appendix A) and approximately (4.11); prints JSON, angles in radians.
-    #[command(allow_negative_numbers = true)]
     Solve {
         /// f.
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         f: f64,
         /// g.
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         g: f64,
         /// h.
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         h: f64,
         /// θ_max, degrees, in (0, 90).
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         theta_max_deg: f64,
     },
 }

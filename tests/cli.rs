@@ -443,3 +443,119 @@ fn desat_solve_prints_both_solutions_as_json() {
         );
     }
 }
+
+/// Every numeric option takes a negative number in every float form (`-3.2e-05` among them,
+/// which clap's own negative-number test does not know): the value reaches lyra's validation,
+/// which either uses it (desat solve's coefficients may be negative) or refuses it with code 2,
+/// naming the option. It is never taken for an unknown argument.
+#[test]
+fn every_numeric_option_takes_negative_numbers_in_every_float_form() {
+    let forms = ["-3", "-3.25", "-3.2e-05", "-3.2E+2", "-.5", "-1e1"];
+    // (command and valid arguments, option, true when a negative value is valid input)
+    let bounds: &[&str] = &[
+        "bounds",
+        "--inertia",
+        "2,3,4",
+        "--k-a",
+        "0.1",
+        "--k-w",
+        "1",
+        "--m-max",
+        "1e-3",
+    ];
+    let bounds_q: &[&str] = &[
+        "bounds",
+        "--law",
+        "quaternion",
+        "--inertia",
+        "2,3,4",
+        "--k-q",
+        "0.4",
+        "--k-w",
+        "1",
+        "--m-max",
+        "1e-3",
+    ];
+    let design: &[&str] = &[
+        "design",
+        "--inertia",
+        "2,3,4",
+        "--m-max",
+        "1e-3",
+        "--attitude-rad",
+        "1e-3",
+        "--rate-rad-s",
+        "1e-3",
+    ];
+    let solve: &[&str] = &[
+        "desat",
+        "solve",
+        "--f",
+        "1e-05",
+        "--g",
+        "1",
+        "--h",
+        "0.1",
+        "--theta-max-deg",
+        "5",
+    ];
+    let mc: &[&str] = &[
+        "keepout-mc",
+        "--cases",
+        "1",
+        "--seed",
+        "1",
+        "--threads",
+        "1",
+    ];
+    let campaign: &[&str] = &[
+        "campaign",
+        "scenarios/campaigns/fmu_loop_mc.toml",
+        "--plan-only",
+        "--threads",
+        "1",
+    ];
+    let cases: &[(&[&str], &str, bool)] = &[
+        (bounds, "--inertia", false),
+        (bounds, "--k-a", false),
+        (bounds, "--k-w", false),
+        (bounds, "--m-max", false),
+        (bounds_q, "--k-q", false),
+        (design, "--inertia", false),
+        (design, "--m-max", false),
+        (design, "--attitude-rad", false),
+        (design, "--rate-rad-s", false),
+        (solve, "--f", true),
+        (solve, "--g", true),
+        (solve, "--h", true),
+        (solve, "--theta-max-deg", false),
+        (mc, "--cases", false),
+        (mc, "--seed", false),
+        (mc, "--threads", false),
+        (campaign, "--threads", false),
+    ];
+    for (base, option, valid) in cases {
+        for form in forms {
+            let mut args: Vec<String> = base.iter().map(|s| s.to_string()).collect();
+            let at = args.iter().position(|a| a == option).unwrap() + 1;
+            args[at] = if *option == "--inertia" {
+                format!("{form},3,4")
+            } else {
+                form.to_string()
+            };
+            let out = lyra().args(&args).output().unwrap();
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert!(!err.contains("unexpected argument"), "{args:?}: {err}");
+            if *valid {
+                assert!(out.status.success(), "{args:?}: {err}");
+                continue;
+            }
+            assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+            let snake = option.trim_start_matches("--").replace('-', "_");
+            assert!(
+                err.contains(option) || err.contains(&snake),
+                "{args:?}: `{err}` does not name {option}"
+            );
+        }
+    }
+}
