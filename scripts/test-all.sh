@@ -34,17 +34,24 @@ fi
 
 echo "== format"
 cargo fmt --all --check
-echo "== clippy"
-cargo clippy --workspace --all-targets --quiet -- -D warnings
-echo "== build: FMUs, CLI, benches"
-cargo xtask fmu
-cargo build --release --quiet --bin lyra
-cargo bench --workspace --no-run --quiet
+
+# One release build serves everything below: the libraries, the CLI, the FMU library, every
+# test and benchmark target. Clippy lints the workspace's crates during that build (as
+# `cargo clippy` does, through RUSTC_WORKSPACE_WRAPPER and CLIPPY_ARGS), instead of in a
+# second, check-only pass over every dependency. The wrapper stays set for the whole script,
+# so the later cargo commands find the same build.
+export RUSTC_WORKSPACE_WRAPPER
+RUSTC_WORKSPACE_WRAPPER=$(command -v clippy-driver)
+export CLIPPY_ARGS="-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__"
+echo "== build (release, all targets) with clippy -D warnings"
+cargo build --release --workspace --all-targets --quiet
+echo "== FMUs from that build"
+target/release/xtask fmu --no-build
 
 log=$(mktemp)
 trap 'rm -f "$log"' EXIT
 echo "== Rust tests"
-cargo test --workspace 2>&1 | tee "$log"
+cargo test --release --workspace 2>&1 | tee "$log"
 echo "== fmpy cross-checks"
 (cd python && ../.venv/bin/python -m pytest -q tests) 2>&1 | tee -a "$log"
 

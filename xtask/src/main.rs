@@ -1,7 +1,9 @@
 //! lyra's build tasks.
 //!
-//! - `cargo xtask fmu [--debug]`: build lyra-ffi and package `target/fmu/LyraController.fmu`
-//!   and `target/fmu/LyraPlant.fmu`;
+//! - `cargo xtask fmu [--debug] [--no-build]`: build lyra-ffi and package
+//!   `target/fmu/LyraController.fmu` and `target/fmu/LyraPlant.fmu`; with `--no-build`,
+//!   package the library an earlier build left in `target/release` (or `target/debug`), such
+//!   as the test command's one workspace build;
 //! - `cargo xtask header`: regenerate `ffi/include/lyra.h` from `ffi/src/capi.rs` (cbindgen).
 //!   A test fails while the committed header differs from what cbindgen makes;
 //! - `cargo xtask variables`: the README's tables of FMU variables (a test keeps them current).
@@ -49,24 +51,29 @@ fn package(fmu: Fmu, library: &Path, out_dir: &Path) -> Result<PathBuf, String> 
     Ok(target)
 }
 
-fn fmu(debug: bool) -> Result<(), String> {
+fn fmu(debug: bool, build: bool) -> Result<(), String> {
     let root = workspace_root();
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let mut build = Command::new(cargo);
-    build
-        .current_dir(&root)
-        .args(["build", "--quiet", "-p", "lyra-ffi"]);
-    if !debug {
-        build.arg("--release");
-    }
-    let status = build
-        .status()
-        .map_err(|e| format!("cannot run cargo: {e}"))?;
-    if !status.success() {
-        return Err("building lyra-ffi failed".into());
+    if build {
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let mut cmd = Command::new(cargo);
+        cmd.current_dir(&root)
+            .args(["build", "--quiet", "-p", "lyra-ffi"]);
+        if !debug {
+            cmd.arg("--release");
+        }
+        let status = cmd.status().map_err(|e| format!("cannot run cargo: {e}"))?;
+        if !status.success() {
+            return Err("building lyra-ffi failed".into());
+        }
     }
     let profile = if debug { "debug" } else { "release" };
     let library = root.join("target").join(profile).join("liblyra_ffi.so");
+    if !library.is_file() {
+        return Err(format!(
+            "{} is missing: build lyra-ffi first, or drop --no-build",
+            library.display()
+        ));
+    }
     let out_dir = root.join("target").join("fmu");
     std::fs::create_dir_all(&out_dir).map_err(|e| e.to_string())?;
     for f in Fmu::ALL {
@@ -133,14 +140,17 @@ fn variables_markdown() -> String {
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = match args.first().map(String::as_str) {
-        Some("fmu") => fmu(args.iter().any(|a| a == "--debug")),
+        Some("fmu") => fmu(
+            args.iter().any(|a| a == "--debug"),
+            !args.iter().any(|a| a == "--no-build"),
+        ),
         Some("header") => header(),
         Some("variables") => {
             print!("{}", variables_markdown());
             Ok(())
         }
         _ => Err(
-            "usage: cargo xtask fmu [--debug] | cargo xtask header | cargo xtask variables".into(),
+            "usage: cargo xtask fmu [--debug] [--no-build] | cargo xtask header | cargo xtask variables".into(),
         ),
     };
     match result {
