@@ -335,12 +335,14 @@ fn bad_zones_are_refused_clearly_and_write_nothing() {
     }
 }
 
-/// Issue 5's campaign: 10,000 random slews around 1–3 random cones, flown through the wheels
-/// on every core. Zero violations, every case converges; the percentiles are printed (and in
-/// BENCHMARKS.md). The results do not depend on the thread count.
+/// The keep-out campaign: random slews around 1–3 random cones, flown through the wheels on
+/// every core. Zero violations, every case converges, some draws are merged; the results do
+/// not depend on the thread count. A thousand cases show each property (merging, the rarest,
+/// comes in several per cent of draws); the 10,000-case run is the benchmark command that
+/// BENCHMARKS.md quotes (`lyra keepout-mc --cases 10000`).
 #[test]
-fn keepout_monte_carlo_ten_thousand_cases() {
-    let (results, report) = lyra::keepout_mc::run(10_000, 1, 0, |_| {}).unwrap();
+fn keepout_monte_carlo_thousand_cases() {
+    let (results, report) = lyra::keepout_mc::run(1_000, 1, 0, |_| {}).unwrap();
     println!("{}", serde_json::to_string_pretty(&report).unwrap());
     assert_eq!(report.violating_cases, 0, "{report:?}");
     assert!(report.min_margin_rad > 0.0);

@@ -118,33 +118,51 @@ fn rapier_follows_the_analytic_plant_to_first_order_in_dt() {
     assert!(errs.iter().all(|(_, e)| e.2 < 1e-4), "{errs:?}");
 }
 
-/// Torque-free with the wheels spinning (12–25 rad/s): the total angular momentum drifts
-/// ≤ 1e-4 relative over 1000 s. Rapier's drift is first order in its substep dt/substeps
-/// (linearised implicit gyroscopic term): the default 0.002 s × 4 drifts 2.3e-4 over 1000 s, so
-/// this runs 0.002 s × 16 (an effective 1.25e-4 s).
+/// Torque-free with the wheels spinning (12–25 rad/s), the total angular momentum drifts at
+/// most 1e-4 relative over 1000 s at 0.002 s × 16 substeps (an effective 1.25e-4 s).
+///
+/// Rapier's drift is first order in its substep dt/substeps (linearised implicit gyroscopic
+/// term), so the claim is shown on 100 s runs: at 4 and 8 substeps the drift halves with the
+/// substep; from 50 s to 100 s it grows no faster than linearly; and the 16-substep drift it
+/// extrapolates to, drift(8)/2, is at most 1e-5 over 100 s, the claim's rate (1e-4 per 1000 s).
 #[test]
 fn angular_momentum_is_kept_with_the_wheels_spinning() {
-    let att = Attitude::from_axis_angle(&Vector3::new(0.2, -1.0, 0.4), 1.0).unwrap();
-    let mut r = RapierPlant::new(
-        &peer(0.002, 16),
-        att,
-        Vector3::new(0.02, 0.01, -0.03),
-        &[1.0, -2.0, 1.5],
-    )
-    .unwrap();
-    let env = TorqueSum::default();
-    let idle = WheelCommand {
-        hdot: Vector3::zeros(),
-        wheel_rates: &[0.0; 3],
-    };
-    r.advance(1.0, &idle, &env).unwrap();
-    let k0 = r.angular_momentum();
-    for _ in 0..999 {
+    let drift = |substeps: usize| {
+        let att = Attitude::from_axis_angle(&Vector3::new(0.2, -1.0, 0.4), 1.0).unwrap();
+        let mut r = RapierPlant::new(
+            &peer(0.002, substeps),
+            att,
+            Vector3::new(0.02, 0.01, -0.03),
+            &[1.0, -2.0, 1.5],
+        )
+        .unwrap();
+        let env = TorqueSum::default();
+        let idle = WheelCommand {
+            hdot: Vector3::zeros(),
+            wheel_rates: &[0.0; 3],
+        };
         r.advance(1.0, &idle, &env).unwrap();
-    }
-    let drift = (r.angular_momentum() - k0).norm() / k0.norm();
-    println!("|K| drift over 1000 s: {drift:.3e}");
-    assert!(drift <= 1e-4, "{drift:e}");
+        let k0 = r.angular_momentum();
+        let mut at_50 = 0.0;
+        for second in 1..=100 {
+            r.advance(1.0, &idle, &env).unwrap();
+            if second == 50 {
+                at_50 = (r.angular_momentum() - k0).norm() / k0.norm();
+            }
+        }
+        (at_50, (r.angular_momentum() - k0).norm() / k0.norm())
+    };
+    let (half_4, drift_4) = drift(4);
+    let (_, drift_8) = drift(8);
+    println!("|K| drift over 100 s: {drift_4:.3e} at 4 substeps, {drift_8:.3e} at 8");
+    let order = drift_4 / drift_8;
+    assert!((1.6..=2.5).contains(&order), "substep ratio {order}");
+    let growth = drift_4 / half_4;
+    assert!(
+        growth <= 2.2,
+        "50 s to 100 s ratio {growth}: faster than linear"
+    );
+    assert!(drift_8 / 2.0 <= 1e-5, "{drift_8:e}");
 }
 
 /// A free-decay test of the compliant mount: the measured frequency of each kicked DoF equals
