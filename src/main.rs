@@ -163,10 +163,31 @@ fn desat_solve_cmd(
     Ok(serde_json::json!({"exact": json(p.solve_exact()), "approx": json(p.solve_approx())}))
 }
 
-/// Bad input: message on stderr, exit code 2.
-fn bad_input(msg: impl std::fmt::Display) -> ExitCode {
-    eprintln!("error: {msg}");
-    ExitCode::from(2)
+/// Why a command failed; [`CliError::exit_code`] is the one mapping to exit codes.
+#[derive(Debug, thiserror::Error)]
+enum CliError {
+    /// The input is invalid (a scenario, an argument): exit code 2, nothing written.
+    #[error("{0}")]
+    BadInput(String),
+    /// The run or a write failed: exit code 1.
+    #[error("{0}")]
+    Failed(String),
+}
+
+impl CliError {
+    fn exit_code(&self) -> u8 {
+        match self {
+            CliError::BadInput(_) => 2,
+            CliError::Failed(_) => 1,
+        }
+    }
+}
+
+/// Print a command's JSON answer; its refusal is bad input.
+fn print_json(answer: Result<serde_json::Value, String>) -> Result<(), CliError> {
+    let v = answer.map_err(CliError::BadInput)?;
+    println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+    Ok(())
 }
 
 fn check_inertia(inertia: &[f64]) -> Result<[f64; 3], String> {
@@ -255,11 +276,11 @@ fn design_cmd(
     }))
 }
 
-fn run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), (u8, String)> {
+fn run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), CliError> {
     if std::fs::read_to_string(file).is_ok_and(|t| lyra::scenario::desat::is_desaturation(&t)) {
         return desat_run_cmd(file, out);
     }
-    let scenario = Scenario::load(file).map_err(|e| (2, e.to_string()))?;
+    let scenario = Scenario::load(file).map_err(|e| CliError::BadInput(e.to_string()))?;
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
     let (name, duration, period, plots) = (
         scenario.name.clone(),
@@ -272,8 +293,8 @@ fn run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), (u8, Stri
             eprintln!("warning: {w}");
         }
     }
-    let mut sim =
-        Simulation::from_scenario(scenario).map_err(|e| (2, format!("{}: {e}", file.display())))?;
+    let mut sim = Simulation::from_scenario(scenario)
+        .map_err(|e| CliError::BadInput(format!("{}: {e}", file.display())))?;
     let samples = (duration / period).round() as u64;
     let bar = if samples >= 20_000 {
         let b = ProgressBar::new(1000);
@@ -288,7 +309,7 @@ fn run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), (u8, Stri
     };
     let (rec, stats) = sim
         .run(|f| bar.set_position((f * 1000.0) as u64))
-        .map_err(|e| (1, format!("simulation failed: {e}")))?;
+        .map_err(|e| CliError::Failed(format!("simulation failed: {e}")))?;
     bar.finish_and_clear();
     if let Some(slew) = &stats.slew {
         if slew.lingered_near_saddle {
@@ -317,7 +338,7 @@ fn run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), (u8, Stri
     };
     let scene = sim.plant.scene();
     output::write_all(&dir, &meta, &rec, &stats, sim.control.slew(), &scene)
-        .map_err(|e| (1, format!("writing {}: {e}", dir.display())))?;
+        .map_err(|e| CliError::Failed(format!("writing {}: {e}", dir.display())))?;
     println!(
         "{name}: {} steps in {:.3} s ({:.3} µs/step); final error {:.3e} rad; results in {}",
         stats.steps,
@@ -334,9 +355,9 @@ fn keepout_mc_cmd(
     seed: u64,
     threads: usize,
     out: &std::path::Path,
-) -> Result<(), (u8, String)> {
+) -> Result<(), CliError> {
     if cases == 0 {
-        return Err((2, "--cases: 0 must be at least 1".into()));
+        return Err(CliError::BadInput("--cases: 0 must be at least 1".into()));
     }
     let bar = ProgressBar::new(cases as u64);
     bar.set_style(
@@ -348,7 +369,7 @@ fn keepout_mc_cmd(
             bar.set_position(n as u64)
         }
     })
-    .map_err(|e| (2, format!("--threads: {e}")))?;
+    .map_err(|e| CliError::BadInput(e.to_string()))?;
     bar.finish_and_clear();
     let mut csv = String::from(
         "index,cones,planned_zones,refused_draws,initial_err_rad,final_err_rad,converged_s,min_margin_rad,violation_samples,max_requested_torque,torque_over_limit_samples,near_saddle_s,v_rise_over_v0,v_peak_over_v0,steps\n",
@@ -373,7 +394,8 @@ fn keepout_mc_cmd(
             r.steps
         ));
     }
-    let json = serde_json::to_string_pretty(&report).map_err(|e| (1, e.to_string()))?;
+    let json =
+        serde_json::to_string_pretty(&report).map_err(|e| CliError::Failed(e.to_string()))?;
     let partial = out.join(".partial");
     let write = || -> std::io::Result<()> {
         std::fs::create_dir_all(&partial)?;
@@ -383,7 +405,7 @@ fn keepout_mc_cmd(
         std::fs::rename(partial.join("report.json"), out.join("report.json"))?;
         std::fs::remove_dir_all(&partial)
     };
-    write().map_err(|e| (1, format!("writing {}: {e}", out.display())))?;
+    write().map_err(|e| CliError::Failed(format!("writing {}: {e}", out.display())))?;
     println!("{json}");
     Ok(())
 }
@@ -394,35 +416,34 @@ fn campaign_cmd(
     threads: usize,
     force: bool,
     plan_only: bool,
-) -> Result<(), (u8, String)> {
+) -> Result<(), CliError> {
     use lyra::campaign;
-    let spec = lyra::scenario::campaign::load(file).map_err(|e| (2, e.to_string()))?;
+    let spec =
+        lyra::scenario::campaign::load(file).map_err(|e| CliError::BadInput(e.to_string()))?;
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&spec.name));
     let held: Vec<&str> = ["runs.csv", "report.json", "fmu_plan.json"]
         .into_iter()
         .filter(|f| dir.join(f).exists())
         .collect();
     if !held.is_empty() && !force {
-        return Err((
-            2,
-            format!(
-                "{} already holds campaign results ({}); pass --force to overwrite them",
-                dir.display(),
-                held.join(", ")
-            ),
-        ));
+        return Err(CliError::BadInput(format!(
+            "{} already holds campaign results ({}); pass --force to overwrite them",
+            dir.display(),
+            held.join(", ")
+        )));
     }
-    // Bad input found while drawing exits with code 2, write failures with 1.
-    let mut code = 1;
+    // What went wrong inside keeps its kind (bad input found while drawing, or a failed
+    // write); a failure of the all-or-nothing move itself is a failed write.
+    let mut failure: Option<CliError> = None;
     let outcome = lyra::output::all_or_nothing(&dir, |partial| {
-        (|| -> Result<String, (u8, String)> {
+        (|| -> Result<String, CliError> {
         let write = |name: &str, text: String| {
             std::fs::write(partial.join(name), text)
-                .map_err(|e| (1, format!("writing {name}: {e}")))
+                .map_err(|e| CliError::Failed(format!("writing {name}: {e}")))
         };
         let plan = campaign::fmu_plan(&spec);
         if plan_only {
-            let plan = plan.map_err(|e| (2, e))?;
+            let plan = plan.map_err(|e| CliError::BadInput(e.to_string()))?;
             write(
                 "fmu_plan.json",
                 serde_json::to_string_pretty(&plan).unwrap_or_default(),
@@ -442,7 +463,7 @@ fn campaign_cmd(
         bar.set_message(spec.name.clone());
         let started = std::time::Instant::now();
         let (results, used) = campaign::run(&spec, threads, |n| bar.set_position(n as u64))
-            .map_err(|e| (2, format!("--threads: {e}")))?;
+            .map_err(|e| CliError::BadInput(e.to_string()))?;
         let wall = started.elapsed().as_secs_f64();
         bar.finish_and_clear();
         let report = campaign::report(&spec, &results, used, wall);
@@ -480,22 +501,24 @@ fn campaign_cmd(
             dir.display()
         ))
         })()
-        .map_err(|(c, m)| {
-            code = c;
-            m
+        .map_err(|e| {
+            let message = e.to_string();
+            failure = Some(e);
+            message
         })
     });
     if outcome.is_err() && std::fs::read_dir(&dir).is_ok_and(|mut d| d.next().is_none()) {
         let _ = std::fs::remove_dir(&dir);
     }
-    let message = outcome.map_err(|e| (code, e))?;
+    let message = outcome.map_err(|m| failure.take().unwrap_or(CliError::Failed(m)))?;
     println!("{message}");
     Ok(())
 }
 
 /// `lyra run` on a desaturation scenario (chapter 4).
-fn desat_run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), (u8, String)> {
-    let scenario = lyra::scenario::desat::load(file).map_err(|e| (2, e.to_string()))?;
+fn desat_run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), CliError> {
+    let scenario =
+        lyra::scenario::desat::load(file).map_err(|e| CliError::BadInput(e.to_string()))?;
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
     let bar = ProgressBar::new(1000);
     bar.set_style(
@@ -504,10 +527,10 @@ fn desat_run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), (u8
     );
     bar.set_message(scenario.name.clone());
     let (rec, stats) = lyra::desat::run(&scenario, |f| bar.set_position((f * 1000.0) as u64))
-        .map_err(|e| (1, format!("simulation failed: {e}")))?;
+        .map_err(|e| CliError::Failed(format!("simulation failed: {e}")))?;
     bar.finish_and_clear();
     output::write_desaturation(&dir, &scenario, &rec, &stats)
-        .map_err(|e| (1, format!("writing {}: {e}", dir.display())))?;
+        .map_err(|e| CliError::Failed(format!("writing {}: {e}", dir.display())))?;
     println!(
         "{}: {:.1} days in {:.3} s ({} steps); |K| {:.4} -> {:.4} N·m·s, |H| {:.4} -> {:.4} N·m·s; Sun over θ_max {:.2}% of the time; results in {}",
         scenario.name,
@@ -526,26 +549,14 @@ fn desat_run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), (u8
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match cli.command {
+    let result = match cli.command {
         Command::KeepoutMc {
             cases,
             seed,
             threads,
             out,
-        } => match keepout_mc_cmd(cases, seed, threads, &out) {
-            Ok(()) => ExitCode::SUCCESS,
-            Err((code, msg)) => {
-                eprintln!("error: {msg}");
-                ExitCode::from(code)
-            }
-        },
-        Command::Run { file, out } => match run_cmd(&file, out) {
-            Ok(()) => ExitCode::SUCCESS,
-            Err((code, msg)) => {
-                eprintln!("error: {msg}");
-                ExitCode::from(code)
-            }
-        },
+        } => keepout_mc_cmd(cases, seed, threads, &out),
+        Command::Run { file, out } => run_cmd(&file, out),
         Command::Bounds {
             inertia,
             law,
@@ -553,26 +564,14 @@ fn main() -> ExitCode {
             k_q,
             k_w,
             m_max,
-        } => match bounds_cmd(&inertia, law, k_a, k_q, k_w, m_max) {
-            Ok(v) => {
-                println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
-                ExitCode::SUCCESS
-            }
-            Err(m) => bad_input(m),
-        },
+        } => print_json(bounds_cmd(&inertia, law, k_a, k_q, k_w, m_max)),
         Command::Campaign {
             file,
             out,
             threads,
             force,
             plan_only,
-        } => match campaign_cmd(&file, out, threads, force, plan_only) {
-            Ok(()) => ExitCode::SUCCESS,
-            Err((code, msg)) => {
-                eprintln!("error: {msg}");
-                ExitCode::from(code)
-            }
-        },
+        } => campaign_cmd(&file, out, threads, force, plan_only),
         Command::Desat {
             command:
                 DesatCommand::Solve {
@@ -581,24 +580,19 @@ fn main() -> ExitCode {
                     h,
                     theta_max_deg,
                 },
-        } => match desat_solve_cmd(f, g, h, theta_max_deg) {
-            Ok(v) => {
-                println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
-                ExitCode::SUCCESS
-            }
-            Err(m) => bad_input(m),
-        },
+        } => print_json(desat_solve_cmd(f, g, h, theta_max_deg)),
         Command::Design {
             inertia,
             m_max,
             attitude_rad,
             rate_rad_s,
-        } => match design_cmd(&inertia, m_max, attitude_rad, rate_rad_s) {
-            Ok(v) => {
-                println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
-                ExitCode::SUCCESS
-            }
-            Err(m) => bad_input(m),
-        },
+        } => print_json(design_cmd(&inertia, m_max, attitude_rad, rate_rad_s)),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
     }
 }

@@ -207,7 +207,7 @@ pub unsafe extern "C" fn lyra_controller_create(
         ] {
             set(&mut m, name, &[v])?;
         }
-        m.initialise(0.0).map_err(invalid)?;
+        m.initialise(0.0).map_err(|e| invalid(e.to_string()))?;
         *out = Box::into_raw(Box::new(LyraController(m)));
         Ok(())
     })
@@ -249,7 +249,7 @@ pub unsafe extern "C" fn lyra_controller_step(
         set(m, "w_ref[1]", &optional(w_ref, 3, &[0.0; 3]))?;
         set(m, "dw_ref[1]", &optional(dw_ref, 3, &[0.0; 3]))?;
         set(m, "m_ext[1]", &optional(m_ext, 3, &[0.0; 3]))?;
-        m.refresh_outputs().map_err(invalid)?;
+        m.refresh_outputs().map_err(|e| invalid(e.to_string()))?;
         get(m, "hdot[1]", &mut out.hdot);
         get(m, "m_ctrl[1]", &mut out.m_ctrl);
         let (mut v, mut e) = ([0.0], [0.0]);
@@ -314,7 +314,7 @@ pub unsafe extern "C" fn lyra_plant_create(
         set(&mut m, "h0[1]", &c.initial.h)?;
         set(&mut m, "wheel_inertia", &[c.wheel_inertia])?;
         set(&mut m, "dt", &[c.dt])?;
-        m.initialise(0.0).map_err(invalid)?;
+        m.initialise(0.0).map_err(|e| invalid(e.to_string()))?;
         *out = Box::into_raw(Box::new(LyraPlant(m)));
         Ok(())
     })
@@ -351,7 +351,7 @@ pub unsafe extern "C" fn lyra_plant_step(
         };
         set(m, "m_dist[1]", &dist)?;
         m.do_step(0.0, duration)
-            .map_err(|e| (LyraStatus::LyraFailed, e))?;
+            .map_err(|e| (LyraStatus::LyraFailed, e.to_string()))?;
         get(m, "q[1]", &mut out.q);
         get(m, "w[1]", &mut out.w);
         get(m, "h[1]", &mut out.h);

@@ -4,12 +4,14 @@
 //! - [`fmi2`]: FMI 2.0 exports for two FMUs, **LyraController** (Co-Simulation) and
 //!   **LyraPlant** (Co-Simulation and Model Exchange), served by this one shared library;
 //! - [`models`]: the two models, which only call the core crates;
+//! - [`error`]: what the models report when a call cannot be carried out;
 //! - [`variables`]: the one variable table per model, from which `modelDescription.xml` is
 //!   generated.
 //!
 //! No mathematics is written here.
 
 pub mod capi;
+pub mod error;
 pub mod fmi2;
 pub mod models;
 pub mod variables;

@@ -11,6 +11,7 @@
 //! cluster and computes the same [`Metrics`] from the FMUs' outputs).
 
 use crate::control::Control;
+use crate::error::CampaignError;
 use crate::recording::Recording;
 use crate::scenario::campaign::{
     lookup, lookup_mut, CampaignSpec, InertiaPolicy, Spread, MAX_RESAMPLES,
@@ -257,15 +258,17 @@ fn run_one(spec: &CampaignSpec, base: &toml::Table, nominal: &Attitude, index: u
 }
 
 /// The base scenario's table and nominal attitude.
-pub fn base(spec: &CampaignSpec) -> Result<(toml::Table, Attitude), String> {
-    let table: toml::Table = toml::from_str(&spec.base_text).map_err(|e| e.to_string())?;
+pub fn base(spec: &CampaignSpec) -> Result<(toml::Table, Attitude), CampaignError> {
+    let table: toml::Table = toml::from_str(&spec.base_text).map_err(|e| {
+        CampaignError::Base(format!("{}: {}", spec.base_path.display(), e.message()))
+    })?;
     let dir = spec
         .base_path
         .parent()
         .map(Path::to_path_buf)
         .unwrap_or_default();
     let s = Scenario::from_toml(&spec.base_text, &spec.base_path.display().to_string(), &dir)
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| CampaignError::Base(e.to_string()))?;
     Ok((table, s.attitude0))
 }
 
@@ -274,12 +277,12 @@ pub fn run(
     spec: &CampaignSpec,
     threads: usize,
     progress: impl Fn(usize) + Sync,
-) -> Result<(Vec<RunResult>, usize), String> {
+) -> Result<(Vec<RunResult>, usize), CampaignError> {
     let (table, nominal) = base(spec)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| format!("cannot start {threads} threads: {e}"))?;
+        .map_err(|e| CampaignError::threads(threads, e))?;
     let done = std::sync::atomic::AtomicUsize::new(0);
     let results = pool.install(|| {
         (0..spec.runs)
@@ -386,7 +389,7 @@ pub fn report(
 /// the same loop under a master coupling them at the control period. Err when the base
 /// scenario has something the FMUs do not (a keep-out slew, a moving reference, non-orthogonal
 /// wheels, a dead band, non-constant or known disturbances, the Rapier plant).
-pub fn fmu_plan(spec: &CampaignSpec) -> Result<serde_json::Value, String> {
+pub fn fmu_plan(spec: &CampaignSpec) -> Result<serde_json::Value, CampaignError> {
     let (base_table, nominal) = base(spec)?;
     let mut runs = Vec::new();
     for i in 0..spec.runs {
@@ -405,8 +408,8 @@ pub fn fmu_plan(spec: &CampaignSpec) -> Result<serde_json::Value, String> {
     Ok(serde_json::json!({"campaign": spec.name, "metrics": &METRICS[..6], "runs": runs}))
 }
 
-fn fmu_run(s: &Scenario, table: &toml::Table) -> Result<serde_json::Value, String> {
-    let no = |why: &str| Err(format!("the base scenario cannot run as FMUs: {why}"));
+fn fmu_run(s: &Scenario, table: &toml::Table) -> Result<serde_json::Value, CampaignError> {
+    let no = |why: &'static str| Err(CampaignError::NotFmu(why));
     if s.rapier.is_some() {
         return no("the Rapier plant (the plant FMU's parameter is not dispersed here)");
     }

@@ -28,13 +28,31 @@ impl std::fmt::Display for ScenarioError {
     }
 }
 
-/// Anything that stops `lyra run`.
-#[derive(Debug, Error)]
-pub enum RunError {
+/// Why a campaign or a Monte Carlo could not start.
+#[derive(Debug, Error, PartialEq)]
+pub enum CampaignError {
+    /// The base scenario does not parse or validate (the message names file, line, field).
     #[error("{0}")]
-    Scenario(#[from] ScenarioError),
-    #[error("plant: {0}")]
-    Plant(#[from] lyra_plant::PlantError),
-    #[error("output: {0}")]
-    Output(String),
+    Base(String),
+    /// The thread pool could not start.
+    #[error("--threads: cannot start {threads} threads: {reason}")]
+    Threads {
+        /// Threads asked for.
+        threads: usize,
+        /// rayon's reason.
+        reason: String,
+    },
+    /// The base scenario has something the FMUs do not.
+    #[error("the base scenario cannot run as FMUs: {0}")]
+    NotFmu(&'static str),
+}
+
+impl CampaignError {
+    /// A thread pool's refusal.
+    pub fn threads(threads: usize, reason: impl std::fmt::Display) -> Self {
+        CampaignError::Threads {
+            threads,
+            reason: reason.to_string(),
+        }
+    }
 }

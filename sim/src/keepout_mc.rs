@@ -14,6 +14,7 @@
 //! the seed and the case index only, never on the thread count.
 
 use crate::control::{Control, Slew, StopRule};
+use crate::error::CampaignError;
 use crate::scenario::shortest_turn;
 use crate::simulation::Simulation;
 use lyra_controller::keepout::plan::{plan, PlanError, SlewSpec, ZoneSpec};
@@ -278,11 +279,11 @@ pub fn run(
     seed: u64,
     threads: usize,
     progress: impl Fn(usize) + Sync,
-) -> Result<(Vec<CaseResult>, Report), String> {
+) -> Result<(Vec<CaseResult>, Report), CampaignError> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| format!("cannot start {threads} threads: {e}"))?;
+        .map_err(|e| CampaignError::threads(threads, e))?;
     let done = std::sync::atomic::AtomicUsize::new(0);
     let start = std::time::Instant::now();
     let results: Vec<CaseResult> = pool.install(|| {

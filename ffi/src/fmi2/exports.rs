@@ -737,7 +737,7 @@ pub unsafe extern "C" fn fmi2SetContinuousStates(
                 inst.mark_dirty();
                 FMI2_OK
             }
-            Err(m) => inst.fail(F, &m),
+            Err(m) => inst.fail(F, &m.to_string()),
         }
     })
 }
@@ -769,7 +769,7 @@ unsafe fn read_states(
         };
         match r {
             Ok(()) => FMI2_OK,
-            Err(m) => inst.fail(function, &m),
+            Err(m) => inst.fail(function, &m.to_string()),
         }
     })
 }

@@ -201,7 +201,7 @@ impl Instance {
         }
         if self.dirty {
             if let Err(m) = self.model.refresh_outputs() {
-                return self.fail(function, &m);
+                return self.fail(function, &m.to_string());
             }
             self.dirty = false;
         }
@@ -262,7 +262,7 @@ impl Instance {
             return s;
         }
         if let Err(m) = self.model.initialise(self.start_time) {
-            return self.fail("fmi2ExitInitializationMode", &m);
+            return self.fail("fmi2ExitInitializationMode", &m.to_string());
         }
         self.time = self.start_time;
         self.dirty = true;
@@ -322,7 +322,9 @@ impl Instance {
             return Err("the FMU state belongs to another model".into());
         }
         self.model.values_mut().copy_from_slice(&s.values);
-        self.model.restore_internal_state(&s.internal)?;
+        self.model
+            .restore_internal_state(&s.internal)
+            .map_err(|e| e.to_string())?;
         self.model.values_mut().copy_from_slice(&s.values);
         self.state = s.state;
         self.time = s.time;

@@ -6,6 +6,7 @@
 //! plans for (a wheel never passes `H_max` within it).
 
 use super::{start_values, Model};
+use crate::error::ModelError;
 use crate::variables::{index, Causality as C, TableBuilder, Variable};
 use lyra_controller::step::{ControllerStep, Guidance, LawSample};
 use lyra_controller::{
@@ -117,21 +118,21 @@ fn v3(v: &[f64], at: usize) -> Vector3<f64> {
     Vector3::new(v[at], v[at + 1], v[at + 2])
 }
 
-fn positive(v: &[f64], at: usize, name: &str) -> Result<f64, String> {
+fn positive(v: &[f64], at: usize, name: &'static str) -> Result<f64, ModelError> {
     let x = v[at];
     if x.is_finite() && x > 0.0 {
         Ok(x)
     } else {
-        Err(format!("{name} = {x} must be positive"))
+        Err(ModelError::out_of_domain(name, x, "must be positive"))
     }
 }
 
 impl ControllerModel {
-    fn build(&self) -> Result<(ThreeAxisLaw, WheelArray, Matrix3<f64>), String> {
+    fn build(&self) -> Result<(ThreeAxisLaw, WheelArray, Matrix3<f64>), ModelError> {
         let s = slots();
         let v = &self.values;
         let j = Matrix3::from_fn(|r, c| v[s.j + 3 * r + c]);
-        lyra_controller::inertia::validate(&j).map_err(|m| format!("J: {m}"))?;
+        lyra_controller::inertia::validate(&j).map_err(ModelError::Inertia)?;
         let law = match v[s.law] as i32 {
             0 => ThreeAxisLaw::Quaternion {
                 k_q: positive(v, s.k_q, "k_q")?,
@@ -147,8 +148,10 @@ impl ControllerModel {
                 p: positive(v, s.p, "P")?,
             },
             other => {
-                return Err(format!(
-                    "law = {other} must be 0 (quaternion), 1 (DCM) or 2 (MRP)"
+                return Err(ModelError::out_of_domain(
+                    "law",
+                    other,
+                    "must be 0 (quaternion), 1 (DCM) or 2 (MRP)",
                 ))
             }
         };
@@ -157,8 +160,7 @@ impl ControllerModel {
             positive(v, s.m0, "M0")?,
             positive(v, s.h_max, "H_max")?,
             MinimumTorque::None,
-        )
-        .map_err(|e| e.to_string())?;
+        )?;
         positive(v, s.hold, "hold")?;
         Ok((law, wheels, j))
     }
@@ -177,23 +179,24 @@ impl Model for ControllerModel {
         &mut self.values
     }
 
-    fn initialise(&mut self, _start_time: f64) -> Result<(), String> {
+    fn initialise(&mut self, _start_time: f64) -> Result<(), ModelError> {
         self.law = Some(self.build()?);
         self.refresh_outputs()
     }
 
-    fn refresh_outputs(&mut self) -> Result<(), String> {
+    fn refresh_outputs(&mut self) -> Result<(), ModelError> {
         let Some((law, wheels, j)) = &self.law else {
             return Ok(());
         };
         let s = slots();
         let v = &self.values;
         let q = [v[s.q], v[s.q + 1], v[s.q + 2], v[s.q + 3]];
-        let attitude =
-            Attitude::from_scalar_first(q).ok_or_else(|| format!("q = {q:?} has zero norm"))?;
+        let attitude = Attitude::from_scalar_first(q)
+            .ok_or_else(|| ModelError::out_of_domain("q", format!("{q:?}"), "has zero norm"))?;
         let qr = [v[s.q_ref], v[s.q_ref + 1], v[s.q_ref + 2], v[s.q_ref + 3]];
-        let reference = Attitude::from_scalar_first(qr)
-            .ok_or_else(|| format!("q_ref = {qr:?} has zero norm"))?;
+        let reference = Attitude::from_scalar_first(qr).ok_or_else(|| {
+            ModelError::out_of_domain("q_ref", format!("{qr:?}"), "has zero norm")
+        })?;
         let state = BodyState {
             attitude,
             w: v3(v, s.w),
@@ -214,7 +217,9 @@ impl Model for ControllerModel {
         let h = [state.h.x, state.h.y, state.h.z];
         let (sample, real) = step.sample(0.0, &state, &h, &v3(v, s.m_ext), &mut rates);
         let LawSample::Track(torque) = sample else {
-            return Err("the controller FMU tracks a three-axis reference".into());
+            return Err(ModelError::Unavailable(
+                "the controller FMU tracks a three-axis reference",
+            ));
         };
         let out = law.diagnose(&torque, j);
         let v = &mut self.values;
@@ -225,7 +230,7 @@ impl Model for ControllerModel {
         Ok(())
     }
 
-    fn do_step(&mut self, _t: f64, _h: f64) -> Result<(), String> {
+    fn do_step(&mut self, _t: f64, _h: f64) -> Result<(), ModelError> {
         // Stateless: the outputs follow the inputs whenever they are read.
         Ok(())
     }
@@ -234,7 +239,7 @@ impl Model for ControllerModel {
         vec![self.law.is_some() as u8 as f64]
     }
 
-    fn restore_internal_state(&mut self, state: &[f64]) -> Result<(), String> {
+    fn restore_internal_state(&mut self, state: &[f64]) -> Result<(), ModelError> {
         self.law = if state.first() == Some(&1.0) {
             Some(self.build()?)
         } else {

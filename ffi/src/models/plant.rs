@@ -13,6 +13,7 @@
 //! plant only.
 
 use super::{start_values, Model};
+use crate::error::ModelError;
 use crate::variables::{index, Causality as C, TableBuilder, Variable};
 use lyra_controller::Attitude;
 use lyra_plant::analytic::{pack, AnalyticPlant, Integrator, RigidBody, StateVector};
@@ -149,36 +150,42 @@ impl Model for PlantModel {
         &mut self.values
     }
 
-    fn initialise(&mut self, start_time: f64) -> Result<(), String> {
+    fn initialise(&mut self, start_time: f64) -> Result<(), ModelError> {
         let s = slots();
         let v = &self.values;
         let j = Matrix3::from_fn(|r, c| v[s.j + 3 * r + c]);
-        lyra_controller::inertia::validate(&j).map_err(|m| format!("J: {m}"))?;
+        lyra_controller::inertia::validate(&j).map_err(ModelError::Inertia)?;
         let q0 = [v[s.q0], v[s.q0 + 1], v[s.q0 + 2], v[s.q0 + 3]];
-        let attitude =
-            Attitude::from_scalar_first(q0).ok_or_else(|| format!("q0 = {q0:?} has zero norm"))?;
+        let attitude = Attitude::from_scalar_first(q0)
+            .ok_or_else(|| ModelError::out_of_domain("q0", format!("{q0:?}"), "has zero norm"))?;
         let ia = v[s.wheel_inertia];
         if !(ia.is_finite() && ia > 0.0) {
-            return Err(format!("wheel_inertia = {ia} must be positive"));
+            return Err(ModelError::out_of_domain(
+                "wheel_inertia",
+                ia,
+                "must be positive",
+            ));
         }
         let integrator = match v[s.integrator] as i32 {
             0 => {
                 let dt = v[s.dt];
                 if !(dt.is_finite() && dt > 0.0) {
-                    return Err(format!("dt = {dt} must be positive"));
+                    return Err(ModelError::out_of_domain("dt", dt, "must be positive"));
                 }
                 Integrator::Rk4 { dt }
             }
             1 => {
                 let rtol = v[s.rtol];
                 if !(rtol.is_finite() && rtol > 0.0) {
-                    return Err(format!("rtol = {rtol} must be positive"));
+                    return Err(ModelError::out_of_domain("rtol", rtol, "must be positive"));
                 }
                 Integrator::Adaptive(DormandPrince::new(rtol, rtol * 1e-2, f64::INFINITY))
             }
             other => {
-                return Err(format!(
-                    "integrator = {other} must be 0 (RK4) or 1 (Dormand-Prince)"
+                return Err(ModelError::out_of_domain(
+                    "integrator",
+                    other,
+                    "must be 0 (RK4) or 1 (Dormand-Prince)",
                 ))
             }
         };
@@ -191,8 +198,7 @@ impl Model for PlantModel {
             vec![ia; 3],
             vec![h0.x, h0.y, h0.z],
             integrator,
-        )
-        .map_err(|e| e.to_string())?;
+        )?;
         let x = *plant.state_vector();
         plant.restore(start_time, &x, &[h0.x, h0.y, h0.z]);
         self.rapier = match v[s.plant] as i32 {
@@ -200,7 +206,11 @@ impl Model for PlantModel {
             1 => {
                 let substeps = v[s.rapier_substeps];
                 if substeps.is_nan() || substeps < 1.0 {
-                    return Err(format!("rapier_substeps = {substeps} must be at least 1"));
+                    return Err(ModelError::out_of_domain(
+                        "rapier_substeps",
+                        substeps,
+                        "must be at least 1",
+                    ));
                 }
                 let wheels: Vec<RapierWheel> = (0..3)
                     .map(|k| RapierWheel {
@@ -225,16 +235,18 @@ impl Model for PlantModel {
                     drive: WheelDrive::Torque,
                 };
                 let r = RapierPlant::new(&spec, attitude, v3(v, s.w0), &[h0.x, h0.y, h0.z])
-                    .map_err(|e| e.to_string())?;
+                    .map_err(|e| ModelError::Scene(e.to_string()))?;
                 Some(Box::new(r))
             }
             other => {
-                return Err(format!(
-                    "plant = {other} must be 0 (analytic) or 1 (Rapier)"
+                return Err(ModelError::out_of_domain(
+                    "plant",
+                    other,
+                    "must be 0 (analytic) or 1 (Rapier)",
                 ))
             }
         };
-        self.body = Some(RigidBody::new(j).map_err(|e| e.to_string())?);
+        self.body = Some(RigidBody::new(j)?);
         self.me_states = pack(&attitude, &v3(v, s.w0), &h0);
         self.write_outputs(&x);
         self.plant = Some(plant);
@@ -242,7 +254,7 @@ impl Model for PlantModel {
     }
 
     /// The state derivatives `der(…)` at the current outputs and inputs.
-    fn refresh_outputs(&mut self) -> Result<(), String> {
+    fn refresh_outputs(&mut self) -> Result<(), ModelError> {
         if self.plant.is_none() {
             return Ok(());
         }
@@ -256,7 +268,7 @@ impl Model for PlantModel {
         Ok(())
     }
 
-    fn do_step(&mut self, _t: f64, h: f64) -> Result<(), String> {
+    fn do_step(&mut self, _t: f64, h: f64) -> Result<(), ModelError> {
         let s = slots();
         let hdot = v3(&self.values, s.hdot);
         let env = ConstantTorque(v3(&self.values, s.m_dist));
@@ -269,24 +281,24 @@ impl Model for PlantModel {
                     wheel_rates: &rates,
                 },
                 &env,
-            )
-            .map_err(|e| e.to_string())?;
+            )?;
             let b = r.body_state();
             let x = pack(&b.attitude, &b.w, &b.h);
             self.write_outputs(&x);
             return Ok(());
         }
-        let plant = self.plant.as_mut().ok_or("the plant is not initialised")?;
-        plant
-            .advance(
-                h,
-                &WheelCommand {
-                    hdot,
-                    wheel_rates: &rates,
-                },
-                &env,
-            )
-            .map_err(|e| e.to_string())?;
+        let plant = self
+            .plant
+            .as_mut()
+            .ok_or(ModelError::Unavailable("the plant is not initialised"))?;
+        plant.advance(
+            h,
+            &WheelCommand {
+                hdot,
+                wheel_rates: &rates,
+            },
+            &env,
+        )?;
         let x = *plant.state_vector();
         self.write_outputs(&x);
         Ok(())
@@ -311,8 +323,8 @@ impl Model for PlantModel {
         out
     }
 
-    fn restore_internal_state(&mut self, state: &[f64]) -> Result<(), String> {
-        let bad = || "the saved plant state has the wrong size".to_string();
+    fn restore_internal_state(&mut self, state: &[f64]) -> Result<(), ModelError> {
+        let bad = || ModelError::State("the saved plant state has the wrong size");
         match state.first() {
             Some(&1.0) if state.len() == 1 + 1 + 10 + 3 + 10 => {
                 self.initialise(state[1])?;
@@ -328,9 +340,9 @@ impl Model for PlantModel {
                 self.me_states = StateVector::from_column_slice(&state[1..11]);
                 Ok(())
             }
-            Some(&2.0) => {
-                Err("FMU states of the Rapier plant (plant = 1) cannot be restored".into())
-            }
+            Some(&2.0) => Err(ModelError::State(
+                "FMU states of the Rapier plant (plant = 1) cannot be restored",
+            )),
             _ => Err(bad()),
         }
     }
@@ -339,24 +351,23 @@ impl Model for PlantModel {
         10
     }
 
-    fn get_states(&self, x: &mut [f64]) -> Result<(), String> {
+    fn get_states(&self, x: &mut [f64]) -> Result<(), ModelError> {
         x.copy_from_slice(self.me_states.as_slice());
         Ok(())
     }
 
-    fn set_states(&mut self, x: &[f64]) -> Result<(), String> {
+    fn set_states(&mut self, x: &[f64]) -> Result<(), ModelError> {
         self.me_states = StateVector::from_column_slice(x);
         let states = self.me_states;
         self.write_outputs(&states);
         Ok(())
     }
 
-    fn derivatives(&self, dx: &mut [f64]) -> Result<(), String> {
+    fn derivatives(&self, dx: &mut [f64]) -> Result<(), ModelError> {
         let s = slots();
-        let body = self
-            .body
-            .as_ref()
-            .ok_or("the derivatives need J, known after fmi2ExitInitializationMode")?;
+        let body = self.body.as_ref().ok_or(ModelError::Unavailable(
+            "the derivatives need J, known after fmi2ExitInitializationMode",
+        ))?;
         let d = body.derivatives(
             &self.me_states,
             &v3(&self.values, s.hdot),

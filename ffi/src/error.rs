@@ -1,0 +1,53 @@
+//! What the FMU models and the C API report when a call cannot be carried out. Each message
+//! names the variable and its value; the FMI layer logs it, the C API keeps it as the last
+//! error.
+
+use thiserror::Error;
+
+/// Why a model refused a call.
+#[derive(Debug, Error, PartialEq)]
+pub enum ModelError {
+    /// A parameter or input outside its domain: `name = value requirement`.
+    #[error("{name} = {value} {requirement}")]
+    OutOfDomain {
+        /// The variable's name as the model description gives it.
+        name: &'static str,
+        /// Its value, formatted.
+        value: String,
+        /// What it must be, as a phrase ("must be positive").
+        requirement: &'static str,
+    },
+    /// J is not a physical inertia.
+    #[error("J: {0}")]
+    Inertia(String),
+    /// The plant refused to be built or to advance.
+    #[error("{0}")]
+    Plant(#[from] lyra_plant::PlantError),
+    /// The wheels could not be built.
+    #[error("{0}")]
+    Wheels(#[from] lyra_controller::wheels::WheelError),
+    /// The Rapier scene was refused.
+    #[error("{0}")]
+    Scene(String),
+    /// The call needs what the model does not have, or does not offer.
+    #[error("{0}")]
+    Unavailable(&'static str),
+    /// Saved model state that this model cannot take back.
+    #[error("{0}")]
+    State(&'static str),
+}
+
+impl ModelError {
+    /// `name = value` outside its domain.
+    pub fn out_of_domain(
+        name: &'static str,
+        value: impl std::fmt::Display,
+        requirement: &'static str,
+    ) -> Self {
+        ModelError::OutOfDomain {
+            name,
+            value: value.to_string(),
+            requirement,
+        }
+    }
+}
