@@ -286,7 +286,7 @@ impl RigidBody {
 /// ½ ω⊗Λ multiplies it by another small quantity: a product of about five small factors and
 /// the loop's coefficients. With 1e-150 here, peer_basilisk ran 1.6× slower for a quarter of a
 /// 36 000 s run; with 1e-100 such a product still reached 1e-308. At 1e-50 the fifth power
-/// leaves some fifty decades of room; `tests/long_run.rs` checks the processor's underflow and
+/// leaves some fifty decades of room; `tests/integration/long_run.rs` checks the processor's underflow and
 /// denormal flags over that run. 1e-50 is still 34 orders of magnitude below the rounding of
 /// an O(1) state, so no figure that can be measured changes.
 pub const FLUSH_BELOW: f64 = 1e-50;

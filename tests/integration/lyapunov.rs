@@ -3,7 +3,7 @@
 //! The theory's loop is continuous: the law is evaluated inside the right-hand side and
 //! realised through (1.8) exactly. There V̇ = −k_ω|ω_rel|² (sec. 1.5–1.6), so V never increases.
 
-mod common;
+use crate::common;
 
 use common::Loop;
 use lyra_controller::guidance::profiles::AxisProfile;

@@ -1,7 +1,7 @@
 //! The wheel realisation in the closed loop: limits hold at every sample, and a 4-wheel pyramid
 //! gives the same motion as three orthogonal wheels.
 
-mod common;
+use crate::common;
 
 use common::{diag, Loop};
 use lyra_controller::{Attitude, MinimumTorque, ThreeAxisLaw, Unwinding, Wheel, WheelArray};

@@ -1,6 +1,6 @@
 //! Chapter 3 in closed loop: the sec. 3.7 scenarios through the wheels, with the seed's claims.
 
-mod refused;
+use crate::refused;
 
 use lyra::observe::tally::RunStats;
 use lyra::recording::Recording;

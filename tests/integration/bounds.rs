@@ -2,7 +2,7 @@
 //! loop (analytic plant, wheels, RK4): a constant disturbance's steady error, random bounded
 //! disturbances that never exceed the bounds, and the worst-case bang-bang that reaches them.
 
-mod common;
+use crate::common;
 
 use common::{diag, max_abs_after, Loop};
 use lyra_controller::bounds::{bounds, AxisLoop};

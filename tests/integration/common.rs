@@ -1,5 +1,4 @@
 //! Helpers shared by the closed-loop tests: build a loop by hand, without a scenario file.
-#![allow(dead_code)]
 
 use lyra::control::Control;
 use lyra::observe::tally::RunStats;

@@ -2,7 +2,7 @@
 //! Figs. 2.4–2.6, 2.8 and 2.9 against the seed's claims, V never rising, the worked example's
 //! torque budget, the outputs, bad input, and the 10,000-case Monte Carlo.
 
-mod refused;
+use crate::refused;
 
 use lyra::observe::slew::LINGER_S;
 use lyra::observe::tally::RunStats;

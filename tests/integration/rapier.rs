@@ -1,7 +1,7 @@
 //! Plant fidelity is swappable: the same scenario file flown on the Rapier multibody plant and
 //! on the analytic plant, and the Rapier scene's bad input.
 
-mod refused;
+use crate::refused;
 
 use lyra::recording::Recording;
 use lyra::scenario::Scenario;

@@ -1,7 +1,7 @@
 //! Every law reaches the reference from random attitudes and rates (property tests), and the DCM
 //! law's 180° equilibrium behaves as the pendulum argument of sec. 1.6 says.
 
-mod common;
+use crate::common;
 
 use common::{diag, Loop};
 use lyra::scenario::Scenario;

@@ -1,7 +1,7 @@
 //! Chapter 4 in closed loop: the sec. 4.7 HEO and sec. 4.8 GEO runs, with the seed's claims,
 //! an independent-integrator cross-check, conservation, a momentum bias, and bad input.
 
-mod refused;
+use crate::refused;
 
 use lyra::desat::{run, DesatStats};
 use lyra::recording::Recording;

@@ -1,0 +1,24 @@
+//! lyra's closed-loop integration tests, one module per subject, built as one test binary (a
+//! binary per file cost the test command a compile and a link each).
+//!
+//! Run one subject with `cargo test --release --test integration SUBJECT::`.
+
+// Helpers shared by several subjects; not every subject uses every helper.
+#[allow(dead_code)]
+mod common;
+mod refused;
+
+mod bounds;
+mod campaign;
+mod cli;
+mod conservation;
+mod convergence;
+mod desat;
+mod keepout;
+mod long_run;
+mod lyapunov;
+mod observers;
+mod observers_only_watch;
+mod rapier;
+mod route;
+mod wheels;
