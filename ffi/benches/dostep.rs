@@ -1,13 +1,15 @@
 //! What a co-simulation sample of LyraController costs through the FMI C ABI beyond the
 //! controller's own computation. `cargo bench -p lyra-ffi --bench dostep`.
 //!
-//! - `controller_core`: the law and wheel realisation called directly (the baseline);
+//! - `controller_core`: what the controller FMU computes, called directly (the baseline): the
+//!   controller step (the law and the wheel realisation), then V and the error angle;
 //! - `fmi2_sample`: fmi2SetReal of the 10 state inputs, fmi2DoStep, fmi2GetReal of the 3 hdot
 //!   outputs, through the exported `extern "C"` functions, as a master calls them.
 //!
 //! Overhead = fmi2_sample − controller_core (BENCHMARKS.md).
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use lyra_controller::step::{ControllerStep, Guidance, LawSample};
 use lyra_controller::{
     Attitude, BodyState, MinimumTorque, Reference, ThreeAxisLaw, Unwinding, WheelArray,
 };
@@ -38,16 +40,26 @@ fn core(c: &mut Criterion) {
                 w: Vector3::new(s[4], s[5], s[6]),
                 h: Vector3::new(s[7], s[8], s[9]),
             };
-            let out = law.evaluate(&state, &r, &j, &Vector3::zeros());
+            // What LyraController's outputs are: the one controller step, then V and the
+            // error angle.
+            let step = ControllerStep {
+                guidance: Guidance::track(&law, &r),
+                inertia: &j,
+                wheels: &wheels,
+                hold: 0.1,
+            };
             let mut rates = [0.0; 3];
-            black_box(wheels.realise(
-                &out.m_ctrl,
-                &state.w,
-                &state.h,
+            let (sample, real) = step.sample(
+                0.0,
+                &state,
                 &[s[7], s[8], s[9]],
-                0.1,
+                &Vector3::zeros(),
                 &mut rates,
-            ))
+            );
+            let LawSample::Track(torque) = sample else {
+                unreachable!("a tracking law")
+            };
+            black_box((law.diagnose(&torque, &j), real))
         })
     });
 }

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Instructions the closed loop executes (valgrind's callgrind, inclusive count of
+# Simulation::run's body) for each lyra binary given, on scenarios/peer_basilisk.toml without
+# plots, recorded as shipped (every 10th sample) and every 100th. Instruction counts repeat
+# exactly for the same binary and input, so two builds compare on a noisy machine where
+# wall-clock medians do not.
+#
+#   scripts/loop-instructions.sh BIN [BIN ...]
+set -euo pipefail
+if [ $# -lt 1 ]; then
+  echo "usage: $0 BIN [BIN ...]" >&2
+  exit 2
+fi
+command -v valgrind >/dev/null || { echo "needs valgrind (apt-get install valgrind)" >&2; exit 2; }
+cd "$(dirname "$0")/.."
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+(cat scenarios/peer_basilisk.toml; echo "plots = false") > "$work/every10.toml"
+sed 's/^every = 10$/every = 100/' "$work/every10.toml" > "$work/every100.toml"
+for bin in "$@"; do
+  for s in every10 every100; do
+    valgrind --tool=callgrind --callgrind-out-file="$work/cg.out" \
+      "$bin" run "$work/$s.toml" --out "$work/out" >/dev/null 2>&1
+    callgrind_annotate --inclusive=yes "$work/cg.out" > "$work/annotated"
+    n=$(awk '/run_reporting/ {print $1; exit}' "$work/annotated")
+    echo "$bin $s: $n instructions"
+  done
+done
