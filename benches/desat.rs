@@ -1,4 +1,4 @@
-//! Chapter 4 cost (issue 7): the 10-orbit HEO run of `scenarios/desat_heo.toml` (25.8
+//! Chapter 4 cost: the 10-orbit HEO run of `scenarios/desat_heo.toml` (25.8
 //! simulated days) with adaptive Dormand–Prince landing on every event, against the same
 //! loop on fixed-step RK4 at 1 s over one orbit (its cost per simulated day is the baseline).
 

@@ -1,4 +1,4 @@
-//! Chapter 3 costs (issue 6): synthesising the 300 s reference of sec. 3.7 (the route ODE with
+//! Chapter 3 costs: synthesising the 300 s reference of sec. 3.7 (the route ODE with
 //! its feasibility checks), and the closed loop of `scenarios/route_l1000.toml` (3000 control
 //! samples through the wheels, reference evaluated every sample), each against the peer
 //! scenario's 3000-sample loop as a baseline.

@@ -64,7 +64,7 @@ enum Command {
         #[arg(long, allow_hyphen_values = true)]
         m_max: f64,
     },
-    /// The keep-out Monte Carlo (issue 5): random slews around 1–3 random cones, on all cores.
+    /// The keep-out Monte Carlo: random slews around 1–3 random cones, on all cores.
     /// Writes cases.csv and report.json; prints the report.
     KeepoutMc {
         /// Number of cases.

@@ -1,4 +1,4 @@
-//! The keep-out Monte Carlo of issue 5: random slews, each planned and flown through the wheels
+//! The keep-out Monte Carlo: random slews, each planned and flown through the wheels
 //! and the analytic plant, on every core (rayon).
 //!
 //! A case draws 1–3 cones (axes uniform on the sphere, half-angles uniform in [5°, 40°],

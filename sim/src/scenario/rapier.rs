@@ -1,4 +1,4 @@
-//! The `plant = "rapier"` choice and its `[rapier]` section (issue 4).
+//! The `plant = "rapier"` choice and its `[rapier]` section.
 //!
 //! ```toml
 //! plant = "rapier"          # or "analytic" (the default)
