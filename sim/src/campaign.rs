@@ -12,6 +12,7 @@
 
 use crate::control::Control;
 use crate::error::CampaignError;
+use crate::observe::tally::RunStats;
 use crate::recording::Recording;
 use crate::scenario::campaign::{
     lookup, lookup_mut, CampaignSpec, InertiaPolicy, Spread, MAX_RESAMPLES,
@@ -64,7 +65,9 @@ pub const METRICS: [&str; 8] = [
 ];
 
 impl Metrics {
-    fn from_recording(rec: &Recording) -> Self {
+    /// The figures of one run: from its recording (every sample is recorded), except the
+    /// least zone margin, which is the keep-out monitor's (every integration step).
+    fn from_run(rec: &Recording, stats: &RunStats) -> Self {
         let col = |n: &str| rec.column(n).unwrap_or_default();
         let (t, err) = (col("t"), col("err_angle"));
         let (wx, wy, wz) = (col("w_x"), col("w_y"), col("w_z"));
@@ -84,12 +87,12 @@ impl Metrics {
                 .fold(0.0, f64::max),
             settle_1deg_s: crate::recording::settling_time(&t, &err, 1f64.to_radians())
                 .unwrap_or(f64::NAN),
-            min_zone_margin_rad: rec
-                .columns
-                .iter()
-                .filter(|c| c.starts_with("margin_"))
-                .flat_map(|c| col(c))
-                .fold(f64::NAN, f64::min),
+            min_zone_margin_rad: stats.slew.as_ref().map_or(f64::NAN, |slew| {
+                slew.min_margin_rad
+                    .iter()
+                    .map(|(_, m)| *m)
+                    .fold(f64::NAN, f64::min)
+            }),
             max_route_deviation_m: match (rec.column("dev_along_m"), rec.column("dev_cross_m")) {
                 (Some(a), Some(c)) => a
                     .iter()
@@ -244,10 +247,10 @@ fn run_one(spec: &CampaignSpec, base: &toml::Table, nominal: &Attitude, index: u
     let outcome = d.scenario.and_then(|mut s| {
         s.record_every = 1;
         let mut sim = Simulation::from_scenario(s).map_err(|e| format!("plant: {e}"))?;
-        let (rec, _) = sim
+        let (rec, stats) = sim
             .run(|_| {})
             .map_err(|e| format!("simulation failed: {e}"))?;
-        Ok(Metrics::from_recording(&rec))
+        Ok(Metrics::from_run(&rec, &stats))
     });
     RunResult {
         index,
