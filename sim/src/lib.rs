@@ -9,7 +9,8 @@
 //!
 //! - [`control`]: what a run controls by (a tracking law or a planned keep-out slew);
 //! - [`recording`]: the output columns and the recorded rows;
-//! - [`desat`]: chapter 4's event-driven loop (continuous control, adaptive clock);
+//! - [`desat`]: chapter 4's event-driven loop (continuous control, adaptive clock), and
+//!   [`sun_watch`], its Sun-angle watcher;
 //! - [`campaign`], [`keepout_mc`]: dispersed runs on all cores;
 //! - [`error`]: the errors a user sees.
 
@@ -22,3 +23,4 @@ pub mod observe;
 pub mod recording;
 pub mod scenario;
 pub mod simulation;
+pub mod sun_watch;
