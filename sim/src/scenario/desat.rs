@@ -1,6 +1,7 @@
 //! The file form of a desaturation scenario (chapter 4): a file with a `[desaturation]` table.
 
-use super::{earth_orbit, positive, validate_inertia, vector, Locator, OrbitFile};
+use super::orbit::{earth_orbit, OrbitFile};
+use super::{positive, validate_inertia, vector, Locator};
 use crate::desat::DesatScenario;
 use crate::error::ScenarioError;
 use lyra_controller::guidance::desaturation::{Method, Settings, Spacecraft};

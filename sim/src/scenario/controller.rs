@@ -1,0 +1,102 @@
+//! The `[controller]` section: which law, with which gains (1.x laws of chapter 1, the
+//! keep-out law of chapter 2).
+
+use super::locator::{positive, Locator};
+use crate::error::ScenarioError;
+use lyra_controller::{ThreeAxisLaw, Unwinding};
+use serde::Deserialize;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ControllerFile {
+    pub(super) law: LawName,
+    pub(super) k_a: Option<f64>,
+    pub(super) k_q: Option<f64>,
+    pub(super) k_w: Option<f64>,
+    pub(super) k_r: Option<f64>,
+    pub(super) k: Option<f64>,
+    pub(super) p: Option<f64>,
+    #[serde(default)]
+    pub(super) unwinding: UnwindingName,
+}
+
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq)]
+#[serde(rename_all = "snake_case")]
+pub(super) enum LawName {
+    Dcm,
+    Quaternion,
+    Mrp,
+    Keepout,
+}
+
+#[derive(Debug, Default, Deserialize, Clone, Copy)]
+#[serde(rename_all = "snake_case")]
+pub(super) enum UnwindingName {
+    None,
+    SignQ0,
+    #[default]
+    PositiveScalar,
+}
+
+impl ControllerFile {
+    /// The gain `name`, which the chosen law needs: present and positive.
+    pub(super) fn gain(
+        &self,
+        loc: &Locator,
+        name: &str,
+        v: Option<f64>,
+    ) -> Result<f64, ScenarioError> {
+        match v {
+            Some(v) => positive(loc, &format!("controller.{name}"), v),
+            None => Err(loc.error(
+                "controller",
+                format!("the {:?} law needs `{name}`", self.law).to_lowercase(),
+            )),
+        }
+    }
+
+    /// The three-axis law (1.x) the section names, or `None` for the keep-out law, whose gains
+    /// the slew takes. A gain the law does not use is refused, so that a typo is not ignored.
+    pub(super) fn three_axis_law(
+        &self,
+        loc: &Locator,
+    ) -> Result<Option<ThreeAxisLaw>, ScenarioError> {
+        let law = match self.law {
+            LawName::Dcm => Some(ThreeAxisLaw::Dcm {
+                k_a: self.gain(loc, "k_a", self.k_a)?,
+                k_w: self.gain(loc, "k_w", self.k_w)?,
+            }),
+            LawName::Quaternion => Some(ThreeAxisLaw::Quaternion {
+                k_q: self.gain(loc, "k_q", self.k_q)?,
+                k_w: self.gain(loc, "k_w", self.k_w)?,
+                unwinding: match self.unwinding {
+                    UnwindingName::None => Unwinding::None,
+                    UnwindingName::SignQ0 => Unwinding::SignQ0,
+                    UnwindingName::PositiveScalar => Unwinding::PositiveScalar,
+                },
+            }),
+            LawName::Mrp => Some(ThreeAxisLaw::Mrp {
+                k: self.gain(loc, "k", self.k)?,
+                p: self.gain(loc, "p", self.p)?,
+            }),
+            LawName::Keepout => None,
+        };
+        let unused = [
+            ("k_a", self.k_a.is_some() && self.law != LawName::Dcm),
+            ("k_q", self.k_q.is_some() && self.law != LawName::Quaternion),
+            ("k_w", self.k_w.is_some() && self.law == LawName::Mrp),
+            ("k_r", self.k_r.is_some() && self.law != LawName::Keepout),
+            ("k", self.k.is_some() && self.law != LawName::Mrp),
+            ("p", self.p.is_some() && self.law != LawName::Mrp),
+        ]
+        .into_iter()
+        .find_map(|(n, bad)| bad.then_some(n));
+        if let Some(first) = unused {
+            return Err(loc.error(
+                &format!("controller.{first}"),
+                format!("the {:?} law does not use `{first}`", self.law).to_lowercase(),
+            ));
+        }
+        Ok(law)
+    }
+}

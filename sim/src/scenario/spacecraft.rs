@@ -1,0 +1,110 @@
+//! The `[spacecraft]`, `[[wheels]]` and `[actuator]` sections: J, the wheels (1.7)–(1.8) and
+//! the actuator limits.
+
+use super::locator::{positive, vector, Locator};
+use crate::error::ScenarioError;
+use lyra_controller::{MinimumTorque, Wheel, WheelArray};
+use nalgebra::Matrix3;
+use serde::Deserialize;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct SpacecraftFile {
+    pub(super) inertia: InertiaFile,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+pub(super) enum InertiaFile {
+    Principal([f64; 3]),
+    Full([[f64; 3]; 3]),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct WheelFile {
+    pub(super) axis: [f64; 3],
+    pub(super) axial_inertia: f64,
+    pub(super) max_torque: f64,
+    pub(super) max_momentum: f64,
+    #[serde(default)]
+    pub(super) momentum0: f64,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ActuatorFile {
+    pub(super) max_torque: Option<f64>,
+    pub(super) min_torque: Option<f64>,
+    #[serde(default)]
+    pub(super) min_torque_mode: MinTorqueMode,
+}
+
+#[derive(Debug, Default, Deserialize, Clone, Copy)]
+#[serde(rename_all = "snake_case")]
+pub(super) enum MinTorqueMode {
+    #[default]
+    DeadBand,
+    Quantum,
+}
+
+/// J from the `[spacecraft]` section: principal moments or the full matrix, validated by the
+/// controller's rule (symmetric, positive definite, triangle inequalities).
+pub(super) fn inertia(loc: &Locator, s: &SpacecraftFile) -> Result<Matrix3<f64>, ScenarioError> {
+    let inertia = match s.inertia {
+        InertiaFile::Principal(d) => Matrix3::from_diagonal(&vector(d)),
+        InertiaFile::Full(m) => Matrix3::from_fn(|i, k| m[i][k]),
+    };
+    lyra_controller::inertia::validate(&inertia).map_err(|m| loc.error("spacecraft.inertia", m))?;
+    Ok(inertia)
+}
+
+/// The wheel array and each wheel's initial momentum h_i (N·m·s) from the `[[wheels]]` and
+/// `[actuator]` sections.
+pub(super) fn wheels(
+    loc: &Locator,
+    files: &[WheelFile],
+    actuator: &ActuatorFile,
+) -> Result<(WheelArray, Vec<f64>), ScenarioError> {
+    let mut wheels = Vec::new();
+    let mut momenta0 = Vec::new();
+    for (i, w) in files.iter().enumerate() {
+        let f = |name: &str| format!("wheels[{i}].{name}");
+        if vector(w.axis).norm() < 1e-9 {
+            return Err(loc.error(&f("axis"), format!("{:?} has zero length", w.axis)));
+        }
+        positive(loc, &f("axial_inertia"), w.axial_inertia)?;
+        positive(loc, &f("max_torque"), w.max_torque)?;
+        positive(loc, &f("max_momentum"), w.max_momentum)?;
+        if w.momentum0.abs() > w.max_momentum {
+            return Err(loc.error(
+                &f("momentum0"),
+                format!("{} exceeds max_momentum = {}", w.momentum0, w.max_momentum),
+            ));
+        }
+        wheels.push(Wheel {
+            axis: vector(w.axis),
+            axial_inertia: w.axial_inertia,
+            max_torque: w.max_torque,
+            max_momentum: w.max_momentum,
+        });
+        momenta0.push(w.momentum0);
+    }
+    let m0 = match actuator.max_torque {
+        Some(m) => positive(loc, "actuator.max_torque", m)?,
+        None => f64::INFINITY,
+    };
+    let minimum = match actuator.min_torque {
+        None => MinimumTorque::None,
+        Some(m) => {
+            let m = positive(loc, "actuator.min_torque", m)?;
+            match actuator.min_torque_mode {
+                MinTorqueMode::DeadBand => MinimumTorque::DeadBand(m),
+                MinTorqueMode::Quantum => MinimumTorque::Quantum(m),
+            }
+        }
+    };
+    let wheels =
+        WheelArray::new(wheels, m0, minimum).map_err(|e| loc.error("wheels", e.to_string()))?;
+    Ok((wheels, momenta0))
+}
