@@ -1,0 +1,188 @@
+//! Route shapes: the seed's route (3.10) and routes through waypoints, written over jets so
+//! that the route point is differentiated exactly.
+
+use crate::jet::Jet;
+use nalgebra::Vector3;
+
+/// A ground route: geocentric latitude and longitude (rad) as functions of the parameter p,
+/// written over [`Jet`]s so that r_p is differentiated exactly.
+pub trait Route: Send + Sync {
+    /// (φ(p), λ(p)).
+    fn lat_lon(&self, p: Jet) -> (Jet, Jet);
+}
+
+/// The seed's route (3.10): `φ = π/2 − k p`, `λ = α sin(l p)/sin(k p)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SeedRoute {
+    /// α, rad.
+    pub alpha: f64,
+    /// l.
+    pub l: f64,
+    /// k.
+    pub k: f64,
+}
+
+impl Route for SeedRoute {
+    fn lat_lon(&self, p: Jet) -> (Jet, Jet) {
+        let lat = (p * -self.k) + std::f64::consts::FRAC_PI_2;
+        let lon = (p * self.l).sin() * self.alpha / (p * self.k).sin();
+        (lat, lon)
+    }
+}
+
+/// A route through waypoints (geocentric latitude, longitude), interpolated by Gaussian radial
+/// basis functions plus a linear term in the cumulative arc length p (rad): infinitely smooth,
+/// so r_p is three times differentiable as the method needs, and exact at every waypoint.
+/// The width is twice the mean spacing (the smallest that keeps the curvature of a
+/// well-sampled route: measured on route (3.10)). Refused: fewer than 4 points, a repeated point, spacing that
+/// varies more than 10× between neighbours (the interpolant would oscillate), or a system too
+/// ill-conditioned to solve.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WaypointRoute {
+    pub(super) knots: Vec<f64>,
+    pub(super) width: f64,
+    pub(super) lat: (Vec<f64>, f64, f64),
+    pub(super) lon: (Vec<f64>, f64, f64),
+    /// The last knot (the route's length in arc, rad).
+    pub length: f64,
+}
+
+impl WaypointRoute {
+    /// Interpolate `(lat, lon)` waypoints (rad), in order.
+    pub fn new(points: &[(f64, f64)]) -> Result<Self, String> {
+        if points.len() < 4 {
+            return Err(format!(
+                "{} waypoints: a route needs at least 4",
+                points.len()
+            ));
+        }
+        let unit =
+            |(la, lo): (f64, f64)| Vector3::new(la.cos() * lo.cos(), la.cos() * lo.sin(), la.sin());
+        let mut knots = vec![0.0];
+        let mut lons = vec![points[0].1];
+        for i in 1..points.len() {
+            let d = unit(points[i - 1])
+                .cross(&unit(points[i]))
+                .norm()
+                .atan2(unit(points[i - 1]).dot(&unit(points[i])));
+            if d < 1e-9 {
+                return Err(format!("waypoints {} and {} coincide", i - 1, i));
+            }
+            knots.push(knots[i - 1] + d);
+            // Unwrap the longitude across ±180°.
+            let mut lo = points[i].1;
+            while lo - lons[i - 1] > std::f64::consts::PI {
+                lo -= std::f64::consts::TAU;
+            }
+            while lo - lons[i - 1] < -std::f64::consts::PI {
+                lo += std::f64::consts::TAU;
+            }
+            lons.push(lo);
+        }
+        for i in 1..knots.len() - 1 {
+            let (a, b) = (knots[i] - knots[i - 1], knots[i + 1] - knots[i]);
+            if a / b > 10.0 || b / a > 10.0 {
+                return Err(format!(
+                    "the spacing changes {:.1}× at waypoint {i}: resample the route more evenly (the interpolant would oscillate, not smooth enough)",
+                    (a / b).max(b / a)
+                ));
+            }
+        }
+        let n = knots.len();
+        let length = knots[n - 1];
+        let width = 2.0 * length / (n - 1) as f64;
+        // [Φ P; Pᵀ 0] [c; a] = [f; 0] with P = [1, p].
+        let mut m = nalgebra::DMatrix::zeros(n + 2, n + 2);
+        for i in 0..n {
+            for k in 0..n {
+                let d = (knots[i] - knots[k]) / width;
+                m[(i, k)] = (-0.5 * d * d).exp();
+            }
+            m[(i, n)] = 1.0;
+            m[(i, n + 1)] = knots[i];
+            m[(n, i)] = 1.0;
+            m[(n + 1, i)] = knots[i];
+        }
+        let lu = m.lu();
+        let solve = |values: &[f64]| -> Result<(Vec<f64>, f64, f64), String> {
+            let mut rhs = nalgebra::DVector::zeros(n + 2);
+            for i in 0..n {
+                rhs[i] = values[i];
+            }
+            let x = lu
+                .solve(&rhs)
+                .ok_or("the waypoint interpolation is singular")?;
+            if !x.iter().all(|v| v.is_finite()) {
+                return Err("the waypoint interpolation is ill-conditioned".into());
+            }
+            Ok((x.rows(0, n).iter().copied().collect(), x[n], x[n + 1]))
+        };
+        let lats: Vec<f64> = points.iter().map(|p| p.0).collect();
+        Ok(Self {
+            lat: solve(&lats)?,
+            lon: solve(&lons)?,
+            knots,
+            width,
+            length,
+        })
+    }
+
+    /// Where a pass should start: the fifth waypoint (or the first for short routes), since an
+    /// interpolant bends most near its ends.
+    pub fn start(&self) -> f64 {
+        self.knots[if self.knots.len() >= 12 { 4 } else { 0 }]
+    }
+
+    fn eval(&self, coef: &(Vec<f64>, f64, f64), p: Jet) -> Jet {
+        let mut f = Jet::constant(coef.1) + p * coef.2;
+        for (c, k) in coef.0.iter().zip(&self.knots) {
+            let d = (p + (-k)) * (1.0 / self.width);
+            f = f + (d * d * -0.5).exp() * *c;
+        }
+        f
+    }
+}
+
+impl Route for WaypointRoute {
+    fn lat_lon(&self, p: Jet) -> (Jet, Jet) {
+        (self.eval(&self.lat, p), self.eval(&self.lon, p))
+    }
+}
+
+/// Waypoints `(lat, lon)` (rad) from GeoJSON text: a LineString geometry, or a Feature or the
+/// first Feature of a FeatureCollection holding one; coordinates `[lon, lat(, alt)]` in degrees.
+pub fn geojson_waypoints(text: &str) -> Result<Vec<(f64, f64)>, String> {
+    let v: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| format!("not JSON: line {}: {e}", e.line()))?;
+    let geometry = match v["type"].as_str() {
+        Some("FeatureCollection") => v["features"][0]["geometry"].clone(),
+        Some("Feature") => v["geometry"].clone(),
+        _ => v.clone(),
+    };
+    match geometry["type"].as_str() {
+        Some("LineString") => {}
+        Some(other) => return Err(format!("the geometry is a {other}, not a LineString")),
+        None => return Err("no GeoJSON geometry found (expected a LineString)".into()),
+    }
+    let coords = geometry["coordinates"]
+        .as_array()
+        .ok_or("the LineString has no coordinates")?;
+    coords
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let lon = c[0]
+                .as_f64()
+                .ok_or(format!("coordinate {i}: longitude is not a number"))?;
+            let lat = c[1]
+                .as_f64()
+                .ok_or(format!("coordinate {i}: latitude is not a number"))?;
+            if !(-90.0..=90.0).contains(&lat) || !lon.is_finite() {
+                return Err(format!(
+                    "coordinate {i}: [{lon}, {lat}] is not a longitude and latitude in degrees"
+                ));
+            }
+            Ok((lat.to_radians(), lon.to_radians()))
+        })
+        .collect()
+}

@@ -1,0 +1,395 @@
+use super::*;
+use crate::attitude::Attitude;
+use crate::guidance::ReferenceGenerator;
+use crate::jet::Jet;
+use nalgebra::{Matrix3, Rotation3, Vector3};
+use std::f64::consts::{FRAC_PI_2, PI};
+
+/// δr_p = M δx against finite differences of the full ray–ellipsoid geometry, and the
+/// near-nadir approximation |δr_p| ≈ ρ|δψ| against M, with its error stated.
+#[test]
+fn ground_point_map_matches_the_nonlinear_geometry() {
+    let earth = Ellipsoid::krasovsky();
+    let r_s = Vector3::new(1.2e6, -0.8e6, 6.8e6);
+    let ground = |att: &Attitude, rs: &Vector3<f64>| {
+        let d = att.to_inertial(&Vector3::x());
+        rs + d * earth.ray_hit(rs, &d).unwrap()
+    };
+    for (k, off_nadir_deg) in [0.5f64, 10.0, 30.0].iter().enumerate() {
+        // Point body x (the boresight) off nadir by the given angle.
+        let nadir = -r_s.normalize();
+        let tilt =
+            Rotation3::from_axis_angle(&Vector3::y_axis(), off_nadir_deg.to_radians()) * nadir;
+        let att =
+            Attitude::from_axis_angle(&Vector3::x().cross(&tilt), Vector3::x().dot(&tilt).acos())
+                .unwrap();
+        assert!((att.to_inertial(&Vector3::x()) - tilt).norm() < 1e-12);
+        let m = ground_point_map(&earth, &r_s, &att, &Vector3::x()).unwrap();
+        let g0 = ground(&att, &r_s);
+        let h = 1e-6;
+        for j in 0..6 {
+            let fd = if j < 3 {
+                let small = Attitude::from_axis_angle(&Vector3::ith(j, 1.0), h).unwrap();
+                let small_m = Attitude::from_axis_angle(&Vector3::ith(j, 1.0), -h).unwrap();
+                (ground(&att.compose(&small), &r_s) - ground(&att.compose(&small_m), &r_s))
+                    / (2.0 * h)
+            } else {
+                // 1 m steps: the map is near-linear, and metre steps keep round-off small.
+                let e = Vector3::ith(j - 3, 1.0);
+                (ground(&att, &(r_s + e)) - ground(&att, &(r_s - e))) / 2.0
+            };
+            let col = m.column(j).into_owned();
+            let scale = if j < 3 { 1e3 } else { 1.0 };
+            assert!(
+                (fd - col).norm() <= 1e-6 * col.norm().max(scale),
+                "case {k}, column {j}: {fd:?} vs {col:?}"
+            );
+        }
+        // Near nadir |δr_p| ≈ ρ|δψ| for δψ across the line of sight.
+        let rho = (g0 - r_s).norm();
+        let dpsi = Vector3::new(0.0, 1e-4, 0.0);
+        let exact = (m.fixed_view::<3, 3>(0, 0) * dpsi).norm();
+        let approx = rho * dpsi.norm();
+        let rel = (approx / exact - 1.0).abs();
+        println!("off nadir {off_nadir_deg}°: |δr_p| = {exact:.3} m, ρ|δψ| = {approx:.3} m, error {:.1}%", 100.0 * rel);
+        if *off_nadir_deg < 1.0 {
+            assert!(rel < 1e-3, "{rel}");
+        }
+    }
+}
+
+/// The δV map against finite differences of the full image-motion geometry, off the
+/// reference (a small attitude and rate error) where it matters.
+#[test]
+fn image_motion_map_matches_the_nonlinear_geometry() {
+    let r = seed_pass(1000.0);
+    for t in [20.0, 150.0, 280.0] {
+        let reference = r.at(t);
+        let att = reference
+            .attitude
+            .compose(&Attitude::from_axis_angle(&Vector3::new(1.0, -2.0, 0.5), 1e-3).unwrap());
+        let w = reference.w + Vector3::new(1e-5, -2e-5, 3e-5);
+        let m = r.image_motion_map(t, &att, &w).unwrap();
+        let dv = |a: &Attitude, w: &Vector3<f64>| {
+            let im = r.imaging(t, a, w).unwrap();
+            (im.dv2, im.dv3)
+        };
+        for j in 0..6 {
+            let (p, q) = if j < 3 {
+                let h = 1e-6;
+                let a = dv(
+                    &att.compose(&Attitude::from_axis_angle(&Vector3::ith(j, 1.0), h).unwrap()),
+                    &w,
+                );
+                let b = dv(
+                    &att.compose(&Attitude::from_axis_angle(&Vector3::ith(j, 1.0), -h).unwrap()),
+                    &w,
+                );
+                ((a.0 - b.0) / (2.0 * h), (a.1 - b.1) / (2.0 * h))
+            } else {
+                let h = 1e-7;
+                let a = dv(&att, &(w + Vector3::ith(j - 3, h)));
+                let b = dv(&att, &(w - Vector3::ith(j - 3, h)));
+                ((a.0 - b.0) / (2.0 * h), (a.1 - b.1) / (2.0 * h))
+            };
+            let scale = m.column(j).norm().max(1e-3);
+            assert!(
+                (p - m[(0, j)]).abs() < 1e-5 * scale && (q - m[(1, j)]).abs() < 1e-5 * scale,
+                "t {t}, column {j}: ({p}, {q}) vs ({}, {})",
+                m[(0, j)],
+                m[(1, j)]
+            );
+        }
+        // The rate part is f times the rate error across the line of sight: |δV| ≈ f|δω|.
+        assert!(
+            (m.fixed_view::<2, 3>(0, 3).norm() / (6.0 * 2f64.sqrt()) - 1.0).abs() < 0.05,
+            "{}",
+            m.fixed_view::<2, 3>(0, 3)
+        );
+    }
+}
+
+/// The near-nadir estimates of sec. 3.5 against the exact linear map on the reference,
+/// over the part of the pass within 10° of nadir:
+/// `|δV2| ≈ f|δψ|(|ω⁰| + |Ω_E|) + f|δω|`, `|δV3| ≈ f|δψ|(|ω⁰| + |Ω_E|) + f|δω| + V|δψ|`.
+/// Per term, as the worst-case gain over error directions: the rate gain of each row is f
+/// (exact on the reference, where δω × ρ·c f/ρ = f (δω × e1)·c); the attitude gain of δV2 is
+/// 0.90–1.00 of its estimate and that of δV3 is 0.76–0.78 of it (the estimate adds terms that point along different δψ directions,
+/// so it overstates δV3 by about a quarter). These windows are the approximation's error.
+#[test]
+fn near_nadir_image_motion_estimates_match_the_exact_map_within_stated_error() {
+    let r = seed_pass(1000.0);
+    let cam = camera();
+    let (f, v) = (cam.focal_length, cam.image_speed);
+    let mut worst_rate: f64 = 0.0;
+    let (mut v2, mut v3) = ((f64::MAX, 0.0f64), (f64::MAX, 0.0f64));
+    let mut samples = 0;
+    for k in 0..300 {
+        let t = 0.5 + k as f64;
+        let pt = r.at_time(t).unwrap();
+        if pt.off_nadir > 10f64.to_radians() {
+            continue;
+        }
+        samples += 1;
+        let reference = r.at(t);
+        let m = r
+            .image_motion_map(t, &reference.attitude, &reference.w)
+            .unwrap();
+        let attitude_term = f * (pt.w.norm() + EARTH_RATE);
+        let gain = |row: usize, from: usize| m.fixed_view::<1, 3>(row, from).norm();
+        for row in 0..2 {
+            worst_rate = worst_rate.max((gain(row, 3) / f - 1.0).abs());
+        }
+        let (r2, r3) = (gain(0, 0) / attitude_term, gain(1, 0) / (attitude_term + v));
+        v2 = (v2.0.min(r2), v2.1.max(r2));
+        v3 = (v3.0.min(r3), v3.1.max(r3));
+    }
+    println!(
+        "near nadir ({samples} s within 10°): rate gain = f to {:.2} %; exact/estimate δV2 {:.3}–{:.3}, δV3 {:.3}–{:.3}",
+        100.0 * worst_rate, v2.0, v2.1, v3.0, v3.1
+    );
+    assert!(samples > 50, "{samples}");
+    assert!(worst_rate < 1e-6, "{worst_rate}");
+    assert!(v2.0 > 0.88 && v2.1 < 1.02, "{v2:?}");
+    assert!(v3.0 > 0.74 && v3.1 < 0.81, "{v3:?}");
+}
+
+/// Errata 4: with the sec. 3.7 spacecraft (M0 = 1e-3 N·m) and ρ ≈ 620 km, (3.9) gives
+/// ω_max ≈ 0.071 rad/s and κ ≲ 9e-6 1/m, not the 1e-6 the text states.
+#[test]
+fn curvature_limit_of_the_worked_example_is_errata_4s() {
+    let j = Matrix3::new(0.7, 0.002, 0.005, 0.002, 0.579, 0.009, 0.005, 0.009, 0.5);
+    let w = max_rate(&j, 1e-3);
+    assert!((w - 0.0707).abs() < 1e-3, "{w}");
+    let k = curvature_limit(&j, 1e-3, 620e3, &camera());
+    println!("sec. 3.7 curvature limit (3.9): {k:.3e} 1/m");
+    assert!((k / 9e-6 - 1.0).abs() < 0.1, "{k:e}");
+}
+
+/// A circular polar orbit of radius r (m): node at `raan`, argument of latitude u0 at t = 0.
+fn polar_orbit(r: f64, raan: f64, u0: f64) -> Box<Ephemeris> {
+    let mu = 3.986_004_418e14;
+    let n = (mu / (r * r * r)).sqrt();
+    Box::new(move |t: f64| {
+        let u = u0 + n * t;
+        let plane = Rotation3::from_axis_angle(&Vector3::z_axis(), raan)
+            * Rotation3::from_axis_angle(&Vector3::x_axis(), FRAC_PI_2);
+        (
+            plane * Vector3::new(u.cos(), u.sin(), 0.0) * r,
+            plane * Vector3::new(-u.sin(), u.cos(), 0.0) * (r * n),
+        )
+    })
+}
+
+fn camera() -> Camera {
+    Camera {
+        focal_length: 6.0,
+        image_speed: 0.05,
+        to_body: Matrix3::identity(),
+        max_off_nadir: 60f64.to_radians(),
+    }
+}
+
+/// Sec. 3.7: route (3.10) with α = 0.05, k = 100 and the given l, from p0 = 0.003 (72.8°N),
+/// imaged from a 7000 km polar orbit passing over it, for 300 s.
+fn seed_pass(l: f64) -> RouteReference {
+    let lat0 = FRAC_PI_2 - 100.0 * 0.003;
+    RouteReference::synthesise(
+        Box::new(SeedRoute {
+            alpha: 0.05,
+            l,
+            k: 100.0,
+        }),
+        Ellipsoid::krasovsky(),
+        camera(),
+        polar_orbit(7.0e6, PI, PI - lat0 - 0.01),
+        0.0,
+        0.0,
+        0.003,
+        300.0,
+    )
+    .unwrap()
+}
+
+#[test]
+fn reference_frame_is_orthonormal_and_kinematically_consistent() {
+    let r = seed_pass(1000.0);
+    let d = 1e-3;
+    let mut worst: f64 = 0.0;
+    for k in 0..60 {
+        let t = 2.0 + 4.9 * k as f64;
+        let pt = r.at_time(t).unwrap();
+        assert!((pt.b * pt.b.transpose() - Matrix3::identity()).norm() < 1e-13);
+        assert!((pt.b.determinant() - 1.0).abs() < 1e-13);
+        let (a, b) = (r.at_time(t + d).unwrap(), r.at_time(t - d).unwrap());
+        let b_dot = (a.b - b.b) / (2.0 * d);
+        let w = pt.w;
+        let skew = Matrix3::new(0.0, -w.z, w.y, w.z, 0.0, -w.x, -w.y, w.x, 0.0);
+        worst = worst.max((b_dot + skew * pt.b).amax());
+    }
+    assert!(worst < 1e-9, "Ḃ + [ω]×B = {worst:e}");
+}
+
+/// The image-motion conditions (3.2) hold on the reference, and ω2, ω3 equal (3.3).
+#[test]
+fn image_motion_conditions_hold_on_the_reference() {
+    let r = seed_pass(1000.0);
+    for k in 0..30 {
+        let pt = r.at_time(1.0 + 9.9 * k as f64).unwrap();
+        let (a, b) = r.image_motion_residuals(&pt);
+        assert!(a.abs() < 1e-9 * 7.5e3, "(V_rel, e3) = {a:e} m/s");
+        assert!(
+            b.abs() < 1e-9 * r.camera().image_speed,
+            "(V_rel, e2) f/ρ + V = {b:e}"
+        );
+        let (_, vs) = (r.ephemeris)(pt.t);
+        let ve = Vector3::z().cross(&pt.route_point) * r.earth_rate - vs;
+        let rho = pt.rho.norm();
+        let w2 = -ve.dot(&pt.b.row(2).transpose()) / rho;
+        let w3 = ve.dot(&pt.b.row(1).transpose()) / rho + 0.05 / 6.0;
+        assert!(
+            (pt.w.y - w2).abs() < 1e-9 * pt.w.norm(),
+            "{} vs {w2}",
+            pt.w.y
+        );
+        assert!(
+            (pt.w.z - w3).abs() < 1e-9 * pt.w.norm(),
+            "{} vs {w3}",
+            pt.w.z
+        );
+    }
+}
+
+/// Errata 4: route (3.10) peaks near 8e-7 1/m with l = 1000 and near 7e-6 1/m with l = 3000.
+#[test]
+fn route_curvature_peaks_as_errata_4_states() {
+    for (l, expected) in [(1000.0, 8e-7), (3000.0, 7e-6)] {
+        let r = seed_pass(l);
+        let peak = (0..3000)
+            .filter_map(|k| r.at_time(0.1 * k as f64))
+            .map(|p| p.curvature)
+            .fold(0.0, f64::max);
+        println!("l = {l}: peak curvature {peak:.3e} 1/m");
+        assert!((peak / expected - 1.0).abs() < 0.25, "l = {l}: {peak:e}");
+    }
+}
+
+/// A GeoJSON LineString through points of route (3.10) gives a route through the same
+/// waypoints whose reference also meets (3.2), and bad GeoJSON is refused clearly.
+#[test]
+fn geojson_waypoint_route_interpolates_and_is_refused_when_bad() {
+    let seed = SeedRoute {
+        alpha: 0.05,
+        l: 1000.0,
+        k: 100.0,
+    };
+    let coords: Vec<String> = (0..40)
+        .map(|i| {
+            let (la, lo) = seed.lat_lon(Jet::constant(0.003 + 0.0001 * i as f64));
+            format!("[{}, {}]", lo.value().to_degrees(), la.value().to_degrees())
+        })
+        .collect();
+    let text = format!(
+        r#"{{"type": "Feature", "properties": {{}}, "geometry": {{"type": "LineString", "coordinates": [{}]}}}}"#,
+        coords.join(",")
+    );
+    let points = geojson_waypoints(&text).unwrap();
+    let route = WaypointRoute::new(&points).unwrap();
+    for (i, (la, lo)) in points.iter().enumerate() {
+        let (a, b) = route.lat_lon(Jet::constant(route.knots[i]));
+        assert!((a.value() - la).abs() < 1e-9 && (b.value() - lo).abs() < 1e-9);
+    }
+    let lat0 = FRAC_PI_2 - 0.3;
+    let r = RouteReference::synthesise(
+        Box::new(route),
+        Ellipsoid::krasovsky(),
+        camera(),
+        polar_orbit(7.0e6, PI, PI - lat0 - 0.01),
+        0.0,
+        0.0,
+        0.0,
+        100.0,
+    )
+    .unwrap();
+    for k in 0..10 {
+        let pt = r.at_time(5.0 + 9.0 * k as f64).unwrap();
+        let (a, b) = r.image_motion_residuals(&pt);
+        assert!(a.abs() < 1e-9 * 7.5e3 && b.abs() < 1e-9 * 0.05, "{a} {b}");
+    }
+    assert!(geojson_waypoints(
+        r#"{"type": "Polygon", "coordinates": [[[0,0],[1,0],[1,1],[0,0]]]}"#
+    )
+    .unwrap_err()
+    .contains("Polygon, not a LineString"));
+    assert!(geojson_waypoints("{nope").unwrap_err().contains("not JSON"));
+    assert!(
+        geojson_waypoints(r#"{"type": "LineString", "coordinates": [[0, 95]]}"#)
+            .unwrap_err()
+            .contains("coordinate 0")
+    );
+    let few = [(0.1, 0.1), (0.2, 0.1), (0.3, 0.1)];
+    assert!(WaypointRoute::new(&few).unwrap_err().contains("at least 4"));
+    let dup = [(0.1, 0.1), (0.2, 0.1), (0.2, 0.1), (0.3, 0.1)];
+    assert!(WaypointRoute::new(&dup).unwrap_err().contains("coincide"));
+    let uneven = [(0.1, 0.1), (0.2, 0.1), (0.201, 0.1), (0.3, 0.1)];
+    assert!(WaypointRoute::new(&uneven)
+        .unwrap_err()
+        .contains("not smooth enough"));
+}
+
+#[test]
+fn bad_passes_are_refused_with_where() {
+    let lat0 = FRAC_PI_2 - 0.3;
+    let make = |cam: Camera, radius: f64, raan: f64| {
+        RouteReference::synthesise(
+            Box::new(SeedRoute {
+                alpha: 0.05,
+                l: 1000.0,
+                k: 100.0,
+            }),
+            Ellipsoid::krasovsky(),
+            cam,
+            polar_orbit(radius, raan, PI - lat0 - 0.01),
+            0.0,
+            0.0,
+            0.003,
+            300.0,
+        )
+    };
+    let mut cam = camera();
+    cam.focal_length = 0.0;
+    assert!(matches!(
+        make(cam, 7.0e6, PI),
+        Err(RouteError::Input {
+            field: "camera.focal_length",
+            ..
+        })
+    ));
+    let mut cam = camera();
+    cam.image_speed = -1.0;
+    assert!(matches!(
+        make(cam, 7.0e6, PI),
+        Err(RouteError::Input {
+            field: "camera.image_speed",
+            ..
+        })
+    ));
+    assert!(matches!(
+        make(camera(), 6.3e6, PI),
+        Err(RouteError::Input {
+            field: "orbit radius",
+            ..
+        })
+    ));
+    // The satellite on the far side of the Earth: the route is not visible.
+    assert!(matches!(
+        make(camera(), 7.0e6, 0.0),
+        Err(RouteError::NotVisible { .. })
+    ));
+    // A tight off-nadir limit is broken as the satellite passes the route.
+    let mut cam = camera();
+    cam.max_off_nadir = 5f64.to_radians();
+    let e = make(cam, 7.0e6, PI).err().unwrap();
+    assert!(matches!(e, RouteError::OffNadir { .. }), "{e}");
+    assert!(e.to_string().contains("t = "), "{e}");
+}
