@@ -1,0 +1,94 @@
+//! Merging (module docs of `plan`): every cluster of zones with the same motion whose influence
+//! caps intersect becomes one enclosing spherical ellipse, until no two caps intersect.
+
+use super::geometry::{area_fraction, enclose, influences_meet};
+use super::{Context, MergedZone, PlanError, PlanReport, ZoneSpec};
+use crate::keepout::zone::Region;
+
+/// The zones to plan with: the user's, with intersecting clusters merged when `merge` is on
+/// (otherwise each intersection gets a warning). A merged zone must leave the start and the
+/// target outside; one of more than twice its members' area gets a warning.
+pub(super) fn merge_intersecting(
+    cx: &Context,
+    report: &mut PlanReport,
+) -> Result<Vec<ZoneSpec>, PlanError> {
+    let spec = cx.spec;
+    let mut clusters: Vec<Vec<usize>> = (0..spec.zones.len()).map(|i| vec![i]).collect();
+    let mut planned: Vec<ZoneSpec> = spec.zones.clone();
+    loop {
+        let mut pair = None;
+        'search: for a in 0..planned.len() {
+            for b in a + 1..planned.len() {
+                if influences_meet(&planned[a].region, &planned[b].region) {
+                    if spec.merge && planned[a].motion == planned[b].motion {
+                        pair = Some((a, b));
+                        break 'search;
+                    }
+                    let w = format!(
+                        "zones `{}` and `{}` have intersecting influence regions and are not merged{}: a stable spurious equilibrium may exist (Fig. 2.8)",
+                        planned[a].name,
+                        planned[b].name,
+                        if spec.merge { " (they move differently)" } else { "" }
+                    );
+                    if !report.warnings.contains(&w) {
+                        report.warnings.push(w);
+                    }
+                }
+            }
+        }
+        let Some((a, b)) = pair else { break };
+        let mut members = clusters[a].clone();
+        members.extend(clusters[b].iter().copied());
+        let regions: Vec<&Region> = members.iter().map(|&i| &spec.zones[i].region).collect();
+        let names: Vec<String> = members
+            .iter()
+            .map(|&i| spec.zones[i].name.clone())
+            .collect();
+        let region = enclose(&regions).map_err(|size| PlanError::MergeTooLarge {
+            members: names.clone(),
+            size_deg: size.to_degrees(),
+        })?;
+        let merged = ZoneSpec {
+            name: format!("merged_{}", names.join("_")),
+            region,
+            height: None,
+            motion: planned[a].motion,
+        };
+        let described = format!("{} (merging {names:?})", merged.name);
+        cx.check_start(None, &described, &region)?;
+        cx.check_target(None, &described, &merged)?;
+        // b > a: remove b first.
+        planned.remove(b);
+        clusters.remove(b);
+        planned[a] = merged;
+        clusters[a] = members;
+    }
+    for (cluster, z) in clusters.iter().zip(&planned) {
+        if cluster.len() < 2 {
+            continue;
+        }
+        let union = area_fraction(40_000, |x| {
+            cluster
+                .iter()
+                .any(|&i| spec.zones[i].region.margin(x) <= 0.0)
+        });
+        let area = area_fraction(40_000, |x| z.region.contains(x));
+        let ratio = area / union.max(1e-12);
+        let members: Vec<String> = cluster
+            .iter()
+            .map(|&i| spec.zones[i].name.clone())
+            .collect();
+        if ratio > 2.0 {
+            report.warnings.push(format!(
+                "merging {members:?} into `{}` made a zone {ratio:.1}× the area of its parts",
+                z.name
+            ));
+        }
+        report.merged.push(MergedZone {
+            name: z.name.clone(),
+            members,
+            area_ratio: ratio,
+        });
+    }
+    Ok(planned)
+}
