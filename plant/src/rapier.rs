@@ -39,292 +39,27 @@
 //! velocities; wheel speed is read from `joint_velocity`. Rapier's integration is first order
 //! in dt.
 
+mod mass;
+mod scene;
+
+pub use scene::{
+    MassModel, Mount, Part, PartShape, RapierSpec, RapierWheel, SceneError, WheelDrive,
+};
+
 use crate::env::torque::TorqueModel;
 use crate::{Plant, PlantError, WheelCommand};
 use ::nalgebra::{Matrix3, Vector3};
 use lyra_controller::{Attitude, BodyState};
+use mass::{body_mass, dvec, nmat, nvec, proxy_box, wheel_mass};
 use rapier3d_f64::glamx::{DMat3, DQuat, DVec3};
 use rapier3d_f64::prelude::*;
-use thiserror::Error;
+use scene::{non_negative, positive, validate_mass};
 
 /// The documented default Rapier step, s: with [`DEFAULT_SUBSTEPS`] it keeps a 600 s chapter-1
 /// slew within 1e-3 rad and 1e-3 relative rate of the analytic plant (tested).
 pub const DEFAULT_DT: f64 = 0.002;
 /// The documented default solver iterations per step.
 pub const DEFAULT_SUBSTEPS: usize = 4;
-
-/// A solid piece of a body, its mass from a density.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Part {
-    /// The shape.
-    pub shape: PartShape,
-    /// Centre of the shape in the body's frame, m.
-    pub position: Vector3<f64>,
-    /// Density, kg/m³.
-    pub density: f64,
-}
-
-/// The shapes a part can have.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum PartShape {
-    /// A box with these half-extents, m.
-    Cuboid {
-        /// Half-extents along the body's x, y, z, m.
-        half_extents: Vector3<f64>,
-    },
-    /// A cylinder about `axis` (body frame), m.
-    Cylinder {
-        /// Axis direction.
-        axis: Vector3<f64>,
-        /// Radius, m.
-        radius: f64,
-        /// Half of the length, m.
-        half_height: f64,
-    },
-    /// A ball, m.
-    Ball {
-        /// Radius, m.
-        radius: f64,
-    },
-}
-
-/// How a body's mass properties are given.
-#[derive(Clone, Debug, PartialEq)]
-pub enum MassModel {
-    /// Computed from parry3d shapes and densities.
-    Parts(Vec<Part>),
-    /// Explicit: mass (kg) and the inertia tensor about the body's origin, which is its centre
-    /// of mass (kg·m², body frame).
-    Explicit {
-        /// kg.
-        mass: f64,
-        /// kg·m².
-        inertia: Matrix3<f64>,
-    },
-}
-
-/// How the wheels are attached to the bus.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Mount {
-    /// Directly on the bus.
-    Rigid,
-    /// On a platform joined to the bus by a spring–damper on all six degrees of freedom.
-    Spring {
-        /// The platform's mass properties (its origin is the joint's anchor, at `position`).
-        platform: Box<MassModel>,
-        /// Where the platform's origin sits in the bus frame, m.
-        position: Vector3<f64>,
-        /// Translational stiffness per axis, N/m.
-        linear_stiffness: Vector3<f64>,
-        /// Rotational stiffness per axis, N·m/rad.
-        angular_stiffness: Vector3<f64>,
-        /// Translational damping per axis, N·s/m.
-        linear_damping: Vector3<f64>,
-        /// Rotational damping per axis, N·m·s/rad.
-        angular_damping: Vector3<f64>,
-    },
-}
-
-/// A reaction wheel of the Rapier scene.
-#[derive(Clone, Debug, PartialEq)]
-pub struct RapierWheel {
-    /// Spin axis in the mount's frame (any length > 0).
-    pub axis: Vector3<f64>,
-    /// Centre in the mount's frame, m.
-    pub position: Vector3<f64>,
-    /// Mass, kg.
-    pub mass: f64,
-    /// Axial moment of inertia I_a, kg·m².
-    pub axial_inertia: f64,
-    /// Transverse moment of inertia, kg·m² (a thin disc has I_a/2).
-    pub transverse_inertia: f64,
-    /// Static imbalance: a point mass (kg) at this distance from the axis (m).
-    pub static_imbalance: Option<(f64, f64)>,
-    /// Dynamic imbalance: the product of inertia between the axis and a transverse direction,
-    /// kg·m².
-    pub dynamic_imbalance: f64,
-}
-
-/// How wheel commands reach the joints.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum WheelDrive {
-    /// The exact motor torque τ_i = ḣ_i + I_a a_iᵀω̇, equal and opposite on wheel and mount.
-    Torque,
-    /// Rapier's joint velocity motor, tracking Ω_i(t) with this gain (1/s).
-    SpeedServo {
-        /// Motor velocity gain.
-        gain: f64,
-    },
-}
-
-/// Everything the Rapier plant is built from.
-#[derive(Clone, Debug, PartialEq)]
-pub struct RapierSpec {
-    /// The bus.
-    pub bus: MassModel,
-    /// The wheels' mount.
-    pub mount: Mount,
-    /// The wheels.
-    pub wheels: Vec<RapierWheel>,
-    /// Rapier's step, s.
-    pub dt: f64,
-    /// Solver iterations (substeps) per step.
-    pub substeps: usize,
-    /// How the wheels are driven.
-    pub drive: WheelDrive,
-}
-
-/// Why a Rapier scene is refused. Each names the field.
-#[derive(Debug, Error, PartialEq)]
-pub enum SceneError {
-    /// A zero-length or non-finite wheel axis.
-    #[error("wheels[{index}].axis {axis:?} has zero length")]
-    ZeroAxis {
-        /// Wheel index.
-        index: usize,
-        /// The axis.
-        axis: [f64; 3],
-    },
-    /// A negative, zero or non-finite size, density or mass.
-    #[error("{field} = {value} must be positive")]
-    NotPositive {
-        /// Field name.
-        field: String,
-        /// Its value.
-        value: f64,
-    },
-    /// A mount stiffness or damping that is NaN or negative.
-    #[error("{field} = {value} must be zero or positive")]
-    Negative {
-        /// Field name.
-        field: String,
-        /// Its value.
-        value: f64,
-    },
-    /// A step too coarse for the mount's frequency.
-    #[error("dt = {dt} s is too large for the mount's natural frequency of {frequency_hz:.3} Hz (period {period:.4} s): use dt ≤ {suggested:.3e} s (a twentieth of the period)")]
-    StepTooLarge {
-        /// The step, s.
-        dt: f64,
-        /// Highest mount frequency, Hz.
-        frequency_hz: f64,
-        /// Its period, s.
-        period: f64,
-        /// The suggested step, s.
-        suggested: f64,
-    },
-    /// An inertia that is not physical.
-    #[error("{field}: {message}")]
-    Inertia {
-        /// Field name.
-        field: String,
-        /// Why.
-        message: String,
-    },
-}
-
-fn dvec(v: &Vector3<f64>) -> DVec3 {
-    DVec3::new(v.x, v.y, v.z)
-}
-
-fn nvec(v: DVec3) -> Vector3<f64> {
-    Vector3::new(v.x, v.y, v.z)
-}
-
-fn nmat(m: &DMat3) -> Matrix3<f64> {
-    Matrix3::from_columns(&[nvec(m.x_axis), nvec(m.y_axis), nvec(m.z_axis)])
-}
-
-fn positive(field: impl Into<String>, value: f64) -> Result<f64, SceneError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(value)
-    } else {
-        Err(SceneError::NotPositive {
-            field: field.into(),
-            value,
-        })
-    }
-}
-
-fn non_negative(field: impl Into<String>, value: f64) -> Result<f64, SceneError> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(value)
-    } else {
-        Err(SceneError::Negative {
-            field: field.into(),
-            value,
-        })
-    }
-}
-
-fn collider_of(part: &Part) -> Collider {
-    let builder = match part.shape {
-        PartShape::Cuboid { half_extents: h } => ColliderBuilder::cuboid(h.x, h.y, h.z),
-        PartShape::Cylinder {
-            axis,
-            radius,
-            half_height,
-        } => {
-            let rot = DQuat::from_rotation_arc(DVec3::Y, dvec(&axis.normalize()));
-            ColliderBuilder::cylinder(half_height, radius).rotation(rot.to_scaled_axis())
-        }
-        PartShape::Ball { radius } => ColliderBuilder::ball(radius),
-    };
-    builder
-        .translation(dvec(&part.position))
-        .density(part.density)
-        .collision_groups(InteractionGroups::none())
-        .build()
-}
-
-fn validate_mass(field: &str, m: &MassModel) -> Result<(), SceneError> {
-    match m {
-        MassModel::Parts(parts) => {
-            if parts.is_empty() {
-                return Err(SceneError::NotPositive {
-                    field: format!("{field}.parts (count)"),
-                    value: 0.0,
-                });
-            }
-            for (i, p) in parts.iter().enumerate() {
-                let f = |n: &str| format!("{field}.parts[{i}].{n}");
-                positive(f("density"), p.density)?;
-                match p.shape {
-                    PartShape::Cuboid { half_extents: h } => {
-                        for (k, v) in h.iter().enumerate() {
-                            positive(f(&format!("size[{k}]")), 2.0 * v)?;
-                        }
-                    }
-                    PartShape::Cylinder {
-                        axis,
-                        radius,
-                        half_height,
-                    } => {
-                        positive(f("radius"), radius)?;
-                        positive(f("length"), 2.0 * half_height)?;
-                        if axis.norm().is_nan() || axis.norm() <= 1e-12 {
-                            return Err(SceneError::NotPositive {
-                                field: f("axis (length)"),
-                                value: axis.norm(),
-                            });
-                        }
-                    }
-                    PartShape::Ball { radius } => {
-                        positive(f("radius"), radius)?;
-                    }
-                }
-            }
-        }
-        MassModel::Explicit { mass, inertia } => {
-            positive(format!("{field}.mass"), *mass)?;
-            lyra_controller::inertia::validate(inertia).map_err(|message| SceneError::Inertia {
-                field: format!("{field}.inertia"),
-                message,
-            })?;
-        }
-    }
-    Ok(())
-}
 
 /// One body's motion, inertial axes.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -362,24 +97,6 @@ pub struct RapierPlant {
     scene: Vec<crate::SceneBody>,
 }
 
-/// Shapes that stand for a body given only by its mass properties: the box with the same mass
-/// and principal moments (`a² = 6(I_y + I_z − I_x)/m`, …), clamped to a small size.
-fn proxy_box(model: &MassModel) -> Vec<(PartShape, Vector3<f64>)> {
-    match model {
-        MassModel::Parts(parts) => parts.iter().map(|p| (p.shape, p.position)).collect(),
-        MassModel::Explicit { mass, inertia } => {
-            let d = inertia.diagonal();
-            let side = |a: f64, b: f64, c: f64| (6.0 * (b + c - a) / mass).max(1e-4).sqrt();
-            let half = Vector3::new(
-                side(d.x, d.y, d.z),
-                side(d.y, d.z, d.x),
-                side(d.z, d.x, d.y),
-            ) / 2.0;
-            vec![(PartShape::Cuboid { half_extents: half }, Vector3::zeros())]
-        }
-    }
-}
-
 struct WheelLink {
     body: RigidBodyHandle,
     joint: MultibodyJointHandle,
@@ -387,63 +104,6 @@ struct WheelLink {
     axis: Vector3<f64>,
     /// Axial inertia about the joint axis including any imbalance mass, kg·m².
     axial_inertia: f64,
-}
-
-/// Mass properties from an inertia tensor about `com`, through its principal frame (computed
-/// here with nalgebra, right-handed), since parry's own decomposition of a tensor with repeated
-/// principal moments does not keep it.
-fn mass_properties(com: DVec3, mass: f64, inertia: &Matrix3<f64>) -> MassProperties {
-    let eig = ::nalgebra::SymmetricEigen::new(*inertia);
-    let mut frame = eig.eigenvectors;
-    if frame.determinant() < 0.0 {
-        let c = -frame.column(2);
-        frame.set_column(2, &c);
-    }
-    let rot = ::nalgebra::UnitQuaternion::from_matrix(&frame);
-    let q = rot.quaternion();
-    MassProperties::with_principal_inertia_frame(
-        com,
-        mass,
-        dvec(&eig.eigenvalues),
-        DQuat::from_xyzw(q.i, q.j, q.k, q.w),
-    )
-}
-
-/// Mass properties of a body model, and the colliders that carry them (if any).
-fn body_mass(model: &MassModel) -> (MassProperties, Vec<Collider>) {
-    match model {
-        MassModel::Parts(parts) => {
-            let colliders: Vec<Collider> = parts.iter().map(collider_of).collect();
-            let total = colliders
-                .iter()
-                .map(|c| c.mass_properties())
-                .fold(MassProperties::default(), |a, b| a + b);
-            (total, colliders)
-        }
-        MassModel::Explicit { mass, inertia } => {
-            (mass_properties(DVec3::ZERO, *mass, inertia), Vec::new())
-        }
-    }
-}
-
-fn wheel_mass(w: &RapierWheel) -> MassProperties {
-    let a = w.axis.normalize();
-    let seed = if a.x.abs() < 0.9 {
-        Vector3::x()
-    } else {
-        Vector3::y()
-    };
-    let t1 = a.cross(&seed).normalize();
-    // Inertia in the wheel frame (origin at its centre), with the product of inertia between a
-    // and t1 for dynamic imbalance.
-    let mut i = Matrix3::identity() * w.transverse_inertia
-        + a * a.transpose() * (w.axial_inertia - w.transverse_inertia);
-    i -= (a * t1.transpose() + t1 * a.transpose()) * w.dynamic_imbalance;
-    let mut mp = mass_properties(DVec3::ZERO, w.mass, &i);
-    if let Some((m, r)) = w.static_imbalance {
-        mp += MassProperties::new(dvec(&(t1 * r)), m, DVec3::ZERO);
-    }
-    mp
 }
 
 impl RapierPlant {
