@@ -49,11 +49,20 @@ echo "== FMUs from that build"
 target/release/xtask fmu --no-build
 
 log=$(mktemp)
-trap 'rm -f "$log"' EXIT
-echo "== Rust tests"
-cargo test --release --workspace 2>&1 | tee "$log"
+pylog=$(mktemp)
+trap 'rm -f "$log" "$pylog"' EXIT
+# The Python cross-checks need only the FMUs and the CLI built above, so they run beside the
+# Rust tests: each suite leaves a core idle for much of its time (long single tests), and
+# together they fill both. Their output is shown after the Rust tests'.
+echo "== fmpy cross-checks (in the background) and Rust tests"
+(cd python && ../.venv/bin/python -m pytest -q tests) >"$pylog" 2>&1 &
+python_tests=$!
+rust_status=0
+cargo test --release --workspace 2>&1 | tee "$log" || rust_status=$?
+python_status=0
+wait "$python_tests" || python_status=$?
 echo "== fmpy cross-checks"
-(cd python && ../.venv/bin/python -m pytest -q tests) 2>&1 | tee -a "$log"
+tee -a "$log" <"$pylog"
 
 # One closing line for the whole suite (cargo prints one per test binary, pytest one).
 awk '
@@ -62,3 +71,9 @@ awk '
     for (i = 1; i < NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i }
   }
   END { printf "lyra: %d passed, %d failed\n", p, f; exit (f > 0) }' "$log"
+# A suite that stopped before its tests ran (a build error, a crash) counts no failures above,
+# so its exit status decides too.
+if [ "$rust_status" != 0 ] || [ "$python_status" != 0 ]; then
+  echo "lyra: the Rust tests exited with $rust_status, the Python tests with $python_status"
+  exit 1
+fi
