@@ -62,35 +62,22 @@ pub struct RunMeta<'a> {
     pub plots: bool,
 }
 
-/// A route run's ground tracks as GeoJSON (RFC 7946: `[longitude, latitude]` in degrees):
-/// the route the reference aims at and the track the boresight actually imaged.
+/// A route run's ground tracks as GeoJSON (RFC 7946: `[longitude, latitude]` in degrees,
+/// geodetic): the route the reference aims at and the track the boresight actually imaged.
 pub fn geojson(rec: &Recording) -> Option<Vec<(&'static str, String)>> {
     let line = |lat: &str, lon: &str, name: &str| -> Option<String> {
         let (la, lo) = (rec.column(lat)?, rec.column(lon)?);
-        let coords: Vec<[f64; 2]> = lo
-            .iter()
-            .zip(&la)
-            .filter(|(x, y)| x.is_finite() && y.is_finite())
-            .map(|(x, y)| [*x, *y])
-            .collect();
-        let doc = serde_json::json!({
-            "type": "FeatureCollection",
-            "features": [{
-                "type": "Feature",
-                "properties": {"name": name, "source": "lyra"},
-                "geometry": {"type": "LineString", "coordinates": coords},
-            }],
-        });
-        serde_json::to_string_pretty(&doc).ok()
+        let positions: Vec<[f64; 2]> = lo.iter().zip(&la).map(|(x, y)| [*x, *y]).collect();
+        Some(lyra_sim::ground_track::line_collection(name, &positions))
     };
     Some(vec![
         (
             "route.geojson",
-            line("route_lat_deg", "route_lon_deg", "route")?,
+            line("route_lat_gd_deg", "route_lon_deg", "route")?,
         ),
         (
             "imaged_track.geojson",
-            line("lat_deg", "lon_deg", "imaged track")?,
+            line("lat_gd_deg", "lon_deg", "imaged track")?,
         ),
     ])
 }

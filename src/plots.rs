@@ -224,7 +224,7 @@ pub fn time_series(dir: &Path, rec: &Recording) -> Result<Vec<String>, String> {
             false,
         ));
     }
-    if rec.columns.iter().any(|c| c == "route_lat_deg") {
+    if rec.columns.iter().any(|c| c == "route_lat_gd_deg") {
         let pts = |lat: &str, lon: &str| -> Vec<(f64, f64)> {
             let (la, lo) = (
                 rec.column(lat).unwrap_or_default(),
@@ -238,13 +238,13 @@ pub fn time_series(dir: &Path, rec: &Recording) -> Result<Vec<String>, String> {
         };
         let mut written = Vec::new();
         let map = [
-            s("route", pts("route_lat_deg", "route_lon_deg")),
-            s("imaged track", pts("lat_deg", "lon_deg")),
-            s("satellite sub-point", pts("sub_lat_deg", "sub_lon_deg")),
+            s("route", pts("route_lat_gd_deg", "route_lon_deg")),
+            s("imaged track", pts("lat_gd_deg", "lon_deg")),
+            s("satellite sub-point", pts("sub_lat_gd_deg", "sub_lon_deg")),
         ];
         line_plot(
             &dir.join("ground_track.png"),
-            "Ground track (geocentric latitude against longitude, Greenwich)",
+            "Ground track (geodetic latitude against longitude)",
             "longitude, deg",
             "latitude, deg",
             &map,

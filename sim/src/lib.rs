@@ -12,12 +12,14 @@
 //! - [`desat`]: chapter 4's event-driven loop (continuous control, adaptive clock), and
 //!   [`sun_watch`], its Sun-angle watcher;
 //! - [`campaign`], [`keepout_mc`]: dispersed runs on all cores;
+//! - [`ground_track`]: routes and ground tracks as GeoJSON (geodetic WGS-84 by default);
 //! - [`error`]: the errors a user sees.
 
 pub mod campaign;
 pub mod control;
 pub mod desat;
 pub mod error;
+pub mod ground_track;
 pub mod keepout_mc;
 pub mod observe;
 pub mod recording;

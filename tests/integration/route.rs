@@ -94,8 +94,8 @@ fn route_run_writes_geojson_tracks_and_a_ground_track_map() {
     );
     let (rec, _) = run("route_l1000.toml");
     for (file, lat, lon) in [
-        ("route.geojson", "route_lat_deg", "route_lon_deg"),
-        ("imaged_track.geojson", "lat_deg", "lon_deg"),
+        ("route.geojson", "route_lat_gd_deg", "route_lon_deg"),
+        ("imaged_track.geojson", "lat_gd_deg", "lon_deg"),
     ] {
         let doc: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.join(file)).unwrap()).unwrap();
@@ -148,6 +148,75 @@ fn geojson_route_is_imaged_like_the_analytic_one() {
     );
     assert!(dev < 15.0, "{dev}");
     assert_eq!(stats.torque_saturation_samples, 0);
+}
+
+/// GIS tools place lyra's tracks where the input route is: the waypoints of a GeoJSON route
+/// (geodetic WGS-84 in) lie on the `route.geojson` lyra writes (geodetic out). The distance is
+/// measured to the written polyline's segments in a local east–north plane; reading the
+/// latitude as geocentric instead would put the route 18–21 km off at these latitudes.
+#[test]
+fn geojson_route_waypoints_lie_on_the_written_route() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("res");
+    let scenarios = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let st = std::process::Command::new(env!("CARGO_BIN_EXE_lyra"))
+        .args([
+            "run",
+            scenarios.join("route_geojson.toml").to_str().unwrap(),
+        ])
+        .args(["--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let positions = |path: &Path| -> Vec<(f64, f64)> {
+        let doc: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        doc["features"][0]["geometry"]["coordinates"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| (c[0].as_f64().unwrap(), c[1].as_f64().unwrap()))
+            .collect()
+    };
+    let input = positions(&scenarios.join("data/meander.geojson"));
+    let written = positions(&out.join("route.geojson"));
+    // Metres east and north of (lon0, lat0) on a sphere of the mean radius: ample for the
+    // sub-kilometre segments and the metre-level distances compared here.
+    let local = |(lon, lat): (f64, f64), (lon0, lat0): (f64, f64)| {
+        let r = 6.371e6;
+        (
+            (lon - lon0).to_radians() * lat0.to_radians().cos() * r,
+            (lat - lat0).to_radians() * r,
+        )
+    };
+    let mut checked = 0;
+    for &w in &input {
+        let mut best = f64::INFINITY;
+        for pair in written.windows(2) {
+            let (a, b) = (local(pair[0], w), local(pair[1], w));
+            let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+            let s = (-(a.0 * dx + a.1 * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
+            best = best.min((a.0 + s * dx).hypot(a.1 + s * dy));
+        }
+        // Waypoints beyond the pass's ends are not on the written part of the route.
+        let ends = [written[0], written[written.len() - 1]];
+        let beyond = ends.iter().any(|&e| {
+            let (x, y) = local(e, w);
+            x.hypot(y) < 1.0e3
+        }) || best > 5.0e4;
+        if !beyond {
+            assert!(
+                best < 30.0,
+                "waypoint {w:?} is {best:.1} m from the written route"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 10, "only {checked} waypoints fall on the pass");
 }
 
 fn run_text(text: &str) -> (Recording, RunStats) {

@@ -35,9 +35,8 @@ mod tests;
 pub use ellipsoid::Ellipsoid;
 pub use imaging::{curvature_limit, ground_point_map, max_rate, Imaging, ROUTE_COLUMNS};
 pub use reference::{Ephemeris, RoutePoint, RouteReference};
-pub use shape::{geojson_waypoints, Route, SeedRoute, WaypointRoute};
+pub use shape::{Route, SeedRoute, Waypoint, WaypointRoute};
 
-use imaging::lat_lon_deg;
 use nalgebra::Matrix3;
 use thiserror::Error;
 

@@ -7,10 +7,10 @@ use super::orbit::{earth_orbit, OrbitFile};
 use super::{slew, File};
 use crate::control::Control;
 use crate::error::ScenarioError;
+use crate::ground_track::read_waypoints;
 use lyra_controller::guidance::profiles::{AxisProfile, InertialHold};
 use lyra_controller::guidance::route::{
-    geojson_waypoints, Camera, Ellipsoid, Route, RouteError, RouteReference, SeedRoute,
-    WaypointRoute,
+    Camera, Ellipsoid, Route, RouteError, RouteReference, SeedRoute, WaypointRoute,
 };
 use lyra_controller::{Attitude, ThreeAxisLaw};
 use lyra_plant::env::orbit::Orbit;
@@ -49,10 +49,9 @@ pub(super) fn default_off_nadir() -> f64 {
     60.0
 }
 
-#[derive(Debug, Deserialize, Default, Clone, Copy)]
+#[derive(Debug, Deserialize, Clone, Copy)]
 #[serde(rename_all = "snake_case")]
 pub(super) enum EllipsoidName {
-    #[default]
     Krasovsky,
     Wgs84,
 }
@@ -80,8 +79,8 @@ pub(super) fn default_period() -> f64 {
 #[serde(deny_unknown_fields)]
 pub(super) struct RouteFile {
     pub(super) route: RouteShapeFile,
-    #[serde(default)]
-    pub(super) ellipsoid: EllipsoidName,
+    /// Default: Krasovsky for the seed's route, WGS-84 for a GeoJSON one.
+    pub(super) ellipsoid: Option<EllipsoidName>,
     pub(super) focal_length: f64,
     pub(super) image_speed: f64,
     #[serde(default = "default_off_nadir")]
@@ -228,7 +227,7 @@ fn route_reference(
                     format!("cannot read {}: {e}", path.display()),
                 )
             })?;
-            let points = geojson_waypoints(&text).map_err(|e| {
+            let points = read_waypoints(&text).map_err(|e| {
                 loc.error("reference.route.file", format!("{}: {e}", path.display()))
             })?;
             let route = WaypointRoute::new(&points).map_err(|e| {
@@ -247,7 +246,13 @@ fn route_reference(
         },
         max_off_nadir: max_off_nadir_deg.to_radians(),
     };
-    let earth = match ellipsoid {
+    // The seed's route is on its Krasovsky ellipsoid; GeoJSON positions are geodetic WGS-84
+    // (RFC 7946). Either may be overridden: waypoints are then geodetic on the chosen Earth.
+    let default = match route {
+        RouteShapeFile::Seed { .. } => EllipsoidName::Krasovsky,
+        RouteShapeFile::Geojson { .. } => EllipsoidName::Wgs84,
+    };
+    let earth = match ellipsoid.unwrap_or(default) {
         EllipsoidName::Krasovsky => Ellipsoid::krasovsky(),
         EllipsoidName::Wgs84 => Ellipsoid::wgs84(),
     };

@@ -1,4 +1,17 @@
-//! Earth ellipsoids of revolution: the surface point (sec. 3.7) and the ray hit (3.7)–(3.8).
+//! Earth ellipsoids of revolution: the surface point at a geocentric latitude (sec. 3.7), the
+//! point at a geodetic latitude and height and back (the latitude of maps, GIS and RFC 7946
+//! GeoJSON), and the ray hit (3.7)–(3.8).
+//!
+//! Geodetic latitude φ is the angle between the equator and the ellipsoid's normal; the
+//! geocentric latitude ψ of a surface point is that of its radius vector. With
+//! `e² = 1 − b²/a²` and `N(φ) = a/√(1 − e² sin²φ)` (the prime vertical radius), the point at
+//! geodetic (φ, λ) and height h is
+//!
+//! ```text
+//! ((N + h) cos φ cos λ, (N + h) cos φ sin λ, (N (1 − e²) + h) sin φ)
+//! ```
+//!
+//! and on the surface `tan ψ = (b/a)² tan φ`.
 
 use crate::jet::Jet;
 use nalgebra::Vector3;
@@ -39,6 +52,54 @@ impl Ellipsoid {
             .sqrt()
             .recip();
         [h * lon.cos() * cp, h * lon.sin() * cp, h * sp]
+    }
+
+    /// The first eccentricity squared, `e² = 1 − b²/a²`.
+    pub fn eccentricity_squared(&self) -> f64 {
+        1.0 - (self.b * self.b) / (self.a * self.a)
+    }
+
+    /// The point at geodetic latitude φ, longitude λ (rad) and height h above the ellipsoid
+    /// (m), Greenwich axes, over jets of the route parameter (module docs).
+    pub fn geodetic_point(&self, lat: Jet, lon: Jet, height: Jet) -> [Jet; 3] {
+        let e2 = self.eccentricity_squared();
+        let (cp, sp) = (lat.cos(), lat.sin());
+        let n = (sp * sp * -e2 + 1.0).sqrt().recip() * self.a;
+        let horizontal = (n + height) * cp;
+        [
+            horizontal * lon.cos(),
+            horizontal * lon.sin(),
+            (n * (1.0 - e2) + height) * sp,
+        ]
+    }
+
+    /// Geodetic latitude, longitude (rad) and height (m) of a Greenwich point, the inverse of
+    /// [`Ellipsoid::geodetic_point`]: Newton's iteration on `z = (N(1 − e²) + h) sin φ` with
+    /// `p = (N + h) cos φ`, from the latitude the point would have at h = 0, to rounding.
+    pub fn to_geodetic(&self, x: &Vector3<f64>) -> (f64, f64, f64) {
+        let e2 = self.eccentricity_squared();
+        let p = x.x.hypot(x.y);
+        let lon = x.y.atan2(x.x);
+        // φ from tan φ = z / (p (1 − e² N/(N + h))), iterated; N/(N + h) starts at 1.
+        let mut lat = x.z.atan2(p * (1.0 - e2));
+        let mut height = 0.0;
+        for _ in 0..8 {
+            let (s, c) = lat.sin_cos();
+            let n = self.a / (1.0 - e2 * s * s).sqrt();
+            // The better-conditioned of the two expressions for h.
+            height = if c.abs() > s.abs() {
+                p / c - n
+            } else {
+                x.z / s - n * (1.0 - e2)
+            };
+            let next = x.z.atan2(p * (1.0 - e2 * n / (n + height)));
+            let done = (next - lat).abs() < 1e-15;
+            lat = next;
+            if done {
+                break;
+            }
+        }
+        (lat, lon, height)
     }
 
     /// True when the point (m) is outside the ellipsoid.

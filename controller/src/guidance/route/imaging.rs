@@ -75,11 +75,12 @@ impl RouteReference {
     }
 }
 
-/// The columns a route adds to `timeseries.csv` (ARCHITECTURE.md, chapter 3).
-/// `lat_deg, lon_deg` are the boresight's ground point (geocentric, Greenwich), `route_*` the
-/// route point the reference aims at, `sub_*` the satellite's sub-point.
+/// The columns a route adds to `timeseries.csv` (ARCHITECTURE.md, chapter 3). Latitudes are
+/// geodetic on the scenario's ellipsoid (`_gd`), longitudes east of Greenwich: `lat_gd_deg,
+/// lon_deg` are the boresight's ground point, `route_*` the route point the reference aims at,
+/// `sub_*` the satellite's sub-point.
 pub const ROUTE_COLUMNS: [&str; 12] = [
-    "lat_deg",
+    "lat_gd_deg",
     "lon_deg",
     "dev_along_m",
     "dev_cross_m",
@@ -87,26 +88,18 @@ pub const ROUTE_COLUMNS: [&str; 12] = [
     "dv3",
     "curvature",
     "off_nadir_deg",
-    "route_lat_deg",
+    "route_lat_gd_deg",
     "route_lon_deg",
-    "sub_lat_deg",
+    "sub_lat_gd_deg",
     "sub_lon_deg",
 ];
-
-/// Geocentric latitude and longitude (deg) of a Greenwich vector.
-pub(super) fn lat_lon_deg(g: &Vector3<f64>) -> (f64, f64) {
-    (
-        g.z.atan2((g.x * g.x + g.y * g.y).sqrt()).to_degrees(),
-        g.y.atan2(g.x).to_degrees(),
-    )
-}
 
 /// Where the camera actually looks, and how the image moves, for an actual attitude.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Imaging {
     /// The boresight's ground point, inertial, m (None when it misses the Earth).
     pub ground_point: Option<Vector3<f64>>,
-    /// Its geocentric latitude and longitude, rad.
+    /// Its geodetic latitude and longitude, rad.
     pub lat_lon: Option<(f64, f64)>,
     /// Deviation from the route point along the route, m.
     pub along: f64,
@@ -140,11 +133,8 @@ impl RouteReference {
             let d = g - pt.route_point;
             along = d.dot(&tangent);
             cross = d.dot(&side);
-            let gg = n.inverse() * g;
-            lat_lon = Some((
-                gg.z.atan2((gg.x * gg.x + gg.y * gg.y).sqrt()),
-                gg.y.atan2(gg.x),
-            ));
+            let (lat, lon, _) = self.earth.to_geodetic(&(n.inverse() * g));
+            lat_lon = Some((lat, lon));
             let rho = g - rs;
             let w_inertial = attitude.to_inertial(w);
             let v_rel = (Vector3::z() * self.earth_rate).cross(&g) - vs - w_inertial.cross(&rho);

@@ -1,7 +1,7 @@
 //! The reference (3.4) for imaging a route, with the route ODE integrated over the pass and
 //! the frame's rates in closed form.
 
-use super::{lat_lon_deg, Camera, Ellipsoid, Route, RouteError, EARTH_RATE, ROUTE_COLUMNS};
+use super::{Camera, Ellipsoid, Route, RouteError, EARTH_RATE, ROUTE_COLUMNS};
 use crate::attitude::Attitude;
 use crate::guidance::ReferenceGenerator;
 use crate::jet::Jet;
@@ -131,8 +131,7 @@ impl RouteReference {
 
     /// The route point and its p-derivatives (Greenwich): (r_p, τ, ∂τ/∂p).
     pub fn route_derivatives(&self, p: f64) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
-        let (lat, lon) = self.route.lat_lon(Jet::variable(p));
-        let r = self.earth.surface(lat, lon);
+        let r = self.route.point(Jet::variable(p), &self.earth);
         let v = |k: usize| Vector3::new(r[0].d(k), r[1].d(k), r[2].d(k));
         (v(0), v(1), v(2))
     }
@@ -265,9 +264,15 @@ impl ReferenceGenerator for RouteReference {
         match (self.imaging(t, attitude, w), pt) {
             (Some(im), Some(pt)) => {
                 let (lat, lon) = im.lat_lon.unwrap_or((f64::NAN, f64::NAN));
-                let (route_lat, route_lon) = lat_lon_deg(&pt.route_point_greenwich);
+                let geodetic_deg = |g: &Vector3<f64>| {
+                    let (lat, lon, _) = self.earth.to_geodetic(g);
+                    (lat.to_degrees(), lon.to_degrees())
+                };
+                let (route_lat, route_lon) = geodetic_deg(&pt.route_point_greenwich);
                 let (rs, _) = (self.ephemeris)(t);
-                let (sub_lat, sub_lon) = lat_lon_deg(&(self.n(t).inverse() * rs));
+                // The sub-satellite point: the foot of the ellipsoid normal through the
+                // satellite, whose geodetic latitude and longitude are the satellite's.
+                let (sub_lat, sub_lon) = geodetic_deg(&(self.n(t).inverse() * rs));
                 out.extend_from_slice(&[
                     lat.to_degrees(),
                     lon.to_degrees(),

@@ -1,14 +1,27 @@
 //! Route shapes: the seed's route (3.10) and routes through waypoints, written over jets so
 //! that the route point is differentiated exactly.
 
+use super::Ellipsoid;
 use crate::jet::Jet;
 use nalgebra::Vector3;
 
-/// A ground route: geocentric latitude and longitude (rad) as functions of the parameter p,
-/// written over [`Jet`]s so that r_p is differentiated exactly.
+/// A ground route: the route point as a function of the parameter p, written over [`Jet`]s so
+/// that r_p is differentiated exactly.
 pub trait Route: Send + Sync {
-    /// (φ(p), λ(p)).
-    fn lat_lon(&self, p: Jet) -> (Jet, Jet);
+    /// r_p(p), Greenwich axes, m, for the Earth `earth`.
+    fn point(&self, p: Jet, earth: &Ellipsoid) -> [Jet; 3];
+}
+
+/// A waypoint: geodetic latitude and longitude (rad) and height above the ellipsoid (m), as
+/// maps and GeoJSON (RFC 7946) give them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Waypoint {
+    /// Geodetic latitude φ, rad.
+    pub lat: f64,
+    /// Longitude λ, rad.
+    pub lon: f64,
+    /// Height above the ellipsoid, m.
+    pub height: f64,
 }
 
 /// The seed's route (3.10): `φ = π/2 − k p`, `λ = α sin(l p)/sin(k p)`.
@@ -22,16 +35,25 @@ pub struct SeedRoute {
     pub k: f64,
 }
 
-impl Route for SeedRoute {
-    fn lat_lon(&self, p: Jet) -> (Jet, Jet) {
+impl SeedRoute {
+    /// (ψ(p), λ(p)): the seed's latitude is geocentric (sec. 3.7).
+    pub fn lat_lon(&self, p: Jet) -> (Jet, Jet) {
         let lat = (p * -self.k) + std::f64::consts::FRAC_PI_2;
         let lon = (p * self.l).sin() * self.alpha / (p * self.k).sin();
         (lat, lon)
     }
 }
 
-/// A route through waypoints (geocentric latitude, longitude), interpolated by Gaussian radial
-/// basis functions plus a linear term in the cumulative arc length p (rad): infinitely smooth,
+impl Route for SeedRoute {
+    fn point(&self, p: Jet, earth: &Ellipsoid) -> [Jet; 3] {
+        let (lat, lon) = self.lat_lon(p);
+        earth.surface(lat, lon)
+    }
+}
+
+/// A route through [`Waypoint`]s (geodetic latitude, longitude, height), each interpolated by
+/// Gaussian radial basis functions plus a linear term in the cumulative arc length p (rad,
+/// between the waypoints' directions on the unit sphere): infinitely smooth,
 /// so r_p is three times differentiable as the method needs, and exact at every waypoint.
 /// The width is twice the mean spacing (the smallest that keeps the curvature of a
 /// well-sampled route: measured on route (3.10)). Refused: fewer than 4 points, a repeated point, spacing that
@@ -43,23 +65,29 @@ pub struct WaypointRoute {
     pub(super) width: f64,
     pub(super) lat: (Vec<f64>, f64, f64),
     pub(super) lon: (Vec<f64>, f64, f64),
+    pub(super) height: (Vec<f64>, f64, f64),
     /// The last knot (the route's length in arc, rad).
     pub length: f64,
 }
 
 impl WaypointRoute {
-    /// Interpolate `(lat, lon)` waypoints (rad), in order.
-    pub fn new(points: &[(f64, f64)]) -> Result<Self, String> {
+    /// Interpolate the waypoints, in order.
+    pub fn new(points: &[Waypoint]) -> Result<Self, String> {
         if points.len() < 4 {
             return Err(format!(
                 "{} waypoints: a route needs at least 4",
                 points.len()
             ));
         }
-        let unit =
-            |(la, lo): (f64, f64)| Vector3::new(la.cos() * lo.cos(), la.cos() * lo.sin(), la.sin());
+        let unit = |w: Waypoint| {
+            Vector3::new(
+                w.lat.cos() * w.lon.cos(),
+                w.lat.cos() * w.lon.sin(),
+                w.lat.sin(),
+            )
+        };
         let mut knots = vec![0.0];
-        let mut lons = vec![points[0].1];
+        let mut lons = vec![points[0].lon];
         for i in 1..points.len() {
             let d = unit(points[i - 1])
                 .cross(&unit(points[i]))
@@ -70,7 +98,7 @@ impl WaypointRoute {
             }
             knots.push(knots[i - 1] + d);
             // Unwrap the longitude across ±180°.
-            let mut lo = points[i].1;
+            let mut lo = points[i].lon;
             while lo - lons[i - 1] > std::f64::consts::PI {
                 lo -= std::f64::consts::TAU;
             }
@@ -117,10 +145,12 @@ impl WaypointRoute {
             }
             Ok((x.rows(0, n).iter().copied().collect(), x[n], x[n + 1]))
         };
-        let lats: Vec<f64> = points.iter().map(|p| p.0).collect();
+        let lats: Vec<f64> = points.iter().map(|p| p.lat).collect();
+        let heights: Vec<f64> = points.iter().map(|p| p.height).collect();
         Ok(Self {
             lat: solve(&lats)?,
             lon: solve(&lons)?,
+            height: solve(&heights)?,
             knots,
             width,
             length,
@@ -143,46 +173,20 @@ impl WaypointRoute {
     }
 }
 
-impl Route for WaypointRoute {
-    fn lat_lon(&self, p: Jet) -> (Jet, Jet) {
-        (self.eval(&self.lat, p), self.eval(&self.lon, p))
+impl WaypointRoute {
+    /// (φ(p), λ(p), h(p)): geodetic latitude and longitude (rad), height (m).
+    pub fn geodetic(&self, p: Jet) -> (Jet, Jet, Jet) {
+        (
+            self.eval(&self.lat, p),
+            self.eval(&self.lon, p),
+            self.eval(&self.height, p),
+        )
     }
 }
 
-/// Waypoints `(lat, lon)` (rad) from GeoJSON text: a LineString geometry, or a Feature or the
-/// first Feature of a FeatureCollection holding one; coordinates `[lon, lat(, alt)]` in degrees.
-pub fn geojson_waypoints(text: &str) -> Result<Vec<(f64, f64)>, String> {
-    let v: serde_json::Value =
-        serde_json::from_str(text).map_err(|e| format!("not JSON: line {}: {e}", e.line()))?;
-    let geometry = match v["type"].as_str() {
-        Some("FeatureCollection") => v["features"][0]["geometry"].clone(),
-        Some("Feature") => v["geometry"].clone(),
-        _ => v.clone(),
-    };
-    match geometry["type"].as_str() {
-        Some("LineString") => {}
-        Some(other) => return Err(format!("the geometry is a {other}, not a LineString")),
-        None => return Err("no GeoJSON geometry found (expected a LineString)".into()),
+impl Route for WaypointRoute {
+    fn point(&self, p: Jet, earth: &Ellipsoid) -> [Jet; 3] {
+        let (lat, lon, height) = self.geodetic(p);
+        earth.geodetic_point(lat, lon, height)
     }
-    let coords = geometry["coordinates"]
-        .as_array()
-        .ok_or("the LineString has no coordinates")?;
-    coords
-        .iter()
-        .enumerate()
-        .map(|(i, c)| {
-            let lon = c[0]
-                .as_f64()
-                .ok_or(format!("coordinate {i}: longitude is not a number"))?;
-            let lat = c[1]
-                .as_f64()
-                .ok_or(format!("coordinate {i}: latitude is not a number"))?;
-            if !(-90.0..=90.0).contains(&lat) || !lon.is_finite() {
-                return Err(format!(
-                    "coordinate {i}: [{lon}, {lat}] is not a longitude and latitude in degrees"
-                ));
-            }
-            Ok((lat.to_radians(), lon.to_radians()))
-        })
-        .collect()
 }

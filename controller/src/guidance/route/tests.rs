@@ -274,35 +274,44 @@ fn route_curvature_peaks_as_errata_4_states() {
     }
 }
 
-/// A GeoJSON LineString through points of route (3.10) gives a route through the same
-/// waypoints whose reference also meets (3.2), and bad GeoJSON is refused clearly.
+/// Waypoints at points of route (3.10), converted from its geocentric latitude to geodetic by
+/// `tan φ = (a/b)² tan ψ` on the same ellipsoid, give a route through the same Greenwich
+/// points, whose reference also meets (3.2); bad waypoint sets are refused clearly.
 #[test]
-fn geojson_waypoint_route_interpolates_and_is_refused_when_bad() {
+fn waypoint_route_interpolates_geodetic_waypoints_and_is_refused_when_bad() {
     let seed = SeedRoute {
         alpha: 0.05,
         l: 1000.0,
         k: 100.0,
     };
-    let coords: Vec<String> = (0..40)
-        .map(|i| {
-            let (la, lo) = seed.lat_lon(Jet::constant(0.003 + 0.0001 * i as f64));
-            format!("[{}, {}]", lo.value().to_degrees(), la.value().to_degrees())
+    let earth = Ellipsoid::krasovsky();
+    let params: Vec<f64> = (0..40).map(|i| 0.003 + 0.0001 * i as f64).collect();
+    let points: Vec<Waypoint> = params
+        .iter()
+        .map(|&p| {
+            let (psi, lon) = seed.lat_lon(Jet::constant(p));
+            let ratio = (earth.a / earth.b).powi(2);
+            Waypoint {
+                lat: (ratio * psi.value().tan()).atan(),
+                lon: lon.value(),
+                height: 0.0,
+            }
         })
         .collect();
-    let text = format!(
-        r#"{{"type": "Feature", "properties": {{}}, "geometry": {{"type": "LineString", "coordinates": [{}]}}}}"#,
-        coords.join(",")
-    );
-    let points = geojson_waypoints(&text).unwrap();
     let route = WaypointRoute::new(&points).unwrap();
-    for (i, (la, lo)) in points.iter().enumerate() {
-        let (a, b) = route.lat_lon(Jet::constant(route.knots[i]));
-        assert!((a.value() - la).abs() < 1e-9 && (b.value() - lo).abs() < 1e-9);
+    for (i, &p) in params.iter().enumerate() {
+        let a = route.point(Jet::constant(route.knots[i]), &earth);
+        let b = seed.point(Jet::constant(p), &earth);
+        let gap = (0..3)
+            .map(|k| (a[k].value() - b[k].value()).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!(gap < 1e-6, "waypoint {i}: {gap} m from route (3.10)");
     }
     let lat0 = FRAC_PI_2 - 0.3;
     let r = RouteReference::synthesise(
         Box::new(route),
-        Ellipsoid::krasovsky(),
+        earth,
         camera(),
         polar_orbit(7.0e6, PI, PI - lat0 - 0.01),
         0.0,
@@ -316,25 +325,85 @@ fn geojson_waypoint_route_interpolates_and_is_refused_when_bad() {
         let (a, b) = r.image_motion_residuals(&pt);
         assert!(a.abs() < 1e-9 * 7.5e3 && b.abs() < 1e-9 * 0.05, "{a} {b}");
     }
-    assert!(geojson_waypoints(
-        r#"{"type": "Polygon", "coordinates": [[[0,0],[1,0],[1,1],[0,0]]]}"#
-    )
-    .unwrap_err()
-    .contains("Polygon, not a LineString"));
-    assert!(geojson_waypoints("{nope").unwrap_err().contains("not JSON"));
-    assert!(
-        geojson_waypoints(r#"{"type": "LineString", "coordinates": [[0, 95]]}"#)
-            .unwrap_err()
-            .contains("coordinate 0")
-    );
-    let few = [(0.1, 0.1), (0.2, 0.1), (0.3, 0.1)];
+    // Heights are interpolated too: each waypoint's point is at its height above the Earth.
+    let raised: Vec<Waypoint> = points
+        .iter()
+        .enumerate()
+        .map(|(i, w)| Waypoint {
+            height: 100.0 * i as f64,
+            ..*w
+        })
+        .collect();
+    let raised_route = WaypointRoute::new(&raised).unwrap();
+    for (i, w) in raised.iter().enumerate() {
+        let g = raised_route.point(Jet::constant(raised_route.knots[i]), &earth);
+        let (lat, lon, height) =
+            earth.to_geodetic(&Vector3::new(g[0].value(), g[1].value(), g[2].value()));
+        assert!((height - w.height).abs() < 1e-6, "waypoint {i}: {height} m");
+        assert!((lat - w.lat).abs() < 1e-12 && (lon - w.lon).abs() < 1e-12);
+    }
+    let at = |lat: f64| Waypoint {
+        lat,
+        lon: 0.1,
+        height: 0.0,
+    };
+    let few = [at(0.1), at(0.2), at(0.3)];
     assert!(WaypointRoute::new(&few).unwrap_err().contains("at least 4"));
-    let dup = [(0.1, 0.1), (0.2, 0.1), (0.2, 0.1), (0.3, 0.1)];
+    let dup = [at(0.1), at(0.2), at(0.2), at(0.3)];
     assert!(WaypointRoute::new(&dup).unwrap_err().contains("coincide"));
-    let uneven = [(0.1, 0.1), (0.2, 0.1), (0.201, 0.1), (0.3, 0.1)];
+    let uneven = [at(0.1), at(0.2), at(0.201), at(0.3)];
     assert!(WaypointRoute::new(&uneven)
         .unwrap_err()
         .contains("not smooth enough"));
+}
+
+/// On WGS-84 the surface point at geodetic 60° has geocentric latitude
+/// `atan((b/a)² tan 60°)` = 59.83…°, derived from the meridian ellipse; and geodetic
+/// coordinates survive the round trip through Greenwich axes, poles, depths and orbit
+/// heights included.
+#[test]
+fn geodetic_coordinates_convert_by_the_ellipse_and_round_trip() {
+    let earth = Ellipsoid::wgs84();
+    let c = |x: f64| Jet::constant(x);
+    let x = earth.geodetic_point(c(60f64.to_radians()), c(0.0), c(0.0));
+    let geocentric = x[2].value().atan2(x[0].value()).to_degrees();
+    let expected = ((earth.b / earth.a).powi(2) * 60f64.to_radians().tan())
+        .atan()
+        .to_degrees();
+    assert!(
+        (geocentric - expected).abs() < 1e-12,
+        "{geocentric} vs {expected}"
+    );
+    assert!((59.83..59.84).contains(&geocentric), "{geocentric}");
+    // The point is on the ellipsoid.
+    let on = (x[0].value().powi(2) + x[1].value().powi(2)) / earth.a.powi(2)
+        + x[2].value().powi(2) / earth.b.powi(2);
+    assert!((on - 1.0).abs() < 1e-15, "{on}");
+    for lat_deg in [
+        -90.0, -89.999, -60.0, -1.0, 0.0, 0.5, 45.0, 60.0, 89.9, 90.0,
+    ] {
+        for lon_deg in [-179.5, 0.0, 37.6, 180.0] {
+            for height in [-1.0e4, 0.0, 350.0, 7.0e5, 3.6e7] {
+                let lat = f64::to_radians(lat_deg);
+                let lon = f64::to_radians(lon_deg);
+                let g = earth.geodetic_point(c(lat), c(lon), c(height));
+                let g = Vector3::new(g[0].value(), g[1].value(), g[2].value());
+                let (la, lo, h) = earth.to_geodetic(&g);
+                assert!(
+                    (la - lat).abs() < 1e-12,
+                    "{lat_deg} {lon_deg} {height}: lat {la}"
+                );
+                if lat_deg.abs() < 90.0 {
+                    let dlon = (lo - lon + PI).rem_euclid(2.0 * PI) - PI;
+                    assert!(dlon.abs() < 1e-12, "{lat_deg} {lon_deg} {height}: lon {lo}");
+                }
+                assert!(
+                    (h - height).abs() < 1e-6,
+                    "{lat_deg} {lon_deg} {height}: h {h}"
+                );
+            }
+        }
+    }
 }
 
 #[test]
