@@ -288,6 +288,10 @@ fn run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), CliError>
         scenario.control_period,
         scenario.plots,
     );
+    let notes = scenario.notes.clone();
+    for n in &notes {
+        eprintln!("note: {n}");
+    }
     if let lyra::control::Control::Slew(slew) = &scenario.control {
         for w in &slew.report.warnings {
             eprintln!("warning: {w}");
@@ -335,6 +339,7 @@ fn run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), CliError>
         duration,
         control_period: period,
         plots,
+        notes: &notes,
     };
     let scene = sim.plant.scene();
     output::write_all(&dir, &meta, &rec, &stats, sim.control.slew(), &scene)

@@ -31,6 +31,8 @@ pub struct Summary<'a> {
     pub settle_1deg_s: Option<f64>,
     /// The plot files written, or why none were.
     pub plots: Vec<String>,
+    /// How the scenario was read, where the user should know (a section ignored, say).
+    pub notes: &'a [String],
 }
 
 /// The recording as CSV text with a header line.
@@ -60,6 +62,8 @@ pub struct RunMeta<'a> {
     pub control_period: f64,
     /// Write PNG plots.
     pub plots: bool,
+    /// The scenario's notes, for `summary.json`.
+    pub notes: &'a [String],
 }
 
 /// A route run's ground tracks as GeoJSON (RFC 7946: `[longitude, latitude]` in degrees,
@@ -159,6 +163,7 @@ pub fn write_all(
             stats,
             settle_1deg_s: settling_time(&t, &err, 1f64.to_radians()),
             plots: written,
+            notes: meta.notes,
         };
         let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
         fs::write(partial.join("summary.json"), json).map_err(|e| e.to_string())?;

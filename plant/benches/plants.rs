@@ -46,6 +46,7 @@ fn plants(c: &mut Criterion) {
     let spec = RapierSpec {
         bus: MassModel::Explicit {
             mass: 50.0,
+            com: Vector3::zeros(),
             inertia: j - Matrix3::identity() * (2.0 * 0.0796),
         },
         mount: Mount::Rigid,

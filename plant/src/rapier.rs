@@ -42,6 +42,8 @@
 mod mass;
 mod scene;
 
+pub use mass::bus_for_locked_inertia;
+
 pub use scene::{
     MassModel, Mount, Part, PartShape, RapierSpec, RapierWheel, SceneError, WheelDrive,
 };

@@ -30,6 +30,7 @@ fn peer(dt: f64, substeps: usize) -> RapierSpec {
     RapierSpec {
         bus: MassModel::Explicit {
             mass: 50.0,
+            com: Vector3::zeros(),
             inertia: bus,
         },
         mount: Mount::Rigid,
@@ -179,11 +180,13 @@ fn mount_free_decay_frequency_matches_the_analytic_value() {
     let spec = RapierSpec {
         bus: MassModel::Explicit {
             mass: m_bus,
+            com: Vector3::zeros(),
             inertia: Matrix3::from_diagonal(&i_bus),
         },
         mount: Mount::Spring {
             platform: Box::new(MassModel::Explicit {
                 mass: m_p,
+                com: Vector3::zeros(),
                 inertia: Matrix3::from_diagonal(&i_p),
             }),
             position: Vector3::zeros(),
@@ -249,6 +252,7 @@ fn static_imbalance_torque_has_the_expected_amplitude() {
         // A heavy bus, so the system's centre of mass stays at the bus's.
         bus: MassModel::Explicit {
             mass: 1.0e5,
+            com: Vector3::zeros(),
             inertia: Matrix3::from_diagonal(&Vector3::new(1.0e4, 1.0e4, 1.0e4)),
         },
         mount: Mount::Rigid,
@@ -337,6 +341,7 @@ fn bad_scenes_are_refused_naming_the_field() {
     let spring = |k: f64| Mount::Spring {
         platform: Box::new(MassModel::Explicit {
             mass: 5.0,
+            com: Vector3::zeros(),
             inertia: Matrix3::identity() * 0.05,
         }),
         position: Vector3::zeros(),
@@ -416,6 +421,7 @@ fn dynamic_imbalance_torque_has_the_expected_amplitude() {
     let spec = RapierSpec {
         bus: MassModel::Explicit {
             mass: 1.0e5,
+            com: Vector3::zeros(),
             inertia: Matrix3::from_diagonal(&Vector3::new(1.0e4, 1.0e4, 1.0e4)),
         },
         mount: Mount::Rigid,
@@ -455,4 +461,78 @@ fn dynamic_imbalance_torque_has_the_expected_amplitude() {
     let expected = p_xz * omega * omega;
     println!("dynamic imbalance torque amplitude {peak:.5e} N·m, expected P Ω² = {expected:.5e}");
     assert!((peak / expected - 1.0).abs() < 0.02, "{peak} vs {expected}");
+}
+
+/// Wheels 0.4 m off centre and a spring-mounted platform 0.3 m out: the bus chosen by
+/// `bus_for_locked_inertia` gives the locked spacecraft exactly the target J about its centre of
+/// mass, with that centre at the body origin. J is summed here body by body from the world's
+/// own bodies by the parallel-axis theorem, a route independent of the plant's assembly.
+#[test]
+fn offset_wheels_and_platform_get_the_exact_locked_inertia_and_centre() {
+    let target = Matrix3::new(6.0, 0.2, -0.1, 0.2, 7.0, 0.3, -0.1, 0.3, 8.0);
+    let wheels: Vec<RapierWheel> = [
+        Vector3::new(0.4, 0.0, 0.0),
+        Vector3::new(0.0, 0.4, 0.1),
+        Vector3::new(-0.2, 0.1, 0.4),
+    ]
+    .iter()
+    .enumerate()
+    .map(|(k, p)| wheel(Vector3::ith(k, 1.0), *p))
+    .collect();
+    let mount = Mount::Spring {
+        platform: Box::new(MassModel::Explicit {
+            mass: 5.0,
+            com: Vector3::new(0.0, 0.02, 0.0),
+            inertia: Matrix3::from_diagonal(&Vector3::new(0.05, 0.06, 0.07)),
+        }),
+        position: Vector3::new(0.1, -0.2, 0.3),
+        linear_stiffness: Vector3::repeat(2e4),
+        angular_stiffness: Vector3::repeat(50.0),
+        linear_damping: Vector3::zeros(),
+        angular_damping: Vector3::zeros(),
+    };
+    let bus = bus_for_locked_inertia(&target, 80.0, &mount, &wheels);
+    let spec = RapierSpec {
+        bus,
+        mount,
+        wheels,
+        dt: 0.002,
+        substeps: 4,
+        drive: WheelDrive::Torque,
+    };
+    let mut plant =
+        RapierPlant::new(&spec, Attitude::identity(), Vector3::zeros(), &[0.0; 3]).unwrap();
+    // Rapier fills in the bodies' world mass properties on its first step; at rest and
+    // torque-free nothing moves.
+    let idle = WheelCommand {
+        hdot: Vector3::zeros(),
+        wheel_rates: &[0.0; 3],
+    };
+    plant.advance(0.002, &idle, &TorqueSum(vec![])).unwrap();
+    let bodies = plant.body_kinematics();
+    let mass: f64 = bodies.iter().map(|b| b.mass).sum();
+    let centre = bodies.iter().map(|b| b.com * b.mass).sum::<Vector3<f64>>() / mass;
+    let about_centre: Matrix3<f64> = bodies
+        .iter()
+        .map(|b| {
+            let d = b.com - centre;
+            b.inertia + (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * b.mass
+        })
+        .sum();
+    let scale = target.norm();
+    println!(
+        "offset scene: centre {:.2e} m from the origin, |J − J_target| = {:.2e} |J|",
+        centre.norm(),
+        (about_centre - target).norm() / scale
+    );
+    assert!(centre.norm() < 1e-12, "{centre}");
+    assert!(
+        (about_centre - target).norm() < 1e-12 * scale,
+        "{about_centre}"
+    );
+    assert!(
+        (plant.inertia() - target).norm() < 1e-12 * scale,
+        "{}",
+        plant.inertia()
+    );
 }

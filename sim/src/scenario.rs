@@ -137,6 +137,8 @@ pub struct Scenario {
     pub record_every: u64,
     /// Write PNG plots.
     pub plots: bool,
+    /// What the run should tell its user about how the file was read (for `summary.json`).
+    pub notes: Vec<String>,
 }
 
 impl Scenario {
@@ -222,11 +224,10 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
     };
     let disturbances = disturbance::disturbances(loc, &raw.disturbance, base, &inertia)?;
     let integrator = integrator::integrator(loc, &raw.integrator, control_period)?;
+    // One key swaps the plant: the analytic plant ignores a [rapier] section, and says so.
+    let mut notes = Vec::new();
     if raw.rapier.is_some() && raw.plant != rapier::PlantName::Rapier {
-        return Err(loc.error(
-            "rapier",
-            "a [rapier] section needs plant = \"rapier\"".into(),
-        ));
+        notes.push("the [rapier] section is ignored: plant = \"analytic\"".to_string());
     }
     let rapier_spec = match raw.plant {
         rapier::PlantName::Analytic => None,
@@ -271,6 +272,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         rapier: rapier_spec,
         record_every: raw.output.every,
         plots: raw.output.plots,
+        notes,
     })
 }
 

@@ -19,59 +19,59 @@ fn run_text(text: &str) -> Recording {
     Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap().0
 }
 
-/// The chapter-1 slew of 600 s on both plants, from one file changed only in `plant`: both
-/// reach the reference, the outputs have the same columns, and at the documented default
-/// (dt = 0.002 s, 4 substeps) they agree to 1e-3 rad in attitude and 1e-3 of the peak rate.
-#[test]
-fn rapier_and_analytic_plants_agree_on_a_600_s_slew() {
-    let text = std::fs::read_to_string(scenario("rapier_slew.toml")).unwrap();
-    let rapier = run_text(&text);
-    let analytic = run_text(
-        &text
-            .replacen("plant = \"rapier\"", "plant = \"analytic\"", 1)
-            .replace("[rapier]\ndt = 0.002\nsubsteps = 4\n", ""),
-    );
-    assert_eq!(rapier.columns, analytic.columns);
-    assert_eq!(rapier.rows(), analytic.rows());
+/// The largest attitude gap (rad) and rate gap (over the peak rate) between two runs.
+fn gaps(a: &Recording, b: &Recording) -> (f64, f64) {
     let col = |r: &Recording, c: &str| r.column(c).unwrap();
     let (mut att, mut dw, mut w_peak) = (0.0f64, 0.0f64, 0.0f64);
-    for i in 0..rapier.rows() {
-        let qa: Vec<f64> = ["q_w", "q_x", "q_y", "q_z"]
+    for i in 0..a.rows() {
+        let dot: f64 = ["q_w", "q_x", "q_y", "q_z"]
             .iter()
-            .map(|c| col(&analytic, c)[i])
-            .collect();
-        let qr: Vec<f64> = ["q_w", "q_x", "q_y", "q_z"]
-            .iter()
-            .map(|c| col(&rapier, c)[i])
-            .collect();
-        let dot: f64 = qa.iter().zip(&qr).map(|(a, b)| a * b).sum();
+            .map(|c| col(a, c)[i] * col(b, c)[i])
+            .sum();
         att = att.max(2.0 * dot.abs().min(1.0).acos());
-        let wa: Vec<f64> = ["w_x", "w_y", "w_z"]
-            .iter()
-            .map(|c| col(&analytic, c)[i])
-            .collect();
-        let wr: Vec<f64> = ["w_x", "w_y", "w_z"]
-            .iter()
-            .map(|c| col(&rapier, c)[i])
-            .collect();
-        dw = dw.max(
-            wa.iter()
-                .zip(&wr)
-                .map(|(a, b)| (a - b).powi(2))
-                .sum::<f64>()
-                .sqrt(),
-        );
-        w_peak = w_peak.max(wa.iter().map(|a| a * a).sum::<f64>().sqrt());
+        let (mut d2, mut w2) = (0.0, 0.0);
+        for c in ["w_x", "w_y", "w_z"] {
+            d2 += (col(a, c)[i] - col(b, c)[i]).powi(2);
+            w2 += col(a, c)[i].powi(2);
+        }
+        dw = dw.max(d2.sqrt());
+        w_peak = w_peak.max(w2.sqrt());
     }
+    (att, dw / w_peak)
+}
+
+/// The chapter-1 slew of 600 s on both plants, from one file changed only in `plant` (its
+/// `[rapier]` section stays, ignored with a note): both reach the reference, the outputs have
+/// the same columns, and at the documented default (dt = 0.002 s, 4 substeps) they agree to
+/// 1e-3 rad in attitude and 1e-3 of the peak rate.
+#[test]
+fn rapier_and_analytic_plants_agree_on_a_600_s_slew_with_one_key_swapped() {
+    let text = std::fs::read_to_string(scenario("rapier_slew.toml")).unwrap();
+    let swapped = text.replacen("plant = \"rapier\"", "plant = \"analytic\"", 1);
+    assert!(swapped.contains("[rapier]"));
+    let notes = Scenario::from_toml(&swapped, "inline.toml", Path::new("."))
+        .unwrap()
+        .notes;
+    assert!(
+        notes
+            .iter()
+            .any(|n| n.contains("[rapier] section is ignored")),
+        "{notes:?}"
+    );
+    let rapier = run_text(&text);
+    let analytic = run_text(&swapped);
+    assert_eq!(rapier.columns, analytic.columns);
+    assert_eq!(rapier.rows(), analytic.rows());
+    let (att, dw) = gaps(&rapier, &analytic);
     println!(
-        "Rapier against analytic over 600 s: attitude {att:.3e} rad, rate {:.3e} of the peak",
-        dw / w_peak
+        "Rapier against analytic over 600 s: attitude {att:.3e} rad, rate {dw:.3e} of the peak"
     );
     assert!(att <= 1e-3, "{att}");
-    assert!(dw / w_peak <= 1e-3, "{}", dw / w_peak);
+    assert!(dw <= 1e-3, "{dw}");
     for r in [&rapier, &analytic] {
-        assert!(col(r, "err_angle")[0] > 1.0);
-        assert!(*col(r, "err_angle").last().unwrap() < 1e-6);
+        let err = r.column("err_angle").unwrap();
+        assert!(err[0] > 1.0);
+        assert!(*err.last().unwrap() < 1e-6);
     }
 }
 

@@ -226,6 +226,7 @@ impl Model for PlantModel {
                 let spec = RapierSpec {
                     bus: MassModel::Explicit {
                         mass: 100.0,
+                        com: Vector3::zeros(),
                         inertia: j - Matrix3::identity() * (2.0 * ia),
                     },
                     mount: Mount::Rigid,

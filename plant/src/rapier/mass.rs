@@ -1,7 +1,7 @@
 //! Mass properties of the scene's bodies: from parts (through parry's colliders), from explicit
 //! tensors, and the wheels with their imbalances.
 
-use super::scene::{MassModel, Part, PartShape, RapierWheel};
+use super::scene::{MassModel, Mount, Part, PartShape, RapierWheel};
 use ::nalgebra::{Matrix3, Vector3};
 use rapier3d_f64::glamx::{DMat3, DQuat, DVec3};
 use rapier3d_f64::prelude::*;
@@ -43,7 +43,7 @@ pub(super) fn collider_of(part: &Part) -> Collider {
 pub(super) fn proxy_box(model: &MassModel) -> Vec<(PartShape, Vector3<f64>)> {
     match model {
         MassModel::Parts(parts) => parts.iter().map(|p| (p.shape, p.position)).collect(),
-        MassModel::Explicit { mass, inertia } => {
+        MassModel::Explicit { mass, com, inertia } => {
             let d = inertia.diagonal();
             let side = |a: f64, b: f64, c: f64| (6.0 * (b + c - a) / mass).max(1e-4).sqrt();
             let half = Vector3::new(
@@ -51,7 +51,7 @@ pub(super) fn proxy_box(model: &MassModel) -> Vec<(PartShape, Vector3<f64>)> {
                 side(d.y, d.z, d.x),
                 side(d.z, d.x, d.y),
             ) / 2.0;
-            vec![(PartShape::Cuboid { half_extents: half }, Vector3::zeros())]
+            vec![(PartShape::Cuboid { half_extents: half }, *com)]
         }
     }
 }
@@ -87,8 +87,8 @@ pub(super) fn body_mass(model: &MassModel) -> (MassProperties, Vec<Collider>) {
                 .fold(MassProperties::default(), |a, b| a + b);
             (total, colliders)
         }
-        MassModel::Explicit { mass, inertia } => {
-            (mass_properties(DVec3::ZERO, *mass, inertia), Vec::new())
+        MassModel::Explicit { mass, com, inertia } => {
+            (mass_properties(dvec(com), *mass, inertia), Vec::new())
         }
     }
 }
@@ -111,4 +111,64 @@ pub(super) fn wheel_mass(w: &RapierWheel) -> MassProperties {
         mp += MassProperties::new(dvec(&(t1 * r)), m, DVec3::ZERO);
     }
     mp
+}
+
+/// `S(d) = |d|² E − d dᵀ`: what a point mass of 1 kg at d adds to an inertia about the origin
+/// (the parallel-axis theorem).
+fn parallel_axis(d: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::identity() * d.norm_squared() - d * d.transpose()
+}
+
+/// Everything but the bus, locked, in the bus frame: the platform at its place and each wheel
+/// at its place on the mount, with its imbalances.
+fn scene_without_bus(mount: &Mount, wheels: &[RapierWheel]) -> MassProperties {
+    let (mut total, offset) = match mount {
+        Mount::Rigid => (MassProperties::default(), Vector3::zeros()),
+        Mount::Spring {
+            platform, position, ..
+        } => (
+            body_mass(platform)
+                .0
+                .transform_by(&Pose::from_parts(dvec(position), DQuat::IDENTITY)),
+            *position,
+        ),
+    };
+    for w in wheels {
+        let place = Pose::from_parts(dvec(&(offset + w.position)), DQuat::IDENTITY);
+        total += wheel_mass(w).transform_by(&place);
+    }
+    total
+}
+
+/// The explicit bus that makes the locked spacecraft (bus, platform, wheels) have exactly the
+/// inertia `target` about its centre of mass, with that centre at the bus frame's origin: the
+/// analytic plant's body for any geometry.
+///
+/// With the rest of the scene of mass m_A, centre r_A and inertia I_A about r_A, the bus
+/// (mass m_b) is centred at `r_b = −m_A r_A / m_b`, so the whole centre is the origin, and by
+/// the parallel-axis theorem `J = I_b + m_b S(r_b) + I_A + m_A S(r_A)`, so
+///
+/// ```text
+/// I_b = J − I_A − m_A S(r_A) − m_b S(r_b),    S(d) = |d|² E − d dᵀ
+/// ```
+///
+/// The caller checks that I_b is a body's inertia (the wheels may be too heavy or too far out
+/// for the target).
+pub fn bus_for_locked_inertia(
+    target: &Matrix3<f64>,
+    bus_mass: f64,
+    mount: &Mount,
+    wheels: &[RapierWheel],
+) -> MassModel {
+    let rest = scene_without_bus(mount, wheels);
+    let (m_a, r_a) = (rest.mass(), nvec(rest.local_com));
+    let i_a = nmat(&rest.reconstruct_inertia_matrix());
+    let r_b = -r_a * (m_a / bus_mass);
+    let inertia = target - i_a - parallel_axis(&r_a) * m_a - parallel_axis(&r_b) * bus_mass;
+    MassModel::Explicit {
+        mass: bus_mass,
+        com: r_b,
+        // Symmetric by construction; rounding is removed so validation sees it exactly.
+        inertia: (inertia + inertia.transpose()) * 0.5,
+    }
 }

@@ -44,12 +44,13 @@ pub enum PartShape {
 pub enum MassModel {
     /// Computed from parry3d shapes and densities.
     Parts(Vec<Part>),
-    /// Explicit: mass (kg) and the inertia tensor about the body's origin, which is its centre
-    /// of mass (kg·m², body frame).
+    /// Explicit: mass, centre of mass and the inertia tensor about that centre (body frame).
     Explicit {
         /// kg.
         mass: f64,
-        /// kg·m².
+        /// The centre of mass in the body's frame, m.
+        com: Vector3<f64>,
+        /// About `com`, kg·m².
         inertia: Matrix3<f64>,
     },
 }
@@ -234,8 +235,14 @@ pub(super) fn validate_mass(field: &str, m: &MassModel) -> Result<(), SceneError
                 }
             }
         }
-        MassModel::Explicit { mass, inertia } => {
+        MassModel::Explicit { mass, com, inertia } => {
             positive(format!("{field}.mass"), *mass)?;
+            if !com.iter().all(|x| x.is_finite()) {
+                return Err(SceneError::NotPositive {
+                    field: format!("{field}.com (finite)"),
+                    value: com.norm(),
+                });
+            }
             lyra_controller::inertia::validate(inertia).map_err(|message| SceneError::Inertia {
                 field: format!("{field}.inertia"),
                 message,

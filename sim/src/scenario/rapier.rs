@@ -11,7 +11,7 @@
 //! bus_mass = 100.0          # kg, when the bus has no parts
 //!
 //! [[rapier.bus_parts]]      # the bus from shapes and densities; without parts the bus's
-//! shape = "box"             # inertia is spacecraft.inertia less the wheels'
+//! shape = "box"             # J about the centre of mass is spacecraft.inertia
 //! size = [1.0, 1.2, 1.4]    # full extents, m ("cylinder": radius, length, axis; "ball": radius)
 //! position = [0, 0, 0]
 //! density = 100.0
@@ -37,8 +37,8 @@ use super::{positive, vector, Locator};
 use crate::error::ScenarioError;
 use lyra_controller::WheelArray;
 use lyra_plant::rapier::{
-    MassModel, Mount, Part, PartShape, RapierSpec, RapierWheel, WheelDrive, DEFAULT_DT,
-    DEFAULT_SUBSTEPS,
+    bus_for_locked_inertia, MassModel, Mount, Part, PartShape, RapierSpec, RapierWheel, WheelDrive,
+    DEFAULT_DT, DEFAULT_SUBSTEPS,
 };
 use nalgebra::{Matrix3, Vector3};
 use serde::Deserialize;
@@ -181,9 +181,10 @@ fn part(loc: &Locator, i: usize, p: &PartFile) -> Result<Part, ScenarioError> {
     })
 }
 
-/// The Rapier scene a scenario describes. Without bus parts, the bus's inertia is
-/// `spacecraft.inertia` less the wheels' (thin discs at their positions), so that with the
-/// wheels locked the spacecraft has exactly the analytic plant's J.
+/// The Rapier scene a scenario describes. Without bus parts, the bus is chosen by
+/// [`bus_for_locked_inertia`]: with the wheels (thin discs at their positions) and the platform
+/// locked, the spacecraft has exactly the analytic plant's J about its centre of mass, and that
+/// centre is the body origin.
 pub(super) fn build(
     loc: &Locator,
     file: Option<&RapierFile>,
@@ -230,7 +231,6 @@ pub(super) fn build(
         ));
     }
     let mut rapier_wheels = Vec::new();
-    let mut wheels_inertia = Matrix3::zeros();
     for (i, w) in wheels.wheels().iter().enumerate() {
         let extra = r.wheels.get(i);
         let f = |n: &str| format!("rapier.wheels[{i}].{n}");
@@ -249,12 +249,7 @@ pub(super) fn build(
                     ))
                 }
             };
-        let a = w.axis.normalize();
         let ia = w.axial_inertia;
-        wheels_inertia += a * a.transpose() * ia
-            + (Matrix3::identity() - a * a.transpose()) * (ia / 2.0)
-            + (Matrix3::identity() * position.norm_squared() - position * position.transpose())
-                * wheel_mass;
         rapier_wheels.push(RapierWheel {
             axis: w.axis,
             position,
@@ -265,27 +260,6 @@ pub(super) fn build(
             dynamic_imbalance: extra.map_or(0.0, |e| e.dynamic_imbalance),
         });
     }
-    let bus = if r.bus_parts.is_empty() {
-        let bus_inertia = inertia - wheels_inertia;
-        lyra_controller::inertia::validate(&bus_inertia).map_err(|m| {
-            loc.error(
-                "spacecraft.inertia",
-                format!("less the wheels' inertia it is not a body's ({m}): give [[rapier.bus_parts]] or smaller wheels"),
-            )
-        })?;
-        MassModel::Explicit {
-            mass: positive(loc, "rapier.bus_mass", r.bus_mass.unwrap_or(100.0))?,
-            inertia: bus_inertia,
-        }
-    } else {
-        let parts = r
-            .bus_parts
-            .iter()
-            .enumerate()
-            .map(|(i, p)| part(loc, i, p))
-            .collect::<Result<Vec<_>, _>>()?;
-        MassModel::Parts(parts)
-    };
     let mount = match &r.mount {
         None => Mount::Rigid,
         Some(m) if m.kind == MountName::Rigid => Mount::Rigid,
@@ -300,7 +274,11 @@ pub(super) fn build(
             lyra_controller::inertia::validate(&pi)
                 .map_err(|msg| loc.error("rapier.mount.platform_inertia", msg))?;
             Mount::Spring {
-                platform: Box::new(MassModel::Explicit { mass, inertia: pi }),
+                platform: Box::new(MassModel::Explicit {
+                    mass,
+                    com: Vector3::zeros(),
+                    inertia: pi,
+                }),
                 position: vector(m.position),
                 linear_stiffness: vector(m.linear_stiffness),
                 angular_stiffness: vector(m.angular_stiffness),
@@ -308,6 +286,31 @@ pub(super) fn build(
                 angular_damping: vector(m.angular_damping),
             }
         }
+    };
+    let bus = if r.bus_parts.is_empty() {
+        let bus_mass = positive(loc, "rapier.bus_mass", r.bus_mass.unwrap_or(100.0))?;
+        let bus = bus_for_locked_inertia(inertia, bus_mass, &mount, &rapier_wheels);
+        if let MassModel::Explicit {
+            inertia: bus_inertia,
+            ..
+        } = &bus
+        {
+            lyra_controller::inertia::validate(bus_inertia).map_err(|m| {
+                loc.error(
+                    "spacecraft.inertia",
+                    format!("less the wheels' and the platform's inertia about the centre of mass it is not a body's ({m}): give [[rapier.bus_parts]], or lighter or nearer wheels"),
+                )
+            })?;
+        }
+        bus
+    } else {
+        let parts = r
+            .bus_parts
+            .iter()
+            .enumerate()
+            .map(|(i, p)| part(loc, i, p))
+            .collect::<Result<Vec<_>, _>>()?;
+        MassModel::Parts(parts)
     };
     let drive = match r.drive {
         DriveName::Torque => WheelDrive::Torque,
