@@ -172,6 +172,10 @@ enum CliError {
     /// The run or a write failed: exit code 1.
     #[error("{0}")]
     Failed(String),
+    /// The run finished and its outputs are written, but a guarantee was violated (a keep-out
+    /// zone entered): exit code 3.
+    #[error("{0}")]
+    Violated(String),
 }
 
 impl CliError {
@@ -179,6 +183,7 @@ impl CliError {
         match self {
             CliError::BadInput(_) => 2,
             CliError::Failed(_) => 1,
+            CliError::Violated(_) => 3,
         }
     }
 }
@@ -327,12 +332,6 @@ fn run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), CliError>
                 slew.near_saddle_s
             );
         }
-        if slew.violation_samples > 0 {
-            eprintln!(
-                "warning: the axis was inside a keep-out zone for {} samples",
-                slew.violation_samples
-            );
-        }
     }
     let meta = output::RunMeta {
         name: &name,
@@ -344,6 +343,22 @@ fn run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), CliError>
     let scene = sim.plant.scene();
     output::write_all(&dir, &meta, &rec, &stats, sim.control.slew(), &scene)
         .map_err(|e| CliError::Failed(format!("writing {}: {e}", dir.display())))?;
+    // Never silent: the outputs are there to look at, and the exit code says what happened.
+    if let Some(v) = stats.slew.as_ref().and_then(|s| s.first_violation.as_ref()) {
+        let deepest = stats
+            .slew
+            .as_ref()
+            .and_then(|s| s.min_margin_rad.iter().find(|(name, _)| *name == v.zone))
+            .map_or(v.depth_rad, |(_, m)| -m);
+        return Err(CliError::Violated(format!(
+            "the axis entered keep-out zone `{}` at t = {:.3} s ({:.3}° deep then, {:.3}° at the deepest); outputs are in {}",
+            v.zone,
+            v.t,
+            v.depth_rad.to_degrees(),
+            deepest.to_degrees(),
+            dir.display()
+        )));
+    }
     println!(
         "{name}: {} steps in {:.3} s ({:.3} µs/step); final error {:.3e} rad; results in {}",
         stats.steps,

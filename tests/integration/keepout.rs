@@ -355,3 +355,45 @@ fn keepout_monte_carlo_thousand_cases() {
     let (again, _) = lyra::keepout_mc::run(64, 1, 1, |_| {}).unwrap();
     assert_eq!(&results[..64], &again[..]);
 }
+
+/// No silent violation: a slew the sampled, saturating loop cannot keep out of its zone (a
+/// start 0.03° outside, on the far side from the target) runs to its end, writes its outputs,
+/// and exits with code 3, naming the zone, the first instant and the depth. The monitor's
+/// figures agree with the recorded margin column: the first recorded negative margin is no
+/// earlier than the first violation, and the deepest is no deeper than the monitor's.
+#[test]
+fn a_violated_keep_out_guarantee_exits_with_code_3_and_says_where() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let st = Command::new(env!("CARGO_BIN_EXE_lyra"))
+        .args(["run", scenario("keepout_violation.toml").to_str().unwrap()])
+        .args(["--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&st.stderr);
+    assert_eq!(st.status.code(), Some(3), "{err}");
+    for needle in ["entered keep-out zone `cone`", "at t = ", "deep"] {
+        assert!(err.contains(needle), "`{err}` lacks `{needle}`");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let first = &summary["slew"]["first_violation"];
+    assert_eq!(first["zone"], "cone", "{summary}");
+    let t_first = first["t"].as_f64().unwrap();
+    let (rec, stats) = run("keepout_violation.toml");
+    let slew = stats.slew.unwrap();
+    assert_eq!(slew.first_violation.as_ref().unwrap().t, t_first);
+    let deepest = -slew.min_margin_rad[0].1;
+    assert!(deepest > 0.0);
+    let t = rec.column("t").unwrap();
+    let margin = rec.column("margin_cone").unwrap();
+    let recorded_first = t
+        .iter()
+        .zip(&margin)
+        .find(|(_, m)| **m < 0.0)
+        .map(|(t, _)| *t)
+        .unwrap();
+    assert!(recorded_first >= t_first, "{recorded_first} < {t_first}");
+    let recorded_deepest = margin.iter().cloned().fold(f64::INFINITY, f64::min);
+    assert!(-recorded_deepest <= deepest + 1e-12);
+}

@@ -22,6 +22,8 @@ pub struct SlewStats {
     pub min_margin_rad: Vec<(String, f64)>,
     /// Samples with the axis inside any user zone.
     pub violation_samples: u64,
+    /// The first instant, at any integration step or sample, with the axis inside a user zone.
+    pub first_violation: Option<Violation>,
     /// Time within the escape radius of a saddle, s.
     pub near_saddle_s: f64,
     /// True when that time exceeded [`LINGER_S`].
@@ -58,6 +60,17 @@ pub fn region_at(zone: &lyra_controller::keepout::plan::ZoneSpec, t: f64) -> Reg
         None => zone.region,
         Some(m) => zone.region.rotated(&m.at(t)),
     }
+}
+
+/// Where a keep-out guarantee first failed.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Violation {
+    /// Time, s.
+    pub t: f64,
+    /// The zone entered.
+    pub zone: String,
+    /// How deep the axis was then, rad (the least margin over the run is the deepest).
+    pub depth_rad: f64,
 }
 
 /// Watches one slew.
@@ -117,6 +130,13 @@ impl<'a> SlewMonitor<'a> {
             let margin = region.margin(n);
             *m = m.min(margin);
             inside |= margin < 0.0;
+            if margin < 0.0 && self.stats.first_violation.is_none() {
+                self.stats.first_violation = Some(Violation {
+                    t,
+                    zone: z.name.clone(),
+                    depth_rad: -margin,
+                });
+            }
         }
         inside
     }
