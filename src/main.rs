@@ -202,7 +202,7 @@ fn check_inertia(inertia: &[f64]) -> Result<[f64; 3], String> {
         ));
     }
     let j = [inertia[0], inertia[1], inertia[2]];
-    validate_inertia(&Matrix3::from_diagonal(&j.into())).map_err(|m| format!("--inertia: {m}"))?;
+    validate_inertia(&Matrix3::from_diagonal(&j.into())).map_err(|e| format!("--inertia: {e}"))?;
     Ok(j)
 }
 

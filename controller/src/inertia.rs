@@ -1,26 +1,44 @@
 //! Physical admissibility of an inertia tensor.
 
 use nalgebra::Matrix3;
+use thiserror::Error;
 
-/// Validate an inertia tensor: symmetric, positive-definite, triangle inequality on the
-/// principal moments.
-pub fn validate(j: &Matrix3<f64>) -> Result<(), String> {
+/// Why a tensor is not a rigid body's inertia.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum InertiaError {
+    /// A NaN or infinite entry.
+    #[error("{0} has a non-finite entry")]
+    NonFinite(Matrix3<f64>),
+    /// J ≠ Jᵀ (beyond 1e-12 of its largest entry).
+    #[error("{0} is not symmetric")]
+    NotSymmetric(Matrix3<f64>),
+    /// A principal moment ≤ 0.
+    #[error("principal moments ({0}, {1}, {2}) are not all positive: not positive-definite")]
+    NotPositiveDefinite(f64, f64, f64),
+    /// A principal moment larger than the sum of the other two (no mass distribution has it).
+    #[error("principal moments ({0}, {1}, {2}) break the triangle inequality (each must be at most the sum of the other two)")]
+    Triangle(f64, f64, f64),
+}
+
+/// Validate an inertia tensor: finite, symmetric, positive-definite, triangle inequality on
+/// the principal moments. Every front end (scenario files, the FMUs, the C API, the Rapier
+/// scene) checks J here and nowhere else.
+pub fn validate(j: &Matrix3<f64>) -> Result<(), InertiaError> {
+    if !j.iter().all(|x| x.is_finite()) {
+        return Err(InertiaError::NonFinite(*j));
+    }
     let scale = j.abs().max();
     if (j - j.transpose()).abs().max() > 1e-12 * scale {
-        return Err(format!("{j} is not symmetric"));
+        return Err(InertiaError::NotSymmetric(*j));
     }
     let eig = j.symmetric_eigenvalues();
     let (a, b, c) = (eig[0], eig[1], eig[2]);
     if eig.min() <= 0.0 {
-        return Err(format!(
-            "principal moments ({a}, {b}, {c}) are not all positive: not positive-definite"
-        ));
+        return Err(InertiaError::NotPositiveDefinite(a, b, c));
     }
     let tol = 1e-12 * (a + b + c);
     if a + b < c - tol || b + c < a - tol || a + c < b - tol {
-        return Err(format!(
-            "principal moments ({a}, {b}, {c}) break the triangle inequality (each must be at most the sum of the other two)"
-        ));
+        return Err(InertiaError::Triangle(a, b, c));
     }
     Ok(())
 }
@@ -38,16 +56,19 @@ mod tests {
         assert!(
             validate(&Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 3.0)))
                 .unwrap_err()
+                .to_string()
                 .contains("triangle")
         );
         assert!(
             validate(&Matrix3::new(2.0, 2.5, 0.0, 2.5, 3.0, 0.0, 0.0, 0.0, 4.0))
                 .unwrap_err()
+                .to_string()
                 .contains("positive-definite")
         );
         assert!(
             validate(&Matrix3::new(2.0, 0.1, 0.0, 0.0, 3.0, 0.0, 0.0, 0.0, 4.0))
                 .unwrap_err()
+                .to_string()
                 .contains("symmetric")
         );
     }

@@ -27,5 +27,7 @@ pub mod three_axis;
 pub mod wheels;
 
 pub use attitude::Attitude;
-pub use three_axis::{BodyState, LawOutput, LawTorque, Reference, ThreeAxisLaw, Unwinding};
+pub use three_axis::{
+    BodyState, GainError, LawOutput, LawTorque, Reference, ThreeAxisLaw, Unwinding,
+};
 pub use wheels::{MinimumTorque, Realisation, Saturation, Wheel, WheelArray};

@@ -32,6 +32,7 @@
 
 use crate::attitude::{skew, Attitude};
 use nalgebra::{Matrix3, Vector3};
+use thiserror::Error;
 
 /// The body's kinematic state as the controller sees it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -95,6 +96,17 @@ pub enum ThreeAxisLaw {
     Mrp { k: f64, p: f64 },
 }
 
+/// A gain the Lyapunov argument cannot use: every gain of (1.5), (1.6) and the MRP law must be
+/// finite and positive for V to be positive definite and V̇ ≤ 0.
+#[derive(Debug, Error, Clone, Copy, PartialEq)]
+#[error("{gain} = {value} must be finite and positive")]
+pub struct GainError {
+    /// The gain's name as the law writes it (`k_a`, `k_q`, `k_w`, `k`, `p`).
+    pub gain: &'static str,
+    /// As given.
+    pub value: f64,
+}
+
 /// What a law returns for one sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LawOutput {
@@ -109,6 +121,20 @@ pub struct LawOutput {
 }
 
 impl ThreeAxisLaw {
+    /// The law, if every gain is finite and positive; the one check of the gains that every
+    /// front end (scenario files, the FMUs and the C API through them) calls.
+    pub fn checked(self) -> Result<Self, GainError> {
+        let gains: [(&'static str, f64); 2] = match self {
+            ThreeAxisLaw::Dcm { k_a, k_w } => [("k_a", k_a), ("k_w", k_w)],
+            ThreeAxisLaw::Quaternion { k_q, k_w, .. } => [("k_q", k_q), ("k_w", k_w)],
+            ThreeAxisLaw::Mrp { k, p } => [("k", k), ("p", p)],
+        };
+        match gains.iter().find(|(_, v)| !(v.is_finite() && *v > 0.0)) {
+            Some(&(gain, value)) => Err(GainError { gain, value }),
+            None => Ok(self),
+        }
+    }
+
     /// The rate-damping gain (k_ω, or P for the MRP law), N·m·s.
     pub fn damping(&self) -> f64 {
         match *self {
@@ -237,6 +263,34 @@ pub fn basilisk_torque(m_ctrl: &Vector3<f64>, w: &Vector3<f64>, h: &Vector3<f64>
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn gains_are_checked_finite_and_positive_naming_the_gain() {
+        let dcm = ThreeAxisLaw::Dcm { k_a: 0.1, k_w: 1.2 };
+        assert_eq!(dcm.checked(), Ok(dcm));
+        let bad = ThreeAxisLaw::Quaternion {
+            k_q: 0.4,
+            k_w: -1.0,
+            unwinding: Unwinding::None,
+        };
+        assert_eq!(
+            bad.checked(),
+            Err(GainError {
+                gain: "k_w",
+                value: -1.0
+            })
+        );
+        let nan = ThreeAxisLaw::Mrp {
+            k: f64::NAN,
+            p: 1.0,
+        };
+        assert_eq!(nan.checked().unwrap_err().gain, "k");
+        assert!(ThreeAxisLaw::Mrp { k: 1.0, p: 0.0 }
+            .checked()
+            .unwrap_err()
+            .to_string()
+            .contains("p = 0 must be finite and positive"));
+    }
     use crate::attitude::quaternion_rate;
     use nalgebra::Vector4;
 

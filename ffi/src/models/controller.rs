@@ -132,20 +132,21 @@ impl ControllerModel {
         let s = slots();
         let v = &self.values;
         let j = Matrix3::from_fn(|r, c| v[s.j + 3 * r + c]);
-        lyra_controller::inertia::validate(&j).map_err(ModelError::Inertia)?;
+        lyra_controller::inertia::validate(&j).map_err(|e| ModelError::Inertia(e.to_string()))?;
+        // The law's own check names the gain; the variable table names K and P in capitals.
         let law = match v[s.law] as i32 {
             0 => ThreeAxisLaw::Quaternion {
-                k_q: positive(v, s.k_q, "k_q")?,
-                k_w: positive(v, s.k_w, "k_w")?,
+                k_q: v[s.k_q],
+                k_w: v[s.k_w],
                 unwinding: Unwinding::PositiveScalar,
             },
             1 => ThreeAxisLaw::Dcm {
-                k_a: positive(v, s.k_a, "k_a")?,
-                k_w: positive(v, s.k_w, "k_w")?,
+                k_a: v[s.k_a],
+                k_w: v[s.k_w],
             },
             2 => ThreeAxisLaw::Mrp {
-                k: positive(v, s.k, "K")?,
-                p: positive(v, s.p, "P")?,
+                k: v[s.k],
+                p: v[s.p],
             },
             other => {
                 return Err(ModelError::out_of_domain(
@@ -154,7 +155,16 @@ impl ControllerModel {
                     "must be 0 (quaternion), 1 (DCM) or 2 (MRP)",
                 ))
             }
-        };
+        }
+        .checked()
+        .map_err(|e| {
+            let name = match e.gain {
+                "k" => "K",
+                "p" => "P",
+                other => other,
+            };
+            ModelError::out_of_domain(name, e.value, "must be positive")
+        })?;
         let wheels = WheelArray::orthogonal(
             1.0,
             positive(v, s.m0, "M0")?,

@@ -154,7 +154,7 @@ impl Model for PlantModel {
         let s = slots();
         let v = &self.values;
         let j = Matrix3::from_fn(|r, c| v[s.j + 3 * r + c]);
-        lyra_controller::inertia::validate(&j).map_err(ModelError::Inertia)?;
+        lyra_controller::inertia::validate(&j).map_err(|e| ModelError::Inertia(e.to_string()))?;
         let q0 = [v[s.q0], v[s.q0 + 1], v[s.q0 + 2], v[s.q0 + 3]];
         let attitude = Attitude::from_scalar_first(q0)
             .ok_or_else(|| ModelError::out_of_domain("q0", format!("{q0:?}"), "has zero norm"))?;

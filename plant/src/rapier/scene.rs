@@ -243,9 +243,9 @@ pub(super) fn validate_mass(field: &str, m: &MassModel) -> Result<(), SceneError
                     value: com.norm(),
                 });
             }
-            lyra_controller::inertia::validate(inertia).map_err(|message| SceneError::Inertia {
+            lyra_controller::inertia::validate(inertia).map_err(|e| SceneError::Inertia {
                 field: format!("{field}.inertia"),
-                message,
+                message: e.to_string(),
             })?;
         }
     }

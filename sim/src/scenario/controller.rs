@@ -1,7 +1,7 @@
 //! The `[controller]` section: which law, with which gains (1.x laws of chapter 1, the
 //! keep-out law of chapter 2).
 
-use super::locator::{positive, Locator};
+use super::locator::Locator;
 use crate::error::ScenarioError;
 use lyra_controller::{ThreeAxisLaw, Unwinding};
 use serde::Deserialize;
@@ -39,20 +39,20 @@ pub(super) enum UnwindingName {
 }
 
 impl ControllerFile {
-    /// The gain `name`, which the chosen law needs: present and positive.
+    /// The gain `name`, which the chosen law needs: present (its value is checked by the law,
+    /// [`ThreeAxisLaw::checked`], or for the keep-out law here).
     pub(super) fn gain(
         &self,
         loc: &Locator,
         name: &str,
         v: Option<f64>,
     ) -> Result<f64, ScenarioError> {
-        match v {
-            Some(v) => positive(loc, &format!("controller.{name}"), v),
-            None => Err(loc.error(
+        v.ok_or_else(|| {
+            loc.error(
                 "controller",
                 format!("the {:?} law needs `{name}`", self.law).to_lowercase(),
-            )),
-        }
+            )
+        })
     }
 
     /// The three-axis law (1.x) the section names, or `None` for the keep-out law, whose gains
@@ -97,6 +97,14 @@ impl ControllerFile {
                 format!("the {:?} law does not use `{first}`", self.law).to_lowercase(),
             ));
         }
-        Ok(law)
+        law.map(|l| {
+            l.checked().map_err(|e| {
+                loc.error(
+                    &format!("controller.{}", e.gain),
+                    format!("{} must be positive", e.value),
+                )
+            })
+        })
+        .transpose()
     }
 }

@@ -191,7 +191,7 @@ pub fn from_toml(text: &str, file: &str) -> Result<DesatScenario, ScenarioError>
 
 fn build(raw: File, loc: &Locator) -> Result<DesatScenario, ScenarioError> {
     let inertia = Matrix3::from_fn(|i, j| raw.spacecraft.inertia[i][j]);
-    validate_inertia(&inertia).map_err(|m| loc.error("spacecraft.inertia", m))?;
+    validate_inertia(&inertia).map_err(|e| loc.error("spacecraft.inertia", e.to_string()))?;
     let orbit = earth_orbit(loc, "orbit", &raw.orbit)?;
     let period = match orbit {
         lyra_plant::env::orbit::EarthOrbit::Kepler(k) => k.period(),

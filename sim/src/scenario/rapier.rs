@@ -272,7 +272,7 @@ pub(super) fn build(
             let pi = m.platform_inertia.unwrap_or([0.05, 0.05, 0.05]);
             let pi = Matrix3::from_diagonal(&vector(pi));
             lyra_controller::inertia::validate(&pi)
-                .map_err(|msg| loc.error("rapier.mount.platform_inertia", msg))?;
+                .map_err(|e| loc.error("rapier.mount.platform_inertia", e.to_string()))?;
             Mount::Spring {
                 platform: Box::new(MassModel::Explicit {
                     mass,

@@ -130,7 +130,10 @@ pub(super) fn control(
                     ))
                 }
             };
-            let gains = (c.gain(loc, "k_r", c.k_r)?, c.gain(loc, "k_w", c.k_w)?);
+            let gains = (
+                positive(loc, "controller.k_r", c.gain(loc, "k_r", c.k_r)?)?,
+                positive(loc, "controller.k_w", c.gain(loc, "k_w", c.k_w)?)?,
+            );
             slew::build(
                 loc,
                 raw.keepout.as_ref(),

@@ -1,8 +1,9 @@
 //! The `[spacecraft]`, `[[wheels]]` and `[actuator]` sections: J, the wheels (1.7)–(1.8) and
 //! the actuator limits.
 
-use super::locator::{positive, vector, Locator};
+use super::locator::{vector, Locator};
 use crate::error::ScenarioError;
+use lyra_controller::wheels::WheelError;
 use lyra_controller::{MinimumTorque, Wheel, WheelArray};
 use nalgebra::Matrix3;
 use serde::Deserialize;
@@ -55,7 +56,8 @@ pub(super) fn inertia(loc: &Locator, s: &SpacecraftFile) -> Result<Matrix3<f64>,
         InertiaFile::Principal(d) => Matrix3::from_diagonal(&vector(d)),
         InertiaFile::Full(m) => Matrix3::from_fn(|i, k| m[i][k]),
     };
-    lyra_controller::inertia::validate(&inertia).map_err(|m| loc.error("spacecraft.inertia", m))?;
+    lyra_controller::inertia::validate(&inertia)
+        .map_err(|e| loc.error("spacecraft.inertia", e.to_string()))?;
     Ok(inertia)
 }
 
@@ -70,12 +72,8 @@ pub(super) fn wheels(
     let mut momenta0 = Vec::new();
     for (i, w) in files.iter().enumerate() {
         let f = |name: &str| format!("wheels[{i}].{name}");
-        if vector(w.axis).norm() < 1e-9 {
-            return Err(loc.error(&f("axis"), format!("{:?} has zero length", w.axis)));
-        }
-        positive(loc, &f("axial_inertia"), w.axial_inertia)?;
-        positive(loc, &f("max_torque"), w.max_torque)?;
-        positive(loc, &f("max_momentum"), w.max_momentum)?;
+        // The wheels' own limits are the wheel array's to check (WheelArray::new); the initial
+        // momentum is the scenario's.
         if w.momentum0.abs() > w.max_momentum {
             return Err(loc.error(
                 &f("momentum0"),
@@ -90,21 +88,22 @@ pub(super) fn wheels(
         });
         momenta0.push(w.momentum0);
     }
-    let m0 = match actuator.max_torque {
-        Some(m) => positive(loc, "actuator.max_torque", m)?,
-        None => f64::INFINITY,
-    };
+    let m0 = actuator.max_torque.unwrap_or(f64::INFINITY);
     let minimum = match actuator.min_torque {
         None => MinimumTorque::None,
-        Some(m) => {
-            let m = positive(loc, "actuator.min_torque", m)?;
-            match actuator.min_torque_mode {
-                MinTorqueMode::DeadBand => MinimumTorque::DeadBand(m),
-                MinTorqueMode::Quantum => MinimumTorque::Quantum(m),
-            }
-        }
+        Some(m) => match actuator.min_torque_mode {
+            MinTorqueMode::DeadBand => MinimumTorque::DeadBand(m),
+            MinTorqueMode::Quantum => MinimumTorque::Quantum(m),
+        },
     };
-    let wheels =
-        WheelArray::new(wheels, m0, minimum).map_err(|e| loc.error("wheels", e.to_string()))?;
+    let wheels = WheelArray::new(wheels, m0, minimum).map_err(|e| {
+        let field = match &e {
+            WheelError::ZeroAxis { index, .. } => format!("wheels[{index}].axis"),
+            WheelError::BadLimit { index, field, .. } => format!("wheels[{index}].{field}"),
+            WheelError::BadArrayLimit { field, .. } => format!("actuator.{field}"),
+            WheelError::NotSpanning { .. } => "wheels".to_string(),
+        };
+        loc.error(&field, e.to_string())
+    })?;
     Ok((wheels, momenta0))
 }
