@@ -151,13 +151,15 @@ fn desat_solve_cmd(
     g: f64,
     h: f64,
     theta_max_deg: f64,
-) -> Result<serde_json::Value, String> {
+) -> Result<serde_json::Value, ArgError> {
     use lyra_controller::guidance::desaturation::solver::{Problem, Solution};
     let p = Problem::new(f, g, h, theta_max_deg.to_radians()).map_err(|e| match e {
         lyra_controller::guidance::desaturation::solver::ProblemError::ThetaMax(_) => {
-            format!("--theta-max-deg = {theta_max_deg} must be in (0, 90)")
+            ArgError::Domain(format!(
+                "--theta-max-deg = {theta_max_deg} must be in (0, 90)"
+            ))
         }
-        other => format!("--{other}"),
+        other => ArgError::Domain(format!("--{other}")),
     })?;
     let json = |s: Solution| serde_json::json!({"phi": s.phi, "psi": s.psi, "theta": s.theta, "value": s.value});
     Ok(serde_json::json!({"exact": json(p.solve_exact()), "approx": json(p.solve_approx())}))
@@ -178,6 +180,12 @@ enum CliError {
     Violated(String),
 }
 
+impl From<lyra::output::WriteError> for CliError {
+    fn from(e: lyra::output::WriteError) -> Self {
+        CliError::Failed(format!("writing the outputs: {e}"))
+    }
+}
+
 impl CliError {
     fn exit_code(&self) -> u8 {
         match self {
@@ -188,29 +196,57 @@ impl CliError {
     }
 }
 
+/// Why a command's arguments were refused (exit code 2).
+#[derive(Debug, thiserror::Error)]
+enum ArgError {
+    /// A number that must be finite and positive.
+    #[error("{arg} = {value} must be finite and positive")]
+    NotPositive { arg: &'static str, value: f64 },
+    /// --inertia with other than three moments.
+    #[error("--inertia takes three principal moments A,B,C; got {0:?}")]
+    InertiaCount(Vec<f64>),
+    /// Moments that are no body's.
+    #[error("--inertia: {0}")]
+    Inertia(#[from] lyra_controller::inertia::InertiaError),
+    /// The law's attitude gain given in the other law's form.
+    #[error("the {law} law takes {takes} (and not {not})")]
+    GainForm {
+        law: &'static str,
+        takes: &'static str,
+        not: &'static str,
+    },
+    /// A value outside what the command can answer, in the library's words.
+    #[error("{0}")]
+    Domain(String),
+}
+
+impl From<ArgError> for CliError {
+    fn from(e: ArgError) -> Self {
+        CliError::BadInput(e.to_string())
+    }
+}
+
 /// Print a command's JSON answer; its refusal is bad input.
-fn print_json(answer: Result<serde_json::Value, String>) -> Result<(), CliError> {
-    let v = answer.map_err(CliError::BadInput)?;
+fn print_json(answer: Result<serde_json::Value, ArgError>) -> Result<(), CliError> {
+    let v = answer?;
     println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
     Ok(())
 }
 
-fn check_inertia(inertia: &[f64]) -> Result<[f64; 3], String> {
+fn check_inertia(inertia: &[f64]) -> Result<[f64; 3], ArgError> {
     if inertia.len() != 3 {
-        return Err(format!(
-            "--inertia takes three principal moments A,B,C; got {inertia:?}"
-        ));
+        return Err(ArgError::InertiaCount(inertia.to_vec()));
     }
     let j = [inertia[0], inertia[1], inertia[2]];
-    validate_inertia(&Matrix3::from_diagonal(&j.into())).map_err(|e| format!("--inertia: {e}"))?;
+    validate_inertia(&Matrix3::from_diagonal(&j.into()))?;
     Ok(j)
 }
 
-fn check_positive(name: &str, v: f64) -> Result<f64, String> {
-    if v.is_finite() && v > 0.0 {
-        Ok(v)
+fn check_positive(arg: &'static str, value: f64) -> Result<f64, ArgError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
     } else {
-        Err(format!("{name} = {v} must be finite and positive"))
+        Err(ArgError::NotPositive { arg, value })
     }
 }
 
@@ -229,16 +265,26 @@ fn bounds_cmd(
     k_q: Option<f64>,
     k_w: f64,
     m_max: f64,
-) -> Result<serde_json::Value, String> {
+) -> Result<serde_json::Value, ArgError> {
     let j = check_inertia(inertia)?;
     let k_w = check_positive("--k-w", k_w)?;
     let m_max = check_positive("--m-max", m_max)?;
     let k_a = match (law, k_a, k_q) {
         (LawArg::Dcm, Some(k), None) => check_positive("--k-a", k)?,
         (LawArg::Quaternion, None, Some(k)) => check_positive("--k-q", k)? / 4.0,
-        (LawArg::Dcm, _, _) => return Err("the dcm law takes --k-a (and not --k-q)".into()),
+        (LawArg::Dcm, _, _) => {
+            return Err(ArgError::GainForm {
+                law: "dcm",
+                takes: "--k-a",
+                not: "--k-q",
+            })
+        }
         (LawArg::Quaternion, _, _) => {
-            return Err("the quaternion law takes --k-q (and not --k-a)".into())
+            return Err(ArgError::GainForm {
+                law: "quaternion",
+                takes: "--k-q",
+                not: "--k-a",
+            })
         }
     };
     let b = bounds::bounds(j, k_a, k_w, m_max);
@@ -269,9 +315,9 @@ fn design_cmd(
     m_max: f64,
     att: f64,
     rate: f64,
-) -> Result<serde_json::Value, String> {
+) -> Result<serde_json::Value, ArgError> {
     let j = check_inertia(inertia)?;
-    let d = bounds::design(j, m_max, att, rate).map_err(|e| e.to_string())?;
+    let d = bounds::design(j, m_max, att, rate).map_err(|e| ArgError::Domain(e.to_string()))?;
     Ok(serde_json::json!({
         "k_a": d.k_a,
         "k_q": d.k_q,
@@ -454,64 +500,63 @@ fn campaign_cmd(
     }
     // What went wrong inside keeps its kind (bad input found while drawing, or a failed
     // write); a failure of the all-or-nothing move itself is a failed write.
-    let mut failure: Option<CliError> = None;
-    let outcome = lyra::output::all_or_nothing(&dir, |partial| {
-        (|| -> Result<String, CliError> {
-        let write = |name: &str, text: String| {
-            std::fs::write(partial.join(name), text)
-                .map_err(|e| CliError::Failed(format!("writing {name}: {e}")))
-        };
-        let plan = campaign::fmu_plan(&spec);
-        if plan_only {
-            let plan = plan.map_err(|e| CliError::BadInput(e.to_string()))?;
-            write(
-                "fmu_plan.json",
-                serde_json::to_string_pretty(&plan).unwrap_or_default(),
-            )?;
-            return Ok(format!(
-                "{}: {} runs drawn; fmu_plan.json in {}",
-                spec.name,
-                spec.runs,
-                dir.display()
-            ));
-        }
-        let bar = ProgressBar::new(spec.runs as u64);
-        bar.set_style(
-            ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} eta {eta}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        bar.set_message(spec.name.clone());
-        let started = std::time::Instant::now();
-        let (results, used) = campaign::run(&spec, threads, |n| bar.set_position(n as u64))
-            .map_err(|e| CliError::BadInput(e.to_string()))?;
-        let wall = started.elapsed().as_secs_f64();
-        bar.finish_and_clear();
-        let report = campaign::report(&spec, &results, used, wall);
-        write("runs.csv", campaign::runs_csv(&spec, &results))?;
-        write(
-            "report.json",
-            serde_json::to_string_pretty(&report).unwrap_or_default(),
-        )?;
-        if let Ok(plan) = plan {
-            write(
-                "fmu_plan.json",
-                serde_json::to_string_pretty(&plan).unwrap_or_default(),
-            )?;
-        }
-        for (k, name) in campaign::METRICS.iter().enumerate() {
-            let v: Vec<f64> = results
-                .iter()
-                .filter_map(|r| r.outcome.as_ref().ok().map(|m| m.values()[k]))
-                .collect();
-            let _ = lyra::plots::histogram(
-                &partial.join(format!("hist_{name}.png")),
-                &format!("{}: {name} over {} runs", spec.name, v.len()),
-                name,
-                &v,
-                30,
+    let outcome = lyra::output::all_or_nothing(&dir, |partial| -> Result<String, CliError> {
+        {
+            let write = |name: &str, text: String| {
+                std::fs::write(partial.join(name), text)
+                    .map_err(|e| CliError::Failed(format!("writing {name}: {e}")))
+            };
+            let plan = campaign::fmu_plan(&spec);
+            if plan_only {
+                let plan = plan.map_err(|e| CliError::BadInput(e.to_string()))?;
+                write(
+                    "fmu_plan.json",
+                    serde_json::to_string_pretty(&plan).unwrap_or_default(),
+                )?;
+                return Ok(format!(
+                    "{}: {} runs drawn; fmu_plan.json in {}",
+                    spec.name,
+                    spec.runs,
+                    dir.display()
+                ));
+            }
+            let bar = ProgressBar::new(spec.runs as u64);
+            bar.set_style(
+                ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} eta {eta}")
+                    .unwrap_or_else(|_| ProgressStyle::default_bar()),
             );
-        }
-        Ok(format!(
+            bar.set_message(spec.name.clone());
+            let started = std::time::Instant::now();
+            let (results, used) = campaign::run(&spec, threads, |n| bar.set_position(n as u64))
+                .map_err(|e| CliError::BadInput(e.to_string()))?;
+            let wall = started.elapsed().as_secs_f64();
+            bar.finish_and_clear();
+            let report = campaign::report(&spec, &results, used, wall);
+            write("runs.csv", campaign::runs_csv(&spec, &results))?;
+            write(
+                "report.json",
+                serde_json::to_string_pretty(&report).unwrap_or_default(),
+            )?;
+            if let Ok(plan) = plan {
+                write(
+                    "fmu_plan.json",
+                    serde_json::to_string_pretty(&plan).unwrap_or_default(),
+                )?;
+            }
+            for (k, name) in campaign::METRICS.iter().enumerate() {
+                let v: Vec<f64> = results
+                    .iter()
+                    .filter_map(|r| r.outcome.as_ref().ok().map(|m| m.values()[k]))
+                    .collect();
+                let _ = lyra::plots::histogram(
+                    &partial.join(format!("hist_{name}.png")),
+                    &format!("{}: {name} over {} runs", spec.name, v.len()),
+                    name,
+                    &v,
+                    30,
+                );
+            }
+            Ok(format!(
             "{}: {} runs ({} ok, {} rejected, {} redraws) in {wall:.2} s on {used} threads; results in {}",
             spec.name,
             results.len(),
@@ -520,17 +565,12 @@ fn campaign_cmd(
             report["redraws"],
             dir.display()
         ))
-        })()
-        .map_err(|e| {
-            let message = e.to_string();
-            failure = Some(e);
-            message
-        })
+        }
     });
     if outcome.is_err() && std::fs::read_dir(&dir).is_ok_and(|mut d| d.next().is_none()) {
         let _ = std::fs::remove_dir(&dir);
     }
-    let message = outcome.map_err(|m| failure.take().unwrap_or(CliError::Failed(m)))?;
+    let message = outcome?;
     println!("{message}");
     Ok(())
 }

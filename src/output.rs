@@ -11,7 +11,37 @@ pub use lyra_sim::recording::settling_time;
 use lyra_sim::recording::Recording;
 use std::fmt::Write as _;
 use std::fs;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// Why outputs could not be written (nothing is left half-written either way).
+#[derive(Debug, Error)]
+pub enum WriteError {
+    /// A file or folder operation failed.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file or folder.
+        path: PathBuf,
+        /// What the system said.
+        source: std::io::Error,
+    },
+    /// summary.json could not be formed.
+    #[error("summary.json: {0}")]
+    Json(#[from] serde_json::Error),
+}
+
+/// `fs::write`, its error naming the file.
+fn write_file(path: PathBuf, contents: impl AsRef<[u8]>) -> Result<(), WriteError> {
+    fs::write(&path, contents).map_err(|source| WriteError::Io { path, source })
+}
+
+/// An I/O error on `path`.
+fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> WriteError + '_ {
+    move |source| WriteError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
 
 /// `summary.json`'s content.
 #[derive(serde::Serialize)]
@@ -88,18 +118,18 @@ pub fn geojson(rec: &Recording) -> Option<Vec<(&'static str, String)>> {
 
 /// Write a set of files all or nothing: `write` fills `dir/.partial/`, and only when it
 /// succeeds are its files moved into `dir`; the partial folder is removed either way.
-pub fn all_or_nothing<T>(
+pub fn all_or_nothing<T, E: From<WriteError>>(
     dir: &Path,
-    write: impl FnOnce(&Path) -> Result<T, String>,
-) -> Result<T, String> {
+    write: impl FnOnce(&Path) -> Result<T, E>,
+) -> Result<T, E> {
     let partial = dir.join(".partial");
     let _ = fs::remove_dir_all(&partial);
-    fs::create_dir_all(&partial)
-        .map_err(|e| format!("cannot create {}: {e}", partial.display()))?;
+    fs::create_dir_all(&partial).map_err(io_error(&partial))?;
     let result = write(&partial).and_then(|value| {
-        for entry in fs::read_dir(&partial).map_err(|e| e.to_string())? {
-            let entry = entry.map_err(|e| e.to_string())?;
-            fs::rename(entry.path(), dir.join(entry.file_name())).map_err(|e| e.to_string())?;
+        for entry in fs::read_dir(&partial).map_err(io_error(&partial))? {
+            let entry = entry.map_err(io_error(&partial))?;
+            let to = dir.join(entry.file_name());
+            fs::rename(entry.path(), &to).map_err(io_error(&to))?;
         }
         Ok(value)
     });
@@ -115,24 +145,23 @@ pub fn write_all(
     stats: &RunStats,
     slew: Option<&Slew>,
     scene: &[lyra_plant::SceneBody],
-) -> Result<(), String> {
+) -> Result<(), WriteError> {
     let sky = slew.map(|s| plots::SkyMap::of(s, meta.duration));
     let sky = sky.as_ref();
     let (name, duration, control_period, with_plots) =
         (meta.name, meta.duration, meta.control_period, meta.plots);
     all_or_nothing(dir, |partial| {
-        fs::write(partial.join("timeseries.csv"), csv(rec)).map_err(|e| e.to_string())?;
+        write_file(partial.join("timeseries.csv"), csv(rec))?;
         if let Some(files) = geojson(rec) {
             for (name, text) in files {
-                fs::write(partial.join(name), text).map_err(|e| e.to_string())?;
+                write_file(partial.join(name), text)?;
             }
         }
         if !scene.is_empty() {
-            fs::write(
+            write_file(
                 partial.join("scene.glb"),
                 crate::scene_export::glb(scene, &rec.frames),
-            )
-            .map_err(|e| e.to_string())?;
+            )?;
         }
         let mut written = Vec::new();
         if with_plots {
@@ -165,8 +194,8 @@ pub fn write_all(
             plots: written,
             notes: meta.notes,
         };
-        let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
-        fs::write(partial.join("summary.json"), json).map_err(|e| e.to_string())?;
+        let json = serde_json::to_string_pretty(&summary)?;
+        write_file(partial.join("summary.json"), json)?;
         Ok(())
     })
 }
@@ -178,9 +207,9 @@ pub fn write_desaturation(
     s: &DesatScenario,
     rec: &Recording,
     stats: &DesatStats,
-) -> Result<(), String> {
+) -> Result<(), WriteError> {
     all_or_nothing(dir, |partial| {
-        fs::write(partial.join("timeseries.csv"), csv(rec)).map_err(|e| e.to_string())?;
+        write_file(partial.join("timeseries.csv"), csv(rec))?;
         let plots = if s.plots {
             plots::desaturation(partial, rec, s.settings.theta_max)
                 .unwrap_or_else(|e| vec![format!("skipped: {e}")])
@@ -197,8 +226,8 @@ pub fn write_desaturation(
             "desaturation": stats,
             "plots": plots,
         });
-        let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
-        fs::write(partial.join("summary.json"), json).map_err(|e| e.to_string())
+        let json = serde_json::to_string_pretty(&summary)?;
+        write_file(partial.join("summary.json"), json)
     })
 }
 

@@ -11,6 +11,40 @@ use lyra_sim::recording::Recording;
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::OnceLock;
+use thiserror::Error;
+
+/// Why a plot was not drawn.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum PlotError {
+    /// No font for the labels.
+    #[error("no TrueType font found (looked in {0:?})")]
+    NoFont(&'static [&'static str]),
+    /// The font file would not load.
+    #[error("the font could not be loaded")]
+    BadFont,
+    /// The recording lacks a column the plot needs.
+    #[error("no {0} column")]
+    MissingColumn(&'static str),
+    /// Nothing finite to plot.
+    #[error("{0}: nothing to plot")]
+    Empty(String),
+    /// plotters failed drawing or writing the file.
+    #[error("{path}: {message}")]
+    Draw {
+        /// The PNG's path.
+        path: String,
+        /// plotters' message.
+        message: String,
+    },
+}
+
+/// plotters' error while drawing `path`, as a [`PlotError`].
+pub(crate) fn draw_error(path: &Path, x: &dyn std::fmt::Display) -> PlotError {
+    PlotError::Draw {
+        path: path.display().to_string(),
+        message: x.to_string(),
+    }
+}
 
 const FONT_PATHS: [&str; 4] = [
     "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
@@ -19,16 +53,16 @@ const FONT_PATHS: [&str; 4] = [
     "/usr/share/fonts/TTF/DejaVuSans.ttf",
 ];
 
-pub(crate) fn ensure_font() -> Result<(), String> {
-    static FONT: OnceLock<Result<(), String>> = OnceLock::new();
+pub(crate) fn ensure_font() -> Result<(), PlotError> {
+    static FONT: OnceLock<Result<(), PlotError>> = OnceLock::new();
     FONT.get_or_init(|| {
         let bytes = FONT_PATHS
             .iter()
             .find_map(|p| std::fs::read(p).ok())
-            .ok_or_else(|| format!("no TrueType font found (looked in {FONT_PATHS:?})"))?;
+            .ok_or(PlotError::NoFont(&FONT_PATHS))?;
         let leaked: &'static [u8] = Box::leak(bytes.into_boxed_slice());
         plotters::style::register_font("sans-serif", FontStyle::Normal, leaked)
-            .map_err(|_| "the font could not be loaded".to_string())
+            .map_err(|_| PlotError::BadFont)
     })
     .clone()
 }
@@ -61,9 +95,9 @@ pub fn line_plot(
     y_label: &str,
     series: &[Series],
     log_y: bool,
-) -> Result<(), String> {
+) -> Result<(), PlotError> {
     ensure_font()?;
-    let e = |x: &dyn std::fmt::Display| format!("{}: {x}", path.display());
+    let e = |x: &dyn std::fmt::Display| draw_error(path, x);
     let pts = |s: &Series| -> Vec<(f64, f64)> {
         s.points
             .iter()
@@ -83,7 +117,7 @@ pub fn line_plot(
     let pts =
         |s: &Series| -> Vec<(f64, f64)> { pts(s).into_iter().filter(|p| p.1 >= floor).collect() };
     if all.is_empty() {
-        return Err(format!("{}: nothing to plot", path.display()));
+        return Err(PlotError::Empty(path.display().to_string()));
     }
     let (x0, x1) = all
         .iter()
@@ -148,8 +182,8 @@ pub fn line_plot(
 
 /// The standard plots of a three-axis run: attitude error, rate error, wheel momentum and the
 /// Lyapunov function. Returns the file names written.
-pub fn time_series(dir: &Path, rec: &Recording) -> Result<Vec<String>, String> {
-    let t = rec.column("t").ok_or("no time column")?;
+pub fn time_series(dir: &Path, rec: &Recording) -> Result<Vec<String>, PlotError> {
+    let t = rec.column("t").ok_or(PlotError::MissingColumn("t"))?;
     let col = |name: &str, scale: f64| -> Vec<(f64, f64)> {
         rec.column(name)
             .unwrap_or_default()
@@ -317,8 +351,8 @@ pub fn time_series(dir: &Path, rec: &Recording) -> Result<Vec<String>, String> {
 /// The plots of a desaturation run (the kinds of Figs. 4.4–4.19): total momentum K (inertial
 /// components and norm), wheel momentum H (body components and norm), K along and across the
 /// Sun, the Sun angle against θ_max, and the external torques. Time in days.
-pub fn desaturation(dir: &Path, rec: &Recording, theta_max: f64) -> Result<Vec<String>, String> {
-    let t = rec.column("t").ok_or("no time column")?;
+pub fn desaturation(dir: &Path, rec: &Recording, theta_max: f64) -> Result<Vec<String>, PlotError> {
+    let t = rec.column("t").ok_or(PlotError::MissingColumn("t"))?;
     let col = |name: &str, scale: f64| -> Vec<(f64, f64)> {
         rec.column(name)
             .unwrap_or_default()
@@ -335,7 +369,7 @@ pub fn desaturation(dir: &Path, rec: &Recording, theta_max: f64) -> Result<Vec<S
     let mut plot = |file: &str, title: &str, y: &str, series: Vec<Series>, log: bool| {
         line_plot(&dir.join(file), title, "t, days", y, &series, log)?;
         written.push(file.to_string());
-        Ok::<(), String>(())
+        Ok::<(), PlotError>(())
     };
     plot(
         "total_momentum.png",
@@ -417,12 +451,12 @@ pub fn histogram(
     x_label: &str,
     values: &[f64],
     bins: usize,
-) -> Result<(), String> {
+) -> Result<(), PlotError> {
     ensure_font()?;
-    let e = |x: &dyn std::fmt::Display| format!("{}: {x}", path.display());
+    let e = |x: &dyn std::fmt::Display| draw_error(path, x);
     let v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
     if v.is_empty() {
-        return Err(format!("{}: nothing to plot", path.display()));
+        return Err(PlotError::Empty(path.display().to_string()));
     }
     let (lo, hi) = v
         .iter()

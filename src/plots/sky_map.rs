@@ -2,7 +2,7 @@
 //! with the zones, in the Hammer equal-area projection of the whole sphere (longitude
 //! `atan2(y, x)`, latitude `asin z`, inertial axes; x at the centre, z up).
 
-use super::{ensure_font, COLOURS};
+use super::{draw_error, ensure_font, PlotError, COLOURS};
 use lyra_controller::keepout::Region;
 use lyra_sim::control::Slew;
 use lyra_sim::observe::slew::region_at;
@@ -123,9 +123,14 @@ fn outline(region: &Region, influence: bool) -> Vec<Vector3<f64>> {
 }
 
 /// Draw the sky map of the path `n` (unit inertial directions, in time order) to `path`.
-pub fn sky_map(path: &Path, title: &str, n: &[Vector3<f64>], map: &SkyMap) -> Result<(), String> {
+pub fn sky_map(
+    path: &Path,
+    title: &str,
+    n: &[Vector3<f64>],
+    map: &SkyMap,
+) -> Result<(), PlotError> {
     ensure_font()?;
-    let e = |x: &dyn std::fmt::Display| format!("{}: {x}", path.display());
+    let e = |x: &dyn std::fmt::Display| draw_error(path, x);
     let root = BitMapBackend::new(path, (1100, 620)).into_drawing_area();
     root.fill(&WHITE).map_err(|x| e(&x))?;
     let s2 = 2f64.sqrt();
