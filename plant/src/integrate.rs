@@ -9,7 +9,7 @@ use nalgebra::SVector;
 use thiserror::Error;
 
 /// Why an adaptive integration stopped.
-#[derive(Debug, Error, PartialEq)]
+#[derive(Clone, Debug, Error, PartialEq)]
 pub enum IntegrateError {
     #[error(
         "step size {h:.3e} s fell below the minimum at t = {t} s (error tolerance unreachable)"

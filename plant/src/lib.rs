@@ -28,7 +28,7 @@ pub struct WheelCommand<'a> {
 }
 
 /// Why a plant could not advance.
-#[derive(Debug, Error, PartialEq)]
+#[derive(Clone, Debug, Error, PartialEq)]
 pub enum PlantError {
     #[error("{0} is singular")]
     Singular(&'static str),

@@ -20,6 +20,7 @@ use crate::scenario::campaign::{
 use crate::scenario::Scenario;
 use crate::simulation::Simulation;
 use lyra_controller::{Attitude, ThreeAxisLaw};
+use lyra_plant::PlantError;
 use nalgebra::Vector3;
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
@@ -120,6 +121,33 @@ impl Metrics {
     }
 }
 
+/// Why a campaign run has no metrics (its reason in `runs.csv` and `report.json`).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum Rejection {
+    /// The drawn inertia is no body's (after the resampling the policy allows).
+    #[error("non-physical inertia, rejected: {field}: {message}")]
+    Inertia {
+        /// The scenario field.
+        field: String,
+        /// Why.
+        message: String,
+    },
+    /// The drawn scenario is refused for another reason.
+    #[error("refused: {field}: {message}")]
+    Refused {
+        /// The scenario field.
+        field: String,
+        /// Why.
+        message: String,
+    },
+    /// The plant could not be built from the drawn scenario.
+    #[error("plant: {0}")]
+    Plant(PlantError),
+    /// The run stopped with an error.
+    #[error("simulation failed: {0}")]
+    Failed(PlantError),
+}
+
 /// One run's outcome.
 #[derive(Clone, Debug)]
 pub struct RunResult {
@@ -130,7 +158,7 @@ pub struct RunResult {
     /// The drawn values, per dispersion (for `initial.attitude`: the turn angle, deg).
     pub values: Vec<f64>,
     /// Metrics, or why the run was rejected.
-    pub outcome: Result<Metrics, String>,
+    pub outcome: Result<Metrics, Rejection>,
 }
 
 /// A run's drawn scenario.
@@ -142,7 +170,7 @@ pub struct Draw {
     /// Redraws.
     pub redraws: usize,
     /// The validated scenario, or why it is refused.
-    pub scenario: Result<Scenario, String>,
+    pub scenario: Result<Scenario, Rejection>,
 }
 
 fn normal(rng: &mut Xoshiro256PlusPlus) -> f64 {
@@ -229,12 +257,12 @@ pub fn draw(spec: &CampaignSpec, base: &toml::Table, nominal: &Attitude, index: 
                     values,
                     redraws,
                     scenario: other.map_err(|e| {
-                        let kind = if e.field.starts_with("spacecraft.inertia") {
-                            "non-physical inertia, rejected"
+                        let (field, message) = (e.field, e.message);
+                        if field.starts_with("spacecraft.inertia") {
+                            Rejection::Inertia { field, message }
                         } else {
-                            "refused"
-                        };
-                        format!("{kind}: {}: {}", e.field, e.message)
+                            Rejection::Refused { field, message }
+                        }
                     }),
                 }
             }
@@ -246,10 +274,8 @@ fn run_one(spec: &CampaignSpec, base: &toml::Table, nominal: &Attitude, index: u
     let d = draw(spec, base, nominal, index);
     let outcome = d.scenario.and_then(|mut s| {
         s.record_every = 1;
-        let mut sim = Simulation::from_scenario(s).map_err(|e| format!("plant: {e}"))?;
-        let (rec, stats) = sim
-            .run(|_| {})
-            .map_err(|e| format!("simulation failed: {e}"))?;
+        let mut sim = Simulation::from_scenario(s).map_err(Rejection::Plant)?;
+        let (rec, stats) = sim.run(|_| {}).map_err(Rejection::Failed)?;
         Ok(Metrics::from_run(&rec, &stats))
     });
     RunResult {
@@ -347,7 +373,7 @@ pub fn runs_csv(spec: &CampaignSpec, results: &[RunResult]) -> String {
             }
             Err(why) => {
                 s.push_str(&",".repeat(METRICS.len()));
-                s.push_str(&format!(",\"{}\"\n", why.replace('"', "'")));
+                s.push_str(&format!(",\"{}\"\n", why.to_string().replace('"', "'")));
             }
         }
     }
@@ -398,7 +424,9 @@ pub fn fmu_plan(spec: &CampaignSpec) -> Result<serde_json::Value, CampaignError>
     for i in 0..spec.runs {
         let d = draw(spec, &base_table, &nominal, i);
         let entry = match d.scenario {
-            Err(why) => serde_json::json!({"run": i, "status": "rejected", "reason": why}),
+            Err(why) => {
+                serde_json::json!({"run": i, "status": "rejected", "reason": why.to_string()})
+            }
             Ok(s) => {
                 let mut e = fmu_run(&s, &d.table)?;
                 e["run"] = i.into();

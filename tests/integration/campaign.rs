@@ -45,7 +45,7 @@ fn non_physical_inertia_is_redrawn_or_rejected_and_counted() {
     assert!(redraws > 5, "{redraws}");
     spec.inertia_policy = InertiaPolicy::Reject;
     let (rejected, _) = run(&spec, 2, |_| {}).unwrap();
-    let refused: Vec<&String> = rejected
+    let refused: Vec<&lyra::campaign::Rejection> = rejected
         .iter()
         .filter_map(|r| r.outcome.as_ref().err())
         .collect();
@@ -57,7 +57,8 @@ fn non_physical_inertia_is_redrawn_or_rejected_and_counted() {
     assert!(
         refused
             .iter()
-            .all(|why| why.contains("non-physical inertia") && why.contains("spacecraft.inertia")),
+            .all(|why| matches!(why, lyra::campaign::Rejection::Inertia { field, .. } if field.starts_with("spacecraft.inertia"))
+                && why.to_string().contains("non-physical inertia")),
         "{refused:?}"
     );
     assert!(rejected.iter().all(|r| r.redraws == 0));
