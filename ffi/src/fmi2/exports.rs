@@ -392,7 +392,7 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, state: Fmi2FmuState) 
         let snap = (*(state as *const Snapshot)).clone();
         match inst.restore(&snap) {
             Ok(()) => FMI2_OK,
-            Err(m) => inst.fail("fmi2SetFMUstate", &m),
+            Err(e) => inst.fail("fmi2SetFMUstate", &e.to_string()),
         }
     })
 }

@@ -3,6 +3,7 @@
 //! methods.
 
 use super::types::*;
+use crate::error::ModelError;
 use crate::models::{settable, Model};
 use crate::variables::{Kind, Variable};
 use std::ffi::{CStr, CString};
@@ -51,6 +52,22 @@ pub struct Snapshot {
     pub time: f64,
     pub values: Vec<f64>,
     pub internal: Vec<f64>,
+}
+
+/// A value reference the call cannot use.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum ReferenceError {
+    /// No variable has it.
+    #[error("unknown value reference {0}")]
+    Unknown(u32),
+    /// Its variable is of another type than the call's.
+    #[error("value reference {vr} ({name}) is not of this type")]
+    WrongType {
+        /// The value reference.
+        vr: u32,
+        /// Its variable.
+        name: &'static str,
+    },
 }
 
 /// One instance.
@@ -184,14 +201,11 @@ impl Instance {
         table: &'static [Variable],
         vr: u32,
         kind: Kind,
-    ) -> Result<&'static Variable, String> {
+    ) -> Result<&'static Variable, ReferenceError> {
         match table.get(vr as usize) {
             Some(v) if v.kind == kind => Ok(v),
-            Some(v) => Err(format!(
-                "value reference {vr} ({}) is not of this type",
-                v.name
-            )),
-            None => Err(format!("unknown value reference {vr}")),
+            Some(v) => Err(ReferenceError::WrongType { vr, name: &v.name }),
+            None => Err(ReferenceError::Unknown(vr)),
         }
     }
 
@@ -210,7 +224,7 @@ impl Instance {
         for (vr, o) in vrs.iter().zip(out.iter_mut()) {
             match Self::lookup(table, *vr, kind) {
                 Ok(_) => *o = values[*vr as usize],
-                Err(m) => return self.fail(function, &m),
+                Err(e) => return self.fail(function, &e.to_string()),
             }
         }
         FMI2_OK
@@ -234,7 +248,7 @@ impl Instance {
             for (vr, value) in vrs.iter().zip(values) {
                 let v = match Self::lookup(table, *vr, kind) {
                     Ok(v) => v,
-                    Err(m) => return self.fail(function, &m),
+                    Err(e) => return self.fail(function, &e.to_string()),
                 };
                 if !settable(v, initialising) {
                     let m = format!(
@@ -317,14 +331,12 @@ impl Instance {
         }
     }
 
-    pub fn restore(&mut self, s: &Snapshot) -> Result<(), String> {
+    pub fn restore(&mut self, s: &Snapshot) -> Result<(), ModelError> {
         if s.values.len() != self.model.values().len() {
-            return Err("the FMU state belongs to another model".into());
+            return Err(ModelError::State("the FMU state belongs to another model"));
         }
         self.model.values_mut().copy_from_slice(&s.values);
-        self.model
-            .restore_internal_state(&s.internal)
-            .map_err(|e| e.to_string())?;
+        self.model.restore_internal_state(&s.internal)?;
         self.model.values_mut().copy_from_slice(&s.values);
         self.state = s.state;
         self.time = s.time;
