@@ -27,7 +27,7 @@ pub use rigid_body::RigidBody;
 use crate::env::torque::TorqueModel;
 use crate::integrate::{DormandPrince, StepStats};
 use crate::{Plant, PlantError, StepObserver, WheelCommand};
-use hold::{adaptive_hold, body_momentum, flushed, observed_fixed_hold};
+use hold::{adaptive_hold, body_momentum, fixed_hold, flushed, observed_fixed_hold};
 use lyra_controller::{Attitude, BodyState};
 use nalgebra::{Matrix3, SVector, Vector3, Vector4};
 
@@ -283,7 +283,7 @@ impl AnalyticPlant {
                     Some(on_step) if split.steps > 1 => {
                         observed_fixed_hold(body, env, t0, &self.x, hdot, split, on_step)
                     }
-                    _ => body.fixed_hold(env, t0, &self.x, hdot, split),
+                    _ => fixed_hold(body, env, t0, &self.x, hdot, split),
                 }
             }
             Integrator::Adaptive(dp) => {

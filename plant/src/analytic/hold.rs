@@ -2,7 +2,7 @@
 //! form over the hold, its step-at-a-time observed form, the adaptive hold, and the flushing
 //! and renormalisation every step ends with.
 
-use super::rigid_body::{EulerEquation, RigidBody};
+use super::rigid_body::{EulerEquation, InertiaForm, RigidBody};
 use super::{unpack, StateVector, StepSplit};
 use crate::env::torque::TorqueModel;
 use crate::integrate::DormandPrince;
@@ -216,7 +216,24 @@ pub(super) fn fixed_hold_in<E: EulerEquation>(
     (q.map(flushed), w.map(flushed))
 }
 
-/// [`RigidBody::fixed_hold`] one step at a time, reporting the state after each step but the
+/// One fixed-step hold (see [`rk4_hold`]) in the body's form from `x`: the new (Λ, ω),
+/// flushed; H is left to the caller.
+#[inline(always)]
+pub(super) fn fixed_hold(
+    body: &RigidBody,
+    env: &dyn TorqueModel,
+    t0: f64,
+    x: &StateVector,
+    hdot: Vector3<f64>,
+    split: StepSplit,
+) -> (Vector4<f64>, Vector3<f64>) {
+    match &body.form {
+        InertiaForm::Principal(e) => fixed_hold_in(e, env, t0, x, hdot, split),
+        InertiaForm::Full(e) => fixed_hold_cold(e, env, t0, x, hdot, split),
+    }
+}
+
+/// [`fixed_hold`] one step at a time, reporting the state after each step but the
 /// last: the same step times `t0 + k h` and the same H at each step's start as the hold in
 /// one piece.
 pub(super) fn observed_fixed_hold(
@@ -237,7 +254,7 @@ pub(super) fn observed_fixed_hold(
     let mut h_start = Vector3::new(x[7], x[8], x[9]);
     let (mut q, mut w) = (Vector4::zeros(), Vector3::zeros());
     for k in 0..split.steps {
-        (q, w) = body.fixed_hold(env, t0 + k as f64 * split.h, &xk, hdot, one);
+        (q, w) = fixed_hold(body, env, t0 + k as f64 * split.h, &xk, hdot, one);
         h_start += hdot * split.h;
         xk = StateVector::from([
             q[0], q[1], q[2], q[3], w.x, w.y, w.z, h_start.x, h_start.y, h_start.z,

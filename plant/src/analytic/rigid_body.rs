@@ -1,9 +1,7 @@
 //! The rigid body's Euler equation (1.7) solved for ω̇, in a plain full-matrix form and a
 //! componentwise form for principal axes, held equal by a test.
 
-use super::hold::{fixed_hold_cold, fixed_hold_in};
-use super::{StateVector, StepSplit};
-use crate::env::torque::TorqueModel;
+use super::StateVector;
 use crate::PlantError;
 use lyra_controller::attitude::quaternion_rate;
 use nalgebra::{Matrix3, Vector3, Vector4};
@@ -146,23 +144,6 @@ impl RigidBody {
         match &self.form {
             InertiaForm::Principal(e) => e.angular_acceleration(w, h, &net),
             InertiaForm::Full(e) => e.angular_acceleration(w, h, &net),
-        }
-    }
-
-    /// One fixed-step hold (see [`rk4_hold`]) in this body's form from `x`: the new (Λ, ω),
-    /// flushed; H is left to the caller.
-    #[inline(always)]
-    pub(super) fn fixed_hold(
-        &self,
-        env: &dyn TorqueModel,
-        t0: f64,
-        x: &StateVector,
-        hdot: Vector3<f64>,
-        split: StepSplit,
-    ) -> (Vector4<f64>, Vector3<f64>) {
-        match &self.form {
-            InertiaForm::Principal(e) => fixed_hold_in(e, env, t0, x, hdot, split),
-            InertiaForm::Full(e) => fixed_hold_cold(e, env, t0, x, hdot, split),
         }
     }
 

@@ -135,7 +135,7 @@ fn rk4_hold_is_the_generic_rk4_on_the_full_state() {
                 &Vector3::new(0.6, -0.4, 0.9),
             );
             let split = StepSplit::new(0.4, 0.1).unwrap();
-            let (q, w) = body.fixed_hold(env, 5.0, &x0, hdot, split);
+            let (q, w) = super::hold::fixed_hold(&body, env, 5.0, &x0, hdot, split);
             let fast = StateVector::from([q[0], q[1], q[2], q[3], w.x, w.y, w.z, 0.0, 0.0, 0.0]);
             let mut f = |t: f64, x: &StateVector| {
                 let s = unpack(x);
