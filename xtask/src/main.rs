@@ -18,6 +18,42 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
+/// Why a task failed.
+#[derive(Debug, thiserror::Error)]
+enum TaskError {
+    /// A file operation on `path`.
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// Writing an FMU archive.
+    #[error("{}: {source}", path.display())]
+    Zip {
+        path: PathBuf,
+        source: zip::result::ZipError,
+    },
+    /// cargo could not be run, or the build failed.
+    #[error("building lyra-ffi: {0}")]
+    Build(String),
+    /// The library the FMUs wrap is not there.
+    #[error("{} is missing: build lyra-ffi first, or drop --no-build", .0.display())]
+    MissingLibrary(PathBuf),
+    /// cbindgen refused the C API or its configuration.
+    #[error("cbindgen: {0}")]
+    Header(String),
+    /// An unknown command line.
+    #[error("usage: cargo xtask fmu [--debug] [--no-build] | cargo xtask header | cargo xtask variables")]
+    Usage,
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> TaskError + '_ {
+    move |source| TaskError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
 fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .parent()
@@ -25,33 +61,34 @@ fn workspace_root() -> PathBuf {
         .to_path_buf()
 }
 
-fn package(fmu: Fmu, library: &Path, out_dir: &Path) -> Result<PathBuf, String> {
+fn package(fmu: Fmu, library: &Path, out_dir: &Path) -> Result<PathBuf, TaskError> {
     let id = fmu.model_identifier();
     let target = out_dir.join(format!("{id}.fmu"));
     let partial = out_dir.join(format!(".{id}.fmu.partial"));
-    let binary =
-        std::fs::read(library).map_err(|e| format!("cannot read {}: {e}", library.display()))?;
-    let file = std::fs::File::create(&partial)
-        .map_err(|e| format!("cannot create {}: {e}", partial.display()))?;
+    let binary = std::fs::read(library).map_err(io(library))?;
+    let file = std::fs::File::create(&partial).map_err(io(&partial))?;
     let mut zip = zip::ZipWriter::new(file);
     let options = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated);
     let so_options = options.unix_permissions(0o755);
-    let z = |e: zip::result::ZipError| e.to_string();
+    let z = |source: zip::result::ZipError| TaskError::Zip {
+        path: partial.clone(),
+        source,
+    };
     zip.start_file("modelDescription.xml", options).map_err(z)?;
     zip.write_all(model_description(fmu).as_bytes())
-        .map_err(|e| e.to_string())?;
+        .map_err(io(&partial))?;
     zip.add_directory("binaries/", options).map_err(z)?;
     zip.add_directory("binaries/linux64/", options).map_err(z)?;
     zip.start_file(format!("binaries/linux64/{id}.so"), so_options)
         .map_err(z)?;
-    zip.write_all(&binary).map_err(|e| e.to_string())?;
+    zip.write_all(&binary).map_err(io(&partial))?;
     zip.finish().map_err(z)?;
-    std::fs::rename(&partial, &target).map_err(|e| e.to_string())?;
+    std::fs::rename(&partial, &target).map_err(io(&target))?;
     Ok(target)
 }
 
-fn fmu(debug: bool, build: bool) -> Result<(), String> {
+fn fmu(debug: bool, build: bool) -> Result<(), TaskError> {
     let root = workspace_root();
     if build {
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
@@ -61,21 +98,20 @@ fn fmu(debug: bool, build: bool) -> Result<(), String> {
         if !debug {
             cmd.arg("--release");
         }
-        let status = cmd.status().map_err(|e| format!("cannot run cargo: {e}"))?;
+        let status = cmd
+            .status()
+            .map_err(|e| TaskError::Build(format!("cannot run cargo: {e}")))?;
         if !status.success() {
-            return Err("building lyra-ffi failed".into());
+            return Err(TaskError::Build(format!("cargo exited with {status}")));
         }
     }
     let profile = if debug { "debug" } else { "release" };
     let library = root.join("target").join(profile).join("liblyra_ffi.so");
     if !library.is_file() {
-        return Err(format!(
-            "{} is missing: build lyra-ffi first, or drop --no-build",
-            library.display()
-        ));
+        return Err(TaskError::MissingLibrary(library));
     }
     let out_dir = root.join("target").join("fmu");
-    std::fs::create_dir_all(&out_dir).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(&out_dir).map_err(io(&out_dir))?;
     for f in Fmu::ALL {
         let path = package(f, &library, &out_dir)?;
         println!("{}", path.display());
@@ -84,24 +120,25 @@ fn fmu(debug: bool, build: bool) -> Result<(), String> {
 }
 
 /// The text of `ffi/include/lyra.h` as cbindgen makes it from the C API's source now.
-fn header_text() -> Result<String, String> {
+fn header_text() -> Result<String, TaskError> {
     let ffi = workspace_root().join("ffi");
     let config =
-        cbindgen::Config::from_file(ffi.join("cbindgen.toml")).map_err(|e| e.to_string())?;
+        cbindgen::Config::from_file(ffi.join("cbindgen.toml")).map_err(TaskError::Header)?;
     let bindings = cbindgen::Builder::new()
         .with_config(config)
         .with_src(ffi.join("src/capi.rs"))
         .generate()
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| TaskError::Header(e.to_string()))?;
     let mut out = Vec::new();
     bindings.write(&mut out);
-    String::from_utf8(out).map_err(|e| e.to_string())
+    String::from_utf8(out).map_err(|e| TaskError::Header(e.to_string()))
 }
 
-fn header() -> Result<(), String> {
+fn header() -> Result<(), TaskError> {
     let path = workspace_root().join("ffi/include/lyra.h");
-    std::fs::create_dir_all(path.parent().unwrap_or(&path)).map_err(|e| e.to_string())?;
-    std::fs::write(&path, header_text()?).map_err(|e| e.to_string())?;
+    let dir = path.parent().unwrap_or(&path).to_path_buf();
+    std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+    std::fs::write(&path, header_text()?).map_err(io(&path))?;
     println!("{}", path.display());
     Ok(())
 }
@@ -149,9 +186,7 @@ fn main() -> ExitCode {
             print!("{}", variables_markdown());
             Ok(())
         }
-        _ => Err(
-            "usage: cargo xtask fmu [--debug] [--no-build] | cargo xtask header | cargo xtask variables".into(),
-        ),
+        _ => Err(TaskError::Usage),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -35,7 +35,7 @@ mod tests;
 pub use ellipsoid::Ellipsoid;
 pub use imaging::{curvature_limit, ground_point_map, max_rate, Imaging, ROUTE_COLUMNS};
 pub use reference::{Ephemeris, RoutePoint, RouteReference};
-pub use shape::{Route, SeedRoute, Waypoint, WaypointRoute};
+pub use shape::{Route, SeedRoute, Waypoint, WaypointError, WaypointRoute};
 
 use nalgebra::Matrix3;
 use thiserror::Error;

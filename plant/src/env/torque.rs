@@ -81,30 +81,53 @@ pub struct TabulatedTorque {
     interpolation: Interpolation,
 }
 
+/// Why a torque table was refused.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum TableError {
+    /// No samples, or times and torques in different numbers.
+    #[error(
+        "a torque table needs as many times as torques, at least one (got {times} and {torques})"
+    )]
+    Counts {
+        /// Times given.
+        times: usize,
+        /// Torques given.
+        torques: usize,
+    },
+    /// A time that does not increase.
+    #[error("torque table times must increase: sample {sample} (t = {t}) follows t = {previous}")]
+    NotIncreasing {
+        /// 1-based sample number.
+        sample: usize,
+        /// Its time, s.
+        t: f64,
+        /// The time before it, s.
+        previous: f64,
+    },
+}
+
 impl TabulatedTorque {
     /// Build a table. `Err` names the first sample whose time does not increase.
     pub fn new(
         times: Vec<f64>,
         torques: Vec<Vector3<f64>>,
         interpolation: Interpolation,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, TableError> {
         if times.is_empty() || times.len() != torques.len() {
-            return Err(format!(
-                "a torque table needs as many times as torques, at least one (got {} and {})",
-                times.len(),
-                torques.len()
-            ));
+            return Err(TableError::Counts {
+                times: times.len(),
+                torques: torques.len(),
+            });
         }
         if let Some(k) = times
             .windows(2)
             .position(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
         {
-            return Err(format!(
-                "torque table times must increase: sample {} (t = {}) follows t = {}",
-                k + 2,
-                times[k + 1],
-                times[k]
-            ));
+            return Err(TableError::NotIncreasing {
+                sample: k + 2,
+                t: times[k + 1],
+                previous: times[k],
+            });
         }
         Ok(Self {
             times,
@@ -316,7 +339,7 @@ mod tests {
             Interpolation::Hold,
         )
         .unwrap_err();
-        assert!(err.contains("sample 2"), "{err}");
+        assert!(err.to_string().contains("sample 2"), "{err}");
     }
 }
 

@@ -214,5 +214,5 @@ pub fn read_torque_table(
             }
         }
     }
-    TabulatedTorque::new(times, torques, interpolation).map_err(|m| error(None, m))
+    TabulatedTorque::new(times, torques, interpolation).map_err(|e| error(None, e.to_string()))
 }

@@ -70,14 +70,33 @@ pub struct WaypointRoute {
     pub length: f64,
 }
 
+/// Why waypoints cannot make a smooth route.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum WaypointError {
+    /// Fewer than four.
+    #[error("{0} waypoints: a route needs at least 4")]
+    TooFew(usize),
+    /// Two neighbours at the same place.
+    #[error("waypoints {0} and {1} coincide")]
+    Coincide(usize, usize),
+    /// Neighbouring spacings more than 10× apart.
+    #[error("the spacing changes {ratio:.1}× at waypoint {at}: resample the route more evenly (the interpolant would oscillate, not smooth enough)")]
+    Uneven {
+        /// The waypoint.
+        at: usize,
+        /// The larger spacing over the smaller.
+        ratio: f64,
+    },
+    /// The interpolation system is singular or ill-conditioned.
+    #[error("the waypoint interpolation is {0}")]
+    Conditioning(&'static str),
+}
+
 impl WaypointRoute {
     /// Interpolate the waypoints, in order.
-    pub fn new(points: &[Waypoint]) -> Result<Self, String> {
+    pub fn new(points: &[Waypoint]) -> Result<Self, WaypointError> {
         if points.len() < 4 {
-            return Err(format!(
-                "{} waypoints: a route needs at least 4",
-                points.len()
-            ));
+            return Err(WaypointError::TooFew(points.len()));
         }
         let unit = |w: Waypoint| {
             Vector3::new(
@@ -94,7 +113,7 @@ impl WaypointRoute {
                 .norm()
                 .atan2(unit(points[i - 1]).dot(&unit(points[i])));
             if d < 1e-9 {
-                return Err(format!("waypoints {} and {} coincide", i - 1, i));
+                return Err(WaypointError::Coincide(i - 1, i));
             }
             knots.push(knots[i - 1] + d);
             // Unwrap the longitude across ±180°.
@@ -110,10 +129,10 @@ impl WaypointRoute {
         for i in 1..knots.len() - 1 {
             let (a, b) = (knots[i] - knots[i - 1], knots[i + 1] - knots[i]);
             if a / b > 10.0 || b / a > 10.0 {
-                return Err(format!(
-                    "the spacing changes {:.1}× at waypoint {i}: resample the route more evenly (the interpolant would oscillate, not smooth enough)",
-                    (a / b).max(b / a)
-                ));
+                return Err(WaypointError::Uneven {
+                    at: i,
+                    ratio: (a / b).max(b / a),
+                });
             }
         }
         let n = knots.len();
@@ -132,16 +151,16 @@ impl WaypointRoute {
             m[(n + 1, i)] = knots[i];
         }
         let lu = m.lu();
-        let solve = |values: &[f64]| -> Result<(Vec<f64>, f64, f64), String> {
+        let solve = |values: &[f64]| -> Result<(Vec<f64>, f64, f64), WaypointError> {
             let mut rhs = nalgebra::DVector::zeros(n + 2);
             for i in 0..n {
                 rhs[i] = values[i];
             }
             let x = lu
                 .solve(&rhs)
-                .ok_or("the waypoint interpolation is singular")?;
+                .ok_or(WaypointError::Conditioning("singular"))?;
             if !x.iter().all(|v| v.is_finite()) {
-                return Err("the waypoint interpolation is ill-conditioned".into());
+                return Err(WaypointError::Conditioning("ill-conditioned"));
             }
             Ok((x.rows(0, n).iter().copied().collect(), x[n], x[n + 1]))
         };

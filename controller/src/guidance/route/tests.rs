@@ -348,12 +348,19 @@ fn waypoint_route_interpolates_geodetic_waypoints_and_is_refused_when_bad() {
         height: 0.0,
     };
     let few = [at(0.1), at(0.2), at(0.3)];
-    assert!(WaypointRoute::new(&few).unwrap_err().contains("at least 4"));
+    assert!(WaypointRoute::new(&few)
+        .unwrap_err()
+        .to_string()
+        .contains("at least 4"));
     let dup = [at(0.1), at(0.2), at(0.2), at(0.3)];
-    assert!(WaypointRoute::new(&dup).unwrap_err().contains("coincide"));
+    assert!(WaypointRoute::new(&dup)
+        .unwrap_err()
+        .to_string()
+        .contains("coincide"));
     let uneven = [at(0.1), at(0.2), at(0.201), at(0.3)];
     assert!(WaypointRoute::new(&uneven)
         .unwrap_err()
+        .to_string()
         .contains("not smooth enough"));
 }
 
