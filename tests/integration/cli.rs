@@ -24,6 +24,23 @@ fn json(out: &std::process::Output) -> serde_json::Value {
 }
 
 /// `lyra run scenarios/NAME --out OUT`.
+/// `lyra run FILE --out OUT`: the exit code and what it printed on stderr.
+fn run_file(file: &Path, out: &Path) -> (Option<i32>, String) {
+    let st = lyra()
+        .args([
+            "run",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    (
+        st.status.code(),
+        String::from_utf8_lossy(&st.stderr).into_owned(),
+    )
+}
+
 fn run_shipped(name: &str, out: &Path) -> std::process::Output {
     lyra()
         .args([
@@ -126,17 +143,8 @@ fn bad_scenarios_are_refused_clearly_and_write_nothing() {
         let file = dir.path().join("bad.toml");
         std::fs::write(&file, &text).unwrap();
         let out = dir.path().join("out");
-        let st = lyra()
-            .args([
-                "run",
-                file.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-            ])
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&st.stderr);
-        assert_eq!(st.status.code(), Some(2), "{to}: {err}");
+        let (code, err) = run_file(&file, &out);
+        assert_eq!(code, Some(2), "{to}: {err}");
         for n in needles {
             assert!(err.contains(n), "{to}: `{err}` lacks `{n}`");
         }
@@ -167,17 +175,8 @@ fn a_bad_torque_table_names_its_line_and_the_scenario_field() {
     let file = dir.path().join("bad.toml");
     std::fs::write(&file, &text).unwrap();
     let out = dir.path().join("out");
-    let st = lyra()
-        .args([
-            "run",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&st.stderr);
-    assert_eq!(st.status.code(), Some(2), "{err}");
+    let (code, err) = run_file(&file, &out);
+    assert_eq!(code, Some(2), "{err}");
     let scenario_line = text.lines().position(|l| l.starts_with("file = ")).unwrap() + 1;
     for needle in [
         format!("bad.toml:{scenario_line}"),
