@@ -208,6 +208,48 @@ impl WheelArray {
         self.body_torque_limit
     }
 
+    /// The body torque |Ḣ| the array realises in every direction without scaling, N·m: the
+    /// radius of the largest ball in the set of realisable Ḣ.
+    ///
+    /// The minimum-norm split gives wheel i `ḣ_i = r_i·Ḣ` (r_i a row of Aᵀ(AAᵀ)⁻¹), and
+    /// `max_{|Ḣ| = τ} |r_i·Ḣ| = τ|r_i|`, so every direction is realised up to
+    /// `min(M0, min_i τ_i/|r_i|)`. The dead band or quantum is not counted (it only rounds small
+    /// torques).
+    pub fn guaranteed_torque(&self) -> f64 {
+        self.distribution
+            .iter()
+            .zip(&self.wheels)
+            .map(|(r, w)| w.max_torque / r.norm())
+            .fold(self.body_torque_limit, f64::min)
+    }
+
+    /// The largest body torque |Ḣ| the array can give in any direction, N·m:
+    /// `|Σ ḣ_i a_i| ≤ Σ τ_i` (unit axes), and at most M0.
+    pub fn peak_torque(&self) -> f64 {
+        self.wheels
+            .iter()
+            .map(|w| w.max_torque)
+            .sum::<f64>()
+            .min(self.body_torque_limit)
+    }
+
+    /// The body momentum |H| the wheels hold in every direction, N·m·s, starting from the
+    /// per-wheel momenta `wheel_momenta`.
+    ///
+    /// Commands follow the minimum-norm split, so each wheel keeps the part of its start momentum
+    /// the split does not explain, `ν_i = h_i0 − r_i·H0` (zero for three wheels), and holds
+    /// `h_i = ν_i + r_i·H`. Every H with `|H| ≤ min_i (H_max,i − |ν_i|)/|r_i|` then stays
+    /// within every wheel's limit (0 when a wheel starts past it).
+    pub fn guaranteed_momentum(&self, wheel_momenta: &[f64]) -> f64 {
+        let h0 = self.body_momentum(wheel_momenta);
+        self.distribution
+            .iter()
+            .zip(&self.wheels)
+            .zip(wheel_momenta)
+            .map(|((r, w), h_i)| ((w.max_momentum - (h_i - r.dot(&h0)).abs()) / r.norm()).max(0.0))
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// Body momentum `H = Σ h_i a_i` of per-wheel momenta, N·m·s.
     #[inline]
     pub fn body_momentum(&self, wheel_momenta: &[f64]) -> Vector3<f64> {
@@ -449,6 +491,61 @@ mod tests {
         assert!((a.hdot - b.hdot).norm() < 1e-14);
         // Minimum norm: no null-space component (Σ of the pyramid's null vector (1,−1,1,−1)).
         assert!((r4[0] - r4[1] + r4[2] - r4[3]).abs() < 1e-14);
+    }
+
+    /// The 35.26° pyramid has `AAᵀ = diag(4/3, 4/3, 4/3)`, so every row of Aᵀ(AAᵀ)⁻¹ is ¾ a_i,
+    /// of length ¾: with 1 N·m wheels and no array limit every direction is realised up to
+    /// 4/3 N·m, and with 10 N·m·s wheels every body momentum up to 40/3 N·m·s. Realising
+    /// commands checks the torque figure independently: just below it nothing saturates, in
+    /// any direction; just above it, along a wheel's axis, the command is scaled.
+    #[test]
+    fn guaranteed_torque_and_momentum_of_a_pyramid() {
+        let b = 35.2643896828_f64.to_radians();
+        let wheels: Vec<Wheel> = (0..4)
+            .map(|k| {
+                let az = std::f64::consts::FRAC_PI_2 * k as f64;
+                Wheel {
+                    axis: Vector3::new(b.cos() * az.cos(), b.cos() * az.sin(), b.sin()),
+                    axial_inertia: 0.05,
+                    max_torque: 1.0,
+                    max_momentum: 10.0,
+                }
+            })
+            .collect();
+        let axis0 = wheels[0].axis;
+        let arr = WheelArray::new(wheels, f64::INFINITY, MinimumTorque::None).unwrap();
+        let tau = arr.guaranteed_torque();
+        assert!((tau - 4.0 / 3.0).abs() < 1e-9, "{tau}");
+        assert!((arr.guaranteed_momentum(&[0.0; 4]) - 40.0 / 3.0).abs() < 1e-8);
+        assert_eq!(arr.peak_torque(), 4.0);
+        let mut rates = [0.0; 4];
+        let zero = Vector3::zeros();
+        for k in 0..200 {
+            let (t, p) = (k as f64 * 0.7, k as f64 * 1.3);
+            let d = Vector3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos());
+            let r = arr.realise(
+                &(d * tau * (1.0 - 1e-9)),
+                &zero,
+                &zero,
+                &[0.0; 4],
+                0.1,
+                &mut rates,
+            );
+            assert!(!r.saturation.torque, "direction {d:?}");
+        }
+        let r = arr.realise(
+            &(axis0 * tau * (1.0 + 1e-6)),
+            &zero,
+            &zero,
+            &[0.0; 4],
+            0.1,
+            &mut rates,
+        );
+        assert!(r.saturation.torque);
+        // An array limit below the wheels' figure is the figure.
+        let ortho = WheelArray::orthogonal(0.05, 0.2, 1.0, MinimumTorque::None).unwrap();
+        assert_eq!(ortho.guaranteed_torque(), 0.2);
+        assert_eq!(ortho.guaranteed_momentum(&[0.5, 0.0, 0.0]), 1.0);
     }
 
     #[test]
