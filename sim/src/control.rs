@@ -75,8 +75,29 @@ pub struct PlanSummary {
     pub saddles: Vec<([f64; 3], String, bool)>,
     /// Guaranteed safe time with moving zones, s.
     pub safe_time_s: Option<f64>,
+    /// The certificate for the sampled, saturating loop (None for the continuous law).
+    pub certificate: Option<CertificateSummary>,
     /// Warnings.
     pub warnings: Vec<String>,
+}
+
+/// The certificate's figures (keepout::plan::certify), serialisable.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct CertificateSummary {
+    /// Every condition holds.
+    pub certified: bool,
+    /// The bound on the wheel torque the law can ask for, N·m.
+    pub torque_demand: f64,
+    /// The torque the wheels realise in every direction, N·m.
+    pub torque_available: f64,
+    /// The bound on the wheels' momentum, N·m·s.
+    pub momentum_demand: f64,
+    /// The momentum they hold in every direction, N·m·s.
+    pub momentum_available: f64,
+    /// The longest control period the hold rule allows, s.
+    pub period_max_s: f64,
+    /// The conditions that fail, as messages.
+    pub failures: Vec<String>,
 }
 
 impl Slew {
@@ -103,6 +124,15 @@ impl Slew {
                 })
                 .collect(),
             safe_time_s: r.safe_time,
+            certificate: r.certificate.as_ref().map(|c| CertificateSummary {
+                certified: c.holds(),
+                torque_demand: c.torque_demand,
+                torque_available: c.torque_available,
+                momentum_demand: c.momentum_demand,
+                momentum_available: c.momentum_available,
+                period_max_s: c.period_max,
+                failures: c.failures.iter().map(|f| f.to_string()).collect(),
+            }),
             warnings: r.warnings.clone(),
         }
     }

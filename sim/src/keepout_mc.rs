@@ -135,6 +135,7 @@ fn draw(
             height_margin: 0.25,
             escape: Some((5e-3, 5f64.to_radians())),
             duration: MAX_DURATION,
+            actuation: None,
         };
         match plan(&spec) {
             Ok(p) => return (zones, spec, p, refused),
@@ -142,7 +143,8 @@ fn draw(
                 PlanError::NoPath
                 | PlanError::MergeTooLarge { .. }
                 | PlanError::StartInside { .. }
-                | PlanError::TargetInside { .. },
+                | PlanError::TargetInside { .. }
+                | PlanError::Merged(_),
             ) => refused += 1,
             Err(e) => panic!("case {index}: unexpected planning error {e}"),
         }

@@ -30,6 +30,7 @@ use controller::ControllerFile;
 use disturbance::DisturbanceFile;
 use integrator::IntegratorFile;
 use locator::{positive, vector, Locator};
+use lyra_controller::keepout::plan::Actuation;
 use lyra_controller::{Attitude, WheelArray};
 use lyra_plant::analytic::Integrator;
 use lyra_plant::env::torque::{TorqueModel, TorqueSum};
@@ -199,12 +200,22 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
             .to_lowercase(),
         ));
     }
+    let craft = slew::Craft {
+        inertia,
+        actuation: Actuation {
+            torque: wheels.guaranteed_torque(),
+            peak_torque: wheels.peak_torque(),
+            momentum: wheels.guaranteed_momentum(&wheel_momenta0),
+            h0: wheels.body_momentum(&wheel_momenta0),
+            period: control_period,
+        },
+    };
     let control = reference::control(
         loc,
         &raw,
         three_axis,
         (attitude0, w0),
-        inertia,
+        craft,
         duration,
         base,
     )?;

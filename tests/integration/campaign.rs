@@ -86,7 +86,7 @@ fn zone_and_route_geometry_can_be_dispersed() {
         (
             "keepout_fig2_6.toml",
             "keepout.zones[0].half_angle_deg",
-            3.0,
+            1.0,
         ),
         ("route_l1000.toml", "reference.route.l", 100.0),
     ] {

@@ -10,6 +10,7 @@ mod refused;
 
 mod bounds;
 mod campaign;
+mod certify;
 mod cli;
 mod conservation;
 mod convergence;

@@ -49,17 +49,20 @@
 //! or one holding the start or the target, is an error; one more than twice the area of its
 //! members gets a warning.
 
+mod certify;
 mod geometry;
 mod heights;
 mod merge;
 #[cfg(test)]
 mod tests;
 
-use super::saddle::{self, Escape, Saddle};
-use super::zone::{Region, Zone, ZoneError, ZoneMotion};
+pub use certify::{Actuation, Certificate, Failure};
+
+use super::saddle::{self, Antipode, Escape, Saddle};
+use super::zone::{self, Region, Zone, ZoneError, ZoneMotion};
 use super::{GradientSign, KeepOutLaw};
 use crate::attitude::Attitude;
-use geometry::{narrowed, path_exists, ring_angle, RING_KEEP};
+use geometry::{influences_meet, narrowed, path_exists, ring_angle, RING_KEEP};
 use nalgebra::{Matrix3, Unit, Vector3};
 use thiserror::Error;
 
@@ -106,6 +109,8 @@ pub struct SlewSpec {
     pub escape: Option<(f64, f64)>,
     /// How long the slew runs, s (moving zones are checked over it).
     pub duration: f64,
+    /// The wheels and the hold, for the certificate; None for the continuous law.
+    pub actuation: Option<Actuation>,
 }
 
 /// A zone made by merging others.
@@ -134,6 +139,8 @@ pub struct PlanReport {
     pub safe_time: Option<f64>,
     /// The spurious equilibria found at t = 0.
     pub saddles: Vec<Saddle>,
+    /// Whether the guarantee holds in the sampled, saturating loop (None without actuation).
+    pub certificate: Option<Certificate>,
 }
 
 /// A planned slew.
@@ -195,6 +202,9 @@ pub enum PlanError {
     /// The zones leave no way from the start to the target.
     #[error("the zones leave no path from the start to the target (checked on a 1° grid)")]
     NoPath,
+    /// Neither the merged nor the unmerged zones could be planned.
+    #[error("{0}; unmerged, the zones cannot be planned either (or their rings cannot be narrowed apart): move the start or the target, or shrink the zones")]
+    Merged(Box<PlanError>),
 }
 
 /// What every planning step reads: the spec, the start and target directions, and the times
@@ -329,8 +339,106 @@ fn narrow_rings_holding_target(
 }
 
 /// Plan a slew: validate, merge, narrow rings, check a path exists, set heights, check the
-/// guarantee, find saddles, build the law.
+/// guarantee, certify it for the actuation, find saddles, build the law.
+///
+/// Merging never refuses a feasible input: when the merged zones hold the start or the target,
+/// leave no path, grow past a hemisphere or do not certify, the zones are planned unmerged with
+/// their rings narrowed until no influence regions meet ([`merge::separated`]: no overlap, so no
+/// trap of Fig. 2.8), and that plan is used, with warnings, when it does better (it is planned,
+/// or it certifies).
 pub fn plan(spec: &SlewSpec) -> Result<SlewPlan, PlanError> {
+    let merged = plan_once(spec);
+    if !spec.merge || !any_zones_meet(spec) {
+        return merged;
+    }
+    let certifies = |p: &SlewPlan| !matches!(&p.report.certificate, Some(c) if !c.holds());
+    let merged_fails = match &merged {
+        Ok(p) => !certifies(p),
+        Err(e) => e.is_from_merging(),
+    };
+    if !merged_fails {
+        return merged;
+    }
+    let Some((zones, notes)) = merge::separated(&spec.zones) else {
+        return merged.map_err(|e| PlanError::Merged(Box::new(e)));
+    };
+    let separate = plan_once(&SlewSpec {
+        merge: false,
+        zones,
+        ..spec.clone()
+    });
+    let explain = |mut p: SlewPlan, why: String| {
+        let mut lead = vec![why];
+        lead.extend(notes.iter().cloned());
+        lead.append(&mut p.report.warnings);
+        p.report.warnings = lead;
+        p
+    };
+    match (merged, separate) {
+        (Err(e), Ok(p)) => Ok(explain(
+            p,
+            format!("with merged zones: {e}; the zones were planned unmerged, with narrower rings, instead"),
+        )),
+        (Err(e), Err(_)) => Err(PlanError::Merged(Box::new(e))),
+        (Ok(_), Ok(p)) if certifies(&p) => Ok(explain(
+            p,
+            "the merged zones do not certify; the unmerged zones, with narrower rings, do".into(),
+        )),
+        (merged, _) => merged,
+    }
+}
+
+/// True when some two zones' influence regions meet, so that merging changes anything.
+fn any_zones_meet(spec: &SlewSpec) -> bool {
+    let z = &spec.zones;
+    (0..z.len()).any(|i| (i + 1..z.len()).any(|j| influences_meet(&z[i].region, &z[j].region)))
+}
+
+impl PlanError {
+    /// True for the errors a merged zone can cause where its members would not.
+    fn is_from_merging(&self) -> bool {
+        matches!(
+            self,
+            PlanError::StartInside { index: None, .. }
+                | PlanError::TargetInside { index: None, .. }
+                | PlanError::MergeTooLarge { .. }
+                | PlanError::NoPath
+        )
+    }
+}
+
+/// The escape axis at the antipode: the normal of the great circle through n_ref that keeps
+/// farthest from the zones' influence caps (candidates every 5°).
+fn antipode_axis(law: &KeepOutLaw) -> Unit<Vector3<f64>> {
+    let target = law.target.into_inner();
+    let seed = if target.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let e1 = target.cross(&seed).normalize();
+    let e2 = target.cross(&e1);
+    let clearance = |normal: &Vector3<f64>| {
+        law.zones
+            .iter()
+            .map(|z| {
+                let (centre, _, influence) = z.region.bounding_caps();
+                centre.dot(normal).abs().min(1.0).asin() - influence
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    (0..36)
+        .map(|k| {
+            let a = (k as f64 * 5.0).to_radians();
+            e1 * a.cos() + e2 * a.sin()
+        })
+        .max_by(|a, b| clearance(a).total_cmp(&clearance(b)))
+        .map(Unit::new_normalize)
+        .unwrap_or(Unit::new_normalize(e1))
+}
+
+/// [`plan`] for the zones as the spec gives them (merged when it says so).
+fn plan_once(spec: &SlewSpec) -> Result<SlewPlan, PlanError> {
     let cx = Context::new(spec);
     let mut report = PlanReport::default();
     cx.check_zones()?;
@@ -365,8 +473,24 @@ pub fn plan(spec: &SlewSpec) -> Result<SlewPlan, PlanError> {
     let v0 = cx.kinetic() + spec.k_r * law.potential_at(&cx.n0, 0.0);
     report.v0 = v0;
     heights::check_guarantee(&cx, &law, &g_min, &mut report);
-
+    let v_in = report
+        .heights
+        .iter()
+        .map(|h| h.2)
+        .fold(f64::INFINITY, f64::min);
     report.saddles = saddle::find(&law, 0.0);
+    let antipode = -spec.target.into_inner();
+    let antipode_free = law.zones.iter().all(|z| !z.region.contains(&antipode));
+    if let Some(act) = &spec.actuation {
+        let mut escape_points: Vec<Vector3<f64>> = report
+            .saddles
+            .iter()
+            .map(|s| s.direction.into_inner())
+            .collect();
+        escape_points.push(antipode);
+        report.certificate = Some(certify::certify(&cx, &law, v0, act, &escape_points));
+    }
+
     for s in report.saddles.iter().filter(|s| s.stable) {
         report.warnings.push(format!(
             "a stable spurious equilibrium at {:?} (near `{}`): a slew can stop there",
@@ -380,7 +504,16 @@ pub fn plan(spec: &SlewSpec) -> Result<SlewPlan, PlanError> {
             radius,
             saddles: report.saddles.clone(),
             gate: v0,
+            antipode: antipode_free.then(|| Antipode {
+                axis: antipode_axis(&law),
+                gate: v_in.min((1.0 + spec.height_margin) * v0),
+            }),
         });
+    } else if zone::angle_between(&cx.n0, &-cx.target) < 1e-3 {
+        report.warnings.push(
+            "the start is at the antipode of the target and `escape` is off: the law asks for no torque there"
+                .into(),
+        );
     }
     Ok(SlewPlan { law, report })
 }

@@ -60,6 +60,23 @@ pub struct Escape {
     pub saddles: Vec<Saddle>,
     /// M_add acts only while V is below this, J.
     pub gate: f64,
+    /// The escape from the antipode of n_ref, None when the antipode is inside a zone.
+    pub antipode: Option<Antipode>,
+}
+
+/// The escape from `n = −n_ref`, a maximum of g where `b × n` vanishes and so does every zone's
+/// gradient outside its ring: the law alone asks for no torque there, whatever the zones.
+///
+/// Near it `M_add` has the saddles' form with a fixed axis e ⊥ n_ref, which turns n off the
+/// antipode along the great circle normal to e; `plan` picks the e whose circle keeps farthest
+/// from the zones. A start at rest on the antipode has V = V(0), so this escape has its own
+/// gate, the certificate's level V_c < V_in: (ω, M_add) may raise V up to it, never into a zone.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Antipode {
+    /// e, inertial, unit, perpendicular to n_ref.
+    pub axis: Unit<Vector3<f64>>,
+    /// M_add acts here only while V is below this, J.
+    pub gate: f64,
 }
 
 impl Escape {
@@ -76,6 +93,13 @@ impl Escape {
         inertia: &Matrix3<f64>,
         lyapunov: f64,
     ) -> (Vector3<f64>, Option<usize>) {
+        if let Some(a) = &self.antipode {
+            let mu = angle_between(axis_inertial, &-target) / self.radius;
+            if mu < 1.0 && lyapunov < a.gate {
+                let e = attitude.to_body(&a.axis);
+                return (self.shaped(&e, mu, w, inertia), None);
+            }
+        }
         for (i, s) in self.saddles.iter().enumerate() {
             let s = s.direction_at(t);
             let mu = angle_between(axis_inertial, &s) / self.radius;
@@ -89,12 +113,23 @@ impl Escape {
             let Some(e) = Unit::try_new(attitude.to_body(&e), 1e-12) else {
                 return (Vector3::zeros(), Some(i));
             };
-            let je = inertia * e.into_inner();
-            let sign = if w.dot(&e) < 0.0 { -1.0 } else { 1.0 };
-            let g = self.max_torque * (2.0 * mu * mu * mu - 3.0 * mu * mu + 1.0);
-            return (je * (sign * g / je.norm()), Some(i));
+            return (self.shaped(&e.into_inner(), mu, w, inertia), Some(i));
         }
         (Vector3::zeros(), None)
+    }
+
+    /// `sign(ω, e) · G(μ) J e/|J e|` for the body axis e (unit).
+    fn shaped(
+        &self,
+        e: &Vector3<f64>,
+        mu: f64,
+        w: &Vector3<f64>,
+        inertia: &Matrix3<f64>,
+    ) -> Vector3<f64> {
+        let je = inertia * e;
+        let sign = if w.dot(e) < 0.0 { -1.0 } else { 1.0 };
+        let g = self.max_torque * (2.0 * mu * mu * mu - 3.0 * mu * mu + 1.0);
+        je * (sign * g / je.norm())
     }
 }
 
@@ -273,6 +308,7 @@ mod tests {
             radius: 0.1,
             saddles,
             gate: f64::INFINITY,
+            antipode: None,
         };
         let s = esc.saddles[0].direction.into_inner();
         // An attitude whose body z points at the saddle.

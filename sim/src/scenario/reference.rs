@@ -99,7 +99,7 @@ pub(super) fn control(
     raw: &File,
     law: Option<ThreeAxisLaw>,
     start: (Attitude, Vector3<f64>),
-    inertia: Matrix3<f64>,
+    craft: slew::Craft,
     duration: f64,
     base: &Path,
 ) -> Result<Control, ScenarioError> {
@@ -143,7 +143,7 @@ pub(super) fn control(
                     target,
                     start: attitude0,
                     w0,
-                    inertia,
+                    craft,
                     duration,
                 },
             )?

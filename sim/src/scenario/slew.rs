@@ -7,6 +7,7 @@
 //! escape = true           # the saddle-escape torque M_add (default on)
 //! escape_torque = 5e-3    # its largest |M_add|, N·m (default: the worked example's 5e-3)
 //! escape_radius_deg = 5   # d, where it acts (default 5°)
+//! allow_uncertified = false  # fly a slew the planner cannot certify, with a warning
 //!
 //! [[keepout.zones]]
 //! name = "sun"
@@ -25,7 +26,7 @@
 use super::{positive, vector, Locator};
 use crate::control::{Control, Slew};
 use crate::error::ScenarioError;
-use lyra_controller::keepout::plan::{plan, PlanError, SlewSpec, ZoneSpec};
+use lyra_controller::keepout::plan::{plan, Actuation, PlanError, SlewSpec, ZoneSpec};
 use lyra_controller::keepout::{Region, ZoneMotion};
 use lyra_controller::Attitude;
 use nalgebra::{Matrix3, Unit, Vector3};
@@ -44,6 +45,8 @@ pub(super) struct KeepoutFile {
     escape_torque: f64,
     #[serde(default = "default_escape_radius")]
     escape_radius_deg: f64,
+    #[serde(default)]
+    allow_uncertified: bool,
     #[serde(default)]
     zones: Vec<ZoneFile>,
 }
@@ -84,6 +87,14 @@ struct ZoneFile {
     rotation_rate_deg_s: Option<f64>,
 }
 
+/// The spacecraft as the certificate sees it.
+pub(super) struct Craft {
+    /// The controller's J, kg·m².
+    pub inertia: Matrix3<f64>,
+    /// The wheels and the control period.
+    pub actuation: Actuation,
+}
+
 /// What the slew needs from the rest of the scenario.
 pub(super) struct Setup {
     /// (k_r, k_ω).
@@ -93,7 +104,7 @@ pub(super) struct Setup {
     pub target: (&'static str, Vector3<f64>),
     pub start: Attitude,
     pub w0: Vector3<f64>,
-    pub inertia: Matrix3<f64>,
+    pub craft: Craft,
     pub duration: f64,
 }
 
@@ -241,6 +252,7 @@ pub(super) fn build(
         escape: true,
         escape_torque: default_escape_torque(),
         escape_radius_deg: default_escape_radius(),
+        allow_uncertified: false,
         zones: Vec::new(),
     };
     let k = file.unwrap_or(&empty);
@@ -294,11 +306,12 @@ pub(super) fn build(
         zones: zones.clone(),
         start: setup.start,
         w0: setup.w0,
-        inertia: setup.inertia,
+        inertia: setup.craft.inertia,
         merge: k.merge,
         height_margin: k.height_margin,
         escape,
         duration: setup.duration,
+        actuation: Some(setup.craft.actuation),
     };
     let planned = plan(&spec).map_err(|e| {
         let field = match &e {
@@ -306,10 +319,29 @@ pub(super) fn build(
             PlanError::StartInside { .. } => "initial.attitude".into(),
             PlanError::TargetInside { .. } => target_field.into(),
             PlanError::MergeTooLarge { .. } => "keepout.merge".into(),
-            PlanError::NoPath => "keepout.zones".into(),
+            PlanError::NoPath | PlanError::Merged(_) => "keepout.zones".into(),
         };
         loc.error(&field, e.to_string())
     })?;
+    let mut planned = planned;
+    if let Some(c) = planned.report.certificate.as_ref().filter(|c| !c.holds()) {
+        let reasons: Vec<String> = c.failures.iter().map(|f| f.to_string()).collect();
+        if !k.allow_uncertified {
+            return Err(loc.error(
+                "keepout",
+                format!(
+                    "the slew cannot be certified to stay out of the zones in the sampled, saturating loop: {}. Set `keepout.allow_uncertified = true` to fly it anyway",
+                    reasons.join("; ")
+                ),
+            ));
+        }
+        for r in reasons {
+            planned
+                .report
+                .warnings
+                .push(format!("not certified (allow_uncertified): {r}"));
+        }
+    }
     Ok(Control::Slew(Box::new(Slew {
         law: planned.law,
         report: planned.report,

@@ -1,9 +1,10 @@
 //! Merging (module docs of `plan`): every cluster of zones with the same motion whose influence
-//! caps intersect becomes one enclosing spherical ellipse, until no two caps intersect.
+//! caps intersect becomes one enclosing spherical ellipse, until no two caps intersect. Its
+//! tighter alternative, [`separated`], keeps the zones and narrows their rings instead.
 
-use super::geometry::{area_fraction, enclose, influences_meet};
+use super::geometry::{area_fraction, enclose, influences_meet, RING_KEEP};
 use super::{Context, MergedZone, PlanError, PlanReport, ZoneSpec};
-use crate::keepout::zone::Region;
+use crate::keepout::zone::{angle_between, Region};
 
 /// The zones to plan with: the user's, with intersecting clusters merged when `merge` is on
 /// (otherwise each intersection gets a warning). A merged zone must leave the start and the
@@ -91,4 +92,53 @@ pub(super) fn merge_intersecting(
         });
     }
     Ok(planned)
+}
+
+/// The zones with their rings narrowed until no two influence caps meet, so that no stable
+/// spurious equilibrium forms where they would overlap (Fig. 2.8) and nothing needs merging.
+///
+/// For two fixed cones a, b with axes δ apart and `α_a + α_b < δ`, both ring widths are scaled
+/// by `s = 0.9 (δ − α_a − α_b)/(w_a + w_b)`, which leaves `β_a + β_b < δ`. None when a pair
+/// that meets is not two fixed cones with that room. Each narrowing is returned as a message.
+pub(super) fn separated(zones: &[ZoneSpec]) -> Option<(Vec<ZoneSpec>, Vec<String>)> {
+    let mut out = zones.to_vec();
+    let mut notes = Vec::new();
+    loop {
+        let pair = (0..out.len())
+            .flat_map(|a| (a + 1..out.len()).map(move |b| (a, b)))
+            .find(|&(a, b)| influences_meet(&out[a].region, &out[b].region));
+        let Some((a, b)) = pair else {
+            return Some((out, notes));
+        };
+        let (
+            Region::Cone {
+                axis: ha,
+                alpha: aa,
+                beta: ba,
+            },
+            Region::Cone {
+                axis: hb,
+                alpha: ab,
+                beta: bb,
+            },
+        ) = (out[a].region, out[b].region)
+        else {
+            return None;
+        };
+        let room = angle_between(&ha, &hb) - aa - ab;
+        if out[a].motion.is_some() || out[b].motion.is_some() || room <= 0.0 {
+            return None;
+        }
+        let scale = RING_KEEP * room / ((ba - aa) + (bb - ab));
+        for (i, axis, alpha, beta) in [(a, ha, aa, ba), (b, hb, ab, bb)] {
+            let beta_new = alpha + (beta - alpha) * scale;
+            out[i].region = Region::cone(axis.into_inner(), alpha, beta_new).ok()?;
+            notes.push(format!(
+                "the ring of `{}` was narrowed from {:.2}° to {:.2}° so that no influence regions meet",
+                out[i].name,
+                (beta - alpha).to_degrees(),
+                (beta_new - alpha).to_degrees()
+            ));
+        }
+    }
 }

@@ -38,6 +38,7 @@ fn spec(zones: Vec<ZoneSpec>, start: Vector3<f64>, merge: bool) -> SlewSpec {
         height_margin: 0.25,
         escape: Some((5e-3, 5f64.to_radians())),
         duration: 3000.0,
+        actuation: None,
     }
 }
 
@@ -176,11 +177,16 @@ fn bad_slews_are_refused() {
         plan(&spec(belt.clone(), polar(170.0, 0.0), false)).unwrap_err(),
         PlanError::NoPath
     );
-    // Merged, the belt is larger than any convex ellipse.
-    assert!(matches!(
-        plan(&spec(belt, polar(170.0, 0.0), true)),
-        Err(PlanError::MergeTooLarge { .. })
-    ));
+    // Merged, the belt is larger than any convex ellipse; unmerged, neighbouring cones (17°
+    // each, 30° apart) overlap, so no narrowing of their rings separates them either.
+    let e = plan(&spec(belt, polar(170.0, 0.0), true)).unwrap_err();
+    assert!(
+        matches!(&e, PlanError::Merged(inner) if matches!(**inner, PlanError::MergeTooLarge { .. })),
+        "{e:?}"
+    );
+    assert!(e
+        .to_string()
+        .contains("unmerged, the zones cannot be planned either"));
 }
 
 /// A zone turning slowly gets a finite guaranteed time, which shrinks as it turns faster.
