@@ -131,53 +131,79 @@ pub fn line_plot(
         y1 += pad;
     }
     let x1 = if x1 > x0 { x1 } else { x0 + 1.0 };
-    let root = BitMapBackend::new(path, (1000, 600)).into_drawing_area();
-    root.fill(&WHITE).map_err(|x| e(&x))?;
-    let mut builder = ChartBuilder::on(&root);
-    builder
-        .caption(title, ("sans-serif", 24))
-        .margin(12)
-        .x_label_area_size(45)
-        .y_label_area_size(80);
-    macro_rules! draw {
-        ($chart:expr) => {{
-            let mut chart = $chart;
-            chart
-                .configure_mesh()
-                .x_desc(x_label)
-                .y_desc(y_label)
-                .draw()
-                .map_err(|x| e(&x))?;
-            for (i, s) in series.iter().enumerate() {
-                let c = COLOURS[i % COLOURS.len()];
+    render(path, (1000, 600), |root| {
+        root.fill(&WHITE).map_err(|x| e(&x))?;
+        let mut builder = ChartBuilder::on(root);
+        builder
+            .caption(title, ("sans-serif", 24))
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(80);
+        macro_rules! draw {
+            ($chart:expr) => {{
+                let mut chart = $chart;
                 chart
-                    .draw_series(LineSeries::new(pts(s), c.stroke_width(2)))
-                    .map_err(|x| e(&x))?
-                    .label(s.label)
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
-                    });
-            }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()
-                .map_err(|x| e(&x))?;
-        }};
+                    .configure_mesh()
+                    .x_desc(x_label)
+                    .y_desc(y_label)
+                    .draw()
+                    .map_err(|x| e(&x))?;
+                for (i, s) in series.iter().enumerate() {
+                    let c = COLOURS[i % COLOURS.len()];
+                    chart
+                        .draw_series(LineSeries::new(pts(s), c.stroke_width(2)))
+                        .map_err(|x| e(&x))?
+                        .label(s.label)
+                        .legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                        });
+                }
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.8))
+                    .border_style(BLACK)
+                    .draw()
+                    .map_err(|x| e(&x))?;
+            }};
+        }
+        if log_y {
+            draw!(builder
+                .build_cartesian_2d(x0..x1, (y0..y1 * 1.5).log_scale())
+                .map_err(|x| e(&x))?);
+        } else {
+            let pad = 0.05 * (y1 - y0);
+            draw!(builder
+                .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
+                .map_err(|x| e(&x))?);
+        }
+        Ok(())
+    })
+}
+
+/// The drawing area every plot draws on: an RGB buffer that [`render`] writes as PNG.
+type Canvas<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
+
+/// Draw a plot of `size` pixels with `draw` and write it to `path` as an 8-bit RGB PNG. The
+/// `png` crate encodes it: plotters' own encoder would pull in the whole `image` crate.
+fn render(
+    path: &Path,
+    size: (u32, u32),
+    draw: impl FnOnce(&Canvas) -> Result<(), PlotError>,
+) -> Result<(), PlotError> {
+    let mut pixels = vec![0u8; size.0 as usize * size.1 as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut pixels, size).into_drawing_area();
+        draw(&root)?;
+        root.present().map_err(|x| draw_error(path, &x))?;
     }
-    if log_y {
-        draw!(builder
-            .build_cartesian_2d(x0..x1, (y0..y1 * 1.5).log_scale())
-            .map_err(|x| e(&x))?);
-    } else {
-        let pad = 0.05 * (y1 - y0);
-        draw!(builder
-            .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
-            .map_err(|x| e(&x))?);
-    }
-    root.present().map_err(|x| e(&x))?;
-    Ok(())
+    let file = std::fs::File::create(path).map_err(|x| draw_error(path, &x))?;
+    let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), size.0, size.1);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    encoder
+        .write_header()
+        .and_then(|mut w| w.write_image_data(&pixels))
+        .map_err(|x| draw_error(path, &x))
 }
 
 /// The standard plots of a three-axis run: attitude error, rate error, wheel momentum and the
@@ -472,27 +498,27 @@ pub fn histogram(
         counts[(((x - lo) / width) as usize).min(bins - 1)] += 1;
     }
     let top = counts.iter().copied().max().unwrap_or(1) as f64 * 1.1;
-    let root = BitMapBackend::new(path, (1000, 600)).into_drawing_area();
-    root.fill(&WHITE).map_err(|x| e(&x))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 24))
-        .margin(12)
-        .x_label_area_size(45)
-        .y_label_area_size(80)
-        .build_cartesian_2d(lo..hi, 0.0..top)
-        .map_err(|x| e(&x))?;
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .y_desc("runs")
-        .draw()
-        .map_err(|x| e(&x))?;
-    chart
-        .draw_series(counts.iter().enumerate().map(|(i, c)| {
-            let x0 = lo + i as f64 * width;
-            Rectangle::new([(x0, 0.0), (x0 + width, *c as f64)], COLOURS[0].filled())
-        }))
-        .map_err(|x| e(&x))?;
-    root.present().map_err(|x| e(&x))?;
-    Ok(())
+    render(path, (1000, 600), |root| {
+        root.fill(&WHITE).map_err(|x| e(&x))?;
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, ("sans-serif", 24))
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(80)
+            .build_cartesian_2d(lo..hi, 0.0..top)
+            .map_err(|x| e(&x))?;
+        chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc("runs")
+            .draw()
+            .map_err(|x| e(&x))?;
+        chart
+            .draw_series(counts.iter().enumerate().map(|(i, c)| {
+                let x0 = lo + i as f64 * width;
+                Rectangle::new([(x0, 0.0), (x0 + width, *c as f64)], COLOURS[0].filled())
+            }))
+            .map_err(|x| e(&x))?;
+        Ok(())
+    })
 }

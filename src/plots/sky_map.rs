@@ -2,7 +2,7 @@
 //! with the zones, in the Hammer equal-area projection of the whole sphere (longitude
 //! `atan2(y, x)`, latitude `asin z`, inertial axes; x at the centre, z up).
 
-use super::{draw_error, ensure_font, PlotError, COLOURS};
+use super::{draw_error, ensure_font, render, PlotError, COLOURS};
 use lyra_controller::keepout::Region;
 use lyra_sim::control::Slew;
 use lyra_sim::observe::slew::region_at;
@@ -131,154 +131,154 @@ pub fn sky_map(
 ) -> Result<(), PlotError> {
     ensure_font()?;
     let e = |x: &dyn std::fmt::Display| draw_error(path, x);
-    let root = BitMapBackend::new(path, (1100, 620)).into_drawing_area();
-    root.fill(&WHITE).map_err(|x| e(&x))?;
-    let s2 = 2f64.sqrt();
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 22))
-        .margin(15)
-        .build_cartesian_2d(-2.0 * s2 * 1.02..2.0 * s2 * 1.02, -s2 * 1.04..s2 * 1.04)
-        .map_err(|x| e(&x))?;
-    let grey = RGBColor(200, 200, 200);
-    // Graticule every 30°, and the outline.
-    for lat in (-60..=60).step_by(30) {
-        let pts: Vec<Vector3<f64>> = (-180..=180)
-            .map(|lon| {
-                let (la, lo) = ((lat as f64).to_radians(), (lon as f64).to_radians());
-                Vector3::new(la.cos() * lo.cos(), la.cos() * lo.sin(), la.sin())
-            })
-            .collect();
-        chart
-            .draw_series(std::iter::once(PathElement::new(
-                pts.iter().map(hammer).collect::<Vec<_>>(),
-                grey,
-            )))
+    render(path, (1100, 620), |root| {
+        root.fill(&WHITE).map_err(|x| e(&x))?;
+        let s2 = 2f64.sqrt();
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, ("sans-serif", 22))
+            .margin(15)
+            .build_cartesian_2d(-2.0 * s2 * 1.02..2.0 * s2 * 1.02, -s2 * 1.04..s2 * 1.04)
             .map_err(|x| e(&x))?;
-    }
-    for lon in (-180i32..=180).step_by(30) {
-        let pts: Vec<(f64, f64)> = (-90..=90)
-            .map(|lat| {
-                let (la, lo) = ((lat as f64).to_radians(), (lon as f64).to_radians());
-                let lo = lo.clamp(-PI + 1e-9, PI - 1e-9);
-                hammer(&Vector3::new(
-                    la.cos() * lo.cos(),
-                    la.cos() * lo.sin(),
-                    la.sin(),
-                ))
-            })
-            .collect();
-        let colour = if lon.abs() == 180 { BLACK } else { grey };
-        chart
-            .draw_series(std::iter::once(PathElement::new(pts, colour)))
-            .map_err(|x| e(&x))?;
-    }
-    const ZONE_COLOURS: [RGBColor; 4] = [
-        RGBColor(214, 39, 40),
-        RGBColor(148, 103, 189),
-        RGBColor(140, 86, 75),
-        RGBColor(227, 119, 194),
-    ];
-    let orange = RGBColor(255, 127, 14);
-    for (i, (name, start, end)) in map.zones.iter().enumerate() {
-        let red = ZONE_COLOURS[i % ZONE_COLOURS.len()];
-        let pale = red.mix(0.35);
-        for run in projected_runs(&outline(start, true)) {
+        let grey = RGBColor(200, 200, 200);
+        // Graticule every 30°, and the outline.
+        for lat in (-60..=60).step_by(30) {
+            let pts: Vec<Vector3<f64>> = (-180..=180)
+                .map(|lon| {
+                    let (la, lo) = ((lat as f64).to_radians(), (lon as f64).to_radians());
+                    Vector3::new(la.cos() * lo.cos(), la.cos() * lo.sin(), la.sin())
+                })
+                .collect();
             chart
-                .draw_series(std::iter::once(PathElement::new(run, pale.stroke_width(1))))
+                .draw_series(std::iter::once(PathElement::new(
+                    pts.iter().map(hammer).collect::<Vec<_>>(),
+                    grey,
+                )))
                 .map_err(|x| e(&x))?;
         }
+        for lon in (-180i32..=180).step_by(30) {
+            let pts: Vec<(f64, f64)> = (-90..=90)
+                .map(|lat| {
+                    let (la, lo) = ((lat as f64).to_radians(), (lon as f64).to_radians());
+                    let lo = lo.clamp(-PI + 1e-9, PI - 1e-9);
+                    hammer(&Vector3::new(
+                        la.cos() * lo.cos(),
+                        la.cos() * lo.sin(),
+                        la.sin(),
+                    ))
+                })
+                .collect();
+            let colour = if lon.abs() == 180 { BLACK } else { grey };
+            chart
+                .draw_series(std::iter::once(PathElement::new(pts, colour)))
+                .map_err(|x| e(&x))?;
+        }
+        const ZONE_COLOURS: [RGBColor; 4] = [
+            RGBColor(214, 39, 40),
+            RGBColor(148, 103, 189),
+            RGBColor(140, 86, 75),
+            RGBColor(227, 119, 194),
+        ];
+        let orange = RGBColor(255, 127, 14);
+        for (i, (name, start, end)) in map.zones.iter().enumerate() {
+            let red = ZONE_COLOURS[i % ZONE_COLOURS.len()];
+            let pale = red.mix(0.35);
+            for run in projected_runs(&outline(start, true)) {
+                chart
+                    .draw_series(std::iter::once(PathElement::new(run, pale.stroke_width(1))))
+                    .map_err(|x| e(&x))?;
+            }
+            let mut first = true;
+            for run in projected_runs(&outline(start, false)) {
+                let series = chart
+                    .draw_series(std::iter::once(PathElement::new(run, red.stroke_width(2))))
+                    .map_err(|x| e(&x))?;
+                if first {
+                    series.label(format!("zone {name}")).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], red.stroke_width(2))
+                    });
+                    first = false;
+                }
+            }
+            if end != start {
+                for run in projected_runs(&outline(end, false)) {
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(
+                            run,
+                            red.mix(0.4).stroke_width(2),
+                        )))
+                        .map_err(|x| e(&x))?;
+                }
+            }
+        }
+        for (name, region) in &map.merged {
+            let mut first = true;
+            for run in projected_runs(&outline(region, false)) {
+                let series = chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        run,
+                        orange.stroke_width(2),
+                    )))
+                    .map_err(|x| e(&x))?;
+                if first {
+                    series
+                        .label(format!("merged {name}"))
+                        .legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 20, y)], orange.stroke_width(2))
+                        });
+                    first = false;
+                }
+            }
+        }
+        let blue = COLOURS[0];
         let mut first = true;
-        for run in projected_runs(&outline(start, false)) {
+        for run in projected_runs(n) {
             let series = chart
-                .draw_series(std::iter::once(PathElement::new(run, red.stroke_width(2))))
+                .draw_series(std::iter::once(PathElement::new(run, blue.stroke_width(2))))
                 .map_err(|x| e(&x))?;
             if first {
-                series.label(format!("zone {name}")).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], red.stroke_width(2))
+                series.label("axis n").legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], blue.stroke_width(2))
                 });
                 first = false;
             }
         }
-        if end != start {
-            for run in projected_runs(&outline(end, false)) {
-                chart
-                    .draw_series(std::iter::once(PathElement::new(
-                        run,
-                        red.mix(0.4).stroke_width(2),
-                    )))
-                    .map_err(|x| e(&x))?;
-            }
+        let green = COLOURS[2];
+        if let Some(p0) = n.first() {
+            chart
+                .draw_series(std::iter::once(Circle::new(hammer(p0), 6, blue.filled())))
+                .map_err(|x| e(&x))?
+                .label("start")
+                .legend(move |(x, y)| Circle::new((x + 10, y), 5, blue.filled()));
         }
-    }
-    for (name, region) in &map.merged {
-        let mut first = true;
-        for run in projected_runs(&outline(region, false)) {
-            let series = chart
-                .draw_series(std::iter::once(PathElement::new(
-                    run,
-                    orange.stroke_width(2),
-                )))
-                .map_err(|x| e(&x))?;
-            if first {
-                series
-                    .label(format!("merged {name}"))
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], orange.stroke_width(2))
-                    });
-                first = false;
-            }
+        chart
+            .draw_series(std::iter::once(TriangleMarker::new(
+                hammer(&map.target),
+                9,
+                green.filled(),
+            )))
+            .map_err(|x| e(&x))?
+            .label("target")
+            .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 6, green.filled()));
+        if !map.saddles.is_empty() {
+            chart
+                .draw_series(
+                    map.saddles
+                        .iter()
+                        .map(|s| Cross::new(hammer(s), 7, BLACK.stroke_width(2))),
+                )
+                .map_err(|x| e(&x))?
+                .label("saddle")
+                .legend(move |(x, y)| Cross::new((x + 10, y), 5, BLACK.stroke_width(2)));
         }
-    }
-    let blue = COLOURS[0];
-    let mut first = true;
-    for run in projected_runs(n) {
-        let series = chart
-            .draw_series(std::iter::once(PathElement::new(run, blue.stroke_width(2))))
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
             .map_err(|x| e(&x))?;
-        if first {
-            series.label("axis n").legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], blue.stroke_width(2))
-            });
-            first = false;
-        }
-    }
-    let green = COLOURS[2];
-    if let Some(p0) = n.first() {
-        chart
-            .draw_series(std::iter::once(Circle::new(hammer(p0), 6, blue.filled())))
-            .map_err(|x| e(&x))?
-            .label("start")
-            .legend(move |(x, y)| Circle::new((x + 10, y), 5, blue.filled()));
-    }
-    chart
-        .draw_series(std::iter::once(TriangleMarker::new(
-            hammer(&map.target),
-            9,
-            green.filled(),
-        )))
-        .map_err(|x| e(&x))?
-        .label("target")
-        .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 6, green.filled()));
-    if !map.saddles.is_empty() {
-        chart
-            .draw_series(
-                map.saddles
-                    .iter()
-                    .map(|s| Cross::new(hammer(s), 7, BLACK.stroke_width(2))),
-            )
-            .map_err(|x| e(&x))?
-            .label("saddle")
-            .legend(move |(x, y)| Cross::new((x + 10, y), 5, BLACK.stroke_width(2)));
-    }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|x| e(&x))?;
-    root.present().map_err(|x| e(&x))?;
-    Ok(())
+        Ok(())
+    })
 }
 
 #[cfg(test)]
