@@ -14,7 +14,10 @@ out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 for s in scenarios/*.toml; do
   n=$(basename "$s" .toml)
-  "$old" run "$s" --out "$out/old/$n" >/dev/null 2>&1 || echo "$n: old binary failed"
-  "$new" run "$s" --out "$out/new/$n" >/dev/null 2>&1 || echo "$n: new binary failed"
+  # Exit code 3 is a completed run that reports a violated guarantee: its outputs compare too.
+  st=0; "$old" run "$s" --out "$out/old/$n" >/dev/null 2>&1 || st=$?
+  [ "$st" = 0 ] || [ "$st" = 3 ] || echo "$n: old binary failed ($st)"
+  st=0; "$new" run "$s" --out "$out/new/$n" >/dev/null 2>&1 || st=$?
+  [ "$st" = 0 ] || [ "$st" = 3 ] || echo "$n: new binary failed ($st)"
 done
 python3 scripts/compare-outputs.py "$out/old" "$out/new" "$@"

@@ -3,8 +3,8 @@
 #
 # Needs the Rust toolchain and python3 of the machine image. It packages the FMUs
 # (cargo xtask fmu), makes a Python venv in .venv with the pinned fmpy and friends
-# (python/requirements-test.txt), installs the pinned Khronos glTF validator into .node
-# (npm), and runs the Rust tests, then the Python cross-checks.
+# (python/requirements-test.txt) and installs the pinned Khronos glTF validator into .node
+# (npm), both while the build runs, then runs the Rust tests beside the Python cross-checks.
 # Font files for the PNG plots come with the image (fonts-dejavu-core); when they are missing
 # they are installed here from Debian's packages.
 set -euo pipefail
@@ -18,19 +18,41 @@ if ! ls /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf >/dev/null 2>&1; then
   fi
 fi
 
-echo "== python venv"
-if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import fmpy" 2>/dev/null; then
-  python3 -m venv .venv
-fi
-.venv/bin/pip install --quiet --disable-pip-version-check -r python/requirements-test.txt
-
-echo "== glTF validator (Khronos, from npm) for the Rapier scene export"
-if [ ! -f .node/node_modules/gltf-validator/package.json ]; then
-  if ! command -v npm >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1 && [ "$(id -u)" = 0 ]; then
-    apt-get update -qq && apt-get install -y -qq nodejs npm >/dev/null
+# The Python venv and the Node validator download and unpack while cargo compiles (one is
+# network-bound, the other CPU-bound), each into its own log; the Python tests wait for both.
+setup_python() {
+  if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import fmpy" 2>/dev/null; then
+    python3 -m venv .venv
   fi
-  npm install --silent --no-audit --no-fund --prefix .node gltf-validator@2.0.0-dev.3.10
-fi
+  .venv/bin/pip install --quiet --no-compile --disable-pip-version-check -r python/requirements-test.txt
+}
+# The Khronos glTF validator (from npm) checks the Rapier scene export.
+setup_node() {
+  if [ ! -f .node/node_modules/gltf-validator/package.json ]; then
+    if ! command -v npm >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1 && [ "$(id -u)" = 0 ]; then
+      apt-get update -qq && apt-get install -y -qq nodejs npm >/dev/null
+    fi
+    npm install --silent --no-audit --no-fund --prefix .node gltf-validator@2.0.0-dev.3.10
+  fi
+}
+setup_log=$(mktemp -d)
+log=$(mktemp)
+pylog=$(mktemp)
+trap 'rm -rf "$log" "$pylog" "$setup_log"' EXIT
+echo "== python venv and glTF validator (in the background)"
+setup_python >"$setup_log/python" 2>&1 &
+python_setup=$!
+setup_node >"$setup_log/node" 2>&1 &
+node_setup=$!
+# Wait for one set-up job; on failure show its log and stop.
+await_setup() {
+  local pid=$1 name=$2
+  if ! wait "$pid"; then
+    echo "lyra: the $name set-up failed:"
+    cat "$setup_log/$name"
+    exit 1
+  fi
+}
 
 echo "== format"
 cargo fmt --all --check
@@ -48,12 +70,11 @@ cargo build --release --workspace --all-targets --quiet
 echo "== FMUs from that build"
 target/release/xtask fmu --no-build
 
-log=$(mktemp)
-pylog=$(mktemp)
-trap 'rm -f "$log" "$pylog"' EXIT
 # The Python cross-checks need only the FMUs and the CLI built above, so they run beside the
 # Rust tests: each suite leaves a core idle for much of its time (long single tests), and
 # together they fill both. Their output is shown after the Rust tests'.
+await_setup "$python_setup" python
+await_setup "$node_setup" node
 echo "== fmpy cross-checks (in the background) and Rust tests"
 (cd python && ../.venv/bin/python -m pytest -q tests) >"$pylog" 2>&1 &
 python_tests=$!
