@@ -91,13 +91,15 @@ w_deg_s = [{w0}, {w1}, {w2}]
 
 [integrator]
 kind = "rk4"
-dt = {period}
+dt = {dt}
 
 [output]
 every = 1000
 "#,
             duration = self.duration,
             period = self.control_period,
+            // RK4 at no more than 0.05 s, in whole steps per period.
+            dt = self.control_period / (self.control_period / 0.05).ceil(),
             wx = wheel("[1.0, 0.0, 0.0]"),
             wy = wheel("[0.0, 1.0, 0.0]"),
             wz = wheel("[0.0, 0.0, 1.0]"),
@@ -189,8 +191,10 @@ fn torque_condition_holds_just_inside_and_fails_well_outside() {
 }
 
 /// Condition 3, hold. A start at rest 0.3° outside, on the far side, where the planner narrows
-/// the ring to the start, with wheels twice the torque bound: a period 0.9 of the rule's longest
-/// flies clean; one 30 times longer lets the axis cross the ring between samples and enter.
+/// the ring to the start, with wheels twice the torque bound: a period 0.9 of the rules'
+/// longest flies clean; a 2 s period lets the axis cross the ring between samples and enter.
+/// (Here the stiffness rule asks for under a millisecond while entry starts between 1 and 2 s:
+/// it is far from tight for a ring the axis crosses once.)
 #[test]
 fn hold_condition_holds_just_inside_and_fails_well_outside() {
     let mut slew = Slew::new(far_side(20.0, 0.3));
@@ -202,7 +206,7 @@ fn hold_condition_holds_just_inside_and_fails_well_outside() {
     assert!(inside.holds(), "{:?}", inside.failures);
     assert!(!entered(&slew.fly()));
 
-    slew.control_period = 30.0 * c.period_max;
+    slew.control_period = 2.0;
     let outside = slew.certificate();
     assert!(
         outside
@@ -284,7 +288,10 @@ fn the_first_hard_case_is_refused_for_its_torque() {
         .unwrap()
         .to_string();
     assert!(e.contains("torque: the law can ask for"), "{e}");
-    assert!(e.contains("hold: n can turn"), "{e}");
+    assert!(
+        e.contains("hold: the ring of `cone` needs a control period"),
+        "{e}"
+    );
 }
 
 /// The antipode: the law alone asks for no torque at `n = −n_ref`. The antipode escape turns
@@ -338,12 +345,14 @@ fn a_target_inside_a_merged_zone_is_planned_unmerged() {
 /// The issue's other merging case: a start 4° outside each of three cones (α = 10°, β = 20°,
 /// axes 14° from the start and 24.2° from each other) lies inside their merged zone. Planned
 /// unmerged with the rings narrowed apart (to 0.9 × 4.2°/2 = 1.88°), the start is outside
-/// every ring, and the slew leaves the pocket between the cones without entering one.
+/// every ring; the narrow rings are stiff, so the certificate asks for a short control period
+/// (5 ms), and the slew leaves the pocket between the cones without entering one.
 #[test]
 fn a_start_between_three_cones_is_planned_unmerged() {
     let mut slew = Slew::new([120.0, 0.0]);
-    slew.duration = 3000.0;
+    slew.duration = 1500.0;
     slew.wheel_torque = 0.5;
+    slew.control_period = 0.005;
     slew.zones = [
         [0.8403, -0.24192, -0.48515],
         [0.73555, 0.12096, -0.66659],
@@ -367,3 +376,4 @@ fn a_start_between_three_cones_is_planned_unmerged() {
     assert!(!entered(&stats), "margin {}", least_margin(&stats));
     assert!(stats.slew.unwrap().converged_0p1deg_s.is_some());
 }
+

@@ -35,11 +35,19 @@
 //! the condition is `|K0| + λ_max ω_max + τ_a T ≤ H_a`
 //! ([`crate::WheelArray::guaranteed_momentum`]), so no wheel reaches its momentum limit.
 //!
-//! **3. Hold.** Over one period T the wheels hold the torque of the period's start, and the
-//! law's torque changes fastest across the rings. In ring i, `P ≥ g_lo,i`, so n turns at most
-//! `ω_i T` per period, `ω_i = √(2(V(0) − k_r g_lo,i)/λ_min)`. The rule asks `ω_i T ≤ w_i/2`:
-//! every crossing of a ring is sampled at least twice, so the law sees the ring before n is
-//! through. This is a sampling rule, not a proof; the monitors check every integration step.
+//! **3. Hold.** Over one period T the wheels hold the torque of the period's start. Two
+//! effects bound T in ring i, where the law's torque changes fastest:
+//! - *turn*: `P ≥ g_lo,i` there, so n turns at most `ω_i T` per period,
+//!   `ω_i = √(2(V(0) − k_r g_lo,i)/λ_min)`; the rule `ω_i T ≤ w_i/2` samples every crossing of the
+//!   ring at least twice, so the law sees the ring before n is through;
+//! - *stiffness*: across the ring the position torque changes at most at
+//!   `κ_i = k_r (ĝ_i 6H_i m_i/w_i² + 1.5 H_i m_i/w_i + 1 + H_i)` N·m/rad (|f''| ≤ 6H, |f'| ≤ 1.5H,
+//!   ĝ_i the largest g the ring reaches on S). Linearised, one held period of the stiffness
+//!   `κ` on the inertia J multiplies the oscillation's energy by `1 + ½(κ/J)T²`, while the
+//!   damping k_ω removes the fraction `k_ω T/J`; the energy cannot grow while
+//!   `T ≤ 2 k_ω/κ_i`, whatever J.
+//!
+//! These are sampling rules, not proofs; the monitors check every integration step.
 //!
 //! **4. Stopping** (a necessary condition, for cones). n approaches cone i at the rate
 //! `ψ0 = ((ω0,in × n0), h)/sin∠(n0, h)`. While it brakes, `|n̈| ≤ |ω̇| + |ω|²` and
@@ -92,7 +100,7 @@ pub enum Failure {
         /// H_a, N·m·s.
         available: f64,
     },
-    /// n can cross too much of a ring within one period.
+    /// The control period is too long for a ring.
     Hold {
         /// The zone.
         zone: String,
@@ -100,7 +108,9 @@ pub enum Failure {
         turn: f64,
         /// Half the ring's width, rad.
         allowed: f64,
-        /// The longest period that meets the rule, s.
+        /// The longest period the ring's stiffness allows, 2k_ω/κ, s.
+        stiffness_period: f64,
+        /// The longest period that meets both rules, s.
         period_max: f64,
     },
     /// Even the wheels' largest torque cannot stop the approach before the zone.
@@ -139,10 +149,11 @@ impl std::fmt::Display for Failure {
                 zone,
                 turn,
                 allowed,
+                stiffness_period,
                 period_max,
             } => write!(
                 f,
-                "hold: n can turn {:.3}° in one control period inside the ring of `{zone}`, more than half its width ({:.3}°); use a control period of at most {period_max:.3e} s, or start with more clearance",
+                "hold: the ring of `{zone}` needs a control period of at most {period_max:.3e} s (n can turn {:.3}° per period there, against half its width, {:.3}°; its stiffness allows {stiffness_period:.3e} s); use a shorter period or start with more clearance",
                 turn.to_degrees(),
                 allowed.to_degrees()
             ),
@@ -309,7 +320,7 @@ pub(super) fn certify(
                 // of the ring.
                 (None, region) => ring_points(&region, lambda)
                     .filter_map(|x| {
-                        let escape = near(&x).then_some(m_add).unwrap_or(0.0);
+                        let escape = if near(&x) { m_add } else { 0.0 };
                         position_peak(law, &x, level, &rate_term).map(|t| t + escape - m_add)
                     })
                     .fold(0.0, f64::max),
@@ -341,18 +352,26 @@ pub(super) fn certify(
     let mut period_max = f64::INFINITY;
     for (z, r) in law.zones.iter().zip(&rings) {
         let w_ring = rate(r.g_lo);
-        let allowed = 0.5 * z.region.width();
-        let zone_period = if w_ring > 0.0 {
+        let (h, width) = (z.height, z.region.width());
+        let allowed = 0.5 * width;
+        let turn_period = if w_ring > 0.0 {
             allowed / w_ring
         } else {
             f64::INFINITY
         };
+        let g_reach = r.g_hi.min(level / k_r);
+        let m = r.gradient_scale * width;
+        let stiffness =
+            k_r * (g_reach * 6.0 * h * m / (width * width) + 1.5 * h * m / width + 1.0 + h);
+        let stiffness_period = 2.0 * spec.k_w / stiffness;
+        let zone_period = turn_period.min(stiffness_period);
         period_max = period_max.min(zone_period);
-        if w_ring * act.period > allowed {
+        if act.period > zone_period {
             failures.push(Failure::Hold {
                 zone: z.name.clone(),
                 turn: w_ring * act.period,
                 allowed,
+                stiffness_period,
                 period_max: zone_period,
             });
         }
