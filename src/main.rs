@@ -438,15 +438,24 @@ fn keepout_mc_cmd(
     .map_err(|e| CliError::BadInput(e.to_string()))?;
     bar.finish_and_clear();
     let mut csv = String::from(
-        "index,cones,planned_zones,refused_draws,initial_err_rad,final_err_rad,converged_s,min_margin_rad,violation_samples,max_requested_torque,torque_over_limit_samples,near_saddle_s,v_rise_over_v0,v_peak_over_v0,steps\n",
+        "index,cones,ellipse,start,start_clearance_rad,rate0_rad_s,control_period,wheel_torque,refused,planned_zones,initial_err_rad,final_err_rad,converged_s,min_margin_rad,violation_samples,max_requested_torque,torque_over_limit_samples,near_saddle_s,v_rise_over_v0,v_peak_over_v0,steps\n",
     );
     for r in &results {
+        let start = serde_json::to_value(r.start)
+            .ok()
+            .and_then(|v| v.as_str().map(String::from))
+            .unwrap_or_default();
         csv.push_str(&format!(
-            "{},{},{},{},{:e},{:e},{},{:e},{},{:e},{},{},{:e},{:e},{}\n",
+            "{},{},{},{start},{:e},{:e},{},{:e},{},{},{:e},{:e},{},{:e},{},{:e},{},{},{:e},{:e},{}\n",
             r.index,
             r.cones,
+            u8::from(r.ellipse),
+            r.start_clearance_rad,
+            r.rate0_rad_s,
+            r.control_period,
+            r.wheel_torque,
+            r.refused.unwrap_or(""),
             r.planned_zones,
-            r.refused_draws,
             r.initial_err_rad,
             r.final_err_rad,
             r.converged_s.map_or("".into(), |t| t.to_string()),

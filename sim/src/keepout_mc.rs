@@ -1,14 +1,20 @@
-//! The keep-out Monte Carlo: random slews, each planned and flown through the wheels
-//! and the analytic plant, on every core (rayon).
+//! The keep-out Monte Carlo: random slews, hard cases among them, each certified and flown
+//! through the wheels and the analytic plant, on every core (rayon).
 //!
-//! A case draws 1–3 cones (axes uniform on the sphere, half-angles uniform in [5°, 40°],
-//! influence 10° beyond), a start and a target uniform on the sphere at least 2° outside every
-//! cone, and a
-//! roll about the axis. The spacecraft, gains and M_add are the sec. 2.4.3 worked example's;
-//! three orthogonal wheels with [`WHEEL_TORQUE`] each. Planning merges intersecting zones. A
-//! draw the planner refuses (no path, a merged zone over the start or target, or one larger than
-//! a hemisphere) is counted and redrawn from the same stream, so case i is the i-th plannable
-//! draw.
+//! A case draws:
+//! - 1–3 cones (axes uniform on the sphere, half-angles uniform in [5°, 40°], influence 10°
+//!   beyond), and with probability [`ELLIPSE_P`] a spherical ellipse 1–10° from the target;
+//! - a target uniform on the sphere at least 2° outside every cone;
+//! - a start ([`StartKind`]): uniform at least 2° outside every cone, just outside one cone
+//!   (0.01°–2°, log-uniform), or the target's antipode; and a roll about the axis;
+//! - an initial rate: zero in half the cases, else up to 1°/s in a uniform direction;
+//! - a control period from [`PERIODS`] and a per-wheel torque log-uniform in
+//!   [[`WHEEL_TORQUE_MIN`], [`WHEEL_TORQUE`]] N·m.
+//!
+//! The spacecraft, gains and M_add are the sec. 2.4.3 worked example's, with three orthogonal
+//! wheels. Each case is planned with its actuation (merging on). A case the planner refuses, or
+//! whose certificate fails, is refused up front, and its reason (the planning error or the
+//! first failing condition) is counted; every other case is flown, and must not enter a zone.
 //!
 //! Determinism: case i's generator is Xoshiro256++ seeded with `seed + i`, so results depend on
 //! the seed and the case index only, never on the thread count.
@@ -17,7 +23,7 @@ use crate::control::{Control, Slew, StopRule};
 use crate::error::CampaignError;
 use crate::scenario::shortest_turn;
 use crate::simulation::Simulation;
-use lyra_controller::keepout::plan::{plan, PlanError, SlewSpec, ZoneSpec};
+use lyra_controller::keepout::plan::{plan, Actuation, Failure, PlanError, SlewSpec, ZoneSpec};
 use lyra_controller::keepout::Region;
 use lyra_controller::{Attitude, MinimumTorque, Wheel, WheelArray};
 use lyra_plant::analytic::{AnalyticPlant, Integrator};
@@ -26,17 +32,39 @@ use nalgebra::{Matrix3, Unit, Vector3};
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use rayon::prelude::*;
+use std::collections::BTreeMap;
 use std::f64::consts::PI;
 
-/// Per-wheel torque limit of the campaign's spacecraft, N·m.
+/// The strongest per-wheel torque drawn, N·m (the worked example's wheels).
 pub const WHEEL_TORQUE: f64 = 0.05;
+/// The weakest per-wheel torque drawn, N·m.
+pub const WHEEL_TORQUE_MIN: f64 = 0.005;
+/// The control periods drawn, s.
+pub const PERIODS: [f64; 4] = [0.1, 0.2, 0.5, 1.0];
+/// The probability of an ellipse near the target.
+pub const ELLIPSE_P: f64 = 0.15;
+/// The fastest initial rate drawn, rad/s (1°/s).
+pub const MAX_RATE: f64 = PI / 180.0;
 /// Longest slew flown, s.
 pub const MAX_DURATION: f64 = 6000.0;
-/// Least clearance of the start and the target from every cone, rad. Pointing within a hair of
-/// a keep-out boundary asks for heights, and torques, that grow as the clearance shrinks.
+/// Least clearance of a clear start and of the target from every cone, rad.
 pub const CLEARANCE_RAD: f64 = 2.0 * PI / 180.0;
 /// Converged: within 0.1° of the target.
 pub const CONVERGED_RAD: f64 = 0.1 * PI / 180.0;
+/// The integrator's step, s, at most the control period (every period is a multiple of it).
+const RK4_DT: f64 = 0.1;
+
+/// Where a case starts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StartKind {
+    /// Uniform, at least [`CLEARANCE_RAD`] outside every cone (half the cases).
+    Clear,
+    /// 0.01°–2° outside one cone, log-uniform (35 %).
+    NearCone,
+    /// The target's antipode (15 %).
+    Antipode,
+}
 
 /// One case's outcome.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -45,19 +73,31 @@ pub struct CaseResult {
     pub index: usize,
     /// Number of cones drawn.
     pub cones: usize,
-    /// Zones after merging.
+    /// An ellipse was drawn near the target.
+    pub ellipse: bool,
+    /// Where it starts.
+    pub start: StartKind,
+    /// The start's least margin to any zone, rad.
+    pub start_clearance_rad: f64,
+    /// |ω0|, rad/s.
+    pub rate0_rad_s: f64,
+    /// The control period, s.
+    pub control_period: f64,
+    /// The per-wheel torque limit, N·m.
+    pub wheel_torque: f64,
+    /// Why the case was refused up front (None: it was flown).
+    pub refused: Option<&'static str>,
+    /// Zones after merging (0 when refused).
     pub planned_zones: usize,
-    /// Draws refused by the planner before this one.
-    pub refused_draws: usize,
     /// Initial angle from the target, rad.
     pub initial_err_rad: f64,
-    /// Final angle from the target, rad.
+    /// Final angle from the target, rad (NaN when refused).
     pub final_err_rad: f64,
     /// Time after which the error stays under 0.1°, s.
     pub converged_s: Option<f64>,
-    /// Least margin to any cone over the run, rad (negative: a violation).
+    /// Least margin to any zone over the run, rad (negative: a violation; NaN when refused).
     pub min_margin_rad: f64,
-    /// Samples inside a cone.
+    /// Samples inside a zone.
     pub violation_samples: u64,
     /// Largest |M_ctrl| asked for, N·m.
     pub max_requested_torque: f64,
@@ -81,116 +121,261 @@ fn direction(rng: &mut Xoshiro256PlusPlus) -> Vector3<f64> {
     Vector3::new(r * phi.cos(), r * phi.sin(), z)
 }
 
-fn inertia() -> Matrix3<f64> {
-    Matrix3::from_diagonal(&Vector3::new(2.0, 3.0, 4.0))
-}
-
-/// Draw a plannable case: the zones as given, and the planned slew.
-fn draw(
-    index: usize,
-    seed: u64,
-) -> (
-    Vec<ZoneSpec>,
-    SlewSpec,
-    lyra_controller::keepout::plan::SlewPlan,
-    usize,
-) {
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed.wrapping_add(index as u64));
-    let mut refused = 0;
+/// A unit vector perpendicular to `x`, uniform in angle.
+fn perpendicular(rng: &mut Xoshiro256PlusPlus, x: &Vector3<f64>) -> Vector3<f64> {
     loop {
-        let cones = rng.random_range(1..=3usize);
-        let zones: Vec<ZoneSpec> = (0..cones)
-            .map(|k| {
-                let alpha = rng.random_range(5.0..40.0f64).to_radians();
-                ZoneSpec {
-                    name: format!("cone{}", k + 1),
-                    region: Region::cone(direction(&mut rng), alpha, alpha + 10f64.to_radians())
-                        .expect("drawn cones are valid"),
-                    height: None,
-                    motion: None,
-                }
-            })
-            .collect();
-        let outside = |x: &Vector3<f64>| zones.iter().all(|z| z.region.margin(x) > CLEARANCE_RAD);
-        let mut point = || loop {
-            let x = direction(&mut rng);
-            if outside(&x) {
-                return x;
-            }
-        };
-        let (start, target) = (point(), point());
-        let roll = rng.random_range(0.0..2.0 * PI);
-        let attitude = shortest_turn(&Vector3::z(), &start)
-            .compose(&Attitude::from_axis_angle(&Vector3::z(), roll).expect("z is a unit axis"));
-        let spec = SlewSpec {
-            k_r: 0.002,
-            k_w: 0.2,
-            body_axis: Vector3::z_axis(),
-            target: Unit::new_normalize(target),
-            zones: zones.clone(),
-            start: attitude,
-            w0: Vector3::zeros(),
-            inertia: inertia(),
-            merge: true,
-            height_margin: 0.25,
-            escape: Some((5e-3, 5f64.to_radians())),
-            duration: MAX_DURATION,
-            actuation: None,
-        };
-        match plan(&spec) {
-            Ok(p) => return (zones, spec, p, refused),
-            Err(
-                PlanError::NoPath
-                | PlanError::MergeTooLarge { .. }
-                | PlanError::StartInside { .. }
-                | PlanError::TargetInside { .. }
-                | PlanError::Merged(_),
-            ) => refused += 1,
-            Err(e) => panic!("case {index}: unexpected planning error {e}"),
+        let p = direction(rng).cross(x);
+        if p.norm() > 1e-6 {
+            return p.normalize();
         }
     }
 }
 
-/// Fly case `index` of the campaign with `seed`.
-pub fn run_case(index: usize, seed: u64) -> CaseResult {
-    let (zones, spec, planned, refused_draws) = draw(index, seed);
-    let wheels = WheelArray::new(
+fn inertia() -> Matrix3<f64> {
+    Matrix3::from_diagonal(&Vector3::new(2.0, 3.0, 4.0))
+}
+
+fn wheels(torque: f64) -> WheelArray {
+    WheelArray::new(
         (0..3)
             .map(|k| Wheel {
                 axis: Vector3::ith(k, 1.0),
                 axial_inertia: 0.0796,
-                max_torque: WHEEL_TORQUE,
+                max_torque: torque,
                 max_momentum: 5.0,
             })
             .collect(),
-        WHEEL_TORQUE,
+        torque,
         MinimumTorque::None,
     )
-    .expect("three orthogonal wheels are valid");
+    .expect("three orthogonal wheels with a positive limit are valid")
+}
+
+/// A spherical ellipse whose nearest point to `target` is `gap` away: foci `c` apart across the
+/// direction `u` from the target, size A = c + `extra`, influence B = A + 10°. Its minor
+/// semi-axis b obeys `cos(A/2) = cos b cos(c/2)`, so its centre sits b + gap from the target.
+fn ellipse_near(target: &Vector3<f64>, u: &Vector3<f64>, c: f64, extra: f64, gap: f64) -> Region {
+    let size = c + extra;
+    let b = ((size / 2.0).cos() / (c / 2.0).cos()).acos();
+    let d = b + gap;
+    let centre = target * d.cos() + u * d.sin();
+    let across = target.cross(u).normalize();
+    let (f1, f2) = (
+        centre * (c / 2.0).cos() + across * (c / 2.0).sin(),
+        centre * (c / 2.0).cos() - across * (c / 2.0).sin(),
+    );
+    Region::ellipse(f1, f2, size, size + 10f64.to_radians()).expect("drawn ellipses are valid")
+}
+
+/// A drawn case, before planning.
+struct Draw {
+    zones: Vec<ZoneSpec>,
+    spec: SlewSpec,
+    start: StartKind,
+    ellipse: bool,
+    control_period: f64,
+    wheel_torque: f64,
+}
+
+/// Draw case `index` of the campaign with `seed` (module docs).
+fn draw(index: usize, seed: u64) -> Draw {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed.wrapping_add(index as u64));
+    let cones = rng.random_range(1..=3usize);
+    let mut zones: Vec<ZoneSpec> = (0..cones)
+        .map(|k| {
+            let alpha = rng.random_range(5.0..40.0f64).to_radians();
+            ZoneSpec {
+                name: format!("cone{}", k + 1),
+                region: Region::cone(direction(&mut rng), alpha, alpha + 10f64.to_radians())
+                    .expect("drawn cones are valid"),
+                height: None,
+                motion: None,
+            }
+        })
+        .collect();
+    let clear = |zones: &[ZoneSpec], x: &Vector3<f64>| {
+        zones.iter().all(|z| z.region.margin(x) > CLEARANCE_RAD)
+    };
+    // Three cones of at most 50° cannot cover the sphere; the bound only rules out a hang.
+    let point = |rng: &mut Xoshiro256PlusPlus, zones: &[ZoneSpec]| {
+        let mut x = direction(rng);
+        for _ in 0..10_000 {
+            if clear(zones, &x) {
+                break;
+            }
+            x = direction(rng);
+        }
+        x
+    };
+    let target = point(&mut rng, &zones);
+    let ellipse = rng.random_bool(ELLIPSE_P);
+    if ellipse {
+        let u = perpendicular(&mut rng, &target);
+        let c = rng.random_range(5.0..20.0f64).to_radians();
+        let extra = rng.random_range(4.0..12.0f64).to_radians();
+        let gap = rng.random_range(1.0..10.0f64).to_radians();
+        zones.push(ZoneSpec {
+            name: "ellipse".into(),
+            region: ellipse_near(&target, &u, c, extra, gap),
+            height: None,
+            motion: None,
+        });
+    }
+    let kind = match rng.random_range(0.0..1.0f64) {
+        p if p < 0.5 => StartKind::Clear,
+        p if p < 0.85 => StartKind::NearCone,
+        _ => StartKind::Antipode,
+    };
+    let start = match kind {
+        StartKind::Clear => point(&mut rng, &zones[..cones]),
+        StartKind::NearCone => {
+            let Region::Cone { axis, alpha, .. } = zones[rng.random_range(0..cones)].region else {
+                unreachable!("the first zones are cones")
+            };
+            let delta = (0.01f64.ln() + rng.random_range(0.0..1.0f64) * 200f64.ln()).exp();
+            let angle = alpha + delta.to_radians();
+            axis.into_inner() * angle.cos() + perpendicular(&mut rng, &axis) * angle.sin()
+        }
+        StartKind::Antipode => -target,
+    };
+    let roll = rng.random_range(0.0..2.0 * PI);
+    let attitude = shortest_turn(&Vector3::z(), &start)
+        .compose(&Attitude::from_axis_angle(&Vector3::z(), roll).expect("z is a unit axis"));
+    let w0 = if rng.random_bool(0.5) {
+        Vector3::zeros()
+    } else {
+        direction(&mut rng) * rng.random_range(0.0..MAX_RATE)
+    };
+    let control_period = PERIODS[rng.random_range(0..PERIODS.len())];
+    let wheel_torque = (WHEEL_TORQUE_MIN.ln()
+        + rng.random_range(0.0..1.0f64) * (WHEEL_TORQUE / WHEEL_TORQUE_MIN).ln())
+    .exp();
+    let array = wheels(wheel_torque);
+    let spec = SlewSpec {
+        k_r: 0.002,
+        k_w: 0.2,
+        body_axis: Vector3::z_axis(),
+        target: Unit::new_normalize(target),
+        zones: zones.clone(),
+        start: attitude,
+        w0,
+        inertia: inertia(),
+        merge: true,
+        height_margin: 0.25,
+        escape: Some((5e-3, 5f64.to_radians())),
+        duration: MAX_DURATION,
+        actuation: Some(Actuation {
+            torque: array.guaranteed_torque(),
+            peak_torque: array.peak_torque(),
+            momentum: array.guaranteed_momentum(&[0.0; 3]),
+            h0: Vector3::zeros(),
+            period: control_period,
+        }),
+    };
+    Draw {
+        zones,
+        spec,
+        start: kind,
+        ellipse,
+        control_period,
+        wheel_torque,
+    }
+}
+
+/// The reason a plan refuses a case, as the report counts it.
+fn planning_reason(e: &PlanError) -> &'static str {
+    match e {
+        PlanError::Zone { .. } => "invalid_zone",
+        PlanError::StartInside { .. } => "start_inside",
+        PlanError::TargetInside { .. } => "target_inside",
+        PlanError::MergeTooLarge { .. } | PlanError::Merged(_) => "merge",
+        PlanError::NoPath => "no_path",
+    }
+}
+
+fn failure_reason(f: &Failure) -> &'static str {
+    match f {
+        Failure::Torque { .. } => "torque",
+        Failure::Momentum { .. } => "momentum",
+        Failure::Hold { .. } => "hold",
+        Failure::Stopping { .. } => "stopping",
+    }
+}
+
+/// Fly case `index` of the campaign with `seed`, or refuse it up front.
+pub fn run_case(index: usize, seed: u64) -> CaseResult {
+    let d = draw(index, seed);
+    let n0 = d.spec.start.to_inertial(&Vector3::z());
+    let mut result = CaseResult {
+        index,
+        cones: d.zones.len() - usize::from(d.ellipse),
+        ellipse: d.ellipse,
+        start: d.start,
+        start_clearance_rad: d
+            .zones
+            .iter()
+            .map(|z| z.region.margin(&n0))
+            .fold(f64::INFINITY, f64::min),
+        rate0_rad_s: d.spec.w0.norm(),
+        control_period: d.control_period,
+        wheel_torque: d.wheel_torque,
+        refused: None,
+        planned_zones: 0,
+        initial_err_rad: n0.dot(&d.spec.target).clamp(-1.0, 1.0).acos(),
+        final_err_rad: f64::NAN,
+        converged_s: None,
+        min_margin_rad: f64::NAN,
+        violation_samples: 0,
+        max_requested_torque: f64::NAN,
+        torque_over_limit_samples: 0,
+        near_saddle_s: 0.0,
+        v_rise_over_v0: f64::NAN,
+        v_peak_over_v0: f64::NAN,
+        steps: 0,
+    };
+    let planned = match plan(&d.spec) {
+        Ok(p) => p,
+        Err(e) => {
+            result.refused = Some(planning_reason(&e));
+            return result;
+        }
+    };
+    if let Some(f) = planned
+        .report
+        .certificate
+        .as_ref()
+        .and_then(|c| c.failures.first())
+    {
+        result.refused = Some(failure_reason(f));
+        return result;
+    }
+    let array = wheels(d.wheel_torque);
     let plant = AnalyticPlant::new(
         inertia(),
-        spec.start,
-        Vector3::zeros(),
-        wheels.wheels().iter().map(|w| w.axis).collect(),
+        d.spec.start,
+        d.spec.w0,
+        array.wheels().iter().map(|w| w.axis).collect(),
         vec![0.0796; 3],
         vec![0.0; 3],
-        Integrator::Rk4 { dt: 0.1 },
+        Integrator::Rk4 {
+            dt: RK4_DT.min(d.control_period),
+        },
     )
     .expect("the worked example's plant is valid");
-    let planned_zones = planned.law.zones.len();
+    result.planned_zones = planned.law.zones.len();
     let mut sim = Simulation {
         plant: plant.into(),
         control: Control::Slew(Box::new(Slew {
             law: planned.law,
             report: planned.report,
-            user_zones: zones,
+            user_zones: d.zones,
             saddle_radius: 5f64.to_radians(),
         })),
         inertia: inertia(),
-        wheels,
+        wheels: array,
         environment: TorqueSum::default(),
         known: TorqueSum::default(),
-        control_period: 0.1,
+        control_period: d.control_period,
         duration: MAX_DURATION,
         record_every: u64::MAX,
         stop: Some(StopRule {
@@ -199,15 +384,9 @@ pub fn run_case(index: usize, seed: u64) -> CaseResult {
             hold: 10.0,
         }),
     };
-    let n0 = spec.start.to_inertial(&Vector3::z());
     let (_, stats) = sim.run(|_| {}).expect("the analytic plant does not fail");
     let slew = stats.slew.expect("a slew reports slew figures");
     CaseResult {
-        index,
-        cones: spec.zones.len(),
-        planned_zones,
-        refused_draws,
-        initial_err_rad: n0.dot(&spec.target).clamp(-1.0, 1.0).acos(),
         final_err_rad: stats.final_err_angle_rad,
         converged_s: slew.converged_0p1deg_s,
         min_margin_rad: slew
@@ -222,42 +401,55 @@ pub fn run_case(index: usize, seed: u64) -> CaseResult {
         v_rise_over_v0: slew.lyapunov_max_rise_without_m_add / stats.lyapunov_initial,
         v_peak_over_v0: slew.lyapunov_peak_over_initial,
         steps: stats.steps,
+        ..result
     }
 }
 
-/// The campaign's figures.
+/// The campaign's figures. Flight figures are over the flown cases.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Report {
-    /// Cases flown.
+    /// Cases drawn.
     pub cases: usize,
     /// Seed.
     pub seed: u64,
     /// Worker threads.
     pub threads: usize,
-    /// Draws the planner refused (and redrew).
-    pub refused_draws: usize,
-    /// Cases that entered a cone.
+    /// Cases refused up front.
+    pub refused_cases: usize,
+    /// Refused cases by reason: a planning error (`start_inside`, `target_inside`, `no_path`,
+    /// `merge`) or the certificate's first failing condition (`torque`, `momentum`, `hold`,
+    /// `stopping`).
+    pub refusals: BTreeMap<&'static str, usize>,
+    /// Cases flown.
+    pub flown_cases: usize,
+    /// Flown cases by start: clear, near a cone, at the antipode.
+    pub flown_by_start: BTreeMap<&'static str, usize>,
+    /// Flown cases with an ellipse near the target, with an initial rate, with a period of at
+    /// least 0.5 s, and with wheels of at most 0.01 N·m.
+    pub flown_with_ellipse: usize,
+    /// See `flown_with_ellipse`.
+    pub flown_with_rate: usize,
+    /// See `flown_with_ellipse`.
+    pub flown_with_long_period: usize,
+    /// See `flown_with_ellipse`.
+    pub flown_with_weak_wheels: usize,
+    /// Flown cases that entered a zone.
     pub violating_cases: usize,
-    /// Least margin over all cases, rad.
+    /// Least margin over the flown cases, rad.
     pub min_margin_rad: f64,
-    /// Cases not within 0.1° at the end.
+    /// Flown cases not within 0.1° at the end.
     pub unconverged_cases: usize,
     /// Convergence time percentiles (time to stay within 0.1°), s: p50, p90, p99, max.
     pub convergence_s: [f64; 4],
     /// Cases where the law asked for more than the torque limit at some sample.
     pub torque_over_limit_cases: usize,
     /// Cases where V rose between two samples by more than 1e-7 V(0) with M_add off. V̇ ≤ 0
-    /// holds for the continuous law; the zero-order hold on a stiff potential (a large height
-    /// over a narrow ring), and torque saturation, let it rise a little between samples.
+    /// holds for the continuous law; the zero-order hold lets it rise a little between samples.
     pub lyapunov_rise_cases: usize,
     /// The largest such rise over V(0).
     pub max_lyapunov_rise_over_v0: f64,
-    /// The largest V over V(0) among cases that kept within the torque limit. Safety needs it
-    /// below 1 + ε (the heights' margin, 1.25).
+    /// The largest V over V(0). Safety needs it below 1 + ε (the heights' margin, 1.25).
     pub max_lyapunov_peak_over_v0: f64,
-    /// Cases where saturation let V pass (1 + ε) V(0), so that the Lyapunov guarantee no longer
-    /// covered them (they are counted as violations if they entered a zone).
-    pub guarantee_lost_to_saturation_cases: usize,
     /// Largest torque asked for, N·m.
     pub max_requested_torque: f64,
     /// Wall time, s.
@@ -299,47 +491,55 @@ pub fn run(
             .collect()
     });
     let wall_s = start.elapsed().as_secs_f64();
-    let mut times: Vec<f64> = results.iter().filter_map(|r| r.converged_s).collect();
+    let flown: Vec<&CaseResult> = results.iter().filter(|r| r.refused.is_none()).collect();
+    let mut times: Vec<f64> = flown.iter().filter_map(|r| r.converged_s).collect();
     times.sort_by(f64::total_cmp);
+    let mut refusals = BTreeMap::new();
+    for r in &results {
+        if let Some(reason) = r.refused {
+            *refusals.entry(reason).or_insert(0) += 1;
+        }
+    }
+    let mut flown_by_start = BTreeMap::new();
+    for r in &flown {
+        let key = match r.start {
+            StartKind::Clear => "clear",
+            StartKind::NearCone => "near_cone",
+            StartKind::Antipode => "antipode",
+        };
+        *flown_by_start.entry(key).or_insert(0) += 1;
+    }
+    let count = |f: &dyn Fn(&CaseResult) -> bool| flown.iter().filter(|r| f(r)).count();
+    let largest = |f: &dyn Fn(&CaseResult) -> f64| flown.iter().map(|r| f(r)).fold(0.0, f64::max);
     let report = Report {
         cases,
         seed,
         threads: pool.current_num_threads(),
-        refused_draws: results.iter().map(|r| r.refused_draws).sum(),
-        violating_cases: results.iter().filter(|r| r.violation_samples > 0).count(),
-        min_margin_rad: results
+        refused_cases: results.len() - flown.len(),
+        refusals,
+        flown_cases: flown.len(),
+        flown_by_start,
+        flown_with_ellipse: count(&|r| r.ellipse),
+        flown_with_rate: count(&|r| r.rate0_rad_s > 0.0),
+        flown_with_long_period: count(&|r| r.control_period >= 0.5),
+        flown_with_weak_wheels: count(&|r| r.wheel_torque <= 0.01),
+        violating_cases: count(&|r| r.violation_samples > 0),
+        min_margin_rad: flown
             .iter()
             .map(|r| r.min_margin_rad)
             .fold(f64::INFINITY, f64::min),
-        unconverged_cases: results
-            .iter()
-            .filter(|r| r.final_err_rad.is_nan() || r.final_err_rad >= CONVERGED_RAD)
-            .count(),
+        unconverged_cases: count(&|r| r.final_err_rad.is_nan() || r.final_err_rad >= CONVERGED_RAD),
         convergence_s: [
             percentile(&times, 50.0),
             percentile(&times, 90.0),
             percentile(&times, 99.0),
             times.last().copied().unwrap_or(f64::NAN),
         ],
-        torque_over_limit_cases: results
-            .iter()
-            .filter(|r| r.torque_over_limit_samples > 0)
-            .count(),
-        lyapunov_rise_cases: results.iter().filter(|r| r.v_rise_over_v0 > 1e-7).count(),
-        max_lyapunov_rise_over_v0: results.iter().map(|r| r.v_rise_over_v0).fold(0.0, f64::max),
-        max_lyapunov_peak_over_v0: results
-            .iter()
-            .filter(|r| r.torque_over_limit_samples == 0)
-            .map(|r| r.v_peak_over_v0)
-            .fold(0.0, f64::max),
-        guarantee_lost_to_saturation_cases: results
-            .iter()
-            .filter(|r| r.torque_over_limit_samples > 0 && r.v_peak_over_v0 > 1.25)
-            .count(),
-        max_requested_torque: results
-            .iter()
-            .map(|r| r.max_requested_torque)
-            .fold(0.0, f64::max),
+        torque_over_limit_cases: count(&|r| r.torque_over_limit_samples > 0),
+        lyapunov_rise_cases: count(&|r| r.v_rise_over_v0 > 1e-7),
+        max_lyapunov_rise_over_v0: largest(&|r| r.v_rise_over_v0),
+        max_lyapunov_peak_over_v0: largest(&|r| r.v_peak_over_v0),
+        max_requested_torque: largest(&|r| r.max_requested_torque),
         wall_s,
         cases_per_s: cases as f64 / wall_s,
     };

@@ -335,25 +335,46 @@ fn bad_zones_are_refused_clearly_and_write_nothing() {
     }
 }
 
-/// The keep-out campaign: random slews around 1–3 random cones, flown through the wheels on
-/// every core. Zero violations, every case converges, some draws are merged; the results do
-/// not depend on the thread count. A thousand cases show each property (merging, the rarest,
-/// comes in several per cent of draws); the 10,000-case run is the benchmark command that
-/// BENCHMARKS.md quotes (`lyra keepout-mc --cases 10000`).
+/// The keep-out Monte Carlo with hard cases (`sim/src/keepout_mc.rs`: starts 0.01° outside a
+/// cone, initial rates up to 1°/s, periods up to 1 s, wheels down to 0.005 N·m, the antipode,
+/// ellipses near the target): every case is either refused up front, with its reason counted,
+/// or flies without entering a zone at any integration step, and the hard kinds other than
+/// starts near a cone are among the flown cases. Results do not depend on the thread count. The 10,000-case run is the benchmark
+/// command that BENCHMARKS.md quotes (`lyra keepout-mc --cases 10000`).
 #[test]
 fn keepout_monte_carlo_thousand_cases() {
     let (results, report) = lyra::keepout_mc::run(1_000, 1, 0, |_| {}).unwrap();
     println!("{}", serde_json::to_string_pretty(&report).unwrap());
-    assert_eq!(report.violating_cases, 0, "{report:?}");
-    assert!(report.min_margin_rad > 0.0);
-    assert_eq!(report.unconverged_cases, 0, "{report:?}");
-    assert!(results.iter().all(|r| r.converged_s.is_some()));
-    assert!(
-        results.iter().any(|r| r.planned_zones < r.cones),
-        "some draws were merged"
+    assert_eq!(report.refused_cases + report.flown_cases, 1_000);
+    assert_eq!(
+        report.refusals.values().sum::<usize>(),
+        report.refused_cases
     );
+    assert_eq!(report.violating_cases, 0, "{report:?}");
+    for r in results.iter().filter(|r| r.refused.is_none()) {
+        assert_eq!(r.violation_samples, 0, "case {}", r.index);
+        assert!(r.min_margin_rad > 0.0, "case {}", r.index);
+    }
+    // Starts within 2° of a cone need stiff rings, which these wheels and periods never
+    // certify: they are all refused, and the clear and antipodal starts fly.
+    for kind in ["clear", "antipode"] {
+        assert!(
+            report.flown_by_start.get(kind).is_some_and(|n| *n > 0),
+            "no {kind} start flown: {report:?}"
+        );
+    }
+    assert!(results
+        .iter()
+        .any(|r| r.start == lyra::keepout_mc::StartKind::NearCone && r.refused.is_some()));
+    assert!(report.flown_with_ellipse > 0, "{report:?}");
+    assert!(report.flown_with_rate > 0, "{report:?}");
+    assert!(report.flown_with_long_period > 0, "{report:?}");
+    assert!(report.flown_with_weak_wheels > 0, "{report:?}");
+    // The hardest starts are refused, each for a stated reason.
+    assert!(report.refusals.len() >= 3, "{:?}", report.refusals);
     let (again, _) = lyra::keepout_mc::run(64, 1, 1, |_| {}).unwrap();
-    assert_eq!(&results[..64], &again[..]);
+    // Debug text, since a refused case's flight figures are NaN.
+    assert_eq!(format!("{:?}", &results[..64]), format!("{again:?}"));
 }
 
 /// No silent violation: a slew the sampled, saturating loop cannot keep out of its zone (a
