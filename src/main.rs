@@ -437,50 +437,9 @@ fn keepout_mc_cmd(
     })
     .map_err(|e| CliError::BadInput(e.to_string()))?;
     bar.finish_and_clear();
-    let mut csv = String::from(
-        "index,cones,ellipse,start,start_clearance_rad,rate0_rad_s,control_period,wheel_torque,refused,planned_zones,initial_err_rad,final_err_rad,converged_s,min_margin_rad,violation_samples,max_requested_torque,torque_over_limit_samples,near_saddle_s,v_rise_over_v0,v_peak_over_v0,steps\n",
-    );
-    for r in &results {
-        let start = serde_json::to_value(r.start)
-            .ok()
-            .and_then(|v| v.as_str().map(String::from))
-            .unwrap_or_default();
-        csv.push_str(&format!(
-            "{},{},{},{start},{:e},{:e},{},{:e},{},{},{:e},{:e},{},{:e},{},{:e},{},{},{:e},{:e},{}\n",
-            r.index,
-            r.cones,
-            u8::from(r.ellipse),
-            r.start_clearance_rad,
-            r.rate0_rad_s,
-            r.control_period,
-            r.wheel_torque,
-            r.refused.unwrap_or(""),
-            r.planned_zones,
-            r.initial_err_rad,
-            r.final_err_rad,
-            r.converged_s.map_or("".into(), |t| t.to_string()),
-            r.min_margin_rad,
-            r.violation_samples,
-            r.max_requested_torque,
-            r.torque_over_limit_samples,
-            r.near_saddle_s,
-            r.v_rise_over_v0,
-            r.v_peak_over_v0,
-            r.steps
-        ));
-    }
-    let json =
-        serde_json::to_string_pretty(&report).map_err(|e| CliError::Failed(e.to_string()))?;
-    let partial = out.join(".partial");
-    let write = || -> std::io::Result<()> {
-        std::fs::create_dir_all(&partial)?;
-        std::fs::write(partial.join("cases.csv"), &csv)?;
-        std::fs::write(partial.join("report.json"), &json)?;
-        std::fs::rename(partial.join("cases.csv"), out.join("cases.csv"))?;
-        std::fs::rename(partial.join("report.json"), out.join("report.json"))?;
-        std::fs::remove_dir_all(&partial)
-    };
-    write().map_err(|e| CliError::Failed(format!("writing {}: {e}", out.display())))?;
+    std::fs::create_dir_all(out)
+        .map_err(|e| CliError::Failed(format!("{}: {e}", out.display())))?;
+    let json = lyra::output::write_keepout_mc(out, &results, &report)?;
     println!("{json}");
     Ok(())
 }

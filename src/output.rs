@@ -231,6 +231,53 @@ pub fn write_desaturation(
     })
 }
 
+/// The keep-out Monte Carlo's outputs, all-or-nothing: `cases.csv` (one row per case) and
+/// `report.json`. Returns the report's JSON.
+pub fn write_keepout_mc(
+    dir: &Path,
+    results: &[lyra_sim::keepout_mc::CaseResult],
+    report: &lyra_sim::keepout_mc::Report,
+) -> Result<String, WriteError> {
+    let mut csv = String::from(
+        "index,cones,ellipse,start,start_clearance_rad,rate0_rad_s,control_period,wheel_torque,refused,planned_zones,initial_err_rad,final_err_rad,converged_s,min_margin_rad,violation_samples,max_requested_torque,torque_over_limit_samples,near_saddle_s,v_rise_over_v0,v_peak_over_v0,steps\n",
+    );
+    for r in results {
+        let start = serde_json::to_value(r.start)?
+            .as_str()
+            .unwrap_or_default()
+            .to_string();
+        csv.push_str(&format!(
+            "{},{},{},{start},{:e},{:e},{},{:e},{},{},{:e},{:e},{},{:e},{},{:e},{},{},{:e},{:e},{}\n",
+            r.index,
+            r.cones,
+            u8::from(r.ellipse),
+            r.start_clearance_rad,
+            r.rate0_rad_s,
+            r.control_period,
+            r.wheel_torque,
+            r.refused.unwrap_or(""),
+            r.planned_zones,
+            r.initial_err_rad,
+            r.final_err_rad,
+            r.converged_s.map_or("".into(), |t| t.to_string()),
+            r.min_margin_rad,
+            r.violation_samples,
+            r.max_requested_torque,
+            r.torque_over_limit_samples,
+            r.near_saddle_s,
+            r.v_rise_over_v0,
+            r.v_peak_over_v0,
+            r.steps
+        ));
+    }
+    let json = serde_json::to_string_pretty(report)?;
+    all_or_nothing(dir, |partial| -> Result<String, WriteError> {
+        write_file(partial.join("cases.csv"), &csv)?;
+        write_file(partial.join("report.json"), &json)?;
+        Ok(json.clone())
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -376,4 +376,3 @@ fn a_start_between_three_cones_is_planned_unmerged() {
     assert!(!entered(&stats), "margin {}", least_margin(&stats));
     assert!(stats.slew.unwrap().converged_0p1deg_s.is_some());
 }
-
