@@ -49,12 +49,15 @@ pub struct Metrics {
     /// Route imaging: the largest distance of the boresight's ground point from the route
     /// point, m; NaN for other runs.
     pub max_route_deviation_m: f64,
+    /// Keep-out slews: the samples at which the axis was inside a zone (the monitor checks
+    /// every integration step); NaN for other runs.
+    pub zone_violation_samples: f64,
 }
 
 /// The metric names, in [`Metrics`] order (the columns of `runs.csv`). The first six are
-/// what every run has, and what `python/lyra_dask` computes from the FMUs; the last two are
+/// what every run has, and what `python/lyra_dask` computes from the FMUs; the last three are
 /// the keep-out and route runs' own.
-pub const METRICS: [&str; 8] = [
+pub const METRICS: [&str; 9] = [
     "final_err_angle_rad",
     "max_err_angle_rad",
     "final_rate_rad_s",
@@ -63,6 +66,7 @@ pub const METRICS: [&str; 8] = [
     "settle_1deg_s",
     "min_zone_margin_rad",
     "max_route_deviation_m",
+    "zone_violation_samples",
 ];
 
 impl Metrics {
@@ -103,11 +107,15 @@ impl Metrics {
                     .fold(f64::NAN, f64::max),
                 _ => f64::NAN,
             },
+            zone_violation_samples: stats
+                .slew
+                .as_ref()
+                .map_or(f64::NAN, |slew| slew.violation_samples as f64),
         }
     }
 
     /// The values in [`METRICS`] order.
-    pub fn values(&self) -> [f64; 8] {
+    pub fn values(&self) -> [f64; 9] {
         [
             self.final_err_angle_rad,
             self.max_err_angle_rad,
@@ -117,6 +125,7 @@ impl Metrics {
             self.settle_1deg_s,
             self.min_zone_margin_rad,
             self.max_route_deviation_m,
+            self.zone_violation_samples,
         ]
     }
 }
@@ -410,6 +419,7 @@ pub fn report(
         "threads": threads,
         "wall_s": wall_s,
         "runs_per_s": results.len() as f64 / wall_s.max(1e-12),
+        "runs_with_zone_violations": ok.iter().filter(|m| m.zone_violation_samples > 0.0).count(),
         "metrics": metrics,
     })
 }

@@ -229,3 +229,31 @@ fn bad_campaigns_are_refused_naming_the_field_and_line() {
         assert!(!out.exists());
     }
 }
+
+/// Campaigns count violations per run: three dispersed runs of the uncertified slew that enters
+/// its cone (`keepout_violation.toml`, flown with `allow_uncertified`) each report their
+/// violation samples, and the report counts the runs that entered a zone; the certified
+/// worked example reports none.
+#[test]
+fn campaigns_count_zone_violations_per_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenarios = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    for (base, entered) in [("keepout_violation.toml", true), ("keepout_fig2_6.toml", false)] {
+        let file = write_campaign(
+            dir.path(),
+            &format!(
+                "name = \"v\"\nbase = \"{}\"\nruns = 3\nseed = 2\n\n[[dispersion]]\nfield = \"controller.k_w\"\nkind = \"uniform\"\nhalf_width = 0.001\n",
+                scenarios.join(base).display()
+            ),
+        );
+        let spec = load(&file).unwrap();
+        let (results, _) = run(&spec, 2, |_| {}).unwrap();
+        for r in &results {
+            let m = r.outcome.as_ref().unwrap();
+            assert_eq!(m.zone_violation_samples > 0.0, entered, "{base}: {m:?}");
+            assert_eq!(m.min_zone_margin_rad < 0.0, entered, "{base}: {m:?}");
+        }
+        let report = lyra::campaign::report(&spec, &results, 2, 1.0);
+        assert_eq!(report["runs_with_zone_violations"], if entered { 3 } else { 0 });
+    }
+}
