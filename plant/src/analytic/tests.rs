@@ -71,7 +71,7 @@ proptest! {
         // Both round a handful of products of terms up to |J||ω|² + |ω||H| + |Ḣ| + |M|.
         let scale = (d[0].max(d[1]).max(d[2]) * w.norm_squared() + w.norm() * h.norm()
             + hdot.norm() + m.norm()) / d[0].min(d[1]).min(d[2]);
-        prop_assert!((fast - full).norm() <= 1e-14 * scale.max(1e-300), "{fast} vs {full}");
+        prop_assert!((fast - full).norm() <= 1e-15 * scale.max(1e-300), "{fast} vs {full}");
     }
 }
 
