@@ -13,6 +13,12 @@
 //! - [`inertia`]: admissibility of an inertia tensor;
 //! - [`solar_pressure`]: solar radiation pressure on flat panels, exact (4.1) and simplified (4.4);
 //! - [`step`]: the controller's sample step, guidance, law and realisation together.
+//!
+//! The small functions the plant and the simulation call at every step (the attitude
+//! conventions, the realisation, the sample step) are `#[inline]`: across crates they are not
+//! inlined otherwise, and without them the peer scenario costs measurably more per step
+//! (`scripts/cli-us-per-step.sh` against a build without them). Within the other crates the
+//! compiler inlines on its own, and they carry no such attributes.
 
 pub mod attitude;
 pub mod bounds;

@@ -98,7 +98,6 @@ pub fn pack(attitude: &Attitude, w: &Vector3<f64>, h: &Vector3<f64>) -> StateVec
 }
 
 /// Unpack the ODE layout (the quaternion is taken as unit).
-#[inline]
 pub fn unpack(x: &StateVector) -> BodyState {
     BodyState {
         attitude: Attitude::from_unit_vector4(&Vector4::new(x[0], x[1], x[2], x[3])),
@@ -168,7 +167,6 @@ impl AnalyticPlant {
     }
 
     /// Set H = Σ h_i a_i, so per-wheel and body momentum never drift apart.
-    #[inline]
     fn sync_body_momentum(&mut self) {
         let h = body_momentum(&self.axes, &self.wheel_momenta);
         self.x[7] = h.x;
@@ -214,17 +212,14 @@ impl Plant for AnalyticPlant {
         self.t
     }
 
-    #[inline(always)]
     fn body_state(&self) -> BodyState {
         unpack(&self.x)
     }
 
-    #[inline]
     fn wheel_momenta(&self) -> &[f64] {
         &self.wheel_momenta
     }
 
-    #[inline(always)]
     fn advance(
         &mut self,
         dt: f64,
@@ -255,7 +250,6 @@ impl AnalyticPlant {
     /// One hold of `dt` seconds. With `on_step`, the state after every integration step but
     /// the last (which the caller reports) goes to it; the steps are then taken one at a
     /// time, on the same times and with the same arithmetic as the hold in one piece.
-    #[inline(always)]
     fn hold(
         &mut self,
         dt: f64,

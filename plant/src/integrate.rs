@@ -22,7 +22,6 @@ pub enum IntegrateError {
 }
 
 /// One classical Runge–Kutta step of size `h` from `(t, x)`.
-#[inline]
 pub fn rk4_step<const N: usize>(
     f: &mut impl FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
     t: f64,

@@ -59,7 +59,6 @@ struct RunObservers<'a> {
 }
 
 impl Observer for RunObservers<'_> {
-    #[inline(always)]
     fn sample<P: Plant + ?Sized>(&mut self, at: &SampleView, plant: &P) -> Flow {
         // The stop rule decides first, so that every other observer sees its last sample.
         let stop = match &mut self.stop {
@@ -94,7 +93,6 @@ impl Observer for RunObservers<'_> {
 /// the observers, then the plant's advance with the command held. Ends after the last sample
 /// or when an observer stops it; returns the number of holds advanced.
 #[allow(clippy::too_many_arguments)]
-#[inline(always)]
 fn closed_loop<P: Plant + ?Sized, E: TorqueModel, O: Observer>(
     plant: &mut P,
     environment: &E,

@@ -28,7 +28,6 @@ pub const FLUSH_BELOW: f64 = 1e-50;
 
 /// `v`, or zero below [`FLUSH_BELOW`]: a select, not a branch, applied to values still in
 /// registers (reading back a just-stored state to flush it cost the closed loop measurably).
-#[inline(always)]
 pub(super) fn flushed(v: f64) -> f64 {
     if v.abs() < FLUSH_BELOW {
         0.0
@@ -57,7 +56,6 @@ pub fn normalise_and_flush(x: &mut StateVector) {
 /// `1/√n2`. After a step |Λ|² is 1 + δ with δ of the step's truncation error; one Newton step
 /// from 1, `1 − δ/2`, is then off by `3δ²/8`, below half an ulp for |δ| < 1e-8, and costs a
 /// multiply-add instead of the square root and division on every step's critical path.
-#[inline(always)]
 pub(super) fn inverse_norm(n2: f64) -> f64 {
     let delta = n2 - 1.0;
     if delta.abs() < 1e-8 {
@@ -82,7 +80,6 @@ pub(super) trait HoldTorque {
 pub(super) struct TorqueFree;
 
 impl HoldTorque for TorqueFree {
-    #[inline(always)]
     fn net(
         &self,
         _: f64,
@@ -98,7 +95,6 @@ impl HoldTorque for TorqueFree {
 pub(super) struct Environment<'a>(&'a dyn TorqueModel);
 
 impl HoldTorque for Environment<'_> {
-    #[inline(always)]
     fn net(
         &self,
         t: f64,
@@ -118,7 +114,6 @@ impl HoldTorque for Environment<'_> {
 /// gets `H(t_stage)` in closed form instead of carrying it as three more integrated states, and
 /// the net torque is formed once per hold when there is no external torque. Checked against
 /// [`crate::integrate::rk4_step`] on [`RigidBody::derivatives`] to rounding (tests below).
-#[inline(always)]
 pub(super) fn rk4_hold<E: EulerEquation, T: HoldTorque>(
     equation: &E,
     torque: &T,
@@ -166,7 +161,6 @@ pub(super) fn rk4_hold<E: EulerEquation, T: HoldTorque>(
 }
 
 /// H = Σ h_i a_i, N·m·s, body axes, from the wheels' axes and relative momenta.
-#[inline(always)]
 pub(super) fn body_momentum(axes: &[Vector3<f64>], wheel_momenta: &[f64]) -> Vector3<f64> {
     axes.iter().zip(wheel_momenta).map(|(a, h)| a * *h).sum()
 }
@@ -199,7 +193,6 @@ pub(super) fn fixed_hold_cold<E: EulerEquation>(
 }
 
 /// [`rk4_hold`] for this form, with or without an external torque: the new (Λ, ω), flushed.
-#[inline(always)]
 pub(super) fn fixed_hold_in<E: EulerEquation>(
     equation: &E,
     env: &dyn TorqueModel,
@@ -218,7 +211,6 @@ pub(super) fn fixed_hold_in<E: EulerEquation>(
 
 /// One fixed-step hold (see [`rk4_hold`]) in the body's form from `x`: the new (Λ, ω),
 /// flushed; H is left to the caller.
-#[inline(always)]
 pub(super) fn fixed_hold(
     body: &RigidBody,
     env: &dyn TorqueModel,

@@ -49,7 +49,6 @@ pub(super) struct PrincipalAxes {
 }
 
 impl EulerEquation for PrincipalAxes {
-    #[inline(always)]
     fn scaled(&self, s: f64) -> Self {
         Self {
             gyro: self.gyro * s,
@@ -57,7 +56,6 @@ impl EulerEquation for PrincipalAxes {
         }
     }
 
-    #[inline(always)]
     fn angular_acceleration(
         &self,
         w: &Vector3<f64>,
@@ -84,7 +82,6 @@ pub(super) struct FullInertia {
 }
 
 impl EulerEquation for FullInertia {
-    #[inline(always)]
     fn scaled(&self, s: f64) -> Self {
         Self {
             inertia: self.inertia,
@@ -92,7 +89,6 @@ impl EulerEquation for FullInertia {
         }
     }
 
-    #[inline(always)]
     fn angular_acceleration(
         &self,
         w: &Vector3<f64>,
@@ -132,7 +128,6 @@ impl RigidBody {
 
     /// ω̇ (rad/s²) at body rate `w` (rad/s) and wheel momentum `h` (N·m·s) for the wheel torque
     /// Ḣ `hdot` and the external torque `m_ext` (N·m), body axes.
-    #[inline(always)]
     pub fn angular_acceleration(
         &self,
         w: &Vector3<f64>,
@@ -148,7 +143,6 @@ impl RigidBody {
     }
 
     /// The right-hand side of (1.2), (1.7) on the ODE state for a given Ḣ and external torque.
-    #[inline(always)]
     pub fn derivatives(
         &self,
         x: &StateVector,

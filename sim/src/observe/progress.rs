@@ -30,7 +30,6 @@ impl<'a> Progress<'a> {
 }
 
 impl Observer for Progress<'_> {
-    #[inline(always)]
     fn sample<P: Plant + ?Sized>(&mut self, at: &SampleView, _plant: &P) -> Flow {
         if at.k == self.next {
             self.next += self.tick;

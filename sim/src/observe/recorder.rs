@@ -92,7 +92,6 @@ impl<'a> Recorder<'a> {
 }
 
 impl Observer for Recorder<'_> {
-    #[inline(always)]
     fn sample<P: Plant + ?Sized>(&mut self, at: &SampleView, plant: &P) -> Flow {
         if at.k == self.next || at.last {
             if at.k == self.next {

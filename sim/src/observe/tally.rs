@@ -100,7 +100,6 @@ impl Tally {
 }
 
 impl Observer for Tally {
-    #[inline(always)]
     fn sample<P: Plant + ?Sized>(&mut self, at: &SampleView, _plant: &P) -> Flow {
         match at.law {
             LawSample::Track(out) => {
