@@ -238,7 +238,10 @@ fn bad_campaigns_are_refused_naming_the_field_and_line() {
 fn campaigns_count_zone_violations_per_run() {
     let dir = tempfile::tempdir().unwrap();
     let scenarios = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
-    for (base, entered) in [("keepout_violation.toml", true), ("keepout_fig2_6.toml", false)] {
+    for (base, entered) in [
+        ("keepout_violation.toml", true),
+        ("keepout_fig2_6.toml", false),
+    ] {
         let file = write_campaign(
             dir.path(),
             &format!(
@@ -254,6 +257,9 @@ fn campaigns_count_zone_violations_per_run() {
             assert_eq!(m.min_zone_margin_rad < 0.0, entered, "{base}: {m:?}");
         }
         let report = lyra::campaign::report(&spec, &results, 2, 1.0);
-        assert_eq!(report["runs_with_zone_violations"], if entered { 3 } else { 0 });
+        assert_eq!(
+            report["runs_with_zone_violations"],
+            if entered { 3 } else { 0 }
+        );
     }
 }
