@@ -380,6 +380,11 @@ mod tests {
     use super::*;
 
     fn pyramid(beta_deg: f64) -> WheelArray {
+        pyramid_limited(beta_deg, 1.0)
+    }
+
+    /// Four 1 N·m, 10 N·m·s wheels at elevation β, with the array limit M0.
+    fn pyramid_limited(beta_deg: f64, m0: f64) -> WheelArray {
         let b = beta_deg.to_radians();
         let wheels = (0..4)
             .map(|k| {
@@ -392,7 +397,7 @@ mod tests {
                 }
             })
             .collect();
-        WheelArray::new(wheels, 1.0, MinimumTorque::None).unwrap()
+        WheelArray::new(wheels, m0, MinimumTorque::None).unwrap()
     }
 
     #[test]
@@ -500,20 +505,8 @@ mod tests {
     /// any direction; just above it, along a wheel's axis, the command is scaled.
     #[test]
     fn guaranteed_torque_and_momentum_of_a_pyramid() {
-        let b = 35.2643896828_f64.to_radians();
-        let wheels: Vec<Wheel> = (0..4)
-            .map(|k| {
-                let az = std::f64::consts::FRAC_PI_2 * k as f64;
-                Wheel {
-                    axis: Vector3::new(b.cos() * az.cos(), b.cos() * az.sin(), b.sin()),
-                    axial_inertia: 0.05,
-                    max_torque: 1.0,
-                    max_momentum: 10.0,
-                }
-            })
-            .collect();
-        let axis0 = wheels[0].axis;
-        let arr = WheelArray::new(wheels, f64::INFINITY, MinimumTorque::None).unwrap();
+        let arr = pyramid_limited(35.2643896828, f64::INFINITY);
+        let axis0 = arr.wheels()[0].axis;
         let tau = arr.guaranteed_torque();
         assert!((tau - 4.0 / 3.0).abs() < 1e-9, "{tau}");
         assert!((arr.guaranteed_momentum(&[0.0; 4]) - 40.0 / 3.0).abs() < 1e-8);

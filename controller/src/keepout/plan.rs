@@ -411,13 +411,7 @@ impl PlanError {
 /// farthest from the zones' influence caps (candidates every 5°).
 fn antipode_axis(law: &KeepOutLaw) -> Unit<Vector3<f64>> {
     let target = law.target.into_inner();
-    let seed = if target.x.abs() < 0.9 {
-        Vector3::x()
-    } else {
-        Vector3::y()
-    };
-    let e1 = target.cross(&seed).normalize();
-    let e2 = target.cross(&e1);
+    let (e1, e2) = saddle::tangent_basis(&target);
     let clearance = |normal: &Vector3<f64>| {
         law.zones
             .iter()

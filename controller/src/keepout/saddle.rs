@@ -133,7 +133,9 @@ impl Escape {
     }
 }
 
-fn tangent_basis(x: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+/// Two unit vectors that with the unit `x` make a right-handed orthonormal triad: a basis of the
+/// tangent plane at x.
+pub(crate) fn tangent_basis(x: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
     let seed = if x.x.abs() < 0.9 {
         Vector3::x()
     } else {

@@ -58,6 +58,7 @@
 
 use super::geometry::influences_meet;
 use super::Context;
+use crate::keepout::saddle::tangent_basis;
 use crate::keepout::zone::{angle_between, cubic, Region};
 use crate::keepout::KeepOutLaw;
 use nalgebra::Vector3;
@@ -453,13 +454,7 @@ fn ring_points(region: &Region, lambda: f64) -> impl Iterator<Item = Vector3<f64
     let points: Vec<Vector3<f64>> = match *region {
         Region::Cone { axis, alpha, beta } => {
             let rho = alpha + lambda * (beta - alpha);
-            let seed = if axis.x.abs() < 0.9 {
-                Vector3::x()
-            } else {
-                Vector3::y()
-            };
-            let e1 = axis.cross(&seed).normalize();
-            let e2 = axis.cross(&e1);
+            let (e1, e2) = tangent_basis(&axis);
             (0..2 * GRID)
                 .map(|k| {
                     let psi = PI * k as f64 / GRID as f64;
