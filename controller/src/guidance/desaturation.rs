@@ -31,6 +31,7 @@
 //! the perpendicular momentum it leaves makes the Sun's own motion drain the along-Sun part.
 
 pub mod solver;
+pub mod transition;
 
 use crate::attitude::Attitude;
 use crate::solar_pressure::TwoPanelModel;
