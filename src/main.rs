@@ -559,8 +559,20 @@ fn desat_run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), Cli
     bar.finish_and_clear();
     output::write_desaturation(&dir, &scenario, &rec, &stats)
         .map_err(|e| CliError::Failed(format!("writing {}: {e}", dir.display())))?;
+    // Never silent: the Sun past its limit once inside it is a violation (exit code 3).
+    if let Some(v) = &stats.sun.violation {
+        return Err(CliError::Violated(format!(
+            "the Sun left its limit of {:.3}° (θ_max + {:.1}°) at t = {:.1} s ({:.3}° from the panels' mean normal then, {:.3}° past θ_max at the deepest); outputs are in {}",
+            stats.sun.limit_rad.to_degrees(),
+            lyra::desat::SUN_ANGLE_TOLERANCE.to_degrees(),
+            v.t_s,
+            v.angle_rad.to_degrees(),
+            v.deepest_over_theta_max_rad.to_degrees(),
+            dir.display()
+        )));
+    }
     println!(
-        "{}: {:.1} days in {:.3} s ({} steps); |K| {:.4} -> {:.4} N·m·s, |H| {:.4} -> {:.4} N·m·s; Sun over θ_max {:.2}% of the time; results in {}",
+        "{}: {:.1} days in {:.3} s ({} steps); |K| {:.4} -> {:.4} N·m·s, |H| {:.4} -> {:.4} N·m·s; Sun at most {:.3}° from the mean normal once inside the limit ({} turns); results in {}",
         scenario.name,
         scenario.duration / 86400.0,
         stats.sim_wall_s,
@@ -569,7 +581,8 @@ fn desat_run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), Cli
         stats.final_k_norm,
         stats.initial_h_norm,
         stats.final_h_norm,
-        100.0 * stats.sun_over_limit_fraction,
+        stats.sun.max_angle_after_start_rad.to_degrees(),
+        stats.turns,
         dir.display()
     );
     Ok(())

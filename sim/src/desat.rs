@@ -10,29 +10,39 @@
 //! singularity guard (checked every [`GRAVITY_CHECK_S`]). A 26-day HEO run takes a few tens of
 //! thousands of steps instead of the 2.3 million of a 1 s fixed step.
 //!
+//! Every plan change (and the start) is reached along a Sun-keeping turn (`reference.rs`, over
+//! [`lyra_controller::guidance::desaturation::transition`]), so the Sun stays within θ_max
+//! through re-plans and regime switches. The Sun angle is watched at the middle and the end of
+//! every accepted step (`sun_watch.rs`); an excursion past θ_max + [`SUN_ANGLE_TOLERANCE`]
+//! after the Sun was first inside is a violation.
+//!
 //! Recording instants are not events: rows come from the integrator's dense output, so the
-//! steps do not depend on the recording period. The Sun angle is watched at every accepted
-//! step and at every recorded instant.
+//! steps do not depend on the recording period.
+
+mod reference;
+mod sun_watch;
 
 use crate::recording::{push_state_columns, Recording, BASE_COLUMNS};
-use crate::sun_watch::SunWatch;
-pub use crate::sun_watch::{SunFigures, Transient};
+use lyra_controller::guidance::desaturation::transition::TurnBudget;
 use lyra_controller::guidance::desaturation::{Geometry, Plan, Regime, Settings, Spacecraft};
 use lyra_controller::guidance::ReferenceGenerator;
 use lyra_controller::solar_pressure::Panel;
 use lyra_controller::step::{ControllerStep, Guidance};
-use lyra_controller::{Attitude, BodyState, Reference, ThreeAxisLaw, WheelArray};
+use lyra_controller::{Attitude, BodyState, ThreeAxisLaw, WheelArray};
 use lyra_plant::analytic::{pack, unpack, RigidBody, StateVector};
 use lyra_plant::env::orbit::{EarthOrbit, Orbit};
 use lyra_plant::env::sun::SunModel;
 use lyra_plant::env::torque::{GravityGradient, SolarPressureTorque, TorqueModel};
 use lyra_plant::integrate::{rk4_step, DormandPrince, IntegrateError, Step};
 use nalgebra::{Matrix3, Vector3};
+use reference::{geometry, PlanReference};
 use std::time::Instant;
+use sun_watch::SunWatch;
+pub use sun_watch::{SunFigures, SunViolation, Transient};
 
-/// The Sun angle counts as over θ_max beyond this margin, rad (0.01°): the steady tracking
-/// error under the disturbance torques is about 0.001°.
-pub const SUN_ANGLE_TOLERANCE: f64 = 1.745_329_251_994_33e-4;
+/// The Sun angle counts as over θ_max beyond this margin, rad (0.1°): the tracking error of
+/// the law along a turn, under the disturbance torques.
+pub const SUN_ANGLE_TOLERANCE: f64 = 1.745_329_251_994_33e-3;
 
 /// How often the singularity guard is checked in the gravity regime, s.
 pub const GRAVITY_CHECK_S: f64 = 60.0;
@@ -134,19 +144,14 @@ pub struct DesatStats {
     pub final_k_error: f64,
     /// Each orbit's end.
     pub orbits: Vec<OrbitEnd>,
-    /// Fraction of recorded time with the Sun over θ_max from the mean normal.
-    pub sun_over_limit_fraction: f64,
-    /// Intervals with the Sun over θ_max (each starts at a plan change: a slew).
-    pub transients: usize,
+    /// The Sun's angle from the panels' mean normal, watched at the middle and the end of every
+    /// accepted integration step: it does not depend on the recording period.
+    pub sun: SunFigures,
+    /// Sun-keeping turns begun (one per plan change that moves the attitude, and one from the
+    /// start).
+    pub turns: usize,
     /// The longest of them, s.
-    pub longest_transient_s: f64,
-    /// Of them, how many did not start within a record period after a plan change.
-    pub transients_not_after_a_plan: usize,
-    /// Each of them.
-    pub transient_log: Vec<Transient>,
-    /// The same figures watched at every accepted integration step instead of at the
-    /// recorded instants: they do not depend on the recording period.
-    pub sun_every_step: SunFigures,
+    pub longest_turn_s: f64,
     /// Plans made.
     pub plans: usize,
     /// Plans in the gravity regime.
@@ -186,33 +191,6 @@ pub fn columns() -> Vec<String> {
         .chain(DESAT_COLUMNS.iter())
         .map(|c| c.to_string())
         .collect()
-}
-
-/// The planner's reference between two events: the plan's attitude at t for the geometry
-/// then, or the last reference where the plan has none (the gravity regime's singularity).
-#[derive(Clone, Copy)]
-struct PlanReference {
-    plan: Plan,
-    held: Reference,
-    sun: SunModel,
-    orbit: EarthOrbit,
-}
-
-fn geometry(sun: &SunModel, orbit: &EarthOrbit, t: f64) -> Geometry {
-    Geometry {
-        sun: sun.direction(t),
-        sun_rate: sun.rate(t),
-        position: orbit.position(t),
-        velocity: orbit.velocity(t),
-    }
-}
-
-impl ReferenceGenerator for PlanReference {
-    fn at(&self, t: f64) -> Reference {
-        self.plan
-            .reference(t, &|t| geometry(&self.sun, &self.orbit, t))
-            .unwrap_or(self.held)
-    }
 }
 
 struct Loop<'a> {
@@ -351,6 +329,23 @@ pub enum DesatError {
     Plant(#[from] lyra_plant::PlantError),
 }
 
+/// The turns a run began.
+#[derive(Default)]
+struct TurnLog {
+    count: usize,
+    longest_s: f64,
+}
+
+impl TurnLog {
+    /// Counts the turn `reference` begins at t, if it begins one.
+    fn see(&mut self, reference: &PlanReference, t: f64) {
+        if let Some((start, end)) = reference.turning(t).filter(|(start, _)| *start == t) {
+            self.count += 1;
+            self.longest_s = self.longest_s.max(end - start);
+        }
+    }
+}
+
 /// Counts a plan in the run's figures.
 fn count_plan(plan: &Plan, stats: &mut DesatStats) {
     stats.plans += 1;
@@ -425,29 +420,41 @@ pub fn run(
         &lp.geometry(0.0),
     );
     count_plan(&plan, &mut stats);
-    let mut reference = PlanReference {
-        plan,
-        held: Reference::inertial(s.initial_attitude),
-        sun: s.sun,
-        orbit: s.orbit,
+    // Every plan change is reached along a Sun-keeping turn timed for these wheels.
+    let budget = |k: &Vector3<f64>| TurnBudget {
+        inertia: s.spacecraft.principal_inertia.max(),
+        momentum: k.norm(),
+        torque: s.wheels.guaranteed_torque(),
     };
-    reference.held = reference.at(0.0);
-    let mut last_plan_t = 0.0;
+    let mut reference = PlanReference::start(
+        plan,
+        s.initial_attitude,
+        s.initial_rate,
+        s.sun,
+        s.orbit,
+        &budget(&lp.total_momentum(&x)),
+    );
     let mut next_replan = s.settings.replan_period;
     let mut rec = Recording::new(columns());
     let mut next_record = 0.0;
     let mut next_orbit = s.orbit_period;
+    // A start with the Sun outside the limit is steered in by the first turn: until that turn
+    // ends, an excursion is the start's, not a violation.
     let limit = s.settings.theta_max + SUN_ANGLE_TOLERANCE;
-    let mut sun_recorded = SunWatch::new(limit, s.record_period);
-    let mut sun_steps = SunWatch::new(limit, s.record_period);
+    let steer_until = match reference.turning(0.0) {
+        Some((_, end)) if lp.sun_angle(0.0, &x) > limit => Some(end),
+        _ => None,
+    };
+    let mut sun = SunWatch::new(s.settings.theta_max, SUN_ANGLE_TOLERANCE, steer_until);
+    let mut turns = TurnLog::default();
+    turns.see(&reference, 0.0);
     stats.initial_k_norm = lp.total_momentum(&x).norm();
     stats.initial_h_norm = s.initial_wheel_momentum.norm();
     {
         let step = controller(s, &reference);
         lp.record(&step, &reference, 0.0, &x, &mut rec);
         let angle = lp.sun_angle(0.0, &x);
-        sun_recorded.see(0.0, angle, s.record_period, last_plan_t);
-        sun_steps.see(0.0, angle, 0.0, last_plan_t);
+        sun.see(0.0, angle, 0.0, reference.turning(0.0).is_some());
         next_record += s.record_period;
     }
     loop {
@@ -492,15 +499,11 @@ pub fn run(
             replan = true;
         }
         if replan {
-            reference.plan = Plan::make(
-                &s.spacecraft,
-                &s.settings,
-                t,
-                &lp.total_momentum(&x),
-                &lp.geometry(t),
-            );
+            let k = lp.total_momentum(&x);
+            let plan = Plan::make(&s.spacecraft, &s.settings, t, &k, &lp.geometry(t));
+            reference = reference.replan(plan, t, &budget(&k));
             count_plan(&reference.plan, &mut stats);
-            last_plan_t = t;
+            turns.see(&reference, t);
         }
         let mut t_next = next_replan.min(next_orbit).min(s.duration);
         if let Some(c) = next_crossing.peek() {
@@ -509,7 +512,11 @@ pub fn run(
         if reference.plan.regime == Regime::Gravity {
             t_next = t_next.min(t + GRAVITY_CHECK_S);
         }
-        reference.held = reference.at(t);
+        // A turn's end is an event: the reference's third derivative jumps there.
+        if let Some((_, end)) = reference.turning(t) {
+            t_next = t_next.min(end);
+        }
+        reference.hold_plan_at(t);
         let step = controller(s, &reference);
         let mut rhs = |tt: f64, xx: &StateVector| lp.rates(&step, tt, xx);
         // Every accepted step: the Sun at its end, then the rows that fall within it.
@@ -520,13 +527,16 @@ pub fn run(
                 let mut xr = st.interpolate(next_record);
                 lyra_plant::analytic::normalise_and_flush(&mut xr);
                 lp.record(&step, &reference, next_record, &xr, &mut rec);
-                let angle = lp.sun_angle(next_record, &xr);
-                sun_recorded.see(next_record, angle, s.record_period, last_plan_t);
                 next_record += s.record_period;
                 progress(next_record.min(s.duration) / s.duration);
             }
-            let angle = lp.sun_angle(st.t1, &x1);
-            sun_steps.see(st.t1, angle, st.t1 - st.t0, last_plan_t);
+            let half = 0.5 * (st.t1 - st.t0);
+            let mut mid = st.interpolate(st.t0 + half);
+            lyra_plant::analytic::normalise_and_flush(&mut mid);
+            for (tt, xx) in [(st.t0 + half, &mid), (st.t1, &x1)] {
+                let turning = reference.turning(tt).is_some();
+                sun.see(tt, lp.sun_angle(tt, xx), half, turning);
+            }
         };
         x = match s.integrator {
             DesatIntegrator::Adaptive { .. } => {
@@ -564,13 +574,8 @@ pub fn run(
     if recorded_at != Some(&t) {
         lp.record(&controller(s, &reference), &reference, t, &x, &mut rec);
     }
-    let recorded = sun_recorded.finish(t, s.duration);
-    stats.sun_over_limit_fraction = recorded.over_limit_fraction;
-    stats.transients = recorded.transients;
-    stats.transients_not_after_a_plan = recorded.transients_not_after_a_plan;
-    stats.longest_transient_s = recorded.longest_transient_s;
-    stats.transient_log = recorded.log;
-    stats.sun_every_step = sun_steps.finish(t, s.duration);
+    stats.sun = sun.finish(t, s.duration);
+    (stats.turns, stats.longest_turn_s) = (turns.count, turns.longest_s);
     let k = lp.total_momentum(&x);
     stats.final_k_norm = k.norm();
     stats.final_k_error = (k - s.settings.target).norm();

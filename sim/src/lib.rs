@@ -9,8 +9,8 @@
 //!
 //! - [`control`]: what a run controls by (a tracking law or a planned keep-out slew);
 //! - [`recording`]: the output columns and the recorded rows;
-//! - [`desat`]: chapter 4's event-driven loop (continuous control, adaptive clock), and
-//!   [`sun_watch`], its Sun-angle watcher;
+//! - [`desat`]: chapter 4's event-driven loop (continuous control, adaptive clock), with its
+//!   Sun-keeping turns and its Sun-angle watcher;
 //! - [`campaign`], [`keepout_mc`]: dispersed runs on all cores;
 //! - [`ground_track`]: routes and ground tracks as GeoJSON (geodetic WGS-84 by default);
 //! - [`error`]: the errors a user sees.
@@ -25,4 +25,3 @@ pub mod observe;
 pub mod recording;
 pub mod scenario;
 pub mod simulation;
-pub mod sun_watch;

@@ -8,7 +8,7 @@ use lyra::recording::Recording;
 use lyra::scenario::desat::from_toml;
 use std::path::Path;
 
-fn text(name: &str) -> String {
+pub(crate) fn text(name: &str) -> String {
     std::fs::read_to_string(
         Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("scenarios")
@@ -17,13 +17,43 @@ fn text(name: &str) -> String {
     .unwrap()
 }
 
-fn run_text(text: &str) -> (Recording, DesatStats) {
+pub(crate) fn run_text(text: &str) -> (Recording, DesatStats) {
     run(&from_toml(text, "edited.toml").unwrap(), |_| {}).unwrap()
 }
 
-/// Sec. 4.7 with the exact planner: |K| and |H| fall from each orbit's end to the next; the Sun stays within θ_max except in counted transients, each started by a
-/// re-plan (a slew) but one that is documented (the body lagging the orbit–Sun frame at
-/// perigee), none longer than 1800 s, together under 1 % of the time.
+/// θ_max of the shipped scenarios, rad.
+pub(crate) const THETA_MAX: f64 = 10.0 * std::f64::consts::PI / 180.0;
+
+/// Issue 18's limit: the Sun within θ_max + 0.1° of the panels' mean normal at every
+/// integration step once it is inside, through every re-plan and regime switch. The shipped
+/// runs start with the Sun 90° off (the body axes inertial, the Sun along x, the normal near
+/// z): that start, steered in along the first turn, is the only transient.
+pub(crate) fn assert_sun_kept(name: &str, stats: &DesatStats) {
+    let sun = &stats.sun;
+    println!(
+        "{name}: Sun at most {:.3}° once inside (at t = {:.0} s; {:.3}° at the start); {} turns, longest {:.0} s; transients {:?}",
+        sun.max_angle_after_start_rad.to_degrees(),
+        sun.max_angle_after_start_t_s,
+        sun.max_angle_rad.to_degrees(),
+        stats.turns,
+        stats.longest_turn_s,
+        sun.log
+    );
+    assert!(sun.violation.is_none(), "{name}: {:?}", sun.violation);
+    assert!(
+        sun.max_angle_after_start_rad <= THETA_MAX + 0.1f64.to_radians(),
+        "{name}: {}°",
+        sun.max_angle_after_start_rad.to_degrees()
+    );
+    assert!(sun.log.len() <= 1 && sun.log.iter().all(|t| t.during == "start"));
+    // The plans put the Sun on the cone's edge, where SRP is most useful: the watcher is not
+    // vacuous.
+    assert!(sun.max_angle_after_start_rad > THETA_MAX - 0.01f64.to_radians());
+    assert!(stats.turns >= stats.plans.min(2));
+}
+
+/// Sec. 4.7 with the exact planner: |K| and |H| fall from each orbit's end to the next, and
+/// the Sun keeps its limit through every re-plan and regime switch.
 #[test]
 fn heo_run_reduces_the_momentum_orbit_over_orbit() {
     let (_, stats) = run_text(&text("desat_heo.toml"));
@@ -31,15 +61,12 @@ fn heo_run_reduces_the_momentum_orbit_over_orbit() {
         .chain(stats.orbits.iter().map(|o| o.k_norm))
         .collect();
     println!(
-        "HEO exact: |K| per orbit {:?}; |H| {:.3} -> {:.3}; Sun over θ_max {:.2} % ({} transients, {} not after a plan, longest {} s)",
+        "HEO exact: |K| per orbit {:?}; |H| {:.3} -> {:.3}",
         k.iter().map(|v| format!("{v:.3}")).collect::<Vec<_>>(),
         stats.initial_h_norm,
         stats.final_h_norm,
-        100.0 * stats.sun_over_limit_fraction,
-        stats.transients,
-        stats.transients_not_after_a_plan,
-        stats.longest_transient_s
     );
+    assert_sun_kept("desat_heo", &stats);
     assert_eq!(stats.orbits.len(), 10);
     assert!(k.windows(2).all(|w| w[1] < w[0]), "{k:?}");
     assert!(k[10] < 0.6 * k[0], "{k:?}");
@@ -48,13 +75,6 @@ fn heo_run_reduces_the_momentum_orbit_over_orbit() {
         .collect();
     assert!(h.windows(2).all(|w| w[1] < w[0]), "{h:?}");
     assert!(stats.final_h_norm < 0.5 * stats.initial_h_norm);
-    assert!(stats.sun_over_limit_fraction < 0.01);
-    assert!(
-        stats.transients_not_after_a_plan <= 1,
-        "{:?}",
-        stats.transient_log
-    );
-    assert!(stats.longest_transient_s <= 1800.0);
     assert!(stats.gravity_plans >= 10 && stats.gravity_skipped == 0);
 }
 
@@ -70,6 +90,7 @@ fn approximate_planner_performs_about_as_well_as_the_exact_one() {
     assert!((approx.final_k_norm / exact.final_k_norm - 1.0).abs() < 0.1);
     let k: Vec<f64> = approx.orbits.iter().map(|o| o.k_norm).collect();
     assert!(k.windows(2).all(|w| w[1] < w[0]), "{k:?}");
+    assert_sun_kept("desat_heo_approx", &approx);
 }
 
 /// Sec. 4.8: on GEO the along-Sun momentum is dumped by the high-orbit technique; once the
@@ -87,8 +108,8 @@ fn geo_run_dumps_the_along_sun_component() {
         stats.orbits.last().map_or(f64::NAN, |o| o.k_perp)
     );
     assert!(last < 0.5 * k_sun[0] && last < 0.4 * peak, "{last}");
-    assert!(stats.sun_over_limit_fraction < 0.02);
     assert_eq!(stats.gravity_plans, 0);
+    assert_sun_kept("desat_geo", &stats);
 }
 
 /// A momentum bias K0 ≠ 0 is reached: |K − K0| falls to under 40 % of its start.

@@ -15,6 +15,7 @@ mod cli;
 mod conservation;
 mod convergence;
 mod desat;
+mod desat_sun;
 mod keepout;
 mod long_run;
 mod lyapunov;

@@ -64,19 +64,23 @@ fn desaturation_steps_do_not_depend_on_the_recording_period() {
         stats_600.steps
     );
     // The Sun watched at every step sees the same excursions whatever is recorded.
-    let (a, b) = (&stats_10.sun_every_step, &stats_600.sun_every_step);
-    assert_eq!(a.max_angle_rad, b.max_angle_rad);
-    assert_eq!(a.transients, b.transients);
-    assert_eq!(a.longest_transient_s, b.longest_transient_s);
-    // It sees at least what the recording sees.
-    assert!(
-        a.max_angle_rad
-            >= stats_600
-                .transient_log
-                .iter()
-                .map(|t| t.peak_rad)
-                .fold(0.0, f64::max)
+    assert_eq!(stats_10.sun, stats_600.sun);
+    // Once the Sun is inside its limit, the watcher's largest angle is the recorded rows'
+    // largest, or above it (the rows fall between the watched instants).
+    let recorded = |rec: &lyra::recording::Recording| {
+        let angles = rec.column("sun_angle").unwrap();
+        let inside = angles
+            .iter()
+            .position(|&a| a <= stats_10.sun.limit_rad)
+            .unwrap();
+        angles[inside..].iter().copied().fold(0.0, f64::max)
+    };
+    let watched = stats_10.sun.max_angle_after_start_rad;
+    println!(
+        "Sun: watched {watched} rad, recorded every 10 s {} rad",
+        recorded(&rec_10)
     );
+    assert!(watched >= recorded(&rec_10) - 1e-9 && watched >= recorded(&rec_600) - 1e-9);
     // The same steps give the same orbit ends.
     for (a, b) in stats_10.orbits.iter().zip(&stats_600.orbits) {
         assert_eq!(a.t, b.t);

@@ -1,12 +1,13 @@
 //! The file form of a desaturation scenario (chapter 4): a file with a `[desaturation]` table.
 
+use super::attitude::{attitude, AttitudeFile};
 use super::orbit::{earth_orbit, OrbitFile};
 use super::{positive, validate_inertia, vector, Locator};
 use crate::desat::DesatScenario;
 use crate::error::ScenarioError;
 use lyra_controller::guidance::desaturation::{Method, Settings, Spacecraft};
 use lyra_controller::solar_pressure::{Panel, TwoPanelModel, SOLAR_FLUX, SPEED_OF_LIGHT};
-use lyra_controller::{Attitude, ThreeAxisLaw, Unwinding};
+use lyra_controller::{ThreeAxisLaw, Unwinding};
 use lyra_plant::env::sun::SunModel;
 use nalgebra::Matrix3;
 use serde::Deserialize;
@@ -48,6 +49,9 @@ fn yes() -> bool {
 #[serde(deny_unknown_fields)]
 struct SpacecraftFile {
     inertia: [[f64; 3]; 3],
+    /// The attitude at t = 0 (default: the body axes along the inertial ones).
+    #[serde(default)]
+    attitude: AttitudeFile,
     #[serde(default)]
     rate_deg_s: [f64; 3],
 }
@@ -290,7 +294,7 @@ fn build(raw: File, loc: &Locator) -> Result<DesatScenario, ScenarioError> {
         record_period,
         plots: raw.plots,
         inertia,
-        initial_attitude: Attitude::identity(),
+        initial_attitude: attitude(loc, "spacecraft.attitude", &raw.spacecraft.attitude)?,
         initial_rate: vector(raw.spacecraft.rate_deg_s).map(f64::to_radians),
         initial_wheel_momentum: vector(raw.wheels.initial_momentum),
         wheels: lyra_controller::WheelArray::orthogonal(
