@@ -2,7 +2,7 @@
 //! simulated days) with adaptive Dormand–Prince landing on every event, against the same
 //! loop on fixed-step RK4 at 1 s over one orbit (its cost per simulated day is the baseline).
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, Criterion};
 use lyra::desat::run;
 use lyra::scenario::desat::from_toml;
 use std::hint::black_box;
@@ -36,4 +36,3 @@ fn desat(c: &mut Criterion) {
 }
 
 criterion_group!(benches, desat);
-criterion_main!(benches);

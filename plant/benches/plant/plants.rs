@@ -2,7 +2,7 @@
 //! on each plant, at the step each needs for its documented accuracy: the analytic plant with
 //! RK4 at 0.1 s, the Rapier multibody plant at its default 0.002 s × 4 substeps.
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, Criterion};
 use lyra_controller::Attitude;
 use lyra_plant::analytic::{AnalyticPlant, Integrator};
 use lyra_plant::env::torque::TorqueSum;
@@ -80,4 +80,3 @@ criterion_group! {
     config = Criterion::default().sample_size(20);
     targets = plants
 }
-criterion_main!(benches);

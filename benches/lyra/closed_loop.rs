@@ -1,7 +1,7 @@
 //! Cost of one closed-loop step (law + wheel realisation + RK4 plant step) and of its parts, on
-//! the peer_basilisk configuration. `cargo bench --bench closed_loop`.
+//! the peer_basilisk configuration. `cargo bench --bench lyra`.
 
-use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+use criterion::{criterion_group, BatchSize, Criterion};
 use lyra::plant::Plant;
 use lyra::scenario::Scenario;
 use lyra::simulation::Simulation;
@@ -91,4 +91,3 @@ fn whole_run(c: &mut Criterion) {
 }
 
 criterion_group!(benches, parts, whole_run);
-criterion_main!(benches);

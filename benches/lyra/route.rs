@@ -3,7 +3,7 @@
 //! samples through the wheels, reference evaluated every sample), each against the peer
 //! scenario's 3000-sample loop as a baseline.
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, Criterion};
 use lyra::scenario::Scenario;
 use lyra::simulation::Simulation;
 use std::hint::black_box;
@@ -43,4 +43,3 @@ fn route(c: &mut Criterion) {
 }
 
 criterion_group!(benches, route);
-criterion_main!(benches);

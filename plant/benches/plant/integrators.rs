@@ -1,7 +1,7 @@
 //! Cost of the analytic plant per control period (0.1 s) with each integrator, torque-free
-//! tumbling gyrostat. `cargo bench -p lyra-plant --bench integrators`.
+//! tumbling gyrostat. `cargo bench -p lyra-plant --bench plant`.
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, Criterion};
 use lyra_controller::Attitude;
 use lyra_plant::analytic::{AnalyticPlant, Integrator};
 use lyra_plant::env::torque::NoTorque;
@@ -39,4 +39,3 @@ fn integrators(c: &mut Criterion) {
 }
 
 criterion_group!(benches, integrators);
-criterion_main!(benches);

@@ -1,0 +1,9 @@
+//! The root crate's benchmarks, one binary (a binary each cost the test command's build a
+//! compile and a link apiece): the closed loop and its parts on the peer scenario, chapter 3's
+//! route imaging, and chapter 4's desaturation run. `cargo bench --bench lyra [-- FILTER]`.
+
+mod closed_loop;
+mod desat;
+mod route;
+
+criterion::criterion_main!(closed_loop::benches, route::benches, desat::benches);
