@@ -7,7 +7,7 @@
 //! Dormand–Prince 5(4) pair, which lands exactly on every event: re-planning (every
 //! `replan_period`), regime switches (the orbit radius crossing `regime_radius`, found by
 //! bisection on the orbit), each orbit's end and, in the gravity regime, the orbit–Sun
-//! singularity guard (checked every [`GRAVITY_CHECK_S`]). A 26-day HEO run takes a few tens of
+//! singularity guard (its entries found by bisection too). A 26-day HEO run takes a few tens of
 //! thousands of steps instead of the 2.3 million of a 1 s fixed step.
 //!
 //! Every plan change (and the start) is reached along a Sun-keeping turn (`reference.rs`, over
@@ -44,8 +44,9 @@ pub use sun_watch::{SunFigures, SunViolation, Transient};
 /// the law along a turn, under the disturbance torques.
 pub const SUN_ANGLE_TOLERANCE: f64 = 1.745_329_251_994_33e-3;
 
-/// How often the singularity guard is checked in the gravity regime, s.
-pub const GRAVITY_CHECK_S: f64 = 60.0;
+/// The scan step of the event searches (regime radius, singularity guard), s: at a 9000 km
+/// perigee the orbit turns by under 2° in it, a tenth of the guard's 20° width.
+const EVENT_SCAN_S: f64 = 30.0;
 
 /// A validated desaturation scenario.
 pub struct DesatScenario {
@@ -292,12 +293,11 @@ impl Loop<'_> {
     }
 }
 
-/// Times in (t0, t1] where the orbit radius crosses `radius`, by scanning at `step` and
-/// bisecting each sign change to 1e-6 s.
-fn radius_crossings(orbit: &EarthOrbit, radius: f64, t1: f64, step: f64) -> Vec<f64> {
-    let f = |t: f64| orbit.position(t).norm() - radius;
+/// Times in (t0, t1] where `f` changes sign, by scanning at `step` and bisecting each change
+/// to 1e-6 s, each with whether f is negative after it.
+fn sign_changes(f: impl Fn(f64) -> f64, t0: f64, t1: f64, step: f64) -> Vec<(f64, bool)> {
     let mut out = Vec::new();
-    let (mut a, mut fa) = (0.0, f(0.0));
+    let (mut a, mut fa) = (t0, f(t0));
     while a < t1 {
         let b = (a + step).min(t1);
         let fb = f(b);
@@ -311,7 +311,7 @@ fn radius_crossings(orbit: &EarthOrbit, radius: f64, t1: f64, step: f64) -> Vec<
                     hi = mid;
                 }
             }
-            out.push(hi);
+            out.push((hi, fb < 0.0));
         }
         (a, fa) = (b, fb);
     }
@@ -409,8 +409,31 @@ pub fn run(
     dp.max_steps = 10_000_000;
     let mut rk4_steps = 0u64;
     let mut stats = DesatStats::default();
-    let crossings = radius_crossings(&s.orbit, s.settings.regime_radius, s.duration, 60.0);
+    let radius = |t: f64| s.orbit.position(t).norm() - s.settings.regime_radius;
+    let radius_changes = sign_changes(radius, 0.0, s.duration, EVENT_SCAN_S);
+    let crossings: Vec<f64> = radius_changes.iter().map(|(t, _)| *t).collect();
     let mut next_crossing = crossings.iter().copied().peekable();
+    // Entries into the singularity guard (r_sat within `singular_guard` of ±r_s), where a
+    // gravity plan gives way to a solar one: found exactly, so the orbit–Sun frame's rate is
+    // bounded at the switch. Only the stretches inside the regime radius are searched.
+    let guard = |t: f64| {
+        let r = s.orbit.position(t);
+        s.sun.direction(t).cross(&r).norm() / r.norm() - s.settings.singular_guard.sin()
+    };
+    let mut inside_from = (radius(0.0) < 0.0).then_some(0.0);
+    let mut guard_entries = Vec::new();
+    for &(t, inside) in radius_changes.iter().chain([(s.duration, false)].iter()) {
+        match (inside_from, inside) {
+            (None, true) => inside_from = Some(t),
+            (Some(a), false) => {
+                let found = sign_changes(guard, a, t, EVENT_SCAN_S);
+                guard_entries.extend(found.iter().filter(|(_, inside)| *inside).map(|(t, _)| *t));
+                inside_from = None;
+            }
+            _ => {}
+        }
+    }
+    let mut next_guard = guard_entries.iter().copied().peekable();
     let mut t = 0.0;
     let plan = Plan::make(
         &s.spacecraft,
@@ -509,8 +532,14 @@ pub fn run(
         if let Some(c) = next_crossing.peek() {
             t_next = t_next.min(*c);
         }
-        if reference.plan.regime == Regime::Gravity {
-            t_next = t_next.min(t + GRAVITY_CHECK_S);
+        while next_guard.peek().is_some_and(|g| *g <= t + 1e-9) {
+            next_guard.next();
+        }
+        if let Some(g) = next_guard
+            .peek()
+            .filter(|_| reference.plan.regime == Regime::Gravity)
+        {
+            t_next = t_next.min(*g);
         }
         // A turn's end is an event: the reference's third derivative jumps there.
         if let Some((_, end)) = reference.turning(t) {

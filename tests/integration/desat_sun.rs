@@ -137,3 +137,25 @@ fn a_run_that_loses_the_sun_exits_3_and_says_when() {
     assert!(v["deepest_over_theta_max_rad"].as_f64().unwrap() > 0.1f64.to_radians());
     assert!(out.join("timeseries.csv").exists());
 }
+
+/// The singularity guard widened to 60°, so that every perigee pass enters it in the gravity
+/// regime: each entry is an event where the gravity plan (its orbit–Sun frame turning faster
+/// toward the singularity) gives way to a solar plan along a turn that brakes the spin about
+/// the Sun line. The Sun keeps its limit through all of them.
+#[test]
+fn singularity_guard_switches_keep_the_sun() {
+    let t = heo_with(
+        "3",
+        &[(
+            "replan_period = 40000.0",
+            "replan_period = 40000.0\nsingular_guard_deg = 60.0",
+        )],
+    );
+    let (_, stats) = run_text(&t);
+    println!(
+        "guard 60°: {} plans, {} gravity, {} skipped at the guard",
+        stats.plans, stats.gravity_plans, stats.gravity_skipped
+    );
+    assert!(stats.gravity_skipped >= 1, "{stats:?}");
+    assert_sun_kept("guard 60°", &stats);
+}
