@@ -73,7 +73,13 @@ def test_shared_library_exports_every_fmi2_symbol(name, me, controller_fmu, plan
     needed = FMI2_CS + (FMI2_ME if me else [])
     missing = [f for f in needed if not hasattr(lib, "fmi2" + f)]
     assert missing == []
-    assert len(needed) == (44 if me else 34)
+    # The other direction, from the library's dynamic symbol table: nothing is exported under
+    # an fmi2 name the standard does not declare (a misspelt function would be missing above
+    # and extra here).
+    so = os.path.join(extract(path), "binaries", "linux64", f"{name}.so")
+    symbols = subprocess.run(["nm", "-D", "--defined-only", so], check=True, capture_output=True, text=True).stdout
+    exported = {line.split()[-1] for line in symbols.splitlines() if line.split() and line.split()[-1].startswith("fmi2")}
+    assert exported <= {"fmi2" + f for f in FMI2_CS + FMI2_ME}, sorted(exported)
 
 
 def test_coupled_fmus_reproduce_lyra_run_to_1e9(controller_fmu, plant_fmu):

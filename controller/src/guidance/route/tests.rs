@@ -113,9 +113,12 @@ fn image_motion_map_matches_the_nonlinear_geometry() {
 /// over the part of the pass within 10° of nadir:
 /// `|δV2| ≈ f|δψ|(|ω⁰| + |Ω_E|) + f|δω|`, `|δV3| ≈ f|δψ|(|ω⁰| + |Ω_E|) + f|δω| + V|δψ|`.
 /// Per term, as the worst-case gain over error directions: the rate gain of each row is f
-/// (exact on the reference, where δω × ρ·c f/ρ = f (δω × e1)·c); the attitude gain of δV2 is
-/// 0.90–1.00 of its estimate and that of δV3 is 0.76–0.78 of it (the estimate adds terms that point along different δψ directions,
-/// so it overstates δV3 by about a quarter). These windows are the approximation's error.
+/// (exact on the reference, where δω × ρ·c f/ρ = f (δω × e1)·c). The attitude estimates add
+/// the norms of terms that the exact map sums as vectors, so by the triangle inequality they
+/// bound the exact gain from above: exact/estimate ≤ 1. They are used to size the allowed
+/// attitude error, which is only useful if they are not loose by more than a factor of two:
+/// exact/estimate ≥ 1/2 is the claim guarded below (δV3's terms point along different δψ
+/// directions, so its estimate is the looser of the two).
 #[test]
 fn near_nadir_image_motion_estimates_match_the_exact_map_within_stated_error() {
     let r = seed_pass(1000.0);
@@ -150,8 +153,8 @@ fn near_nadir_image_motion_estimates_match_the_exact_map_within_stated_error() {
     );
     assert!(samples > 50, "{samples}");
     assert!(worst_rate < 1e-6, "{worst_rate}");
-    assert!(v2.0 > 0.88 && v2.1 < 1.02, "{v2:?}");
-    assert!(v3.0 > 0.74 && v3.1 < 0.81, "{v3:?}");
+    assert!(v2.1 <= 1.0 + 1e-12 && v3.1 <= 1.0 + 1e-12, "{v2:?} {v3:?}");
+    assert!(v2.0 >= 0.5 && v3.0 >= 0.5, "{v2:?} {v3:?}");
 }
 
 /// Errata 4: with the sec. 3.7 spacecraft (M0 = 1e-3 N·m) and ρ ≈ 620 km, (3.9) gives
