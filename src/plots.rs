@@ -114,8 +114,20 @@ pub fn line_plot(
         f64::MIN
     };
     all.retain(|p| p.1 >= floor);
-    let pts =
-        |s: &Series| -> Vec<(f64, f64)> { pts(s).into_iter().filter(|p| p.1 >= floor).collect() };
+    // A log axis is drawn as log10(y) on a linear one, with its ticks at whole decades where it
+    // spans more than one: plotters' own log scale labels ticks such as 9.99999999997e-7 and
+    // leaves tiny decades unlabelled.
+    let shown = |y: f64| if log_y { y.log10() } else { y };
+    let pts = |s: &Series| -> Vec<(f64, f64)> {
+        pts(s)
+            .into_iter()
+            .filter(|p| p.1 >= floor)
+            .map(|(x, y)| (x, shown(y)))
+            .collect()
+    };
+    for p in &mut all {
+        p.1 = shown(p.1);
+    }
     if all.is_empty() {
         return Err(PlotError::Empty(path.display().to_string()));
     }
@@ -131,6 +143,26 @@ pub fn line_plot(
         y1 += pad;
     }
     let x1 = if x1 > x0 { x1 } else { x0 + 1.0 };
+    let y_range = if log_y {
+        let (lo, hi) = (y0.floor(), y1.ceil());
+        lo..if hi > lo { hi } else { lo + 1.0 }
+    } else {
+        let pad = 0.05 * (y1 - y0);
+        (y0 - pad)..(y1 + pad)
+    };
+    let y_labels = if log_y {
+        // One label a decade up to twelve; beyond that plotters picks whole steps of 2, 5, 10…
+        ((y_range.end - y_range.start) as usize + 1).min(12)
+    } else {
+        10
+    };
+    let y_format = |v: &f64| {
+        if log_y {
+            decade_label(*v)
+        } else {
+            format!("{v}")
+        }
+    };
     render(path, (1000, 600), |root| {
         root.fill(&WHITE).map_err(|x| e(&x))?;
         let mut builder = ChartBuilder::on(root);
@@ -146,6 +178,8 @@ pub fn line_plot(
                     .configure_mesh()
                     .x_desc(x_label)
                     .y_desc(y_label)
+                    .y_labels(y_labels)
+                    .y_label_formatter(&y_format)
                     .draw()
                     .map_err(|x| e(&x))?;
                 for (i, s) in series.iter().enumerate() {
@@ -166,18 +200,21 @@ pub fn line_plot(
                     .map_err(|x| e(&x))?;
             }};
         }
-        if log_y {
-            draw!(builder
-                .build_cartesian_2d(x0..x1, (y0..y1 * 1.5).log_scale())
-                .map_err(|x| e(&x))?);
-        } else {
-            let pad = 0.05 * (y1 - y0);
-            draw!(builder
-                .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
-                .map_err(|x| e(&x))?);
-        }
+        draw!(builder
+            .build_cartesian_2d(x0..x1, y_range.clone())
+            .map_err(|x| e(&x))?);
         Ok(())
     })
+}
+
+/// The label of a log axis's tick at log10(y) = `v`: `1e-7` at a whole decade, otherwise the
+/// value to three figures (`2.5e-7`).
+fn decade_label(v: f64) -> String {
+    if (v - v.round()).abs() < 1e-9 {
+        format!("1e{}", v.round() as i64)
+    } else {
+        format!("{:.2e}", 10f64.powf(v))
+    }
 }
 
 /// The drawing area every plot draws on: an RGB buffer that [`render`] writes as PNG.
@@ -521,4 +558,19 @@ pub fn histogram(
             .map_err(|x| e(&x))?;
         Ok(())
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::decade_label;
+
+    #[test]
+    fn log_ticks_are_labelled_as_powers_of_ten() {
+        assert_eq!(decade_label(-7.0), "1e-7");
+        assert_eq!(decade_label(-40.0), "1e-40");
+        assert_eq!(decade_label(0.0), "1e0");
+        assert_eq!(decade_label(2.0 + 1e-12), "1e2");
+        // Between decades (an axis within one decade): the value itself, 10^-6.5 = 3.16e-7.
+        assert_eq!(decade_label(-6.5), "3.16e-7");
+    }
 }
