@@ -160,7 +160,7 @@ pub fn line_plot(
         if log_y {
             decade_label(*v)
         } else {
-            format!("{v}")
+            linear_label(*v)
         }
     };
     render(path, (1000, 600), |root| {
@@ -169,6 +169,8 @@ pub fn line_plot(
         builder
             .caption(title, ("sans-serif", 24))
             .margin(12)
+            // Room for the last time label, centred on the axis's right end.
+            .margin_right(40)
             .x_label_area_size(45)
             .y_label_area_size(80);
         macro_rules! draw {
@@ -180,6 +182,7 @@ pub fn line_plot(
                     .y_desc(y_label)
                     .y_labels(y_labels)
                     .y_label_formatter(&y_format)
+                    .x_label_formatter(&|v: &f64| linear_label(*v))
                     .draw()
                     .map_err(|x| e(&x))?;
                 for (i, s) in series.iter().enumerate() {
@@ -214,6 +217,23 @@ fn decade_label(v: f64) -> String {
         format!("1e{}", v.round() as i64)
     } else {
         format!("{:.2e}", 10f64.powf(v))
+    }
+}
+
+/// The label of a linear axis's tick at `v`: at most six decimals, trailing zeros dropped, or
+/// three significant figures in exponent form for very small or large values (a tick at
+/// −0.005 would otherwise print as −0.0050000000000000001 and run off the image).
+fn linear_label(v: f64) -> String {
+    let trim = |s: &str| s.trim_end_matches('0').trim_end_matches('.').to_string();
+    let a = v.abs();
+    if a < 1e-12 {
+        "0".into()
+    } else if (1e-3..1e5).contains(&a) {
+        trim(&format!("{v:.6}"))
+    } else {
+        let s = format!("{v:.2e}");
+        let (mantissa, exponent) = s.split_once('e').unwrap_or((&s, "0"));
+        format!("{}e{exponent}", trim(mantissa))
     }
 }
 
@@ -562,7 +582,17 @@ pub fn histogram(
 
 #[cfg(test)]
 mod tests {
-    use super::decade_label;
+    use super::{decade_label, linear_label};
+
+    #[test]
+    fn linear_ticks_are_short() {
+        assert_eq!(linear_label(-(0.1 - 0.095)), "-0.005");
+        assert_eq!(linear_label(0.0), "0");
+        assert_eq!(linear_label(2500.0), "2500");
+        assert_eq!(linear_label(0.25), "0.25");
+        assert_eq!(linear_label(1.5e-7), "1.5e-7");
+        assert_eq!(linear_label(-2e6), "-2e6");
+    }
 
     #[test]
     fn log_ticks_are_labelled_as_powers_of_ten() {

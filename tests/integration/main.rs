@@ -21,6 +21,7 @@ mod long_run;
 mod lyapunov;
 mod observers;
 mod observers_only_watch;
+mod plots;
 mod rapier;
 mod route;
 mod wheels;
