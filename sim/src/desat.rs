@@ -19,10 +19,12 @@
 //! Recording instants are not events: rows come from the integrator's dense output, so the
 //! steps do not depend on the recording period.
 
+mod events;
 mod reference;
 mod sun_watch;
 
 use crate::recording::{push_state_columns, Recording, BASE_COLUMNS};
+use events::sign_changes;
 use lyra_controller::guidance::desaturation::transition::TurnBudget;
 use lyra_controller::guidance::desaturation::{Geometry, Plan, Regime, Settings, Spacecraft};
 use lyra_controller::guidance::ReferenceGenerator;
@@ -291,31 +293,6 @@ impl Loop<'_> {
             tq.m_gg.norm(),
         ]);
     }
-}
-
-/// Times in (t0, t1] where `f` changes sign, by scanning at `step` and bisecting each change
-/// to 1e-6 s, each with whether f is negative after it.
-fn sign_changes(f: impl Fn(f64) -> f64, t0: f64, t1: f64, step: f64) -> Vec<(f64, bool)> {
-    let mut out = Vec::new();
-    let (mut a, mut fa) = (t0, f(t0));
-    while a < t1 {
-        let b = (a + step).min(t1);
-        let fb = f(b);
-        if (fa < 0.0) != (fb < 0.0) {
-            let (mut lo, mut hi) = (a, b);
-            while hi - lo > 1e-6 {
-                let mid = 0.5 * (lo + hi);
-                if (f(mid) < 0.0) == (fa < 0.0) {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-            }
-            out.push((hi, fb < 0.0));
-        }
-        (a, fa) = (b, fb);
-    }
-    out
 }
 
 /// Why a run stopped.
