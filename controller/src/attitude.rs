@@ -31,6 +31,17 @@
 
 use nalgebra::{Matrix3, Quaternion, Rotation3, Unit, UnitQuaternion, Vector3, Vector4};
 
+/// A unit vector perpendicular to `n` (non-zero), the same one every time: `n × x`, or
+/// `n × y` when n lies near x.
+pub fn perpendicular(n: &Vector3<f64>) -> Vector3<f64> {
+    let seed = if n.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    n.cross(&seed).normalize()
+}
+
 /// The cross-product matrix `[a]×`, so that `[a]× b = a × b`.
 #[inline]
 pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {

@@ -17,7 +17,7 @@
 //! extra damping: V̇ ≤ −k_ω|ω_rel|² still) and by `√2 j` otherwise, j a body unit vector ⟂ n,
 //! which pushes the axis off the antipode.
 
-use crate::attitude::Attitude;
+use crate::attitude::{perpendicular, Attitude};
 use crate::three_axis::BodyState;
 use nalgebra::{Matrix3, Unit, Vector3};
 
@@ -76,16 +76,6 @@ pub struct SingleAxisOutput {
     pub w_rel: Vector3<f64>,
     /// True when the modified law's regularisation near e0 = −1 acted.
     pub regularised: bool,
-}
-
-/// A unit vector perpendicular to `n` (deterministic).
-fn perpendicular(n: &Vector3<f64>) -> Vector3<f64> {
-    let seed = if n.x.abs() < 0.9 {
-        Vector3::x()
-    } else {
-        Vector3::y()
-    };
-    n.cross(&seed).normalize()
 }
 
 impl SingleAxisLaw {

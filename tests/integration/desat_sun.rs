@@ -138,10 +138,10 @@ fn a_run_that_loses_the_sun_exits_3_and_says_when() {
     assert!(out.join("timeseries.csv").exists());
 }
 
-/// The singularity guard widened to 60°, so that every perigee pass enters it in the gravity
-/// regime: each entry is an event where the gravity plan (its orbit–Sun frame turning faster
-/// toward the singularity) gives way to a solar plan along a turn that brakes the spin about
-/// the Sun line. The Sun keeps its limit through all of them.
+/// The singularity guard widened to 60°, so that the gravity regime meets it within three
+/// orbits: there a solar plan replaces the gravity plan (whose orbit–Sun frame turns faster
+/// toward the singularity), reached along a turn that brakes the old spin about the Sun line.
+/// The test asserts that such a switch happens and that the Sun keeps its limit through it.
 #[test]
 fn singularity_guard_switches_keep_the_sun() {
     let t = heo_with(

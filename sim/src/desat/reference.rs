@@ -64,15 +64,16 @@ impl PlanReference {
     /// The reference after a plan change at t: the new plan, reached from this reference
     /// (which may itself be turning).
     pub fn replan(&self, plan: Plan, t: f64, budget: &TurnBudget) -> Self {
+        let now = self.at(t);
         let mut next = Self {
             plan,
-            held: self.at(t),
+            held: now,
             sun: self.sun,
             orbit: self.orbit,
             turn: None,
         };
         next.held = next.planned(t);
-        next.turn = next.turn_from(&self.at(t), t, budget);
+        next.turn = next.turn_from(&now, t, budget);
         next
     }
 

@@ -49,7 +49,7 @@
 //! r(τ) = ω τ + ω̇ τ²/2 + O(τ³) (Bortz's equation: the ½ r × ω term adds ω × ω = 0 at second
 //! order), so `ω = (r(h) − r(−h))/2h + O(h²)` and `ω̇ = (r(h) + r(−h))/h² + O(h²)`.
 
-use crate::attitude::Attitude;
+use crate::attitude::{perpendicular, Attitude};
 use crate::three_axis::Reference;
 use nalgebra::{Rotation3, Unit, Vector3};
 use std::f64::consts::TAU;
@@ -134,16 +134,6 @@ impl SwingTwist {
         Rotation3::from_axis_angle(&self.swing_axis, u * self.swing)
             * Rotation3::from_axis_angle(&self.twist_axis, u * self.twist)
     }
-}
-
-/// A unit vector square to `v`.
-fn perpendicular(v: &Vector3<f64>) -> Vector3<f64> {
-    let trial = if v.x.abs() < 0.9 {
-        Vector3::x()
-    } else {
-        Vector3::y()
-    };
-    v.cross(&trial).normalize()
 }
 
 /// The attitude a fraction `u` ∈ [0, 1] along the Sun-keeping path from `from` to `to` (both
