@@ -3,7 +3,8 @@
 //!
 //! - [`zone`]: cones (2.4.1) and spherical ellipses (2.4.4) with the local cubic potential;
 //! - [`saddle`]: the spurious equilibria each zone adds, and the escape torque M_add;
-//! - [`plan`]: zone heights, merging of intersecting zones, and the checks before a slew.
+//! - [`plan`]: zone heights, merging of intersecting zones, and the checks before a slew;
+//! - [`screen`]: the zone tests and potential that the planner's searches evaluate.
 //!
 //! For `n_ref` fixed and `ω_ref = 0` the Lyapunov function is (2.5), generalised at the end of
 //! 2.4.4 to cones and ellipses together:
@@ -30,6 +31,7 @@
 
 pub mod plan;
 pub mod saddle;
+pub mod screen;
 pub mod zone;
 
 use crate::attitude::Attitude;

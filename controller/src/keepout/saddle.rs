@@ -18,7 +18,8 @@
 //! gain as a constant G times `J e`; scaling by `|J e|` makes `M_max` the largest torque
 //! M_add ever asks for, which is how the worked example states it (5·10⁻³ N·m).
 
-use super::zone::{angle_between, ZoneMotion};
+use super::screen::PotentialField;
+use super::zone::{angle_between, Region, ZoneMotion};
 use super::KeepOutLaw;
 use crate::attitude::Attitude;
 use nalgebra::{Matrix2, Matrix3, SymmetricEigen, Unit, Vector2, Vector3};
@@ -167,21 +168,46 @@ fn derivatives(
     (grad, hess)
 }
 
+/// Newton stops once its step is this short, rad. The central differences of [`derivatives`]
+/// (h = 1e-5 on P of order 1) carry a gradient error near 1e-16/h = 1e-11, so steps stall
+/// about there; a tighter figure only runs the iteration to its cap.
+const NEWTON_TOLERANCE: f64 = 1e-9;
+
+/// Samples along each searched great circle.
+const SAMPLES: usize = 2048;
+
+/// (cos s, sin s) at the [`SAMPLES`] angles s = 2πk/SAMPLES, made once.
+fn circle() -> &'static [(f64, f64)] {
+    static TABLE: std::sync::OnceLock<Vec<(f64, f64)>> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        (0..SAMPLES)
+            .map(|k| (2.0 * PI * k as f64 / SAMPLES as f64).sin_cos())
+            .map(|(sin, cos)| (cos, sin))
+            .collect()
+    })
+}
+
 /// The spurious equilibria of `law`'s potential at time t, one search per zone, deduplicated.
 pub fn find(law: &KeepOutLaw, t: f64) -> Vec<Saddle> {
     let target = law.target.into_inner();
-    let p = |x: &Vector3<f64>| law.potential_at(x, t);
+    let field = PotentialField::new(law, t);
+    let p = |x: &Vector3<f64>| field.at(x);
     let mut found: Vec<Saddle> = Vec::new();
     // Meridians through each zone's centre, and through the midpoint of every pair of zones
-    // (where two rings together can hold a minimum, Fig. 2.8).
-    let centres: Vec<Vector3<f64>> = law
-        .zones
+    // whose influence regions meet (where two rings together can hold a minimum, Fig. 2.8).
+    // Where they do not meet, at most one zone acts at any point, and a single zone's critical
+    // points are found from its own meridian.
+    let regions: Vec<Region> = law.zones.iter().map(|z| z.region_at(t)).collect();
+    let centres: Vec<Vector3<f64>> = regions
         .iter()
-        .map(|z| z.region_at(t).bounding_caps().0.into_inner())
+        .map(|r| r.bounding_caps().0.into_inner())
         .collect();
     let mut circles: Vec<(usize, Vector3<f64>)> = centres.iter().copied().enumerate().collect();
     for a in 0..centres.len() {
         for b in a + 1..centres.len() {
+            if !regions[a].influence_meets(&regions[b]) {
+                continue;
+            }
             if let Some(m) = Unit::try_new(centres[a] + centres[b], 1e-9) {
                 circles.push((a, m.into_inner()));
             }
@@ -193,17 +219,14 @@ pub fn find(law: &KeepOutLaw, t: f64) -> Vec<Saddle> {
         let u = Unit::try_new(centre - target * target.dot(&centre), 1e-9)
             .map(|u| u.into_inner())
             .unwrap_or(fallback);
-        let on_circle = |s: f64| target * s.cos() + u * s.sin();
-        const SAMPLES: usize = 2048;
-        let values: Vec<f64> = (0..SAMPLES)
-            .map(|k| p(&on_circle(2.0 * PI * k as f64 / SAMPLES as f64)))
-            .collect();
+        let on_circle = |(cos, sin): (f64, f64)| target * cos + u * sin;
+        let values: Vec<f64> = circle().iter().map(|&cs| p(&on_circle(cs))).collect();
         for k in 1..SAMPLES {
             let (prev, here, next) = (values[k - 1], values[k], values[(k + 1) % SAMPLES]);
             if !(here < prev && here <= next) {
                 continue;
             }
-            let mut x = on_circle(2.0 * PI * k as f64 / SAMPLES as f64);
+            let mut x = on_circle(circle()[k]);
             // Newton on the tangent plane, steps limited to 0.5°.
             for _ in 0..40 {
                 let (grad, hess) = derivatives(&p, &x);
@@ -217,7 +240,7 @@ pub fn find(law: &KeepOutLaw, t: f64) -> Vec<Saddle> {
                 };
                 let (e1, e2) = tangent_basis(&x);
                 x = (x + e1 * step.x + e2 * step.y).normalize();
-                if step.norm() < 1e-12 {
+                if step.norm() < NEWTON_TOLERANCE {
                     break;
                 }
             }

@@ -195,6 +195,14 @@ impl Region {
         }
     }
 
+    /// True when the two regions' influence caps intersect (the caps of
+    /// [`Region::bounding_caps`]); when false, no point is in both influence regions.
+    pub fn influence_meets(&self, other: &Region) -> bool {
+        let (ca, _, ra) = self.bounding_caps();
+        let (cb, _, rb) = other.bounding_caps();
+        angle_between(&ca, &cb) < ra + rb
+    }
+
     /// The same region turned by `r`.
     pub fn rotated(&self, r: &Rotation3<f64>) -> Region {
         match *self {

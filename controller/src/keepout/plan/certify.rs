@@ -59,6 +59,7 @@
 use super::geometry::influences_meet;
 use super::Context;
 use crate::keepout::saddle::tangent_basis;
+use crate::keepout::screen::ScreenedRegion;
 use crate::keepout::zone::{angle_between, cubic, Region};
 use crate::keepout::KeepOutLaw;
 use nalgebra::Vector3;
@@ -257,11 +258,16 @@ pub(super) fn certify(
     let k0 = (spec.inertia * spec.w0 + act.h0).norm();
     let m_add = spec.escape.map_or(0.0, |(m, _)| m);
     let escape_radius = spec.escape.map_or(0.0, |(_, d)| d);
+    // Within the escape radius, by its cosine (the radius is below π).
+    let cos_escape = escape_radius.cos();
     let near = |x: &Vector3<f64>| {
-        escape_points
-            .iter()
-            .any(|s| angle_between(x, s) < escape_radius)
+        escape_radius > 0.0 && escape_points.iter().any(|s| x.dot(s) > cos_escape)
     };
+    let screens: Vec<ScreenedRegion> = law
+        .zones
+        .iter()
+        .map(|z| ScreenedRegion::new(z.region_at(0.0)))
+        .collect();
     let rate_gain = spec.k_w + k0;
     // The rate-dependent part of T at potential P.
     let rate_term = |potential: f64| rate_gain * rate(potential);
@@ -319,10 +325,13 @@ pub(super) fn certify(
                     .fold(0.0, f64::max),
                 // A fixed ellipse, or a fixed zone that meets others: the law itself, at points
                 // of the ring.
+                // The ring's own f(λ), a hair lower for rounding, bounds F from below there.
                 (None, region) => ring_points(&region, lambda)
                     .filter_map(|x| {
+                        let floor = f * (1.0 - 1e-9);
+                        let t = position_peak(law, &screens, &x, floor, level, &rate_term)?;
                         let escape = if near(&x) { m_add } else { 0.0 };
-                        position_peak(law, &x, level, &rate_term).map(|t| t + escape - m_add)
+                        Some(t + escape - m_add)
                     })
                     .fold(0.0, f64::max),
                 _ => ring_peak(k_r, level, r, (f, extra_f), push_per_g, &rate_term),
@@ -403,17 +412,21 @@ fn fixed_cone_peak(
     rate_term: &impl Fn(f64) -> f64,
 ) -> f64 {
     let (lo, hi) = ((d - rho).abs(), (d + rho).min(2.0 * PI - d - rho));
+    let (cos_d, (sin_rho, cos_rho)) = (d.cos(), rho.sin_cos());
+    // θ rises through [lo, hi] ⊂ [0, π], and g with it: past the first point above the level,
+    // every point is above it.
     (0..=GRID)
         .map(|b| lo + (hi - lo) * b as f64 / GRID as f64)
-        .filter_map(|theta| {
-            let g = 1.0 - theta.cos();
+        .map_while(|theta| {
+            let (sin_theta, cos_theta) = theta.sin_cos();
+            let g = 1.0 - cos_theta;
             if k_r * g * (1.0 + f) > level {
                 return None;
             }
-            let (pull, push) = (k_r * (1.0 + f) * theta.sin(), push_per_g * g);
-            let sines = theta.sin() * rho.sin();
+            let (pull, push) = (k_r * (1.0 + f) * sin_theta, push_per_g * g);
+            let sines = sin_theta * sin_rho;
             let cos_phi = if sines > 1e-12 {
-                ((d.cos() - theta.cos() * rho.cos()) / sines).clamp(-1.0, 1.0)
+                ((cos_d - cos_theta * cos_rho) / sines).clamp(-1.0, 1.0)
             } else {
                 -1.0
             };
@@ -448,6 +461,19 @@ fn ring_peak(
         .fold(0.0, f64::max)
 }
 
+/// (cos ψ, sin ψ) at ψ = πk/GRID, k < 2 GRID: the azimuths of a cone's ring points, made once.
+fn around_axis() -> &'static [(f64, f64)] {
+    static TABLE: std::sync::OnceLock<Vec<(f64, f64)>> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        (0..2 * GRID)
+            .map(|k| {
+                let psi = PI * k as f64 / GRID as f64;
+                (psi.cos(), psi.sin())
+            })
+            .collect()
+    })
+}
+
 /// Points of a region's ring at λ, inertial: on a cone's circle at ρ = α + λw, or on an
 /// ellipse's confocal curve θ1 + θ2 = A + λ(B − A), both sides of the focal arc.
 fn ring_points(region: &Region, lambda: f64) -> impl Iterator<Item = Vector3<f64>> {
@@ -455,11 +481,10 @@ fn ring_points(region: &Region, lambda: f64) -> impl Iterator<Item = Vector3<f64
         Region::Cone { axis, alpha, beta } => {
             let rho = alpha + lambda * (beta - alpha);
             let (e1, e2) = tangent_basis(&axis);
-            (0..2 * GRID)
-                .map(|k| {
-                    let psi = PI * k as f64 / GRID as f64;
-                    axis.into_inner() * rho.cos() + (e1 * psi.cos() + e2 * psi.sin()) * rho.sin()
-                })
+            let (sin_rho, cos_rho) = rho.sin_cos();
+            around_axis()
+                .iter()
+                .map(|&(cos, sin)| axis.into_inner() * cos_rho + (e1 * cos + e2 * sin) * sin_rho)
                 .collect()
         }
         Region::Ellipse {
@@ -471,14 +496,15 @@ fn ring_points(region: &Region, lambda: f64) -> impl Iterator<Item = Vector3<f64
             let sum = size + lambda * (influence - size);
             let c = angle_between(&focus1, &focus2);
             let normal = focus1.cross(&focus2).normalize();
-            let sin2 = c.sin().powi(2);
+            let (sin_c, cos_c) = c.sin_cos();
+            let sin2 = sin_c * sin_c;
             (0..=GRID)
                 .flat_map(|k| {
                     // θ1 runs over [(S − c)/2, (S + c)/2], where the two circles meet.
                     let theta1 = 0.5 * (sum - c) + c * k as f64 / GRID as f64;
                     let (cos1, cos2) = (theta1.cos(), (sum - theta1).cos());
-                    let a = (cos1 - c.cos() * cos2) / sin2;
-                    let b = (cos2 - c.cos() * cos1) / sin2;
+                    let a = (cos1 - cos_c * cos2) / sin2;
+                    let b = (cos2 - cos_c * cos1) / sin2;
                     let in_plane = focus1.into_inner() * a + focus2.into_inner() * b;
                     let out = (1.0 - in_plane.norm_squared()).max(0.0).sqrt();
                     [in_plane + normal * out, in_plane - normal * out]
@@ -490,17 +516,30 @@ fn ring_points(region: &Region, lambda: f64) -> impl Iterator<Item = Vector3<f64
 }
 
 /// `|p(x)| + rate term` from the law itself at the inertial direction x at t = 0 (every zone's
-/// term), or None when x lies above the level.
+/// term, `screens` their regions at t = 0), or None when x lies above the level. `f_floor` is a
+/// lower bound of F at x that the caller knows (0 when it knows none).
 fn position_peak(
     law: &KeepOutLaw,
+    screens: &[ScreenedRegion],
     x: &Vector3<f64>,
+    f_floor: f64,
     level: f64,
     rate_term: &impl Fn(f64) -> f64,
 ) -> Option<f64> {
     let target = law.target.into_inner();
     let g = 1.0 - x.dot(&target);
+    // P ≥ g (1 + f_floor): a point above the level on that alone needs no zone terms.
+    if law.k_r * g * (1.0 + f_floor) > level {
+        return None;
+    }
     let (mut f_sum, mut gradient) = (0.0, Vector3::zeros());
-    for z in &law.zones {
+    // Zones that surely do not reach x add nothing: f = f' = 0 there.
+    for (z, _) in law
+        .zones
+        .iter()
+        .zip(screens)
+        .filter(|(_, s)| s.may_influence(x))
+    {
         // In inertial axes: the body axis is x, and D is the identity.
         let term = z.term(x, 0.0, |v| *v);
         f_sum += term.f;

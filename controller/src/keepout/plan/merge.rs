@@ -4,6 +4,7 @@
 
 use super::geometry::{area_fraction, enclose, influences_meet, RING_KEEP};
 use super::{Context, MergedZone, PlanError, PlanReport, ZoneSpec};
+use crate::keepout::screen::ScreenedRegion;
 use crate::keepout::zone::{angle_between, Region};
 
 /// The zones to plan with: the user's, with intersecting clusters merged when `merge` is on
@@ -68,12 +69,17 @@ pub(super) fn merge_intersecting(
         if cluster.len() < 2 {
             continue;
         }
-        let union = area_fraction(40_000, |x| {
-            cluster
-                .iter()
-                .any(|&i| spec.zones[i].region.margin(x) <= 0.0)
+        let members_screened: Vec<ScreenedRegion> = cluster
+            .iter()
+            .map(|&i| ScreenedRegion::new(spec.zones[i].region))
+            .collect();
+        let merged_screened = ScreenedRegion::new(z.region);
+        let area = area_fraction(|x| merged_screened.contains(x));
+        // The members lie inside the zone that encloses them, so only points inside it can be
+        // in their union.
+        let union = area_fraction(|x| {
+            merged_screened.contains(x) && members_screened.iter().any(|r| r.contains(x))
         });
-        let area = area_fraction(40_000, |x| z.region.contains(x));
         let ratio = area / union.max(1e-12);
         let members: Vec<String> = cluster
             .iter()
