@@ -27,9 +27,14 @@
 //!
 //! evaluated every Rapier step with the current ω and H, J being the whole spacecraft with the
 //! wheels locked. For a rigid mount and balanced wheels this makes Rapier's motion that of the
-//! analytic plant (tested against it). τ_i is applied exactly, as equal and opposite torques on
-//! the wheel and its mount. The optional speed servo instead drives each joint's velocity motor
-//! to the commanded Ω_i(t).
+//! analytic plant (tested against it). By default τ_i goes through the motor of the wheel's
+//! revolute joint: a velocity motor whose target lies far out of reach, so that every step it
+//! pushes at its force limit, set to |τ_i|, and delivers exactly τ_i. The reference drive
+//! `Torque` applies the same τ_i as equal and opposite torques on the wheel and its mount;
+//! Rapier integrates joint-motor impulses with its plain mass matrix and body torques with its
+//! semi-implicit Coriolis one, so the two drives differ at first order in dt, by less than
+//! either's error against the analytic plant (tested). The optional speed servo instead drives
+//! each joint's velocity motor to the commanded Ω_i(t).
 //!
 //! # Facts about rapier3d-f64 0.36 this relies on (see ARCHITECTURE.md)
 //!
@@ -63,6 +68,13 @@ pub const DEFAULT_DT: f64 = 0.002;
 /// The documented default solver iterations per step.
 pub const DEFAULT_SUBSTEPS: usize = 4;
 
+/// How far beyond the wheel's rate the joint motor's target lies, rad/s: out of reach within a
+/// step by many orders of magnitude, so the motor always pushes at its force limit |τ|.
+const UNREACHABLE_RATE: f64 = 1e4;
+/// The joint motor's velocity gain, 1/s: with the target out of reach, any gain that asks for
+/// more than the limit gives the same, limited, impulse.
+const MOTOR_GAIN: f64 = 1e3;
+
 /// One body's motion, inertial axes.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BodyKinematics {
@@ -86,6 +98,8 @@ pub struct RapierPlant {
     wheels: Vec<WheelLink>,
     /// Whole-spacecraft inertia with the wheels locked, bus frame, about the system CoM.
     inertia: Matrix3<f64>,
+    /// The system CoM, bus frame, m.
+    centre_of_mass: Vector3<f64>,
     inertia_inv: Matrix3<f64>,
     wheel_momenta: Vec<f64>,
     t: f64,
@@ -367,6 +381,7 @@ impl RapierPlant {
             wheels,
             inertia,
             inertia_inv,
+            centre_of_mass: nvec(total.local_com),
             wheel_momenta: h0.to_vec(),
             t: 0.0,
             steps: 0,
@@ -412,6 +427,11 @@ impl RapierPlant {
     /// The whole spacecraft's inertia with the wheels locked (bus frame), kg·m².
     pub fn inertia(&self) -> Matrix3<f64> {
         self.inertia
+    }
+
+    /// The whole spacecraft's centre of mass (bus frame, from the bus origin), m.
+    pub fn centre_of_mass(&self) -> Vector3<f64> {
+        self.centre_of_mass
     }
 
     /// Lower bounds of the mount's natural frequencies (per DoF), Hz; empty for a rigid mount.
@@ -595,7 +615,7 @@ impl Plant for RapierPlant {
             if !env.is_zero() {
                 self.world.bodies[self.bus].add_torque(bus_rot * dvec(&m_ext), false);
             }
-            if self.drive == WheelDrive::Torque {
+            if matches!(self.drive, WheelDrive::Torque | WheelDrive::JointMotor) {
                 let w_dot =
                     self.inertia_inv * (m_ext - cmd.hdot - w.cross(&(self.inertia * w + h)));
                 let mount_rot = *self.world.bodies[self.mount].rotation();
@@ -603,9 +623,25 @@ impl Plant for RapierPlant {
                 for (i, wl) in self.wheels.iter().enumerate() {
                     let a_bus = nvec(to_bus * dvec(&wl.axis));
                     let tau = cmd.wheel_rates[i] + wl.axial_inertia * a_bus.dot(&w_dot);
-                    let a_world = mount_rot * dvec(&wl.axis);
-                    self.world.bodies[wl.body].add_torque(a_world * tau, false);
-                    self.world.bodies[self.mount].add_torque(-a_world * tau, false);
+                    if self.drive == WheelDrive::JointMotor {
+                        let rate = self.wheel_momenta[i] / wl.axial_inertia;
+                        let (mb, link) = self
+                            .world
+                            .multibody_joints
+                            .get_mut(wl.joint)
+                            .expect("joint");
+                        let motor = &mut mb.link_mut(link).expect("link").joint.data;
+                        motor.set_motor_velocity(
+                            JointAxis::AngX,
+                            rate + tau.signum() * UNREACHABLE_RATE,
+                            MOTOR_GAIN,
+                        );
+                        motor.set_motor_max_force(JointAxis::AngX, tau.abs());
+                    } else {
+                        let a_world = mount_rot * dvec(&wl.axis);
+                        self.world.bodies[wl.body].add_torque(a_world * tau, false);
+                        self.world.bodies[self.mount].add_torque(-a_world * tau, false);
+                    }
                 }
             }
             self.world.step();

@@ -39,7 +39,7 @@ fn peer(dt: f64, substeps: usize) -> RapierSpec {
             .collect(),
         dt,
         substeps,
-        drive: WheelDrive::Torque,
+        drive: WheelDrive::JointMotor,
     }
 }
 
@@ -198,7 +198,7 @@ fn mount_free_decay_frequency_matches_the_analytic_value() {
         wheels: vec![w.clone()],
         dt: 1e-4,
         substeps: 4,
-        drive: WheelDrive::Torque,
+        drive: WheelDrive::JointMotor,
     };
     let env = TorqueSum::default();
     let idle = WheelCommand {
@@ -259,7 +259,7 @@ fn static_imbalance_torque_has_the_expected_amplitude() {
         wheels: vec![w],
         dt: 1e-4,
         substeps: 4,
-        drive: WheelDrive::Torque,
+        drive: WheelDrive::JointMotor,
     };
     let i_axis = I_A + m * r * r;
     let mut p = RapierPlant::new(
@@ -428,7 +428,7 @@ fn dynamic_imbalance_torque_has_the_expected_amplitude() {
         wheels: vec![w],
         dt: 1e-4,
         substeps: 4,
-        drive: WheelDrive::Torque,
+        drive: WheelDrive::JointMotor,
     };
     let mut p = RapierPlant::new(
         &spec,
@@ -498,7 +498,7 @@ fn offset_wheels_and_platform_get_the_exact_locked_inertia_and_centre() {
         wheels,
         dt: 0.002,
         substeps: 4,
-        drive: WheelDrive::Torque,
+        drive: WheelDrive::JointMotor,
     };
     let mut plant =
         RapierPlant::new(&spec, Attitude::identity(), Vector3::zeros(), &[0.0; 3]).unwrap();
@@ -535,4 +535,59 @@ fn offset_wheels_and_platform_get_the_exact_locked_inertia_and_centre() {
         "{}",
         plant.inertia()
     );
+}
+
+/// The default drive, each wheel's revolute-joint motor pushing at its force limit |τ_i|,
+/// realises the same τ_i = ḣ_i + I_a a_iᵀω̇ as the reference drive's equal and opposite body
+/// torques. Rapier integrates the two through different matrices (body torques through its
+/// semi-implicit Coriolis mass matrix, motor impulses through the plain one), so their motions
+/// are two first-order discretisations of the same dynamics: the gap between them halves with dt
+/// (a ratio of 2 for first order), and it stays below the reference drive's own error against
+/// the analytic plant.
+#[test]
+fn joint_motor_drive_converges_to_the_body_torque_drive() {
+    let att = Attitude::from_axis_angle(&Vector3::new(1.0, 1.0, 1.0), 0.5).unwrap();
+    let w0 = Vector3::new(0.01, -0.02, 0.03);
+    let h0 = [0.5, -0.3, 0.2];
+    let env = TorqueSum::default();
+    let rates = [0.001, -0.002, 0.0005];
+    let gaps: Vec<(f64, f64)> = [0.008, 0.004, 0.002]
+        .into_iter()
+        .map(|dt| {
+            let mut spec = peer(dt, 4);
+            spec.drive = WheelDrive::Torque;
+            let mut body_torque = RapierPlant::new(&spec, att, w0, &h0).unwrap();
+            spec.drive = WheelDrive::JointMotor;
+            let mut motor = RapierPlant::new(&spec, att, w0, &h0).unwrap();
+            let mut exact = analytic(att, w0, &h0);
+            for i in 0..30 {
+                let on = i % 20 < 10;
+                let cmd = WheelCommand {
+                    hdot: if on {
+                        Vector3::new(0.001, -0.002, 0.0005)
+                    } else {
+                        Vector3::zeros()
+                    },
+                    wheel_rates: if on { &rates } else { &[0.0; 3] },
+                };
+                body_torque.advance(1.0, &cmd, &env).unwrap();
+                motor.advance(1.0, &cmd, &env).unwrap();
+                exact.advance(1.0, &cmd, &env).unwrap();
+            }
+            let (b, m, e) = (body_torque.body_state(), motor.body_state(), exact.body_state());
+            let gap = m.attitude.relative_to(&b.attitude).angle();
+            let reference_error = b.attitude.relative_to(&e.attitude).angle();
+            println!("dt {dt}: motor vs body torque {gap:.3e} rad, body torque vs analytic {reference_error:.3e} rad");
+            assert!(gap < reference_error, "dt {dt}: {gap:e} ≥ {reference_error:e}");
+            assert!(gap > 0.0, "the two drives cannot be the same computation");
+            (gap, reference_error)
+        })
+        .collect();
+    for pair in gaps.windows(2) {
+        let ratio = pair[0].0 / pair[1].0;
+        assert!(
+            (1.8..2.2).contains(&ratio),
+            "gap ratio {ratio} for halving dt"
+        );
+    }
 }

@@ -233,7 +233,7 @@ impl Model for PlantModel {
                     wheels,
                     dt: v[s.rapier_dt],
                     substeps: substeps as usize,
-                    drive: WheelDrive::Torque,
+                    drive: WheelDrive::JointMotor,
                 };
                 let r = RapierPlant::new(&spec, attitude, v3(v, s.w0), &[h0.x, h0.y, h0.z])
                     .map_err(|e| ModelError::Scene(e.to_string()))?;

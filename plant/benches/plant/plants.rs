@@ -63,7 +63,7 @@ fn plants(c: &mut Criterion) {
             .collect(),
         dt: DEFAULT_DT,
         substeps: DEFAULT_SUBSTEPS,
-        drive: WheelDrive::Torque,
+        drive: WheelDrive::JointMotor,
     };
     let mut rapier = RapierPlant::new(&spec, att, w0, &h0).unwrap();
     c.bench_function("plant_second/rapier_0.002s_x4", |b| {

@@ -100,7 +100,12 @@ pub struct RapierWheel {
 /// How wheel commands reach the joints.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum WheelDrive {
-    /// The exact motor torque τ_i = ḣ_i + I_a a_iᵀω̇, equal and opposite on wheel and mount.
+    /// The exact motor torque τ_i = ḣ_i + I_a a_iᵀω̇ through each wheel's revolute-joint motor
+    /// (the default): a velocity motor whose target is out of reach, so that it always pushes at
+    /// its force limit, set to |τ_i| every step.
+    JointMotor,
+    /// The same τ_i as equal and opposite torques on wheel and mount, bypassing the joints; the
+    /// reference the joint motors are tested against.
     Torque,
     /// Rapier's joint velocity motor, tracking Ω_i(t) with this gain (1/s).
     SpeedServo {

@@ -72,6 +72,7 @@ pub(super) struct RapierFile {
 #[serde(rename_all = "snake_case")]
 enum DriveName {
     #[default]
+    JointMotor,
     Torque,
     SpeedServo,
 }
@@ -195,7 +196,7 @@ pub(super) fn build(
     let empty = RapierFile {
         dt: None,
         substeps: None,
-        drive: DriveName::Torque,
+        drive: DriveName::JointMotor,
         servo_gain: None,
         wheel_mass: None,
         bus_mass: None,
@@ -313,6 +314,7 @@ pub(super) fn build(
         MassModel::Parts(parts)
     };
     let drive = match r.drive {
+        DriveName::JointMotor => WheelDrive::JointMotor,
         DriveName::Torque => WheelDrive::Torque,
         DriveName::SpeedServo => WheelDrive::SpeedServo {
             gain: positive(loc, "rapier.servo_gain", r.servo_gain.unwrap_or(50.0))?,
