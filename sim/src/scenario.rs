@@ -132,6 +132,10 @@ pub struct Scenario {
     pub disturbances: Vec<Disturbance>,
     /// The analytic plant's integrator.
     pub integrator: Integrator,
+    /// The spacecraft's true inertia with the wheels locked, about its centre of mass, kg·m²:
+    /// the Rapier scene's when its bus is built from parts, else [`Scenario::inertia`]. The
+    /// analytic plant integrates with it; the controller keeps `inertia`, its model.
+    pub plant_inertia: Matrix3<f64>,
     /// The Rapier scene, when the scenario picks `plant = "rapier"`.
     pub rapier: Option<lyra_plant::rapier::RapierSpec>,
     /// Record every n-th control sample.
@@ -235,25 +239,19 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
     };
     let disturbances = disturbance::disturbances(loc, &raw.disturbance, base, &inertia)?;
     let integrator = integrator::integrator(loc, &raw.integrator, control_period)?;
-    // One key swaps the plant: the analytic plant ignores a [rapier] section, and says so.
-    let mut notes = Vec::new();
-    if raw.rapier.is_some() && raw.plant != rapier::PlantName::Rapier {
-        notes.push("the [rapier] section is ignored: plant = \"analytic\"".to_string());
-    }
-    let rapier_spec = match raw.plant {
-        rapier::PlantName::Analytic => None,
-        rapier::PlantName::Rapier => Some(rapier::build(
-            loc,
-            raw.rapier.as_ref(),
-            &inertia,
-            &wheels,
-            control_period,
-        )?),
+    // One key swaps the plant. A [rapier] section's scene is built whichever plant runs, so
+    // that its errors carry the file and line: the Rapier plant runs it, and the analytic plant
+    // takes its locked inertia when the bus is built from parts (otherwise the scene is made to
+    // have exactly [spacecraft] inertia) and ignores the rest, with a note.
+    let scene = match (raw.plant, raw.rapier.as_ref()) {
+        (rapier::PlantName::Analytic, None) => None,
+        (_, file) => Some(rapier::build(loc, file, &inertia, &wheels, control_period)?),
     };
-    if let Some(spec) = &rapier_spec {
-        // Build the scene once here, so its errors carry the file and line.
-        use lyra_plant::rapier::{RapierPlant, SceneError};
-        if let Err(e) = RapierPlant::new(spec, attitude0, w0, &wheel_momenta0) {
+    let mut plant_inertia = inertia;
+    let mut notes = Vec::new();
+    if let Some(spec) = &scene {
+        use lyra_plant::rapier::{MassModel, RapierPlant, SceneError};
+        let built = RapierPlant::new(spec, attitude0, w0, &wheel_momenta0).map_err(|e| {
             let field = match &e {
                 SceneError::ZeroAxis { index, .. } => format!("wheels[{index}].axis"),
                 SceneError::NotPositive { field, .. }
@@ -261,9 +259,26 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
                 | SceneError::Inertia { field, .. } => field.clone(),
                 SceneError::StepTooLarge { .. } => "rapier.dt".into(),
             };
-            return Err(loc.error(&field, e.to_string()));
+            loc.error(&field, e.to_string())
+        })?;
+        let from_parts = matches!(spec.bus, MassModel::Parts(_));
+        if from_parts {
+            plant_inertia = built.inertia();
+        }
+        if raw.plant == rapier::PlantName::Analytic {
+            notes.push(if from_parts {
+                let (j, c) = (built.inertia(), built.centre_of_mass());
+                format!(
+                    "the [rapier] section is ignored: plant = \"analytic\", except that the analytic plant takes the scene's locked inertia about its centre of mass, J = [[{:.6}, {:.6}, {:.6}], [{:.6}, {:.6}, {:.6}], [{:.6}, {:.6}, {:.6}]] kg·m², centre of mass ({:.4}, {:.4}, {:.4}) m in bus axes",
+                    j[(0, 0)], j[(0, 1)], j[(0, 2)], j[(1, 0)], j[(1, 1)], j[(1, 2)],
+                    j[(2, 0)], j[(2, 1)], j[(2, 2)], c.x, c.y, c.z
+                )
+            } else {
+                "the [rapier] section is ignored: plant = \"analytic\"".to_string()
+            });
         }
     }
+    let rapier_spec = scene.filter(|_| raw.plant == rapier::PlantName::Rapier);
     if raw.output.every == 0 {
         return Err(loc.error("output.every", "0 must be at least 1".into()));
     }
@@ -273,6 +288,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         duration,
         control_period,
         inertia,
+        plant_inertia,
         wheels,
         wheel_momenta0,
         control,

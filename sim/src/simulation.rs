@@ -146,7 +146,7 @@ impl Simulation {
         let wheels = s.wheels;
         let plant = match &s.rapier {
             None => AnyPlant::Analytic(AnalyticPlant::new(
-                s.inertia,
+                s.plant_inertia,
                 s.attitude0,
                 s.w0,
                 wheels.wheels().iter().map(|w| w.axis).collect(),

@@ -75,6 +75,47 @@ fn rapier_and_analytic_plants_agree_on_a_600_s_slew_with_one_key_swapped() {
     }
 }
 
+/// A bus built from parts gives the spacecraft a J of its own. Swapping only `plant` to
+/// "analytic" hands that J to the analytic plant, and says so: here one 84 kg box,
+/// 1.0 × 1.2 × 1.4 m, J_box = m/12 (b² + c², a² + c², a² + b²) = (23.8, 20.72, 17.08), plus three
+/// thin-disc wheels at the centre (I_a on their axis, I_a/2 across: 0.1592 on every axis). The two
+/// plants then fly the same 100 s, to well under 1e-3 rad, though the controller's model stays
+/// [spacecraft] inertia.
+#[test]
+fn the_analytic_plant_takes_the_inertia_of_a_scene_built_from_parts() {
+    let text = std::fs::read_to_string(scenario("rapier_slew.toml"))
+        .unwrap()
+        .replacen("duration = 600.0", "duration = 100.0", 1)
+        + "\n[[rapier.bus_parts]]\nshape = \"box\"\nsize = [1.0, 1.2, 1.4]\ndensity = 50.0\n";
+    let swapped = text.replacen("plant = \"rapier\"", "plant = \"analytic\"", 1);
+    let s = Scenario::from_toml(&swapped, "inline.toml", Path::new(".")).unwrap();
+    let wheels = 0.0796 + 2.0 * 0.0398;
+    let expected = nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(
+        23.8 + wheels,
+        20.72 + wheels,
+        17.08 + wheels,
+    ));
+    assert!(
+        (s.plant_inertia - expected).norm() < 1e-9 * expected.norm(),
+        "{}",
+        s.plant_inertia
+    );
+    assert_eq!(
+        s.inertia,
+        nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(2.0, 3.0, 4.0))
+    );
+    assert!(
+        s.notes.iter().any(|n| n.contains("locked inertia")),
+        "{:?}",
+        s.notes
+    );
+    let analytic = Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap().0;
+    let rapier = run_text(&text);
+    let (att, dw) = gaps(&rapier, &analytic);
+    println!("parts-built bus, Rapier against analytic over 100 s: {att:.3e} rad, {dw:.3e} of the peak rate");
+    assert!(att <= 1e-3 && dw <= 1e-3, "{att} {dw}");
+}
+
 /// The flexible scenario (spring mount, imbalanced wheels) runs and converges, with a jitter
 /// the analytic plant cannot show.
 #[test]
