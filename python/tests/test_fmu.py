@@ -155,6 +155,49 @@ def test_plant_fmu_swaps_to_rapier_with_one_parameter(controller_fmu, plant_fmu)
     assert worst < 1e-3, worst
 
 
+def test_plant_fmu_rapier_mode_runs_the_scene_its_parameters_give(controller_fmu, plant_fmu):
+    """The plant FMU's Rapier mode with its scene parameters set to scenarios/fmu_loop_rapier.toml's
+    scene (wheels 0.2 m out on a spring-mounted platform), coupled to the controller FMU, is that
+    scenario's `lyra run` to 1e-9; and the scene matters: the same loop on the default scene (wheels
+    at the centre, rigid mount) departs from it by far more."""
+    rows = lyra_run("fmu_loop_rapier.toml")
+    scene = {"rapier_bus_mass": 100.0, "rapier_wheel_mass": 0.5, "rapier_platform_mass": 1.0,
+             "rapier_platform_inertia": 0.01, "rapier_platform_position[3]": 0.2,
+             "rapier_wheel_position[1,1]": 0.2, "rapier_wheel_position[2,2]": 0.2,
+             "rapier_wheel_position[3,3]": 0.2}
+    gaps = {}
+    for name, reals, mount in (("scene", scene, 1), ("default", {}, 0)):
+        ctrl, cv = slave(controller_fmu, "controller")
+        plant, pv = slave(plant_fmu, f"plant_{name}")
+        for f in (ctrl, plant):
+            f.instantiate()
+            f.setupExperiment(startTime=0.0)
+        plant.setInteger([pv["plant"], pv["rapier_mount"]], [1, mount])
+        if reals:
+            plant.setReal([pv[n] for n in reals], list(reals.values()))
+        for f in (ctrl, plant):
+            f.enterInitializationMode()
+            f.exitInitializationMode()
+        state_vr = [pv[n] for n in STATE]
+        worst = 0.0
+        for k, row in enumerate(rows):
+            y = plant.getReal(state_vr)
+            worst = max(worst, max(abs(a - float(row[c])) for a, c in zip(y, CSV_STATE)))
+            if k == len(rows) - 1:
+                break
+            ctrl.setReal([cv[n] for n in STATE], y)
+            plant.setReal([pv[f"hdot[{i}]"] for i in (1, 2, 3)], ctrl.getReal([cv[f"hdot[{i}]"] for i in (1, 2, 3)]))
+            ctrl.doStep(k * 0.1, 0.1)
+            plant.doStep(k * 0.1, 0.1)
+        gaps[name] = worst
+        for f in (ctrl, plant):
+            f.terminate()
+            f.freeInstance()
+    assert len(rows) == 201
+    assert gaps["scene"] <= 1e-9, gaps
+    assert gaps["default"] > 1e3 * max(gaps["scene"], 1e-12), gaps
+
+
 def test_model_exchange_under_cvode_matches_lyra_adaptive_integrator(plant_fmu):
     """A torque-driven run (held wheel torque and disturbance, tumbling start) of the plant as
     Model Exchange, integrated by fmpy's CVode, against the same plant as Co-Simulation

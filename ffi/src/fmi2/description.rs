@@ -6,8 +6,14 @@ use crate::variables::{Causality, Kind, Variability, Variable};
 use std::fmt::Write as _;
 
 /// SI base-unit exponents (kg, m, s, rad) of every unit the tables use.
-const UNITS: [(&str, [i32; 4]); 9] = [
+const UNITS: [(&str, [i32; 4]); 15] = [
+    ("kg", [1, 0, 0, 0]),
+    ("m", [0, 1, 0, 0]),
     ("kg.m2", [1, 2, 0, 0]),
+    ("N/m", [1, 0, -2, 0]),
+    ("N.s/m", [1, 0, -1, 0]),
+    ("N.m/rad", [1, 2, -2, -1]),
+    ("N.m.s/rad", [1, 2, -1, -1]),
     ("N.m", [1, 2, -2, 0]),
     ("N.m.s", [1, 2, -1, 0]),
     ("J", [1, 2, -2, 0]),

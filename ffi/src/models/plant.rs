@@ -5,10 +5,12 @@
 //! Wheel i spins about body axis i, so `h[i]` is both the body momentum component and wheel i's
 //! relative axial momentum, and `hdot[i]` its rate, held over each step.
 //!
-//! The parameter `plant` swaps fidelity: 0 is the analytic plant, 1 the Rapier multibody plant
-//! (the bus with three balanced thin-disc wheels on revolute joints at its centre, the bus's
-//! inertia being J less the wheels', so the locked spacecraft is J; step `rapier_dt`,
-//! `rapier_substeps` iterations). Model Exchange always offers the analytic right-hand side
+//! The parameter `plant` swaps fidelity: 0 is the analytic plant, 1 the Rapier multibody plant:
+//! a bus of `rapier_bus_mass`, three balanced thin-disc wheels of `rapier_wheel_mass` on
+//! revolute joints at `rapier_wheel_position`, on the bus or (`rapier_mount = 1`) on a platform
+//! on a 6-DoF spring mount, the bus's inertia chosen by the parallel-axis theorem so that the
+//! locked spacecraft has exactly J about its centre of mass; step `rapier_dt`,
+//! `rapier_substeps` iterations. Model Exchange always offers the analytic right-hand side
 //! (Rapier has no continuous-state form), and FMU states can be got and set for the analytic
 //! plant only.
 
@@ -19,7 +21,9 @@ use lyra_controller::Attitude;
 use lyra_plant::analytic::{pack, AnalyticPlant, Integrator, RigidBody, StateVector};
 use lyra_plant::env::torque::ConstantTorque;
 use lyra_plant::integrate::DormandPrince;
-use lyra_plant::rapier::{MassModel, Mount, RapierPlant, RapierSpec, RapierWheel, WheelDrive};
+use lyra_plant::rapier::{
+    bus_for_locked_inertia, MassModel, Mount, RapierPlant, RapierSpec, RapierWheel, WheelDrive,
+};
 use lyra_plant::{Plant, WheelCommand};
 use nalgebra::{Matrix3, Vector3};
 use std::sync::OnceLock;
@@ -47,6 +51,17 @@ pub fn table() -> &'static [Variable] {
             .scalar("rtol", 1e-10, C::Parameter, None, "Dormand-Prince relative tolerance")
             .scalar("rapier_dt", 0.002, C::Parameter, Some("s"), "Rapier step; each communication step must be a whole number of them")
             .integer("rapier_substeps", 4, "Rapier solver iterations per step")
+            .scalar("rapier_bus_mass", 100.0, C::Parameter, Some("kg"), "Rapier scene: the bus's mass (its inertia is chosen so the locked spacecraft has J about its centre of mass)")
+            .scalar("rapier_wheel_mass", 1.0, C::Parameter, Some("kg"), "Rapier scene: each wheel's mass (a thin disc, transverse inertia half the axial)")
+            .matrix("rapier_wheel_position", [[0.0; 3]; 3], "m", "Rapier scene: row i is wheel i's position on its mount, mount axes")
+            .integer("rapier_mount", 0, "Rapier scene: 0 = wheels on the bus, 1 = wheels on a platform on a 6-DoF spring mount")
+            .scalar("rapier_platform_mass", 5.0, C::Parameter, Some("kg"), "Rapier scene: the platform's mass")
+            .scalar("rapier_platform_inertia", 0.05, C::Parameter, Some("kg.m2"), "Rapier scene: the platform's principal inertia (the same on every axis)")
+            .vector("rapier_platform_position", &[0.0; 3], C::Parameter, Some("m"), "Rapier scene: the platform's position on the bus, bus axes")
+            .vector("rapier_mount_linear_stiffness", &[2.0e4; 3], C::Parameter, Some("N/m"), "Rapier scene: the mount's stiffness along each bus axis")
+            .vector("rapier_mount_angular_stiffness", &[50.0; 3], C::Parameter, Some("N.m/rad"), "Rapier scene: the mount's stiffness about each bus axis")
+            .vector("rapier_mount_linear_damping", &[5.0; 3], C::Parameter, Some("N.s/m"), "Rapier scene: the mount's damping along each bus axis")
+            .vector("rapier_mount_angular_damping", &[0.01; 3], C::Parameter, Some("N.m.s/rad"), "Rapier scene: the mount's damping about each bus axis")
             .vector("hdot", &[0.0; 3], C::Input, Some("N.m"), "wheel momentum rate, held over the step, body axes")
             .vector("m_dist", &[0.0; 3], C::Input, Some("N.m"), "external torque, held over the step, body axes")
             .vector("q", &Q0, C::Output, None, "attitude relative to inertial, scalar first")
@@ -73,6 +88,17 @@ struct Slots {
     rtol: usize,
     rapier_dt: usize,
     rapier_substeps: usize,
+    rapier_bus_mass: usize,
+    rapier_wheel_mass: usize,
+    rapier_wheel_position: usize,
+    rapier_mount: usize,
+    rapier_platform_mass: usize,
+    rapier_platform_inertia: usize,
+    rapier_platform_position: usize,
+    rapier_mount_linear_stiffness: usize,
+    rapier_mount_angular_stiffness: usize,
+    rapier_mount_linear_damping: usize,
+    rapier_mount_angular_damping: usize,
     hdot: usize,
     m_dist: usize,
     q: usize,
@@ -93,6 +119,17 @@ fn slots() -> &'static Slots {
             integrator: index(t, "integrator"),
             rapier_dt: index(t, "rapier_dt"),
             rapier_substeps: index(t, "rapier_substeps"),
+            rapier_bus_mass: index(t, "rapier_bus_mass"),
+            rapier_wheel_mass: index(t, "rapier_wheel_mass"),
+            rapier_wheel_position: index(t, "rapier_wheel_position[1,1]"),
+            rapier_mount: index(t, "rapier_mount"),
+            rapier_platform_mass: index(t, "rapier_platform_mass"),
+            rapier_platform_inertia: index(t, "rapier_platform_inertia"),
+            rapier_platform_position: index(t, "rapier_platform_position[1]"),
+            rapier_mount_linear_stiffness: index(t, "rapier_mount_linear_stiffness[1]"),
+            rapier_mount_angular_stiffness: index(t, "rapier_mount_angular_stiffness[1]"),
+            rapier_mount_linear_damping: index(t, "rapier_mount_linear_damping[1]"),
+            rapier_mount_angular_damping: index(t, "rapier_mount_angular_damping[1]"),
             dt: index(t, "dt"),
             rtol: index(t, "rtol"),
             hdot: index(t, "hdot[1]"),
@@ -100,6 +137,101 @@ fn slots() -> &'static Slots {
             q: index(t, "q[1]"),
             der: index(t, "der(q[1])"),
         }
+    })
+}
+
+/// The Rapier scene the `rapier_*` parameters describe: three thin-disc wheels along the body
+/// axes at their positions, on the bus or on a spring-mounted platform, and a bus whose inertia
+/// [`bus_for_locked_inertia`] chooses so that the locked spacecraft has exactly `J` about its
+/// centre of mass, wherever the wheels and the platform sit.
+fn rapier_scene(
+    v: &[f64],
+    j: Matrix3<f64>,
+    ia: f64,
+    substeps: usize,
+) -> Result<RapierSpec, ModelError> {
+    let s = slots();
+    let positive = |name: &'static str, x: f64| {
+        if x.is_finite() && x > 0.0 {
+            Ok(x)
+        } else {
+            Err(ModelError::out_of_domain(name, x, "must be positive"))
+        }
+    };
+    let finite3 = |name: &'static str, at: usize| {
+        let x = v3(v, at);
+        if x.iter().all(|c| c.is_finite()) {
+            Ok(x)
+        } else {
+            Err(ModelError::out_of_domain(
+                name,
+                format!("{x:?}"),
+                "must be finite",
+            ))
+        }
+    };
+    let wheel_mass = positive("rapier_wheel_mass", v[s.rapier_wheel_mass])?;
+    let wheels = (0..3)
+        .map(|k| {
+            Ok(RapierWheel {
+                axis: Vector3::ith(k, 1.0),
+                position: finite3("rapier_wheel_position", s.rapier_wheel_position + 3 * k)?,
+                mass: wheel_mass,
+                axial_inertia: ia,
+                transverse_inertia: ia / 2.0,
+                static_imbalance: None,
+                dynamic_imbalance: 0.0,
+            })
+        })
+        .collect::<Result<Vec<_>, ModelError>>()?;
+    let mount = match v[s.rapier_mount] as i32 {
+        0 => Mount::Rigid,
+        1 => Mount::Spring {
+            platform: Box::new(MassModel::Explicit {
+                mass: positive("rapier_platform_mass", v[s.rapier_platform_mass])?,
+                com: Vector3::zeros(),
+                inertia: Matrix3::identity()
+                    * positive("rapier_platform_inertia", v[s.rapier_platform_inertia])?,
+            }),
+            position: finite3("rapier_platform_position", s.rapier_platform_position)?,
+            linear_stiffness: finite3(
+                "rapier_mount_linear_stiffness",
+                s.rapier_mount_linear_stiffness,
+            )?,
+            angular_stiffness: finite3(
+                "rapier_mount_angular_stiffness",
+                s.rapier_mount_angular_stiffness,
+            )?,
+            linear_damping: finite3("rapier_mount_linear_damping", s.rapier_mount_linear_damping)?,
+            angular_damping: finite3(
+                "rapier_mount_angular_damping",
+                s.rapier_mount_angular_damping,
+            )?,
+        },
+        other => {
+            return Err(ModelError::out_of_domain(
+                "rapier_mount",
+                other,
+                "must be 0 (rigid) or 1 (spring)",
+            ))
+        }
+    };
+    let bus_mass = positive("rapier_bus_mass", v[s.rapier_bus_mass])?;
+    let bus = bus_for_locked_inertia(&j, bus_mass, &mount, &wheels);
+    if let MassModel::Explicit { inertia, .. } = &bus {
+        lyra_controller::inertia::validate(inertia).map_err(|e| {
+            ModelError::Inertia(format!(
+                "J less the Rapier wheels' and platform's inertia about the centre of mass is not a body's ({e}): lighter or nearer wheels, or a larger J"
+            ))
+        })?;
+    }
+    Ok(RapierSpec {
+        bus,
+        mount,
+        wheels,
+        dt: v[s.rapier_dt],
+        substeps,
+        drive: WheelDrive::JointMotor,
     })
 }
 
@@ -212,29 +344,7 @@ impl Model for PlantModel {
                         "must be at least 1",
                     ));
                 }
-                let wheels: Vec<RapierWheel> = (0..3)
-                    .map(|k| RapierWheel {
-                        axis: Vector3::ith(k, 1.0),
-                        position: Vector3::zeros(),
-                        mass: 1.0,
-                        axial_inertia: ia,
-                        transverse_inertia: ia / 2.0,
-                        static_imbalance: None,
-                        dynamic_imbalance: 0.0,
-                    })
-                    .collect();
-                let spec = RapierSpec {
-                    bus: MassModel::Explicit {
-                        mass: 100.0,
-                        com: Vector3::zeros(),
-                        inertia: j - Matrix3::identity() * (2.0 * ia),
-                    },
-                    mount: Mount::Rigid,
-                    wheels,
-                    dt: v[s.rapier_dt],
-                    substeps: substeps as usize,
-                    drive: WheelDrive::JointMotor,
-                };
+                let spec = rapier_scene(v, j, ia, substeps as usize)?;
                 let r = RapierPlant::new(&spec, attitude, v3(v, s.w0), &[h0.x, h0.y, h0.z])
                     .map_err(|e| ModelError::Scene(e.to_string()))?;
                 Some(Box::new(r))
