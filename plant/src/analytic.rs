@@ -77,6 +77,13 @@ impl StepSplit {
     fn new(period: f64, step: f64) -> Result<Self, PlantError> {
         // `as` truncation, not round(): the latter is a libm call on baseline x86-64.
         let steps = (period / step + 0.5) as u64;
+        if steps > MAX_STEPS_PER_ADVANCE {
+            return Err(PlantError::TooManySteps {
+                period,
+                step,
+                limit: MAX_STEPS_PER_ADVANCE,
+            });
+        }
         if steps < 1 || ((steps as f64 * step) - period).abs() > 1e-9 * period {
             return Err(PlantError::StepMismatch { period, step });
         }
@@ -90,6 +97,10 @@ impl StepSplit {
         })
     }
 }
+
+/// The most fixed steps one `advance` runs (seconds of work at a microsecond a step): a longer
+/// period, or a smaller step, is refused rather than left to run for hours.
+pub const MAX_STEPS_PER_ADVANCE: u64 = 10_000_000;
 
 /// Pack a body state into the ODE layout.
 pub fn pack(attitude: &Attitude, w: &Vector3<f64>, h: &Vector3<f64>) -> StateVector {

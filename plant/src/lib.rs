@@ -38,6 +38,8 @@ pub enum PlantError {
         "the control period {period} s is not a whole number of integration steps of {step} s"
     )]
     StepMismatch { period: f64, step: f64 },
+    #[error("advancing {period} s in steps of {step} s takes more than the {limit} steps one call may run (a call must return in seconds, not hours)")]
+    TooManySteps { period: f64, step: f64, limit: u64 },
     #[error("integration failed: {0}")]
     Integration(IntegrateError),
     #[error("the plant state became non-finite at t = {t} s")]

@@ -68,6 +68,12 @@ pub const DEFAULT_DT: f64 = 0.002;
 /// The documented default solver iterations per step.
 pub const DEFAULT_SUBSTEPS: usize = 4;
 
+/// The most solver substeps a scene may ask for.
+pub const MAX_SUBSTEPS: usize = 64;
+/// The most Rapier steps one `advance` runs (tens of seconds at the cost of a flexible scene's
+/// step): a longer period, or a smaller step, is refused rather than left to run for hours.
+pub const MAX_STEPS_PER_ADVANCE: u64 = 100_000;
+
 /// How far beyond the wheel's rate the joint motor's target lies, rad/s: out of reach within a
 /// step by many orders of magnitude, so the motor always pushes at its force limit |τ|.
 const UNREACHABLE_RATE: f64 = 1e4;
@@ -136,6 +142,14 @@ impl RapierPlant {
             return Err(SceneError::NotPositive {
                 field: "rapier.substeps".into(),
                 value: 0.0,
+            });
+        }
+        if spec.substeps > MAX_SUBSTEPS {
+            return Err(SceneError::TooLarge {
+                field: "rapier.substeps".into(),
+                value: spec.substeps as f64,
+                limit: MAX_SUBSTEPS as f64,
+                why: "each substep re-solves the whole multibody, and the accuracy gained past a few dozen is below Rapier's first-order step error",
             });
         }
         validate_mass("rapier.bus", &spec.bus)?;
@@ -585,6 +599,13 @@ impl Plant for RapierPlant {
         }
         let step = self.world.integration_parameters.dt;
         let n = (dt / step).round();
+        if n > MAX_STEPS_PER_ADVANCE as f64 {
+            return Err(PlantError::TooManySteps {
+                period: dt,
+                step,
+                limit: MAX_STEPS_PER_ADVANCE,
+            });
+        }
         if n < 1.0 || (n * step - dt).abs() > 1e-9 * dt {
             return Err(PlantError::StepMismatch { period: dt, step });
         }

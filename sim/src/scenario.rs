@@ -256,7 +256,8 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
                 SceneError::ZeroAxis { index, .. } => format!("wheels[{index}].axis"),
                 SceneError::NotPositive { field, .. }
                 | SceneError::Negative { field, .. }
-                | SceneError::Inertia { field, .. } => field.clone(),
+                | SceneError::Inertia { field, .. }
+                | SceneError::TooLarge { field, .. } => field.clone(),
                 SceneError::StepTooLarge { .. } => "rapier.dt".into(),
             };
             loc.error(&field, e.to_string())

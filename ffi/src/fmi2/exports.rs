@@ -43,20 +43,51 @@ unsafe fn with(c: Fmi2Component, f: impl FnOnce(&mut Instance) -> Fmi2Status) ->
     }
 }
 
-unsafe fn slice<'a, T>(p: *const T, n: usize) -> &'a [T] {
-    if n == 0 || p.is_null() {
-        &[]
-    } else {
-        std::slice::from_raw_parts(p, n)
+/// The caller's array of `n` elements at `p`, checked before anything reads it or allocates for
+/// it: `n` at most `limit`, and `p` not NULL when n > 0. The error is logged, naming `what`.
+pub(super) unsafe fn array<'a, T>(
+    inst: &mut Instance,
+    function: &str,
+    what: &str,
+    p: *const T,
+    n: usize,
+    limit: usize,
+) -> Result<&'a [T], Fmi2Status> {
+    if n == 0 {
+        return Ok(&[]);
     }
+    if n > limit {
+        return Err(inst.fail(
+            function,
+            &format!("{what}: {n} elements, more than the {limit} this FMU can take"),
+        ));
+    }
+    if p.is_null() {
+        return Err(inst.fail(function, &format!("{what} is NULL with n = {n}")));
+    }
+    Ok(std::slice::from_raw_parts(p, n))
 }
 
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> &'a mut [T] {
-    if n == 0 || p.is_null() {
+/// [`array`] for an array the FMU writes.
+pub(super) unsafe fn array_mut<'a, T>(
+    inst: &mut Instance,
+    function: &str,
+    what: &str,
+    p: *mut T,
+    n: usize,
+    limit: usize,
+) -> Result<&'a mut [T], Fmi2Status> {
+    array(inst, function, what, p as *const T, n, limit)?;
+    Ok(if n == 0 {
         &mut []
     } else {
         std::slice::from_raw_parts_mut(p, n)
-    }
+    })
+}
+
+/// The model's variable count: no call on value references needs more.
+fn variables(inst: &Instance) -> usize {
+    inst.model.table().len()
 }
 
 fn unsupported(inst: &Instance, function: &str) -> Fmi2Status {
@@ -116,8 +147,10 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
     categories: *const Fmi2String,
 ) -> Fmi2Status {
     with(c, |inst| {
-        try_status!(inst.allow("fmi2SetDebugLogging", ALIVE));
-        let cats: Vec<&CStr> = slice(categories, n)
+        const F: &str = "fmi2SetDebugLogging";
+        try_status!(inst.allow(F, ALIVE));
+        let limit = super::instance::CATEGORIES.len();
+        let cats: Vec<&CStr> = try_status!(array(inst, F, "categories", categories, n, limit))
             .iter()
             .filter(|p| !p.is_null())
             .map(|p| CStr::from_ptr(*p))
@@ -250,7 +283,11 @@ pub unsafe extern "C" fn fmi2GetReal(
     value: *mut Fmi2Real,
 ) -> Fmi2Status {
     with(c, |inst| {
-        inst.get("fmi2GetReal", Kind::Real, slice(vr, n), slice_mut(value, n))
+        const F: &str = "fmi2GetReal";
+        let limit = variables(inst);
+        let vr = try_status!(array(inst, F, "vr", vr, n, limit));
+        let value = try_status!(array_mut(inst, F, "value", value, n, limit));
+        inst.get(F, Kind::Real, vr, value)
     })
 }
 
@@ -262,9 +299,13 @@ pub unsafe extern "C" fn fmi2GetInteger(
     value: *mut Fmi2Integer,
 ) -> Fmi2Status {
     with(c, |inst| {
+        const F: &str = "fmi2GetInteger";
+        let limit = variables(inst);
+        let vr = try_status!(array(inst, F, "vr", vr, n, limit));
+        let value = try_status!(array_mut(inst, F, "value", value, n, limit));
         let mut tmp = vec![0.0; n];
-        let s = inst.get("fmi2GetInteger", Kind::Integer, slice(vr, n), &mut tmp);
-        for (o, v) in slice_mut(value, n).iter_mut().zip(&tmp) {
+        let s = inst.get(F, Kind::Integer, vr, &mut tmp);
+        for (o, v) in value.iter_mut().zip(&tmp) {
             *o = *v as Fmi2Integer;
         }
         s
@@ -279,7 +320,10 @@ pub unsafe extern "C" fn fmi2GetBoolean(
     _value: *mut Fmi2Boolean,
 ) -> Fmi2Status {
     with(c, |inst| {
-        no_variables(inst, "fmi2GetBoolean", n, slice(vr, n))
+        const F: &str = "fmi2GetBoolean";
+        let limit = variables(inst);
+        let vr = try_status!(array(inst, F, "vr", vr, n, limit));
+        no_variables(inst, F, n, vr)
     })
 }
 
@@ -291,7 +335,10 @@ pub unsafe extern "C" fn fmi2GetString(
     _value: *mut Fmi2String,
 ) -> Fmi2Status {
     with(c, |inst| {
-        no_variables(inst, "fmi2GetString", n, slice(vr, n))
+        const F: &str = "fmi2GetString";
+        let limit = variables(inst);
+        let vr = try_status!(array(inst, F, "vr", vr, n, limit));
+        no_variables(inst, F, n, vr)
     })
 }
 
@@ -303,7 +350,11 @@ pub unsafe extern "C" fn fmi2SetReal(
     value: *const Fmi2Real,
 ) -> Fmi2Status {
     with(c, |inst| {
-        inst.set("fmi2SetReal", Kind::Real, slice(vr, n), slice(value, n))
+        const F: &str = "fmi2SetReal";
+        let limit = variables(inst);
+        let vr = try_status!(array(inst, F, "vr", vr, n, limit));
+        let value = try_status!(array(inst, F, "value", value, n, limit));
+        inst.set(F, Kind::Real, vr, value)
     })
 }
 
@@ -315,8 +366,12 @@ pub unsafe extern "C" fn fmi2SetInteger(
     value: *const Fmi2Integer,
 ) -> Fmi2Status {
     with(c, |inst| {
-        let tmp: Vec<f64> = slice(value, n).iter().map(|v| *v as f64).collect();
-        inst.set("fmi2SetInteger", Kind::Integer, slice(vr, n), &tmp)
+        const F: &str = "fmi2SetInteger";
+        let limit = variables(inst);
+        let vr = try_status!(array(inst, F, "vr", vr, n, limit));
+        let value = try_status!(array(inst, F, "value", value, n, limit));
+        let tmp: Vec<f64> = value.iter().map(|v| *v as f64).collect();
+        inst.set(F, Kind::Integer, vr, &tmp)
     })
 }
 
@@ -328,7 +383,10 @@ pub unsafe extern "C" fn fmi2SetBoolean(
     _value: *const Fmi2Boolean,
 ) -> Fmi2Status {
     with(c, |inst| {
-        no_variables(inst, "fmi2SetBoolean", n, slice(vr, n))
+        const F: &str = "fmi2SetBoolean";
+        let limit = variables(inst);
+        let vr = try_status!(array(inst, F, "vr", vr, n, limit));
+        no_variables(inst, F, n, vr)
     })
 }
 
@@ -340,7 +398,10 @@ pub unsafe extern "C" fn fmi2SetString(
     _value: *const Fmi2String,
 ) -> Fmi2Status {
     with(c, |inst| {
-        no_variables(inst, "fmi2SetString", n, slice(vr, n))
+        const F: &str = "fmi2SetString";
+        let limit = variables(inst);
+        let vr = try_status!(array(inst, F, "vr", vr, n, limit));
+        no_variables(inst, F, n, vr)
     })
 }
 
@@ -464,7 +525,15 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
         if state.is_null() {
             return inst.fail("fmi2DeSerializeFMUstate", "null FMUstate pointer");
         }
-        let data = slice(bytes as *const u8, size);
+        // This FMU's serialized states are a few kB; a size past 1 MiB is the caller's error.
+        let data = try_status!(array(
+            inst,
+            "fmi2DeSerializeFMUstate",
+            "bytes",
+            bytes as *const u8,
+            size,
+            1 << 20
+        ));
         let Some(snap) = Snapshot::from_bytes(data) else {
             return inst.fail(
                 "fmi2DeSerializeFMUstate",

@@ -296,6 +296,9 @@ impl Instance {
         if !(h.is_finite() && h > 0.0) {
             return self.fail(F, &format!("communication step {h} must be positive"));
         }
+        if !t.is_finite() {
+            return self.fail(F, &format!("communication point {t} must be finite"));
+        }
         if (t - self.time).abs() > 1e-9 * (1.0 + self.time.abs()) {
             return self.fail(
                 F,

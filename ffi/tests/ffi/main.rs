@@ -1,7 +1,8 @@
 //! The ffi crate's tests, one binary (a binary per file, and the library's own test build,
-//! each cost the test command a compile and a link): the C API, the C example, and the
-//! packaged FMUs as a host loads them.
+//! each cost the test command a compile and a link): the C API, the C example, misuse of the
+//! FMI exports, and the packaged FMUs as a host loads them.
 
 mod c_example;
 mod capi;
+mod misuse;
 mod packaged_fmu;

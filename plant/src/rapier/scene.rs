@@ -158,6 +158,18 @@ pub enum SceneError {
         /// Its value.
         value: f64,
     },
+    /// A setting past the range the plant accepts.
+    #[error("{field} = {value} is more than {limit}: {why}")]
+    TooLarge {
+        /// Field name.
+        field: String,
+        /// Its value.
+        value: f64,
+        /// The largest value accepted.
+        limit: f64,
+        /// Why the limit is there.
+        why: &'static str,
+    },
     /// A step too coarse for the mount's frequency.
     #[error("dt = {dt} s is too large for the mount's natural frequency of {frequency_hz:.3} Hz (period {period:.4} s): use dt ≤ {suggested:.3e} s (a twentieth of the period)")]
     StepTooLarge {

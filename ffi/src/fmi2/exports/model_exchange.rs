@@ -108,7 +108,6 @@ pub unsafe extern "C" fn fmi2SetContinuousStates(
         const F: &str = "fmi2SetContinuousStates";
         try_status!(require_type(inst, F, FMI2_MODEL_EXCHANGE));
         try_status!(inst.allow(F, CONTINUOUS));
-        let x = slice(x, nx);
         if nx != inst.model.continuous_states() {
             return inst.fail(
                 F,
@@ -118,6 +117,7 @@ pub unsafe extern "C" fn fmi2SetContinuousStates(
                 ),
             );
         }
+        let x = try_status!(array(inst, F, "x", x, nx, nx));
         if let Some(bad) = x.iter().find(|v| !v.is_finite()) {
             return inst.fail(F, &format!("state value {bad} is not finite"));
         }
@@ -150,7 +150,8 @@ unsafe fn read_states(
                 ),
             );
         }
-        let out = slice_mut(out, n);
+        let what = if derivative { "derivatives" } else { "x" };
+        let out = try_status!(array_mut(inst, function, what, out, n, n));
         let r = if derivative {
             inst.model.derivatives(out)
         } else {
@@ -224,7 +225,9 @@ pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
                 ),
             );
         }
-        slice_mut(x, nx).iter_mut().for_each(|v| *v = 1.0);
+        try_status!(array_mut(inst, F, "x_nominal", x, nx, nx))
+            .iter_mut()
+            .for_each(|v| *v = 1.0);
         FMI2_OK
     })
 }

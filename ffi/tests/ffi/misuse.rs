@@ -1,0 +1,108 @@
+//! Misuse of the FMI 2.0 exports that once crashed or hung the host, called in this process: a
+//! crash here would end the test binary. Each call must return its status promptly.
+
+use lyra_ffi::fmi2::exports::*;
+use lyra_ffi::fmi2::types::*;
+use lyra_ffi::fmi2::Fmu;
+use lyra_ffi::variables::index;
+use std::ffi::CString;
+use std::ptr::{null, null_mut};
+use std::time::Instant;
+
+/// An instance of `fmu` as `kind`, set up at t = 0 with the integer parameters `integers`
+/// (name, value) set before initialisation, and initialised.
+fn start(fmu: Fmu, kind: Fmi2Type, integers: &[(&str, i32)]) -> (Fmi2Component, Fmi2Status) {
+    let name = CString::new("misuse").unwrap();
+    let guid = CString::new(fmu.guid()).unwrap();
+    unsafe {
+        let c = fmi2Instantiate(name.as_ptr(), kind, guid.as_ptr(), null(), null(), 0, 0);
+        assert!(!c.is_null());
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), FMI2_OK);
+        assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+        for (n, v) in integers {
+            let vr = index(fmu.table(), n) as u32;
+            assert_eq!(fmi2SetInteger(c, &vr, 1, v), FMI2_OK);
+        }
+        (c, fmi2ExitInitializationMode(c))
+    }
+}
+
+#[test]
+fn null_arrays_and_huge_counts_are_errors_not_crashes() {
+    let (c, s) = start(Fmu::Plant, FMI2_CO_SIMULATION, &[]);
+    assert_eq!(s, FMI2_OK);
+    unsafe {
+        assert_eq!(fmi2DoStep(c, 0.0, 0.1, 1), FMI2_OK);
+        // 2^40 integers into NULL: refused before anything is allocated.
+        assert_eq!(fmi2GetInteger(c, null(), 1 << 40, null_mut()), FMI2_ERROR);
+        assert_eq!(fmi2Reset(c), FMI2_OK);
+    }
+    let (c, _) = start(Fmu::Plant, FMI2_CO_SIMULATION, &[]);
+    let vr = [0u32, 1, 2];
+    let mut out = [0.0; 3];
+    unsafe {
+        // NULL arrays with n > 0 are errors, whichever array it is.
+        assert_eq!(fmi2GetReal(c, vr.as_ptr(), 3, null_mut()), FMI2_ERROR);
+        assert_eq!(fmi2Reset(c), FMI2_OK);
+        let (c, _) = start(Fmu::Plant, FMI2_CO_SIMULATION, &[]);
+        assert_eq!(fmi2GetReal(c, null(), 3, out.as_mut_ptr()), FMI2_ERROR);
+        let (c2, _) = start(Fmu::Plant, FMI2_CO_SIMULATION, &[]);
+        assert_eq!(fmi2SetReal(c2, vr.as_ptr(), 3, null()), FMI2_ERROR);
+        let (c3, _) = start(Fmu::Plant, FMI2_CO_SIMULATION, &[]);
+        assert_eq!(fmi2GetBoolean(c3, null(), 1, null_mut()), FMI2_ERROR);
+        let (c4, _) = start(Fmu::Plant, FMI2_CO_SIMULATION, &[]);
+        assert_eq!(fmi2SetDebugLogging(c4, 1, 2, null()), FMI2_ERROR);
+        // Zero counts with NULL arrays are fine.
+        let (c5, _) = start(Fmu::Plant, FMI2_CO_SIMULATION, &[]);
+        assert_eq!(fmi2GetReal(c5, null(), 0, null_mut()), FMI2_OK);
+        for i in [c, c2, c3, c4, c5] {
+            fmi2FreeInstance(i);
+        }
+    }
+}
+
+#[test]
+fn model_exchange_state_arrays_must_not_be_null() {
+    let (c, s) = start(Fmu::Plant, FMI2_MODEL_EXCHANGE, &[]);
+    assert_eq!(s, FMI2_OK);
+    unsafe {
+        assert_eq!(fmi2EnterContinuousTimeMode(c), FMI2_OK);
+        // An error, not a panic turned fatal: Reset brings the instance back.
+        assert_eq!(fmi2GetContinuousStates(c, null_mut(), 10), FMI2_ERROR);
+        assert_eq!(fmi2Reset(c), FMI2_OK);
+        fmi2FreeInstance(c);
+    }
+}
+
+#[test]
+fn non_finite_times_and_endless_steps_are_refused_promptly() {
+    let (c, _) = start(Fmu::Plant, FMI2_CO_SIMULATION, &[]);
+    unsafe {
+        assert_eq!(fmi2DoStep(c, f64::NAN, 0.1, 1), FMI2_ERROR);
+        fmi2FreeInstance(c);
+    }
+    // Rapier: a step of 1e30 s at 0.002 s would be 5e32 Rapier steps.
+    let (c, s) = start(Fmu::Plant, FMI2_CO_SIMULATION, &[("plant", 1)]);
+    assert_eq!(s, FMI2_OK);
+    let began = Instant::now();
+    unsafe {
+        assert_eq!(fmi2DoStep(c, 0.0, 1e30, 1), FMI2_ERROR);
+        fmi2FreeInstance(c);
+    }
+    // The analytic plant's RK4: 1e15 s at 0.1 s a step.
+    let (c, _) = start(Fmu::Plant, FMI2_CO_SIMULATION, &[]);
+    unsafe {
+        assert_eq!(fmi2DoStep(c, 0.0, 1e15, 1), FMI2_ERROR);
+        fmi2FreeInstance(c);
+    }
+    // Two billion solver substeps a step are refused when the scene is built.
+    let (c, s) = start(
+        Fmu::Plant,
+        FMI2_CO_SIMULATION,
+        &[("plant", 1), ("rapier_substeps", i32::MAX)],
+    );
+    assert_eq!(s, FMI2_ERROR);
+    unsafe { fmi2FreeInstance(c) };
+    // Each refusal is a check, not a computation cut short.
+    assert!(began.elapsed().as_secs_f64() < 5.0, "{:?}", began.elapsed());
+}
