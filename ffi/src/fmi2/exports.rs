@@ -184,7 +184,17 @@ pub unsafe extern "C" fn fmi2Instantiate(
         let fmu = Fmu::from_guid(&guid);
         // An instance to log through, even when instantiation is refused.
         let model = fmu.unwrap_or(Fmu::Controller).new_model();
+        let blank = name.to_bytes().iter().all(|b| b.is_ascii_whitespace());
         let inst = Instance::new(name, fmu_type, model, callbacks, logging_on != 0);
+        // §2.1.5: the name identifies the instance in every message, so it must say something.
+        if blank {
+            inst.log(
+                FMI2_ERROR,
+                "logStatusError",
+                "fmi2Instantiate: the instance name is NULL, empty or blank",
+            );
+            return std::ptr::null_mut();
+        }
         let Some(fmu) = fmu else {
             inst.log(
                 FMI2_ERROR,

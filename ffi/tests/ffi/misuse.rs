@@ -106,3 +106,15 @@ fn non_finite_times_and_endless_steps_are_refused_promptly() {
     // Each refusal is a check, not a computation cut short.
     assert!(began.elapsed().as_secs_f64() < 5.0, "{:?}", began.elapsed());
 }
+
+#[test]
+fn instances_need_a_name() {
+    let guid = CString::new(Fmu::Plant.guid()).unwrap();
+    for name in [None, Some(""), Some("  \t")] {
+        let name = name.map(|n| CString::new(n).unwrap());
+        let p = name.as_ref().map_or(null(), |n| n.as_ptr());
+        let c =
+            unsafe { fmi2Instantiate(p, FMI2_CO_SIMULATION, guid.as_ptr(), null(), null(), 0, 0) };
+        assert!(c.is_null(), "{name:?} was accepted");
+    }
+}
