@@ -215,6 +215,27 @@ def test_model_exchange_under_cvode_matches_lyra_adaptive_integrator(plant_fmu):
     assert abs(me["q[1]"][-1] - me["q[1]"][0]) > 0.1
 
 
+def test_default_experiment_tolerance_is_what_fmpy_integrates_with(plant_fmu):
+    """modelDescription.xml declares DefaultExperiment tolerance = 1e-10, and fmpy's Model
+    Exchange run with no tolerance given uses it: against the Co-Simulation reference its error,
+    and the drift of |q| from 1, are at least 100 times smaller than at fmpy's own fallback of
+    1e-5 (CVode's error scales with its tolerance, here by 1e5)."""
+    md = read_model_description(plant_fmu)
+    assert float(md.defaultExperiment.tolerance) == 1e-10
+    start = {"w0[1]": 0.05, "w0[2]": -0.1, "w0[3]": 0.02, "h0[3]": 0.4,
+             "hdot[1]": 2e-3, "hdot[2]": -1e-3, "m_dist[3]": 5e-4}
+    kw = dict(stop_time=300.0, output_interval=1.0, start_values=start, output=STATE)
+    cs = simulate_fmu(plant_fmu, fmi_type="CoSimulation", stop_time=300.0, output_interval=1.0, output=STATE,
+                      start_values={**start, "integrator": 1, "rtol": 1e-13})
+    errors = {}
+    for label, extra in (("declared", {}), ("fallback", {"relative_tolerance": 1e-5})):
+        me = simulate_fmu(plant_fmu, fmi_type="ModelExchange", solver="CVode", **kw, **extra)
+        norm = np.sqrt(sum(me[f"q[{i}]"] ** 2 for i in (1, 2, 3, 4)))
+        errors[label] = (max(np.max(np.abs(me[n] - cs[n])) for n in STATE), np.max(np.abs(norm - 1.0)))
+    assert errors["declared"][0] * 100 <= errors["fallback"][0], errors
+    assert errors["declared"][1] * 100 <= errors["fallback"][1], errors
+
+
 def test_simulate_fmu_replays_recorded_controller_inputs(controller_fmu):
     """fmpy drives the controller from the input table of a recorded `lyra run` and gets the
     recorded outputs back."""

@@ -120,34 +120,52 @@ pub fn model_description(fmu: Fmu) -> String {
         let _ = writeln!(x, "    <Category name=\"{c}\"/>");
     }
     x.push_str("  </LogCategories>\n");
-    x.push_str("  <DefaultExperiment startTime=\"0.0\" stopTime=\"600.0\" stepSize=\"0.1\"/>\n");
+    x.push_str("  <DefaultExperiment startTime=\"0.0\" stopTime=\"600.0\" tolerance=\"1e-10\" stepSize=\"0.1\"/>\n");
     x.push_str("  <ModelVariables>\n");
     for (vr, v) in table.iter().enumerate() {
         variable_xml(&mut x, vr, v);
     }
     x.push_str("  </ModelVariables>\n  <ModelStructure>\n");
-    let list = |x: &mut String, tag: &str, pick: &dyn Fn(&Variable) -> bool| {
+    // An output that is itself a continuous state (the plant's q, w, h) depends on that state
+    // alone, with a constant partial derivative of 1: no input feeds it through, so a master
+    // coupling the plant to the controller sees no algebraic loop. Every other unknown keeps
+    // the default, a dependency on everything.
+    let is_state = |i: usize| table.iter().any(|d| d.derivative_of == Some(i));
+    let list = |x: &mut String, tag: &str, pick: &dyn Fn(&Variable) -> bool, own: bool| {
         let idx: Vec<usize> = table
             .iter()
             .enumerate()
             .filter(|(_, v)| pick(v))
-            .map(|(i, _)| i + 1)
+            .map(|(i, _)| i)
             .collect();
         if !idx.is_empty() {
             let _ = writeln!(x, "    <{tag}>");
             for i in idx {
-                let _ = writeln!(x, "      <Unknown index=\"{i}\"/>");
+                let deps = if own && is_state(i) {
+                    format!(" dependencies=\"{}\" dependenciesKind=\"constant\"", i + 1)
+                } else {
+                    String::new()
+                };
+                let _ = writeln!(x, "      <Unknown index=\"{}\"{deps}/>", i + 1);
             }
             let _ = writeln!(x, "    </{tag}>");
         }
     };
-    list(&mut x, "Outputs", &|v| v.causality == Causality::Output);
+    list(
+        &mut x,
+        "Outputs",
+        &|v| v.causality == Causality::Output,
+        true,
+    );
     if n_states > 0 {
-        list(&mut x, "Derivatives", &|v| v.derivative_of.is_some());
+        list(&mut x, "Derivatives", &|v| v.derivative_of.is_some(), false);
     }
-    list(&mut x, "InitialUnknowns", &|v| {
-        matches!(v.causality, Causality::Output | Causality::Local)
-    });
+    list(
+        &mut x,
+        "InitialUnknowns",
+        &|v| matches!(v.causality, Causality::Output | Causality::Local),
+        false,
+    );
     x.push_str("  </ModelStructure>\n</fmiModelDescription>\n");
     x
 }

@@ -208,3 +208,38 @@ fn dlopened_fmus_close_the_loop_like_lyra_run() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// ModelStructure tells a master what feeds through: the plant's outputs are its states and
+/// depend on nothing else (no input reaches them within a step), so a plant–controller loop has
+/// no algebraic loop; the controller's outputs keep the default, a dependency on every input.
+#[test]
+fn model_structure_declares_the_plant_free_of_feedthrough() {
+    for fmu in Fmu::ALL {
+        let xml = model_description(fmu);
+        let outputs = xml
+            .split("<Outputs>")
+            .nth(1)
+            .unwrap()
+            .split("</Outputs>")
+            .next()
+            .unwrap();
+        let unknowns: Vec<&str> = outputs.lines().filter(|l| l.contains("<Unknown")).collect();
+        assert!(!unknowns.is_empty());
+        for u in unknowns {
+            let index = u
+                .split("index=\"")
+                .nth(1)
+                .unwrap()
+                .split('"')
+                .next()
+                .unwrap();
+            match fmu {
+                Fmu::Plant => assert!(
+                    u.contains(&format!("dependencies=\"{index}\"")),
+                    "{u}: a plant output must depend on its own state only"
+                ),
+                Fmu::Controller => assert!(!u.contains("dependencies"), "{u}"),
+            }
+        }
+    }
+}
