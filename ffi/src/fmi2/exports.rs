@@ -4,7 +4,7 @@
 //! [`Instance`]. No mathematics here.
 #![allow(clippy::missing_safety_doc)]
 
-use super::instance::{states::*, Instance, Snapshot, ALIVE};
+use super::instance::{model_fingerprint, states::*, Instance, Snapshot, ALIVE};
 use super::types::*;
 use super::Fmu;
 use crate::variables::Kind;
@@ -494,7 +494,8 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
         if state.is_null() || size.is_null() {
             return inst.fail("fmi2SerializedFMUstateSize", "null argument");
         }
-        *size = (*(state as *const Snapshot)).to_bytes().len();
+        let model = model_fingerprint(inst.model.table());
+        *size = (*(state as *const Snapshot)).to_bytes(model).len();
         FMI2_OK
     })
 }
@@ -511,7 +512,8 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
         if state.is_null() || bytes.is_null() {
             return inst.fail("fmi2SerializeFMUstate", "null argument");
         }
-        let data = (*(state as *const Snapshot)).to_bytes();
+        let model = model_fingerprint(inst.model.table());
+        let data = (*(state as *const Snapshot)).to_bytes(model);
         if data.len() != size {
             return inst.fail(
                 "fmi2SerializeFMUstate",
@@ -544,11 +546,9 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
             size,
             1 << 20
         ));
-        let Some(snap) = Snapshot::from_bytes(data) else {
-            return inst.fail(
-                "fmi2DeSerializeFMUstate",
-                "the bytes are not a serialized lyra FMU state",
-            );
+        let snap = match Snapshot::from_bytes(data, model_fingerprint(inst.model.table())) {
+            Ok(snap) => snap,
+            Err(why) => return inst.fail("fmi2DeSerializeFMUstate", why),
         };
         if snap.values.len() != inst.model.values().len() {
             return inst.fail(

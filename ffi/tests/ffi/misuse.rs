@@ -118,3 +118,64 @@ fn instances_need_a_name() {
         assert!(c.is_null(), "{name:?} was accepted");
     }
 }
+
+/// Serialized states are checked before use: damaged bytes, another model's state and a state
+/// word no instance can continue from are refused, and the instance stays usable.
+#[test]
+fn serialized_states_are_validated_before_use() {
+    use lyra_ffi::fmi2::instance::{model_fingerprint, Snapshot};
+    let (c, _) = start(Fmu::Plant, FMI2_CO_SIMULATION, &[]);
+    let (other, _) = start(Fmu::Controller, FMI2_CO_SIMULATION, &[]);
+    let serialize = |inst: Fmi2Component| unsafe {
+        let mut state: Fmi2FmuState = null_mut();
+        assert_eq!(fmi2GetFMUstate(inst, &mut state), FMI2_OK);
+        let mut size = 0;
+        assert_eq!(fmi2SerializedFMUstateSize(inst, state, &mut size), FMI2_OK);
+        let mut bytes = vec![0 as Fmi2Byte; size];
+        assert_eq!(
+            fmi2SerializeFMUstate(inst, state, bytes.as_mut_ptr(), size),
+            FMI2_OK
+        );
+        assert_eq!(fmi2FreeFMUstate(inst, &mut state), FMI2_OK);
+        bytes
+    };
+    let deserialize = |bytes: &[Fmi2Byte]| unsafe {
+        let mut state: Fmi2FmuState = null_mut();
+        let s = fmi2DeSerializeFMUstate(c, bytes.as_ptr(), bytes.len(), &mut state);
+        if s == FMI2_OK {
+            assert_eq!(fmi2SetFMUstate(c, state), FMI2_OK);
+            fmi2FreeFMUstate(c, &mut state);
+        }
+        s
+    };
+    let good = serialize(c);
+    assert_eq!(deserialize(&good), FMI2_OK);
+    let mut damaged = good.clone();
+    damaged[40] ^= 1;
+    let zero_state = Snapshot {
+        state: 0,
+        time: 0.0,
+        values: vec![0.0; Fmu::Plant.table().len()],
+        internal: vec![],
+    }
+    .to_bytes(model_fingerprint(Fmu::Plant.table()));
+    let zero_state: Vec<Fmi2Byte> = zero_state.iter().map(|b| *b as Fmi2Byte).collect();
+    for bad in [
+        damaged,
+        serialize(other),
+        zero_state,
+        good[..good.len() - 3].to_vec(),
+    ] {
+        assert_eq!(deserialize(&bad), FMI2_ERROR);
+        unsafe { assert_eq!(fmi2Reset(c), FMI2_OK) };
+    }
+    // Not bricked: it initialises and steps again.
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), FMI2_OK);
+        assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+        assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
+        assert_eq!(fmi2DoStep(c, 0.0, 0.1, 1), FMI2_OK);
+        fmi2FreeInstance(c);
+        fmi2FreeInstance(other);
+    }
+}
