@@ -317,11 +317,9 @@ impl Instance {
                 self.time = t + h;
                 FMI2_OK
             }
-            Err(m) => {
-                self.log(FMI2_ERROR, "logStatusError", &format!("{F}: {m}"));
-                self.state = STEP_FAILED;
-                FMI2_ERROR
-            }
+            // §4.2.4: a doStep that returns fmi2Error leaves the slave in the error state,
+            // from which only the getters, fmi2Reset and fmi2FreeInstance are legal.
+            Err(m) => self.fail(F, &m.to_string()),
         }
     }
 
