@@ -193,3 +193,47 @@ fn a_failed_step_leaves_the_error_state() {
         fmi2FreeInstance(c);
     }
 }
+
+/// The co-simulation status queries (§4.2.3): a status this slave cannot give is fmi2Discard
+/// (§2.1.3) and leaves it stepping on, the last successful time and the terminated flag are given
+/// after a step, and a Model Exchange instance has none of these calls.
+#[test]
+fn status_queries_follow_the_standard() {
+    let (c, _) = start(Fmu::Plant, FMI2_CO_SIMULATION, &[]);
+    let mut t = -1.0;
+    let (mut status, mut int, mut flag) = (0, 0, 1);
+    let mut text: Fmi2String = null();
+    unsafe {
+        assert_eq!(fmi2DoStep(c, 0.0, 0.1, 1), FMI2_OK);
+        assert_eq!(
+            fmi2GetStatus(c, FMI2_DO_STEP_STATUS, &mut status),
+            FMI2_DISCARD
+        );
+        assert_eq!(
+            fmi2GetIntegerStatus(c, FMI2_DO_STEP_STATUS, &mut int),
+            FMI2_DISCARD
+        );
+        assert_eq!(
+            fmi2GetStringStatus(c, FMI2_PENDING_STATUS, &mut text),
+            FMI2_DISCARD
+        );
+        assert_eq!(
+            fmi2GetRealStatus(c, FMI2_LAST_SUCCESSFUL_TIME, &mut t),
+            FMI2_OK
+        );
+        assert!((t - 0.1).abs() < 1e-15, "{t}");
+        assert_eq!(fmi2GetBooleanStatus(c, FMI2_TERMINATED, &mut flag), FMI2_OK);
+        assert_eq!(flag, 0);
+        // Discard leaves the slave as it was: it steps on.
+        assert_eq!(fmi2DoStep(c, 0.1, 0.1, 1), FMI2_OK);
+        fmi2FreeInstance(c);
+    }
+    let (me, _) = start(Fmu::Plant, FMI2_MODEL_EXCHANGE, &[]);
+    unsafe {
+        assert_eq!(
+            fmi2GetRealStatus(me, FMI2_LAST_SUCCESSFUL_TIME, &mut t),
+            FMI2_ERROR
+        );
+        fmi2FreeInstance(me);
+    }
+}

@@ -44,6 +44,27 @@ pub unsafe extern "C" fn fmi2CancelStep(c: Fmi2Component) -> Fmi2Status {
     })
 }
 
+/// The states the status queries are legal in (the Co-Simulation table of §4.2.4; this slave
+/// never has a step in progress).
+const STATUS_STATES: u32 = STEP_COMPLETE | STEP_FAILED | TERMINATED;
+
+/// A co-simulation status query in a legal state, or the status that refuses it.
+fn status_query(inst: &mut Instance, function: &str) -> Result<(), Fmi2Status> {
+    require_type(inst, function, FMI2_CO_SIMULATION)?;
+    inst.allow(function, STATUS_STATES)
+}
+
+/// §2.1.3: a slave that cannot give the status asked for returns fmi2Discard, and stays as it
+/// was.
+fn no_such_status(inst: &Instance, function: &str) -> Fmi2Status {
+    inst.log(
+        FMI2_DISCARD,
+        "logStatusWarning",
+        &format!("{function}: this status is not available (steps are never asynchronous)"),
+    );
+    FMI2_DISCARD
+}
+
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetStatus(
     c: Fmi2Component,
@@ -51,7 +72,8 @@ pub unsafe extern "C" fn fmi2GetStatus(
     _value: *mut Fmi2Status,
 ) -> Fmi2Status {
     with(c, |inst| {
-        unsupported(inst, "fmi2GetStatus (steps are never asynchronous)")
+        try_status!(status_query(inst, "fmi2GetStatus"));
+        no_such_status(inst, "fmi2GetStatus")
     })
 }
 
@@ -62,12 +84,13 @@ pub unsafe extern "C" fn fmi2GetRealStatus(
     value: *mut Fmi2Real,
 ) -> Fmi2Status {
     with(c, |inst| {
-        try_status!(inst.allow(
-            "fmi2GetRealStatus",
-            STEP_COMPLETE | STEP_FAILED | TERMINATED | ERROR
-        ));
-        if kind != FMI2_LAST_SUCCESSFUL_TIME || value.is_null() {
-            return unsupported(inst, "fmi2GetRealStatus for this status kind");
+        const F: &str = "fmi2GetRealStatus";
+        try_status!(status_query(inst, F));
+        if kind != FMI2_LAST_SUCCESSFUL_TIME {
+            return no_such_status(inst, F);
+        }
+        if value.is_null() {
+            return inst.fail(F, "value is NULL");
         }
         *value = inst.time;
         FMI2_OK
@@ -80,7 +103,10 @@ pub unsafe extern "C" fn fmi2GetIntegerStatus(
     _kind: Fmi2StatusKind,
     _value: *mut Fmi2Integer,
 ) -> Fmi2Status {
-    with(c, |inst| unsupported(inst, "fmi2GetIntegerStatus"))
+    with(c, |inst| {
+        try_status!(status_query(inst, "fmi2GetIntegerStatus"));
+        no_such_status(inst, "fmi2GetIntegerStatus")
+    })
 }
 
 #[no_mangle]
@@ -90,12 +116,13 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
     value: *mut Fmi2Boolean,
 ) -> Fmi2Status {
     with(c, |inst| {
-        try_status!(inst.allow(
-            "fmi2GetBooleanStatus",
-            STEP_COMPLETE | STEP_FAILED | TERMINATED | ERROR
-        ));
-        if kind != FMI2_TERMINATED || value.is_null() {
-            return unsupported(inst, "fmi2GetBooleanStatus for this status kind");
+        const F: &str = "fmi2GetBooleanStatus";
+        try_status!(status_query(inst, F));
+        if kind != FMI2_TERMINATED {
+            return no_such_status(inst, F);
+        }
+        if value.is_null() {
+            return inst.fail(F, "value is NULL");
         }
         *value = 0;
         FMI2_OK
@@ -108,5 +135,8 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
     _kind: Fmi2StatusKind,
     _value: *mut Fmi2String,
 ) -> Fmi2Status {
-    with(c, |inst| unsupported(inst, "fmi2GetStringStatus"))
+    with(c, |inst| {
+        try_status!(status_query(inst, "fmi2GetStringStatus"));
+        no_such_status(inst, "fmi2GetStringStatus")
+    })
 }
