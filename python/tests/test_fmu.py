@@ -82,6 +82,21 @@ def test_shared_library_exports_every_fmi2_symbol(name, me, controller_fmu, plan
     assert exported <= {"fmi2" + f for f in FMI2_CS + FMI2_ME}, sorted(exported)
 
 
+@pytest.mark.parametrize("name", ["LyraController", "LyraPlant"])
+def test_shipped_library_is_stripped_and_needs_glibc_2_34_at_most(name, controller_fmu, plant_fmu):
+    """The .so in each FMU has no symbol table or debug sections (its exports are in the dynamic
+    symbol table, checked above), and the newest glibc symbol version it binds to is the 2.34
+    that README.md states."""
+    path = controller_fmu if name == "LyraController" else plant_fmu
+    so = os.path.join(extract(path), "binaries", "linux64", f"{name}.so")
+    sections = subprocess.run(["readelf", "-S", "--wide", so], check=True, capture_output=True, text=True).stdout
+    assert ".symtab" not in sections and ".debug_" not in sections
+    dynamic = subprocess.run(["objdump", "-T", so], check=True, capture_output=True, text=True).stdout
+    versions = {tuple(int(p) for p in v.split("_")[1].split(".")) for v in
+                (w.strip("()") for w in dynamic.split()) if v.startswith("GLIBC_2")}
+    assert max(versions) <= (2, 34), sorted(versions)
+
+
 def test_coupled_fmus_reproduce_lyra_run_to_1e9(controller_fmu, plant_fmu):
     """Plant and controller, coupled by this master at 0.1 s with their default parameters, are
     the loop of scenarios/fmu_loop.toml."""

@@ -112,8 +112,22 @@ fn fmu(debug: bool, build: bool) -> Result<(), TaskError> {
     }
     let out_dir = root.join("target").join("fmu");
     std::fs::create_dir_all(&out_dir).map_err(io(&out_dir))?;
+    // The FMUs ship the library without its symbol table and debug information (the release
+    // build keeps them, for profiling): a third of the size, and the same exported functions,
+    // which live in the dynamic symbol table that strip leaves alone.
+    let stripped = out_dir.join(".liblyra_ffi.stripped.so");
+    let status = Command::new("strip")
+        .arg("--strip-all")
+        .arg("-o")
+        .arg(&stripped)
+        .arg(&library)
+        .status()
+        .map_err(|e| TaskError::Build(format!("cannot run strip (binutils): {e}")))?;
+    if !status.success() {
+        return Err(TaskError::Build(format!("strip exited with {status}")));
+    }
     for f in Fmu::ALL {
-        let path = package(f, &library, &out_dir)?;
+        let path = package(f, &stripped, &out_dir)?;
         println!("{}", path.display());
     }
     Ok(())
