@@ -58,7 +58,9 @@ pub struct AnalyticPlant {
     steps: u64,
 }
 
-/// A control period cut into whole RK4 steps.
+/// A control period cut into equal RK4 steps, as few as keep each no longer than the integrator's
+/// step: a whole multiple of it keeps that step exactly; any other period (a master's variable
+/// communication step) takes slightly shorter ones.
 #[derive(Clone, Copy, Debug)]
 struct StepSplit {
     /// The period, s.
@@ -75,18 +77,25 @@ struct StepSplit {
 
 impl StepSplit {
     fn new(period: f64, step: f64) -> Result<Self, PlantError> {
-        // `as` truncation, not round(): the latter is a libm call on baseline x86-64.
-        let steps = (period / step + 0.5) as u64;
-        if steps > MAX_STEPS_PER_ADVANCE {
+        if !(period.is_finite() && period > 0.0) {
+            return Err(PlantError::StepMismatch { period, step });
+        }
+        // The ceiling of period/step, less a relative 1e-9 so that a whole multiple is not
+        // split once more by rounding; `as` truncation and a compare, not ceil(), which is a
+        // libm call on baseline x86-64.
+        let ratio = period / step * (1.0 - 1e-9);
+        if ratio >= MAX_STEPS_PER_ADVANCE as f64 {
             return Err(PlantError::TooManySteps {
                 period,
                 step,
                 limit: MAX_STEPS_PER_ADVANCE,
             });
         }
-        if steps < 1 || ((steps as f64 * step) - period).abs() > 1e-9 * period {
-            return Err(PlantError::StepMismatch { period, step });
+        let mut steps = ratio as u64;
+        if (steps as f64) < ratio {
+            steps += 1;
         }
+        let steps = steps.max(1);
         let h = period / steps as f64;
         Ok(Self {
             period,

@@ -102,6 +102,8 @@ pub struct RapierPlant {
     bus: RigidBodyHandle,
     mount: RigidBodyHandle,
     wheels: Vec<WheelLink>,
+    /// The scene's Rapier step, s: the longest step `advance` takes.
+    step: f64,
     /// Whole-spacecraft inertia with the wheels locked, bus frame, about the system CoM.
     inertia: Matrix3<f64>,
     /// The system CoM, bus frame, m.
@@ -393,6 +395,7 @@ impl RapierPlant {
             bus,
             mount,
             wheels,
+            step: spec.dt,
             inertia,
             inertia_inv,
             centre_of_mass: nvec(total.local_com),
@@ -597,8 +600,14 @@ impl Plant for RapierPlant {
                 what: "wheel commands and wheels",
             });
         }
-        let step = self.world.integration_parameters.dt;
-        let n = (dt / step).round();
+        // Equal steps, as few as keep each no longer than the scene's dt: dt itself when the
+        // period is a whole multiple of it (a relative 1e-9 absorbs rounding), slightly shorter
+        // ones for any other period (a master's variable communication step).
+        let step = self.step;
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(PlantError::StepMismatch { period: dt, step });
+        }
+        let n = (dt / step * (1.0 - 1e-9)).ceil().max(1.0);
         if n > MAX_STEPS_PER_ADVANCE as f64 {
             return Err(PlantError::TooManySteps {
                 period: dt,
@@ -606,9 +615,8 @@ impl Plant for RapierPlant {
                 limit: MAX_STEPS_PER_ADVANCE,
             });
         }
-        if n < 1.0 || (n * step - dt).abs() > 1e-9 * dt {
-            return Err(PlantError::StepMismatch { period: dt, step });
-        }
+        let step = if n * step == dt { step } else { dt / n };
+        self.world.integration_parameters.dt = step;
         let t0 = self.t;
         if let WheelDrive::SpeedServo { gain } = self.drive {
             // Velocity motors tracking Ω_i at the end of each step.

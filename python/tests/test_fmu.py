@@ -230,6 +230,26 @@ def test_model_exchange_under_cvode_matches_lyra_adaptive_integrator(plant_fmu):
     assert abs(me["q[1]"][-1] - me["q[1]"][0]) > 0.1
 
 
+def test_any_communication_step_is_integrated(plant_fmu):
+    """canHandleVariableCommunicationStepSize is true, and means it: fmpy drives the plant at
+    output intervals of 0.1, 0.05 and 0.07 s with dt = 0.1 s, each step cut into equal RK4 steps
+    no longer than dt. Against a Dormand-Prince reference the 0.05 s run's error is at least 8
+    times smaller than the 0.1 s run's (RK4 is fourth order: 16 for half the step)."""
+    start = {"w0[1]": 0.05, "w0[2]": -0.1, "w0[3]": 0.02, "h0[3]": 0.4,
+             "hdot[1]": 2e-3, "hdot[2]": -1e-3, "m_dist[3]": 5e-4}
+    ref = simulate_fmu(plant_fmu, fmi_type="CoSimulation", stop_time=70.0, output_interval=0.01, output=STATE,
+                       start_values={**start, "integrator": 1, "rtol": 1e-13})
+    errors = {}
+    for interval in (0.1, 0.05, 0.07):
+        run = simulate_fmu(plant_fmu, fmi_type="CoSimulation", stop_time=70.0, output_interval=interval,
+                           output=STATE, start_values=start)
+        assert abs(run["time"][-1] - 70.0) < 1e-9
+        at = np.rint(run["time"] / 0.01).astype(int)
+        errors[interval] = max(np.max(np.abs(run[n] - ref[n][at])) for n in STATE)
+    assert errors[0.05] * 8 <= errors[0.1], errors
+    assert errors[0.07] < errors[0.1], errors
+
+
 def test_default_experiment_tolerance_is_what_fmpy_integrates_with(plant_fmu):
     """modelDescription.xml declares DefaultExperiment tolerance = 1e-10, and fmpy's Model
     Exchange run with no tolerance given uses it: against the Co-Simulation reference its error,

@@ -180,14 +180,14 @@ fn serialized_states_are_validated_before_use() {
     }
 }
 
-/// A step the plant cannot take (0.15 s is not a whole number of 0.1 s RK4 steps) returns
-/// fmi2Error and leaves the slave in the error state (§4.2.4): fmi2Terminate is then illegal,
-/// and fmi2Reset brings it back.
+/// A step the plant refuses (1e15 s, past the steps one call may run) returns fmi2Error and
+/// leaves the slave in the error state (§4.2.4): fmi2Terminate is then illegal, and fmi2Reset
+/// brings it back.
 #[test]
 fn a_failed_step_leaves_the_error_state() {
     let (c, _) = start(Fmu::Plant, FMI2_CO_SIMULATION, &[]);
     unsafe {
-        assert_eq!(fmi2DoStep(c, 0.0, 0.15, 1), FMI2_ERROR);
+        assert_eq!(fmi2DoStep(c, 0.0, 1e15, 1), FMI2_ERROR);
         assert_eq!(fmi2Terminate(c), FMI2_ERROR);
         assert_eq!(fmi2Reset(c), FMI2_OK);
         fmi2FreeInstance(c);

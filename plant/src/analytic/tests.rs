@@ -212,13 +212,16 @@ fn step_split_is_reused_only_for_the_same_period() {
     p.advance(0.1, &cmd, &NoTorque).unwrap();
     p.advance(0.5, &cmd, &NoTorque).unwrap();
     assert_eq!(p.integration_steps(), 6);
+    // Not a whole number of steps: three equal steps of 0.25/3 s, none longer than 0.1 s.
+    p.advance(0.25, &cmd, &NoTorque).unwrap();
+    assert_eq!(p.integration_steps(), 9);
+    p.advance(0.1, &cmd, &NoTorque).unwrap();
+    assert_eq!(p.integration_steps(), 10);
+    assert!((p.time() - 0.95).abs() < 1e-12);
     assert!(matches!(
-        p.advance(0.25, &cmd, &NoTorque),
+        p.advance(f64::NAN, &cmd, &NoTorque),
         Err(PlantError::StepMismatch { .. })
     ));
-    p.advance(0.1, &cmd, &NoTorque).unwrap();
-    assert_eq!(p.integration_steps(), 7);
-    assert!((p.time() - 0.7).abs() < 1e-12);
 }
 
 #[test]
