@@ -322,25 +322,6 @@ def test_illegal_call_sequences_raise_and_python_survives(controller_fmu):
     ctrl.freeInstance()
 
 
-def test_forced_panic_returns_fatal_and_python_survives(plant_fmu):
-    os.environ["LYRA_FMU_TEST_PANIC"] = "1"  # read by fmi2Instantiate
-    try:
-        plant, pv = slave(plant_fmu, "panic")
-        plant.instantiate()
-    finally:
-        del os.environ["LYRA_FMU_TEST_PANIC"]
-    plant.setupExperiment(startTime=0.0)
-    plant.enterInitializationMode()
-    plant.exitInitializationMode()
-    with pytest.raises(FMICallException) as e:
-        plant.doStep(0.0, 0.1)
-    assert e.value.status == 4  # fmi2Fatal
-    # The instance is now fatal: every call but free fails, and the process is alive.
-    with pytest.raises(FMICallException):
-        plant.getReal([pv["q[1]"]])
-    plant.freeInstance()
-
-
 def test_fmu_state_rolls_back_a_step(plant_fmu):
     plant, pv = slave(plant_fmu, "rollback")
     plant.instantiate()

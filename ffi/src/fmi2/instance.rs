@@ -84,9 +84,6 @@ pub struct Instance {
     enabled: [bool; 3],
     /// Inputs or parameters changed since the outputs were last computed.
     dirty: bool,
-    /// Test-only hook, read once at instantiation: `LYRA_FMU_TEST_PANIC` set makes every
-    /// doStep panic, to prove that no panic reaches the host.
-    forced_panic: bool,
 }
 
 impl Instance {
@@ -109,7 +106,6 @@ impl Instance {
             logging_on,
             enabled: [true; 3],
             dirty: true,
-            forced_panic: std::env::var_os("LYRA_FMU_TEST_PANIC").is_some(),
         }
     }
 
@@ -307,9 +303,6 @@ impl Instance {
                     self.time
                 ),
             );
-        }
-        if self.forced_panic {
-            panic!("forced panic (LYRA_FMU_TEST_PANIC is set)");
         }
         match self.model.do_step(t, h) {
             Ok(()) => {

@@ -237,3 +237,68 @@ fn status_queries_follow_the_standard() {
         fmi2FreeInstance(me);
     }
 }
+
+/// A model that panics in its step: the plant's model in every other respect.
+struct PanickingStep(Box<dyn lyra_ffi::models::Model>);
+
+impl lyra_ffi::models::Model for PanickingStep {
+    fn table(&self) -> &'static [lyra_ffi::variables::Variable] {
+        self.0.table()
+    }
+    fn values(&self) -> &[f64] {
+        self.0.values()
+    }
+    fn values_mut(&mut self) -> &mut [f64] {
+        self.0.values_mut()
+    }
+    fn refresh_outputs(&mut self) -> Result<(), lyra_ffi::error::ModelError> {
+        self.0.refresh_outputs()
+    }
+    fn initialise(&mut self, start_time: f64) -> Result<(), lyra_ffi::error::ModelError> {
+        self.0.initialise(start_time)
+    }
+    fn do_step(&mut self, _t: f64, _h: f64) -> Result<(), lyra_ffi::error::ModelError> {
+        panic!("a step that panics")
+    }
+    fn internal_state(&self) -> Vec<f64> {
+        self.0.internal_state()
+    }
+    fn restore_internal_state(&mut self, s: &[f64]) -> Result<(), lyra_ffi::error::ModelError> {
+        self.0.restore_internal_state(s)
+    }
+}
+
+/// A panic inside a model never reaches the host: the call returns fmi2Fatal, the instance
+/// answers fmi2Fatal from then on, and it can still be freed. The released FMU has no hook that
+/// panics on purpose; this test brings its own panicking model.
+#[test]
+fn a_panic_in_the_model_is_fatal_for_the_instance_only() {
+    use lyra_ffi::fmi2::instance::Instance;
+    let model = Box::new(PanickingStep(Fmu::Plant.new_model()));
+    let inst = Instance::new(
+        CString::new("panics").unwrap(),
+        FMI2_CO_SIMULATION,
+        model,
+        None,
+        false,
+    );
+    let c = Box::into_raw(Box::new(inst)) as Fmi2Component;
+    let vr = 0u32;
+    let mut value = 0.0;
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), FMI2_OK);
+        assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+        assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
+        assert_eq!(fmi2DoStep(c, 0.0, 0.1, 1), FMI2_FATAL);
+        assert_eq!(fmi2GetReal(c, &vr, 1, &mut value), FMI2_FATAL);
+        assert_eq!(fmi2Reset(c), FMI2_FATAL);
+        fmi2FreeInstance(c);
+    }
+    // Other instances are untouched.
+    let (other, s) = start(Fmu::Plant, FMI2_CO_SIMULATION, &[]);
+    assert_eq!(s, FMI2_OK);
+    unsafe {
+        assert_eq!(fmi2DoStep(other, 0.0, 0.1, 1), FMI2_OK);
+        fmi2FreeInstance(other);
+    }
+}
