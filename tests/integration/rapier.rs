@@ -133,15 +133,36 @@ fn flexible_scene_converges_with_jitter() {
         .collect();
     let worst = tail.iter().cloned().fold(0.0, f64::max);
     assert!(worst < 1e-3, "did not settle: {worst}");
-    // The imbalance keeps the rate from settling to zero, unlike the analytic plant.
-    let w = rec.column("w_x").unwrap();
-    let jitter = w
-        .iter()
-        .zip(&t)
-        .filter(|(_, t)| **t > 250.0)
-        .map(|(w, _)| w.abs())
-        .fold(0.0, f64::max);
-    assert!(jitter > 1e-9, "{jitter}");
+    // The imbalanced wheels keep shaking the bus after it has settled; the analytic plant, given
+    // the same scene's locked inertia by swapping the one key, settles smoothly. The jitter is
+    // the largest rate about the mean over the last 50 s, on every axis.
+    let jitter = |rec: &Recording| {
+        let t = rec.column("t").unwrap();
+        ["w_x", "w_y", "w_z"]
+            .iter()
+            .map(|c| {
+                let tail: Vec<f64> = rec
+                    .column(c)
+                    .unwrap()
+                    .iter()
+                    .zip(&t)
+                    .filter(|(_, t)| **t > 250.0)
+                    .map(|(w, _)| *w)
+                    .collect();
+                let mean = tail.iter().sum::<f64>() / tail.len() as f64;
+                tail.iter().map(|w| (w - mean).abs()).fold(0.0, f64::max)
+            })
+            .fold(0.0, f64::max)
+    };
+    let analytic = run_text(&text.replacen("plant = \"rapier\"", "plant = \"analytic\"", 1));
+    let (shaken, smooth) = (jitter(&rec), jitter(&analytic));
+    println!(
+        "rate jitter over the last 50 s: Rapier {shaken:.3e} rad/s, analytic {smooth:.3e} rad/s"
+    );
+    assert!(
+        shaken > 100.0 * smooth,
+        "Rapier {shaken:e}, analytic {smooth:e}"
+    );
 }
 
 #[test]
