@@ -591,3 +591,58 @@ fn joint_motor_drive_converges_to_the_body_torque_drive() {
         );
     }
 }
+
+/// Energy of the torque-free gyrostat. With the wheels' relative momenta held (ḣ = 0),
+/// `E = ½ωᵀJω` is conserved exactly (`Ė = ωᵀJω̇ = −ωᵀ(ω × (Jω + h)) = 0`), so its drift is the
+/// integrator's alone. Rapier's drift is first order: it halves with dt (ratio 2), and grows
+/// linearly in time (ratio 2 from 30 s to 60 s). Extrapolated by that linear growth, the default
+/// step's drift over 600 s stays within the 1e-3 asked of the plant, for a spin of 0.06 rad/s with
+/// 1 N·m·s in the wheels.
+#[test]
+fn energy_drift_is_first_order_and_small_at_the_default_step() {
+    let att = Attitude::identity();
+    let w0 = Vector3::new(0.05, -0.03, 0.02);
+    let h0 = [0.8, -0.5, 0.3];
+    let env = TorqueSum::default();
+    let cmd = WheelCommand {
+        hdot: Vector3::zeros(),
+        wheel_rates: &[0.0; 3],
+    };
+    let energy = |r: &RapierPlant| {
+        let w = r.body_state().w;
+        0.5 * w.dot(&(r.inertia() * w))
+    };
+    // (drift at 30 s, drift at 60 s), relative.
+    let drifts = |dt: f64| {
+        let mut r = RapierPlant::new(&peer(dt, DEFAULT_SUBSTEPS), att, w0, &h0).unwrap();
+        let e0 = energy(&r);
+        let mut at = Vec::new();
+        for k in 1..=60 {
+            r.advance(1.0, &cmd, &env).unwrap();
+            if k % 30 == 0 {
+                at.push(((energy(&r) - e0) / e0).abs());
+            }
+        }
+        (at[0], at[1])
+    };
+    let coarse = drifts(2.0 * DEFAULT_DT);
+    let default = drifts(DEFAULT_DT);
+    println!(
+        "energy drift over 60 s: {:.3e} at {} s, {:.3e} at {} s",
+        coarse.1,
+        2.0 * DEFAULT_DT,
+        default.1,
+        DEFAULT_DT
+    );
+    let in_dt = coarse.1 / default.1;
+    let in_time = default.1 / default.0;
+    assert!(
+        (1.8..2.2).contains(&in_dt),
+        "halving dt divides the drift by {in_dt}"
+    );
+    assert!(
+        (1.8..2.2).contains(&in_time),
+        "doubling the time multiplies it by {in_time}"
+    );
+    assert!(default.1 * 10.0 <= 1e-3, "600 s drift {}", default.1 * 10.0);
+}
