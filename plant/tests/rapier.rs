@@ -56,6 +56,20 @@ fn analytic(att: Attitude, w0: Vector3<f64>, h0: &[f64]) -> AnalyticPlant {
     .unwrap()
 }
 
+/// The open-loop test command: ḣ = (0.001, −0.002, 0.0005) N·m on the three axial wheels while
+/// `on`, else nothing.
+fn wheel_command(on: bool) -> WheelCommand<'static> {
+    const RATES: [f64; 3] = [0.001, -0.002, 0.0005];
+    WheelCommand {
+        hdot: if on {
+            Vector3::from(RATES)
+        } else {
+            Vector3::zeros()
+        },
+        wheel_rates: if on { &RATES } else { &[0.0; 3] },
+    }
+}
+
 /// Open-loop wheel commands for 100 s (ḣ on for the first half), Rapier against analytic RK4:
 /// (attitude difference rad, relative rate difference, wheel momentum difference N·m·s).
 fn open_loop_errors(dt: f64, substeps: usize) -> (f64, f64, f64) {
@@ -65,17 +79,8 @@ fn open_loop_errors(dt: f64, substeps: usize) -> (f64, f64, f64) {
     let mut r = RapierPlant::new(&peer(dt, substeps), att, w0, &h0).unwrap();
     let mut a = analytic(att, w0, &h0);
     let env = TorqueSum::default();
-    let rates = [0.001, -0.002, 0.0005];
     for i in 0..100 {
-        let on = i < 50;
-        let cmd = WheelCommand {
-            hdot: if on {
-                Vector3::new(0.001, -0.002, 0.0005)
-            } else {
-                Vector3::zeros()
-            },
-            wheel_rates: if on { &rates } else { &[0.0; 3] },
-        };
+        let cmd = wheel_command(i < 50);
         r.advance(1.0, &cmd, &env).unwrap();
         a.advance(1.0, &cmd, &env).unwrap();
     }
@@ -550,7 +555,6 @@ fn joint_motor_drive_converges_to_the_body_torque_drive() {
     let w0 = Vector3::new(0.01, -0.02, 0.03);
     let h0 = [0.5, -0.3, 0.2];
     let env = TorqueSum::default();
-    let rates = [0.001, -0.002, 0.0005];
     let gaps: Vec<(f64, f64)> = [0.008, 0.004, 0.002]
         .into_iter()
         .map(|dt| {
@@ -561,15 +565,7 @@ fn joint_motor_drive_converges_to_the_body_torque_drive() {
             let mut motor = RapierPlant::new(&spec, att, w0, &h0).unwrap();
             let mut exact = analytic(att, w0, &h0);
             for i in 0..30 {
-                let on = i % 20 < 10;
-                let cmd = WheelCommand {
-                    hdot: if on {
-                        Vector3::new(0.001, -0.002, 0.0005)
-                    } else {
-                        Vector3::zeros()
-                    },
-                    wheel_rates: if on { &rates } else { &[0.0; 3] },
-                };
+                let cmd = wheel_command(i % 20 < 10);
                 body_torque.advance(1.0, &cmd, &env).unwrap();
                 motor.advance(1.0, &cmd, &env).unwrap();
                 exact.advance(1.0, &cmd, &env).unwrap();

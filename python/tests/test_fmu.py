@@ -134,36 +134,42 @@ def test_coupled_fmus_reproduce_lyra_run_to_1e9(controller_fmu, plant_fmu):
         f.freeInstance()
 
 
+def coupled_run(controller_fmu, plant_fmu, name, samples, integers=None, reals=None):
+    """The two FMUs coupled at 0.1 s: the plant's state set as the controller's inputs, the
+    controller's hdot as the plant's, then both step. `integers` and `reals` set plant parameters
+    before initialisation. Returns the plant's state at each of `samples` instants."""
+    ctrl, cv = slave(controller_fmu, "controller")
+    plant, pv = slave(plant_fmu, name)
+    for f in (ctrl, plant):
+        f.instantiate()
+        f.setupExperiment(startTime=0.0)
+    for values, setter in ((integers or {}, plant.setInteger), (reals or {}, plant.setReal)):
+        if values:
+            setter([pv[n] for n in values], list(values.values()))
+    for f in (ctrl, plant):
+        f.enterInitializationMode()
+        f.exitInitializationMode()
+    state_vr = [pv[n] for n in STATE]
+    out = []
+    for k in range(samples):
+        y = plant.getReal(state_vr)
+        out.append(y)
+        if k == samples - 1:
+            break
+        ctrl.setReal([cv[n] for n in STATE], y)
+        plant.setReal([pv[f"hdot[{i}]"] for i in (1, 2, 3)], ctrl.getReal([cv[f"hdot[{i}]"] for i in (1, 2, 3)]))
+        ctrl.doStep(k * 0.1, 0.1)
+        plant.doStep(k * 0.1, 0.1)
+    for f in (ctrl, plant):
+        f.terminate()
+        f.freeInstance()
+    return out
+
+
 def test_plant_fmu_swaps_to_rapier_with_one_parameter(controller_fmu, plant_fmu):
     """The same coupled loop with the plant FMU's `plant` parameter set to 1 (Rapier) instead of
     0 (analytic): fidelity changes, nothing else, and the two agree to 1e-3 over 60 s."""
-    rows = lyra_run("fmu_loop.toml")[:601]
-    runs = {}
-    for fidelity in (0, 1):
-        ctrl, cv = slave(controller_fmu, "controller")
-        plant, pv = slave(plant_fmu, f"plant{fidelity}")
-        for f in (ctrl, plant):
-            f.instantiate()
-            f.setupExperiment(startTime=0.0)
-        plant.setInteger([pv["plant"]], [fidelity])
-        for f in (ctrl, plant):
-            f.enterInitializationMode()
-            f.exitInitializationMode()
-        state_vr = [pv[n] for n in STATE]
-        out = []
-        for k in range(len(rows)):
-            y = plant.getReal(state_vr)
-            out.append(y)
-            if k == len(rows) - 1:
-                break
-            ctrl.setReal([cv[n] for n in STATE], y)
-            plant.setReal([pv[f"hdot[{i}]"] for i in (1, 2, 3)], ctrl.getReal([cv[f"hdot[{i}]"] for i in (1, 2, 3)]))
-            ctrl.doStep(k * 0.1, 0.1)
-            plant.doStep(k * 0.1, 0.1)
-        runs[fidelity] = out
-        for f in (ctrl, plant):
-            f.terminate()
-            f.freeInstance()
+    runs = {f: coupled_run(controller_fmu, plant_fmu, f"plant{f}", 601, {"plant": f}) for f in (0, 1)}
     worst = max(abs(a - b) for ya, yb in zip(runs[0], runs[1]) for a, b in zip(ya[:7], yb[:7]))
     moved = max(abs(a - b) for a, b in zip(runs[1][0][:4], runs[1][-1][:4]))
     assert moved > 0.1, moved
@@ -176,39 +182,16 @@ def test_plant_fmu_rapier_mode_runs_the_scene_its_parameters_give(controller_fmu
     scenario's `lyra run` to 1e-9; and the scene matters: the same loop on the default scene (wheels
     at the centre, rigid mount) departs from it by far more."""
     rows = lyra_run("fmu_loop_rapier.toml")
+    assert len(rows) == 201
     scene = {"rapier_bus_mass": 100.0, "rapier_wheel_mass": 0.5, "rapier_platform_mass": 1.0,
              "rapier_platform_inertia": 0.01, "rapier_platform_position[3]": 0.2,
              "rapier_wheel_position[1,1]": 0.2, "rapier_wheel_position[2,2]": 0.2,
              "rapier_wheel_position[3,3]": 0.2}
     gaps = {}
     for name, reals, mount in (("scene", scene, 1), ("default", {}, 0)):
-        ctrl, cv = slave(controller_fmu, "controller")
-        plant, pv = slave(plant_fmu, f"plant_{name}")
-        for f in (ctrl, plant):
-            f.instantiate()
-            f.setupExperiment(startTime=0.0)
-        plant.setInteger([pv["plant"], pv["rapier_mount"]], [1, mount])
-        if reals:
-            plant.setReal([pv[n] for n in reals], list(reals.values()))
-        for f in (ctrl, plant):
-            f.enterInitializationMode()
-            f.exitInitializationMode()
-        state_vr = [pv[n] for n in STATE]
-        worst = 0.0
-        for k, row in enumerate(rows):
-            y = plant.getReal(state_vr)
-            worst = max(worst, max(abs(a - float(row[c])) for a, c in zip(y, CSV_STATE)))
-            if k == len(rows) - 1:
-                break
-            ctrl.setReal([cv[n] for n in STATE], y)
-            plant.setReal([pv[f"hdot[{i}]"] for i in (1, 2, 3)], ctrl.getReal([cv[f"hdot[{i}]"] for i in (1, 2, 3)]))
-            ctrl.doStep(k * 0.1, 0.1)
-            plant.doStep(k * 0.1, 0.1)
-        gaps[name] = worst
-        for f in (ctrl, plant):
-            f.terminate()
-            f.freeInstance()
-    assert len(rows) == 201
+        out = coupled_run(controller_fmu, plant_fmu, f"plant_{name}", len(rows),
+                          {"plant": 1, "rapier_mount": mount}, reals)
+        gaps[name] = max(abs(a - float(row[c])) for y, row in zip(out, rows) for a, c in zip(y, CSV_STATE))
     assert gaps["scene"] <= 1e-9, gaps
     assert gaps["default"] > 1e3 * max(gaps["scene"], 1e-12), gaps
 
