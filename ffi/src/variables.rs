@@ -41,6 +41,24 @@ pub struct Variable {
     pub description: String,
     /// For a state derivative: the value reference of its state.
     pub derivative_of: Option<usize>,
+    /// For an Integer that picks one of named choices: its FMI Enumeration type.
+    pub enumeration: Option<Enumeration>,
+}
+
+/// An FMI 2.0 Enumeration type: its items take the values 0, 1, … in order.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Enumeration {
+    /// The declared type's name in `TypeDefinitions`.
+    pub type_name: &'static str,
+    /// (item name, its description), value = position.
+    pub items: &'static [(&'static str, &'static str)],
+}
+
+impl Enumeration {
+    /// True when `value` is one of the items' values.
+    pub fn admits(&self, value: f64) -> bool {
+        value >= 0.0 && value < self.items.len() as f64 && value.fract() == 0.0
+    }
 }
 
 /// Parameters are fixed; inputs and outputs vary continuously.
@@ -78,6 +96,7 @@ impl TableBuilder {
                 start: *s,
                 description: format!("{description}, component {}", i + 1),
                 derivative_of: None,
+                enumeration: None,
             });
         }
         self
@@ -102,11 +121,27 @@ impl TableBuilder {
             start,
             description: description.to_string(),
             derivative_of: None,
+            enumeration: None,
         });
         self
     }
 
     /// Add one Integer parameter.
+    /// An Integer parameter that picks one of `kind`'s items (an FMI Enumeration).
+    pub fn enumeration(
+        mut self,
+        name: &str,
+        start: i32,
+        kind: Enumeration,
+        description: &str,
+    ) -> Self {
+        self = self.integer(name, start, description);
+        if let Some(v) = self.vars.last_mut() {
+            v.enumeration = Some(kind);
+        }
+        self
+    }
+
     pub fn integer(mut self, name: &str, start: i32, description: &str) -> Self {
         self.vars.push(Variable {
             name: name.to_string(),
@@ -117,6 +152,7 @@ impl TableBuilder {
             start: start as f64,
             description: description.to_string(),
             derivative_of: None,
+            enumeration: None,
         });
         self
     }
@@ -140,6 +176,7 @@ impl TableBuilder {
                     start: *v,
                     description: format!("{description}, row {}, column {}", i + 1, j + 1),
                     derivative_of: None,
+                    enumeration: None,
                 });
             }
         }
@@ -170,6 +207,7 @@ impl TableBuilder {
                 start: 0.0,
                 description: format!("time derivative of {name}"),
                 derivative_of: Some(i),
+                enumeration: None,
             });
         }
         self

@@ -171,6 +171,9 @@ fn variables_markdown() -> String {
                 Causality::Local => "local",
             };
             let (kind, start) = match (v.kind, v.causality) {
+                (Kind::Integer, _) if v.enumeration.is_some() => {
+                    ("Enumeration", format!("{}", v.start as i64))
+                }
                 (Kind::Integer, _) => ("Integer", format!("{}", v.start as i64)),
                 (Kind::Real, Causality::Parameter | Causality::Input) => {
                     ("Real", format!("{}", v.start))

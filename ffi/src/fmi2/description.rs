@@ -75,9 +75,18 @@ fn variable_xml(out: &mut String, vr: usize, v: &Variable) {
                 .unwrap_or_default();
             let _ = writeln!(out, "<Real{start}{unit}{der}/>");
         }
-        Kind::Integer => {
-            let _ = writeln!(out, "<Integer{start}/>");
-        }
+        Kind::Integer => match v.enumeration {
+            Some(e) => {
+                let _ = writeln!(
+                    out,
+                    "<Enumeration declaredType=\"{}\"{start}/>",
+                    e.type_name
+                );
+            }
+            None => {
+                let _ = writeln!(out, "<Integer{start}/>");
+            }
+        },
     }
     out.push_str("    </ScalarVariable>\n");
 }
@@ -115,7 +124,29 @@ pub fn model_description(fmu: Fmu) -> String {
             let _ = writeln!(x, "    <Unit name=\"{name}\"><BaseUnit{attrs}/></Unit>");
         }
     }
-    x.push_str("  </UnitDefinitions>\n  <LogCategories>\n");
+    x.push_str("  </UnitDefinitions>\n");
+    let mut types: Vec<_> = table.iter().filter_map(|v| v.enumeration).collect();
+    types.dedup_by_key(|e| e.type_name);
+    if !types.is_empty() {
+        x.push_str("  <TypeDefinitions>\n");
+        for e in types {
+            let _ = writeln!(
+                x,
+                "    <SimpleType name=\"{}\">\n      <Enumeration>",
+                e.type_name
+            );
+            for (k, (name, description)) in e.items.iter().enumerate() {
+                let _ = writeln!(
+                    x,
+                    "        <Item name=\"{name}\" value=\"{k}\" description=\"{}\"/>",
+                    escape(description)
+                );
+            }
+            x.push_str("      </Enumeration>\n    </SimpleType>\n");
+        }
+        x.push_str("  </TypeDefinitions>\n");
+    }
+    x.push_str("  <LogCategories>\n");
     for c in CATEGORIES {
         let _ = writeln!(x, "    <Category name=\"{c}\"/>");
     }

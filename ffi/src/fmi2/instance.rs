@@ -235,10 +235,11 @@ impl Instance {
         // Check everything first, so a refused call changes nothing. The common case (valid
         // inputs) takes one pass of cheap tests; messages are built only on failure.
         let valid = |vr: &u32, value: &f64| {
-            table
-                .get(*vr as usize)
-                .is_some_and(|v| v.kind == kind && settable(v, initialising))
-                && value.is_finite()
+            table.get(*vr as usize).is_some_and(|v| {
+                v.kind == kind
+                    && settable(v, initialising)
+                    && v.enumeration.is_none_or(|e| e.admits(*value))
+            }) && value.is_finite()
         };
         if !vrs.iter().zip(values).all(|(vr, value)| valid(vr, value)) {
             for (vr, value) in vrs.iter().zip(values) {
@@ -256,6 +257,16 @@ impl Instance {
                 }
                 if !value.is_finite() {
                     return self.fail(function, &format!("{} = {value} is not finite", v.name));
+                }
+                if let Some(e) = v.enumeration.filter(|e| !e.admits(*value)) {
+                    let names: Vec<String> = e
+                        .items
+                        .iter()
+                        .enumerate()
+                        .map(|(k, (n, _))| format!("{k} = {n}"))
+                        .collect();
+                    let m = format!("{} = {value} is none of {}", v.name, names.join(", "));
+                    return self.fail(function, &m);
                 }
             }
         }

@@ -7,7 +7,7 @@
 
 use super::{start_values, Model};
 use crate::error::ModelError;
-use crate::variables::{index, Causality as C, TableBuilder, Variable};
+use crate::variables::{index, Causality as C, Enumeration, TableBuilder, Variable};
 use lyra_controller::step::{ControllerStep, Guidance, LawSample};
 use lyra_controller::{
     Attitude, BodyState, MinimumTorque, Reference, ThreeAxisLaw, Unwinding, WheelArray,
@@ -15,13 +15,23 @@ use lyra_controller::{
 use nalgebra::{Matrix3, Vector3};
 use std::sync::OnceLock;
 
+/// The `law` parameter's choices.
+const LAW_KIND: Enumeration = Enumeration {
+    type_name: "Law",
+    items: &[
+        ("quaternion", "the quaternion law (1.6)"),
+        ("dcm", "the DCM law (1.5)"),
+        ("mrp", "Basilisk's mrpFeedback, controlLawType 1"),
+    ],
+};
+
 /// The controller's variable table.
 pub fn table() -> &'static [Variable] {
     static TABLE: OnceLock<Vec<Variable>> = OnceLock::new();
     TABLE.get_or_init(|| {
         TableBuilder::default()
             .matrix("J", [[2.0, 0.0, 0.0], [0.0, 3.0, 0.0], [0.0, 0.0, 4.0]], "kg.m2", "inertia tensor, body axes")
-            .integer("law", 0, "0 = quaternion (1.6), 1 = DCM (1.5), 2 = MRP (Basilisk mrpFeedback, controlLawType 1)")
+            .enumeration("law", 0, LAW_KIND, "0 = quaternion (1.6), 1 = DCM (1.5), 2 = MRP (Basilisk mrpFeedback, controlLawType 1)")
             .scalar("k_q", 0.2, C::Parameter, Some("N.m"), "quaternion law attitude gain")
             .scalar("k_a", 0.05, C::Parameter, Some("N.m"), "DCM law attitude gain")
             .scalar("k_w", 1.0, C::Parameter, Some("N.m.s"), "rate gain of the quaternion and DCM laws")

@@ -16,7 +16,7 @@
 
 use super::{start_values, Model};
 use crate::error::ModelError;
-use crate::variables::{index, Causality as C, TableBuilder, Variable};
+use crate::variables::{index, Causality as C, Enumeration, TableBuilder, Variable};
 use lyra_controller::Attitude;
 use lyra_plant::analytic::{pack, AnalyticPlant, Integrator, RigidBody, StateVector};
 use lyra_plant::env::torque::ConstantTorque;
@@ -35,6 +35,43 @@ const Q0: [f64; 4] = [
     0.408_248_290_463_863,
 ];
 
+/// The `plant` parameter's choices.
+const PLANT_KIND: Enumeration = Enumeration {
+    type_name: "Plant",
+    items: &[
+        (
+            "analytic",
+            "the Euler-equation rigid body with wheels (1.2), (1.7)",
+        ),
+        (
+            "rapier",
+            "the Rapier multibody: bus, wheels on revolute joints",
+        ),
+    ],
+};
+/// The `integrator` parameter's choices.
+const INTEGRATOR_KIND: Enumeration = Enumeration {
+    type_name: "Integrator",
+    items: &[
+        (
+            "rk4",
+            "classical Runge-Kutta, equal steps no longer than dt",
+        ),
+        ("dormand_prince", "adaptive Dormand-Prince 5(4) at rtol"),
+    ],
+};
+/// The `rapier_mount` parameter's choices.
+const MOUNT_KIND: Enumeration = Enumeration {
+    type_name: "Mount",
+    items: &[
+        ("rigid", "the wheels sit on the bus"),
+        (
+            "spring",
+            "the wheels sit on a platform on a 6-DoF spring mount",
+        ),
+    ],
+};
+
 /// The plant's variable table.
 pub fn table() -> &'static [Variable] {
     static TABLE: OnceLock<Vec<Variable>> = OnceLock::new();
@@ -45,8 +82,8 @@ pub fn table() -> &'static [Variable] {
             .vector("w0", &[0.0; 3], C::Parameter, Some("rad/s"), "initial body rate, body axes")
             .vector("h0", &[0.0; 3], C::Parameter, Some("N.m.s"), "initial wheel momentum, body axes")
             .scalar("wheel_inertia", 0.05, C::Parameter, Some("kg.m2"), "axial inertia of each wheel")
-            .integer("plant", 0, "co-simulation plant: 0 = analytic (Euler equations), 1 = Rapier multibody")
-            .integer("integrator", 0, "co-simulation integrator of the analytic plant: 0 = RK4 with step dt, 1 = Dormand-Prince 5(4)")
+            .enumeration("plant", 0, PLANT_KIND, "co-simulation plant: 0 = analytic (Euler equations), 1 = Rapier multibody")
+            .enumeration("integrator", 0, INTEGRATOR_KIND, "co-simulation integrator of the analytic plant: 0 = RK4 with step dt, 1 = Dormand-Prince 5(4)")
             .scalar("dt", 0.1, C::Parameter, Some("s"), "longest RK4 step: each communication step is cut into equal steps no longer than this")
             .scalar("rtol", 1e-10, C::Parameter, None, "Dormand-Prince relative tolerance")
             .scalar("rapier_dt", 0.002, C::Parameter, Some("s"), "longest Rapier step: each communication step is cut into equal steps no longer than this")
@@ -54,7 +91,7 @@ pub fn table() -> &'static [Variable] {
             .scalar("rapier_bus_mass", 100.0, C::Parameter, Some("kg"), "Rapier scene: the bus's mass (its inertia is chosen so the locked spacecraft has J about its centre of mass)")
             .scalar("rapier_wheel_mass", 1.0, C::Parameter, Some("kg"), "Rapier scene: each wheel's mass (a thin disc, transverse inertia half the axial)")
             .matrix("rapier_wheel_position", [[0.0; 3]; 3], "m", "Rapier scene: row i is wheel i's position on its mount, mount axes")
-            .integer("rapier_mount", 0, "Rapier scene: 0 = wheels on the bus, 1 = wheels on a platform on a 6-DoF spring mount")
+            .enumeration("rapier_mount", 0, MOUNT_KIND, "Rapier scene: 0 = wheels on the bus, 1 = wheels on a platform on a 6-DoF spring mount")
             .scalar("rapier_platform_mass", 5.0, C::Parameter, Some("kg"), "Rapier scene: the platform's mass")
             .scalar("rapier_platform_inertia", 0.05, C::Parameter, Some("kg.m2"), "Rapier scene: the platform's principal inertia (the same on every axis)")
             .vector("rapier_platform_position", &[0.0; 3], C::Parameter, Some("m"), "Rapier scene: the platform's position on the bus, bus axes")

@@ -302,3 +302,31 @@ fn a_panic_in_the_model_is_fatal_for_the_instance_only() {
         fmi2FreeInstance(other);
     }
 }
+
+/// The choice parameters are FMI Enumerations: the model description declares their types and
+/// items, and a value that is none of the items is refused when set, before it can reach
+/// initialisation.
+#[test]
+fn enumeration_parameters_take_only_their_items() {
+    let xml = lyra_ffi::fmi2::description::model_description(Fmu::Plant);
+    assert!(xml.contains("<SimpleType name=\"Plant\">"), "{xml}");
+    assert!(xml.contains("<Item name=\"rapier\" value=\"1\""));
+    assert!(xml.contains("<Enumeration declaredType=\"Integrator\" start=\"0\"/>"));
+    let name = CString::new("enum").unwrap();
+    let guid = CString::new(Fmu::Plant.guid()).unwrap();
+    let vr = index(Fmu::Plant.table(), "plant") as u32;
+    unsafe {
+        let c = fmi2Instantiate(
+            name.as_ptr(),
+            FMI2_CO_SIMULATION,
+            guid.as_ptr(),
+            null(),
+            null(),
+            0,
+            0,
+        );
+        assert_eq!(fmi2SetInteger(c, &vr, 1, &1), FMI2_OK);
+        assert_eq!(fmi2SetInteger(c, &vr, 1, &2), FMI2_ERROR);
+        fmi2FreeInstance(c);
+    }
+}
