@@ -16,13 +16,25 @@ const UNITS: [(&str, [i32; 4]); 15] = [
     ("N.m.s/rad", [1, 2, -1, -1]),
     ("N.m", [1, 2, -2, 0]),
     ("N.m.s", [1, 2, -1, 0]),
-    ("J", [1, 2, -2, 0]),
+    ("kg.m2/s2", [1, 2, -2, 0]),
     ("rad", [0, 0, 0, 1]),
     ("rad/s", [0, 0, -1, 1]),
     ("rad/s2", [0, 0, -2, 1]),
     ("s", [0, 0, 1, 0]),
     ("1/s", [0, 0, -1, 0]),
 ];
+
+/// The unit an engineer reads angles in, with its factor from the SI unit (FMI 2.0 §2.2.2:
+/// display value = factor × value): degrees for angles and angular rates.
+fn display_unit(unit: &str) -> Option<(&'static str, f64)> {
+    let deg = 180.0 / std::f64::consts::PI;
+    match unit {
+        "rad" => Some(("deg", deg)),
+        "rad/s" => Some(("deg/s", deg)),
+        "rad/s2" => Some(("deg/s2", deg)),
+        _ => None,
+    }
+}
 
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
@@ -69,6 +81,12 @@ fn variable_xml(out: &mut String, vr: usize, v: &Variable) {
     match v.kind {
         Kind::Real => {
             let unit = v.unit.map(|u| format!(" unit=\"{u}\"")).unwrap_or_default();
+            let display = v
+                .unit
+                .and_then(display_unit)
+                .map(|(d, _)| format!(" displayUnit=\"{d}\""))
+                .unwrap_or_default();
+            let unit = unit + &display;
             let der = v
                 .derivative_of
                 .map(|i| format!(" derivative=\"{}\"", i + 1))
@@ -121,7 +139,15 @@ pub fn model_description(fmu: Fmu) -> String {
                     let _ = write!(attrs, " {k}=\"{e}\"");
                 }
             }
-            let _ = writeln!(x, "    <Unit name=\"{name}\"><BaseUnit{attrs}/></Unit>");
+            let display = display_unit(name)
+                .map(|(d, factor)| {
+                    format!("<DisplayUnit name=\"{d}\" factor=\"{}\"/>", num(factor))
+                })
+                .unwrap_or_default();
+            let _ = writeln!(
+                x,
+                "    <Unit name=\"{name}\"><BaseUnit{attrs}/>{display}</Unit>"
+            );
         }
     }
     x.push_str("  </UnitDefinitions>\n");

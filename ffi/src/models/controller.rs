@@ -49,7 +49,7 @@ pub fn table() -> &'static [Variable] {
             .vector("m_ext", &[0.0; 3], C::Input, Some("N.m"), "modelled external torque the law cancels, body axes")
             .vector("hdot", &[0.0; 3], C::Output, Some("N.m"), "wheel momentum rate command, limits applied, body axes")
             .vector("m_ctrl", &[0.0; 3], C::Output, Some("N.m"), "control torque before the limits, body axes")
-            .scalar("V", 0.0, C::Output, Some("J"), "the law's Lyapunov function")
+            .scalar("V", 0.0, C::Output, Some("kg.m2/s2"), "the law's Lyapunov function (an energy, J)")
             .scalar("err_angle", 0.0, C::Output, Some("rad"), "principal angle of the attitude error")
             .build()
     })

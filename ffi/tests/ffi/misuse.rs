@@ -330,3 +330,22 @@ fn enumeration_parameters_take_only_their_items() {
         fmi2FreeInstance(c);
     }
 }
+
+/// Angles and rates are shown in degrees: each of their variables names a display unit its
+/// unit defines, with the factor 180/π.
+#[test]
+fn angles_display_in_degrees() {
+    for fmu in Fmu::ALL {
+        let xml = lyra_ffi::fmi2::description::model_description(fmu);
+        let factor = format!("factor=\"{:?}\"", 180.0 / std::f64::consts::PI);
+        assert!(
+            xml.contains(&format!("<DisplayUnit name=\"deg/s\" {factor}/>")),
+            "{xml}"
+        );
+        for line in xml.lines().filter(|l| l.contains("unit=\"rad/s\"")) {
+            assert!(line.contains("displayUnit=\"deg/s\""), "{line}");
+        }
+        // No unit shares a name with a variable (the inertia is `J`).
+        assert!(!xml.contains("<Unit name=\"J\""));
+    }
+}
