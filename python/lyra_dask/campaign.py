@@ -101,8 +101,12 @@ def run_fmu_loop(run, controller_fmu, plant_fmu):
     y = None
     for k in range(n + 1):
         tk = k * h
+        # FMI 2.0 §4.2.4: outputs are read after a doStep. The controller samples y(tk) in its
+        # step and holds the command over [tk, tk + h]; after the last sample it steps once
+        # more, past the end, only to be read.
         y = plant.getReal(state_out)
         ctrl.setReal(state_in, y)
+        ctrl.doStep(tk, h)
         out = ctrl.getReal(outputs)
         t.append(tk)
         err.append(out[6])
@@ -111,7 +115,6 @@ def run_fmu_loop(run, controller_fmu, plant_fmu):
         if k == n:
             break
         plant.setReal(hdot_in, out[0:3])
-        ctrl.doStep(tk, h)
         plant.doStep(tk, h)
     for fmu in (ctrl, plant):
         fmu.terminate()

@@ -121,9 +121,10 @@ def test_coupled_fmus_reproduce_lyra_run_to_1e9(controller_fmu, plant_fmu):
         worst = max(worst, max(abs(a - float(row[c])) for a, c in zip(y, CSV_STATE)))
         if k == len(rows) - 1:
             break
+        # §4.2.4: outputs are read after a doStep, never between setting inputs and stepping.
         ctrl.setReal(ctrl_in, y)
-        plant.setReal(hdot_in, ctrl.getReal(hdot_out))
         ctrl.doStep(t, h)
+        plant.setReal(hdot_in, ctrl.getReal(hdot_out))
         plant.doStep(t, h)
     assert len(rows) == 6001
     assert worst <= 1e-9, worst
@@ -135,8 +136,8 @@ def test_coupled_fmus_reproduce_lyra_run_to_1e9(controller_fmu, plant_fmu):
 
 
 def coupled_run(controller_fmu, plant_fmu, name, samples, integers=None, reals=None):
-    """The two FMUs coupled at 0.1 s: the plant's state set as the controller's inputs, the
-    controller's hdot as the plant's, then both step. `integers` and `reals` set plant parameters
+    """The two FMUs coupled at 0.1 s as §4.2.4 allows: the plant's state set as the controller's
+    inputs, the controller stepped, its hdot set on the plant, the plant stepped. `integers` and `reals` set plant parameters
     before initialisation. Returns the plant's state at each of `samples` instants."""
     ctrl, cv = slave(controller_fmu, "controller")
     plant, pv = slave(plant_fmu, name)
@@ -157,8 +158,8 @@ def coupled_run(controller_fmu, plant_fmu, name, samples, integers=None, reals=N
         if k == samples - 1:
             break
         ctrl.setReal([cv[n] for n in STATE], y)
-        plant.setReal([pv[f"hdot[{i}]"] for i in (1, 2, 3)], ctrl.getReal([cv[f"hdot[{i}]"] for i in (1, 2, 3)]))
         ctrl.doStep(k * 0.1, 0.1)
+        plant.setReal([pv[f"hdot[{i}]"] for i in (1, 2, 3)], ctrl.getReal([cv[f"hdot[{i}]"] for i in (1, 2, 3)]))
         plant.doStep(k * 0.1, 0.1)
     for f in (ctrl, plant):
         f.terminate()

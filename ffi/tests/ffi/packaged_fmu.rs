@@ -189,10 +189,12 @@ fn dlopened_fmus_close_the_loop_like_lyra_run() {
             for (i, e) in expected.iter().enumerate() {
                 worst = worst.max((y[i] - e[k]).abs());
             }
+            // §4.2.4: outputs are read after a doStep, never between setting inputs and
+            // stepping.
             assert_eq!(set_c(c, ctrl_in.as_ptr(), 10, y.as_ptr()), FMI2_OK);
+            assert_eq!(step_c(c, t, 0.1, 1), FMI2_OK);
             assert_eq!(get_c(c, hdot_out.as_ptr(), 3, u.as_mut_ptr()), FMI2_OK);
             assert_eq!(set_p(p, hdot_in.as_ptr(), 3, u.as_ptr()), FMI2_OK);
-            assert_eq!(step_c(c, t, 0.1, 1), FMI2_OK);
             assert_eq!(step_p(p, t, 0.1, 1), FMI2_OK);
         }
     }
