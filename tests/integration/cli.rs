@@ -1,6 +1,7 @@
 //! The `lyra` command line: outputs, bad input (exit code 2, the field, the value, the line, and
 //! nothing written), and the bounds and design commands.
 
+use crate::cli_run::lyra_run;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -24,23 +25,6 @@ fn json(out: &std::process::Output) -> serde_json::Value {
 }
 
 /// `lyra run scenarios/NAME --out OUT`.
-/// `lyra run FILE --out OUT`: the exit code and what it printed on stderr.
-fn run_file(file: &Path, out: &Path) -> (Option<i32>, String) {
-    let st = lyra()
-        .args([
-            "run",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    (
-        st.status.code(),
-        String::from_utf8_lossy(&st.stderr).into_owned(),
-    )
-}
-
 fn run_shipped(name: &str, out: &Path) -> std::process::Output {
     lyra()
         .args([
@@ -143,7 +127,7 @@ fn bad_scenarios_are_refused_clearly_and_write_nothing() {
         let file = dir.path().join("bad.toml");
         std::fs::write(&file, &text).unwrap();
         let out = dir.path().join("out");
-        let (code, err) = run_file(&file, &out);
+        let (code, err) = lyra_run(&file, &out);
         assert_eq!(code, Some(2), "{to}: {err}");
         for n in needles {
             assert!(err.contains(n), "{to}: `{err}` lacks `{n}`");
@@ -175,7 +159,7 @@ fn a_bad_torque_table_names_its_line_and_the_scenario_field() {
     let file = dir.path().join("bad.toml");
     std::fs::write(&file, &text).unwrap();
     let out = dir.path().join("out");
-    let (code, err) = run_file(&file, &out);
+    let (code, err) = lyra_run(&file, &out);
     assert_eq!(code, Some(2), "{err}");
     let scenario_line = text.lines().position(|l| l.starts_with("file = ")).unwrap() + 1;
     for needle in [

@@ -6,9 +6,9 @@
 //! The shipped scenarios (`desat_heo`, `desat_heo_approx`, `desat_geo`) are checked in
 //! `desat.rs`, beside their momentum claims.
 
+use crate::cli_run::lyra_run;
 use crate::desat::{assert_sun_kept, run_text, text, THETA_MAX};
 use nalgebra::Vector3;
-use std::process::Command;
 
 /// `desat_heo` over `orbits` orbits with `edits` applied (each `from` must be found once).
 fn heo_with(orbits: &str, edits: &[(&str, &str)]) -> String {
@@ -113,18 +113,9 @@ fn a_run_that_loses_the_sun_exits_3_and_says_when() {
     );
     std::fs::write(&file, t).unwrap();
     let out = dir.path().join("res");
-    let st = Command::new(env!("CARGO_BIN_EXE_lyra"))
-        .args([
-            "run",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&st.stderr);
+    let (code, stderr) = lyra_run(&file, &out);
     println!("{stderr}");
-    assert_eq!(st.status.code(), Some(3), "{stderr}");
+    assert_eq!(code, Some(3), "{stderr}");
     assert!(
         stderr.contains("the Sun left its limit") && stderr.contains("at t = "),
         "{stderr}"

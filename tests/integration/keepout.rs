@@ -2,6 +2,7 @@
 //! Figs. 2.4–2.6, 2.8 and 2.9 against the seed's claims, V never rising, the worked example's
 //! torque budget, the outputs, bad input, and the 10,000-case Monte Carlo.
 
+use crate::cli_run::{lyra_run, lyra_run_ok};
 use crate::refused;
 
 use lyra::observe::slew::LINGER_S;
@@ -10,7 +11,6 @@ use lyra::recording::Recording;
 use lyra::scenario::Scenario;
 use lyra::simulation::Simulation;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 fn scenario(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -240,20 +240,7 @@ fn slew_outputs_carry_axis_and_margin_columns() {
 fn slew_run_writes_a_sky_map() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("res");
-    let st = Command::new(env!("CARGO_BIN_EXE_lyra"))
-        .args([
-            "run",
-            scenario("keepout_fig2_6.toml").to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        st.status.success(),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
-    );
+    lyra_run_ok(&scenario("keepout_fig2_6.toml"), &out);
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let plots: Vec<&str> = summary["plots"]
@@ -386,13 +373,8 @@ fn keepout_monte_carlo_thousand_cases() {
 fn a_violated_keep_out_guarantee_exits_with_code_3_and_says_where() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let st = Command::new(env!("CARGO_BIN_EXE_lyra"))
-        .args(["run", scenario("keepout_violation.toml").to_str().unwrap()])
-        .args(["--out", out.to_str().unwrap()])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&st.stderr);
-    assert_eq!(st.status.code(), Some(3), "{err}");
+    let (code, err) = lyra_run(&scenario("keepout_violation.toml"), &out);
+    assert_eq!(code, Some(3), "{err}");
     for needle in ["entered keep-out zone `cone`", "at t = ", "deep"] {
         assert!(err.contains(needle), "`{err}` lacks `{needle}`");
     }

@@ -4,6 +4,7 @@
 //! Run one subject with `cargo test --release --test integration SUBJECT::`.
 
 // Helpers shared by several subjects; not every subject uses every helper.
+mod cli_run;
 #[allow(dead_code)]
 mod common;
 mod refused;

@@ -4,8 +4,8 @@
 //! one-colour canvas), and nothing touches the image's edge (a label or tick cut off there
 //! would leave dark pixels in the outermost columns or rows).
 
+use crate::cli_run::lyra_run_ok;
 use std::path::Path;
-use std::process::Command;
 
 /// The RGB pixels of a PNG, with its width and height.
 fn decode(path: &Path) -> (Vec<u8>, usize, usize) {
@@ -68,19 +68,7 @@ fn shipped_plots_are_drawn_and_nothing_is_cut_off_at_the_edges() {
         "desat_heo",
     ] {
         let out = dir.path().join(name);
-        let st = Command::new(env!("CARGO_BIN_EXE_lyra"))
-            .args([
-                "run",
-                scenarios.join(format!("{name}.toml")).to_str().unwrap(),
-            ])
-            .args(["--out", out.to_str().unwrap()])
-            .output()
-            .unwrap();
-        assert!(
-            st.status.success(),
-            "{name}: {}",
-            String::from_utf8_lossy(&st.stderr)
-        );
+        lyra_run_ok(&scenarios.join(format!("{name}.toml")), &out);
         for entry in std::fs::read_dir(&out).unwrap() {
             let path = entry.unwrap().path();
             if path.extension().is_some_and(|e| e == "png") {

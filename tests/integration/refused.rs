@@ -1,8 +1,8 @@
 //! The one check every bad-input test makes: `lyra run` on a scenario edited from a good one
 //! exits with code 2, names what the needles say, gives the file and line, and writes nothing.
 
+use crate::cli_run::lyra_run;
 use std::path::Path;
-use std::process::Command;
 
 /// Write `base` with `from` replaced by `to` as `dir/bad.toml`, run it, assert the refusal and
 /// return the error text.
@@ -11,17 +11,8 @@ pub fn assert_refused(dir: &Path, base: &str, from: &str, to: &str, needles: &[&
     let file = dir.join("bad.toml");
     std::fs::write(&file, base.replacen(from, to, 1)).unwrap();
     let out = dir.join("out");
-    let st = Command::new(env!("CARGO_BIN_EXE_lyra"))
-        .args([
-            "run",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&st.stderr).to_string();
-    assert_eq!(st.status.code(), Some(2), "{to}: {err}");
+    let (code, err) = lyra_run(&file, &out);
+    assert_eq!(code, Some(2), "{to}: {err}");
     for n in needles {
         assert!(err.contains(n), "{to}: `{err}` lacks `{n}`");
     }

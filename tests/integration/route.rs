@@ -1,5 +1,6 @@
 //! Chapter 3 in closed loop: the sec. 3.7 scenarios through the wheels, with the seed's claims.
 
+use crate::cli_run::lyra_run_ok;
 use crate::refused;
 
 use lyra::observe::tally::RunStats;
@@ -78,20 +79,7 @@ fn route_run_writes_geojson_tracks_and_a_ground_track_map() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scenarios")
         .join("route_l1000.toml");
-    let st = std::process::Command::new(env!("CARGO_BIN_EXE_lyra"))
-        .args([
-            "run",
-            path.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        st.status.success(),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
-    );
+    lyra_run_ok(&path, &out);
     let (rec, _) = run("route_l1000.toml");
     for (file, lat, lon) in [
         ("route.geojson", "route_lat_gd_deg", "route_lon_deg"),
@@ -159,19 +147,7 @@ fn geojson_route_waypoints_lie_on_the_written_route() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("res");
     let scenarios = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
-    let st = std::process::Command::new(env!("CARGO_BIN_EXE_lyra"))
-        .args([
-            "run",
-            scenarios.join("route_geojson.toml").to_str().unwrap(),
-        ])
-        .args(["--out", out.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(
-        st.status.success(),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
-    );
+    lyra_run_ok(&scenarios.join("route_geojson.toml"), &out);
     let positions = |path: &Path| -> Vec<(f64, f64)> {
         let doc: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
