@@ -54,7 +54,9 @@ pub struct Fmi2CallbackFunctions {
     pub component_environment: Fmi2ComponentEnvironment,
 }
 
+/// All flags false and no next event time: what a model without events reports.
 #[repr(C)]
+#[derive(Default)]
 pub struct Fmi2EventInfo {
     pub new_discrete_states_needed: Fmi2Boolean,
     pub terminate_simulation: Fmi2Boolean,

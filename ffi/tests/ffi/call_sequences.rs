@@ -135,14 +135,7 @@ unsafe fn make(c: Fmi2Component, call: &Call) -> Fmi2Status {
         Call::ContinuousTimeMode => fmi2EnterContinuousTimeMode(c),
         Call::EventMode => fmi2EnterEventMode(c),
         Call::NewDiscreteStates => {
-            let mut info = Fmi2EventInfo {
-                new_discrete_states_needed: 0,
-                terminate_simulation: 0,
-                nominals_of_continuous_states_changed: 0,
-                values_of_continuous_states_changed: 0,
-                next_event_time_defined: 0,
-                next_event_time: 0.0,
-            };
+            let mut info = Fmi2EventInfo::default();
             fmi2NewDiscreteStates(c, &mut info)
         }
         Call::SetTime(t) => fmi2SetTime(c, t),

@@ -31,14 +31,7 @@ pub unsafe extern "C" fn fmi2NewDiscreteStates(
         ));
         try_status!(inst.allow("fmi2NewDiscreteStates", EVENT));
         if let Some(info) = info.as_mut() {
-            *info = Fmi2EventInfo {
-                new_discrete_states_needed: 0,
-                terminate_simulation: 0,
-                nominals_of_continuous_states_changed: 0,
-                values_of_continuous_states_changed: 0,
-                next_event_time_defined: 0,
-                next_event_time: 0.0,
-            };
+            *info = Fmi2EventInfo::default();
         }
         FMI2_OK
     })
