@@ -5,8 +5,10 @@
 //! [`lyra_plant`]; their modules are re-exported here so one path serves users of the CLI's
 //! library.
 
+pub mod answers;
 pub mod output;
 pub mod plots;
+pub mod run;
 pub mod scene_export;
 
 pub use lyra_controller as controller;

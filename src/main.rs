@@ -2,17 +2,12 @@
 
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
-use lyra::output;
-use lyra::plant::Plant;
-use lyra::scenario::{validate_inertia, Scenario};
-use lyra::simulation::Simulation;
-use lyra_controller::bounds::{self, AxisLoop, Damping};
-use nalgebra::Matrix3;
+use lyra::answers::{self, ArgError};
+use lyra::run::{self, Finished, Loaded};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 mod desat_cmd;
-use desat_cmd::{desat_run_cmd, desat_solve_cmd};
 
 #[derive(Parser)]
 #[command(
@@ -180,33 +175,9 @@ impl CliError {
     }
 }
 
-/// Why a command's arguments were refused (exit code 2).
-#[derive(Debug, thiserror::Error)]
-enum ArgError {
-    /// A number that must be finite and positive.
-    #[error("{arg} = {value} must be finite and positive")]
-    NotPositive { arg: &'static str, value: f64 },
-    /// --inertia with other than three moments.
-    #[error("--inertia takes three principal moments A,B,C; got {0:?}")]
-    InertiaCount(Vec<f64>),
-    /// Moments that are no body's.
-    #[error("--inertia: {0}")]
-    Inertia(#[from] lyra_controller::inertia::InertiaError),
-    /// The law's attitude gain given in the other law's form.
-    #[error("the {law} law takes {takes} (and not {not})")]
-    GainForm {
-        law: &'static str,
-        takes: &'static str,
-        not: &'static str,
-    },
-    /// A value outside what the command can answer, in the library's words.
-    #[error("{0}")]
-    Domain(String),
-}
-
 impl From<ArgError> for CliError {
     fn from(e: ArgError) -> Self {
-        CliError::BadInput(e.to_string())
+        CliError::BadInput(e.cli_message())
     }
 }
 
@@ -217,125 +188,27 @@ fn print_json(answer: Result<serde_json::Value, ArgError>) -> Result<(), CliErro
     Ok(())
 }
 
-fn check_inertia(inertia: &[f64]) -> Result<[f64; 3], ArgError> {
-    if inertia.len() != 3 {
-        return Err(ArgError::InertiaCount(inertia.to_vec()));
-    }
-    let j = [inertia[0], inertia[1], inertia[2]];
-    validate_inertia(&Matrix3::from_diagonal(&j.into()))?;
-    Ok(j)
-}
-
-fn check_positive(arg: &'static str, value: f64) -> Result<f64, ArgError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(value)
-    } else {
-        Err(ArgError::NotPositive { arg, value })
-    }
-}
-
-fn damping_name(d: Damping) -> &'static str {
-    match d {
-        Damping::Over => "over",
-        Damping::Critical => "critical",
-        Damping::Under => "under",
-    }
-}
-
-fn bounds_cmd(
-    inertia: &[f64],
-    law: LawArg,
-    k_a: Option<f64>,
-    k_q: Option<f64>,
-    k_w: f64,
-    m_max: f64,
-) -> Result<serde_json::Value, ArgError> {
-    let j = check_inertia(inertia)?;
-    let k_w = check_positive("--k-w", k_w)?;
-    let m_max = check_positive("--m-max", m_max)?;
-    let k_a = match (law, k_a, k_q) {
-        (LawArg::Dcm, Some(k), None) => check_positive("--k-a", k)?,
-        (LawArg::Quaternion, None, Some(k)) => check_positive("--k-q", k)? / 4.0,
-        (LawArg::Dcm, _, _) => {
-            return Err(ArgError::GainForm {
-                law: "dcm",
-                takes: "--k-a",
-                not: "--k-q",
-            })
-        }
-        (LawArg::Quaternion, _, _) => {
-            return Err(ArgError::GainForm {
-                law: "quaternion",
-                takes: "--k-q",
-                not: "--k-a",
-            })
-        }
-    };
-    let b = bounds::bounds(j, k_a, k_w, m_max);
-    let damping: Vec<&str> = j
-        .iter()
-        .map(|&jj| {
-            damping_name(
-                AxisLoop {
-                    inertia: jj,
-                    k_a,
-                    k_w,
-                }
-                .damping(),
-            )
-        })
-        .collect();
-    Ok(serde_json::json!({
-        "law": if law == LawArg::Dcm { "dcm" } else { "quaternion" },
-        "k_a_equivalent": k_a,
-        "attitude_rad": b.attitude_rad,
-        "rate_rad_s": b.rate_rad_s,
-        "damping": damping,
-    }))
-}
-
-fn design_cmd(
-    inertia: &[f64],
-    m_max: f64,
-    att: f64,
-    rate: f64,
-) -> Result<serde_json::Value, ArgError> {
-    let j = check_inertia(inertia)?;
-    let d = bounds::design(j, m_max, att, rate).map_err(|e| ArgError::Domain(e.to_string()))?;
-    Ok(serde_json::json!({
-        "k_a": d.k_a,
-        "k_q": d.k_q,
-        "k_w": d.k_w,
-        "attitude_rad": d.bounds.attitude_rad,
-        "rate_rad_s": d.bounds.rate_rad_s,
-    }))
-}
-
 fn run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), CliError> {
-    if std::fs::read_to_string(file).is_ok_and(|t| lyra::scenario::desat::is_desaturation(&t)) {
-        return desat_run_cmd(file, out);
-    }
-    let scenario = Scenario::load(file).map_err(|e| CliError::BadInput(e.to_string()))?;
-    let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
-    let (name, duration, period, plots) = (
-        scenario.name.clone(),
-        scenario.duration,
-        scenario.control_period,
-        scenario.plots,
-    );
-    let notes = scenario.notes.clone();
-    for n in &notes {
-        eprintln!("note: {n}");
-    }
-    if let lyra::control::Control::Slew(slew) = &scenario.control {
-        for w in &slew.report.warnings {
-            eprintln!("warning: {w}");
+    let loaded = run::load_file(file).map_err(|e| CliError::BadInput(e.to_string()))?;
+    let (name, long) = match &loaded {
+        Loaded::Scenario(s) => {
+            for n in &s.notes {
+                eprintln!("note: {n}");
+            }
+            if let lyra::control::Control::Slew(slew) = &s.control {
+                for w in &slew.report.warnings {
+                    eprintln!("warning: {w}");
+                }
+            }
+            (
+                s.name.clone(),
+                (s.duration / s.control_period).round() >= 20_000.0,
+            )
         }
-    }
-    let mut sim = Simulation::from_scenario(scenario)
-        .map_err(|e| CliError::BadInput(format!("{}: {e}", file.display())))?;
-    let samples = (duration / period).round() as u64;
-    let bar = if samples >= 20_000 {
+        Loaded::Desaturation(s) => (s.name.clone(), true),
+    };
+    let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&name));
+    let bar = if long {
         let b = ProgressBar::new(1000);
         b.set_style(
             ProgressStyle::with_template("{msg} [{bar:40}] {percent}% eta {eta}")
@@ -346,57 +219,48 @@ fn run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), CliError>
     } else {
         ProgressBar::hidden()
     };
-    let (rec, stats) = sim
-        .run(|f| bar.set_position((f * 1000.0) as u64))
-        .map_err(|e| CliError::Failed(format!("simulation failed: {e}")))?;
+    let finished =
+        run::simulate(loaded, |f| bar.set_position((f * 1000.0) as u64)).map_err(|e| match e {
+            run::RunError::Plant(m) => CliError::BadInput(format!("{}: {m}", file.display())),
+            failed => CliError::Failed(failed.to_string()),
+        })?;
     bar.finish_and_clear();
-    if let Some(slew) = &stats.slew {
-        if slew.lingered_near_saddle {
-            let hint = if slew.m_add_active_s > 0.0 {
-                "despite M_add: a stable spurious equilibrium, or too weak an escape torque"
-            } else {
-                "set keepout.escape = true for the escape torque M_add"
-            };
-            eprintln!(
-                "warning: the axis lingered {:.0} s near a saddle ({hint})",
-                slew.near_saddle_s
-            );
+    if let Finished::ClosedLoop(r) = &finished {
+        if let Some(slew) = &r.stats.slew {
+            if slew.lingered_near_saddle {
+                let hint = if slew.m_add_active_s > 0.0 {
+                    "despite M_add: a stable spurious equilibrium, or too weak an escape torque"
+                } else {
+                    "set keepout.escape = true for the escape torque M_add"
+                };
+                eprintln!(
+                    "warning: the axis lingered {:.0} s near a saddle ({hint})",
+                    slew.near_saddle_s
+                );
+            }
         }
     }
-    let meta = output::RunMeta {
-        name: &name,
-        duration,
-        control_period: period,
-        plots,
-        notes: &notes,
-    };
-    let scene = sim.plant.scene();
-    output::write_all(&dir, &meta, &rec, &stats, sim.control.slew(), &scene)
+    finished
+        .write(&dir)
         .map_err(|e| CliError::Failed(format!("writing {}: {e}", dir.display())))?;
     // Never silent: the outputs are there to look at, and the exit code says what happened.
-    if let Some(v) = stats.slew.as_ref().and_then(|s| s.first_violation.as_ref()) {
-        let deepest = stats
-            .slew
-            .as_ref()
-            .and_then(|s| s.min_margin_rad.iter().find(|(name, _)| *name == v.zone))
-            .map_or(v.depth_rad, |(_, m)| -m);
+    if let Some(v) = finished.violation() {
         return Err(CliError::Violated(format!(
-            "the axis entered keep-out zone `{}` at t = {:.3} s ({:.3}° deep then, {:.3}° at the deepest); outputs are in {}",
-            v.zone,
-            v.t,
-            v.depth_rad.to_degrees(),
-            deepest.to_degrees(),
+            "{v}; outputs are in {}",
             dir.display()
         )));
     }
-    println!(
-        "{name}: {} steps in {:.3} s ({:.3} µs/step); final error {:.3e} rad; results in {}",
-        stats.steps,
-        stats.sim_wall_s,
-        stats.us_per_step,
-        stats.final_err_angle_rad,
-        dir.display()
-    );
+    match &finished {
+        Finished::ClosedLoop(r) => println!(
+            "{name}: {} steps in {:.3} s ({:.3} µs/step); final error {:.3e} rad; results in {}",
+            r.stats.steps,
+            r.stats.sim_wall_s,
+            r.stats.us_per_step,
+            r.stats.final_err_angle_rad,
+            dir.display()
+        ),
+        Finished::Desaturation(r) => desat_cmd::print_desaturation(r, &dir),
+    }
     Ok(())
 }
 
@@ -483,8 +347,9 @@ fn campaign_cmd(
                 .map_err(|e| CliError::BadInput(e.to_string()))?;
             let wall = started.elapsed().as_secs_f64();
             bar.finish_and_clear();
-            let report = campaign::report(&spec, &results, used, wall);
-            write("runs.csv", campaign::runs_csv(&spec, &results))?;
+            let rows = campaign::rows(&results);
+            let report = campaign::report(&spec, &rows, used, wall);
+            write("runs.csv", campaign::runs_csv(&spec, &rows))?;
             write(
                 "report.json",
                 serde_json::to_string_pretty(&report).unwrap_or_default(),
@@ -496,9 +361,9 @@ fn campaign_cmd(
                 )?;
             }
             for (k, name) in campaign::METRICS.iter().enumerate() {
-                let v: Vec<f64> = results
+                let v: Vec<f64> = rows
                     .iter()
-                    .filter_map(|r| r.outcome.as_ref().ok().map(|m| m.values()[k]))
+                    .filter_map(|r| r.outcome.as_ref().ok().map(|m| m[k]))
                     .collect();
                 let _ = lyra::plots::histogram(
                     &partial.join(format!("hist_{name}.png")),
@@ -544,7 +409,17 @@ fn main() -> ExitCode {
             k_q,
             k_w,
             m_max,
-        } => print_json(bounds_cmd(&inertia, law, k_a, k_q, k_w, m_max)),
+        } => print_json(answers::bounds(
+            &inertia,
+            match law {
+                LawArg::Dcm => answers::Law::Dcm,
+                LawArg::Quaternion => answers::Law::Quaternion,
+            },
+            k_a,
+            k_q,
+            k_w,
+            m_max,
+        )),
         Command::Campaign {
             file,
             out,
@@ -560,13 +435,13 @@ fn main() -> ExitCode {
                     h,
                     theta_max_deg,
                 },
-        } => print_json(desat_solve_cmd(f, g, h, theta_max_deg)),
+        } => print_json(answers::desat_solve(f, g, h, theta_max_deg)),
         Command::Design {
             inertia,
             m_max,
             attitude_rad,
             rate_rad_s,
-        } => print_json(design_cmd(&inertia, m_max, attitude_rad, rate_rad_s)),
+        } => print_json(answers::design(&inertia, m_max, attitude_rad, rate_rad_s)),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

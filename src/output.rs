@@ -4,7 +4,6 @@
 //! complete, so an interrupted or failed run never leaves a half-written result.
 
 use crate::plots;
-use lyra_sim::control::Slew;
 use lyra_sim::desat::{DesatScenario, DesatStats};
 use lyra_sim::observe::tally::RunStats;
 pub use lyra_sim::recording::settling_time;
@@ -137,19 +136,38 @@ pub fn all_or_nothing<T, E: From<WriteError>>(
     result
 }
 
-/// Write every output of a run into `dir`; a slew's sky map when `slew` is given.
+/// `summary.json`'s content for a closed-loop run that wrote the plots `plots`.
+pub fn run_summary(
+    meta: &RunMeta,
+    rec: &Recording,
+    stats: &RunStats,
+    plots: Vec<String>,
+) -> Result<serde_json::Value, WriteError> {
+    let t = rec.column("t").unwrap_or_default();
+    let err = rec.column("err_angle").unwrap_or_default();
+    let summary = Summary {
+        scenario: meta.name,
+        lyra_version: env!("CARGO_PKG_VERSION"),
+        duration_s: meta.duration,
+        control_period_s: meta.control_period,
+        stats,
+        settle_1deg_s: settling_time(&t, &err, 1f64.to_radians()),
+        plots,
+        notes: meta.notes,
+    };
+    Ok(serde_json::to_value(&summary)?)
+}
+
+/// Write every output of a run into `dir`; a slew's sky map when `sky` is given.
 pub fn write_all(
     dir: &Path,
     meta: &RunMeta,
     rec: &Recording,
     stats: &RunStats,
-    slew: Option<&Slew>,
+    sky: Option<&plots::SkyMap>,
     scene: &[lyra_plant::SceneBody],
 ) -> Result<(), WriteError> {
-    let sky = slew.map(|s| plots::SkyMap::of(s, meta.duration));
-    let sky = sky.as_ref();
-    let (name, duration, control_period, with_plots) =
-        (meta.name, meta.duration, meta.control_period, meta.plots);
+    let (name, with_plots) = (meta.name, meta.plots);
     all_or_nothing(dir, |partial| {
         write_file(partial.join("timeseries.csv"), csv(rec))?;
         if let Some(files) = geojson(rec) {
@@ -182,21 +200,27 @@ pub fn write_all(
                 }
             }
         }
-        let t = rec.column("t").unwrap_or_default();
-        let err = rec.column("err_angle").unwrap_or_default();
-        let summary = Summary {
-            scenario: name,
-            lyra_version: env!("CARGO_PKG_VERSION"),
-            duration_s: duration,
-            control_period_s: control_period,
-            stats,
-            settle_1deg_s: settling_time(&t, &err, 1f64.to_radians()),
-            plots: written,
-            notes: meta.notes,
-        };
-        let json = serde_json::to_string_pretty(&summary)?;
+        let json = serde_json::to_string_pretty(&run_summary(meta, rec, stats, written)?)?;
         write_file(partial.join("summary.json"), json)?;
         Ok(())
+    })
+}
+
+/// `summary.json`'s content for a desaturation run that wrote the plots `plots`.
+pub fn desaturation_summary(
+    s: &DesatScenario,
+    stats: &DesatStats,
+    plots: Vec<String>,
+) -> serde_json::Value {
+    serde_json::json!({
+        "scenario": s.name,
+        "description": s.description,
+        "lyra_version": env!("CARGO_PKG_VERSION"),
+        "duration_s": s.duration,
+        "orbit_period_s": s.orbit_period,
+        "theta_max_rad": s.settings.theta_max,
+        "desaturation": stats,
+        "plots": plots,
     })
 }
 
@@ -216,17 +240,7 @@ pub fn write_desaturation(
         } else {
             Vec::new()
         };
-        let summary = serde_json::json!({
-            "scenario": s.name,
-            "description": s.description,
-            "lyra_version": env!("CARGO_PKG_VERSION"),
-            "duration_s": s.duration,
-            "orbit_period_s": s.orbit_period,
-            "theta_max_rad": s.settings.theta_max,
-            "desaturation": stats,
-            "plots": plots,
-        });
-        let json = serde_json::to_string_pretty(&summary)?;
+        let json = serde_json::to_string_pretty(&desaturation_summary(s, stats, plots))?;
         write_file(partial.join("summary.json"), json)
     })
 }

@@ -10,22 +10,22 @@
 //! inputs of the two FMUs that make the same loop (`python/lyra_dask` runs them on a Dask
 //! cluster and computes the same [`Metrics`] from the FMUs' outputs).
 
-use crate::control::Control;
 use crate::error::CampaignError;
 use crate::observe::tally::RunStats;
 use crate::recording::Recording;
-use crate::scenario::campaign::{
-    lookup, lookup_mut, CampaignSpec, InertiaPolicy, Spread, MAX_RESAMPLES,
-};
+use crate::scenario::campaign::{lookup_mut, CampaignSpec, InertiaPolicy, Spread, MAX_RESAMPLES};
 use crate::scenario::Scenario;
 use crate::simulation::Simulation;
-use lyra_controller::{Attitude, ThreeAxisLaw};
+use lyra_controller::Attitude;
 use lyra_plant::PlantError;
 use nalgebra::Vector3;
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use rayon::prelude::*;
 use std::path::Path;
+
+mod fmu_plan;
+pub use fmu_plan::fmu_plan;
 
 /// Per-run figures, all computed from the recorded samples (every control sample):
 /// the same reductions `python/lyra_dask` applies to the FMUs' outputs.
@@ -298,7 +298,13 @@ fn run_one(spec: &CampaignSpec, base: &toml::Table, nominal: &Attitude, index: u
 /// The base scenario's table and nominal attitude.
 pub fn base(spec: &CampaignSpec) -> Result<(toml::Table, Attitude), CampaignError> {
     let table: toml::Table = toml::from_str(&spec.base_text).map_err(|e| {
-        CampaignError::Base(format!("{}: {}", spec.base_path.display(), e.message()))
+        CampaignError::Base(crate::error::ScenarioError {
+            file: spec.base_path.display().to_string(),
+            line: None,
+            field: String::new(),
+            value: None,
+            message: e.message().to_string(),
+        })
     })?;
     let dir = spec
         .base_path
@@ -306,7 +312,7 @@ pub fn base(spec: &CampaignSpec) -> Result<(toml::Table, Attitude), CampaignErro
         .map(Path::to_path_buf)
         .unwrap_or_default();
     let s = Scenario::from_toml(&spec.base_text, &spec.base_path.display().to_string(), &dir)
-        .map_err(|e| CampaignError::Base(e.to_string()))?;
+        .map_err(CampaignError::Base)?;
     Ok((table, s.attitude0))
 }
 
@@ -316,6 +322,26 @@ pub fn run(
     threads: usize,
     progress: impl Fn(usize) + Sync,
 ) -> Result<(Vec<RunResult>, usize), CampaignError> {
+    let all: Vec<usize> = (0..spec.runs).collect();
+    run_some(spec, &all, threads, progress)
+}
+
+/// Run the runs `indices` (each below `spec.runs`, in any order) on `threads` threads (0: all
+/// cores), returning them in the order given. A run's result depends on the seed and its
+/// index only, so any split of the campaign into parts gives the same runs: this is what a
+/// Dask worker calls for its chunk.
+pub fn run_some(
+    spec: &CampaignSpec,
+    indices: &[usize],
+    threads: usize,
+    progress: impl Fn(usize) + Sync,
+) -> Result<(Vec<RunResult>, usize), CampaignError> {
+    if let Some(&index) = indices.iter().find(|&&i| i >= spec.runs) {
+        return Err(CampaignError::RunIndex {
+            index,
+            runs: spec.runs,
+        });
+    }
     let (table, nominal) = base(spec)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -323,9 +349,9 @@ pub fn run(
         .map_err(|e| CampaignError::threads(threads, e))?;
     let done = std::sync::atomic::AtomicUsize::new(0);
     let results = pool.install(|| {
-        (0..spec.runs)
-            .into_par_iter()
-            .map(|i| {
+        indices
+            .par_iter()
+            .map(|&i| {
                 let r = run_one(spec, &table, &nominal, i);
                 progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
                 r
@@ -333,6 +359,39 @@ pub fn run(
             .collect()
     });
     Ok((results, pool.current_num_threads()))
+}
+
+/// A run as `runs.csv` holds it: what the files are written from, whether the runs were
+/// made here or came back from Dask workers.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Row {
+    /// Index (0-based).
+    pub index: usize,
+    /// Redraws needed for a physical inertia.
+    pub redraws: usize,
+    /// The drawn values, per dispersion.
+    pub values: Vec<f64>,
+    /// The metrics in [`METRICS`] order, or the reason the run was rejected.
+    pub outcome: Result<[f64; 9], String>,
+}
+
+impl From<&RunResult> for Row {
+    fn from(r: &RunResult) -> Self {
+        Row {
+            index: r.index,
+            redraws: r.redraws,
+            values: r.values.clone(),
+            outcome: match &r.outcome {
+                Ok(m) => Ok(m.values()),
+                Err(why) => Err(why.to_string()),
+            },
+        }
+    }
+}
+
+/// The rows of `results`.
+pub fn rows(results: &[RunResult]) -> Vec<Row> {
+    results.iter().map(Row::from).collect()
 }
 
 /// Percentiles of the finite values (nearest rank), and the mean.
@@ -351,8 +410,9 @@ fn summary(values: &[f64]) -> serde_json::Value {
     })
 }
 
-/// `runs.csv` text: index, status, redraws, the drawn values, the metrics, and the reason.
-pub fn runs_csv(spec: &CampaignSpec, results: &[RunResult]) -> String {
+/// `runs.csv`'s header line: index, status, redraws, the dispersed fields, the metrics and
+/// the reason.
+pub fn runs_csv_header(spec: &CampaignSpec) -> String {
     let mut s = String::from("index,status,redraws");
     for d in &spec.dispersions {
         s.push(',');
@@ -362,49 +422,67 @@ pub fn runs_csv(spec: &CampaignSpec, results: &[RunResult]) -> String {
         s.push(',');
         s.push_str(m);
     }
-    s.push_str(",reason\n");
-    for r in results {
-        s.push_str(&format!(
-            "{},{},{}",
-            r.index,
-            if r.outcome.is_ok() { "ok" } else { "rejected" },
-            r.redraws
-        ));
-        for v in &r.values {
-            s.push_str(&format!(",{v:e}"));
+    s.push_str(",reason");
+    s
+}
+
+/// One run's line of `runs.csv` (without the line end). Numbers are written in Rust's
+/// shortest form that reads back to the same f64.
+pub fn runs_csv_line(row: &Row) -> String {
+    let mut s = format!(
+        "{},{},{}",
+        row.index,
+        if row.outcome.is_ok() {
+            "ok"
+        } else {
+            "rejected"
+        },
+        row.redraws
+    );
+    for v in &row.values {
+        s.push_str(&format!(",{v:e}"));
+    }
+    match &row.outcome {
+        Ok(metrics) => {
+            for v in metrics {
+                s.push_str(&format!(",{v:e}"));
+            }
+            s.push(',');
         }
-        match &r.outcome {
-            Ok(m) => {
-                for v in m.values() {
-                    s.push_str(&format!(",{v:e}"));
-                }
-                s.push_str(",\n");
-            }
-            Err(why) => {
-                s.push_str(&",".repeat(METRICS.len()));
-                s.push_str(&format!(",\"{}\"\n", why.to_string().replace('"', "'")));
-            }
+        Err(why) => {
+            s.push_str(&",".repeat(METRICS.len()));
+            s.push_str(&format!(",\"{}\"", why.replace('"', "'")));
         }
     }
     s
 }
 
-/// The statistics report.
-pub fn report(
-    spec: &CampaignSpec,
-    results: &[RunResult],
-    threads: usize,
-    wall_s: f64,
-) -> serde_json::Value {
-    let ok: Vec<&Metrics> = results
+/// `runs.csv` text: the header and one line per row, in the rows' order.
+pub fn runs_csv(spec: &CampaignSpec, rows: &[Row]) -> String {
+    let mut s = runs_csv_header(spec);
+    s.push('\n');
+    for r in rows {
+        s.push_str(&runs_csv_line(r));
+        s.push('\n');
+    }
+    s
+}
+
+/// The statistics report over the rows, run on `threads` threads in `wall_s` seconds.
+pub fn report(spec: &CampaignSpec, rows: &[Row], threads: usize, wall_s: f64) -> serde_json::Value {
+    let ok: Vec<&[f64; 9]> = rows
         .iter()
         .filter_map(|r| r.outcome.as_ref().ok())
         .collect();
     let mut metrics = serde_json::Map::new();
     for (k, name) in METRICS.iter().enumerate() {
-        let v: Vec<f64> = ok.iter().map(|m| m.values()[k]).collect();
+        let v: Vec<f64> = ok.iter().map(|m| m[k]).collect();
         metrics.insert(name.to_string(), summary(&v));
     }
+    let zone_violations = METRICS
+        .iter()
+        .position(|m| *m == "zone_violation_samples")
+        .unwrap_or(METRICS.len() - 1);
     serde_json::json!({
         "campaign": spec.name,
         "description": spec.description,
@@ -412,142 +490,14 @@ pub fn report(
         "runs": spec.runs,
         "seed": spec.seed,
         "ok": ok.len(),
-        "rejected": results.len() - ok.len(),
+        "rejected": rows.len() - ok.len(),
         "inertia_policy": spec.inertia_policy,
-        "redraws": results.iter().map(|r| r.redraws).sum::<usize>(),
-        "runs_redrawn": results.iter().filter(|r| r.redraws > 0).count(),
+        "redraws": rows.iter().map(|r| r.redraws).sum::<usize>(),
+        "runs_redrawn": rows.iter().filter(|r| r.redraws > 0).count(),
         "threads": threads,
         "wall_s": wall_s,
-        "runs_per_s": results.len() as f64 / wall_s.max(1e-12),
-        "runs_with_zone_violations": ok.iter().filter(|m| m.zone_violation_samples > 0.0).count(),
+        "runs_per_s": rows.len() as f64 / wall_s.max(1e-12),
+        "runs_with_zone_violations": ok.iter().filter(|m| m[zone_violations] > 0.0).count(),
         "metrics": metrics,
     })
-}
-
-/// The FMU form of every run: parameters and inputs of LyraController and LyraPlant that make
-/// the same loop under a master coupling them at the control period. Err when the base
-/// scenario has something the FMUs do not (a keep-out slew, a moving reference, non-orthogonal
-/// wheels, a dead band, non-constant or known disturbances, the Rapier plant).
-pub fn fmu_plan(spec: &CampaignSpec) -> Result<serde_json::Value, CampaignError> {
-    let (base_table, nominal) = base(spec)?;
-    let mut runs = Vec::new();
-    for i in 0..spec.runs {
-        let d = draw(spec, &base_table, &nominal, i);
-        let entry = match d.scenario {
-            Err(why) => {
-                serde_json::json!({"run": i, "status": "rejected", "reason": why.to_string()})
-            }
-            Ok(s) => {
-                let mut e = fmu_run(&s, &d.table)?;
-                e["run"] = i.into();
-                e["status"] = "ok".into();
-                e
-            }
-        };
-        runs.push(entry);
-    }
-    Ok(serde_json::json!({"campaign": spec.name, "metrics": &METRICS[..6], "runs": runs}))
-}
-
-fn fmu_run(s: &Scenario, table: &toml::Table) -> Result<serde_json::Value, CampaignError> {
-    let no = |why: &'static str| Err(CampaignError::NotFmu(why));
-    if s.rapier.is_some() {
-        return no("the Rapier plant (the plant FMU's parameter is not dispersed here)");
-    }
-    let Control::ThreeAxis { law, reference } = &s.control else {
-        return no("a keep-out slew (the controller FMU has the three-axis laws only)");
-    };
-    let kind = lookup(table, "reference.kind")
-        .and_then(|v| v.as_str())
-        .unwrap_or("inertial");
-    if kind != "inertial" {
-        return no("a moving reference");
-    }
-    if lookup(table, "actuator.min_torque").is_some() {
-        return no("a minimum torque");
-    }
-    let wheels = s.wheels.wheels();
-    let axes = [Vector3::x(), Vector3::y(), Vector3::z()];
-    if wheels.len() != 3
-        || wheels
-            .iter()
-            .zip(&axes)
-            .any(|(w, a)| (w.axis - a).norm() > 1e-12)
-        || wheels.iter().any(|w| {
-            w.axial_inertia != wheels[0].axial_inertia
-                || w.max_momentum != wheels[0].max_momentum
-                || w.max_torque != s.wheels.body_torque_limit()
-        })
-    {
-        return no("the wheels must be three alike along the body axes with the actuator's limit");
-    }
-    let mut m_dist = Vector3::zeros();
-    if let Some(list) = table.get("disturbance").and_then(|v| v.as_array()) {
-        for d in list {
-            let kind = d.get("kind").and_then(|k| k.as_str()).unwrap_or("");
-            let known = d.get("known").and_then(|k| k.as_bool()).unwrap_or(false);
-            if kind != "constant" || known {
-                return no("only unknown constant disturbances map to the plant's m_dist");
-            }
-        }
-        for dist in &s.disturbances {
-            m_dist += dist
-                .model
-                .torque(0.0, &Attitude::identity(), &Vector3::zeros());
-        }
-    }
-    let (law_id, gains) = match *law {
-        ThreeAxisLaw::Quaternion { k_q, k_w, .. } => {
-            (0, serde_json::json!({"k_q": k_q, "k_w": k_w}))
-        }
-        ThreeAxisLaw::Dcm { k_a, k_w } => (1, serde_json::json!({"k_a": k_a, "k_w": k_w})),
-        ThreeAxisLaw::Mrp { k, p } => (2, serde_json::json!({"K": k, "P": p})),
-    };
-    let (integrator, step) = match s.integrator {
-        lyra_plant::analytic::Integrator::Rk4 { dt } => (0, serde_json::json!({"dt": dt})),
-        lyra_plant::analytic::Integrator::Adaptive(ref dp) => {
-            (1, serde_json::json!({"rtol": dp.rtol}))
-        }
-    };
-    let j = s.inertia;
-    let mut controller = serde_json::json!({
-        "law": law_id,
-        "M0": s.wheels.body_torque_limit(),
-        "H_max": wheels[0].max_momentum,
-        "hold": s.control_period,
-    });
-    let mut plant = serde_json::json!({
-        "integrator": integrator,
-        "wheel_inertia": wheels[0].axial_inertia,
-    });
-    for r in 0..3 {
-        for c in 0..3 {
-            let name = format!("J[{},{}]", r + 1, c + 1);
-            controller[&name] = j[(r, c)].into();
-            plant[&name] = j[(r, c)].into();
-        }
-    }
-    for (k, v) in gains.as_object().into_iter().flatten() {
-        controller[k] = v.clone();
-    }
-    for (k, v) in step.as_object().into_iter().flatten() {
-        plant[k] = v.clone();
-    }
-    let q0 = s.attitude0.scalar_first();
-    let h0 = s.wheels.body_momentum(&s.wheel_momenta0);
-    for i in 0..4 {
-        plant[&format!("q0[{}]", i + 1)] = q0[i].into();
-    }
-    for i in 0..3 {
-        plant[&format!("w0[{}]", i + 1)] = s.w0[i].into();
-        plant[&format!("h0[{}]", i + 1)] = h0[i].into();
-    }
-    let q_ref = reference.at(0.0).attitude.scalar_first();
-    Ok(serde_json::json!({
-        "duration": s.duration,
-        "period": s.control_period,
-        "controller": controller,
-        "plant": plant,
-        "inputs": {"q_ref": q_ref, "m_dist": [m_dist.x, m_dist.y, m_dist.z]},
-    }))
 }

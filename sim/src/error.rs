@@ -11,6 +11,9 @@ pub struct ScenarioError {
     pub line: Option<usize>,
     /// Dotted path of the field, like `wheels[1].axis` (empty for syntax errors).
     pub field: String,
+    /// The field's value as the file writes it (like `-0.5` or `[1, 0, 0]`), when the field
+    /// is in the file: the message says the same in its own words.
+    pub value: Option<String>,
     /// What is wrong, with the value.
     pub message: String,
 }
@@ -31,9 +34,9 @@ impl std::fmt::Display for ScenarioError {
 /// Why a campaign or a Monte Carlo could not start.
 #[derive(Debug, Error, PartialEq)]
 pub enum CampaignError {
-    /// The base scenario does not parse or validate (the message names file, line, field).
+    /// The base scenario does not parse or validate (the error names file, line, field).
     #[error("{0}")]
-    Base(String),
+    Base(ScenarioError),
     /// The thread pool could not start.
     #[error("--threads: cannot start {threads} threads: {reason}")]
     Threads {
@@ -41,6 +44,14 @@ pub enum CampaignError {
         threads: usize,
         /// rayon's reason.
         reason: String,
+    },
+    /// A run asked for that the campaign does not have.
+    #[error("runs: run {index} is not in the campaign, which has runs 0 to {} (runs = {runs})", runs.saturating_sub(1))]
+    RunIndex {
+        /// The index asked for.
+        index: usize,
+        /// The campaign's number of runs.
+        runs: usize,
     },
     /// The base scenario has something the FMUs do not.
     #[error("the base scenario cannot run as FMUs: {0}")]

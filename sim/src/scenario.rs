@@ -170,6 +170,7 @@ fn read_file(path: &Path) -> Result<String, ScenarioError> {
         file: path.display().to_string(),
         line: None,
         field: String::new(),
+        value: None,
         message: format!("cannot read the file: {e}"),
     })
 }

@@ -1,7 +1,7 @@
 //! Campaigns: determinism whatever the thread count, the inertia policy, dispersions of zone
 //! and route geometry, and refusals (existing results, bad dispersions).
 
-use lyra::campaign::{run, runs_csv};
+use lyra::campaign::{rows, run, run_some, runs_csv, runs_csv_line};
 use lyra::scenario::campaign::{load, InertiaPolicy, Spread};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -19,11 +19,37 @@ fn campaign_results_do_not_depend_on_the_thread_count() {
     let (one, t1) = run(&spec, 1, |_| {}).unwrap();
     let (two, t2) = run(&spec, 2, |_| {}).unwrap();
     assert_eq!((t1, t2), (1, 2));
-    assert_eq!(runs_csv(&spec, &one), runs_csv(&spec, &two));
+    assert_eq!(runs_csv(&spec, &rows(&one)), runs_csv(&spec, &rows(&two)));
     assert!(one.iter().all(|r| r.outcome.is_ok()));
     spec.seed += 1;
     let (other, _) = run(&spec, 2, |_| {}).unwrap();
-    assert_ne!(runs_csv(&spec, &one), runs_csv(&spec, &other));
+    assert_ne!(runs_csv(&spec, &rows(&one)), runs_csv(&spec, &rows(&other)));
+}
+
+/// Any split of the campaign into parts, run in any order, gives the whole campaign's rows:
+/// a run depends on the seed and its index only (what Dask chunks rely on). An index beyond
+/// the campaign is refused, naming it.
+#[test]
+fn campaign_parts_in_any_order_make_the_whole_campaign() {
+    let mut spec = load(&campaign_file()).unwrap();
+    spec.runs = 30;
+    let (whole, _) = run(&spec, 2, |_| {}).unwrap();
+    let mut parts = Vec::new();
+    for chunk in [&[17usize, 3, 29][..], &[0, 1, 2], &[28, 27]] {
+        let (r, _) = run_some(&spec, chunk, 1, |_| {}).unwrap();
+        assert_eq!(r.iter().map(|r| r.index).collect::<Vec<_>>(), chunk);
+        parts.extend(rows(&r));
+    }
+    // Compared as runs.csv lines: the metrics a run has not (NaN) are equal there.
+    let by_index = rows(&whole);
+    for p in &parts {
+        assert_eq!(runs_csv_line(p), runs_csv_line(&by_index[p.index]));
+    }
+    let e = run_some(&spec, &[5, 30], 1, |_| {}).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "runs: run 30 is not in the campaign, which has runs 0 to 29 (runs = 30)"
+    );
 }
 
 /// Inertia dispersions wide enough to break the triangle inequality often: "resample" redraws
@@ -256,7 +282,7 @@ fn campaigns_count_zone_violations_per_run() {
             assert_eq!(m.zone_violation_samples > 0.0, entered, "{base}: {m:?}");
             assert_eq!(m.min_zone_margin_rad < 0.0, entered, "{base}: {m:?}");
         }
-        let report = lyra::campaign::report(&spec, &results, 2, 1.0);
+        let report = lyra::campaign::report(&spec, &rows(&results), 2, 1.0);
         assert_eq!(
             report["runs_with_zone_violations"],
             if entered { 3 } else { 0 }

@@ -17,6 +17,7 @@ impl<'a> Locator<'a> {
             file: file.to_string(),
             line: e.span().map(|s| line_of(text, s.start)),
             field: String::new(),
+            value: None,
             message: e.message().to_string(),
         })?;
         Ok(Self {
@@ -31,6 +32,7 @@ impl<'a> Locator<'a> {
             file: self.file.clone(),
             line: self.line(field),
             field: field.to_string(),
+            value: self.value_text(field),
             message,
         }
     }
@@ -40,13 +42,31 @@ impl<'a> Locator<'a> {
             file: self.file.clone(),
             line: e.span().map(|s| line_of(self.text, s.start)),
             field: String::new(),
+            value: None,
             message: e.message().trim().to_string(),
         }
     }
 
     /// The line of `field` (like `wheels[1].axis`), or of its nearest existing parent.
     pub(super) fn line(&self, field: &str) -> Option<usize> {
+        self.find(field)
+            .map(|(span, _)| line_of(self.text, span.start))
+    }
+
+    /// The text of `field`'s value in the file, when the field itself (not only a parent) is
+    /// there.
+    pub(super) fn value_text(&self, field: &str) -> Option<String> {
+        match self.find(field)? {
+            (span, true) => self.text.get(span).map(|s| s.trim().to_string()),
+            (_, false) => None,
+        }
+    }
+
+    /// The span of `field`'s value, or of its nearest existing parent's, and whether it is the
+    /// field's own.
+    fn find(&self, field: &str) -> Option<(std::ops::Range<usize>, bool)> {
         let mut best = None;
+        let mut exact = false;
         let mut node: Option<&toml::de::DeValue> = None;
         let mut table = Some(self.root.get_ref());
         for part in field.split('.') {
@@ -61,22 +81,26 @@ impl<'a> Locator<'a> {
                 (Some(t), _) => t.get(key),
                 _ => None,
             };
+            exact = false;
             let Some(value) = current else { break };
-            best = Some(value.span().start);
+            best = Some(value.span());
             let mut v = value.get_ref();
-            if let (Some(i), toml::de::DeValue::Array(items)) = (index, v) {
-                match items.get(i) {
+            match (index, v) {
+                (Some(i), toml::de::DeValue::Array(items)) => match items.get(i) {
                     Some(item) => {
-                        best = Some(item.span().start);
+                        best = Some(item.span());
                         v = item.get_ref();
                     }
                     None => break,
-                }
+                },
+                (Some(_), _) => break,
+                (None, _) => {}
             }
+            exact = true;
             node = Some(v);
             table = v.as_table();
         }
-        best.map(|offset| line_of(self.text, offset))
+        best.map(|span| (span, exact))
     }
 
     /// NaN or Inf anywhere is an error, named by its path.
@@ -94,6 +118,7 @@ impl<'a> Locator<'a> {
                             file: loc.file.clone(),
                             line: Some(line_of(loc.text, value.span().start)),
                             field: path.to_string(),
+                            value: Some(f.as_str().to_string()),
                             message: format!("{s} is not a finite number"),
                         });
                     }
@@ -138,4 +163,30 @@ pub(super) fn positive(loc: &Locator, field: &str, value: f64) -> Result<f64, Sc
 
 pub(super) fn vector(v: [f64; 3]) -> Vector3<f64> {
     Vector3::new(v[0], v[1], v[2])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TEXT: &str = "duration = 10.0\n[spacecraft]\ninertia = [1.0, -2.5, 3.0]\n\n[[wheels]]\naxis = [0, 0, 1]\n";
+
+    #[test]
+    fn an_error_carries_the_line_and_the_value_as_written() {
+        let loc = Locator::new(TEXT, "s.toml").expect("parses");
+        let e = loc.error("spacecraft.inertia[1]", "must be positive".into());
+        assert_eq!((e.line, e.value.as_deref()), (Some(3), Some("-2.5")));
+        let e = loc.error("wheels[0].axis", "not a unit vector".into());
+        assert_eq!((e.line, e.value.as_deref()), (Some(6), Some("[0, 0, 1]")));
+        assert_eq!(e.to_string(), "s.toml:6: wheels[0].axis: not a unit vector");
+    }
+
+    #[test]
+    fn a_missing_field_has_its_parents_line_and_no_value() {
+        let loc = Locator::new(TEXT, "s.toml").expect("parses");
+        let e = loc.error("spacecraft.mass", "is required".into());
+        assert_eq!((e.line, e.value), (Some(2), None));
+        let e = loc.error("spacecraft.inertia[7]", "out of range".into());
+        assert_eq!((e.line, e.value), (Some(3), None));
+    }
 }

@@ -1,0 +1,222 @@
+//! The design tools' answers as JSON: accuracy bounds (sec. 1.5–1.6), the smallest gains for
+//! a requirement, and both solutions of (4.9). `lyra bounds`, `lyra design` and
+//! `lyra desat solve` print them; Python's `lyra.bounds`, `lyra.design` and
+//! `lyra.desat_solve` return them as dicts. The numbers come from `lyra_controller`; this
+//! module checks the arguments and names the fields.
+
+use crate::scenario::validate_inertia;
+use lyra_controller::bounds::{self, AxisLoop, Damping};
+use nalgebra::Matrix3;
+use thiserror::Error;
+
+/// Which law's attitude gain is given.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Law {
+    /// The DCM law (1.5): k_a.
+    Dcm,
+    /// The quaternion law (1.6): k_q, equivalent to k_a = k_q / 4.
+    Quaternion,
+}
+
+/// Why an argument was refused. Arguments are named as Python spells them (`k_w`);
+/// [`ArgError::cli_message`] spells them as the command line does (`--k-w`).
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum ArgError {
+    /// A number that must be finite and positive.
+    #[error("{arg} = {value} must be finite and positive")]
+    NotPositive {
+        /// The argument.
+        arg: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// Other than three principal moments.
+    #[error("inertia takes three principal moments A,B,C; got {0:?}")]
+    InertiaCount(Vec<f64>),
+    /// Moments that are no body's.
+    #[error("inertia: {0}")]
+    Inertia(#[from] lyra_controller::inertia::InertiaError),
+    /// The law's attitude gain given in the other law's form.
+    #[error("the {law} law takes {takes} (and not {not})")]
+    GainForm {
+        /// The law.
+        law: &'static str,
+        /// The gain it takes.
+        takes: &'static str,
+        /// The gain given instead.
+        not: &'static str,
+    },
+    /// A value outside what the tool can answer, in the library's words.
+    #[error("{0}")]
+    Domain(String),
+}
+
+/// `k_w` as a command-line option: `--k-w`.
+fn option(arg: &str) -> String {
+    format!("--{}", arg.replace('_', "-"))
+}
+
+impl ArgError {
+    /// The message with the arguments spelled as the command line's options.
+    pub fn cli_message(&self) -> String {
+        match self {
+            ArgError::NotPositive { arg, value } => {
+                format!("{} = {value} must be finite and positive", option(arg))
+            }
+            ArgError::InertiaCount(v) => {
+                format!("--inertia takes three principal moments A,B,C; got {v:?}")
+            }
+            ArgError::Inertia(e) => format!("--inertia: {e}"),
+            ArgError::GainForm { law, takes, not } => format!(
+                "the {law} law takes {} (and not {})",
+                option(takes),
+                option(not)
+            ),
+            ArgError::Domain(m) => m.clone(),
+        }
+    }
+}
+
+fn check_inertia(inertia: &[f64]) -> Result<[f64; 3], ArgError> {
+    if inertia.len() != 3 {
+        return Err(ArgError::InertiaCount(inertia.to_vec()));
+    }
+    let j = [inertia[0], inertia[1], inertia[2]];
+    validate_inertia(&Matrix3::from_diagonal(&j.into()))?;
+    Ok(j)
+}
+
+fn check_positive(arg: &'static str, value: f64) -> Result<f64, ArgError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(ArgError::NotPositive { arg, value })
+    }
+}
+
+fn damping_name(d: Damping) -> &'static str {
+    match d {
+        Damping::Over => "over",
+        Damping::Critical => "critical",
+        Damping::Under => "under",
+    }
+}
+
+/// The accuracy bounds under a disturbance bounded by `m_max` (sec. 1.5–1.6), per axis of the
+/// principal inertias, with each axis loop's damping. The quaternion law's k_q enters as its
+/// DCM equivalent k_a = k_q / 4.
+pub fn bounds(
+    inertia: &[f64],
+    law: Law,
+    k_a: Option<f64>,
+    k_q: Option<f64>,
+    k_w: f64,
+    m_max: f64,
+) -> Result<serde_json::Value, ArgError> {
+    let j = check_inertia(inertia)?;
+    let k_w = check_positive("k_w", k_w)?;
+    let m_max = check_positive("m_max", m_max)?;
+    let k_a = match (law, k_a, k_q) {
+        (Law::Dcm, Some(k), None) => check_positive("k_a", k)?,
+        (Law::Quaternion, None, Some(k)) => check_positive("k_q", k)? / 4.0,
+        (Law::Dcm, _, _) => {
+            return Err(ArgError::GainForm {
+                law: "dcm",
+                takes: "k_a",
+                not: "k_q",
+            })
+        }
+        (Law::Quaternion, _, _) => {
+            return Err(ArgError::GainForm {
+                law: "quaternion",
+                takes: "k_q",
+                not: "k_a",
+            })
+        }
+    };
+    let b = bounds::bounds(j, k_a, k_w, m_max);
+    let damping: Vec<&str> = j
+        .iter()
+        .map(|&inertia| damping_name(AxisLoop { inertia, k_a, k_w }.damping()))
+        .collect();
+    Ok(serde_json::json!({
+        "law": if law == Law::Dcm { "dcm" } else { "quaternion" },
+        "k_a_equivalent": k_a,
+        "attitude_rad": b.attitude_rad,
+        "rate_rad_s": b.rate_rad_s,
+        "damping": damping,
+    }))
+}
+
+/// The smallest gains that keep the attitude within `attitude_rad` and the rate within
+/// `rate_rad_s` per axis under a disturbance bounded by `m_max`.
+pub fn design(
+    inertia: &[f64],
+    m_max: f64,
+    attitude_rad: f64,
+    rate_rad_s: f64,
+) -> Result<serde_json::Value, ArgError> {
+    let j = check_inertia(inertia)?;
+    let d = bounds::design(j, m_max, attitude_rad, rate_rad_s)
+        .map_err(|e| ArgError::Domain(e.to_string()))?;
+    Ok(serde_json::json!({
+        "k_a": d.k_a,
+        "k_q": d.k_q,
+        "k_w": d.k_w,
+        "attitude_rad": d.bounds.attitude_rad,
+        "rate_rad_s": d.bounds.rate_rad_s,
+    }))
+}
+
+/// Both solutions of (4.9), minimising f sin(φ+ψ) + θ(g sin φ − h sin ψ) over |θ| ≤ θ_max:
+/// exact (Appendix A) and approximate (4.11); angles in radians. `theta_max_deg` in (0, 90).
+pub fn desat_solve(
+    f: f64,
+    g: f64,
+    h: f64,
+    theta_max_deg: f64,
+) -> Result<serde_json::Value, ArgError> {
+    use lyra_controller::guidance::desaturation::solver::{Problem, ProblemError, Solution};
+    let p = Problem::new(f, g, h, theta_max_deg.to_radians()).map_err(|e| match e {
+        ProblemError::ThetaMax(_) => ArgError::Domain(format!(
+            "--theta-max-deg = {theta_max_deg} must be in (0, 90)"
+        )),
+        other => ArgError::Domain(format!("--{other}")),
+    })?;
+    let json = |s: Solution| serde_json::json!({"phi": s.phi, "psi": s.psi, "theta": s.theta, "value": s.value});
+    Ok(serde_json::json!({"exact": json(p.solve_exact()), "approx": json(p.solve_approx())}))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn arguments_are_named_in_either_spelling() {
+        let e = bounds(&[1.0, 1.0, 1.0], Law::Dcm, Some(1.0), None, -1.0, 1e-3).unwrap_err();
+        assert_eq!(e.to_string(), "k_w = -1 must be finite and positive");
+        assert_eq!(e.cli_message(), "--k-w = -1 must be finite and positive");
+        let e = bounds(
+            &[1.0, 1.0, 1.0],
+            Law::Quaternion,
+            Some(1.0),
+            None,
+            1.0,
+            1e-3,
+        );
+        assert_eq!(
+            e.unwrap_err().cli_message(),
+            "the quaternion law takes --k-q (and not --k-a)"
+        );
+    }
+
+    /// The quaternion law's bounds are the DCM law's at k_a = k_q / 4.
+    #[test]
+    fn the_quaternion_gain_enters_as_its_dcm_equivalent() {
+        let j = [2.0, 3.0, 4.0];
+        let q = bounds(&j, Law::Quaternion, None, Some(0.8), 1.5, 1e-3).unwrap();
+        let d = bounds(&j, Law::Dcm, Some(0.2), None, 1.5, 1e-3).unwrap();
+        assert_eq!(q["attitude_rad"], d["attitude_rad"]);
+        assert_eq!(q["k_a_equivalent"], 0.2);
+    }
+}

@@ -1,0 +1,247 @@
+//! A scenario run from its file to its outputs: what `lyra run` does, and what Python's
+//! `lyra.run` does. A scenario (a file, or TOML text) is read and validated once, simulated
+//! by the one closed loop (`lyra_sim::simulation`) or chapter 4's desaturation loop
+//! (`lyra_sim::desat`), and the finished run keeps what its writers need: the recording, the
+//! figures, and for a slew its sky map.
+
+use crate::output::{self, RunMeta, WriteError};
+use crate::plots::SkyMap;
+use lyra_plant::Plant;
+use lyra_sim::desat::{DesatScenario, DesatStats};
+use lyra_sim::error::ScenarioError;
+use lyra_sim::observe::tally::RunStats;
+use lyra_sim::recording::Recording;
+use lyra_sim::scenario::{desat, Scenario};
+use lyra_sim::simulation::Simulation;
+use std::path::Path;
+use thiserror::Error;
+
+/// A validated scenario of either loop.
+pub enum Loaded {
+    /// Chapters 1–3: a tracking law, a keep-out slew or a route, in the closed loop.
+    Scenario(Box<Scenario>),
+    /// Chapter 4: wheel desaturation, in the event-driven loop.
+    Desaturation(Box<DesatScenario>),
+}
+
+/// Read and validate a scenario file of either kind.
+pub fn load_file(path: &Path) -> Result<Loaded, ScenarioError> {
+    let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+        file: path.display().to_string(),
+        line: None,
+        field: String::new(),
+        value: None,
+        message: format!("cannot read the file: {e}"),
+    })?;
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    load_text(&text, &path.display().to_string(), &base)
+}
+
+/// Validate a scenario given as TOML text: `file` names it in errors, `base` resolves the
+/// relative paths inside it (torque tables, GeoJSON routes).
+pub fn load_text(text: &str, file: &str, base: &Path) -> Result<Loaded, ScenarioError> {
+    if desat::is_desaturation(text) {
+        desat::from_toml(text, file).map(|s| Loaded::Desaturation(Box::new(s)))
+    } else {
+        Scenario::from_toml(text, file, base).map(|s| Loaded::Scenario(Box::new(s)))
+    }
+}
+
+/// Why a validated scenario did not run to its end.
+#[derive(Debug, Error)]
+pub enum RunError {
+    /// The plant could not be built from the scenario (bad input).
+    #[error("{0}")]
+    Plant(String),
+    /// The simulation stopped with an error.
+    #[error("simulation failed: {0}")]
+    Failed(String),
+}
+
+/// A closed-loop run's results.
+pub struct ClosedLoopRun {
+    /// What `summary.json` says besides the figures.
+    pub name: String,
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Control period, s.
+    pub control_period: f64,
+    /// Whether the scenario asks for plots.
+    pub plots: bool,
+    /// How the scenario was read, where the user should know.
+    pub notes: Vec<String>,
+    /// The planner's warnings (keep-out slews).
+    pub warnings: Vec<String>,
+    /// The recorded samples.
+    pub recording: Recording,
+    /// The run's figures.
+    pub stats: RunStats,
+    /// A slew's sky map.
+    pub sky: Option<SkyMap>,
+    /// The Rapier plant's bodies, for `scene.glb` (empty for the analytic plant).
+    pub scene: Vec<lyra_plant::SceneBody>,
+}
+
+/// A desaturation run's results.
+pub struct DesaturationRun {
+    /// The scenario.
+    pub scenario: DesatScenario,
+    /// The recorded samples.
+    pub recording: Recording,
+    /// The run's figures.
+    pub stats: DesatStats,
+}
+
+/// A finished run of either loop.
+pub enum Finished {
+    /// Chapters 1–3.
+    ClosedLoop(Box<ClosedLoopRun>),
+    /// Chapter 4.
+    Desaturation(Box<DesaturationRun>),
+}
+
+/// Simulate a validated scenario to its end; `progress` gets the fraction done.
+pub fn simulate(loaded: Loaded, mut progress: impl FnMut(f64)) -> Result<Finished, RunError> {
+    match loaded {
+        Loaded::Desaturation(s) => {
+            let (recording, stats) =
+                lyra_sim::desat::run(&s, progress).map_err(|e| RunError::Failed(e.to_string()))?;
+            Ok(Finished::Desaturation(Box::new(DesaturationRun {
+                scenario: *s,
+                recording,
+                stats,
+            })))
+        }
+        Loaded::Scenario(s) => {
+            let (name, duration, control_period, plots) =
+                (s.name.clone(), s.duration, s.control_period, s.plots);
+            let notes = s.notes.clone();
+            let warnings = match &s.control {
+                lyra_sim::control::Control::Slew(slew) => slew.report.warnings.clone(),
+                lyra_sim::control::Control::ThreeAxis { .. } => Vec::new(),
+            };
+            let mut sim =
+                Simulation::from_scenario(*s).map_err(|e| RunError::Plant(e.to_string()))?;
+            let (recording, stats) = sim
+                .run(&mut progress)
+                .map_err(|e| RunError::Failed(e.to_string()))?;
+            Ok(Finished::ClosedLoop(Box::new(ClosedLoopRun {
+                sky: sim.control.slew().map(|slew| SkyMap::of(slew, duration)),
+                scene: sim.plant.scene(),
+                name,
+                duration,
+                control_period,
+                plots,
+                notes,
+                warnings,
+                recording,
+                stats,
+            })))
+        }
+    }
+}
+
+impl ClosedLoopRun {
+    fn meta(&self) -> RunMeta<'_> {
+        RunMeta {
+            name: &self.name,
+            duration: self.duration,
+            control_period: self.control_period,
+            plots: self.plots,
+            notes: &self.notes,
+        }
+    }
+
+    /// The keep-out violation, if the axis entered a zone: when, which zone, how deep.
+    pub fn violation(&self) -> Option<String> {
+        let slew = self.stats.slew.as_ref()?;
+        let v = slew.first_violation.as_ref()?;
+        let deepest = slew
+            .min_margin_rad
+            .iter()
+            .find(|(name, _)| *name == v.zone)
+            .map_or(v.depth_rad, |(_, m)| -m);
+        Some(format!(
+            "the axis entered keep-out zone `{}` at t = {:.3} s ({:.3}° deep then, {:.3}° at the deepest)",
+            v.zone,
+            v.t,
+            v.depth_rad.to_degrees(),
+            deepest.to_degrees(),
+        ))
+    }
+}
+
+impl DesaturationRun {
+    /// The Sun-angle violation, if the Sun left its limit once inside it.
+    pub fn violation(&self) -> Option<String> {
+        let sun = &self.stats.sun;
+        let v = sun.violation.as_ref()?;
+        Some(format!(
+            "the Sun left its limit of {:.3}° (θ_max + {:.1}°) at t = {:.1} s ({:.3}° from the panels' mean normal then, {:.3}° past θ_max at the deepest)",
+            sun.limit_rad.to_degrees(),
+            lyra_sim::desat::SUN_ANGLE_TOLERANCE.to_degrees(),
+            v.t_s,
+            v.angle_rad.to_degrees(),
+            v.deepest_over_theta_max_rad.to_degrees(),
+        ))
+    }
+}
+
+impl Finished {
+    /// The scenario's name.
+    pub fn name(&self) -> &str {
+        match self {
+            Finished::ClosedLoop(r) => &r.name,
+            Finished::Desaturation(r) => &r.scenario.name,
+        }
+    }
+
+    /// The recorded samples (the columns of `timeseries.csv`).
+    pub fn recording(&self) -> &Recording {
+        match self {
+            Finished::ClosedLoop(r) => &r.recording,
+            Finished::Desaturation(r) => &r.recording,
+        }
+    }
+
+    /// `summary.json`'s content, with the plot list empty (only [`Finished::write`] draws
+    /// them).
+    pub fn summary(&self) -> Result<serde_json::Value, WriteError> {
+        match self {
+            Finished::ClosedLoop(r) => {
+                output::run_summary(&r.meta(), &r.recording, &r.stats, Vec::new())
+            }
+            Finished::Desaturation(r) => Ok(output::desaturation_summary(
+                &r.scenario,
+                &r.stats,
+                Vec::new(),
+            )),
+        }
+    }
+
+    /// Write every output into `dir`, all or nothing: the same files as `lyra run`.
+    pub fn write(&self, dir: &Path) -> Result<(), WriteError> {
+        match self {
+            Finished::ClosedLoop(r) => output::write_all(
+                dir,
+                &r.meta(),
+                &r.recording,
+                &r.stats,
+                r.sky.as_ref(),
+                &r.scene,
+            ),
+            Finished::Desaturation(r) => {
+                output::write_desaturation(dir, &r.scenario, &r.recording, &r.stats)
+            }
+        }
+    }
+
+    /// The guarantee the run broke, if any (a keep-out zone entered, the Sun past its limit):
+    /// the outputs are still complete, and the caller must say so.
+    pub fn violation(&self) -> Option<String> {
+        match self {
+            Finished::ClosedLoop(r) => r.violation(),
+            Finished::Desaturation(r) => r.violation(),
+        }
+    }
+}
