@@ -1,8 +1,14 @@
-"""Run a lyra campaign on a Dask cluster: lyra draws the runs (`lyra campaign --plan-only`),
-and each run executes the lyra FMUs (LyraController + LyraPlant, coupled by a small master
-loop) on a Dask worker. The per-run metrics are the native campaign's, from the FMUs' outputs.
+"""Run a lyra campaign on a Dask cluster.
+
+The native route (the default) sends chunks of run indices to the workers, and each worker
+runs its chunk with lyra's own core (`lyra.campaign`), so the results are `lyra campaign`'s.
+The FMU route (`--fmu`) runs each run through the two FMUs coupled by a small master loop,
+as the cross-check of the FMUs against the native loop.
 """
 
-from .campaign import METRICS, run_campaign, run_fmu_loop
+from .campaign import METRICS, run_fmu_loop
+from .campaign import run_campaign as run_fmu_campaign
+from .native import chunks, run_chunk
+from .native import run_campaign as run_native_campaign
 
-__all__ = ["METRICS", "run_campaign", "run_fmu_loop"]
+__all__ = ["METRICS", "chunks", "run_chunk", "run_fmu_campaign", "run_fmu_loop", "run_native_campaign"]

@@ -1,39 +1,56 @@
 """python -m lyra_dask CAMPAIGN.toml (--scheduler ADDRESS | --local-workers N) [--out DIR]
 
-Draws the campaign's runs with `lyra campaign --plan-only`, runs them through the FMUs on a
-Dask cluster and writes runs.csv (index, status, the metrics) and report.json (wall time,
-workers) into DIR.
+Runs a lyra campaign on a Dask cluster and writes runs.csv and report.json into DIR: the same
+files as `lyra campaign`, with the same runs whatever the chunking. Each worker runs chunks of
+runs with lyra's native core (the `lyra` package). With --fmu, each run goes through the two
+FMUs instead (the FMU cross-check; runs.csv then holds the FMU metrics).
 """
 
 import argparse
 import csv
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
 import time
-
-from .campaign import METRICS, run_campaign
 
 
 def _root():
     return os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 
 
-def main(argv=None):
-    p = argparse.ArgumentParser(prog="python -m lyra_dask", description=__doc__.splitlines()[0])
-    p.add_argument("campaign", help="campaign TOML file")
-    where = p.add_mutually_exclusive_group(required=True)
-    where.add_argument("--scheduler", help="address of a running Dask scheduler, e.g. tcp://10.0.0.5:8786")
-    where.add_argument("--local-workers", type=int, help="start a LocalCluster of N worker processes")
-    p.add_argument("--out", default="out/dask_campaign", help="output directory")
-    p.add_argument("--timeout", type=float, default=10.0, help="seconds to wait for the scheduler")
-    p.add_argument("--lyra", default=os.path.join(_root(), "target", "release", "lyra"), help="the lyra binary")
-    p.add_argument("--fmu-dir", default=os.path.join(_root(), "target", "fmu"), help="where LyraController.fmu and LyraPlant.fmu are")
-    args = p.parse_args(argv)
+def _write_all_or_nothing(out, files):
+    """Write {name: text} into out: every file or none (a failed write leaves out as it was)."""
+    os.makedirs(out, exist_ok=True)
+    partial = tempfile.mkdtemp(prefix=".partial-", dir=out)
+    try:
+        for name, text in files.items():
+            with open(os.path.join(partial, name), "w", newline="") as f:
+                f.write(text)
+        for name in files:
+            os.replace(os.path.join(partial, name), os.path.join(out, name))
+    finally:
+        shutil.rmtree(partial, ignore_errors=True)
 
-    from dask.distributed import Client, LocalCluster
+
+def _native(args, client, workers):
+    import lyra
+
+    from .native import run_campaign
+
+    spec = os.path.abspath(args.campaign)
+    rows, wall = run_campaign(spec, client, chunk=args.chunk)
+    runs_csv, report = lyra.campaign_outputs(spec, rows, threads=workers, wall_s=wall)
+    report["dask_workers"] = workers
+    _write_all_or_nothing(args.out, {"runs.csv": runs_csv, "report.json": json.dumps(report, indent=2)})
+    ok = sum(r["status"] == "ok" for r in rows)
+    return f"{report['campaign']}: {len(rows)} runs ({ok} ok) on {workers} Dask workers in {wall:.2f} s; results in {args.out}"
+
+
+def _fmu(args, client, workers):
+    from .campaign import METRICS, run_campaign
 
     plan_dir = tempfile.mkdtemp(prefix="lyra_plan_")
     drawn = subprocess.run(
@@ -42,10 +59,56 @@ def main(argv=None):
         text=True,
     )
     if drawn.returncode != 0:
-        print(drawn.stderr.strip() or drawn.stdout.strip(), file=sys.stderr)
-        return 2
+        raise SystemExit(drawn.stderr.strip() or drawn.stdout.strip())
     with open(os.path.join(plan_dir, "fmu_plan.json")) as f:
         plan = json.load(f)
+    started = time.perf_counter()
+    results = run_campaign(
+        plan,
+        client,
+        os.path.join(args.fmu_dir, "LyraController.fmu"),
+        os.path.join(args.fmu_dir, "LyraPlant.fmu"),
+    )
+    wall = time.perf_counter() - started
+    with tempfile.TemporaryFile("w+", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["index", "status"] + METRICS)
+        for r in results:
+            w.writerow([r["run"], r["status"]] + [repr(r[m]) if r["status"] == "ok" else "" for m in METRICS])
+        f.seek(0)
+        runs_csv = f.read()
+    report = {"campaign": plan["campaign"], "route": "fmu", "runs": len(results), "dask_workers": workers, "wall_s": wall, "runs_per_s": len(results) / wall}
+    _write_all_or_nothing(args.out, {"runs.csv": runs_csv, "report.json": json.dumps(report, indent=2)})
+    return f"{plan['campaign']}: {len(results)} runs through the FMUs on {workers} Dask workers in {wall:.2f} s; results in {args.out}"
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="python -m lyra_dask", description=__doc__.splitlines()[0])
+    p.add_argument("campaign", help="campaign TOML file")
+    where = p.add_mutually_exclusive_group(required=True)
+    where.add_argument("--scheduler", help="address of a running Dask scheduler, e.g. tcp://10.0.0.5:8786")
+    where.add_argument("--local-workers", type=int, help="start a LocalCluster of N single-threaded worker processes")
+    p.add_argument("--out", default="out/dask_campaign", help="output directory")
+    p.add_argument("--chunk", type=int, default=None, help="runs per task (default: about eight tasks per worker)")
+    p.add_argument("--timeout", type=float, default=10.0, help="seconds to wait for the scheduler")
+    p.add_argument("--fmu", action="store_true", help="run each run through the two FMUs (the cross-check)")
+    p.add_argument("--lyra", default=os.path.join(_root(), "target", "release", "lyra"), help="the lyra binary (--fmu draws with it)")
+    p.add_argument("--fmu-dir", default=os.path.join(_root(), "target", "fmu"), help="where LyraController.fmu and LyraPlant.fmu are (--fmu)")
+    args = p.parse_args(argv)
+    if args.local_workers is not None and args.local_workers < 1:
+        p.error(f"--local-workers {args.local_workers}: at least 1")
+    if args.chunk is not None and args.chunk < 1:
+        p.error(f"--chunk {args.chunk}: at least 1")
+    if not args.fmu:
+        import lyra
+
+        try:
+            lyra.campaign_runs(os.path.abspath(args.campaign))
+        except lyra.ScenarioError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+
+    from dask.distributed import Client, LocalCluster
 
     cluster = None
     try:
@@ -62,32 +125,12 @@ def main(argv=None):
             cluster = LocalCluster(n_workers=args.local_workers, threads_per_worker=1, processes=True, dashboard_address=None)
             client = Client(cluster)
         workers = len(client.scheduler_info()["workers"])
-        started = time.perf_counter()
-        results = run_campaign(
-            plan,
-            client,
-            os.path.join(args.fmu_dir, "LyraController.fmu"),
-            os.path.join(args.fmu_dir, "LyraPlant.fmu"),
-        )
-        wall = time.perf_counter() - started
+        message = (_fmu if args.fmu else _native)(args, client, workers)
         client.close()
     finally:
         if cluster is not None:
             cluster.close()
-
-    os.makedirs(args.out, exist_ok=True)
-    with open(os.path.join(args.out, "runs.csv"), "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["index", "status"] + METRICS)
-        for r in results:
-            w.writerow([r["run"], r["status"]] + [repr(r[m]) if r["status"] == "ok" else "" for m in METRICS])
-    with open(os.path.join(args.out, "report.json"), "w") as f:
-        json.dump(
-            {"campaign": plan["campaign"], "runs": len(results), "workers": workers, "wall_s": wall, "runs_per_s": len(results) / wall},
-            f,
-            indent=2,
-        )
-    print(f"{plan['campaign']}: {len(results)} runs on {workers} Dask workers in {wall:.2f} s; results in {args.out}")
+    print(message)
     return 0
 
 

@@ -1,0 +1,147 @@
+//! What `lyra.run` accepts as a scenario: a path (str or os.PathLike), TOML text, or a dict
+//! in the TOML file's shape. Text and dicts resolve relative paths (torque tables, GeoJSON
+//! routes) against `base_dir`, or the working directory.
+
+use crate::scenario_error;
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use std::path::{Path, PathBuf};
+
+/// A scenario as the core reads it.
+pub(crate) enum Source {
+    /// A file.
+    File(PathBuf),
+    /// TOML text, named `file` in errors.
+    Text { text: String, file: String },
+}
+
+impl Source {
+    /// The scenario argument: a dict is written as TOML; a str holding a newline or `=` is
+    /// TOML text; any other str or os.PathLike is a path.
+    pub(crate) fn from_py(scenario: &Bound<'_, PyAny>) -> PyResult<Self> {
+        if let Ok(dict) = scenario.cast::<PyDict>() {
+            let table = table(dict, "")?;
+            let text = toml::to_string(&table)
+                .map_err(|e| refused(scenario, "", format!("cannot be written as TOML: {e}")))?;
+            return Ok(Source::Text {
+                text,
+                file: "<dict>".into(),
+            });
+        }
+        if let Ok(s) = scenario.cast::<PyString>() {
+            let s: String = s.extract()?;
+            if s.contains('\n') || s.contains('=') {
+                return Ok(Source::Text {
+                    text: s.to_string(),
+                    file: "<string>".into(),
+                });
+            }
+        }
+        match scenario.extract::<PathBuf>() {
+            Ok(path) => Ok(Source::File(path)),
+            Err(_) => Err(refused(
+                scenario,
+                "scenario",
+                format!(
+                    "a path, TOML text or a dict, not {}",
+                    scenario.get_type().name()?
+                ),
+            )),
+        }
+    }
+
+    /// Read and validate it.
+    pub(crate) fn load(
+        &self,
+        py: Python<'_>,
+        base_dir: Option<&Path>,
+    ) -> PyResult<lyra::run::Loaded> {
+        let loaded = match self {
+            Source::File(path) => lyra::run::load_file(path),
+            Source::Text { text, file } => {
+                let base = match base_dir {
+                    Some(b) => b.to_path_buf(),
+                    None => std::env::current_dir().unwrap_or_default(),
+                };
+                lyra::run::load_text(text, file, &base)
+            }
+        };
+        loaded.map_err(|e| scenario_error(py, &e))
+    }
+}
+
+/// A Python dict as a TOML table; `path` names the field in errors.
+fn table(dict: &Bound<'_, PyDict>, path: &str) -> PyResult<toml::Table> {
+    let mut t = toml::Table::new();
+    for (k, v) in dict.iter() {
+        let key: String = k
+            .extract()
+            .map_err(|_| refused(&k, path, format!("the key {k} is not a string")))?;
+        let field = if path.is_empty() {
+            key.clone()
+        } else {
+            format!("{path}.{key}")
+        };
+        t.insert(key, value(&v, &field)?);
+    }
+    Ok(t)
+}
+
+/// A Python value as a TOML value: bool, int, float, str, list or tuple, dict (numpy scalars
+/// through their float or int value).
+fn value(v: &Bound<'_, PyAny>, field: &str) -> PyResult<toml::Value> {
+    if v.is_instance_of::<PyBool>() {
+        return Ok(toml::Value::Boolean(v.extract()?));
+    }
+    if v.is_instance_of::<PyInt>() {
+        return match v.extract::<i64>() {
+            Ok(i) => Ok(toml::Value::Integer(i)),
+            Err(_) => Err(refused(
+                v,
+                field,
+                format!("{v} does not fit a 64-bit integer"),
+            )),
+        };
+    }
+    if v.is_instance_of::<PyFloat>() {
+        return Ok(toml::Value::Float(v.extract()?));
+    }
+    if let Ok(s) = v.cast::<PyString>() {
+        return Ok(toml::Value::String(s.extract()?));
+    }
+    if let Ok(d) = v.cast::<PyDict>() {
+        return Ok(toml::Value::Table(table(d, field)?));
+    }
+    if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+        let items: PyResult<Vec<toml::Value>> = v
+            .try_iter()?
+            .enumerate()
+            .map(|(i, item)| value(&item?, &format!("{field}[{i}]")))
+            .collect();
+        return Ok(toml::Value::Array(items?));
+    }
+    // numpy scalars and other numbers.
+    if let Ok(i) = v.call_method0("__index__").and_then(|i| i.extract::<i64>()) {
+        return Ok(toml::Value::Integer(i));
+    }
+    if let Ok(f) = v.call_method0("__float__").and_then(|f| f.extract::<f64>()) {
+        return Ok(toml::Value::Float(f));
+    }
+    Err(refused(
+        v,
+        field,
+        format!("a {} has no TOML form", v.get_type().name()?),
+    ))
+}
+
+/// `lyra.ScenarioError` for a dict that has no TOML form: the field, the value's repr.
+fn refused(v: &Bound<'_, PyAny>, field: &str, message: String) -> PyErr {
+    let e = lyra_sim::error::ScenarioError {
+        file: "<dict>".into(),
+        line: None,
+        field: field.to_string(),
+        value: v.repr().ok().map(|r| r.to_string()),
+        message,
+    };
+    scenario_error(v.py(), &e)
+}

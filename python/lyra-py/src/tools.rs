@@ -1,0 +1,75 @@
+//! `lyra.bounds`, `lyra.design` and `lyra.desat_solve`: the CLI's design tools, answering
+//! with the dicts `lyra bounds`, `lyra design` and `lyra desat solve` print as JSON.
+
+use crate::{json_to_py, ArgumentError};
+use lyra::answers::{self, ArgError, Law};
+use pyo3::prelude::*;
+
+fn answer<'py>(
+    py: Python<'py>,
+    a: Result<serde_json::Value, ArgError>,
+) -> PyResult<Bound<'py, PyAny>> {
+    match a {
+        Ok(v) => json_to_py(py, &v),
+        Err(e) => Err(ArgumentError::new_err(e.to_string())),
+    }
+}
+
+/// The accuracy bounds under a disturbance bounded by `m_max` N·m (sec. 1.5–1.6) for the
+/// principal inertias `inertia` (A, B, C in kg·m²): `attitude_rad` and `rate_rad_s` per
+/// axis, each axis loop's `damping`, and `k_a_equivalent`. The DCM law (`law="dcm"`) takes
+/// `k_a`, the quaternion law (`law="quaternion"`) `k_q`; both take `k_w` (N·m·s).
+#[pyfunction]
+#[pyo3(signature = (inertia, *, k_w, m_max, law = "dcm", k_a = None, k_q = None))]
+pub fn bounds<'py>(
+    py: Python<'py>,
+    inertia: Vec<f64>,
+    k_w: f64,
+    m_max: f64,
+    law: &str,
+    k_a: Option<f64>,
+    k_q: Option<f64>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let law = match law {
+        "dcm" => Law::Dcm,
+        "quaternion" => Law::Quaternion,
+        other => {
+            return Err(ArgumentError::new_err(format!(
+                "law = {other:?} must be \"dcm\" or \"quaternion\""
+            )))
+        }
+    };
+    answer(py, answers::bounds(&inertia, law, k_a, k_q, k_w, m_max))
+}
+
+/// The smallest gains (`k_a`, `k_q`, `k_w`) that keep each axis within `attitude_rad` and
+/// `rate_rad_s` under a disturbance bounded by `m_max` N·m, with the bounds they reach.
+#[pyfunction]
+#[pyo3(signature = (inertia, *, m_max, attitude_rad, rate_rad_s))]
+pub fn design<'py>(
+    py: Python<'py>,
+    inertia: Vec<f64>,
+    m_max: f64,
+    attitude_rad: f64,
+    rate_rad_s: f64,
+) -> PyResult<Bound<'py, PyAny>> {
+    answer(
+        py,
+        answers::design(&inertia, m_max, attitude_rad, rate_rad_s),
+    )
+}
+
+/// Both solutions of (4.9), minimising f sin(φ+ψ) + θ(g sin φ − h sin ψ) over |θ| ≤ θ_max:
+/// `exact` (Appendix A) and `approx` (4.11), each with `phi`, `psi`, `theta` (rad) and
+/// `value`. `theta_max_deg` in (0, 90).
+#[pyfunction]
+#[pyo3(signature = (*, f, g, h, theta_max_deg))]
+pub fn desat_solve<'py>(
+    py: Python<'py>,
+    f: f64,
+    g: f64,
+    h: f64,
+    theta_max_deg: f64,
+) -> PyResult<Bound<'py, PyAny>> {
+    answer(py, answers::desat_solve(f, g, h, theta_max_deg))
+}
