@@ -3,7 +3,8 @@
 #
 # Needs the Rust toolchain and python3 of the machine image. It packages the FMUs
 # (cargo xtask fmu), makes a Python venv in .venv with the pinned fmpy and friends
-# (python/requirements-test.txt) and installs the pinned Khronos glTF validator into .node
+# (python/requirements-test.txt), installs the lyra package into it (pip install
+# ./python/lyra-py) and installs the pinned Khronos glTF validator into .node
 # (npm), both while the build runs, then runs the Rust tests beside the Python cross-checks.
 # Font files for the PNG plots come with the image (fonts-dejavu-core); when they are missing
 # they are installed here from Debian's packages.
@@ -58,7 +59,10 @@ echo "== format"
 cargo fmt --all --check
 
 # One release build serves everything below: the libraries, the CLI, the FMU library, every
-# test and benchmark target. Clippy lints the workspace's crates during that build (as
+# test and benchmark target. The Python extension (lyra-python) is left to maturin, which
+# `pip install ./python/lyra-py` runs below in the same target folder: it reuses this build
+# and compiles only PyO3 and the extension (PyO3 is configured by maturin's own settings, so a
+# cargo build of it here would be thrown away). Clippy lints the workspace's crates during that build (as
 # `cargo clippy` does, through RUSTC_WORKSPACE_WRAPPER and CLIPPY_ARGS), instead of in a
 # second, check-only pass over every dependency. The wrapper stays set for the whole script,
 # so the later cargo commands find the same build.
@@ -66,7 +70,7 @@ export RUSTC_WORKSPACE_WRAPPER
 RUSTC_WORKSPACE_WRAPPER=$(command -v clippy-driver)
 export CLIPPY_ARGS="-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__"
 echo "== build (release, all targets) with clippy -D warnings"
-cargo build --release --workspace --all-targets --quiet
+cargo build --release --workspace --exclude lyra-python --all-targets --quiet
 echo "== FMUs from that build"
 target/release/xtask fmu --no-build
 
@@ -74,12 +78,16 @@ target/release/xtask fmu --no-build
 # Rust tests: each suite leaves a core idle for much of its time (long single tests), and
 # together they fill both. Their output is shown after the Rust tests'.
 await_setup "$python_setup" python
+# The Python package, exactly as the README installs it (clippy lints it during this build,
+# through the wrapper set above).
+echo "== the Python package (pip install ./python/lyra-py)"
+.venv/bin/pip install --quiet --disable-pip-version-check ./python/lyra-py
 await_setup "$node_setup" node
 echo "== fmpy cross-checks (in the background) and Rust tests"
 (cd python && ../.venv/bin/python -m pytest -q tests) >"$pylog" 2>&1 &
 python_tests=$!
 rust_status=0
-cargo test --release --workspace 2>&1 | tee "$log" || rust_status=$?
+cargo test --release --workspace --exclude lyra-python 2>&1 | tee "$log" || rust_status=$?
 python_status=0
 wait "$python_tests" || python_status=$?
 echo "== fmpy cross-checks"

@@ -79,8 +79,7 @@ enum Command {
         out: PathBuf,
     },
     /// A campaign: a base scenario run many times with dispersed parameters, on all cores.
-    /// Writes runs.csv, report.json, histograms and (when the base maps to the FMUs)
-    /// fmu_plan.json.
+    /// Writes runs.csv, report.json and histograms.
     Campaign {
         /// Campaign TOML file.
         file: PathBuf,
@@ -93,7 +92,8 @@ enum Command {
         /// Overwrite results already in the output directory.
         #[arg(long)]
         force: bool,
-        /// Only draw the runs and write fmu_plan.json (for python/lyra_dask).
+        /// Only draw the runs and write fmu_plan.json, their FMU form (for
+        /// `python -m lyra_dask --fmu`).
         #[arg(long)]
         plan_only: bool,
     },
@@ -322,9 +322,9 @@ fn campaign_cmd(
                 std::fs::write(partial.join(name), text)
                     .map_err(|e| CliError::Failed(format!("writing {name}: {e}")))
             };
-            let plan = campaign::fmu_plan(&spec);
             if plan_only {
-                let plan = plan.map_err(|e| CliError::BadInput(e.to_string()))?;
+                let plan =
+                    campaign::fmu_plan(&spec).map_err(|e| CliError::BadInput(e.to_string()))?;
                 write(
                     "fmu_plan.json",
                     serde_json::to_string_pretty(&plan).unwrap_or_default(),
@@ -354,13 +354,7 @@ fn campaign_cmd(
                 "report.json",
                 serde_json::to_string_pretty(&report).unwrap_or_default(),
             )?;
-            if let Ok(plan) = plan {
-                write(
-                    "fmu_plan.json",
-                    serde_json::to_string_pretty(&plan).unwrap_or_default(),
-                )?;
-            }
-            for (k, name) in campaign::METRICS.iter().enumerate() {
+            for (k, name) in campaign::metric_names(&spec).iter().enumerate() {
                 let v: Vec<f64> = rows
                     .iter()
                     .filter_map(|r| r.outcome.as_ref().ok().map(|m| m[k]))

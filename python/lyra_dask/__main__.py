@@ -89,7 +89,7 @@ def main(argv=None):
     where.add_argument("--scheduler", help="address of a running Dask scheduler, e.g. tcp://10.0.0.5:8786")
     where.add_argument("--local-workers", type=int, help="start a LocalCluster of N single-threaded worker processes")
     p.add_argument("--out", default="out/dask_campaign", help="output directory")
-    p.add_argument("--chunk", type=int, default=None, help="runs per task (default: about eight tasks per worker)")
+    p.add_argument("--chunk", type=int, default=None, help="runs per task (default: about 32 tasks per worker)")
     p.add_argument("--timeout", type=float, default=10.0, help="seconds to wait for the scheduler")
     p.add_argument("--fmu", action="store_true", help="run each run through the two FMUs (the cross-check)")
     p.add_argument("--lyra", default=os.path.join(_root(), "target", "release", "lyra"), help="the lyra binary (--fmu draws with it)")

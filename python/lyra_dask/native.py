@@ -25,7 +25,7 @@ def chunks(runs, chunk):
 
 def run_campaign(spec, client, chunk=None, on_submitted=None):
     """Run every run of the campaign `spec` on the Dask `client`, in chunks of `chunk` runs
-    (default: about eight chunks per worker). Dask retries the chunks of a worker that dies.
+    (default: about 32 chunks per worker, so that the last chunks balance the load). Dask retries the chunks of a worker that dies.
     `on_submitted(futures)` is called once the chunks are submitted (tests use it to kill a
     worker mid-campaign). Returns the rows in index order and the seconds the runs took."""
     import lyra
@@ -33,7 +33,7 @@ def run_campaign(spec, client, chunk=None, on_submitted=None):
     runs = lyra.campaign_runs(spec)
     workers = max(1, len(client.scheduler_info()["workers"]))
     if chunk is None:
-        chunk = max(1, -(-runs // (8 * workers)))
+        chunk = max(1, -(-runs // (32 * workers)))
     started = time.perf_counter()
     parts = chunks(runs, chunk)
     futures = client.map(run_chunk, [spec] * len(parts), parts, pure=False, retries=3)

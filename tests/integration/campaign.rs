@@ -6,6 +6,14 @@ use lyra::scenario::campaign::{load, InertiaPolicy, Spread};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+/// A run's closed-loop figures (it must have run, in the closed loop).
+fn closed_loop(r: &lyra::campaign::RunResult) -> lyra::campaign::Metrics {
+    match r.outcome.as_ref() {
+        Ok(lyra::campaign::RunMetrics::ClosedLoop(m)) => *m,
+        other => panic!("run {}: {other:?}", r.index),
+    }
+}
+
 fn campaign_file() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/campaigns/fmu_loop_mc.toml")
 }
@@ -43,7 +51,10 @@ fn campaign_parts_in_any_order_make_the_whole_campaign() {
     // Compared as runs.csv lines: the metrics a run has not (NaN) are equal there.
     let by_index = rows(&whole);
     for p in &parts {
-        assert_eq!(runs_csv_line(p), runs_csv_line(&by_index[p.index]));
+        assert_eq!(
+            runs_csv_line(&spec, p),
+            runs_csv_line(&spec, &by_index[p.index])
+        );
     }
     let e = run_some(&spec, &[5, 30], 1, |_| {}).unwrap_err();
     assert_eq!(
@@ -133,10 +144,7 @@ fn zone_and_route_geometry_can_be_dispersed() {
             results.iter().map(|r| &r.outcome).collect::<Vec<_>>()
         );
         assert!(values[0] != values[1] && values[1] != values[2]);
-        let metrics: Vec<_> = results
-            .iter()
-            .map(|r| *r.outcome.as_ref().unwrap())
-            .collect();
+        let metrics: Vec<_> = results.iter().map(closed_loop).collect();
         let keepout = field.starts_with("keepout");
         let own: Vec<f64> = metrics
             .iter()
@@ -190,7 +198,7 @@ fn existing_results_are_refused_unless_forced() {
     );
     let text = std::fs::read_to_string(out.path().join("runs.csv")).unwrap();
     assert_eq!(text.lines().count(), 201);
-    assert!(out.path().join("report.json").exists() && out.path().join("fmu_plan.json").exists());
+    assert!(out.path().join("report.json").exists());
     let again = args(false);
     assert_eq!(again.status.code(), Some(2));
     let err = String::from_utf8_lossy(&again.stderr);
@@ -278,7 +286,7 @@ fn campaigns_count_zone_violations_per_run() {
         let spec = load(&file).unwrap();
         let (results, _) = run(&spec, 2, |_| {}).unwrap();
         for r in &results {
-            let m = r.outcome.as_ref().unwrap();
+            let m = closed_loop(r);
             assert_eq!(m.zone_violation_samples > 0.0, entered, "{base}: {m:?}");
             assert_eq!(m.min_zone_margin_rad < 0.0, entered, "{base}: {m:?}");
         }
@@ -288,4 +296,64 @@ fn campaigns_count_zone_violations_per_run() {
             if entered { 3 } else { 0 }
         );
     }
+}
+
+/// A desaturation base (chapter 4) makes a campaign too, with its own metrics: each run keeps
+/// the Sun inside its limit (the Sun-keeping turns guarantee it), and gives what `lyra run`
+/// reports for the same drawn scenario, written out by hand.
+#[test]
+fn a_desaturation_campaign_has_its_own_metrics() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenarios = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let base = std::fs::read_to_string(scenarios.join("desat_geo.toml")).unwrap();
+    assert!(base.contains("duration = 5184000.0"));
+    let base_file = dir.path().join("desat_short.toml");
+    std::fs::write(
+        &base_file,
+        base.replace("duration = 5184000.0", "duration = 1728000.0"),
+    )
+    .unwrap();
+    let file = write_campaign(
+        dir.path(),
+        &format!(
+            "name = \"d\"\nbase = \"{}\"\nruns = 4\nseed = 3\n\n[[dispersion]]\nfield = \"wheels.initial_momentum[0]\"\nkind = \"uniform\"\nhalf_width = 0.5\n",
+            base_file.display()
+        ),
+    );
+    let spec = load(&file).unwrap();
+    assert_eq!(
+        lyra::campaign::metric_names(&spec),
+        &lyra::campaign::DESAT_METRICS
+    );
+    let (results, _) = run(&spec, 2, |_| {}).unwrap();
+    let csv = runs_csv(&spec, &rows(&results));
+    assert!(csv.starts_with("index,status,redraws,wheels.initial_momentum[0],final_k_norm,"));
+    for r in &results {
+        let Ok(lyra::campaign::RunMetrics::Desaturation(m)) = &r.outcome else {
+            panic!("run {}: {:?}", r.index, r.outcome)
+        };
+        let h0 = r.values[0];
+        assert!((h0 - 1.0).abs() <= 0.5 && h0 != 1.0);
+        assert_eq!(m.sun_violation, 0.0);
+        // The same drawn scenario through `lyra run`: summary.json writes each f64 in its
+        // shortest exact form, and serde_json reads it back exactly (float_roundtrip).
+        let drawn = base
+            .replace("duration = 5184000.0", "duration = 1728000.0")
+            .replace(
+                "initial_momentum = [1.0, 1.0, 1.0]",
+                &format!("initial_momentum = [{h0:?}, 1.0, 1.0]"),
+            );
+        let one = dir.path().join(format!("run{}.toml", r.index));
+        std::fs::write(&one, drawn).unwrap();
+        let out = dir.path().join(format!("out{}", r.index));
+        crate::cli_run::lyra_run_ok(&one, &out);
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(summary["desaturation"]["final_k_norm"], m.final_k_norm);
+        assert_eq!(summary["desaturation"]["final_h_norm"], m.final_h_norm);
+    }
+    let report = lyra::campaign::report(&spec, &rows(&results), 2, 1.0);
+    assert_eq!(report["runs_with_sun_violations"], 0);
+    assert!(report["runs_with_zone_violations"].is_null());
 }

@@ -4,7 +4,7 @@
 //! make the whole campaign whatever the chunking.
 
 use crate::{guarded, scenario_error, ArgumentError, Progress};
-use lyra_sim::campaign::{self as lyra_campaign, Row, METRICS};
+use lyra_sim::campaign::{self as lyra_campaign, Row};
 use lyra_sim::error::CampaignError;
 use lyra_sim::scenario::campaign::CampaignSpec;
 use pyo3::prelude::*;
@@ -40,8 +40,8 @@ fn row_dict<'py>(py: Python<'py>, spec: &CampaignSpec, row: &Row) -> PyResult<Bo
     for (dispersion, v) in spec.dispersions.iter().zip(&row.values) {
         d.set_item(&dispersion.field, v)?;
     }
-    for (k, name) in METRICS.iter().enumerate() {
-        d.set_item(*name, row.outcome.as_ref().ok().map(|m| m[k]))?;
+    for (k, name) in lyra_campaign::metric_names(spec).iter().enumerate() {
+        d.set_item(*name, row.outcome.as_ref().ok().and_then(|m| m.get(k)))?;
     }
     d.set_item("reason", row.outcome.as_ref().err())?;
     Ok(d)
@@ -61,11 +61,11 @@ fn row_from(spec: &CampaignSpec, d: &Bound<'_, PyAny>) -> PyResult<Row> {
         .map(|disp| get(&disp.field)?.extract::<f64>())
         .collect::<PyResult<Vec<f64>>>()?;
     let outcome = if status == "ok" {
-        let mut m = [0.0; 9];
-        for (k, name) in METRICS.iter().enumerate() {
-            m[k] = get(name)?.extract()?;
-        }
-        Ok(m)
+        lyra_campaign::metric_names(spec)
+            .iter()
+            .map(|name| get(name)?.extract::<f64>())
+            .collect::<PyResult<Vec<f64>>>()
+            .map(Ok)?
     } else {
         Err(get("reason")?
             .extract::<Option<String>>()?

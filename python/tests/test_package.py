@@ -1,0 +1,254 @@
+"""The Python package `lyra` (python/lyra-py) against the `lyra` command line it shares its core
+with: the same time series bit for bit, the same summaries, files, errors, campaign rows and
+design answers; and the GIL released while simulating."""
+import csv
+import json
+import math
+import os
+import subprocess
+import tempfile
+import sys
+import threading
+import time
+import tomllib
+
+import numpy as np
+import pytest
+
+import lyra
+from conftest import LYRA, ROOT
+
+SCENARIOS = ROOT / "scenarios"
+# One of each kind: a chapter-1 law from 179°, a certified keep-out slew, a route imaged by a
+# push-broom camera, and chapter 4's wheel desaturation.
+KINDS = ["quaternion_179", "keepout_fig2_4", "route_l1000", "desat_geo"]
+# What differs from one run to the next of the same scenario: the wall-clock figures.
+WALL = {"sim_wall_s", "us_per_step", "plots"}
+
+
+def cli_run(name, out):
+    done = subprocess.run([str(LYRA), "run", str(SCENARIOS / f"{name}.toml"), "--out", str(out)], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    return out
+
+
+def read_csv(path):
+    with open(path) as f:
+        rows = list(csv.reader(f))
+    return rows[0], [[float(v) for v in r] for r in rows[1:]]
+
+
+def without_wall(d):
+    if isinstance(d, dict):
+        return {k: without_wall(v) for k, v in d.items() if k not in WALL}
+    return d
+
+
+@pytest.fixture(scope="module")
+def cli_outputs():
+    root = tempfile.mkdtemp()
+    return {name: cli_run(name, os.path.join(root, name)) for name in KINDS}
+
+
+@pytest.mark.parametrize("name", KINDS)
+def test_the_time_series_are_the_clis_bit_for_bit(name, cli_outputs):
+    """timeseries.csv writes each f64 in its shortest exact form, so reading it back gives the
+    same bits: the package's arrays must equal it exactly, column for column."""
+    run = lyra.run(SCENARIOS / f"{name}.toml")
+    header, rows = read_csv(os.path.join(cli_outputs[name], "timeseries.csv"))
+    assert run.columns == header
+    ts = run.timeseries
+    assert list(ts) == header
+    for k, column in enumerate(header):
+        expected = np.array([r[k] for r in rows])
+        got = ts[column]
+        assert got.dtype == np.float64 and got.shape == expected.shape, column
+        same = (got == expected) | (np.isnan(got) & np.isnan(expected))
+        assert same.all(), (column, np.flatnonzero(~same)[:5])
+
+
+@pytest.mark.parametrize("name", KINDS)
+def test_the_summary_and_the_files_are_the_clis(name, cli_outputs):
+    run = lyra.run(str(SCENARIOS / f"{name}.toml"))
+    with open(os.path.join(cli_outputs[name], "summary.json")) as f:
+        cli_summary = json.load(f)
+    assert without_wall(run.summary) == without_wall(cli_summary)
+    out = tempfile.mkdtemp()
+    run.write(out)
+    assert sorted(os.listdir(out)) == sorted(os.listdir(cli_outputs[name]))
+    with open(os.path.join(out, "timeseries.csv")) as a, open(os.path.join(cli_outputs[name], "timeseries.csv")) as b:
+        assert a.read() == b.read()
+    with open(os.path.join(out, "summary.json")) as f:
+        assert without_wall(json.load(f)) == without_wall(cli_summary)
+
+
+def test_a_slew_has_its_plan_and_other_runs_none():
+    slew = lyra.run(SCENARIOS / "keepout_fig2_4.toml")
+    plan = slew.plan
+    assert plan == slew.summary["slew"]["plan"]
+    # The certificate for the sampled, saturating loop is there, and certifies.
+    assert plan["certificate"] is not None and plan["v0"] > 0.0
+    assert slew.violation is None
+    assert lyra.run(SCENARIOS / "quaternion_179.toml").plan is None
+
+
+def test_a_violation_is_reported_not_raised():
+    """keepout_violation.toml enters a zone (lyra run exits with 3): the package returns the run
+    and says so, in the CLI's words."""
+    run = lyra.run(SCENARIOS / "keepout_violation.toml")
+    done = subprocess.run([str(LYRA), "run", str(SCENARIOS / "keepout_violation.toml"), "--out", tempfile.mkdtemp()], capture_output=True, text=True)
+    assert done.returncode == 3
+    assert run.violation is not None and run.violation in done.stderr
+
+
+def test_text_and_dict_scenarios_run_as_the_file_does():
+    path = SCENARIOS / "quaternion_179.toml"
+    text = path.read_text()
+    with open(path, "rb") as f:
+        table = tomllib.load(f)
+    base = lyra.run(path).timeseries["err_angle"]
+    for scenario in (text, table):
+        assert np.array_equal(lyra.run(scenario, base_dir=SCENARIOS).timeseries["err_angle"], base)
+
+
+def test_to_pandas_keeps_the_columns():
+    run = lyra.run(SCENARIOS / "quaternion_179.toml")
+    df = run.to_pandas()
+    assert list(df.columns) == run.columns and len(df) == len(run.timeseries["t"])
+
+
+def test_a_bad_scenario_raises_scenario_error_with_the_clis_message():
+    """The error's attributes locate the fault, and its message is the CLI's line."""
+    text = (SCENARIOS / "quaternion_179.toml").read_text()
+    assert "control_period = 0.1\n" in text
+    bad = text.replace("control_period = 0.1\n", "control_period = -0.5\n")
+    line = bad[: bad.index("control_period = -0.5")].count("\n") + 1
+    path = os.path.join(tempfile.mkdtemp(), "bad.toml")
+    with open(path, "w") as f:
+        f.write(bad)
+    with pytest.raises(lyra.ScenarioError) as caught:
+        lyra.run(path)
+    e = caught.value
+    assert (e.file, e.line, e.field, e.value) == (path, line, "control_period", "-0.5")
+    done = subprocess.run([str(LYRA), "run", path, "--out", tempfile.mkdtemp()], capture_output=True, text=True)
+    assert done.returncode == 2
+    assert done.stderr.strip() == f"error: {e}"
+    assert isinstance(e, ValueError)
+
+
+def test_a_dict_that_has_no_toml_form_names_the_field():
+    with pytest.raises(lyra.ScenarioError) as caught:
+        lyra.run({"name": "x", "spacecraft": {"inertia": [1.0, object(), 3.0]}})
+    assert caught.value.field == "spacecraft.inertia[1]" and caught.value.file == "<dict>"
+    with pytest.raises(lyra.ScenarioError) as caught:
+        lyra.run(3.5)
+    assert caught.value.field == "scenario"
+
+
+def test_progress_is_reported_and_its_exception_raised():
+    seen = []
+    lyra.run(SCENARIOS / "quaternion_179.toml", progress=seen.append)
+    assert seen and seen[-1] == 1.0 and seen == sorted(seen) and len(seen) <= 102
+
+    def fails(_):
+        raise KeyError("from the callback")
+
+    with pytest.raises(KeyError):
+        lyra.run(SCENARIOS / "quaternion_179.toml", progress=fails)
+
+
+def test_two_threads_simulate_at_once():
+    """With the GIL released, two runs in two threads overlap: each thread's progress callback
+    is called while the other run is still between its first and last report."""
+    spans = {}
+    # The Basilisk peer scenario, ten times as long: about half a second of simulation.
+    text = (SCENARIOS / "peer_basilisk.toml").read_text()
+    assert "duration = 3600.0\n" in text
+    long = text.replace("duration = 3600.0\n", "duration = 36000.0\n")
+
+    def run(key):
+        stamps = []
+        lyra.run(long, base_dir=SCENARIOS, progress=lambda f: stamps.append(time.perf_counter()))
+        spans[key] = (stamps[0], stamps[-1])
+
+    started = time.perf_counter()
+    threads = [threading.Thread(target=run, args=(k,)) for k in "ab"]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    together = time.perf_counter() - started
+    started = time.perf_counter()
+    run("c")
+    run("d")
+    apart = time.perf_counter() - started
+    (a0, a1), (b0, b1) = spans["a"], spans["b"]
+    print(f"two runs in two threads: {together:.2f} s; one after the other: {apart:.2f} s")
+    assert a0 < b1 and b0 < a1, spans
+
+
+@pytest.mark.parametrize(
+    "call, args",
+    [
+        (lambda: lyra.bounds([2.0, 3.0, 4.0], law="quaternion", k_q=0.8, k_w=1.5, m_max=1e-3), ["bounds", "--inertia", "2,3,4", "--law", "quaternion", "--k-q", "0.8", "--k-w", "1.5", "--m-max", "1e-3"]),
+        (lambda: lyra.design([2.0, 3.0, 4.0], m_max=1e-3, attitude_rad=1e-3, rate_rad_s=1e-3), ["design", "--inertia", "2,3,4", "--m-max", "1e-3", "--attitude-rad", "1e-3", "--rate-rad-s", "1e-3"]),
+        (lambda: lyra.desat_solve(f=1.0, g=0.5, h=-0.3, theta_max_deg=20.0), ["desat", "solve", "--f", "1", "--g", "0.5", "--h", "-0.3", "--theta-max-deg", "20"]),
+    ],
+)
+def test_the_design_tools_answer_as_the_cli_prints(call, args):
+    printed = subprocess.run([str(LYRA), *args], capture_output=True, text=True, check=True).stdout
+    assert call() == json.loads(printed)
+
+
+def test_a_bad_argument_names_itself():
+    with pytest.raises(lyra.ArgumentError, match=r"k_w = -1 must be finite and positive"):
+        lyra.bounds([1.0, 1.0, 1.0], k_a=1.0, k_w=-1.0, m_max=1e-3)
+    with pytest.raises(lyra.ArgumentError, match=r"law = \"pid\""):
+        lyra.bounds([1.0, 1.0, 1.0], law="pid", k_a=1.0, k_w=1.0, m_max=1e-3)
+
+
+CAMPAIGN = SCENARIOS / "campaigns" / "fmu_loop_mc.toml"
+
+
+def test_campaign_rows_are_runs_csv_and_make_its_files():
+    native = tempfile.mkdtemp()
+    subprocess.run([str(LYRA), "campaign", str(CAMPAIGN), "--out", native, "--force"], check=True, capture_output=True)
+    with open(os.path.join(native, "runs.csv")) as f:
+        cli_text = f.read()
+    with open(os.path.join(native, "report.json")) as f:
+        cli_report = json.load(f)
+    # Two parts, asked for out of order, make the whole campaign.
+    rows = lyra.campaign(CAMPAIGN, runs=range(120, 200), threads=1) + lyra.campaign(CAMPAIGN, runs=list(range(120)))
+    header = next(csv.reader(cli_text.splitlines()))
+    assert list(rows[0]) == header
+    by_index = {r["index"]: r for r in rows}
+    for line in list(csv.DictReader(cli_text.splitlines())):
+        row = by_index[int(line["index"])]
+        for key in header:
+            held, got = line[key], row[key]
+            if isinstance(got, float):
+                assert (math.isnan(got) and held == "NaN") or got == float(held), (key, held, got)
+            else:
+                assert str(got if got is not None else "") == held, (key, held, got)
+    text, report = lyra.campaign_outputs(CAMPAIGN, rows, threads=2, wall_s=1.0)
+    assert text == cli_text
+    for key in ("wall_s", "runs_per_s", "threads"):
+        report.pop(key), cli_report.pop(key)
+    assert report == cli_report
+    with pytest.raises(lyra.ArgumentError, match="run 7 of 200 is missing"):
+        lyra.campaign_outputs(CAMPAIGN, [r for r in rows if r["index"] != 7], threads=1, wall_s=1.0)
+    with pytest.raises(lyra.ArgumentError, match="run 200 is not in the campaign"):
+        lyra.campaign(CAMPAIGN, runs=[200])
+
+
+def test_the_example_runs():
+    out = tempfile.mkdtemp()
+    done = subprocess.run(
+        [sys.executable, str(ROOT / "examples" / "python" / "quickstart.py"), "--out", out],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    assert os.path.getsize(os.path.join(out, "attitude_error.png")) > 10_000
+    assert os.path.exists(os.path.join(out, "campaign_runs.csv"))
