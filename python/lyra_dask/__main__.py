@@ -35,6 +35,23 @@ def _write_all_or_nothing(out, files):
         shutil.rmtree(partial, ignore_errors=True)
 
 
+def _keep_malloc_defaults():
+    """Start local workers with glibc's own malloc trimming.
+
+    Dask's nannies start workers with MALLOC_TRIM_THRESHOLD_=65536 (the config key
+    distributed.nanny.pre-spawn-environ), so that idle workers hand memory back to the system.
+    Setting it also turns off glibc's adaptive mmap threshold: every run of a campaign then maps,
+    faults in and unmaps its recording (about 0.3 MB a run), and a worker runs lyra about 45 %
+    slower than a plain process. Workers of a cluster started elsewhere (--scheduler) should be
+    started without it too: a Dask config file with
+    `distributed: {nanny: {pre-spawn-environ: {MALLOC_TRIM_THRESHOLD_: null}}}`.
+    """
+    import dask
+
+    # None unsets a variable the nanny would set (distributed.nanny._get_env_variables).
+    dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None})
+
+
 def _native(args, client, workers):
     import lyra
 
@@ -50,7 +67,12 @@ def _native(args, client, workers):
 
 
 def _fmu(args, client, workers):
-    from .campaign import METRICS, run_campaign
+    import lyra
+
+    from .campaign import run_campaign
+
+    # The metrics every closed-loop run has, which the FMU route computes from the outputs.
+    metrics = lyra.METRICS[:6]
 
     plan_dir = tempfile.mkdtemp(prefix="lyra_plan_")
     drawn = subprocess.run(
@@ -72,9 +94,9 @@ def _fmu(args, client, workers):
     wall = time.perf_counter() - started
     with tempfile.TemporaryFile("w+", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["index", "status"] + METRICS)
+        w.writerow(["index", "status"] + metrics)
         for r in results:
-            w.writerow([r["run"], r["status"]] + [repr(r[m]) if r["status"] == "ok" else "" for m in METRICS])
+            w.writerow([r["run"], r["status"]] + [repr(r[m]) if r["status"] == "ok" else "" for m in metrics])
         f.seek(0)
         runs_csv = f.read()
     report = {"campaign": plan["campaign"], "route": "fmu", "runs": len(results), "dask_workers": workers, "wall_s": wall, "runs_per_s": len(results) / wall}
@@ -122,6 +144,7 @@ def main(argv=None):
                 )
                 return 2
         else:
+            _keep_malloc_defaults()
             cluster = LocalCluster(n_workers=args.local_workers, threads_per_worker=1, processes=True, dashboard_address=None)
             client = Client(cluster)
         workers = len(client.scheduler_info()["workers"])

@@ -11,14 +11,6 @@ import math
 import os
 import tempfile
 
-METRICS = [
-    "final_err_angle_rad",
-    "max_err_angle_rad",
-    "final_rate_rad_s",
-    "max_wheel_momentum",
-    "max_requested_torque",
-    "settle_1deg_s",
-]
 
 STATE = ["q[1]", "q[2]", "q[3]", "q[4]", "w[1]", "w[2]", "w[3]", "h[1]", "h[2]", "h[3]"]
 
@@ -76,7 +68,8 @@ def _settling_time(t, err, threshold):
 
 
 def run_fmu_loop(run, controller_fmu, plant_fmu):
-    """Execute one planned run through the FMUs and return its metrics (a dict, METRICS keys,
+    """Execute one planned run through the FMUs and return its metrics (a dict keyed by the
+    first six of lyra.METRICS,
     plus "run"). Rejected runs come back with status "rejected"."""
     if run.get("status") != "ok":
         return {"run": run["run"], "status": "rejected", "reason": run.get("reason", "")}

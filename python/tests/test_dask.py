@@ -99,8 +99,9 @@ def test_a_worker_killed_mid_campaign_leaves_the_campaign_complete_and_identical
 
 
 def test_dask_through_the_fmus_matches_the_native_campaign_to_1e9():
-    from lyra_dask import METRICS
+    import lyra
 
+    METRICS = lyra.METRICS[:6]
     native_dir = native_campaign(CAMPAIGN)
     native = read_runs(os.path.join(native_dir, "runs.csv"))
     dask_dir = tempfile.mkdtemp()

@@ -161,10 +161,11 @@ def test_two_threads_simulate_at_once():
     """With the GIL released, two runs in two threads overlap: each thread's progress callback
     is called while the other run is still between its first and last report."""
     spans = {}
-    # The Basilisk peer scenario, ten times as long: about half a second of simulation.
+    # The Basilisk peer scenario, ten times as long (about half a second of simulation),
+    # recording every 100th sample.
     text = (SCENARIOS / "peer_basilisk.toml").read_text()
-    assert "duration = 3600.0\n" in text
-    long = text.replace("duration = 3600.0\n", "duration = 36000.0\n")
+    assert "duration = 3600.0\n" in text and "[output]\nevery = 10\n" in text
+    long = text.replace("duration = 3600.0\n", "duration = 36000.0\n").replace("[output]\nevery = 10\n", "[output]\nevery = 100\n")
 
     def run(key):
         stamps = []

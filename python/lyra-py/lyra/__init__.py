@@ -20,6 +20,8 @@ so threads run simulations at once.
 """
 
 from ._lyra import (
+    DESAT_METRICS,
+    METRICS,
     ArgumentError,
     InternalError,
     Run,
@@ -36,6 +38,8 @@ from ._lyra import (
 )
 
 __all__ = [
+    "DESAT_METRICS",
+    "METRICS",
     "ArgumentError",
     "InternalError",
     "Run",

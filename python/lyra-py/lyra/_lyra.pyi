@@ -6,6 +6,10 @@ from typing import Any, Callable, Iterable, Optional, Union
 import numpy as np
 
 __version__: str
+METRICS: list[str]
+"""A closed-loop campaign run's metric names, in runs.csv's order."""
+DESAT_METRICS: list[str]
+"""A desaturation campaign run's metric names, in runs.csv's order."""
 
 Scenario = Union[str, "os.PathLike[str]", dict[str, Any]]
 Progress = Optional[Callable[[float], None]]

@@ -138,6 +138,8 @@ impl Progress {
 fn _lyra(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("METRICS", lyra_sim::campaign::METRICS.to_vec())?;
+    m.add("DESAT_METRICS", lyra_sim::campaign::DESAT_METRICS.to_vec())?;
     m.add("ScenarioError", py.get_type::<ScenarioError>())?;
     m.add("ArgumentError", py.get_type::<ArgumentError>())?;
     m.add("SimulationError", py.get_type::<SimulationError>())?;
