@@ -74,23 +74,25 @@ cargo build --release --workspace --exclude lyra-python --all-targets --quiet
 echo "== FMUs from that build"
 target/release/xtask fmu --no-build
 
-# The Python cross-checks need only the FMUs and the CLI built above, so they run beside the
-# Rust tests: each suite leaves a core idle for much of its time (long single tests), and
-# together they fill both. Their output is shown after the Rust tests'.
+# The Python side needs only the FMUs and the CLI built above, so it runs beside the Rust
+# tests: each suite leaves a core idle for much of its time (long single tests), and together
+# they fill both. It first installs the Python package exactly as the README does (maturin
+# builds the extension in the same target folder, and clippy lints it through the wrapper set
+# above; cargo holds the folder's lock only while it compiles, not while tests run). Its
+# output is shown after the Rust tests'.
 await_setup "$python_setup" python
-# The Python package, exactly as the README installs it (clippy lints it during this build,
-# through the wrapper set above).
-echo "== the Python package (pip install ./python/lyra-py)"
-.venv/bin/pip install --quiet --disable-pip-version-check ./python/lyra-py
-await_setup "$node_setup" node
-echo "== fmpy cross-checks (in the background) and Rust tests"
-(cd python && ../.venv/bin/python -m pytest -q tests) >"$pylog" 2>&1 &
+echo "== the Python package and the Python tests (in the background), and the Rust tests"
+(
+  .venv/bin/pip install --quiet --disable-pip-version-check ./python/lyra-py
+  cd python && ../.venv/bin/python -m pytest -q tests
+) >"$pylog" 2>&1 &
 python_tests=$!
+await_setup "$node_setup" node
 rust_status=0
 cargo test --release --workspace --exclude lyra-python 2>&1 | tee "$log" || rust_status=$?
 python_status=0
 wait "$python_tests" || python_status=$?
-echo "== fmpy cross-checks"
+echo "== the Python package and tests"
 tee -a "$log" <"$pylog"
 
 # One closing line for the whole suite (cargo prints one per test binary, pytest one).

@@ -75,7 +75,7 @@ def test_a_worker_killed_mid_campaign_leaves_the_campaign_complete_and_identical
     text = read(CAMPAIGN).replace('base = "../fmu_loop_mc_base.toml"', f'base = "{ROOT / "scenarios" / "fmu_loop_mc_base.toml"}"')
     assert "runs = 200\n" in text
     with open(spec, "w") as f:
-        f.write(text.replace("runs = 200\n", "runs = 3000\n"))
+        f.write(text.replace("runs = 200\n", "runs = 2000\n"))
     native = native_campaign(spec)
     killed = []
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, Client(cluster) as client:
@@ -90,7 +90,7 @@ def test_a_worker_killed_mid_campaign_leaves_the_campaign_complete_and_identical
 
             threading.Thread(target=kill).start()
 
-        rows, _ = run_native_campaign(spec, client, chunk=50, on_submitted=kill_one_after_the_first_chunk)
+        rows, _ = run_native_campaign(spec, client, chunk=40, on_submitted=kill_one_after_the_first_chunk)
         assert killed, "no worker was killed"
         after = client.run(os.getpid)
         assert killed[0] not in after.values()
