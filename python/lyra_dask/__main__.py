@@ -35,21 +35,39 @@ def _write_all_or_nothing(out, files):
         shutil.rmtree(partial, ignore_errors=True)
 
 
-def _keep_malloc_defaults():
-    """Start local workers with glibc's own malloc trimming.
+# What lyra_dask changes in Dask's configuration for the LocalCluster it starts: each worker
+# runs one long native call at a time with the GIL released, so the diagnostics that sample
+# Python or the event loop many times a second find nothing to see, and on a machine with a
+# core per worker their CPU is taken from the runs.
+LOCAL_CLUSTER_CONFIG = {
+    # Dask's nannies start workers with MALLOC_TRIM_THRESHOLD_=65536, so that idle workers hand
+    # memory back. Setting it also turns off glibc's adaptive mmap threshold: every run then
+    # maps, faults in and unmaps its recording (about 0.3 MB a run), and a worker runs lyra
+    # about 45 % slower than a plain process. None unsets it (distributed.nanny's
+    # _get_env_variables).
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+    # The statistical profiler samples each worker's Python stacks every 10 ms.
+    "distributed.worker.profile.enabled": False,
+    # The event-loop tick monitor wakes every 20 ms in the scheduler, nannies and workers.
+    "distributed.admin.tick.interval": "1s",
+    # The system monitors (CPU, memory, network, disk) sample every 0.5 s.
+    "distributed.admin.system-monitor.interval": "5s",
+    # The nannies' memory monitors poll their workers every 0.1 s; a campaign's memory is a
+    # few recordings at a time.
+    "distributed.worker.memory.monitor-interval": "1s",
+}
 
-    Dask's nannies start workers with MALLOC_TRIM_THRESHOLD_=65536 (the config key
-    distributed.nanny.pre-spawn-environ), so that idle workers hand memory back to the system.
-    Setting it also turns off glibc's adaptive mmap threshold: every run of a campaign then maps,
-    faults in and unmaps its recording (about 0.3 MB a run), and a worker runs lyra about 45 %
-    slower than a plain process. Workers of a cluster started elsewhere (--scheduler) should be
-    started without it too: a Dask config file with
+
+def _configure_local_cluster():
+    """Set LOCAL_CLUSTER_CONFIG before the LocalCluster starts.
+
+    Workers of a cluster started elsewhere (--scheduler) keep their own configuration; give
+    them the same keys in a Dask config file, e.g.
     `distributed: {nanny: {pre-spawn-environ: {MALLOC_TRIM_THRESHOLD_: null}}}`.
     """
     import dask
 
-    # None unsets a variable the nanny would set (distributed.nanny._get_env_variables).
-    dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None})
+    dask.config.set(LOCAL_CLUSTER_CONFIG)
 
 
 def _native(args, client, workers):
@@ -58,12 +76,12 @@ def _native(args, client, workers):
     from .native import run_campaign
 
     spec = os.path.abspath(args.campaign)
-    rows, wall = run_campaign(spec, client, chunk=args.chunk)
-    runs_csv, report = lyra.campaign_outputs(spec, rows, threads=workers, wall_s=wall)
+    parts, wall = run_campaign(spec, client, chunk=args.chunk)
+    runs_csv, report = lyra.campaign_outputs(spec, parts, threads=workers, wall_s=wall)
     report["dask_workers"] = workers
     _write_all_or_nothing(args.out, {"runs.csv": runs_csv, "report.json": json.dumps(report, indent=2)})
-    ok = sum(r["status"] == "ok" for r in rows)
-    return f"{report['campaign']}: {len(rows)} runs ({ok} ok) on {workers} Dask workers in {wall:.2f} s; results in {args.out}"
+    ok = sum(status == "ok" for part in parts for status in part["status"])
+    return f"{report['campaign']}: {report['runs']} runs ({ok} ok) on {workers} Dask workers in {wall:.2f} s; results in {args.out}"
 
 
 def _fmu(args, client, workers):
@@ -144,7 +162,7 @@ def main(argv=None):
                 )
                 return 2
         else:
-            _keep_malloc_defaults()
+            _configure_local_cluster()
             cluster = LocalCluster(n_workers=args.local_workers, threads_per_worker=1, processes=True, dashboard_address=None)
             client = Client(cluster)
         workers = len(client.scheduler_info()["workers"])

@@ -1,6 +1,7 @@
 """The native route of a lyra campaign on Dask: each task is a chunk of run indices, and the
-worker runs it with `lyra.campaign(spec, runs=chunk, threads=1)`, lyra's own core at native
-speed. A run depends on the campaign's seed and its index only, so any chunking, any worker
+worker runs it with `lyra.campaign_columns(spec, runs=chunk, threads=1)`, lyra's own core at
+native speed, and sends its rows back by column (a few numpy arrays, which pickle far faster
+than a dict per run). A run depends on the campaign's seed and its index only, so any chunking, any worker
 and any retry give the same rows; `lyra.campaign_outputs` then writes the same runs.csv and
 report.json as `lyra campaign`.
 
@@ -12,10 +13,10 @@ import time
 
 
 def run_chunk(spec, indices):
-    """Rows of the runs `indices` of the campaign `spec` (a path), on one thread."""
+    """The runs `indices` of the campaign `spec` (a path), on one thread, by column."""
     import lyra
 
-    return lyra.campaign(spec, runs=indices, threads=1)
+    return lyra.campaign_columns(spec, runs=indices, threads=1)
 
 
 def chunks(runs, chunk):
@@ -25,21 +26,20 @@ def chunks(runs, chunk):
 
 def run_campaign(spec, client, chunk=None, on_submitted=None):
     """Run every run of the campaign `spec` on the Dask `client`, in chunks of `chunk` runs
-    (default: about 32 chunks per worker, so that the last chunks balance the load). Dask retries the chunks of a worker that dies.
-    `on_submitted(futures)` is called once the chunks are submitted (tests use it to kill a
-    worker mid-campaign). Returns the rows in index order and the seconds the runs took."""
+    (default: about 64 chunks per worker, so that the last chunks balance the load). Dask
+    retries the chunks of a worker that dies. `on_submitted(futures)` is called once the
+    chunks are submitted (tests use it to kill a worker mid-campaign). Returns the parts in
+    columns (`lyra.campaign_outputs` takes them as they are) and the seconds the runs took."""
     import lyra
 
     runs = lyra.campaign_runs(spec)
     workers = max(1, len(client.scheduler_info()["workers"]))
     if chunk is None:
-        chunk = max(1, -(-runs // (32 * workers)))
+        chunk = max(1, -(-runs // (64 * workers)))
     started = time.perf_counter()
     parts = chunks(runs, chunk)
     futures = client.map(run_chunk, [spec] * len(parts), parts, pure=False, retries=3)
     if on_submitted is not None:
         on_submitted(futures)
-    rows = [row for part in client.gather(futures) for row in part]
-    wall = time.perf_counter() - started
-    rows.sort(key=lambda r: r["index"])
-    return rows, wall
+    parts = client.gather(futures)
+    return parts, time.perf_counter() - started

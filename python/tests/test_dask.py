@@ -90,11 +90,11 @@ def test_a_worker_killed_mid_campaign_leaves_the_campaign_complete_and_identical
 
             threading.Thread(target=kill).start()
 
-        rows, _ = run_native_campaign(spec, client, chunk=40, on_submitted=kill_one_after_the_first_chunk)
+        parts, _ = run_native_campaign(spec, client, chunk=40, on_submitted=kill_one_after_the_first_chunk)
         assert killed, "no worker was killed"
         after = client.run(os.getpid)
         assert killed[0] not in after.values()
-    runs_csv, _ = lyra.campaign_outputs(spec, rows, threads=2, wall_s=1.0)
+    runs_csv, _ = lyra.campaign_outputs(spec, parts, threads=2, wall_s=1.0)
     assert runs_csv == read(os.path.join(native, "runs.csv"))
 
 
@@ -165,12 +165,12 @@ def test_every_kind_of_base_runs_natively_on_dask():
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, Client(cluster) as client:
         for spec in campaigns:
             native = native_campaign(spec)
-            rows, wall = run_native_campaign(spec, client, chunk=1)
-            runs_csv, report = lyra.campaign_outputs(spec, rows, threads=2, wall_s=wall)
+            parts, wall = run_native_campaign(spec, client, chunk=1)
+            runs_csv, report = lyra.campaign_outputs(spec, parts, threads=2, wall_s=wall)
             assert runs_csv == read(os.path.join(native, "runs.csv")), spec
             # Runs ran, each its own draw (an uncertified slew would be rejected, and counted).
-            assert sum(r["status"] == "ok" for r in rows) >= 3, rows
+            assert sum(p["status"] == ["ok"] for p in parts) >= 3, parts
             fixed = {"index", "status", "redraws", "reason"}
-            metrics = [tuple(repr(v) for k, v in list(r.items())[4:] if k not in fixed) for r in rows]
-            assert len(set(metrics)) == len(rows), metrics
+            metrics = [tuple(repr(float(v[0])) for k, v in list(p.items())[4:] if k not in fixed) for p in parts]
+            assert len(set(metrics)) == len(parts), metrics
             assert without_wall(report) == without_wall(json.loads(read(os.path.join(native, "report.json"))))

@@ -242,6 +242,43 @@ def test_campaign_rows_are_runs_csv_and_make_its_files():
         lyra.campaign(CAMPAIGN, runs=[200])
 
 
+def test_campaign_columns_hold_the_rows_and_make_the_same_files():
+    # A campaign that rejects some draws, so that rejected runs' columns are covered too: the
+    # inertia dispersed by 3 kg·m² about [2, 3, 4] breaks the triangle inequality often.
+    folder = tempfile.mkdtemp()
+    spec = os.path.join(folder, "mc.toml")
+    with open(CAMPAIGN) as f:
+        text = f.read()
+    base = os.path.abspath(os.path.join(os.path.dirname(CAMPAIGN), "../fmu_loop_mc_base.toml"))
+    text = text.replace('base = "../fmu_loop_mc_base.toml"', f'base = "{base}"').replace("runs = 200", "runs = 40")
+    text = text.replace('inertia_policy = "resample"', 'inertia_policy = "reject"').replace("sigma = 0.3", "sigma = 3.0")
+    with open(spec, "w") as f:
+        f.write(text)
+    rows = lyra.campaign(spec, threads=1)
+    assert 0 < sum(r["status"] == "rejected" for r in rows) < len(rows), "the draws should reject some runs"
+    columns = lyra.campaign_columns(spec, runs=range(40), threads=1)
+    assert list(columns) == list(rows[0])
+    assert columns["index"].dtype == np.int64 and columns["redraws"].dtype == np.int64
+    for key, column in columns.items():
+        assert len(column) == len(rows), key
+        for row, value in zip(rows, column):
+            held = row[key]
+            if key in ("index", "redraws", "status", "reason"):
+                assert value == held, (key, value, held)
+            elif held is None:  # a rejected run's metric
+                assert math.isnan(value), (key, value)
+            else:
+                assert value == held or (math.isnan(value) and math.isnan(held)), (key, value, held)
+    # Parts in columns, mixed with dicts and out of order, make the files the rows make.
+    whole = lyra.campaign_outputs(spec, rows, threads=1, wall_s=1.0)
+    parts = [lyra.campaign_columns(spec, runs=range(25, 40)), lyra.campaign_columns(spec, runs=range(5, 25))] + rows[:5]
+    mixed = lyra.campaign_outputs(spec, parts, threads=1, wall_s=1.0)
+    assert mixed[0] == whole[0] and mixed[1] == whole[1]
+    broken = dict(columns, redraws=columns["redraws"][:-1])
+    with pytest.raises(lyra.ArgumentError, match="columns differ in length"):
+        lyra.campaign_outputs(spec, [broken], threads=1, wall_s=1.0)
+
+
 def test_the_example_runs():
     out = tempfile.mkdtemp()
     done = subprocess.run(

@@ -10,9 +10,11 @@ The same core as the `lyra` command line, from Python; nothing here computes phy
 
 - `run(scenario)`: simulate a scenario (a path, TOML text or a dict) to its end.
 - `bounds(...)`, `design(...)`, `desat_solve(...)`: the CLI's design tools, as dicts.
-- `campaign(spec, runs=...)`: a campaign's runs, or a part of them, as `runs.csv` holds them;
-  `campaign_outputs(spec, rows, ...)` makes `runs.csv` and `report.json` from rows made
-  anywhere (python -m lyra_dask runs the parts on a Dask cluster).
+- `campaign(spec, runs=...)`: a campaign's runs, or a part of them, as `runs.csv` holds them
+  (a dict per run); `campaign_columns(spec, runs=...)` gives the same by column (numpy
+  arrays, for pandas); `campaign_outputs(spec, rows, ...)` makes `runs.csv` and `report.json`
+  from rows or column parts made anywhere (python -m lyra_dask runs the parts on a Dask
+  cluster).
 
 Errors: `ScenarioError` (with `file`, `line`, `field`, `value`), `ArgumentError`,
 `SimulationError`; all are ValueError or RuntimeError. The GIL is released while simulating,
@@ -30,6 +32,7 @@ from ._lyra import (
     __version__,
     bounds,
     campaign,
+    campaign_columns,
     campaign_outputs,
     campaign_runs,
     desat_solve,
@@ -48,6 +51,7 @@ __all__ = [
     "__version__",
     "bounds",
     "campaign",
+    "campaign_columns",
     "campaign_outputs",
     "campaign_runs",
     "desat_solve",

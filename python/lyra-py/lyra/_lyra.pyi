@@ -93,14 +93,25 @@ def campaign(
 ) -> list[dict[str, Any]]:
     """A campaign's runs (or the runs asked for), one dict per run keyed by runs.csv's header."""
 
+def campaign_columns(
+    spec: Union[str, "os.PathLike[str]"],
+    runs: Optional[Iterable[int]] = None,
+    *,
+    threads: int = 0,
+    progress: Progress = None,
+) -> dict[str, Union[np.ndarray, list[Any]]]:
+    """The same runs as campaign(), by column: index and redraws as int64 arrays, drawn fields
+    and metrics as float64 arrays (NaN where a run was rejected), status and reason as lists."""
+
 def campaign_outputs(
     spec: Union[str, "os.PathLike[str]"],
     rows: Iterable[dict[str, Any]],
+    # each item: a run's dict (campaign) or a part in columns (campaign_columns)
     *,
     threads: int,
     wall_s: float,
 ) -> tuple[str, dict[str, Any]]:
-    """runs.csv's text and report.json's dict from every run's row."""
+    """runs.csv's text and report.json's dict from every run's row, or from parts in columns."""
 
 def campaign_runs(spec: Union[str, "os.PathLike[str]"]) -> int:
     """The number of runs the campaign holds."""

@@ -7,6 +7,7 @@ use crate::{guarded, scenario_error, ArgumentError, Progress};
 use lyra_sim::campaign::{self as lyra_campaign, Row};
 use lyra_sim::error::CampaignError;
 use lyra_sim::scenario::campaign::CampaignSpec;
+use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
@@ -79,6 +80,37 @@ fn row_from(spec: &CampaignSpec, d: &Bound<'_, PyAny>) -> PyResult<Row> {
     })
 }
 
+/// The rows of the runs `runs` of the campaign `spec` (all of them if None), on `threads`
+/// threads with the GIL released.
+fn run_rows(
+    py: Python<'_>,
+    spec: &CampaignSpec,
+    runs: Option<&Bound<'_, PyAny>>,
+    threads: usize,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Vec<Row>> {
+    let indices: Vec<usize> = match runs {
+        None => (0..spec.runs).collect(),
+        Some(r) => r
+            .try_iter()?
+            .map(|i| i?.extract::<usize>())
+            .collect::<PyResult<_>>()
+            .map_err(|e| ArgumentError::new_err(format!("runs: indices from 0 on: {e}")))?,
+    };
+    let total = indices.len().max(1) as f64;
+    let progress = Progress::new(progress);
+    let outcome = py.detach(|| {
+        guarded(|| {
+            Ok(lyra_campaign::run_some(spec, &indices, threads, |n| {
+                progress.report(n as f64 / total)
+            }))
+        })
+    })?;
+    progress.finish()?;
+    let (results, _) = outcome.map_err(|e| campaign_error(py, e))?;
+    Ok(lyra_campaign::rows(&results))
+}
+
 /// Run the campaign `spec` (a campaign TOML path), or the runs `runs` of it (any iterable
 /// of indices below its `runs`), on `threads` threads (0: all cores), with the GIL
 /// released. Returns one dict per run in the order asked, keyed by `runs.csv`'s header
@@ -93,34 +125,124 @@ pub fn campaign<'py>(
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
     let spec = load(py, &spec)?;
-    let indices: Vec<usize> = match runs {
-        None => (0..spec.runs).collect(),
-        Some(r) => r
-            .try_iter()?
-            .map(|i| i?.extract::<usize>())
-            .collect::<PyResult<_>>()
-            .map_err(|e| ArgumentError::new_err(format!("runs: indices from 0 on: {e}")))?,
-    };
-    let total = indices.len().max(1) as f64;
-    let progress = Progress::new(progress);
-    let outcome = py.detach(|| {
-        guarded(|| {
-            Ok(lyra_campaign::run_some(&spec, &indices, threads, |n| {
-                progress.report(n as f64 / total)
-            }))
-        })
-    })?;
-    progress.finish()?;
-    let (results, _) = outcome.map_err(|e| campaign_error(py, e))?;
-    lyra_campaign::rows(&results)
+    run_rows(py, &spec, runs, threads, progress)?
         .iter()
         .map(|row| row_dict(py, &spec, row))
         .collect()
 }
 
-/// `runs.csv`'s text and `report.json`'s dict for the campaign `spec` from `rows` (dicts as
-/// `lyra.campaign` returns them, in any order: they are written by index), run on
-/// `threads` workers in `wall_s` seconds. Every run of the campaign must be there once.
+/// The same runs as [`campaign`], by column: a dict keyed by `runs.csv`'s header, with
+/// `index` and `redraws` as int64 arrays, each drawn field and metric as a float64 array
+/// (NaN for a rejected run's metrics), and `status` and `reason` as lists. It is what
+/// `pandas.DataFrame` takes, and what a Dask worker sends back: a few arrays pickle in a
+/// fraction of the time of a dict per run.
+#[pyfunction]
+#[pyo3(signature = (spec, runs = None, *, threads = 0, progress = None))]
+pub fn campaign_columns<'py>(
+    py: Python<'py>,
+    spec: PathBuf,
+    runs: Option<&Bound<'py, PyAny>>,
+    threads: usize,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let spec = load(py, &spec)?;
+    let rows = run_rows(py, &spec, runs, threads, progress)?;
+    let d = PyDict::new(py);
+    let ints = |f: fn(&Row) -> usize| rows.iter().map(|r| f(r) as i64).collect::<Vec<i64>>();
+    d.set_item("index", PyArray1::from_vec(py, ints(|r| r.index)))?;
+    let status: Vec<&str> = rows
+        .iter()
+        .map(|r| if r.outcome.is_ok() { "ok" } else { "rejected" })
+        .collect();
+    d.set_item("status", status)?;
+    d.set_item("redraws", PyArray1::from_vec(py, ints(|r| r.redraws)))?;
+    for (k, dispersion) in spec.dispersions.iter().enumerate() {
+        let column: Vec<f64> = rows.iter().map(|r| r.values[k]).collect();
+        d.set_item(&dispersion.field, PyArray1::from_vec(py, column))?;
+    }
+    for (k, name) in lyra_campaign::metric_names(&spec).iter().enumerate() {
+        let column: Vec<f64> = rows
+            .iter()
+            .map(|r| r.outcome.as_ref().map_or(f64::NAN, |m| m[k]))
+            .collect();
+        d.set_item(*name, PyArray1::from_vec(py, column))?;
+    }
+    let reasons: Vec<Option<&str>> = rows
+        .iter()
+        .map(|r| r.outcome.as_ref().err().map(String::as_str))
+        .collect();
+    d.set_item("reason", reasons)?;
+    Ok(d)
+}
+
+/// The rows of a part in columns, as [`campaign_columns`] makes it.
+fn rows_from_columns(spec: &CampaignSpec, d: &Bound<'_, PyAny>) -> PyResult<Vec<Row>> {
+    let get = |key: &str| {
+        d.get_item(key)
+            .map_err(|_| ArgumentError::new_err(format!("rows: a part has no {key:?} column")))
+    };
+    let floats = |key: &str| -> PyResult<Vec<f64>> {
+        let column = get(key)?;
+        match column.extract::<PyReadonlyArray1<f64>>() {
+            Ok(array) => Ok(array.as_array().to_vec()),
+            Err(_) => column.extract(),
+        }
+    };
+    let ints = |key: &str| -> PyResult<Vec<usize>> {
+        let column = get(key)?;
+        match column.extract::<PyReadonlyArray1<i64>>() {
+            Ok(array) => array
+                .as_array()
+                .iter()
+                .map(|&v| {
+                    usize::try_from(v)
+                        .map_err(|_| ArgumentError::new_err(format!("rows: {key} {v}: from 0 on")))
+                })
+                .collect(),
+            Err(_) => column.extract(),
+        }
+    };
+    let index = ints("index")?;
+    let n = index.len();
+    let status: Vec<String> = get("status")?.extract()?;
+    let reasons: Vec<Option<String>> = get("reason")?.extract()?;
+    let redraws = ints("redraws")?;
+    let drawn = spec
+        .dispersions
+        .iter()
+        .map(|disp| floats(&disp.field))
+        .collect::<PyResult<Vec<_>>>()?;
+    let metrics = lyra_campaign::metric_names(spec)
+        .iter()
+        .map(|name| floats(name))
+        .collect::<PyResult<Vec<_>>>()?;
+    let lengths = [status.len(), reasons.len(), redraws.len()]
+        .into_iter()
+        .chain(drawn.iter().chain(&metrics).map(Vec::len));
+    if let Some(other) = lengths.into_iter().find(|&len| len != n) {
+        return Err(ArgumentError::new_err(format!(
+            "rows: a part's columns differ in length ({n} indices, a column of {other})"
+        )));
+    }
+    Ok((0..n)
+        .map(|i| Row {
+            index: index[i],
+            redraws: redraws[i],
+            values: drawn.iter().map(|c| c[i]).collect(),
+            outcome: if status[i] == "ok" {
+                Ok(metrics.iter().map(|c| c[i]).collect())
+            } else {
+                Err(reasons[i].clone().unwrap_or_default())
+            },
+        })
+        .collect())
+}
+
+/// `runs.csv`'s text and `report.json`'s dict for the campaign `spec` from `rows`, run on
+/// `threads` workers in `wall_s` seconds. Each item of `rows` is a run's dict as
+/// `lyra.campaign` returns it, or a part in columns as `lyra.campaign_columns` returns it;
+/// in any order, since they are written by index. Every run of the campaign must be there
+/// once.
 #[pyfunction]
 #[pyo3(signature = (spec, rows, *, threads, wall_s))]
 pub fn campaign_outputs<'py>(
@@ -131,10 +253,19 @@ pub fn campaign_outputs<'py>(
     wall_s: f64,
 ) -> PyResult<(String, Bound<'py, PyAny>)> {
     let spec = load(py, &spec)?;
-    let mut all = rows
-        .try_iter()?
-        .map(|d| row_from(&spec, &d?))
-        .collect::<PyResult<Vec<Row>>>()?;
+    let mut all = Vec::new();
+    for item in rows.try_iter()? {
+        let item = item?;
+        // A run's dict has an integer index; a part in columns, an array of them.
+        let is_row = item
+            .get_item("index")
+            .is_ok_and(|index| index.extract::<usize>().is_ok());
+        if is_row {
+            all.push(row_from(&spec, &item)?);
+        } else {
+            all.extend(rows_from_columns(&spec, &item)?);
+        }
+    }
     all.sort_by_key(|r| r.index);
     let indices: Vec<usize> = all.iter().map(|r| r.index).collect();
     if indices != (0..spec.runs).collect::<Vec<_>>() {

@@ -147,6 +147,7 @@ fn _lyra(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<run::Run>()?;
     m.add_function(wrap_pyfunction!(run::run, m)?)?;
     m.add_function(wrap_pyfunction!(campaign::campaign, m)?)?;
+    m.add_function(wrap_pyfunction!(campaign::campaign_columns, m)?)?;
     m.add_function(wrap_pyfunction!(campaign::campaign_outputs, m)?)?;
     m.add_function(wrap_pyfunction!(campaign::campaign_runs, m)?)?;
     m.add_function(wrap_pyfunction!(tools::bounds, m)?)?;
