@@ -15,6 +15,9 @@ pub enum Causality {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Variability {
     Fixed,
+    /// A parameter the master may change between steps (co-simulation) or in event mode
+    /// (Model Exchange); the model rebuilds what depends on it ([`crate::models::Model::retune`]).
+    Tunable,
     Continuous,
     Discrete,
 }
@@ -43,6 +46,10 @@ pub struct Variable {
     pub derivative_of: Option<usize>,
     /// For an Integer that picks one of named choices: its FMI Enumeration type.
     pub enumeration: Option<Enumeration>,
+    /// The magnitude a Real typically has (FMI's `nominal`; None: the standard's 1). For a
+    /// continuous state it scales the master's absolute tolerance (fmpy's CVode takes
+    /// rtol × nominal).
+    pub nominal: Option<f64>,
 }
 
 /// An FMI 2.0 Enumeration type: its items take the values 0, 1, … in order.
@@ -97,6 +104,7 @@ impl TableBuilder {
                 description: format!("{description}, component {}", i + 1),
                 derivative_of: None,
                 enumeration: None,
+                nominal: None,
             });
         }
         self
@@ -122,11 +130,30 @@ impl TableBuilder {
             description: description.to_string(),
             derivative_of: None,
             enumeration: None,
+            nominal: None,
         });
         self
     }
 
-    /// Add one Integer parameter.
+    /// Make the last variable added a tunable parameter.
+    pub fn tunable(mut self) -> Self {
+        if let Some(v) = self.vars.last_mut() {
+            debug_assert_eq!(v.causality, Causality::Parameter);
+            v.variability = Variability::Tunable;
+        }
+        self
+    }
+
+    /// Give every element of the vector `name` (`name[1]`, `name[2]`, …) the nominal value
+    /// `nominal`.
+    pub fn nominal(mut self, name: &str, nominal: f64) -> Self {
+        let prefix = format!("{name}[");
+        for v in self.vars.iter_mut().filter(|v| v.name.starts_with(&prefix)) {
+            v.nominal = Some(nominal);
+        }
+        self
+    }
+
     /// An Integer parameter that picks one of `kind`'s items (an FMI Enumeration).
     pub fn enumeration(
         mut self,
@@ -142,6 +169,7 @@ impl TableBuilder {
         self
     }
 
+    /// Add one Integer parameter.
     pub fn integer(mut self, name: &str, start: i32, description: &str) -> Self {
         self.vars.push(Variable {
             name: name.to_string(),
@@ -153,6 +181,7 @@ impl TableBuilder {
             description: description.to_string(),
             derivative_of: None,
             enumeration: None,
+            nominal: None,
         });
         self
     }
@@ -177,6 +206,7 @@ impl TableBuilder {
                     description: format!("{description}, row {}, column {}", i + 1, j + 1),
                     derivative_of: None,
                     enumeration: None,
+                    nominal: None,
                 });
             }
         }
@@ -208,6 +238,7 @@ impl TableBuilder {
                 description: format!("time derivative of {name}"),
                 derivative_of: Some(i),
                 enumeration: None,
+                nominal: None,
             });
         }
         self

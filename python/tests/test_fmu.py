@@ -287,7 +287,7 @@ def test_illegal_call_sequences_raise_and_python_survives(controller_fmu):
     ctrl.enterInitializationMode()
     ctrl.exitInitializationMode()
     with pytest.raises(FMICallException):
-        ctrl.setReal([cv["k_q"]], [1.0])  # a fixed parameter after initialisation
+        ctrl.setReal([cv["J[1,1]"]], [1.0])  # a fixed parameter after initialisation
     # Non-finite input: an error with a message, then usable again after reset.
     ctrl.reset()
     ctrl.setupExperiment(startTime=0.0)

@@ -159,12 +159,15 @@ fn header() -> Result<(), TaskError> {
 
 /// The README's table of FMU variables, generated from the tables so the two cannot drift.
 fn variables_markdown() -> String {
-    use lyra_ffi::variables::{Causality, Kind};
+    use lyra_ffi::variables::{Causality, Kind, Variability};
     let mut out = String::new();
     for f in Fmu::ALL {
         out.push_str(&format!("\n**{}** ({})\n\n| variable | causality | type | unit | start | meaning |\n|---|---|---|---|---|---|\n", f.model_identifier(), if f.model_exchange() { "Co-Simulation and Model Exchange" } else { "Co-Simulation" }));
         for v in f.table() {
             let causality = match v.causality {
+                Causality::Parameter if v.variability == Variability::Tunable => {
+                    "parameter (tunable)"
+                }
                 Causality::Parameter => "parameter",
                 Causality::Input => "input",
                 Causality::Output => "output",

@@ -24,6 +24,28 @@ const UNITS: [(&str, [i32; 4]); 15] = [
     ("1/s", [0, 0, -1, 0]),
 ];
 
+/// The physical quantity a unit measures (FMI 2.0 §2.2.7 `quantity`), by the names of
+/// Modelica's SI library.
+fn quantity(unit: &str) -> Option<&'static str> {
+    Some(match unit {
+        "kg" => "Mass",
+        "m" => "Length",
+        "kg.m2" => "MomentOfInertia",
+        "N/m" => "TranslationalSpringConstant",
+        "N.s/m" => "TranslationalDampingConstant",
+        "N.m/rad" => "RotationalSpringConstant",
+        "N.m.s/rad" => "RotationalDampingConstant",
+        "N.m" => "Torque",
+        "N.m.s" => "AngularMomentum",
+        "kg.m2/s2" => "Energy",
+        "rad" => "Angle",
+        "rad/s" => "AngularVelocity",
+        "rad/s2" => "AngularAcceleration",
+        "s" => "Time",
+        _ => return None,
+    })
+}
+
 /// The unit an engineer reads angles in, with its factor from the SI unit (FMI 2.0 §2.2.2:
 /// display value = factor × value): degrees for angles and angular rates.
 fn display_unit(unit: &str) -> Option<(&'static str, f64)> {
@@ -57,6 +79,7 @@ fn variable_xml(out: &mut String, vr: usize, v: &Variable) {
     };
     let variability = match v.variability {
         Variability::Fixed => "fixed",
+        Variability::Tunable => "tunable",
         Variability::Continuous => "continuous",
         Variability::Discrete => "discrete",
     };
@@ -86,7 +109,16 @@ fn variable_xml(out: &mut String, vr: usize, v: &Variable) {
                 .and_then(display_unit)
                 .map(|(d, _)| format!(" displayUnit=\"{d}\""))
                 .unwrap_or_default();
-            let unit = unit + &display;
+            let quantity = v
+                .unit
+                .and_then(quantity)
+                .map(|q| format!(" quantity=\"{q}\""))
+                .unwrap_or_default();
+            let nominal = v
+                .nominal
+                .map(|n| format!(" nominal=\"{}\"", num(n)))
+                .unwrap_or_default();
+            let unit = quantity + &unit + &display + &nominal;
             let der = v
                 .derivative_of
                 .map(|i| format!(" derivative=\"{}\"", i + 1))

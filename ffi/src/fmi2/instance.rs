@@ -4,8 +4,8 @@
 
 use super::types::*;
 use crate::error::ModelError;
-use crate::models::{settable, Model};
-use crate::variables::{Kind, Variable};
+use crate::models::{settable, Model, Phase};
+use crate::variables::{Causality, Kind, Variable};
 use std::ffi::{CStr, CString};
 
 /// The FMI 2.0 states (standard, sec. 3.2.3 and 4.2.4), one bit each so a function's legal
@@ -230,14 +230,20 @@ impl Instance {
         if let Err(s) = self.allow(function, WRITABLE) {
             return s;
         }
-        let initialising = self.state & (INSTANTIATED | INITIALIZATION) != 0;
+        let phase = if self.state & (INSTANTIATED | INITIALIZATION) != 0 {
+            Phase::Initialising
+        } else if self.state & (STEP_COMPLETE | EVENT) != 0 {
+            Phase::BetweenSteps
+        } else {
+            Phase::Continuous
+        };
         let table = self.model.table();
         // Check everything first, so a refused call changes nothing. The common case (valid
         // inputs) takes one pass of cheap tests; messages are built only on failure.
         let valid = |vr: &u32, value: &f64| {
             table.get(*vr as usize).is_some_and(|v| {
                 v.kind == kind
-                    && settable(v, initialising)
+                    && settable(v, phase)
                     && v.enumeration.is_none_or(|e| e.admits(*value))
             }) && value.is_finite()
         };
@@ -247,7 +253,7 @@ impl Instance {
                     Ok(v) => v,
                     Err(e) => return self.fail(function, &e.to_string()),
                 };
-                if !settable(v, initialising) {
+                if !settable(v, phase) {
                     let m = format!(
                         "{} cannot be set in state {}",
                         v.name,
@@ -270,9 +276,31 @@ impl Instance {
                 }
             }
         }
+        // Tunable parameters set between steps: the model rebuilds its law with them, and if
+        // it refuses them, the old values come back (a refused call changes nothing).
+        let retuning = phase == Phase::BetweenSteps
+            && vrs
+                .iter()
+                .any(|vr| table[*vr as usize].causality == Causality::Parameter);
         let store = self.model.values_mut();
+        let before: Vec<(usize, f64)> = if retuning {
+            vrs.iter()
+                .map(|vr| (*vr as usize, store[*vr as usize]))
+                .collect()
+        } else {
+            Vec::new()
+        };
         for (vr, value) in vrs.iter().zip(values) {
             store[*vr as usize] = *value;
+        }
+        if retuning {
+            if let Err(m) = self.model.retune() {
+                let store = self.model.values_mut();
+                for (at, old) in before.into_iter().rev() {
+                    store[at] = old;
+                }
+                return self.fail(function, &m.to_string());
+            }
         }
         self.dirty = true;
         FMI2_OK

@@ -33,10 +33,15 @@ pub fn table() -> &'static [Variable] {
             .matrix("J", [[2.0, 0.0, 0.0], [0.0, 3.0, 0.0], [0.0, 0.0, 4.0]], "kg.m2", "inertia tensor, body axes")
             .enumeration("law", 0, LAW_KIND, "0 = quaternion (1.6), 1 = DCM (1.5), 2 = MRP (Basilisk mrpFeedback, controlLawType 1)")
             .scalar("k_q", 0.2, C::Parameter, Some("N.m"), "quaternion law attitude gain")
+            .tunable()
             .scalar("k_a", 0.05, C::Parameter, Some("N.m"), "DCM law attitude gain")
+            .tunable()
             .scalar("k_w", 1.0, C::Parameter, Some("N.m.s"), "rate gain of the quaternion and DCM laws")
+            .tunable()
             .scalar("K", 0.05, C::Parameter, Some("N.m"), "MRP law attitude gain")
+            .tunable()
             .scalar("P", 0.5, C::Parameter, Some("N.m.s"), "MRP law rate gain")
+            .tunable()
             .scalar("M0", 0.2, C::Parameter, Some("N.m"), "wheel torque limit, on |hdot| and on each wheel")
             .scalar("H_max", 50.0, C::Parameter, Some("N.m.s"), "wheel momentum limit, each wheel")
             .scalar("hold", 0.1, C::Parameter, Some("s"), "control period the momentum limit plans for")
@@ -202,6 +207,16 @@ impl Model for ControllerModel {
     fn initialise(&mut self, _start_time: f64) -> Result<(), ModelError> {
         self.law = Some(self.build()?);
         self.refresh_outputs()
+    }
+
+    /// The gains are tunable: any positive gains keep each law's Lyapunov function decreasing
+    /// along the continuous closed loop ((1.5), (1.6)), so the law is rebuilt with them at the
+    /// next sample; a gain that is not positive is refused by the law's own check.
+    fn retune(&mut self) -> Result<(), ModelError> {
+        if self.law.is_some() {
+            self.law = Some(self.build()?);
+        }
+        Ok(())
     }
 
     fn refresh_outputs(&mut self) -> Result<(), ModelError> {

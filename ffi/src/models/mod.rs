@@ -5,7 +5,7 @@ pub mod controller;
 pub mod plant;
 
 use crate::error::ModelError;
-use crate::variables::{Causality, Variable};
+use crate::variables::{Causality, Variability, Variable};
 
 /// What an FMU model must offer the FMI layer.
 pub trait Model: Send {
@@ -19,6 +19,12 @@ pub trait Model: Send {
     fn refresh_outputs(&mut self) -> Result<(), ModelError>;
     /// Build the core objects from the parameters (exit of initialisation mode).
     fn initialise(&mut self, start_time: f64) -> Result<(), ModelError>;
+    /// Rebuild what depends on the tunable parameters after the master set some of them
+    /// outside initialisation. An error refuses the values (the FMI layer restores the old
+    /// ones). Models without tunable parameters are never asked.
+    fn retune(&mut self) -> Result<(), ModelError> {
+        Ok(())
+    }
     /// Advance from `t` by `h` seconds (co-simulation).
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), ModelError>;
     /// Internal state beyond the values (for FMU state save and restore).
@@ -49,16 +55,40 @@ pub trait Model: Send {
     }
 }
 
+/// The nominal value of each continuous state, in the order of the state vector (the order of
+/// the table's derivatives): what `fmi2GetNominalsOfContinuousStates` reports.
+pub fn state_nominals(table: &[Variable]) -> impl Iterator<Item = f64> + '_ {
+    table
+        .iter()
+        .filter_map(|d| d.derivative_of)
+        .map(|state| table[state].nominal.unwrap_or(1.0))
+}
+
 /// Start values of a table.
 pub fn start_values(table: &[Variable]) -> Vec<f64> {
     table.iter().map(|v| v.start).collect()
 }
 
-/// True if the variable may be set in the current phase.
-pub fn settable(v: &Variable, initialising: bool) -> bool {
+/// Where an instance is, as far as setting a variable goes (FMI 2.0 §2.2.7's table).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    /// Instantiated or initialization mode: any parameter or input.
+    Initialising,
+    /// Co-simulation between steps, or Model Exchange event mode: inputs and tunable
+    /// parameters.
+    BetweenSteps,
+    /// Model Exchange continuous-time mode: inputs only.
+    Continuous,
+}
+
+/// True if the variable may be set in `phase`.
+pub fn settable(v: &Variable, phase: Phase) -> bool {
     match v.causality {
         Causality::Input => true,
-        Causality::Parameter => initialising,
+        Causality::Parameter => {
+            phase == Phase::Initialising
+                || (phase == Phase::BetweenSteps && v.variability == Variability::Tunable)
+        }
         Causality::Output | Causality::Local => false,
     }
 }

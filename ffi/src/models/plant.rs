@@ -104,6 +104,12 @@ pub fn table() -> &'static [Variable] {
             .vector("q", &Q0, C::Output, None, "attitude relative to inertial, scalar first")
             .vector("w", &[0.0; 3], C::Output, Some("rad/s"), "body rate, body axes")
             .vector("h", &[0.0; 3], C::Output, Some("N.m.s"), "wheel momentum relative to the body, body axes")
+            // The states' scales, which a Model Exchange master's absolute tolerance follows:
+            // q is a unit quaternion, a slewing bus turns at a few deg/s, and wheels of this
+            // class store about a newton-metre-second.
+            .nominal("q", 1.0)
+            .nominal("w", 0.1)
+            .nominal("h", 1.0)
             .derivatives(&["q", "w", "h"], |name| match name.as_bytes()[0] {
                 b'q' => Some("1/s"),
                 b'w' => Some("rad/s2"),

@@ -1,9 +1,12 @@
 //! The ffi crate's tests, one binary (a binary per file, and the library's own test build,
 //! each cost the test command a compile and a link): the C API, the C example, misuse of the
-//! FMI exports and random call sequences, and the packaged FMUs as a host loads them.
+//! FMI exports and random call sequences, the packaged FMUs as a host loads them, and the
+//! tunable gains.
 
 mod c_example;
 mod call_sequences;
 mod capi;
+mod description;
 mod misuse;
 mod packaged_fmu;
+mod tunable;

@@ -218,9 +218,11 @@ pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
                 ),
             );
         }
+        let table = inst.model.table();
         try_status!(array_mut(inst, F, "x_nominal", x, nx, nx))
             .iter_mut()
-            .for_each(|v| *v = 1.0);
+            .zip(crate::models::state_nominals(table))
+            .for_each(|(v, nominal)| *v = nominal);
         FMI2_OK
     })
 }

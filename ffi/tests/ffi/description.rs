@@ -1,0 +1,89 @@
+//! What modelDescription.xml declares beyond names and units, and the calls that must agree
+//! with it: each Real with a unit names its physical quantity, and the continuous states'
+//! nominals (the scales of a Model Exchange master's absolute tolerance) are what
+//! fmi2GetNominalsOfContinuousStates reports.
+
+use lyra_ffi::fmi2::exports::*;
+use lyra_ffi::fmi2::types::*;
+use lyra_ffi::fmi2::Fmu;
+use std::ffi::CString;
+use std::ptr::null;
+
+/// The value of `attribute` in an XML line, if it has one.
+fn attribute<'a>(line: &'a str, attribute: &str) -> Option<&'a str> {
+    let key = format!(" {attribute}=\"");
+    let start = line.find(&key)? + key.len();
+    line[start..].split('"').next()
+}
+
+#[test]
+fn reals_with_a_unit_name_their_quantity() {
+    for fmu in Fmu::ALL {
+        let xml = lyra_ffi::fmi2::description::model_description(fmu);
+        for line in xml.lines().filter(|l| l.trim_start().starts_with("<Real")) {
+            match attribute(line, "unit") {
+                // A quaternion's rate (1/s) is no named quantity.
+                Some("1/s") | None => assert!(attribute(line, "quantity").is_none(), "{line}"),
+                Some(unit) => {
+                    let quantity = attribute(line, "quantity").unwrap_or_else(|| panic!("{line}"));
+                    let expected = match unit {
+                        "rad" => "Angle",
+                        "rad/s" => "AngularVelocity",
+                        "N.m" => "Torque",
+                        "N.m.s" => "AngularMomentum",
+                        "kg.m2" => "MomentOfInertia",
+                        _ => quantity,
+                    };
+                    assert_eq!(quantity, expected, "{line}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn state_nominals_are_the_declared_ones() {
+    let xml = lyra_ffi::fmi2::description::model_description(Fmu::Plant);
+    // The states in state-vector order: the variables the derivatives name, in their order.
+    let lines: Vec<&str> = xml.lines().collect();
+    let variable_line = |name: &str| {
+        let at = lines
+            .iter()
+            .position(|l| l.contains(&format!("name=\"{name}\"")))
+            .unwrap();
+        lines[at + 1]
+    };
+    let states = [
+        "q[1]", "q[2]", "q[3]", "q[4]", "w[1]", "w[2]", "w[3]", "h[1]", "h[2]", "h[3]",
+    ];
+    for s in states {
+        assert!(xml.contains(&format!("name=\"der({s})\"")), "{s}");
+    }
+    let declared: Vec<f64> = states
+        .iter()
+        .map(|s| attribute(variable_line(s), "nominal").map_or(1.0, |n| n.parse().unwrap()))
+        .collect();
+    assert_eq!(declared, [1.0, 1.0, 1.0, 1.0, 0.1, 0.1, 0.1, 1.0, 1.0, 1.0]);
+
+    let name = CString::new("nominals").unwrap();
+    let guid = CString::new(Fmu::Plant.guid()).unwrap();
+    unsafe {
+        let c = fmi2Instantiate(
+            name.as_ptr(),
+            FMI2_MODEL_EXCHANGE,
+            guid.as_ptr(),
+            null(),
+            null(),
+            0,
+            0,
+        );
+        assert!(!c.is_null());
+        let mut reported = [0.0; 10];
+        assert_eq!(
+            fmi2GetNominalsOfContinuousStates(c, reported.as_mut_ptr(), 10),
+            FMI2_OK
+        );
+        assert_eq!(reported.to_vec(), declared);
+        fmi2FreeInstance(c);
+    }
+}
