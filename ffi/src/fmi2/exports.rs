@@ -420,7 +420,7 @@ fn no_variables(inst: &mut Instance, function: &str, n: usize, vrs: &[u32]) -> F
     let mask = if function.starts_with("fmi2Get") {
         super::instance::READABLE
     } else {
-        super::instance::WRITABLE
+        super::instance::WRITABLE_DISCRETE
     };
     try_status!(inst.allow(function, mask));
     if n == 0 {

@@ -39,8 +39,11 @@ pub const ALIVE: u32 = INSTANTIATED
 /// Where variables can be read.
 pub const READABLE: u32 =
     INITIALIZATION | STEP_COMPLETE | EVENT | CONTINUOUS | TERMINATED | ERROR | STEP_FAILED;
-/// Where variables can be written.
+/// Where Real variables can be written (in continuous-time mode, only continuous Real inputs
+/// change: FMI 2.0 §3.2.3).
 pub const WRITABLE: u32 = INSTANTIATED | INITIALIZATION | STEP_COMPLETE | EVENT | CONTINUOUS;
+/// Where Integer, Boolean and String variables can be written: not in continuous-time mode.
+pub const WRITABLE_DISCRETE: u32 = WRITABLE & !CONTINUOUS;
 
 /// Log categories declared in the model description.
 pub const CATEGORIES: [&str; 3] = ["logStatusError", "logStatusWarning", "logCalls"];
@@ -227,7 +230,11 @@ impl Instance {
     }
 
     pub fn set(&mut self, function: &str, kind: Kind, vrs: &[u32], values: &[f64]) -> Fmi2Status {
-        if let Err(s) = self.allow(function, WRITABLE) {
+        let mask = match kind {
+            Kind::Real => WRITABLE,
+            Kind::Integer => WRITABLE_DISCRETE,
+        };
+        if let Err(s) = self.allow(function, mask) {
             return s;
         }
         let phase = if self.state & (INSTANTIATED | INITIALIZATION) != 0 {

@@ -310,6 +310,23 @@ impl PlantModel {
         let at = slots().q;
         self.values[at..at + 10].copy_from_slice(x.as_slice());
     }
+
+    /// The continuous states the parameters start from (q0 normalised, w0, h0): what Model
+    /// Exchange reports before fmi2ExitInitializationMode builds the plant.
+    fn initial_states(&self) -> Result<StateVector, ModelError> {
+        let s = slots();
+        let v = &self.values;
+        Ok(pack(&self.initial_attitude()?, &v3(v, s.w0), &v3(v, s.h0)))
+    }
+
+    /// The attitude `q0` names, normalised.
+    fn initial_attitude(&self) -> Result<Attitude, ModelError> {
+        let s = slots();
+        let v = &self.values;
+        let q0 = [v[s.q0], v[s.q0 + 1], v[s.q0 + 2], v[s.q0 + 3]];
+        Attitude::from_scalar_first(q0)
+            .ok_or_else(|| ModelError::out_of_domain("q0", format!("{q0:?}"), "has zero norm"))
+    }
 }
 
 impl Model for PlantModel {
@@ -330,9 +347,7 @@ impl Model for PlantModel {
         let v = &self.values;
         let j = Matrix3::from_fn(|r, c| v[s.j + 3 * r + c]);
         lyra_controller::inertia::validate(&j).map_err(|e| ModelError::Inertia(e.to_string()))?;
-        let q0 = [v[s.q0], v[s.q0 + 1], v[s.q0 + 2], v[s.q0 + 3]];
-        let attitude = Attitude::from_scalar_first(q0)
-            .ok_or_else(|| ModelError::out_of_domain("q0", format!("{q0:?}"), "has zero norm"))?;
+        let attitude = self.initial_attitude()?;
         let ia = v[s.wheel_inertia];
         if !(ia.is_finite() && ia > 0.0) {
             return Err(ModelError::out_of_domain(
@@ -506,7 +521,10 @@ impl Model for PlantModel {
     }
 
     fn get_states(&self, x: &mut [f64]) -> Result<(), ModelError> {
-        x.copy_from_slice(self.me_states.as_slice());
+        match &self.body {
+            Some(_) => x.copy_from_slice(self.me_states.as_slice()),
+            None => x.copy_from_slice(self.initial_states()?.as_slice()),
+        }
         Ok(())
     }
 
@@ -519,14 +537,18 @@ impl Model for PlantModel {
 
     fn derivatives(&self, dx: &mut [f64]) -> Result<(), ModelError> {
         let s = slots();
-        let body = self.body.as_ref().ok_or(ModelError::Unavailable(
-            "the derivatives need J, known after fmi2ExitInitializationMode",
-        ))?;
-        let d = body.derivatives(
-            &self.me_states,
-            &v3(&self.values, s.hdot),
-            &v3(&self.values, s.m_dist),
-        );
+        let (hdot, m_dist) = (v3(&self.values, s.hdot), v3(&self.values, s.m_dist));
+        let d = match &self.body {
+            Some(body) => body.derivatives(&self.me_states, &hdot, &m_dist),
+            // Initialization mode: the initial states' derivatives, from the parameters so far.
+            None => {
+                let v = &self.values;
+                let j = Matrix3::from_fn(|r, c| v[s.j + 3 * r + c]);
+                lyra_controller::inertia::validate(&j)
+                    .map_err(|e| ModelError::Inertia(e.to_string()))?;
+                RigidBody::new(j)?.derivatives(&self.initial_states()?, &hdot, &m_dist)
+            }
+        };
         dx.copy_from_slice(d.as_slice());
         Ok(())
     }

@@ -9,4 +9,5 @@ mod capi;
 mod description;
 mod misuse;
 mod packaged_fmu;
+mod state_walk;
 mod tunable;

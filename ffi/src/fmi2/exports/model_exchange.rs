@@ -2,7 +2,9 @@
 
 use super::*;
 
-const ME_READ: u32 = EVENT | CONTINUOUS | TERMINATED | ERROR;
+/// Where the states, their derivatives and the event indicators can be read (FMI 2.0.4
+/// §3.2.3): from initialization mode on, in the error state too.
+const ME_READ: u32 = INITIALIZATION | EVENT | CONTINUOUS | TERMINATED | ERROR;
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2EnterEventMode(c: Fmi2Component) -> Fmi2Status {
@@ -79,10 +81,7 @@ pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
 pub unsafe extern "C" fn fmi2SetTime(c: Fmi2Component, t: Fmi2Real) -> Fmi2Status {
     with(c, |inst| {
         try_status!(require_type(inst, "fmi2SetTime", FMI2_MODEL_EXCHANGE));
-        try_status!(inst.allow(
-            "fmi2SetTime",
-            INSTANTIATED | INITIALIZATION | EVENT | CONTINUOUS
-        ));
+        try_status!(inst.allow("fmi2SetTime", EVENT | CONTINUOUS));
         if !t.is_finite() {
             return inst.fail("fmi2SetTime", &format!("time {t} is not finite"));
         }
@@ -187,7 +186,7 @@ pub unsafe extern "C" fn fmi2GetEventIndicators(
             "fmi2GetEventIndicators",
             FMI2_MODEL_EXCHANGE
         ));
-        try_status!(inst.allow("fmi2GetEventIndicators", INITIALIZATION | ME_READ));
+        try_status!(inst.allow("fmi2GetEventIndicators", ME_READ));
         if ni == 0 {
             FMI2_OK
         } else {

@@ -1,0 +1,563 @@
+//! Every FMI 2.0 function in every state an instance can reach, for each FMU and interface,
+//! against the standard's tables of legal calls (Co-Simulation §4.2.4, Model Exchange §3.2.3,
+//! as amended up to FMI 2.0.4). The legal states below are transcribed from those tables, not
+//! from the exports' masks. Each case is a fresh instance driven into the state, one call with
+//! valid arguments, and a free: a legal call returns the standard's answer, an illegal one
+//! fmi2Error, and no call may take the process down (the cases run in this test binary).
+//!
+//! Unreachable here: stepInProgress and stepCanceled (doStep is synchronous), stepFailed (no
+//! step returns fmi2Discard) and fatal (only a panic reaches it; `misuse.rs` tests that with a
+//! model of its own).
+
+use lyra_ffi::fmi2::exports::*;
+use lyra_ffi::fmi2::types::*;
+use lyra_ffi::fmi2::Fmu;
+use lyra_ffi::variables::{Causality, Kind};
+use std::ffi::CString;
+use std::ptr::{null, null_mut};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum State {
+    Instantiated,
+    InitializationMode,
+    /// Co-Simulation.
+    StepComplete,
+    /// Model Exchange.
+    EventMode,
+    /// Model Exchange.
+    ContinuousTimeMode,
+    Terminated,
+    Error,
+}
+use State::*;
+
+const CO_SIMULATION_STATES: [State; 5] = [
+    Instantiated,
+    InitializationMode,
+    StepComplete,
+    Terminated,
+    Error,
+];
+const MODEL_EXCHANGE_STATES: [State; 6] = [
+    Instantiated,
+    InitializationMode,
+    EventMode,
+    ContinuousTimeMode,
+    Terminated,
+    Error,
+];
+
+/// Every state (of either interface) but start/end and fatal.
+const ANY: &[State] = &[
+    Instantiated,
+    InitializationMode,
+    StepComplete,
+    EventMode,
+    ContinuousTimeMode,
+    Terminated,
+    Error,
+];
+/// Where values can be read: from initialization mode on.
+const INITIALIZED: &[State] = &[
+    InitializationMode,
+    StepComplete,
+    EventMode,
+    ContinuousTimeMode,
+    Terminated,
+    Error,
+];
+/// Never: the capability flags say the FMU does not provide the function.
+const NEVER: &[State] = &[];
+
+#[derive(Clone, Copy, PartialEq)]
+enum Interface {
+    Both,
+    CoSimulation,
+    ModelExchange,
+}
+
+/// One FMI function with valid arguments: where the standard allows it, and its answer there.
+struct Function {
+    name: &'static str,
+    interface: Interface,
+    legal: &'static [State],
+    /// The answer where legal: fmi2OK, or fmi2Discard for a status query this slave cannot
+    /// answer (§2.1.3).
+    answer: Fmi2Status,
+    call: Call,
+}
+
+/// The first variable of `fmu` matching `pick`, as a value reference.
+fn first(fmu: Fmu, pick: impl Fn(&lyra_ffi::variables::Variable) -> bool) -> (u32, f64) {
+    let (i, v) = fmu
+        .table()
+        .iter()
+        .enumerate()
+        .find(|(_, v)| pick(v))
+        .unwrap();
+    (i as u32, v.start)
+}
+
+unsafe fn instantiate(fmu: Fmu, kind: Fmi2Type) -> Fmi2Component {
+    let name = CString::new("walk").unwrap();
+    let guid = CString::new(fmu.guid()).unwrap();
+    let c = fmi2Instantiate(name.as_ptr(), kind, guid.as_ptr(), null(), null(), 0, 0);
+    assert!(!c.is_null());
+    c
+}
+
+/// A fresh instance of `fmu` as `kind`, driven into `state` by legal calls (and one illegal
+/// read for the error state).
+unsafe fn reach(fmu: Fmu, kind: Fmi2Type, state: State) -> Fmi2Component {
+    let c = instantiate(fmu, kind);
+    if state == Instantiated {
+        return c;
+    }
+    assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), FMI2_OK);
+    assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+    if state == InitializationMode {
+        return c;
+    }
+    assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
+    match state {
+        ContinuousTimeMode => assert_eq!(fmi2EnterContinuousTimeMode(c), FMI2_OK),
+        Terminated => assert_eq!(fmi2Terminate(c), FMI2_OK),
+        Error => {
+            let unknown = fmu.table().len() as u32;
+            let mut v = 0.0;
+            assert_eq!(fmi2GetReal(c, &unknown, 1, &mut v), FMI2_ERROR);
+        }
+        _ => {}
+    }
+    c
+}
+
+/// An FMU state of a running instance of the same FMU and interface.
+unsafe fn donor_state(fmu: Fmu, kind: Fmi2Type) -> (Fmi2Component, Fmi2FmuState) {
+    let donor = reach(
+        fmu,
+        kind,
+        if kind == FMI2_CO_SIMULATION {
+            StepComplete
+        } else {
+            EventMode
+        },
+    );
+    let mut state: Fmi2FmuState = null_mut();
+    assert_eq!(fmi2GetFMUstate(donor, &mut state), FMI2_OK);
+    (donor, state)
+}
+
+unsafe fn donor_bytes(fmu: Fmu, kind: Fmi2Type) -> Vec<u8> {
+    let (donor, mut state) = donor_state(fmu, kind);
+    let mut size = 0;
+    assert_eq!(fmi2SerializedFMUstateSize(donor, state, &mut size), FMI2_OK);
+    let mut bytes = vec![0u8; size];
+    assert_eq!(
+        fmi2SerializeFMUstate(donor, state, bytes.as_mut_ptr().cast(), size),
+        FMI2_OK
+    );
+    assert_eq!(fmi2FreeFMUstate(donor, &mut state), FMI2_OK);
+    fmi2FreeInstance(donor);
+    bytes
+}
+
+const UNIT_STATES: [f64; 10] = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+
+type Call = unsafe fn(Fmi2Component, Fmu, Fmi2Type) -> Fmi2Status;
+
+/// A function answering fmi2OK where legal.
+fn f(name: &'static str, interface: Interface, legal: &'static [State], call: Call) -> Function {
+    Function {
+        name,
+        interface,
+        legal,
+        answer: FMI2_OK,
+        call,
+    }
+}
+
+/// A status query this slave cannot answer: fmi2Discard where legal (§2.1.3).
+fn discard(name: &'static str, call: Call) -> Function {
+    Function {
+        name,
+        interface: Interface::CoSimulation,
+        legal: &[StepComplete, Terminated],
+        answer: FMI2_DISCARD,
+        call,
+    }
+}
+
+fn functions() -> Vec<Function> {
+    use Interface::*;
+    const WRITABLE: &[State] = &[
+        Instantiated,
+        InitializationMode,
+        StepComplete,
+        EventMode,
+        ContinuousTimeMode,
+    ];
+    // Integer, Boolean and String values change only at events, never in continuous time.
+    const WRITABLE_DISCRETE: &[State] =
+        &[Instantiated, InitializationMode, StepComplete, EventMode];
+    const ME_READ: &[State] = &[
+        InitializationMode,
+        EventMode,
+        ContinuousTimeMode,
+        Terminated,
+        Error,
+    ];
+    vec![
+        f("fmi2SetDebugLogging", Both, ANY, |c, _, _| unsafe {
+            fmi2SetDebugLogging(c, 1, 0, null())
+        }),
+        f(
+            "fmi2SetupExperiment",
+            Both,
+            &[Instantiated],
+            |c, _, _| unsafe { fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0) },
+        ),
+        f(
+            "fmi2EnterInitializationMode",
+            Both,
+            &[Instantiated],
+            |c, _, _| unsafe { fmi2EnterInitializationMode(c) },
+        ),
+        f(
+            "fmi2ExitInitializationMode",
+            Both,
+            &[InitializationMode],
+            |c, _, _| unsafe { fmi2ExitInitializationMode(c) },
+        ),
+        f(
+            "fmi2Terminate",
+            Both,
+            &[StepComplete, EventMode, ContinuousTimeMode],
+            |c, _, _| unsafe { fmi2Terminate(c) },
+        ),
+        f("fmi2Reset", Both, ANY, |c, _, _| unsafe { fmi2Reset(c) }),
+        f("fmi2GetReal", Both, INITIALIZED, |c, fmu, _| unsafe {
+            let (vr, _) = first(fmu, |v| v.causality == Causality::Output);
+            let mut v = 0.0;
+            fmi2GetReal(c, &vr, 1, &mut v)
+        }),
+        f("fmi2GetInteger", Both, INITIALIZED, |c, fmu, _| unsafe {
+            let (vr, _) = first(fmu, |v| v.kind == Kind::Integer);
+            let mut v = 0;
+            fmi2GetInteger(c, &vr, 1, &mut v)
+        }),
+        f("fmi2GetBoolean", Both, INITIALIZED, |c, _, _| unsafe {
+            fmi2GetBoolean(c, null(), 0, null_mut())
+        }),
+        f("fmi2GetString", Both, INITIALIZED, |c, _, _| unsafe {
+            fmi2GetString(c, null(), 0, null_mut())
+        }),
+        f("fmi2SetReal", Both, WRITABLE, |c, fmu, _| unsafe {
+            let (vr, start) = first(fmu, |v| v.causality == Causality::Input);
+            fmi2SetReal(c, &vr, 1, &start)
+        }),
+        f(
+            "fmi2SetInteger",
+            Both,
+            WRITABLE_DISCRETE,
+            |c, _, _| unsafe { fmi2SetInteger(c, null(), 0, null()) },
+        ),
+        f(
+            "fmi2SetBoolean",
+            Both,
+            WRITABLE_DISCRETE,
+            |c, _, _| unsafe { fmi2SetBoolean(c, null(), 0, null()) },
+        ),
+        f("fmi2SetString", Both, WRITABLE_DISCRETE, |c, _, _| unsafe {
+            fmi2SetString(c, null(), 0, null())
+        }),
+        f("fmi2GetFMUstate", Both, ANY, |c, _, _| unsafe {
+            let mut state: Fmi2FmuState = null_mut();
+            let status = fmi2GetFMUstate(c, &mut state);
+            if !state.is_null() {
+                assert_eq!(fmi2FreeFMUstate(c, &mut state), FMI2_OK);
+            }
+            status
+        }),
+        f("fmi2SetFMUstate", Both, ANY, |c, fmu, kind| unsafe {
+            let (donor, mut state) = donor_state(fmu, kind);
+            let status = fmi2SetFMUstate(c, state);
+            assert_eq!(fmi2FreeFMUstate(donor, &mut state), FMI2_OK);
+            fmi2FreeInstance(donor);
+            status
+        }),
+        f("fmi2FreeFMUstate", Both, ANY, |c, _, _| unsafe {
+            let mut none: Fmi2FmuState = null_mut();
+            fmi2FreeFMUstate(c, &mut none)
+        }),
+        f(
+            "fmi2SerializedFMUstateSize",
+            Both,
+            ANY,
+            |c, fmu, kind| unsafe {
+                let (donor, mut state) = donor_state(fmu, kind);
+                let mut size = 0;
+                let status = fmi2SerializedFMUstateSize(c, state, &mut size);
+                assert_eq!(fmi2FreeFMUstate(donor, &mut state), FMI2_OK);
+                fmi2FreeInstance(donor);
+                status
+            },
+        ),
+        f("fmi2SerializeFMUstate", Both, ANY, |c, fmu, kind| unsafe {
+            let (donor, mut state) = donor_state(fmu, kind);
+            let mut size = 0;
+            assert_eq!(fmi2SerializedFMUstateSize(donor, state, &mut size), FMI2_OK);
+            let mut bytes = vec![0u8; size];
+            let status = fmi2SerializeFMUstate(c, state, bytes.as_mut_ptr().cast(), size);
+            assert_eq!(fmi2FreeFMUstate(donor, &mut state), FMI2_OK);
+            fmi2FreeInstance(donor);
+            status
+        }),
+        f(
+            "fmi2DeSerializeFMUstate",
+            Both,
+            ANY,
+            |c, fmu, kind| unsafe {
+                let bytes = donor_bytes(fmu, kind);
+                let mut state: Fmi2FmuState = null_mut();
+                let status =
+                    fmi2DeSerializeFMUstate(c, bytes.as_ptr().cast(), bytes.len(), &mut state);
+                if !state.is_null() {
+                    assert_eq!(fmi2FreeFMUstate(c, &mut state), FMI2_OK);
+                }
+                status
+            },
+        ),
+        // providesDirectionalDerivative = false.
+        f(
+            "fmi2GetDirectionalDerivative",
+            Both,
+            NEVER,
+            |c, _, _| unsafe {
+                fmi2GetDirectionalDerivative(c, null(), 0, null(), 0, null(), null_mut())
+            },
+        ),
+        // canInterpolateInputs = false, maxOutputDerivativeOrder = 0.
+        f(
+            "fmi2SetRealInputDerivatives",
+            CoSimulation,
+            NEVER,
+            |c, _, _| unsafe { fmi2SetRealInputDerivatives(c, null(), 0, null(), null()) },
+        ),
+        f(
+            "fmi2GetRealOutputDerivatives",
+            CoSimulation,
+            NEVER,
+            |c, _, _| unsafe { fmi2GetRealOutputDerivatives(c, null(), 0, null(), null_mut()) },
+        ),
+        f(
+            "fmi2DoStep",
+            CoSimulation,
+            &[StepComplete],
+            |c, _, _| unsafe { fmi2DoStep(c, 0.0, 0.1, 1) },
+        ),
+        // Legal in stepInProgress only, which a synchronous doStep never leaves the slave in.
+        f("fmi2CancelStep", CoSimulation, NEVER, |c, _, _| unsafe {
+            fmi2CancelStep(c)
+        }),
+        discard("fmi2GetStatus", |c, _, _| unsafe {
+            let mut s = 0;
+            fmi2GetStatus(c, FMI2_DO_STEP_STATUS, &mut s)
+        }),
+        f(
+            "fmi2GetRealStatus",
+            CoSimulation,
+            &[StepComplete, Terminated],
+            |c, _, _| unsafe {
+                let mut t = 0.0;
+                fmi2GetRealStatus(c, FMI2_LAST_SUCCESSFUL_TIME, &mut t)
+            },
+        ),
+        discard("fmi2GetIntegerStatus", |c, _, _| unsafe {
+            let mut i = 0;
+            fmi2GetIntegerStatus(c, FMI2_DO_STEP_STATUS, &mut i)
+        }),
+        f(
+            "fmi2GetBooleanStatus",
+            CoSimulation,
+            &[StepComplete, Terminated],
+            |c, _, _| unsafe {
+                let mut b = 0;
+                fmi2GetBooleanStatus(c, FMI2_TERMINATED, &mut b)
+            },
+        ),
+        discard("fmi2GetStringStatus", |c, _, _| unsafe {
+            let mut s: Fmi2String = null();
+            fmi2GetStringStatus(c, FMI2_PENDING_STATUS, &mut s)
+        }),
+        f(
+            "fmi2EnterEventMode",
+            ModelExchange,
+            &[EventMode, ContinuousTimeMode],
+            |c, _, _| unsafe { fmi2EnterEventMode(c) },
+        ),
+        f(
+            "fmi2NewDiscreteStates",
+            ModelExchange,
+            &[EventMode],
+            |c, _, _| unsafe {
+                let mut info = Fmi2EventInfo::default();
+                fmi2NewDiscreteStates(c, &mut info)
+            },
+        ),
+        f(
+            "fmi2EnterContinuousTimeMode",
+            ModelExchange,
+            &[EventMode],
+            |c, _, _| unsafe { fmi2EnterContinuousTimeMode(c) },
+        ),
+        f(
+            "fmi2CompletedIntegratorStep",
+            ModelExchange,
+            &[ContinuousTimeMode],
+            |c, _, _| unsafe {
+                let (mut event, mut stop) = (0, 0);
+                fmi2CompletedIntegratorStep(c, 1, &mut event, &mut stop)
+            },
+        ),
+        f(
+            "fmi2SetTime",
+            ModelExchange,
+            &[EventMode, ContinuousTimeMode],
+            |c, _, _| unsafe { fmi2SetTime(c, 0.0) },
+        ),
+        f(
+            "fmi2SetContinuousStates",
+            ModelExchange,
+            &[ContinuousTimeMode],
+            |c, _, _| unsafe { fmi2SetContinuousStates(c, UNIT_STATES.as_ptr(), 10) },
+        ),
+        f(
+            "fmi2GetEventIndicators",
+            ModelExchange,
+            ME_READ,
+            |c, _, _| unsafe { fmi2GetEventIndicators(c, null_mut(), 0) },
+        ),
+        f(
+            "fmi2GetContinuousStates",
+            ModelExchange,
+            ME_READ,
+            |c, _, _| unsafe {
+                let mut x = [0.0; 10];
+                fmi2GetContinuousStates(c, x.as_mut_ptr(), 10)
+            },
+        ),
+        f(
+            "fmi2GetDerivatives",
+            ModelExchange,
+            ME_READ,
+            |c, _, _| unsafe {
+                let mut dx = [0.0; 10];
+                fmi2GetDerivatives(c, dx.as_mut_ptr(), 10)
+            },
+        ),
+        f(
+            "fmi2GetNominalsOfContinuousStates",
+            ModelExchange,
+            &[
+                Instantiated,
+                InitializationMode,
+                EventMode,
+                ContinuousTimeMode,
+                Terminated,
+                Error,
+            ],
+            |c, _, _| unsafe {
+                let mut x = [0.0; 10];
+                fmi2GetNominalsOfContinuousStates(c, x.as_mut_ptr(), 10)
+            },
+        ),
+    ]
+}
+
+#[test]
+fn every_function_in_every_state_answers_as_the_standard_says() {
+    let functions = functions();
+    // The 44 functions of FMI 2.0 less fmi2GetTypesPlatform, fmi2GetVersion (no instance),
+    // fmi2Instantiate and fmi2FreeInstance (below).
+    assert_eq!(functions.len(), 40);
+    let mut wrong = Vec::new();
+    let mut cases = 0;
+    for (fmu, kind) in [
+        (Fmu::Controller, FMI2_CO_SIMULATION),
+        (Fmu::Plant, FMI2_CO_SIMULATION),
+        (Fmu::Plant, FMI2_MODEL_EXCHANGE),
+    ] {
+        let (states, interface): (&[State], _) = if kind == FMI2_CO_SIMULATION {
+            (&CO_SIMULATION_STATES, Interface::CoSimulation)
+        } else {
+            (&MODEL_EXCHANGE_STATES, Interface::ModelExchange)
+        };
+        for &state in states {
+            for function in &functions {
+                let serves =
+                    function.interface == Interface::Both || function.interface == interface;
+                let expected = if serves && function.legal.contains(&state) {
+                    function.answer
+                } else {
+                    FMI2_ERROR
+                };
+                let got = unsafe {
+                    let c = reach(fmu, kind, state);
+                    let got = (function.call)(c, fmu, kind);
+                    fmi2FreeInstance(c);
+                    got
+                };
+                cases += 1;
+                if got != expected {
+                    wrong.push(format!(
+                        "{} of {:?} ({}) in {state:?}: {got}, the standard's answer is {expected}",
+                        function.name,
+                        fmu,
+                        if kind == FMI2_CO_SIMULATION {
+                            "CS"
+                        } else {
+                            "ME"
+                        },
+                    ));
+                }
+            }
+            // fmi2FreeInstance is legal in every state here, and frees.
+            unsafe { fmi2FreeInstance(reach(fmu, kind, state)) };
+        }
+    }
+    assert_eq!(cases, 40 * (5 + 5 + 6));
+    assert!(
+        wrong.is_empty(),
+        "{} of {cases} calls:\n{}",
+        wrong.len(),
+        wrong.join("\n")
+    );
+}
+
+/// In initialization mode a Model Exchange master may read the states and their derivatives
+/// (§3.2.3): they are the ones the parameters set so far start from, the same numbers the
+/// instance reports once initialised.
+#[test]
+fn model_exchange_reads_the_initial_states_in_initialization_mode() {
+    let table = Fmu::Plant.table();
+    let vr = |name: &str| lyra_ffi::variables::index(table, name) as u32;
+    unsafe {
+        let c = reach(Fmu::Plant, FMI2_MODEL_EXCHANGE, InitializationMode);
+        let names = ["q0[1]", "q0[2]", "q0[3]", "q0[4]", "w0[2]", "h0[3]", "hdot[1]"];
+        let values = [0.6, 0.8, 0.0, 0.0, 0.05, 0.3, 0.01];
+        let vrs: Vec<u32> = names.iter().map(|n| vr(n)).collect();
+        assert_eq!(fmi2SetReal(c, vrs.as_ptr(), 7, values.as_ptr()), FMI2_OK);
+        let (mut x, mut dx) = ([0.0; 10], [0.0; 10]);
+        assert_eq!(fmi2GetContinuousStates(c, x.as_mut_ptr(), 10), FMI2_OK);
+        assert_eq!(fmi2GetDerivatives(c, dx.as_mut_ptr(), 10), FMI2_OK);
+        assert_eq!(&x[..4], &[0.6, 0.8, 0.0, 0.0]);
+        assert!(dx.iter().any(|d| *d != 0.0), "{dx:?}");
+        assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
+        let (mut x1, mut dx1) = ([0.0; 10], [0.0; 10]);
+        assert_eq!(fmi2GetContinuousStates(c, x1.as_mut_ptr(), 10), FMI2_OK);
+        assert_eq!(fmi2GetDerivatives(c, dx1.as_mut_ptr(), 10), FMI2_OK);
+        assert_eq!((x, dx), (x1, dx1));
+        fmi2FreeInstance(c);
+    }
+}
