@@ -204,7 +204,8 @@ def test_model_exchange_under_cvode_matches_lyra_adaptive_integrator(plant_fmu):
     start = {"w0[1]": 0.05, "w0[2]": -0.1, "w0[3]": 0.02, "h0[3]": 0.4,
              "hdot[1]": 2e-3, "hdot[2]": -1e-3, "m_dist[3]": 5e-4}
     kw = dict(stop_time=300.0, output_interval=1.0, start_values=start, output=STATE)
-    me = simulate_fmu(plant_fmu, fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-12, **kw)
+    me = simulate_fmu(plant_fmu, fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-12,
+                      record_events=False, **kw)
     cs = simulate_fmu(plant_fmu, fmi_type="CoSimulation", stop_time=300.0, output_interval=1.0, output=STATE,
                       start_values={**start, "integrator": 1, "rtol": 1e-13})
     assert len(me) == len(cs) == 301
@@ -236,9 +237,10 @@ def test_any_communication_step_is_integrated(plant_fmu):
 
 def test_default_experiment_tolerance_is_what_fmpy_integrates_with(plant_fmu):
     """modelDescription.xml declares DefaultExperiment tolerance = 1e-10, and fmpy's Model
-    Exchange run with no tolerance given uses it: against the Co-Simulation reference its error,
-    and the drift of |q| from 1, are at least 100 times smaller than at fmpy's own fallback of
-    1e-5 (CVode's error scales with its tolerance, here by 1e5)."""
+    Exchange run with no tolerance given uses it: against the Co-Simulation reference its error
+    is at least 100 times smaller than at fmpy's own fallback of 1e-5 (CVode's error scales
+    with its tolerance, here by 1e5). The drift of |q| is the quaternion events' matter (the
+    test above)."""
     md = read_model_description(plant_fmu)
     assert float(md.defaultExperiment.tolerance) == 1e-10
     start = {"w0[1]": 0.05, "w0[2]": -0.1, "w0[3]": 0.02, "h0[3]": 0.4,
@@ -248,11 +250,36 @@ def test_default_experiment_tolerance_is_what_fmpy_integrates_with(plant_fmu):
                       start_values={**start, "integrator": 1, "rtol": 1e-13})
     errors = {}
     for label, extra in (("declared", {}), ("fallback", {"relative_tolerance": 1e-5})):
-        me = simulate_fmu(plant_fmu, fmi_type="ModelExchange", solver="CVode", **kw, **extra)
-        norm = np.sqrt(sum(me[f"q[{i}]"] ** 2 for i in (1, 2, 3, 4)))
-        errors[label] = (max(np.max(np.abs(me[n] - cs[n])) for n in STATE), np.max(np.abs(norm - 1.0)))
-    assert errors["declared"][0] * 100 <= errors["fallback"][0], errors
-    assert errors["declared"][1] * 100 <= errors["fallback"][1], errors
+        # The output grid only, not the samples fmpy adds at the quaternion's step events.
+        me = simulate_fmu(plant_fmu, fmi_type="ModelExchange", solver="CVode", record_events=False, **kw, **extra)
+        errors[label] = max(np.max(np.abs(me[n] - cs[n])) for n in STATE)
+    assert errors["declared"] * 100 <= errors["fallback"], errors
+
+
+def test_model_exchange_keeps_the_quaternion_on_the_unit_sphere(plant_fmu):
+    """The plant asks for a step event once |q| has drifted from 1 by more than 1e-9
+    (fmi2CompletedIntegratorStep) and renormalises q there (fmi2NewDiscreteStates).
+
+    Under fmpy's forward Euler, one step multiplies q by the quaternion (1, hω/2), so |q| grows
+    by the factor sqrt(1 + h²|ω|²/4) and |q| - 1 can never exceed one step's growth, h²|ω|²/8
+    (without the events it would add up over the 3000 steps, to about 3000 times as much). Under CVode at the declared
+    tolerance the drift stays within the event threshold plus CVode's local error, which its
+    error test keeps near rtol·|q| + atol = 2e-10 (a margin of 10 on that estimate)."""
+    start = {"w0[1]": 0.05, "w0[2]": -0.1, "w0[3]": 0.02, "h0[3]": 0.4,
+             "hdot[1]": 2e-3, "hdot[2]": -1e-3, "m_dist[3]": 5e-4}
+    h = 0.1
+    euler = simulate_fmu(plant_fmu, fmi_type="ModelExchange", solver="Euler", step_size=h, stop_time=300.0,
+                         output_interval=h, start_values=start, output=STATE)
+    norm = np.sqrt(sum(euler[f"q[{i}]"] ** 2 for i in (1, 2, 3, 4)))
+    rate = np.sqrt(sum(euler[f"w[{i}]"] ** 2 for i in (1, 2, 3)))
+    one_step = h**2 * np.max(rate) ** 2 / 8
+    assert np.max(np.abs(norm - 1.0)) <= one_step * (1 + 1e-9), (np.max(np.abs(norm - 1.0)), one_step)
+    cvode = simulate_fmu(plant_fmu, fmi_type="ModelExchange", solver="CVode", stop_time=300.0,
+                         output_interval=1.0, start_values=start, output=STATE)
+    norm = np.sqrt(sum(cvode[f"q[{i}]"] ** 2 for i in (1, 2, 3, 4)))
+    assert np.max(np.abs(norm - 1.0)) <= 1e-9 + 10 * 2e-10, np.max(np.abs(norm - 1.0))
+    # The body turned: the constraint is kept along a real motion.
+    assert abs(cvode["q[1]"][-1] - cvode["q[1]"][0]) > 0.1
 
 
 def test_simulate_fmu_replays_recorded_controller_inputs(controller_fmu):

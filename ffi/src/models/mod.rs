@@ -47,6 +47,16 @@ pub trait Model: Send {
             "this model has no continuous states",
         ))
     }
+    /// Model Exchange: after the master's integrator completed a step, whether the model needs
+    /// an event (fmi2CompletedIntegratorStep's enterEventMode).
+    fn completed_integrator_step(&mut self) -> bool {
+        false
+    }
+    /// Model Exchange: the event update (fmi2NewDiscreteStates); true when it changed the
+    /// continuous states' values, which the master must then read back.
+    fn event_update(&mut self) -> Result<bool, ModelError> {
+        Ok(false)
+    }
     /// Model Exchange: the state derivatives at the current states and inputs.
     fn derivatives(&self, _dx: &mut [f64]) -> Result<(), ModelError> {
         Err(ModelError::Unavailable(

@@ -279,6 +279,12 @@ fn rapier_scene(
 }
 
 /// The plant FMU's model.
+/// How far |q| may drift from 1 under a Model Exchange master's integrator before a step event
+/// renormalises it. The drift scales q's outputs and q̇ by at most a part in 10⁹, far below any
+/// attitude accuracy asked of the loop; CVode at the declared tolerance (1e-10) stays inside it
+/// for many steps, so events are rare there, while a crude integrator gets one at every step.
+pub const QUATERNION_NORM_EVENT: f64 = 1e-9;
+
 pub struct PlantModel {
     values: Vec<f64>,
     plant: Option<AnalyticPlant>,
@@ -533,6 +539,35 @@ impl Model for PlantModel {
         let states = self.me_states;
         self.write_outputs(&states);
         Ok(())
+    }
+
+    /// The quaternion has left the unit sphere by more than [`QUATERNION_NORM_EVENT`]: a
+    /// step event, at which [`Model::event_update`] puts it back. The master's integrator
+    /// solves q̇ = ½ q ⊗ ω (1.2) without the constraint |q| = 1, which no general solver
+    /// keeps: fmpy's Euler lets |q| grow at every step, CVode lets it wander by its tolerance.
+    fn completed_integrator_step(&mut self) -> bool {
+        let q = self.me_states.fixed_rows::<4>(0);
+        (q.norm() - 1.0).abs() > QUATERNION_NORM_EVENT
+    }
+
+    /// Project q back onto the unit sphere (q / |q|, the nearest unit quaternion, the same
+    /// attitude); w and h are untouched.
+    fn event_update(&mut self) -> Result<bool, ModelError> {
+        let norm = self.me_states.fixed_rows::<4>(0).norm();
+        if !(norm.is_finite() && norm > 0.0) {
+            return Err(ModelError::out_of_domain(
+                "q",
+                norm,
+                "has no direction (its norm must be finite and positive)",
+            ));
+        }
+        if norm == 1.0 {
+            return Ok(false);
+        }
+        self.me_states.fixed_rows_mut::<4>(0).unscale_mut(norm);
+        let states = self.me_states;
+        self.write_outputs(&states);
+        Ok(true)
     }
 
     fn derivatives(&self, dx: &mut [f64]) -> Result<(), ModelError> {

@@ -544,7 +544,9 @@ fn model_exchange_reads_the_initial_states_in_initialization_mode() {
     let vr = |name: &str| lyra_ffi::variables::index(table, name) as u32;
     unsafe {
         let c = reach(Fmu::Plant, FMI2_MODEL_EXCHANGE, InitializationMode);
-        let names = ["q0[1]", "q0[2]", "q0[3]", "q0[4]", "w0[2]", "h0[3]", "hdot[1]"];
+        let names = [
+            "q0[1]", "q0[2]", "q0[3]", "q0[4]", "w0[2]", "h0[3]", "hdot[1]",
+        ];
         let values = [0.6, 0.8, 0.0, 0.0, 0.05, 0.3, 0.01];
         let vrs: Vec<u32> = names.iter().map(|n| vr(n)).collect();
         assert_eq!(fmi2SetReal(c, vrs.as_ptr(), 7, values.as_ptr()), FMI2_OK);

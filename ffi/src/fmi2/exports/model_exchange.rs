@@ -32,8 +32,18 @@ pub unsafe extern "C" fn fmi2NewDiscreteStates(
             FMI2_MODEL_EXCHANGE
         ));
         try_status!(inst.allow("fmi2NewDiscreteStates", EVENT));
+        let changed = match inst.model.event_update() {
+            Ok(changed) => changed,
+            Err(m) => return inst.fail("fmi2NewDiscreteStates", &m.to_string()),
+        };
+        if changed {
+            inst.mark_dirty();
+        }
         if let Some(info) = info.as_mut() {
-            *info = Fmi2EventInfo::default();
+            *info = Fmi2EventInfo {
+                values_of_continuous_states_changed: Fmi2Boolean::from(changed),
+                ..Fmi2EventInfo::default()
+            };
         }
         FMI2_OK
     })
@@ -67,8 +77,9 @@ pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
             FMI2_MODEL_EXCHANGE
         ));
         try_status!(inst.allow("fmi2CompletedIntegratorStep", CONTINUOUS));
+        let event = inst.model.completed_integrator_step();
         if let Some(e) = enter_event_mode.as_mut() {
-            *e = 0;
+            *e = Fmi2Boolean::from(event);
         }
         if let Some(t) = terminate.as_mut() {
             *t = 0;
