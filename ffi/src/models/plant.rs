@@ -11,8 +11,14 @@
 //! on a 6-DoF spring mount, the bus's inertia chosen by the parallel-axis theorem so that the
 //! locked spacecraft has exactly J about its centre of mass; step `rapier_dt`,
 //! `rapier_substeps` iterations. Model Exchange always offers the analytic right-hand side
-//! (Rapier has no continuous-state form), and FMU states can be got and set for the analytic
-//! plant only.
+//! (Rapier has no continuous-state form).
+//!
+//! FMU states: the analytic plant's are its state vector. A Rapier world has far more state
+//! than its bodies' poses (joint coordinates, the solver's warm-start impulses), none of which
+//! Rapier lets one set; but it is a deterministic function of the scene and the steps taken.
+//! A Rapier plant's FMU state is therefore its start time and every step since (length, wheel
+//! torques, disturbance), and restoring it rebuilds the scene and replays them: the world comes
+//! back bit for bit, at the cost of re-running the steps.
 
 use super::{start_values, Model};
 use crate::error::ModelError;
@@ -21,12 +27,13 @@ use lyra_controller::Attitude;
 use lyra_plant::analytic::{pack, AnalyticPlant, Integrator, RigidBody, StateVector};
 use lyra_plant::env::torque::ConstantTorque;
 use lyra_plant::integrate::DormandPrince;
-use lyra_plant::rapier::{
-    bus_for_locked_inertia, MassModel, Mount, RapierPlant, RapierSpec, RapierWheel, WheelDrive,
-};
+use lyra_plant::rapier::RapierPlant;
 use lyra_plant::{Plant, WheelCommand};
 use nalgebra::{Matrix3, Vector3};
+use scene::rapier_scene;
 use std::sync::OnceLock;
+
+mod scene;
 
 const Q0: [f64; 4] = [
     std::f64::consts::FRAC_1_SQRT_2,
@@ -183,108 +190,17 @@ fn slots() -> &'static Slots {
     })
 }
 
-/// The Rapier scene the `rapier_*` parameters describe: three thin-disc wheels along the body
-/// axes at their positions, on the bus or on a spring-mounted platform, and a bus whose inertia
-/// [`bus_for_locked_inertia`] chooses so that the locked spacecraft has exactly `J` about its
-/// centre of mass, wherever the wheels and the platform sit.
-fn rapier_scene(
-    v: &[f64],
-    j: Matrix3<f64>,
-    ia: f64,
-    substeps: usize,
-) -> Result<RapierSpec, ModelError> {
-    let s = slots();
-    let positive = |name: &'static str, x: f64| {
-        if x.is_finite() && x > 0.0 {
-            Ok(x)
-        } else {
-            Err(ModelError::out_of_domain(name, x, "must be positive"))
-        }
-    };
-    let finite3 = |name: &'static str, at: usize| {
-        let x = v3(v, at);
-        if x.iter().all(|c| c.is_finite()) {
-            Ok(x)
-        } else {
-            Err(ModelError::out_of_domain(
-                name,
-                format!("{x:?}"),
-                "must be finite",
-            ))
-        }
-    };
-    let wheel_mass = positive("rapier_wheel_mass", v[s.rapier_wheel_mass])?;
-    let wheels = (0..3)
-        .map(|k| {
-            Ok(RapierWheel {
-                axis: Vector3::ith(k, 1.0),
-                position: finite3("rapier_wheel_position", s.rapier_wheel_position + 3 * k)?,
-                mass: wheel_mass,
-                axial_inertia: ia,
-                transverse_inertia: ia / 2.0,
-                static_imbalance: None,
-                dynamic_imbalance: 0.0,
-            })
-        })
-        .collect::<Result<Vec<_>, ModelError>>()?;
-    let mount = match v[s.rapier_mount] as i32 {
-        0 => Mount::Rigid,
-        1 => Mount::Spring {
-            platform: Box::new(MassModel::Explicit {
-                mass: positive("rapier_platform_mass", v[s.rapier_platform_mass])?,
-                com: Vector3::zeros(),
-                inertia: Matrix3::identity()
-                    * positive("rapier_platform_inertia", v[s.rapier_platform_inertia])?,
-            }),
-            position: finite3("rapier_platform_position", s.rapier_platform_position)?,
-            linear_stiffness: finite3(
-                "rapier_mount_linear_stiffness",
-                s.rapier_mount_linear_stiffness,
-            )?,
-            angular_stiffness: finite3(
-                "rapier_mount_angular_stiffness",
-                s.rapier_mount_angular_stiffness,
-            )?,
-            linear_damping: finite3("rapier_mount_linear_damping", s.rapier_mount_linear_damping)?,
-            angular_damping: finite3(
-                "rapier_mount_angular_damping",
-                s.rapier_mount_angular_damping,
-            )?,
-        },
-        other => {
-            return Err(ModelError::out_of_domain(
-                "rapier_mount",
-                other,
-                "must be 0 (rigid) or 1 (spring)",
-            ))
-        }
-    };
-    let bus_mass = positive("rapier_bus_mass", v[s.rapier_bus_mass])?;
-    let bus = bus_for_locked_inertia(&j, bus_mass, &mount, &wheels);
-    if let MassModel::Explicit { inertia, .. } = &bus {
-        lyra_controller::inertia::validate(inertia).map_err(|e| {
-            ModelError::Inertia(format!(
-                "J less the Rapier wheels' and platform's inertia about the centre of mass is not a body's ({e}): lighter or nearer wheels, or a larger J"
-            ))
-        })?;
-    }
-    Ok(RapierSpec {
-        bus,
-        mount,
-        wheels,
-        dt: v[s.rapier_dt],
-        substeps,
-        drive: WheelDrive::JointMotor,
-    })
-}
-
-/// The plant FMU's model.
 /// How far |q| may drift from 1 under a Model Exchange master's integrator before a step event
 /// renormalises it. The drift scales q's outputs and q̇ by at most a part in 10⁹, far below any
 /// attitude accuracy asked of the loop; CVode at the declared tolerance (1e-10) stays inside it
 /// for many steps, so events are rare there, while a crude integrator gets one at every step.
 pub const QUATERNION_NORM_EVENT: f64 = 1e-9;
 
+/// The most Rapier steps a restored FMU state may replay (tens of seconds at a flexible
+/// scene's step cost): a longer history is refused rather than left to run for minutes.
+pub const MAX_REPLAY_STEPS: u64 = 1_000_000;
+
+/// The plant FMU's model.
 pub struct PlantModel {
     values: Vec<f64>,
     plant: Option<AnalyticPlant>,
@@ -293,6 +209,9 @@ pub struct PlantModel {
     /// Model Exchange: the states the master set last.
     me_states: StateVector,
     body: Option<RigidBody>,
+    /// The Rapier plant's history since initialisation: its start time, and each step's
+    /// length, `hdot` and `m_dist`.
+    rapier_history: (f64, Vec<[f64; 7]>),
 }
 
 impl Default for PlantModel {
@@ -302,6 +221,7 @@ impl Default for PlantModel {
             plant: None,
             rapier: None,
             me_states: StateVector::zeros(),
+            rapier_history: (0.0, Vec::new()),
             body: None,
         }
     }
@@ -323,6 +243,34 @@ impl PlantModel {
         let s = slots();
         let v = &self.values;
         Ok(pack(&self.initial_attitude()?, &v3(v, s.w0), &v3(v, s.h0)))
+    }
+
+    /// One co-simulation step of the Rapier plant, kept in its history (see the module's doc).
+    fn rapier_step(
+        &mut self,
+        h: f64,
+        hdot: Vector3<f64>,
+        m_dist: Vector3<f64>,
+    ) -> Result<(), ModelError> {
+        let r = self.rapier.as_mut().ok_or(ModelError::Unavailable(
+            "the Rapier plant is not initialised",
+        ))?;
+        let rates = [hdot.x, hdot.y, hdot.z];
+        r.advance(
+            h,
+            &WheelCommand {
+                hdot,
+                wheel_rates: &rates,
+            },
+            &ConstantTorque(m_dist),
+        )?;
+        let b = r.body_state();
+        let x = pack(&b.attitude, &b.w, &b.h);
+        self.rapier_history
+            .1
+            .push([h, hdot.x, hdot.y, hdot.z, m_dist.x, m_dist.y, m_dist.z]);
+        self.write_outputs(&x);
+        Ok(())
     }
 
     /// The attitude `q0` names, normalised.
@@ -421,6 +369,7 @@ impl Model for PlantModel {
                 ))
             }
         };
+        self.rapier_history = (start_time, Vec::new());
         self.body = Some(RigidBody::new(j)?);
         self.me_states = pack(&attitude, &v3(v, s.w0), &h0);
         self.write_outputs(&x);
@@ -446,22 +395,12 @@ impl Model for PlantModel {
     fn do_step(&mut self, _t: f64, h: f64) -> Result<(), ModelError> {
         let s = slots();
         let hdot = v3(&self.values, s.hdot);
-        let env = ConstantTorque(v3(&self.values, s.m_dist));
-        let rates = [hdot.x, hdot.y, hdot.z];
-        if let Some(r) = self.rapier.as_mut() {
-            r.advance(
-                h,
-                &WheelCommand {
-                    hdot,
-                    wheel_rates: &rates,
-                },
-                &env,
-            )?;
-            let b = r.body_state();
-            let x = pack(&b.attitude, &b.w, &b.h);
-            self.write_outputs(&x);
-            return Ok(());
+        let m_dist = v3(&self.values, s.m_dist);
+        if self.rapier.is_some() {
+            return self.rapier_step(h, hdot, m_dist);
         }
+        let env = ConstantTorque(m_dist);
+        let rates = [hdot.x, hdot.y, hdot.z];
         let plant = self
             .plant
             .as_mut()
@@ -481,8 +420,12 @@ impl Model for PlantModel {
 
     fn internal_state(&self) -> Vec<f64> {
         if self.rapier.is_some() {
-            // Marks a Rapier plant, whose state cannot be restored (see the module's doc).
-            return vec![2.0];
+            // 2, the start time, the number of steps, then each step (see the module's doc).
+            let (start, steps) = &self.rapier_history;
+            let mut out = Vec::with_capacity(3 + 7 * steps.len());
+            out.extend([2.0, *start, steps.len() as f64]);
+            out.extend(steps.iter().flatten());
+            return out;
         }
         let mut out = Vec::with_capacity(24);
         match &self.plant {
@@ -515,9 +458,32 @@ impl Model for PlantModel {
                 self.me_states = StateVector::from_column_slice(&state[1..11]);
                 Ok(())
             }
-            Some(&2.0) => Err(ModelError::State(
-                "FMU states of the Rapier plant (plant = 1) cannot be restored",
-            )),
+            Some(&2.0)
+                if state.len() >= 3
+                    && (state[2] as usize)
+                        .checked_mul(7)
+                        .and_then(|n| n.checked_add(3))
+                        == Some(state.len()) =>
+            {
+                self.initialise(state[1])?;
+                for step in state[3..].chunks_exact(7) {
+                    let v = |at: usize| Vector3::new(step[at], step[at + 1], step[at + 2]);
+                    self.rapier_step(step[0], v(1), v(4))?;
+                    let replayed = self.rapier.as_ref().map_or(0, |r| r.integration_steps());
+                    if replayed > MAX_REPLAY_STEPS {
+                        return Err(ModelError::State(
+                            "the saved Rapier state is more than 10^6 Rapier steps from its \
+                             start, too long to replay within one call",
+                        ));
+                    }
+                }
+                if self.rapier.is_none() {
+                    return Err(ModelError::State(
+                        "the saved state is a Rapier plant's, and plant is not 1",
+                    ));
+                }
+                Ok(())
+            }
             _ => Err(bad()),
         }
     }

@@ -7,6 +7,7 @@ mod c_example;
 mod call_sequences;
 mod capi;
 mod description;
+mod fmu_state;
 mod misuse;
 mod packaged_fmu;
 mod state_walk;

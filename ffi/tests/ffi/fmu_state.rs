@@ -1,0 +1,113 @@
+//! FMU states of the Rapier plant (plant = 1): got, set and serialized like the analytic
+//! plant's, and restored bit for bit. The state is the scene's history, replayed on restore
+//! (`ffi/src/models/plant.rs`), so a rolled-back instance, and a fresh instance given the
+//! serialized bytes, must continue exactly as the original did.
+
+use lyra_ffi::fmi2::exports::*;
+use lyra_ffi::fmi2::types::*;
+use lyra_ffi::fmi2::Fmu;
+use lyra_ffi::variables::index;
+use std::ffi::CString;
+use std::ptr::{null, null_mut};
+
+fn vr(name: &str) -> u32 {
+    index(Fmu::Plant.table(), name) as u32
+}
+
+unsafe fn rapier_instance() -> Fmi2Component {
+    let name = CString::new("rapier-state").unwrap();
+    let guid = CString::new(Fmu::Plant.guid()).unwrap();
+    let c = fmi2Instantiate(
+        name.as_ptr(),
+        FMI2_CO_SIMULATION,
+        guid.as_ptr(),
+        null(),
+        null(),
+        0,
+        0,
+    );
+    assert!(!c.is_null());
+    assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), FMI2_OK);
+    assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+    // The flexible scene: the wheels on a spring-mounted platform, so that the state includes
+    // the platform's motion as well as the bus's and the wheels'.
+    for (name, value) in [("plant", 1), ("rapier_mount", 1)] {
+        assert_eq!(fmi2SetInteger(c, &vr(name), 1, &value), FMI2_OK);
+    }
+    let w0 = [0.02, -0.03, 0.01];
+    let first = vr("w0[1]");
+    let vrs = [first, first + 1, first + 2];
+    assert_eq!(fmi2SetReal(c, vrs.as_ptr(), 3, w0.as_ptr()), FMI2_OK);
+    assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
+    c
+}
+
+/// Steps `k0..k1` of 0.1 s with wheel torques that change every step; the outputs after each.
+unsafe fn run(c: Fmi2Component, k0: usize, k1: usize) -> Vec<[f64; 10]> {
+    let hdot = vr("hdot[1]");
+    let q = vr("q[1]");
+    let outputs: Vec<u32> = (0..10).map(|i| q + i).collect();
+    (k0..k1)
+        .map(|k| {
+            let t = k as f64 * 0.1;
+            let u = [1e-3 * (0.7 * t).sin(), -2e-3 * (0.3 * t).cos(), 5e-4];
+            let vrs = [hdot, hdot + 1, hdot + 2];
+            assert_eq!(fmi2SetReal(c, vrs.as_ptr(), 3, u.as_ptr()), FMI2_OK);
+            assert_eq!(fmi2DoStep(c, t, 0.1, 1), FMI2_OK);
+            let mut y = [0.0; 10];
+            assert_eq!(
+                fmi2GetReal(c, outputs.as_ptr(), 10, y.as_mut_ptr()),
+                FMI2_OK
+            );
+            y
+        })
+        .collect()
+}
+
+#[test]
+fn a_rapier_plant_state_restores_bit_for_bit() {
+    unsafe {
+        let c = rapier_instance();
+        run(c, 0, 20);
+        let mut state: Fmi2FmuState = null_mut();
+        assert_eq!(fmi2GetFMUstate(c, &mut state), FMI2_OK);
+        let ahead = run(c, 20, 40);
+        assert!(ahead[19] != ahead[0], "the scene moved");
+
+        // Rolled back, the instance takes the same steps to the same numbers.
+        assert_eq!(fmi2SetFMUstate(c, state), FMI2_OK);
+        assert_eq!(run(c, 20, 40), ahead);
+
+        // Serialized, and given to a fresh instance that was never initialised.
+        let mut size = 0;
+        assert_eq!(fmi2SerializedFMUstateSize(c, state, &mut size), FMI2_OK);
+        let mut bytes = vec![0 as Fmi2Byte; size];
+        assert_eq!(
+            fmi2SerializeFMUstate(c, state, bytes.as_mut_ptr(), size),
+            FMI2_OK
+        );
+        assert_eq!(fmi2FreeFMUstate(c, &mut state), FMI2_OK);
+        fmi2FreeInstance(c);
+
+        let name = CString::new("fresh").unwrap();
+        let guid = CString::new(Fmu::Plant.guid()).unwrap();
+        let fresh = fmi2Instantiate(
+            name.as_ptr(),
+            FMI2_CO_SIMULATION,
+            guid.as_ptr(),
+            null(),
+            null(),
+            0,
+            0,
+        );
+        let mut copy: Fmi2FmuState = null_mut();
+        assert_eq!(
+            fmi2DeSerializeFMUstate(fresh, bytes.as_ptr(), size, &mut copy),
+            FMI2_OK
+        );
+        assert_eq!(fmi2SetFMUstate(fresh, copy), FMI2_OK);
+        assert_eq!(run(fresh, 20, 40), ahead);
+        assert_eq!(fmi2FreeFMUstate(fresh, &mut copy), FMI2_OK);
+        fmi2FreeInstance(fresh);
+    }
+}
