@@ -5,6 +5,7 @@
 
 mod c_example;
 mod call_sequences;
+mod calls;
 mod capi;
 mod description;
 mod fmu_state;

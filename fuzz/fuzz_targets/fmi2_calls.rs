@@ -1,0 +1,75 @@
+//! Coverage-guided fuzzing of the FMI 2.0 exports: libFuzzer's bytes decide the instance, whether
+//! it starts initialised, and a sequence of calls with their arguments (numbers from the edges as
+//! well as from sense, counts up to 2^20, any value reference, raw bytes to deserialize). The
+//! calls and the checks are the test command's call-sequence fuzzer's (`ffi/tests/ffi/calls.rs`):
+//! every call returns a status, none fatal, within 2 s. A panic, an abort, a sanitizer report or a
+//! hang (libFuzzer's -timeout) is a finding.
+#![no_main]
+
+use libfuzzer_sys::arbitrary::{Result, Unstructured};
+use libfuzzer_sys::fuzz_target;
+
+#[path = "../../ffi/tests/ffi/calls.rs"]
+mod calls;
+use calls::{run_sequence, Call};
+
+/// A number: any f64 bit pattern, or one of the edges.
+fn number(u: &mut Unstructured) -> Result<f64> {
+    Ok(match u.int_in_range(0..=7u8)? {
+        0 => u.arbitrary::<f64>()?,
+        1 => 0.0,
+        2 => 0.1,
+        3 => f64::NAN,
+        4 => f64::INFINITY,
+        5 => -1e30,
+        6 => 1e-300,
+        _ => f64::from(u.int_in_range(-100..=100i32)?) / 10.0,
+    })
+}
+
+/// A count: small, or 2^20 (past every variable count, with a NULL array).
+fn count(u: &mut Unstructured) -> Result<usize> {
+    Ok(if u.ratio(1, 16)? { 1 << 20 } else { u.int_in_range(0..=11)? })
+}
+
+fn call(u: &mut Unstructured) -> Result<Call> {
+    Ok(match u.int_in_range(0..=19u8)? {
+        0 => Call::Setup(number(u)?),
+        1 => Call::EnterInit,
+        2 => Call::ExitInit,
+        3 => Call::Step(number(u)?, number(u)?),
+        4 => Call::GetReal(u.arbitrary()?, count(u)?),
+        5 => Call::SetReal(u.arbitrary()?, count(u)?, number(u)?),
+        6 => Call::SetInteger(u.arbitrary()?, u.arbitrary()?),
+        7 => Call::Reset,
+        8 => Call::Terminate,
+        9 => Call::SaveRestore,
+        10 => Call::Deserialize(u.arbitrary()?),
+        11 => Call::ContinuousTimeMode,
+        12 => Call::EventMode,
+        13 => Call::NewDiscreteStates,
+        14 => Call::SetTime(number(u)?),
+        15 => Call::States(count(u)?),
+        16 => Call::SetStates(count(u)?, number(u)?),
+        17 => Call::Derivatives(count(u)?),
+        18 => Call::CompletedStep,
+        _ => Call::Status(u.arbitrary()?),
+    })
+}
+
+fuzz_target!(|data: &[u8]| {
+    let mut u = Unstructured::new(data);
+    let (Ok(which), Ok(initialised)) = (u.int_in_range(0..=2usize), u.arbitrary::<bool>()) else {
+        return;
+    };
+    let mut calls = Vec::new();
+    while calls.len() < 200 {
+        match call(&mut u) {
+            Ok(c) => calls.push(c),
+            Err(_) => break,
+        }
+    }
+    if let Err(finding) = unsafe { run_sequence(which, initialised, &calls) } {
+        panic!("{finding}");
+    }
+});
