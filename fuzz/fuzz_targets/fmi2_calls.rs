@@ -29,7 +29,11 @@ fn number(u: &mut Unstructured) -> Result<f64> {
 
 /// A count: small, or 2^20 (past every variable count, with a NULL array).
 fn count(u: &mut Unstructured) -> Result<usize> {
-    Ok(if u.ratio(1, 16)? { 1 << 20 } else { u.int_in_range(0..=11)? })
+    Ok(if u.ratio(1, 16)? {
+        1 << 20
+    } else {
+        u.int_in_range(0..=11)?
+    })
 }
 
 fn call(u: &mut Unstructured) -> Result<Call> {
