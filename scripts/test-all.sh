@@ -36,11 +36,14 @@ setup_node() {
     npm install --silent --no-audit --no-fund --prefix .node gltf-validator@2.0.0-dev.3.10
   fi
 }
+# Each phase's heading says when it began, in seconds from the start: where a slow run spent
+# its time.
+phase() { echo "== $1 (at ${SECONDS} s)"; }
 setup_log=$(mktemp -d)
 log=$(mktemp)
 pylog=$(mktemp)
 trap 'rm -rf "$log" "$pylog" "$setup_log"' EXIT
-echo "== python venv and glTF validator (in the background)"
+phase "python venv and glTF validator (in the background)"
 setup_python >"$setup_log/python" 2>&1 &
 python_setup=$!
 setup_node >"$setup_log/node" 2>&1 &
@@ -55,7 +58,7 @@ await_setup() {
   fi
 }
 
-echo "== format"
+phase "format"
 cargo fmt --all --check
 
 # One release build serves everything below: the libraries, the CLI, the FMU library, every
@@ -69,9 +72,9 @@ cargo fmt --all --check
 export RUSTC_WORKSPACE_WRAPPER
 RUSTC_WORKSPACE_WRAPPER=$(command -v clippy-driver)
 export CLIPPY_ARGS="-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__"
-echo "== build (release, all targets) with clippy -D warnings"
+phase "build (release, all targets) with clippy -D warnings"
 cargo build --release --workspace --exclude lyra-python --all-targets --quiet
-echo "== FMUs from that build"
+phase "FMUs from that build"
 target/release/xtask fmu --no-build
 
 # The Python side needs only the FMUs and the CLI built above, so it runs beside the Rust
@@ -81,18 +84,19 @@ target/release/xtask fmu --no-build
 # above; cargo holds the folder's lock only while it compiles, not while tests run). Its
 # output is shown after the Rust tests'.
 await_setup "$python_setup" python
-echo "== the Python package and the Python tests (in the background), and the Rust tests"
+phase "the Python package and the Python tests (in the background), and the Rust tests"
 (
   .venv/bin/pip install --quiet --disable-pip-version-check ./python/lyra-py
-  cd python && ../.venv/bin/python -m pytest -q tests
+  cd python && ../.venv/bin/python -m pytest -q --durations=8 tests
 ) >"$pylog" 2>&1 &
 python_tests=$!
 await_setup "$node_setup" node
 rust_status=0
 cargo test --release --workspace --exclude lyra-python 2>&1 | tee "$log" || rust_status=$?
+phase "the Rust tests are done; waiting for the Python tests"
 python_status=0
 wait "$python_tests" || python_status=$?
-echo "== the Python package and tests"
+phase "the Python package and tests"
 tee -a "$log" <"$pylog"
 
 # One closing line for the whole suite (cargo prints one per test binary, pytest one).
