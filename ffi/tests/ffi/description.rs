@@ -3,11 +3,10 @@
 //! nominals (the scales of a Model Exchange master's absolute tolerance) are what
 //! fmi2GetNominalsOfContinuousStates reports.
 
+use super::support::instantiate;
 use lyra_ffi::fmi2::exports::*;
 use lyra_ffi::fmi2::types::*;
 use lyra_ffi::fmi2::Fmu;
-use std::ffi::CString;
-use std::ptr::null;
 
 /// The value of `attribute` in an XML line, if it has one.
 fn attribute<'a>(line: &'a str, attribute: &str) -> Option<&'a str> {
@@ -65,19 +64,8 @@ fn state_nominals_are_the_declared_ones() {
         .collect();
     assert_eq!(declared, [1.0, 1.0, 1.0, 1.0, 0.1, 0.1, 0.1, 1.0, 1.0, 1.0]);
 
-    let name = CString::new("nominals").unwrap();
-    let guid = CString::new(Fmu::Plant.guid()).unwrap();
     unsafe {
-        let c = fmi2Instantiate(
-            name.as_ptr(),
-            FMI2_MODEL_EXCHANGE,
-            guid.as_ptr(),
-            null(),
-            null(),
-            0,
-            0,
-        );
-        assert!(!c.is_null());
+        let c = instantiate(Fmu::Plant, FMI2_MODEL_EXCHANGE);
         let mut reported = [0.0; 10];
         assert_eq!(
             fmi2GetNominalsOfContinuousStates(c, reported.as_mut_ptr(), 10),

@@ -3,32 +3,19 @@
 //! (`ffi/src/models/plant.rs`), so a rolled-back instance, and a fresh instance given the
 //! serialized bytes, must continue exactly as the original did.
 
+use super::support::{initializing, instantiate};
 use lyra_ffi::fmi2::exports::*;
 use lyra_ffi::fmi2::types::*;
 use lyra_ffi::fmi2::Fmu;
 use lyra_ffi::variables::index;
-use std::ffi::CString;
-use std::ptr::{null, null_mut};
+use std::ptr::null_mut;
 
 fn vr(name: &str) -> u32 {
     index(Fmu::Plant.table(), name) as u32
 }
 
 unsafe fn rapier_instance() -> Fmi2Component {
-    let name = CString::new("rapier-state").unwrap();
-    let guid = CString::new(Fmu::Plant.guid()).unwrap();
-    let c = fmi2Instantiate(
-        name.as_ptr(),
-        FMI2_CO_SIMULATION,
-        guid.as_ptr(),
-        null(),
-        null(),
-        0,
-        0,
-    );
-    assert!(!c.is_null());
-    assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), FMI2_OK);
-    assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+    let c = initializing(Fmu::Plant, FMI2_CO_SIMULATION);
     // The flexible scene: the wheels on a spring-mounted platform, so that the state includes
     // the platform's motion as well as the bus's and the wheels'.
     for (name, value) in [("plant", 1), ("rapier_mount", 1)] {
@@ -89,17 +76,7 @@ fn a_rapier_plant_state_restores_bit_for_bit() {
         assert_eq!(fmi2FreeFMUstate(c, &mut state), FMI2_OK);
         fmi2FreeInstance(c);
 
-        let name = CString::new("fresh").unwrap();
-        let guid = CString::new(Fmu::Plant.guid()).unwrap();
-        let fresh = fmi2Instantiate(
-            name.as_ptr(),
-            FMI2_CO_SIMULATION,
-            guid.as_ptr(),
-            null(),
-            null(),
-            0,
-            0,
-        );
+        let fresh = instantiate(Fmu::Plant, FMI2_CO_SIMULATION);
         let mut copy: Fmi2FmuState = null_mut();
         assert_eq!(
             fmi2DeSerializeFMUstate(fresh, bytes.as_ptr(), size, &mut copy),

@@ -12,4 +12,5 @@ mod fmu_state;
 mod misuse;
 mod packaged_fmu;
 mod state_walk;
+mod support;
 mod tunable;

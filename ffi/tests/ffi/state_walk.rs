@@ -9,11 +9,11 @@
 //! step returns fmi2Discard) and fatal (only a panic reaches it; `misuse.rs` tests that with a
 //! model of its own).
 
+use super::support::{initializing, instantiate};
 use lyra_ffi::fmi2::exports::*;
 use lyra_ffi::fmi2::types::*;
 use lyra_ffi::fmi2::Fmu;
 use lyra_ffi::variables::{Causality, Kind};
-use std::ffi::CString;
 use std::ptr::{null, null_mut};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -98,23 +98,13 @@ fn first(fmu: Fmu, pick: impl Fn(&lyra_ffi::variables::Variable) -> bool) -> (u3
     (i as u32, v.start)
 }
 
-unsafe fn instantiate(fmu: Fmu, kind: Fmi2Type) -> Fmi2Component {
-    let name = CString::new("walk").unwrap();
-    let guid = CString::new(fmu.guid()).unwrap();
-    let c = fmi2Instantiate(name.as_ptr(), kind, guid.as_ptr(), null(), null(), 0, 0);
-    assert!(!c.is_null());
-    c
-}
-
 /// A fresh instance of `fmu` as `kind`, driven into `state` by legal calls (and one illegal
 /// read for the error state).
 unsafe fn reach(fmu: Fmu, kind: Fmi2Type, state: State) -> Fmi2Component {
-    let c = instantiate(fmu, kind);
     if state == Instantiated {
-        return c;
+        return instantiate(fmu, kind);
     }
-    assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), FMI2_OK);
-    assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+    let c = initializing(fmu, kind);
     if state == InitializationMode {
         return c;
     }

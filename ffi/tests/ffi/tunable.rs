@@ -2,12 +2,11 @@
 //! (FMI 2.0 §2.2.7, variability "tunable"), the law is rebuilt with them at once, and a value
 //! the law refuses changes nothing. Every other parameter stays fixed after initialisation.
 
+use super::support::initializing;
 use lyra_ffi::fmi2::exports::*;
 use lyra_ffi::fmi2::types::*;
 use lyra_ffi::fmi2::Fmu;
 use lyra_ffi::variables::{index, Causality, Variability};
-use std::ffi::CString;
-use std::ptr::null;
 
 const TUNABLE: [&str; 5] = ["k_q", "k_a", "k_w", "K", "P"];
 
@@ -63,21 +62,8 @@ fn the_gains_are_the_only_tunable_parameters() {
 /// gain is refused and the old one kept; the inertia, a fixed parameter, is refused.
 #[test]
 fn a_gain_set_between_steps_retunes_the_law() {
-    let name = CString::new("tunable").unwrap();
-    let guid = CString::new(Fmu::Controller.guid()).unwrap();
     unsafe {
-        let c = fmi2Instantiate(
-            name.as_ptr(),
-            FMI2_CO_SIMULATION,
-            guid.as_ptr(),
-            null(),
-            null(),
-            0,
-            0,
-        );
-        assert!(!c.is_null());
-        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), FMI2_OK);
-        assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+        let c = initializing(Fmu::Controller, FMI2_CO_SIMULATION);
         // 60° about an oblique axis, far from the torque limit M0 = 0.2 N·m at k_q = 0.2, 0.4.
         let half = 30f64.to_radians();
         let axis = [1.0, 2.0, -2.0].map(|x: f64| x / 3.0);
@@ -110,17 +96,7 @@ fn a_gain_set_between_steps_retunes_the_law() {
         assert_eq!(m_ctrl(c), after);
         fmi2FreeInstance(c);
 
-        let c = fmi2Instantiate(
-            name.as_ptr(),
-            FMI2_CO_SIMULATION,
-            guid.as_ptr(),
-            null(),
-            null(),
-            0,
-            0,
-        );
-        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), FMI2_OK);
-        assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+        let c = initializing(Fmu::Controller, FMI2_CO_SIMULATION);
         assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
         assert_eq!(set(c, "J[1,1]", 2.5), FMI2_ERROR);
         assert_eq!(read(c, "J[1,1]"), 2.0);
