@@ -200,3 +200,55 @@ fn bad_rapier_scenes_are_refused_naming_the_field_and_line() {
         refused::assert_refused(dir.path(), &base, from, to, needles);
     }
 }
+
+/// The speed servo in the closed loop (`plant/tests/rapier/drives.rs` explains its open-loop
+/// error). Each period T the servo sets its motors to the end-of-period rates and reaches them
+/// with time constant τ = 1/g, so the control torque acts T/2 − τ early on average, and when
+/// the servo settles within the period the attitude gap to the analytic plant scales with that
+/// lead. Measured on the first 20 s of the 60° slew, where the gap peaks:
+/// - a near-instant servo (g = 2000, τ = 0.5 ms): doubling T doubles the gap, within 10 %;
+/// - at T = 0.2 s, the default gain 50 (τ = 20 ms) against g = 2000: the ratio of the leads,
+///   (0.1 − 0.02)/(0.1 − 0.0005) = 0.80, within 10 %;
+/// - at T = 0.05 s = 2.5 τ the default servo does not settle: it delivers only 1 − e^{−2.5}
+///   (92 %) of each period's momentum before the next target replaces it. The lead alone would
+///   make its gap a fifth of the fast servo's; it is larger instead. This is why the gap at the
+///   default gain is not monotonic in T.
+#[test]
+fn speed_servo_closed_loop_gap_follows_its_lead() {
+    let text = std::fs::read_to_string(scenario("rapier_slew.toml")).unwrap();
+    let at = |period: f64, gain: Option<f64>| {
+        let mut t = text
+            .replacen("duration = 600.0", "duration = 20.0", 1)
+            .replacen(
+                "control_period = 0.1",
+                &format!("control_period = {period}"),
+                1,
+            )
+            .replacen("every = 10", "every = 1", 1);
+        match gain {
+            Some(g) => {
+                t = t.replacen(
+                    "[rapier]\n",
+                    &format!("[rapier]\ndrive = \"speed_servo\"\nservo_gain = {g}\n"),
+                    1,
+                )
+            }
+            None => t = t.replacen("plant = \"rapier\"", "plant = \"analytic\"", 1),
+        }
+        assert!(t.contains("duration = 20.0") && t.contains("every = 1"));
+        run_text(&t)
+    };
+    let gap = |period: f64, gain: f64| gaps(&at(period, Some(gain)), &at(period, None)).0;
+    let (fast_01, fast_02) = (gap(0.1, 2000.0), gap(0.2, 2000.0));
+    let (default_02, fast_005, default_005) = (gap(0.2, 50.0), gap(0.05, 2000.0), gap(0.05, 50.0));
+    println!(
+        "servo gaps: g 2000: {fast_005:.3e}, {fast_01:.3e}, {fast_02:.3e} at T 0.05, 0.1, 0.2 s; g 50: {default_005:.3e}, {default_02:.3e} at 0.05, 0.2 s"
+    );
+    let lead = |period: f64, gain: f64| period / 2.0 - 1.0 / gain;
+    let doubling = fast_02 / fast_01 / (lead(0.2, 2000.0) / lead(0.1, 2000.0));
+    assert!((doubling - 1.0).abs() < 0.1, "{doubling}");
+    let slower = default_02 / fast_02 / (lead(0.2, 50.0) / lead(0.2, 2000.0));
+    assert!((slower - 1.0).abs() < 0.1, "{slower}");
+    assert!(lead(0.05, 50.0) < 0.25 * lead(0.05, 2000.0));
+    assert!(default_005 > fast_005, "{default_005} vs {fast_005}");
+}
