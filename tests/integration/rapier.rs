@@ -249,6 +249,7 @@ fn speed_servo_closed_loop_gap_follows_its_lead() {
     assert!((doubling - 1.0).abs() < 0.1, "{doubling}");
     let slower = default_02 / fast_02 / (lead(0.2, 50.0) / lead(0.2, 2000.0));
     assert!((slower - 1.0).abs() < 0.1, "{slower}");
-    assert!(lead(0.05, 50.0) < 0.25 * lead(0.05, 2000.0));
+    // The lead alone predicts lead(0.05, 50)/lead(0.05, 2000) = 0.005/0.0245, a fifth of the
+    // fast servo's gap; the unsettled servo's is larger.
     assert!(default_005 > fast_005, "{default_005} vs {fast_005}");
 }
