@@ -65,7 +65,9 @@ cargo fmt --all --check
 # test and benchmark target. The Python extension (lyra-python) is left to maturin, which
 # `pip install ./python/lyra-py` runs below in the same target folder: it reuses this build
 # and compiles only PyO3 and the extension (PyO3 is configured by maturin's own settings, so a
-# cargo build of it here would be thrown away). Clippy lints the workspace's crates during that build (as
+# cargo build of it here would be thrown away). The reuse rests on workspace-hack/, which
+# makes both builds resolve the same dependency features
+# (scripts/check-feature-unification.sh checks it). Clippy lints the workspace's crates during that build (as
 # `cargo clippy` does, through RUSTC_WORKSPACE_WRAPPER and CLIPPY_ARGS), instead of in a
 # second, check-only pass over every dependency. The wrapper stays set for the whole script,
 # so the later cargo commands find the same build.

@@ -1,0 +1,3 @@
+//! Present so that the `[build-dependencies]` (host-side feature requests) take part in the
+//! build; it does nothing.
+fn main() {}
