@@ -13,5 +13,6 @@
 pub mod capi;
 pub mod error;
 pub mod fmi2;
+pub mod fmi3;
 pub mod models;
 pub mod variables;

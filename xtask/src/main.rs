@@ -1,7 +1,8 @@
 //! lyra's build tasks.
 //!
 //! - `cargo xtask fmu [--debug] [--no-build]`: build lyra-ffi and package
-//!   `target/fmu/LyraController.fmu` and `target/fmu/LyraPlant.fmu`; with `--no-build`,
+//!   `target/fmu/LyraController.fmu` and `target/fmu/LyraPlant.fmu` (FMI 2.0), and the same two
+//!   as FMI 3.0 in `target/fmu/fmi3/`; with `--no-build`,
 //!   package the library an earlier build left in `target/release` (or `target/debug`), such
 //!   as the test command's one workspace build;
 //! - `cargo xtask header`: regenerate `ffi/include/lyra.h` from `ffi/src/capi.rs` (cbindgen).
@@ -9,11 +10,14 @@
 //! - `cargo xtask variables`: the README's tables of FMU variables (a test keeps them current).
 //!
 //! Each .fmu is a zip holding `modelDescription.xml` (generated from the variable tables by
-//! `lyra_ffi::fmi2::description`) and `binaries/linux64/<modelIdentifier>.so` (the one lyra-ffi
-//! shared library, under each model's name). Archives are written to a temporary name and
+//! `lyra_ffi::fmi2::description` or `lyra_ffi::fmi3::description`) and the one lyra-ffi shared
+//! library under each model's name, at `binaries/linux64/<modelIdentifier>.so` (FMI 2.0) or
+//! `binaries/x86_64-linux/<modelIdentifier>.so` (FMI 3.0's platform tuple); the library
+//! exports both generations' functions. Archives are written to a temporary name and
 //! renamed, so a failed run never leaves a half-written FMU.
 
 use lyra_ffi::fmi2::{description::model_description, Fmu};
+use lyra_ffi::fmi3::description::model_description as model_description_fmi3;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
@@ -61,7 +65,35 @@ fn workspace_root() -> PathBuf {
         .to_path_buf()
 }
 
-fn package(fmu: Fmu, library: &Path, out_dir: &Path) -> Result<PathBuf, TaskError> {
+/// The FMI generations packaged: the model description's writer and the binaries folder.
+#[derive(Clone, Copy)]
+enum Generation {
+    Fmi2,
+    Fmi3,
+}
+
+impl Generation {
+    fn description(self, fmu: Fmu) -> String {
+        match self {
+            Generation::Fmi2 => model_description(fmu),
+            Generation::Fmi3 => model_description_fmi3(fmu),
+        }
+    }
+
+    fn platform(self) -> &'static str {
+        match self {
+            Generation::Fmi2 => "linux64",
+            Generation::Fmi3 => "x86_64-linux",
+        }
+    }
+}
+
+fn package(
+    fmu: Fmu,
+    generation: Generation,
+    library: &Path,
+    out_dir: &Path,
+) -> Result<PathBuf, TaskError> {
     let id = fmu.model_identifier();
     let target = out_dir.join(format!("{id}.fmu"));
     let partial = out_dir.join(format!(".{id}.fmu.partial"));
@@ -76,11 +108,13 @@ fn package(fmu: Fmu, library: &Path, out_dir: &Path) -> Result<PathBuf, TaskErro
         source,
     };
     zip.start_file("modelDescription.xml", options).map_err(z)?;
-    zip.write_all(model_description(fmu).as_bytes())
+    zip.write_all(generation.description(fmu).as_bytes())
         .map_err(io(&partial))?;
+    let platform = generation.platform();
     zip.add_directory("binaries/", options).map_err(z)?;
-    zip.add_directory("binaries/linux64/", options).map_err(z)?;
-    zip.start_file(format!("binaries/linux64/{id}.so"), so_options)
+    zip.add_directory(format!("binaries/{platform}/"), options)
+        .map_err(z)?;
+    zip.start_file(format!("binaries/{platform}/{id}.so"), so_options)
         .map_err(z)?;
     zip.write_all(&binary).map_err(io(&partial))?;
     zip.finish().map_err(z)?;
@@ -126,9 +160,13 @@ fn fmu(debug: bool, build: bool) -> Result<(), TaskError> {
     if !status.success() {
         return Err(TaskError::Build(format!("strip exited with {status}")));
     }
+    let fmi3_dir = out_dir.join("fmi3");
+    std::fs::create_dir_all(&fmi3_dir).map_err(io(&fmi3_dir))?;
     for f in Fmu::ALL {
-        let path = package(f, &stripped, &out_dir)?;
-        println!("{}", path.display());
+        for (generation, dir) in [(Generation::Fmi2, &out_dir), (Generation::Fmi3, &fmi3_dir)] {
+            let path = package(f, generation, &stripped, dir)?;
+            println!("{}", path.display());
+        }
     }
     Ok(())
 }

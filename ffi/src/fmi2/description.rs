@@ -6,7 +6,7 @@ use crate::variables::{Causality, Kind, Variability, Variable};
 use std::fmt::Write as _;
 
 /// SI base-unit exponents (kg, m, s, rad) of every unit the tables use.
-const UNITS: [(&str, [i32; 4]); 15] = [
+pub(crate) const UNITS: [(&str, [i32; 4]); 15] = [
     ("kg", [1, 0, 0, 0]),
     ("m", [0, 1, 0, 0]),
     ("kg.m2", [1, 2, 0, 0]),
@@ -26,7 +26,7 @@ const UNITS: [(&str, [i32; 4]); 15] = [
 
 /// The physical quantity a unit measures (FMI 2.0 §2.2.7 `quantity`), by the names of
 /// Modelica's SI library.
-fn quantity(unit: &str) -> Option<&'static str> {
+pub(crate) fn quantity(unit: &str) -> Option<&'static str> {
     Some(match unit {
         "kg" => "Mass",
         "m" => "Length",
@@ -48,7 +48,7 @@ fn quantity(unit: &str) -> Option<&'static str> {
 
 /// The unit an engineer reads angles in, with its factor from the SI unit (FMI 2.0 §2.2.2:
 /// display value = factor × value): degrees for angles and angular rates.
-fn display_unit(unit: &str) -> Option<(&'static str, f64)> {
+pub(crate) fn display_unit(unit: &str) -> Option<(&'static str, f64)> {
     let deg = 180.0 / std::f64::consts::PI;
     match unit {
         "rad" => Some(("deg", deg)),
@@ -58,7 +58,7 @@ fn display_unit(unit: &str) -> Option<(&'static str, f64)> {
     }
 }
 
-fn escape(s: &str) -> String {
+pub(crate) fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
@@ -66,7 +66,7 @@ fn escape(s: &str) -> String {
 }
 
 /// Shortest round-trip text of a number (Rust's `{}` for f64 is exact).
-fn num(x: f64) -> String {
+pub(crate) fn num(x: f64) -> String {
     format!("{x:?}")
 }
 
@@ -141,27 +141,9 @@ fn variable_xml(out: &mut String, vr: usize, v: &Variable) {
     out.push_str("    </ScalarVariable>\n");
 }
 
-/// The whole `modelDescription.xml` of an FMU.
-pub fn model_description(fmu: Fmu) -> String {
-    let table = fmu.table();
-    let id = fmu.model_identifier();
+/// `<UnitDefinitions>` for the units `table` uses (the same element in FMI 2.0 and 3.0).
+pub(crate) fn unit_definitions(table: &[Variable]) -> String {
     let mut x = String::new();
-    x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-    let (description, n_states) = match fmu {
-        Fmu::Controller => ("lyra three-axis Lyapunov controller (Mashtakov, ch. 1) with reaction-wheel realisation", 0),
-        Fmu::Plant => ("lyra analytic rigid body with three orthogonal reaction wheels, equations (1.2) and (1.7)", 10),
-    };
-    let _ = writeln!(
-        x,
-        "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"{id}\" guid=\"{}\" description=\"{description}\" author=\"lyra\" version=\"{}\" generationTool=\"lyra-ffi {}\" variableNamingConvention=\"structured\" numberOfEventIndicators=\"0\">",
-        fmu.guid(),
-        env!("CARGO_PKG_VERSION"),
-        env!("CARGO_PKG_VERSION"),
-    );
-    if fmu.model_exchange() {
-        let _ = writeln!(x, "  <ModelExchange modelIdentifier=\"{id}\" completedIntegratorStepNotNeeded=\"false\" canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\"/>");
-    }
-    let _ = writeln!(x, "  <CoSimulation modelIdentifier=\"{id}\" canHandleVariableCommunicationStepSize=\"true\" canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\"/>");
     x.push_str("  <UnitDefinitions>\n");
     for (name, [kg, m, s, rad]) in UNITS {
         if table.iter().any(|v| v.unit == Some(name)) {
@@ -183,6 +165,31 @@ pub fn model_description(fmu: Fmu) -> String {
         }
     }
     x.push_str("  </UnitDefinitions>\n");
+    x
+}
+
+/// The whole `modelDescription.xml` of an FMU.
+pub fn model_description(fmu: Fmu) -> String {
+    let table = fmu.table();
+    let id = fmu.model_identifier();
+    let mut x = String::new();
+    x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    let (description, n_states) = match fmu {
+        Fmu::Controller => ("lyra three-axis Lyapunov controller (Mashtakov, ch. 1) with reaction-wheel realisation", 0),
+        Fmu::Plant => ("lyra analytic rigid body with three orthogonal reaction wheels, equations (1.2) and (1.7)", 10),
+    };
+    let _ = writeln!(
+        x,
+        "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"{id}\" guid=\"{}\" description=\"{description}\" author=\"lyra\" version=\"{}\" generationTool=\"lyra-ffi {}\" variableNamingConvention=\"structured\" numberOfEventIndicators=\"0\">",
+        fmu.guid(),
+        env!("CARGO_PKG_VERSION"),
+        env!("CARGO_PKG_VERSION"),
+    );
+    if fmu.model_exchange() {
+        let _ = writeln!(x, "  <ModelExchange modelIdentifier=\"{id}\" completedIntegratorStepNotNeeded=\"false\" canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\"/>");
+    }
+    let _ = writeln!(x, "  <CoSimulation modelIdentifier=\"{id}\" canHandleVariableCommunicationStepSize=\"true\" canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\"/>");
+    x.push_str(&unit_definitions(table));
     let mut types: Vec<_> = table.iter().filter_map(|v| v.enumeration).collect();
     types.dedup_by_key(|e| e.type_name);
     if !types.is_empty() {

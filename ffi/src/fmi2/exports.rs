@@ -20,7 +20,10 @@ fn panic_message(payload: &Box<dyn std::any::Any + Send>) -> String {
 }
 
 /// Run `f` on the instance behind `c`, turning a panic into fmi2Fatal.
-unsafe fn with(c: Fmi2Component, f: impl FnOnce(&mut Instance) -> Fmi2Status) -> Fmi2Status {
+pub(crate) unsafe fn with(
+    c: Fmi2Component,
+    f: impl FnOnce(&mut Instance) -> Fmi2Status,
+) -> Fmi2Status {
     if c.is_null() {
         return FMI2_ERROR;
     }
@@ -45,7 +48,7 @@ unsafe fn with(c: Fmi2Component, f: impl FnOnce(&mut Instance) -> Fmi2Status) ->
 
 /// The caller's array of `n` elements at `p`, checked before anything reads it or allocates for
 /// it: `n` at most `limit`, and `p` not NULL when n > 0. The error is logged, naming `what`.
-pub(super) unsafe fn array<'a, T>(
+pub(crate) unsafe fn array<'a, T>(
     inst: &mut Instance,
     function: &str,
     what: &str,
@@ -69,7 +72,7 @@ pub(super) unsafe fn array<'a, T>(
 }
 
 /// [`array`] for an array the FMU writes.
-pub(super) unsafe fn array_mut<'a, T>(
+pub(crate) unsafe fn array_mut<'a, T>(
     inst: &mut Instance,
     function: &str,
     what: &str,
@@ -117,6 +120,9 @@ fn require_type(inst: &Instance, function: &str, t: Fmi2Type) -> Result<(), Fmi2
     }
 }
 
+/// The value of a `Result<_, status>`, or return the status.
+#[macro_export]
+#[doc(hidden)]
 macro_rules! try_status {
     ($e:expr) => {
         match $e {
@@ -261,7 +267,9 @@ pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> Fmi2St
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> Fmi2Status {
-    with(c, |inst| inst.exit_initialization())
+    with(c, |inst| {
+        inst.exit_initialization("fmi2ExitInitializationMode")
+    })
 }
 
 #[no_mangle]
@@ -438,10 +446,19 @@ fn no_variables(inst: &mut Instance, function: &str, n: usize, vrs: &[u32]) -> F
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
+    get_fmu_state(c, "fmi2GetFMUstate", state)
+}
+
+/// fmi2GetFMUstate's work, shared with FMI 3.0's fmi3GetFMUState: `function` names the call in messages.
+pub(crate) unsafe fn get_fmu_state(
+    c: Fmi2Component,
+    function: &str,
+    state: *mut Fmi2FmuState,
+) -> Fmi2Status {
     with(c, |inst| {
-        try_status!(inst.allow("fmi2GetFMUstate", ALIVE));
+        try_status!(inst.allow(function, ALIVE));
         if state.is_null() {
-            return inst.fail("fmi2GetFMUstate", "FMUstate pointer is null");
+            return inst.fail(function, "FMUstate pointer is null");
         }
         let snap = inst.snapshot();
         if (*state).is_null() {
@@ -455,15 +472,24 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuSt
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, state: Fmi2FmuState) -> Fmi2Status {
+    set_fmu_state(c, "fmi2SetFMUstate", state)
+}
+
+/// fmi2SetFMUstate's work, shared with FMI 3.0's fmi3SetFMUState: `function` names the call in messages.
+pub(crate) unsafe fn set_fmu_state(
+    c: Fmi2Component,
+    function: &str,
+    state: Fmi2FmuState,
+) -> Fmi2Status {
     with(c, |inst| {
-        try_status!(inst.allow("fmi2SetFMUstate", ALIVE));
+        try_status!(inst.allow(function, ALIVE));
         if state.is_null() {
-            return inst.fail("fmi2SetFMUstate", "FMUstate is null");
+            return inst.fail(function, "FMUstate is null");
         }
         let snap = (*(state as *const Snapshot)).clone();
         match inst.restore(&snap) {
             Ok(()) => FMI2_OK,
-            Err(e) => inst.fail("fmi2SetFMUstate", &e.to_string()),
+            Err(e) => inst.fail(function, &e.to_string()),
         }
     })
 }
@@ -473,8 +499,17 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
     c: Fmi2Component,
     state: *mut Fmi2FmuState,
 ) -> Fmi2Status {
+    free_fmu_state(c, "fmi2FreeFMUstate", state)
+}
+
+/// fmi2FreeFMUstate's work, shared with FMI 3.0's fmi3FreeFMUState: `function` names the call in messages.
+pub(crate) unsafe fn free_fmu_state(
+    c: Fmi2Component,
+    function: &str,
+    state: *mut Fmi2FmuState,
+) -> Fmi2Status {
     with(c, |inst| {
-        try_status!(inst.allow("fmi2FreeFMUstate", ALIVE));
+        try_status!(inst.allow(function, ALIVE));
         if !state.is_null() && !(*state).is_null() {
             drop(Box::from_raw(*state as *mut Snapshot));
             *state = std::ptr::null_mut();
@@ -489,10 +524,20 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     state: Fmi2FmuState,
     size: *mut usize,
 ) -> Fmi2Status {
+    serialized_fmu_state_size(c, "fmi2SerializedFMUstateSize", state, size)
+}
+
+/// fmi2SerializedFMUstateSize's work, shared with FMI 3.0's fmi3SerializedFMUStateSize: `function` names the call in messages.
+pub(crate) unsafe fn serialized_fmu_state_size(
+    c: Fmi2Component,
+    function: &str,
+    state: Fmi2FmuState,
+    size: *mut usize,
+) -> Fmi2Status {
     with(c, |inst| {
-        try_status!(inst.allow("fmi2SerializedFMUstateSize", ALIVE));
+        try_status!(inst.allow(function, ALIVE));
         if state.is_null() || size.is_null() {
-            return inst.fail("fmi2SerializedFMUstateSize", "null argument");
+            return inst.fail(function, "null argument");
         }
         let model = model_fingerprint(inst.model.table());
         *size = (*(state as *const Snapshot)).to_bytes(model).len();
@@ -507,16 +552,27 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     bytes: *mut Fmi2Byte,
     size: usize,
 ) -> Fmi2Status {
+    serialize_fmu_state(c, "fmi2SerializeFMUstate", state, bytes, size)
+}
+
+/// fmi2SerializeFMUstate's work, shared with FMI 3.0's fmi3SerializeFMUState: `function` names the call in messages.
+pub(crate) unsafe fn serialize_fmu_state(
+    c: Fmi2Component,
+    function: &str,
+    state: Fmi2FmuState,
+    bytes: *mut Fmi2Byte,
+    size: usize,
+) -> Fmi2Status {
     with(c, |inst| {
-        try_status!(inst.allow("fmi2SerializeFMUstate", ALIVE));
+        try_status!(inst.allow(function, ALIVE));
         if state.is_null() || bytes.is_null() {
-            return inst.fail("fmi2SerializeFMUstate", "null argument");
+            return inst.fail(function, "null argument");
         }
         let model = model_fingerprint(inst.model.table());
         let data = (*(state as *const Snapshot)).to_bytes(model);
         if data.len() != size {
             return inst.fail(
-                "fmi2SerializeFMUstate",
+                function,
                 &format!("buffer of {size} bytes, the state needs {}", data.len()),
             );
         }
@@ -532,15 +588,26 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     size: usize,
     state: *mut Fmi2FmuState,
 ) -> Fmi2Status {
+    deserialize_fmu_state(c, "fmi2DeSerializeFMUstate", bytes, size, state)
+}
+
+/// fmi2DeSerializeFMUstate's work, shared with FMI 3.0's fmi3DeserializeFMUState: `function` names the call in messages.
+pub(crate) unsafe fn deserialize_fmu_state(
+    c: Fmi2Component,
+    function: &str,
+    bytes: *const Fmi2Byte,
+    size: usize,
+    state: *mut Fmi2FmuState,
+) -> Fmi2Status {
     with(c, |inst| {
-        try_status!(inst.allow("fmi2DeSerializeFMUstate", ALIVE));
+        try_status!(inst.allow(function, ALIVE));
         if state.is_null() {
-            return inst.fail("fmi2DeSerializeFMUstate", "null FMUstate pointer");
+            return inst.fail(function, "null FMUstate pointer");
         }
         // This FMU's serialized states are a few kB; a size past 1 MiB is the caller's error.
         let data = try_status!(array(
             inst,
-            "fmi2DeSerializeFMUstate",
+            function,
             "bytes",
             bytes as *const u8,
             size,
@@ -548,13 +615,10 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
         ));
         let snap = match Snapshot::from_bytes(data, model_fingerprint(inst.model.table())) {
             Ok(snap) => snap,
-            Err(why) => return inst.fail("fmi2DeSerializeFMUstate", why),
+            Err(why) => return inst.fail(function, why),
         };
         if snap.values.len() != inst.model.values().len() {
-            return inst.fail(
-                "fmi2DeSerializeFMUstate",
-                "the serialized state belongs to another model",
-            );
+            return inst.fail(function, "the serialized state belongs to another model");
         }
         if !(*state).is_null() {
             drop(Box::from_raw(*state as *mut Snapshot));

@@ -1,6 +1,9 @@
-//! One FMI 2.0 instance: its state machine, logging, and the checks every call makes before the
+//! One FMU instance: its state machine, logging, and the checks every call makes before the
 //! model sees it. The `extern "C"` entry points in `exports.rs` are one line each over these
-//! methods.
+//! methods. The FMI 3.0 front (`crate::fmi3`) uses the same instance: the two generations'
+//! states map one to one onto the bits below (FMI 3.0's step mode is FMI 2.0's stepComplete),
+//! and they differ in the logger's signature and in where an error leaves the instance
+//! ([`Instance::new_fmi3`]).
 
 use super::types::*;
 use crate::error::ModelError;
@@ -73,6 +76,15 @@ pub enum ReferenceError {
     },
 }
 
+/// The host's logging callback: FMI 2.0's variadic one with the instance name, or FMI 3.0's
+/// `fmi3LogMessageCallback(instanceEnvironment, status, category, message)`.
+#[derive(Clone, Copy)]
+enum Logger {
+    None,
+    Fmi2(Fmi2CallbackLogger, Fmi2ComponentEnvironment),
+    Fmi3(crate::fmi3::types::Fmi3LogMessage, *mut std::ffi::c_void),
+}
+
 /// One instance.
 pub struct Instance {
     pub name: CString,
@@ -81,8 +93,12 @@ pub struct Instance {
     pub state: u32,
     pub time: f64,
     pub start_time: f64,
-    logger: Option<Fmi2CallbackLogger>,
-    environment: Fmi2ComponentEnvironment,
+    logger: Logger,
+    /// Where a call that fails with an error leaves the instance: FMI 2.0's error state, or
+    /// terminated in FMI 3.0 (§2.3's super state FMU State Settable).
+    error_state: u32,
+    /// Where variables can be read: FMI 3.0 adds the instantiated state (start values).
+    readable: u32,
     logging_on: bool,
     enabled: [bool; 3],
     /// Inputs or parameters changed since the outputs were last computed.
@@ -104,18 +120,45 @@ impl Instance {
             state: INSTANTIATED,
             time: 0.0,
             start_time: 0.0,
-            logger: callbacks.and_then(|c| c.logger),
-            environment: callbacks.map_or(std::ptr::null_mut(), |c| c.component_environment),
+            logger: match callbacks {
+                Some(Fmi2CallbackFunctions {
+                    logger: Some(logger),
+                    component_environment,
+                    ..
+                }) => Logger::Fmi2(*logger, *component_environment),
+                _ => Logger::None,
+            },
+            error_state: ERROR,
+            readable: READABLE,
             logging_on,
             enabled: [true; 3],
             dirty: true,
         }
     }
 
-    /// Send one message to the host's logger. The format is always "%s", so a message holding
-    /// '%' is never read as a format.
+    /// An FMI 3.0 instance (`fmi3Instantiate…`): the FMI 3.0 logger, and errors leave it
+    /// terminated.
+    pub fn new_fmi3(
+        name: CString,
+        fmu_type: Fmi2Type,
+        model: Box<dyn Model>,
+        logger: Option<crate::fmi3::types::Fmi3LogMessage>,
+        environment: *mut std::ffi::c_void,
+        logging_on: bool,
+    ) -> Self {
+        let mut inst = Self::new(name, fmu_type, model, None, logging_on);
+        inst.logger = logger.map_or(Logger::None, |l| Logger::Fmi3(l, environment));
+        inst.error_state = TERMINATED;
+        inst.readable = READABLE | INSTANTIATED;
+        inst
+    }
+
+    /// Send one message to the host's logger. FMI 2.0's format is always "%s", so a message
+    /// holding '%' is never read as a format.
     pub fn log(&self, status: Fmi2Status, category: &str, message: &str) {
-        let Some(logger) = self.logger else { return };
+        if let Logger::None = self.logger {
+            return;
+        }
         let k = CATEGORIES.iter().position(|c| *c == category);
         let wanted = status >= FMI2_ERROR || (self.logging_on && k.is_none_or(|k| self.enabled[k]));
         if !wanted {
@@ -125,20 +168,27 @@ impl Instance {
         let message = CString::new(message.replace('\0', " ")).unwrap_or_default();
         // SAFETY: the host gave this logger with this environment; all strings are NUL-terminated
         // and outlive the call.
-        unsafe {
-            logger(
-                self.environment,
-                self.name.as_ptr(),
-                status,
-                category.as_ptr(),
-                c"%s".as_ptr(),
-                message.as_ptr(),
-            )
-        };
+        match self.logger {
+            Logger::None => {}
+            Logger::Fmi2(logger, environment) => unsafe {
+                logger(
+                    environment,
+                    self.name.as_ptr(),
+                    status,
+                    category.as_ptr(),
+                    c"%s".as_ptr(),
+                    message.as_ptr(),
+                )
+            },
+            Logger::Fmi3(logger, environment) => unsafe {
+                logger(environment, status, category.as_ptr(), message.as_ptr())
+            },
+        }
     }
 
-    /// Check that `function` may be called now; otherwise log and return fmi2Error.
-    pub fn allow(&self, function: &str, mask: u32) -> Result<(), Fmi2Status> {
+    /// Check that `function` may be called now; otherwise log and return fmi2Error (an FMI 3.0
+    /// instance is then terminated, as after any error).
+    pub fn allow(&mut self, function: &str, mask: u32) -> Result<(), Fmi2Status> {
         if self.state & mask != 0 {
             if self.logging_on {
                 self.log(FMI2_OK, "logCalls", function);
@@ -153,6 +203,9 @@ impl Instance {
                     state_name(self.state)
                 ),
             );
+            if self.error_state == TERMINATED && self.state != FATAL {
+                self.state = TERMINATED;
+            }
             Err(FMI2_ERROR)
         }
     }
@@ -162,14 +215,15 @@ impl Instance {
         self.dirty = true;
     }
 
-    /// Log an error, enter the error state, and return fmi2Error.
+    /// Log an error, enter the state an error leaves the instance in (error in FMI 2.0,
+    /// terminated in FMI 3.0), and return fmi2Error.
     pub fn fail(&mut self, function: &str, message: &str) -> Fmi2Status {
         self.log(
             FMI2_ERROR,
             "logStatusError",
             &format!("{function}: {message}"),
         );
-        self.state = ERROR;
+        self.state = self.error_state;
         FMI2_ERROR
     }
 
@@ -209,10 +263,12 @@ impl Instance {
     }
 
     pub fn get(&mut self, function: &str, kind: Kind, vrs: &[u32], out: &mut [f64]) -> Fmi2Status {
-        if let Err(s) = self.allow(function, READABLE) {
+        if let Err(s) = self.allow(function, self.readable) {
             return s;
         }
-        if self.dirty {
+        // Before initialisation the values are the start values (FMI 3.0 §2.3.2): nothing to
+        // compute.
+        if self.dirty && self.state != INSTANTIATED {
             if let Err(m) = self.model.refresh_outputs() {
                 return self.fail(function, &m.to_string());
             }
@@ -313,12 +369,13 @@ impl Instance {
         FMI2_OK
     }
 
-    pub fn exit_initialization(&mut self) -> Fmi2Status {
-        if let Err(s) = self.allow("fmi2ExitInitializationMode", INITIALIZATION) {
+    /// `function` is the caller's name for the call (fmi2… or fmi3…), for messages.
+    pub fn exit_initialization(&mut self, function: &str) -> Fmi2Status {
+        if let Err(s) = self.allow(function, INITIALIZATION) {
             return s;
         }
         if let Err(m) = self.model.initialise(self.start_time) {
-            return self.fail("fmi2ExitInitializationMode", &m.to_string());
+            return self.fail(function, &m.to_string());
         }
         self.time = self.start_time;
         self.dirty = true;
@@ -330,20 +387,23 @@ impl Instance {
         FMI2_OK
     }
 
-    pub fn do_step(&mut self, t: f64, h: f64) -> Fmi2Status {
-        const F: &str = "fmi2DoStep";
-        if let Err(s) = self.allow(F, STEP_COMPLETE) {
+    /// One communication step; `function` names the call in messages.
+    pub fn do_step(&mut self, function: &str, t: f64, h: f64) -> Fmi2Status {
+        if let Err(s) = self.allow(function, STEP_COMPLETE) {
             return s;
         }
         if !(h.is_finite() && h > 0.0) {
-            return self.fail(F, &format!("communication step {h} must be positive"));
+            return self.fail(
+                function,
+                &format!("communication step {h} must be positive"),
+            );
         }
         if !t.is_finite() {
-            return self.fail(F, &format!("communication point {t} must be finite"));
+            return self.fail(function, &format!("communication point {t} must be finite"));
         }
         if (t - self.time).abs() > 1e-9 * (1.0 + self.time.abs()) {
             return self.fail(
-                F,
+                function,
                 &format!(
                     "current communication point {t} is not the FMU time {}",
                     self.time
@@ -358,7 +418,7 @@ impl Instance {
             }
             // §4.2.4: a doStep that returns fmi2Error leaves the slave in the error state,
             // from which only the getters, fmi2Reset and fmi2FreeInstance are legal.
-            Err(m) => self.fail(F, &m.to_string()),
+            Err(m) => self.fail(function, &m.to_string()),
         }
     }
 

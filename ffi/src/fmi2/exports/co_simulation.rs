@@ -33,7 +33,7 @@ pub unsafe extern "C" fn fmi2DoStep(
 ) -> Fmi2Status {
     with(c, |inst| {
         try_status!(require_type(inst, "fmi2DoStep", FMI2_CO_SIMULATION));
-        inst.do_step(t, h)
+        inst.do_step("fmi2DoStep", t, h)
     })
 }
 
