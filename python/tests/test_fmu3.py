@@ -2,6 +2,9 @@
 scenarios/fmu_loop.toml through fmpy's FMI 3.0 slave class with array variables, Model Exchange
 under fmpy's CVode against the co-simulation plant, and illegal calls that Python survives."""
 import ctypes
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -31,6 +34,16 @@ def slave3(name, instance_name):
 @pytest.mark.parametrize("name", ["LyraController", "LyraPlant"])
 def test_fmpy_validates_the_fmi3_fmus(name):
     assert validate_fmu(fmi3_path(name)) == []
+
+
+@pytest.mark.parametrize("name", ["LyraController", "LyraPlant"])
+def test_fmutool_check_of_the_fmi3_fmus_is_clean(name):
+    fmutool = os.path.join(os.path.dirname(sys.executable), "fmutool")
+    r = subprocess.run([fmutool, "-input", fmi3_path(name), "-check"], capture_output=True, text=True)
+    log = r.stdout + r.stderr
+    assert r.returncode == 0, log
+    assert "compliant with FMI-3.0" in log and "No semantic error" in log, log
+    assert "ERROR" not in log, log
 
 
 def test_fmi3_description_has_arrays_time_and_enumerations():
