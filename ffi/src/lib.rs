@@ -15,4 +15,5 @@ pub mod error;
 pub mod fmi2;
 pub mod fmi3;
 pub mod models;
+pub mod ssp;
 pub mod variables;

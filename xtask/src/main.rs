@@ -2,7 +2,8 @@
 //!
 //! - `cargo xtask fmu [--debug] [--no-build]`: build lyra-ffi and package
 //!   `target/fmu/LyraController.fmu` and `target/fmu/LyraPlant.fmu` (FMI 2.0), and the same two
-//!   as FMI 3.0 in `target/fmu/fmi3/`; with `--no-build`,
+//!   as FMI 3.0 in `target/fmu/fmi3/`, and `target/fmu/LyraLoop.ssp` (the loop as an SSP 1.0
+//!   system of the two FMI 2.0 FMUs, `lyra_ffi::ssp`); with `--no-build`,
 //!   package the library an earlier build left in `target/release` (or `target/debug`), such
 //!   as the test command's one workspace build;
 //! - `cargo xtask header`: regenerate `ffi/include/lyra.h` from `ffi/src/capi.rs` (cbindgen).
@@ -168,7 +169,40 @@ fn fmu(debug: bool, build: bool) -> Result<(), TaskError> {
             println!("{}", path.display());
         }
     }
+    let path = ssp(&out_dir)?;
+    println!("{}", path.display());
     Ok(())
+}
+
+/// `target/fmu/LyraLoop.ssp`: the loop's system structure (`lyra_ffi::ssp`) and the two FMI 2.0
+/// FMUs just written, under `resources/`. Written to a temporary name and renamed, as the FMUs.
+fn ssp(out_dir: &Path) -> Result<PathBuf, TaskError> {
+    let target = out_dir.join("LyraLoop.ssp");
+    let partial = out_dir.join(".LyraLoop.ssp.partial");
+    let file = std::fs::File::create(&partial).map_err(io(&partial))?;
+    let mut zip = zip::ZipWriter::new(file);
+    let options = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated);
+    let z = |source: zip::result::ZipError| TaskError::Zip {
+        path: partial.clone(),
+        source,
+    };
+    zip.start_file("SystemStructure.ssd", options).map_err(z)?;
+    zip.write_all(lyra_ffi::ssp::system_structure().as_bytes())
+        .map_err(io(&partial))?;
+    zip.add_directory("resources/", options).map_err(z)?;
+    for fmu in Fmu::ALL {
+        let (_, source) = lyra_ffi::ssp::component(fmu);
+        let fmu_path = out_dir.join(format!("{}.fmu", fmu.model_identifier()));
+        let bytes = std::fs::read(&fmu_path).map_err(io(&fmu_path))?;
+        // The FMUs are zips already: stored, not compressed again.
+        let stored = options.compression_method(zip::CompressionMethod::Stored);
+        zip.start_file(source, stored).map_err(z)?;
+        zip.write_all(&bytes).map_err(io(&partial))?;
+    }
+    zip.finish().map_err(z)?;
+    std::fs::rename(&partial, &target).map_err(io(&target))?;
+    Ok(target)
 }
 
 /// The text of `ffi/include/lyra.h` as cbindgen makes it from the C API's source now.

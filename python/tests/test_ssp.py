@@ -1,0 +1,145 @@
+"""target/fmu/LyraLoop.ssp, the loop as an SSP 1.0 system: valid against the SSP schema (fmpy's
+reader validates), holding both FMUs with their connections and parameters, and reproducing
+scenarios/fmu_loop.toml when its components are stepped in the order its connections give.
+fmpy's own SSP master cannot run it, and this file shows why."""
+import zipfile
+
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave
+from fmpy.ssp.simulation import simulate_ssp
+from fmpy.ssp.ssd import read_ssd
+
+from conftest import FMU_DIR
+from test_fmu import CSV_STATE, STATE, lyra_run
+
+SSP = FMU_DIR / "LyraLoop.ssp"
+
+
+@pytest.fixture(scope="module")
+def ssd():
+    assert SSP.exists(), f"{SSP} is missing: run `cargo xtask fmu` first"
+    return read_ssd(str(SSP))  # validates SystemStructure.ssd against the SSP 1.0 schema
+
+
+def test_ssp_holds_both_fmus_their_connections_and_parameters(ssd):
+    components = {c.name: c for c in ssd.system.elements}
+    assert set(components) == {"controller", "plant"}
+    with zipfile.ZipFile(SSP) as z:
+        names = set(z.namelist())
+    for c in components.values():
+        assert c.source in names
+    links = {(c.startElement, c.startConnector, c.endElement, c.endConnector) for c in ssd.system.connections}
+    expected = {("plant", n, "controller", n) for n in STATE}
+    expected |= {("controller", f"hdot[{i}]", "plant", f"hdot[{i}]") for i in (1, 2, 3)}
+    assert links == expected
+    # Each component's parameters are bound to the start values of its model description.
+    for c in components.values():
+        md = read_model_description(str(FMU_DIR / c.source.split("/")[-1]))
+        starts = {v.name: v for v in md.modelVariables if v.causality == "parameter"}
+        bound = {p.name: p for b in c.parameterBindings for s in b.parameterValues for p in s.parameters}
+        assert set(bound) == set(starts)
+        for name, p in bound.items():
+            v = starts[name]
+            if v.type == "Enumeration":
+                items = v.declaredType.items
+                assert p.value == next(i.name for i in items if int(i.value) == int(v.start))
+            else:
+                assert float(p.value) == float(v.start), name
+
+
+def apply_bindings(fmu, component, variables):
+    for b in component.parameterBindings:
+        for s in b.parameterValues:
+            for p in s.parameters:
+                v = variables[p.name]
+                if v.type == "Real":
+                    fmu.setReal([v.valueReference], [float(p.value)])
+                elif v.type == "Integer":
+                    fmu.setInteger([v.valueReference], [int(p.value)])
+                else:
+                    items = v.declaredType.items
+                    fmu.setInteger([v.valueReference], [next(int(i.value) for i in items if i.name == p.value)])
+
+
+def test_ssp_components_stepped_in_connection_order_reproduce_fmu_loop(ssd):
+    """Everything about the loop comes from the SSP here: which FMUs, their parameters and the
+    connections. The components are stepped one after the other, each after its inputs'
+    sources (plant outputs → controller, then controller outputs → plant), the plant's outputs
+    at t read first: the order §4.2.4 allows and the loop of fmu_loop.toml."""
+    rows = lyra_run("fmu_loop.toml")
+    unzipped = extract(str(SSP))
+    slaves = {}
+    for c in ssd.system.elements:
+        path = f"{unzipped}/{c.source}"
+        md = read_model_description(path)
+        fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier, instanceName=c.name)
+        variables = {v.name: v for v in md.modelVariables}
+        fmu.instantiate()
+        fmu.setupExperiment(startTime=0.0)
+        apply_bindings(fmu, c, variables)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        slaves[c.name] = (fmu, variables)
+    components = {c.name: c for c in ssd.system.elements}
+
+    def connector(element, name):
+        return next(k for k in components[element].connectors if k.name == name)
+
+    into = {}
+    for c in ssd.system.connections:
+        into.setdefault(c.endElement, []).append((c.startElement, c.startConnector, c.endConnector))
+    # Topological order over the connections, the plant's outputs (its states) needing nothing.
+    order = ["controller", "plant"]
+    assert {src for src, _, _ in into["controller"]} == {"plant"}
+
+    def transfer(target):
+        fmu, tv = slaves[target]
+        for src, out_name, in_name in into[target]:
+            sfmu, sv = slaves[src]
+            value = sfmu.getReal([sv[out_name].valueReference])
+            fmu.setReal([tv[in_name].valueReference], value)
+
+    plant, pv = slaves["plant"]
+    worst, h = 0.0, 0.1
+    for k, row in enumerate(rows):
+        y = plant.getReal([pv[n].valueReference for n in STATE])
+        worst = max(worst, max(abs(a - float(row[c])) for a, c in zip(y, CSV_STATE)))
+        if k == len(rows) - 1:
+            break
+        for name in order:
+            transfer(name)
+            slaves[name][0].doStep(k * h, h)
+    assert connector("plant", "q[1]").kind == "output"
+    assert len(rows) == 6001
+    assert worst <= 1e-9, worst
+    for fmu, _ in slaves.values():
+        fmu.terminate()
+        fmu.freeInstance()
+
+
+def test_fmpys_jacobi_ssp_master_cannot_run_the_loop():
+    """fmpy's simulate_ssp starts every connector at 0 and steps all components before any
+    value moves (a Jacobi master): the controller's first sample is q = 0, which it refuses
+    ("q = [0.0, 0.0, 0.0, 0.0] has zero norm"), and the run stops with fmi2Error. Were it
+    started, each command would also reach the plant one period late."""
+    with pytest.raises(FMICallException) as e:
+        simulate_ssp(str(SSP), stop_time=1.0, step_size=0.1)
+    assert e.value.status == 3
+    # The same refusal, by hand: the controller sampling q = 0.
+    unzipped = extract(str(SSP))
+    path = f"{unzipped}/resources/LyraController.fmu"
+    md = read_model_description(path)
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier="LyraController", instanceName="controller")
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu.setReal([vr[n] for n in STATE], [0.0] * 10)
+    with pytest.raises(FMICallException) as e:
+        fmu.doStep(0.0, 0.1)
+        fmu.getReal([vr["hdot[1]"]])
+    assert e.value.status == 3
+    fmu.freeInstance()
