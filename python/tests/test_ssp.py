@@ -2,13 +2,13 @@
 reader validates), holding both FMUs with their connections and parameters, and reproducing
 scenarios/fmu_loop.toml when its components are stepped in the order its connections give.
 fmpy's own SSP master cannot run it, and this file shows why."""
+import subprocess
+import sys
 import zipfile
 
 import pytest
 from fmpy import extract, read_model_description
-from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
-from fmpy.ssp.simulation import simulate_ssp
 from fmpy.ssp.ssd import read_ssd
 
 from conftest import FMU_DIR
@@ -121,25 +121,23 @@ def test_ssp_components_stepped_in_connection_order_reproduce_fmu_loop(ssd):
 
 def test_fmpys_jacobi_ssp_master_cannot_run_the_loop():
     """fmpy's simulate_ssp starts every connector at 0 and steps all components before any
-    value moves (a Jacobi master): the controller's first sample is q = 0, which it refuses
-    ("q = [0.0, 0.0, 0.0, 0.0] has zero norm"), and the run stops with fmi2Error. Were it
-    started, each command would also reach the plant one period late."""
-    with pytest.raises(FMICallException) as e:
-        simulate_ssp(str(SSP), stop_time=1.0, step_size=0.1)
-    assert e.value.status == 3
-    # The same refusal, by hand: the controller sampling q = 0.
-    unzipped = extract(str(SSP))
-    path = f"{unzipped}/resources/LyraController.fmu"
-    md = read_model_description(path)
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier="LyraController", instanceName="controller")
-    fmu.instantiate()
-    fmu.setupExperiment(startTime=0.0)
-    fmu.enterInitializationMode()
-    fmu.exitInitializationMode()
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    fmu.setReal([vr[n] for n in STATE], [0.0] * 10)
-    with pytest.raises(FMICallException) as e:
-        fmu.doStep(0.0, 0.1)
-        fmu.getReal([vr["hdot[1]"]])
-    assert e.value.status == 3
-    fmu.freeInstance()
+    value moves (a Jacobi master): the controller's first sample is q = 0, which it refuses by
+    name, and the run stops with fmi2Error. Were it started, each command would also reach the
+    plant one period late. Run in a fresh interpreter: fmpy routes every FMU's log through one
+    process-wide C shim, which an earlier test's custom logger can leave dangling."""
+    script = (
+        "import sys\n"
+        "from fmpy.fmi1 import FMICallException\n"
+        "from fmpy.ssp.simulation import simulate_ssp\n"
+        "try:\n"
+        f"    simulate_ssp({str(SSP)!r}, stop_time=1.0, step_size=0.1)\n"
+        "except FMICallException as e:\n"
+        "    print('status', e.status)\n"
+        "    sys.exit(0)\n"
+        "sys.exit(1)\n"
+    )
+    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    log = r.stdout + r.stderr
+    assert r.returncode == 0, log
+    assert "status 3" in log, log
+    assert "q = [0.0, 0.0, 0.0, 0.0] has zero norm" in log, log
