@@ -1,12 +1,17 @@
 //! What a co-simulation sample of LyraController costs through the FMI C ABI beyond the
 //! controller's own computation. `cargo bench -p lyra-ffi --bench dostep`.
 //!
-//! - `controller_core`: what the controller FMU computes, called directly (the baseline): the
-//!   controller step (the law and the wheel realisation), then V and the error angle;
+//! - `controller_core`: the controller's computation written out with its law, wheels, inertia
+//!   and reference as constants: the controller step (the law and the wheel realisation), then
+//!   V and the error angle;
+//! - `controller_model`: the controller FMU's model called directly (the baseline): the 10
+//!   state values written into it, its outputs computed, the 3 hdot values read. It computes
+//!   what `controller_core` does, from parameters and a reference it reads at run time, as
+//!   the FMU must;
 //! - `fmi2_sample`: fmi2SetReal of the 10 state inputs, fmi2DoStep, fmi2GetReal of the 3 hdot
 //!   outputs, through the exported `extern "C"` functions, as a master calls them.
 //!
-//! Overhead = fmi2_sample − controller_core (BENCHMARKS.md).
+//! Overhead of the C ABI = fmi2_sample − controller_model (BENCHMARKS.md).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use lyra_controller::step::{ControllerStep, Guidance, LawSample};
@@ -64,6 +69,26 @@ fn core(c: &mut Criterion) {
     });
 }
 
+fn model(c: &mut Criterion) {
+    use lyra_ffi::models::{controller::ControllerModel, Model};
+    let table = Fmu::Controller.table();
+    let first_input = index(table, "q[1]");
+    let first_output = index(table, "hdot[1]");
+    assert_eq!(index(table, "h[3]"), first_input + 9);
+    let mut m = ControllerModel::default();
+    m.initialise(0.0).unwrap();
+    c.bench_function("controller_model", |b| {
+        b.iter(|| {
+            let s = black_box(STATE);
+            // q, w and h are consecutive in the table, as the FMI path writes them.
+            m.values_mut()[first_input..first_input + 10].copy_from_slice(&s);
+            m.refresh_outputs().unwrap();
+            let v = m.values();
+            black_box([v[first_output], v[first_output + 1], v[first_output + 2]])
+        })
+    });
+}
+
 fn through_fmi(c: &mut Criterion) {
     let name = CString::new("bench").unwrap();
     let guid = CString::new(Fmu::Controller.guid()).unwrap();
@@ -106,5 +131,5 @@ fn through_fmi(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, core, through_fmi);
+criterion_group!(benches, core, model, through_fmi);
 criterion_main!(benches);

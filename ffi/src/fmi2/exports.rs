@@ -48,6 +48,7 @@ pub(crate) unsafe fn with(
 
 /// The caller's array of `n` elements at `p`, checked before anything reads it or allocates for
 /// it: `n` at most `limit`, and `p` not NULL when n > 0. The error is logged, naming `what`.
+#[inline]
 pub(crate) unsafe fn array<'a, T>(
     inst: &mut Instance,
     function: &str,
@@ -59,16 +60,33 @@ pub(crate) unsafe fn array<'a, T>(
     if n == 0 {
         return Ok(&[]);
     }
-    if n > limit {
-        return Err(inst.fail(
-            function,
-            &format!("{what}: {n} elements, more than the {limit} this FMU can take"),
-        ));
-    }
-    if p.is_null() {
-        return Err(inst.fail(function, &format!("{what} is NULL with n = {n}")));
+    if n > limit || p.is_null() {
+        return Err(refuse_array(inst, function, what, p.is_null(), n, limit));
     }
     Ok(std::slice::from_raw_parts(p, n))
+}
+
+/// Why [`array`] refused an array, logged; out of line, so that the check stays a test and a
+/// branch on every call.
+#[cold]
+#[inline(never)]
+fn refuse_array(
+    inst: &mut Instance,
+    function: &str,
+    what: &str,
+    null: bool,
+    n: usize,
+    limit: usize,
+) -> Fmi2Status {
+    if n > limit {
+        inst.fail(
+            function,
+            &format!("{what}: {n} elements, more than the {limit} this FMU can take"),
+        )
+    } else {
+        debug_assert!(null);
+        inst.fail(function, &format!("{what} is NULL with n = {n}"))
+    }
 }
 
 /// [`array`] for an array the FMU writes.

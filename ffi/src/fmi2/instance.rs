@@ -7,8 +7,8 @@
 
 use super::types::*;
 use crate::error::ModelError;
-use crate::models::{settable, Model, Phase};
-use crate::variables::{Causality, Kind, Variable};
+use crate::models::{settable, Access, Model, Phase};
+use crate::variables::{Kind, Variable};
 use std::ffi::{CStr, CString};
 
 /// The FMI 2.0 states (standard, sec. 3.2.3 and 4.2.4), one bit each so a function's legal
@@ -90,6 +90,8 @@ pub struct Instance {
     pub name: CString,
     pub fmu_type: Fmi2Type,
     pub model: Box<dyn Model>,
+    /// The checks of the getters and setters on the model's table, packed ([`Access`]).
+    access: Access,
     pub state: u32,
     pub time: f64,
     pub start_time: f64,
@@ -116,6 +118,7 @@ impl Instance {
         Self {
             name,
             fmu_type,
+            access: Access::of(model.table()),
             model,
             state: INSTANTIATED,
             time: 0.0,
@@ -188,6 +191,7 @@ impl Instance {
 
     /// Check that `function` may be called now; otherwise log and return fmi2Error (an FMI 3.0
     /// instance is then terminated, as after any error).
+    #[inline]
     pub fn allow(&mut self, function: &str, mask: u32) -> Result<(), Fmi2Status> {
         if self.state & mask != 0 {
             if self.logging_on {
@@ -195,19 +199,27 @@ impl Instance {
             }
             Ok(())
         } else {
-            self.log(
-                FMI2_ERROR,
-                "logStatusError",
-                &format!(
-                    "{function}: illegal call sequence (state {})",
-                    state_name(self.state)
-                ),
-            );
-            if self.error_state == TERMINATED && self.state != FATAL {
-                self.state = TERMINATED;
-            }
-            Err(FMI2_ERROR)
+            Err(self.illegal_call(function))
         }
+    }
+
+    /// The refusal of a call in a state that does not allow it: kept out of line, so that the
+    /// checks every call makes stay a test and a branch.
+    #[cold]
+    #[inline(never)]
+    fn illegal_call(&mut self, function: &str) -> Fmi2Status {
+        self.log(
+            FMI2_ERROR,
+            "logStatusError",
+            &format!(
+                "{function}: illegal call sequence (state {})",
+                state_name(self.state)
+            ),
+        );
+        if self.error_state == TERMINATED && self.state != FATAL {
+            self.state = TERMINATED;
+        }
+        FMI2_ERROR
     }
 
     /// The outputs must be recomputed before they are next read.
@@ -274,13 +286,13 @@ impl Instance {
             }
             self.dirty = false;
         }
-        let table = self.model.table();
+        if !self.access.all_are(vrs, kind) {
+            let bad = vrs.iter().find(|vr| !self.access.is(**vr, kind));
+            return self.refuse_reference(function, bad.copied().unwrap_or_default(), kind);
+        }
         let values = self.model.values();
         for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            match Self::lookup(table, *vr, kind) {
-                Ok(_) => *o = values[*vr as usize],
-                Err(e) => return self.fail(function, &e.to_string()),
-            }
+            *o = values[*vr as usize];
         }
         FMI2_OK
     }
@@ -300,51 +312,21 @@ impl Instance {
         } else {
             Phase::Continuous
         };
-        let table = self.model.table();
         // Check everything first, so a refused call changes nothing. The common case (valid
-        // inputs) takes one pass of cheap tests; messages are built only on failure.
-        let valid = |vr: &u32, value: &f64| {
-            table.get(*vr as usize).is_some_and(|v| {
-                v.kind == kind
-                    && settable(v, phase)
-                    && v.enumeration.is_none_or(|e| e.admits(*value))
-            }) && value.is_finite()
-        };
-        if !vrs.iter().zip(values).all(|(vr, value)| valid(vr, value)) {
-            for (vr, value) in vrs.iter().zip(values) {
-                let v = match Self::lookup(table, *vr, kind) {
-                    Ok(v) => v,
-                    Err(e) => return self.fail(function, &e.to_string()),
-                };
-                if !settable(v, phase) {
-                    let m = format!(
-                        "{} cannot be set in state {}",
-                        v.name,
-                        state_name(self.state)
-                    );
-                    return self.fail(function, &m);
+        // inputs, no enumeration) takes one pass over the packed access bytes; the table's
+        // variables are read, and messages built, only otherwise.
+        let parameter = match self.access.check_set(vrs, values, kind, phase) {
+            Some(parameter) => parameter,
+            None => {
+                if let Err(status) = self.check_each(function, kind, phase, vrs, values) {
+                    return status;
                 }
-                if !value.is_finite() {
-                    return self.fail(function, &format!("{} = {value} is not finite", v.name));
-                }
-                if let Some(e) = v.enumeration.filter(|e| !e.admits(*value)) {
-                    let names: Vec<String> = e
-                        .items
-                        .iter()
-                        .enumerate()
-                        .map(|(k, (n, _))| format!("{k} = {n}"))
-                        .collect();
-                    let m = format!("{} = {value} is none of {}", v.name, names.join(", "));
-                    return self.fail(function, &m);
-                }
+                vrs.iter().any(|vr| self.access.is_parameter(*vr))
             }
-        }
+        };
         // Tunable parameters set between steps: the model rebuilds its law with them, and if
         // it refuses them, the old values come back (a refused call changes nothing).
-        let retuning = phase == Phase::BetweenSteps
-            && vrs
-                .iter()
-                .any(|vr| table[*vr as usize].causality == Causality::Parameter);
+        let retuning = phase == Phase::BetweenSteps && parameter;
         let store = self.model.values_mut();
         let before: Vec<(usize, f64)> = if retuning {
             vrs.iter()
@@ -367,6 +349,60 @@ impl Instance {
         }
         self.dirty = true;
         FMI2_OK
+    }
+
+    /// A refused reference of a getter: unknown, or of another type.
+    #[cold]
+    #[inline(never)]
+    fn refuse_reference(&mut self, function: &str, vr: u32, kind: Kind) -> Fmi2Status {
+        let e = Self::lookup(self.model.table(), vr, kind)
+            .err()
+            .unwrap_or(ReferenceError::Unknown(vr));
+        self.fail(function, &e.to_string())
+    }
+
+    /// The plain form of a setter's checks, variable by variable from the table: run when the
+    /// packed ones did not pass everything at once (an enumeration to check, or something
+    /// wrong, which it names). Ok when every value may be set.
+    #[cold]
+    #[inline(never)]
+    fn check_each(
+        &mut self,
+        function: &str,
+        kind: Kind,
+        phase: Phase,
+        vrs: &[u32],
+        values: &[f64],
+    ) -> Result<(), Fmi2Status> {
+        let table = self.model.table();
+        for (vr, value) in vrs.iter().zip(values) {
+            let v = match Self::lookup(table, *vr, kind) {
+                Ok(v) => v,
+                Err(e) => return Err(self.fail(function, &e.to_string())),
+            };
+            if !settable(v, phase) {
+                let m = format!(
+                    "{} cannot be set in state {}",
+                    v.name,
+                    state_name(self.state)
+                );
+                return Err(self.fail(function, &m));
+            }
+            if !value.is_finite() {
+                return Err(self.fail(function, &format!("{} = {value} is not finite", v.name)));
+            }
+            if let Some(e) = v.enumeration.filter(|e| !e.admits(*value)) {
+                let names: Vec<String> = e
+                    .items
+                    .iter()
+                    .enumerate()
+                    .map(|(k, (n, _))| format!("{k} = {n}"))
+                    .collect();
+                let m = format!("{} = {value} is none of {}", v.name, names.join(", "));
+                return Err(self.fail(function, &m));
+            }
+        }
+        Ok(())
     }
 
     /// `function` is the caller's name for the call (fmi2… or fmi3…), for messages.

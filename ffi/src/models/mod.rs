@@ -5,7 +5,7 @@ pub mod controller;
 pub mod plant;
 
 use crate::error::ModelError;
-use crate::variables::{Causality, Variability, Variable};
+use crate::variables::{Causality, Kind, Variability, Variable};
 
 /// What an FMU model must offer the FMI layer.
 pub trait Model: Send {
@@ -100,5 +100,108 @@ pub fn settable(v: &Variable, phase: Phase) -> bool {
                 || (phase == Phase::BetweenSteps && v.variability == Variability::Tunable)
         }
         Causality::Output | Causality::Local => false,
+    }
+}
+
+/// What setting or getting each variable of a table needs, one byte per value reference: its
+/// kind, the phases it may be set in, whether it is a parameter and whether it picks an
+/// enumeration item. `Instance::set` and `Instance::get` check every value of every call
+/// against it; the plain form is the table's [`Variable`]s with [`settable`], which the
+/// instance falls back on to name what is wrong, and a test (`ffi/tests/ffi/description.rs`)
+/// holds the two equal for every variable, kind and phase.
+#[derive(Clone, Debug)]
+pub struct Access(Vec<u8>);
+
+impl Access {
+    const REAL: u8 = 1 << 0;
+    const INTEGER: u8 = 1 << 1;
+    const INITIALISING: u8 = 1 << 2;
+    const BETWEEN_STEPS: u8 = 1 << 3;
+    const CONTINUOUS: u8 = 1 << 4;
+    const PARAMETER: u8 = 1 << 5;
+    const ENUMERATION: u8 = 1 << 6;
+
+    const fn kind_bit(kind: Kind) -> u8 {
+        match kind {
+            Kind::Real => Self::REAL,
+            Kind::Integer => Self::INTEGER,
+        }
+    }
+
+    const fn phase_bit(phase: Phase) -> u8 {
+        match phase {
+            Phase::Initialising => Self::INITIALISING,
+            Phase::BetweenSteps => Self::BETWEEN_STEPS,
+            Phase::Continuous => Self::CONTINUOUS,
+        }
+    }
+
+    /// The access bytes of `table`, from the plain form.
+    pub fn of(table: &[Variable]) -> Self {
+        let byte = |v: &Variable| {
+            let phases = [Phase::Initialising, Phase::BetweenSteps, Phase::Continuous]
+                .into_iter()
+                .filter(|p| settable(v, *p))
+                .fold(0, |b, p| b | Self::phase_bit(p));
+            let parameter = (v.causality == Causality::Parameter) as u8 * Self::PARAMETER;
+            let enumeration = v.enumeration.is_some() as u8 * Self::ENUMERATION;
+            Self::kind_bit(v.kind) | phases | parameter | enumeration
+        };
+        Access(table.iter().map(byte).collect())
+    }
+
+    /// The byte of `vr`; 0 (nothing allowed) for an unknown reference.
+    #[inline]
+    fn byte(&self, vr: u32) -> u8 {
+        self.0.get(vr as usize).copied().unwrap_or(0)
+    }
+
+    /// True if value reference `vr` exists and is of `kind`.
+    #[inline]
+    pub fn is(&self, vr: u32, kind: Kind) -> bool {
+        self.byte(vr) & Self::kind_bit(kind) != 0
+    }
+
+    /// True if `vr` exists, is of `kind` and may be set in `phase`.
+    #[inline]
+    pub fn allows(&self, vr: u32, kind: Kind, phase: Phase) -> bool {
+        let need = Self::kind_bit(kind) | Self::phase_bit(phase);
+        self.byte(vr) & need == need
+    }
+
+    /// True if `vr` is a parameter (setting it between steps retunes the model).
+    #[inline]
+    pub fn is_parameter(&self, vr: u32) -> bool {
+        self.byte(vr) & Self::PARAMETER != 0
+    }
+
+    /// The setter's checks on a whole call in one pass: `Some(any parameter)` when every value
+    /// reference may be set as `kind` in `phase`, none picks an enumeration item (those go
+    /// to the plain form, which checks the item) and every value is finite; `None` otherwise.
+    #[inline]
+    pub fn check_set(&self, vrs: &[u32], values: &[f64], kind: Kind, phase: Phase) -> Option<bool> {
+        let need = Self::kind_bit(kind) | Self::phase_bit(phase);
+        // The bits every reference has, and those any has: one AND and one OR per value, no
+        // branch (an unknown reference has no bits, so `every` loses the needed ones).
+        let (every, some) = vrs
+            .iter()
+            .map(|vr| self.byte(*vr))
+            .fold((u8::MAX, 0), |(every, some), a| (every & a, some | a));
+        let finite = values.iter().fold(true, |all, v| all & v.is_finite());
+        let pass = every & need == need && some & Self::ENUMERATION == 0 && finite;
+        pass.then_some(some & Self::PARAMETER != 0)
+    }
+
+    /// True if every reference in `vrs` exists and is of `kind` (the getters' check).
+    #[inline]
+    pub fn all_are(&self, vrs: &[u32], kind: Kind) -> bool {
+        let every = vrs.iter().fold(u8::MAX, |every, vr| every & self.byte(*vr));
+        every & Self::kind_bit(kind) != 0
+    }
+
+    /// True if `vr` picks an enumeration item (its value must be one of the items').
+    #[inline]
+    pub fn is_enumeration(&self, vr: u32) -> bool {
+        self.byte(vr) & Self::ENUMERATION != 0
     }
 }

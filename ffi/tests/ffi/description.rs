@@ -75,3 +75,36 @@ fn state_nominals_are_the_declared_ones() {
         fmi2FreeInstance(c);
     }
 }
+
+/// The packed access bytes the getters and setters check (`lyra_ffi::models::Access`) say
+/// exactly what the plain form says: the variable's kind, and `settable` in each phase, for
+/// every value reference of both tables and one past the end.
+#[test]
+fn packed_access_equals_the_plain_form_for_every_variable_kind_and_phase() {
+    use lyra_ffi::models::{settable, Access, Phase};
+    use lyra_ffi::variables::{Causality, Kind};
+    for fmu in Fmu::ALL {
+        let table = fmu.table();
+        let access = Access::of(table);
+        for vr in 0..=table.len() as u32 {
+            let v = table.get(vr as usize);
+            for kind in [Kind::Real, Kind::Integer] {
+                assert_eq!(access.is(vr, kind), v.is_some_and(|v| v.kind == kind));
+                for phase in [Phase::Initialising, Phase::BetweenSteps, Phase::Continuous] {
+                    let plain = v.is_some_and(|v| v.kind == kind && settable(v, phase));
+                    assert_eq!(
+                        access.allows(vr, kind, phase),
+                        plain,
+                        "{fmu:?} {vr} {kind:?} {phase:?}"
+                    );
+                }
+            }
+            let parameter = v.is_some_and(|v| v.causality == Causality::Parameter);
+            assert_eq!(access.is_parameter(vr), parameter);
+            assert_eq!(
+                access.is_enumeration(vr),
+                v.is_some_and(|v| v.enumeration.is_some())
+            );
+        }
+    }
+}
