@@ -7,6 +7,9 @@ import pytest
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 FMU_DIR = pathlib.Path(os.environ.get("LYRA_FMU_DIR", ROOT / "target" / "fmu"))
 LYRA = pathlib.Path(os.environ.get("LYRA_BIN", ROOT / "target" / "release" / "lyra"))
+# The newest glibc the FMUs' library may bind to: the build machine's 2.34 for `cargo xtask fmu`,
+# 2.17 for scripts/portable-fmus.sh, which sets it.
+GLIBC_FLOOR = tuple(int(p) for p in os.environ.get("LYRA_GLIBC_FLOOR", "2.34").split("."))
 
 
 @pytest.fixture(scope="session")

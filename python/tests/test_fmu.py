@@ -16,7 +16,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
-from conftest import LYRA, ROOT
+from conftest import GLIBC_FLOOR, LYRA, ROOT
 
 # The 25 common and 9 co-simulation functions every FMI 2.0 CS tool binds.
 FMI2_CS = """GetTypesPlatform GetVersion SetDebugLogging Instantiate FreeInstance SetupExperiment
@@ -83,10 +83,10 @@ def test_shared_library_exports_every_fmi2_symbol(name, me, controller_fmu, plan
 
 
 @pytest.mark.parametrize("name", ["LyraController", "LyraPlant"])
-def test_shipped_library_is_stripped_and_needs_glibc_2_34_at_most(name, controller_fmu, plant_fmu):
+def test_shipped_library_is_stripped_and_needs_no_newer_glibc_than_stated(name, controller_fmu, plant_fmu):
     """The .so in each FMU has no symbol table or debug sections (its exports are in the dynamic
-    symbol table, checked above), and the newest glibc symbol version it binds to is the 2.34
-    that README.md states."""
+    symbol table, checked above), and the newest glibc symbol version it binds to is at most
+    the one README.md states: 2.34 for `cargo xtask fmu`, 2.17 for scripts/portable-fmus.sh."""
     path = controller_fmu if name == "LyraController" else plant_fmu
     so = os.path.join(extract(path), "binaries", "linux64", f"{name}.so")
     sections = subprocess.run(["readelf", "-S", "--wide", so], check=True, capture_output=True, text=True).stdout
@@ -94,7 +94,7 @@ def test_shipped_library_is_stripped_and_needs_glibc_2_34_at_most(name, controll
     dynamic = subprocess.run(["objdump", "-T", so], check=True, capture_output=True, text=True).stdout
     versions = {tuple(int(p) for p in v.split("_")[1].split(".")) for v in
                 (w.strip("()") for w in dynamic.split()) if v.startswith("GLIBC_2")}
-    assert max(versions) <= (2, 34), sorted(versions)
+    assert max(versions) <= GLIBC_FLOOR, sorted(versions)
 
 
 def test_coupled_fmus_reproduce_lyra_run_to_1e9(controller_fmu, plant_fmu):

@@ -3,7 +3,8 @@
 //! - `cargo xtask fmu [--debug] [--no-build]`: build lyra-ffi and package
 //!   `target/fmu/LyraController.fmu` and `target/fmu/LyraPlant.fmu` (FMI 2.0), and the same two
 //!   as FMI 3.0 in `target/fmu/fmi3/`, and `target/fmu/LyraLoop.ssp` (the loop as an SSP 1.0
-//!   system of the two FMI 2.0 FMUs, `lyra_ffi::ssp`); with `--no-build`,
+//!   system of the two FMI 2.0 FMUs, `lyra_ffi::ssp`); `--library PATH` packages another build
+//!   of the library and `--out DIR` writes elsewhere; with `--no-build`,
 //!   package the library an earlier build left in `target/release` (or `target/debug`), such
 //!   as the test command's one workspace build;
 //! - `cargo xtask header`: regenerate `ffi/include/lyra.h` from `ffi/src/capi.rs` (cbindgen).
@@ -48,7 +49,7 @@ enum TaskError {
     #[error("cbindgen: {0}")]
     Header(String),
     /// An unknown command line.
-    #[error("usage: cargo xtask fmu [--debug] [--no-build] | cargo xtask header | cargo xtask variables")]
+    #[error("usage: cargo xtask fmu [--debug] [--no-build] [--library PATH] [--out DIR] | cargo xtask header | cargo xtask variables")]
     Usage,
 }
 
@@ -123,7 +124,43 @@ fn package(
     Ok(target)
 }
 
-fn fmu(debug: bool, build: bool) -> Result<(), TaskError> {
+/// What `cargo xtask fmu` was asked for.
+#[derive(Debug, Default)]
+struct FmuOptions {
+    /// Package the debug build.
+    debug: bool,
+    /// Build lyra-ffi first.
+    build: bool,
+    /// Package this library instead of the workspace build's (`--library PATH`, implies no
+    /// build): e.g. the one `scripts/portable-fmus.sh` links against an older glibc.
+    library: Option<PathBuf>,
+    /// Write the archives here instead of `target/fmu` (`--out DIR`).
+    out: Option<PathBuf>,
+}
+
+fn fmu_options(args: &[String]) -> Result<FmuOptions, TaskError> {
+    let mut o = FmuOptions {
+        build: true,
+        ..FmuOptions::default()
+    };
+    let mut args = args.iter();
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--debug" => o.debug = true,
+            "--no-build" => o.build = false,
+            "--library" => {
+                o.library = Some(args.next().ok_or(TaskError::Usage)?.into());
+                o.build = false;
+            }
+            "--out" => o.out = Some(args.next().ok_or(TaskError::Usage)?.into()),
+            _ => return Err(TaskError::Usage),
+        }
+    }
+    Ok(o)
+}
+
+fn fmu(options: &FmuOptions) -> Result<(), TaskError> {
+    let FmuOptions { debug, build, .. } = *options;
     let root = workspace_root();
     if build {
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
@@ -141,11 +178,17 @@ fn fmu(debug: bool, build: bool) -> Result<(), TaskError> {
         }
     }
     let profile = if debug { "debug" } else { "release" };
-    let library = root.join("target").join(profile).join("liblyra_ffi.so");
+    let library = options
+        .library
+        .clone()
+        .unwrap_or_else(|| root.join("target").join(profile).join("liblyra_ffi.so"));
     if !library.is_file() {
         return Err(TaskError::MissingLibrary(library));
     }
-    let out_dir = root.join("target").join("fmu");
+    let out_dir = options
+        .out
+        .clone()
+        .unwrap_or_else(|| root.join("target").join("fmu"));
     std::fs::create_dir_all(&out_dir).map_err(io(&out_dir))?;
     // The FMUs ship the library without its symbol table and debug information (the release
     // build keeps them, for profiling): a third of the size, and the same exported functions,
@@ -269,10 +312,7 @@ fn variables_markdown() -> String {
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = match args.first().map(String::as_str) {
-        Some("fmu") => fmu(
-            args.iter().any(|a| a == "--debug"),
-            !args.iter().any(|a| a == "--no-build"),
-        ),
+        Some("fmu") => fmu_options(&args[1..]).and_then(|o| fmu(&o)),
         Some("header") => header(),
         Some("variables") => {
             print!("{}", variables_markdown());
