@@ -70,7 +70,8 @@ pub(crate) fn num(x: f64) -> String {
     format!("{x:?}")
 }
 
-fn variable_xml(out: &mut String, vr: usize, v: &Variable) {
+/// A variable's causality, variability and `initial` attribute as both generations write them.
+pub(crate) fn attributes(v: &Variable) -> (&'static str, &'static str, &'static str) {
     let causality = match v.causality {
         Causality::Parameter => "parameter",
         Causality::Input => "input",
@@ -88,6 +89,11 @@ fn variable_xml(out: &mut String, vr: usize, v: &Variable) {
         Causality::Output | Causality::Local => " initial=\"calculated\"",
         Causality::Input => "",
     };
+    (causality, variability, initial)
+}
+
+fn variable_xml(out: &mut String, vr: usize, v: &Variable) {
+    let (causality, variability, initial) = attributes(v);
     let _ = write!(
         out,
         "    <ScalarVariable name=\"{}\" valueReference=\"{vr}\" causality=\"{causality}\" variability=\"{variability}\"{initial} description=\"{}\">\n      ",
@@ -168,6 +174,18 @@ pub(crate) fn unit_definitions(table: &[Variable]) -> String {
     x
 }
 
+/// `<LogCategories>` and `<DefaultExperiment>` (the same elements in FMI 2.0 and 3.0): 0 to
+/// 600 s, step 0.1 s, tolerance 1e-10.
+pub(crate) fn categories_and_experiment() -> String {
+    let mut x = String::from("  <LogCategories>\n");
+    for c in CATEGORIES {
+        let _ = writeln!(x, "    <Category name=\"{c}\"/>");
+    }
+    x.push_str("  </LogCategories>\n");
+    x.push_str("  <DefaultExperiment startTime=\"0.0\" stopTime=\"600.0\" tolerance=\"1e-10\" stepSize=\"0.1\"/>\n");
+    x
+}
+
 /// The whole `modelDescription.xml` of an FMU.
 pub fn model_description(fmu: Fmu) -> String {
     let table = fmu.table();
@@ -211,12 +229,7 @@ pub fn model_description(fmu: Fmu) -> String {
         }
         x.push_str("  </TypeDefinitions>\n");
     }
-    x.push_str("  <LogCategories>\n");
-    for c in CATEGORIES {
-        let _ = writeln!(x, "    <Category name=\"{c}\"/>");
-    }
-    x.push_str("  </LogCategories>\n");
-    x.push_str("  <DefaultExperiment startTime=\"0.0\" stopTime=\"600.0\" tolerance=\"1e-10\" stepSize=\"0.1\"/>\n");
+    x.push_str(&categories_and_experiment());
     x.push_str("  <ModelVariables>\n");
     for (vr, v) in table.iter().enumerate() {
         variable_xml(&mut x, vr, v);

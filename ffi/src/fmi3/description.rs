@@ -3,10 +3,11 @@
 //! variable `time` at value reference 0 (FMI 3.0 requires one); the arrays follow from 1.
 
 use super::variables::{array_variables, fmi3_type, ArrayVariable, Fmi3Type};
-use crate::fmi2::description::{display_unit, escape, num, quantity, unit_definitions};
-use crate::fmi2::instance::CATEGORIES;
+use crate::fmi2::description::{
+    attributes, categories_and_experiment, display_unit, escape, num, quantity, unit_definitions,
+};
 use crate::fmi2::Fmu;
-use crate::variables::{Causality, Variability, Variable};
+use crate::variables::{Causality, Variable};
 use std::fmt::Write as _;
 
 /// The value reference of time.
@@ -25,23 +26,7 @@ fn variable_xml(
     vars: &[ArrayVariable],
 ) {
     let v = &table[a.first];
-    let causality = match v.causality {
-        Causality::Parameter => "parameter",
-        Causality::Input => "input",
-        Causality::Output => "output",
-        Causality::Local => "local",
-    };
-    let variability = match v.variability {
-        Variability::Fixed => "fixed",
-        Variability::Tunable => "tunable",
-        Variability::Continuous => "continuous",
-        Variability::Discrete => "discrete",
-    };
-    let initial = match v.causality {
-        Causality::Parameter => " initial=\"exact\"",
-        Causality::Output | Causality::Local => " initial=\"calculated\"",
-        Causality::Input => "",
-    };
+    let (causality, variability, initial) = attributes(v);
     // The description of the whole array: the element's without its ", component k".
     let description = v
         .description
@@ -147,12 +132,7 @@ pub fn model_description(fmu: Fmu) -> String {
         }
         x.push_str("  </TypeDefinitions>\n");
     }
-    x.push_str("  <LogCategories>\n");
-    for c in CATEGORIES {
-        let _ = writeln!(x, "    <Category name=\"{c}\"/>");
-    }
-    x.push_str("  </LogCategories>\n");
-    x.push_str("  <DefaultExperiment startTime=\"0.0\" stopTime=\"600.0\" tolerance=\"1e-10\" stepSize=\"0.1\"/>\n");
+    x.push_str(&categories_and_experiment());
     x.push_str("  <ModelVariables>\n");
     let _ = writeln!(x, "    <Float64 name=\"time\" valueReference=\"{TIME_VR}\" causality=\"independent\" variability=\"continuous\" quantity=\"Time\" unit=\"s\" description=\"simulation time\"/>");
     for (k, a) in vars.iter().enumerate() {

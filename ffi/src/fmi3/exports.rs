@@ -436,127 +436,62 @@ unsafe fn set_values<T: Copy>(
     })
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi3GetFloat64(
-    c: Fmi3Instance,
-    vr: *const Fmi3ValueReference,
-    n_vr: usize,
-    values: *mut f64,
-    n_values: usize,
-) -> Fmi3Status {
-    let same = |v| v;
-    get_values(
-        c,
-        ("fmi3GetFloat64", Fmi3Type::Float64),
-        vr,
-        n_vr,
-        values,
-        n_values,
-        same,
-    )
+/// The getter and setter of a type the FMUs have variables of: `$value` the C type of one
+/// value, `$ty` its FMI 3.0 type, and the conversions from and to the table's f64.
+macro_rules! present_type {
+    ($get:ident, $set:ident, $value:ty, $ty:expr, $from_table:expr, $to_table:expr) => {
+        #[no_mangle]
+        pub unsafe extern "C" fn $get(
+            c: Fmi3Instance,
+            vr: *const Fmi3ValueReference,
+            n_vr: usize,
+            values: *mut $value,
+            n_values: usize,
+        ) -> Fmi3Status {
+            let call = (stringify!($get), $ty);
+            get_values(c, call, vr, n_vr, values, n_values, $from_table)
+        }
+
+        #[no_mangle]
+        pub unsafe extern "C" fn $set(
+            c: Fmi3Instance,
+            vr: *const Fmi3ValueReference,
+            n_vr: usize,
+            values: *const $value,
+            n_values: usize,
+        ) -> Fmi3Status {
+            let call = (stringify!($set), $ty);
+            set_values(c, call, vr, n_vr, values, n_values, $to_table)
+        }
+    };
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi3SetFloat64(
-    c: Fmi3Instance,
-    vr: *const Fmi3ValueReference,
-    n_vr: usize,
-    values: *const f64,
-    n_values: usize,
-) -> Fmi3Status {
-    let same = |v| v;
-    set_values(
-        c,
-        ("fmi3SetFloat64", Fmi3Type::Float64),
-        vr,
-        n_vr,
-        values,
-        n_values,
-        same,
-    )
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi3GetInt32(
-    c: Fmi3Instance,
-    vr: *const Fmi3ValueReference,
-    n_vr: usize,
-    values: *mut i32,
-    n_values: usize,
-) -> Fmi3Status {
-    let whole = |v: f64| v as i32;
-    get_values(
-        c,
-        ("fmi3GetInt32", Fmi3Type::Int32),
-        vr,
-        n_vr,
-        values,
-        n_values,
-        whole,
-    )
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi3SetInt32(
-    c: Fmi3Instance,
-    vr: *const Fmi3ValueReference,
-    n_vr: usize,
-    values: *const i32,
-    n_values: usize,
-) -> Fmi3Status {
-    let real = |v: i32| f64::from(v);
-    set_values(
-        c,
-        ("fmi3SetInt32", Fmi3Type::Int32),
-        vr,
-        n_vr,
-        values,
-        n_values,
-        real,
-    )
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi3GetInt64(
-    c: Fmi3Instance,
-    vr: *const Fmi3ValueReference,
-    n_vr: usize,
-    values: *mut i64,
-    n_values: usize,
-) -> Fmi3Status {
-    let whole = |v: f64| v as i64;
-    get_values(
-        c,
-        ("fmi3GetInt64", Fmi3Type::Int64),
-        vr,
-        n_vr,
-        values,
-        n_values,
-        whole,
-    )
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi3SetInt64(
-    c: Fmi3Instance,
-    vr: *const Fmi3ValueReference,
-    n_vr: usize,
-    values: *const i64,
-    n_values: usize,
-) -> Fmi3Status {
-    // The enumerations hold small whole numbers; a value past ±2^53 is out of every range the
-    // instance checks anyway.
-    let real = |v: i64| v as f64;
-    set_values(
-        c,
-        ("fmi3SetInt64", Fmi3Type::Int64),
-        vr,
-        n_vr,
-        values,
-        n_values,
-        real,
-    )
-}
+present_type!(
+    fmi3GetFloat64,
+    fmi3SetFloat64,
+    f64,
+    Fmi3Type::Float64,
+    |v| v,
+    |v| v
+);
+present_type!(
+    fmi3GetInt32,
+    fmi3SetInt32,
+    i32,
+    Fmi3Type::Int32,
+    |v| v as i32,
+    f64::from
+);
+// The enumerations hold small whole numbers; a value past ±2^53 is out of every item's range,
+// which the instance checks, anyway.
+present_type!(
+    fmi3GetInt64,
+    fmi3SetInt64,
+    i64,
+    Fmi3Type::Int64,
+    |v| v as i64,
+    |v| v as f64
+);
 
 /// A type the FMUs have no variables of: an empty request is fine where the call is legal, any
 /// other refused.
