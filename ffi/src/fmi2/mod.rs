@@ -3,6 +3,8 @@
 //! - [`types`]: the C types;
 //! - [`instance`]: the state machine (one bit per state, one mask per function, after the
 //!   standard's tables of legal calls), logging and the checks;
+//! - [`states`]: the state bits and shared masks;
+//! - [`snapshot`]: FMU states and their serialized bytes;
 //! - [`exports`]: the 44 `fmi2…` symbols, each catching panics (a panic becomes fmi2Fatal);
 //! - [`description`]: `modelDescription.xml`, generated from the variable tables.
 //!
@@ -12,6 +14,8 @@
 pub mod description;
 pub mod exports;
 pub mod instance;
+pub mod snapshot;
+pub mod states;
 pub mod types;
 
 use crate::models::{controller::ControllerModel, plant::PlantModel, Model};
