@@ -107,8 +107,9 @@ pub(crate) unsafe fn array_mut<'a, T>(
 }
 
 /// The model's variable count: no call on value references needs more.
+#[inline]
 fn variables(inst: &Instance) -> usize {
-    inst.model.table().len()
+    inst.variable_count()
 }
 
 fn unsupported(inst: &Instance, function: &str) -> Fmi2Status {
@@ -120,22 +121,30 @@ fn unsupported(inst: &Instance, function: &str) -> Fmi2Status {
     FMI2_ERROR
 }
 
+#[inline]
 fn require_type(inst: &Instance, function: &str, t: Fmi2Type) -> Result<(), Fmi2Status> {
     if inst.fmu_type == t {
         Ok(())
     } else {
-        let kind = if t == FMI2_MODEL_EXCHANGE {
-            "Model Exchange"
-        } else {
-            "Co-Simulation"
-        };
-        inst.log(
-            FMI2_ERROR,
-            "logStatusError",
-            &format!("{function}: only for a {kind} instance"),
-        );
-        Err(FMI2_ERROR)
+        Err(wrong_type(inst, function, t))
     }
+}
+
+/// A function of the other interface, refused; out of line, as every refusal.
+#[cold]
+#[inline(never)]
+fn wrong_type(inst: &Instance, function: &str, t: Fmi2Type) -> Fmi2Status {
+    let kind = if t == FMI2_MODEL_EXCHANGE {
+        "Model Exchange"
+    } else {
+        "Co-Simulation"
+    };
+    inst.log(
+        FMI2_ERROR,
+        "logStatusError",
+        &format!("{function}: only for a {kind} instance"),
+    );
+    FMI2_ERROR
 }
 
 /// The value of a `Result<_, status>`, or return the status.

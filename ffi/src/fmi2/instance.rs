@@ -181,6 +181,12 @@ impl Instance {
         FMI2_ERROR
     }
 
+    /// The model's variable count (the length of its table).
+    #[inline]
+    pub fn variable_count(&self) -> usize {
+        self.access.len()
+    }
+
     /// The outputs must be recomputed before they are next read.
     pub fn mark_dirty(&mut self) {
         self.dirty = true;
@@ -241,7 +247,7 @@ impl Instance {
         // compute.
         if self.dirty && self.state != INSTANTIATED {
             if let Err(m) = self.model.refresh_outputs() {
-                return self.fail(function, &m.to_string());
+                return self.model_failed(function, m);
             }
             self.dirty = false;
         }
@@ -303,7 +309,7 @@ impl Instance {
                 for (at, old) in before.into_iter().rev() {
                     store[at] = old;
                 }
-                return self.fail(function, &m.to_string());
+                return self.model_failed(function, m);
             }
         }
         self.dirty = true;
@@ -387,23 +393,9 @@ impl Instance {
         if let Err(s) = self.allow(function, STEP_COMPLETE) {
             return s;
         }
-        if !(h.is_finite() && h > 0.0) {
-            return self.fail(
-                function,
-                &format!("communication step {h} must be positive"),
-            );
-        }
-        if !t.is_finite() {
-            return self.fail(function, &format!("communication point {t} must be finite"));
-        }
-        if (t - self.time).abs() > 1e-9 * (1.0 + self.time.abs()) {
-            return self.fail(
-                function,
-                &format!(
-                    "current communication point {t} is not the FMU time {}",
-                    self.time
-                ),
-            );
+        let on_time = (t - self.time).abs() <= 1e-9 * (1.0 + self.time.abs());
+        if !(h.is_finite() && h > 0.0 && t.is_finite() && on_time) {
+            return self.refuse_step(function, t, h);
         }
         match self.model.do_step(t, h) {
             Ok(()) => {
@@ -413,8 +405,32 @@ impl Instance {
             }
             // §4.2.4: a doStep that returns fmi2Error leaves the slave in the error state,
             // from which only the getters, fmi2Reset and fmi2FreeInstance are legal.
-            Err(m) => self.fail(function, &m.to_string()),
+            Err(m) => self.model_failed(function, m),
         }
+    }
+
+    /// The model refused a call: log why and enter the error state; out of line.
+    #[cold]
+    #[inline(never)]
+    fn model_failed(&mut self, function: &str, error: ModelError) -> Fmi2Status {
+        self.fail(function, &error.to_string())
+    }
+
+    /// Why a communication step is refused before the model sees it.
+    #[cold]
+    #[inline(never)]
+    fn refuse_step(&mut self, function: &str, t: f64, h: f64) -> Fmi2Status {
+        let why = if !(h.is_finite() && h > 0.0) {
+            format!("communication step {h} must be positive")
+        } else if !t.is_finite() {
+            format!("communication point {t} must be finite")
+        } else {
+            format!(
+                "current communication point {t} is not the FMU time {}",
+                self.time
+            )
+        };
+        self.fail(function, &why)
     }
 
     pub fn snapshot(&self) -> Snapshot {

@@ -150,6 +150,18 @@ impl Access {
         Access(table.iter().map(byte).collect())
     }
 
+    /// How many variables the table has.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    /// True for an empty table.
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+
     /// The byte of `vr`; 0 (nothing allowed) for an unknown reference.
     #[inline]
     fn byte(&self, vr: u32) -> u8 {
