@@ -220,8 +220,16 @@ impl Model for ControllerModel {
     }
 
     fn refresh_outputs(&mut self) -> Result<(), ModelError> {
-        let Some((law, wheels, j)) = &self.law else {
-            return Ok(());
+        // Before initialisation ends the law is built from the parameters set so far: a master
+        // may read the outputs in initialization mode (FMI 2.0 §3.2.3, FMI 3.0 §2.3.3), and a
+        // Jacobi master hands them to the plant for its first step.
+        let built;
+        let (law, wheels, j) = match &self.law {
+            Some(law) => law,
+            None => {
+                built = self.build()?;
+                &built
+            }
         };
         let s = slots();
         let v = &self.values;

@@ -553,3 +553,41 @@ fn model_exchange_reads_the_initial_states_in_initialization_mode() {
         fmi2FreeInstance(c);
     }
 }
+
+/// The controller's outputs can be read in initialization mode too (§3.2.3 lets a master do
+/// so): they are the ones its parameters and inputs set so far give, the same numbers it
+/// reports once initialised. A Jacobi master (fmpy's container FMU) hands them to the plant
+/// for its first step.
+#[test]
+fn the_controller_computes_its_outputs_in_initialization_mode() {
+    let table = Fmu::Controller.table();
+    let vr = |name: &str| lyra_ffi::variables::index(table, name) as u32;
+    unsafe {
+        let c = reach(Fmu::Controller, FMI2_CO_SIMULATION, InitializationMode);
+        let names = ["q[1]", "q[2]", "q[3]", "q[4]", "w[2]"];
+        let values = [0.6, 0.8, 0.0, 0.0, 0.05];
+        let vrs: Vec<u32> = names.iter().map(|n| vr(n)).collect();
+        assert_eq!(fmi2SetReal(c, vrs.as_ptr(), 5, values.as_ptr()), FMI2_OK);
+        let hdot: Vec<u32> = (1..=3).map(|i| vr(&format!("hdot[{i}]"))).collect();
+        let mut during = [0.0; 3];
+        assert_eq!(
+            fmi2GetReal(c, hdot.as_ptr(), 3, during.as_mut_ptr()),
+            FMI2_OK
+        );
+        // Law (1.6) at the default gains k_q = 0.2, k_ω = 1, the wheels at rest: the control
+        // torque is −k_q q_v − k_ω ω = (−0.16, −0.05, 0) N·m, within the 0.2 N·m limit, and
+        // the wheels take ḣ = −m.
+        let expected = [0.16, 0.05, 0.0];
+        for (got, want) in during.iter().zip(expected) {
+            assert!((got - want).abs() < 1e-12, "{during:?}");
+        }
+        assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
+        let mut after = [0.0; 3];
+        assert_eq!(
+            fmi2GetReal(c, hdot.as_ptr(), 3, after.as_mut_ptr()),
+            FMI2_OK
+        );
+        assert_eq!(during, after);
+        fmi2FreeInstance(c);
+    }
+}
