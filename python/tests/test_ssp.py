@@ -2,6 +2,7 @@
 reader validates), holding both FMUs with their connections and parameters, and reproducing
 scenarios/fmu_loop.toml when its components are stepped in the order its connections give.
 fmpy's own SSP master cannot run it, and this file shows why."""
+import pathlib
 import subprocess
 import sys
 import zipfile
@@ -12,6 +13,7 @@ from fmpy.fmi2 import FMU2Slave
 from fmpy.ssp.ssd import read_ssd
 
 from conftest import FMU_DIR
+from test_container import container, loop_gap
 from test_fmu import CSV_STATE, STATE, lyra_run
 
 SSP = FMU_DIR / "LyraLoop.ssp"
@@ -117,6 +119,35 @@ def test_ssp_components_stepped_in_connection_order_reproduce_fmu_loop(ssd):
     for fmu, _ in slaves.values():
         fmu.terminate()
         fmu.freeInstance()
+
+
+def test_fmpys_container_master_runs_the_ssp_system(ssd, tmp_path):
+    """The system of the SSP run by a third-party master: fmpy's container FMU, built from the
+    SSP alone (its components' FMUs, its connections in their order, its parameter bindings),
+    simulated by fmpy, reproduces fmu_loop.toml."""
+    unzipped = pathlib.Path(extract(str(SSP)))
+    fmus = {c.name: unzipped / c.source for c in ssd.system.elements}
+    connections = [(c.startElement, c.startConnector, c.endElement, c.endConnector) for c in ssd.system.connections]
+    enumerations = {}
+    for c in ssd.system.elements:
+        md = read_model_description(str(fmus[c.name]))
+        enumerations[c.name] = {v.name: {i.name: int(i.value) for i in v.declaredType.items}
+                                for v in md.modelVariables if v.type == "Enumeration"}
+    parameters = []
+    for c in ssd.system.elements:
+        for b in c.parameterBindings:
+            for s in b.parameterValues:
+                for p in s.parameters:
+                    items = enumerations[c.name].get(p.name)
+                    parameters.append((c.name, p.name, items[p.value] if items else p.value))
+    assert len(parameters) > 20
+    gap = loop_gap(container(fmus, connections, parameters, tmp_path))
+    assert gap <= 1e-9, gap
+    # The bindings reach the components: the same system with the controller's k_q doubled
+    # flies another slew.
+    changed = [(c, n, 2 * float(v) if (c, n) == ("controller", "k_q") else v) for c, n, v in parameters]
+    (tmp_path / "changed").mkdir()
+    assert loop_gap(container(fmus, connections, changed, tmp_path / "changed")) > 1e-3
 
 
 def test_fmpys_jacobi_ssp_master_cannot_run_the_loop():
