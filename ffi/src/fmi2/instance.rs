@@ -289,28 +289,38 @@ impl Instance {
                 vrs.iter().any(|vr| self.access.is_parameter(*vr))
             }
         };
-        // Tunable parameters set between steps: the model rebuilds its law with them, and if
-        // it refuses them, the old values come back (a refused call changes nothing).
-        let retuning = phase == Phase::BetweenSteps && parameter;
+        // Tunable parameters set between steps: the model rebuilds its law with them.
+        if phase == Phase::BetweenSteps && parameter {
+            return self.set_and_retune(function, vrs, values);
+        }
         let store = self.model.values_mut();
-        let before: Vec<(usize, f64)> = if retuning {
-            vrs.iter()
-                .map(|vr| (*vr as usize, store[*vr as usize]))
-                .collect()
-        } else {
-            Vec::new()
-        };
         for (vr, value) in vrs.iter().zip(values) {
             store[*vr as usize] = *value;
         }
-        if retuning {
-            if let Err(m) = self.model.retune() {
-                let store = self.model.values_mut();
-                for (at, old) in before.into_iter().rev() {
-                    store[at] = old;
-                }
-                return self.model_failed(function, m);
+        self.dirty = true;
+        FMI2_OK
+    }
+
+    /// Set tunable parameters between steps and have the model rebuild what depends on them;
+    /// if it refuses them, the old values come back (a refused call changes nothing). Out of
+    /// line: a master does this rarely, and inputs every step.
+    #[cold]
+    #[inline(never)]
+    fn set_and_retune(&mut self, function: &str, vrs: &[u32], values: &[f64]) -> Fmi2Status {
+        let store = self.model.values_mut();
+        let before: Vec<(usize, f64)> = vrs
+            .iter()
+            .map(|vr| (*vr as usize, store[*vr as usize]))
+            .collect();
+        for (vr, value) in vrs.iter().zip(values) {
+            store[*vr as usize] = *value;
+        }
+        if let Err(m) = self.model.retune() {
+            let store = self.model.values_mut();
+            for (at, old) in before.into_iter().rev() {
+                store[at] = old;
             }
+            return self.model_failed(function, m);
         }
         self.dirty = true;
         FMI2_OK
