@@ -5,6 +5,7 @@
 
 mod c_example;
 mod call_sequences;
+mod call_sequences3;
 mod calls;
 mod capi;
 mod description;
