@@ -7,8 +7,8 @@
 use super::calls::{run_sequence, Call};
 use proptest::prelude::*;
 
-/// Numbers from the edges as well as from sense.
-fn number() -> impl Strategy<Value = f64> {
+/// Numbers from the edges as well as from sense (the FMI 3.0 fuzzer draws them too).
+pub(super) fn number() -> impl Strategy<Value = f64> {
     prop_oneof![
         -10.0..10.0f64,
         Just(0.0),

@@ -4,11 +4,12 @@
 //! counts of 2^20, time's value reference, unknown ones). Whatever the order, every call
 //! returns one of the five statuses, none fatal, within 2 s, and nothing takes the process down.
 
+use super::call_sequences::number;
+use super::state_walk3::{instantiate, Interface};
 use lyra_ffi::fmi2::Fmu;
 use lyra_ffi::fmi3::exports::*;
 use lyra_ffi::fmi3::types::*;
 use proptest::prelude::*;
-use std::ffi::CString;
 use std::ptr::{null, null_mut};
 use std::time::Instant;
 
@@ -123,39 +124,12 @@ unsafe fn make(c: Fmi3Instance, call: &Call) -> Fmi3Status {
 /// The calls on a fresh instance: co-simulation of the plant or the controller, or the plant's
 /// Model Exchange.
 unsafe fn run(which: usize, initialised: bool, calls: &[Call]) -> Result<(), String> {
-    let name = CString::new("fuzz").unwrap();
-    let (fmu, model_exchange) = [
-        (Fmu::Plant, false),
-        (Fmu::Plant, true),
-        (Fmu::Controller, false),
+    let (fmu, interface) = [
+        (Fmu::Plant, Interface::CoSimulation),
+        (Fmu::Plant, Interface::ModelExchange),
+        (Fmu::Controller, Interface::CoSimulation),
     ][which % 3];
-    let token = CString::new(fmu.guid()).unwrap();
-    let c = if model_exchange {
-        fmi3InstantiateModelExchange(
-            name.as_ptr(),
-            token.as_ptr(),
-            null(),
-            false,
-            false,
-            null_mut(),
-            None,
-        )
-    } else {
-        fmi3InstantiateCoSimulation(
-            name.as_ptr(),
-            token.as_ptr(),
-            null(),
-            false,
-            false,
-            false,
-            false,
-            null(),
-            0,
-            null_mut(),
-            None,
-            None,
-        )
-    };
+    let c = instantiate(fmu, interface);
     if c.is_null() {
         return Err("instantiation returned NULL".into());
     }
@@ -179,19 +153,6 @@ unsafe fn run(which: usize, initialised: bool, calls: &[Call]) -> Result<(), Str
     }
     fmi3FreeInstance(c);
     outcome
-}
-
-fn number() -> impl Strategy<Value = f64> {
-    prop_oneof![
-        -10.0..10.0f64,
-        Just(0.0),
-        Just(0.1),
-        Just(f64::NAN),
-        Just(f64::INFINITY),
-        Just(-1e30),
-        Just(1e30),
-        Just(1e-300),
-    ]
 }
 
 fn call() -> impl Strategy<Value = Call> {

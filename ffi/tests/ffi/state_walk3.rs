@@ -32,7 +32,7 @@ enum State {
 use State::*;
 
 #[derive(Clone, Copy, PartialEq, Debug)]
-enum Interface {
+pub(super) enum Interface {
     CoSimulation,
     ModelExchange,
 }
@@ -132,7 +132,8 @@ fn input(fmu: Fmu) -> (u32, usize) {
     variable(fmu, if fmu == Fmu::Plant { "hdot" } else { "w" })
 }
 
-unsafe fn instantiate(fmu: Fmu, interface: Interface) -> Fmi3Instance {
+/// A fresh instance of `fmu` for `interface` (also the FMI 3.0 fuzzer's).
+pub(super) unsafe fn instantiate(fmu: Fmu, interface: Interface) -> Fmi3Instance {
     let name = CString::new("walk").unwrap();
     let token = CString::new(fmu.guid()).unwrap();
     let c = match interface {
