@@ -92,4 +92,5 @@ def test_fmpys_container_master_reproduces_fmu_loop(controller_fmu, plant_fmu, t
     connections += [("controller", f"hdot[{i}]", "plant", f"hdot[{i}]") for i in (1, 2, 3)]
     fmu = container({"controller": controller_fmu, "plant": plant_fmu}, connections, [], tmp_path)
     gap = loop_gap(fmu)
+    print(f"fmpy's container against lyra run, fmu_loop.toml: {gap:.2e}")
     assert gap <= 1e-9, gap

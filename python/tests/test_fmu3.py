@@ -108,7 +108,12 @@ def test_fmi3_model_exchange_under_cvode_matches_the_co_simulation_plant():
     q_me, q_cs = np.array([list(r) for r in me["q"]]), np.array([list(r) for r in cs["q"]])
     assert q_me.shape == q_cs.shape == (121, 4)
     gap = np.abs(q_me - q_cs).max()
-    assert gap <= 1e-6, gap
+    # The co-simulation side is RK4 at the plant's dt = 0.1 s: its global error over t is of
+    # order t·|ω|·(|ω| dt)^4 (5.3e-9 here); CVode at the declared rtol 1e-10 is finer. The
+    # bound allows ten times that estimate for RK4's unknown constant.
+    w, dt, t = np.linalg.norm(start["w0"]), 0.1, 60.0
+    estimate = t * w * (w * dt) ** 4
+    assert gap <= 10 * estimate, (gap, estimate)
     assert np.abs(np.linalg.norm(q_me, axis=1) - 1.0).max() <= 1e-9
     # The body tumbles: q moves well away from its start.
     assert np.abs(q_cs[-1] - q_cs[0]).max() > 0.1
