@@ -1,11 +1,11 @@
 //! The Rapier plant's cost against the analytic plant's, side by side in one run:
 //! `scenarios/rapier_slew.toml` as shipped (the Rapier multibody plant at its default step and
-//! substeps) and with only its `plant` key swapped to "analytic" (RK4 at the file's 0.01 s),
-//! the same closed loop, controller and recording; and a third run on the Rapier plant at
-//! 0.025 s × 3 substeps, the cheapest setting of BENCHMARKS.md's step table that keeps the
-//! torque-free energy drift within 1e-3 over 600 s. Each flies the slew's first 20 s, so each
-//! figure divided by 20 is the cost per simulated second; their ratio is what BENCHMARKS.md
-//! quotes (`cargo bench --bench lyra -- plant_swap/ && scripts/bench-medians.sh`).
+//! substeps, 0.025 s × 3, the bus on its pivot) and with only its `plant` key swapped to
+//! "analytic" (RK4 at the file's 0.01 s), the same closed loop, controller and recording; and a
+//! third run on the Rapier plant at 0.002 s × 4, a fine setting whose energy drift is a tenth
+//! of the default's. Each flies the slew's first 20 s, so each figure divided by 20 is the
+//! cost per simulated second; their ratio is what BENCHMARKS.md quotes
+//! (`cargo bench --bench lyra -- plant_swap/ && scripts/bench-medians.sh`).
 
 use criterion::{criterion_group, BatchSize, Criterion};
 use lyra::scenario::Scenario;
@@ -35,7 +35,7 @@ fn plant_swap(c: &mut Criterion) {
     for (name, plant, rapier_step) in [
         ("analytic", "analytic", None),
         ("rapier_default", "rapier", None),
-        ("rapier_0.025x3", "rapier", Some((0.025, 3))),
+        ("rapier_0.002x4", "rapier", Some((0.002, 4))),
     ] {
         g.bench_function(format!("rapier_slew_20s_{name}"), |b| {
             b.iter_batched(

@@ -85,11 +85,13 @@ fn main() {
         (0.005, 4),
         (0.01, 2),
         (0.01, 4),
-        (0.015, 2),
         (0.02, 2),
         (0.02, 4),
+        (0.025, 2),
         (0.025, 3),
+        (0.025, 4),
         (0.05, 4),
+        (0.05, 6),
     ] {
         let mut r = RapierPlant::new(&spec(dt, substeps), Attitude::identity(), w0, &h0)
             .expect("a valid scene");

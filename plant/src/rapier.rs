@@ -36,6 +36,18 @@
 //! either's error against the analytic plant (tested). The optional speed servo instead drives
 //! each joint's velocity motor to the commanded Ω_i(t).
 //!
+//! # The root
+//!
+//! With nothing but torques on it, the spacecraft's centre of mass moves uniformly, and
+//! translation does not couple into rotation. When that centre is also fixed in the bus (a
+//! rigid mount and no static imbalance; a dynamic imbalance keeps each wheel's centre on its
+//! axis), the bus turns on a spherical joint at that point, fixed in the world, instead of a
+//! free joint: the pivot carries no force and the rotation is the same, with 3 DoF fewer
+//! (3 + n for n wheels instead of 6 + n). Rapier rebuilds and factorises the multibody's mass
+//! matrix every substep, at a cost that grows with the square of the DoF: about a fifth of a
+//! substep's cost is saved (BENCHMARKS.md). The bus's origin then circles the pivot instead of
+//! drifting with the centre of mass: a uniform translation, seen only in the exported scene.
+//!
 //! # Facts about rapier3d-f64 0.36 this relies on (see ARCHITECTURE.md)
 //!
 //! Multibody joints, not impulse joints (those lose angular momentum once wheels spin); the
@@ -47,6 +59,7 @@
 mod inspect;
 mod mass;
 mod scene;
+mod step;
 
 pub use inspect::BodyKinematics;
 pub use mass::bus_for_locked_inertia;
@@ -64,11 +77,51 @@ use rapier3d_f64::glamx::{DQuat, DVec3};
 use rapier3d_f64::prelude::*;
 use scene::{non_negative, positive, validate_mass};
 
-/// The documented default Rapier step, s: with [`DEFAULT_SUBSTEPS`] it keeps a 600 s chapter-1
-/// slew within 1e-3 rad and 1e-3 relative rate of the analytic plant (tested).
-pub const DEFAULT_DT: f64 = 0.002;
-/// The documented default solver iterations per step.
-pub const DEFAULT_SUBSTEPS: usize = 4;
+/// The longest default Rapier step, s (see [`default_step`]). With [`DEFAULT_SUBSTEPS`] it is
+/// the cheapest setting that keeps the torque-free gyrostat's energy within 1e-3 over 600 s:
+/// Rapier's drift follows the substep dt/substeps, and each substep costs the same whatever
+/// dt is (BENCHMARKS.md's step table). It keeps a 600 s chapter-1 slew within 1e-3 rad and
+/// 1e-3 relative rate of the analytic plant (both tested).
+pub const DEFAULT_DT: f64 = 0.025;
+/// The default solver substeps per Rapier step.
+pub const DEFAULT_SUBSTEPS: usize = 3;
+
+/// The Rapier step of a scene that names none: the longest that is no longer than
+/// [`DEFAULT_DT`], nor than a twentieth of the mount's fastest natural period (the check
+/// `RapierPlant::new` makes), and that divides `control_period` into whole steps.
+pub fn default_step(mount: &Mount, control_period: f64) -> f64 {
+    let longest = mount_frequencies(mount)
+        .into_iter()
+        .fold(DEFAULT_DT, |dt, f| dt.min(1.0 / (20.0 * f)));
+    // A relative 1e-9 absorbs rounding, as `advance` does.
+    let steps = (control_period / longest * (1.0 - 1e-9)).ceil().max(1.0);
+    control_period / steps
+}
+
+/// Lower bounds of a compliant mount's natural frequencies, Hz (none for a rigid mount):
+/// each axis's stiffness over the platform's own mass or principal inertia. The bus only raises
+/// them, through the reduced mass, so the step check on the largest is on the safe side.
+pub fn mount_frequencies(mount: &Mount) -> Vec<f64> {
+    let Mount::Spring {
+        platform,
+        linear_stiffness,
+        angular_stiffness,
+        ..
+    } = mount
+    else {
+        return Vec::new();
+    };
+    let (pm, _) = body_mass(platform);
+    let (m, ip) = (pm.mass(), pm.principal_inertia());
+    (0..3)
+        .flat_map(|k| {
+            [
+                (linear_stiffness[k] / m).sqrt() / std::f64::consts::TAU,
+                (angular_stiffness[k] / ip[k]).sqrt() / std::f64::consts::TAU,
+            ]
+        })
+        .collect()
+}
 
 /// The most solver substeps a scene may ask for.
 pub const MAX_SUBSTEPS: usize = 64;
@@ -106,6 +159,8 @@ pub struct RapierPlant {
     mount_joint: Option<(MultibodyJointHandle, ())>,
     /// What a viewer draws.
     scene: Vec<crate::SceneBody>,
+    /// The spherical joint the bus turns on, when it has one (see `new`).
+    pivot: Option<MultibodyJointHandle>,
 }
 
 struct WheelLink {
@@ -119,12 +174,41 @@ struct WheelLink {
 
 impl RapierPlant {
     /// Build the scene, at attitude `attitude`, bus rate `w0` (body axes, rad/s) and wheel
-    /// momenta `h0` (N·m·s).
+    /// momenta `h0` (N·m·s). When nothing moves the spacecraft's centre of mass in the bus (a
+    /// rigid mount and no static imbalance) the bus turns on a spherical pivot there, fixed in
+    /// the world, instead of a free joint: the same motion with three DoF fewer (the crate
+    /// documentation says why), held equal to [`RapierPlant::with_free_root`] by a test.
     pub fn new(
         spec: &RapierSpec,
         attitude: Attitude,
         w0: Vector3<f64>,
         h0: &[f64],
+    ) -> Result<Self, SceneError> {
+        Self::build(spec, attitude, w0, h0, true)
+    }
+
+    /// The scene of [`RapierPlant::new`] with the bus always on a free 6-DoF joint: the plain
+    /// form of the multibody, against which the pivot is tested.
+    pub fn with_free_root(
+        spec: &RapierSpec,
+        attitude: Attitude,
+        w0: Vector3<f64>,
+        h0: &[f64],
+    ) -> Result<Self, SceneError> {
+        Self::build(spec, attitude, w0, h0, false)
+    }
+
+    /// True if the bus turns on the pivot at the centre of mass (see [`RapierPlant::new`]).
+    pub fn turns_on_a_pivot(&self) -> bool {
+        self.pivot.is_some()
+    }
+
+    fn build(
+        spec: &RapierSpec,
+        attitude: Attitude,
+        w0: Vector3<f64>,
+        h0: &[f64],
+        pivot_allowed: bool,
     ) -> Result<Self, SceneError> {
         positive("rapier.dt", spec.dt)?;
         if spec.substeps == 0 {
@@ -231,17 +315,7 @@ impl RapierPlant {
                     world.colliders.insert_with_parent(c, h, &mut world.bodies);
                 }
                 total += pm.transform_by(&Pose::from_parts(dvec(position), DQuat::IDENTITY));
-                // Natural frequencies bound: stiffness over the platform's own mass and
-                // principal inertia (the bus only raises them through the reduced mass, so
-                // this is a lower bound; the check uses the largest).
-                let m = pm.mass();
-                let ip = pm.principal_inertia();
-                for k in 0..3 {
-                    mount_frequencies_hz
-                        .push((linear_stiffness[k] / m).sqrt() / std::f64::consts::TAU);
-                    mount_frequencies_hz
-                        .push((angular_stiffness[k] / ip[k]).sqrt() / std::f64::consts::TAU);
-                }
+                mount_frequencies_hz = mount_frequencies(&spec.mount);
                 let joint = GenericJointBuilder::new(JointAxesMask::empty())
                     .local_anchor1(dvec(position))
                     .local_anchor2(DVec3::ZERO)
@@ -348,6 +422,28 @@ impl RapierPlant {
             });
         }
 
+        // The pivot (see `new`): the ground is a fixed body at the world origin, its joint
+        // frame at the centre of mass with the world's axes (so the joint's rates are world
+        // rates, as the free root's are), the bus's frame there turned by the initial attitude.
+        let pivot_ok = pivot_allowed
+            && matches!(spec.mount, Mount::Rigid)
+            && spec.wheels.iter().all(|w| w.static_imbalance.is_none());
+        let mut pivot = None;
+        if pivot_ok && !wheels.is_empty() {
+            let com = total.local_com;
+            let ground = world.bodies.insert(RigidBodyBuilder::fixed().build());
+            let joint = GenericJointBuilder::new(JointAxesMask::LOCKED_SPHERICAL_AXES)
+                .local_frame1(Pose::from_parts(rot * com, DQuat::IDENTITY))
+                .local_frame2(Pose::from_parts(com, rot.inverse()))
+                .contacts_enabled(false)
+                .build();
+            let jh = world
+                .multibody_joints
+                .insert(ground, bus, joint, true)
+                .expect("the bus turns on its pivot");
+            pivot = Some(jh);
+        }
+
         // Zero every DoF's default damping, then set the mount's springs and dampers.
         let any = wheels
             .first()
@@ -393,6 +489,7 @@ impl RapierPlant {
             mount_frequencies_hz,
             mount_joint,
             scene,
+            pivot,
         };
         plant.set_rates(&w0, h0);
         Ok(plant)
@@ -417,14 +514,28 @@ impl RapierPlant {
                 )
             })
             .collect();
+        let at = self.bus_rate_dof();
         let (mb, _) = self.world.multibody_joints.get_mut(first).expect("joint");
         let mut v = mb.generalized_velocity_mut();
         v.fill(0.0);
-        v[3] = w_world.x;
-        v[4] = w_world.y;
-        v[5] = w_world.z;
+        v[at] = w_world.x;
+        v[at + 1] = w_world.y;
+        v[at + 2] = w_world.z;
         for (dof, rate) in links {
             v[dof] = rate;
+        }
+    }
+
+    /// Where the bus's three angular rates (world axes) sit in the multibody's generalized
+    /// velocity: after the free root's three linear ones, or at the pivot's link. Read each
+    /// time: Rapier drops the fixed ground's DoFs from the multibody on its first step.
+    fn bus_rate_dof(&self) -> usize {
+        match self.pivot {
+            None => 3,
+            Some(h) => {
+                let (mb, link) = self.world.multibody_joints.get(h).expect("joint");
+                mb.link(link).expect("link").assembly_id()
+            }
         }
     }
 
@@ -464,7 +575,8 @@ impl RapierPlant {
             Some(w) => {
                 let (mb, _) = self.world.multibody_joints.get(w.joint).expect("joint");
                 let v = mb.generalized_velocity();
-                DVec3::new(v[3], v[4], v[5])
+                let at = self.bus_rate_dof();
+                DVec3::new(v[at], v[at + 1], v[at + 2])
             }
             None => b.angvel(),
         };
@@ -480,133 +592,6 @@ impl RapierPlant {
             .zip(&self.wheel_momenta)
             .map(|(w, h)| nvec(to_bus * dvec(&w.axis)) * *h)
             .sum()
-    }
-}
-
-impl Plant for RapierPlant {
-    fn time(&self) -> f64 {
-        self.t
-    }
-
-    fn body_state(&self) -> BodyState {
-        let (attitude, w, rot) = self.attitude_and_rate();
-        BodyState {
-            attitude,
-            w,
-            h: self.body_momentum(&rot),
-        }
-    }
-
-    fn wheel_momenta(&self) -> &[f64] {
-        &self.wheel_momenta
-    }
-
-    fn advance(
-        &mut self,
-        dt: f64,
-        cmd: &WheelCommand,
-        env: &dyn TorqueModel,
-    ) -> Result<(), PlantError> {
-        if cmd.wheel_rates.len() != self.wheels.len() {
-            return Err(PlantError::Mismatch {
-                what: "wheel commands and wheels",
-            });
-        }
-        // Equal steps, as few as keep each no longer than the scene's dt: dt itself when the
-        // period is a whole multiple of it (a relative 1e-9 absorbs rounding), slightly shorter
-        // ones for any other period (a master's variable communication step).
-        let step = self.step;
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(PlantError::StepMismatch { period: dt, step });
-        }
-        let n = (dt / step * (1.0 - 1e-9)).ceil().max(1.0);
-        if n > MAX_STEPS_PER_ADVANCE as f64 {
-            return Err(PlantError::TooManySteps {
-                period: dt,
-                step,
-                limit: MAX_STEPS_PER_ADVANCE,
-            });
-        }
-        let step = if n * step == dt { step } else { dt / n };
-        self.world.integration_parameters.dt = step;
-        let t0 = self.t;
-        if let WheelDrive::SpeedServo { gain } = self.drive {
-            // Velocity motors tracking Ω_i at the end of each step.
-            for (i, w) in self.wheels.iter().enumerate() {
-                let target = (self.wheel_momenta[i] + cmd.wheel_rates[i] * dt) / w.axial_inertia;
-                let (mb, link) = self.world.multibody_joints.get_mut(w.joint).expect("joint");
-                mb.link_mut(link)
-                    .expect("link")
-                    .joint
-                    .data
-                    .set_motor_velocity(JointAxis::AngX, target, gain);
-            }
-        }
-        for k in 0..n as usize {
-            let t = t0 + k as f64 * step;
-            let (attitude, w, bus_rot) = self.attitude_and_rate();
-            let h = self.body_momentum(&bus_rot);
-            let m_ext = env.torque(t, &attitude, &w);
-            for h in [self.bus, self.mount] {
-                self.world.bodies[h].reset_torques(false);
-            }
-            for wl in &self.wheels {
-                self.world.bodies[wl.body].reset_torques(false);
-            }
-            if !env.is_zero() {
-                self.world.bodies[self.bus].add_torque(bus_rot * dvec(&m_ext), false);
-            }
-            if matches!(self.drive, WheelDrive::Torque | WheelDrive::JointMotor) {
-                let w_dot =
-                    self.inertia_inv * (m_ext - cmd.hdot - w.cross(&(self.inertia * w + h)));
-                let mount_rot = *self.world.bodies[self.mount].rotation();
-                let to_bus = bus_rot.inverse() * mount_rot;
-                for (i, wl) in self.wheels.iter().enumerate() {
-                    let a_bus = nvec(to_bus * dvec(&wl.axis));
-                    let tau = cmd.wheel_rates[i] + wl.axial_inertia * a_bus.dot(&w_dot);
-                    if self.drive == WheelDrive::JointMotor {
-                        let rate = self.wheel_momenta[i] / wl.axial_inertia;
-                        let (mb, link) = self
-                            .world
-                            .multibody_joints
-                            .get_mut(wl.joint)
-                            .expect("joint");
-                        let motor = &mut mb.link_mut(link).expect("link").joint.data;
-                        motor.set_motor_velocity(
-                            JointAxis::AngX,
-                            rate + tau.signum() * UNREACHABLE_RATE,
-                            MOTOR_GAIN,
-                        );
-                        motor.set_motor_max_force(JointAxis::AngX, tau.abs());
-                    } else {
-                        let a_world = mount_rot * dvec(&wl.axis);
-                        self.world.bodies[wl.body].add_torque(a_world * tau, false);
-                        self.world.bodies[self.mount].add_torque(-a_world * tau, false);
-                    }
-                }
-            }
-            self.world.step();
-            self.steps += 1;
-            self.refresh_momenta();
-        }
-        self.t = t0 + dt;
-        let (_, w, _) = self.attitude_and_rate();
-        if !(w.iter().all(|x| x.is_finite()) && self.wheel_momenta.iter().all(|x| x.is_finite())) {
-            return Err(PlantError::NonFinite { t: self.t });
-        }
-        Ok(())
-    }
-
-    fn integration_steps(&self) -> u64 {
-        self.steps
-    }
-
-    fn scene(&self) -> Vec<crate::SceneBody> {
-        self.scene.clone()
-    }
-
-    fn body_poses(&self) -> Vec<(Vector3<f64>, Attitude)> {
-        RapierPlant::body_poses(self)
     }
 }
 

@@ -42,7 +42,7 @@ fn gaps(a: &Recording, b: &Recording) -> (f64, f64) {
 
 /// The chapter-1 slew of 600 s on both plants, from one file changed only in `plant` (its
 /// `[rapier]` section stays, ignored with a note): both reach the reference, the outputs have
-/// the same columns, and at the documented default (dt = 0.002 s, 4 substeps) they agree to
+/// the same columns, and at Rapier's default step and substeps (0.025 s × 3 here) they agree to
 /// 1e-3 rad in attitude and 1e-3 of the peak rate.
 #[test]
 fn rapier_and_analytic_plants_agree_on_a_600_s_slew_with_one_key_swapped() {
@@ -227,15 +227,19 @@ fn speed_servo_closed_loop_gap_follows_its_lead() {
             .replacen("every = 10", "every = 1", 1);
         match gain {
             Some(g) => {
+                // The servo's time constant, down to 0.5 ms, needs a fine step to resolve.
                 t = t.replacen(
-                    "[rapier]\n",
-                    &format!("[rapier]\ndrive = \"speed_servo\"\nservo_gain = {g}\n"),
+                    "drive = \"joint_motor\"\n",
+                    &format!(
+                        "dt = 0.002\nsubsteps = 4\ndrive = \"speed_servo\"\nservo_gain = {g}\n"
+                    ),
                     1,
                 )
             }
             None => t = t.replacen("plant = \"rapier\"", "plant = \"analytic\"", 1),
         }
         assert!(t.contains("duration = 20.0") && t.contains("every = 1"));
+        assert!(gain.is_none() || t.contains("speed_servo"));
         run_text(&t)
     };
     let gap = |period: f64, gain: f64| gaps(&at(period, Some(gain)), &at(period, None)).0;

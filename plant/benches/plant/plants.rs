@@ -1,6 +1,7 @@
 //! The cost of simulating one second of the peer spacecraft (J = diag(2, 3, 4), three wheels)
 //! on each plant, at the step each needs for its documented accuracy: the analytic plant with
-//! RK4 at 0.1 s, the Rapier multibody plant at its default 0.002 s × 4 substeps.
+//! RK4 at 0.1 s, the Rapier multibody plant at its default step and substeps, with the bus on
+//! its pivot (as `RapierPlant::new` builds the scene) and on a free joint (the plain form).
 
 use criterion::{criterion_group, Criterion};
 use lyra_controller::Attitude;
@@ -65,14 +66,26 @@ fn plants(c: &mut Criterion) {
         substeps: DEFAULT_SUBSTEPS,
         drive: WheelDrive::JointMotor,
     };
-    let mut rapier = RapierPlant::new(&spec, att, w0, &h0).unwrap();
-    c.bench_function("plant_second/rapier_0.002s_x4", |b| {
-        b.iter(|| {
-            for _ in 0..10 {
-                rapier.advance(0.1, black_box(&cmd), &env).unwrap();
-            }
-        })
-    });
+    // At the default step and substeps: the scene as `RapierPlant::new` builds it (the bus on
+    // its pivot at the centre of mass), and the plain form with the bus on a free joint.
+    for (name, pivot) in [
+        ("rapier_default", true),
+        ("rapier_default_free_root", false),
+    ] {
+        let mut rapier = if pivot {
+            RapierPlant::new(&spec, att, w0, &h0).unwrap()
+        } else {
+            RapierPlant::with_free_root(&spec, att, w0, &h0).unwrap()
+        };
+        assert_eq!(rapier.turns_on_a_pivot(), pivot);
+        c.bench_function(&format!("plant_second/{name}"), |b| {
+            b.iter(|| {
+                for _ in 0..10 {
+                    rapier.advance(0.1, black_box(&cmd), &env).unwrap();
+                }
+            })
+        });
+    }
 }
 
 criterion_group! {

@@ -13,6 +13,7 @@ use nalgebra::{Matrix3, Vector3};
 
 mod drives;
 mod mount;
+mod root;
 
 const I_A: f64 = 0.0796;
 
@@ -331,12 +332,12 @@ fn offset_wheels_and_platform_get_the_exact_locked_inertia_and_centre() {
 
 /// Energy of the torque-free gyrostat. With the wheels' relative momenta held (ḣ = 0),
 /// `E = ½ωᵀJω` is conserved exactly (`Ė = ωᵀJω̇ = −ωᵀ(ω × (Jω + h)) = 0`), so its drift is the
-/// integrator's alone. Rapier's drift is first order: it halves with dt (ratio 2), and grows
-/// linearly in time (ratio 2 from 30 s to 60 s). Extrapolated by that linear growth, the default
-/// step's drift over 600 s stays within the 1e-3 asked of the plant, for a spin of 0.06 rad/s with
-/// 1 N·m·s in the wheels.
+/// integrator's alone. Where the step is small Rapier's drift is first order: it halves with dt
+/// (ratio 2) and grows linearly in time (ratio 2 from 30 s to 60 s). At the default step and
+/// substeps it stays within the 1e-3 over 600 s asked of the plant, for a spin of 0.06 rad/s
+/// with 1 N·m·s in the wheels, flown for the whole 600 s.
 #[test]
-fn energy_drift_is_first_order_and_small_at_the_default_step() {
+fn energy_drift_is_first_order_and_within_1e_3_at_the_defaults() {
     let att = Attitude::identity();
     let w0 = Vector3::new(0.05, -0.03, 0.02);
     let h0 = [0.8, -0.5, 0.3];
@@ -349,30 +350,26 @@ fn energy_drift_is_first_order_and_small_at_the_default_step() {
         let w = r.body_state().w;
         0.5 * w.dot(&(r.inertia() * w))
     };
-    // (drift at 30 s, drift at 60 s), relative.
-    let drifts = |dt: f64| {
-        let mut r = RapierPlant::new(&peer(dt, DEFAULT_SUBSTEPS), att, w0, &h0).unwrap();
+    // The relative drift at every 30 s, over `seconds`.
+    let drifts = |dt: f64, substeps: usize, seconds: usize| {
+        let mut r = RapierPlant::new(&peer(dt, substeps), att, w0, &h0).unwrap();
         let e0 = energy(&r);
         let mut at = Vec::new();
-        for k in 1..=60 {
+        for k in 1..=seconds {
             r.advance(1.0, &cmd, &env).unwrap();
             if k % 30 == 0 {
                 at.push(((energy(&r) - e0) / e0).abs());
             }
         }
-        (at[0], at[1])
+        at
     };
-    let coarse = drifts(2.0 * DEFAULT_DT);
-    let default = drifts(DEFAULT_DT);
+    let (fine, coarse) = (drifts(0.002, 4, 60), drifts(0.004, 4, 60));
     println!(
-        "energy drift over 60 s: {:.3e} at {} s, {:.3e} at {} s",
-        coarse.1,
-        2.0 * DEFAULT_DT,
-        default.1,
-        DEFAULT_DT
+        "energy drift over 60 s: {:.3e} at 0.004 s, {:.3e} at 0.002 s (4 substeps)",
+        coarse[1], fine[1]
     );
-    let in_dt = coarse.1 / default.1;
-    let in_time = default.1 / default.0;
+    let in_dt = coarse[1] / fine[1];
+    let in_time = fine[1] / fine[0];
     assert!(
         (1.8..2.2).contains(&in_dt),
         "halving dt divides the drift by {in_dt}"
@@ -381,5 +378,7 @@ fn energy_drift_is_first_order_and_small_at_the_default_step() {
         (1.8..2.2).contains(&in_time),
         "doubling the time multiplies it by {in_time}"
     );
-    assert!(default.1 * 10.0 <= 1e-3, "600 s drift {}", default.1 * 10.0);
+    let default = *drifts(DEFAULT_DT, DEFAULT_SUBSTEPS, 600).last().unwrap();
+    println!("energy drift over 600 s at {DEFAULT_DT} s × {DEFAULT_SUBSTEPS}: {default:.3e}");
+    assert!(default <= 1e-3, "600 s drift {default}");
 }

@@ -4,9 +4,11 @@
 //! plant = "rapier"          # or "analytic" (the default)
 //!
 //! [rapier]                  # optional: every key has a default
-//! dt = 0.002                # Rapier's step, s (divides control_period)
-//! substeps = 4
-//! drive = "torque"          # exact τ_i = ḣ_i + I_a a_iᵀω̇; or "speed_servo" with servo_gain
+//! dt = 0.025                # Rapier's step, s, dividing control_period; by default the
+//!                           # longest ≤ 0.025 s and ≤ 1/20 of a spring mount's fastest period
+//! substeps = 3
+//! drive = "joint_motor"     # (the default) τ_i = ḣ_i + I_a a_iᵀω̇ through each joint's motor;
+//!                           # "torque": the same τ_i as body torques; or "speed_servo"
 //! wheel_mass = 1.0          # kg per wheel (a thin disc: transverse inertia I_a/2)
 //! bus_mass = 100.0          # kg, when the bus has no parts
 //!
@@ -37,8 +39,8 @@ use super::{positive, vector, Locator};
 use crate::error::ScenarioError;
 use lyra_controller::WheelArray;
 use lyra_plant::rapier::{
-    bus_for_locked_inertia, MassModel, Mount, Part, PartShape, RapierSpec, RapierWheel, WheelDrive,
-    DEFAULT_DT, DEFAULT_SUBSTEPS,
+    bus_for_locked_inertia, default_step, MassModel, Mount, Part, PartShape, RapierSpec,
+    RapierWheel, WheelDrive, DEFAULT_SUBSTEPS,
 };
 use nalgebra::{Matrix3, Vector3};
 use serde::Deserialize;
@@ -205,17 +207,6 @@ pub(super) fn build(
         wheels: Vec::new(),
     };
     let r = file.unwrap_or(&empty);
-    let dt = match r.dt {
-        Some(dt) => positive(loc, "rapier.dt", dt)?,
-        None => DEFAULT_DT.min(control_period),
-    };
-    let n = (control_period / dt).round();
-    if n < 1.0 || (n * dt - control_period).abs() > 1e-9 * control_period {
-        return Err(loc.error(
-            "rapier.dt",
-            format!("{dt} s does not divide control_period = {control_period} s into whole steps"),
-        ));
-    }
     let substeps = r.substeps.unwrap_or(DEFAULT_SUBSTEPS);
     if substeps == 0 {
         return Err(loc.error("rapier.substeps", "0 must be at least 1".into()));
@@ -288,6 +279,17 @@ pub(super) fn build(
             }
         }
     };
+    let dt = match r.dt {
+        Some(dt) => positive(loc, "rapier.dt", dt)?,
+        None => default_step(&mount, control_period),
+    };
+    let n = (control_period / dt).round();
+    if n < 1.0 || (n * dt - control_period).abs() > 1e-9 * control_period {
+        return Err(loc.error(
+            "rapier.dt",
+            format!("{dt} s does not divide control_period = {control_period} s into whole steps"),
+        ));
+    }
     let bus = if r.bus_parts.is_empty() {
         let bus_mass = positive(loc, "rapier.bus_mass", r.bus_mass.unwrap_or(100.0))?;
         let bus = bus_for_locked_inertia(inertia, bus_mass, &mount, &rapier_wheels);
