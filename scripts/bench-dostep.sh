@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # The C ABI's overhead on a controller sample (ffi/benches/dostep.rs), two ways:
 #
-#   scripts/bench-dostep.sh [ROUNDS]      side by side: ROUNDS (default 9) short criterion runs
-#       of `controller_model` and `fmi2_sample`, one right after the other in each round, so
-#       that what the machine is doing then weighs on both; prints each round's medians and
-#       difference, and the median of the differences;
+#   scripts/bench-dostep.sh [RUNS]      RUNS (default 3) criterion runs of `fmi2_overhead_paired`,
+#       which times alternating blocks of 64 samples through the FMU's model and through the
+#       exported functions and reports the median of the pairs' differences per sample, so that
+#       what the machine is doing weighs on both sides alike; prints each run's estimate and
+#       confidence interval, and the models' own times beside it;
 #   scripts/bench-dostep.sh --instructions    instructions per iteration of each benchmark,
 #       counted by valgrind's callgrind: unlike wall time the count repeats exactly, whatever
 #       else the machine does, so it shows what a change to the FMI path saves. Needs valgrind.
@@ -43,15 +44,9 @@ if [ "${1:-}" = "--instructions" ]; then
   exit 0
 fi
 
-rounds=${1:-9}
-for _ in $(seq "$rounds"); do
-  "$bin" --bench '^(controller_model|fmi2_sample)$' --warm-up-time 1 --measurement-time 2 \
-    --noplot 2>/dev/null | awk '/time:/ { v = $5; if ($6 == "µs") v *= 1000; printf "%s ", v } END { print "" }'
-done | python3 -c '
-import statistics, sys
-rows = [list(map(float, line.split())) for line in sys.stdin if line.strip()]
-gaps = []
-for model, fmi in rows:
-    gaps.append(fmi - model)
-    print(f"controller_model {model:7.1f} ns   fmi2_sample {fmi:7.1f} ns   overhead {fmi - model:6.1f} ns")
-print(f"median overhead over {len(gaps)} rounds: {statistics.median(gaps):.1f} ns")'
+runs=${1:-3}
+for run in $(seq "$runs"); do
+  "$bin" --bench '^(controller_model|fmi2_sample|fmi2_overhead_paired)$' --noplot 2>/dev/null |
+    awk -v run="$run" '/^[a-z0-9_]+ +time:|^[a-z0-9_]+$/ { name = $1 }
+      /time:/ { sub(/.*time: */, ""); printf "run %s  %-22s %s\n", run, name, $0 }'
+done

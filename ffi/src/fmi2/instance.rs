@@ -239,6 +239,7 @@ impl Instance {
         }
     }
 
+    #[inline(always)]
     pub fn get(&mut self, function: &str, kind: Kind, vrs: &[u32], out: &mut [f64]) -> Fmi2Status {
         if let Err(s) = self.allow(function, self.readable) {
             return s;
@@ -262,6 +263,7 @@ impl Instance {
         FMI2_OK
     }
 
+    #[inline(always)]
     pub fn set(&mut self, function: &str, kind: Kind, vrs: &[u32], values: &[f64]) -> Fmi2Status {
         let mask = match kind {
             Kind::Real => WRITABLE,
@@ -399,6 +401,7 @@ impl Instance {
     }
 
     /// One communication step; `function` names the call in messages.
+    #[inline(always)]
     pub fn do_step(&mut self, function: &str, t: f64, h: f64) -> Fmi2Status {
         if let Err(s) = self.allow(function, STEP_COMPLETE) {
             return s;
