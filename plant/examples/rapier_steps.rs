@@ -2,7 +2,9 @@
 //! `cargo run --release -p lyra-plant --example rapier_steps` prints, for each (dt, substeps),
 //! the drift of the torque-free gyrostat's conserved energy ½ωᵀJω and of its total angular
 //! momentum |K| over 600 s, and the wall time per simulated second, beside the analytic plant's
-//! on the same run (BENCHMARKS.md quotes the table). The spacecraft is the peer's,
+//! on the same run (BENCHMARKS.md quotes the table). The scene is built as `RapierPlant::new`
+//! builds it, the bus on its pivot at the centre of mass; a last row flies the default step
+//! with the bus on a free joint, the plain form, for its cost. The spacecraft is the peer's,
 //! J = diag(2, 3, 4) with three wheels holding (0.8, −0.5, 0.3) N·m·s, turning at
 //! (0.05, −0.03, 0.02) rad/s with the wheels' momenta held.
 
@@ -79,7 +81,7 @@ fn main() {
         "| analytic RK4 0.1 | – | {analytic_drift:.1e} | – | {:.1} | 1 |",
         analytic_cost * 1e6
     );
-    for (dt, substeps) in [
+    let rows = [
         (0.002, 4),
         (0.002, 1),
         (0.005, 4),
@@ -92,9 +94,22 @@ fn main() {
         (0.025, 4),
         (0.05, 4),
         (0.05, 6),
-    ] {
-        let mut r = RapierPlant::new(&spec(dt, substeps), Attitude::identity(), w0, &h0)
-            .expect("a valid scene");
+    ];
+    let default = (lyra_plant::rapier::DEFAULT_DT, lyra_plant::rapier::DEFAULT_SUBSTEPS);
+    let cases = rows.iter().map(|r| (*r, true)).chain([(default, false)]);
+    for ((dt, substeps), pivot) in cases {
+        let scene = spec(dt, substeps);
+        let mut r = if pivot {
+            RapierPlant::new(&scene, Attitude::identity(), w0, &h0)
+        } else {
+            RapierPlant::with_free_root(&scene, Attitude::identity(), w0, &h0)
+        }
+        .expect("a valid scene");
+        let label = if pivot {
+            substeps.to_string()
+        } else {
+            format!("{substeps}, free root")
+        };
         // |K| is read from the bodies once a step has set their velocities.
         r.advance(dt, &idle, &env).expect("a first step");
         let (e_start, k_start) = (energy(r.body_state().w), r.angular_momentum());
@@ -106,7 +121,7 @@ fn main() {
         let e_drift = (energy(r.body_state().w) - e_start).abs() / e_start;
         let k_drift = (r.angular_momentum() - k_start).norm() / k_start.norm();
         println!(
-            "| {dt} | {substeps} | {e_drift:.1e} | {k_drift:.1e} | {:.0} | {:.0} |",
+            "| {dt} | {label} | {e_drift:.2e} | {k_drift:.1e} | {:.0} | {:.0} |",
             cost * 1e6,
             cost / analytic_cost
         );
