@@ -10,7 +10,7 @@ use super::*;
 /// of mass, which is the pivot's, and the same holds for the Coriolis terms Rapier adds. So the
 /// two are one discretisation of the same equations, and differ by rounding alone: after
 /// 15 000 steps, under 1e-9 rad, against Rapier's step error of about 2e-4 rad (the free root
-/// against the analytic plant, RK4 at 1 ms).
+/// against the analytic plant, RK4 at 1 ms, which converges to that plant at first order).
 #[test]
 fn the_pivot_flies_what_the_free_root_flies() {
     let att = Attitude::from_axis_angle(&Vector3::new(1.0, -2.0, 0.5), 0.7).unwrap();
@@ -61,4 +61,10 @@ fn the_pivot_flies_what_the_free_root_flies() {
     assert!(between.2 <= 1e-11, "wheel momenta {}", between.2);
     // Rounding, not a second discretisation: orders of magnitude under the step error.
     assert!(between.0 <= 1e-5 * to_exact.0 && between.1 <= 1e-5 * to_exact.1);
+    // With its wheels off centre the spacecraft still converges to the analytic plant's
+    // motion at Rapier's first order: halving dt halves the gap.
+    let (_, finer) = run(0.002);
+    let order = (to_exact.0 / finer.0).log2();
+    println!("offset wheels, attitude gap to the analytic plant: order {order:.3} in dt");
+    assert!((0.9..1.1).contains(&order), "order {order}");
 }
