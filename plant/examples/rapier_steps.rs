@@ -95,7 +95,10 @@ fn main() {
         (0.05, 4),
         (0.05, 6),
     ];
-    let default = (lyra_plant::rapier::DEFAULT_DT, lyra_plant::rapier::DEFAULT_SUBSTEPS);
+    let default = (
+        lyra_plant::rapier::DEFAULT_DT,
+        lyra_plant::rapier::DEFAULT_SUBSTEPS,
+    );
     let cases = rows.iter().map(|r| (*r, true)).chain([(default, false)]);
     for ((dt, substeps), pivot) in cases {
         let scene = spec(dt, substeps);

@@ -61,6 +61,8 @@ mod mass;
 mod scene;
 mod step;
 
+pub use step::{default_step, mount_frequencies, DEFAULT_DT, DEFAULT_SUBSTEPS};
+
 pub use inspect::BodyKinematics;
 pub use mass::bus_for_locked_inertia;
 
@@ -76,52 +78,6 @@ use mass::{body_mass, dvec, nmat, nvec, proxy_box, wheel_mass};
 use rapier3d_f64::glamx::{DQuat, DVec3};
 use rapier3d_f64::prelude::*;
 use scene::{non_negative, positive, validate_mass};
-
-/// The longest default Rapier step, s (see [`default_step`]). With [`DEFAULT_SUBSTEPS`] it is
-/// the cheapest setting that keeps the torque-free gyrostat's energy within 1e-3 over 600 s:
-/// Rapier's drift follows the substep dt/substeps, and each substep costs the same whatever
-/// dt is (BENCHMARKS.md's step table). It keeps a 600 s chapter-1 slew within 1e-3 rad and
-/// 1e-3 relative rate of the analytic plant (both tested).
-pub const DEFAULT_DT: f64 = 0.025;
-/// The default solver substeps per Rapier step.
-pub const DEFAULT_SUBSTEPS: usize = 3;
-
-/// The Rapier step of a scene that names none: the longest that is no longer than
-/// [`DEFAULT_DT`], nor than a twentieth of the mount's fastest natural period (the check
-/// `RapierPlant::new` makes), and that divides `control_period` into whole steps.
-pub fn default_step(mount: &Mount, control_period: f64) -> f64 {
-    let longest = mount_frequencies(mount)
-        .into_iter()
-        .fold(DEFAULT_DT, |dt, f| dt.min(1.0 / (20.0 * f)));
-    // A relative 1e-9 absorbs rounding, as `advance` does.
-    let steps = (control_period / longest * (1.0 - 1e-9)).ceil().max(1.0);
-    control_period / steps
-}
-
-/// Lower bounds of a compliant mount's natural frequencies, Hz (none for a rigid mount):
-/// each axis's stiffness over the platform's own mass or principal inertia. The bus only raises
-/// them, through the reduced mass, so the step check on the largest is on the safe side.
-pub fn mount_frequencies(mount: &Mount) -> Vec<f64> {
-    let Mount::Spring {
-        platform,
-        linear_stiffness,
-        angular_stiffness,
-        ..
-    } = mount
-    else {
-        return Vec::new();
-    };
-    let (pm, _) = body_mass(platform);
-    let (m, ip) = (pm.mass(), pm.principal_inertia());
-    (0..3)
-        .flat_map(|k| {
-            [
-                (linear_stiffness[k] / m).sqrt() / std::f64::consts::TAU,
-                (angular_stiffness[k] / ip[k]).sqrt() / std::f64::consts::TAU,
-            ]
-        })
-        .collect()
-}
 
 /// The most solver substeps a scene may ask for.
 pub const MAX_SUBSTEPS: usize = 64;
