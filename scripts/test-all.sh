@@ -62,7 +62,7 @@ phase "format"
 cargo fmt --all --check
 
 # One release build serves everything below: the libraries, the CLI, the FMU library, every
-# test and benchmark target. The Python extension (lyra-python) is left to maturin, which
+# test target (the benchmarks follow the Rust tests). The Python extension (lyra-python) is left to maturin, which
 # `pip install ./python/lyra-py` runs below in the same target folder: it reuses this build
 # and compiles only PyO3 and the extension (PyO3 is configured by maturin's own settings, so a
 # cargo build of it here would be thrown away). The reuse rests on workspace-hack/, which
@@ -74,8 +74,8 @@ cargo fmt --all --check
 export RUSTC_WORKSPACE_WRAPPER
 RUSTC_WORKSPACE_WRAPPER=$(command -v clippy-driver)
 export CLIPPY_ARGS="-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__"
-phase "build (release, all targets) with clippy -D warnings"
-cargo build --release --workspace --exclude lyra-python --all-targets --quiet
+phase "build (release, every target but the benchmarks) with clippy -D warnings"
+cargo build --release --workspace --exclude lyra-python --lib --bins --tests --examples --quiet
 phase "FMUs from that build"
 target/release/xtask fmu --no-build
 
@@ -95,6 +95,10 @@ python_tests=$!
 await_setup "$node_setup" node
 rust_status=0
 cargo test --release --workspace --exclude lyra-python 2>&1 | tee "$log" || rust_status=$?
+# The benchmarks are built (and linted) last, when the Rust tests have left a core to the
+# Python tests and the other free: nothing above needs them.
+phase "the benchmarks built, with clippy -D warnings"
+cargo build --release --workspace --exclude lyra-python --benches --quiet 2>&1 | tee -a "$log" || rust_status=$?
 phase "the Rust tests are done; waiting for the Python tests"
 python_status=0
 wait "$python_tests" || python_status=$?

@@ -1,8 +1,8 @@
 """The Dask campaign driver (python/lyra_dask) on LocalClusters of single-threaded worker
 processes. Natively (each worker runs chunks with the `lyra` package), it writes `lyra
 campaign`'s runs.csv byte for byte whatever the chunking, and still does when a worker is
-killed mid-campaign. Through the FMUs, its 200 runs of scenarios/campaigns/fmu_loop_mc.toml
-give the native campaign's metrics to 1e-9. An unreachable scheduler times out with a message."""
+killed mid-campaign. Through the FMUs, the first 50 runs of
+scenarios/campaigns/fmu_loop_mc.toml give the native campaign's metrics to 1e-9. An unreachable scheduler times out with a message."""
 import csv
 import json
 import math
@@ -17,6 +17,7 @@ from conftest import FMU_DIR, LYRA, ROOT
 
 CAMPAIGN = ROOT / "scenarios" / "campaigns" / "fmu_loop_mc.toml"
 PYTHON_DIR = ROOT / "python"
+RUNS_THROUGH_FMUS = 50
 
 
 def read_runs(path):
@@ -24,9 +25,9 @@ def read_runs(path):
         return {int(r["index"]): r for r in csv.DictReader(f)}
 
 
-def driver(*args):
+def driver(*args, campaign=CAMPAIGN):
     return subprocess.run(
-        [sys.executable, "-m", "lyra_dask", str(CAMPAIGN), "--lyra", str(LYRA), "--fmu-dir", str(FMU_DIR), *args],
+        [sys.executable, "-m", "lyra_dask", str(campaign), "--lyra", str(LYRA), "--fmu-dir", str(FMU_DIR), *args],
         cwd=PYTHON_DIR,
         capture_output=True,
         text=True,
@@ -47,6 +48,16 @@ def read(path):
 
 def without_wall(report):
     return {k: v for k, v in report.items() if k not in ("wall_s", "runs_per_s", "threads", "dask_workers")}
+
+
+def campaign_with_runs(runs):
+    """A copy of CAMPAIGN with `runs` runs (the same seed, so the same first runs)."""
+    spec = os.path.join(tempfile.mkdtemp(), f"mc_{runs}.toml")
+    text = read(CAMPAIGN).replace('base = "../fmu_loop_mc_base.toml"', f'base = "{ROOT / "scenarios" / "fmu_loop_mc_base.toml"}"')
+    assert "runs = 200\n" in text
+    with open(spec, "w") as f:
+        f.write(text.replace("runs = 200\n", f"runs = {runs}\n"))
+    return spec
 
 
 def test_native_dask_campaign_writes_the_clis_files_whatever_the_chunking():
@@ -70,12 +81,7 @@ def test_a_worker_killed_mid_campaign_leaves_the_campaign_complete_and_identical
     import lyra
     from lyra_dask import run_native_campaign
 
-    folder = tempfile.mkdtemp()
-    spec = os.path.join(folder, "long_mc.toml")
-    text = read(CAMPAIGN).replace('base = "../fmu_loop_mc_base.toml"', f'base = "{ROOT / "scenarios" / "fmu_loop_mc_base.toml"}"')
-    assert "runs = 200\n" in text
-    with open(spec, "w") as f:
-        f.write(text.replace("runs = 200\n", "runs = 2000\n"))
+    spec = campaign_with_runs(2000)
     native = native_campaign(spec)
     killed = []
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, Client(cluster) as client:
@@ -102,13 +108,16 @@ def test_dask_through_the_fmus_matches_the_native_campaign_to_1e9():
     import lyra
 
     METRICS = lyra.METRICS[:6]
-    native_dir = native_campaign(CAMPAIGN)
+    # 50 of the campaign's runs: each goes through fmpy and the two FMUs at 1/150 of native
+    # speed, and the claim is per run.
+    spec = campaign_with_runs(RUNS_THROUGH_FMUS)
+    native_dir = native_campaign(spec)
     native = read_runs(os.path.join(native_dir, "runs.csv"))
     dask_dir = tempfile.mkdtemp()
-    done = driver("--local-workers", "2", "--fmu", "--out", dask_dir)
+    done = driver("--local-workers", "2", "--fmu", "--out", dask_dir, campaign=spec)
     assert done.returncode == 0, done.stderr
     dask = read_runs(os.path.join(dask_dir, "runs.csv"))
-    assert len(native) == len(dask) == 200
+    assert len(native) == len(dask) == RUNS_THROUGH_FMUS
     worst = 0.0
     for i, row in native.items():
         assert row["status"] == dask[i]["status"] == "ok"
@@ -118,11 +127,11 @@ def test_dask_through_the_fmus_matches_the_native_campaign_to_1e9():
                 assert math.isnan(a) and math.isnan(b), (i, m, a, b)
                 continue
             worst = max(worst, abs(a - b) / max(1.0, abs(a)))
-    print(f"Dask LocalCluster against rayon, 200 runs: largest metric difference {worst:.1e} (relative to max(1, |value|))")
+    print(f"Dask LocalCluster against rayon, {RUNS_THROUGH_FMUS} runs: largest metric difference {worst:.1e} (relative to max(1, |value|))")
     assert worst <= 1e-9, worst
     # The runs differ from one another: the dispersions reached the FMUs.
     spread = {float(r["max_err_angle_rad"]) for r in native.values()}
-    assert len(spread) == 200
+    assert len(spread) == RUNS_THROUGH_FMUS
 
 
 def test_unreachable_scheduler_times_out_with_a_message():
