@@ -50,8 +50,18 @@ fn peer(dt: f64, substeps: usize) -> RapierSpec {
 }
 
 fn analytic(att: Attitude, w0: Vector3<f64>, h0: &[f64]) -> AnalyticPlant {
-    AnalyticPlant::new(
+    analytic_with(
         Matrix3::from_diagonal(&Vector3::new(2.0, 3.0, 4.0)),
+        att,
+        w0,
+        h0,
+    )
+}
+
+/// The analytic plant of inertia `j` with three axial wheels, RK4 at 1 ms.
+fn analytic_with(j: Matrix3<f64>, att: Attitude, w0: Vector3<f64>, h0: &[f64]) -> AnalyticPlant {
+    AnalyticPlant::new(
+        j,
         att,
         w0,
         (0..3).map(|k| Vector3::ith(k, 1.0)).collect(),

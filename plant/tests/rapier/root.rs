@@ -28,16 +28,7 @@ fn the_pivot_flies_what_the_free_root_flies() {
         assert!(pivot.turns_on_a_pivot() && !free.turns_on_a_pivot());
         assert!(pivot.centre_of_mass().norm() > 0.09);
         // The analytic plant with the scene's locked inertia about its centre of mass.
-        let mut exact = AnalyticPlant::new(
-            free.inertia(),
-            att,
-            w0,
-            (0..3).map(|k| Vector3::ith(k, 1.0)).collect(),
-            vec![I_A; 3],
-            h0.to_vec(),
-            Integrator::Rk4 { dt: 0.001 },
-        )
-        .unwrap();
+        let mut exact = analytic_with(free.inertia(), att, w0, &h0);
         for i in 0..60 {
             let cmd = wheel_command(i % 20 < 10);
             pivot.advance(1.0, &cmd, &env).unwrap();
