@@ -61,6 +61,18 @@ pub struct Enumeration {
     pub items: &'static [(&'static str, &'static str)],
 }
 
+/// The enumeration types `table`'s variables use, each once, in the order of first use (both
+/// generations' `TypeDefinitions`).
+pub fn enumeration_types(table: &[Variable]) -> Vec<Enumeration> {
+    let mut types: Vec<Enumeration> = Vec::new();
+    for e in table.iter().filter_map(|v| v.enumeration) {
+        if !types.iter().any(|t| t.type_name == e.type_name) {
+            types.push(e);
+        }
+    }
+    types
+}
+
 impl Enumeration {
     /// True when `value` is one of the items' values.
     pub fn admits(&self, value: f64) -> bool {

@@ -208,8 +208,7 @@ pub fn model_description(fmu: Fmu) -> String {
     }
     let _ = writeln!(x, "  <CoSimulation modelIdentifier=\"{id}\" canHandleVariableCommunicationStepSize=\"true\" canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\"/>");
     x.push_str(&unit_definitions(table));
-    let mut types: Vec<_> = table.iter().filter_map(|v| v.enumeration).collect();
-    types.dedup_by_key(|e| e.type_name);
+    let types = crate::variables::enumeration_types(table);
     if !types.is_empty() {
         x.push_str("  <TypeDefinitions>\n");
         for e in types {
