@@ -5,7 +5,7 @@
 //! `scenarios/fmu_loop.toml`. Generated from the same variable tables as the model
 //! descriptions.
 
-use crate::fmi2::description::escape;
+use crate::fmi2::description::{escape, UNITS};
 use crate::fmi2::Fmu;
 use crate::variables::{Causality, Kind, Variable};
 use std::fmt::Write as _;
@@ -66,6 +66,47 @@ fn parameter_xml(x: &mut String, v: &Variable) {
     );
 }
 
+/// The units the system's connectors name, each once, in the order of the unit table.
+pub fn referenced_units() -> Vec<&'static str> {
+    let links = connections();
+    let named = |unit: &str| {
+        Fmu::ALL.iter().any(|fmu| {
+            fmu.table().iter().any(|v| {
+                v.unit == Some(unit)
+                    && links
+                        .iter()
+                        .any(|l| (l.0 == *fmu && l.1 == v.name) || (l.2 == *fmu && l.3 == v.name))
+            })
+        })
+    };
+    UNITS
+        .iter()
+        .map(|(name, _)| *name)
+        .filter(|u| named(u))
+        .collect()
+}
+
+/// `<ssd:Units>`: SSP 1.0.1 §4.4.2 requires every unit a file references to be defined there,
+/// by its SI base-unit exponents (the same ones the model descriptions give).
+fn units_xml(units: &[&str]) -> String {
+    let mut x = String::from("  <ssd:Units>\n");
+    for (name, [kg, m, s, rad]) in UNITS.iter().filter(|(n, _)| units.contains(n)) {
+        let mut attrs = String::new();
+        for (k, e) in [("kg", kg), ("m", m), ("s", s), ("rad", rad)] {
+            if *e != 0 {
+                let _ = write!(attrs, " {k}=\"{e}\"");
+            }
+        }
+        let _ = writeln!(
+            x,
+            "    <ssc:Unit name=\"{}\"><ssc:BaseUnit{attrs}/></ssc:Unit>",
+            escape(name)
+        );
+    }
+    x.push_str("  </ssd:Units>\n");
+    x
+}
+
 /// `SystemStructure.ssd`.
 pub fn system_structure() -> String {
     let links = connections();
@@ -119,6 +160,7 @@ pub fn system_structure() -> String {
         );
     }
     x.push_str("    </ssd:Connections>\n  </ssd:System>\n");
+    x.push_str(&units_xml(&referenced_units()));
     x.push_str("  <ssd:DefaultExperiment startTime=\"0.0\" stopTime=\"600.0\"/>\n");
     x.push_str("</ssd:SystemStructureDescription>\n");
     x

@@ -267,18 +267,24 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
     _tolerance_defined: Fmi2Boolean,
     _tolerance: Fmi2Real,
     start_time: Fmi2Real,
-    _stop_time_defined: Fmi2Boolean,
-    _stop_time: Fmi2Real,
+    stop_time_defined: Fmi2Boolean,
+    stop_time: Fmi2Real,
 ) -> Fmi2Status {
     with(c, |inst| {
-        try_status!(inst.allow("fmi2SetupExperiment", INSTANTIATED));
+        const F: &str = "fmi2SetupExperiment";
+        try_status!(inst.allow(F, INSTANTIATED));
         if !start_time.is_finite() {
+            return inst.fail(F, &format!("startTime = {start_time} is not finite"));
+        }
+        let stop_time_defined = stop_time_defined != 0;
+        if stop_time_defined && !(stop_time.is_finite() && stop_time >= start_time) {
             return inst.fail(
-                "fmi2SetupExperiment",
-                &format!("startTime = {start_time} is not finite"),
+                F,
+                &format!("stopTime = {stop_time} is not a finite time after startTime"),
             );
         }
         inst.start_time = start_time;
+        inst.stop_time = stop_time_defined.then_some(stop_time);
         FMI2_OK
     })
 }

@@ -54,6 +54,9 @@ pub struct Instance {
     pub state: u32,
     pub time: f64,
     pub start_time: f64,
+    /// The experiment's declared end, when the master gave one: no step or time past it
+    /// (FMI 3.0 §2.3.2 requires the refusal; FMI 2.0 §2.1.6 allows it).
+    pub stop_time: Option<f64>,
     logger: Logger,
     /// Where a call that fails with an error leaves the instance: FMI 2.0's error state, or
     /// terminated in FMI 3.0 (§2.3's super state FMU State Settable).
@@ -82,6 +85,7 @@ impl Instance {
             state: INSTANTIATED,
             time: 0.0,
             start_time: 0.0,
+            stop_time: None,
             logger: match callbacks {
                 Some(Fmi2CallbackFunctions {
                     logger: Some(logger),
@@ -407,7 +411,7 @@ impl Instance {
             return s;
         }
         let on_time = (t - self.time).abs() <= 1e-9 * (1.0 + self.time.abs());
-        if !(h.is_finite() && h > 0.0 && t.is_finite() && on_time) {
+        if !(h.is_finite() && h > 0.0 && t.is_finite() && on_time) || self.past_stop(t + h) {
             return self.refuse_step(function, t, h);
         }
         match self.model.do_step(t, h) {
@@ -437,6 +441,12 @@ impl Instance {
             format!("communication step {h} must be positive")
         } else if !t.is_finite() {
             format!("communication point {t} must be finite")
+        } else if self.past_stop(t + h) {
+            format!(
+                "a step to {} would compute past stopTime = {}",
+                t + h,
+                self.stop_time.unwrap_or_default()
+            )
         } else {
             format!(
                 "current communication point {t} is not the FMU time {}",
@@ -444,6 +454,31 @@ impl Instance {
             )
         };
         self.fail(function, &why)
+    }
+
+    /// True if `t` lies past the declared stopTime (beyond the rounding of a sum of steps,
+    /// the same relative 1e-9 a communication point is matched with).
+    #[inline]
+    pub fn past_stop(&self, t: f64) -> bool {
+        self.stop_time
+            .is_some_and(|stop| t > stop + 1e-9 * (1.0 + stop.abs()))
+    }
+
+    /// Why a time set by a Model Exchange master cannot be used: not finite, or before
+    /// startTime (FMI 3.0 §3.2.1). A time past stopTime is answered: a variable-step
+    /// integrator (fmpy's CVode among them) evaluates the derivatives past its output time and
+    /// interpolates back, which computes no result past stopTime.
+    pub fn time_refusal(&self, t: f64) -> Option<String> {
+        if !t.is_finite() {
+            Some(format!("time {t} is not finite"))
+        } else if t < self.start_time {
+            Some(format!(
+                "time {t} is before startTime = {}",
+                self.start_time
+            ))
+        } else {
+            None
+        }
     }
 
     pub fn snapshot(&self) -> Snapshot {
@@ -469,21 +504,11 @@ impl Instance {
     }
 
     pub fn reset(&mut self) {
-        let table = self.model.table();
-        let fresh: Vec<f64> = table.iter().map(|v| v.start).collect();
-        self.model.values_mut().copy_from_slice(&fresh);
-        let _ = self
-            .model
-            .restore_internal_state(&self.model_initial_internal());
+        self.model.reset();
         self.state = INSTANTIATED;
         self.time = 0.0;
         self.start_time = 0.0;
+        self.stop_time = None;
         self.dirty = true;
-    }
-
-    fn model_initial_internal(&self) -> Vec<f64> {
-        let mut v = vec![0.0];
-        v.extend(std::iter::repeat_n(0.0, self.model.continuous_states()));
-        v
     }
 }

@@ -324,6 +324,7 @@ pub unsafe extern "C" fn fmi3EnterInitializationMode(
             );
         }
         inst.start_time = start_time;
+        inst.stop_time = stop_time_defined.then_some(stop_time);
         inst.state = INITIALIZATION;
         FMI3_OK
     })

@@ -192,6 +192,10 @@ impl ControllerModel {
 }
 
 impl Model for ControllerModel {
+    fn reset(&mut self) {
+        *self = Self::default();
+    }
+
     fn table(&self) -> &'static [Variable] {
         table()
     }

@@ -25,6 +25,9 @@ pub trait Model: Send {
     fn retune(&mut self) -> Result<(), ModelError> {
         Ok(())
     }
+    /// Forget everything since instantiation (fmi2Reset, fmi3Reset): the model as it was made,
+    /// start values and all.
+    fn reset(&mut self);
     /// Advance from `t` by `h` seconds (co-simulation).
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), ModelError>;
     /// Internal state beyond the values (for FMU state save and restore).

@@ -284,6 +284,10 @@ impl PlantModel {
 }
 
 impl Model for PlantModel {
+    fn reset(&mut self) {
+        *self = Self::default();
+    }
+
     fn table(&self) -> &'static [Variable] {
         table()
     }

@@ -108,3 +108,48 @@ fn packed_access_equals_the_plain_form_for_every_variable_kind_and_phase() {
         }
     }
 }
+
+/// SSP 1.0.1 §4.4.2: every unit the system structure references is defined in its
+/// `ssd:Units`, once, with the base-unit exponents the model descriptions give it.
+#[test]
+fn the_system_structure_defines_every_unit_it_references() {
+    let ssd = lyra_ffi::ssp::system_structure();
+    let referenced: std::collections::BTreeSet<&str> = ssd
+        .lines()
+        .filter(|l| l.contains("<ssd:Connector "))
+        .filter_map(|l| attribute(l, "unit"))
+        .collect();
+    assert!(referenced.contains("rad/s"), "{referenced:?}");
+    let defined: Vec<&str> = ssd
+        .lines()
+        .filter(|l| l.contains("<ssc:Unit "))
+        .filter_map(|l| attribute(l, "name"))
+        .collect();
+    let unique: std::collections::BTreeSet<&str> = defined.iter().copied().collect();
+    assert_eq!(
+        defined.len(),
+        unique.len(),
+        "a unit defined twice: {defined:?}"
+    );
+    assert_eq!(unique, referenced);
+    // Each unit's base-unit exponents are the ones the controller's model description gives.
+    let exponents = |xml: &str, opening: &str, base: &str| -> String {
+        let line = xml
+            .lines()
+            .find(|l| l.contains(opening))
+            .unwrap_or_default();
+        let at = line.find(base).map_or(line.len(), |k| k + base.len());
+        line[at..]
+            .split("/>")
+            .next()
+            .unwrap_or_default()
+            .to_string()
+    };
+    let controller = lyra_ffi::fmi2::description::model_description(Fmu::Controller);
+    for unit in &referenced {
+        let here = exponents(&ssd, &format!("<ssc:Unit name=\"{unit}\""), "<ssc:BaseUnit");
+        let there = exponents(&controller, &format!("<Unit name=\"{unit}\""), "<BaseUnit");
+        assert!(!here.is_empty(), "{unit}");
+        assert_eq!(here, there, "{unit}");
+    }
+}

@@ -88,3 +88,50 @@ fn a_rapier_plant_state_restores_bit_for_bit() {
         fmi2FreeInstance(fresh);
     }
 }
+
+/// fmi2Reset forgets the Rapier scene as well as the values: the state an instance saves right
+/// after a reset serializes, deserializes and sets back (it once kept the scene, and refused
+/// its own state), and the reset instance then flies the analytic plant exactly as a fresh
+/// instance does.
+#[test]
+fn a_reset_forgets_the_rapier_scene() {
+    for kind in [FMI2_CO_SIMULATION, FMI2_MODEL_EXCHANGE] {
+        unsafe {
+            let c = initializing(Fmu::Plant, kind);
+            assert_eq!(fmi2SetInteger(c, &vr("plant"), 1, &1), FMI2_OK);
+            assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
+            if kind == FMI2_CO_SIMULATION {
+                run(c, 0, 3);
+            }
+            assert_eq!(fmi2Reset(c), FMI2_OK);
+            let mut saved: Fmi2FmuState = null_mut();
+            assert_eq!(fmi2GetFMUstate(c, &mut saved), FMI2_OK);
+            let mut size = 0;
+            assert_eq!(fmi2SerializedFMUstateSize(c, saved, &mut size), FMI2_OK);
+            let mut bytes = vec![0u8; size];
+            assert_eq!(
+                fmi2SerializeFMUstate(c, saved, bytes.as_mut_ptr().cast(), size),
+                FMI2_OK
+            );
+            let mut back: Fmi2FmuState = null_mut();
+            assert_eq!(
+                fmi2DeSerializeFMUstate(c, bytes.as_ptr().cast(), size, &mut back),
+                FMI2_OK
+            );
+            assert_eq!(fmi2SetFMUstate(c, back), FMI2_OK, "kind {kind}");
+            for s in [&mut saved, &mut back] {
+                assert_eq!(fmi2FreeFMUstate(c, s), FMI2_OK);
+            }
+            if kind == FMI2_CO_SIMULATION {
+                let fresh = initializing(Fmu::Plant, kind);
+                assert_eq!(fmi2ExitInitializationMode(fresh), FMI2_OK);
+                assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), FMI2_OK);
+                assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+                assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
+                assert_eq!(run(c, 0, 5), run(fresh, 0, 5));
+                fmi2FreeInstance(fresh);
+            }
+            fmi2FreeInstance(c);
+        }
+    }
+}

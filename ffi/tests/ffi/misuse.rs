@@ -257,6 +257,9 @@ impl lyra_ffi::models::Model for PanickingStep {
     fn initialise(&mut self, start_time: f64) -> Result<(), lyra_ffi::error::ModelError> {
         self.0.initialise(start_time)
     }
+    fn reset(&mut self) {
+        self.0.reset()
+    }
     fn do_step(&mut self, _t: f64, _h: f64) -> Result<(), lyra_ffi::error::ModelError> {
         panic!("a step that panics")
     }

@@ -13,7 +13,7 @@ use super::support::{initializing, instantiate};
 use lyra_ffi::fmi2::exports::*;
 use lyra_ffi::fmi2::types::*;
 use lyra_ffi::fmi2::Fmu;
-use lyra_ffi::variables::{Causality, Kind};
+use lyra_ffi::variables::{Causality, Kind, Variability};
 use std::ptr::{null, null_mut};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -96,6 +96,110 @@ fn first(fmu: Fmu, pick: impl Fn(&lyra_ffi::variables::Variable) -> bool) -> (u3
         .find(|(_, v)| pick(v))
         .unwrap();
     (i as u32, v.start)
+}
+
+/// How a case's instance comes to its state: the standard does not make the state depend on
+/// the way there, so every route must give the same answers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Route {
+    /// A fresh instance, by the calls a master makes.
+    Direct,
+    /// An instance that ran a step first and was then reset (fmi2Reset).
+    AfterReset,
+    /// An instance that saved its FMU state there, was reset, and set the state back.
+    Restored,
+    /// The same through the state's bytes (serialize, reset, deserialize, set).
+    Deserialized,
+}
+const ROUTES: [Route; 4] = [
+    Route::Direct,
+    Route::AfterReset,
+    Route::Restored,
+    Route::Deserialized,
+];
+
+/// A fresh instance of `fmu` as `kind`, driven into `state` along `route` (the error state is
+/// then entered by one illegal read: no FMU state holds it).
+unsafe fn reach_by(fmu: Fmu, kind: Fmi2Type, state: State, route: Route) -> Fmi2Component {
+    let target = if state == Error {
+        StepCompleteOrEvent.of(kind)
+    } else {
+        state
+    };
+    let c = match route {
+        Route::Direct => reach(fmu, kind, target),
+        Route::AfterReset => {
+            let c = reach(fmu, kind, StepCompleteOrEvent.of(kind));
+            if kind == FMI2_CO_SIMULATION {
+                assert_eq!(fmi2DoStep(c, 0.0, 0.1, 1), FMI2_OK);
+            }
+            assert_eq!(fmi2Reset(c), FMI2_OK);
+            drive(c, target);
+            c
+        }
+        Route::Restored | Route::Deserialized => {
+            let c = reach(fmu, kind, target);
+            let mut saved: Fmi2FmuState = null_mut();
+            assert_eq!(fmi2GetFMUstate(c, &mut saved), FMI2_OK);
+            if route == Route::Deserialized {
+                let mut size = 0;
+                assert_eq!(fmi2SerializedFMUstateSize(c, saved, &mut size), FMI2_OK);
+                let mut bytes = vec![0u8; size];
+                assert_eq!(
+                    fmi2SerializeFMUstate(c, saved, bytes.as_mut_ptr().cast(), size),
+                    FMI2_OK
+                );
+                assert_eq!(fmi2FreeFMUstate(c, &mut saved), FMI2_OK);
+                assert_eq!(fmi2Reset(c), FMI2_OK);
+                assert_eq!(
+                    fmi2DeSerializeFMUstate(c, bytes.as_ptr().cast(), size, &mut saved),
+                    FMI2_OK,
+                    "{fmu:?} deserializing a state it serialized in {target:?}"
+                );
+            } else {
+                assert_eq!(fmi2Reset(c), FMI2_OK);
+            }
+            assert_eq!(fmi2SetFMUstate(c, saved), FMI2_OK);
+            assert_eq!(fmi2FreeFMUstate(c, &mut saved), FMI2_OK);
+            c
+        }
+    };
+    if state == Error {
+        let unknown = fmu.table().len() as u32;
+        let mut v = 0.0;
+        assert_eq!(fmi2GetReal(c, &unknown, 1, &mut v), FMI2_ERROR);
+    }
+    c
+}
+
+/// The running state of an interface: stepComplete (CS) or event mode (ME).
+struct StepCompleteOrEvent;
+impl StepCompleteOrEvent {
+    fn of(&self, kind: Fmi2Type) -> State {
+        if kind == FMI2_CO_SIMULATION {
+            StepComplete
+        } else {
+            EventMode
+        }
+    }
+}
+
+/// Drive a just-instantiated (or reset) instance into `state` by legal calls.
+unsafe fn drive(c: Fmi2Component, state: State) {
+    if state == Instantiated {
+        return;
+    }
+    assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), FMI2_OK);
+    assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+    if state == InitializationMode {
+        return;
+    }
+    assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
+    match state {
+        ContinuousTimeMode => assert_eq!(fmi2EnterContinuousTimeMode(c), FMI2_OK),
+        Terminated => assert_eq!(fmi2Terminate(c), FMI2_OK),
+        _ => {}
+    }
 }
 
 /// A fresh instance of `fmu` as `kind`, driven into `state` by legal calls (and one illegal
@@ -251,6 +355,42 @@ fn functions() -> Vec<Function> {
             Both,
             WRITABLE_DISCRETE,
             |c, _, _| unsafe { fmi2SetInteger(c, null(), 0, null()) },
+        ),
+        // With a reference: an Integer parameter (fixed, so only before initialisation ends),
+        // a Real's reference (never an Integer), and a fixed Real parameter (§2.2.7: fixed
+        // parameters only in instantiated and initialization mode).
+        f(
+            "fmi2SetInteger (a fixed Integer parameter)",
+            Both,
+            &[Instantiated, InitializationMode],
+            |c, fmu, _| unsafe {
+                let (vr, start) = first(fmu, |v| {
+                    v.kind == Kind::Integer && v.variability == Variability::Fixed
+                });
+                fmi2SetInteger(c, &vr, 1, &(start as i32))
+            },
+        ),
+        f(
+            "fmi2SetInteger (a Real's reference)",
+            Both,
+            NEVER,
+            |c, fmu, _| unsafe {
+                let (vr, _) = first(fmu, |v| v.kind == Kind::Real);
+                fmi2SetInteger(c, &vr, 1, &0)
+            },
+        ),
+        f(
+            "fmi2SetReal (a fixed Real parameter)",
+            Both,
+            &[Instantiated, InitializationMode],
+            |c, fmu, _| unsafe {
+                let (vr, start) = first(fmu, |v| {
+                    v.kind == Kind::Real
+                        && v.causality == Causality::Parameter
+                        && v.variability == Variability::Fixed
+                });
+                fmi2SetReal(c, &vr, 1, &start)
+            },
         ),
         f(
             "fmi2SetBoolean",
@@ -469,8 +609,8 @@ fn functions() -> Vec<Function> {
 fn every_function_in_every_state_answers_as_the_standard_says() {
     let functions = functions();
     // The 44 functions of FMI 2.0 less fmi2GetTypesPlatform, fmi2GetVersion (no instance),
-    // fmi2Instantiate and fmi2FreeInstance (below).
-    assert_eq!(functions.len(), 40);
+    // fmi2Instantiate and fmi2FreeInstance (below), and three setters with references.
+    assert_eq!(functions.len(), 43);
     let mut wrong = Vec::new();
     let mut cases = 0;
     for (fmu, kind) in [
@@ -483,7 +623,10 @@ fn every_function_in_every_state_answers_as_the_standard_says() {
         } else {
             (&MODEL_EXCHANGE_STATES, Interface::ModelExchange)
         };
-        for &state in states {
+        for (&state, route) in states
+            .iter()
+            .flat_map(|s| ROUTES.iter().map(move |r| (s, *r)))
+        {
             for function in &functions {
                 let serves =
                     function.interface == Interface::Both || function.interface == interface;
@@ -493,7 +636,7 @@ fn every_function_in_every_state_answers_as_the_standard_says() {
                     FMI2_ERROR
                 };
                 let got = unsafe {
-                    let c = reach(fmu, kind, state);
+                    let c = reach_by(fmu, kind, state, route);
                     let got = (function.call)(c, fmu, kind);
                     fmi2FreeInstance(c);
                     got
@@ -501,7 +644,7 @@ fn every_function_in_every_state_answers_as_the_standard_says() {
                 cases += 1;
                 if got != expected {
                     wrong.push(format!(
-                        "{} of {:?} ({}) in {state:?}: {got}, the standard's answer is {expected}",
+                        "{} of {:?} ({}) in {state:?} ({route:?}): {got}, the standard's answer is {expected}",
                         function.name,
                         fmu,
                         if kind == FMI2_CO_SIMULATION {
@@ -516,7 +659,7 @@ fn every_function_in_every_state_answers_as_the_standard_says() {
             unsafe { fmi2FreeInstance(reach(fmu, kind, state)) };
         }
     }
-    assert_eq!(cases, 40 * (5 + 5 + 6));
+    assert_eq!(cases, 43 * (5 + 5 + 6) * ROUTES.len());
     assert!(
         wrong.is_empty(),
         "{} of {cases} calls:\n{}",

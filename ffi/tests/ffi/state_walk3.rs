@@ -550,3 +550,63 @@ fn every_fmi3_function_in_every_state_answers_as_the_standard_says() {
         wrong.join("\n")
     );
 }
+
+/// FMI 3.0 §2.3.2: "If the environment tries to compute past stopTime, the FMU has to return
+/// fmi3Error". A step that ends at stopTime is fine; the one past it is refused, and (as after
+/// any error) the instance is terminated.
+#[test]
+fn a_step_past_the_declared_stop_time_is_an_error() {
+    for fmu in [Fmu::Controller, Fmu::Plant] {
+        unsafe {
+            let c = instantiate(fmu, CoSimulation);
+            assert_eq!(
+                fmi3EnterInitializationMode(c, false, 0.0, 1.0, true, 1.2),
+                FMI3_OK
+            );
+            assert_eq!(fmi3ExitInitializationMode(c), FMI3_OK);
+            let (mut event, mut terminate, mut early, mut last) = (false, false, false, 0.0);
+            let mut step = |c, t, h| {
+                fmi3DoStep(
+                    c,
+                    t,
+                    h,
+                    true,
+                    &mut event,
+                    &mut terminate,
+                    &mut early,
+                    &mut last,
+                )
+            };
+            // Two steps of 0.1 from 1.0 land on 1.2 up to rounding: both allowed.
+            assert_eq!(step(c, 1.0, 0.1), FMI3_OK, "{fmu:?}");
+            assert_eq!(step(c, 1.1, 0.1), FMI3_OK, "{fmu:?}");
+            assert_eq!(step(c, 1.2, 0.1), FMI3_ERROR, "{fmu:?}");
+            assert_eq!(fmi3Terminate(c), FMI3_ERROR, "{fmu:?} is terminated");
+            fmi3FreeInstance(c);
+        }
+    }
+}
+
+/// FMI 3.0 §3.2.1: the time a Model Exchange master sets is at least startTime. Past stopTime
+/// it is answered: a variable-step integrator probes there and interpolates back.
+#[test]
+fn model_exchange_time_starts_at_the_start_time() {
+    for (t, answer) in [
+        (0.5, FMI3_ERROR),
+        (1.0, FMI3_OK),
+        (2.0, FMI3_OK),
+        (2.5, FMI3_OK),
+    ] {
+        unsafe {
+            let c = instantiate(Fmu::Plant, ModelExchange);
+            assert_eq!(
+                fmi3EnterInitializationMode(c, false, 0.0, 1.0, true, 2.0),
+                FMI3_OK
+            );
+            assert_eq!(fmi3ExitInitializationMode(c), FMI3_OK);
+            assert_eq!(fmi3EnterContinuousTimeMode(c), FMI3_OK);
+            assert_eq!(fmi3SetTime(c, t), answer, "fmi3SetTime({t}) in [1, 2]");
+            fmi3FreeInstance(c);
+        }
+    }
+}

@@ -93,8 +93,8 @@ pub unsafe extern "C" fn fmi2SetTime(c: Fmi2Component, t: Fmi2Real) -> Fmi2Statu
     with(c, |inst| {
         try_status!(require_type(inst, "fmi2SetTime", FMI2_MODEL_EXCHANGE));
         try_status!(inst.allow("fmi2SetTime", EVENT | CONTINUOUS));
-        if !t.is_finite() {
-            return inst.fail("fmi2SetTime", &format!("time {t} is not finite"));
+        if let Some(why) = inst.time_refusal(t) {
+            return inst.fail("fmi2SetTime", &why);
         }
         inst.time = t;
         FMI2_OK

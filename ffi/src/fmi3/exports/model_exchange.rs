@@ -84,8 +84,8 @@ pub unsafe extern "C" fn fmi3SetTime(c: Fmi3Instance, t: f64) -> Fmi3Status {
         const F: &str = "fmi3SetTime";
         try_status!(require_type(inst, F, FMI2_MODEL_EXCHANGE));
         try_status!(inst.allow(F, CONTINUOUS));
-        if !t.is_finite() {
-            return inst.fail(F, &format!("time {t} is not finite"));
+        if let Some(why) = inst.time_refusal(t) {
+            return inst.fail(F, &why);
         }
         inst.time = t;
         FMI3_OK
