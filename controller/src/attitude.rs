@@ -108,6 +108,23 @@ impl Attitude {
         })
     }
 
+    /// The exponential map: the attitude turned from the identity by the rotation vector `v`
+    /// (axis × angle, rad), `(cos(|v|/2), sin(|v|/2) v/|v|)`; the identity for v = 0. With
+    /// `Λ∘exp(v)` the turn is about body axes, since `Λ̇ = ½Λ∘ω` takes ω in body axes.
+    #[inline]
+    pub fn from_rotation_vector(v: &Vector3<f64>) -> Self {
+        Self {
+            quat: UnitQuaternion::from_scaled_axis(*v),
+        }
+    }
+
+    /// The logarithmic map, inverse of [`Attitude::from_rotation_vector`]: the rotation vector
+    /// (axis × angle, angle in [0, π]) of the q0 ≥ 0 representative.
+    #[inline]
+    pub fn rotation_vector(&self) -> Vector3<f64> {
+        self.positive_scalar().quat.scaled_axis()
+    }
+
     /// From the seed's `D` (inertial to body components). The matrix must be a rotation.
     pub fn from_dcm(d: &Matrix3<f64>) -> Self {
         let r = Rotation3::from_matrix_unchecked(d.transpose());
@@ -272,6 +289,34 @@ mod tests {
     }
 
     proptest! {
+        /// exp and log invert each other, and Λ∘exp(v) is Λ after a turn about the body axis
+        /// v: the body vector along v keeps its inertial direction, and the relative attitude
+        /// Λ̃∘(Λ∘exp(v)) has angle |v|. Checked against the quaternion kinematics Λ̇ = ½Λ∘ω
+        /// integrated by RK4 at a constant body rate ω = v (one second).
+        #[test]
+        fn the_rotation_vector_maps_are_the_body_turn(
+            a in arb_attitude(),
+            v in prop::array::uniform3(-1.5f64..1.5),
+        ) {
+            let v = Vector3::from(v);
+            let turned = a.compose(&Attitude::from_rotation_vector(&v));
+            let back = Attitude::from_rotation_vector(&turned.relative_to(&a).rotation_vector());
+            prop_assert!(back.relative_to(&Attitude::from_rotation_vector(&v)).angle() < 1e-12);
+            prop_assert!((turned.relative_to(&a).angle() - v.norm()).abs() < 1e-12);
+            let mut q = a.as_vector4();
+            let n = 1000;
+            let h = 1.0 / n as f64;
+            for _ in 0..n {
+                let k1 = quaternion_rate(&q, &v);
+                let k2 = quaternion_rate(&(q + k1 * (h / 2.0)), &v);
+                let k3 = quaternion_rate(&(q + k2 * (h / 2.0)), &v);
+                let k4 = quaternion_rate(&(q + k3 * h), &v);
+                q += (k1 + 2.0 * k2 + 2.0 * k3 + k4) * (h / 6.0);
+            }
+            let integrated = Attitude::from_unit_vector4(&q.normalize());
+            prop_assert!(integrated.relative_to(&turned).angle() < 1e-10);
+        }
+
         /// The three-axis law skips the product for an identity reference; this is why that
         /// changes nothing.
         #[test]

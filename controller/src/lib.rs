@@ -8,6 +8,7 @@
 //! - [`wheels`]: the wheel realisation (1.7)–(1.8) with limits and distribution;
 //! - [`bounds`]: accuracy under bounded disturbance (sec. 1.5–1.6) and gain design;
 //! - [`keepout`]: keep-out cones and the slew law of sec. 2.4 (errata 1 sign);
+//! - [`mekf`]: the attitude and gyro-bias estimator (multiplicative EKF), allocation-free;
 //! - [`single_axis`]: single-axis pointing, the standard (2.3) and half-angle (2.4) laws;
 //! - [`guidance`]: references over time;
 //! - [`inertia`]: admissibility of an inertia tensor;
@@ -26,6 +27,7 @@ pub mod guidance;
 pub mod inertia;
 pub mod jet;
 pub mod keepout;
+pub mod mekf;
 pub mod single_axis;
 pub mod solar_pressure;
 pub mod step;

@@ -1,0 +1,425 @@
+//! The multiplicative extended Kalman filter (MEKF) of attitude and gyro bias: Lefferts,
+//! Markley and Shuster (1982); Markley and Crassidis (2014), ch. 6. Fixed-size state, no
+//! allocation and no panic on any path: it is the estimator of the controller's sample step,
+//! and of the flight build.
+//!
+//! Models, body axes, SI units:
+//! - gyro: `ω̃ = ω + β + η_v`, `β̇ = η_u`, with η_v and η_u white, of spectral densities σ_v²
+//!   (angle random walk, rad²/s) and σ_u² (rate random walk, rad²/s³);
+//! - star tracker: `Λ_m = Λ∘exp(ν)`, `ν ~ N(0, R)` in body axes (the tracker's own noise turned
+//!   through its mounting).
+//!
+//! The error state is `x = (δθ, δβ)`, with `Λ = Λ̂∘exp(δθ)` and `β = β̂ + δβ`. From `Λ̇ = ½Λ∘ω`
+//! and `Λ̂̇ = ½Λ̂∘ω̂`, where `ω̂ = ω̃ − β̂`, the error quaternion δ obeys `δ̇ = ½(δ∘ω − ω̂∘δ)`;
+//! with `δ ≈ (1, δθ/2)` its vector part gives, to first order,
+//!
+//! ```text
+//! δθ̇ = −[ω̂×] δθ − δβ − η_v,      δβ̇ = η_u.
+//! ```
+//!
+//! Over a gyro interval Δt with ω̂ held, the estimate turns by `exp(ω̂Δt)` (exact for a
+//! constant rate), and the covariance goes through the transition matrix of that system, in
+//! closed form (with `w = |ω̂|`, `s = sin wΔt`, `c = cos wΔt`, `W = [ω̂×]`):
+//!
+//! ```text
+//! Φ₁₁ = I − W s/w + W² (1 − c)/w²,     Φ₁₂ = −IΔt + W (1 − c)/w² − W² (wΔt − s)/w³,
+//! Φ₂₁ = 0,                              Φ₂₂ = I,
+//! ```
+//!
+//! and the process noise of the interval, `Q₁₁ = (σ_v²Δt + σ_u²Δt³/3) I`,
+//! `Q₁₂ = −σ_u²Δt²/2 I`, `Q₂₂ = σ_u²Δt I` (the rotation of isotropic noise by Φ₁₁ is left out,
+//! a term of order σ_u² w Δt⁴). A tracker sample is a measurement of δθ (`H = [I 0]`), taken as
+//! the rotation vector of `Λ̂⁻¹∘Λ_m`; the gain is applied in Joseph form,
+//! `P⁺ = (I − KH) P (I − KH)ᵀ + K R Kᵀ`, and the correction is reset into the quaternion and
+//! the bias, after which the error is zero again.
+//!
+//! A tracker sample describes the attitude `latency` before it arrives. The filter keeps the
+//! last `N` gyro intervals with the estimate at each one's start: a sample is applied at its
+//! own epoch (the interval holding it is re-flown to the epoch, updated, and every later
+//! interval re-flown with its gyro reading), so that a late sample counts exactly as an
+//! on-time one would have. Samples are taken in the order of their epochs: one describing a
+//! time before the last applied sample is refused ([`MekfError::OutOfOrder`]), as is one
+//! older than the kept intervals.
+
+use crate::attitude::{skew, Attitude};
+use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+
+/// The gyro's noise, as the filter assumes it (Allan-deviation conventions: ARW `N` gives
+/// σ(τ) = N/√τ, RRW `K` gives σ(τ) = K√(τ/3)).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GyroNoise {
+    /// Angle random walk σ_v, rad/√s.
+    pub arw: f64,
+    /// Rate random walk σ_u, rad/s/√s.
+    pub rrw: f64,
+}
+
+/// What the filter knows at one instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Estimate {
+    /// Its time, s.
+    pub t: f64,
+    /// Λ̂, body relative to inertial.
+    pub attitude: Attitude,
+    /// β̂, the gyro bias, rad/s, body axes.
+    pub bias: Vector3<f64>,
+    /// The covariance of (δθ, δβ): rad², rad²/s, rad²/s².
+    pub covariance: Matrix6<f64>,
+}
+
+impl Estimate {
+    /// The 1σ of δθ about each body axis, rad.
+    pub fn attitude_sigma(&self) -> Vector3<f64> {
+        let p = &self.covariance;
+        Vector3::new(p[(0, 0)].sqrt(), p[(1, 1)].sqrt(), p[(2, 2)].sqrt())
+    }
+
+    /// The 1σ of δβ about each body axis, rad/s.
+    pub fn bias_sigma(&self) -> Vector3<f64> {
+        let p = &self.covariance;
+        Vector3::new(p[(3, 3)].sqrt(), p[(4, 4)].sqrt(), p[(5, 5)].sqrt())
+    }
+
+    /// The error state (δθ, δβ) of this estimate against the truth: `δθ` the rotation
+    /// vector of `Λ̂⁻¹∘Λ` (body axes), `δβ = β − β̂`.
+    pub fn error_against(&self, attitude: &Attitude, bias: &Vector3<f64>) -> Vector6<f64> {
+        let dtheta = attitude.relative_to(&self.attitude).rotation_vector();
+        let dbeta = bias - self.bias;
+        Vector6::new(dtheta.x, dtheta.y, dtheta.z, dbeta.x, dbeta.y, dbeta.z)
+    }
+}
+
+/// Why the filter refused an input; the estimate is unchanged.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum MekfError {
+    /// An input is NaN or infinite.
+    #[error("{what} is not finite")]
+    NotFinite {
+        /// Which input.
+        what: &'static str,
+    },
+    /// A gyro sample that does not come after the estimate.
+    #[error("a gyro sample at t = {t} s does not follow the estimate at {now} s")]
+    NotAfter {
+        /// The sample's time.
+        t: f64,
+        /// The estimate's.
+        now: f64,
+    },
+    /// A tracker sample that describes a time after the estimate.
+    #[error("a tracker sample of t = {epoch} s is ahead of the estimate at {now} s")]
+    Ahead {
+        /// The time it describes.
+        epoch: f64,
+        /// The estimate's.
+        now: f64,
+    },
+    /// A tracker sample older than the gyro intervals the filter keeps.
+    #[error("a tracker sample of t = {epoch} s is older than the kept history (from {oldest} s)")]
+    TooOld {
+        /// The time it describes.
+        epoch: f64,
+        /// The oldest time the filter can re-fly from.
+        oldest: f64,
+    },
+    /// A tracker sample describing a time before one already applied: the filter re-flies
+    /// from the last correction, not before it.
+    #[error("a tracker sample of t = {epoch} s is older than the one applied (of {applied} s)")]
+    OutOfOrder {
+        /// The time it describes.
+        epoch: f64,
+        /// The time the last applied sample described.
+        applied: f64,
+    },
+    /// The covariance or the innovation covariance is not positive definite.
+    #[error("the {what} is not positive definite")]
+    NotPositive {
+        /// Which matrix.
+        what: &'static str,
+    },
+}
+
+/// One gyro interval: where it started, the estimate there, and the reading over it.
+#[derive(Clone, Copy, Debug)]
+struct Interval {
+    before: Estimate,
+    duration: f64,
+    gyro: Vector3<f64>,
+}
+
+/// What a tracker update did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Update {
+    /// The innovation's normalised square `rᵀS⁻¹r` (χ² with 3 degrees of freedom for a
+    /// consistent filter).
+    pub nis: f64,
+    /// The gyro intervals re-flown after it (0 for an on-time sample).
+    pub reflown: usize,
+}
+
+/// The filter, keeping the last `N` gyro intervals for late tracker samples.
+#[derive(Clone, Debug)]
+pub struct Mekf<const N: usize = 16> {
+    noise: GyroNoise,
+    now: Estimate,
+    history: [Option<Interval>; N],
+    /// Where the next interval goes in `history` (a ring).
+    next: usize,
+    /// The epoch of the last tracker sample applied.
+    applied: f64,
+}
+
+impl<const N: usize> Mekf<N> {
+    /// A filter starting from `start`, whose covariance must be positive definite.
+    pub fn new(noise: GyroNoise, start: Estimate) -> Result<Self, MekfError> {
+        if !(noise.arw.is_finite() && noise.rrw.is_finite()) || noise.arw < 0.0 || noise.rrw < 0.0 {
+            return Err(MekfError::NotFinite {
+                what: "the gyro noise",
+            });
+        }
+        let finite = start.t.is_finite()
+            && start.bias.iter().all(|b| b.is_finite())
+            && start.attitude.scalar_first().iter().all(|q| q.is_finite());
+        if !finite {
+            return Err(MekfError::NotFinite {
+                what: "the initial estimate",
+            });
+        }
+        if start.covariance.cholesky().is_none() {
+            return Err(MekfError::NotPositive {
+                what: "initial covariance",
+            });
+        }
+        Ok(Self {
+            noise,
+            now: start,
+            history: [None; N],
+            next: 0,
+            applied: f64::NEG_INFINITY,
+        })
+    }
+
+    /// A diagonal initial covariance: `attitude_sigma` (rad) on each axis of δθ and
+    /// `bias_sigma` (rad/s) on each of δβ.
+    pub fn diagonal_covariance(attitude_sigma: f64, bias_sigma: f64) -> Matrix6<f64> {
+        let (a, b) = (attitude_sigma.powi(2), bias_sigma.powi(2));
+        Matrix6::from_diagonal(&Vector6::new(a, a, a, b, b, b))
+    }
+
+    /// The current estimate.
+    #[inline]
+    pub fn estimate(&self) -> &Estimate {
+        &self.now
+    }
+
+    /// The body rate the estimate implies for a gyro reading: `ω̂ = ω̃ − β̂`.
+    #[inline]
+    pub fn rate(&self, gyro: &Vector3<f64>) -> Vector3<f64> {
+        gyro - self.now.bias
+    }
+
+    /// Propagate to `t` with the gyro's mean rate over the interval since the estimate.
+    pub fn propagate(&mut self, t: f64, gyro: &Vector3<f64>) -> Result<(), MekfError> {
+        if !(t.is_finite() && gyro.iter().all(|g| g.is_finite())) {
+            return Err(MekfError::NotFinite {
+                what: "the gyro sample",
+            });
+        }
+        if t <= self.now.t {
+            return Err(MekfError::NotAfter { t, now: self.now.t });
+        }
+        let interval = Interval {
+            before: self.now,
+            duration: t - self.now.t,
+            gyro: *gyro,
+        };
+        self.history[self.next] = Some(interval);
+        self.next = (self.next + 1) % N.max(1);
+        self.now = fly(&self.noise, &self.now, gyro, interval.duration);
+        Ok(())
+    }
+
+    /// Update with a tracker sample: the attitude `measured`, describing time `epoch` (at most
+    /// the estimate's time), with noise covariance `r` in body axes (rad²).
+    pub fn update(
+        &mut self,
+        measured: &Attitude,
+        epoch: f64,
+        r: &Matrix3<f64>,
+    ) -> Result<Update, MekfError> {
+        let finite = epoch.is_finite()
+            && r.iter().all(|v| v.is_finite())
+            && measured.scalar_first().iter().all(|q| q.is_finite());
+        if !finite {
+            return Err(MekfError::NotFinite {
+                what: "the tracker sample",
+            });
+        }
+        let slack = 1e-9 * (1.0 + self.now.t.abs());
+        if epoch > self.now.t + slack {
+            return Err(MekfError::Ahead {
+                epoch,
+                now: self.now.t,
+            });
+        }
+        if epoch < self.applied {
+            return Err(MekfError::OutOfOrder {
+                epoch,
+                applied: self.applied,
+            });
+        }
+        if epoch >= self.now.t - slack {
+            let (updated, nis) = correct(&self.now, measured, r)?;
+            self.now = updated;
+            self.applied = epoch;
+            return Ok(Update { nis, reflown: 0 });
+        }
+        // The kept intervals, and the one that holds the epoch.
+        let slots = N.max(1);
+        let mut holding = None;
+        let mut oldest = self.now.t;
+        for at in 0..slots {
+            if let Some(i) = &self.history[at] {
+                oldest = oldest.min(i.before.t);
+                if i.before.t <= epoch && epoch < i.before.t + i.duration {
+                    holding = Some(at);
+                }
+            }
+        }
+        let Some(first) = holding else {
+            return Err(MekfError::TooOld { epoch, oldest });
+        };
+        let interval = self.history[first].ok_or(MekfError::TooOld { epoch, oldest })?;
+        let start = interval.before;
+        let to_epoch = epoch - start.t;
+        let at_epoch = if to_epoch > 0.0 {
+            fly(&self.noise, &start, &interval.gyro, to_epoch)
+        } else {
+            start
+        };
+        let (updated, nis) = correct(&at_epoch, measured, r)?;
+        // The holding interval becomes its part after the epoch, starting from the corrected
+        // estimate: a later sample re-flies from there, with this correction in it.
+        let rest = Interval {
+            before: updated,
+            duration: interval.duration - to_epoch,
+            gyro: interval.gyro,
+        };
+        self.history[first] = Some(rest);
+        let mut estimate = fly(&self.noise, &updated, &rest.gyro, rest.duration);
+        let mut reflown = 1;
+        let mut at = (first + 1) % slots;
+        while at != self.next {
+            if let Some(i) = self.history[at].as_mut() {
+                i.before = estimate;
+                estimate = fly(&self.noise, &estimate, &i.gyro, i.duration);
+                reflown += 1;
+            }
+            at = (at + 1) % slots;
+        }
+        // Re-flown intervals end where the originals did, up to rounding: keep the clock's.
+        estimate.t = self.now.t;
+        self.now = estimate;
+        self.applied = epoch;
+        Ok(Update { nis, reflown })
+    }
+}
+
+/// The estimate flown over `dt` with the gyro reading `gyro` held: the turn `exp(ω̂ dt)` and
+/// the covariance through Φ and Q (module documentation).
+fn fly(noise: &GyroNoise, from: &Estimate, gyro: &Vector3<f64>, dt: f64) -> Estimate {
+    let rate = gyro - from.bias;
+    let attitude = from
+        .attitude
+        .compose(&Attitude::from_rotation_vector(&(rate * dt)));
+    let phi = transition(&rate, dt);
+    let (v2, u2) = (noise.arw.powi(2), noise.rrw.powi(2));
+    let q11 = v2 * dt + u2 * dt.powi(3) / 3.0;
+    let q12 = -u2 * dt.powi(2) / 2.0;
+    let q22 = u2 * dt;
+    let mut q = Matrix6::zeros();
+    for k in 0..3 {
+        q[(k, k)] = q11;
+        q[(k, k + 3)] = q12;
+        q[(k + 3, k)] = q12;
+        q[(k + 3, k + 3)] = q22;
+    }
+    let p = phi * from.covariance * phi.transpose() + q;
+    Estimate {
+        t: from.t + dt,
+        attitude,
+        bias: from.bias,
+        covariance: (p + p.transpose()) * 0.5,
+    }
+}
+
+/// Φ(Δt) of the error dynamics at the constant rate `w` (module documentation); the series
+/// of each coefficient below |w|Δt = 1e-4, where the closed forms lose their digits.
+fn transition(w: &Vector3<f64>, dt: f64) -> Matrix6<f64> {
+    let wn = w.norm();
+    let x = wn * dt;
+    let big_w = skew(w);
+    let w2 = big_w * big_w;
+    // sin(x)/w, (1 − cos x)/w², (x − sin x)/w³.
+    let (a, b, c) = if x < 1e-4 {
+        (
+            dt * (1.0 - x * x / 6.0),
+            dt * dt * (0.5 - x * x / 24.0),
+            dt.powi(3) * (1.0 / 6.0 - x * x / 120.0),
+        )
+    } else {
+        (
+            x.sin() / wn,
+            (1.0 - x.cos()) / (wn * wn),
+            (x - x.sin()) / wn.powi(3),
+        )
+    };
+    let i = Matrix3::identity();
+    let phi11 = i - big_w * a + w2 * b;
+    let phi12 = -i * dt + big_w * b - w2 * c;
+    let mut phi = Matrix6::identity();
+    phi.fixed_view_mut::<3, 3>(0, 0).copy_from(&phi11);
+    phi.fixed_view_mut::<3, 3>(0, 3).copy_from(&phi12);
+    phi
+}
+
+/// The tracker update of `at` (Joseph form), and the innovation's normalised square.
+fn correct(
+    at: &Estimate,
+    measured: &Attitude,
+    r: &Matrix3<f64>,
+) -> Result<(Estimate, f64), MekfError> {
+    let innovation = measured.relative_to(&at.attitude).rotation_vector();
+    let p = &at.covariance;
+    let p_xh = p.fixed_view::<6, 3>(0, 0).into_owned();
+    let s = p.fixed_view::<3, 3>(0, 0) + r;
+    let s_inv = s
+        .cholesky()
+        .ok_or(MekfError::NotPositive {
+            what: "innovation covariance",
+        })?
+        .inverse();
+    let gain = p_xh * s_inv;
+    let dx = gain * innovation;
+    let mut i_kh = Matrix6::identity();
+    let mut kh = i_kh.fixed_view_mut::<6, 3>(0, 0);
+    kh -= gain;
+    let joseph = i_kh * p * i_kh.transpose() + gain * r * gain.transpose();
+    let dtheta = Vector3::new(dx[0], dx[1], dx[2]);
+    let dbeta = Vector3::new(dx[3], dx[4], dx[5]);
+    let nis = innovation.dot(&(s_inv * innovation));
+    Ok((
+        Estimate {
+            t: at.t,
+            attitude: at
+                .attitude
+                .compose(&Attitude::from_rotation_vector(&dtheta)),
+            bias: at.bias + dbeta,
+            covariance: (joseph + joseph.transpose()) * 0.5,
+        },
+        nis,
+    ))
+}
+
+#[cfg(test)]
+mod tests;

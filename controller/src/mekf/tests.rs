@@ -1,0 +1,221 @@
+//! The MEKF's deterministic properties: exact propagation without noise, the transition and
+//! process-noise matrices against independent forms, late samples equal to on-time ones, and
+//! every refusal. Its statistical consistency (NEES over seeds with real sensor noise) is
+//! tested with the sensor models, in lyra-sim.
+
+use super::*;
+
+const NOISE: GyroNoise = GyroNoise {
+    arw: 1.5e-6,
+    rrw: 1.6e-9,
+};
+
+fn start(t: f64) -> Estimate {
+    Estimate {
+        t,
+        attitude: Attitude::from_axis_angle(&Vector3::new(1.0, 2.0, -0.5), 0.7).unwrap(),
+        bias: Vector3::new(2e-6, -1e-6, 5e-7),
+        covariance: Mekf::<16>::diagonal_covariance(1e-2, 1e-5),
+    }
+}
+
+/// exp(FΔt) of the linearised error dynamics (module documentation) by its power series.
+fn series_transition(w: &Vector3<f64>, dt: f64) -> Matrix6<f64> {
+    let mut f = Matrix6::zeros();
+    f.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-skew(w)));
+    f.fixed_view_mut::<3, 3>(0, 3)
+        .copy_from(&(-Matrix3::identity()));
+    let a = f * dt;
+    let (mut term, mut sum) = (Matrix6::identity(), Matrix6::identity());
+    for k in 1..40 {
+        term = term * a / k as f64;
+        sum += term;
+    }
+    sum
+}
+
+#[test]
+fn the_transition_matrix_is_the_exponential_of_the_error_dynamics() {
+    for (w, dt) in [
+        (Vector3::new(0.3, -0.2, 0.5), 0.1),
+        (Vector3::new(1e-6, 2e-6, 0.0), 0.1),
+        (Vector3::new(0.0, 0.0, 0.0), 0.5),
+        (Vector3::new(2.0, 1.0, -1.5), 1.0),
+    ] {
+        let gap = (transition(&w, dt) - series_transition(&w, dt)).abs().max();
+        assert!(gap < 1e-13, "ω = {w:?}, Δt = {dt}: {gap:e}");
+    }
+}
+
+/// At zero rate Φ = [[I, −IΔt], [0, I]] and the process noise is ∫Φ(s) G Q Gᵀ Φ(s)ᵀ ds with
+/// G = diag(−I, I): the filter's Q, exactly (midpoint quadrature of a cubic is not exact, so
+/// Simpson's rule on the polynomial integrand is used).
+#[test]
+fn the_process_noise_is_the_integral_of_the_noise_through_the_dynamics() {
+    let dt = 0.4;
+    let from = Estimate {
+        covariance: Matrix6::zeros(),
+        bias: Vector3::zeros(),
+        ..start(0.0)
+    };
+    let flown = fly(&NOISE, &from, &Vector3::zeros(), dt);
+    let (v2, u2) = (NOISE.arw.powi(2), NOISE.rrw.powi(2));
+    let integrand = |s: f64| {
+        let phi = series_transition(&Vector3::zeros(), s);
+        let mut gqg = Matrix6::zeros();
+        for k in 0..3 {
+            gqg[(k, k)] = v2;
+            gqg[(k + 3, k + 3)] = u2;
+        }
+        phi * gqg * phi.transpose()
+    };
+    let n = 8;
+    let h = dt / n as f64;
+    let mut q = integrand(0.0) + integrand(dt);
+    for k in 1..n {
+        q += integrand(k as f64 * h) * if k % 2 == 1 { 4.0 } else { 2.0 };
+    }
+    q *= h / 3.0;
+    let scale = q.abs().max();
+    assert!((flown.covariance - q).abs().max() < 1e-12 * scale);
+}
+
+/// Without noise and with the bias known, the estimate is the truth: the truth turns at a
+/// constant body rate (Λ(t) = Λ₀∘exp(ωt), tested against Λ̇ = ½Λ∘ω in attitude.rs), and the
+/// gyro reads ω + β.
+#[test]
+fn a_noise_free_gyro_with_a_known_bias_flies_the_truth() {
+    let s = start(0.0);
+    let mut filter = Mekf::<4>::new(NOISE, s).unwrap();
+    let w = Vector3::new(0.02, -0.01, 0.05);
+    for k in 1..=1000 {
+        filter.propagate(k as f64 * 0.1, &(w + s.bias)).unwrap();
+    }
+    let truth = s
+        .attitude
+        .compose(&Attitude::from_rotation_vector(&(w * 100.0)));
+    let e = filter.estimate();
+    assert!(e.attitude.relative_to(&truth).angle() < 1e-12);
+    assert!((e.t - 100.0).abs() < 1e-9);
+    // The attitude variance grows: by σ_v²·t and the bias's share (P₁₂ terms) at least.
+    assert!(e.covariance[(0, 0)] > s.covariance[(0, 0)] + NOISE.arw.powi(2) * 100.0);
+}
+
+/// A tracker sample that arrives late counts exactly as one applied at its epoch: filter A
+/// meets the epoch at an interval boundary and updates there; filter B flies past it and gets
+/// the sample one and a half gyro intervals later.
+#[test]
+fn a_late_sample_counts_as_an_on_time_one() {
+    let s = start(0.0);
+    let gyro = |k: usize| Vector3::new(0.01 * (k as f64).sin(), 0.02, -0.015);
+    let measured = Attitude::from_axis_angle(&Vector3::new(0.3, -1.0, 0.2), 0.69).unwrap();
+    let r = Matrix3::from_diagonal(&Vector3::new(1e-9, 1e-9, 4e-8));
+    let mut on_time = Mekf::<8>::new(NOISE, s).unwrap();
+    on_time.propagate(0.1, &gyro(0)).unwrap();
+    on_time.propagate(0.15, &gyro(1)).unwrap();
+    on_time.update(&measured, 0.15, &r).unwrap();
+    on_time.propagate(0.2, &gyro(1)).unwrap();
+    on_time.propagate(0.3, &gyro(2)).unwrap();
+    let mut late = Mekf::<8>::new(NOISE, s).unwrap();
+    for (k, t) in [0.1, 0.2, 0.3].into_iter().enumerate() {
+        late.propagate(t, &gyro(k)).unwrap();
+    }
+    let update = late.update(&measured, 0.15, &r).unwrap();
+    assert_eq!(update.reflown, 2);
+    let (a, b) = (on_time.estimate(), late.estimate());
+    assert!(a.attitude.relative_to(&b.attitude).angle() < 1e-15);
+    assert!((a.bias - b.bias).norm() < 1e-18);
+    assert!((a.covariance - b.covariance).abs().max() < 1e-20);
+    // The update did something: the estimate moved toward the measurement.
+    let mut no_update = Mekf::<8>::new(NOISE, s).unwrap();
+    for (k, t) in [0.1, 0.2, 0.3].into_iter().enumerate() {
+        no_update.propagate(t, &gyro(k)).unwrap();
+    }
+    assert!(
+        no_update
+            .estimate()
+            .attitude
+            .relative_to(&b.attitude)
+            .angle()
+            > 1e-3
+    );
+}
+
+/// A precise tracker sample pulls the estimate onto it, and its covariance to about R.
+#[test]
+fn an_update_weighs_the_sample_by_the_covariances() {
+    let s = start(0.0);
+    let mut filter = Mekf::<4>::new(NOISE, s).unwrap();
+    let measured = s
+        .attitude
+        .compose(&Attitude::from_rotation_vector(&Vector3::new(
+            0.01, -0.02, 0.005,
+        )));
+    let sigma: f64 = 1e-5;
+    let r = Matrix3::identity() * sigma * sigma;
+    let u = filter.update(&measured, 0.0, &r).unwrap();
+    let e = filter.estimate();
+    // The posterior of a scalar: P⁺ = P R/(P + R), the mean moved by P/(P + R) of the way.
+    let p: f64 = 1e-4;
+    let posterior = p * sigma * sigma / (p + sigma * sigma);
+    assert!((e.covariance[(0, 0)] / posterior - 1.0).abs() < 1e-9);
+    let left = measured.relative_to(&e.attitude).angle();
+    let expected =
+        Vector3::<f64>::new(0.01, -0.02, 0.005).norm() * sigma * sigma / (p + sigma * sigma);
+    assert!(
+        (left / expected - 1.0).abs() < 1e-3,
+        "{left:e} vs {expected:e}"
+    );
+    // The innovation's χ²: |r|²/(P + R) per axis, summed.
+    let nis = Vector3::<f64>::new(0.01, -0.02, 0.005).norm_squared() / (p + sigma * sigma);
+    assert!((u.nis / nis - 1.0).abs() < 1e-6);
+}
+
+#[test]
+fn bad_inputs_are_refused_and_change_nothing() {
+    let s = start(10.0);
+    let mut bad = s;
+    bad.covariance[(2, 2)] = -1.0;
+    assert!(matches!(
+        Mekf::<4>::new(NOISE, bad),
+        Err(MekfError::NotPositive { .. })
+    ));
+    let noisy = GyroNoise {
+        arw: f64::NAN,
+        rrw: 0.0,
+    };
+    assert!(Mekf::<4>::new(noisy, s).is_err());
+    let mut filter = Mekf::<2>::new(NOISE, s).unwrap();
+    let before = *filter.estimate();
+    let nan = Vector3::new(f64::NAN, 0.0, 0.0);
+    let r = Matrix3::identity() * 1e-10;
+    assert!(filter.propagate(10.1, &nan).is_err());
+    assert_eq!(
+        filter.propagate(10.0, &Vector3::zeros()),
+        Err(MekfError::NotAfter { t: 10.0, now: 10.0 })
+    );
+    assert!(matches!(
+        filter.update(&s.attitude, 10.5, &r),
+        Err(MekfError::Ahead { .. })
+    ));
+    assert!(matches!(
+        filter.update(&s.attitude, 10.0, &(Matrix3::identity() * -1.0)),
+        Err(MekfError::NotPositive { .. })
+    ));
+    assert_eq!(*filter.estimate(), before);
+    // Two kept intervals: a sample three intervals old is too old.
+    for k in 1..=3 {
+        filter
+            .propagate(10.0 + 0.1 * k as f64, &Vector3::zeros())
+            .unwrap();
+    }
+    assert!(matches!(
+        filter.update(&s.attitude, 10.05, &r),
+        Err(MekfError::TooOld { .. })
+    ));
+    filter.update(&s.attitude, 10.25, &r).unwrap();
+    assert!(matches!(
+        filter.update(&s.attitude, 10.22, &r),
+        Err(MekfError::OutOfOrder { .. })
+    ));
+}
