@@ -24,4 +24,5 @@ pub mod keepout_mc;
 pub mod observe;
 pub mod recording;
 pub mod scenario;
+pub mod sensors;
 pub mod simulation;

@@ -1,0 +1,164 @@
+//! A star tracker: the attitude, with its noise in the tracker's own frame (small angles
+//! across the boresight, a larger one about it), describing the instant `latency` before the
+//! sample arrives, and nothing while a bright body lies inside one of its exclusion cones.
+//!
+//! Noise: the tracker measures `C_tb D` (inertial → tracker) turned by a small rotation ν_t of
+//! its frame, `ν_t ~ N(0, diag(σ_c², σ_c², σ_a²))`. Through the mounting `C_bt` (tracker →
+//! body, whose columns are the tracker's axes in body axes) the body attitude it reports is
+//! `Λ_m = Λ∘exp(ν_b)` with `ν_b = C_bt ν_t`, so its covariance in body axes is
+//! `R = C_bt diag(σ_c², σ_c², σ_a²) C_btᵀ`, which the MEKF takes.
+
+use super::{at_least, SensorError};
+use lyra_controller::Attitude;
+use nalgebra::{Matrix3, Vector3};
+use rand::rngs::Xoshiro256PlusPlus;
+use rand::RngExt;
+use rand_distr::StandardNormal;
+
+/// A cone about an inertial direction that blinds the tracker while its boresight is inside.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Exclusion {
+    /// The bright body's direction, inertial, unit.
+    pub direction: Vector3<f64>,
+    /// The cone's half-angle, rad.
+    pub half_angle: f64,
+}
+
+/// A star tracker as a datasheet and a mounting give it, in SI units.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StarTrackerSpec {
+    /// The boresight (the tracker frame's z) in body axes.
+    pub boresight: Vector3<f64>,
+    /// The tracker frame's x in body axes, made orthogonal to the boresight; None: the body
+    /// axis least aligned with the boresight.
+    pub x_axis: Option<Vector3<f64>>,
+    /// 1σ of each angle across the boresight, rad.
+    pub noise_cross: f64,
+    /// 1σ of the angle about the boresight, rad.
+    pub noise_about: f64,
+    /// Samples per second.
+    pub rate_hz: f64,
+    /// How long before its arrival the attitude of a sample was taken, s.
+    pub latency: f64,
+    /// The cones that blind it.
+    pub exclusions: Vec<Exclusion>,
+}
+
+/// One tracker with its noise stream.
+#[derive(Clone, Debug)]
+pub struct StarTracker {
+    spec: StarTrackerSpec,
+    /// Tracker → body: the tracker's x, y, z (boresight) in body axes, as columns.
+    body_from_tracker: Matrix3<f64>,
+    rng: Xoshiro256PlusPlus,
+}
+
+fn unit(field: &'static str, v: &Vector3<f64>) -> Result<Vector3<f64>, SensorError> {
+    let n = v.norm();
+    if n.is_finite() && n > 1e-12 {
+        Ok(v / n)
+    } else {
+        Err(SensorError {
+            field,
+            value: format!("{:?}", v.as_slice()),
+            why: "must be a finite, non-zero direction",
+        })
+    }
+}
+
+impl StarTracker {
+    /// A tracker of `spec` drawing its noise from `rng` (see [`super::stream`]).
+    pub fn new(spec: StarTrackerSpec, rng: Xoshiro256PlusPlus) -> Result<Self, SensorError> {
+        let z = unit("star_tracker.boresight", &spec.boresight)?;
+        let x_hint = match spec.x_axis {
+            Some(x) => unit("star_tracker.x_axis", &x)?,
+            None => {
+                let k = z.iamin();
+                Vector3::ith(k, 1.0)
+            }
+        };
+        let x = x_hint - z * z.dot(&x_hint);
+        let x = unit("star_tracker.x_axis", &x).map_err(|mut e| {
+            e.why = "must not lie along the boresight";
+            e
+        })?;
+        let y = z.cross(&x);
+        at_least(
+            "star_tracker.noise_cross",
+            spec.noise_cross,
+            f64::MIN_POSITIVE,
+        )?;
+        at_least(
+            "star_tracker.noise_about",
+            spec.noise_about,
+            f64::MIN_POSITIVE,
+        )?;
+        at_least("star_tracker.rate_hz", spec.rate_hz, f64::MIN_POSITIVE)?;
+        at_least("star_tracker.latency", spec.latency, 0.0)?;
+        let mut exclusions = Vec::with_capacity(spec.exclusions.len());
+        for e in &spec.exclusions {
+            let direction = unit("star_tracker.exclusions.direction", &e.direction)?;
+            let half_angle = at_least("star_tracker.exclusions.half_angle", e.half_angle, 0.0)?;
+            if half_angle >= std::f64::consts::PI {
+                return Err(SensorError {
+                    field: "star_tracker.exclusions.half_angle",
+                    value: half_angle.to_string(),
+                    why: "must be under 180°",
+                });
+            }
+            exclusions.push(Exclusion {
+                direction,
+                half_angle,
+            });
+        }
+        Ok(Self {
+            spec: StarTrackerSpec { exclusions, ..spec },
+            body_from_tracker: Matrix3::from_columns(&[x, y, z]),
+            rng,
+        })
+    }
+
+    /// Seconds between samples.
+    pub fn period(&self) -> f64 {
+        1.0 / self.spec.rate_hz
+    }
+
+    /// How long before its arrival a sample's attitude was taken, s.
+    pub fn latency(&self) -> f64 {
+        self.spec.latency
+    }
+
+    /// Tracker → body: the tracker's axes in body axes, as columns.
+    pub fn body_from_tracker(&self) -> &Matrix3<f64> {
+        &self.body_from_tracker
+    }
+
+    /// The covariance of a sample's error in body axes, rad² (`R`, module documentation).
+    pub fn covariance(&self) -> Matrix3<f64> {
+        let (c, a) = (self.spec.noise_cross.powi(2), self.spec.noise_about.powi(2));
+        let d = Matrix3::from_diagonal(&Vector3::new(c, c, a));
+        self.body_from_tracker * d * self.body_from_tracker.transpose()
+    }
+
+    /// True while the boresight, at the attitude `truth`, lies inside an exclusion cone.
+    pub fn blinded(&self, truth: &Attitude) -> bool {
+        let boresight = truth.to_inertial(&self.body_from_tracker.column(2).into_owned());
+        self.spec
+            .exclusions
+            .iter()
+            .any(|e| boresight.dot(&e.direction).clamp(-1.0, 1.0).acos() < e.half_angle)
+    }
+
+    /// The sample of the true attitude `truth` (at the sample's epoch), or None while blinded.
+    /// The noise is drawn either way, so that a sample's noise does not depend on whether
+    /// earlier ones were blinded.
+    pub fn measure(&mut self, truth: &Attitude) -> Option<Attitude> {
+        let in_tracker = Vector3::new(
+            self.spec.noise_cross * self.rng.sample::<f64, _>(StandardNormal),
+            self.spec.noise_cross * self.rng.sample::<f64, _>(StandardNormal),
+            self.spec.noise_about * self.rng.sample::<f64, _>(StandardNormal),
+        );
+        let in_body = self.body_from_tracker * in_tracker;
+        (!self.blinded(truth)).then(|| truth.compose(&Attitude::from_rotation_vector(&in_body)))
+    }
+}
