@@ -52,9 +52,9 @@ pub enum Rejection {
         /// Why.
         message: String,
     },
-    /// The plant could not be built from the drawn scenario.
-    #[error("plant: {0}")]
-    Plant(PlantError),
+    /// The loop (its plant, sensors or estimator) could not be built from the drawn scenario.
+    #[error("cannot build the loop: {0}")]
+    Build(crate::simulation::BuildError),
     /// The run stopped with an error.
     #[error("simulation failed: {0}")]
     Failed(PlantError),
@@ -228,7 +228,7 @@ fn run_one(spec: &CampaignSpec, base: &toml::Table, nominal: &Attitude, index: u
     let outcome = d.scenario.and_then(|drawn| match drawn {
         Drawn::ClosedLoop(mut s) => {
             s.record_every = 1;
-            let mut sim = Simulation::from_scenario(*s).map_err(Rejection::Plant)?;
+            let mut sim = Simulation::from_scenario(*s).map_err(Rejection::Build)?;
             let (rec, stats) = sim.run(|_| {}).map_err(Rejection::Failed)?;
             Ok(RunMetrics::ClosedLoop(Metrics::from_run(&rec, &stats)))
         }

@@ -383,6 +383,7 @@ pub fn run_case(index: usize, seed: u64) -> CaseResult {
             rate: 1e-5,
             hold: 10.0,
         }),
+        knowledge: None,
     };
     let (_, stats) = sim.run(|_| {}).expect("the analytic plant does not fail");
     let slew = stats.slew.expect("a slew reports slew figures");

@@ -21,6 +21,7 @@ pub mod desat;
 pub mod error;
 pub mod ground_track;
 pub mod keepout_mc;
+pub mod knowledge;
 pub mod observe;
 pub mod recording;
 pub mod scenario;

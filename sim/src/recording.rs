@@ -52,6 +52,49 @@ pub const SLEW_COLUMNS: [&str; 7] = [
     "near_saddle",
 ];
 
+/// Columns an estimated run adds (ARCHITECTURE.md's sensor and estimator names): the gyro's
+/// reading, the estimate, its error against the truth (the rotation vector of `Λ̂̃∘Λ`, body
+/// axes) and its 1σ, the bias estimate, its 1σ and the truth. Then [`tracker_columns`] for
+/// each star tracker.
+pub const ESTIMATION_COLUMNS: [&str; 22] = [
+    "gyro_x_rad_s",
+    "gyro_y_rad_s",
+    "gyro_z_rad_s",
+    "q_est_w",
+    "q_est_x",
+    "q_est_y",
+    "q_est_z",
+    "est_err_x_rad",
+    "est_err_y_rad",
+    "est_err_z_rad",
+    "est_sigma_x_rad",
+    "est_sigma_y_rad",
+    "est_sigma_z_rad",
+    "bias_est_x_rad_s",
+    "bias_est_y_rad_s",
+    "bias_est_z_rad_s",
+    "bias_sigma_x_rad_s",
+    "bias_sigma_y_rad_s",
+    "bias_sigma_z_rad_s",
+    "bias_x_rad_s",
+    "bias_y_rad_s",
+    "bias_z_rad_s",
+];
+
+/// Star tracker `i`'s columns (from 1): `st<i>_valid` (1 while its last sample is fresh and
+/// saw the stars), `st<i>_q_w..z` (the attitude it reported, held; NaN before the first),
+/// `st<i>_t` (the time that sample describes).
+pub fn tracker_columns(i: usize) -> [String; 6] {
+    [
+        format!("st{i}_valid"),
+        format!("st{i}_q_w"),
+        format!("st{i}_q_x"),
+        format!("st{i}_q_y"),
+        format!("st{i}_q_z"),
+        format!("st{i}_t"),
+    ]
+}
+
 /// Push the first 15 of [`BASE_COLUMNS`] (`t` to `err_angle`) for one instant.
 pub fn push_state_columns(
     out: &mut Vec<f64>,

@@ -12,6 +12,7 @@ mod controller;
 pub mod desat;
 mod disturbance;
 mod integrator;
+mod knowledge;
 mod locator;
 mod orbit;
 mod rapier;
@@ -21,6 +22,7 @@ mod spacecraft;
 
 pub use attitude::{polar_deg, shortest_turn};
 pub use disturbance::{read_torque_table, TableError};
+pub use knowledge::KnowledgeSpec;
 pub use lyra_controller::inertia::validate as validate_inertia;
 
 use crate::control::Control;
@@ -68,6 +70,14 @@ struct File {
     #[serde(default)]
     plant: rapier::PlantName,
     rapier: Option<rapier::RapierFile>,
+    #[serde(default)]
+    knowledge: knowledge::KnowledgeName,
+    #[serde(default)]
+    seed: u64,
+    #[serde(default)]
+    star_tracker: Vec<knowledge::StarTrackerFile>,
+    gyro: Option<knowledge::GyroFile>,
+    estimator: Option<knowledge::EstimatorFile>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -144,6 +154,8 @@ pub struct Scenario {
     pub plots: bool,
     /// What the run should tell its user about how the file was read (for `summary.json`).
     pub notes: Vec<String>,
+    /// Estimated knowledge (sensors and the MEKF); None: the controller sees the truth.
+    pub knowledge: Option<KnowledgeSpec>,
 }
 
 impl Scenario {
@@ -281,6 +293,20 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         }
     }
     let rapier_spec = scene.filter(|_| raw.plant == rapier::PlantName::Rapier);
+    let files = knowledge::KnowledgeFiles {
+        knowledge: raw.knowledge,
+        seed: raw.seed,
+        star_tracker: &raw.star_tracker,
+        gyro: raw.gyro.as_ref(),
+        estimator: raw.estimator.as_ref(),
+    };
+    let knowledge = knowledge::knowledge(loc, &files, control_period)?;
+    if knowledge.is_some() && matches!(control, Control::Slew(_)) {
+        return Err(loc.error(
+            "knowledge",
+            "a keep-out slew flies on the true state: its certificate assumes the attitude is known, and one that takes the estimator's error bound is not built yet".into(),
+        ));
+    }
     if raw.output.every == 0 {
         return Err(loc.error("output.every", "0 must be at least 1".into()));
     }
@@ -302,6 +328,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         record_every: raw.output.every,
         plots: raw.output.plots,
         notes,
+        knowledge,
     })
 }
 

@@ -8,13 +8,16 @@
 //! [`Plant::advance`].
 
 use crate::control::{Control, StopRule};
+use crate::knowledge::{Knowledge, KnowledgeError};
 use crate::observe::progress::Progress;
 use crate::observe::recorder::Recorder;
 use crate::observe::slew::SlewMonitor;
 use crate::observe::stop::StopWatch;
 use crate::observe::tally::{RunStats, Tally};
 use crate::observe::{Flow, Observer, SampleView};
-use crate::recording::{Recording, BASE_COLUMNS, EXTRA_COLUMNS, SLEW_COLUMNS};
+use crate::recording::{
+    tracker_columns, Recording, BASE_COLUMNS, ESTIMATION_COLUMNS, EXTRA_COLUMNS, SLEW_COLUMNS,
+};
 use crate::scenario::Scenario;
 use lyra_controller::step::ControllerStep;
 use lyra_controller::{BodyState, WheelArray};
@@ -47,6 +50,20 @@ pub struct Simulation {
     pub record_every: u64,
     /// Stop early once converged (None: run the whole duration).
     pub stop: Option<StopRule>,
+    /// Estimated knowledge: the controller flies on the MEKF fed by the sensors (None: it
+    /// sees the true state).
+    pub knowledge: Option<Knowledge>,
+}
+
+/// Why a scenario's loop could not be built.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum BuildError {
+    /// The plant refused its part.
+    #[error(transparent)]
+    Plant(#[from] PlantError),
+    /// The sensors or the estimator refused theirs.
+    #[error(transparent)]
+    Knowledge(#[from] KnowledgeError),
 }
 
 /// Everything that watches a [`Simulation::run`].
@@ -92,6 +109,10 @@ impl Observer for RunObservers<'_> {
 /// The loop over samples `0..=samples` of `period` seconds: at each, the controller's sample,
 /// the observers, then the plant's advance with the command held. Ends after the last sample
 /// or when an observer stops it; returns the number of holds advanced.
+///
+/// With `knowledge`, the controller samples on what the estimator knows, and each hold is
+/// flown from sensor event to sensor event ([`Knowledge::hold`]); without it, on the true state
+/// with one advance per hold.
 #[allow(clippy::too_many_arguments)]
 fn closed_loop<P: Plant + ?Sized, E: TorqueModel, O: Observer>(
     plant: &mut P,
@@ -102,17 +123,22 @@ fn closed_loop<P: Plant + ?Sized, E: TorqueModel, O: Observer>(
     samples: u64,
     rates: &mut [f64],
     observers: &mut O,
+    mut knowledge: Option<&mut Knowledge>,
 ) -> Result<u64, PlantError> {
     let watch_steps = observers.watches_steps();
     for k in 0..=samples {
         // Through i64: one conversion instruction, where u64 → f64 takes several.
         let t = (k as i64) as f64 * period;
         let state = plant.body_state();
+        let seen = match &knowledge {
+            None => state,
+            Some(knowledge) => knowledge.seen(&state),
+        };
         let m_known = match known {
             None => Vector3::zeros(),
-            Some(known) => known.torque(t, &state.attitude, &state.w),
+            Some(known) => known.torque(t, &seen.attitude, &seen.w),
         };
-        let (law, real) = step.sample(t, &state, plant.wheel_momenta(), &m_known, rates);
+        let (law, real) = step.sample(t, &seen, plant.wheel_momenta(), &m_known, rates);
         let at = SampleView {
             k,
             t,
@@ -122,6 +148,7 @@ fn closed_loop<P: Plant + ?Sized, E: TorqueModel, O: Observer>(
             law: &law,
             real: &real,
             step,
+            knowledge: knowledge.as_deref(),
         };
         if observers.sample(&at, plant) == Flow::Stop || k == samples {
             return Ok(k);
@@ -130,10 +157,18 @@ fn closed_loop<P: Plant + ?Sized, E: TorqueModel, O: Observer>(
             hdot: real.hdot,
             wheel_rates: rates,
         };
-        if watch_steps {
-            plant.advance_observed(period, &cmd, environment, &mut |t, s| observers.step(t, s))?;
-        } else {
-            plant.advance(period, &cmd, environment)?;
+        let mut advance = |plant: &mut P, dt: f64| {
+            if watch_steps {
+                plant.advance_observed(dt, &cmd, environment, &mut |t, s| observers.step(t, s))
+            } else {
+                plant.advance(dt, &cmd, environment)
+            }
+        };
+        match knowledge.as_deref_mut() {
+            None => advance(plant, period)?,
+            Some(knowledge) => {
+                knowledge.hold(plant, t, period, &mut advance, &|p: &P| p.body_state())?
+            }
         }
     }
     Ok(samples)
@@ -141,7 +176,7 @@ fn closed_loop<P: Plant + ?Sized, E: TorqueModel, O: Observer>(
 
 impl Simulation {
     /// Build the loop a scenario describes.
-    pub fn from_scenario(s: Scenario) -> Result<Self, PlantError> {
+    pub fn from_scenario(s: Scenario) -> Result<Self, BuildError> {
         let (environment, known) = s.torque_sums();
         let wheels = s.wheels;
         let plant = match &s.rapier {
@@ -160,7 +195,6 @@ impl Simulation {
             )),
         };
         Ok(Self {
-            plant,
             control: s.control,
             inertia: s.inertia,
             wheels,
@@ -170,6 +204,11 @@ impl Simulation {
             duration: s.duration,
             record_every: s.record_every,
             stop: None,
+            knowledge: match &s.knowledge {
+                None => None,
+                Some(spec) => Some(Knowledge::new(spec, &plant.body_state())?),
+            },
+            plant,
         })
     }
 
@@ -184,6 +223,10 @@ impl Simulation {
                 columns.extend(SLEW_COLUMNS.iter().map(|s| s.to_string()));
                 columns.extend(slew.user_zones.iter().map(|z| format!("margin_{}", z.name)));
             }
+        }
+        if let Some(k) = &self.knowledge {
+            columns.extend(ESTIMATION_COLUMNS.iter().map(|s| s.to_string()));
+            columns.extend((1..=k.trackers()).flat_map(tracker_columns));
         }
         columns
     }
@@ -215,8 +258,12 @@ impl Simulation {
             control_period,
             record_every,
             stop,
+            knowledge,
             ..
         } = self;
+        // A run consumes its knowledge (the sensors' streams and the filter), as it does the
+        // plant's state.
+        let mut knowledge = knowledge.take();
         let period = *control_period;
         let step = control.step(inertia, wheels, period);
         let reference = match &*control {
@@ -246,9 +293,17 @@ impl Simulation {
         // Each plant's step is compiled into the loop, and so is the knowledge that nothing
         // disturbs it.
         let holds = match plant {
-            AnyPlant::Analytic(p) if environment.is_zero() => {
-                closed_loop(p, &NoTorque, known, &step, period, samples, &mut rates, obs)
-            }
+            AnyPlant::Analytic(p) if environment.is_zero() => closed_loop(
+                p,
+                &NoTorque,
+                known,
+                &step,
+                period,
+                samples,
+                &mut rates,
+                obs,
+                knowledge.as_mut(),
+            ),
             AnyPlant::Analytic(p) => closed_loop(
                 p,
                 &*environment,
@@ -258,6 +313,7 @@ impl Simulation {
                 samples,
                 &mut rates,
                 obs,
+                knowledge.as_mut(),
             ),
             AnyPlant::Rapier(p) => closed_loop(
                 p.as_mut(),
@@ -268,6 +324,7 @@ impl Simulation {
                 samples,
                 &mut rates,
                 obs,
+                knowledge.as_mut(),
             ),
         }?;
         let mut stats = RunStats {
@@ -287,6 +344,7 @@ impl Simulation {
         tally.report(&mut stats);
         stats.stopped_converged = stop.is_some_and(|s| s.fired);
         stats.slew = slew.map(|s| s.finish(stats.lyapunov_initial));
+        stats.knowledge = knowledge.map(|k| k.finish(&plant.body_state()));
         progress.done();
         Ok((recorder.recording, stats))
     }

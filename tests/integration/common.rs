@@ -88,6 +88,7 @@ impl Loop {
             duration: self.duration,
             record_every: 1,
             stop: None,
+            knowledge: None,
         };
         sim.run(|_| {}).unwrap()
     }

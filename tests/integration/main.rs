@@ -17,6 +17,7 @@ mod conservation;
 mod convergence;
 mod desat;
 mod desat_sun;
+mod estimated;
 mod keepout;
 mod long_run;
 mod lyapunov;

@@ -10,6 +10,7 @@ pub mod slew;
 pub mod stop;
 pub mod tally;
 
+use crate::knowledge::Knowledge;
 use lyra_controller::step::{ControllerStep, Guidance, LawSample};
 use lyra_controller::{BodyState, Realisation};
 use lyra_plant::Plant;
@@ -43,6 +44,8 @@ pub struct SampleView<'a> {
     pub real: &'a Realisation,
     /// The controller that produced them.
     pub step: &'a ControllerStep<'a>,
+    /// What the controller knew, when it flew on an estimate (None: the true state).
+    pub knowledge: Option<&'a Knowledge>,
 }
 
 /// What every law reports at a sample, for the recording and the run's figures.
@@ -77,12 +80,28 @@ impl SampleView<'_> {
         match (self.law, &self.step.guidance) {
             (LawSample::Track(out), Guidance::Track { law, .. }) => {
                 let full = law.diagnose(out, self.step.inertia);
-                Figures {
-                    m_ctrl: full.m_ctrl,
-                    lyapunov: full.lyapunov,
-                    err_angle: full.err_angle,
-                    w_rel: full.w_rel,
-                    err: with_length(out.error.positive_scalar().vector(), full.err_angle),
+                match self.knowledge {
+                    None => Figures {
+                        m_ctrl: full.m_ctrl,
+                        lyapunov: full.lyapunov,
+                        err_angle: full.err_angle,
+                        w_rel: full.w_rel,
+                        err: with_length(out.error.positive_scalar().vector(), full.err_angle),
+                    },
+                    // The law's error is the estimate's, Λ_ref̃∘Λ̂; the pointing error is the
+                    // truth's, Λ_ref̃∘Λ = (Λ_ref̃∘Λ̂)∘(Λ̂̃∘Λ). V and ω_rel stay the law's own.
+                    Some(k) => {
+                        let knowledge_error =
+                            self.state.attitude.relative_to(&k.estimate().attitude);
+                        let error = out.error.compose(&knowledge_error);
+                        Figures {
+                            m_ctrl: full.m_ctrl,
+                            lyapunov: full.lyapunov,
+                            err_angle: error.angle(),
+                            w_rel: full.w_rel,
+                            err: error.rotation_vector(),
+                        }
+                    }
                 }
             }
             (LawSample::KeepOut(out), Guidance::KeepOut(law)) => {

@@ -85,6 +85,26 @@ impl<'a> Recorder<'a> {
                 data.push(region_at(z, at.t).margin(&n));
             }
         }
+        if let Some(k) = at.knowledge {
+            let e = k.estimate();
+            let q = e.attitude.scalar_first();
+            let err = e.error_against(&at.state.attitude, &k.true_bias());
+            let (g, sa, b, sb, tb) = (
+                k.gyro_reading(),
+                e.attitude_sigma(),
+                e.bias,
+                e.bias_sigma(),
+                k.true_bias(),
+            );
+            data.extend_from_slice(&[g.x, g.y, g.z, q[0], q[1], q[2], q[3]]);
+            data.extend_from_slice(&[err[0], err[1], err[2], sa.x, sa.y, sa.z]);
+            data.extend_from_slice(&[b.x, b.y, b.z, sb.x, sb.y, sb.z, tb.x, tb.y, tb.z]);
+            for i in 0..k.trackers() {
+                let (valid, seen, epoch) = k.tracker_view(i, at.t);
+                let q = seen.map_or([f64::NAN; 4], |a| a.scalar_first());
+                data.extend_from_slice(&[valid as u8 as f64, q[0], q[1], q[2], q[3], epoch]);
+            }
+        }
         if self.scene {
             self.recording.frames.push((at.t, plant.body_poses()));
         }

@@ -41,6 +41,9 @@ pub struct RunStats {
     /// Keep-out slew figures (slews only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub slew: Option<SlewStats>,
+    /// The estimator's figures (estimated knowledge only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub knowledge: Option<crate::knowledge::KnowledgeStats>,
 }
 
 /// The running figures. `if`, not f64::max, in these: the same for non-NaN values, and no
@@ -103,7 +106,16 @@ impl Observer for Tally {
     fn sample<P: Plant + ?Sized>(&mut self, at: &SampleView, _plant: &P) -> Flow {
         match at.law {
             LawSample::Track(out) => {
-                let abs_q0 = out.error.q0().abs();
+                // The pointing error is the truth's: on an estimate, the law's error composed
+                // with the estimate's (the hot path of truth runs keeps the law's own q0).
+                let abs_q0 = match at.knowledge {
+                    None => out.error.q0().abs(),
+                    Some(k) => out
+                        .error
+                        .compose(&at.state.attitude.relative_to(&k.estimate().attitude))
+                        .q0()
+                        .abs(),
+                };
                 if abs_q0 < self.min_abs_q0 {
                     self.min_abs_q0 = abs_q0;
                 }

@@ -93,6 +93,13 @@ impl Gyro {
         )
     }
 
+    /// A reading of the body rate `w` at the start, before there is an interval to integrate
+    /// over: the rate through the scale factor, the bias, and one sample's angle random walk.
+    pub fn instantaneous(&mut self, w: &Vector3<f64>) -> Vector3<f64> {
+        let sigma = self.spec.arw * self.spec.rate_hz.sqrt();
+        w + self.spec.scale_factor.component_mul(w) + self.bias + self.normal3() * sigma
+    }
+
     /// The sample over `dt` seconds in which the true attitude went from `from` to `to`.
     pub fn sample(&mut self, from: &Attitude, to: &Attitude, dt: f64) -> Vector3<f64> {
         let mean_rate = to.relative_to(from).rotation_vector() / dt;

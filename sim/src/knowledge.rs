@@ -1,0 +1,337 @@
+//! Estimated knowledge in the loop: the gyro and star trackers sampled at their own instants
+//! on the loop's clock, and the MEKF (`lyra_controller::mekf`) fed from them. The controller
+//! then samples on `Λ̂` and `ω̂ = ω̃ − β̂` instead of the true state (the wheels' momenta are
+//! measured exactly, by their tachometers).
+//!
+//! The clock: within each control hold the plant is advanced from event to event, the events
+//! being the gyro's samples (which fall on every control sample: the scenario requires a
+//! whole number of them per period) and each tracker's epochs, `j/rate − latency`. At an
+//! epoch the tracker takes the true attitude, and the sample waits until it arrives
+//! (`latency` later); at each gyro sample the filter propagates, then takes every sample that
+//! has arrived, in epoch order, at its epoch.
+
+use crate::scenario::KnowledgeSpec;
+use crate::sensors::{stream, Gyro, GyroSpec, SensorError, StarTracker};
+use lyra_controller::mekf::{Estimate, Mekf, MekfError};
+use lyra_controller::{Attitude, BodyState};
+use lyra_plant::PlantError;
+use nalgebra::{Matrix3, Vector3};
+use rand::RngExt;
+use rand_distr::StandardNormal;
+use serde::Serialize;
+
+/// How many gyro intervals the filter keeps for late tracker samples.
+pub const KEPT_INTERVALS: usize = 64;
+
+/// The streams of a run: which sensor draws from which (with the seed, `sensors::stream`).
+const STREAM_GYRO: u64 = 1;
+const STREAM_TRACKER: u64 = 2;
+const STREAM_PRIOR: u64 = 3;
+
+/// Why the loop's knowledge could not be built or went wrong.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum KnowledgeError {
+    /// A sensor refused its specification.
+    #[error(transparent)]
+    Sensor(#[from] SensorError),
+    /// The filter refused its start or an input it cannot do without.
+    #[error("the estimator: {0}")]
+    Filter(#[from] MekfError),
+    /// A tracker's latency is more than the filter keeps.
+    #[error("star_tracker[{index}].latency_s = {latency}: more than the {kept} gyro intervals ({seconds} s) the estimator keeps for late samples")]
+    Latency {
+        /// The tracker.
+        index: usize,
+        /// Its latency, s.
+        latency: f64,
+        /// The intervals kept.
+        kept: usize,
+        /// Their span, s.
+        seconds: f64,
+    },
+}
+
+/// The figures of a run's knowledge, for `summary.json`.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct KnowledgeStats {
+    /// The run's seed.
+    pub seed: u64,
+    /// Largest estimation error angle after the first tracker sample, rad.
+    pub max_est_err_rad: f64,
+    /// At the end, rad.
+    pub final_est_err_rad: f64,
+    /// RMS over the gyro samples after the first tracker sample, rad.
+    pub rms_est_err_rad: f64,
+    /// Tracker samples taken into the filter.
+    pub tracker_samples: u64,
+    /// Tracker epochs when it was blinded.
+    pub blinded_samples: u64,
+    /// Tracker samples the filter refused (too late for its kept intervals, out of order).
+    pub refused_samples: u64,
+}
+
+struct Tracker {
+    sensor: StarTracker,
+    /// The index of its next sample: it arrives at `next / rate` and describes `latency` before.
+    next: u64,
+    /// The last sample that arrived: its arrival, its epoch and what it saw (None: blinded).
+    last: Option<(f64, f64, Option<Attitude>)>,
+}
+
+struct Pending {
+    tracker: usize,
+    arrival: f64,
+    epoch: f64,
+    seen: Option<Attitude>,
+}
+
+/// The loop's knowledge: sensors, the filter, and what is in flight between them.
+pub struct Knowledge {
+    gyro: Gyro,
+    trackers: Vec<Tracker>,
+    filter: Mekf<KEPT_INTERVALS>,
+    /// The next gyro sample's index (at `next_gyro · period`).
+    next_gyro: u64,
+    /// The true attitude at the last gyro sample.
+    at_last_gyro: Attitude,
+    /// The last gyro reading, rad/s.
+    reading: Vector3<f64>,
+    pending: Vec<Pending>,
+    seed: u64,
+    sum_err2: f64,
+    counted: u64,
+    max_err: f64,
+    stats: KnowledgeStats,
+}
+
+/// Times closer than this are one instant (the clock's rounding).
+fn same_time(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * (1.0 + a.abs().max(b.abs()))
+}
+
+impl Knowledge {
+    /// The sensors and the filter of `spec`, for a run starting from `truth` at t = 0.
+    pub fn new(spec: &KnowledgeSpec, truth: &BodyState) -> Result<Self, KnowledgeError> {
+        let mut prior = stream(spec.seed, STREAM_PRIOR, 0);
+        let mut draw3 = |sigma: f64| {
+            Vector3::new(
+                prior.sample::<f64, _>(StandardNormal),
+                prior.sample::<f64, _>(StandardNormal),
+                prior.sample::<f64, _>(StandardNormal),
+            ) * sigma
+        };
+        let turn = draw3(spec.attitude_sigma);
+        let drawn_bias = draw3(spec.bias_sigma);
+        let gyro_spec = GyroSpec {
+            bias: if spec.bias_drawn {
+                drawn_bias
+            } else {
+                spec.gyro.bias
+            },
+            ..spec.gyro
+        };
+        let mut gyro = Gyro::new(gyro_spec, stream(spec.seed, STREAM_GYRO, 0))?;
+        let kept = KEPT_INTERVALS as f64 * gyro.period();
+        let mut trackers = Vec::with_capacity(spec.trackers.len());
+        for (i, t) in spec.trackers.iter().enumerate() {
+            // A sample is re-flown from the interval holding its epoch: the latency plus the
+            // wait for the next gyro sample must stay within the kept intervals.
+            if t.latency + gyro.period() >= kept {
+                return Err(KnowledgeError::Latency {
+                    index: i,
+                    latency: t.latency,
+                    kept: KEPT_INTERVALS,
+                    seconds: kept,
+                });
+            }
+            let sensor = StarTracker::new(t.clone(), stream(spec.seed, STREAM_TRACKER, i as u64))?;
+            // The first sample whose epoch is not before the start.
+            let next = ((t.latency * t.rate_hz - 1e-9).ceil() as u64).max(1);
+            trackers.push(Tracker {
+                sensor,
+                next,
+                last: None,
+            });
+        }
+        let start = Estimate {
+            t: 0.0,
+            attitude: truth
+                .attitude
+                .compose(&Attitude::from_rotation_vector(&turn)),
+            bias: Vector3::zeros(),
+            covariance: Mekf::<KEPT_INTERVALS>::diagonal_covariance(
+                spec.attitude_sigma,
+                spec.bias_sigma,
+            ),
+        };
+        let filter = Mekf::new(
+            lyra_controller::mekf::GyroNoise {
+                arw: spec.gyro.arw,
+                rrw: spec.gyro.rrw,
+            },
+            start,
+        )?;
+        let reading = gyro.instantaneous(&truth.w);
+        Ok(Self {
+            gyro,
+            trackers,
+            filter,
+            next_gyro: 1,
+            at_last_gyro: truth.attitude,
+            reading,
+            pending: Vec::new(),
+            seed: spec.seed,
+            sum_err2: 0.0,
+            counted: 0,
+            max_err: 0.0,
+            stats: KnowledgeStats::default(),
+        })
+    }
+
+    /// What the controller sees of the true state `truth`: the estimate's attitude and rate,
+    /// and the wheels' momentum as it is.
+    pub fn seen(&self, truth: &BodyState) -> BodyState {
+        let e = self.filter.estimate();
+        BodyState {
+            attitude: e.attitude,
+            w: self.reading - e.bias,
+            h: truth.h,
+        }
+    }
+
+    /// The filter's estimate now.
+    pub fn estimate(&self) -> &Estimate {
+        self.filter.estimate()
+    }
+
+    /// The last gyro reading, rad/s.
+    pub fn gyro_reading(&self) -> Vector3<f64> {
+        self.reading
+    }
+
+    /// The gyro's true bias now, rad/s.
+    pub fn true_bias(&self) -> Vector3<f64> {
+        self.gyro.bias()
+    }
+
+    /// The number of star trackers.
+    pub fn trackers(&self) -> usize {
+        self.trackers.len()
+    }
+
+    /// Tracker `i` at time `t`: whether its last sample is fresh (arrived within one period)
+    /// and saw the stars, the attitude it reported (held), and the time it describes.
+    pub fn tracker_view(&self, i: usize, t: f64) -> (bool, Option<Attitude>, f64) {
+        let tracker = &self.trackers[i];
+        match tracker.last {
+            Some((arrival, epoch, seen)) => {
+                let fresh = t - arrival < tracker.sensor.period() * (1.0 + 1e-9);
+                (fresh && seen.is_some(), seen, epoch)
+            }
+            None => (false, None, f64::NAN),
+        }
+    }
+
+    /// Advance the plant over one hold `[t0, t0 + period]`, from sensor event to sensor event:
+    /// `advance(dt)` moves the plant by dt with the command held, `truth()` reads its state.
+    pub fn hold<P: ?Sized>(
+        &mut self,
+        plant: &mut P,
+        t0: f64,
+        period: f64,
+        advance: &mut dyn FnMut(&mut P, f64) -> Result<(), PlantError>,
+        truth: &dyn Fn(&P) -> BodyState,
+    ) -> Result<(), PlantError> {
+        let end = t0 + period;
+        let gyro_period = self.gyro.period();
+        let mut now = t0;
+        loop {
+            let gyro_at = self.next_gyro as f64 * gyro_period;
+            let mut next = gyro_at.min(end);
+            for tr in &self.trackers {
+                let epoch = tr.next as f64 * tr.sensor.period() - tr.sensor.latency();
+                next = next.min(epoch.max(now));
+            }
+            if next > now && !same_time(next, now) {
+                advance(plant, next - now)?;
+                now = next;
+            }
+            let state = truth(plant);
+            // Trackers whose epoch is now take the true attitude; the sample is in flight.
+            for (i, tr) in self.trackers.iter_mut().enumerate() {
+                let epoch = tr.next as f64 * tr.sensor.period() - tr.sensor.latency();
+                if same_time(epoch, now) || epoch < now {
+                    let seen = tr.sensor.measure(&state.attitude);
+                    if seen.is_none() {
+                        self.stats.blinded_samples += 1;
+                    }
+                    self.pending.push(Pending {
+                        tracker: i,
+                        arrival: epoch + tr.sensor.latency(),
+                        epoch,
+                        seen,
+                    });
+                    tr.next += 1;
+                }
+            }
+            if same_time(gyro_at, now) {
+                self.gyro_sample(now, gyro_period, &state);
+            }
+            if same_time(now, end) {
+                return Ok(());
+            }
+        }
+    }
+
+    /// The gyro sample at `t`, the filter's propagation, and the tracker samples that arrived.
+    fn gyro_sample(&mut self, t: f64, dt: f64, state: &BodyState) {
+        self.reading = self.gyro.sample(&self.at_last_gyro, &state.attitude, dt);
+        self.at_last_gyro = state.attitude;
+        self.next_gyro += 1;
+        // The clock's own time, so that every control sample finds the filter on it.
+        if self.filter.propagate(t, &self.reading).is_err() {
+            return;
+        }
+        self.pending.sort_by(|a, b| a.epoch.total_cmp(&b.epoch));
+        let mut k = 0;
+        while k < self.pending.len() {
+            if self.pending[k].arrival > t && !same_time(self.pending[k].arrival, t) {
+                k += 1;
+                continue;
+            }
+            let p = self.pending.remove(k);
+            let tracker = &mut self.trackers[p.tracker];
+            tracker.last = Some((p.arrival, p.epoch, p.seen));
+            if let Some(seen) = p.seen {
+                let r: Matrix3<f64> = tracker.sensor.covariance();
+                match self.filter.update(&seen, p.epoch.min(t), &r) {
+                    Ok(_) => self.stats.tracker_samples += 1,
+                    Err(_) => self.stats.refused_samples += 1,
+                }
+            }
+        }
+        if self.stats.tracker_samples > 0 {
+            let err = state
+                .attitude
+                .relative_to(&self.estimate().attitude)
+                .angle();
+            self.sum_err2 += err * err;
+            self.counted += 1;
+            if err > self.max_err {
+                self.max_err = err;
+            }
+        }
+    }
+
+    /// The run's knowledge figures; `truth` is the final state.
+    pub fn finish(mut self, truth: &BodyState) -> KnowledgeStats {
+        self.stats.seed = self.seed;
+        self.stats.max_est_err_rad = self.max_err;
+        self.stats.final_est_err_rad = truth
+            .attitude
+            .relative_to(&self.estimate().attitude)
+            .angle();
+        self.stats.rms_est_err_rad = (self.sum_err2 / self.counted.max(1) as f64).sqrt();
+        self.stats
+    }
+}

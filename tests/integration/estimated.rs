@@ -1,0 +1,178 @@
+//! The loop flown on estimated knowledge (`knowledge = "estimated"`): the controller acts on
+//! the MEKF's output, fed by the star tracker and the gyro of `scenarios/peer_estimated.toml`.
+
+use lyra::recording::Recording;
+use lyra::scenario::Scenario;
+use lyra::simulation::Simulation;
+use lyra_controller::Attitude;
+use lyra_sim::observe::tally::RunStats;
+use std::path::Path;
+
+const PEER: &str = include_str!("../../scenarios/peer_estimated.toml");
+
+fn scenario(text: &str) -> Scenario {
+    Scenario::from_toml(text, "peer_estimated.toml", Path::new("scenarios")).unwrap()
+}
+
+fn fly(text: &str) -> (Recording, RunStats) {
+    Simulation::from_scenario(scenario(text))
+        .unwrap()
+        .run(|_| {})
+        .unwrap()
+}
+
+fn refused(text: &str) -> lyra_sim::error::ScenarioError {
+    match Scenario::from_toml(text, "peer_estimated.toml", Path::new("scenarios")) {
+        Err(e) => e,
+        Ok(_) => panic!("accepted"),
+    }
+}
+
+/// A run depends on its seed alone: the same seed flies the same, to the bit, and another seed
+/// flies otherwise.
+#[test]
+fn an_estimated_run_is_its_seed() {
+    let short = PEER.replace("duration = 3600.0", "duration = 60.0");
+    // Bit patterns: a tracker's columns are NaN before its first sample.
+    let bits = |r: &Recording| r.data.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    let (a, _) = fly(&short);
+    let (b, _) = fly(&short);
+    assert_eq!(bits(&a), bits(&b));
+    let (c, _) = fly(&short.replace("seed = 7", "seed = 8"));
+    assert_eq!(a.columns, c.columns);
+    assert_ne!(bits(&a), bits(&c));
+}
+
+/// The recorded estimate is the truth turned by the recorded estimation error
+/// (`Λ̂ = Λ∘exp(−δθ)`), and each axis's error lies within 3σ of the filter's own covariance in
+/// at least 99 % of the samples after the first tracker sample (99.73 % for a Gaussian).
+#[test]
+fn the_recorded_estimate_and_its_error_agree_and_are_consistent() {
+    let (rec, stats) = fly(PEER);
+    let col = |n: &str| rec.column(n).unwrap();
+    let (t, valid) = (col("t"), col("st1_valid"));
+    let q: Vec<Vec<f64>> = ["q_w", "q_x", "q_y", "q_z"].map(col).into();
+    let qe: Vec<Vec<f64>> = ["q_est_w", "q_est_x", "q_est_y", "q_est_z"].map(col).into();
+    let err: Vec<Vec<f64>> = ["est_err_x_rad", "est_err_y_rad", "est_err_z_rad"]
+        .map(col)
+        .into();
+    let sigma: Vec<Vec<f64>> = ["est_sigma_x_rad", "est_sigma_y_rad", "est_sigma_z_rad"]
+        .map(col)
+        .into();
+    // The first sample arrives at 0.2 s; every tenth control sample is recorded.
+    let first = valid
+        .iter()
+        .position(|v| *v == 1.0)
+        .expect("the tracker saw");
+    assert_eq!(t[first], 1.0);
+    let (mut within, mut counted) = (0, 0);
+    for i in first..t.len() {
+        let truth = Attitude::from_scalar_first([q[0][i], q[1][i], q[2][i], q[3][i]]).unwrap();
+        let est = Attitude::from_scalar_first([qe[0][i], qe[1][i], qe[2][i], qe[3][i]]).unwrap();
+        let e = nalgebra::Vector3::new(err[0][i], err[1][i], err[2][i]);
+        let back = truth.compose(&Attitude::from_rotation_vector(&(-e)));
+        assert!(back.relative_to(&est).angle() < 1e-12, "t = {}", t[i]);
+        for axis in 0..3 {
+            counted += 1;
+            within += (err[axis][i].abs() <= 3.0 * sigma[axis][i]) as usize;
+        }
+    }
+    let share = within as f64 / counted as f64;
+    assert!(share >= 0.99, "{:.2} % within 3σ", 100.0 * share);
+    let k = stats.knowledge.expect("knowledge figures");
+    assert_eq!(k.seed, 7);
+    // One tracker at 5 Hz for an hour: every sample but none refused.
+    assert_eq!(k.tracker_samples, 18_000);
+    assert_eq!((k.blinded_samples, k.refused_samples), (0, 0));
+}
+
+/// On an estimate the law drives the estimated error to zero, so the true pointing error
+/// settles to the estimation error: at the end it is within 3σ of the filter's covariance,
+/// and the summary's pointing error is the truth's (the recorded `err_angle` is the angle of
+/// the law's error composed with the estimation error).
+#[test]
+fn the_loop_points_to_its_knowledge() {
+    let (rec, stats) = fly(PEER);
+    let last = rec.rows() - 1;
+    let row = rec.row(last);
+    let at = |n: &str| row[rec.columns.iter().position(|c| c == n).unwrap()];
+    let sigma = (at("est_sigma_x_rad").powi(2)
+        + at("est_sigma_y_rad").powi(2)
+        + at("est_sigma_z_rad").powi(2))
+    .sqrt();
+    let truth = Attitude::from_scalar_first([at("q_w"), at("q_x"), at("q_y"), at("q_z")]).unwrap();
+    // The reference is the identity: the true pointing error is the attitude's own angle.
+    assert!((stats.final_err_angle_rad - truth.angle()).abs() < 1e-12);
+    assert!(
+        stats.final_err_angle_rad < 3.0 * sigma,
+        "pointing {:e} rad against 3σ = {:e} rad",
+        stats.final_err_angle_rad,
+        3.0 * sigma
+    );
+    // Knowledge, not control, limits it: with the true state the same loop converges to
+    // nothing measurable.
+    let truth_run = PEER
+        .replace("knowledge = \"estimated\"", "")
+        .split("[[star_tracker]]")
+        .next()
+        .unwrap()
+        .to_string()
+        + "\n[output]\nevery = 10\n";
+    let (_, ideal) = fly(&truth_run);
+    assert!(ideal.final_err_angle_rad < 1e-3 * stats.final_err_angle_rad);
+}
+
+/// A tracker blinded for the whole run leaves the filter on the gyro alone: its attitude
+/// variance grows as the open-loop MEKF's, `σθ0² + σ_v² t + σ_β0² t² + σ_u² t³/3` at rest, and
+/// the valid flag is 0 at every sample. The covariance starts isotropic, which the body's turns
+/// keep but for the cross terms between attitude and bias, which turn with the body: the body
+/// turns by under 1° in all (the law takes it to where the estimate puts the reference, 0.5°
+/// off at 1σ), a relative change of order θ²/2 < 1e-4.
+#[test]
+fn a_blinded_tracker_leaves_the_gyro_alone() {
+    let blind = PEER
+        .replace("duration = 3600.0", "duration = 600.0")
+        .replace(
+            "attitude = { axis = [1.0, 1.0, 1.0], angle_deg = 90.0 }",
+            "attitude = { quaternion = [1.0, 0.0, 0.0, 0.0] }",
+        )
+        .replace(
+            "latency_s = 0.05",
+            "latency_s = 0.05\nexclusions = [{ direction = [0.0, 0.0, 1.0], half_angle_deg = 30.0 }]",
+        );
+    let (rec, stats) = fly(&blind);
+    assert!(rec.column("st1_valid").unwrap().iter().all(|v| *v == 0.0));
+    let k = stats.knowledge.unwrap();
+    assert_eq!(k.tracker_samples, 0);
+    assert_eq!(k.blinded_samples, 3000);
+    let deg = std::f64::consts::PI / 180.0;
+    let (s0, b0) = (0.5 * deg, 2.0 * deg / 3600.0);
+    let (v, u) = (0.005 * deg / 60.0, 0.02 * deg / 3600.0 / 60.0);
+    let t = rec.column("t").unwrap();
+    let sigma = rec.column("est_sigma_x_rad").unwrap();
+    for (t, s) in t.iter().zip(&sigma).filter(|(t, _)| **t > 0.0) {
+        let expected = (s0 * s0 + v * v * t + b0 * b0 * t * t + u * u * t.powi(3) / 3.0).sqrt();
+        assert!(
+            (s / expected - 1.0).abs() < 1e-4,
+            "t = {t}: {s:e} against {expected:e}"
+        );
+    }
+}
+
+#[test]
+fn knowledge_keys_are_checked() {
+    let e = refused(&PEER.replace("[gyro]", "[gyro_]"));
+    assert!(e.message.contains("gyro"), "{e}");
+    let e = refused(&PEER.replace("rate_hz = 10.0", "rate_hz = 7.0"));
+    assert_eq!(e.field, "gyro.rate_hz");
+    assert!(e.message.contains("whole multiple"), "{e}");
+    let e = refused(&PEER.replace("knowledge = \"estimated\"", ""));
+    assert_eq!(e.field, "star_tracker");
+    let e = refused(&PEER.replace("noise_cross_arcsec = 5.0", "noise_cross_arcsec = -5.0"));
+    assert_eq!(e.field, "star_tracker[0].noise_cross_arcsec");
+    assert!(e.line.is_some());
+    let e = refused(&PEER.replace("boresight = [0.0, 0.0, 1.0]", "boresight = [0.0, 0.0, 0.0]"));
+    assert_eq!(e.field, "star_tracker[0].boresight");
+    let e = refused(&PEER.replace("latency_s = 0.05", "latency_s = 7.0"));
+    assert_eq!(e.field, "star_tracker[0].latency_s");
+}
