@@ -90,4 +90,27 @@ fn whole_run(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, parts, whole_run);
+/// The same hour of the peer scenario flown on the true state and on estimated knowledge
+/// (`peer_estimated.toml`: a 5 Hz tracker 0.05 s late and a 10 Hz gyro into the MEKF), both
+/// 36 000 control samples: the ratio of the two is the estimator's and the sensors' cost per
+/// control step, measured in the same run.
+fn knowledge_cost(c: &mut Criterion) {
+    let mut g = c.benchmark_group("knowledge");
+    g.sample_size(10);
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    for (name, file) in [
+        ("truth", "peer_basilisk.toml"),
+        ("estimated", "peer_estimated.toml"),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter_batched(
+                || Simulation::from_scenario(Scenario::load(&dir.join(file)).unwrap()).unwrap(),
+                |mut sim| black_box(sim.run(|_| {}).unwrap().1.control_samples),
+                BatchSize::LargeInput,
+            )
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, parts, whole_run, knowledge_cost);

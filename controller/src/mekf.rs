@@ -274,16 +274,20 @@ impl<const N: usize> Mekf<N> {
             self.applied = epoch;
             return Ok(Update { nis, reflown: 0 });
         }
-        // The kept intervals, and the one that holds the epoch.
+        // The interval that holds the epoch, searched from the newest back (a late sample is
+        // most often in the last one or two).
         let slots = N.max(1);
         let mut holding = None;
         let mut oldest = self.now.t;
-        for at in 0..slots {
-            if let Some(i) = &self.history[at] {
-                oldest = oldest.min(i.before.t);
-                if i.before.t <= epoch && epoch < i.before.t + i.duration {
+        for back in 1..=slots {
+            let at = (self.next + slots - back) % slots;
+            let Some(i) = &self.history[at] else { break };
+            oldest = i.before.t;
+            if i.before.t <= epoch {
+                if epoch < i.before.t + i.duration {
                     holding = Some(at);
                 }
+                break;
             }
         }
         let Some(first) = holding else {
@@ -326,36 +330,58 @@ impl<const N: usize> Mekf<N> {
 }
 
 /// The estimate flown over `dt` with the gyro reading `gyro` held: the turn `exp(ω̂ dt)` and
-/// the covariance through Φ and Q (module documentation).
+/// the covariance through Φ and Q (module documentation), `P⁺ = ΦPΦᵀ + Q` by blocks: with
+/// `Φ₂₁ = 0` and `Φ₂₂ = I`, `P⁺₁₁ = Φ₁₁P₁₁Φ₁₁ᵀ + Φ₁₁P₁₂Φ₁₂ᵀ + Φ₁₂P₂₁Φ₁₁ᵀ + Φ₁₂P₂₂Φ₁₂ᵀ`,
+/// `P⁺₁₂ = Φ₁₁P₁₂ + Φ₁₂P₂₂`, `P⁺₂₂ = P₂₂` (plus Q); the plain 6×6 product is held equal to it
+/// in the tests.
 fn fly(noise: &GyroNoise, from: &Estimate, gyro: &Vector3<f64>, dt: f64) -> Estimate {
     let rate = gyro - from.bias;
     let attitude = from
         .attitude
         .compose(&Attitude::from_rotation_vector(&(rate * dt)));
-    let phi = transition(&rate, dt);
+    let (a, b) = transition_blocks(&rate, dt);
+    let p = &from.covariance;
+    let p11: Matrix3<f64> = p.fixed_view::<3, 3>(0, 0).into_owned();
+    let p12: Matrix3<f64> = p.fixed_view::<3, 3>(0, 3).into_owned();
+    let p22: Matrix3<f64> = p.fixed_view::<3, 3>(3, 3).into_owned();
+    let x = a * p11 + b * p12.transpose();
+    let y = a * p12 + b * p22;
     let (v2, u2) = (noise.arw.powi(2), noise.rrw.powi(2));
     let q11 = v2 * dt + u2 * dt.powi(3) / 3.0;
     let q12 = -u2 * dt.powi(2) / 2.0;
     let q22 = u2 * dt;
-    let mut q = Matrix6::zeros();
-    for k in 0..3 {
-        q[(k, k)] = q11;
-        q[(k, k + 3)] = q12;
-        q[(k + 3, k)] = q12;
-        q[(k + 3, k + 3)] = q22;
-    }
-    let p = phi * from.covariance * phi.transpose() + q;
+    let mut n11 = x * a.transpose() + y * b.transpose();
+    n11 = (n11 + n11.transpose()) * 0.5 + Matrix3::identity() * q11;
+    let n12 = y + Matrix3::identity() * q12;
+    let n22 = p22 + Matrix3::identity() * q22;
+    let mut covariance = Matrix6::zeros();
+    covariance.fixed_view_mut::<3, 3>(0, 0).copy_from(&n11);
+    covariance.fixed_view_mut::<3, 3>(0, 3).copy_from(&n12);
+    covariance
+        .fixed_view_mut::<3, 3>(3, 0)
+        .copy_from(&n12.transpose());
+    covariance.fixed_view_mut::<3, 3>(3, 3).copy_from(&n22);
     Estimate {
         t: from.t + dt,
         attitude,
         bias: from.bias,
-        covariance: (p + p.transpose()) * 0.5,
+        covariance,
     }
 }
 
-/// Φ(Δt) of the error dynamics at the constant rate `w` (module documentation); the series
-/// of each coefficient below |w|Δt = 1e-4, where the closed forms lose their digits.
+/// Φ(Δt) of the error dynamics at the constant rate `w` (module documentation), whole.
+#[cfg(test)]
 fn transition(w: &Vector3<f64>, dt: f64) -> Matrix6<f64> {
+    let (phi11, phi12) = transition_blocks(w, dt);
+    let mut phi = Matrix6::identity();
+    phi.fixed_view_mut::<3, 3>(0, 0).copy_from(&phi11);
+    phi.fixed_view_mut::<3, 3>(0, 3).copy_from(&phi12);
+    phi
+}
+
+/// The blocks Φ₁₁ and Φ₁₂ of Φ(Δt) at the constant rate `w` (Φ₂₁ = 0, Φ₂₂ = I); the series
+/// of each coefficient below |w|Δt = 1e-4, where the closed forms lose their digits.
+fn transition_blocks(w: &Vector3<f64>, dt: f64) -> (Matrix3<f64>, Matrix3<f64>) {
     let wn = w.norm();
     let x = wn * dt;
     let big_w = skew(w);
@@ -368,22 +394,26 @@ fn transition(w: &Vector3<f64>, dt: f64) -> Matrix6<f64> {
             dt.powi(3) * (1.0 / 6.0 - x * x / 120.0),
         )
     } else {
-        (
-            x.sin() / wn,
-            (1.0 - x.cos()) / (wn * wn),
-            (x - x.sin()) / wn.powi(3),
-        )
+        let (sin, cos) = x.sin_cos();
+        (sin / wn, (1.0 - cos) / (wn * wn), (x - sin) / wn.powi(3))
     };
     let i = Matrix3::identity();
     let phi11 = i - big_w * a + w2 * b;
     let phi12 = -i * dt + big_w * b - w2 * c;
-    let mut phi = Matrix6::identity();
-    phi.fixed_view_mut::<3, 3>(0, 0).copy_from(&phi11);
-    phi.fixed_view_mut::<3, 3>(0, 3).copy_from(&phi12);
-    phi
+    (phi11, phi12)
 }
 
-/// The tracker update of `at` (Joseph form), and the innovation's normalised square.
+/// The tracker update of `at` in Joseph form, and the innovation's normalised square. With
+/// `H = [I 0]` the gain is `K = [K₁; K₂] = [P₁₁; P₂₁] S⁻¹`, `S = P₁₁ + R`, and
+/// `(I − KH) P (I − KH)ᵀ + K R Kᵀ` by blocks, with `G = I − K₁`:
+///
+/// ```text
+/// P⁺₁₁ = G P₁₁ Gᵀ + K₁ R K₁ᵀ,
+/// P⁺₁₂ = G P₁₂ − G P₁₁ K₂ᵀ + K₁ R K₂ᵀ,
+/// P⁺₂₂ = P₂₂ − K₂ P₁₂ − (K₂ P₁₂)ᵀ + K₂ S K₂ᵀ;
+/// ```
+///
+/// the plain 6×6 form is held equal to it in the tests.
 fn correct(
     at: &Estimate,
     measured: &Attitude,
@@ -391,23 +421,38 @@ fn correct(
 ) -> Result<(Estimate, f64), MekfError> {
     let innovation = measured.relative_to(&at.attitude).rotation_vector();
     let p = &at.covariance;
-    let p_xh = p.fixed_view::<6, 3>(0, 0).into_owned();
-    let s = p.fixed_view::<3, 3>(0, 0) + r;
+    let p11: Matrix3<f64> = p.fixed_view::<3, 3>(0, 0).into_owned();
+    let p12: Matrix3<f64> = p.fixed_view::<3, 3>(0, 3).into_owned();
+    let p22: Matrix3<f64> = p.fixed_view::<3, 3>(3, 3).into_owned();
+    let s = p11 + r;
     let s_inv = s
         .cholesky()
         .ok_or(MekfError::NotPositive {
             what: "innovation covariance",
         })?
         .inverse();
-    let gain = p_xh * s_inv;
-    let dx = gain * innovation;
-    let mut i_kh = Matrix6::identity();
-    let mut kh = i_kh.fixed_view_mut::<6, 3>(0, 0);
-    kh -= gain;
-    let joseph = i_kh * p * i_kh.transpose() + gain * r * gain.transpose();
-    let dtheta = Vector3::new(dx[0], dx[1], dx[2]);
-    let dbeta = Vector3::new(dx[3], dx[4], dx[5]);
-    let nis = innovation.dot(&(s_inv * innovation));
+    let k1 = p11 * s_inv;
+    let k2 = p12.transpose() * s_inv;
+    let g = Matrix3::identity() - k1;
+    let gp11 = g * p11;
+    let k1r = k1 * r;
+    let k2p12 = k2 * p12;
+    let mut n11 = gp11 * g.transpose() + k1r * k1.transpose();
+    n11 = (n11 + n11.transpose()) * 0.5;
+    let n12 = g * p12 - gp11 * k2.transpose() + k1r * k2.transpose();
+    let mut n22 = p22 - k2p12 - k2p12.transpose() + k2 * s * k2.transpose();
+    n22 = (n22 + n22.transpose()) * 0.5;
+    let mut covariance = Matrix6::zeros();
+    covariance.fixed_view_mut::<3, 3>(0, 0).copy_from(&n11);
+    covariance.fixed_view_mut::<3, 3>(0, 3).copy_from(&n12);
+    covariance
+        .fixed_view_mut::<3, 3>(3, 0)
+        .copy_from(&n12.transpose());
+    covariance.fixed_view_mut::<3, 3>(3, 3).copy_from(&n22);
+    let s_inv_r = s_inv * innovation;
+    let dtheta = p11 * s_inv_r;
+    let dbeta = p12.transpose() * s_inv_r;
+    let nis = innovation.dot(&s_inv_r);
     Ok((
         Estimate {
             t: at.t,
@@ -415,7 +460,7 @@ fn correct(
                 .attitude
                 .compose(&Attitude::from_rotation_vector(&dtheta)),
             bias: at.bias + dbeta,
-            covariance: (joseph + joseph.transpose()) * 0.5,
+            covariance,
         },
         nis,
     ))

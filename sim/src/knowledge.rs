@@ -20,8 +20,16 @@ use rand::RngExt;
 use rand_distr::StandardNormal;
 use serde::Serialize;
 
-/// How many gyro intervals the filter keeps for late tracker samples.
+/// How many propagation intervals the filter keeps for late tracker samples.
 pub const KEPT_INTERVALS: usize = 64;
+
+/// The kept intervals a tracker sample `latency` seconds late needs: the filter propagates at
+/// every gyro sample and, within a gyro interval, to every tracker epoch in it, so the span of
+/// the latency and the wait for the next gyro sample holds at most
+/// `(latency + 1/gyro_rate)·(gyro_rate + Σ tracker rates)` of them, plus one.
+pub fn intervals_needed(latency: f64, gyro_rate: f64, tracker_rates: f64) -> f64 {
+    (latency + 1.0 / gyro_rate) * (gyro_rate + tracker_rates) + 1.0
+}
 
 /// The streams of a run: which sensor draws from which (with the seed, `sensors::stream`).
 const STREAM_GYRO: u64 = 1;
@@ -38,7 +46,7 @@ pub enum KnowledgeError {
     #[error("the estimator: {0}")]
     Filter(#[from] MekfError),
     /// A tracker's latency is more than the filter keeps.
-    #[error("star_tracker[{index}].latency_s = {latency}: more than the {kept} gyro intervals ({seconds} s) the estimator keeps for late samples")]
+    #[error("star_tracker[{index}].latency_s = {latency}: its samples come later than the {kept} propagation intervals the estimator keeps")]
     Latency {
         /// The tracker.
         index: usize,
@@ -46,8 +54,6 @@ pub enum KnowledgeError {
         latency: f64,
         /// The intervals kept.
         kept: usize,
-        /// Their span, s.
-        seconds: f64,
     },
 }
 
@@ -131,17 +137,17 @@ impl Knowledge {
             ..spec.gyro
         };
         let mut gyro = Gyro::new(gyro_spec, stream(spec.seed, STREAM_GYRO, 0))?;
-        let kept = KEPT_INTERVALS as f64 * gyro.period();
+        let tracker_rates: f64 = spec.trackers.iter().map(|t| t.rate_hz).sum();
         let mut trackers = Vec::with_capacity(spec.trackers.len());
         for (i, t) in spec.trackers.iter().enumerate() {
-            // A sample is re-flown from the interval holding its epoch: the latency plus the
-            // wait for the next gyro sample must stay within the kept intervals.
-            if t.latency + gyro.period() >= kept {
+            // A sample is re-flown from the interval holding its epoch, which must still be
+            // among the kept ones.
+            if intervals_needed(t.latency, spec.gyro.rate_hz, tracker_rates) > KEPT_INTERVALS as f64
+            {
                 return Err(KnowledgeError::Latency {
                     index: i,
                     latency: t.latency,
                     kept: KEPT_INTERVALS,
-                    seconds: kept,
                 });
             }
             let sensor = StarTracker::new(t.clone(), stream(spec.seed, STREAM_TRACKER, i as u64))?;
@@ -283,15 +289,14 @@ impl Knowledge {
         }
     }
 
-    /// The gyro sample at `t`, the filter's propagation, and the tracker samples that arrived.
+    /// The gyro sample at `t`, the filter's propagation, and the tracker samples that arrived,
+    /// in epoch order. A sample whose epoch lies inside this gyro interval is applied by
+    /// propagating to its epoch, updating there and propagating on (the same numbers as a late
+    /// update's re-flight, for one propagation less); one from an earlier interval is re-flown.
     fn gyro_sample(&mut self, t: f64, dt: f64, state: &BodyState) {
         self.reading = self.gyro.sample(&self.at_last_gyro, &state.attitude, dt);
         self.at_last_gyro = state.attitude;
         self.next_gyro += 1;
-        // The clock's own time, so that every control sample finds the filter on it.
-        if self.filter.propagate(t, &self.reading).is_err() {
-            return;
-        }
         self.pending.sort_by(|a, b| a.epoch.total_cmp(&b.epoch));
         let mut k = 0;
         while k < self.pending.len() {
@@ -302,13 +307,29 @@ impl Knowledge {
             let p = self.pending.remove(k);
             let tracker = &mut self.trackers[p.tracker];
             tracker.last = Some((p.arrival, p.epoch, p.seen));
-            if let Some(seen) = p.seen {
-                let r: Matrix3<f64> = tracker.sensor.covariance();
-                match self.filter.update(&seen, p.epoch.min(t), &r) {
-                    Ok(_) => self.stats.tracker_samples += 1,
-                    Err(_) => self.stats.refused_samples += 1,
-                }
+            let Some(seen) = p.seen else { continue };
+            let r: Matrix3<f64> = tracker.sensor.covariance();
+            let now = self.filter.estimate().t;
+            let epoch = if same_time(p.epoch, t) {
+                t
+            } else {
+                p.epoch.min(t)
+            };
+            let applied = if epoch > now && !same_time(epoch, now) {
+                self.filter
+                    .propagate(epoch, &self.reading)
+                    .and_then(|_| self.filter.update(&seen, epoch, &r))
+            } else {
+                self.filter.update(&seen, epoch, &r)
+            };
+            match applied {
+                Ok(_) => self.stats.tracker_samples += 1,
+                Err(_) => self.stats.refused_samples += 1,
             }
+        }
+        // The clock's own time, so that every control sample finds the filter on it.
+        if self.filter.estimate().t < t && !same_time(self.filter.estimate().t, t) {
+            let _ = self.filter.propagate(t, &self.reading);
         }
         if self.stats.tracker_samples > 0 {
             let err = state

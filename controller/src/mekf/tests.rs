@@ -219,3 +219,86 @@ fn bad_inputs_are_refused_and_change_nothing() {
         Err(MekfError::OutOfOrder { .. })
     ));
 }
+
+/// A covariance with every block full: a random lower-triangular factor, squared.
+fn full_covariance(seed: u64) -> Matrix6<f64> {
+    let mut x = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
+    let mut next = || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let mut l = Matrix6::zeros();
+    for i in 0..6 {
+        for j in 0..=i {
+            l[(i, j)] = next() * if i < 3 { 1e-2 } else { 1e-5 };
+        }
+        l[(i, i)] = l[(i, i)].abs() + if i < 3 { 1e-3 } else { 1e-6 };
+    }
+    l * l.transpose()
+}
+
+/// The block forms of the propagation and of the Joseph update equal the plain 6×6 products
+/// they stand for: `ΦPΦᵀ + Q` with the whole Φ, and `(I − KH)P(I − KH)ᵀ + KRKᵀ` with
+/// `K = P Hᵀ S⁻¹`, for covariances with every block full.
+#[test]
+fn the_block_forms_equal_the_plain_products() {
+    let r = Matrix3::new(2e-9, 1e-10, 0.0, 1e-10, 3e-9, -2e-10, 0.0, -2e-10, 4e-8);
+    for seed in 1..20u64 {
+        let p = full_covariance(seed);
+        let from = Estimate {
+            covariance: p,
+            ..start(0.0)
+        };
+        let gyro = Vector3::new(0.3, -0.1 * seed as f64, 0.05);
+        let dt = 0.1 + 0.01 * seed as f64;
+        let flown = fly(&NOISE, &from, &gyro, dt);
+        let phi = transition(&(gyro - from.bias), dt);
+        let mut q = Matrix6::zeros();
+        let (v2, u2) = (NOISE.arw.powi(2), NOISE.rrw.powi(2));
+        for k in 0..3 {
+            q[(k, k)] = v2 * dt + u2 * dt.powi(3) / 3.0;
+            q[(k, k + 3)] = -u2 * dt.powi(2) / 2.0;
+            q[(k + 3, k)] = -u2 * dt.powi(2) / 2.0;
+            q[(k + 3, k + 3)] = u2 * dt;
+        }
+        let plain = phi * p * phi.transpose() + q;
+        let scale = plain.abs().max();
+        assert!(
+            (flown.covariance - plain).abs().max() < 1e-14 * scale,
+            "seed {seed}"
+        );
+
+        let measured = from
+            .attitude
+            .compose(&Attitude::from_rotation_vector(&Vector3::new(
+                1e-3, -2e-3, 5e-4,
+            )));
+        let (updated, nis) = correct(&from, &measured, &r).unwrap();
+        let mut h = nalgebra::Matrix3x6::<f64>::zeros();
+        h.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&Matrix3::identity());
+        let s: Matrix3<f64> = h * p * h.transpose() + r;
+        let s_inv = s.try_inverse().unwrap();
+        let k = p * h.transpose() * s_inv;
+        let i_kh = Matrix6::identity() - k * h;
+        let joseph = i_kh * p * i_kh.transpose() + k * r * k.transpose();
+        let scale = joseph.abs().max();
+        assert!(
+            (updated.covariance - joseph).abs().max() < 1e-12 * scale,
+            "seed {seed}"
+        );
+        let innovation = measured.relative_to(&from.attitude).rotation_vector();
+        let dx = k * innovation;
+        let dtheta = Vector3::new(dx[0], dx[1], dx[2]);
+        let expected = from
+            .attitude
+            .compose(&Attitude::from_rotation_vector(&dtheta));
+        assert!(updated.attitude.relative_to(&expected).angle() < 1e-15);
+        let dbeta = Vector3::new(dx[3], dx[4], dx[5]);
+        let size = from.bias.norm() + dbeta.norm();
+        assert!((updated.bias - from.bias - dbeta).norm() < 1e-12 * size);
+        assert!((nis - innovation.dot(&(s_inv * innovation))).abs() < 1e-9 * nis);
+    }
+}

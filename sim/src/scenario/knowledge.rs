@@ -229,15 +229,16 @@ pub(super) fn knowledge(
             });
         }
         let latency = at_least_zero(loc, &field("latency_s"), t.latency_s)?;
-        // A late sample is re-flown from the gyro interval holding its epoch, which must still
-        // be among those the estimator keeps.
-        let kept = crate::knowledge::KEPT_INTERVALS as f64 / rate_hz;
-        if latency + 1.0 / rate_hz >= kept {
+        // A late sample is re-flown from the interval holding its epoch, which must still be
+        // among those the estimator keeps.
+        let rates: f64 = files.star_tracker.iter().map(|t| t.rate_hz.max(0.0)).sum();
+        let needed = crate::knowledge::intervals_needed(latency, rate_hz, rates);
+        let kept = crate::knowledge::KEPT_INTERVALS;
+        if needed > kept as f64 {
             return Err(loc.error(
                 &field("latency_s"),
                 format!(
-                    "{latency} s is more than the estimator can re-fly: it keeps {} gyro intervals ({kept} s at {rate_hz} Hz), and a sample waits up to one more",
-                    crate::knowledge::KEPT_INTERVALS
+                    "{latency} s is later than the estimator can re-fly: with the gyro at {rate_hz} Hz and the trackers at {rates} Hz in all it needs {needed:.0} propagation intervals, and keeps {kept}"
                 ),
             ));
         }
