@@ -151,8 +151,8 @@ def campaign_of(folder, name, base, field, width, runs=4):
 
 
 def test_every_kind_of_base_runs_natively_on_dask():
-    """Three-axis, keep-out, route and desaturation bases: Dask's parts make `lyra campaign`'s
-    runs.csv byte for byte, and its report but for the wall time."""
+    """Three-axis, keep-out, route, desaturation and estimated-knowledge bases: Dask's parts make
+    `lyra campaign`'s runs.csv byte for byte, and its report but for the wall time."""
     from dask.distributed import Client, LocalCluster
 
     import lyra
@@ -170,6 +170,7 @@ def test_every_kind_of_base_runs_natively_on_dask():
         campaign_of(folder, "keepout", scenarios / "keepout_fig2_6.toml", "keepout.zones[0].half_angle_deg", 0.3),
         campaign_of(folder, "route", scenarios / "route_l1000.toml", "reference.route.l", 100.0),
         campaign_of(folder, "desat", short_geo, "wheels.initial_momentum[0]", 0.5),
+        campaign_of(folder, "estimated", scenarios / "peer_estimated.toml", "star_tracker[0].noise_cross_arcsec", 1.0),
     ]
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, Client(cluster) as client:
         for spec in campaigns:

@@ -20,8 +20,8 @@ from conftest import LYRA, ROOT
 
 SCENARIOS = ROOT / "scenarios"
 # One of each kind: a chapter-1 law from 179°, a certified keep-out slew, a route imaged by a
-# push-broom camera, and chapter 4's wheel desaturation.
-KINDS = ["quaternion_179", "keepout_fig2_4", "route_l1000", "desat_geo"]
+# push-broom camera, chapter 4's wheel desaturation, and a law flown on estimated knowledge.
+KINDS = ["quaternion_179", "keepout_fig2_4", "route_l1000", "desat_geo", "peer_estimated"]
 # What differs from one run to the next of the same scenario: the wall-clock figures.
 WALL = {"sim_wall_s", "us_per_step", "plots"}
 

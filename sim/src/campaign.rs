@@ -189,6 +189,17 @@ pub fn draw(spec: &CampaignSpec, base: &toml::Table, nominal: &Attitude, index: 
                 values.push(value);
             }
         }
+        // Estimated knowledge: each run's sensors draw their own noise, from the base
+        // scenario's seed, the campaign's and the run's index.
+        if table.get("knowledge").and_then(|k| k.as_str()) == Some("estimated") {
+            let base_seed = table.get("seed").and_then(|s| s.as_integer()).unwrap_or(0) as u64;
+            let run_seed = base_seed.wrapping_add(spec.seed).wrapping_add(index as u64);
+            // TOML integers are i64: the seed within their range.
+            table.insert(
+                "seed".into(),
+                toml::Value::Integer((run_seed & i64::MAX as u64) as i64),
+            );
+        }
         let text = toml::to_string(&table).unwrap_or_default();
         let scenario = validate(
             spec,

@@ -357,3 +357,41 @@ fn a_desaturation_campaign_has_its_own_metrics() {
     assert_eq!(report["runs_with_sun_violations"], 0);
     assert!(report["runs_with_zone_violations"].is_null());
 }
+
+/// A campaign over estimated knowledge: each run's sensors draw their own noise (with nothing
+/// dispersed, the runs' final pointing errors all differ), the sensor specifications disperse
+/// like any number, and the runs are the same on 1 and 2 threads.
+#[test]
+fn an_estimated_campaign_draws_each_runs_sensor_noise() {
+    let file =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/campaigns/peer_estimated_mc.toml");
+    let mut spec = load(&file).unwrap();
+    spec.runs = 6;
+    let (one, _) = run(&spec, 1, |_| {}).unwrap();
+    let (two, _) = run(&spec, 2, |_| {}).unwrap();
+    assert_eq!(runs_csv(&spec, &rows(&one)), runs_csv(&spec, &rows(&two)));
+    // With nothing dispersed, the runs differ by their sensors' noise alone.
+    let mut plain = load(&file).unwrap();
+    plain.runs = 6;
+    plain.dispersions.clear();
+    let (same_draws, _) = run(&plain, 2, |_| {}).unwrap();
+    let finals: Vec<f64> = same_draws
+        .iter()
+        .map(|r| closed_loop(r).final_err_angle_rad)
+        .collect();
+    for (i, a) in finals.iter().enumerate() {
+        // Knowledge-limited pointing: arcseconds, not the truth loop's nothing.
+        assert!(*a > 1e-7 && *a < 1e-3, "run {i}: {a:e}");
+        for b in &finals[i + 1..] {
+            assert_ne!(a, b);
+        }
+    }
+    let csv = runs_csv(&spec, &rows(&one));
+    let header = csv.lines().next().unwrap();
+    assert!(
+        header.contains("star_tracker[0].noise_cross_arcsec"),
+        "{header}"
+    );
+    let drawn: Vec<f64> = one.iter().map(|r| r.values[0]).collect();
+    assert!(drawn.iter().all(|v| (3.0..=7.0).contains(v)), "{drawn:?}");
+}
