@@ -323,6 +323,7 @@ pub fn time_series(dir: &Path, rec: &Recording) -> Result<Vec<String>, PlotError
         ),
     ];
     let mut plots: Vec<(&str, &str, &str, Vec<Series>, bool)> = plots.into_iter().collect();
+    let mut extra: Vec<(String, String, String, Vec<Series>)> = Vec::new();
     let margins: Vec<String> = rec
         .columns
         .iter()
@@ -339,6 +340,54 @@ pub fn time_series(dir: &Path, rec: &Recording) -> Result<Vec<String>, PlotError
                 .map(|m| s(&m["margin_".len()..], col(m, deg)))
                 .collect(),
             false,
+        ));
+    }
+    // Estimated knowledge: each axis's estimation error against the filter's ±3σ, and each
+    // star tracker's valid flag.
+    if rec.columns.iter().any(|c| c == "est_err_x_rad") {
+        let arcsec = deg * 3600.0;
+        // From the first valid tracker sample on: the prior's σ before it (the initial
+        // attitude's uncertainty, often a thousand times the tracker's) would set the scale.
+        let first = rec
+            .columns
+            .iter()
+            .filter(|c| c.starts_with("st") && c.ends_with("_valid"))
+            .filter_map(|c| {
+                let v = rec.column(c)?;
+                v.iter().position(|x| *x == 1.0).map(|i| t[i])
+            })
+            .fold(f64::INFINITY, f64::min);
+        let after = |points: Vec<(f64, f64)>| -> Vec<(f64, f64)> {
+            points.into_iter().filter(|(t, _)| *t >= first).collect()
+        };
+        for axis in ["x", "y", "z"] {
+            let err = after(col(&format!("est_err_{axis}_rad"), arcsec));
+            let sigma = after(col(&format!("est_sigma_{axis}_rad"), 3.0 * arcsec));
+            let below: Vec<(f64, f64)> = sigma.iter().map(|(t, s)| (*t, -s)).collect();
+            extra.push((
+                format!("estimation_error_{axis}.png"),
+                format!(
+                    "Estimation error about body {axis} and the filter's ±3σ, from the first tracker sample"
+                ),
+                "arcsec".to_string(),
+                vec![
+                    s("error (truth − estimate)", err),
+                    s("+3σ", sigma),
+                    s("−3σ", below),
+                ],
+            ));
+        }
+        let valid: Vec<Series> = rec
+            .columns
+            .iter()
+            .filter(|c| c.starts_with("st") && c.ends_with("_valid"))
+            .map(|c| s(&c[..c.len() - "_valid".len()], col(c, 1.0)))
+            .collect();
+        extra.push((
+            "tracker_valid.png".to_string(),
+            "Star tracker samples: 1 fresh and valid, 0 blinded or stale".to_string(),
+            "valid".to_string(),
+            valid,
         ));
     }
     if rec.columns.iter().any(|c| c == "route_lat_gd_deg") {
@@ -417,6 +466,10 @@ pub fn time_series(dir: &Path, rec: &Recording) -> Result<Vec<String>, PlotError
             }
         }
         rest.extend(written);
+        for (file, title, y, series) in extra {
+            line_plot(&dir.join(&file), &title, "t, s", &y, &series, false)?;
+            rest.push(file);
+        }
         return Ok(rest);
     }
     let mut written = Vec::new();
@@ -427,6 +480,10 @@ pub fn time_series(dir: &Path, rec: &Recording) -> Result<Vec<String>, PlotError
             Err(_) if log => {}
             Err(e) => return Err(e),
         }
+    }
+    for (file, title, y, series) in extra {
+        line_plot(&dir.join(&file), &title, "t, s", &y, &series, false)?;
+        written.push(file);
     }
     Ok(written)
 }

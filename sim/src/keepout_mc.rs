@@ -384,6 +384,7 @@ pub fn run_case(index: usize, seed: u64) -> CaseResult {
             hold: 10.0,
         }),
         knowledge: None,
+        actuation: None,
     };
     let (_, stats) = sim.run(|_| {}).expect("the analytic plant does not fail");
     let slew = stats.slew.expect("a slew reports slew figures");

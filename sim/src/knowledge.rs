@@ -251,6 +251,10 @@ impl Knowledge {
         let end = t0 + period;
         let gyro_period = self.gyro.period();
         let mut now = t0;
+        // How far into the hold the plant is: the pieces are differences of these offsets, and
+        // the last ends at `period` itself, so a hold with no event inside is one advance of
+        // exactly `period`, and the plant's clock keeps the loop's.
+        let mut done = 0.0;
         loop {
             let gyro_at = self.next_gyro as f64 * gyro_period;
             let mut next = gyro_at.min(end);
@@ -259,7 +263,13 @@ impl Knowledge {
                 next = next.min(epoch.max(now));
             }
             if next > now && !same_time(next, now) {
-                advance(plant, next - now)?;
+                let to = if same_time(next, end) {
+                    period
+                } else {
+                    next - t0
+                };
+                advance(plant, to - done)?;
+                done = to;
                 now = next;
             }
             let state = truth(plant);

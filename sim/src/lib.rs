@@ -15,6 +15,7 @@
 //! - [`ground_track`]: routes and ground tracks as GeoJSON (geodetic WGS-84 by default);
 //! - [`error`]: the errors a user sees.
 
+pub mod actuation;
 pub mod campaign;
 pub mod control;
 pub mod desat;

@@ -156,6 +156,8 @@ pub struct Scenario {
     pub notes: Vec<String>,
     /// Estimated knowledge (sensors and the MEKF); None: the controller sees the truth.
     pub knowledge: Option<KnowledgeSpec>,
+    /// Command delay and torque noise; None: the wheels get the command as it is computed.
+    pub actuation: Option<crate::actuation::ActuationSpec>,
 }
 
 impl Scenario {
@@ -301,6 +303,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         estimator: raw.estimator.as_ref(),
     };
     let knowledge = knowledge::knowledge(loc, &files, control_period)?;
+    let actuation = actuation(loc, &raw)?;
     if knowledge.is_some() && matches!(control, Control::Slew(_)) {
         return Err(loc.error(
             "knowledge",
@@ -329,7 +332,40 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         plots: raw.output.plots,
         notes,
         knowledge,
+        actuation,
     })
+}
+
+/// `[controller] delay_s` and each wheel's `torque_noise`; None when both are zero.
+fn actuation(
+    loc: &Locator,
+    raw: &File,
+) -> Result<Option<crate::actuation::ActuationSpec>, ScenarioError> {
+    let delay = raw.controller.delay_s;
+    if !(delay.is_finite() && delay >= 0.0) {
+        return Err(loc.error(
+            "controller.delay_s",
+            format!("{delay} must be zero or more"),
+        ));
+    }
+    let mut noise = Vec::with_capacity(raw.wheels.len());
+    for (i, w) in raw.wheels.iter().enumerate() {
+        if !(w.torque_noise.is_finite() && w.torque_noise >= 0.0) {
+            return Err(loc.error(
+                &format!("wheels[{i}].torque_noise"),
+                format!("{} must be zero or more", w.torque_noise),
+            ));
+        }
+        noise.push(w.torque_noise);
+    }
+    if delay == 0.0 && noise.iter().all(|n| *n == 0.0) {
+        return Ok(None);
+    }
+    Ok(Some(crate::actuation::ActuationSpec {
+        delay,
+        torque_noise: noise,
+        seed: raw.seed,
+    }))
 }
 
 impl Scenario {

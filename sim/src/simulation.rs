@@ -7,6 +7,7 @@
 //! LyraController's sample is [`ControllerStep::sample`], LyraPlant's doStep is
 //! [`Plant::advance`].
 
+use crate::actuation::Actuation;
 use crate::control::{Control, StopRule};
 use crate::knowledge::{Knowledge, KnowledgeError};
 use crate::observe::progress::Progress;
@@ -53,6 +54,8 @@ pub struct Simulation {
     /// Estimated knowledge: the controller flies on the MEKF fed by the sensors (None: it
     /// sees the true state).
     pub knowledge: Option<Knowledge>,
+    /// Command delay and torque noise (None: the wheels get each command as computed).
+    pub actuation: Option<Actuation>,
 }
 
 /// Why a scenario's loop could not be built.
@@ -111,8 +114,9 @@ impl Observer for RunObservers<'_> {
 /// or when an observer stops it; returns the number of holds advanced.
 ///
 /// With `knowledge`, the controller samples on what the estimator knows, and each hold is
-/// flown from sensor event to sensor event ([`Knowledge::hold`]); without it, on the true state
-/// with one advance per hold.
+/// flown from sensor event to sensor event ([`Knowledge::hold`]); with `actuation`, the
+/// command reaches the wheels late and noisy, the hold flown in pieces at its arrivals
+/// ([`Actuation::hold`]). Without either, the true state and one advance per hold.
 #[allow(clippy::too_many_arguments)]
 fn closed_loop<P: Plant + ?Sized, E: TorqueModel, O: Observer>(
     plant: &mut P,
@@ -124,6 +128,7 @@ fn closed_loop<P: Plant + ?Sized, E: TorqueModel, O: Observer>(
     rates: &mut [f64],
     observers: &mut O,
     mut knowledge: Option<&mut Knowledge>,
+    mut actuation: Option<&mut Actuation>,
 ) -> Result<u64, PlantError> {
     let watch_steps = observers.watches_steps();
     for k in 0..=samples {
@@ -139,6 +144,9 @@ fn closed_loop<P: Plant + ?Sized, E: TorqueModel, O: Observer>(
             Some(known) => known.torque(t, &seen.attitude, &seen.w),
         };
         let (law, real) = step.sample(t, &seen, plant.wheel_momenta(), &m_known, rates);
+        if let Some(a) = actuation.as_deref_mut() {
+            a.command(t, &law.m_ctrl(), rates);
+        }
         let at = SampleView {
             k,
             t,
@@ -149,26 +157,36 @@ fn closed_loop<P: Plant + ?Sized, E: TorqueModel, O: Observer>(
             real: &real,
             step,
             knowledge: knowledge.as_deref(),
+            actuation: actuation.as_deref(),
         };
         if observers.sample(&at, plant) == Flow::Stop || k == samples {
             return Ok(k);
         }
-        let cmd = WheelCommand {
-            hdot: real.hdot,
-            wheel_rates: rates,
-        };
-        let mut advance = |plant: &mut P, dt: f64| {
-            if watch_steps {
-                plant.advance_observed(dt, &cmd, environment, &mut |t, s| observers.step(t, s))
-            } else {
-                plant.advance(dt, &cmd, environment)
-            }
-        };
-        match knowledge.as_deref_mut() {
-            None => advance(plant, period)?,
-            Some(knowledge) => {
-                knowledge.hold(plant, t, period, &mut advance, &|p: &P| p.body_state())?
-            }
+        // One stretch of the hold with one command: from `from`, for `dt` seconds.
+        let mut fly =
+            |plant: &mut P, from: f64, dt: f64, hdot: Vector3<f64>, wheel_rates: &[f64]| {
+                let cmd = WheelCommand { hdot, wheel_rates };
+                let mut advance = |plant: &mut P, dt: f64| {
+                    if watch_steps {
+                        plant.advance_observed(dt, &cmd, environment, &mut |t, s| {
+                            observers.step(t, s)
+                        })
+                    } else {
+                        plant.advance(dt, &cmd, environment)
+                    }
+                };
+                match knowledge.as_deref_mut() {
+                    None => advance(plant, dt),
+                    Some(knowledge) => {
+                        knowledge.hold(plant, from, dt, &mut advance, &|p: &P| p.body_state())
+                    }
+                }
+            };
+        match actuation.as_deref_mut() {
+            None => fly(plant, t, period, real.hdot, rates)?,
+            Some(a) => a.hold(t, period, &mut |from, dt, c| {
+                fly(plant, from, dt, c.hdot, &c.rates)
+            })?,
         }
     }
     Ok(samples)
@@ -194,6 +212,7 @@ impl Simulation {
                     .map_err(|e| PlantError::Scene(e.to_string()))?,
             )),
         };
+        let actuation = s.actuation.as_ref().map(|a| Actuation::new(a, &wheels));
         Ok(Self {
             control: s.control,
             inertia: s.inertia,
@@ -204,6 +223,7 @@ impl Simulation {
             duration: s.duration,
             record_every: s.record_every,
             stop: None,
+            actuation,
             knowledge: match &s.knowledge {
                 None => None,
                 Some(spec) => Some(Knowledge::new(spec, &plant.body_state())?),
@@ -223,6 +243,9 @@ impl Simulation {
                 columns.extend(SLEW_COLUMNS.iter().map(|s| s.to_string()));
                 columns.extend(slew.user_zones.iter().map(|z| format!("margin_{}", z.name)));
             }
+        }
+        if self.actuation.is_some() {
+            columns.extend(["hdot_cmd_x", "hdot_cmd_y", "hdot_cmd_z"].map(String::from));
         }
         if let Some(k) = &self.knowledge {
             columns.extend(ESTIMATION_COLUMNS.iter().map(|s| s.to_string()));
@@ -259,11 +282,13 @@ impl Simulation {
             record_every,
             stop,
             knowledge,
+            actuation,
             ..
         } = self;
         // A run consumes its knowledge (the sensors' streams and the filter), as it does the
         // plant's state.
         let mut knowledge = knowledge.take();
+        let mut actuation = actuation.take();
         let period = *control_period;
         let step = control.step(inertia, wheels, period);
         let reference = match &*control {
@@ -303,6 +328,7 @@ impl Simulation {
                 &mut rates,
                 obs,
                 knowledge.as_mut(),
+                actuation.as_mut(),
             ),
             AnyPlant::Analytic(p) => closed_loop(
                 p,
@@ -314,6 +340,7 @@ impl Simulation {
                 &mut rates,
                 obs,
                 knowledge.as_mut(),
+                actuation.as_mut(),
             ),
             AnyPlant::Rapier(p) => closed_loop(
                 p.as_mut(),
@@ -325,6 +352,7 @@ impl Simulation {
                 &mut rates,
                 obs,
                 knowledge.as_mut(),
+                actuation.as_mut(),
             ),
         }?;
         let mut stats = RunStats {

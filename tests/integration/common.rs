@@ -89,6 +89,7 @@ impl Loop {
             record_every: 1,
             stop: None,
             knowledge: None,
+            actuation: None,
         };
         sim.run(|_| {}).unwrap()
     }

@@ -9,6 +9,7 @@ mod cli_run;
 mod common;
 mod refused;
 
+mod actuation;
 mod bounds;
 mod campaign;
 mod certify;

@@ -66,6 +66,7 @@ fn shipped_plots_are_drawn_and_nothing_is_cut_off_at_the_edges() {
         "keepout_fig2_4",
         "route_l1000",
         "desat_heo",
+        "peer_estimated",
     ] {
         let out = dir.path().join(name);
         lyra_run_ok(&scenarios.join(format!("{name}.toml")), &out);
@@ -78,5 +79,17 @@ fn shipped_plots_are_drawn_and_nothing_is_cut_off_at_the_edges() {
         }
     }
     println!("{checked} plots checked");
-    assert!(checked >= 15, "{checked}");
+    assert!(checked >= 23, "{checked}");
+    // An estimated run adds each axis's estimation error with its ±3σ, and the tracker's flag.
+    for file in [
+        "estimation_error_x.png",
+        "estimation_error_y.png",
+        "estimation_error_z.png",
+        "tracker_valid.png",
+    ] {
+        assert!(
+            dir.path().join("peer_estimated").join(file).exists(),
+            "{file}"
+        );
+    }
 }

@@ -10,6 +10,7 @@ pub mod slew;
 pub mod stop;
 pub mod tally;
 
+use crate::actuation::Actuation;
 use crate::knowledge::Knowledge;
 use lyra_controller::step::{ControllerStep, Guidance, LawSample};
 use lyra_controller::{BodyState, Realisation};
@@ -46,6 +47,8 @@ pub struct SampleView<'a> {
     pub step: &'a ControllerStep<'a>,
     /// What the controller knew, when it flew on an estimate (None: the true state).
     pub knowledge: Option<&'a Knowledge>,
+    /// The command on its way, under a delay or torque noise (None: `real` acts as computed).
+    pub actuation: Option<&'a Actuation>,
 }
 
 /// What every law reports at a sample, for the recording and the run's figures.

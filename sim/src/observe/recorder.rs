@@ -57,15 +57,20 @@ impl<'a> Recorder<'a> {
     fn record<P: Plant + ?Sized>(&mut self, at: &SampleView, plant: &P) {
         let f = at.figures();
         let data = &mut self.recording.data;
-        push_state_columns(data, at.t, at.state, &f.m_ctrl, f.err_angle);
+        // Under a delay or torque noise, the commands recorded are those acting now.
+        let (m_ctrl, hdot) = match at.actuation {
+            None => (f.m_ctrl, at.real.hdot),
+            Some(a) => (a.acting().m_ctrl, a.acting().hdot),
+        };
+        push_state_columns(data, at.t, at.state, &m_ctrl, f.err_angle);
         data.extend_from_slice(&[
             f.lyapunov,
             f.w_rel.x,
             f.w_rel.y,
             f.w_rel.z,
-            at.real.hdot.x,
-            at.real.hdot.y,
-            at.real.hdot.z,
+            hdot.x,
+            hdot.y,
+            hdot.z,
             at.real.saturation.torque as u8 as f64,
             at.real.saturation.momentum as u8 as f64,
             f.err.x,
@@ -84,6 +89,11 @@ impl<'a> Recorder<'a> {
             for z in &slew.user_zones {
                 data.push(region_at(z, at.t).margin(&n));
             }
+        }
+        if at.actuation.is_some() {
+            // What the controller asked for: before the delay and the noise.
+            let c = at.real.hdot;
+            data.extend_from_slice(&[c.x, c.y, c.z]);
         }
         if let Some(k) = at.knowledge {
             let e = k.estimate();

@@ -18,6 +18,9 @@ pub(super) struct ControllerFile {
     pub(super) p: Option<f64>,
     #[serde(default)]
     pub(super) unwinding: UnwindingName,
+    /// The command computed at t_k acts from t_k + delay_s, s.
+    #[serde(default)]
+    pub(super) delay_s: f64,
 }
 
 #[derive(Debug, Deserialize, Clone, Copy, PartialEq)]

@@ -30,6 +30,9 @@ pub(super) struct WheelFile {
     pub(super) max_momentum: f64,
     #[serde(default)]
     pub(super) momentum0: f64,
+    /// 1σ added to the wheel's commanded ḣ, N·m, constant over a control period.
+    #[serde(default)]
+    pub(super) torque_noise: f64,
 }
 
 #[derive(Debug, Default, Deserialize)]
