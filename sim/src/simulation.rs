@@ -145,7 +145,7 @@ fn closed_loop<P: Plant + ?Sized, E: TorqueModel, O: Observer>(
         };
         let (law, real) = step.sample(t, &seen, plant.wheel_momenta(), &m_known, rates);
         if let Some(a) = actuation.as_deref_mut() {
-            a.command(t, &law.m_ctrl(), rates);
+            a.command(t, law.m_ctrl(), rates);
         }
         let at = SampleView {
             k,
