@@ -135,15 +135,19 @@ fn closed_loop<P: Plant + ?Sized, E: TorqueModel, O: Observer>(
         // Through i64: one conversion instruction, where u64 → f64 takes several.
         let t = (k as i64) as f64 * period;
         let state = plant.body_state();
+        let estimated;
         let seen = match &knowledge {
-            None => state,
-            Some(knowledge) => knowledge.seen(&state),
+            None => &state,
+            Some(knowledge) => {
+                estimated = knowledge.seen(&state);
+                &estimated
+            }
         };
         let m_known = match known {
             None => Vector3::zeros(),
             Some(known) => known.torque(t, &seen.attitude, &seen.w),
         };
-        let (law, real) = step.sample(t, &seen, plant.wheel_momenta(), &m_known, rates);
+        let (law, real) = step.sample(t, seen, plant.wheel_momenta(), &m_known, rates);
         if let Some(a) = actuation.as_deref_mut() {
             a.command(t, law.m_ctrl(), rates);
         }

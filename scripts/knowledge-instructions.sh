@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Instructions the closed loop executes (valgrind's callgrind, the inclusive count of
+# `lyra::run::simulate`, the loop with its observers) for the peer scenario's hour flown on the
+# true state (scenarios/peer_basilisk.toml) and on estimated knowledge
+# (scenarios/peer_estimated.toml: tracker, gyro, MEKF), both 36 000 control samples, without
+# plots. Instruction counts repeat exactly for the same binary and input, so the ratio stands
+# where wall-clock medians scatter (BENCHMARKS.md quotes both).
+#
+#   scripts/knowledge-instructions.sh [BIN]      (default target/release/lyra)
+set -euo pipefail
+command -v valgrind >/dev/null || { echo "needs valgrind (apt-get install valgrind)" >&2; exit 2; }
+cd "$(dirname "$0")/.."
+bin=${1:-target/release/lyra}
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+declare -A count
+for name in peer_basilisk peer_estimated; do
+  sed 's/^every = 10$/every = 10\nplots = false/' "scenarios/$name.toml" > "$work/$name.toml"
+  grep -q '^plots = false$' "$work/$name.toml"
+  valgrind --tool=callgrind --callgrind-out-file="$work/cg.out" \
+    "$bin" run "$work/$name.toml" --out "$work/out-$name" >/dev/null 2>&1
+  count[$name]=$(callgrind_annotate --inclusive=yes --threshold=100 "$work/cg.out" 2>/dev/null |
+    awk '$3 ~ /\/src\/run\.rs:lyra::run::simulate$/ && !n {gsub(",", "", $1); n = $1} END {print n}')
+  printf '%-15s %12d instructions, %6.0f per control sample\n' "$name" "${count[$name]}" \
+    "$(python3 -c "print(${count[$name]} / 36000)")"
+done
+python3 -c "print(f'estimated / truth: {${count[peer_estimated]} / ${count[peer_basilisk]}:.2f} x per control sample')"
