@@ -17,10 +17,13 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 (cat scenarios/peer_basilisk.toml; echo "plots = false") > "$work/every10.toml"
 sed 's/^every = 10$/every = 100/' "$work/every10.toml" > "$work/every100.toml"
+k=0
 for bin in "$@"; do
+  k=$((k + 1))
   for s in every10 every100; do
+    # A fresh folder each run: `lyra run` refuses one that holds files.
     valgrind --tool=callgrind --callgrind-out-file="$work/cg.out" \
-      "$bin" run "$work/$s.toml" --out "$work/out" >/dev/null 2>&1
+      "$bin" run "$work/$s.toml" --out "$work/out-$k-$s" >/dev/null 2>&1
     callgrind_annotate --inclusive=yes "$work/cg.out" > "$work/annotated"
     n=$(awk '/run_reporting/ {print $1; exit}' "$work/annotated")
     echo "$bin $s: $n instructions"

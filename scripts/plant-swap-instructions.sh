@@ -18,7 +18,7 @@ grep -q '^duration = 20.0$' "$work/rapier.toml" && grep -q '^plant = "analytic"$
 declare -A count
 for plant in analytic rapier; do
   valgrind --tool=callgrind --callgrind-out-file="$work/cg.out" \
-    "$bin" run "$work/$plant.toml" --out "$work/out" >/dev/null 2>&1
+    "$bin" run "$work/$plant.toml" --out "$work/out-$plant" >/dev/null 2>&1
   count[$plant]=$(callgrind_annotate --inclusive=yes --threshold=100 "$work/cg.out" 2>/dev/null |
     awk '$3 ~ /\/src\/run\.rs:lyra::run::simulate$/ && !n {gsub(",", "", $1); n = $1} END {print n}')
   printf '%-9s %12d instructions for 20 simulated s\n' "$plant" "${count[$plant]}"

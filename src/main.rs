@@ -35,6 +35,9 @@ enum Command {
         /// Output directory (default: out/<scenario name>).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Replace the results already in the output directory.
+        #[arg(long)]
+        force: bool,
     },
     /// Accuracy bounds under a bounded disturbance (sec. 1.5–1.6), as JSON.
     Bounds {
@@ -188,7 +191,31 @@ fn print_json(answer: Result<serde_json::Value, ArgError>) -> Result<(), CliErro
     Ok(())
 }
 
-fn run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), CliError> {
+/// Before a run: the output folder must take files (made if missing, and written to once), and
+/// hold none already unless `--force` lets the run replace them, as `lyra campaign` does.
+fn check_output_folder(dir: &std::path::Path, force: bool) -> Result<(), CliError> {
+    let unwritable = |e: std::io::Error| {
+        CliError::BadInput(format!("--out {}: cannot write there: {e}", dir.display()))
+    };
+    std::fs::create_dir_all(dir).map_err(unwritable)?;
+    let held = std::fs::read_dir(dir)
+        .map_err(unwritable)?
+        .filter_map(Result::ok)
+        .filter(|e| e.file_name() != ".partial")
+        .count();
+    if held > 0 && !force {
+        return Err(CliError::BadInput(format!(
+            "--out {}: the folder holds {held} entries already; give --force to replace the results, or another --out",
+            dir.display()
+        )));
+    }
+    let probe = dir.join(".lyra-write-check");
+    std::fs::write(&probe, b"").map_err(unwritable)?;
+    std::fs::remove_file(&probe).map_err(unwritable)?;
+    Ok(())
+}
+
+fn run_cmd(file: &std::path::Path, out: Option<PathBuf>, force: bool) -> Result<(), CliError> {
     let loaded = run::load_file(file).map_err(|e| CliError::BadInput(e.to_string()))?;
     let (name, long) = match &loaded {
         Loaded::Scenario(s) => {
@@ -208,6 +235,7 @@ fn run_cmd(file: &std::path::Path, out: Option<PathBuf>) -> Result<(), CliError>
         Loaded::Desaturation(s) => (s.name.clone(), true),
     };
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&name));
+    check_output_folder(&dir, force)?;
     let bar = if long {
         let b = ProgressBar::new(1000);
         b.set_style(
@@ -395,7 +423,7 @@ fn main() -> ExitCode {
             threads,
             out,
         } => keepout_mc_cmd(cases, seed, threads, &out),
-        Command::Run { file, out } => run_cmd(&file, out),
+        Command::Run { file, out, force } => run_cmd(&file, out, force),
         Command::Bounds {
             inertia,
             law,

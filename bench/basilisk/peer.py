@@ -151,7 +151,7 @@ def lyra_run(lyra, duration, every=10):
     path = os.path.join(work, "peer.toml")
     with open(path, "w") as f:
         f.write(text)
-    out = os.path.join(work, "out")
+    out = os.path.join(work, "out")  # a fresh folder: `lyra run` refuses one that holds files
     subprocess.run([lyra, "run", path, "--out", out], check=True, capture_output=True)
     with open(os.path.join(out, "summary.json")) as f:
         summary = json.load(f)

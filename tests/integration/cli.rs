@@ -577,3 +577,44 @@ fn every_numeric_option_takes_negative_numbers_in_every_float_form() {
         }
     }
 }
+
+/// `lyra run` into a folder that holds results refuses before running (exit 2, naming the
+/// folder and `--force`) and leaves them as they were; `--force` replaces them. An output
+/// folder that cannot be written is found before the run, not after it.
+#[test]
+fn run_checks_its_output_folder_before_it_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("peer");
+    let file = scenario("peer_basilisk.toml");
+    let (code, err) = lyra_run(&file, &out);
+    assert_eq!(code, Some(0), "{err}");
+    let summary = std::fs::read(out.join("summary.json")).unwrap();
+    let (code, err) = lyra_run(&file, &out);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("--force") && err.contains(&out.display().to_string()),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), summary);
+    let forced = lyra()
+        .args([
+            "run",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--force",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(forced.status.code(), Some(0));
+    // A folder under a regular file cannot be made.
+    let blocker = dir.path().join("a_file");
+    std::fs::write(&blocker, b"x").unwrap();
+    let (code, err) = lyra_run(&file, &blocker.join("out"));
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("cannot write there"), "{err}");
+    assert!(
+        !err.contains("steps in"),
+        "the run must not have started: {err}"
+    );
+}
