@@ -74,7 +74,23 @@ fn bad_scenarios_are_refused_clearly_and_write_nothing() {
     let base = std::fs::read_to_string(scenario("peer_basilisk.toml")).unwrap();
     let line_of =
         |text: &str, needle: &str| text.lines().position(|l| l.contains(needle)).unwrap() + 1;
-    let cases: [(&str, &str, &[&str]); 12] = [
+    let cases: [(&str, &str, &[&str]); 15] = [
+        // Errors of the file's form name the field too, not only the line.
+        (
+            "duration = 3600.0",
+            "duration = \"600 s\"",
+            &["duration", "invalid type"],
+        ),
+        (
+            "duration = 3600.0",
+            "duration = 1e400",
+            &["duration", "overflow"],
+        ),
+        (
+            "inertia = [2.0, 3.0, 4.0]",
+            "inertia = [2.0, 3.0]",
+            &["spacecraft.inertia", "three principal moments"],
+        ),
         (
             "inertia = [2.0, 3.0, 4.0]",
             "inertia = [[2.0, 2.5, 0.0], [2.5, 3.0, 0.0], [0.0, 0.0, 4.0]]",

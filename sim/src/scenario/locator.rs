@@ -13,12 +13,15 @@ pub(super) struct Locator<'a> {
 
 impl<'a> Locator<'a> {
     pub(super) fn new(text: &'a str, file: &str) -> Result<Self, ScenarioError> {
-        let root = toml::de::DeTable::parse(text).map_err(|e| ScenarioError {
-            file: file.to_string(),
-            line: e.span().map(|s| line_of(text, s.start)),
-            field: String::new(),
-            value: None,
-            message: e.message().to_string(),
+        let root = toml::de::DeTable::parse(text).map_err(|e| {
+            let at = e.span().map(|s| s.start);
+            ScenarioError {
+                file: file.to_string(),
+                line: at.map(|a| line_of(text, a)),
+                field: at.and_then(|a| field_at(text, a)).unwrap_or_default(),
+                value: None,
+                message: e.message().to_string(),
+            }
         })?;
         Ok(Self {
             text,
@@ -38,12 +41,25 @@ impl<'a> Locator<'a> {
     }
 
     pub(super) fn toml_error(&self, e: &toml::de::Error) -> ScenarioError {
+        let at = e.span().map(|s| s.start);
+        let field = at.and_then(|a| field_at(self.text, a)).unwrap_or_default();
+        let message = e.message().trim();
+        // serde's word for a value that fits no form of an untagged enum names the Rust type;
+        // the user wants the forms.
+        let message = if message.contains("untagged enum InertiaFile") {
+            "expected three principal moments [A, B, C] (kg·m²) or a 3×3 matrix [[..], [..], [..]]"
+                .to_string()
+        } else {
+            message.to_string()
+        };
         ScenarioError {
             file: self.file.clone(),
-            line: e.span().map(|s| line_of(self.text, s.start)),
-            field: String::new(),
-            value: None,
-            message: e.message().trim().to_string(),
+            line: at.map(|a| line_of(self.text, a)),
+            value: (!field.is_empty())
+                .then(|| self.value_text(&field))
+                .flatten(),
+            field,
+            message,
         }
     }
 
@@ -149,6 +165,38 @@ impl<'a> Locator<'a> {
     }
 }
 
+/// The dotted path of the key whose line holds `offset` (like `spacecraft.inertia` or
+/// `wheels[1].axis`), read from the text: the table headers above it and the key left of its
+/// `=`. None on a line with no key (a header, a comment, a continued array).
+pub(super) fn field_at(text: &str, offset: usize) -> Option<String> {
+    let line = line_of(text, offset);
+    let mut prefix = String::new();
+    let mut arrays: std::collections::HashMap<String, usize> = Default::default();
+    for (n, l) in text.lines().enumerate() {
+        let l = l.trim();
+        if n + 1 == line {
+            let key = l.split_once('=')?.0.trim().trim_matches('"');
+            if key.is_empty() || key.starts_with('[') || key.starts_with('#') {
+                return None;
+            }
+            return Some(if prefix.is_empty() {
+                key.to_string()
+            } else {
+                format!("{prefix}.{key}")
+            });
+        }
+        if let Some(name) = l.strip_prefix("[[").and_then(|r| r.split("]]").next()) {
+            let name = name.trim().to_string();
+            let k = arrays.entry(name.clone()).or_insert(0);
+            prefix = format!("{name}[{k}]");
+            *k += 1;
+        } else if let Some(name) = l.strip_prefix('[').and_then(|r| r.split(']').next()) {
+            prefix = name.trim().to_string();
+        }
+    }
+    None
+}
+
 pub(super) fn line_of(text: &str, offset: usize) -> usize {
     text[..offset.min(text.len())].matches('\n').count() + 1
 }
@@ -179,6 +227,44 @@ mod tests {
         let e = loc.error("wheels[0].axis", "not a unit vector".into());
         assert_eq!((e.line, e.value.as_deref()), (Some(6), Some("[0, 0, 1]")));
         assert_eq!(e.to_string(), "s.toml:6: wheels[0].axis: not a unit vector");
+    }
+
+    /// A value of the wrong type, one that overflows, or one of no form the field takes is
+    /// named by its field, from the file's headers and key: the serde and parse errors carry
+    /// only a position.
+    #[test]
+    fn type_and_overflow_errors_name_the_field() {
+        let text = |duration: &str, inertia: &str| {
+            format!(
+                "duration = {duration}\n[spacecraft]\ninertia = {inertia}\n[[wheels]]\naxis = [1, 0, 0]\n[[wheels]]\naxis = \"z\"\n"
+            )
+        };
+        let t = text("1e400", "[1.0, 2.0, 3.0]");
+        let overflow = toml::from_str::<toml::Table>(&t).unwrap_err();
+        let e = match Locator::new(&t, "s.toml") {
+            Ok(loc) => loc.toml_error(&overflow),
+            Err(e) => e,
+        };
+        assert_eq!((e.line, e.field.as_str()), (Some(1), "duration"));
+        let t = text("\"600 s\"", "[1.0, 2.0]");
+        let loc = Locator::new(&t, "s.toml").unwrap();
+        assert_eq!(
+            field_at(&t, t.find("600").unwrap()).as_deref(),
+            Some("duration")
+        );
+        assert_eq!(
+            field_at(&t, t.find("[1.0").unwrap()).as_deref(),
+            Some("spacecraft.inertia")
+        );
+        assert_eq!(
+            field_at(&t, t.find("\"z\"").unwrap()).as_deref(),
+            Some("wheels[1].axis")
+        );
+        assert_eq!(field_at(&t, t.find("[[wheels]]").unwrap()), None);
+        assert_eq!(
+            loc.value_text("spacecraft.inertia").as_deref(),
+            Some("[1.0, 2.0]")
+        );
     }
 
     #[test]
