@@ -136,6 +136,21 @@ def test_a_bad_scenario_raises_scenario_error_with_the_clis_message():
     assert isinstance(e, ValueError)
 
 
+def test_an_unknown_or_mistyped_field_is_named_and_a_missing_file_is_not_found():
+    text = (SCENARIOS / "quaternion_179.toml").read_text()
+    assert "k_q = " in text
+    with pytest.raises(lyra.ScenarioError) as caught:
+        lyra.run(text.replace("k_q = ", "k_qq = "), base_dir=SCENARIOS)
+    assert caught.value.field == "controller.k_qq", caught.value
+    with pytest.raises(lyra.ScenarioError) as caught:
+        lyra.run(text.replace("duration = ", 'duration = "600 s" #'), base_dir=SCENARIOS)
+    assert caught.value.field == "duration", caught.value
+    missing = os.path.join(tempfile.mkdtemp(), "no_such.toml")
+    with pytest.raises(FileNotFoundError) as caught:
+        lyra.run(missing)
+    assert caught.value.filename == missing
+
+
 def test_a_dict_that_has_no_toml_form_names_the_field():
     with pytest.raises(lyra.ScenarioError) as caught:
         lyra.run({"name": "x", "spacecraft": {"inertia": [1.0, object(), 3.0]}})

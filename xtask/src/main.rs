@@ -163,10 +163,14 @@ fn fmu(options: &FmuOptions) -> Result<(), TaskError> {
     let FmuOptions { debug, build, .. } = *options;
     let root = workspace_root();
     if build {
+        // cargo's own progress shows: a fresh build of the library takes minutes.
+        eprintln!(
+            "xtask: building lyra-ffi ({})",
+            if debug { "debug" } else { "release" }
+        );
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         let mut cmd = Command::new(cargo);
-        cmd.current_dir(&root)
-            .args(["build", "--quiet", "-p", "lyra-ffi"]);
+        cmd.current_dir(&root).args(["build", "-p", "lyra-ffi"]);
         if !debug {
             cmd.arg("--release");
         }

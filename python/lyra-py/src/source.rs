@@ -57,6 +57,14 @@ impl Source {
         base_dir: Option<&Path>,
     ) -> PyResult<lyra::run::Loaded> {
         let loaded = match self {
+            // A file that is not there is Python's FileNotFoundError, as open() raises.
+            Source::File(path) if !path.exists() => {
+                return Err(pyo3::exceptions::PyFileNotFoundError::new_err((
+                    2,
+                    "No such file or directory",
+                    path.display().to_string(),
+                )))
+            }
             Source::File(path) => lyra::run::load_file(path),
             Source::Text { text, file } => {
                 let base = match base_dir {
