@@ -87,6 +87,9 @@ pub struct CaseResult {
     pub wheel_torque: f64,
     /// Why the case was refused up front (None: it was flown).
     pub refused: Option<&'static str>,
+    /// Why a flown case could not finish (None: it did); its figures are NaN then.
+    #[serde(serialize_with = "failure_message")]
+    pub failed: Option<CaseFailure>,
     /// Zones after merging (0 when refused).
     pub planned_zones: usize,
     /// Initial angle from the target, rad.
@@ -302,6 +305,25 @@ fn failure_reason(f: &Failure) -> &'static str {
     }
 }
 
+/// A failure as its message, in the cases' JSON.
+fn failure_message<S: serde::Serializer>(
+    failure: &Option<CaseFailure>,
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    serde::Serialize::serialize(&failure.as_ref().map(|f| f.to_string()), s)
+}
+
+/// Why a case that was planned could not be flown to its end.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum CaseFailure {
+    /// The plant refused its part or its advance.
+    #[error("the plant: {0}")]
+    Plant(#[from] lyra_plant::PlantError),
+    /// The run ended without the slew's figures.
+    #[error("the run reported no slew figures")]
+    NoSlewFigures,
+}
+
 /// Fly case `index` of the campaign with `seed`, or refuse it up front.
 pub fn run_case(index: usize, seed: u64) -> CaseResult {
     let d = draw(index, seed);
@@ -320,6 +342,7 @@ pub fn run_case(index: usize, seed: u64) -> CaseResult {
         control_period: d.control_period,
         wheel_torque: d.wheel_torque,
         refused: None,
+        failed: None,
         planned_zones: 0,
         initial_err_rad: n0.dot(&d.spec.target).clamp(-1.0, 1.0).acos(),
         final_err_rad: f64::NAN,
@@ -360,8 +383,14 @@ pub fn run_case(index: usize, seed: u64) -> CaseResult {
         Integrator::Rk4 {
             dt: RK4_DT.min(d.control_period),
         },
-    )
-    .expect("the worked example's plant is valid");
+    );
+    let plant = match plant {
+        Ok(p) => p,
+        Err(e) => {
+            result.failed = Some(e.into());
+            return result;
+        }
+    };
     result.planned_zones = planned.law.zones.len();
     let mut sim = Simulation {
         plant: plant.into(),
@@ -386,8 +415,17 @@ pub fn run_case(index: usize, seed: u64) -> CaseResult {
         knowledge: None,
         actuation: None,
     };
-    let (_, stats) = sim.run(|_| {}).expect("the analytic plant does not fail");
-    let slew = stats.slew.expect("a slew reports slew figures");
+    let stats = match sim.run(|_| {}) {
+        Ok((_, stats)) => stats,
+        Err(e) => {
+            result.failed = Some(e.into());
+            return result;
+        }
+    };
+    let Some(slew) = stats.slew else {
+        result.failed = Some(CaseFailure::NoSlewFigures);
+        return result;
+    };
     CaseResult {
         final_err_rad: stats.final_err_angle_rad,
         converged_s: slew.converged_0p1deg_s,
@@ -418,6 +456,9 @@ pub struct Report {
     pub threads: usize,
     /// Cases refused up front.
     pub refused_cases: usize,
+    /// Cases planned but not flown to their end (a plant error), each with its typed reason in
+    /// its [`CaseResult::failed`].
+    pub failed_cases: usize,
     /// Refused cases by reason: a planning error (`start_inside`, `target_inside`, `no_path`,
     /// `merge`) or the certificate's first failing condition (`torque`, `momentum`, `hold`,
     /// `stopping`).
@@ -493,7 +534,11 @@ pub fn run(
             .collect()
     });
     let wall_s = start.elapsed().as_secs_f64();
-    let flown: Vec<&CaseResult> = results.iter().filter(|r| r.refused.is_none()).collect();
+    let flown: Vec<&CaseResult> = results
+        .iter()
+        .filter(|r| r.refused.is_none() && r.failed.is_none())
+        .collect();
+    let failed_cases = results.iter().filter(|r| r.failed.is_some()).count();
     let mut times: Vec<f64> = flown.iter().filter_map(|r| r.converged_s).collect();
     times.sort_by(f64::total_cmp);
     let mut refusals = BTreeMap::new();
@@ -517,7 +562,8 @@ pub fn run(
         cases,
         seed,
         threads: pool.current_num_threads(),
-        refused_cases: results.len() - flown.len(),
+        refused_cases: results.len() - flown.len() - failed_cases,
+        failed_cases,
         refusals,
         flown_cases: flown.len(),
         flown_by_start,

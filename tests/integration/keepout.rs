@@ -333,6 +333,9 @@ fn keepout_monte_carlo_thousand_cases() {
     let (results, report) = lyra::keepout_mc::run(1_000, 1, 0, |_| {}).unwrap();
     println!("{}", serde_json::to_string_pretty(&report).unwrap());
     assert_eq!(report.refused_cases + report.flown_cases, 1_000);
+    // The analytic plant of these cases fails none of them; a failure would be counted.
+    assert_eq!(report.failed_cases, 0);
+    assert!(results.iter().all(|r| r.failed.is_none()));
     assert_eq!(
         report.refusals.values().sum::<usize>(),
         report.refused_cases
