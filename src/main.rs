@@ -38,6 +38,10 @@ enum Command {
         /// Replace the results already in the output directory.
         #[arg(long)]
         force: bool,
+        /// The most timeseries.csv may take, as bytes or with K, M or G (binary units):
+        /// a run that would record more is refused before it starts.
+        #[arg(long, value_parser = parse_size, default_value = "1G")]
+        max_output: u64,
     },
     /// Accuracy bounds under a bounded disturbance (sec. 1.5–1.6), as JSON.
     Bounds {
@@ -191,12 +195,33 @@ fn print_json(answer: Result<serde_json::Value, ArgError>) -> Result<(), CliErro
     Ok(())
 }
 
+/// `--max-output`: bytes, or a number with K, M or G (powers of 1024).
+fn parse_size(text: &str) -> Result<u64, String> {
+    let t = text.trim();
+    let (number, scale) = match t.chars().last() {
+        Some('K' | 'k') => (&t[..t.len() - 1], 1u64 << 10),
+        Some('M' | 'm') => (&t[..t.len() - 1], 1 << 20),
+        Some('G' | 'g') => (&t[..t.len() - 1], 1 << 30),
+        _ => (t, 1),
+    };
+    let n: f64 = number
+        .trim()
+        .parse()
+        .map_err(|_| format!("{text} is not a size (bytes, or a number with K, M or G)"))?;
+    if !(n.is_finite() && n > 0.0) {
+        return Err(format!("{text} must be a positive size"));
+    }
+    Ok((n * scale as f64).min(u64::MAX as f64) as u64)
+}
+
 /// Before a run: the output folder must take files (made if missing, and written to once), and
 /// hold none already unless `--force` lets the run replace them, as `lyra campaign` does.
 fn check_output_folder(dir: &std::path::Path, force: bool) -> Result<(), CliError> {
     let unwritable = |e: std::io::Error| {
         CliError::BadInput(format!("--out {}: cannot write there: {e}", dir.display()))
     };
+    // A folder made only to try it is taken away again: a run refused later leaves nothing.
+    let made = !dir.exists();
     std::fs::create_dir_all(dir).map_err(unwritable)?;
     let held = std::fs::read_dir(dir)
         .map_err(unwritable)?
@@ -212,10 +237,18 @@ fn check_output_folder(dir: &std::path::Path, force: bool) -> Result<(), CliErro
     let probe = dir.join(".lyra-write-check");
     std::fs::write(&probe, b"").map_err(unwritable)?;
     std::fs::remove_file(&probe).map_err(unwritable)?;
+    if made {
+        std::fs::remove_dir(dir).map_err(unwritable)?;
+    }
     Ok(())
 }
 
-fn run_cmd(file: &std::path::Path, out: Option<PathBuf>, force: bool) -> Result<(), CliError> {
+fn run_cmd(
+    file: &std::path::Path,
+    out: Option<PathBuf>,
+    force: bool,
+    max_output: u64,
+) -> Result<(), CliError> {
     let loaded = run::load_file(file).map_err(|e| CliError::BadInput(e.to_string()))?;
     let (name, long) = match &loaded {
         Loaded::Scenario(s) => {
@@ -247,11 +280,16 @@ fn run_cmd(file: &std::path::Path, out: Option<PathBuf>, force: bool) -> Result<
     } else {
         ProgressBar::hidden()
     };
-    let finished =
-        run::simulate(loaded, |f| bar.set_position((f * 1000.0) as u64)).map_err(|e| match e {
-            run::RunError::Plant(m) => CliError::BadInput(format!("{}: {m}", file.display())),
-            failed => CliError::Failed(failed.to_string()),
-        })?;
+    let finished = run::simulate_within(loaded, max_output, |f| {
+        bar.set_position((f * 1000.0) as u64)
+    })
+    .map_err(|e| match e {
+        run::RunError::Plant(m) => CliError::BadInput(format!("{}: {m}", file.display())),
+        too_large @ run::RunError::TooLarge { .. } => {
+            CliError::BadInput(format!("{}: {too_large}", file.display()))
+        }
+        failed => CliError::Failed(failed.to_string()),
+    })?;
     bar.finish_and_clear();
     if let Finished::ClosedLoop(r) = &finished {
         if let Some(slew) = &r.stats.slew {
@@ -423,7 +461,12 @@ fn main() -> ExitCode {
             threads,
             out,
         } => keepout_mc_cmd(cases, seed, threads, &out),
-        Command::Run { file, out, force } => run_cmd(&file, out, force),
+        Command::Run {
+            file,
+            out,
+            force,
+            max_output,
+        } => run_cmd(&file, out, force, max_output),
         Command::Bounds {
             inertia,
             law,

@@ -53,6 +53,20 @@ pub enum RunError {
     /// The plant could not be built from the scenario (bad input).
     #[error("{0}")]
     Plant(String),
+    /// The records would pass the output limit: refused before the run (bad input).
+    #[error("the run would record {rows} rows of {columns} columns, about {} on disk, more than the limit of {}: space the records with `{}`, or raise the limit (--max-output, or max_output in Python)", size(*bytes), size(*limit), as_written(field))]
+    TooLarge {
+        /// Rows it would record.
+        rows: u64,
+        /// Columns per row.
+        columns: usize,
+        /// The estimated size of timeseries.csv, bytes.
+        bytes: u64,
+        /// The limit, bytes.
+        limit: u64,
+        /// The scenario field that spaces the records (dotted, as errors name fields).
+        field: &'static str,
+    },
     /// The simulation stopped with an error.
     #[error("simulation failed: {0}")]
     Failed(String),
@@ -100,10 +114,71 @@ pub enum Finished {
     Desaturation(Box<DesaturationRun>),
 }
 
-/// Simulate a validated scenario to its end; `progress` gets the fraction done.
-pub fn simulate(loaded: Loaded, mut progress: impl FnMut(f64)) -> Result<Finished, RunError> {
+/// The records a run may write at the most unless told otherwise: 1 GiB of `timeseries.csv`
+/// (about a third of that in memory, as f64s).
+pub const DEFAULT_MAX_OUTPUT: u64 = 1 << 30;
+
+/// Bytes of `timeseries.csv` per value at the most: an f64 in its shortest exact form with its
+/// sign, exponent and separator (`-2.2250738585072014e-308,` is 25).
+const CSV_BYTES_PER_VALUE: u64 = 25;
+
+/// A byte count for people.
+fn size(bytes: u64) -> String {
+    let b = bytes as f64;
+    if b >= (1u64 << 30) as f64 {
+        format!("{:.1} GiB", b / (1u64 << 30) as f64)
+    } else {
+        format!("{:.1} MiB", b / (1u64 << 20) as f64)
+    }
+}
+
+/// A dotted field as the TOML file writes it: `output.every` is `[output] every`.
+fn as_written(field: &str) -> String {
+    match field.split_once('.') {
+        Some((table, key)) => format!("[{table}] {key}"),
+        None => field.to_string(),
+    }
+}
+
+/// Refuse a run whose `rows` × `columns` records would pass `limit` bytes of CSV.
+fn within(rows: u64, columns: usize, limit: u64, field: &'static str) -> Result<(), RunError> {
+    let bytes = rows
+        .saturating_mul(columns as u64)
+        .saturating_mul(CSV_BYTES_PER_VALUE);
+    if bytes > limit {
+        return Err(RunError::TooLarge {
+            rows,
+            columns,
+            bytes,
+            limit,
+            field,
+        });
+    }
+    Ok(())
+}
+
+/// Simulate a validated scenario to its end; `progress` gets the fraction done. Records
+/// larger than [`DEFAULT_MAX_OUTPUT`] are refused before the run.
+pub fn simulate(loaded: Loaded, progress: impl FnMut(f64)) -> Result<Finished, RunError> {
+    simulate_within(loaded, DEFAULT_MAX_OUTPUT, progress)
+}
+
+/// [`simulate`], refusing before the run one whose records would pass `max_output` bytes of
+/// `timeseries.csv`: memory and disk stay bounded whatever the duration.
+pub fn simulate_within(
+    loaded: Loaded,
+    max_output: u64,
+    mut progress: impl FnMut(f64),
+) -> Result<Finished, RunError> {
     match loaded {
         Loaded::Desaturation(s) => {
+            let rows = (s.duration / s.record_period).ceil() as u64 + 2;
+            within(
+                rows,
+                lyra_sim::desat::columns().len(),
+                max_output,
+                "record_period",
+            )?;
             let (recording, stats) =
                 lyra_sim::desat::run(&s, progress).map_err(|e| RunError::Failed(e.to_string()))?;
             Ok(Finished::Desaturation(Box::new(DesaturationRun {
@@ -122,6 +197,9 @@ pub fn simulate(loaded: Loaded, mut progress: impl FnMut(f64)) -> Result<Finishe
             };
             let mut sim =
                 Simulation::from_scenario(*s).map_err(|e| RunError::Plant(e.to_string()))?;
+            let samples = (duration / control_period).round() as u64;
+            let rows = samples / sim.record_every.max(1) + 2;
+            within(rows, sim.columns().len(), max_output, "output.every")?;
             let (recording, stats) = sim
                 .run(&mut progress)
                 .map_err(|e| RunError::Failed(e.to_string()))?;

@@ -151,6 +151,19 @@ def test_an_unknown_or_mistyped_field_is_named_and_a_missing_file_is_not_found()
     assert caught.value.filename == missing
 
 
+def test_records_past_the_output_limit_are_refused_before_the_run():
+    """peer_basilisk records 3602 rows of 30 columns, about 2.6 MiB of CSV: refused under a
+    1 MiB limit, naming the key that spaces the records; a ten-year run under the default."""
+    with pytest.raises(lyra.ScenarioError) as caught:
+        lyra.run(SCENARIOS / "peer_basilisk.toml", max_output=1 << 20)
+    assert caught.value.field == "output.every", caught.value
+    text = (SCENARIOS / "peer_basilisk.toml").read_text().replace("duration = 3600.0", "duration = 315576000.0")
+    with pytest.raises(lyra.ScenarioError) as caught:
+        lyra.run(text, base_dir=SCENARIOS)
+    assert "GiB" in str(caught.value)
+    assert lyra.run(SCENARIOS / "peer_basilisk.toml", max_output=10 << 20).summary["steps"] == 36000
+
+
 def test_a_dict_that_has_no_toml_form_names_the_field():
     with pytest.raises(lyra.ScenarioError) as caught:
         lyra.run({"name": "x", "spacecraft": {"inertia": [1.0, object(), 3.0]}})

@@ -634,3 +634,37 @@ fn run_checks_its_output_folder_before_it_runs() {
         "the run must not have started: {err}"
     );
 }
+
+/// Records past the output limit are refused before the run, naming the size and the key that
+/// spaces them, and nothing is written: a ten-year slew no longer asks for all its memory at
+/// once (it once aborted on a 757 GB allocation). `--max-output` moves the limit.
+#[test]
+fn records_past_the_output_limit_are_refused_before_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(scenario("peer_basilisk.toml")).unwrap();
+    let long = dir.path().join("ten_years.toml");
+    std::fs::write(
+        &long,
+        base.replace("duration = 3600.0", "duration = 315576000.0"),
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let (code, err) = lyra_run(&long, &out);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("[output] every") && err.contains("GiB"),
+        "{err}"
+    );
+    assert!(!out.exists(), "nothing is written");
+    // 3602 rows of 30 columns are about 2.6 MiB: refused under 1 MiB, flown under 10 MiB.
+    let file = scenario("peer_basilisk.toml");
+    for (limit, code) in [("1M", 2), ("10M", 0)] {
+        let st = lyra()
+            .args(["run", file.to_str().unwrap(), "--out"])
+            .arg(dir.path().join(limit))
+            .args(["--max-output", limit])
+            .output()
+            .unwrap();
+        assert_eq!(st.status.code(), Some(code), "{limit}");
+    }
+}

@@ -62,8 +62,10 @@ def run(
     *,
     base_dir: Optional[Union[str, "os.PathLike[str]"]] = None,
     progress: Progress = None,
+    max_output: int = 1 << 30,
 ) -> Run:
-    """Simulate a scenario (a path, TOML text or a dict) to its end, the GIL released."""
+    """Simulate a scenario (a path, TOML text or a dict) to its end, the GIL released. A run
+    whose timeseries.csv would pass `max_output` bytes raises ScenarioError before it starts."""
 
 def bounds(
     inertia: Iterable[float],

@@ -24,19 +24,28 @@ pub struct Run {
 /// fraction done. Raises `lyra.ScenarioError` for a bad scenario and `lyra.SimulationError`
 /// when the run stops early. A guarantee the run broke (a keep-out zone entered, the Sun
 /// past its limit) is no exception: `Run.violation` says what happened.
+///
+/// `max_output` (bytes, default 1 GiB) bounds the records: a run whose `timeseries.csv` would
+/// pass it raises `lyra.ScenarioError` before it starts, naming the key that spaces them.
 #[pyfunction]
-#[pyo3(signature = (scenario, *, base_dir = None, progress = None))]
+#[pyo3(signature = (scenario, *, base_dir = None, progress = None, max_output = lyra::run::DEFAULT_MAX_OUTPUT))]
 pub fn run(
     py: Python<'_>,
     scenario: &Bound<'_, PyAny>,
     base_dir: Option<PathBuf>,
     progress: Option<Py<PyAny>>,
+    max_output: u64,
 ) -> PyResult<Run> {
     let source = Source::from_py(scenario)?;
     let loaded = source.load(py, base_dir.as_deref())?;
     let progress = Progress::new(progress);
-    let outcome =
-        py.detach(|| guarded(|| Ok(lyra::run::simulate(loaded, |f| progress.report(f)))))?;
+    let outcome = py.detach(|| {
+        guarded(|| {
+            Ok(lyra::run::simulate_within(loaded, max_output, |f| {
+                progress.report(f)
+            }))
+        })
+    })?;
     progress.finish()?;
     let finished = outcome.map_err(|e| match e {
         // The plant refused the scenario's numbers: bad input, as `lyra run` says (exit 2).
@@ -48,6 +57,16 @@ pub fn run(
                 field: String::new(),
                 value: None,
                 message,
+            },
+        ),
+        too_large @ RunError::TooLarge { field, .. } => crate::scenario_error(
+            py,
+            &lyra_sim::error::ScenarioError {
+                file: source.name(),
+                line: None,
+                field: field.to_string(),
+                value: None,
+                message: too_large.to_string(),
             },
         ),
         failed => SimulationError::new_err(failed.to_string()),

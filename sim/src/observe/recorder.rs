@@ -9,6 +9,9 @@ use lyra_controller::guidance::ReferenceGenerator;
 use lyra_controller::step::LawSample;
 use lyra_plant::Plant;
 
+/// The most rows a recorder allocates before the run.
+const PREALLOCATED_ROWS: u64 = 1 << 17;
+
 /// Records the loop's samples.
 pub struct Recorder<'a> {
     /// Record the samples k that are multiples of this, and the last.
@@ -38,10 +41,11 @@ impl<'a> Recorder<'a> {
         let width = columns.len();
         let mut recording = Recording::new(columns);
         // Allocated and touched before the loop's clock starts: first-touch page faults depend
-        // on what the allocator did before, not on the simulation.
-        recording
-            .data
-            .resize(width * (samples / every + 2) as usize, 0.0);
+        // on what the allocator did before, not on the simulation. At most PREALLOCATED_ROWS:
+        // a run of years must not ask for all of its memory at once (the fronts refuse records
+        // past their output limit before running; beyond this the recording grows as it goes).
+        let rows = (samples / every + 2).min(PREALLOCATED_ROWS);
+        recording.data.resize(width * rows as usize, 0.0);
         recording.data.clear();
         Self {
             every,
