@@ -9,13 +9,41 @@ use lyra_controller::bounds::{self, AxisLoop, Damping};
 use nalgebra::Matrix3;
 use thiserror::Error;
 
-/// Which law's attitude gain is given.
+/// Which law's gains are given.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Law {
-    /// The DCM law (1.5): k_a.
+    /// The DCM law (1.5): k_a and k_w.
     Dcm,
-    /// The quaternion law (1.6): k_q, equivalent to k_a = k_q / 4.
+    /// The quaternion law (1.6): k_q, equivalent to k_a = k_q / 4, and k_w.
     Quaternion,
+    /// The MRP law `M = −K σ − P ω_rel`: K, equivalent to k_a = K / 8 (for small errors
+    /// `σ = q/(1 + q0) ≈ δα/4`, so `K σ ≈ (K/4) δα = 2 k_a δα`), and P, which is k_w.
+    Mrp,
+}
+
+impl Law {
+    fn name(self) -> &'static str {
+        match self {
+            Law::Dcm => "dcm",
+            Law::Quaternion => "quaternion",
+            Law::Mrp => "mrp",
+        }
+    }
+}
+
+/// The gains given to [`bounds`], by the names the laws give them; each law takes two.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Gains {
+    /// The DCM law's k_a, N·m.
+    pub k_a: Option<f64>,
+    /// The quaternion law's k_q, N·m.
+    pub k_q: Option<f64>,
+    /// The MRP law's K, N·m.
+    pub k: Option<f64>,
+    /// The DCM and quaternion laws' k_ω, N·m·s.
+    pub k_w: Option<f64>,
+    /// The MRP law's P, N·m·s.
+    pub p: Option<f64>,
 }
 
 /// Why an argument was refused. Arguments are named as Python spells them (`k_w`);
@@ -46,6 +74,14 @@ pub enum ArgError {
         /// The gain given instead.
         not: &'static str,
     },
+    /// A gain the law needs, not given.
+    #[error("the {law} law needs {gain}")]
+    MissingGain {
+        /// The law.
+        law: &'static str,
+        /// The gain.
+        gain: &'static str,
+    },
     /// A value outside what the tool can answer, in the library's words.
     #[error("{0}")]
     Domain(String),
@@ -72,6 +108,7 @@ impl ArgError {
                 option(takes),
                 option(not)
             ),
+            ArgError::MissingGain { law, gain } => format!("the {law} law needs {}", option(gain)),
             ArgError::Domain(m) => m.clone(),
         }
     }
@@ -103,44 +140,60 @@ fn damping_name(d: Damping) -> &'static str {
 }
 
 /// The accuracy bounds under a disturbance bounded by `m_max` (sec. 1.5–1.6), per axis of the
-/// principal inertias, with each axis loop's damping. The quaternion law's k_q enters as its
-/// DCM equivalent k_a = k_q / 4.
+/// principal inertias, with each axis loop's damping. Each law's attitude gain enters as its
+/// DCM equivalent k_a (k_q / 4 for the quaternion law, K / 8 for the MRP law), and its rate
+/// gain as k_ω (P for the MRP law).
 pub fn bounds(
     inertia: &[f64],
     law: Law,
-    k_a: Option<f64>,
-    k_q: Option<f64>,
-    k_w: f64,
+    gains: Gains,
     m_max: f64,
 ) -> Result<serde_json::Value, ArgError> {
     let j = check_inertia(inertia)?;
-    let k_w = check_positive("k_w", k_w)?;
-    let m_max = check_positive("m_max", m_max)?;
-    let k_a = match (law, k_a, k_q) {
-        (Law::Dcm, Some(k), None) => check_positive("k_a", k)?,
-        (Law::Quaternion, None, Some(k)) => check_positive("k_q", k)? / 4.0,
-        (Law::Dcm, _, _) => {
-            return Err(ArgError::GainForm {
-                law: "dcm",
-                takes: "k_a",
-                not: "k_q",
-            })
-        }
-        (Law::Quaternion, _, _) => {
-            return Err(ArgError::GainForm {
-                law: "quaternion",
-                takes: "k_q",
-                not: "k_a",
-            })
-        }
+    // The law's two gains, and what each stands for in the DCM loop.
+    let (attitude, rate, scale) = match law {
+        Law::Dcm => (("k_a", gains.k_a), ("k_w", gains.k_w), 1.0),
+        Law::Quaternion => (("k_q", gains.k_q), ("k_w", gains.k_w), 0.25),
+        Law::Mrp => (("k", gains.k), ("p", gains.p), 0.125),
     };
+    let given = [
+        ("k_a", gains.k_a),
+        ("k_q", gains.k_q),
+        ("k", gains.k),
+        ("k_w", gains.k_w),
+        ("p", gains.p),
+    ];
+    if let Some((not, _)) = given
+        .iter()
+        .find(|(name, v)| v.is_some() && *name != attitude.0 && *name != rate.0)
+    {
+        return Err(ArgError::GainForm {
+            law: law.name(),
+            takes: if [("k_w"), ("p")].contains(not) {
+                rate.0
+            } else {
+                attitude.0
+            },
+            not,
+        });
+    }
+    let needed = |(gain, v): (&'static str, Option<f64>)| {
+        v.ok_or(ArgError::MissingGain {
+            law: law.name(),
+            gain,
+        })
+        .and_then(|v| check_positive(gain, v))
+    };
+    let k_a = needed(attitude)? * scale;
+    let k_w = needed(rate)?;
+    let m_max = check_positive("m_max", m_max)?;
     let b = bounds::bounds(j, k_a, k_w, m_max);
     let damping: Vec<&str> = j
         .iter()
         .map(|&inertia| damping_name(AxisLoop { inertia, k_a, k_w }.damping()))
         .collect();
     Ok(serde_json::json!({
-        "law": if law == Law::Dcm { "dcm" } else { "quaternion" },
+        "law": law.name(),
         "k_a_equivalent": k_a,
         "attitude_rad": b.attitude_rad,
         "rate_rad_s": b.rate_rad_s,
@@ -191,31 +244,62 @@ pub fn desat_solve(
 mod tests {
     use super::*;
 
+    fn gains(k_a: Option<f64>, k_q: Option<f64>, k_w: f64) -> Gains {
+        Gains {
+            k_a,
+            k_q,
+            k_w: Some(k_w),
+            ..Gains::default()
+        }
+    }
+
     #[test]
     fn arguments_are_named_in_either_spelling() {
-        let e = bounds(&[1.0, 1.0, 1.0], Law::Dcm, Some(1.0), None, -1.0, 1e-3).unwrap_err();
+        let e = bounds(
+            &[1.0, 1.0, 1.0],
+            Law::Dcm,
+            gains(Some(1.0), None, -1.0),
+            1e-3,
+        )
+        .unwrap_err();
         assert_eq!(e.to_string(), "k_w = -1 must be finite and positive");
         assert_eq!(e.cli_message(), "--k-w = -1 must be finite and positive");
         let e = bounds(
             &[1.0, 1.0, 1.0],
             Law::Quaternion,
-            Some(1.0),
-            None,
-            1.0,
+            gains(Some(1.0), None, 1.0),
             1e-3,
         );
         assert_eq!(
             e.unwrap_err().cli_message(),
             "the quaternion law takes --k-q (and not --k-a)"
         );
+        let mrp = Gains {
+            k: Some(0.8),
+            k_w: Some(1.0),
+            ..Gains::default()
+        };
+        let e = bounds(&[1.0, 1.0, 1.0], Law::Mrp, mrp, 1e-3).unwrap_err();
+        assert_eq!(e.cli_message(), "the mrp law takes --p (and not --k-w)");
+        let e = bounds(
+            &[1.0, 1.0, 1.0],
+            Law::Mrp,
+            Gains {
+                k: Some(0.8),
+                ..Gains::default()
+            },
+            1e-3,
+        );
+        assert_eq!(e.unwrap_err().cli_message(), "the mrp law needs --p");
     }
 
-    /// The quaternion law's bounds are the DCM law's at k_a = k_q / 4.
+    /// The quaternion law's bounds are the DCM law's at k_a = k_q / 4 (the MRP law's K / 8 is
+    /// held to the closed loop in tests/integration/bounds.rs).
     #[test]
     fn the_quaternion_gain_enters_as_its_dcm_equivalent() {
         let j = [2.0, 3.0, 4.0];
-        let q = bounds(&j, Law::Quaternion, None, Some(0.8), 1.5, 1e-3).unwrap();
-        let d = bounds(&j, Law::Dcm, Some(0.2), None, 1.5, 1e-3).unwrap();
+        let q = bounds(&j, Law::Quaternion, gains(None, Some(0.8), 1.5), 1e-3).unwrap();
+        let d = bounds(&j, Law::Dcm, gains(Some(0.2), None, 1.5), 1e-3).unwrap();
         assert_eq!(q["attitude_rad"], d["attitude_rad"]);
         assert_eq!(q["k_a_equivalent"], 0.2);
     }

@@ -24,6 +24,7 @@ struct Cli {
 enum LawArg {
     Dcm,
     Quaternion,
+    Mrp,
 }
 
 #[derive(Subcommand)]
@@ -53,7 +54,7 @@ enum Command {
             allow_hyphen_values = true
         )]
         inertia: Vec<f64>,
-        /// Law: dcm (uses --k-a) or quaternion (uses --k-q).
+        /// Law: dcm (uses --k-a, --k-w), quaternion (--k-q, --k-w) or mrp (--k, --p).
         #[arg(long, value_enum, default_value = "dcm")]
         law: LawArg,
         /// DCM attitude gain k_a, N·m.
@@ -62,9 +63,15 @@ enum Command {
         /// Quaternion attitude gain k_q, N·m.
         #[arg(long, allow_hyphen_values = true)]
         k_q: Option<f64>,
+        /// MRP attitude gain K, N·m.
+        #[arg(long, allow_hyphen_values = true)]
+        k: Option<f64>,
         /// Rate gain k_ω, N·m·s.
         #[arg(long, allow_hyphen_values = true)]
-        k_w: f64,
+        k_w: Option<f64>,
+        /// MRP rate gain P, N·m·s.
+        #[arg(long, allow_hyphen_values = true)]
+        p: Option<f64>,
         /// Disturbance bound M_max, N·m.
         #[arg(long, allow_hyphen_values = true)]
         m_max: f64,
@@ -472,17 +479,24 @@ fn main() -> ExitCode {
             law,
             k_a,
             k_q,
+            k,
             k_w,
+            p,
             m_max,
         } => print_json(answers::bounds(
             &inertia,
             match law {
                 LawArg::Dcm => answers::Law::Dcm,
                 LawArg::Quaternion => answers::Law::Quaternion,
+                LawArg::Mrp => answers::Law::Mrp,
             },
-            k_a,
-            k_q,
-            k_w,
+            answers::Gains {
+                k_a,
+                k_q,
+                k,
+                k_w,
+                p,
+            },
             m_max,
         )),
         Command::Campaign {

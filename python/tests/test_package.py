@@ -220,6 +220,7 @@ def test_two_threads_simulate_at_once():
     "call, args",
     [
         (lambda: lyra.bounds([2.0, 3.0, 4.0], law="quaternion", k_q=0.8, k_w=1.5, m_max=1e-3), ["bounds", "--inertia", "2,3,4", "--law", "quaternion", "--k-q", "0.8", "--k-w", "1.5", "--m-max", "1e-3"]),
+        (lambda: lyra.bounds([2.0, 3.0, 4.0], law="mrp", k=0.05, p=0.5, m_max=1e-4), ["bounds", "--inertia", "2,3,4", "--law", "mrp", "--k", "0.05", "--p", "0.5", "--m-max", "1e-4"]),
         (lambda: lyra.design([2.0, 3.0, 4.0], m_max=1e-3, attitude_rad=1e-3, rate_rad_s=1e-3), ["design", "--inertia", "2,3,4", "--m-max", "1e-3", "--attitude-rad", "1e-3", "--rate-rad-s", "1e-3"]),
         (lambda: lyra.desat_solve(f=1.0, g=0.5, h=-0.3, theta_max_deg=20.0), ["desat", "solve", "--f", "1", "--g", "0.5", "--h", "-0.3", "--theta-max-deg", "20"]),
     ],

@@ -18,8 +18,22 @@ const M_MAX: f64 = 1e-3;
 /// about 0.1% (0.3% at T = 0.05 s). Nonlinear terms are O(α²) ≈ 1e-5 relative here.
 const SAMPLED_MARGIN: f64 = 1.003;
 
-/// (law, equivalent k_a, k_w): an underdamped quaternion loop and an overdamped DCM loop.
-fn loops() -> [(ThreeAxisLaw, f64, f64); 2] {
+/// The MRP law's K as `lyra bounds --law mrp` takes it: its DCM equivalent k_a, which the
+/// closed loops below hold to the MRP law itself.
+fn mrp_equivalent(k: f64, p: f64) -> f64 {
+    let gains = lyra::answers::Gains {
+        k: Some(k),
+        p: Some(p),
+        ..Default::default()
+    };
+    lyra::answers::bounds(&J, lyra::answers::Law::Mrp, gains, M_MAX).unwrap()["k_a_equivalent"]
+        .as_f64()
+        .unwrap()
+}
+
+/// (law, equivalent k_a, k_w): an underdamped quaternion loop, an overdamped DCM loop and an
+/// underdamped MRP loop, whose k_a is the bounds tool's.
+fn loops() -> [(ThreeAxisLaw, f64, f64); 3] {
     [
         (
             ThreeAxisLaw::Quaternion {
@@ -31,6 +45,11 @@ fn loops() -> [(ThreeAxisLaw, f64, f64); 2] {
             1.2,
         ),
         (ThreeAxisLaw::Dcm { k_a: 0.1, k_w: 3.0 }, 0.1, 3.0),
+        (
+            ThreeAxisLaw::Mrp { k: 0.8, p: 1.2 },
+            mrp_equivalent(0.8, 1.2),
+            1.2,
+        ),
     ]
 }
 

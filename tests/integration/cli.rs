@@ -668,3 +668,49 @@ fn records_past_the_output_limit_are_refused_before_the_run() {
         assert_eq!(st.status.code(), Some(code), "{limit}");
     }
 }
+
+/// `lyra bounds --law mrp` takes the scenario's K and P: the README's main scenario
+/// (peer_basilisk, K = 0.05, P = 0.5) is bounded at k_a = K/8, whose closed-loop truth
+/// tests/integration/bounds.rs holds; a missing P is named.
+#[test]
+fn bounds_command_takes_the_mrp_gains() {
+    let out = lyra()
+        .args([
+            "bounds",
+            "--inertia",
+            "2,3,4",
+            "--law",
+            "mrp",
+            "--k",
+            "0.05",
+            "--p",
+            "0.5",
+        ])
+        .args(["--m-max", "1e-4"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let v = json(&out);
+    assert_eq!(v["law"], "mrp");
+    assert_eq!(v["k_a_equivalent"], 0.05 / 8.0);
+    // A constant disturbance's steady error is M/(2k_a) = 4M/K on every axis.
+    for a in v["attitude_rad"].as_array().unwrap() {
+        assert!(a.as_f64().unwrap() >= 4.0 * 1e-4 / 0.05 * (1.0 - 1e-12));
+    }
+    let missing = lyra()
+        .args([
+            "bounds",
+            "--inertia",
+            "2,3,4",
+            "--law",
+            "mrp",
+            "--k",
+            "0.05",
+            "--m-max",
+            "1e-4",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("--p"));
+}

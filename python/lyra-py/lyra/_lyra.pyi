@@ -70,11 +70,13 @@ def run(
 def bounds(
     inertia: Iterable[float],
     *,
-    k_w: float,
     m_max: float,
     law: str = "dcm",
     k_a: Optional[float] = None,
     k_q: Optional[float] = None,
+    k_w: Optional[float] = None,
+    k: Optional[float] = None,
+    p: Optional[float] = None,
 ) -> dict[str, Any]:
     """Accuracy bounds under a bounded disturbance (sec. 1.5-1.6), as lyra bounds prints."""
 

@@ -18,28 +18,40 @@ fn answer<'py>(
 /// The accuracy bounds under a disturbance bounded by `m_max` N·m (sec. 1.5–1.6) for the
 /// principal inertias `inertia` (A, B, C in kg·m²): `attitude_rad` and `rate_rad_s` per
 /// axis, each axis loop's `damping`, and `k_a_equivalent`. The DCM law (`law="dcm"`) takes
-/// `k_a`, the quaternion law (`law="quaternion"`) `k_q`; both take `k_w` (N·m·s).
+/// `k_a` and `k_w`, the quaternion law (`law="quaternion"`) `k_q` and `k_w`, the MRP law
+/// (`law="mrp"`) `k` and `p`, as the scenario's `[controller]` names them.
 #[pyfunction]
-#[pyo3(signature = (inertia, *, k_w, m_max, law = "dcm", k_a = None, k_q = None))]
+#[pyo3(signature = (inertia, *, m_max, law = "dcm", k_a = None, k_q = None, k_w = None, k = None, p = None))]
+#[allow(clippy::too_many_arguments)]
 pub fn bounds<'py>(
     py: Python<'py>,
     inertia: Vec<f64>,
-    k_w: f64,
     m_max: f64,
     law: &str,
     k_a: Option<f64>,
     k_q: Option<f64>,
+    k_w: Option<f64>,
+    k: Option<f64>,
+    p: Option<f64>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let law = match law {
         "dcm" => Law::Dcm,
         "quaternion" => Law::Quaternion,
+        "mrp" => Law::Mrp,
         other => {
             return Err(ArgumentError::new_err(format!(
-                "law = {other:?} must be \"dcm\" or \"quaternion\""
+                "law = {other:?} must be \"dcm\", \"quaternion\" or \"mrp\""
             )))
         }
     };
-    answer(py, answers::bounds(&inertia, law, k_a, k_q, k_w, m_max))
+    let gains = answers::Gains {
+        k_a,
+        k_q,
+        k,
+        k_w,
+        p,
+    };
+    answer(py, answers::bounds(&inertia, law, gains, m_max))
 }
 
 /// The smallest gains (`k_a`, `k_q`, `k_w`) that keep each axis within `attitude_rad` and
