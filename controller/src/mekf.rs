@@ -354,19 +354,23 @@ fn fly(noise: &GyroNoise, from: &Estimate, gyro: &Vector3<f64>, dt: f64) -> Esti
     n11 = (n11 + n11.transpose()) * 0.5 + Matrix3::identity() * q11;
     let n12 = y + Matrix3::identity() * q12;
     let n22 = p22 + Matrix3::identity() * q22;
-    let mut covariance = Matrix6::zeros();
-    covariance.fixed_view_mut::<3, 3>(0, 0).copy_from(&n11);
-    covariance.fixed_view_mut::<3, 3>(0, 3).copy_from(&n12);
-    covariance
-        .fixed_view_mut::<3, 3>(3, 0)
-        .copy_from(&n12.transpose());
-    covariance.fixed_view_mut::<3, 3>(3, 3).copy_from(&n22);
+    let covariance = from_blocks(&n11, &n12, &n22);
     Estimate {
         t: from.t + dt,
         attitude,
         bias: from.bias,
         covariance,
     }
+}
+
+/// The symmetric 6×6 covariance with blocks P₁₁, P₁₂ (and P₂₁ = P₁₂ᵀ), P₂₂.
+fn from_blocks(p11: &Matrix3<f64>, p12: &Matrix3<f64>, p22: &Matrix3<f64>) -> Matrix6<f64> {
+    let mut p = Matrix6::zeros();
+    p.fixed_view_mut::<3, 3>(0, 0).copy_from(p11);
+    p.fixed_view_mut::<3, 3>(0, 3).copy_from(p12);
+    p.fixed_view_mut::<3, 3>(3, 0).copy_from(&p12.transpose());
+    p.fixed_view_mut::<3, 3>(3, 3).copy_from(p22);
+    p
 }
 
 /// Φ(Δt) of the error dynamics at the constant rate `w` (module documentation), whole.
@@ -442,13 +446,7 @@ fn correct(
     let n12 = g * p12 - gp11 * k2.transpose() + k1r * k2.transpose();
     let mut n22 = p22 - k2p12 - k2p12.transpose() + k2 * s * k2.transpose();
     n22 = (n22 + n22.transpose()) * 0.5;
-    let mut covariance = Matrix6::zeros();
-    covariance.fixed_view_mut::<3, 3>(0, 0).copy_from(&n11);
-    covariance.fixed_view_mut::<3, 3>(0, 3).copy_from(&n12);
-    covariance
-        .fixed_view_mut::<3, 3>(3, 0)
-        .copy_from(&n12.transpose());
-    covariance.fixed_view_mut::<3, 3>(3, 3).copy_from(&n22);
+    let covariance = from_blocks(&n11, &n12, &n22);
     let s_inv_r = s_inv * innovation;
     let dtheta = p11 * s_inv_r;
     let dbeta = p12.transpose() * s_inv_r;

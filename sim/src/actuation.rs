@@ -10,6 +10,7 @@
 //!
 //! A loop with neither has no actuation stage at all (`Simulation::actuation` is None).
 
+use crate::clock::same_time;
 use crate::sensors::stream;
 use lyra_controller::WheelArray;
 use nalgebra::Vector3;
@@ -54,11 +55,6 @@ pub struct Actuation {
     /// Commands not yet acting, in order of arrival.
     queue: VecDeque<Command>,
     acting: Command,
-}
-
-/// Times closer than this are one instant (the clock's rounding).
-fn same_time(a: f64, b: f64) -> bool {
-    (a - b).abs() <= 1e-9 * (1.0 + a.abs().max(b.abs()))
 }
 
 impl Actuation {

@@ -10,6 +10,7 @@
 //! (`latency` later); at each gyro sample the filter propagates, then takes every sample that
 //! has arrived, in epoch order, at its epoch.
 
+use crate::clock::same_time;
 use crate::scenario::KnowledgeSpec;
 use crate::sensors::{stream, Gyro, GyroSpec, SensorError, StarTracker};
 use lyra_controller::mekf::{Estimate, Mekf, MekfError};
@@ -108,11 +109,6 @@ pub struct Knowledge {
     counted: u64,
     max_err: f64,
     stats: KnowledgeStats,
-}
-
-/// Times closer than this are one instant (the clock's rounding).
-fn same_time(a: f64, b: f64) -> bool {
-    (a - b).abs() <= 1e-9 * (1.0 + a.abs().max(b.abs()))
 }
 
 impl Knowledge {

@@ -17,6 +17,7 @@
 
 pub mod actuation;
 pub mod campaign;
+pub mod clock;
 pub mod control;
 pub mod desat;
 pub mod error;

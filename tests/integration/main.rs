@@ -14,6 +14,7 @@ mod bounds;
 mod campaign;
 mod certify;
 mod cli;
+mod cli_output;
 mod conservation;
 mod convergence;
 mod desat;
