@@ -12,7 +12,9 @@
 
 use crate::clock::same_time;
 use crate::scenario::KnowledgeSpec;
-use crate::sensors::{stream, Gyro, GyroSpec, SensorError, StarTracker};
+use crate::sensors::{
+    intervals_needed, stream, Gyro, GyroSpec, SensorError, StarTracker, KEPT_INTERVALS,
+};
 use lyra_controller::mekf::{Estimate, Mekf, MekfError};
 use lyra_controller::{Attitude, BodyState};
 use lyra_plant::PlantError;
@@ -20,17 +22,6 @@ use nalgebra::{Matrix3, Vector3};
 use rand::RngExt;
 use rand_distr::StandardNormal;
 use serde::Serialize;
-
-/// How many propagation intervals the filter keeps for late tracker samples.
-pub const KEPT_INTERVALS: usize = 64;
-
-/// The kept intervals a tracker sample `latency` seconds late needs: the filter propagates at
-/// every gyro sample and, within a gyro interval, to every tracker epoch in it, so the span of
-/// the latency and the wait for the next gyro sample holds at most
-/// `(latency + 1/gyro_rate)·(gyro_rate + Σ tracker rates)` of them, plus one.
-pub fn intervals_needed(latency: f64, gyro_rate: f64, tracker_rates: f64) -> f64 {
-    (latency + 1.0 / gyro_rate) * (gyro_rate + tracker_rates) + 1.0
-}
 
 /// The streams of a run: which sensor draws from which (with the seed, `sensors::stream`).
 const STREAM_GYRO: u64 = 1;

@@ -15,6 +15,17 @@ pub use star_tracker::{Exclusion, StarTracker, StarTrackerSpec};
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::SeedableRng;
 
+/// How many propagation intervals the loop's estimator keeps for late tracker samples.
+pub const KEPT_INTERVALS: usize = 64;
+
+/// The kept intervals a tracker sample `latency` seconds late needs: the filter propagates at
+/// every gyro sample and, within a gyro interval, to every tracker epoch in it, so the span of
+/// the latency and the wait for the next gyro sample holds at most
+/// `(latency + 1/gyro_rate)·(gyro_rate + Σ tracker rates)` of them, plus one.
+pub fn intervals_needed(latency: f64, gyro_rate: f64, tracker_rates: f64) -> f64 {
+    (latency + 1.0 / gyro_rate) * (gyro_rate + tracker_rates) + 1.0
+}
+
 /// Why a sensor's specification is refused: the field, its value, and what it must be.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error("{field} = {value}: {why}")]

@@ -232,8 +232,8 @@ pub(super) fn knowledge(
         // A late sample is re-flown from the interval holding its epoch, which must still be
         // among those the estimator keeps.
         let rates: f64 = files.star_tracker.iter().map(|t| t.rate_hz.max(0.0)).sum();
-        let needed = crate::knowledge::intervals_needed(latency, rate_hz, rates);
-        let kept = crate::knowledge::KEPT_INTERVALS;
+        let needed = crate::sensors::intervals_needed(latency, rate_hz, rates);
+        let kept = crate::sensors::KEPT_INTERVALS;
         if needed > kept as f64 {
             return Err(loc.error(
                 &field("latency_s"),
