@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Instructions the closed loop executes (valgrind's callgrind, the inclusive count of
-# `lyra::run::simulate`, the loop with its observers) for the peer scenario's hour flown on the
+# `Simulation::run_reporting`, the loop with its observers) for the peer scenario's hour flown on the
 # true state (scenarios/peer_basilisk.toml) and on estimated knowledge
 # (scenarios/peer_estimated.toml: tracker, gyro, MEKF), both 36 000 control samples, without
 # plots. Instruction counts repeat exactly for the same binary and input, so the ratio stands
@@ -20,7 +20,7 @@ for name in peer_basilisk peer_estimated; do
   valgrind --tool=callgrind --callgrind-out-file="$work/cg.out" \
     "$bin" run "$work/$name.toml" --out "$work/out-$name" >/dev/null 2>&1
   count[$name]=$(callgrind_annotate --inclusive=yes --threshold=100 "$work/cg.out" 2>/dev/null |
-    awk '$3 ~ /\/src\/run\.rs:lyra::run::simulate$/ && !n {gsub(",", "", $1); n = $1} END {print n}')
+    awk '$3 ~ /Simulation::run_reporting$/ && !n {gsub(",", "", $1); n = $1} END {print n}')
   printf '%-15s %12d instructions, %6.0f per control sample\n' "$name" "${count[$name]}" \
     "$(python3 -c "print(${count[$name]} / 36000)")"
 done
