@@ -16,6 +16,7 @@
 //! Because ḣ_i is constant over a period, each h_i advances exactly by ḣ_i·dt; the quaternion is
 //! renormalised after every fixed step, and at the end of every adaptive interval.
 
+mod friction_hold;
 mod hold;
 mod rigid_body;
 #[cfg(test)]
@@ -25,8 +26,10 @@ pub use hold::{normalise_and_flush, FLUSH_BELOW};
 pub use rigid_body::RigidBody;
 
 use crate::env::torque::TorqueModel;
+use crate::friction::WheelFrictions;
 use crate::integrate::{DormandPrince, StepStats};
 use crate::{Plant, PlantError, StepObserver, WheelCommand};
+use friction_hold::FrictionHold;
 use hold::{adaptive_hold, body_momentum, fixed_hold, flushed, observed_fixed_hold};
 use lyra_controller::{Attitude, BodyState};
 use nalgebra::{Matrix3, SVector, Vector3, Vector4};
@@ -56,6 +59,9 @@ pub struct AnalyticPlant {
     /// The fixed-step split of the last control period, reused while the period repeats.
     split: Option<StepSplit>,
     steps: u64,
+    /// The wheels' bearing friction, if any wheel has it, and the friction hold's scratch.
+    friction: Option<WheelFrictions>,
+    friction_scratch: Vec<f64>,
 }
 
 /// A control period cut into equal RK4 steps, as few as keep each no longer than the integrator's
@@ -159,7 +165,25 @@ impl AnalyticPlant {
             integrator,
             split: None,
             steps: 0,
+            friction: None,
+            friction_scratch: Vec::new(),
         })
+    }
+
+    /// The plant with bearing friction on its wheels (one entry per wheel): every hold then
+    /// integrates the wheels' momenta with the body ([`friction_hold`]).
+    pub fn with_friction(mut self, frictions: WheelFrictions) -> Result<Self, PlantError> {
+        if frictions.len() != self.axes.len() {
+            return Err(PlantError::Mismatch {
+                what: "the wheels' frictions and the plant's wheels",
+            });
+        }
+        if matches!(self.integrator, Integrator::Adaptive(_)) {
+            return Err(PlantError::FrictionNeedsFixedStep);
+        }
+        self.friction_scratch = vec![0.0; 5 * frictions.len()];
+        self.friction = Some(frictions);
+        Ok(self)
     }
 
     /// J, kg·m².
@@ -264,6 +288,10 @@ impl Plant for AnalyticPlant {
     fn integration_steps(&self) -> u64 {
         self.steps
     }
+
+    fn wheel_friction(&self) -> &[f64] {
+        self.friction.as_ref().map_or(&[], |f| f.last())
+    }
 }
 
 impl AnalyticPlant {
@@ -284,6 +312,39 @@ impl AnalyticPlant {
         }
         let (body, hdot) = (&self.body, cmd.hdot);
         let t0 = self.t;
+        if let (Some(frictions), Integrator::Rk4 { dt: step }) =
+            (self.friction.as_mut(), &self.integrator)
+        {
+            let split = match self.split {
+                Some(split) if split.period == dt => split,
+                _ => *self.split.insert(StepSplit::new(dt, *step)?),
+            };
+            self.steps += split.steps;
+            let q = self.x.fixed_rows::<4>(0).into_owned();
+            let w = self.x.fixed_rows::<3>(4).into_owned();
+            let (q, w) = FrictionHold {
+                body,
+                env,
+                axes: &self.axes,
+                axial_inertia: &self.axial_inertia,
+                rates: cmd.wheel_rates,
+                frictions,
+                scratch: &mut self.friction_scratch,
+            }
+            .run(t0, q, w, &mut self.wheel_momenta, split, on_step);
+            let finite = q
+                .iter()
+                .chain(w.iter())
+                .chain(self.wheel_momenta.iter())
+                .all(|v| v.is_finite());
+            if !finite {
+                return Err(PlantError::NonFinite { t: t0 + dt });
+            }
+            let h = body_momentum(&self.axes, &self.wheel_momenta);
+            self.x = StateVector::from([q[0], q[1], q[2], q[3], w.x, w.y, w.z, h.x, h.y, h.z]);
+            self.t = t0 + dt;
+            return Ok(());
+        }
         let (q, w) = match &mut self.integrator {
             Integrator::Rk4 { dt: step } => {
                 // Two divisions and a conversion would otherwise sit before every step's first

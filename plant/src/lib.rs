@@ -3,12 +3,14 @@
 //! - [`analytic`]: the rigid body with reaction wheels, (1.2) and (1.7);
 //! - [`integrate`]: fixed-step RK4 and adaptive Dormand–Prince 5(4);
 //! - [`env`]: orbits and external torques;
+//! - [`friction`]: the wheels' bearing friction (Basilisk's model);
 //! - [`rapier`]: the Rapier multibody plant (bus, compliant wheel platform, wheels on joints).
 //!
 //! Every plant implements [`Plant`], so a runner or an FMU can swap fidelity without other change.
 
 pub mod analytic;
 pub mod env;
+pub mod friction;
 pub mod integrate;
 pub mod rapier;
 
@@ -46,6 +48,8 @@ pub enum PlantError {
     NonFinite { t: f64 },
     #[error("{0}")]
     Scene(String),
+    #[error("wheel friction needs the fixed-step integrator (rk4): the adaptive one holds each wheel's momentum rate constant over a period")]
+    FrictionNeedsFixedStep,
 }
 
 /// A spacecraft plant driven by wheel commands under an external torque.
@@ -79,6 +83,11 @@ pub trait Plant {
     }
     /// Integration steps taken so far.
     fn integration_steps(&self) -> u64;
+    /// Each wheel's bearing friction torque at the end of the last advance, N·m (empty when
+    /// no wheel has friction).
+    fn wheel_friction(&self) -> &[f64] {
+        &[]
+    }
     /// The bodies a viewer can draw, with their shapes in body frames (empty for a plant
     /// without geometry, like the analytic one).
     fn scene(&self) -> Vec<SceneBody> {
@@ -163,6 +172,9 @@ impl Plant for AnyPlant {
     }
     fn integration_steps(&self) -> u64 {
         self.as_plant().integration_steps()
+    }
+    fn wheel_friction(&self) -> &[f64] {
+        self.as_plant().wheel_friction()
     }
     fn scene(&self) -> Vec<SceneBody> {
         self.as_plant().scene()

@@ -117,6 +117,9 @@ pub struct RapierPlant {
     scene: Vec<crate::SceneBody>,
     /// The spherical joint the bus turns on, when it has one (see `new`).
     pivot: Option<MultibodyJointHandle>,
+    /// The wheels' bearing friction, if any wheel has it: a torque between each wheel and
+    /// its mount, evaluated every Rapier step from the wheel's rate relative to the mount.
+    friction: Option<crate::friction::WheelFrictions>,
 }
 
 struct WheelLink {
@@ -446,9 +449,24 @@ impl RapierPlant {
             mount_joint,
             scene,
             pivot,
+            friction: None,
         };
         plant.set_rates(&w0, h0);
         Ok(plant)
+    }
+
+    /// The plant with bearing friction on its wheels (one entry per wheel).
+    pub fn with_friction(
+        mut self,
+        frictions: crate::friction::WheelFrictions,
+    ) -> Result<Self, PlantError> {
+        if frictions.len() != self.wheels.len() {
+            return Err(PlantError::Mismatch {
+                what: "the wheels' frictions and the plant's wheels",
+            });
+        }
+        self.friction = Some(frictions);
+        Ok(self)
     }
 
     fn set_rates(&mut self, w0: &Vector3<f64>, h0: &[f64]) {

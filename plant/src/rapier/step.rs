@@ -98,6 +98,10 @@ impl Plant for RapierPlant {
         let step = if n * step == dt { step } else { dt / n };
         self.world.integration_parameters.dt = step;
         let t0 = self.t;
+        if let Some(f) = self.friction.as_mut() {
+            let rates = self.wheel_momenta.iter().zip(&self.wheels);
+            f.begin_command(rates.map(|(h, w)| h / w.axial_inertia));
+        }
         if let WheelDrive::SpeedServo { gain } = self.drive {
             // Velocity motors tracking Ω_i at the end of each step.
             for (i, w) in self.wheels.iter().enumerate() {
@@ -124,11 +128,22 @@ impl Plant for RapierPlant {
             if !env.is_zero() {
                 self.world.bodies[self.bus].add_torque(bus_rot * dvec(&m_ext), false);
             }
+            let mount_rot = *self.world.bodies[self.mount].rotation();
+            let to_bus = bus_rot.inverse() * mount_rot;
+            // The bearings' torques, from each wheel's rate relative to the mount, act between
+            // wheel and mount whatever the drive, and enter the feedforward's Ḣ.
+            let mut hdot = cmd.hdot;
+            if let Some(frictions) = self.friction.as_mut() {
+                for (i, wl) in self.wheels.iter().enumerate() {
+                    let tau = frictions.torque(i, self.wheel_momenta[i] / wl.axial_inertia);
+                    let a_world = mount_rot * dvec(&wl.axis);
+                    self.world.bodies[wl.body].add_torque(a_world * tau, false);
+                    self.world.bodies[self.mount].add_torque(-a_world * tau, false);
+                    hdot += nvec(to_bus * dvec(&wl.axis)) * tau;
+                }
+            }
             if matches!(self.drive, WheelDrive::Torque | WheelDrive::JointMotor) {
-                let w_dot =
-                    self.inertia_inv * (m_ext - cmd.hdot - w.cross(&(self.inertia * w + h)));
-                let mount_rot = *self.world.bodies[self.mount].rotation();
-                let to_bus = bus_rot.inverse() * mount_rot;
+                let w_dot = self.inertia_inv * (m_ext - hdot - w.cross(&(self.inertia * w + h)));
                 for (i, wl) in self.wheels.iter().enumerate() {
                     let a_bus = nvec(to_bus * dvec(&wl.axis));
                     let tau = cmd.wheel_rates[i] + wl.axial_inertia * a_bus.dot(&w_dot);
@@ -158,6 +173,10 @@ impl Plant for RapierPlant {
             self.refresh_momenta();
         }
         self.t = t0 + dt;
+        if let Some(f) = self.friction.as_mut() {
+            let rates = self.wheel_momenta.iter().zip(&self.wheels);
+            f.note_end(rates.map(|(h, w)| h / w.axial_inertia));
+        }
         let (_, w, _) = self.attitude_and_rate();
         if !(w.iter().all(|x| x.is_finite()) && self.wheel_momenta.iter().all(|x| x.is_finite())) {
             return Err(PlantError::NonFinite { t: self.t });
@@ -167,6 +186,10 @@ impl Plant for RapierPlant {
 
     fn integration_steps(&self) -> u64 {
         self.steps
+    }
+
+    fn wheel_friction(&self) -> &[f64] {
+        self.friction.as_ref().map_or(&[], |f| f.last())
     }
 
     fn scene(&self) -> Vec<crate::SceneBody> {
