@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Instructions the closed loop executes (valgrind's callgrind, the inclusive count of
 # `Simulation::run_reporting`, the loop with its observers) for the peer scenario's hour flown on the
-# true state (scenarios/peer_basilisk.toml) and on estimated knowledge
-# (scenarios/peer_estimated.toml: tracker, gyro, MEKF), both 36 000 control samples, without
-# plots. Instruction counts repeat exactly for the same binary and input, so the ratio stands
+# true state (scenarios/peer_basilisk.toml), on estimated knowledge with frictionless wheels
+# (scenarios/peer_estimated.toml without its friction lines: tracker, gyro, MEKF) and as shipped
+# (with bearing friction), all 36 000 control samples, without plots. Instruction counts repeat exactly for the same binary and input, so the ratio stands
 # where wall-clock medians scatter (BENCHMARKS.md quotes both).
 #
 #   scripts/knowledge-instructions.sh [BIN]      (default target/release/lyra)
@@ -14,14 +14,17 @@ bin=${1:-target/release/lyra}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 declare -A count
-for name in peer_basilisk peer_estimated; do
-  sed 's/^every = 10$/every = 10\nplots = false/' "scenarios/$name.toml" > "$work/$name.toml"
+for name in peer_basilisk peer_estimated_frictionless peer_estimated; do
+  source=scenarios/${name%_frictionless}.toml
+  sed 's/^every = 10$/every = 10\nplots = false/' "$source" > "$work/$name.toml"
+  [ "$name" = "${name%_frictionless}" ] || sed -i '/^friction = /d' "$work/$name.toml"
   grep -q '^plots = false$' "$work/$name.toml"
   valgrind --tool=callgrind --callgrind-out-file="$work/cg.out" \
     "$bin" run "$work/$name.toml" --out "$work/out-$name" >/dev/null 2>&1
   count[$name]=$(callgrind_annotate --inclusive=yes --threshold=100 "$work/cg.out" 2>/dev/null |
     awk '$3 ~ /Simulation::run_reporting$/ && !n {gsub(",", "", $1); n = $1} END {print n}')
-  printf '%-15s %12d instructions, %6.0f per control sample\n' "$name" "${count[$name]}" \
+  printf '%-28s %12d instructions, %6.0f per control sample\n' "$name" "${count[$name]}" \
     "$(python3 -c "print(${count[$name]} / 36000)")"
 done
-python3 -c "print(f'estimated / truth: {${count[peer_estimated]} / ${count[peer_basilisk]}:.2f} x per control sample')"
+python3 -c "print(f'estimated / truth: {${count[peer_estimated_frictionless]} / ${count[peer_basilisk]}:.2f} x per control sample')"
+python3 -c "print(f'estimated with friction / truth: {${count[peer_estimated]} / ${count[peer_basilisk]}:.2f} x per control sample')"

@@ -390,6 +390,22 @@ pub fn time_series(dir: &Path, rec: &Recording) -> Result<Vec<String>, PlotError
             valid,
         ));
     }
+    // Wheel friction: each bearing's torque on its wheel.
+    let frictions: Vec<Series> = rec
+        .columns
+        .iter()
+        .filter(|c| c.starts_with("friction_wheel_"))
+        .map(|c| s(&c["friction_".len()..], col(c, 1e3)))
+        .collect();
+    if !frictions.is_empty() {
+        extra.push((
+            "friction_torque.png".to_string(),
+            "Bearing friction torque on each wheel (opposes its spin relative to the bus)"
+                .to_string(),
+            "mN·m".to_string(),
+            frictions,
+        ));
+    }
     if rec.columns.iter().any(|c| c == "route_lat_gd_deg") {
         let pts = |lat: &str, lon: &str| -> Vec<(f64, f64)> {
             let (la, lo) = (

@@ -45,7 +45,15 @@ J = np.diag([2.0, 3.0, 4.0])
 JS = 0.0796
 
 
-def basilisk_sim(duration, record_every_s=None):
+# The friction comparison (`--friction`): Basilisk's fCoulomb, cViscous, omegaLimitCycle on
+# every wheel, lyra's `friction = { coulomb, viscous, limit_cycle_rate }`, the wheels biased to
+# lyra's h = BIAS_H N·m·s so that no wheel crosses zero in the slew.
+FRICTION = {"fCoulomb": 5e-4, "cViscous": 2e-6, "omegaLimitCycle": 0.05}
+COULOMB_ONLY = {**FRICTION, "cViscous": 0.0}
+BIAS_H = 8.0
+
+
+def basilisk_sim(duration, record_every_s=None, friction=None, dynamics_dt=DT):
     from Basilisk.architecture import messaging
     from Basilisk.fswAlgorithms import attTrackingError, inertial3D, mrpFeedback, rwMotorTorque
     from Basilisk.simulation import reactionWheelStateEffector, simpleNav, spacecraft
@@ -55,6 +63,12 @@ def basilisk_sim(duration, record_every_s=None):
     proc = sim.CreateNewProcess("proc")
     step = macros.sec2nano(DT)
     proc.addTask(sim.CreateNewTask("task", step))
+    # The dynamics on a task of their own when they integrate finer than the control period
+    # (Basilisk integrates its state at its task's rate; the control is held between).
+    dyn_task = "task"
+    if dynamics_dt != DT:
+        dyn_task = "dynamics"
+        proc.addTask(sim.CreateNewTask(dyn_task, macros.sec2nano(dynamics_dt)), 100)
 
     sc = spacecraft.Spacecraft()
     sc.ModelTag = "sc"
@@ -69,16 +83,26 @@ def basilisk_sim(duration, record_every_s=None):
     sigma0 = math.tan(math.radians(90.0) / 4.0) / math.sqrt(3.0)
     sc.hub.sigma_BNInit = [[sigma0], [sigma0], [sigma0]]
     sc.hub.omega_BN_BInit = [[0.0], [0.0], [0.0]]
-    sim.AddModelToTask("task", sc, 1)
+    sim.AddModelToTask(dyn_task, sc, 1)
 
     factory = simIncludeRW.rwFactory()
     for axis in ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]):
-        factory.create("custom", axis, Omega=0.0, Js=JS, u_max=0.2, maxMomentum=50.0,
-                       RWModel=messaging.BalancedWheels)
+        if friction:
+            # lyra's h = Js (Ω + gᵀω) in the mapped pair (see friction_agreement); at rest,
+            # Ω = h/Js rad/s, which the factory takes in RPM.
+            omega_rpm = BIAS_H / JS / macros.RPM
+            rw_obj = factory.create("custom", axis, Omega=omega_rpm, Js=JS, u_max=0.2,
+                                    maxMomentum=50.0, RWModel=messaging.BalancedWheels,
+                                    useRWfriction=True, fCoulomb=friction["fCoulomb"],
+                                    cViscous=friction["cViscous"])
+            rw_obj.omegaLimitCycle = friction["omegaLimitCycle"]
+        else:
+            factory.create("custom", axis, Omega=0.0, Js=JS, u_max=0.2, maxMomentum=50.0,
+                           RWModel=messaging.BalancedWheels)
     rw = reactionWheelStateEffector.ReactionWheelStateEffector()
     rw.ModelTag = "rw"
     factory.addToSpacecraft("rw", rw, sc)
-    sim.AddModelToTask("task", rw, 2)
+    sim.AddModelToTask(dyn_task, rw, 2)
 
     nav = simpleNav.SimpleNav()
     nav.ModelTag = "nav"
@@ -128,6 +152,9 @@ def basilisk_sim(duration, record_every_s=None):
     if record_every_s:
         recorder = sc.scStateOutMsg.recorder(macros.sec2nano(record_every_s))
         sim.AddModelToTask("task", recorder)
+        speeds = rw.rwSpeedOutMsg.recorder(macros.sec2nano(record_every_s))
+        sim.AddModelToTask("task", speeds)
+        recorder.speeds = speeds
     sim.InitializeSimulation()
     sim.ConfigureStopTime(macros.sec2nano(duration))
     # Keep the message objects alive for the run.
@@ -143,10 +170,16 @@ def time_basilisk(duration):
     return (time.perf_counter() - started) / (duration / DT) * 1e6
 
 
-def lyra_run(lyra, duration, every=10):
+def lyra_run(lyra, duration, every=10, friction=None):
     text = open(os.path.join(ROOT, "scenarios", "peer_basilisk.toml")).read()
     text = text.replace("duration = 3600.0", f"duration = {duration}")
     text = text.replace("every = 10", f"every = {every}")
+    if friction:
+        f = friction
+        text = text.replace(
+            "max_momentum = 50.0",
+            f"max_momentum = 50.0\nmomentum0 = {BIAS_H}\nfriction = {{ coulomb = {f['fCoulomb']}, "
+            f"viscous = {f['cViscous']}, limit_cycle_rate = {f['omegaLimitCycle']} }}")
     work = tempfile.mkdtemp()
     path = os.path.join(work, "peer.toml")
     with open(path, "w") as f:
@@ -192,12 +225,69 @@ def agreement(lyra):
             "basilisk_final_error_rad": final_angle}
 
 
+def friction_agreement(lyra, friction):
+    """The peer slew with bearing friction `friction` on wheels biased to 8 N·m·s.
+
+    The mapped pair (module doc) has lyra's h_i = Js (Ω_i + g_iᵀω), Basilisk's wheel's absolute
+    axial momentum, and ḣ_cmd = u: lyra's (1.7) is then Basilisk's hub equation, and each
+    wheel's ḣ_i = u_i + f_i is Basilisk's Js(Ω̇_i + g_iᵀω̇) = u_i + f_i. The one term that differs
+    is what each bearing sees: Basilisk's f(Ω_i), lyra's f(h_i/Js) = f(Ω_i + g_iᵀω). Coulomb
+    friction on wheels that never cross zero is the same; viscous friction differs by
+    c_v g_iᵀω (plant/tests/friction.rs derives and tests this on the equations of both).
+    Basilisk's own integration error is its run at 0.1 s against its run with the dynamics at
+    0.01 s (the control still at 0.1 s).
+    """
+    _, rows = lyra_run(lyra, 3600.0, every=10, friction=friction)
+    runs = {}
+    for dyn in (DT, 0.01):
+        sim, rec = basilisk_sim(3600.0, record_every_s=1.0, friction=friction, dynamics_dt=dyn)
+        sim.ExecuteSimulation()
+        runs[dyn] = (np.array(rec.times()) * 1e-9, np.array(rec.sigma_BN),
+                     np.array(rec.omega_BN_B), np.array(rec.speeds.wheelSpeeds)[:, :3])
+    by_t = {round(float(r["t"]), 6): r for r in rows}
+    worst = {"attitude_rad": 0.0, "wheel_momentum_nms": 0.0, "basilisk_own_attitude_rad": 0.0,
+             "basilisk_own_wheel_momentum_nms": 0.0}
+    t, sigma, omega, speeds = runs[DT]
+    _, sigma_f, omega_f, speeds_f = runs[0.01]
+    n = 0
+    for k, tk in enumerate(t):
+        r = by_t.get(round(float(tk), 6))
+        if r is None:
+            continue
+        n += 1
+        q = np.array([float(r[c]) for c in ("q_w", "q_x", "q_y", "q_z")])
+        worst["attitude_rad"] = max(worst["attitude_rad"], angle_between(q, mrp_to_quaternion(sigma[k])))
+        worst["basilisk_own_attitude_rad"] = max(
+            worst["basilisk_own_attitude_rad"],
+            angle_between(mrp_to_quaternion(sigma_f[k]), mrp_to_quaternion(sigma[k])))
+        for i in range(3):
+            mapped = JS * (speeds[k, i] + omega[k, i])
+            mapped_f = JS * (speeds_f[k, i] + omega_f[k, i])
+            worst["wheel_momentum_nms"] = max(worst["wheel_momentum_nms"],
+                                              abs(float(r[f"h_wheel_{i + 1}"]) - mapped))
+            worst["basilisk_own_wheel_momentum_nms"] = max(
+                worst["basilisk_own_wheel_momentum_nms"], abs(mapped - mapped_f))
+    worst["samples"] = n
+    return worst
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--lyra", default=os.path.join(ROOT, "target", "release", "lyra"))
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--out", default=os.path.join(ROOT, "target", "peer_basilisk.json"))
+    p.add_argument("--friction", action="store_true",
+                   help="only the bearing-friction comparison (no timing): printed, not written")
     args = p.parse_args()
+    if args.friction:
+        for name, friction in (("Coulomb", COULOMB_ONLY), ("Coulomb and viscous", FRICTION)):
+            a = friction_agreement(args.lyra, friction)
+            print(f"{name} friction, over 3600 s ({a['samples']} samples): attitude "
+                  f"{a['attitude_rad']:.3e} rad, wheel momentum {a['wheel_momentum_nms']:.3e} N·m·s "
+                  f"apart; Basilisk at 0.1 s against itself at 0.01 s: "
+                  f"{a['basilisk_own_attitude_rad']:.3e} rad, "
+                  f"{a['basilisk_own_wheel_momentum_nms']:.3e} N·m·s")
+        return
     result = {"agreement_3600s": agreement(args.lyra)}
     for duration in (3600.0, 36000.0):
         lyra_us, bsk_us = [], []

@@ -2,7 +2,8 @@
 # lyra against Basilisk 2.12.1 on scenarios/peer_basilisk.toml (issue 8): trajectory agreement
 # over 3600 s, then µs/step of each, measured alternately, at 3600 s and 36000 s. Results go to
 # target/peer_basilisk.json and BENCHMARKS.md quotes them. Not part of the test command
-# (Basilisk's wheel is ~100 MB); sets up its own venv in bench/.venv.
+# (Basilisk's wheel is ~100 MB); sets up its own venv in bench/.venv. `--friction` instead flies
+# the peer slew with bearing friction in both tools and prints how far apart they stay.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 cargo build --release --quiet --bin lyra

@@ -90,21 +90,33 @@ fn whole_run(c: &mut Criterion) {
     g.finish();
 }
 
-/// The same hour of the peer scenario flown on the true state and on estimated knowledge
-/// (`peer_estimated.toml`: a 5 Hz tracker 0.05 s late and a 10 Hz gyro into the MEKF), both
-/// 36 000 control samples: the ratio of the two is the estimator's and the sensors' cost per
-/// control step, measured in the same run.
+/// The same hour of the peer scenario flown on the true state, on estimated knowledge with
+/// frictionless wheels (`peer_estimated.toml` without its `friction` lines: a 5 Hz tracker
+/// 0.05 s late and a 10 Hz gyro into the MEKF), and as shipped (with bearing friction, which
+/// integrates the wheels with the body), all 36 000 control samples: the ratios are the
+/// estimator's and the sensors' cost per control step, and the friction's, in the same run.
 fn knowledge_cost(c: &mut Criterion) {
     let mut g = c.benchmark_group("knowledge");
     g.sample_size(10);
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
-    for (name, file) in [
-        ("truth", "peer_basilisk.toml"),
-        ("estimated", "peer_estimated.toml"),
+    let read = |file: &str| std::fs::read_to_string(dir.join(file)).unwrap();
+    let estimated = read("peer_estimated.toml");
+    let frictionless: String = estimated
+        .lines()
+        .filter(|l| !l.starts_with("friction = "))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    for (name, text) in [
+        ("truth", read("peer_basilisk.toml")),
+        ("estimated", frictionless),
+        ("estimated_friction", estimated),
     ] {
         g.bench_function(name, |b| {
             b.iter_batched(
-                || Simulation::from_scenario(Scenario::load(&dir.join(file)).unwrap()).unwrap(),
+                || {
+                    let s = Scenario::from_toml(&text, name, &dir).unwrap();
+                    Simulation::from_scenario(s).unwrap()
+                },
                 |mut sim| black_box(sim.run(|_| {}).unwrap().1.control_samples),
                 BatchSize::LargeInput,
             )

@@ -182,6 +182,9 @@ impl AnalyticPlant {
             return Err(PlantError::FrictionNeedsFixedStep);
         }
         self.friction_scratch = vec![0.0; 5 * frictions.len()];
+        let mut frictions = frictions;
+        let rates = self.wheel_momenta.iter().zip(&self.axial_inertia);
+        frictions.note_end(rates.map(|(h, ia)| h / ia));
         self.friction = Some(frictions);
         Ok(self)
     }
@@ -330,6 +333,7 @@ impl AnalyticPlant {
                 rates: cmd.wheel_rates,
                 frictions,
                 scratch: &mut self.friction_scratch,
+                torque_free: env.is_zero(),
             }
             .run(t0, q, w, &mut self.wheel_momenta, split, on_step);
             let finite = q

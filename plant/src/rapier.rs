@@ -465,6 +465,9 @@ impl RapierPlant {
                 what: "the wheels' frictions and the plant's wheels",
             });
         }
+        let mut frictions = frictions;
+        let rates = self.wheel_momenta.iter().zip(&self.wheels);
+        frictions.note_end(rates.map(|(h, w)| h / w.axial_inertia));
         self.friction = Some(frictions);
         Ok(self)
     }

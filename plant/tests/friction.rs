@@ -404,3 +404,144 @@ fn the_rapier_plant_spins_down_the_same_wheel() {
     let k = (j() * s.w + s.h).norm();
     assert!((k - k0).abs() < 1e-6 * k0, "|K| {k0} -> {k}");
 }
+
+/// Basilisk's balanced-wheel equations (`reactionWheelStateEffector` with `spacecraft`'s hub),
+/// as the peer benchmark maps the spacecraft: the hub's inertia L = J + J_s·1 (so that the
+/// inertia with the wheels free, L − Σ J_s g gᵀ, is lyra's J), wheel speeds Ω_b relative to the
+/// hub, motor torques u:
+///
+/// ```text
+/// J ω̇ = −Σ g_i (u_i + f_i) − Σ J_s Ω_b,i ω × g_i − ω × (L ω)
+/// J_s Ω̇_b,i = u_i + f_i − J_s g_iᵀ ω̇,          f_i = τ_f(Ω_b,i)
+/// ```
+///
+/// Mapping: lyra's `h_i = J_s (Ω_b,i + g_iᵀω)` (Basilisk's wheel's absolute axial momentum) and
+/// `ḣ_cmd,i = u_i`. Then `ḣ_i = u_i + f_i`, and `ω × (Lω) = ω × (Jω + J_s ω) = ω × Jω`, so
+/// `Jω + Σ J_s Ω_b g = Jω + H − J_s ω` gives the same ω × (Jω + H): (1.7) exactly, except that
+/// lyra's bearing sees `h_i/J_s = Ω_b,i + g_iᵀω`. Coulomb friction on wheels that never cross
+/// zero is then identical; viscous friction differs by `c_v g_iᵀω`.
+fn basilisk_rhs(friction: &WheelFriction, u: &[f64; 3], x: &SVector<f64, 10>) -> SVector<f64, 10> {
+    let js = I_A;
+    let jm = j();
+    let l = jm + Matrix3::identity() * js;
+    let q = Vector4::new(x[0], x[1], x[2], x[3]);
+    let w = Vector3::new(x[4], x[5], x[6]);
+    let mut rhs = -w.cross(&(l * w));
+    let mut f = [0.0; 3];
+    for i in 0..3 {
+        let g = Vector3::ith(i, 1.0);
+        f[i] = friction.torque(x[7 + i], &mut FrictionState::default());
+        rhs -= g * (u[i] + f[i]) + w.cross(&g) * (js * x[7 + i]);
+    }
+    let w_dot = jm.try_inverse().unwrap() * rhs;
+    let dq = 0.5
+        * Vector4::new(
+            -q[1] * w.x - q[2] * w.y - q[3] * w.z,
+            q[0] * w.x + q[2] * w.z - q[3] * w.y,
+            q[0] * w.y + q[3] * w.x - q[1] * w.z,
+            q[0] * w.z + q[1] * w.y - q[2] * w.x,
+        );
+    let mut d = SVector::<f64, 10>::zeros();
+    d.fixed_rows_mut::<4>(0).copy_from(&dq);
+    d.fixed_rows_mut::<3>(4).copy_from(&w_dot);
+    for i in 0..3 {
+        d[7 + i] = (u[i] + f[i]) / js - w_dot[i];
+    }
+    d
+}
+
+/// lyra's plant and Basilisk's equations, mapped as the peer benchmark maps them, flown open
+/// loop (a command switching sign every 20 s) with biased wheels: Coulomb friction makes them
+/// fly the same to the two RK4s' truncation (0.01 s steps); viscous friction leaves lyra's
+/// wheels short by about `c_v ∫ g_iᵀω dt` (the bearing's view of the body rate derived above),
+/// relaxed by the viscous term itself.
+#[test]
+fn basilisks_equations_map_onto_lyras() {
+    let w0 = Vector3::new(0.01, -0.02, 0.015);
+    let omega_b0 = [60.0, -45.0, 80.0];
+    let h0: Vec<f64> = (0..3).map(|i| I_A * (omega_b0[i] + w0[i])).collect();
+    let fly = |friction: WheelFriction| {
+        let mut p = plant(
+            j(),
+            w0,
+            (0..3).map(|k| Vector3::ith(k, 1.0)).collect(),
+            h0.clone(),
+            friction,
+            0.01,
+        );
+        let mut x = SVector::<f64, 10>::zeros();
+        x[0] = 1.0;
+        x.fixed_rows_mut::<3>(4).copy_from(&w0);
+        for i in 0..3 {
+            x[7 + i] = omega_b0[i];
+        }
+        // The shortfall's linearised equation, d(Δh_i)/dt = −c_v g_iᵀω − (c_v/I_a) Δh_i (the
+        // bearing's view of the body rate, relaxed by the viscous term itself), stepped
+        // exactly over each 0.01 s step with the trapezoid rule on ω.
+        let decay = (-friction.viscous * 0.01 / I_A).exp();
+        let mut shortfall = [0.0; 3];
+        for k in 0..100 {
+            let s = if (k / 20) % 2 == 0 { 1.0 } else { -1.0 };
+            let u = [2e-3 * s, -1e-3 * s, 1.5e-3 * s];
+            let hdot = Vector3::new(u[0], u[1], u[2]);
+            p.advance(
+                1.0,
+                &WheelCommand {
+                    hdot,
+                    wheel_rates: &u,
+                },
+                &NoTorque,
+            )
+            .unwrap();
+            for step in 0..100 {
+                let before = Vector3::new(x[4], x[5], x[6]);
+                let t = k as f64 + step as f64 * 0.01;
+                x = rk4_step(&mut |_, x| basilisk_rhs(&friction, &u, x), t, &x, 0.01);
+                let n = x.fixed_rows::<4>(0).norm();
+                for c in 0..4 {
+                    x[c] /= n;
+                }
+                for i in 0..3 {
+                    let forcing = -friction.viscous * 0.005 * (before[i] + x[4 + i]);
+                    shortfall[i] = shortfall[i] * decay + forcing;
+                }
+            }
+        }
+        (p, x, shortfall)
+    };
+    let coulomb = WheelFriction {
+        coulomb: 5e-4,
+        ..Default::default()
+    };
+    let (p, x, _) = fly(coulomb);
+    let s = p.body_state();
+    let q = s.attitude.as_vector4();
+    let dq = (0..4).map(|c| (q[c] - x[c]).abs()).fold(0.0, f64::max);
+    assert!(dq < 1e-12, "attitude differs by {dq}");
+    assert!((s.w - x.fixed_rows::<3>(4)).norm() < 1e-12);
+    for i in 0..3 {
+        let mapped = I_A * (x[7 + i] + x[4 + i]);
+        // 10⁴ steps of sums near 5 N·m·s, each rounding by about 1e-15: at most 1e-11.
+        assert!(
+            (p.wheel_momenta()[i] - mapped).abs() < 1e-11,
+            "wheel {i}: lyra {} vs Basilisk mapped {mapped}",
+            p.wheel_momenta()[i]
+        );
+    }
+    let viscous = WheelFriction {
+        coulomb: 5e-4,
+        viscous: 1e-5,
+        ..Default::default()
+    };
+    let (p, x, shortfall) = fly(viscous);
+    for i in 0..3 {
+        let mapped = I_A * (x[7 + i] + x[4 + i]);
+        let short = p.wheel_momenta()[i] - mapped;
+        let expected = shortfall[i];
+        assert!(expected.abs() > 1e-6, "{expected}");
+        assert!(
+            (short - expected).abs() < 0.02 * expected.abs(),
+            "wheel {i}: lyra short by {short}, linearised {expected}"
+        );
+    }
+}

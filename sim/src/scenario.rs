@@ -158,6 +158,8 @@ pub struct Scenario {
     pub knowledge: Option<KnowledgeSpec>,
     /// Command delay and torque noise; None: the wheels get the command as it is computed.
     pub actuation: Option<crate::actuation::ActuationSpec>,
+    /// The wheels' bearing friction; None: frictionless bearings.
+    pub friction: Option<lyra_plant::friction::WheelFrictions>,
 }
 
 impl Scenario {
@@ -304,6 +306,14 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
     };
     let knowledge = knowledge::knowledge(loc, &files, control_period)?;
     let actuation = actuation(loc, &raw)?;
+    let friction = spacecraft::frictions(loc, &raw.wheels)?;
+    if friction.is_some() && rapier_spec.is_none() && matches!(integrator, Integrator::Adaptive(_))
+    {
+        return Err(loc.error(
+            "integrator.kind",
+            "\"dopri5\" holds each wheel's momentum rate constant over a period, and wheel friction makes it depend on the wheel's rate: friction needs kind = \"rk4\"".into(),
+        ));
+    }
     if knowledge.is_some() && matches!(control, Control::Slew(_)) {
         return Err(loc.error(
             "knowledge",
@@ -333,6 +343,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         notes,
         knowledge,
         actuation,
+        friction,
     })
 }
 

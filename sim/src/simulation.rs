@@ -216,6 +216,11 @@ impl Simulation {
                     .map_err(|e| PlantError::Scene(e.to_string()))?,
             )),
         };
+        let plant = match (plant, s.friction) {
+            (plant, None) => plant,
+            (AnyPlant::Analytic(p), Some(f)) => AnyPlant::Analytic(p.with_friction(f)?),
+            (AnyPlant::Rapier(p), Some(f)) => AnyPlant::Rapier(Box::new(p.with_friction(f)?)),
+        };
         let actuation = s.actuation.as_ref().map(|a| Actuation::new(a, &wheels));
         Ok(Self {
             control: s.control,
@@ -255,6 +260,8 @@ impl Simulation {
             columns.extend(ESTIMATION_COLUMNS.iter().map(|s| s.to_string()));
             columns.extend((1..=k.trackers()).flat_map(tracker_columns));
         }
+        let frictions = self.plant.wheel_friction().len();
+        columns.extend((1..=frictions).map(|i| format!("friction_wheel_{i}")));
         columns
     }
 

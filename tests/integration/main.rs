@@ -20,6 +20,7 @@ mod convergence;
 mod desat;
 mod desat_sun;
 mod estimated;
+mod friction;
 mod keepout;
 mod long_run;
 mod lyapunov;

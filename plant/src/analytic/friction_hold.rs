@@ -31,6 +31,8 @@ pub(super) struct FrictionHold<'a> {
     pub frictions: &'a mut WheelFrictions,
     /// Five slices of n: the four stages' ḣ and a stage's h.
     pub scratch: &'a mut [f64],
+    /// `env.is_zero()`, asked once per hold and not at every stage.
+    pub torque_free: bool,
 }
 
 impl FrictionHold<'_> {
@@ -50,7 +52,7 @@ impl FrictionHold<'_> {
             big_h += self.axes[i] * h[i];
             big_hdot += self.axes[i] * hdot[i];
         }
-        let m_ext = if self.env.is_zero() {
+        let m_ext = if self.torque_free {
             Vector3::zeros()
         } else {
             self.env.torque(t, &Attitude::from_unit_vector4(q), w)

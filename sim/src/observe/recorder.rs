@@ -119,6 +119,8 @@ impl<'a> Recorder<'a> {
                 data.extend_from_slice(&[valid as u8 as f64, q[0], q[1], q[2], q[3], epoch]);
             }
         }
+        // Each wheel's bearing torque, when the plant has friction.
+        data.extend_from_slice(plant.wheel_friction());
         if self.scene {
             self.recording.frames.push((at.t, plant.body_poses()));
         }

@@ -1,10 +1,11 @@
-//! The `[spacecraft]`, `[[wheels]]` and `[actuator]` sections: J, the wheels (1.7)–(1.8) and
-//! the actuator limits.
+//! The `[spacecraft]`, `[[wheels]]` and `[actuator]` sections: J, the wheels (1.7)–(1.8), their
+//! bearing friction and the actuator limits.
 
 use super::locator::{vector, Locator};
 use crate::error::ScenarioError;
 use lyra_controller::wheels::WheelError;
 use lyra_controller::{MinimumTorque, Wheel, WheelArray};
+use lyra_plant::friction::{WheelFriction, WheelFrictions};
 use nalgebra::Matrix3;
 use serde::Deserialize;
 
@@ -33,6 +34,51 @@ pub(super) struct WheelFile {
     /// 1σ added to the wheel's commanded ḣ, N·m, constant over a control period.
     #[serde(default)]
     pub(super) torque_noise: f64,
+    /// Bearing friction on the wheel's rate relative to the bus (lyra_plant::friction).
+    pub(super) friction: Option<FrictionFile>,
+}
+
+/// `friction = { coulomb, viscous, static, stribeck_rate, limit_cycle_rate }`, each defaulting
+/// to zero: Basilisk's fCoulomb (N·m), cViscous (N·m·s), fStatic (N·m), betaStatic (rad/s)
+/// and omegaLimitCycle (rad/s).
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct FrictionFile {
+    #[serde(default)]
+    coulomb: f64,
+    #[serde(default)]
+    viscous: f64,
+    #[serde(default, rename = "static")]
+    static_torque: f64,
+    #[serde(default)]
+    stribeck_rate: f64,
+    #[serde(default)]
+    limit_cycle_rate: f64,
+}
+
+/// Each wheel's friction, validated; None when no wheel has any.
+pub(super) fn frictions(
+    loc: &Locator,
+    files: &[WheelFile],
+) -> Result<Option<WheelFrictions>, ScenarioError> {
+    let models = files
+        .iter()
+        .map(|w| {
+            w.friction.as_ref().map(|f| WheelFriction {
+                coulomb: f.coulomb,
+                viscous: f.viscous,
+                static_torque: f.static_torque,
+                stribeck_rate: f.stribeck_rate,
+                limit_cycle_rate: f.limit_cycle_rate,
+            })
+        })
+        .collect();
+    WheelFrictions::new(models).map_err(|(i, e)| {
+        loc.error(
+            &format!("wheels[{i}].friction.{}", e.field),
+            format!("{} {}", e.value, e.reason),
+        )
+    })
 }
 
 #[derive(Debug, Default, Deserialize)]
