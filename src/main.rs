@@ -4,8 +4,11 @@ use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use lyra::answers::{self, ArgError};
 use lyra::run::{self, Finished, Loaded};
+use lyra::simulation::Ending;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::atomic::AtomicUsize;
+use std::sync::Arc;
 
 mod desat_cmd;
 
@@ -171,6 +174,9 @@ enum CliError {
     /// zone entered): exit code 3.
     #[error("{0}")]
     Violated(String),
+    /// A signal stopped the run, and what it recorded is written: exit code 128 + the signal.
+    #[error("{message}")]
+    Interrupted { signal: usize, message: String },
 }
 
 impl From<lyra::output::WriteError> for CliError {
@@ -185,8 +191,22 @@ impl CliError {
             CliError::BadInput(_) => 2,
             CliError::Failed(_) => 1,
             CliError::Violated(_) => 3,
+            // The shell's convention: 128 + the signal's number (130 SIGINT, 143 SIGTERM).
+            CliError::Interrupted { signal, .. } => (128 + *signal).min(255) as u8,
         }
     }
+}
+
+/// Stop a run at its next sample on SIGINT or SIGTERM, recording which: the flag holds the
+/// signal's number. Where signals cannot be caught, nothing sets it.
+fn interrupt_flag() -> Arc<AtomicUsize> {
+    let flag = Arc::new(AtomicUsize::new(0));
+    #[cfg(unix)]
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        // Refused only for signals that cannot be caught; these two can.
+        let _ = signal_hook::flag::register_usize(signal, Arc::clone(&flag), signal as usize);
+    }
+    flag
 }
 
 impl From<ArgError> for CliError {
@@ -287,7 +307,9 @@ fn run_cmd(
     } else {
         ProgressBar::hidden()
     };
-    let finished = run::simulate_within(loaded, max_output, |f| {
+    // Desaturation runs have no interruption point yet: there the signals keep their default.
+    let interrupt = matches!(loaded, Loaded::Scenario(_)).then(interrupt_flag);
+    let finished = run::simulate_keeping(loaded, max_output, interrupt, |f| {
         bar.set_position((f * 1000.0) as u64)
     })
     .map_err(|e| match e {
@@ -317,6 +339,28 @@ fn run_cmd(
         .write(&dir)
         .map_err(|e| CliError::Failed(format!("writing {}: {e}", dir.display())))?;
     // Never silent: the outputs are there to look at, and the exit code says what happened.
+    if let Finished::ClosedLoop(r) = &finished {
+        match &r.ending {
+            Ending::Failed { reason, .. } => {
+                return Err(CliError::Failed(format!(
+                    "simulation failed: {reason}; the {} samples recorded until then are in {} (status \"failed\")",
+                    r.recording.rows(),
+                    dir.display()
+                )))
+            }
+            Ending::Interrupted { t, signal } => {
+                return Err(CliError::Interrupted {
+                    signal: *signal,
+                    message: format!(
+                        "interrupted at t = {t} s; the {} samples recorded until then are in {} (status \"interrupted\")",
+                        r.recording.rows(),
+                        dir.display()
+                    ),
+                })
+            }
+            Ending::Complete => {}
+        }
+    }
     if let Some(v) = finished.violation() {
         return Err(CliError::Violated(format!(
             "{v}; outputs are in {}",

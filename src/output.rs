@@ -62,6 +62,30 @@ pub struct Summary<'a> {
     pub plots: Vec<String>,
     /// How the scenario was read, where the user should know (a section ignored, say).
     pub notes: &'a [String],
+    /// How the run ended.
+    #[serde(flatten)]
+    pub status: &'a Status,
+}
+
+/// How a run ended, for `summary.json`: `status` is "complete", "failed", "interrupted" or
+/// "violated"; `status_reason` says why when it is not complete (a complete run that ended
+/// early, a route's end, says so too), and `status_t_s` when.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Status {
+    pub status: &'static str,
+    pub status_reason: Option<String>,
+    pub status_t_s: Option<f64>,
+}
+
+impl Status {
+    /// A run that reached its end.
+    pub fn complete() -> Self {
+        Self {
+            status: "complete",
+            status_reason: None,
+            status_t_s: None,
+        }
+    }
 }
 
 /// The recording as CSV text with a header line.
@@ -93,6 +117,8 @@ pub struct RunMeta<'a> {
     pub plots: bool,
     /// The scenario's notes, for `summary.json`.
     pub notes: &'a [String],
+    /// How the run ended.
+    pub status: &'a Status,
 }
 
 /// A route run's ground tracks as GeoJSON (RFC 7946: `[longitude, latitude]` in degrees,
@@ -154,6 +180,7 @@ pub fn run_summary(
         settle_1deg_s: settling_time(&t, &err, 1f64.to_radians()),
         plots,
         notes: meta.notes,
+        status: meta.status,
     };
     Ok(serde_json::to_value(&summary)?)
 }
@@ -210,9 +237,13 @@ pub fn write_all(
 pub fn desaturation_summary(
     s: &DesatScenario,
     stats: &DesatStats,
+    status: &Status,
     plots: Vec<String>,
 ) -> serde_json::Value {
     serde_json::json!({
+        "status": status.status,
+        "status_reason": status.status_reason,
+        "status_t_s": status.status_t_s,
         "scenario": s.name,
         "description": s.description,
         "lyra_version": env!("CARGO_PKG_VERSION"),
@@ -231,6 +262,7 @@ pub fn write_desaturation(
     s: &DesatScenario,
     rec: &Recording,
     stats: &DesatStats,
+    status: &Status,
 ) -> Result<(), WriteError> {
     all_or_nothing(dir, |partial| {
         write_file(partial.join("timeseries.csv"), csv(rec))?;
@@ -240,7 +272,7 @@ pub fn write_desaturation(
         } else {
             Vec::new()
         };
-        let json = serde_json::to_string_pretty(&desaturation_summary(s, stats, plots))?;
+        let json = serde_json::to_string_pretty(&desaturation_summary(s, stats, status, plots))?;
         write_file(partial.join("summary.json"), json)
     })
 }

@@ -4,7 +4,7 @@
 //! (`lyra_sim::desat`), and the finished run keeps what its writers need: the recording, the
 //! figures, and for a slew its sky map.
 
-use crate::output::{self, RunMeta, WriteError};
+use crate::output::{self, RunMeta, Status, WriteError};
 use crate::plots::SkyMap;
 use lyra_plant::Plant;
 use lyra_sim::desat::{DesatScenario, DesatStats};
@@ -12,8 +12,10 @@ use lyra_sim::error::ScenarioError;
 use lyra_sim::observe::tally::RunStats;
 use lyra_sim::recording::Recording;
 use lyra_sim::scenario::{desat, Scenario};
-use lyra_sim::simulation::Simulation;
+use lyra_sim::simulation::{Ending, Simulation};
 use std::path::Path;
+use std::sync::atomic::AtomicUsize;
+use std::sync::Arc;
 use thiserror::Error;
 
 /// A validated scenario of either loop.
@@ -94,6 +96,10 @@ pub struct ClosedLoopRun {
     pub sky: Option<SkyMap>,
     /// The Rapier plant's bodies, for `scene.glb` (empty for the analytic plant).
     pub scene: Vec<lyra_plant::SceneBody>,
+    /// How the run ended: the recording holds every sample up to it.
+    pub ending: Ending,
+    /// How `summary.json` says it ended.
+    pub status: Status,
 }
 
 /// A desaturation run's results.
@@ -104,6 +110,8 @@ pub struct DesaturationRun {
     pub recording: Recording,
     /// The run's figures.
     pub stats: DesatStats,
+    /// How `summary.json` says it ended.
+    pub status: Status,
 }
 
 /// A finished run of either loop.
@@ -164,10 +172,29 @@ pub fn simulate(loaded: Loaded, progress: impl FnMut(f64)) -> Result<Finished, R
 }
 
 /// [`simulate`], refusing before the run one whose records would pass `max_output` bytes of
-/// `timeseries.csv`: memory and disk stay bounded whatever the duration.
+/// `timeseries.csv`: memory and disk stay bounded whatever the duration. A closed-loop run
+/// whose plant fails is an error here ([`simulate_keeping`] keeps its records).
 pub fn simulate_within(
     loaded: Loaded,
     max_output: u64,
+    progress: impl FnMut(f64),
+) -> Result<Finished, RunError> {
+    let finished = simulate_keeping(loaded, max_output, None, progress)?;
+    if let Finished::ClosedLoop(r) = &finished {
+        if let Ending::Failed { reason, .. } = &r.ending {
+            return Err(RunError::Failed(reason.clone()));
+        }
+    }
+    Ok(finished)
+}
+
+/// [`simulate_within`], where a closed-loop run that fails, or that `interrupt` stops (set it
+/// to a nonzero value), keeps what it recorded up to then and says how it ended
+/// ([`ClosedLoopRun::ending`], and `status` in `summary.json`).
+pub fn simulate_keeping(
+    loaded: Loaded,
+    max_output: u64,
+    interrupt: Option<Arc<AtomicUsize>>,
     mut progress: impl FnMut(f64),
 ) -> Result<Finished, RunError> {
     match loaded {
@@ -181,11 +208,20 @@ pub fn simulate_within(
             )?;
             let (recording, stats) =
                 lyra_sim::desat::run(&s, progress).map_err(|e| RunError::Failed(e.to_string()))?;
-            Ok(Finished::Desaturation(Box::new(DesaturationRun {
+            let mut run = DesaturationRun {
                 scenario: *s,
                 recording,
                 stats,
-            })))
+                status: Status::complete(),
+            };
+            if let Some(v) = run.violation() {
+                run.status = Status {
+                    status: "violated",
+                    status_t_s: run.stats.sun.violation.as_ref().map(|v| v.t_s),
+                    status_reason: Some(v),
+                };
+            }
+            Ok(Finished::Desaturation(Box::new(run)))
         }
         Loaded::Scenario(s) => {
             let (name, duration, control_period, plots) =
@@ -200,10 +236,37 @@ pub fn simulate_within(
             let samples = (duration / control_period).round() as u64;
             let rows = samples / sim.record_every.max(1) + 2;
             within(rows, sim.columns().len(), max_output, "output.every")?;
-            let (recording, stats) = sim
-                .run(&mut progress)
-                .map_err(|e| RunError::Failed(e.to_string()))?;
-            Ok(Finished::ClosedLoop(Box::new(ClosedLoopRun {
+            sim.interrupt = interrupt;
+            let run = sim.run_keeping(&mut progress);
+            let (recording, mut stats) = (run.recording, run.stats);
+            let status = match &run.ending {
+                Ending::Complete => Status::complete(),
+                Ending::Failed { t, reason, .. } => {
+                    // The tally's final figures are those of a last sample; a failed run's last
+                    // is the last one recorded.
+                    if let Some(err) = recording
+                        .column("err_angle")
+                        .and_then(|e| e.last().copied())
+                    {
+                        stats.final_err_angle_rad = err;
+                    }
+                    Status {
+                        status: "failed",
+                        status_reason: Some(reason.clone()),
+                        status_t_s: Some(*t),
+                    }
+                }
+                Ending::Interrupted { t, signal } => Status {
+                    status: "interrupted",
+                    status_reason: Some(match signal {
+                        2 => "stopped by SIGINT".to_string(),
+                        15 => "stopped by SIGTERM".to_string(),
+                        n => format!("stopped by signal {n}"),
+                    }),
+                    status_t_s: Some(*t),
+                },
+            };
+            let mut run = ClosedLoopRun {
                 sky: sim.control.slew().map(|slew| SkyMap::of(slew, duration)),
                 scene: sim.plant.scene(),
                 name,
@@ -214,7 +277,24 @@ pub fn simulate_within(
                 warnings,
                 recording,
                 stats,
-            })))
+                ending: run.ending,
+                status,
+            };
+            if run.status.status == "complete" {
+                if let Some(v) = run.violation() {
+                    let t = run
+                        .stats
+                        .slew
+                        .as_ref()
+                        .and_then(|s| s.first_violation.as_ref());
+                    run.status = Status {
+                        status: "violated",
+                        status_t_s: t.map(|v| v.t),
+                        status_reason: Some(v),
+                    };
+                }
+            }
+            Ok(Finished::ClosedLoop(Box::new(run)))
         }
     }
 }
@@ -227,6 +307,7 @@ impl ClosedLoopRun {
             control_period: self.control_period,
             plots: self.plots,
             notes: &self.notes,
+            status: &self.status,
         }
     }
 
@@ -292,6 +373,7 @@ impl Finished {
             Finished::Desaturation(r) => Ok(output::desaturation_summary(
                 &r.scenario,
                 &r.stats,
+                &r.status,
                 Vec::new(),
             )),
         }
@@ -309,7 +391,7 @@ impl Finished {
                 &r.scene,
             ),
             Finished::Desaturation(r) => {
-                output::write_desaturation(dir, &r.scenario, &r.recording, &r.stats)
+                output::write_desaturation(dir, &r.scenario, &r.recording, &r.stats, &r.status)
             }
         }
     }

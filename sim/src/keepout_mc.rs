@@ -414,6 +414,7 @@ pub fn run_case(index: usize, seed: u64) -> CaseResult {
         }),
         knowledge: None,
         actuation: None,
+        interrupt: None,
     };
     let stats = match sim.run(|_| {}) {
         Ok((_, stats)) => stats,

@@ -27,6 +27,8 @@ use lyra_plant::env::torque::{NoTorque, TorqueModel, TorqueSum};
 use lyra_plant::rapier::RapierPlant;
 use lyra_plant::{AnyPlant, Plant, PlantError, WheelCommand};
 use nalgebra::{Matrix3, Vector3};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 
 /// The closed loop, built from a scenario or by hand.
@@ -56,6 +58,39 @@ pub struct Simulation {
     pub knowledge: Option<Knowledge>,
     /// Command delay and torque noise (None: the wheels get each command as computed).
     pub actuation: Option<Actuation>,
+    /// Set to a nonzero value (a signal's number) to stop the run at its next sample, keeping
+    /// what it recorded ([`Ending::Interrupted`]); None: nothing can interrupt it.
+    pub interrupt: Option<Arc<AtomicUsize>>,
+}
+
+/// How a run ended. Whatever the ending, the recording holds every sample taken up to it.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Ending {
+    /// It reached its duration, or its stop rule.
+    Complete,
+    /// The plant could not advance from the last recorded sample.
+    Failed {
+        /// When, s.
+        t: f64,
+        /// What the plant said, with the saturation that preceded it when there was one.
+        reason: String,
+        /// The plant's error.
+        error: PlantError,
+    },
+    /// [`Simulation::interrupt`] was set.
+    Interrupted {
+        /// The last sample's time, s.
+        t: f64,
+        /// The value it was set to (the CLI sets a signal's number).
+        signal: usize,
+    },
+}
+
+/// A run's records, figures and ending.
+pub struct Run {
+    pub recording: Recording,
+    pub stats: RunStats,
+    pub ending: Ending,
 }
 
 /// Why a scenario's loop could not be built.
@@ -76,15 +111,25 @@ struct RunObservers<'a> {
     slew: Option<SlewMonitor<'a>>,
     stop: Option<StopWatch>,
     progress: Progress<'a>,
+    interrupt: Option<&'a AtomicUsize>,
+    /// The sample an interruption stopped the run at, and the value that stopped it.
+    interrupted: Option<(f64, usize)>,
 }
 
 impl Observer for RunObservers<'_> {
     fn sample<P: Plant + ?Sized>(&mut self, at: &SampleView, plant: &P) -> Flow {
-        // The stop rule decides first, so that every other observer sees its last sample.
-        let stop = match &mut self.stop {
+        // The stop rule and an interruption decide first, so that every other observer sees
+        // the last sample.
+        let mut stop = match &mut self.stop {
             Some(watch) => watch.sample(at, plant),
             None => Flow::Continue,
         };
+        if let Some(signal) = self.interrupt.map(|i| i.load(Ordering::Relaxed)) {
+            if signal != 0 {
+                self.interrupted = Some((at.t, signal));
+                stop = Flow::Stop;
+            }
+        }
         let at = &SampleView {
             last: at.last || stop == Flow::Stop,
             ..*at
@@ -129,7 +174,7 @@ fn closed_loop<P: Plant + ?Sized, E: TorqueModel, O: Observer>(
     observers: &mut O,
     mut knowledge: Option<&mut Knowledge>,
     mut actuation: Option<&mut Actuation>,
-) -> Result<u64, PlantError> {
+) -> Result<u64, (f64, PlantError)> {
     let watch_steps = observers.watches_steps();
     for k in 0..=samples {
         // Through i64: one conversion instruction, where u64 → f64 takes several.
@@ -186,12 +231,13 @@ fn closed_loop<P: Plant + ?Sized, E: TorqueModel, O: Observer>(
                     }
                 }
             };
-        match actuation.as_deref_mut() {
-            None => fly(plant, t, period, real.hdot, rates)?,
+        let flown = match actuation.as_deref_mut() {
+            None => fly(plant, t, period, real.hdot, rates),
             Some(a) => a.hold(t, period, &mut |from, dt, c| {
                 fly(plant, from, dt, c.hdot, &c.rates)
-            })?,
-        }
+            }),
+        };
+        flown.map_err(|e| (t, e))?;
     }
     Ok(samples)
 }
@@ -233,6 +279,7 @@ impl Simulation {
             record_every: s.record_every,
             stop: None,
             actuation,
+            interrupt: None,
             knowledge: match &s.knowledge {
                 None => None,
                 Some(spec) => Some(Knowledge::new(spec, &plant.body_state())?),
@@ -266,20 +313,29 @@ impl Simulation {
     }
 
     /// Run to the end. `progress` is called with the fraction done, about a hundred times.
+    /// A plant that cannot advance is an error, and the records are dropped with it: see
+    /// [`Self::run_keeping`] for the run that keeps them.
     pub fn run(
         &mut self,
         mut progress: impl FnMut(f64),
     ) -> Result<(Recording, RunStats), PlantError> {
+        let run = self.run_reporting(&mut progress);
+        match run.ending {
+            Ending::Failed { error, .. } => Err(error),
+            Ending::Complete | Ending::Interrupted { .. } => Ok((run.recording, run.stats)),
+        }
+    }
+
+    /// [`Self::run`], keeping what was recorded whatever the ending: a plant that cannot
+    /// advance, or an [`Self::interrupt`], ends the run at the last sample taken.
+    pub fn run_keeping(&mut self, mut progress: impl FnMut(f64)) -> Run {
         self.run_reporting(&mut progress)
     }
 
     /// [`Self::run`], not generic: the loop is compiled once, in this crate, so that the CLI,
     /// the benchmarks, the FMU and the tests all run the same machine code.
     #[inline(never)]
-    fn run_reporting(
-        &mut self,
-        progress: &mut dyn FnMut(f64),
-    ) -> Result<(Recording, RunStats), PlantError> {
+    fn run_reporting(&mut self, progress: &mut dyn FnMut(f64)) -> Run {
         let columns = self.columns();
         let samples = (self.duration / self.control_period).round() as u64;
         let Self {
@@ -294,6 +350,7 @@ impl Simulation {
             stop,
             knowledge,
             actuation,
+            interrupt,
             ..
         } = self;
         // A run consumes its knowledge (the sensors' streams and the filter), as it does the
@@ -320,6 +377,8 @@ impl Simulation {
             slew: control.slew().map(|s| SlewMonitor::new(s, period)),
             stop: stop.map(StopWatch::new),
             progress: Progress::new(progress, samples),
+            interrupt: interrupt.as_deref(),
+            interrupted: None,
         };
         let known = (!known.is_zero()).then_some(&*known);
         let mut rates = vec![0.0; wheels.len()];
@@ -365,7 +424,11 @@ impl Simulation {
                 knowledge.as_mut(),
                 actuation.as_mut(),
             ),
-        }?;
+        };
+        let (holds, failure) = match holds {
+            Ok(holds) => (holds, None),
+            Err((t, error)) => (((t / period).round() as u64), Some((t, error))),
+        };
         let mut stats = RunStats {
             sim_wall_s: start.elapsed().as_secs_f64(),
             control_samples: holds,
@@ -379,12 +442,49 @@ impl Simulation {
             slew,
             stop,
             mut progress,
+            interrupted,
+            ..
         } = observers;
+        let ending = match (failure, interrupted) {
+            (Some((t, error)), _) => Ending::Failed {
+                // The plant's own time of failure where it names one, else the hold's start.
+                t: match error {
+                    PlantError::NonFinite { t } => t,
+                    _ => t,
+                },
+                reason: failure_reason(&error, t, &tally),
+                error,
+            },
+            (None, Some((t, signal))) => Ending::Interrupted { t, signal },
+            (None, None) => Ending::Complete,
+        };
         tally.report(&mut stats);
         stats.stopped_converged = stop.is_some_and(|s| s.fired);
         stats.slew = slew.map(|s| s.finish(stats.lyapunov_initial));
         stats.knowledge = knowledge.map(|k| k.finish(&plant.body_state()));
-        progress.done();
-        Ok((recorder.recording, stats))
+        if ending == Ending::Complete {
+            progress.done();
+        }
+        Run {
+            recording: recorder.recording,
+            stats,
+            ending,
+        }
+    }
+}
+
+/// What a failed run tells its user: the plant's error, and the saturation that preceded it
+/// when the wheels were at a limit up to the failure (the usual road to a spin-up).
+fn failure_reason(error: &PlantError, t: f64, tally: &Tally) -> String {
+    let what = match error {
+        PlantError::NonFinite { .. } => error.to_string(),
+        _ => format!("the plant could not advance from t = {t} s: {error}"),
+    };
+    match tally.saturated_since() {
+        Some((since, momentum)) => format!(
+            "{what}, after the wheels had been at their {} limit since t = {since} s",
+            if momentum { "momentum" } else { "torque" }
+        ),
+        None => what,
     }
 }

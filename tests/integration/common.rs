@@ -90,6 +90,7 @@ impl Loop {
             stop: None,
             knowledge: None,
             actuation: None,
+            interrupt: None,
         };
         sim.run(|_| {}).unwrap()
     }

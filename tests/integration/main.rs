@@ -15,6 +15,7 @@ mod campaign;
 mod certify;
 mod cli;
 mod cli_output;
+mod cli_status;
 mod conservation;
 mod convergence;
 mod desat;

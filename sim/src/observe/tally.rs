@@ -65,6 +65,9 @@ pub struct Tally {
     lyapunov_initial: f64,
     /// At the last sample: error angle, |ω_rel|, V.
     last: Option<(f64, f64, f64)>,
+    /// The start of the unbroken stretch of samples at a wheel limit that reaches the last
+    /// sample, and whether the momentum limit acted in it.
+    saturated_since: Option<(f64, bool)>,
 }
 
 impl Tally {
@@ -81,7 +84,14 @@ impl Tally {
             max_wheel_momentum: 0.0,
             lyapunov_initial: 0.0,
             last: None,
+            saturated_since: None,
         }
+    }
+
+    /// When the wheels went to a limit and stayed there up to the last sample taken (and
+    /// whether it was their momentum limit); None when the last sample was within the limits.
+    pub fn saturated_since(&self) -> Option<(f64, bool)> {
+        self.saturated_since
     }
 
     /// Write the figures into `stats`.
@@ -131,8 +141,14 @@ impl Observer for Tally {
             self.max_requested_torque2 = m_norm2;
         }
         self.demand_over_limit += (m_norm2 > self.torque_limit2) as u64;
-        self.torque_saturation += at.real.saturation.torque as u64;
-        self.momentum_saturation += at.real.saturation.momentum as u64;
+        let saturation = at.real.saturation;
+        self.torque_saturation += saturation.torque as u64;
+        self.momentum_saturation += saturation.momentum as u64;
+        self.saturated_since = match self.saturated_since {
+            _ if !(saturation.torque || saturation.momentum) => None,
+            None => Some((at.t, saturation.momentum)),
+            Some((since, momentum)) => Some((since, momentum || saturation.momentum)),
+        };
         for h in at.wheel_momenta {
             if h.abs() > self.max_wheel_momentum {
                 self.max_wheel_momentum = h.abs();
