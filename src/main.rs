@@ -358,6 +358,7 @@ fn run_cmd(
                     ),
                 })
             }
+            Ending::Ended { t, reason } => eprintln!("note: {reason} at t = {t} s: the run ends there"),
             Ending::Complete => {}
         }
     }

@@ -65,6 +65,50 @@ pub struct Summary<'a> {
     /// How the run ended.
     #[serde(flatten)]
     pub status: &'a Status,
+    /// A route run's deviation of the imaged ground point from the route point.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub route: Option<RouteDeviation>,
+}
+
+/// How far the boresight's ground point strays from the route point the reference aims at,
+/// over the recorded samples where it meets the Earth (`dev_along_m`, `dev_cross_m`), m.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct RouteDeviation {
+    /// Largest √(along² + cross²).
+    pub max_deviation_m: f64,
+    /// Root mean square of √(along² + cross²).
+    pub rms_deviation_m: f64,
+    /// Largest |along|.
+    pub max_along_m: f64,
+    /// Largest |cross|.
+    pub max_cross_m: f64,
+    /// The recorded samples these are over.
+    pub samples: usize,
+}
+
+impl RouteDeviation {
+    /// The figures of a recording with route columns (None without them, or with no sample on
+    /// the Earth).
+    pub fn of(rec: &Recording) -> Option<Self> {
+        let (along, cross) = (rec.column("dev_along_m")?, rec.column("dev_cross_m")?);
+        let pairs: Vec<(f64, f64)> = along
+            .into_iter()
+            .zip(cross)
+            .filter(|(a, c)| a.is_finite() && c.is_finite())
+            .collect();
+        if pairs.is_empty() {
+            return None;
+        }
+        let norm = |(a, c): &(f64, f64)| a.hypot(*c);
+        let sum2: f64 = pairs.iter().map(|p| norm(p).powi(2)).sum();
+        Some(Self {
+            max_deviation_m: pairs.iter().map(norm).fold(0.0, f64::max),
+            rms_deviation_m: (sum2 / pairs.len() as f64).sqrt(),
+            max_along_m: pairs.iter().map(|(a, _)| a.abs()).fold(0.0, f64::max),
+            max_cross_m: pairs.iter().map(|(_, c)| c.abs()).fold(0.0, f64::max),
+            samples: pairs.len(),
+        })
+    }
 }
 
 /// How a run ended, for `summary.json`: `status` is "complete", "failed", "interrupted" or
@@ -181,6 +225,7 @@ pub fn run_summary(
         plots,
         notes: meta.notes,
         status: meta.status,
+        route: RouteDeviation::of(rec),
     };
     Ok(serde_json::to_value(&summary)?)
 }

@@ -241,6 +241,11 @@ pub fn simulate_keeping(
             let (recording, mut stats) = (run.recording, run.stats);
             let status = match &run.ending {
                 Ending::Complete => Status::complete(),
+                Ending::Ended { t, reason } => Status {
+                    status: "complete",
+                    status_reason: Some(format!("{reason} at t = {t} s")),
+                    status_t_s: Some(*t),
+                },
                 Ending::Failed { t, reason, .. } => {
                     // The tally's final figures are those of a last sample; a failed run's last
                     // is the last one recorded.

@@ -68,6 +68,8 @@ pub struct Simulation {
 pub enum Ending {
     /// It reached its duration, or its stop rule.
     Complete,
+    /// Its reference ended first (a route's last waypoint): complete, at `t` (s), for `reason`.
+    Ended { t: f64, reason: &'static str },
     /// The plant could not advance from the last recorded sample.
     Failed {
         /// When, s.
@@ -322,7 +324,9 @@ impl Simulation {
         let run = self.run_reporting(&mut progress);
         match run.ending {
             Ending::Failed { error, .. } => Err(error),
-            Ending::Complete | Ending::Interrupted { .. } => Ok((run.recording, run.stats)),
+            Ending::Complete | Ending::Ended { .. } | Ending::Interrupted { .. } => {
+                Ok((run.recording, run.stats))
+            }
         }
     }
 
@@ -337,7 +341,21 @@ impl Simulation {
     #[inline(never)]
     fn run_reporting(&mut self, progress: &mut dyn FnMut(f64)) -> Run {
         let columns = self.columns();
-        let samples = (self.duration / self.control_period).round() as u64;
+        let mut samples = (self.duration / self.control_period).round() as u64;
+        // A reference that ends first (a route's last waypoint) ends the run at the last
+        // sample before its end.
+        let reference_end = match &self.control {
+            Control::ThreeAxis { reference, .. } => reference.ends_at(),
+            Control::Slew(_) => None,
+        };
+        let mut ended = None;
+        if let Some((t_end, reason)) = reference_end {
+            let last = (t_end / self.control_period * (1.0 + 1e-12)).floor() as u64;
+            if last < samples {
+                samples = last;
+                ended = Some((last as f64 * self.control_period, reason));
+            }
+        }
         let Self {
             plant,
             control,
@@ -456,13 +474,18 @@ impl Simulation {
                 error,
             },
             (None, Some((t, signal))) => Ending::Interrupted { t, signal },
-            (None, None) => Ending::Complete,
+            (None, None) => match ended {
+                Some((t, reason)) if !stop.as_ref().is_some_and(|s| s.fired) => {
+                    Ending::Ended { t, reason }
+                }
+                _ => Ending::Complete,
+            },
         };
         tally.report(&mut stats);
         stats.stopped_converged = stop.is_some_and(|s| s.fired);
         stats.slew = slew.map(|s| s.finish(stats.lyapunov_initial));
         stats.knowledge = knowledge.map(|k| k.finish(&plant.body_state()));
-        if ending == Ending::Complete {
+        if matches!(ending, Ending::Complete | Ending::Ended { .. }) {
             progress.done();
         }
         Run {

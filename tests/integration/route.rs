@@ -171,20 +171,20 @@ fn geojson_route_waypoints_lie_on_the_written_route() {
     };
     let mut checked = 0;
     for &w in &input {
-        let mut best = f64::INFINITY;
-        for pair in written.windows(2) {
+        // The nearest point of the written polyline, and whether it is the polyline's far
+        // end: a waypoint past the pass's end projects there.
+        let (mut best, mut at_end) = (f64::INFINITY, false);
+        let segments = written.len() - 1;
+        for (k, pair) in written.windows(2).enumerate() {
             let (a, b) = (local(pair[0], w), local(pair[1], w));
             let (dx, dy) = (b.0 - a.0, b.1 - a.1);
             let s = (-(a.0 * dx + a.1 * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
-            best = best.min((a.0 + s * dx).hypot(a.1 + s * dy));
+            let d = (a.0 + s * dx).hypot(a.1 + s * dy);
+            if d < best {
+                (best, at_end) = (d, k + 1 == segments && s == 1.0);
+            }
         }
-        // Waypoints beyond the pass's ends are not on the written part of the route.
-        let ends = [written[0], written[written.len() - 1]];
-        let beyond = ends.iter().any(|&e| {
-            let (x, y) = local(e, w);
-            x.hypot(y) < 1.0e3
-        }) || best > 5.0e4;
-        if !beyond {
+        if !at_end {
             assert!(
                 best < 30.0,
                 "waypoint {w:?} is {best:.1} m from the written route"
@@ -192,6 +192,13 @@ fn geojson_route_waypoints_lie_on_the_written_route() {
             checked += 1;
         }
     }
+    // The pass starts on the first waypoint.
+    let (x, y) = local(written[0], input[0]);
+    assert!(
+        x.hypot(y) < 30.0,
+        "the pass starts {:.1} m from the first waypoint",
+        x.hypot(y)
+    );
     assert!(checked >= 10, "only {checked} waypoints fall on the pass");
 }
 
@@ -360,4 +367,100 @@ fn bad_routes_are_refused_naming_the_field_and_line() {
     for (from, to, needles) in cases {
         refused::assert_refused(dir.path(), &base, from, to, needles);
     }
+}
+
+/// The pass flies the route as given: it starts on the first waypoint, and a run longer than
+/// the route ends at the last one, complete, with the reason and time in `summary.json`
+/// (once the run went on past it, and failed later on the off-nadir limit). The summary's
+/// deviation figures are the recorded columns', and the waypoint route is imaged as closely as
+/// the analytic route (3.10) it samples.
+#[test]
+fn a_waypoint_route_is_flown_from_its_first_waypoint_to_its_last() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenarios = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let text = std::fs::read_to_string(scenarios.join("route_geojson.toml"))
+        .unwrap()
+        .replace("duration = 300.0", "duration = 900.0")
+        .replace(
+            "data/meander.geojson",
+            &scenarios.join("data/meander.geojson").display().to_string(),
+        );
+    let file = dir.path().join("long.toml");
+    std::fs::write(&file, text).unwrap();
+    let out = dir.path().join("out");
+    lyra_run_ok(&file, &out);
+    let waypoints: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(scenarios.join("data/meander.geojson")).unwrap(),
+    )
+    .unwrap();
+    let coords = waypoints["features"][0]["geometry"]["coordinates"]
+        .as_array()
+        .unwrap()
+        .clone();
+    let lon_lat = |c: &serde_json::Value| (c[0].as_f64().unwrap(), c[1].as_f64().unwrap());
+    let (first, last) = (lon_lat(&coords[0]), lon_lat(&coords[coords.len() - 1]));
+    let mut csv = csv_columns(&out.join("timeseries.csv"));
+    let (lon, lat) = (
+        csv.remove("route_lon_deg").unwrap(),
+        csv.remove("route_lat_gd_deg").unwrap(),
+    );
+    let t = csv.remove("t").unwrap();
+    assert!((lon[0] - first.0).abs() < 1e-9 && (lat[0] - first.1).abs() < 1e-9);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "complete");
+    assert!(summary["status_reason"]
+        .as_str()
+        .unwrap()
+        .contains("last waypoint"));
+    let t_end = summary["status_t_s"].as_f64().unwrap();
+    let n = t.len() - 1;
+    assert_eq!(t[n], t_end);
+    assert!(t_end < 900.0);
+    // The last sample is within one control period of the last waypoint: at most the ground
+    // track's 0.1 s of travel (under 1 km at 7 km/s) away, in a local plane.
+    let east = (lon[n] - last.0).to_radians() * last.1.to_radians().cos() * 6.371e6;
+    let north = (lat[n] - last.1).to_radians() * 6.371e6;
+    assert!(
+        east.hypot(north) < 1.0e3,
+        "{east} m east, {north} m north of the last waypoint"
+    );
+    // The summary's figures are the columns'.
+    let (along, cross) = (
+        csv.remove("dev_along_m").unwrap(),
+        csv.remove("dev_cross_m").unwrap(),
+    );
+    let dev: Vec<f64> = along.iter().zip(&cross).map(|(a, c)| a.hypot(*c)).collect();
+    let max = dev.iter().copied().fold(0.0, f64::max);
+    let rms = (dev.iter().map(|d| d * d).sum::<f64>() / dev.len() as f64).sqrt();
+    let route = &summary["route"];
+    assert!((route["max_deviation_m"].as_f64().unwrap() - max).abs() < 1e-9 * max);
+    assert!((route["rms_deviation_m"].as_f64().unwrap() - rms).abs() < 1e-9 * rms);
+    // As closely as the analytic route: within twice route_l1000's largest deviation.
+    let (analytic, _) = run("route_l1000.toml");
+    let analytic_max = analytic
+        .column("dev_along_m")
+        .unwrap()
+        .iter()
+        .zip(&analytic.column("dev_cross_m").unwrap())
+        .map(|(a, c)| a.hypot(*c))
+        .fold(0.0, f64::max);
+    assert!(
+        max < 2.0 * analytic_max,
+        "{max} m against the analytic route's {analytic_max} m"
+    );
+}
+
+/// A CSV file's columns by name.
+fn csv_columns(path: &Path) -> std::collections::HashMap<String, Vec<f64>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let names: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let mut columns: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    for line in lines {
+        for (c, v) in columns.iter_mut().zip(line.split(',')) {
+            c.push(v.parse().unwrap());
+        }
+    }
+    names.into_iter().zip(columns).collect()
 }

@@ -19,6 +19,11 @@ pub trait ReferenceGenerator: Send + Sync {
     fn fixed(&self) -> Option<Reference> {
         None
     }
+    /// When the reference ends before the run asked to, and why (a route's last waypoint):
+    /// the run then ends there, complete. None: it lasts as long as the run.
+    fn ends_at(&self) -> Option<(f64, &'static str)> {
+        None
+    }
     /// Output columns this reference adds (chapter 3: the ground point, deviations, …).
     fn columns(&self) -> Vec<String> {
         Vec::new()

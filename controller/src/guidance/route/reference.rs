@@ -52,6 +52,8 @@ pub struct RouteReference {
     /// (t, p) every `step` seconds.
     pub(super) samples: Vec<(f64, f64)>,
     pub(super) step: f64,
+    /// When the pass reaches the route's end (its last waypoint), if within the duration, s.
+    pub ends_at: Option<f64>,
 }
 
 /// Sub-step of the route ODE, s.
@@ -99,12 +101,23 @@ impl RouteReference {
             earth_rate: EARTH_RATE,
             samples: vec![(t0, p0)],
             step: ODE_STEP,
+            ends_at: None,
         };
         let n = (duration / ODE_STEP).ceil() as usize;
+        let end = me.route.end();
         let (mut t, mut p) = (t0, p0);
         me.check(&me.point(t, p)?)?;
         for _ in 0..n {
+            let before = p;
             p = me.rk4(t, p, ODE_STEP)?;
+            if let Some(end) = end.filter(|end| p >= *end) {
+                // The pass ends at the last waypoint: the crossing by linear interpolation
+                // over the step (ṗ is smooth), and nothing past it is checked or flown. The
+                // step's end is kept so that p(t) stays defined up to the crossing.
+                me.ends_at = Some(t + ODE_STEP * (end - before) / (p - before));
+                me.samples.push((t + ODE_STEP, p));
+                break;
+            }
             t += ODE_STEP;
             me.check(&me.point(t, p)?)?;
             me.samples.push((t, p));
@@ -255,6 +268,11 @@ impl RouteReference {
 }
 
 impl ReferenceGenerator for RouteReference {
+    fn ends_at(&self) -> Option<(f64, &'static str)> {
+        self.ends_at
+            .map(|t| (t, "the pass reached the route's last waypoint"))
+    }
+
     fn columns(&self) -> Vec<String> {
         ROUTE_COLUMNS.iter().map(|c| c.to_string()).collect()
     }

@@ -10,6 +10,10 @@ use nalgebra::Vector3;
 pub trait Route: Send + Sync {
     /// r_p(p), Greenwich axes, m, for the Earth `earth`.
     fn point(&self, p: Jet, earth: &Ellipsoid) -> [Jet; 3];
+    /// The parameter at the route's end, where it has one (a waypoint route's last point).
+    fn end(&self) -> Option<f64> {
+        None
+    }
 }
 
 /// A waypoint: geodetic latitude and longitude (rad) and height above the ellipsoid (m), as
@@ -59,6 +63,13 @@ impl Route for SeedRoute {
 /// well-sampled route: measured on route (3.10)). Refused: fewer than 4 points, a repeated point, spacing that
 /// varies more than 10× between neighbours (the interpolant would oscillate), or a system too
 /// ill-conditioned to solve.
+///
+/// A radial-basis interpolant bends most near its ends, where it has points on one side only.
+/// So the route is extended past each end by [`PHANTOMS`] points, the first (last) waypoints
+/// reflected through the end point (`P₋ₖ = 2P₀ − Pₖ` in latitude, longitude and height): the
+/// curve then passes each end as it passes an interior point, with the tangent kept and no
+/// curvature made up. The pass flies from the first waypoint ([`WaypointRoute::start`]) to
+/// the last ([`Route::end`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct WaypointRoute {
     pub(super) knots: Vec<f64>,
@@ -66,9 +77,14 @@ pub struct WaypointRoute {
     pub(super) lat: (Vec<f64>, f64, f64),
     pub(super) lon: (Vec<f64>, f64, f64),
     pub(super) height: (Vec<f64>, f64, f64),
-    /// The last knot (the route's length in arc, rad).
+    /// The waypoints' parameters (arc, rad, from the first phantom point).
+    waypoints: std::ops::Range<usize>,
+    /// The route's length in arc from the first waypoint to the last, rad.
     pub length: f64,
 }
+
+/// The points reflected past each end of a waypoint route (at most the waypoints less one).
+pub const PHANTOMS: usize = 4;
 
 /// Why waypoints cannot make a smooth route.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
@@ -98,6 +114,38 @@ impl WaypointRoute {
         if points.len() < 4 {
             return Err(WaypointError::TooFew(points.len()));
         }
+        for i in 1..points.len() {
+            let (a, b) = (points[i - 1], points[i]);
+            if a == b {
+                return Err(WaypointError::Coincide(i - 1, i));
+            }
+        }
+        // The reflections, with the longitude unwrapped towards the end point so that a route
+        // across ±180° reflects through it.
+        let phantoms = PHANTOMS.min(points.len() - 1);
+        let reflect = |end: Waypoint, p: Waypoint| {
+            let mut lon = p.lon;
+            while lon - end.lon > std::f64::consts::PI {
+                lon -= std::f64::consts::TAU;
+            }
+            while lon - end.lon < -std::f64::consts::PI {
+                lon += std::f64::consts::TAU;
+            }
+            Waypoint {
+                lat: 2.0 * end.lat - p.lat,
+                lon: 2.0 * end.lon - lon,
+                height: 2.0 * end.height - p.height,
+            }
+        };
+        let (first, last) = (points[0], points[points.len() - 1]);
+        let mut extended: Vec<Waypoint> = (1..=phantoms)
+            .rev()
+            .map(|k| reflect(first, points[k]))
+            .collect();
+        extended.extend_from_slice(points);
+        extended.extend((1..=phantoms).map(|k| reflect(last, points[points.len() - 1 - k])));
+        let waypoints = phantoms..phantoms + points.len();
+        let points = &extended[..];
         let unit = |w: Waypoint| {
             Vector3::new(
                 w.lat.cos() * w.lon.cos(),
@@ -113,7 +161,8 @@ impl WaypointRoute {
                 .norm()
                 .atan2(unit(points[i - 1]).dot(&unit(points[i])));
             if d < 1e-9 {
-                return Err(WaypointError::Coincide(i - 1, i));
+                let at = |k: usize| k.saturating_sub(waypoints.start).min(waypoints.len() - 1);
+                return Err(WaypointError::Coincide(at(i - 1), at(i)));
             }
             knots.push(knots[i - 1] + d);
             // Unwrap the longitude across ±180°.
@@ -126,18 +175,18 @@ impl WaypointRoute {
             }
             lons.push(lo);
         }
-        for i in 1..knots.len() - 1 {
+        for i in waypoints.start + 1..waypoints.end - 1 {
             let (a, b) = (knots[i] - knots[i - 1], knots[i + 1] - knots[i]);
             if a / b > 10.0 || b / a > 10.0 {
                 return Err(WaypointError::Uneven {
-                    at: i,
+                    at: i - waypoints.start,
                     ratio: (a / b).max(b / a),
                 });
             }
         }
         let n = knots.len();
-        let length = knots[n - 1];
-        let width = 2.0 * length / (n - 1) as f64;
+        let length = knots[waypoints.end - 1] - knots[waypoints.start];
+        let width = 2.0 * length / (waypoints.len() - 1) as f64;
         // [Φ P; Pᵀ 0] [c; a] = [f; 0] with P = [1, p].
         let mut m = nalgebra::DMatrix::zeros(n + 2, n + 2);
         for i in 0..n {
@@ -172,14 +221,19 @@ impl WaypointRoute {
             height: solve(&heights)?,
             knots,
             width,
+            waypoints,
             length,
         })
     }
 
-    /// Where a pass should start: the fifth waypoint (or the first for short routes), since an
-    /// interpolant bends most near its ends.
+    /// Where a pass starts: the first waypoint.
     pub fn start(&self) -> f64 {
-        self.knots[if self.knots.len() >= 12 { 4 } else { 0 }]
+        self.knots[self.waypoints.start]
+    }
+
+    /// The parameter p of waypoint `i` (from 0), if there is one.
+    pub fn waypoint_parameter(&self, i: usize) -> Option<f64> {
+        (i < self.waypoints.len()).then(|| self.knots[self.waypoints.start + i])
     }
 
     fn eval(&self, coef: &(Vec<f64>, f64, f64), p: Jet) -> Jet {
@@ -207,5 +261,9 @@ impl Route for WaypointRoute {
     fn point(&self, p: Jet, earth: &Ellipsoid) -> [Jet; 3] {
         let (lat, lon, height) = self.geodetic(p);
         earth.geodetic_point(lat, lon, height)
+    }
+
+    fn end(&self) -> Option<f64> {
+        Some(self.knots[self.waypoints.end - 1])
     }
 }

@@ -303,7 +303,7 @@ fn waypoint_route_interpolates_geodetic_waypoints_and_is_refused_when_bad() {
         .collect();
     let route = WaypointRoute::new(&points).unwrap();
     for (i, &p) in params.iter().enumerate() {
-        let a = route.point(Jet::constant(route.knots[i]), &earth);
+        let a = route.point(Jet::constant(route.waypoint_parameter(i).unwrap()), &earth);
         let b = seed.point(Jet::constant(p), &earth);
         let gap = (0..3)
             .map(|k| (a[k].value() - b[k].value()).powi(2))
@@ -339,7 +339,10 @@ fn waypoint_route_interpolates_geodetic_waypoints_and_is_refused_when_bad() {
         .collect();
     let raised_route = WaypointRoute::new(&raised).unwrap();
     for (i, w) in raised.iter().enumerate() {
-        let g = raised_route.point(Jet::constant(raised_route.knots[i]), &earth);
+        let g = raised_route.point(
+            Jet::constant(raised_route.waypoint_parameter(i).unwrap()),
+            &earth,
+        );
         let (lat, lon, height) =
             earth.to_geodetic(&Vector3::new(g[0].value(), g[1].value(), g[2].value()));
         assert!((height - w.height).abs() < 1e-6, "waypoint {i}: {height} m");
