@@ -7,11 +7,14 @@ use std::path::Path;
 pub(crate) fn print_desaturation(r: &DesaturationRun, dir: &Path) {
     let (s, stats) = (&r.scenario, &r.stats);
     println!(
-        "{}: {:.1} days in {:.3} s ({} steps); |K| {:.4} -> {:.4} N·m·s, |H| {:.4} -> {:.4} N·m·s; Sun at most {:.3}° from the mean normal once inside the limit ({} turns); results in {}",
+        "{}: {:.1} days in {:.3} s ({} steps); {} {:.4} -> {:.4} N·m·s (what the planner drives down); |K| {:.4} -> {:.4} N·m·s, |H| {:.4} -> {:.4} N·m·s; Sun at most {:.3}° from the mean normal once inside the limit ({} turns); results in {}",
         s.name,
         s.duration / 86400.0,
         stats.sim_wall_s,
         stats.steps,
+        stats.reduced.quantity,
+        stats.reduced.initial,
+        stats.reduced.r#final,
         stats.initial_k_norm,
         stats.final_k_norm,
         stats.initial_h_norm,

@@ -132,6 +132,30 @@ pub struct OrbitEnd {
     pub k_perp: f64,
 }
 
+/// The quantity a desaturation run's planner drives down: |K − K0| in general; with the
+/// high-orbit bias (sec. 4.8), the along-Sun part |(K − K0, r̂_s)|, which the bias drains by
+/// leaving momentum perpendicular to the Sun (so |K| itself may grow).
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct Reduced {
+    /// Its name, as printed.
+    pub quantity: &'static str,
+    /// At t = 0, N·m·s.
+    pub initial: f64,
+    /// At the run's end, N·m·s.
+    pub r#final: f64,
+}
+
+impl Reduced {
+    fn of(settings: &Settings, k: &Vector3<f64>, sun: &Vector3<f64>) -> (&'static str, f64) {
+        let dk = k - settings.target;
+        if settings.high_orbit_bias > 0.0 {
+            ("|(K − K0, r_s)|", dk.dot(sun).abs())
+        } else {
+            ("|K − K0|", dk.norm())
+        }
+    }
+}
+
 /// Figures of one run (the `desaturation` part of `summary.json`).
 #[derive(Clone, Debug, Default, serde::Serialize)]
 pub struct DesatStats {
@@ -145,6 +169,8 @@ pub struct DesatStats {
     pub final_h_norm: f64,
     /// Final |K − K0|.
     pub final_k_error: f64,
+    /// What the planner drives down, at the start and at the end.
+    pub reduced: Reduced,
     /// Each orbit's end.
     pub orbits: Vec<OrbitEnd>,
     /// The Sun's angle from the panels' mean normal, watched at the middle and the end of every
@@ -449,6 +475,13 @@ pub fn run(
     let mut turns = TurnLog::default();
     turns.see(&reference, 0.0);
     stats.initial_k_norm = lp.total_momentum(&x).norm();
+    let (quantity, initial) =
+        Reduced::of(&s.settings, &lp.total_momentum(&x), &s.sun.direction(0.0));
+    stats.reduced = Reduced {
+        quantity,
+        initial,
+        r#final: initial,
+    };
     stats.initial_h_norm = s.initial_wheel_momentum.norm();
     {
         let step = controller(s, &reference);
@@ -585,6 +618,7 @@ pub fn run(
     let k = lp.total_momentum(&x);
     stats.final_k_norm = k.norm();
     stats.final_k_error = (k - s.settings.target).norm();
+    stats.reduced.r#final = Reduced::of(&s.settings, &k, &s.sun.direction(t)).1;
     stats.final_h_norm = unpack(&x).h.norm();
     stats.steps = dp.stats.accepted + rk4_steps;
     stats.rejected = dp.stats.rejected;

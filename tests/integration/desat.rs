@@ -110,6 +110,23 @@ fn geo_run_dumps_the_along_sun_component() {
     assert!(last < 0.5 * k_sun[0] && last < 0.4 * peak, "{last}");
     assert_eq!(stats.gravity_plans, 0);
     assert_sun_kept("desat_geo", &stats);
+    // What the run reports as reduced is that component (K0 = 0 here), the recorded one at
+    // the start and the end, while |K| grows with the bias it holds.
+    assert_eq!(stats.reduced.quantity, "|(K − K0, r_s)|");
+    assert_eq!(stats.reduced.initial, k_sun[0].abs());
+    assert!((stats.reduced.r#final - last.abs()).abs() < 1e-12);
+    assert!(stats.final_k_norm > stats.initial_k_norm);
+}
+
+/// Without the high-orbit bias the planner drives |K − K0| itself down, and says so.
+#[test]
+fn heo_run_reports_the_momentum_it_reduces() {
+    let (rec, stats) = run_text(&text("desat_heo.toml"));
+    let k = ["k_x", "k_y", "k_z"].map(|c| *rec.column(c).unwrap().last().unwrap());
+    assert_eq!(stats.reduced.quantity, "|K − K0|");
+    let norm = (k[0] * k[0] + k[1] * k[1] + k[2] * k[2]).sqrt();
+    assert!((stats.reduced.r#final - norm).abs() < 1e-12, "{norm}");
+    assert!(stats.reduced.r#final < stats.reduced.initial);
 }
 
 /// A momentum bias K0 ≠ 0 is reached: |K − K0| falls to under 40 % of its start.
