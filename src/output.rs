@@ -163,6 +163,8 @@ pub struct RunMeta<'a> {
     pub notes: &'a [String],
     /// How the run ended.
     pub status: &'a Status,
+    /// The wheels' limits, for the plots' limit lines.
+    pub limits: &'a plots::Limits,
 }
 
 /// A route run's ground tracks as GeoJSON (RFC 7946: `[longitude, latitude]` in degrees,
@@ -255,7 +257,7 @@ pub fn write_all(
         }
         let mut written = Vec::new();
         if with_plots {
-            match plots::time_series(partial, rec) {
+            match plots::time_series(partial, rec, meta.limits) {
                 Ok(files) => written = files,
                 Err(e) => written.push(format!("skipped: {e}")),
             }

@@ -100,6 +100,8 @@ pub struct ClosedLoopRun {
     pub ending: Ending,
     /// How `summary.json` says it ended.
     pub status: Status,
+    /// The wheels' limits, for the plots.
+    pub limits: crate::plots::Limits,
 }
 
 /// A desaturation run's results.
@@ -271,7 +273,12 @@ pub fn simulate_keeping(
                     status_t_s: Some(*t),
                 },
             };
+            let limits = crate::plots::Limits {
+                wheel_momentum: sim.wheels.wheels().iter().map(|w| w.max_momentum).collect(),
+                body_torque: sim.wheels.body_torque_limit(),
+            };
             let mut run = ClosedLoopRun {
+                limits,
                 sky: sim.control.slew().map(|slew| SkyMap::of(slew, duration)),
                 scene: sim.plant.scene(),
                 name,
@@ -313,6 +320,7 @@ impl ClosedLoopRun {
             plots: self.plots,
             notes: &self.notes,
             status: &self.status,
+            limits: &self.limits,
         }
     }
 
@@ -357,6 +365,17 @@ impl Finished {
         match self {
             Finished::ClosedLoop(r) => &r.name,
             Finished::Desaturation(r) => &r.scenario.name,
+        }
+    }
+
+    /// The line plots the run draws (`lyra run` writes each as its file), with the columns
+    /// each series shows.
+    pub fn charts(&self) -> Vec<crate::plots::LineChart> {
+        match self {
+            Finished::ClosedLoop(r) => crate::plots::run_charts(&r.recording, &r.limits),
+            Finished::Desaturation(r) => {
+                crate::plots::desaturation_charts(&r.recording, r.scenario.settings.theta_max)
+            }
         }
     }
 

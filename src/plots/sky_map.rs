@@ -172,6 +172,45 @@ pub fn sky_map(
                 .draw_series(std::iter::once(PathElement::new(pts, colour)))
                 .map_err(|x| e(&x))?;
         }
+        // The graticule's labels: longitude atan2(y, x) along the equator, latitude asin z
+        // along the central meridian (inertial axes), and what the two axes are.
+        let label_style = ("sans-serif", 13).into_font().color(&RGBColor(90, 90, 90));
+        let at = |lat: f64, lon: f64| {
+            let (la, lo) = (lat.to_radians(), lon.to_radians());
+            hammer(&Vector3::new(
+                la.cos() * lo.cos(),
+                la.cos() * lo.sin(),
+                la.sin(),
+            ))
+        };
+        for lon in (-150i32..=150).step_by(30) {
+            let (x, y) = at(0.0, lon as f64);
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    format!("{lon}°"),
+                    (x, y),
+                    label_style.clone(),
+                )))
+                .map_err(|x| e(&x))?;
+        }
+        for lat in [-60i32, -30, 30, 60] {
+            let (x, y) = at(lat as f64, 0.0);
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    format!("{lat}°"),
+                    (x, y),
+                    label_style.clone(),
+                )))
+                .map_err(|x| e(&x))?;
+        }
+        let (x, y) = at(-80.0, 0.0);
+        chart
+            .draw_series(std::iter::once(Text::new(
+                "longitude atan2(y, x) along the equator, latitude asin z up the centre (inertial axes; +x at the centre)",
+                (x - 2.4, y - 0.12),
+                label_style.clone(),
+            )))
+            .map_err(|x| e(&x))?;
         const ZONE_COLOURS: [RGBColor; 4] = [
             RGBColor(214, 39, 40),
             RGBColor(148, 103, 189),

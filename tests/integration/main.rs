@@ -27,6 +27,7 @@ mod long_run;
 mod lyapunov;
 mod observers;
 mod observers_only_watch;
+mod plot_data;
 mod plots;
 mod rapier;
 mod route;

@@ -1,0 +1,90 @@
+//! Every line plot of a run, held to its data: each series' drawn points lie inside the plot's
+//! frame, and a series that shows a recording column is exactly that column of the
+//! `timeseries.csv` written beside it (scaled as its axis says), at every row inside the
+//! plot's span. Covers the three-axis, estimated (with friction), keep-out, route and
+//! desaturation plots.
+
+use lyra::run::{load_file, simulate};
+use std::collections::HashMap;
+use std::path::Path;
+
+fn csv_columns(path: &Path) -> HashMap<String, Vec<f64>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let names: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let mut columns: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    for line in lines {
+        for (c, v) in columns.iter_mut().zip(line.split(',')) {
+            c.push(v.parse().unwrap());
+        }
+    }
+    names.into_iter().zip(columns).collect()
+}
+
+#[test]
+fn every_plotted_series_is_its_csv_column_and_lies_inside_its_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenarios = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let mut series_checked = 0;
+    for name in [
+        "peer_basilisk",
+        "peer_estimated",
+        "keepout_fig2_4",
+        "route_l3000",
+        "desat_geo",
+    ] {
+        let finished = simulate(
+            load_file(&scenarios.join(format!("{name}.toml"))).unwrap(),
+            |_| {},
+        )
+        .unwrap();
+        let out = dir.path().join(name);
+        finished.write(&out).unwrap();
+        let csv = csv_columns(&out.join("timeseries.csv"));
+        for chart in finished.charts() {
+            let Some(frame) = chart.frame() else {
+                panic!("{name}/{}: nothing to draw", chart.file);
+            };
+            assert!(
+                out.join(&chart.file).exists(),
+                "{name}/{} not written",
+                chart.file
+            );
+            let (x, y) = (frame.x, frame.y);
+            for (s, points) in chart.series.iter().zip(&frame.series) {
+                for (px, py) in points {
+                    assert!(
+                        (x.0..=x.1).contains(px) && (y.0..=y.1).contains(py),
+                        "{name}/{}: {} has ({px}, {py}) outside the frame {x:?} × {y:?}",
+                        chart.file,
+                        s.label
+                    );
+                }
+                let Some(source) = &s.source else { continue };
+                let (cx, cy) = (&csv[&source.x], &csv[&source.y]);
+                let inside = |v: f64| chart.x_span.is_none_or(|(a, b)| (a..=b).contains(&v));
+                let expected: Vec<(f64, f64)> = cx
+                    .iter()
+                    .zip(cy)
+                    .map(|(a, b)| (a * source.x_scale, b * source.y_scale))
+                    .filter(|(a, _)| a.is_finite() && inside(*a))
+                    .filter_map(|(a, b)| Some((a, chart.shown(b)?)))
+                    .collect();
+                assert!(
+                    !expected.is_empty(),
+                    "{name}/{}: {} is empty",
+                    chart.file,
+                    s.label
+                );
+                assert_eq!(
+                    points, &expected,
+                    "{name}/{}: {} is not column {} of the CSV",
+                    chart.file, s.label, source.y
+                );
+                series_checked += 1;
+            }
+        }
+    }
+    println!("{series_checked} series checked against the CSV");
+    assert!(series_checked >= 60, "{series_checked}");
+}
