@@ -78,6 +78,8 @@ phase "build (release, every target but the benchmarks) with clippy -D warnings"
 cargo build --release --workspace --exclude lyra-python --lib --bins --tests --examples --quiet
 phase "FMUs from that build"
 target/release/xtask fmu --no-build
+phase "the CLI's own build and the Python wheel's share their dependencies' features"
+bash scripts/check-cli-python-features.sh
 
 # The Python side needs only the FMUs and the CLI built above, so it runs beside the Rust
 # tests: each suite leaves a core idle for much of its time (long single tests), and together

@@ -101,6 +101,24 @@ def test_a_violation_is_reported_not_raised():
     assert run.violation is not None and run.violation in done.stderr
 
 
+def test_a_failed_run_raises_with_what_it_recorded():
+    """A disturbance far past the wheels' torque limit spins the body up until its state
+    overflows: lyra.SimulationError, whose `run` holds the samples recorded until then, marked
+    as the CLI marks them (status "failed", the saturation named, the time)."""
+    text = (SCENARIOS / "peer_basilisk.toml").read_text().replace("every = 10", "every = 1")
+    text += '\n[[disturbance]]\nkind = "constant"\ntorque = [1.0e3, 2.0e3, -1.5e3]\n'
+    with pytest.raises(lyra.SimulationError) as caught:
+        lyra.run(text, base_dir=SCENARIOS)
+    assert "non-finite" in str(caught.value) and "torque limit" in str(caught.value)
+    partial = caught.value.run
+    summary = partial.summary
+    assert summary["status"] == "failed"
+    assert "torque limit" in summary["status_reason"]
+    t = partial.timeseries["t"]
+    assert len(t) == round(summary["status_t_s"] / 0.1)
+    assert np.all(np.diff(t) > 0)
+
+
 def test_text_and_dict_scenarios_run_as_the_file_does():
     path = SCENARIOS / "quaternion_179.toml"
     text = path.read_text()

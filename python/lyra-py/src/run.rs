@@ -22,7 +22,8 @@ pub struct Run {
 /// a dict shaped like the TOML file; text and dicts resolve relative paths against
 /// `base_dir` (default: the working directory). `progress`, if given, is called with the
 /// fraction done. Raises `lyra.ScenarioError` for a bad scenario and `lyra.SimulationError`
-/// when the run stops early. A guarantee the run broke (a keep-out zone entered, the Sun
+/// when the run stops early; that exception's `run` is the `lyra.Run` of what was recorded
+/// until then (`run.summary["status"] == "failed"`, with `status_reason` and `status_t_s`). A guarantee the run broke (a keep-out zone entered, the Sun
 /// past its limit) is no exception: `Run.violation` says what happened.
 ///
 /// `max_output` (bytes, default 1 GiB) bounds the records: a run whose `timeseries.csv` would
@@ -41,7 +42,7 @@ pub fn run(
     let progress = Progress::new(progress);
     let outcome = py.detach(|| {
         guarded(|| {
-            Ok(lyra::run::simulate_within(loaded, max_output, |f| {
+            Ok(lyra::run::simulate_keeping(loaded, max_output, None, |f| {
                 progress.report(f)
             }))
         })
@@ -71,6 +72,16 @@ pub fn run(
         ),
         failed => SimulationError::new_err(failed.to_string()),
     })?;
+    // A run that failed part-way raises, and the exception's `run` holds what it recorded
+    // until then (its `summary["status"]` is "failed", with the reason and the time).
+    if let Finished::ClosedLoop(r) = &finished {
+        if let lyra::simulation::Ending::Failed { reason, .. } = &r.ending {
+            let err = SimulationError::new_err(format!("simulation failed: {reason}"));
+            err.value(py)
+                .setattr("run", Py::new(py, Run { finished })?)?;
+            return Err(err);
+        }
+    }
     Ok(Run { finished })
 }
 
