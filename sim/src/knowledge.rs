@@ -264,7 +264,7 @@ impl Knowledge {
             for (i, tr) in self.trackers.iter_mut().enumerate() {
                 let epoch = tr.next as f64 * tr.sensor.period() - tr.sensor.latency();
                 if same_time(epoch, now) || epoch < now {
-                    let seen = tr.sensor.measure(&state.attitude);
+                    let seen = tr.sensor.measure(&state.attitude, epoch);
                     if seen.is_none() {
                         self.stats.blinded_samples += 1;
                     }

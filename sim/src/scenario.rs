@@ -19,6 +19,7 @@ mod rapier;
 mod reference;
 mod slew;
 mod spacecraft;
+mod sun;
 
 pub use attitude::{polar_deg, shortest_turn};
 pub use disturbance::{read_torque_table, TableError};
@@ -78,6 +79,8 @@ struct File {
     star_tracker: Vec<knowledge::StarTrackerFile>,
     gyro: Option<knowledge::GyroFile>,
     estimator: Option<knowledge::EstimatorFile>,
+    /// Where the Sun is, for star-tracker exclusions of the Sun.
+    sun: Option<sun::SunFile>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -303,6 +306,10 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         star_tracker: &raw.star_tracker,
         gyro: raw.gyro.as_ref(),
         estimator: raw.estimator.as_ref(),
+        sun: match &raw.sun {
+            Some(file) => Some(sun::sun_model(loc, file)?),
+            None => None,
+        },
     };
     let knowledge = knowledge::knowledge(loc, &files, control_period)?;
     let actuation = actuation(loc, &raw)?;

@@ -10,7 +10,7 @@ pub mod gyro;
 pub mod star_tracker;
 
 pub use gyro::{Gyro, GyroSpec};
-pub use star_tracker::{Exclusion, StarTracker, StarTrackerSpec};
+pub use star_tracker::{Bright, Exclusion, StarTracker, StarTrackerSpec};
 
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::SeedableRng;

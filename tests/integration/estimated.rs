@@ -176,3 +176,41 @@ fn knowledge_keys_are_checked() {
     let e = refused(&PEER.replace("latency_s = 0.05", "latency_s = 7.0"));
     assert_eq!(e.field, "star_tracker[0].latency_s");
 }
+
+/// `exclusions = [{ body = "sun", .. }]` blinds the tracker while its boresight is within the
+/// cone about the scenario's Sun: at ecliptic longitude 90° the Sun is at (0, cos ε, sin ε),
+/// 90° − ε = 66.56° from the boresight held along inertial z, so a 70° cone blinds every
+/// sample and a 60° one none. Without a `[sun]` section, for another body, and for a zone
+/// (which only a keep-out slew has), the key is refused by field.
+#[test]
+fn the_sun_blinds_the_tracker_where_the_sun_model_puts_it() {
+    let with_sun = |half: f64| {
+        PEER.replace("duration = 3600.0", "duration = 120.0")
+            .replace(
+                "attitude = { axis = [1.0, 1.0, 1.0], angle_deg = 90.0 }",
+                "attitude = { quaternion = [1.0, 0.0, 0.0, 0.0] }",
+            )
+            .replace(
+                "latency_s = 0.05",
+                &format!("latency_s = 0.05\nexclusions = [{{ body = \"sun\", half_angle_deg = {half} }}]"),
+            )
+            + "\n[sun]\nkind = \"uniform\"\nlongitude_deg = 90.0\n"
+    };
+    let (_, blinded) = fly(&with_sun(70.0));
+    let k = blinded.knowledge.unwrap();
+    assert_eq!((k.tracker_samples, k.blinded_samples), (0, 600));
+    let (_, clear) = fly(&with_sun(60.0));
+    let k = clear.knowledge.unwrap();
+    assert_eq!(k.blinded_samples, 0);
+    assert!(k.tracker_samples > 590);
+    let no_sun = with_sun(70.0);
+    let no_sun = &no_sun[..no_sun.find("\n[sun]").unwrap()];
+    let e = refused(no_sun);
+    assert_eq!(e.field, "star_tracker[0].exclusions[0].body");
+    assert!(e.message.contains("[sun]"), "{e}");
+    let e = refused(&with_sun(70.0).replace("body = \"sun\"", "body = \"moon\""));
+    assert_eq!(e.field, "star_tracker[0].exclusions[0].body");
+    let e = refused(&with_sun(70.0).replace("body = \"sun\"", "zone = \"sun\""));
+    assert_eq!(e.field, "star_tracker[0].exclusions[0].zone");
+    assert!(e.message.contains("keep-out slew"), "{e}");
+}

@@ -8,7 +8,6 @@ use crate::error::ScenarioError;
 use lyra_controller::guidance::desaturation::{Method, Settings, Spacecraft};
 use lyra_controller::solar_pressure::{Panel, TwoPanelModel, SOLAR_FLUX, SPEED_OF_LIGHT};
 use lyra_controller::{ThreeAxisLaw, Unwinding};
-use lyra_plant::env::sun::SunModel;
 use nalgebra::Matrix3;
 use serde::Deserialize;
 use std::path::Path;
@@ -30,7 +29,7 @@ struct File {
     wheels: WheelsFile,
     controller: ControllerFile,
     panel: Vec<PanelFile>,
-    sun: SunFile,
+    sun: super::sun::SunFile,
     orbit: OrbitFile,
     desaturation: DesatFile,
     #[serde(default)]
@@ -80,18 +79,6 @@ struct PanelFile {
     normal: [f64; 3],
     reflectivity: f64,
     specular: f64,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-enum SunFile {
-    /// The seed's: uniform in the ecliptic, one turn a sidereal year.
-    Uniform {
-        #[serde(default)]
-        longitude_deg: f64,
-    },
-    /// The analytic ephemeris from an epoch (Julian date of t = 0).
-    Ephemeris { epoch_jd: f64 },
 }
 
 #[derive(Debug, Deserialize, Clone, Copy)]
@@ -273,18 +260,7 @@ fn build(raw: File, loc: &Locator) -> Result<DesatScenario, ScenarioError> {
         },
         mu: lyra_plant::env::MU_EARTH,
     };
-    let sun = match raw.sun {
-        SunFile::Uniform { longitude_deg } => SunModel::uniform(longitude_deg.to_radians()),
-        SunFile::Ephemeris { epoch_jd } => {
-            if !(2_415_020.0..=2_488_070.0).contains(&epoch_jd) {
-                return Err(loc.error(
-                    "sun.epoch_jd",
-                    format!("{epoch_jd} is outside 1900–2100, where the ephemeris holds"),
-                ));
-            }
-            SunModel::Ephemeris { epoch_jd }
-        }
-    };
+    let sun = super::sun::sun_model(loc, &raw.sun)?;
     let max_torque = positive(loc, "wheels.max_torque", raw.wheels.max_torque)?;
     Ok(DesatScenario {
         name: raw.name,

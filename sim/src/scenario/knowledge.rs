@@ -4,7 +4,8 @@
 
 use super::locator::{positive, vector, Locator};
 use crate::error::ScenarioError;
-use crate::sensors::{Exclusion, GyroSpec, StarTrackerSpec};
+use crate::sensors::{Bright, Exclusion, GyroSpec, StarTrackerSpec};
+use lyra_plant::env::sun::SunModel;
 use nalgebra::Vector3;
 use serde::Deserialize;
 
@@ -25,7 +26,12 @@ pub(super) enum KnowledgeName {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct ExclusionFile {
-    direction: [f64; 3],
+    /// A fixed inertial direction,
+    direction: Option<[f64; 3]>,
+    /// or a body: "sun", with the scenario's `[sun]` model,
+    body: Option<String>,
+    /// or a keep-out zone's name.
+    zone: Option<String>,
     half_angle_deg: f64,
 }
 
@@ -75,6 +81,8 @@ pub(super) struct KnowledgeFiles<'a> {
     pub star_tracker: &'a [StarTrackerFile],
     pub gyro: Option<&'a GyroFile>,
     pub estimator: Option<&'a EstimatorFile>,
+    /// The `[sun]` model, for exclusions of `body = "sun"`.
+    pub sun: Option<SunModel>,
 }
 
 /// Validated estimated knowledge: the sensors, the filter's prior, and the run's seed.
@@ -223,8 +231,38 @@ pub(super) fn knowledge(
                     format!("{half} must be at least 0 and under 180"),
                 ));
             }
+            let bright = match (&e.direction, &e.body, &e.zone) {
+                (Some(d), None, None) => Bright::Inertial(direction(loc, &f("direction"), *d)?),
+                (None, Some(body), None) if body == "sun" => match files.sun {
+                    Some(sun) => Bright::Sun(sun),
+                    None => {
+                        return Err(loc.error(
+                            &f("body"),
+                            "\"sun\" needs the scenario's [sun] section (kind = \"uniform\" or \"ephemeris\") to know where the Sun is".into(),
+                        ))
+                    }
+                },
+                (None, Some(body), None) => {
+                    return Err(loc.error(
+                        &f("body"),
+                        format!("\"{body}\" is not a body lyra knows: \"sun\""),
+                    ))
+                }
+                (None, None, Some(zone)) => {
+                    return Err(loc.error(
+                        &f("zone"),
+                        format!("\"{zone}\": a keep-out zone exists in a keep-out slew, and a keep-out slew flies on the true state (its certificate assumes the attitude known); give the zone's direction, or body = \"sun\""),
+                    ))
+                }
+                _ => {
+                    return Err(loc.error(
+                        &field(&format!("exclusions[{j}]")),
+                        "needs exactly one of direction, body or zone".into(),
+                    ))
+                }
+            };
             exclusions.push(Exclusion {
-                direction: direction(loc, &f("direction"), e.direction)?,
+                direction: bright,
                 half_angle: half * DEG,
             });
         }

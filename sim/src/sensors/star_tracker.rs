@@ -10,18 +10,39 @@
 
 use super::{at_least, SensorError};
 use lyra_controller::Attitude;
+use lyra_plant::env::sun::SunModel;
 use nalgebra::{Matrix3, Vector3};
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::RngExt;
 use rand_distr::StandardNormal;
 
-/// A cone about an inertial direction that blinds the tracker while its boresight is inside.
+/// A cone about a bright body's direction that blinds the tracker while its boresight is
+/// inside.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Exclusion {
-    /// The bright body's direction, inertial, unit.
-    pub direction: Vector3<f64>,
+    /// The bright body's direction.
+    pub direction: Bright,
     /// The cone's half-angle, rad.
     pub half_angle: f64,
+}
+
+/// Where a bright body is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Bright {
+    /// A fixed inertial direction (unit once validated).
+    Inertial(Vector3<f64>),
+    /// The Sun, moving as the scenario's `[sun]` model says.
+    Sun(SunModel),
+}
+
+impl Bright {
+    /// Its inertial direction at time `t` (s), unit.
+    pub fn at(&self, t: f64) -> Vector3<f64> {
+        match self {
+            Bright::Inertial(v) => *v,
+            Bright::Sun(sun) => sun.direction(t).into_inner(),
+        }
+    }
 }
 
 /// A star tracker as a datasheet and a mounting give it, in SI units.
@@ -97,7 +118,12 @@ impl StarTracker {
         at_least("star_tracker.latency", spec.latency, 0.0)?;
         let mut exclusions = Vec::with_capacity(spec.exclusions.len());
         for e in &spec.exclusions {
-            let direction = unit("star_tracker.exclusions.direction", &e.direction)?;
+            let direction = match e.direction {
+                Bright::Inertial(v) => {
+                    Bright::Inertial(unit("star_tracker.exclusions.direction", &v)?)
+                }
+                sun @ Bright::Sun(_) => sun,
+            };
             let half_angle = at_least("star_tracker.exclusions.half_angle", e.half_angle, 0.0)?;
             if half_angle >= std::f64::consts::PI {
                 return Err(SensorError {
@@ -140,25 +166,26 @@ impl StarTracker {
         self.body_from_tracker * d * self.body_from_tracker.transpose()
     }
 
-    /// True while the boresight, at the attitude `truth`, lies inside an exclusion cone.
-    pub fn blinded(&self, truth: &Attitude) -> bool {
+    /// True while the boresight, at the attitude `truth` at time `t` (s), lies inside an
+    /// exclusion cone.
+    pub fn blinded(&self, truth: &Attitude, t: f64) -> bool {
         let boresight = truth.to_inertial(&self.body_from_tracker.column(2).into_owned());
         self.spec
             .exclusions
             .iter()
-            .any(|e| boresight.dot(&e.direction).clamp(-1.0, 1.0).acos() < e.half_angle)
+            .any(|e| boresight.dot(&e.direction.at(t)).clamp(-1.0, 1.0).acos() < e.half_angle)
     }
 
-    /// The sample of the true attitude `truth` (at the sample's epoch), or None while blinded.
-    /// The noise is drawn either way, so that a sample's noise does not depend on whether
-    /// earlier ones were blinded.
-    pub fn measure(&mut self, truth: &Attitude) -> Option<Attitude> {
+    /// The sample of the true attitude `truth` at the sample's epoch `t` (s), or None while
+    /// blinded. The noise is drawn either way, so that a sample's noise does not depend on
+    /// whether earlier ones were blinded.
+    pub fn measure(&mut self, truth: &Attitude, t: f64) -> Option<Attitude> {
         let in_tracker = Vector3::new(
             self.spec.noise_cross * self.rng.sample::<f64, _>(StandardNormal),
             self.spec.noise_cross * self.rng.sample::<f64, _>(StandardNormal),
             self.spec.noise_about * self.rng.sample::<f64, _>(StandardNormal),
         );
         let in_body = self.body_from_tracker * in_tracker;
-        (!self.blinded(truth)).then(|| truth.compose(&Attitude::from_rotation_vector(&in_body)))
+        (!self.blinded(truth, t)).then(|| truth.compose(&Attitude::from_rotation_vector(&in_body)))
     }
 }

@@ -160,7 +160,7 @@ fn the_tracker_noise_is_its_spec_in_its_own_frame() {
     for _ in 0..n {
         truth.advance(0.2);
         let a = truth.attitude();
-        let m = tracker.measure(&a).unwrap();
+        let m = tracker.measure(&a, truth.t).unwrap();
         let e = c.transpose() * m.relative_to(&a).rotation_vector();
         sums += e * e.transpose();
     }
@@ -184,21 +184,33 @@ fn the_tracker_noise_is_its_spec_in_its_own_frame() {
 
 /// Sample by sample, the tracker answers exactly while its boresight is outside every cone:
 /// the angle to each cone's axis computed here from the truth's DCM, not the tracker's code.
+/// One cone is fixed, the other follows a Sun turning once in 40 000 s (a uniform Sun made
+/// fast, so that it sweeps the sky in the test), its direction written here from the ecliptic
+/// longitude λ = λ₀ + rate·t and the obliquity ε as `(cos λ, cos ε sin λ, sin ε sin λ)`.
 #[test]
 fn the_tracker_is_blind_exactly_inside_its_exclusions() {
-    let sun = Vector3::new(1.0, 0.2, -0.1).normalize();
     let moon = Vector3::new(-0.3, 0.9, 0.3).normalize();
+    let (lambda0, rate, eps) = (0.3, std::f64::consts::TAU / 40_000.0, 23.44 * DEG);
+    let sun_model = lyra_plant::env::sun::SunModel::Uniform {
+        longitude0: lambda0,
+        rate,
+        obliquity: eps,
+    };
+    let sun_at = |t: f64| {
+        let l = lambda0 + rate * t;
+        Vector3::new(l.cos(), eps.cos() * l.sin(), eps.sin() * l.sin())
+    };
     let cones = vec![
         Exclusion {
-            direction: sun,
+            direction: Bright::Sun(sun_model),
             half_angle: 30.0 * DEG,
         },
         Exclusion {
-            direction: moon,
+            direction: Bright::Inertial(moon),
             half_angle: 20.0 * DEG,
         },
     ];
-    let spec = tilted_tracker(0.0, cones.clone());
+    let spec = tilted_tracker(0.0, cones);
     let mut tracker = StarTracker::new(spec.clone(), stream(5, 2, 0)).unwrap();
     let mut truth = Truth::new();
     let (mut blind, mut seen) = (0, 0);
@@ -206,10 +218,9 @@ fn the_tracker_is_blind_exactly_inside_its_exclusions() {
         truth.advance(1.0);
         let a = truth.attitude();
         let boresight = a.dcm().transpose() * spec.boresight.normalize();
-        let inside = cones
-            .iter()
-            .any(|c| boresight.dot(&c.direction).acos() < c.half_angle);
-        let got = tracker.measure(&a);
+        let inside = boresight.dot(&sun_at(truth.t)).acos() < 30.0 * DEG
+            || boresight.dot(&moon).acos() < 20.0 * DEG;
+        let got = tracker.measure(&a, truth.t);
         assert_eq!(got.is_none(), inside, "t = {}", truth.t);
         if inside {
             blind += 1;
@@ -299,7 +310,7 @@ fn the_mekf_is_consistent_with_the_truth() {
                 .propagate(t, &gyro.sample(&before, &now, dt))
                 .unwrap();
             if let Some((epoch, at)) = pending.take() {
-                let m = tracker.measure(&at).unwrap();
+                let m = tracker.measure(&at, epoch).unwrap();
                 filter.update(&m, epoch, &r).unwrap();
             }
             let e = filter.estimate();
