@@ -5,6 +5,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use lyra::answers::{self, ArgError};
 use lyra::run::{self, Finished, Loaded};
 use lyra::simulation::Ending;
+use lyra_sim::desat::DesatEnding;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::AtomicUsize;
@@ -307,8 +308,7 @@ fn run_cmd(
     } else {
         ProgressBar::hidden()
     };
-    // Desaturation runs have no interruption point yet: there the signals keep their default.
-    let interrupt = matches!(loaded, Loaded::Scenario(_)).then(interrupt_flag);
+    let interrupt = Some(interrupt_flag());
     let finished = run::simulate_keeping(loaded, max_output, interrupt, |f| {
         bar.set_position((f * 1000.0) as u64)
     })
@@ -360,6 +360,27 @@ fn run_cmd(
             }
             Ending::Ended { t, reason } => eprintln!("note: {reason} at t = {t} s: the run ends there"),
             Ending::Complete => {}
+        }
+    }
+    if let Finished::Desaturation(r) = &finished {
+        let rows = r.recording.rows();
+        match &r.ending {
+            DesatEnding::Failed { t, error } => {
+                return Err(CliError::Failed(format!(
+                    "simulation failed at t = {t} s: {error}; the {rows} rows recorded until then are in {} (status \"failed\")",
+                    dir.display()
+                )))
+            }
+            DesatEnding::Interrupted { t, signal } => {
+                return Err(CliError::Interrupted {
+                    signal: *signal,
+                    message: format!(
+                        "interrupted at t = {t} s; the {rows} rows recorded until then are in {} (status \"interrupted\")",
+                        dir.display()
+                    ),
+                })
+            }
+            DesatEnding::Complete => {}
         }
     }
     if let Some(v) = finished.violation() {

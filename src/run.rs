@@ -7,7 +7,7 @@
 use crate::output::{self, RunMeta, Status, WriteError};
 use crate::plots::SkyMap;
 use lyra_plant::Plant;
-use lyra_sim::desat::{DesatScenario, DesatStats};
+use lyra_sim::desat::{DesatEnding, DesatScenario, DesatStats};
 use lyra_sim::error::ScenarioError;
 use lyra_sim::observe::tally::RunStats;
 use lyra_sim::recording::Recording;
@@ -114,6 +114,8 @@ pub struct DesaturationRun {
     pub stats: DesatStats,
     /// How `summary.json` says it ended.
     pub status: Status,
+    /// How the run ended: the recording holds every row up to it.
+    pub ending: DesatEnding,
 }
 
 /// A finished run of either loop.
@@ -182,9 +184,16 @@ pub fn simulate_within(
     progress: impl FnMut(f64),
 ) -> Result<Finished, RunError> {
     let finished = simulate_keeping(loaded, max_output, None, progress)?;
-    if let Finished::ClosedLoop(r) = &finished {
-        if let Ending::Failed { reason, .. } = &r.ending {
-            return Err(RunError::Failed(reason.clone()));
+    match &finished {
+        Finished::ClosedLoop(r) => {
+            if let Ending::Failed { reason, .. } = &r.ending {
+                return Err(RunError::Failed(reason.clone()));
+            }
+        }
+        Finished::Desaturation(r) => {
+            if let DesatEnding::Failed { error, .. } = &r.ending {
+                return Err(RunError::Failed(error.to_string()));
+            }
         }
     }
     Ok(finished)
@@ -208,15 +217,28 @@ pub fn simulate_keeping(
                 max_output,
                 "record_period",
             )?;
-            let (recording, stats) =
-                lyra_sim::desat::run(&s, progress).map_err(|e| RunError::Failed(e.to_string()))?;
+            let (recording, stats, ending) =
+                lyra_sim::desat::run_keeping(&s, interrupt.as_deref(), progress)
+                    .map_err(|e| RunError::Failed(e.to_string()))?;
+            let status = match &ending {
+                DesatEnding::Complete => Status::complete(),
+                DesatEnding::Failed { t, error } => Status {
+                    status: "failed",
+                    status_reason: Some(error.to_string()),
+                    status_t_s: Some(*t),
+                },
+                DesatEnding::Interrupted { t, signal } => interrupted(*t, *signal),
+            };
             let mut run = DesaturationRun {
                 scenario: *s,
                 recording,
                 stats,
-                status: Status::complete(),
+                status,
+                ending,
             };
-            if let Some(v) = run.violation() {
+            if run.status.status != "complete" {
+                // How it ended comes first.
+            } else if let Some(v) = run.violation() {
                 run.status = Status {
                     status: "violated",
                     status_t_s: run.stats.sun.violation.as_ref().map(|v| v.t_s),
@@ -263,15 +285,7 @@ pub fn simulate_keeping(
                         status_t_s: Some(*t),
                     }
                 }
-                Ending::Interrupted { t, signal } => Status {
-                    status: "interrupted",
-                    status_reason: Some(match signal {
-                        2 => "stopped by SIGINT".to_string(),
-                        15 => "stopped by SIGTERM".to_string(),
-                        n => format!("stopped by signal {n}"),
-                    }),
-                    status_t_s: Some(*t),
-                },
+                Ending::Interrupted { t, signal } => interrupted(*t, *signal),
             };
             let limits = crate::plots::Limits {
                 wheel_momentum: sim.wheels.wheels().iter().map(|w| w.max_momentum).collect(),
@@ -308,6 +322,19 @@ pub fn simulate_keeping(
             }
             Ok(Finished::ClosedLoop(Box::new(run)))
         }
+    }
+}
+
+/// The status of a run a signal stopped at `t` (s).
+fn interrupted(t: f64, signal: usize) -> Status {
+    Status {
+        status: "interrupted",
+        status_reason: Some(match signal {
+            2 => "stopped by SIGINT".to_string(),
+            15 => "stopped by SIGTERM".to_string(),
+            n => format!("stopped by signal {n}"),
+        }),
+        status_t_s: Some(t),
     }
 }
 

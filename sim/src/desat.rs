@@ -38,6 +38,7 @@ use lyra_plant::env::torque::{GravityGradient, SolarPressureTorque, TorqueModel}
 use lyra_plant::integrate::{rk4_step, DormandPrince, IntegrateError, Step};
 use nalgebra::{Matrix3, Vector3};
 use reference::{geometry, PlanReference};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 use sun_watch::SunWatch;
 pub use sun_watch::{SunFigures, SunViolation, Transient};
@@ -375,11 +376,45 @@ fn controller<'a>(s: &'a DesatScenario, reference: &'a PlanReference) -> Control
     }
 }
 
-/// Run the scenario; `progress` gets the fraction done.
+/// How a desaturation run ended; the recording holds every row up to it.
+#[derive(Debug)]
+pub enum DesatEnding {
+    Complete,
+    /// The integrator gave up from the state at `t` (s), the run's last row.
+    Failed {
+        t: f64,
+        error: DesatError,
+    },
+    /// The interrupt flag was set (to `signal`) at `t` (s), the run's last row.
+    Interrupted {
+        t: f64,
+        signal: usize,
+    },
+}
+
+/// Run the scenario; `progress` gets the fraction done. A failure is an error, and the records
+/// go with it ([`run_keeping`] keeps them).
 pub fn run(
     s: &DesatScenario,
-    mut progress: impl FnMut(f64),
+    progress: impl FnMut(f64),
 ) -> Result<(Recording, DesatStats), DesatError> {
+    let (rec, stats, ending) = run_keeping(s, None, progress)?;
+    match ending {
+        DesatEnding::Failed { error, .. } => Err(error),
+        DesatEnding::Complete | DesatEnding::Interrupted { .. } => Ok((rec, stats)),
+    }
+}
+
+/// [`run`], keeping what was recorded whatever the ending: an integrator that gives up, or
+/// `interrupt` set to a nonzero value (checked between events, each a fraction of a second of
+/// work), ends the run at the last state reached, which is its last row. Only a plant that
+/// cannot be built is an error here.
+pub fn run_keeping(
+    s: &DesatScenario,
+    interrupt: Option<&AtomicUsize>,
+    mut progress: impl FnMut(f64),
+) -> Result<(Recording, DesatStats, DesatEnding), DesatError> {
+    let mut ending = DesatEnding::Complete;
     let lp = Loop {
         s,
         body: RigidBody::new(s.inertia)?,
@@ -512,6 +547,13 @@ pub fn run(
         if t >= s.duration - 1e-9 {
             break;
         }
+        if let Some(signal) = interrupt
+            .map(|i| i.load(Ordering::Relaxed))
+            .filter(|v| *v != 0)
+        {
+            ending = DesatEnding::Interrupted { t, signal };
+            break;
+        }
         let mut replan = false;
         if t >= next_replan - 1e-9 {
             replan = true;
@@ -579,7 +621,13 @@ pub fn run(
         };
         x = match s.integrator {
             DesatIntegrator::Adaptive { .. } => {
-                dp.integrate_observed(&mut rhs, t, &x, t_next, &mut on_step)?
+                match dp.integrate_observed(&mut rhs, t, &x, t_next, &mut on_step) {
+                    Ok(x) => x,
+                    Err(e) => {
+                        ending = DesatEnding::Failed { t, error: e.into() };
+                        break;
+                    }
+                }
             }
             DesatIntegrator::Rk4 { dt } => {
                 let n = ((t_next - t) / dt).ceil().max(1.0) as u64;
@@ -624,6 +672,8 @@ pub fn run(
     stats.rejected = dp.stats.rejected;
     stats.evaluations = dp.stats.evaluations + 5 * rk4_steps;
     stats.sim_wall_s = started.elapsed().as_secs_f64();
-    progress(1.0);
-    Ok((rec, stats))
+    if matches!(ending, DesatEnding::Complete) {
+        progress(1.0);
+    }
+    Ok((rec, stats, ending))
 }

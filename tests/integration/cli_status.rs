@@ -124,3 +124,58 @@ fn a_violated_guarantee_is_the_status() {
         .contains("entered keep-out zone"));
     assert!(s["status_t_s"].as_f64().unwrap() > 0.0);
 }
+
+/// A desaturation run stops on SIGINT between its events too: exit 130, its rows kept and
+/// marked, the last one at the time it stopped.
+#[cfg(unix)]
+#[test]
+fn a_signal_stops_a_desaturation_run_and_keeps_its_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    // Two hundred times the shipped 60 days: far longer than the test waits.
+    let text = std::fs::read_to_string(scenario("desat_geo.toml"))
+        .unwrap()
+        .replace("duration = 5184000.0", "duration = 1036800000.0")
+        .replace("record_period = 1800.0", "record_period = 86400.0");
+    let file = dir.path().join("long_desat.toml");
+    std::fs::write(&file, text).unwrap();
+    let out = dir.path().join("out");
+    let child = Command::new(env!("CARGO_BIN_EXE_lyra"))
+        .args([
+            "run",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(500));
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let finished = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&finished.stderr);
+    assert_eq!(finished.status.code(), Some(130), "{err}");
+    let s = summary(&out);
+    assert_eq!(s["status"], "interrupted");
+    assert_eq!(s["status_reason"], "stopped by SIGINT");
+    let t = s["status_t_s"].as_f64().unwrap();
+    // Before its first event the run scans the whole duration for the orbit's regime
+    // crossings, which a signal does not cut short: it may stop at t = 0.
+    assert!((0.0..1036800000.0).contains(&t), "{t}");
+    let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let last: f64 = csv
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert_eq!(last, t);
+    assert!(rows(&out) >= 1);
+}
