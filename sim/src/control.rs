@@ -60,6 +60,10 @@ pub struct Slew {
     pub user_zones: Vec<ZoneSpec>,
     /// Within this angle of a saddle the axis counts as near it (the escape radius d), rad.
     pub saddle_radius: f64,
+    /// The knowledge bound δ the zones were planned inflated by (rad): the certificate keeps
+    /// the axis the law steers by δ out of each user zone, so the true axis stays out while the
+    /// attitude estimate is within δ of the truth. None: planned on the true state.
+    pub knowledge_bound: Option<f64>,
 }
 
 /// The plan's findings, serialisable (part of `summary.json`).
@@ -79,6 +83,9 @@ pub struct PlanSummary {
     pub certificate: Option<CertificateSummary>,
     /// Warnings.
     pub warnings: Vec<String>,
+    /// The knowledge bound δ the zones were inflated by, rad (estimated knowledge only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub knowledge_bound_rad: Option<f64>,
 }
 
 /// The certificate's figures (keepout::plan::certify), serialisable.
@@ -134,6 +141,7 @@ impl Slew {
                 failures: c.failures.iter().map(|f| f.to_string()).collect(),
             }),
             warnings: r.warnings.clone(),
+            knowledge_bound_rad: self.knowledge_bound,
         }
     }
 }

@@ -399,6 +399,7 @@ pub fn run_case(index: usize, seed: u64) -> CaseResult {
             report: planned.report,
             user_zones: d.zones,
             saddle_radius: 5f64.to_radians(),
+            knowledge_bound: None,
         })),
         inertia: inertia(),
         wheels: array,

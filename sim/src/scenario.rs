@@ -321,11 +321,20 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
             "\"dopri5\" holds each wheel's momentum rate constant over a period, and wheel friction makes it depend on the wheel's rate: friction needs kind = \"rk4\"".into(),
         ));
     }
-    if knowledge.is_some() && matches!(control, Control::Slew(_)) {
-        return Err(loc.error(
-            "knowledge",
-            "a keep-out slew flies on the true state: its certificate assumes the attitude is known, and one that takes the estimator's error bound is not built yet".into(),
-        ));
+    match &control {
+        Control::Slew(slew) if knowledge.is_some() && slew.knowledge_bound.is_none() => {
+            return Err(loc.error(
+                "keepout.knowledge_bound_deg",
+                "a keep-out slew on estimated knowledge needs the attitude error its guarantee allows for: give keepout.knowledge_bound_deg (the zones are planned inflated by it; deriving it from the sensors is not built yet)".into(),
+            ));
+        }
+        Control::Slew(slew) if knowledge.is_none() && slew.knowledge_bound.is_some() => {
+            return Err(loc.error(
+                "keepout.knowledge_bound_deg",
+                "applies only with knowledge = \"estimated\": on the true state the zones are planned as given".into(),
+            ));
+        }
+        _ => {}
     }
     if raw.output.every == 0 {
         return Err(loc.error("output.every", "0 must be at least 1".into()));

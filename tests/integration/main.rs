@@ -23,6 +23,7 @@ mod desat_sun;
 mod estimated;
 mod friction;
 mod keepout;
+mod knowledge_keepout;
 mod long_run;
 mod lyapunov;
 mod observers;

@@ -167,6 +167,30 @@ impl Region {
         }
     }
 
+    /// The region grown by `delta` (rad) all round, for a guarantee under a knowledge error: a
+    /// cone's half-angle and influence radius each grow by δ; an ellipse's size and influence
+    /// size by 2δ, which contains every direction within δ of it (a point p within δ of q has
+    /// `d(p, f₁) + d(p, f₂) ≤ d(q, f₁) + d(q, f₂) + 2δ` by the triangle inequality). The
+    /// influence band keeps its width for the cone and for the ellipse's size.
+    pub fn inflated(&self, delta: f64) -> Result<Self, ZoneError> {
+        match *self {
+            Region::Cone { axis, alpha, beta } => {
+                Region::cone(axis.into_inner(), alpha + delta, beta + delta)
+            }
+            Region::Ellipse {
+                focus1,
+                focus2,
+                size,
+                influence,
+            } => Region::ellipse(
+                focus1.into_inner(),
+                focus2.into_inner(),
+                size + 2.0 * delta,
+                influence + 2.0 * delta,
+            ),
+        }
+    }
+
     /// A cap (centre, radius) that contains the keep-out region, and one that contains the
     /// influence region. Exact for cones. For an ellipse the centre is the foci's midpoint and,
     /// by the spherical median formula `cos∠(x,m) = (cos θ1 + cos θ2)/(2 cos(d/2))` with

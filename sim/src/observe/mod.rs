@@ -109,12 +109,18 @@ impl SampleView<'_> {
             }
             (LawSample::KeepOut(out), Guidance::KeepOut(law)) => {
                 let b = self.state.attitude.to_body(&law.target);
+                // The law's angle is its estimate's on estimated knowledge; the pointing error
+                // is the true axis's.
+                let err_angle = match self.knowledge {
+                    None => out.err_angle,
+                    Some(_) => law.body_axis.dot(&b).clamp(-1.0, 1.0).acos(),
+                };
                 Figures {
                     m_ctrl: out.m_ctrl,
                     lyapunov: out.lyapunov,
-                    err_angle: out.err_angle,
+                    err_angle,
                     w_rel: self.state.w,
-                    err: with_length(law.body_axis.cross(&b), out.err_angle),
+                    err: with_length(law.body_axis.cross(&b), err_angle),
                 }
             }
             _ => unreachable!("a law's output comes from its own guidance"),

@@ -86,7 +86,11 @@ impl<'a> Recorder<'a> {
             reference.record(at.t, &at.state.attitude, &at.state.w, data);
         }
         if let (Some(slew), LawSample::KeepOut(out)) = (self.slew, at.law) {
-            let n = out.axis_inertial;
+            // The true axis (the law's is its estimate's on estimated knowledge).
+            let n = match at.knowledge {
+                None => out.axis_inertial,
+                Some(_) => at.state.attitude.to_inertial(&slew.law.body_axis),
+            };
             let near = near_saddle(slew, out, at.t) as u8 as f64;
             let m_add = out.m_add;
             data.extend_from_slice(&[n.x, n.y, n.z, m_add.x, m_add.y, m_add.z, near]);

@@ -154,7 +154,14 @@ impl Observer for SlewMonitor<'_> {
         let LawSample::KeepOut(out) = at.law else {
             return Flow::Continue;
         };
-        let inside = self.margins(at.t, &out.axis_inertial);
+        // The true axis: the law's is its estimate's when it flies on estimated knowledge.
+        let inside = match at.knowledge {
+            None => self.margins(at.t, &out.axis_inertial),
+            Some(_) => {
+                let n = at.state.attitude.to_inertial(&self.slew.law.body_axis);
+                self.margins(at.t, &n)
+            }
+        };
         let st = &mut self.stats;
         st.violation_samples += inside as u64;
         if near_saddle(self.slew, out, at.t) {

@@ -131,8 +131,12 @@ impl Observer for Tally {
                 }
             }
             LawSample::KeepOut(out) => {
-                if out.err_angle > self.max_axis_err {
-                    self.max_axis_err = out.err_angle;
+                let err = match at.knowledge {
+                    None => out.err_angle,
+                    Some(_) => at.figures().err_angle,
+                };
+                if err > self.max_axis_err {
+                    self.max_axis_err = err;
                 }
             }
         }

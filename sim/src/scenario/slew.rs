@@ -8,6 +8,7 @@
 //! escape_torque = 5e-3    # its largest |M_add|, N·m (default: the worked example's 5e-3)
 //! escape_radius_deg = 5   # d, where it acts (default 5°)
 //! allow_uncertified = false  # fly a slew the planner cannot certify, with a warning
+//! knowledge_bound_deg = 0.5  # δ for estimated knowledge: each zone is planned grown by δ
 //!
 //! [[keepout.zones]]
 //! name = "sun"
@@ -47,6 +48,8 @@ pub(super) struct KeepoutFile {
     escape_radius_deg: f64,
     #[serde(default)]
     allow_uncertified: bool,
+    /// δ, deg: the attitude knowledge error the guarantee allows for (estimated knowledge).
+    pub(super) knowledge_bound_deg: Option<f64>,
     #[serde(default)]
     zones: Vec<ZoneFile>,
 }
@@ -253,6 +256,7 @@ pub(super) fn build(
         escape_torque: default_escape_torque(),
         escape_radius_deg: default_escape_radius(),
         allow_uncertified: false,
+        knowledge_bound_deg: None,
         zones: Vec::new(),
     };
     let k = file.unwrap_or(&empty);
@@ -298,12 +302,36 @@ pub(super) fn build(
         }
         zones.push(spec);
     }
+    // With estimated knowledge the certificate keeps the axis the law steers (the estimate's)
+    // δ out of every zone: each is planned inflated by δ, and the monitors watch the true axis
+    // against the zones as given.
+    let knowledge_bound = match k.knowledge_bound_deg {
+        None => None,
+        Some(d) if d.is_finite() && (0.0..30.0).contains(&d) => Some(d.to_radians()),
+        Some(d) => {
+            return Err(loc.error(
+                "keepout.knowledge_bound_deg",
+                format!("{d} must be at least 0 and under 30"),
+            ))
+        }
+    };
+    let mut planned_zones = zones.clone();
+    if let Some(delta) = knowledge_bound.filter(|d| *d > 0.0) {
+        for (i, z) in planned_zones.iter_mut().enumerate() {
+            z.region = z.region.inflated(delta).map_err(|e| {
+                loc.error(
+                    &format!("keepout.zones[{i}]"),
+                    format!("inflated by keepout.knowledge_bound_deg: {e}"),
+                )
+            })?;
+        }
+    }
     let spec = SlewSpec {
         k_r: setup.gains.0,
         k_w: setup.gains.1,
         body_axis,
         target,
-        zones: zones.clone(),
+        zones: planned_zones,
         start: setup.start,
         w0: setup.w0,
         inertia: setup.craft.inertia,
@@ -347,5 +375,6 @@ pub(super) fn build(
         report: planned.report,
         user_zones: zones,
         saddle_radius: k.escape_radius_deg.to_radians(),
+        knowledge_bound,
     })))
 }
