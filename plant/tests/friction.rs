@@ -212,6 +212,16 @@ fn a_tumbling_body_keeps_its_momentum_and_its_energy_balance() {
     );
 }
 
+/// Λ̇ = ½ Λ∘(0, ω), scalar first, written out here rather than taken from the controller.
+fn quaternion_rate(q: &Vector4<f64>, w: &Vector3<f64>) -> Vector4<f64> {
+    0.5 * Vector4::new(
+        -q[1] * w.x - q[2] * w.y - q[3] * w.z,
+        q[0] * w.x + q[2] * w.z - q[3] * w.y,
+        q[0] * w.y + q[3] * w.x - q[1] * w.z,
+        q[0] * w.z + q[1] * w.y - q[2] * w.x,
+    )
+}
+
 /// The same equations as the plant's friction hold, written from (1.2), (1.7) on the state
 /// `(Λ, ω, h_1 … h_4)` with the full inertia and its inverse.
 fn reference_rhs(
@@ -233,13 +243,7 @@ fn reference_rhs(
     }
     let w_dot = inertia.try_inverse().unwrap() * (-big_hdot - w.cross(&(inertia * w + big_h)));
     // Λ̇ = ½ Λ∘(0, ω).
-    let dq = 0.5
-        * Vector4::new(
-            -q[1] * w.x - q[2] * w.y - q[3] * w.z,
-            q[0] * w.x + q[2] * w.z - q[3] * w.y,
-            q[0] * w.y + q[3] * w.x - q[1] * w.z,
-            q[0] * w.z + q[1] * w.y - q[2] * w.x,
-        );
+    let dq = quaternion_rate(&q, &w);
     let mut d = SVector::<f64, 11>::zeros();
     d.fixed_rows_mut::<4>(0).copy_from(&dq);
     d.fixed_rows_mut::<3>(4).copy_from(&w_dot);
@@ -434,13 +438,7 @@ fn basilisk_rhs(friction: &WheelFriction, u: &[f64; 3], x: &SVector<f64, 10>) ->
         rhs -= g * (u[i] + f[i]) + w.cross(&g) * (js * x[7 + i]);
     }
     let w_dot = jm.try_inverse().unwrap() * rhs;
-    let dq = 0.5
-        * Vector4::new(
-            -q[1] * w.x - q[2] * w.y - q[3] * w.z,
-            q[0] * w.x + q[2] * w.z - q[3] * w.y,
-            q[0] * w.y + q[3] * w.x - q[1] * w.z,
-            q[0] * w.z + q[1] * w.y - q[2] * w.x,
-        );
+    let dq = quaternion_rate(&q, &w);
     let mut d = SVector::<f64, 10>::zeros();
     d.fixed_rows_mut::<4>(0).copy_from(&dq);
     d.fixed_rows_mut::<3>(4).copy_from(&w_dot);

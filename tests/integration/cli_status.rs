@@ -60,6 +60,37 @@ fn a_failed_run_keeps_its_records_and_names_the_saturation() {
     assert_eq!(rows(&out), (t / 0.1).round() as usize, "t = {t}");
 }
 
+/// Start `lyra run FILE --out OUT`, send it `signal` (INT, TERM) half a second in, and wait:
+/// its exit code and what it printed on stderr.
+#[cfg(unix)]
+fn signalled(file: &Path, out: &Path, signal: &str) -> (Option<i32>, String) {
+    let child = Command::new(env!("CARGO_BIN_EXE_lyra"))
+        .args([
+            "run",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(500));
+    let kill = Command::new("kill")
+        .args([&format!("-{signal}"), &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let started = Instant::now();
+    let finished = child.wait_with_output().unwrap();
+    assert!(
+        started.elapsed() < Duration::from_secs(60),
+        "it did not stop"
+    );
+    let err = String::from_utf8_lossy(&finished.stderr).into_owned();
+    (finished.status.code(), err)
+}
+
 /// SIGINT and SIGTERM stop a long run at its next sample: exit 130 and 143, with what it had
 /// recorded written and marked "interrupted" at the time it stopped.
 #[cfg(unix)]
@@ -75,28 +106,8 @@ fn a_signal_stops_the_run_and_keeps_its_records() {
     std::fs::write(&file, text).unwrap();
     for (signal, name, code) in [("INT", "SIGINT", 130), ("TERM", "SIGTERM", 143)] {
         let out = dir.path().join(name);
-        let child = Command::new(env!("CARGO_BIN_EXE_lyra"))
-            .args([
-                "run",
-                file.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-            ])
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        std::thread::sleep(Duration::from_millis(500));
-        let kill = Command::new("kill")
-            .args([&format!("-{signal}"), &child.id().to_string()])
-            .status()
-            .unwrap();
-        assert!(kill.success());
-        let started = Instant::now();
-        let finished = child.wait_with_output().unwrap();
-        assert!(started.elapsed() < Duration::from_secs(60));
-        let err = String::from_utf8_lossy(&finished.stderr);
-        assert_eq!(finished.status.code(), Some(code), "{err}");
+        let (status, err) = signalled(&file, &out, signal);
+        assert_eq!(status, Some(code), "{err}");
         assert!(err.contains("interrupted at t ="), "{err}");
         let s = summary(&out);
         assert_eq!(s["status"], "interrupted");
@@ -139,26 +150,8 @@ fn a_signal_stops_a_desaturation_run_and_keeps_its_rows() {
     let file = dir.path().join("long_desat.toml");
     std::fs::write(&file, text).unwrap();
     let out = dir.path().join("out");
-    let child = Command::new(env!("CARGO_BIN_EXE_lyra"))
-        .args([
-            "run",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(Duration::from_millis(500));
-    let kill = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(kill.success());
-    let finished = child.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&finished.stderr);
-    assert_eq!(finished.status.code(), Some(130), "{err}");
+    let (status, err) = signalled(&file, &out, "INT");
+    assert_eq!(status, Some(130), "{err}");
     let s = summary(&out);
     assert_eq!(s["status"], "interrupted");
     assert_eq!(s["status_reason"], "stopped by SIGINT");

@@ -107,3 +107,17 @@ pub fn max_abs_after(rec: &Recording, name: &str, t0: f64) -> f64 {
         .map(|(v, _)| v.abs())
         .fold(0.0, f64::max)
 }
+
+/// A CSV file's columns by name (a `timeseries.csv` as `lyra run` writes it).
+pub fn csv_columns(path: &std::path::Path) -> std::collections::HashMap<String, Vec<f64>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let names: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let mut columns: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    for line in lines {
+        for (c, v) in columns.iter_mut().zip(line.split(',')) {
+            c.push(v.parse().unwrap());
+        }
+    }
+    names.into_iter().zip(columns).collect()
+}

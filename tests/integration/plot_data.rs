@@ -5,21 +5,7 @@
 //! desaturation plots.
 
 use lyra::run::{load_file, simulate};
-use std::collections::HashMap;
 use std::path::Path;
-
-fn csv_columns(path: &Path) -> HashMap<String, Vec<f64>> {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let names: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
-    let mut columns: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
-    for line in lines {
-        for (c, v) in columns.iter_mut().zip(line.split(',')) {
-            c.push(v.parse().unwrap());
-        }
-    }
-    names.into_iter().zip(columns).collect()
-}
 
 #[test]
 fn every_plotted_series_is_its_csv_column_and_lies_inside_its_frame() {
@@ -40,7 +26,7 @@ fn every_plotted_series_is_its_csv_column_and_lies_inside_its_frame() {
         .unwrap();
         let out = dir.path().join(name);
         finished.write(&out).unwrap();
-        let csv = csv_columns(&out.join("timeseries.csv"));
+        let csv = crate::common::csv_columns(&out.join("timeseries.csv"));
         for chart in finished.charts() {
             let Some(frame) = chart.frame() else {
                 panic!("{name}/{}: nothing to draw", chart.file);

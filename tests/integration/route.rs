@@ -399,7 +399,7 @@ fn a_waypoint_route_is_flown_from_its_first_waypoint_to_its_last() {
         .clone();
     let lon_lat = |c: &serde_json::Value| (c[0].as_f64().unwrap(), c[1].as_f64().unwrap());
     let (first, last) = (lon_lat(&coords[0]), lon_lat(&coords[coords.len() - 1]));
-    let mut csv = csv_columns(&out.join("timeseries.csv"));
+    let mut csv = crate::common::csv_columns(&out.join("timeseries.csv"));
     let (lon, lat) = (
         csv.remove("route_lon_deg").unwrap(),
         csv.remove("route_lat_gd_deg").unwrap(),
@@ -449,18 +449,4 @@ fn a_waypoint_route_is_flown_from_its_first_waypoint_to_its_last() {
         max < 2.0 * analytic_max,
         "{max} m against the analytic route's {analytic_max} m"
     );
-}
-
-/// A CSV file's columns by name.
-fn csv_columns(path: &Path) -> std::collections::HashMap<String, Vec<f64>> {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let names: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
-    let mut columns: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
-    for line in lines {
-        for (c, v) in columns.iter_mut().zip(line.split(',')) {
-            c.push(v.parse().unwrap());
-        }
-    }
-    names.into_iter().zip(columns).collect()
 }
