@@ -232,6 +232,17 @@ mod tests {
         }
     }
 
+    /// A bearing with a Stribeck curve: breakaway 3 mN·m, Coulomb 1 mN·m, β = 2 rad/s.
+    fn stribeck_wheel() -> WheelFriction {
+        WheelFriction {
+            coulomb: 1e-3,
+            static_torque: 3e-3,
+            stribeck_rate: 2.0,
+            limit_cycle_rate: 0.5,
+            ..Default::default()
+        }
+    }
+
     #[test]
     fn coulomb_and_viscous_oppose_the_spin() {
         let f = coulomb_viscous();
@@ -258,13 +269,7 @@ mod tests {
         // Without viscous friction and for β ≫ the tanh's width, F peaks near Ω = β at
         // f_s − f_c + f_c tanh(10): the breakaway torque, by the curve's √(2e)/√2 scaling
         // (x e^{−x²/2} peaks at x = 1 with value e^{−1/2}).
-        let f = WheelFriction {
-            coulomb: 1e-3,
-            static_torque: 3e-3,
-            stribeck_rate: 2.0,
-            limit_cycle_rate: 0.5,
-            ..Default::default()
-        };
+        let f = stribeck_wheel();
         let peak = f.curve(2.0, true);
         let expected = (3e-3 - 1e-3) + 1e-3 * 10f64.tanh();
         assert!((peak - expected).abs() < 1e-15, "{peak} vs {expected}");
@@ -275,13 +280,7 @@ mod tests {
 
     #[test]
     fn the_stribeck_switch_follows_basilisks_rule() {
-        let f = WheelFriction {
-            coulomb: 1e-3,
-            static_torque: 3e-3,
-            stribeck_rate: 2.0,
-            limit_cycle_rate: 0.5,
-            ..Default::default()
-        };
+        let f = stribeck_wheel();
         let mut s = FrictionState::default();
         // Starting from rest and accelerating: on, and it stays on while accelerating.
         assert_eq!(f.torque(0.01, &mut s), -f.curve(0.5, true) / 0.5 * 0.01);

@@ -312,6 +312,16 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         },
     };
     let knowledge = knowledge::knowledge(loc, &files, control_period)?;
+    let sun_used = knowledge.iter().flat_map(|k| &k.trackers).any(|t| {
+        t.exclusions
+            .iter()
+            .any(|e| matches!(e.direction, crate::sensors::Bright::Sun(_)))
+    });
+    if raw.sun.is_some() && !sun_used {
+        notes.push(
+            "the [sun] section is read only by star-tracker exclusions of body = \"sun\", and none has one: it changes nothing in this run".to_string(),
+        );
+    }
     let actuation = actuation(loc, &raw)?;
     let friction = spacecraft::frictions(loc, &raw.wheels)?;
     if friction.is_some() && rapier_spec.is_none() && matches!(integrator, Integrator::Adaptive(_))

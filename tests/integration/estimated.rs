@@ -119,6 +119,10 @@ fn the_loop_points_to_its_knowledge() {
         .to_string()
         + "\n[output]\nevery = 10\n";
     let (_, ideal) = fly(&truth_run);
+    println!(
+        "peer_estimated: final pointing error {:.2e} rad estimated, {:.2e} rad on the true state",
+        stats.final_err_angle_rad, ideal.final_err_angle_rad
+    );
     assert!(ideal.final_err_angle_rad < 1e-3 * stats.final_err_angle_rad);
 }
 
@@ -199,6 +203,11 @@ fn the_sun_blinds_the_tracker_where_the_sun_model_puts_it() {
     let (_, blinded) = fly(&with_sun(70.0));
     let k = blinded.knowledge.unwrap();
     assert_eq!((k.tracker_samples, k.blinded_samples), (0, 600));
+    // A [sun] no exclusion reads is said to change nothing.
+    let unread =
+        with_sun(70.0).replace("exclusions = [{ body = \"sun\", half_angle_deg = 70 }]", "");
+    let s = Scenario::from_toml(&unread, "peer_estimated.toml", Path::new("scenarios")).unwrap();
+    assert!(s.notes.iter().any(|n| n.contains("[sun]")), "{:?}", s.notes);
     let (_, clear) = fly(&with_sun(60.0));
     let k = clear.knowledge.unwrap();
     assert_eq!(k.blinded_samples, 0);

@@ -69,6 +69,37 @@ fn every_plotted_series_is_its_csv_column_and_lies_inside_its_frame() {
                 );
                 series_checked += 1;
             }
+            // The frame fits the data: no more than the 5 % pad beyond the drawn points on a
+            // linear axis, no more than a decade on a log one; and a limit line is drawn only
+            // where the data come within a tenth of it, so it cannot flatten them.
+            let data = || {
+                chart
+                    .series
+                    .iter()
+                    .zip(&frame.series)
+                    .filter(|(s, _)| !s.limit)
+                    .flat_map(|(_, p)| p.iter().map(|p| p.1))
+            };
+            let all = frame.series.iter().flatten().map(|p| p.1);
+            let (lo, hi) = all.fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
+            let slack = match chart.axis {
+                lyra::plots::Axis::Linear => 0.051 * (y.1 - y.0),
+                lyra::plots::Axis::Log { .. } => 1.0,
+            };
+            assert!(
+                lo - y.0 <= slack && y.1 - hi <= slack,
+                "{name}/{}: the frame {y:?} is loose around the data's {lo}..{hi}",
+                chart.file
+            );
+            let reach = data().map(f64::abs).fold(0.0, f64::max);
+            for s in chart.series.iter().filter(|s| s.limit) {
+                let level = s.points[0].1.abs();
+                assert!(
+                    reach >= 0.1 * level,
+                    "{name}/{}: limit {level} drawn over data reaching {reach}",
+                    chart.file
+                );
+            }
         }
     }
     println!("{series_checked} series checked against the CSV");

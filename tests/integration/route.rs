@@ -414,6 +414,7 @@ fn a_waypoint_route_is_flown_from_its_first_waypoint_to_its_last() {
         .unwrap()
         .contains("last waypoint"));
     let t_end = summary["status_t_s"].as_f64().unwrap();
+    println!("900 s asked: the pass reached the last waypoint at t = {t_end} s");
     let n = t.len() - 1;
     assert_eq!(t[n], t_end);
     assert!(t_end < 900.0);
