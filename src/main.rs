@@ -5,6 +5,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use lyra::answers::{self, ArgError};
 use lyra::run::{self, Finished, Loaded};
 use lyra::simulation::Ending;
+use lyra::Outputs;
 use lyra_sim::desat::DesatEnding;
 use std::path::PathBuf;
 use std::process::ExitCode;

@@ -4,8 +4,8 @@
 //! Data flows one way: a [`scenario`] (TOML or values) is validated once into objects; a
 //! [`simulation::Simulation`] runs the one closed loop (the controller's sample step, the
 //! plant, the clock), and [`observe`]rs watch every sample and integration step (the
-//! recorder, the run's figures, monitors, stop rules, progress). Writers live with the
-//! front ends.
+//! recorder, the run's figures, monitors, stop rules, progress). [`run`] takes a scenario
+//! from its file to its finished results; the writers (`lyra-writers`) turn those into files.
 //!
 //! - [`control`]: what a run controls by (a tracking law or a planned keep-out slew);
 //! - [`recording`]: the output columns and the recorded rows;
@@ -13,9 +13,11 @@
 //!   Sun-keeping turns and its Sun-angle watcher;
 //! - [`campaign`], [`keepout_mc`]: dispersed runs on all cores;
 //! - [`ground_track`]: routes and ground tracks as GeoJSON (geodetic WGS-84 by default);
+//! - [`answers`]: the accuracy bounds and gains `lyra bounds` and `lyra design` print;
 //! - [`error`]: the errors a user sees.
 
 pub mod actuation;
+pub mod answers;
 pub mod campaign;
 pub mod clock;
 pub mod control;
@@ -26,6 +28,7 @@ pub mod keepout_mc;
 pub mod knowledge;
 pub mod observe;
 pub mod recording;
+pub mod run;
 pub mod scenario;
 pub mod sensors;
 pub mod simulation;

@@ -5,6 +5,7 @@
 //! desaturation plots.
 
 use lyra::run::{load_file, simulate};
+use lyra::Outputs;
 use std::path::Path;
 
 #[test]

@@ -1,5 +1,5 @@
 //! `lyra._lyra`, the extension module of the Python package `lyra`: the same core as the CLI
-//! (`lyra::run`, `lyra::answers`, `lyra_sim::campaign`), with no physics of its own.
+//! (`lyra_sim::run`, `lyra_sim::answers`, `lyra_sim::campaign`), with no physics of its own.
 //!
 //! Every function releases the GIL while it simulates, so two Python threads run two
 //! simulations at once; progress callbacks take the GIL back only to be called. No panic

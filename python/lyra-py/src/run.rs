@@ -2,7 +2,8 @@
 
 use crate::source::Source;
 use crate::{guarded, json_to_py, Progress, SimulationError};
-use lyra::run::{Finished, RunError};
+use lyra_sim::run::{Finished, RunError};
+use lyra_writers::Outputs;
 use numpy::PyArray1;
 use pyo3::exceptions::PyOSError;
 use pyo3::prelude::*;
@@ -29,7 +30,7 @@ pub struct Run {
 /// `max_output` (bytes, default 1 GiB) bounds the records: a run whose `timeseries.csv` would
 /// pass it raises `lyra.ScenarioError` before it starts, naming the key that spaces them.
 #[pyfunction]
-#[pyo3(signature = (scenario, *, base_dir = None, progress = None, max_output = lyra::run::DEFAULT_MAX_OUTPUT))]
+#[pyo3(signature = (scenario, *, base_dir = None, progress = None, max_output = lyra_sim::run::DEFAULT_MAX_OUTPUT))]
 pub fn run(
     py: Python<'_>,
     scenario: &Bound<'_, PyAny>,
@@ -42,9 +43,12 @@ pub fn run(
     let progress = Progress::new(progress);
     let outcome = py.detach(|| {
         guarded(|| {
-            Ok(lyra::run::simulate_keeping(loaded, max_output, None, |f| {
-                progress.report(f)
-            }))
+            Ok(lyra_sim::run::simulate_keeping(
+                loaded,
+                max_output,
+                None,
+                |f| progress.report(f),
+            ))
         })
     })?;
     progress.finish()?;
@@ -75,7 +79,7 @@ pub fn run(
     // A run that failed part-way raises, and the exception's `run` holds what it recorded
     // until then (its `summary["status"]` is "failed", with the reason and the time).
     if let Finished::ClosedLoop(r) = &finished {
-        if let lyra::simulation::Ending::Failed { reason, .. } = &r.ending {
+        if let lyra_sim::simulation::Ending::Failed { reason, .. } = &r.ending {
             let err = SimulationError::new_err(format!("simulation failed: {reason}"));
             err.value(py)
                 .setattr("run", Py::new(py, Run { finished })?)?;

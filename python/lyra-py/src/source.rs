@@ -55,7 +55,7 @@ impl Source {
         &self,
         py: Python<'_>,
         base_dir: Option<&Path>,
-    ) -> PyResult<lyra::run::Loaded> {
+    ) -> PyResult<lyra_sim::run::Loaded> {
         let loaded = match self {
             // A file that is not there is Python's FileNotFoundError, as open() raises.
             Source::File(path) if !path.exists() => {
@@ -65,13 +65,13 @@ impl Source {
                     path.display().to_string(),
                 )))
             }
-            Source::File(path) => lyra::run::load_file(path),
+            Source::File(path) => lyra_sim::run::load_file(path),
             Source::Text { text, file } => {
                 let base = match base_dir {
                     Some(b) => b.to_path_buf(),
                     None => std::env::current_dir().unwrap_or_default(),
                 };
-                lyra::run::load_text(text, file, &base)
+                lyra_sim::run::load_text(text, file, &base)
             }
         };
         loaded.map_err(|e| scenario_error(py, &e))

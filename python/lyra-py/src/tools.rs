@@ -2,7 +2,7 @@
 //! with the dicts `lyra bounds`, `lyra design` and `lyra desat solve` print as JSON.
 
 use crate::{json_to_py, ArgumentError};
-use lyra::answers::{self, ArgError, Law};
+use lyra_sim::answers::{self, ArgError, Law};
 use pyo3::prelude::*;
 
 fn answer<'py>(

@@ -8,6 +8,7 @@ use lyra_sim::desat::{DesatScenario, DesatStats};
 use lyra_sim::observe::tally::RunStats;
 pub use lyra_sim::recording::settling_time;
 use lyra_sim::recording::Recording;
+pub use lyra_sim::run::Status;
 use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -108,27 +109,6 @@ impl RouteDeviation {
             max_cross_m: pairs.iter().map(|(_, c)| c.abs()).fold(0.0, f64::max),
             samples: pairs.len(),
         })
-    }
-}
-
-/// How a run ended, for `summary.json`: `status` is "complete", "failed", "interrupted" or
-/// "violated"; `status_reason` says why when it is not complete (a complete run that ended
-/// early, a route's end, says so too), and `status_t_s` when.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct Status {
-    pub status: &'static str,
-    pub status_reason: Option<String>,
-    pub status_t_s: Option<f64>,
-}
-
-impl Status {
-    /// A run that reached its end.
-    pub fn complete() -> Self {
-        Self {
-            status: "complete",
-            status_reason: None,
-            status_t_s: None,
-        }
     }
 }
 

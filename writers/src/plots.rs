@@ -10,8 +10,9 @@ mod sky_map;
 
 pub use chart::{Axis, LineChart};
 pub use desat_charts::desaturation_charts;
+pub use lyra_sim::run::SkyMap;
 pub use run_charts::{run_charts, Limits, ERROR_FLOOR_RAD};
-pub use sky_map::{sky_map, SkyMap};
+pub use sky_map::sky_map;
 
 use lyra_sim::recording::Recording;
 use plotters::prelude::*;

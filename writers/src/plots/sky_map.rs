@@ -4,54 +4,11 @@
 
 use super::{draw_error, ensure_font, render, PlotError, COLOURS};
 use lyra_controller::keepout::Region;
-use lyra_sim::control::Slew;
-use lyra_sim::observe::slew::region_at;
+use lyra_sim::run::SkyMap;
 use nalgebra::Vector3;
 use plotters::prelude::*;
 use std::f64::consts::PI;
 use std::path::Path;
-
-/// What the sky map shows besides the path.
-pub struct SkyMap {
-    /// The user's zones (name, region at the start, region at the end of the run).
-    pub zones: Vec<(String, Region, Region)>,
-    /// Zones the planner made by merging (name, region).
-    pub merged: Vec<(String, Region)>,
-    /// The target direction.
-    pub target: Vector3<f64>,
-    /// Spurious equilibria.
-    pub saddles: Vec<Vector3<f64>>,
-}
-
-impl SkyMap {
-    /// What a slew's sky map shows: the user's zones at the start and at `end` (s), the
-    /// planner's merged zones, the target and the saddles.
-    pub fn of(slew: &Slew, end: f64) -> Self {
-        SkyMap {
-            zones: slew
-                .user_zones
-                .iter()
-                .map(|z| (z.name.clone(), z.region, region_at(z, end)))
-                .collect(),
-            merged: slew
-                .report
-                .merged
-                .iter()
-                .filter_map(|m| {
-                    let z = slew.law.zones.iter().find(|z| z.name == m.name)?;
-                    Some((m.name.clone(), z.region))
-                })
-                .collect(),
-            target: slew.law.target.into_inner(),
-            saddles: slew
-                .report
-                .saddles
-                .iter()
-                .map(|s| s.direction.into_inner())
-                .collect(),
-        }
-    }
-}
 
 /// Hammer projection of a unit vector.
 fn hammer(v: &Vector3<f64>) -> (f64, f64) {

@@ -1,22 +1,54 @@
-//! A scenario run from its file to its outputs: what `lyra run` does, and what Python's
-//! `lyra.run` does. A scenario (a file, or TOML text) is read and validated once, simulated
-//! by the one closed loop (`lyra_sim::simulation`) or chapter 4's desaturation loop
-//! (`lyra_sim::desat`), and the finished run keeps what its writers need: the recording, the
-//! figures, and for a slew its sky map.
+//! A scenario run from its file to its finished results: what `lyra run` does, and what
+//! Python's `lyra.run` does. A scenario (a file, or TOML text) is read and validated once,
+//! simulated by the one closed loop ([`crate::simulation`]) or chapter 4's desaturation loop
+//! ([`crate::desat`]), and the finished run keeps what its writers (`lyra-writers`) need: the
+//! recording, the figures, the limits its plots draw, and for a slew its sky map.
 
-use crate::output::{self, RunMeta, Status, WriteError};
-use crate::plots::SkyMap;
+mod sky_map;
+
+pub use sky_map::SkyMap;
+
+use crate::desat::{DesatEnding, DesatScenario, DesatStats};
+use crate::error::ScenarioError;
+use crate::observe::tally::RunStats;
+use crate::recording::Recording;
+use crate::scenario::{desat, Scenario};
+use crate::simulation::{Ending, Simulation};
 use lyra_plant::Plant;
-use lyra_sim::desat::{DesatEnding, DesatScenario, DesatStats};
-use lyra_sim::error::ScenarioError;
-use lyra_sim::observe::tally::RunStats;
-use lyra_sim::recording::Recording;
-use lyra_sim::scenario::{desat, Scenario};
-use lyra_sim::simulation::{Ending, Simulation};
 use std::path::Path;
 use std::sync::atomic::AtomicUsize;
 use std::sync::Arc;
 use thiserror::Error;
+
+/// How a run ended, for `summary.json`: `status` is "complete", "failed", "interrupted" or
+/// "violated"; `status_reason` says why when it is not complete (a complete run that ended
+/// early, a route's end, says so too), and `status_t_s` when.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Status {
+    pub status: &'static str,
+    pub status_reason: Option<String>,
+    pub status_t_s: Option<f64>,
+}
+
+impl Status {
+    /// A run that reached its end.
+    pub fn complete() -> Self {
+        Self {
+            status: "complete",
+            status_reason: None,
+            status_t_s: None,
+        }
+    }
+}
+
+/// The wheels' limits, for the plots' limit lines.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Limits {
+    /// Each wheel's momentum limit, N·m·s.
+    pub wheel_momentum: Vec<f64>,
+    /// The largest body torque the wheels give about any axis, N·m.
+    pub body_torque: f64,
+}
 
 /// A validated scenario of either loop.
 pub enum Loaded {
@@ -101,7 +133,7 @@ pub struct ClosedLoopRun {
     /// How `summary.json` says it ended.
     pub status: Status,
     /// The wheels' limits, for the plots.
-    pub limits: crate::plots::Limits,
+    pub limits: Limits,
 }
 
 /// A desaturation run's results.
@@ -213,12 +245,12 @@ pub fn simulate_keeping(
             let rows = (s.duration / s.record_period).ceil() as u64 + 2;
             within(
                 rows,
-                lyra_sim::desat::columns().len(),
+                crate::desat::columns().len(),
                 max_output,
                 "record_period",
             )?;
             let (recording, stats, ending) =
-                lyra_sim::desat::run_keeping(&s, interrupt.as_deref(), progress)
+                crate::desat::run_keeping(&s, interrupt.as_deref(), progress)
                     .map_err(|e| RunError::Failed(e.to_string()))?;
             let status = match &ending {
                 DesatEnding::Complete => Status::complete(),
@@ -252,8 +284,8 @@ pub fn simulate_keeping(
                 (s.name.clone(), s.duration, s.control_period, s.plots);
             let notes = s.notes.clone();
             let warnings = match &s.control {
-                lyra_sim::control::Control::Slew(slew) => slew.report.warnings.clone(),
-                lyra_sim::control::Control::ThreeAxis { .. } => Vec::new(),
+                crate::control::Control::Slew(slew) => slew.report.warnings.clone(),
+                crate::control::Control::ThreeAxis { .. } => Vec::new(),
             };
             let mut sim =
                 Simulation::from_scenario(*s).map_err(|e| RunError::Plant(e.to_string()))?;
@@ -287,7 +319,7 @@ pub fn simulate_keeping(
                 }
                 Ending::Interrupted { t, signal } => interrupted(*t, *signal),
             };
-            let limits = crate::plots::Limits {
+            let limits = Limits {
                 wheel_momentum: sim.wheels.wheels().iter().map(|w| w.max_momentum).collect(),
                 body_torque: sim.wheels.body_torque_limit(),
             };
@@ -339,18 +371,6 @@ fn interrupted(t: f64, signal: usize) -> Status {
 }
 
 impl ClosedLoopRun {
-    fn meta(&self) -> RunMeta<'_> {
-        RunMeta {
-            name: &self.name,
-            duration: self.duration,
-            control_period: self.control_period,
-            plots: self.plots,
-            notes: &self.notes,
-            status: &self.status,
-            limits: &self.limits,
-        }
-    }
-
     /// The keep-out violation, if the axis entered a zone: when, which zone, how deep.
     pub fn violation(&self) -> Option<String> {
         let slew = self.stats.slew.as_ref()?;
@@ -378,7 +398,7 @@ impl DesaturationRun {
         Some(format!(
             "the Sun left its limit of {:.3}° (θ_max + {:.1}°) at t = {:.1} s ({:.3}° from the panels' mean normal then, {:.3}° past θ_max at the deepest)",
             sun.limit_rad.to_degrees(),
-            lyra_sim::desat::SUN_ANGLE_TOLERANCE.to_degrees(),
+            crate::desat::SUN_ANGLE_TOLERANCE.to_degrees(),
             v.t_s,
             v.angle_rad.to_degrees(),
             v.deepest_over_theta_max_rad.to_degrees(),
@@ -395,55 +415,11 @@ impl Finished {
         }
     }
 
-    /// The line plots the run draws (`lyra run` writes each as its file), with the columns
-    /// each series shows.
-    pub fn charts(&self) -> Vec<crate::plots::LineChart> {
-        match self {
-            Finished::ClosedLoop(r) => crate::plots::run_charts(&r.recording, &r.limits),
-            Finished::Desaturation(r) => {
-                crate::plots::desaturation_charts(&r.recording, r.scenario.settings.theta_max)
-            }
-        }
-    }
-
     /// The recorded samples (the columns of `timeseries.csv`).
     pub fn recording(&self) -> &Recording {
         match self {
             Finished::ClosedLoop(r) => &r.recording,
             Finished::Desaturation(r) => &r.recording,
-        }
-    }
-
-    /// `summary.json`'s content, with the plot list empty (only [`Finished::write`] draws
-    /// them).
-    pub fn summary(&self) -> Result<serde_json::Value, WriteError> {
-        match self {
-            Finished::ClosedLoop(r) => {
-                output::run_summary(&r.meta(), &r.recording, &r.stats, Vec::new())
-            }
-            Finished::Desaturation(r) => Ok(output::desaturation_summary(
-                &r.scenario,
-                &r.stats,
-                &r.status,
-                Vec::new(),
-            )),
-        }
-    }
-
-    /// Write every output into `dir`, all or nothing: the same files as `lyra run`.
-    pub fn write(&self, dir: &Path) -> Result<(), WriteError> {
-        match self {
-            Finished::ClosedLoop(r) => output::write_all(
-                dir,
-                &r.meta(),
-                &r.recording,
-                &r.stats,
-                r.sky.as_ref(),
-                &r.scene,
-            ),
-            Finished::Desaturation(r) => {
-                output::write_desaturation(dir, &r.scenario, &r.recording, &r.stats, &r.status)
-            }
         }
     }
 

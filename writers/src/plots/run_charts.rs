@@ -7,15 +7,7 @@
 
 use super::chart::{from_columns, limit, Axis, LineChart, Series};
 use lyra_sim::recording::{settling_time, Recording};
-
-/// The wheels' limits, for the limit lines.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Limits {
-    /// Each wheel's momentum limit, N·m·s.
-    pub wheel_momentum: Vec<f64>,
-    /// The largest body torque the wheels give about any axis, N·m.
-    pub body_torque: f64,
-}
+pub use lyra_sim::run::Limits;
 
 /// The floor of the attitude error's log axis, rad.
 pub const ERROR_FLOOR_RAD: f64 = 1e-10;
