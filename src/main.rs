@@ -297,7 +297,15 @@ fn run_cmd(
         Loaded::Desaturation(s) => (s.name.clone(), true),
     };
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&name));
+    let existed = dir.exists();
     check_output_folder(&dir, force)?;
+    // timeseries.csv is written as the run goes, into the output's partial folder: memory
+    // keeps only the rows the plots draw, whatever the duration.
+    let partial = lyra::output::Partial::create(&dir)
+        .map_err(|e| CliError::Failed(format!("writing {}: {e}", dir.display())))?;
+    let mut csv = partial
+        .timeseries()
+        .map_err(|e| CliError::Failed(format!("writing {}: {e}", dir.display())))?;
     let bar = if long {
         let b = ProgressBar::new(1000);
         b.set_style(
@@ -310,17 +318,39 @@ fn run_cmd(
         ProgressBar::hidden()
     };
     let interrupt = Some(interrupt_flag());
-    let finished = run::simulate_keeping(loaded, max_output, interrupt, |f| {
+    let stream = lyra::recording::Stream {
+        sink: &mut csv,
+        keep_rows: run::KEPT_ROWS,
+    };
+    let simulated = run::simulate_streaming(loaded, max_output, interrupt, Some(stream), |f| {
         bar.set_position((f * 1000.0) as u64)
-    })
-    .map_err(|e| match e {
-        run::RunError::Plant(m) => CliError::BadInput(format!("{}: {m}", file.display())),
-        too_large @ run::RunError::TooLarge { .. } => {
-            CliError::BadInput(format!("{}: {too_large}", file.display()))
+    });
+    let finished = match simulated {
+        Ok(finished) => finished,
+        Err(e) => {
+            // Refused before it ran: nothing of it stays, not even the folder it made.
+            drop(partial);
+            if !existed {
+                let _ = std::fs::remove_dir(&dir);
+            }
+            return Err(match e {
+                run::RunError::Plant(m) => CliError::BadInput(format!("{}: {m}", file.display())),
+                too_large @ run::RunError::TooLarge { .. } => {
+                    CliError::BadInput(format!("{}: {too_large}", file.display()))
+                }
+                failed => CliError::Failed(failed.to_string()),
+            });
         }
-        failed => CliError::Failed(failed.to_string()),
-    })?;
+    };
     bar.finish_and_clear();
+    let csv_path = csv.path().to_path_buf();
+    if let Err(e) = csv.finish() {
+        return Err(CliError::Failed(format!(
+            "writing {}: {e}; nothing is left in {}",
+            csv_path.display(),
+            dir.display()
+        )));
+    }
     if let Finished::ClosedLoop(r) = &finished {
         if let Some(slew) = &r.stats.slew {
             if slew.lingered_near_saddle {
@@ -337,7 +367,7 @@ fn run_cmd(
         }
     }
     finished
-        .write(&dir)
+        .write_into(partial)
         .map_err(|e| CliError::Failed(format!("writing {}: {e}", dir.display())))?;
     // Never silent: the outputs are there to look at, and the exit code says what happened.
     if let Finished::ClosedLoop(r) = &finished {
@@ -345,7 +375,7 @@ fn run_cmd(
             Ending::Failed { reason, .. } => {
                 return Err(CliError::Failed(format!(
                     "simulation failed: {reason}; the {} samples recorded until then are in {} (status \"failed\")",
-                    r.recording.rows(),
+                    r.recording.recorded_rows,
                     dir.display()
                 )))
             }
@@ -354,17 +384,19 @@ fn run_cmd(
                     signal: *signal,
                     message: format!(
                         "interrupted at t = {t} s; the {} samples recorded until then are in {} (status \"interrupted\")",
-                        r.recording.rows(),
+                        r.recording.recorded_rows,
                         dir.display()
                     ),
                 })
             }
             Ending::Ended { t, reason } => eprintln!("note: {reason} at t = {t} s: the run ends there"),
             Ending::Complete => {}
+            // The sink's error was returned above.
+            Ending::Unwritten { .. } => {}
         }
     }
     if let Finished::Desaturation(r) = &finished {
-        let rows = r.recording.rows();
+        let rows = r.recording.recorded_rows;
         match &r.ending {
             DesatEnding::Failed { t, error } => {
                 return Err(CliError::Failed(format!(
@@ -381,7 +413,7 @@ fn run_cmd(
                     ),
                 })
             }
-            DesatEnding::Complete => {}
+            DesatEnding::Complete | DesatEnding::Unwritten { .. } => {}
         }
     }
     if let Some(v) = finished.violation() {

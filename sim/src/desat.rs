@@ -23,7 +23,7 @@ mod events;
 mod reference;
 mod sun_watch;
 
-use crate::recording::{push_state_columns, Recording, BASE_COLUMNS};
+use crate::recording::{push_state_columns, Recording, Stream, BASE_COLUMNS};
 use events::sign_changes;
 use lyra_controller::guidance::desaturation::transition::TurnBudget;
 use lyra_controller::guidance::desaturation::{Geometry, Plan, Regime, Settings, Spacecraft};
@@ -291,7 +291,8 @@ impl Loop<'_> {
         t: f64,
         x: &StateVector,
         rec: &mut Recording,
-    ) {
+        stream: &mut Option<Stream>,
+    ) -> bool {
         let tq = self.torques(step, t, x);
         let state = unpack(x);
         let k = self.total_momentum(x);
@@ -319,6 +320,7 @@ impl Loop<'_> {
             tq.m_srp.norm(),
             tq.m_gg.norm(),
         ]);
+        rec.commit_row(t >= self.s.duration - 1e-9, stream.as_mut())
     }
 }
 
@@ -390,6 +392,11 @@ pub enum DesatEnding {
         t: f64,
         signal: usize,
     },
+    /// The stream's sink refused a row (its owner holds the error); `t` (s) is the last row
+    /// recorded.
+    Unwritten {
+        t: f64,
+    },
 }
 
 /// Run the scenario; `progress` gets the fraction done. A failure is an error, and the records
@@ -398,23 +405,29 @@ pub fn run(
     s: &DesatScenario,
     progress: impl FnMut(f64),
 ) -> Result<(Recording, DesatStats), DesatError> {
-    let (rec, stats, ending) = run_keeping(s, None, progress)?;
+    let (rec, stats, ending) = run_keeping(s, None, None, progress)?;
     match ending {
         DesatEnding::Failed { error, .. } => Err(error),
-        DesatEnding::Complete | DesatEnding::Interrupted { .. } => Ok((rec, stats)),
+        DesatEnding::Complete | DesatEnding::Interrupted { .. } | DesatEnding::Unwritten { .. } => {
+            Ok((rec, stats))
+        }
     }
 }
 
 /// [`run`], keeping what was recorded whatever the ending: an integrator that gives up, or
 /// `interrupt` set to a nonzero value (checked between events, each a fraction of a second of
 /// work), ends the run at the last state reached, which is its last row. Only a plant that
-/// cannot be built is an error here.
+/// cannot be built is an error here. With a `stream`, every row goes to its sink as it is
+/// recorded and memory keeps only some ([`crate::recording`]); a row the sink refuses ends the
+/// run ([`DesatEnding::Unwritten`]).
 pub fn run_keeping(
     s: &DesatScenario,
     interrupt: Option<&AtomicUsize>,
+    mut stream: Option<Stream>,
     mut progress: impl FnMut(f64),
 ) -> Result<(Recording, DesatStats, DesatEnding), DesatError> {
     let mut ending = DesatEnding::Complete;
+    let mut unwritten = false;
     let lp = Loop {
         s,
         body: RigidBody::new(s.inertia)?,
@@ -520,7 +533,7 @@ pub fn run_keeping(
     stats.initial_h_norm = s.initial_wheel_momentum.norm();
     {
         let step = controller(s, &reference);
-        lp.record(&step, &reference, 0.0, &x, &mut rec);
+        unwritten |= !lp.record(&step, &reference, 0.0, &x, &mut rec, &mut stream);
         let angle = lp.sun_angle(0.0, &x);
         sun.see(0.0, angle, 0.0, reference.turning(0.0).is_some());
         next_record += s.record_period;
@@ -539,9 +552,9 @@ pub fn run_keeping(
             });
             next_orbit += s.orbit_period;
             // Each orbit's end is a row of its own, unless a recording instant fell on it.
-            let recorded_at = rec.data.get(rec.data.len().wrapping_sub(rec.columns.len()));
-            if recorded_at != Some(&t) {
-                lp.record(&controller(s, &reference), &reference, t, &x, &mut rec);
+            if rec.last_t != Some(t) {
+                let step = controller(s, &reference);
+                unwritten |= !lp.record(&step, &reference, t, &x, &mut rec, &mut stream);
             }
         }
         if t >= s.duration - 1e-9 {
@@ -607,7 +620,7 @@ pub fn run_keeping(
             while next_record <= st.t1 + 1e-9 && next_record <= s.duration + 1e-9 {
                 let mut xr = st.interpolate(next_record);
                 lyra_plant::analytic::normalise_and_flush(&mut xr);
-                lp.record(&step, &reference, next_record, &xr, &mut rec);
+                unwritten |= !lp.record(&step, &reference, next_record, &xr, &mut rec, &mut stream);
                 next_record += s.record_period;
                 progress(next_record.min(s.duration) / s.duration);
             }
@@ -655,11 +668,19 @@ pub fn run_keeping(
         };
         lyra_plant::analytic::normalise_and_flush(&mut x);
         t = t_next;
+        if unwritten {
+            break;
+        }
     }
     // The run's end is always a row.
-    let recorded_at = rec.data.get(rec.data.len().wrapping_sub(rec.columns.len()));
-    if recorded_at != Some(&t) {
-        lp.record(&controller(s, &reference), &reference, t, &x, &mut rec);
+    if rec.last_t != Some(t) && !unwritten {
+        let step = controller(s, &reference);
+        unwritten |= !lp.record(&step, &reference, t, &x, &mut rec, &mut stream);
+    }
+    if unwritten {
+        ending = DesatEnding::Unwritten {
+            t: rec.last_t.unwrap_or(t),
+        };
     }
     stats.sun = sun.finish(t, s.duration);
     (stats.turns, stats.longest_turn_s) = (turns.count, turns.longest_s);

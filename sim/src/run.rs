@@ -11,7 +11,7 @@ pub use sky_map::SkyMap;
 use crate::desat::{DesatEnding, DesatScenario, DesatStats};
 use crate::error::ScenarioError;
 use crate::observe::tally::RunStats;
-use crate::recording::Recording;
+use crate::recording::{Recording, Stream};
 use crate::scenario::{desat, Scenario};
 use crate::simulation::{Ending, Simulation};
 use lyra_plant::Plant;
@@ -162,6 +162,10 @@ pub enum Finished {
 /// (about a third of that in memory, as f64s).
 pub const DEFAULT_MAX_OUTPUT: u64 = 1 << 30;
 
+/// The most rows a streamed run keeps in memory for its plots (`lyra run`): about 40 MB for a
+/// run with estimated knowledge's 80 columns, and more points than a plot's 1200 pixels show.
+pub const KEPT_ROWS: usize = 1 << 16;
+
 /// Bytes of `timeseries.csv` per value at the most: an f64 in its shortest exact form with its
 /// sign, exponent and separator (`-2.2250738585072014e-308,` is 25).
 const CSV_BYTES_PER_VALUE: u64 = 25;
@@ -238,6 +242,20 @@ pub fn simulate_keeping(
     loaded: Loaded,
     max_output: u64,
     interrupt: Option<Arc<AtomicUsize>>,
+    progress: impl FnMut(f64),
+) -> Result<Finished, RunError> {
+    simulate_streaming(loaded, max_output, interrupt, None, progress)
+}
+
+/// [`simulate_keeping`], each row going to `stream`'s sink as it is recorded (`lyra run`
+/// writes `timeseries.csv` so) and memory keeping at most `stream.keep_rows` rows, for the
+/// plots: memory does not grow with the duration. A row the sink refuses ends the run, failed
+/// (the sink holds the error).
+pub fn simulate_streaming(
+    loaded: Loaded,
+    max_output: u64,
+    interrupt: Option<Arc<AtomicUsize>>,
+    stream: Option<Stream>,
     mut progress: impl FnMut(f64),
 ) -> Result<Finished, RunError> {
     match loaded {
@@ -250,7 +268,7 @@ pub fn simulate_keeping(
                 "record_period",
             )?;
             let (recording, stats, ending) =
-                crate::desat::run_keeping(&s, interrupt.as_deref(), progress)
+                crate::desat::run_keeping(&s, interrupt.as_deref(), stream, progress)
                     .map_err(|e| RunError::Failed(e.to_string()))?;
             let status = match &ending {
                 DesatEnding::Complete => Status::complete(),
@@ -260,6 +278,7 @@ pub fn simulate_keeping(
                     status_t_s: Some(*t),
                 },
                 DesatEnding::Interrupted { t, signal } => interrupted(*t, *signal),
+                DesatEnding::Unwritten { t } => unwritten(*t),
             };
             let mut run = DesaturationRun {
                 scenario: *s,
@@ -293,7 +312,10 @@ pub fn simulate_keeping(
             let rows = samples / sim.record_every.max(1) + 2;
             within(rows, sim.columns().len(), max_output, "output.every")?;
             sim.interrupt = interrupt;
-            let run = sim.run_keeping(&mut progress);
+            let run = match stream {
+                Some(stream) => sim.run_streaming(&mut progress, stream),
+                None => sim.run_keeping(&mut progress),
+            };
             let (recording, mut stats) = (run.recording, run.stats);
             let status = match &run.ending {
                 Ending::Complete => Status::complete(),
@@ -318,6 +340,7 @@ pub fn simulate_keeping(
                     }
                 }
                 Ending::Interrupted { t, signal } => interrupted(*t, *signal),
+                Ending::Unwritten { t } => unwritten(*t),
             };
             let limits = Limits {
                 wheel_momentum: sim.wheels.wheels().iter().map(|w| w.max_momentum).collect(),
@@ -354,6 +377,17 @@ pub fn simulate_keeping(
             }
             Ok(Finished::ClosedLoop(Box::new(run)))
         }
+    }
+}
+
+/// The status of a run whose rows could not be written after `t` (s).
+fn unwritten(t: f64) -> Status {
+    Status {
+        status: "failed",
+        status_reason: Some(format!(
+            "timeseries.csv could not take the rows after t = {t} s"
+        )),
+        status_t_s: Some(t),
     }
 }
 

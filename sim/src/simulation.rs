@@ -17,7 +17,8 @@ use crate::observe::stop::StopWatch;
 use crate::observe::tally::{RunStats, Tally};
 use crate::observe::{Flow, Observer, SampleView};
 use crate::recording::{
-    tracker_columns, Recording, BASE_COLUMNS, ESTIMATION_COLUMNS, EXTRA_COLUMNS, SLEW_COLUMNS,
+    tracker_columns, Recording, Stream, BASE_COLUMNS, ESTIMATION_COLUMNS, EXTRA_COLUMNS,
+    SLEW_COLUMNS,
 };
 use crate::scenario::Scenario;
 use lyra_controller::step::ControllerStep;
@@ -79,6 +80,9 @@ pub enum Ending {
         /// The plant's error.
         error: PlantError,
     },
+    /// The stream's sink refused a row ([`Simulation::run_streaming`]; its owner holds the
+    /// error): the run stopped at the sample `t` (s).
+    Unwritten { t: f64 },
     /// [`Simulation::interrupt`] was set.
     Interrupted {
         /// The last sample's time, s.
@@ -140,7 +144,9 @@ impl Observer for RunObservers<'_> {
         if let Some(slew) = &mut self.slew {
             slew.sample(at, plant);
         }
-        self.recorder.sample(at, plant);
+        if self.recorder.sample(at, plant) == Flow::Stop {
+            stop = Flow::Stop;
+        }
         self.progress.sample(at, plant);
         stop
     }
@@ -321,25 +327,34 @@ impl Simulation {
         &mut self,
         mut progress: impl FnMut(f64),
     ) -> Result<(Recording, RunStats), PlantError> {
-        let run = self.run_reporting(&mut progress);
+        let run = self.run_reporting(&mut progress, None);
         match run.ending {
             Ending::Failed { error, .. } => Err(error),
-            Ending::Complete | Ending::Ended { .. } | Ending::Interrupted { .. } => {
-                Ok((run.recording, run.stats))
-            }
+            Ending::Complete
+            | Ending::Ended { .. }
+            | Ending::Interrupted { .. }
+            | Ending::Unwritten { .. } => Ok((run.recording, run.stats)),
         }
     }
 
     /// [`Self::run`], keeping what was recorded whatever the ending: a plant that cannot
     /// advance, or an [`Self::interrupt`], ends the run at the last sample taken.
     pub fn run_keeping(&mut self, mut progress: impl FnMut(f64)) -> Run {
-        self.run_reporting(&mut progress)
+        self.run_reporting(&mut progress, None)
+    }
+
+    /// [`Self::run_keeping`], each recorded row going to `stream`'s sink as it is recorded
+    /// and memory keeping at most `stream.keep_rows` of them (every k-th and the last, for the
+    /// plots: [`Recording::kept_every`]), so memory does not grow with the duration. A row the
+    /// sink refuses ends the run ([`Ending::Unwritten`]).
+    pub fn run_streaming(&mut self, mut progress: impl FnMut(f64), stream: Stream<'_>) -> Run {
+        self.run_reporting(&mut progress, Some(stream))
     }
 
     /// [`Self::run`], not generic: the loop is compiled once, in this crate, so that the CLI,
     /// the benchmarks, the FMU and the tests all run the same machine code.
     #[inline(never)]
-    fn run_reporting(&mut self, progress: &mut dyn FnMut(f64)) -> Run {
+    fn run_reporting(&mut self, progress: &mut dyn FnMut(f64), stream: Option<Stream>) -> Run {
         let columns = self.columns();
         let mut samples = (self.duration / self.control_period).round() as u64;
         // A reference that ends first (a route's last waypoint) ends the run at the last
@@ -391,6 +406,7 @@ impl Simulation {
                 reference,
                 control.slew(),
                 has_scene,
+                stream,
             ),
             slew: control.slew().map(|s| SlewMonitor::new(s, period)),
             stop: stop.map(StopWatch::new),
@@ -463,6 +479,12 @@ impl Simulation {
             interrupted,
             ..
         } = observers;
+        let unwritten = recorder.refused.then(|| {
+            let rec = &recorder.recording;
+            rec.rows()
+                .checked_sub(1)
+                .map_or(0.0, |last| rec.row(last)[0])
+        });
         let ending = match (failure, interrupted) {
             (Some((t, error)), _) => Ending::Failed {
                 // The plant's own time of failure where it names one, else the hold's start.
@@ -474,6 +496,9 @@ impl Simulation {
                 error,
             },
             (None, Some((t, signal))) => Ending::Interrupted { t, signal },
+            (None, None) if unwritten.is_some() => Ending::Unwritten {
+                t: unwritten.unwrap_or_default(),
+            },
             (None, None) => match ended {
                 Some((t, reason)) if !stop.as_ref().is_some_and(|s| s.fired) => {
                     Ending::Ended { t, reason }

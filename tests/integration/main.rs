@@ -32,4 +32,5 @@ mod plot_data;
 mod plots;
 mod rapier;
 mod route;
+mod streaming;
 mod wheels;

@@ -7,9 +7,10 @@
 pub mod output;
 pub mod plots;
 pub mod scene_export;
+pub mod timeseries;
 
 use lyra_sim::run::{ClosedLoopRun, Finished};
-use output::{RunMeta, WriteError};
+use output::{Partial, RunMeta, WriteError};
 use std::path::Path;
 
 /// The files of a finished run.
@@ -21,7 +22,12 @@ pub trait Outputs {
     /// them).
     fn summary(&self) -> Result<serde_json::Value, WriteError>;
     /// Write every output into `dir`, all or nothing: the same files as `lyra run`.
-    fn write(&self, dir: &Path) -> Result<(), WriteError>;
+    fn write(&self, dir: &Path) -> Result<(), WriteError> {
+        self.write_into(Partial::create(dir)?)
+    }
+    /// [`Outputs::write`] into a partial folder that may already hold the streamed
+    /// `timeseries.csv` (when the recording says it was streamed), then into its folder.
+    fn write_into(&self, out: Partial) -> Result<(), WriteError>;
 }
 
 /// What `summary.json` says of a closed-loop run besides its figures.
@@ -54,6 +60,7 @@ impl Outputs for Finished {
             }
             Finished::Desaturation(r) => Ok(output::desaturation_summary(
                 &r.scenario,
+                &r.recording,
                 &r.stats,
                 &r.status,
                 Vec::new(),
@@ -61,10 +68,10 @@ impl Outputs for Finished {
         }
     }
 
-    fn write(&self, dir: &Path) -> Result<(), WriteError> {
+    fn write_into(&self, out: Partial) -> Result<(), WriteError> {
         match self {
             Finished::ClosedLoop(r) => output::write_all(
-                dir,
+                out,
                 &meta(r),
                 &r.recording,
                 &r.stats,
@@ -72,7 +79,7 @@ impl Outputs for Finished {
                 &r.scene,
             ),
             Finished::Desaturation(r) => {
-                output::write_desaturation(dir, &r.scenario, &r.recording, &r.stats, &r.status)
+                output::write_desaturation(out, &r.scenario, &r.recording, &r.stats, &r.status)
             }
         }
     }

@@ -4,12 +4,12 @@
 //! complete, so an interrupted or failed run never leaves a half-written result.
 
 use crate::plots;
+pub use crate::timeseries::{csv, CsvStream};
 use lyra_sim::desat::{DesatScenario, DesatStats};
 use lyra_sim::observe::tally::RunStats;
-pub use lyra_sim::recording::settling_time;
 use lyra_sim::recording::Recording;
+pub use lyra_sim::recording::{settling_time, RouteDeviation};
 pub use lyra_sim::run::Status;
-use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -59,6 +59,8 @@ pub struct Summary<'a> {
     pub stats: &'a RunStats,
     /// Time after which the attitude error stays below 1°, s (null if it never does).
     pub settle_1deg_s: Option<f64>,
+    /// The rows of `timeseries.csv`, and the plots' share of them.
+    pub records: Records,
     /// The plot files written, or why none were.
     pub plots: Vec<String>,
     /// How the scenario was read, where the user should know (a section ignored, say).
@@ -71,62 +73,25 @@ pub struct Summary<'a> {
     pub route: Option<RouteDeviation>,
 }
 
-/// How far the boresight's ground point strays from the route point the reference aims at,
-/// over the recorded samples where it meets the Earth (`dev_along_m`, `dev_cross_m`), m.
+/// How many rows `timeseries.csv` has, and which of them the plots draw: every one, or for a
+/// run too long to hold in memory every `plotted_every`-th one and the last (its rows were
+/// streamed to the file; see `lyra_sim::recording`).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
-pub struct RouteDeviation {
-    /// Largest √(along² + cross²).
-    pub max_deviation_m: f64,
-    /// Root mean square of √(along² + cross²).
-    pub rms_deviation_m: f64,
-    /// Largest |along|.
-    pub max_along_m: f64,
-    /// Largest |cross|.
-    pub max_cross_m: f64,
-    /// The recorded samples these are over.
-    pub samples: usize,
+pub struct Records {
+    /// Rows in `timeseries.csv`.
+    pub rows: u64,
+    /// The plots draw rows 0, k, 2k, … and the last, k being this (1: every row).
+    pub plotted_every: u64,
 }
 
-impl RouteDeviation {
-    /// The figures of a recording with route columns (None without them, or with no sample on
-    /// the Earth).
-    pub fn of(rec: &Recording) -> Option<Self> {
-        let (along, cross) = (rec.column("dev_along_m")?, rec.column("dev_cross_m")?);
-        let pairs: Vec<(f64, f64)> = along
-            .into_iter()
-            .zip(cross)
-            .filter(|(a, c)| a.is_finite() && c.is_finite())
-            .collect();
-        if pairs.is_empty() {
-            return None;
+impl Records {
+    /// Of a recording.
+    pub fn of(rec: &Recording) -> Self {
+        Self {
+            rows: rec.recorded_rows,
+            plotted_every: rec.kept_every,
         }
-        let norm = |(a, c): &(f64, f64)| a.hypot(*c);
-        let sum2: f64 = pairs.iter().map(|p| norm(p).powi(2)).sum();
-        Some(Self {
-            max_deviation_m: pairs.iter().map(norm).fold(0.0, f64::max),
-            rms_deviation_m: (sum2 / pairs.len() as f64).sqrt(),
-            max_along_m: pairs.iter().map(|(a, _)| a.abs()).fold(0.0, f64::max),
-            max_cross_m: pairs.iter().map(|(_, c)| c.abs()).fold(0.0, f64::max),
-            samples: pairs.len(),
-        })
     }
-}
-
-/// The recording as CSV text with a header line.
-pub fn csv(rec: &Recording) -> String {
-    let mut s = rec.columns.join(",");
-    s.push('\n');
-    for i in 0..rec.rows() {
-        let row = rec.row(i);
-        for (k, v) in row.iter().enumerate() {
-            if k > 0 {
-                s.push(',');
-            }
-            let _ = write!(s, "{v:e}");
-        }
-        s.push('\n');
-    }
-    s
 }
 
 /// What `summary.json` says about the run besides its figures.
@@ -167,25 +132,78 @@ pub fn geojson(rec: &Recording) -> Option<Vec<(&'static str, String)>> {
     ])
 }
 
-/// Write a set of files all or nothing: `write` fills `dir/.partial/`, and only when it
-/// succeeds are its files moved into `dir`; the partial folder is removed either way.
+/// An output folder being written: its files go into `DIR/.partial/` and move into `DIR` only
+/// when [`Partial::commit`] is called; dropped without it, the partial folder is removed, so
+/// nothing is ever left half-written in `DIR`.
+pub struct Partial {
+    dir: PathBuf,
+    partial: PathBuf,
+    committed: bool,
+}
+
+impl Partial {
+    /// Start writing into `dir` (created if need be), with a fresh partial folder.
+    pub fn create(dir: &Path) -> Result<Self, WriteError> {
+        let partial = dir.join(".partial");
+        let _ = fs::remove_dir_all(&partial);
+        fs::create_dir_all(&partial).map_err(io_error(&partial))?;
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            partial,
+            committed: false,
+        })
+    }
+
+    /// The partial folder, where the files are written.
+    pub fn path(&self) -> &Path {
+        &self.partial
+    }
+
+    /// `timeseries.csv` in the partial folder, to stream a run's rows into.
+    pub fn timeseries(&self) -> Result<CsvStream, WriteError> {
+        let path = self.partial.join("timeseries.csv");
+        CsvStream::create(&path).map_err(|source| WriteError::Io { path, source })
+    }
+
+    /// Move every file written into the output folder.
+    pub fn commit(mut self) -> Result<(), WriteError> {
+        for entry in fs::read_dir(&self.partial).map_err(io_error(&self.partial))? {
+            let entry = entry.map_err(io_error(&self.partial))?;
+            let to = self.dir.join(entry.file_name());
+            fs::rename(entry.path(), &to).map_err(io_error(&to))?;
+        }
+        self.committed = true;
+        let _ = fs::remove_dir_all(&self.partial);
+        Ok(())
+    }
+}
+
+impl Drop for Partial {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = fs::remove_dir_all(&self.partial);
+        }
+    }
+}
+
+/// Write a set of files all or nothing: `write` fills a [`Partial`] folder of `dir`, and only
+/// when it succeeds are its files moved into `dir`; the partial folder is removed either way.
 pub fn all_or_nothing<T, E: From<WriteError>>(
     dir: &Path,
     write: impl FnOnce(&Path) -> Result<T, E>,
 ) -> Result<T, E> {
-    let partial = dir.join(".partial");
-    let _ = fs::remove_dir_all(&partial);
-    fs::create_dir_all(&partial).map_err(io_error(&partial))?;
-    let result = write(&partial).and_then(|value| {
-        for entry in fs::read_dir(&partial).map_err(io_error(&partial))? {
-            let entry = entry.map_err(io_error(&partial))?;
-            let to = dir.join(entry.file_name());
-            fs::rename(entry.path(), &to).map_err(io_error(&to))?;
-        }
-        Ok(value)
-    });
-    let _ = fs::remove_dir_all(&partial);
-    result
+    let out = Partial::create(dir)?;
+    let value = write(out.path())?;
+    out.commit()?;
+    Ok(value)
+}
+
+/// The rows of `rec` as `timeseries.csv` in `partial`, unless the run streamed them there.
+fn write_timeseries(partial: &Path, rec: &Recording) -> Result<(), WriteError> {
+    if rec.streamed {
+        return Ok(());
+    }
+    write_file(partial.join("timeseries.csv"), csv(rec))
 }
 
 /// `summary.json`'s content for a closed-loop run that wrote the plots `plots`.
@@ -195,26 +213,26 @@ pub fn run_summary(
     stats: &RunStats,
     plots: Vec<String>,
 ) -> Result<serde_json::Value, WriteError> {
-    let t = rec.column("t").unwrap_or_default();
-    let err = rec.column("err_angle").unwrap_or_default();
     let summary = Summary {
         scenario: meta.name,
         lyra_version: env!("CARGO_PKG_VERSION"),
         duration_s: meta.duration,
         control_period_s: meta.control_period,
         stats,
-        settle_1deg_s: settling_time(&t, &err, 1f64.to_radians()),
+        settle_1deg_s: rec.figures.settle_1deg_s(),
+        records: Records::of(rec),
         plots,
         notes: meta.notes,
         status: meta.status,
-        route: RouteDeviation::of(rec),
+        route: rec.figures.route(),
     };
     Ok(serde_json::to_value(&summary)?)
 }
 
-/// Write every output of a run into `dir`; a slew's sky map when `sky` is given.
+/// Write every output of a run into `out`, then move them into its folder; a slew's sky map
+/// when `sky` is given.
 pub fn write_all(
-    dir: &Path,
+    out: Partial,
     meta: &RunMeta,
     rec: &Recording,
     stats: &RunStats,
@@ -222,8 +240,9 @@ pub fn write_all(
     scene: &[lyra_plant::SceneBody],
 ) -> Result<(), WriteError> {
     let (name, with_plots) = (meta.name, meta.plots);
-    all_or_nothing(dir, |partial| {
-        write_file(partial.join("timeseries.csv"), csv(rec))?;
+    let partial = out.path();
+    {
+        write_timeseries(partial, rec)?;
         if let Some(files) = geojson(rec) {
             for (name, text) in files {
                 write_file(partial.join(name), text)?;
@@ -256,17 +275,19 @@ pub fn write_all(
         }
         let json = serde_json::to_string_pretty(&run_summary(meta, rec, stats, written)?)?;
         write_file(partial.join("summary.json"), json)?;
-        Ok(())
-    })
+    }
+    out.commit()
 }
 
 /// `summary.json`'s content for a desaturation run that wrote the plots `plots`.
 pub fn desaturation_summary(
     s: &DesatScenario,
+    rec: &Recording,
     stats: &DesatStats,
     status: &Status,
     plots: Vec<String>,
 ) -> serde_json::Value {
+    let records = Records::of(rec);
     serde_json::json!({
         "status": status.status,
         "status_reason": status.status_reason,
@@ -278,30 +299,34 @@ pub fn desaturation_summary(
         "orbit_period_s": s.orbit_period,
         "theta_max_rad": s.settings.theta_max,
         "desaturation": stats,
+        "records": records,
         "plots": plots,
     })
 }
 
-/// Write a desaturation run's `timeseries.csv`, `summary.json` and plots into `dir`, all or
-/// nothing.
+/// Write a desaturation run's `timeseries.csv`, `summary.json` and plots into `out`, then
+/// move them into its folder.
 pub fn write_desaturation(
-    dir: &Path,
+    out: Partial,
     s: &DesatScenario,
     rec: &Recording,
     stats: &DesatStats,
     status: &Status,
 ) -> Result<(), WriteError> {
-    all_or_nothing(dir, |partial| {
-        write_file(partial.join("timeseries.csv"), csv(rec))?;
+    let partial = out.path();
+    {
+        write_timeseries(partial, rec)?;
         let plots = if s.plots {
             plots::desaturation(partial, rec, s.settings.theta_max)
                 .unwrap_or_else(|e| vec![format!("skipped: {e}")])
         } else {
             Vec::new()
         };
-        let json = serde_json::to_string_pretty(&desaturation_summary(s, stats, status, plots))?;
-        write_file(partial.join("summary.json"), json)
-    })
+        let json =
+            serde_json::to_string_pretty(&desaturation_summary(s, rec, stats, status, plots))?;
+        write_file(partial.join("summary.json"), json)?;
+    }
+    out.commit()
 }
 
 /// The keep-out Monte Carlo's outputs, all-or-nothing: `cases.csv` (one row per case) and

@@ -4,7 +4,7 @@
 use super::slew::{near_saddle, region_at};
 use super::{Flow, Observer, SampleView};
 use crate::control::Slew;
-use crate::recording::{push_state_columns, Recording};
+use crate::recording::{push_state_columns, Recording, Stream};
 use lyra_controller::guidance::ReferenceGenerator;
 use lyra_controller::step::LawSample;
 use lyra_plant::Plant;
@@ -25,10 +25,16 @@ pub struct Recorder<'a> {
     scene: bool,
     /// What was recorded.
     pub recording: Recording,
+    /// Where a streamed run's rows go.
+    stream: Option<Stream<'a>>,
+    /// The sink refused a row: the run stops.
+    pub refused: bool,
 }
 
 impl<'a> Recorder<'a> {
-    /// A recorder of every `every`-th sample into `columns`, for about `samples` samples.
+    /// A recorder of every `every`-th sample into `columns`, for about `samples` samples;
+    /// with a `stream`, every row goes to its sink and memory keeps only some (see
+    /// [`crate::recording`]).
     pub fn new(
         columns: Vec<String>,
         every: u64,
@@ -36,6 +42,7 @@ impl<'a> Recorder<'a> {
         reference: Option<&'a dyn ReferenceGenerator>,
         slew: Option<&'a Slew>,
         scene: bool,
+        stream: Option<Stream<'a>>,
     ) -> Self {
         let every = every.max(1);
         let width = columns.len();
@@ -44,7 +51,10 @@ impl<'a> Recorder<'a> {
         // on what the allocator did before, not on the simulation. At most PREALLOCATED_ROWS:
         // a run of years must not ask for all of its memory at once (the fronts refuse records
         // past their output limit before running; beyond this the recording grows as it goes).
-        let rows = (samples / every + 2).min(PREALLOCATED_ROWS);
+        let mut rows = (samples / every + 2).min(PREALLOCATED_ROWS);
+        if let Some(stream) = &stream {
+            rows = rows.min(stream.keep_rows as u64 + 1);
+        }
         recording.data.resize(width * rows as usize, 0.0);
         recording.data.clear();
         Self {
@@ -54,6 +64,8 @@ impl<'a> Recorder<'a> {
             slew,
             scene,
             recording,
+            stream,
+            refused: false,
         }
     }
 
@@ -128,6 +140,9 @@ impl<'a> Recorder<'a> {
         if self.scene {
             self.recording.frames.push((at.t, plant.body_poses()));
         }
+        if !self.recording.commit_row(at.last, self.stream.as_mut()) {
+            self.refused = true;
+        }
     }
 }
 
@@ -139,6 +154,10 @@ impl Observer for Recorder<'_> {
             }
             self.record(at, plant);
         }
-        Flow::Continue
+        if self.refused {
+            Flow::Stop
+        } else {
+            Flow::Continue
+        }
     }
 }
