@@ -160,3 +160,44 @@ fn lyra_run_streams_timeseries_csv_and_its_plots_say_which_rows_they_draw() {
     }
     assert!(checked >= 10, "{checked} series checked");
 }
+
+/// `lyra run`'s peak resident memory (kB) on `text`, which must succeed: the
+/// child's own figure, from wait4, whatever else the test process runs.
+#[cfg(target_os = "linux")]
+fn peak_rss_kb(text: &str, dir: &Path, name: &str) -> i64 {
+    let file = dir.join(format!("{name}.toml"));
+    std::fs::write(&file, text).unwrap();
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_lyra"))
+        .args(["run", file.to_str().unwrap(), "--out"])
+        .arg(dir.join(name))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut status = 0;
+    // SAFETY: an all-zero rusage is a valid value; wait4 writes the child's status and usage
+    // into the two locals and reaps the child, which std will not wait for again.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let pid = unsafe { libc::wait4(child.id() as i32, &mut status, 0, &mut usage) };
+    assert_eq!(pid, child.id() as i32);
+    assert!(libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0);
+    usage.ru_maxrss
+}
+
+/// Eight times the rows, the same memory: `lyra run` of peer_basilisk recording 70 000 and
+/// 560 000 samples peaks within 16 MB of itself (30 columns), where holding the 490 000 rows more would
+/// take 490 000 × 30 × 8 bytes = 118 MB.
+#[cfg(target_os = "linux")]
+#[test]
+fn lyra_run_memory_does_not_grow_with_the_duration() {
+    let dir = tempfile::tempdir().unwrap();
+    let short = peak_rss_kb(&peer_text(7_000.0), dir.path(), "short");
+    let long = peak_rss_kb(&peer_text(56_000.0), dir.path(), "long");
+    let columns = 30;
+    let held_more_kb = 490_000 * columns * 8 / 1024;
+    println!("peak RSS: {short} kB for 70 001 rows, {long} kB for 560 001 (holding them: +{held_more_kb} kB)");
+    assert!(
+        long - short < 16 * 1024,
+        "{short} kB → {long} kB: memory grows with the rows"
+    );
+}
