@@ -164,6 +164,8 @@ fn lyra_run_streams_timeseries_csv_and_its_plots_say_which_rows_they_draw() {
 /// `lyra run`'s peak resident memory (kB) on `text`, which must succeed: the
 /// child's own figure, from wait4, whatever else the test process runs.
 #[cfg(target_os = "linux")]
+// wait4 reaps the child, which `Child::wait` cannot do with its usage.
+#[allow(clippy::zombie_processes)]
 fn peak_rss_kb(text: &str, dir: &Path, name: &str) -> i64 {
     let file = dir.join(format!("{name}.toml"));
     std::fs::write(&file, text).unwrap();
