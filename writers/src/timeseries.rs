@@ -1,12 +1,14 @@
 //! `timeseries.csv`: a header line with the recording's columns, then one line per recorded
 //! row, every value in Rust's `{:e}` form (shortest exact). Written from memory ([`csv`]) or
-//! streamed as the run goes ([`CsvStream`], a [`RowSink`]); both write each line by
-//! [`write_row`], so the two files are the same bytes (tested).
+//! streamed as the run goes ([`CsvStream`], a [`RowSink`], formatting on a thread of its own);
+//! both write each line by [`write_row`], so the two files are the same bytes (tested).
 
 use lyra_sim::recording::{Recording, RowSink};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::mpsc::{sync_channel, SyncSender};
+use std::thread::JoinHandle;
 
 /// One CSV line of `values`.
 pub fn write_row(out: &mut impl Write, values: &[f64]) -> std::io::Result<()> {
@@ -36,21 +38,55 @@ pub fn csv(rec: &Recording) -> String {
     String::from_utf8(bytes).unwrap_or_default()
 }
 
-/// `timeseries.csv` written row by row as a run records it. The first I/O error is kept
-/// ([`CsvStream::finish`] returns it), and every row after it is refused, which stops the run.
+/// Rows handed to the writing thread at a time.
+const BLOCK_ROWS: usize = 4096;
+
+/// What the writing thread is sent.
+enum Block {
+    Header(Vec<String>),
+    Rows { width: usize, values: Vec<f64> },
+}
+
+/// `timeseries.csv` written as a run records it. The loop only copies each row into a block;
+/// a thread of its own formats and writes the blocks (two at most waiting, so memory stays
+/// bounded), so the loop's time (`sim_wall_s`) is not spent formatting numbers and the file
+/// is written while the run goes on. After an I/O error every row is refused, which stops the
+/// run, and [`CsvStream::finish`] returns the error.
 pub struct CsvStream {
     path: PathBuf,
-    out: BufWriter<File>,
-    error: Option<std::io::Error>,
+    width: usize,
+    block: Vec<f64>,
+    to_writer: Option<SyncSender<Block>>,
+    writer: Option<JoinHandle<std::io::Result<()>>>,
 }
 
 impl CsvStream {
-    /// Create (or truncate) the file at `path`.
+    /// Create (or truncate) the file at `path`, and start its writing thread.
     pub fn create(path: &Path) -> std::io::Result<Self> {
+        let file = File::create(path)?;
+        let (to_writer, blocks) = sync_channel::<Block>(2);
+        let writer = std::thread::Builder::new()
+            .name("timeseries.csv".into())
+            .spawn(move || -> std::io::Result<()> {
+                let mut out = BufWriter::new(file);
+                for block in blocks {
+                    match block {
+                        Block::Header(columns) => write_header(&mut out, &columns)?,
+                        Block::Rows { width, values } => {
+                            for row in values.chunks(width.max(1)) {
+                                write_row(&mut out, row)?;
+                            }
+                        }
+                    }
+                }
+                out.flush()
+            })?;
         Ok(Self {
             path: path.to_path_buf(),
-            out: BufWriter::new(File::create(path)?),
-            error: None,
+            width: 0,
+            block: Vec::new(),
+            to_writer: Some(to_writer),
+            writer: Some(writer),
         })
     }
 
@@ -59,39 +95,49 @@ impl CsvStream {
         &self.path
     }
 
-    /// Flush the file; the first error met while writing it, if any.
-    pub fn finish(mut self) -> std::io::Result<()> {
-        if let Some(e) = self.error.take() {
-            return Err(e);
-        }
-        self.out.flush()
+    /// Send `block` to the writing thread. False: it has stopped (on an error).
+    fn send(&mut self, block: Block) -> bool {
+        self.to_writer
+            .as_ref()
+            .is_some_and(|tx| tx.send(block).is_ok())
     }
 
-    fn keep(&mut self, written: std::io::Result<()>) -> bool {
-        if self.error.is_some() {
-            return false;
+    /// Write what is left, wait for the file to be complete; the first error met writing it.
+    pub fn finish(mut self) -> std::io::Result<()> {
+        let rest = std::mem::take(&mut self.block);
+        if !rest.is_empty() {
+            let width = self.width;
+            self.send(Block::Rows {
+                width,
+                values: rest,
+            });
         }
-        match written {
-            Ok(()) => true,
-            Err(e) => {
-                self.error = Some(e);
-                false
-            }
+        self.to_writer = None;
+        match self.writer.take().map(JoinHandle::join) {
+            Some(Ok(written)) => written,
+            Some(Err(_)) => Err(std::io::Error::other("the timeseries.csv writer panicked")),
+            None => Ok(()),
         }
     }
 }
 
 impl RowSink for CsvStream {
     fn columns(&mut self, names: &[String]) -> bool {
-        let written = write_header(&mut self.out, names);
-        self.keep(written)
+        self.width = names.len();
+        self.block = Vec::with_capacity(BLOCK_ROWS * self.width);
+        self.send(Block::Header(names.to_vec()))
     }
 
     fn row(&mut self, values: &[f64]) -> bool {
-        if self.error.is_some() {
-            return false;
+        self.block.extend_from_slice(values);
+        if self.block.len() < BLOCK_ROWS * self.width {
+            return true;
         }
-        let written = write_row(&mut self.out, values);
-        self.keep(written)
+        let full = std::mem::replace(&mut self.block, Vec::with_capacity(BLOCK_ROWS * self.width));
+        let width = self.width;
+        self.send(Block::Rows {
+            width,
+            values: full,
+        })
     }
 }
