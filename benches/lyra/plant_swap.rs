@@ -1,8 +1,8 @@
 //! The Rapier plant's cost against the analytic plant's, side by side in one run:
 //! `scenarios/rapier_slew.toml` as shipped (the Rapier multibody plant at its default step and
-//! substeps, 0.025 s × 3, the bus on its pivot) and with only its `plant` key swapped to
+//! substeps, 0.025 s × 20, the bus on its pivot) and with only its `plant` key swapped to
 //! "analytic" (RK4 at the file's 0.01 s), the same closed loop, controller and recording; and a
-//! third run on the Rapier plant at 0.002 s × 4, a fine setting whose energy drift is a tenth
+//! third run on the Rapier plant at 0.002 s × 4, a fine setting whose energy drift is a third
 //! of the default's. Each flies the slew's first 20 s, so each figure divided by 20 is the
 //! cost per simulated second; their ratio is what BENCHMARKS.md quotes
 //! (`cargo bench --bench lyra -- plant_swap/ && scripts/bench-medians.sh`).

@@ -44,7 +44,7 @@
 //! axis), the bus turns on a spherical joint at that point, fixed in the world, instead of a
 //! free joint: the pivot carries no force and the rotation is the same, with 3 DoF fewer
 //! (3 + n for n wheels instead of 6 + n). Rapier rebuilds and factorises the multibody's mass
-//! matrix every substep, at a cost that grows with the square of the DoF: about a fifth of a
+//! matrix every substep, at a cost that grows with the square of the DoF: about a quarter of a
 //! substep's cost is saved (BENCHMARKS.md). The bus's origin then circles the pivot instead of
 //! drifting with the centre of mass: a uniform translation, seen only in the exported scene.
 //!
@@ -54,7 +54,9 @@
 //! multibody's default 0.1 damping on every DoF zeroed; sleeping off and fast rotation allowed;
 //! user torques persist and are reset every step; initial rates go in through the generalized
 //! velocities; wheel speed is read from `joint_velocity`. Rapier's integration is first order
-//! in dt.
+//! in dt, and it takes the gyroscopic and Coriolis terms by linearised backward Euler, which
+//! damps a gyrostat's nutation: with fast wheels ½ωᵀJω falls while |K| is kept (tested;
+//! BENCHMARKS.md has the figures).
 
 mod inspect;
 mod mass;

@@ -42,8 +42,8 @@ fn gaps(a: &Recording, b: &Recording) -> (f64, f64) {
 
 /// The chapter-1 slew of 600 s on both plants, from one file changed only in `plant` (its
 /// `[rapier]` section stays, ignored with a note): both reach the reference, the outputs have
-/// the same columns, and at Rapier's default step and substeps (0.025 s × 3 here) they agree to
-/// 1e-3 rad in attitude and 1e-3 of the peak rate.
+/// the same columns, and at Rapier's default step and substeps (0.025 s × 16 here) they agree
+/// to 1e-4 rad in attitude and 1e-4 of the peak rate.
 #[test]
 fn rapier_and_analytic_plants_agree_on_a_600_s_slew_with_one_key_swapped() {
     let text = std::fs::read_to_string(scenario("rapier_slew.toml")).unwrap();
@@ -66,12 +66,51 @@ fn rapier_and_analytic_plants_agree_on_a_600_s_slew_with_one_key_swapped() {
     println!(
         "Rapier against analytic over 600 s: attitude {att:.3e} rad, rate {dw:.3e} of the peak"
     );
-    assert!(att <= 1e-3, "{att}");
-    assert!(dw <= 1e-3, "{dw}");
+    assert!(att <= 1e-4, "{att}");
+    assert!(dw <= 1e-4, "{dw}");
     for r in [&rapier, &analytic] {
         let err = r.column("err_angle").unwrap();
         assert!(err[0] > 1.0);
         assert!(*err.last().unwrap() < 1e-6);
+    }
+}
+
+/// At Rapier's defaults (no `dt` or `substeps` keys), a 90° slew agrees with the analytic
+/// plant to 1e-4 rad, with the wheels at the centre and with them 0.4–0.5 m from it, balanced
+/// or with a static imbalance of 0.1 g at 5 cm each (a force the analytic plant does not have,
+/// at the slew's wheel rates of a few rad/s a small one). The locked inertia about the centre
+/// of mass is the analytic plant's in every case ([`lyra_plant::rapier::bus_for_locked_inertia`]).
+#[test]
+fn rapier_defaults_fly_a_90_deg_slew_and_offset_wheels_within_1e_4_rad_of_the_analytic_plant() {
+    let base = std::fs::read_to_string(scenario("rapier_slew.toml"))
+        .unwrap()
+        .replacen("angle_deg = 60.0", "angle_deg = 90.0", 1);
+    let analytic = run_text(&base.replacen("plant = \"rapier\"", "plant = \"analytic\"", 1));
+    let wheels = |imbalance: &str| {
+        [[0.45, 0.1, 0.0], [0.0, -0.4, 0.2], [0.1, 0.0, 0.5]]
+            .iter()
+            .map(|p: &[f64; 3]| {
+                format!(
+                    "\n[[rapier.wheels]]\nposition = [{}, {}, {}]\n{imbalance}",
+                    p[0], p[1], p[2]
+                )
+            })
+            .collect::<String>()
+    };
+    let cases = [
+        ("centred", base.clone()),
+        ("offset, balanced", base.clone() + &wheels("")),
+        (
+            "offset, imbalanced",
+            base.clone()
+                + &wheels("static_imbalance_mass = 1e-4\nstatic_imbalance_radius = 0.05\n"),
+        ),
+    ];
+    for (name, text) in cases {
+        let rapier = run_text(&text);
+        let (att, dw) = gaps(&rapier, &analytic);
+        println!("90° slew, wheels {name}: attitude {att:.3e} rad, rate {dw:.3e} of the peak");
+        assert!(att <= 1e-4, "{name}: {att}");
     }
 }
 

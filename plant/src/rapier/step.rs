@@ -5,14 +5,14 @@
 
 use super::*;
 
-/// The longest default Rapier step, s (see [`default_step`]). With [`DEFAULT_SUBSTEPS`] it is
-/// the cheapest setting that keeps the torque-free gyrostat's energy within 1e-3 over 600 s:
-/// Rapier's drift follows the substep dt/substeps, and each substep costs the same whatever
-/// dt is (BENCHMARKS.md's step table). It keeps a 600 s chapter-1 slew within 1e-3 rad and
-/// 1e-3 relative rate of the analytic plant (both tested).
+/// The longest default Rapier step, s (see [`default_step`]). With [`DEFAULT_SUBSTEPS`], a
+/// substep of 1.25 ms: chosen by accuracy, the longest that keeps a 90° chapter-1 slew, with
+/// the wheels at the centre or 0.4–0.5 m from it, within 1e-4 rad of the analytic plant
+/// (`tests/integration/rapier.rs`). Rapier's error follows the substep dt/substeps, and each
+/// substep costs about the same whatever dt is (BENCHMARKS.md's step table).
 pub const DEFAULT_DT: f64 = 0.025;
-/// The default solver substeps per Rapier step.
-pub const DEFAULT_SUBSTEPS: usize = 3;
+/// The default solver substeps per Rapier step (see [`DEFAULT_DT`]).
+pub const DEFAULT_SUBSTEPS: usize = 20;
 
 /// The Rapier step of a scene that names none: the longest that is no longer than
 /// [`DEFAULT_DT`], nor than a twentieth of the mount's fastest natural period (the check

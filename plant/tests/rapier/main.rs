@@ -392,3 +392,48 @@ fn energy_drift_is_first_order_and_within_1e_3_at_the_defaults() {
     println!("energy drift over 600 s at {DEFAULT_DT} s × {DEFAULT_SUBSTEPS}: {default:.3e}");
     assert!(default <= 1e-3, "600 s drift {default}");
 }
+
+/// Rapier's limit with fast wheels, held so that it cannot change unseen. With the wheels at
+/// 16–40 rad/s (h = (1.3, −2.4, 3.2) N·m·s) the gyrostat nutates at ω_n = √(Σ h_i² J_i / det J)
+/// = 1.60 rad/s, and rapier3d's linearised backward-Euler treatment of the gyroscopic and
+/// Coriolis terms damps that nutation: ½ωᵀJω falls while |K| is kept. The fall is the
+/// integrator's, first order in the substep (halving it halves the fall over 10 s), and it
+/// goes the way damping goes, down, never up.
+#[test]
+fn fast_wheels_lose_nutation_energy_at_first_order_in_the_substep() {
+    let att = Attitude::identity();
+    let w0 = Vector3::new(0.05, -0.03, 0.02);
+    let h0 = [1.3, -2.4, 3.2];
+    let env = TorqueSum::default();
+    let cmd = WheelCommand {
+        hdot: Vector3::zeros(),
+        wheel_rates: &[0.0; 3],
+    };
+    let fall = |dt: f64| {
+        let mut r = RapierPlant::new(&peer(dt, 3), att, w0, &h0).unwrap();
+        let energy = |r: &RapierPlant| {
+            let w = r.body_state().w;
+            0.5 * w.dot(&(r.inertia() * w))
+        };
+        let momentum = |r: &RapierPlant| {
+            let s = r.body_state();
+            s.attitude.to_inertial(&(r.inertia() * s.w + s.h))
+        };
+        let (e0, k0) = (energy(&r), momentum(&r));
+        for _ in 0..10 {
+            r.advance(1.0, &cmd, &env).unwrap();
+        }
+        let k_drift = (momentum(&r) - k0).norm() / k0.norm();
+        ((e0 - energy(&r)) / e0, k_drift)
+    };
+    let (coarse, k_coarse) = fall(0.0025);
+    let (fine, k_fine) = fall(0.00125);
+    println!("fast wheels, energy fall over 10 s: {coarse:.3e} at 0.0025 s × 3, {fine:.3e} at 0.00125 s × 3 (|K| {k_coarse:.1e}, {k_fine:.1e})");
+    assert!(coarse > 0.0 && fine > 0.0, "{coarse} {fine}");
+    assert!(
+        (1.8..2.2).contains(&(coarse / fine)),
+        "ratio {}",
+        coarse / fine
+    );
+    assert!(k_coarse < 1e-4 && k_fine < 1e-4, "{k_coarse} {k_fine}");
+}

@@ -6,7 +6,7 @@
 //! [rapier]                  # optional: every key has a default
 //! dt = 0.025                # Rapier's step, s, dividing control_period; by default the
 //!                           # longest ≤ 0.025 s and ≤ 1/20 of a spring mount's fastest period
-//! substeps = 3
+//! substeps = 20               # a substep of 1.25 ms at dt = 0.025 s (the accuracy it gives: README)
 //! drive = "joint_motor"     # (the default) τ_i = ḣ_i + I_a a_iᵀω̇ through each joint's motor;
 //!                           # "torque": the same τ_i as body torques; or "speed_servo"
 //! wheel_mass = 1.0          # kg per wheel (a thin disc: transverse inertia I_a/2)
