@@ -127,19 +127,23 @@ enum Command {
         #[arg(
             long,
             value_delimiter = ',',
-            required = true,
+            required_unless_present = "keepout",
             allow_hyphen_values = true
         )]
         inertia: Vec<f64>,
         /// Disturbance bound M_max, N·m.
-        #[arg(long, allow_hyphen_values = true)]
-        m_max: f64,
+        #[arg(long, allow_hyphen_values = true, required_unless_present = "keepout")]
+        m_max: Option<f64>,
         /// Required attitude accuracy per axis, rad.
-        #[arg(long, allow_hyphen_values = true)]
-        attitude_rad: f64,
+        #[arg(long, allow_hyphen_values = true, required_unless_present = "keepout")]
+        attitude_rad: Option<f64>,
         /// Required rate accuracy per axis, rad/s.
-        #[arg(long, allow_hyphen_values = true)]
-        rate_rad_s: f64,
+        #[arg(long, allow_hyphen_values = true, required_unless_present = "keepout")]
+        rate_rad_s: Option<f64>,
+        /// A keep-out slew scenario: print the gains its planner flies with (the fastest that
+        /// certify where the file sets them to "auto") and the certificate, as JSON.
+        #[arg(long, conflicts_with_all = ["inertia", "m_max", "attitude_rad", "rate_rad_s"])]
+        keepout: Option<PathBuf>,
     },
 }
 
@@ -288,6 +292,13 @@ fn run_cmd(
                 for w in &slew.report.warnings {
                     eprintln!("warning: {w}");
                 }
+                if !slew.gains.auto.is_empty() {
+                    let gains = slew.plan_summary().gains;
+                    eprintln!(
+                        "note: the fastest gains that certify: {}",
+                        gains_line(&gains)
+                    );
+                }
             }
             (
                 s.name.clone(),
@@ -424,16 +435,71 @@ fn run_cmd(
     }
     match &finished {
         Finished::ClosedLoop(r) => println!(
-            "{name}: {} steps in {:.3} s ({:.3} µs/step); final error {:.3e} rad; results in {}",
+            "{name}: {} steps in {:.3} s ({:.3} µs/step); final error {:.3e} rad{}; results in {}",
             r.stats.steps,
             r.stats.sim_wall_s,
             r.stats.us_per_step,
             r.stats.final_err_angle_rad,
+            r.stats.slew.as_ref().map_or(String::new(), |s| format!(
+                "; {}",
+                gains_line(&s.plan.gains)
+            )),
             dir.display()
         ),
         Finished::Desaturation(r) => desat_cmd::print_desaturation(r, &dir),
     }
     Ok(())
+}
+
+/// `lyra design --keepout FILE`: the gains a keep-out slew flies with and its certificate.
+fn design_keepout(file: &std::path::Path) -> Result<(), CliError> {
+    let bad = |m: String| CliError::BadInput(m);
+    let loaded = run::load_file(file).map_err(|e| bad(e.to_string()))?;
+    let Loaded::Scenario(s) = loaded else {
+        return Err(bad(format!(
+            "{}: a desaturation scenario has no keep-out slew",
+            file.display()
+        )));
+    };
+    let lyra::control::Control::Slew(slew) = &s.control else {
+        return Err(bad(format!(
+            "{}: not a keep-out slew (law = \"keepout\" with a pointing reference)",
+            file.display()
+        )));
+    };
+    let plan = slew.plan_summary();
+    let json = serde_json::json!({
+        "scenario": s.name,
+        "gains": plan.gains,
+        "certificate": plan.certificate,
+        "warnings": plan.warnings,
+    });
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&json).map_err(|e| CliError::Failed(e.to_string()))?
+    );
+    Ok(())
+}
+
+/// A slew's gains as the printed line gives them, marking those the planner chose.
+fn gains_line(g: &lyra::control::GainsSummary) -> String {
+    let mark = |name: &str| {
+        if g.auto.contains(&name) {
+            " (auto)"
+        } else {
+            ""
+        }
+    };
+    let escape = g.escape_torque.map_or(String::new(), |m| {
+        format!(", escape_torque {m:.4e} N·m{}", mark("escape_torque"))
+    });
+    format!(
+        "gains k_r {:.4e} N·m{}, k_w {:.4e} N·m·s{}{escape}",
+        g.k_r,
+        mark("k_r"),
+        g.k_w,
+        mark("k_w")
+    )
 }
 
 fn keepout_mc_cmd(
@@ -615,11 +681,21 @@ fn main() -> ExitCode {
                 },
         } => print_json(answers::desat_solve(f, g, h, theta_max_deg)),
         Command::Design {
+            keepout: Some(file),
+            ..
+        } => design_keepout(&file),
+        Command::Design {
             inertia,
             m_max,
             attitude_rad,
             rate_rad_s,
-        } => print_json(answers::design(&inertia, m_max, attitude_rad, rate_rad_s)),
+            keepout: None,
+        } => print_json(answers::design(
+            &inertia,
+            m_max.unwrap_or_default(),
+            attitude_rad.unwrap_or_default(),
+            rate_rad_s.unwrap_or_default(),
+        )),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -2,6 +2,7 @@
 //! keep-out slew with the zones as the user gave them.
 
 use lyra_controller::guidance::ReferenceGenerator;
+use lyra_controller::keepout::plan::gains::ChosenGains;
 use lyra_controller::keepout::plan::{PlanReport, ZoneSpec};
 use lyra_controller::keepout::KeepOutLaw;
 use lyra_controller::step::{ControllerStep, Guidance};
@@ -64,11 +65,30 @@ pub struct Slew {
     /// the axis the law steers by δ out of each user zone, so the true axis stays out while the
     /// attitude estimate is within δ of the truth. None: planned on the true state.
     pub knowledge_bound: Option<f64>,
+    /// The gains the law flies with, and which the planner chose.
+    pub gains: ChosenGains,
+}
+
+/// The gains a slew flies with (`slew.plan.gains` in `summary.json`).
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct GainsSummary {
+    /// k_r, N·m.
+    pub k_r: f64,
+    /// k_ω, N·m·s.
+    pub k_w: f64,
+    /// |M_add|, N·m (null: no escape torque).
+    pub escape_torque: Option<f64>,
+    /// The gains the planner chose (`k_r`, `k_w`, `escape_torque`), the fastest that certify.
+    pub auto: Vec<&'static str>,
+    /// Plans it tried to choose them.
+    pub plans_tried: usize,
 }
 
 /// The plan's findings, serialisable (part of `summary.json`).
 #[derive(Clone, Debug, Default, serde::Serialize)]
 pub struct PlanSummary {
+    /// The gains flown.
+    pub gains: GainsSummary,
     /// V(0), J.
     pub v0: f64,
     /// Per planned zone: (name, H, least V inside, J).
@@ -111,7 +131,15 @@ impl Slew {
     /// The plan's findings.
     pub fn plan_summary(&self) -> PlanSummary {
         let r = &self.report;
+        let g = &self.gains;
         PlanSummary {
+            gains: GainsSummary {
+                k_r: g.k_r,
+                k_w: g.k_w,
+                escape_torque: g.escape_torque,
+                auto: g.auto.clone(),
+                plans_tried: g.plans_tried,
+            },
             v0: r.v0,
             heights: r.heights.clone(),
             merged: r

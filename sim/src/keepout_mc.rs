@@ -23,6 +23,7 @@ use crate::control::{Control, Slew, StopRule};
 use crate::error::CampaignError;
 use crate::scenario::shortest_turn;
 use crate::simulation::Simulation;
+use lyra_controller::keepout::plan::gains::ChosenGains;
 use lyra_controller::keepout::plan::{plan, Actuation, Failure, PlanError, SlewSpec, ZoneSpec};
 use lyra_controller::keepout::Region;
 use lyra_controller::{Attitude, MinimumTorque, Wheel, WheelArray};
@@ -400,6 +401,13 @@ pub fn run_case(index: usize, seed: u64) -> CaseResult {
             user_zones: d.zones,
             saddle_radius: 5f64.to_radians(),
             knowledge_bound: None,
+            gains: ChosenGains {
+                k_r: d.spec.k_r,
+                k_w: d.spec.k_w,
+                escape_torque: d.spec.escape.map(|(m, _)| m),
+                auto: Vec::new(),
+                plans_tried: 1,
+            },
         })),
         inertia: inertia(),
         wheels: array,

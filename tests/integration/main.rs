@@ -10,6 +10,7 @@ mod common;
 mod refused;
 
 mod actuation;
+mod auto_gains;
 mod bounds;
 mod campaign;
 mod certify;

@@ -50,6 +50,7 @@
 //! members gets a warning.
 
 mod certify;
+pub mod gains;
 mod geometry;
 mod heights;
 mod merge;

@@ -3,6 +3,7 @@
 
 use super::locator::Locator;
 use crate::error::ScenarioError;
+use lyra_controller::keepout::plan::gains::Gain;
 use lyra_controller::{ThreeAxisLaw, Unwinding};
 use serde::Deserialize;
 
@@ -12,8 +13,8 @@ pub(super) struct ControllerFile {
     pub(super) law: LawName,
     pub(super) k_a: Option<f64>,
     pub(super) k_q: Option<f64>,
-    pub(super) k_w: Option<f64>,
-    pub(super) k_r: Option<f64>,
+    pub(super) k_w: Option<GainValue>,
+    pub(super) k_r: Option<GainValue>,
     pub(super) k: Option<f64>,
     pub(super) p: Option<f64>,
     #[serde(default)]
@@ -21,6 +22,30 @@ pub(super) struct ControllerFile {
     /// The command computed at t_k acts from t_k + delay_s, s.
     #[serde(default)]
     pub(super) delay_s: f64,
+}
+
+/// A gain as a file writes it: a number, or "auto" (the keep-out law's planner picks it).
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq)]
+#[serde(untagged)]
+pub(super) enum GainValue {
+    Number(f64),
+    Word(AutoWord),
+}
+
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq)]
+#[serde(rename_all = "snake_case")]
+pub(super) enum AutoWord {
+    Auto,
+}
+
+impl GainValue {
+    /// The keep-out planner's form.
+    pub(super) fn gain(self) -> Gain {
+        match self {
+            GainValue::Number(v) => Gain::Given(v),
+            GainValue::Word(AutoWord::Auto) => Gain::Auto,
+        }
+    }
 }
 
 #[derive(Debug, Deserialize, Clone, Copy, PartialEq)]
@@ -44,18 +69,38 @@ pub(super) enum UnwindingName {
 impl ControllerFile {
     /// The gain `name`, which the chosen law needs: present (its value is checked by the law,
     /// [`ThreeAxisLaw::checked`], or for the keep-out law here).
-    pub(super) fn gain(
+    pub(super) fn gain<T>(
         &self,
         loc: &Locator,
         name: &str,
-        v: Option<f64>,
-    ) -> Result<f64, ScenarioError> {
+        v: Option<T>,
+    ) -> Result<T, ScenarioError> {
         v.ok_or_else(|| {
             loc.error(
                 "controller",
                 format!("the {:?} law needs `{name}`", self.law).to_lowercase(),
             )
         })
+    }
+
+    /// The gain `name` of a three-axis law: a number ("auto" is the keep-out planner's).
+    fn number(
+        &self,
+        loc: &Locator,
+        name: &str,
+        v: Option<GainValue>,
+    ) -> Result<f64, ScenarioError> {
+        match self.gain(loc, name, v)? {
+            GainValue::Number(x) => Ok(x),
+            GainValue::Word(_) => Err(loc.error(
+                &format!("controller.{name}"),
+                format!(
+                    "\"auto\" is for the keep-out law's gains; the {:?} law needs a number",
+                    self.law
+                )
+                .to_lowercase(),
+            )),
+        }
     }
 
     /// The three-axis law (1.x) the section names, or `None` for the keep-out law, whose gains
@@ -67,11 +112,11 @@ impl ControllerFile {
         let law = match self.law {
             LawName::Dcm => Some(ThreeAxisLaw::Dcm {
                 k_a: self.gain(loc, "k_a", self.k_a)?,
-                k_w: self.gain(loc, "k_w", self.k_w)?,
+                k_w: self.number(loc, "k_w", self.k_w)?,
             }),
             LawName::Quaternion => Some(ThreeAxisLaw::Quaternion {
                 k_q: self.gain(loc, "k_q", self.k_q)?,
-                k_w: self.gain(loc, "k_w", self.k_w)?,
+                k_w: self.number(loc, "k_w", self.k_w)?,
                 unwinding: match self.unwinding {
                     UnwindingName::None => Unwinding::None,
                     UnwindingName::SignQ0 => Unwinding::SignQ0,

@@ -2,6 +2,7 @@
 //! or a keep-out pointing target (chapter 2).
 
 use super::attitude::{attitude, polar_deg, rotation_matrix, AttitudeFile};
+use super::controller::GainValue;
 use super::locator::{positive, vector, Locator};
 use super::orbit::{earth_orbit, OrbitFile};
 use super::{slew, File};
@@ -12,6 +13,7 @@ use lyra_controller::guidance::profiles::{AxisProfile, InertialHold};
 use lyra_controller::guidance::route::{
     Camera, Ellipsoid, Route, RouteError, RouteReference, SeedRoute, WaypointRoute,
 };
+use lyra_controller::keepout::plan::gains::Gain;
 use lyra_controller::{Attitude, ThreeAxisLaw};
 use lyra_plant::env::orbit::Orbit;
 use nalgebra::{Matrix3, Unit, Vector3};
@@ -130,10 +132,17 @@ pub(super) fn control(
                     ))
                 }
             };
-            let gains = (
-                positive(loc, "controller.k_r", c.gain(loc, "k_r", c.k_r)?)?,
-                positive(loc, "controller.k_w", c.gain(loc, "k_w", c.k_w)?)?,
-            );
+            let gain = |name: &str, v: Option<GainValue>| -> Result<Gain, ScenarioError> {
+                match c.gain(loc, name, v)?.gain() {
+                    Gain::Given(x) => Ok(Gain::Given(positive(
+                        loc,
+                        &format!("controller.{name}"),
+                        x,
+                    )?)),
+                    Gain::Auto => Ok(Gain::Auto),
+                }
+            };
+            let gains = (gain("k_r", c.k_r)?, gain("k_w", c.k_w)?);
             slew::build(
                 loc,
                 raw.keepout.as_ref(),

@@ -5,7 +5,9 @@
 //! merge = true            # replace intersecting zones by enclosing ellipses (default)
 //! height_margin = 0.25    # ε of the height rule (keepout::plan)
 //! escape = true           # the saddle-escape torque M_add (default on)
-//! escape_torque = 5e-3    # its largest |M_add|, N·m (default: the worked example's 5e-3)
+//! escape_torque = 5e-3    # its largest |M_add|, N·m (default: the worked example's 5e-3), or
+//!                         # "auto": the planner picks it, as it does `[controller] k_r` and
+//!                         # `k_w` set to "auto" (keepout::plan::gains: the fastest that certify)
 //! escape_radius_deg = 5   # d, where it acts (default 5°)
 //! allow_uncertified = false  # fly a slew the planner cannot certify, with a warning
 //! knowledge_bound_deg = 0.5  # δ for estimated knowledge: each zone is planned grown by δ
@@ -24,10 +26,12 @@
 //! kind = "ellipse"        # focus1, focus2, size_deg (A), influence_deg (B)
 //! ```
 
+use super::controller::GainValue;
 use super::{positive, vector, Locator};
 use crate::control::{Control, Slew};
 use crate::error::ScenarioError;
-use lyra_controller::keepout::plan::{plan, Actuation, PlanError, SlewSpec, ZoneSpec};
+use lyra_controller::keepout::plan::gains::{plan_with_gains, Gain, GainError, GainRequest};
+use lyra_controller::keepout::plan::{Actuation, PlanError, SlewSpec, ZoneSpec};
 use lyra_controller::keepout::{Region, ZoneMotion};
 use lyra_controller::Attitude;
 use nalgebra::{Matrix3, Unit, Vector3};
@@ -43,7 +47,7 @@ pub(super) struct KeepoutFile {
     #[serde(default = "default_true")]
     escape: bool,
     #[serde(default = "default_escape_torque")]
-    escape_torque: f64,
+    escape_torque: GainValue,
     #[serde(default = "default_escape_radius")]
     escape_radius_deg: f64,
     #[serde(default)]
@@ -60,8 +64,8 @@ fn default_true() -> bool {
 fn default_margin() -> f64 {
     0.25
 }
-fn default_escape_torque() -> f64 {
-    5e-3
+fn default_escape_torque() -> GainValue {
+    GainValue::Number(5e-3)
 }
 fn default_escape_radius() -> f64 {
     5.0
@@ -100,8 +104,8 @@ pub(super) struct Craft {
 
 /// What the slew needs from the rest of the scenario.
 pub(super) struct Setup {
-    /// (k_r, k_ω).
-    pub gains: (f64, f64),
+    /// (k_r, k_ω), each a value or "auto".
+    pub gains: (Gain, Gain),
     pub body_axis: [f64; 3],
     /// The target's field name and value.
     pub target: (&'static str, Vector3<f64>),
@@ -283,10 +287,11 @@ pub(super) fn build(
         ));
     }
     let escape = if k.escape {
-        Some((
-            positive(loc, "keepout.escape_torque", k.escape_torque)?,
-            d.to_radians(),
-        ))
+        let torque = match k.escape_torque.gain() {
+            Gain::Given(m) => Gain::Given(positive(loc, "keepout.escape_torque", m)?),
+            Gain::Auto => Gain::Auto,
+        };
+        Some((torque, d.to_radians()))
     } else {
         None
     };
@@ -326,9 +331,16 @@ pub(super) fn build(
             })?;
         }
     }
-    let spec = SlewSpec {
+    let request = GainRequest {
         k_r: setup.gains.0,
         k_w: setup.gains.1,
+        escape,
+    };
+    let spec = SlewSpec {
+        // Set by the gain request.
+        k_r: 0.0,
+        k_w: 0.0,
+        escape: None,
         body_axis,
         target,
         zones: planned_zones,
@@ -337,21 +349,20 @@ pub(super) fn build(
         inertia: setup.craft.inertia,
         merge: k.merge,
         height_margin: k.height_margin,
-        escape,
         duration: setup.duration,
         actuation: Some(setup.craft.actuation),
     };
-    let planned = plan(&spec).map_err(|e| {
+    let (mut planned, gains) = plan_with_gains(&spec, &request).map_err(|e| {
         let field = match &e {
-            PlanError::Zone { index, .. } => format!("keepout.zones[{index}]"),
-            PlanError::StartInside { .. } => "initial.attitude".into(),
-            PlanError::TargetInside { .. } => target_field.into(),
-            PlanError::MergeTooLarge { .. } => "keepout.merge".into(),
-            PlanError::NoPath | PlanError::Merged(_) => "keepout.zones".into(),
+            GainError::Plan(PlanError::Zone { index, .. }) => format!("keepout.zones[{index}]"),
+            GainError::Plan(PlanError::StartInside { .. }) => "initial.attitude".into(),
+            GainError::Plan(PlanError::TargetInside { .. }) => target_field.into(),
+            GainError::Plan(PlanError::MergeTooLarge { .. }) => "keepout.merge".into(),
+            GainError::Plan(PlanError::NoPath | PlanError::Merged(_)) => "keepout.zones".into(),
+            GainError::Binding { .. } => "keepout".into(),
         };
         loc.error(&field, e.to_string())
     })?;
-    let mut planned = planned;
     if let Some(c) = planned.report.certificate.as_ref().filter(|c| !c.holds()) {
         let reasons: Vec<String> = c.failures.iter().map(|f| f.to_string()).collect();
         if !k.allow_uncertified {
@@ -376,5 +387,6 @@ pub(super) fn build(
         user_zones: zones,
         saddle_radius: k.escape_radius_deg.to_radians(),
         knowledge_bound,
+        gains,
     })))
 }
