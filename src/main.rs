@@ -96,6 +96,10 @@ enum Command {
         /// Output directory.
         #[arg(long, default_value = "out/keepout_mc")]
         out: PathBuf,
+        /// Draw the hard feasible cases (grazing starts, 4–5 zones, moving zones, off-diagonal
+        /// inertia, tight wheels), every gain chosen by the planner.
+        #[arg(long)]
+        hard: bool,
     },
     /// A campaign: a base scenario run many times with dispersed parameters, on all cores.
     /// Writes runs.csv, report.json and histograms.
@@ -507,6 +511,7 @@ fn keepout_mc_cmd(
     seed: u64,
     threads: usize,
     out: &std::path::Path,
+    kind: lyra::keepout_mc::Cases,
 ) -> Result<(), CliError> {
     if cases == 0 {
         return Err(CliError::BadInput("--cases: 0 must be at least 1".into()));
@@ -516,7 +521,7 @@ fn keepout_mc_cmd(
         ProgressStyle::with_template("keep-out Monte Carlo [{bar:40}] {pos}/{len} eta {eta}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let (results, report) = lyra::keepout_mc::run(cases, seed, threads, |n| {
+    let (results, report) = lyra::keepout_mc::run(cases, seed, threads, kind, |n| {
         if n % 50 == 0 {
             bar.set_position(n as u64)
         }
@@ -632,7 +637,18 @@ fn main() -> ExitCode {
             seed,
             threads,
             out,
-        } => keepout_mc_cmd(cases, seed, threads, &out),
+            hard,
+        } => keepout_mc_cmd(
+            cases,
+            seed,
+            threads,
+            &out,
+            if hard {
+                lyra::keepout_mc::Cases::Hard
+            } else {
+                lyra::keepout_mc::Cases::Random
+            },
+        ),
         Command::Run {
             file,
             out,

@@ -16,15 +16,22 @@
 //! whose certificate fails, is refused up front, and its reason (the planning error or the
 //! first failing condition) is counted; every other case is flown, and must not enter a zone.
 //!
+//! [`Cases::Hard`] draws harder feasible slews instead, with every gain chosen by the planner
+//! (`hard.rs`).
+//!
 //! Determinism: case i's generator is Xoshiro256++ seeded with `seed + i`, so results depend on
 //! the seed and the case index only, never on the thread count.
+
+mod hard;
+
+pub use hard::{MAX_ZONE_RATE, MOVING_P};
 
 use crate::control::{Control, Slew, StopRule};
 use crate::error::CampaignError;
 use crate::scenario::shortest_turn;
 use crate::simulation::Simulation;
-use lyra_controller::keepout::plan::gains::ChosenGains;
-use lyra_controller::keepout::plan::{plan, Actuation, Failure, PlanError, SlewSpec, ZoneSpec};
+use lyra_controller::keepout::plan::gains::{plan_with_gains, Gain, GainError, GainRequest};
+use lyra_controller::keepout::plan::{Actuation, Failure, PlanError, SlewSpec, ZoneSpec};
 use lyra_controller::keepout::Region;
 use lyra_controller::{Attitude, MinimumTorque, Wheel, WheelArray};
 use lyra_plant::analytic::{AnalyticPlant, Integrator};
@@ -65,6 +72,18 @@ pub enum StartKind {
     NearCone,
     /// The target's antipode (15 %).
     Antipode,
+    /// At rest 0.01°–0.5° outside one cone's ring (the hard cases).
+    GrazingRing,
+}
+
+/// Which cases a campaign draws.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Cases {
+    /// The random cases of the module docs, at the worked example's gains.
+    Random,
+    /// The hard feasible cases of `hard.rs`, every gain "auto".
+    Hard,
 }
 
 /// One case's outcome.
@@ -86,6 +105,8 @@ pub struct CaseResult {
     pub control_period: f64,
     /// The per-wheel torque limit, N·m.
     pub wheel_torque: f64,
+    /// The k_r flown (NaN when refused).
+    pub k_r: f64,
     /// Why the case was refused up front (None: it was flown).
     pub refused: Option<&'static str>,
     /// Why a flown case could not finish (None: it did); its figures are NaN then.
@@ -175,6 +196,8 @@ fn ellipse_near(target: &Vector3<f64>, u: &Vector3<f64>, c: f64, extra: f64, gap
 struct Draw {
     zones: Vec<ZoneSpec>,
     spec: SlewSpec,
+    /// The gains, given or left to the planner.
+    gains: GainRequest,
     start: StartKind,
     ellipse: bool,
     control_period: f64,
@@ -241,6 +264,7 @@ fn draw(index: usize, seed: u64) -> Draw {
             axis.into_inner() * angle.cos() + perpendicular(&mut rng, &axis) * angle.sin()
         }
         StartKind::Antipode => -target,
+        StartKind::GrazingRing => unreachable!("the random cases do not graze"),
     };
     let roll = rng.random_range(0.0..2.0 * PI);
     let attitude = shortest_turn(&Vector3::z(), &start)
@@ -276,9 +300,15 @@ fn draw(index: usize, seed: u64) -> Draw {
             period: control_period,
         }),
     };
+    let gains = GainRequest {
+        k_r: Gain::Given(spec.k_r),
+        k_w: Gain::Given(spec.k_w),
+        escape: spec.escape.map(|(m, radius)| (Gain::Given(m), radius)),
+    };
     Draw {
         zones,
         spec,
+        gains,
         start: kind,
         ellipse,
         control_period,
@@ -326,8 +356,11 @@ pub enum CaseFailure {
 }
 
 /// Fly case `index` of the campaign with `seed`, or refuse it up front.
-pub fn run_case(index: usize, seed: u64) -> CaseResult {
-    let d = draw(index, seed);
+pub fn run_case(index: usize, seed: u64, cases: Cases) -> CaseResult {
+    let d = match cases {
+        Cases::Random => draw(index, seed),
+        Cases::Hard => hard::draw(index, seed),
+    };
     let n0 = d.spec.start.to_inertial(&Vector3::z());
     let mut result = CaseResult {
         index,
@@ -342,6 +375,7 @@ pub fn run_case(index: usize, seed: u64) -> CaseResult {
         rate0_rad_s: d.spec.w0.norm(),
         control_period: d.control_period,
         wheel_torque: d.wheel_torque,
+        k_r: f64::NAN,
         refused: None,
         failed: None,
         planned_zones: 0,
@@ -357,10 +391,14 @@ pub fn run_case(index: usize, seed: u64) -> CaseResult {
         v_peak_over_v0: f64::NAN,
         steps: 0,
     };
-    let planned = match plan(&d.spec) {
+    let (planned, gains) = match plan_with_gains(&d.spec, &d.gains) {
         Ok(p) => p,
-        Err(e) => {
+        Err(GainError::Plan(e)) => {
             result.refused = Some(planning_reason(&e));
+            return result;
+        }
+        Err(GainError::Binding { limit, .. }) => {
+            result.refused = Some(limit.name());
             return result;
         }
     };
@@ -375,7 +413,7 @@ pub fn run_case(index: usize, seed: u64) -> CaseResult {
     }
     let array = wheels(d.wheel_torque);
     let plant = AnalyticPlant::new(
-        inertia(),
+        d.spec.inertia,
         d.spec.start,
         d.spec.w0,
         array.wheels().iter().map(|w| w.axis).collect(),
@@ -393,6 +431,7 @@ pub fn run_case(index: usize, seed: u64) -> CaseResult {
         }
     };
     result.planned_zones = planned.law.zones.len();
+    result.k_r = gains.k_r;
     let mut sim = Simulation {
         plant: plant.into(),
         control: Control::Slew(Box::new(Slew {
@@ -401,15 +440,9 @@ pub fn run_case(index: usize, seed: u64) -> CaseResult {
             user_zones: d.zones,
             saddle_radius: 5f64.to_radians(),
             knowledge_bound: None,
-            gains: ChosenGains {
-                k_r: d.spec.k_r,
-                k_w: d.spec.k_w,
-                escape_torque: d.spec.escape.map(|(m, _)| m),
-                auto: Vec::new(),
-                plans_tried: 1,
-            },
+            gains,
         })),
-        inertia: inertia(),
+        inertia: d.spec.inertia,
         wheels: array,
         environment: TorqueSum::default(),
         known: TorqueSum::default(),
@@ -460,6 +493,8 @@ pub fn run_case(index: usize, seed: u64) -> CaseResult {
 pub struct Report {
     /// Cases drawn.
     pub cases: usize,
+    /// Which cases.
+    pub kind: Cases,
     /// Seed.
     pub seed: u64,
     /// Worker threads.
@@ -470,8 +505,9 @@ pub struct Report {
     /// its [`CaseResult::failed`].
     pub failed_cases: usize,
     /// Refused cases by reason: a planning error (`start_inside`, `target_inside`, `no_path`,
-    /// `merge`) or the certificate's first failing condition (`torque`, `momentum`, `hold`,
-    /// `stopping`).
+    /// `merge`), the certificate's first failing condition at given gains (`torque`,
+    /// `momentum`, `hold`, `stopping`), or with "auto" gains the limit that binds (`torque`,
+    /// `momentum`, `period`, `clearance`).
     pub refusals: BTreeMap<&'static str, usize>,
     /// Cases flown.
     pub flown_cases: usize,
@@ -525,6 +561,7 @@ pub fn run(
     cases: usize,
     seed: u64,
     threads: usize,
+    kind: Cases,
     progress: impl Fn(usize) + Sync,
 ) -> Result<(Vec<CaseResult>, Report), CampaignError> {
     let pool = rayon::ThreadPoolBuilder::new()
@@ -537,7 +574,7 @@ pub fn run(
         (0..cases)
             .into_par_iter()
             .map(|i| {
-                let r = run_case(i, seed);
+                let r = run_case(i, seed, kind);
                 progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
                 r
             })
@@ -563,6 +600,7 @@ pub fn run(
             StartKind::Clear => "clear",
             StartKind::NearCone => "near_cone",
             StartKind::Antipode => "antipode",
+            StartKind::GrazingRing => "grazing_ring",
         };
         *flown_by_start.entry(key).or_insert(0) += 1;
     }
@@ -570,6 +608,7 @@ pub fn run(
     let largest = |f: &dyn Fn(&CaseResult) -> f64| flown.iter().map(|r| f(r)).fold(0.0, f64::max);
     let report = Report {
         cases,
+        kind,
         seed,
         threads: pool.current_num_threads(),
         refused_cases: results.len() - flown.len() - failed_cases,

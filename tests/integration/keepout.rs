@@ -330,7 +330,8 @@ fn bad_zones_are_refused_clearly_and_write_nothing() {
 /// command that BENCHMARKS.md quotes (`lyra keepout-mc --cases 10000`).
 #[test]
 fn keepout_monte_carlo_thousand_cases() {
-    let (results, report) = lyra::keepout_mc::run(1_000, 1, 0, |_| {}).unwrap();
+    let (results, report) =
+        lyra::keepout_mc::run(1_000, 1, 0, lyra::keepout_mc::Cases::Random, |_| {}).unwrap();
     println!("{}", serde_json::to_string_pretty(&report).unwrap());
     assert_eq!(report.refused_cases + report.flown_cases, 1_000);
     // The analytic plant of these cases fails none of them; a failure would be counted.
@@ -362,9 +363,43 @@ fn keepout_monte_carlo_thousand_cases() {
     assert!(report.flown_with_weak_wheels > 0, "{report:?}");
     // The hardest starts are refused, each for a stated reason.
     assert!(report.refusals.len() >= 3, "{:?}", report.refusals);
-    let (again, _) = lyra::keepout_mc::run(64, 1, 1, |_| {}).unwrap();
+    let (again, _) =
+        lyra::keepout_mc::run(64, 1, 1, lyra::keepout_mc::Cases::Random, |_| {}).unwrap();
     // Debug text, since a refused case's flight figures are NaN.
     assert_eq!(format!("{:?}", &results[..64]), format!("{again:?}"));
+}
+
+/// The hard feasible cases (`sim/src/keepout_mc/hard.rs`: grazing starts at most 0.5° outside
+/// a ring, 4–5 cones, a zone moving in 30 % of them, off-diagonal inertia, wheels of
+/// 0.005–0.02 N·m), every gain "auto": at most 10 % are refused, each naming the limit that
+/// binds, and none of the flown cases enters a zone at any integration step. The 1000-case run
+/// is `lyra keepout-mc --hard --cases 1000` (README).
+#[test]
+fn hard_cases_with_auto_gains_are_rarely_refused_and_never_violated() {
+    let cases = 80;
+    let (results, report) =
+        lyra::keepout_mc::run(cases, 1, 0, lyra::keepout_mc::Cases::Hard, |_| {}).unwrap();
+    println!("{}", serde_json::to_string_pretty(&report).unwrap());
+    assert_eq!(report.failed_cases, 0);
+    assert!(
+        report.refused_cases * 10 <= cases,
+        "{} of {cases} refused: {:?}",
+        report.refused_cases,
+        report.refusals
+    );
+    for reason in report.refusals.keys() {
+        assert!(
+            ["torque", "momentum", "period", "clearance"].contains(reason),
+            "a refusal that names no binding limit: {reason}"
+        );
+    }
+    assert_eq!(report.violating_cases, 0, "{report:?}");
+    for r in results.iter().filter(|r| r.refused.is_none()) {
+        assert_eq!(r.violation_samples, 0, "case {}", r.index);
+        assert!(r.min_margin_rad > 0.0, "case {}", r.index);
+        assert!(r.k_r > 0.0, "case {}", r.index);
+        assert_eq!(r.start, lyra::keepout_mc::StartKind::GrazingRing);
+    }
 }
 
 /// No silent violation: a slew the sampled, saturating loop cannot keep out of its zone (a

@@ -337,7 +337,7 @@ pub fn write_keepout_mc(
     report: &lyra_sim::keepout_mc::Report,
 ) -> Result<String, WriteError> {
     let mut csv = String::from(
-        "index,cones,ellipse,start,start_clearance_rad,rate0_rad_s,control_period,wheel_torque,refused,planned_zones,initial_err_rad,final_err_rad,converged_s,min_margin_rad,violation_samples,max_requested_torque,torque_over_limit_samples,near_saddle_s,v_rise_over_v0,v_peak_over_v0,steps,failed\n",
+        "index,cones,ellipse,start,start_clearance_rad,rate0_rad_s,control_period,wheel_torque,refused,planned_zones,initial_err_rad,final_err_rad,converged_s,min_margin_rad,violation_samples,max_requested_torque,torque_over_limit_samples,near_saddle_s,v_rise_over_v0,v_peak_over_v0,steps,failed,k_r\n",
     );
     for r in results {
         let start = serde_json::to_value(r.start)?
@@ -345,7 +345,7 @@ pub fn write_keepout_mc(
             .unwrap_or_default()
             .to_string();
         csv.push_str(&format!(
-            "{},{},{},{start},{:e},{:e},{},{:e},{},{},{:e},{:e},{},{:e},{},{:e},{},{},{:e},{:e},{},{}\n",
+            "{},{},{},{start},{:e},{:e},{},{:e},{},{},{:e},{:e},{},{:e},{},{:e},{},{},{:e},{:e},{},{},{:e}\n",
             r.index,
             r.cones,
             u8::from(r.ellipse),
@@ -370,7 +370,8 @@ pub fn write_keepout_mc(
             r.failed.as_ref().map_or(String::new(), |f| format!(
                 "\"{}\"",
                 f.to_string().replace('"', "\"\"")
-            ))
+            )),
+            r.k_r,
         ));
     }
     let json = serde_json::to_string_pretty(report)?;

@@ -8,12 +8,15 @@
 //!   heights, the ring stiffness `κ_i ∝ k_r`, so a larger k_r is faster (near the target the
 //!   loop is `J θ̈ + k_ω θ̇ + k_r θ = 0`) and harder to certify. The search walks k_r down a
 //!   log grid from τ_a (the torque the wheels give in every direction: `|p|` alone reaches
-//!   `k_r` when n is 90° from n_ref, so no larger k_r can pass) over [`DECADES`] decades, then
+//!   `k_r` when n is 90° from n_ref, so no larger k_r can pass) to the least k_r whose natural
+//!   period `2π√(λ_max/k_r)` is the slew's duration (a slower law cannot finish it), then
 //!   bisects between the first grid point that passes and the one above it.
-//! - **k_ω**, the damping, is critical for the largest principal inertia about the target:
+//! - **k_ω**, the damping, is critical for the largest principal inertia about the target,
 //!   `k_ω = 2√(k_r λ_max)` (the worked example's 0.2 with k_r = 0.002, J up to 4 kg·m², is
-//!   1.12 times it). With k_r given and k_ω "auto", damping ratios from 1 up to 4 and down to
-//!   0.5 are tried, critical first.
+//!   1.12 times it), or at each k_r of the grid twice and four times that when critical does
+//!   not pass: more damping lengthens the period a ring's stiffness allows (`2k_ω/κ`). With
+//!   k_r given and k_ω "auto", damping ratios from 1 up to 4 and down to 0.5 are tried,
+//!   critical first.
 //! - **|M_add|**, the escape torque, keeps the worked example's proportion to k_r
 //!   (5e-3 N·m for k_r = 0.002, [`ESCAPE_PER_K_R`]); with k_r given, it is halved until the
 //!   certificate passes, down to a tenth of that.
@@ -24,8 +27,8 @@
 
 use super::{plan, Failure, PlanError, SlewPlan, SlewSpec};
 
-/// Decades of k_r below τ_a the search covers.
-pub const DECADES: f64 = 6.0;
+/// Damping ratios tried at each k_r of the grid when both k_r and k_ω are "auto".
+const GRID_DAMPING: [f64; 3] = [1.0, 2.0, 4.0];
 /// Grid points per decade.
 const PER_DECADE: usize = 4;
 /// Bisection steps between the grid points that bracket the largest passing k_r: the chosen
@@ -209,37 +212,45 @@ pub fn plan_with_gains(
     // The candidates, most demanding first; the first that certifies is taken.
     let chosen = match request.k_r {
         Gain::Auto => {
-            let k_w_for = |k_r: f64| match request.k_w {
+            let ratios: &[f64] = match request.k_w {
+                Gain::Given(_) => &[1.0],
+                Gain::Auto => &GRID_DAMPING,
+            };
+            let k_w_for = |k_r: f64, ratio: f64| match request.k_w {
                 Gain::Given(k_w) => k_w,
-                Gain::Auto => critical(k_r),
+                Gain::Auto => ratio * critical(k_r),
             };
             let top = spec
                 .actuation
                 .map_or(1.0, |a| a.torque)
                 .max(f64::MIN_POSITIVE);
-            let steps = (DECADES * PER_DECADE as f64) as usize;
-            let at = |i: usize| top * 10f64.powf(-(i as f64) / PER_DECADE as f64);
+            let slowest = 2.0 * std::f64::consts::PI / spec.duration.max(f64::MIN_POSITIVE);
+            let floor = (lambda_max * slowest * slowest).min(top);
+            let steps = ((top / floor).log10() * PER_DECADE as f64).ceil() as usize;
+            let at = |i: usize| (top * 10f64.powf(-(i as f64) / PER_DECADE as f64)).max(floor);
             let mut least = None;
             let mut found = None;
-            for i in 0..=steps {
+            'grid: for i in 0..=steps {
                 let k_r = at(i);
-                let p = attempt(k_r, k_w_for(k_r), escape_for(k_r))?;
-                if certifies(&p.0) {
-                    found = Some((i, p));
-                    break;
+                for &ratio in ratios {
+                    let p = attempt(k_r, k_w_for(k_r, ratio), escape_for(k_r))?;
+                    if certifies(&p.0) {
+                        found = Some((i, ratio, p));
+                        break 'grid;
+                    }
+                    least = Some(p);
                 }
-                least = Some(p);
             }
             match found {
                 None => return Err(binding(least, &auto, tried)),
-                Some((0, p)) => p,
-                Some((i, mut best)) => {
-                    // The largest passing k_r lies in [at(i), at(i − 1)).
+                Some((0, _, p)) => p,
+                Some((i, ratio, mut best)) => {
+                    // The largest passing k_r at this damping lies in [at(i), at(i − 1)).
                     let (mut lo, mut hi) = (at(i).ln(), at(i - 1).ln());
                     for _ in 0..BISECTIONS {
                         let mid = 0.5 * (lo + hi);
                         let k_r = mid.exp();
-                        let p = attempt(k_r, k_w_for(k_r), escape_for(k_r))?;
+                        let p = attempt(k_r, k_w_for(k_r, ratio), escape_for(k_r))?;
                         if certifies(&p.0) {
                             (lo, best) = (mid, p);
                         } else {
