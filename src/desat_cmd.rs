@@ -6,7 +6,7 @@ use std::path::Path;
 /// The run's one-line account: momenta before and after, the Sun angle kept, the turns.
 pub(crate) fn print_desaturation(r: &DesaturationRun, dir: &Path) {
     let (s, stats) = (&r.scenario, &r.stats);
-    println!(
+    say!(
         "{}: {:.1} days in {:.3} s ({} steps); {} {:.4} -> {:.4} N·m·s (what the planner drives down); |K| {:.4} -> {:.4} N·m·s, |H| {:.4} -> {:.4} N·m·s; Sun at most {:.3}° from the mean normal once inside the limit ({} turns); results in {}",
         s.name,
         s.duration / 86400.0,

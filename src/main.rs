@@ -12,6 +12,15 @@ use std::process::ExitCode;
 use std::sync::atomic::AtomicUsize;
 use std::sync::Arc;
 
+/// `println!` that stays quiet when stdout is closed (`lyra … | head`): whatever the command
+/// wrote is written, and a closed pipe is no reason to panic.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout().lock(), $($arg)*);
+    }};
+}
+
 mod desat_cmd;
 
 #[derive(Parser)]
@@ -228,7 +237,7 @@ impl From<ArgError> for CliError {
 /// Print a command's JSON answer; its refusal is bad input.
 fn print_json(answer: Result<serde_json::Value, ArgError>) -> Result<(), CliError> {
     let v = answer?;
-    println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+    say!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
     Ok(())
 }
 
@@ -438,7 +447,7 @@ fn run_cmd(
         )));
     }
     match &finished {
-        Finished::ClosedLoop(r) => println!(
+        Finished::ClosedLoop(r) => say!(
             "{name}: {} steps in {:.3} s ({:.3} µs/step); final error {:.3e} rad{}; results in {}",
             r.stats.steps,
             r.stats.sim_wall_s,
@@ -478,7 +487,7 @@ fn design_keepout(file: &std::path::Path) -> Result<(), CliError> {
         "certificate": plan.certificate,
         "warnings": plan.warnings,
     });
-    println!(
+    say!(
         "{}",
         serde_json::to_string_pretty(&json).map_err(|e| CliError::Failed(e.to_string()))?
     );
@@ -531,7 +540,7 @@ fn keepout_mc_cmd(
     std::fs::create_dir_all(out)
         .map_err(|e| CliError::Failed(format!("{}: {e}", out.display())))?;
     let json = lyra::output::write_keepout_mc(out, &results, &report)?;
-    println!("{json}");
+    say!("{json}");
     Ok(())
 }
 
@@ -625,7 +634,7 @@ fn campaign_cmd(
         let _ = std::fs::remove_dir(&dir);
     }
     let message = outcome?;
-    println!("{message}");
+    say!("{message}");
     Ok(())
 }
 

@@ -172,3 +172,29 @@ fn a_signal_stops_a_desaturation_run_and_keeps_its_rows() {
     assert_eq!(last, t);
     assert!(rows(&out) >= 1);
 }
+
+/// Output into a closed pipe (`lyra … | head` once head has gone) is no panic: the command
+/// ends as it would have, with nothing on stderr about stdout.
+#[test]
+fn a_closed_stdout_is_no_panic() {
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_lyra"))
+        .args([
+            "bounds",
+            "--inertia",
+            "2,3,4",
+            "--k-a",
+            "0.1",
+            "--k-w",
+            "1",
+            "--m-max",
+            "1e-4",
+        ])
+        .stdout(writer)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
