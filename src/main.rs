@@ -358,7 +358,7 @@ fn run_cmd(
                 let _ = std::fs::remove_dir(&dir);
             }
             return Err(match e {
-                run::RunError::Plant(m) => CliError::BadInput(format!("{}: {m}", file.display())),
+                run::RunError::Build(m) => CliError::BadInput(format!("{}: {m}", file.display())),
                 too_large @ run::RunError::TooLarge { .. } => {
                     CliError::BadInput(format!("{}: {too_large}", file.display()))
                 }

@@ -19,7 +19,10 @@ pub enum ModelError {
     },
     /// J is not a physical inertia.
     #[error("J: {0}")]
-    Inertia(String),
+    Inertia(#[from] lyra_controller::inertia::InertiaError),
+    /// J less the Rapier wheels' and platform's inertia is not a body's.
+    #[error("J less the Rapier wheels' and platform's inertia about the centre of mass is not a body's ({0}): lighter or nearer wheels, or a larger J")]
+    RapierBus(lyra_controller::inertia::InertiaError),
     /// The plant refused to be built or to advance.
     #[error("{0}")]
     Plant(#[from] lyra_plant::PlantError),
@@ -27,8 +30,8 @@ pub enum ModelError {
     #[error("{0}")]
     Wheels(#[from] lyra_controller::wheels::WheelError),
     /// The Rapier scene was refused.
-    #[error("{0}")]
-    Scene(String),
+    #[error(transparent)]
+    Scene(#[from] lyra_plant::rapier::SceneError),
     /// The call needs what the model does not have, or does not offer.
     #[error("{0}")]
     Unavailable(&'static str),

@@ -46,8 +46,8 @@ pub enum PlantError {
     Integration(IntegrateError),
     #[error("the plant state became non-finite at t = {t} s")]
     NonFinite { t: f64 },
-    #[error("{0}")]
-    Scene(String),
+    #[error(transparent)]
+    Scene(#[from] rapier::SceneError),
     #[error("wheel friction needs the fixed-step integrator (rk4): the adaptive one holds each wheel's momentum rate constant over a period")]
     FrictionNeedsFixedStep,
 }

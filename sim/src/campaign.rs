@@ -14,7 +14,7 @@
 //! two FMUs that make the same loop (the FMU cross-check).
 
 use crate::desat::DesatScenario;
-use crate::error::CampaignError;
+use crate::error::{CampaignError, Cause};
 use crate::scenario::campaign::{lookup_mut, CampaignSpec, InertiaPolicy, Spread, MAX_RESAMPLES};
 use crate::scenario::{desat, Scenario};
 use crate::simulation::Simulation;
@@ -60,7 +60,7 @@ pub enum Rejection {
     Failed(PlantError),
     /// The desaturation run stopped with an error.
     #[error("simulation failed: {0}")]
-    DesaturationFailed(String),
+    DesaturationFailed(crate::desat::DesatError),
 }
 
 /// A drawn scenario of either loop.
@@ -209,7 +209,7 @@ pub fn draw(spec: &CampaignSpec, base: &toml::Table, nominal: &Attitude, index: 
         );
         match scenario {
             Err(e)
-                if e.field.starts_with("spacecraft.inertia")
+                if matches!(e.cause.as_deref(), Some(Cause::Inertia(_)))
                     && spec.inertia_policy == InertiaPolicy::Resample
                     && redraws < MAX_RESAMPLES =>
             {
@@ -220,13 +220,15 @@ pub fn draw(spec: &CampaignSpec, base: &toml::Table, nominal: &Attitude, index: 
                     table,
                     values,
                     redraws,
-                    scenario: other.map_err(|e| {
-                        let (field, message) = (e.field, e.message);
-                        if field.starts_with("spacecraft.inertia") {
-                            Rejection::Inertia { field, message }
-                        } else {
-                            Rejection::Refused { field, message }
-                        }
+                    scenario: other.map_err(|e| match e.cause.as_deref() {
+                        Some(Cause::Inertia(_)) => Rejection::Inertia {
+                            field: e.field,
+                            message: e.message,
+                        },
+                        None => Rejection::Refused {
+                            field: e.field,
+                            message: e.message,
+                        },
                     }),
                 }
             }
@@ -244,8 +246,8 @@ fn run_one(spec: &CampaignSpec, base: &toml::Table, nominal: &Attitude, index: u
             Ok(RunMetrics::ClosedLoop(Metrics::from_run(&rec, &stats)))
         }
         Drawn::Desaturation(s) => {
-            let (_, stats) = crate::desat::run(&s, |_| {})
-                .map_err(|e| Rejection::DesaturationFailed(e.to_string()))?;
+            let (_, stats) =
+                crate::desat::run(&s, |_| {}).map_err(Rejection::DesaturationFailed)?;
             Ok(RunMetrics::Desaturation(DesatMetrics::from_run(&stats)))
         }
     });
@@ -266,6 +268,7 @@ pub fn base(spec: &CampaignSpec) -> Result<(toml::Table, Attitude), CampaignErro
             field: String::new(),
             value: None,
             message: e.message().to_string(),
+            cause: None,
         })
     })?;
     let dir = spec

@@ -325,7 +325,7 @@ impl Loop<'_> {
 }
 
 /// Why a run stopped.
-#[derive(Debug, thiserror::Error)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum DesatError {
     /// The integrator gave up.
     #[error("integration failed: {0}")]

@@ -3,7 +3,7 @@
 use thiserror::Error;
 
 /// A scenario file is invalid. Displayed as `file:line: field: message`.
-#[derive(Debug, Error, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ScenarioError {
     /// The file's path as given.
     pub file: String,
@@ -16,6 +16,32 @@ pub struct ScenarioError {
     pub value: Option<String>,
     /// What is wrong, with the value.
     pub message: String,
+    /// The typed error behind the message, where one exists (a campaign rejects a draw by it).
+    pub cause: Option<Box<Cause>>,
+}
+
+/// The typed errors a scenario refusal can come from.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum Cause {
+    /// The inertia is no body's.
+    #[error(transparent)]
+    Inertia(#[from] lyra_controller::inertia::InertiaError),
+}
+
+impl ScenarioError {
+    /// This error, caused by `cause`.
+    pub fn caused_by(mut self, cause: impl Into<Cause>) -> Self {
+        self.cause = Some(Box::new(cause.into()));
+        self
+    }
+}
+
+impl std::error::Error for ScenarioError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        self.cause
+            .as_deref()
+            .map(|c| c as &(dyn std::error::Error + 'static))
+    }
 }
 
 impl std::fmt::Display for ScenarioError {

@@ -8,11 +8,11 @@ use lyra_controller::guidance::route::Waypoint;
 use thiserror::Error;
 
 /// Why a GeoJSON route was refused.
-#[derive(Debug, Error, PartialEq)]
+#[derive(Debug, Error)]
 pub enum GeoJsonError {
     /// Not GeoJSON at all (the parser's message, with its line and column).
     #[error("not GeoJSON: {0}")]
-    Parse(String),
+    Parse(#[from] geojson::Error),
     /// A geometry other than a LineString.
     #[error("the geometry is a {0}, not a LineString")]
     NotLineString(String),
@@ -32,9 +32,7 @@ pub enum GeoJsonError {
 /// The waypoints of a LineString, given as the geometry itself, a Feature, or the first
 /// Feature of a FeatureCollection.
 pub fn read_waypoints(text: &str) -> Result<Vec<Waypoint>, GeoJsonError> {
-    let doc: GeoJson = text
-        .parse()
-        .map_err(|e: geojson::Error| GeoJsonError::Parse(e.to_string()))?;
+    let doc: GeoJson = text.parse().map_err(GeoJsonError::Parse)?;
     let geometry = match doc {
         GeoJson::Geometry(g) => Some(g),
         GeoJson::Feature(f) => f.geometry,
@@ -115,25 +113,25 @@ mod tests {
     #[test]
     fn bad_geojson_is_refused_naming_what_is_wrong() {
         let polygon = r#"{"type": "Polygon", "coordinates": [[[0,0],[1,0],[1,1],[0,0]]]}"#;
-        assert_eq!(
+        assert!(matches!(
             read_waypoints(polygon),
-            Err(GeoJsonError::NotLineString("Polygon".into()))
-        );
+            Err(GeoJsonError::NotLineString(kind)) if kind == "Polygon"
+        ));
         assert!(matches!(
             read_waypoints("{nope"),
             Err(GeoJsonError::Parse(_))
         ));
         let text = r#"{"type": "LineString", "coordinates": [[0, 10], [0, 95]]}"#;
         let err = read_waypoints(text).unwrap_err();
-        assert_eq!(
-            err,
-            GeoJsonError::Position {
-                index: 1,
-                position: vec![0.0, 95.0]
-            }
+        assert!(
+            matches!(&err, GeoJsonError::Position { index: 1, position } if position == &[0.0, 95.0]),
+            "{err:?}"
         );
         assert!(err.to_string().contains("position 1"));
         let empty = r#"{"type": "FeatureCollection", "features": []}"#;
-        assert_eq!(read_waypoints(empty), Err(GeoJsonError::NoGeometry));
+        assert!(matches!(
+            read_waypoints(empty),
+            Err(GeoJsonError::NoGeometry)
+        ));
     }
 }

@@ -13,8 +13,8 @@ use crate::error::ScenarioError;
 use crate::observe::tally::RunStats;
 use crate::recording::{Recording, Stream};
 use crate::scenario::{desat, Scenario};
-use crate::simulation::{Ending, Simulation};
-use lyra_plant::Plant;
+use crate::simulation::{BuildError, Ending, Simulation};
+use lyra_plant::{Plant, PlantError};
 use std::path::Path;
 use std::sync::atomic::AtomicUsize;
 use std::sync::Arc;
@@ -66,6 +66,7 @@ pub fn load_file(path: &Path) -> Result<Loaded, ScenarioError> {
         field: String::new(),
         value: None,
         message: format!("cannot read the file: {e}"),
+        cause: None,
     })?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     load_text(&text, &path.display().to_string(), &base)
@@ -84,9 +85,10 @@ pub fn load_text(text: &str, file: &str, base: &Path) -> Result<Loaded, Scenario
 /// Why a validated scenario did not run to its end.
 #[derive(Debug, Error)]
 pub enum RunError {
-    /// The plant could not be built from the scenario (bad input).
-    #[error("{0}")]
-    Plant(String),
+    /// The loop could not be built from the scenario (bad input): its plant, sensors or
+    /// estimator refused their part.
+    #[error(transparent)]
+    Build(#[from] BuildError),
     /// The records would pass the output limit: refused before the run (bad input).
     #[error("the run would record {rows} rows of {columns} columns, about {} on disk, more than the limit of {}: space the records with `{}`, or raise the limit (--max-output, or max_output in Python)", size(*bytes), size(*limit), as_written(field))]
     TooLarge {
@@ -101,9 +103,18 @@ pub enum RunError {
         /// The scenario field that spaces the records (dotted, as errors name fields).
         field: &'static str,
     },
-    /// The simulation stopped with an error.
+    /// The closed loop's plant could not advance (`reason` names the saturation before it).
+    #[error("simulation failed: {reason}")]
+    Failed {
+        /// What the user is told.
+        reason: String,
+        /// The plant's error.
+        #[source]
+        error: PlantError,
+    },
+    /// The desaturation loop stopped with an error.
     #[error("simulation failed: {0}")]
-    Failed(String),
+    Desaturation(#[from] crate::desat::DesatError),
 }
 
 /// A closed-loop run's results.
@@ -222,13 +233,16 @@ pub fn simulate_within(
     let finished = simulate_keeping(loaded, max_output, None, progress)?;
     match &finished {
         Finished::ClosedLoop(r) => {
-            if let Ending::Failed { reason, .. } = &r.ending {
-                return Err(RunError::Failed(reason.clone()));
+            if let Ending::Failed { reason, error, .. } = &r.ending {
+                return Err(RunError::Failed {
+                    reason: reason.clone(),
+                    error: error.clone(),
+                });
             }
         }
         Finished::Desaturation(r) => {
             if let DesatEnding::Failed { error, .. } = &r.ending {
-                return Err(RunError::Failed(error.to_string()));
+                return Err(RunError::Desaturation(error.clone()));
             }
         }
     }
@@ -268,8 +282,7 @@ pub fn simulate_streaming(
                 "record_period",
             )?;
             let (recording, stats, ending) =
-                crate::desat::run_keeping(&s, interrupt.as_deref(), stream, progress)
-                    .map_err(|e| RunError::Failed(e.to_string()))?;
+                crate::desat::run_keeping(&s, interrupt.as_deref(), stream, progress)?;
             let status = match &ending {
                 DesatEnding::Complete => Status::complete(),
                 DesatEnding::Failed { t, error } => Status {
@@ -306,8 +319,7 @@ pub fn simulate_streaming(
                 crate::control::Control::Slew(slew) => slew.report.warnings.clone(),
                 crate::control::Control::ThreeAxis { .. } => Vec::new(),
             };
-            let mut sim =
-                Simulation::from_scenario(*s).map_err(|e| RunError::Plant(e.to_string()))?;
+            let mut sim = Simulation::from_scenario(*s)?;
             let samples = (duration / control_period).round() as u64;
             let rows = samples / sim.record_every.max(1) + 2;
             within(rows, sim.columns().len(), max_output, "output.every")?;

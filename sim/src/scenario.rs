@@ -191,6 +191,7 @@ fn read_file(path: &Path) -> Result<String, ScenarioError> {
         field: String::new(),
         value: None,
         message: format!("cannot read the file: {e}"),
+        cause: None,
     })
 }
 

@@ -267,7 +267,7 @@ impl Simulation {
             )?),
             Some(spec) => AnyPlant::Rapier(Box::new(
                 RapierPlant::new(spec, s.attitude0, s.w0, &s.wheel_momenta0)
-                    .map_err(|e| PlantError::Scene(e.to_string()))?,
+                    .map_err(PlantError::Scene)?,
             )),
         };
         let plant = match (plant, s.friction) {

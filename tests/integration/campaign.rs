@@ -395,3 +395,29 @@ fn an_estimated_campaign_draws_each_runs_sensor_noise() {
     let drawn: Vec<f64> = one.iter().map(|r| r.values[0]).collect();
     assert!(drawn.iter().all(|v| (3.0..=7.0).contains(v)), "{drawn:?}");
 }
+
+/// A non-physical inertia is refused with its typed cause kept as the error's source (what
+/// the campaign classifies a draw by), not only as text.
+#[test]
+fn an_inertia_refusal_keeps_its_typed_cause() {
+    let file =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/peer_basilisk.toml");
+    let text = std::fs::read_to_string(file)
+        .unwrap()
+        .replace("inertia = [2.0, 3.0, 4.0]", "inertia = [1.0, 1.0, 3.0]");
+    let Err(e) = lyra::scenario::Scenario::from_toml(&text, "peer", std::path::Path::new("."))
+    else {
+        panic!("a triangle-violating inertia was accepted");
+    };
+    assert_eq!(e.field, "spacecraft.inertia");
+    let source = std::error::Error::source(&e).expect("a typed cause");
+    assert!(
+        matches!(
+            source.downcast_ref::<lyra::error::Cause>(),
+            Some(lyra::error::Cause::Inertia(
+                lyra::controller::inertia::InertiaError::Triangle(..)
+            ))
+        ),
+        "{source:?}"
+    );
+}

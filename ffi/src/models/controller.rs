@@ -147,7 +147,7 @@ impl ControllerModel {
         let s = slots();
         let v = &self.values;
         let j = Matrix3::from_fn(|r, c| v[s.j + 3 * r + c]);
-        lyra_controller::inertia::validate(&j).map_err(|e| ModelError::Inertia(e.to_string()))?;
+        lyra_controller::inertia::validate(&j)?;
         // The law's own check names the gain; the variable table names K and P in capitals.
         let law = match v[s.law] as i32 {
             0 => ThreeAxisLaw::Quaternion {

@@ -304,7 +304,7 @@ impl Model for PlantModel {
         let s = slots();
         let v = &self.values;
         let j = Matrix3::from_fn(|r, c| v[s.j + 3 * r + c]);
-        lyra_controller::inertia::validate(&j).map_err(|e| ModelError::Inertia(e.to_string()))?;
+        lyra_controller::inertia::validate(&j)?;
         let attitude = self.initial_attitude()?;
         let ia = v[s.wheel_inertia];
         if !(ia.is_finite() && ia > 0.0) {
@@ -361,8 +361,7 @@ impl Model for PlantModel {
                     ));
                 }
                 let spec = rapier_scene(v, j, ia, substeps as usize)?;
-                let r = RapierPlant::new(&spec, attitude, v3(v, s.w0), &[h0.x, h0.y, h0.z])
-                    .map_err(|e| ModelError::Scene(e.to_string()))?;
+                let r = RapierPlant::new(&spec, attitude, v3(v, s.w0), &[h0.x, h0.y, h0.z])?;
                 Some(Box::new(r))
             }
             other => {
@@ -549,8 +548,7 @@ impl Model for PlantModel {
             None => {
                 let v = &self.values;
                 let j = Matrix3::from_fn(|r, c| v[s.j + 3 * r + c]);
-                lyra_controller::inertia::validate(&j)
-                    .map_err(|e| ModelError::Inertia(e.to_string()))?;
+                lyra_controller::inertia::validate(&j)?;
                 RigidBody::new(j)?.derivatives(&self.initial_states()?, &hdot, &m_dist)
             }
         };

@@ -132,7 +132,7 @@ pub struct RapierSpec {
 }
 
 /// Why a Rapier scene is refused. Each names the field.
-#[derive(Debug, Error, PartialEq)]
+#[derive(Clone, Debug, Error, PartialEq)]
 pub enum SceneError {
     /// A zero-length or non-finite wheel axis.
     #[error("wheels[{index}].axis {axis:?} has zero length")]

@@ -54,14 +54,15 @@ pub fn run(
     progress.finish()?;
     let finished = outcome.map_err(|e| match e {
         // The plant refused the scenario's numbers: bad input, as `lyra run` says (exit 2).
-        RunError::Plant(message) => crate::scenario_error(
+        RunError::Build(e) => crate::scenario_error(
             py,
             &lyra_sim::error::ScenarioError {
                 file: source.name(),
                 line: None,
                 field: String::new(),
                 value: None,
-                message,
+                message: e.to_string(),
+                cause: None,
             },
         ),
         too_large @ RunError::TooLarge { field, .. } => crate::scenario_error(
@@ -72,6 +73,7 @@ pub fn run(
                 field: field.to_string(),
                 value: None,
                 message: too_large.to_string(),
+                cause: None,
             },
         ),
         failed => SimulationError::new_err(failed.to_string()),

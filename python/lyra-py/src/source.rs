@@ -150,6 +150,7 @@ fn refused(v: &Bound<'_, PyAny>, field: &str, message: String) -> PyErr {
         field: field.to_string(),
         value: v.repr().ok().map(|r| r.to_string()),
         message,
+        cause: None,
     };
     scenario_error(v.py(), &e)
 }

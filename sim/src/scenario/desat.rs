@@ -182,7 +182,8 @@ pub fn from_toml(text: &str, file: &str) -> Result<DesatScenario, ScenarioError>
 
 fn build(raw: File, loc: &Locator) -> Result<DesatScenario, ScenarioError> {
     let inertia = Matrix3::from_fn(|i, j| raw.spacecraft.inertia[i][j]);
-    validate_inertia(&inertia).map_err(|e| loc.error("spacecraft.inertia", e.to_string()))?;
+    validate_inertia(&inertia)
+        .map_err(|e| loc.error("spacecraft.inertia", e.to_string()).caused_by(e))?;
     let orbit = earth_orbit(loc, "orbit", &raw.orbit)?;
     let period = match orbit {
         lyra_plant::env::orbit::EarthOrbit::Kepler(k) => k.period(),

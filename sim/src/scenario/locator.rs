@@ -21,6 +21,7 @@ impl<'a> Locator<'a> {
                 field: at.and_then(|a| field_at(text, a)).unwrap_or_default(),
                 value: None,
                 message: e.message().to_string(),
+                cause: None,
             }
         })?;
         Ok(Self {
@@ -37,6 +38,7 @@ impl<'a> Locator<'a> {
             field: field.to_string(),
             value: self.value_text(field),
             message,
+            cause: None,
         }
     }
 
@@ -60,6 +62,7 @@ impl<'a> Locator<'a> {
                 .flatten(),
             field,
             message,
+            cause: None,
         }
     }
 
@@ -136,6 +139,7 @@ impl<'a> Locator<'a> {
                             field: path.to_string(),
                             value: Some(f.as_str().to_string()),
                             message: format!("{s} is not a finite number"),
+                            cause: None,
                         });
                     }
                 }

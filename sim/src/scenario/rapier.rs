@@ -303,6 +303,7 @@ pub(super) fn build(
                     "spacecraft.inertia",
                     format!("less the wheels' and the platform's inertia about the centre of mass it is not a body's ({m}): give [[rapier.bus_parts]], or lighter or nearer wheels"),
                 )
+                .caused_by(m)
             })?;
         }
         bus

@@ -106,7 +106,7 @@ pub(super) fn inertia(loc: &Locator, s: &SpacecraftFile) -> Result<Matrix3<f64>,
         InertiaFile::Full(m) => Matrix3::from_fn(|i, k| m[i][k]),
     };
     lyra_controller::inertia::validate(&inertia)
-        .map_err(|e| loc.error("spacecraft.inertia", e.to_string()))?;
+        .map_err(|e| loc.error("spacecraft.inertia", e.to_string()).caused_by(e))?;
     Ok(inertia)
 }
 

@@ -86,11 +86,7 @@ pub(super) fn rapier_scene(
     let bus_mass = positive("rapier_bus_mass", v[s.rapier_bus_mass])?;
     let bus = bus_for_locked_inertia(&j, bus_mass, &mount, &wheels);
     if let MassModel::Explicit { inertia, .. } = &bus {
-        lyra_controller::inertia::validate(inertia).map_err(|e| {
-            ModelError::Inertia(format!(
-                "J less the Rapier wheels' and platform's inertia about the centre of mass is not a body's ({e}): lighter or nearer wheels, or a larger J"
-            ))
-        })?;
+        lyra_controller::inertia::validate(inertia).map_err(ModelError::RapierBus)?;
     }
     Ok(RapierSpec {
         bus,
