@@ -151,6 +151,9 @@ pub struct Scenario {
     pub plant_inertia: Matrix3<f64>,
     /// The Rapier scene, when the scenario picks `plant = "rapier"`.
     pub rapier: Option<lyra_plant::rapier::RapierSpec>,
+    /// That scene as validation built it, at the initial state: the simulation flies this one
+    /// rather than building it again (None: built from `rapier` when the simulation starts).
+    pub rapier_plant: Option<Box<lyra_plant::rapier::RapierPlant>>,
     /// Record every n-th control sample.
     pub record_every: u64,
     /// Write PNG plots.
@@ -270,6 +273,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
     };
     let mut plant_inertia = inertia;
     let mut notes = Vec::new();
+    let mut built_scene = None;
     if let Some(spec) = &scene {
         use lyra_plant::rapier::{MassModel, RapierPlant, SceneError};
         let built = RapierPlant::new(spec, attitude0, w0, &wheel_momenta0).map_err(|e| {
@@ -299,8 +303,12 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
                 "the [rapier] section is ignored: plant = \"analytic\"".to_string()
             });
         }
+        built_scene = Some(built);
     }
     let rapier_spec = scene.filter(|_| raw.plant == rapier::PlantName::Rapier);
+    let rapier_plant = built_scene
+        .filter(|_| raw.plant == rapier::PlantName::Rapier)
+        .map(Box::new);
     let files = knowledge::KnowledgeFiles {
         knowledge: raw.knowledge,
         seed: raw.seed,
@@ -365,6 +373,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         disturbances,
         integrator,
         rapier: rapier_spec,
+        rapier_plant,
         record_every: raw.output.every,
         plots: raw.output.plots,
         notes,

@@ -255,8 +255,10 @@ impl Simulation {
     pub fn from_scenario(s: Scenario) -> Result<Self, BuildError> {
         let (environment, known) = s.torque_sums();
         let wheels = s.wheels;
-        let plant = match &s.rapier {
-            None => AnyPlant::Analytic(AnalyticPlant::new(
+        let plant = match (s.rapier_plant, &s.rapier) {
+            // The scene validation built, flown as it is.
+            (Some(built), _) => AnyPlant::Rapier(built),
+            (None, None) => AnyPlant::Analytic(AnalyticPlant::new(
                 s.plant_inertia,
                 s.attitude0,
                 s.w0,
@@ -265,7 +267,7 @@ impl Simulation {
                 s.wheel_momenta0,
                 s.integrator,
             )?),
-            Some(spec) => AnyPlant::Rapier(Box::new(
+            (None, Some(spec)) => AnyPlant::Rapier(Box::new(
                 RapierPlant::new(spec, s.attitude0, s.w0, &s.wheel_momenta0)
                     .map_err(PlantError::Scene)?,
             )),

@@ -58,6 +58,9 @@ fn rapier_and_analytic_plants_agree_on_a_600_s_slew_with_one_key_swapped() {
             .any(|n| n.contains("[rapier] section is ignored")),
         "{notes:?}"
     );
+    // One build per run: validation builds the scene, and the simulation flies that one.
+    let validated = Scenario::from_toml(&text, "inline.toml", Path::new(".")).unwrap();
+    assert!(validated.rapier_plant.is_some());
     let rapier = run_text(&text);
     let analytic = run_text(&swapped);
     assert_eq!(rapier.columns, analytic.columns);
