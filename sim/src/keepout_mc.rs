@@ -176,6 +176,17 @@ fn wheels(torque: f64) -> WheelArray {
     .expect("three orthogonal wheels with a positive limit are valid")
 }
 
+/// What `array` and the control `period` give the certificate, the wheels at rest.
+fn actuation(array: &WheelArray, period: f64) -> Actuation {
+    Actuation {
+        torque: array.guaranteed_torque(),
+        peak_torque: array.peak_torque(),
+        momentum: array.guaranteed_momentum(&[0.0; 3]),
+        h0: Vector3::zeros(),
+        period,
+    }
+}
+
 /// A spherical ellipse whose nearest point to `target` is `gap` away: foci `c` apart across the
 /// direction `u` from the target, size A = c + `extra`, influence B = A + 10°. Its minor
 /// semi-axis b obeys `cos(A/2) = cos b cos(c/2)`, so its centre sits b + gap from the target.
@@ -292,13 +303,7 @@ fn draw(index: usize, seed: u64) -> Draw {
         height_margin: 0.25,
         escape: Some((5e-3, 5f64.to_radians())),
         duration: MAX_DURATION,
-        actuation: Some(Actuation {
-            torque: array.guaranteed_torque(),
-            peak_torque: array.peak_torque(),
-            momentum: array.guaranteed_momentum(&[0.0; 3]),
-            h0: Vector3::zeros(),
-            period: control_period,
-        }),
+        actuation: Some(actuation(&array, control_period)),
     };
     let gains = GainRequest {
         k_r: Gain::Given(spec.k_r),

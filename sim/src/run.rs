@@ -60,14 +60,7 @@ pub enum Loaded {
 
 /// Read and validate a scenario file of either kind.
 pub fn load_file(path: &Path) -> Result<Loaded, ScenarioError> {
-    let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
-        file: path.display().to_string(),
-        line: None,
-        field: String::new(),
-        value: None,
-        message: format!("cannot read the file: {e}"),
-        cause: None,
-    })?;
+    let text = crate::scenario::read_file(path)?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     load_text(&text, &path.display().to_string(), &base)
 }

@@ -187,7 +187,7 @@ impl Scenario {
 }
 
 /// A scenario or campaign file's text, or an error naming the file.
-fn read_file(path: &Path) -> Result<String, ScenarioError> {
+pub(crate) fn read_file(path: &Path) -> Result<String, ScenarioError> {
     std::fs::read_to_string(path).map_err(|e| ScenarioError {
         file: path.display().to_string(),
         line: None,

@@ -15,11 +15,11 @@
 //! - tight wheels: three orthogonal, each log-uniform in [0.005, 0.02] N·m;
 //! - a control period from 0.1, 0.2 or 0.5 s.
 
-use super::{direction, perpendicular, wheels, Draw, StartKind, MAX_DURATION};
+use super::{actuation, direction, perpendicular, wheels, Draw, StartKind, MAX_DURATION};
 use crate::observe::slew::region_at;
 use crate::scenario::shortest_turn;
 use lyra_controller::keepout::plan::gains::{Gain, GainRequest};
-use lyra_controller::keepout::plan::{Actuation, SlewSpec, ZoneSpec};
+use lyra_controller::keepout::plan::{SlewSpec, ZoneSpec};
 use lyra_controller::keepout::{Region, ZoneMotion};
 use lyra_controller::Attitude;
 use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
@@ -148,13 +148,7 @@ pub(super) fn draw(index: usize, seed: u64) -> Draw {
         height_margin: 0.25,
         escape: None,
         duration: MAX_DURATION,
-        actuation: Some(Actuation {
-            torque: array.guaranteed_torque(),
-            peak_torque: array.peak_torque(),
-            momentum: array.guaranteed_momentum(&[0.0; 3]),
-            h0: Vector3::zeros(),
-            period: control_period,
-        }),
+        actuation: Some(actuation(&array, control_period)),
     };
     Draw {
         zones,
