@@ -58,6 +58,7 @@
 //! damps a gyrostat's nutation: with fast wheels ½ωᵀJω falls while |K| is kept (tested;
 //! BENCHMARKS.md has the figures).
 
+mod build;
 mod inspect;
 mod mass;
 mod scene;
@@ -171,261 +172,25 @@ impl RapierPlant {
         h0: &[f64],
         pivot_allowed: bool,
     ) -> Result<Self, SceneError> {
-        positive("rapier.dt", spec.dt)?;
-        if spec.substeps == 0 {
-            return Err(SceneError::NotPositive {
-                field: "rapier.substeps".into(),
-                value: 0.0,
-            });
-        }
-        if spec.substeps > MAX_SUBSTEPS {
-            return Err(SceneError::TooLarge {
-                field: "rapier.substeps".into(),
-                value: spec.substeps as f64,
-                limit: MAX_SUBSTEPS as f64,
-                why: "each substep re-solves the whole multibody, and the accuracy gained past a few dozen is below Rapier's first-order step error",
-            });
-        }
-        validate_mass("rapier.bus", &spec.bus)?;
-        for (i, w) in spec.wheels.iter().enumerate() {
-            if !(w.axis.iter().all(|x| x.is_finite()) && w.axis.norm() > 1e-12) {
-                return Err(SceneError::ZeroAxis {
-                    index: i,
-                    axis: w.axis.into(),
-                });
-            }
-            let f = |n: &str| format!("wheels[{i}].{n}");
-            positive(f("mass"), w.mass)?;
-            positive(f("axial_inertia"), w.axial_inertia)?;
-            positive(f("transverse_inertia"), w.transverse_inertia)?;
-            if let Some((m, r)) = w.static_imbalance {
-                positive(f("static_imbalance_mass"), m)?;
-                positive(f("static_imbalance_radius"), r)?;
-            }
-            if !w.dynamic_imbalance.is_finite() {
-                return Err(SceneError::Negative {
-                    field: f("dynamic_imbalance"),
-                    value: w.dynamic_imbalance,
-                });
-            }
-        }
+        build::check(spec)?;
         let mut world = PhysicsWorld::new();
         world.gravity = DVec3::ZERO;
         world.integration_parameters.dt = spec.dt;
         world.integration_parameters.num_solver_iterations = spec.substeps;
-
         let q = attitude.scalar_first();
         let rot = DQuat::from_xyzw(q[1], q[2], q[3], q[0]);
-        let pose = Pose::from_parts(DVec3::ZERO, rot);
-        let (bus_mass, bus_colliders) = body_mass(&spec.bus);
-        let mut bus_builder = RigidBodyBuilder::dynamic().pose(pose).can_sleep(false);
-        if bus_colliders.is_empty() {
-            bus_builder = bus_builder.additional_mass_properties(bus_mass);
-        }
-        let bus = world.bodies.insert(bus_builder.build());
-        world.bodies[bus].set_allow_fast_rotation(true);
-        for c in bus_colliders {
-            world
-                .colliders
-                .insert_with_parent(c, bus, &mut world.bodies);
-        }
 
-        // The mount: the bus itself, or a platform on a 6-DoF spring joint.
-        let mut total = bus_mass;
-        let mut mount_frequencies_hz = Vec::new();
-        let (mount, mount_offset, spring) = match &spec.mount {
-            Mount::Rigid => (bus, Vector3::zeros(), None),
-            Mount::Spring {
-                platform,
-                position,
-                linear_stiffness,
-                angular_stiffness,
-                linear_damping,
-                angular_damping,
-            } => {
-                validate_mass("rapier.mount.platform", platform)?;
-                for k in 0..3 {
-                    non_negative(
-                        format!("rapier.mount.linear_stiffness[{k}]"),
-                        linear_stiffness[k],
-                    )?;
-                    non_negative(
-                        format!("rapier.mount.angular_stiffness[{k}]"),
-                        angular_stiffness[k],
-                    )?;
-                    non_negative(
-                        format!("rapier.mount.linear_damping[{k}]"),
-                        linear_damping[k],
-                    )?;
-                    non_negative(
-                        format!("rapier.mount.angular_damping[{k}]"),
-                        angular_damping[k],
-                    )?;
-                }
-                let (pm, pc) = body_mass(platform);
-                let world_pos = rot * dvec(position);
-                let mut b = RigidBodyBuilder::dynamic()
-                    .pose(Pose::from_parts(world_pos, rot))
-                    .can_sleep(false);
-                if pc.is_empty() {
-                    b = b.additional_mass_properties(pm);
-                }
-                let h = world.bodies.insert(b.build());
-                world.bodies[h].set_allow_fast_rotation(true);
-                for c in pc {
-                    world.colliders.insert_with_parent(c, h, &mut world.bodies);
-                }
-                total += pm.transform_by(&Pose::from_parts(dvec(position), DQuat::IDENTITY));
-                mount_frequencies_hz = mount_frequencies(&spec.mount);
-                let joint = GenericJointBuilder::new(JointAxesMask::empty())
-                    .local_anchor1(dvec(position))
-                    .local_anchor2(DVec3::ZERO)
-                    .contacts_enabled(false)
-                    .build();
-                let jh = world
-                    .multibody_joints
-                    .insert(bus, h, joint, true)
-                    .expect("a platform joins the bus's multibody");
-                (
-                    h,
-                    *position,
-                    Some((
-                        jh,
-                        [
-                            linear_stiffness.x,
-                            linear_stiffness.y,
-                            linear_stiffness.z,
-                            angular_stiffness.x,
-                            angular_stiffness.y,
-                            angular_stiffness.z,
-                        ],
-                        [
-                            linear_damping.x,
-                            linear_damping.y,
-                            linear_damping.z,
-                            angular_damping.x,
-                            angular_damping.y,
-                            angular_damping.z,
-                        ],
-                    )),
-                )
-            }
-        };
-        if let Some(f) = mount_frequencies_hz
-            .iter()
-            .copied()
-            .fold(None, |a: Option<f64>, f| Some(a.map_or(f, |a| a.max(f))))
-        {
-            let period = 1.0 / f;
-            if spec.dt > period / 20.0 {
-                return Err(SceneError::StepTooLarge {
-                    dt: spec.dt,
-                    frequency_hz: f,
-                    period,
-                    suggested: period / 20.0,
-                });
-            }
-        }
-
-        let mut wheels = Vec::new();
-        for w in &spec.wheels {
-            let axis = w.axis.normalize();
-            let mp = wheel_mass(w);
-            let in_bus = mount_offset + w.position;
-            let b = RigidBodyBuilder::dynamic()
-                .pose(Pose::from_parts(rot * dvec(&in_bus), rot))
-                .additional_mass_properties(mp)
-                .can_sleep(false)
-                .build();
-            let body = world.bodies.insert(b);
-            world.bodies[body].set_allow_fast_rotation(true);
-            total += mp.transform_by(&Pose::from_parts(dvec(&in_bus), DQuat::IDENTITY));
-            let joint = RevoluteJointBuilder::new(dvec(&axis))
-                .local_anchor1(dvec(&w.position))
-                .local_anchor2(DVec3::ZERO)
-                .contacts_enabled(false);
-            let jh = world
-                .multibody_joints
-                .insert(mount, body, joint, true)
-                .expect("a wheel joins the bus's multibody");
-            let imbalance = w.static_imbalance.map_or(0.0, |(m, r)| m * r * r);
-            wheels.push(WheelLink {
-                body,
-                joint: jh,
-                axis,
-                axial_inertia: w.axial_inertia + imbalance,
-            });
-        }
-
-        let mut scene = vec![crate::SceneBody {
-            name: "bus".into(),
-            parts: proxy_box(&spec.bus),
-        }];
-        if let Mount::Spring { platform, .. } = &spec.mount {
-            scene.push(crate::SceneBody {
-                name: "platform".into(),
-                parts: proxy_box(platform),
-            });
-        }
-        for (i, w) in spec.wheels.iter().enumerate() {
-            // A disc with the wheel's mass and axial inertia: I_a = ½ m r².
-            let radius = (2.0 * w.axial_inertia / w.mass).sqrt();
-            scene.push(crate::SceneBody {
-                name: format!("wheel{}", i + 1),
-                parts: vec![(
-                    PartShape::Cylinder {
-                        axis: w.axis.normalize(),
-                        radius,
-                        half_height: 0.1 * radius,
-                    },
-                    Vector3::zeros(),
-                )],
-            });
-        }
-
-        // The pivot (see `new`): the ground is a fixed body at the world origin, its joint
-        // frame at the centre of mass with the world's axes (so the joint's rates are world
-        // rates, as the free root's are), the bus's frame there turned by the initial attitude.
+        let (bus, mut total) = build::bus(&mut world, spec, rot);
+        let mount = build::mount(&mut world, spec, bus, rot, &mut total)?;
+        let wheels = build::wheels(&mut world, spec, &mount, rot, &mut total);
+        // The pivot (see `new`).
         let pivot_ok = pivot_allowed
             && matches!(spec.mount, Mount::Rigid)
             && spec.wheels.iter().all(|w| w.static_imbalance.is_none());
-        let mut pivot = None;
-        if pivot_ok && !wheels.is_empty() {
-            let com = total.local_com;
-            let ground = world.bodies.insert(RigidBodyBuilder::fixed().build());
-            let joint = GenericJointBuilder::new(JointAxesMask::LOCKED_SPHERICAL_AXES)
-                .local_frame1(Pose::from_parts(rot * com, DQuat::IDENTITY))
-                .local_frame2(Pose::from_parts(com, rot.inverse()))
-                .contacts_enabled(false)
-                .build();
-            let jh = world
-                .multibody_joints
-                .insert(ground, bus, joint, true)
-                .expect("the bus turns on its pivot");
-            pivot = Some(jh);
-        }
-
-        // Zero every DoF's default damping, then set the mount's springs and dampers.
-        let any = wheels
-            .first()
-            .map(|w| w.joint)
-            .or(spring.as_ref().map(|s| s.0));
-        if let Some(h) = any {
-            let (mb, _) = world.multibody_joints.get_mut(h).expect("joint exists");
-            mb.damping_mut().fill(0.0);
-        }
-        let mount_joint = spring.as_ref().map(|s| (s.0, ()));
-        if let Some((jh, k, c)) = spring {
-            let (mb, link) = world.multibody_joints.get_mut(jh).expect("joint exists");
-            let first_dof = mb.link(link).expect("link exists").assembly_id();
-            for axis in 0..6 {
-                mb.link_mut(link)
-                    .expect("link exists")
-                    .joint
-                    .set_spring(axis, k[axis], 0.0);
-                mb.damping_mut()[first_dof + axis] = c[axis];
-            }
-        }
+        let pivot = (pivot_ok && !wheels.is_empty())
+            .then(|| build::pivot(&mut world, bus, total.local_com, rot));
+        let mount_joint = mount.spring.as_ref().map(|s| (s.0, ()));
+        build::damping_and_springs(&mut world, &wheels, mount.spring);
 
         // Initial rates through the generalized velocities: the root's angular DoFs, then
         // each wheel joint's.
@@ -437,7 +202,7 @@ impl RapierPlant {
         let mut plant = Self {
             world,
             bus,
-            mount,
+            mount: mount.body,
             wheels,
             step: spec.dt,
             inertia,
@@ -447,9 +212,9 @@ impl RapierPlant {
             t: 0.0,
             steps: 0,
             drive: spec.drive,
-            mount_frequencies_hz,
+            mount_frequencies_hz: mount.frequencies_hz,
             mount_joint,
-            scene,
+            scene: build::scene_bodies(spec),
             pivot,
             friction: None,
         };
