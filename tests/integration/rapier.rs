@@ -79,7 +79,7 @@ fn rapier_and_analytic_plants_agree_on_a_600_s_slew_with_one_key_swapped() {
 }
 
 /// At Rapier's defaults (no `dt` or `substeps` keys), a 90° slew agrees with the analytic
-/// plant to 1e-4 rad, with the wheels at the centre and with them 0.4–0.5 m from it, balanced
+/// plant to 1e-4 rad over its first 300 s (the transient, where the gap peaks), with the wheels at the centre and with them 0.4–0.5 m from it, balanced
 /// or with a static imbalance of 0.1 g at 5 cm each (a force the analytic plant does not have,
 /// at the slew's wheel rates of a few rad/s a small one). The locked inertia about the centre
 /// of mass is the analytic plant's in every case ([`lyra_plant::rapier::bus_for_locked_inertia`]).
@@ -87,7 +87,8 @@ fn rapier_and_analytic_plants_agree_on_a_600_s_slew_with_one_key_swapped() {
 fn rapier_defaults_fly_a_90_deg_slew_and_offset_wheels_within_1e_4_rad_of_the_analytic_plant() {
     let base = std::fs::read_to_string(scenario("rapier_slew.toml"))
         .unwrap()
-        .replacen("angle_deg = 60.0", "angle_deg = 90.0", 1);
+        .replacen("angle_deg = 60.0", "angle_deg = 90.0", 1)
+        .replacen("duration = 600.0", "duration = 300.0", 1);
     let analytic = run_text(&base.replacen("plant = \"rapier\"", "plant = \"analytic\"", 1));
     let wheels = |imbalance: &str| {
         [[0.45, 0.1, 0.0], [0.0, -0.4, 0.2], [0.1, 0.0, 0.5]]
