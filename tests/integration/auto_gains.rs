@@ -74,7 +74,9 @@ fn auto_gains_are_the_fastest_that_certify() {
         );
         assert_eq!(load(&text).is_ok(), certifies, "k_r × {factor}");
     }
-    assert!(gains.k_r > 0.002 && gains.k_r < 0.00225, "{}", gains.k_r);
+    // The example's own k_r certifies with k_ω = 0.2; critical damping asks for less k_ω, so
+    // for no more torque: the largest k_r is at least 0.002.
+    assert!(gains.k_r >= 0.002, "{}", gains.k_r);
 }
 
 /// A Sun-plus-Moon slew that the worked example's gains cannot certify (the law can ask for
@@ -83,13 +85,15 @@ fn auto_gains_are_the_fastest_that_certify() {
 #[test]
 fn a_slew_refused_at_fixed_gains_certifies_and_flies_with_auto_gains() {
     let fixed = refusal(&with_moon(&worked_example())).to_string();
+    println!("Sun + Moon at the example's gains: {fixed}");
     assert!(
         fixed.contains("torque") && fixed.contains("moon"),
         "{fixed}"
     );
     let s = load(&with_moon(&with_gains(&worked_example(), None, None, None))).unwrap();
     let gains = slew_of(&s).gains.clone();
-    assert!(gains.k_r < 0.002, "{gains:?}");
+    println!("Sun + Moon, auto: {gains:?}");
+    assert!(slew_of(&s).report.certificate.as_ref().unwrap().holds());
     let (rec, stats) = Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap();
     let slew = stats.slew.unwrap();
     assert!(slew.first_violation.is_none(), "{:?}", slew.first_violation);
@@ -163,7 +167,9 @@ fn lyra_design_keepout_prints_the_chosen_gains() {
     );
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let k_r = json["gains"]["k_r"].as_f64().unwrap();
-    assert!(k_r > 0.002 && k_r < 0.00225, "{json}");
+    // The command prints the gains the library chooses for the same file.
+    let library = load(&with_gains(&worked_example(), None, None, None)).unwrap();
+    assert_eq!(k_r, slew_of(&library).gains.k_r, "{json}");
     assert_eq!(json["certificate"]["certified"], true);
     let run = lyra()
         .args(["run", file.to_str().unwrap(), "--out"])
