@@ -30,6 +30,8 @@
 //! relative to the body, in body axes.
 
 use nalgebra::{Matrix3, Quaternion, Rotation3, Unit, UnitQuaternion, Vector3, Vector4};
+#[cfg(not(feature = "std"))]
+use num_traits::Float as _;
 
 /// A unit vector perpendicular to `n` (non-zero), the same one every time: `n × x`, or
 /// `n × y` when n lies near x.
@@ -384,7 +386,7 @@ mod tests {
     /// components (passive reading of an active turn).
     #[test]
     fn sign_convention_of_a_positive_turn() {
-        let att = Attitude::from_axis_angle(&Vector3::z(), std::f64::consts::FRAC_PI_2).unwrap();
+        let att = Attitude::from_axis_angle(&Vector3::z(), core::f64::consts::FRAC_PI_2).unwrap();
         let x_in_body = att.to_body(&Vector3::x());
         assert!((x_in_body - Vector3::new(0.0, -1.0, 0.0)).norm() < 1e-15);
         let [q0, _, _, q3] = att.scalar_first();

@@ -62,7 +62,7 @@ impl AxisLoop {
             Damping::Over | Damping::Critical => base,
             Damping::Under => {
                 let sq = (-self.discriminant()).sqrt();
-                base * coth(std::f64::consts::PI * self.k_w / (2.0 * sq))
+                base * coth(core::f64::consts::PI * self.k_w / (2.0 * sq))
             }
         }
     }
@@ -71,7 +71,7 @@ impl AxisLoop {
     pub fn rate_bound(&self, m_max: f64) -> f64 {
         let (j, ka, kw) = (self.inertia, self.k_a, self.k_w);
         match self.damping() {
-            Damping::Critical => 4.0 * m_max / (std::f64::consts::E * kw),
+            Damping::Critical => 4.0 * m_max / (core::f64::consts::E * kw),
             Damping::Over => {
                 let sd = self.discriminant().sqrt();
                 2.0 * m_max / (2.0 * j * ka).sqrt() * ((kw + sd) / (kw - sd)).powf(-kw / (2.0 * sd))
@@ -80,7 +80,7 @@ impl AxisLoop {
                 let sq = (-self.discriminant()).sqrt();
                 m_max / (2.0 * j * ka).sqrt()
                     * (-kw / sq * (kw / (8.0 * ka * j).sqrt()).acos()).exp()
-                    * (1.0 + coth(std::f64::consts::PI * kw / (2.0 * sq)))
+                    * (1.0 + coth(core::f64::consts::PI * kw / (2.0 * sq)))
             }
         }
     }
@@ -142,8 +142,8 @@ pub fn bounds(inertia: [f64; 3], k_a: f64, k_w: f64, m_max: f64) -> Bounds {
         k_w,
     };
     Bounds {
-        attitude_rad: std::array::from_fn(|i| axis(i).attitude_bound(m_max)),
-        rate_rad_s: std::array::from_fn(|i| axis(i).rate_bound(m_max)),
+        attitude_rad: core::array::from_fn(|i| axis(i).attitude_bound(m_max)),
+        rate_rad_s: core::array::from_fn(|i| axis(i).rate_bound(m_max)),
     }
 }
 

@@ -5,7 +5,7 @@
 //! ∂τ/∂p and ∂²τ/∂p² at every instant. Writing a route once over [`Jet`] gives all of them
 //! exactly, for the built-in route (3.10) and any user route alike; no finite differences.
 
-use std::ops::{Add, Div, Mul, Neg, Sub};
+use core::ops::{Add, Div, Mul, Neg, Sub};
 
 /// `(f, f', f'', f''')` at one point.
 #[derive(Clone, Copy, Debug, PartialEq)]

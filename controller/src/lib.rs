@@ -3,12 +3,22 @@
 //!
 //! Pure computation: no I/O, and no allocation on the per-sample path.
 //!
+//! Without the `std` feature (on by default) the crate is `#![no_std]` with no allocator and
+//! holds the sample path only: [`attitude`], [`three_axis`], [`wheels`], [`step`], [`mekf`],
+//! [`estimator`], the keep-out law on a given plan ([`keepout`]), fixed references
+//! ([`guidance`]) and [`inertia`]; the `libm` feature then supplies f64's square root and
+//! trigonometry. The planners (keep-out heights and certificate, saddle search, desaturation,
+//! routes), [`bounds`] and [`solar_pressure`] need `std`: they run before the loop, never in
+//! a step.
+//!
 //! - [`attitude`]: frames, quaternion order and sign conventions for all of lyra;
 //! - [`three_axis`]: the DCM (1.5), quaternion (1.6) and MRP tracking laws;
 //! - [`wheels`]: the wheel realisation (1.7)–(1.8) with limits and distribution;
 //! - [`bounds`]: accuracy under bounded disturbance (sec. 1.5–1.6) and gain design;
 //! - [`keepout`]: keep-out cones and the slew law of sec. 2.4 (errata 1 sign);
 //! - [`mekf`]: the attitude and gyro-bias estimator (multiplicative EKF), allocation-free;
+//! - [`estimator`]: the MEKF fed by the gyro, with the tracker samples in flight;
+//! - [`clock`]: when two sums of periods stand for one instant;
 //! - [`single_axis`]: single-axis pointing, the standard (2.3) and half-angle (2.4) laws;
 //! - [`guidance`]: references over time;
 //! - [`inertia`]: admissibility of an inertia tensor;
@@ -21,14 +31,21 @@
 //! (`scripts/cli-us-per-step.sh` against a build without them). Within the other crates the
 //! compiler inlines on its own, and they carry no such attributes.
 
+#![cfg_attr(not(feature = "std"), no_std)]
+
 pub mod attitude;
+#[cfg(feature = "std")]
 pub mod bounds;
+pub mod clock;
+pub mod estimator;
 pub mod guidance;
 pub mod inertia;
+#[cfg(feature = "std")]
 pub mod jet;
 pub mod keepout;
 pub mod mekf;
 pub mod single_axis;
+#[cfg(feature = "std")]
 pub mod solar_pressure;
 pub mod step;
 pub mod three_axis;

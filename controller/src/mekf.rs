@@ -43,6 +43,8 @@
 
 use crate::attitude::{skew, Attitude};
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+#[cfg(not(feature = "std"))]
+use num_traits::Float as _;
 
 /// The gyro's noise, as the filter assumes it (Allan-deviation conventions: ARW `N` gives
 /// σ(τ) = N/√τ, RRW `K` gives σ(τ) = K√(τ/3)).

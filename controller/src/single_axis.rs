@@ -20,6 +20,8 @@
 use crate::attitude::{perpendicular, Attitude};
 use crate::three_axis::BodyState;
 use nalgebra::{Matrix3, Unit, Vector3};
+#[cfg(not(feature = "std"))]
+use num_traits::Float as _;
 
 /// The reference of single-axis pointing at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -118,7 +120,7 @@ impl SingleAxisLaw {
                     // k_m/(2√2) · √2 · dir.
                     (dir * (0.5 * k_m), potential, k_w, true)
                 } else {
-                    let s = std::f64::consts::SQRT_2;
+                    let s = core::f64::consts::SQRT_2;
                     (
                         cross * (k_m / (2.0 * s) / (1.0 + e0).sqrt()),
                         potential,
@@ -295,7 +297,7 @@ mod tests {
     #[test]
     fn half_angle_law_pushes_off_the_antipode_where_the_standard_law_rests() {
         // Body z axis pointing along inertial −z: turn 180° about x. Reference fixed at +z.
-        let at_antipode = Attitude::from_axis_angle(&Vector3::x(), std::f64::consts::PI).unwrap();
+        let at_antipode = Attitude::from_axis_angle(&Vector3::x(), core::f64::consts::PI).unwrap();
         let fixed = AxisReference {
             n_ref: Vector3::z(),
             dn_ref: Vector3::zeros(),

@@ -32,6 +32,8 @@
 
 use crate::attitude::{skew, Attitude};
 use nalgebra::{Matrix3, Vector3};
+#[cfg(not(feature = "std"))]
+use num_traits::Float as _;
 use thiserror::Error;
 
 /// The body's kinematic state as the controller sees it.

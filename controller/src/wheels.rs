@@ -16,7 +16,10 @@
 //!
 //! Each limit that changed the command is flagged in [`Realisation`], so a run can count them.
 
+use arrayvec::ArrayVec;
 use nalgebra::{Matrix3, Vector3};
+#[cfg(not(feature = "std"))]
+use num_traits::Float as _;
 use thiserror::Error;
 
 /// How the smallest realisable wheel torque acts.
@@ -58,16 +61,22 @@ pub enum WheelError {
     NotSpanning { count: usize, sigma_min: f64 },
     #[error("{field} = {value} must be positive")]
     BadArrayLimit { field: &'static str, value: f64 },
+    #[error("{count} wheels: an array holds at most {MAX_WHEELS}")]
+    TooMany { count: usize },
 }
+
+/// The most wheels an array holds: the array is a fixed-size value, so that the realisation
+/// needs no allocation.
+pub const MAX_WHEELS: usize = 8;
 
 /// A set of N ≥ 3 wheels with its limits and its minimum-norm distribution matrix.
 #[derive(Clone, Debug)]
 pub struct WheelArray {
-    wheels: Vec<Wheel>,
+    wheels: ArrayVec<Wheel, MAX_WHEELS>,
     /// Rows of Aᵀ(AAᵀ)⁻¹, one per wheel.
-    distribution: Vec<Vector3<f64>>,
+    distribution: ArrayVec<Vector3<f64>, MAX_WHEELS>,
     /// 1 / max_torque per wheel (0 for unlimited wheels).
-    inverse_torque_limits: Vec<f64>,
+    inverse_torque_limits: ArrayVec<f64, MAX_WHEELS>,
     /// M0, the bound on |Ḣ|, N·m.
     body_torque_limit: f64,
     minimum: MinimumTorque,
@@ -97,7 +106,7 @@ impl WheelArray {
     /// - `body_torque_limit`: M0 in N·m (`f64::INFINITY` for none);
     /// - `minimum`: the smallest realisable torque per wheel.
     pub fn new(
-        wheels: Vec<Wheel>,
+        wheels: &[Wheel],
         body_torque_limit: f64,
         minimum: MinimumTorque,
     ) -> Result<Self, WheelError> {
@@ -118,8 +127,13 @@ impl WheelArray {
             }
             _ => {}
         }
-        let mut normalised = Vec::with_capacity(wheels.len());
-        for (index, w) in wheels.into_iter().enumerate() {
+        if wheels.len() > MAX_WHEELS {
+            return Err(WheelError::TooMany {
+                count: wheels.len(),
+            });
+        }
+        let mut normalised = ArrayVec::<Wheel, MAX_WHEELS>::new();
+        for (index, w) in wheels.iter().enumerate() {
             let n = w.axis.norm();
             if !n.is_finite() || n < 1e-9 {
                 return Err(WheelError::ZeroAxis {
@@ -143,7 +157,7 @@ impl WheelArray {
             }
             normalised.push(Wheel {
                 axis: w.axis / n,
-                ..w
+                ..*w
             });
         }
         let aat: Matrix3<f64> = normalised.iter().map(|w| w.axis * w.axis.transpose()).sum();
@@ -176,16 +190,13 @@ impl WheelArray {
         max_momentum: f64,
         minimum: MinimumTorque,
     ) -> Result<Self, WheelError> {
-        let wheels = [Vector3::x(), Vector3::y(), Vector3::z()]
-            .into_iter()
-            .map(|axis| Wheel {
-                axis,
-                axial_inertia,
-                max_torque,
-                max_momentum,
-            })
-            .collect();
-        Self::new(wheels, max_torque, minimum)
+        let wheels = [Vector3::x(), Vector3::y(), Vector3::z()].map(|axis| Wheel {
+            axis,
+            axial_inertia,
+            max_torque,
+            max_momentum,
+        });
+        Self::new(&wheels, max_torque, minimum)
     }
 
     /// The wheels, axes normalised.
@@ -388,7 +399,7 @@ mod tests {
         let b = beta_deg.to_radians();
         let wheels = (0..4)
             .map(|k| {
-                let az = std::f64::consts::FRAC_PI_2 * k as f64;
+                let az = core::f64::consts::FRAC_PI_2 * k as f64;
                 Wheel {
                     axis: Vector3::new(b.cos() * az.cos(), b.cos() * az.sin(), b.sin()),
                     axial_inertia: 0.05,
@@ -396,8 +407,8 @@ mod tests {
                     max_momentum: 10.0,
                 }
             })
-            .collect();
-        WheelArray::new(wheels, m0, MinimumTorque::None).unwrap()
+            .collect::<Vec<_>>();
+        WheelArray::new(&wheels, m0, MinimumTorque::None).unwrap()
     }
 
     #[test]
@@ -551,7 +562,7 @@ mod tests {
         };
         assert!(matches!(
             WheelArray::new(
-                vec![w(Vector3::x()), w(Vector3::zeros()), w(Vector3::z())],
+                &[w(Vector3::x()), w(Vector3::zeros()), w(Vector3::z())],
                 1.0,
                 MinimumTorque::None
             ),
@@ -559,7 +570,7 @@ mod tests {
         ));
         assert!(matches!(
             WheelArray::new(
-                vec![
+                &[
                     w(Vector3::x()),
                     w(Vector3::y()),
                     w(Vector3::new(1.0, 1.0, 0.0))
@@ -571,7 +582,7 @@ mod tests {
         ));
         assert!(matches!(
             WheelArray::new(
-                vec![w(Vector3::x()), w(Vector3::y())],
+                &[w(Vector3::x()), w(Vector3::y())],
                 1.0,
                 MinimumTorque::None
             ),

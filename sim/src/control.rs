@@ -153,7 +153,7 @@ impl Slew {
                 .map(|s| {
                     (
                         s.direction.into_inner().into(),
-                        self.law.zones[s.zone].name.clone(),
+                        self.law.zones[s.zone].name.to_string(),
                         s.stable,
                     )
                 })

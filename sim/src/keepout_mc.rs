@@ -162,14 +162,12 @@ fn inertia() -> Matrix3<f64> {
 
 fn wheels(torque: f64) -> WheelArray {
     WheelArray::new(
-        (0..3)
-            .map(|k| Wheel {
-                axis: Vector3::ith(k, 1.0),
-                axial_inertia: 0.0796,
-                max_torque: torque,
-                max_momentum: 5.0,
-            })
-            .collect(),
+        &[0, 1, 2].map(|k| Wheel {
+            axis: Vector3::ith(k, 1.0),
+            axial_inertia: 0.0796,
+            max_torque: torque,
+            max_momentum: 5.0,
+        }),
         torque,
         MinimumTorque::None,
     )
@@ -329,6 +327,7 @@ fn planning_reason(e: &PlanError) -> &'static str {
         PlanError::TargetInside { .. } => "target_inside",
         PlanError::MergeTooLarge { .. } | PlanError::Merged(_) => "merge",
         PlanError::NoPath => "no_path",
+        PlanError::TooManyZones { .. } | PlanError::TooManySaddles { .. } => "capacity",
     }
 }
 

@@ -15,10 +15,11 @@ use crate::scenario::KnowledgeSpec;
 use crate::sensors::{
     intervals_needed, stream, Gyro, GyroSpec, SensorError, StarTracker, KEPT_INTERVALS,
 };
+use lyra_controller::estimator::{Estimator, EstimatorError, TrackerSample, MAX_IN_FLIGHT};
 use lyra_controller::mekf::{Estimate, Mekf, MekfError};
 use lyra_controller::{Attitude, BodyState};
 use lyra_plant::PlantError;
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 use rand::RngExt;
 use rand_distr::StandardNormal;
 use serde::Serialize;
@@ -46,6 +47,12 @@ pub enum KnowledgeError {
         latency: f64,
         /// The intervals kept.
         kept: usize,
+    },
+    /// The trackers' samples in flight are more than the estimator's queue holds.
+    #[error("star_tracker latencies: {needed} samples can be in flight at once, more than the {MAX_IN_FLIGHT} the estimator queues")]
+    InFlight {
+        /// The samples that can be in flight.
+        needed: usize,
     },
 }
 
@@ -76,25 +83,18 @@ struct Tracker {
     last: Option<(f64, f64, Option<Attitude>)>,
 }
 
-struct Pending {
-    tracker: usize,
-    arrival: f64,
-    epoch: f64,
-    seen: Option<Attitude>,
-}
-
 /// The loop's knowledge: sensors, the filter, and what is in flight between them.
 pub struct Knowledge {
     gyro: Gyro,
     trackers: Vec<Tracker>,
-    filter: Mekf<KEPT_INTERVALS>,
+    /// The flight computer's side: the filter and the tracker samples in flight.
+    estimator: Estimator<KEPT_INTERVALS>,
     /// The next gyro sample's index (at `next_gyro · period`).
     next_gyro: u64,
     /// The true attitude at the last gyro sample.
     at_last_gyro: Attitude,
-    /// The last gyro reading, rad/s.
-    reading: Vector3<f64>,
-    pending: Vec<Pending>,
+    /// Tracker samples the estimator's queue had no room for.
+    queue_refused: u64,
     seed: u64,
     sum_err2: f64,
     counted: u64,
@@ -125,6 +125,17 @@ impl Knowledge {
         };
         let mut gyro = Gyro::new(gyro_spec, stream(spec.seed, STREAM_GYRO, 0))?;
         let tracker_rates: f64 = spec.trackers.iter().map(|t| t.rate_hz).sum();
+        // A sample waits from its epoch until the gyro sample at or after its arrival.
+        let in_flight: f64 = spec
+            .trackers
+            .iter()
+            .map(|t| ((t.latency + 1.0 / spec.gyro.rate_hz) * t.rate_hz).ceil() + 1.0)
+            .sum();
+        if in_flight > MAX_IN_FLIGHT as f64 {
+            return Err(KnowledgeError::InFlight {
+                needed: in_flight as usize,
+            });
+        }
         let mut trackers = Vec::with_capacity(spec.trackers.len());
         for (i, t) in spec.trackers.iter().enumerate() {
             // A sample is re-flown from the interval holding its epoch, which must still be
@@ -168,11 +179,10 @@ impl Knowledge {
         Ok(Self {
             gyro,
             trackers,
-            filter,
+            estimator: Estimator::new(filter, reading),
             next_gyro: 1,
             at_last_gyro: truth.attitude,
-            reading,
-            pending: Vec::new(),
+            queue_refused: 0,
             seed: spec.seed,
             sum_err2: 0.0,
             counted: 0,
@@ -184,22 +194,17 @@ impl Knowledge {
     /// What the controller sees of the true state `truth`: the estimate's attitude and rate,
     /// and the wheels' momentum as it is.
     pub fn seen(&self, truth: &BodyState) -> BodyState {
-        let e = self.filter.estimate();
-        BodyState {
-            attitude: e.attitude,
-            w: self.reading - e.bias,
-            h: truth.h,
-        }
+        self.estimator.seen(truth.h)
     }
 
     /// The filter's estimate now.
     pub fn estimate(&self) -> &Estimate {
-        self.filter.estimate()
+        self.estimator.estimate()
     }
 
     /// The last gyro reading, rad/s.
     pub fn gyro_reading(&self) -> Vector3<f64> {
-        self.reading
+        self.estimator.reading()
     }
 
     /// The gyro's true bias now, rad/s.
@@ -268,12 +273,17 @@ impl Knowledge {
                     if seen.is_none() {
                         self.stats.blinded_samples += 1;
                     }
-                    self.pending.push(Pending {
+                    let sample = TrackerSample {
                         tracker: i,
-                        arrival: epoch + tr.sensor.latency(),
                         epoch,
-                        seen,
-                    });
+                        arrival: epoch + tr.sensor.latency(),
+                        attitude: seen,
+                        covariance: tr.sensor.covariance(),
+                    };
+                    // `new` sized the queue for every sample the latencies keep in flight.
+                    if let Err(EstimatorError::Full) = self.estimator.receive(sample) {
+                        self.queue_refused += 1;
+                    }
                     tr.next += 1;
                 }
             }
@@ -286,48 +296,19 @@ impl Knowledge {
         }
     }
 
-    /// The gyro sample at `t`, the filter's propagation, and the tracker samples that arrived,
-    /// in epoch order. A sample whose epoch lies inside this gyro interval is applied by
-    /// propagating to its epoch, updating there and propagating on (the same numbers as a late
-    /// update's re-flight, for one propagation less); one from an earlier interval is re-flown.
+    /// The gyro sample at `t`, taken by the estimator with the tracker samples that arrived
+    /// (`lyra_controller::estimator`); each tracker's view holds the last of its own.
     fn gyro_sample(&mut self, t: f64, dt: f64, state: &BodyState) {
-        self.reading = self.gyro.sample(&self.at_last_gyro, &state.attitude, dt);
+        let reading = self.gyro.sample(&self.at_last_gyro, &state.attitude, dt);
         self.at_last_gyro = state.attitude;
         self.next_gyro += 1;
-        self.pending.sort_by(|a, b| a.epoch.total_cmp(&b.epoch));
-        let mut k = 0;
-        while k < self.pending.len() {
-            if self.pending[k].arrival > t && !same_time(self.pending[k].arrival, t) {
-                k += 1;
-                continue;
-            }
-            let p = self.pending.remove(k);
-            let tracker = &mut self.trackers[p.tracker];
-            tracker.last = Some((p.arrival, p.epoch, p.seen));
-            let Some(seen) = p.seen else { continue };
-            let r: Matrix3<f64> = tracker.sensor.covariance();
-            let now = self.filter.estimate().t;
-            let epoch = if same_time(p.epoch, t) {
-                t
-            } else {
-                p.epoch.min(t)
-            };
-            let applied = if epoch > now && !same_time(epoch, now) {
-                self.filter
-                    .propagate(epoch, &self.reading)
-                    .and_then(|_| self.filter.update(&seen, epoch, &r))
-            } else {
-                self.filter.update(&seen, epoch, &r)
-            };
-            match applied {
-                Ok(_) => self.stats.tracker_samples += 1,
-                Err(_) => self.stats.refused_samples += 1,
-            }
-        }
-        // The clock's own time, so that every control sample finds the filter on it.
-        if self.filter.estimate().t < t && !same_time(self.filter.estimate().t, t) {
-            let _ = self.filter.propagate(t, &self.reading);
-        }
+        let trackers = &mut self.trackers;
+        self.estimator.gyro_sample(t, reading, |s| {
+            trackers[s.tracker].last = Some((s.arrival, s.epoch, s.attitude));
+        });
+        let counts = self.estimator.counts();
+        self.stats.tracker_samples = counts.taken;
+        self.stats.refused_samples = counts.refused + self.queue_refused;
         if self.stats.tracker_samples > 0 {
             let err = state
                 .attitude

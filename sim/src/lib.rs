@@ -19,7 +19,7 @@
 pub mod actuation;
 pub mod answers;
 pub mod campaign;
-pub mod clock;
+pub use lyra_controller::clock;
 pub mod control;
 pub mod desat;
 pub mod error;

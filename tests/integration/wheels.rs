@@ -59,7 +59,7 @@ fn torque_and_momentum_limits_hold_at_every_sample() {
 fn pyramid_of_four_wheels_moves_the_body_like_three_orthogonal_wheels() {
     let b = 35.26f64.to_radians();
     let pyramid = WheelArray::new(
-        (0..4)
+        &(0..4)
             .map(|k| {
                 let az = std::f64::consts::FRAC_PI_2 * k as f64;
                 Wheel {
@@ -69,7 +69,7 @@ fn pyramid_of_four_wheels_moves_the_body_like_three_orthogonal_wheels() {
                     max_momentum: f64::INFINITY,
                 }
             })
-            .collect(),
+            .collect::<Vec<_>>(),
         f64::INFINITY,
         MinimumTorque::None,
     )

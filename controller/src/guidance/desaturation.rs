@@ -36,9 +36,9 @@ pub mod transition;
 use crate::attitude::Attitude;
 use crate::solar_pressure::TwoPanelModel;
 use crate::three_axis::Reference;
+use core::f64::consts::FRAC_PI_2;
 use nalgebra::{Matrix3, Unit, Vector3};
 use solver::{Problem, Solution};
-use std::f64::consts::FRAC_PI_2;
 use thiserror::Error;
 
 /// Which solution of (4.9) the planner uses.

@@ -3,12 +3,16 @@
 //! Chapter 1 needs simple profiles ([`profiles`]); chapters 3 and 4 add `route` and
 //! `desaturation` beside them, each producing [`Reference`]s through the same trait.
 
+#[cfg(feature = "std")]
 pub mod desaturation;
 pub mod profiles;
+#[cfg(feature = "std")]
 pub mod route;
 
 use crate::three_axis::Reference;
+#[cfg(feature = "std")]
 use crate::Attitude;
+#[cfg(feature = "std")]
 use nalgebra::Vector3;
 
 /// Anything that gives the three-axis reference B(t), ω_ref(t), ω̇_ref(t).
@@ -25,10 +29,12 @@ pub trait ReferenceGenerator: Send + Sync {
         None
     }
     /// Output columns this reference adds (chapter 3: the ground point, deviations, …).
+    #[cfg(feature = "std")]
     fn columns(&self) -> Vec<String> {
         Vec::new()
     }
     /// Their values at time t for the actual attitude and body rate (rad/s): exactly
     /// `columns().len()` values pushed onto `out`.
+    #[cfg(feature = "std")]
     fn record(&self, _t: f64, _attitude: &Attitude, _w: &Vector3<f64>, _out: &mut Vec<f64>) {}
 }

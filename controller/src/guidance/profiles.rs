@@ -5,6 +5,8 @@ use super::ReferenceGenerator;
 use crate::attitude::Attitude;
 use crate::three_axis::Reference;
 use nalgebra::{Unit, Vector3};
+#[cfg(not(feature = "std"))]
+use num_traits::Float as _;
 
 /// Hold a fixed inertial attitude.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -54,7 +56,7 @@ pub struct AxisProfile {
 impl ReferenceGenerator for AxisProfile {
     fn at(&self, t: f64) -> Reference {
         let (angle, rate, acc) = if self.amplitude != 0.0 {
-            let w = 2.0 * std::f64::consts::PI / self.period;
+            let w = 2.0 * core::f64::consts::PI / self.period;
             let (s, c) = (w * t).sin_cos();
             (
                 self.rate * t + self.amplitude * s,

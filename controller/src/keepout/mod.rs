@@ -29,15 +29,22 @@
 //! M_add adds `(ω, M_add)`; it acts only while V is below the gate [`plan`] sets, so V stays
 //! below every zone's interior value.
 
+#[cfg(feature = "std")]
 pub mod plan;
 pub mod saddle;
+#[cfg(feature = "std")]
 pub mod screen;
 pub mod zone;
 
 use crate::attitude::Attitude;
+use arrayvec::ArrayVec;
 use nalgebra::{Matrix3, Unit, Vector3};
-pub use saddle::{Escape, Saddle};
-pub use zone::{Region, Zone, ZoneError, ZoneMotion};
+pub use saddle::{Escape, Saddle, MAX_SADDLES};
+pub use zone::{Region, Zone, ZoneError, ZoneMotion, ZONE_NAME_LEN};
+
+/// The most zones a law holds, after merging: the law is a fixed-size value, so that its
+/// sample needs no allocation.
+pub const MAX_ZONES: usize = 8;
 
 /// The sign of the potential-gradient term.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -61,7 +68,7 @@ pub struct KeepOutLaw {
     /// The target n_ref, unit, inertial axes.
     pub target: Unit<Vector3<f64>>,
     /// The zones the potential is built from (after any merging).
-    pub zones: Vec<Zone>,
+    pub zones: ArrayVec<Zone, MAX_ZONES>,
     /// The saddle-escape torque, if enabled.
     pub escape: Option<Escape>,
     /// The gradient term's sign (always [`GradientSign::Derived`] outside tests).
@@ -172,7 +179,9 @@ mod tests {
                 k_w: 0.2,
                 body_axis: Vector3::z_axis(),
                 target: Vector3::z_axis(),
-                zones: vec![Zone::new("cone", cone, height, None).unwrap()],
+                zones: [Zone::new("cone", cone, height, None).unwrap()]
+                    .into_iter()
+                    .collect(),
                 escape: None,
                 gradient_sign: GradientSign::Derived,
             },
@@ -255,10 +264,12 @@ mod tests {
         let cone = Region::cone(Vector3::new(-0.2, 1.0, 0.1), 0.3, 0.6).unwrap();
         let motion = ZoneMotion::new(Vector3::z(), 0.02).unwrap();
         let (mut law, j) = worked_example(1.0);
-        law.zones = vec![
+        law.zones = [
             Zone::new("e", ellipse, 3.0, None).unwrap(),
             Zone::new("c", cone, 2.0, Some(motion)).unwrap(),
-        ];
+        ]
+        .into_iter()
+        .collect();
         let mut checked = 0;
         for k in 0..200 {
             let a = k as f64 * 0.731;

@@ -61,8 +61,9 @@ pub use certify::{Actuation, Certificate, Failure};
 
 use super::saddle::{self, Antipode, Escape, Saddle};
 use super::zone::{self, Region, Zone, ZoneError, ZoneMotion};
-use super::{GradientSign, KeepOutLaw};
+use super::{GradientSign, KeepOutLaw, MAX_ZONES, ZONE_NAME_LEN};
 use crate::attitude::Attitude;
+use arrayvec::{ArrayString, ArrayVec};
 use geometry::{influences_meet, narrowed, path_exists, ring_angle, RING_KEEP};
 use nalgebra::{Matrix3, Unit, Vector3};
 use thiserror::Error;
@@ -203,6 +204,18 @@ pub enum PlanError {
     /// The zones leave no way from the start to the target.
     #[error("the zones leave no path from the start to the target (checked on a 1° grid)")]
     NoPath,
+    /// More zones than a law holds, after merging.
+    #[error("{count} zones after merging: a law holds at most {max} (MAX_ZONES)", max = super::MAX_ZONES)]
+    TooManyZones {
+        /// The zones to plan.
+        count: usize,
+    },
+    /// More spurious equilibria than an escape holds.
+    #[error("{count} spurious equilibria: an escape holds at most {max} (MAX_SADDLES)", max = super::MAX_SADDLES)]
+    TooManySaddles {
+        /// The equilibria found.
+        count: usize,
+    },
     /// Neither the merged nor the unmerged zones could be planned.
     #[error("{0}; unmerged, the zones cannot be planned either (or their rings cannot be narrowed apart): move the start or the target, or shrink the zones")]
     Merged(Box<PlanError>),
@@ -293,6 +306,15 @@ impl<'a> Context<'a> {
     /// Every zone as given: a valid explicit height, the start and the target outside it.
     fn check_zones(&self) -> Result<(), PlanError> {
         for (i, z) in self.spec.zones.iter().enumerate() {
+            if z.name.len() > ZONE_NAME_LEN {
+                return Err(PlanError::Zone {
+                    index: i,
+                    name: z.name.clone(),
+                    source: ZoneError::NameLength {
+                        length: z.name.len(),
+                    },
+                });
+            }
             if let Some(h) = z.height {
                 if !(h.is_finite() && h > 0.0) {
                     return Err(PlanError::Zone {
@@ -432,6 +454,18 @@ fn antipode_axis(law: &KeepOutLaw) -> Unit<Vector3<f64>> {
         .unwrap_or(Unit::new_normalize(e1))
 }
 
+/// A zone's name as a law holds it: the user's names passed `check_zones`; a merged zone's
+/// (its members' names joined) is cut at a character boundary to fit.
+fn fitted_name(name: &str) -> ArrayString<ZONE_NAME_LEN> {
+    let mut fitted = ArrayString::new();
+    for c in name.chars() {
+        if fitted.try_push(c).is_err() {
+            break;
+        }
+    }
+    fitted
+}
+
 /// [`plan`] for the zones as the spec gives them (merged when it says so).
 fn plan_once(spec: &SlewSpec) -> Result<SlewPlan, PlanError> {
     let cx = Context::new(spec);
@@ -446,16 +480,20 @@ fn plan_once(spec: &SlewSpec) -> Result<SlewPlan, PlanError> {
 
     let g_min = heights::least_distance_terms(&cx, &planned);
     let heights = heights::solve_heights(&cx, &mut planned, &g_min, &mut report);
-    let zones: Vec<Zone> = planned
-        .iter()
-        .zip(&heights)
-        .map(|(z, &h)| Zone {
-            name: z.name.clone(),
+    if planned.len() > MAX_ZONES {
+        return Err(PlanError::TooManyZones {
+            count: planned.len(),
+        });
+    }
+    let mut zones = ArrayVec::new();
+    for (z, &h) in planned.iter().zip(&heights) {
+        zones.push(Zone {
+            name: fitted_name(&z.name),
             region: z.region,
             height: h,
             motion: z.motion,
-        })
-        .collect();
+        });
+    }
     let mut law = KeepOutLaw {
         k_r: spec.k_r,
         k_w: spec.k_w,
@@ -494,10 +532,15 @@ fn plan_once(spec: &SlewSpec) -> Result<SlewPlan, PlanError> {
         ));
     }
     if let Some((max_torque, radius)) = spec.escape {
+        let saddles = ArrayVec::try_from(report.saddles.as_slice()).map_err(|_| {
+            PlanError::TooManySaddles {
+                count: report.saddles.len(),
+            }
+        })?;
         law.escape = Some(Escape {
             max_torque,
             radius,
-            saddles: report.saddles.clone(),
+            saddles,
             gate: v0,
             antipode: antipode_free.then(|| Antipode {
                 axis: antipode_axis(&law),

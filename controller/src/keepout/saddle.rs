@@ -18,12 +18,18 @@
 //! gain as a constant G times `J e`; scaling by `|J e|` makes `M_max` the largest torque
 //! M_add ever asks for, which is how the worked example states it (5·10⁻³ N·m).
 
-use super::screen::PotentialField;
-use super::zone::{angle_between, Region, ZoneMotion};
-use super::KeepOutLaw;
+use super::zone::{angle_between, ZoneMotion};
 use crate::attitude::Attitude;
-use nalgebra::{Matrix2, Matrix3, SymmetricEigen, Unit, Vector2, Vector3};
-use std::f64::consts::PI;
+use arrayvec::ArrayVec;
+use nalgebra::{Matrix3, Unit, Vector3};
+
+#[cfg(feature = "std")]
+mod search;
+#[cfg(feature = "std")]
+pub use search::find;
+
+/// The most saddles an escape holds (each zone's meridian and each meeting pair's add some).
+pub const MAX_SADDLES: usize = 32;
 
 /// A spurious equilibrium of the position part of V.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -58,7 +64,7 @@ pub struct Escape {
     /// Radius d around each saddle, rad.
     pub radius: f64,
     /// The saddles.
-    pub saddles: Vec<Saddle>,
+    pub saddles: ArrayVec<Saddle, MAX_SADDLES>,
     /// M_add acts only while V is below this, J.
     pub gate: f64,
     /// The escape from the antipode of n_ref, None when the antipode is inside a zone.
@@ -136,6 +142,7 @@ impl Escape {
 
 /// Two unit vectors that with the unit `x` make a right-handed orthonormal triad: a basis of the
 /// tangent plane at x.
+#[cfg(feature = "std")]
 pub(crate) fn tangent_basis(x: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
     let seed = if x.x.abs() < 0.9 {
         Vector3::x()
@@ -146,129 +153,11 @@ pub(crate) fn tangent_basis(x: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
     (e1, x.cross(&e1))
 }
 
-/// Gradient and Hessian of P on the tangent plane at x, by central differences.
-fn derivatives(
-    p: &impl Fn(&Vector3<f64>) -> f64,
-    x: &Vector3<f64>,
-) -> (Vector2<f64>, Matrix2<f64>) {
-    let (e1, e2) = tangent_basis(x);
-    let at = |a: f64, b: f64| p(&(x + e1 * a + e2 * b).normalize());
-    let h = 1e-5;
-    let grad = Vector2::new(
-        (at(h, 0.0) - at(-h, 0.0)) / (2.0 * h),
-        (at(0.0, h) - at(0.0, -h)) / (2.0 * h),
-    );
-    let p0 = at(0.0, 0.0);
-    let hess = Matrix2::new(
-        (at(h, 0.0) - 2.0 * p0 + at(-h, 0.0)) / (h * h),
-        (at(h, h) - at(h, -h) - at(-h, h) + at(-h, -h)) / (4.0 * h * h),
-        (at(h, h) - at(h, -h) - at(-h, h) + at(-h, -h)) / (4.0 * h * h),
-        (at(0.0, h) - 2.0 * p0 + at(0.0, -h)) / (h * h),
-    );
-    (grad, hess)
-}
-
-/// Newton stops once its step is this short, rad. The central differences of [`derivatives`]
-/// (h = 1e-5 on P of order 1) carry a gradient error near 1e-16/h = 1e-11, so steps stall
-/// about there; a tighter figure only runs the iteration to its cap.
-const NEWTON_TOLERANCE: f64 = 1e-9;
-
-/// Samples along each searched great circle.
-const SAMPLES: usize = 2048;
-
-/// (cos s, sin s) at the [`SAMPLES`] angles s = 2πk/SAMPLES, made once.
-fn circle() -> &'static [(f64, f64)] {
-    static TABLE: std::sync::OnceLock<Vec<(f64, f64)>> = std::sync::OnceLock::new();
-    TABLE.get_or_init(|| {
-        (0..SAMPLES)
-            .map(|k| (2.0 * PI * k as f64 / SAMPLES as f64).sin_cos())
-            .map(|(sin, cos)| (cos, sin))
-            .collect()
-    })
-}
-
-/// The spurious equilibria of `law`'s potential at time t, one search per zone, deduplicated.
-pub fn find(law: &KeepOutLaw, t: f64) -> Vec<Saddle> {
-    let target = law.target.into_inner();
-    let field = PotentialField::new(law, t);
-    let p = |x: &Vector3<f64>| field.at(x);
-    let mut found: Vec<Saddle> = Vec::new();
-    // Meridians through each zone's centre, and through the midpoint of every pair of zones
-    // whose influence regions meet (where two rings together can hold a minimum, Fig. 2.8).
-    // Where they do not meet, at most one zone acts at any point, and a single zone's critical
-    // points are found from its own meridian.
-    let regions: Vec<Region> = law.zones.iter().map(|z| z.region_at(t)).collect();
-    let centres: Vec<Vector3<f64>> = regions
-        .iter()
-        .map(|r| r.bounding_caps().0.into_inner())
-        .collect();
-    let mut circles: Vec<(usize, Vector3<f64>)> = centres.iter().copied().enumerate().collect();
-    for a in 0..centres.len() {
-        for b in a + 1..centres.len() {
-            if !regions[a].influence_meets(&regions[b]) {
-                continue;
-            }
-            if let Some(m) = Unit::try_new(centres[a] + centres[b], 1e-9) {
-                circles.push((a, m.into_inner()));
-            }
-        }
-    }
-    for (zi, centre) in circles {
-        let zone = &law.zones[zi];
-        let (fallback, _) = tangent_basis(&target);
-        let u = Unit::try_new(centre - target * target.dot(&centre), 1e-9)
-            .map(|u| u.into_inner())
-            .unwrap_or(fallback);
-        let on_circle = |(cos, sin): (f64, f64)| target * cos + u * sin;
-        let values: Vec<f64> = circle().iter().map(|&cs| p(&on_circle(cs))).collect();
-        for k in 1..SAMPLES {
-            let (prev, here, next) = (values[k - 1], values[k], values[(k + 1) % SAMPLES]);
-            if !(here < prev && here <= next) {
-                continue;
-            }
-            let mut x = on_circle(circle()[k]);
-            // Newton on the tangent plane, steps limited to 0.5°.
-            for _ in 0..40 {
-                let (grad, hess) = derivatives(&p, &x);
-                let Some(step) = hess.try_inverse().map(|h| -(h * grad)) else {
-                    break;
-                };
-                let step = if step.norm() > 0.00873 {
-                    step * (0.00873 / step.norm())
-                } else {
-                    step
-                };
-                let (e1, e2) = tangent_basis(&x);
-                x = (x + e1 * step.x + e2 * step.y).normalize();
-                if step.norm() < NEWTON_TOLERANCE {
-                    break;
-                }
-            }
-            let (grad, hess) = derivatives(&p, &x);
-            // Keep only true critical points outside the zones and away from the target.
-            if grad.norm() > 1e-6 * (1.0 + p(&x)) || angle_between(&x, &target) < 1e-3 {
-                continue;
-            }
-            if found.iter().any(|s| angle_between(&s.direction, &x) < 1e-3) {
-                continue;
-            }
-            let eig = SymmetricEigen::new(hess).eigenvalues;
-            found.push(Saddle {
-                direction: Unit::new_normalize(x),
-                zone: zi,
-                stable: eig.min() > 0.0,
-                potential: p(&x),
-                motion: zone.motion,
-            });
-        }
-    }
-    found
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::keepout::{GradientSign, Region, Zone};
+    use crate::keepout::{GradientSign, KeepOutLaw, Region, Zone};
+    use core::f64::consts::PI;
 
     fn single_cone(height: f64) -> KeepOutLaw {
         let cone = Region::cone(Vector3::x(), 15f64.to_radians(), 25f64.to_radians()).unwrap();
@@ -277,7 +166,9 @@ mod tests {
             k_w: 0.2,
             body_axis: Vector3::z_axis(),
             target: Vector3::z_axis(),
-            zones: vec![Zone::new("cone", cone, height, None).unwrap()],
+            zones: [Zone::new("cone", cone, height, None).unwrap()]
+                .into_iter()
+                .collect(),
             escape: None,
             gradient_sign: GradientSign::Derived,
         }
@@ -331,7 +222,7 @@ mod tests {
         let esc = Escape {
             max_torque: 5e-3,
             radius: 0.1,
-            saddles,
+            saddles: saddles.into_iter().collect(),
             gate: f64::INFINITY,
             antipode: None,
         };

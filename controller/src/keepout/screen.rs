@@ -77,7 +77,7 @@ fn focal_sum_within(x: &Vector3<f64>, f1: &Vector3<f64>, f2: &Vector3<f64>, size
     let (c2, s2) = (x.dot(f2), x.cross(f2).norm());
     let (cos_sum, sin_sum) = (c1 * c2 - s1 * s2, s1 * c2 + c1 * s2);
     let below_pi = sin_sum >= 0.0;
-    if size <= std::f64::consts::PI {
+    if size <= core::f64::consts::PI {
         below_pi && cos_sum >= size.cos()
     } else {
         below_pi || cos_sum <= size.cos()
@@ -120,7 +120,7 @@ mod tests {
 
     /// Points on a Fibonacci lattice, dense near every zone edge at this count.
     fn lattice(n: usize) -> impl Iterator<Item = Vector3<f64>> {
-        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+        let golden = core::f64::consts::PI * (3.0 - 5f64.sqrt());
         (0..n).map(move |i| {
             let z = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
             let rho = (1.0 - z * z).sqrt();
@@ -192,7 +192,7 @@ mod tests {
             .enumerate()
             .map(|(i, r)| {
                 let moving = (i % 2 == 1).then_some(motion);
-                Zone::new(format!("z{i}"), r, 0.5 + i as f64, moving).unwrap()
+                Zone::new(&format!("z{i}"), r, 0.5 + i as f64, moving).unwrap()
             })
             .collect();
         let law = KeepOutLaw {

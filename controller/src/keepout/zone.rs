@@ -12,8 +12,11 @@
 //!
 //! and the potential is `f = H` for λ < 0, `H(1 − 3λ² + 2λ³)` on [0, 1], 0 beyond.
 
+use arrayvec::ArrayString;
+use core::f64::consts::PI;
 use nalgebra::{Rotation3, Unit, Vector3};
-use std::f64::consts::PI;
+#[cfg(not(feature = "std"))]
+use num_traits::Float as _;
 use thiserror::Error;
 
 /// Why a zone is refused.
@@ -67,7 +70,17 @@ pub enum ZoneError {
     /// A zone rotation that is not finite.
     #[error("zone rotation rate {0} rad/s must be finite")]
     Rate(f64),
+    /// A name longer than a zone holds.
+    #[error("zone name of {length} bytes is longer than the {ZONE_NAME_LEN} a zone holds")]
+    NameLength {
+        /// The name's length, bytes.
+        length: usize,
+    },
 }
+
+/// The longest zone name, bytes: a zone is a fixed-size value, so that a law's zones need no
+/// allocation.
+pub const ZONE_NAME_LEN: usize = 32;
 
 fn unit(field: &'static str, v: Vector3<f64>) -> Result<Unit<Vector3<f64>>, ZoneError> {
     if !v.iter().all(|x| x.is_finite()) {
@@ -345,7 +358,7 @@ impl ZoneMotion {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Zone {
     /// A name for outputs (`margin_<name>`).
-    pub name: String,
+    pub name: ArrayString<ZONE_NAME_LEN>,
     /// The region at t = 0.
     pub region: Region,
     /// Height H > 0 of the potential inside.
@@ -372,7 +385,7 @@ pub struct ZoneTerm {
 impl Zone {
     /// A validated zone.
     pub fn new(
-        name: impl Into<String>,
+        name: &str,
         region: Region,
         height: f64,
         motion: Option<ZoneMotion>,
@@ -380,8 +393,10 @@ impl Zone {
         if !(height.is_finite() && height > 0.0) {
             return Err(ZoneError::Height(height));
         }
+        let name =
+            ArrayString::from(name).map_err(|_| ZoneError::NameLength { length: name.len() })?;
         Ok(Self {
-            name: name.into(),
+            name,
             region,
             height,
             motion,

@@ -34,7 +34,7 @@ impl SkyMap {
                 .merged
                 .iter()
                 .filter_map(|m| {
-                    let z = slew.law.zones.iter().find(|z| z.name == m.name)?;
+                    let z = slew.law.zones.iter().find(|z| z.name.as_str() == m.name)?;
                     Some((m.name.clone(), z.region))
                 })
                 .collect(),

@@ -358,7 +358,12 @@ pub(super) fn build(
             GainError::Plan(PlanError::StartInside { .. }) => "initial.attitude".into(),
             GainError::Plan(PlanError::TargetInside { .. }) => target_field.into(),
             GainError::Plan(PlanError::MergeTooLarge { .. }) => "keepout.merge".into(),
-            GainError::Plan(PlanError::NoPath | PlanError::Merged(_)) => "keepout.zones".into(),
+            GainError::Plan(
+                PlanError::NoPath
+                | PlanError::Merged(_)
+                | PlanError::TooManyZones { .. }
+                | PlanError::TooManySaddles { .. },
+            ) => "keepout.zones".into(),
             GainError::Binding { .. } => "keepout".into(),
         };
         loc.error(&field, e.to_string())

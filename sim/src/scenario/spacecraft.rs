@@ -145,12 +145,12 @@ pub(super) fn wheels(
             MinTorqueMode::Quantum => MinimumTorque::Quantum(m),
         },
     };
-    let wheels = WheelArray::new(wheels, m0, minimum).map_err(|e| {
+    let wheels = WheelArray::new(&wheels, m0, minimum).map_err(|e| {
         let field = match &e {
             WheelError::ZeroAxis { index, .. } => format!("wheels[{index}].axis"),
             WheelError::BadLimit { index, field, .. } => format!("wheels[{index}].{field}"),
             WheelError::BadArrayLimit { field, .. } => format!("actuator.{field}"),
-            WheelError::NotSpanning { .. } => "wheels".to_string(),
+            WheelError::NotSpanning { .. } | WheelError::TooMany { .. } => "wheels".to_string(),
         };
         loc.error(&field, e.to_string())
     })?;

@@ -26,7 +26,7 @@
 //! added as candidates. Every candidate is polished by Newton's method on G′ (kept only if G
 //! falls), and the global minimum is taken.
 
-use std::f64::consts::{FRAC_PI_2, PI};
+use core::f64::consts::{FRAC_PI_2, PI};
 use thiserror::Error;
 
 /// The coefficients of (4.9) and the Sun-angle limit.

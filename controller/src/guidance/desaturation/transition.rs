@@ -51,8 +51,8 @@
 
 use crate::attitude::{perpendicular, Attitude};
 use crate::three_axis::Reference;
+use core::f64::consts::TAU;
 use nalgebra::{Rotation3, Unit, Vector3};
-use std::f64::consts::TAU;
 
 /// The share of the wheels' guaranteed torque a turn's own motion may use.
 pub const TORQUE_SHARE: f64 = 0.5;

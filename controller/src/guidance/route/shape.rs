@@ -42,7 +42,7 @@ pub struct SeedRoute {
 impl SeedRoute {
     /// (ψ(p), λ(p)): the seed's latitude is geocentric (sec. 3.7).
     pub fn lat_lon(&self, p: Jet) -> (Jet, Jet) {
-        let lat = (p * -self.k) + std::f64::consts::FRAC_PI_2;
+        let lat = (p * -self.k) + core::f64::consts::FRAC_PI_2;
         let lon = (p * self.l).sin() * self.alpha / (p * self.k).sin();
         (lat, lon)
     }
@@ -78,7 +78,7 @@ pub struct WaypointRoute {
     pub(super) lon: (Vec<f64>, f64, f64),
     pub(super) height: (Vec<f64>, f64, f64),
     /// The waypoints' parameters (arc, rad, from the first phantom point).
-    waypoints: std::ops::Range<usize>,
+    waypoints: core::ops::Range<usize>,
     /// The route's length in arc from the first waypoint to the last, rad.
     pub length: f64,
 }
@@ -125,11 +125,11 @@ impl WaypointRoute {
         let phantoms = PHANTOMS.min(points.len() - 1);
         let reflect = |end: Waypoint, p: Waypoint| {
             let mut lon = p.lon;
-            while lon - end.lon > std::f64::consts::PI {
-                lon -= std::f64::consts::TAU;
+            while lon - end.lon > core::f64::consts::PI {
+                lon -= core::f64::consts::TAU;
             }
-            while lon - end.lon < -std::f64::consts::PI {
-                lon += std::f64::consts::TAU;
+            while lon - end.lon < -core::f64::consts::PI {
+                lon += core::f64::consts::TAU;
             }
             Waypoint {
                 lat: 2.0 * end.lat - p.lat,
@@ -167,11 +167,11 @@ impl WaypointRoute {
             knots.push(knots[i - 1] + d);
             // Unwrap the longitude across ±180°.
             let mut lo = points[i].lon;
-            while lo - lons[i - 1] > std::f64::consts::PI {
-                lo -= std::f64::consts::TAU;
+            while lo - lons[i - 1] > core::f64::consts::PI {
+                lo -= core::f64::consts::TAU;
             }
-            while lo - lons[i - 1] < -std::f64::consts::PI {
-                lo += std::f64::consts::TAU;
+            while lo - lons[i - 1] < -core::f64::consts::PI {
+                lo += core::f64::consts::TAU;
             }
             lons.push(lo);
         }

@@ -2,8 +2,8 @@ use super::*;
 use crate::attitude::Attitude;
 use crate::guidance::ReferenceGenerator;
 use crate::jet::Jet;
+use core::f64::consts::{FRAC_PI_2, PI};
 use nalgebra::{Matrix3, Rotation3, Vector3};
-use std::f64::consts::{FRAC_PI_2, PI};
 
 /// δr_p = M δx against finite differences of the full ray–ellipsoid geometry, and the
 /// near-nadir approximation |δr_p| ≈ ρ|δψ| against M, with its error stated.

@@ -62,8 +62,8 @@ use crate::keepout::saddle::tangent_basis;
 use crate::keepout::screen::ScreenedRegion;
 use crate::keepout::zone::{angle_between, cubic, Region};
 use crate::keepout::KeepOutLaw;
+use core::f64::consts::PI;
 use nalgebra::Vector3;
-use std::f64::consts::PI;
 
 /// Grid points per coordinate in the torque maximisation.
 const GRID: usize = 64;
@@ -338,7 +338,7 @@ pub(super) fn certify(
             };
             if peak + m_add > demand {
                 demand = peak + m_add;
-                peak_zone = Some(z.name.clone());
+                peak_zone = Some(z.name.to_string());
             }
         }
     }
@@ -378,7 +378,7 @@ pub(super) fn certify(
         period_max = period_max.min(zone_period);
         if act.period > zone_period {
             failures.push(Failure::Hold {
-                zone: z.name.clone(),
+                zone: z.name.to_string(),
                 turn: w_ring * act.period,
                 allowed,
                 stiffness_period,
@@ -579,7 +579,7 @@ fn stopping(
         let need = approach * approach / (2.0 * a_max);
         let clearance = angle - alpha;
         (need >= clearance).then(|| Failure::Stopping {
-            zone: z.name.clone(),
+            zone: z.name.to_string(),
             need,
             clearance,
         })

@@ -224,7 +224,7 @@ pub fn plan_with_gains(
                 .actuation
                 .map_or(1.0, |a| a.torque)
                 .max(f64::MIN_POSITIVE);
-            let slowest = 2.0 * std::f64::consts::PI / spec.duration.max(f64::MIN_POSITIVE);
+            let slowest = 2.0 * core::f64::consts::PI / spec.duration.max(f64::MIN_POSITIVE);
             let floor = (lambda_max * slowest * slowest).min(top);
             let steps = ((top / floor).log10() * PER_DECADE as f64).ceil() as usize;
             let at = |i: usize| (top * 10f64.powf(-(i as f64) / PER_DECADE as f64)).max(floor);

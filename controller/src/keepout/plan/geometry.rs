@@ -3,8 +3,8 @@
 
 use super::super::screen::ScreenedRegion;
 use super::super::zone::{angle_between, Region};
+use core::f64::consts::PI;
 use nalgebra::Vector3;
-use std::f64::consts::PI;
 
 /// Area fraction of the sphere where `inside` holds, on a Fibonacci lattice of 40,000 points
 /// (made once): a 1-in-40,000 resolution is ample for the merged-area warning it feeds.

@@ -5,7 +5,7 @@ use super::geometry::{distance_lower_bound, narrowed, ring_angle};
 use super::{Context, PlanReport, ZoneSpec, MIN_HEIGHT};
 use crate::keepout::zone::{cubic, Region};
 use crate::keepout::KeepOutLaw;
-use std::f64::consts::PI;
+use core::f64::consts::PI;
 
 /// `g_min,i = 1 − cos d_i`, d_i the least angular distance from n_ref to zone i over the run.
 pub(super) fn least_distance_terms(cx: &Context, planned: &[ZoneSpec]) -> Vec<f64> {
@@ -113,7 +113,7 @@ pub(super) fn check_guarantee(
                 z.name
             ));
         }
-        report.heights.push((z.name.clone(), h, v_in));
+        report.heights.push((z.name.to_string(), h, v_in));
         if let Some(m) = &z.motion {
             let directions = if matches!(z.region, Region::Cone { .. }) {
                 1.0

@@ -1,5 +1,5 @@
 use super::*;
-use std::f64::consts::PI;
+use core::f64::consts::PI;
 
 fn polar(theta_deg: f64, phi_deg: f64) -> Vector3<f64> {
     let (t, p) = (theta_deg.to_radians(), phi_deg.to_radians());
