@@ -25,6 +25,10 @@ use thiserror::Error;
 /// The most tracker samples in flight at once (received, not yet taken).
 pub const MAX_IN_FLIGHT: usize = 32;
 
+/// How many propagation intervals the estimator's filter keeps for late tracker samples (the
+/// simulation's and the flight build's alike).
+pub const KEPT_INTERVALS: usize = 64;
+
 /// One star-tracker sample as it reaches the flight computer.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TrackerSample {
@@ -117,13 +121,12 @@ impl<const N: usize> Estimator<N> {
     ) {
         self.reading = reading;
         let mut k = 0;
-        while k < self.in_flight.len() {
-            let s = self.in_flight[k];
+        while let Some(&s) = self.in_flight.get(k) {
             if s.arrival > t && !same_time(s.arrival, t) {
                 k += 1;
                 continue;
             }
-            self.in_flight.remove(k);
+            self.in_flight.pop_at(k);
             arrived(&s);
             let Some(seen) = s.attitude else { continue };
             let now = self.filter.estimate().t;

@@ -1,5 +1,6 @@
 //! Physical admissibility of an inertia tensor.
 
+use crate::eigen::symmetric_eigenvalues;
 use nalgebra::Matrix3;
 use thiserror::Error;
 
@@ -31,9 +32,8 @@ pub fn validate(j: &Matrix3<f64>) -> Result<(), InertiaError> {
     if (j - j.transpose()).abs().max() > 1e-12 * scale {
         return Err(InertiaError::NotSymmetric(*j));
     }
-    let eig = j.symmetric_eigenvalues();
-    let (a, b, c) = (eig[0], eig[1], eig[2]);
-    if eig.min() <= 0.0 {
+    let [a, b, c] = symmetric_eigenvalues(j);
+    if a <= 0.0 {
         return Err(InertiaError::NotPositiveDefinite(a, b, c));
     }
     let tol = 1e-12 * (a + b + c);

@@ -6,8 +6,8 @@
 //! Without the `std` feature (on by default) the crate is `#![no_std]` with no allocator and
 //! holds the sample path only: [`attitude`], [`three_axis`], [`wheels`], [`step`], [`mekf`],
 //! [`estimator`], the keep-out law on a given plan ([`keepout`]), fixed references
-//! ([`guidance`]) and [`inertia`]; the `libm` feature then supplies f64's square root and
-//! trigonometry. The planners (keep-out heights and certificate, saddle search, desaturation,
+//! ([`guidance`]) and [`inertia`]; libm then supplies f64's square root and trigonometry.
+//! The planners (keep-out heights and certificate, saddle search, desaturation,
 //! routes), [`bounds`] and [`solar_pressure`] need `std`: they run before the loop, never in
 //! a step.
 //!
@@ -22,6 +22,7 @@
 //! - [`single_axis`]: single-axis pointing, the standard (2.3) and half-angle (2.4) laws;
 //! - [`guidance`]: references over time;
 //! - [`inertia`]: admissibility of an inertia tensor;
+//! - [`eigen`]: eigenvalues of symmetric 3×3 matrices in closed form;
 //! - [`solar_pressure`]: solar radiation pressure on flat panels, exact (4.1) and simplified (4.4);
 //! - [`step`]: the controller's sample step, guidance, law and realisation together.
 //!
@@ -37,6 +38,7 @@ pub mod attitude;
 #[cfg(feature = "std")]
 pub mod bounds;
 pub mod clock;
+pub mod eigen;
 pub mod estimator;
 pub mod guidance;
 pub mod inertia;
@@ -50,6 +52,31 @@ pub mod solar_pressure;
 pub mod step;
 pub mod three_axis;
 pub mod wheels;
+
+/// A `#[panic_handler]` for a final artifact (a flight staticlib) whose crate graph has no std:
+/// it expands to one exactly when this crate is built without std, which is when nothing in
+/// the graph links std (std here would mean std's own handler, and a second one is an error).
+/// No panic is reachable from the flight library's entry points (its symbol check), so the
+/// handler only satisfies the linker.
+#[cfg(not(feature = "std"))]
+#[macro_export]
+macro_rules! panic_handler_without_std {
+    () => {
+        #[panic_handler]
+        fn panic(_: &core::panic::PanicInfo) -> ! {
+            loop {
+                core::hint::spin_loop();
+            }
+        }
+    };
+}
+
+/// With std, std's handler stands.
+#[cfg(feature = "std")]
+#[macro_export]
+macro_rules! panic_handler_without_std {
+    () => {};
+}
 
 pub use attitude::Attitude;
 pub use three_axis::{

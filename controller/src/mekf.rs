@@ -235,7 +235,11 @@ impl<const N: usize> Mekf<N> {
             duration: t - self.now.t,
             gyro: *gyro,
         };
-        self.history[self.next] = Some(interval);
+        // `next` stays below N (the ring's arithmetic): `get_mut` never misses, and leaves the
+        // flight build no panic path.
+        if let Some(slot) = self.history.get_mut(self.next) {
+            *slot = Some(interval);
+        }
         self.next = (self.next + 1) % N.max(1);
         self.now = fly(&self.noise, &self.now, gyro, interval.duration);
         Ok(())
@@ -283,7 +287,9 @@ impl<const N: usize> Mekf<N> {
         let mut oldest = self.now.t;
         for back in 1..=slots {
             let at = (self.next + slots - back) % slots;
-            let Some(i) = &self.history[at] else { break };
+            let Some(Some(i)) = self.history.get(at) else {
+                break;
+            };
             oldest = i.before.t;
             if i.before.t <= epoch {
                 if epoch < i.before.t + i.duration {
@@ -295,7 +301,12 @@ impl<const N: usize> Mekf<N> {
         let Some(first) = holding else {
             return Err(MekfError::TooOld { epoch, oldest });
         };
-        let interval = self.history[first].ok_or(MekfError::TooOld { epoch, oldest })?;
+        let interval = self
+            .history
+            .get(first)
+            .copied()
+            .flatten()
+            .ok_or(MekfError::TooOld { epoch, oldest })?;
         let start = interval.before;
         let to_epoch = epoch - start.t;
         let at_epoch = if to_epoch > 0.0 {
@@ -311,12 +322,14 @@ impl<const N: usize> Mekf<N> {
             duration: interval.duration - to_epoch,
             gyro: interval.gyro,
         };
-        self.history[first] = Some(rest);
+        if let Some(slot) = self.history.get_mut(first) {
+            *slot = Some(rest);
+        }
         let mut estimate = fly(&self.noise, &updated, &rest.gyro, rest.duration);
         let mut reflown = 1;
         let mut at = (first + 1) % slots;
         while at != self.next {
-            if let Some(i) = self.history[at].as_mut() {
+            if let Some(Some(i)) = self.history.get_mut(at) {
                 i.before = estimate;
                 estimate = fly(&self.noise, &estimate, &i.gyro, i.duration);
                 reflown += 1;

@@ -16,6 +16,7 @@
 //!
 //! Each limit that changed the command is flagged in [`Realisation`], so a run can count them.
 
+use crate::eigen::symmetric_eigenvalues;
 use arrayvec::ArrayVec;
 use nalgebra::{Matrix3, Vector3};
 #[cfg(not(feature = "std"))]
@@ -155,13 +156,14 @@ impl WheelArray {
                     });
                 }
             }
-            normalised.push(Wheel {
+            // At most MAX_WHEELS wheels (checked above): `try_push` cannot fail.
+            let _ = normalised.try_push(Wheel {
                 axis: w.axis / n,
                 ..*w
             });
         }
         let aat: Matrix3<f64> = normalised.iter().map(|w| w.axis * w.axis.transpose()).sum();
-        let sigma_min = aat.symmetric_eigenvalues().min().max(0.0).sqrt();
+        let sigma_min = symmetric_eigenvalues(&aat)[0].max(0.0).sqrt();
         if normalised.len() < 3 || sigma_min < 1e-6 {
             return Err(WheelError::NotSpanning {
                 count: normalised.len(),
@@ -172,8 +174,14 @@ impl WheelArray {
             count: normalised.len(),
             sigma_min,
         })?;
-        let distribution = normalised.iter().map(|w| aat_inv * w.axis).collect();
-        let inverse_torque_limits = normalised.iter().map(|w| 1.0 / w.max_torque).collect();
+        // One entry per wheel, in arrays as large as `normalised`'s: `try_push` cannot fail (and,
+        // unlike `collect`, leaves no panic in the flight build).
+        let mut distribution = ArrayVec::new();
+        let mut inverse_torque_limits = ArrayVec::new();
+        for w in &normalised {
+            let _ = distribution.try_push(aat_inv * w.axis);
+            let _ = inverse_torque_limits.try_push(1.0 / w.max_torque);
+        }
         Ok(Self {
             wheels: normalised,
             distribution,
@@ -217,6 +225,11 @@ impl WheelArray {
     /// M0, N·m.
     pub fn body_torque_limit(&self) -> f64 {
         self.body_torque_limit
+    }
+
+    /// The smallest realisable wheel torque.
+    pub fn minimum(&self) -> MinimumTorque {
+        self.minimum
     }
 
     /// The body torque |Ḣ| the array realises in every direction without scaling, N·m: the
@@ -324,8 +337,11 @@ impl WheelArray {
         }
         // Two passes over the wheels (this runs every control sample): the minimum-norm split
         // (rows of (AAᵀ)⁻¹A) with its worst torque use, then the limits and the realised Ḣ.
-        let rates = &mut wheel_rates[..n];
-        let (rows, inverse_limits) = (&self.distribution[..n], &self.inverse_torque_limits[..n]);
+        // `n` is within every slice's length (`realise`): `get` never falls back, and leaves the
+        // flight build no panic path.
+        let rates = wheel_rates.get_mut(..n).unwrap_or(&mut []);
+        let rows = self.distribution.get(..n).unwrap_or(&[]);
+        let inverse_limits = self.inverse_torque_limits.get(..n).unwrap_or(&[]);
         let mut worst: f64 = 0.0;
         for ((rate, row), inv) in rates.iter_mut().zip(rows).zip(inverse_limits) {
             *rate = row.dot(&hdot);
@@ -345,8 +361,8 @@ impl WheelArray {
         let mut realised = Vector3::zeros();
         for ((rate, wheel), h_i) in rates
             .iter_mut()
-            .zip(&self.wheels[..n])
-            .zip(&wheel_momenta[..n])
+            .zip(self.wheels.get(..n).unwrap_or(&[]))
+            .zip(wheel_momenta.get(..n).unwrap_or(&[]))
         {
             if wheel.max_momentum.is_finite() {
                 // The momentum the hold would add against the room left either way: the rate

@@ -16,7 +16,7 @@ use rand::rngs::Xoshiro256PlusPlus;
 use rand::SeedableRng;
 
 /// How many propagation intervals the loop's estimator keeps for late tracker samples.
-pub const KEPT_INTERVALS: usize = 64;
+pub use lyra_controller::estimator::KEPT_INTERVALS;
 
 /// The kept intervals a tracker sample `latency` seconds late needs: the filter propagates at
 /// every gyro sample and, within a gyro interval, to every tracker epoch in it, so the span of
