@@ -6,7 +6,8 @@
 //! Without the `std` feature (on by default) the crate is `#![no_std]` with no allocator and
 //! holds the sample path only: [`attitude`], [`three_axis`], [`wheels`], [`step`], [`mekf`],
 //! [`estimator`], the keep-out law on a given plan ([`keepout`]), fixed references
-//! ([`guidance`]) and [`inertia`]; libm then supplies f64's square root and trigonometry.
+//! ([`guidance`]) and [`inertia`]; the `libm` feature then supplies f64's square root and
+//! trigonometry.
 //! The planners (keep-out heights and certificate, saddle search, desaturation,
 //! routes), [`bounds`] and [`solar_pressure`] need `std`: they run before the loop, never in
 //! a step.
@@ -33,6 +34,9 @@
 //! compiler inlines on its own, and they carry no such attributes.
 
 #![cfg_attr(not(feature = "std"), no_std)]
+
+#[cfg(not(any(feature = "std", feature = "libm")))]
+compile_error!("lyra-controller needs `std` or `libm` for f64's square root and trigonometry");
 
 pub mod attitude;
 #[cfg(feature = "std")]
