@@ -9,7 +9,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
-cargo +nightly build --release --workspace --exclude lyra-python --all-targets \
+cargo +nightly build --release --workspace --exclude lyra-python --exclude lyra-flight --all-targets \
   --unit-graph -Z unstable-options >"$out/workspace.json"
 cargo +nightly build --release --bin lyra \
   --unit-graph -Z unstable-options >"$out/cli.json"

@@ -75,7 +75,7 @@ export RUSTC_WORKSPACE_WRAPPER
 RUSTC_WORKSPACE_WRAPPER=$(command -v clippy-driver)
 export CLIPPY_ARGS="-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__"
 phase "build (release, every target but the benchmarks) with clippy -D warnings"
-cargo build --release --workspace --exclude lyra-python --lib --bins --tests --examples --quiet
+cargo build --release --workspace --exclude lyra-python --exclude lyra-flight --lib --bins --tests --examples --quiet
 phase "FMUs from that build"
 target/release/xtask fmu --no-build
 phase "the CLI's own build and the Python wheel's share their dependencies' features"
@@ -96,11 +96,11 @@ phase "the Python package and the Python tests (in the background), and the Rust
 python_tests=$!
 await_setup "$node_setup" node
 rust_status=0
-cargo test --release --workspace --exclude lyra-python 2>&1 | tee "$log" || rust_status=$?
+cargo test --release --workspace --exclude lyra-python --exclude lyra-flight 2>&1 | tee "$log" || rust_status=$?
 # The benchmarks are built (and linted) last, when the Rust tests have left a core to the
 # Python tests and the other free: nothing above needs them.
 phase "the benchmarks built, with clippy -D warnings"
-cargo build --release --workspace --exclude lyra-python --benches --quiet 2>&1 | tee -a "$log" || rust_status=$?
+cargo build --release --workspace --exclude lyra-python --exclude lyra-flight --benches --quiet 2>&1 | tee -a "$log" || rust_status=$?
 phase "the Rust tests are done; waiting for the Python tests"
 python_status=0
 wait "$python_tests" || python_status=$?

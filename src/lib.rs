@@ -11,3 +11,5 @@ pub use lyra_sim::{
     simulation,
 };
 pub use lyra_writers::{output, plots, scene_export, Outputs};
+
+pub mod flight_config;

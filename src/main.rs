@@ -130,6 +130,16 @@ enum Command {
         #[command(subcommand)]
         command: DesatCommand,
     },
+    /// A scenario's controller as a lyra-flight configuration: writes flight_config.c and,
+    /// where lyra's C plant can fly the scenario, plant_config.c (examples/flight/run.sh
+    /// compiles them into a flight loop).
+    FlightConfig {
+        /// Scenario TOML file.
+        file: PathBuf,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// The smallest gains meeting an accuracy requirement, as JSON.
     Design {
         /// Principal inertias A,B,C in kg·m².
@@ -338,6 +348,42 @@ fn campaign_cmd(
     Ok(())
 }
 
+/// `lyra flight-config FILE --out DIR`.
+fn flight_config_cmd(file: &std::path::Path, out: &std::path::Path) -> Result<(), CliError> {
+    use lyra::flight_config::{config_source, flight_config, plant_source};
+    let bad = |m: String| CliError::BadInput(m);
+    let lyra::run::Loaded::Scenario(s) =
+        lyra::run::load_file(file).map_err(|e| bad(e.to_string()))?
+    else {
+        return Err(bad(format!(
+            "{}: a desaturation run has no flight configuration (its control is continuous)",
+            file.display()
+        )));
+    };
+    let config = flight_config(&s).map_err(|e| bad(format!("{}: {e}", file.display())))?;
+    let plant = plant_source(&s);
+    std::fs::create_dir_all(out)
+        .map_err(|e| CliError::Failed(format!("{}: {e}", out.display())))?;
+    let write = |name: &str, text: &str| {
+        let path = out.join(name);
+        std::fs::write(&path, text)
+            .map_err(|e| CliError::Failed(format!("{}: {e}", path.display())))
+    };
+    write("flight_config.c", &config_source(&s.name, &config))?;
+    match plant {
+        Ok(text) => {
+            write("plant_config.c", &text)?;
+            say!("{}: flight_config.c and plant_config.c in {}", s.name, out.display());
+        }
+        Err(why) => say!(
+            "{}: flight_config.c in {}; no plant_config.c, lyra's C plant cannot fly it ({why})",
+            s.name,
+            out.display()
+        ),
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -409,6 +455,7 @@ fn main() -> ExitCode {
             keepout: Some(file),
             ..
         } => keepout_cmd::design_keepout(&file),
+        Command::FlightConfig { file, out } => flight_config_cmd(&file, &out),
         Command::Design {
             inertia,
             m_max,

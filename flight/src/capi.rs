@@ -7,20 +7,20 @@ use crate::config::LyraFlightConfig;
 use crate::instance::{Instance, MAGIC};
 use crate::io::*;
 
-/// The bytes a `LyraFlightState` holds: an instance with the largest arrays (8 wheels, 8 zones,
-/// 32 saddles, the MEKF's 64 kept intervals and 32 samples in flight) fits with room to spare.
-pub const LYRA_FLIGHT_STATE_BYTES: usize = 49152;
+/// The 64-bit words a `LyraFlightState` holds: an instance with the largest arrays (8 wheels,
+/// 8 zones, 32 saddles, the MEKF's 64 kept intervals and 32 samples in flight) fits.
+pub const LYRA_FLIGHT_STATE_WORDS: usize = 6144;
 
-/// One instance's memory, owned by the caller (static, stack or heap), 16-byte aligned.
-/// Its contents are private; `lyra_flight_init` fills it.
-#[repr(C, align(16))]
+/// One instance's memory, owned by the caller (static, stack or heap). Its contents are
+/// private; `lyra_flight_init` fills it. Words, so that any C declaration aligns it.
+#[repr(C)]
 pub struct LyraFlightState {
     /// Opaque.
-    pub opaque: [u8; LYRA_FLIGHT_STATE_BYTES],
+    pub opaque: [u64; LYRA_FLIGHT_STATE_WORDS],
 }
 
-const _: () = assert!(core::mem::size_of::<Instance>() <= LYRA_FLIGHT_STATE_BYTES);
-const _: () = assert!(core::mem::align_of::<Instance>() <= 16);
+const _: () = assert!(core::mem::size_of::<Instance>() <= 8 * LYRA_FLIGHT_STATE_WORDS);
+const _: () = assert!(core::mem::align_of::<Instance>() <= core::mem::align_of::<u64>());
 
 /// Validate `config` whole and build an instance in `state`.
 ///
@@ -37,6 +37,9 @@ pub unsafe extern "C" fn lyra_flight_init(
 ) -> LyraFlightStatus {
     if config.is_null() || state.is_null() {
         return LyraFlightStatus::error(LYRA_FLIGHT_NULL_ARGUMENT, c"", -1);
+    }
+    if !state.cast::<u64>().is_aligned() {
+        return LyraFlightStatus::error(LYRA_FLIGHT_NULL_ARGUMENT, c"state", -1);
     }
     let slot = state.cast::<Instance>();
     // SAFETY: `config` points at a config (caller's contract).
@@ -73,6 +76,12 @@ pub unsafe extern "C" fn lyra_flight_step(
 ) -> LyraFlightStatus {
     if state.is_null() || measurements.is_null() || commands.is_null() {
         return LyraFlightStatus::error(LYRA_FLIGHT_NULL_ARGUMENT, c"", -1);
+    }
+    if !(state.cast::<u64>().is_aligned()
+        && measurements.is_aligned()
+        && commands.is_aligned())
+    {
+        return LyraFlightStatus::error(LYRA_FLIGHT_NULL_ARGUMENT, c"state", -1);
     }
     // SAFETY: the first word of a state is an instance's `magic` (`#[repr(C)]`, first field)
     // once init succeeded, and zero after a failed init.

@@ -97,7 +97,7 @@ pub struct LyraFlightCommands {
 
 /// `code`: success.
 pub const LYRA_FLIGHT_OK: i32 = 0;
-/// `code`: a pointer argument is null.
+/// `code`: a pointer argument is null or misaligned (`field` names it when it is not null).
 pub const LYRA_FLIGHT_NULL_ARGUMENT: i32 = 1;
 /// `code`: a configuration field is invalid; `field` and `index` name it.
 pub const LYRA_FLIGHT_INVALID_CONFIG: i32 = 2;

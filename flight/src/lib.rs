@@ -23,7 +23,7 @@ pub mod config;
 mod instance;
 pub mod io;
 
-pub use capi::{lyra_flight_init, lyra_flight_step, LyraFlightState, LYRA_FLIGHT_STATE_BYTES};
+pub use capi::{lyra_flight_init, lyra_flight_step, LyraFlightState, LYRA_FLIGHT_STATE_WORDS};
 pub use config::*;
 pub use io::*;
 

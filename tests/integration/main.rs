@@ -22,6 +22,7 @@ mod convergence;
 mod desat;
 mod desat_sun;
 mod estimated;
+mod flight;
 mod friction;
 mod keepout;
 mod knowledge_keepout;

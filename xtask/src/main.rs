@@ -7,7 +7,8 @@
 //!   of the library and `--out DIR` writes elsewhere; with `--no-build`,
 //!   package the library an earlier build left in `target/release` (or `target/debug`), such
 //!   as the test command's one workspace build;
-//! - `cargo xtask header`: regenerate `ffi/include/lyra.h` from `ffi/src/capi.rs` (cbindgen).
+//! - `cargo xtask header`: regenerate `ffi/include/lyra.h` from `ffi/src/capi.rs` and
+//!   `flight/include/lyra_flight.h` from `flight/src` (cbindgen).
 //!   A test fails while the committed header differs from what cbindgen makes;
 //! - `cargo xtask variables`: the README's tables of FMU variables (a test keeps them current).
 //!
@@ -252,14 +253,26 @@ fn ssp(out_dir: &Path) -> Result<PathBuf, TaskError> {
     Ok(target)
 }
 
-/// The text of `ffi/include/lyra.h` as cbindgen makes it from the C API's source now.
-fn header_text() -> Result<String, TaskError> {
-    let ffi = workspace_root().join("ffi");
+/// The C headers cbindgen makes: (crate folder, its sources, the header's path in the folder).
+const HEADERS: [(&str, &[&str], &str); 2] = [
+    ("ffi", &["src/capi.rs"], "include/lyra.h"),
+    (
+        "flight",
+        &["src/config.rs", "src/io.rs", "src/capi.rs"],
+        "include/lyra_flight.h",
+    ),
+];
+
+/// The text of a header as cbindgen makes it from its crate's sources now.
+fn header_text(crate_dir: &str, sources: &[&str]) -> Result<String, TaskError> {
+    let dir = workspace_root().join(crate_dir);
     let config =
-        cbindgen::Config::from_file(ffi.join("cbindgen.toml")).map_err(TaskError::Header)?;
-    let bindings = cbindgen::Builder::new()
-        .with_config(config)
-        .with_src(ffi.join("src/capi.rs"))
+        cbindgen::Config::from_file(dir.join("cbindgen.toml")).map_err(TaskError::Header)?;
+    let mut builder = cbindgen::Builder::new().with_config(config);
+    for source in sources {
+        builder = builder.with_src(dir.join(source));
+    }
+    let bindings = builder
         .generate()
         .map_err(|e| TaskError::Header(e.to_string()))?;
     let mut out = Vec::new();
@@ -268,11 +281,13 @@ fn header_text() -> Result<String, TaskError> {
 }
 
 fn header() -> Result<(), TaskError> {
-    let path = workspace_root().join("ffi/include/lyra.h");
-    let dir = path.parent().unwrap_or(&path).to_path_buf();
-    std::fs::create_dir_all(&dir).map_err(io(&dir))?;
-    std::fs::write(&path, header_text()?).map_err(io(&path))?;
-    println!("{}", path.display());
+    for (crate_dir, sources, header) in HEADERS {
+        let path = workspace_root().join(crate_dir).join(header);
+        let dir = path.parent().unwrap_or(&path).to_path_buf();
+        std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+        std::fs::write(&path, header_text(crate_dir, sources)?).map_err(io(&path))?;
+        println!("{}", path.display());
+    }
     Ok(())
 }
 
@@ -345,12 +360,15 @@ mod tests {
     }
 
     #[test]
-    fn committed_c_header_is_what_cbindgen_generates() {
-        let committed = std::fs::read_to_string(super::workspace_root().join("ffi/include/lyra.h"))
-            .unwrap_or_default();
-        assert!(
-            committed == super::header_text().unwrap(),
-            "ffi/include/lyra.h is out of date: run `cargo xtask header`"
-        );
+    fn committed_c_headers_are_what_cbindgen_generates() {
+        for (crate_dir, sources, header) in super::HEADERS {
+            let path = super::workspace_root().join(crate_dir).join(header);
+            let committed = std::fs::read_to_string(&path).unwrap_or_default();
+            assert!(
+                committed == super::header_text(crate_dir, sources).unwrap(),
+                "{} is out of date: run `cargo xtask header`",
+                path.display()
+            );
+        }
     }
 }
