@@ -78,6 +78,12 @@ phase "build (release, every target but the benchmarks) with clippy -D warnings"
 cargo build --release --workspace --exclude lyra-python --exclude lyra-flight --lib --bins --tests --examples --quiet
 phase "FMUs from that build"
 target/release/xtask fmu --no-build
+# The flight library on its own (lyra-controller without std, with libm; flight/Cargo.toml
+# says why not inside the workspace build), linted by the same clippy wrapper. Its C tests
+# (tests/integration/flight_c.rs) link against this build.
+phase "the flight library (no_std, panic = abort) and the embedded targets installed"
+cargo build --profile flight -p lyra-flight --quiet
+bash scripts/flight-targets.sh
 phase "the CLI's own build and the Python wheel's share their dependencies' features"
 bash scripts/check-cli-python-features.sh
 

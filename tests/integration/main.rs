@@ -23,6 +23,7 @@ mod desat;
 mod desat_sun;
 mod estimated;
 mod flight;
+mod flight_c;
 mod friction;
 mod keepout;
 mod knowledge_keepout;
