@@ -113,7 +113,11 @@ pub fn flight_config(s: &Scenario) -> Result<LyraFlightConfig, FlightConfigError
 
 fn three_axis(c: &mut LyraFlightConfig, law: &ThreeAxisLaw) {
     match *law {
-        ThreeAxisLaw::Quaternion { k_q, k_w, unwinding } => {
+        ThreeAxisLaw::Quaternion {
+            k_q,
+            k_w,
+            unwinding,
+        } => {
             c.law = LYRA_FLIGHT_LAW_QUATERNION;
             (c.k_q, c.k_w) = (k_q, k_w);
             c.unwinding = match unwinding {
@@ -145,9 +149,7 @@ fn keepout(law: &KeepOutLaw) -> Result<LyraFlightKeepOut, FlightConfigError> {
     };
     for (out, z) in k.zones.iter_mut().zip(&law.zones) {
         let (kind, axis, focus2, size, influence) = match z.region {
-            Region::Cone { axis, alpha, beta } => {
-                (LYRA_FLIGHT_ZONE_CONE, axis, axis, alpha, beta)
-            }
+            Region::Cone { axis, alpha, beta } => (LYRA_FLIGHT_ZONE_CONE, axis, axis, alpha, beta),
             Region::Ellipse {
                 focus1,
                 focus2,
@@ -239,7 +241,13 @@ fn config_lines(c: &LyraFlightConfig) -> String {
     w.real("period", c.period);
     w.int("law", c.law);
     w.int("unwinding", c.unwinding);
-    for (name, v) in [("k_q", c.k_q), ("k_a", c.k_a), ("k_w", c.k_w), ("k", c.k), ("p", c.p)] {
+    for (name, v) in [
+        ("k_q", c.k_q),
+        ("k_a", c.k_a),
+        ("k_w", c.k_w),
+        ("k", c.k),
+        ("p", c.p),
+    ] {
         w.real(name, v);
     }
     let r = &c.reference;

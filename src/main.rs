@@ -373,7 +373,11 @@ fn flight_config_cmd(file: &std::path::Path, out: &std::path::Path) -> Result<()
     match plant {
         Ok(text) => {
             write("plant_config.c", &text)?;
-            say!("{}: flight_config.c and plant_config.c in {}", s.name, out.display());
+            say!(
+                "{}: flight_config.c and plant_config.c in {}",
+                s.name,
+                out.display()
+            );
         }
         Err(why) => say!(
             "{}: flight_config.c in {}; no plant_config.c, lyra's C plant cannot fly it ({why})",

@@ -149,16 +149,19 @@ fn a_million_flight_steps_through_the_mekf_and_a_keepout_slew_allocate_nothing()
         // SAFETY: valid, non-overlapping pointers.
         let status = unsafe { lyra_flight_step(&mut *state, &m, t, &mut commands) };
         in_steps += allocations() - before;
-        assert_eq!(status, LyraFlightStatus::OK, "t = {t}: {}", status.field_name());
+        assert_eq!(
+            status,
+            LyraFlightStatus::OK,
+            "t = {t}: {}",
+            status.field_name()
+        );
         near_saddle += (commands.flags & LYRA_FLIGHT_NEAR_SADDLE != 0) as u64;
         least_margin = least_margin.min(commands.keepout_margin);
         let cmd = WheelCommand {
             hdot: Vector3::from(commands.hdot),
             wheel_rates: &commands.wheel_torque[..3],
         };
-        plant
-            .advance(period, &cmd, &sim.environment)
-            .unwrap();
+        plant.advance(period, &cmd, &sim.environment).unwrap();
     }
     assert_eq!(in_steps, 0, "{in_steps} allocations in {steps} steps");
     // The steps went through the paths they are meant to: tracker updates (each one late), the
@@ -167,5 +170,8 @@ fn a_million_flight_steps_through_the_mekf_and_a_keepout_slew_allocate_nothing()
     assert!(near_saddle > 0, "never near the saddle");
     assert!(least_margin > 0.0, "least margin {least_margin} rad");
     let final_error = commands.err_angle;
-    assert!(final_error < 1e-3, "the slew ended {final_error} rad from the target");
+    assert!(
+        final_error < 1e-3,
+        "the slew ended {final_error} rad from the target"
+    );
 }

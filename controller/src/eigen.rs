@@ -16,7 +16,7 @@ pub fn symmetric_eigenvalues(m: &Matrix3<f64>) -> [f64; 3] {
     let q = m.trace() / 3.0;
     let shifted = m - Matrix3::identity() * q;
     let p = (shifted.norm_squared() / 6.0).sqrt();
-    if !(p > 0.0) {
+    if p == 0.0 || p.is_nan() {
         // A multiple of the identity (or NaN throughout).
         return [q, q, q];
     }

@@ -77,10 +77,7 @@ pub unsafe extern "C" fn lyra_flight_step(
     if state.is_null() || measurements.is_null() || commands.is_null() {
         return LyraFlightStatus::error(LYRA_FLIGHT_NULL_ARGUMENT, c"", -1);
     }
-    if !(state.cast::<u64>().is_aligned()
-        && measurements.is_aligned()
-        && commands.is_aligned())
-    {
+    if !(state.cast::<u64>().is_aligned() && measurements.is_aligned() && commands.is_aligned()) {
         return LyraFlightStatus::error(LYRA_FLIGHT_NULL_ARGUMENT, c"state", -1);
     }
     // SAFETY: the first word of a state is an instance's `magic` (`#[repr(C)]`, first field)

@@ -42,6 +42,15 @@ fn row_major(m: &[f64; 9]) -> Matrix3<f64> {
     Matrix3::new(m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8])
 }
 
+/// `Ok` when `ok`, else the config error naming `field`.
+fn require(ok: bool, field: &'static CStr) -> Result<(), Refusal> {
+    if ok {
+        Ok(())
+    } else {
+        Err(config_error(field, -1))
+    }
+}
+
 fn positive(v: f64) -> bool {
     v.is_finite() && v > 0.0
 }
@@ -77,8 +86,10 @@ impl Tracked {
     }
 }
 
-/// What the instance steers by.
+/// What the instance steers by. The keep-out law is much the larger; an instance holds one, in
+/// memory of fixed size, so the sizes' difference costs nothing (and boxing needs an allocator).
 #[derive(Clone, Debug)]
+#[allow(clippy::large_enum_variant)]
 enum Control {
     Track {
         law: ThreeAxisLaw,
@@ -342,11 +353,10 @@ fn wheels(c: &LyraFlightConfig) -> Result<WheelArray, Refusal> {
         lyra_controller::wheels::WheelError::ZeroAxis { index, .. } => {
             config_error(c"wheels.axis", index as i32)
         }
-        lyra_controller::wheels::WheelError::BadArrayLimit { field, .. }
-            if field == "min_torque" =>
-        {
-            config_error(c"min_torque", -1)
-        }
+        lyra_controller::wheels::WheelError::BadArrayLimit {
+            field: "min_torque",
+            ..
+        } => config_error(c"min_torque", -1),
         lyra_controller::wheels::WheelError::BadArrayLimit { .. } => {
             config_error(c"body_torque_limit", -1)
         }
@@ -424,16 +434,10 @@ fn reference(r: &LyraFlightReference) -> Result<Tracked, Refusal> {
 const ZONE_NAMES: [&str; LYRA_FLIGHT_MAX_ZONES] = ["z1", "z2", "z3", "z4", "z5", "z6", "z7", "z8"];
 
 fn keepout_law(k: &LyraFlightKeepOut) -> Result<KeepOutLaw, Refusal> {
-    if !positive(k.k_r) {
-        return Err(config_error(c"keepout.k_r", -1));
-    }
-    if !positive(k.k_w) {
-        return Err(config_error(c"keepout.k_w", -1));
-    }
+    require(positive(k.k_r), c"keepout.k_r")?;
+    require(positive(k.k_w), c"keepout.k_w")?;
     let count = k.zone_count as usize;
-    if count > LYRA_FLIGHT_MAX_ZONES {
-        return Err(config_error(c"keepout.zone_count", -1));
-    }
+    require(count <= LYRA_FLIGHT_MAX_ZONES, c"keepout.zone_count")?;
     let mut law = KeepOutLaw {
         k_r: k.k_r,
         k_w: k.k_w,
@@ -464,19 +468,11 @@ fn keepout_law(k: &LyraFlightKeepOut) -> Result<KeepOutLaw, Refusal> {
     if k.escape == 0 {
         return Ok(law);
     }
-    if !positive(k.escape_torque) {
-        return Err(config_error(c"keepout.escape_torque", -1));
-    }
-    if !positive(k.escape_radius) {
-        return Err(config_error(c"keepout.escape_radius", -1));
-    }
-    if k.escape_gate.is_nan() {
-        return Err(config_error(c"keepout.escape_gate", -1));
-    }
+    require(positive(k.escape_torque), c"keepout.escape_torque")?;
+    require(positive(k.escape_radius), c"keepout.escape_radius")?;
+    require(!k.escape_gate.is_nan(), c"keepout.escape_gate")?;
     let saddles = k.saddle_count as usize;
-    if saddles > LYRA_FLIGHT_MAX_SADDLES {
-        return Err(config_error(c"keepout.saddle_count", -1));
-    }
+    require(saddles <= LYRA_FLIGHT_MAX_SADDLES, c"keepout.saddle_count")?;
     let mut escape = Escape {
         max_torque: k.escape_torque,
         radius: k.escape_radius,

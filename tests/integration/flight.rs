@@ -131,9 +131,12 @@ fn peer_config() -> LyraFlightConfig {
     flight_config(&scenario("peer_basilisk")).unwrap()
 }
 
+/// A config spoiled one way: what, how, the field init must name, its element.
+type Spoiled = (&'static str, fn(&mut LyraFlightConfig), &'static str, i32);
+
 #[test]
 fn init_names_the_field_it_refuses() {
-    let cases: [(&str, fn(&mut LyraFlightConfig), &str, i32); 9] = [
+    let cases: [Spoiled; 9] = [
         ("zero inertia", |c| c.inertia = [0.0; 9], "inertia", -1),
         ("NaN period", |c| c.period = f64::NAN, "period", -1),
         ("law 9", |c| c.law = 9, "law", -1),
@@ -185,10 +188,7 @@ fn init_names_the_field_it_refuses() {
     let mut keepout = flight_config(&scenario("keepout_fig2_6_phi0")).unwrap();
     keepout.keepout.saddles[0].zone = 5;
     let status = init(&keepout, &mut new_state());
-    assert_eq!(
-        (status.field_name(), status.index),
-        ("keepout.saddles", 0)
-    );
+    assert_eq!((status.field_name(), status.index), ("keepout.saddles", 0));
     // SAFETY: null pointers are the case under test.
     let null = unsafe { lyra_flight_init(std::ptr::null(), std::ptr::null_mut()) };
     assert_eq!(null.code, LYRA_FLIGHT_NULL_ARGUMENT);
@@ -256,5 +256,8 @@ fn instances_side_by_side_are_independent() {
             "sample {i}"
         );
     }
-    assert_ne!(ea[10].hdot, eb[10].hdot, "the two gains should command differently");
+    assert_ne!(
+        ea[10].hdot, eb[10].hdot,
+        "the two gains should command differently"
+    );
 }

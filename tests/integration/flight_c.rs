@@ -157,7 +157,13 @@ fn c_loop_matches_lyra_run(scenario: &str) {
         let s = s_header.iter().position(|h| h == name).unwrap();
         for (a, b) in c_rows.iter().zip(&s_rows) {
             let d = (a[c] - b[s]).abs();
-            assert!(d <= 1e-12, "{scenario}: {name} at t = {}: {} against {}", b[0], a[c], b[s]);
+            assert!(
+                d <= 1e-12,
+                "{scenario}: {name} at t = {}: {} against {}",
+                b[0],
+                a[c],
+                b[s]
+            );
             worst = worst.max(d);
         }
     }
