@@ -9,6 +9,11 @@ pub trait Orbit: Send + Sync {
     fn position(&self, t: f64) -> Vector3<f64>;
     /// Velocity, inertial axes, m/s.
     fn velocity(&self, t: f64) -> Vector3<f64>;
+    /// Position and velocity together (the same values as the two calls; an orbit that must
+    /// solve for its place, as a Keplerian one solves Kepler's equation, solves once).
+    fn state(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        (self.position(t), self.velocity(t))
+    }
 }
 
 /// A circular orbit.
@@ -241,11 +246,28 @@ impl Orbit for KeplerOrbit {
     fn velocity(&self, t: f64) -> Vector3<f64> {
         self.plane() * self.perifocal(t).1
     }
+
+    fn state(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let plane = self.plane();
+        let (r, v) = self.perifocal(t);
+        (plane * r, plane * v)
+    }
 }
 
 #[cfg(test)]
 mod kepler_tests {
     use super::*;
+
+    /// `state` is `position` and `velocity` to the bit (it only solves Kepler's equation once).
+    #[test]
+    fn state_is_position_and_velocity() {
+        let o =
+            KeplerOrbit::from_radii(9.0e6, 1.5e8, std::f64::consts::FRAC_PI_3, 6.371e6).unwrap();
+        for k in 0..100 {
+            let t = k as f64 * 2345.6;
+            assert_eq!(o.state(t), (o.position(t), o.velocity(t)));
+        }
+    }
 
     /// Energy and angular momentum are constant, the velocity is the position's derivative,
     /// and the period is 2π√(a³/μ): errata 5's 61.97 h for 9000 × 150000 km.
@@ -313,6 +335,13 @@ impl Orbit for EarthOrbit {
         match self {
             Self::Circular(o) => o.velocity(t),
             Self::Kepler(o) => o.velocity(t),
+        }
+    }
+
+    fn state(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        match self {
+            Self::Circular(o) => o.state(t),
+            Self::Kepler(o) => o.state(t),
         }
     }
 }

@@ -13,11 +13,12 @@ use nalgebra::Vector3;
 
 /// The Sun and the orbit at t, as the planner sees them.
 pub(crate) fn geometry(sun: &SunModel, orbit: &EarthOrbit, t: f64) -> Geometry {
+    let (position, velocity) = orbit.state(t);
     Geometry {
         sun: sun.direction(t),
         sun_rate: sun.rate(t),
-        position: orbit.position(t),
-        velocity: orbit.velocity(t),
+        position,
+        velocity,
     }
 }
 
@@ -81,10 +82,18 @@ impl PlanReference {
         SunKeepingTurn::new(
             t,
             from,
-            &|t| self.planned(t).attitude,
+            &|t| self.planned_attitude(t),
             &|t| self.sun.direction(t).into_inner(),
             budget,
         )
+    }
+
+    /// `planned(t).attitude`, without the rates a turn does not use (in the gravity regime
+    /// they cost two more geometries).
+    fn planned_attitude(&self, t: f64) -> Attitude {
+        self.plan
+            .attitude(t, &geometry(&self.sun, &self.orbit, t))
+            .map_or(self.held.attitude, |(d, _)| Attitude::from_dcm(&d))
     }
 
     /// The plan's own reference at t, with no turn.
@@ -113,7 +122,7 @@ impl ReferenceGenerator for PlanReference {
     fn at(&self, t: f64) -> Reference {
         match &self.turn {
             Some(turn) if t < turn.end() => {
-                turn.reference(t, &|t| self.planned(t).attitude, &|t| {
+                turn.reference(t, &|t| self.planned_attitude(t), &|t| {
                     self.sun.direction(t).into_inner()
                 })
             }
