@@ -261,3 +261,35 @@ fn instances_side_by_side_are_independent() {
         "the two gains should command differently"
     );
 }
+
+fn flight_config_cli(name: &str, out: &Path) -> (Option<i32>, String) {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/{name}.toml"));
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_lyra"))
+        .args(["flight-config", file.to_str().unwrap(), "--out"])
+        .arg(out)
+        .output()
+        .unwrap();
+    (
+        run.status.code(),
+        String::from_utf8_lossy(&run.stdout).into_owned() + &String::from_utf8_lossy(&run.stderr),
+    )
+}
+
+#[test]
+fn flight_config_writes_what_the_flight_build_flies_and_names_what_it_does_not() {
+    let dir = tempfile::tempdir().unwrap();
+    // A route's reference moves with the ground track: the caller's guidance, not a config.
+    let (code, text) = flight_config_cli("route_l1000", &dir.path().join("route"));
+    assert_eq!(code, Some(2), "{text}");
+    assert!(text.contains("reference:"), "{text}");
+    // Estimated knowledge: the MEKF is configured; lyra's C plant has no sensors to fly it.
+    let out = dir.path().join("estimated");
+    let (code, text) = flight_config_cli("peer_estimated", &out);
+    assert_eq!(code, Some(0), "{text}");
+    let config = std::fs::read_to_string(out.join("flight_config.c")).unwrap();
+    assert!(config.contains(&format!(
+        "c->estimator.kind = {LYRA_FLIGHT_KNOWLEDGE_MEKF};"
+    )));
+    assert!(!out.join("plant_config.c").exists());
+    assert!(text.contains("no plant_config.c"), "{text}");
+}

@@ -135,7 +135,7 @@ fn c_loop_matches_lyra_run(scenario: &str) {
         .arg(&file)
         .arg(&c_out));
     let sim_out = dir.path().join("sim");
-    run(Command::new(root().join("target/release/lyra"))
+    run(Command::new(env!("CARGO_BIN_EXE_lyra"))
         .arg("run")
         .arg(&file)
         .arg("--out")
