@@ -1,16 +1,40 @@
-//! A saved FMU state (fmi2GetFMUstate, fmi3GetFMUState) and its serialized bytes: a format
-//! word, the model's fingerprint, the state word, the time, the values and the model's own
-//! state, and a checksum, all checked before any of it is used.
+//! A saved FMU state (fmi2GetFMUstate, fmi3GetFMUState) and its serialized bytes.
+//!
+//! The bytes come from the types: a [`Serialized`] envelope (a format name and version, the
+//! model's fingerprint, the [`Snapshot`] with the model's own [`ModelState`]) through serde as
+//! CBOR, then the FNV-1a checksum of those bytes. Reading them checks the checksum, the
+//! format, the version, the model, the state word and the time before any of it is used.
 
 use super::states::*;
+use crate::models::ModelState;
+use serde::{Deserialize, Serialize};
 
 /// A saved FMU state (fmi2GetFMUstate).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Snapshot {
+    /// The instance's state (one of the FMI state bits).
     pub state: u32,
+    /// Its time, s.
     pub time: f64,
+    /// Every variable's value, in the table's order.
     pub values: Vec<f64>,
-    pub internal: Vec<f64>,
+    /// The model's own state beyond its variables.
+    pub internal: ModelState,
+}
+
+/// The serialized form's name, and its version: a change of [`Serialized`] or of the types in
+/// it takes a new version, and bytes of another are refused by name.
+const FORMAT: &str = "lyra FMU state";
+const VERSION: u32 = 3;
+
+/// What the bytes hold, before the checksum.
+#[derive(Serialize, Deserialize)]
+struct Serialized {
+    format: String,
+    version: u32,
+    /// [`model_fingerprint`] of the model that saved it.
+    model: u64,
+    snapshot: Snapshot,
 }
 
 /// The states a snapshot may hold: those a call can leave an instance in and still continue
@@ -37,72 +61,50 @@ pub fn model_fingerprint(table: &[crate::variables::Variable]) -> u64 {
 }
 
 impl Snapshot {
-    /// Little-endian bytes: the format word `LYRAFMU2`, the model's fingerprint, the state, the
-    /// time, the two f64 arrays with their lengths, and the FNV-1a checksum of all before it.
+    /// The CBOR bytes of the envelope for the model with fingerprint `model`, then their
+    /// FNV-1a checksum (8 bytes, little-endian).
     pub fn to_bytes(&self, model: u64) -> Vec<u8> {
-        let mut b = Vec::with_capacity(48 + 8 * (self.values.len() + self.internal.len()));
-        b.extend_from_slice(b"LYRAFMU2");
-        b.extend_from_slice(&model.to_le_bytes());
-        b.extend_from_slice(&u64::from(self.state).to_le_bytes());
-        b.extend_from_slice(&self.time.to_le_bytes());
-        for part in [&self.values, &self.internal] {
-            b.extend_from_slice(&(part.len() as u64).to_le_bytes());
-            for v in part.iter() {
-                b.extend_from_slice(&v.to_le_bytes());
-            }
-        }
+        let envelope = Serialized {
+            format: FORMAT.into(),
+            version: VERSION,
+            model,
+            snapshot: self.clone(),
+        };
+        let mut b = Vec::new();
+        // Writing plain data to a Vec cannot fail; an empty result would be refused on reading.
+        let _ = ciborium::into_writer(&envelope, &mut b);
         let sum = fnv1a(&b);
         b.extend_from_slice(&sum.to_le_bytes());
         b
     }
 
-    /// Parse [`Snapshot::to_bytes`] for the model with fingerprint `model`, checking the format,
-    /// the checksum, the model, the state word and the time before anything is used.
+    /// Parse [`Snapshot::to_bytes`] for the model with fingerprint `model`, checking the
+    /// checksum, the format and version, the model, the state word and the time before
+    /// anything is used.
     pub fn from_bytes(b: &[u8], model: u64) -> Result<Self, &'static str> {
-        const NOT_OURS: &str = "the bytes are not a serialized lyra FMU state (format LYRAFMU2)";
-        let word = |k: usize| -> Option<[u8; 8]> { b.get(k..k + 8)?.try_into().ok() };
-        if b.get(..8) != Some(b"LYRAFMU2".as_slice()) || b.len() < 48 {
+        const NOT_OURS: &str = "the bytes are not a serialized lyra FMU state (format version 3)";
+        if b.len() < 9 {
             return Err(NOT_OURS);
         }
         let (body, sum) = b.split_at(b.len() - 8);
         if fnv1a(body).to_le_bytes() != sum {
             return Err("the serialized FMU state is damaged (its checksum does not match)");
         }
-        if u64::from_le_bytes(word(8).ok_or(NOT_OURS)?) != model {
+        let envelope: Serialized = ciborium::from_reader(body).map_err(|_| NOT_OURS)?;
+        if envelope.format != FORMAT || envelope.version != VERSION {
+            return Err(NOT_OURS);
+        }
+        if envelope.model != model {
             return Err("the serialized FMU state belongs to another model or version");
         }
-        let state = u64::from_le_bytes(word(16).ok_or(NOT_OURS)?);
-        let restorable = state.count_ones() == 1 && state & u64::from(RESTORABLE) != 0;
+        let snapshot = envelope.snapshot;
+        let restorable = snapshot.state.count_ones() == 1 && snapshot.state & RESTORABLE != 0;
         if !restorable {
             return Err("the serialized FMU state holds no state an instance can continue from");
         }
-        let time = f64::from_le_bytes(word(24).ok_or(NOT_OURS)?);
-        if !time.is_finite() {
+        if !snapshot.time.is_finite() {
             return Err("the serialized FMU state's time is not finite");
         }
-        let mut at = 32;
-        let mut parts = Vec::new();
-        for _ in 0..2 {
-            let n = u64::from_le_bytes(word(at).ok_or(NOT_OURS)?) as usize;
-            at += 8;
-            // The checksum covers the lengths, so a length past the bytes is damage too.
-            if n > (body.len() - at) / 8 {
-                return Err(NOT_OURS);
-            }
-            let v: Vec<f64> = (0..n)
-                .map(|k| f64::from_le_bytes(word(at + 8 * k).unwrap_or_default()))
-                .collect();
-            at += 8 * n;
-            parts.push(v);
-        }
-        if at != body.len() {
-            return Err(NOT_OURS);
-        }
-        Ok(Snapshot {
-            state: state as u32,
-            time,
-            internal: parts.pop().unwrap_or_default(),
-            values: parts.pop().unwrap_or_default(),
-        })
+        Ok(snapshot)
     }
 }

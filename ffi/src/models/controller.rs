@@ -5,7 +5,7 @@
 //! err_angle`, and holds `hdot` over the step. `hold` is the control period the momentum limit
 //! plans for (a wheel never passes `H_max` within it).
 
-use super::{start_values, Model};
+use super::{start_values, Model, ModelState};
 use crate::error::ModelError;
 use crate::variables::{index, Causality as C, Enumeration, TableBuilder, Variable};
 use lyra_controller::step::{ControllerStep, Guidance, LawSample};
@@ -282,16 +282,17 @@ impl Model for ControllerModel {
         Ok(())
     }
 
-    fn internal_state(&self) -> Vec<f64> {
-        vec![self.law.is_some() as u8 as f64]
+    fn internal_state(&self) -> ModelState {
+        ModelState::Controller {
+            built: self.law.is_some(),
+        }
     }
 
-    fn restore_internal_state(&mut self, state: &[f64]) -> Result<(), ModelError> {
-        self.law = if state.first() == Some(&1.0) {
-            Some(self.build()?)
-        } else {
-            None
+    fn restore_internal_state(&mut self, state: &ModelState) -> Result<(), ModelError> {
+        let ModelState::Controller { built } = state else {
+            return Err(ModelError::State("the saved state is not a controller's"));
         };
+        self.law = if *built { Some(self.build()?) } else { None };
         Ok(())
     }
 }

@@ -7,6 +7,52 @@ pub mod plant;
 use crate::error::ModelError;
 use crate::variables::{Causality, Kind, Variability, Variable};
 
+/// What a model keeps beyond its variables, for FMU state save and restore: serialized whole
+/// with the snapshot (`fmi2::snapshot`), so its bytes come from these types.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum ModelState {
+    /// The controller: whether its law is built (initialisation has ended).
+    Controller {
+        /// The law is built.
+        built: bool,
+    },
+    /// The plant before initialisation ended: the Model Exchange states the master set.
+    PlantIdle {
+        /// The continuous states (q, ω, H).
+        me_states: [f64; 10],
+    },
+    /// The analytic plant.
+    Analytic {
+        /// Its time, s.
+        time: f64,
+        /// Its state vector (q, ω, H).
+        x: [f64; 10],
+        /// Each wheel's momentum, N·m·s.
+        wheel_momenta: [f64; 3],
+        /// The Model Exchange states the master set.
+        me_states: [f64; 10],
+    },
+    /// The Rapier plant: a deterministic function of its scene and the steps taken, so its
+    /// start time and every step since, which a restore replays.
+    Rapier {
+        /// Its start time, s.
+        start: f64,
+        /// The steps since.
+        steps: Vec<RapierStep>,
+    },
+}
+
+/// One co-simulation step of the Rapier plant.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RapierStep {
+    /// Its length, s.
+    pub duration: f64,
+    /// Ḣ held, body axes, N·m.
+    pub hdot: [f64; 3],
+    /// The external torque held, body axes, N·m.
+    pub m_dist: [f64; 3],
+}
+
 /// What an FMU model must offer the FMI layer.
 pub trait Model: Send {
     /// The variable table (value reference = index).
@@ -31,9 +77,9 @@ pub trait Model: Send {
     /// Advance from `t` by `h` seconds (co-simulation).
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), ModelError>;
     /// Internal state beyond the values (for FMU state save and restore).
-    fn internal_state(&self) -> Vec<f64>;
+    fn internal_state(&self) -> ModelState;
     /// Restore what [`Model::internal_state`] returned.
-    fn restore_internal_state(&mut self, state: &[f64]) -> Result<(), ModelError>;
+    fn restore_internal_state(&mut self, state: &ModelState) -> Result<(), ModelError>;
     /// Model Exchange: number of continuous states (0 for co-simulation only).
     fn continuous_states(&self) -> usize {
         0

@@ -20,7 +20,7 @@
 //! torques, disturbance), and restoring it rebuilds the scene and replays them: the world comes
 //! back bit for bit, at the cost of re-running the steps.
 
-use super::{start_values, Model};
+use super::{start_values, Model, ModelState, RapierStep};
 use crate::error::ModelError;
 use crate::variables::{index, Causality as C, Enumeration, TableBuilder, Variable};
 use lyra_controller::Attitude;
@@ -421,57 +421,68 @@ impl Model for PlantModel {
         Ok(())
     }
 
-    fn internal_state(&self) -> Vec<f64> {
+    fn internal_state(&self) -> ModelState {
         if self.rapier.is_some() {
-            // 2, the start time, the number of steps, then each step (see the module's doc).
             let (start, steps) = &self.rapier_history;
-            let mut out = Vec::with_capacity(3 + 7 * steps.len());
-            out.extend([2.0, *start, steps.len() as f64]);
-            out.extend(steps.iter().flatten());
-            return out;
+            return ModelState::Rapier {
+                start: *start,
+                steps: steps
+                    .iter()
+                    .map(|s| RapierStep {
+                        duration: s[0],
+                        hdot: [s[1], s[2], s[3]],
+                        m_dist: [s[4], s[5], s[6]],
+                    })
+                    .collect(),
+            };
         }
-        let mut out = Vec::with_capacity(24);
+        let me_states: [f64; 10] = self.me_states.into();
         match &self.plant {
             Some(p) => {
-                out.push(1.0);
-                out.push(p.time());
-                out.extend_from_slice(p.state_vector().as_slice());
-                out.extend_from_slice(p.wheel_momenta());
+                let mut wheel_momenta = [0.0; 3];
+                for (to, h) in wheel_momenta.iter_mut().zip(p.wheel_momenta()) {
+                    *to = *h;
+                }
+                ModelState::Analytic {
+                    time: p.time(),
+                    x: (*p.state_vector()).into(),
+                    wheel_momenta,
+                    me_states,
+                }
             }
-            None => out.push(0.0),
+            None => ModelState::PlantIdle { me_states },
         }
-        out.extend_from_slice(self.me_states.as_slice());
-        out
     }
 
-    fn restore_internal_state(&mut self, state: &[f64]) -> Result<(), ModelError> {
-        let bad = || ModelError::State("the saved plant state has the wrong size");
-        match state.first() {
-            Some(&1.0) if state.len() == 1 + 1 + 10 + 3 + 10 => {
-                self.initialise(state[1])?;
-                let x = StateVector::from_column_slice(&state[2..12]);
+    fn restore_internal_state(&mut self, state: &ModelState) -> Result<(), ModelError> {
+        match state {
+            ModelState::Analytic {
+                time,
+                x,
+                wheel_momenta,
+                me_states,
+            } => {
+                self.initialise(*time)?;
+                let x = StateVector::from_column_slice(x);
                 if let Some(p) = self.plant.as_mut() {
-                    p.restore(state[1], &x, &state[12..15]);
+                    p.restore(*time, &x, wheel_momenta);
                 }
-                self.me_states = StateVector::from_column_slice(&state[15..25]);
+                self.me_states = StateVector::from_column_slice(me_states);
                 Ok(())
             }
-            Some(&0.0) if state.len() == 11 => {
+            ModelState::PlantIdle { me_states } => {
                 self.plant = None;
-                self.me_states = StateVector::from_column_slice(&state[1..11]);
+                self.me_states = StateVector::from_column_slice(me_states);
                 Ok(())
             }
-            Some(&2.0)
-                if state.len() >= 3
-                    && (state[2] as usize)
-                        .checked_mul(7)
-                        .and_then(|n| n.checked_add(3))
-                        == Some(state.len()) =>
-            {
-                self.initialise(state[1])?;
-                for step in state[3..].chunks_exact(7) {
-                    let v = |at: usize| Vector3::new(step[at], step[at + 1], step[at + 2]);
-                    self.rapier_step(step[0], v(1), v(4))?;
+            ModelState::Rapier { start, steps } => {
+                self.initialise(*start)?;
+                for step in steps {
+                    self.rapier_step(
+                        step.duration,
+                        Vector3::from(step.hdot),
+                        Vector3::from(step.m_dist),
+                    )?;
                     let replayed = self.rapier.as_ref().map_or(0, |r| r.integration_steps());
                     if replayed > MAX_REPLAY_STEPS {
                         return Err(ModelError::State(
@@ -487,7 +498,9 @@ impl Model for PlantModel {
                 }
                 Ok(())
             }
-            _ => Err(bad()),
+            ModelState::Controller { .. } => {
+                Err(ModelError::State("the saved state is not a plant's"))
+            }
         }
     }
 

@@ -156,7 +156,9 @@ fn serialized_states_are_validated_before_use() {
         state: 0,
         time: 0.0,
         values: vec![0.0; Fmu::Plant.table().len()],
-        internal: vec![],
+        internal: lyra_ffi::models::ModelState::PlantIdle {
+            me_states: [0.0; 10],
+        },
     }
     .to_bytes(model_fingerprint(Fmu::Plant.table()));
     let zero_state: Vec<Fmi2Byte> = zero_state.iter().map(|b| *b as Fmi2Byte).collect();
@@ -263,10 +265,13 @@ impl lyra_ffi::models::Model for PanickingStep {
     fn do_step(&mut self, _t: f64, _h: f64) -> Result<(), lyra_ffi::error::ModelError> {
         panic!("a step that panics")
     }
-    fn internal_state(&self) -> Vec<f64> {
+    fn internal_state(&self) -> lyra_ffi::models::ModelState {
         self.0.internal_state()
     }
-    fn restore_internal_state(&mut self, s: &[f64]) -> Result<(), lyra_ffi::error::ModelError> {
+    fn restore_internal_state(
+        &mut self,
+        s: &lyra_ffi::models::ModelState,
+    ) -> Result<(), lyra_ffi::error::ModelError> {
         self.0.restore_internal_state(s)
     }
 }
