@@ -293,3 +293,93 @@ fn flight_config_writes_what_the_flight_build_flies_and_names_what_it_does_not()
     assert!(!out.join("plant_config.c").exists());
     assert!(text.contains("no plant_config.c"), "{text}");
 }
+
+/// A config or measurement with arbitrary bytes in every field is refused or flown, never a
+/// panic (a panic in this std build would fail the test; the flight build has none to reach,
+/// as `flight_c.rs` shows).
+mod arbitrary_input {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// `value` with `words` 64-bit words overwritten at the given word offsets.
+    fn scribbled<T: Copy>(mut value: T, words: &[(usize, u64)]) -> T {
+        let size = std::mem::size_of::<T>() / 8;
+        // SAFETY: T is a plain `#[repr(C)]` struct of f64 and u32 fields, for which any bit
+        // pattern is a value (a NaN, an infinity, an out-of-range enumeration the init refuses).
+        let slots =
+            unsafe { std::slice::from_raw_parts_mut(&mut value as *mut T as *mut u64, size) };
+        for &(at, bits) in words {
+            slots[at % size] = bits;
+        }
+        value
+    }
+
+    fn interesting() -> impl Strategy<Value = u64> {
+        prop_oneof![
+            any::<u64>(),
+            Just(f64::NAN.to_bits()),
+            Just(f64::INFINITY.to_bits()),
+            Just(0),
+            Just(1),
+            Just(u64::MAX),
+            (-10.0..10.0f64).prop_map(f64::to_bits),
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(400))]
+        #[test]
+        fn scribbled_configs_and_measurements_never_panic(
+            config_words in proptest::collection::vec((any::<usize>(), interesting()), 1..12),
+            measurement_words in proptest::collection::vec((any::<usize>(), interesting()), 1..12),
+            keepout in any::<bool>(),
+        ) {
+            let base = if keepout {
+                flight_config(&scenario("keepout_fig2_6_phi0")).unwrap()
+            } else {
+                let mut c = peer_config();
+                c.estimator = LyraFlightEstimator {
+                    kind: LYRA_FLIGHT_KNOWLEDGE_MEKF,
+                    arw: 1e-6,
+                    rrw: 1e-9,
+                    q0: [1.0, 0.0, 0.0, 0.0],
+                    bias0: [0.0; 3],
+                    attitude_sigma: 1e-3,
+                    bias_sigma: 1e-6,
+                };
+                c
+            };
+            let config = scribbled(base, &config_words);
+            let mut state = new_state();
+            let status = init(&config, &mut state);
+            let mut m = LyraFlightMeasurements {
+                q: [0.9, 0.1, 0.3, 0.2],
+                w: [0.01, 0.0, -0.01],
+                gyro_count: 1,
+                tracker_count: 1,
+                ..Default::default()
+            };
+            m.gyro[0] = LyraFlightGyroSample { t: 0.1, rate: [0.01, 0.0, -0.01] };
+            m.trackers[0] = LyraFlightTrackerSample {
+                tracker: 0,
+                valid: 1,
+                epoch: 0.05,
+                arrival: 0.1,
+                q: [0.9, 0.1, 0.3, 0.2],
+                covariance: [1e-9, 0.0, 0.0, 0.0, 1e-9, 0.0, 0.0, 0.0, 1e-9],
+            };
+            let m = scribbled(m, &measurement_words);
+            let mut out = LyraFlightCommands::default();
+            for k in 0..3 {
+                let stepped = step(&mut state, &m, 0.1 * k as f64, &mut out);
+                if status.code != LYRA_FLIGHT_OK {
+                    prop_assert_eq!(stepped.code, LYRA_FLIGHT_NOT_INITIALISED);
+                } else if stepped.code == LYRA_FLIGHT_OK {
+                    prop_assert!(out.wheel_torque.iter().all(|v| !v.is_nan()));
+                } else {
+                    prop_assert_eq!(out, LyraFlightCommands::default());
+                }
+            }
+        }
+    }
+}
