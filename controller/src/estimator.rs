@@ -70,6 +70,9 @@ pub struct Counts {
     pub taken: u64,
     /// Samples the filter refused (older than its kept intervals, out of order).
     pub refused: u64,
+    /// Gyro samples the filter refused (a reading that would carry it past finite numbers,
+    /// or a time not after its own); the last reading it took stands.
+    pub gyro_refused: u64,
 }
 
 /// The MEKF with the gyro's last reading and the tracker samples in flight.
@@ -119,6 +122,7 @@ impl<const N: usize> Estimator<N> {
         reading: Vector3<f64>,
         mut arrived: impl FnMut(&TrackerSample),
     ) {
+        let previous = self.reading;
         self.reading = reading;
         let mut k = 0;
         while let Some(&s) = self.in_flight.get(k) {
@@ -148,10 +152,10 @@ impl<const N: usize> Estimator<N> {
             }
         }
         let now = self.filter.estimate().t;
-        if now < t && !same_time(now, t) {
-            // A reading that is not finite leaves the filter where it was; the reading is the
-            // caller's to check (the simulation's gyro always gives finite ones).
-            let _ = self.filter.propagate(t, &self.reading);
+        if now < t && !same_time(now, t) && self.filter.propagate(t, &self.reading).is_err() {
+            // The filter stays where it was, and so does the rate the controller sees.
+            self.reading = previous;
+            self.counts.gyro_refused += 1;
         }
     }
 

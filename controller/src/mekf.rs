@@ -70,6 +70,14 @@ pub struct Estimate {
 }
 
 impl Estimate {
+    /// Every number of it is finite.
+    pub fn is_finite(&self) -> bool {
+        self.t.is_finite()
+            && self.bias.iter().all(|b| b.is_finite())
+            && self.attitude.scalar_first().iter().all(|q| q.is_finite())
+            && self.covariance.iter().all(|p| p.is_finite())
+    }
+
     /// The 1σ of δθ about each body axis, rad.
     pub fn attitude_sigma(&self) -> Vector3<f64> {
         let p = &self.covariance;
@@ -235,13 +243,21 @@ impl<const N: usize> Mekf<N> {
             duration: t - self.now.t,
             gyro: *gyro,
         };
+        // A reading so large that the turn or the covariance overflows leaves the filter as it
+        // was (a finite reading of any physical rate never does).
+        let next = fly(&self.noise, &self.now, gyro, interval.duration);
+        if !next.is_finite() {
+            return Err(MekfError::NotFinite {
+                what: "the estimate propagated with the gyro sample",
+            });
+        }
         // `next` stays below N (the ring's arithmetic): `get_mut` never misses, and leaves the
         // flight build no panic path.
         if let Some(slot) = self.history.get_mut(self.next) {
             *slot = Some(interval);
         }
         self.next = (self.next + 1) % N.max(1);
-        self.now = fly(&self.noise, &self.now, gyro, interval.duration);
+        self.now = next;
         Ok(())
     }
 
@@ -276,6 +292,11 @@ impl<const N: usize> Mekf<N> {
         }
         if epoch >= self.now.t - slack {
             let (updated, nis) = correct(&self.now, measured, r)?;
+            if !updated.is_finite() {
+                return Err(MekfError::NotFinite {
+                    what: "the estimate corrected by the tracker sample",
+                });
+            }
             self.now = updated;
             self.applied = epoch;
             return Ok(Update { nis, reflown: 0 });
@@ -315,6 +336,11 @@ impl<const N: usize> Mekf<N> {
             start
         };
         let (updated, nis) = correct(&at_epoch, measured, r)?;
+        if !updated.is_finite() {
+            return Err(MekfError::NotFinite {
+                what: "the estimate corrected by the tracker sample",
+            });
+        }
         // The holding interval becomes its part after the epoch, starting from the corrected
         // estimate: a later sample re-flies from there, with this correction in it.
         let rest = Interval {

@@ -170,13 +170,13 @@ impl Instance {
                 h,
             },
             Some(estimator) => {
-                let refused = estimator.counts().refused;
+                let before = estimator.counts();
                 take_sensor_samples(estimator, m);
                 let counts = estimator.counts();
                 if counts.taken == 0 {
                     flags |= LYRA_FLIGHT_ESTIMATOR_NO_FIX;
                 }
-                if counts.refused > refused {
+                if counts.refused > before.refused || counts.gyro_refused > before.gyro_refused {
                     flags |= LYRA_FLIGHT_ESTIMATOR_REFUSED;
                 }
                 let e = estimator.estimate();
@@ -199,6 +199,16 @@ impl Instance {
         let m_known = vector(&m.m_known);
         let wheel_rates = rates.get_mut(..n).unwrap_or(&mut []);
         let (law, real) = step.sample(t, &seen, momenta, &m_known, wheel_rates);
+        // A state so far from any physical one that the law's torque overflows (a rate of
+        // 1e155 rad/s) gives no command: the step refuses the rate it was given.
+        if !(real.hdot.iter().all(|v| v.is_finite()) && rates.iter().all(|v| v.is_finite())) {
+            let field = if self.estimator.is_some() {
+                c"gyro"
+            } else {
+                c"w"
+            };
+            return Err(measurement_error(field, -1));
+        }
         out.wheel_torque = rates;
         out.hdot = real.hdot.into();
         out.m_ctrl = (*law.m_ctrl()).into();

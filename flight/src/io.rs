@@ -61,8 +61,8 @@ pub const LYRA_FLIGHT_TORQUE_SATURATED: u32 = 1;
 pub const LYRA_FLIGHT_MOMENTUM_SATURATED: u32 = 2;
 /// `flags`: the estimator has taken no tracker sample yet (it flies on the gyro alone).
 pub const LYRA_FLIGHT_ESTIMATOR_NO_FIX: u32 = 4;
-/// `flags`: the estimator refused a tracker sample this step (older than its kept intervals,
-/// or out of order).
+/// `flags`: the estimator refused a sample this step: a tracker sample older than its kept
+/// intervals or out of order, or a gyro reading that would carry it past finite numbers.
 pub const LYRA_FLIGHT_ESTIMATOR_REFUSED: u32 = 8;
 /// `flags`: the slewed axis is within the escape radius of a spurious equilibrium.
 pub const LYRA_FLIGHT_NEAR_SADDLE: u32 = 16;
@@ -102,7 +102,9 @@ pub const LYRA_FLIGHT_NULL_ARGUMENT: i32 = 1;
 /// `code`: a configuration field is invalid; `field` and `index` name it.
 pub const LYRA_FLIGHT_INVALID_CONFIG: i32 = 2;
 /// `code`: a measurement field is invalid; `field` and `index` name it. The commands are
-/// zero torque, and the state is as before the call.
+/// zero torque. A value that is not finite leaves the state as before the call; a finite one
+/// so large that the law's torque overflows (`w`, or `gyro` for the MEKF, whose filter then
+/// refuses the reading) is refused after the estimator took the step's other samples.
 pub const LYRA_FLIGHT_INVALID_MEASUREMENT: i32 = 3;
 /// `code`: the state was not made by a successful `lyra_flight_init`.
 pub const LYRA_FLIGHT_NOT_INITIALISED: i32 = 4;

@@ -294,6 +294,59 @@ fn flight_config_writes_what_the_flight_build_flies_and_names_what_it_does_not()
     assert!(text.contains("no plant_config.c"), "{text}");
 }
 
+#[test]
+fn an_overflowing_gyro_reading_is_refused_and_the_filter_flies_on() {
+    // The case the property test below found: a finite reading of 5.4e155 rad/s, which would
+    // carry the filter's turn and covariance past finite numbers and the law's torque with it.
+    let mut config = peer_config();
+    config.estimator = LyraFlightEstimator {
+        kind: LYRA_FLIGHT_KNOWLEDGE_MEKF,
+        arw: 1e-6,
+        rrw: 1e-9,
+        q0: [1.0, 0.0, 0.0, 0.0],
+        bias0: [0.0; 3],
+        attitude_sigma: 1e-3,
+        bias_sigma: 1e-6,
+    };
+    let mut state = new_state();
+    assert_eq!(init(&config, &mut state), LyraFlightStatus::OK);
+    let mut m = LyraFlightMeasurements {
+        gyro_count: 1,
+        ..Default::default()
+    };
+    let mut out = LyraFlightCommands::default();
+    m.gyro[0] = LyraFlightGyroSample {
+        t: 0.1,
+        rate: [5.363123171977039e155, 0.0, 0.0],
+    };
+    // The filter refuses the reading and keeps its last estimate and rate; the step says so.
+    assert_eq!(step(&mut state, &m, 0.1, &mut out), LyraFlightStatus::OK);
+    assert_ne!(out.flags & LYRA_FLIGHT_ESTIMATOR_REFUSED, 0);
+    assert!(out.hdot.iter().chain(&out.w_est).all(|v| v.is_finite()));
+    // A sane reading is taken again.
+    m.gyro[0] = LyraFlightGyroSample {
+        t: 0.2,
+        rate: [1e-3, 0.0, 0.0],
+    };
+    assert_eq!(step(&mut state, &m, 0.2, &mut out), LyraFlightStatus::OK);
+    assert_eq!(out.flags & LYRA_FLIGHT_ESTIMATOR_REFUSED, 0);
+    assert!(out.hdot.iter().chain(&out.q_est).all(|v| v.is_finite()));
+    // Given the state, a rate whose gyroscopic torque overflows is refused by name.
+    let mut truth = new_state();
+    assert_eq!(init(&peer_config(), &mut truth), LyraFlightStatus::OK);
+    let wild = LyraFlightMeasurements {
+        q: [1.0, 0.0, 0.0, 0.0],
+        w: [1e155, 1e155, 0.0],
+        ..Default::default()
+    };
+    let refused = step(&mut truth, &wild, 0.0, &mut out);
+    assert_eq!(
+        (refused.code, refused.field_name()),
+        (LYRA_FLIGHT_INVALID_MEASUREMENT, "w")
+    );
+    assert_eq!(out, LyraFlightCommands::default());
+}
+
 /// A config or measurement with arbitrary bytes in every field is refused or flown, never a
 /// panic (a panic in this std build would fail the test; the flight build has none to reach,
 /// as `flight_c.rs` shows).
@@ -375,7 +428,7 @@ mod arbitrary_input {
                 if status.code != LYRA_FLIGHT_OK {
                     prop_assert_eq!(stepped.code, LYRA_FLIGHT_NOT_INITIALISED);
                 } else if stepped.code == LYRA_FLIGHT_OK {
-                    prop_assert!(out.wheel_torque.iter().all(|v| !v.is_nan()));
+                    prop_assert!(out.wheel_torque.iter().chain(&out.hdot).all(|v| v.is_finite()));
                 } else {
                     prop_assert_eq!(out, LyraFlightCommands::default());
                 }
