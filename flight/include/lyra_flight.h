@@ -79,8 +79,8 @@
 // `flags`: the estimator has taken no tracker sample yet (it flies on the gyro alone).
 #define LYRA_FLIGHT_ESTIMATOR_NO_FIX 4
 
-// `flags`: the estimator refused a tracker sample this step (older than its kept intervals,
-// or out of order).
+// `flags`: the estimator refused a sample this step: a tracker sample older than its kept
+// intervals or out of order, or a gyro reading that would carry it past finite numbers.
 #define LYRA_FLIGHT_ESTIMATOR_REFUSED 8
 
 // `flags`: the slewed axis is within the escape radius of a spurious equilibrium.
@@ -96,7 +96,9 @@
 #define LYRA_FLIGHT_INVALID_CONFIG 2
 
 // `code`: a measurement field is invalid; `field` and `index` name it. The commands are
-// zero torque, and the state is as before the call.
+// zero torque. A value that is not finite leaves the state as before the call; a finite one
+// so large that the law's torque overflows (`w`, or `gyro` for the MEKF, whose filter then
+// refuses the reading) is refused after the estimator took the step's other samples.
 #define LYRA_FLIGHT_INVALID_MEASUREMENT 3
 
 // `code`: the state was not made by a successful `lyra_flight_init`.
