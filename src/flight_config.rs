@@ -92,7 +92,7 @@ pub fn flight_config(s: &Scenario) -> Result<LyraFlightConfig, FlightConfigError
         }
         Control::Slew(slew) => {
             c.law = LYRA_FLIGHT_LAW_KEEPOUT;
-            c.keepout = keepout(&slew.law)?;
+            c.keepout = keepout(&slew.law);
         }
     }
     if let Some(k) = &s.knowledge {
@@ -138,7 +138,7 @@ fn three_axis(c: &mut LyraFlightConfig, law: &ThreeAxisLaw) {
 }
 
 /// The planned slew, zones after merging and inflation, as the law flies it.
-fn keepout(law: &KeepOutLaw) -> Result<LyraFlightKeepOut, FlightConfigError> {
+fn keepout(law: &KeepOutLaw) -> LyraFlightKeepOut {
     let mut k = LyraFlightKeepOut {
         body_axis: law.body_axis.into_inner().into(),
         target: law.target.into_inner().into(),
@@ -193,7 +193,7 @@ fn keepout(law: &KeepOutLaw) -> Result<LyraFlightKeepOut, FlightConfigError> {
             k.antipode_gate = a.gate;
         }
     }
-    Ok(k)
+    k
 }
 
 /// C's spelling of a double that reads back to the same value.

@@ -131,6 +131,22 @@ fn peer_config() -> LyraFlightConfig {
     flight_config(&scenario("peer_basilisk")).unwrap()
 }
 
+/// The peer controller on the library's MEKF (a 0.2″/√s gyro, a 0.06° start).
+fn peer_mekf_config() -> LyraFlightConfig {
+    LyraFlightConfig {
+        estimator: LyraFlightEstimator {
+            kind: LYRA_FLIGHT_KNOWLEDGE_MEKF,
+            arw: 1e-6,
+            rrw: 1e-9,
+            q0: [1.0, 0.0, 0.0, 0.0],
+            bias0: [0.0; 3],
+            attitude_sigma: 1e-3,
+            bias_sigma: 1e-6,
+        },
+        ..peer_config()
+    }
+}
+
 /// A config spoiled one way: what, how, the field init must name, its element.
 type Spoiled = (&'static str, fn(&mut LyraFlightConfig), &'static str, i32);
 
@@ -298,16 +314,7 @@ fn flight_config_writes_what_the_flight_build_flies_and_names_what_it_does_not()
 fn an_overflowing_gyro_reading_is_refused_and_the_filter_flies_on() {
     // The case the property test below found: a finite reading of 5.4e155 rad/s, which would
     // carry the filter's turn and covariance past finite numbers and the law's torque with it.
-    let mut config = peer_config();
-    config.estimator = LyraFlightEstimator {
-        kind: LYRA_FLIGHT_KNOWLEDGE_MEKF,
-        arw: 1e-6,
-        rrw: 1e-9,
-        q0: [1.0, 0.0, 0.0, 0.0],
-        bias0: [0.0; 3],
-        attitude_sigma: 1e-3,
-        bias_sigma: 1e-6,
-    };
+    let config = peer_mekf_config();
     let mut state = new_state();
     assert_eq!(init(&config, &mut state), LyraFlightStatus::OK);
     let mut m = LyraFlightMeasurements {
@@ -390,17 +397,7 @@ mod arbitrary_input {
             let base = if keepout {
                 flight_config(&scenario("keepout_fig2_6_phi0")).unwrap()
             } else {
-                let mut c = peer_config();
-                c.estimator = LyraFlightEstimator {
-                    kind: LYRA_FLIGHT_KNOWLEDGE_MEKF,
-                    arw: 1e-6,
-                    rrw: 1e-9,
-                    q0: [1.0, 0.0, 0.0, 0.0],
-                    bias0: [0.0; 3],
-                    attitude_sigma: 1e-3,
-                    bias_sigma: 1e-6,
-                };
-                c
+                peer_mekf_config()
             };
             let config = scribbled(base, &config_words);
             let mut state = new_state();
