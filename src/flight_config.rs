@@ -94,6 +94,12 @@ pub fn flight_config(s: &Scenario) -> Result<LyraFlightConfig, FlightConfigError
             c.law = LYRA_FLIGHT_LAW_KEEPOUT;
             c.keepout = keepout(&slew.law);
         }
+        Control::Desaturation { .. } => {
+            return Err(unsupported(
+                "desaturation",
+                "the flight build tracks a fixed reference or flies a keep-out slew; the desaturation planner's attitude comes from the caller's guidance",
+            ))
+        }
     }
     if let Some(k) = &s.knowledge {
         c.estimator = LyraFlightEstimator {

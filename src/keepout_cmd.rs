@@ -3,18 +3,12 @@
 
 use crate::CliError;
 use indicatif::{ProgressBar, ProgressStyle};
-use lyra::run::{self, Loaded};
+use lyra::run;
 
 /// `lyra design --keepout FILE`: the gains a keep-out slew flies with and its certificate.
 pub(crate) fn design_keepout(file: &std::path::Path) -> Result<(), CliError> {
     let bad = |m: String| CliError::BadInput(m);
-    let loaded = run::load_file(file).map_err(|e| bad(e.to_string()))?;
-    let Loaded::Scenario(s) = loaded else {
-        return Err(bad(format!(
-            "{}: a desaturation scenario has no keep-out slew",
-            file.display()
-        )));
-    };
+    let s = run::load_file(file).map_err(|e| bad(e.to_string()))?;
     let lyra::control::Control::Slew(slew) = &s.control else {
         return Err(bad(format!(
             "{}: not a keep-out slew (law = \"keepout\" with a pointing reference)",

@@ -352,14 +352,7 @@ fn campaign_cmd(
 fn flight_config_cmd(file: &std::path::Path, out: &std::path::Path) -> Result<(), CliError> {
     use lyra::flight_config::{config_source, flight_config, plant_source};
     let bad = |m: String| CliError::BadInput(m);
-    let lyra::run::Loaded::Scenario(s) =
-        lyra::run::load_file(file).map_err(|e| bad(e.to_string()))?
-    else {
-        return Err(bad(format!(
-            "{}: a desaturation run has no flight configuration (its control is continuous)",
-            file.display()
-        )));
-    };
+    let s = lyra::run::load_file(file).map_err(|e| bad(e.to_string()))?;
     let config = flight_config(&s).map_err(|e| bad(format!("{}: {e}", file.display())))?;
     let plant = plant_source(&s);
     std::fs::create_dir_all(out)

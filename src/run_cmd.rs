@@ -3,10 +3,9 @@
 
 use crate::CliError;
 use indicatif::{ProgressBar, ProgressStyle};
-use lyra::run::{self, Finished, Loaded};
+use lyra::run;
 use lyra::simulation::Ending;
 use lyra::Outputs;
-use lyra_sim::desat::DesatEnding;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicUsize;
 use std::sync::Arc;
@@ -59,30 +58,24 @@ pub(crate) fn run_cmd(
     max_output: u64,
 ) -> Result<(), CliError> {
     let loaded = run::load_file(file).map_err(|e| CliError::BadInput(e.to_string()))?;
-    let (name, long) = match &loaded {
-        Loaded::Scenario(s) => {
-            for n in &s.notes {
-                eprintln!("note: {n}");
-            }
-            if let lyra::control::Control::Slew(slew) = &s.control {
-                for w in &slew.report.warnings {
-                    eprintln!("warning: {w}");
-                }
-                if !slew.gains.auto.is_empty() {
-                    let gains = slew.plan_summary().gains;
-                    eprintln!(
-                        "note: the fastest gains that certify: {}",
-                        gains_line(&gains)
-                    );
-                }
-            }
-            (
-                s.name.clone(),
-                (s.duration / s.control_period).round() >= 20_000.0,
-            )
+    let s = &loaded;
+    for n in &s.notes {
+        eprintln!("note: {n}");
+    }
+    if let lyra::control::Control::Slew(slew) = &s.control {
+        for w in &slew.report.warnings {
+            eprintln!("warning: {w}");
         }
-        Loaded::Desaturation(s) => (s.name.clone(), true),
-    };
+        if !slew.gains.auto.is_empty() {
+            let gains = slew.plan_summary().gains;
+            eprintln!(
+                "note: the fastest gains that certify: {}",
+                gains_line(&gains)
+            );
+        }
+    }
+    let name = s.name.clone();
+    let long = (s.duration / s.control_period).round() >= 20_000.0;
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&name));
     let existed = dir.exists();
     check_output_folder(&dir, force)?;
@@ -138,7 +131,8 @@ pub(crate) fn run_cmd(
             dir.display()
         )));
     }
-    if let Finished::ClosedLoop(r) = &finished {
+    {
+        let r = &finished;
         if let Some(slew) = &r.stats.slew {
             if slew.lingered_near_saddle {
                 let hint = if slew.m_add_active_s > 0.0 {
@@ -157,7 +151,8 @@ pub(crate) fn run_cmd(
         .write_into(partial)
         .map_err(|e| CliError::Failed(format!("writing {}: {e}", dir.display())))?;
     // Never silent: the outputs are there to look at, and the exit code says what happened.
-    if let Finished::ClosedLoop(r) = &finished {
+    {
+        let r = &finished;
         match &r.ending {
             Ending::Failed { reason, .. } => {
                 return Err(CliError::Failed(format!(
@@ -182,35 +177,16 @@ pub(crate) fn run_cmd(
             Ending::Unwritten { .. } => {}
         }
     }
-    if let Finished::Desaturation(r) = &finished {
-        let rows = r.recording.recorded_rows;
-        match &r.ending {
-            DesatEnding::Failed { t, error } => {
-                return Err(CliError::Failed(format!(
-                    "simulation failed at t = {t} s: {error}; the {rows} rows recorded until then are in {} (status \"failed\")",
-                    dir.display()
-                )))
-            }
-            DesatEnding::Interrupted { t, signal } => {
-                return Err(CliError::Interrupted {
-                    signal: *signal,
-                    message: format!(
-                        "interrupted at t = {t} s; the {rows} rows recorded until then are in {} (status \"interrupted\")",
-                        dir.display()
-                    ),
-                })
-            }
-            DesatEnding::Complete | DesatEnding::Unwritten { .. } => {}
-        }
-    }
     if let Some(v) = finished.violation() {
         return Err(CliError::Violated(format!(
             "{v}; outputs are in {}",
             dir.display()
         )));
     }
-    match &finished {
-        Finished::ClosedLoop(r) => say!(
+    let r = &finished;
+    match &r.stats.desaturation {
+        Some(desat) => crate::desat_cmd::print_desaturation(r, desat, &dir),
+        None => say!(
             "{name}: {} steps in {:.3} s ({:.3} µs/step); final error {:.3e} rad{}; results in {}",
             r.stats.steps,
             r.stats.sim_wall_s,
@@ -222,7 +198,6 @@ pub(crate) fn run_cmd(
             )),
             dir.display()
         ),
-        Finished::Desaturation(r) => crate::desat_cmd::print_desaturation(r, &dir),
     }
     Ok(())
 }

@@ -1,10 +1,11 @@
-//! Chapter 4 cost: the 10-orbit HEO run of `scenarios/desat_heo.toml` (25.8
-//! simulated days) with adaptive Dormand–Prince landing on every event, against the same
-//! loop on fixed-step RK4 at 1 s over one orbit (its cost per simulated day is the baseline).
+//! Chapter 4 cost: the 10-orbit HEO run of `scenarios/desat_heo.toml` (25.8 simulated days,
+//! 223 081 control samples of 10 s), against the same loop with the environment off (no
+//! gravity gradient, vanishing panels): the ratio is what solar pressure and the gravity
+//! gradient cost at every integrator stage.
 
 use criterion::{criterion_group, Criterion};
-use lyra::desat::run;
-use lyra::scenario::desat::from_toml;
+use lyra::scenario::Scenario;
+use lyra::simulation::Simulation;
 use std::hint::black_box;
 use std::path::Path;
 
@@ -16,21 +17,23 @@ fn text() -> String {
 fn desat(c: &mut Criterion) {
     let mut g = c.benchmark_group("desat");
     g.sample_size(10);
-    let adaptive = from_toml(&text(), "desat_heo.toml").unwrap();
-    g.bench_function("heo_10_orbits_adaptive", |b| {
-        b.iter(|| black_box(run(&adaptive, |_| {}).unwrap().1.steps))
-    });
-    let fixed = from_toml(
-        &text().replacen("orbits = 10", "orbits = 1", 1).replacen(
-            "[desaturation]",
-            "[integrator]\nkind = \"rk4\"\ndt = 1.0\n\n[desaturation]",
+    let run = |text: &str| {
+        let s = Scenario::from_toml(text, "desat_heo.toml", Path::new(".")).unwrap();
+        let mut sim = Simulation::from_scenario(s).unwrap();
+        sim.record_every = u64::MAX;
+        sim.run(|_| {}).unwrap().1.control_samples
+    };
+    let full = text();
+    g.bench_function("heo_10_orbits", |b| b.iter(|| black_box(run(&full))));
+    let free = full
+        .replacen(
+            "regime_radius = 1.5e7",
+            "regime_radius = 1.5e7\ngravity_gradient = false",
             1,
-        ),
-        "desat_heo_rk4.toml",
-    )
-    .unwrap();
-    g.bench_function("heo_1_orbit_rk4_1s", |b| {
-        b.iter(|| black_box(run(&fixed, |_| {}).unwrap().1.steps))
+        )
+        .replace("area = 1.5", "area = 1e-300");
+    g.bench_function("heo_10_orbits_torque_free", |b| {
+        b.iter(|| black_box(run(&free)))
     });
     g.finish();
 }

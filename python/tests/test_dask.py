@@ -169,7 +169,7 @@ def test_every_kind_of_base_runs_natively_on_dask():
         campaign_of(folder, "three_axis", scenarios / "quaternion_179.toml", "controller.k_w", 0.2),
         campaign_of(folder, "keepout", scenarios / "keepout_fig2_6.toml", "keepout.zones[0].half_angle_deg", 0.3),
         campaign_of(folder, "route", scenarios / "route_l1000.toml", "reference.route.l", 100.0),
-        campaign_of(folder, "desat", short_geo, "wheels.initial_momentum[0]", 0.5),
+        campaign_of(folder, "desat", short_geo, "wheels[0].momentum0", 0.5),
         campaign_of(folder, "estimated", scenarios / "peer_estimated.toml", "star_tracker[0].noise_cross_arcsec", 1.0),
     ]
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, Client(cluster) as client:

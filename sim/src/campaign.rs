@@ -5,18 +5,17 @@
 //! thread count. Each draw edits the base scenario's TOML and goes through the same validation
 //! as `lyra run`; a draw that makes the inertia non-physical is redrawn or rejected by the
 //! campaign's `inertia_policy`, and counted. The base may be any scenario `lyra run` takes:
-//! three-axis, keep-out, route (the closed loop, [`Metrics`]) or desaturation (chapter 4's
-//! loop, [`DesatMetrics`]).
+//! three-axis, keep-out and route runs ([`Metrics`]) or desaturation runs (chapter 4,
+//! [`DesatMetrics`]).
 //!
 //! The same runs can be executed elsewhere: [`run_some`] runs any part of the campaign, and
 //! [`runs_csv`] and [`report`] make the files from the parts' rows (`python/lyra_dask` runs
 //! the parts on Dask workers). [`fmu_plan`] gives, per run, the parameters and inputs of the
 //! two FMUs that make the same loop (the FMU cross-check).
 
-use crate::desat::DesatScenario;
 use crate::error::{CampaignError, Cause};
 use crate::scenario::campaign::{lookup_mut, CampaignSpec, InertiaPolicy, Spread, MAX_RESAMPLES};
-use crate::scenario::{desat, Scenario};
+use crate::scenario::Scenario;
 use crate::simulation::Simulation;
 use lyra_controller::Attitude;
 use lyra_plant::PlantError;
@@ -58,22 +57,14 @@ pub enum Rejection {
     /// The run stopped with an error.
     #[error("simulation failed: {0}")]
     Failed(PlantError),
-    /// The desaturation run stopped with an error.
-    #[error("simulation failed: {0}")]
-    DesaturationFailed(crate::desat::DesatError),
 }
 
-/// A drawn scenario of either loop.
-pub enum Drawn {
-    /// Chapters 1–3: the closed loop.
-    ClosedLoop(Box<Scenario>),
-    /// Chapter 4: the desaturation loop.
-    Desaturation(Box<DesatScenario>),
-}
-
-/// Whether the campaign's base is a desaturation scenario (chapter 4).
+/// Whether the campaign's base is a desaturation scenario (chapter 4: it has a
+/// `[desaturation]` section), whose runs report [`DESAT_METRICS`].
 pub fn is_desaturation(spec: &CampaignSpec) -> bool {
-    desat::is_desaturation(&spec.base_text)
+    toml::de::DeTable::parse(&spec.base_text)
+        .map(|t| t.get_ref().contains_key("desaturation"))
+        .unwrap_or(false)
 }
 
 /// The metric names of the campaign's runs, in `runs.csv`'s order: the closed loop's
@@ -86,18 +77,13 @@ pub fn metric_names(spec: &CampaignSpec) -> &'static [&'static str] {
     }
 }
 
-/// Validate a drawn scenario's text as the loop of the campaign's base reads it.
+/// Validate a drawn scenario's text.
 fn validate(
-    spec: &CampaignSpec,
     text: &str,
     file: &str,
     base_dir: &Path,
-) -> Result<Drawn, crate::error::ScenarioError> {
-    if is_desaturation(spec) {
-        desat::from_toml(text, file).map(|s| Drawn::Desaturation(Box::new(s)))
-    } else {
-        Scenario::from_toml(text, file, base_dir).map(|s| Drawn::ClosedLoop(Box::new(s)))
-    }
+) -> Result<Box<Scenario>, crate::error::ScenarioError> {
+    Scenario::from_toml(text, file, base_dir).map(Box::new)
 }
 
 /// One run's outcome.
@@ -122,7 +108,7 @@ pub struct Draw {
     /// Redraws.
     pub redraws: usize,
     /// The validated scenario, or why it is refused.
-    pub scenario: Result<Drawn, Rejection>,
+    pub scenario: Result<Box<Scenario>, Rejection>,
 }
 
 fn normal(rng: &mut Xoshiro256PlusPlus) -> f64 {
@@ -202,7 +188,6 @@ pub fn draw(spec: &CampaignSpec, base: &toml::Table, nominal: &Attitude, index: 
         }
         let text = toml::to_string(&table).unwrap_or_default();
         let scenario = validate(
-            spec,
             &text,
             &format!("{} (run {index})", spec.base_path.display()),
             &base_dir,
@@ -238,18 +223,14 @@ pub fn draw(spec: &CampaignSpec, base: &toml::Table, nominal: &Attitude, index: 
 
 fn run_one(spec: &CampaignSpec, base: &toml::Table, nominal: &Attitude, index: usize) -> RunResult {
     let d = draw(spec, base, nominal, index);
-    let outcome = d.scenario.and_then(|drawn| match drawn {
-        Drawn::ClosedLoop(mut s) => {
-            s.record_every = 1;
-            let mut sim = Simulation::from_scenario(*s).map_err(Rejection::Build)?;
-            let (rec, stats) = sim.run(|_| {}).map_err(Rejection::Failed)?;
-            Ok(RunMetrics::ClosedLoop(Metrics::from_run(&rec, &stats)))
-        }
-        Drawn::Desaturation(s) => {
-            let (_, stats) =
-                crate::desat::run(&s, |_| {}).map_err(Rejection::DesaturationFailed)?;
-            Ok(RunMetrics::Desaturation(DesatMetrics::from_run(&stats)))
-        }
+    let outcome = d.scenario.and_then(|mut s| {
+        s.record_every = 1;
+        let mut sim = Simulation::from_scenario(*s).map_err(Rejection::Build)?;
+        let (rec, stats) = sim.run(|_| {}).map_err(Rejection::Failed)?;
+        Ok(match &stats.desaturation {
+            Some(desat) => RunMetrics::Desaturation(DesatMetrics::from_run(desat)),
+            None => RunMetrics::ClosedLoop(Metrics::from_run(&rec, &stats)),
+        })
     });
     RunResult {
         index,
@@ -276,17 +257,9 @@ pub fn base(spec: &CampaignSpec) -> Result<(toml::Table, Attitude), CampaignErro
         .parent()
         .map(Path::to_path_buf)
         .unwrap_or_default();
-    let nominal = match validate(
-        spec,
-        &spec.base_text,
-        &spec.base_path.display().to_string(),
-        &dir,
-    )
-    .map_err(CampaignError::Base)?
-    {
-        Drawn::ClosedLoop(s) => s.attitude0,
-        Drawn::Desaturation(s) => s.initial_attitude,
-    };
+    let nominal = validate(&spec.base_text, &spec.base_path.display().to_string(), &dir)
+        .map_err(CampaignError::Base)?
+        .attitude0;
     Ok((table, nominal))
 }
 

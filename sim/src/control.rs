@@ -1,6 +1,7 @@
-//! What a run controls by: a chapter-1 law tracking a reference, or a planned chapter-2
-//! keep-out slew with the zones as the user gave them.
+//! What a run controls by: a chapter-1 law tracking a reference, a planned chapter-2
+//! keep-out slew with the zones as the user gave them, or chapter 4's desaturation planner.
 
+use crate::desat::DesatGuidance;
 use lyra_controller::guidance::ReferenceGenerator;
 use lyra_controller::keepout::plan::gains::ChosenGains;
 use lyra_controller::keepout::plan::{PlanReport, ZoneSpec};
@@ -20,6 +21,13 @@ pub enum Control {
     },
     /// A chapter-2 keep-out slew.
     Slew(Box<Slew>),
+    /// Chapter 4's desaturation: a chapter-1 law tracking the planner's attitude.
+    Desaturation {
+        /// The law.
+        law: ThreeAxisLaw,
+        /// The planner, re-planning at its events.
+        guidance: Box<DesatGuidance>,
+    },
 }
 
 impl Control {
@@ -33,6 +41,7 @@ impl Control {
         let guidance = match self {
             Control::ThreeAxis { law, reference } => Guidance::track(law, reference.as_ref()),
             Control::Slew(slew) => Guidance::KeepOut(&slew.law),
+            Control::Desaturation { law, guidance } => Guidance::track(law, guidance.as_ref()),
         };
         ControllerStep {
             guidance,
@@ -46,7 +55,24 @@ impl Control {
     pub fn slew(&self) -> Option<&Slew> {
         match self {
             Control::Slew(s) => Some(s),
-            Control::ThreeAxis { .. } => None,
+            Control::ThreeAxis { .. } | Control::Desaturation { .. } => None,
+        }
+    }
+
+    /// The three-axis reference the law tracks, if it tracks one.
+    pub fn reference(&self) -> Option<&dyn ReferenceGenerator> {
+        match self {
+            Control::ThreeAxis { reference, .. } => Some(reference.as_ref()),
+            Control::Desaturation { guidance, .. } => Some(guidance.as_ref()),
+            Control::Slew(_) => None,
+        }
+    }
+
+    /// The desaturation planner, if this is a desaturation run.
+    pub fn desaturation(&self) -> Option<&DesatGuidance> {
+        match self {
+            Control::Desaturation { guidance, .. } => Some(guidance),
+            Control::ThreeAxis { .. } | Control::Slew(_) => None,
         }
     }
 }

@@ -1,18 +1,17 @@
 //! A scenario run from its file to its finished results: what `lyra run` does, and what
 //! Python's `lyra.run` does. A scenario (a file, or TOML text) is read and validated once,
-//! simulated by the one closed loop ([`crate::simulation`]) or chapter 4's desaturation loop
-//! ([`crate::desat`]), and the finished run keeps what its writers (`lyra-writers`) need: the
-//! recording, the figures, the limits its plots draw, and for a slew its sky map.
+//! simulated by the one closed loop ([`crate::simulation`]), and the finished run keeps what
+//! its writers (`lyra-writers`) need: the recording, the figures, the limits its plots draw,
+//! and for a slew its sky map.
 
 mod sky_map;
 
 pub use sky_map::SkyMap;
 
-use crate::desat::{DesatEnding, DesatScenario, DesatStats};
 use crate::error::ScenarioError;
 use crate::observe::tally::RunStats;
 use crate::recording::{Recording, Stream};
-use crate::scenario::{desat, Scenario};
+use crate::scenario::Scenario;
 use crate::simulation::{BuildError, Ending, Simulation};
 use lyra_plant::{Plant, PlantError};
 use std::path::Path;
@@ -48,31 +47,19 @@ pub struct Limits {
     pub wheel_momentum: Vec<f64>,
     /// The largest body torque the wheels give about any axis, N·m.
     pub body_torque: f64,
+    /// The Sun's limit from the panels' mean normal, θ_max, rad (desaturation runs).
+    pub sun_angle: Option<f64>,
 }
 
-/// A validated scenario of either loop.
-pub enum Loaded {
-    /// Chapters 1–3: a tracking law, a keep-out slew or a route, in the closed loop.
-    Scenario(Box<Scenario>),
-    /// Chapter 4: wheel desaturation, in the event-driven loop.
-    Desaturation(Box<DesatScenario>),
-}
-
-/// Read and validate a scenario file of either kind.
-pub fn load_file(path: &Path) -> Result<Loaded, ScenarioError> {
-    let text = crate::scenario::read_file(path)?;
-    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    load_text(&text, &path.display().to_string(), &base)
+/// Read and validate a scenario file.
+pub fn load_file(path: &Path) -> Result<Scenario, ScenarioError> {
+    Scenario::load(path)
 }
 
 /// Validate a scenario given as TOML text: `file` names it in errors, `base` resolves the
 /// relative paths inside it (torque tables, GeoJSON routes).
-pub fn load_text(text: &str, file: &str, base: &Path) -> Result<Loaded, ScenarioError> {
-    if desat::is_desaturation(text) {
-        desat::from_toml(text, file).map(|s| Loaded::Desaturation(Box::new(s)))
-    } else {
-        Scenario::from_toml(text, file, base).map(|s| Loaded::Scenario(Box::new(s)))
-    }
+pub fn load_text(text: &str, file: &str, base: &Path) -> Result<Scenario, ScenarioError> {
+    Scenario::from_toml(text, file, base)
 }
 
 /// Why a validated scenario did not run to its end.
@@ -105,13 +92,10 @@ pub enum RunError {
         #[source]
         error: PlantError,
     },
-    /// The desaturation loop stopped with an error.
-    #[error("simulation failed: {0}")]
-    Desaturation(#[from] crate::desat::DesatError),
 }
 
-/// A closed-loop run's results.
-pub struct ClosedLoopRun {
+/// A finished run's results.
+pub struct Finished {
     /// What `summary.json` says besides the figures.
     pub name: String,
     /// Simulated time, s.
@@ -138,28 +122,6 @@ pub struct ClosedLoopRun {
     pub status: Status,
     /// The wheels' limits, for the plots.
     pub limits: Limits,
-}
-
-/// A desaturation run's results.
-pub struct DesaturationRun {
-    /// The scenario.
-    pub scenario: DesatScenario,
-    /// The recorded samples.
-    pub recording: Recording,
-    /// The run's figures.
-    pub stats: DesatStats,
-    /// How `summary.json` says it ended.
-    pub status: Status,
-    /// How the run ended: the recording holds every row up to it.
-    pub ending: DesatEnding,
-}
-
-/// A finished run of either loop.
-pub enum Finished {
-    /// Chapters 1–3.
-    ClosedLoop(Box<ClosedLoopRun>),
-    /// Chapter 4.
-    Desaturation(Box<DesaturationRun>),
 }
 
 /// The records a run may write at the most unless told otherwise: 1 GiB of `timeseries.csv`
@@ -211,7 +173,7 @@ fn within(rows: u64, columns: usize, limit: u64, field: &'static str) -> Result<
 
 /// Simulate a validated scenario to its end; `progress` gets the fraction done. Records
 /// larger than [`DEFAULT_MAX_OUTPUT`] are refused before the run.
-pub fn simulate(loaded: Loaded, progress: impl FnMut(f64)) -> Result<Finished, RunError> {
+pub fn simulate(loaded: Scenario, progress: impl FnMut(f64)) -> Result<Finished, RunError> {
     simulate_within(loaded, DEFAULT_MAX_OUTPUT, progress)
 }
 
@@ -219,25 +181,16 @@ pub fn simulate(loaded: Loaded, progress: impl FnMut(f64)) -> Result<Finished, R
 /// `timeseries.csv`: memory and disk stay bounded whatever the duration. A closed-loop run
 /// whose plant fails is an error here ([`simulate_keeping`] keeps its records).
 pub fn simulate_within(
-    loaded: Loaded,
+    loaded: Scenario,
     max_output: u64,
     progress: impl FnMut(f64),
 ) -> Result<Finished, RunError> {
     let finished = simulate_keeping(loaded, max_output, None, progress)?;
-    match &finished {
-        Finished::ClosedLoop(r) => {
-            if let Ending::Failed { reason, error, .. } = &r.ending {
-                return Err(RunError::Failed {
-                    reason: reason.clone(),
-                    error: error.clone(),
-                });
-            }
-        }
-        Finished::Desaturation(r) => {
-            if let DesatEnding::Failed { error, .. } = &r.ending {
-                return Err(RunError::Desaturation(error.clone()));
-            }
-        }
+    if let Ending::Failed { reason, error, .. } = &finished.ending {
+        return Err(RunError::Failed {
+            reason: reason.clone(),
+            error: error.clone(),
+        });
     }
     Ok(finished)
 }
@@ -246,7 +199,7 @@ pub fn simulate_within(
 /// to a nonzero value), keeps what it recorded up to then and says how it ended
 /// ([`ClosedLoopRun::ending`], and `status` in `summary.json`).
 pub fn simulate_keeping(
-    loaded: Loaded,
+    loaded: Scenario,
     max_output: u64,
     interrupt: Option<Arc<AtomicUsize>>,
     progress: impl FnMut(f64),
@@ -259,130 +212,88 @@ pub fn simulate_keeping(
 /// plots: memory does not grow with the duration. A row the sink refuses ends the run, failed
 /// (the sink holds the error).
 pub fn simulate_streaming(
-    loaded: Loaded,
+    loaded: Scenario,
     max_output: u64,
     interrupt: Option<Arc<AtomicUsize>>,
     stream: Option<Stream>,
     mut progress: impl FnMut(f64),
 ) -> Result<Finished, RunError> {
-    match loaded {
-        Loaded::Desaturation(s) => {
-            let rows = (s.duration / s.record_period).ceil() as u64 + 2;
-            within(
-                rows,
-                crate::desat::columns().len(),
-                max_output,
-                "record_period",
-            )?;
-            let (recording, stats, ending) =
-                crate::desat::run_keeping(&s, interrupt.as_deref(), stream, progress)?;
-            let status = match &ending {
-                DesatEnding::Complete => Status::complete(),
-                DesatEnding::Failed { t, error } => Status {
-                    status: "failed",
-                    status_reason: Some(error.to_string()),
-                    status_t_s: Some(*t),
-                },
-                DesatEnding::Interrupted { t, signal } => interrupted(*t, *signal),
-                DesatEnding::Unwritten { t } => unwritten(*t),
-            };
-            let mut run = DesaturationRun {
-                scenario: *s,
-                recording,
-                stats,
-                status,
-                ending,
-            };
-            if run.status.status != "complete" {
-                // How it ended comes first.
-            } else if let Some(v) = run.violation() {
-                run.status = Status {
-                    status: "violated",
-                    status_t_s: run.stats.sun.violation.as_ref().map(|v| v.t_s),
-                    status_reason: Some(v),
-                };
+    let s = loaded;
+    let (name, duration, control_period, plots) =
+        (s.name.clone(), s.duration, s.control_period, s.plots);
+    let notes = s.notes.clone();
+    let warnings = s
+        .control
+        .slew()
+        .map_or(Vec::new(), |slew| slew.report.warnings.clone());
+    let mut sim = Simulation::from_scenario(s)?;
+    let samples = (duration / control_period).round() as u64;
+    let rows = samples / sim.record_every.max(1) + 2;
+    within(rows, sim.columns().len(), max_output, "output.every")?;
+    sim.interrupt = interrupt;
+    let run = match stream {
+        Some(stream) => sim.run_streaming(&mut progress, stream),
+        None => sim.run_keeping(&mut progress),
+    };
+    let (recording, mut stats) = (run.recording, run.stats);
+    let status = match &run.ending {
+        Ending::Complete => Status::complete(),
+        Ending::Ended { t, reason } => Status {
+            status: "complete",
+            status_reason: Some(format!("{reason} at t = {t} s")),
+            status_t_s: Some(*t),
+        },
+        Ending::Failed { t, reason, .. } => {
+            // The tally's final figures are those of a last sample; a failed run's last
+            // is the last one recorded.
+            if let Some(err) = recording
+                .column("err_angle")
+                .and_then(|e| e.last().copied())
+            {
+                stats.final_err_angle_rad = err;
             }
-            Ok(Finished::Desaturation(Box::new(run)))
+            Status {
+                status: "failed",
+                status_reason: Some(reason.clone()),
+                status_t_s: Some(*t),
+            }
         }
-        Loaded::Scenario(s) => {
-            let (name, duration, control_period, plots) =
-                (s.name.clone(), s.duration, s.control_period, s.plots);
-            let notes = s.notes.clone();
-            let warnings = match &s.control {
-                crate::control::Control::Slew(slew) => slew.report.warnings.clone(),
-                crate::control::Control::ThreeAxis { .. } => Vec::new(),
+        Ending::Interrupted { t, signal } => interrupted(*t, *signal),
+        Ending::Unwritten { t } => unwritten(*t),
+    };
+    let limits = Limits {
+        wheel_momentum: sim.wheels.wheels().iter().map(|w| w.max_momentum).collect(),
+        body_torque: sim.wheels.body_torque_limit(),
+        sun_angle: sim
+            .control
+            .desaturation()
+            .map(|d| d.desat.settings.theta_max),
+    };
+    let mut run = Finished {
+        limits,
+        sky: sim.control.slew().map(|slew| SkyMap::of(slew, duration)),
+        scene: sim.plant.scene(),
+        name,
+        duration,
+        control_period,
+        plots,
+        notes,
+        warnings,
+        recording,
+        stats,
+        ending: run.ending,
+        status,
+    };
+    if run.status.status == "complete" {
+        if let Some((t, v)) = run.violated() {
+            run.status = Status {
+                status: "violated",
+                status_t_s: Some(t),
+                status_reason: Some(v),
             };
-            let mut sim = Simulation::from_scenario(*s)?;
-            let samples = (duration / control_period).round() as u64;
-            let rows = samples / sim.record_every.max(1) + 2;
-            within(rows, sim.columns().len(), max_output, "output.every")?;
-            sim.interrupt = interrupt;
-            let run = match stream {
-                Some(stream) => sim.run_streaming(&mut progress, stream),
-                None => sim.run_keeping(&mut progress),
-            };
-            let (recording, mut stats) = (run.recording, run.stats);
-            let status = match &run.ending {
-                Ending::Complete => Status::complete(),
-                Ending::Ended { t, reason } => Status {
-                    status: "complete",
-                    status_reason: Some(format!("{reason} at t = {t} s")),
-                    status_t_s: Some(*t),
-                },
-                Ending::Failed { t, reason, .. } => {
-                    // The tally's final figures are those of a last sample; a failed run's last
-                    // is the last one recorded.
-                    if let Some(err) = recording
-                        .column("err_angle")
-                        .and_then(|e| e.last().copied())
-                    {
-                        stats.final_err_angle_rad = err;
-                    }
-                    Status {
-                        status: "failed",
-                        status_reason: Some(reason.clone()),
-                        status_t_s: Some(*t),
-                    }
-                }
-                Ending::Interrupted { t, signal } => interrupted(*t, *signal),
-                Ending::Unwritten { t } => unwritten(*t),
-            };
-            let limits = Limits {
-                wheel_momentum: sim.wheels.wheels().iter().map(|w| w.max_momentum).collect(),
-                body_torque: sim.wheels.body_torque_limit(),
-            };
-            let mut run = ClosedLoopRun {
-                limits,
-                sky: sim.control.slew().map(|slew| SkyMap::of(slew, duration)),
-                scene: sim.plant.scene(),
-                name,
-                duration,
-                control_period,
-                plots,
-                notes,
-                warnings,
-                recording,
-                stats,
-                ending: run.ending,
-                status,
-            };
-            if run.status.status == "complete" {
-                if let Some(v) = run.violation() {
-                    let t = run
-                        .stats
-                        .slew
-                        .as_ref()
-                        .and_then(|s| s.first_violation.as_ref());
-                    run.status = Status {
-                        status: "violated",
-                        status_t_s: t.map(|v| v.t),
-                        status_reason: Some(v),
-                    };
-                }
-            }
-            Ok(Finished::ClosedLoop(Box::new(run)))
         }
     }
+    Ok(run)
 }
 
 /// The status of a run whose rows could not be written after `t` (s).
@@ -409,65 +320,39 @@ fn interrupted(t: f64, signal: usize) -> Status {
     }
 }
 
-impl ClosedLoopRun {
-    /// The keep-out violation, if the axis entered a zone: when, which zone, how deep.
+impl Finished {
+    /// The guarantee the run broke, if any (a keep-out zone entered, the Sun past its limit):
+    /// the outputs are still complete, and the caller must say so.
     pub fn violation(&self) -> Option<String> {
-        let slew = self.stats.slew.as_ref()?;
-        let v = slew.first_violation.as_ref()?;
-        let deepest = slew
-            .min_margin_rad
-            .iter()
-            .find(|(name, _)| *name == v.zone)
-            .map_or(v.depth_rad, |(_, m)| -m);
-        Some(format!(
-            "the axis entered keep-out zone `{}` at t = {:.3} s ({:.3}° deep then, {:.3}° at the deepest)",
-            v.zone,
-            v.t,
-            v.depth_rad.to_degrees(),
-            deepest.to_degrees(),
-        ))
+        self.violated().map(|(_, v)| v)
     }
-}
 
-impl DesaturationRun {
-    /// The Sun-angle violation, if the Sun left its limit once inside it.
-    pub fn violation(&self) -> Option<String> {
-        let sun = &self.stats.sun;
+    /// When the run broke its guarantee (s), and how.
+    fn violated(&self) -> Option<(f64, String)> {
+        if let Some(slew) = &self.stats.slew {
+            let v = slew.first_violation.as_ref()?;
+            let deepest = slew
+                .min_margin_rad
+                .iter()
+                .find(|(name, _)| *name == v.zone)
+                .map_or(v.depth_rad, |(_, m)| -m);
+            return Some((v.t, format!(
+                "the axis entered keep-out zone `{}` at t = {:.3} s ({:.3}° deep then, {:.3}° at the deepest)",
+                v.zone,
+                v.t,
+                v.depth_rad.to_degrees(),
+                deepest.to_degrees(),
+            )));
+        }
+        let sun = &self.stats.desaturation.as_ref()?.sun;
         let v = sun.violation.as_ref()?;
-        Some(format!(
+        Some((v.t_s, format!(
             "the Sun left its limit of {:.3}° (θ_max + {:.1}°) at t = {:.1} s ({:.3}° from the panels' mean normal then, {:.3}° past θ_max at the deepest)",
             sun.limit_rad.to_degrees(),
             crate::desat::SUN_ANGLE_TOLERANCE.to_degrees(),
             v.t_s,
             v.angle_rad.to_degrees(),
             v.deepest_over_theta_max_rad.to_degrees(),
-        ))
-    }
-}
-
-impl Finished {
-    /// The scenario's name.
-    pub fn name(&self) -> &str {
-        match self {
-            Finished::ClosedLoop(r) => &r.name,
-            Finished::Desaturation(r) => &r.scenario.name,
-        }
-    }
-
-    /// The recorded samples (the columns of `timeseries.csv`).
-    pub fn recording(&self) -> &Recording {
-        match self {
-            Finished::ClosedLoop(r) => &r.recording,
-            Finished::Desaturation(r) => &r.recording,
-        }
-    }
-
-    /// The guarantee the run broke, if any (a keep-out zone entered, the Sun past its limit):
-    /// the outputs are still complete, and the caller must say so.
-    pub fn violation(&self) -> Option<String> {
-        match self {
-            Finished::ClosedLoop(r) => r.violation(),
-            Finished::Desaturation(r) => r.violation(),
-        }
+        )))
     }
 }

@@ -9,7 +9,7 @@
 mod attitude;
 pub mod campaign;
 mod controller;
-pub mod desat;
+mod desat;
 mod disturbance;
 mod integrator;
 mod knowledge;
@@ -53,7 +53,9 @@ struct File {
     name: String,
     #[serde(default)]
     description: String,
-    duration: f64,
+    /// Length, s; a desaturation run may give `orbits` instead.
+    duration: Option<f64>,
+    orbits: Option<f64>,
     control_period: f64,
     spacecraft: SpacecraftFile,
     wheels: Vec<WheelFile>,
@@ -61,7 +63,8 @@ struct File {
     actuator: ActuatorFile,
     controller: ControllerFile,
     initial: InitialFile,
-    reference: ReferenceFile,
+    /// Every scenario's but a desaturation one's, whose planner is its reference.
+    reference: Option<ReferenceFile>,
     #[serde(default)]
     disturbance: Vec<DisturbanceFile>,
     integrator: IntegratorFile,
@@ -79,8 +82,13 @@ struct File {
     star_tracker: Vec<knowledge::StarTrackerFile>,
     gyro: Option<knowledge::GyroFile>,
     estimator: Option<knowledge::EstimatorFile>,
-    /// Where the Sun is, for star-tracker exclusions of the Sun.
+    /// Where the Sun is: for desaturation, and for star-tracker exclusions of the Sun.
     sun: Option<sun::SunFile>,
+    /// Chapter 4: the planner's settings, the orbit and the panels.
+    desaturation: Option<desat::DesatFile>,
+    orbit: Option<orbit::OrbitFile>,
+    #[serde(default)]
+    panel: Vec<desat::PanelFile>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -181,6 +189,7 @@ impl Scenario {
     pub fn from_toml(text: &str, file: &str, base: &Path) -> Result<Self, ScenarioError> {
         let locator = Locator::new(text, file)?;
         locator.reject_non_finite()?;
+        desat::refuse_old_form(text, &locator)?;
         let raw: File = toml::from_str(text).map_err(|e| locator.toml_error(&e))?;
         build(raw, &locator, base)
     }
@@ -200,15 +209,46 @@ pub(crate) fn read_file(path: &Path) -> Result<String, ScenarioError> {
 
 /// The validated scenario from the file's sections, each checked by its own module.
 fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioError> {
-    let duration = positive(loc, "duration", raw.duration)?;
-    let control_period = positive(loc, "control_period", raw.control_period)?;
     let inertia = spacecraft::inertia(loc, &raw.spacecraft)?;
+    let desaturation = match &raw.desaturation {
+        None => None,
+        Some(file) => {
+            let sections = desat::DesatSections {
+                desaturation: file,
+                orbit: raw.orbit.as_ref(),
+                sun: raw.sun.as_ref(),
+                panels: &raw.panel,
+            };
+            Some(desat::desaturation(loc, &sections, &inertia)?)
+        }
+    };
+    if desaturation.is_none() {
+        if let Some(field) = [
+            ("orbit", raw.orbit.is_some()),
+            ("panel", !raw.panel.is_empty()),
+        ]
+        .into_iter()
+        .find_map(|(name, given)| given.then_some(name))
+        {
+            return Err(loc.error(
+                field,
+                "is read only by a desaturation run: add its [desaturation] section".into(),
+            ));
+        }
+    }
+    let duration = desat::duration(
+        loc,
+        raw.duration,
+        raw.orbits,
+        desaturation.as_ref().map(|d| d.orbit_period),
+    )?;
+    let control_period = positive(loc, "control_period", raw.control_period)?;
     let (wheels, wheel_momenta0) = spacecraft::wheels(loc, &raw.wheels, &raw.actuator)?;
     let three_axis = raw.controller.three_axis_law(loc)?;
 
     // A pointing reference names the body axis an axis-and-target start turns.
     let pointing_axis = match &raw.reference {
-        ReferenceFile::Pointing { body_axis, .. } => vector(*body_axis),
+        Some(ReferenceFile::Pointing { body_axis, .. }) => vector(*body_axis),
         _ => Vector3::z(),
     };
     let attitude0 = attitude_with_axis(
@@ -238,30 +278,78 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
             period: control_period,
         },
     };
-    let control = reference::control(
-        loc,
-        &raw,
-        three_axis,
-        (attitude0, w0),
-        craft,
-        duration,
-        base,
-    )?;
-    let (attitude0, w0) = match (&control, raw.initial.on_reference) {
+    let control = match (desaturation, &raw.reference) {
+        (None, Some(file)) => reference::control(
+            loc,
+            &raw,
+            file,
+            three_axis,
+            (attitude0, w0),
+            craft,
+            duration,
+            base,
+        )?,
+        (None, None) => return Err(loc.error(
+            "reference",
+            "missing: what the law tracks (a desaturation run, with [desaturation], plans its own)"
+                .into(),
+        )),
+        (Some(_), Some(_)) => {
+            return Err(loc.error(
+                "reference",
+                "a desaturation run's reference is its planner's: remove [reference]".into(),
+            ))
+        }
+        (Some(desat), None) => {
+            let Some(law) = three_axis else {
+                return Err(loc.error(
+                    "controller.law",
+                    "a desaturation run tracks the planner's attitude with a three-axis law (dcm, quaternion or mrp)".into(),
+                ));
+            };
+            let start = lyra_controller::BodyState {
+                attitude: attitude0,
+                w: w0,
+                h: wheels.body_momentum(&wheel_momenta0),
+            };
+            Control::Desaturation {
+                law,
+                guidance: Box::new(crate::desat::DesatGuidance::new(
+                    desat, &inertia, &wheels, &start,
+                )),
+            }
+        }
+    };
+    let (attitude0, w0) = match (control.reference(), raw.initial.on_reference) {
         (_, false) => (attitude0, w0),
-        (Control::ThreeAxis { reference, .. }, true) => {
+        (Some(reference), true) => {
             let r = reference.at(0.0);
             // ω_ref is in reference axes, which are the body's on the reference.
             (r.attitude, r.w)
         }
-        (Control::Slew(_), true) => {
+        (None, true) => {
             return Err(loc.error(
                 "initial.on_reference",
                 "a slew has no three-axis reference to start on".into(),
             ))
         }
     };
-    let disturbances = disturbance::disturbances(loc, &raw.disturbance, base, &inertia)?;
+    let mut disturbances = disturbance::disturbances(loc, &raw.disturbance, base, &inertia)?;
+    if let Some(planner) = control.desaturation() {
+        // Solar pressure and the gravity gradient act on the plant; the law does not cancel
+        // them (the planner uses them).
+        let d = &planner.desat;
+        disturbances.push(Disturbance {
+            model: Arc::new(d.solar_pressure()),
+            known: false,
+        });
+        if d.gravity_gradient {
+            disturbances.push(Disturbance {
+                model: Arc::new(d.gravity_gradient(&inertia)),
+                known: false,
+            });
+        }
+    }
     let integrator = integrator::integrator(loc, &raw.integrator, control_period)?;
     // One key swaps the plant. A [rapier] section's scene is built whichever plant runs, so
     // that its errors carry the file and line: the Rapier plant runs it, and the analytic plant
@@ -326,9 +414,9 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
             .iter()
             .any(|e| matches!(e.direction, crate::sensors::Bright::Sun(_)))
     });
-    if raw.sun.is_some() && !sun_used {
+    if raw.sun.is_some() && !sun_used && raw.desaturation.is_none() {
         notes.push(
-            "the [sun] section is read only by star-tracker exclusions of body = \"sun\", and none has one: it changes nothing in this run".to_string(),
+            "the [sun] section is read only by a desaturation run and by star-tracker exclusions of body = \"sun\", and this run has neither: it changes nothing".to_string(),
         );
     }
     let actuation = actuation(loc, &raw)?;

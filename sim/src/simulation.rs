@@ -9,7 +9,9 @@
 
 use crate::actuation::Actuation;
 use crate::control::{Control, StopRule};
+use crate::desat::DesatGuidance;
 use crate::knowledge::{Knowledge, KnowledgeError};
+use crate::observe::desat::DesatWatch;
 use crate::observe::progress::Progress;
 use crate::observe::recorder::Recorder;
 use crate::observe::slew::SlewMonitor;
@@ -115,6 +117,7 @@ struct RunObservers<'a> {
     tally: Tally,
     recorder: Recorder<'a>,
     slew: Option<SlewMonitor<'a>>,
+    desat: Option<DesatWatch<'a>>,
     stop: Option<StopWatch>,
     progress: Progress<'a>,
     interrupt: Option<&'a AtomicUsize>,
@@ -144,6 +147,9 @@ impl Observer for RunObservers<'_> {
         if let Some(slew) = &mut self.slew {
             slew.sample(at, plant);
         }
+        if let Some(desat) = &mut self.desat {
+            desat.sample(at, plant);
+        }
         if self.recorder.sample(at, plant) == Flow::Stop {
             stop = Flow::Stop;
         }
@@ -155,15 +161,19 @@ impl Observer for RunObservers<'_> {
         if let Some(slew) = &mut self.slew {
             slew.step(t, state);
         }
+        if let Some(desat) = &mut self.desat {
+            desat.step(t, state);
+        }
     }
 
     fn watches_steps(&self) -> bool {
-        self.slew.as_ref().is_some_and(|s| s.watches_steps())
+        self.slew.as_ref().is_some_and(|s| s.watches_steps()) || self.desat.is_some()
     }
 }
 
-/// The loop over samples `0..=samples` of `period` seconds: at each, the controller's sample,
-/// the observers, then the plant's advance with the command held. Ends after the last sample
+/// The loop over samples `0..=samples` of `period` seconds: at each, the planner's events (a
+/// desaturation run's re-plans), the controller's sample, the observers, then the plant's
+/// advance with the command held. Ends after the last sample
 /// or when an observer stops it; returns the number of holds advanced.
 ///
 /// With `knowledge`, the controller samples on what the estimator knows, and each hold is
@@ -176,6 +186,7 @@ fn closed_loop<P: Plant + ?Sized, E: TorqueModel, O: Observer>(
     environment: &E,
     known: Option<&TorqueSum>,
     step: &ControllerStep,
+    planner: Option<&DesatGuidance>,
     period: f64,
     samples: u64,
     rates: &mut [f64],
@@ -196,6 +207,9 @@ fn closed_loop<P: Plant + ?Sized, E: TorqueModel, O: Observer>(
                 &estimated
             }
         };
+        if let Some(planner) = planner {
+            planner.at_sample(t, seen);
+        }
         let m_known = match known {
             None => Vector3::zeros(),
             Some(known) => known.torque(t, &seen.attitude, &seen.w),
@@ -303,12 +317,12 @@ impl Simulation {
         let mut columns: Vec<String> = BASE_COLUMNS.iter().map(|s| s.to_string()).collect();
         columns.extend(EXTRA_COLUMNS.iter().map(|s| s.to_string()));
         columns.extend((1..=self.wheels.len()).map(|i| format!("h_wheel_{i}")));
-        match &self.control {
-            Control::ThreeAxis { reference, .. } => columns.extend(reference.columns()),
-            Control::Slew(slew) => {
-                columns.extend(SLEW_COLUMNS.iter().map(|s| s.to_string()));
-                columns.extend(slew.user_zones.iter().map(|z| format!("margin_{}", z.name)));
-            }
+        if let Some(reference) = self.control.reference() {
+            columns.extend(reference.columns());
+        }
+        if let Some(slew) = self.control.slew() {
+            columns.extend(SLEW_COLUMNS.iter().map(|s| s.to_string()));
+            columns.extend(slew.user_zones.iter().map(|z| format!("margin_{}", z.name)));
         }
         if self.actuation.is_some() {
             columns.extend(["hdot_cmd_x", "hdot_cmd_y", "hdot_cmd_z"].map(String::from));
@@ -358,13 +372,11 @@ impl Simulation {
     #[inline(never)]
     fn run_reporting(&mut self, progress: &mut dyn FnMut(f64), stream: Option<Stream>) -> Run {
         let columns = self.columns();
-        let mut samples = (self.duration / self.control_period).round() as u64;
+        let duration = self.duration;
+        let mut samples = (duration / self.control_period).round() as u64;
         // A reference that ends first (a route's last waypoint) ends the run at the last
         // sample before its end.
-        let reference_end = match &self.control {
-            Control::ThreeAxis { reference, .. } => reference.ends_at(),
-            Control::Slew(_) => None,
-        };
+        let reference_end = self.control.reference().and_then(|r| r.ends_at());
         let mut ended = None;
         if let Some((t_end, reason)) = reference_end {
             let last = (t_end / self.control_period * (1.0 + 1e-12)).floor() as u64;
@@ -394,10 +406,8 @@ impl Simulation {
         let mut actuation = actuation.take();
         let period = *control_period;
         let step = control.step(inertia, wheels, period);
-        let reference = match &*control {
-            Control::ThreeAxis { reference, .. } => Some(reference.as_ref()),
-            Control::Slew(_) => None,
-        };
+        let reference = control.reference();
+        let planner = control.desaturation();
         let has_scene = !plant.scene().is_empty();
         let mut observers = RunObservers {
             tally: Tally::new(wheels.body_torque_limit()),
@@ -411,6 +421,7 @@ impl Simulation {
                 stream,
             ),
             slew: control.slew().map(|s| SlewMonitor::new(s, period)),
+            desat: planner.map(|p| DesatWatch::new(p, inertia)),
             stop: stop.map(StopWatch::new),
             progress: Progress::new(progress, samples),
             interrupt: interrupt.as_deref(),
@@ -429,6 +440,7 @@ impl Simulation {
                 &NoTorque,
                 known,
                 &step,
+                planner,
                 period,
                 samples,
                 &mut rates,
@@ -441,6 +453,7 @@ impl Simulation {
                 &*environment,
                 known,
                 &step,
+                planner,
                 period,
                 samples,
                 &mut rates,
@@ -453,6 +466,7 @@ impl Simulation {
                 &*environment,
                 known,
                 &step,
+                planner,
                 period,
                 samples,
                 &mut rates,
@@ -476,6 +490,7 @@ impl Simulation {
             tally,
             recorder,
             slew,
+            desat,
             stop,
             mut progress,
             interrupted,
@@ -511,6 +526,7 @@ impl Simulation {
         tally.report(&mut stats);
         stats.stopped_converged = stop.is_some_and(|s| s.fired);
         stats.slew = slew.map(|s| s.finish(stats.lyapunov_initial));
+        stats.desaturation = desat.map(|d| d.finish(duration));
         stats.knowledge = knowledge.map(|k| k.finish(&plant.body_state()));
         if matches!(ending, Ending::Complete | Ending::Ended { .. }) {
             progress.done();

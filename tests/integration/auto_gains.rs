@@ -3,7 +3,6 @@
 //! limit that binds.
 
 use crate::cli::lyra;
-use lyra::control::Control;
 use lyra::scenario::Scenario;
 use lyra::simulation::Simulation;
 use std::path::Path;
@@ -38,10 +37,7 @@ fn refusal(text: &str) -> lyra::error::ScenarioError {
 }
 
 fn slew_of(s: &Scenario) -> &lyra::control::Slew {
-    match &s.control {
-        Control::Slew(slew) => slew,
-        Control::ThreeAxis { .. } => panic!("not a slew"),
-    }
+    s.control.slew().expect("a slew")
 }
 
 /// A second cone, the Moon's, 10° wide with a 20° ring, beside the worked example's Sun.

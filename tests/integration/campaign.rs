@@ -316,7 +316,7 @@ fn a_desaturation_campaign_has_its_own_metrics() {
     let file = write_campaign(
         dir.path(),
         &format!(
-            "name = \"d\"\nbase = \"{}\"\nruns = 4\nseed = 3\n\n[[dispersion]]\nfield = \"wheels.initial_momentum[0]\"\nkind = \"uniform\"\nhalf_width = 0.5\n",
+            "name = \"d\"\nbase = \"{}\"\nruns = 4\nseed = 3\n\n[[dispersion]]\nfield = \"wheels[0].momentum0\"\nkind = \"uniform\"\nhalf_width = 0.5\n",
             base_file.display()
         ),
     );
@@ -327,7 +327,7 @@ fn a_desaturation_campaign_has_its_own_metrics() {
     );
     let (results, _) = run(&spec, 2, |_| {}).unwrap();
     let csv = runs_csv(&spec, &rows(&results));
-    assert!(csv.starts_with("index,status,redraws,wheels.initial_momentum[0],final_k_norm,"));
+    assert!(csv.starts_with("index,status,redraws,wheels[0].momentum0,final_k_norm,"));
     for r in &results {
         let Ok(lyra::campaign::RunMetrics::Desaturation(m)) = &r.outcome else {
             panic!("run {}: {:?}", r.index, r.outcome)
@@ -339,10 +339,7 @@ fn a_desaturation_campaign_has_its_own_metrics() {
         // shortest exact form, and serde_json reads it back exactly (float_roundtrip).
         let drawn = base
             .replace("duration = 5184000.0", "duration = 1728000.0")
-            .replace(
-                "initial_momentum = [1.0, 1.0, 1.0]",
-                &format!("initial_momentum = [{h0:?}, 1.0, 1.0]"),
-            );
+            .replacen("momentum0 = 1.0", &format!("momentum0 = {h0:?}"), 1);
         let one = dir.path().join(format!("run{}.toml", r.index));
         std::fs::write(&one, drawn).unwrap();
         let out = dir.path().join(format!("out{}", r.index));

@@ -136,8 +136,8 @@ fn a_violated_guarantee_is_the_status() {
     assert!(s["status_t_s"].as_f64().unwrap() > 0.0);
 }
 
-/// A desaturation run stops on SIGINT between its events too: exit 130, its rows kept and
-/// marked, the last one at the time it stopped.
+/// A desaturation run stops on SIGINT like every run: exit 130, its rows kept and marked, the
+/// last one at the time it stopped.
 #[cfg(unix)]
 #[test]
 fn a_signal_stops_a_desaturation_run_and_keeps_its_rows() {
@@ -146,7 +146,7 @@ fn a_signal_stops_a_desaturation_run_and_keeps_its_rows() {
     let text = std::fs::read_to_string(scenario("desat_geo.toml"))
         .unwrap()
         .replace("duration = 5184000.0", "duration = 1036800000.0")
-        .replace("record_period = 1800.0", "record_period = 86400.0");
+        .replace("every = 180 ", "every = 8640 ");
     let file = dir.path().join("long_desat.toml");
     std::fs::write(&file, text).unwrap();
     let out = dir.path().join("out");
@@ -156,8 +156,6 @@ fn a_signal_stops_a_desaturation_run_and_keeps_its_rows() {
     assert_eq!(s["status"], "interrupted");
     assert_eq!(s["status_reason"], "stopped by SIGINT");
     let t = s["status_t_s"].as_f64().unwrap();
-    // Before its first event the run scans the whole duration for the orbit's regime
-    // crossings, which a signal does not cut short: it may stop at t = 0.
     assert!((0.0..1036800000.0).contains(&t), "{t}");
     let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
     let last: f64 = csv

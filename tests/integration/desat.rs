@@ -1,11 +1,13 @@
 //! Chapter 4 in closed loop: the sec. 4.7 HEO and sec. 4.8 GEO runs, with the seed's claims,
-//! an independent-integrator cross-check, conservation, a momentum bias, and bad input.
+//! an independent-integrator cross-check, conservation, a momentum bias, the Rapier plant, and
+//! bad input.
 
 use crate::refused;
 
-use lyra::desat::{run, DesatStats};
+use lyra::desat::DesatStats;
 use lyra::recording::Recording;
-use lyra::scenario::desat::from_toml;
+use lyra::scenario::Scenario;
+use lyra::simulation::Simulation;
 use std::path::Path;
 
 pub(crate) fn text(name: &str) -> String {
@@ -17,8 +19,20 @@ pub(crate) fn text(name: &str) -> String {
     .unwrap()
 }
 
+/// A desaturation scenario's text flown by the closed loop: its recording and chapter 4's
+/// figures.
 pub(crate) fn run_text(text: &str) -> (Recording, DesatStats) {
-    run(&from_toml(text, "edited.toml").unwrap(), |_| {}).unwrap()
+    let s = Scenario::from_toml(text, "edited.toml", Path::new(".")).unwrap();
+    let (rec, stats) = Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap();
+    (rec, stats.desaturation.expect("a desaturation run"))
+}
+
+/// `text` with the three wheels' initial momenta h_i (N·m·s) set, in the file's order.
+pub(crate) fn with_wheel_momenta(text: &str, h: [f64; 3]) -> String {
+    assert_eq!(text.matches("momentum0 = 1.0\n").count(), 3);
+    h.iter().fold(text.to_string(), |t, h| {
+        t.replacen("momentum0 = 1.0\n", &format!("momentum0 = {h:?}\n"), 1)
+    })
 }
 
 /// θ_max of the shipped scenarios, rad.
@@ -154,18 +168,17 @@ fn momentum_bias_is_reached() {
     assert!(((k_at(rec.rows() - 1) - k0).norm() - stats.final_k_error).abs() < 0.05);
 }
 
-/// An independent integrator: fixed-step RK4 (1 s) over one orbit gives the same K and H as
-/// the adaptive Dormand–Prince run to 1e-5 N·m·s; and with every external torque off, K is
-/// conserved to 1e-8 N·m·s (the integrator's tolerance) through the slews.
+/// An independent integrator: the adaptive Dormand–Prince pair over each 10 s hold (rtol
+/// 1e-10) flies one orbit to the same K and H as the shipped RK4 steps to 1e-6 N·m·s; and with
+/// every external torque off, K is conserved through the slews (the wheels only move momentum
+/// between themselves and the bus) to each integrator's own error.
 #[test]
-fn adaptive_run_matches_fixed_step_rk4_and_conserves_momentum_without_torques() {
+fn rk4_run_matches_dormand_prince_and_conserves_momentum_without_torques() {
     let one_orbit = text("desat_heo.toml").replacen("orbits = 10", "orbits = 1", 1);
-    let (a, sa) = run_text(&one_orbit);
-    let (b, sb) = run_text(&one_orbit.replacen(
-        "[desaturation]",
-        "[integrator]\nkind = \"rk4\"\ndt = 1.0\n\n[desaturation]",
-        1,
-    ));
+    let rk4 = "kind = \"rk4\"\ndt = 10.0";
+    assert!(one_orbit.contains(rk4));
+    let (a, _) = run_text(&one_orbit);
+    let (b, _) = run_text(&one_orbit.replacen(rk4, "kind = \"dopri5\"", 1));
     assert_eq!(a.rows(), b.rows());
     let worst = ["k_x", "k_y", "k_z", "h_x", "h_y", "h_z"]
         .iter()
@@ -178,11 +191,8 @@ fn adaptive_run_matches_fixed_step_rk4_and_conserves_momentum_without_torques() 
                 .fold(0.0, f64::max)
         })
         .fold(0.0, f64::max);
-    println!(
-        "one HEO orbit: adaptive {} steps vs RK4 {} steps; largest K/H difference {worst:.2e} N·m·s",
-        sa.steps, sb.steps
-    );
-    assert!(worst < 1e-5, "{worst}");
+    println!("one HEO orbit: RK4 against Dormand–Prince, largest K/H difference {worst:.2e} N·m·s");
+    assert!(worst < 1e-6, "{worst}");
     // Torques off: the gravity gradient by its switch, solar pressure by vanishing panels.
     let free = one_orbit
         .replacen(
@@ -191,17 +201,94 @@ fn adaptive_run_matches_fixed_step_rk4_and_conserves_momentum_without_torques() 
             1,
         )
         .replace("area = 1.5", "area = 1e-300");
-    let (rec, _) = run_text(&free);
-    let k0 = [
-        rec.column("k_x").unwrap(),
-        rec.column("k_y").unwrap(),
-        rec.column("k_z").unwrap(),
-    ];
-    let drift = k0
-        .iter()
-        .map(|c| c.iter().map(|v| (v - c[0]).abs()).fold(0.0, f64::max))
+    let drift = |text: &str| {
+        let (rec, stats) = run_text(text);
+        assert!(stats.turns > 0);
+        ["k_x", "k_y", "k_z"]
+            .iter()
+            .map(|c| {
+                let c = rec.column(c).unwrap();
+                c.iter().map(|v| (v - c[0]).abs()).fold(0.0, f64::max)
+            })
+            .fold(0.0, f64::max)
+    };
+    let (rk4_10, rk4_5) = (
+        drift(&free),
+        drift(&free.replacen("dt = 10.0", "dt = 5.0", 1)),
+    );
+    let dopri = drift(&free.replacen(rk4, "kind = \"dopri5\"", 1));
+    println!("torque-free orbit: K drifts by {rk4_10:.2e} (RK4, 10 s), {rk4_5:.2e} (5 s), {dopri:.2e} N·m·s (Dormand–Prince)");
+    // RK4's drift is its fourth-order truncation error (halving the step divides it by 16);
+    // Dormand–Prince holds K to its tolerance, rtol = 1e-10 of |K| = √3 N·m·s, ten steps over.
+    let ratio = rk4_10 / rk4_5;
+    assert!((12.0..20.0).contains(&ratio), "{ratio}");
+    assert!(rk4_10 < 1e-6, "{rk4_10}");
+    assert!(dopri < 10.0 * 1e-10 * 3f64.sqrt(), "{dopri}");
+}
+
+/// The other fidelity: six hours from perigee (the gravity regime, then the switch to the
+/// solar one) on the Rapier plant, the bus and the three wheels as bodies with joint motors,
+/// stay within 1e-3 rad of the analytic plant's attitude at every recorded row, and end with
+/// the same |K| to 1e-4 N·m·s.
+#[test]
+fn a_desaturation_run_flies_the_rapier_plant_like_the_analytic_one() {
+    let analytic = text("desat_heo.toml")
+        .replacen("orbits = 10", "duration = 21600.0", 1)
+        .replacen("every = 60 ", "every = 6 ", 1);
+    let rapier = analytic.replacen(
+        "control_period = 10.0",
+        "plant = \"rapier\"\ncontrol_period = 10.0",
+        1,
+    ) + "\n[rapier]\ndt = 0.1\nsubsteps = 4\n";
+    let (a, sa) = run_text(&analytic);
+    let (r, sr) = run_text(&rapier);
+    assert_eq!(a.rows(), r.rows());
+    assert_eq!(a.rows(), 361);
+    let q = |rec: &Recording, i: usize| {
+        let c = |n: &str| rec.column(n).unwrap()[i];
+        nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            c("q_w"),
+            c("q_x"),
+            c("q_y"),
+            c("q_z"),
+        ))
+    };
+    let worst = (0..a.rows())
+        .map(|i| q(&a, i).angle_to(&q(&r, i)))
         .fold(0.0, f64::max);
-    assert!(drift < 1e-8, "{drift}");
+    println!(
+        "6 h from perigee: Rapier against analytic, attitude within {worst:.2e} rad; |K| {:.6} vs {:.6} N·m·s; {} plans ({} gravity)",
+        sr.final_k_norm, sa.final_k_norm, sa.plans, sa.gravity_plans
+    );
+    assert!(
+        sa.gravity_plans >= 1 && sa.plans > sa.gravity_plans,
+        "{sa:?}"
+    );
+    assert!(worst < 1e-3, "{worst}");
+    assert!((sr.final_k_norm - sa.final_k_norm).abs() < 1e-4);
+}
+
+/// The desaturation scenario's earlier form (a `[wheels]` table with `initial_momentum`) is
+/// refused, exit 2, naming what replaced it.
+#[test]
+fn the_earlier_desaturation_form_is_refused_naming_the_new_keys() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = text("desat_heo.toml");
+    let start = base.find("[[wheels]]").unwrap();
+    let end = base.find("[controller]").unwrap();
+    let old = format!(
+        "{}[wheels]\nmax_torque = 0.01\ninitial_momentum = [1.0, 1.0, 1.0]\n\n{}",
+        &base[..start],
+        &base[end..]
+    );
+    let err = refused::assert_refused(
+        dir.path(),
+        &old,
+        "[wheels]\n",
+        "[wheels]\n",
+        &["wheels", "[[wheels]]", "momentum0"],
+    );
+    println!("{err}");
 }
 
 #[test]

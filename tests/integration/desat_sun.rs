@@ -1,13 +1,13 @@
 //! Issue 18's Sun limit in the desaturation loop: every plan change is reached along a
 //! Sun-keeping turn, so the Sun stays within θ_max + 0.1° of the panels' mean normal at every
-//! integration step; a start outside is steered in as the one transient; and a run that
+//! control sample and integration step; a start outside is steered in as the one transient; and a run that
 //! cannot keep the limit says so (a violation, exit code 3).
 //!
 //! The shipped scenarios (`desat_heo`, `desat_heo_approx`, `desat_geo`) are checked in
 //! `desat.rs`, beside their momentum claims.
 
 use crate::cli_run::lyra_run;
-use crate::desat::{assert_sun_kept, run_text, text, THETA_MAX};
+use crate::desat::{assert_sun_kept, run_text, text, with_wheel_momenta, THETA_MAX};
 use nalgebra::Vector3;
 
 /// `desat_heo` over `orbits` orbits with `edits` applied (each `from` must be found once).
@@ -28,17 +28,12 @@ fn heo_with(orbits: &str, edits: &[(&str, &str)]) -> String {
 fn a_biased_target_with_larger_panels_keeps_the_sun() {
     let t = heo_with(
         "10",
-        &[
-            (
-                "initial_momentum = [1.0, 1.0, 1.0]",
-                "initial_momentum = [-0.5, 1.0, 0.8]",
-            ),
-            (
-                "method = \"exact\"\n",
-                "method = \"exact\"\ntarget = [0.2, 0.4, -0.3]\n",
-            ),
-        ],
+        &[(
+            "method = \"exact\"\n",
+            "method = \"exact\"\ntarget = [0.2, 0.4, -0.3]\n",
+        )],
     );
+    let t = with_wheel_momenta(&t, [-0.5, 1.0, 0.8]);
     assert_eq!(t.matches("area = 1.5\n").count(), 2);
     let t = t.replace("area = 1.5\n", "area = 2.0\n");
     let (_, stats) = run_text(&t);
@@ -59,8 +54,8 @@ fn a_start_inside_the_limit_has_no_transient() {
     let t = heo_with(
         "2",
         &[(
-            "[spacecraft]\n",
-            "[spacecraft]\nattitude = { points_to = [1.0, 0.0, 0.0], body_axis = [0.0, 0.0, 1.0] }\n",
+            "w_deg_s = [0.0, 0.0, 0.0]\n",
+            "attitude = { points_to = [1.0, 0.0, 0.0], body_axis = [0.0, 0.0, 1.0] }\nw_deg_s = [0.0, 0.0, 0.0]\n",
         )],
     );
     let (rec, stats) = run_text(&t);
@@ -84,10 +79,9 @@ fn a_start_with_the_sun_behind_is_steered_in_once() {
         "2",
         &[
             (
-                "[spacecraft]\n",
-                "[spacecraft]\nattitude = { points_to = [-1.0, 0.0, 0.0], body_axis = [0.0, 0.0, 1.0] }\n",
+                "w_deg_s = [0.0, 0.0, 0.0]\n",
+                "attitude = { points_to = [-1.0, 0.0, 0.0], body_axis = [0.0, 0.0, 1.0] }\nw_deg_s = [0.01, -0.02, 0.01]\n",
             ),
-            ("inertia = [[150.0", "rate_deg_s = [0.01, -0.02, 0.01]\ninertia = [[150.0"),
         ],
     );
     let (rec, stats) = run_text(&t);
@@ -106,11 +100,13 @@ fn a_run_that_loses_the_sun_exits_3_and_says_when() {
     let file = dir.path().join("weak.toml");
     let t = heo_with(
         "1",
-        &[
-            ("max_torque = 0.01", "max_torque = 1e-8"),
-            ("[spacecraft]\n", "[spacecraft]\nattitude = { points_to = [1.0, 0.0, 0.0], body_axis = [0.0, 0.0, 1.0] }\n"),
-        ],
+        &[(
+            "w_deg_s = [0.0, 0.0, 0.0]\n",
+            "attitude = { points_to = [1.0, 0.0, 0.0], body_axis = [0.0, 0.0, 1.0] }\nw_deg_s = [0.0, 0.0, 0.0]\n",
+        )],
     );
+    assert_eq!(t.matches("max_torque = 0.01\n").count(), 3);
+    let t = t.replace("max_torque = 0.01\n", "max_torque = 1e-8\n");
     std::fs::write(&file, t).unwrap();
     let out = dir.path().join("res");
     let (code, stderr) = lyra_run(&file, &out);

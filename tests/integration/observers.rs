@@ -2,7 +2,6 @@
 //! least zone margin does not depend on the recording period, nor do a desaturation run's
 //! integration steps (its rows come from the integrator's dense output).
 
-use lyra::scenario::desat::from_toml;
 use lyra::scenario::Scenario;
 use lyra::simulation::Simulation;
 use std::path::Path;
@@ -37,53 +36,35 @@ fn least_zone_margin_does_not_depend_on_the_recording() {
     }
 }
 
-/// desat_heo recorded every 10 s takes no more integration steps than recorded every 600 s
-/// (the bound is 1.1×; with dense output the steps are the same).
+/// desat_heo recorded at every control sample watches the same Sun and ends its orbits with
+/// the same momenta, to the bit, as recorded every 60th: the recorder only watches.
 #[test]
-fn desaturation_steps_do_not_depend_on_the_recording_period() {
+fn desaturation_figures_do_not_depend_on_the_recording_period() {
     let text = std::fs::read_to_string(scenario("desat_heo.toml")).unwrap();
-    let run = |period: &str| {
-        let t = text.replace(
-            "record_period = 600.0",
-            &format!("record_period = {period}"),
-        );
-        assert!(
-            text.contains("record_period = 600.0"),
-            "the file sets the period"
-        );
-        let s = from_toml(&t, "desat_heo.toml").unwrap();
-        lyra::desat::run(&s, |_| {}).unwrap()
-    };
-    let (rec_600, stats_600) = run("600.0");
-    let (rec_10, stats_10) = run("10.0");
-    assert!(rec_10.rows() > 50 * rec_600.rows());
-    assert!(
-        stats_10.steps as f64 <= 1.1 * stats_600.steps as f64,
-        "{} steps recorded every 10 s against {} every 600 s",
-        stats_10.steps,
-        stats_600.steps
-    );
-    // The Sun watched at every step sees the same excursions whatever is recorded.
-    assert_eq!(stats_10.sun, stats_600.sun);
+    let every = "every = 60 ";
+    assert!(text.contains(every), "the file spaces the records");
+    let run = |n: &str| crate::desat::run_text(&text.replacen(every, &format!("every = {n} "), 1));
+    let (rec_60, stats_60) = run("60");
+    let (rec_1, stats_1) = run("1");
+    assert!(rec_1.rows() > 50 * rec_60.rows());
+    assert_eq!(stats_1.sun, stats_60.sun);
     // Once the Sun is inside its limit, the watcher's largest angle is the recorded rows'
-    // largest, or above it (the rows fall between the watched instants).
+    // largest, or above it (it watches the integration steps between them too).
     let recorded = |rec: &lyra::recording::Recording| {
         let angles = rec.column("sun_angle").unwrap();
         let inside = angles
             .iter()
-            .position(|&a| a <= stats_10.sun.limit_rad)
+            .position(|&a| a <= stats_1.sun.limit_rad)
             .unwrap();
         angles[inside..].iter().copied().fold(0.0, f64::max)
     };
-    let watched = stats_10.sun.max_angle_after_start_rad;
+    let watched = stats_1.sun.max_angle_after_start_rad;
     println!(
-        "Sun: watched {watched} rad, recorded every 10 s {} rad",
-        recorded(&rec_10)
+        "Sun: watched {watched} rad, recorded at every sample {} rad",
+        recorded(&rec_1)
     );
-    assert!(watched >= recorded(&rec_10) - 1e-9 && watched >= recorded(&rec_600) - 1e-9);
-    // The same steps give the same orbit ends.
-    for (a, b) in stats_10.orbits.iter().zip(&stats_600.orbits) {
-        assert_eq!(a.t, b.t);
-        assert!((a.k_norm - b.k_norm).abs() <= 1e-12 * a.k_norm.max(1.0));
+    assert!(watched >= recorded(&rec_1) - 1e-12 && watched >= recorded(&rec_60) - 1e-12);
+    for (a, b) in stats_1.orbits.iter().zip(&stats_60.orbits) {
+        assert_eq!((a.t, a.k_norm, a.h_norm), (b.t, b.k_norm, b.h_norm));
     }
 }

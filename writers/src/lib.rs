@@ -9,7 +9,7 @@ pub mod plots;
 pub mod scene_export;
 pub mod timeseries;
 
-use lyra_sim::run::{ClosedLoopRun, Finished};
+use lyra_sim::run::Finished;
 use output::{Partial, RunMeta, WriteError};
 use std::path::Path;
 
@@ -31,7 +31,7 @@ pub trait Outputs {
 }
 
 /// What `summary.json` says of a closed-loop run besides its figures.
-fn meta(r: &ClosedLoopRun) -> RunMeta<'_> {
+fn meta(r: &Finished) -> RunMeta<'_> {
     RunMeta {
         name: &r.name,
         duration: r.duration,
@@ -45,42 +45,21 @@ fn meta(r: &ClosedLoopRun) -> RunMeta<'_> {
 
 impl Outputs for Finished {
     fn charts(&self) -> Vec<plots::LineChart> {
-        match self {
-            Finished::ClosedLoop(r) => plots::run_charts(&r.recording, &r.limits),
-            Finished::Desaturation(r) => {
-                plots::desaturation_charts(&r.recording, r.scenario.settings.theta_max)
-            }
-        }
+        plots::run_charts(&self.recording, &self.limits)
     }
 
     fn summary(&self) -> Result<serde_json::Value, WriteError> {
-        match self {
-            Finished::ClosedLoop(r) => {
-                output::run_summary(&meta(r), &r.recording, &r.stats, Vec::new())
-            }
-            Finished::Desaturation(r) => Ok(output::desaturation_summary(
-                &r.scenario,
-                &r.recording,
-                &r.stats,
-                &r.status,
-                Vec::new(),
-            )),
-        }
+        output::run_summary(&meta(self), &self.recording, &self.stats, Vec::new())
     }
 
     fn write_into(&self, out: Partial) -> Result<(), WriteError> {
-        match self {
-            Finished::ClosedLoop(r) => output::write_all(
-                out,
-                &meta(r),
-                &r.recording,
-                &r.stats,
-                r.sky.as_ref(),
-                &r.scene,
-            ),
-            Finished::Desaturation(r) => {
-                output::write_desaturation(out, &r.scenario, &r.recording, &r.stats, &r.status)
-            }
-        }
+        output::write_all(
+            out,
+            &meta(self),
+            &self.recording,
+            &self.stats,
+            self.sky.as_ref(),
+            &self.scene,
+        )
     }
 }

@@ -5,7 +5,6 @@
 
 use crate::plots;
 pub use crate::timeseries::{csv, CsvStream};
-use lyra_sim::desat::{DesatScenario, DesatStats};
 use lyra_sim::observe::tally::RunStats;
 use lyra_sim::recording::Recording;
 pub use lyra_sim::recording::{settling_time, RouteDeviation};
@@ -274,56 +273,6 @@ pub fn write_all(
             }
         }
         let json = serde_json::to_string_pretty(&run_summary(meta, rec, stats, written)?)?;
-        write_file(partial.join("summary.json"), json)?;
-    }
-    out.commit()
-}
-
-/// `summary.json`'s content for a desaturation run that wrote the plots `plots`.
-pub fn desaturation_summary(
-    s: &DesatScenario,
-    rec: &Recording,
-    stats: &DesatStats,
-    status: &Status,
-    plots: Vec<String>,
-) -> serde_json::Value {
-    let records = Records::of(rec);
-    serde_json::json!({
-        "status": status.status,
-        "status_reason": status.status_reason,
-        "status_t_s": status.status_t_s,
-        "scenario": s.name,
-        "description": s.description,
-        "lyra_version": env!("CARGO_PKG_VERSION"),
-        "duration_s": s.duration,
-        "orbit_period_s": s.orbit_period,
-        "theta_max_rad": s.settings.theta_max,
-        "desaturation": stats,
-        "records": records,
-        "plots": plots,
-    })
-}
-
-/// Write a desaturation run's `timeseries.csv`, `summary.json` and plots into `out`, then
-/// move them into its folder.
-pub fn write_desaturation(
-    out: Partial,
-    s: &DesatScenario,
-    rec: &Recording,
-    stats: &DesatStats,
-    status: &Status,
-) -> Result<(), WriteError> {
-    let partial = out.path();
-    {
-        write_timeseries(partial, rec)?;
-        let plots = if s.plots {
-            plots::desaturation(partial, rec, s.settings.theta_max)
-                .unwrap_or_else(|e| vec![format!("skipped: {e}")])
-        } else {
-            Vec::new()
-        };
-        let json =
-            serde_json::to_string_pretty(&desaturation_summary(s, rec, stats, status, plots))?;
         write_file(partial.join("summary.json"), json)?;
     }
     out.commit()

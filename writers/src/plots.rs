@@ -237,11 +237,6 @@ pub fn time_series(dir: &Path, rec: &Recording, limits: &Limits) -> Result<Vec<S
     draw_all(dir, &run_charts(rec, limits))
 }
 
-/// Draw every plot of a desaturation run into `dir` (see [`desaturation_charts`]).
-pub fn desaturation(dir: &Path, rec: &Recording, theta_max: f64) -> Result<Vec<String>, PlotError> {
-    draw_all(dir, &desaturation_charts(rec, theta_max))
-}
-
 fn draw_all(dir: &Path, charts: &[LineChart]) -> Result<Vec<String>, PlotError> {
     let mut written = Vec::new();
     for c in charts {

@@ -9,11 +9,9 @@ pub mod profiles;
 #[cfg(feature = "std")]
 pub mod route;
 
+#[cfg(feature = "std")]
+use crate::three_axis::BodyState;
 use crate::three_axis::Reference;
-#[cfg(feature = "std")]
-use crate::Attitude;
-#[cfg(feature = "std")]
-use nalgebra::Vector3;
 
 /// Anything that gives the three-axis reference B(t), ω_ref(t), ω̇_ref(t).
 pub trait ReferenceGenerator: Send + Sync {
@@ -33,8 +31,8 @@ pub trait ReferenceGenerator: Send + Sync {
     fn columns(&self) -> Vec<String> {
         Vec::new()
     }
-    /// Their values at time t for the actual attitude and body rate (rad/s): exactly
-    /// `columns().len()` values pushed onto `out`.
+    /// Their values at time t for the actual state (attitude, body rate and wheel momentum):
+    /// exactly `columns().len()` values pushed onto `out`.
     #[cfg(feature = "std")]
-    fn record(&self, _t: f64, _attitude: &Attitude, _w: &Vector3<f64>, _out: &mut Vec<f64>) {}
+    fn record(&self, _t: f64, _state: &BodyState, _out: &mut Vec<f64>) {}
 }

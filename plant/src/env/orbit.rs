@@ -92,23 +92,21 @@ mod tests {
     }
 }
 
-/// A Keplerian orbit about a point mass: elements at epoch t = 0.
+/// A Keplerian orbit about a point mass: elements at epoch t = 0, validated by
+/// [`KeplerOrbit::new`], with the orbital plane's rotation and the mean motion formed once
+/// (the loop asks for the position at every integrator stage).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct KeplerOrbit {
     /// Semi-major axis a, m.
-    pub semi_major_axis: f64,
+    semi_major_axis: f64,
     /// Eccentricity e, 0 ≤ e < 1.
-    pub eccentricity: f64,
-    /// Inclination, rad.
-    pub inclination: f64,
-    /// Right ascension of the ascending node, rad.
-    pub raan: f64,
-    /// Argument of perigee, rad.
-    pub arg_perigee: f64,
+    eccentricity: f64,
     /// Mean anomaly at t = 0, rad.
-    pub mean_anomaly0: f64,
-    /// Gravitational parameter, m³/s².
-    pub mu: f64,
+    mean_anomaly0: f64,
+    /// Mean motion n = √(μ/a³), rad/s.
+    mean_motion: f64,
+    /// Perifocal axes to inertial: R_z(Ω) R_x(i) R_z(ω).
+    plane: Rotation3<f64>,
 }
 
 /// Why an orbit is refused.
@@ -179,17 +177,17 @@ impl KeplerOrbit {
         Ok(Self {
             semi_major_axis,
             eccentricity,
-            inclination,
-            raan,
-            arg_perigee,
             mean_anomaly0,
-            mu: MU_EARTH,
+            mean_motion: (MU_EARTH / semi_major_axis.powi(3)).sqrt(),
+            plane: Rotation3::from_axis_angle(&Vector3::z_axis(), raan)
+                * Rotation3::from_axis_angle(&Vector3::x_axis(), inclination)
+                * Rotation3::from_axis_angle(&Vector3::z_axis(), arg_perigee),
         })
     }
 
     /// Mean motion n = √(μ/a³), rad/s.
     pub fn mean_motion(&self) -> f64 {
-        (self.mu / self.semi_major_axis.powi(3)).sqrt()
+        self.mean_motion
     }
 
     /// Period, s.
@@ -208,8 +206,9 @@ impl KeplerOrbit {
             m + e * m.sin()
         };
         for _ in 0..50 {
-            let f = ea - e * ea.sin() - m;
-            let step = f / (1.0 - e * ea.cos());
+            let (sin, cos) = ea.sin_cos();
+            let f = ea - e * sin - m;
+            let step = f / (1.0 - e * cos);
             ea -= step;
             if step.abs() < 1e-15 {
                 break;
@@ -224,33 +223,26 @@ impl KeplerOrbit {
         let (s, c) = ea.sin_cos();
         let b = a * (1.0 - e * e).sqrt();
         let r = a * (1.0 - e * c);
-        let n = self.mean_motion();
+        let n = self.mean_motion;
         (
             Vector3::new(a * (c - e), b * s, 0.0),
             Vector3::new(-a * s, b * c, 0.0) * (n * a / r),
         )
     }
-
-    fn plane(&self) -> Rotation3<f64> {
-        Rotation3::from_axis_angle(&Vector3::z_axis(), self.raan)
-            * Rotation3::from_axis_angle(&Vector3::x_axis(), self.inclination)
-            * Rotation3::from_axis_angle(&Vector3::z_axis(), self.arg_perigee)
-    }
 }
 
 impl Orbit for KeplerOrbit {
     fn position(&self, t: f64) -> Vector3<f64> {
-        self.plane() * self.perifocal(t).0
+        self.plane * self.perifocal(t).0
     }
 
     fn velocity(&self, t: f64) -> Vector3<f64> {
-        self.plane() * self.perifocal(t).1
+        self.plane * self.perifocal(t).1
     }
 
     fn state(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
-        let plane = self.plane();
         let (r, v) = self.perifocal(t);
-        (plane * r, plane * v)
+        (self.plane * r, self.plane * v)
     }
 }
 
@@ -280,7 +272,7 @@ mod kepler_tests {
             "{} h",
             o.period() / 3600.0
         );
-        let energy = |t: f64| 0.5 * o.velocity(t).norm_squared() - o.mu / o.position(t).norm();
+        let energy = |t: f64| 0.5 * o.velocity(t).norm_squared() - MU_EARTH / o.position(t).norm();
         let h = |t: f64| o.position(t).cross(&o.velocity(t));
         let (e0, h0) = (energy(0.0), h(0.0));
         for k in 0..200 {

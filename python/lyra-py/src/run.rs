@@ -80,13 +80,11 @@ pub fn run(
     })?;
     // A run that failed part-way raises, and the exception's `run` holds what it recorded
     // until then (its `summary["status"]` is "failed", with the reason and the time).
-    if let Finished::ClosedLoop(r) = &finished {
-        if let lyra_sim::simulation::Ending::Failed { reason, .. } = &r.ending {
-            let err = SimulationError::new_err(format!("simulation failed: {reason}"));
-            err.value(py)
-                .setattr("run", Py::new(py, Run { finished })?)?;
-            return Err(err);
-        }
+    if let lyra_sim::simulation::Ending::Failed { reason, .. } = &finished.ending {
+        let err = SimulationError::new_err(format!("simulation failed: {reason}"));
+        err.value(py)
+            .setattr("run", Py::new(py, Run { finished })?)?;
+        return Err(err);
     }
     Ok(Run { finished })
 }
@@ -106,20 +104,20 @@ impl Run {
     /// The scenario's name.
     #[getter]
     fn name(&self) -> &str {
-        self.finished.name()
+        &self.finished.name
     }
 
     /// The column names of `timeseries.csv`, in its order.
     #[getter]
     fn columns(&self) -> Vec<String> {
-        self.finished.recording().columns.clone()
+        self.finished.recording.columns.clone()
     }
 
     /// Column name → numpy array of the recorded samples: the numbers `timeseries.csv` holds,
     /// bit for bit.
     #[getter]
     fn timeseries<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let rec = self.finished.recording();
+        let rec = &self.finished.recording;
         let out = PyDict::new(py);
         for name in &rec.columns {
             let column = rec.column(name).unwrap_or_default();
@@ -180,10 +178,10 @@ impl Run {
     }
 
     fn __repr__(&self) -> String {
-        let rec = self.finished.recording();
+        let rec = &self.finished.recording;
         format!(
             "<lyra.Run {:?}: {} samples of {} columns{}>",
-            self.finished.name(),
+            &self.finished.name,
             rec.rows(),
             rec.columns.len(),
             if self.finished.violation().is_some() {

@@ -55,7 +55,7 @@ impl Source {
         &self,
         py: Python<'_>,
         base_dir: Option<&Path>,
-    ) -> PyResult<lyra_sim::run::Loaded> {
+    ) -> PyResult<lyra_sim::scenario::Scenario> {
         let loaded = match self {
             // A file that is not there is Python's FileNotFoundError, as open() raises.
             Source::File(path) if !path.exists() => {

@@ -3,7 +3,7 @@
 //! them at the control period. `python/lyra_dask --fmu` runs them, as the cross-check of the
 //! native campaign.
 
-use super::{base, draw, Drawn, METRICS};
+use super::{base, draw, is_desaturation, METRICS};
 use crate::control::Control;
 use crate::error::CampaignError;
 use crate::scenario::campaign::{lookup, CampaignSpec};
@@ -24,12 +24,12 @@ pub fn fmu_plan(spec: &CampaignSpec) -> Result<serde_json::Value, CampaignError>
             Err(why) => {
                 serde_json::json!({"run": i, "status": "rejected", "reason": why.to_string()})
             }
-            Ok(Drawn::Desaturation(_)) => {
+            Ok(_) if is_desaturation(spec) => {
                 return Err(CampaignError::NotFmu(
                     "a desaturation run (the FMUs hold the three-axis loop only)",
                 ))
             }
-            Ok(Drawn::ClosedLoop(s)) => {
+            Ok(s) => {
                 let mut e = fmu_run(&s, &d.table)?;
                 e["run"] = i.into();
                 e["status"] = "ok".into();

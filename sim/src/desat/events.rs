@@ -1,5 +1,5 @@
-//! Finding the desaturation loop's events on the orbit: the regime radius's crossings and the
-//! singularity guard's entries, as sign changes of a function of time.
+//! Finding the planner's events on the orbit (the regime radius's crossings) as sign changes
+//! of a function of time, once before the run.
 
 /// Times in (t0, t1] where `f` changes sign, by scanning at `step` and bisecting each change
 /// to 1e-6 s, each with whether f is negative after it.

@@ -4,6 +4,7 @@
 //! figures: the run's statistics ([`tally`]), the recording ([`recorder`]), the keep-out
 //! monitor ([`slew`]), the stop rule ([`stop`]) and the progress callback ([`progress`]).
 
+pub mod desat;
 pub mod progress;
 pub mod recorder;
 pub mod slew;

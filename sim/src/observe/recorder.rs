@@ -95,7 +95,7 @@ impl<'a> Recorder<'a> {
         ]);
         data.extend_from_slice(at.wheel_momenta);
         if let Some(reference) = self.reference {
-            reference.record(at.t, &at.state.attitude, &at.state.w, data);
+            reference.record(at.t, at.state, data);
         }
         if let (Some(slew), LawSample::KeepOut(out)) = (self.slew, at.law) {
             // The true axis (the law's is its estimate's on estimated knowledge).

@@ -44,6 +44,9 @@ pub struct RunStats {
     /// The estimator's figures (estimated knowledge only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub knowledge: Option<crate::knowledge::KnowledgeStats>,
+    /// Chapter 4's figures (desaturation runs only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub desaturation: Option<crate::desat::DesatStats>,
 }
 
 /// The running figures. `if`, not f64::max, in these: the same for non-NaN values, and no

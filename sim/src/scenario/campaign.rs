@@ -123,12 +123,7 @@ pub fn load(path: &Path) -> Result<CampaignSpec, ScenarioError> {
         .map(Path::to_path_buf)
         .unwrap_or_default();
     let base_file = base_path.display().to_string();
-    // Either loop's scenario: a desaturation base (chapter 4) or the closed loop's.
-    let valid = if super::desat::is_desaturation(&base_text) {
-        super::desat::from_toml(&base_text, &base_file).map(|_| ())
-    } else {
-        super::Scenario::from_toml(&base_text, &base_file, &base_dir).map(|_| ())
-    };
+    let valid = super::Scenario::from_toml(&base_text, &base_file, &base_dir).map(|_| ());
     valid.map_err(|e| loc.error("base", format!("the base scenario is invalid: {e}")))?;
     let base_table: toml::Table = toml::from_str(&base_text)
         .map_err(|e| loc.error("base", format!("{}: {e}", base_path.display())))?;

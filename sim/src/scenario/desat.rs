@@ -1,79 +1,26 @@
-//! The file form of a desaturation scenario (chapter 4): a file with a `[desaturation]` table.
+//! Chapter 4's sections of a scenario: `[desaturation]`, `[orbit]`, `[sun]` and the
+//! `[[panel]]`s (the rest is every scenario's: `[spacecraft]`, `[[wheels]]`, `[controller]`,
+//! `[initial]`, `plant`).
+//!
+//! A desaturation scenario has no `[reference]`: the planner is its reference. Its length is
+//! `duration` (s) or `orbits` (orbital periods).
 
-use super::attitude::{attitude, AttitudeFile};
+use super::locator::{positive, vector, Locator};
 use super::orbit::{earth_orbit, OrbitFile};
-use super::{positive, validate_inertia, vector, Locator};
-use crate::desat::DesatScenario;
+use super::sun::SunFile;
+use crate::desat::Desaturation;
 use crate::error::ScenarioError;
 use lyra_controller::guidance::desaturation::{Method, Settings, Spacecraft};
-use lyra_controller::solar_pressure::{Panel, TwoPanelModel, SOLAR_FLUX, SPEED_OF_LIGHT};
-use lyra_controller::{ThreeAxisLaw, Unwinding};
+use lyra_controller::solar_pressure::{
+    Panel, PanelError, TwoPanelModel, SOLAR_FLUX, SPEED_OF_LIGHT,
+};
+use lyra_plant::env::orbit::EarthOrbit;
 use nalgebra::Matrix3;
 use serde::Deserialize;
-use std::path::Path;
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct File {
-    name: String,
-    #[serde(default)]
-    description: String,
-    /// Length, s; or `orbits`, in orbital periods.
-    duration: Option<f64>,
-    orbits: Option<f64>,
-    #[serde(default = "default_record")]
-    record_period: f64,
-    #[serde(default = "yes")]
-    plots: bool,
-    spacecraft: SpacecraftFile,
-    wheels: WheelsFile,
-    controller: ControllerFile,
-    panel: Vec<PanelFile>,
-    sun: super::sun::SunFile,
-    orbit: OrbitFile,
-    desaturation: DesatFile,
-    #[serde(default)]
-    integrator: IntegratorFile,
-}
-
-fn default_record() -> f64 {
-    600.0
-}
-
-fn yes() -> bool {
-    true
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct SpacecraftFile {
-    inertia: [[f64; 3]; 3],
-    /// The attitude at t = 0 (default: the body axes along the inertial ones).
-    #[serde(default)]
-    attitude: AttitudeFile,
-    #[serde(default)]
-    rate_deg_s: [f64; 3],
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct WheelsFile {
-    /// Per-axis torque limit of the three body-axis wheels, N·m.
-    max_torque: f64,
-    /// H at t = 0, body axes, N·m·s.
-    initial_momentum: [f64; 3],
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ControllerFile {
-    k_q: f64,
-    k_w: f64,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct PanelFile {
+pub(super) struct PanelFile {
     area: f64,
     centre: [f64; 3],
     normal: [f64; 3],
@@ -90,7 +37,7 @@ enum MethodName {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct DesatFile {
+pub(super) struct DesatFile {
     theta_max_deg: f64,
     method: MethodName,
     #[serde(default)]
@@ -121,86 +68,120 @@ fn default_guard() -> f64 {
     10.0
 }
 
-#[derive(Debug, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-enum IntegratorFile {
-    /// Dormand–Prince 5(4) (the default).
-    Adaptive {
-        #[serde(default = "default_rtol")]
-        rtol: f64,
-        #[serde(default = "default_atol")]
-        atol: f64,
-        #[serde(default = "default_max_step")]
-        max_step: f64,
-    },
-    /// Fixed-step RK4 (for cross-checks and the cost comparison).
-    Rk4 { dt: f64 },
+fn yes() -> bool {
+    true
 }
 
-impl Default for IntegratorFile {
-    fn default() -> Self {
-        Self::Adaptive {
-            rtol: default_rtol(),
-            atol: default_atol(),
-            max_step: default_max_step(),
+/// The file's chapter-4 sections, as serde read them.
+pub(super) struct DesatSections<'a> {
+    pub(super) desaturation: &'a DesatFile,
+    pub(super) orbit: Option<&'a OrbitFile>,
+    pub(super) sun: Option<&'a SunFile>,
+    pub(super) panels: &'a [PanelFile],
+}
+
+/// The keys of the desaturation scenario's earlier form, each with what replaced it: a file
+/// that still has one is refused naming the new keys.
+const OLD_FORM: [(&str, &str); 4] = [
+    (
+        "wheels",
+        "is one table: give each wheel as its own [[wheels]] entry with `axis`, `axial_inertia`, `max_torque`, `max_momentum` and its initial momentum `momentum0`, as in every scenario",
+    ),
+    (
+        "record_period",
+        "is gone: give `control_period` (s) and space the records with [output] every",
+    ),
+    (
+        "spacecraft.rate_deg_s",
+        "is gone: the start goes in [initial] (`attitude`, `w_deg_s`), as in every scenario",
+    ),
+    (
+        "integrator.kind",
+        "\"adaptive\" is gone: give [integrator] kind = \"dopri5\" or \"rk4\", as in every scenario",
+    ),
+];
+
+/// Refuses a desaturation scenario in its earlier form (a `[wheels]` table with
+/// `initial_momentum`, `record_period`, …), naming the key and what replaces it.
+pub(super) fn refuse_old_form(text: &str, loc: &Locator) -> Result<(), ScenarioError> {
+    let Ok(table) = toml::de::DeTable::parse(text) else {
+        return Ok(());
+    };
+    let table = table.get_ref();
+    if !table.contains_key("desaturation") {
+        return Ok(());
+    }
+    let get = |path: &str| {
+        let mut parts = path.split('.');
+        let first = table.get(parts.next()?)?;
+        parts.try_fold(first, |v, key| v.get_ref().as_table()?.get(key))
+    };
+    for (key, message) in OLD_FORM {
+        let old = match get(key) {
+            None => false,
+            Some(v) => match key {
+                "wheels" => v.get_ref().as_table().is_some(),
+                "integrator.kind" => v.get_ref().as_str() == Some("adaptive"),
+                _ => true,
+            },
+        };
+        if old {
+            return Err(loc.error(key, format!("(the earlier desaturation form) {message}")));
         }
+    }
+    Ok(())
+}
+
+/// The run's length: `duration` (s), or `orbits` (orbital periods) of a desaturation run.
+pub(super) fn duration(
+    loc: &Locator,
+    duration: Option<f64>,
+    orbits: Option<f64>,
+    orbit_period: Option<f64>,
+) -> Result<f64, ScenarioError> {
+    match (duration, orbits, orbit_period) {
+        (Some(d), None, _) => positive(loc, "duration", d),
+        (None, Some(n), Some(period)) => Ok(positive(loc, "orbits", n)? * period),
+        (None, Some(_), None) => Err(loc.error(
+            "orbits",
+            "counts the periods of a desaturation run's [orbit]; give duration (s)".into(),
+        )),
+        (Some(_), Some(_), _) => Err(loc.error(
+            "orbits",
+            "give one of duration (s) or orbits, not both".into(),
+        )),
+        (None, None, _) => Err(loc.error("duration", "missing: the run's length, s".into())),
     }
 }
 
-fn default_rtol() -> f64 {
-    1e-8
-}
-
-fn default_atol() -> f64 {
-    1e-10
-}
-
-fn default_max_step() -> f64 {
-    200.0
-}
-
-/// True when the TOML text is a desaturation scenario (has a `[desaturation]` table).
-pub fn is_desaturation(text: &str) -> bool {
-    toml::de::DeTable::parse(text)
-        .map(|t| t.get_ref().contains_key("desaturation"))
-        .unwrap_or(false)
-}
-
-/// Read and validate a desaturation scenario.
-pub fn load(path: &Path) -> Result<DesatScenario, ScenarioError> {
-    let text = super::read_file(path)?;
-    from_toml(&text, &path.display().to_string())
-}
-
-/// Validate a desaturation scenario given as TOML text (`file` names it in errors).
-pub fn from_toml(text: &str, file: &str) -> Result<DesatScenario, ScenarioError> {
-    let loc = Locator::new(text, file)?;
-    loc.reject_non_finite()?;
-    let raw: File = toml::from_str(text).map_err(|e| loc.toml_error(&e))?;
-    build(raw, &loc)
-}
-
-fn build(raw: File, loc: &Locator) -> Result<DesatScenario, ScenarioError> {
-    let inertia = Matrix3::from_fn(|i, j| raw.spacecraft.inertia[i][j]);
-    validate_inertia(&inertia)
-        .map_err(|e| loc.error("spacecraft.inertia", e.to_string()).caused_by(e))?;
-    let orbit = earth_orbit(loc, "orbit", &raw.orbit)?;
+/// The orbit of a desaturation run and its period, s.
+pub(super) fn orbit(loc: &Locator, file: &OrbitFile) -> Result<(EarthOrbit, f64), ScenarioError> {
+    let orbit = earth_orbit(loc, "orbit", file)?;
     let period = match orbit {
-        lyra_plant::env::orbit::EarthOrbit::Kepler(k) => k.period(),
-        lyra_plant::env::orbit::EarthOrbit::Circular(c) => std::f64::consts::TAU / c.mean_motion(),
+        EarthOrbit::Kepler(k) => k.period(),
+        EarthOrbit::Circular(c) => std::f64::consts::TAU / c.mean_motion(),
     };
-    let duration = match (raw.duration, raw.orbits) {
-        (Some(d), None) => positive(loc, "duration", d)?,
-        (None, Some(n)) => positive(loc, "orbits", n)? * period,
-        _ => {
-            return Err(loc.error(
-                "duration",
-                "give exactly one of duration (s) or orbits".into(),
-            ))
-        }
+    Ok((orbit, period))
+}
+
+/// Chapter 4's sections, validated, for a spacecraft of inertia `inertia` (kg·m², principal:
+/// the planner's models assume it).
+pub(super) fn desaturation(
+    loc: &Locator,
+    sections: &DesatSections,
+    inertia: &Matrix3<f64>,
+) -> Result<Desaturation, ScenarioError> {
+    let d = sections.desaturation;
+    let Some(orbit_file) = sections.orbit else {
+        return Err(loc.error(
+            "orbit",
+            "missing: a desaturation run needs its [orbit]".into(),
+        ));
     };
-    let record_period = positive(loc, "record_period", raw.record_period)?;
-    let d = &raw.desaturation;
+    let Some(sun_file) = sections.sun else {
+        return Err(loc.error("sun", "missing: a desaturation run needs its [sun]".into()));
+    };
+    let (orbit, orbit_period) = orbit(loc, orbit_file)?;
     let theta_max_deg = d.theta_max_deg;
     if !(theta_max_deg > 0.0 && theta_max_deg < 90.0) {
         return Err(loc.error(
@@ -210,7 +191,7 @@ fn build(raw: File, loc: &Locator) -> Result<DesatScenario, ScenarioError> {
     }
     let pressure = SOLAR_FLUX / SPEED_OF_LIGHT;
     let mut panels = Vec::new();
-    for (i, p) in raw.panel.iter().enumerate() {
+    for (i, p) in sections.panels.iter().enumerate() {
         let panel = Panel::new(
             p.area,
             vector(p.centre),
@@ -220,9 +201,9 @@ fn build(raw: File, loc: &Locator) -> Result<DesatScenario, ScenarioError> {
         )
         .map_err(|e| {
             let field = match &e {
-                lyra_controller::solar_pressure::PanelError::Coefficient { field, .. } => field,
-                lyra_controller::solar_pressure::PanelError::Normal(..) => "normal",
-                lyra_controller::solar_pressure::PanelError::Value { field, .. } => field,
+                PanelError::Coefficient { field, .. } => field,
+                PanelError::Normal(..) => "normal",
+                PanelError::Value { field, .. } => field,
             };
             loc.error(&format!("panel[{i}].{field}"), e.to_string())
         })?;
@@ -230,8 +211,21 @@ fn build(raw: File, loc: &Locator) -> Result<DesatScenario, ScenarioError> {
     }
     let srp =
         TwoPanelModel::new(&panels, pressure).map_err(|e| loc.error("panel", e.to_string()))?;
-    let spacecraft = Spacecraft::new(&inertia, srp)
+    let spacecraft = Spacecraft::new(inertia, srp)
         .map_err(|e| loc.error("spacecraft.inertia", e.to_string()))?;
+    let guard = d.singular_guard_deg;
+    if !(guard > 0.0 && guard < 90.0) {
+        return Err(loc.error(
+            "desaturation.singular_guard_deg",
+            format!("{guard} must be in (0, 90)"),
+        ));
+    }
+    if d.high_orbit_bias < 0.0 {
+        return Err(loc.error(
+            "desaturation.high_orbit_bias",
+            format!("{} must be ≥ 0", d.high_orbit_bias),
+        ));
+    }
     let settings = Settings {
         theta_max: theta_max_deg.to_radians(),
         method: match d.method {
@@ -241,71 +235,18 @@ fn build(raw: File, loc: &Locator) -> Result<DesatScenario, ScenarioError> {
         target: vector(d.target),
         regime_radius: positive(loc, "desaturation.regime_radius", d.regime_radius)?,
         replan_period: positive(loc, "desaturation.replan_period", d.replan_period)?,
-        high_orbit_bias: if d.high_orbit_bias >= 0.0 {
-            d.high_orbit_bias
-        } else {
-            return Err(loc.error(
-                "desaturation.high_orbit_bias",
-                format!("{} must be ≥ 0", d.high_orbit_bias),
-            ));
-        },
-        singular_guard: {
-            let g = d.singular_guard_deg;
-            if !(g > 0.0 && g < 90.0) {
-                return Err(loc.error(
-                    "desaturation.singular_guard_deg",
-                    format!("{g} must be in (0, 90)"),
-                ));
-            }
-            g.to_radians()
-        },
+        high_orbit_bias: d.high_orbit_bias,
+        singular_guard: guard.to_radians(),
         mu: lyra_plant::env::MU_EARTH,
     };
-    let sun = super::sun::sun_model(loc, &raw.sun)?;
-    let max_torque = positive(loc, "wheels.max_torque", raw.wheels.max_torque)?;
-    Ok(DesatScenario {
-        name: raw.name,
-        description: raw.description,
-        duration,
-        orbit_period: period,
-        record_period,
-        plots: raw.plots,
-        inertia,
-        initial_attitude: attitude(loc, "spacecraft.attitude", &raw.spacecraft.attitude)?,
-        initial_rate: vector(raw.spacecraft.rate_deg_s).map(f64::to_radians),
-        initial_wheel_momentum: vector(raw.wheels.initial_momentum),
-        wheels: lyra_controller::WheelArray::orthogonal(
-            1e-2,
-            max_torque,
-            f64::INFINITY,
-            lyra_controller::wheels::MinimumTorque::None,
-        )
-        .map_err(|e| loc.error("wheels", e.to_string()))?,
-        law: ThreeAxisLaw::Quaternion {
-            k_q: positive(loc, "controller.k_q", raw.controller.k_q)?,
-            k_w: positive(loc, "controller.k_w", raw.controller.k_w)?,
-            unwinding: Unwinding::PositiveScalar,
-        },
+    Ok(Desaturation {
+        orbit_period,
         panels,
-        sun,
+        sun: super::sun::sun_model(loc, sun_file)?,
         orbit,
         eclipse: d.eclipse,
         gravity_gradient: d.gravity_gradient,
         spacecraft,
         settings,
-        integrator: match raw.integrator {
-            IntegratorFile::Adaptive {
-                rtol,
-                atol,
-                max_step,
-            } => crate::desat::DesatIntegrator::Adaptive {
-                rtol: positive(loc, "integrator.rtol", rtol)?,
-                atol: positive(loc, "integrator.atol", atol)?,
-                max_step: positive(loc, "integrator.max_step", max_step)?,
-            },
-            IntegratorFile::Rk4 { dt } => crate::desat::DesatIntegrator::Rk4 {
-                dt: positive(loc, "integrator.dt", dt)?,
-            },
-        },
     })
 }

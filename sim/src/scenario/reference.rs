@@ -96,9 +96,11 @@ pub(super) struct RouteFile {
 
 /// What the run controls by: a three-axis law tracking the reference, or the keep-out slew to
 /// a pointing target (which takes the keep-out law's gains and the `[keepout]` zones).
+#[allow(clippy::too_many_arguments)]
 pub(super) fn control(
     loc: &Locator,
     raw: &File,
+    file: &ReferenceFile,
     law: Option<ThreeAxisLaw>,
     start: (Attitude, Vector3<f64>),
     craft: slew::Craft,
@@ -107,7 +109,7 @@ pub(super) fn control(
 ) -> Result<Control, ScenarioError> {
     let c = &raw.controller;
     let (attitude0, w0) = start;
-    Ok(match (&raw.reference, law) {
+    Ok(match (file, law) {
         (ReferenceFile::Pointing { .. }, Some(_)) => {
             return Err(loc.error(
                 "reference.kind",

@@ -26,8 +26,12 @@ fn chart(file: &str, title: &str, y_label: &str, series: Vec<Series>, axis: Axis
     }
 }
 
-/// Every line plot of a closed-loop run's recording, in the order they are drawn.
+/// Every line plot of a run's recording, in the order they are drawn: a desaturation run's
+/// (chapter 4, [`super::desaturation_charts`]) when the limits have a Sun angle.
 pub fn run_charts(rec: &Recording, limits: &Limits) -> Vec<LineChart> {
+    if let Some(theta_max) = limits.sun_angle {
+        return super::desaturation_charts(rec, theta_max);
+    }
     let t = rec.column("t").unwrap_or_default();
     let span = (
         t.first().copied().unwrap_or(0.0),

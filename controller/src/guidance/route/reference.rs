@@ -277,9 +277,9 @@ impl ReferenceGenerator for RouteReference {
         ROUTE_COLUMNS.iter().map(|c| c.to_string()).collect()
     }
 
-    fn record(&self, t: f64, attitude: &Attitude, w: &Vector3<f64>, out: &mut Vec<f64>) {
+    fn record(&self, t: f64, state: &crate::BodyState, out: &mut Vec<f64>) {
         let pt = self.at_time(t);
-        match (self.imaging(t, attitude, w), pt) {
+        match (self.imaging(t, &state.attitude, &state.w), pt) {
             (Some(im), Some(pt)) => {
                 let (lat, lon) = im.lat_lon.unwrap_or((f64::NAN, f64::NAN));
                 let geodetic_deg = |g: &Vector3<f64>| {
