@@ -54,6 +54,18 @@ pub struct Desaturation {
     pub spacecraft: Spacecraft,
     /// Planner settings.
     pub settings: Settings,
+    /// The knowledge bound δ of a run on estimated knowledge, rad: the law keeps the
+    /// estimate's Sun within θ_max, so the true Sun stays within θ_max + δ while the attitude
+    /// estimate is within δ of the truth, and the Sun limit watched is θ_max +
+    /// [`SUN_ANGLE_TOLERANCE`] + δ. None: the controller sees the truth.
+    pub knowledge_bound: Option<f64>,
+}
+
+impl Desaturation {
+    /// The Sun limit watched for violations, rad: θ_max + [`SUN_ANGLE_TOLERANCE`] + δ.
+    pub fn sun_limit(&self) -> f64 {
+        self.settings.theta_max + SUN_ANGLE_TOLERANCE + self.knowledge_bound.unwrap_or(0.0)
+    }
 }
 
 impl Desaturation {
@@ -137,6 +149,9 @@ pub struct DesatStats {
     pub orbit_period_s: f64,
     /// θ_max, rad.
     pub theta_max_rad: f64,
+    /// The knowledge bound δ the Sun limit allows for, rad (estimated knowledge only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub knowledge_bound_rad: Option<f64>,
     /// |K(0)|, N·m·s.
     pub initial_k_norm: f64,
     /// |H(0)|.

@@ -344,12 +344,20 @@ impl Finished {
                 deepest.to_degrees(),
             )));
         }
-        let sun = &self.stats.desaturation.as_ref()?.sun;
+        let desat = self.stats.desaturation.as_ref()?;
+        let sun = &desat.sun;
         let v = sun.violation.as_ref()?;
         Some((v.t_s, format!(
-            "the Sun left its limit of {:.3}° (θ_max + {:.1}°) at t = {:.1} s ({:.3}° from the panels' mean normal then, {:.3}° past θ_max at the deepest)",
+            "the Sun left its limit of {:.3}° (θ_max + {}) at t = {:.1} s ({:.3}° from the panels' mean normal then, {:.3}° past θ_max at the deepest)",
             sun.limit_rad.to_degrees(),
-            crate::desat::SUN_ANGLE_TOLERANCE.to_degrees(),
+            match desat.knowledge_bound_rad {
+                None => format!("{:.1}°", crate::desat::SUN_ANGLE_TOLERANCE.to_degrees()),
+                Some(d) => format!(
+                    "{:.1}° + the knowledge bound {:.3}°",
+                    crate::desat::SUN_ANGLE_TOLERANCE.to_degrees(),
+                    d.to_degrees()
+                ),
+            },
             v.t_s,
             v.angle_rad.to_degrees(),
             v.deepest_over_theta_max_rad.to_degrees(),

@@ -428,6 +428,23 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
             "\"dopri5\" holds each wheel's momentum rate constant over a period, and wheel friction makes it depend on the wheel's rate: friction needs kind = \"rk4\"".into(),
         ));
     }
+    if let Some(planner) = control.desaturation() {
+        match (&knowledge, planner.desat.knowledge_bound) {
+            (Some(_), None) => {
+                return Err(loc.error(
+                    "desaturation.knowledge_bound_deg",
+                    "a desaturation run on estimated knowledge needs the attitude error its Sun limit allows for: give desaturation.knowledge_bound_deg (the Sun is then watched against θ_max + 0.1° + δ)".into(),
+                ))
+            }
+            (None, Some(_)) => {
+                return Err(loc.error(
+                    "desaturation.knowledge_bound_deg",
+                    "applies only with knowledge = \"estimated\": on the true state the Sun is watched against θ_max + 0.1°".into(),
+                ))
+            }
+            _ => {}
+        }
+    }
     match &control {
         Control::Slew(slew) if knowledge.is_some() && slew.knowledge_bound.is_none() => {
             return Err(loc.error(

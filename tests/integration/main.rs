@@ -20,6 +20,7 @@ mod cli_status;
 mod conservation;
 mod convergence;
 mod desat;
+mod desat_knowledge;
 mod desat_sun;
 mod estimated;
 mod flight;

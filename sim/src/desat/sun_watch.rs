@@ -1,6 +1,7 @@
-//! The Sun watcher of the desaturation loop: the Sun's angle from the panels' mean normal at
-//! every integration step, and its excursions over θ_max (the keep-in cone (4.3) of chapter
-//! 4's planner) plus [`crate::desat::SUN_ANGLE_TOLERANCE`].
+//! The Sun watcher of a desaturation run: the Sun's angle from the panels' mean normal at
+//! every control sample and integration step, and its excursions over the limit: θ_max (the
+//! keep-in cone (4.3) of chapter 4's planner) plus [`crate::desat::SUN_ANGLE_TOLERANCE`], plus
+//! the knowledge bound δ on estimated knowledge ([`crate::desat::Desaturation::sun_limit`]).
 //!
 //! A run that starts with the Sun outside the limit is steered inside first, along its first
 //! turn: until the Sun is inside with that turn over, the excursion is the `start` transient
@@ -79,18 +80,18 @@ pub(crate) struct SunWatch {
 }
 
 impl SunWatch {
-    /// A watcher for θ_max plus `tolerance` (rad). `steer_until`: for a start outside the
-    /// limit, when its first turn ends (s).
-    pub(crate) fn new(theta_max: f64, tolerance: f64, steer_until: Option<f64>) -> Self {
+    /// A watcher of θ_max with the Sun over `limit` (rad) a violation. `steer_until`: for a
+    /// start outside the limit, when its first turn ends (s).
+    pub(crate) fn new(theta_max: f64, limit: f64, steer_until: Option<f64>) -> Self {
         Self {
             theta_max,
-            limit: theta_max + tolerance,
+            limit,
             steer_until,
             last_t: f64::NEG_INFINITY,
             over_s: 0.0,
             open: None,
             figures: SunFigures {
-                limit_rad: theta_max + tolerance,
+                limit_rad: limit,
                 ..SunFigures::default()
             },
         }
@@ -168,7 +169,7 @@ mod tests {
 
     #[test]
     fn a_start_outside_is_not_a_violation_but_a_later_excursion_is() {
-        let mut w = SunWatch::new(0.1, 0.01, Some(2.5));
+        let mut w = SunWatch::new(0.1, 0.11, Some(2.5));
         w.see(0.0, 0.5, 0.0, true);
         w.see(1.0, 0.3, 1.0, true);
         w.see(2.0, 0.1, 1.0, true);

@@ -4,7 +4,7 @@
 use super::{Flow, Observer, SampleView};
 use crate::desat::guidance::momentum;
 use crate::desat::sun_watch::SunWatch;
-use crate::desat::{DesatGuidance, DesatStats, OrbitEnd, Reduced, SUN_ANGLE_TOLERANCE};
+use crate::desat::{DesatGuidance, DesatStats, OrbitEnd, Reduced};
 use lyra_controller::BodyState;
 use lyra_plant::Plant;
 use nalgebra::{Matrix3, Vector3};
@@ -45,6 +45,7 @@ impl<'a> DesatWatch<'a> {
             stats: DesatStats {
                 orbit_period_s: d.orbit_period,
                 theta_max_rad: d.settings.theta_max,
+                knowledge_bound_rad: d.knowledge_bound,
                 ..DesatStats::default()
             },
         }
@@ -122,12 +123,12 @@ impl Observer for DesatWatch<'_> {
         if self.sun.is_none() {
             // A start with the Sun outside the limit is steered in by the first turn: until
             // that turn ends, an excursion is the start's, not a violation.
-            let limit = d.settings.theta_max + SUN_ANGLE_TOLERANCE;
+            let limit = d.sun_limit();
             let steer_until = match self.guidance.turning(at.t) {
                 Some((_, end)) if self.sun_angle(at.t, at.state) > limit => Some(end),
                 _ => None,
             };
-            let mut watch = SunWatch::new(d.settings.theta_max, SUN_ANGLE_TOLERANCE, steer_until);
+            let mut watch = SunWatch::new(d.settings.theta_max, limit, steer_until);
             watch.see(
                 at.t,
                 self.sun_angle(at.t, at.state),

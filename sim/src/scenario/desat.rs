@@ -54,6 +54,8 @@ pub(super) struct DesatFile {
     eclipse: bool,
     #[serde(default = "yes")]
     gravity_gradient: bool,
+    /// δ for estimated knowledge: the Sun limit θ_max + 0.1° is widened by it, deg.
+    knowledge_bound_deg: Option<f64>,
 }
 
 fn default_regime() -> f64 {
@@ -239,7 +241,18 @@ pub(super) fn desaturation(
         singular_guard: guard.to_radians(),
         mu: lyra_plant::env::MU_EARTH,
     };
+    let knowledge_bound = match d.knowledge_bound_deg {
+        None => None,
+        Some(b) if b.is_finite() && (0.0..30.0).contains(&b) => Some(b.to_radians()),
+        Some(b) => {
+            return Err(loc.error(
+                "desaturation.knowledge_bound_deg",
+                format!("{b} must be at least 0 and under 30"),
+            ))
+        }
+    };
     Ok(Desaturation {
+        knowledge_bound,
         orbit_period,
         panels,
         sun: super::sun::sun_model(loc, sun_file)?,
