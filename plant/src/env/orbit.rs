@@ -195,32 +195,49 @@ impl KeplerOrbit {
         std::f64::consts::TAU / self.mean_motion()
     }
 
-    /// The eccentric anomaly E from Kepler's equation M = E − e sin E (Newton's method from
-    /// E0 = M + e sin M, which converges for every e < 1; exact at e = 0).
+    /// The eccentric anomaly E from Kepler's equation M = E − e sin E: Halley's method from
+    /// Danby's start E0 = M + 0.85 e sign(sin M), which converges for every e < 1 (exact at
+    /// e = 0) in about three steps where Newton's takes six; the loop asks for the orbit at
+    /// every integrator stage. Convergence is cubic, so the step after one under 1e-8 rad would
+    /// be under 1e-20: the last step taken leaves E at machine precision. The test module holds
+    /// it to plain Newton's method.
     pub fn eccentric_anomaly(&self, mean_anomaly: f64) -> f64 {
+        self.kepler(mean_anomaly).0
+    }
+
+    /// E with its sine and cosine: those of the last iterate, turned by the last step δ to
+    /// second order (sin(E − δ) = s(1 − δ²/2) − cδ, within δ³ < 1e-24 of the truth).
+    fn kepler(&self, mean_anomaly: f64) -> (f64, f64, f64) {
         let e = self.eccentricity;
         let m = mean_anomaly.rem_euclid(std::f64::consts::TAU);
-        let mut ea = if e > 0.8 {
-            std::f64::consts::PI
+        // sin M ≥ 0 exactly where M ≤ π, for M in [0, 2π).
+        let mut ea = m + if m <= std::f64::consts::PI {
+            0.85 * e
         } else {
-            m + e * m.sin()
+            -0.85 * e
         };
+        let (mut sin, mut cos) = ea.sin_cos();
         for _ in 0..50 {
-            let (sin, cos) = ea.sin_cos();
             let f = ea - e * sin - m;
-            let step = f / (1.0 - e * cos);
+            let (f1, f2) = (1.0 - e * cos, e * sin);
+            let step = 2.0 * f * f1 / (2.0 * f1 * f1 - f * f2);
             ea -= step;
-            if step.abs() < 1e-15 {
-                break;
+            if step.abs() < 1e-8 {
+                let half_square = 0.5 * step * step;
+                return (
+                    ea,
+                    sin * (1.0 - half_square) - cos * step,
+                    cos * (1.0 - half_square) + sin * step,
+                );
             }
+            (sin, cos) = ea.sin_cos();
         }
-        ea
+        (ea, sin, cos)
     }
 
     fn perifocal(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
         let (a, e) = (self.semi_major_axis, self.eccentricity);
-        let ea = self.eccentric_anomaly(self.mean_anomaly0 + self.mean_motion() * t);
-        let (s, c) = ea.sin_cos();
+        let (_, s, c) = self.kepler(self.mean_anomaly0 + self.mean_motion * t);
         let b = a * (1.0 - e * e).sqrt();
         let r = a * (1.0 - e * c);
         let n = self.mean_motion;
@@ -249,6 +266,48 @@ impl Orbit for KeplerOrbit {
 #[cfg(test)]
 mod kepler_tests {
     use super::*;
+
+    /// Plain Newton's method from E0 = π (the reference form of `eccentric_anomaly`).
+    fn newton(e: f64, m: f64) -> f64 {
+        let mut ea = std::f64::consts::PI;
+        for _ in 0..100 {
+            let step = (ea - e * ea.sin() - m) / (1.0 - e * ea.cos());
+            ea -= step;
+            if step.abs() < 1e-15 {
+                break;
+            }
+        }
+        ea
+    }
+
+    /// Halley's E solves Kepler's equation as well as Newton's to the last bits: their
+    /// residuals are both at rounding level, and their E agree within rounding times the
+    /// condition number dE/dM = 1/(1 − e cos E).
+    #[test]
+    fn halleys_eccentric_anomaly_is_newtons() {
+        for e in [0.0, 0.1, 0.5, 0.8, 0.89, 0.95, 0.99] {
+            let orbit = KeplerOrbit::new(7.0e7, e, 0.0, 0.0, 0.0, 0.0, 1.0).unwrap();
+            for i in 0..4000 {
+                let m = i as f64 * std::f64::consts::TAU / 4000.0;
+                let (h, n) = (orbit.eccentric_anomaly(m), newton(e, m));
+                let residual = |ea: f64| (ea - e * ea.sin() - m).abs();
+                assert!(
+                    residual(h) <= 4.0 * f64::EPSILON * std::f64::consts::TAU,
+                    "e {e}, M {m}"
+                );
+                let condition = 1.0 / (1.0 - e * h.cos());
+                let (_, sin, cos) = orbit.kepler(m);
+                assert!(
+                    (sin - h.sin()).abs() <= 2.0 * f64::EPSILON
+                        && (cos - h.cos()).abs() <= 2.0 * f64::EPSILON
+                );
+                assert!(
+                    (h - n).abs() <= 8.0 * f64::EPSILON * std::f64::consts::TAU * condition,
+                    "e {e}, M {m}: {h} against {n}"
+                );
+            }
+        }
+    }
 
     /// `state` is `position` and `velocity` to the bit (it only solves Kepler's equation once).
     #[test]

@@ -144,7 +144,8 @@ impl Observer for DesatWatch<'_> {
                 initial: reduced,
                 r#final: reduced,
             };
-        } else {
+        } else if at.t > self.last_seen {
+            // A sample the last integration step ended at was watched there.
             self.see_sun(at.t, at.state);
         }
         self.orbit_ends(now);
