@@ -91,6 +91,8 @@ pub struct Slew {
     /// the axis the law steers by δ out of each user zone, so the true axis stays out while the
     /// attitude estimate is within δ of the truth. None: planned on the true state.
     pub knowledge_bound: Option<f64>,
+    /// How δ was derived from the estimator, when the file did not give it.
+    pub knowledge_derivation: Option<crate::knowledge::DerivedBound>,
     /// The gains the law flies with, and which the planner chose.
     pub gains: ChosenGains,
 }
@@ -132,6 +134,9 @@ pub struct PlanSummary {
     /// The knowledge bound δ the zones were inflated by, rad (estimated knowledge only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub knowledge_bound_rad: Option<f64>,
+    /// How δ was derived from the estimator (absent when the file gave it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub knowledge_bound_derivation: Option<crate::knowledge::DerivedBound>,
 }
 
 /// The certificate's figures (keepout::plan::certify), serialisable.
@@ -196,6 +201,7 @@ impl Slew {
             }),
             warnings: r.warnings.clone(),
             knowledge_bound_rad: self.knowledge_bound,
+            knowledge_bound_derivation: self.knowledge_derivation.clone(),
         }
     }
 }

@@ -59,6 +59,8 @@ pub struct Desaturation {
     /// estimate is within δ of the truth, and the Sun limit watched is θ_max +
     /// [`SUN_ANGLE_TOLERANCE`] + δ. None: the controller sees the truth.
     pub knowledge_bound: Option<f64>,
+    /// How δ was derived from the estimator, when the file did not give it.
+    pub knowledge_derivation: Option<crate::knowledge::DerivedBound>,
 }
 
 impl Desaturation {
@@ -152,6 +154,9 @@ pub struct DesatStats {
     /// The knowledge bound δ the Sun limit allows for, rad (estimated knowledge only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub knowledge_bound_rad: Option<f64>,
+    /// How δ was derived from the estimator (absent when the file gave it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub knowledge_bound_derivation: Option<crate::knowledge::DerivedBound>,
     /// |K(0)|, N·m·s.
     pub initial_k_norm: f64,
     /// |H(0)|.

@@ -444,6 +444,7 @@ pub fn run_case(index: usize, seed: u64, cases: Cases) -> CaseResult {
             user_zones: d.zones,
             saddle_radius: 5f64.to_radians(),
             knowledge_bound: None,
+            knowledge_derivation: None,
             gains,
         })),
         inertia: d.spec.inertia,

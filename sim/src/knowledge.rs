@@ -10,11 +10,14 @@
 //! (`latency` later); at each gyro sample the filter propagates, then takes every sample that
 //! has arrived, in epoch order, at its epoch.
 
+mod bound;
+
 use crate::clock::same_time;
 use crate::scenario::KnowledgeSpec;
 use crate::sensors::{
     intervals_needed, stream, Gyro, GyroSpec, SensorError, StarTracker, KEPT_INTERVALS,
 };
+pub use bound::{derived_bound, DerivedBound};
 use lyra_controller::estimator::{Estimator, EstimatorError, TrackerSample, MAX_IN_FLIGHT};
 use lyra_controller::mekf::{Estimate, Mekf, MekfError};
 use lyra_controller::{Attitude, BodyState};

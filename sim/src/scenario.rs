@@ -278,6 +278,35 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
             period: control_period,
         },
     };
+    let files = knowledge::KnowledgeFiles {
+        knowledge: raw.knowledge,
+        seed: raw.seed,
+        star_tracker: &raw.star_tracker,
+        gyro: raw.gyro.as_ref(),
+        estimator: raw.estimator.as_ref(),
+        sun: match &raw.sun {
+            Some(file) => Some(sun::sun_model(loc, file)?),
+            None => None,
+        },
+    };
+    let knowledge = knowledge::knowledge(loc, &files, control_period)?;
+    // With estimated knowledge, a guarantee's knowledge bound δ that the file does not give is
+    // derived from the estimator (knowledge::derived_bound) for the run's length.
+    let derived = match &knowledge {
+        Some(k) if three_axis.is_none() || raw.desaturation.is_some() => {
+            Some(crate::knowledge::derived_bound(k, duration).map_err(|e| {
+                loc.error("estimator", format!("deriving the knowledge bound: {e}"))
+            })?)
+        }
+        _ => None,
+    };
+    let desaturation = desaturation.map(|mut d| {
+        if d.knowledge_bound.is_none() && knowledge.is_some() {
+            d.knowledge_bound = derived.as_ref().map(|b| b.delta_rad);
+            d.knowledge_derivation = derived.clone();
+        }
+        d
+    });
     let control = match (desaturation, &raw.reference) {
         (None, Some(file)) => reference::control(
             loc,
@@ -288,6 +317,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
             craft,
             duration,
             base,
+            derived.as_ref(),
         )?,
         (None, None) => return Err(loc.error(
             "reference",
@@ -397,18 +427,6 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
     let rapier_plant = built_scene
         .filter(|_| raw.plant == rapier::PlantName::Rapier)
         .map(Box::new);
-    let files = knowledge::KnowledgeFiles {
-        knowledge: raw.knowledge,
-        seed: raw.seed,
-        star_tracker: &raw.star_tracker,
-        gyro: raw.gyro.as_ref(),
-        estimator: raw.estimator.as_ref(),
-        sun: match &raw.sun {
-            Some(file) => Some(sun::sun_model(loc, file)?),
-            None => None,
-        },
-    };
-    let knowledge = knowledge::knowledge(loc, &files, control_period)?;
     let sun_used = knowledge.iter().flat_map(|k| &k.trackers).any(|t| {
         t.exclusions
             .iter()
@@ -429,29 +447,14 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         ));
     }
     if let Some(planner) = control.desaturation() {
-        match (&knowledge, planner.desat.knowledge_bound) {
-            (Some(_), None) => {
-                return Err(loc.error(
-                    "desaturation.knowledge_bound_deg",
-                    "a desaturation run on estimated knowledge needs the attitude error its Sun limit allows for: give desaturation.knowledge_bound_deg (the Sun is then watched against θ_max + 0.1° + δ)".into(),
-                ))
-            }
-            (None, Some(_)) => {
-                return Err(loc.error(
-                    "desaturation.knowledge_bound_deg",
-                    "applies only with knowledge = \"estimated\": on the true state the Sun is watched against θ_max + 0.1°".into(),
-                ))
-            }
-            _ => {}
+        if knowledge.is_none() && planner.desat.knowledge_bound.is_some() {
+            return Err(loc.error(
+                "desaturation.knowledge_bound_deg",
+                "applies only with knowledge = \"estimated\": on the true state the Sun is watched against θ_max + 0.1°".into(),
+            ));
         }
     }
     match &control {
-        Control::Slew(slew) if knowledge.is_some() && slew.knowledge_bound.is_none() => {
-            return Err(loc.error(
-                "keepout.knowledge_bound_deg",
-                "a keep-out slew on estimated knowledge needs the attitude error its guarantee allows for: give keepout.knowledge_bound_deg (the zones are planned inflated by it; deriving it from the sensors is not built yet)".into(),
-            ));
-        }
         Control::Slew(slew) if knowledge.is_none() && slew.knowledge_bound.is_some() => {
             return Err(loc.error(
                 "keepout.knowledge_bound_deg",

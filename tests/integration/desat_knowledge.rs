@@ -86,18 +86,38 @@ fn the_true_sun_keeps_the_limit_widened_by_the_knowledge_bound() {
     }
 }
 
-/// On estimated knowledge the Sun limit needs its δ, and on the truth it takes none.
+/// On estimated knowledge without a given δ, δ is derived from the estimator (3√(tr P) at its
+/// largest: here just before the first tracker sample arrives, 5 s in at 0.2 Hz, the start's
+/// (0.5°)² per axis grown by the gyro at rest); on the truth a δ is refused.
 #[test]
-fn the_knowledge_bound_goes_with_estimated_knowledge() {
-    let dir = tempfile::tempdir().unwrap();
-    let with = on_tracker(5.0, 0.05);
-    refused::assert_refused(
-        dir.path(),
-        &with,
-        "knowledge_bound_deg = 0.05\n",
-        "",
-        &["desaturation.knowledge_bound_deg", "estimated knowledge"],
+fn the_knowledge_bound_is_derived_when_not_given_and_refused_on_the_truth() {
+    let derived = on_tracker(5.0, 0.05).replace("knowledge_bound_deg = 0.05\n", "");
+    let s =
+        lyra::scenario::Scenario::from_toml(&derived, "estimated.toml", std::path::Path::new("."))
+            .unwrap();
+    let (_, stats) = lyra::simulation::Simulation::from_scenario(s)
+        .unwrap()
+        .run(|_| {})
+        .unwrap();
+    let desat = stats.desaturation.unwrap();
+    let derivation = desat.knowledge_bound_derivation.clone().unwrap();
+    let (t, deg) = (5.0f64, std::f64::consts::PI / 180.0);
+    let (s0, sb) = (0.5 * deg, 2.0 * deg / 3600.0);
+    let (sv, su) = (0.005 * deg / 60.0, 0.02 * deg / 3600.0 / 60.0);
+    let variance = s0 * s0 + sb * sb * t * t + sv * sv * t + su * su * t.powi(3) / 3.0;
+    let expected = 3.0 * (3.0 * variance).sqrt();
+    println!(
+        "derived δ = {:.4}° at t = {} s; Sun at most {:.3}° under {:.3}°",
+        derivation.delta_rad.to_degrees(),
+        derivation.worst_t_s,
+        desat.sun.max_angle_after_start_rad.to_degrees(),
+        desat.sun.limit_rad.to_degrees()
     );
+    assert!((derivation.delta_rad - expected).abs() < 1e-9 * expected);
+    assert!((derivation.worst_t_s - t).abs() < 1e-9);
+    assert_eq!(desat.knowledge_bound_rad, Some(derivation.delta_rad));
+    assert!(desat.sun.violation.is_none());
+    let dir = tempfile::tempdir().unwrap();
     let truth = text("desat_heo.toml");
     refused::assert_refused(
         dir.path(),

@@ -97,13 +97,107 @@ fn the_inflated_certificate_keeps_the_true_axis_out_and_the_bare_one_does_not() 
     );
 }
 
+/// The sec. 2.4.3 slew on a working tracker (no exclusion) and a 0.5° start, with δ derived
+/// from the estimator: each seed's true axis stays out of the zone, and δ is what the
+/// filter's own covariance gives (3√(tr P) at its largest, here the start's 3√3 · 0.5°).
+fn tracking(seed: u64) -> String {
+    scenario(seed, 0.0)
+        .replace("knowledge_bound_deg = 0\n", "")
+        .replace(
+            "exclusions = [{ direction = [1.0, 0.0, 0.0], half_angle_deg = 179.9 }]\n",
+            "",
+        )
+        .replace(
+            "initial_attitude_sigma_deg = 5.0",
+            "initial_attitude_sigma_deg = 0.5",
+        )
+}
+
 #[test]
-fn an_estimated_slew_needs_its_bound_and_a_true_one_refuses_it() {
-    let text = scenario(0, 1.0).replace("knowledge_bound_deg = 1\n", "");
-    let e = Scenario::from_toml(&text, "ko.toml", Path::new("."))
-        .err()
-        .unwrap();
-    assert_eq!(e.field, "keepout.knowledge_bound_deg", "{e}");
+fn a_derived_bound_keeps_the_true_axis_out_in_every_seed() {
+    let s = Scenario::from_toml(&tracking(0), "ko.toml", Path::new(".")).unwrap();
+    let plan = s.control.slew().expect("a slew").plan_summary();
+    let derivation = plan.knowledge_bound_derivation.expect("derived");
+    let delta = plan.knowledge_bound_rad.unwrap();
+    // The covariance is largest just before the first tracker sample arrives (0.2 s, at
+    // 5 Hz): the start's (0.5°)² per axis grown by the gyro at rest, as in the blinded case.
+    let (t, deg) = (0.2f64, std::f64::consts::PI / 180.0);
+    let expected = 3.0 * (3.0 * propagated_variance(0.5 * deg, t)).sqrt();
+    assert!(
+        (delta - expected).abs() < 1e-9 * expected,
+        "{delta} against {expected}"
+    );
+    assert!((derivation.worst_t_s - t).abs() < 1e-12);
+    assert_eq!(derivation.trackers_counted, [0]);
+    assert!(plan.certificate.as_ref().unwrap().certified);
+    let runs: Vec<(bool, f64, f64)> = (0..200u64)
+        .into_par_iter()
+        .map(|seed| {
+            let s = Scenario::from_toml(&tracking(seed), "ko.toml", Path::new(".")).unwrap();
+            let (_, stats) = Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap();
+            let slew = stats.slew.unwrap();
+            let margin = slew
+                .min_margin_rad
+                .iter()
+                .map(|(_, m)| *m)
+                .fold(f64::MAX, f64::min);
+            let knowledge = stats.knowledge.unwrap();
+            (
+                slew.first_violation.is_some(),
+                margin,
+                knowledge.max_est_err_rad,
+            )
+        })
+        .collect();
+    let worst_margin = runs.iter().map(|r| r.1).fold(f64::MAX, f64::min);
+    let worst_error = runs.iter().map(|r| r.2).fold(0.0, f64::max);
+    println!(
+        "derived δ = {:.3}°: 0 of 200 seeds may enter; {} entered, the smallest true margin {:.2}°, the largest knowledge error after the first fix {:.4}°",
+        delta.to_degrees(),
+        runs.iter().filter(|r| r.0).count(),
+        worst_margin.to_degrees(),
+        worst_error.to_degrees()
+    );
+    assert!(runs.iter().all(|r| !r.0));
+    assert!(worst_error < delta);
+}
+
+/// With its tracker blinded all run (an exclusion covering the sky), the derivation counts the
+/// tracker out and δ grows as the filter's propagation does; for the gyro at rest the
+/// attitude variance per axis is exactly σ0² + σ_b² T² + σ_v² T + σ_u² T³/3 (mekf.rs: the
+/// discrete Q is the continuous model's), so δ = 3 √(3 (…)) at the run's end.
+/// Each axis's attitude variance after `t` s of the gyro at rest from σ0 (rad), with the
+/// sensors' 2°/h bias prior, 0.005°/√h ARW and 0.02°/h/√h RRW.
+fn propagated_variance(s0: f64, t: f64) -> f64 {
+    let deg = std::f64::consts::PI / 180.0;
+    let sb = 2.0 * deg / 3600.0;
+    let (sv, su) = (0.005 * deg / 60.0, 0.02 * deg / 3600.0 / 60.0);
+    s0 * s0 + sb * sb * t * t + sv * sv * t + su * su * t.powi(3) / 3.0
+}
+
+#[test]
+fn a_blinded_tracker_gives_the_propagated_bound() {
+    // So large a δ cannot be certified (the rings shrink below what the period allows), so
+    // the slew is flown uncertified here: only its derivation is read.
+    let text = scenario(0, 1.0).replace("knowledge_bound_deg = 1\n", "allow_uncertified = true\n");
+    let s = Scenario::from_toml(&text, "ko.toml", Path::new(".")).unwrap();
+    let plan = s.control.slew().unwrap().plan_summary();
+    let derivation = plan.knowledge_bound_derivation.unwrap();
+    let t = 1200.0f64;
+    let expected = 3.0 * (3.0 * propagated_variance(5f64.to_radians(), t)).sqrt();
+    println!(
+        "blinded all run: δ = {:.3}° (expected {:.3}°) at t = {} s",
+        derivation.delta_rad.to_degrees(),
+        expected.to_degrees(),
+        derivation.worst_t_s
+    );
+    assert!((derivation.delta_rad - expected).abs() < 1e-9 * expected);
+    assert_eq!(derivation.worst_t_s, t);
+    assert_eq!(derivation.trackers_blinded, [0]);
+}
+
+#[test]
+fn a_true_slew_refuses_a_bound_and_a_negative_one_is_refused() {
     let truth = FIG_2_5.replace("[keepout]", "[keepout]\nknowledge_bound_deg = 1.0");
     let e = Scenario::from_toml(&truth, "ko.toml", Path::new("."))
         .err()

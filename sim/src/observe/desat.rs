@@ -46,6 +46,7 @@ impl<'a> DesatWatch<'a> {
                 orbit_period_s: d.orbit_period,
                 theta_max_rad: d.settings.theta_max,
                 knowledge_bound_rad: d.knowledge_bound,
+                knowledge_bound_derivation: d.knowledge_derivation.clone(),
                 ..DesatStats::default()
             },
         }

@@ -253,6 +253,7 @@ pub(super) fn desaturation(
     };
     Ok(Desaturation {
         knowledge_bound,
+        knowledge_derivation: None,
         orbit_period,
         panels,
         sun: super::sun::sun_model(loc, sun_file)?,

@@ -103,7 +103,7 @@ pub(super) struct Craft {
 }
 
 /// What the slew needs from the rest of the scenario.
-pub(super) struct Setup {
+pub(super) struct Setup<'a> {
     /// (k_r, k_ω), each a value or "auto".
     pub gains: (Gain, Gain),
     pub body_axis: [f64; 3],
@@ -113,6 +113,8 @@ pub(super) struct Setup {
     pub w0: Vector3<f64>,
     pub craft: Craft,
     pub duration: f64,
+    /// δ derived from the estimator, for estimated knowledge without a given bound.
+    pub derived_bound: Option<&'a crate::knowledge::DerivedBound>,
 }
 
 fn zone(loc: &Locator, i: usize, z: &ZoneFile) -> Result<ZoneSpec, ScenarioError> {
@@ -311,7 +313,7 @@ pub(super) fn build(
     // δ out of every zone: each is planned inflated by δ, and the monitors watch the true axis
     // against the zones as given.
     let knowledge_bound = match k.knowledge_bound_deg {
-        None => None,
+        None => setup.derived_bound.map(|b| b.delta_rad),
         Some(d) if d.is_finite() && (0.0..30.0).contains(&d) => Some(d.to_radians()),
         Some(d) => {
             return Err(loc.error(
@@ -392,6 +394,10 @@ pub(super) fn build(
         user_zones: zones,
         saddle_radius: k.escape_radius_deg.to_radians(),
         knowledge_bound,
+        knowledge_derivation: setup
+            .derived_bound
+            .filter(|_| k.knowledge_bound_deg.is_none())
+            .cloned(),
         gains,
     })))
 }
