@@ -11,6 +11,7 @@
 //! escape_radius_deg = 5   # d, where it acts (default 5°)
 //! allow_uncertified = false  # fly a slew the planner cannot certify, with a warning
 //! knowledge_bound_deg = 0.5  # δ for estimated knowledge: each zone is planned grown by δ
+//!                            # (omitted: derived from the estimator, knowledge::derived_bound)
 //!
 //! [[keepout.zones]]
 //! name = "sun"
