@@ -85,6 +85,16 @@ enum Command {
         /// Disturbance bound M_max, N·m.
         #[arg(long, allow_hyphen_values = true)]
         m_max: f64,
+        /// The attitude knowledge error bound (3σ), deg: adds `pointing_rad`, the bound with
+        /// the law acting on an estimate.
+        #[arg(long, allow_hyphen_values = true)]
+        knowledge_deg: Option<f64>,
+        /// The gyro-bias estimate's error bound (3σ), deg/h.
+        #[arg(long, allow_hyphen_values = true)]
+        bias_deg_h: Option<f64>,
+        /// The gyro's angle random walk, deg/√h.
+        #[arg(long, allow_hyphen_values = true)]
+        arw_deg_rt_h: Option<f64>,
     },
     /// The keep-out Monte Carlo: random slews around 1–3 random cones, on all cores.
     /// Writes cases.csv and report.json; prints the report.
@@ -416,6 +426,9 @@ fn main() -> ExitCode {
             k_w,
             p,
             m_max,
+            knowledge_deg,
+            bias_deg_h,
+            arw_deg_rt_h,
         } => print_json(answers::bounds(
             &inertia,
             match law {
@@ -431,6 +444,11 @@ fn main() -> ExitCode {
                 p,
             },
             m_max,
+            answers::KnowledgeArgs {
+                attitude_deg: knowledge_deg,
+                bias_deg_h,
+                arw_deg_rt_h,
+            },
         )),
         Command::Campaign {
             file,

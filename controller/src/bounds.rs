@@ -9,6 +9,9 @@
 //! (errata 3 applied: no stray factor 2 in the underdamped rate bound). The tests integrate the
 //! analytic impulse response numerically to check every case.
 
+mod knowledge;
+
+pub use knowledge::AxisKnowledge;
 use thiserror::Error;
 
 /// One axis of the linearised loop `J α̈ + k_ω α̇ + 2 k_a α = M`.

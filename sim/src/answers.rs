@@ -5,7 +5,7 @@
 //! module checks the arguments and names the fields.
 
 use crate::scenario::validate_inertia;
-use lyra_controller::bounds::{self, AxisLoop, Damping};
+use lyra_controller::bounds::{self, AxisKnowledge, AxisLoop, Damping};
 use nalgebra::Matrix3;
 use thiserror::Error;
 
@@ -139,15 +139,52 @@ fn damping_name(d: Damping) -> &'static str {
     }
 }
 
+/// What the controller's knowledge is off by, for [`bounds`]: each a bound on every axis (3σ
+/// from the estimator, as `summary.json`'s `knowledge.pointing.knowledge` gives them), in the
+/// units users write.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct KnowledgeArgs {
+    /// The attitude knowledge error, deg.
+    pub attitude_deg: Option<f64>,
+    /// The bias estimate's error, deg/h.
+    pub bias_deg_h: Option<f64>,
+    /// The gyro's angle random walk, deg/√h.
+    pub arw_deg_rt_h: Option<f64>,
+}
+
+impl KnowledgeArgs {
+    fn given(&self) -> bool {
+        self.attitude_deg.is_some() || self.bias_deg_h.is_some() || self.arw_deg_rt_h.is_some()
+    }
+
+    fn axis(&self) -> Result<AxisKnowledge, ArgError> {
+        let at_least_zero = |arg: &'static str, v: Option<f64>| match v {
+            None => Ok(0.0),
+            Some(v) if v.is_finite() && v >= 0.0 => Ok(v),
+            Some(value) => Err(ArgError::Domain(format!(
+                "{arg} = {value} must be finite and zero or more"
+            ))),
+        };
+        let deg = std::f64::consts::PI / 180.0;
+        Ok(AxisKnowledge {
+            attitude: at_least_zero("knowledge_deg", self.attitude_deg)? * deg,
+            bias: at_least_zero("bias_deg_h", self.bias_deg_h)? * deg / 3600.0,
+            arw: at_least_zero("arw_deg_rt_h", self.arw_deg_rt_h)? * deg / 60.0,
+        })
+    }
+}
+
 /// The accuracy bounds under a disturbance bounded by `m_max` (sec. 1.5–1.6), per axis of the
 /// principal inertias, with each axis loop's damping. Each law's attitude gain enters as its
 /// DCM equivalent k_a (k_q / 4 for the quaternion law, K / 8 for the MRP law), and its rate
-/// gain as k_ω (P for the MRP law).
+/// gain as k_ω (P for the MRP law). With `knowledge`, `pointing_rad` adds the knowledge errors
+/// propagated through each axis's loop (`lyra_controller::bounds` knowledge module).
 pub fn bounds(
     inertia: &[f64],
     law: Law,
     gains: Gains,
     m_max: f64,
+    knowledge: KnowledgeArgs,
 ) -> Result<serde_json::Value, ArgError> {
     let j = check_inertia(inertia)?;
     // The law's two gains, and what each stands for in the DCM loop.
@@ -192,13 +229,22 @@ pub fn bounds(
         .iter()
         .map(|&inertia| damping_name(AxisLoop { inertia, k_a, k_w }.damping()))
         .collect();
-    Ok(serde_json::json!({
+    let mut answer = serde_json::json!({
         "law": law.name(),
         "k_a_equivalent": k_a,
         "attitude_rad": b.attitude_rad,
         "rate_rad_s": b.rate_rad_s,
         "damping": damping,
-    }))
+    });
+    if knowledge.given() {
+        let known = knowledge.axis()?;
+        let pointing: Vec<f64> = j
+            .iter()
+            .map(|&inertia| AxisLoop { inertia, k_a, k_w }.pointing_bound(m_max, &known))
+            .collect();
+        answer["pointing_rad"] = pointing.into();
+    }
+    Ok(answer)
 }
 
 /// The smallest gains that keep the attitude within `attitude_rad` and the rate within
@@ -260,6 +306,7 @@ mod tests {
             Law::Dcm,
             gains(Some(1.0), None, -1.0),
             1e-3,
+            KnowledgeArgs::default(),
         )
         .unwrap_err();
         assert_eq!(e.to_string(), "k_w = -1 must be finite and positive");
@@ -269,6 +316,7 @@ mod tests {
             Law::Quaternion,
             gains(Some(1.0), None, 1.0),
             1e-3,
+            KnowledgeArgs::default(),
         );
         assert_eq!(
             e.unwrap_err().cli_message(),
@@ -279,7 +327,14 @@ mod tests {
             k_w: Some(1.0),
             ..Gains::default()
         };
-        let e = bounds(&[1.0, 1.0, 1.0], Law::Mrp, mrp, 1e-3).unwrap_err();
+        let e = bounds(
+            &[1.0, 1.0, 1.0],
+            Law::Mrp,
+            mrp,
+            1e-3,
+            KnowledgeArgs::default(),
+        )
+        .unwrap_err();
         assert_eq!(e.cli_message(), "the mrp law takes --p (and not --k-w)");
         let e = bounds(
             &[1.0, 1.0, 1.0],
@@ -289,6 +344,7 @@ mod tests {
                 ..Gains::default()
             },
             1e-3,
+            KnowledgeArgs::default(),
         );
         assert_eq!(e.unwrap_err().cli_message(), "the mrp law needs --p");
     }
@@ -298,8 +354,22 @@ mod tests {
     #[test]
     fn the_quaternion_gain_enters_as_its_dcm_equivalent() {
         let j = [2.0, 3.0, 4.0];
-        let q = bounds(&j, Law::Quaternion, gains(None, Some(0.8), 1.5), 1e-3).unwrap();
-        let d = bounds(&j, Law::Dcm, gains(Some(0.2), None, 1.5), 1e-3).unwrap();
+        let q = bounds(
+            &j,
+            Law::Quaternion,
+            gains(None, Some(0.8), 1.5),
+            1e-3,
+            KnowledgeArgs::default(),
+        )
+        .unwrap();
+        let d = bounds(
+            &j,
+            Law::Dcm,
+            gains(Some(0.2), None, 1.5),
+            1e-3,
+            KnowledgeArgs::default(),
+        )
+        .unwrap();
         assert_eq!(q["attitude_rad"], d["attitude_rad"]);
         assert_eq!(q["k_a_equivalent"], 0.2);
     }

@@ -17,7 +17,7 @@ use crate::scenario::KnowledgeSpec;
 use crate::sensors::{
     intervals_needed, stream, Gyro, GyroSpec, SensorError, StarTracker, KEPT_INTERVALS,
 };
-pub use bound::{derived_bound, DerivedBound};
+pub use bound::{derived_bound, pointing_bound, DerivedBound, PointingBound, SteadyKnowledge};
 use lyra_controller::estimator::{Estimator, EstimatorError, TrackerSample, MAX_IN_FLIGHT};
 use lyra_controller::mekf::{Estimate, Mekf, MekfError};
 use lyra_controller::{Attitude, BodyState};
@@ -76,6 +76,10 @@ pub struct KnowledgeStats {
     pub blinded_samples: u64,
     /// Tracker samples the filter refused (too late for its kept intervals, out of order).
     pub refused_samples: u64,
+    /// The pointing bound with this knowledge error, for a three-axis law under bounded
+    /// unmodelled disturbances.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pointing: Option<PointingBound>,
 }
 
 struct Tracker {
@@ -190,7 +194,10 @@ impl Knowledge {
             sum_err2: 0.0,
             counted: 0,
             max_err: 0.0,
-            stats: KnowledgeStats::default(),
+            stats: KnowledgeStats {
+                pointing: spec.pointing.clone(),
+                ..KnowledgeStats::default()
+            },
         })
     }
 

@@ -290,16 +290,16 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         },
     };
     let knowledge = knowledge::knowledge(loc, &files, control_period)?;
-    // With estimated knowledge, a guarantee's knowledge bound δ that the file does not give is
-    // derived from the estimator (knowledge::derived_bound) for the run's length.
-    let derived = match &knowledge {
-        Some(k) if three_axis.is_none() || raw.desaturation.is_some() => {
-            Some(crate::knowledge::derived_bound(k, duration).map_err(|e| {
+    // With estimated knowledge, the estimator's covariance over the run (knowledge::derived_bound):
+    // a guarantee's knowledge bound δ that the file does not give, and the steady state the
+    // pointing bound takes.
+    let derived =
+        match &knowledge {
+            Some(k) => Some(crate::knowledge::derived_bound(k, duration).map_err(|e| {
                 loc.error("estimator", format!("deriving the knowledge bound: {e}"))
-            })?)
-        }
-        _ => None,
-    };
+            })?),
+            _ => None,
+        };
     let desaturation = desaturation.map(|mut d| {
         if d.knowledge_bound.is_none() && knowledge.is_some() {
             d.knowledge_bound = derived.as_ref().map(|b| b.delta_rad);
@@ -436,6 +436,27 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         notes.push(
             "the [sun] section is read only by a desaturation run and by star-tracker exclusions of body = \"sun\", and this run has neither: it changes nothing".to_string(),
         );
+    }
+    // A three-axis law on estimated knowledge: the pointing bound under the unmodelled
+    // disturbances, when each has a bound.
+    let unmodelled = TorqueSum(
+        disturbances
+            .iter()
+            .filter(|d| !d.known)
+            .map(|d| d.model.clone())
+            .collect(),
+    );
+    let mut knowledge = knowledge;
+    if let (Some(k), Some(law), Some(m_max), Some(steady)) = (
+        knowledge.as_mut(),
+        three_axis.as_ref(),
+        unmodelled.bound(),
+        derived.as_ref().and_then(|d| d.steady),
+    ) {
+        if control.desaturation().is_none() {
+            k.pointing =
+                crate::knowledge::pointing_bound(law, &inertia, &m_max, &steady, k.gyro.arw);
+        }
     }
     let actuation = actuation(loc, &raw)?;
     let friction = spacecraft::frictions(loc, &raw.wheels)?;

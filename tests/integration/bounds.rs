@@ -26,7 +26,14 @@ fn mrp_equivalent(k: f64, p: f64) -> f64 {
         p: Some(p),
         ..Default::default()
     };
-    lyra::answers::bounds(&J, lyra::answers::Law::Mrp, gains, M_MAX).unwrap()["k_a_equivalent"]
+    lyra::answers::bounds(
+        &J,
+        lyra::answers::Law::Mrp,
+        gains,
+        M_MAX,
+        Default::default(),
+    )
+    .unwrap()["k_a_equivalent"]
         .as_f64()
         .unwrap()
 }

@@ -593,3 +593,63 @@ fn every_numeric_option_takes_negative_numbers_in_every_float_form() {
         }
     }
 }
+
+/// `lyra bounds` with knowledge errors adds `pointing_rad`: on overdamped axes (∫|g| = 1/(2k_a))
+/// an attitude knowledge error δ alone adds exactly δ, and the gyro's white noise its 3σ
+/// through the loop, 3σ_v √(k_ω/(4k_a)).
+#[test]
+fn bounds_with_knowledge_error_add_the_propagated_terms() {
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "bounds",
+            "--inertia",
+            "2,3,4",
+            "--k-a",
+            "0.1",
+            "--k-w",
+            "3",
+            "--m-max",
+            "5e-4",
+        ];
+        args.extend_from_slice(extra);
+        json(&lyra().args(&args).output().unwrap())
+    };
+    let plain = run(&[]);
+    assert!(plain.get("pointing_rad").is_none());
+    let attitude = run(&["--knowledge-deg", "0.1"]);
+    let noise = run(&["--arw-deg-rt-h", "0.5"]);
+    let deg = std::f64::consts::PI / 180.0;
+    for i in 0..3 {
+        let control = plain["attitude_rad"][i].as_f64().unwrap();
+        let with_attitude = attitude["pointing_rad"][i].as_f64().unwrap();
+        assert!(
+            (with_attitude - control - 0.1 * deg).abs() < 1e-15,
+            "{with_attitude}"
+        );
+        let sigma_v = 0.5 * deg / 60.0;
+        let three_sigma = 3.0 * sigma_v * (3.0f64 / (4.0 * 0.1)).sqrt();
+        let with_noise = noise["pointing_rad"][i].as_f64().unwrap();
+        assert!(
+            (with_noise - control - three_sigma).abs() < 1e-15,
+            "{with_noise}"
+        );
+    }
+    let bad = lyra()
+        .args([
+            "bounds",
+            "--inertia",
+            "2,3,4",
+            "--k-a",
+            "0.1",
+            "--k-w",
+            "3",
+            "--m-max",
+            "5e-4",
+            "--bias-deg-h",
+            "-1",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("bias_deg_h"));
+}

@@ -27,6 +27,7 @@ mod flight;
 mod flight_c;
 mod friction;
 mod keepout;
+mod knowledge_bounds;
 mod knowledge_keepout;
 mod long_run;
 mod lyapunov;

@@ -15,6 +15,13 @@ pub trait TorqueModel: Send + Sync {
     fn is_zero(&self) -> bool {
         false
     }
+
+    /// A bound on |M_i| about each body axis, N·m, for every t and state, when the model has
+    /// one of its own (a state-dependent torque such as the gravity gradient does not): what
+    /// the accuracy bounds of sec. 1.5–1.6 take as M_max.
+    fn bound(&self) -> Option<Vector3<f64>> {
+        None
+    }
 }
 
 /// No torque.
@@ -24,6 +31,10 @@ pub struct NoTorque;
 impl TorqueModel for NoTorque {
     fn torque(&self, _t: f64, _a: &Attitude, _w: &Vector3<f64>) -> Vector3<f64> {
         Vector3::zeros()
+    }
+
+    fn bound(&self) -> Option<Vector3<f64>> {
+        Some(Vector3::zeros())
     }
 
     fn is_zero(&self) -> bool {
@@ -38,6 +49,10 @@ pub struct ConstantTorque(pub Vector3<f64>);
 impl TorqueModel for ConstantTorque {
     fn torque(&self, _t: f64, _a: &Attitude, _w: &Vector3<f64>) -> Vector3<f64> {
         self.0
+    }
+
+    fn bound(&self) -> Option<Vector3<f64>> {
+        Some(self.0.abs())
     }
 }
 
@@ -60,6 +75,10 @@ impl TorqueModel for HarmonicTorque {
             self.amplitude.y * (arg + self.phase.y).sin(),
             self.amplitude.z * (arg + self.phase.z).sin(),
         )
+    }
+
+    fn bound(&self) -> Option<Vector3<f64>> {
+        Some(self.amplitude.abs())
     }
 }
 
@@ -153,6 +172,15 @@ impl TorqueModel for TabulatedTorque {
                 self.torques[k - 1] * (1.0 - s) + self.torques[k] * s
             }
         }
+    }
+
+    /// Held or interpolated, the torque lies between the samples.
+    fn bound(&self) -> Option<Vector3<f64>> {
+        Some(
+            self.torques
+                .iter()
+                .fold(Vector3::zeros(), |b, m| b.sup(&m.abs())),
+        )
     }
 }
 
@@ -278,6 +306,12 @@ impl TorqueModel for TorqueSum {
 
     fn is_zero(&self) -> bool {
         self.0.iter().all(|m| m.is_zero())
+    }
+
+    fn bound(&self) -> Option<Vector3<f64>> {
+        self.0
+            .iter()
+            .try_fold(Vector3::zeros(), |b, m| Some(b + m.bound()?))
     }
 }
 

@@ -77,8 +77,12 @@ def bounds(
     k_w: Optional[float] = None,
     k: Optional[float] = None,
     p: Optional[float] = None,
+    knowledge_deg: Optional[float] = None,
+    bias_deg_h: Optional[float] = None,
+    arw_deg_rt_h: Optional[float] = None,
 ) -> dict[str, Any]:
-    """Accuracy bounds under a bounded disturbance (sec. 1.5-1.6), as lyra bounds prints."""
+    """Accuracy bounds under a bounded disturbance (sec. 1.5-1.6), as lyra bounds prints;
+    with knowledge errors, pointing_rad is the bound with the law acting on an estimate."""
 
 def design(
     inertia: Iterable[float], *, m_max: float, attitude_rad: float, rate_rad_s: float

@@ -19,9 +19,11 @@ fn answer<'py>(
 /// principal inertias `inertia` (A, B, C in kg·m²): `attitude_rad` and `rate_rad_s` per
 /// axis, each axis loop's `damping`, and `k_a_equivalent`. The DCM law (`law="dcm"`) takes
 /// `k_a` and `k_w`, the quaternion law (`law="quaternion"`) `k_q` and `k_w`, the MRP law
-/// (`law="mrp"`) `k` and `p`, as the scenario's `[controller]` names them.
+/// (`law="mrp"`) `k` and `p`, as the scenario's `[controller]` names them. With any of
+/// `knowledge_deg`, `bias_deg_h` (3σ knowledge errors) and `arw_deg_rt_h` (the gyro's angle
+/// random walk), `pointing_rad` is the bound with the law acting on the estimate.
 #[pyfunction]
-#[pyo3(signature = (inertia, *, m_max, law = "dcm", k_a = None, k_q = None, k_w = None, k = None, p = None))]
+#[pyo3(signature = (inertia, *, m_max, law = "dcm", k_a = None, k_q = None, k_w = None, k = None, p = None, knowledge_deg = None, bias_deg_h = None, arw_deg_rt_h = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn bounds<'py>(
     py: Python<'py>,
@@ -33,6 +35,9 @@ pub fn bounds<'py>(
     k_w: Option<f64>,
     k: Option<f64>,
     p: Option<f64>,
+    knowledge_deg: Option<f64>,
+    bias_deg_h: Option<f64>,
+    arw_deg_rt_h: Option<f64>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let law = match law {
         "dcm" => Law::Dcm,
@@ -51,7 +56,12 @@ pub fn bounds<'py>(
         k_w,
         p,
     };
-    answer(py, answers::bounds(&inertia, law, gains, m_max))
+    let knowledge = answers::KnowledgeArgs {
+        attitude_deg: knowledge_deg,
+        bias_deg_h,
+        arw_deg_rt_h,
+    };
+    answer(py, answers::bounds(&inertia, law, gains, m_max, knowledge))
 }
 
 /// The smallest gains (`k_a`, `k_q`, `k_w`) that keep each axis within `attitude_rad` and

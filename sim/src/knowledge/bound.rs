@@ -39,11 +39,25 @@ pub struct DerivedBound {
     pub trackers_counted: Vec<usize>,
     /// The trackers counted as blinded all run (those with an exclusion).
     pub trackers_blinded: Vec<usize>,
+    /// The filter's steady state: its last whole tracker cycle, periodic once converged (None:
+    /// no tracker counted).
+    pub steady: Option<SteadyKnowledge>,
+}
+
+/// The largest 3σ of the filter's errors about each body axis over one tracker cycle in
+/// steady state: the knowledge error the pointing bound takes
+/// (`lyra_controller::bounds::AxisKnowledge`).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct SteadyKnowledge {
+    /// 3σ of δθ about body x, y, z, rad.
+    pub attitude_3sigma_rad: [f64; 3],
+    /// 3σ of δβ about body x, y, z, rad/s.
+    pub bias_3sigma_rad_s: [f64; 3],
 }
 
 /// The bound for `spec`'s sensors and filter over a run of `duration` s. The recursion stops
 /// early once the trackers hold it periodic: a tracker cycle whose largest trace equals the
-/// last one's to 1e-12 repeats for ever after.
+/// last one's to 1e-9 repeats (to that) for ever after.
 pub fn derived_bound(spec: &KnowledgeSpec, duration: f64) -> Result<DerivedBound, KnowledgeError> {
     let noise = GyroNoise {
         arw: spec.gyro.arw,
@@ -83,6 +97,8 @@ pub fn derived_bound(spec: &KnowledgeSpec, duration: f64) -> Result<DerivedBound
         .map(|(rate, _, _)| 1.0 / rate)
         .fold(0.0, f64::max);
     let (mut cycle_peak, mut last_cycle_peak, mut cycle_end) = (0.0f64, f64::NAN, cycle);
+    // Each diagonal entry's largest over the cycle under way, and the steady state once found.
+    let (mut cycle_axes, mut last_axes) = ([0.0f64; 6], [0.0f64; 6]);
     let samples = (duration / gyro_period).ceil() as u64;
     for k in 1..=samples {
         let t = k as f64 * gyro_period;
@@ -92,6 +108,10 @@ pub fn derived_bound(spec: &KnowledgeSpec, duration: f64) -> Result<DerivedBound
             (worst, worst_t) = (before_updates, t);
         }
         cycle_peak = cycle_peak.max(before_updates);
+        let p = &filter.estimate().covariance;
+        for (i, peak) in cycle_axes.iter_mut().enumerate() {
+            *peak = peak.max(p[(i, i)]);
+        }
         // The samples that have arrived by t, applied at their epochs in epoch order.
         let mut arrived: Vec<(f64, usize)> = Vec::new();
         for (i, (rate, latency, _)) in trackers.iter().enumerate() {
@@ -108,16 +128,88 @@ pub fn derived_bound(spec: &KnowledgeSpec, duration: f64) -> Result<DerivedBound
             }
         }
         if !trackers.is_empty() && t >= cycle_end {
-            if (cycle_peak - last_cycle_peak).abs() <= 1e-12 * cycle_peak {
+            let converged = (cycle_peak - last_cycle_peak).abs() <= 1e-9 * cycle_peak;
+            last_axes = cycle_axes;
+            if converged {
                 break;
             }
             (last_cycle_peak, cycle_peak, cycle_end) = (cycle_peak, 0.0, cycle_end + cycle);
+            cycle_axes = [0.0; 6];
         }
     }
+    // The steady state is the last whole tracker cycle's: periodic to 1e-9 where the
+    // recursion converged, and otherwise the run's own last cycle.
+    let steady = (!trackers.is_empty() && last_axes[0] > 0.0).then(|| {
+        let three_sigma = |i: usize| 3.0 * last_axes[i].sqrt();
+        SteadyKnowledge {
+            attitude_3sigma_rad: [three_sigma(0), three_sigma(1), three_sigma(2)],
+            bias_3sigma_rad_s: [three_sigma(3), three_sigma(4), three_sigma(5)],
+        }
+    });
     Ok(DerivedBound {
         delta_rad: 3.0 * worst.sqrt(),
         worst_t_s: worst_t,
         trackers_counted: counted,
         trackers_blinded: blinded,
+        steady,
+    })
+}
+
+/// The pointing bound of a three-axis run on estimated knowledge (`knowledge.pointing` in
+/// `summary.json`): sec. 1.5–1.6's attitude bound under the unmodelled disturbances, plus the
+/// knowledge errors propagated through the loop (`lyra_controller::bounds` knowledge module).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct PointingBound {
+    /// The bound on each body axis's true attitude error, rad.
+    pub pointing_bound_rad: [f64; 3],
+    /// Its control part alone (the truth's bound under the same disturbances), rad.
+    pub control_bound_rad: [f64; 3],
+    /// M_max about each axis: the unmodelled disturbances' bounds, N·m.
+    pub m_max_n_m: [f64; 3],
+    /// The knowledge errors taken: the filter's steady state.
+    pub knowledge: SteadyKnowledge,
+    /// The gyro's angle random walk, rad/√s.
+    pub arw_rad_rt_s: f64,
+}
+
+/// The pointing bound for `law` on a diagonal `inertia` (kg·m²) under unmodelled disturbances
+/// bounded by `m_max` (N·m per axis), with the filter's steady `knowledge` and gyro `arw`
+/// (rad/√s). None for an inertia with products of inertia (the per-axis loops of sec. 1.5 are
+/// coupled there).
+pub fn pointing_bound(
+    law: &lyra_controller::ThreeAxisLaw,
+    inertia: &nalgebra::Matrix3<f64>,
+    m_max: &Vector3<f64>,
+    knowledge: &SteadyKnowledge,
+    arw: f64,
+) -> Option<PointingBound> {
+    use lyra_controller::bounds::{AxisKnowledge, AxisLoop};
+    use lyra_controller::ThreeAxisLaw;
+    if (0..3).any(|i| (0..3).any(|j| i != j && inertia[(i, j)] != 0.0)) {
+        return None;
+    }
+    // Each law's gains as the DCM loop's (bounds.rs): k_q = 4k_a, and the MRP law's K σ with
+    // σ ≈ θ/4 gives k_a = K/8.
+    let (k_a, k_w) = match *law {
+        ThreeAxisLaw::Dcm { k_a, k_w } => (k_a, k_w),
+        ThreeAxisLaw::Quaternion { k_q, k_w, .. } => (k_q / 4.0, k_w),
+        ThreeAxisLaw::Mrp { k, p } => (k / 8.0, p),
+    };
+    let axis = |i: usize| AxisLoop {
+        inertia: inertia[(i, i)],
+        k_a,
+        k_w,
+    };
+    let known = |i: usize| AxisKnowledge {
+        attitude: knowledge.attitude_3sigma_rad[i],
+        bias: knowledge.bias_3sigma_rad_s[i],
+        arw,
+    };
+    Some(PointingBound {
+        pointing_bound_rad: core::array::from_fn(|i| axis(i).pointing_bound(m_max[i], &known(i))),
+        control_bound_rad: core::array::from_fn(|i| axis(i).attitude_bound(m_max[i])),
+        m_max_n_m: [m_max.x, m_max.y, m_max.z],
+        knowledge: *knowledge,
+        arw_rad_rt_s: arw,
     })
 }

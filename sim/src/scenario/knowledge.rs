@@ -100,6 +100,9 @@ pub struct KnowledgeSpec {
     pub attitude_sigma: f64,
     /// 1σ of the initial bias error, rad/s, each axis.
     pub bias_sigma: f64,
+    /// The pointing bound this knowledge allows a three-axis law (set once the law and the
+    /// disturbances are read).
+    pub pointing: Option<crate::knowledge::PointingBound>,
 }
 
 fn finite3(loc: &Locator, field: &str, v: [f64; 3]) -> Result<Vector3<f64>, ScenarioError> {
@@ -297,6 +300,7 @@ pub(super) fn knowledge(
         trackers,
         gyro,
         bias_drawn: gyro_file.bias_deg_h.is_none(),
+        pointing: None,
         attitude_sigma,
         bias_sigma,
     }))

@@ -1,0 +1,91 @@
+//! The accuracy bound of sec. 1.5–1.6 with knowledge error (`lyra_controller::bounds`'s
+//! knowledge module): the shipped bounds demonstration (the quaternion law holding an inertial
+//! attitude under a constant-plus-harmonic disturbance of at most 5e-4 N·m per axis) flown on
+//! a coarse star tracker (600″ across, 2000″ about its boresight), a gyro and the MEKF over 20
+//! seeds. Once the start has settled (the loop's
+//! own settling horizon, and the filter's convergence), every seed's true attitude error stays
+//! within the pointing bound on every axis, and the bound is not vacuous: within 3× of the
+//! largest error seen.
+
+use lyra::scenario::Scenario;
+use lyra::simulation::Simulation;
+use rayon::prelude::*;
+use std::path::Path;
+
+const BOUNDS_DEMO: &str = include_str!("../../scenarios/bounds_demo.toml");
+const SENSORS: &str = r#"
+[[star_tracker]]
+boresight = [0.0, 0.0, 1.0]
+noise_cross_arcsec = 600.0
+noise_about_arcsec = 2000.0
+rate_hz = 2.0
+latency_s = 0.05
+
+[gyro]
+rate_hz = 20.0
+arw_deg_rt_h = 0.005
+rrw_deg_h_rt_h = 0.02
+bias_deg_h = [1.0, -0.5, 0.3]
+
+[estimator]
+kind = "mekf"
+initial_attitude_sigma_deg = 0.05
+initial_bias_sigma_deg_h = 2.0
+"#;
+
+fn scenario(seed: u64) -> String {
+    BOUNDS_DEMO.replacen(
+        "control_period = 0.05",
+        &format!("control_period = 0.05\nknowledge = \"estimated\"\nseed = {seed}"),
+        1,
+    ) + SENSORS
+}
+
+#[test]
+fn the_pointing_bound_holds_on_estimated_knowledge_and_is_not_vacuous() {
+    let s = Scenario::from_toml(&scenario(0), "kb.toml", Path::new(".")).unwrap();
+    let bound = s
+        .knowledge
+        .as_ref()
+        .and_then(|k| k.pointing.clone())
+        .expect("a pointing bound");
+    // The truth's bound is `lyra bounds`'s: the shipped demo's M_max = 5e-4 N·m per axis.
+    assert_eq!(bound.m_max_n_m, [5e-4; 3]);
+    let settled = 300.0;
+    let worst: Vec<[f64; 3]> = (0..20u64)
+        .into_par_iter()
+        .map(|seed| {
+            let s = Scenario::from_toml(&scenario(seed), "kb.toml", Path::new(".")).unwrap();
+            let (rec, stats) = Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap();
+            assert!(stats.knowledge.unwrap().pointing.is_some());
+            let t = rec.column("t").unwrap();
+            let from = t.iter().position(|&t| t >= settled).unwrap();
+            ["err_x", "err_y", "err_z"].map(|c| {
+                rec.column(c).unwrap()[from..]
+                    .iter()
+                    .map(|e| e.abs())
+                    .fold(0.0, f64::max)
+            })
+        })
+        .collect();
+    let mut past_control = false;
+    for i in 0..3 {
+        let seen = worst.iter().map(|w| w[i]).fold(0.0, f64::max);
+        let (b, control) = (bound.pointing_bound_rad[i], bound.control_bound_rad[i]);
+        println!(
+            "axis {i}: largest true error after {settled} s over 20 seeds {:.3e} rad; bound {:.3e} (control {:.3e}, knowledge {:.3e}); ratio {:.2}",
+            seen,
+            b,
+            control,
+            b - control,
+            b / seen
+        );
+        assert!(seen <= b, "axis {i}: {seen} over {b}");
+        assert!(b <= 3.0 * seen, "axis {i}: {b} against {seen}");
+        past_control |= seen > control;
+    }
+    // The knowledge error is part of what is seen: the truth's own bound is passed on some axis
+    // (the tracker's 2000″ about its boresight, body z), so the bound needs its knowledge terms.
+    assert!(past_control);
+    println!("{:?}", bound.knowledge);
+}
