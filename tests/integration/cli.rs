@@ -599,21 +599,13 @@ fn every_numeric_option_takes_negative_numbers_in_every_float_form() {
 /// through the loop, 3σ_v √(k_ω/(4k_a)).
 #[test]
 fn bounds_with_knowledge_error_add_the_propagated_terms() {
-    let run = |extra: &[&str]| {
-        let mut args = vec![
-            "bounds",
-            "--inertia",
-            "2,3,4",
-            "--k-a",
-            "0.1",
-            "--k-w",
-            "3",
-            "--m-max",
-            "5e-4",
-        ];
+    let output = |extra: &[&str]| {
+        let mut args = ["bounds", "--inertia", "2,3,4", "--k-a", "0.1", "--k-w", "3"].to_vec();
+        args.extend_from_slice(&["--m-max", "5e-4"]);
         args.extend_from_slice(extra);
-        json(&lyra().args(&args).output().unwrap())
+        lyra().args(&args).output().unwrap()
     };
+    let run = |extra: &[&str]| json(&output(extra));
     let plain = run(&[]);
     assert!(plain.get("pointing_rad").is_none());
     let attitude = run(&["--knowledge-deg", "0.1"]);
@@ -634,22 +626,7 @@ fn bounds_with_knowledge_error_add_the_propagated_terms() {
             "{with_noise}"
         );
     }
-    let bad = lyra()
-        .args([
-            "bounds",
-            "--inertia",
-            "2,3,4",
-            "--k-a",
-            "0.1",
-            "--k-w",
-            "3",
-            "--m-max",
-            "5e-4",
-            "--bias-deg-h",
-            "-1",
-        ])
-        .output()
-        .unwrap();
+    let bad = output(&["--bias-deg-h", "-1"]);
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("bias_deg_h"));
 }

@@ -101,11 +101,8 @@ fn the_knowledge_bound_is_derived_when_not_given_and_refused_on_the_truth() {
         .unwrap();
     let desat = stats.desaturation.unwrap();
     let derivation = desat.knowledge_bound_derivation.clone().unwrap();
-    let (t, deg) = (5.0f64, std::f64::consts::PI / 180.0);
-    let (s0, sb) = (0.5 * deg, 2.0 * deg / 3600.0);
-    let (sv, su) = (0.005 * deg / 60.0, 0.02 * deg / 3600.0 / 60.0);
-    let variance = s0 * s0 + sb * sb * t * t + sv * sv * t + su * su * t.powi(3) / 3.0;
-    let expected = 3.0 * (3.0 * variance).sqrt();
+    let t = 5.0f64;
+    let expected = 3.0 * (3.0 * crate::common::propagated_variance(0.5f64.to_radians(), t)).sqrt();
     println!(
         "derived δ = {:.4}° at t = {} s; Sun at most {:.3}° under {:.3}°",
         derivation.delta_rad.to_degrees(),

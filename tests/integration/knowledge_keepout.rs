@@ -51,12 +51,13 @@ fn scenario(seed: u64, delta_deg: f64) -> String {
         + SENSORS
 }
 
-/// Each seed's (entered a zone, smallest true margin in rad).
-fn fly(delta_deg: f64) -> Vec<(bool, f64)> {
+/// Each of 200 seeds' (entered a zone, smallest true margin in rad, largest knowledge error
+/// after the first tracker sample in rad), for the scenario `text` gives each seed.
+fn fly_seeds(text: impl Fn(u64) -> String + Sync) -> Vec<(bool, f64, f64)> {
     (0..200u64)
         .into_par_iter()
         .map(|seed| {
-            let s = Scenario::from_toml(&scenario(seed, delta_deg), "ko.toml", Path::new("."))
+            let s = Scenario::from_toml(&text(seed), "ko.toml", Path::new("."))
                 .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
             let (_, stats) = Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap();
             let slew = stats.slew.unwrap();
@@ -65,8 +66,17 @@ fn fly(delta_deg: f64) -> Vec<(bool, f64)> {
                 .iter()
                 .map(|(_, m)| *m)
                 .fold(f64::MAX, f64::min);
-            (slew.first_violation.is_some(), margin)
+            let error = stats.knowledge.unwrap().max_est_err_rad;
+            (slew.first_violation.is_some(), margin, error)
         })
+        .collect()
+}
+
+/// [`fly_seeds`] on the blinded-tracker slew with δ = `delta_deg`: (entered, margin).
+fn fly(delta_deg: f64) -> Vec<(bool, f64)> {
+    fly_seeds(|seed| scenario(seed, delta_deg))
+        .into_iter()
+        .map(|(entered, margin, _)| (entered, margin))
         .collect()
 }
 
@@ -122,7 +132,7 @@ fn a_derived_bound_keeps_the_true_axis_out_in_every_seed() {
     // The covariance is largest just before the first tracker sample arrives (0.2 s, at
     // 5 Hz): the start's (0.5°)² per axis grown by the gyro at rest, as in the blinded case.
     let (t, deg) = (0.2f64, std::f64::consts::PI / 180.0);
-    let expected = 3.0 * (3.0 * propagated_variance(0.5 * deg, t)).sqrt();
+    let expected = 3.0 * (3.0 * crate::common::propagated_variance(0.5 * deg, t)).sqrt();
     assert!(
         (delta - expected).abs() < 1e-9 * expected,
         "{delta} against {expected}"
@@ -130,25 +140,7 @@ fn a_derived_bound_keeps_the_true_axis_out_in_every_seed() {
     assert!((derivation.worst_t_s - t).abs() < 1e-12);
     assert_eq!(derivation.trackers_counted, [0]);
     assert!(plan.certificate.as_ref().unwrap().certified);
-    let runs: Vec<(bool, f64, f64)> = (0..200u64)
-        .into_par_iter()
-        .map(|seed| {
-            let s = Scenario::from_toml(&tracking(seed), "ko.toml", Path::new(".")).unwrap();
-            let (_, stats) = Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap();
-            let slew = stats.slew.unwrap();
-            let margin = slew
-                .min_margin_rad
-                .iter()
-                .map(|(_, m)| *m)
-                .fold(f64::MAX, f64::min);
-            let knowledge = stats.knowledge.unwrap();
-            (
-                slew.first_violation.is_some(),
-                margin,
-                knowledge.max_est_err_rad,
-            )
-        })
-        .collect();
+    let runs = fly_seeds(tracking);
     let worst_margin = runs.iter().map(|r| r.1).fold(f64::MAX, f64::min);
     let worst_error = runs.iter().map(|r| r.2).fold(0.0, f64::max);
     println!(
@@ -166,15 +158,6 @@ fn a_derived_bound_keeps_the_true_axis_out_in_every_seed() {
 /// tracker out and δ grows as the filter's propagation does; for the gyro at rest the
 /// attitude variance per axis is exactly σ0² + σ_b² T² + σ_v² T + σ_u² T³/3 (mekf.rs: the
 /// discrete Q is the continuous model's), so δ = 3 √(3 (…)) at the run's end.
-/// Each axis's attitude variance after `t` s of the gyro at rest from σ0 (rad), with the
-/// sensors' 2°/h bias prior, 0.005°/√h ARW and 0.02°/h/√h RRW.
-fn propagated_variance(s0: f64, t: f64) -> f64 {
-    let deg = std::f64::consts::PI / 180.0;
-    let sb = 2.0 * deg / 3600.0;
-    let (sv, su) = (0.005 * deg / 60.0, 0.02 * deg / 3600.0 / 60.0);
-    s0 * s0 + sb * sb * t * t + sv * sv * t + su * su * t.powi(3) / 3.0
-}
-
 #[test]
 fn a_blinded_tracker_gives_the_propagated_bound() {
     // So large a δ cannot be certified (the rings shrink below what the period allows), so
@@ -184,7 +167,7 @@ fn a_blinded_tracker_gives_the_propagated_bound() {
     let plan = s.control.slew().unwrap().plan_summary();
     let derivation = plan.knowledge_bound_derivation.unwrap();
     let t = 1200.0f64;
-    let expected = 3.0 * (3.0 * propagated_variance(5f64.to_radians(), t)).sqrt();
+    let expected = 3.0 * (3.0 * crate::common::propagated_variance(5f64.to_radians(), t)).sqrt();
     println!(
         "blinded all run: δ = {:.3}° (expected {:.3}°) at t = {} s",
         derivation.delta_rad.to_degrees(),
