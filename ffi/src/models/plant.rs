@@ -28,7 +28,7 @@ use lyra_plant::analytic::{pack, AnalyticPlant, Integrator, RigidBody, StateVect
 use lyra_plant::env::torque::ConstantTorque;
 use lyra_plant::integrate::DormandPrince;
 use lyra_plant::rapier::RapierPlant;
-use lyra_plant::{Plant, WheelCommand};
+use lyra_plant::{AnyPlant, Plant, WheelCommand};
 use nalgebra::{Matrix3, Vector3};
 use scene::rapier_scene;
 use std::sync::OnceLock;
@@ -203,9 +203,8 @@ pub const MAX_REPLAY_STEPS: u64 = 1_000_000;
 /// The plant FMU's model.
 pub struct PlantModel {
     values: Vec<f64>,
-    plant: Option<AnalyticPlant>,
-    /// The Rapier plant, when `plant = 1` (it then runs co-simulation steps instead).
-    rapier: Option<Box<RapierPlant>>,
+    /// The plant `plant` names (0 analytic, 1 Rapier), from initialisation on.
+    plant: Option<AnyPlant>,
     /// Model Exchange: the states the master set last.
     me_states: StateVector,
     body: Option<RigidBody>,
@@ -219,7 +218,6 @@ impl Default for PlantModel {
         Self {
             values: start_values(table()),
             plant: None,
-            rapier: None,
             me_states: StateVector::zeros(),
             rapier_history: (0.0, Vec::new()),
             body: None,
@@ -252,9 +250,11 @@ impl PlantModel {
         hdot: Vector3<f64>,
         m_dist: Vector3<f64>,
     ) -> Result<(), ModelError> {
-        let r = self.rapier.as_mut().ok_or(ModelError::Unavailable(
-            "the Rapier plant is not initialised",
-        ))?;
+        let Some(AnyPlant::Rapier(r)) = self.plant.as_mut() else {
+            return Err(ModelError::Unavailable(
+                "the Rapier plant is not initialised",
+            ));
+        };
         let rates = [hdot.x, hdot.y, hdot.z];
         r.advance(
             h,
@@ -338,19 +338,22 @@ impl Model for PlantModel {
             }
         };
         let h0 = v3(v, s.h0);
-        let mut plant = AnalyticPlant::new(
-            j,
-            attitude,
-            v3(v, s.w0),
-            vec![Vector3::x(), Vector3::y(), Vector3::z()],
-            vec![ia; 3],
-            vec![h0.x, h0.y, h0.z],
-            integrator,
-        )?;
-        let x = *plant.state_vector();
-        plant.restore(start_time, &x, &[h0.x, h0.y, h0.z]);
-        self.rapier = match v[s.plant] as i32 {
-            0 => None,
+        let momenta = [h0.x, h0.y, h0.z];
+        let plant = match v[s.plant] as i32 {
+            0 => {
+                let mut plant = AnalyticPlant::new(
+                    j,
+                    attitude,
+                    v3(v, s.w0),
+                    vec![Vector3::x(), Vector3::y(), Vector3::z()],
+                    vec![ia; 3],
+                    momenta.to_vec(),
+                    integrator,
+                )?;
+                let x = *plant.state_vector();
+                plant.restore(start_time, &x, &momenta);
+                AnyPlant::Analytic(plant)
+            }
             1 => {
                 let substeps = v[s.rapier_substeps];
                 if substeps.is_nan() || substeps < 1.0 {
@@ -361,8 +364,12 @@ impl Model for PlantModel {
                     ));
                 }
                 let spec = rapier_scene(v, j, ia, substeps as usize)?;
-                let r = RapierPlant::new(&spec, attitude, v3(v, s.w0), &[h0.x, h0.y, h0.z])?;
-                Some(Box::new(r))
+                AnyPlant::Rapier(Box::new(RapierPlant::new(
+                    &spec,
+                    attitude,
+                    v3(v, s.w0),
+                    &momenta,
+                )?))
             }
             other => {
                 return Err(ModelError::out_of_domain(
@@ -375,6 +382,7 @@ impl Model for PlantModel {
         self.rapier_history = (start_time, Vec::new());
         self.body = Some(RigidBody::new(j)?);
         self.me_states = pack(&attitude, &v3(v, s.w0), &h0);
+        let x = self.me_states;
         self.write_outputs(&x);
         self.plant = Some(plant);
         Ok(())
@@ -399,22 +407,19 @@ impl Model for PlantModel {
         let s = slots();
         let hdot = v3(&self.values, s.hdot);
         let m_dist = v3(&self.values, s.m_dist);
-        if self.rapier.is_some() {
-            return self.rapier_step(h, hdot, m_dist);
-        }
-        let env = ConstantTorque(m_dist);
+        let plant = match self.plant.as_mut() {
+            None => return Err(ModelError::Unavailable("the plant is not initialised")),
+            Some(AnyPlant::Rapier(_)) => return self.rapier_step(h, hdot, m_dist),
+            Some(AnyPlant::Analytic(plant)) => plant,
+        };
         let rates = [hdot.x, hdot.y, hdot.z];
-        let plant = self
-            .plant
-            .as_mut()
-            .ok_or(ModelError::Unavailable("the plant is not initialised"))?;
         plant.advance(
             h,
             &WheelCommand {
                 hdot,
                 wheel_rates: &rates,
             },
-            &env,
+            &ConstantTorque(m_dist),
         )?;
         let x = *plant.state_vector();
         self.write_outputs(&x);
@@ -422,23 +427,23 @@ impl Model for PlantModel {
     }
 
     fn internal_state(&self) -> ModelState {
-        if self.rapier.is_some() {
-            let (start, steps) = &self.rapier_history;
-            return ModelState::Rapier {
-                start: *start,
-                steps: steps
-                    .iter()
-                    .map(|s| RapierStep {
-                        duration: s[0],
-                        hdot: [s[1], s[2], s[3]],
-                        m_dist: [s[4], s[5], s[6]],
-                    })
-                    .collect(),
-            };
-        }
         let me_states: [f64; 10] = self.me_states.into();
         match &self.plant {
-            Some(p) => {
+            Some(AnyPlant::Rapier(_)) => {
+                let (start, steps) = &self.rapier_history;
+                ModelState::Rapier {
+                    start: *start,
+                    steps: steps
+                        .iter()
+                        .map(|s| RapierStep {
+                            duration: s[0],
+                            hdot: [s[1], s[2], s[3]],
+                            m_dist: [s[4], s[5], s[6]],
+                        })
+                        .collect(),
+                }
+            }
+            Some(AnyPlant::Analytic(p)) => {
                 let mut wheel_momenta = [0.0; 3];
                 for (to, h) in wheel_momenta.iter_mut().zip(p.wheel_momenta()) {
                     *to = *h;
@@ -464,9 +469,12 @@ impl Model for PlantModel {
             } => {
                 self.initialise(*time)?;
                 let x = StateVector::from_column_slice(x);
-                if let Some(p) = self.plant.as_mut() {
-                    p.restore(*time, &x, wheel_momenta);
-                }
+                let Some(AnyPlant::Analytic(p)) = self.plant.as_mut() else {
+                    return Err(ModelError::State(
+                        "the saved state is the analytic plant's, and plant is not 0",
+                    ));
+                };
+                p.restore(*time, &x, wheel_momenta);
                 self.me_states = StateVector::from_column_slice(me_states);
                 Ok(())
             }
@@ -477,24 +485,24 @@ impl Model for PlantModel {
             }
             ModelState::Rapier { start, steps } => {
                 self.initialise(*start)?;
+                if !matches!(self.plant, Some(AnyPlant::Rapier(_))) {
+                    return Err(ModelError::State(
+                        "the saved state is a Rapier plant's, and plant is not 1",
+                    ));
+                }
                 for step in steps {
                     self.rapier_step(
                         step.duration,
                         Vector3::from(step.hdot),
                         Vector3::from(step.m_dist),
                     )?;
-                    let replayed = self.rapier.as_ref().map_or(0, |r| r.integration_steps());
+                    let replayed = self.plant.as_ref().map_or(0, |p| p.integration_steps());
                     if replayed > MAX_REPLAY_STEPS {
                         return Err(ModelError::State(
                             "the saved Rapier state is more than 10^6 Rapier steps from its \
                              start, too long to replay within one call",
                         ));
                     }
-                }
-                if self.rapier.is_none() {
-                    return Err(ModelError::State(
-                        "the saved state is a Rapier plant's, and plant is not 1",
-                    ));
                 }
                 Ok(())
             }
