@@ -92,7 +92,7 @@ pub struct Slew {
     /// attitude estimate is within δ of the truth. None: planned on the true state.
     pub knowledge_bound: Option<f64>,
     /// How δ was derived from the estimator, when the file did not give it.
-    pub knowledge_derivation: Option<crate::knowledge::DerivedBound>,
+    pub knowledge_derivation: Option<crate::knowledge_bound::DerivedBound>,
     /// The gains the law flies with, and which the planner chose.
     pub gains: ChosenGains,
 }
@@ -136,7 +136,7 @@ pub struct PlanSummary {
     pub knowledge_bound_rad: Option<f64>,
     /// How δ was derived from the estimator (absent when the file gave it).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub knowledge_bound_derivation: Option<crate::knowledge::DerivedBound>,
+    pub knowledge_bound_derivation: Option<crate::knowledge_bound::DerivedBound>,
 }
 
 /// The certificate's figures (keepout::plan::certify), serialisable.

@@ -60,7 +60,7 @@ pub struct Desaturation {
     /// [`SUN_ANGLE_TOLERANCE`] + δ. None: the controller sees the truth.
     pub knowledge_bound: Option<f64>,
     /// How δ was derived from the estimator, when the file did not give it.
-    pub knowledge_derivation: Option<crate::knowledge::DerivedBound>,
+    pub knowledge_derivation: Option<crate::knowledge_bound::DerivedBound>,
 }
 
 impl Desaturation {
@@ -156,7 +156,7 @@ pub struct DesatStats {
     pub knowledge_bound_rad: Option<f64>,
     /// How δ was derived from the estimator (absent when the file gave it).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub knowledge_bound_derivation: Option<crate::knowledge::DerivedBound>,
+    pub knowledge_bound_derivation: Option<crate::knowledge_bound::DerivedBound>,
     /// |K(0)|, N·m·s.
     pub initial_k_norm: f64,
     /// |H(0)|.

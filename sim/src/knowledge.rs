@@ -10,14 +10,11 @@
 //! (`latency` later); at each gyro sample the filter propagates, then takes every sample that
 //! has arrived, in epoch order, at its epoch.
 
-mod bound;
-
 use crate::clock::same_time;
 use crate::scenario::KnowledgeSpec;
 use crate::sensors::{
     intervals_needed, stream, Gyro, GyroSpec, SensorError, StarTracker, KEPT_INTERVALS,
 };
-pub use bound::{derived_bound, pointing_bound, DerivedBound, PointingBound, SteadyKnowledge};
 use lyra_controller::estimator::{Estimator, EstimatorError, TrackerSample, MAX_IN_FLIGHT};
 use lyra_controller::mekf::{Estimate, Mekf, MekfError};
 use lyra_controller::{Attitude, BodyState};
@@ -79,7 +76,7 @@ pub struct KnowledgeStats {
     /// The pointing bound with this knowledge error, for a three-axis law under bounded
     /// unmodelled disturbances.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub pointing: Option<PointingBound>,
+    pub pointing: Option<crate::knowledge_bound::PointingBound>,
 }
 
 struct Tracker {

@@ -290,16 +290,24 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         },
     };
     let knowledge = knowledge::knowledge(loc, &files, control_period)?;
-    // With estimated knowledge, the estimator's covariance over the run (knowledge::derived_bound):
+    // With estimated knowledge, the estimator's covariance over the run (knowledge_bound::derived_bound):
     // a guarantee's knowledge bound δ that the file does not give, and the steady state the
     // pointing bound takes.
-    let derived =
-        match &knowledge {
-            Some(k) => Some(crate::knowledge::derived_bound(k, duration).map_err(|e| {
-                loc.error("estimator", format!("deriving the knowledge bound: {e}"))
-            })?),
-            _ => None,
-        };
+    let derived = match &knowledge {
+        Some(k) => Some(
+            crate::knowledge_bound::derived_bound(
+                &crate::knowledge_bound::Sensors {
+                    gyro: &k.gyro,
+                    trackers: &k.trackers,
+                    attitude_sigma: k.attitude_sigma,
+                    bias_sigma: k.bias_sigma,
+                },
+                duration,
+            )
+            .map_err(|e| loc.error("estimator", format!("deriving the knowledge bound: {e}")))?,
+        ),
+        _ => None,
+    };
     let desaturation = desaturation.map(|mut d| {
         if d.knowledge_bound.is_none() && knowledge.is_some() {
             d.knowledge_bound = derived.as_ref().map(|b| b.delta_rad);
@@ -455,7 +463,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
     ) {
         if control.desaturation().is_none() {
             k.pointing =
-                crate::knowledge::pointing_bound(law, &inertia, &m_max, &steady, k.gyro.arw);
+                crate::knowledge_bound::pointing_bound(law, &inertia, &m_max, &steady, k.gyro.arw);
         }
     }
     let actuation = actuation(loc, &raw)?;

@@ -25,9 +25,7 @@ use crate::recording::{
 use crate::scenario::Scenario;
 use lyra_controller::step::ControllerStep;
 use lyra_controller::{BodyState, WheelArray};
-use lyra_plant::analytic::AnalyticPlant;
 use lyra_plant::env::torque::{NoTorque, TorqueModel, TorqueSum};
-use lyra_plant::rapier::RapierPlant;
 use lyra_plant::{AnyPlant, Plant, PlantError, WheelCommand};
 use nalgebra::{Matrix3, Vector3};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -269,27 +267,23 @@ impl Simulation {
     pub fn from_scenario(s: Scenario) -> Result<Self, BuildError> {
         let (environment, known) = s.torque_sums();
         let wheels = s.wheels;
-        let plant = match (s.rapier_plant, &s.rapier) {
+        let plant = match s.rapier_plant {
             // The scene validation built, flown as it is.
-            (Some(built), _) => AnyPlant::Rapier(built),
-            (None, None) => AnyPlant::Analytic(AnalyticPlant::new(
-                s.plant_inertia,
-                s.attitude0,
-                s.w0,
-                wheels.wheels().iter().map(|w| w.axis).collect(),
-                wheels.wheels().iter().map(|w| w.axial_inertia).collect(),
-                s.wheel_momenta0,
-                s.integrator,
-            )?),
-            (None, Some(spec)) => AnyPlant::Rapier(Box::new(
-                RapierPlant::new(spec, s.attitude0, s.w0, &s.wheel_momenta0)
-                    .map_err(PlantError::Scene)?,
-            )),
-        };
-        let plant = match (plant, s.friction) {
-            (plant, None) => plant,
-            (AnyPlant::Analytic(p), Some(f)) => AnyPlant::Analytic(p.with_friction(f)?),
-            (AnyPlant::Rapier(p), Some(f)) => AnyPlant::Rapier(Box::new(p.with_friction(f)?)),
+            Some(built) => crate::plant::with_friction(AnyPlant::Rapier(built), s.friction)?,
+            None => crate::plant::build(crate::plant::PlantSpec {
+                inertia: s.plant_inertia,
+                attitude: s.attitude0,
+                w: s.w0,
+                wheels: wheels
+                    .wheels()
+                    .iter()
+                    .map(|w| (w.axis, w.axial_inertia))
+                    .collect(),
+                momenta: &s.wheel_momenta0,
+                integrator: s.integrator,
+                rapier: s.rapier.as_ref(),
+                friction: s.friction,
+            })?,
         };
         let actuation = s.actuation.as_ref().map(|a| Actuation::new(a, &wheels));
         Ok(Self {

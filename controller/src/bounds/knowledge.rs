@@ -23,7 +23,7 @@
 //!
 //! The pointing bound is their sum. |δθ|_max and |δβ|_max are the caller's bounds on the
 //! knowledge errors about the axis (from the estimator: 3σ of its covariance in steady state,
-//! `lyra_sim::knowledge::derived_bound`), so the bound holds with the confidence those do, and
+//! `lyra_sim::knowledge_bound::derived_bound`), so the bound holds with the confidence those do, and
 //! the noise term is a 3σ figure, not a hard bound.
 
 use super::AxisLoop;

@@ -24,10 +24,9 @@ use super::{start_values, Model, ModelState, RapierStep};
 use crate::error::ModelError;
 use crate::variables::{index, Causality as C, Enumeration, TableBuilder, Variable};
 use lyra_controller::Attitude;
-use lyra_plant::analytic::{pack, AnalyticPlant, Integrator, RigidBody, StateVector};
+use lyra_plant::analytic::{pack, Integrator, RigidBody, StateVector};
 use lyra_plant::env::torque::ConstantTorque;
 use lyra_plant::integrate::DormandPrince;
-use lyra_plant::rapier::RapierPlant;
 use lyra_plant::{AnyPlant, Plant, WheelCommand};
 use nalgebra::{Matrix3, Vector3};
 use scene::rapier_scene;
@@ -339,21 +338,8 @@ impl Model for PlantModel {
         };
         let h0 = v3(v, s.h0);
         let momenta = [h0.x, h0.y, h0.z];
-        let plant = match v[s.plant] as i32 {
-            0 => {
-                let mut plant = AnalyticPlant::new(
-                    j,
-                    attitude,
-                    v3(v, s.w0),
-                    vec![Vector3::x(), Vector3::y(), Vector3::z()],
-                    vec![ia; 3],
-                    momenta.to_vec(),
-                    integrator,
-                )?;
-                let x = *plant.state_vector();
-                plant.restore(start_time, &x, &momenta);
-                AnyPlant::Analytic(plant)
-            }
+        let scene = match v[s.plant] as i32 {
+            0 => None,
             1 => {
                 let substeps = v[s.rapier_substeps];
                 if substeps.is_nan() || substeps < 1.0 {
@@ -363,13 +349,7 @@ impl Model for PlantModel {
                         "must be at least 1",
                     ));
                 }
-                let spec = rapier_scene(v, j, ia, substeps as usize)?;
-                AnyPlant::Rapier(Box::new(RapierPlant::new(
-                    &spec,
-                    attitude,
-                    v3(v, s.w0),
-                    &momenta,
-                )?))
+                Some(rapier_scene(v, j, ia, substeps as usize)?)
             }
             other => {
                 return Err(ModelError::out_of_domain(
@@ -379,6 +359,21 @@ impl Model for PlantModel {
                 ))
             }
         };
+        let mut plant = lyra_sim::plant::build(lyra_sim::plant::PlantSpec {
+            inertia: j,
+            attitude,
+            w: v3(v, s.w0),
+            wheels: (0..3).map(|k| (Vector3::ith(k, 1.0), ia)).collect(),
+            momenta: &momenta,
+            integrator,
+            rapier: scene.as_ref(),
+            friction: None,
+        })?;
+        if let AnyPlant::Analytic(p) = &mut plant {
+            // Its clock starts at the master's start time.
+            let x = *p.state_vector();
+            p.restore(start_time, &x, &momenta);
+        }
         self.rapier_history = (start_time, Vec::new());
         self.body = Some(RigidBody::new(j)?);
         self.me_states = pack(&attitude, &v3(v, s.w0), &h0);

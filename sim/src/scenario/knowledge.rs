@@ -102,7 +102,7 @@ pub struct KnowledgeSpec {
     pub bias_sigma: f64,
     /// The pointing bound this knowledge allows a three-axis law (set once the law and the
     /// disturbances are read).
-    pub pointing: Option<crate::knowledge::PointingBound>,
+    pub pointing: Option<crate::knowledge_bound::PointingBound>,
 }
 
 fn finite3(loc: &Locator, field: &str, v: [f64; 3]) -> Result<Vector3<f64>, ScenarioError> {

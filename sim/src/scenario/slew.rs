@@ -11,7 +11,7 @@
 //! escape_radius_deg = 5   # d, where it acts (default 5°)
 //! allow_uncertified = false  # fly a slew the planner cannot certify, with a warning
 //! knowledge_bound_deg = 0.5  # δ for estimated knowledge: each zone is planned grown by δ
-//!                            # (omitted: derived from the estimator, knowledge::derived_bound)
+//!                            # (omitted: derived from the estimator, knowledge_bound::derived_bound)
 //!
 //! [[keepout.zones]]
 //! name = "sun"
@@ -115,7 +115,7 @@ pub(super) struct Setup<'a> {
     pub craft: Craft,
     pub duration: f64,
     /// δ derived from the estimator, for estimated knowledge without a given bound.
-    pub derived_bound: Option<&'a crate::knowledge::DerivedBound>,
+    pub derived_bound: Option<&'a crate::knowledge_bound::DerivedBound>,
 }
 
 fn zone(loc: &Locator, i: usize, z: &ZoneFile) -> Result<ZoneSpec, ScenarioError> {

@@ -19,14 +19,36 @@
 //!   for the whole run: the outage is the run's length, and δ then grows with the gyro's
 //!   noise and the bias uncertainty as the filter's propagation does.
 
-use super::KnowledgeError;
-use crate::scenario::KnowledgeSpec;
-use crate::sensors::{StarTracker, KEPT_INTERVALS};
-use lyra_controller::mekf::{Estimate, GyroNoise, Mekf};
+use crate::sensors::{GyroSpec, SensorError, StarTracker, StarTrackerSpec, KEPT_INTERVALS};
+use lyra_controller::mekf::{Estimate, GyroNoise, Mekf, MekfError};
 use lyra_controller::Attitude;
 use nalgebra::{Matrix3, Vector3};
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::SeedableRng;
+
+/// Why the covariance recursion could not be flown (the scenario's validation refuses these
+/// first).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum BoundError {
+    /// A tracker refused its specification.
+    #[error(transparent)]
+    Sensor(#[from] SensorError),
+    /// The filter refused its start or a step.
+    #[error("the estimator: {0}")]
+    Filter(#[from] MekfError),
+}
+
+/// The sensors and the filter's prior the bound is derived for (a scenario's knowledge).
+pub struct Sensors<'a> {
+    /// The gyro.
+    pub gyro: &'a GyroSpec,
+    /// The star trackers.
+    pub trackers: &'a [StarTrackerSpec],
+    /// 1σ of the initial attitude error, rad, each axis.
+    pub attitude_sigma: f64,
+    /// 1σ of the initial bias error, rad/s, each axis.
+    pub bias_sigma: f64,
+}
 
 /// δ and what it rests on (`knowledge_bound` in `summary.json`).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -58,7 +80,7 @@ pub struct SteadyKnowledge {
 /// The bound for `spec`'s sensors and filter over a run of `duration` s. The recursion stops
 /// early once the trackers hold it periodic: a tracker cycle whose largest trace equals the
 /// last one's to 1e-9 repeats (to that) for ever after.
-pub fn derived_bound(spec: &KnowledgeSpec, duration: f64) -> Result<DerivedBound, KnowledgeError> {
+pub fn derived_bound(spec: &Sensors, duration: f64) -> Result<DerivedBound, BoundError> {
     let noise = GyroNoise {
         arw: spec.gyro.arw,
         rrw: spec.gyro.rrw,
