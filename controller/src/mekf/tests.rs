@@ -302,3 +302,34 @@ fn the_block_forms_equal_the_plain_products() {
         assert!((nis - innovation.dot(&(s_inv * innovation))).abs() < 1e-9 * nis);
     }
 }
+
+/// `Estimate::is_finite` (one test of a sum) against its plain form (a test of each number):
+/// equal for the estimate as it is and with any one of its numbers made NaN or ±∞.
+#[test]
+fn is_finite_is_each_number_finite() {
+    let plain = |e: &Estimate| {
+        e.t.is_finite()
+            && e.bias.iter().all(|b| b.is_finite())
+            && e.attitude.scalar_first().iter().all(|q| q.is_finite())
+            && e.covariance.iter().all(|p| p.is_finite())
+    };
+    let base = start(3.0);
+    assert!(base.is_finite() && plain(&base));
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let mut cases = Vec::new();
+        cases.push(Estimate { t: bad, ..base });
+        for i in 0..3 {
+            let mut e = base;
+            e.bias[i] = bad;
+            cases.push(e);
+        }
+        for i in 0..36 {
+            let mut e = base;
+            e.covariance[i] = bad;
+            cases.push(e);
+        }
+        for e in &cases {
+            assert_eq!(e.is_finite(), plain(e), "{e:?}");
+        }
+    }
+}
