@@ -11,6 +11,7 @@
 
 mod knowledge;
 
+use crate::three_axis::ThreeAxisLaw;
 pub use knowledge::AxisKnowledge;
 use thiserror::Error;
 
@@ -124,6 +125,16 @@ impl AxisLoop {
             _ => c,
         };
         28.0 / slowest
+    }
+}
+
+/// A three-axis law's gains as the DCM loop's (k_a, k_ω), N·m and N·m·s: the quaternion
+/// law's k_q is 4k_a, and the MRP law's K σ with σ ≈ θ/4 gives k_a = K/8 (its P is k_ω).
+pub fn dcm_gains(law: &ThreeAxisLaw) -> (f64, f64) {
+    match *law {
+        ThreeAxisLaw::Dcm { k_a, k_w } => (k_a, k_w),
+        ThreeAxisLaw::Quaternion { k_q, k_w, .. } => (k_q / 4.0, k_w),
+        ThreeAxisLaw::Mrp { k, p } => (k / 8.0, p),
     }
 }
 

@@ -6,6 +6,7 @@
 
 use crate::scenario::validate_inertia;
 use lyra_controller::bounds::{self, AxisKnowledge, AxisLoop, Damping};
+use lyra_controller::{ThreeAxisLaw, Unwinding};
 use nalgebra::Matrix3;
 use thiserror::Error;
 
@@ -187,11 +188,11 @@ pub fn bounds(
     knowledge: KnowledgeArgs,
 ) -> Result<serde_json::Value, ArgError> {
     let j = check_inertia(inertia)?;
-    // The law's two gains, and what each stands for in the DCM loop.
-    let (attitude, rate, scale) = match law {
-        Law::Dcm => (("k_a", gains.k_a), ("k_w", gains.k_w), 1.0),
-        Law::Quaternion => (("k_q", gains.k_q), ("k_w", gains.k_w), 0.25),
-        Law::Mrp => (("k", gains.k), ("p", gains.p), 0.125),
+    // The law's two gains.
+    let (attitude, rate) = match law {
+        Law::Dcm => (("k_a", gains.k_a), ("k_w", gains.k_w)),
+        Law::Quaternion => (("k_q", gains.k_q), ("k_w", gains.k_w)),
+        Law::Mrp => (("k", gains.k), ("p", gains.p)),
     };
     let given = [
         ("k_a", gains.k_a),
@@ -221,8 +222,23 @@ pub fn bounds(
         })
         .and_then(|v| check_positive(gain, v))
     };
-    let k_a = needed(attitude)? * scale;
-    let k_w = needed(rate)?;
+    let (attitude, rate) = (needed(attitude)?, needed(rate)?);
+    // What each stands for in the DCM loop.
+    let (k_a, k_w) = bounds::dcm_gains(&match law {
+        Law::Dcm => ThreeAxisLaw::Dcm {
+            k_a: attitude,
+            k_w: rate,
+        },
+        Law::Quaternion => ThreeAxisLaw::Quaternion {
+            k_q: attitude,
+            k_w: rate,
+            unwinding: Unwinding::PositiveScalar,
+        },
+        Law::Mrp => ThreeAxisLaw::Mrp {
+            k: attitude,
+            p: rate,
+        },
+    });
     let m_max = check_positive("m_max", m_max)?;
     let b = bounds::bounds(j, k_a, k_w, m_max);
     let damping: Vec<&str> = j

@@ -206,17 +206,10 @@ pub fn pointing_bound(
     arw: f64,
 ) -> Option<PointingBound> {
     use lyra_controller::bounds::{AxisKnowledge, AxisLoop};
-    use lyra_controller::ThreeAxisLaw;
     if (0..3).any(|i| (0..3).any(|j| i != j && inertia[(i, j)] != 0.0)) {
         return None;
     }
-    // Each law's gains as the DCM loop's (bounds.rs): k_q = 4k_a, and the MRP law's K σ with
-    // σ ≈ θ/4 gives k_a = K/8.
-    let (k_a, k_w) = match *law {
-        ThreeAxisLaw::Dcm { k_a, k_w } => (k_a, k_w),
-        ThreeAxisLaw::Quaternion { k_q, k_w, .. } => (k_q / 4.0, k_w),
-        ThreeAxisLaw::Mrp { k, p } => (k / 8.0, p),
-    };
+    let (k_a, k_w) = lyra_controller::bounds::dcm_gains(law);
     let axis = |i: usize| AxisLoop {
         inertia: inertia[(i, i)],
         k_a,
