@@ -2,13 +2,8 @@
 //! of a function of time, once before the run.
 
 /// Times in (t0, t1] where `f` changes sign, by scanning at `step` and bisecting each change
-/// to 1e-6 s, each with whether f is negative after it.
-pub(super) fn sign_changes(
-    f: impl Fn(f64) -> f64,
-    t0: f64,
-    t1: f64,
-    step: f64,
-) -> Vec<(f64, bool)> {
+/// to 1e-6 s.
+pub(super) fn sign_changes(f: impl Fn(f64) -> f64, t0: f64, t1: f64, step: f64) -> Vec<f64> {
     let mut out = Vec::new();
     let (mut a, mut fa) = (t0, f(t0));
     while a < t1 {
@@ -24,7 +19,7 @@ pub(super) fn sign_changes(
                     hi = mid;
                 }
             }
-            out.push((hi, fb < 0.0));
+            out.push(hi);
         }
         (a, fa) = (b, fb);
     }

@@ -107,10 +107,7 @@ impl DesatGuidance {
         let mut counts = PlanCounts::default();
         counts.count(&reference, 0.0);
         let radius = |t: f64| desat.orbit.position(t).norm() - desat.settings.regime_radius;
-        let crossings: Vec<f64> = sign_changes(radius, 0.0, desat.orbit_period, EVENT_SCAN_S)
-            .into_iter()
-            .map(|(t, _)| t)
-            .collect();
+        let crossings = sign_changes(radius, 0.0, desat.orbit_period, EVENT_SCAN_S);
         let planning = Planning {
             next_replan: desat.settings.replan_period,
             next_crossing: next_crossing(&crossings, desat.orbit_period, 0.0),

@@ -94,7 +94,8 @@ impl<'a> DesatWatch<'a> {
         }
     }
 
-    /// The run's figures, with the state at its last sample.
+    /// The run's figures, for a run of `duration` s (the share of it with the Sun over its
+    /// limit).
     pub fn finish(self, duration: f64) -> DesatStats {
         let mut stats = self.stats;
         if let Some(sun) = self.sun {
