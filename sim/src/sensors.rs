@@ -4,13 +4,16 @@
 //!
 //! - [`gyro`]: a rate-integrating gyro with angle and rate random walk, bias and scale factor;
 //! - [`star_tracker`]: attitude with cross- and about-boresight noise in the tracker's frame,
-//!   latency, and exclusion cones that blind it.
+//!   latency, and exclusion cones that blind it;
+//! - [`suite`]: the gyro and the trackers sampled on the loop's clock within each hold.
 
 pub mod gyro;
 pub mod star_tracker;
+pub mod suite;
 
 pub use gyro::{Gyro, GyroSpec};
 pub use star_tracker::{Bright, Exclusion, StarTracker, StarTrackerSpec};
+pub use suite::{Measurement, Suite, SuiteState};
 
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::SeedableRng;

@@ -85,6 +85,17 @@ impl Gyro {
         self.bias
     }
 
+    /// Its noise stream as it stands.
+    pub fn stream(&self) -> &Xoshiro256PlusPlus {
+        &self.rng
+    }
+
+    /// Carry on with the true bias `bias` and the noise stream `rng` (a saved state's).
+    pub fn restore(&mut self, bias: Vector3<f64>, rng: Xoshiro256PlusPlus) {
+        self.bias = bias;
+        self.rng = rng;
+    }
+
     fn normal3(&mut self) -> Vector3<f64> {
         Vector3::new(
             self.rng.sample(StandardNormal),

@@ -154,6 +154,16 @@ impl StarTracker {
         self.spec.latency
     }
 
+    /// Its noise stream as it stands.
+    pub fn stream(&self) -> &Xoshiro256PlusPlus {
+        &self.rng
+    }
+
+    /// Carry on with the noise stream `rng` (a saved state's).
+    pub fn restore(&mut self, rng: Xoshiro256PlusPlus) {
+        self.rng = rng;
+    }
+
     /// Tracker → body: the tracker's axes in body axes, as columns.
     pub fn body_from_tracker(&self) -> &Matrix3<f64> {
         &self.body_from_tracker
