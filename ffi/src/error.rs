@@ -32,6 +32,9 @@ pub enum ModelError {
     /// The Rapier scene was refused.
     #[error(transparent)]
     Scene(#[from] lyra_plant::rapier::SceneError),
+    /// A sensor's parameters were refused.
+    #[error(transparent)]
+    Sensor(#[from] lyra_sim::sensors::SensorError),
     /// The call needs what the model does not have, or does not offer.
     #[error("{0}")]
     Unavailable(&'static str),

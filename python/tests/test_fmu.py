@@ -31,6 +31,12 @@ GetNominalsOfContinuousStates""".split()
 
 STATE = ["q[1]", "q[2]", "q[3]", "q[4]", "w[1]", "w[2]", "w[3]", "h[1]", "h[2]", "h[3]"]
 CSV_STATE = ["q_w", "q_x", "q_y", "q_z", "w_x", "w_y", "w_z", "h_x", "h_y", "h_z"]
+# The plant's sensor outputs, which the controller takes on estimated knowledge.
+SENSORS = ([f"gyro[{i}]" for i in (1, 2, 3)] + ["gyro_t", "st_valid"] + [f"st_q[{i}]" for i in (1, 2, 3, 4)]
+           + ["st_epoch", "st_arrival"] + [f"st_R[{i}]" for i in range(1, 10)])
+# The controller's estimate, and the run's.
+EST = [f"q_est[{i}]" for i in (1, 2, 3, 4)]
+CSV_EST = ["q_est_w", "q_est_x", "q_est_y", "q_est_z"]
 
 
 def slave(path, name):
@@ -133,6 +139,122 @@ def test_coupled_fmus_reproduce_lyra_run_to_1e9(controller_fmu, plant_fmu):
     for f in (ctrl, plant):
         f.terminate()
         f.freeInstance()
+
+
+def estimated_pair(controller_fmu, plant_fmu, q_est0):
+    """The two FMUs with the plant's sensors on and the controller on its MEKF, started from
+    the estimate `q_est0`, every other parameter at its start value, initialised."""
+    ctrl, cv = slave(controller_fmu, "controller")
+    plant, pv = slave(plant_fmu, "plant")
+    for f in (ctrl, plant):
+        f.instantiate()
+        f.setupExperiment(startTime=0.0)
+    plant.setInteger([pv["sensors"]], [1])
+    ctrl.setInteger([cv["knowledge"]], [1])
+    ctrl.setReal([cv[f"q_est0[{i}]"] for i in (1, 2, 3, 4)], q_est0)
+    for f in (plant, ctrl):
+        f.enterInitializationMode()
+        f.exitInitializationMode()
+    return (ctrl, cv), (plant, pv)
+
+
+def estimated_step(ctrl, cv, plant, pv, t, h=0.1):
+    """One period of the estimated loop: the plant's state and samples to the controller, the
+    controller stepped, its hdot to the plant, the plant stepped. Returns the estimate the law
+    sampled on."""
+    ctrl.setReal([cv[n] for n in STATE + SENSORS], plant.getReal([pv[n] for n in STATE + SENSORS]))
+    ctrl.doStep(t, h)
+    q_est = ctrl.getReal([cv[n] for n in EST])
+    plant.setReal([pv[f"hdot[{i}]"] for i in (1, 2, 3)], ctrl.getReal([cv[f"hdot[{i}]"] for i in (1, 2, 3)]))
+    plant.doStep(t, h)
+    return q_est
+
+
+def test_coupled_fmus_on_estimated_knowledge_reproduce_lyra_run_to_1e9(controller_fmu, plant_fmu):
+    """The plant FMU's gyro and star tracker are the simulation's (the same seed gives the same
+    samples), and the controller FMU's MEKF is the one `lyra run` flies: coupled at 0.1 s, they
+    are scenarios/fmu_loop_estimated.toml, truth and estimate alike. The run's initial estimate
+    (row 0's q_est, which its seed drew) starts the controller's."""
+    rows = lyra_run("fmu_loop_estimated.toml")
+    (ctrl, cv), (plant, pv) = estimated_pair(controller_fmu, plant_fmu, [float(rows[0][c]) for c in CSV_EST])
+    worst = worst_estimate = knowledge_error = 0.0
+    for k, row in enumerate(rows):
+        y = plant.getReal([pv[n] for n in STATE])
+        worst = max(worst, max(abs(a - float(row[c])) for a, c in zip(y, CSV_STATE)))
+        if k == len(rows) - 1:
+            break
+        q_est = estimated_step(ctrl, cv, plant, pv, k * 0.1)
+        worst_estimate = max(worst_estimate, max(abs(a - float(row[c])) for a, c in zip(q_est, CSV_EST)))
+        knowledge_error = max(knowledge_error, max(abs(a - float(row[c])) for a, c in zip(q_est, CSV_STATE)))
+    assert len(rows) == 6001
+    assert worst <= 1e-9, worst
+    assert worst_estimate <= 1e-9, worst_estimate
+    # An estimate, not the truth: it starts 0.5 deg (1σ) off and the tracker has 5 arcsec noise.
+    assert knowledge_error > 1e-5, knowledge_error
+    # The tracker's samples reached the filter: its 1σ fell from the prior's 0.5 deg (8.7e-3
+    # rad) to within a few times the tracker's 5 arcsec (2.4e-5 rad).
+    sigma = ctrl.getReal([cv[f"est_sigma[{i}]"] for i in (1, 2)])
+    assert max(sigma) < 1e-4, sigma
+    for f in (ctrl, plant):
+        f.terminate()
+        f.freeInstance()
+
+
+def test_estimated_fmu_states_roll_back_the_sensors_and_the_filter(controller_fmu, plant_fmu):
+    """An FMU state holds the plant's sensors (their noise streams, clock and samples in
+    flight) and the controller's filter: after a rollback, in memory or through serialized
+    bytes, both FMUs repeat the same 30 periods bit for bit."""
+    (ctrl, cv), (plant, pv) = estimated_pair(controller_fmu, plant_fmu, [1.0, 0.0, 0.0, 0.0])
+    for k in range(25):
+        estimated_step(ctrl, cv, plant, pv, k * 0.1)
+    saved = [(f, f.getFMUstate()) for f in (ctrl, plant)]
+    blobs = [f.serializeFMUstate(s) for f, s in saved]
+
+    def fly():
+        out = []
+        for k in range(25, 55):
+            out.append(estimated_step(ctrl, cv, plant, pv, k * 0.1) + plant.getReal([pv[n] for n in STATE + SENSORS]))
+        return out
+
+    first = fly()
+    for f, s in saved:
+        f.setFMUstate(s)
+    assert fly() == first
+    for (f, s), blob in zip(saved, blobs):
+        restored = f.deSerializeFMUstate(blob)
+        f.setFMUstate(restored)
+        f.freeFMUstate(restored)
+        f.freeFMUstate(s)
+    assert fly() == first
+    for f in (ctrl, plant):
+        f.terminate()
+        f.freeInstance()
+
+
+def test_plant_sensors_refuse_what_would_lose_samples(plant_fmu):
+    """A step longer than the gyro's period would hold two gyro samples where the outputs
+    keep one: refused by name, the instance left in the error state. Model Exchange has no
+    steps to sample within, so a Model Exchange plant with its sensors on is refused."""
+    plant, pv = slave(plant_fmu, "long_step")
+    plant.instantiate()
+    plant.setupExperiment(startTime=0.0)
+    plant.setInteger([pv["sensors"]], [1])
+    plant.enterInitializationMode()
+    plant.exitInitializationMode()
+    plant.doStep(0.0, 0.1)
+    with pytest.raises(FMICallException):
+        plant.doStep(0.1, 0.2)
+    plant.freeInstance()
+    md = read_model_description(plant_fmu)
+    from fmpy.fmi2 import FMU2Model
+    me = FMU2Model(guid=md.guid, unzipDirectory=extract(plant_fmu), modelIdentifier=md.modelExchange.modelIdentifier, instanceName="me")
+    me.instantiate()
+    me.setupExperiment(startTime=0.0)
+    me.setInteger([pv["sensors"]], [1])
+    me.enterInitializationMode()
+    with pytest.raises(FMICallException):
+        me.exitInitializationMode()
+    me.freeInstance()
 
 
 def coupled_run(controller_fmu, plant_fmu, name, samples, integers=None, reals=None):

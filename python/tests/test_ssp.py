@@ -1,7 +1,9 @@
 """target/fmu/LyraLoop.ssp, the loop as an SSP 1.0 system: valid against the SSP schema (fmpy's
 reader validates), holding both FMUs with their connections and parameters, and reproducing
-scenarios/fmu_loop.toml when its components are stepped in the order its connections give.
-fmpy's own SSP master cannot run it, and this file shows why."""
+scenarios/fmu_loop.toml when its components are stepped in the order its connections give;
+target/fmu/LyraLoopEstimated.ssp, the same loop on the plant's sensors and the controller's
+MEKF, reproducing scenarios/fmu_loop_estimated.toml. fmpy's own SSP master cannot run them,
+and this file shows why."""
 import pathlib
 import subprocess
 import sys
@@ -14,15 +16,20 @@ from fmpy.ssp.ssd import read_ssd
 
 from conftest import FMU_DIR
 from test_container import container, loop_gap
-from test_fmu import CSV_STATE, STATE, lyra_run
+from test_fmu import CSV_EST, CSV_STATE, EST, SENSORS, STATE, lyra_run
 
 SSP = FMU_DIR / "LyraLoop.ssp"
+SSP_ESTIMATED = FMU_DIR / "LyraLoopEstimated.ssp"
+
+
+def read(path):
+    assert path.exists(), f"{path} is missing: run `cargo xtask fmu` first"
+    return read_ssd(str(path))  # validates SystemStructure.ssd against the SSP 1.0 schema
 
 
 @pytest.fixture(scope="module")
 def ssd():
-    assert SSP.exists(), f"{SSP} is missing: run `cargo xtask fmu` first"
-    return read_ssd(str(SSP))  # validates SystemStructure.ssd against the SSP 1.0 schema
+    return read(SSP)
 
 
 def test_ssp_holds_both_fmus_their_connections_and_parameters(ssd):
@@ -33,7 +40,7 @@ def test_ssp_holds_both_fmus_their_connections_and_parameters(ssd):
     for c in components.values():
         assert c.source in names
     links = {(c.startElement, c.startConnector, c.endElement, c.endConnector) for c in ssd.system.connections}
-    expected = {("plant", n, "controller", n) for n in STATE}
+    expected = {("plant", n, "controller", n) for n in STATE + SENSORS}
     expected |= {("controller", f"hdot[{i}]", "plant", f"hdot[{i}]") for i in (1, 2, 3)}
     assert links == expected
     # Each component's parameters are bound to the start values of its model description.
@@ -65,13 +72,20 @@ def apply_bindings(fmu, component, variables):
                     fmu.setInteger([v.valueReference], [next(int(i.value) for i in items if i.name == p.value)])
 
 
-def test_ssp_components_stepped_in_connection_order_reproduce_fmu_loop(ssd):
+@pytest.mark.parametrize("ssp, scenario, estimated", [
+    (SSP, "fmu_loop.toml", False),
+    (SSP_ESTIMATED, "fmu_loop_estimated.toml", True),
+])
+def test_ssp_components_stepped_in_connection_order_reproduce_their_scenario(ssp, scenario, estimated):
     """Everything about the loop comes from the SSP here: which FMUs, their parameters and the
     connections. The components are stepped one after the other, each after its inputs'
     sources (plant outputs → controller, then controller outputs → plant), the plant's outputs
-    at t read first: the order §4.2.4 allows and the loop of fmu_loop.toml."""
-    rows = lyra_run("fmu_loop.toml")
-    unzipped = extract(str(SSP))
+    at t read first: the order §4.2.4 allows and the loop of the scenario. On the estimated
+    system the controller's estimate is held to the run's too, and it is an estimate: it
+    differs from the truth."""
+    ssd = read(ssp)
+    rows = lyra_run(scenario)
+    unzipped = extract(str(ssp))
     slaves = {}
     for c in ssd.system.elements:
         path = f"{unzipped}/{c.source}"
@@ -104,7 +118,8 @@ def test_ssp_components_stepped_in_connection_order_reproduce_fmu_loop(ssd):
             fmu.setReal([tv[in_name].valueReference], value)
 
     plant, pv = slaves["plant"]
-    worst, h = 0.0, 0.1
+    controller, cv = slaves["controller"]
+    worst, worst_estimate, knowledge_error, h = 0.0, 0.0, 0.0, 0.1
     for k, row in enumerate(rows):
         y = plant.getReal([pv[n].valueReference for n in STATE])
         worst = max(worst, max(abs(a - float(row[c])) for a, c in zip(y, CSV_STATE)))
@@ -113,9 +128,17 @@ def test_ssp_components_stepped_in_connection_order_reproduce_fmu_loop(ssd):
         for name in order:
             transfer(name)
             slaves[name][0].doStep(k * h, h)
+            if name == "controller" and estimated:
+                q_est = controller.getReal([cv[n].valueReference for n in EST])
+                worst_estimate = max(worst_estimate, max(abs(a - float(row[c])) for a, c in zip(q_est, CSV_EST)))
+                knowledge_error = max(knowledge_error, max(abs(a - float(row[c])) for a, c in zip(q_est, CSV_STATE)))
     assert connector("plant", "q[1]").kind == "output"
     assert len(rows) == 6001
     assert worst <= 1e-9, worst
+    if estimated:
+        assert worst_estimate <= 1e-9, worst_estimate
+        # The tracker's 5 arcsec (2.4e-5 rad) and the 0.5 deg start error: far from the truth.
+        assert knowledge_error > 1e-5, knowledge_error
     for fmu, _ in slaves.values():
         fmu.terminate()
         fmu.freeInstance()

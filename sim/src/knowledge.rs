@@ -74,6 +74,39 @@ pub struct KnowledgeStats {
     pub pointing: Option<crate::knowledge_bound::PointingBound>,
 }
 
+/// What a run's seed draws from the estimator's prior: the initial attitude error and the
+/// initial gyro bias (used when the file gives none).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PriorDraw {
+    /// The rotation vector that turns the truth into the initial estimate, rad, body axes.
+    pub turn: Vector3<f64>,
+    /// The drawn initial bias, rad/s.
+    pub bias: Vector3<f64>,
+}
+
+impl PriorDraw {
+    /// The draws of a run seeded `seed`, with 1σ `attitude_sigma` (rad) and `bias_sigma`
+    /// (rad/s) per axis.
+    pub fn new(seed: u64, attitude_sigma: f64, bias_sigma: f64) -> Self {
+        let mut prior = stream(seed, STREAM_PRIOR, 0);
+        let mut draw3 = |sigma: f64| {
+            Vector3::new(
+                prior.sample::<f64, _>(StandardNormal),
+                prior.sample::<f64, _>(StandardNormal),
+                prior.sample::<f64, _>(StandardNormal),
+            ) * sigma
+        };
+        let turn = draw3(attitude_sigma);
+        let bias = draw3(bias_sigma);
+        Self { turn, bias }
+    }
+
+    /// The estimator's initial attitude when the truth starts at `truth`.
+    pub fn initial_estimate(&self, truth: &Attitude) -> Attitude {
+        truth.compose(&Attitude::from_rotation_vector(&self.turn))
+    }
+}
+
 /// The estimation error angles seen at the gyro samples after the first tracker sample.
 #[derive(Default)]
 struct ErrorTally {
@@ -113,16 +146,8 @@ pub struct Knowledge {
 impl Knowledge {
     /// The sensors and the filter of `spec`, for a run starting from `truth` at t = 0.
     pub fn new(spec: &KnowledgeSpec, truth: &BodyState) -> Result<Self, KnowledgeError> {
-        let mut prior = stream(spec.seed, STREAM_PRIOR, 0);
-        let mut draw3 = |sigma: f64| {
-            Vector3::new(
-                prior.sample::<f64, _>(StandardNormal),
-                prior.sample::<f64, _>(StandardNormal),
-                prior.sample::<f64, _>(StandardNormal),
-            ) * sigma
-        };
-        let turn = draw3(spec.attitude_sigma);
-        let drawn_bias = draw3(spec.bias_sigma);
+        let drawn = PriorDraw::new(spec.seed, spec.attitude_sigma, spec.bias_sigma);
+        let drawn_bias = drawn.bias;
         let gyro_spec = GyroSpec {
             bias: if spec.bias_drawn {
                 drawn_bias
@@ -158,9 +183,7 @@ impl Knowledge {
         let mut sensors = Suite::new(spec.seed, gyro_spec, &spec.trackers, &truth.attitude)?;
         let start = Estimate {
             t: 0.0,
-            attitude: truth
-                .attitude
-                .compose(&Attitude::from_rotation_vector(&turn)),
+            attitude: drawn.initial_estimate(&truth.attitude),
             bias: Vector3::zeros(),
             covariance: Mekf::<KEPT_INTERVALS>::diagonal_covariance(
                 spec.attitude_sigma,
@@ -278,7 +301,8 @@ impl Knowledge {
             .attitude
             .relative_to(&self.estimate().attitude)
             .angle();
-        self.stats.rms_est_err_rad = (self.errors.sum_squares / self.errors.count.max(1) as f64).sqrt();
+        self.stats.rms_est_err_rad =
+            (self.errors.sum_squares / self.errors.count.max(1) as f64).sqrt();
         self.stats
     }
 }

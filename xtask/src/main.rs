@@ -2,7 +2,7 @@
 //!
 //! - `cargo xtask fmu [--debug] [--no-build]`: build lyra-ffi and package
 //!   `target/fmu/LyraController.fmu` and `target/fmu/LyraPlant.fmu` (FMI 2.0), and the same two
-//!   as FMI 3.0 in `target/fmu/fmi3/`, and `target/fmu/LyraLoop.ssp` (the loop as an SSP 1.0
+//!   as FMI 3.0 in `target/fmu/fmi3/`, and `target/fmu/LyraLoop.ssp` and `LyraLoopEstimated.ssp` (the loop as an SSP 1.0
 //!   system of the two FMI 2.0 FMUs, `lyra_ffi::ssp`); `--library PATH` packages another build
 //!   of the library and `--out DIR` writes elsewhere; with `--no-build`,
 //!   package the library an earlier build left in `target/release` (or `target/debug`), such
@@ -217,16 +217,18 @@ fn fmu(options: &FmuOptions) -> Result<(), TaskError> {
             println!("{}", path.display());
         }
     }
-    let path = ssp(&out_dir)?;
-    println!("{}", path.display());
+    for system in lyra_ffi::ssp::systems() {
+        let path = ssp(&out_dir, &system)?;
+        println!("{}", path.display());
+    }
     Ok(())
 }
 
-/// `target/fmu/LyraLoop.ssp`: the loop's system structure (`lyra_ffi::ssp`) and the two FMI 2.0
-/// FMUs just written, under `resources/`. Written to a temporary name and renamed, as the FMUs.
-fn ssp(out_dir: &Path) -> Result<PathBuf, TaskError> {
-    let target = out_dir.join("LyraLoop.ssp");
-    let partial = out_dir.join(".LyraLoop.ssp.partial");
+/// `target/fmu/NAME.ssp`: a system structure (`lyra_ffi::ssp`) and the two FMI 2.0 FMUs just
+/// written, under `resources/`. Written to a temporary name and renamed, as the FMUs.
+fn ssp(out_dir: &Path, system: &lyra_ffi::ssp::System) -> Result<PathBuf, TaskError> {
+    let target = out_dir.join(format!("{}.ssp", system.name));
+    let partial = out_dir.join(format!(".{}.ssp.partial", system.name));
     let file = std::fs::File::create(&partial).map_err(io(&partial))?;
     let mut zip = zip::ZipWriter::new(file);
     let options = zip::write::SimpleFileOptions::default()
@@ -236,7 +238,7 @@ fn ssp(out_dir: &Path) -> Result<PathBuf, TaskError> {
         source,
     };
     zip.start_file("SystemStructure.ssd", options).map_err(z)?;
-    zip.write_all(lyra_ffi::ssp::system_structure().as_bytes())
+    zip.write_all(lyra_ffi::ssp::system_structure(system).as_bytes())
         .map_err(io(&partial))?;
     zip.add_directory("resources/", options).map_err(z)?;
     for fmu in Fmu::ALL {

@@ -236,8 +236,9 @@ pub fn model_description(fmu: Fmu) -> String {
     x.push_str("  </ModelVariables>\n  <ModelStructure>\n");
     // An output that is itself a continuous state (the plant's q, w, h) depends on that state
     // alone, with a constant partial derivative of 1: no input feeds it through, so a master
-    // coupling the plant to the controller sees no algebraic loop. Every other unknown keeps
-    // the default, a dependency on everything.
+    // coupling the plant to the controller sees no algebraic loop. The plant's other outputs
+    // (its sensors' samples, taken within a step) depend on no input either. Every other
+    // unknown keeps the default, a dependency on everything.
     let is_state = |i: usize| table.iter().any(|d| d.derivative_of == Some(i));
     let list = |x: &mut String, tag: &str, pick: &dyn Fn(&Variable) -> bool, own: bool| {
         let idx: Vec<usize> = table
@@ -251,6 +252,8 @@ pub fn model_description(fmu: Fmu) -> String {
             for i in idx {
                 let deps = if own && is_state(i) {
                     format!(" dependencies=\"{}\" dependenciesKind=\"constant\"", i + 1)
+                } else if own && n_states > 0 {
+                    " dependencies=\"\"".to_string()
                 } else {
                     String::new()
                 };

@@ -391,6 +391,11 @@ impl Instance {
         if let Err(s) = self.allow(function, INITIALIZATION) {
             return s;
         }
+        if self.fmu_type == FMI2_MODEL_EXCHANGE {
+            if let Some(m) = self.model.model_exchange_refusal() {
+                return self.fail(function, &m.to_string());
+            }
+        }
         if let Err(m) = self.model.initialise(self.start_time) {
             return self.fail(function, &m.to_string());
         }

@@ -139,15 +139,19 @@ pub fn model_description(fmu: Fmu) -> String {
     }
     x.push_str("  </ModelVariables>\n  <ModelStructure>\n");
     // As in FMI 2.0: an output that is a continuous state depends on that state alone, so a
-    // master coupling plant and controller sees no algebraic loop; other unknowns keep the
-    // default (dependence on everything).
+    // master coupling plant and controller sees no algebraic loop; the plant's other outputs
+    // (its sensors' samples) depend on no input; other unknowns keep the default (dependence
+    // on everything).
     let is_state = |a: &ArrayVariable| table.iter().any(|d| d.derivative_of == Some(a.first));
+    let has_states = table.iter().any(|d| d.derivative_of.is_some());
     for (k, a) in vars.iter().enumerate() {
         let v = &table[a.first];
         let vr = value_reference(k);
         if v.causality == Causality::Output {
             let deps = if is_state(a) {
                 format!(" dependencies=\"{vr}\" dependenciesKind=\"constant\"")
+            } else if has_states {
+                " dependencies=\"\"".to_string()
             } else {
                 String::new()
             };

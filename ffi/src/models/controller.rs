@@ -13,7 +13,11 @@ use lyra_controller::{
     Attitude, BodyState, MinimumTorque, Reference, ThreeAxisLaw, Unwinding, WheelArray,
 };
 use nalgebra::{Matrix3, Vector3};
+use onboard::Onboard;
+pub use onboard::OnboardState;
 use std::sync::OnceLock;
+
+mod onboard;
 
 /// The `law` parameter's choices.
 const LAW_KIND: Enumeration = Enumeration {
@@ -29,7 +33,7 @@ const LAW_KIND: Enumeration = Enumeration {
 pub fn table() -> &'static [Variable] {
     static TABLE: OnceLock<Vec<Variable>> = OnceLock::new();
     TABLE.get_or_init(|| {
-        TableBuilder::default()
+        let law = TableBuilder::default()
             .matrix("J", [[2.0, 0.0, 0.0], [0.0, 3.0, 0.0], [0.0, 0.0, 4.0]], "kg.m2", "inertia tensor, body axes")
             .enumeration("law", 0, LAW_KIND, "0 = quaternion (1.6), 1 = DCM (1.5), 2 = MRP (Basilisk mrpFeedback, controlLawType 1)")
             .scalar("k_q", 0.2, C::Parameter, Some("N.m"), "quaternion law attitude gain")
@@ -55,8 +59,8 @@ pub fn table() -> &'static [Variable] {
             .vector("hdot", &[0.0; 3], C::Output, Some("N.m"), "wheel momentum rate command, limits applied, body axes")
             .vector("m_ctrl", &[0.0; 3], C::Output, Some("N.m"), "control torque before the limits, body axes")
             .scalar("V", 0.0, C::Output, Some("kg.m2/s2"), "the law's Lyapunov function (an energy, J)")
-            .scalar("err_angle", 0.0, C::Output, Some("rad"), "principal angle of the attitude error")
-            .build()
+            .scalar("err_angle", 0.0, C::Output, Some("rad"), "principal angle of the attitude error");
+        onboard::variables(law).build()
     })
 }
 
@@ -118,6 +122,8 @@ fn slots() -> &'static Slots {
 pub struct ControllerModel {
     values: Vec<f64>,
     law: Option<(ThreeAxisLaw, WheelArray, Matrix3<f64>)>,
+    /// The estimator, from initialisation on, when `knowledge` is estimated.
+    onboard: Option<Onboard>,
 }
 
 impl Default for ControllerModel {
@@ -125,6 +131,7 @@ impl Default for ControllerModel {
         Self {
             values: start_values(table()),
             law: None,
+            onboard: None,
         }
     }
 }
@@ -208,8 +215,13 @@ impl Model for ControllerModel {
         &mut self.values
     }
 
-    fn initialise(&mut self, _start_time: f64) -> Result<(), ModelError> {
+    fn initialise(&mut self, start_time: f64) -> Result<(), ModelError> {
         self.law = Some(self.build()?);
+        self.onboard = if onboard::estimated(&self.values) {
+            Some(Onboard::new(&self.values, start_time)?)
+        } else {
+            None
+        };
         self.refresh_outputs()
     }
 
@@ -244,10 +256,28 @@ impl Model for ControllerModel {
         let reference = Attitude::from_scalar_first(qr).ok_or_else(|| {
             ModelError::out_of_domain("q_ref", format!("{qr:?}"), "has zero norm")
         })?;
-        let state = BodyState {
+        let truth = BodyState {
             attitude,
             w: v3(v, s.w),
             h: v3(v, s.h),
+        };
+        // On estimated knowledge the law samples the estimate. Before initialisation ends
+        // that is the estimator's start, from the parameters and inputs so far.
+        let started;
+        let onboard = match (&mut self.onboard, onboard::estimated(v)) {
+            (_, false) => None,
+            (Some(o), true) => {
+                o.take(v)?;
+                Some(&*o)
+            }
+            (None, true) => {
+                started = Onboard::new(v, 0.0)?;
+                Some(&started)
+            }
+        };
+        let state = match onboard {
+            Some(o) => o.seen(truth.h),
+            None => truth,
         };
         let r = Reference {
             attitude: reference,
@@ -274,6 +304,9 @@ impl Model for ControllerModel {
         v[s.m_ctrl..s.m_ctrl + 3].copy_from_slice(out.m_ctrl.as_slice());
         v[s.v] = out.lyapunov;
         v[s.err] = out.err_angle;
+        if let Some(o) = onboard {
+            o.write_outputs(v);
+        }
         Ok(())
     }
 
@@ -285,14 +318,19 @@ impl Model for ControllerModel {
     fn internal_state(&self) -> ModelState {
         ModelState::Controller {
             built: self.law.is_some(),
+            onboard: self.onboard.as_ref().map(Onboard::state),
         }
     }
 
     fn restore_internal_state(&mut self, state: &ModelState) -> Result<(), ModelError> {
-        let ModelState::Controller { built } = state else {
+        let ModelState::Controller { built, onboard } = state else {
             return Err(ModelError::State("the saved state is not a controller's"));
         };
         self.law = if *built { Some(self.build()?) } else { None };
+        self.onboard = match onboard {
+            Some(saved) => Some(Onboard::restore(&self.values, saved)?),
+            None => None,
+        };
         Ok(())
     }
 }

@@ -15,6 +15,8 @@ pub enum ModelState {
     Controller {
         /// The law is built.
         built: bool,
+        /// The estimator's start and the samples it took, on estimated knowledge.
+        onboard: Option<controller::OnboardState>,
     },
     /// The plant before initialisation ended: the Model Exchange states the master set.
     PlantIdle {
@@ -31,6 +33,13 @@ pub enum ModelState {
         wheel_momenta: [f64; 3],
         /// The Model Exchange states the master set.
         me_states: [f64; 10],
+    },
+    /// A plant with its sensors on: the plant's own state, and the sensors'.
+    Sensed {
+        /// The plant's state (analytic or Rapier).
+        plant: Box<ModelState>,
+        /// The sensors' draws, clock and samples in flight.
+        sensors: Box<plant::SensorsState>,
     },
     /// The Rapier plant: a deterministic function of its scene and the steps taken, so its
     /// start time and every step since, which a restore replays.
@@ -80,6 +89,11 @@ pub trait Model: Send {
     fn internal_state(&self) -> ModelState;
     /// Restore what [`Model::internal_state`] returned.
     fn restore_internal_state(&mut self, state: &ModelState) -> Result<(), ModelError>;
+    /// Why these parameters ask for what Model Exchange cannot give (None: nothing), checked
+    /// when a Model Exchange instance leaves initialisation.
+    fn model_exchange_refusal(&self) -> Option<ModelError> {
+        None
+    }
     /// Model Exchange: number of continuous states (0 for co-simulation only).
     fn continuous_states(&self) -> usize {
         0

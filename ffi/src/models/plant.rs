@@ -20,19 +20,23 @@
 //! torques, disturbance), and restoring it rebuilds the scene and replays them: the world comes
 //! back bit for bit, at the cost of re-running the steps.
 
-use super::{start_values, Model, ModelState, RapierStep};
+use super::{start_values, Model, ModelState};
 use crate::error::ModelError;
 use crate::variables::{index, Causality as C, Enumeration, TableBuilder, Variable};
-use lyra_controller::Attitude;
+use lyra_controller::{Attitude, BodyState};
 use lyra_plant::analytic::{pack, Integrator, RigidBody, StateVector};
 use lyra_plant::env::torque::ConstantTorque;
 use lyra_plant::integrate::DormandPrince;
-use lyra_plant::{AnyPlant, Plant, WheelCommand};
+use lyra_plant::{AnyPlant, Plant, PlantError, WheelCommand};
 use nalgebra::{Matrix3, Vector3};
 use scene::rapier_scene;
+use sensors::PlantSensors;
+pub use sensors::{defaults as sensor_defaults, SensorsState};
 use std::sync::OnceLock;
 
 mod scene;
+mod sensors;
+mod state;
 
 const Q0: [f64; 4] = [
     std::f64::consts::FRAC_1_SQRT_2,
@@ -82,7 +86,7 @@ const MOUNT_KIND: Enumeration = Enumeration {
 pub fn table() -> &'static [Variable] {
     static TABLE: OnceLock<Vec<Variable>> = OnceLock::new();
     TABLE.get_or_init(|| {
-        TableBuilder::default()
+        let plant = TableBuilder::default()
             .matrix("J", [[2.0, 0.0, 0.0], [0.0, 3.0, 0.0], [0.0, 0.0, 4.0]], "kg.m2", "inertia tensor with the wheels locked, body axes")
             .vector("q0", &Q0, C::Parameter, None, "initial attitude relative to inertial, scalar first (default 90 deg about (1,1,1))")
             .vector("w0", &[0.0; 3], C::Parameter, Some("rad/s"), "initial body rate, body axes")
@@ -120,8 +124,8 @@ pub fn table() -> &'static [Variable] {
                 b'q' => Some("1/s"),
                 b'w' => Some("rad/s2"),
                 _ => Some("N.m"),
-            })
-            .build()
+            });
+        sensors::variables(plant).build()
     })
 }
 
@@ -210,6 +214,8 @@ pub struct PlantModel {
     /// The Rapier plant's history since initialisation: its start time, and each step's
     /// length, `hdot` and `m_dist`.
     rapier_history: (f64, Vec<[f64; 7]>),
+    /// The gyro and star tracker, when `sensors` is on.
+    sensors: Option<PlantSensors>,
 }
 
 impl Default for PlantModel {
@@ -220,6 +226,7 @@ impl Default for PlantModel {
             me_states: StateVector::zeros(),
             rapier_history: (0.0, Vec::new()),
             body: None,
+            sensors: None,
         }
     }
 }
@@ -242,34 +249,49 @@ impl PlantModel {
         Ok(pack(&self.initial_attitude()?, &v3(v, s.w0), &v3(v, s.h0)))
     }
 
-    /// One co-simulation step of the Rapier plant, kept in its history (see the module's doc).
-    fn rapier_step(
+    /// Advance the plant by `h` seconds with `hdot` and `m_dist` held, and write its state to
+    /// the outputs; a Rapier plant keeps the step in its history (see the module's doc).
+    fn advance_held(
         &mut self,
         h: f64,
         hdot: Vector3<f64>,
         m_dist: Vector3<f64>,
-    ) -> Result<(), ModelError> {
-        let Some(AnyPlant::Rapier(r)) = self.plant.as_mut() else {
-            return Err(ModelError::Unavailable(
-                "the Rapier plant is not initialised",
-            ));
-        };
+    ) -> Result<(), PlantError> {
         let rates = [hdot.x, hdot.y, hdot.z];
-        r.advance(
-            h,
-            &WheelCommand {
-                hdot,
-                wheel_rates: &rates,
-            },
-            &ConstantTorque(m_dist),
-        )?;
-        let b = r.body_state();
-        let x = pack(&b.attitude, &b.w, &b.h);
-        self.rapier_history
-            .1
-            .push([h, hdot.x, hdot.y, hdot.z, m_dist.x, m_dist.y, m_dist.z]);
+        let cmd = WheelCommand {
+            hdot,
+            wheel_rates: &rates,
+        };
+        let x = match self.plant.as_mut() {
+            // `do_step` and the replay build the plant first.
+            None => return Ok(()),
+            Some(AnyPlant::Analytic(p)) => {
+                p.advance(h, &cmd, &ConstantTorque(m_dist))?;
+                *p.state_vector()
+            }
+            Some(AnyPlant::Rapier(r)) => {
+                r.advance(h, &cmd, &ConstantTorque(m_dist))?;
+                self.rapier_history
+                    .1
+                    .push([h, hdot.x, hdot.y, hdot.z, m_dist.x, m_dist.y, m_dist.z]);
+                let b = r.body_state();
+                pack(&b.attitude, &b.w, &b.h)
+            }
+        };
         self.write_outputs(&x);
         Ok(())
+    }
+
+    /// The true state the plant stands at.
+    fn truth(&self) -> BodyState {
+        match &self.plant {
+            Some(p) => p.body_state(),
+            None => BodyState {
+                attitude: Attitude::identity(),
+                w: Vector3::zeros(),
+                h: Vector3::zeros(),
+            },
+        }
     }
 
     /// The attitude `q0` names, normalised.
@@ -379,7 +401,18 @@ impl Model for PlantModel {
         self.me_states = pack(&attitude, &v3(v, s.w0), &h0);
         let x = self.me_states;
         self.write_outputs(&x);
+        let truth = plant.body_state();
         self.plant = Some(plant);
+        self.sensors = if sensors::enabled(table(), &self.values) {
+            Some(PlantSensors::new(
+                table(),
+                &mut self.values,
+                start_time,
+                &truth,
+            )?)
+        } else {
+            None
+        };
         Ok(())
     }
 
@@ -398,113 +431,66 @@ impl Model for PlantModel {
         Ok(())
     }
 
-    fn do_step(&mut self, _t: f64, h: f64) -> Result<(), ModelError> {
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), ModelError> {
         let s = slots();
         let hdot = v3(&self.values, s.hdot);
         let m_dist = v3(&self.values, s.m_dist);
-        let plant = match self.plant.as_mut() {
-            None => return Err(ModelError::Unavailable("the plant is not initialised")),
-            Some(AnyPlant::Rapier(_)) => return self.rapier_step(h, hdot, m_dist),
-            Some(AnyPlant::Analytic(plant)) => plant,
+        if self.plant.is_none() {
+            return Err(ModelError::Unavailable("the plant is not initialised"));
+        }
+        let Some(mut sensors) = self.sensors.take() else {
+            return Ok(self.advance_held(h, hdot, m_dist)?);
         };
-        let rates = [hdot.x, hdot.y, hdot.z];
-        plant.advance(
-            h,
-            &WheelCommand {
-                hdot,
-                wheel_rates: &rates,
-            },
-            &ConstantTorque(m_dist),
-        )?;
-        let x = *plant.state_vector();
-        self.write_outputs(&x);
-        Ok(())
+        let stepped = sensors.check_step(h).and_then(|_| {
+            sensors.step(
+                self,
+                t,
+                h,
+                &mut |m: &mut Self, dt| m.advance_held(dt, hdot, m_dist),
+                &|m: &Self| m.truth(),
+                &|m: &mut Self| &mut m.values,
+            )
+        });
+        self.sensors = Some(sensors);
+        stepped
     }
 
     fn internal_state(&self) -> ModelState {
-        let me_states: [f64; 10] = self.me_states.into();
-        match &self.plant {
-            Some(AnyPlant::Rapier(_)) => {
-                let (start, steps) = &self.rapier_history;
-                ModelState::Rapier {
-                    start: *start,
-                    steps: steps
-                        .iter()
-                        .map(|s| RapierStep {
-                            duration: s[0],
-                            hdot: [s[1], s[2], s[3]],
-                            m_dist: [s[4], s[5], s[6]],
-                        })
-                        .collect(),
-                }
-            }
-            Some(AnyPlant::Analytic(p)) => {
-                let mut wheel_momenta = [0.0; 3];
-                for (to, h) in wheel_momenta.iter_mut().zip(p.wheel_momenta()) {
-                    *to = *h;
-                }
-                ModelState::Analytic {
-                    time: p.time(),
-                    x: (*p.state_vector()).into(),
-                    wheel_momenta,
-                    me_states,
-                }
-            }
-            None => ModelState::PlantIdle { me_states },
-        }
+        sensors::with_sensors(
+            self.plant_state(),
+            self.sensors.as_ref().map(PlantSensors::state),
+        )
     }
 
     fn restore_internal_state(&mut self, state: &ModelState) -> Result<(), ModelError> {
-        match state {
-            ModelState::Analytic {
-                time,
-                x,
-                wheel_momenta,
-                me_states,
-            } => {
-                self.initialise(*time)?;
-                let x = StateVector::from_column_slice(x);
-                let Some(AnyPlant::Analytic(p)) = self.plant.as_mut() else {
-                    return Err(ModelError::State(
-                        "the saved state is the analytic plant's, and plant is not 0",
-                    ));
-                };
-                p.restore(*time, &x, wheel_momenta);
-                self.me_states = StateVector::from_column_slice(me_states);
-                Ok(())
+        let ModelState::Sensed { plant, sensors } = state else {
+            self.restore_plant(state)?;
+            if self.sensors.is_some() {
+                return Err(ModelError::State(
+                    "the saved state has no sensors, and sensors is on",
+                ));
             }
-            ModelState::PlantIdle { me_states } => {
-                self.plant = None;
-                self.me_states = StateVector::from_column_slice(me_states);
-                Ok(())
-            }
-            ModelState::Rapier { start, steps } => {
-                self.initialise(*start)?;
-                if !matches!(self.plant, Some(AnyPlant::Rapier(_))) {
-                    return Err(ModelError::State(
-                        "the saved state is a Rapier plant's, and plant is not 1",
-                    ));
-                }
-                for step in steps {
-                    self.rapier_step(
-                        step.duration,
-                        Vector3::from(step.hdot),
-                        Vector3::from(step.m_dist),
-                    )?;
-                    let replayed = self.plant.as_ref().map_or(0, |p| p.integration_steps());
-                    if replayed > MAX_REPLAY_STEPS {
-                        return Err(ModelError::State(
-                            "the saved Rapier state is more than 10^6 Rapier steps from its \
-                             start, too long to replay within one call",
-                        ));
-                    }
-                }
-                Ok(())
-            }
-            ModelState::Controller { .. } => {
-                Err(ModelError::State("the saved state is not a plant's"))
-            }
+            return Ok(());
+        };
+        self.restore_plant(plant)?;
+        match self.sensors.as_mut() {
+            Some(s) => s.restore(sensors),
+            None => Err(ModelError::State(
+                "the saved state has sensors, and sensors is off",
+            )),
         }
+    }
+
+    /// The sensors sample at instants of their own within each communication step, which a
+    /// Model Exchange master's integrator does not give.
+    fn model_exchange_refusal(&self) -> Option<ModelError> {
+        sensors::enabled(table(), &self.values).then(|| {
+            ModelError::out_of_domain(
+                "sensors",
+                1,
+                "needs co-simulation: the gyro and tracker sample at their own instants within each step",
+            )
+        })
     }
 
     fn continuous_states(&self) -> usize {

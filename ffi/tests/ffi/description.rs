@@ -113,7 +113,12 @@ fn packed_access_equals_the_plain_form_for_every_variable_kind_and_phase() {
 /// `ssd:Units`, once, with the base-unit exponents the model descriptions give it.
 #[test]
 fn the_system_structure_defines_every_unit_it_references() {
-    let ssd = lyra_ffi::ssp::system_structure();
+    for system in lyra_ffi::ssp::systems() {
+        units_defined(&lyra_ffi::ssp::system_structure(&system));
+    }
+}
+
+fn units_defined(ssd: &str) {
     let referenced: std::collections::BTreeSet<&str> = ssd
         .lines()
         .filter(|l| l.contains("<ssd:Connector "))
@@ -147,7 +152,7 @@ fn the_system_structure_defines_every_unit_it_references() {
     };
     let controller = lyra_ffi::fmi2::description::model_description(Fmu::Controller);
     for unit in &referenced {
-        let here = exponents(&ssd, &format!("<ssc:Unit name=\"{unit}\""), "<ssc:BaseUnit");
+        let here = exponents(ssd, &format!("<ssc:Unit name=\"{unit}\""), "<ssc:BaseUnit");
         let there = exponents(&controller, &format!("<Unit name=\"{unit}\""), "<BaseUnit");
         assert!(!here.is_empty(), "{unit}");
         assert_eq!(here, there, "{unit}");

@@ -211,9 +211,10 @@ fn dlopened_fmus_close_the_loop_like_lyra_run() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// ModelStructure tells a master what feeds through: the plant's outputs are its states and
-/// depend on nothing else (no input reaches them within a step), so a plant–controller loop has
-/// no algebraic loop; the controller's outputs keep the default, a dependency on every input.
+/// ModelStructure tells a master what feeds through: the plant's outputs are its states, which
+/// depend on nothing else, and its sensors' samples, which depend on nothing the master sets (no
+/// input reaches them within a step), so a plant–controller loop has no algebraic loop; the
+/// controller's outputs keep the default, a dependency on every input.
 #[test]
 fn model_structure_declares_the_plant_free_of_feedthrough() {
     for fmu in Fmu::ALL {
@@ -235,7 +236,17 @@ fn model_structure_declares_the_plant_free_of_feedthrough() {
                 .split('"')
                 .next()
                 .unwrap();
+            let sensed = ["gyro", "st_"].iter().any(|p| {
+                let name = lyra_ffi::fmi2::Fmu::Plant.table()[index.parse::<usize>().unwrap() - 1]
+                    .name
+                    .as_str();
+                name.starts_with(p)
+            });
             match fmu {
+                Fmu::Plant if sensed => assert!(
+                    u.contains("dependencies=\"\""),
+                    "{u}: a sensor output depends on no input"
+                ),
                 Fmu::Plant => assert!(
                     u.contains(&format!("dependencies=\"{index}\"")),
                     "{u}: a plant output must depend on its own state only"

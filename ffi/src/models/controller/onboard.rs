@@ -1,0 +1,442 @@
+//! The controller FMU's estimated knowledge: the flight computer's estimator
+//! (`lyra_controller::estimator`, the MEKF with the tracker samples in flight) fed from the
+//! plant FMU's sensor outputs, the estimator `lyra run` flies.
+//!
+//! A sample is taken once, when its time is new: a tracker sample when `st_arrival` passes the
+//! last one taken, then a gyro sample when `gyro_t` does (the estimator takes every tracker
+//! sample that has arrived at the gyro sample at or after its arrival). A time that goes back
+//! is refused.
+//!
+//! FMU states: the filter is a deterministic function of its start and the samples it took,
+//! so its FMU state is those, and restoring it rebuilds the filter and gives them again.
+
+use crate::error::ModelError;
+use crate::variables::{index, Causality as C, Enumeration, TableBuilder};
+use lyra_controller::clock::same_time;
+use lyra_controller::estimator::{Estimator, TrackerSample, KEPT_INTERVALS};
+use lyra_controller::mekf::{Estimate, GyroNoise, Mekf};
+use lyra_controller::{Attitude, BodyState};
+use nalgebra::{Matrix3, Vector3};
+use std::sync::OnceLock;
+
+/// The `knowledge` parameter's choices.
+const KNOWLEDGE_KIND: Enumeration = Enumeration {
+    type_name: "Knowledge",
+    items: &[
+        ("truth", "the law samples the inputs q and w"),
+        (
+            "estimated",
+            "the law samples the MEKF's estimate, fed by the gyro and star-tracker inputs",
+        ),
+    ],
+};
+
+const DEG: f64 = std::f64::consts::PI / 180.0;
+
+/// The estimator's variables, appended to the controller's table. The gyro's noise defaults
+/// are the plant FMU's gyro's.
+pub(super) fn variables(b: TableBuilder) -> TableBuilder {
+    use crate::models::plant::sensor_defaults::{GYRO_ARW, GYRO_RRW};
+    b.enumeration(
+        "knowledge",
+        0,
+        KNOWLEDGE_KIND,
+        "0 = truth (q, w), 1 = estimated (the MEKF on the gyro and star-tracker inputs)",
+    )
+    .scalar(
+        "gyro_arw",
+        GYRO_ARW,
+        C::Parameter,
+        None,
+        "the filter's gyro angle random walk, rad/s^0.5",
+    )
+    .scalar(
+        "gyro_rrw",
+        GYRO_RRW,
+        C::Parameter,
+        None,
+        "the filter's gyro rate random walk, rad/s^1.5",
+    )
+    .scalar(
+        "attitude_sigma0",
+        0.5 * DEG,
+        C::Parameter,
+        Some("rad"),
+        "1 sigma of the initial attitude estimate, each axis",
+    )
+    .scalar(
+        "bias_sigma0",
+        2.0 * DEG / 3600.0,
+        C::Parameter,
+        Some("rad/s"),
+        "1 sigma of the initial bias estimate (zero), each axis",
+    )
+    .vector(
+        "q_est0",
+        &[1.0, 0.0, 0.0, 0.0],
+        C::Parameter,
+        None,
+        "the initial attitude estimate relative to inertial, scalar first",
+    )
+    .vector(
+        "gyro",
+        &[0.0; 3],
+        C::Input,
+        Some("rad/s"),
+        "the last gyro sample, body axes",
+    )
+    .scalar(
+        "gyro_t",
+        0.0,
+        C::Input,
+        Some("s"),
+        "the last gyro sample's time",
+    )
+    .scalar(
+        "st_valid",
+        0.0,
+        C::Input,
+        None,
+        "1 when the last tracker sample saw stars",
+    )
+    .vector(
+        "st_q",
+        &[1.0, 0.0, 0.0, 0.0],
+        C::Input,
+        None,
+        "the attitude the last tracker sample reports, scalar first",
+    )
+    .scalar(
+        "st_epoch",
+        0.0,
+        C::Input,
+        Some("s"),
+        "the time the last tracker sample describes",
+    )
+    .scalar(
+        "st_arrival",
+        0.0,
+        C::Input,
+        Some("s"),
+        "when the last tracker sample arrived",
+    )
+    .vector(
+        "st_R",
+        &[0.0; 9],
+        C::Input,
+        None,
+        "the tracker's noise covariance in body axes, row-major, rad^2",
+    )
+    .vector(
+        "q_est",
+        &[1.0, 0.0, 0.0, 0.0],
+        C::Output,
+        None,
+        "the attitude the law sampled on, relative to inertial, scalar first",
+    )
+    .vector(
+        "bias_est",
+        &[0.0; 3],
+        C::Output,
+        Some("rad/s"),
+        "the estimated gyro bias, body axes",
+    )
+    .vector(
+        "est_sigma",
+        &[0.0; 3],
+        C::Output,
+        Some("rad"),
+        "1 sigma of the attitude estimate, body axes",
+    )
+}
+
+struct Slots {
+    knowledge: usize,
+    gyro_arw: usize,
+    gyro_rrw: usize,
+    attitude_sigma0: usize,
+    bias_sigma0: usize,
+    q_est0: usize,
+    gyro: usize,
+    gyro_t: usize,
+    st_valid: usize,
+    st_q: usize,
+    st_epoch: usize,
+    st_arrival: usize,
+    st_r: usize,
+    q_est: usize,
+    bias_est: usize,
+    est_sigma: usize,
+}
+
+fn slots() -> &'static Slots {
+    static SLOTS: OnceLock<Slots> = OnceLock::new();
+    SLOTS.get_or_init(|| {
+        let t = super::table();
+        Slots {
+            knowledge: index(t, "knowledge"),
+            gyro_arw: index(t, "gyro_arw"),
+            gyro_rrw: index(t, "gyro_rrw"),
+            attitude_sigma0: index(t, "attitude_sigma0"),
+            bias_sigma0: index(t, "bias_sigma0"),
+            q_est0: index(t, "q_est0[1]"),
+            gyro: index(t, "gyro[1]"),
+            gyro_t: index(t, "gyro_t"),
+            st_valid: index(t, "st_valid"),
+            st_q: index(t, "st_q[1]"),
+            st_epoch: index(t, "st_epoch"),
+            st_arrival: index(t, "st_arrival"),
+            st_r: index(t, "st_R[1]"),
+            q_est: index(t, "q_est[1]"),
+            bias_est: index(t, "bias_est[1]"),
+            est_sigma: index(t, "est_sigma[1]"),
+        }
+    })
+}
+
+fn v3(v: &[f64], at: usize) -> Vector3<f64> {
+    Vector3::new(v[at], v[at + 1], v[at + 2])
+}
+
+/// True when `knowledge` is estimated.
+pub(super) fn estimated(v: &[f64]) -> bool {
+    v[slots().knowledge] == 1.0
+}
+
+/// Where the estimator started: its time, attitude and first gyro reading.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Start {
+    /// Its time, s.
+    pub t: f64,
+    /// The initial estimate, scalar first.
+    pub q: [f64; 4],
+    /// The gyro reading it held, rad/s.
+    pub reading: [f64; 3],
+    /// The gyro and tracker times it stood at.
+    pub stamps: [f64; 2],
+}
+
+/// One sample the estimator took.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum Taken {
+    /// A gyro sample: its time and reading (rad/s).
+    Gyro(f64, [f64; 3]),
+    /// A tracker sample: its epoch, arrival, attitude (None: blinded) and covariance.
+    Tracker {
+        /// Its epoch, s.
+        epoch: f64,
+        /// Its arrival, s.
+        arrival: f64,
+        /// What it saw, scalar first.
+        q: Option<[f64; 4]>,
+        /// Its covariance, body axes, row-major, rad².
+        r: [f64; 9],
+    },
+}
+
+/// What an FMU state keeps of the estimator.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct OnboardState {
+    /// Where it started.
+    pub start: Start,
+    /// Every sample it took since, in order.
+    pub taken: Vec<Taken>,
+}
+
+/// The controller's estimator and what it has taken.
+pub(super) struct Onboard {
+    estimator: Estimator<KEPT_INTERVALS>,
+    last_gyro: f64,
+    last_arrival: f64,
+    saved: OnboardState,
+}
+
+fn attitude(name: &'static str, q: [f64; 4]) -> Result<Attitude, ModelError> {
+    Attitude::from_scalar_first(q)
+        .ok_or_else(|| ModelError::out_of_domain(name, format!("{q:?}"), "has zero norm"))
+}
+
+impl Onboard {
+    /// The estimator of the parameters in `v`, starting at `t` from `q_est0` with the gyro
+    /// and tracker inputs as they stand.
+    pub fn new(v: &[f64], t: f64) -> Result<Self, ModelError> {
+        let s = slots();
+        let q = [
+            v[s.q_est0],
+            v[s.q_est0 + 1],
+            v[s.q_est0 + 2],
+            v[s.q_est0 + 3],
+        ];
+        let reading = v3(v, s.gyro);
+        Self::from_start(
+            v,
+            Start {
+                t,
+                q,
+                reading: [reading.x, reading.y, reading.z],
+                stamps: [v[s.gyro_t], v[s.st_arrival]],
+            },
+        )
+    }
+
+    fn from_start(v: &[f64], start: Start) -> Result<Self, ModelError> {
+        let s = slots();
+        let positive = |name: &'static str, x: f64, zero_ok: bool| {
+            if x.is_finite() && (x > 0.0 || zero_ok && x == 0.0) {
+                Ok(x)
+            } else {
+                Err(ModelError::out_of_domain(name, x, "must be positive"))
+            }
+        };
+        let noise = GyroNoise {
+            arw: positive("gyro_arw", v[s.gyro_arw], true)?,
+            rrw: positive("gyro_rrw", v[s.gyro_rrw], true)?,
+        };
+        let covariance = Mekf::<KEPT_INTERVALS>::diagonal_covariance(
+            positive("attitude_sigma0", v[s.attitude_sigma0], false)?,
+            positive("bias_sigma0", v[s.bias_sigma0], false)?,
+        );
+        let estimate = Estimate {
+            t: start.t,
+            attitude: attitude("q_est0", start.q)?,
+            bias: Vector3::zeros(),
+            covariance,
+        };
+        let filter = Mekf::new(noise, estimate).map_err(|_| {
+            ModelError::out_of_domain(
+                "attitude_sigma0",
+                v[s.attitude_sigma0],
+                "gives the filter no valid start",
+            )
+        })?;
+        Ok(Self {
+            estimator: Estimator::new(filter, Vector3::from(start.reading)),
+            last_gyro: start.stamps[0],
+            last_arrival: start.stamps[1],
+            saved: OnboardState {
+                start,
+                taken: Vec::new(),
+            },
+        })
+    }
+
+    /// Take the samples in `v` that are new. Until the estimator has taken one, the gyro
+    /// reading it holds is the input as it stands: the reading at the start, which a master
+    /// may set after initialisation.
+    pub fn take(&mut self, v: &[f64]) -> Result<(), ModelError> {
+        let s = slots();
+        let input = v3(v, s.gyro);
+        if self.saved.taken.is_empty() && Vector3::from(self.saved.start.reading) != input {
+            let start = Start {
+                reading: [input.x, input.y, input.z],
+                ..self.saved.start
+            };
+            *self = Self::from_start(v, start)?;
+        }
+        let arrival = v[s.st_arrival];
+        if arrival < self.last_arrival && !same_time(arrival, self.last_arrival) {
+            return Err(ModelError::out_of_domain(
+                "st_arrival",
+                arrival,
+                "is before the last tracker sample taken",
+            ));
+        }
+        if arrival > self.last_arrival && !same_time(arrival, self.last_arrival) {
+            let q = [v[s.st_q], v[s.st_q + 1], v[s.st_q + 2], v[s.st_q + 3]];
+            let seen = (v[s.st_valid] != 0.0).then_some(q);
+            let mut r = [0.0; 9];
+            r.copy_from_slice(&v[s.st_r..s.st_r + 9]);
+            self.apply(Taken::Tracker {
+                epoch: v[s.st_epoch],
+                arrival,
+                q: seen,
+                r,
+            })?;
+        }
+        let t = v[s.gyro_t];
+        if t < self.last_gyro && !same_time(t, self.last_gyro) {
+            return Err(ModelError::out_of_domain(
+                "gyro_t",
+                t,
+                "is before the last gyro sample taken",
+            ));
+        }
+        if t > self.last_gyro && !same_time(t, self.last_gyro) {
+            let g = v3(v, s.gyro);
+            self.apply(Taken::Gyro(t, [g.x, g.y, g.z]))?;
+        }
+        Ok(())
+    }
+
+    fn apply(&mut self, sample: Taken) -> Result<(), ModelError> {
+        match sample {
+            Taken::Gyro(t, reading) => {
+                self.estimator
+                    .gyro_sample(t, Vector3::from(reading), |_| {});
+                self.last_gyro = t;
+            }
+            Taken::Tracker {
+                epoch,
+                arrival,
+                q,
+                r,
+            } => {
+                let attitude = match q {
+                    Some(q) => Some(attitude("st_q", q)?),
+                    None => None,
+                };
+                let covariance = Matrix3::from_row_slice(&r);
+                self.estimator
+                    .receive(TrackerSample {
+                        tracker: 0,
+                        epoch,
+                        arrival,
+                        attitude,
+                        covariance,
+                    })
+                    .map_err(|e| ModelError::out_of_domain("st_epoch", epoch, refusal(&e)))?;
+                self.last_arrival = arrival;
+            }
+        }
+        self.saved.taken.push(sample);
+        Ok(())
+    }
+
+    /// What the law samples on, the wheels' momentum being `h`.
+    pub fn seen(&self, h: Vector3<f64>) -> BodyState {
+        self.estimator.seen(h)
+    }
+
+    /// Write the estimate's outputs into `v`.
+    pub fn write_outputs(&self, v: &mut [f64]) {
+        let s = slots();
+        let e = self.estimator.estimate();
+        v[s.q_est..s.q_est + 4].copy_from_slice(&e.attitude.scalar_first());
+        v[s.bias_est..s.bias_est + 3].copy_from_slice(e.bias.as_slice());
+        v[s.est_sigma..s.est_sigma + 3].copy_from_slice(e.attitude_sigma().as_slice());
+    }
+
+    /// What an FMU state keeps.
+    pub fn state(&self) -> OnboardState {
+        self.saved.clone()
+    }
+
+    /// The estimator of the parameters in `v` brought back to `state` by taking its samples
+    /// again.
+    pub fn restore(v: &[f64], state: &OnboardState) -> Result<Self, ModelError> {
+        let mut onboard = Self::from_start(v, state.start)?;
+        for sample in &state.taken {
+            onboard.apply(*sample)?;
+        }
+        Ok(onboard)
+    }
+}
+
+fn refusal(e: &lyra_controller::estimator::EstimatorError) -> &'static str {
+    use lyra_controller::estimator::EstimatorError;
+    match e {
+        EstimatorError::Full => "is one sample too many in flight (the estimator's queue is full)",
+        EstimatorError::Arrival { .. } => "is after the sample's arrival st_arrival",
+        EstimatorError::Filter(_) => "was refused by the filter",
+    }
+}
