@@ -2,8 +2,9 @@
 //!
 //! - `cargo xtask fmu [--debug] [--no-build]`: build lyra-ffi and package
 //!   `target/fmu/LyraController.fmu` and `target/fmu/LyraPlant.fmu` (FMI 2.0), and the same two
-//!   as FMI 3.0 in `target/fmu/fmi3/`, and `target/fmu/LyraLoop.ssp` and `LyraLoopEstimated.ssp` (the loop as an SSP 1.0
-//!   system of the two FMI 2.0 FMUs, `lyra_ffi::ssp`); `--library PATH` packages another build
+//!   as FMI 3.0 in `target/fmu/fmi3/`, and `target/fmu/LyraLoop.ssp` and
+//!   `target/fmu/LyraLoopEstimated.ssp` (the loop as SSP 1.0 systems of the two FMI 2.0 FMUs,
+//!   on truth and on estimated knowledge, `lyra_ffi::ssp`); `--library PATH` packages another build
 //!   of the library and `--out DIR` writes elsewhere; with `--no-build`,
 //!   package the library an earlier build left in `target/release` (or `target/debug`), such
 //!   as the test command's one workspace build;
