@@ -75,10 +75,10 @@ def container(fmus, connections, parameters, directory):
     return filename
 
 
-def loop_gap(fmu):
-    """The largest difference between the container's plant state and `lyra run fmu_loop.toml`
-    over its 6001 samples."""
-    rows = lyra_run("fmu_loop.toml")
+def loop_gap(fmu, scenario="fmu_loop.toml"):
+    """The largest difference between the container's plant state and `lyra run` of
+    `scenario` over its 6001 samples."""
+    rows = lyra_run(scenario)
     result = simulate_fmu(fmu, stop_time=600.0, output_interval=0.1, output=STATE)
     assert len(result) == len(rows) == 6001
     # The loop did something: the slew from 90° ends near the reference.

@@ -144,11 +144,14 @@ def test_ssp_components_stepped_in_connection_order_reproduce_their_scenario(ssp
         fmu.freeInstance()
 
 
-def test_fmpys_container_master_runs_the_ssp_system(ssd, tmp_path):
+@pytest.mark.parametrize("ssp, scenario", [(SSP, "fmu_loop.toml"), (SSP_ESTIMATED, "fmu_loop_estimated.toml")])
+def test_fmpys_container_master_runs_the_ssp_system(ssp, scenario, tmp_path):
     """The system of the SSP run by a third-party master: fmpy's container FMU, built from the
     SSP alone (its components' FMUs, its connections in their order, its parameter bindings),
-    simulated by fmpy, reproduces fmu_loop.toml."""
-    unzipped = pathlib.Path(extract(str(SSP)))
+    simulated by fmpy, reproduces the SSP's scenario: on the estimated system, the plant's
+    sensors and the controller's MEKF included."""
+    ssd = read(ssp)
+    unzipped = pathlib.Path(extract(str(ssp)))
     fmus = {c.name: unzipped / c.source for c in ssd.system.elements}
     connections = [(c.startElement, c.startConnector, c.endElement, c.endConnector) for c in ssd.system.connections]
     enumerations = {}
@@ -164,13 +167,13 @@ def test_fmpys_container_master_runs_the_ssp_system(ssd, tmp_path):
                     items = enumerations[c.name].get(p.name)
                     parameters.append((c.name, p.name, items[p.value] if items else p.value))
     assert len(parameters) > 20
-    gap = loop_gap(container(fmus, connections, parameters, tmp_path))
+    gap = loop_gap(container(fmus, connections, parameters, tmp_path), scenario)
     assert gap <= 1e-9, gap
     # The bindings reach the components: the same system with the controller's k_q doubled
     # flies another slew.
     changed = [(c, n, 2 * float(v) if (c, n) == ("controller", "k_q") else v) for c, n, v in parameters]
     (tmp_path / "changed").mkdir()
-    assert loop_gap(container(fmus, connections, changed, tmp_path / "changed")) > 1e-3
+    assert loop_gap(container(fmus, connections, changed, tmp_path / "changed"), scenario) > 1e-3
 
 
 def test_fmpys_jacobi_ssp_master_cannot_run_the_loop():

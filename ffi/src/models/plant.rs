@@ -419,6 +419,17 @@ impl Model for PlantModel {
     /// The state derivatives `der(…)` at the current outputs and inputs.
     fn refresh_outputs(&mut self) -> Result<(), ModelError> {
         if self.plant.is_none() {
+            // Before initialisation ends the sensors' outputs are their first samples, from
+            // the parameters so far (the gyro's reading of w0 is a draw of its seed's stream):
+            // a master may hand them to the controller in initialization mode.
+            if sensors::enabled(table(), &self.values) {
+                let truth = BodyState {
+                    attitude: self.initial_attitude()?,
+                    w: v3(&self.values, slots().w0),
+                    h: v3(&self.values, slots().h0),
+                };
+                PlantSensors::new(table(), &mut self.values, 0.0, &truth)?;
+            }
             return Ok(());
         }
         let s = slots();
