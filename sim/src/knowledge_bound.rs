@@ -17,7 +17,9 @@
 //!   0.27 % (all of it about one axis);
 //! - a tracker that has any exclusion can be blinded at any time, so it is counted as blinded
 //!   for the whole run: the outage is the run's length, and δ then grows with the gyro's
-//!   noise and the bias uncertainty as the filter's propagation does.
+//!   noise and the bias uncertainty as the filter's propagation does; unless the plan keeps
+//!   its exclusions clear (a keep-out slew plans them as zones of the slewed axis,
+//!   `scenario::tracker_zones`), when it is counted as working all run.
 
 use crate::sensors::{GyroSpec, SensorError, StarTracker, StarTrackerSpec, KEPT_INTERVALS};
 use lyra_controller::mekf::{Estimate, GyroNoise, Mekf, MekfError};
@@ -48,6 +50,8 @@ pub struct Sensors<'a> {
     pub attitude_sigma: f64,
     /// 1σ of the initial bias error, rad/s, each axis.
     pub bias_sigma: f64,
+    /// The trackers (by index) whose exclusions the plan keeps clear all run.
+    pub kept_clear: &'a [usize],
 }
 
 /// δ and what it rests on (`knowledge_bound` in `summary.json`).
@@ -57,9 +61,12 @@ pub struct DerivedBound {
     pub delta_rad: f64,
     /// When tr P_θθ was largest, s.
     pub worst_t_s: f64,
-    /// The trackers counted (those without exclusions), by index from 0.
+    /// The trackers counted (those without exclusions, or kept clear of them), by index
+    /// from 0.
     pub trackers_counted: Vec<usize>,
-    /// The trackers counted as blinded all run (those with an exclusion).
+    /// Of those, the trackers whose exclusions the plan keeps clear.
+    pub trackers_kept_clear: Vec<usize>,
+    /// The trackers counted as blinded all run (those with an exclusion not kept clear).
     pub trackers_blinded: Vec<usize>,
     /// The filter's steady state: its last whole tracker cycle, periodic once converged (None:
     /// no tracker counted).
@@ -99,7 +106,7 @@ pub fn derived_bound(spec: &Sensors, duration: f64) -> Result<DerivedBound, Boun
     // (rate, latency, R in body axes) of each tracker counted.
     let mut trackers: Vec<(f64, f64, Matrix3<f64>)> = Vec::new();
     for (i, t) in spec.trackers.iter().enumerate() {
-        if t.exclusions.is_empty() {
+        if t.exclusions.is_empty() || spec.kept_clear.contains(&i) {
             let tracker = StarTracker::new(t.clone(), Xoshiro256PlusPlus::seed_from_u64(0))?;
             trackers.push((t.rate_hz, t.latency, tracker.covariance()));
             counted.push(i);
@@ -171,6 +178,11 @@ pub fn derived_bound(spec: &Sensors, duration: f64) -> Result<DerivedBound, Boun
     Ok(DerivedBound {
         delta_rad: 3.0 * worst.sqrt(),
         worst_t_s: worst_t,
+        trackers_kept_clear: counted
+            .iter()
+            .copied()
+            .filter(|i| spec.kept_clear.contains(i))
+            .collect(),
         trackers_counted: counted,
         trackers_blinded: blinded,
         steady,

@@ -20,6 +20,7 @@ mod reference;
 mod slew;
 mod spacecraft;
 mod sun;
+pub mod tracker_zones;
 
 pub use attitude::{polar_deg, shortest_turn};
 pub use disturbance::{read_torque_table, TableError};
@@ -288,6 +289,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
             Some(file) => Some(sun::sun_model(loc, file)?),
             None => None,
         },
+        zones: slew::zone_directions(raw.keepout.as_ref()),
     };
     let knowledge = knowledge::knowledge(loc, &files, control_period)?;
     // With estimated knowledge, the estimator's covariance over the run (knowledge_bound::derived_bound):
@@ -301,6 +303,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
                     trackers: &k.trackers,
                     attitude_sigma: k.attitude_sigma,
                     bias_sigma: k.bias_sigma,
+                    kept_clear: &[],
                 },
                 duration,
             )
@@ -325,7 +328,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
             craft,
             duration,
             base,
-            derived.as_ref(),
+            knowledge.as_ref().zip(derived.as_ref()),
         )?,
         (None, None) => return Err(loc.error(
             "reference",

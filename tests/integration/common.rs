@@ -127,8 +127,12 @@ pub fn csv_columns(path: &std::path::Path) -> std::collections::HashMap<String, 
 /// 0.02°/h/√h RRW: σ0² + σ_b² t² + σ_v² t + σ_u² t³/3 (mekf.rs: the discrete Q is the
 /// continuous model's).
 pub fn propagated_variance(s0: f64, t: f64) -> f64 {
+    propagated_variance_with(s0, 2.0 * std::f64::consts::PI / 180.0 / 3600.0, t)
+}
+
+/// [`propagated_variance`] for a bias prior of σ_b = `sb` (rad/s).
+pub fn propagated_variance_with(s0: f64, sb: f64, t: f64) -> f64 {
     let deg = std::f64::consts::PI / 180.0;
-    let sb = 2.0 * deg / 3600.0;
     let (sv, su) = (0.005 * deg / 60.0, 0.02 * deg / 3600.0 / 60.0);
     s0 * s0 + sb * sb * t * t + sv * sv * t + su * su * t.powi(3) / 3.0
 }

@@ -38,4 +38,5 @@ mod plots;
 mod rapier;
 mod route;
 mod streaming;
+mod tracker_zones;
 mod wheels;

@@ -85,6 +85,24 @@ impl SunModel {
         self.ecliptic(t).2
     }
 
+    /// A bound on how fast the Sun's direction turns, rad/s: the angle it moves in any
+    /// interval of length T is at most `max_rate() · T`. Uniform: its rate. Ephemeris: the
+    /// direction moves along the ecliptic at dλ/dt, which the model's terms bound by
+    /// 0.9856474 + (1.915 + 2·0.020)·0.9856003·π/180 °/day (the mean motion and the equation
+    /// of centre's derivative at its largest), plus the obliquity's drift, 4e-7 °/day, which
+    /// turns the direction by no more than it changes.
+    pub fn max_rate(&self) -> f64 {
+        match *self {
+            Self::Uniform { rate, .. } => rate.abs(),
+            Self::Ephemeris { .. } => {
+                let deg_per_day = 0.985_647_4
+                    + (1.915 + 2.0 * 0.020) * 0.985_600_3_f64.to_radians()
+                    + 0.000_000_4;
+                deg_per_day.to_radians() / 86_400.0
+            }
+        }
+    }
+
     /// ω_sun, rad/s, inertial axes: `d r_s/dt = ω_sun × r_s` (the component along r_s is zero).
     pub fn rate(&self, t: f64) -> Vector3<f64> {
         match *self {
@@ -112,6 +130,30 @@ pub fn in_shadow(position: &Vector3<f64>, sun: &Unit<Vector3<f64>>) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The bound holds over a year of hours and is tight: the largest hourly turn of the
+    /// ephemeris's Sun comes within 0.1 % of it (near perihelion).
+    #[test]
+    fn the_suns_rate_bound_holds_and_is_tight() {
+        for sun in [
+            SunModel::Ephemeris { epoch_jd: J2000_JD },
+            SunModel::uniform(0.3),
+        ] {
+            let bound = sun.max_rate();
+            let mut largest: f64 = 0.0;
+            for k in 0..(366 * 24) {
+                let (a, b) = (
+                    sun.direction(k as f64 * 3600.0),
+                    sun.direction((k + 1) as f64 * 3600.0),
+                );
+                let turned = a.cross(&b).norm().atan2(a.dot(&b)) / 3600.0;
+                // (The uniform Sun turns at exactly its bound: rounding of the angle aside.)
+                assert!(turned <= bound * (1.0 + 1e-9), "{turned} > {bound}");
+                largest = largest.max(turned);
+            }
+            assert!(largest > 0.999 * bound, "{largest} against {bound}");
+        }
+    }
 
     fn longitude_deg(s: &SunModel, t: f64) -> f64 {
         s.ecliptic(t).0.to_degrees().rem_euclid(360.0)

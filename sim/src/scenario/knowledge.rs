@@ -83,6 +83,8 @@ pub(super) struct KnowledgeFiles<'a> {
     pub estimator: Option<&'a EstimatorFile>,
     /// The `[sun]` model, for exclusions of `body = "sun"`.
     pub sun: Option<SunModel>,
+    /// The keep-out zones, for exclusions of `zone = "name"`.
+    pub zones: Vec<super::slew::ZoneDirection>,
 }
 
 /// Validated estimated knowledge: the sensors, the filter's prior, and the run's seed.
@@ -252,10 +254,26 @@ pub(super) fn knowledge(
                     ))
                 }
                 (None, None, Some(zone)) => {
-                    return Err(loc.error(
-                        &f("zone"),
-                        format!("\"{zone}\": a keep-out zone exists in a keep-out slew, and a keep-out slew flies on the true state (its certificate assumes the attitude known); give the zone's direction, or body = \"sun\""),
-                    ))
+                    let Some(named) = files.zones.iter().find(|z| &z.name == zone) else {
+                        let names: Vec<&str> = files.zones.iter().map(|z| z.name.as_str()).collect();
+                        return Err(loc.error(
+                            &f("zone"),
+                            if names.is_empty() {
+                                format!("\"{zone}\": the scenario has no keep-out zone (they are [[keepout.zones]] of a keep-out slew)")
+                            } else {
+                                format!("\"{zone}\" is none of the keep-out zones: {}", names.join(", "))
+                            },
+                        ));
+                    };
+                    match named.cone {
+                        Some((direction, motion)) => Bright::Zone { direction, motion },
+                        None => {
+                            return Err(loc.error(
+                                &f("zone"),
+                                format!("\"{zone}\" is an ellipse, which has no one direction: name a cone zone, or give a direction"),
+                            ))
+                        }
+                    }
                 }
                 _ => {
                     return Err(loc.error(

@@ -106,7 +106,7 @@ pub(super) fn control(
     craft: slew::Craft,
     duration: f64,
     base: &Path,
-    derived_bound: Option<&crate::knowledge_bound::DerivedBound>,
+    knowledge: Option<(&super::KnowledgeSpec, &crate::knowledge_bound::DerivedBound)>,
 ) -> Result<Control, ScenarioError> {
     let c = &raw.controller;
     let (attitude0, w0) = start;
@@ -157,7 +157,7 @@ pub(super) fn control(
                     w0,
                     craft,
                     duration,
-                    derived_bound,
+                    knowledge,
                 },
             )?
         }

@@ -95,6 +95,37 @@ struct ZoneFile {
     rotation_rate_deg_s: Option<f64>,
 }
 
+/// A keep-out zone as a star-tracker exclusion names it: its name and, for a cone, its axis at
+/// t = 0 and its motion (an ellipse has no one direction).
+pub(super) struct ZoneDirection {
+    pub name: String,
+    pub cone: Option<(Vector3<f64>, Option<ZoneMotion>)>,
+}
+
+/// The zones of `file` as exclusions see them, in file order (a zone the slew's validation
+/// refuses is refused there, by field; here it has no direction).
+pub(super) fn zone_directions(file: Option<&KeepoutFile>) -> Vec<ZoneDirection> {
+    file.map_or(&[][..], |k| &k.zones[..])
+        .iter()
+        .enumerate()
+        .map(|(i, z)| {
+            let motion = match (z.rotation_axis, z.rotation_rate_deg_s) {
+                (Some(a), Some(rate)) => ZoneMotion::new(vector(a), rate.to_radians()).ok(),
+                _ => None,
+            };
+            ZoneDirection {
+                name: z.name.clone().unwrap_or_else(|| format!("zone{}", i + 1)),
+                cone: match (z.kind, z.axis) {
+                    (ZoneKind::Cone, Some(a)) if vector(a).norm() > 1e-9 => {
+                        Some((vector(a), motion))
+                    }
+                    _ => None,
+                },
+            }
+        })
+        .collect()
+}
+
 /// The spacecraft as the certificate sees it.
 pub(super) struct Craft {
     /// The controller's J, kg·m².
@@ -114,8 +145,12 @@ pub(super) struct Setup<'a> {
     pub w0: Vector3<f64>,
     pub craft: Craft,
     pub duration: f64,
-    /// δ derived from the estimator, for estimated knowledge without a given bound.
-    pub derived_bound: Option<&'a crate::knowledge_bound::DerivedBound>,
+    /// Estimated knowledge: the sensors, and δ derived from the estimator with every tracker
+    /// that has an exclusion counted blinded.
+    pub knowledge: Option<(
+        &'a super::KnowledgeSpec,
+        &'a crate::knowledge_bound::DerivedBound,
+    )>,
 }
 
 fn zone(loc: &Locator, i: usize, z: &ZoneFile) -> Result<ZoneSpec, ScenarioError> {
@@ -310,28 +345,12 @@ pub(super) fn build(
         }
         zones.push(spec);
     }
-    // With estimated knowledge the certificate keeps the axis the law steers (the estimate's)
-    // δ out of every zone: each is planned inflated by δ, and the monitors watch the true axis
-    // against the zones as given.
-    let knowledge_bound = match k.knowledge_bound_deg {
-        None => setup.derived_bound.map(|b| b.delta_rad),
-        Some(d) if d.is_finite() && (0.0..30.0).contains(&d) => Some(d.to_radians()),
-        Some(d) => {
+    if let Some(d) = k.knowledge_bound_deg {
+        if !(d.is_finite() && (0.0..30.0).contains(&d)) {
             return Err(loc.error(
                 "keepout.knowledge_bound_deg",
                 format!("{d} must be at least 0 and under 30"),
-            ))
-        }
-    };
-    let mut planned_zones = zones.clone();
-    if let Some(delta) = knowledge_bound.filter(|d| *d > 0.0) {
-        for (i, z) in planned_zones.iter_mut().enumerate() {
-            z.region = z.region.inflated(delta).map_err(|e| {
-                loc.error(
-                    &format!("keepout.zones[{i}]"),
-                    format!("inflated by keepout.knowledge_bound_deg: {e}"),
-                )
-            })?;
+            ));
         }
     }
     let request = GainRequest {
@@ -346,7 +365,7 @@ pub(super) fn build(
         escape: None,
         body_axis,
         target,
-        zones: planned_zones,
+        zones: Vec::new(),
         start: setup.start,
         w0: setup.w0,
         inertia: setup.craft.inertia,
@@ -355,7 +374,115 @@ pub(super) fn build(
         duration: setup.duration,
         actuation: Some(setup.craft.actuation),
     };
-    let (mut planned, gains) = plan_with_gains(&spec, &request).map_err(|e| {
+    // The trackers' exclusions planned as zones of the slewed axis keep those trackers working
+    // all the slew, and δ is derived with them counted: tried with each band of the trackers'
+    // cones, widest first. Where no such plan can be made and certified, the slew is planned
+    // without them, those trackers counted blinded.
+    let taken: Vec<String> = zones.iter().map(|z| z.name.clone()).collect();
+    let mut attempt = None;
+    for band in super::tracker_zones::INFLUENCE_BANDS {
+        let Some((known, _)) = setup.knowledge else {
+            break;
+        };
+        let tz = super::tracker_zones::tracker_zones(
+            &known.trackers,
+            &body_axis,
+            &setup.start,
+            &target,
+            setup.duration,
+            band,
+            &taken,
+        );
+        if tz.kept_clear.is_empty() {
+            continue;
+        }
+        let derived = crate::knowledge_bound::derived_bound(
+            &crate::knowledge_bound::Sensors {
+                gyro: &known.gyro,
+                trackers: &known.trackers,
+                attitude_sigma: known.attitude_sigma,
+                bias_sigma: known.bias_sigma,
+                kept_clear: &tz.kept_clear,
+            },
+            setup.duration,
+        )
+        .map_err(|e| loc.error("estimator", format!("deriving the knowledge bound: {e}")))?;
+        let mut with = zones.clone();
+        with.extend(tz.zones);
+        attempt = plan_slew(loc, k, &spec, &request, with, Some(&derived), target_field)
+            .ok()
+            .filter(|p| p.certified);
+        if attempt.is_some() {
+            break;
+        }
+    }
+    let done = match attempt {
+        Some(done) => done,
+        None => plan_slew(
+            loc,
+            k,
+            &spec,
+            &request,
+            zones,
+            setup.knowledge.map(|(_, d)| d),
+            target_field,
+        )?,
+    };
+    Ok(Control::Slew(Box::new(Slew {
+        law: done.planned.law,
+        report: done.planned.report,
+        user_zones: done.zones,
+        saddle_radius: k.escape_radius_deg.to_radians(),
+        knowledge_bound: done.knowledge_bound,
+        knowledge_derivation: done.derivation,
+        gains: done.gains,
+    })))
+}
+
+/// A slew planned: the plan, its gains, δ and its derivation, the zones the monitors watch
+/// (as given), and whether the certificate holds.
+struct Planned {
+    planned: lyra_controller::keepout::plan::SlewPlan,
+    gains: lyra_controller::keepout::plan::gains::ChosenGains,
+    knowledge_bound: Option<f64>,
+    derivation: Option<crate::knowledge_bound::DerivedBound>,
+    zones: Vec<ZoneSpec>,
+    certified: bool,
+}
+
+/// Plan `spec` around `zones`. With estimated knowledge the certificate keeps the axis the law
+/// steers (the estimate's) δ out of every zone: each is planned inflated by δ (the file's, or
+/// `derived`), and the monitors watch the true axis against the zones as given. An uncertified
+/// slew is refused unless `keepout.allow_uncertified`.
+fn plan_slew(
+    loc: &Locator,
+    k: &KeepoutFile,
+    spec: &SlewSpec,
+    request: &GainRequest,
+    zones: Vec<ZoneSpec>,
+    derived: Option<&crate::knowledge_bound::DerivedBound>,
+    target_field: &'static str,
+) -> Result<Planned, ScenarioError> {
+    let knowledge_bound = match k.knowledge_bound_deg {
+        None => derived.map(|b| b.delta_rad),
+        Some(d) => Some(d.to_radians()),
+    };
+    let mut planned_zones = zones.clone();
+    if let Some(delta) = knowledge_bound.filter(|d| *d > 0.0) {
+        for (i, z) in planned_zones.iter_mut().enumerate() {
+            z.region = z.region.inflated(delta).map_err(|e| {
+                loc.error(
+                    &format!("keepout.zones[{i}]"),
+                    format!("inflated by keepout.knowledge_bound_deg: {e}"),
+                )
+            })?;
+        }
+    }
+    let spec = SlewSpec {
+        zones: planned_zones,
+        ..spec.clone()
+    };
+    let (mut planned, gains) = plan_with_gains(&spec, request).map_err(|e| {
         let field = match &e {
             GainError::Plan(PlanError::Zone { index, .. }) => format!("keepout.zones[{index}]"),
             GainError::Plan(PlanError::StartInside { .. }) => "initial.attitude".into(),
@@ -371,7 +498,9 @@ pub(super) fn build(
         };
         loc.error(&field, e.to_string())
     })?;
+    let mut certified = true;
     if let Some(c) = planned.report.certificate.as_ref().filter(|c| !c.holds()) {
+        certified = false;
         let reasons: Vec<String> = c.failures.iter().map(|f| f.to_string()).collect();
         if !k.allow_uncertified {
             return Err(loc.error(
@@ -389,16 +518,12 @@ pub(super) fn build(
                 .push(format!("not certified (allow_uncertified): {r}"));
         }
     }
-    Ok(Control::Slew(Box::new(Slew {
-        law: planned.law,
-        report: planned.report,
-        user_zones: zones,
-        saddle_radius: k.escape_radius_deg.to_radians(),
-        knowledge_bound,
-        knowledge_derivation: setup
-            .derived_bound
-            .filter(|_| k.knowledge_bound_deg.is_none())
-            .cloned(),
+    Ok(Planned {
+        planned,
         gains,
-    })))
+        knowledge_bound,
+        derivation: derived.filter(|_| k.knowledge_bound_deg.is_none()).cloned(),
+        zones,
+        certified,
+    })
 }

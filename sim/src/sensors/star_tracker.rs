@@ -9,6 +9,7 @@
 //! `R = C_bt diag(σ_c², σ_c², σ_a²) C_btᵀ`, which the MEKF takes.
 
 use super::{at_least, SensorError};
+use lyra_controller::keepout::ZoneMotion;
 use lyra_controller::Attitude;
 use lyra_plant::env::sun::SunModel;
 use nalgebra::{Matrix3, Vector3};
@@ -33,6 +34,14 @@ pub enum Bright {
     Inertial(Vector3<f64>),
     /// The Sun, moving as the scenario's `[sun]` model says.
     Sun(SunModel),
+    /// A keep-out zone's direction: `direction` (unit once validated) at t = 0, turning with
+    /// the zone's motion.
+    Zone {
+        /// The direction at t = 0.
+        direction: Vector3<f64>,
+        /// How it turns (None: fixed).
+        motion: Option<ZoneMotion>,
+    },
 }
 
 impl Bright {
@@ -41,6 +50,10 @@ impl Bright {
         match self {
             Bright::Inertial(v) => *v,
             Bright::Sun(sun) => sun.direction(t).into_inner(),
+            Bright::Zone { direction, motion } => match motion {
+                Some(m) => m.at(t) * direction,
+                None => *direction,
+            },
         }
     }
 }
@@ -123,6 +136,10 @@ impl StarTracker {
                     Bright::Inertial(unit("star_tracker.exclusions.direction", &v)?)
                 }
                 sun @ Bright::Sun(_) => sun,
+                Bright::Zone { direction, motion } => Bright::Zone {
+                    direction: unit("star_tracker.exclusions.zone", &direction)?,
+                    motion,
+                },
             };
             let half_angle = at_least("star_tracker.exclusions.half_angle", e.half_angle, 0.0)?;
             if half_angle >= std::f64::consts::PI {
