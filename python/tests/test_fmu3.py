@@ -58,9 +58,11 @@ def test_fmi3_description_has_arrays_time_and_enumerations():
         assert by_name[f"der({name})"].derivative is v
     assert [int(d.start) for d in by_name["J"].dimensions] == [3, 3]
     assert by_name["integrator"].type == "Enumeration"
-    # The plant's outputs depend on its states alone: no feedthrough from hdot.
+    # The plant's outputs depend on its states alone, and its sensors' samples on nothing the
+    # master sets: no feedthrough from hdot.
     outputs = {u.variable.name: [d.name for d in u.dependencies] for u in md.outputs}
-    assert outputs == {"q": ["q"], "w": ["w"], "h": ["h"]}
+    sensors = {"gyro", "gyro_t", "st_valid", "st_q", "st_epoch", "st_arrival", "st_R"}
+    assert outputs == {"q": ["q"], "w": ["w"], "h": ["h"]} | {n: [] for n in sensors}
     assert len(md.derivatives) == 3
 
 

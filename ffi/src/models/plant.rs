@@ -403,13 +403,8 @@ impl Model for PlantModel {
         self.write_outputs(&x);
         let truth = plant.body_state();
         self.plant = Some(plant);
-        self.sensors = if sensors::enabled(table(), &self.values) {
-            Some(PlantSensors::new(
-                table(),
-                &mut self.values,
-                start_time,
-                &truth,
-            )?)
+        self.sensors = if sensors::enabled(&self.values) {
+            Some(PlantSensors::new(&mut self.values, start_time, &truth)?)
         } else {
             None
         };
@@ -422,13 +417,13 @@ impl Model for PlantModel {
             // Before initialisation ends the sensors' outputs are their first samples, from
             // the parameters so far (the gyro's reading of w0 is a draw of its seed's stream):
             // a master may hand them to the controller in initialization mode.
-            if sensors::enabled(table(), &self.values) {
+            if sensors::enabled(&self.values) {
                 let truth = BodyState {
                     attitude: self.initial_attitude()?,
                     w: v3(&self.values, slots().w0),
                     h: v3(&self.values, slots().h0),
                 };
-                PlantSensors::new(table(), &mut self.values, 0.0, &truth)?;
+                PlantSensors::new(&mut self.values, 0.0, &truth)?;
             }
             return Ok(());
         }
@@ -495,7 +490,7 @@ impl Model for PlantModel {
     /// The sensors sample at instants of their own within each communication step, which a
     /// Model Exchange master's integrator does not give.
     fn model_exchange_refusal(&self) -> Option<ModelError> {
-        sensors::enabled(table(), &self.values).then(|| {
+        sensors::enabled(&self.values).then(|| {
             ModelError::out_of_domain(
                 "sensors",
                 1,

@@ -12,7 +12,7 @@
 
 use super::super::ModelState;
 use crate::error::ModelError;
-use crate::variables::{index, Causality as C, Enumeration, TableBuilder, Variable};
+use crate::variables::{index, Causality as C, Enumeration, TableBuilder};
 use lyra_controller::estimator::TrackerSample;
 use lyra_controller::{Attitude, BodyState};
 use lyra_plant::PlantError;
@@ -116,31 +116,34 @@ struct Slots {
     st_r: usize,
 }
 
-fn slots(t: &[Variable]) -> &'static Slots {
+fn slots() -> &'static Slots {
     static SLOTS: OnceLock<Slots> = OnceLock::new();
-    SLOTS.get_or_init(|| Slots {
-        sensors: index(t, "sensors"),
-        seed: index(t, "seed"),
-        gyro_rate: index(t, "gyro_rate"),
-        gyro_arw: index(t, "gyro_arw"),
-        gyro_rrw: index(t, "gyro_rrw"),
-        gyro_bias: index(t, "gyro_bias[1]"),
-        gyro_scale_factor: index(t, "gyro_scale_factor[1]"),
-        st_boresight: index(t, "st_boresight[1]"),
-        st_x_axis: index(t, "st_x_axis[1]"),
-        st_noise_cross: index(t, "st_noise_cross"),
-        st_noise_about: index(t, "st_noise_about"),
-        st_rate: index(t, "st_rate"),
-        st_latency: index(t, "st_latency"),
-        st_exclusion: index(t, "st_exclusion[1]"),
-        st_exclusion_half_angle: index(t, "st_exclusion_half_angle"),
-        gyro: index(t, "gyro[1]"),
-        gyro_t: index(t, "gyro_t"),
-        st_valid: index(t, "st_valid"),
-        st_q: index(t, "st_q[1]"),
-        st_epoch: index(t, "st_epoch"),
-        st_arrival: index(t, "st_arrival"),
-        st_r: index(t, "st_R[1]"),
+    SLOTS.get_or_init(|| {
+        let t = super::table();
+        Slots {
+            sensors: index(t, "sensors"),
+            seed: index(t, "seed"),
+            gyro_rate: index(t, "gyro_rate"),
+            gyro_arw: index(t, "gyro_arw"),
+            gyro_rrw: index(t, "gyro_rrw"),
+            gyro_bias: index(t, "gyro_bias[1]"),
+            gyro_scale_factor: index(t, "gyro_scale_factor[1]"),
+            st_boresight: index(t, "st_boresight[1]"),
+            st_x_axis: index(t, "st_x_axis[1]"),
+            st_noise_cross: index(t, "st_noise_cross"),
+            st_noise_about: index(t, "st_noise_about"),
+            st_rate: index(t, "st_rate"),
+            st_latency: index(t, "st_latency"),
+            st_exclusion: index(t, "st_exclusion[1]"),
+            st_exclusion_half_angle: index(t, "st_exclusion_half_angle"),
+            gyro: index(t, "gyro[1]"),
+            gyro_t: index(t, "gyro_t"),
+            st_valid: index(t, "st_valid"),
+            st_q: index(t, "st_q[1]"),
+            st_epoch: index(t, "st_epoch"),
+            st_arrival: index(t, "st_arrival"),
+            st_r: index(t, "st_R[1]"),
+        }
     })
 }
 
@@ -178,20 +181,15 @@ pub(super) struct PlantSensors {
 }
 
 /// True when the `sensors` parameter is on.
-pub(super) fn enabled(table: &[Variable], v: &[f64]) -> bool {
-    v[slots(table).sensors] == 1.0
+pub(super) fn enabled(v: &[f64]) -> bool {
+    v[slots().sensors] == 1.0
 }
 
 impl PlantSensors {
     /// The sensors the parameters in `v` describe, starting at `start` on the true state
     /// `truth`; writes the first gyro reading into the outputs.
-    pub fn new(
-        table: &[Variable],
-        v: &mut [f64],
-        start: f64,
-        truth: &BodyState,
-    ) -> Result<Self, ModelError> {
-        let s = slots(table);
+    pub fn new(v: &mut [f64], start: f64, truth: &BodyState) -> Result<Self, ModelError> {
+        let s = slots();
         let seed = v[s.seed];
         if !(seed >= 0.0 && seed.fract() == 0.0) {
             return Err(ModelError::out_of_domain(
@@ -299,8 +297,7 @@ impl PlantSensors {
             .iter()
             .rposition(|s| s.arrival <= end || same_time(s.arrival, end));
         let v = values(plant);
-        let table = super::table();
-        let s = slots(table);
+        let s = slots();
         if let Some((at, reading)) = gyro {
             v[s.gyro..s.gyro + 3].copy_from_slice(reading.as_slice());
             v[s.gyro_t] = at + self.start;
