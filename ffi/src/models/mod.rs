@@ -3,6 +3,7 @@
 
 pub mod controller;
 pub mod plant;
+pub mod samples;
 
 use crate::error::ModelError;
 use crate::variables::{Causality, Kind, Variability, Variable};

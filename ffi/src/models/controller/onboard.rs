@@ -11,6 +11,7 @@
 //! so its FMU state is those, and restoring it rebuilds the filter and gives them again.
 
 use crate::error::ModelError;
+use crate::models::samples::{self, SampleSlots};
 use crate::variables::{index, Causality as C, Enumeration, TableBuilder};
 use lyra_controller::clock::same_time;
 use lyra_controller::estimator::{Estimator, TrackerSample, KEPT_INTERVALS};
@@ -37,117 +38,70 @@ const DEG: f64 = std::f64::consts::PI / 180.0;
 /// are the plant FMU's gyro's.
 pub(super) fn variables(b: TableBuilder) -> TableBuilder {
     use crate::models::plant::sensor_defaults::{GYRO_ARW, GYRO_RRW};
-    b.enumeration(
-        "knowledge",
-        0,
-        KNOWLEDGE_KIND,
-        "0 = truth (q, w), 1 = estimated (the MEKF on the gyro and star-tracker inputs)",
-    )
-    .scalar(
-        "gyro_arw",
-        GYRO_ARW,
-        C::Parameter,
-        None,
-        "the filter's gyro angle random walk, rad/s^0.5",
-    )
-    .scalar(
-        "gyro_rrw",
-        GYRO_RRW,
-        C::Parameter,
-        None,
-        "the filter's gyro rate random walk, rad/s^1.5",
-    )
-    .scalar(
-        "attitude_sigma0",
-        0.5 * DEG,
-        C::Parameter,
-        Some("rad"),
-        "1 sigma of the initial attitude estimate, each axis",
-    )
-    .scalar(
-        "bias_sigma0",
-        2.0 * DEG / 3600.0,
-        C::Parameter,
-        Some("rad/s"),
-        "1 sigma of the initial bias estimate (zero), each axis",
-    )
-    .vector(
-        "q_est0",
-        &[1.0, 0.0, 0.0, 0.0],
-        C::Parameter,
-        None,
-        "the initial attitude estimate relative to inertial, scalar first",
-    )
-    .vector(
-        "gyro",
-        &[0.0; 3],
-        C::Input,
-        Some("rad/s"),
-        "the last gyro sample, body axes",
-    )
-    .scalar(
-        "gyro_t",
-        0.0,
-        C::Input,
-        Some("s"),
-        "the last gyro sample's time",
-    )
-    .scalar(
-        "st_valid",
-        0.0,
-        C::Input,
-        None,
-        "1 when the last tracker sample saw stars",
-    )
-    .vector(
-        "st_q",
-        &[1.0, 0.0, 0.0, 0.0],
-        C::Input,
-        None,
-        "the attitude the last tracker sample reports, scalar first",
-    )
-    .scalar(
-        "st_epoch",
-        0.0,
-        C::Input,
-        Some("s"),
-        "the time the last tracker sample describes",
-    )
-    .scalar(
-        "st_arrival",
-        0.0,
-        C::Input,
-        Some("s"),
-        "when the last tracker sample arrived",
-    )
-    .vector(
-        "st_R",
-        &[0.0; 9],
-        C::Input,
-        None,
-        "the tracker's noise covariance in body axes, row-major, rad^2",
-    )
-    .vector(
-        "q_est",
-        &[1.0, 0.0, 0.0, 0.0],
-        C::Output,
-        None,
-        "the attitude the law sampled on, relative to inertial, scalar first",
-    )
-    .vector(
-        "bias_est",
-        &[0.0; 3],
-        C::Output,
-        Some("rad/s"),
-        "the estimated gyro bias, body axes",
-    )
-    .vector(
-        "est_sigma",
-        &[0.0; 3],
-        C::Output,
-        Some("rad"),
-        "1 sigma of the attitude estimate, body axes",
-    )
+    let b = b
+        .enumeration(
+            "knowledge",
+            0,
+            KNOWLEDGE_KIND,
+            "0 = truth (q, w), 1 = estimated (the MEKF on the gyro and star-tracker inputs)",
+        )
+        .scalar(
+            "gyro_arw",
+            GYRO_ARW,
+            C::Parameter,
+            None,
+            "the filter's gyro angle random walk, rad/s^0.5",
+        )
+        .scalar(
+            "gyro_rrw",
+            GYRO_RRW,
+            C::Parameter,
+            None,
+            "the filter's gyro rate random walk, rad/s^1.5",
+        )
+        .scalar(
+            "attitude_sigma0",
+            0.5 * DEG,
+            C::Parameter,
+            Some("rad"),
+            "1 sigma of the initial attitude estimate, each axis",
+        )
+        .scalar(
+            "bias_sigma0",
+            2.0 * DEG / 3600.0,
+            C::Parameter,
+            Some("rad/s"),
+            "1 sigma of the initial bias estimate (zero), each axis",
+        )
+        .vector(
+            "q_est0",
+            &[1.0, 0.0, 0.0, 0.0],
+            C::Parameter,
+            None,
+            "the initial attitude estimate relative to inertial, scalar first",
+        );
+    samples::variables(b, C::Input)
+        .vector(
+            "q_est",
+            &[1.0, 0.0, 0.0, 0.0],
+            C::Output,
+            None,
+            "the attitude the law sampled on, relative to inertial, scalar first",
+        )
+        .vector(
+            "bias_est",
+            &[0.0; 3],
+            C::Output,
+            Some("rad/s"),
+            "the estimated gyro bias, body axes",
+        )
+        .vector(
+            "est_sigma",
+            &[0.0; 3],
+            C::Output,
+            Some("rad"),
+            "1 sigma of the attitude estimate, body axes",
+        )
 }
 
 struct Slots {
@@ -157,16 +111,10 @@ struct Slots {
     attitude_sigma0: usize,
     bias_sigma0: usize,
     q_est0: usize,
-    gyro: usize,
-    gyro_t: usize,
-    st_valid: usize,
-    st_q: usize,
-    st_epoch: usize,
-    st_arrival: usize,
-    st_r: usize,
     q_est: usize,
     bias_est: usize,
     est_sigma: usize,
+    samples: SampleSlots,
 }
 
 fn slots() -> &'static Slots {
@@ -180,22 +128,12 @@ fn slots() -> &'static Slots {
             attitude_sigma0: index(t, "attitude_sigma0"),
             bias_sigma0: index(t, "bias_sigma0"),
             q_est0: index(t, "q_est0[1]"),
-            gyro: index(t, "gyro[1]"),
-            gyro_t: index(t, "gyro_t"),
-            st_valid: index(t, "st_valid"),
-            st_q: index(t, "st_q[1]"),
-            st_epoch: index(t, "st_epoch"),
-            st_arrival: index(t, "st_arrival"),
-            st_r: index(t, "st_R[1]"),
             q_est: index(t, "q_est[1]"),
             bias_est: index(t, "bias_est[1]"),
             est_sigma: index(t, "est_sigma[1]"),
+            samples: SampleSlots::of(t),
         }
     })
-}
-
-fn v3(v: &[f64], at: usize) -> Vector3<f64> {
-    Vector3::new(v[at], v[at + 1], v[at + 2])
 }
 
 /// True when `knowledge` is estimated.
@@ -267,14 +205,14 @@ impl Onboard {
             v[s.q_est0 + 2],
             v[s.q_est0 + 3],
         ];
-        let reading = v3(v, s.gyro);
+        let (gyro_t, reading) = s.samples.gyro(v);
         Self::from_start(
             v,
             Start {
                 t,
                 q,
                 reading: [reading.x, reading.y, reading.z],
-                stamps: [v[s.gyro_t], v[s.st_arrival]],
+                stamps: [gyro_t, s.samples.arrival(v)],
             },
         )
     }
@@ -324,8 +262,8 @@ impl Onboard {
     /// reading it holds is the input as it stands: the reading at the start, which a master
     /// may set after initialisation.
     pub fn take(&mut self, v: &[f64]) -> Result<(), ModelError> {
-        let s = slots();
-        let input = v3(v, s.gyro);
+        let s = &slots().samples;
+        let (t, input) = s.gyro(v);
         if self.saved.taken.is_empty() && Vector3::from(self.saved.start.reading) != input {
             let start = Start {
                 reading: [input.x, input.y, input.z],
@@ -333,7 +271,8 @@ impl Onboard {
             };
             *self = Self::from_start(v, start)?;
         }
-        let arrival = v[s.st_arrival];
+        let tracker = s.tracker(v);
+        let arrival = tracker.arrival;
         if arrival < self.last_arrival && !same_time(arrival, self.last_arrival) {
             return Err(ModelError::out_of_domain(
                 "st_arrival",
@@ -342,18 +281,13 @@ impl Onboard {
             ));
         }
         if arrival > self.last_arrival && !same_time(arrival, self.last_arrival) {
-            let q = [v[s.st_q], v[s.st_q + 1], v[s.st_q + 2], v[s.st_q + 3]];
-            let seen = (v[s.st_valid] != 0.0).then_some(q);
-            let mut r = [0.0; 9];
-            r.copy_from_slice(&v[s.st_r..s.st_r + 9]);
             self.apply(Taken::Tracker {
-                epoch: v[s.st_epoch],
+                epoch: tracker.epoch,
                 arrival,
-                q: seen,
-                r,
+                q: tracker.q,
+                r: tracker.covariance,
             })?;
         }
-        let t = v[s.gyro_t];
         if t < self.last_gyro && !same_time(t, self.last_gyro) {
             return Err(ModelError::out_of_domain(
                 "gyro_t",
@@ -362,8 +296,7 @@ impl Onboard {
             ));
         }
         if t > self.last_gyro && !same_time(t, self.last_gyro) {
-            let g = v3(v, s.gyro);
-            self.apply(Taken::Gyro(t, [g.x, g.y, g.z]))?;
+            self.apply(Taken::Gyro(t, [input.x, input.y, input.z]))?;
         }
         Ok(())
     }

@@ -12,6 +12,7 @@
 
 use super::super::ModelState;
 use crate::error::ModelError;
+use crate::models::samples::{self, SampleSlots};
 use crate::variables::{index, Causality as C, Enumeration, TableBuilder};
 use lyra_controller::estimator::TrackerSample;
 use lyra_controller::{Attitude, BodyState};
@@ -67,7 +68,7 @@ const SENSORS_KIND: Enumeration = Enumeration {
 /// The sensors' variables, appended to the plant's table.
 pub(super) fn variables(b: TableBuilder) -> TableBuilder {
     use defaults::*;
-    b.enumeration("sensors", 0, SENSORS_KIND, "0 = off, 1 = the gyro and star tracker sample the plant (co-simulation)")
+    let b = b.enumeration("sensors", 0, SENSORS_KIND, "0 = off, 1 = the gyro and star tracker sample the plant (co-simulation)")
         .integer("seed", 7, "every noise stream of the sensors derives from it (lyra run's `seed`)")
         .scalar("gyro_rate", GYRO_RATE, C::Parameter, Some("1/s"), "gyro samples per second")
         .scalar("gyro_arw", GYRO_ARW, C::Parameter, None, "gyro angle random walk, rad/s^0.5")
@@ -81,14 +82,8 @@ pub(super) fn variables(b: TableBuilder) -> TableBuilder {
         .scalar("st_rate", ST_RATE, C::Parameter, Some("1/s"), "star tracker samples per second")
         .scalar("st_latency", ST_LATENCY, C::Parameter, Some("s"), "how long before its arrival a tracker sample's attitude was taken")
         .vector("st_exclusion", &[1.0, 0.0, 0.0], C::Parameter, None, "a bright body's inertial direction that blinds the tracker")
-        .scalar("st_exclusion_half_angle", 0.0, C::Parameter, Some("rad"), "the exclusion cone's half-angle (0: none)")
-        .vector("gyro", &[0.0; 3], C::Output, Some("rad/s"), "the last gyro sample: the mean measured rate over its interval, body axes")
-        .scalar("gyro_t", 0.0, C::Output, Some("s"), "the last gyro sample's time")
-        .scalar("st_valid", 0.0, C::Output, None, "1 when the last tracker sample saw stars, 0 when blinded or before the first")
-        .vector("st_q", &[1.0, 0.0, 0.0, 0.0], C::Output, None, "the attitude the last tracker sample reports, relative to inertial, scalar first")
-        .scalar("st_epoch", 0.0, C::Output, Some("s"), "the time the last tracker sample describes")
-        .scalar("st_arrival", 0.0, C::Output, Some("s"), "when the last tracker sample arrived (the start time before the first)")
-        .vector("st_R", &[0.0; 9], C::Output, None, "the tracker's noise covariance in body axes, row-major, rad^2")
+        .scalar("st_exclusion_half_angle", 0.0, C::Parameter, Some("rad"), "the exclusion cone's half-angle (0: none)");
+    samples::variables(b, C::Output)
 }
 
 struct Slots {
@@ -107,13 +102,7 @@ struct Slots {
     st_latency: usize,
     st_exclusion: usize,
     st_exclusion_half_angle: usize,
-    gyro: usize,
-    gyro_t: usize,
-    st_valid: usize,
-    st_q: usize,
-    st_epoch: usize,
-    st_arrival: usize,
-    st_r: usize,
+    samples: SampleSlots,
 }
 
 fn slots() -> &'static Slots {
@@ -136,13 +125,7 @@ fn slots() -> &'static Slots {
             st_latency: index(t, "st_latency"),
             st_exclusion: index(t, "st_exclusion[1]"),
             st_exclusion_half_angle: index(t, "st_exclusion_half_angle"),
-            gyro: index(t, "gyro[1]"),
-            gyro_t: index(t, "gyro_t"),
-            st_valid: index(t, "st_valid"),
-            st_q: index(t, "st_q[1]"),
-            st_epoch: index(t, "st_epoch"),
-            st_arrival: index(t, "st_arrival"),
-            st_r: index(t, "st_R[1]"),
+            samples: SampleSlots::of(t),
         }
     })
 }
@@ -225,17 +208,10 @@ impl PlantSensors {
         };
         let mut suite = Suite::new(seed as u64, gyro, &[tracker], &truth.attitude)?;
         let reading = suite.first_reading(&truth.w);
-        v[s.gyro..s.gyro + 3].copy_from_slice(reading.as_slice());
-        v[s.gyro_t] = start;
-        v[s.st_valid] = 0.0;
-        v[s.st_q..s.st_q + 4].copy_from_slice(&[1.0, 0.0, 0.0, 0.0]);
-        v[s.st_epoch] = start;
-        v[s.st_arrival] = start;
+        s.samples.set_gyro(v, start, &reading);
+        s.samples.clear_tracker(v, start);
         if let Some(t) = suite.tracker(0) {
-            let r = t.covariance();
-            for (k, to) in v[s.st_r..s.st_r + 9].iter_mut().enumerate() {
-                *to = r[(k / 3, k % 3)];
-            }
+            s.samples.set_covariance(v, &t.covariance());
         }
         Ok(Self {
             suite,
@@ -299,18 +275,17 @@ impl PlantSensors {
         let v = values(plant);
         let s = slots();
         if let Some((at, reading)) = gyro {
-            v[s.gyro..s.gyro + 3].copy_from_slice(reading.as_slice());
-            v[s.gyro_t] = at + self.start;
+            s.samples.set_gyro(v, at + self.start, &reading);
         }
         if let Some(k) = arrived {
             let last = self.in_flight[k];
             self.in_flight.drain(..=k);
-            v[s.st_valid] = if last.attitude.is_some() { 1.0 } else { 0.0 };
-            if let Some(q) = last.attitude {
-                v[s.st_q..s.st_q + 4].copy_from_slice(&q.scalar_first());
-            }
-            v[s.st_epoch] = last.epoch + self.start;
-            v[s.st_arrival] = last.arrival + self.start;
+            s.samples.set_tracker(
+                v,
+                last.attitude.map(|a| a.scalar_first()),
+                last.epoch + self.start,
+                last.arrival + self.start,
+            );
         }
         Ok(())
     }
