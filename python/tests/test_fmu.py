@@ -195,6 +195,9 @@ def test_coupled_fmus_on_estimated_knowledge_reproduce_lyra_run_to_1e9(controlle
     # rad) to within a few times the tracker's 5 arcsec (2.4e-5 rad).
     sigma = ctrl.getReal([cv[f"est_sigma[{i}]"] for i in (1, 2)])
     assert max(sigma) < 1e-4, sigma
+    # Every sample taken, none refused: at 5 Hz, 0.05 s late, the samples arrive at 0.2 s,
+    # 0.4 s, …; the controller's last step, at 599.9 s, has those up to 599.8 s: 2999.
+    assert ctrl.getReal([cv["est_taken"], cv["est_refused"]]) == [2999.0, 0.0]
     for f in (ctrl, plant):
         f.terminate()
         f.freeInstance()

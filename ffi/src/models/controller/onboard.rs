@@ -102,6 +102,20 @@ pub(super) fn variables(b: TableBuilder) -> TableBuilder {
             Some("rad"),
             "1 sigma of the attitude estimate, body axes",
         )
+        .scalar(
+            "est_taken",
+            0.0,
+            C::Output,
+            None,
+            "tracker samples the filter has taken",
+        )
+        .scalar(
+            "est_refused",
+            0.0,
+            C::Output,
+            None,
+            "samples the filter refused: tracker samples older than its 64 kept gyro intervals or out of order, gyro samples that would carry it past finite numbers",
+        )
 }
 
 struct Slots {
@@ -114,6 +128,8 @@ struct Slots {
     q_est: usize,
     bias_est: usize,
     est_sigma: usize,
+    est_taken: usize,
+    est_refused: usize,
     samples: SampleSlots,
 }
 
@@ -131,6 +147,8 @@ fn slots() -> &'static Slots {
             q_est: index(t, "q_est[1]"),
             bias_est: index(t, "bias_est[1]"),
             est_sigma: index(t, "est_sigma[1]"),
+            est_taken: index(t, "est_taken"),
+            est_refused: index(t, "est_refused"),
             samples: SampleSlots::of(t),
         }
     })
@@ -347,6 +365,11 @@ impl Onboard {
         v[s.q_est..s.q_est + 4].copy_from_slice(&e.attitude.scalar_first());
         v[s.bias_est..s.bias_est + 3].copy_from_slice(e.bias.as_slice());
         v[s.est_sigma..s.est_sigma + 3].copy_from_slice(e.attitude_sigma().as_slice());
+        // Counted, not failed: a flight computer flies on without a refused sample, and the
+        // master sees how many there were.
+        let counts = self.estimator.counts();
+        v[s.est_taken] = counts.taken as f64;
+        v[s.est_refused] = (counts.refused + counts.gyro_refused) as f64;
     }
 
     /// What an FMU state keeps.
@@ -371,5 +394,58 @@ fn refusal(e: &lyra_controller::estimator::EstimatorError) -> &'static str {
         EstimatorError::Full => "is one sample too many in flight (the estimator's queue is full)",
         EstimatorError::Arrival { .. } => "is after the sample's arrival st_arrival",
         EstimatorError::Filter(_) => "was refused by the filter",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{table, ControllerModel};
+    use crate::models::Model;
+    use crate::variables::index;
+
+    fn set(m: &mut ControllerModel, name: &str, value: f64) {
+        m.values_mut()[index(table(), name)] = value;
+    }
+
+    fn get(m: &ControllerModel, name: &str) -> f64 {
+        m.values()[index(table(), name)]
+    }
+
+    /// The filter takes a tracker sample once, when its arrival is new, and counts one older
+    /// than its kept intervals as refused rather than failing the step.
+    #[test]
+    fn samples_are_taken_once_and_a_stale_one_is_counted_refused() {
+        let mut m = ControllerModel::default();
+        set(&mut m, "knowledge", 1.0);
+        for (k, r) in [0, 4, 8].into_iter().zip([1e-10; 3]) {
+            set(&mut m, &format!("st_R[{}]", k + 1), r);
+        }
+        m.initialise(0.0).unwrap();
+        let sample = |m: &mut ControllerModel, epoch: f64, arrival: f64| {
+            set(m, "st_valid", 1.0);
+            set(m, "st_epoch", epoch);
+            set(m, "st_arrival", arrival);
+        };
+        // Gyro samples at 0.1 s, a fresh tracker sample with each: taken once each, even when
+        // the outputs are formed twice.
+        for k in 1..=100 {
+            let t = k as f64 * 0.1;
+            set(&mut m, "gyro_t", t);
+            sample(&mut m, t - 0.05, t);
+            m.refresh_outputs().unwrap();
+            m.refresh_outputs().unwrap();
+        }
+        assert_eq!(get(&m, "est_taken"), 100.0);
+        assert_eq!(get(&m, "est_refused"), 0.0);
+        // A sample describing t = 0.5 s arrives at 10.1 s: older than the 64 intervals kept.
+        set(&mut m, "gyro_t", 10.1);
+        sample(&mut m, 0.5, 10.1);
+        m.refresh_outputs().unwrap();
+        assert_eq!(get(&m, "est_taken"), 100.0);
+        assert_eq!(get(&m, "est_refused"), 1.0);
+        // A gyro time that goes back is refused by name.
+        set(&mut m, "gyro_t", 5.0);
+        let e = m.refresh_outputs().err().unwrap();
+        assert!(e.to_string().starts_with("gyro_t = 5"), "{e}");
     }
 }

@@ -163,6 +163,26 @@ pub(super) struct PlantSensors {
     in_flight: Vec<TrackerSample>,
 }
 
+/// The FMU parameter a sensor specification's field comes from.
+fn parameter_of(field: &'static str) -> &'static str {
+    match field {
+        "gyro.rate_hz" => "gyro_rate",
+        "gyro.arw" => "gyro_arw",
+        "gyro.rrw" => "gyro_rrw",
+        "gyro.bias" => "gyro_bias",
+        "gyro.scale_factor" => "gyro_scale_factor",
+        "star_tracker.boresight" => "st_boresight",
+        "star_tracker.x_axis" => "st_x_axis",
+        "star_tracker.noise_cross" => "st_noise_cross",
+        "star_tracker.noise_about" => "st_noise_about",
+        "star_tracker.rate_hz" => "st_rate",
+        "star_tracker.latency" => "st_latency",
+        "star_tracker.exclusions.direction" => "st_exclusion",
+        "star_tracker.exclusions.half_angle" => "st_exclusion_half_angle",
+        other => other,
+    }
+}
+
 /// True when the `sensors` parameter is on.
 pub(super) fn enabled(v: &[f64]) -> bool {
     v[slots().sensors] == 1.0
@@ -206,7 +226,8 @@ impl PlantSensors {
                 }]
             },
         };
-        let mut suite = Suite::new(seed as u64, gyro, &[tracker], &truth.attitude)?;
+        let mut suite = Suite::new(seed as u64, gyro, &[tracker], &truth.attitude)
+            .map_err(|e| ModelError::out_of_domain(parameter_of(e.field), e.value, e.why))?;
         let reading = suite.first_reading(&truth.w);
         s.samples.set_gyro(v, start, &reading);
         s.samples.clear_tracker(v, start);
@@ -343,5 +364,45 @@ pub(super) fn with_sensors(plant: ModelState, sensors: Option<SensorsState>) -> 
             plant: Box::new(plant),
             sensors: Box::new(sensors),
         },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{table, PlantModel};
+    use crate::models::Model;
+    use crate::variables::index;
+
+    /// A sensor parameter out of its domain is refused by its FMU name and value.
+    #[test]
+    fn bad_sensor_parameters_are_refused_by_their_fmu_names() {
+        for (name, value) in [
+            ("st_rate", 0.0),
+            ("gyro_rate", -1.0),
+            ("st_noise_cross", f64::NAN),
+            ("st_latency", -0.1),
+            ("gyro_arw", -1e-6),
+            ("st_exclusion_half_angle", 4.0),
+        ] {
+            let mut m = PlantModel::default();
+            m.values_mut()[index(table(), "sensors")] = 1.0;
+            m.values_mut()[index(table(), name)] = value;
+            let e = m
+                .initialise(0.0)
+                .err()
+                .unwrap_or_else(|| panic!("{name} = {value} taken"));
+            assert!(
+                e.to_string().starts_with(&format!("{name} = ")),
+                "{name}: {e}"
+            );
+        }
+        // A zero boresight names its vector.
+        let mut m = PlantModel::default();
+        m.values_mut()[index(table(), "sensors")] = 1.0;
+        for k in 1..=3 {
+            m.values_mut()[index(table(), &format!("st_boresight[{k}]"))] = 0.0;
+        }
+        let e = m.initialise(0.0).err().unwrap();
+        assert!(e.to_string().starts_with("st_boresight = "), "{e}");
     }
 }
