@@ -13,6 +13,7 @@ mod fmi3_arrays;
 mod fmu_state;
 mod misuse;
 mod packaged_fmu;
+mod sensors;
 mod state_walk;
 mod state_walk3;
 mod support;
