@@ -186,6 +186,7 @@ def test_coupled_fmus_on_estimated_knowledge_reproduce_lyra_run_to_1e9(controlle
         q_est = estimated_step(ctrl, cv, plant, pv, k * 0.1)
         worst_estimate = max(worst_estimate, max(abs(a - float(row[c])) for a, c in zip(q_est, CSV_EST)))
         knowledge_error = max(knowledge_error, max(abs(a - float(row[c])) for a, c in zip(q_est, CSV_STATE)))
+    print(f"estimated FMU loop against lyra run: state {worst:.2e}, estimate {worst_estimate:.2e}")
     assert len(rows) == 6001
     assert worst <= 1e-9, worst
     assert worst_estimate <= 1e-9, worst_estimate

@@ -122,9 +122,29 @@ pub fn csv_columns(path: &std::path::Path) -> std::collections::HashMap<String, 
     names.into_iter().zip(columns).collect()
 }
 
+/// The tests' gyro (0.005°/√h ARW, 0.02°/h/√h RRW, a bias of (1, −0.5, 0.3)°/h) sampled at
+/// `rate_hz`, and the MEKF's prior: σ = `attitude_sigma_deg` and `bias_sigma_deg_h` per axis.
+/// [`propagated_variance_with`] takes the same ARW and RRW.
+pub fn gyro_and_filter(rate_hz: f64, attitude_sigma_deg: f64, bias_sigma_deg_h: f64) -> String {
+    format!(
+        "
+[gyro]
+rate_hz = {rate_hz:?}
+arw_deg_rt_h = 0.005
+rrw_deg_h_rt_h = 0.02
+bias_deg_h = [1.0, -0.5, 0.3]
+
+[estimator]
+kind = \"mekf\"
+initial_attitude_sigma_deg = {attitude_sigma_deg:?}
+initial_bias_sigma_deg_h = {bias_sigma_deg_h:?}
+"
+    )
+}
+
 /// Each axis's attitude variance (rad²) the MEKF carries after `t` s of the gyro at rest from
-/// σ0 = `s0` (rad), with no tracker sample, for the tests' 2°/h bias prior, 0.005°/√h ARW and
-/// 0.02°/h/√h RRW: σ0² + σ_b² t² + σ_v² t + σ_u² t³/3 (mekf.rs: the discrete Q is the
+/// σ0 = `s0` (rad), with no tracker sample, for the tests' 2°/h bias prior and the ARW and RRW
+/// of [`gyro_and_filter`]: σ0² + σ_b² t² + σ_v² t + σ_u² t³/3 (mekf.rs: the discrete Q is the
 /// continuous model's).
 pub fn propagated_variance(s0: f64, t: f64) -> f64 {
     propagated_variance_with(s0, 2.0 * std::f64::consts::PI / 180.0 / 3600.0, t)

@@ -30,19 +30,8 @@ noise_cross_arcsec = {noise_arcsec:?}
 noise_about_arcsec = {noise_arcsec:?}
 rate_hz = 0.2
 latency_s = 0.05
-
-[gyro]
-rate_hz = 1.0
-arw_deg_rt_h = 0.005
-rrw_deg_h_rt_h = 0.02
-bias_deg_h = [1.0, -0.5, 0.3]
-
-[estimator]
-kind = \"mekf\"
-initial_attitude_sigma_deg = 0.5
-initial_bias_sigma_deg_h = 2.0
 "
-    )
+    ) + &crate::common::gyro_and_filter(1.0, 0.5, 2.0)
 }
 
 #[test]

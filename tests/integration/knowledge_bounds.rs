@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use std::path::Path;
 
 const BOUNDS_DEMO: &str = include_str!("../../scenarios/bounds_demo.toml");
-const SENSORS: &str = r#"
+const TRACKER: &str = r#"
 [[star_tracker]]
 boresight = [0.0, 0.0, 1.0]
 noise_cross_arcsec = 600.0
@@ -21,16 +21,6 @@ noise_about_arcsec = 2000.0
 rate_hz = 2.0
 latency_s = 0.05
 
-[gyro]
-rate_hz = 20.0
-arw_deg_rt_h = 0.005
-rrw_deg_h_rt_h = 0.02
-bias_deg_h = [1.0, -0.5, 0.3]
-
-[estimator]
-kind = "mekf"
-initial_attitude_sigma_deg = 0.05
-initial_bias_sigma_deg_h = 2.0
 "#;
 
 fn scenario(seed: u64) -> String {
@@ -38,7 +28,8 @@ fn scenario(seed: u64) -> String {
         "control_period = 0.05",
         &format!("control_period = 0.05\nknowledge = \"estimated\"\nseed = {seed}"),
         1,
-    ) + SENSORS
+    ) + TRACKER
+        + &crate::common::gyro_and_filter(20.0, 0.05, 2.0)
 }
 
 #[test]

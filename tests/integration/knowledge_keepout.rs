@@ -16,7 +16,7 @@ use rayon::prelude::*;
 use std::path::Path;
 
 const FIG_2_5: &str = include_str!("../../scenarios/keepout_fig2_5.toml");
-const SENSORS: &str = r#"
+const TRACKER: &str = r#"
 [[star_tracker]]
 boresight = [0.0, 1.0, 0.0]
 noise_cross_arcsec = 5.0
@@ -25,16 +25,6 @@ rate_hz = 5.0
 latency_s = 0.05
 exclusions = [{ direction = [1.0, 0.0, 0.0], half_angle_deg = 179.9 }]
 
-[gyro]
-rate_hz = 10.0
-arw_deg_rt_h = 0.005
-rrw_deg_h_rt_h = 0.02
-bias_deg_h = [1.0, -0.5, 0.3]
-
-[estimator]
-kind = "mekf"
-initial_attitude_sigma_deg = 5.0
-initial_bias_sigma_deg_h = 2.0
 "#;
 
 fn scenario(seed: u64, delta_deg: f64) -> String {
@@ -48,7 +38,8 @@ fn scenario(seed: u64, delta_deg: f64) -> String {
             "[keepout]",
             &format!("[keepout]\nknowledge_bound_deg = {delta_deg}"),
         )
-        + SENSORS
+        + TRACKER
+        + &crate::common::gyro_and_filter(10.0, 5.0, 2.0)
 }
 
 /// Each of 200 seeds' (entered a zone, smallest true margin in rad, largest knowledge error

@@ -42,21 +42,11 @@ noise_about_arcsec = 40.0
 rate_hz = 5.0
 latency_s = 0.05
 {exclusions}
-
-[gyro]
-rate_hz = 10.0
-arw_deg_rt_h = 0.005
-rrw_deg_h_rt_h = 0.02
-bias_deg_h = [1.0, -0.5, 0.3]
-
-[estimator]
-kind = "mekf"
-initial_attitude_sigma_deg = 0.5
-initial_bias_sigma_deg_h = 20.0
 "#,
             (20.0 * deg).sin(),
             (20.0 * deg).cos()
         )
+        + &crate::common::gyro_and_filter(10.0, 0.5, 20.0)
 }
 
 fn exclusion(half_angle_deg: f64) -> String {
