@@ -12,7 +12,7 @@ use nalgebra::{Matrix3, Vector3};
 use std::hint::black_box;
 use std::path::Path;
 
-fn peer() -> Scenario {
+pub(crate) fn peer() -> Scenario {
     Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/peer_basilisk.toml"))
         .unwrap()
 }
