@@ -4,6 +4,7 @@
 //! and the Python package both write through [`Outputs`], so a run's files are the same from
 //! either.
 
+pub mod lower_exp;
 pub mod output;
 pub mod plots;
 pub mod scene_export;
