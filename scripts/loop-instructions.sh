@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Instructions the closed loop executes (valgrind's callgrind, inclusive count of
 # Simulation::run's body) for each lyra binary given, on scenarios/peer_basilisk.toml without
-# plots, recorded as shipped (every 10th sample) and every 100th. Instruction counts repeat
+# plots, recorded as shipped (every 10th sample) and every 100th, and those of the thread that
+# writes timeseries.csv beside it (write_row's). Instruction counts repeat
 # exactly for the same binary and input, so two builds compare on a noisy machine where
 # wall-clock medians do not.
 #
@@ -26,6 +27,9 @@ for bin in "$@"; do
       "$bin" run "$work/$s.toml" --out "$work/out-$k-$s" >/dev/null 2>&1
     callgrind_annotate --inclusive=yes "$work/cg.out" > "$work/annotated"
     n=$(awk '/run_reporting/ {print $1; exit}' "$work/annotated")
-    echo "$bin $s: $n instructions"
+    # timeseries.csv's writing thread formats the recorded rows beside the loop.
+    w=$(awk '/lyra_writers::timeseries::write_row \[/ {print $1; exit}' "$work/annotated")
+    ratio=$(python3 -c "print(f'{${w//,/} / ${n//,/}:.2f}')")
+    echo "$bin $s: $n instructions; timeseries.csv's writing thread $w ($ratio x the loop)"
   done
 done

@@ -1,14 +1,14 @@
 //! A number's text in `timeseries.csv`: Rust's `{:e}` layout (`d.ddde-N`) of the shortest
 //! digits that read back to it.
 //!
-//! Formatting is most of what writing `timeseries.csv` costs, and core's `{:e}` spends about
-//! 800 instructions a value. Żmij finds the same shortest, closest digits several times
-//! faster but lays them out its own way (`0.001234`, `1.234e+30`), so its text is read back
-//! into digits and a decimal exponent and laid out as `{:e}` does. The digits differ from
-//! core's only where a value lies exactly halfway between two shortest strings: Żmij takes the
-//! even one, core the upper; both read back to the value. The tests hold the bytes equal to
-//! `{:e}` over special values, every power of ten and a million random bit patterns, and each
-//! difference to such a tie (BENCHMARKS.md, "Writing `timeseries.csv`", for the cost).
+//! Formatting is most of what writing `timeseries.csv` costs, and core's `{:e}` takes 2.4
+//! times as long as this (BENCHMARKS.md, "Writing `timeseries.csv`"). Żmij finds the same
+//! shortest, closest digits faster but lays them out its own way (`0.001234`, `1.234e+30`),
+//! so its text is read back into digits and a decimal exponent and laid out as `{:e}` does.
+//! The digits differ from core's only where a value lies exactly halfway between two shortest
+//! strings: Żmij takes the even one, core the upper; both read back to the value. The tests
+//! hold the bytes equal to `{:e}` over special values, every power of ten and a million
+//! random bit patterns, and each difference to such a tie.
 
 /// Room for the longest `{:e}` text of an f64: a sign, 17 digits, the point, `e`, `-` and
 /// three exponent digits.
