@@ -159,6 +159,32 @@ impl<const N: usize> Estimator<N> {
         }
     }
 
+    /// An estimator carried on from another's [`Estimator::filter`], [`Estimator::reading`],
+    /// [`Estimator::waiting`] and [`Estimator::counts`] (an FMU state).
+    pub fn resume(
+        filter: Mekf<N>,
+        reading: Vector3<f64>,
+        waiting: &[TrackerSample],
+        counts: Counts,
+    ) -> Result<Self, EstimatorError> {
+        let mut estimator = Self::new(filter, reading);
+        for sample in waiting {
+            estimator.receive(*sample)?;
+        }
+        estimator.counts = counts;
+        Ok(estimator)
+    }
+
+    /// The filter.
+    pub fn filter(&self) -> &Mekf<N> {
+        &self.filter
+    }
+
+    /// The tracker samples in flight, in epoch order.
+    pub fn waiting(&self) -> &[TrackerSample] {
+        &self.in_flight
+    }
+
     /// The filter's estimate now.
     pub fn estimate(&self) -> &Estimate {
         self.filter.estimate()

@@ -153,14 +153,26 @@ pub enum MekfError {
         /// Which matrix.
         what: &'static str,
     },
+    /// A filter resumed with more kept intervals than it keeps, or with one that is not
+    /// finite or of no length.
+    #[error("kept interval {index} cannot be resumed: {why}")]
+    Kept {
+        /// Its place, oldest first.
+        index: usize,
+        /// What is wrong with it.
+        why: &'static str,
+    },
 }
 
-/// One gyro interval: where it started, the estimate there, and the reading over it.
-#[derive(Clone, Copy, Debug)]
-struct Interval {
-    before: Estimate,
-    duration: f64,
-    gyro: Vector3<f64>,
+/// One kept gyro interval: the estimate at its start, its length and the reading over it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Interval {
+    /// The estimate at the interval's start (after any correction there).
+    pub before: Estimate,
+    /// Its length, s.
+    pub duration: f64,
+    /// The gyro's mean reading over it, rad/s.
+    pub gyro: Vector3<f64>,
 }
 
 /// What a tracker update did.
@@ -226,6 +238,61 @@ impl<const N: usize> Mekf<N> {
     #[inline]
     pub fn estimate(&self) -> &Estimate {
         &self.now
+    }
+
+    /// The gyro noise the filter assumes.
+    pub fn noise(&self) -> GyroNoise {
+        self.noise
+    }
+
+    /// The kept gyro intervals, oldest first: what a late tracker sample re-flies.
+    pub fn kept(&self) -> impl Iterator<Item = &Interval> + '_ {
+        let slots = N.max(1);
+        (0..slots).filter_map(move |k| self.history.get((self.next + k) % slots)?.as_ref())
+    }
+
+    /// The epoch of the last tracker sample applied (−∞ before the first).
+    pub fn applied(&self) -> f64 {
+        self.applied
+    }
+
+    /// A filter carried on from another's [`Mekf::estimate`], [`Mekf::kept`] and
+    /// [`Mekf::applied`] (an FMU state): from here on it gives the same numbers as the one it
+    /// was read from. Refused like [`Mekf::new`], and for more than `N` intervals or one that
+    /// is not finite or of no length.
+    pub fn resume(
+        noise: GyroNoise,
+        now: Estimate,
+        kept: impl IntoIterator<Item = Interval>,
+        applied: f64,
+    ) -> Result<Self, MekfError> {
+        let mut filter = Self::new(noise, now)?;
+        if applied.is_nan() || applied == f64::INFINITY {
+            return Err(MekfError::NotFinite {
+                what: "the last applied epoch",
+            });
+        }
+        filter.applied = applied;
+        for (index, interval) in kept.into_iter().enumerate() {
+            let Some(slot) = filter.history.get_mut(index) else {
+                return Err(MekfError::Kept {
+                    index,
+                    why: "the filter keeps fewer intervals",
+                });
+            };
+            let finite = interval.before.is_finite()
+                && interval.duration.is_finite()
+                && interval.gyro.iter().all(|g| g.is_finite());
+            if !finite || interval.duration <= 0.0 {
+                return Err(MekfError::Kept {
+                    index,
+                    why: "it is not finite or has no length",
+                });
+            }
+            *slot = Some(interval);
+            filter.next = (index + 1) % N.max(1);
+        }
+        Ok(filter)
     }
 
     /// The body rate the estimate implies for a gyro reading: `ω̂ = ω̃ − β̂`.

@@ -235,6 +235,29 @@ def test_estimated_fmu_states_roll_back_the_sensors_and_the_filter(controller_fm
         f.freeInstance()
 
 
+def test_estimated_controller_state_does_not_grow_with_the_run(controller_fmu, plant_fmu):
+    """The controller's FMU state on estimated knowledge is the estimator's own numbers: its
+    estimate, at most 64 kept gyro intervals (each an estimate of 1 + 4 + 3 + 36 values, its
+    length and 3 readings: 47 values) and the samples in flight. Once the ring of intervals is
+    full (6.4 s at the gyro's 10 Hz), a state serialized ten times later in the run is the same
+    size, and each is below the 64 intervals' 47 values at 9 bytes each (a CBOR double) plus
+    the variables and the rest: under 64 · 47 · 9 + 16 KiB."""
+    (ctrl, cv), (plant, pv) = estimated_pair(controller_fmu, plant_fmu, [1.0, 0.0, 0.0, 0.0])
+    sizes = {}
+    for k in range(1000):
+        estimated_step(ctrl, cv, plant, pv, k * 0.1)
+        if k + 1 in (100, 1000):
+            state = ctrl.getFMUstate()
+            sizes[k + 1] = len(ctrl.serializeFMUstate(state))
+            ctrl.freeFMUstate(state)
+    print(f"controller FMU state on estimated knowledge: {sizes} bytes")
+    assert abs(sizes[1000] - sizes[100]) <= 0.01 * sizes[100], sizes
+    assert sizes[1000] < 64 * 47 * 9 + 16384, sizes
+    for f in (ctrl, plant):
+        f.terminate()
+        f.freeInstance()
+
+
 def test_plant_sensors_refuse_what_would_lose_samples(plant_fmu):
     """A step longer than the gyro's period would hold two gyro samples where the outputs
     keep one: refused by name, the instance left in the error state. Model Exchange has no

@@ -333,3 +333,78 @@ fn is_finite_is_each_number_finite() {
         }
     }
 }
+
+/// A filter resumed from another's estimate, kept intervals and last applied epoch (what an
+/// FMU state holds) flies on bit for bit with it: through more propagations than its ring
+/// holds, and late samples that re-fly intervals kept before and after the resume, whether
+/// the ring had wrapped or not. Bad parts are refused.
+#[test]
+fn a_resumed_filter_flies_on_as_the_original() {
+    let gyro = |k: usize| Vector3::new(0.01 * (k as f64).sin(), 0.02, -0.015 * (k as f64).cos());
+    let measured =
+        |k: usize| Attitude::from_axis_angle(&Vector3::new(0.3, -1.0, 0.2), 0.69 + 1e-3 * k as f64);
+    let r = Matrix3::from_diagonal(&Vector3::new(1e-9, 1e-9, 4e-8));
+    // Gyro samples every 0.1 s; a tracker sample describing t − 0.15 s every third one.
+    let step = |f: &mut Mekf<8>, k: usize| {
+        f.propagate(0.1 * (k + 1) as f64, &gyro(k)).unwrap();
+        if k % 3 == 2 {
+            f.update(&measured(k).unwrap(), 0.1 * (k + 1) as f64 - 0.15, &r)
+                .unwrap();
+        }
+    };
+    for resume_at in [3, 8, 13] {
+        let mut original = Mekf::<8>::new(NOISE, start(0.0)).unwrap();
+        for k in 0..resume_at {
+            step(&mut original, k);
+        }
+        assert_eq!(original.kept().count(), resume_at.min(8));
+        let kept: Vec<Interval> = original.kept().copied().collect();
+        // Oldest first (an interval a correction split keeps only its part after the epoch,
+        // so the next may start after the one before it ends, never before).
+        for pair in kept.windows(2) {
+            let end = pair[0].before.t + pair[0].duration;
+            assert!(pair[1].before.t >= end - 1e-12);
+        }
+        let mut resumed = Mekf::<8>::resume(
+            original.noise(),
+            *original.estimate(),
+            kept,
+            original.applied(),
+        )
+        .unwrap();
+        for k in resume_at..resume_at + 12 {
+            step(&mut original, k);
+            step(&mut resumed, k);
+            assert_eq!(
+                original.estimate(),
+                resumed.estimate(),
+                "resumed at {resume_at}, step {k}"
+            );
+        }
+    }
+    let filter = Mekf::<2>::new(NOISE, start(0.0)).unwrap();
+    let interval = Interval {
+        before: start(0.0),
+        duration: 0.1,
+        gyro: Vector3::zeros(),
+    };
+    assert!(matches!(
+        Mekf::<2>::resume(NOISE, start(0.3), [interval; 3], f64::NEG_INFINITY),
+        Err(MekfError::Kept { index: 2, .. })
+    ));
+    let nothing = Interval {
+        duration: 0.0,
+        ..interval
+    };
+    assert!(matches!(
+        Mekf::<2>::resume(NOISE, start(0.3), [nothing], f64::NEG_INFINITY),
+        Err(MekfError::Kept { index: 0, .. })
+    ));
+    assert!(Mekf::<2>::resume(NOISE, start(0.3), [], f64::NAN).is_err());
+    assert_eq!(
+        Mekf::<2>::resume(NOISE, *filter.estimate(), [], f64::NEG_INFINITY)
+            .unwrap()
+            .estimate(),
+        filter.estimate()
+    );
+}

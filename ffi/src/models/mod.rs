@@ -16,7 +16,7 @@ pub enum ModelState {
     Controller {
         /// The law is built.
         built: bool,
-        /// The estimator's start and the samples it took, on estimated knowledge.
+        /// The estimator, on estimated knowledge.
         onboard: Option<controller::OnboardState>,
     },
     /// The plant before initialisation ended: the Model Exchange states the master set.

@@ -7,17 +7,18 @@
 //! sample that has arrived at the gyro sample at or after its arrival). A time that goes back
 //! is refused.
 //!
-//! FMU states: the filter is a deterministic function of its start and the samples it took,
-//! so its FMU state is those, and restoring it rebuilds the filter and gives them again.
+//! FMU states: the estimator's own numbers (its estimate, the gyro intervals it keeps for late
+//! samples, the samples in flight), so a state's size is bounded however long the run, and a
+//! restored estimator flies on bit for bit.
 
 use crate::error::ModelError;
 use crate::models::samples::{self, SampleSlots};
 use crate::variables::{index, Causality as C, Enumeration, TableBuilder};
 use lyra_controller::clock::same_time;
-use lyra_controller::estimator::{Estimator, TrackerSample, KEPT_INTERVALS};
-use lyra_controller::mekf::{Estimate, GyroNoise, Mekf};
+use lyra_controller::estimator::{Counts, Estimator, TrackerSample, KEPT_INTERVALS};
+use lyra_controller::mekf::{Estimate, GyroNoise, Interval, Mekf};
 use lyra_controller::{Attitude, BodyState};
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Matrix6, Vector3};
 use std::sync::OnceLock;
 
 /// The `knowledge` parameter's choices.
@@ -172,22 +173,68 @@ pub struct Start {
     pub stamps: [f64; 2],
 }
 
-/// One sample the estimator took.
+/// A tracker sample as an FMU state keeps it (taken from the inputs, not yet in the filter).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub enum Taken {
-    /// A gyro sample: its time and reading (rad/s).
-    Gyro(f64, [f64; 3]),
-    /// A tracker sample: its epoch, arrival, attitude (None: blinded) and covariance.
-    Tracker {
-        /// Its epoch, s.
-        epoch: f64,
-        /// Its arrival, s.
-        arrival: f64,
-        /// What it saw, scalar first.
-        q: Option<[f64; 4]>,
-        /// Its covariance, body axes, row-major, rad².
-        r: [f64; 9],
-    },
+pub struct SavedSample {
+    /// Which tracker, from 0.
+    pub tracker: usize,
+    /// Its epoch, s.
+    pub epoch: f64,
+    /// Its arrival, s.
+    pub arrival: f64,
+    /// What it saw, scalar first (None: blinded).
+    pub q: Option<[f64; 4]>,
+    /// Its covariance, body axes, row-major, rad².
+    pub r: [f64; 9],
+}
+
+/// An estimate as an FMU state keeps it.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SavedEstimate {
+    /// Its time, s.
+    pub t: f64,
+    /// Λ̂, scalar first.
+    pub q: [f64; 4],
+    /// β̂, rad/s.
+    pub bias: [f64; 3],
+    /// The covariance of (δθ, δβ), row by row.
+    pub covariance: [[f64; 6]; 6],
+}
+
+/// One of the filter's kept gyro intervals, as an FMU state keeps it.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SavedInterval {
+    /// The estimate at its start.
+    pub before: SavedEstimate,
+    /// Its length, s.
+    pub duration: f64,
+    /// The gyro reading over it, rad/s.
+    pub gyro: [f64; 3],
+}
+
+/// The estimator after the samples it took: its filter (the estimate, the kept gyro intervals
+/// and the last applied epoch), the gyro reading it holds, the tracker samples in flight, its
+/// counts, and the input times it took last. At most [`KEPT_INTERVALS`] intervals and
+/// [`lyra_controller::estimator::MAX_IN_FLIGHT`] samples: the state's size does not grow with
+/// the run.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SavedEstimator {
+    /// The filter's estimate now.
+    pub estimate: SavedEstimate,
+    /// Its kept gyro intervals, oldest first.
+    pub kept: Vec<SavedInterval>,
+    /// The epoch of the last tracker sample it applied, s (−∞ before the first).
+    pub applied: f64,
+    /// The gyro reading held, rad/s.
+    pub reading: [f64; 3],
+    /// The tracker samples in flight, in epoch order.
+    pub waiting: Vec<SavedSample>,
+    /// Tracker samples taken, refused, and gyro samples refused.
+    pub counts: [u64; 3],
+    /// The last gyro time taken, s.
+    pub last_gyro: f64,
+    /// The last tracker arrival taken, s.
+    pub last_arrival: f64,
 }
 
 /// What an FMU state keeps of the estimator.
@@ -195,21 +242,63 @@ pub enum Taken {
 pub struct OnboardState {
     /// Where it started.
     pub start: Start,
-    /// Every sample it took since, in order.
-    pub taken: Vec<Taken>,
+    /// The estimator since its first sample; None before it (a restore starts again from
+    /// `start`, whose gyro reading follows the input until then).
+    pub running: Option<Box<SavedEstimator>>,
 }
 
-/// The controller's estimator and what it has taken.
+/// A tracker sample taken from the inputs.
+struct Taken {
+    epoch: f64,
+    arrival: f64,
+    q: Option<[f64; 4]>,
+    r: [f64; 9],
+}
+
+/// The controller's estimator and where it started.
 pub(super) struct Onboard {
     estimator: Estimator<KEPT_INTERVALS>,
     last_gyro: f64,
     last_arrival: f64,
-    saved: OnboardState,
+    start: Start,
+    /// The estimator has taken a sample.
+    running: bool,
 }
 
 fn attitude(name: &'static str, q: [f64; 4]) -> Result<Attitude, ModelError> {
     Attitude::from_scalar_first(q)
         .ok_or_else(|| ModelError::out_of_domain(name, format!("{q:?}"), "has zero norm"))
+}
+
+/// A saved unit quaternion, kept bit for bit (a renormalisation would move the last digit).
+fn saved_attitude(q: [f64; 4]) -> Result<Attitude, ModelError> {
+    let n2: f64 = q.iter().map(|x| x * x).sum();
+    if (n2 - 1.0).abs() < 1e-9 {
+        Ok(Attitude::from_unit_vector4(&q.into()))
+    } else {
+        Err(ModelError::State(
+            "a saved estimator attitude is not a unit quaternion",
+        ))
+    }
+}
+
+fn save_estimate(e: &Estimate) -> SavedEstimate {
+    let p = &e.covariance;
+    SavedEstimate {
+        t: e.t,
+        q: e.attitude.scalar_first(),
+        bias: [e.bias.x, e.bias.y, e.bias.z],
+        covariance: std::array::from_fn(|r| std::array::from_fn(|c| p[(r, c)])),
+    }
+}
+
+fn load_estimate(e: &SavedEstimate) -> Result<Estimate, ModelError> {
+    Ok(Estimate {
+        t: e.t,
+        attitude: saved_attitude(e.q)?,
+        bias: Vector3::from(e.bias),
+        covariance: Matrix6::from_fn(|r, c| e.covariance[r][c]),
+    })
 }
 
 impl Onboard {
@@ -269,10 +358,8 @@ impl Onboard {
             estimator: Estimator::new(filter, Vector3::from(start.reading)),
             last_gyro: start.stamps[0],
             last_arrival: start.stamps[1],
-            saved: OnboardState {
-                start,
-                taken: Vec::new(),
-            },
+            start,
+            running: false,
         })
     }
 
@@ -282,10 +369,10 @@ impl Onboard {
     pub fn take(&mut self, v: &[f64]) -> Result<(), ModelError> {
         let s = &slots().samples;
         let (t, input) = s.gyro(v);
-        if self.saved.taken.is_empty() && Vector3::from(self.saved.start.reading) != input {
+        if !self.running && Vector3::from(self.start.reading) != input {
             let start = Start {
                 reading: [input.x, input.y, input.z],
-                ..self.saved.start
+                ..self.start
             };
             *self = Self::from_start(v, start)?;
         }
@@ -299,7 +386,7 @@ impl Onboard {
             ));
         }
         if arrival > self.last_arrival && !same_time(arrival, self.last_arrival) {
-            self.apply(Taken::Tracker {
+            self.receive(Taken {
                 epoch: tracker.epoch,
                 arrival,
                 q: tracker.q,
@@ -314,42 +401,29 @@ impl Onboard {
             ));
         }
         if t > self.last_gyro && !same_time(t, self.last_gyro) {
-            self.apply(Taken::Gyro(t, [input.x, input.y, input.z]))?;
+            self.estimator.gyro_sample(t, input, |_| {});
+            self.last_gyro = t;
+            self.running = true;
         }
         Ok(())
     }
 
-    fn apply(&mut self, sample: Taken) -> Result<(), ModelError> {
-        match sample {
-            Taken::Gyro(t, reading) => {
-                self.estimator
-                    .gyro_sample(t, Vector3::from(reading), |_| {});
-                self.last_gyro = t;
-            }
-            Taken::Tracker {
-                epoch,
-                arrival,
-                q,
-                r,
-            } => {
-                let attitude = match q {
-                    Some(q) => Some(attitude("st_q", q)?),
-                    None => None,
-                };
-                let covariance = Matrix3::from_row_slice(&r);
-                self.estimator
-                    .receive(TrackerSample {
-                        tracker: 0,
-                        epoch,
-                        arrival,
-                        attitude,
-                        covariance,
-                    })
-                    .map_err(|e| ModelError::out_of_domain("st_epoch", epoch, refusal(&e)))?;
-                self.last_arrival = arrival;
-            }
-        }
-        self.saved.taken.push(sample);
+    fn receive(&mut self, sample: Taken) -> Result<(), ModelError> {
+        let attitude = match sample.q {
+            Some(q) => Some(attitude("st_q", q)?),
+            None => None,
+        };
+        self.estimator
+            .receive(TrackerSample {
+                tracker: 0,
+                epoch: sample.epoch,
+                arrival: sample.arrival,
+                attitude,
+                covariance: Matrix3::from_row_slice(&sample.r),
+            })
+            .map_err(|e| ModelError::out_of_domain("st_epoch", sample.epoch, refusal(&e)))?;
+        self.last_arrival = sample.arrival;
+        self.running = true;
         Ok(())
     }
 
@@ -374,16 +448,88 @@ impl Onboard {
 
     /// What an FMU state keeps.
     pub fn state(&self) -> OnboardState {
-        self.saved.clone()
+        let e = &self.estimator;
+        let counts = e.counts();
+        let running = self.running.then(|| {
+            Box::new(SavedEstimator {
+                estimate: save_estimate(e.estimate()),
+                kept: e
+                    .filter()
+                    .kept()
+                    .map(|i| SavedInterval {
+                        before: save_estimate(&i.before),
+                        duration: i.duration,
+                        gyro: [i.gyro.x, i.gyro.y, i.gyro.z],
+                    })
+                    .collect(),
+                applied: e.filter().applied(),
+                reading: [e.reading().x, e.reading().y, e.reading().z],
+                waiting: e
+                    .waiting()
+                    .iter()
+                    .map(|s| SavedSample {
+                        tracker: s.tracker,
+                        epoch: s.epoch,
+                        arrival: s.arrival,
+                        q: s.attitude.map(|a| a.scalar_first()),
+                        r: std::array::from_fn(|k| s.covariance[(k / 3, k % 3)]),
+                    })
+                    .collect(),
+                counts: [counts.taken, counts.refused, counts.gyro_refused],
+                last_gyro: self.last_gyro,
+                last_arrival: self.last_arrival,
+            })
+        });
+        OnboardState {
+            start: self.start,
+            running,
+        }
     }
 
-    /// The estimator of the parameters in `v` brought back to `state` by taking its samples
-    /// again.
+    /// The estimator of the parameters in `v` brought back to `state`.
     pub fn restore(v: &[f64], state: &OnboardState) -> Result<Self, ModelError> {
         let mut onboard = Self::from_start(v, state.start)?;
-        for sample in &state.taken {
-            onboard.apply(*sample)?;
+        let Some(saved) = &state.running else {
+            return Ok(onboard);
+        };
+        let refused = |_| ModelError::State("the saved estimator does not resume");
+        let mut kept = Vec::with_capacity(saved.kept.len());
+        for i in &saved.kept {
+            kept.push(Interval {
+                before: load_estimate(&i.before)?,
+                duration: i.duration,
+                gyro: Vector3::from(i.gyro),
+            });
         }
+        let filter = Mekf::resume(
+            onboard.estimator.filter().noise(),
+            load_estimate(&saved.estimate)?,
+            kept,
+            saved.applied,
+        )
+        .map_err(refused)?;
+        let mut waiting = Vec::with_capacity(saved.waiting.len());
+        for s in &saved.waiting {
+            waiting.push(TrackerSample {
+                tracker: s.tracker,
+                epoch: s.epoch,
+                arrival: s.arrival,
+                attitude: s.q.map(saved_attitude).transpose()?,
+                covariance: Matrix3::from_row_slice(&s.r),
+            });
+        }
+        let [taken, refused_samples, gyro_refused] = saved.counts;
+        let counts = Counts {
+            taken,
+            refused: refused_samples,
+            gyro_refused,
+        };
+        onboard.estimator =
+            Estimator::resume(filter, Vector3::from(saved.reading), &waiting, counts)
+                .map_err(|_| ModelError::State("the saved estimator does not resume"))?;
+        onboard.last_gyro = saved.last_gyro;
+        onboard.last_arrival = saved.last_arrival;
+        onboard.running = true;
         Ok(onboard)
     }
 }
