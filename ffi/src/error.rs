@@ -11,7 +11,7 @@ pub enum ModelError {
     #[error("{name} = {value} {requirement}")]
     OutOfDomain {
         /// The variable's name as the model description gives it.
-        name: &'static str,
+        name: std::borrow::Cow<'static, str>,
         /// Its value, formatted.
         value: String,
         /// What it must be, as a phrase ("must be positive").
@@ -46,12 +46,12 @@ pub enum ModelError {
 impl ModelError {
     /// `name = value` outside its domain.
     pub fn out_of_domain(
-        name: &'static str,
+        name: impl Into<std::borrow::Cow<'static, str>>,
         value: impl std::fmt::Display,
         requirement: &'static str,
     ) -> Self {
         ModelError::OutOfDomain {
-            name,
+            name: name.into(),
             value: value.to_string(),
             requirement,
         }

@@ -31,9 +31,12 @@ GetNominalsOfContinuousStates""".split()
 
 STATE = ["q[1]", "q[2]", "q[3]", "q[4]", "w[1]", "w[2]", "w[3]", "h[1]", "h[2]", "h[3]"]
 CSV_STATE = ["q_w", "q_x", "q_y", "q_z", "w_x", "w_y", "w_z", "h_x", "h_y", "h_z"]
-# The plant's sensor outputs, which the controller takes on estimated knowledge.
-SENSORS = ([f"gyro[{i}]" for i in (1, 2, 3)] + ["gyro_t", "st_valid"] + [f"st_q[{i}]" for i in (1, 2, 3, 4)]
-           + ["st_epoch", "st_arrival"] + [f"st_R[{i}]" for i in range(1, 10)])
+# The plant's sensor outputs, which the controller takes on estimated knowledge: the gyro's
+# sample and each of the three trackers' last sample.
+SENSORS = [f"gyro[{i}]" for i in (1, 2, 3)] + ["gyro_t"] + [
+    name for t in (1, 2, 3) for name in
+    [f"st{t}_valid"] + [f"st{t}_q[{i}]" for i in (1, 2, 3, 4)] + [f"st{t}_epoch", f"st{t}_arrival"]
+    + [f"st{t}_R[{i}]" for i in range(1, 10)]]
 # The controller's estimate, and the run's.
 EST = [f"q_est[{i}]" for i in (1, 2, 3, 4)]
 CSV_EST = ["q_est_w", "q_est_x", "q_est_y", "q_est_z"]
@@ -47,8 +50,10 @@ def slave(path, name):
 
 
 def lyra_run(scenario):
+    """The rows of `lyra run` on a shipped scenario's name, or on a path."""
     out = tempfile.mkdtemp()
-    subprocess.run([str(LYRA), "run", str(ROOT / "scenarios" / scenario), "--out", out], check=True, capture_output=True)
+    path = scenario if os.path.isabs(str(scenario)) else ROOT / "scenarios" / scenario
+    subprocess.run([str(LYRA), "run", str(path), "--out", out], check=True, capture_output=True)
     with open(os.path.join(out, "timeseries.csv")) as f:
         return list(csv.DictReader(f))
 
@@ -141,15 +146,21 @@ def test_coupled_fmus_reproduce_lyra_run_to_1e9(controller_fmu, plant_fmu):
         f.freeInstance()
 
 
-def estimated_pair(controller_fmu, plant_fmu, q_est0):
+def estimated_pair(controller_fmu, plant_fmu, q_est0, plant_parameters=()):
     """The two FMUs with the plant's sensors on and the controller on its MEKF, started from
-    the estimate `q_est0`, every other parameter at its start value, initialised."""
+    the estimate `q_est0`, the plant's parameters as given in (name, value) pairs (Integer for
+    `trackers`), every other parameter at its start value, initialised."""
     ctrl, cv = slave(controller_fmu, "controller")
     plant, pv = slave(plant_fmu, "plant")
     for f in (ctrl, plant):
         f.instantiate()
         f.setupExperiment(startTime=0.0)
     plant.setInteger([pv["sensors"]], [1])
+    for name, value in plant_parameters:
+        if name == "trackers":
+            plant.setInteger([pv[name]], [value])
+        else:
+            plant.setReal([pv[name]], [value])
     ctrl.setInteger([cv["knowledge"]], [1])
     ctrl.setReal([cv[f"q_est0[{i}]"] for i in (1, 2, 3, 4)], q_est0)
     for f in (plant, ctrl):
@@ -199,6 +210,72 @@ def test_coupled_fmus_on_estimated_knowledge_reproduce_lyra_run_to_1e9(controlle
     # Every sample taken, none refused: at 5 Hz, 0.05 s late, the samples arrive at 0.2 s,
     # 0.4 s, …; the controller's last step, at 599.9 s, has those up to 599.8 s: 2999.
     assert ctrl.getReal([cv["est_taken"], cv["est_refused"]]) == [2999.0, 0.0]
+    for f in (ctrl, plant):
+        f.terminate()
+        f.freeInstance()
+
+
+# Two more trackers for fmu_loop_estimated.toml, at their own rates and latencies (so their
+# epochs fall between tracker 1's), the third blinded by a 20° cone about inertial x: the
+# scenario's keys, and the same trackers as the plant FMU's parameters.
+MORE_TRACKERS = """
+[[star_tracker]]
+boresight = [0.0, 1.0, 0.0]
+noise_cross_arcsec = 10.0
+noise_about_arcsec = 60.0
+rate_hz = 4.0
+latency_s = 0.08
+
+[[star_tracker]]
+boresight = [1.0, 0.0, 0.0]
+noise_cross_arcsec = 8.0
+noise_about_arcsec = 50.0
+rate_hz = 2.0
+latency_s = 0.12
+exclusions = [{ direction = [1.0, 0.0, 0.0], half_angle_deg = 20.0 }]
+"""
+ARCSEC = np.pi / 180 / 3600
+MORE_TRACKER_PARAMETERS = [
+    ("trackers", 3),
+    ("st2_noise_cross", 10 * ARCSEC), ("st2_noise_about", 60 * ARCSEC), ("st2_rate", 4.0), ("st2_latency", 0.08),
+    ("st3_noise_cross", 8 * ARCSEC), ("st3_noise_about", 50 * ARCSEC), ("st3_rate", 2.0), ("st3_latency", 0.12),
+    ("st3_exclusion_half_angle", np.radians(20.0)),
+]
+
+
+def test_three_trackers_through_the_fmus_reproduce_lyra_run_to_1e9(controller_fmu, plant_fmu, tmp_path):
+    """fmu_loop_estimated.toml with three star trackers (MORE_TRACKERS) flown by `lyra run`, and
+    by the two FMUs with the plant's `trackers = 3` and the same parameters: state and estimate
+    agree to 1e-9, so each tracker's samples reach the controller's filter as the run's reach
+    its own."""
+    scenario = tmp_path / "three_trackers.toml"
+    scenario.write_text((ROOT / "scenarios" / "fmu_loop_estimated.toml").read_text() + MORE_TRACKERS)
+    rows = lyra_run(scenario)
+    (ctrl, cv), (plant, pv) = estimated_pair(
+        controller_fmu, plant_fmu, [float(rows[0][c]) for c in CSV_EST], MORE_TRACKER_PARAMETERS)
+    worst = worst_estimate = 0.0
+    valid3 = []
+    for k, row in enumerate(rows):
+        y = plant.getReal([pv[n] for n in STATE])
+        worst = max(worst, max(abs(a - float(row[c])) for a, c in zip(y, CSV_STATE)))
+        if k == len(rows) - 1:
+            break
+        q_est = estimated_step(ctrl, cv, plant, pv, k * 0.1)
+        worst_estimate = max(worst_estimate, max(abs(a - float(row[c])) for a, c in zip(q_est, CSV_EST)))
+        valid3.append(plant.getReal([pv["st3_valid"]])[0])
+    print(f"three-tracker FMU loop against lyra run: state {worst:.2e}, estimate {worst_estimate:.2e}")
+    assert worst <= 1e-9, worst
+    assert worst_estimate <= 1e-9, worst_estimate
+    # Tracker 3's boresight, body x, starts 70.5° from inertial x (the initial attitude, 90°
+    # about (1,1,1)/√3, turns it to (1/3, 0.911, −0.244)) and ends on it as the loop converges
+    # to the identity: seen at first, blinded at the end.
+    assert valid3[0] == 0.0 and 1.0 in valid3[:20] and valid3[-1] == 0.0
+    # Samples arrive at k/rate; the controller's last step, at 599.9 s, has those up to
+    # 599.9 s: 2999 of tracker 1 (5 Hz), 2399 of tracker 2 (4 Hz), and of tracker 3 (2 Hz, at
+    # most 1199) those it took before the cone blinded it.
+    taken, refused = ctrl.getReal([cv["est_taken"], cv["est_refused"]])
+    assert refused == 0.0
+    assert 2999 + 2399 < taken < 2999 + 2399 + 1199, taken
     for f in (ctrl, plant):
         f.terminate()
         f.freeInstance()

@@ -31,8 +31,10 @@ pub fn intervals_needed(latency: f64, gyro_rate: f64, tracker_rates: f64) -> f64
 
 /// Why a sensor's specification is refused: the field, its value, and what it must be.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("{field} = {value}: {why}")]
+#[error("{}{field} = {value}: {why}", tracker_prefix(*.tracker))]
 pub struct SensorError {
+    /// Which star tracker of a suite, from 0 (None: the gyro, or a sensor on its own).
+    pub tracker: Option<usize>,
     /// The specification's field.
     pub field: &'static str,
     /// Its value, as given.
@@ -41,12 +43,17 @@ pub struct SensorError {
     pub why: &'static str,
 }
 
+fn tracker_prefix(tracker: Option<usize>) -> String {
+    tracker.map_or_else(String::new, |i| format!("star tracker {}: ", i + 1))
+}
+
 /// Refuse `value` for `field` unless it is finite and at least `min`.
 fn at_least(field: &'static str, value: f64, min: f64) -> Result<f64, SensorError> {
     if value.is_finite() && value >= min {
         Ok(value)
     } else {
         Err(SensorError {
+            tracker: None,
             field,
             value: value.to_string(),
             why: if min > 0.0 {

@@ -1,73 +1,87 @@
 //! The sensor samples that pass from the plant FMU (its outputs) to the controller FMU (its
 //! inputs): one declaration for both tables, so the names the SSP connects by are the same on
 //! each side. What a flight computer's estimator takes: the last gyro sample and its time, and
-//! the last star-tracker sample to arrive with its epoch, arrival and noise covariance.
+//! each star tracker's last sample to arrive with its epoch, arrival and noise covariance.
 
 use crate::variables::{index, Causality, TableBuilder, Variable};
 use nalgebra::{Matrix3, Vector3};
 
+/// The most star trackers the FMUs carry: `st1_…` to `st3_…` (a spacecraft flies two or
+/// three heads so that one blinded still leaves a view of the stars).
+pub const TRACKERS: usize = 3;
+
 /// Append the sample variables with `causality` (Output on the plant, Input on the controller).
 pub fn variables(b: TableBuilder, causality: Causality) -> TableBuilder {
-    b.vector(
-        "gyro",
-        &[0.0; 3],
-        causality,
-        Some("rad/s"),
-        "the last gyro sample: the mean measured rate over its interval, body axes",
-    )
-    .scalar(
-        "gyro_t",
-        0.0,
-        causality,
-        Some("s"),
-        "the last gyro sample's time",
-    )
-    .scalar(
-        "st_valid",
-        0.0,
-        causality,
-        None,
-        "1 when the last tracker sample saw stars, 0 when blinded or before the first",
-    )
-    .vector(
-        "st_q",
-        &[1.0, 0.0, 0.0, 0.0],
-        causality,
-        None,
-        "the attitude the last tracker sample reports, relative to inertial, scalar first",
-    )
-    .scalar(
-        "st_epoch",
-        0.0,
-        causality,
-        Some("s"),
-        "the time the last tracker sample describes",
-    )
-    .scalar(
-        "st_arrival",
-        0.0,
-        causality,
-        Some("s"),
-        "when the last tracker sample arrived (the start time before the first)",
-    )
-    .vector(
-        "st_R",
-        &[0.0; 9],
-        causality,
-        None,
-        "the tracker's noise covariance in body axes, row-major, rad^2",
-    )
+    let mut b = b
+        .vector(
+            "gyro",
+            &[0.0; 3],
+            causality,
+            Some("rad/s"),
+            "the last gyro sample: the mean measured rate over its interval, body axes",
+        )
+        .scalar(
+            "gyro_t",
+            0.0,
+            causality,
+            Some("s"),
+            "the last gyro sample's time",
+        );
+    for i in 1..=TRACKERS {
+        b = b
+            .scalar(
+                &format!("st{i}_valid"),
+                0.0,
+                causality,
+                None,
+                &format!("1 when tracker {i}'s last sample saw stars, 0 when blinded or before the first"),
+            )
+            .vector(
+                &format!("st{i}_q"),
+                &[1.0, 0.0, 0.0, 0.0],
+                causality,
+                None,
+                &format!("the attitude tracker {i}'s last sample reports, relative to inertial, scalar first"),
+            )
+            .scalar(
+                &format!("st{i}_epoch"),
+                0.0,
+                causality,
+                Some("s"),
+                &format!("the time tracker {i}'s last sample describes"),
+            )
+            .scalar(
+                &format!("st{i}_arrival"),
+                0.0,
+                causality,
+                Some("s"),
+                &format!("when tracker {i}'s last sample arrived (the start time before the first)"),
+            )
+            .vector(
+                &format!("st{i}_R"),
+                &[0.0; 9],
+                causality,
+                None,
+                &format!("tracker {i}'s noise covariance in body axes, row-major, rad^2"),
+            );
+    }
+    b
+}
+
+/// Where one tracker's sample variables sit in a table.
+struct TrackerSlots {
+    valid: usize,
+    q: usize,
+    epoch: usize,
+    arrival: usize,
+    r: usize,
 }
 
 /// Where the sample variables sit in a table.
 pub struct SampleSlots {
     gyro: usize,
     gyro_t: usize,
-    st_valid: usize,
-    st_q: usize,
-    st_epoch: usize,
-    st_arrival: usize,
-    st_r: usize,
+    trackers: [TrackerSlots; TRACKERS],
 }
 
 /// The last tracker sample, as the variables hold it.
@@ -88,11 +102,16 @@ impl SampleSlots {
         Self {
             gyro: index(table, "gyro[1]"),
             gyro_t: index(table, "gyro_t"),
-            st_valid: index(table, "st_valid"),
-            st_q: index(table, "st_q[1]"),
-            st_epoch: index(table, "st_epoch"),
-            st_arrival: index(table, "st_arrival"),
-            st_r: index(table, "st_R[1]"),
+            trackers: std::array::from_fn(|k| {
+                let i = k + 1;
+                TrackerSlots {
+                    valid: index(table, &format!("st{i}_valid")),
+                    q: index(table, &format!("st{i}_q[1]")),
+                    epoch: index(table, &format!("st{i}_epoch")),
+                    arrival: index(table, &format!("st{i}_arrival")),
+                    r: index(table, &format!("st{i}_R[1]")),
+                }
+            }),
         }
     }
 
@@ -108,45 +127,57 @@ impl SampleSlots {
         v[self.gyro_t] = t;
     }
 
-    /// The tracker sample in `v`.
-    pub fn tracker(&self, v: &[f64]) -> TrackerValues {
-        let q = self.st_q;
+    /// Tracker `i`'s (from 0, below [`TRACKERS`]) sample in `v`.
+    pub fn tracker(&self, v: &[f64], i: usize) -> TrackerValues {
+        let s = &self.trackers[i];
         let mut covariance = [0.0; 9];
-        covariance.copy_from_slice(&v[self.st_r..self.st_r + 9]);
+        covariance.copy_from_slice(&v[s.r..s.r + 9]);
         TrackerValues {
-            q: (v[self.st_valid] != 0.0).then(|| [v[q], v[q + 1], v[q + 2], v[q + 3]]),
-            epoch: v[self.st_epoch],
-            arrival: v[self.st_arrival],
+            q: (v[s.valid] != 0.0).then(|| [v[s.q], v[s.q + 1], v[s.q + 2], v[s.q + 3]]),
+            epoch: v[s.epoch],
+            arrival: v[s.arrival],
             covariance,
         }
     }
 
-    /// When the tracker sample in `v` arrived, s.
-    pub fn arrival(&self, v: &[f64]) -> f64 {
-        v[self.st_arrival]
+    /// When tracker `i`'s sample in `v` arrived, s.
+    pub fn arrival(&self, v: &[f64], i: usize) -> f64 {
+        v[self.trackers[i].arrival]
     }
 
-    /// Write a tracker sample into `v`: what it saw (None: blinded, the attitude held), its
-    /// epoch and arrival.
-    pub fn set_tracker(&self, v: &mut [f64], q: Option<[f64; 4]>, epoch: f64, arrival: f64) {
-        v[self.st_valid] = if q.is_some() { 1.0 } else { 0.0 };
+    /// Write tracker `i`'s sample into `v`: what it saw (None: blinded, the attitude held),
+    /// its epoch and arrival.
+    pub fn set_tracker(
+        &self,
+        v: &mut [f64],
+        i: usize,
+        q: Option<[f64; 4]>,
+        epoch: f64,
+        arrival: f64,
+    ) {
+        let s = &self.trackers[i];
+        v[s.valid] = if q.is_some() { 1.0 } else { 0.0 };
         if let Some(q) = q {
-            v[self.st_q..self.st_q + 4].copy_from_slice(&q);
+            v[s.q..s.q + 4].copy_from_slice(&q);
         }
-        v[self.st_epoch] = epoch;
-        v[self.st_arrival] = arrival;
+        v[s.epoch] = epoch;
+        v[s.arrival] = arrival;
     }
 
-    /// Write the tracker's noise covariance into `v`.
-    pub fn set_covariance(&self, v: &mut [f64], r: &Matrix3<f64>) {
-        for (k, to) in v[self.st_r..self.st_r + 9].iter_mut().enumerate() {
+    /// Write tracker `i`'s noise covariance into `v`.
+    pub fn set_covariance(&self, v: &mut [f64], i: usize, r: &Matrix3<f64>) {
+        let at = self.trackers[i].r;
+        for (k, to) in v[at..at + 9].iter_mut().enumerate() {
             *to = r[(k / 3, k % 3)];
         }
     }
 
-    /// Reset the tracker sample in `v` to "none yet", arrived at `t`.
-    pub fn clear_tracker(&self, v: &mut [f64], t: f64) {
-        v[self.st_q..self.st_q + 4].copy_from_slice(&[1.0, 0.0, 0.0, 0.0]);
-        self.set_tracker(v, None, t, t);
+    /// Reset every tracker's sample in `v` to "none yet", arrived at `t`.
+    pub fn clear_trackers(&self, v: &mut [f64], t: f64) {
+        for i in 0..TRACKERS {
+            let q = self.trackers[i].q;
+            v[q..q + 4].copy_from_slice(&[1.0, 0.0, 0.0, 0.0]);
+            self.set_tracker(v, i, None, t, t);
+        }
     }
 }

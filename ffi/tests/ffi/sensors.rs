@@ -6,19 +6,26 @@ use lyra_ffi::models::plant::{table as plant_table, PlantModel};
 use lyra_ffi::models::Model;
 use lyra_ffi::variables::index;
 
-/// A sensor parameter out of its domain is refused by its FMU name and value.
+/// A sensor parameter out of its domain is refused by its FMU name and value, a tracker's by
+/// its own (`st2_…` for the second); a tracker beyond `trackers` is not built, so its
+/// parameters are not read.
 #[test]
 fn bad_sensor_parameters_are_refused_by_their_fmu_names() {
     for (name, value) in [
-        ("st_rate", 0.0),
+        ("st1_rate", 0.0),
         ("gyro_rate", -1.0),
-        ("st_noise_cross", f64::NAN),
-        ("st_latency", -0.1),
+        ("st1_noise_cross", f64::NAN),
+        ("st1_latency", -0.1),
         ("gyro_arw", -1e-6),
-        ("st_exclusion_half_angle", 4.0),
+        ("st1_exclusion_half_angle", 4.0),
+        ("st2_rate", 0.0),
+        ("st3_noise_about", -1.0),
+        ("trackers", 4.0),
+        ("trackers", 1.5),
     ] {
         let mut m = PlantModel::default();
         m.values_mut()[index(plant_table(), "sensors")] = 1.0;
+        m.values_mut()[index(plant_table(), "trackers")] = 3.0;
         m.values_mut()[index(plant_table(), name)] = value;
         let e = m
             .initialise(0.0)
@@ -33,10 +40,15 @@ fn bad_sensor_parameters_are_refused_by_their_fmu_names() {
     let mut m = PlantModel::default();
     m.values_mut()[index(plant_table(), "sensors")] = 1.0;
     for k in 1..=3 {
-        m.values_mut()[index(plant_table(), &format!("st_boresight[{k}]"))] = 0.0;
+        m.values_mut()[index(plant_table(), &format!("st1_boresight[{k}]"))] = 0.0;
     }
     let e = m.initialise(0.0).err().unwrap();
-    assert!(e.to_string().starts_with("st_boresight = "), "{e}");
+    assert!(e.to_string().starts_with("st1_boresight = "), "{e}");
+    // With one tracker (the default) the second's parameters are not read.
+    let mut m = PlantModel::default();
+    m.values_mut()[index(plant_table(), "sensors")] = 1.0;
+    m.values_mut()[index(plant_table(), "st2_rate")] = 0.0;
+    m.initialise(0.0).unwrap();
 }
 
 fn set(m: &mut ControllerModel, name: &str, value: f64) {
@@ -54,13 +66,13 @@ fn samples_are_taken_once_and_a_stale_one_is_counted_refused() {
     let mut m = ControllerModel::default();
     set(&mut m, "knowledge", 1.0);
     for (k, r) in [0, 4, 8].into_iter().zip([1e-10; 3]) {
-        set(&mut m, &format!("st_R[{}]", k + 1), r);
+        set(&mut m, &format!("st1_R[{}]", k + 1), r);
     }
     m.initialise(0.0).unwrap();
     let sample = |m: &mut ControllerModel, epoch: f64, arrival: f64| {
-        set(m, "st_valid", 1.0);
-        set(m, "st_epoch", epoch);
-        set(m, "st_arrival", arrival);
+        set(m, "st1_valid", 1.0);
+        set(m, "st1_epoch", epoch);
+        set(m, "st1_arrival", arrival);
     };
     // Gyro samples at 0.1 s, a fresh tracker sample with each: taken once each, even when
     // the outputs are formed twice.
@@ -79,6 +91,21 @@ fn samples_are_taken_once_and_a_stale_one_is_counted_refused() {
     m.refresh_outputs().unwrap();
     assert_eq!(get(&m, "est_taken"), 100.0);
     assert_eq!(get(&m, "est_refused"), 1.0);
+    // A second tracker's sample is taken from its own inputs, and its arrival is its own:
+    // one that goes back is refused by its name.
+    for (k, r) in [0, 4, 8].into_iter().zip([1e-10; 3]) {
+        set(&mut m, &format!("st2_R[{}]", k + 1), r);
+    }
+    set(&mut m, "gyro_t", 10.2);
+    set(&mut m, "st2_valid", 1.0);
+    set(&mut m, "st2_epoch", 10.15);
+    set(&mut m, "st2_arrival", 10.2);
+    m.refresh_outputs().unwrap();
+    assert_eq!(get(&m, "est_taken"), 101.0);
+    set(&mut m, "st2_arrival", 9.0);
+    let e = m.refresh_outputs().err().unwrap();
+    assert!(e.to_string().starts_with("st2_arrival = 9"), "{e}");
+    set(&mut m, "st2_arrival", 10.2);
     // A gyro time that goes back is refused by name.
     set(&mut m, "gyro_t", 5.0);
     let e = m.refresh_outputs().err().unwrap();

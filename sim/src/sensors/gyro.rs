@@ -57,6 +57,7 @@ impl Gyro {
         ] {
             if !v.iter().all(|x| x.is_finite()) {
                 return Err(SensorError {
+                    tracker: None,
                     field,
                     value: format!("{:?}", v.as_slice()),
                     why: "must be three finite numbers",

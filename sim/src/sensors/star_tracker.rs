@@ -93,6 +93,7 @@ fn unit(field: &'static str, v: &Vector3<f64>) -> Result<Vector3<f64>, SensorErr
         Ok(v / n)
     } else {
         Err(SensorError {
+            tracker: None,
             field,
             value: format!("{:?}", v.as_slice()),
             why: "must be a finite, non-zero direction",
@@ -144,6 +145,7 @@ impl StarTracker {
             let half_angle = at_least("star_tracker.exclusions.half_angle", e.half_angle, 0.0)?;
             if half_angle >= std::f64::consts::PI {
                 return Err(SensorError {
+                    tracker: None,
                     field: "star_tracker.exclusions.half_angle",
                     value: half_angle.to_string(),
                     why: "must be under 180°",

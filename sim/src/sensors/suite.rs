@@ -79,7 +79,11 @@ impl Suite {
         let gyro = Gyro::new(gyro, stream(seed, STREAM_GYRO, 0))?;
         let mut scheduled = Vec::with_capacity(trackers.len());
         for (i, t) in trackers.iter().enumerate() {
-            let sensor = StarTracker::new(t.clone(), stream(seed, STREAM_TRACKER, i as u64))?;
+            let sensor = StarTracker::new(t.clone(), stream(seed, STREAM_TRACKER, i as u64))
+                .map_err(|e| SensorError {
+                    tracker: Some(i),
+                    ..e
+                })?;
             // The first sample whose epoch is not before the start.
             let next = ((t.latency * t.rate_hz - 1e-9).ceil() as u64).max(1);
             scheduled.push(Scheduled { sensor, next });
@@ -132,12 +136,14 @@ impl Suite {
     /// Carry on from `state` (one of this suite's, or of a suite of the same specifications).
     pub fn restore(&mut self, state: &SuiteState) -> Result<(), SensorError> {
         let at_last = Attitude::from_scalar_first(state.at_last_gyro).ok_or(SensorError {
+            tracker: None,
             field: "at_last_gyro",
             value: format!("{:?}", state.at_last_gyro),
             why: "must be a quaternion of non-zero norm",
         })?;
         if state.trackers.len() != self.trackers.len() {
             return Err(SensorError {
+                tracker: None,
                 field: "trackers",
                 value: state.trackers.len().to_string(),
                 why: "must be as many as the suite's trackers",

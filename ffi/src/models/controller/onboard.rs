@@ -12,7 +12,7 @@
 //! restored estimator flies on bit for bit.
 
 use crate::error::ModelError;
-use crate::models::samples::{self, SampleSlots};
+use crate::models::samples::{self, SampleSlots, TRACKERS};
 use crate::variables::{index, Causality as C, Enumeration, TableBuilder};
 use lyra_controller::clock::same_time;
 use lyra_controller::estimator::{Counts, Estimator, TrackerSample, KEPT_INTERVALS};
@@ -169,8 +169,10 @@ pub struct Start {
     pub q: [f64; 4],
     /// The gyro reading it held, rad/s.
     pub reading: [f64; 3],
-    /// The gyro and tracker times it stood at.
-    pub stamps: [f64; 2],
+    /// The gyro time it stood at, s.
+    pub gyro_t: f64,
+    /// Each tracker's arrival it stood at, s.
+    pub arrivals: [f64; TRACKERS],
 }
 
 /// A tracker sample as an FMU state keeps it (taken from the inputs, not yet in the filter).
@@ -233,8 +235,8 @@ pub struct SavedEstimator {
     pub counts: [u64; 3],
     /// The last gyro time taken, s.
     pub last_gyro: f64,
-    /// The last tracker arrival taken, s.
-    pub last_arrival: f64,
+    /// Each tracker's last arrival taken, s.
+    pub last_arrival: [f64; TRACKERS],
 }
 
 /// What an FMU state keeps of the estimator.
@@ -249,6 +251,7 @@ pub struct OnboardState {
 
 /// A tracker sample taken from the inputs.
 struct Taken {
+    tracker: usize,
     epoch: f64,
     arrival: f64,
     q: Option<[f64; 4]>,
@@ -259,13 +262,16 @@ struct Taken {
 pub(super) struct Onboard {
     estimator: Estimator<KEPT_INTERVALS>,
     last_gyro: f64,
-    last_arrival: f64,
+    last_arrival: [f64; TRACKERS],
     start: Start,
     /// The estimator has taken a sample.
     running: bool,
 }
 
-fn attitude(name: &'static str, q: [f64; 4]) -> Result<Attitude, ModelError> {
+fn attitude(
+    name: impl Into<std::borrow::Cow<'static, str>>,
+    q: [f64; 4],
+) -> Result<Attitude, ModelError> {
     Attitude::from_scalar_first(q)
         .ok_or_else(|| ModelError::out_of_domain(name, format!("{q:?}"), "has zero norm"))
 }
@@ -319,7 +325,8 @@ impl Onboard {
                 t,
                 q,
                 reading: [reading.x, reading.y, reading.z],
-                stamps: [gyro_t, s.samples.arrival(v)],
+                gyro_t,
+                arrivals: std::array::from_fn(|i| s.samples.arrival(v, i)),
             },
         )
     }
@@ -356,8 +363,8 @@ impl Onboard {
         })?;
         Ok(Self {
             estimator: Estimator::new(filter, Vector3::from(start.reading)),
-            last_gyro: start.stamps[0],
-            last_arrival: start.stamps[1],
+            last_gyro: start.gyro_t,
+            last_arrival: start.arrivals,
             start,
             running: false,
         })
@@ -376,22 +383,26 @@ impl Onboard {
             };
             *self = Self::from_start(v, start)?;
         }
-        let tracker = s.tracker(v);
-        let arrival = tracker.arrival;
-        if arrival < self.last_arrival && !same_time(arrival, self.last_arrival) {
-            return Err(ModelError::out_of_domain(
-                "st_arrival",
-                arrival,
-                "is before the last tracker sample taken",
-            ));
-        }
-        if arrival > self.last_arrival && !same_time(arrival, self.last_arrival) {
-            self.receive(Taken {
-                epoch: tracker.epoch,
-                arrival,
-                q: tracker.q,
-                r: tracker.covariance,
-            })?;
+        // Tracker by tracker (an input no plant drives keeps its arrival, and is never new).
+        for i in 0..TRACKERS {
+            let tracker = s.tracker(v, i);
+            let (arrival, last) = (tracker.arrival, self.last_arrival[i]);
+            if arrival < last && !same_time(arrival, last) {
+                return Err(ModelError::out_of_domain(
+                    format!("st{}_arrival", i + 1),
+                    arrival,
+                    "is before the last sample taken of this tracker",
+                ));
+            }
+            if arrival > last && !same_time(arrival, last) {
+                self.receive(Taken {
+                    tracker: i,
+                    epoch: tracker.epoch,
+                    arrival,
+                    q: tracker.q,
+                    r: tracker.covariance,
+                })?;
+            }
         }
         if t < self.last_gyro && !same_time(t, self.last_gyro) {
             return Err(ModelError::out_of_domain(
@@ -409,20 +420,21 @@ impl Onboard {
     }
 
     fn receive(&mut self, sample: Taken) -> Result<(), ModelError> {
+        let name = |what: &str| format!("st{}_{what}", sample.tracker + 1);
         let attitude = match sample.q {
-            Some(q) => Some(attitude("st_q", q)?),
+            Some(q) => Some(attitude(name("q"), q)?),
             None => None,
         };
         self.estimator
             .receive(TrackerSample {
-                tracker: 0,
+                tracker: sample.tracker,
                 epoch: sample.epoch,
                 arrival: sample.arrival,
                 attitude,
                 covariance: Matrix3::from_row_slice(&sample.r),
             })
-            .map_err(|e| ModelError::out_of_domain("st_epoch", sample.epoch, refusal(&e)))?;
-        self.last_arrival = sample.arrival;
+            .map_err(|e| ModelError::out_of_domain(name("epoch"), sample.epoch, refusal(&e)))?;
+        self.last_arrival[sample.tracker] = sample.arrival;
         self.running = true;
         Ok(())
     }
@@ -538,7 +550,7 @@ fn refusal(e: &lyra_controller::estimator::EstimatorError) -> &'static str {
     use lyra_controller::estimator::EstimatorError;
     match e {
         EstimatorError::Full => "is one sample too many in flight (the estimator's queue is full)",
-        EstimatorError::Arrival { .. } => "is after the sample's arrival st_arrival",
+        EstimatorError::Arrival { .. } => "is after the sample's arrival",
         EstimatorError::Filter(_) => "was refused by the filter",
     }
 }

@@ -1,18 +1,19 @@
-//! The plant FMU's sensors: one gyro and one star tracker on the plant's clock, the suite the
-//! simulation flies (`lyra_sim::sensors::Suite`), so a seed gives the same measurements as
-//! `lyra run` on the same scenario.
+//! The plant FMU's sensors: one gyro and up to three star trackers (`trackers`) on the plant's
+//! clock, the suite the simulation flies (`lyra_sim::sensors::Suite`), so a seed gives the
+//! same measurements as `lyra run` on the same scenario.
 //!
 //! Within a communication step the plant is advanced from sensor event to sensor event. The
-//! outputs hold the last gyro sample (`gyro`, its time `gyro_t`) and the last tracker sample to
-//! arrive (`st_valid`, `st_q`, the time it describes `st_epoch`, its arrival `st_arrival`, its
-//! noise covariance `st_R` in body axes, row-major): the inputs a flight computer's estimator
-//! takes, as the controller FMU's are. A sample is new when its time is; so that none is lost,
-//! a step may hold at most one sample of each sensor (a step no longer than either period).
-//! Sensor times are the master's: the suite's clock starts at the start time.
+//! outputs hold the last gyro sample (`gyro`, its time `gyro_t`) and each tracker's last
+//! sample to arrive (tracker i's `st<i>_valid`, `st<i>_q`, the time it describes
+//! `st<i>_epoch`, its arrival `st<i>_arrival`, its noise covariance `st<i>_R` in body axes,
+//! row-major): the inputs a flight computer's estimator takes, as the controller FMU's are. A
+//! sample is new when its time is; so that none is lost, a step may hold at most one sample of
+//! each sensor (a step no longer than any sensor's period). Sensor times are the master's: the
+//! suite's clock starts at the start time.
 
 use super::super::ModelState;
 use crate::error::ModelError;
-use crate::models::samples::{self, SampleSlots};
+use crate::models::samples::{self, SampleSlots, TRACKERS};
 use crate::variables::{index, Causality as C, Enumeration, TableBuilder};
 use lyra_controller::estimator::TrackerSample;
 use lyra_controller::{Attitude, BodyState};
@@ -21,7 +22,7 @@ use lyra_sim::clock::same_time;
 use lyra_sim::sensors::{
     Bright, Exclusion, GyroSpec, Measurement, StarTrackerSpec, Suite, SuiteState,
 };
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 use std::sync::OnceLock;
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
@@ -65,43 +66,101 @@ const SENSORS_KIND: Enumeration = Enumeration {
     ],
 };
 
+/// Each tracker's default boresight: three orthogonal heads, the first along body z.
+const BORESIGHTS: [[f64; 3]; TRACKERS] = [[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]];
+
 /// The sensors' variables, appended to the plant's table.
 pub(super) fn variables(b: TableBuilder) -> TableBuilder {
     use defaults::*;
-    let b = b.enumeration("sensors", 0, SENSORS_KIND, "0 = off, 1 = the gyro and star tracker sample the plant (co-simulation)")
-        .integer("seed", 7, "every noise stream of the sensors derives from it (lyra run's `seed`)")
-        .scalar("gyro_rate", GYRO_RATE, C::Parameter, Some("1/s"), "gyro samples per second")
-        .scalar("gyro_arw", GYRO_ARW, C::Parameter, None, "gyro angle random walk, rad/s^0.5")
-        .scalar("gyro_rrw", GYRO_RRW, C::Parameter, None, "gyro rate random walk, rad/s^1.5")
-        .vector("gyro_bias", &GYRO_BIAS, C::Parameter, Some("rad/s"), "gyro bias at the start, body axes")
-        .vector("gyro_scale_factor", &GYRO_SCALE, C::Parameter, None, "gyro scale-factor error per body axis")
-        .vector("st_boresight", &[0.0, 0.0, 1.0], C::Parameter, None, "star tracker boresight (its frame's z), body axes")
-        .vector("st_x_axis", &[0.0; 3], C::Parameter, None, "star tracker frame's x, body axes (made orthogonal; zero: the body axis least aligned with the boresight)")
-        .scalar("st_noise_cross", ST_CROSS, C::Parameter, Some("rad"), "star tracker 1 sigma of each angle across the boresight")
-        .scalar("st_noise_about", ST_ABOUT, C::Parameter, Some("rad"), "star tracker 1 sigma of the angle about the boresight")
-        .scalar("st_rate", ST_RATE, C::Parameter, Some("1/s"), "star tracker samples per second")
-        .scalar("st_latency", ST_LATENCY, C::Parameter, Some("s"), "how long before its arrival a tracker sample's attitude was taken")
-        .vector("st_exclusion", &[1.0, 0.0, 0.0], C::Parameter, None, "a bright body's inertial direction that blinds the tracker")
-        .scalar("st_exclusion_half_angle", 0.0, C::Parameter, Some("rad"), "the exclusion cone's half-angle (0: none)");
+    let mut b = b
+        .enumeration(
+            "sensors",
+            0,
+            SENSORS_KIND,
+            "0 = off, 1 = the gyro and star trackers sample the plant (co-simulation)",
+        )
+        .integer(
+            "seed",
+            7,
+            "every noise stream of the sensors derives from it (lyra run's `seed`)",
+        )
+        .integer(
+            "trackers",
+            1,
+            "how many star trackers sample the plant, 0 to 3 (st1_ to st3_)",
+        )
+        .scalar(
+            "gyro_rate",
+            GYRO_RATE,
+            C::Parameter,
+            Some("1/s"),
+            "gyro samples per second",
+        )
+        .scalar(
+            "gyro_arw",
+            GYRO_ARW,
+            C::Parameter,
+            None,
+            "gyro angle random walk, rad/s^0.5",
+        )
+        .scalar(
+            "gyro_rrw",
+            GYRO_RRW,
+            C::Parameter,
+            None,
+            "gyro rate random walk, rad/s^1.5",
+        )
+        .vector(
+            "gyro_bias",
+            &GYRO_BIAS,
+            C::Parameter,
+            Some("rad/s"),
+            "gyro bias at the start, body axes",
+        )
+        .vector(
+            "gyro_scale_factor",
+            &GYRO_SCALE,
+            C::Parameter,
+            None,
+            "gyro scale-factor error per body axis",
+        );
+    for (k, boresight) in BORESIGHTS.iter().enumerate() {
+        let i = k + 1;
+        b = b
+            .vector(&format!("st{i}_boresight"), boresight, C::Parameter, None, &format!("star tracker {i}'s boresight (its frame's z), body axes"))
+            .vector(&format!("st{i}_x_axis"), &[0.0; 3], C::Parameter, None, &format!("star tracker {i}'s frame's x, body axes (made orthogonal; zero: the body axis least aligned with the boresight)"))
+            .scalar(&format!("st{i}_noise_cross"), ST_CROSS, C::Parameter, Some("rad"), &format!("star tracker {i}'s 1 sigma of each angle across the boresight"))
+            .scalar(&format!("st{i}_noise_about"), ST_ABOUT, C::Parameter, Some("rad"), &format!("star tracker {i}'s 1 sigma of the angle about the boresight"))
+            .scalar(&format!("st{i}_rate"), ST_RATE, C::Parameter, Some("1/s"), &format!("star tracker {i}'s samples per second"))
+            .scalar(&format!("st{i}_latency"), ST_LATENCY, C::Parameter, Some("s"), &format!("how long before its arrival a sample of star tracker {i} was taken"))
+            .vector(&format!("st{i}_exclusion"), &[1.0, 0.0, 0.0], C::Parameter, None, &format!("a bright body's inertial direction that blinds star tracker {i}"))
+            .scalar(&format!("st{i}_exclusion_half_angle"), 0.0, C::Parameter, Some("rad"), &format!("the half-angle of star tracker {i}'s exclusion cone (0: none)"));
+    }
     samples::variables(b, C::Output)
+}
+
+/// Where one tracker's parameters sit.
+struct TrackerSlots {
+    boresight: usize,
+    x_axis: usize,
+    noise_cross: usize,
+    noise_about: usize,
+    rate: usize,
+    latency: usize,
+    exclusion: usize,
+    exclusion_half_angle: usize,
 }
 
 struct Slots {
     sensors: usize,
     seed: usize,
+    trackers: usize,
     gyro_rate: usize,
     gyro_arw: usize,
     gyro_rrw: usize,
     gyro_bias: usize,
     gyro_scale_factor: usize,
-    st_boresight: usize,
-    st_x_axis: usize,
-    st_noise_cross: usize,
-    st_noise_about: usize,
-    st_rate: usize,
-    st_latency: usize,
-    st_exclusion: usize,
-    st_exclusion_half_angle: usize,
+    tracker: [TrackerSlots; TRACKERS],
     samples: SampleSlots,
 }
 
@@ -112,19 +171,25 @@ fn slots() -> &'static Slots {
         Slots {
             sensors: index(t, "sensors"),
             seed: index(t, "seed"),
+            trackers: index(t, "trackers"),
             gyro_rate: index(t, "gyro_rate"),
             gyro_arw: index(t, "gyro_arw"),
             gyro_rrw: index(t, "gyro_rrw"),
             gyro_bias: index(t, "gyro_bias[1]"),
             gyro_scale_factor: index(t, "gyro_scale_factor[1]"),
-            st_boresight: index(t, "st_boresight[1]"),
-            st_x_axis: index(t, "st_x_axis[1]"),
-            st_noise_cross: index(t, "st_noise_cross"),
-            st_noise_about: index(t, "st_noise_about"),
-            st_rate: index(t, "st_rate"),
-            st_latency: index(t, "st_latency"),
-            st_exclusion: index(t, "st_exclusion[1]"),
-            st_exclusion_half_angle: index(t, "st_exclusion_half_angle"),
+            tracker: std::array::from_fn(|k| {
+                let at = |name: &str| index(t, &format!("st{}_{name}", k + 1));
+                TrackerSlots {
+                    boresight: at("boresight[1]"),
+                    x_axis: at("x_axis[1]"),
+                    noise_cross: at("noise_cross"),
+                    noise_about: at("noise_about"),
+                    rate: at("rate"),
+                    latency: at("latency"),
+                    exclusion: at("exclusion[1]"),
+                    exclusion_half_angle: at("exclusion_half_angle"),
+                }
+            }),
             samples: SampleSlots::of(t),
         }
     })
@@ -137,6 +202,8 @@ fn v3(v: &[f64], at: usize) -> Vector3<f64> {
 /// A tracker sample in flight, as an FMU state keeps it.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SavedSample {
+    /// Which tracker, from 0.
+    pub tracker: usize,
     /// The time it describes, s (the suite's clock).
     pub epoch: f64,
     /// The attitude it reports, scalar first; None: blinded.
@@ -159,27 +226,31 @@ pub(super) struct PlantSensors {
     suite: Suite,
     /// The master's start time: the suite's t = 0.
     start: f64,
-    /// The tracker's samples taken and not yet arrived, in epoch order.
+    /// The trackers' samples taken and not yet arrived, in epoch order.
     in_flight: Vec<TrackerSample>,
 }
 
-/// The FMU parameter a sensor specification's field comes from.
-fn parameter_of(field: &'static str) -> &'static str {
-    match field {
+/// The FMU parameter a sensor specification's field comes from (of tracker `tracker`, from 0).
+fn parameter_of(field: &'static str, tracker: Option<usize>) -> String {
+    let name = match field {
         "gyro.rate_hz" => "gyro_rate",
         "gyro.arw" => "gyro_arw",
         "gyro.rrw" => "gyro_rrw",
         "gyro.bias" => "gyro_bias",
         "gyro.scale_factor" => "gyro_scale_factor",
-        "star_tracker.boresight" => "st_boresight",
-        "star_tracker.x_axis" => "st_x_axis",
-        "star_tracker.noise_cross" => "st_noise_cross",
-        "star_tracker.noise_about" => "st_noise_about",
-        "star_tracker.rate_hz" => "st_rate",
-        "star_tracker.latency" => "st_latency",
-        "star_tracker.exclusions.direction" => "st_exclusion",
-        "star_tracker.exclusions.half_angle" => "st_exclusion_half_angle",
+        "star_tracker.boresight" => "boresight",
+        "star_tracker.x_axis" => "x_axis",
+        "star_tracker.noise_cross" => "noise_cross",
+        "star_tracker.noise_about" => "noise_about",
+        "star_tracker.rate_hz" => "rate",
+        "star_tracker.latency" => "latency",
+        "star_tracker.exclusions.direction" => "exclusion",
+        "star_tracker.exclusions.half_angle" => "exclusion_half_angle",
         other => other,
+    };
+    match tracker {
+        Some(k) => format!("st{}_{name}", k + 1),
+        None => name.to_string(),
     }
 }
 
@@ -208,31 +279,47 @@ impl PlantSensors {
             bias: v3(v, s.gyro_bias),
             scale_factor: v3(v, s.gyro_scale_factor),
         };
-        let x_axis = v3(v, s.st_x_axis);
-        let half_angle = v[s.st_exclusion_half_angle];
-        let tracker = StarTrackerSpec {
-            boresight: v3(v, s.st_boresight),
-            x_axis: (x_axis != Vector3::zeros()).then_some(x_axis),
-            noise_cross: v[s.st_noise_cross],
-            noise_about: v[s.st_noise_about],
-            rate_hz: v[s.st_rate],
-            latency: v[s.st_latency],
-            exclusions: if half_angle == 0.0 {
-                Vec::new()
-            } else {
-                vec![Exclusion {
-                    direction: Bright::Inertial(v3(v, s.st_exclusion)),
-                    half_angle,
-                }]
-            },
-        };
-        let mut suite = Suite::new(seed as u64, gyro, &[tracker], &truth.attitude)
-            .map_err(|e| ModelError::out_of_domain(parameter_of(e.field), e.value, e.why))?;
+        let count = v[s.trackers];
+        if !(0.0..=TRACKERS as f64).contains(&count) || count.fract() != 0.0 {
+            return Err(ModelError::out_of_domain(
+                "trackers",
+                count,
+                "must be a whole number from 0 to 3",
+            ));
+        }
+        let trackers: Vec<StarTrackerSpec> = s.tracker[..count as usize]
+            .iter()
+            .map(|p| {
+                let x_axis = v3(v, p.x_axis);
+                let half_angle = v[p.exclusion_half_angle];
+                StarTrackerSpec {
+                    boresight: v3(v, p.boresight),
+                    x_axis: (x_axis != Vector3::zeros()).then_some(x_axis),
+                    noise_cross: v[p.noise_cross],
+                    noise_about: v[p.noise_about],
+                    rate_hz: v[p.rate],
+                    latency: v[p.latency],
+                    exclusions: if half_angle == 0.0 {
+                        Vec::new()
+                    } else {
+                        vec![Exclusion {
+                            direction: Bright::Inertial(v3(v, p.exclusion)),
+                            half_angle,
+                        }]
+                    },
+                }
+            })
+            .collect();
+        let mut suite = Suite::new(seed as u64, gyro, &trackers, &truth.attitude).map_err(|e| {
+            ModelError::out_of_domain(parameter_of(e.field, e.tracker), e.value, e.why)
+        })?;
         let reading = suite.first_reading(&truth.w);
         s.samples.set_gyro(v, start, &reading);
-        s.samples.clear_tracker(v, start);
-        if let Some(t) = suite.tracker(0) {
-            s.samples.set_covariance(v, &t.covariance());
+        s.samples.clear_trackers(v, start);
+        for i in 0..suite.trackers() {
+            if let Some(t) = suite.tracker(i) {
+                s.samples.set_covariance(v, i, &t.covariance());
+            }
         }
         Ok(Self {
             suite,
@@ -251,10 +338,13 @@ impl PlantSensors {
                 "gives two gyro samples in one communication step: a step must be at most one gyro period, so that no sample is lost",
             ));
         }
-        if let Some(t) = self.suite.tracker(0) {
+        for i in 0..self.suite.trackers() {
+            let Some(t) = self.suite.tracker(i) else {
+                continue;
+            };
             if !fits(t.period()) {
                 return Err(ModelError::out_of_domain(
-                    "st_rate",
+                    format!("st{}_rate", i + 1),
                     1.0 / t.period(),
                     "gives two tracker samples in one communication step: a step must be at most one tracker period, so that no sample is lost",
                 ));
@@ -289,25 +379,27 @@ impl PlantSensors {
             },
         )?;
         let end = t + h - self.start;
-        let arrived = self
-            .in_flight
-            .iter()
-            .rposition(|s| s.arrival <= end || same_time(s.arrival, end));
         let v = values(plant);
         let s = slots();
         if let Some((at, reading)) = gyro {
             s.samples.set_gyro(v, at + self.start, &reading);
         }
-        if let Some(k) = arrived {
-            let last = self.in_flight[k];
-            self.in_flight.drain(..=k);
-            s.samples.set_tracker(
-                v,
-                last.attitude.map(|a| a.scalar_first()),
-                last.epoch + self.start,
-                last.arrival + self.start,
-            );
-        }
+        // Each tracker's samples arrive in epoch order (one latency each), so the last of its
+        // arrived ones is the one its outputs hold.
+        let start = self.start;
+        self.in_flight.retain(|sample| {
+            let arrived = sample.arrival <= end || same_time(sample.arrival, end);
+            if arrived {
+                s.samples.set_tracker(
+                    v,
+                    sample.tracker,
+                    sample.attitude.map(|a| a.scalar_first()),
+                    sample.epoch + start,
+                    sample.arrival + start,
+                );
+            }
+            !arrived
+        });
         Ok(())
     }
 
@@ -320,6 +412,7 @@ impl PlantSensors {
                 .in_flight
                 .iter()
                 .map(|s| SavedSample {
+                    tracker: s.tracker,
                     epoch: s.epoch,
                     q: s.attitude.map(|a| a.scalar_first()),
                 })
@@ -331,12 +424,12 @@ impl PlantSensors {
     pub fn restore(&mut self, state: &SensorsState) -> Result<(), ModelError> {
         self.suite.restore(&state.suite)?;
         self.start = state.start;
-        let Some(tracker) = self.suite.tracker(0) else {
-            return Err(ModelError::State("the sensors have no tracker"));
-        };
-        let (latency, covariance): (f64, Matrix3<f64>) = (tracker.latency(), tracker.covariance());
         let mut in_flight = Vec::with_capacity(state.in_flight.len());
         for s in &state.in_flight {
+            let tracker = self
+                .suite
+                .tracker(s.tracker)
+                .ok_or(ModelError::State("a saved tracker sample is of no tracker"))?;
             let attitude = match s.q {
                 None => None,
                 Some(q) => Some(Attitude::from_scalar_first(q).ok_or(ModelError::State(
@@ -344,11 +437,11 @@ impl PlantSensors {
                 ))?),
             };
             in_flight.push(TrackerSample {
-                tracker: 0,
+                tracker: s.tracker,
                 epoch: s.epoch,
-                arrival: s.epoch + latency,
+                arrival: s.epoch + tracker.latency(),
                 attitude,
-                covariance,
+                covariance: tracker.covariance(),
             });
         }
         self.in_flight = in_flight;
