@@ -132,7 +132,7 @@ fn sign(x: f64) -> f64 {
 
 /// Each wheel's friction state: the Stribeck switch and the rate its current command began
 /// at.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FrictionState {
     pub stribeck: bool,
     pub omega_before: f64,
@@ -201,6 +201,22 @@ impl WheelFrictions {
                 None => 0.0,
             };
         }
+    }
+
+    /// Each wheel's state and last torque, for a plant's snapshot.
+    pub fn saved(&self) -> (&[FrictionState], &[f64]) {
+        (&self.states, &self.last)
+    }
+
+    /// Take back what [`WheelFrictions::saved`] gave; false, and nothing changed, when it is
+    /// not of as many wheels.
+    pub fn restore(&mut self, states: &[FrictionState], last: &[f64]) -> bool {
+        if states.len() != self.states.len() || last.len() != self.last.len() {
+            return false;
+        }
+        self.states.copy_from_slice(states);
+        self.last.copy_from_slice(last);
+        true
     }
 
     /// Each wheel's friction torque at the end of the last hold, N·m.

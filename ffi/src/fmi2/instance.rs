@@ -486,13 +486,13 @@ impl Instance {
         }
     }
 
-    pub fn snapshot(&self) -> Snapshot {
-        Snapshot {
+    pub fn snapshot(&self) -> Result<Snapshot, ModelError> {
+        Ok(Snapshot {
             state: self.state,
             time: self.time,
             values: self.model.values().to_vec(),
-            internal: self.model.internal_state(),
-        }
+            internal: self.model.internal_state()?,
+        })
     }
 
     pub fn restore(&mut self, s: &Snapshot) -> Result<(), ModelError> {

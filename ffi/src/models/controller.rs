@@ -315,11 +315,11 @@ impl Model for ControllerModel {
         Ok(())
     }
 
-    fn internal_state(&self) -> ModelState {
-        ModelState::Controller {
+    fn internal_state(&self) -> Result<ModelState, ModelError> {
+        Ok(ModelState::Controller {
             built: self.law.is_some(),
             onboard: self.onboard.as_ref().map(Onboard::state),
-        }
+        })
     }
 
     fn restore_internal_state(&mut self, state: &ModelState) -> Result<(), ModelError> {

@@ -42,25 +42,15 @@ pub enum ModelState {
         /// The sensors' draws, clock and samples in flight.
         sensors: Box<plant::SensorsState>,
     },
-    /// The Rapier plant: a deterministic function of its scene and the steps taken, so its
-    /// start time and every step since, which a restore replays.
+    /// The Rapier plant: its start time (the scene is built from the parameters again) and
+    /// Rapier's snapshot of its world (`lyra_plant::rapier::RapierSnapshot`), as CBOR values.
     Rapier {
         /// Its start time, s.
         start: f64,
-        /// The steps since.
-        steps: Vec<RapierStep>,
+        /// The world, its clock and the bearings' states: the size of the scene, whatever the
+        /// time flown.
+        world: ciborium::Value,
     },
-}
-
-/// One co-simulation step of the Rapier plant.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct RapierStep {
-    /// Its length, s.
-    pub duration: f64,
-    /// Ḣ held, body axes, N·m.
-    pub hdot: [f64; 3],
-    /// The external torque held, body axes, N·m.
-    pub m_dist: [f64; 3],
 }
 
 /// What an FMU model must offer the FMI layer.
@@ -87,7 +77,7 @@ pub trait Model: Send {
     /// Advance from `t` by `h` seconds (co-simulation).
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), ModelError>;
     /// Internal state beyond the values (for FMU state save and restore).
-    fn internal_state(&self) -> ModelState;
+    fn internal_state(&self) -> Result<ModelState, ModelError>;
     /// Restore what [`Model::internal_state`] returned.
     fn restore_internal_state(&mut self, state: &ModelState) -> Result<(), ModelError>;
     /// Why these parameters ask for what Model Exchange cannot give (None: nothing), checked

@@ -14,11 +14,10 @@
 //! (Rapier has no continuous-state form).
 //!
 //! FMU states: the analytic plant's are its state vector. A Rapier world has far more state
-//! than its bodies' poses (joint coordinates, the solver's warm-start impulses), none of which
-//! Rapier lets one set; but it is a deterministic function of the scene and the steps taken.
-//! A Rapier plant's FMU state is therefore its start time and every step since (length, wheel
-//! torques, disturbance), and restoring it rebuilds the scene and replays them: the world comes
-//! back bit for bit, at the cost of re-running the steps.
+//! than its bodies' poses (joint coordinates and velocities, the solver's warm-start impulses):
+//! its FMU state is Rapier's own snapshot of the world (`lyra_plant::rapier::RapierSnapshot`),
+//! which restoring puts on a scene built again from the parameters, bit for bit, at a size and
+//! cost that do not grow with the time flown.
 
 use super::{start_values, Model, ModelState};
 use crate::error::ModelError;
@@ -199,10 +198,6 @@ fn slots() -> &'static Slots {
 /// for many steps, so events are rare there, while a crude integrator gets one at every step.
 pub const QUATERNION_NORM_EVENT: f64 = 1e-9;
 
-/// The most Rapier steps a restored FMU state may replay (tens of seconds at a flexible
-/// scene's step cost): a longer history is refused rather than left to run for minutes.
-pub const MAX_REPLAY_STEPS: u64 = 1_000_000;
-
 /// The plant FMU's model.
 pub struct PlantModel {
     values: Vec<f64>,
@@ -211,9 +206,8 @@ pub struct PlantModel {
     /// Model Exchange: the states the master set last.
     me_states: StateVector,
     body: Option<RigidBody>,
-    /// The Rapier plant's history since initialisation: its start time, and each step's
-    /// length, `hdot` and `m_dist`.
-    rapier_history: (f64, Vec<[f64; 7]>),
+    /// The master's start time.
+    start_time: f64,
     /// The gyro and star tracker, when `sensors` is on.
     sensors: Option<PlantSensors>,
 }
@@ -224,7 +218,7 @@ impl Default for PlantModel {
             values: start_values(table()),
             plant: None,
             me_states: StateVector::zeros(),
-            rapier_history: (0.0, Vec::new()),
+            start_time: 0.0,
             body: None,
             sensors: None,
         }
@@ -250,7 +244,7 @@ impl PlantModel {
     }
 
     /// Advance the plant by `h` seconds with `hdot` and `m_dist` held, and write its state to
-    /// the outputs; a Rapier plant keeps the step in its history (see the module's doc).
+    /// the outputs.
     fn advance_held(
         &mut self,
         h: f64,
@@ -263,7 +257,7 @@ impl PlantModel {
             wheel_rates: &rates,
         };
         let x = match self.plant.as_mut() {
-            // `do_step` and the replay build the plant first.
+            // `do_step` builds the plant first.
             None => return Ok(()),
             Some(AnyPlant::Analytic(p)) => {
                 p.advance(h, &cmd, &ConstantTorque(m_dist))?;
@@ -271,9 +265,6 @@ impl PlantModel {
             }
             Some(AnyPlant::Rapier(r)) => {
                 r.advance(h, &cmd, &ConstantTorque(m_dist))?;
-                self.rapier_history
-                    .1
-                    .push([h, hdot.x, hdot.y, hdot.z, m_dist.x, m_dist.y, m_dist.z]);
                 let b = r.body_state();
                 pack(&b.attitude, &b.w, &b.h)
             }
@@ -396,7 +387,7 @@ impl Model for PlantModel {
             let x = *p.state_vector();
             p.restore(start_time, &x, &momenta);
         }
-        self.rapier_history = (start_time, Vec::new());
+        self.start_time = start_time;
         self.body = Some(RigidBody::new(j)?);
         self.me_states = pack(&attitude, &v3(v, s.w0), &h0);
         let x = self.me_states;
@@ -461,11 +452,11 @@ impl Model for PlantModel {
         stepped
     }
 
-    fn internal_state(&self) -> ModelState {
-        sensors::with_sensors(
-            self.plant_state(),
+    fn internal_state(&self) -> Result<ModelState, ModelError> {
+        Ok(sensors::with_sensors(
+            self.plant_state()?,
             self.sensors.as_ref().map(PlantSensors::state),
-        )
+        ))
     }
 
     fn restore_internal_state(&mut self, state: &ModelState) -> Result<(), ModelError> {

@@ -1,7 +1,8 @@
 //! FMU states of the Rapier plant (plant = 1): got, set and serialized like the analytic
-//! plant's, and restored bit for bit. The state is the scene's history, replayed on restore
+//! plant's, and restored bit for bit. The state is Rapier's snapshot of the world
 //! (`ffi/src/models/plant.rs`), so a rolled-back instance, and a fresh instance given the
-//! serialized bytes, must continue exactly as the original did.
+//! serialized bytes, must continue exactly as the original did, and the state's size does not
+//! grow with the time flown.
 
 use super::support::{initializing, instantiate};
 use lyra_ffi::fmi2::exports::*;
@@ -86,6 +87,29 @@ fn a_rapier_plant_state_restores_bit_for_bit() {
         assert_eq!(run(fresh, 20, 40), ahead);
         assert_eq!(fmi2FreeFMUstate(fresh, &mut copy), FMI2_OK);
         fmi2FreeInstance(fresh);
+    }
+}
+
+/// A Rapier plant's FMU state is its world, not its history: serialized after 20 steps and
+/// after 400 (each of 0.1 s, 50 Rapier steps), it is the same size to a few bytes (a history
+/// would have grown by the 380 steps' lengths and torques, 7 numbers each).
+#[test]
+fn a_rapier_plant_state_does_not_grow_with_the_time_flown() {
+    unsafe {
+        let c = rapier_instance();
+        let mut sizes = Vec::new();
+        for (k0, k1) in [(0, 20), (20, 400)] {
+            run(c, k0, k1);
+            let mut state: Fmi2FmuState = null_mut();
+            assert_eq!(fmi2GetFMUstate(c, &mut state), FMI2_OK);
+            let mut size = 0;
+            assert_eq!(fmi2SerializedFMUstateSize(c, state, &mut size), FMI2_OK);
+            sizes.push(size);
+            assert_eq!(fmi2FreeFMUstate(c, &mut state), FMI2_OK);
+        }
+        println!("the Rapier plant's serialized FMU state: {sizes:?} bytes");
+        assert!(sizes[1].abs_diff(sizes[0]) < 380 * 7, "{sizes:?}");
+        fmi2FreeInstance(c);
     }
 }
 

@@ -265,7 +265,7 @@ impl lyra_ffi::models::Model for PanickingStep {
     fn do_step(&mut self, _t: f64, _h: f64) -> Result<(), lyra_ffi::error::ModelError> {
         panic!("a step that panics")
     }
-    fn internal_state(&self) -> lyra_ffi::models::ModelState {
+    fn internal_state(&self) -> Result<lyra_ffi::models::ModelState, lyra_ffi::error::ModelError> {
         self.0.internal_state()
     }
     fn restore_internal_state(

@@ -14,6 +14,7 @@ use nalgebra::{Matrix3, Vector3};
 mod drives;
 mod mount;
 mod root;
+mod snapshot;
 
 const I_A: f64 = 0.0796;
 

@@ -20,7 +20,10 @@ pub(crate) unsafe fn get_fmu_state(
         if state.is_null() {
             return inst.fail(function, "FMUstate pointer is null");
         }
-        let snap = inst.snapshot();
+        let snap = match inst.snapshot() {
+            Ok(snap) => snap,
+            Err(e) => return inst.fail(function, &e.to_string()),
+        };
         if (*state).is_null() {
             *state = Box::into_raw(Box::new(snap)) as Fmi2FmuState;
         } else {

@@ -1,33 +1,24 @@
 //! The plant FMU's own state for FMU states: the analytic plant's state vector, or a Rapier
-//! plant's start and steps to replay (see the parent module's doc), or the Model Exchange
-//! states before initialisation ended.
+//! plant's start and Rapier's snapshot of its world (see the parent module's doc), or the
+//! Model Exchange states before initialisation ended.
 
-use super::{PlantModel, MAX_REPLAY_STEPS};
+use super::PlantModel;
 use crate::error::ModelError;
-use crate::models::{Model, ModelState, RapierStep};
+use crate::models::{Model, ModelState};
 use lyra_plant::analytic::StateVector;
 use lyra_plant::{AnyPlant, Plant};
-use nalgebra::Vector3;
 
 impl PlantModel {
     /// The plant's own state, for FMU states (the sensors' aside).
-    pub(super) fn plant_state(&self) -> ModelState {
+    pub(super) fn plant_state(&self) -> Result<ModelState, ModelError> {
         let me_states: [f64; 10] = self.me_states.into();
-        match &self.plant {
-            Some(AnyPlant::Rapier(_)) => {
-                let (start, steps) = &self.rapier_history;
-                ModelState::Rapier {
-                    start: *start,
-                    steps: steps
-                        .iter()
-                        .map(|s| RapierStep {
-                            duration: s[0],
-                            hdot: [s[1], s[2], s[3]],
-                            m_dist: [s[4], s[5], s[6]],
-                        })
-                        .collect(),
-                }
-            }
+        Ok(match &self.plant {
+            Some(AnyPlant::Rapier(r)) => ModelState::Rapier {
+                start: self.start_time,
+                world: ciborium::Value::serialized(&r.snapshot()).map_err(|_| {
+                    ModelError::State("the Rapier world could not be written as an FMU state")
+                })?,
+            },
             Some(AnyPlant::Analytic(p)) => {
                 let mut wheel_momenta = [0.0; 3];
                 for (to, h) in wheel_momenta.iter_mut().zip(p.wheel_momenta()) {
@@ -41,7 +32,7 @@ impl PlantModel {
                 }
             }
             None => ModelState::PlantIdle { me_states },
-        }
+        })
     }
 
     /// Restore what [`PlantModel::plant_state`] returned.
@@ -69,27 +60,21 @@ impl PlantModel {
                 self.me_states = StateVector::from_column_slice(me_states);
                 Ok(())
             }
-            ModelState::Rapier { start, steps } => {
+            ModelState::Rapier { start, world } => {
                 self.initialise(*start)?;
-                if !matches!(self.plant, Some(AnyPlant::Rapier(_))) {
+                let Some(AnyPlant::Rapier(r)) = self.plant.as_mut() else {
                     return Err(ModelError::State(
                         "the saved state is a Rapier plant's, and plant is not 1",
                     ));
-                }
-                for step in steps {
-                    self.advance_held(
-                        step.duration,
-                        Vector3::from(step.hdot),
-                        Vector3::from(step.m_dist),
-                    )?;
-                    let replayed = self.plant.as_ref().map_or(0, |p| p.integration_steps());
-                    if replayed > MAX_REPLAY_STEPS {
-                        return Err(ModelError::State(
-                            "the saved Rapier state is more than 10^6 Rapier steps from its \
-                             start, too long to replay within one call",
-                        ));
-                    }
-                }
+                };
+                let snapshot = world.deserialized().map_err(|_| {
+                    ModelError::State("the saved Rapier world is not a Rapier plant's snapshot")
+                })?;
+                r.resume(snapshot).map_err(|_| {
+                    ModelError::State(
+                        "the saved Rapier world is not of the scene the parameters give",
+                    )
+                })?;
                 Ok(())
             }
             ModelState::Controller { .. } | ModelState::Sensed { .. } => {
