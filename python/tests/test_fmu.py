@@ -181,14 +181,12 @@ def estimated_step(ctrl, cv, plant, pv, t, h=0.1):
     return q_est
 
 
-def test_coupled_fmus_on_estimated_knowledge_reproduce_lyra_run_to_1e9(controller_fmu, plant_fmu):
-    """The plant FMU's gyro and star tracker are the simulation's (the same seed gives the same
-    samples), and the controller FMU's MEKF is the one `lyra run` flies: coupled at 0.1 s, they
-    are scenarios/fmu_loop_estimated.toml, truth and estimate alike. The run's initial estimate
-    (row 0's q_est, which its seed drew) starts the controller's."""
-    rows = lyra_run("fmu_loop_estimated.toml")
-    (ctrl, cv), (plant, pv) = estimated_pair(controller_fmu, plant_fmu, [float(rows[0][c]) for c in CSV_EST])
+def estimated_loop_along(rows, ctrl, cv, plant, pv, watch=()):
+    """The estimated pair flown along `rows` (lyra run's, one every 0.1 s): the largest gap of
+    the plant's state from the run's, of the controller's estimate from the run's, and of that
+    estimate from the run's truth, and the plant outputs named in `watch` after each step."""
     worst = worst_estimate = knowledge_error = 0.0
+    watched = []
     for k, row in enumerate(rows):
         y = plant.getReal([pv[n] for n in STATE])
         worst = max(worst, max(abs(a - float(row[c])) for a, c in zip(y, CSV_STATE)))
@@ -197,6 +195,18 @@ def test_coupled_fmus_on_estimated_knowledge_reproduce_lyra_run_to_1e9(controlle
         q_est = estimated_step(ctrl, cv, plant, pv, k * 0.1)
         worst_estimate = max(worst_estimate, max(abs(a - float(row[c])) for a, c in zip(q_est, CSV_EST)))
         knowledge_error = max(knowledge_error, max(abs(a - float(row[c])) for a, c in zip(q_est, CSV_STATE)))
+        watched.append(plant.getReal([pv[n] for n in watch]))
+    return worst, worst_estimate, knowledge_error, watched
+
+
+def test_coupled_fmus_on_estimated_knowledge_reproduce_lyra_run_to_1e9(controller_fmu, plant_fmu):
+    """The plant FMU's gyro and star tracker are the simulation's (the same seed gives the same
+    samples), and the controller FMU's MEKF is the one `lyra run` flies: coupled at 0.1 s, they
+    are scenarios/fmu_loop_estimated.toml, truth and estimate alike. The run's initial estimate
+    (row 0's q_est, which its seed drew) starts the controller's."""
+    rows = lyra_run("fmu_loop_estimated.toml")
+    (ctrl, cv), (plant, pv) = estimated_pair(controller_fmu, plant_fmu, [float(rows[0][c]) for c in CSV_EST])
+    worst, worst_estimate, knowledge_error, _ = estimated_loop_along(rows, ctrl, cv, plant, pv)
     print(f"estimated FMU loop against lyra run: state {worst:.2e}, estimate {worst_estimate:.2e}")
     assert len(rows) == 6001
     assert worst <= 1e-9, worst
@@ -253,16 +263,8 @@ def test_three_trackers_through_the_fmus_reproduce_lyra_run_to_1e9(controller_fm
     rows = lyra_run(scenario)
     (ctrl, cv), (plant, pv) = estimated_pair(
         controller_fmu, plant_fmu, [float(rows[0][c]) for c in CSV_EST], MORE_TRACKER_PARAMETERS)
-    worst = worst_estimate = 0.0
-    valid3 = []
-    for k, row in enumerate(rows):
-        y = plant.getReal([pv[n] for n in STATE])
-        worst = max(worst, max(abs(a - float(row[c])) for a, c in zip(y, CSV_STATE)))
-        if k == len(rows) - 1:
-            break
-        q_est = estimated_step(ctrl, cv, plant, pv, k * 0.1)
-        worst_estimate = max(worst_estimate, max(abs(a - float(row[c])) for a, c in zip(q_est, CSV_EST)))
-        valid3.append(plant.getReal([pv["st3_valid"]])[0])
+    worst, worst_estimate, _, watched = estimated_loop_along(rows, ctrl, cv, plant, pv, ["st3_valid"])
+    valid3 = [w[0] for w in watched]
     print(f"three-tracker FMU loop against lyra run: state {worst:.2e}, estimate {worst_estimate:.2e}")
     assert worst <= 1e-9, worst
     assert worst_estimate <= 1e-9, worst_estimate
