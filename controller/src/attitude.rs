@@ -93,6 +93,15 @@ impl Attitude {
         })
     }
 
+    /// An attitude saved as [`Attitude::scalar_first`] (a snapshot, an FMU state), taken back
+    /// bit for bit: a quaternion within 1e-9 of unit norm is kept as it is, where
+    /// [`Attitude::from_scalar_first`] would renormalise it and move its last digits, and a
+    /// restored run would part from the one it was saved from. None for any other.
+    pub fn from_saved(q: [f64; 4]) -> Option<Self> {
+        let n2: f64 = q.iter().map(|x| x * x).sum();
+        ((n2 - 1.0).abs() < 1e-9).then(|| Self::from_unit_vector4(&Vector4::from(q)))
+    }
+
     /// From a unit quaternion already known to be normalised (hot path of the plant).
     #[inline]
     pub fn from_unit_vector4(q: &Vector4<f64>) -> Self {
@@ -406,5 +415,32 @@ mod tests {
         assert!(Attitude::from_scalar_first([0.0; 4]).is_none());
         assert!(Attitude::from_scalar_first([f64::NAN, 0.0, 0.0, 1.0]).is_none());
         assert!(Attitude::from_axis_angle(&Vector3::zeros(), 1.0).is_none());
+    }
+
+    /// A saved attitude comes back with the same bits, where renormalising would move them:
+    /// an attitude composed from two turns has a norm off 1 in its last digit, and
+    /// from_scalar_first changes some component of it; from_saved keeps them all. A
+    /// quaternion far from unit norm, zero or NaN is refused.
+    #[test]
+    fn a_saved_attitude_comes_back_bit_for_bit() {
+        let mut moved = 0;
+        for k in 0..200 {
+            let a = Attitude::from_axis_angle(
+                &Vector3::new(1.0, 0.3 * k as f64, -0.7),
+                0.01 * k as f64 + 0.1,
+            )
+            .unwrap();
+            let b = Attitude::from_rotation_vector(&Vector3::new(0.2, -0.1 * k as f64, 0.05));
+            let q = a.compose(&b).scalar_first();
+            assert_eq!(Attitude::from_saved(q).unwrap().scalar_first(), q);
+            if Attitude::from_scalar_first(q).unwrap().scalar_first() != q {
+                moved += 1;
+            }
+        }
+        // The case the method exists for does occur.
+        assert!(moved > 0);
+        assert!(Attitude::from_saved([2.0, 0.0, 0.0, 0.0]).is_none());
+        assert!(Attitude::from_saved([0.0; 4]).is_none());
+        assert!(Attitude::from_saved([f64::NAN, 0.0, 0.0, 1.0]).is_none());
     }
 }

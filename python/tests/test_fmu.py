@@ -283,32 +283,44 @@ def test_three_trackers_through_the_fmus_reproduce_lyra_run_to_1e9(controller_fm
         f.freeInstance()
 
 
-def test_estimated_fmu_states_roll_back_the_sensors_and_the_filter(controller_fmu, plant_fmu):
+@pytest.mark.parametrize("trackers", [(), MORE_TRACKER_PARAMETERS], ids=["one_tracker", "three_trackers"])
+def test_estimated_fmu_states_roll_back_the_sensors_and_the_filter(controller_fmu, plant_fmu, trackers):
     """An FMU state holds the plant's sensors (their noise streams, clock and samples in
     flight) and the controller's filter: after a rollback, in memory or through serialized
-    bytes, both FMUs repeat the same 30 periods bit for bit."""
-    (ctrl, cv), (plant, pv) = estimated_pair(controller_fmu, plant_fmu, [1.0, 0.0, 0.0, 0.0])
-    for k in range(25):
+    bytes, both FMUs repeat the periods after it bit for bit. Saved at every period from 2.0 s
+    to 3.0 s, two cycles of tracker 1 and one of tracker 3: some with a tracker sample in
+    flight (with three trackers, tracker 2's of epoch 2.67 s arrives at 2.75 s), some with the
+    gyro's last attitude or a sample's not exactly of unit norm, which a restore must keep as
+    it is."""
+    (ctrl, cv), (plant, pv) = estimated_pair(controller_fmu, plant_fmu, [1.0, 0.0, 0.0, 0.0], trackers)
+    for k in range(20):
         estimated_step(ctrl, cv, plant, pv, k * 0.1)
-    saved = [(f, f.getFMUstate()) for f in (ctrl, plant)]
-    blobs = [f.serializeFMUstate(s) for f, s in saved]
+    for save in range(20, 31):
+        saved = [(f, f.getFMUstate()) for f in (ctrl, plant)]
+        blobs = [f.serializeFMUstate(s) for f, s in saved]
 
-    def fly():
-        out = []
-        for k in range(25, 55):
-            out.append(estimated_step(ctrl, cv, plant, pv, k * 0.1) + plant.getReal([pv[n] for n in STATE + SENSORS]))
-        return out
+        def fly():
+            out = []
+            for k in range(save, save + 10):
+                out.append(estimated_step(ctrl, cv, plant, pv, k * 0.1) + plant.getReal([pv[n] for n in STATE + SENSORS]))
+            return out
 
-    first = fly()
-    for f, s in saved:
-        f.setFMUstate(s)
-    assert fly() == first
-    for (f, s), blob in zip(saved, blobs):
-        restored = f.deSerializeFMUstate(blob)
-        f.setFMUstate(restored)
-        f.freeFMUstate(restored)
-        f.freeFMUstate(s)
-    assert fly() == first
+        first = fly()
+        for f, s in saved:
+            f.setFMUstate(s)
+        assert fly() == first, f"rolled back to period {save}"
+        for (f, s), blob in zip(saved, blobs):
+            restored = f.deSerializeFMUstate(blob)
+            f.setFMUstate(restored)
+            f.freeFMUstate(restored)
+            f.freeFMUstate(s)
+        assert fly() == first, f"deserialized at period {save}"
+        # On to the next save point, from the state saved at this one.
+        for (f, _), blob in zip(saved, blobs):
+            restored = f.deSerializeFMUstate(blob)
+            f.setFMUstate(restored)
+            f.freeFMUstate(restored)
+        estimated_step(ctrl, cv, plant, pv, save * 0.1)
     for f in (ctrl, plant):
         f.terminate()
         f.freeInstance()

@@ -135,11 +135,11 @@ impl Suite {
 
     /// Carry on from `state` (one of this suite's, or of a suite of the same specifications).
     pub fn restore(&mut self, state: &SuiteState) -> Result<(), SensorError> {
-        let at_last = Attitude::from_scalar_first(state.at_last_gyro).ok_or(SensorError {
+        let at_last = Attitude::from_saved(state.at_last_gyro).ok_or(SensorError {
             tracker: None,
             field: "at_last_gyro",
             value: format!("{:?}", state.at_last_gyro),
-            why: "must be a quaternion of non-zero norm",
+            why: "must be a unit quaternion",
         })?;
         if state.trackers.len() != self.trackers.len() {
             return Err(SensorError {

@@ -276,16 +276,11 @@ fn attitude(
         .ok_or_else(|| ModelError::out_of_domain(name, format!("{q:?}"), "has zero norm"))
 }
 
-/// A saved unit quaternion, kept bit for bit (a renormalisation would move the last digit).
+/// A saved unit quaternion, kept bit for bit.
 fn saved_attitude(q: [f64; 4]) -> Result<Attitude, ModelError> {
-    let n2: f64 = q.iter().map(|x| x * x).sum();
-    if (n2 - 1.0).abs() < 1e-9 {
-        Ok(Attitude::from_unit_vector4(&q.into()))
-    } else {
-        Err(ModelError::State(
-            "a saved estimator attitude is not a unit quaternion",
-        ))
-    }
+    Attitude::from_saved(q).ok_or(ModelError::State(
+        "a saved estimator attitude is not a unit quaternion",
+    ))
 }
 
 fn save_estimate(e: &Estimate) -> SavedEstimate {

@@ -432,8 +432,8 @@ impl PlantSensors {
                 .ok_or(ModelError::State("a saved tracker sample is of no tracker"))?;
             let attitude = match s.q {
                 None => None,
-                Some(q) => Some(Attitude::from_scalar_first(q).ok_or(ModelError::State(
-                    "a saved tracker sample's attitude has zero norm",
+                Some(q) => Some(Attitude::from_saved(q).ok_or(ModelError::State(
+                    "a saved tracker sample's attitude is not a unit quaternion",
                 ))?),
             };
             in_flight.push(TrackerSample {
