@@ -33,10 +33,11 @@ STATE = ["q[1]", "q[2]", "q[3]", "q[4]", "w[1]", "w[2]", "w[3]", "h[1]", "h[2]",
 CSV_STATE = ["q_w", "q_x", "q_y", "q_z", "w_x", "w_y", "w_z", "h_x", "h_y", "h_z"]
 # The plant's sensor outputs, which the controller takes on estimated knowledge: the gyro's
 # sample and each of the three trackers' last sample.
+# Tracker 1's variables are st_…, trackers 2 and 3's st2_… and st3_….
 SENSORS = [f"gyro[{i}]" for i in (1, 2, 3)] + ["gyro_t"] + [
-    name for t in (1, 2, 3) for name in
-    [f"st{t}_valid"] + [f"st{t}_q[{i}]" for i in (1, 2, 3, 4)] + [f"st{t}_epoch", f"st{t}_arrival"]
-    + [f"st{t}_R[{i}]" for i in range(1, 10)]]
+    name for t in ("st", "st2", "st3") for name in
+    [f"{t}_valid"] + [f"{t}_q[{i}]" for i in (1, 2, 3, 4)] + [f"{t}_epoch", f"{t}_arrival"]
+    + [f"{t}_R[{i}]" for i in range(1, 10)]]
 # The controller's estimate, and the run's.
 EST = [f"q_est[{i}]" for i in (1, 2, 3, 4)]
 CSV_EST = ["q_est_w", "q_est_x", "q_est_y", "q_est_z"]
@@ -226,31 +227,29 @@ def test_coupled_fmus_on_estimated_knowledge_reproduce_lyra_run_to_1e9(controlle
 
 
 # Two more trackers for fmu_loop_estimated.toml, at their own rates and latencies (so their
-# epochs fall between tracker 1's), the third blinded by a 20° cone about inertial x: the
-# scenario's keys, and the same trackers as the plant FMU's parameters.
-MORE_TRACKERS = """
-[[star_tracker]]
-boresight = [0.0, 1.0, 0.0]
-noise_cross_arcsec = 10.0
-noise_about_arcsec = 60.0
-rate_hz = 4.0
-latency_s = 0.08
-
-[[star_tracker]]
-boresight = [1.0, 0.0, 0.0]
-noise_cross_arcsec = 8.0
-noise_about_arcsec = 50.0
-rate_hz = 2.0
-latency_s = 0.12
-exclusions = [{ direction = [1.0, 0.0, 0.0], half_angle_deg = 20.0 }]
-"""
-ARCSEC = np.pi / 180 / 3600
-MORE_TRACKER_PARAMETERS = [
-    ("trackers", 3),
-    ("st2_noise_cross", 10 * ARCSEC), ("st2_noise_about", 60 * ARCSEC), ("st2_rate", 4.0), ("st2_latency", 0.08),
-    ("st3_noise_cross", 8 * ARCSEC), ("st3_noise_about", 50 * ARCSEC), ("st3_rate", 2.0), ("st3_latency", 0.12),
-    ("st3_exclusion_half_angle", np.radians(20.0)),
+# epochs fall between tracker 1's), the third blinded by a 20° cone about inertial x (the
+# plant FMU's default cone direction and boresights: z, y, x). One list, written both as the
+# scenario's [[star_tracker]] tables and as the plant FMU's parameters.
+TRACKERS_2_3 = [
+    {"prefix": "st2", "boresight": [0.0, 1.0, 0.0], "cross": 10.0, "about": 60.0, "rate": 4.0, "latency": 0.08, "cone_deg": None},
+    {"prefix": "st3", "boresight": [1.0, 0.0, 0.0], "cross": 8.0, "about": 50.0, "rate": 2.0, "latency": 0.12, "cone_deg": 20.0},
 ]
+MORE_TRACKERS = "".join(
+    f"""
+[[star_tracker]]
+boresight = {t["boresight"]}
+noise_cross_arcsec = {t["cross"]}
+noise_about_arcsec = {t["about"]}
+rate_hz = {t["rate"]}
+latency_s = {t["latency"]}
+""" + (f'exclusions = [{{ direction = [1.0, 0.0, 0.0], half_angle_deg = {t["cone_deg"]} }}]\n' if t["cone_deg"] else "")
+    for t in TRACKERS_2_3)
+ARCSEC = np.pi / 180 / 3600
+MORE_TRACKER_PARAMETERS = [("trackers", 3)] + [
+    (f'{t["prefix"]}_{name}', value) for t in TRACKERS_2_3 for name, value in [
+        ("noise_cross", t["cross"] * ARCSEC), ("noise_about", t["about"] * ARCSEC),
+        ("rate", t["rate"]), ("latency", t["latency"])]
+    + ([("exclusion_half_angle", np.radians(t["cone_deg"]))] if t["cone_deg"] else [])]
 
 
 def test_three_trackers_through_the_fmus_reproduce_lyra_run_to_1e9(controller_fmu, plant_fmu, tmp_path):

@@ -61,7 +61,7 @@ def test_fmi3_description_has_arrays_time_and_enumerations():
     # The plant's outputs depend on its states alone, and its sensors' samples on nothing the
     # master sets: no feedthrough from hdot.
     outputs = {u.variable.name: [d.name for d in u.dependencies] for u in md.outputs}
-    sensors = {"gyro", "gyro_t"} | {f"st{i}_{n}" for i in (1, 2, 3) for n in ("valid", "q", "epoch", "arrival", "R")}
+    sensors = {"gyro", "gyro_t"} | {f"{p}_{n}" for p in ("st", "st2", "st3") for n in ("valid", "q", "epoch", "arrival", "R")}
     assert outputs == {"q": ["q"], "w": ["w"], "h": ["h"]} | {n: [] for n in sensors}
     assert len(md.derivatives) == 3
 

@@ -1,14 +1,25 @@
 //! The sensor samples that pass from the plant FMU (its outputs) to the controller FMU (its
 //! inputs): one declaration for both tables, so the names the SSP connects by are the same on
 //! each side. What a flight computer's estimator takes: the last gyro sample and its time, and
-//! each star tracker's last sample to arrive with its epoch, arrival and noise covariance.
+//! each star tracker's last sample to arrive with its epoch, arrival and noise covariance
+//! (named by [`tracker_variable`]).
 
 use crate::variables::{index, Causality, TableBuilder, Variable};
 use nalgebra::{Matrix3, Vector3};
 
-/// The most star trackers the FMUs carry: `st1_…` to `st3_…` (a spacecraft flies two or
-/// three heads so that one blinded still leaves a view of the stars).
+/// The most star trackers the FMUs carry (a spacecraft flies two or three heads so that one
+/// blinded still leaves a view of the stars).
 pub const TRACKERS: usize = 3;
+
+/// The FMU variable `what` of tracker `k` (from 0): the first tracker's are `st_…`, the names
+/// the one-tracker FMUs had, so masters and SSPs written for them keep working; the second's
+/// and third's `st2_…` and `st3_…`.
+pub fn tracker_variable(k: usize, what: &str) -> String {
+    match k {
+        0 => format!("st_{what}"),
+        _ => format!("st{}_{what}", k + 1),
+    }
+}
 
 /// Append the sample variables with `causality` (Output on the plant, Input on the controller).
 pub fn variables(b: TableBuilder, causality: Causality) -> TableBuilder {
@@ -27,38 +38,39 @@ pub fn variables(b: TableBuilder, causality: Causality) -> TableBuilder {
             Some("s"),
             "the last gyro sample's time",
         );
-    for i in 1..=TRACKERS {
+    for k in 0..TRACKERS {
+        let (i, name) = (k + 1, |what: &str| tracker_variable(k, what));
         b = b
             .scalar(
-                &format!("st{i}_valid"),
+                &name("valid"),
                 0.0,
                 causality,
                 None,
                 &format!("1 when tracker {i}'s last sample saw stars, 0 when blinded or before the first"),
             )
             .vector(
-                &format!("st{i}_q"),
+                &name("q"),
                 &[1.0, 0.0, 0.0, 0.0],
                 causality,
                 None,
                 &format!("the attitude tracker {i}'s last sample reports, relative to inertial, scalar first"),
             )
             .scalar(
-                &format!("st{i}_epoch"),
+                &name("epoch"),
                 0.0,
                 causality,
                 Some("s"),
                 &format!("the time tracker {i}'s last sample describes"),
             )
             .scalar(
-                &format!("st{i}_arrival"),
+                &name("arrival"),
                 0.0,
                 causality,
                 Some("s"),
                 &format!("when tracker {i}'s last sample arrived (the start time before the first)"),
             )
             .vector(
-                &format!("st{i}_R"),
+                &name("R"),
                 &[0.0; 9],
                 causality,
                 None,
@@ -103,13 +115,13 @@ impl SampleSlots {
             gyro: index(table, "gyro[1]"),
             gyro_t: index(table, "gyro_t"),
             trackers: std::array::from_fn(|k| {
-                let i = k + 1;
+                let at = |what: &str| index(table, &tracker_variable(k, what));
                 TrackerSlots {
-                    valid: index(table, &format!("st{i}_valid")),
-                    q: index(table, &format!("st{i}_q[1]")),
-                    epoch: index(table, &format!("st{i}_epoch")),
-                    arrival: index(table, &format!("st{i}_arrival")),
-                    r: index(table, &format!("st{i}_R[1]")),
+                    valid: at("valid"),
+                    q: at("q[1]"),
+                    epoch: at("epoch"),
+                    arrival: at("arrival"),
+                    r: at("R[1]"),
                 }
             }),
         }

@@ -236,7 +236,7 @@ fn model_structure_declares_the_plant_free_of_feedthrough() {
                 .split('"')
                 .next()
                 .unwrap();
-            let sensed = ["gyro", "st1_", "st2_", "st3_"].iter().any(|p| {
+            let sensed = ["gyro", "st_", "st2_", "st3_"].iter().any(|p| {
                 let name = lyra_ffi::fmi2::Fmu::Plant.table()[index.parse::<usize>().unwrap() - 1]
                     .name
                     .as_str();

@@ -12,12 +12,12 @@ use lyra_ffi::variables::index;
 #[test]
 fn bad_sensor_parameters_are_refused_by_their_fmu_names() {
     for (name, value) in [
-        ("st1_rate", 0.0),
+        ("st_rate", 0.0),
         ("gyro_rate", -1.0),
-        ("st1_noise_cross", f64::NAN),
-        ("st1_latency", -0.1),
+        ("st_noise_cross", f64::NAN),
+        ("st_latency", -0.1),
         ("gyro_arw", -1e-6),
-        ("st1_exclusion_half_angle", 4.0),
+        ("st_exclusion_half_angle", 4.0),
         ("st2_rate", 0.0),
         ("st3_noise_about", -1.0),
         ("trackers", 4.0),
@@ -40,10 +40,10 @@ fn bad_sensor_parameters_are_refused_by_their_fmu_names() {
     let mut m = PlantModel::default();
     m.values_mut()[index(plant_table(), "sensors")] = 1.0;
     for k in 1..=3 {
-        m.values_mut()[index(plant_table(), &format!("st1_boresight[{k}]"))] = 0.0;
+        m.values_mut()[index(plant_table(), &format!("st_boresight[{k}]"))] = 0.0;
     }
     let e = m.initialise(0.0).err().unwrap();
-    assert!(e.to_string().starts_with("st1_boresight = "), "{e}");
+    assert!(e.to_string().starts_with("st_boresight = "), "{e}");
     // With one tracker (the default) the second's parameters are not read.
     let mut m = PlantModel::default();
     m.values_mut()[index(plant_table(), "sensors")] = 1.0;
@@ -66,13 +66,13 @@ fn samples_are_taken_once_and_a_stale_one_is_counted_refused() {
     let mut m = ControllerModel::default();
     set(&mut m, "knowledge", 1.0);
     for (k, r) in [0, 4, 8].into_iter().zip([1e-10; 3]) {
-        set(&mut m, &format!("st1_R[{}]", k + 1), r);
+        set(&mut m, &format!("st_R[{}]", k + 1), r);
     }
     m.initialise(0.0).unwrap();
     let sample = |m: &mut ControllerModel, epoch: f64, arrival: f64| {
-        set(m, "st1_valid", 1.0);
-        set(m, "st1_epoch", epoch);
-        set(m, "st1_arrival", arrival);
+        set(m, "st_valid", 1.0);
+        set(m, "st_epoch", epoch);
+        set(m, "st_arrival", arrival);
     };
     // Gyro samples at 0.1 s, a fresh tracker sample with each: taken once each, even when
     // the outputs are formed twice.

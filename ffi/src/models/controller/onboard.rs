@@ -12,7 +12,7 @@
 //! restored estimator flies on bit for bit.
 
 use crate::error::ModelError;
-use crate::models::samples::{self, SampleSlots, TRACKERS};
+use crate::models::samples::{self, tracker_variable, SampleSlots, TRACKERS};
 use crate::variables::{index, Causality as C, Enumeration, TableBuilder};
 use lyra_controller::clock::same_time;
 use lyra_controller::estimator::{Counts, Estimator, TrackerSample, KEPT_INTERVALS};
@@ -384,7 +384,7 @@ impl Onboard {
             let (arrival, last) = (tracker.arrival, self.last_arrival[i]);
             if arrival < last && !same_time(arrival, last) {
                 return Err(ModelError::out_of_domain(
-                    format!("st{}_arrival", i + 1),
+                    tracker_variable(i, "arrival"),
                     arrival,
                     "is before the last sample taken of this tracker",
                 ));
@@ -415,7 +415,7 @@ impl Onboard {
     }
 
     fn receive(&mut self, sample: Taken) -> Result<(), ModelError> {
-        let name = |what: &str| format!("st{}_{what}", sample.tracker + 1);
+        let name = |what: &str| tracker_variable(sample.tracker, what);
         let attitude = match sample.q {
             Some(q) => Some(attitude(name("q"), q)?),
             None => None,

@@ -4,16 +4,16 @@
 //!
 //! Within a communication step the plant is advanced from sensor event to sensor event. The
 //! outputs hold the last gyro sample (`gyro`, its time `gyro_t`) and each tracker's last
-//! sample to arrive (tracker i's `st<i>_valid`, `st<i>_q`, the time it describes
-//! `st<i>_epoch`, its arrival `st<i>_arrival`, its noise covariance `st<i>_R` in body axes,
-//! row-major): the inputs a flight computer's estimator takes, as the controller FMU's are. A
+//! sample to arrive (the first tracker's `st_valid`, `st_q`, the time it describes
+//! `st_epoch`, its arrival `st_arrival`, its noise covariance `st_R` in body axes, row-major;
+//! the others' the same as `st2_…` and `st3_…`): the inputs a flight computer's estimator takes, as the controller FMU's are. A
 //! sample is new when its time is; so that none is lost, a step may hold at most one sample of
 //! each sensor (a step no longer than any sensor's period). Sensor times are the master's: the
 //! suite's clock starts at the start time.
 
 use super::super::ModelState;
 use crate::error::ModelError;
-use crate::models::samples::{self, SampleSlots, TRACKERS};
+use crate::models::samples::{self, tracker_variable, SampleSlots, TRACKERS};
 use crate::variables::{index, Causality as C, Enumeration, TableBuilder};
 use lyra_controller::estimator::TrackerSample;
 use lyra_controller::{Attitude, BodyState};
@@ -87,7 +87,7 @@ pub(super) fn variables(b: TableBuilder) -> TableBuilder {
         .integer(
             "trackers",
             1,
-            "how many star trackers sample the plant, 0 to 3 (st1_ to st3_)",
+            "how many star trackers sample the plant, 0 to 3 (st_, st2_, st3_)",
         )
         .scalar(
             "gyro_rate",
@@ -125,16 +125,16 @@ pub(super) fn variables(b: TableBuilder) -> TableBuilder {
             "gyro scale-factor error per body axis",
         );
     for (k, boresight) in BORESIGHTS.iter().enumerate() {
-        let i = k + 1;
+        let (i, name) = (k + 1, |what: &str| tracker_variable(k, what));
         b = b
-            .vector(&format!("st{i}_boresight"), boresight, C::Parameter, None, &format!("star tracker {i}'s boresight (its frame's z), body axes"))
-            .vector(&format!("st{i}_x_axis"), &[0.0; 3], C::Parameter, None, &format!("star tracker {i}'s frame's x, body axes (made orthogonal; zero: the body axis least aligned with the boresight)"))
-            .scalar(&format!("st{i}_noise_cross"), ST_CROSS, C::Parameter, Some("rad"), &format!("star tracker {i}'s 1 sigma of each angle across the boresight"))
-            .scalar(&format!("st{i}_noise_about"), ST_ABOUT, C::Parameter, Some("rad"), &format!("star tracker {i}'s 1 sigma of the angle about the boresight"))
-            .scalar(&format!("st{i}_rate"), ST_RATE, C::Parameter, Some("1/s"), &format!("star tracker {i}'s samples per second"))
-            .scalar(&format!("st{i}_latency"), ST_LATENCY, C::Parameter, Some("s"), &format!("how long before its arrival a sample of star tracker {i} was taken"))
-            .vector(&format!("st{i}_exclusion"), &[1.0, 0.0, 0.0], C::Parameter, None, &format!("a bright body's inertial direction that blinds star tracker {i}"))
-            .scalar(&format!("st{i}_exclusion_half_angle"), 0.0, C::Parameter, Some("rad"), &format!("the half-angle of star tracker {i}'s exclusion cone (0: none)"));
+            .vector(&name("boresight"), boresight, C::Parameter, None, &format!("star tracker {i}'s boresight (its frame's z), body axes"))
+            .vector(&name("x_axis"), &[0.0; 3], C::Parameter, None, &format!("star tracker {i}'s frame's x, body axes (made orthogonal; zero: the body axis least aligned with the boresight)"))
+            .scalar(&name("noise_cross"), ST_CROSS, C::Parameter, Some("rad"), &format!("star tracker {i}'s 1 sigma of each angle across the boresight"))
+            .scalar(&name("noise_about"), ST_ABOUT, C::Parameter, Some("rad"), &format!("star tracker {i}'s 1 sigma of the angle about the boresight"))
+            .scalar(&name("rate"), ST_RATE, C::Parameter, Some("1/s"), &format!("star tracker {i}'s samples per second"))
+            .scalar(&name("latency"), ST_LATENCY, C::Parameter, Some("s"), &format!("how long before its arrival a sample of star tracker {i} was taken"))
+            .vector(&name("exclusion"), &[1.0, 0.0, 0.0], C::Parameter, None, &format!("a bright body's inertial direction that blinds star tracker {i}"))
+            .scalar(&name("exclusion_half_angle"), 0.0, C::Parameter, Some("rad"), &format!("the half-angle of star tracker {i}'s exclusion cone (0: none)"));
     }
     samples::variables(b, C::Output)
 }
@@ -178,7 +178,7 @@ fn slots() -> &'static Slots {
             gyro_bias: index(t, "gyro_bias[1]"),
             gyro_scale_factor: index(t, "gyro_scale_factor[1]"),
             tracker: std::array::from_fn(|k| {
-                let at = |name: &str| index(t, &format!("st{}_{name}", k + 1));
+                let at = |what: &str| index(t, &tracker_variable(k, what));
                 TrackerSlots {
                     boresight: at("boresight[1]"),
                     x_axis: at("x_axis[1]"),
@@ -249,7 +249,7 @@ fn parameter_of(field: &'static str, tracker: Option<usize>) -> String {
         other => other,
     };
     match tracker {
-        Some(k) => format!("st{}_{name}", k + 1),
+        Some(k) => tracker_variable(k, name),
         None => name.to_string(),
     }
 }
@@ -344,7 +344,7 @@ impl PlantSensors {
             };
             if !fits(t.period()) {
                 return Err(ModelError::out_of_domain(
-                    format!("st{}_rate", i + 1),
+                    tracker_variable(i, "rate"),
                     1.0 / t.period(),
                     "gives two tracker samples in one communication step: a step must be at most one tracker period, so that no sample is lost",
                 ));
