@@ -308,17 +308,19 @@ def test_estimated_fmu_states_roll_back_the_sensors_and_the_filter(controller_fm
         for f, s in saved:
             f.setFMUstate(s)
         assert fly() == first, f"rolled back to period {save}"
-        for (f, s), blob in zip(saved, blobs):
-            restored = f.deSerializeFMUstate(blob)
-            f.setFMUstate(restored)
-            f.freeFMUstate(restored)
-            f.freeFMUstate(s)
+
+        def set_from_bytes():
+            for (f, _), blob in zip(saved, blobs):
+                restored = f.deSerializeFMUstate(blob)
+                f.setFMUstate(restored)
+                f.freeFMUstate(restored)
+
+        set_from_bytes()
         assert fly() == first, f"deserialized at period {save}"
         # On to the next save point, from the state saved at this one.
-        for (f, _), blob in zip(saved, blobs):
-            restored = f.deSerializeFMUstate(blob)
-            f.setFMUstate(restored)
-            f.freeFMUstate(restored)
+        set_from_bytes()
+        for f, s in saved:
+            f.freeFMUstate(s)
         estimated_step(ctrl, cv, plant, pv, save * 0.1)
     for f in (ctrl, plant):
         f.terminate()
