@@ -41,9 +41,40 @@ fn the_transition_matrix_is_the_exponential_of_the_error_dynamics() {
         (Vector3::new(1e-6, 2e-6, 0.0), 0.1),
         (Vector3::new(0.0, 0.0, 0.0), 0.5),
         (Vector3::new(2.0, 1.0, -1.5), 1.0),
+        // Either side of the series' range, x = 0.9e-4 and 1.2e-4.
+        (Vector3::new(0.0, 9e-4, 0.0), 0.1),
+        (Vector3::new(0.0, 0.0, -1.2e-3), 0.1),
     ] {
         let gap = (transition(&w, dt) - series_transition(&w, dt)).abs().max();
         assert!(gap < 1e-13, "ω = {w:?}, Δt = {dt}: {gap:e}");
+    }
+}
+
+/// The turn a propagation applies, formed from the half-angle it shares with Φ, is
+/// `Attitude::from_rotation_vector(ω̂Δt)` (nalgebra's exponential map) to rounding, in the
+/// series' range, either side of its edge and at large angles.
+#[test]
+fn the_propagation_turn_is_the_exponential_map() {
+    let axis = Vector3::new(0.3, -0.8, 0.52).normalize();
+    for (speed, dt) in [
+        (0.0, 0.1),
+        (1e-9, 0.1),
+        (9.9e-4, 0.1),
+        (1.01e-3, 0.1),
+        (0.02, 0.1),
+        (0.7, 0.5),
+        (3.0, 1.0),
+    ] {
+        let w = axis * speed;
+        let turn = Turn::new(&w, dt).attitude(&w);
+        let reference = Attitude::from_rotation_vector(&(w * dt));
+        let (a, b) = (turn.scalar_first(), reference.scalar_first());
+        for k in 0..4 {
+            assert!(
+                (a[k] - b[k]).abs() <= 4e-16,
+                "|ω| = {speed}: {a:?} against {b:?}"
+            );
+        }
     }
 }
 
