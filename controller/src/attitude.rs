@@ -44,6 +44,16 @@ pub fn perpendicular(n: &Vector3<f64>) -> Vector3<f64> {
     n.cross(&seed).normalize()
 }
 
+/// The squared half-angle tangent below which [`Attitude::small_turn_vector`] and
+/// [`Attitude::small_turn_angle`] take the series: r < 1e-2.
+const SERIES_TANGENT2: f64 = 1e-4;
+
+/// `atan(r)/r` from `r²` (r < 1e-2), by its series to the r⁶ term.
+#[inline]
+fn atan_over_tangent(r2: f64) -> f64 {
+    1.0 - r2 * (1.0 / 3.0 - r2 * (0.2 - r2 / 7.0))
+}
+
 /// The cross-product matrix `[a]×`, so that `[a]× b = a × b`.
 #[inline]
 pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
@@ -234,6 +244,38 @@ impl Attitude {
         }
     }
 
+    /// [`Attitude::rotation_vector`] as the estimator and the sensors take it, at every gyro
+    /// interval, tracker sample and estimation error: the same vector to rounding (held equal
+    /// in the tests), without libm's atan2 for the small turns those are. With `c = |q0|`,
+    /// `s = |q|` and `r = s/c = tan(θ/2)`, the vector is `q · (2/c) · atan(r)/r`; below
+    /// r = 1e-2 (a turn of 1.1°) `atan(r)/r` comes from its series `1 − r²/3 + r⁴/5 − r⁶/7`, whose
+    /// first term left out, r⁸/9, is below 1.2e-17 relative: a tenth of the rounding of the
+    /// result. Larger turns take the plain form.
+    #[inline]
+    pub fn small_turn_vector(&self) -> Vector3<f64> {
+        let (c, v) = (self.q0().abs(), self.vector());
+        let s2 = v.norm_squared();
+        if s2 < SERIES_TANGENT2 * c * c {
+            let sign = 1.0_f64.copysign(self.q0());
+            v * (sign * 2.0 / c * atan_over_tangent(s2 / (c * c)))
+        } else {
+            self.rotation_vector()
+        }
+    }
+
+    /// [`Attitude::angle`] by the series of [`Attitude::small_turn_vector`] for small turns:
+    /// `2 (s/c) atan(r)/r`.
+    #[inline]
+    pub fn small_turn_angle(&self) -> f64 {
+        let (c, v) = (self.q0().abs(), self.vector());
+        let s2 = v.norm_squared();
+        if s2 < SERIES_TANGENT2 * c * c {
+            2.0 * s2.sqrt() / c * atan_over_tangent(s2 / (c * c))
+        } else {
+            self.angle()
+        }
+    }
+
     /// Principal rotation angle in [0, π] rad: `2 acos|q0|`, computed through atan2 so that small
     /// angles keep full precision.
     #[inline]
@@ -400,6 +442,40 @@ mod tests {
         assert!((x_in_body - Vector3::new(0.0, -1.0, 0.0)).norm() < 1e-15);
         let [q0, _, _, q3] = att.scalar_first();
         assert!((q0 - q3).abs() < 1e-15 && q0 > 0.0);
+    }
+
+    /// The estimator's log map is the plain one to rounding: in the series' range, either side
+    /// of its edge (a half-angle tangent of 1e-2, a turn of 0.02 rad), at large turns and for
+    /// the negative-scalar representative.
+    #[test]
+    fn the_small_turn_forms_are_the_plain_ones() {
+        let axes = [
+            Vector3::new(0.3, -0.8, 0.52),
+            Vector3::x(),
+            Vector3::new(-1.0, 1e-3, 2.0),
+        ];
+        let angles = [
+            0.0, 1e-14, 3e-9, 4.8e-6, 1e-3, 0.019, 0.01999, 0.02001, 0.021, 0.5, 3.1,
+        ];
+        for axis in axes {
+            for angle in angles {
+                let turn = Attitude::from_rotation_vector(&(axis.normalize() * angle));
+                let negated = Attitude::from_unit_vector4(&-turn.as_vector4());
+                for a in [turn, negated] {
+                    let (fast, plain) = (a.small_turn_vector(), a.rotation_vector());
+                    let gap = (fast - plain).norm();
+                    assert!(
+                        gap <= 1e-15 * plain.norm(),
+                        "{angle}: {fast:?} against {plain:?}"
+                    );
+                    let (fast, plain) = (a.small_turn_angle(), a.angle());
+                    assert!(
+                        (fast - plain).abs() <= 1e-15 * plain,
+                        "{angle}: {fast} against {plain}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]

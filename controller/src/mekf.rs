@@ -100,7 +100,7 @@ impl Estimate {
     /// The error state (δθ, δβ) of this estimate against the truth: `δθ` the rotation
     /// vector of `Λ̂⁻¹∘Λ` (body axes), `δβ = β − β̂`.
     pub fn error_against(&self, attitude: &Attitude, bias: &Vector3<f64>) -> Vector6<f64> {
-        let dtheta = attitude.relative_to(&self.attitude).rotation_vector();
+        let dtheta = attitude.relative_to(&self.attitude).small_turn_vector();
         let dbeta = bias - self.bias;
         Vector6::new(dtheta.x, dtheta.y, dtheta.z, dbeta.x, dbeta.y, dbeta.z)
     }
@@ -601,7 +601,7 @@ fn correct(
     measured: &Attitude,
     r: &Matrix3<f64>,
 ) -> Result<(Estimate, f64), MekfError> {
-    let innovation = measured.relative_to(&at.attitude).rotation_vector();
+    let innovation = measured.relative_to(&at.attitude).small_turn_vector();
     let p = &at.covariance;
     let p11: Matrix3<f64> = p.fixed_view::<3, 3>(0, 0).into_owned();
     let p12: Matrix3<f64> = p.fixed_view::<3, 3>(0, 3).into_owned();

@@ -286,7 +286,7 @@ impl Knowledge {
                         let err = state
                             .attitude
                             .relative_to(&estimator.estimate().attitude)
-                            .angle();
+                            .small_turn_angle();
                         errors.add(err);
                     }
                 }
@@ -300,7 +300,7 @@ impl Knowledge {
         self.stats.final_est_err_rad = truth
             .attitude
             .relative_to(&self.estimate().attitude)
-            .angle();
+            .small_turn_angle();
         self.stats.rms_est_err_rad =
             (self.errors.sum_squares / self.errors.count.max(1) as f64).sqrt();
         self.stats

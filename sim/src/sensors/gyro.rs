@@ -114,7 +114,7 @@ impl Gyro {
 
     /// The sample over `dt` seconds in which the true attitude went from `from` to `to`.
     pub fn sample(&mut self, from: &Attitude, to: &Attitude, dt: f64) -> Vector3<f64> {
-        let mean_rate = to.relative_to(from).rotation_vector() / dt;
+        let mean_rate = to.relative_to(from).small_turn_vector() / dt;
         let (v, u) = (self.spec.arw, self.spec.rrw);
         let walk = self.normal3() * (u * dt.sqrt());
         let before = self.bias;
