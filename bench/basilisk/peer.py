@@ -21,9 +21,11 @@ Modelling matched (documented differences):
   quaternion and the wheels' momentum: the same equations in other coordinates, so the two RK4
   truncation errors differ, at O(dt⁴).
 
-Measured alternately in one run (lyra, Basilisk, lyra, ...): lyra's µs/step is its summary's
-`us_per_step` (the loop alone); Basilisk's is the wall time of ExecuteSimulation over the
-steps. Trajectory agreement: the attitude difference (principal angle of the relative
+Measured in pairs in one run, the order swapping from pair to pair (lyra then Basilisk, then
+Basilisk then lyra, ...): lyra's µs/step is its summary's `us_per_step` (the loop alone);
+Basilisk's is the wall time of ExecuteSimulation over the steps. The ratio quoted is the median
+of the pairs' ratios, so that what else the machine does weighs alike on both runs of a pair
+(the medians of each tool's times are printed too). Trajectory agreement: the attitude difference (principal angle of the relative
 attitude) at every second of the 3600 s run.
 """
 
@@ -274,7 +276,7 @@ def friction_agreement(lyra, friction):
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--lyra", default=os.path.join(ROOT, "target", "release", "lyra"))
-    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--repeats", type=int, default=9)
     p.add_argument("--out", default=os.path.join(ROOT, "target", "peer_basilisk.json"))
     p.add_argument("--friction", action="store_true",
                    help="only the bearing-friction comparison (no timing): printed, not written")
@@ -291,13 +293,19 @@ def main():
     result = {"agreement_3600s": agreement(args.lyra)}
     for duration in (3600.0, 36000.0):
         lyra_us, bsk_us = [], []
-        for _ in range(args.repeats):
-            lyra_us.append(lyra_run(args.lyra, duration)[0])
-            bsk_us.append(time_basilisk(duration))
+        for k in range(args.repeats):
+            if k % 2 == 0:
+                lyra_us.append(lyra_run(args.lyra, duration)[0])
+                bsk_us.append(time_basilisk(duration))
+            else:
+                bsk_us.append(time_basilisk(duration))
+                lyra_us.append(lyra_run(args.lyra, duration)[0])
         m_l, m_b = statistics.median(lyra_us), statistics.median(bsk_us)
+        ratios = sorted(b / l for l, b in zip(lyra_us, bsk_us))
         result[f"{int(duration)}s"] = {
             "lyra_us_per_step": lyra_us, "basilisk_us_per_step": bsk_us,
-            "lyra_median": m_l, "basilisk_median": m_b, "basilisk_over_lyra": m_b / m_l,
+            "lyra_median": m_l, "basilisk_median": m_b,
+            "pair_ratios": ratios, "basilisk_over_lyra": statistics.median(ratios),
         }
     with open(args.out, "w") as f:
         json.dump(result, f, indent=2)
@@ -305,7 +313,7 @@ def main():
     print(f"trajectory agreement over 3600 s: max attitude difference {a['max_attitude_difference_rad']:.3e} rad at t = {a['at_t_s']:.0f} s ({a['samples']} samples)")
     for d in ("3600s", "36000s"):
         r = result[d]
-        print(f"{d}: lyra {r['lyra_median']:.3f} µs/step, Basilisk {r['basilisk_median']:.3f} µs/step (medians of {args.repeats}, alternated): Basilisk/lyra = {r['basilisk_over_lyra']:.1f}")
+        print(f"{d}: lyra {r['lyra_median']:.3f} µs/step, Basilisk {r['basilisk_median']:.3f} µs/step (medians of {args.repeats}); Basilisk/lyra = {r['basilisk_over_lyra']:.1f} (the median of {args.repeats} pairs' ratios, {r['pair_ratios'][0]:.1f} to {r['pair_ratios'][-1]:.1f})")
     print(f"written {args.out}")
 
 
