@@ -4,6 +4,7 @@
 //! tested with the sensor models, in lyra-sim.
 
 use super::*;
+use crate::attitude::skew;
 
 const NOISE: GyroNoise = GyroNoise {
     arw: 1.5e-6,
