@@ -42,7 +42,8 @@ phase() { echo "== $1 (at ${SECONDS} s)"; }
 setup_log=$(mktemp -d)
 log=$(mktemp)
 pylog=$(mktemp)
-trap 'rm -rf "$log" "$pylog" "$setup_log"' EXIT
+# A step that fails stops the script: the jobs still running in the background stop with it.
+trap 'kill $(jobs -p) 2>/dev/null; rm -rf "$log" "$pylog" "$setup_log"' EXIT
 phase "python venv and glTF validator (in the background)"
 setup_python >"$setup_log/python" 2>&1 &
 python_setup=$!
@@ -78,6 +79,20 @@ phase "build (release, every target but the benchmarks) with clippy -D warnings"
 cargo build --release --workspace --exclude lyra-python --exclude lyra-flight --lib --bins --tests --examples --quiet
 phase "FMUs from that build"
 target/release/xtask fmu --no-build
+# The Python side needs only the FMUs and the CLI built above, so it starts here and runs
+# beside the flight build and the Rust tests: each suite leaves a core idle for much of its
+# time (long single tests), and together they fill both. It first installs the Python
+# package exactly as the README does (maturin builds the extension in the same target
+# folder, and clippy lints it through the wrapper set above; cargo holds a profile's folder
+# only while it compiles, not while tests run). Its output is shown after the Rust tests'.
+await_setup "$python_setup" python
+phase "the Python package and the Python tests (in the background)"
+(
+  .venv/bin/pip install --quiet --disable-pip-version-check ./python/lyra-py
+  cd python && ../.venv/bin/python -m pytest -q --durations=8 tests
+) >"$pylog" 2>&1 &
+python_tests=$!
+
 # The flight library on its own (lyra-controller without std, with libm; flight/Cargo.toml
 # says why not inside the workspace build), linted by the same clippy wrapper. Its C tests
 # (tests/integration/flight_c.rs) link against this build.
@@ -87,19 +102,7 @@ bash scripts/flight-targets.sh
 phase "the CLI's own build and the Python wheel's share their dependencies' features"
 bash scripts/check-cli-python-features.sh
 
-# The Python side needs only the FMUs and the CLI built above, so it runs beside the Rust
-# tests: each suite leaves a core idle for much of its time (long single tests), and together
-# they fill both. It first installs the Python package exactly as the README does (maturin
-# builds the extension in the same target folder, and clippy lints it through the wrapper set
-# above; cargo holds the folder's lock only while it compiles, not while tests run). Its
-# output is shown after the Rust tests'.
-await_setup "$python_setup" python
-phase "the Python package and the Python tests (in the background), and the Rust tests"
-(
-  .venv/bin/pip install --quiet --disable-pip-version-check ./python/lyra-py
-  cd python && ../.venv/bin/python -m pytest -q --durations=8 tests
-) >"$pylog" 2>&1 &
-python_tests=$!
+phase "the Rust tests"
 await_setup "$node_setup" node
 rust_status=0
 cargo test --release --workspace --exclude lyra-python --exclude lyra-flight 2>&1 | tee "$log" || rust_status=$?
