@@ -43,7 +43,8 @@ setup_log=$(mktemp -d)
 log=$(mktemp)
 pylog=$(mktemp)
 # A step that fails stops the script: the jobs still running in the background stop with it.
-trap 'kill $(jobs -p) 2>/dev/null; rm -rf "$log" "$pylog" "$setup_log"' EXIT
+# (`|| true`: with no job left, kill fails, and under `set -e` a failing trap sets the exit status.)
+trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$log" "$pylog" "$setup_log"' EXIT
 phase "python venv and glTF validator (in the background)"
 setup_python >"$setup_log/python" 2>&1 &
 python_setup=$!
