@@ -253,13 +253,9 @@ impl Attitude {
     /// result. Larger turns take the plain form.
     #[inline]
     pub fn small_turn_vector(&self) -> Vector3<f64> {
-        let (c, v) = (self.q0().abs(), self.vector());
-        let s2 = v.norm_squared();
-        if s2 < SERIES_TANGENT2 * c * c {
-            let sign = 1.0_f64.copysign(self.q0());
-            v * (sign * 2.0 / c * atan_over_tangent(s2 / (c * c)))
-        } else {
-            self.rotation_vector()
+        match self.small_turn() {
+            Some((c, _, ratio)) => self.vector() * (2.0_f64.copysign(self.q0()) / c * ratio),
+            None => self.rotation_vector(),
         }
     }
 
@@ -267,13 +263,17 @@ impl Attitude {
     /// `2 (s/c) atan(r)/r`.
     #[inline]
     pub fn small_turn_angle(&self) -> f64 {
-        let (c, v) = (self.q0().abs(), self.vector());
-        let s2 = v.norm_squared();
-        if s2 < SERIES_TANGENT2 * c * c {
-            2.0 * s2.sqrt() / c * atan_over_tangent(s2 / (c * c))
-        } else {
-            self.angle()
+        match self.small_turn() {
+            Some((c, s2, ratio)) => 2.0 * s2.sqrt() / c * ratio,
+            None => self.angle(),
         }
+    }
+
+    /// For a turn in the series' range (r < 1e-2): `(c, s², atan(r)/r)`.
+    #[inline]
+    fn small_turn(&self) -> Option<(f64, f64, f64)> {
+        let (c, s2) = (self.q0().abs(), self.vector().norm_squared());
+        (s2 < SERIES_TANGENT2 * c * c).then(|| (c, s2, atan_over_tangent(s2 / (c * c))))
     }
 
     /// Principal rotation angle in [0, π] rad: `2 acos|q0|`, computed through atan2 so that small

@@ -17,7 +17,7 @@ pub(super) fn fly(noise: &GyroNoise, from: &Estimate, gyro: &Vector3<f64>, dt: f
     let rate = gyro - from.bias;
     let turn = Turn::new(&rate, dt);
     let attitude = from.attitude.compose(&turn.attitude(&rate));
-    let (a, b) = transition_blocks(&rate, dt, &turn);
+    let (a, b) = transition_blocks(&rate, &turn);
     let p = &from.covariance;
     let p11: Matrix3<f64> = p.fixed_view::<3, 3>(0, 0).into_owned();
     let p12: Matrix3<f64> = p.fixed_view::<3, 3>(0, 3).into_owned();
@@ -58,7 +58,7 @@ pub(super) fn from_blocks(
 /// Φ(Δt) of the error dynamics at the constant rate `w` (module documentation), whole.
 #[cfg(test)]
 pub(super) fn transition(w: &Vector3<f64>, dt: f64) -> Matrix6<f64> {
-    let (phi11, phi12) = transition_blocks(w, dt, &Turn::new(w, dt));
+    let (phi11, phi12) = transition_blocks(w, &Turn::new(w, dt));
     let mut phi = Matrix6::identity();
     phi.fixed_view_mut::<3, 3>(0, 0).copy_from(&phi11);
     phi.fixed_view_mut::<3, 3>(0, 3).copy_from(&phi12);
@@ -143,12 +143,12 @@ impl Turn {
 
 /// The blocks Φ₁₁ and Φ₁₂ of Φ(Δt) at the constant rate `w` (Φ₂₁ = 0, Φ₂₂ = I), with the
 /// turn's coefficients.
-fn transition_blocks(w: &Vector3<f64>, dt: f64, turn: &Turn) -> (Matrix3<f64>, Matrix3<f64>) {
+fn transition_blocks(w: &Vector3<f64>, turn: &Turn) -> (Matrix3<f64>, Matrix3<f64>) {
     let big_w = skew(w);
     let w2 = big_w * big_w;
     let (a, b, c) = turn.coefficients();
     let i = Matrix3::identity();
     let phi11 = i - big_w * a + w2 * b;
-    let phi12 = -i * dt + big_w * b - w2 * c;
+    let phi12 = -i * turn.dt + big_w * b - w2 * c;
     (phi11, phi12)
 }
