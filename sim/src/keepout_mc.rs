@@ -22,23 +22,20 @@
 //! Determinism: case i's generator is Xoshiro256++ seeded with `seed + i`, so results depend on
 //! the seed and the case index only, never on the thread count.
 
+mod draw;
 mod hard;
 
 pub use hard::{MAX_ZONE_RATE, MOVING_P};
 
 use crate::control::{Control, Slew, StopRule};
 use crate::error::CampaignError;
-use crate::scenario::shortest_turn;
 use crate::simulation::Simulation;
-use lyra_controller::keepout::plan::gains::{plan_with_gains, Gain, GainError, GainRequest};
-use lyra_controller::keepout::plan::{Actuation, Failure, PlanError, SlewSpec, ZoneSpec};
-use lyra_controller::keepout::Region;
-use lyra_controller::{Attitude, MinimumTorque, Wheel, WheelArray};
+use lyra_controller::keepout::plan::gains::{plan_with_gains, GainError};
+use lyra_controller::keepout::plan::{Actuation, Failure, PlanError};
+use lyra_controller::{MinimumTorque, Wheel, WheelArray};
 use lyra_plant::analytic::{AnalyticPlant, Integrator};
 use lyra_plant::env::torque::TorqueSum;
-use nalgebra::{Matrix3, Unit, Vector3};
-use rand::rngs::Xoshiro256PlusPlus;
-use rand::{RngExt, SeedableRng};
+use nalgebra::Vector3;
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
@@ -138,28 +135,6 @@ pub struct CaseResult {
     pub steps: u64,
 }
 
-/// A random unit vector.
-fn direction(rng: &mut Xoshiro256PlusPlus) -> Vector3<f64> {
-    let z: f64 = rng.random_range(-1.0..1.0);
-    let phi: f64 = rng.random_range(0.0..2.0 * PI);
-    let r = (1.0 - z * z).sqrt();
-    Vector3::new(r * phi.cos(), r * phi.sin(), z)
-}
-
-/// A unit vector perpendicular to `x`, uniform in angle.
-fn perpendicular(rng: &mut Xoshiro256PlusPlus, x: &Vector3<f64>) -> Vector3<f64> {
-    loop {
-        let p = direction(rng).cross(x);
-        if p.norm() > 1e-6 {
-            return p.normalize();
-        }
-    }
-}
-
-fn inertia() -> Matrix3<f64> {
-    Matrix3::from_diagonal(&Vector3::new(2.0, 3.0, 4.0))
-}
-
 fn wheels(torque: f64) -> WheelArray {
     WheelArray::new(
         &[0, 1, 2].map(|k| Wheel {
@@ -182,140 +157,6 @@ fn actuation(array: &WheelArray, period: f64) -> Actuation {
         momentum: array.guaranteed_momentum(&[0.0; 3]),
         h0: Vector3::zeros(),
         period,
-    }
-}
-
-/// A spherical ellipse whose nearest point to `target` is `gap` away: foci `c` apart across the
-/// direction `u` from the target, size A = c + `extra`, influence B = A + 10°. Its minor
-/// semi-axis b obeys `cos(A/2) = cos b cos(c/2)`, so its centre sits b + gap from the target.
-fn ellipse_near(target: &Vector3<f64>, u: &Vector3<f64>, c: f64, extra: f64, gap: f64) -> Region {
-    let size = c + extra;
-    let b = ((size / 2.0).cos() / (c / 2.0).cos()).acos();
-    let d = b + gap;
-    let centre = target * d.cos() + u * d.sin();
-    let across = target.cross(u).normalize();
-    let (f1, f2) = (
-        centre * (c / 2.0).cos() + across * (c / 2.0).sin(),
-        centre * (c / 2.0).cos() - across * (c / 2.0).sin(),
-    );
-    Region::ellipse(f1, f2, size, size + 10f64.to_radians()).expect("drawn ellipses are valid")
-}
-
-/// A drawn case, before planning.
-struct Draw {
-    zones: Vec<ZoneSpec>,
-    spec: SlewSpec,
-    /// The gains, given or left to the planner.
-    gains: GainRequest,
-    start: StartKind,
-    ellipse: bool,
-    control_period: f64,
-    wheel_torque: f64,
-}
-
-/// Draw case `index` of the campaign with `seed` (module docs).
-fn draw(index: usize, seed: u64) -> Draw {
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed.wrapping_add(index as u64));
-    let cones = rng.random_range(1..=3usize);
-    let mut zones: Vec<ZoneSpec> = (0..cones)
-        .map(|k| {
-            let alpha = rng.random_range(5.0..40.0f64).to_radians();
-            ZoneSpec {
-                name: format!("cone{}", k + 1),
-                region: Region::cone(direction(&mut rng), alpha, alpha + 10f64.to_radians())
-                    .expect("drawn cones are valid"),
-                height: None,
-                motion: None,
-            }
-        })
-        .collect();
-    let clear = |zones: &[ZoneSpec], x: &Vector3<f64>| {
-        zones.iter().all(|z| z.region.margin(x) > CLEARANCE_RAD)
-    };
-    // Three cones of at most 50° cannot cover the sphere; the bound only rules out a hang.
-    let point = |rng: &mut Xoshiro256PlusPlus, zones: &[ZoneSpec]| {
-        let mut x = direction(rng);
-        for _ in 0..10_000 {
-            if clear(zones, &x) {
-                break;
-            }
-            x = direction(rng);
-        }
-        x
-    };
-    let target = point(&mut rng, &zones);
-    let ellipse = rng.random_bool(ELLIPSE_P);
-    if ellipse {
-        let u = perpendicular(&mut rng, &target);
-        let c = rng.random_range(5.0..20.0f64).to_radians();
-        let extra = rng.random_range(4.0..12.0f64).to_radians();
-        let gap = rng.random_range(1.0..10.0f64).to_radians();
-        zones.push(ZoneSpec {
-            name: "ellipse".into(),
-            region: ellipse_near(&target, &u, c, extra, gap),
-            height: None,
-            motion: None,
-        });
-    }
-    let kind = match rng.random_range(0.0..1.0f64) {
-        p if p < 0.5 => StartKind::Clear,
-        p if p < 0.85 => StartKind::NearCone,
-        _ => StartKind::Antipode,
-    };
-    let start = match kind {
-        StartKind::Clear => point(&mut rng, &zones[..cones]),
-        StartKind::NearCone => {
-            let Region::Cone { axis, alpha, .. } = zones[rng.random_range(0..cones)].region else {
-                unreachable!("the first zones are cones")
-            };
-            let delta = (0.01f64.ln() + rng.random_range(0.0..1.0f64) * 200f64.ln()).exp();
-            let angle = alpha + delta.to_radians();
-            axis.into_inner() * angle.cos() + perpendicular(&mut rng, &axis) * angle.sin()
-        }
-        StartKind::Antipode => -target,
-        StartKind::GrazingRing => unreachable!("the random cases do not graze"),
-    };
-    let roll = rng.random_range(0.0..2.0 * PI);
-    let attitude = shortest_turn(&Vector3::z(), &start)
-        .compose(&Attitude::from_axis_angle(&Vector3::z(), roll).expect("z is a unit axis"));
-    let w0 = if rng.random_bool(0.5) {
-        Vector3::zeros()
-    } else {
-        direction(&mut rng) * rng.random_range(0.0..MAX_RATE)
-    };
-    let control_period = PERIODS[rng.random_range(0..PERIODS.len())];
-    let wheel_torque = (WHEEL_TORQUE_MIN.ln()
-        + rng.random_range(0.0..1.0f64) * (WHEEL_TORQUE / WHEEL_TORQUE_MIN).ln())
-    .exp();
-    let array = wheels(wheel_torque);
-    let spec = SlewSpec {
-        k_r: 0.002,
-        k_w: 0.2,
-        body_axis: Vector3::z_axis(),
-        target: Unit::new_normalize(target),
-        zones: zones.clone(),
-        start: attitude,
-        w0,
-        inertia: inertia(),
-        merge: true,
-        height_margin: 0.25,
-        escape: Some((5e-3, 5f64.to_radians())),
-        duration: MAX_DURATION,
-        actuation: Some(actuation(&array, control_period)),
-    };
-    let gains = GainRequest {
-        k_r: Gain::Given(spec.k_r),
-        k_w: Gain::Given(spec.k_w),
-        escape: spec.escape.map(|(m, radius)| (Gain::Given(m), radius)),
-    };
-    Draw {
-        zones,
-        spec,
-        gains,
-        start: kind,
-        ellipse,
-        control_period,
-        wheel_torque,
     }
 }
 
@@ -362,7 +203,7 @@ pub enum CaseFailure {
 /// Fly case `index` of the campaign with `seed`, or refuse it up front.
 pub fn run_case(index: usize, seed: u64, cases: Cases) -> CaseResult {
     let d = match cases {
-        Cases::Random => draw(index, seed),
+        Cases::Random => draw::draw(index, seed),
         Cases::Hard => hard::draw(index, seed),
     };
     let n0 = d.spec.start.to_inertial(&Vector3::z());

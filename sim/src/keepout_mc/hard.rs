@@ -15,7 +15,8 @@
 //! - tight wheels: three orthogonal, each log-uniform in [0.005, 0.02] N·m;
 //! - a control period from 0.1, 0.2 or 0.5 s.
 
-use super::{actuation, direction, perpendicular, wheels, Draw, StartKind, MAX_DURATION};
+use super::draw::{direction, perpendicular, Draw};
+use super::{actuation, wheels, StartKind, MAX_DURATION};
 use crate::observe::slew::region_at;
 use crate::scenario::shortest_turn;
 use lyra_controller::keepout::plan::gains::{Gain, GainRequest};
