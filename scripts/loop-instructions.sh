@@ -2,7 +2,7 @@
 # Instructions the closed loop executes (valgrind's callgrind, inclusive count of
 # Simulation::run's body) for each lyra binary given, on scenarios/peer_basilisk.toml without
 # plots, recorded as shipped (every 10th sample) and every 100th, and those of the thread that
-# writes timeseries.csv beside it (write_row's). Instruction counts repeat
+# writes timeseries.csv beside it. Instruction counts repeat
 # exactly for the same binary and input, so two builds compare on a noisy machine where
 # wall-clock medians do not.
 #
@@ -23,12 +23,21 @@ for bin in "$@"; do
   k=$((k + 1))
   for s in every10 every100; do
     # A fresh folder each run: `lyra run` refuses one that holds files.
-    valgrind --tool=callgrind --callgrind-out-file="$work/cg.out" \
+    # One profile per thread: the loop runs on the main thread, and timeseries.csv's writing
+    # thread formats the recorded rows beside it (its whole count: write_row is generic, and
+    # inlined into the thread's body).
+    rm -f "$work"/cg.out*
+    valgrind --tool=callgrind --separate-threads=yes --callgrind-out-file="$work/cg.out" \
       "$bin" run "$work/$s.toml" --out "$work/out-$k-$s" >/dev/null 2>&1
-    callgrind_annotate --inclusive=yes "$work/cg.out" > "$work/annotated"
-    n=$(awk '/run_reporting/ {print $1; exit}' "$work/annotated")
-    # timeseries.csv's writing thread formats the recorded rows beside the loop.
-    w=$(awk '/lyra_writers::timeseries::write_row \[/ {print $1; exit}' "$work/annotated")
+    n="" w=""
+    for profile in "$work"/cg.out-*; do
+      callgrind_annotate --inclusive=yes "$profile" > "$work/annotated"
+      if grep -q run_reporting "$work/annotated"; then
+        n=$(awk '/run_reporting/ {print $1; exit}' "$work/annotated")
+      elif grep -q 'timeseries.rs' "$work/annotated"; then
+        w=$(awk '/PROGRAM TOTALS/ {print $1; exit}' "$work/annotated")
+      fi
+    done
     ratio=$(python3 -c "print(f'{${w//,/} / ${n//,/}:.2f}')")
     echo "$bin $s: $n instructions; timeseries.csv's writing thread $w ($ratio x the loop)"
   done

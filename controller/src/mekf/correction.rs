@@ -2,7 +2,7 @@
 //! and the Joseph-form covariance by blocks, and the reset of the correction into the
 //! quaternion and the bias.
 
-use super::propagation::from_blocks;
+use super::propagation::{block, from_blocks};
 use super::{Estimate, MekfError};
 use crate::attitude::Attitude;
 use nalgebra::Matrix3;
@@ -25,9 +25,9 @@ pub(super) fn correct(
 ) -> Result<(Estimate, f64), MekfError> {
     let innovation = measured.relative_to(&at.attitude).small_turn_vector();
     let p = &at.covariance;
-    let p11: Matrix3<f64> = p.fixed_view::<3, 3>(0, 0).into_owned();
-    let p12: Matrix3<f64> = p.fixed_view::<3, 3>(0, 3).into_owned();
-    let p22: Matrix3<f64> = p.fixed_view::<3, 3>(3, 3).into_owned();
+    let p11 = block(p, 0, 0);
+    let p12 = block(p, 0, 3);
+    let p22 = block(p, 3, 3);
     let s = p11 + r;
     let s_inv = s
         .cholesky()

@@ -19,9 +19,9 @@ pub(super) fn fly(noise: &GyroNoise, from: &Estimate, gyro: &Vector3<f64>, dt: f
     let attitude = from.attitude.compose(&turn.attitude(&rate));
     let (a, b) = transition_blocks(&rate, &turn);
     let p = &from.covariance;
-    let p11: Matrix3<f64> = p.fixed_view::<3, 3>(0, 0).into_owned();
-    let p12: Matrix3<f64> = p.fixed_view::<3, 3>(0, 3).into_owned();
-    let p22: Matrix3<f64> = p.fixed_view::<3, 3>(3, 3).into_owned();
+    let p11 = block(p, 0, 0);
+    let p12 = block(p, 0, 3);
+    let p22 = block(p, 3, 3);
     let x = a * p11 + b * p12.transpose();
     let y = a * p12 + b * p22;
     let (v2, u2) = (noise.arw.powi(2), noise.rrw.powi(2));
@@ -39,6 +39,15 @@ pub(super) fn fly(noise: &GyroNoise, from: &Estimate, gyro: &Vector3<f64>, dt: f
         bias: from.bias,
         covariance,
     }
+}
+
+/// The 3×3 block of `p` whose first element is at (`row`, `col`).
+///
+/// Copied element by element: `p.fixed_view::<3, 3>(row, col).into_owned()` builds the block
+/// through an iterator, which the optimiser leaves as a call of its own, three on every gyro
+/// interval and three on every update.
+pub(super) fn block(p: &Matrix6<f64>, row: usize, col: usize) -> Matrix3<f64> {
+    Matrix3::from_fn(|i, j| p[(row + i, col + j)])
 }
 
 /// The symmetric 6×6 covariance with blocks P₁₁, P₁₂ (and P₂₁ = P₁₂ᵀ), P₂₂.
