@@ -69,7 +69,7 @@ pub use step::{default_step, mount_frequencies, DEFAULT_DT, DEFAULT_SUBSTEPS};
 
 pub use inspect::BodyKinematics;
 pub use mass::bus_for_locked_inertia;
-pub use snapshot::{RapierSnapshot, RapierSnapshotRef};
+pub use snapshot::SavedStateError;
 
 pub use scene::{
     MassModel, Mount, Part, PartShape, RapierSpec, RapierWheel, SceneError, WheelDrive,

@@ -25,7 +25,7 @@ pub struct Snapshot {
 /// The serialized form's name, and its version: a change of [`Serialized`] or of the types in
 /// it takes a new version, and bytes of another are refused by name.
 const FORMAT: &str = "lyra FMU state";
-const VERSION: u32 = 4;
+const VERSION: u32 = 5;
 
 /// What the bytes hold, before the checksum.
 #[derive(Serialize, Deserialize)]
@@ -82,7 +82,7 @@ impl Snapshot {
     /// checksum, the format and version, the model, the state word and the time before
     /// anything is used.
     pub fn from_bytes(b: &[u8], model: u64) -> Result<Self, &'static str> {
-        const NOT_OURS: &str = "the bytes are not a serialized lyra FMU state (format version 4)";
+        const NOT_OURS: &str = "the bytes are not a serialized lyra FMU state (format version 5)";
         if b.len() < 9 {
             return Err(NOT_OURS);
         }

@@ -43,7 +43,8 @@ pub enum ModelState {
         sensors: Box<plant::SensorsState>,
     },
     /// The Rapier plant: its start time (the scene is built from the parameters again) and
-    /// Rapier's snapshot of its world (`lyra_plant::rapier::RapierSnapshot`), as CBOR values.
+    /// its saved state (`RapierPlant::save`: Rapier's snapshot of its world, as CBOR bytes), a
+    /// CBOR byte string.
     Rapier {
         /// Its start time, s.
         start: f64,

@@ -15,7 +15,7 @@
 //!
 //! FMU states: the analytic plant's are its state vector. A Rapier world has far more state
 //! than its bodies' poses (joint coordinates and velocities, the solver's warm-start impulses):
-//! its FMU state is Rapier's own snapshot of the world (`lyra_plant::rapier::RapierSnapshot`),
+//! its FMU state is Rapier's own snapshot of the world (`RapierPlant::save`, as CBOR bytes),
 //! which restoring puts on a scene built again from the parameters, bit for bit, at a size and
 //! cost that do not grow with the time flown.
 

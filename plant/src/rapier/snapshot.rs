@@ -1,29 +1,43 @@
 //! A Rapier plant's state, to save it and carry on from it later (the plant FMU's FMU states):
 //! Rapier's own snapshot of its world (`PhysicsWorld` through serde: bodies, joints with their
 //! motors and generalized velocities, islands, broad and narrow phases; its workspaces are left
-//! out and rebuilt), the plant's clock and step count, and the bearings' friction states. Its
-//! size is the scene's, whatever the time flown. A plant built from the same scene and resumed
-//! from it flies on bit for bit (tested).
+//! out and rebuilt), the plant's clock and step count, and the bearings' friction states, as
+//! CBOR bytes. Its size is the scene's, whatever the time flown. A plant built from the same
+//! scene and resumed from it flies on bit for bit (tested).
+//!
+//! The bytes are written and read here, not by the caller through serde: serde's code for
+//! Rapier's world is generic over the format, and is compiled once for each crate that
+//! instantiates it, a large share of a build each time.
 
 use super::RapierPlant;
 use crate::friction::FrictionState;
-use crate::PlantError;
 use rapier3d_f64::prelude::PhysicsWorld;
 use serde::{Deserialize, Serialize};
 
-/// A saved Rapier plant, as [`RapierPlant::resume`] takes it.
+/// Why a Rapier plant's state could not be saved, or a saved one resumed.
+#[derive(Debug, thiserror::Error)]
+pub enum SavedStateError {
+    #[error("the Rapier plant's state could not be written")]
+    Write(#[source] ciborium::ser::Error<std::io::Error>),
+    #[error("the bytes are not a saved Rapier plant's state")]
+    Read(#[source] ciborium::de::Error<std::io::Error>),
+    #[error("the saved Rapier world's bodies, joints or wheels are not this scene's")]
+    OtherScene,
+}
+
+/// A saved Rapier plant, as [`RapierPlant::resume`] reads it.
 #[derive(Deserialize)]
-pub struct RapierSnapshot {
+struct RapierSnapshot {
     world: PhysicsWorld,
     t: f64,
     steps: u64,
     friction: Option<(Vec<FrictionState>, Vec<f64>)>,
 }
 
-/// A Rapier plant's state as [`RapierPlant::snapshot`] lends it, to be serialized: the fields
-/// of [`RapierSnapshot`], borrowed.
+/// A Rapier plant's state as [`RapierPlant::save`] writes it: the fields of
+/// [`RapierSnapshot`], borrowed.
 #[derive(Serialize)]
-pub struct RapierSnapshotRef<'a> {
+struct RapierSnapshotRef<'a> {
     world: &'a PhysicsWorld,
     t: f64,
     steps: u64,
@@ -31,19 +45,26 @@ pub struct RapierSnapshotRef<'a> {
 }
 
 impl RapierPlant {
-    /// The plant's state, to serialize (the scene it was built from aside).
-    pub fn snapshot(&self) -> RapierSnapshotRef<'_> {
-        RapierSnapshotRef {
+    /// The plant's state as CBOR bytes (the scene it was built from aside), for
+    /// [`RapierPlant::resume`].
+    pub fn save(&self) -> Result<Vec<u8>, SavedStateError> {
+        let snapshot = RapierSnapshotRef {
             world: &self.world,
             t: self.t,
             steps: self.steps,
             friction: self.friction.as_ref().map(|f| f.saved()),
-        }
+        };
+        let mut bytes = Vec::new();
+        ciborium::into_writer(&snapshot, &mut bytes).map_err(SavedStateError::Write)?;
+        Ok(bytes)
     }
 
-    /// Carry on from `snapshot`, a plant's of the same scene: refused, the plant unchanged,
-    /// when its bodies, joints or wheels are not this scene's.
-    pub fn resume(&mut self, snapshot: RapierSnapshot) -> Result<(), PlantError> {
+    /// Carry on from `saved`, what [`RapierPlant::save`] wrote for a plant of the same scene:
+    /// refused, the plant unchanged, when the bytes are not such a state, or its bodies, joints
+    /// or wheels are not this scene's.
+    pub fn resume(&mut self, saved: &[u8]) -> Result<(), SavedStateError> {
+        let snapshot: RapierSnapshot =
+            ciborium::from_reader(saved).map_err(SavedStateError::Read)?;
         let w = &snapshot.world;
         let bodies = [self.bus, self.mount]
             .into_iter()
@@ -66,9 +87,7 @@ impl RapierPlant {
             _ => false,
         };
         if !(same_scene && friction && snapshot.t.is_finite()) {
-            return Err(PlantError::Mismatch {
-                what: "the saved Rapier world's bodies, joints or wheels and this scene's",
-            });
+            return Err(SavedStateError::OtherScene);
         }
         self.world = snapshot.world;
         self.t = snapshot.t;

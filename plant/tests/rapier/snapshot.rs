@@ -1,7 +1,8 @@
-//! A Rapier plant's snapshot: serialized halfway through a run and resumed on a plant built
-//! anew from the same scene, it flies on bit for bit with the original, on a rigid mount with
-//! bearing friction (a Stribeck term whose switch is state) and on a compliant mount with an
-//! imbalanced wheel; a snapshot of another scene is refused.
+//! A Rapier plant's saved state (`RapierPlant::save`, CBOR bytes): saved halfway through a run
+//! and resumed on a plant built anew from the same scene, it flies on bit for bit with the
+//! original, on a rigid mount with bearing friction (a Stribeck term whose switch is state) and
+//! on a compliant mount with an imbalanced wheel; a state of another scene, and bytes that are
+//! no saved state, are refused with the plant unchanged.
 
 use super::*;
 use lyra_plant::friction::{WheelFriction, WheelFrictions};
@@ -88,15 +89,13 @@ fn a_resumed_rapier_plant_flies_on_bit_for_bit() {
     for (name, build) in build {
         let mut original = build();
         fly(&mut original, 0..30);
-        let bytes = serde_json::to_string(&original.snapshot()).unwrap();
+        let bytes = original.save().unwrap();
         let expected = fly(&mut original, 30..60);
         // A plant built from the same scene, then flown elsewhere before the resume: nothing of
         // its own state may be left.
         let mut resumed = build();
         fly(&mut resumed, 0..7);
-        resumed
-            .resume(serde_json::from_str(&bytes).unwrap())
-            .unwrap();
+        resumed.resume(&bytes).unwrap();
         let got = fly(&mut resumed, 30..60);
         assert_eq!(got, expected, "{name}");
         assert_eq!(
@@ -114,22 +113,33 @@ fn a_resumed_rapier_plant_flies_on_bit_for_bit() {
 fn a_snapshot_of_another_scene_is_refused() {
     let att = Attitude::identity();
     let three = RapierPlant::new(&peer(0.002, 4), att, Vector3::zeros(), &[0.0; 3]).unwrap();
-    let bytes = serde_json::to_string(&three.snapshot()).unwrap();
+    let bytes = three.save().unwrap();
     let mut two_wheels = peer(0.002, 4);
     two_wheels.wheels.truncate(2);
     let mut other = RapierPlant::new(&two_wheels, att, Vector3::zeros(), &[0.0; 2]).unwrap();
     let before = other.body_state();
     assert!(matches!(
-        other.resume(serde_json::from_str(&bytes).unwrap()),
-        Err(lyra_plant::PlantError::Mismatch { .. })
+        other.resume(&bytes),
+        Err(SavedStateError::OtherScene)
     ));
     assert_eq!(other.body_state(), before);
     // Friction on one side only.
     let mut frictionless =
         RapierPlant::new(&peer(0.002, 4), att, Vector3::zeros(), &[0.0; 3]).unwrap();
     let rubbing = with_friction(&peer(0.002, 4), att, Vector3::zeros(), &[0.0; 3]);
-    let bytes = serde_json::to_string(&rubbing.snapshot()).unwrap();
-    assert!(frictionless
-        .resume(serde_json::from_str(&bytes).unwrap())
-        .is_err());
+    let bytes = rubbing.save().unwrap();
+    assert!(frictionless.resume(&bytes).is_err());
+}
+
+#[test]
+fn bytes_that_are_no_saved_state_are_refused() {
+    let att = Attitude::identity();
+    let mut plant = RapierPlant::new(&peer(0.002, 4), att, Vector3::zeros(), &[0.0; 3]).unwrap();
+    let saved = plant.save().unwrap();
+    let before = plant.body_state();
+    // Cut short, and bytes of another format altogether.
+    for bytes in [&saved[..saved.len() / 2], b"{\"t\": 0.0}".as_slice(), &[]] {
+        assert!(matches!(plant.resume(bytes), Err(SavedStateError::Read(_))));
+        assert_eq!(plant.body_state(), before);
+    }
 }

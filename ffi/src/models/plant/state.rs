@@ -6,6 +6,7 @@ use super::PlantModel;
 use crate::error::ModelError;
 use crate::models::{Model, ModelState};
 use lyra_plant::analytic::StateVector;
+use lyra_plant::rapier::SavedStateError;
 use lyra_plant::{AnyPlant, Plant};
 
 impl PlantModel {
@@ -15,9 +16,9 @@ impl PlantModel {
         Ok(match &self.plant {
             Some(AnyPlant::Rapier(r)) => ModelState::Rapier {
                 start: self.start_time,
-                world: ciborium::Value::serialized(&r.snapshot()).map_err(|_| {
+                world: ciborium::Value::Bytes(r.save().map_err(|_| {
                     ModelError::State("the Rapier world could not be written as an FMU state")
-                })?,
+                })?),
             },
             Some(AnyPlant::Analytic(p)) => {
                 let mut wheel_momenta = [0.0; 3];
@@ -67,13 +68,18 @@ impl PlantModel {
                         "the saved state is a Rapier plant's, and plant is not 1",
                     ));
                 };
-                let snapshot = world.deserialized().map_err(|_| {
-                    ModelError::State("the saved Rapier world is not a Rapier plant's snapshot")
-                })?;
-                r.resume(snapshot).map_err(|_| {
-                    ModelError::State(
-                        "the saved Rapier world is not of the scene the parameters give",
-                    )
+                const NOT_SAVED: &str =
+                    "the saved Rapier world is not a Rapier plant's saved state";
+                let ciborium::Value::Bytes(saved) = world else {
+                    return Err(ModelError::State(NOT_SAVED));
+                };
+                r.resume(saved).map_err(|e| {
+                    ModelError::State(match e {
+                        SavedStateError::Write(_) | SavedStateError::Read(_) => NOT_SAVED,
+                        SavedStateError::OtherScene => {
+                            "the saved Rapier world is not of the scene the parameters give"
+                        }
+                    })
                 })?;
                 Ok(())
             }
