@@ -75,10 +75,10 @@ impl PlantModel {
                 };
                 r.resume(saved).map_err(|e| {
                     ModelError::State(match e {
-                        SavedStateError::Write(_) | SavedStateError::Read(_) => NOT_SAVED,
                         SavedStateError::OtherScene => {
                             "the saved Rapier world is not of the scene the parameters give"
                         }
+                        _ => NOT_SAVED,
                     })
                 })?;
                 Ok(())
