@@ -1,4 +1,4 @@
-"""lyra against Basilisk 2.12.1 on scenarios/peer_basilisk.toml (issue 8).
+"""lyra against Basilisk 2.12.1 on scenarios/peer_basilisk.toml.
 
 The same spacecraft in both tools: J = diag(2, 3, 4) kg·m² with the wheels locked, three
 balanced wheels along the body axes (Js = 0.0796 kg·m², 0.2 N·m, 50 N·m·s) at rest, from 90°

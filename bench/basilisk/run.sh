@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# lyra against Basilisk 2.12.1 on scenarios/peer_basilisk.toml (issue 8): trajectory agreement
+# lyra against Basilisk 2.12.1 on scenarios/peer_basilisk.toml: trajectory agreement
 # over 3600 s, then µs/step of each, measured alternately, at 3600 s and 36000 s. Results go to
 # target/peer_basilisk.json and BENCHMARKS.md quotes them. Not part of the test command
 # (Basilisk's wheel is ~100 MB); sets up its own venv in bench/.venv. `--friction` instead flies

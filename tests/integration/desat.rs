@@ -38,7 +38,7 @@ pub(crate) fn with_wheel_momenta(text: &str, h: [f64; 3]) -> String {
 /// θ_max of the shipped scenarios, rad.
 pub(crate) const THETA_MAX: f64 = 10.0 * std::f64::consts::PI / 180.0;
 
-/// Issue 18's limit: the Sun within θ_max + 0.1° of the panels' mean normal at every
+/// The desaturation Sun limit: the Sun within θ_max + 0.1° of the panels' mean normal at every
 /// integration step once it is inside, through every re-plan and regime switch. The shipped
 /// runs start with the Sun 90° off (the body axes inertial, the Sun along x, the normal near
 /// z): that start, steered in along the first turn, is the only transient.

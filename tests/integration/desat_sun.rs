@@ -1,4 +1,4 @@
-//! Issue 18's Sun limit in the desaturation loop: every plan change is reached along a
+//! The Sun limit in the desaturation loop: every plan change is reached along a
 //! Sun-keeping turn, so the Sun stays within θ_max + 0.1° of the panels' mean normal at every
 //! control sample and integration step; a start outside is steered in as the one transient; and a run that
 //! cannot keep the limit says so (a violation, exit code 3).
