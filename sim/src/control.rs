@@ -152,8 +152,10 @@ pub struct CertificateSummary {
     pub momentum_demand: f64,
     /// The momentum they hold in every direction, N·m·s.
     pub momentum_available: f64,
-    /// The longest control period the hold rule allows, s.
+    /// The longest control period the hold rule allows at the command delay, s.
     pub period_max_s: f64,
+    /// The command delay the certificate takes (`[controller] delay_s`), s.
+    pub delay_s: f64,
     /// The conditions that fail, as messages.
     pub failures: Vec<String>,
 }
@@ -197,6 +199,7 @@ impl Slew {
                 momentum_demand: c.momentum_demand,
                 momentum_available: c.momentum_available,
                 period_max_s: c.period_max,
+                delay_s: c.delay,
                 failures: c.failures.iter().map(|f| f.to_string()).collect(),
             }),
             warnings: r.warnings.clone(),

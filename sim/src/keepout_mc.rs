@@ -149,7 +149,8 @@ fn wheels(torque: f64) -> WheelArray {
     .expect("three orthogonal wheels with a positive limit are valid")
 }
 
-/// What `array` and the control `period` give the certificate, the wheels at rest.
+/// What `array` and the control `period` give the certificate, the wheels at rest (the cases are
+/// drawn with no command delay).
 fn actuation(array: &WheelArray, period: f64) -> Actuation {
     Actuation {
         torque: array.guaranteed_torque(),
@@ -157,6 +158,7 @@ fn actuation(array: &WheelArray, period: f64) -> Actuation {
         momentum: array.guaranteed_momentum(&[0.0; 3]),
         h0: Vector3::zeros(),
         period,
+        delay: 0.0,
     }
 }
 

@@ -269,6 +269,8 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
             .to_lowercase(),
         ));
     }
+    // The delay is read before the slew is planned: its certificate takes it.
+    let actuation = actuation(loc, &raw)?;
     let craft = slew::Craft {
         inertia,
         actuation: Actuation {
@@ -277,6 +279,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
             momentum: wheels.guaranteed_momentum(&wheel_momenta0),
             h0: wheels.body_momentum(&wheel_momenta0),
             period: control_period,
+            delay: actuation.as_ref().map_or(0.0, |a| a.delay),
         },
     };
     let files = knowledge::KnowledgeFiles {
@@ -469,7 +472,6 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
                 crate::knowledge_bound::pointing_bound(law, &inertia, &m_max, &steady, k.gyro.arw);
         }
     }
-    let actuation = actuation(loc, &raw)?;
     let friction = spacecraft::frictions(loc, &raw.wheels)?;
     if friction.is_some() && rapier_spec.is_none() && matches!(integrator, Integrator::Adaptive(_))
     {
@@ -497,6 +499,19 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
     }
     if raw.output.every == 0 {
         return Err(loc.error("output.every", "0 must be at least 1".into()));
+    }
+    if let Some(a) = &actuation {
+        if a.delay >= duration {
+            notes.push(format!(
+                "controller.delay_s = {} s is not shorter than the run ({duration} s): no command acts in it",
+                a.delay
+            ));
+        }
+        if matches!(control, Control::Slew(_)) && a.torque_noise.iter().any(|n| *n > 0.0) {
+            notes.push(
+                "the keep-out certificate takes the wheels to give the torque commanded; their torque_noise is not in it (the zone monitors still watch every integration step)".into(),
+            );
+        }
     }
     Ok(Scenario {
         name: raw.name,

@@ -140,3 +140,42 @@ fn bad_delays_and_noise_are_refused_naming_the_field() {
     assert_eq!(e.field, "wheels[0].torque_noise");
     assert!(e.line.is_some());
 }
+
+/// A delay the run never reaches is flown as asked (any delay ≥ 0 is valid) and says so: no
+/// command acts, so the attitude keeps its start, and the scenario's notes name the delay.
+#[test]
+fn a_delay_longer_than_the_run_is_noted() {
+    let text = with(20.0, 0.0, 10.0);
+    let s = Scenario::from_toml(&text, "peer.toml", Path::new("scenarios")).unwrap();
+    assert!(
+        s.notes
+            .iter()
+            .any(|n| n.contains("controller.delay_s = 20 s") && n.contains("no command acts")),
+        "{:?}",
+        s.notes
+    );
+    let rec = fly(&text);
+    let hdot = rec.column("hdot_x").unwrap();
+    assert!(hdot.iter().all(|v| *v == 0.0), "{hdot:?}");
+    let shorter = Scenario::from_toml(&with(9.9, 0.0, 10.0), "peer.toml", Path::new("scenarios"));
+    assert!(shorter.unwrap().notes.is_empty());
+}
+
+/// A keep-out slew's certificate takes the wheels to give the torque commanded: with torque
+/// noise (unbounded, Gaussian) it cannot cover it, and the scenario's notes say so.
+#[test]
+fn torque_noise_on_a_certified_slew_is_noted_as_outside_the_certificate() {
+    let text = include_str!("../../scenarios/keepout_fig2_4.toml");
+    let load = |t: &str| Scenario::from_toml(t, "fig2_4.toml", Path::new("scenarios")).unwrap();
+    let outside = |s: &Scenario| {
+        s.notes
+            .iter()
+            .any(|n| n.contains("torque_noise is not in it"))
+    };
+    assert!(!outside(&load(text)));
+    let noisy = text.replace(
+        "max_momentum = 5.0",
+        "max_momentum = 5.0\ntorque_noise = 1e-6",
+    );
+    assert!(outside(&load(&noisy)));
+}

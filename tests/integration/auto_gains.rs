@@ -101,6 +101,39 @@ fn a_slew_refused_at_fixed_gains_certifies_and_flies_with_auto_gains() {
     assert_eq!(slew.plan.gains.k_r, gains.k_r);
 }
 
+/// A command delay the worked example's gains cannot hold is met by the gains the planner
+/// chooses: with a 0.3 s delay the hold rule's stiffness bound, T + 2d ≤ 2k_ω/κ, refuses the
+/// example's k_ω = 0.2; "auto" takes more damping than without the delay (critical damping
+/// is not enough), certifies at that delay, and flies clean to the target.
+#[test]
+fn a_command_delay_is_certified_with_the_damping_the_planner_chooses() {
+    let delayed =
+        |text: String| text.replacen("[controller]\n", "[controller]\ndelay_s = 0.3\n", 1);
+    let fixed = refusal(&delayed(worked_example()));
+    assert!(
+        fixed.message.contains("hold") && fixed.message.contains("delay"),
+        "{fixed}"
+    );
+    let undelayed = load(&with_gains(&worked_example(), None, None, None)).unwrap();
+    let s = load(&delayed(with_gains(&worked_example(), None, None, None))).unwrap();
+    let (plain, gains) = (slew_of(&undelayed).gains.clone(), slew_of(&s).gains.clone());
+    println!("0.3 s delay, auto: {gains:?} (no delay: {plain:?})");
+    assert!(gains.k_w > plain.k_w, "{} against {}", gains.k_w, plain.k_w);
+    let certificate = slew_of(&s).report.certificate.clone().unwrap();
+    assert!(
+        certificate.holds() && certificate.delay == 0.3,
+        "{certificate:?}"
+    );
+    let (rec, stats) = Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap();
+    let slew = stats.slew.unwrap();
+    assert!(slew.first_violation.is_none(), "{:?}", slew.first_violation);
+    for (zone, margin) in &slew.min_margin_rad {
+        assert!(*margin > 0.0, "{zone}: {margin}");
+    }
+    let err = rec.column("err_angle").unwrap();
+    assert!(*err.last().unwrap() < 1e-2, "{}", err.last().unwrap());
+}
+
 /// Refused only when no gain passes: a start 1° outside the Sun's cone turning at 3°/s needs
 /// more torque to stop in the ring than the wheels give, whatever k_r (the heights scale as
 /// 1/k_r with the kinetic energy, so the ring's push does not shrink with it). The message

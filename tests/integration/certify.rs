@@ -26,6 +26,8 @@ struct Slew {
     allow_uncertified: bool,
     /// The saddle and antipode escape M_add.
     escape: bool,
+    /// `[controller] delay_s`.
+    delay_s: f64,
 }
 
 /// A cone zone's table.
@@ -46,6 +48,7 @@ impl Slew {
             duration: 600.0,
             allow_uncertified: false,
             escape: true,
+            delay_s: 0.0,
         }
     }
 
@@ -74,6 +77,7 @@ max_torque = {torque}
 law = "keepout"
 k_r = 0.002
 k_w = 0.2
+delay_s = {delay}
 
 [reference]
 kind = "pointing"
@@ -106,6 +110,7 @@ every = 1000
             torque = self.wheel_torque,
             allow = self.allow_uncertified,
             escape = self.escape,
+            delay = self.delay_s,
             zones = self.zones,
             theta = self.start_polar_deg[0],
             phi = self.start_polar_deg[1],
@@ -219,6 +224,47 @@ fn hold_condition_holds_just_inside_and_fails_well_outside() {
     assert!(entered(&slew.fly()));
 }
 
+/// Conditions 2–4 with a command delay d take the age of the state a command acts on
+/// (certify's module docs, "Delay"): the hold test's start, its period half the longest the
+/// delay-free rules allow. A delay of a fifth of that longest keeps both hold rules
+/// (T + d ≤ 0.7 and T + 2d ≤ 0.9 of it), lowers the longest period by d or 2d, and flies clean;
+/// a 2 s delay is refused by the hold rule, which names the delay, and flown anyway the axis
+/// enters: the command that turns it arrives after it is through the ring.
+#[test]
+fn a_command_delay_is_certified_by_the_age_of_the_state_the_wheels_act_on() {
+    let mut slew = Slew::new(far_side(20.0, 0.3));
+    slew.duration = 300.0;
+    slew.wheel_torque = 2.0 * slew.certificate().torque_demand;
+    let longest = slew.certificate().period_max;
+    slew.control_period = 0.5 * longest;
+    slew.delay_s = 0.2 * longest;
+    let inside = slew.certificate();
+    assert!(inside.holds(), "{:?}", inside.failures);
+    let d = slew.delay_s;
+    assert!(
+        inside.period_max >= longest - 2.0 * d - 1e-15 * longest
+            && inside.period_max <= longest - d + 1e-15 * longest,
+        "longest period {longest:e} s without the delay, {:e} s with {d:e} s",
+        inside.period_max
+    );
+    assert!(!entered(&slew.fly()));
+
+    slew.delay_s = 2.0;
+    let outside = slew.certificate();
+    let hold = outside
+        .failures
+        .iter()
+        .find(|f| matches!(f, Failure::Hold { delay, .. } if *delay == 2.0))
+        .unwrap_or_else(|| panic!("{:?}", outside.failures));
+    assert!(hold.to_string().contains("delay"), "{hold}");
+    let refused = slew.scenario().err().unwrap();
+    assert!(
+        refused.contains("hold") && refused.contains("delay"),
+        "{refused}"
+    );
+    assert!(entered(&slew.fly()));
+}
+
 /// Condition 4, stopping, which no law can beat: 3°/s straight at the cone from 2° outside it,
 /// with 0.005 N·m wheels. Braking needs at least ψ0²/(2 a_max) ≈ 4.5° (module docs), so the
 /// certificate refuses it and, flown anyway, the axis enters. (The torque test's start, 5°
@@ -243,6 +289,28 @@ fn stopping_condition_refuses_an_approach_no_wheels_can_stop() {
     assert!(stop.0 > stop.1, "{stop:?}");
     let refused = slew.scenario().err().unwrap();
     assert!(refused.contains("stopping"), "{refused}");
+    assert!(entered(&slew.fly()));
+}
+
+/// Condition 4 with a command delay: no command acts before the first arrives, so n first
+/// closes ψ0 d. The torque test's start (5° outside at 1°/s toward the cone), which passes the
+/// stopping condition without a delay, needs more than its 5° with a 6 s delay (6° coasting
+/// alone): refused, and flown anyway the axis enters.
+#[test]
+fn a_command_delay_adds_the_coasting_before_the_first_command_to_the_stopping_need() {
+    let mut slew = Slew::new([65.0, 0.0]);
+    slew.w_deg_s = [0.0, 1.0, 0.0];
+    slew.duration = 300.0;
+    let is_stopping = |c: &Certificate| {
+        c.failures.iter().find_map(|f| match f {
+            Failure::Stopping { need, .. } => Some(*need),
+            _ => None,
+        })
+    };
+    assert_eq!(is_stopping(&slew.certificate()), None);
+    slew.delay_s = 6.0;
+    let need = is_stopping(&slew.certificate()).expect("refused for stopping");
+    assert!(need > 6f64.to_radians(), "need {}°", need.to_degrees());
     assert!(entered(&slew.fly()));
 }
 

@@ -50,6 +50,7 @@
 //! members gets a warning.
 
 mod certify;
+mod failure;
 pub mod gains;
 mod geometry;
 mod heights;
@@ -57,7 +58,8 @@ mod merge;
 #[cfg(test)]
 mod tests;
 
-pub use certify::{Actuation, Certificate, Failure};
+pub use certify::{Actuation, Certificate};
+pub use failure::Failure;
 
 use super::saddle::{self, Antipode, Escape, Saddle};
 use super::zone::{self, Region, Zone, ZoneError, ZoneMotion};

@@ -31,33 +31,45 @@
 //!
 //! Outside every ring `T = k_r sin θ + (k_ω + |K0|) ω + M_add,max`, maximised over θ.
 //!
-//! **2. Momentum.** `|H| = |K − Jω| ≤ |K0| + λ_max ω_max`, and one hold adds at most `τ_a T`:
-//! the condition is `|K0| + λ_max ω_max + τ_a T ≤ H_a`
+//! **Delay.** With a command delay d (`[controller] delay_s`) the command computed from the
+//! sample at t_k acts from `t_k + d` until the next one arrives, at `t_{k+1} + d`: the command
+//! acting at any time was computed from a state between d and `T + d` old (T the period),
+//! `T/2 + d` on average. Conditions 2–4 below take that age; with d = 0 they are the
+//! zero-order hold's.
+//!
+//! **2. Momentum.** `|H| = |K − Jω| ≤ |K0| + λ_max ω_max`, and a command, until the next one
+//! acts, adds at most `τ_a (T + d)`: the condition is `|K0| + λ_max ω_max + τ_a (T + d) ≤ H_a`
 //! ([`crate::WheelArray::guaranteed_momentum`]), so no wheel reaches its momentum limit.
 //!
-//! **3. Hold.** Over one period T the wheels hold the torque of the period's start. Two
-//! effects bound T in ring i, where the law's torque changes fastest:
-//! - *turn*: `P ≥ g_lo,i` there, so n turns at most `ω_i T` per period,
-//!   `ω_i = √(2(V(0) − k_r g_lo,i)/λ_min)`; the rule `ω_i T ≤ w_i/2` samples every crossing of the
-//!   ring at least twice, so the law sees the ring before n is through;
+//! **3. Hold.** The wheels hold the torque of a state up to `T + d` old. Two effects bound T in
+//! ring i, where the law's torque changes fastest:
+//! - *turn*: `P ≥ g_lo,i` there, so n turns at most `ω_i (T + d)` between a sample and the end
+//!   of its command, `ω_i = √(2(V(0) − k_r g_lo,i)/λ_min)`; the rule `ω_i (T + d) ≤ w_i/2`
+//!   samples every crossing of the ring at least twice and acts on the first sample inside it
+//!   before n is through;
 //! - *stiffness*: across the ring the position torque changes at most at
 //!   `κ_i = k_r (ĝ_i 6H_i m_i/w_i² + 1.5 H_i m_i/w_i + 1 + H_i)` N·m/rad (|f''| ≤ 6H, |f'| ≤ 1.5H,
-//!   ĝ_i the largest g the ring reaches on S). Linearised, one held period of the stiffness
-//!   `κ` on the inertia J multiplies the oscillation's energy by `1 + ½(κ/J)T²`, while the
-//!   damping k_ω removes the fraction `k_ω T/J`; the energy cannot grow while
-//!   `T ≤ 2 k_ω/κ_i`, whatever J.
+//!   ĝ_i the largest g the ring reaches on S). Linearised, a stiffness `κ` acting on the
+//!   position an average age τ old, `κ x(t − τ) ≈ κ x − κ τ ẋ`, takes `κ τ` from the damping
+//!   k_ω; the oscillation's energy cannot grow while `κ τ ≤ k_ω`, whatever J. With τ = T/2 + d:
+//!   `T + 2d ≤ 2 k_ω/κ_i` (at d = 0, one held period multiplies the energy by
+//!   `1 + ½(κ/J)T²` while the damping removes the fraction `k_ω T/J`: the same rule).
 //!
+//! The longest period the rules allow is `min(w_i/(2ω_i) − d, 2k_ω/κ_i − 2d)` over the rings.
 //! These are sampling rules, not proofs; the monitors check every integration step.
 //!
 //! **4. Stopping** (a necessary condition, for cones). n approaches cone i at the rate
 //! `ψ0 = ((ω0,in × n0), h)/sin∠(n0, h)`. While it brakes, `|n̈| ≤ |ω̇| + |ω|²` and
 //! `|ω̇| ≤ (τ_peak + |ω||K0| + ½(λ_max − λ_min)|ω|²)/λ_min`, with τ_peak the largest torque the
 //! wheels give in any direction; the angle to the cone bends the path by at most
-//! `|ω|² |cot∠|`. To first order in the braking time (|ω| ≤ |ω0|), cancelling ψ0 takes at least
-//! `ψ0²/(2 a_max)`. When that exceeds the clearance, no law can stop n in time.
+//! `|ω|² |cot∠|`. No command acts before the first arrives, at d, so n first closes `ψ0 d`;
+//! to first order in the braking time (|ω| ≤ |ω0|), cancelling ψ0 then takes at least
+//! `ψ0²/(2 a_max)`. When `ψ0 d + ψ0²/(2 a_max)` exceeds the clearance, no law can stop n in
+//! time.
 
 use super::geometry::influences_meet;
 use super::Context;
+use super::Failure;
 use crate::keepout::saddle::tangent_basis;
 use crate::keepout::screen::ScreenedRegion;
 use crate::keepout::zone::{angle_between, cubic, Region};
@@ -81,96 +93,9 @@ pub struct Actuation {
     pub h0: Vector3<f64>,
     /// The zero-order hold's period, s.
     pub period: f64,
-}
-
-/// One condition of the certificate that fails, with its figures.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Failure {
-    /// The law can ask for more torque than the wheels give in every direction.
-    Torque {
-        /// The bound on |Ḣ| over S, N·m.
-        demand: f64,
-        /// τ_a, N·m.
-        available: f64,
-        /// Where the bound peaks: a zone's ring, or None outside every ring.
-        zone: Option<String>,
-    },
-    /// The wheels can reach their momentum limit.
-    Momentum {
-        /// The bound on |H| over S, N·m·s.
-        demand: f64,
-        /// H_a, N·m·s.
-        available: f64,
-    },
-    /// The control period is too long for a ring.
-    Hold {
-        /// The zone.
-        zone: String,
-        /// The largest turn per period inside its ring, rad.
-        turn: f64,
-        /// Half the ring's width, rad.
-        allowed: f64,
-        /// The longest period the ring's stiffness allows, 2k_ω/κ, s.
-        stiffness_period: f64,
-        /// The longest period that meets both rules, s.
-        period_max: f64,
-    },
-    /// Even the wheels' largest torque cannot stop the approach before the zone.
-    Stopping {
-        /// The zone.
-        zone: String,
-        /// The least angle needed to stop the approach, rad.
-        need: f64,
-        /// The clearance at the start, rad.
-        clearance: f64,
-    },
-}
-
-impl std::fmt::Display for Failure {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Failure::Torque {
-                demand,
-                available,
-                zone,
-            } => {
-                let place = match zone {
-                    Some(z) => format!("in the ring of `{z}`"),
-                    None => "outside the rings".into(),
-                };
-                write!(
-                    f,
-                    "torque: the law can ask for {demand:.3e} N·m ({place}), the wheels give {available:.3e} N·m in every direction; use stronger wheels, a smaller k_r, or start with more clearance"
-                )
-            }
-            Failure::Momentum { demand, available } => write!(
-                f,
-                "momentum: the wheels may have to hold {demand:.3e} N·m·s, they hold {available:.3e} N·m·s in every direction; use wheels with more momentum or start slower"
-            ),
-            Failure::Hold {
-                zone,
-                turn,
-                allowed,
-                stiffness_period,
-                period_max,
-            } => write!(
-                f,
-                "hold: the ring of `{zone}` needs a control period of at most {period_max:.3e} s (n can turn {:.3}° per period there, against half its width, {:.3}°; its stiffness allows {stiffness_period:.3e} s); use a shorter period or start with more clearance",
-                turn.to_degrees(),
-                allowed.to_degrees()
-            ),
-            Failure::Stopping {
-                zone,
-                need,
-                clearance,
-            } => write!(
-                f,
-                "stopping: the start approaches `{zone}` and needs at least {:.2}° to stop with the wheels' largest torque, but is {:.2}° from it; start slower or farther away",
-                need.to_degrees(),
-                clearance.to_degrees()
-            ),
-        }
-    }
+    /// The command delay, s (module docs): the command computed from a sample acts from this
+    /// long after it until the next one arrives.
+    pub delay: f64,
 }
 
 /// The certificate's figures and verdict.
@@ -186,8 +111,10 @@ pub struct Certificate {
     pub momentum_demand: f64,
     /// H_a, N·m·s.
     pub momentum_available: f64,
-    /// The longest control period the hold rule allows, s.
+    /// The longest control period the hold rule allows at the actuation's delay, s.
     pub period_max: f64,
+    /// The command delay the conditions were applied at, s.
+    pub delay: f64,
     /// The conditions that fail; empty when the guarantee holds.
     pub failures: Vec<Failure>,
 }
@@ -351,7 +278,9 @@ pub(super) fn certify(
     }
 
     let w_max = rate(0.0);
-    let momentum_demand = k0 + l_max * w_max + act.torque * act.period;
+    // The age of the oldest state a command acts on (module docs, "Delay").
+    let age = act.period + act.delay;
+    let momentum_demand = k0 + l_max * w_max + act.torque * age;
     if momentum_demand > act.momentum {
         failures.push(Failure::Momentum {
             demand: momentum_demand,
@@ -365,7 +294,7 @@ pub(super) fn certify(
         let (h, width) = (z.height, z.region.width());
         let allowed = 0.5 * width;
         let turn_period = if w_ring > 0.0 {
-            allowed / w_ring
+            allowed / w_ring - act.delay
         } else {
             f64::INFINITY
         };
@@ -373,16 +302,17 @@ pub(super) fn certify(
         let m = r.gradient_scale * width;
         let stiffness =
             k_r * (g_reach * 6.0 * h * m / (width * width) + 1.5 * h * m / width + 1.0 + h);
-        let stiffness_period = 2.0 * spec.k_w / stiffness;
+        let stiffness_period = 2.0 * spec.k_w / stiffness - 2.0 * act.delay;
         let zone_period = turn_period.min(stiffness_period);
         period_max = period_max.min(zone_period);
         if act.period > zone_period {
             failures.push(Failure::Hold {
                 zone: z.name.to_string(),
-                turn: w_ring * act.period,
+                turn: w_ring * age,
                 allowed,
                 stiffness_period,
                 period_max: zone_period,
+                delay: act.delay,
             });
         }
     }
@@ -397,6 +327,7 @@ pub(super) fn certify(
         momentum_demand,
         momentum_available: act.momentum,
         period_max,
+        delay: act.delay,
         failures,
     }
 }
@@ -576,7 +507,7 @@ fn stopping(
         }
         let a_max = (act.peak_torque + w * k0 + 0.5 * (l_max - l_min) * w * w) / l_min
             + w * w * (1.0 + (angle.cos() / angle.sin()).abs());
-        let need = approach * approach / (2.0 * a_max);
+        let need = approach * act.delay + approach * approach / (2.0 * a_max);
         let clearance = angle - alpha;
         (need >= clearance).then(|| Failure::Stopping {
             zone: z.name.to_string(),

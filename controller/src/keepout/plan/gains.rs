@@ -1,5 +1,6 @@
 //! Gains chosen to certify: `k_r`, `k_ω` and the escape torque's |M_add| picked by the
-//! planner, the fastest the certificate passes for the given wheels, period and zones.
+//! planner, the fastest the certificate passes for the given wheels, period, command delay and
+//! zones.
 //!
 //! # The rules
 //!
@@ -14,7 +15,8 @@
 //! - **k_ω**, the damping, is critical for the largest principal inertia about the target,
 //!   `k_ω = 2√(k_r λ_max)` (the worked example's 0.2 with k_r = 0.002, J up to 4 kg·m², is
 //!   1.12 times it), or at each k_r of the grid twice and four times that when critical does
-//!   not pass: more damping lengthens the period a ring's stiffness allows (`2k_ω/κ`). With
+//!   not pass: more damping lengthens the period a ring's stiffness allows (`T + 2d ≤ 2k_ω/κ`
+//!   with the command delay d), so a delay is met by damping. With
 //!   k_r given and k_ω "auto", damping ratios from 1 up to 4 and down to 0.5 are tried,
 //!   critical first.
 //! - **|M_add|**, the escape torque, keeps the worked example's proportion to k_r
@@ -150,9 +152,18 @@ fn limit_figures(f: &Failure) -> String {
             "even at the least gains the wheels may have to hold {demand:.3e} N·m·s, they hold {available:.3e} N·m·s in every direction; use wheels with more momentum or start slower"
         ),
         Failure::Hold {
-            zone, period_max, ..
+            zone,
+            period_max,
+            delay,
+            ..
+        } if *period_max <= 0.0 => format!(
+            "even at the least gains the ring of `{zone}` cannot be held with a command delay of {delay:.3e} s, whatever the period; use a shorter delay or start slower"
+        ),
+        Failure::Hold {
+            zone, period_max, delay, ..
         } => format!(
-            "even at the least gains the ring of `{zone}` needs a control period of at most {period_max:.3e} s; use a shorter period or start slower"
+            "even at the least gains the ring of `{zone}` needs a control period of at most {period_max:.3e} s{}; use a shorter period or start slower",
+            if *delay > 0.0 { format!(" at the {delay:.3e} s delay") } else { String::new() }
         ),
         Failure::Stopping {
             zone,
