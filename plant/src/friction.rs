@@ -83,6 +83,29 @@ impl WheelFriction {
         Ok(())
     }
 
+    /// A bound on |F(Ω)| over |Ω| ≤ `omega_max` (rad/s) whatever the Stribeck switch, N·m:
+    /// `f_c + |f_s − f_c| + c_v Ω_max` with the Stribeck term (β > 0), `f_c + c_v Ω_max`
+    /// without it, which the Coulomb-plus-viscous branch reaches at Ω_max.
+    ///
+    /// On the Stribeck branch, with x = Ω/β, the first term is `√e (f_s − f_c) x e^{−x²/2}`,
+    /// and `|x| e^{−x²/2} ≤ e^{−1/2}` (at |x| = 1), so it stays within |f_s − f_c|; the tanh
+    /// term within f_c. Below Ω_lc the linear piece is `F(Ω_lc) Ω/Ω_lc`: the rate-free terms
+    /// shrink by |Ω|/Ω_lc ≤ 1 and the viscous one is `c_v Ω` again.
+    pub fn peak_torque(&self, omega_max: f64) -> f64 {
+        let stribeck = if self.stribeck_rate > 0.0 {
+            (self.static_torque - self.coulomb).abs()
+        } else {
+            0.0
+        };
+        // A bearing without viscous friction has no rate term, even without a rate bound.
+        let viscous = if self.viscous > 0.0 {
+            self.viscous * omega_max
+        } else {
+            0.0
+        };
+        self.coulomb + stribeck + viscous
+    }
+
     /// F(Ω) on the Coulomb-plus-viscous branch or the Stribeck one, without the linear piece.
     fn curve(&self, omega: f64, stribeck: bool) -> f64 {
         if stribeck {
@@ -164,6 +187,11 @@ impl WheelFrictions {
             states: vec![FrictionState::default(); n],
             last: vec![0.0; n],
         }))
+    }
+
+    /// Each wheel's parameters (None: frictionless).
+    pub fn models(&self) -> &[Option<WheelFriction>] {
+        &self.models
     }
 
     /// The number of wheels described.
@@ -256,6 +284,36 @@ mod tests {
             stribeck_rate: 2.0,
             limit_cycle_rate: 0.5,
             ..Default::default()
+        }
+    }
+
+    /// The peak bound is never exceeded on a fine grid of rates, with the switch on and off
+    /// (the state forced both ways), and it is reached: at Ω_max on the Coulomb-plus-viscous
+    /// branch, and within 0.1 % of f_s near Ω = β on the Stribeck one (where tanh(10) ≈ 1).
+    #[test]
+    fn the_peak_torque_bounds_every_rate_and_is_reached() {
+        let omega_max = 600.0;
+        for (f, reached) in [
+            (coulomb_viscous(), 5e-4 + 2e-6 * omega_max),
+            (stribeck_wheel(), 3e-3),
+        ] {
+            let peak = f.peak_torque(omega_max);
+            let mut largest = 0.0_f64;
+            for k in -60_000..=60_000 {
+                let omega = omega_max * k as f64 / 60_000.0;
+                for stribeck in [false, true] {
+                    let mut s = FrictionState {
+                        stribeck,
+                        omega_before: 0.0,
+                    };
+                    largest = largest.max(f.torque(omega, &mut s).abs());
+                }
+            }
+            assert!(largest <= peak, "{largest} above {peak}");
+            assert!(
+                largest >= reached * (1.0 - 1e-3),
+                "{largest} against {reached}"
+            );
         }
     }
 

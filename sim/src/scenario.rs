@@ -452,7 +452,11 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         );
     }
     // A three-axis law on estimated knowledge: the pointing bound under the unmodelled
-    // disturbances, when each has a bound.
+    // disturbances and the bearings' friction, when each has a bound.
+    let friction = spacecraft::frictions(loc, &raw.wheels)?;
+    let friction_bound = friction
+        .as_ref()
+        .map_or(Vector3::zeros(), |f| spacecraft::friction_bound(f, &wheels));
     let unmodelled = TorqueSum(
         disturbances
             .iter()
@@ -464,7 +468,10 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
     if let (Some(k), Some(law), Some(m_max), Some(steady)) = (
         knowledge.as_mut(),
         three_axis.as_ref(),
-        unmodelled.bound(),
+        unmodelled
+            .bound()
+            .map(|m| m + friction_bound)
+            .filter(|m| m.iter().all(|v| v.is_finite())),
         derived.as_ref().and_then(|d| d.steady),
     ) {
         if control.desaturation().is_none() {
@@ -472,7 +479,6 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
                 crate::knowledge_bound::pointing_bound(law, &inertia, &m_max, &steady, k.gyro.arw);
         }
     }
-    let friction = spacecraft::frictions(loc, &raw.wheels)?;
     if friction.is_some() && rapier_spec.is_none() && matches!(integrator, Integrator::Adaptive(_))
     {
         return Err(loc.error(
@@ -507,11 +513,28 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
                 a.delay
             ));
         }
-        if matches!(control, Control::Slew(_)) && a.torque_noise.iter().any(|n| *n > 0.0) {
-            notes.push(
-                "the keep-out certificate takes the wheels to give the torque commanded; their torque_noise is not in it (the zone monitors still watch every integration step)".into(),
-            );
-        }
+    }
+    // What the keep-out certificate does not cover (the law's V̇ = −k_ω|ω|² assumes the
+    // torques it does not cancel are zero); the zone monitors watch it all.
+    let noise = actuation
+        .as_ref()
+        .is_some_and(|a| a.torque_noise.iter().any(|n| *n > 0.0));
+    let outside: Vec<&str> = [
+        (noise, "wheel torque noise"),
+        (friction.is_some(), "wheel bearing friction"),
+        (
+            !unmodelled.0.is_empty(),
+            "disturbances the law does not know",
+        ),
+    ]
+    .into_iter()
+    .filter_map(|(present, what)| present.then_some(what))
+    .collect();
+    if matches!(control, Control::Slew(_)) && !outside.is_empty() {
+        notes.push(format!(
+            "the keep-out certificate takes every torque the law does not cancel to be zero, and does not cover {} (the zone monitors still watch every integration step)",
+            outside.join(", ")
+        ));
     }
     Ok(Scenario {
         name: raw.name,

@@ -162,20 +162,29 @@ fn a_delay_longer_than_the_run_is_noted() {
 }
 
 /// A keep-out slew's certificate takes the wheels to give the torque commanded: with torque
-/// noise (unbounded, Gaussian) it cannot cover it, and the scenario's notes say so.
+/// noise (unbounded, Gaussian) or bearing friction it does not hold as derived, and the
+/// scenario's notes say so, naming each.
 #[test]
-fn torque_noise_on_a_certified_slew_is_noted_as_outside_the_certificate() {
+fn torque_noise_and_friction_on_a_certified_slew_are_noted_as_outside_the_certificate() {
     let text = include_str!("../../scenarios/keepout_fig2_4.toml");
     let load = |t: &str| Scenario::from_toml(t, "fig2_4.toml", Path::new("scenarios")).unwrap();
-    let outside = |s: &Scenario| {
+    let outside = |s: &Scenario, what: &str| {
         s.notes
             .iter()
-            .any(|n| n.contains("torque_noise is not in it"))
+            .any(|n| n.contains("does not cover") && n.contains(what))
     };
-    assert!(!outside(&load(text)));
+    assert!(!load(text)
+        .notes
+        .iter()
+        .any(|n| n.contains("does not cover")));
     let noisy = text.replace(
         "max_momentum = 5.0",
         "max_momentum = 5.0\ntorque_noise = 1e-6",
     );
-    assert!(outside(&load(&noisy)));
+    assert!(outside(&load(&noisy), "wheel torque noise"));
+    let rubbing = text.replace(
+        "max_momentum = 5.0",
+        "max_momentum = 5.0\nfriction = { coulomb = 1e-5 }",
+    );
+    assert!(outside(&load(&rubbing), "wheel bearing friction"));
 }

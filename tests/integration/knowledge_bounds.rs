@@ -80,3 +80,66 @@ fn the_pointing_bound_holds_on_estimated_knowledge_and_is_not_vacuous() {
     assert!(past_control);
     println!("{:?}", bound.knowledge);
 }
+
+/// Bearing friction is a torque the law does not cancel (it commands ḣ_i, the bearing takes
+/// F_i of it), so the pointing bound takes its peak with the disturbances': the same demo with
+/// the wheels biased to 2 N·m·s (none crosses zero in the run) and 1 mN·m of Coulomb friction
+/// on each. Each wheel lies along a body axis, so each axis's M_max gains exactly f_c. Over 8
+/// seeds the true error stays within that bound after the start settles, and passes the bound
+/// that leaves friction out: the friction's term is needed.
+#[test]
+fn the_pointing_bound_takes_the_bearings_friction() {
+    let rubbing = |seed: u64| {
+        scenario(seed).replace(
+            "max_momentum = 20.0",
+            "max_momentum = 20.0\nmomentum0 = 2.0\nfriction = { coulomb = 1e-3 }",
+        )
+    };
+    let bound_of = |text: &str| {
+        let s = Scenario::from_toml(text, "kb.toml", Path::new(".")).unwrap();
+        s.knowledge
+            .and_then(|k| k.pointing)
+            .expect("a pointing bound")
+    };
+    let with = bound_of(&rubbing(0));
+    let without = bound_of(&rubbing(0).replace("friction = { coulomb = 1e-3 }", ""));
+    for i in 0..3 {
+        assert!(
+            (with.m_max_n_m[i] - (5e-4 + 1e-3)).abs() < 1e-18,
+            "{:?}",
+            with.m_max_n_m
+        );
+        assert_eq!(without.m_max_n_m[i], 5e-4);
+    }
+    let settled = 300.0;
+    let worst: Vec<[f64; 3]> = (0..8u64)
+        .into_par_iter()
+        .map(|seed| {
+            let s = Scenario::from_toml(&rubbing(seed), "kb.toml", Path::new(".")).unwrap();
+            let (rec, _) = Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap();
+            let t = rec.column("t").unwrap();
+            let from = t.iter().position(|&t| t >= settled).unwrap();
+            for wheel in ["h_wheel_1", "h_wheel_2", "h_wheel_3"] {
+                let h = rec.column(wheel).unwrap();
+                assert!(h.iter().all(|h| *h > 0.0), "{wheel} crossed zero");
+            }
+            ["err_x", "err_y", "err_z"].map(|c| {
+                rec.column(c).unwrap()[from..]
+                    .iter()
+                    .map(|e| e.abs())
+                    .fold(0.0, f64::max)
+            })
+        })
+        .collect();
+    let mut past_frictionless = false;
+    for i in 0..3 {
+        let seen = worst.iter().map(|w| w[i]).fold(0.0, f64::max);
+        let (b, b0) = (with.pointing_bound_rad[i], without.pointing_bound_rad[i]);
+        println!(
+            "axis {i}: largest true error {seen:.3e} rad; bound {b:.3e}, without friction {b0:.3e}"
+        );
+        assert!(seen <= b, "axis {i}: {seen} over {b}");
+        past_frictionless |= seen > b0;
+    }
+    assert!(past_frictionless);
+}

@@ -6,7 +6,7 @@ use crate::error::ScenarioError;
 use lyra_controller::wheels::WheelError;
 use lyra_controller::{MinimumTorque, Wheel, WheelArray};
 use lyra_plant::friction::{WheelFriction, WheelFrictions};
-use nalgebra::Matrix3;
+use nalgebra::{Matrix3, Vector3};
 use serde::Deserialize;
 
 #[derive(Debug, Deserialize)]
@@ -79,6 +79,32 @@ pub(super) fn frictions(
             format!("{} {}", e.value, e.reason),
         )
     })
+}
+
+/// A bound on the body torque of the bearings' friction, per body axis, N·m.
+///
+/// The law commands each wheel's ḣ_i and the bearing takes F_i(Ω_i) of it, so the bus feels
+/// `Σ a_i F_i` that the law does not cancel: an unmodelled disturbance. Each wheel's rate stays
+/// within `Ω_max = h_max/I_a` (the wheels keep their momentum limits, and friction only brings
+/// a wheel toward rest), so `|F_i| ≤ F_i,peak(Ω_max)` ([`WheelFriction::peak_torque`]) and axis
+/// k feels at most `Σ |a_i,k| F_i,peak`; infinite for a viscous bearing on a wheel without a
+/// momentum limit.
+pub(super) fn friction_bound(frictions: &WheelFrictions, wheels: &WheelArray) -> Vector3<f64> {
+    frictions
+        .models()
+        .iter()
+        .zip(wheels.wheels())
+        .filter_map(|(f, w)| f.map(|f| (f, w)))
+        .map(|(f, w)| {
+            let peak = f.peak_torque(w.max_momentum / w.axial_inertia);
+            // 0·∞ would be NaN: a bearing without a peak bound leaves every axis unbounded.
+            if peak.is_finite() {
+                w.axis.abs() * peak
+            } else {
+                Vector3::repeat(f64::INFINITY)
+            }
+        })
+        .sum()
 }
 
 #[derive(Debug, Default, Deserialize)]
