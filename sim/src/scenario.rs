@@ -6,6 +6,7 @@
 //! Units: SI. Angles carry `_deg` and rates `_deg_s` suffixes in files; they are converted to
 //! radians here, once. See `scenarios/README.md` for the schema by example.
 
+mod actuation;
 mod attitude;
 pub mod campaign;
 mod controller;
@@ -270,7 +271,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         ));
     }
     // The delay is read before the slew is planned: its certificate takes it.
-    let actuation = actuation(loc, &raw)?;
+    let actuation = actuation::spec(loc, raw.controller.delay_s, &raw.wheels, raw.seed)?;
     let craft = slew::Craft {
         inertia,
         actuation: Actuation {
@@ -506,36 +507,13 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
     if raw.output.every == 0 {
         return Err(loc.error("output.every", "0 must be at least 1".into()));
     }
-    if let Some(a) = &actuation {
-        if a.delay >= duration {
-            notes.push(format!(
-                "controller.delay_s = {} s is not shorter than the run ({duration} s): no command acts in it",
-                a.delay
-            ));
-        }
-    }
-    // What the keep-out certificate does not cover (the law's V̇ = −k_ω|ω|² assumes the
-    // torques it does not cancel are zero); the zone monitors watch it all.
-    let noise = actuation
-        .as_ref()
-        .is_some_and(|a| a.torque_noise.iter().any(|n| *n > 0.0));
-    let outside: Vec<&str> = [
-        (noise, "wheel torque noise"),
-        (friction.is_some(), "wheel bearing friction"),
-        (
-            !unmodelled.0.is_empty(),
-            "disturbances the law does not know",
-        ),
-    ]
-    .into_iter()
-    .filter_map(|(present, what)| present.then_some(what))
-    .collect();
-    if matches!(control, Control::Slew(_)) && !outside.is_empty() {
-        notes.push(format!(
-            "the keep-out certificate takes every torque the law does not cancel to be zero, and does not cover {} (the zone monitors still watch every integration step)",
-            outside.join(", ")
-        ));
-    }
+    notes.extend(actuation::notes(
+        actuation.as_ref(),
+        duration,
+        matches!(control, Control::Slew(_)),
+        friction.is_some(),
+        !unmodelled.0.is_empty(),
+    ));
     Ok(Scenario {
         name: raw.name,
         description: raw.description,
@@ -559,38 +537,6 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         actuation,
         friction,
     })
-}
-
-/// `[controller] delay_s` and each wheel's `torque_noise`; None when both are zero.
-fn actuation(
-    loc: &Locator,
-    raw: &File,
-) -> Result<Option<crate::actuation::ActuationSpec>, ScenarioError> {
-    let delay = raw.controller.delay_s;
-    if !(delay.is_finite() && delay >= 0.0) {
-        return Err(loc.error(
-            "controller.delay_s",
-            format!("{delay} must be zero or more"),
-        ));
-    }
-    let mut noise = Vec::with_capacity(raw.wheels.len());
-    for (i, w) in raw.wheels.iter().enumerate() {
-        if !(w.torque_noise.is_finite() && w.torque_noise >= 0.0) {
-            return Err(loc.error(
-                &format!("wheels[{i}].torque_noise"),
-                format!("{} must be zero or more", w.torque_noise),
-            ));
-        }
-        noise.push(w.torque_noise);
-    }
-    if delay == 0.0 && noise.iter().all(|n| *n == 0.0) {
-        return Ok(None);
-    }
-    Ok(Some(crate::actuation::ActuationSpec {
-        delay,
-        torque_noise: noise,
-        seed: raw.seed,
-    }))
 }
 
 impl Scenario {
