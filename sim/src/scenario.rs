@@ -466,6 +466,10 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
             .collect(),
     );
     let mut knowledge = knowledge;
+    // The bound is the undelayed loop's (sec. 1.5–1.6 and bounds::knowledge): a delay changes
+    // the loop it is derived for, so none is given then.
+    let delayed = actuation.as_ref().is_some_and(|a| a.delay > 0.0);
+    let mut pointing_withheld = false;
     if let (Some(k), Some(law), Some(m_max), Some(steady)) = (
         knowledge.as_mut(),
         three_axis.as_ref(),
@@ -475,10 +479,11 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
             .filter(|m| m.iter().all(|v| v.is_finite())),
         derived.as_ref().and_then(|d| d.steady),
     ) {
-        if control.desaturation().is_none() {
+        if control.desaturation().is_none() && !delayed {
             k.pointing =
                 crate::knowledge_bound::pointing_bound(law, &inertia, &m_max, &steady, k.gyro.arw);
         }
+        pointing_withheld = delayed;
     }
     if friction.is_some() && rapier_spec.is_none() && matches!(integrator, Integrator::Adaptive(_))
     {
@@ -513,6 +518,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         matches!(control, Control::Slew(_)),
         friction.is_some(),
         !unmodelled.0.is_empty(),
+        pointing_withheld,
     ));
     Ok(Scenario {
         name: raw.name,

@@ -143,3 +143,22 @@ fn the_pointing_bound_takes_the_bearings_friction() {
     }
     assert!(past_frictionless);
 }
+
+/// The bound is derived for the loop without a command delay: with `delay_s` set none is
+/// given, and the notes say why (a delay of 0.4 s, eight control periods, would otherwise be
+/// flown under a bound no derivation covers).
+#[test]
+fn no_pointing_bound_is_given_for_a_delayed_loop() {
+    let delayed = scenario(0).replacen("k_w = 1.2", "k_w = 1.2\ndelay_s = 0.4", 1);
+    let s = Scenario::from_toml(&delayed, "kb.toml", Path::new(".")).unwrap();
+    assert!(s.knowledge.as_ref().unwrap().pointing.is_none());
+    assert!(
+        s.notes
+            .iter()
+            .any(|n| n.contains("knowledge.pointing is not given")),
+        "{:?}",
+        s.notes
+    );
+    let (_, stats) = Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap();
+    assert!(stats.knowledge.unwrap().pointing.is_none());
+}
