@@ -40,6 +40,20 @@ fn slew_of(s: &Scenario) -> &lyra::control::Slew {
     s.control.slew().expect("a slew")
 }
 
+/// Fly `s`: the axis enters no zone (every margin positive) and ends within `final_error`
+/// rad of the target; the slew's statistics.
+fn fly_clean_to_target(s: Scenario, final_error: f64) -> lyra::observe::slew::SlewStats {
+    let (rec, stats) = Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap();
+    let slew = stats.slew.unwrap();
+    assert!(slew.first_violation.is_none(), "{:?}", slew.first_violation);
+    for (zone, margin) in &slew.min_margin_rad {
+        assert!(*margin > 0.0, "{zone}: {margin}");
+    }
+    let err = *rec.column("err_angle").unwrap().last().unwrap();
+    assert!(err < final_error, "{err}");
+    slew
+}
+
 /// A second cone, the Moon's, 10° wide with a 20° ring, beside the worked example's Sun.
 fn with_moon(text: &str) -> String {
     format!(
@@ -90,14 +104,7 @@ fn a_slew_refused_at_fixed_gains_certifies_and_flies_with_auto_gains() {
     let gains = slew_of(&s).gains.clone();
     println!("Sun + Moon, auto: {gains:?}");
     assert!(slew_of(&s).report.certificate.as_ref().unwrap().holds());
-    let (rec, stats) = Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap();
-    let slew = stats.slew.unwrap();
-    assert!(slew.first_violation.is_none(), "{:?}", slew.first_violation);
-    for (zone, margin) in &slew.min_margin_rad {
-        assert!(*margin > 0.0, "{zone}: {margin}");
-    }
-    let err = rec.column("err_angle").unwrap();
-    assert!(*err.last().unwrap() < 1e-3, "{}", err.last().unwrap());
+    let slew = fly_clean_to_target(s, 1e-3);
     assert_eq!(slew.plan.gains.k_r, gains.k_r);
 }
 
@@ -124,14 +131,7 @@ fn a_command_delay_is_certified_with_the_damping_the_planner_chooses() {
         certificate.holds() && certificate.delay == 0.3,
         "{certificate:?}"
     );
-    let (rec, stats) = Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap();
-    let slew = stats.slew.unwrap();
-    assert!(slew.first_violation.is_none(), "{:?}", slew.first_violation);
-    for (zone, margin) in &slew.min_margin_rad {
-        assert!(*margin > 0.0, "{zone}: {margin}");
-    }
-    let err = rec.column("err_angle").unwrap();
-    assert!(*err.last().unwrap() < 1e-2, "{}", err.last().unwrap());
+    fly_clean_to_target(s, 1e-2);
 }
 
 /// Refused only when no gain passes: a start 1° outside the Sun's cone turning at 3°/s needs

@@ -32,6 +32,27 @@ fn scenario(seed: u64) -> String {
         + &crate::common::gyro_and_filter(20.0, 0.05, 2.0)
 }
 
+/// When the start has settled, s: the loop's own settling horizon and the filter's
+/// convergence.
+const SETTLED: f64 = 300.0;
+
+/// Fly `text`: each axis's largest true error after [`SETTLED`], rad, and the recording. The
+/// run gives its pointing bound.
+fn worst_error_after_settling(text: &str) -> ([f64; 3], lyra::recording::Recording) {
+    let s = Scenario::from_toml(text, "kb.toml", Path::new(".")).unwrap();
+    let (rec, stats) = Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap();
+    assert!(stats.knowledge.unwrap().pointing.is_some());
+    let t = rec.column("t").unwrap();
+    let from = t.iter().position(|&t| t >= SETTLED).unwrap();
+    let worst = ["err_x", "err_y", "err_z"].map(|c| {
+        rec.column(c).unwrap()[from..]
+            .iter()
+            .map(|e| e.abs())
+            .fold(0.0, f64::max)
+    });
+    (worst, rec)
+}
+
 #[test]
 fn the_pointing_bound_holds_on_estimated_knowledge_and_is_not_vacuous() {
     let s = Scenario::from_toml(&scenario(0), "kb.toml", Path::new(".")).unwrap();
@@ -42,29 +63,16 @@ fn the_pointing_bound_holds_on_estimated_knowledge_and_is_not_vacuous() {
         .expect("a pointing bound");
     // The truth's bound is `lyra bounds`'s: the shipped demo's M_max = 5e-4 N·m per axis.
     assert_eq!(bound.m_max_n_m, [5e-4; 3]);
-    let settled = 300.0;
     let worst: Vec<[f64; 3]> = (0..20u64)
         .into_par_iter()
-        .map(|seed| {
-            let s = Scenario::from_toml(&scenario(seed), "kb.toml", Path::new(".")).unwrap();
-            let (rec, stats) = Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap();
-            assert!(stats.knowledge.unwrap().pointing.is_some());
-            let t = rec.column("t").unwrap();
-            let from = t.iter().position(|&t| t >= settled).unwrap();
-            ["err_x", "err_y", "err_z"].map(|c| {
-                rec.column(c).unwrap()[from..]
-                    .iter()
-                    .map(|e| e.abs())
-                    .fold(0.0, f64::max)
-            })
-        })
+        .map(|seed| worst_error_after_settling(&scenario(seed)).0)
         .collect();
     let mut past_control = false;
     for i in 0..3 {
         let seen = worst.iter().map(|w| w[i]).fold(0.0, f64::max);
         let (b, control) = (bound.pointing_bound_rad[i], bound.control_bound_rad[i]);
         println!(
-            "axis {i}: largest true error after {settled} s over 20 seeds {:.3e} rad; bound {:.3e} (control {:.3e}, knowledge {:.3e}); ratio {:.2}",
+            "axis {i}: largest true error after {SETTLED} s over 20 seeds {:.3e} rad; bound {:.3e} (control {:.3e}, knowledge {:.3e}); ratio {:.2}",
             seen,
             b,
             control,
@@ -111,24 +119,15 @@ fn the_pointing_bound_takes_the_bearings_friction() {
         );
         assert_eq!(without.m_max_n_m[i], 5e-4);
     }
-    let settled = 300.0;
     let worst: Vec<[f64; 3]> = (0..8u64)
         .into_par_iter()
         .map(|seed| {
-            let s = Scenario::from_toml(&rubbing(seed), "kb.toml", Path::new(".")).unwrap();
-            let (rec, _) = Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap();
-            let t = rec.column("t").unwrap();
-            let from = t.iter().position(|&t| t >= settled).unwrap();
+            let (worst, rec) = worst_error_after_settling(&rubbing(seed));
             for wheel in ["h_wheel_1", "h_wheel_2", "h_wheel_3"] {
                 let h = rec.column(wheel).unwrap();
                 assert!(h.iter().all(|h| *h > 0.0), "{wheel} crossed zero");
             }
-            ["err_x", "err_y", "err_z"].map(|c| {
-                rec.column(c).unwrap()[from..]
-                    .iter()
-                    .map(|e| e.abs())
-                    .fold(0.0, f64::max)
-            })
+            worst
         })
         .collect();
     let mut past_frictionless = false;
