@@ -9,9 +9,11 @@
 //! (errata 3 applied: no stray factor 2 in the underdamped rate bound). The tests integrate the
 //! analytic impulse response numerically to check every case.
 
+mod delayed;
 mod knowledge;
 
 use crate::three_axis::ThreeAxisLaw;
+pub use delayed::DelayedNorms;
 pub use knowledge::AxisKnowledge;
 use thiserror::Error;
 

@@ -204,18 +204,22 @@ pub struct PointingBound {
     pub knowledge: SteadyKnowledge,
     /// The gyro's angle random walk, rad/√s.
     pub arw_rad_rt_s: f64,
+    /// The command delay of the loop the bound is for, s.
+    pub delay_s: f64,
 }
 
 /// The pointing bound for `law` on a diagonal `inertia` (kg·m²) under unmodelled disturbances
 /// bounded by `m_max` (N·m per axis), with the filter's steady `knowledge` and gyro `arw`
-/// (rad/√s). None for an inertia with products of inertia (the per-axis loops of sec. 1.5 are
-/// coupled there).
+/// (rad/√s), for the loop with the command delay `delay` (s). None for an inertia with
+/// products of inertia (the per-axis loops of sec. 1.5 are coupled there), and for a delay that
+/// destabilises an axis's loop.
 pub fn pointing_bound(
     law: &lyra_controller::ThreeAxisLaw,
     inertia: &nalgebra::Matrix3<f64>,
     m_max: &Vector3<f64>,
     knowledge: &SteadyKnowledge,
     arw: f64,
+    delay: f64,
 ) -> Option<PointingBound> {
     use lyra_controller::bounds::{AxisKnowledge, AxisLoop};
     if (0..3).any(|i| (0..3).any(|j| i != j && inertia[(i, j)] != 0.0)) {
@@ -232,11 +236,15 @@ pub fn pointing_bound(
         bias: knowledge.bias_3sigma_rad_s[i],
         arw,
     };
+    let bounds: Vec<(f64, f64)> = (0..3)
+        .map(|i| axis(i).delayed_pointing_bound(m_max[i], &known(i), delay))
+        .collect::<Option<_>>()?;
     Some(PointingBound {
-        pointing_bound_rad: core::array::from_fn(|i| axis(i).pointing_bound(m_max[i], &known(i))),
-        control_bound_rad: core::array::from_fn(|i| axis(i).attitude_bound(m_max[i])),
+        pointing_bound_rad: core::array::from_fn(|i| bounds[i].0),
+        control_bound_rad: core::array::from_fn(|i| bounds[i].1),
         m_max_n_m: [m_max.x, m_max.y, m_max.z],
         knowledge: *knowledge,
         arw_rad_rt_s: arw,
+        delay_s: delay,
     })
 }

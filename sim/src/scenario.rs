@@ -466,10 +466,8 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
             .collect(),
     );
     let mut knowledge = knowledge;
-    // The bound is the undelayed loop's (sec. 1.5–1.6 and bounds::knowledge): a delay changes
-    // the loop it is derived for, so none is given then.
-    let delayed = actuation.as_ref().is_some_and(|a| a.delay > 0.0);
-    let mut pointing_withheld = false;
+    let delay = actuation.as_ref().map_or(0.0, |a| a.delay);
+    let mut unstable_delay = false;
     if let (Some(k), Some(law), Some(m_max), Some(steady)) = (
         knowledge.as_mut(),
         three_axis.as_ref(),
@@ -479,11 +477,11 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
             .filter(|m| m.iter().all(|v| v.is_finite())),
         derived.as_ref().and_then(|d| d.steady),
     ) {
-        if control.desaturation().is_none() && !delayed {
-            k.pointing =
-                crate::knowledge_bound::pointing_bound(law, &inertia, &m_max, &steady, k.gyro.arw);
+        if control.desaturation().is_none() {
+            use crate::knowledge_bound::pointing_bound;
+            k.pointing = pointing_bound(law, &inertia, &m_max, &steady, k.gyro.arw, delay);
+            unstable_delay = k.pointing.is_none() && delay > 0.0;
         }
-        pointing_withheld = delayed;
     }
     if friction.is_some() && rapier_spec.is_none() && matches!(integrator, Integrator::Adaptive(_))
     {
@@ -518,7 +516,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         matches!(control, Control::Slew(_)),
         friction.is_some(),
         !unmodelled.0.is_empty(),
-        pointing_withheld,
+        unstable_delay,
     ));
     Ok(Scenario {
         name: raw.name,

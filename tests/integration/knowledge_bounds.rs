@@ -143,21 +143,46 @@ fn the_pointing_bound_takes_the_bearings_friction() {
     assert!(past_frictionless);
 }
 
-/// The bound is derived for the loop without a command delay: with `delay_s` set none is
-/// given, and the notes say why (a delay of 0.4 s, eight control periods, would otherwise be
-/// flown under a bound no derivation covers).
+/// With a command delay the bound is the delayed loop's (`bounds::delayed`): over 8 seeds with
+/// a 1.5 s delay (thirty control periods, 0.7 of the x axis's delay margin) the true error
+/// stays within it after the start settles, and within 3× of it; the bound is not the undelayed one (it rises about z, the
+/// least damped axis, and falls a little about x, which the delay turns over-damped:
+/// `bounds::delayed`'s tests). Past the loop's
+/// delay margin (about 2.1 s about x, from the crossover's phase) there is none, and the notes
+/// say why.
 #[test]
-fn no_pointing_bound_is_given_for_a_delayed_loop() {
-    let delayed = scenario(0).replacen("k_w = 1.2", "k_w = 1.2\ndelay_s = 0.4", 1);
-    let s = Scenario::from_toml(&delayed, "kb.toml", Path::new(".")).unwrap();
-    assert!(s.knowledge.as_ref().unwrap().pointing.is_none());
+fn the_pointing_bound_of_a_delayed_loop_holds() {
+    const D: f64 = 1.5;
+    let delayed = |seed: u64, d: f64| {
+        scenario(seed).replacen("k_w = 1.2", &format!("k_w = 1.2\ndelay_s = {d}"), 1)
+    };
+    let bound_of = |text: &str| {
+        let s = Scenario::from_toml(text, "kb.toml", Path::new(".")).unwrap();
+        (s.knowledge.and_then(|k| k.pointing), s.notes)
+    };
+    let bound = bound_of(&delayed(0, D)).0.expect("a pointing bound");
+    let undelayed = bound_of(&scenario(0)).0.unwrap();
+    assert_eq!(bound.delay_s, D);
+    let worst: Vec<[f64; 3]> = (0..8u64)
+        .into_par_iter()
+        .map(|seed| worst_error_after_settling(&delayed(seed, D)).0)
+        .collect();
+    for i in 0..3 {
+        let seen = worst.iter().map(|w| w[i]).fold(0.0, f64::max);
+        let (b, b0) = (bound.pointing_bound_rad[i], undelayed.pointing_bound_rad[i]);
+        println!("axis {i}: largest true error {seen:.3e} rad with a {D} s delay; bound {b:.3e} (undelayed {b0:.3e})");
+        assert!(seen <= b && b <= 3.0 * seen, "axis {i}: {seen} against {b}");
+        assert!(b != b0, "axis {i}: {b}");
+        if i == 2 {
+            assert!(b > b0, "axis {i}: {b} against {b0}");
+        }
+    }
+    let (none, notes) = bound_of(&delayed(0, 3.0));
+    assert!(none.is_none());
     assert!(
-        s.notes
+        notes
             .iter()
-            .any(|n| n.contains("knowledge.pointing is not given")),
-        "{:?}",
-        s.notes
+            .any(|n| n.contains("knowledge.pointing is not given") && n.contains("unstable")),
+        "{notes:?}"
     );
-    let (_, stats) = Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap();
-    assert!(stats.knowledge.unwrap().pointing.is_none());
 }

@@ -47,6 +47,28 @@ impl AxisLoop {
         self.attitude_bound(torque) + 3.0 * knowledge.arw * (self.k_w / (4.0 * self.k_a)).sqrt()
     }
 
+    /// [`Self::pointing_bound`] and its control part (the attitude bound at `m_max` alone) for
+    /// the loop with a command delay `delay` (s, ≥ 0): the same sum with the delayed loop's
+    /// ∫|g_d| and ∫g_d² ([`Self::delayed_norms`]; at d = 0 the closed forms), rad. None when
+    /// the delay destabilises the loop.
+    pub fn delayed_pointing_bound(
+        &self,
+        m_max: f64,
+        knowledge: &AxisKnowledge,
+        delay: f64,
+    ) -> Option<(f64, f64)> {
+        if delay == 0.0 {
+            return Some((
+                self.pointing_bound(m_max, knowledge),
+                self.attitude_bound(m_max),
+            ));
+        }
+        let n = self.delayed_norms(delay)?;
+        let torque = m_max + 2.0 * self.k_a * knowledge.attitude + self.k_w * knowledge.bias;
+        let noise = 3.0 * knowledge.arw * self.k_w * n.h2_squared.sqrt();
+        Some((n.l1 * torque + noise, n.l1 * m_max))
+    }
+
     /// ∫₀^∞ g(t)² dt, rad²/(N·m)²/s: the H₂ norm squared of the loop from torque to attitude.
     pub fn h2_squared(&self) -> f64 {
         1.0 / (4.0 * self.k_w * self.k_a)

@@ -41,8 +41,8 @@ pub(super) fn spec(
 }
 
 /// The notes a run gets: a delay not shorter than the run (any delay ≥ 0 is valid, and none of
-/// its commands acts), a pointing bound not given because of the delay, and, for a keep-out
-/// slew, every torque its certificate leaves out. The
+/// its commands acts), a delay the linearised three-axis loop cannot stand (so no pointing
+/// bound), and, for a keep-out slew, every torque its certificate leaves out. The
 /// law's V̇ = −k_ω|ω|² (2.5) holds with the torques it does not cancel at zero; noise,
 /// friction and unknown disturbances break that, and the zone monitors watch them all.
 pub(super) fn notes(
@@ -51,13 +51,14 @@ pub(super) fn notes(
     slew: bool,
     friction: bool,
     unknown_disturbances: bool,
-    pointing_withheld: bool,
+    unstable_delay: bool,
 ) -> Vec<String> {
     let mut notes = Vec::new();
-    if pointing_withheld {
-        notes.push(
-            "knowledge.pointing is not given: the pointing bound is derived for the loop without a command delay, and controller.delay_s is set".into(),
-        );
+    if let Some(a) = actuation.filter(|_| unstable_delay) {
+        notes.push(format!(
+            "knowledge.pointing is not given: with controller.delay_s = {} s the linearised loop J α̈ + k_ω α̇(t − d) + 2k_a α(t − d) = M is unstable about an axis",
+            a.delay
+        ));
     }
     if let Some(a) = actuation.filter(|a| a.delay >= duration) {
         notes.push(format!(

@@ -1,0 +1,227 @@
+//! The accuracy bound of sec. 1.5–1.6 for the loop with a command delay d.
+//!
+//! The command computed from the state at t acts at t + d, so one axis of the linearised loop
+//! is the delay differential equation
+//!
+//! ```text
+//! J α̈(t) + k_ω α̇(t − d) + 2 k_a α(t − d) = u(t),
+//! ```
+//!
+//! with u the disturbance (acting at once) and the knowledge errors as torques (acting through
+//! the law, so d later: a shift, which changes no norm below). α = g_d * u for the loop's
+//! impulse response g_d, and the derivation of the knowledge module carries over with g_d for
+//! g: the bounded inputs give at most ∫|g_d| times their bound, the gyro's white noise a 3σ of
+//! 3σ_v k_ω (∫g_d²)^½. Neither integral has a closed form; both are integrated here along
+//! g_d, itself integrated from the impulse (α = 0, α̇ = 1/J at 0⁺, nothing before) by
+//! classical RK4 on a grid with d a whole number of steps, the delayed state at the stages'
+//! half steps interpolated by cubic Hermite from the stored states and their rates. The tests
+//! hold ∫g_d to the static gain 1/(2k_a) (1e-10), ∫g_d² to Parseval's integral (1e-5), both
+//! norms at d = 1 ms to the closed forms (1e-3), and the delay margin where the response stops
+//! decaying; a delay the loop cannot stand leaves no bound.
+
+use super::AxisLoop;
+use std::collections::VecDeque;
+
+/// Steps per natural period of the loop at least, and per delay at least.
+const STEPS_PER_PERIOD: f64 = 4000.0;
+const STEPS_PER_DELAY: usize = 64;
+
+/// The delayed loop's norms from torque to attitude.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DelayedNorms {
+    /// ∫₀^∞ |g_d| dt, rad/(N·m): the attitude bound per unit torque bound.
+    pub l1: f64,
+    /// ∫₀^∞ g_d² dt, rad²/(N·m)²/s.
+    pub h2_squared: f64,
+    /// ∫₀^∞ g_d dt, rad/(N·m): the loop's static gain G_d(0) = 1/(2k_a) whatever the delay,
+    /// which the integration is checked against.
+    pub static_gain: f64,
+}
+
+/// Cubic Hermite on [0, 1] through (y0, y1) with slopes (m0, m1) per unit s.
+fn hermite(s: f64, y0: f64, m0: f64, y1: f64, m1: f64) -> f64 {
+    let (s2, s3) = (s * s, s * s * s);
+    (2.0 * s3 - 3.0 * s2 + 1.0) * y0
+        + (s3 - 2.0 * s2 + s) * m0
+        + (-2.0 * s3 + 3.0 * s2) * y1
+        + (s3 - s2) * m1
+}
+
+impl AxisLoop {
+    /// ∫|g_d| and ∫g_d² of this axis with a command delay `delay` (s, > 0); None when the
+    /// response does not decay to 1e-13 of its peak within 200 undelayed settling horizons
+    /// (the delay destabilises the loop, or all but).
+    ///
+    /// The stages' accelerations depend on the past alone, `α̈(t) = F(t)` with
+    /// `F(t) = −(k_ω α̇(t − d) + 2k_a α(t − d))/J`, so a step of RK4 is
+    /// `α ← α + hα̇ + h²(F_0 + 2F_½)/6`, `α̇ ← α̇ + h(F_0 + 4F_½ + F_1)/6`. F jumps at t = d,
+    /// where the impulse's α̇(0⁺) = 1/J arrives: the step ending there takes its left value
+    /// (zero), the step starting there its right one.
+    pub fn delayed_norms(&self, delay: f64) -> Option<DelayedNorms> {
+        let (j, ka, kw) = (self.inertia, self.k_a, self.k_w);
+        let period = 2.0 * core::f64::consts::PI * (j / (2.0 * ka)).sqrt();
+        let lag = ((delay * STEPS_PER_PERIOD / period).ceil() as usize).max(STEPS_PER_DELAY);
+        let h = delay / lag as f64;
+        let force = |alpha: f64, rate: f64| -(kw * rate + 2.0 * ka * alpha) / j;
+        // (α, α̇, F's left and right values) at the last `lag` steps, oldest first: the
+        // delayed state reads them. F's two values differ at t = d alone; the interpolation of
+        // α̇ on each step takes the right value at its start and the left one at its end.
+        let mut past: VecDeque<[f64; 4]> = VecDeque::with_capacity(lag + 1);
+        let mut f_left = 0.0;
+        let (mut alpha, mut rate) = (0.0, 1.0 / j);
+        let steps = (200.0 * self.settling_horizon().max(delay) / h).ceil() as usize;
+        let window = (period / h).ceil() as usize;
+        let (mut l1, mut l2, mut l0) = (0.0, 0.0, 0.0);
+        let (mut peak, mut recent) = (0.0_f64, 0.0_f64);
+        for k in 0..steps {
+            // F at this step's start (right value), middle and end (left value).
+            // Before t = d nothing acts; the step ending at d takes F's left value, zero.
+            let (f0, f_mid, f1) = if k < lag {
+                (0.0, 0.0, 0.0)
+            } else {
+                // The states at k − lag and k − lag + 1: the oldest two kept.
+                let [a0, v0, _, acc0] = past[0];
+                let [a1, v1, acc1, _] = past[1];
+                let mid_alpha = hermite(0.5, a0, h * v0, a1, h * v1);
+                let mid_rate = hermite(0.5, v0, h * acc0, v1, h * acc1);
+                (force(a0, v0), force(mid_alpha, mid_rate), force(a1, v1))
+            };
+            past.push_back([alpha, rate, f_left, f0]);
+            f_left = f1;
+            if past.len() > lag {
+                past.pop_front();
+            }
+            let next_alpha = alpha + h * rate + h * h * (f0 + 2.0 * f_mid) / 6.0;
+            let next_rate = rate + h * (f0 + 4.0 * f_mid + f1) / 6.0;
+            // The step's integrals by the trapezoid with its end correction,
+            // ∫f ≈ h(f_0 + f_1)/2 + h²(f_0' − f_1')/12 (O(h⁵) a step, from the rates at both
+            // ends), for f = α and α²; |α| is ±α on a step where α keeps its sign, and the
+            // plain trapezoid of |α| on the few where it changes it.
+            let trapezoid =
+                |f0: f64, d0: f64, f1: f64, d1: f64| 0.5 * h * (f0 + f1) + h * h * (d0 - d1) / 12.0;
+            let area = trapezoid(alpha, rate, next_alpha, next_rate);
+            l0 += area;
+            l1 += if alpha * next_alpha >= 0.0 {
+                area.abs()
+            } else {
+                0.5 * h * (alpha.abs() + next_alpha.abs())
+            };
+            l2 += trapezoid(
+                alpha * alpha,
+                2.0 * alpha * rate,
+                next_alpha * next_alpha,
+                2.0 * next_alpha * next_rate,
+            );
+            (alpha, rate) = (next_alpha, next_rate);
+            if !alpha.is_finite() {
+                return None;
+            }
+            peak = peak.max(alpha.abs());
+            recent = if k % window == 0 {
+                alpha.abs()
+            } else {
+                recent.max(alpha.abs())
+            };
+            if k > 4 * window && k % window == window - 1 && recent < 1e-13 * peak {
+                return Some(DelayedNorms {
+                    l1,
+                    h2_squared: l2,
+                    static_gain: l0,
+                });
+            }
+        }
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn axes() -> [AxisLoop; 2] {
+        [
+            AxisLoop {
+                inertia: 2.0,
+                k_a: 0.1,
+                k_w: 1.2,
+            },
+            AxisLoop {
+                inertia: 4.0,
+                k_a: 0.1,
+                k_w: 1.2,
+            },
+        ]
+    }
+
+    /// The delay margin of `J s² + (k_ω s + 2k_a) e^{−sd}`: at the crossover ω_c, where
+    /// |k_ω iω + 2k_a| = Jω², the phase the delay may take is atan(k_ω ω_c/(2k_a)).
+    fn delay_margin(a: &AxisLoop) -> f64 {
+        let (j, ka, kw) = (a.inertia, a.k_a, a.k_w);
+        // J²ω⁴ − k_ω²ω² − 4k_a² = 0 in ω².
+        let w2 = (kw * kw + (kw.powi(4) + 16.0 * j * j * ka * ka).sqrt()) / (2.0 * j * j);
+        let wc = w2.sqrt();
+        (kw * wc / (2.0 * ka)).atan() / wc
+    }
+
+    /// ∫g_d² by Parseval, (1/π) ∫₀^∞ |G_d(iω)|² dω, by Simpson up to 2000 ω_n with the
+    /// 1/(J²ω⁴) tail in closed form: a route through the frequency domain.
+    fn h2_by_parseval(a: &AxisLoop, d: f64) -> f64 {
+        let (j, ka, kw) = (a.inertia, a.k_a, a.k_w);
+        let gain2 = |w: f64| {
+            let (sin, cos) = (w * d).sin_cos();
+            // (2k_a + i k_ω ω)(cos − i sin) − Jω²
+            let re = 2.0 * ka * cos + kw * w * sin - j * w * w;
+            let im = kw * w * cos - 2.0 * ka * sin;
+            1.0 / (re * re + im * im)
+        };
+        let top = 2000.0 * (2.0 * ka / j).sqrt();
+        let n = 4_000_000;
+        let h = top / n as f64;
+        let mut sum = gain2(0.0) + gain2(top);
+        for k in 1..n {
+            sum += if k % 2 == 1 { 4.0 } else { 2.0 } * gain2(k as f64 * h);
+        }
+        (sum * h / 3.0 + 1.0 / (3.0 * j * j * top.powi(3))) / core::f64::consts::PI
+    }
+
+    /// Against two routes that do not integrate g_d: its integral is the static gain 1/(2k_a)
+    /// at any stable delay, and its H₂ norm is Parseval's; ∫|g_d| is at least |∫g_d|, and near
+    /// d = 0 both norms are the undelayed loop's closed forms. (A delay need not make ∫|g_d|
+    /// grow: to first order it takes k_ω d from J, which turns the slightly under-damped
+    /// J = 2 axis over-damped near d = 0.33 s.)
+    #[test]
+    fn the_delayed_norms_match_the_static_gain_and_parseval() {
+        for a in axes() {
+            for d in [0.05, 0.5, 1.0] {
+                let n = a.delayed_norms(d).expect("stable");
+                let static_gain = 1.0 / (2.0 * a.k_a);
+                assert!(
+                    (n.static_gain / static_gain - 1.0).abs() < 1e-10,
+                    "{a:?} d {d}: {n:?}"
+                );
+                let parseval = h2_by_parseval(&a, d);
+                assert!(
+                    (n.h2_squared / parseval - 1.0).abs() < 1e-5,
+                    "{a:?} d {d}: {} against {parseval}",
+                    n.h2_squared
+                );
+                assert!(n.l1 >= static_gain * (1.0 - 1e-12), "{a:?} d {d}: {n:?}");
+            }
+            // Near d = 0 the delayed loop is the undelayed one.
+            let n = a.delayed_norms(1e-3).unwrap();
+            assert!((n.l1 / a.attitude_bound(1.0) - 1.0).abs() < 1e-3, "{n:?}");
+            assert!((n.h2_squared / a.h2_squared() - 1.0).abs() < 1e-3, "{n:?}");
+        }
+    }
+
+    /// Below the loop's delay margin the response decays and there are norms; above it the
+    /// loop is unstable and there are none.
+    #[test]
+    fn a_delay_past_the_margin_has_no_norms() {
+        for a in axes() {
+            let margin = delay_margin(&a);
+            assert!(a.delayed_norms(0.9 * margin).is_some(), "{a:?} {margin}");
+            assert!(a.delayed_norms(1.1 * margin).is_none(), "{a:?} {margin}");
+        }
+    }
+}
