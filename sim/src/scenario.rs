@@ -480,7 +480,9 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         if control.desaturation().is_none() {
             use crate::knowledge_bound::pointing_bound;
             k.pointing = pointing_bound(law, &inertia, &m_max, &steady, k.gyro.arw, delay);
-            unstable_delay = k.pointing.is_none() && delay > 0.0;
+            // None for a coupled inertia too, with or without a delay.
+            unstable_delay = k.pointing.is_none()
+                && pointing_bound(law, &inertia, &m_max, &steady, k.gyro.arw, 0.0).is_some();
         }
     }
     if friction.is_some() && rapier_spec.is_none() && matches!(integrator, Integrator::Adaptive(_))

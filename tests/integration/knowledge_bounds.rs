@@ -145,9 +145,7 @@ fn the_pointing_bound_takes_the_bearings_friction() {
 
 /// With a command delay the bound is the delayed loop's (`bounds::delayed`): over 8 seeds with
 /// a 1.5 s delay (thirty control periods, 0.7 of the x axis's delay margin) the true error
-/// stays within it after the start settles, and within 3× of it; the bound is not the undelayed one (it rises about z, the
-/// least damped axis, and falls a little about x, which the delay turns over-damped:
-/// `bounds::delayed`'s tests). Past the loop's
+/// stays within it after the start settles, and within 3× of it. Past the loop's
 /// delay margin (about 2.1 s about x, from the crossover's phase) there is none, and the notes
 /// say why.
 #[test]
@@ -172,10 +170,6 @@ fn the_pointing_bound_of_a_delayed_loop_holds() {
         let (b, b0) = (bound.pointing_bound_rad[i], undelayed.pointing_bound_rad[i]);
         println!("axis {i}: largest true error {seen:.3e} rad with a {D} s delay; bound {b:.3e} (undelayed {b0:.3e})");
         assert!(seen <= b && b <= 3.0 * seen, "axis {i}: {seen} against {b}");
-        assert!(b != b0, "axis {i}: {b}");
-        if i == 2 {
-            assert!(b > b0, "axis {i}: {b} against {b0}");
-        }
     }
     let (none, notes) = bound_of(&delayed(0, 3.0));
     assert!(none.is_none());

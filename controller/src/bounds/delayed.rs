@@ -22,9 +22,14 @@
 use super::AxisLoop;
 use std::collections::VecDeque;
 
-/// Steps per natural period of the loop at least, and per delay at least.
+/// Steps per natural period of the loop at least; and per delay at least two, so that the
+/// delayed state's two stored neighbours are steps already taken.
 const STEPS_PER_PERIOD: f64 = 4000.0;
-const STEPS_PER_DELAY: usize = 64;
+const STEPS_PER_DELAY: usize = 2;
+
+/// At most this many steps (a few tenths of a second): a loop so lightly damped that it has
+/// not settled by then gets no bound rather than a long wait.
+const MAX_STEPS: usize = 10_000_000;
 
 /// The delayed loop's norms from torque to attitude.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -49,8 +54,9 @@ fn hermite(s: f64, y0: f64, m0: f64, y1: f64, m1: f64) -> f64 {
 
 impl AxisLoop {
     /// ∫|g_d| and ∫g_d² of this axis with a command delay `delay` (s, > 0); None when the
-    /// response does not decay to 1e-13 of its peak within 200 undelayed settling horizons
-    /// (the delay destabilises the loop, or all but).
+    /// response does not decay to 1e-13 of its peak within 200 undelayed settling horizons or
+    /// [`MAX_STEPS`] steps (the delay destabilises the loop, or all but, or the loop is too
+    /// lightly damped to settle within them).
     ///
     /// The stages' accelerations depend on the past alone, `α̈(t) = F(t)` with
     /// `F(t) = −(k_ω α̇(t − d) + 2k_a α(t − d))/J`, so a step of RK4 is
@@ -69,7 +75,8 @@ impl AxisLoop {
         let mut past: VecDeque<[f64; 4]> = VecDeque::with_capacity(lag + 1);
         let mut f_left = 0.0;
         let (mut alpha, mut rate) = (0.0, 1.0 / j);
-        let steps = (200.0 * self.settling_horizon().max(delay) / h).ceil() as usize;
+        let steps =
+            ((200.0 * self.settling_horizon().max(delay) / h).ceil() as usize).min(MAX_STEPS);
         let window = (period / h).ceil() as usize;
         let (mut l1, mut l2, mut l0) = (0.0, 0.0, 0.0);
         let (mut peak, mut recent) = (0.0_f64, 0.0_f64);
@@ -212,6 +219,19 @@ mod tests {
             assert!((n.l1 / a.attitude_bound(1.0) - 1.0).abs() < 1e-3, "{n:?}");
             assert!((n.h2_squared / a.h2_squared() - 1.0).abs() < 1e-3, "{n:?}");
         }
+    }
+
+    /// A loop too lightly damped to settle within the step limit (k_ω = 1e-9: a decay time
+    /// of 4e9 s) gets no bound, after at most `MAX_STEPS` steps instead of the 10¹⁵ its
+    /// settling horizon would take.
+    #[test]
+    fn a_loop_that_cannot_settle_in_the_step_limit_has_no_norms() {
+        let a = AxisLoop {
+            inertia: 2.0,
+            k_a: 0.1,
+            k_w: 1e-9,
+        };
+        assert!(a.delayed_norms(0.01).is_none());
     }
 
     /// Below the loop's delay margin the response decays and there are norms; above it the

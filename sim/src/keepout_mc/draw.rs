@@ -29,6 +29,12 @@ pub(super) fn direction(rng: &mut Xoshiro256PlusPlus) -> Vector3<f64> {
     Vector3::new(r * phi.cos(), r * phi.sin(), z)
 }
 
+/// A draw uniform in ln x over [lo, hi]: the wheels' torque, whose effect scales with its
+/// ratio to the law's demand.
+pub(super) fn log_uniform(rng: &mut Xoshiro256PlusPlus, lo: f64, hi: f64) -> f64 {
+    (lo.ln() + rng.random_range(0.0..1.0f64) * (hi / lo).ln()).exp()
+}
+
 /// A unit vector perpendicular to `x`, uniform in angle.
 pub(super) fn perpendicular(rng: &mut Xoshiro256PlusPlus, x: &Vector3<f64>) -> Vector3<f64> {
     loop {
@@ -144,9 +150,7 @@ pub(super) fn draw(index: usize, seed: u64) -> Draw {
         direction(&mut rng) * rng.random_range(0.0..MAX_RATE)
     };
     let control_period = PERIODS[rng.random_range(0..PERIODS.len())];
-    let wheel_torque = (WHEEL_TORQUE_MIN.ln()
-        + rng.random_range(0.0..1.0f64) * (WHEEL_TORQUE / WHEEL_TORQUE_MIN).ln())
-    .exp();
+    let wheel_torque = log_uniform(&mut rng, WHEEL_TORQUE_MIN, WHEEL_TORQUE);
     let array = wheels(wheel_torque);
     let spec = SlewSpec {
         k_r: 0.002,

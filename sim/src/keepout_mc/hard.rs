@@ -15,7 +15,7 @@
 //! - tight wheels: three orthogonal, each log-uniform in [0.005, 0.02] N·m;
 //! - a control period from 0.1, 0.2 or 0.5 s.
 
-use super::draw::{direction, perpendicular, Draw};
+use super::draw::{direction, log_uniform, perpendicular, Draw};
 use super::{actuation, wheels, StartKind, MAX_DURATION};
 use crate::observe::slew::region_at;
 use crate::scenario::shortest_turn;
@@ -133,7 +133,7 @@ pub(super) fn draw(index: usize, seed: u64) -> Draw {
     let inertia = turn.matrix() * Matrix3::from_diagonal(&principal) * turn.matrix().transpose();
     let control_period = PERIODS[rng.random_range(0..PERIODS.len())];
     let (weak, strong) = WHEEL_TORQUES;
-    let wheel_torque = (weak.ln() + rng.random_range(0.0..1.0f64) * (strong / weak).ln()).exp();
+    let wheel_torque = log_uniform(&mut rng, weak, strong);
     let array = wheels(wheel_torque);
     let spec = SlewSpec {
         // Chosen by the planner (`gains`).

@@ -56,7 +56,7 @@ pub(super) fn notes(
     let mut notes = Vec::new();
     if let Some(a) = actuation.filter(|_| unstable_delay) {
         notes.push(format!(
-            "knowledge.pointing is not given: with controller.delay_s = {} s the linearised loop J α̈ + k_ω α̇(t − d) + 2k_a α(t − d) = M is unstable about an axis",
+            "knowledge.pointing is not given: with controller.delay_s = {} s the linearised loop J α̈ + k_ω α̇(t − d) + 2k_a α(t − d) = M is unstable about an axis (or too lightly damped to settle within the bound's integration)",
             a.delay
         ));
     }
