@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Alternate `lyra run SCENARIO` between lyra binaries and print each one's median and minimum
 # `us_per_step` (summary.json). Single runs are noisy on the project's machines; alternating
-# puts every binary under the same noise. BENCHMARKS.md quotes CLI comparisons made this way.
+# puts every binary under the same noise.
 #
 #   scripts/cli-us-per-step.sh RUNS SCENARIO BIN [BIN ...]
 set -euo pipefail
@@ -12,12 +12,13 @@ fi
 runs=$1; scenario=$2; shift 2
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
-for _ in $(seq "$runs"); do
+for r in $(seq "$runs"); do
   i=0
   for bin in "$@"; do
-    "$bin" run "$scenario" --out "$out/$i" >/dev/null 2>&1
+    # A fresh folder each run: `lyra run` refuses one that holds results.
+    "$bin" run "$scenario" --out "$out/$r-$i" >/dev/null
     python3 -c "import json,sys; d=json.load(open(sys.argv[1])); print(sys.argv[2], d['us_per_step'])" \
-      "$out/$i/summary.json" "$bin"
+      "$out/$r-$i/summary.json" "$bin"
     i=$((i + 1))
   done
 done | python3 -c "
