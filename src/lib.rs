@@ -7,8 +7,8 @@
 pub use lyra_controller as controller;
 pub use lyra_plant as plant;
 pub use lyra_sim::{
-    answers, campaign, control, desat, error, keepout_mc, observe, recording, run, scenario,
-    simulation,
+    answers, campaign, control, desat, error, keepout_mc, knowledge_bound, observe, recording, run,
+    scenario, simulation,
 };
 pub use lyra_writers::{output, plots, scene_export, Outputs};
 

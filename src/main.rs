@@ -95,6 +95,13 @@ enum Command {
         /// The gyro's angle random walk, deg/√h.
         #[arg(long, allow_hyphen_values = true)]
         arw_deg_rt_h: Option<f64>,
+        /// The control period, s: adds the bounds of the loop sampled at it, with the command
+        /// held (`held_attitude_rad`, `held_rate_rad_s`, `hold_factor`).
+        #[arg(long, allow_hyphen_values = true)]
+        period_s: Option<f64>,
+        /// The command delay of the sampled loop, s (default 0).
+        #[arg(long, allow_hyphen_values = true)]
+        delay_s: Option<f64>,
     },
     /// The keep-out Monte Carlo: random slews around 1–3 random cones, on all cores.
     /// Writes cases.csv and report.json; prints the report.
@@ -429,6 +436,8 @@ fn main() -> ExitCode {
             knowledge_deg,
             bias_deg_h,
             arw_deg_rt_h,
+            period_s,
+            delay_s,
         } => print_json(answers::bounds(
             &inertia,
             match law {
@@ -449,6 +458,7 @@ fn main() -> ExitCode {
                 bias_deg_h,
                 arw_deg_rt_h,
             },
+            answers::HoldArgs { period_s, delay_s },
         )),
         Command::Campaign {
             file,

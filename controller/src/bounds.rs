@@ -10,10 +10,12 @@
 //! analytic impulse response numerically to check every case.
 
 mod delayed;
+mod held;
 mod knowledge;
 
 use crate::three_axis::ThreeAxisLaw;
 pub use delayed::DelayedNorms;
+pub use held::HeldNorms;
 pub use knowledge::AxisKnowledge;
 use thiserror::Error;
 

@@ -83,6 +83,23 @@ pub enum ArgError {
         /// The gain.
         gain: &'static str,
     },
+    /// A control period the sampled loop's bound does not reach (the held module of
+    /// `lyra_controller::bounds`).
+    #[error("period_s = {period} s is not below {longest} s, the longest control period the hold's bound allows at delay_s = {delay} s (1/V of the command's impulse response, on the binding axis)")]
+    HoldTooLong {
+        /// The period asked for, s.
+        period: f64,
+        /// The command delay, s.
+        delay: f64,
+        /// The longest the bound allows, s.
+        longest: f64,
+    },
+    /// A command delay the linearised loop cannot stand.
+    #[error("delay_s = {delay} s destabilises the linearised loop J α̈ + k_ω α̇(t − d) + 2k_a α(t − d) = M about an axis: no bound")]
+    UnstableDelay {
+        /// The delay, s.
+        delay: f64,
+    },
     /// A value outside what the tool can answer, in the library's words.
     #[error("{0}")]
     Domain(String),
@@ -110,6 +127,10 @@ impl ArgError {
                 option(not)
             ),
             ArgError::MissingGain { law, gain } => format!("the {law} law needs {}", option(gain)),
+            ArgError::HoldTooLong { .. } | ArgError::UnstableDelay { .. } => self
+                .to_string()
+                .replace("period_s", &option("period_s"))
+                .replace("delay_s", &option("delay_s")),
             ArgError::Domain(m) => m.clone(),
         }
     }
@@ -175,17 +196,33 @@ impl KnowledgeArgs {
     }
 }
 
+/// The sampled loop [`bounds`] also answers for: the control period (zero-order hold) and the
+/// command delay, s.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct HoldArgs {
+    /// The control period, s; None: no sampled bounds.
+    pub period_s: Option<f64>,
+    /// The command delay, s (0 when not given).
+    pub delay_s: Option<f64>,
+}
+
 /// The accuracy bounds under a disturbance bounded by `m_max` (sec. 1.5–1.6), per axis of the
 /// principal inertias, with each axis loop's damping. Each law's attitude gain enters as its
 /// DCM equivalent k_a (k_q / 4 for the quaternion law, K / 8 for the MRP law), and its rate
 /// gain as k_ω (P for the MRP law). With `knowledge`, `pointing_rad` adds the knowledge errors
-/// propagated through each axis's loop (`lyra_controller::bounds` knowledge module).
+/// propagated through each axis's loop (`lyra_controller::bounds` knowledge module). With
+/// `hold.period_s`, `held_attitude_rad`, `held_rate_rad_s` (and `held_pointing_rad`) are the
+/// bounds of the loop sampled at that period with the command delay `hold.delay_s`, and
+/// `hold_factor` what the hold multiplies the delayed continuous loop's bounds by (the held
+/// module); a period too long for that bound, or a delay the loop cannot stand, is refused
+/// naming the limit.
 pub fn bounds(
     inertia: &[f64],
     law: Law,
     gains: Gains,
     m_max: f64,
     knowledge: KnowledgeArgs,
+    hold: HoldArgs,
 ) -> Result<serde_json::Value, ArgError> {
     let j = check_inertia(inertia)?;
     // The law's two gains.
@@ -260,6 +297,59 @@ pub fn bounds(
             .collect();
         answer["pointing_rad"] = pointing.into();
     }
+    if let Some(period) = hold.period_s {
+        let period = check_positive("period_s", period)?;
+        let delay = match hold.delay_s {
+            None => 0.0,
+            Some(d) if d.is_finite() && d >= 0.0 => d,
+            Some(value) => {
+                return Err(ArgError::Domain(format!(
+                    "delay_s = {value} must be finite and zero or more"
+                )))
+            }
+        };
+        let axes: Vec<AxisLoop> = j
+            .iter()
+            .map(|&inertia| AxisLoop { inertia, k_a, k_w })
+            .collect();
+        let mut held = Vec::new();
+        for axis in &axes {
+            match axis.held_norms(period, delay) {
+                Some(n) => held.push(n),
+                None => {
+                    return Err(match axis.held_norms(0.0, delay) {
+                        None => ArgError::UnstableDelay { delay },
+                        Some(_) => ArgError::HoldTooLong {
+                            period,
+                            delay,
+                            longest: axes
+                                .iter()
+                                .filter_map(|a| a.held_norms(0.0, delay))
+                                .map(|n| 1.0 / n.command_variation)
+                                .fold(f64::INFINITY, f64::min),
+                        },
+                    })
+                }
+            }
+        }
+        let per_axis = |f: &dyn Fn(&lyra_controller::bounds::HeldNorms) -> f64| -> Vec<f64> {
+            held.iter().map(f).collect()
+        };
+        answer["period_s"] = period.into();
+        answer["delay_s"] = delay.into();
+        answer["hold_factor"] = per_axis(&|n| n.amplification).into();
+        answer["held_attitude_rad"] = per_axis(&|n| n.attitude_l1 * n.amplification * m_max).into();
+        answer["held_rate_rad_s"] = per_axis(&|n| n.rate_l1 * n.amplification * m_max).into();
+        if knowledge.given() {
+            let known = knowledge.axis()?;
+            let pointing: Vec<f64> = axes
+                .iter()
+                .zip(&held)
+                .map(|(axis, n)| axis.held_pointing_bound(n, m_max, &known).0)
+                .collect();
+            answer["held_pointing_rad"] = pointing.into();
+        }
+    }
     Ok(answer)
 }
 
@@ -323,6 +413,7 @@ mod tests {
             gains(Some(1.0), None, -1.0),
             1e-3,
             KnowledgeArgs::default(),
+            HoldArgs::default(),
         )
         .unwrap_err();
         assert_eq!(e.to_string(), "k_w = -1 must be finite and positive");
@@ -333,6 +424,7 @@ mod tests {
             gains(Some(1.0), None, 1.0),
             1e-3,
             KnowledgeArgs::default(),
+            HoldArgs::default(),
         );
         assert_eq!(
             e.unwrap_err().cli_message(),
@@ -349,6 +441,7 @@ mod tests {
             mrp,
             1e-3,
             KnowledgeArgs::default(),
+            HoldArgs::default(),
         )
         .unwrap_err();
         assert_eq!(e.cli_message(), "the mrp law takes --p (and not --k-w)");
@@ -361,6 +454,7 @@ mod tests {
             },
             1e-3,
             KnowledgeArgs::default(),
+            HoldArgs::default(),
         );
         assert_eq!(e.unwrap_err().cli_message(), "the mrp law needs --p");
     }
@@ -376,6 +470,7 @@ mod tests {
             gains(None, Some(0.8), 1.5),
             1e-3,
             KnowledgeArgs::default(),
+            HoldArgs::default(),
         )
         .unwrap();
         let d = bounds(
@@ -384,6 +479,7 @@ mod tests {
             gains(Some(0.2), None, 1.5),
             1e-3,
             KnowledgeArgs::default(),
+            HoldArgs::default(),
         )
         .unwrap();
         assert_eq!(q["attitude_rad"], d["attitude_rad"]);

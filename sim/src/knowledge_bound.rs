@@ -206,22 +206,29 @@ pub struct PointingBound {
     pub arw_rad_rt_s: f64,
     /// The command delay of the loop the bound is for, s.
     pub delay_s: f64,
+    /// The control period (zero-order hold) of the loop the bound is for, s.
+    pub period_s: f64,
+    /// What the hold multiplies the delayed continuous loop's attitude bound by, per axis
+    /// (`lyra_controller::bounds::HeldNorms::amplification`).
+    pub hold_factor: [f64; 3],
 }
 
 /// The pointing bound for `law` on a diagonal `inertia` (kg·m²) under unmodelled disturbances
 /// bounded by `m_max` (N·m per axis), with the filter's steady `knowledge` and gyro `arw`
-/// (rad/√s), for the loop with the command delay `delay` (s). None for an inertia with
-/// products of inertia (the per-axis loops of sec. 1.5 are coupled there), and for a delay that
-/// destabilises an axis's loop.
+/// (rad/√s), for the loop sampled every `period` (s) with the command delay `delay` (s). None
+/// for an inertia with products of inertia (the per-axis loops of sec. 1.5 are coupled there),
+/// for a delay that destabilises an axis's loop, and for a period too long for the hold's
+/// bound ([`longest_held_period`]).
 pub fn pointing_bound(
     law: &lyra_controller::ThreeAxisLaw,
     inertia: &nalgebra::Matrix3<f64>,
     m_max: &Vector3<f64>,
     knowledge: &SteadyKnowledge,
     arw: f64,
+    period: f64,
     delay: f64,
 ) -> Option<PointingBound> {
-    use lyra_controller::bounds::{AxisKnowledge, AxisLoop};
+    use lyra_controller::bounds::{AxisKnowledge, AxisLoop, HeldNorms};
     if (0..3).any(|i| (0..3).any(|j| i != j && inertia[(i, j)] != 0.0)) {
         return None;
     }
@@ -236,9 +243,12 @@ pub fn pointing_bound(
         bias: knowledge.bias_3sigma_rad_s[i],
         arw,
     };
-    let bounds: Vec<(f64, f64)> = (0..3)
-        .map(|i| axis(i).delayed_pointing_bound(m_max[i], &known(i), delay))
+    let held: Vec<HeldNorms> = (0..3)
+        .map(|i| axis(i).held_norms(period, delay))
         .collect::<Option<_>>()?;
+    let bounds: Vec<(f64, f64)> = (0..3)
+        .map(|i| axis(i).held_pointing_bound(&held[i], m_max[i], &known(i)))
+        .collect();
     Some(PointingBound {
         pointing_bound_rad: core::array::from_fn(|i| bounds[i].0),
         control_bound_rad: core::array::from_fn(|i| bounds[i].1),
@@ -246,5 +256,33 @@ pub fn pointing_bound(
         knowledge: *knowledge,
         arw_rad_rt_s: arw,
         delay_s: delay,
+        period_s: period,
+        hold_factor: core::array::from_fn(|i| held[i].amplification),
     })
+}
+
+/// The longest control period (s) the hold's bound allows `law` on a diagonal `inertia` at the
+/// command delay `delay` (s): the least 1/V(φ) over the axes (`lyra_controller::bounds`
+/// held module). None where [`pointing_bound`] has no bound at any period.
+pub fn longest_held_period(
+    law: &lyra_controller::ThreeAxisLaw,
+    inertia: &nalgebra::Matrix3<f64>,
+    delay: f64,
+) -> Option<f64> {
+    use lyra_controller::bounds::AxisLoop;
+    if (0..3).any(|i| (0..3).any(|j| i != j && inertia[(i, j)] != 0.0)) {
+        return None;
+    }
+    let (k_a, k_w) = lyra_controller::bounds::dcm_gains(law);
+    (0..3)
+        .map(|i| {
+            let axis = AxisLoop {
+                inertia: inertia[(i, i)],
+                k_a,
+                k_w,
+            };
+            axis.held_norms(0.0, delay)
+                .map(|n| 1.0 / n.command_variation)
+        })
+        .try_fold(f64::INFINITY, |least, p| p.map(|p| least.min(p)))
 }

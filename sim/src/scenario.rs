@@ -467,7 +467,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
     );
     let mut knowledge = knowledge;
     let delay = actuation.as_ref().map_or(0.0, |a| a.delay);
-    let mut unstable_delay = false;
+    let mut no_pointing = None;
     if let (Some(k), Some(law), Some(m_max), Some(steady)) = (
         knowledge.as_mut(),
         three_axis.as_ref(),
@@ -478,11 +478,19 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         derived.as_ref().and_then(|d| d.steady),
     ) {
         if control.desaturation().is_none() {
-            use crate::knowledge_bound::pointing_bound;
-            k.pointing = pointing_bound(law, &inertia, &m_max, &steady, k.gyro.arw, delay);
-            // None for a coupled inertia too, with or without a delay.
-            unstable_delay = k.pointing.is_none()
-                && pointing_bound(law, &inertia, &m_max, &steady, k.gyro.arw, 0.0).is_some();
+            use crate::knowledge_bound::{longest_held_period, pointing_bound};
+            let arw = k.gyro.arw;
+            k.pointing = pointing_bound(law, &inertia, &m_max, &steady, arw, control_period, delay);
+            // None for a coupled inertia too, at any period and delay: no note for that.
+            no_pointing = k
+                .pointing
+                .is_none()
+                .then(|| match longest_held_period(law, &inertia, delay) {
+                    Some(longest) => Some(actuation::NoPointing::Hold { longest }),
+                    None => longest_held_period(law, &inertia, 0.0)
+                        .map(|_| actuation::NoPointing::Delay),
+                })
+                .flatten();
         }
     }
     if friction.is_some() && rapier_spec.is_none() && matches!(integrator, Integrator::Adaptive(_))
@@ -518,7 +526,8 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         matches!(control, Control::Slew(_)),
         friction.is_some(),
         !unmodelled.0.is_empty(),
-        unstable_delay,
+        no_pointing,
+        control_period,
     ));
     Ok(Scenario {
         name: raw.name,

@@ -13,10 +13,24 @@ use std::sync::Arc;
 
 const J: [f64; 3] = [2.0, 3.0, 4.0];
 const M_MAX: f64 = 1e-3;
-/// The bounds are for the continuous linearised loop. The sampled loop (zero-order hold at T)
-/// acts on a state up to T old, which costs damping: at T = 0.01 s the rate response grows by
-/// about 0.1% (0.3% at T = 0.05 s). Nonlinear terms are O(α²) ≈ 1e-5 relative here.
-const SAMPLED_MARGIN: f64 = 1.003;
+
+/// The bounds of the loop as flown, sampled every `period` with the command held: sec. 1.5's
+/// continuous bounds times the hold's factor (`lyra_controller::bounds` held module), which
+/// the sampled loop may approach and the continuous bounds alone do not cover. They are for the
+/// linearised loop; the nonlinear terms are O(α²) ≈ 1e-5 relative here, well inside the
+/// factor's first-order term T V(φ) ≈ 1e-2.
+fn held_bounds(k_a: f64, k_w: f64, period: f64) -> ([f64; 3], [f64; 3]) {
+    let axis = |i: usize| AxisLoop {
+        inertia: J[i],
+        k_a,
+        k_w,
+    };
+    let held = |i: usize| axis(i).held_norms(period, 0.0).expect("a short period");
+    (
+        core::array::from_fn(|i| axis(i).held_attitude_bound(M_MAX, period, 0.0).unwrap()),
+        core::array::from_fn(|i| held(i).rate_l1 * held(i).amplification * M_MAX),
+    )
+}
 
 /// The MRP law's K as `lyra bounds --law mrp` takes it: its DCM equivalent k_a, which the
 /// closed loops below hold to the MRP law itself.
@@ -31,6 +45,7 @@ fn mrp_equivalent(k: f64, p: f64) -> f64 {
         lyra::answers::Law::Mrp,
         gains,
         M_MAX,
+        Default::default(),
         Default::default(),
     )
     .unwrap()["k_a_equivalent"]
@@ -149,20 +164,21 @@ fn random_bounded_disturbances_never_exceed_the_bounds() {
     for case in 0..1000 {
         let (law, k_a, k_w) = loops()[case % 2];
         let b = bounds(J, k_a, k_w, M_MAX);
+        let (held_attitude, held_rate) = held_bounds(k_a, k_w, period);
         let d = random_disturbance(&mut rng, case % 4 >= 2, duration, period);
         let rec = disturbed(law, d, duration, period);
         for i in 0..3 {
             let att = max_abs_after(&rec, ["err_x", "err_y", "err_z"][i], 0.0);
             let rate = max_abs_after(&rec, ["w_rel_x", "w_rel_y", "w_rel_z"][i], 0.0);
             assert!(
-                att <= b.attitude_rad[i] * SAMPLED_MARGIN,
+                att <= held_attitude[i],
                 "case {case} axis {i}: attitude {att:e} > {:e}",
-                b.attitude_rad[i]
+                held_attitude[i]
             );
             assert!(
-                rate <= b.rate_rad_s[i] * SAMPLED_MARGIN,
+                rate <= held_rate[i],
                 "case {case} axis {i}: rate {rate:e} > {:e}",
-                b.rate_rad_s[i]
+                held_rate[i]
             );
             closest = closest
                 .max(att / b.attitude_rad[i])
@@ -182,6 +198,7 @@ fn bang_bang_from_the_impulse_response_reaches_the_bounds() {
     let period = 0.01;
     for (law, k_a, k_w) in loops() {
         let b = bounds(J, k_a, k_w, M_MAX);
+        let (held_attitude, held_rate) = held_bounds(k_a, k_w, period);
         for i in 0..3 {
             let axis = AxisLoop {
                 inertia: J[i],
@@ -202,10 +219,18 @@ fn bang_bang_from_the_impulse_response_reaches_the_bounds() {
                     m
                 }));
                 let rec = disturbed(law, d, horizon, period);
-                let (name, bound) = if rate {
-                    (["w_rel_x", "w_rel_y", "w_rel_z"][i], b.rate_rad_s[i])
+                let (name, bound, held) = if rate {
+                    (
+                        ["w_rel_x", "w_rel_y", "w_rel_z"][i],
+                        b.rate_rad_s[i],
+                        held_rate[i],
+                    )
                 } else {
-                    (["err_x", "err_y", "err_z"][i], b.attitude_rad[i])
+                    (
+                        ["err_x", "err_y", "err_z"][i],
+                        b.attitude_rad[i],
+                        held_attitude[i],
+                    )
                 };
                 let reached = rec.column(name).unwrap().last().unwrap().abs();
                 assert!(
@@ -213,8 +238,8 @@ fn bang_bang_from_the_impulse_response_reaches_the_bounds() {
                     "{law:?} axis {i} {name}: reached {reached:e} of {bound:e}"
                 );
                 assert!(
-                    reached <= SAMPLED_MARGIN * bound,
-                    "{law:?} axis {i} {name}: {reached:e} beyond the bound {bound:e}"
+                    reached <= held,
+                    "{law:?} axis {i} {name}: {reached:e} beyond the sampled loop's bound {held:e}"
                 );
             }
         }

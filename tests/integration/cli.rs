@@ -247,6 +247,57 @@ fn bounds_command_matches_the_library_and_accepts_the_quaternion_gain() {
     }
 }
 
+/// `--period-s` adds the sampled loop's bounds, the library's held bounds (the continuous ones
+/// times the hold's factor, above 1), and a period too long for them is refused naming the
+/// longest.
+#[test]
+fn bounds_command_gives_the_sampled_loop_and_refuses_a_period_too_long() {
+    let args = [
+        "bounds",
+        "--inertia",
+        "2,3,4",
+        "--k-a",
+        "0.1",
+        "--k-w",
+        "1.2",
+        "--m-max",
+        "1e-3",
+    ];
+    let b = json(
+        &lyra()
+            .args(args)
+            .args(["--period-s", "0.2", "--delay-s", "0.1"])
+            .output()
+            .unwrap(),
+    );
+    for (i, inertia) in [2.0, 3.0, 4.0].into_iter().enumerate() {
+        let axis = lyra_controller::bounds::AxisLoop {
+            inertia,
+            k_a: 0.1,
+            k_w: 1.2,
+        };
+        let held = axis.held_attitude_bound(1e-3, 0.2, 0.1).unwrap();
+        let printed = b["held_attitude_rad"][i].as_f64().unwrap();
+        assert!(
+            (printed - held).abs() <= 1e-15 * held,
+            "{printed} vs {held}"
+        );
+        assert!(b["hold_factor"][i].as_f64().unwrap() > 1.0);
+        assert!(printed > axis.delayed_norms(0.1).unwrap().l1 * 1e-3);
+    }
+    let out = lyra()
+        .args(args)
+        .args(["--period-s", "5"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--period-s = 5 s is not below") && err.contains("the longest control period"),
+        "{err}"
+    );
+}
+
 #[test]
 fn design_command_gains_meet_the_requirement() {
     let d = json(

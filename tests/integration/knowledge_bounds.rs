@@ -180,3 +180,52 @@ fn the_pointing_bound_of_a_delayed_loop_holds() {
         "{notes:?}"
     );
 }
+
+/// The control period is a hold: the command computed at a sample acts until the next, and
+/// the bound takes it as a torque of at most T V(φ) times the loop's inputs (the held module of
+/// `lyra_controller::bounds`). At about half the longest period that allows, the demo's true error
+/// stays within the sampled bound over 8 seeds, and the bound exceeds the short period's by the
+/// hold's factor; past the longest period there is no bound, and the notes name the limit.
+#[test]
+fn the_pointing_bound_takes_the_hold() {
+    let s = Scenario::from_toml(&scenario(0), "kb.toml", Path::new(".")).unwrap();
+    let lyra::control::Control::ThreeAxis { law, .. } = &s.control else {
+        unreachable!("the demo tracks")
+    };
+    let longest = lyra::knowledge_bound::longest_held_period(law, &s.inertia, 0.0).unwrap();
+    // About half the longest, a whole number of the gyro's 0.05 s intervals.
+    let period = (0.5 * longest / 0.05).floor() * 0.05;
+    let held = |seed: u64, t: f64| {
+        scenario(seed).replacen("control_period = 0.05", &format!("control_period = {t}"), 1)
+    };
+    let bound_of = |text: &str| {
+        let s = Scenario::from_toml(text, "kb.toml", Path::new(".")).unwrap();
+        (s.knowledge.and_then(|k| k.pointing), s.notes)
+    };
+    let bound = bound_of(&held(0, period)).0.expect("a pointing bound");
+    let short = bound_of(&scenario(0)).0.unwrap();
+    assert_eq!(bound.period_s, period);
+    let worst: Vec<[f64; 3]> = (0..8u64)
+        .into_par_iter()
+        .map(|seed| worst_error_after_settling(&held(seed, period)).0)
+        .collect();
+    for i in 0..3 {
+        let seen = worst.iter().map(|w| w[i]).fold(0.0, f64::max);
+        let (b, b0) = (bound.pointing_bound_rad[i], short.pointing_bound_rad[i]);
+        println!(
+            "axis {i}: largest true error {seen:.3e} rad at T = {period:.3} s (longest {longest:.3} s); bound {b:.3e} (factor {:.3}; at 0.05 s {b0:.3e})",
+            bound.hold_factor[i]
+        );
+        assert!(seen <= b, "axis {i}: {seen} against {b}");
+        assert!(bound.hold_factor[i] > short.hold_factor[i]);
+    }
+    let (none, notes) = bound_of(&held(0, ((1.1 * longest) / 0.05).ceil() * 0.05));
+    assert!(none.is_none());
+    assert!(
+        notes
+            .iter()
+            .any(|n| n.contains("knowledge.pointing is not given")
+                && n.contains("control_period below")),
+        "{notes:?}"
+    );
+}

@@ -10,8 +10,8 @@
 //! with u the disturbance (acting at once) and the knowledge errors as torques (acting through
 //! the law, so d later: a shift, which changes no norm below). α = g_d * u for the loop's
 //! impulse response g_d, and the derivation of the knowledge module carries over with g_d for
-//! g: the bounded inputs give at most ∫|g_d| times their bound, the gyro's white noise a 3σ of
-//! 3σ_v k_ω (∫g_d²)^½. Neither integral has a closed form; both are integrated here along
+//! g: the bounded inputs give at most ∫|g_d| times their bound (and the rate ∫|ġ_d| times it),
+//! the gyro's white noise a 3σ of 3σ_v k_ω (∫g_d²)^½. Neither integral has a closed form; both are integrated here along
 //! g_d, itself integrated from the impulse (α = 0, α̇ = 1/J at 0⁺, nothing before) by
 //! classical RK4 on a grid with d a whole number of steps, the delayed state at the stages'
 //! half steps interpolated by cubic Hermite from the stored states and their rates. The tests
@@ -36,6 +36,11 @@ const MAX_STEPS: usize = 10_000_000;
 pub struct DelayedNorms {
     /// ∫₀^∞ |g_d| dt, rad/(N·m): the attitude bound per unit torque bound.
     pub l1: f64,
+    /// ∫₀^∞ |ġ_d| dt, rad/s/(N·m): the rate bound per unit torque bound.
+    pub rate_l1: f64,
+    /// ∫₀^∞ |φ̇| dt for the command's impulse response φ = k_ω ġ_d + 2k_a g_d (after its jump
+    /// of k_ω/J at 0), 1/s: the held module's defect rate less that jump.
+    pub command_variation: f64,
     /// ∫₀^∞ g_d² dt, rad²/(N·m)²/s.
     pub h2_squared: f64,
     /// ∫₀^∞ g_d dt, rad/(N·m): the loop's static gain G_d(0) = 1/(2k_a) whatever the delay,
@@ -78,7 +83,7 @@ impl AxisLoop {
         let steps =
             ((200.0 * self.settling_horizon().max(delay) / h).ceil() as usize).min(MAX_STEPS);
         let window = (period / h).ceil() as usize;
-        let (mut l1, mut l2, mut l0) = (0.0, 0.0, 0.0);
+        let (mut l1, mut l2, mut l0, mut rate_l1, mut variation) = (0.0, 0.0, 0.0, 0.0, 0.0);
         let (mut peak, mut recent) = (0.0_f64, 0.0_f64);
         for k in 0..steps {
             // F at this step's start (right value), middle and end (left value).
@@ -113,6 +118,17 @@ impl AxisLoop {
             } else {
                 0.5 * h * (alpha.abs() + next_alpha.abs())
             };
+            // The same for |α̇|, whose rates at the step's ends are F's values there.
+            let rate_area = trapezoid(rate, f0, next_rate, f1);
+            rate_l1 += if rate * next_rate >= 0.0 {
+                rate_area.abs()
+            } else {
+                0.5 * h * (rate.abs() + next_rate.abs())
+            };
+            // φ̇ = k_ω α̈ + 2k_a α̇, by the plain trapezoid of its absolute value.
+            variation += 0.5
+                * h
+                * ((kw * f0 + 2.0 * ka * rate).abs() + (kw * f1 + 2.0 * ka * next_rate).abs());
             l2 += trapezoid(
                 alpha * alpha,
                 2.0 * alpha * rate,
@@ -132,6 +148,8 @@ impl AxisLoop {
             if k > 4 * window && k % window == window - 1 && recent < 1e-13 * peak {
                 return Some(DelayedNorms {
                     l1,
+                    rate_l1,
+                    command_variation: variation,
                     h2_squared: l2,
                     static_gain: l0,
                 });
@@ -218,6 +236,7 @@ mod tests {
             let n = a.delayed_norms(1e-3).unwrap();
             assert!((n.l1 / a.attitude_bound(1.0) - 1.0).abs() < 1e-3, "{n:?}");
             assert!((n.h2_squared / a.h2_squared() - 1.0).abs() < 1e-3, "{n:?}");
+            assert!((n.rate_l1 / a.rate_bound(1.0) - 1.0).abs() < 1e-3, "{n:?}");
         }
     }
 

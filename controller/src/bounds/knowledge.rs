@@ -24,9 +24,11 @@
 //! The pointing bound is their sum. |δθ|_max and |δβ|_max are the caller's bounds on the
 //! knowledge errors about the axis (from the estimator: 3σ of its covariance in steady state,
 //! `lyra_sim::knowledge_bound::derived_bound`), so the bound holds with the confidence those do, and
-//! the noise term is a 3σ figure, not a hard bound.
+//! the noise term is a 3σ figure, not a hard bound. The loop as flown is sampled and delayed:
+//! [`AxisLoop::sampled_pointing_bound`] takes the same sum with the delayed module's norms and
+//! the held module's factor on the bounded terms.
 
-use super::AxisLoop;
+use super::{AxisLoop, HeldNorms};
 
 /// What the controller's knowledge of one axis is off by.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -48,25 +50,33 @@ impl AxisLoop {
     }
 
     /// [`Self::pointing_bound`] and its control part (the attitude bound at `m_max` alone) for
-    /// the loop with a command delay `delay` (s, ≥ 0): the same sum with the delayed loop's
-    /// ∫|g_d| and ∫g_d² ([`Self::delayed_norms`]; at d = 0 the closed forms), rad. None when
-    /// the delay destabilises the loop.
-    pub fn delayed_pointing_bound(
+    /// the loop users run: sampled every `period` (s, ≥ 0) with the command held, and acting
+    /// `delay` (s, ≥ 0) after its sample. The bounded inputs take the sampled loop's attitude
+    /// bound ([`Self::held_norms`]: the delayed loop's ∫|g_d| times the hold's factor); the
+    /// gyro noise's 3σ takes the delayed loop's ∫g_d² (at d = 0 the closed form), a
+    /// statistical figure for the continuous delayed loop. None when the delay
+    /// destabilises the loop or the period is too long for the hold's bound.
+    pub fn sampled_pointing_bound(
         &self,
         m_max: f64,
         knowledge: &AxisKnowledge,
+        period: f64,
         delay: f64,
     ) -> Option<(f64, f64)> {
-        if delay == 0.0 {
-            return Some((
-                self.pointing_bound(m_max, knowledge),
-                self.attitude_bound(m_max),
-            ));
-        }
-        let n = self.delayed_norms(delay)?;
+        Some(self.held_pointing_bound(&self.held_norms(period, delay)?, m_max, knowledge))
+    }
+
+    /// [`Self::sampled_pointing_bound`] from the sampled loop's norms `held`.
+    pub fn held_pointing_bound(
+        &self,
+        held: &HeldNorms,
+        m_max: f64,
+        knowledge: &AxisKnowledge,
+    ) -> (f64, f64) {
         let torque = m_max + 2.0 * self.k_a * knowledge.attitude + self.k_w * knowledge.bias;
-        let noise = 3.0 * knowledge.arw * self.k_w * n.h2_squared.sqrt();
-        Some((n.l1 * torque + noise, n.l1 * m_max))
+        let per_torque = held.attitude_l1 * held.amplification;
+        let noise = 3.0 * knowledge.arw * self.k_w * held.h2_squared.sqrt();
+        (per_torque * torque + noise, per_torque * m_max)
     }
 
     /// ∫₀^∞ g(t)² dt, rad²/(N·m)²/s: the H₂ norm squared of the loop from torque to attitude.

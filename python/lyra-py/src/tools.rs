@@ -21,9 +21,11 @@ fn answer<'py>(
 /// `k_a` and `k_w`, the quaternion law (`law="quaternion"`) `k_q` and `k_w`, the MRP law
 /// (`law="mrp"`) `k` and `p`, as the scenario's `[controller]` names them. With any of
 /// `knowledge_deg`, `bias_deg_h` (3σ knowledge errors) and `arw_deg_rt_h` (the gyro's angle
-/// random walk), `pointing_rad` is the bound with the law acting on the estimate.
+/// random walk), `pointing_rad` is the bound with the law acting on the estimate. With
+/// `period_s` (and `delay_s`), `held_attitude_rad`, `held_rate_rad_s`, `hold_factor` (and
+/// `held_pointing_rad`) are the sampled loop's: the command held over each control period.
 #[pyfunction]
-#[pyo3(signature = (inertia, *, m_max, law = "dcm", k_a = None, k_q = None, k_w = None, k = None, p = None, knowledge_deg = None, bias_deg_h = None, arw_deg_rt_h = None))]
+#[pyo3(signature = (inertia, *, m_max, law = "dcm", k_a = None, k_q = None, k_w = None, k = None, p = None, knowledge_deg = None, bias_deg_h = None, arw_deg_rt_h = None, period_s = None, delay_s = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn bounds<'py>(
     py: Python<'py>,
@@ -38,6 +40,8 @@ pub fn bounds<'py>(
     knowledge_deg: Option<f64>,
     bias_deg_h: Option<f64>,
     arw_deg_rt_h: Option<f64>,
+    period_s: Option<f64>,
+    delay_s: Option<f64>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let law = match law {
         "dcm" => Law::Dcm,
@@ -61,7 +65,11 @@ pub fn bounds<'py>(
         bias_deg_h,
         arw_deg_rt_h,
     };
-    answer(py, answers::bounds(&inertia, law, gains, m_max, knowledge))
+    let hold = answers::HoldArgs { period_s, delay_s };
+    answer(
+        py,
+        answers::bounds(&inertia, law, gains, m_max, knowledge, hold),
+    )
 }
 
 /// The smallest gains (`k_a`, `k_q`, `k_w`) that keep each axis within `attitude_rad` and

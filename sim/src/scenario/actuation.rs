@@ -40,9 +40,18 @@ pub(super) fn spec(
     }))
 }
 
+/// Why an estimated three-axis run has no pointing bound.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum NoPointing {
+    /// The linearised loop cannot stand the command delay.
+    Delay,
+    /// The control period is not shorter than the longest the hold's bound allows, s.
+    Hold { longest: f64 },
+}
+
 /// The notes a run gets: a delay not shorter than the run (any delay ≥ 0 is valid, and none of
-/// its commands acts), a delay the linearised three-axis loop cannot stand (so no pointing
-/// bound), and, for a keep-out slew, every torque its certificate leaves out. The
+/// its commands acts), why a three-axis run on estimated knowledge has no pointing bound, and,
+/// for a keep-out slew, every torque its certificate leaves out. The
 /// law's V̇ = −k_ω|ω|² (2.5) holds with the torques it does not cancel at zero; noise,
 /// friction and unknown disturbances break that, and the zone monitors watch them all.
 pub(super) fn notes(
@@ -51,14 +60,19 @@ pub(super) fn notes(
     slew: bool,
     friction: bool,
     unknown_disturbances: bool,
-    unstable_delay: bool,
+    no_pointing: Option<NoPointing>,
+    control_period: f64,
 ) -> Vec<String> {
     let mut notes = Vec::new();
-    if let Some(a) = actuation.filter(|_| unstable_delay) {
-        notes.push(format!(
-            "knowledge.pointing is not given: with controller.delay_s = {} s the linearised loop J α̈ + k_ω α̇(t − d) + 2k_a α(t − d) = M is unstable about an axis (or too lightly damped to settle within the bound's integration)",
-            a.delay
-        ));
+    let delay = actuation.map_or(0.0, |a| a.delay);
+    match no_pointing {
+        Some(NoPointing::Delay) => notes.push(format!(
+            "knowledge.pointing is not given: with controller.delay_s = {delay} s the linearised loop J α̈ + k_ω α̇(t − d) + 2k_a α(t − d) = M is unstable about an axis (or too lightly damped to settle within the bound's integration)"
+        )),
+        Some(NoPointing::Hold { longest }) => notes.push(format!(
+            "knowledge.pointing is not given: the hold's bound needs control_period below {longest:.4} s (1/V of the command's impulse response, controller/src/bounds/held.rs), and it is {control_period} s"
+        )),
+        None => {}
     }
     if let Some(a) = actuation.filter(|a| a.delay >= duration) {
         notes.push(format!(

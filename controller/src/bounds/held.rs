@@ -1,0 +1,334 @@
+//! The accuracy bounds of sec. 1.5–1.6 for the sampled loop: the command computed from the
+//! state at the sample t_k = kT is held until the next one acts, with a command delay d.
+//!
+//! One axis of the linearised loop is then `J α̈(t) = u(t) − K x(t_k)` for
+//! `t ∈ [t_k + d, t_{k+1} + d)`, with `x = (α, α̇)`, `K x = k_ω α̇ + 2k_a α` and u every torque
+//! the law does not command: the disturbance, and the knowledge errors, which the law turns
+//! into the held torques `2k_a δθ_k + k_ω δβ_k` (knowledge module), all bounded together by U.
+//! The held command differs from the delayed continuous law's `−K x(t − d)` by the hold's
+//! defect
+//!
+//! ```text
+//! Δ(t) = K x(t − d) − K x(t_k),   τ = t − d − t_k ∈ [0, T),
+//! ```
+//!
+//! so the sampled loop is the delayed loop of the delayed module driven by `w = u + Δ`. With φ
+//! the impulse response of that loop's command, `φ = K g_x = k_ω ġ_d + 2k_a g_d` (g_x its
+//! state's), `K x(t') = ∫ φ(t' − s) w(s) ds`, so with W and D the largest |w| and |Δ|
+//!
+//! ```text
+//! |Δ(t)| ≤ W ∫ |φ(σ + τ) − φ(σ)| dσ ≤ W τ V(φ) ≤ W T V(φ),
+//! ```
+//!
+//! V(φ) the total variation of φ: its jump k_ω/J at 0 (the impulse sets α̇ at once) plus
+//! ∫|φ̇| (`DelayedNorms::command_variation`; at d = 0 from the closed form, where
+//! `φ̇ = (2k_a − k_ω²/J) ġ − (2k_a k_ω/J) g`). So `D ≤ T V W` and `W ≤ U + D`: where
+//! `c = T V(φ) < 1`,
+//!
+//! ```text
+//! W ≤ U/(1 − c),
+//! ```
+//!
+//! and the sampled loop's attitude and rate stay within ℓ0 W and ℓ1 W, ℓ0 = ∫|g_d| and
+//! ℓ1 = ∫|ġ_d| (at d = 0 sec. 1.5's closed forms). Every sup is finite on a finite horizon
+//! (a linear loop with bounded inputs) and each inequality there involves the inputs up to
+//! that horizon alone, so the bound holds on every horizon and for all time. It is a
+//! small-gain bound: sound wherever `T V < 1`, tending to the continuous bound as T → 0, and
+//! conservative by about the factor itself (it counts the defect at its worst at every
+//! instant). Past `T V = 1` it gives nothing; the loop may well be stable there. The tests fly
+//! the sampled loop exactly (piecewise quadratic between the command's switches) under
+//! bang-bang disturbances and held errors, and hold it within the bound where the continuous
+//! bound is passed.
+
+use super::AxisLoop;
+
+/// Steps of the trapezoid over the settling horizon for the undelayed ∫|φ̇|.
+const VARIATION_STEPS: usize = 400_000;
+
+/// The sampled loop's figures for one axis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HeldNorms {
+    /// ℓ0 = ∫|g_d|, rad/(N·m): the delayed continuous loop's attitude bound per unit torque.
+    pub attitude_l1: f64,
+    /// ℓ1 = ∫|ġ_d|, rad/s/(N·m): its rate bound per unit torque.
+    pub rate_l1: f64,
+    /// ∫g_d², rad²/(N·m)²/s: the delayed continuous loop's H₂ norm squared.
+    pub h2_squared: f64,
+    /// V(φ), 1/s: the total variation of the command's impulse response.
+    pub command_variation: f64,
+    /// `1/(1 − T V)`: what the hold multiplies the continuous bounds by.
+    pub amplification: f64,
+}
+
+impl AxisLoop {
+    /// ∫₀^∞ |φ̇| for the undelayed loop (module docs), by the trapezoid on the closed-form
+    /// impulse response over the settling horizon.
+    fn undelayed_command_variation(&self) -> f64 {
+        let (j, ka, kw) = (self.inertia, self.k_a, self.k_w);
+        let rate = |t: f64| {
+            let (g, dg) = self.impulse_response(t);
+            ((2.0 * ka - kw * kw / j) * dg - 2.0 * ka * kw / j * g).abs()
+        };
+        let h = self.settling_horizon() / VARIATION_STEPS as f64;
+        let inner: f64 = (1..VARIATION_STEPS).map(|k| rate(k as f64 * h)).sum();
+        h * (0.5 * (rate(0.0) + rate(VARIATION_STEPS as f64 * h)) + inner)
+    }
+
+    /// The sampled loop's norms at control period `period` (s, ≥ 0) and command delay `delay`
+    /// (s, ≥ 0); None when the delay destabilises the loop or when `T V ≥ 1` (the module's
+    /// argument then bounds nothing).
+    pub fn held_norms(&self, period: f64, delay: f64) -> Option<HeldNorms> {
+        if period.is_nan() || period < 0.0 {
+            return None;
+        }
+        let (l0, l1, h2_squared, variation) = if delay == 0.0 {
+            (
+                self.attitude_bound(1.0),
+                self.rate_bound(1.0),
+                self.h2_squared(),
+                self.undelayed_command_variation(),
+            )
+        } else {
+            let n = self.delayed_norms(delay)?;
+            (n.l1, n.rate_l1, n.h2_squared, n.command_variation)
+        };
+        let v = self.k_w / self.inertia + variation;
+        let margin = 1.0 - period * v;
+        (margin > 0.0).then(|| HeldNorms {
+            attitude_l1: l0,
+            rate_l1: l1,
+            h2_squared,
+            command_variation: v,
+            amplification: 1.0 / margin,
+        })
+    }
+
+    /// Bound on |α| (rad) of the sampled loop for |u| ≤ `m_max` (N·m); None as
+    /// [`Self::held_norms`].
+    pub fn held_attitude_bound(&self, m_max: f64, period: f64, delay: f64) -> Option<f64> {
+        let n = self.held_norms(period, delay)?;
+        Some(n.attitude_l1 * n.amplification * m_max)
+    }
+
+    /// Bound on |α̇| (rad/s) of the sampled loop for |u| ≤ `m_max` (N·m); None as
+    /// [`Self::held_norms`].
+    pub fn held_rate_bound(&self, m_max: f64, period: f64, delay: f64) -> Option<f64> {
+        let n = self.held_norms(period, delay)?;
+        Some(n.rate_l1 * n.amplification * m_max)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The sampled loop flown exactly: between the command's switches the acceleration is
+    /// constant, so α is quadratic and each piece is closed form. `u` is a torque constant on
+    /// each piece of length `du` (its own grid); the law samples at kT and its command acts
+    /// from kT + d. Returns the largest |α| and |α̇| seen at the pieces' ends and at the
+    /// interior extremum of α on each.
+    fn fly(
+        a: &AxisLoop,
+        period: f64,
+        delay: f64,
+        du: f64,
+        u: &dyn Fn(usize) -> f64,
+        t_end: f64,
+    ) -> (f64, f64) {
+        let (j, ka, kw) = (a.inertia, a.k_a, a.k_w);
+        let (mut alpha, mut rate) = (0.0_f64, 0.0_f64);
+        let (mut peak_alpha, mut peak_rate) = (0.0_f64, 0.0_f64);
+        // Commands computed, waiting to act: (time it acts, torque).
+        let mut pending: std::collections::VecDeque<(f64, f64)> = Default::default();
+        let mut command = 0.0;
+        let mut t = 0.0;
+        let mut next_sample = 0.0;
+        let mut piece = 0usize;
+        let mut next_u = du;
+        while t < t_end {
+            if t >= next_sample - 1e-12 {
+                pending.push_back((next_sample + delay, -(kw * rate + 2.0 * ka * alpha)));
+                next_sample += period;
+            }
+            while let Some(&(at, c)) = pending.front() {
+                if at <= t + 1e-12 {
+                    command = c;
+                    pending.pop_front();
+                } else {
+                    break;
+                }
+            }
+            let next_switch = pending.front().map_or(f64::INFINITY, |p| p.0);
+            let end = next_sample.min(next_switch).min(next_u).min(t_end);
+            let h = end - t;
+            let acc = (u(piece) + command) / j;
+            // The extremum of α inside the piece, where α̇ crosses zero.
+            if acc != 0.0 {
+                let s = -rate / acc;
+                if s > 0.0 && s < h {
+                    peak_alpha = peak_alpha.max((alpha + rate * s + 0.5 * acc * s * s).abs());
+                }
+            }
+            alpha += rate * h + 0.5 * acc * h * h;
+            rate += acc * h;
+            peak_alpha = peak_alpha.max(alpha.abs());
+            peak_rate = peak_rate.max(rate.abs());
+            t = end;
+            if t >= next_u - 1e-12 {
+                piece += 1;
+                next_u += du;
+            }
+        }
+        (peak_alpha, peak_rate)
+    }
+
+    fn axes() -> [AxisLoop; 2] {
+        [
+            // Slightly under-damped and clearly under-damped.
+            AxisLoop {
+                inertia: 2.0,
+                k_a: 0.1,
+                k_w: 1.2,
+            },
+            AxisLoop {
+                inertia: 4.0,
+                k_a: 0.1,
+                k_w: 0.6,
+            },
+        ]
+    }
+
+    /// As T → 0 the factor tends to 1: the sampled bound is the continuous one to first order
+    /// in T, with the slope V(φ).
+    #[test]
+    fn a_short_hold_gives_the_continuous_bound() {
+        for a in axes() {
+            for d in [0.0, 0.3] {
+                let n = a.held_norms(1e-6, d).unwrap();
+                let slope = n.command_variation;
+                assert!(
+                    ((n.amplification - 1.0) / 1e-6 / slope - 1.0).abs() < 1e-3,
+                    "{n:?}"
+                );
+                let continuous = match d {
+                    0.0 => a.attitude_bound(1.0),
+                    _ => a.delayed_norms(d).unwrap().l1,
+                };
+                assert_eq!(n.attitude_l1, continuous);
+            }
+        }
+    }
+
+    /// The sampled loop, flown exactly, stays within the bound under the disturbances that
+    /// reach the continuous bound (bang-bang on the sign of the impulse response reversed),
+    /// a square wave near the loop's natural period, and a disturbance constant per period
+    /// with random signs; and at a long period the continuous bound is passed, so the hold's
+    /// factor is needed.
+    #[test]
+    fn the_sampled_loop_stays_within_the_held_bound() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(3);
+        let mut passed_continuous = false;
+        for a in axes() {
+            let natural = 2.0 * core::f64::consts::PI * (a.inertia / (2.0 * a.k_a)).sqrt();
+            let horizon = a.settling_horizon();
+            for (period, delay) in [(0.05, 0.0), (0.5, 0.0), (0.2, 0.3), (1.0, 0.5)] {
+                let Some(bound) = a.held_attitude_bound(1.0, period, delay) else {
+                    continue;
+                };
+                let rate_bound = a.held_rate_bound(1.0, period, delay).unwrap();
+                // Over 2 horizons: the reversed impulse response's sign, switching on a
+                // fine grid; the response at t_end is then the continuous worst case.
+                let du = period / 8.0;
+                let t_end = 2.0 * horizon;
+                let worst = |k: usize| {
+                    let s = t_end - (k as f64 + 0.5) * du;
+                    if s > 0.0 && a.impulse_response(s).0 >= 0.0 {
+                        1.0
+                    } else {
+                        -1.0
+                    }
+                };
+                let square = |k: usize| {
+                    if (((k as f64 * du) / (0.5 * natural)) as u64).is_multiple_of(2) {
+                        1.0
+                    } else {
+                        -1.0
+                    }
+                };
+                let signs: Vec<f64> = (0..(t_end / period) as usize + 2)
+                    .map(|_| if rng.random::<bool>() { 1.0 } else { -1.0 })
+                    .collect();
+                let held = |k: usize| signs[(k as f64 * du / period) as usize];
+                let mut peak = 0.0_f64;
+                for u in [&worst as &dyn Fn(usize) -> f64, &square, &held] {
+                    let (alpha, rate) = fly(&a, period, delay, du, u, t_end);
+                    assert!(
+                        alpha <= bound,
+                        "{a:?} T {period} d {delay}: {alpha} > {bound}"
+                    );
+                    assert!(
+                        rate <= rate_bound,
+                        "{a:?} T {period} d {delay}: {rate} > {rate_bound}"
+                    );
+                    peak = peak.max(alpha);
+                }
+                let continuous = match delay {
+                    0.0 => a.attitude_bound(1.0),
+                    _ => a.delayed_norms(delay).unwrap().l1,
+                };
+                passed_continuous |= peak > continuous;
+                // Not vacuous: the bound is the continuous bound times the factor, and the
+                // reversed impulse response's sign reaches the continuous bound.
+                let factor = a.held_norms(period, delay).unwrap().amplification;
+                assert!(
+                    peak >= 0.99 * continuous,
+                    "{a:?} T {period} d {delay}: {peak}"
+                );
+                assert!(
+                    bound <= 1.02 * factor * peak,
+                    "{a:?} T {period} d {delay}: {bound} against {peak}"
+                );
+            }
+        }
+        assert!(passed_continuous, "no flight passed the continuous bound");
+    }
+
+    /// V(φ) by two routes: the delayed loop's integration at a short delay, and the closed-form
+    /// impulse response of the undelayed loop; and V(φ) is at least φ's rise and fall, 2 max|φ|
+    /// (φ starts at k_ω/J after its jump and ends at zero), found on the closed form.
+    #[test]
+    fn the_commands_variation_agrees_by_two_routes() {
+        for a in axes() {
+            let undelayed = a.undelayed_command_variation();
+            let delayed = a.delayed_norms(1e-3).unwrap().command_variation;
+            assert!(
+                (delayed / undelayed - 1.0).abs() < 1e-2,
+                "{a:?}: {delayed} against {undelayed}"
+            );
+            let phi = |t: f64| {
+                let (g, dg) = a.impulse_response(t);
+                a.k_w * dg + 2.0 * a.k_a * g
+            };
+            let h = a.settling_horizon() / 100_000.0;
+            let peak = (1..100_000)
+                .map(|k| phi(k as f64 * h).abs())
+                .fold(0.0, f64::max);
+            let v = a.k_w / a.inertia + undelayed;
+            assert!(
+                v >= 2.0 * peak * (1.0 - 1e-9),
+                "{a:?}: {v} against the peak {peak}"
+            );
+        }
+    }
+
+    /// Past T V = 1 there is no bound, and a negative period is refused.
+    #[test]
+    fn a_hold_too_long_for_the_argument_has_no_bound() {
+        let a = axes()[0];
+        let b = a.held_norms(1e-3, 0.0).unwrap().command_variation;
+        assert!(a.held_norms(1.01 / b, 0.0).is_none());
+        assert!(a.held_norms(0.99 / b, 0.0).is_some());
+        assert!(a.held_norms(-1.0, 0.0).is_none());
+    }
+}
