@@ -36,6 +36,12 @@ fn scenario(seed: u64) -> String {
 /// convergence.
 const SETTLED: f64 = 300.0;
 
+/// The pointing bound `text`'s scenario gives, and its notes.
+fn bound_of(text: &str) -> (Option<lyra::knowledge_bound::PointingBound>, Vec<String>) {
+    let s = Scenario::from_toml(text, "kb.toml", Path::new(".")).unwrap();
+    (s.knowledge.and_then(|k| k.pointing), s.notes)
+}
+
 /// Fly `text`: each axis's largest true error after [`SETTLED`], rad, and the recording. The
 /// run gives its pointing bound.
 fn worst_error_after_settling(text: &str) -> ([f64; 3], lyra::recording::Recording) {
@@ -154,10 +160,6 @@ fn the_pointing_bound_of_a_delayed_loop_holds() {
     let delayed = |seed: u64, d: f64| {
         scenario(seed).replacen("k_w = 1.2", &format!("k_w = 1.2\ndelay_s = {d}"), 1)
     };
-    let bound_of = |text: &str| {
-        let s = Scenario::from_toml(text, "kb.toml", Path::new(".")).unwrap();
-        (s.knowledge.and_then(|k| k.pointing), s.notes)
-    };
     let bound = bound_of(&delayed(0, D)).0.expect("a pointing bound");
     let undelayed = bound_of(&scenario(0)).0.unwrap();
     assert_eq!(bound.delay_s, D);
@@ -197,10 +199,6 @@ fn the_pointing_bound_takes_the_hold() {
     let period = (0.5 * longest / 0.05).floor() * 0.05;
     let held = |seed: u64, t: f64| {
         scenario(seed).replacen("control_period = 0.05", &format!("control_period = {t}"), 1)
-    };
-    let bound_of = |text: &str| {
-        let s = Scenario::from_toml(text, "kb.toml", Path::new(".")).unwrap();
-        (s.knowledge.and_then(|k| k.pointing), s.notes)
     };
     let bound = bound_of(&held(0, period)).0.expect("a pointing bound");
     let short = bound_of(&scenario(0)).0.unwrap();
