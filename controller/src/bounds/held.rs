@@ -277,6 +277,10 @@ mod tests {
                     0.0 => a.attitude_bound(1.0),
                     _ => a.delayed_norms(delay).unwrap().l1,
                 };
+                println!(
+                    "J {} k_w {} T {period} d {delay}: flown {peak:.4}, continuous bound {continuous:.4}, sampled bound {bound:.4} (per unit torque)",
+                    a.inertia, a.k_w
+                );
                 passed_continuous |= peak > continuous;
                 // Not vacuous: the bound is the continuous bound times the factor, and the
                 // reversed impulse response's sign reaches the continuous bound.
