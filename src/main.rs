@@ -176,9 +176,19 @@ enum Command {
         /// Required rate accuracy per axis, rad/s.
         #[arg(long, allow_hyphen_values = true, required_unless_present = "keepout")]
         rate_rad_s: Option<f64>,
+        /// Design for the loop as flown: the command held over this control period, s (the
+        /// gains whose sampled-loop bounds meet the requirement).
+        #[arg(long, allow_hyphen_values = true)]
+        period_s: Option<f64>,
+        /// With --period-s: the command acts this long after its sample, s (default 0).
+        #[arg(long, allow_hyphen_values = true, requires = "period_s")]
+        delay_s: Option<f64>,
         /// A keep-out slew scenario: print the gains its planner flies with (the fastest that
         /// certify where the file sets them to "auto") and the certificate, as JSON.
-        #[arg(long, conflicts_with_all = ["inertia", "m_max", "attitude_rad", "rate_rad_s"])]
+        #[arg(
+            long,
+            conflicts_with_all = ["inertia", "m_max", "attitude_rad", "rate_rad_s", "period_s"]
+        )]
         keepout: Option<PathBuf>,
     },
 }
@@ -486,12 +496,15 @@ fn main() -> ExitCode {
             m_max,
             attitude_rad,
             rate_rad_s,
+            period_s,
+            delay_s,
             keepout: None,
         } => print_json(answers::design(
             &inertia,
             m_max.unwrap_or_default(),
             attitude_rad.unwrap_or_default(),
             rate_rad_s.unwrap_or_default(),
+            answers::HoldArgs { period_s, delay_s },
         )),
     };
     match result {

@@ -11,11 +11,13 @@
 
 mod delayed;
 mod held;
+mod held_design;
 mod knowledge;
 
 use crate::three_axis::ThreeAxisLaw;
 pub use delayed::DelayedNorms;
 pub use held::HeldNorms;
+pub use held_design::{held_design, HeldDesign, HeldDesignError};
 pub use knowledge::AxisKnowledge;
 use thiserror::Error;
 
@@ -179,10 +181,21 @@ pub struct Design {
 }
 
 /// Why no design was returned.
-#[derive(Debug, Error, PartialEq)]
+#[derive(Clone, Debug, Error, PartialEq)]
 pub enum DesignError {
     #[error("{field} = {value} must be finite and positive")]
     NotPositive { field: &'static str, value: f64 },
+}
+
+/// The first of `values` that is not finite and positive, as the error naming it.
+fn check_positive(values: &[(&'static str, f64)]) -> Result<(), DesignError> {
+    match values
+        .iter()
+        .find(|(_, value)| !(value.is_finite() && *value > 0.0))
+    {
+        Some(&(field, value)) => Err(DesignError::NotPositive { field, value }),
+        None => Ok(()),
+    }
 }
 
 /// The smallest gains meeting `|δα_i| ≤ attitude_rad` and `|δω_i| ≤ rate_rad_s` on every axis
@@ -199,18 +212,14 @@ pub fn design(
     attitude_rad: f64,
     rate_rad_s: f64,
 ) -> Result<Design, DesignError> {
-    for (field, value) in [
+    check_positive(&[
         ("inertia[0]", inertia[0]),
         ("inertia[1]", inertia[1]),
         ("inertia[2]", inertia[2]),
         ("m_max", m_max),
         ("attitude_rad", attitude_rad),
         ("rate_rad_s", rate_rad_s),
-    ] {
-        if !(value.is_finite() && value > 0.0) {
-            return Err(DesignError::NotPositive { field, value });
-        }
-    }
+    ])?;
     let k_a = m_max / (2.0 * attitude_rad);
     let j_max = inertia.iter().cloned().fold(0.0, f64::max);
     let k_w_critical = (8.0 * k_a * j_max).sqrt();

@@ -241,6 +241,7 @@ def test_two_threads_simulate_at_once():
         (lambda: lyra.bounds([2.0, 3.0, 4.0], law="mrp", k=0.05, p=0.5, m_max=1e-4), ["bounds", "--inertia", "2,3,4", "--law", "mrp", "--k", "0.05", "--p", "0.5", "--m-max", "1e-4"]),
         (lambda: lyra.bounds([2.0, 3.0, 4.0], k_a=0.1, k_w=1.2, m_max=1e-3, knowledge_deg=0.01, period_s=0.2, delay_s=0.1), ["bounds", "--inertia", "2,3,4", "--k-a", "0.1", "--k-w", "1.2", "--m-max", "1e-3", "--knowledge-deg", "0.01", "--period-s", "0.2", "--delay-s", "0.1"]),
         (lambda: lyra.design([2.0, 3.0, 4.0], m_max=1e-3, attitude_rad=1e-3, rate_rad_s=1e-3), ["design", "--inertia", "2,3,4", "--m-max", "1e-3", "--attitude-rad", "1e-3", "--rate-rad-s", "1e-3"]),
+        (lambda: lyra.design([2.0, 3.0, 4.0], m_max=1e-4, attitude_rad=1e-3, rate_rad_s=2e-4, period_s=0.2, delay_s=0.1), ["design", "--inertia", "2,3,4", "--m-max", "1e-4", "--attitude-rad", "1e-3", "--rate-rad-s", "2e-4", "--period-s", "0.2", "--delay-s", "0.1"]),
         (lambda: lyra.desat_solve(f=1.0, g=0.5, h=-0.3, theta_max_deg=20.0), ["desat", "solve", "--f", "1", "--g", "0.5", "--h", "-0.3", "--theta-max-deg", "20"]),
     ],
 )
@@ -256,6 +257,8 @@ def test_a_bad_argument_names_itself():
         lyra.bounds([1.0, 1.0, 1.0], law="pid", k_a=1.0, k_w=1.0, m_max=1e-3)
     with pytest.raises(lyra.ArgumentError, match=r"period_s = 5 s is not below .* the longest control period"):
         lyra.bounds([2.0, 3.0, 4.0], k_a=0.1, k_w=1.2, m_max=1e-3, period_s=5.0)
+    with pytest.raises(lyra.ArgumentError, match=r"period_s = 0.4 s is too long .* a period under"):
+        lyra.design([2.0, 3.0, 4.0], m_max=1e-3, attitude_rad=1e-3, rate_rad_s=1e-3, period_s=0.4)
 
 
 CAMPAIGN = SCENARIOS / "campaigns" / "fmu_loop_mc.toml"

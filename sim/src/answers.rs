@@ -100,6 +100,12 @@ pub enum ArgError {
         /// The delay, s.
         delay: f64,
     },
+    /// The continuous design refused its arguments.
+    #[error(transparent)]
+    Design(#[from] bounds::DesignError),
+    /// No gains certify the sampled loop at this period and delay.
+    #[error(transparent)]
+    HeldDesign(#[from] bounds::HeldDesignError),
     /// A value outside what the tool can answer, in the library's words.
     #[error("{0}")]
     Domain(String),
@@ -127,10 +133,12 @@ impl ArgError {
                 option(not)
             ),
             ArgError::MissingGain { law, gain } => format!("the {law} law needs {}", option(gain)),
-            ArgError::HoldTooLong { .. } | ArgError::UnstableDelay { .. } => self
-                .to_string()
-                .replace("period_s", &option("period_s"))
-                .replace("delay_s", &option("delay_s")),
+            ArgError::HoldTooLong { .. }
+            | ArgError::UnstableDelay { .. }
+            | ArgError::Design(_)
+            | ArgError::HeldDesign(_) => ["period_s", "delay_s", "attitude_rad", "rate_rad_s"]
+                .iter()
+                .fold(self.to_string(), |m, arg| m.replace(arg, &option(arg))),
             ArgError::Domain(m) => m.clone(),
         }
     }
@@ -299,15 +307,7 @@ pub fn bounds(
     }
     if let Some(period) = hold.period_s {
         let period = check_positive("period_s", period)?;
-        let delay = match hold.delay_s {
-            None => 0.0,
-            Some(d) if d.is_finite() && d >= 0.0 => d,
-            Some(value) => {
-                return Err(ArgError::Domain(format!(
-                    "delay_s = {value} must be finite and zero or more"
-                )))
-            }
-        };
+        let delay = check_delay(hold.delay_s)?;
         let axes: Vec<AxisLoop> = j
             .iter()
             .map(|&inertia| AxisLoop { inertia, k_a, k_w })
@@ -354,23 +354,59 @@ pub fn bounds(
 }
 
 /// The smallest gains that keep the attitude within `attitude_rad` and the rate within
-/// `rate_rad_s` per axis under a disturbance bounded by `m_max`.
+/// `rate_rad_s` per axis under a disturbance bounded by `m_max`: `k_a`, `k_q`, `k_w` and the
+/// continuous loop's bounds at them (`attitude_rad`, `rate_rad_s`). With `hold.period_s` (and
+/// `delay_s`) the gains are those whose sampled-loop bounds meet the requirement
+/// (`lyra_controller::bounds::held_design`), which the answer adds as `held_attitude_rad`,
+/// `held_rate_rad_s` and `hold_factor`; a period or delay at which no gains certify is
+/// refused naming the limit.
 pub fn design(
     inertia: &[f64],
     m_max: f64,
     attitude_rad: f64,
     rate_rad_s: f64,
+    hold: HoldArgs,
 ) -> Result<serde_json::Value, ArgError> {
     let j = check_inertia(inertia)?;
-    let d = bounds::design(j, m_max, attitude_rad, rate_rad_s)
-        .map_err(|e| ArgError::Domain(e.to_string()))?;
+    let m_max = check_positive("m_max", m_max)?;
+    let attitude_rad = check_positive("attitude_rad", attitude_rad)?;
+    let rate_rad_s = check_positive("rate_rad_s", rate_rad_s)?;
+    let Some(period) = hold.period_s else {
+        let d = bounds::design(j, m_max, attitude_rad, rate_rad_s)?;
+        return Ok(serde_json::json!({
+            "k_a": d.k_a,
+            "k_q": d.k_q,
+            "k_w": d.k_w,
+            "attitude_rad": d.bounds.attitude_rad,
+            "rate_rad_s": d.bounds.rate_rad_s,
+        }));
+    };
+    let period = check_positive("period_s", period)?;
+    let delay = check_delay(hold.delay_s)?;
+    let d = bounds::held_design(j, m_max, attitude_rad, rate_rad_s, period, delay)?;
     Ok(serde_json::json!({
         "k_a": d.k_a,
         "k_q": d.k_q,
         "k_w": d.k_w,
-        "attitude_rad": d.bounds.attitude_rad,
-        "rate_rad_s": d.bounds.rate_rad_s,
+        "attitude_rad": d.continuous.attitude_rad,
+        "rate_rad_s": d.continuous.rate_rad_s,
+        "period_s": period,
+        "delay_s": delay,
+        "held_attitude_rad": d.held.attitude_rad,
+        "held_rate_rad_s": d.held.rate_rad_s,
+        "hold_factor": d.hold_factor,
     }))
+}
+
+/// A command delay: 0 when not given, else finite and zero or more.
+fn check_delay(delay_s: Option<f64>) -> Result<f64, ArgError> {
+    match delay_s {
+        None => Ok(0.0),
+        Some(d) if d.is_finite() && d >= 0.0 => Ok(d),
+        Some(value) => Err(ArgError::Domain(format!(
+            "delay_s = {value} must be finite and zero or more"
+        ))),
+    }
 }
 
 /// Both solutions of (4.9), minimising f sin(φ+ψ) + θ(g sin φ − h sin ψ) over |θ| ≤ θ_max:

@@ -298,6 +298,69 @@ fn bounds_command_gives_the_sampled_loop_and_refuses_a_period_too_long() {
     );
 }
 
+/// `design --period-s` gives gains that `bounds --period-s` certifies for the sampled loop, where
+/// the continuous design's gains leave it uncertified; a period too long for any gains is
+/// refused (exit 2) naming the longest.
+#[test]
+fn design_command_certifies_the_sampled_loop() {
+    let requirement = [
+        "--inertia",
+        "2,3,4",
+        "--m-max",
+        "1e-4",
+        "--attitude-rad",
+        "1e-3",
+        "--rate-rad-s",
+        "2e-4",
+    ];
+    let held_attitude = |k_a: f64, k_w: f64| -> Vec<f64> {
+        let b = json(
+            &lyra()
+                .args(["bounds", "--inertia", "2,3,4", "--m-max", "1e-4"])
+                .args(["--k-a", &k_a.to_string(), "--k-w", &k_w.to_string()])
+                .args(["--period-s", "0.2", "--delay-s", "0.1"])
+                .output()
+                .unwrap(),
+        );
+        (0..3)
+            .map(|i| b["held_attitude_rad"][i].as_f64().unwrap_or(f64::INFINITY))
+            .collect()
+    };
+    let gains = |d: &serde_json::Value| (d["k_a"].as_f64().unwrap(), d["k_w"].as_f64().unwrap());
+    let held = json(
+        &lyra()
+            .arg("design")
+            .args(requirement)
+            .args(["--period-s", "0.2", "--delay-s", "0.1"])
+            .output()
+            .unwrap(),
+    );
+    let (k_a, k_w) = gains(&held);
+    assert!(held_attitude(k_a, k_w).iter().all(|&a| a <= 1e-3), "{held}");
+    let continuous = json(&lyra().arg("design").args(requirement).output().unwrap());
+    let (k_a0, k_w0) = gains(&continuous);
+    assert!(k_a > k_a0, "{held} against {continuous}");
+    assert!(held_attitude(k_a0, k_w0).iter().any(|&a| a > 1e-3));
+    let out = lyra()
+        .args(["design", "--inertia", "2,3,4", "--m-max", "1e-3"])
+        .args([
+            "--attitude-rad",
+            "1e-3",
+            "--rate-rad-s",
+            "1e-3",
+            "--period-s",
+            "0.4",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--period-s = 0.4 s is too long") && err.contains("a period under"),
+        "{err}"
+    );
+}
+
 #[test]
 fn design_command_gains_meet_the_requirement() {
     let d = json(
@@ -397,7 +460,7 @@ fn bad_cli_numbers_exit_with_code_2_and_name_the_argument() {
                 "--rate-rad-s",
                 "1e-3",
             ],
-            "attitude_rad = 0",
+            "--attitude-rad = 0",
         ),
     ];
     for (args, needle) in cases {

@@ -119,7 +119,7 @@ impl AxisLoop {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
 
     /// The sampled loop flown exactly: between the command's switches the acceleration is
@@ -127,7 +127,7 @@ mod tests {
     /// each piece of length `du` (its own grid); the law samples at kT and its command acts
     /// from kT + d. Returns the largest |α| and |α̇| seen at the pieces' ends and at the
     /// interior extremum of α on each.
-    fn fly(
+    pub(in crate::bounds) fn fly(
         a: &AxisLoop,
         period: f64,
         delay: f64,
@@ -182,6 +182,48 @@ mod tests {
         (peak_alpha, peak_rate)
     }
 
+    /// The largest |α| and |α̇| of the sampled loop flown ([`fly`]) under three unit torques
+    /// over two settling horizons: the reversed impulse response's sign (switching on a grid
+    /// of T/8; the response at the end is then the continuous worst case), a square wave at
+    /// the loop's natural period, and a random sign held over each control period.
+    pub(in crate::bounds) fn flown_peaks(
+        a: &AxisLoop,
+        period: f64,
+        delay: f64,
+        rng: &mut impl rand::Rng,
+    ) -> (f64, f64) {
+        use rand::RngExt;
+        let natural = 2.0 * core::f64::consts::PI * (a.inertia / (2.0 * a.k_a)).sqrt();
+        let du = period / 8.0;
+        let t_end = 2.0 * a.settling_horizon();
+        let worst = |k: usize| {
+            let s = t_end - (k as f64 + 0.5) * du;
+            if s > 0.0 && a.impulse_response(s).0 >= 0.0 {
+                1.0
+            } else {
+                -1.0
+            }
+        };
+        let square = |k: usize| {
+            if (((k as f64 * du) / (0.5 * natural)) as u64).is_multiple_of(2) {
+                1.0
+            } else {
+                -1.0
+            }
+        };
+        let signs: Vec<f64> = (0..(t_end / period) as usize + 2)
+            .map(|_| if rng.random::<bool>() { 1.0 } else { -1.0 })
+            .collect();
+        let held = |k: usize| signs[(k as f64 * du / period) as usize];
+        let (mut alpha, mut rate) = (0.0_f64, 0.0_f64);
+        for u in [&worst as &dyn Fn(usize) -> f64, &square, &held] {
+            let (a_peak, r_peak) = fly(a, period, delay, du, u, t_end);
+            alpha = alpha.max(a_peak);
+            rate = rate.max(r_peak);
+        }
+        (alpha, rate)
+    }
+
     fn axes() -> [AxisLoop; 2] {
         [
             // Slightly under-damped and clearly under-damped.
@@ -226,53 +268,24 @@ mod tests {
     /// factor is needed.
     #[test]
     fn the_sampled_loop_stays_within_the_held_bound() {
-        use rand::{RngExt, SeedableRng};
+        use rand::SeedableRng;
         let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(3);
         let mut passed_continuous = false;
         for a in axes() {
-            let natural = 2.0 * core::f64::consts::PI * (a.inertia / (2.0 * a.k_a)).sqrt();
-            let horizon = a.settling_horizon();
             for (period, delay) in [(0.05, 0.0), (0.5, 0.0), (0.2, 0.3), (1.0, 0.5)] {
                 let Some(bound) = a.held_attitude_bound(1.0, period, delay) else {
                     continue;
                 };
                 let rate_bound = a.held_rate_bound(1.0, period, delay).unwrap();
-                // Over 2 horizons: the reversed impulse response's sign, switching on a
-                // fine grid; the response at t_end is then the continuous worst case.
-                let du = period / 8.0;
-                let t_end = 2.0 * horizon;
-                let worst = |k: usize| {
-                    let s = t_end - (k as f64 + 0.5) * du;
-                    if s > 0.0 && a.impulse_response(s).0 >= 0.0 {
-                        1.0
-                    } else {
-                        -1.0
-                    }
-                };
-                let square = |k: usize| {
-                    if (((k as f64 * du) / (0.5 * natural)) as u64).is_multiple_of(2) {
-                        1.0
-                    } else {
-                        -1.0
-                    }
-                };
-                let signs: Vec<f64> = (0..(t_end / period) as usize + 2)
-                    .map(|_| if rng.random::<bool>() { 1.0 } else { -1.0 })
-                    .collect();
-                let held = |k: usize| signs[(k as f64 * du / period) as usize];
-                let mut peak = 0.0_f64;
-                for u in [&worst as &dyn Fn(usize) -> f64, &square, &held] {
-                    let (alpha, rate) = fly(&a, period, delay, du, u, t_end);
-                    assert!(
-                        alpha <= bound,
-                        "{a:?} T {period} d {delay}: {alpha} > {bound}"
-                    );
-                    assert!(
-                        rate <= rate_bound,
-                        "{a:?} T {period} d {delay}: {rate} > {rate_bound}"
-                    );
-                    peak = peak.max(alpha);
-                }
+                let (peak, rate) = flown_peaks(&a, period, delay, &mut rng);
+                assert!(
+                    peak <= bound,
+                    "{a:?} T {period} d {delay}: {peak} > {bound}"
+                );
+                assert!(
+                    rate <= rate_bound,
+                    "{a:?} T {period} d {delay}: {rate} > {rate_bound}"
+                );
                 let continuous = match delay {
                     0.0 => a.attitude_bound(1.0),
                     _ => a.delayed_norms(delay).unwrap().l1,

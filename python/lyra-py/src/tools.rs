@@ -73,19 +73,29 @@ pub fn bounds<'py>(
 }
 
 /// The smallest gains (`k_a`, `k_q`, `k_w`) that keep each axis within `attitude_rad` and
-/// `rate_rad_s` under a disturbance bounded by `m_max` N·m, with the bounds they reach.
+/// `rate_rad_s` under a disturbance bounded by `m_max` N·m, with the bounds they reach. With
+/// `period_s` (and `delay_s`) the gains certify the sampled loop, the command held over each
+/// control period: `held_attitude_rad`, `held_rate_rad_s` and `hold_factor` are its bounds.
 #[pyfunction]
-#[pyo3(signature = (inertia, *, m_max, attitude_rad, rate_rad_s))]
+#[pyo3(signature = (inertia, *, m_max, attitude_rad, rate_rad_s, period_s = None, delay_s = None))]
 pub fn design<'py>(
     py: Python<'py>,
     inertia: Vec<f64>,
     m_max: f64,
     attitude_rad: f64,
     rate_rad_s: f64,
+    period_s: Option<f64>,
+    delay_s: Option<f64>,
 ) -> PyResult<Bound<'py, PyAny>> {
     answer(
         py,
-        answers::design(&inertia, m_max, attitude_rad, rate_rad_s),
+        answers::design(
+            &inertia,
+            m_max,
+            attitude_rad,
+            rate_rad_s,
+            answers::HoldArgs { period_s, delay_s },
+        ),
     )
 }
 

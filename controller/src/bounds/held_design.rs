@@ -1,0 +1,512 @@
+//! The inverse problem of sec. 1.5–1.6 for the loop as flown: the smallest gains whose
+//! sampled-loop bounds (the held module) meet an accuracy requirement when the command is held
+//! over a control period T and acts a delay d after its sample.
+//!
+//! [`super::design`] solves it for the continuous loop, whose bounds the sampled loop can pass:
+//! its gains put the attitude bound exactly on the requirement, and the hold's defect adds to
+//! the error (held module). Here every candidate is judged by the held bounds,
+//! `ℓ0 M/(1 − T V(φ))` and `ℓ1 M/(1 − T V(φ))` on every axis, which grow with the gains through
+//! V(φ) while ℓ0 falls as 1/(2k_a): raising the gains first buys accuracy, then loses it to the
+//! hold. The family searched is the continuous design's: k_a from `M/(2δα)` up (no loop meets
+//! the requirement below it, since ℓ0 ≥ |∫g_d| = 1/(2k_a) and the factor is at least 1), and
+//! for each k_a the rate gains from `√(8 k_a J_max)` up (no axis oscillates without the delay).
+//!
+//! - k_a is the first point of a geometric scan of ratio [`SCAN_RATIO`] at which some k_ω of
+//!   its own scan meets both requirements, then bisected against the scan point below it to
+//!   [`TOLERANCE`] relative: a crossing of feasibility, which is the least k_a unless
+//!   feasibility comes and goes within one scan ratio.
+//! - k_ω is the least on its scan at that k_a, bisected likewise.
+//! - A scan ends at its first point where the hold's factor does not exist (`T V ≥ 1` on some
+//!   axis; for k_a, at its first rate gain), since V grows with the gains (its jump k_ω/J
+//!   alone reaches 1/T); or where the attitude bound fails and has grown since the last
+//!   point: raising the gains further only adds to the hold's factor. When nothing on the
+//!   scans certifies, the refusal names the period and the delay, and the best bounds found.
+//!
+//! The returned gains carry the held bounds they reach, evaluated at them: the certificate is
+//! those numbers, whatever the search's minimality.
+
+use super::{bounds, AxisLoop, Bounds, DesignError, HeldNorms};
+
+/// Ratio between successive gains of a scan.
+pub const SCAN_RATIO: f64 = 1.1;
+
+/// Relative width to which a scan's crossing is bisected.
+pub const TOLERANCE: f64 = 1e-4;
+
+/// Scan points at most per gain (a factor 1.1^200 ≈ 2e8 above the first).
+const MAX_SCAN: usize = 200;
+
+/// Gains found by [`held_design`], with the sampled loop's bounds at them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HeldDesign {
+    /// DCM attitude gain, N·m.
+    pub k_a: f64,
+    /// The equivalent quaternion gain `k_q = 4 k_a`, N·m.
+    pub k_q: f64,
+    /// Rate gain, N·m·s.
+    pub k_w: f64,
+    /// The continuous loop's bounds at these gains.
+    pub continuous: Bounds,
+    /// The sampled loop's bounds at these gains (held module), which meet the requirement.
+    pub held: Bounds,
+    /// Each axis's hold factor `1/(1 − T V(φ))`.
+    pub hold_factor: [f64; 3],
+}
+
+/// What the search judges a pair of gains by: the sampled loop's worst attitude and rate
+/// bounds over the axes, or None where the hold's factor does not exist on some axis.
+#[derive(Clone, Copy, Debug)]
+struct Worst {
+    attitude: f64,
+    rate: f64,
+    norms: [HeldNorms; 3],
+}
+
+/// What a rate-gain scan that met nothing saw: its first point's attitude bound (None: the
+/// hold's factor does not exist there) and the (attitude, rate) bounds nearest the requirement.
+#[derive(Clone, Copy, Debug)]
+struct Unmet {
+    first: Option<f64>,
+    best: Option<(f64, f64)>,
+}
+
+/// The problem: inertias, disturbance bound, requirements, period and delay.
+struct Problem {
+    inertia: [f64; 3],
+    m_max: f64,
+    attitude: f64,
+    rate: f64,
+    period: f64,
+    delay: f64,
+}
+
+impl Problem {
+    fn worst(&self, k_a: f64, k_w: f64) -> Option<Worst> {
+        let axis = |i: usize| {
+            AxisLoop {
+                inertia: self.inertia[i],
+                k_a,
+                k_w,
+            }
+            .held_norms(self.period, self.delay)
+        };
+        let norms = [axis(0)?, axis(1)?, axis(2)?];
+        let worst = |per_torque: fn(&HeldNorms) -> f64| {
+            norms
+                .iter()
+                .map(|n| per_torque(n) * n.amplification * self.m_max)
+                .fold(0.0, f64::max)
+        };
+        Some(Worst {
+            attitude: worst(|n| n.attitude_l1),
+            rate: worst(|n| n.rate_l1),
+            norms,
+        })
+    }
+
+    fn meets(&self, w: &Worst) -> bool {
+        w.attitude <= self.attitude && w.rate <= self.rate
+    }
+
+    /// How far (attitude, rate) bounds are from the requirement: their larger ratio to it (1
+    /// or less meets it).
+    fn shortfall(&self, (attitude, rate): (f64, f64)) -> f64 {
+        (attitude / self.attitude).max(rate / self.rate)
+    }
+
+    /// `seen` if it is nearer the requirement than `best`.
+    fn nearer(&self, best: Option<(f64, f64)>, seen: (f64, f64)) -> Option<(f64, f64)> {
+        match best {
+            Some(b) if self.shortfall(b) <= self.shortfall(seen) => Some(b),
+            _ => Some(seen),
+        }
+    }
+
+    /// The least rate gain ≥ `√(8 k_a J_max)` on its scan (bisected) that meets both
+    /// requirements at `k_a`, with its figures; else what the scan saw.
+    fn rate_gain(&self, k_a: f64) -> Result<(f64, Worst), Unmet> {
+        let j_max = self.inertia.iter().cloned().fold(0.0, f64::max);
+        let mut unmet = Unmet {
+            first: None,
+            best: None,
+        };
+        let mut below: Option<(f64, Worst)> = None;
+        let mut k_w = (8.0 * k_a * j_max).sqrt();
+        for _ in 0..MAX_SCAN {
+            let Some(w) = self.worst(k_a, k_w) else {
+                break;
+            };
+            if self.meets(&w) {
+                return Ok(match below {
+                    None => (k_w, w),
+                    Some((lo, _)) => self.bisect(lo, (k_w, w), |k| self.worst(k_a, k)),
+                });
+            }
+            if below.is_some_and(|(_, b)| w.attitude > self.attitude && w.attitude >= b.attitude) {
+                // The attitude bound fails and grows with k_ω: past here it only grows.
+                break;
+            }
+            unmet.first.get_or_insert(w.attitude);
+            unmet.best = self.nearer(unmet.best, (w.attitude, w.rate));
+            below = Some((k_w, w));
+            k_w *= SCAN_RATIO;
+        }
+        Err(unmet)
+    }
+
+    /// Bisect between `lo` (fails) and `hi` (meets, with its figures) to [`TOLERANCE`]; the
+    /// upper end, which meets, is returned.
+    fn bisect(
+        &self,
+        mut lo: f64,
+        mut hi: (f64, Worst),
+        at: impl Fn(f64) -> Option<Worst>,
+    ) -> (f64, Worst) {
+        while hi.0 - lo > TOLERANCE * hi.0 {
+            let mid = 0.5 * (lo + hi.0);
+            match at(mid) {
+                Some(w) if self.meets(&w) => hi = (mid, w),
+                _ => lo = mid,
+            }
+        }
+        hi
+    }
+}
+
+/// Why no held design was returned.
+#[derive(Clone, Debug, thiserror::Error, PartialEq)]
+pub enum HeldDesignError {
+    /// An argument is out of its domain.
+    #[error(transparent)]
+    Argument(#[from] DesignError),
+    /// The delay is negative or not finite.
+    #[error("delay_s = {0} must be finite and zero or more")]
+    Delay(f64),
+    /// The delay destabilises the loop at the least gains that could meet the requirement.
+    #[error(
+        "delay_s = {delay_s} s destabilises the loop at the least gains that could meet \
+         |attitude| <= {attitude_rad} rad (k_a = M_max/(2 attitude_rad) = {k_a} N.m, \
+         k_w = {k_w} N.m.s); a shorter delay or a looser requirement certifies"
+    )]
+    UnstableDelay {
+        delay_s: f64,
+        attitude_rad: f64,
+        k_a: f64,
+        k_w: f64,
+    },
+    /// The period is too long for the hold's bound at the least gains that could meet the
+    /// requirement.
+    #[error(
+        "period_s = {period_s} s is too long to certify |attitude| <= {attitude_rad} rad: at the \
+         least gains that could meet it (k_a = M_max/(2 attitude_rad) = {k_a} N.m, k_w = {k_w} \
+         N.m.s) the hold's bound needs T V < 1, a period under {longest_period_s} s, and larger \
+         gains need a shorter one"
+    )]
+    HoldTooLong {
+        period_s: f64,
+        attitude_rad: f64,
+        k_a: f64,
+        k_w: f64,
+        longest_period_s: f64,
+    },
+    /// No gains of the family certify at this period and delay.
+    #[error(
+        "no gains certify |attitude| <= {attitude_rad} rad and |rate| <= {rate_rad_s} rad/s \
+         with the command held over period_s = {period_s} s (delay_s = {delay_s} s): the hold's \
+         factor 1/(1 - T V) grows with the gains, and the best sampled-loop bounds found are \
+         {best_attitude_rad} rad and {best_rate_rad_s} rad/s; a shorter period, a shorter delay \
+         or a looser requirement certifies"
+    )]
+    HoldLimits {
+        attitude_rad: f64,
+        rate_rad_s: f64,
+        period_s: f64,
+        delay_s: f64,
+        best_attitude_rad: f64,
+        best_rate_rad_s: f64,
+    },
+}
+
+/// The smallest gains (module docs) whose sampled-loop bounds meet `|δα_i| ≤ attitude_rad`
+/// and `|δω_i| ≤ rate_rad_s` on every axis under `|M_dist| ≤ m_max`, with the command held over
+/// `period` (s, > 0) and acting `delay` (s, ≥ 0) after its sample.
+pub fn held_design(
+    inertia: [f64; 3],
+    m_max: f64,
+    attitude_rad: f64,
+    rate_rad_s: f64,
+    period: f64,
+    delay: f64,
+) -> Result<HeldDesign, HeldDesignError> {
+    super::check_positive(&[
+        ("inertia[0]", inertia[0]),
+        ("inertia[1]", inertia[1]),
+        ("inertia[2]", inertia[2]),
+        ("m_max", m_max),
+        ("attitude_rad", attitude_rad),
+        ("rate_rad_s", rate_rad_s),
+        ("period_s", period),
+    ])?;
+    if !(delay.is_finite() && delay >= 0.0) {
+        return Err(HeldDesignError::Delay(delay));
+    }
+    let problem = Problem {
+        inertia,
+        m_max,
+        attitude: attitude_rad,
+        rate: rate_rad_s,
+        period,
+        delay,
+    };
+    let first = m_max / (2.0 * attitude_rad);
+    // The scans' first point: its V (at T = 0, where the factor always exists) tells the
+    // longest period any gains of the family can be certified at.
+    let j_max = inertia.iter().cloned().fold(0.0, f64::max);
+    let first_k_w = (8.0 * first * j_max).sqrt();
+    let mut variation: f64 = 0.0;
+    for inertia in inertia {
+        let axis = AxisLoop {
+            inertia,
+            k_a: first,
+            k_w: first_k_w,
+        };
+        match axis.held_norms(0.0, delay) {
+            Some(n) => variation = variation.max(n.command_variation),
+            None => {
+                return Err(HeldDesignError::UnstableDelay {
+                    delay_s: delay,
+                    attitude_rad,
+                    k_a: first,
+                    k_w: first_k_w,
+                })
+            }
+        }
+    }
+    if period * variation >= 1.0 {
+        return Err(HeldDesignError::HoldTooLong {
+            period_s: period,
+            attitude_rad,
+            k_a: first,
+            k_w: first_k_w,
+            longest_period_s: 1.0 / variation,
+        });
+    }
+    let mut best: Option<(f64, f64)> = None;
+    let mut previous: Option<f64> = None;
+    let mut below = None;
+    let mut k_a = first;
+    for _ in 0..MAX_SCAN {
+        match problem.rate_gain(k_a) {
+            Ok(found) => {
+                let (k_a, (k_w, w)) = match below {
+                    None => (k_a, found),
+                    Some(lo) => {
+                        // Bisect k_a on "some k_ω meets", carrying the k_ω found.
+                        let (mut lo, mut hi) = (lo, (k_a, found));
+                        while hi.0 - lo > TOLERANCE * hi.0 {
+                            let mid = 0.5 * (lo + hi.0);
+                            match problem.rate_gain(mid) {
+                                Ok(f) => hi = (mid, f),
+                                Err(_) => lo = mid,
+                            }
+                        }
+                        hi
+                    }
+                };
+                return Ok(HeldDesign {
+                    k_a,
+                    k_q: 4.0 * k_a,
+                    k_w,
+                    continuous: bounds(inertia, k_a, k_w, m_max),
+                    held: Bounds {
+                        attitude_rad: w.norms.map(|n| n.attitude_l1 * n.amplification * m_max),
+                        rate_rad_s: w.norms.map(|n| n.rate_l1 * n.amplification * m_max),
+                    },
+                    hold_factor: w.norms.map(|n| n.amplification),
+                });
+            }
+            Err(unmet) => {
+                let Some(first) = unmet.first else {
+                    // The hold's factor is gone at this k_a's first rate gain: at every
+                    // larger k_a too.
+                    break;
+                };
+                if let Some(best_seen) = unmet.best {
+                    best = problem.nearer(best, best_seen);
+                }
+                if previous.is_some_and(|p: f64| first > attitude_rad && first >= p) {
+                    // The attitude bound fails and grows with k_a: past here it only grows.
+                    break;
+                }
+                previous = Some(first);
+            }
+        }
+        below = Some(k_a);
+        k_a *= SCAN_RATIO;
+    }
+    Err(HeldDesignError::HoldLimits {
+        attitude_rad,
+        rate_rad_s,
+        period_s: period,
+        delay_s: delay,
+        best_attitude_rad: best.map_or(f64::INFINITY, |b| b.0),
+        best_rate_rad_s: best.map_or(f64::INFINITY, |b| b.1),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bounds::held::tests::flown_peaks;
+    use rand::SeedableRng;
+
+    const INERTIA: [f64; 3] = [2.0, 3.0, 4.0];
+
+    fn problem(m_max: f64, attitude: f64, rate: f64, period: f64, delay: f64) -> Problem {
+        Problem {
+            inertia: INERTIA,
+            m_max,
+            attitude,
+            rate,
+            period,
+            delay,
+        }
+    }
+
+    /// At periods where the continuous design's gains do not certify, the held design's do:
+    /// each axis's held bounds, taken again axis by axis, meet the requirement, the sampled
+    /// loop flown exactly under worst-case and random torques stays within it, and a k_a just
+    /// below the design's meets it with no k_ω of the scan.
+    #[test]
+    fn the_held_design_certifies_the_sampled_loop() {
+        let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(5);
+        let (m, attitude, rate) = (1e-4, 1e-3, 2e-4);
+        let continuous = crate::bounds::design(INERTIA, m, attitude, rate).unwrap();
+        for (period, delay) in [(0.25, 0.0), (0.2, 0.1)] {
+            let d = held_design(INERTIA, m, attitude, rate, period, delay).unwrap();
+            let mut flown_max = 0.0_f64;
+            for (i, &inertia) in INERTIA.iter().enumerate() {
+                let axis = AxisLoop {
+                    inertia,
+                    k_a: d.k_a,
+                    k_w: d.k_w,
+                };
+                let held = axis.held_attitude_bound(m, period, delay).unwrap();
+                let held_rate = axis.held_rate_bound(m, period, delay).unwrap();
+                assert!(held <= attitude && held_rate <= rate, "{d:?}");
+                assert_eq!(
+                    (held, held_rate),
+                    (d.held.attitude_rad[i], d.held.rate_rad_s[i])
+                );
+                let (flown, flown_rate) = flown_peaks(&axis, period, delay, &mut rng);
+                assert!(
+                    flown * m <= attitude,
+                    "J {inertia}: {} > {attitude}",
+                    flown * m
+                );
+                assert!(
+                    flown_rate * m <= rate,
+                    "J {inertia}: {} > {rate}",
+                    flown_rate * m
+                );
+                flown_max = flown_max.max(flown * m);
+                // The continuous design's gains leave no certificate at this period.
+                let c = AxisLoop {
+                    inertia,
+                    k_a: continuous.k_a,
+                    k_w: continuous.k_w,
+                };
+                assert!(c
+                    .held_attitude_bound(m, period, delay)
+                    .is_none_or(|b| b > attitude));
+            }
+            assert!(d.k_a > continuous.k_a);
+            let p = problem(m, attitude, rate, period, delay);
+            assert!(
+                p.rate_gain(d.k_a * (1.0 - 2.0 * TOLERANCE)).is_err(),
+                "{d:?}"
+            );
+            println!(
+                "T {period} d {delay}: k_a {:.4} k_w {:.4} (continuous design {:.4}, {:.4}), held attitude {:.3e} (flown {flown_max:.3e}), factor {:.3}",
+                d.k_a,
+                d.k_w,
+                continuous.k_a,
+                continuous.k_w,
+                d.held.attitude_rad.iter().cloned().fold(0.0, f64::max),
+                d.hold_factor.iter().cloned().fold(0.0, f64::max)
+            );
+        }
+    }
+
+    /// As the period shrinks the hold's factor 1/(1 − T V) → 1 + T V, and the held design tends
+    /// to the continuous one: its k_a is the continuous k_a times that factor, within 1 % at
+    /// T V ≈ 4e-3.
+    #[test]
+    fn a_short_period_gives_the_continuous_design() {
+        let (m, attitude, rate, period) = (1e-3, 1e-3, 1e-3, 1e-3);
+        let continuous = crate::bounds::design(INERTIA, m, attitude, rate).unwrap();
+        let d = held_design(INERTIA, m, attitude, rate, period, 0.0).unwrap();
+        assert!(
+            d.k_a >= continuous.k_a && d.k_a <= 1.01 * continuous.k_a,
+            "{d:?}"
+        );
+        assert!((d.k_w / continuous.k_w - 1.0).abs() < 0.01, "{d:?}");
+        assert!(d.hold_factor.iter().all(|&f| f > 1.0 && f < 1.01), "{d:?}");
+    }
+
+    /// What cannot be certified is refused naming the limit: a period past the longest the
+    /// least gains allow (and the limit is where the hold's factor stops existing), a
+    /// requirement below what any gain of the family reaches at the period, a delay that
+    /// destabilises the loop, and arguments out of their domain.
+    #[test]
+    fn what_cannot_be_certified_is_refused_naming_the_limit() {
+        let (m, attitude, rate) = (1e-3, 1e-3, 1e-3);
+        match held_design(INERTIA, m, attitude, rate, 0.4, 0.0) {
+            Err(
+                e @ HeldDesignError::HoldTooLong {
+                    k_a,
+                    k_w,
+                    longest_period_s,
+                    ..
+                },
+            ) => {
+                assert_eq!(k_a, m / (2.0 * attitude));
+                for inertia in INERTIA {
+                    let axis = AxisLoop { inertia, k_a, k_w };
+                    assert!(axis.held_norms(longest_period_s * 0.999, 0.0).is_some());
+                }
+                assert!(INERTIA.iter().any(|&inertia| AxisLoop { inertia, k_a, k_w }
+                    .held_norms(longest_period_s * 1.001, 0.0)
+                    .is_none()));
+                assert!(e.to_string().contains("period_s = 0.4 s"), "{e}");
+            }
+            other => panic!("{other:?}"),
+        }
+        match held_design(INERTIA, m, attitude, rate, 0.1, 0.0) {
+            Err(
+                e @ HeldDesignError::HoldLimits {
+                    best_attitude_rad, ..
+                },
+            ) => {
+                assert!(best_attitude_rad > attitude && best_attitude_rad.is_finite());
+                assert!(e.to_string().contains("period_s = 0.1 s"), "{e}");
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(matches!(
+            held_design(INERTIA, m, attitude, rate, 0.01, 5.0),
+            Err(HeldDesignError::UnstableDelay { .. })
+        ));
+        assert!(matches!(
+            held_design(INERTIA, m, attitude, rate, f64::NAN, 0.0),
+            Err(HeldDesignError::Argument(DesignError::NotPositive {
+                field: "period_s",
+                ..
+            }))
+        ));
+        assert_eq!(
+            held_design(INERTIA, m, attitude, rate, 0.1, -1.0),
+            Err(HeldDesignError::Delay(-1.0))
+        );
+    }
+}
