@@ -95,6 +95,11 @@ enum Command {
         /// The gyro's angle random walk, deg/√h.
         #[arg(long, allow_hyphen_values = true)]
         arw_deg_rt_h: Option<f64>,
+        /// The gyro's reading rate, Hz: the law takes the last reading at each sample, so a
+        /// gyro faster than the controller adds its noise unaveraged (`held_pointing_rad`;
+        /// default one reading a control sample).
+        #[arg(long, allow_hyphen_values = true, requires = "period_s")]
+        gyro_hz: Option<f64>,
         /// The control period, s: adds the bounds of the loop sampled at it, with the command
         /// held (`held_attitude_rad`, `held_rate_rad_s`, `hold_factor`).
         #[arg(long, allow_hyphen_values = true)]
@@ -446,6 +451,7 @@ fn main() -> ExitCode {
             knowledge_deg,
             bias_deg_h,
             arw_deg_rt_h,
+            gyro_hz,
             period_s,
             delay_s,
         } => print_json(answers::bounds(
@@ -467,6 +473,7 @@ fn main() -> ExitCode {
                 attitude_deg: knowledge_deg,
                 bias_deg_h,
                 arw_deg_rt_h,
+                gyro_hz,
             },
             answers::HoldArgs { period_s, delay_s },
         )),

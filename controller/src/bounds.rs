@@ -12,6 +12,7 @@
 mod delayed;
 mod held;
 mod held_design;
+mod held_noise;
 mod knowledge;
 
 use crate::three_axis::ThreeAxisLaw;

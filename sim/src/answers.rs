@@ -100,6 +100,15 @@ pub enum ArgError {
         /// The delay, s.
         delay: f64,
     },
+    /// The sampled loop's response to a gyro reading has not settled (a loop the hold leaves
+    /// all but unstable).
+    #[error("the loop sampled at period_s = {period} s with delay_s = {delay} s has not settled from a gyro reading's error within twice its settling horizon: no noise figure")]
+    NoiseUnsettled {
+        /// The period, s.
+        period: f64,
+        /// The delay, s.
+        delay: f64,
+    },
     /// The continuous design refused its arguments.
     #[error(transparent)]
     Design(#[from] bounds::DesignError),
@@ -135,6 +144,7 @@ impl ArgError {
             ArgError::MissingGain { law, gain } => format!("the {law} law needs {}", option(gain)),
             ArgError::HoldTooLong { .. }
             | ArgError::UnstableDelay { .. }
+            | ArgError::NoiseUnsettled { .. }
             | ArgError::Design(_)
             | ArgError::HeldDesign(_) => ["period_s", "delay_s", "attitude_rad", "rate_rad_s"]
                 .iter()
@@ -180,6 +190,9 @@ pub struct KnowledgeArgs {
     pub bias_deg_h: Option<f64>,
     /// The gyro's angle random walk, deg/√h.
     pub arw_deg_rt_h: Option<f64>,
+    /// The gyro's reading rate, Hz, for the sampled loop's noise term (None: one reading a
+    /// control sample).
+    pub gyro_hz: Option<f64>,
 }
 
 impl KnowledgeArgs {
@@ -200,6 +213,10 @@ impl KnowledgeArgs {
             attitude: at_least_zero("knowledge_deg", self.attitude_deg)? * deg,
             bias: at_least_zero("bias_deg_h", self.bias_deg_h)? * deg / 3600.0,
             arw: at_least_zero("arw_deg_rt_h", self.arw_deg_rt_h)? * deg / 60.0,
+            gyro_period: match self.gyro_hz {
+                None => 0.0,
+                Some(hz) => 1.0 / check_positive("gyro_hz", hz)?,
+            },
         })
     }
 }
@@ -345,8 +362,12 @@ pub fn bounds(
             let pointing: Vec<f64> = axes
                 .iter()
                 .zip(&held)
-                .map(|(axis, n)| axis.held_pointing_bound(n, m_max, &known).0)
-                .collect();
+                .map(|(axis, n)| {
+                    axis.held_pointing_bound(n, m_max, &known)
+                        .map(|(pointing, _)| pointing)
+                        .ok_or(ArgError::NoiseUnsettled { period, delay })
+                })
+                .collect::<Result<_, _>>()?;
             answer["held_pointing_rad"] = pointing.into();
         }
     }

@@ -204,6 +204,8 @@ pub struct PointingBound {
     pub knowledge: SteadyKnowledge,
     /// The gyro's angle random walk, rad/√s.
     pub arw_rad_rt_s: f64,
+    /// The interval between the gyro's readings, s: the law takes the last at each sample.
+    pub gyro_period_s: f64,
     /// The command delay of the loop the bound is for, s.
     pub delay_s: f64,
     /// The control period (zero-order hold) of the loop the bound is for, s.
@@ -214,8 +216,8 @@ pub struct PointingBound {
 }
 
 /// The pointing bound for `law` on a diagonal `inertia` (kg·m²) under unmodelled disturbances
-/// bounded by `m_max` (N·m per axis), with the filter's steady `knowledge` and gyro `arw`
-/// (rad/√s), for the loop sampled every `period` (s) with the command delay `delay` (s). None
+/// bounded by `m_max` (N·m per axis), with the filter's steady `knowledge` and the `gyro`'s
+/// noise, for the loop sampled every `period` (s) with the command delay `delay` (s). None
 /// for an inertia with products of inertia (the per-axis loops of sec. 1.5 are coupled there),
 /// for a delay that destabilises an axis's loop, and for a period too long for the hold's
 /// bound ([`longest_held_period`]).
@@ -224,10 +226,11 @@ pub fn pointing_bound(
     inertia: &nalgebra::Matrix3<f64>,
     m_max: &Vector3<f64>,
     knowledge: &SteadyKnowledge,
-    arw: f64,
+    gyro: &GyroSpec,
     period: f64,
     delay: f64,
 ) -> Option<PointingBound> {
+    let (arw, gyro_period) = (gyro.arw, 1.0 / gyro.rate_hz);
     use lyra_controller::bounds::{AxisKnowledge, AxisLoop, HeldNorms};
     if (0..3).any(|i| (0..3).any(|j| i != j && inertia[(i, j)] != 0.0)) {
         return None;
@@ -242,19 +245,21 @@ pub fn pointing_bound(
         attitude: knowledge.attitude_3sigma_rad[i],
         bias: knowledge.bias_3sigma_rad_s[i],
         arw,
+        gyro_period,
     };
     let held: Vec<HeldNorms> = (0..3)
         .map(|i| axis(i).held_norms(period, delay))
         .collect::<Option<_>>()?;
     let bounds: Vec<(f64, f64)> = (0..3)
         .map(|i| axis(i).held_pointing_bound(&held[i], m_max[i], &known(i)))
-        .collect();
+        .collect::<Option<_>>()?;
     Some(PointingBound {
         pointing_bound_rad: core::array::from_fn(|i| bounds[i].0),
         control_bound_rad: core::array::from_fn(|i| bounds[i].1),
         m_max_n_m: [m_max.x, m_max.y, m_max.z],
         knowledge: *knowledge,
         arw_rad_rt_s: arw,
+        gyro_period_s: gyro_period,
         delay_s: delay,
         period_s: period,
         hold_factor: core::array::from_fn(|i| held[i].amplification),

@@ -479,8 +479,15 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
     ) {
         if control.desaturation().is_none() {
             use crate::knowledge_bound::{longest_held_period, pointing_bound};
-            let arw = k.gyro.arw;
-            k.pointing = pointing_bound(law, &inertia, &m_max, &steady, arw, control_period, delay);
+            k.pointing = pointing_bound(
+                law,
+                &inertia,
+                &m_max,
+                &steady,
+                &k.gyro,
+                control_period,
+                delay,
+            );
             // None for a coupled inertia too, at any period and delay: no note for that.
             no_pointing = k
                 .pointing

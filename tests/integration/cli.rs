@@ -298,6 +298,63 @@ fn bounds_command_gives_the_sampled_loop_and_refuses_a_period_too_long() {
     );
 }
 
+/// `--gyro-hz` is the gyro the sampled loop's noise term reads: at a 10 ms period with the
+/// disturbance and the knowledge errors negligible, a gyro at 800 Hz (eight readings a sample)
+/// gives √8 times the noise term of one reading a sample (the law samples the noise
+/// unaveraged), within 1 %, and the printed figure is the library's.
+#[test]
+fn bounds_command_takes_the_gyro_rate() {
+    let pointing = |extra: &[&str]| -> Vec<f64> {
+        let b = json(
+            &lyra()
+                .args([
+                    "bounds",
+                    "--inertia",
+                    "2,3,4",
+                    "--k-a",
+                    "0.1",
+                    "--k-w",
+                    "1.2",
+                ])
+                .args([
+                    "--m-max",
+                    "1e-15",
+                    "--arw-deg-rt-h",
+                    "0.1",
+                    "--period-s",
+                    "0.01",
+                ])
+                .args(extra)
+                .output()
+                .unwrap(),
+        );
+        (0..3)
+            .map(|i| b["held_pointing_rad"][i].as_f64().unwrap())
+            .collect()
+    };
+    let (one, eight) = (pointing(&[]), pointing(&["--gyro-hz", "800"]));
+    for (i, inertia) in [2.0, 3.0, 4.0].into_iter().enumerate() {
+        assert!(
+            (eight[i] / one[i] / 8f64.sqrt() - 1.0).abs() < 0.01,
+            "{} vs {}",
+            eight[i],
+            one[i]
+        );
+        let axis = lyra_controller::bounds::AxisLoop {
+            inertia,
+            k_a: 0.1,
+            k_w: 1.2,
+        };
+        let arw = 0.1 * std::f64::consts::PI / 180.0 / 60.0;
+        let noise = axis.held_noise_3sigma(arw, 0.01, 0.0, 1.0 / 800.0).unwrap();
+        assert!(
+            (eight[i] - noise).abs() <= 1e-9 * noise,
+            "{} vs {noise}",
+            eight[i]
+        );
+    }
+}
+
 /// `design --period-s` gives gains that `bounds --period-s` certifies for the sampled loop, where
 /// the continuous design's gains leave it uncertified; a period too long for any gains is
 /// refused (exit 2) naming the longest.

@@ -58,6 +58,10 @@ pub struct HeldNorms {
     pub command_variation: f64,
     /// `1/(1 − T V)`: what the hold multiplies the continuous bounds by.
     pub amplification: f64,
+    /// The control period T they are for, s.
+    pub period: f64,
+    /// The command delay d they are for, s.
+    pub delay: f64,
 }
 
 impl AxisLoop {
@@ -100,6 +104,8 @@ impl AxisLoop {
             h2_squared,
             command_variation: v,
             amplification: 1.0 / margin,
+            period,
+            delay,
         })
     }
 

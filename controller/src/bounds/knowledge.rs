@@ -26,7 +26,9 @@
 //! `lyra_sim::knowledge_bound::derived_bound`), so the bound holds with the confidence those do, and
 //! the noise term is a 3σ figure, not a hard bound. The loop as flown is sampled and delayed:
 //! [`AxisLoop::sampled_pointing_bound`] takes the same sum with the delayed module's norms and
-//! the held module's factor on the bounded terms.
+//! the held module's factor on the bounded terms, and the noise's 3σ of the loop that samples
+//! the gyro's last reading (the held_noise module: √n times the continuous figure for a gyro
+//! n times faster than the controller).
 
 use super::{AxisLoop, HeldNorms};
 
@@ -39,6 +41,9 @@ pub struct AxisKnowledge {
     pub bias: f64,
     /// The gyro's angle random walk σ_v, rad/√s.
     pub arw: f64,
+    /// The interval between the gyro's readings, s, for the sampled loop's noise term (the
+    /// held_noise module); 0: one reading a control sample.
+    pub gyro_period: f64,
 }
 
 impl AxisLoop {
@@ -53,9 +58,10 @@ impl AxisLoop {
     /// the loop users run: sampled every `period` (s, ≥ 0) with the command held, and acting
     /// `delay` (s, ≥ 0) after its sample. The bounded inputs take the sampled loop's attitude
     /// bound ([`Self::held_norms`]: the delayed loop's ∫|g_d| times the hold's factor); the
-    /// gyro noise's 3σ takes the delayed loop's ∫g_d² (at d = 0 the closed form), a
-    /// statistical figure for the continuous delayed loop. None when the delay
-    /// destabilises the loop or the period is too long for the hold's bound.
+    /// gyro noise's 3σ is the sampled loop's, the law taking the last reading at each sample
+    /// ([`Self::held_noise_3sigma`]; at T = 0 the delayed continuous loop's, from its ∫g_d²).
+    /// None when the delay destabilises the loop or the period is too long for the hold's
+    /// bound.
     pub fn sampled_pointing_bound(
         &self,
         m_max: f64,
@@ -63,7 +69,7 @@ impl AxisLoop {
         period: f64,
         delay: f64,
     ) -> Option<(f64, f64)> {
-        Some(self.held_pointing_bound(&self.held_norms(period, delay)?, m_max, knowledge))
+        self.held_pointing_bound(&self.held_norms(period, delay)?, m_max, knowledge)
     }
 
     /// [`Self::sampled_pointing_bound`] from the sampled loop's norms `held`.
@@ -72,11 +78,19 @@ impl AxisLoop {
         held: &HeldNorms,
         m_max: f64,
         knowledge: &AxisKnowledge,
-    ) -> (f64, f64) {
+    ) -> Option<(f64, f64)> {
         let torque = m_max + 2.0 * self.k_a * knowledge.attitude + self.k_w * knowledge.bias;
         let per_torque = held.attitude_l1 * held.amplification;
-        let noise = 3.0 * knowledge.arw * self.k_w * held.h2_squared.sqrt();
-        (per_torque * torque + noise, per_torque * m_max)
+        let noise = if held.period > 0.0 {
+            let gyro_period = match knowledge.gyro_period {
+                p if p > 0.0 => p,
+                _ => held.period,
+            };
+            self.held_noise_3sigma(knowledge.arw, held.period, held.delay, gyro_period)?
+        } else {
+            3.0 * knowledge.arw * self.k_w * held.h2_squared.sqrt()
+        };
+        Some((per_torque * torque + noise, per_torque * m_max))
     }
 
     /// ∫₀^∞ g(t)² dt, rad²/(N·m)²/s: the H₂ norm squared of the loop from torque to attitude.

@@ -23,9 +23,10 @@ fn answer<'py>(
 /// `knowledge_deg`, `bias_deg_h` (3σ knowledge errors) and `arw_deg_rt_h` (the gyro's angle
 /// random walk), `pointing_rad` is the bound with the law acting on the estimate. With
 /// `period_s` (and `delay_s`), `held_attitude_rad`, `held_rate_rad_s`, `hold_factor` (and
-/// `held_pointing_rad`) are the sampled loop's: the command held over each control period.
+/// `held_pointing_rad`) are the sampled loop's: the command held over each control period,
+/// the law taking the gyro's last reading (`gyro_hz`; default one reading a sample).
 #[pyfunction]
-#[pyo3(signature = (inertia, *, m_max, law = "dcm", k_a = None, k_q = None, k_w = None, k = None, p = None, knowledge_deg = None, bias_deg_h = None, arw_deg_rt_h = None, period_s = None, delay_s = None))]
+#[pyo3(signature = (inertia, *, m_max, law = "dcm", k_a = None, k_q = None, k_w = None, k = None, p = None, knowledge_deg = None, bias_deg_h = None, arw_deg_rt_h = None, gyro_hz = None, period_s = None, delay_s = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn bounds<'py>(
     py: Python<'py>,
@@ -40,6 +41,7 @@ pub fn bounds<'py>(
     knowledge_deg: Option<f64>,
     bias_deg_h: Option<f64>,
     arw_deg_rt_h: Option<f64>,
+    gyro_hz: Option<f64>,
     period_s: Option<f64>,
     delay_s: Option<f64>,
 ) -> PyResult<Bound<'py, PyAny>> {
@@ -64,6 +66,7 @@ pub fn bounds<'py>(
         attitude_deg: knowledge_deg,
         bias_deg_h,
         arw_deg_rt_h,
+        gyro_hz,
     };
     let hold = answers::HoldArgs { period_s, delay_s };
     answer(
