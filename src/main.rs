@@ -188,6 +188,19 @@ enum Command {
         /// With --period-s: the command acts this long after its sample, s (default 0).
         #[arg(long, allow_hyphen_values = true, requires = "period_s")]
         delay_s: Option<f64>,
+        /// With --period-s: design on an estimate off by this much (3σ), deg; --attitude-rad is
+        /// then required of the true error (`held_pointing_rad`).
+        #[arg(long, allow_hyphen_values = true, requires = "period_s")]
+        knowledge_deg: Option<f64>,
+        /// With --period-s: the gyro-bias estimate's error bound (3σ), deg/h.
+        #[arg(long, allow_hyphen_values = true, requires = "period_s")]
+        bias_deg_h: Option<f64>,
+        /// With --period-s: the gyro's angle random walk, deg/√h.
+        #[arg(long, allow_hyphen_values = true, requires = "period_s")]
+        arw_deg_rt_h: Option<f64>,
+        /// With --period-s: the gyro's reading rate, Hz (default one reading a sample).
+        #[arg(long, allow_hyphen_values = true, requires = "period_s")]
+        gyro_hz: Option<f64>,
         /// A keep-out slew scenario: print the gains its planner flies with (the fastest that
         /// certify where the file sets them to "auto") and the certificate, as JSON.
         #[arg(
@@ -505,12 +518,22 @@ fn main() -> ExitCode {
             rate_rad_s,
             period_s,
             delay_s,
+            knowledge_deg,
+            bias_deg_h,
+            arw_deg_rt_h,
+            gyro_hz,
             keepout: None,
         } => print_json(answers::design(
             &inertia,
             m_max.unwrap_or_default(),
             attitude_rad.unwrap_or_default(),
             rate_rad_s.unwrap_or_default(),
+            answers::KnowledgeArgs {
+                attitude_deg: knowledge_deg,
+                bias_deg_h,
+                arw_deg_rt_h,
+                gyro_hz,
+            },
             answers::HoldArgs { period_s, delay_s },
         )),
     };

@@ -243,6 +243,7 @@ def test_two_threads_simulate_at_once():
         (lambda: lyra.bounds([2.0, 3.0, 4.0], k_a=0.1, k_w=1.2, m_max=1e-3, arw_deg_rt_h=0.1, gyro_hz=50.0, period_s=0.1), ["bounds", "--inertia", "2,3,4", "--k-a", "0.1", "--k-w", "1.2", "--m-max", "1e-3", "--arw-deg-rt-h", "0.1", "--gyro-hz", "50", "--period-s", "0.1"]),
         (lambda: lyra.design([2.0, 3.0, 4.0], m_max=1e-3, attitude_rad=1e-3, rate_rad_s=1e-3), ["design", "--inertia", "2,3,4", "--m-max", "1e-3", "--attitude-rad", "1e-3", "--rate-rad-s", "1e-3"]),
         (lambda: lyra.design([2.0, 3.0, 4.0], m_max=1e-4, attitude_rad=1e-3, rate_rad_s=2e-4, period_s=0.2, delay_s=0.1), ["design", "--inertia", "2,3,4", "--m-max", "1e-4", "--attitude-rad", "1e-3", "--rate-rad-s", "2e-4", "--period-s", "0.2", "--delay-s", "0.1"]),
+        (lambda: lyra.design([2.0, 3.0, 4.0], m_max=1e-4, attitude_rad=1e-3, rate_rad_s=2e-4, period_s=0.2, knowledge_deg=0.00573, arw_deg_rt_h=0.0034, gyro_hz=20.0), ["design", "--inertia", "2,3,4", "--m-max", "1e-4", "--attitude-rad", "1e-3", "--rate-rad-s", "2e-4", "--period-s", "0.2", "--knowledge-deg", "0.00573", "--arw-deg-rt-h", "0.0034", "--gyro-hz", "20"]),
         (lambda: lyra.desat_solve(f=1.0, g=0.5, h=-0.3, theta_max_deg=20.0), ["desat", "solve", "--f", "1", "--g", "0.5", "--h", "-0.3", "--theta-max-deg", "20"]),
     ],
 )

@@ -380,12 +380,15 @@ pub fn bounds(
 /// `delay_s`) the gains are those whose sampled-loop bounds meet the requirement
 /// (`lyra_controller::bounds::held_design`), which the answer adds as `held_attitude_rad`,
 /// `held_rate_rad_s` and `hold_factor`; a period or delay at which no gains certify is
-/// refused naming the limit.
+/// refused naming the limit. With `knowledge` too, `attitude_rad` is required of the true
+/// error, `held_pointing_rad`: the law acts on the estimate, and the knowledge errors and the
+/// gyro noise add to the error.
 pub fn design(
     inertia: &[f64],
     m_max: f64,
     attitude_rad: f64,
     rate_rad_s: f64,
+    knowledge: KnowledgeArgs,
     hold: HoldArgs,
 ) -> Result<serde_json::Value, ArgError> {
     let j = check_inertia(inertia)?;
@@ -393,6 +396,11 @@ pub fn design(
     let attitude_rad = check_positive("attitude_rad", attitude_rad)?;
     let rate_rad_s = check_positive("rate_rad_s", rate_rad_s)?;
     let Some(period) = hold.period_s else {
+        if knowledge.given() {
+            return Err(ArgError::Domain(
+                "designing on an estimate (knowledge_deg, bias_deg_h, arw_deg_rt_h, gyro_hz) needs period_s: the pointing bound is the sampled loop's".into(),
+            ));
+        }
         let d = bounds::design(j, m_max, attitude_rad, rate_rad_s)?;
         return Ok(serde_json::json!({
             "k_a": d.k_a,
@@ -404,8 +412,9 @@ pub fn design(
     };
     let period = check_positive("period_s", period)?;
     let delay = check_delay(hold.delay_s)?;
-    let d = bounds::held_design(j, m_max, attitude_rad, rate_rad_s, period, delay)?;
-    Ok(serde_json::json!({
+    let known = knowledge.axis()?;
+    let d = bounds::held_design(j, m_max, attitude_rad, rate_rad_s, period, delay, &known)?;
+    let mut answer = serde_json::json!({
         "k_a": d.k_a,
         "k_q": d.k_q,
         "k_w": d.k_w,
@@ -416,7 +425,11 @@ pub fn design(
         "held_attitude_rad": d.held.attitude_rad,
         "held_rate_rad_s": d.held.rate_rad_s,
         "hold_factor": d.hold_factor,
-    }))
+    });
+    if knowledge.given() {
+        answer["held_pointing_rad"] = d.pointing_rad.into();
+    }
+    Ok(answer)
 }
 
 /// A command delay: 0 when not given, else finite and zero or more.

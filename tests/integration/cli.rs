@@ -418,6 +418,62 @@ fn design_command_certifies_the_sampled_loop() {
     );
 }
 
+/// `design --period-s` on an estimate requires the pointing of the true error: `bounds` with
+/// the printed gains and the same knowledge gives a `held_pointing_rad` within the requirement
+/// on every axis, and knowledge without a period is refused (exit 2).
+#[test]
+fn design_command_on_an_estimate_certifies_the_pointing() {
+    let knowledge = ["--knowledge-deg", "0.00573", "--bias-deg-h", "0.2"];
+    let noise = ["--arw-deg-rt-h", "0.0034", "--gyro-hz", "20"];
+    let d = json(
+        &lyra()
+            .args(["design", "--inertia", "2,3,4", "--m-max", "1e-4"])
+            .args([
+                "--attitude-rad",
+                "1e-3",
+                "--rate-rad-s",
+                "2e-4",
+                "--period-s",
+                "0.2",
+            ])
+            .args(knowledge)
+            .args(noise)
+            .output()
+            .unwrap(),
+    );
+    let (k_a, k_w) = (d["k_a"].as_f64().unwrap(), d["k_w"].as_f64().unwrap());
+    let b = json(
+        &lyra()
+            .args([
+                "bounds",
+                "--inertia",
+                "2,3,4",
+                "--m-max",
+                "1e-4",
+                "--period-s",
+                "0.2",
+            ])
+            .args(["--k-a", &k_a.to_string(), "--k-w", &k_w.to_string()])
+            .args(knowledge)
+            .args(noise)
+            .output()
+            .unwrap(),
+    );
+    for i in 0..3 {
+        let pointing = b["held_pointing_rad"][i].as_f64().unwrap();
+        assert!(pointing <= 1e-3 * (1.0 + 1e-12), "{b}");
+        assert_eq!(d["held_pointing_rad"][i].as_f64().unwrap(), pointing);
+    }
+    let out = lyra()
+        .args(["design", "--inertia", "2,3,4", "--m-max", "1e-4"])
+        .args(["--attitude-rad", "1e-3", "--rate-rad-s", "2e-4"])
+        .args(knowledge)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--period-s"));
+}
+
 #[test]
 fn design_command_gains_meet_the_requirement() {
     let d = json(

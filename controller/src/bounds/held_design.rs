@@ -22,10 +22,18 @@
 //!   point: raising the gains further only adds to the hold's factor. When nothing on the
 //!   scans certifies, the refusal names the period and the delay, and the best bounds found.
 //!
+//!
+//! On an estimate (the knowledge module) the attitude requirement is the pointing bound's, the
+//! true error: the knowledge errors enter as the held torques `2k_a δθ + k_ω δβ` beside M, and
+//! the gyro noise's 3σ (the held_noise module) adds to them. The attitude knowledge error
+//! passes to the pointing at least whole (`ℓ0 2k_a δθ ≥ δθ`), so k_a starts from
+//! `M/(2(δα − δθ))`, and a requirement within δθ is refused. The rate requirement is then on
+//! the bounded inputs' part of the rate error: the gyro's white noise has no bounded rate.
+//!
 //! The returned gains carry the held bounds they reach, evaluated at them: the certificate is
 //! those numbers, whatever the search's minimality.
 
-use super::{bounds, AxisLoop, Bounds, DesignError, HeldNorms};
+use super::{bounds, AxisKnowledge, AxisLoop, Bounds, DesignError};
 
 /// Ratio between successive gains of a scan.
 pub const SCAN_RATIO: f64 = 1.1;
@@ -47,19 +55,32 @@ pub struct HeldDesign {
     pub k_w: f64,
     /// The continuous loop's bounds at these gains.
     pub continuous: Bounds,
-    /// The sampled loop's bounds at these gains (held module), which meet the requirement.
+    /// The sampled loop's bounds at these gains (held module) under the bounded inputs (M,
+    /// and on an estimate the knowledge errors as torques); the rate's meets the requirement.
     pub held: Bounds,
+    /// The true attitude error's bound: `held.attitude_rad` plus the gyro noise's 3σ (equal to
+    /// it on the true state); it meets the attitude requirement.
+    pub pointing_rad: [f64; 3],
     /// Each axis's hold factor `1/(1 − T V(φ))`.
     pub hold_factor: [f64; 3],
 }
 
-/// What the search judges a pair of gains by: the sampled loop's worst attitude and rate
-/// bounds over the axes, or None where the hold's factor does not exist on some axis.
+/// What the search judges a pair of gains by: the sampled loop's worst pointing and rate
+/// bounds over the axes, with each axis's figures.
 #[derive(Clone, Copy, Debug)]
 struct Worst {
     attitude: f64,
     rate: f64,
-    norms: [HeldNorms; 3],
+    axes: [AxisFigures; 3],
+}
+
+/// One axis's sampled-loop figures at a pair of gains.
+#[derive(Clone, Copy, Debug)]
+struct AxisFigures {
+    held_attitude: f64,
+    held_rate: f64,
+    pointing: f64,
+    factor: f64,
 }
 
 /// What a rate-gain scan that met nothing saw: its first point's attitude bound (None: the
@@ -78,29 +99,35 @@ struct Problem {
     rate: f64,
     period: f64,
     delay: f64,
+    knowledge: AxisKnowledge,
 }
 
 impl Problem {
+    /// The figures at (k_a, k_ω); None where the hold's factor, or the noise's settling, does
+    /// not exist on some axis.
     fn worst(&self, k_a: f64, k_w: f64) -> Option<Worst> {
+        let k = &self.knowledge;
+        let torque = self.m_max + 2.0 * k_a * k.attitude + k_w * k.bias;
         let axis = |i: usize| {
-            AxisLoop {
+            let axis = AxisLoop {
                 inertia: self.inertia[i],
                 k_a,
                 k_w,
-            }
-            .held_norms(self.period, self.delay)
+            };
+            let n = axis.held_norms(self.period, self.delay)?;
+            let (pointing, _) = axis.held_pointing_bound(&n, self.m_max, k)?;
+            Some(AxisFigures {
+                held_attitude: n.attitude_l1 * n.amplification * torque,
+                held_rate: n.rate_l1 * n.amplification * torque,
+                pointing,
+                factor: n.amplification,
+            })
         };
-        let norms = [axis(0)?, axis(1)?, axis(2)?];
-        let worst = |per_torque: fn(&HeldNorms) -> f64| {
-            norms
-                .iter()
-                .map(|n| per_torque(n) * n.amplification * self.m_max)
-                .fold(0.0, f64::max)
-        };
+        let axes = [axis(0)?, axis(1)?, axis(2)?];
         Some(Worst {
-            attitude: worst(|n| n.attitude_l1),
-            rate: worst(|n| n.rate_l1),
-            norms,
+            attitude: axes.iter().map(|a| a.pointing).fold(0.0, f64::max),
+            rate: axes.iter().map(|a| a.held_rate).fold(0.0, f64::max),
+            axes,
         })
     }
 
@@ -185,8 +212,8 @@ pub enum HeldDesignError {
     /// The delay destabilises the loop at the least gains that could meet the requirement.
     #[error(
         "delay_s = {delay_s} s destabilises the loop at the least gains that could meet \
-         |attitude| <= {attitude_rad} rad (k_a = M_max/(2 attitude_rad) = {k_a} N.m, \
-         k_w = {k_w} N.m.s); a shorter delay or a looser requirement certifies"
+         |attitude| <= {attitude_rad} rad (k_a = {k_a} N.m, k_w = {k_w} N.m.s); a shorter delay \
+         or a looser requirement certifies"
     )]
     UnstableDelay {
         delay_s: f64,
@@ -198,9 +225,8 @@ pub enum HeldDesignError {
     /// requirement.
     #[error(
         "period_s = {period_s} s is too long to certify |attitude| <= {attitude_rad} rad: at the \
-         least gains that could meet it (k_a = M_max/(2 attitude_rad) = {k_a} N.m, k_w = {k_w} \
-         N.m.s) the hold's bound needs T V < 1, a period under {longest_period_s} s, and larger \
-         gains need a shorter one"
+         least gains that could meet it (k_a = {k_a} N.m, k_w = {k_w} N.m.s) the hold's bound \
+         needs T V < 1, a period under {longest_period_s} s, and larger gains need a shorter one"
     )]
     HoldTooLong {
         period_s: f64,
@@ -208,6 +234,16 @@ pub enum HeldDesignError {
         k_a: f64,
         k_w: f64,
         longest_period_s: f64,
+    },
+    /// The attitude knowledge error alone passes the requirement to the pointing.
+    #[error(
+        "|attitude| <= {attitude_rad} rad cannot be certified on knowledge off by up to \
+         {knowledge_rad} rad: the attitude knowledge error passes to the pointing at least whole; \
+         a better estimate or a looser requirement certifies"
+    )]
+    KnowledgeExceeds {
+        attitude_rad: f64,
+        knowledge_rad: f64,
     },
     /// No gains of the family certify at this period and delay.
     #[error(
@@ -229,7 +265,8 @@ pub enum HeldDesignError {
 
 /// The smallest gains (module docs) whose sampled-loop bounds meet `|δα_i| ≤ attitude_rad`
 /// and `|δω_i| ≤ rate_rad_s` on every axis under `|M_dist| ≤ m_max`, with the command held over
-/// `period` (s, > 0) and acting `delay` (s, ≥ 0) after its sample.
+/// `period` (s, > 0) and acting `delay` (s, ≥ 0) after its sample, and the law acting on
+/// knowledge off by `knowledge` (all zero: the true state).
 pub fn held_design(
     inertia: [f64; 3],
     m_max: f64,
@@ -237,6 +274,7 @@ pub fn held_design(
     rate_rad_s: f64,
     period: f64,
     delay: f64,
+    knowledge: &AxisKnowledge,
 ) -> Result<HeldDesign, HeldDesignError> {
     super::check_positive(&[
         ("inertia[0]", inertia[0]),
@@ -257,8 +295,15 @@ pub fn held_design(
         rate: rate_rad_s,
         period,
         delay,
+        knowledge: *knowledge,
     };
-    let first = m_max / (2.0 * attitude_rad);
+    if attitude_rad <= knowledge.attitude {
+        return Err(HeldDesignError::KnowledgeExceeds {
+            attitude_rad,
+            knowledge_rad: knowledge.attitude,
+        });
+    }
+    let first = m_max / (2.0 * (attitude_rad - knowledge.attitude));
     // The scans' first point: its V (at T = 0, where the factor always exists) tells the
     // longest period any gains of the family can be certified at.
     let j_max = inertia.iter().cloned().fold(0.0, f64::max);
@@ -319,10 +364,11 @@ pub fn held_design(
                     k_w,
                     continuous: bounds(inertia, k_a, k_w, m_max),
                     held: Bounds {
-                        attitude_rad: w.norms.map(|n| n.attitude_l1 * n.amplification * m_max),
-                        rate_rad_s: w.norms.map(|n| n.rate_l1 * n.amplification * m_max),
+                        attitude_rad: w.axes.map(|a| a.held_attitude),
+                        rate_rad_s: w.axes.map(|a| a.held_rate),
                     },
-                    hold_factor: w.norms.map(|n| n.amplification),
+                    pointing_rad: w.axes.map(|a| a.pointing),
+                    hold_factor: w.axes.map(|a| a.factor),
                 });
             }
             Err(unmet) => {
@@ -361,6 +407,12 @@ mod tests {
     use rand::SeedableRng;
 
     const INERTIA: [f64; 3] = [2.0, 3.0, 4.0];
+    const TRUTH: AxisKnowledge = AxisKnowledge {
+        attitude: 0.0,
+        bias: 0.0,
+        arw: 0.0,
+        gyro_period: 0.0,
+    };
 
     fn problem(m_max: f64, attitude: f64, rate: f64, period: f64, delay: f64) -> Problem {
         Problem {
@@ -370,6 +422,7 @@ mod tests {
             rate,
             period,
             delay,
+            knowledge: TRUTH,
         }
     }
 
@@ -383,7 +436,7 @@ mod tests {
         let (m, attitude, rate) = (1e-4, 1e-3, 2e-4);
         let continuous = crate::bounds::design(INERTIA, m, attitude, rate).unwrap();
         for (period, delay) in [(0.25, 0.0), (0.2, 0.1)] {
-            let d = held_design(INERTIA, m, attitude, rate, period, delay).unwrap();
+            let d = held_design(INERTIA, m, attitude, rate, period, delay, &TRUTH).unwrap();
             let mut flown_max = 0.0_f64;
             for (i, &inertia) in INERTIA.iter().enumerate() {
                 let axis = AxisLoop {
@@ -438,6 +491,70 @@ mod tests {
         }
     }
 
+    /// On an estimate the attitude requirement is the true error's: the knowledge errors as
+    /// held torques and the gyro noise's 3σ add to it. The design's pointing bound, taken again
+    /// through [`AxisLoop::sampled_pointing_bound`], meets it on every axis; the sampled loop
+    /// flown exactly under the bounded inputs (at their combined torque) plus that 3σ stays
+    /// within it; the design needs more k_a than on the true state; and knowledge off by the
+    /// requirement itself is refused.
+    #[test]
+    fn the_held_design_on_an_estimate_certifies_the_pointing() {
+        let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(9);
+        let (m, attitude, rate, period, delay) = (1e-4, 1e-3, 2e-4, 0.2, 0.0);
+        let knowledge = AxisKnowledge {
+            attitude: 1e-4,
+            bias: 1e-6,
+            arw: 1e-6,
+            gyro_period: 0.05,
+        };
+        let truth = held_design(INERTIA, m, attitude, rate, period, delay, &TRUTH).unwrap();
+        let d = held_design(INERTIA, m, attitude, rate, period, delay, &knowledge).unwrap();
+        assert!(d.k_a > truth.k_a, "{d:?} against {truth:?}");
+        let torque = m + 2.0 * d.k_a * knowledge.attitude + d.k_w * knowledge.bias;
+        let mut flown_max = 0.0_f64;
+        for (i, &inertia) in INERTIA.iter().enumerate() {
+            let axis = AxisLoop {
+                inertia,
+                k_a: d.k_a,
+                k_w: d.k_w,
+            };
+            let (pointing, _) = axis
+                .sampled_pointing_bound(m, &knowledge, period, delay)
+                .unwrap();
+            assert!(pointing <= attitude, "J {inertia}: {pointing}");
+            assert_eq!(pointing, d.pointing_rad[i]);
+            let noise = axis
+                .held_noise_3sigma(knowledge.arw, period, delay, knowledge.gyro_period)
+                .unwrap();
+            assert!(noise > 0.0 && d.pointing_rad[i] > d.held.attitude_rad[i]);
+            let (peak, peak_rate) = flown_peaks(&axis, period, delay, &mut rng);
+            let flown = peak * torque + noise;
+            assert!(flown <= attitude, "J {inertia}: {flown}");
+            assert!(
+                peak_rate * torque <= rate,
+                "J {inertia}: {}",
+                peak_rate * torque
+            );
+            flown_max = flown_max.max(flown);
+        }
+        println!(
+            "on an estimate: k_a {:.4} k_w {:.4} (true state {:.4}, {:.4}), pointing bound {:.3e} (flown {flown_max:.3e})",
+            d.k_a,
+            d.k_w,
+            truth.k_a,
+            truth.k_w,
+            d.pointing_rad.iter().cloned().fold(0.0, f64::max)
+        );
+        let blind = AxisKnowledge {
+            attitude,
+            ..knowledge
+        };
+        assert!(matches!(
+            held_design(INERTIA, m, attitude, rate, period, delay, &blind),
+            Err(HeldDesignError::KnowledgeExceeds { .. })
+        ));
+    }
+
     /// As the period shrinks the hold's factor 1/(1 − T V) → 1 + T V, and the held design tends
     /// to the continuous one: its k_a is the continuous k_a times that factor, within 1 % at
     /// T V ≈ 4e-3.
@@ -445,7 +562,7 @@ mod tests {
     fn a_short_period_gives_the_continuous_design() {
         let (m, attitude, rate, period) = (1e-3, 1e-3, 1e-3, 1e-3);
         let continuous = crate::bounds::design(INERTIA, m, attitude, rate).unwrap();
-        let d = held_design(INERTIA, m, attitude, rate, period, 0.0).unwrap();
+        let d = held_design(INERTIA, m, attitude, rate, period, 0.0, &TRUTH).unwrap();
         assert!(
             d.k_a >= continuous.k_a && d.k_a <= 1.01 * continuous.k_a,
             "{d:?}"
@@ -461,7 +578,7 @@ mod tests {
     #[test]
     fn what_cannot_be_certified_is_refused_naming_the_limit() {
         let (m, attitude, rate) = (1e-3, 1e-3, 1e-3);
-        match held_design(INERTIA, m, attitude, rate, 0.4, 0.0) {
+        match held_design(INERTIA, m, attitude, rate, 0.4, 0.0, &TRUTH) {
             Err(
                 e @ HeldDesignError::HoldTooLong {
                     k_a,
@@ -482,7 +599,7 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
-        match held_design(INERTIA, m, attitude, rate, 0.1, 0.0) {
+        match held_design(INERTIA, m, attitude, rate, 0.1, 0.0, &TRUTH) {
             Err(
                 e @ HeldDesignError::HoldLimits {
                     best_attitude_rad, ..
@@ -494,18 +611,18 @@ mod tests {
             other => panic!("{other:?}"),
         }
         assert!(matches!(
-            held_design(INERTIA, m, attitude, rate, 0.01, 5.0),
+            held_design(INERTIA, m, attitude, rate, 0.01, 5.0, &TRUTH),
             Err(HeldDesignError::UnstableDelay { .. })
         ));
         assert!(matches!(
-            held_design(INERTIA, m, attitude, rate, f64::NAN, 0.0),
+            held_design(INERTIA, m, attitude, rate, f64::NAN, 0.0, &TRUTH),
             Err(HeldDesignError::Argument(DesignError::NotPositive {
                 field: "period_s",
                 ..
             }))
         ));
         assert_eq!(
-            held_design(INERTIA, m, attitude, rate, 0.1, -1.0),
+            held_design(INERTIA, m, attitude, rate, 0.1, -1.0, &TRUTH),
             Err(HeldDesignError::Delay(-1.0))
         );
     }

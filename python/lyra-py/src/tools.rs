@@ -79,8 +79,11 @@ pub fn bounds<'py>(
 /// `rate_rad_s` under a disturbance bounded by `m_max` N·m, with the bounds they reach. With
 /// `period_s` (and `delay_s`) the gains certify the sampled loop, the command held over each
 /// control period: `held_attitude_rad`, `held_rate_rad_s` and `hold_factor` are its bounds.
+/// With `knowledge_deg`, `bias_deg_h`, `arw_deg_rt_h` (and `gyro_hz`) too, the law acts on an
+/// estimate and `attitude_rad` is required of the true error, `held_pointing_rad`.
 #[pyfunction]
-#[pyo3(signature = (inertia, *, m_max, attitude_rad, rate_rad_s, period_s = None, delay_s = None))]
+#[pyo3(signature = (inertia, *, m_max, attitude_rad, rate_rad_s, period_s = None, delay_s = None, knowledge_deg = None, bias_deg_h = None, arw_deg_rt_h = None, gyro_hz = None))]
+#[allow(clippy::too_many_arguments)]
 pub fn design<'py>(
     py: Python<'py>,
     inertia: Vec<f64>,
@@ -89,6 +92,10 @@ pub fn design<'py>(
     rate_rad_s: f64,
     period_s: Option<f64>,
     delay_s: Option<f64>,
+    knowledge_deg: Option<f64>,
+    bias_deg_h: Option<f64>,
+    arw_deg_rt_h: Option<f64>,
+    gyro_hz: Option<f64>,
 ) -> PyResult<Bound<'py, PyAny>> {
     answer(
         py,
@@ -97,6 +104,12 @@ pub fn design<'py>(
             m_max,
             attitude_rad,
             rate_rad_s,
+            answers::KnowledgeArgs {
+                attitude_deg: knowledge_deg,
+                bias_deg_h,
+                arw_deg_rt_h,
+                gyro_hz,
+            },
             answers::HoldArgs { period_s, delay_s },
         ),
     )
