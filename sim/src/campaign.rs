@@ -43,6 +43,14 @@ pub enum Rejection {
         /// Why.
         message: String,
     },
+    /// No "auto" gains certify the drawn scenario's `controller.requirement`.
+    #[error("uncertified, rejected: {field}: {message}")]
+    Uncertified {
+        /// The scenario field.
+        field: String,
+        /// Why (the design's limit).
+        message: String,
+    },
     /// The drawn scenario is refused for another reason.
     #[error("refused: {field}: {message}")]
     Refused {
@@ -207,6 +215,10 @@ pub fn draw(spec: &CampaignSpec, base: &toml::Table, nominal: &Attitude, index: 
                     redraws,
                     scenario: other.map_err(|e| match e.cause.as_deref() {
                         Some(Cause::Inertia(_)) => Rejection::Inertia {
+                            field: e.field,
+                            message: e.message,
+                        },
+                        Some(Cause::GainDesign(_)) => Rejection::Uncertified {
                             field: e.field,
                             message: e.message,
                         },

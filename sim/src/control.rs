@@ -220,3 +220,33 @@ pub struct StopRule {
     /// s.
     pub hold: f64,
 }
+
+/// The design a run flies with (`gain_design` in `summary.json`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct GainDesign {
+    /// The DCM loop's attitude gain, N·m (the quaternion law's k_q is 4 k_a, the MRP law's K
+    /// is 8 k_a).
+    pub k_a: f64,
+    /// The rate gain k_ω (the MRP law's P), N·m·s.
+    pub k_w: f64,
+    /// The attitude requirement, rad: of the sampled loop's attitude bound, or on an estimate
+    /// of its pointing bound (the true error).
+    pub attitude_rad: f64,
+    /// The rate requirement, rad/s, on the bounded inputs' share of the rate error.
+    pub rate_rad_s: f64,
+    /// M_max the design takes: the largest axis's bound of the torques the law does not know,
+    /// N·m.
+    pub m_max_n_m: f64,
+    /// The control period designed for, s.
+    pub period_s: f64,
+    /// The command delay designed for, s.
+    pub delay_s: f64,
+    /// The sampled loop's attitude bound at the gains under the bounded inputs, per axis, rad.
+    pub held_attitude_rad: [f64; 3],
+    /// Its rate bound, per axis, rad/s.
+    pub held_rate_rad_s: [f64; 3],
+    /// The true error's bound per axis (with the gyro noise's 3σ on an estimate), rad.
+    pub pointing_rad: [f64; 3],
+    /// What the hold multiplies the delayed continuous loop's bounds by, per axis.
+    pub hold_factor: [f64; 3],
+}

@@ -26,6 +26,9 @@ pub enum Cause {
     /// The inertia is no body's.
     #[error(transparent)]
     Inertia(#[from] lyra_controller::inertia::InertiaError),
+    /// No "auto" gains certify the requirement.
+    #[error(transparent)]
+    GainDesign(#[from] lyra_controller::bounds::HeldDesignError),
 }
 
 impl ScenarioError {

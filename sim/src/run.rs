@@ -222,6 +222,7 @@ pub fn simulate_streaming(
     let (name, duration, control_period, plots) =
         (s.name.clone(), s.duration, s.control_period, s.plots);
     let notes = s.notes.clone();
+    let gain_design = s.gain_design.clone();
     let warnings = s
         .control
         .slew()
@@ -236,6 +237,7 @@ pub fn simulate_streaming(
         None => sim.run_keeping(&mut progress),
     };
     let (recording, mut stats) = (run.recording, run.stats);
+    stats.gain_design = gain_design;
     let status = match &run.ending {
         Ending::Complete => Status::complete(),
         Ending::Ended { t, reason } => Status {

@@ -11,6 +11,7 @@ mod attitude;
 pub mod campaign;
 mod controller;
 mod desat;
+mod designed_gains;
 mod disturbance;
 mod integrator;
 mod knowledge;
@@ -170,6 +171,8 @@ pub struct Scenario {
     pub plots: bool,
     /// What the run should tell its user about how the file was read (for `summary.json`).
     pub notes: Vec<String>,
+    /// How a three-axis law's "auto" gains were chosen, and what they certify.
+    pub gain_design: Option<crate::control::GainDesign>,
     /// Estimated knowledge (sensors and the MEKF); None: the controller sees the truth.
     pub knowledge: Option<KnowledgeSpec>,
     /// Command delay and torque noise; None: the wheels get the command as it is computed.
@@ -246,7 +249,12 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
     )?;
     let control_period = positive(loc, "control_period", raw.control_period)?;
     let (wheels, wheel_momenta0) = spacecraft::wheels(loc, &raw.wheels, &raw.actuator)?;
-    let three_axis = raw.controller.three_axis_law(loc)?;
+    // "auto" three-axis gains are designed once the loop's figures are known (below).
+    let designs_gains = raw.controller.designs_gains(loc)?;
+    let mut three_axis = match designs_gains {
+        true => None,
+        false => raw.controller.three_axis_law(loc, None)?,
+    };
 
     // A pointing reference names the body axis an axis-and-target start turns.
     let pointing_axis = match &raw.reference {
@@ -260,7 +268,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         &pointing_axis,
     )?;
     let w0 = vector(raw.initial.w_deg_s) * std::f64::consts::PI / 180.0;
-    if raw.keepout.is_some() && three_axis.is_some() {
+    if raw.keepout.is_some() && (designs_gains || three_axis.is_some()) {
         return Err(loc.error(
             "keepout",
             format!(
@@ -313,6 +321,58 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
             )
             .map_err(|e| loc.error("estimator", format!("deriving the knowledge bound: {e}")))?,
         ),
+        _ => None,
+    };
+    // The torques acting on the plant, and the bearings' friction: the law knows neither, and
+    // the bounds (and a design of "auto" gains) take their bounds.
+    let mut disturbances = disturbance::disturbances(loc, &raw.disturbance, base, &inertia)?;
+    let friction = spacecraft::frictions(loc, &raw.wheels)?;
+    let friction_bound = friction
+        .as_ref()
+        .map_or(Vector3::zeros(), |f| spacecraft::friction_bound(f, &wheels));
+    let unknown_bound = |disturbances: &[Disturbance]| {
+        TorqueSum(
+            disturbances
+                .iter()
+                .filter(|d| !d.known)
+                .map(|d| d.model.clone())
+                .collect(),
+        )
+        .bound()
+        .map(|m| m + friction_bound)
+    };
+    let gain_design = match (designs_gains, raw.controller.requirement) {
+        (true, Some(requirement)) => {
+            if desaturation.is_some() {
+                return Err(loc.error(
+                    "controller.requirement",
+                    "a desaturation run's law flies the planner's attitude with the gains it is given: \"auto\" gains are designed for tracking runs".into(),
+                ));
+            }
+            let steady = match (&knowledge, derived.as_ref().map(|d| d.steady)) {
+                (None, _) => None,
+                (Some(k), Some(Some(steady))) => Some((steady, &k.gyro)),
+                (Some(_), _) => {
+                    return Err(loc.error(
+                        "controller.requirement",
+                        "on estimated knowledge the design takes the filter's steady errors, and this run's filter has no steady state (a tracker that can be blinded all run): give the gains".into(),
+                    ))
+                }
+            };
+            let d = designed_gains::design(
+                loc,
+                requirement,
+                &designed_gains::DesignedLoop {
+                    inertia: &inertia,
+                    m_max: unknown_bound(&disturbances),
+                    period: control_period,
+                    delay: actuation.as_ref().map_or(0.0, |a| a.delay),
+                    knowledge: steady,
+                },
+            )?;
+            three_axis = raw.controller.three_axis_law(loc, Some((d.k_a, d.k_w)))?;
+            Some(d)
+        }
         _ => None,
     };
     let desaturation = desaturation.map(|mut d| {
@@ -379,7 +439,6 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
             ))
         }
     };
-    let mut disturbances = disturbance::disturbances(loc, &raw.disturbance, base, &inertia)?;
     if let Some(planner) = control.desaturation() {
         // Solar pressure and the gravity gradient act on the plant; the law does not cancel
         // them (the planner uses them).
@@ -454,10 +513,6 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
     }
     // A three-axis law on estimated knowledge: the pointing bound under the unmodelled
     // disturbances and the bearings' friction, when each has a bound.
-    let friction = spacecraft::frictions(loc, &raw.wheels)?;
-    let friction_bound = friction
-        .as_ref()
-        .map_or(Vector3::zeros(), |f| spacecraft::friction_bound(f, &wheels));
     let unmodelled = TorqueSum(
         disturbances
             .iter()
@@ -555,6 +610,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         record_every: raw.output.every,
         plots: raw.output.plots,
         notes,
+        gain_design,
         knowledge,
         actuation,
         friction,

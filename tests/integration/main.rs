@@ -22,6 +22,7 @@ mod convergence;
 mod desat;
 mod desat_knowledge;
 mod desat_sun;
+mod designed_gains;
 mod estimated;
 mod flight;
 mod flight_c;

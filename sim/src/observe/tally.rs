@@ -44,6 +44,9 @@ pub struct RunStats {
     /// The estimator's figures (estimated knowledge only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub knowledge: Option<crate::knowledge::KnowledgeStats>,
+    /// How the law's "auto" gains were chosen, and what they certify (those runs only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gain_design: Option<crate::control::GainDesign>,
     /// Chapter 4's figures (desaturation runs only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub desaturation: Option<crate::desat::DesatStats>,

@@ -1,0 +1,201 @@
+//! A three-axis law's gains set to "auto" with a `controller.requirement` are designed to
+//! certify it in the loop the scenario flies (`lyra_controller::bounds::held_design`): the
+//! shipped bounds demonstration (quaternion law, every axis's unmodelled disturbance within
+//! 5e-4 N·m, sampled at 0.05 s) asked for 0.1° and 0.05°/s, on the true state and on an
+//! estimate. The gains are the library's design for the scenario's own figures, the flown
+//! error stays within the requirement, `summary.json` carries the design, and what cannot be
+//! certified is refused naming the field and the limit.
+
+use lyra::scenario::Scenario;
+use lyra::simulation::Simulation;
+use lyra_controller::bounds::{held_design, AxisKnowledge};
+use std::path::Path;
+
+const BOUNDS_DEMO: &str = include_str!("../../scenarios/bounds_demo.toml");
+const GIVEN: &str = "k_q = 0.4\nk_w = 1.2\n";
+const AUTO: &str =
+    "k_q = \"auto\"\nk_w = \"auto\"\nrequirement = { attitude_deg = 0.1, rate_deg_s = 0.05 }\n";
+const M_MAX: f64 = 5e-4;
+
+fn attitude_req() -> f64 {
+    0.1_f64.to_radians()
+}
+
+fn rate_req() -> f64 {
+    0.05_f64.to_radians()
+}
+
+fn auto(text: &str) -> String {
+    assert!(text.contains(GIVEN));
+    text.replacen(GIVEN, AUTO, 1)
+}
+
+fn load(text: &str) -> Result<Scenario, lyra::error::ScenarioError> {
+    Scenario::from_toml(text, "auto.toml", Path::new("."))
+}
+
+/// Each axis's largest |err| and |ω_rel| over the run.
+fn flown(s: Scenario) -> ([f64; 3], [f64; 3]) {
+    let (rec, _) = Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap();
+    let peak = |c: &str| {
+        rec.column(c)
+            .unwrap()
+            .iter()
+            .map(|v| v.abs())
+            .fold(0.0, f64::max)
+    };
+    (
+        ["err_x", "err_y", "err_z"].map(peak),
+        ["w_rel_x", "w_rel_y", "w_rel_z"].map(peak),
+    )
+}
+
+/// On the true state the demo, which starts on its reference, flies the library's design for
+/// its own figures (J, M = 5e-4, T = 0.05 s), and its error and rate stay within the
+/// requirement on every axis, where the shipped gains' sampled-loop bound does not.
+#[test]
+fn auto_gains_certify_the_requirement_on_the_true_state() {
+    let s = load(&auto(BOUNDS_DEMO)).unwrap();
+    let d = s.gain_design.clone().expect("a design");
+    let expected = held_design(
+        [2.0, 3.0, 4.0],
+        M_MAX,
+        attitude_req(),
+        rate_req(),
+        0.05,
+        0.0,
+        &AxisKnowledge::default(),
+    )
+    .unwrap();
+    assert_eq!((d.k_a, d.k_w), (expected.k_a, expected.k_w));
+    assert_eq!(d.m_max_n_m, M_MAX);
+    let shipped = lyra_controller::bounds::AxisLoop {
+        inertia: 4.0,
+        k_a: 0.1,
+        k_w: 1.2,
+    };
+    assert!(shipped.held_attitude_bound(M_MAX, 0.05, 0.0).unwrap() > attitude_req());
+    let (err, rate) = flown(s);
+    for i in 0..3 {
+        assert!(
+            err[i] <= d.pointing_rad[i] && d.pointing_rad[i] <= attitude_req(),
+            "axis {i}: {err:?} {d:?}"
+        );
+        assert!(
+            rate[i] <= d.held_rate_rad_s[i] && d.held_rate_rad_s[i] <= rate_req(),
+            "axis {i}: {rate:?}"
+        );
+    }
+    println!(
+        "true state: k_a {:.4} k_w {:.4}, flown {err:?} rad against {:?}",
+        d.k_a, d.k_w, d.pointing_rad
+    );
+}
+
+/// On an estimate the requirement is the true error's: the design takes the filter's steady
+/// 3σ errors and the gyro, the run's own pointing bound at the designed gains is within the
+/// requirement (it takes each axis's own M and knowledge, at most the design's largest), and
+/// once the filter has settled one seed's true error stays within it.
+#[test]
+fn auto_gains_certify_the_pointing_on_an_estimate() {
+    let text = auto(BOUNDS_DEMO).replacen(
+        "control_period = 0.05",
+        "control_period = 0.05\nknowledge = \"estimated\"\nseed = 3",
+        1,
+    ) + "
+[[star_tracker]]
+boresight = [0.0, 0.0, 1.0]
+noise_cross_arcsec = 5.0
+noise_about_arcsec = 40.0
+rate_hz = 5.0
+latency_s = 0.05
+" + &crate::common::gyro_and_filter(20.0, 0.05, 2.0);
+    let s = load(&text).unwrap();
+    let d = s.gain_design.clone().expect("a design");
+    let pointing = s
+        .knowledge
+        .as_ref()
+        .and_then(|k| k.pointing.clone())
+        .expect("a pointing bound");
+    for i in 0..3 {
+        assert!(pointing.pointing_bound_rad[i] <= d.pointing_rad[i] * (1.0 + 1e-12));
+        assert!(d.pointing_rad[i] <= attitude_req());
+    }
+    let (rec, _) = Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap();
+    let t = rec.column("t").unwrap();
+    let settled = t.iter().position(|&t| t >= 300.0).unwrap();
+    for c in ["err_x", "err_y", "err_z"] {
+        let worst = rec.column(c).unwrap()[settled..]
+            .iter()
+            .map(|v| v.abs())
+            .fold(0.0, f64::max);
+        assert!(worst <= attitude_req(), "{c}: {worst}");
+    }
+}
+
+/// `lyra run` writes the design into `summary.json` (`gain_design`).
+#[test]
+fn summary_json_carries_the_design() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("auto.toml");
+    std::fs::write(
+        &file,
+        auto(BOUNDS_DEMO).replacen("duration = 600.0", "duration = 20.0", 1),
+    )
+    .unwrap();
+    crate::cli_run::lyra_run_ok(&file, &dir.path().join("out"));
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("out/summary.json")).unwrap(),
+    )
+    .unwrap();
+    let d = &summary["gain_design"];
+    assert!(d["k_a"].as_f64().unwrap() > 0.1, "{summary}");
+    assert_eq!(d["attitude_rad"].as_f64().unwrap(), attitude_req());
+}
+
+/// What cannot be designed is refused naming the field: "auto" without a requirement, a
+/// requirement beside numbers, one "auto" beside a number, a requirement past what the hold
+/// allows (the design's limit, and its typed cause), nothing unknown to certify against, and a
+/// requirement on the keep-out law.
+#[test]
+fn what_cannot_be_designed_is_refused_naming_the_field() {
+    let refusal = |text: &str| load(text).err().expect("refused");
+    let e = refusal(&BOUNDS_DEMO.replacen(GIVEN, "k_q = \"auto\"\nk_w = \"auto\"\n", 1));
+    assert!(
+        e.field == "controller.k_q" && e.message.contains("controller.requirement"),
+        "{e}"
+    );
+    let e = refusal(&BOUNDS_DEMO.replacen(
+        GIVEN,
+        &format!("{GIVEN}requirement = {{ attitude_deg = 0.1, rate_deg_s = 0.05 }}\n"),
+        1,
+    ));
+    assert_eq!(e.field, "controller.requirement", "{e}");
+    let e = refusal(&auto(BOUNDS_DEMO).replacen("k_w = \"auto\"", "k_w = 1.2", 1));
+    assert!(
+        e.field == "controller.k_w" && e.message.contains("k_q = \"auto\""),
+        "{e}"
+    );
+    let tight = auto(BOUNDS_DEMO).replacen("attitude_deg = 0.1", "attitude_deg = 0.001", 1);
+    let e = refusal(&tight);
+    assert_eq!(e.field, "controller.requirement", "{e}");
+    assert!(e.message.contains("period_s = 0.05"), "{e}");
+    assert!(
+        matches!(e.cause.as_deref(), Some(lyra::error::Cause::GainDesign(_))),
+        "{e:?}"
+    );
+    let calm = auto(BOUNDS_DEMO).replace("[[disturbance]]", "[[ignored]]");
+    let calm = calm.split("[[ignored]]").next().unwrap().to_string()
+        + "[integrator]\nkind = \"rk4\"\ndt = 0.01\n";
+    let e = refusal(&calm);
+    assert!(
+        e.field == "controller.requirement" && e.message.contains("nothing the law does not know"),
+        "{e}"
+    );
+    let keepout = include_str!("../../scenarios/keepout_fig2_6.toml").replacen(
+        "[controller]\n",
+        "[controller]\nrequirement = { attitude_deg = 0.1, rate_deg_s = 0.05 }\n",
+        1,
+    );
+    assert_eq!(refusal(&keepout).field, "controller.requirement");
+}
