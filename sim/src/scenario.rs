@@ -330,50 +330,28 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
     let friction_bound = friction
         .as_ref()
         .map_or(Vector3::zeros(), |f| spacecraft::friction_bound(f, &wheels));
-    let unknown_bound = |disturbances: &[Disturbance]| {
-        TorqueSum(
-            disturbances
-                .iter()
-                .filter(|d| !d.known)
-                .map(|d| d.model.clone())
-                .collect(),
-        )
-        .bound()
-        .map(|m| m + friction_bound)
-    };
-    let gain_design = match (designs_gains, raw.controller.requirement) {
-        (true, Some(requirement)) => {
-            if desaturation.is_some() {
-                return Err(loc.error(
-                    "controller.requirement",
-                    "a desaturation run's law flies the planner's attitude with the gains it is given: \"auto\" gains are designed for tracking runs".into(),
-                ));
-            }
-            let steady = match (&knowledge, derived.as_ref().map(|d| d.steady)) {
-                (None, _) => None,
-                (Some(k), Some(Some(steady))) => Some((steady, &k.gyro)),
-                (Some(_), _) => {
-                    return Err(loc.error(
-                        "controller.requirement",
-                        "on estimated knowledge the design takes the filter's steady errors, and this run's filter has no steady state (a tracker that can be blinded all run): give the gains".into(),
-                    ))
-                }
-            };
+    let gain_design = match raw.controller.requirement.filter(|_| designs_gains) {
+        None => None,
+        Some(requirement) => {
             let d = designed_gains::design(
                 loc,
                 requirement,
                 &designed_gains::DesignedLoop {
                     inertia: &inertia,
-                    m_max: unknown_bound(&disturbances),
+                    m_max: disturbance::unknown(&disturbances)
+                        .bound()
+                        .map(|m| m + friction_bound),
                     period: control_period,
                     delay: actuation.as_ref().map_or(0.0, |a| a.delay),
-                    knowledge: steady,
+                    desaturation: desaturation.is_some(),
+                    knowledge: knowledge
+                        .as_ref()
+                        .map(|k| (derived.as_ref().and_then(|d| d.steady), &k.gyro)),
                 },
             )?;
             three_axis = raw.controller.three_axis_law(loc, Some((d.k_a, d.k_w)))?;
             Some(d)
         }
-        _ => None,
     };
     let desaturation = desaturation.map(|mut d| {
         if d.knowledge_bound.is_none() && knowledge.is_some() {
@@ -513,13 +491,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
     }
     // A three-axis law on estimated knowledge: the pointing bound under the unmodelled
     // disturbances and the bearings' friction, when each has a bound.
-    let unmodelled = TorqueSum(
-        disturbances
-            .iter()
-            .filter(|d| !d.known)
-            .map(|d| d.model.clone())
-            .collect(),
-    );
+    let unmodelled = disturbance::unknown(&disturbances);
     let mut knowledge = knowledge;
     let delay = actuation.as_ref().map_or(0.0, |a| a.delay);
     let mut no_pointing = None;

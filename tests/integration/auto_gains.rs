@@ -158,7 +158,8 @@ fn a_slew_no_gain_can_certify_is_refused_naming_the_binding_limit() {
     assert!(message.contains("N·m"), "{message}");
 }
 
-/// "auto" is for the keep-out law's gains only, and any other word is refused by field.
+/// A three-axis law's "auto" is refused by field unless both its gains are "auto" with a
+/// requirement (tests/integration/designed_gains.rs), and any other word is refused by field.
 #[test]
 fn auto_is_refused_where_no_planner_chooses() {
     let quaternion = std::fs::read_to_string(
@@ -172,7 +173,7 @@ fn auto_is_refused_where_no_planner_chooses() {
         .to_string();
     let e = refusal(&quaternion.replacen(&k_w, "k_w = \"auto\"", 1));
     assert_eq!(e.field, "controller.k_w", "{e}");
-    assert!(e.message.contains("keep-out"), "{e}");
+    assert!(e.message.contains("both gains"), "{e}");
     let e = refusal(&worked_example().replacen("\nk_r = 0.002\n", "\nk_r = \"fast\"\n", 1));
     assert!(e.field.starts_with("controller"), "{e}");
 }

@@ -173,7 +173,7 @@ fn what_cannot_be_designed_is_refused_naming_the_field() {
     assert_eq!(e.field, "controller.requirement", "{e}");
     let e = refusal(&auto(BOUNDS_DEMO).replacen("k_w = \"auto\"", "k_w = 1.2", 1));
     assert!(
-        e.field == "controller.k_w" && e.message.contains("k_q = \"auto\""),
+        e.field == "controller.k_q" && e.message.contains("a number for k_w"),
         "{e}"
     );
     let tight = auto(BOUNDS_DEMO).replacen("attitude_deg = 0.1", "attitude_deg = 0.001", 1);

@@ -176,9 +176,9 @@ impl ControllerFile {
                     (gains[1].0, gains[0].0)
                 };
                 Err(loc.error(
-                    &format!("controller.{number}"),
+                    &format!("controller.{auto_one}"),
                     format!(
-                        "a number beside {auto_one} = \"auto\": the design chooses both gains of the {:?} law, or neither",
+                        "\"auto\" beside a number for {number}: the design chooses both gains of the {:?} law, to certify controller.requirement, or neither",
                         self.law
                     )
                     .to_lowercase(),

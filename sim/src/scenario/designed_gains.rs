@@ -21,8 +21,10 @@ pub(super) struct DesignedLoop<'a> {
     pub m_max: Option<Vector3<f64>>,
     pub period: f64,
     pub delay: f64,
-    /// On estimated knowledge, the filter's steady state and the gyro.
-    pub knowledge: Option<(SteadyKnowledge, &'a GyroSpec)>,
+    /// Whether the run is a desaturation run (whose law is given its gains).
+    pub desaturation: bool,
+    /// On estimated knowledge, the filter's steady state (None: it has none) and the gyro.
+    pub knowledge: Option<(Option<SteadyKnowledge>, &'a GyroSpec)>,
 }
 
 /// The design for `requirement` on `flown`.
@@ -32,6 +34,12 @@ pub(super) fn design(
     flown: &DesignedLoop,
 ) -> Result<GainDesign, ScenarioError> {
     let field = "controller.requirement";
+    if flown.desaturation {
+        return Err(loc.error(
+            field,
+            "a desaturation run's law flies the planner's attitude with the gains it is given: \"auto\" gains are designed for tracking runs".into(),
+        ));
+    }
     let j = flown.inertia;
     if (0..3).any(|r| (0..3).any(|c| r != c && j[(r, c)] != 0.0)) {
         return Err(loc.error(
@@ -58,7 +66,13 @@ pub(super) fn design(
     let (attitude, rate) = (requirement.attitude_deg * deg, requirement.rate_deg_s * deg);
     let knowledge = match &flown.knowledge {
         None => AxisKnowledge::default(),
-        Some((steady, gyro)) => AxisKnowledge {
+        Some((None, _)) => {
+            return Err(loc.error(
+                field,
+                "on estimated knowledge the design takes the filter's steady errors, and this run's filter has no steady state (a tracker that can be blinded all run): give the gains".into(),
+            ))
+        }
+        Some((Some(steady), gyro)) => AxisKnowledge {
             attitude: steady
                 .attitude_3sigma_rad
                 .iter()

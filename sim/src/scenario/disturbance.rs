@@ -66,6 +66,17 @@ pub(super) enum InterpolationName {
     Linear,
 }
 
+/// The torques of `disturbances` the law does not know (the unmodelled ones), summed.
+pub(super) fn unknown(disturbances: &[super::Disturbance]) -> lyra_plant::env::torque::TorqueSum {
+    lyra_plant::env::torque::TorqueSum(
+        disturbances
+            .iter()
+            .filter(|d| !d.known)
+            .map(|d| d.model.clone())
+            .collect(),
+    )
+}
+
 /// The disturbance torques; tables are read relative to `base`, and gravity gradient acts on J.
 pub(super) fn disturbances(
     loc: &Locator,

@@ -1,0 +1,227 @@
+//! The held design against the sampled loop flown exactly, the continuous design, and its
+//! refusals.
+
+use super::*;
+use crate::bounds::held::tests::flown_peaks;
+use rand::SeedableRng;
+
+const INERTIA: [f64; 3] = [2.0, 3.0, 4.0];
+const TRUTH: AxisKnowledge = AxisKnowledge {
+    attitude: 0.0,
+    bias: 0.0,
+    arw: 0.0,
+    gyro_period: 0.0,
+};
+
+fn problem(m_max: f64, attitude: f64, rate: f64, period: f64, delay: f64) -> Problem {
+    Problem {
+        inertia: INERTIA,
+        m_max,
+        attitude,
+        rate,
+        period,
+        delay,
+        knowledge: TRUTH,
+    }
+}
+
+/// At periods where the continuous design's gains do not certify, the held design's do:
+/// each axis's held bounds, taken again axis by axis, meet the requirement, the sampled
+/// loop flown exactly under worst-case and random torques stays within it, and a k_a just
+/// below the design's meets it with no k_ω of the scan.
+#[test]
+fn the_held_design_certifies_the_sampled_loop() {
+    let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(5);
+    let (m, attitude, rate) = (1e-4, 1e-3, 2e-4);
+    let continuous = crate::bounds::design(INERTIA, m, attitude, rate).unwrap();
+    for (period, delay) in [(0.25, 0.0), (0.2, 0.1)] {
+        let d = held_design(INERTIA, m, attitude, rate, period, delay, &TRUTH).unwrap();
+        let mut flown_max = 0.0_f64;
+        for (i, &inertia) in INERTIA.iter().enumerate() {
+            let axis = AxisLoop {
+                inertia,
+                k_a: d.k_a,
+                k_w: d.k_w,
+            };
+            let held = axis.held_attitude_bound(m, period, delay).unwrap();
+            let held_rate = axis.held_rate_bound(m, period, delay).unwrap();
+            assert!(held <= attitude && held_rate <= rate, "{d:?}");
+            assert_eq!(
+                (held, held_rate),
+                (d.held.attitude_rad[i], d.held.rate_rad_s[i])
+            );
+            let (flown, flown_rate) = flown_peaks(&axis, period, delay, &mut rng);
+            assert!(
+                flown * m <= attitude,
+                "J {inertia}: {} > {attitude}",
+                flown * m
+            );
+            assert!(
+                flown_rate * m <= rate,
+                "J {inertia}: {} > {rate}",
+                flown_rate * m
+            );
+            flown_max = flown_max.max(flown * m);
+            // The continuous design's gains leave no certificate at this period.
+            let c = AxisLoop {
+                inertia,
+                k_a: continuous.k_a,
+                k_w: continuous.k_w,
+            };
+            assert!(c
+                .held_attitude_bound(m, period, delay)
+                .is_none_or(|b| b > attitude));
+        }
+        assert!(d.k_a > continuous.k_a);
+        let p = problem(m, attitude, rate, period, delay);
+        assert!(
+            p.rate_gain(d.k_a * (1.0 - 2.0 * TOLERANCE)).is_err(),
+            "{d:?}"
+        );
+        println!(
+            "T {period} d {delay}: k_a {:.4} k_w {:.4} (continuous design {:.4}, {:.4}), held attitude {:.3e} (flown {flown_max:.3e}), factor {:.3}",
+            d.k_a,
+            d.k_w,
+            continuous.k_a,
+            continuous.k_w,
+            d.held.attitude_rad.iter().cloned().fold(0.0, f64::max),
+            d.hold_factor.iter().cloned().fold(0.0, f64::max)
+        );
+    }
+}
+
+/// On an estimate the attitude requirement is the true error's: the knowledge errors as
+/// held torques and the gyro noise's 3σ add to it. The design's pointing bound, taken again
+/// through [`AxisLoop::sampled_pointing_bound`], meets it on every axis; the sampled loop
+/// flown exactly under the bounded inputs (at their combined torque) plus that 3σ stays
+/// within it; the design needs more k_a than on the true state; and knowledge off by the
+/// requirement itself is refused.
+#[test]
+fn the_held_design_on_an_estimate_certifies_the_pointing() {
+    let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(9);
+    let (m, attitude, rate, period, delay) = (1e-4, 1e-3, 2e-4, 0.2, 0.0);
+    let knowledge = AxisKnowledge {
+        attitude: 1e-4,
+        bias: 1e-6,
+        arw: 1e-6,
+        gyro_period: 0.05,
+    };
+    let truth = held_design(INERTIA, m, attitude, rate, period, delay, &TRUTH).unwrap();
+    let d = held_design(INERTIA, m, attitude, rate, period, delay, &knowledge).unwrap();
+    assert!(d.k_a > truth.k_a, "{d:?} against {truth:?}");
+    let torque = m + 2.0 * d.k_a * knowledge.attitude + d.k_w * knowledge.bias;
+    let mut flown_max = 0.0_f64;
+    for (i, &inertia) in INERTIA.iter().enumerate() {
+        let axis = AxisLoop {
+            inertia,
+            k_a: d.k_a,
+            k_w: d.k_w,
+        };
+        let (pointing, _) = axis
+            .sampled_pointing_bound(m, &knowledge, period, delay)
+            .unwrap();
+        assert!(pointing <= attitude, "J {inertia}: {pointing}");
+        assert_eq!(pointing, d.pointing_rad[i]);
+        let noise = axis
+            .held_noise_3sigma(knowledge.arw, period, delay, knowledge.gyro_period)
+            .unwrap();
+        assert!(noise > 0.0 && d.pointing_rad[i] > d.held.attitude_rad[i]);
+        let (peak, peak_rate) = flown_peaks(&axis, period, delay, &mut rng);
+        let flown = peak * torque + noise;
+        assert!(flown <= attitude, "J {inertia}: {flown}");
+        assert!(
+            peak_rate * torque <= rate,
+            "J {inertia}: {}",
+            peak_rate * torque
+        );
+        flown_max = flown_max.max(flown);
+    }
+    println!(
+        "on an estimate: k_a {:.4} k_w {:.4} (true state {:.4}, {:.4}), pointing bound {:.3e} (flown {flown_max:.3e})",
+        d.k_a,
+        d.k_w,
+        truth.k_a,
+        truth.k_w,
+        d.pointing_rad.iter().cloned().fold(0.0, f64::max)
+    );
+    let blind = AxisKnowledge {
+        attitude,
+        ..knowledge
+    };
+    assert!(matches!(
+        held_design(INERTIA, m, attitude, rate, period, delay, &blind),
+        Err(HeldDesignError::KnowledgeExceeds { .. })
+    ));
+}
+
+/// As the period shrinks the hold's factor 1/(1 − T V) → 1 + T V, and the held design tends
+/// to the continuous one: its k_a is the continuous k_a times that factor, within 1 % at
+/// T V ≈ 4e-3.
+#[test]
+fn a_short_period_gives_the_continuous_design() {
+    let (m, attitude, rate, period) = (1e-3, 1e-3, 1e-3, 1e-3);
+    let continuous = crate::bounds::design(INERTIA, m, attitude, rate).unwrap();
+    let d = held_design(INERTIA, m, attitude, rate, period, 0.0, &TRUTH).unwrap();
+    assert!(
+        d.k_a >= continuous.k_a && d.k_a <= 1.01 * continuous.k_a,
+        "{d:?}"
+    );
+    assert!((d.k_w / continuous.k_w - 1.0).abs() < 0.01, "{d:?}");
+    assert!(d.hold_factor.iter().all(|&f| f > 1.0 && f < 1.01), "{d:?}");
+}
+
+/// What cannot be certified is refused naming the limit: a period past the longest the
+/// least gains allow (and the limit is where the hold's factor stops existing), a
+/// requirement below what any gain of the family reaches at the period, a delay that
+/// destabilises the loop, and arguments out of their domain.
+#[test]
+fn what_cannot_be_certified_is_refused_naming_the_limit() {
+    let (m, attitude, rate) = (1e-3, 1e-3, 1e-3);
+    match held_design(INERTIA, m, attitude, rate, 0.4, 0.0, &TRUTH) {
+        Err(
+            e @ HeldDesignError::HoldTooLong {
+                k_a,
+                k_w,
+                longest_period_s,
+                ..
+            },
+        ) => {
+            assert_eq!(k_a, m / (2.0 * attitude));
+            for inertia in INERTIA {
+                let axis = AxisLoop { inertia, k_a, k_w };
+                assert!(axis.held_norms(longest_period_s * 0.999, 0.0).is_some());
+            }
+            assert!(INERTIA.iter().any(|&inertia| AxisLoop { inertia, k_a, k_w }
+                .held_norms(longest_period_s * 1.001, 0.0)
+                .is_none()));
+            assert!(e.to_string().contains("period_s = 0.4 s"), "{e}");
+        }
+        other => panic!("{other:?}"),
+    }
+    match held_design(INERTIA, m, attitude, rate, 0.1, 0.0, &TRUTH) {
+        Err(
+            e @ HeldDesignError::HoldLimits {
+                best_attitude_rad, ..
+            },
+        ) => {
+            assert!(best_attitude_rad > attitude && best_attitude_rad.is_finite());
+            assert!(e.to_string().contains("period_s = 0.1 s"), "{e}");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(matches!(
+        held_design(INERTIA, m, attitude, rate, 0.01, 5.0, &TRUTH),
+        Err(HeldDesignError::UnstableDelay { .. })
+    ));
+    assert!(matches!(
+        held_design(INERTIA, m, attitude, rate, f64::NAN, 0.0, &TRUTH),
+        Err(HeldDesignError::Argument(DesignError::NotPositive {
+            field: "period_s",
+            ..
+        }))
+    ));
+    assert_eq!(
+        held_design(INERTIA, m, attitude, rate, 0.1, -1.0, &TRUTH),
+        Err(HeldDesignError::Delay(-1.0))
+    );
+}
