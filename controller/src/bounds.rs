@@ -199,6 +199,23 @@ fn check_positive(values: &[(&'static str, f64)]) -> Result<(), DesignError> {
     }
 }
 
+/// A design's inertias, disturbance bound and requirements, each finite and positive.
+fn check_requirement(
+    inertia: [f64; 3],
+    m_max: f64,
+    attitude_rad: f64,
+    rate_rad_s: f64,
+) -> Result<(), DesignError> {
+    check_positive(&[
+        ("inertia[0]", inertia[0]),
+        ("inertia[1]", inertia[1]),
+        ("inertia[2]", inertia[2]),
+        ("m_max", m_max),
+        ("attitude_rad", attitude_rad),
+        ("rate_rad_s", rate_rad_s),
+    ])
+}
+
 /// The smallest gains meeting `|δα_i| ≤ attitude_rad` and `|δω_i| ≤ rate_rad_s` on every axis
 /// under `|M_dist| ≤ m_max`.
 ///
@@ -213,14 +230,7 @@ pub fn design(
     attitude_rad: f64,
     rate_rad_s: f64,
 ) -> Result<Design, DesignError> {
-    check_positive(&[
-        ("inertia[0]", inertia[0]),
-        ("inertia[1]", inertia[1]),
-        ("inertia[2]", inertia[2]),
-        ("m_max", m_max),
-        ("attitude_rad", attitude_rad),
-        ("rate_rad_s", rate_rad_s),
-    ])?;
+    check_requirement(inertia, m_max, attitude_rad, rate_rad_s)?;
     let k_a = m_max / (2.0 * attitude_rad);
     let j_max = inertia.iter().cloned().fold(0.0, f64::max);
     let k_w_critical = (8.0 * k_a * j_max).sqrt();

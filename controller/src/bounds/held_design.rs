@@ -276,15 +276,8 @@ pub fn held_design(
     delay: f64,
     knowledge: &AxisKnowledge,
 ) -> Result<HeldDesign, HeldDesignError> {
-    super::check_positive(&[
-        ("inertia[0]", inertia[0]),
-        ("inertia[1]", inertia[1]),
-        ("inertia[2]", inertia[2]),
-        ("m_max", m_max),
-        ("attitude_rad", attitude_rad),
-        ("rate_rad_s", rate_rad_s),
-        ("period_s", period),
-    ])?;
+    super::check_requirement(inertia, m_max, attitude_rad, rate_rad_s)?;
+    super::check_positive(&[("period_s", period)])?;
     if !(delay.is_finite() && delay >= 0.0) {
         return Err(HeldDesignError::Delay(delay));
     }
