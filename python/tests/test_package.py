@@ -263,6 +263,20 @@ def test_a_bad_argument_names_itself():
         lyra.design([2.0, 3.0, 4.0], m_max=1e-3, attitude_rad=1e-3, rate_rad_s=1e-3, period_s=0.4)
 
 
+
+def test_auto_gains_are_the_design_tools_gains():
+    text = (SCENARIOS / "bounds_demo.toml").read_text()
+    text = text.replace("duration = 600.0", "duration = 20.0").replace(
+        "k_q = 0.4\nk_w = 1.2\n",
+        'k_q = "auto"\nk_w = "auto"\nrequirement = { attitude_deg = 0.1, rate_deg_s = 0.05 }\n',
+    )
+    run = lyra.run(text)
+    designed = run.summary["gain_design"]
+    tool = lyra.design([2.0, 3.0, 4.0], m_max=5e-4, attitude_rad=math.radians(0.1), rate_rad_s=math.radians(0.05), period_s=0.05)
+    assert designed["k_a"] == pytest.approx(tool["k_a"], rel=1e-12)
+    assert designed["k_w"] == pytest.approx(tool["k_w"], rel=1e-12)
+    assert max(designed["pointing_rad"]) <= math.radians(0.1)
+
 CAMPAIGN = SCENARIOS / "campaigns" / "fmu_loop_mc.toml"
 
 

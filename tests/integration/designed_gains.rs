@@ -199,3 +199,53 @@ fn what_cannot_be_designed_is_refused_naming_the_field() {
     );
     assert_eq!(refusal(&keepout).field, "controller.requirement");
 }
+
+/// A campaign that disperses the requirement about what the hold allows: a draw no gains
+/// certify is rejected as `uncertified` by the design's typed error, and exactly the draws the
+/// library's design refuses at those figures are; the others fly.
+#[test]
+fn a_campaign_counts_uncertified_draws_by_their_cause() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = auto(BOUNDS_DEMO)
+        .replacen("duration = 600.0", "duration = 30.0", 1)
+        .replacen("attitude_deg = 0.1", "attitude_deg = 0.01", 1);
+    std::fs::write(dir.path().join("base.toml"), base).unwrap();
+    let file = dir.path().join("c.toml");
+    std::fs::write(
+        &file,
+        "name = \"requirement_mc\"\nbase = \"base.toml\"\nruns = 8\nseed = 4\n\n[[dispersion]]\nfield = \"controller.requirement.attitude_deg\"\nkind = \"uniform\"\nhalf_width = 0.006\n",
+    )
+    .unwrap();
+    let spec = lyra::scenario::campaign::load(&file).unwrap();
+    let (runs, _) = lyra::campaign::run(&spec, 2, |_| {}).unwrap();
+    let mut counts = (0, 0);
+    for r in &runs {
+        let attitude_deg = r.values[0];
+        let certifiable = held_design(
+            [2.0, 3.0, 4.0],
+            M_MAX,
+            attitude_deg.to_radians(),
+            rate_req(),
+            0.05,
+            0.0,
+            &AxisKnowledge::default(),
+        )
+        .is_ok();
+        match &r.outcome {
+            Ok(_) => {
+                assert!(certifiable, "run {}: {attitude_deg}", r.index);
+                counts.0 += 1;
+            }
+            Err(lyra::campaign::Rejection::Uncertified { field, message }) => {
+                assert!(
+                    !certifiable && field == "controller.requirement",
+                    "{message}"
+                );
+                counts.1 += 1;
+            }
+            Err(other) => panic!("run {}: {other}", r.index),
+        }
+    }
+    println!("{} flown, {} uncertified", counts.0, counts.1);
+    assert!(counts.0 > 0 && counts.1 > 0, "{counts:?}");
+}
