@@ -30,6 +30,17 @@ fn auto(text: &str) -> String {
     text.replacen(GIVEN, AUTO, 1)
 }
 
+/// The shipped `designed_gains.toml` is the demo with its gains set so, and runs.
+#[test]
+fn the_shipped_scenario_is_the_demo_with_auto_gains() {
+    let shipped = include_str!("../../scenarios/designed_gains.toml");
+    let body = |text: &str| text[text.find("duration").unwrap()..].to_string();
+    assert_eq!(body(shipped), body(&auto(BOUNDS_DEMO)));
+    let dir = tempfile::tempdir().unwrap();
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/designed_gains.toml");
+    crate::cli_run::lyra_run_ok(&file, &dir.path().join("out"));
+}
+
 fn load(text: &str) -> Result<Scenario, lyra::error::ScenarioError> {
     Scenario::from_toml(text, "auto.toml", Path::new("."))
 }
