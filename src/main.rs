@@ -85,28 +85,12 @@ enum Command {
         /// Disturbance bound M_max, N·m.
         #[arg(long, allow_hyphen_values = true)]
         m_max: f64,
-        /// The attitude knowledge error bound (3σ), deg: adds `pointing_rad`, the bound with
-        /// the law acting on an estimate.
-        #[arg(long, allow_hyphen_values = true)]
-        knowledge_deg: Option<f64>,
-        /// The gyro-bias estimate's error bound (3σ), deg/h.
-        #[arg(long, allow_hyphen_values = true)]
-        bias_deg_h: Option<f64>,
-        /// The gyro's angle random walk, deg/√h.
-        #[arg(long, allow_hyphen_values = true)]
-        arw_deg_rt_h: Option<f64>,
-        /// The gyro's reading rate, Hz: the law takes the last reading at each sample, so a
-        /// gyro faster than the controller adds its noise unaveraged (`held_pointing_rad`;
-        /// default one reading a control sample).
-        #[arg(long, allow_hyphen_values = true, requires = "period_s")]
-        gyro_hz: Option<f64>,
-        /// The control period, s: adds the bounds of the loop sampled at it, with the command
-        /// held (`held_attitude_rad`, `held_rate_rad_s`, `hold_factor`).
-        #[arg(long, allow_hyphen_values = true)]
-        period_s: Option<f64>,
-        /// The command delay of the sampled loop, s (default 0).
-        #[arg(long, allow_hyphen_values = true)]
-        delay_s: Option<f64>,
+        /// What the law's knowledge is off by (`pointing_rad`, and `held_pointing_rad`).
+        #[command(flatten)]
+        knowledge: KnowledgeOpts,
+        /// The loop sampled at a period (`held_attitude_rad`, `held_rate_rad_s`, `hold_factor`).
+        #[command(flatten)]
+        hold: HoldOpts,
     },
     /// The keep-out Monte Carlo: random slews around 1–3 random cones, on all cores.
     /// Writes cases.csv and report.json; prints the report.
@@ -181,26 +165,14 @@ enum Command {
         /// Required rate accuracy per axis, rad/s.
         #[arg(long, allow_hyphen_values = true, required_unless_present = "keepout")]
         rate_rad_s: Option<f64>,
-        /// Design for the loop as flown: the command held over this control period, s (the
-        /// gains whose sampled-loop bounds meet the requirement).
-        #[arg(long, allow_hyphen_values = true)]
-        period_s: Option<f64>,
-        /// With --period-s: the command acts this long after its sample, s (default 0).
-        #[arg(long, allow_hyphen_values = true, requires = "period_s")]
-        delay_s: Option<f64>,
-        /// With --period-s: design on an estimate off by this much (3σ), deg; --attitude-rad is
-        /// then required of the true error (`held_pointing_rad`).
-        #[arg(long, allow_hyphen_values = true, requires = "period_s")]
-        knowledge_deg: Option<f64>,
-        /// With --period-s: the gyro-bias estimate's error bound (3σ), deg/h.
-        #[arg(long, allow_hyphen_values = true, requires = "period_s")]
-        bias_deg_h: Option<f64>,
-        /// With --period-s: the gyro's angle random walk, deg/√h.
-        #[arg(long, allow_hyphen_values = true, requires = "period_s")]
-        arw_deg_rt_h: Option<f64>,
-        /// With --period-s: the gyro's reading rate, Hz (default one reading a sample).
-        #[arg(long, allow_hyphen_values = true, requires = "period_s")]
-        gyro_hz: Option<f64>,
+        /// Design for the loop as flown: the gains whose sampled-loop bounds meet the
+        /// requirement.
+        #[command(flatten)]
+        hold: HoldOpts,
+        /// With --period-s: design on an estimate; --attitude-rad is then required of the true
+        /// error (`held_pointing_rad`).
+        #[command(flatten)]
+        knowledge: KnowledgeOpts,
         /// A keep-out slew scenario: print the gains its planner flies with (the fastest that
         /// certify where the file sets them to "auto") and the certificate, as JSON.
         #[arg(
@@ -209,6 +181,55 @@ enum Command {
         )]
         keepout: Option<PathBuf>,
     },
+}
+
+/// What the law's knowledge is off by, for `lyra bounds` and `lyra design`.
+#[derive(clap::Args)]
+struct KnowledgeOpts {
+    /// The attitude knowledge error bound (3σ), deg: the law acts on an estimate.
+    #[arg(long, allow_hyphen_values = true)]
+    knowledge_deg: Option<f64>,
+    /// The gyro-bias estimate's error bound (3σ), deg/h.
+    #[arg(long, allow_hyphen_values = true)]
+    bias_deg_h: Option<f64>,
+    /// The gyro's angle random walk, deg/√h.
+    #[arg(long, allow_hyphen_values = true)]
+    arw_deg_rt_h: Option<f64>,
+    /// The gyro's reading rate, Hz: the law takes the last reading at each sample, so a gyro
+    /// faster than the controller adds its noise unaveraged (default one reading a sample).
+    #[arg(long, allow_hyphen_values = true, requires = "period_s")]
+    gyro_hz: Option<f64>,
+}
+
+impl From<KnowledgeOpts> for answers::KnowledgeArgs {
+    fn from(k: KnowledgeOpts) -> Self {
+        Self {
+            attitude_deg: k.knowledge_deg,
+            bias_deg_h: k.bias_deg_h,
+            arw_deg_rt_h: k.arw_deg_rt_h,
+            gyro_hz: k.gyro_hz,
+        }
+    }
+}
+
+/// The loop as flown, for `lyra bounds` and `lyra design`.
+#[derive(clap::Args)]
+struct HoldOpts {
+    /// The control period, s: the loop sampled at it, the command held until the next sample.
+    #[arg(long, allow_hyphen_values = true)]
+    period_s: Option<f64>,
+    /// With --period-s: the command acts this long after its sample, s (default 0).
+    #[arg(long, allow_hyphen_values = true, requires = "period_s")]
+    delay_s: Option<f64>,
+}
+
+impl From<HoldOpts> for answers::HoldArgs {
+    fn from(h: HoldOpts) -> Self {
+        Self {
+            period_s: h.period_s,
+            delay_s: h.delay_s,
+        }
+    }
 }
 
 #[derive(Subcommand)]
@@ -461,12 +482,8 @@ fn main() -> ExitCode {
             k_w,
             p,
             m_max,
-            knowledge_deg,
-            bias_deg_h,
-            arw_deg_rt_h,
-            gyro_hz,
-            period_s,
-            delay_s,
+            knowledge,
+            hold,
         } => print_json(answers::bounds(
             &inertia,
             match law {
@@ -482,13 +499,8 @@ fn main() -> ExitCode {
                 p,
             },
             m_max,
-            answers::KnowledgeArgs {
-                attitude_deg: knowledge_deg,
-                bias_deg_h,
-                arw_deg_rt_h,
-                gyro_hz,
-            },
-            answers::HoldArgs { period_s, delay_s },
+            knowledge.into(),
+            hold.into(),
         )),
         Command::Campaign {
             file,
@@ -516,25 +528,16 @@ fn main() -> ExitCode {
             m_max,
             attitude_rad,
             rate_rad_s,
-            period_s,
-            delay_s,
-            knowledge_deg,
-            bias_deg_h,
-            arw_deg_rt_h,
-            gyro_hz,
+            hold,
+            knowledge,
             keepout: None,
         } => print_json(answers::design(
             &inertia,
             m_max.unwrap_or_default(),
             attitude_rad.unwrap_or_default(),
             rate_rad_s.unwrap_or_default(),
-            answers::KnowledgeArgs {
-                attitude_deg: knowledge_deg,
-                bias_deg_h,
-                arw_deg_rt_h,
-                gyro_hz,
-            },
-            answers::HoldArgs { period_s, delay_s },
+            knowledge.into(),
+            hold.into(),
         )),
     };
     match result {

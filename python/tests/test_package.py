@@ -259,6 +259,10 @@ def test_a_bad_argument_names_itself():
         lyra.bounds([1.0, 1.0, 1.0], law="pid", k_a=1.0, k_w=1.0, m_max=1e-3)
     with pytest.raises(lyra.ArgumentError, match=r"period_s = 5 s is not below .* the longest control period"):
         lyra.bounds([2.0, 3.0, 4.0], k_a=0.1, k_w=1.2, m_max=1e-3, period_s=5.0)
+    with pytest.raises(lyra.ArgumentError, match=r"delay_s or gyro_hz needs period_s"):
+        lyra.bounds([2.0, 3.0, 4.0], k_a=0.1, k_w=1.2, m_max=1e-3, delay_s=0.1)
+    with pytest.raises(lyra.ArgumentError, match=r"on an estimate .* needs period_s"):
+        lyra.design([2.0, 3.0, 4.0], m_max=1e-3, attitude_rad=1e-3, rate_rad_s=1e-3, knowledge_deg=0.01)
     with pytest.raises(lyra.ArgumentError, match=r"period_s = 0.4 s is too long .* a period under"):
         lyra.design([2.0, 3.0, 4.0], m_max=1e-3, attitude_rad=1e-3, rate_rad_s=1e-3, period_s=0.4)
 

@@ -109,6 +109,12 @@ pub enum ArgError {
         /// The delay, s.
         delay: f64,
     },
+    /// A design on an estimate, or with a delay, without the control period it is for.
+    #[error("{what} needs period_s: it is for the loop sampled at that period")]
+    NeedsPeriod {
+        /// What was given without it.
+        what: &'static str,
+    },
     /// The continuous design refused its arguments.
     #[error(transparent)]
     Design(#[from] bounds::DesignError),
@@ -145,10 +151,20 @@ impl ArgError {
             ArgError::HoldTooLong { .. }
             | ArgError::UnstableDelay { .. }
             | ArgError::NoiseUnsettled { .. }
+            | ArgError::NeedsPeriod { .. }
             | ArgError::Design(_)
-            | ArgError::HeldDesign(_) => ["period_s", "delay_s", "attitude_rad", "rate_rad_s"]
-                .iter()
-                .fold(self.to_string(), |m, arg| m.replace(arg, &option(arg))),
+            | ArgError::HeldDesign(_) => [
+                "period_s",
+                "delay_s",
+                "attitude_rad",
+                "rate_rad_s",
+                "knowledge_deg",
+                "bias_deg_h",
+                "arw_deg_rt_h",
+                "gyro_hz",
+            ]
+            .iter()
+            .fold(self.to_string(), |m, arg| m.replace(arg, &option(arg))),
             ArgError::Domain(m) => m.clone(),
         }
     }
@@ -322,6 +338,11 @@ pub fn bounds(
             .collect();
         answer["pointing_rad"] = pointing.into();
     }
+    if hold.period_s.is_none() && (hold.delay_s.is_some() || knowledge.gyro_hz.is_some()) {
+        return Err(ArgError::NeedsPeriod {
+            what: "delay_s or gyro_hz",
+        });
+    }
     if let Some(period) = hold.period_s {
         let period = check_positive("period_s", period)?;
         let delay = check_delay(hold.delay_s)?;
@@ -396,10 +417,10 @@ pub fn design(
     let attitude_rad = check_positive("attitude_rad", attitude_rad)?;
     let rate_rad_s = check_positive("rate_rad_s", rate_rad_s)?;
     let Some(period) = hold.period_s else {
-        if knowledge.given() {
-            return Err(ArgError::Domain(
-                "designing on an estimate (knowledge_deg, bias_deg_h, arw_deg_rt_h, gyro_hz) needs period_s: the pointing bound is the sampled loop's".into(),
-            ));
+        if knowledge.given() || hold.delay_s.is_some() {
+            return Err(ArgError::NeedsPeriod {
+                what: "designing on an estimate (knowledge_deg, bias_deg_h, arw_deg_rt_h, gyro_hz) or with delay_s",
+            });
         }
         let d = bounds::design(j, m_max, attitude_rad, rate_rad_s)?;
         return Ok(serde_json::json!({

@@ -15,6 +15,7 @@ mod bounds;
 mod campaign;
 mod certify;
 mod cli;
+mod cli_bounds;
 mod cli_output;
 mod cli_status;
 mod conservation;
