@@ -232,12 +232,10 @@ pub fn pointing_bound(
 ) -> Option<PointingBound> {
     let (arw, gyro_period) = (gyro.arw, 1.0 / gyro.rate_hz);
     use lyra_controller::bounds::{AxisKnowledge, AxisLoop, HeldNorms};
-    if (0..3).any(|i| (0..3).any(|j| i != j && inertia[(i, j)] != 0.0)) {
-        return None;
-    }
+    let moments = principal_moments(inertia)?;
     let (k_a, k_w) = lyra_controller::bounds::dcm_gains(law);
     let axis = |i: usize| AxisLoop {
-        inertia: inertia[(i, i)],
+        inertia: moments[i],
         k_a,
         k_w,
     };
@@ -266,6 +264,13 @@ pub fn pointing_bound(
     })
 }
 
+/// The diagonal of `inertia` (kg·m²), or None when it has products of inertia: the per-axis
+/// loops of sec. 1.5 the bounds and the designs take are coupled there.
+pub fn principal_moments(inertia: &nalgebra::Matrix3<f64>) -> Option<[f64; 3]> {
+    let diagonal = (0..3).all(|i| (0..3).all(|j| i == j || inertia[(i, j)] == 0.0));
+    diagonal.then(|| [inertia[(0, 0)], inertia[(1, 1)], inertia[(2, 2)]])
+}
+
 /// The longest control period (s) the hold's bound allows `law` on a diagonal `inertia` at the
 /// command delay `delay` (s): the least 1/V(φ) over the axes (`lyra_controller::bounds`
 /// held module). None where [`pointing_bound`] has no bound at any period.
@@ -275,14 +280,12 @@ pub fn longest_held_period(
     delay: f64,
 ) -> Option<f64> {
     use lyra_controller::bounds::AxisLoop;
-    if (0..3).any(|i| (0..3).any(|j| i != j && inertia[(i, j)] != 0.0)) {
-        return None;
-    }
+    let moments = principal_moments(inertia)?;
     let (k_a, k_w) = lyra_controller::bounds::dcm_gains(law);
     (0..3)
         .map(|i| {
             let axis = AxisLoop {
-                inertia: inertia[(i, i)],
+                inertia: moments[i],
                 k_a,
                 k_w,
             };

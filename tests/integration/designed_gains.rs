@@ -166,8 +166,8 @@ fn summary_json_carries_the_design() {
 
 /// What cannot be designed is refused naming the field: "auto" without a requirement, a
 /// requirement beside numbers, one "auto" beside a number, a requirement past what the hold
-/// allows (the design's limit, and its typed cause), nothing unknown to certify against, and a
-/// requirement on the keep-out law.
+/// allows (the design's limit, and its typed cause), nothing unknown to certify against, an
+/// inertia with products of inertia, and a requirement on the keep-out law.
 #[test]
 fn what_cannot_be_designed_is_refused_naming_the_field() {
     let refusal = |text: &str| load(text).err().expect("refused");
@@ -201,6 +201,16 @@ fn what_cannot_be_designed_is_refused_naming_the_field() {
     let e = refusal(&calm);
     assert!(
         e.field == "controller.requirement" && e.message.contains("nothing the law does not know"),
+        "{e}"
+    );
+    let coupled = auto(BOUNDS_DEMO).replacen(
+        "inertia = [2.0, 3.0, 4.0]",
+        "inertia = [[2.0, 0.1, 0.0], [0.1, 3.0, 0.0], [0.0, 0.0, 4.0]]",
+        1,
+    );
+    let e = refusal(&coupled);
+    assert!(
+        e.field == "controller.requirement" && e.message.contains("principal"),
         "{e}"
     );
     let keepout = include_str!("../../scenarios/keepout_fig2_6.toml").replacen(

@@ -247,8 +247,9 @@ pub enum HeldDesignError {
     },
     /// No gains of the family certify at this period and delay.
     #[error(
-        "no gains certify |attitude| <= {attitude_rad} rad and |rate| <= {rate_rad_s} rad/s \
-         with the command held over period_s = {period_s} s (delay_s = {delay_s} s): the hold's \
+        "no gains of the design's family (k_w from critical damping up) certify |attitude| <= \
+         {attitude_rad} rad and |rate| <= {rate_rad_s} rad/s with the command held over \
+         period_s = {period_s} s (delay_s = {delay_s} s): the hold's \
          factor 1/(1 - T V) grows with the gains, and the best sampled-loop bounds found are \
          {best_attitude_rad} rad and {best_rate_rad_s} rad/s; a shorter period, a shorter delay \
          or a looser requirement certifies"

@@ -40,13 +40,12 @@ pub(super) fn design(
             "a desaturation run's law flies the planner's attitude with the gains it is given: \"auto\" gains are designed for tracking runs".into(),
         ));
     }
-    let j = flown.inertia;
-    if (0..3).any(|r| (0..3).any(|c| r != c && j[(r, c)] != 0.0)) {
+    let Some(inertia) = crate::knowledge_bound::principal_moments(flown.inertia) else {
         return Err(loc.error(
             field,
             "\"auto\" gains are designed axis by axis (sec. 1.5): spacecraft.inertia must be principal (diagonal)".into(),
         ));
-    }
+    };
     let m_max = match flown.m_max {
         Some(m) if m.iter().all(|v| v.is_finite()) => m.max(),
         _ => {
@@ -83,7 +82,6 @@ pub(super) fn design(
             gyro_period: 1.0 / gyro.rate_hz,
         },
     };
-    let inertia = [j[(0, 0)], j[(1, 1)], j[(2, 2)]];
     let d = held_design(
         inertia,
         m_max,
