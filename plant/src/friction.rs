@@ -126,12 +126,12 @@ impl WheelFriction {
     /// The friction torque on the wheel, τ_f = −F(Ω) (N·m), at relative rate `omega` (rad/s),
     /// updating the wheel's Stribeck switch by the rule of the module's doc.
     pub fn torque(&self, omega: f64, state: &mut FrictionState) -> f64 {
-        let beta_on = self.stribeck_rate > 0.0;
-        if omega.abs() < 0.1 * self.limit_cycle_rate && beta_on {
-            state.stribeck = true;
-        }
-        let decelerating = (sign(omega) - sign(omega - state.omega_before)).abs() >= 2.0;
-        state.stribeck = state.stribeck && !decelerating && beta_on;
+        // Without β the switch is off and stays off: the common bearing skips its rule.
+        state.stribeck = self.stribeck_rate > 0.0 && {
+            let on = state.stribeck || omega.abs() < 0.1 * self.limit_cycle_rate;
+            let decelerating = (sign(omega) - sign(omega - state.omega_before)).abs() >= 2.0;
+            on && !decelerating
+        };
         let lc = self.limit_cycle_rate;
         let force = if omega.abs() < lc {
             self.curve(lc, state.stribeck) / lc * omega
@@ -142,15 +142,10 @@ impl WheelFriction {
     }
 }
 
-/// sign with sign(0) = 0, as Basilisk's `(Ω > 0) − (Ω < 0)`.
+/// sign with sign(0) = 0, as Basilisk's `(Ω > 0) − (Ω < 0)`, and written as it is: two
+/// comparisons and no branch (it is taken at every stage of every wheel).
 fn sign(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
+    f64::from(i8::from(x > 0.0) - i8::from(x < 0.0))
 }
 
 /// Each wheel's friction state: the Stribeck switch and the rate its current command began
@@ -213,9 +208,9 @@ impl WheelFrictions {
 
     /// Wheel `i`'s friction torque at relative rate `omega` (rad/s), N·m, updating its switch.
     pub fn torque(&mut self, i: usize, omega: f64) -> f64 {
-        match &self.models[i] {
-            Some(m) => m.torque(omega, &mut self.states[i]),
-            None => 0.0,
+        match (self.models.get(i), self.states.get_mut(i)) {
+            (Some(Some(m)), Some(state)) => m.torque(omega, state),
+            _ => 0.0,
         }
     }
 
@@ -383,6 +378,60 @@ mod tests {
         let mut s = FrictionState::default();
         off.torque(0.01, &mut s);
         assert!(!s.stribeck);
+    }
+
+    /// The switch's rule as Basilisk writes it, step by step: on below Ω_lc/10 with β > 0,
+    /// then off when decelerating or without β. `torque` folds it into one expression; this
+    /// holds the two equal on every combination of the grid, and `sign` equal to its branches.
+    #[test]
+    fn the_switch_and_sign_equal_their_plain_forms() {
+        fn plain_sign(x: f64) -> f64 {
+            if x > 0.0 {
+                1.0
+            } else if x < 0.0 {
+                -1.0
+            } else {
+                0.0
+            }
+        }
+        fn plain_switch(f: &WheelFriction, omega: f64, s: FrictionState) -> bool {
+            let beta_on = f.stribeck_rate > 0.0;
+            let mut on = s.stribeck;
+            if omega.abs() < 0.1 * f.limit_cycle_rate && beta_on {
+                on = true;
+            }
+            let decelerating =
+                (plain_sign(omega) - plain_sign(omega - s.omega_before)).abs() >= 2.0;
+            on && !decelerating && beta_on
+        }
+        let specials = [0.0, -0.0, 1e-300, -1e-300, f64::NAN, f64::INFINITY];
+        for x in specials.iter().chain(&[2.5, -2.5]) {
+            assert_eq!(sign(*x).to_bits(), plain_sign(*x).to_bits(), "sign({x})");
+        }
+        let rates = [-1.0, -0.04, -0.01, 0.0, 0.01, 0.04, 0.06, 1.0, f64::NAN];
+        for beta in [-1.0, 0.0, 2.0] {
+            let f = WheelFriction {
+                stribeck_rate: beta,
+                ..stribeck_wheel()
+            };
+            for (omega, before, stribeck) in rates
+                .iter()
+                .flat_map(|o| rates.iter().map(move |b| (*o, *b)))
+                .flat_map(|(o, b)| [(o, b, false), (o, b, true)])
+            {
+                let start = FrictionState {
+                    stribeck,
+                    omega_before: before,
+                };
+                let mut s = start;
+                f.torque(omega, &mut s);
+                assert_eq!(
+                    s.stribeck,
+                    plain_switch(&f, omega, start),
+                    "{omega} {before}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -46,11 +46,16 @@ impl FrictionHold<'_> {
         hdot: &mut [f64],
     ) -> (Vector4<f64>, Vector3<f64>) {
         let (mut big_h, mut big_hdot) = (Vector3::zeros(), Vector3::zeros());
-        for i in 0..h.len() {
-            let omega = h[i] / self.axial_inertia[i];
-            hdot[i] = self.rates[i] + self.frictions.torque(i, omega);
-            big_h += self.axes[i] * h[i];
-            big_hdot += self.axes[i] * hdot[i];
+        // Every slice cut to the wheels' number once, so the loop checks no index.
+        let n = h.len();
+        let (axial_inertia, rates, axes) =
+            (&self.axial_inertia[..n], &self.rates[..n], &self.axes[..n]);
+        let hdot = &mut hdot[..n];
+        for i in 0..n {
+            let omega = h[i] / axial_inertia[i];
+            hdot[i] = rates[i] + self.frictions.torque(i, omega);
+            big_h += axes[i] * h[i];
+            big_hdot += axes[i] * hdot[i];
         }
         let m_ext = if self.torque_free {
             Vector3::zeros()
