@@ -93,8 +93,9 @@ fn whole_run(c: &mut Criterion) {
 /// The same hour of the peer scenario flown on the true state, on estimated knowledge with
 /// frictionless wheels (`peer_estimated.toml` without its `friction` lines: a 5 Hz tracker
 /// 0.05 s late and a 10 Hz gyro into the MEKF), and as shipped (with bearing friction, which
-/// integrates the wheels with the body), all 36 000 control samples: the ratios are the
-/// estimator's and the sensors' cost per control step, and the friction's, in the same run.
+/// integrates the wheels with the body) against the same wheels on the true state, all 36 000
+/// control samples: the ratios are the estimator's and the sensors' cost per control step, and
+/// the friction's, in the same run.
 fn knowledge_cost(c: &mut Criterion) {
     let mut g = c.benchmark_group("knowledge");
     g.sample_size(10);
@@ -106,9 +107,26 @@ fn knowledge_cost(c: &mut Criterion) {
         .filter(|l| !l.starts_with("friction = "))
         .map(|l| format!("{l}\n"))
         .collect();
+    // The shipped scenario on the true state: the same wheels and friction, its knowledge's
+    // sections left out up to the next section it keeps.
+    let mut skipping = false;
+    let truth_friction: String = estimated
+        .lines()
+        .filter(|l| {
+            if l.starts_with('[') {
+                skipping = ["[[star_tracker]]", "[gyro]", "[estimator]"].contains(l);
+            }
+            !skipping
+        })
+        .map(|l| match l {
+            "knowledge = \"estimated\"" => "knowledge = \"truth\"\n".to_string(),
+            l => format!("{l}\n"),
+        })
+        .collect();
     for (name, text) in [
         ("truth", read("peer_basilisk.toml")),
         ("estimated", frictionless),
+        ("truth_friction", truth_friction),
         ("estimated_friction", estimated),
     ] {
         g.bench_function(name, |b| {
