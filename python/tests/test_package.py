@@ -265,6 +265,10 @@ def test_a_bad_argument_names_itself():
         lyra.design([2.0, 3.0, 4.0], m_max=1e-3, attitude_rad=1e-3, rate_rad_s=1e-3, knowledge_deg=0.01)
     with pytest.raises(lyra.ArgumentError, match=r"period_s = 0.4 s is too long .* a period under"):
         lyra.design([2.0, 3.0, 4.0], m_max=1e-3, attitude_rad=1e-3, rate_rad_s=1e-3, period_s=0.4)
+    with pytest.raises(lyra.ArgumentError, match=r"^bias_deg_h = -0.5 must be finite and zero or more$"):
+        lyra.bounds([2.0, 3.0, 4.0], k_a=0.1, k_w=1.2, m_max=1e-3, bias_deg_h=-0.5)
+    with pytest.raises(lyra.ArgumentError, match=r"^theta_max_deg = 95 must be in \(0, 90\)$"):
+        lyra.desat_solve(f=1.0, g=0.5, h=-0.3, theta_max_deg=95.0)
 
 
 

@@ -6,6 +6,7 @@
 
 use crate::scenario::validate_inertia;
 use lyra_controller::bounds::{self, AxisKnowledge, AxisLoop, Damping};
+use lyra_controller::guidance::desaturation::solver::ProblemError;
 use lyra_controller::{ThreeAxisLaw, Unwinding};
 use nalgebra::Matrix3;
 use thiserror::Error;
@@ -121,9 +122,28 @@ pub enum ArgError {
     /// No gains certify the sampled loop at this period and delay.
     #[error(transparent)]
     HeldDesign(#[from] bounds::HeldDesignError),
-    /// A value outside what the tool can answer, in the library's words.
-    #[error("{0}")]
-    Domain(String),
+    /// An argument that must be finite and zero or more.
+    #[error("{arg} = {value} must be finite and zero or more")]
+    Negative {
+        /// The argument's name.
+        arg: &'static str,
+        value: f64,
+    },
+    /// The desaturation problem (4.9) refused its coefficients or its θ_max, given in degrees.
+    #[error("{}", desat_message(source, *theta_max_deg))]
+    Desaturation {
+        /// θ_max as given, degrees.
+        theta_max_deg: f64,
+        source: ProblemError,
+    },
+}
+
+/// (4.9)'s refusal with θ_max in the degrees it was given in.
+fn desat_message(e: &ProblemError, theta_max_deg: f64) -> String {
+    match e {
+        ProblemError::ThetaMax(_) => format!("theta_max_deg = {theta_max_deg} must be in (0, 90)"),
+        ProblemError::NotFinite { .. } => e.to_string(),
+    }
 }
 
 /// `k_w` as a command-line option: `--k-w`.
@@ -165,7 +185,12 @@ impl ArgError {
             ]
             .iter()
             .fold(self.to_string(), |m, arg| m.replace(arg, &option(arg))),
-            ArgError::Domain(m) => m.clone(),
+            ArgError::Negative { arg, value } => {
+                format!("{} = {value} must be finite and zero or more", option(arg))
+            }
+            ArgError::Desaturation { .. } => {
+                format!("--{self}").replace("theta_max_deg", "theta-max-deg")
+            }
         }
     }
 }
@@ -220,9 +245,7 @@ impl KnowledgeArgs {
         let at_least_zero = |arg: &'static str, v: Option<f64>| match v {
             None => Ok(0.0),
             Some(v) if v.is_finite() && v >= 0.0 => Ok(v),
-            Some(value) => Err(ArgError::Domain(format!(
-                "{arg} = {value} must be finite and zero or more"
-            ))),
+            Some(value) => Err(ArgError::Negative { arg, value }),
         };
         let deg = std::f64::consts::PI / 180.0;
         Ok(AxisKnowledge {
@@ -458,9 +481,10 @@ fn check_delay(delay_s: Option<f64>) -> Result<f64, ArgError> {
     match delay_s {
         None => Ok(0.0),
         Some(d) if d.is_finite() && d >= 0.0 => Ok(d),
-        Some(value) => Err(ArgError::Domain(format!(
-            "delay_s = {value} must be finite and zero or more"
-        ))),
+        Some(value) => Err(ArgError::Negative {
+            arg: "delay_s",
+            value,
+        }),
     }
 }
 
@@ -472,108 +496,16 @@ pub fn desat_solve(
     h: f64,
     theta_max_deg: f64,
 ) -> Result<serde_json::Value, ArgError> {
-    use lyra_controller::guidance::desaturation::solver::{Problem, ProblemError, Solution};
-    let p = Problem::new(f, g, h, theta_max_deg.to_radians()).map_err(|e| match e {
-        ProblemError::ThetaMax(_) => ArgError::Domain(format!(
-            "--theta-max-deg = {theta_max_deg} must be in (0, 90)"
-        )),
-        other => ArgError::Domain(format!("--{other}")),
+    use lyra_controller::guidance::desaturation::solver::{Problem, Solution};
+    let p = Problem::new(f, g, h, theta_max_deg.to_radians()).map_err(|source| {
+        ArgError::Desaturation {
+            theta_max_deg,
+            source,
+        }
     })?;
     let json = |s: Solution| serde_json::json!({"phi": s.phi, "psi": s.psi, "theta": s.theta, "value": s.value});
     Ok(serde_json::json!({"exact": json(p.solve_exact()), "approx": json(p.solve_approx())}))
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn gains(k_a: Option<f64>, k_q: Option<f64>, k_w: f64) -> Gains {
-        Gains {
-            k_a,
-            k_q,
-            k_w: Some(k_w),
-            ..Gains::default()
-        }
-    }
-
-    #[test]
-    fn arguments_are_named_in_either_spelling() {
-        let e = bounds(
-            &[1.0, 1.0, 1.0],
-            Law::Dcm,
-            gains(Some(1.0), None, -1.0),
-            1e-3,
-            KnowledgeArgs::default(),
-            HoldArgs::default(),
-        )
-        .unwrap_err();
-        assert_eq!(e.to_string(), "k_w = -1 must be finite and positive");
-        assert_eq!(e.cli_message(), "--k-w = -1 must be finite and positive");
-        let e = bounds(
-            &[1.0, 1.0, 1.0],
-            Law::Quaternion,
-            gains(Some(1.0), None, 1.0),
-            1e-3,
-            KnowledgeArgs::default(),
-            HoldArgs::default(),
-        );
-        assert_eq!(
-            e.unwrap_err().cli_message(),
-            "the quaternion law takes --k-q (and not --k-a)"
-        );
-        let mrp = Gains {
-            k: Some(0.8),
-            k_w: Some(1.0),
-            ..Gains::default()
-        };
-        let e = bounds(
-            &[1.0, 1.0, 1.0],
-            Law::Mrp,
-            mrp,
-            1e-3,
-            KnowledgeArgs::default(),
-            HoldArgs::default(),
-        )
-        .unwrap_err();
-        assert_eq!(e.cli_message(), "the mrp law takes --p (and not --k-w)");
-        let e = bounds(
-            &[1.0, 1.0, 1.0],
-            Law::Mrp,
-            Gains {
-                k: Some(0.8),
-                ..Gains::default()
-            },
-            1e-3,
-            KnowledgeArgs::default(),
-            HoldArgs::default(),
-        );
-        assert_eq!(e.unwrap_err().cli_message(), "the mrp law needs --p");
-    }
-
-    /// The quaternion law's bounds are the DCM law's at k_a = k_q / 4 (the MRP law's K / 8 is
-    /// held to the closed loop in tests/integration/bounds.rs).
-    #[test]
-    fn the_quaternion_gain_enters_as_its_dcm_equivalent() {
-        let j = [2.0, 3.0, 4.0];
-        let q = bounds(
-            &j,
-            Law::Quaternion,
-            gains(None, Some(0.8), 1.5),
-            1e-3,
-            KnowledgeArgs::default(),
-            HoldArgs::default(),
-        )
-        .unwrap();
-        let d = bounds(
-            &j,
-            Law::Dcm,
-            gains(Some(0.2), None, 1.5),
-            1e-3,
-            KnowledgeArgs::default(),
-            HoldArgs::default(),
-        )
-        .unwrap();
-        assert_eq!(q["attitude_rad"], d["attitude_rad"]);
-        assert_eq!(q["k_a_equivalent"], 0.2);
-    }
-}
+mod tests;

@@ -61,18 +61,18 @@ impl std::fmt::Display for ScenarioError {
 }
 
 /// Why a campaign or a Monte Carlo could not start.
-#[derive(Debug, Error, PartialEq)]
+#[derive(Debug, Error)]
 pub enum CampaignError {
     /// The base scenario does not parse or validate (the error names file, line, field).
     #[error("{0}")]
     Base(ScenarioError),
     /// The thread pool could not start.
-    #[error("--threads: cannot start {threads} threads: {reason}")]
+    #[error("--threads: cannot start {threads} threads: {source}")]
     Threads {
         /// Threads asked for.
         threads: usize,
-        /// rayon's reason.
-        reason: String,
+        /// rayon's refusal.
+        source: rayon::ThreadPoolBuildError,
     },
     /// A run asked for that the campaign does not have.
     #[error("runs: run {index} is not in the campaign, which has runs 0 to {} (runs = {runs})", runs.saturating_sub(1))]
@@ -89,10 +89,7 @@ pub enum CampaignError {
 
 impl CampaignError {
     /// A thread pool's refusal.
-    pub fn threads(threads: usize, reason: impl std::fmt::Display) -> Self {
-        CampaignError::Threads {
-            threads,
-            reason: reason.to_string(),
-        }
+    pub fn threads(threads: usize, source: rayon::ThreadPoolBuildError) -> Self {
+        CampaignError::Threads { threads, source }
     }
 }

@@ -486,5 +486,6 @@ fn bounds_with_knowledge_error_add_the_propagated_terms() {
     }
     let bad = output(&["--bias-deg-h", "-1"]);
     assert_eq!(bad.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&bad.stderr).contains("bias_deg_h"));
+    assert!(String::from_utf8_lossy(&bad.stderr)
+        .contains("--bias-deg-h = -1 must be finite and zero or more"));
 }

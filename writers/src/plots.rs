@@ -21,7 +21,7 @@ use std::sync::OnceLock;
 use thiserror::Error;
 
 /// Why a plot was not drawn.
-#[derive(Debug, Error, Clone, PartialEq)]
+#[derive(Debug, Error)]
 pub enum PlotError {
     /// No font for the labels.
     #[error("no TrueType font found (looked in {0:?})")]
@@ -35,21 +35,24 @@ pub enum PlotError {
     /// Nothing finite to plot.
     #[error("{0}: nothing to plot")]
     Empty(String),
-    /// plotters failed drawing or writing the file.
-    #[error("{path}: {message}")]
+    /// plotters failed drawing, or the PNG could not be encoded or written.
+    #[error("{path}: {source}")]
     Draw {
         /// The PNG's path.
         path: String,
-        /// plotters' message.
-        message: String,
+        /// plotters', the encoder's or the file system's error.
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
 }
 
-/// plotters' error while drawing `path`, as a [`PlotError`].
-pub(crate) fn draw_error(path: &Path, x: &dyn std::fmt::Display) -> PlotError {
+/// An error while drawing or writing `path`, as a [`PlotError`].
+pub(crate) fn draw_error(
+    path: &Path,
+    source: impl std::error::Error + Send + Sync + 'static,
+) -> PlotError {
     PlotError::Draw {
         path: path.display().to_string(),
-        message: x.to_string(),
+        source: Box::new(source),
     }
 }
 
@@ -61,17 +64,29 @@ const FONT_PATHS: [&str; 4] = [
 ];
 
 pub(crate) fn ensure_font() -> Result<(), PlotError> {
-    static FONT: OnceLock<Result<(), PlotError>> = OnceLock::new();
-    FONT.get_or_init(|| {
-        let bytes = FONT_PATHS
-            .iter()
-            .find_map(|p| std::fs::read(p).ok())
-            .ok_or(PlotError::NoFont(&FONT_PATHS))?;
+    /// Found and registered, none found, or found and refused: settled once per process.
+    #[derive(Clone, Copy)]
+    enum Font {
+        Registered,
+        Missing,
+        Unreadable,
+    }
+    static FONT: OnceLock<Font> = OnceLock::new();
+    let font = FONT.get_or_init(|| {
+        let Some(bytes) = FONT_PATHS.iter().find_map(|p| std::fs::read(p).ok()) else {
+            return Font::Missing;
+        };
         let leaked: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-        plotters::style::register_font("sans-serif", FontStyle::Normal, leaked)
-            .map_err(|_| PlotError::BadFont)
-    })
-    .clone()
+        match plotters::style::register_font("sans-serif", FontStyle::Normal, leaked) {
+            Ok(()) => Font::Registered,
+            Err(_) => Font::Unreadable,
+        }
+    });
+    match font {
+        Font::Registered => Ok(()),
+        Font::Missing => Err(PlotError::NoFont(&FONT_PATHS)),
+        Font::Unreadable => Err(PlotError::BadFont),
+    }
 }
 
 pub(crate) const COLOURS: [RGBColor; 6] = [
@@ -89,7 +104,7 @@ pub(crate) const COLOURS: [RGBColor; 6] = [
 pub fn draw(dir: &Path, chart: &LineChart) -> Result<(), PlotError> {
     ensure_font()?;
     let path = dir.join(&chart.file);
-    let e = |x: &dyn std::fmt::Display| draw_error(&path, x);
+    let e = |x| draw_error(&path, x);
     let frame = chart
         .frame()
         .ok_or_else(|| PlotError::Empty(path.display().to_string()))?;
@@ -108,7 +123,7 @@ pub fn draw(dir: &Path, chart: &LineChart) -> Result<(), PlotError> {
         }
     };
     render(&path, (1000, 600), |root| {
-        root.fill(&WHITE).map_err(|x| e(&x))?;
+        root.fill(&WHITE).map_err(e)?;
         let mut plot = ChartBuilder::on(root)
             .caption(&chart.title, ("sans-serif", 24))
             .margin(12)
@@ -117,7 +132,7 @@ pub fn draw(dir: &Path, chart: &LineChart) -> Result<(), PlotError> {
             .x_label_area_size(45)
             .y_label_area_size(80)
             .build_cartesian_2d(frame.x.0..frame.x.1, frame.y.0..frame.y.1)
-            .map_err(|x| e(&x))?;
+            .map_err(e)?;
         plot.configure_mesh()
             .x_desc(&chart.x_label)
             .y_desc(&chart.y_label)
@@ -125,7 +140,7 @@ pub fn draw(dir: &Path, chart: &LineChart) -> Result<(), PlotError> {
             .y_label_formatter(&y_format)
             .x_label_formatter(&|v: &f64| linear_label(*v))
             .draw()
-            .map_err(|x| e(&x))?;
+            .map_err(e)?;
         // Limits first, under the data.
         let grey = RGBColor(110, 110, 110);
         for (s, points) in chart
@@ -141,7 +156,7 @@ pub fn draw(dir: &Path, chart: &LineChart) -> Result<(), PlotError> {
                     6,
                     grey.stroke_width(2),
                 ))
-                .map_err(|x| e(&x))?;
+                .map_err(e)?;
             if !s.label.is_empty() {
                 drawn.label(s.label.as_str()).legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(2))
@@ -161,9 +176,9 @@ pub fn draw(dir: &Path, chart: &LineChart) -> Result<(), PlotError> {
                 .map(move |w| PathElement::new(vec![w[0], w[1]], style));
             let drawn = if points.len() == 1 {
                 plot.draw_series(std::iter::once(Circle::new(points[0], 2, c.filled())))
-                    .map_err(|x| e(&x))?
+                    .map_err(e)?
             } else {
-                plot.draw_series(segments).map_err(|x| e(&x))?
+                plot.draw_series(segments).map_err(e)?
             };
             drawn.label(s.label.as_str()).legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
@@ -173,7 +188,7 @@ pub fn draw(dir: &Path, chart: &LineChart) -> Result<(), PlotError> {
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .draw()
-            .map_err(|x| e(&x))?;
+            .map_err(e)?;
         Ok(())
     })
 }
@@ -219,16 +234,16 @@ fn render(
     {
         let root = BitMapBackend::with_buffer(&mut pixels, size).into_drawing_area();
         draw(&root)?;
-        root.present().map_err(|x| draw_error(path, &x))?;
+        root.present().map_err(|x| draw_error(path, x))?;
     }
-    let file = std::fs::File::create(path).map_err(|x| draw_error(path, &x))?;
+    let file = std::fs::File::create(path).map_err(|x| draw_error(path, x))?;
     let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), size.0, size.1);
     encoder.set_color(png::ColorType::Rgb);
     encoder.set_depth(png::BitDepth::Eight);
     encoder
         .write_header()
         .and_then(|mut w| w.write_image_data(&pixels))
-        .map_err(|x| draw_error(path, &x))
+        .map_err(|x| draw_error(path, x))
 }
 
 /// Draw every line plot of a closed-loop run into `dir` (see [`run_charts`]); returns the
@@ -258,7 +273,7 @@ pub fn histogram(
     bins: usize,
 ) -> Result<(), PlotError> {
     ensure_font()?;
-    let e = |x: &dyn std::fmt::Display| draw_error(path, x);
+    let e = |x| draw_error(path, x);
     let v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
     if v.is_empty() {
         return Err(PlotError::Empty(path.display().to_string()));
@@ -278,33 +293,68 @@ pub fn histogram(
     }
     let top = counts.iter().copied().max().unwrap_or(1) as f64 * 1.1;
     render(path, (1000, 600), |root| {
-        root.fill(&WHITE).map_err(|x| e(&x))?;
+        root.fill(&WHITE).map_err(e)?;
         let mut chart = ChartBuilder::on(root)
             .caption(title, ("sans-serif", 24))
             .margin(12)
             .x_label_area_size(45)
             .y_label_area_size(80)
             .build_cartesian_2d(lo..hi, 0.0..top)
-            .map_err(|x| e(&x))?;
+            .map_err(e)?;
         chart
             .configure_mesh()
             .x_desc(x_label)
             .y_desc("runs")
             .draw()
-            .map_err(|x| e(&x))?;
+            .map_err(e)?;
         chart
             .draw_series(counts.iter().enumerate().map(|(i, c)| {
                 let x0 = lo + i as f64 * width;
                 Rectangle::new([(x0, 0.0), (x0 + width, *c as f64)], COLOURS[0].filled())
             }))
-            .map_err(|x| e(&x))?;
+            .map_err(e)?;
         Ok(())
     })
 }
 
 #[cfg(test)]
 mod tests {
-    use super::{decade_label, linear_label};
+    use super::chart::Series;
+    use super::{decade_label, draw, linear_label, Axis, LineChart, PlotError};
+
+    /// A file that cannot be written is refused naming it, with the system's error kept as the
+    /// source, not its message alone.
+    #[test]
+    fn an_unwritable_file_keeps_its_error() {
+        let chart = LineChart {
+            file: "line.png".into(),
+            title: "a line".into(),
+            x_label: "t, s".into(),
+            y_label: "y".into(),
+            series: vec![Series {
+                label: "y".into(),
+                points: vec![(0.0, 0.0), (1.0, 1.0)],
+                limit: false,
+                source: None,
+            }],
+            axis: Axis::Linear,
+            x_span: None,
+        };
+        let dir = std::env::temp_dir().join("lyra-plots-no-such-folder/inside");
+        let e = match draw(&dir, &chart) {
+            Err(e @ PlotError::Draw { .. }) => e,
+            Err(PlotError::NoFont(_)) => return, // no font on this machine: nothing is drawn
+            other => panic!("expected a refusal, got {other:?}"),
+        };
+        assert!(e
+            .to_string()
+            .starts_with(&dir.join("line.png").display().to_string()));
+        let source = std::error::Error::source(&e).expect("the error behind it");
+        let io = source
+            .downcast_ref::<std::io::Error>()
+            .expect("an I/O error");
+        assert_eq!(io.kind(), std::io::ErrorKind::NotFound);
+    }
 
     #[test]
     fn linear_ticks_are_short() {

@@ -87,15 +87,15 @@ pub fn sky_map(
     map: &SkyMap,
 ) -> Result<(), PlotError> {
     ensure_font()?;
-    let e = |x: &dyn std::fmt::Display| draw_error(path, x);
+    let e = |x| draw_error(path, x);
     render(path, (1100, 620), |root| {
-        root.fill(&WHITE).map_err(|x| e(&x))?;
+        root.fill(&WHITE).map_err(e)?;
         let s2 = 2f64.sqrt();
         let mut chart = ChartBuilder::on(root)
             .caption(title, ("sans-serif", 22))
             .margin(15)
             .build_cartesian_2d(-2.0 * s2 * 1.02..2.0 * s2 * 1.02, -s2 * 1.04..s2 * 1.04)
-            .map_err(|x| e(&x))?;
+            .map_err(e)?;
         let grey = RGBColor(200, 200, 200);
         // Graticule every 30°, and the outline.
         for lat in (-60..=60).step_by(30) {
@@ -110,7 +110,7 @@ pub fn sky_map(
                     pts.iter().map(hammer).collect::<Vec<_>>(),
                     grey,
                 )))
-                .map_err(|x| e(&x))?;
+                .map_err(e)?;
         }
         for lon in (-180i32..=180).step_by(30) {
             let pts: Vec<(f64, f64)> = (-90..=90)
@@ -127,7 +127,7 @@ pub fn sky_map(
             let colour = if lon.abs() == 180 { BLACK } else { grey };
             chart
                 .draw_series(std::iter::once(PathElement::new(pts, colour)))
-                .map_err(|x| e(&x))?;
+                .map_err(e)?;
         }
         // The graticule's labels: longitude atan2(y, x) along the equator, latitude asin z
         // along the central meridian (inertial axes), and what the two axes are.
@@ -148,7 +148,7 @@ pub fn sky_map(
                     (x, y),
                     label_style.clone(),
                 )))
-                .map_err(|x| e(&x))?;
+                .map_err(e)?;
         }
         for lat in [-60i32, -30, 30, 60] {
             let (x, y) = at(lat as f64, 0.0);
@@ -158,7 +158,7 @@ pub fn sky_map(
                     (x, y),
                     label_style.clone(),
                 )))
-                .map_err(|x| e(&x))?;
+                .map_err(e)?;
         }
         let (x, y) = at(-80.0, 0.0);
         chart
@@ -167,7 +167,7 @@ pub fn sky_map(
                 (x - 2.4, y - 0.12),
                 label_style.clone(),
             )))
-            .map_err(|x| e(&x))?;
+            .map_err(e)?;
         const ZONE_COLOURS: [RGBColor; 4] = [
             RGBColor(214, 39, 40),
             RGBColor(148, 103, 189),
@@ -181,13 +181,13 @@ pub fn sky_map(
             for run in projected_runs(&outline(start, true)) {
                 chart
                     .draw_series(std::iter::once(PathElement::new(run, pale.stroke_width(1))))
-                    .map_err(|x| e(&x))?;
+                    .map_err(e)?;
             }
             let mut first = true;
             for run in projected_runs(&outline(start, false)) {
                 let series = chart
                     .draw_series(std::iter::once(PathElement::new(run, red.stroke_width(2))))
-                    .map_err(|x| e(&x))?;
+                    .map_err(e)?;
                 if first {
                     series.label(format!("zone {name}")).legend(move |(x, y)| {
                         PathElement::new(vec![(x, y), (x + 20, y)], red.stroke_width(2))
@@ -202,7 +202,7 @@ pub fn sky_map(
                             run,
                             red.mix(0.4).stroke_width(2),
                         )))
-                        .map_err(|x| e(&x))?;
+                        .map_err(e)?;
                 }
             }
         }
@@ -214,7 +214,7 @@ pub fn sky_map(
                         run,
                         orange.stroke_width(2),
                     )))
-                    .map_err(|x| e(&x))?;
+                    .map_err(e)?;
                 if first {
                     series
                         .label(format!("merged {name}"))
@@ -230,7 +230,7 @@ pub fn sky_map(
         for run in projected_runs(n) {
             let series = chart
                 .draw_series(std::iter::once(PathElement::new(run, blue.stroke_width(2))))
-                .map_err(|x| e(&x))?;
+                .map_err(e)?;
             if first {
                 series.label("axis n").legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], blue.stroke_width(2))
@@ -242,7 +242,7 @@ pub fn sky_map(
         if let Some(p0) = n.first() {
             chart
                 .draw_series(std::iter::once(Circle::new(hammer(p0), 6, blue.filled())))
-                .map_err(|x| e(&x))?
+                .map_err(e)?
                 .label("start")
                 .legend(move |(x, y)| Circle::new((x + 10, y), 5, blue.filled()));
         }
@@ -252,7 +252,7 @@ pub fn sky_map(
                 9,
                 green.filled(),
             )))
-            .map_err(|x| e(&x))?
+            .map_err(e)?
             .label("target")
             .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 6, green.filled()));
         if !map.saddles.is_empty() {
@@ -262,7 +262,7 @@ pub fn sky_map(
                         .iter()
                         .map(|s| Cross::new(hammer(s), 7, BLACK.stroke_width(2))),
                 )
-                .map_err(|x| e(&x))?
+                .map_err(e)?
                 .label("saddle")
                 .legend(move |(x, y)| Cross::new((x + 10, y), 5, BLACK.stroke_width(2)));
         }
@@ -272,7 +272,7 @@ pub fn sky_map(
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .draw()
-            .map_err(|x| e(&x))?;
+            .map_err(e)?;
         Ok(())
     })
 }

@@ -56,7 +56,7 @@ pub struct Solution {
 }
 
 /// A refused problem.
-#[derive(Debug, Error, PartialEq)]
+#[derive(Clone, Debug, Error, PartialEq)]
 pub enum ProblemError {
     /// A coefficient is NaN or infinite.
     #[error("{field} = {value} must be finite")]
