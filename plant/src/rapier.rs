@@ -197,9 +197,8 @@ impl RapierPlant {
         // Initial rates through the generalized velocities: the root's angular DoFs, then
         // each wheel joint's.
         let inertia = nmat(&total.reconstruct_inertia_matrix());
-        let inertia_inv = inertia.try_inverse().ok_or(SceneError::Inertia {
+        let inertia_inv = inertia.try_inverse().ok_or(SceneError::SingularAssembly {
             field: "rapier".into(),
-            message: "the assembled inertia is singular".into(),
         })?;
         let mut plant = Self {
             world,

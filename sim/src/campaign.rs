@@ -202,7 +202,7 @@ pub fn draw(spec: &CampaignSpec, base: &toml::Table, nominal: &Attitude, index: 
         );
         match scenario {
             Err(e)
-                if matches!(e.cause.as_deref(), Some(Cause::Inertia(_)))
+                if e.cause.as_deref().is_some_and(Cause::is_inertia)
                     && spec.inertia_policy == InertiaPolicy::Resample
                     && redraws < MAX_RESAMPLES =>
             {
@@ -214,7 +214,7 @@ pub fn draw(spec: &CampaignSpec, base: &toml::Table, nominal: &Attitude, index: 
                     values,
                     redraws,
                     scenario: other.map_err(|e| match e.cause.as_deref() {
-                        Some(Cause::Inertia(_)) => Rejection::Inertia {
+                        Some(c) if c.is_inertia() => Rejection::Inertia {
                             field: e.field,
                             message: e.message,
                         },
@@ -222,7 +222,7 @@ pub fn draw(spec: &CampaignSpec, base: &toml::Table, nominal: &Attitude, index: 
                             field: e.field,
                             message: e.message,
                         },
-                        None => Rejection::Refused {
+                        Some(Cause::Inertia(_) | Cause::Scene(_)) | None => Rejection::Refused {
                             field: e.field,
                             message: e.message,
                         },

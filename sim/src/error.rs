@@ -29,6 +29,19 @@ pub enum Cause {
     /// No "auto" gains certify the requirement.
     #[error(transparent)]
     GainDesign(#[from] lyra_controller::bounds::HeldDesignError),
+    /// The Rapier scene cannot be built.
+    #[error(transparent)]
+    Scene(#[from] lyra_plant::rapier::SceneError),
+}
+
+impl Cause {
+    /// A non-physical inertia: the spacecraft's, or a Rapier body's.
+    pub fn is_inertia(&self) -> bool {
+        matches!(
+            self,
+            Cause::Inertia(_) | Cause::Scene(lyra_plant::rapier::SceneError::Inertia { .. })
+        )
+    }
 }
 
 impl ScenarioError {

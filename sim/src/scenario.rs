@@ -452,10 +452,11 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
                 SceneError::NotPositive { field, .. }
                 | SceneError::Negative { field, .. }
                 | SceneError::Inertia { field, .. }
+                | SceneError::SingularAssembly { field }
                 | SceneError::TooLarge { field, .. } => field.clone(),
                 SceneError::StepTooLarge { .. } => "rapier.dt".into(),
             };
-            loc.error(&field, e.to_string())
+            loc.error(&field, e.to_string()).caused_by(e)
         })?;
         let from_parts = matches!(spec.bus, MassModel::Parts(_));
         if from_parts {

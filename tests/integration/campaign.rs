@@ -418,3 +418,30 @@ fn an_inertia_refusal_keeps_its_typed_cause() {
         "{source:?}"
     );
 }
+
+/// A Rapier wheel platform's non-physical inertia is an inertia refusal too, its typed cause
+/// kept, so a campaign rejects (or redraws) such a draw as non-physical rather than refused.
+#[test]
+fn a_rapier_bodys_inertia_refusal_is_an_inertia() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let base = std::fs::read_to_string(dir.join("rapier_flexible.toml")).unwrap();
+    let text = base.replacen(
+        "platform_inertia = [0.05, 0.05, 0.05]",
+        "platform_inertia = [0.05, 0.05, 0.2]",
+        1,
+    );
+    assert_ne!(text, base);
+    let Err(e) = lyra::scenario::Scenario::from_toml(&text, "flexible", &dir) else {
+        panic!("a triangle-violating platform inertia was accepted");
+    };
+    assert_eq!(e.field, "rapier.mount.platform_inertia");
+    let cause = e.cause.as_deref().expect("a typed cause");
+    assert!(
+        matches!(
+            cause,
+            lyra::error::Cause::Inertia(lyra::controller::inertia::InertiaError::Triangle(..))
+        ),
+        "{cause:?}"
+    );
+    assert!(cause.is_inertia());
+}

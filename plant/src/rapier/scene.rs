@@ -183,12 +183,19 @@ pub enum SceneError {
         suggested: f64,
     },
     /// An inertia that is not physical.
-    #[error("{field}: {message}")]
+    #[error("{field}: {source}")]
     Inertia {
         /// Field name.
         field: String,
-        /// Why.
-        message: String,
+        /// Why (boxed: a non-finite tensor is carried whole, and every plant error would be
+        /// that large).
+        source: Box<lyra_controller::inertia::InertiaError>,
+    },
+    /// The bodies assembled have a singular locked inertia (no body's mass is spread in 3-D).
+    #[error("{field}: the assembled inertia is singular")]
+    SingularAssembly {
+        /// Field name.
+        field: String,
     },
 }
 
@@ -260,9 +267,9 @@ pub(super) fn validate_mass(field: &str, m: &MassModel) -> Result<(), SceneError
                     value: com.norm(),
                 });
             }
-            lyra_controller::inertia::validate(inertia).map_err(|e| SceneError::Inertia {
+            lyra_controller::inertia::validate(inertia).map_err(|source| SceneError::Inertia {
                 field: format!("{field}.inertia"),
-                message: e.to_string(),
+                source: Box::new(source),
             })?;
         }
     }

@@ -265,6 +265,26 @@ fn bad_scenes_are_refused_naming_the_field() {
         .unwrap();
     assert!(matches!(e, SceneError::StepTooLarge { .. }), "{e}");
     assert!(e.to_string().contains("use dt ≤"), "{e}");
+    // A bus whose moments break the triangle inequality (1 > 0.2 + 0.2): the inertia's own
+    // error is kept as the source, under the field's name.
+    let mut s = base.clone();
+    s.bus = MassModel::Explicit {
+        mass: 50.0,
+        com: Vector3::zeros(),
+        inertia: Matrix3::from_diagonal(&Vector3::new(0.2, 0.2, 1.0)),
+    };
+    let e = RapierPlant::new(&s, Attitude::identity(), Vector3::zeros(), &[0.0; 3])
+        .err()
+        .unwrap();
+    assert!(
+        matches!(
+            &e,
+            SceneError::Inertia { field, source } if field == "rapier.bus.inertia"
+                && matches!(**source, lyra_controller::inertia::InertiaError::Triangle(..))
+        ),
+        "{e:?}"
+    );
+    assert!(std::error::Error::source(&e).is_some());
 }
 
 /// Wheels 0.4 m off centre and a spring-mounted platform 0.3 m out: the bus chosen by

@@ -263,8 +263,10 @@ pub(super) fn build(
             )?;
             let pi = m.platform_inertia.unwrap_or([0.05, 0.05, 0.05]);
             let pi = Matrix3::from_diagonal(&vector(pi));
-            lyra_controller::inertia::validate(&pi)
-                .map_err(|e| loc.error("rapier.mount.platform_inertia", e.to_string()))?;
+            lyra_controller::inertia::validate(&pi).map_err(|e| {
+                loc.error("rapier.mount.platform_inertia", e.to_string())
+                    .caused_by(e)
+            })?;
             Mount::Spring {
                 platform: Box::new(MassModel::Explicit {
                     mass,
