@@ -161,10 +161,17 @@ fn random_bounded_disturbances_never_exceed_the_bounds() {
     let mut rng = SplitMix64(0x5eed);
     let (duration, period) = (100.0, 0.01);
     let mut closest: f64 = 0.0;
+    // Each loop's bounds, continuous and held, taken once: the cases alternate two loops.
+    let figures = loops().map(|(law, k_a, k_w)| {
+        (
+            law,
+            bounds(J, k_a, k_w, M_MAX),
+            held_bounds(k_a, k_w, period),
+        )
+    });
     for case in 0..1000 {
-        let (law, k_a, k_w) = loops()[case % 2];
-        let b = bounds(J, k_a, k_w, M_MAX);
-        let (held_attitude, held_rate) = held_bounds(k_a, k_w, period);
+        let (law, b, (held_attitude, held_rate)) = &figures[case % 2];
+        let (law, b) = (*law, b);
         let d = random_disturbance(&mut rng, case % 4 >= 2, duration, period);
         let rec = disturbed(law, d, duration, period);
         for i in 0..3 {
