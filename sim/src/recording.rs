@@ -178,11 +178,8 @@ impl Recording {
         let Some(stream) = stream else {
             return true;
         };
-        if !self.streamed {
-            self.streamed = true;
-            if !stream.sink.columns(&self.columns) {
-                return false;
-            }
+        if !self.start_stream(stream) {
+            return false;
         }
         let taken = stream.sink.row(&self.data[start..]);
         if !index.is_multiple_of(self.kept_every) && !last {
@@ -205,6 +202,17 @@ impl Recording {
             self.kept_every *= 2;
         }
         taken
+    }
+
+    /// Hand `stream`'s sink the columns, once: before the first row, or earlier (the recorder
+    /// does it before the loop's clock starts, so that the sink's set-up is not the loop's
+    /// time). False: the sink cannot take them.
+    pub fn start_stream(&mut self, stream: &mut Stream) -> bool {
+        if self.streamed {
+            return true;
+        }
+        self.streamed = true;
+        stream.sink.columns(&self.columns)
     }
 
     /// Number of rows.

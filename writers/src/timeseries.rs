@@ -9,7 +9,7 @@ use lyra_sim::recording::{Recording, RowSink};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{sync_channel, SyncSender};
+use std::sync::mpsc::{channel, sync_channel, Receiver, SyncSender};
 use std::thread::JoinHandle;
 
 /// One CSV line of `values`, each laid out as `format!("{v:e}")` lays it out ([`LowerExp`]).
@@ -55,11 +55,21 @@ enum Block {
 /// bounded), so the loop's time (`sim_wall_s`) is not spent formatting numbers and the file
 /// is written while the run goes on. After an I/O error every row is refused, which stops the
 /// run, and [`CsvStream::finish`] returns the error.
+///
+/// The first block is allocated and touched when the columns arrive (the recorder hands them
+/// over before the loop's clock starts), and the writing thread hands every block it has
+/// written back to be filled again: a long run writes into the same few blocks, whose pages
+/// are already mapped, instead of faulting in fresh memory a page at a time as it records.
 pub struct CsvStream {
     path: PathBuf,
     width: usize,
     block: Vec<f64>,
     to_writer: Option<SyncSender<Block>>,
+    /// Blocks the writing thread has written, emptied, to be filled again.
+    written: Receiver<Vec<f64>>,
+    /// Blocks allocated so far: at most five, whatever the run's length (the one filled, two
+    /// waiting, one being written and one made while none had come back).
+    blocks_made: usize,
     writer: Option<JoinHandle<std::io::Result<()>>>,
 }
 
@@ -68,6 +78,9 @@ impl CsvStream {
     pub fn create(path: &Path) -> std::io::Result<Self> {
         let file = File::create(path)?;
         let (to_writer, blocks) = sync_channel::<Block>(2);
+        // Unbounded, but it never holds more blocks than were ever made: at most the two
+        // waiting, the one being written and the one being filled.
+        let (give_back, written) = channel::<Vec<f64>>();
         let writer = std::thread::Builder::new()
             .name("timeseries.csv".into())
             .spawn(move || -> std::io::Result<()> {
@@ -75,10 +88,13 @@ impl CsvStream {
                 for block in blocks {
                     match block {
                         Block::Header(columns) => write_header(&mut out, &columns)?,
-                        Block::Rows { width, values } => {
+                        Block::Rows { width, mut values } => {
                             for row in values.chunks(width.max(1)) {
                                 write_row(&mut out, row)?;
                             }
+                            values.clear();
+                            // The loop may have finished and gone: then the block is dropped.
+                            let _ = give_back.send(values);
                         }
                     }
                 }
@@ -89,6 +105,8 @@ impl CsvStream {
             width: 0,
             block: Vec::new(),
             to_writer: Some(to_writer),
+            written,
+            blocks_made: 0,
             writer: Some(writer),
         })
     }
@@ -127,7 +145,10 @@ impl CsvStream {
 impl RowSink for CsvStream {
     fn columns(&mut self, names: &[String]) -> bool {
         self.width = names.len();
-        self.block = Vec::with_capacity(BLOCK_ROWS * self.width);
+        // Touched now, so that filling it does not fault its pages in one by one.
+        self.block = vec![0.0; BLOCK_ROWS * self.width];
+        self.block.clear();
+        self.blocks_made = 1;
         self.send(Block::Header(names.to_vec()))
     }
 
@@ -136,7 +157,14 @@ impl RowSink for CsvStream {
         if self.block.len() < BLOCK_ROWS * self.width {
             return true;
         }
-        let full = std::mem::replace(&mut self.block, Vec::with_capacity(BLOCK_ROWS * self.width));
+        let next = match self.written.try_recv() {
+            Ok(written) => written,
+            Err(_) => {
+                self.blocks_made += 1;
+                Vec::with_capacity(BLOCK_ROWS * self.width)
+            }
+        };
+        let full = std::mem::replace(&mut self.block, next);
         let width = self.width;
         self.send(Block::Rows {
             width,
@@ -148,6 +176,30 @@ impl RowSink for CsvStream {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Fifty blocks' worth of rows go through at most five blocks, and the file is every row
+    /// in order, as the in-memory writer lays them out.
+    #[test]
+    fn a_long_stream_fills_the_same_few_blocks_again() {
+        let dir = std::env::temp_dir().join(format!("lyra-stream-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("timeseries.csv");
+        let columns: Vec<String> = ["t", "x"].map(String::from).to_vec();
+        let mut stream = CsvStream::create(&path).unwrap();
+        assert!(stream.columns(&columns));
+        let rows = 50 * BLOCK_ROWS + 7;
+        let mut expected = Recording::new(columns);
+        for k in 0..rows {
+            let row = [k as f64, (k as f64).sqrt()];
+            assert!(stream.row(&row));
+            expected.data.extend_from_slice(&row);
+        }
+        let made = stream.blocks_made;
+        stream.finish().unwrap();
+        assert!((1..=5).contains(&made), "{made} blocks for {rows} rows");
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), csv(&expected));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn a_row_is_its_values_joined_by_commas() {

@@ -57,6 +57,11 @@ impl<'a> Recorder<'a> {
         }
         recording.data.resize(width * rows as usize, 0.0);
         recording.data.clear();
+        let mut stream = stream;
+        let refused = match stream.as_mut() {
+            Some(stream) => !recording.start_stream(stream),
+            None => false,
+        };
         Self {
             every,
             next: 0,
@@ -65,7 +70,7 @@ impl<'a> Recorder<'a> {
             scene,
             recording,
             stream,
-            refused: false,
+            refused,
         }
     }
 
