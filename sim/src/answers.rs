@@ -188,9 +188,18 @@ impl ArgError {
             ArgError::Negative { arg, value } => {
                 format!("{} = {value} must be finite and zero or more", option(arg))
             }
-            ArgError::Desaturation { .. } => {
-                format!("--{self}").replace("theta_max_deg", "theta-max-deg")
-            }
+            ArgError::Desaturation {
+                theta_max_deg,
+                source,
+            } => match source {
+                ProblemError::ThetaMax(_) => format!(
+                    "{} = {theta_max_deg} must be in (0, 90)",
+                    option("theta_max_deg")
+                ),
+                ProblemError::NotFinite { field, value } => {
+                    format!("{} = {value} must be finite", option(field))
+                }
+            },
         }
     }
 }

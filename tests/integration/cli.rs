@@ -24,6 +24,17 @@ pub(crate) fn json(out: &std::process::Output) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
+/// The stderr of a command refused as bad input: it exits with code 2, and its message holds
+/// every one of `needles`.
+pub(crate) fn refused(out: &std::process::Output, needles: &[&str]) -> String {
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    for n in needles {
+        assert!(err.contains(n), "`{err}` lacks `{n}`");
+    }
+    err
+}
+
 /// `lyra run scenarios/NAME --out OUT`.
 pub(crate) fn run_shipped(name: &str, out: &Path) -> std::process::Output {
     lyra()
@@ -250,10 +261,7 @@ fn bad_cli_numbers_exit_with_code_2_and_name_the_argument() {
         ),
     ];
     for (args, needle) in cases {
-        let st = lyra().args(args).output().unwrap();
-        let err = String::from_utf8_lossy(&st.stderr);
-        assert_eq!(st.status.code(), Some(2), "{args:?}: {err}");
-        assert!(err.contains(needle), "{args:?}: `{err}` lacks `{needle}`");
+        refused(&lyra().args(args).output().unwrap(), &[needle]);
     }
 }
 

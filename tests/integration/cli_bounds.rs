@@ -2,7 +2,7 @@
 //! against the library and the flown demo, `lyra design` (continuous, sampled, on an estimate)
 //! certified by `lyra bounds`, and `lyra desat solve`.
 
-use crate::cli::{json, lyra, run_shipped};
+use crate::cli::{json, lyra, refused, run_shipped};
 
 #[test]
 fn bounds_command_matches_the_library_and_accepts_the_quaternion_gain() {
@@ -105,11 +105,12 @@ fn bounds_command_gives_the_sampled_loop_and_refuses_a_period_too_long() {
         .args(["--period-s", "5"])
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains("--period-s = 5 s is not below") && err.contains("the longest control period"),
-        "{err}"
+    refused(
+        &out,
+        &[
+            "--period-s = 5 s is not below",
+            "the longest control period",
+        ],
     );
 }
 
@@ -225,12 +226,7 @@ fn design_command_certifies_the_sampled_loop() {
         ])
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains("--period-s = 0.4 s is too long") && err.contains("a period under"),
-        "{err}"
-    );
+    refused(&out, &["--period-s = 0.4 s is too long", "a period under"]);
 }
 
 /// `design --period-s` on an estimate requires the pointing of the true error: `bounds` with
@@ -285,8 +281,7 @@ fn design_command_on_an_estimate_certifies_the_pointing() {
         .args(knowledge)
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--period-s"));
+    refused(&out, &["--period-s"]);
 }
 
 #[test]
@@ -444,11 +439,7 @@ fn desat_solve_prints_both_solutions_as_json() {
             .args(args)
             .output()
             .unwrap();
-        assert_eq!(out.status.code(), Some(2));
-        assert!(
-            String::from_utf8_lossy(&out.stderr).contains(needle),
-            "{needle}"
-        );
+        refused(&out, &[needle]);
     }
 }
 
@@ -484,8 +475,8 @@ fn bounds_with_knowledge_error_add_the_propagated_terms() {
             "{with_noise}"
         );
     }
-    let bad = output(&["--bias-deg-h", "-1"]);
-    assert_eq!(bad.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&bad.stderr)
-        .contains("--bias-deg-h = -1 must be finite and zero or more"));
+    refused(
+        &output(&["--bias-deg-h", "-1"]),
+        &["--bias-deg-h = -1 must be finite and zero or more"],
+    );
 }

@@ -42,7 +42,7 @@ impl<'a> Recorder<'a> {
         reference: Option<&'a dyn ReferenceGenerator>,
         slew: Option<&'a Slew>,
         scene: bool,
-        stream: Option<Stream<'a>>,
+        mut stream: Option<Stream<'a>>,
     ) -> Self {
         let every = every.max(1);
         let width = columns.len();
@@ -57,7 +57,6 @@ impl<'a> Recorder<'a> {
         }
         recording.data.resize(width * rows as usize, 0.0);
         recording.data.clear();
-        let mut stream = stream;
         let refused = match stream.as_mut() {
             Some(stream) => !recording.start_stream(stream),
             None => false,
