@@ -13,7 +13,7 @@
 //! the parts on Dask workers). [`fmu_plan`] gives, per run, the parameters and inputs of the
 //! two FMUs that make the same loop (the FMU cross-check).
 
-use crate::error::{CampaignError, Cause};
+use crate::error::{CampaignError, Cause, ScenarioError};
 use crate::scenario::campaign::{lookup_mut, CampaignSpec, InertiaPolicy, Spread, MAX_RESAMPLES};
 use crate::scenario::Scenario;
 use crate::simulation::Simulation;
@@ -32,33 +32,19 @@ pub use files::{report, rows, runs_csv, runs_csv_header, runs_csv_line, Row};
 pub use fmu_plan::fmu_plan;
 pub use metrics::{DesatMetrics, Metrics, RunMetrics, DESAT_METRICS, METRICS};
 
-/// Why a campaign run has no metrics (its reason in `runs.csv` and `report.json`).
+/// Why a campaign run has no metrics (its reason in `runs.csv` and `report.json`). A refused
+/// draw keeps the scenario's refusal, and through it the typed cause it was classified by.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum Rejection {
     /// The drawn inertia is no body's (after the resampling the policy allows).
-    #[error("non-physical inertia, rejected: {field}: {message}")]
-    Inertia {
-        /// The scenario field.
-        field: String,
-        /// Why.
-        message: String,
-    },
+    #[error("non-physical inertia, rejected: {}: {}", .0.field, .0.message)]
+    Inertia(#[source] ScenarioError),
     /// No "auto" gains certify the drawn scenario's `controller.requirement`.
-    #[error("uncertified, rejected: {field}: {message}")]
-    Uncertified {
-        /// The scenario field.
-        field: String,
-        /// Why (the design's limit).
-        message: String,
-    },
+    #[error("uncertified, rejected: {}: {}", .0.field, .0.message)]
+    Uncertified(#[source] ScenarioError),
     /// The drawn scenario is refused for another reason.
-    #[error("refused: {field}: {message}")]
-    Refused {
-        /// The scenario field.
-        field: String,
-        /// Why.
-        message: String,
-    },
+    #[error("refused: {}: {}", .0.field, .0.message)]
+    Refused(#[source] ScenarioError),
     /// The loop (its plant, sensors or estimator) could not be built from the drawn scenario.
     #[error("cannot build the loop: {0}")]
     Build(crate::simulation::BuildError),
@@ -214,18 +200,9 @@ pub fn draw(spec: &CampaignSpec, base: &toml::Table, nominal: &Attitude, index: 
                     values,
                     redraws,
                     scenario: other.map_err(|e| match e.cause.as_deref() {
-                        Some(c) if c.is_inertia() => Rejection::Inertia {
-                            field: e.field,
-                            message: e.message,
-                        },
-                        Some(Cause::GainDesign(_)) => Rejection::Uncertified {
-                            field: e.field,
-                            message: e.message,
-                        },
-                        Some(Cause::Inertia(_) | Cause::Scene(_)) | None => Rejection::Refused {
-                            field: e.field,
-                            message: e.message,
-                        },
+                        Some(c) if c.is_inertia() => Rejection::Inertia(e),
+                        Some(Cause::GainDesign(_)) => Rejection::Uncertified(e),
+                        Some(Cause::Inertia(_) | Cause::Scene(_)) | None => Rejection::Refused(e),
                     }),
                 }
             }

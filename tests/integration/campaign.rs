@@ -94,7 +94,7 @@ fn non_physical_inertia_is_redrawn_or_rejected_and_counted() {
     assert!(
         refused
             .iter()
-            .all(|why| matches!(why, lyra::campaign::Rejection::Inertia { field, .. } if field.starts_with("spacecraft.inertia"))
+            .all(|why| matches!(why, lyra::campaign::Rejection::Inertia(refusal) if refusal.field.starts_with("spacecraft.inertia"))
                 && why.to_string().contains("non-physical inertia")),
         "{refused:?}"
     );

@@ -257,10 +257,17 @@ fn a_campaign_counts_uncertified_draws_by_their_cause() {
                 assert!(certifiable, "run {}: {attitude_deg}", r.index);
                 counts.0 += 1;
             }
-            Err(lyra::campaign::Rejection::Uncertified { field, message }) => {
+            Err(lyra::campaign::Rejection::Uncertified(refusal)) => {
                 assert!(
-                    !certifiable && field == "controller.requirement",
-                    "{message}"
+                    !certifiable && refusal.field == "controller.requirement",
+                    "{refusal}"
+                );
+                assert!(
+                    matches!(
+                        refusal.cause.as_deref(),
+                        Some(lyra::error::Cause::GainDesign(_))
+                    ),
+                    "{refusal:?}"
                 );
                 counts.1 += 1;
             }
