@@ -40,10 +40,7 @@
 //! bang-bang disturbances and held errors, and hold it within the bound where the continuous
 //! bound is passed.
 
-use super::AxisLoop;
-
-/// Steps of the trapezoid over the settling horizon for the undelayed ∫|φ̇|.
-const VARIATION_STEPS: usize = 400_000;
+use super::{AxisLoop, Damping};
 
 /// The sampled loop's figures for one axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -65,17 +62,60 @@ pub struct HeldNorms {
 }
 
 impl AxisLoop {
-    /// ∫₀^∞ |φ̇| for the undelayed loop (module docs), by the trapezoid on the closed-form
-    /// impulse response over the settling horizon.
+    /// ∫₀^∞ |φ̇| for the undelayed loop, exactly: the total variation of φ after its jump.
+    /// φ is monotone between the zeros of φ̇, so the integral is the sum of |Δφ| between
+    /// them, from φ(0⁺) = −k_ω/J to φ(∞) = 0. With the closed-form impulse response
+    /// (`φ = −(2k_a g + k_ω ġ)`):
+    /// - over- and critically damped, φ̇ is two real modes and has at most one zero;
+    /// - underdamped, `φ = S e^{−ct} cos(ω_d t − ψ)`, whose extrema fall every π/ω_d with
+    ///   `φ(t + π/ω_d) = −r φ(t)`, `r = e^{−cπ/ω_d}`, so past the first extremum t₁ the
+    ///   variation is the geometric sum `|φ(t₁)| (1 + r)/(1 − r)`.
+    ///
+    /// The tests hold it equal to the trapezoid on |φ̇| (the module docs' form) and to the
+    /// critical loop's `(k_ω/J)(1 + e^{−3})`, derived by hand.
     fn undelayed_command_variation(&self) -> f64 {
         let (j, ka, kw) = (self.inertia, self.k_a, self.k_w);
-        let rate = |t: f64| {
+        let phi = |t: f64| {
             let (g, dg) = self.impulse_response(t);
-            ((2.0 * ka - kw * kw / j) * dg - 2.0 * ka * kw / j * g).abs()
+            -(2.0 * ka * g + kw * dg)
         };
-        let h = self.settling_horizon() / VARIATION_STEPS as f64;
-        let inner: f64 = (1..VARIATION_STEPS).map(|k| rate(k as f64 * h)).sum();
-        h * (0.5 * (rate(0.0) + rate(VARIATION_STEPS as f64 * h)) + inner)
+        let start = -kw / j;
+        let c = kw / (2.0 * j);
+        // The first zero of φ̇ after 0, if any.
+        let first_extremum = match self.damping() {
+            Damping::Critical => {
+                // φ = −(k_ω + q t) e^{−ct}/J, q = 2k_a − k_ω c: φ̇ ∝ (q − c k_ω) − c q t.
+                let q = 2.0 * ka - kw * c;
+                Some((q - c * kw) / (c * q))
+            }
+            Damping::Over => {
+                // φ = −(a₁ e^{s₁t} − a₂ e^{s₂t})/(2rJ), a_i = 2k_a + k_ω s_i: φ̇ = 0 where
+                // e^{(s₁−s₂)t} = s₂a₂/(s₁a₁).
+                let r = self.discriminant().sqrt() / (2.0 * j);
+                let (s1, s2) = (-c + r, -c - r);
+                let ratio = s2 * (2.0 * ka + kw * s2) / (s1 * (2.0 * ka + kw * s1));
+                Some(ratio.ln() / (s1 - s2))
+            }
+            Damping::Under => {
+                // φ = e^{−ct}(U cos ω_d t + V sin ω_d t): φ̇ = e^{−ct}(P cos + Q sin).
+                let wd = (-self.discriminant()).sqrt() / (2.0 * j);
+                let (u, v) = (-kw / j, -(2.0 * ka - kw * c) / (j * wd));
+                let (p, q) = (-c * u + wd * v, -c * v - wd * u);
+                let mut x = (-p / q).atan().rem_euclid(core::f64::consts::PI);
+                if x == 0.0 {
+                    x = core::f64::consts::PI;
+                }
+                let t1 = x / wd;
+                let r = (-c * core::f64::consts::PI / wd).exp();
+                let peak = phi(t1);
+                return (peak - start).abs() + peak.abs() * (1.0 + r) / (1.0 - r);
+            }
+        }
+        .filter(|t| t.is_finite() && *t > 0.0);
+        match first_extremum {
+            Some(t) => (phi(t) - start).abs() + phi(t).abs(),
+            None => start.abs(),
+        }
     }
 
     /// The sampled loop's norms at control period `period` (s, ≥ 0) and command delay `delay`
@@ -315,6 +355,82 @@ pub(super) mod tests {
             }
         }
         assert!(passed_continuous, "no flight passed the continuous bound");
+    }
+
+    /// ∫|φ̇| by the trapezoid on `φ̇ = (2k_a − k_ω²/J) ġ − (2k_a k_ω/J) g` over the settling
+    /// horizon: the plain form the exact variation is held to.
+    fn variation_by_trapezoid(a: &AxisLoop, steps: usize) -> f64 {
+        let (j, ka, kw) = (a.inertia, a.k_a, a.k_w);
+        let rate = |t: f64| {
+            let (g, dg) = a.impulse_response(t);
+            ((2.0 * ka - kw * kw / j) * dg - 2.0 * ka * kw / j * g).abs()
+        };
+        let h = a.settling_horizon() / steps as f64;
+        let inner: f64 = (1..steps).map(|k| rate(k as f64 * h)).sum();
+        h * (0.5 * (rate(0.0) + rate(steps as f64 * h)) + inner)
+    }
+
+    /// The exact variation against the trapezoid, over-, under- and critically damped, from
+    /// ζ = 0.05 to 20: the trapezoid converges on it as h² (20 times the steps shrink its
+    /// error at least 40 times; h² alone would give 400, less where a zero of φ̇, a kink of
+    /// |φ̇|, falls inside a cell), and at 400 000 steps over the settling horizon its relative
+    /// error is within (hλ)², λ the fastest mode's rate (the trapezoid's error is h²/12 of
+    /// the integrand's second derivative, which scales as λ² relative to it).
+    #[test]
+    fn the_exact_variation_equals_the_trapezoid() {
+        let mut regimes = [0; 3];
+        for j in [0.3, 2.0, 40.0] {
+            for ka in [1e-3, 0.05, 2.0] {
+                for zeta in [0.05, 0.3, 0.7, 0.99, 1.0, 1.01, 1.5, 4.0, 20.0] {
+                    // ζ = k_ω / √(8 k_a J).
+                    let a = AxisLoop {
+                        inertia: j,
+                        k_a: ka,
+                        k_w: zeta * (8.0 * ka * j).sqrt(),
+                    };
+                    regimes[a.damping() as usize] += 1;
+                    let exact = a.undelayed_command_variation();
+                    let fine = variation_by_trapezoid(&a, 400_000);
+                    let coarse = variation_by_trapezoid(&a, 20_000);
+                    let (fine_error, coarse_error) =
+                        ((fine / exact - 1.0).abs(), (coarse / exact - 1.0).abs());
+                    // The fastest mode's rate: |s₂| overdamped, ω_n = √(2k_a/J) otherwise.
+                    let fastest = match a.damping() {
+                        Damping::Over => (a.k_w + a.discriminant().sqrt()) / (2.0 * j),
+                        _ => (2.0 * ka / j).sqrt(),
+                    };
+                    let h = a.settling_horizon() / 400_000.0;
+                    assert!(
+                        fine_error <= (h * fastest).powi(2)
+                            && fine_error <= (coarse_error / 40.0).max(1e-12),
+                        "{a:?} ({:?}): {exact}; the trapezoid {fine} at 400 000 steps, {coarse} at 20 000",
+                        a.damping()
+                    );
+                }
+            }
+        }
+        assert!(regimes.iter().all(|&n| n > 0), "{regimes:?}");
+    }
+
+    /// At critical damping, derived by hand: with c = k_ω/(2J),
+    /// φ = −(k_ω − (k_ω c/2) t) e^{−ct}/J: φ̇ vanishes once, at t = 3/c, where φ = (k_ω/2J) e^{−3}; from
+    /// φ(0⁺) = −k_ω/J up to it and back to 0, ∫|φ̇| = (k_ω/J)(1 + e^{−3}).
+    #[test]
+    fn the_critical_loops_variation_is_its_closed_form() {
+        for (j, ka) in [(2.0, 0.1), (0.5, 3.0)] {
+            let a = AxisLoop {
+                inertia: j,
+                k_a: ka,
+                k_w: (8.0 * ka * j).sqrt(),
+            };
+            assert_eq!(a.damping(), Damping::Critical);
+            let expected = a.k_w / j * (1.0 + (-3.0_f64).exp());
+            let exact = a.undelayed_command_variation();
+            assert!(
+                (exact / expected - 1.0).abs() < 1e-12,
+                "{exact} against {expected}"
+            );
+        }
     }
 
     /// V(φ) by two routes: the delayed loop's integration at a short delay, and the closed-form

@@ -225,3 +225,31 @@ fn what_cannot_be_certified_is_refused_naming_the_limit() {
         Err(HeldDesignError::Delay(-1.0))
     );
 }
+
+/// A requirement far past π rad (it asks for next to nothing of the attitude) is designed
+/// like any other, in as many scan steps: it meets both requirements on every axis, above the
+/// attitude rule's M/(2δα) (the hold's factor multiplies the continuous bound), and a k_a
+/// just below it meets them with no k_ω of the scan. At the edge of f64 the design still
+/// ends, with a design or a refusal.
+#[test]
+fn a_requirement_far_past_pi_is_designed_like_any_other() {
+    let (m, rate, period) = (5e-4, 8.7e-4, 0.05);
+    for attitude in [1e3, 1e9] {
+        let d = held_design(INERTIA, m, attitude, rate, period, 0.0, &TRUTH).unwrap();
+        for i in 0..3 {
+            assert!(d.held.attitude_rad[i] <= attitude, "{attitude}: {d:?}");
+            assert!(d.held.rate_rad_s[i] <= rate, "{attitude}: {d:?}");
+        }
+        assert!(d.k_a > m / (2.0 * attitude), "{d:?}");
+        let p = problem(m, attitude, rate, period, 0.0);
+        assert!(
+            p.rate_gain(d.k_a * (1.0 - 2.0 * TOLERANCE)).is_err(),
+            "{d:?}"
+        );
+    }
+    for attitude in [1e300, f64::MAX] {
+        if let Ok(d) = held_design(INERTIA, m, attitude, rate, period, 0.0, &TRUTH) {
+            assert!(d.held.rate_rad_s.iter().all(|&r| r <= rate), "{d:?}");
+        }
+    }
+}
