@@ -229,7 +229,7 @@ pub fn simulate_streaming(
         .map_or(Vec::new(), |slew| slew.report.warnings.clone());
     let mut sim = Simulation::from_scenario(s)?;
     let samples = (duration / control_period).round() as u64;
-    let rows = samples / sim.record_every.max(1) + 2;
+    let rows = (samples / sim.record_every.max(1)).saturating_add(2);
     within(rows, sim.columns().len(), max_output, "output.every")?;
     sim.interrupt = interrupt;
     let run = match stream {

@@ -241,13 +241,14 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
             ));
         }
     }
+    let control_period = positive(loc, "control_period", raw.control_period)?;
     let duration = desat::duration(
         loc,
         raw.duration,
         raw.orbits,
         desaturation.as_ref().map(|d| d.orbit_period),
+        control_period,
     )?;
-    let control_period = positive(loc, "control_period", raw.control_period)?;
     let (wheels, wheel_momenta0) = spacecraft::wheels(loc, &raw.wheels, &raw.actuator)?;
     // "auto" three-axis gains are designed once the loop's figures are known (below).
     let designs_gains = raw.controller.designs_gains(loc)?;

@@ -134,26 +134,47 @@ pub(super) fn refuse_old_form(text: &str, loc: &Locator) -> Result<(), ScenarioE
     Ok(())
 }
 
-/// The run's length: `duration` (s), or `orbits` (orbital periods) of a desaturation run.
+/// The most control samples a run may take: 2⁵³, past which the clock's sample times
+/// t_k = k·control_period no longer tell consecutive samples apart in f64.
+const MAX_SAMPLES: f64 = 9_007_199_254_740_992.0;
+
+/// The run's length: `duration` (s), or `orbits` (orbital periods) of a desaturation run; at
+/// most [`MAX_SAMPLES`] control periods.
 pub(super) fn duration(
     loc: &Locator,
     duration: Option<f64>,
     orbits: Option<f64>,
     orbit_period: Option<f64>,
+    control_period: f64,
 ) -> Result<f64, ScenarioError> {
-    match (duration, orbits, orbit_period) {
-        (Some(d), None, _) => positive(loc, "duration", d),
-        (None, Some(n), Some(period)) => Ok(positive(loc, "orbits", n)? * period),
-        (None, Some(_), None) => Err(loc.error(
-            "orbits",
-            "counts the periods of a desaturation run's [orbit]; give duration (s)".into(),
-        )),
-        (Some(_), Some(_), _) => Err(loc.error(
-            "orbits",
-            "give one of duration (s) or orbits, not both".into(),
-        )),
-        (None, None, _) => Err(loc.error("duration", "missing: the run's length, s".into())),
+    let (field, length) = match (duration, orbits, orbit_period) {
+        (Some(d), None, _) => ("duration", positive(loc, "duration", d)?),
+        (None, Some(n), Some(period)) => ("orbits", positive(loc, "orbits", n)? * period),
+        (None, Some(_), None) => {
+            return Err(loc.error(
+                "orbits",
+                "counts the periods of a desaturation run's [orbit]; give duration (s)".into(),
+            ))
+        }
+        (Some(_), Some(_), _) => {
+            return Err(loc.error(
+                "orbits",
+                "give one of duration (s) or orbits, not both".into(),
+            ))
+        }
+        (None, None, _) => return Err(loc.error("duration", "missing: the run's length, s".into())),
+    };
+    // Both are finite and positive: the ratio is positive, and infinite only past the limit.
+    let samples = length / control_period;
+    if samples > MAX_SAMPLES {
+        return Err(loc.error(
+            field,
+            format!(
+                "{length:e} s is {samples:e} control periods of {control_period} s, more than 2^53: the clock could not tell its samples apart"
+            ),
+        ));
     }
+    Ok(length)
 }
 
 /// The orbit of a desaturation run and its period, s.
