@@ -319,6 +319,20 @@ def test_campaign_rows_are_runs_csv_and_make_its_files():
         lyra.campaign(CAMPAIGN, runs=[200])
 
 
+def test_a_campaign_too_large_to_hold_is_refused_before_it_runs(tmp_path):
+    text = CAMPAIGN.read_text()
+    huge = tmp_path / "huge.toml"
+    line = next(i for i, l in enumerate(text.splitlines(), 1) if l.startswith("runs ="))
+    huge.write_text(
+        "\n".join("runs = 100000000000" if l.startswith("runs =") else l for l in text.splitlines())
+        .replace('base = "', f'base = "{CAMPAIGN.parent}/')
+    )
+    needle = rf"huge.toml:{line}: runs: 100000000000 runs would make runs.csv about .* GiB"
+    for call in (lyra.campaign_runs, lyra.campaign, lyra.campaign_columns):
+        with pytest.raises(lyra.ArgumentError, match=needle):
+            call(huge)
+
+
 def test_campaign_columns_hold_the_rows_and_make_the_same_files():
     # A campaign that rejects some draws, so that rejected runs' columns are covered too: the
     # inertia dispersed by 3 kg·m² about [2, 3, 4] breaks the triangle inequality often.

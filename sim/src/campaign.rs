@@ -14,6 +14,7 @@
 //! two FMUs that make the same loop (the FMU cross-check).
 
 use crate::error::{CampaignError, Cause, ScenarioError};
+use crate::run::{CSV_BYTES_PER_VALUE, DEFAULT_MAX_OUTPUT};
 use crate::scenario::campaign::{lookup_mut, CampaignSpec, InertiaPolicy, Spread, MAX_RESAMPLES};
 use crate::scenario::Scenario;
 use crate::simulation::Simulation;
@@ -252,12 +253,33 @@ pub fn base(spec: &CampaignSpec) -> Result<(toml::Table, Attitude), CampaignErro
     Ok((table, nominal))
 }
 
+/// Refuse a campaign whose `runs.csv` would pass [`DEFAULT_MAX_OUTPUT`]: its rows are all
+/// held until the results are written (all or nothing), on one machine or gathered from Dask.
+/// Every front calls it before drawing a run.
+pub fn check_size(spec: &CampaignSpec) -> Result<(), CampaignError> {
+    let columns = runs_csv_header(spec).split(',').count();
+    let bytes = (spec.runs as u64)
+        .saturating_mul(columns as u64)
+        .saturating_mul(CSV_BYTES_PER_VALUE);
+    if bytes > DEFAULT_MAX_OUTPUT {
+        return Err(CampaignError::TooLarge {
+            at: spec.runs_at.clone(),
+            runs: spec.runs,
+            columns,
+            bytes,
+            limit: DEFAULT_MAX_OUTPUT,
+        });
+    }
+    Ok(())
+}
+
 /// Run every run on `threads` threads (0: all cores); `progress` gets the number done.
 pub fn run(
     spec: &CampaignSpec,
     threads: usize,
     progress: impl Fn(usize) + Sync,
 ) -> Result<(Vec<RunResult>, usize), CampaignError> {
+    check_size(spec)?;
     let all: Vec<usize> = (0..spec.runs).collect();
     run_some(spec, &all, threads, progress)
 }

@@ -95,6 +95,21 @@ pub enum CampaignError {
         /// The campaign's number of runs.
         runs: usize,
     },
+    /// The campaign's results would pass what it may hold: `runs.csv` and `report.json` are
+    /// written all or nothing, so every run's row is held until the end.
+    #[error("{}: runs: {runs} runs would make runs.csv about {} of {columns} columns, more than the {} a campaign holds in memory to write its results all or nothing: split it into campaigns of fewer runs with different seeds", match at.1 { Some(line) => format!("{}:{line}", at.0), None => at.0.clone() }, crate::run::size(*bytes), crate::run::size(*limit))]
+    TooLarge {
+        /// The campaign file and the line of its `runs`.
+        at: (String, Option<usize>),
+        /// The campaign's runs.
+        runs: usize,
+        /// Columns of runs.csv.
+        columns: usize,
+        /// Bytes runs.csv would take at the most.
+        bytes: u64,
+        /// The limit, bytes.
+        limit: u64,
+    },
     /// The base scenario has something the FMUs do not.
     #[error("the base scenario cannot run as FMUs: {0}")]
     NotFmu(&'static str),

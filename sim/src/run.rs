@@ -134,10 +134,10 @@ pub const KEPT_ROWS: usize = 1 << 16;
 
 /// Bytes of `timeseries.csv` per value at the most: an f64 in its shortest exact form with its
 /// sign, exponent and separator (`-2.2250738585072014e-308,` is 25).
-const CSV_BYTES_PER_VALUE: u64 = 25;
+pub(crate) const CSV_BYTES_PER_VALUE: u64 = 25;
 
 /// A byte count for people.
-fn size(bytes: u64) -> String {
+pub(crate) fn size(bytes: u64) -> String {
     let b = bytes as f64;
     if b >= (1u64 << 30) as f64 {
         format!("{:.1} GiB", b / (1u64 << 30) as f64)

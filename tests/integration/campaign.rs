@@ -209,6 +209,64 @@ fn existing_results_are_refused_unless_forced() {
     assert!(args(true).status.success());
 }
 
+/// A campaign whose runs.csv would pass 1 GiB (its rows are held to be written all or
+/// nothing) is refused before a run is drawn, naming the file, the line of `runs` and the
+/// size: it once aborted allocating 800 GB for 1e11 runs. The limit falls where runs.csv's
+/// columns at 25 bytes each reach 2^30 bytes, and nothing is written.
+#[test]
+fn a_campaign_too_large_to_hold_is_refused_before_it_runs() {
+    let mut spec = load(&campaign_file()).unwrap();
+    let columns = lyra::campaign::runs_csv_header(&spec).split(',').count();
+    let most = (1usize << 30) / (columns * 25);
+    spec.runs = most;
+    assert!(lyra::campaign::check_size(&spec).is_ok());
+    spec.runs = most + 1;
+    assert!(matches!(
+        lyra::campaign::check_size(&spec),
+        Err(lyra::error::CampaignError::TooLarge { runs, .. }) if runs == most + 1
+    ));
+    assert!(run(&spec, 1, |_| panic!("a run was drawn")).is_err());
+    assert!(lyra::campaign::fmu_plan(&spec).is_err());
+
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(campaign_file()).unwrap();
+    let line = text.lines().position(|l| l.starts_with("runs =")).unwrap() + 1;
+    let huge = text
+        .lines()
+        .map(|l| match l.starts_with("runs =") {
+            true => "runs = 100000000000",
+            false => l,
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+        .replace(
+            "base = \"",
+            &format!("base = \"{}/", campaign_file().parent().unwrap().display()),
+        );
+    let file = dir.path().join("huge.toml");
+    std::fs::write(&file, huge).unwrap();
+    let out = dir.path().join("out");
+    for extra in [None, Some("--plan-only")] {
+        let mut c = lyra();
+        c.args([
+            "campaign",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        c.args(extra);
+        let st = c.output().unwrap();
+        let err = String::from_utf8_lossy(&st.stderr);
+        assert_eq!(st.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains(&format!("huge.toml:{line}: runs: 100000000000 runs"))
+                && err.contains("GiB"),
+            "{err}"
+        );
+        assert!(!out.exists(), "nothing is written");
+    }
+}
+
 #[test]
 fn bad_campaigns_are_refused_naming_the_field_and_line() {
     let dir = tempfile::tempdir().unwrap();

@@ -90,7 +90,10 @@ fn run_rows(
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Vec<Row>> {
     let indices: Vec<usize> = match runs {
-        None => (0..spec.runs).collect(),
+        None => {
+            lyra_campaign::check_size(spec).map_err(|e| campaign_error(py, e))?;
+            (0..spec.runs).collect()
+        }
         Some(r) => r
             .try_iter()?
             .map(|i| i?.extract::<usize>())
@@ -289,5 +292,7 @@ pub fn campaign_outputs<'py>(
 /// The number of runs the campaign `spec` holds (what to split into chunks).
 #[pyfunction]
 pub fn campaign_runs(py: Python<'_>, spec: PathBuf) -> PyResult<usize> {
-    Ok(load(py, &spec)?.runs)
+    let spec = load(py, &spec)?;
+    lyra_campaign::check_size(&spec).map_err(|e| campaign_error(py, e))?;
+    Ok(spec.runs)
 }

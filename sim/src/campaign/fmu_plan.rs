@@ -16,6 +16,7 @@ use nalgebra::Vector3;
 /// scenario has something the FMUs do not (a keep-out slew, a moving reference, non-orthogonal
 /// wheels, a dead band, non-constant or known disturbances, the Rapier plant).
 pub fn fmu_plan(spec: &CampaignSpec) -> Result<serde_json::Value, CampaignError> {
+    super::check_size(spec)?;
     let (base_table, nominal) = base(spec)?;
     let mut runs = Vec::new();
     for i in 0..spec.runs {

@@ -97,6 +97,8 @@ pub struct CampaignSpec {
     pub base_text: String,
     /// Number of runs.
     pub runs: usize,
+    /// Where `runs` is written: the campaign file's path and its 1-based line.
+    pub runs_at: (String, Option<usize>),
     /// Seed: run i draws from Xoshiro256++ seeded with seed + i.
     pub seed: u64,
     /// Non-physical inertia handling.
@@ -189,6 +191,7 @@ pub fn load(path: &Path) -> Result<CampaignSpec, ScenarioError> {
         base_path,
         base_text,
         runs: raw.runs,
+        runs_at: (file.clone(), loc.line("runs")),
         seed: raw.seed,
         inertia_policy: match raw.inertia_policy {
             PolicyName::Resample => InertiaPolicy::Resample,
