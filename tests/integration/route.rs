@@ -312,7 +312,8 @@ fn bad_routes_are_refused_naming_the_field_and_line() {
         r#"{"type": "Polygon", "coordinates": [[[0,0],[1,0],[1,1],[0,0]]]}"#,
     )
     .unwrap();
-    let cases: [(&str, &str, &[&str]); 10] = [
+    // The Earth's Hill sphere, AU (μ_E/3μ_S)^(1/3) with μ_S = 4π² AU³/year²: 1.497e9 m.
+    let cases: [(&str, &str, &[&str]); 13] = [
         (
             "file = \"data/meander.geojson\"",
             "file = \"poly.geojson\"",
@@ -332,6 +333,21 @@ fn bad_routes_are_refused_naming_the_field_and_line() {
             "orbit = { radius = 7.0e6",
             "orbit = { radius = 6.3e6",
             &["reference.orbit.radius", "inside the Earth"],
+        ),
+        (
+            "orbit = { radius = 7.0e6",
+            "orbit = { radius = 1.0e300",
+            &["reference.orbit.radius", "past its Hill sphere (1.497e9 m)"],
+        ),
+        (
+            "orbit = { radius = 7.0e6",
+            "orbit = { semi_major_axis = 1.0e9, eccentricity = 0.6",
+            &["reference.orbit.semi_major_axis", "reaches 1.6e9 m"],
+        ),
+        (
+            "orbit = { radius = 7.0e6",
+            "orbit = { perigee_radius = 7.0e6, apogee_radius = 2.0e9",
+            &["reference.orbit.apogee_radius", "Hill sphere"],
         ),
         (
             "orbit = { radius = 7.0e6",

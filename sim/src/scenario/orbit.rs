@@ -1,4 +1,5 @@
-//! Orbits in files: circular or Keplerian, refused when not an ellipse or inside the Earth.
+//! Orbits in files: circular or Keplerian, refused when not an ellipse, inside the Earth, or
+//! reaching past the Earth's Hill sphere.
 
 use super::locator::{positive, Locator};
 use crate::error::ScenarioError;
@@ -34,7 +35,31 @@ pub(super) struct OrbitFile {
 /// The Earth's polar radius, m: no orbit may dip under it.
 pub(super) const EARTH_POLAR_RADIUS: f64 = 6.356e6;
 
-/// An Earth orbit from its file form, refused when it is not an ellipse or dips into the Earth.
+/// The radius of the Earth's Hill sphere, m: `AU (μ_E / 3μ_S)^{1/3}`, with the Sun's μ_S from
+/// Kepler's third law on the sidereal year, `4π² AU³ / year²` (about 1.5e9 m). Past it the
+/// Sun, not the Earth, holds a body, and the two-body orbit the runs fly means nothing.
+pub(super) fn earth_hill_radius() -> f64 {
+    use lyra_plant::env::sun::{AU, SIDEREAL_YEAR};
+    let mu_sun = 4.0 * std::f64::consts::PI.powi(2) * AU.powi(3) / SIDEREAL_YEAR.powi(2);
+    AU * (MU_EARTH / (3.0 * mu_sun)).cbrt()
+}
+
+/// Refuse a farthest radius `r` (m) past the Earth's Hill sphere.
+fn within_hill_sphere(loc: &Locator, field: &str, r: f64) -> Result<(), ScenarioError> {
+    let hill = earth_hill_radius();
+    if r > hill {
+        return Err(loc.error(
+            field,
+            format!(
+                "the orbit reaches {r:e} m from the Earth, past its Hill sphere ({hill:.3e} m): there the Sun, not the Earth, holds the orbit"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// An Earth orbit from its file form, refused when it is not an ellipse, dips into the Earth
+/// or reaches past its Hill sphere.
 pub(super) fn earth_orbit(
     loc: &Locator,
     field: &str,
@@ -71,6 +96,7 @@ pub(super) fn earth_orbit(
                 format!("{radius} m is inside the Earth"),
             ));
         }
+        within_hill_sphere(loc, &format!("{field}.radius"), radius)?;
         return Ok(EarthOrbit::Circular(CircularOrbit {
             radius,
             inclination,
@@ -109,6 +135,13 @@ pub(super) fn earth_orbit(
         }
         (0.5 * (rp + ra), (ra - rp) / (ra + rp), "perigee_radius")
     };
+    if e < 1.0 {
+        let farthest = match size_field {
+            "semi_major_axis" => "semi_major_axis",
+            _ => "apogee_radius",
+        };
+        within_hill_sphere(loc, &format!("{field}.{farthest}"), a * (1.0 + e))?;
+    }
     KeplerOrbit::new(
         a,
         e,
