@@ -285,7 +285,7 @@ pub fn run(
 }
 
 /// Run the runs `indices` (each below `spec.runs`, in any order) on `threads` threads (0: all
-/// cores), returning them in the order given. A run's result depends on the seed and its
+/// cores; never more than there are runs), returning them in the order given. A run's result depends on the seed and its
 /// index only, so any split of the campaign into parts gives the same runs: this is what a
 /// Dask worker calls for its chunk.
 pub fn run_some(
@@ -302,7 +302,7 @@ pub fn run_some(
     }
     let (table, nominal) = base(spec)?;
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
+        .num_threads(threads.min(indices.len()))
         .build()
         .map_err(|e| CampaignError::threads(threads, e))?;
     let done = std::sync::atomic::AtomicUsize::new(0);

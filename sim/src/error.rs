@@ -110,6 +110,17 @@ pub enum CampaignError {
         /// The limit, bytes.
         limit: u64,
     },
+    /// The keep-out Monte Carlo's results would pass what it may hold: every case's result
+    /// is held until cases.csv and the report are written.
+    #[error("--cases: {cases} cases would hold about {} of results until cases.csv is written, more than the {} a Monte Carlo may hold: run fewer cases, with other seeds for more", crate::run::size(*bytes), crate::run::size(*limit))]
+    TooManyCases {
+        /// Cases asked for.
+        cases: usize,
+        /// Bytes their results take.
+        bytes: u64,
+        /// The limit, bytes.
+        limit: u64,
+    },
     /// The base scenario has something the FMUs do not.
     #[error("the base scenario cannot run as FMUs: {0}")]
     NotFmu(&'static str),

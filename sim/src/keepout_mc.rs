@@ -29,6 +29,7 @@ pub use hard::{MAX_ZONE_RATE, MOVING_P};
 
 use crate::control::{Control, Slew, StopRule};
 use crate::error::CampaignError;
+use crate::run::DEFAULT_MAX_OUTPUT;
 use crate::simulation::Simulation;
 use lyra_controller::keepout::plan::gains::{plan_with_gains, GainError};
 use lyra_controller::keepout::plan::{Actuation, Failure, PlanError};
@@ -403,8 +404,9 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[k.min(sorted.len() - 1)]
 }
 
-/// Run `cases` cases with `seed` on `threads` threads (0: all cores). `progress` is called after
-/// each case with the number done.
+/// Run `cases` cases with `seed` on `threads` threads (0: all cores; never more than there
+/// are cases). `progress` is called after each case with the number done. Cases whose
+/// results would pass [`DEFAULT_MAX_OUTPUT`] are refused before the first is drawn.
 pub fn run(
     cases: usize,
     seed: u64,
@@ -412,8 +414,16 @@ pub fn run(
     kind: Cases,
     progress: impl Fn(usize) + Sync,
 ) -> Result<(Vec<CaseResult>, Report), CampaignError> {
+    let bytes = (cases as u64).saturating_mul(std::mem::size_of::<CaseResult>() as u64);
+    if bytes > DEFAULT_MAX_OUTPUT {
+        return Err(CampaignError::TooManyCases {
+            cases,
+            bytes,
+            limit: DEFAULT_MAX_OUTPUT,
+        });
+    }
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
+        .num_threads(threads.min(cases))
         .build()
         .map_err(|e| CampaignError::threads(threads, e))?;
     let done = std::sync::atomic::AtomicUsize::new(0);

@@ -369,6 +369,39 @@ fn keepout_monte_carlo_thousand_cases() {
     assert_eq!(format!("{:?}", &results[..64]), format!("{again:?}"));
 }
 
+/// The Monte Carlo holds every case's result until it writes them: cases past 1 GiB of
+/// results are refused before the first is drawn (1e11 cases once aborted on their
+/// allocation, and usize::MAX panicked), naming --cases; the limit falls where the results
+/// reach 2^30 bytes. A pool never has more threads than cases, so `--threads 100000` on three
+/// cases starts three.
+#[test]
+fn the_monte_carlos_size_and_threads_are_bounded() {
+    use lyra::keepout_mc::{run, CaseResult, Cases};
+    let most = (1usize << 30) / std::mem::size_of::<CaseResult>();
+    for cases in [most + 1, 100_000_000_000, usize::MAX] {
+        match run(cases, 1, 1, Cases::Random, |_| panic!("a case was drawn")) {
+            Err(e @ lyra::error::CampaignError::TooManyCases { .. }) => {
+                assert!(
+                    e.to_string()
+                        .starts_with(&format!("--cases: {cases} cases")),
+                    "{e}"
+                )
+            }
+            other => panic!("{cases}: {:?}", other.map(|r| r.1)),
+        }
+    }
+    let (results, report) = run(3, 1, 100_000, Cases::Random, |_| {}).unwrap();
+    assert_eq!((results.len(), report.threads), (3, 3));
+    let out = tempfile::tempdir().unwrap();
+    let st = crate::cli::lyra()
+        .args(["keepout-mc", "--cases", "100000000000", "--out"])
+        .arg(out.path().join("mc"))
+        .output()
+        .unwrap();
+    crate::cli::refused(&st, &["--cases: 100000000000 cases", "GiB"]);
+    assert!(!out.path().join("mc").exists());
+}
+
 /// The hard feasible cases (`sim/src/keepout_mc/hard.rs`: grazing starts at most 0.5° outside
 /// a ring, 4–5 cones, a zone moving in 30 % of them, off-diagonal inertia, wheels of
 /// 0.005–0.02 N·m), every gain "auto": at most 10 % are refused, each naming the limit that
