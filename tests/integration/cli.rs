@@ -175,29 +175,42 @@ fn bad_scenarios_are_refused_clearly_and_write_nothing() {
 }
 
 /// A torque table's fault is reported at the table's own line, under the scenario field that
-/// names the table, and nothing is written.
+/// names the table, and nothing is written: a short row, and a time out of order (found once
+/// the table is read, still at its line).
 #[test]
 fn a_bad_torque_table_names_its_line_and_the_scenario_field() {
     let base = std::fs::read_to_string(scenario("peer_basilisk.toml")).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let table = "t, m_x, m_y, m_z\n0.0, 0, 0, 1e-4\n# a comment\n10.0, 0, 0\n";
-    std::fs::write(dir.path().join("torque.csv"), table).unwrap();
-    let text = format!("{base}\n[[disturbance]]\nkind = \"table\"\nfile = \"torque.csv\"\n");
-    let file = dir.path().join("bad.toml");
-    std::fs::write(&file, &text).unwrap();
-    let out = dir.path().join("out");
-    let (code, err) = lyra_run(&file, &out);
-    assert_eq!(code, Some(2), "{err}");
-    let scenario_line = text.lines().position(|l| l.starts_with("file = ")).unwrap() + 1;
-    for needle in [
-        format!("bad.toml:{scenario_line}"),
-        "disturbance[0].file".to_string(),
-        "torque.csv:4".to_string(),
-        "found 3".to_string(),
+    for (table, at, what) in [
+        (
+            "t, m_x, m_y, m_z\n0.0, 0, 0, 1e-4\n# a comment\n10.0, 0, 0\n",
+            "torque.csv:4",
+            "found 3",
+        ),
+        (
+            "t, m_x, m_y, m_z\n0.0, 0, 0, 1e-4\n# a comment\n10.0, 0, 0, 0\n\n5.0, 0, 0, 0\n",
+            "torque.csv:6",
+            "must increase: sample 3 (t = 5) follows t = 10",
+        ),
     ] {
-        assert!(err.contains(&needle), "`{err}` lacks `{needle}`");
+        std::fs::write(dir.path().join("torque.csv"), table).unwrap();
+        let text = format!("{base}\n[[disturbance]]\nkind = \"table\"\nfile = \"torque.csv\"\n");
+        let file = dir.path().join("bad.toml");
+        std::fs::write(&file, &text).unwrap();
+        let out = dir.path().join("out");
+        let (code, err) = lyra_run(&file, &out);
+        assert_eq!(code, Some(2), "{err}");
+        let scenario_line = text.lines().position(|l| l.starts_with("file = ")).unwrap() + 1;
+        for needle in [
+            format!("bad.toml:{scenario_line}"),
+            "disturbance[0].file".to_string(),
+            at.to_string(),
+            what.to_string(),
+        ] {
+            assert!(err.contains(&needle), "`{err}` lacks `{needle}`");
+        }
+        assert!(!out.exists(), "output written");
     }
-    assert!(!out.exists(), "output written");
 }
 
 #[test]

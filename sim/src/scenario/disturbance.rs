@@ -196,7 +196,7 @@ pub fn read_torque_table(
     };
     let text =
         std::fs::read_to_string(path).map_err(|e| error(None, format!("cannot read: {e}")))?;
-    let (mut times, mut torques) = (Vec::new(), Vec::new());
+    let (mut times, mut torques, mut lines) = (Vec::new(), Vec::new(), Vec::new());
     for (n, line) in text.lines().enumerate() {
         let line = line.trim();
         if line.is_empty() || line.starts_with('#') {
@@ -222,8 +222,18 @@ pub fn read_torque_table(
             Ok(v) => {
                 times.push(v[0]);
                 torques.push(Vector3::new(v[1], v[2], v[3]));
+                lines.push(n + 1);
             }
         }
     }
-    TabulatedTorque::new(times, torques, interpolation).map_err(|e| error(None, e.to_string()))
+    TabulatedTorque::new(times, torques, interpolation).map_err(|e| {
+        // A sample out of order is on a line of its own.
+        let line = match e {
+            lyra_plant::env::torque::TableError::NotIncreasing { sample, .. } => {
+                lines.get(sample.wrapping_sub(1)).copied()
+            }
+            _ => None,
+        };
+        error(line, e.to_string())
+    })
 }
