@@ -26,6 +26,7 @@
 //! - [`imaging`]: the imaging conditions and limits (3.2), (3.3), (3.9).
 
 mod ellipsoid;
+mod gaussian_fit;
 mod imaging;
 mod reference;
 mod shape;

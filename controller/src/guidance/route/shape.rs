@@ -1,6 +1,7 @@
 //! Route shapes: the seed's route (3.10) and routes through waypoints, written over jets so
 //! that the route point is differentiated exactly.
 
+use super::gaussian_fit::{self, Fit};
 use super::Ellipsoid;
 use crate::jet::Jet;
 use nalgebra::Vector3;
@@ -74,9 +75,9 @@ impl Route for SeedRoute {
 pub struct WaypointRoute {
     pub(super) knots: Vec<f64>,
     pub(super) width: f64,
-    pub(super) lat: (Vec<f64>, f64, f64),
-    pub(super) lon: (Vec<f64>, f64, f64),
-    pub(super) height: (Vec<f64>, f64, f64),
+    lat: Fit,
+    lon: Fit,
+    height: Fit,
     /// The waypoints' parameters (arc, rad, from the first phantom point).
     waypoints: core::ops::Range<usize>,
     /// The route's length in arc from the first waypoint to the last, rad.
@@ -184,41 +185,16 @@ impl WaypointRoute {
                 });
             }
         }
-        let n = knots.len();
         let length = knots[waypoints.end - 1] - knots[waypoints.start];
         let width = 2.0 * length / (waypoints.len() - 1) as f64;
-        // [Φ P; Pᵀ 0] [c; a] = [f; 0] with P = [1, p].
-        let mut m = nalgebra::DMatrix::zeros(n + 2, n + 2);
-        for i in 0..n {
-            for k in 0..n {
-                let d = (knots[i] - knots[k]) / width;
-                m[(i, k)] = (-0.5 * d * d).exp();
-            }
-            m[(i, n)] = 1.0;
-            m[(i, n + 1)] = knots[i];
-            m[(n, i)] = 1.0;
-            m[(n + 1, i)] = knots[i];
-        }
-        let lu = m.lu();
-        let solve = |values: &[f64]| -> Result<(Vec<f64>, f64, f64), WaypointError> {
-            let mut rhs = nalgebra::DVector::zeros(n + 2);
-            for i in 0..n {
-                rhs[i] = values[i];
-            }
-            let x = lu
-                .solve(&rhs)
-                .ok_or(WaypointError::Conditioning("singular"))?;
-            if !x.iter().all(|v| v.is_finite()) {
-                return Err(WaypointError::Conditioning("ill-conditioned"));
-            }
-            Ok((x.rows(0, n).iter().copied().collect(), x[n], x[n + 1]))
-        };
         let lats: Vec<f64> = points.iter().map(|p| p.lat).collect();
         let heights: Vec<f64> = points.iter().map(|p| p.height).collect();
+        let [lat, lon, height] = gaussian_fit::fit(&knots, width, [&lats, &lons, &heights])
+            .map_err(|_| WaypointError::Conditioning("ill-conditioned"))?;
         Ok(Self {
-            lat: solve(&lats)?,
-            lon: solve(&lons)?,
-            height: solve(&heights)?,
+            lat,
+            lon,
+            height,
             knots,
             width,
             waypoints,
@@ -236,23 +212,12 @@ impl WaypointRoute {
         (i < self.waypoints.len()).then(|| self.knots[self.waypoints.start + i])
     }
 
-    fn eval(&self, coef: &(Vec<f64>, f64, f64), p: Jet) -> Jet {
-        let mut f = Jet::constant(coef.1) + p * coef.2;
-        for (c, k) in coef.0.iter().zip(&self.knots) {
-            let d = (p + (-k)) * (1.0 / self.width);
-            f = f + (d * d * -0.5).exp() * *c;
-        }
-        f
-    }
-}
-
-impl WaypointRoute {
     /// (φ(p), λ(p), h(p)): geodetic latitude and longitude (rad), height (m).
     pub fn geodetic(&self, p: Jet) -> (Jet, Jet, Jet) {
         (
-            self.eval(&self.lat, p),
-            self.eval(&self.lon, p),
-            self.eval(&self.height, p),
+            self.lat.value(&self.knots, self.width, p),
+            self.lon.value(&self.knots, self.width, p),
+            self.height.value(&self.knots, self.width, p),
         )
     }
 }

@@ -475,3 +475,37 @@ fn bad_passes_are_refused_with_where() {
     assert!(matches!(e, RouteError::OffNadir { .. }), "{e}");
     assert!(e.to_string().contains("t = "), "{e}");
 }
+
+/// A densely sampled ground track: 100 000 waypoints (a GeoJSON export's worth) along a
+/// meandering line, each 1e-5 rad from the last. Its fit is banded (each knot reaches about 80
+/// others), where a dense solve would ask for 80 GB; every waypoint is on the route to 1e-9
+/// rad, and the route's end is its last waypoint.
+#[test]
+fn a_densely_sampled_route_is_fitted_through_every_waypoint() {
+    let n = 100_000;
+    let points: Vec<Waypoint> = (0..n)
+        .map(|i| {
+            let s = i as f64 * 1e-5;
+            Waypoint {
+                lat: 0.3 + s,
+                lon: 0.1 + 0.01 * (200.0 * s).sin(),
+                height: 0.0,
+            }
+        })
+        .collect();
+    let route = WaypointRoute::new(&points).unwrap();
+    for i in (0..n).step_by(997).chain([n - 1]) {
+        let p = route.waypoint_parameter(i).unwrap();
+        let (lat, lon, _) = route.geodetic(Jet::constant(p));
+        let w = points[i];
+        assert!(
+            (lat.value() - w.lat).abs() < 1e-9 && (lon.value() - w.lon).abs() < 1e-9,
+            "waypoint {i}: ({}, {}) against ({}, {})",
+            lat.value(),
+            lon.value(),
+            w.lat,
+            w.lon
+        );
+    }
+    assert_eq!(route.end(), route.waypoint_parameter(n - 1));
+}
