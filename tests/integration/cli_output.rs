@@ -52,53 +52,29 @@ fn run_checks_its_output_folder_before_it_runs() {
 fn records_past_the_output_limit_are_refused_before_the_run() {
     let dir = tempfile::tempdir().unwrap();
     let base = std::fs::read_to_string(scenario("peer_basilisk.toml")).unwrap();
-    let long = dir.path().join("ten_years.toml");
-    std::fs::write(
-        &long,
-        base.replace("duration = 3600.0", "duration = 315576000.0"),
-    )
-    .unwrap();
     let out = dir.path().join("out");
-    let (code, err) = lyra_run(&long, &out);
-    assert_eq!(code, Some(2), "{err}");
-    assert!(
-        err.contains("[output] every") && err.contains("GiB"),
-        "{err}"
-    );
-    assert!(!out.exists(), "nothing is written");
-    // Every sample recorded, over more samples than u64 rows can count: refused by the
-    // clock first (2^53 samples at most, past which f64 times k·T run together), never let
-    // through by an overflowed row count.
-    for duration in ["1e300", "1e15"] {
-        let every_sample = dir.path().join(format!("every_sample_{duration}.toml"));
+    // (duration, every, what the refusal names): ten years at every 10th sample passes the
+    // size; more samples than u64 rows can count, recording each, are refused by the clock
+    // first (2^53 samples at most, past which f64 times k·T run together), never let through
+    // by an overflowed row count; 9e14 s at 0.1 s is within the clock, refused by its size.
+    for (duration, every, needles) in [
+        ("315576000.0", "10", ["[output] every", "GiB"]),
+        ("1e300", "1", [":6: duration:", "more than 2^53"]),
+        ("1e15", "1", [":6: duration:", "more than 2^53"]),
+        ("9.0e14", "1", ["[output] every", "GiB"]),
+    ] {
+        let long = dir.path().join(format!("long_{duration}.toml"));
         std::fs::write(
-            &every_sample,
+            &long,
             base.replace("duration = 3600.0", &format!("duration = {duration}"))
-                .replace("every = 10", "every = 1"),
+                .replace("every = 10", &format!("every = {every}")),
         )
         .unwrap();
-        let (code, err) = lyra_run(&every_sample, &out);
-        assert_eq!(code, Some(2), "{err}");
-        assert!(
-            err.contains(":6: duration:") && err.contains("more than 2^53"),
-            "{err}"
-        );
-        assert!(!out.exists(), "nothing is written");
+        let (code, err) = lyra_run(&long, &out);
+        assert_eq!(code, Some(2), "{duration}: {err}");
+        assert!(needles.iter().all(|n| err.contains(n)), "{duration}: {err}");
+        assert!(!out.exists(), "{duration}: nothing is written");
     }
-    // 2^53 samples at 0.1 s, every one recorded: within the clock, refused by its size.
-    let at_the_clock_limit = dir.path().join("at_the_clock_limit.toml");
-    std::fs::write(
-        &at_the_clock_limit,
-        base.replace("duration = 3600.0", "duration = 9.0e14")
-            .replace("every = 10", "every = 1"),
-    )
-    .unwrap();
-    let (code, err) = lyra_run(&at_the_clock_limit, &out);
-    assert_eq!(code, Some(2), "{err}");
-    assert!(
-        err.contains("[output] every") && err.contains("GiB"),
-        "{err}"
-    );
     // 3602 rows of 30 columns are about 2.6 MiB: refused under 1 MiB, flown under 10 MiB.
     let file = scenario("peer_basilisk.toml");
     for (limit, code) in [("1M", 2), ("10M", 0)] {
