@@ -97,7 +97,7 @@ pub enum CampaignError {
     },
     /// The campaign's results would pass what it may hold: `runs.csv` and `report.json` are
     /// written all or nothing, so every run's row is held until the end.
-    #[error("{}: runs: {runs} runs would make runs.csv about {} of {columns} columns, more than the {} a campaign holds in memory to write its results all or nothing: split it into campaigns of fewer runs with different seeds", match at.1 { Some(line) => format!("{}:{line}", at.0), None => at.0.clone() }, crate::run::size(*bytes), crate::run::size(*limit))]
+    #[error("{}: runs: {runs} runs would make runs.csv about {} of {columns} columns, more than the {} a campaign holds in memory to write its results all or nothing: split it into campaigns of fewer runs with different seeds", match at.1 { Some(line) => format!("{}:{line}", at.0), None => at.0.clone() }, size(*bytes), size(*limit))]
     TooLarge {
         /// The campaign file and the line of its `runs`.
         at: (String, Option<usize>),
@@ -112,7 +112,7 @@ pub enum CampaignError {
     },
     /// The keep-out Monte Carlo's results would pass what it may hold: every case's result
     /// is held until cases.csv and the report are written.
-    #[error("--cases: {cases} cases would hold about {} of results until cases.csv is written, more than the {} a Monte Carlo may hold: run fewer cases, with other seeds for more", crate::run::size(*bytes), crate::run::size(*limit))]
+    #[error("--cases: {cases} cases would hold about {} of results until cases.csv is written, more than the {} a Monte Carlo may hold: run fewer cases, with other seeds for more", size(*bytes), size(*limit))]
     TooManyCases {
         /// Cases asked for.
         cases: usize,
@@ -130,5 +130,15 @@ impl CampaignError {
     /// A thread pool's refusal.
     pub fn threads(threads: usize, source: rayon::ThreadPoolBuildError) -> Self {
         CampaignError::Threads { threads, source }
+    }
+}
+
+/// A byte count for people.
+pub(crate) fn size(bytes: u64) -> String {
+    let b = bytes as f64;
+    if b >= (1u64 << 30) as f64 {
+        format!("{:.1} GiB", b / (1u64 << 30) as f64)
+    } else {
+        format!("{:.1} MiB", b / (1u64 << 20) as f64)
     }
 }

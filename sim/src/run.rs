@@ -8,7 +8,7 @@ mod sky_map;
 
 pub use sky_map::SkyMap;
 
-use crate::error::ScenarioError;
+use crate::error::{size, ScenarioError};
 use crate::observe::tally::RunStats;
 use crate::recording::{Recording, Stream};
 use crate::scenario::Scenario;
@@ -135,16 +135,6 @@ pub const KEPT_ROWS: usize = 1 << 16;
 /// Bytes of `timeseries.csv` per value at the most: an f64 in its shortest exact form with its
 /// sign, exponent and separator (`-2.2250738585072014e-308,` is 25).
 pub(crate) const CSV_BYTES_PER_VALUE: u64 = 25;
-
-/// A byte count for people.
-pub(crate) fn size(bytes: u64) -> String {
-    let b = bytes as f64;
-    if b >= (1u64 << 30) as f64 {
-        format!("{:.1} GiB", b / (1u64 << 30) as f64)
-    } else {
-        format!("{:.1} MiB", b / (1u64 << 20) as f64)
-    }
-}
 
 /// A dotted field as the TOML file writes it: `output.every` is `[output] every`.
 fn as_written(field: &str) -> String {
