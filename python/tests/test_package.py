@@ -186,9 +186,11 @@ def test_a_dict_that_has_no_toml_form_names_the_field():
     with pytest.raises(lyra.ScenarioError) as caught:
         lyra.run({"name": "x", "spacecraft": {"inertia": [1.0, object(), 3.0]}})
     assert caught.value.field == "spacecraft.inertia[1]" and caught.value.file == "<dict>"
-    with pytest.raises(lyra.ScenarioError) as caught:
-        lyra.run(3.5)
-    assert caught.value.field == "scenario"
+    for wrong in (3.5, b"duration = 1.0"):
+        with pytest.raises(lyra.ScenarioError) as caught:
+            lyra.run(wrong)
+        assert (caught.value.field, caught.value.file) == ("scenario", "<argument>"), caught.value
+        assert f"not {type(wrong).__name__}" in str(caught.value)
 
 
 def test_progress_is_reported_and_its_exception_raised():

@@ -39,7 +39,8 @@ impl Source {
         }
         match scenario.extract::<PathBuf>() {
             Ok(path) => Ok(Source::File(path)),
-            Err(_) => Err(refused(
+            Err(_) => Err(refused_in(
+                "<argument>",
                 scenario,
                 "scenario",
                 format!(
@@ -144,8 +145,13 @@ fn value(v: &Bound<'_, PyAny>, field: &str) -> PyResult<toml::Value> {
 
 /// `lyra.ScenarioError` for a dict that has no TOML form: the field, the value's repr.
 fn refused(v: &Bound<'_, PyAny>, field: &str, message: String) -> PyErr {
+    refused_in("<dict>", v, field, message)
+}
+
+/// [`refused`], for a value from `file` (`<dict>`, or `<argument>` for the argument itself).
+fn refused_in(file: &str, v: &Bound<'_, PyAny>, field: &str, message: String) -> PyErr {
     let e = lyra_sim::error::ScenarioError {
-        file: "<dict>".into(),
+        file: file.into(),
         line: None,
         field: field.to_string(),
         value: v.repr().ok().map(|r| r.to_string()),
