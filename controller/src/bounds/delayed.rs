@@ -31,6 +31,11 @@ const STEPS_PER_DELAY: usize = 2;
 /// not settled by then gets no bound rather than a long wait.
 const MAX_STEPS: usize = 10_000_000;
 
+/// How flat α̇/α and α̈/α̇ must stay, relative, over [`TAIL_STEPS`] steps (and a delay) for the
+/// response to count as one decaying real mode, whose tail is then summed in closed form.
+const TAIL_FLATNESS: f64 = 1e-11;
+const TAIL_STEPS: usize = 200;
+
 /// The delayed loop's norms from torque to attitude.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DelayedNorms {
@@ -63,6 +68,15 @@ impl AxisLoop {
     /// [`MAX_STEPS`] steps (the delay destabilises the loop, or all but, or the loop is too
     /// lightly damped to settle within them).
     ///
+    /// An over-damped loop's response ends as its slowest root's real mode, `g_d = A e^{λt}`
+    /// with λ < 0, long after its fast transient: once α̇/α and α̈/α̇ stay equal to within
+    /// [`TAIL_FLATNESS`] for [`TAIL_STEPS`] steps and a delay (the other modes are then below
+    /// that fraction of it), λ is their value and the rest of each integral is the mode's:
+    /// `∫|g| = |g|/|λ|`, `∫|ġ| = |g|`, `∫g² = g²/(2|λ|)`, `∫g = −g/λ` and
+    /// `∫|φ̇| = |k_ω λ + 2k_a| |g|` (φ̇ = (k_ω λ² + 2k_a λ) g), from the last step on. An
+    /// under-damped loop's dominant modes oscillate, the ratios never settle, and it is
+    /// integrated to the end as before.
+    ///
     /// The stages' accelerations depend on the past alone, `α̈(t) = F(t)` with
     /// `F(t) = −(k_ω α̇(t − d) + 2k_a α(t − d))/J`, so a step of RK4 is
     /// `α ← α + hα̇ + h²(F_0 + 2F_½)/6`, `α̇ ← α̇ + h(F_0 + 4F_½ + F_1)/6`. F jumps at t = d,
@@ -85,6 +99,8 @@ impl AxisLoop {
         let window = (period / h).ceil() as usize;
         let (mut l1, mut l2, mut l0, mut rate_l1, mut variation) = (0.0, 0.0, 0.0, 0.0, 0.0);
         let (mut peak, mut recent) = (0.0_f64, 0.0_f64);
+        // The decay rate α̇/α of the last step, and how many steps it has stayed flat.
+        let (mut last_ratio, mut flat) = (f64::NAN, 0usize);
         for k in 0..steps {
             // F at this step's start (right value), middle and end (left value).
             // Before t = d nothing acts; the step ending at d takes F's left value, zero.
@@ -138,6 +154,24 @@ impl AxisLoop {
             (alpha, rate) = (next_alpha, next_rate);
             if !alpha.is_finite() {
                 return None;
+            }
+            let ratio = rate / alpha;
+            let settled = |x: f64| (x - ratio).abs() <= TAIL_FLATNESS * ratio.abs();
+            flat = if k > lag && ratio < 0.0 && settled(last_ratio) && settled(f1 / rate) {
+                flat + 1
+            } else {
+                0
+            };
+            last_ratio = ratio;
+            if flat >= TAIL_STEPS.max(lag) {
+                let (lambda, g) = (ratio, alpha);
+                return Some(DelayedNorms {
+                    l1: l1 + g.abs() / lambda.abs(),
+                    rate_l1: rate_l1 + g.abs(),
+                    command_variation: variation + (kw * lambda + 2.0 * ka).abs() * g.abs(),
+                    h2_squared: l2 + g * g / (2.0 * lambda.abs()),
+                    static_gain: l0 - g / lambda,
+                });
             }
             peak = peak.max(alpha.abs());
             recent = if k % window == 0 {
@@ -237,6 +271,47 @@ mod tests {
             assert!((n.l1 / a.attitude_bound(1.0) - 1.0).abs() < 1e-3, "{n:?}");
             assert!((n.h2_squared / a.h2_squared() - 1.0).abs() < 1e-3, "{n:?}");
             assert!((n.rate_l1 / a.rate_bound(1.0) - 1.0).abs() < 1e-3, "{n:?}");
+        }
+    }
+
+    /// Heavily over-damped loops (ζ = 20 and 50: a fast mode of about k_ω/J = 1 /s, a slow one
+    /// of 2k_a/k_ω, 1e-4 /s at ζ = 50), their tails summed in closed form. They meet the
+    /// routes that do not integrate g_d: ∫g_d is the static gain 1/(2k_a) to 1e-10, ∫g_d²
+    /// Parseval's to 1e-5, and at d = 1 ms the norms are the undelayed loop's closed forms to
+    /// 1e-3. There (steps of d/2) the slow tail is longer than the step limit reaches: without
+    /// the closed-form tail these loops have no norms.
+    #[test]
+    fn an_over_damped_loops_slow_tail_is_summed_in_closed_form() {
+        for zeta in [20.0, 50.0] {
+            let (j, ka) = (2.0, 1e-4);
+            let a = AxisLoop {
+                inertia: j,
+                k_a: ka,
+                k_w: zeta * (8.0 * ka * j).sqrt(),
+            };
+            for d in [0.05, 0.2] {
+                let n = a.delayed_norms(d).expect("decays");
+                let static_gain = 1.0 / (2.0 * ka);
+                assert!(
+                    (n.static_gain / static_gain - 1.0).abs() < 1e-10,
+                    "ζ {zeta} d {d}: {n:?}"
+                );
+                let parseval = h2_by_parseval(&a, d);
+                assert!(
+                    (n.h2_squared / parseval - 1.0).abs() < 1e-5,
+                    "ζ {zeta} d {d}: {} against {parseval}",
+                    n.h2_squared
+                );
+            }
+            let n = a.delayed_norms(1e-3).unwrap();
+            assert!((n.l1 / a.attitude_bound(1.0) - 1.0).abs() < 1e-3, "{n:?}");
+            assert!((n.rate_l1 / a.rate_bound(1.0) - 1.0).abs() < 1e-3, "{n:?}");
+            assert!((n.h2_squared / a.h2_squared() - 1.0).abs() < 1e-3, "{n:?}");
+            let v = a.undelayed_command_variation();
+            assert!(
+                (n.command_variation / v - 1.0).abs() < 1e-2,
+                "{n:?} against {v}"
+            );
         }
     }
 

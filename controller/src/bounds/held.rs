@@ -73,7 +73,7 @@ impl AxisLoop {
     ///
     /// The tests hold it equal to the trapezoid on |φ̇| (the module docs' form) and to the
     /// critical loop's `(k_ω/J)(1 + e^{−3})`, derived by hand.
-    fn undelayed_command_variation(&self) -> f64 {
+    pub(super) fn undelayed_command_variation(&self) -> f64 {
         let (j, ka, kw) = (self.inertia, self.k_a, self.k_w);
         let phi = |t: f64| {
             let (g, dg) = self.impulse_response(t);
