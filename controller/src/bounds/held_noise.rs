@@ -36,6 +36,12 @@ const MAX_POINTS: usize = 1 << 22;
 /// of its periods).
 const CYCLE: usize = 4;
 
+/// How flat h's ratio from period to period must stay, relative, at every substep, and for
+/// how many periods at least, for the response to count as one decaying mode whose sum's
+/// rest is geometric ([`AxisLoop::one_reading_a_sample_variance`]).
+const TAIL_FLATNESS: f64 = 1e-11;
+const TAIL_PERIODS: usize = 8;
+
 /// How the response is sampled: `span` control periods followed (past them it has decayed),
 /// `cycle` more searched for the steady cycle's largest variance, `substeps` points a period.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -80,6 +86,19 @@ impl AxisLoop {
         samples: usize,
         substeps: usize,
     ) -> Vec<f64> {
+        self.rate_error_response_until(period, delay, samples, substeps, |_| false)
+    }
+
+    /// [`Self::rate_error_response`], stopped after the first whole period at which `done`,
+    /// given the points so far, says so (the last point is then that period's end).
+    fn rate_error_response_until(
+        &self,
+        period: f64,
+        delay: f64,
+        samples: usize,
+        substeps: usize,
+        mut done: impl FnMut(&[f64]) -> bool,
+    ) -> Vec<f64> {
         let (j, ka, kw) = (self.inertia, self.k_a, self.k_w);
         let h = period / substeps as f64;
         // Commands by sample; the one from sample k acts on [kT + d, (k+1)T + d).
@@ -121,9 +140,66 @@ impl AxisLoop {
                 let t = t_k + i as f64 * h;
                 advance(t, t + h, &commands, &mut alpha, &mut rate);
             }
+            if done(&out) {
+                break;
+            }
         }
         out.push(alpha);
         out
+    }
+
+    /// With one reading a sample (a gyro at least as fast as the controller) the variance at
+    /// `t_K + s` is `Σ_m h(mT + s)²`, whatever K. Once h is one decaying mode of the sampled
+    /// loop, `h((m+1)T + s) = r h(mT + s)` at every s with one r, |r| < 1 (its ratio flat to
+    /// [`TAIL_FLATNESS`] at every substep for [`TAIL_PERIODS`] periods and a delay), the sum's
+    /// rest is geometric: `Σ_{m ≥ M} h(mT + s)² = h(MT + s)²/(1 − r²)`. Flown only until then:
+    /// the slow loops of loose requirements settle over far more periods than that. None
+    /// where h never settles so within the grid (an under-damped loop's dominant modes turn).
+    fn one_reading_a_sample_variance(
+        &self,
+        period: f64,
+        delay: f64,
+        grid: NoiseGrid,
+    ) -> Option<Vec<f64>> {
+        let substeps = grid.substeps;
+        let periods = TAIL_PERIODS.max((delay / period).ceil() as usize + 2);
+        let (mut flat, mut ratio) = (0usize, f64::NAN);
+        let settled = |out: &[f64], flat: &mut usize, ratio: &mut f64| {
+            let m = out.len() / substeps;
+            if m < 2 {
+                return false;
+            }
+            let (now, before) = (&out[(m - 1) * substeps..], &out[(m - 2) * substeps..]);
+            let r = now[0] / before[0];
+            let one_mode = r.abs() < 1.0
+                && (0..substeps).all(|s| {
+                    before[s] != 0.0 && (now[s] / before[s] - r).abs() <= TAIL_FLATNESS * r.abs()
+                })
+                && (r - *ratio).abs() <= TAIL_FLATNESS * r.abs();
+            *ratio = r;
+            *flat = if one_mode { *flat + 1 } else { 0 };
+            *flat >= periods
+        };
+        let samples = grid.span + grid.cycle;
+        let response = self.rate_error_response_until(period, delay, samples, substeps, |out| {
+            settled(out, &mut flat, &mut ratio)
+        });
+        if flat < periods {
+            return None;
+        }
+        // The last whole period is M; the point after it closes the response.
+        let last = response.len() / substeps - 1;
+        let per_substep: Vec<f64> = (0..substeps)
+            .map(|s| {
+                let head: f64 = (0..last).map(|m| response[m * substeps + s].powi(2)).sum();
+                head + response[last * substeps + s].powi(2) / (1.0 - ratio * ratio)
+            })
+            .collect();
+        Some(
+            (0..grid.cycle)
+                .flat_map(|_| per_substep.iter().copied())
+                .collect(),
+        )
     }
 
     /// 3σ of the attitude error (rad) from a gyro of angle random walk `arw` (rad/√s) read
@@ -161,6 +237,25 @@ impl AxisLoop {
     /// cycle's samples and s over the substeps, in that order (module docs); None as
     /// [`Self::held_noise_3sigma`].
     pub(super) fn held_noise_cycle(
+        &self,
+        period: f64,
+        delay: f64,
+        gyro_period: f64,
+        grid: NoiseGrid,
+    ) -> Option<Vec<f64>> {
+        // One reading a sample (the tolerance as the readings' own below): the geometric
+        // tail where the response comes to one mode.
+        if gyro_period <= period * (1.0 + 1e-9) {
+            if let Some(variances) = self.one_reading_a_sample_variance(period, delay, grid) {
+                return Some(variances);
+            }
+        }
+        self.grouped_variance(period, delay, gyro_period, grid)
+    }
+
+    /// [`Self::held_noise_cycle`] by the module's double sum over the whole grid, each
+    /// reading's samples grouped.
+    fn grouped_variance(
         &self,
         period: f64,
         delay: f64,
@@ -385,6 +480,35 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    /// Over-damped loops (ζ from 1.5 to 10, the slow ones' responses settling over thousands
+    /// of periods) with one reading a sample: the geometric tail is taken (their responses
+    /// come to one mode) and gives the full double sum over the grid to 1e-9, at every point
+    /// of the cycle.
+    #[test]
+    fn the_geometric_tail_is_the_whole_sum() {
+        for (zeta, delay, gyro_period) in [(1.5, 0.0, 0.5), (3.0, 0.2, 0.2), (10.0, 0.1, 0.5)] {
+            let (j, ka) = (2.0, 0.01);
+            let a = AxisLoop {
+                inertia: j,
+                k_a: ka,
+                k_w: zeta * (8.0 * ka * j).sqrt(),
+            };
+            let period = 0.5;
+            let grid = a.noise_grid(period, delay, gyro_period).unwrap();
+            let tail = a
+                .one_reading_a_sample_variance(period, delay, grid)
+                .expect("one mode");
+            let whole = a
+                .grouped_variance(period, delay, gyro_period, grid)
+                .unwrap();
+            assert_eq!(tail.len(), whole.len());
+            for (t, w) in tail.iter().zip(&whole) {
+                assert!((t / w - 1.0).abs() < 1e-9, "ζ {zeta}: {t} against {w}");
+            }
+            println!("ζ {zeta}: span {} periods", grid.span);
         }
     }
 
