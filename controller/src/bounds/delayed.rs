@@ -252,26 +252,39 @@ mod tests {
     fn the_delayed_norms_match_the_static_gain_and_parseval() {
         for a in axes() {
             for d in [0.05, 0.5, 1.0] {
-                let n = a.delayed_norms(d).expect("stable");
-                let static_gain = 1.0 / (2.0 * a.k_a);
-                assert!(
-                    (n.static_gain / static_gain - 1.0).abs() < 1e-10,
-                    "{a:?} d {d}: {n:?}"
-                );
-                let parseval = h2_by_parseval(&a, d);
-                assert!(
-                    (n.h2_squared / parseval - 1.0).abs() < 1e-5,
-                    "{a:?} d {d}: {} against {parseval}",
-                    n.h2_squared
-                );
-                assert!(n.l1 >= static_gain * (1.0 - 1e-12), "{a:?} d {d}: {n:?}");
+                let n = meets_the_independent_routes(&a, d);
+                assert!(n.l1 >= n.static_gain * (1.0 - 1e-12), "{a:?} d {d}: {n:?}");
             }
-            // Near d = 0 the delayed loop is the undelayed one.
-            let n = a.delayed_norms(1e-3).unwrap();
-            assert!((n.l1 / a.attitude_bound(1.0) - 1.0).abs() < 1e-3, "{n:?}");
-            assert!((n.h2_squared / a.h2_squared() - 1.0).abs() < 1e-3, "{n:?}");
-            assert!((n.rate_l1 / a.rate_bound(1.0) - 1.0).abs() < 1e-3, "{n:?}");
+            is_the_undelayed_loop_near_no_delay(&a);
         }
+    }
+
+    /// The norms at delay `d`, after checking ∫g_d against the static gain 1/(2k_a) (1e-10)
+    /// and ∫g_d² against Parseval's (1e-5).
+    fn meets_the_independent_routes(a: &AxisLoop, d: f64) -> DelayedNorms {
+        let n = a.delayed_norms(d).expect("stable");
+        let static_gain = 1.0 / (2.0 * a.k_a);
+        assert!(
+            (n.static_gain / static_gain - 1.0).abs() < 1e-10,
+            "{a:?} d {d}: {n:?}"
+        );
+        let parseval = h2_by_parseval(a, d);
+        assert!(
+            (n.h2_squared / parseval - 1.0).abs() < 1e-5,
+            "{a:?} d {d}: {} against {parseval}",
+            n.h2_squared
+        );
+        n
+    }
+
+    /// Near d = 0 (1 ms) the delayed loop is the undelayed one: its norms are the closed
+    /// forms to 1e-3; returns them.
+    fn is_the_undelayed_loop_near_no_delay(a: &AxisLoop) -> DelayedNorms {
+        let n = a.delayed_norms(1e-3).unwrap();
+        assert!((n.l1 / a.attitude_bound(1.0) - 1.0).abs() < 1e-3, "{n:?}");
+        assert!((n.h2_squared / a.h2_squared() - 1.0).abs() < 1e-3, "{n:?}");
+        assert!((n.rate_l1 / a.rate_bound(1.0) - 1.0).abs() < 1e-3, "{n:?}");
+        n
     }
 
     /// Heavily over-damped loops (ζ = 20 and 50: a fast mode of about k_ω/J = 1 /s, a slow one
@@ -290,23 +303,9 @@ mod tests {
                 k_w: zeta * (8.0 * ka * j).sqrt(),
             };
             for d in [0.05, 0.2] {
-                let n = a.delayed_norms(d).expect("decays");
-                let static_gain = 1.0 / (2.0 * ka);
-                assert!(
-                    (n.static_gain / static_gain - 1.0).abs() < 1e-10,
-                    "ζ {zeta} d {d}: {n:?}"
-                );
-                let parseval = h2_by_parseval(&a, d);
-                assert!(
-                    (n.h2_squared / parseval - 1.0).abs() < 1e-5,
-                    "ζ {zeta} d {d}: {} against {parseval}",
-                    n.h2_squared
-                );
+                meets_the_independent_routes(&a, d);
             }
-            let n = a.delayed_norms(1e-3).unwrap();
-            assert!((n.l1 / a.attitude_bound(1.0) - 1.0).abs() < 1e-3, "{n:?}");
-            assert!((n.rate_l1 / a.rate_bound(1.0) - 1.0).abs() < 1e-3, "{n:?}");
-            assert!((n.h2_squared / a.h2_squared() - 1.0).abs() < 1e-3, "{n:?}");
+            let n = is_the_undelayed_loop_near_no_delay(&a);
             let v = a.undelayed_command_variation();
             assert!(
                 (n.command_variation / v - 1.0).abs() < 1e-2,
