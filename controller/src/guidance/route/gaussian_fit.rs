@@ -51,12 +51,12 @@ impl Factor {
         for i in 0..n {
             start.push(start[i] + i + 1 - first[i]);
         }
+        let entries = vec![0.0; start[n]];
         let mut l = Factor {
             first,
             start,
-            entries: vec![0.0; 0],
+            entries,
         };
-        l.entries = vec![0.0; l.start[n]];
         for i in 0..n {
             for j in l.first[i]..=i {
                 let d = (knots[i] - knots[j]) / width;
