@@ -96,10 +96,12 @@ pub enum ArgError {
         longest: f64,
     },
     /// A command delay the linearised loop cannot stand.
-    #[error("delay_s = {delay} s destabilises the linearised loop J α̈ + k_ω α̇(t − d) + 2k_a α(t − d) = M about an axis: no bound")]
+    #[error("delay_s = {delay} s destabilises the linearised loop J α̈ + k_ω α̇(t − d) + 2k_a α(t − d) = M about an axis: no bound (its delay margin is {margin} s)")]
     UnstableDelay {
         /// The delay, s.
         delay: f64,
+        /// The least delay margin over the axes, s ([`AxisLoop::delay_margin`]).
+        margin: f64,
     },
     /// The sampled loop's response to a gyro reading has not settled (a loop the hold leaves
     /// all but unstable).
@@ -388,7 +390,13 @@ pub fn bounds(
                 Some(n) => held.push(n),
                 None => {
                     return Err(match axis.held_norms(0.0, delay) {
-                        None => ArgError::UnstableDelay { delay },
+                        None => ArgError::UnstableDelay {
+                            delay,
+                            margin: axes
+                                .iter()
+                                .map(AxisLoop::delay_margin)
+                                .fold(f64::INFINITY, f64::min),
+                        },
                         Some(_) => ArgError::HoldTooLong {
                             period,
                             delay,

@@ -271,6 +271,23 @@ pub fn principal_moments(inertia: &nalgebra::Matrix3<f64>) -> Option<[f64; 3]> {
     diagonal.then(|| [inertia[(0, 0)], inertia[(1, 1)], inertia[(2, 2)]])
 }
 
+/// The longest command delay (s) `law` stands on a diagonal `inertia`: the least of the
+/// axes' delay margins ([`lyra_controller::bounds::AxisLoop::delay_margin`]). None for a
+/// coupled inertia.
+pub fn delay_margin(
+    law: &lyra_controller::ThreeAxisLaw,
+    inertia: &nalgebra::Matrix3<f64>,
+) -> Option<f64> {
+    let moments = principal_moments(inertia)?;
+    let (k_a, k_w) = lyra_controller::bounds::dcm_gains(law);
+    Some(
+        moments
+            .iter()
+            .map(|&inertia| lyra_controller::bounds::AxisLoop { inertia, k_a, k_w }.delay_margin())
+            .fold(f64::INFINITY, f64::min),
+    )
+}
+
 /// The longest control period (s) the hold's bound allows `law` on a diagonal `inertia` at the
 /// command delay `delay` (s): the least 1/V(φ) over the axes (`lyra_controller::bounds`
 /// held module). None where [`pointing_bound`] has no bound at any period.

@@ -507,7 +507,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         derived.as_ref().and_then(|d| d.steady),
     ) {
         if control.desaturation().is_none() {
-            use crate::knowledge_bound::{longest_held_period, pointing_bound};
+            use crate::knowledge_bound::{delay_margin, longest_held_period, pointing_bound};
             k.pointing = pointing_bound(
                 law,
                 &inertia,
@@ -524,7 +524,8 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
                 .then(|| match longest_held_period(law, &inertia, delay) {
                     Some(longest) => Some(actuation::NoPointing::Hold { longest }),
                     None => longest_held_period(law, &inertia, 0.0)
-                        .map(|_| actuation::NoPointing::Delay),
+                        .and(delay_margin(law, &inertia))
+                        .map(|margin| actuation::NoPointing::Delay { margin }),
                 })
                 .flatten();
         }

@@ -152,8 +152,8 @@ fn the_pointing_bound_takes_the_bearings_friction() {
 /// With a command delay the bound is the delayed loop's (`bounds::delayed`): over 8 seeds with
 /// a 1.5 s delay (thirty control periods, 0.7 of the x axis's delay margin) the true error
 /// stays within it after the start settles, and within 3× of it. Past the loop's
-/// delay margin (about 2.1 s about x, from the crossover's phase) there is none, and the notes
-/// say why.
+/// delay margin (2.107 s about x, from the crossover's phase) there is none, and the notes
+/// say why and name the margin.
 #[test]
 fn the_pointing_bound_of_a_delayed_loop_holds() {
     const D: f64 = 1.5;
@@ -173,13 +173,28 @@ fn the_pointing_bound_of_a_delayed_loop_holds() {
         println!("axis {i}: largest true error {seen:.3e} rad with a {D} s delay; bound {b:.3e} (undelayed {b0:.3e})");
         assert!(seen <= b && b <= 3.0 * seen, "axis {i}: {seen} against {b}");
     }
+    // The margin the note names, by hand: J = 2 (the x axis, the highest crossover), the
+    // quaternion law's k_a = k_q/4 = 0.1 and k_ω = 1.2; ω_c² solves J²ω⁴ = k_ω²ω² + 4k_a².
+    let (j, k_a, k_w): (f64, f64, f64) = (2.0, 0.1, 1.2);
+    let w_c =
+        ((k_w * k_w + (k_w.powi(4) + 16.0 * j * j * k_a * k_a).sqrt()) / (2.0 * j * j)).sqrt();
+    let margin = (k_w * w_c / (2.0 * k_a)).atan() / w_c;
+    assert!(D < 0.75 * margin && 3.0 > margin);
     let (none, notes) = bound_of(&delayed(0, 3.0));
     assert!(none.is_none());
+    let note = notes
+        .iter()
+        .find(|n| n.contains("knowledge.pointing is not given") && n.contains("unstable"))
+        .unwrap_or_else(|| panic!("{notes:?}"));
+    let named: f64 = note
+        .split("whose delay margin is ")
+        .nth(1)
+        .and_then(|t| t.split(' ').next())
+        .and_then(|t| t.parse().ok())
+        .unwrap_or_else(|| panic!("{note}"));
     assert!(
-        notes
-            .iter()
-            .any(|n| n.contains("knowledge.pointing is not given") && n.contains("unstable")),
-        "{notes:?}"
+        (named - margin).abs() <= 1e-12 * margin,
+        "{named} against {margin}"
     );
 }
 

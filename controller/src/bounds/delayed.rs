@@ -63,10 +63,36 @@ fn hermite(s: f64, y0: f64, m0: f64, y1: f64, m1: f64) -> f64 {
 }
 
 impl AxisLoop {
-    /// ∫|g_d| and ∫g_d² of this axis with a command delay `delay` (s, > 0); None when the
-    /// response does not decay to 1e-13 of its peak within 200 undelayed settling horizons or
-    /// [`MAX_STEPS`] steps (the delay destabilises the loop, or all but, or the loop is too
-    /// lightly damped to settle within them).
+    /// The delay margin of this axis's loop, s: the longest command delay it stands.
+    ///
+    /// The open loop is `L(s) = (k_ω s + 2k_a) e^{−sd} / (J s²)`. Its gain
+    /// `|L(iω)|² = (k_ω²ω² + 4k_a²)/(J²ω⁴)` falls monotonically in ω, so it crosses 1 once, at
+    /// ω_c with `J²ω_c⁴ − k_ω²ω_c² − 4k_a² = 0` (a quadratic in ω_c²). Without the delay its
+    /// phase there is `atan(k_ω ω_c/(2k_a)) − π`; the delay takes a further ω_c d, and by
+    /// Nyquist's criterion (the double pole at 0 indented) the closed loop is stable exactly
+    /// while that phase margin is left: `d < atan(k_ω ω_c/(2k_a))/ω_c`. The tests hold the
+    /// integrated response to it, decaying just below and growing just above.
+    pub fn delay_margin(&self) -> f64 {
+        let (j, ka, kw) = (self.inertia, self.k_a, self.k_w);
+        let w2 = (kw * kw + (kw.powi(4) + 16.0 * j * j * ka * ka).sqrt()) / (2.0 * j * j);
+        let wc = w2.sqrt();
+        (kw * wc / (2.0 * ka)).atan() / wc
+    }
+
+    /// ∫|g_d| and ∫g_d² of this axis with a command delay `delay` (s, > 0); None at once for a
+    /// delay at or past the [`delay_margin`](Self::delay_margin) (any length, without a step
+    /// taken), and None when the response does not decay to 1e-13 of its peak within 200
+    /// undelayed settling horizons or [`MAX_STEPS`] steps (a delay all but at the margin, or a
+    /// loop too lightly damped to settle within them).
+    pub fn delayed_norms(&self, delay: f64) -> Option<DelayedNorms> {
+        // A NaN delay compares below nothing, and is refused with the rest.
+        (delay < self.delay_margin())
+            .then(|| self.integrated_delayed_norms(delay))
+            .flatten()
+    }
+
+    /// [`delayed_norms`](Self::delayed_norms) by integration alone, whatever the margin: what
+    /// the tests hold the margin to.
     ///
     /// An over-damped loop's response ends as its slowest root's real mode, `g_d = A e^{λt}`
     /// with λ < 0, long after its fast transient: once α̇/α and α̈/α̇ stay equal to within
@@ -82,7 +108,7 @@ impl AxisLoop {
     /// `α ← α + hα̇ + h²(F_0 + 2F_½)/6`, `α̇ ← α̇ + h(F_0 + 4F_½ + F_1)/6`. F jumps at t = d,
     /// where the impulse's α̇(0⁺) = 1/J arrives: the step ending there takes its left value
     /// (zero), the step starting there its right one.
-    pub fn delayed_norms(&self, delay: f64) -> Option<DelayedNorms> {
+    fn integrated_delayed_norms(&self, delay: f64) -> Option<DelayedNorms> {
         let (j, ka, kw) = (self.inertia, self.k_a, self.k_w);
         let period = 2.0 * core::f64::consts::PI * (j / (2.0 * ka)).sqrt();
         let lag = ((delay * STEPS_PER_PERIOD / period).ceil() as usize).max(STEPS_PER_DELAY);
@@ -212,16 +238,6 @@ mod tests {
         ]
     }
 
-    /// The delay margin of `J s² + (k_ω s + 2k_a) e^{−sd}`: at the crossover ω_c, where
-    /// |k_ω iω + 2k_a| = Jω², the phase the delay may take is atan(k_ω ω_c/(2k_a)).
-    fn delay_margin(a: &AxisLoop) -> f64 {
-        let (j, ka, kw) = (a.inertia, a.k_a, a.k_w);
-        // J²ω⁴ − k_ω²ω² − 4k_a² = 0 in ω².
-        let w2 = (kw * kw + (kw.powi(4) + 16.0 * j * j * ka * ka).sqrt()) / (2.0 * j * j);
-        let wc = w2.sqrt();
-        (kw * wc / (2.0 * ka)).atan() / wc
-    }
-
     /// ∫g_d² by Parseval, (1/π) ∫₀^∞ |G_d(iω)|² dω, by Simpson up to 2000 ω_n with the
     /// 1/(J²ω⁴) tail in closed form: a route through the frequency domain.
     fn h2_by_parseval(a: &AxisLoop, d: f64) -> f64 {
@@ -332,9 +348,35 @@ mod tests {
     #[test]
     fn a_delay_past_the_margin_has_no_norms() {
         for a in axes() {
-            let margin = delay_margin(&a);
+            let margin = a.delay_margin();
             assert!(a.delayed_norms(0.9 * margin).is_some(), "{a:?} {margin}");
+            assert!(
+                a.integrated_delayed_norms(0.9 * margin).is_some(),
+                "{a:?} {margin}"
+            );
+            assert!(
+                a.integrated_delayed_norms(1.1 * margin).is_none(),
+                "{a:?} {margin}"
+            );
             assert!(a.delayed_norms(1.1 * margin).is_none(), "{a:?} {margin}");
+        }
+    }
+
+    /// A delay of any length past the margin is refused before a step is taken: the history the
+    /// integration keeps is a delay's worth of steps, which at 1e9 s would be 1.6 TB.
+    #[test]
+    fn a_delay_of_any_length_past_the_margin_is_refused_at_once() {
+        for a in axes() {
+            for d in [
+                1e9,
+                1e300,
+                f64::MAX,
+                f64::INFINITY,
+                f64::NAN,
+                a.delay_margin(),
+            ] {
+                assert!(a.delayed_norms(d).is_none(), "{a:?} {d}");
+            }
         }
     }
 }

@@ -212,14 +212,16 @@ pub enum HeldDesignError {
     /// The delay destabilises the loop at the least gains that could meet the requirement.
     #[error(
         "delay_s = {delay_s} s destabilises the loop at the least gains that could meet \
-         |attitude| <= {attitude_rad} rad (k_a = {k_a} N.m, k_w = {k_w} N.m.s); a shorter delay \
-         or a looser requirement certifies"
+         |attitude| <= {attitude_rad} rad (k_a = {k_a} N.m, k_w = {k_w} N.m.s), whose delay \
+         margin is {margin_s} s; a shorter delay or a looser requirement certifies"
     )]
     UnstableDelay {
         delay_s: f64,
         attitude_rad: f64,
         k_a: f64,
         k_w: f64,
+        /// The least delay margin over the axes at those gains, s.
+        margin_s: f64,
     },
     /// The period is too long for the hold's bound at the least gains that could meet the
     /// requirement.
@@ -303,21 +305,33 @@ pub fn held_design(
     let j_max = inertia.iter().cloned().fold(0.0, f64::max);
     let first_k_w = (8.0 * first * j_max).sqrt();
     let mut variation: f64 = 0.0;
-    for inertia in inertia {
+    for moment in inertia {
         let axis = AxisLoop {
-            inertia,
+            inertia: moment,
             k_a: first,
             k_w: first_k_w,
         };
         match axis.held_norms(0.0, delay) {
             Some(n) => variation = variation.max(n.command_variation),
             None => {
+                let margin = |inertia| {
+                    AxisLoop {
+                        inertia,
+                        k_a: first,
+                        k_w: first_k_w,
+                    }
+                    .delay_margin()
+                };
                 return Err(HeldDesignError::UnstableDelay {
                     delay_s: delay,
                     attitude_rad,
                     k_a: first,
                     k_w: first_k_w,
-                })
+                    margin_s: inertia
+                        .map(margin)
+                        .into_iter()
+                        .fold(f64::INFINITY, f64::min),
+                });
             }
         }
     }

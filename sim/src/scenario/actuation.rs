@@ -43,8 +43,8 @@ pub(super) fn spec(
 /// Why an estimated three-axis run has no pointing bound.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) enum NoPointing {
-    /// The linearised loop cannot stand the command delay.
-    Delay,
+    /// The linearised loop cannot stand the command delay: the least axis's margin, s.
+    Delay { margin: f64 },
     /// The control period is not shorter than the longest the hold's bound allows, s.
     Hold { longest: f64 },
 }
@@ -66,8 +66,8 @@ pub(super) fn notes(
     let mut notes = Vec::new();
     let delay = actuation.map_or(0.0, |a| a.delay);
     match no_pointing {
-        Some(NoPointing::Delay) => notes.push(format!(
-            "knowledge.pointing is not given: with controller.delay_s = {delay} s the linearised loop J α̈ + k_ω α̇(t − d) + 2k_a α(t − d) = M is unstable about an axis (or too lightly damped to settle within the bound's integration)"
+        Some(NoPointing::Delay { margin }) => notes.push(format!(
+            "knowledge.pointing is not given: with controller.delay_s = {delay} s the linearised loop J α̈ + k_ω α̇(t − d) + 2k_a α(t − d) = M is unstable about an axis, whose delay margin is {margin} s (or, that close to it, too lightly damped to settle within the bound's integration)"
         )),
         Some(NoPointing::Hold { longest }) => notes.push(format!(
             "knowledge.pointing is not given: the hold's bound needs control_period below {longest:.4} s (1/V of the command's impulse response, controller/src/bounds/held.rs), and it is {control_period} s"
