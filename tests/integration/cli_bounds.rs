@@ -487,12 +487,8 @@ fn bounds_with_knowledge_error_add_the_propagated_terms() {
 /// margins, derived here by hand for the peer loop (DCM-equivalent k_a = K/8, k_ω = P).
 #[test]
 fn a_delay_past_the_margin_is_refused_naming_it() {
-    // J = 2 (the least margin: the highest crossover), k_a = 0.05/8, k_ω = 0.5:
-    // J²ω⁴ = k_ω²ω² + 4k_a² gives ω_c², and the margin is atan(k_ω ω_c/(2k_a))/ω_c.
-    let (j, k_a, k_w): (f64, f64, f64) = (2.0, 0.05 / 8.0, 0.5);
-    let w_c =
-        ((k_w * k_w + (k_w.powi(4) + 16.0 * j * j * k_a * k_a).sqrt()) / (2.0 * j * j)).sqrt();
-    let margin = (k_w * w_c / (2.0 * k_a)).atan() / w_c;
+    // J = 2 (the least margin: the highest crossover), the MRP law's k_a = K/8, k_ω = P.
+    let margin = crate::common::delay_margin_by_hand(2.0, 0.05 / 8.0, 0.5);
     let bounds = |delay: f64| {
         lyra()
             .args(["bounds", "--inertia", "2,3,4", "--law", "mrp"])
@@ -513,28 +509,18 @@ fn a_delay_past_the_margin_is_refused_naming_it() {
     assert!(bounds(0.95 * margin).status.success());
     for delay in [1.05 * margin, 1e9, 1e300] {
         let text = refused(&bounds(delay), &["destabilises", "its delay margin is"]);
-        let printed: f64 = text
-            .split("its delay margin is ")
-            .nth(1)
-            .and_then(|t| t.split(' ').next())
-            .and_then(|t| t.parse().ok())
-            .unwrap_or_else(|| panic!("{text}"));
+        let printed = crate::common::number_after(&text, "its delay margin is ");
         assert!(
             (printed - margin).abs() <= 1e-12 * margin,
             "{printed} against {margin}"
         );
     }
+    // The requirement, 1 mrad and 1 mrad/s, sampled at 0.1 s.
+    let requirement = "--attitude-rad=1e-3 --rate-rad-s=1e-3 --period-s=0.1";
     for delay in ["1e9", "1e300"] {
         let out = lyra()
             .args(["design", "--inertia", "2,3,4", "--m-max", "1e-4"])
-            .args([
-                "--attitude-rad",
-                "1e-3",
-                "--rate-rad-s",
-                "1e-3",
-                "--period-s",
-                "0.1",
-            ])
+            .args(requirement.split(' '))
             .args(["--delay-s", delay])
             .output()
             .unwrap();

@@ -156,3 +156,21 @@ pub fn propagated_variance_with(s0: f64, sb: f64, t: f64) -> f64 {
     let (sv, su) = (0.005 * deg / 60.0, 0.02 * deg / 3600.0 / 60.0);
     s0 * s0 + sb * sb * t * t + sv * sv * t + su * su * t.powi(3) / 3.0
 }
+
+/// The delay margin of `J s² + (k_ω s + 2k_a) e^{−sd}` by hand, s: at the gain crossover ω_c,
+/// where J²ω_c⁴ = k_ω²ω_c² + 4k_a² (a quadratic in ω_c²), the phase the delay may take is
+/// atan(k_ω ω_c/(2k_a)).
+pub fn delay_margin_by_hand(j: f64, k_a: f64, k_w: f64) -> f64 {
+    let w_c =
+        ((k_w * k_w + (k_w.powi(4) + 16.0 * j * j * k_a * k_a).sqrt()) / (2.0 * j * j)).sqrt();
+    (k_w * w_c / (2.0 * k_a)).atan() / w_c
+}
+
+/// The number printed right after `phrase` in `text` (up to the next space).
+pub fn number_after(text: &str, phrase: &str) -> f64 {
+    text.split(phrase)
+        .nth(1)
+        .and_then(|t| t.split(' ').next())
+        .and_then(|t| t.parse().ok())
+        .unwrap_or_else(|| panic!("no number after {phrase:?} in {text}"))
+}

@@ -175,10 +175,7 @@ fn the_pointing_bound_of_a_delayed_loop_holds() {
     }
     // The margin the note names, by hand: J = 2 (the x axis, the highest crossover), the
     // quaternion law's k_a = k_q/4 = 0.1 and k_ω = 1.2; ω_c² solves J²ω⁴ = k_ω²ω² + 4k_a².
-    let (j, k_a, k_w): (f64, f64, f64) = (2.0, 0.1, 1.2);
-    let w_c =
-        ((k_w * k_w + (k_w.powi(4) + 16.0 * j * j * k_a * k_a).sqrt()) / (2.0 * j * j)).sqrt();
-    let margin = (k_w * w_c / (2.0 * k_a)).atan() / w_c;
+    let margin = crate::common::delay_margin_by_hand(2.0, 0.1, 1.2);
     assert!(D < 0.75 * margin && 3.0 > margin);
     let (none, notes) = bound_of(&delayed(0, 3.0));
     assert!(none.is_none());
@@ -186,12 +183,7 @@ fn the_pointing_bound_of_a_delayed_loop_holds() {
         .iter()
         .find(|n| n.contains("knowledge.pointing is not given") && n.contains("unstable"))
         .unwrap_or_else(|| panic!("{notes:?}"));
-    let named: f64 = note
-        .split("whose delay margin is ")
-        .nth(1)
-        .and_then(|t| t.split(' ').next())
-        .and_then(|t| t.parse().ok())
-        .unwrap_or_else(|| panic!("{note}"));
+    let named = crate::common::number_after(note, "whose delay margin is ");
     assert!(
         (named - margin).abs() <= 1e-12 * margin,
         "{named} against {margin}"
