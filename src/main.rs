@@ -82,9 +82,15 @@ enum Command {
         /// MRP rate gain P, N·m·s.
         #[arg(long, allow_hyphen_values = true)]
         p: Option<f64>,
-        /// Disturbance bound M_max, N·m.
-        #[arg(long, allow_hyphen_values = true)]
-        m_max: f64,
+        /// Disturbance bound M_max, N·m: one for every axis, or M_x,M_y,M_z, one for each
+        /// principal axis.
+        #[arg(
+            long,
+            value_delimiter = ',',
+            required = true,
+            allow_hyphen_values = true
+        )]
+        m_max: Vec<f64>,
         /// What the law's knowledge is off by (`pointing_rad`, and `held_pointing_rad`).
         #[command(flatten)]
         knowledge: KnowledgeOpts,
@@ -156,9 +162,15 @@ enum Command {
             allow_hyphen_values = true
         )]
         inertia: Vec<f64>,
-        /// Disturbance bound M_max, N·m.
-        #[arg(long, allow_hyphen_values = true, required_unless_present = "keepout")]
-        m_max: Option<f64>,
+        /// Disturbance bound M_max, N·m: one for every axis, or M_x,M_y,M_z, one for each
+        /// principal axis (each axis is held to its own).
+        #[arg(
+            long,
+            value_delimiter = ',',
+            allow_hyphen_values = true,
+            required_unless_present = "keepout"
+        )]
+        m_max: Vec<f64>,
         /// Required attitude accuracy per axis, rad.
         #[arg(long, allow_hyphen_values = true, required_unless_present = "keepout")]
         attitude_rad: Option<f64>,
@@ -498,7 +510,7 @@ fn main() -> ExitCode {
                 k_w,
                 p,
             },
-            m_max,
+            &m_max,
             knowledge.into(),
             hold.into(),
         )),
@@ -533,7 +545,7 @@ fn main() -> ExitCode {
             keepout: None,
         } => print_json(answers::design(
             &inertia,
-            m_max.unwrap_or_default(),
+            &m_max,
             attitude_rad.unwrap_or_default(),
             rate_rad_s.unwrap_or_default(),
             knowledge.into(),

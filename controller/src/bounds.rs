@@ -154,17 +154,17 @@ pub struct Bounds {
     pub rate_rad_s: [f64; 3],
 }
 
-/// The bounds for principal inertias `inertia` (kg·m²), DCM gains `k_a`, `k_w` and disturbance
-/// bound `m_max` (N·m). For the quaternion law pass `k_a = k_q/4`.
-pub fn bounds(inertia: [f64; 3], k_a: f64, k_w: f64, m_max: f64) -> Bounds {
+/// The bounds for principal inertias `inertia` (kg·m²), DCM gains `k_a`, `k_w` and each axis's
+/// disturbance bound `m_max[i]` (N·m). For the quaternion law pass `k_a = k_q/4`.
+pub fn bounds(inertia: [f64; 3], k_a: f64, k_w: f64, m_max: [f64; 3]) -> Bounds {
     let axis = |i: usize| AxisLoop {
         inertia: inertia[i],
         k_a,
         k_w,
     };
     Bounds {
-        attitude_rad: core::array::from_fn(|i| axis(i).attitude_bound(m_max)),
-        rate_rad_s: core::array::from_fn(|i| axis(i).rate_bound(m_max)),
+        attitude_rad: core::array::from_fn(|i| axis(i).attitude_bound(m_max[i])),
+        rate_rad_s: core::array::from_fn(|i| axis(i).rate_bound(m_max[i])),
     }
 }
 
@@ -186,6 +186,8 @@ pub struct Design {
 pub enum DesignError {
     #[error("{field} = {value} must be finite and positive")]
     NotPositive { field: &'static str, value: f64 },
+    #[error("{field} = {value} must be finite and zero or more")]
+    NotNonNegative { field: &'static str, value: f64 },
 }
 
 /// The first of `values` that is not finite and positive, as the error naming it.
@@ -199,39 +201,50 @@ fn check_positive(values: &[(&'static str, f64)]) -> Result<(), DesignError> {
     }
 }
 
-/// A design's inertias, disturbance bound and requirements, each finite and positive.
+/// A design's inertias and requirements, each finite and positive, and its disturbance bounds:
+/// each finite and zero or more (an axis nothing disturbs has none), the largest positive.
 fn check_requirement(
     inertia: [f64; 3],
-    m_max: f64,
+    m_max: [f64; 3],
     attitude_rad: f64,
     rate_rad_s: f64,
 ) -> Result<(), DesignError> {
+    for (field, value) in ["m_max[0]", "m_max[1]", "m_max[2]"].into_iter().zip(m_max) {
+        if !(value.is_finite() && value >= 0.0) {
+            return Err(DesignError::NotNonNegative { field, value });
+        }
+    }
     check_positive(&[
         ("inertia[0]", inertia[0]),
         ("inertia[1]", inertia[1]),
         ("inertia[2]", inertia[2]),
-        ("m_max", m_max),
+        ("m_max", largest(m_max)),
         ("attitude_rad", attitude_rad),
         ("rate_rad_s", rate_rad_s),
     ])
 }
 
+/// The largest of three figures.
+fn largest(values: [f64; 3]) -> f64 {
+    values.iter().cloned().fold(0.0, f64::max)
+}
+
 /// The smallest gains meeting `|δα_i| ≤ attitude_rad` and `|δω_i| ≤ rate_rad_s` on every axis
-/// under `|M_dist| ≤ m_max`.
+/// i under `|M_dist,i| ≤ m_max[i]`.
 ///
-/// The rule: k_a is the least for which any loop can meet the attitude requirement,
-/// `k_a = M_max / (2 δα)` (every row of the table has `δα ≥ M_max/(2k_a)`); at that k_a the
+/// The rule: k_a is the least for which any loop can meet the attitude requirement on every
+/// axis, `k_a = max_i M_i / (2 δα)` (every row of the table has `δα ≥ M_i/(2k_a)`); at that k_a the
 /// attitude bound holds only with `D_i ≥ 0` on every axis, so `k_ω ≥ max √(8 k_a J_ii)`; k_ω is then
 /// the least value at or above that which meets the rate requirement (the rate bound falls as
 /// k_ω grows, found by bisection to 1e-12 relative). Gains are minimal in that order: k_a first.
 pub fn design(
     inertia: [f64; 3],
-    m_max: f64,
+    m_max: [f64; 3],
     attitude_rad: f64,
     rate_rad_s: f64,
 ) -> Result<Design, DesignError> {
     check_requirement(inertia, m_max, attitude_rad, rate_rad_s)?;
-    let k_a = m_max / (2.0 * attitude_rad);
+    let k_a = largest(m_max) / (2.0 * attitude_rad);
     let j_max = inertia.iter().cloned().fold(0.0, f64::max);
     let k_w_critical = (8.0 * k_a * j_max).sqrt();
     let worst_rate = |k_w: f64| {
@@ -360,7 +373,7 @@ mod tests {
     fn design_is_minimal_and_meets_the_requirement() {
         let inertia = [2.0, 3.0, 4.0];
         let (m, att, rate) = (1e-3, 1e-3, 1e-4);
-        let d = design(inertia, m, att, rate).unwrap();
+        let d = design(inertia, [m; 3], att, rate).unwrap();
         let b = d.bounds;
         for i in 0..3 {
             assert!(b.attitude_rad[i] <= att * (1.0 + 1e-12));
@@ -370,20 +383,42 @@ mod tests {
             bb.attitude_rad.iter().any(|&x| x > att * (1.0 + 1e-9))
                 || bb.rate_rad_s.iter().any(|&x| x > rate * (1.0 + 1e-9))
         };
-        assert!(worse(bounds(inertia, 0.99 * d.k_a, d.k_w, m)));
-        assert!(worse(bounds(inertia, d.k_a, 0.99 * d.k_w, m)));
+        assert!(worse(bounds(inertia, 0.99 * d.k_a, d.k_w, [m; 3])));
+        assert!(worse(bounds(inertia, d.k_a, 0.99 * d.k_w, [m; 3])));
         assert_eq!(d.k_q, 4.0 * d.k_a);
+    }
+
+    /// Each axis held to its own bound: k_a is the largest axis's M_i/(2δα), at which that
+    /// axis's attitude bound is the requirement exactly, and the rate gain is no more than the
+    /// design that takes the largest bound on every axis.
+    #[test]
+    fn design_holds_each_axis_to_its_own_bound() {
+        let inertia = [2.0, 3.0, 4.0];
+        let (att, rate) = (1e-3, 1e-5);
+        let m = [1e-4, 1e-3, 2e-4];
+        let d = design(inertia, m, att, rate).unwrap();
+        assert_eq!(d.k_a, 1e-3 / (2.0 * att));
+        assert!((d.bounds.attitude_rad[1] - att).abs() <= 1e-12 * att);
+        for (i, m_i) in m.into_iter().enumerate() {
+            assert!(d.bounds.attitude_rad[i] <= att * (1.0 + 1e-12));
+            assert!(d.bounds.rate_rad_s[i] <= rate * (1.0 + 1e-9));
+            let alone = bounds(inertia, d.k_a, d.k_w, [m_i; 3]);
+            assert_eq!(d.bounds.rate_rad_s[i], alone.rate_rad_s[i]);
+        }
+        let everywhere = design(inertia, [1e-3; 3], att, rate).unwrap();
+        assert_eq!(everywhere.k_a, d.k_a);
+        assert!(d.k_w < everywhere.k_w, "{d:?} {everywhere:?}");
     }
 
     #[test]
     fn design_rejects_non_positive_requirements() {
         assert_eq!(
-            design([1.0, 1.0, 1.0], 1e-3, 0.0, 1e-3),
+            design([1.0, 1.0, 1.0], [1e-3; 3], 0.0, 1e-3),
             Err(DesignError::NotPositive {
                 field: "attitude_rad",
                 value: 0.0
             })
         );
-        assert!(design([1.0, f64::NAN, 1.0], 1e-3, 1e-3, 1e-3).is_err());
+        assert!(design([1.0, f64::NAN, 1.0], [1e-3; 3], 1e-3, 1e-3).is_err());
     }
 }

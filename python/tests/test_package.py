@@ -247,6 +247,9 @@ def test_two_threads_simulate_at_once():
         (lambda: lyra.design([2.0, 3.0, 4.0], m_max=1e-4, attitude_rad=1e-3, rate_rad_s=2e-4, period_s=0.2, delay_s=0.1), ["design", "--inertia", "2,3,4", "--m-max", "1e-4", "--attitude-rad", "1e-3", "--rate-rad-s", "2e-4", "--period-s", "0.2", "--delay-s", "0.1"]),
         (lambda: lyra.design([2.0, 3.0, 4.0], m_max=1e-4, attitude_rad=1e-3, rate_rad_s=2e-4, period_s=0.2, knowledge_deg=0.00573, arw_deg_rt_h=0.0034, gyro_hz=20.0), ["design", "--inertia", "2,3,4", "--m-max", "1e-4", "--attitude-rad", "1e-3", "--rate-rad-s", "2e-4", "--period-s", "0.2", "--knowledge-deg", "0.00573", "--arw-deg-rt-h", "0.0034", "--gyro-hz", "20"]),
         (lambda: lyra.desat_solve(f=1.0, g=0.5, h=-0.3, theta_max_deg=20.0), ["desat", "solve", "--f", "1", "--g", "0.5", "--h", "-0.3", "--theta-max-deg", "20"]),
+        # One disturbance bound for each axis, each axis held to its own.
+        (lambda: lyra.bounds([2.0, 3.0, 4.0], k_a=0.1, k_w=1.2, m_max=[1e-4, 2e-4, 0.0], period_s=0.1), ["bounds", "--inertia", "2,3,4", "--k-a", "0.1", "--k-w", "1.2", "--m-max", "1e-4,2e-4,0", "--period-s", "0.1"]),
+        (lambda: lyra.design([2.0, 3.0, 4.0], m_max=(5e-5, 5e-5, 5e-4), attitude_rad=1e-4, rate_rad_s=1e-3, period_s=0.05), ["design", "--inertia", "2,3,4", "--m-max", "5e-5,5e-5,5e-4", "--attitude-rad", "1e-4", "--rate-rad-s", "1e-3", "--period-s", "0.05"]),
     ],
 )
 def test_the_design_tools_answer_as_the_cli_prints(call, args):
@@ -271,6 +274,10 @@ def test_a_bad_argument_names_itself():
         lyra.bounds([2.0, 3.0, 4.0], k_a=0.1, k_w=1.2, m_max=1e-3, bias_deg_h=-0.5)
     with pytest.raises(lyra.ArgumentError, match=r"^theta_max_deg = 95 must be in \(0, 90\)$"):
         lyra.desat_solve(f=1.0, g=0.5, h=-0.3, theta_max_deg=95.0)
+    with pytest.raises(lyra.ArgumentError, match=r"^m_max takes one bound for every axis, or three"):
+        lyra.design([2.0, 3.0, 4.0], m_max=[1e-4, 1e-4], attitude_rad=1e-3, rate_rad_s=1e-3)
+    with pytest.raises(TypeError, match="m_max"):
+        lyra.design([2.0, 3.0, 4.0], m_max="x", attitude_rad=1e-3, rate_rad_s=1e-3)
     # A delay of any length past the loop's margin: refused at once, naming the margin.
     with pytest.raises(lyra.ArgumentError, match=r"destabilises .*\(its delay margin is 5\.8"):
         lyra.bounds([2.0, 3.0, 4.0], law="mrp", k=0.05, p=0.5, m_max=1e-4, period_s=0.1, delay_s=1e9)

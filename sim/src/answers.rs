@@ -63,6 +63,11 @@ pub enum ArgError {
     /// Other than three principal moments.
     #[error("inertia takes three principal moments A,B,C; got {0:?}")]
     InertiaCount(Vec<f64>),
+    /// Other than one disturbance bound for every axis or one for each.
+    #[error(
+        "m_max takes one bound for every axis, or three, one for each principal axis; got {0:?}"
+    )]
+    DisturbanceCount(Vec<f64>),
     /// Moments that are no body's.
     #[error("inertia: {0}")]
     Inertia(#[from] lyra_controller::inertia::InertiaError),
@@ -163,6 +168,9 @@ impl ArgError {
             ArgError::InertiaCount(v) => {
                 format!("--inertia takes three principal moments A,B,C; got {v:?}")
             }
+            ArgError::DisturbanceCount(v) => format!(
+                "--m-max takes one bound for every axis, or three, one for each principal axis; got {v:?}"
+            ),
             ArgError::Inertia(e) => format!("--inertia: {e}"),
             ArgError::GainForm { law, takes, not } => format!(
                 "the {law} law takes {} (and not {})",
@@ -213,6 +221,27 @@ fn check_inertia(inertia: &[f64]) -> Result<[f64; 3], ArgError> {
     let j = [inertia[0], inertia[1], inertia[2]];
     validate_inertia(&Matrix3::from_diagonal(&j.into()))?;
     Ok(j)
+}
+
+/// Each principal axis's disturbance bound, N·m: one bound for all three (finite and positive),
+/// or one for each (finite and zero or more, the largest positive).
+fn check_m_max(m_max: &[f64]) -> Result<[f64; 3], ArgError> {
+    match *m_max {
+        [m] => Ok([check_positive("m_max", m)?; 3]),
+        [x, y, z] => {
+            for value in [x, y, z] {
+                if !(value.is_finite() && value >= 0.0) {
+                    return Err(ArgError::Negative {
+                        arg: "m_max",
+                        value,
+                    });
+                }
+            }
+            check_positive("m_max", x.max(y).max(z))?;
+            Ok([x, y, z])
+        }
+        _ => Err(ArgError::DisturbanceCount(m_max.to_vec())),
+    }
 }
 
 fn check_positive(arg: &'static str, value: f64) -> Result<f64, ArgError> {
@@ -281,8 +310,9 @@ pub struct HoldArgs {
     pub delay_s: Option<f64>,
 }
 
-/// The accuracy bounds under a disturbance bounded by `m_max` (sec. 1.5–1.6), per axis of the
-/// principal inertias, with each axis loop's damping. Each law's attitude gain enters as its
+/// The accuracy bounds under a disturbance bounded by `m_max` (sec. 1.5–1.6: one bound for
+/// every axis, or one for each, N·m), per axis of the principal inertias, with each axis
+/// loop's damping. Each law's attitude gain enters as its
 /// DCM equivalent k_a (k_q / 4 for the quaternion law, K / 8 for the MRP law), and its rate
 /// gain as k_ω (P for the MRP law). With `knowledge`, `pointing_rad` adds the knowledge errors
 /// propagated through each axis's loop (`lyra_controller::bounds` knowledge module). With
@@ -295,7 +325,7 @@ pub fn bounds(
     inertia: &[f64],
     law: Law,
     gains: Gains,
-    m_max: f64,
+    m_max: &[f64],
     knowledge: KnowledgeArgs,
     hold: HoldArgs,
 ) -> Result<serde_json::Value, ArgError> {
@@ -351,7 +381,7 @@ pub fn bounds(
             p: rate,
         },
     });
-    let m_max = check_positive("m_max", m_max)?;
+    let m_max = check_m_max(m_max)?;
     let b = bounds::bounds(j, k_a, k_w, m_max);
     let damping: Vec<&str> = j
         .iter()
@@ -368,7 +398,8 @@ pub fn bounds(
         let known = knowledge.axis()?;
         let pointing: Vec<f64> = j
             .iter()
-            .map(|&inertia| AxisLoop { inertia, k_a, k_w }.pointing_bound(m_max, &known))
+            .zip(m_max)
+            .map(|(&inertia, m)| AxisLoop { inertia, k_a, k_w }.pointing_bound(m, &known))
             .collect();
         answer["pointing_rad"] = pointing.into();
     }
@@ -410,21 +441,22 @@ pub fn bounds(
                 }
             }
         }
-        let per_axis = |f: &dyn Fn(&lyra_controller::bounds::HeldNorms) -> f64| -> Vec<f64> {
-            held.iter().map(f).collect()
+        let per_axis = |f: &dyn Fn(&lyra_controller::bounds::HeldNorms, f64) -> f64| -> Vec<f64> {
+            held.iter().zip(m_max).map(|(n, m)| f(n, m)).collect()
         };
         answer["period_s"] = period.into();
         answer["delay_s"] = delay.into();
-        answer["hold_factor"] = per_axis(&|n| n.amplification).into();
-        answer["held_attitude_rad"] = per_axis(&|n| n.attitude_l1 * n.amplification * m_max).into();
-        answer["held_rate_rad_s"] = per_axis(&|n| n.rate_l1 * n.amplification * m_max).into();
+        answer["hold_factor"] = per_axis(&|n, _| n.amplification).into();
+        answer["held_attitude_rad"] = per_axis(&|n, m| n.attitude_l1 * n.amplification * m).into();
+        answer["held_rate_rad_s"] = per_axis(&|n, m| n.rate_l1 * n.amplification * m).into();
         if knowledge.given() {
             let known = knowledge.axis()?;
             let pointing: Vec<f64> = axes
                 .iter()
                 .zip(&held)
-                .map(|(axis, n)| {
-                    axis.held_pointing_bound(n, m_max, &known)
+                .zip(m_max)
+                .map(|((axis, n), m)| {
+                    axis.held_pointing_bound(n, m, &known)
                         .map(|(pointing, _)| pointing)
                         .ok_or(ArgError::NoiseUnsettled { period, delay })
                 })
@@ -436,7 +468,8 @@ pub fn bounds(
 }
 
 /// The smallest gains that keep the attitude within `attitude_rad` and the rate within
-/// `rate_rad_s` per axis under a disturbance bounded by `m_max`: `k_a`, `k_q`, `k_w` and the
+/// `rate_rad_s` per axis under a disturbance bounded by `m_max` (one bound for every axis, or
+/// one for each, N·m: each axis is held to its own): `k_a`, `k_q`, `k_w` and the
 /// continuous loop's bounds at them (`attitude_rad`, `rate_rad_s`). With `hold.period_s` (and
 /// `delay_s`) the gains are those whose sampled-loop bounds meet the requirement
 /// (`lyra_controller::bounds::held_design`), which the answer adds as `held_attitude_rad`,
@@ -446,14 +479,14 @@ pub fn bounds(
 /// gyro noise add to the error.
 pub fn design(
     inertia: &[f64],
-    m_max: f64,
+    m_max: &[f64],
     attitude_rad: f64,
     rate_rad_s: f64,
     knowledge: KnowledgeArgs,
     hold: HoldArgs,
 ) -> Result<serde_json::Value, ArgError> {
     let j = check_inertia(inertia)?;
-    let m_max = check_positive("m_max", m_max)?;
+    let m_max = check_m_max(m_max)?;
     let attitude_rad = check_positive("attitude_rad", attitude_rad)?;
     let rate_rad_s = check_positive("rate_rad_s", rate_rad_s)?;
     let Some(period) = hold.period_s else {
@@ -474,7 +507,15 @@ pub fn design(
     let period = check_positive("period_s", period)?;
     let delay = check_delay(hold.delay_s)?;
     let known = knowledge.axis()?;
-    let d = bounds::held_design(j, m_max, attitude_rad, rate_rad_s, period, delay, &known)?;
+    let d = bounds::held_design(
+        j,
+        m_max,
+        attitude_rad,
+        rate_rad_s,
+        period,
+        delay,
+        &[known; 3],
+    )?;
     let mut answer = serde_json::json!({
         "k_a": d.k_a,
         "k_q": d.k_q,

@@ -234,9 +234,9 @@ pub struct GainDesign {
     pub attitude_rad: f64,
     /// The rate requirement, rad/s, on the bounded inputs' share of the rate error.
     pub rate_rad_s: f64,
-    /// M_max the design takes: the largest axis's bound of the torques the law does not know,
-    /// N·m.
-    pub m_max_n_m: f64,
+    /// Each axis's bound of the torques the law does not know, N·m: the design holds each
+    /// axis to its own.
+    pub m_max_n_m: [f64; 3],
     /// The control period designed for, s.
     pub period_s: f64,
     /// The command delay designed for, s.

@@ -44,7 +44,7 @@ fn mrp_equivalent(k: f64, p: f64) -> f64 {
         &J,
         lyra::answers::Law::Mrp,
         gains,
-        M_MAX,
+        &[M_MAX],
         Default::default(),
         Default::default(),
     )
@@ -165,7 +165,7 @@ fn random_bounded_disturbances_never_exceed_the_bounds() {
     let figures = loops().map(|(law, k_a, k_w)| {
         (
             law,
-            bounds(J, k_a, k_w, M_MAX),
+            bounds(J, k_a, k_w, [M_MAX; 3]),
             held_bounds(k_a, k_w, period),
         )
     });
@@ -204,7 +204,7 @@ fn random_bounded_disturbances_never_exceed_the_bounds() {
 fn bang_bang_from_the_impulse_response_reaches_the_bounds() {
     let period = 0.01;
     for (law, k_a, k_w) in loops() {
-        let b = bounds(J, k_a, k_w, M_MAX);
+        let b = bounds(J, k_a, k_w, [M_MAX; 3]);
         let (held_attitude, held_rate) = held_bounds(k_a, k_w, period);
         for i in 0..3 {
             let axis = AxisLoop {

@@ -40,7 +40,7 @@ fn bounds_command_matches_the_library_and_accepts_the_quaternion_gain() {
             .output()
             .unwrap(),
     );
-    let lib = lyra_controller::bounds::bounds([2.0, 3.0, 4.0], 0.1, 1.2, 1e-3);
+    let lib = lyra_controller::bounds::bounds([2.0, 3.0, 4.0], 0.1, 1.2, [1e-3; 3]);
     for i in 0..3 {
         // serde_json's default float parser may be one ulp off.
         assert!(
@@ -526,4 +526,48 @@ fn a_delay_past_the_margin_is_refused_naming_it() {
             .unwrap();
         refused(&out, &["destabilises", "delay margin is"]);
     }
+}
+
+/// `--m-max` takes one bound for every axis or one for each. Each axis held to its own
+/// (5e-4 N·m about z, a tenth of it about x and y), `design` certifies 1e-4 rad at 0.05 s where
+/// taking 5e-4 N·m on every axis is refused; `bounds` at the printed gains with the same
+/// per-axis bound gives each axis's held bound within the requirement.
+#[test]
+fn each_axis_is_designed_for_its_own_disturbance_bound() {
+    let requirement = "--attitude-rad=1e-4 --rate-rad-s=1e-3 --period-s=0.05";
+    let design = |m_max: &str| {
+        lyra()
+            .args(["design", "--inertia", "2,3,4", "--m-max", m_max])
+            .args(requirement.split(' '))
+            .output()
+            .unwrap()
+    };
+    refused(&design("5e-4"), &["no gains of the design's family"]);
+    let d = json(&design("5e-5,5e-5,5e-4"));
+    let (k_a, k_w) = (d["k_a"].as_f64().unwrap(), d["k_w"].as_f64().unwrap());
+    let b = json(
+        &lyra()
+            .args(["bounds", "--inertia", "2,3,4", "--m-max", "5e-5,5e-5,5e-4"])
+            .args(["--k-a", &k_a.to_string(), "--k-w", &k_w.to_string()])
+            .args(["--period-s", "0.05"])
+            .output()
+            .unwrap(),
+    );
+    for i in 0..3 {
+        let held = b["held_attitude_rad"][i].as_f64().unwrap();
+        assert!(held <= 1e-4, "axis {i}: {b}");
+        assert_eq!(
+            held,
+            d["held_attitude_rad"][i].as_f64().unwrap(),
+            "axis {i}"
+        );
+    }
+    refused(
+        &lyra()
+            .args(["design", "--inertia", "2,3,4", "--m-max", "1e-4,1e-4"])
+            .args(requirement.split(' '))
+            .output()
+            .unwrap(),
+        &["--m-max takes one bound for every axis, or three"],
+    );
 }

@@ -70,16 +70,16 @@ fn auto_gains_certify_the_requirement_on_the_true_state() {
     let d = s.gain_design.clone().expect("a design");
     let expected = held_design(
         [2.0, 3.0, 4.0],
-        M_MAX,
+        [M_MAX; 3],
         attitude_req(),
         rate_req(),
         0.05,
         0.0,
-        &AxisKnowledge::default(),
+        &[AxisKnowledge::default(); 3],
     )
     .unwrap();
     assert_eq!((d.k_a, d.k_w), (expected.k_a, expected.k_w));
-    assert_eq!(d.m_max_n_m, M_MAX);
+    assert_eq!(d.m_max_n_m, [M_MAX; 3]);
     let shipped = lyra_controller::bounds::AxisLoop {
         inertia: 4.0,
         k_a: 0.1,
@@ -103,10 +103,10 @@ fn auto_gains_certify_the_requirement_on_the_true_state() {
     );
 }
 
-/// On an estimate the requirement is the true error's: the design takes the filter's steady
-/// 3σ errors and the gyro, the run's own pointing bound at the designed gains is within the
-/// requirement (it takes each axis's own M and knowledge, at most the design's largest), and
-/// once the filter has settled one seed's true error stays within it.
+/// On an estimate the requirement is the true error's: the design takes each axis's steady
+/// 3σ filter errors and the gyro, the run's own pointing bound at the designed gains is the
+/// design's, axis by axis, and within the requirement, and once the filter has settled one
+/// seed's true error stays within it.
 #[test]
 fn auto_gains_certify_the_pointing_on_an_estimate() {
     let text = auto(BOUNDS_DEMO).replacen(
@@ -129,7 +129,11 @@ latency_s = 0.05
         .and_then(|k| k.pointing.clone())
         .expect("a pointing bound");
     for i in 0..3 {
-        assert!(pointing.pointing_bound_rad[i] <= d.pointing_rad[i] * (1.0 + 1e-12));
+        let (run, design) = (pointing.pointing_bound_rad[i], d.pointing_rad[i]);
+        assert!(
+            (run - design).abs() <= 1e-12 * design,
+            "axis {i}: {run} {design}"
+        );
         assert!(d.pointing_rad[i] <= attitude_req());
     }
     let (rec, _) = Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap();
@@ -244,12 +248,12 @@ fn a_campaign_counts_uncertified_draws_by_their_cause() {
         let attitude_deg = r.values[0];
         let certifiable = held_design(
             [2.0, 3.0, 4.0],
-            M_MAX,
+            [M_MAX; 3],
             attitude_deg.to_radians(),
             rate_req(),
             0.05,
             0.0,
-            &AxisKnowledge::default(),
+            &[AxisKnowledge::default(); 3],
         )
         .is_ok();
         match &r.outcome {
@@ -276,4 +280,56 @@ fn a_campaign_counts_uncertified_draws_by_their_cause() {
     }
     println!("{} flown, {} uncertified", counts.0, counts.1);
     assert!(counts.0 > 0 && counts.1 > 0, "{counts:?}");
+}
+
+/// Each axis is held to its own disturbance bound: with the demo's disturbance cut to a tenth
+/// about x and y (M = [5e-5, 5e-5, 5e-4] N·m), 0.005° is designed and certified, where the
+/// design that takes the largest bound on every axis finds no gains; the flown error and rate
+/// stay within the requirement on every axis.
+#[test]
+fn each_axis_is_designed_for_its_own_disturbance() {
+    let lopsided = auto(BOUNDS_DEMO)
+        .replacen("attitude_deg = 0.1", "attitude_deg = 0.005", 1)
+        .replacen(
+            "torque = [2.0e-4, -2.0e-4, 2.0e-4]",
+            "torque = [2.0e-5, -2.0e-5, 2.0e-4]",
+            1,
+        )
+        .replacen(
+            "amplitude = [3.0e-4, 3.0e-4, 3.0e-4]",
+            "amplitude = [3.0e-5, 3.0e-5, 3.0e-4]",
+            1,
+        );
+    let s = load(&lopsided).unwrap();
+    let d = s.gain_design.clone().expect("a design");
+    for (got, m) in d.m_max_n_m.into_iter().zip([5e-5, 5e-5, 5e-4]) {
+        assert!((got - m).abs() <= 1e-18, "{:?}", d.m_max_n_m);
+    }
+    let attitude = 0.005_f64.to_radians();
+    let design = |m_max: [f64; 3]| {
+        held_design(
+            [2.0, 3.0, 4.0],
+            m_max,
+            attitude,
+            rate_req(),
+            0.05,
+            0.0,
+            &[AxisKnowledge::default(); 3],
+        )
+    };
+    let own = design(d.m_max_n_m).unwrap();
+    assert_eq!((d.k_a, d.k_w), (own.k_a, own.k_w));
+    assert!(design([M_MAX; 3]).is_err());
+    let (err, rate) = flown(s);
+    for i in 0..3 {
+        assert!(
+            err[i] <= d.pointing_rad[i] && d.pointing_rad[i] <= attitude,
+            "axis {i}: {err:?} {d:?}"
+        );
+        assert!(rate[i] <= d.held_rate_rad_s[i] && d.held_rate_rad_s[i] <= rate_req());
+    }
+    println!(
+        "k_a {:.4} k_w {:.4}: flown {err:?} rad within {:?}",
+        own.k_a, own.k_w, d.pointing_rad
+    );
 }

@@ -53,7 +53,7 @@ pub struct HeldDesign {
     pub k_q: f64,
     /// Rate gain, N·m·s.
     pub k_w: f64,
-    /// The continuous loop's bounds at these gains.
+    /// The continuous loop's bounds at these gains, each axis under its own disturbance bound.
     pub continuous: Bounds,
     /// The sampled loop's bounds at these gains (held module) under the bounded inputs (M,
     /// and on an estimate the knowledge errors as torques); the rate's meets the requirement.
@@ -91,31 +91,32 @@ struct Unmet {
     best: Option<(f64, f64)>,
 }
 
-/// The problem: inertias, disturbance bound, requirements, period and delay.
+/// The problem: inertias, each axis's disturbance bound and knowledge, requirements, period
+/// and delay.
 struct Problem {
     inertia: [f64; 3],
-    m_max: f64,
+    m_max: [f64; 3],
     attitude: f64,
     rate: f64,
     period: f64,
     delay: f64,
-    knowledge: AxisKnowledge,
+    knowledge: [AxisKnowledge; 3],
 }
 
 impl Problem {
     /// The figures at (k_a, k_ω); None where the hold's factor, or the noise's settling, does
     /// not exist on some axis.
     fn worst(&self, k_a: f64, k_w: f64) -> Option<Worst> {
-        let k = &self.knowledge;
-        let torque = self.m_max + 2.0 * k_a * k.attitude + k_w * k.bias;
         let axis = |i: usize| {
+            let (k, m_max) = (&self.knowledge[i], self.m_max[i]);
+            let torque = m_max + 2.0 * k_a * k.attitude + k_w * k.bias;
             let axis = AxisLoop {
                 inertia: self.inertia[i],
                 k_a,
                 k_w,
             };
             let n = axis.held_norms(self.period, self.delay)?;
-            let (pointing, _) = axis.held_pointing_bound(&n, self.m_max, k)?;
+            let (pointing, _) = axis.held_pointing_bound(&n, m_max, k)?;
             Some(AxisFigures {
                 held_attitude: n.attitude_l1 * n.amplification * torque,
                 held_rate: n.rate_l1 * n.amplification * torque,
@@ -267,17 +268,23 @@ pub enum HeldDesignError {
 }
 
 /// The smallest gains (module docs) whose sampled-loop bounds meet `|δα_i| ≤ attitude_rad`
-/// and `|δω_i| ≤ rate_rad_s` on every axis under `|M_dist| ≤ m_max`, with the command held over
-/// `period` (s, > 0) and acting `delay` (s, ≥ 0) after its sample, and the law acting on
-/// knowledge off by `knowledge` (all zero: the true state).
+/// and `|δω_i| ≤ rate_rad_s` on every axis i under `|M_dist,i| ≤ m_max[i]`, with the command
+/// held over `period` (s, > 0) and acting `delay` (s, ≥ 0) after its sample, and the law
+/// acting on knowledge off by `knowledge[i]` about axis i (all zero: the true state).
+///
+/// Each axis is judged by its own figures: the gains are one pair for all three, so an axis
+/// with a smaller disturbance or better knowledge than the worst one's is held to its own,
+/// not the worst's, and the axis that binds is the one whose bound is largest at the gains.
+/// The least k_a any axis allows is `max_i M_i/(2(δα − δθ_i))` (its pointing is at least
+/// `M_i/(2k_a) + δθ_i`). A bound of zero on an axis is allowed; the largest must be positive.
 pub fn held_design(
     inertia: [f64; 3],
-    m_max: f64,
+    m_max: [f64; 3],
     attitude_rad: f64,
     rate_rad_s: f64,
     period: f64,
     delay: f64,
-    knowledge: &AxisKnowledge,
+    knowledge: &[AxisKnowledge; 3],
 ) -> Result<HeldDesign, HeldDesignError> {
     super::check_requirement(inertia, m_max, attitude_rad, rate_rad_s)?;
     super::check_positive(&[("period_s", period)])?;
@@ -293,13 +300,16 @@ pub fn held_design(
         delay,
         knowledge: *knowledge,
     };
-    if attitude_rad <= knowledge.attitude {
+    let worst_knowledge = knowledge.iter().map(|k| k.attitude).fold(0.0, f64::max);
+    if attitude_rad <= worst_knowledge {
         return Err(HeldDesignError::KnowledgeExceeds {
             attitude_rad,
-            knowledge_rad: knowledge.attitude,
+            knowledge_rad: worst_knowledge,
         });
     }
-    let first = m_max / (2.0 * (attitude_rad - knowledge.attitude));
+    let first = (0..3)
+        .map(|i| m_max[i] / (2.0 * (attitude_rad - knowledge[i].attitude)))
+        .fold(0.0, f64::max);
     // The scans' first point: its V (at T = 0, where the factor always exists) tells the
     // longest period any gains of the family can be certified at.
     let j_max = inertia.iter().cloned().fold(0.0, f64::max);

@@ -70,7 +70,7 @@ def run(
 def bounds(
     inertia: Iterable[float],
     *,
-    m_max: float,
+    m_max: Union[float, Iterable[float]],
     law: str = "dcm",
     k_a: Optional[float] = None,
     k_q: Optional[float] = None,
@@ -80,14 +80,29 @@ def bounds(
     knowledge_deg: Optional[float] = None,
     bias_deg_h: Optional[float] = None,
     arw_deg_rt_h: Optional[float] = None,
+    gyro_hz: Optional[float] = None,
+    period_s: Optional[float] = None,
+    delay_s: Optional[float] = None,
 ) -> dict[str, Any]:
-    """Accuracy bounds under a bounded disturbance (sec. 1.5-1.6), as lyra bounds prints;
-    with knowledge errors, pointing_rad is the bound with the law acting on an estimate."""
+    """Accuracy bounds under a bounded disturbance (sec. 1.5-1.6), as lyra bounds prints:
+    m_max one bound for every axis or one for each; with knowledge errors, pointing_rad is the
+    bound with the law acting on an estimate; with period_s (and delay_s), the sampled loop's."""
 
 def design(
-    inertia: Iterable[float], *, m_max: float, attitude_rad: float, rate_rad_s: float
+    inertia: Iterable[float],
+    *,
+    m_max: Union[float, Iterable[float]],
+    attitude_rad: float,
+    rate_rad_s: float,
+    period_s: Optional[float] = None,
+    delay_s: Optional[float] = None,
+    knowledge_deg: Optional[float] = None,
+    bias_deg_h: Optional[float] = None,
+    arw_deg_rt_h: Optional[float] = None,
+    gyro_hz: Optional[float] = None,
 ) -> dict[str, Any]:
-    """The smallest gains for an accuracy requirement, as lyra design prints."""
+    """The smallest gains for an accuracy requirement, as lyra design prints: each axis held
+    to its own m_max when three are given; with period_s, gains that certify the sampled loop."""
 
 def desat_solve(*, f: float, g: float, h: float, theta_max_deg: float) -> dict[str, Any]:
     """Both solutions of (4.9), as lyra desat solve prints."""

@@ -15,7 +15,24 @@ fn answer<'py>(
     }
 }
 
-/// The accuracy bounds under a disturbance bounded by `m_max` N·m (sec. 1.5–1.6) for the
+/// A disturbance bound, N·m: one number for every axis, or one for each principal axis.
+#[derive(FromPyObject)]
+pub enum DisturbanceBound {
+    One(f64),
+    Each(Vec<f64>),
+}
+
+impl DisturbanceBound {
+    fn values(&self) -> Vec<f64> {
+        match self {
+            DisturbanceBound::One(m) => vec![*m],
+            DisturbanceBound::Each(m) => m.clone(),
+        }
+    }
+}
+
+/// The accuracy bounds under a disturbance bounded by `m_max` N·m (sec. 1.5–1.6; one bound for
+/// every axis, or one for each principal axis) for the
 /// principal inertias `inertia` (A, B, C in kg·m²): `attitude_rad` and `rate_rad_s` per
 /// axis, each axis loop's `damping`, and `k_a_equivalent`. The DCM law (`law="dcm"`) takes
 /// `k_a` and `k_w`, the quaternion law (`law="quaternion"`) `k_q` and `k_w`, the MRP law
@@ -31,7 +48,7 @@ fn answer<'py>(
 pub fn bounds<'py>(
     py: Python<'py>,
     inertia: Vec<f64>,
-    m_max: f64,
+    m_max: DisturbanceBound,
     law: &str,
     k_a: Option<f64>,
     k_q: Option<f64>,
@@ -71,12 +88,13 @@ pub fn bounds<'py>(
     let hold = answers::HoldArgs { period_s, delay_s };
     answer(
         py,
-        answers::bounds(&inertia, law, gains, m_max, knowledge, hold),
+        answers::bounds(&inertia, law, gains, &m_max.values(), knowledge, hold),
     )
 }
 
 /// The smallest gains (`k_a`, `k_q`, `k_w`) that keep each axis within `attitude_rad` and
-/// `rate_rad_s` under a disturbance bounded by `m_max` N·m, with the bounds they reach. With
+/// `rate_rad_s` under a disturbance bounded by `m_max` N·m (one bound for every axis, or three,
+/// one for each principal axis: each axis is held to its own), with the bounds they reach. With
 /// `period_s` (and `delay_s`) the gains certify the sampled loop, the command held over each
 /// control period: `held_attitude_rad`, `held_rate_rad_s` and `hold_factor` are its bounds.
 /// With `knowledge_deg`, `bias_deg_h`, `arw_deg_rt_h` (and `gyro_hz`) too, the law acts on an
@@ -87,7 +105,7 @@ pub fn bounds<'py>(
 pub fn design<'py>(
     py: Python<'py>,
     inertia: Vec<f64>,
-    m_max: f64,
+    m_max: DisturbanceBound,
     attitude_rad: f64,
     rate_rad_s: f64,
     period_s: Option<f64>,
@@ -101,7 +119,7 @@ pub fn design<'py>(
         py,
         answers::design(
             &inertia,
-            m_max,
+            &m_max.values(),
             attitude_rad,
             rate_rad_s,
             answers::KnowledgeArgs {

@@ -15,7 +15,7 @@ fn arguments_are_named_in_either_spelling() {
         &[1.0, 1.0, 1.0],
         Law::Dcm,
         gains(Some(1.0), None, -1.0),
-        1e-3,
+        &[1e-3],
         KnowledgeArgs::default(),
         HoldArgs::default(),
     )
@@ -26,7 +26,7 @@ fn arguments_are_named_in_either_spelling() {
         &[1.0, 1.0, 1.0],
         Law::Quaternion,
         gains(Some(1.0), None, 1.0),
-        1e-3,
+        &[1e-3],
         KnowledgeArgs::default(),
         HoldArgs::default(),
     );
@@ -43,7 +43,7 @@ fn arguments_are_named_in_either_spelling() {
         &[1.0, 1.0, 1.0],
         Law::Mrp,
         mrp,
-        1e-3,
+        &[1e-3],
         KnowledgeArgs::default(),
         HoldArgs::default(),
     )
@@ -56,7 +56,7 @@ fn arguments_are_named_in_either_spelling() {
             k: Some(0.8),
             ..Gains::default()
         },
-        1e-3,
+        &[1e-3],
         KnowledgeArgs::default(),
         HoldArgs::default(),
     );
@@ -72,7 +72,7 @@ fn refusals_keep_their_arguments_and_sources() {
         &[1.0, 1.0, 1.0],
         Law::Dcm,
         gains(Some(1.0), None, 1.0),
-        1e-3,
+        &[1e-3],
         KnowledgeArgs {
             bias_deg_h: Some(-0.5),
             ..KnowledgeArgs::default()
@@ -126,7 +126,7 @@ fn the_quaternion_gain_enters_as_its_dcm_equivalent() {
         &j,
         Law::Quaternion,
         gains(None, Some(0.8), 1.5),
-        1e-3,
+        &[1e-3],
         KnowledgeArgs::default(),
         HoldArgs::default(),
     )
@@ -135,11 +135,71 @@ fn the_quaternion_gain_enters_as_its_dcm_equivalent() {
         &j,
         Law::Dcm,
         gains(Some(0.2), None, 1.5),
-        1e-3,
+        &[1e-3],
         KnowledgeArgs::default(),
         HoldArgs::default(),
     )
     .unwrap();
     assert_eq!(q["attitude_rad"], d["attitude_rad"]);
     assert_eq!(q["k_a_equivalent"], 0.2);
+}
+
+/// `m_max` is one bound for every axis or one for each: three bounds give each axis the
+/// bounds its own bound gives it (one scalar run per axis), and any other count, or a
+/// negative bound, is refused naming the argument.
+#[test]
+fn the_disturbance_bound_is_one_or_one_per_axis() {
+    let j = [2.0, 3.0, 4.0];
+    let hold = || HoldArgs {
+        period_s: Some(0.1),
+        delay_s: Some(0.02),
+    };
+    let at = |m: &[f64]| {
+        bounds(
+            &j,
+            Law::Dcm,
+            gains(Some(0.1), None, 1.2),
+            m,
+            KnowledgeArgs::default(),
+            hold(),
+        )
+    };
+    let each = at(&[1e-4, 2e-4, 0.0]).unwrap();
+    let keys = [
+        "attitude_rad",
+        "rate_rad_s",
+        "held_attitude_rad",
+        "held_rate_rad_s",
+    ];
+    for (i, m) in [1e-4_f64, 2e-4].into_iter().enumerate() {
+        let one = at(&[m]).unwrap();
+        for key in keys {
+            let (a, b) = (
+                each[key][i].as_f64().unwrap(),
+                one[key][i].as_f64().unwrap(),
+            );
+            assert!((a - b).abs() <= 1e-12 * b, "{key}[{i}]: {a} {b}");
+        }
+    }
+    // Nothing disturbs z: its bounds are zero.
+    for key in keys {
+        assert_eq!(each[key][2].as_f64(), Some(0.0), "{key}");
+    }
+    let e = at(&[1e-4, 2e-4]).unwrap_err();
+    assert_eq!(e, ArgError::DisturbanceCount(vec![1e-4, 2e-4]));
+    assert!(
+        e.cli_message().starts_with("--m-max takes one bound"),
+        "{e}"
+    );
+    assert_eq!(
+        at(&[1e-4, -1.0, 1e-4]).unwrap_err().cli_message(),
+        "--m-max = -1 must be finite and zero or more"
+    );
+    assert_eq!(
+        at(&[0.0, 0.0, 0.0]).unwrap_err(),
+        ArgError::NotPositive {
+            arg: "m_max",
+            value: 0.0
+        }
+    );
 }

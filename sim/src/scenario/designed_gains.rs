@@ -47,7 +47,7 @@ pub(super) fn design(
         ));
     };
     let m_max = match flown.m_max {
-        Some(m) if m.iter().all(|v| v.is_finite()) => m.max(),
+        Some(m) if m.iter().all(|v| v.is_finite()) => [m.x, m.y, m.z],
         _ => {
             return Err(loc.error(
                 field,
@@ -55,7 +55,7 @@ pub(super) fn design(
             ))
         }
     };
-    if m_max <= 0.0 {
+    if m_max.iter().all(|m| *m <= 0.0) {
         return Err(loc.error(
             field,
             "nothing the law does not know acts (no unmodelled [[disturbance]], no bearing friction): every pair of gains meets the requirement, so give the gains".into(),
@@ -63,24 +63,22 @@ pub(super) fn design(
     }
     let deg = std::f64::consts::PI / 180.0;
     let (attitude, rate) = (requirement.attitude_deg * deg, requirement.rate_deg_s * deg);
+    // Each axis's own figures: the design holds every axis to its own disturbance bound and
+    // knowledge errors.
     let knowledge = match &flown.knowledge {
-        None => AxisKnowledge::default(),
+        None => [AxisKnowledge::default(); 3],
         Some((None, _)) => {
             return Err(loc.error(
                 field,
                 "on estimated knowledge the design takes the filter's steady errors, and this run's filter has no steady state (a tracker that can be blinded all run): give the gains".into(),
             ))
         }
-        Some((Some(steady), gyro)) => AxisKnowledge {
-            attitude: steady
-                .attitude_3sigma_rad
-                .iter()
-                .cloned()
-                .fold(0.0, f64::max),
-            bias: steady.bias_3sigma_rad_s.iter().cloned().fold(0.0, f64::max),
+        Some((Some(steady), gyro)) => core::array::from_fn(|i| AxisKnowledge {
+            attitude: steady.attitude_3sigma_rad[i],
+            bias: steady.bias_3sigma_rad_s[i],
             arw: gyro.arw,
             gyro_period: 1.0 / gyro.rate_hz,
-        },
+        }),
     };
     let d = held_design(
         inertia,

@@ -16,12 +16,12 @@ const TRUTH: AxisKnowledge = AxisKnowledge {
 fn problem(m_max: f64, attitude: f64, rate: f64, period: f64, delay: f64) -> Problem {
     Problem {
         inertia: INERTIA,
-        m_max,
+        m_max: [m_max; 3],
         attitude,
         rate,
         period,
         delay,
-        knowledge: TRUTH,
+        knowledge: [TRUTH; 3],
     }
 }
 
@@ -33,9 +33,9 @@ fn problem(m_max: f64, attitude: f64, rate: f64, period: f64, delay: f64) -> Pro
 fn the_held_design_certifies_the_sampled_loop() {
     let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(5);
     let (m, attitude, rate) = (1e-4, 1e-3, 2e-4);
-    let continuous = crate::bounds::design(INERTIA, m, attitude, rate).unwrap();
+    let continuous = crate::bounds::design(INERTIA, [m; 3], attitude, rate).unwrap();
     for (period, delay) in [(0.25, 0.0), (0.2, 0.1)] {
-        let d = held_design(INERTIA, m, attitude, rate, period, delay, &TRUTH).unwrap();
+        let d = held_design(INERTIA, [m; 3], attitude, rate, period, delay, &[TRUTH; 3]).unwrap();
         let mut flown_max = 0.0_f64;
         for (i, &inertia) in INERTIA.iter().enumerate() {
             let axis = AxisLoop {
@@ -106,8 +106,17 @@ fn the_held_design_on_an_estimate_certifies_the_pointing() {
         arw: 1e-6,
         gyro_period: 0.05,
     };
-    let truth = held_design(INERTIA, m, attitude, rate, period, delay, &TRUTH).unwrap();
-    let d = held_design(INERTIA, m, attitude, rate, period, delay, &knowledge).unwrap();
+    let truth = held_design(INERTIA, [m; 3], attitude, rate, period, delay, &[TRUTH; 3]).unwrap();
+    let d = held_design(
+        INERTIA,
+        [m; 3],
+        attitude,
+        rate,
+        period,
+        delay,
+        &[knowledge; 3],
+    )
+    .unwrap();
     assert!(d.k_a > truth.k_a, "{d:?} against {truth:?}");
     let torque = m + 2.0 * d.k_a * knowledge.attitude + d.k_w * knowledge.bias;
     let mut flown_max = 0.0_f64;
@@ -149,7 +158,7 @@ fn the_held_design_on_an_estimate_certifies_the_pointing() {
         ..knowledge
     };
     assert!(matches!(
-        held_design(INERTIA, m, attitude, rate, period, delay, &blind),
+        held_design(INERTIA, [m; 3], attitude, rate, period, delay, &[blind; 3]),
         Err(HeldDesignError::KnowledgeExceeds { .. })
     ));
 }
@@ -160,8 +169,8 @@ fn the_held_design_on_an_estimate_certifies_the_pointing() {
 #[test]
 fn a_short_period_gives_the_continuous_design() {
     let (m, attitude, rate, period) = (1e-3, 1e-3, 1e-3, 1e-3);
-    let continuous = crate::bounds::design(INERTIA, m, attitude, rate).unwrap();
-    let d = held_design(INERTIA, m, attitude, rate, period, 0.0, &TRUTH).unwrap();
+    let continuous = crate::bounds::design(INERTIA, [m; 3], attitude, rate).unwrap();
+    let d = held_design(INERTIA, [m; 3], attitude, rate, period, 0.0, &[TRUTH; 3]).unwrap();
     assert!(
         d.k_a >= continuous.k_a && d.k_a <= 1.01 * continuous.k_a,
         "{d:?}"
@@ -177,7 +186,7 @@ fn a_short_period_gives_the_continuous_design() {
 #[test]
 fn what_cannot_be_certified_is_refused_naming_the_limit() {
     let (m, attitude, rate) = (1e-3, 1e-3, 1e-3);
-    match held_design(INERTIA, m, attitude, rate, 0.4, 0.0, &TRUTH) {
+    match held_design(INERTIA, [m; 3], attitude, rate, 0.4, 0.0, &[TRUTH; 3]) {
         Err(
             e @ HeldDesignError::HoldTooLong {
                 k_a,
@@ -198,7 +207,7 @@ fn what_cannot_be_certified_is_refused_naming_the_limit() {
         }
         other => panic!("{other:?}"),
     }
-    match held_design(INERTIA, m, attitude, rate, 0.1, 0.0, &TRUTH) {
+    match held_design(INERTIA, [m; 3], attitude, rate, 0.1, 0.0, &[TRUTH; 3]) {
         Err(
             e @ HeldDesignError::HoldLimits {
                 best_attitude_rad, ..
@@ -210,18 +219,18 @@ fn what_cannot_be_certified_is_refused_naming_the_limit() {
         other => panic!("{other:?}"),
     }
     assert!(matches!(
-        held_design(INERTIA, m, attitude, rate, 0.01, 5.0, &TRUTH),
+        held_design(INERTIA, [m; 3], attitude, rate, 0.01, 5.0, &[TRUTH; 3]),
         Err(HeldDesignError::UnstableDelay { .. })
     ));
     assert!(matches!(
-        held_design(INERTIA, m, attitude, rate, f64::NAN, 0.0, &TRUTH),
+        held_design(INERTIA, [m; 3], attitude, rate, f64::NAN, 0.0, &[TRUTH; 3]),
         Err(HeldDesignError::Argument(DesignError::NotPositive {
             field: "period_s",
             ..
         }))
     ));
     assert_eq!(
-        held_design(INERTIA, m, attitude, rate, 0.1, -1.0, &TRUTH),
+        held_design(INERTIA, [m; 3], attitude, rate, 0.1, -1.0, &[TRUTH; 3]),
         Err(HeldDesignError::Delay(-1.0))
     );
 }
@@ -235,7 +244,7 @@ fn what_cannot_be_certified_is_refused_naming_the_limit() {
 fn a_requirement_far_past_pi_is_designed_like_any_other() {
     let (m, rate, period) = (5e-4, 8.7e-4, 0.05);
     for attitude in [1e3, 1e9] {
-        let d = held_design(INERTIA, m, attitude, rate, period, 0.0, &TRUTH).unwrap();
+        let d = held_design(INERTIA, [m; 3], attitude, rate, period, 0.0, &[TRUTH; 3]).unwrap();
         for i in 0..3 {
             assert!(d.held.attitude_rad[i] <= attitude, "{attitude}: {d:?}");
             assert!(d.held.rate_rad_s[i] <= rate, "{attitude}: {d:?}");
@@ -248,8 +257,66 @@ fn a_requirement_far_past_pi_is_designed_like_any_other() {
         );
     }
     for attitude in [1e300, f64::MAX] {
-        if let Ok(d) = held_design(INERTIA, m, attitude, rate, period, 0.0, &TRUTH) {
+        if let Ok(d) = held_design(INERTIA, [m; 3], attitude, rate, period, 0.0, &[TRUTH; 3]) {
             assert!(d.held.rate_rad_s.iter().all(|&r| r <= rate), "{d:?}");
         }
     }
+}
+
+/// Each axis is held to its own disturbance bound. With the demo's 5e-4 N·m about z alone and
+/// a tenth of it about x and y, 1e-4 rad is certified at T = 0.05 s, where taking 5e-4 N·m on
+/// every axis finds no gains (x, the least inertia, has the largest hold factor, and would
+/// bind at the largest bound). The design's bounds, taken again axis by axis from the held
+/// module at its gains, meet the requirement, the binding axis within the bisection's width.
+#[test]
+fn each_axis_held_to_its_own_bound_certifies_what_the_worst_everywhere_cannot() {
+    let (m, attitude, rate, period) = (5e-4, 1e-4, 0.05_f64.to_radians(), 0.05);
+    let own = [m / 10.0, m / 10.0, m];
+    assert!(matches!(
+        held_design(INERTIA, [m; 3], attitude, rate, period, 0.0, &[TRUTH; 3]),
+        Err(HeldDesignError::HoldLimits { .. })
+    ));
+    let d = held_design(INERTIA, own, attitude, rate, period, 0.0, &[TRUTH; 3]).unwrap();
+    let mut largest = 0.0_f64;
+    for i in 0..3 {
+        let axis = AxisLoop {
+            inertia: INERTIA[i],
+            k_a: d.k_a,
+            k_w: d.k_w,
+        };
+        let bound = axis.held_attitude_bound(own[i], period, 0.0).unwrap();
+        assert!(
+            (bound - d.pointing_rad[i]).abs() <= 1e-12 * bound,
+            "axis {i}"
+        );
+        assert!(bound <= attitude, "axis {i}: {bound}");
+        largest = largest.max(bound);
+    }
+    assert!(largest >= attitude * (1.0 - 10.0 * TOLERANCE), "{largest}");
+    // A bound of zero on an axis is allowed; a negative or non-finite one is refused by name.
+    assert!(held_design(
+        INERTIA,
+        [0.0, 0.0, m],
+        attitude,
+        rate,
+        period,
+        0.0,
+        &[TRUTH; 3]
+    )
+    .is_ok());
+    assert_eq!(
+        held_design(
+            INERTIA,
+            [m, -1.0, m],
+            attitude,
+            rate,
+            period,
+            0.0,
+            &[TRUTH; 3]
+        ),
+        Err(HeldDesignError::Argument(DesignError::NotNonNegative {
+            field: "m_max[1]",
+            value: -1.0
+        }))
+    );
 }
