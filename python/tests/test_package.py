@@ -276,7 +276,7 @@ def test_a_bad_argument_names_itself():
         lyra.desat_solve(f=1.0, g=0.5, h=-0.3, theta_max_deg=95.0)
     with pytest.raises(lyra.ArgumentError, match=r"^m_max takes one bound for every axis, or three"):
         lyra.design([2.0, 3.0, 4.0], m_max=[1e-4, 1e-4], attitude_rad=1e-3, rate_rad_s=1e-3)
-    with pytest.raises(TypeError, match="m_max"):
+    with pytest.raises(TypeError, match=r"m_max must be a number or a sequence of numbers.*got str"):
         lyra.design([2.0, 3.0, 4.0], m_max="x", attitude_rad=1e-3, rate_rad_s=1e-3)
     # A delay of any length past the loop's margin: refused at once, naming the margin.
     with pytest.raises(lyra.ArgumentError, match=r"destabilises .*\(its delay margin is 5\.8"):

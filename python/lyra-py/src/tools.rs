@@ -15,19 +15,31 @@ fn answer<'py>(
     }
 }
 
-/// A disturbance bound, N·m: one number for every axis, or one for each principal axis.
-#[derive(FromPyObject)]
-pub enum DisturbanceBound {
-    One(f64),
-    Each(Vec<f64>),
+/// A disturbance bound, N·m: one number for every axis, or a sequence of them, one for each
+/// principal axis (how many is the tools' to check).
+pub struct DisturbanceBound(Vec<f64>);
+
+impl<'a, 'py> FromPyObject<'a, 'py> for DisturbanceBound {
+    type Error = PyErr;
+
+    fn extract(ob: pyo3::Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        if let Ok(m) = ob.extract::<f64>() {
+            return Ok(Self(vec![m]));
+        }
+        ob.extract::<Vec<f64>>().map(Self).map_err(|_| {
+            pyo3::exceptions::PyTypeError::new_err(format!(
+                "m_max must be a number or a sequence of numbers, one for each principal axis; got {}",
+                ob.get_type()
+                    .name()
+                    .map_or_else(|_| "?".to_string(), |n| n.to_string())
+            ))
+        })
+    }
 }
 
 impl DisturbanceBound {
     fn values(&self) -> Vec<f64> {
-        match self {
-            DisturbanceBound::One(m) => vec![*m],
-            DisturbanceBound::Each(m) => m.clone(),
-        }
+        self.0.clone()
     }
 }
 
