@@ -44,6 +44,17 @@ pub enum Damping {
     Under,
 }
 
+impl Damping {
+    /// "over", "critical" or "under", as the tools print it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Damping::Over => "over",
+            Damping::Critical => "critical",
+            Damping::Under => "under",
+        }
+    }
+}
+
 fn coth(x: f64) -> f64 {
     1.0 / x.tanh()
 }

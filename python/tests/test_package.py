@@ -268,8 +268,8 @@ def test_a_bad_argument_names_itself():
         lyra.bounds([2.0, 3.0, 4.0], k_a=0.1, k_w=1.2, m_max=1e-3, delay_s=0.1)
     with pytest.raises(lyra.ArgumentError, match=r"on an estimate .* needs period_s"):
         lyra.design([2.0, 3.0, 4.0], m_max=1e-3, attitude_rad=1e-3, rate_rad_s=1e-3, knowledge_deg=0.01)
-    with pytest.raises(lyra.ArgumentError, match=r"period_s = 0.4 s is too long .* a period under"):
-        lyra.design([2.0, 3.0, 4.0], m_max=1e-3, attitude_rad=1e-3, rate_rad_s=1e-3, period_s=0.4)
+    with pytest.raises(lyra.ArgumentError, match=r"period_s = 5 s is too long .* a period under"):
+        lyra.design([2.0, 3.0, 4.0], m_max=1e-3, attitude_rad=1e-3, rate_rad_s=1e-3, period_s=5.0)
     with pytest.raises(lyra.ArgumentError, match=r"^bias_deg_h = -0.5 must be finite and zero or more$"):
         lyra.bounds([2.0, 3.0, 4.0], k_a=0.1, k_w=1.2, m_max=1e-3, bias_deg_h=-0.5)
     with pytest.raises(lyra.ArgumentError, match=r"^theta_max_deg = 95 must be in \(0, 90\)$"):

@@ -252,14 +252,6 @@ fn check_positive(arg: &'static str, value: f64) -> Result<f64, ArgError> {
     }
 }
 
-fn damping_name(d: Damping) -> &'static str {
-    match d {
-        Damping::Over => "over",
-        Damping::Critical => "critical",
-        Damping::Under => "under",
-    }
-}
-
 /// What the controller's knowledge is off by, for [`bounds`]: each a bound on every axis (3σ
 /// from the estimator, as `summary.json`'s `knowledge.pointing.knowledge` gives them), in the
 /// units users write.
@@ -385,7 +377,7 @@ pub fn bounds(
     let b = bounds::bounds(j, k_a, k_w, m_max);
     let damping: Vec<&str> = j
         .iter()
-        .map(|&inertia| damping_name(AxisLoop { inertia, k_a, k_w }.damping()))
+        .map(|&inertia| AxisLoop { inertia, k_a, k_w }.damping().name())
         .collect();
     let mut answer = serde_json::json!({
         "law": law.name(),
@@ -472,8 +464,9 @@ pub fn bounds(
 /// one for each, N·m: each axis is held to its own): `k_a`, `k_q`, `k_w` and the
 /// continuous loop's bounds at them (`attitude_rad`, `rate_rad_s`). With `hold.period_s` (and
 /// `delay_s`) the gains are those whose sampled-loop bounds meet the requirement
-/// (`lyra_controller::bounds::held_design`), which the answer adds as `held_attitude_rad`,
-/// `held_rate_rad_s` and `hold_factor`; a period or delay at which no gains certify is
+/// (`lyra_controller::bounds::held_design`: from critical damping up first, under-damped where
+/// those find nothing), which the answer adds as `held_attitude_rad`, `held_rate_rad_s`,
+/// `hold_factor` and each axis's `damping`; a period or delay at which no gains certify is
 /// refused naming the limit. With `knowledge` too, `attitude_rad` is required of the true
 /// error, `held_pointing_rad`: the law acts on the estimate, and the knowledge errors and the
 /// gyro noise add to the error.
@@ -527,6 +520,7 @@ pub fn design(
         "held_attitude_rad": d.held.attitude_rad,
         "held_rate_rad_s": d.held.rate_rad_s,
         "hold_factor": d.hold_factor,
+        "damping": d.damping.map(Damping::name),
     });
     if knowledge.given() {
         answer["held_pointing_rad"] = d.pointing_rad.into();

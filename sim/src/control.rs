@@ -249,4 +249,7 @@ pub struct GainDesign {
     pub pointing_rad: [f64; 3],
     /// What the hold multiplies the delayed continuous loop's bounds by, per axis.
     pub hold_factor: [f64; 3],
+    /// Each axis loop's damping at the gains ("over", "critical" or "under"): under-damped
+    /// only where no gains from critical damping up certify.
+    pub damping: [&'static str; 3],
 }

@@ -222,11 +222,11 @@ fn design_command_certifies_the_sampled_loop() {
             "--rate-rad-s",
             "1e-3",
             "--period-s",
-            "0.4",
+            "5",
         ])
         .output()
         .unwrap();
-    refused(&out, &["--period-s = 0.4 s is too long", "a period under"]);
+    refused(&out, &["--period-s = 5 s is too long", "a period under"]);
 }
 
 /// `design --period-s` on an estimate requires the pointing of the true error: `bounds` with
@@ -529,12 +529,12 @@ fn a_delay_past_the_margin_is_refused_naming_it() {
 }
 
 /// `--m-max` takes one bound for every axis or one for each. Each axis held to its own
-/// (5e-4 N·m about z, a tenth of it about x and y), `design` certifies 1e-4 rad at 0.05 s where
-/// taking 5e-4 N·m on every axis is refused; `bounds` at the printed gains with the same
+/// (5e-4 N·m about z, a tenth of it about x and y), `design` certifies 2.5e-5 rad at 0.05 s
+/// where taking 5e-4 N·m on every axis is refused; `bounds` at the printed gains with the same
 /// per-axis bound gives each axis's held bound within the requirement.
 #[test]
 fn each_axis_is_designed_for_its_own_disturbance_bound() {
-    let requirement = "--attitude-rad=1e-4 --rate-rad-s=1e-3 --period-s=0.05";
+    let requirement = "--attitude-rad=2.5e-5 --rate-rad-s=1e-3 --period-s=0.05";
     let design = |m_max: &str| {
         lyra()
             .args(["design", "--inertia", "2,3,4", "--m-max", m_max])
@@ -542,7 +542,10 @@ fn each_axis_is_designed_for_its_own_disturbance_bound() {
             .output()
             .unwrap()
     };
-    refused(&design("5e-4"), &["no gains of the design's family"]);
+    refused(
+        &design("5e-4"),
+        &["no gains with k_w from 0.2 of critical damping"],
+    );
     let d = json(&design("5e-5,5e-5,5e-4"));
     let (k_a, k_w) = (d["k_a"].as_f64().unwrap(), d["k_w"].as_f64().unwrap());
     let b = json(
@@ -555,7 +558,7 @@ fn each_axis_is_designed_for_its_own_disturbance_bound() {
     );
     for i in 0..3 {
         let held = b["held_attitude_rad"][i].as_f64().unwrap();
-        assert!(held <= 1e-4, "axis {i}: {b}");
+        assert!(held <= 2.5e-5, "axis {i}: {b}");
         assert_eq!(
             held,
             d["held_attitude_rad"][i].as_f64().unwrap(),

@@ -233,12 +233,12 @@ fn a_campaign_counts_uncertified_draws_by_their_cause() {
     let dir = tempfile::tempdir().unwrap();
     let base = auto(BOUNDS_DEMO)
         .replacen("duration = 600.0", "duration = 30.0", 1)
-        .replacen("attitude_deg = 0.1", "attitude_deg = 0.01", 1);
+        .replacen("attitude_deg = 0.1", "attitude_deg = 0.0021", 1);
     std::fs::write(dir.path().join("base.toml"), base).unwrap();
     let file = dir.path().join("c.toml");
     std::fs::write(
         &file,
-        "name = \"requirement_mc\"\nbase = \"base.toml\"\nruns = 8\nseed = 4\n\n[[dispersion]]\nfield = \"controller.requirement.attitude_deg\"\nkind = \"uniform\"\nhalf_width = 0.006\n",
+        "name = \"requirement_mc\"\nbase = \"base.toml\"\nruns = 8\nseed = 4\n\n[[dispersion]]\nfield = \"controller.requirement.attitude_deg\"\nkind = \"uniform\"\nhalf_width = 0.0006\n",
     )
     .unwrap();
     let spec = lyra::scenario::campaign::load(&file).unwrap();
@@ -283,13 +283,13 @@ fn a_campaign_counts_uncertified_draws_by_their_cause() {
 }
 
 /// Each axis is held to its own disturbance bound: with the demo's disturbance cut to a tenth
-/// about x and y (M = [5e-5, 5e-5, 5e-4] N·m), 0.005° is designed and certified, where the
-/// design that takes the largest bound on every axis finds no gains; the flown error and rate
-/// stay within the requirement on every axis.
+/// about x and y (M = [5e-5, 5e-5, 5e-4] N·m), 0.0015° is designed and certified, where the
+/// design that takes the largest bound on every axis finds no gains, damped or not; the flown
+/// error and rate stay within the requirement on every axis.
 #[test]
 fn each_axis_is_designed_for_its_own_disturbance() {
     let lopsided = auto(BOUNDS_DEMO)
-        .replacen("attitude_deg = 0.1", "attitude_deg = 0.005", 1)
+        .replacen("attitude_deg = 0.1", "attitude_deg = 0.0015", 1)
         .replacen(
             "torque = [2.0e-4, -2.0e-4, 2.0e-4]",
             "torque = [2.0e-5, -2.0e-5, 2.0e-4]",
@@ -305,7 +305,7 @@ fn each_axis_is_designed_for_its_own_disturbance() {
     for (got, m) in d.m_max_n_m.into_iter().zip([5e-5, 5e-5, 5e-4]) {
         assert!((got - m).abs() <= 1e-18, "{:?}", d.m_max_n_m);
     }
-    let attitude = 0.005_f64.to_radians();
+    let attitude = 0.0015_f64.to_radians();
     let design = |m_max: [f64; 3]| {
         held_design(
             [2.0, 3.0, 4.0],
@@ -331,5 +331,46 @@ fn each_axis_is_designed_for_its_own_disturbance() {
     println!(
         "k_a {:.4} k_w {:.4}: flown {err:?} rad within {:?}",
         own.k_a, own.k_w, d.pointing_rad
+    );
+}
+
+/// Where no gains from critical damping up certify, the design flies an under-damped pair:
+/// the demo asked for 0.003° (no damped pair reaches below about 0.0078° at 0.05 s under
+/// 5e-4 N·m) gets gains with every axis under-damped, `summary.json` says so, and the flown
+/// error and rate stay within the requirement on every axis.
+#[test]
+fn an_under_damped_design_certifies_what_no_damped_one_can() {
+    let tight = auto(BOUNDS_DEMO).replacen("attitude_deg = 0.1", "attitude_deg = 0.003", 1);
+    let s = load(&tight).unwrap();
+    let d = s.gain_design.clone().expect("a design");
+    assert_eq!(d.damping, ["under"; 3]);
+    let attitude = 0.003_f64.to_radians();
+    // No pair at or above critical damping on J = 4 meets it: scan k_a and k_ω there.
+    let damped_meets = (0..120).any(|i| {
+        let k_a = 5e-4 / (2.0 * attitude) * 1.05_f64.powi(i);
+        (0..60).any(|j| {
+            let k_w = (8.0 * k_a * 4.0_f64).sqrt() * 1.05_f64.powi(j);
+            [2.0, 3.0, 4.0].iter().all(|&inertia| {
+                let axis = lyra_controller::bounds::AxisLoop { inertia, k_a, k_w };
+                axis.held_attitude_bound(M_MAX, 0.05, 0.0)
+                    .is_some_and(|b| b <= attitude)
+                    && axis
+                        .held_rate_bound(M_MAX, 0.05, 0.0)
+                        .is_some_and(|b| b <= rate_req())
+            })
+        })
+    });
+    assert!(!damped_meets);
+    let (err, rate) = flown(s);
+    for i in 0..3 {
+        assert!(
+            err[i] <= d.pointing_rad[i] && d.pointing_rad[i] <= attitude,
+            "axis {i}: {err:?} {d:?}"
+        );
+        assert!(rate[i] <= d.held_rate_rad_s[i] && d.held_rate_rad_s[i] <= rate_req());
+    }
+    println!(
+        "k_a {:.4} k_w {:.4} ({:?}): flown {err:?} rad within {:?}",
+        d.k_a, d.k_w, d.damping, d.pointing_rad
     );
 }

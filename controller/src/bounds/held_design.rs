@@ -7,9 +7,15 @@
 //! the error (held module). Here every candidate is judged by the held bounds,
 //! `ℓ0 M/(1 − T V(φ))` and `ℓ1 M/(1 − T V(φ))` on every axis, which grow with the gains through
 //! V(φ) while ℓ0 falls as 1/(2k_a): raising the gains first buys accuracy, then loses it to the
-//! hold. The family searched is the continuous design's: k_a from `M/(2δα)` up (no loop meets
-//! the requirement below it, since ℓ0 ≥ |∫g_d| = 1/(2k_a) and the factor is at least 1), and
-//! for each k_a the rate gains from `√(8 k_a J_max)` up (no axis oscillates without the delay).
+//! hold. The family searched first is the continuous design's: k_a from `M/(2δα)` up (no loop
+//! meets the requirement below it, since ℓ0 ≥ |∫g_d| = 1/(2k_a) and the factor is at least 1),
+//! and for each k_a the rate gains from `√(8 k_a J_max)` up (no axis oscillates without the
+//! delay). Where that family finds nothing (the period too long for its least gains, or no
+//! pair meeting the requirement), the same search runs on the wider family whose rate gains
+//! start at [`DAMPING_FLOOR`] of that: less rate gain makes the hold's factor smaller (V's jump
+//! is k_ω/J) at the cost of a ringing ∫|g|, and the bounds hold for any damping. The damped
+//! family is tried first so that a requirement it meets is met without ringing; the design
+//! returns each axis's damping.
 //!
 //! - k_a is the first point of a geometric scan of ratio [`SCAN_RATIO`] at which some k_ω of
 //!   its own scan meets both requirements, then bisected against the scan point below it to
@@ -44,6 +50,13 @@ pub const TOLERANCE: f64 = 1e-4;
 /// Scan points at most per gain (a factor 1.1^200 ≈ 2e8 above the first).
 const MAX_SCAN: usize = 200;
 
+/// The least damping ratio of the wider family, on the largest inertia's axis (every other
+/// axis is damped more): its rate gains start at this fraction of `√(8 k_a J_max)`. A lightly
+/// damped loop's ∫|g| grows as the damping falls, while its hold factor shrinks with k_ω, so
+/// where the family from critical damping up finds no gains some under-damped pair may; below
+/// a fifth of critical the loops ring for long and ∫|g| is several times the damped loop's.
+pub const DAMPING_FLOOR: f64 = 0.2;
+
 /// Gains found by [`held_design`], with the sampled loop's bounds at them.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HeldDesign {
@@ -63,6 +76,9 @@ pub struct HeldDesign {
     pub pointing_rad: [f64; 3],
     /// Each axis's hold factor `1/(1 − T V(φ))`.
     pub hold_factor: [f64; 3],
+    /// Each axis loop's damping at these gains: under-damped only where no gains from
+    /// critical damping up certify ([`DAMPING_FLOOR`]).
+    pub damping: [super::Damping; 3],
 }
 
 /// What the search judges a pair of gains by: the sampled loop's worst pointing and rate
@@ -101,6 +117,9 @@ struct Problem {
     period: f64,
     delay: f64,
     knowledge: [AxisKnowledge; 3],
+    /// The family's least rate gain as a fraction of `√(8 k_a J_max)`: 1 for critical damping
+    /// on the largest inertia, [`DAMPING_FLOOR`] for the wider family.
+    floor: f64,
 }
 
 impl Problem {
@@ -150,16 +169,21 @@ impl Problem {
         }
     }
 
-    /// The least rate gain ≥ `√(8 k_a J_max)` on its scan (bisected) that meets both
+    /// The family's least rate gain at `k_a`: `floor √(8 k_a J_max)`.
+    fn first_rate_gain(&self, k_a: f64) -> f64 {
+        let j_max = self.inertia.iter().cloned().fold(0.0, f64::max);
+        self.floor * (8.0 * k_a * j_max).sqrt()
+    }
+
+    /// The least rate gain ≥ [`Self::first_rate_gain`] on its scan (bisected) that meets both
     /// requirements at `k_a`, with its figures; else what the scan saw.
     fn rate_gain(&self, k_a: f64) -> Result<(f64, Worst), Unmet> {
-        let j_max = self.inertia.iter().cloned().fold(0.0, f64::max);
         let mut unmet = Unmet {
             first: None,
             best: None,
         };
         let mut below: Option<(f64, Worst)> = None;
-        let mut k_w = (8.0 * k_a * j_max).sqrt();
+        let mut k_w = self.first_rate_gain(k_a);
         for _ in 0..MAX_SCAN {
             let Some(w) = self.worst(k_a, k_w) else {
                 break;
@@ -250,14 +274,17 @@ pub enum HeldDesignError {
     },
     /// No gains of the family certify at this period and delay.
     #[error(
-        "no gains of the design's family (k_w from critical damping up) certify |attitude| <= \
-         {attitude_rad} rad and |rate| <= {rate_rad_s} rad/s with the command held over \
-         period_s = {period_s} s (delay_s = {delay_s} s): the hold's \
+        "no gains with k_w from {damping_floor} of critical damping (on the largest inertia) up \
+         certify |attitude| <= {attitude_rad} rad and |rate| <= {rate_rad_s} rad/s with the \
+         command held over period_s = {period_s} s (delay_s = {delay_s} s): the hold's \
          factor 1/(1 - T V) grows with the gains, and the best sampled-loop bounds found are \
          {best_attitude_rad} rad and {best_rate_rad_s} rad/s; a shorter period, a shorter delay \
          or a looser requirement certifies"
     )]
     HoldLimits {
+        /// The least rate gain searched, as a fraction of critical damping on the largest
+        /// inertia.
+        damping_floor: f64,
         attitude_rad: f64,
         rate_rad_s: f64,
         period_s: f64,
@@ -299,6 +326,7 @@ pub fn held_design(
         period,
         delay,
         knowledge: *knowledge,
+        floor: 1.0,
     };
     let worst_knowledge = knowledge.iter().map(|k| k.attitude).fold(0.0, f64::max);
     if attitude_rad <= worst_knowledge {
@@ -307,13 +335,39 @@ pub fn held_design(
             knowledge_rad: worst_knowledge,
         });
     }
+    // The damped family first; where the hold leaves it nothing, the wider one. A delay that
+    // destabilises the damped family's least gains destabilises the wider one's sooner (less
+    // rate gain, less phase margin), and stays refused.
+    match search(&problem) {
+        Err(HeldDesignError::HoldTooLong { .. } | HeldDesignError::HoldLimits { .. }) => {
+            search(&Problem {
+                floor: DAMPING_FLOOR,
+                ..problem
+            })
+        }
+        found => found,
+    }
+}
+
+/// The least gains of `problem`'s family (its rate gains from `floor` of critical damping on
+/// the largest inertia up), as [`held_design`] describes.
+fn search(problem: &Problem) -> Result<HeldDesign, HeldDesignError> {
+    let Problem {
+        inertia,
+        m_max,
+        attitude: attitude_rad,
+        rate: rate_rad_s,
+        period,
+        delay,
+        ref knowledge,
+        floor,
+    } = *problem;
     let first = (0..3)
         .map(|i| m_max[i] / (2.0 * (attitude_rad - knowledge[i].attitude)))
         .fold(0.0, f64::max);
     // The scans' first point: its V (at T = 0, where the factor always exists) tells the
     // longest period any gains of the family can be certified at.
-    let j_max = inertia.iter().cloned().fold(0.0, f64::max);
-    let first_k_w = (8.0 * first * j_max).sqrt();
+    let first_k_w = problem.first_rate_gain(first);
     let mut variation: f64 = 0.0;
     for moment in inertia {
         let axis = AxisLoop {
@@ -380,6 +434,7 @@ pub fn held_design(
                     k_a,
                     k_q: 4.0 * k_a,
                     k_w,
+                    damping: inertia.map(|inertia| AxisLoop { inertia, k_a, k_w }.damping()),
                     continuous: bounds(inertia, k_a, k_w, m_max),
                     held: Bounds {
                         attitude_rad: w.axes.map(|a| a.held_attitude),
@@ -409,6 +464,7 @@ pub fn held_design(
         k_a *= SCAN_RATIO;
     }
     Err(HeldDesignError::HoldLimits {
+        damping_floor: floor,
         attitude_rad,
         rate_rad_s,
         period_s: period,

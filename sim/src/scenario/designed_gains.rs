@@ -102,5 +102,6 @@ pub(super) fn design(
         held_rate_rad_s: d.held.rate_rad_s,
         pointing_rad: d.pointing_rad,
         hold_factor: d.hold_factor,
+        damping: d.damping.map(|d| d.name()),
     })
 }

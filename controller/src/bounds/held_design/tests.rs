@@ -22,6 +22,7 @@ fn problem(m_max: f64, attitude: f64, rate: f64, period: f64, delay: f64) -> Pro
         period,
         delay,
         knowledge: [TRUTH; 3],
+        floor: 1.0,
     }
 }
 
@@ -180,13 +181,13 @@ fn a_short_period_gives_the_continuous_design() {
 }
 
 /// What cannot be certified is refused naming the limit: a period past the longest the
-/// least gains allow (and the limit is where the hold's factor stops existing), a
-/// requirement below what any gain of the family reaches at the period, a delay that
-/// destabilises the loop, and arguments out of their domain.
+/// least gains of the wider family allow (and the limit is where the hold's factor stops
+/// existing), a requirement below what any gain of either family reaches at the period, a
+/// delay that destabilises the loop, and arguments out of their domain.
 #[test]
 fn what_cannot_be_certified_is_refused_naming_the_limit() {
     let (m, attitude, rate) = (1e-3, 1e-3, 1e-3);
-    match held_design(INERTIA, [m; 3], attitude, rate, 0.4, 0.0, &[TRUTH; 3]) {
+    match held_design(INERTIA, [m; 3], attitude, rate, 5.0, 0.0, &[TRUTH; 3]) {
         Err(
             e @ HeldDesignError::HoldTooLong {
                 k_a,
@@ -195,7 +196,9 @@ fn what_cannot_be_certified_is_refused_naming_the_limit() {
                 ..
             },
         ) => {
+            // The wider family's least gains: its floor of critical damping on J_max = 4.
             assert_eq!(k_a, m / (2.0 * attitude));
+            assert_eq!(k_w, DAMPING_FLOOR * (8.0 * k_a * 4.0_f64).sqrt());
             for inertia in INERTIA {
                 let axis = AxisLoop { inertia, k_a, k_w };
                 assert!(axis.held_norms(longest_period_s * 0.999, 0.0).is_some());
@@ -203,18 +206,25 @@ fn what_cannot_be_certified_is_refused_naming_the_limit() {
             assert!(INERTIA.iter().any(|&inertia| AxisLoop { inertia, k_a, k_w }
                 .held_norms(longest_period_s * 1.001, 0.0)
                 .is_none()));
-            assert!(e.to_string().contains("period_s = 0.4 s"), "{e}");
+            assert!(e.to_string().contains("period_s = 5 s"), "{e}");
         }
         other => panic!("{other:?}"),
     }
-    match held_design(INERTIA, [m; 3], attitude, rate, 0.1, 0.0, &[TRUTH; 3]) {
+    match held_design(INERTIA, [m; 3], attitude, rate, 0.4, 0.0, &[TRUTH; 3]) {
         Err(
             e @ HeldDesignError::HoldLimits {
-                best_attitude_rad, ..
+                best_attitude_rad,
+                damping_floor,
+                ..
             },
         ) => {
             assert!(best_attitude_rad > attitude && best_attitude_rad.is_finite());
-            assert!(e.to_string().contains("period_s = 0.1 s"), "{e}");
+            assert_eq!(damping_floor, DAMPING_FLOOR);
+            assert!(e.to_string().contains("period_s = 0.4 s"), "{e}");
+            assert!(
+                e.to_string().contains("from 0.2 of critical damping"),
+                "{e}"
+            );
         }
         other => panic!("{other:?}"),
     }
@@ -264,13 +274,14 @@ fn a_requirement_far_past_pi_is_designed_like_any_other() {
 }
 
 /// Each axis is held to its own disturbance bound. With the demo's 5e-4 N·m about z alone and
-/// a tenth of it about x and y, 1e-4 rad is certified at T = 0.05 s, where taking 5e-4 N·m on
-/// every axis finds no gains (x, the least inertia, has the largest hold factor, and would
-/// bind at the largest bound). The design's bounds, taken again axis by axis from the held
-/// module at its gains, meet the requirement, the binding axis within the bisection's width.
+/// a tenth of it about x and y, 2.5e-5 rad is certified at T = 0.05 s, where taking 5e-4 N·m on
+/// every axis finds no gains, damped or not (x, the least inertia, has the largest hold
+/// factor, and would bind at the largest bound). The design's bounds, taken again axis by
+/// axis from the held module at its gains, meet the requirement, the binding axis within the
+/// bisection's width.
 #[test]
 fn each_axis_held_to_its_own_bound_certifies_what_the_worst_everywhere_cannot() {
-    let (m, attitude, rate, period) = (5e-4, 1e-4, 0.05_f64.to_radians(), 0.05);
+    let (m, attitude, rate, period) = (5e-4, 2.5e-5, 0.05_f64.to_radians(), 0.05);
     let own = [m / 10.0, m / 10.0, m];
     assert!(matches!(
         held_design(INERTIA, [m; 3], attitude, rate, period, 0.0, &[TRUTH; 3]),
@@ -319,4 +330,53 @@ fn each_axis_held_to_its_own_bound_certifies_what_the_worst_everywhere_cannot() 
             value: -1.0
         }))
     );
+}
+
+/// Where no gains from critical damping up certify, an under-damped pair may: 1 mrad and
+/// 1 mrad/s under 1e-3 N·m at 0.1 s (and with a 0.02 s delay), which the damped family alone
+/// refuses, is certified with every axis under-damped. Each axis's held bounds, taken again
+/// from the held module, meet the requirement, and the sampled loop flown exactly under
+/// worst-case and random torques stays within them.
+#[test]
+fn an_under_damped_pair_certifies_what_the_damped_family_cannot() {
+    let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(9);
+    let (m, attitude, rate) = (1e-3, 1e-3, 1e-3);
+    for (period, delay) in [(0.1, 0.0), (0.1, 0.02)] {
+        assert!(matches!(
+            search(&problem(m, attitude, rate, period, delay)),
+            Err(HeldDesignError::HoldLimits {
+                damping_floor: 1.0,
+                ..
+            })
+        ));
+        let d = held_design(INERTIA, [m; 3], attitude, rate, period, delay, &[TRUTH; 3]).unwrap();
+        assert!(d.k_w < (8.0 * d.k_a * 4.0_f64).sqrt(), "{d:?}");
+        assert!(
+            d.k_w >= DAMPING_FLOOR * (8.0 * d.k_a * 4.0_f64).sqrt(),
+            "{d:?}"
+        );
+        for (i, &inertia) in INERTIA.iter().enumerate() {
+            let axis = AxisLoop {
+                inertia,
+                k_a: d.k_a,
+                k_w: d.k_w,
+            };
+            assert_eq!(axis.damping(), crate::bounds::Damping::Under);
+            assert_eq!(d.damping[i], crate::bounds::Damping::Under);
+            let held = axis.held_attitude_bound(m, period, delay).unwrap();
+            let held_rate = axis.held_rate_bound(m, period, delay).unwrap();
+            assert!(held <= attitude && held_rate <= rate, "{d:?}");
+            let (flown, flown_rate) = flown_peaks(&axis, period, delay, &mut rng);
+            assert!(
+                flown * m <= held && flown_rate * m <= held_rate,
+                "J {inertia}: {d:?}"
+            );
+            println!(
+                "T {period} d {delay} J {inertia}: k_a {:.4} k_w {:.4}: held {held:.3e} rad, flown {:.3e}",
+                d.k_a,
+                d.k_w,
+                flown * m
+            );
+        }
+    }
 }
