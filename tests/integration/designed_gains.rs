@@ -45,6 +45,21 @@ fn load(text: &str) -> Result<Scenario, lyra::error::ScenarioError> {
     Scenario::from_toml(text, "auto.toml", Path::new("."))
 }
 
+/// Fly `s` with its design `d`: each axis's largest |err| (returned) within the design's
+/// pointing bound and that within `attitude`, and its rate within the held rate bound and
+/// the rate requirement.
+fn flies_within(s: Scenario, d: &lyra::control::GainDesign, attitude: f64) -> [f64; 3] {
+    let (err, rate) = flown(s);
+    for i in 0..3 {
+        assert!(
+            err[i] <= d.pointing_rad[i] && d.pointing_rad[i] <= attitude,
+            "axis {i}: {err:?} {d:?}"
+        );
+        assert!(rate[i] <= d.held_rate_rad_s[i] && d.held_rate_rad_s[i] <= rate_req());
+    }
+    err
+}
+
 /// Each axis's largest |err| and |ω_rel| over the run.
 fn flown(s: Scenario) -> ([f64; 3], [f64; 3]) {
     let (rec, _) = Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap();
@@ -320,14 +335,7 @@ fn each_axis_is_designed_for_its_own_disturbance() {
     let own = design(d.m_max_n_m).unwrap();
     assert_eq!((d.k_a, d.k_w), (own.k_a, own.k_w));
     assert!(design([M_MAX; 3]).is_err());
-    let (err, rate) = flown(s);
-    for i in 0..3 {
-        assert!(
-            err[i] <= d.pointing_rad[i] && d.pointing_rad[i] <= attitude,
-            "axis {i}: {err:?} {d:?}"
-        );
-        assert!(rate[i] <= d.held_rate_rad_s[i] && d.held_rate_rad_s[i] <= rate_req());
-    }
+    let err = flies_within(s, &d, attitude);
     println!(
         "k_a {:.4} k_w {:.4}: flown {err:?} rad within {:?}",
         own.k_a, own.k_w, d.pointing_rad
@@ -361,14 +369,7 @@ fn an_under_damped_design_certifies_what_no_damped_one_can() {
         })
     });
     assert!(!damped_meets);
-    let (err, rate) = flown(s);
-    for i in 0..3 {
-        assert!(
-            err[i] <= d.pointing_rad[i] && d.pointing_rad[i] <= attitude,
-            "axis {i}: {err:?} {d:?}"
-        );
-        assert!(rate[i] <= d.held_rate_rad_s[i] && d.held_rate_rad_s[i] <= rate_req());
-    }
+    let err = flies_within(s, &d, attitude);
     println!(
         "k_a {:.4} k_w {:.4} ({:?}): flown {err:?} rad within {:?}",
         d.k_a, d.k_w, d.damping, d.pointing_rad
