@@ -53,8 +53,11 @@ const MAX_SCAN: usize = 200;
 /// The least damping ratio of the wider family, on the largest inertia's axis (every other
 /// axis is damped more): its rate gains start at this fraction of `√(8 k_a J_max)`. A lightly
 /// damped loop's ∫|g| grows as the damping falls, while its hold factor shrinks with k_ω, so
-/// where the family from critical damping up finds no gains some under-damped pair may; below
-/// a fifth of critical the loops ring for long and ∫|g| is several times the damped loop's.
+/// where the family from critical damping up finds no gains some under-damped pair may. Summed
+/// over the half-periods of `e^{−ζω_n t} sin ω_d t`, the continuous loop's
+/// `∫|g| = coth(πζ/(2√(1 − ζ²)))/(2k_a)`: 3.2 times the damped loop's 1/(2k_a) at ζ = 0.2, and
+/// 6.4 times at 0.1, so the search ends at a fifth of critical (the designs found sit near
+/// ζ ≈ 0.35).
 pub const DAMPING_FLOOR: f64 = 0.2;
 
 /// Gains found by [`held_design`], with the sampled loop's bounds at them.

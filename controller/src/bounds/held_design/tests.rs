@@ -380,3 +380,26 @@ fn an_under_damped_pair_certifies_what_the_damped_family_cannot() {
         }
     }
 }
+
+/// [`DAMPING_FLOOR`]'s figure: the continuous loop's ∫|g| (the bounds module's closed form) at
+/// ζ = 0.2 and 0.1 is coth(πζ/(2√(1 − ζ²))) times the damped loop's 1/(2k_a), 3.2 and 6.4.
+#[test]
+fn the_floors_ringing_is_its_closed_form() {
+    let (j, k_a) = (4.0, 0.5);
+    for (zeta, times) in [(0.2, 3.2), (0.1, 6.4)] {
+        let k_w = zeta * (8.0_f64 * k_a * j).sqrt();
+        let l1 = AxisLoop {
+            inertia: j,
+            k_a,
+            k_w,
+        }
+        .attitude_bound(1.0);
+        let ratio = l1 * 2.0 * k_a;
+        let coth = 1.0 / (core::f64::consts::PI * zeta / (2.0 * (1.0 - zeta * zeta).sqrt())).tanh();
+        assert!(
+            (ratio - coth).abs() <= 1e-9 * coth,
+            "ζ {zeta}: {ratio} against {coth}"
+        );
+        assert!((ratio - times).abs() < 0.05, "ζ {zeta}: {ratio}");
+    }
+}
