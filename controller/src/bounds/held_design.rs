@@ -339,8 +339,11 @@ pub fn held_design(
         });
     }
     // The damped family first; where the hold leaves it nothing, the wider one. A delay that
-    // destabilises the damped family's least gains destabilises the wider one's sooner (less
-    // rate gain, less phase margin), and stays refused.
+    // destabilises the damped family's least gains stays refused: the delay margin is not
+    // monotonic in k_ω (it vanishes as k_ω → 0 and as k_ω → ∞), so some under-damped pair may
+    // stand it, but at the least k_a no pair meets the requirement (ℓ0 ≥ 1/(2k_a) and the
+    // hold's factor exceeds 1), and the larger k_a it would need is not searched for a longer
+    // margin.
     match search(&problem) {
         Err(HeldDesignError::HoldTooLong { .. } | HeldDesignError::HoldLimits { .. }) => {
             search(&Problem {
