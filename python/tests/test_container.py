@@ -17,7 +17,7 @@ from fmpy.container_fmu.cli import create_container_fmu
 from fmpy.container_fmu.config import Component, Configuration, Connection
 from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescription, ModelVariable
 
-from test_fmu import CSV_STATE, STATE, lyra_run
+from fmu_support import CSV_STATE, STATE, lyra_run
 
 
 def container(fmus, connections, parameters, directory):

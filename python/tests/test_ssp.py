@@ -16,7 +16,7 @@ from fmpy.ssp.ssd import read_ssd
 
 from conftest import FMU_DIR
 from test_container import container, loop_gap
-from test_fmu import CSV_EST, CSV_STATE, EST, SENSORS, STATE, lyra_run
+from fmu_support import CSV_EST, CSV_STATE, EST, SENSORS, STATE, lyra_run
 
 SSP = FMU_DIR / "LyraLoop.ssp"
 SSP_ESTIMATED = FMU_DIR / "LyraLoopEstimated.ssp"
