@@ -7,6 +7,7 @@ mod c_example;
 mod call_sequences;
 mod call_sequences3;
 mod calls;
+mod calls3;
 mod capi;
 mod description;
 mod fmi3_arrays;

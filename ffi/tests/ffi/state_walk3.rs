@@ -11,10 +11,10 @@
 //! (hasEventMode = false), and fatal. Functions of capabilities the model description declares
 //! false answer fmi3Error everywhere.
 
+use super::calls3::Interface;
 use lyra_ffi::fmi2::Fmu;
 use lyra_ffi::fmi3::exports::*;
 use lyra_ffi::fmi3::types::*;
-use std::ffi::CString;
 use std::ptr::{null, null_mut};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -31,11 +31,6 @@ enum State {
 }
 use State::*;
 
-#[derive(Clone, Copy, PartialEq, Debug)]
-pub(super) enum Interface {
-    CoSimulation,
-    ModelExchange,
-}
 use Interface::*;
 
 const CO_SIMULATION_STATES: [State; 4] = [Instantiated, InitializationMode, StepMode, Terminated];
@@ -132,35 +127,9 @@ fn input(fmu: Fmu) -> (u32, usize) {
     variable(fmu, if fmu == Fmu::Plant { "hdot" } else { "w" })
 }
 
-/// A fresh instance of `fmu` for `interface` (also the FMI 3.0 fuzzer's).
-pub(super) unsafe fn instantiate(fmu: Fmu, interface: Interface) -> Fmi3Instance {
-    let name = CString::new("walk").unwrap();
-    let token = CString::new(fmu.guid()).unwrap();
-    let c = match interface {
-        CoSimulation => fmi3InstantiateCoSimulation(
-            name.as_ptr(),
-            token.as_ptr(),
-            null(),
-            false,
-            false,
-            false,
-            false,
-            null(),
-            0,
-            null_mut(),
-            None,
-            None,
-        ),
-        ModelExchange => fmi3InstantiateModelExchange(
-            name.as_ptr(),
-            token.as_ptr(),
-            null(),
-            false,
-            false,
-            null_mut(),
-            None,
-        ),
-    };
+/// A fresh instance (`calls3::instantiate`), which must not be NULL.
+unsafe fn instantiate(fmu: Fmu, interface: Interface) -> Fmi3Instance {
+    let c = super::calls3::instantiate(fmu, interface);
     assert!(!c.is_null());
     c
 }
