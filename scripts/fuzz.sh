@@ -1,16 +1,24 @@
 #!/usr/bin/env bash
-# Coverage-guided fuzzing of the FMUs' C ABI with cargo fuzz (libFuzzer), for longer runs than
-# the test command's seeded call-sequence fuzzer (ffi/tests/ffi/call_sequences.rs).
+# Coverage-guided fuzzing of the C ABIs with cargo fuzz (libFuzzer), for longer runs than the
+# test command's seeded fuzzers:
+#   fmi2_calls    the FMI 2.0 exports (ffi/tests/ffi/call_sequences.rs's calls)
+#   fmi3_calls    the FMI 3.0 exports (ffi/tests/ffi/call_sequences3.rs's calls)
 #
-#   scripts/fuzz.sh [MINUTES]      (default 10)
+#   scripts/fuzz.sh [MINUTES] [TARGET ...]      (default 10 minutes, each target in turn)
 #
 # Needs the nightly toolchain (rustup toolchain install nightly) and cargo-fuzz
-# (cargo install cargo-fuzz). The corpus grows in fuzz/corpus/fmi2_calls; a finding is written
-# to fuzz/artifacts/fmi2_calls and ends the run with a non-zero exit, with the input that
-# reproduces it (cargo +nightly fuzz run fmi2_calls fuzz/artifacts/fmi2_calls/<file>).
+# (cargo install cargo-fuzz). A target's corpus grows in fuzz/corpus/TARGET; a finding is
+# written to fuzz/artifacts/TARGET and ends the run with a non-zero exit, with the input that
+# reproduces it (cargo +nightly fuzz run TARGET fuzz/artifacts/TARGET/<file>).
 set -euo pipefail
 cd "$(dirname "$0")/../fuzz"
 minutes=${1:-10}
+shift || true
 seconds=$((minutes * 60))
-# -timeout: a single input that runs for more than 10 s is a hang.
-cargo +nightly fuzz run fmi2_calls --release -- -max_total_time="$seconds" -timeout=10 -rss_limit_mb=4096 -print_final_stats=1
+targets=("$@")
+[ ${#targets[@]} -gt 0 ] || targets=(fmi2_calls fmi3_calls)
+for target in "${targets[@]}"; do
+  # -timeout: a single input that runs for more than 10 s is a hang.
+  cargo +nightly fuzz run "$target" --release -- -max_total_time="$seconds" -timeout=10 \
+    -rss_limit_mb=4096 -print_final_stats=1
+done
