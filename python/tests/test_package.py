@@ -169,6 +169,32 @@ def test_an_unknown_or_mistyped_field_is_named_and_a_missing_file_is_not_found()
     assert caught.value.filename == missing
 
 
+def test_a_dict_that_holds_itself_or_nests_past_any_scenario_is_refused_by_field():
+    """A scenario dict is turned into TOML container by container: one that holds itself, or
+    lists nested 100 000 deep, would recurse until the stack overflowed and Python died. Each
+    is refused at the field where it passes 64 levels, in a child process so that a crash
+    fails this test instead of ending the suite."""
+    child = """
+import lyra
+looped = {"name": "x"}
+looped["spacecraft"] = looped
+deep = []
+for _ in range(100_000):
+    deep = [deep]
+for scenario in (looped, {"name": "x", "deep": deep}):
+    try:
+        lyra.run(scenario)
+    except lyra.ScenarioError as e:
+        print(e.file, e.field.count(".") + e.field.count("["), e.field[:24], e.value, e.reason)
+"""
+    done = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, (done.returncode, done.stderr[-500:])
+    looped, deep = done.stdout.strip().split("\n")
+    # The 64th container down: a key path of 64 names (63 dots), or "deep" and 63 indices.
+    assert looped.startswith("<dict> 63 spacecraft.spacecraft.sp None nests containers more than 64 deep"), looped
+    assert deep.startswith("<dict> 63 deep[0][0][0][0][0][0][0 None nests containers more than 64 deep"), deep
+
+
 def test_records_past_the_output_limit_are_refused_before_the_run():
     """peer_basilisk records 3602 rows of 30 columns, about 2.6 MiB of CSV: refused under a
     1 MiB limit, naming the key that spaces the records; a ten-year run under the default."""

@@ -20,7 +20,7 @@ impl Source {
     /// TOML text; any other str or os.PathLike is a path.
     pub(crate) fn from_py(scenario: &Bound<'_, PyAny>) -> PyResult<Self> {
         if let Ok(dict) = scenario.cast::<PyDict>() {
-            let table = table(dict, "")?;
+            let table = table(dict, "", 0)?;
             let text = toml::to_string(&table)
                 .map_err(|e| refused(scenario, "", format!("cannot be written as TOML: {e}")))?;
             return Ok(Source::Text {
@@ -79,8 +79,18 @@ impl Source {
     }
 }
 
-/// A Python dict as a TOML table; `path` names the field in errors.
-fn table(dict: &Bound<'_, PyDict>, path: &str) -> PyResult<toml::Table> {
+/// The deepest a dict's containers may nest. A scenario's deepest field is a few levels down
+/// (`star_tracker[0].exclusions[0].direction[2]`); a dict or list that holds itself, or one
+/// nested thousands deep, would otherwise recurse until the stack overflows and the process
+/// dies, which no error handler can catch. A TOML file is held to a like limit by its parser.
+const MAX_NESTING: usize = 64;
+
+/// A Python dict as a TOML table; `path` names the field in errors, `depth` the containers
+/// it lies in.
+fn table(dict: &Bound<'_, PyDict>, path: &str, depth: usize) -> PyResult<toml::Table> {
+    if depth >= MAX_NESTING {
+        return Err(too_deep(dict, path));
+    }
     let mut t = toml::Table::new();
     for (k, v) in dict.iter() {
         let key: String = k
@@ -91,14 +101,14 @@ fn table(dict: &Bound<'_, PyDict>, path: &str) -> PyResult<toml::Table> {
         } else {
             format!("{path}.{key}")
         };
-        t.insert(key, value(&v, &field)?);
+        t.insert(key, value(&v, &field, depth + 1)?);
     }
     Ok(t)
 }
 
 /// A Python value as a TOML value: bool, int, float, str, list or tuple, dict (numpy scalars
-/// through their float or int value).
-fn value(v: &Bound<'_, PyAny>, field: &str) -> PyResult<toml::Value> {
+/// through their float or int value); `depth` is the containers it lies in.
+fn value(v: &Bound<'_, PyAny>, field: &str, depth: usize) -> PyResult<toml::Value> {
     if v.is_instance_of::<PyBool>() {
         return Ok(toml::Value::Boolean(v.extract()?));
     }
@@ -119,13 +129,16 @@ fn value(v: &Bound<'_, PyAny>, field: &str) -> PyResult<toml::Value> {
         return Ok(toml::Value::String(s.extract()?));
     }
     if let Ok(d) = v.cast::<PyDict>() {
-        return Ok(toml::Value::Table(table(d, field)?));
+        return Ok(toml::Value::Table(table(d, field, depth)?));
     }
     if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+        if depth >= MAX_NESTING {
+            return Err(too_deep(v, field));
+        }
         let items: PyResult<Vec<toml::Value>> = v
             .try_iter()?
             .enumerate()
-            .map(|(i, item)| value(&item?, &format!("{field}[{i}]")))
+            .map(|(i, item)| value(&item?, &format!("{field}[{i}]"), depth + 1))
             .collect();
         return Ok(toml::Value::Array(items?));
     }
@@ -141,6 +154,23 @@ fn value(v: &Bound<'_, PyAny>, field: &str) -> PyResult<toml::Value> {
         field,
         format!("a {} has no TOML form", v.get_type().name()?),
     ))
+}
+
+/// The refusal of a container nested past [`MAX_NESTING`], named by its field. Without its
+/// value: the repr of what lies below could be as deep, or as large, as what is refused.
+fn too_deep(v: &Bound<'_, PyAny>, field: &str) -> PyErr {
+    let e = lyra_sim::error::ScenarioError {
+        file: "<dict>".into(),
+        line: None,
+        field: field.to_string(),
+        value: None,
+        message: format!(
+            "nests containers more than {MAX_NESTING} deep (a scenario needs a few; does a dict \
+             or list hold itself?)"
+        ),
+        cause: None,
+    };
+    scenario_error(v.py(), &e)
 }
 
 /// `lyra.ScenarioError` for a dict that has no TOML form: the field, the value's repr.
