@@ -1,17 +1,18 @@
 #!/usr/bin/env python3
-"""Fly mutated scenarios through `lyra run` (or `lyra flight-config`) and report every run that
-panics, aborts, dies by a signal or outlasts its time: bad input must get a clear error (exit 2),
-never a crash or a hang.
+"""Fly mutated scenarios through `lyra run` (or `lyra flight-config`), or mutated campaign files
+through `lyra campaign`, and report every run that panics, aborts, dies by a signal or outlasts
+its time: bad input must get a clear error (exit 2), never a crash or a hang.
 
 Each number of each scenario given is set in turn to 0, -1, +-1e300, nan, inf, 1e-300 and 1e9;
 each line is deleted; each value is replaced by [], [1.0], "x", true, {} and a ragged array; each
 [[section]] is repeated 50 times; and optional keys a scenario leaves out (a command delay,
 torque noise, friction, a gyro's scale factor and bias) are inserted with each of those numbers.
-The run's duration is set to --duration (s) unless the
-mutation is of the duration itself. Not part of the test command (thousands of runs: about 20
+The run's duration is set to --duration (s) unless the mutation is of the duration itself; a
+campaign's runs likewise to --runs. Not part of the test command (thousands of runs: about 20
 minutes for every shipped scenario); each defect it finds becomes a test of its own.
 
-    scripts/fuzz-scenarios.py [--lyra BIN] [--duration S] [--timeout S] [--command run|flight-config] SCENARIO...
+    scripts/fuzz-scenarios.py [--lyra BIN] [--duration S] [--runs N] [--timeout S]
+                              [--command run|flight-config|campaign] FILE...
 """
 
 import argparse
@@ -67,7 +68,8 @@ def main():
     ap.add_argument("--lyra", default=os.path.join(os.path.dirname(__file__), "..", "target", "release", "lyra"))
     ap.add_argument("--duration", default="20.0")
     ap.add_argument("--timeout", type=float, default=60.0)
-    ap.add_argument("--command", default="run", choices=["run", "flight-config"], help="the lyra command each mutation goes through")
+    ap.add_argument("--runs", default="3", help="a campaign's runs, unless the mutation is of them")
+    ap.add_argument("--command", default="run", choices=["run", "flight-config", "campaign"], help="the lyra command each mutation goes through")
     args = ap.parse_args()
     bad = runs = 0
     work = tempfile.mkdtemp()
@@ -80,8 +82,11 @@ def main():
             try:
                 for label, mutated in mutations(lines):
                     text = "\n".join(mutated)
-                    if not label.split(": ", 1)[-1].startswith("duration"):
+                    mutated_key = label.split(": ", 1)[-1]
+                    if not mutated_key.startswith("duration"):
                         text = re.sub(r"^duration\s*=.*$", f"duration = {args.duration}", text, count=1, flags=re.M)
+                    if not mutated_key.startswith("runs"):
+                        text = re.sub(r"^runs\s*=.*$", f"runs = {args.runs}", text, count=1, flags=re.M)
                     with open(trial, "w") as f:
                         f.write(text)
                     out = os.path.join(work, "out")
