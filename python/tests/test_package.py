@@ -373,6 +373,40 @@ def test_a_campaign_too_large_to_hold_is_refused_before_it_runs(tmp_path):
             call(huge)
 
 
+def test_endless_runs_or_rows_are_refused_at_the_first_past_the_campaign(tmp_path):
+    """`runs` and `rows` are any iterables, read one item at a time: an endless one is refused
+    at the first index past the campaign's runs, or at its first item more than it holds,
+    instead of being read until memory runs out. In a child process with a time limit, so that
+    a regression fails this test instead of taking the machine's memory."""
+    spec = tmp_path / "mc.toml"
+    spec.write_text(
+        CAMPAIGN.read_text()
+        .replace("runs = 200", "runs = 3")
+        .replace('base = "', f'base = "{CAMPAIGN.parent}/')
+    )
+    child = f"""
+import itertools, lyra
+spec = {str(spec)!r}
+rows = lyra.campaign(spec, threads=1)
+for call in (lambda: lyra.campaign(spec, runs=itertools.count(), threads=1),
+             lambda: lyra.campaign_columns(spec, runs=range(10**12), threads=1),
+             lambda: lyra.campaign(spec, runs=itertools.repeat(0), threads=1),
+             lambda: lyra.campaign_outputs(spec, itertools.repeat(rows[0]), threads=1, wall_s=1.0)):
+    try:
+        call()
+        print("returned")
+    except lyra.ArgumentError as e:
+        print(e)
+"""
+    done = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, (done.returncode, done.stderr[-500:])
+    counted, ranged, repeated, endless_rows = done.stdout.strip().split("\n")
+    past = "runs: run 3 is not in the campaign, which has runs 0 to 2 (runs = 3)"
+    assert counted == past and ranged == past, (counted, ranged)
+    assert repeated == "runs: more indices than the campaign's 3 runs (an index asked twice)", repeated
+    assert endless_rows == "rows: more than the campaign's 3 runs (an index twice, or beyond)", endless_rows
+
+
 def test_campaign_columns_hold_the_rows_and_make_the_same_files():
     # A campaign that rejects some draws, so that rejected runs' columns are covered too: the
     # inertia dispersed by 3 kg·m² about [2, 3, 4] breaks the triangle inequality often.

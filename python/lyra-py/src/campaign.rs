@@ -89,16 +89,12 @@ fn run_rows(
     threads: usize,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Vec<Row>> {
+    // Parts of a campaign are gathered into its whole (`campaign_outputs`), so the whole must
+    // be one that can be held, whichever part is asked for.
+    lyra_campaign::check_size(spec).map_err(|e| campaign_error(py, e))?;
     let indices: Vec<usize> = match runs {
-        None => {
-            lyra_campaign::check_size(spec).map_err(|e| campaign_error(py, e))?;
-            (0..spec.runs).collect()
-        }
-        Some(r) => r
-            .try_iter()?
-            .map(|i| i?.extract::<usize>())
-            .collect::<PyResult<_>>()
-            .map_err(|e| ArgumentError::new_err(format!("runs: indices from 0 on: {e}")))?,
+        None => (0..spec.runs).collect(),
+        Some(r) => asked_runs(py, spec, r)?,
     };
     let total = indices.len().max(1) as f64;
     let progress = Progress::new(progress);
@@ -112,6 +108,38 @@ fn run_rows(
     progress.finish()?;
     let (results, _) = outcome.map_err(|e| campaign_error(py, e))?;
     Ok(lyra_campaign::rows(&results))
+}
+
+/// The run indices `runs` yields, each checked as it comes: below the campaign's runs, and no
+/// more of them than it holds. An endless or huge iterable (`itertools.count()`,
+/// `range(10**12)`) is then refused at its first index past the campaign, instead of being
+/// read into memory until the process is killed.
+fn asked_runs(
+    py: Python<'_>,
+    spec: &CampaignSpec,
+    runs: &Bound<'_, PyAny>,
+) -> PyResult<Vec<usize>> {
+    let mut indices = Vec::new();
+    for item in runs.try_iter()? {
+        let index = item
+            .and_then(|i| i.extract::<usize>())
+            .map_err(|e| ArgumentError::new_err(format!("runs: indices from 0 on: {e}")))?;
+        if index >= spec.runs {
+            let e = CampaignError::RunIndex {
+                index,
+                runs: spec.runs,
+            };
+            return Err(campaign_error(py, e));
+        }
+        if indices.len() == spec.runs {
+            return Err(ArgumentError::new_err(format!(
+                "runs: more indices than the campaign's {} runs (an index asked twice)",
+                spec.runs
+            )));
+        }
+        indices.push(index);
+    }
+    Ok(indices)
 }
 
 /// Run the campaign `spec` (a campaign TOML path), or the runs `runs` of it (any iterable
@@ -267,6 +295,14 @@ pub fn campaign_outputs<'py>(
             all.push(row_from(&spec, &item)?);
         } else {
             all.extend(rows_from_columns(&spec, &item)?);
+        }
+        // Refused as soon as there are more rows than runs, so that an endless iterable of
+        // rows is not held until the process is killed.
+        if all.len() > spec.runs {
+            return Err(ArgumentError::new_err(format!(
+                "rows: more than the campaign's {} runs (an index twice, or beyond)",
+                spec.runs
+            )));
         }
     }
     all.sort_by_key(|r| r.index);
