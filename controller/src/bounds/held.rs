@@ -121,23 +121,40 @@ impl AxisLoop {
     /// The sampled loop's norms at control period `period` (s, ≥ 0) and command delay `delay`
     /// (s, ≥ 0); None when the delay destabilises the loop or when `T V ≥ 1` (the module's
     /// argument then bounds nothing).
+    ///
+    /// A delay the loop stands but whose delayed response the integration cannot resolve (one
+    /// far shorter than the loop's time scales: the integration's steps are a fraction of the
+    /// delay, and run out before the response settles) takes the undelayed loop as the
+    /// reference instead. The module's argument holds with `Δ(t) = K x(t) − K x(t_k)`, the
+    /// command acting from `t_k + d` to `t_{k+1} + d`, so `t − t_k ∈ [d, T + d)` and
+    /// `|Δ| ≤ (T + d) V₀ W`: the undelayed norms (ℓ0, ℓ1, V₀) with the factor
+    /// `1/(1 − (T + d) V₀)`. `h2_squared` is then the undelayed loop's, which only the
+    /// continuous (T = 0) noise figure reads.
     pub fn held_norms(&self, period: f64, delay: f64) -> Option<HeldNorms> {
         if period.is_nan() || period < 0.0 {
             return None;
         }
-        let (l0, l1, h2_squared, variation) = if delay == 0.0 {
+        let undelayed = || {
             (
                 self.attitude_bound(1.0),
                 self.rate_bound(1.0),
                 self.h2_squared(),
                 self.undelayed_command_variation(),
             )
+        };
+        // The lag the defect spans beyond the period: the delay, where the reference loop is
+        // the undelayed one.
+        let ((l0, l1, h2_squared, variation), lag) = if delay == 0.0 {
+            (undelayed(), 0.0)
         } else {
-            let n = self.delayed_norms(delay)?;
-            (n.l1, n.rate_l1, n.h2_squared, n.command_variation)
+            match self.delayed_norms(delay) {
+                Some(n) => ((n.l1, n.rate_l1, n.h2_squared, n.command_variation), 0.0),
+                None if delay < self.delay_margin() => (undelayed(), delay),
+                None => return None,
+            }
         };
         let v = self.k_w / self.inertia + variation;
-        let margin = 1.0 - period * v;
+        let margin = 1.0 - (period + lag) * v;
         (margin > 0.0).then(|| HeldNorms {
             attitude_l1: l0,
             rate_l1: l1,
@@ -284,6 +301,38 @@ pub(super) mod tests {
                 k_w: 0.6,
             },
         ]
+    }
+
+    /// A delay far shorter than the loop's time scales, which the delayed integration cannot
+    /// resolve (its steps are a fraction of the delay): the bound takes the undelayed loop as
+    /// the reference, its norms with the factor 1/(1 − (T + d)V₀), and the sampled loop flown
+    /// with that delay under the worst, square-wave and random torques stays within it.
+    #[test]
+    fn a_delay_too_short_to_integrate_is_bounded_on_the_undelayed_loop() {
+        use rand::SeedableRng;
+        let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(5);
+        let (period, delay) = (0.1, 1e-7);
+        for a in axes() {
+            assert!(
+                a.delayed_norms(delay).is_none() && delay < a.delay_margin(),
+                "{a:?}: the premise, a delay the loop stands and the integration cannot resolve"
+            );
+            let undelayed = a.held_norms(period, 0.0).unwrap();
+            let n = a.held_norms(period, delay).unwrap();
+            assert_eq!(
+                (n.attitude_l1, n.rate_l1, n.command_variation),
+                (
+                    undelayed.attitude_l1,
+                    undelayed.rate_l1,
+                    undelayed.command_variation
+                )
+            );
+            let factor = 1.0 / (1.0 - (period + delay) * undelayed.command_variation);
+            assert!((n.amplification - factor).abs() <= 1e-15 * factor, "{n:?}");
+            let (alpha, rate) = flown_peaks(&a, period, delay, &mut rng);
+            assert!(alpha <= n.attitude_l1 * n.amplification, "{a:?}: {alpha}");
+            assert!(rate <= n.rate_l1 * n.amplification, "{a:?}: {rate}");
+        }
     }
 
     /// As T → 0 the factor tends to 1: the sampled bound is the continuous one to first order
