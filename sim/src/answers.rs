@@ -60,6 +60,16 @@ pub enum ArgError {
         /// Its value.
         value: f64,
     },
+    /// A figure whose magnitude is outside [`FIGURE_RANGE`].
+    #[error(
+        "{arg} = {value:e} is outside 1e-100 to 1e100 in magnitude, where the bounds' closed forms stay within f64"
+    )]
+    OutOfRange {
+        /// The argument.
+        arg: &'static str,
+        /// Its value.
+        value: f64,
+    },
     /// Other than three principal moments.
     #[error("inertia takes three principal moments A,B,C; got {0:?}")]
     InertiaCount(Vec<f64>),
@@ -100,8 +110,9 @@ pub enum ArgError {
         /// The longest the bound allows, s.
         longest: f64,
     },
-    /// A command delay the linearised loop cannot stand.
-    #[error("delay_s = {delay} s destabilises the linearised loop J α̈ + k_ω α̇(t − d) + 2k_a α(t − d) = M about an axis: no bound (its delay margin is {margin} s)")]
+    /// A command delay the linearised loop cannot stand, or one so close to its margin that
+    /// the response does not settle within the bound's integration.
+    #[error("delay_s = {delay} s destabilises the linearised loop J α̈ + k_ω α̇(t − d) + 2k_a α(t − d) = M about an axis: no bound (its delay margin is {margin} s; or, that close to it, too lightly damped to settle within the bound's integration)")]
     UnstableDelay {
         /// The delay, s.
         delay: f64,
@@ -165,6 +176,7 @@ impl ArgError {
             ArgError::NotPositive { arg, value } => {
                 format!("{} = {value} must be finite and positive", option(arg))
             }
+            ArgError::OutOfRange { arg, .. } => self.to_string().replacen(arg, &option(arg), 1),
             ArgError::InertiaCount(v) => {
                 format!("--inertia takes three principal moments A,B,C; got {v:?}")
             }
@@ -214,12 +226,32 @@ impl ArgError {
     }
 }
 
+/// The magnitudes a figure given to [`bounds`] or [`design`] may have (zero aside, where zero
+/// is allowed). The closed forms multiply a few figures together (k_ω², 8k_aJ, M/(2k_a) times a
+/// coth of their ratios, the hold's V times the period), and within this range every product
+/// stays inside f64 with room; past it they overflow, and an answer showed a NaN bound as
+/// null (k_a = 1e308) or called k_ω = 1e308 critically damped. Every physical figure of an
+/// attitude loop in SI units lies well inside.
+pub const FIGURE_RANGE: std::ops::RangeInclusive<f64> = 1e-100..=1e100;
+
+/// `value`, finite and zero or of a magnitude in [`FIGURE_RANGE`].
+fn check_range(arg: &'static str, value: f64) -> Result<f64, ArgError> {
+    if value == 0.0 || FIGURE_RANGE.contains(&value.abs()) {
+        Ok(value)
+    } else {
+        Err(ArgError::OutOfRange { arg, value })
+    }
+}
+
 fn check_inertia(inertia: &[f64]) -> Result<[f64; 3], ArgError> {
     if inertia.len() != 3 {
         return Err(ArgError::InertiaCount(inertia.to_vec()));
     }
     let j = [inertia[0], inertia[1], inertia[2]];
     validate_inertia(&Matrix3::from_diagonal(&j.into()))?;
+    for moment in j {
+        check_range("inertia", moment)?;
+    }
     Ok(j)
 }
 
@@ -236,6 +268,7 @@ fn check_m_max(m_max: &[f64]) -> Result<[f64; 3], ArgError> {
                         value,
                     });
                 }
+                check_range("m_max", value)?;
             }
             check_positive("m_max", x.max(y).max(z))?;
             Ok([x, y, z])
@@ -246,7 +279,7 @@ fn check_m_max(m_max: &[f64]) -> Result<[f64; 3], ArgError> {
 
 fn check_positive(arg: &'static str, value: f64) -> Result<f64, ArgError> {
     if value.is_finite() && value > 0.0 {
-        Ok(value)
+        check_range(arg, value)
     } else {
         Err(ArgError::NotPositive { arg, value })
     }
@@ -276,7 +309,7 @@ impl KnowledgeArgs {
     fn axis(&self) -> Result<AxisKnowledge, ArgError> {
         let at_least_zero = |arg: &'static str, v: Option<f64>| match v {
             None => Ok(0.0),
-            Some(v) if v.is_finite() && v >= 0.0 => Ok(v),
+            Some(v) if v.is_finite() && v >= 0.0 => check_range(arg, v),
             Some(value) => Err(ArgError::Negative { arg, value }),
         };
         let deg = std::f64::consts::PI / 180.0;
@@ -412,24 +445,34 @@ pub fn bounds(
             match axis.held_norms(period, delay) {
                 Some(n) => held.push(n),
                 None => {
-                    return Err(match axis.held_norms(0.0, delay) {
-                        None => ArgError::UnstableDelay {
-                            delay,
-                            margin: axes
-                                .iter()
-                                .map(AxisLoop::delay_margin)
-                                .fold(f64::INFINITY, f64::min),
-                        },
-                        Some(_) => ArgError::HoldTooLong {
+                    // The period binds where the axis has the hold's V at all. Where it has
+                    // not, the delay binds if it is past a margin, or if the undelayed loop
+                    // has V; otherwise the period still does, V being unbounded with no delay
+                    // at all (an axis with next to no damping, whose ∫|φ̇| diverges): then no
+                    // period is short enough.
+                    let margin = axes
+                        .iter()
+                        .map(AxisLoop::delay_margin)
+                        .fold(f64::INFINITY, f64::min);
+                    let delay_binds = axis.held_norms(0.0, delay).is_none()
+                        && (delay >= margin
+                            || margin.is_nan()
+                            || (delay > 0.0 && axis.held_norms(0.0, 0.0).is_some()));
+                    return Err(if delay_binds {
+                        ArgError::UnstableDelay { delay, margin }
+                    } else {
+                        ArgError::HoldTooLong {
                             period,
                             delay,
                             longest: axes
                                 .iter()
-                                .filter_map(|a| a.held_norms(0.0, delay))
-                                .map(|n| 1.0 / n.command_variation)
+                                .map(|a| {
+                                    a.held_norms(0.0, delay)
+                                        .map_or(0.0, |n| 1.0 / n.command_variation)
+                                })
                                 .fold(f64::INFINITY, f64::min),
-                        },
-                    })
+                        }
+                    });
                 }
             }
         }
@@ -532,6 +575,9 @@ pub fn design(
 fn check_delay(delay_s: Option<f64>) -> Result<f64, ArgError> {
     match delay_s {
         None => Ok(0.0),
+        // Any finite delay, outside the figures' range too: one past the loop's margin is
+        // refused by it at once, and one too short to integrate is bounded on the undelayed
+        // loop (`AxisLoop::held_norms`).
         Some(d) if d.is_finite() && d >= 0.0 => Ok(d),
         Some(value) => Err(ArgError::Negative {
             arg: "delay_s",

@@ -72,11 +72,19 @@ impl AxisLoop {
     /// Nyquist's criterion (the double pole at 0 indented) the closed loop is stable exactly
     /// while that phase margin is left: `d < atan(k_ω ω_c/(2k_a))/ω_c`. The tests hold the
     /// integrated response to it, decaying just below and growing just above.
+    ///
+    /// With the rates `p = k_ω/J` and `√q`, `q = 2k_a/J`, the quadratic is
+    /// `ω_c⁴ − p²ω_c² − q² = 0`, so `ω_c² = (p² + √(p⁴ + 4q²))/2`, and the margin is
+    /// `atan(p ω_c/q)/ω_c`. It is evaluated with both rates divided by the larger, `s`, so that
+    /// no fourth power leaves f64 for any figures the bound tools take (J² k_a² alone passes it
+    /// at 1e100 of each); where p ω_c/q still overflows, its atan is π/2, the limit.
     pub fn delay_margin(&self) -> f64 {
-        let (j, ka, kw) = (self.inertia, self.k_a, self.k_w);
-        let w2 = (kw * kw + (kw.powi(4) + 16.0 * j * j * ka * ka).sqrt()) / (2.0 * j * j);
-        let wc = w2.sqrt();
-        (kw * wc / (2.0 * ka)).atan() / wc
+        let p = self.k_w / self.inertia;
+        let q = 2.0 * self.k_a / self.inertia;
+        let s = p.max(q.sqrt());
+        let (u, v) = (p / s, q.sqrt() / s);
+        let wc = s * (0.5 * (u * u + (u * u).hypot(2.0 * v * v))).sqrt();
+        (p * wc / q).atan() / wc
     }
 
     /// ∫|g_d| and ∫g_d² of this axis with a command delay `delay` (s, > 0); None at once for a

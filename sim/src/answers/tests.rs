@@ -203,3 +203,190 @@ fn the_disturbance_bound_is_one_or_one_per_axis() {
         }
     );
 }
+
+/// Every number in an answer, which must all be finite: serde_json writes a NaN or an infinity
+/// as null.
+fn all_finite(v: &serde_json::Value) -> bool {
+    match v {
+        serde_json::Value::Null => false,
+        serde_json::Value::Number(n) => n.as_f64().is_some_and(f64::is_finite),
+        serde_json::Value::Array(a) => a.iter().all(all_finite),
+        serde_json::Value::Object(o) => o.values().all(all_finite),
+        _ => true,
+    }
+}
+
+#[test]
+fn figures_past_the_range_are_refused_by_name() {
+    let j = [2.0, 3.0, 4.0];
+    let dcm = |inertia: &[f64], k_a: f64, k_w: f64, m: &[f64], hold: HoldArgs| {
+        bounds(
+            inertia,
+            Law::Dcm,
+            gains(Some(k_a), None, k_w),
+            m,
+            KnowledgeArgs::default(),
+            hold,
+        )
+    };
+    let out = |arg, value| Err(ArgError::OutOfRange { arg, value });
+    let none = HoldArgs::default;
+    assert_eq!(dcm(&j, 1e308, 5.0, &[1e-4], none()), out("k_a", 1e308));
+    assert_eq!(dcm(&j, 1.0, 1e308, &[1e-4], none()), out("k_w", 1e308));
+    assert_eq!(dcm(&j, 1.0, 1e-101, &[1e-4], none()), out("k_w", 1e-101));
+    assert_eq!(dcm(&j, 1.0, 5.0, &[1e308], none()), out("m_max", 1e308));
+    assert_eq!(
+        dcm(&j, 1.0, 5.0, &[0.0, 1e-4, 1e-300], none()),
+        out("m_max", 1e-300)
+    );
+    assert_eq!(
+        dcm(&[1e300; 3], 1.0, 5.0, &[1e-4], none()),
+        out("inertia", 1e300)
+    );
+    let held = |period: f64, delay: f64| HoldArgs {
+        period_s: Some(period),
+        delay_s: Some(delay),
+    };
+    assert_eq!(
+        dcm(&j, 1.0, 5.0, &[1e-4], held(1e101, 0.0)),
+        out("period_s", 1e101)
+    );
+    // A delay is any finite length: past the margin it is refused by that, and one too short
+    // for the delayed integration is bounded on the undelayed loop.
+    assert!(matches!(
+        dcm(&j, 1.0, 5.0, &[1e-4], held(0.1, 1e300)),
+        Err(ArgError::UnstableDelay { delay: 1e300, .. })
+    ));
+    assert!(dcm(&j, 1.0, 5.0, &[1e-4], held(0.1, 1e-200)).is_ok());
+    let e = bounds(
+        &j,
+        Law::Dcm,
+        gains(Some(1.0), None, 5.0),
+        &[1e-4],
+        KnowledgeArgs {
+            attitude_deg: Some(1e200),
+            ..KnowledgeArgs::default()
+        },
+        none(),
+    )
+    .unwrap_err();
+    assert_eq!(
+        e,
+        ArgError::OutOfRange {
+            arg: "knowledge_deg",
+            value: 1e200
+        }
+    );
+    assert_eq!(
+        dcm(&j, 1e308, 5.0, &[1e-4], none()).unwrap_err().cli_message(),
+        "--k-a = 1e308 is outside 1e-100 to 1e100 in magnitude, where the bounds' closed forms stay within f64"
+    );
+    // Zero stays allowed where it is (an axis's disturbance bound, no delay), and the range's
+    // ends are inside it.
+    assert!(dcm(&j, 1.0, 5.0, &[0.0, 1e-100, 1e100], held(0.1, 0.0)).is_ok());
+    assert!(dcm(&j, 1.0, 5.0, &[0.0, 0.0, 1e-4], held(0.1, 0.0)).is_ok());
+}
+
+#[test]
+fn every_answer_inside_the_range_is_finite_and_a_refusal_names_what_binds() {
+    // Each figure at either end of the range and at 1, in every combination, continuous and
+    // sampled: an answer is all finite numbers, and a refusal is one that names a limit, never
+    // a delay's where there is none. (With a delay too, the extreme loops' delayed integration
+    // runs to its step limit at seconds a case; the delay's refusals are tested on their own.)
+    let ends = [1e-100, 1.0, 1e100];
+    let holds = [None, Some((0.1, 0.0)), Some((1e-100, 0.0))];
+    let (mut answered, mut refused) = (0, 0);
+    for (&k_a, &k_w, &m, &moment) in itertools_product(&ends) {
+        for hold in holds {
+            let args = HoldArgs {
+                period_s: hold.map(|h| h.0),
+                delay_s: hold.map(|h| h.1),
+            };
+            let knowledge = KnowledgeArgs {
+                attitude_deg: Some(1e-3),
+                ..KnowledgeArgs::default()
+            };
+            let at = format!("k_a {k_a:e}, k_w {k_w:e}, m {m:e}, J {moment:e}, {hold:?}");
+            match bounds(
+                &[moment; 3],
+                Law::Dcm,
+                gains(Some(k_a), None, k_w),
+                &[m],
+                knowledge,
+                args,
+            ) {
+                Ok(answer) => {
+                    answered += 1;
+                    assert!(all_finite(&answer), "{at}: {answer}");
+                }
+                Err(ArgError::UnstableDelay { delay, .. }) => {
+                    refused += 1;
+                    assert!(delay > 0.0, "{at}: a delay refusal without a delay");
+                }
+                Err(ArgError::HoldTooLong { .. } | ArgError::NoiseUnsettled { .. }) => refused += 1,
+                Err(e) => panic!("{at}: {e}"),
+            }
+            // The same figures as a requirement for the design.
+            let design_hold = HoldArgs {
+                period_s: hold.map(|h| h.0),
+                delay_s: hold.map(|h| h.1),
+            };
+            match design(
+                &[moment; 3],
+                &[m],
+                k_a,
+                k_w,
+                KnowledgeArgs::default(),
+                design_hold,
+            ) {
+                Ok(answer) => assert!(all_finite(&answer), "design {at}: {answer}"),
+                Err(ArgError::Design(_) | ArgError::HeldDesign(_)) => {}
+                Err(e) => panic!("design {at}: {e}"),
+            }
+        }
+    }
+    // Both kinds occur, so the assertions above were made on each.
+    assert!(
+        answered > 50 && refused > 50,
+        "{answered} answered, {refused} refused"
+    );
+}
+
+/// Every combination of four figures from `values`.
+fn itertools_product(values: &[f64; 3]) -> impl Iterator<Item = (&f64, &f64, &f64, &f64)> {
+    values.iter().flat_map(move |a| {
+        values.iter().flat_map(move |b| {
+            values
+                .iter()
+                .flat_map(move |c| values.iter().map(move |d| (a, b, c, d)))
+        })
+    })
+}
+
+#[test]
+fn a_loop_with_next_to_no_damping_is_refused_for_its_period_not_a_delay() {
+    // ζ = k_ω/√(8 k_a J) = 1e-30/√8 ≈ 3.5e-31: the under-damped ∫|φ̇| carries
+    // (1 + r)/(1 − r) with r = exp(−cπ/ω_d) ≈ exp(−πζ), and πζ ≈ 1.1e-30 is below half an ulp
+    // of 1, so r = 1 in f64 and the hold's V is unbounded: no period certifies, 1/V = 0. There
+    // is no delay, so the refusal is the period's.
+    let e = bounds(
+        &[1e30; 3],
+        Law::Dcm,
+        gains(Some(1e-30), None, 1e-30),
+        &[1e-4],
+        KnowledgeArgs::default(),
+        HoldArgs {
+            period_s: Some(0.1),
+            delay_s: None,
+        },
+    )
+    .unwrap_err();
+    assert_eq!(
+        e,
+        ArgError::HoldTooLong {
+            period: 0.1,
+            delay: 0.0,
+            longest: 0.0
+        }
+    );
+}
