@@ -195,6 +195,29 @@ for scenario in (looped, {"name": "x", "deep": deep}):
     assert deep.startswith("<dict> 63 deep[0][0][0][0][0][0][0 None nests containers more than 64 deep"), deep
 
 
+def test_a_huge_sequence_of_figures_is_refused_before_it_is_read():
+    """`inertia` and a per-axis `m_max` are read into a buffer sized from the sequence's len():
+    range(10**12) would abort the process on an allocation of terabytes. Refused by name, with
+    its length, before a value is read; in a child process, so that an abort fails this test
+    instead of ending the suite."""
+    child = """
+import lyra
+for call in (lambda: lyra.bounds(range(10**12), m_max=1e-4, k_a=1.0, k_w=5.0),
+             lambda: lyra.design([2, 3, 4], m_max=range(10**12), attitude_rad=1e-3, rate_rad_s=1e-3)):
+    try:
+        call()
+        print("returned")
+    except lyra.ArgumentError as e:
+        print(e)
+"""
+    done = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, (done.returncode, done.stderr[-500:])
+    assert done.stdout.split("\n")[:2] == [
+        "inertia takes one value for each principal axis; got a sequence of 1000000000000",
+        "m_max takes one value for each principal axis; got a sequence of 1000000000000",
+    ], done.stdout
+
+
 def test_records_past_the_output_limit_are_refused_before_the_run():
     """peer_basilisk records 3602 rows of 30 columns, about 2.6 MiB of CSV: refused under a
     1 MiB limit, naming the key that spaces the records; a ten-year run under the default."""

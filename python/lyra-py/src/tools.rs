@@ -15,6 +15,32 @@ fn answer<'py>(
     }
 }
 
+/// The most numbers a figure's sequence (`inertia`, a per-axis `m_max`) is read with; the tools
+/// check the exact count. A sequence is extracted into a buffer sized from its `len()`, so
+/// `range(10**12)` would otherwise abort the process on an allocation of terabytes.
+const MOST_FIGURES: usize = 16;
+
+/// A short sequence of numbers, its length checked before anything is read.
+fn figures(ob: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
+    match ob.len() {
+        Ok(n) if n > MOST_FIGURES => Err(ArgumentError::new_err(format!(
+            "{name} takes one value for each principal axis; got a sequence of {n}"
+        ))),
+        _ => ob.extract::<Vec<f64>>(),
+    }
+}
+
+/// Principal inertias, kg·m²: a short sequence of numbers (how many is the tools' to check).
+pub struct Inertia(Vec<f64>);
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Inertia {
+    type Error = PyErr;
+
+    fn extract(ob: pyo3::Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        figures(&ob, "inertia").map(Self)
+    }
+}
+
 /// A disturbance bound, N·m: one number for every axis, or a sequence of them, one for each
 /// principal axis (how many is the tools' to check).
 pub struct DisturbanceBound(Vec<f64>);
@@ -25,6 +51,9 @@ impl<'a, 'py> FromPyObject<'a, 'py> for DisturbanceBound {
     fn extract(ob: pyo3::Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
         if let Ok(m) = ob.extract::<f64>() {
             return Ok(Self(vec![m]));
+        }
+        if ob.len().is_ok_and(|n| n > MOST_FIGURES) {
+            return figures(&ob, "m_max").map(Self);
         }
         ob.extract::<Vec<f64>>().map(Self).map_err(|_| {
             pyo3::exceptions::PyTypeError::new_err(format!(
@@ -59,7 +88,7 @@ impl DisturbanceBound {
 #[allow(clippy::too_many_arguments)]
 pub fn bounds<'py>(
     py: Python<'py>,
-    inertia: Vec<f64>,
+    inertia: Inertia,
     m_max: DisturbanceBound,
     law: &str,
     k_a: Option<f64>,
@@ -100,7 +129,7 @@ pub fn bounds<'py>(
     let hold = answers::HoldArgs { period_s, delay_s };
     answer(
         py,
-        answers::bounds(&inertia, law, gains, &m_max.values(), knowledge, hold),
+        answers::bounds(&inertia.0, law, gains, &m_max.values(), knowledge, hold),
     )
 }
 
@@ -116,7 +145,7 @@ pub fn bounds<'py>(
 #[allow(clippy::too_many_arguments)]
 pub fn design<'py>(
     py: Python<'py>,
-    inertia: Vec<f64>,
+    inertia: Inertia,
     m_max: DisturbanceBound,
     attitude_rad: f64,
     rate_rad_s: f64,
@@ -130,7 +159,7 @@ pub fn design<'py>(
     answer(
         py,
         answers::design(
-            &inertia,
+            &inertia.0,
             &m_max.values(),
             attitude_rad,
             rate_rad_s,
