@@ -13,27 +13,13 @@ use libfuzzer_sys::fuzz_target;
 mod calls;
 use calls::{run_sequence, Call};
 
-/// A number: any f64 bit pattern, or one of the edges.
-fn number(u: &mut Unstructured) -> Result<f64> {
-    Ok(match u.int_in_range(0..=7u8)? {
-        0 => u.arbitrary::<f64>()?,
-        1 => 0.0,
-        2 => 0.1,
-        3 => f64::NAN,
-        4 => f64::INFINITY,
-        5 => -1e30,
-        6 => 1e-300,
-        _ => f64::from(u.int_in_range(-100..=100i32)?) / 10.0,
-    })
-}
+#[path = "../common/draws.rs"]
+mod draws;
+use draws::number;
 
 /// A count: small, or 2^20 (past every variable count, with a NULL array).
 fn count(u: &mut Unstructured) -> Result<usize> {
-    Ok(if u.ratio(1, 16)? {
-        1 << 20
-    } else {
-        u.int_in_range(0..=11)?
-    })
+    draws::count(u, 11)
 }
 
 fn call(u: &mut Unstructured) -> Result<Call> {

@@ -169,53 +169,51 @@ def test_an_unknown_or_mistyped_field_is_named_and_a_missing_file_is_not_found()
     assert caught.value.filename == missing
 
 
+def refusals_in_a_child(setup, calls, timeout=60):
+    """What each of `calls` (expressions, after the statements `setup`) raises, lyra's error
+    as its message, or "returned": made in a child process, where a call that crashes or aborts
+    Python fails the calling test instead of ending the suite."""
+    child = "import itertools, lyra\n" + setup + "\nfor call in [" + ", ".join(f"lambda: {c}" for c in calls) + """]:
+    try:
+        call()
+        print("returned")
+    except (lyra.ScenarioError, lyra.ArgumentError) as e:
+        print(e)
+"""
+    done = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True, timeout=timeout)
+    assert done.returncode == 0, (done.returncode, done.stderr[-500:])
+    return done.stdout.rstrip("\n").split("\n")
+
+
 def test_a_dict_that_holds_itself_or_nests_past_any_scenario_is_refused_by_field():
     """A scenario dict is turned into TOML container by container: one that holds itself, or
     lists nested 100 000 deep, would recurse until the stack overflowed and Python died. Each
-    is refused at the field where it passes 64 levels, in a child process so that a crash
-    fails this test instead of ending the suite."""
-    child = """
-import lyra
+    is refused at the field where it passes 64 levels (a key path of 64 names, or "deep" and
+    63 indices), without the value's repr."""
+    setup = """
 looped = {"name": "x"}
 looped["spacecraft"] = looped
 deep = []
 for _ in range(100_000):
     deep = [deep]
-for scenario in (looped, {"name": "x", "deep": deep}):
-    try:
-        lyra.run(scenario)
-    except lyra.ScenarioError as e:
-        print(e.file, e.field.count(".") + e.field.count("["), e.field[:24], e.value, e.reason)
 """
-    done = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True, timeout=60)
-    assert done.returncode == 0, (done.returncode, done.stderr[-500:])
-    looped, deep = done.stdout.strip().split("\n")
-    # The 64th container down: a key path of 64 names (63 dots), or "deep" and 63 indices.
-    assert looped.startswith("<dict> 63 spacecraft.spacecraft.sp None nests containers more than 64 deep"), looped
-    assert deep.startswith("<dict> 63 deep[0][0][0][0][0][0][0 None nests containers more than 64 deep"), deep
+    why = "nests containers more than 64 deep (a scenario needs a few; does a dict or list hold itself?)"
+    assert refusals_in_a_child(setup, ["lyra.run(looped)", 'lyra.run({"name": "x", "deep": deep})']) == [
+        f"<dict>: {'.'.join(['spacecraft'] * 64)}: {why}",
+        f"<dict>: deep{'[0]' * 63}: {why}",
+    ]
 
 
 def test_a_huge_sequence_of_figures_is_refused_before_it_is_read():
     """`inertia` and a per-axis `m_max` are read into a buffer sized from the sequence's len():
     range(10**12) would abort the process on an allocation of terabytes. Refused by name, with
-    its length, before a value is read; in a child process, so that an abort fails this test
-    instead of ending the suite."""
-    child = """
-import lyra
-for call in (lambda: lyra.bounds(range(10**12), m_max=1e-4, k_a=1.0, k_w=5.0),
-             lambda: lyra.design([2, 3, 4], m_max=range(10**12), attitude_rad=1e-3, rate_rad_s=1e-3)):
-    try:
-        call()
-        print("returned")
-    except lyra.ArgumentError as e:
-        print(e)
-"""
-    done = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True, timeout=60)
-    assert done.returncode == 0, (done.returncode, done.stderr[-500:])
-    assert done.stdout.split("\n")[:2] == [
+    its length, before a value is read."""
+    calls = ["lyra.bounds(range(10**12), m_max=1e-4, k_a=1.0, k_w=5.0)",
+             "lyra.design([2, 3, 4], m_max=range(10**12), attitude_rad=1e-3, rate_rad_s=1e-3)"]
+    assert refusals_in_a_child("", calls) == [
         "inertia takes one value for each principal axis; got a sequence of 1000000000000",
         "m_max takes one value for each principal axis; got a sequence of 1000000000000",
-    ], done.stdout
+    ]
 
 
 def test_records_past_the_output_limit_are_refused_before_the_run():
@@ -407,23 +405,12 @@ def test_endless_runs_or_rows_are_refused_at_the_first_past_the_campaign(tmp_pat
         .replace("runs = 200", "runs = 3")
         .replace('base = "', f'base = "{CAMPAIGN.parent}/')
     )
-    child = f"""
-import itertools, lyra
-spec = {str(spec)!r}
-rows = lyra.campaign(spec, threads=1)
-for call in (lambda: lyra.campaign(spec, runs=itertools.count(), threads=1),
-             lambda: lyra.campaign_columns(spec, runs=range(10**12), threads=1),
-             lambda: lyra.campaign(spec, runs=itertools.repeat(0), threads=1),
-             lambda: lyra.campaign_outputs(spec, itertools.repeat(rows[0]), threads=1, wall_s=1.0)):
-    try:
-        call()
-        print("returned")
-    except lyra.ArgumentError as e:
-        print(e)
-"""
-    done = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True, timeout=120)
-    assert done.returncode == 0, (done.returncode, done.stderr[-500:])
-    counted, ranged, repeated, endless_rows = done.stdout.strip().split("\n")
+    calls = ["lyra.campaign(spec, runs=itertools.count(), threads=1)",
+             "lyra.campaign_columns(spec, runs=range(10**12), threads=1)",
+             "lyra.campaign(spec, runs=itertools.repeat(0), threads=1)",
+             "lyra.campaign_outputs(spec, itertools.repeat(rows[0]), threads=1, wall_s=1.0)"]
+    setup = f"spec = {str(spec)!r}\nrows = lyra.campaign(spec, threads=1)"
+    counted, ranged, repeated, endless_rows = refusals_in_a_child(setup, calls, timeout=120)
     past = "runs: run 3 is not in the campaign, which has runs 0 to 2 (runs = 3)"
     assert counted == past and ranged == past, (counted, ranged)
     assert repeated == "runs: more indices than the campaign's 3 runs (an index asked twice)", repeated
