@@ -26,3 +26,24 @@ pub fn count(u: &mut Unstructured, most: usize) -> Result<usize> {
         u.int_in_range(0..=most)?
     })
 }
+
+/// A sequence for an FMI target: which of its three instances (0 to 2), whether it starts
+/// initialised, and up to 200 calls drawn by `call` until the bytes run out.
+pub fn sequence<C>(
+    data: &[u8],
+    call: impl Fn(&mut Unstructured) -> Result<C>,
+) -> Option<(usize, bool, Vec<C>)> {
+    let mut u = Unstructured::new(data);
+    let (which, initialised) = (
+        u.int_in_range(0..=2usize).ok()?,
+        u.arbitrary::<bool>().ok()?,
+    );
+    let mut calls = Vec::new();
+    while calls.len() < 200 {
+        match call(&mut u) {
+            Ok(c) => calls.push(c),
+            Err(_) => break,
+        }
+    }
+    Some((which, initialised, calls))
+}

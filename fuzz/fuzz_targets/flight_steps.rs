@@ -120,7 +120,10 @@ fn fly(u: &mut Unstructured) -> Result<()> {
             assert_eq!(stepped.code, LYRA_FLIGHT_NOT_INITIALISED);
         } else if stepped.code == LYRA_FLIGHT_OK {
             assert!(
-                out.wheel_torque.iter().chain(&out.hdot).all(|v| v.is_finite()),
+                out.wheel_torque
+                    .iter()
+                    .chain(&out.hdot)
+                    .all(|v| v.is_finite()),
                 "an accepted step commanded {:?}",
                 out.wheel_torque
             );

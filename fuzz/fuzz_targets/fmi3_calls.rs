@@ -61,17 +61,9 @@ fn call(u: &mut Unstructured) -> Result<Call> {
 }
 
 fuzz_target!(|data: &[u8]| {
-    let mut u = Unstructured::new(data);
-    let (Ok(which), Ok(initialised)) = (u.int_in_range(0..=2usize), u.arbitrary::<bool>()) else {
+    let Some((which, initialised, calls)) = draws::sequence(data, call) else {
         return;
     };
-    let mut calls = Vec::new();
-    while calls.len() < 200 {
-        match call(&mut u) {
-            Ok(c) => calls.push(c),
-            Err(_) => break,
-        }
-    }
     if let Err(finding) = unsafe { run_sequence(which, initialised, &calls) } {
         panic!("{finding}");
     }
