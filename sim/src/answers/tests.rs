@@ -1,4 +1,5 @@
 use super::*;
+use lyra_controller::guidance::desaturation::solver::ProblemError;
 
 fn gains(k_a: Option<f64>, k_q: Option<f64>, k_w: f64) -> Gains {
     Gains {
