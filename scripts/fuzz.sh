@@ -3,6 +3,8 @@
 # test command's seeded fuzzers:
 #   fmi2_calls    the FMI 2.0 exports (ffi/tests/ffi/call_sequences.rs's calls)
 #   fmi3_calls    the FMI 3.0 exports (ffi/tests/ffi/call_sequences3.rs's calls)
+#   flight_steps  the flight library's C ABI (lyra_flight_init, lyra_flight_step)
+#   capi_steps    lyra's C API (ffi/include/lyra.h: the controller and plant)
 #
 #   scripts/fuzz.sh [MINUTES] [TARGET ...]      (default 10 minutes, each target in turn)
 #
@@ -16,7 +18,7 @@ minutes=${1:-10}
 shift || true
 seconds=$((minutes * 60))
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(fmi2_calls fmi3_calls)
+[ ${#targets[@]} -gt 0 ] || targets=(fmi2_calls fmi3_calls flight_steps capi_steps)
 for target in "${targets[@]}"; do
   # -timeout: a single input that runs for more than 10 s is a hang.
   cargo +nightly fuzz run "$target" --release -- -max_total_time="$seconds" -timeout=10 \

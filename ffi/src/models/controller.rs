@@ -299,6 +299,25 @@ impl Model for ControllerModel {
             ));
         };
         let out = law.diagnose(&torque, j);
+        // A state so far from any physical one that the law's torque overflows (a rate of
+        // 1e155 rad/s, finite as set) gives no command, as in the flight step: refused by the
+        // input it came from, the outputs left as they were.
+        let finite = real
+            .hdot
+            .iter()
+            .chain(out.m_ctrl.iter())
+            .all(|x| x.is_finite())
+            && out.lyapunov.is_finite();
+        if !finite {
+            // The rate the law took: the input w, or on estimated knowledge the gyro's reading
+            // less the bias estimate.
+            let name = if onboard.is_some() { "gyro" } else { "w" };
+            return Err(ModelError::out_of_domain(
+                name,
+                format!("[{:e}, {:e}, {:e}]", state.w.x, state.w.y, state.w.z),
+                "is so large that the law's torque overflows",
+            ));
+        }
         let v = &mut self.values;
         v[s.hdot..s.hdot + 3].copy_from_slice(real.hdot.as_slice());
         v[s.m_ctrl..s.m_ctrl + 3].copy_from_slice(out.m_ctrl.as_slice());

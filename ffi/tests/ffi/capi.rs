@@ -1,5 +1,6 @@
 //! The native C API (`ffi/src/capi.rs`) called as C calls it: its version, and a bad
-//! configuration refused with a message that names the field, with no handle made.
+//! configuration refused with a message that names the field, with no handle made, and a
+//! state whose command would overflow refused likewise.
 
 use lyra_ffi::capi::*;
 use std::ffi::CStr;
@@ -47,4 +48,48 @@ fn bad_config_is_refused_with_a_message_naming_the_field() {
         },
         LyraStatus::LyraInvalidArgument
     );
+}
+
+/// A finite rate so large that the law's torque overflows (the quaternion law's gyroscopic
+/// term ω × (Jω + h) at 7.3e307 rad/s passes f64's range) commands nothing: the step is refused
+/// naming `w`, where it used to answer OK with NaN commands. Found by the C API's fuzz target
+/// (`fuzz/fuzz_targets/capi_steps.rs`). The controller then steps on as before.
+#[test]
+fn a_rate_whose_torque_overflows_is_refused_by_name() {
+    let config = lyra_controller_default_config();
+    let mut ctrl = std::ptr::null_mut();
+    assert_eq!(
+        unsafe { lyra_controller_create(&config, &mut ctrl) },
+        LyraStatus::LyraOk
+    );
+    let mut state = LyraBodyState {
+        q: [
+            0.7071067811865476,
+            0.408248290463863,
+            0.408248290463863,
+            0.0,
+        ],
+        w: [0.0, 0.0, -7.303128360378158e307],
+        h: [0.0; 3],
+    };
+    let null = std::ptr::null();
+    let mut out = LyraControllerOutput::default();
+    let step = |state: &LyraBodyState, out: &mut LyraControllerOutput| unsafe {
+        lyra_controller_step(ctrl, state, null, null, null, null, out)
+    };
+    assert_eq!(step(&state, &mut out), LyraStatus::LyraInvalidArgument);
+    let msg = unsafe { CStr::from_ptr(lyra_last_error()) }
+        .to_string_lossy()
+        .into_owned();
+    assert!(
+        msg.contains(
+            "w = [0e0, 0e0, -7.303128360378158e307] is so large that the law's torque overflows"
+        ),
+        "{msg}"
+    );
+    assert_eq!(out, LyraControllerOutput::default());
+    state.w = [0.0, 0.0, 0.01];
+    assert_eq!(step(&state, &mut out), LyraStatus::LyraOk);
+    assert!(out.hdot.iter().all(|v| v.is_finite()) && out.hdot != [0.0; 3]);
+    unsafe { lyra_controller_destroy(ctrl) };
 }
