@@ -64,7 +64,7 @@ fn a_rate_whose_torque_overflows_is_refused_by_name() {
     );
     let mut state = LyraBodyState {
         q: [
-            0.7071067811865476,
+            std::f64::consts::FRAC_1_SQRT_2,
             0.408248290463863,
             0.408248290463863,
             0.0,
