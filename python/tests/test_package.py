@@ -328,7 +328,7 @@ def test_a_bad_argument_names_itself():
     # A delay of any length past the loop's margin: refused at once, naming the margin.
     with pytest.raises(lyra.ArgumentError, match=r"destabilises .*\(its delay margin is 5\.8"):
         lyra.bounds([2.0, 3.0, 4.0], law="mrp", k=0.05, p=0.5, m_max=1e-4, period_s=0.1, delay_s=1e9)
-    with pytest.raises(lyra.ArgumentError, match=r"destabilises .* delay margin is"):
+    with pytest.raises(lyra.ArgumentError, match=r"destabilises.* the longest delay any rate gain .* stands is"):
         lyra.design([2.0, 3.0, 4.0], m_max=1e-4, attitude_rad=1e-3, rate_rad_s=1e-3, period_s=0.1, delay_s=1e300)
 
 

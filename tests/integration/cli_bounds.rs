@@ -482,7 +482,8 @@ fn bounds_with_knowledge_error_add_the_propagated_terms() {
 }
 
 /// A command delay past the loop's margin is refused at once (exit 2), naming the margin, for
-/// `bounds` and `design` alike and whatever its length: at 1e9 s the delayed response's
+/// `bounds` and `design` (the widest margin of any gains it could choose) alike and whatever
+/// its length: at 1e9 s the delayed response's
 /// history alone would be 1.6 TB. The margin printed is the least of the three axes' Nyquist
 /// margins, derived here by hand for the peer loop (DCM-equivalent k_a = K/8, k_ω = P).
 #[test]
@@ -524,7 +525,14 @@ fn a_delay_past_the_margin_is_refused_naming_it() {
             .args(["--delay-s", delay])
             .output()
             .unwrap();
-        refused(&out, &["destabilises", "delay margin is"]);
+        refused(
+            &out,
+            &[
+                "destabilises",
+                "the longest delay any rate gain",
+                "stands is",
+            ],
+        );
     }
 }
 

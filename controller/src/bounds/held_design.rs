@@ -10,8 +10,9 @@
 //! hold. The family searched first is the continuous design's: k_a from `M/(2δα)` up (no loop
 //! meets the requirement below it, since ℓ0 ≥ |∫g_d| = 1/(2k_a) and the factor is at least 1),
 //! and for each k_a the rate gains from `√(8 k_a J_max)` up (no axis oscillates without the
-//! delay). Where that family finds nothing (the period too long for its least gains, or no
-//! pair meeting the requirement), the same search runs on the wider family whose rate gains
+//! delay). Where that family finds nothing (the period too long for its least gains, no pair
+//! meeting the requirement, or a delay past its margins), the same search runs on the wider
+//! family whose rate gains
 //! start at [`DAMPING_FLOOR`] of that: less rate gain makes the hold's factor smaller (V's jump
 //! is k_ω/J) at the cost of a ringing ∫|g|, and the bounds hold for any damping. The damped
 //! family is tried first so that a requirement it meets is met without ringing; the design
@@ -25,8 +26,14 @@
 //! - A scan ends at its first point where the hold's factor does not exist (`T V ≥ 1` on some
 //!   axis; for k_a, at its first rate gain), since V grows with the gains (its jump k_ω/J
 //!   alone reaches 1/T); or where the attitude bound fails and has grown since the last
-//!   point: raising the gains further only adds to the hold's factor. When nothing on the
-//!   scans certifies, the refusal names the period and the delay, and the best bounds found.
+//!   point: raising the gains further only adds to the hold's factor. Under a delay, a rate
+//!   scan passes over its points below critical damping where the figures do not exist: the
+//!   delay margin rises with k_ω to a peak, so a loop too lightly damped to stand the delay
+//!   may be followed by one that does. When nothing on the scans certifies, the refusal names
+//!   the period and the delay, and the best bounds found.
+//! - The delay alone is refused where it is past the widest margin of the family's rate gains
+//!   at the least k_a (every larger k_a stands less), or where no point of the scans has
+//!   figures, the delay stood only by loops too near their margin for the bound.
 //!
 //!
 //! On an estimate (the knowledge module) the attitude requirement is the pointing bound's, the
@@ -172,29 +179,92 @@ impl Problem {
         }
     }
 
+    /// The rate gain of critical damping on the largest inertia at `k_a`: `√(8 k_a J_max)`.
+    fn critical_rate_gain(&self, k_a: f64) -> f64 {
+        let j_max = self.inertia.iter().cloned().fold(0.0, f64::max);
+        (8.0 * k_a * j_max).sqrt()
+    }
+
     /// The family's least rate gain at `k_a`: `floor √(8 k_a J_max)`.
     fn first_rate_gain(&self, k_a: f64) -> f64 {
-        let j_max = self.inertia.iter().cloned().fold(0.0, f64::max);
-        self.floor * (8.0 * k_a * j_max).sqrt()
+        self.floor * self.critical_rate_gain(k_a)
+    }
+
+    /// The least delay margin over the axes at (k_a, k_ω), s.
+    fn delay_margin(&self, k_a: f64, k_w: f64) -> f64 {
+        self.inertia
+            .map(|inertia| AxisLoop { inertia, k_a, k_w }.delay_margin())
+            .into_iter()
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The rate gain of the family at `k_a` whose loop stands the longest delay, and that
+    /// least margin over the axes (s).
+    ///
+    /// An axis's margin is `f(ζ)/ω_n` with `ω_n = √(2k_a/J)` and `ζ = k_ω/(2√(2k_a J))`
+    /// (the delayed module's closed form, in those variables), and f rises to its one peak
+    /// near ζ = 0.64 and falls past it (a test holds it on a grid). So each axis's margin is
+    /// unimodal in k_ω, the least of them over the axes is too (each is quasi-concave, and
+    /// so is their minimum), and it falls past critical damping on the largest inertia,
+    /// where every axis is past its peak: the widest margin lies between the family's least
+    /// rate gain and critical, found there by golden-section search on ln k_ω to
+    /// [`TOLERANCE`]. At each ζ the margin falls as `1/ω_n ∝ k_a^{−1/2}`, so a larger k_a
+    /// stands less.
+    fn widest_margin(&self, k_a: f64) -> (f64, f64) {
+        let critical = self.critical_rate_gain(k_a);
+        let margin_at = |ln_k_w: f64| self.delay_margin(k_a, ln_k_w.exp());
+        let (mut lo, mut hi) = (self.first_rate_gain(k_a).ln(), critical.ln());
+        if lo >= hi {
+            return (self.first_rate_gain(k_a), margin_at(lo));
+        }
+        let golden = 0.5 * (5.0_f64.sqrt() - 1.0);
+        let (mut a, mut b) = (hi - golden * (hi - lo), lo + golden * (hi - lo));
+        let (mut at_a, mut at_b) = (margin_at(a), margin_at(b));
+        while hi - lo > TOLERANCE {
+            if at_a < at_b {
+                (lo, a, at_a) = (a, b, at_b);
+                b = lo + golden * (hi - lo);
+                at_b = margin_at(b);
+            } else {
+                (hi, b, at_b) = (b, a, at_a);
+                a = hi - golden * (hi - lo);
+                at_a = margin_at(a);
+            }
+        }
+        let best = if at_a >= at_b { a } else { b };
+        (best.exp(), margin_at(best))
     }
 
     /// The least rate gain ≥ [`Self::first_rate_gain`] on its scan (bisected) that meets both
     /// requirements at `k_a`, with its figures; else what the scan saw.
+    ///
+    /// Under a delay, the scan's points below critical damping where the figures do not exist
+    /// are passed over until the first where they do: the delay margin rises with k_ω up to
+    /// its peak ([`Self::widest_margin`]), so an under-damped loop too lightly damped to stand
+    /// the delay may be followed by one that does.
     fn rate_gain(&self, k_a: f64) -> Result<(f64, Worst), Unmet> {
         let mut unmet = Unmet {
             first: None,
             best: None,
         };
+        let critical = self.critical_rate_gain(k_a);
         let mut below: Option<(f64, Worst)> = None;
+        // The scan's last point, which did not meet (its figures may not exist).
+        let mut lower: Option<f64> = None;
         let mut k_w = self.first_rate_gain(k_a);
         for _ in 0..MAX_SCAN {
             let Some(w) = self.worst(k_a, k_w) else {
+                if self.delay > 0.0 && below.is_none() && k_w < critical {
+                    lower = Some(k_w);
+                    k_w *= SCAN_RATIO;
+                    continue;
+                }
                 break;
             };
             if self.meets(&w) {
-                return Ok(match below {
+                return Ok(match lower {
                     None => (k_w, w),
-                    Some((lo, _)) => self.bisect(lo, (k_w, w), |k| self.worst(k_a, k)),
+                    Some(lo) => self.bisect(lo, (k_w, w), |k| self.worst(k_a, k)),
                 });
             }
             if below.is_some_and(|(_, b)| w.attitude > self.attitude && w.attitude >= b.attitude) {
@@ -204,6 +274,7 @@ impl Problem {
             unmet.first.get_or_insert(w.attitude);
             unmet.best = self.nearer(unmet.best, (w.attitude, w.rate));
             below = Some((k_w, w));
+            lower = Some(k_w);
             k_w *= SCAN_RATIO;
         }
         Err(unmet)
@@ -237,16 +308,25 @@ pub enum HeldDesignError {
     /// The delay is negative or not finite.
     #[error("delay_s = {0} must be finite and zero or more")]
     Delay(f64),
-    /// The delay destabilises the loop at the least gains that could meet the requirement.
+    /// The delay destabilises, or all but destabilises, every loop of the family that could
+    /// meet the requirement: it is past the widest margin of any rate gain at the least k_a
+    /// (a larger k_a stands less), or so near it that no loop of the scans has a bound.
     #[error(
-        "delay_s = {delay_s} s destabilises the loop at the least gains that could meet \
-         |attitude| <= {attitude_rad} rad (k_a = {k_a} N.m, k_w = {k_w} N.m.s), whose delay \
-         margin is {margin_s} s; a shorter delay or a looser requirement certifies"
+        "delay_s = {delay_s} s destabilises, or all but destabilises, every loop that could \
+         meet |attitude| <= {attitude_rad} rad: at the least gain that could (k_a = {k_a} N.m) \
+         the longest delay any rate gain from {damping_floor} of critical damping (on the \
+         largest inertia) up stands is {margin_s} s (at k_w = {k_w} N.m.s), a loop that near \
+         its margin rings too long for the hold's bound, and larger gains stand less; a \
+         shorter delay or a looser requirement certifies"
     )]
     UnstableDelay {
         delay_s: f64,
         attitude_rad: f64,
+        /// The least rate gain searched, as a fraction of critical damping on the largest
+        /// inertia.
+        damping_floor: f64,
         k_a: f64,
+        /// The rate gain with the widest margin at `k_a`, N.m.s.
         k_w: f64,
         /// The least delay margin over the axes at those gains, s.
         margin_s: f64,
@@ -338,19 +418,18 @@ pub fn held_design(
             knowledge_rad: worst_knowledge,
         });
     }
-    // The damped family first; where the hold leaves it nothing, the wider one. A delay that
-    // destabilises the damped family's least gains stays refused: the delay margin is not
-    // monotonic in k_ω (it vanishes as k_ω → 0 and as k_ω → ∞), so some under-damped pair may
-    // stand it, but at the least k_a no pair meets the requirement (ℓ0 ≥ 1/(2k_a) and the
-    // hold's factor exceeds 1), and the larger k_a it would need is not searched for a longer
-    // margin.
+    // The damped family first; where the hold or the delay leaves it nothing, the wider one,
+    // whose under-damped loops stand longer delays (the margin peaks near ζ = 0.64) and
+    // ring less under the hold's factor.
     match search(&problem) {
-        Err(HeldDesignError::HoldTooLong { .. } | HeldDesignError::HoldLimits { .. }) => {
-            search(&Problem {
-                floor: DAMPING_FLOOR,
-                ..problem
-            })
-        }
+        Err(
+            HeldDesignError::HoldTooLong { .. }
+            | HeldDesignError::HoldLimits { .. }
+            | HeldDesignError::UnstableDelay { .. },
+        ) => search(&Problem {
+            floor: DAMPING_FLOOR,
+            ..problem
+        }),
         found => found,
     }
 }
@@ -371,41 +450,36 @@ fn search(problem: &Problem) -> Result<HeldDesign, HeldDesignError> {
     let first = (0..3)
         .map(|i| m_max[i] / (2.0 * (attitude_rad - knowledge[i].attitude)))
         .fold(0.0, f64::max);
-    // The scans' first point: its V (at T = 0, where the factor always exists) tells the
-    // longest period any gains of the family can be certified at.
-    let first_k_w = problem.first_rate_gain(first);
-    let mut variation: f64 = 0.0;
-    for moment in inertia {
-        let axis = AxisLoop {
-            inertia: moment,
+    // A delay past the widest margin of the family's gains at the least k_a is past every
+    // larger k_a's too (widest_margin).
+    let (widest_k_w, widest) = problem.widest_margin(first);
+    if delay >= widest {
+        return Err(HeldDesignError::UnstableDelay {
+            delay_s: delay,
+            attitude_rad,
+            damping_floor: floor,
             k_a: first,
-            k_w: first_k_w,
-        };
-        match axis.held_norms(0.0, delay) {
-            Some(n) => variation = variation.max(n.command_variation),
-            None => {
-                let margin = |inertia| {
-                    AxisLoop {
-                        inertia,
-                        k_a: first,
-                        k_w: first_k_w,
-                    }
-                    .delay_margin()
-                };
-                return Err(HeldDesignError::UnstableDelay {
-                    delay_s: delay,
-                    attitude_rad,
-                    k_a: first,
-                    k_w: first_k_w,
-                    margin_s: inertia
-                        .map(margin)
-                        .into_iter()
-                        .fold(f64::INFINITY, f64::min),
-                });
-            }
-        }
+            k_w: widest_k_w,
+            margin_s: widest,
+        });
     }
-    if period * variation >= 1.0 {
+    // The scans' first point: its V (at T = 0, where the factor exists wherever the delay is
+    // stood) tells the longest period any gains of the family can be certified at, V growing
+    // with the gains. Where the delay is not stood there, the scans find where it is.
+    let first_k_w = problem.first_rate_gain(first);
+    let variation = inertia
+        .map(|inertia| {
+            AxisLoop {
+                inertia,
+                k_a: first,
+                k_w: first_k_w,
+            }
+            .held_norms(0.0, delay)
+            .map(|n| n.command_variation)
+        })
+        .into_iter()
+        .try_fold(0.0, |v: f64, n| n.map(|n| v.max(n)));
+    if let Some(variation) = variation.filter(|v| period * v >= 1.0) {
         return Err(HeldDesignError::HoldTooLong {
             period_s: period,
             attitude_rad,
@@ -468,6 +542,19 @@ fn search(problem: &Problem) -> Result<HeldDesign, HeldDesignError> {
         }
         below = Some(k_a);
         k_a *= SCAN_RATIO;
+    }
+    if best.is_none() && delay > 0.0 {
+        // No scan point had figures: the delay is stood only by loops so near their margin
+        // that the bound cannot be taken (the period's own limit was ruled out above, at the
+        // first point, or the delay rules out that point itself).
+        return Err(HeldDesignError::UnstableDelay {
+            delay_s: delay,
+            attitude_rad,
+            damping_floor: floor,
+            k_a: first,
+            k_w: widest_k_w,
+            margin_s: widest,
+        });
     }
     Err(HeldDesignError::HoldLimits {
         damping_floor: floor,

@@ -403,3 +403,98 @@ fn the_floors_ringing_is_its_closed_form() {
         assert!((ratio - times).abs() < 0.05, "ζ {zeta}: {ratio}");
     }
 }
+
+/// [`Problem::widest_margin`]'s premise: an axis's delay margin is `f(ζ)/ω_n`, and f rises to
+/// one peak near ζ = 0.64 and falls past it. On a grid of ζ from 0.01 to 10 at ω_n = 1 (J = 1,
+/// 2k_a = 1, k_ω = 2ζ) it rises strictly to its peak and falls strictly after, and at a
+/// quarter of the attitude gain (ω_n halved) every margin doubles.
+#[test]
+fn the_delay_margin_peaks_once_in_the_damping_ratio() {
+    let f = |zeta: f64, k_a: f64| {
+        AxisLoop {
+            inertia: 1.0,
+            k_a,
+            k_w: 2.0 * zeta * (2.0 * k_a).sqrt(),
+        }
+        .delay_margin()
+    };
+    let zetas: Vec<f64> = (0..=3000)
+        .map(|i| 0.01 * 1000f64.powf(i as f64 / 3000.0))
+        .collect();
+    let margins: Vec<f64> = zetas.iter().map(|&z| f(z, 0.5)).collect();
+    let peak = (0..margins.len())
+        .max_by(|&a, &b| margins[a].total_cmp(&margins[b]))
+        .unwrap();
+    assert!(
+        (0.6..0.7).contains(&zetas[peak]),
+        "peak at ζ = {}",
+        zetas[peak]
+    );
+    assert!(margins[..=peak].windows(2).all(|w| w[0] < w[1]));
+    assert!(margins[peak..].windows(2).all(|w| w[0] > w[1]));
+    for &z in &zetas[..10] {
+        assert!((f(z, 0.125) / f(z, 0.5) - 2.0).abs() < 1e-12);
+    }
+}
+
+/// A delay is refused for itself only past the longest any gains that could meet the
+/// requirement stand: at the least k_a, the widest margin over the wider family's rate gains,
+/// which is the largest on a fine grid of them (an independent route to the golden-section
+/// search) and longer than at either end of the family. Below it the delay is not blamed:
+/// the delayed response at that rate gain decays on every axis (integrated, not the closed
+/// form), the design goes on to find the best bounds the delay leaves, and a shorter delay
+/// still certifies.
+#[test]
+fn a_delay_is_refused_only_past_the_widest_margin_of_any_damping() {
+    let (m, attitude, rate, period) = (1e-3, 1e-3, 1.0, 0.01);
+    let design = |delay| held_design(INERTIA, [m; 3], attitude, rate, period, delay, &[TRUTH; 3]);
+    let k_a = m / (2.0 * attitude);
+    let critical = (8.0 * k_a * 4.0_f64).sqrt();
+    let least = |k_w| {
+        INERTIA
+            .map(|inertia| AxisLoop { inertia, k_a, k_w }.delay_margin())
+            .into_iter()
+            .fold(f64::INFINITY, f64::min)
+    };
+    let on_grid = (0..=4000)
+        .map(|i| least(DAMPING_FLOOR * critical * 25f64.powf(i as f64 / 4000.0)))
+        .fold(0.0, f64::max);
+    let Err(HeldDesignError::UnstableDelay {
+        k_a: refused_k_a,
+        k_w,
+        margin_s,
+        damping_floor,
+        ..
+    }) = design(1.2)
+    else {
+        panic!("{:?}", design(1.2));
+    };
+    assert_eq!((refused_k_a, damping_floor), (k_a, DAMPING_FLOOR));
+    // At least the grid's best, and above it by less than one grid step: the margin, f(ζ)/ω_n
+    // with f ≈ atan 2ζ at small ζ and flatter above, moves relatively no faster than k_ω.
+    assert!(margin_s >= on_grid && margin_s <= on_grid * 25f64.powf(1.0 / 4000.0));
+    assert_eq!(margin_s, least(k_w));
+    assert!(margin_s > 1.1 * least(critical) && margin_s > 1.1 * least(DAMPING_FLOOR * critical));
+    for delay in [0.95 * margin_s, 0.8] {
+        match design(delay) {
+            Err(HeldDesignError::HoldLimits {
+                best_attitude_rad, ..
+            }) => assert!(best_attitude_rad.is_finite() && best_attitude_rad > attitude),
+            other => panic!("delay {delay}: {other:?}"),
+        }
+    }
+    // So near the margin that no loop of the scans rings down within the bound's
+    // integration, the delay is still what binds, and the refusal says so.
+    match design(0.99 * margin_s) {
+        Err(e @ HeldDesignError::UnstableDelay { .. }) => {
+            assert!(e.to_string().contains("all but destabilises"), "{e}")
+        }
+        other => panic!("{other:?}"),
+    }
+    // 0.8 s is past the margin of the family's least rate gain: its scans start above it.
+    assert!(least(DAMPING_FLOOR * critical) < 0.8);
+    for inertia in INERTIA {
+        assert!(AxisLoop { inertia, k_a, k_w }.delayed_norms(0.8).is_some());
+    }
+    assert!(design(0.6).is_ok());
+}
