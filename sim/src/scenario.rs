@@ -227,20 +227,19 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
             Some(desat::desaturation(loc, &sections, &inertia)?)
         }
     };
-    if desaturation.is_none() {
-        if let Some(field) = [
-            ("orbit", raw.orbit.is_some()),
-            ("panel", !raw.panel.is_empty()),
-        ]
-        .into_iter()
-        .find_map(|(name, given)| given.then_some(name))
-        {
-            return Err(loc.error(
-                field,
-                "is read only by a desaturation run: add its [desaturation] section".into(),
-            ));
-        }
+    if desaturation.is_none() && !raw.panel.is_empty() {
+        return Err(loc.error(
+            "panel",
+            "is read only by a desaturation run: add its [desaturation] section".into(),
+        ));
     }
+    // Where the spacecraft is: a desaturation run's orbit, or one given for the trackers'
+    // exclusions of the Earth alone.
+    let orbit = match (&desaturation, &raw.orbit) {
+        (Some(d), _) => Some(d.orbit),
+        (None, Some(file)) => Some(orbit::earth_orbit(loc, "orbit", file)?),
+        (None, None) => None,
+    };
     let control_period = positive(loc, "control_period", raw.control_period)?;
     let duration = desat::duration(
         loc,
@@ -303,8 +302,15 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
             None => None,
         },
         zones: slew::zone_directions(raw.keepout.as_ref()),
+        orbit,
     };
     let knowledge = knowledge::knowledge(loc, &files, control_period)?;
+    if raw.orbit.is_some() && desaturation.is_none() && !knowledge::sees(&knowledge, "earth") {
+        return Err(loc.error(
+            "orbit",
+            "is read only by a desaturation run and by star-tracker exclusions of body = \"earth\": add its [desaturation] section, or such an exclusion".into(),
+        ));
+    }
     // With estimated knowledge, the estimator's covariance over the run (knowledge_bound::derived_bound):
     // a guarantee's knowledge bound δ that the file does not give, and the steady state the
     // pointing bound takes.
@@ -481,12 +487,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
     let rapier_plant = built_scene
         .filter(|_| raw.plant == rapier::PlantName::Rapier)
         .map(Box::new);
-    let sun_used = knowledge.iter().flat_map(|k| &k.trackers).any(|t| {
-        t.exclusions
-            .iter()
-            .any(|e| matches!(e.direction, crate::sensors::Bright::Sun(_)))
-    });
-    if raw.sun.is_some() && !sun_used && raw.desaturation.is_none() {
+    if raw.sun.is_some() && !knowledge::sees(&knowledge, "sun") && raw.desaturation.is_none() {
         notes.push(
             "the [sun] section is read only by a desaturation run and by star-tracker exclusions of body = \"sun\", and this run has neither: it changes nothing".to_string(),
         );

@@ -223,3 +223,49 @@ fn the_sun_blinds_the_tracker_where_the_sun_model_puts_it() {
     assert_eq!(e.field, "star_tracker[0].exclusions[0].zone");
     assert!(e.message.contains("keep-out slew"), "{e}");
 }
+
+/// `exclusions = [{ body = "earth", .. }]` blinds the tracker while its boresight is within the
+/// exclusion's angle of the Earth's limb, seen from the scenario's `[orbit]`: on a circular
+/// equatorial orbit of 7000 km nadir stays in the equator's plane, 90° from the boresight held
+/// along inertial z, and the Earth's disc is asin(6378.137/7000) = 65.66° in radius, so a 30°
+/// exclusion (95.66°) blinds every sample and a 20° one (85.66°) none. Without an `[orbit]`
+/// the key is refused by field, and an `[orbit]` that neither a desaturation run nor an Earth
+/// exclusion reads is refused by its name.
+#[test]
+fn the_earth_blinds_the_tracker_where_the_orbit_puts_it() {
+    let disc = (6.378_137e6_f64 / 7.0e6).asin().to_degrees();
+    assert!(20.0 + disc < 90.0 && 30.0 + disc > 90.0);
+    let with_earth = |half: f64| {
+        PEER.replace("duration = 3600.0", "duration = 120.0")
+            .replace(
+                "attitude = { axis = [1.0, 1.0, 1.0], angle_deg = 90.0 }",
+                "attitude = { quaternion = [1.0, 0.0, 0.0, 0.0] }",
+            )
+            .replace(
+                "latency_s = 0.05",
+                &format!("latency_s = 0.05\nexclusions = [{{ body = \"earth\", half_angle_deg = {half} }}]"),
+            )
+            + "\n[orbit]\nradius = 7.0e6\n"
+    };
+    let (_, blinded) = fly(&with_earth(30.0));
+    let k = blinded.knowledge.unwrap();
+    assert_eq!((k.tracker_samples, k.blinded_samples), (0, 600));
+    let (_, clear) = fly(&with_earth(20.0));
+    let k = clear.knowledge.unwrap();
+    assert_eq!(k.blinded_samples, 0);
+    assert!(k.tracker_samples > 590);
+    let no_orbit = with_earth(30.0);
+    let no_orbit = &no_orbit[..no_orbit.find("\n[orbit]").unwrap()];
+    let e = refused(no_orbit);
+    assert_eq!(e.field, "star_tracker[0].exclusions[0].body");
+    assert!(e.message.contains("[orbit]"), "{e}");
+    let unread = with_earth(30.0).replace(
+        "exclusions = [{ body = \"earth\", half_angle_deg = 30 }]",
+        "",
+    );
+    let e = refused(&unread);
+    assert_eq!(e.field, "orbit");
+    assert!(e.message.contains("body = \"earth\""), "{e}");
+    let e = refused(&with_earth(30.0).replace("body = \"earth\"", "body = \"moon\""));
+    assert!(e.message.contains("\"sun\" or \"earth\""), "{e}");
+}

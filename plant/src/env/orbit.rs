@@ -374,6 +374,29 @@ pub enum EarthOrbit {
     Kepler(KeplerOrbit),
 }
 
+impl EarthOrbit {
+    /// The least distance from the Earth's centre, m: the radius, or the perigee `a(1 − e)`.
+    pub fn perigee_radius(&self) -> f64 {
+        match self {
+            Self::Circular(o) => o.radius,
+            Self::Kepler(o) => o.semi_major_axis * (1.0 - o.eccentricity),
+        }
+    }
+
+    /// The fastest the direction to the Earth's centre turns, rad/s: `|r × v|/r²` at perigee,
+    /// the angular momentum `√(μ a (1 − e²))` over `r_p²`, which is `n √((1 + e)/(1 − e)³)`
+    /// (n for a circle). The angular momentum is constant and r least at perigee.
+    pub fn max_turn_rate(&self) -> f64 {
+        match self {
+            Self::Circular(o) => o.mean_motion(),
+            Self::Kepler(o) => {
+                let e = o.eccentricity;
+                o.mean_motion * ((1.0 + e) / (1.0 - e).powi(3)).sqrt()
+            }
+        }
+    }
+}
+
 impl Orbit for EarthOrbit {
     fn position(&self, t: f64) -> Vector3<f64> {
         match self {
@@ -400,6 +423,32 @@ impl Orbit for EarthOrbit {
 #[cfg(test)]
 mod earth_orbit_tests {
     use super::*;
+
+    /// The perigee and the fastest turn of the direction to the Earth are those the orbit
+    /// flies: the least |r| and the largest |r × v|/r² over a dense sampling of one period.
+    #[test]
+    fn the_perigee_and_the_fastest_turn_are_the_flown_orbits() {
+        let orbits = [
+            EarthOrbit::Circular(CircularOrbit::earth(7.0e6, 0.5)),
+            EarthOrbit::Kepler(KeplerOrbit::new(2.6e7, 0.7, 1.1, 0.3, 0.2, 0.4, 6.371e6).unwrap()),
+        ];
+        for orbit in orbits {
+            let period = match orbit {
+                EarthOrbit::Circular(o) => std::f64::consts::TAU / o.mean_motion(),
+                EarthOrbit::Kepler(o) => o.period(),
+            };
+            let (mut least, mut fastest) = (f64::INFINITY, 0.0_f64);
+            for k in 0..200_000 {
+                let (r, v) = orbit.state(period * k as f64 / 200_000.0);
+                least = least.min(r.norm());
+                fastest = fastest.max(r.cross(&v).norm() / r.norm_squared());
+            }
+            let (rp, rate) = (orbit.perigee_radius(), orbit.max_turn_rate());
+            // Within the sampling's second-order miss of the extremes.
+            assert!((least / rp - 1.0).abs() < 1e-8, "{rp} {least}");
+            assert!((fastest / rate - 1.0).abs() < 1e-8, "{rate} {fastest}");
+        }
+    }
 
     /// With e = 0 the Keplerian path is the circular one when the argument of latitude is the
     /// mean anomaly plus the argument of perigee: two independent formulas agree.

@@ -5,6 +5,7 @@
 use super::locator::{positive, vector, Locator};
 use crate::error::ScenarioError;
 use crate::sensors::{Bright, Exclusion, GyroSpec, StarTrackerSpec};
+use lyra_plant::env::orbit::EarthOrbit;
 use lyra_plant::env::sun::SunModel;
 use nalgebra::Vector3;
 use serde::Deserialize;
@@ -28,7 +29,8 @@ pub(super) enum KnowledgeName {
 pub(super) struct ExclusionFile {
     /// A fixed inertial direction,
     direction: Option<[f64; 3]>,
-    /// or a body: "sun", with the scenario's `[sun]` model,
+    /// or a body: "sun", with the scenario's `[sun]` model, or "earth", seen from its
+    /// `[orbit]` (the half-angle then from the Earth's limb),
     body: Option<String>,
     /// or a keep-out zone's name.
     zone: Option<String>,
@@ -85,6 +87,19 @@ pub(super) struct KnowledgeFiles<'a> {
     pub sun: Option<SunModel>,
     /// The keep-out zones, for exclusions of `zone = "name"`.
     pub zones: Vec<super::slew::ZoneDirection>,
+    /// The `[orbit]`, for exclusions of `body = "earth"`.
+    pub orbit: Option<EarthOrbit>,
+}
+
+/// Whether some tracker of `knowledge` has an exclusion of `body` ("sun" or "earth").
+pub(super) fn sees(knowledge: &Option<KnowledgeSpec>, body: &str) -> bool {
+    knowledge.iter().flat_map(|k| &k.trackers).any(|t| {
+        t.exclusions.iter().any(|e| match e.direction {
+            Bright::Sun(_) => body == "sun",
+            Bright::Earth(_) => body == "earth",
+            _ => false,
+        })
+    })
 }
 
 /// Validated estimated knowledge: the sensors, the filter's prior, and the run's seed.
@@ -247,10 +262,19 @@ pub(super) fn knowledge(
                         ))
                     }
                 },
+                (None, Some(body), None) if body == "earth" => match files.orbit {
+                    Some(orbit) => Bright::Earth(orbit),
+                    None => {
+                        return Err(loc.error(
+                            &f("body"),
+                            "\"earth\" needs the scenario's [orbit] section (radius, or semi_major_axis with eccentricity, or perigee_radius with apogee_radius) to know where the Earth is".into(),
+                        ))
+                    }
+                },
                 (None, Some(body), None) => {
                     return Err(loc.error(
                         &f("body"),
-                        format!("\"{body}\" is not a body lyra knows: \"sun\""),
+                        format!("\"{body}\" is not a body lyra knows: \"sun\" or \"earth\""),
                     ))
                 }
                 (None, None, Some(zone)) => {

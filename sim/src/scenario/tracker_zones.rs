@@ -10,7 +10,10 @@
 //! n, a keep-out cone of half-angle α + γ about s. Where s moves:
 //! - the Sun: the cone is centred on the Sun at the slew's middle and grown by the most its
 //!   direction can turn in half the slew (`SunModel::max_rate`);
-//! - a keep-out zone's direction: the cone turns with the zone.
+//! - a keep-out zone's direction: the cone turns with the zone;
+//! - the Earth: the cone is centred on nadir at the slew's middle and grown by the most nadir
+//!   can turn in half the slew (`EarthOrbit::max_turn_rate`) and by the Earth's angular radius
+//!   at perigee, the widest its disc gets.
 //!
 //! Each cone's potential reaches a band beyond it (the β − α of sec. 2.4): the slew tries the
 //! [`INFLUENCE_BANDS`] widest first, as a wider ring asks less of the control period and the
@@ -22,6 +25,7 @@ use crate::sensors::{Bright, StarTrackerSpec};
 use lyra_controller::keepout::plan::ZoneSpec;
 use lyra_controller::keepout::Region;
 use lyra_controller::Attitude;
+use lyra_plant::env::sun::EARTH_EQUATORIAL_RADIUS;
 use nalgebra::{Unit, Vector3};
 
 /// How far beyond a tracker cone its potential may reach (β − α), rad, widest first: 20°, 15°
@@ -75,6 +79,16 @@ pub fn tracker_zones(
                     None,
                 ),
                 Bright::Zone { direction, motion } => (direction, 0.0, motion),
+                // Nadir at the slew's middle, grown by the most it turns in half the slew and
+                // by the Earth's widest disc (from perigee).
+                Bright::Earth(orbit) => (
+                    e.direction.at(duration / 2.0),
+                    orbit.max_turn_rate() * duration / 2.0
+                        + (EARTH_EQUATORIAL_RADIUS / orbit.perigee_radius())
+                            .min(1.0)
+                            .asin(),
+                    None,
+                ),
             };
             let alpha = e.half_angle + gamma + grow;
             let beta = alpha + band;
@@ -247,6 +261,39 @@ mod tests {
         for k in 0..=100 {
             let s = sun.direction(days * k as f64 / 100.0);
             assert!(angle(&s, &axis) <= turn + 1e-12);
+        }
+    }
+
+    /// An Earth exclusion's cone is centred on nadir at the slew's middle and grown by the
+    /// most nadir turns in half the slew and by the Earth's disc: on the geostationary radius,
+    /// n·T/2 with n = √(μ/r³), and asin(6378.137/42164). Every nadir of the slew lies
+    /// within that turn of the centre, so an axis outside the cone keeps the boresight the
+    /// exclusion's angle beyond the limb.
+    #[test]
+    fn an_earth_exclusion_is_centred_mid_slew_and_grown_by_its_turn_and_disc() {
+        use lyra_plant::env::orbit::{CircularOrbit, EarthOrbit, Orbit};
+        let deg = std::f64::consts::PI / 180.0;
+        let r: f64 = 4.2164e7;
+        let orbit = EarthOrbit::Circular(CircularOrbit::earth(r, 1.0));
+        let z = Vector3::z_axis();
+        let slew = 300.0;
+        let t = tracker(Vector3::z(), Bright::Earth(orbit), 20.0 * deg);
+        // Start and target along the orbit's normal, far from every nadir.
+        let normal = Unit::new_normalize(orbit.position(0.0).cross(&orbit.velocity(0.0)));
+        let start =
+            Attitude::from_rotation_vector(&(z.cross(&normal).normalize() * z.angle(&normal)));
+        let planned = tracker_zones(&[t], &z, &start, &normal, slew, INFLUENCE_BANDS[0], &[]);
+        assert_eq!(planned.kept_clear, vec![0]);
+        let Region::Cone { axis, alpha, .. } = planned.zones[0].region else {
+            panic!("a cone")
+        };
+        let turn = (lyra_plant::env::MU_EARTH / r.powi(3)).sqrt() * slew / 2.0;
+        let disc = (6.378_137e6 / r).asin();
+        assert!((alpha - (20.0 * deg + turn + disc)).abs() < 1e-12);
+        let nadir = |t: f64| -orbit.position(t).normalize();
+        assert!((axis.into_inner() - nadir(slew / 2.0)).norm() < 1e-12);
+        for k in 0..=100 {
+            assert!(angle(&nadir(slew * k as f64 / 100.0), &axis) <= turn + 1e-12);
         }
     }
 }

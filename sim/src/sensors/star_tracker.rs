@@ -1,6 +1,7 @@
 //! A star tracker: the attitude, with its noise in the tracker's own frame (small angles
 //! across the boresight, a larger one about it), describing the instant `latency` before the
-//! sample arrives, and nothing while a bright body lies inside one of its exclusion cones.
+//! sample arrives, and nothing while a bright body lies inside one of its exclusion cones (for
+//! the Earth, a cone the exclusion's angle beyond its limb).
 //!
 //! Noise: the tracker measures `C_tb D` (inertial → tracker) turned by a small rotation ν_t of
 //! its frame, `ν_t ~ N(0, diag(σ_c², σ_c², σ_a²))`. Through the mounting `C_bt` (tracker →
@@ -11,7 +12,8 @@
 use super::{at_least, SensorError};
 use lyra_controller::keepout::ZoneMotion;
 use lyra_controller::Attitude;
-use lyra_plant::env::sun::SunModel;
+use lyra_plant::env::orbit::{EarthOrbit, Orbit};
+use lyra_plant::env::sun::{SunModel, EARTH_EQUATORIAL_RADIUS};
 use nalgebra::{Matrix3, Vector3};
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::RngExt;
@@ -23,8 +25,17 @@ use rand_distr::StandardNormal;
 pub struct Exclusion {
     /// The bright body's direction.
     pub direction: Bright,
-    /// The cone's half-angle, rad.
+    /// The cone's half-angle, rad, from the body's edge: for the Earth, the cone is this
+    /// beyond its limb ([`Bright::angular_radius`]); every other body is a point.
     pub half_angle: f64,
+}
+
+impl Exclusion {
+    /// The cone's whole half-angle at time `t` (s), rad: `half_angle` plus the body's
+    /// angular radius then.
+    pub fn cone_half_angle(&self, t: f64) -> f64 {
+        self.half_angle + self.direction.angular_radius(t)
+    }
 }
 
 /// Where a bright body is.
@@ -42,6 +53,10 @@ pub enum Bright {
         /// How it turns (None: fixed).
         motion: Option<ZoneMotion>,
     },
+    /// The Earth, seen from the scenario's `[orbit]`: nadir, a disc of angular radius
+    /// `asin(R⊕/|r|)` with R⊕ the equatorial radius (the larger, so the disc is never
+    /// smaller than the Earth's).
+    Earth(EarthOrbit),
 }
 
 impl Bright {
@@ -54,6 +69,18 @@ impl Bright {
                 Some(m) => m.at(t) * direction,
                 None => *direction,
             },
+            Bright::Earth(orbit) => -orbit.position(t).normalize(),
+        }
+    }
+
+    /// Its angular radius seen from the spacecraft at time `t` (s), rad: the Earth's
+    /// `asin(R⊕/|r|)`, zero for the rest.
+    pub fn angular_radius(&self, t: f64) -> f64 {
+        match self {
+            Bright::Earth(orbit) => (EARTH_EQUATORIAL_RADIUS / orbit.position(t).norm())
+                .min(1.0)
+                .asin(),
+            _ => 0.0,
         }
     }
 }
@@ -136,7 +163,7 @@ impl StarTracker {
                 Bright::Inertial(v) => {
                     Bright::Inertial(unit("star_tracker.exclusions.direction", &v)?)
                 }
-                sun @ Bright::Sun(_) => sun,
+                moving @ (Bright::Sun(_) | Bright::Earth(_)) => moving,
                 Bright::Zone { direction, motion } => Bright::Zone {
                     direction: unit("star_tracker.exclusions.zone", &direction)?,
                     motion,
@@ -199,10 +226,9 @@ impl StarTracker {
     /// exclusion cone.
     pub fn blinded(&self, truth: &Attitude, t: f64) -> bool {
         let boresight = truth.to_inertial(&self.body_from_tracker.column(2).into_owned());
-        self.spec
-            .exclusions
-            .iter()
-            .any(|e| boresight.dot(&e.direction.at(t)).clamp(-1.0, 1.0).acos() < e.half_angle)
+        self.spec.exclusions.iter().any(|e| {
+            boresight.dot(&e.direction.at(t)).clamp(-1.0, 1.0).acos() < e.cone_half_angle(t)
+        })
     }
 
     /// The sample of the true attitude `truth` at the sample's epoch `t` (s), or None while

@@ -231,6 +231,65 @@ fn the_tracker_is_blind_exactly_inside_its_exclusions() {
     assert!(blind > 1000 && seen > 1000, "{blind} blind, {seen} seen");
 }
 
+/// The Earth blinds the tracker exactly while its boresight is within the exclusion's angle of
+/// the Earth's limb: on a circular equatorial orbit of radius r, nadir written here as
+/// `−(cos nt, sin nt, 0)` with `n = √(μ/r³)`, and the disc's radius `asin(R⊕/r)`, sample by
+/// sample under the tumbling truth. A boresight held along inertial x, in the orbit's plane,
+/// is then blind for the fraction `(α + asin(R⊕/r))/π` of an orbit.
+#[test]
+fn the_earth_blinds_the_tracker_within_its_angle_of_the_limb() {
+    use lyra_plant::env::orbit::{CircularOrbit, EarthOrbit};
+    let (r, alpha): (f64, f64) = (7.0e6, 25.0 * DEG);
+    let n = (lyra_plant::env::MU_EARTH / r.powi(3)).sqrt();
+    let disc = (6.378_137e6_f64 / r).asin();
+    let nadir = |t: f64| -Vector3::new((n * t).cos(), (n * t).sin(), 0.0);
+    let earth = Exclusion {
+        direction: Bright::Earth(EarthOrbit::Circular(CircularOrbit::earth(r, 0.0))),
+        half_angle: alpha,
+    };
+    let spec = tilted_tracker(0.0, vec![earth]);
+    let mut tracker = StarTracker::new(spec.clone(), stream(5, 2, 0)).unwrap();
+    let mut truth = Truth::new();
+    let (mut blind, mut seen) = (0, 0);
+    for _ in 0..12_000 {
+        truth.advance(1.0);
+        let a = truth.attitude();
+        let boresight = a.dcm().transpose() * spec.boresight.normalize();
+        let inside = boresight.dot(&nadir(truth.t)).acos() < alpha + disc;
+        assert_eq!(
+            tracker.measure(&a, truth.t).is_none(),
+            inside,
+            "t = {}",
+            truth.t
+        );
+        if inside {
+            blind += 1;
+        } else {
+            seen += 1;
+        }
+    }
+    assert!(blind > 500 && seen > 500, "{blind} blind, {seen} seen");
+    // Held inertial, boresight along x: blind while nt is within α + disc of π.
+    let along_x = StarTracker::new(
+        StarTrackerSpec {
+            boresight: Vector3::x(),
+            ..spec
+        },
+        stream(5, 2, 1),
+    )
+    .unwrap();
+    let samples = 100_000;
+    let period = std::f64::consts::TAU / n;
+    let blind = (0..samples)
+        .filter(|k| along_x.blinded(&Attitude::identity(), period * *k as f64 / samples as f64))
+        .count();
+    let expected = (alpha + disc) / std::f64::consts::PI;
+    assert!(
+        (blind as f64 / samples as f64 - expected).abs() < 2.0 / samples as f64,
+        "{blind} of {samples}, expected {expected}"
+    );
+}
+
 /// Wilson–Hilferty: the p-quantile of χ² with k degrees of freedom from the normal z_p,
 /// within 0.1 % for k ≥ 100.
 fn chi2_quantile(k: f64, z: f64) -> f64 {
