@@ -184,13 +184,52 @@ pub fn draw(dir: &Path, chart: &LineChart) -> Result<(), PlotError> {
                 PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
             });
         }
+        let place = frame.legend_place(legend_size(&plot, chart));
         plot.configure_series_labels()
+            .position(legend_position(place))
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .draw()
             .map_err(e)?;
         Ok(())
     })
+}
+
+/// A legend's width and height as fractions of `plot`'s area, as plotters lays it out: its
+/// labels in its 12-point font beside a 30-pixel key, within a 10-pixel margin (plotters'
+/// defaults), and 10 pixels more each way for its offset from the area's edge.
+fn legend_size<X: Ranged, Y: Ranged>(
+    plot: &ChartContext<'_, BitMapBackend<'_>, Cartesian2d<X, Y>>,
+    chart: &LineChart,
+) -> (f64, f64) {
+    let area = plot.plotting_area();
+    let font: TextStyle = ("sans-serif", 12).into_font().into();
+    let labels = chart.series.iter().filter(|s| !s.label.is_empty());
+    let (mut width, mut height) = (0u32, 0u32);
+    for s in labels {
+        let (w, h) = area.estimate_text_size(&s.label, &font).unwrap_or((0, 12));
+        width = width.max(w);
+        height += h.max(12) + 3;
+    }
+    let (area_w, area_h) = area.dim_in_pixel();
+    (
+        f64::from(width + 30 + 2 * 10 + 10) / f64::from(area_w.max(1)),
+        f64::from(height + 2 * 10 + 10) / f64::from(area_h.max(1)),
+    )
+}
+
+fn legend_position(place: chart::LegendPlace) -> SeriesLabelPosition {
+    use chart::LegendPlace as P;
+    match place {
+        P::UpperRight => SeriesLabelPosition::UpperRight,
+        P::UpperLeft => SeriesLabelPosition::UpperLeft,
+        P::LowerRight => SeriesLabelPosition::LowerRight,
+        P::LowerLeft => SeriesLabelPosition::LowerLeft,
+        P::MiddleRight => SeriesLabelPosition::MiddleRight,
+        P::MiddleLeft => SeriesLabelPosition::MiddleLeft,
+        P::UpperMiddle => SeriesLabelPosition::UpperMiddle,
+        P::LowerMiddle => SeriesLabelPosition::LowerMiddle,
+    }
 }
 
 /// The label of a log axis's tick at log10(y) = `v`: `1e-7` at a whole decade, otherwise the

@@ -114,6 +114,110 @@ impl LineChart {
     }
 }
 
+/// Where a legend sits in the plot area, in the order they are preferred on a tie.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LegendPlace {
+    UpperRight,
+    UpperLeft,
+    LowerRight,
+    LowerLeft,
+    MiddleRight,
+    MiddleLeft,
+    UpperMiddle,
+    LowerMiddle,
+}
+
+impl LegendPlace {
+    const ALL: [LegendPlace; 8] = [
+        LegendPlace::UpperRight,
+        LegendPlace::UpperLeft,
+        LegendPlace::LowerRight,
+        LegendPlace::LowerLeft,
+        LegendPlace::MiddleRight,
+        LegendPlace::MiddleLeft,
+        LegendPlace::UpperMiddle,
+        LegendPlace::LowerMiddle,
+    ];
+
+    /// The box a legend of `(w, h)` (fractions of the plot area) covers here, as
+    /// `(u0, u1, v0, v1)` in the area's unit square (v up).
+    fn cover(self, (w, h): (f64, f64)) -> (f64, f64, f64, f64) {
+        let (left, centre, right) = ((0.0, w), (0.5 - w / 2.0, 0.5 + w / 2.0), (1.0 - w, 1.0));
+        let (low, middle, high) = ((0.0, h), (0.5 - h / 2.0, 0.5 + h / 2.0), (1.0 - h, 1.0));
+        let ((u0, u1), (v0, v1)) = match self {
+            LegendPlace::UpperRight => (right, high),
+            LegendPlace::UpperLeft => (left, high),
+            LegendPlace::LowerRight => (right, low),
+            LegendPlace::LowerLeft => (left, low),
+            LegendPlace::MiddleRight => (right, middle),
+            LegendPlace::MiddleLeft => (left, middle),
+            LegendPlace::UpperMiddle => (centre, high),
+            LegendPlace::LowerMiddle => (centre, low),
+        };
+        (u0, u1, v0, v1)
+    }
+}
+
+/// Whether the segment from `a` to `b` meets the box `(u0, u1, v0, v1)`: Liang and Barsky's
+/// clipping, the segment's parameter range narrowed by each of the box's four sides.
+fn crosses(a: (f64, f64), b: (f64, f64), (u0, u1, v0, v1): (f64, f64, f64, f64)) -> bool {
+    let (du, dv) = (b.0 - a.0, b.1 - a.1);
+    let (mut t0, mut t1) = (0.0_f64, 1.0_f64);
+    for (p, q) in [
+        (-du, a.0 - u0),
+        (du, u1 - a.0),
+        (-dv, a.1 - v0),
+        (dv, v1 - a.1),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return false;
+            }
+        } else {
+            let r = q / p;
+            if p < 0.0 {
+                t0 = t0.max(r);
+            } else {
+                t1 = t1.min(r);
+            }
+            if t0 > t1 {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+impl Frame {
+    /// Where a legend of `size` (its width and height as fractions of the plot area) hides
+    /// the fewest of the drawn segments, the first of [`LegendPlace`]'s order on a tie.
+    pub fn legend_place(&self, size: (f64, f64)) -> LegendPlace {
+        let unit = |(x, y): (f64, f64)| {
+            (
+                (x - self.x.0) / (self.x.1 - self.x.0),
+                (y - self.y.0) / (self.y.1 - self.y.0),
+            )
+        };
+        let hidden = |place: LegendPlace| {
+            let cover = place.cover(size);
+            self.series
+                .iter()
+                .map(|points| match points.as_slice() {
+                    [one] => usize::from(crosses(unit(*one), unit(*one), cover)),
+                    _ => points
+                        .windows(2)
+                        .filter(|w| crosses(unit(w[0]), unit(w[1]), cover))
+                        .count(),
+                })
+                .sum::<usize>()
+        };
+        LegendPlace::ALL
+            .into_iter()
+            .min_by_key(|&place| hidden(place))
+            .unwrap_or(LegendPlace::UpperRight)
+    }
+}
+
 /// A series of recording columns `x`, `y` scaled, as a [`Source`] says.
 pub fn from_columns(
     rec: &lyra_sim::recording::Recording,
@@ -149,5 +253,63 @@ pub fn limit(label: &str, y: f64, (x0, x1): (f64, f64)) -> Series {
         points: vec![(x0, y), (x1, y)],
         limit: true,
         source: None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frame(series: Vec<Vec<(f64, f64)>>) -> Frame {
+        Frame {
+            x: (0.0, 10.0),
+            y: (0.0, 1.0),
+            series,
+        }
+    }
+
+    fn curve(f: impl Fn(f64) -> f64) -> Vec<(f64, f64)> {
+        (0..=100)
+            .map(|k| (0.1 * k as f64, f(0.1 * k as f64)))
+            .collect()
+    }
+
+    /// The legend goes where the lines are not: beside a decay from the upper left, the upper
+    /// right is empty; beside a rise to the upper right, the upper left; between two flat lines
+    /// along the top and bottom edges (a tracker's valid flags), the middle of the right side;
+    /// and a vertical step through the middle of the right side moves it to the left.
+    #[test]
+    fn the_legend_sits_where_it_hides_no_line() {
+        let size = (0.2, 0.15);
+        let decay = frame(vec![curve(|x| (-x).exp())]);
+        assert_eq!(decay.legend_place(size), LegendPlace::UpperRight);
+        let rise = frame(vec![curve(|x| (x / 10.0).powi(2))]);
+        assert_eq!(rise.legend_place(size), LegendPlace::UpperLeft);
+        let flags = vec![
+            vec![(0.0, 0.98), (10.0, 0.98)],
+            vec![(0.0, 0.02), (10.0, 0.02)],
+        ];
+        assert_eq!(
+            frame(flags.clone()).legend_place(size),
+            LegendPlace::MiddleRight
+        );
+        let mut stepped = flags;
+        stepped.push(vec![(9.5, 0.02), (9.5, 0.98)]);
+        assert_eq!(frame(stepped).legend_place(size), LegendPlace::MiddleLeft);
+    }
+
+    /// The clipping test against segments whose answers are plain: through the box, beside
+    /// it, ending inside it, along its edge, and a point.
+    #[test]
+    fn a_segment_crosses_a_box_exactly_when_it_meets_it() {
+        let unit_box = (0.4, 0.6, 0.4, 0.6);
+        assert!(crosses((0.0, 0.5), (1.0, 0.5), unit_box));
+        assert!(!crosses((0.0, 0.3), (1.0, 0.3), unit_box));
+        assert!(crosses((0.0, 0.0), (0.5, 0.5), unit_box));
+        assert!(!crosses((0.0, 0.0), (0.3, 0.35), unit_box));
+        assert!(crosses((0.4, 0.0), (0.4, 1.0), unit_box));
+        assert!(crosses((0.5, 0.5), (0.5, 0.5), unit_box));
+        assert!(!crosses((0.0, 1.0), (1.0, 0.9), unit_box));
+        assert!(!crosses((0.0, 0.35), (0.35, 0.0), unit_box));
     }
 }
