@@ -269,3 +269,48 @@ fn the_earth_blinds_the_tracker_where_the_orbit_puts_it() {
     let e = refused(&with_earth(30.0).replace("body = \"earth\"", "body = \"moon\""));
     assert!(e.message.contains("\"sun\" or \"earth\""), "{e}");
 }
+
+/// `scenarios/leo_earth_trackers.toml`: two trackers looking out of opposite sides of a 700 km
+/// equatorial orbit's plane, each blinded within 20° of the Earth's limb. Held inertial, a
+/// boresight in the plane is blind while nadir is within 20° + asin(R⊕/r) = 84.30° of it, so
+/// (84.30°)/180° = 46.8 % of the samples are blinded over the orbit the run flies; the two
+/// blind arcs, each under half the orbit, never meet, so some tracker is valid at every
+/// recorded row; and the filter's error stays within its 3σ (99.73 % for a Gaussian) in at
+/// least 99 % of them, through the gaps.
+#[test]
+fn the_leo_trackers_are_blinded_by_the_earth_in_turn() {
+    let text = include_str!("../../scenarios/leo_earth_trackers.toml");
+    let s = Scenario::from_toml(text, "leo_earth_trackers.toml", Path::new("scenarios")).unwrap();
+    let (rec, stats) = Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap();
+    let r: f64 = 7.078_137e6;
+    let period = std::f64::consts::TAU * (r.powi(3) / lyra_plant::env::MU_EARTH).sqrt();
+    assert!((period - 5926.0).abs() < 1.0, "{period}");
+    let expected = (20.0 + (6.378_137e6 / r).asin().to_degrees()) / 180.0;
+    let k = stats.knowledge.unwrap();
+    let blinded = k.blinded_samples as f64 / (k.blinded_samples + k.tracker_samples) as f64;
+    println!("blinded {blinded:.5} of the samples, expected {expected:.5}");
+    // Each of the four edges is found to within a sample (0.2 s), and the run is within a
+    // second of the period.
+    assert!((blinded - expected).abs() < 4.0 * 0.2 / period + 1.0 / period);
+    let col = |name: &str| rec.column(name).unwrap();
+    let (t, st1, st2) = (col("t"), col("st1_valid"), col("st2_valid"));
+    let first = t.iter().position(|&t| t >= 1.0).unwrap();
+    for i in first..t.len() {
+        assert!(st1[i] + st2[i] >= 1.0, "no tracker valid at t = {}", t[i]);
+    }
+    let (mut within, mut rows) = (0, 0);
+    for axis in ["x", "y", "z"] {
+        let (err, sigma) = (
+            col(&format!("est_err_{axis}_rad")),
+            col(&format!("est_sigma_{axis}_rad")),
+        );
+        for i in first..t.len() {
+            rows += 1;
+            within += usize::from(err[i].abs() <= 3.0 * sigma[i]);
+        }
+    }
+    assert!(
+        within as f64 >= 0.99 * rows as f64,
+        "{within} of {rows} within 3σ"
+    );
+}
