@@ -15,6 +15,7 @@ mod held_design;
 mod held_noise;
 mod knowledge;
 
+use crate::figure::Figure;
 use crate::three_axis::ThreeAxisLaw;
 pub use delayed::DelayedNorms;
 pub use held::HeldNorms;
@@ -195,9 +196,15 @@ pub struct Design {
 /// Why no design was returned.
 #[derive(Clone, Debug, Error, PartialEq)]
 pub enum DesignError {
-    #[error("{field} = {value} must be finite and positive")]
+    #[error(
+        "{field} = {value} must be finite and positive",
+        value = Figure::of(.value),
+    )]
     NotPositive { field: &'static str, value: f64 },
-    #[error("{field} = {value} must be finite and zero or more")]
+    #[error(
+        "{field} = {value} must be finite and zero or more",
+        value = Figure::of(.value),
+    )]
     NotNonNegative { field: &'static str, value: f64 },
 }
 

@@ -16,6 +16,7 @@
 
 use crate::attitude::Attitude;
 use crate::clock::same_time;
+use crate::figure::Figure;
 use crate::mekf::{Estimate, Mekf, MekfError};
 use crate::three_axis::BodyState;
 use arrayvec::ArrayVec;
@@ -51,7 +52,11 @@ pub enum EstimatorError {
     #[error("{MAX_IN_FLIGHT} tracker samples are already in flight")]
     Full,
     /// A sample arriving before the epoch it describes.
-    #[error("a tracker sample arrives at t = {arrival} s, before its epoch t = {epoch} s")]
+    #[error(
+        "a tracker sample arrives at t = {arrival} s, before its epoch t = {epoch} s",
+        epoch = Figure::of(.epoch),
+        arrival = Figure::of(.arrival),
+    )]
     Arrival {
         /// Its epoch, s.
         epoch: f64,

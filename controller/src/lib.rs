@@ -24,6 +24,7 @@
 //! - [`guidance`]: references over time;
 //! - [`inertia`]: admissibility of an inertia tensor;
 //! - [`eigen`]: eigenvalues of symmetric 3×3 matrices in closed form;
+//! - [`figure`]: numbers as messages show them, short at any magnitude;
 //! - [`solar_pressure`]: solar radiation pressure on flat panels, exact (4.1) and simplified (4.4);
 //! - [`step`]: the controller's sample step, guidance, law and realisation together.
 //!
@@ -44,6 +45,7 @@ pub mod bounds;
 pub mod clock;
 pub mod eigen;
 pub mod estimator;
+pub mod figure;
 pub mod guidance;
 pub mod inertia;
 #[cfg(feature = "std")]

@@ -45,6 +45,7 @@ mod correction;
 mod propagation;
 
 use crate::attitude::Attitude;
+use crate::figure::Figure;
 use correction::correct;
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 #[cfg(not(feature = "std"))]
@@ -123,7 +124,11 @@ pub enum MekfError {
         what: &'static str,
     },
     /// A gyro sample that does not come after the estimate.
-    #[error("a gyro sample at t = {t} s does not follow the estimate at {now} s")]
+    #[error(
+        "a gyro sample at t = {t} s does not follow the estimate at {now} s",
+        t = Figure::of(.t),
+        now = Figure::of(.now),
+    )]
     NotAfter {
         /// The sample's time.
         t: f64,
@@ -131,7 +136,11 @@ pub enum MekfError {
         now: f64,
     },
     /// A tracker sample that describes a time after the estimate.
-    #[error("a tracker sample of t = {epoch} s is ahead of the estimate at {now} s")]
+    #[error(
+        "a tracker sample of t = {epoch} s is ahead of the estimate at {now} s",
+        epoch = Figure::of(.epoch),
+        now = Figure::of(.now),
+    )]
     Ahead {
         /// The time it describes.
         epoch: f64,
@@ -139,7 +148,11 @@ pub enum MekfError {
         now: f64,
     },
     /// A tracker sample older than the gyro intervals the filter keeps.
-    #[error("a tracker sample of t = {epoch} s is older than the kept history (from {oldest} s)")]
+    #[error(
+        "a tracker sample of t = {epoch} s is older than the kept history (from {oldest} s)",
+        epoch = Figure::of(.epoch),
+        oldest = Figure::of(.oldest),
+    )]
     TooOld {
         /// The time it describes.
         epoch: f64,
@@ -148,7 +161,11 @@ pub enum MekfError {
     },
     /// A tracker sample describing a time before one already applied: the filter re-flies
     /// from the last correction, not before it.
-    #[error("a tracker sample of t = {epoch} s is older than the one applied (of {applied} s)")]
+    #[error(
+        "a tracker sample of t = {epoch} s is older than the one applied (of {applied} s)",
+        epoch = Figure::of(.epoch),
+        applied = Figure::of(.applied),
+    )]
     OutOfOrder {
         /// The time it describes.
         epoch: f64,

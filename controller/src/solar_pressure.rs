@@ -5,6 +5,7 @@
 //! Panels are two-sided with the same optical coefficients on both faces: a panel lit from
 //! behind acts through its back face (normal −n), and one seen edge-on feels nothing.
 
+use crate::figure::Figure;
 use nalgebra::Vector3;
 use thiserror::Error;
 
@@ -32,7 +33,10 @@ pub struct Panel {
 #[derive(Debug, Error, PartialEq)]
 pub enum PanelError {
     /// A coefficient outside [0, 1].
-    #[error("{field} = {value} must be in [0, 1]")]
+    #[error(
+        "{field} = {value} must be in [0, 1]",
+        value = Figure::of(.value),
+    )]
     Coefficient {
         /// Which coefficient.
         field: &'static str,
@@ -40,10 +44,17 @@ pub enum PanelError {
         value: f64,
     },
     /// A normal that is zero or not of unit length.
-    #[error("normal {0:?} must be a unit vector (length {1}; 1 ± 0.01 is normalised)")]
+    #[error(
+        "normal {0:?} must be a unit vector (length {v1}; 1 ± 0.01 is normalised)",
+        v1 = Figure::of(.1),
+    )]
     Normal([f64; 3], f64),
     /// A non-positive or non-finite area, or a non-finite centre.
-    #[error("{field} = {value} must be finite{and_positive}", and_positive = if *.field == "area" { " and positive" } else { "" })]
+    #[error(
+        "{field} = {value} must be finite{and_positive}",
+        and_positive = if *.field == "area" { " and positive" } else { "" },
+        value = Figure::of(.value),
+    )]
     Value {
         /// Which number.
         field: &'static str,

@@ -31,6 +31,7 @@
 //! is `A ω̇_ref`.
 
 use crate::attitude::{skew, Attitude};
+use crate::figure::Figure;
 use nalgebra::{Matrix3, Vector3};
 #[cfg(not(feature = "std"))]
 use num_traits::Float as _;
@@ -101,7 +102,7 @@ pub enum ThreeAxisLaw {
 /// A gain the Lyapunov argument cannot use: every gain of (1.5), (1.6) and the MRP law must be
 /// finite and positive for V to be positive definite and V̇ ≤ 0.
 #[derive(Debug, Error, Clone, Copy, PartialEq)]
-#[error("{gain} = {value} must be finite and positive")]
+#[error("{gain} = {value} must be finite and positive", value = Figure::of(.value))]
 pub struct GainError {
     /// The gain's name as the law writes it (`k_a`, `k_q`, `k_w`, `k`, `p`).
     pub gain: &'static str,

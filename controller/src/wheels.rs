@@ -17,6 +17,7 @@
 //! Each limit that changed the command is flagged in [`Realisation`], so a run can count them.
 
 use crate::eigen::symmetric_eigenvalues;
+use crate::figure::Figure;
 use arrayvec::ArrayVec;
 use nalgebra::{Matrix3, Vector3};
 #[cfg(not(feature = "std"))]
@@ -52,7 +53,10 @@ pub struct Wheel {
 pub enum WheelError {
     #[error("wheel {index}: axis {axis:?} has zero length")]
     ZeroAxis { index: usize, axis: [f64; 3] },
-    #[error("wheel {index}: {field} = {value} must be finite and positive")]
+    #[error(
+        "wheel {index}: {field} = {value} must be finite and positive",
+        value = Figure::of(.value),
+    )]
     BadLimit {
         index: usize,
         field: &'static str,
@@ -60,7 +64,10 @@ pub enum WheelError {
     },
     #[error("the {count} wheel axes do not span 3-D (smallest singular value {sigma_min:.3e})")]
     NotSpanning { count: usize, sigma_min: f64 },
-    #[error("{field} = {value} must be positive")]
+    #[error(
+        "{field} = {value} must be positive",
+        value = Figure::of(.value),
+    )]
     BadArrayLimit { field: &'static str, value: f64 },
     #[error("{count} wheels: an array holds at most {MAX_WHEELS}")]
     TooMany { count: usize },

@@ -5,6 +5,7 @@
 //! re-planning instants and regime switches are all ends of an [`DormandPrince::integrate`]
 //! call, so no step ever straddles a discontinuity.
 
+use lyra_controller::figure::Figure;
 use nalgebra::SVector;
 use thiserror::Error;
 
@@ -12,12 +13,20 @@ use thiserror::Error;
 #[derive(Clone, Debug, Error, PartialEq)]
 pub enum IntegrateError {
     #[error(
-        "step size {h:.3e} s fell below the minimum at t = {t} s (error tolerance unreachable)"
+        "step size {h:.3e} s fell below the minimum at t = {t} s (error tolerance unreachable)",
+        t = Figure::of(.t),
     )]
     StepTooSmall { t: f64, h: f64 },
-    #[error("more than {max} steps between t = {t0} s and t = {t1} s")]
+    #[error(
+        "more than {max} steps between t = {t0} s and t = {t1} s",
+        t0 = Figure::of(.t0),
+        t1 = Figure::of(.t1),
+    )]
     TooManySteps { max: u64, t0: f64, t1: f64 },
-    #[error("the state became non-finite at t = {t} s")]
+    #[error(
+        "the state became non-finite at t = {t} s",
+        t = Figure::of(.t),
+    )]
     NonFinite { t: f64 },
 }
 

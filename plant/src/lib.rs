@@ -16,6 +16,7 @@ pub mod rapier;
 
 use env::torque::TorqueModel;
 use integrate::IntegrateError;
+use lyra_controller::figure::Figure;
 use lyra_controller::BodyState;
 use nalgebra::Vector3;
 use thiserror::Error;
@@ -37,14 +38,23 @@ pub enum PlantError {
     #[error("{what} differ in number")]
     Mismatch { what: &'static str },
     #[error(
-        "the control period {period} s is not a whole number of integration steps of {step} s"
+        "the control period {period} s is not a whole number of integration steps of {step} s",
+        period = Figure::of(.period),
+        step = Figure::of(.step),
     )]
     StepMismatch { period: f64, step: f64 },
-    #[error("advancing {period} s in steps of {step} s takes more than the {limit} steps one call may run (a call must return in seconds, not hours)")]
+    #[error(
+        "advancing {period} s in steps of {step} s takes more than the {limit} steps one call may run (a call must return in seconds, not hours)",
+        period = Figure::of(.period),
+        step = Figure::of(.step),
+    )]
     TooManySteps { period: f64, step: f64, limit: u64 },
     #[error("integration failed: {0}")]
     Integration(IntegrateError),
-    #[error("the plant state became non-finite at t = {t} s")]
+    #[error(
+        "the plant state became non-finite at t = {t} s",
+        t = Figure::of(.t),
+    )]
     NonFinite { t: f64 },
     #[error(transparent)]
     Scene(#[from] rapier::SceneError),

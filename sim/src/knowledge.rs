@@ -13,6 +13,7 @@ use crate::sensors::{
     intervals_needed, stream, GyroSpec, Measurement, SensorError, Suite, KEPT_INTERVALS,
 };
 use lyra_controller::estimator::{Estimator, EstimatorError, MAX_IN_FLIGHT};
+use lyra_controller::figure::Figure;
 use lyra_controller::mekf::{Estimate, Mekf, MekfError};
 use lyra_controller::{Attitude, BodyState};
 use lyra_plant::PlantError;
@@ -34,7 +35,10 @@ pub enum KnowledgeError {
     #[error("the estimator: {0}")]
     Filter(#[from] MekfError),
     /// A tracker's latency is more than the filter keeps.
-    #[error("star_tracker[{index}].latency_s = {latency}: its samples come later than the {kept} propagation intervals the estimator keeps")]
+    #[error(
+        "star_tracker[{index}].latency_s = {latency}: its samples come later than the {kept} propagation intervals the estimator keeps",
+        latency = Figure::of(.latency),
+    )]
     Latency {
         /// The tracker.
         index: usize,

@@ -20,3 +20,40 @@ pub fn assert_refused(dir: &Path, base: &str, from: &str, to: &str, needles: &[&
     assert!(!out.exists(), "{to}: output written");
     err
 }
+
+/// A refused value of any magnitude is shown short, as the file could have written it: `lyra
+/// run` on `peer_estimated.toml` with a key set to ±1e300 or 1e-300 names the key, its line
+/// and the figure in exponent form, and no number in the message runs past an f64's 17
+/// significant digits and a few zeros (Rust writes every f64 plainly, 301 digits for 1e300).
+/// The inertia's moments are found at that scale too, not as inf and NaN.
+#[test]
+fn a_refused_figure_of_any_magnitude_is_shown_short() {
+    let base = include_str!("../../scenarios/peer_estimated.toml");
+    let dir = tempfile::tempdir().unwrap();
+    let cases = [
+        (
+            "inertia = [2.0, 3.0, 4.0]",
+            "inertia = [2.0, 3.0, -1e300]",
+            "-1e300",
+        ),
+        ("max_momentum = 50.0", "max_momentum = -1e300", "-1e300"),
+        ("k = 0.05", "k = -1e300", "-1e300"),
+        ("dt = 0.1", "dt = 1e300", "1e300"),
+        ("control_period = 0.1", "control_period = 1e-300", "1e-300"),
+        ("rate_hz = 5.0", "rate_hz = -1e300", "-1e300"),
+        ("latency_s = 0.05", "latency_s = 1e300", "1e300"),
+    ];
+    for (from, to, shown) in cases {
+        let err = assert_refused(dir.path(), base, from, to, &[shown]);
+        let longest = err
+            .split(|c: char| !c.is_ascii_digit())
+            .map(str::len)
+            .max()
+            .unwrap_or(0);
+        assert!(longest <= 21, "{to}: a {longest}-digit number in `{err}`");
+        assert!(
+            !err.contains("NaN") && !err.contains("inf"),
+            "{to}: `{err}`"
+        );
+    }
+}

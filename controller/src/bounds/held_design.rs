@@ -47,6 +47,7 @@
 //! those numbers, whatever the search's minimality.
 
 use super::{bounds, AxisKnowledge, AxisLoop, Bounds, DesignError};
+use crate::figure::Figure;
 
 /// Ratio between successive gains of a scan.
 pub const SCAN_RATIO: f64 = 1.1;
@@ -306,7 +307,10 @@ pub enum HeldDesignError {
     #[error(transparent)]
     Argument(#[from] DesignError),
     /// The delay is negative or not finite.
-    #[error("delay_s = {0} must be finite and zero or more")]
+    #[error(
+        "delay_s = {v0} must be finite and zero or more",
+        v0 = Figure::of(.0),
+    )]
     Delay(f64),
     /// The delay destabilises, or all but destabilises, every loop of the family that could
     /// meet the requirement: it is past the widest margin of any rate gain at the least k_a
@@ -317,7 +321,13 @@ pub enum HeldDesignError {
          the longest delay any rate gain from {damping_floor} of critical damping (on the \
          largest inertia) up stands is {margin_s} s (at k_w = {k_w} N.m.s), a loop that near \
          its margin rings too long for the hold's bound, and larger gains stand less; a \
-         shorter delay or a looser requirement certifies"
+         shorter delay or a looser requirement certifies",
+        delay_s = Figure::of(.delay_s),
+        attitude_rad = Figure::of(.attitude_rad),
+        damping_floor = Figure::of(.damping_floor),
+        k_a = Figure::of(.k_a),
+        k_w = Figure::of(.k_w),
+        margin_s = Figure::of(.margin_s),
     )]
     UnstableDelay {
         delay_s: f64,
@@ -336,7 +346,12 @@ pub enum HeldDesignError {
     #[error(
         "period_s = {period_s} s is too long to certify |attitude| <= {attitude_rad} rad: at the \
          least gains that could meet it (k_a = {k_a} N.m, k_w = {k_w} N.m.s) the hold's bound \
-         needs T V < 1, a period under {longest_period_s} s, and larger gains need a shorter one"
+         needs T V < 1, a period under {longest_period_s} s, and larger gains need a shorter one",
+        period_s = Figure::of(.period_s),
+        attitude_rad = Figure::of(.attitude_rad),
+        k_a = Figure::of(.k_a),
+        k_w = Figure::of(.k_w),
+        longest_period_s = Figure::of(.longest_period_s),
     )]
     HoldTooLong {
         period_s: f64,
@@ -349,7 +364,9 @@ pub enum HeldDesignError {
     #[error(
         "|attitude| <= {attitude_rad} rad cannot be certified on knowledge off by up to \
          {knowledge_rad} rad: the attitude knowledge error passes to the pointing at least whole; \
-         a better estimate or a looser requirement certifies"
+         a better estimate or a looser requirement certifies",
+        attitude_rad = Figure::of(.attitude_rad),
+        knowledge_rad = Figure::of(.knowledge_rad),
     )]
     KnowledgeExceeds {
         attitude_rad: f64,
@@ -362,7 +379,14 @@ pub enum HeldDesignError {
          command held over period_s = {period_s} s (delay_s = {delay_s} s): the hold's \
          factor 1/(1 - T V) grows with the gains, and the best sampled-loop bounds found are \
          {best_attitude_rad} rad and {best_rate_rad_s} rad/s; a shorter period, a shorter delay \
-         or a looser requirement certifies"
+         or a looser requirement certifies",
+        damping_floor = Figure::of(.damping_floor),
+        attitude_rad = Figure::of(.attitude_rad),
+        rate_rad_s = Figure::of(.rate_rad_s),
+        period_s = Figure::of(.period_s),
+        delay_s = Figure::of(.delay_s),
+        best_attitude_rad = Figure::of(.best_attitude_rad),
+        best_rate_rad_s = Figure::of(.best_rate_rad_s),
     )]
     HoldLimits {
         /// The least rate gain searched, as a fraction of critical damping on the largest

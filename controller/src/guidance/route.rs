@@ -38,6 +38,7 @@ pub use imaging::{curvature_limit, ground_point_map, max_rate, Imaging, ROUTE_CO
 pub use reference::{Ephemeris, RoutePoint, RouteReference};
 pub use shape::{Route, SeedRoute, Waypoint, WaypointError, WaypointRoute};
 
+use crate::figure::Figure;
 use nalgebra::Matrix3;
 use thiserror::Error;
 
@@ -61,7 +62,10 @@ pub struct Camera {
 #[derive(Debug, Error, PartialEq)]
 pub enum RouteError {
     /// A bad camera or orbit number.
-    #[error("{field} = {value} {why}")]
+    #[error(
+        "{field} = {value} {why}",
+        value = Figure::of(.value),
+    )]
     Input {
         /// Field.
         field: &'static str,
@@ -71,7 +75,11 @@ pub enum RouteError {
         why: &'static str,
     },
     /// The line of sight meets the Earth before the route point (or misses it).
-    #[error("at t = {t} s, p = {p}: the route point is not visible from the satellite (the line of sight meets the Earth {short_by:.0} m short of it)")]
+    #[error(
+        "at t = {t} s, p = {p}: the route point is not visible from the satellite (the line of sight meets the Earth {short_by:.0} m short of it)",
+        t = Figure::of(.t),
+        p = Figure::of(.p),
+    )]
     NotVisible {
         /// Time, s.
         t: f64,
@@ -82,7 +90,9 @@ pub enum RouteError {
     },
     /// The off-nadir angle is over its limit.
     #[error(
-        "at t = {t} s, p = {p}: off-nadir angle {angle_deg:.2}° exceeds the limit {limit_deg:.2}°"
+        "at t = {t} s, p = {p}: off-nadir angle {angle_deg:.2}° exceeds the limit {limit_deg:.2}°",
+        t = Figure::of(.t),
+        p = Figure::of(.p),
     )]
     OffNadir {
         /// Time, s.
@@ -95,7 +105,11 @@ pub enum RouteError {
         limit_deg: f64,
     },
     /// (Nτ, e2) → 0: the route runs across the image-motion direction, ṗ is unbounded.
-    #[error("at t = {t} s, p = {p}: (Nτ, e2)/|Nτ| = {value:.2e}: the route turns across the image motion")]
+    #[error(
+        "at t = {t} s, p = {p}: (Nτ, e2)/|Nτ| = {value:.2e}: the route turns across the image motion",
+        t = Figure::of(.t),
+        p = Figure::of(.p),
+    )]
     Degenerate {
         /// Time, s.
         t: f64,
@@ -105,7 +119,11 @@ pub enum RouteError {
         value: f64,
     },
     /// sin ζ → 0: the route runs along the line of sight.
-    #[error("at t = {t} s, p = {p}: sin ζ = {value:.2e}: the route runs along the line of sight")]
+    #[error(
+        "at t = {t} s, p = {p}: sin ζ = {value:.2e}: the route runs along the line of sight",
+        t = Figure::of(.t),
+        p = Figure::of(.p),
+    )]
     AlongSight {
         /// Time, s.
         t: f64,

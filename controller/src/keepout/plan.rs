@@ -65,6 +65,7 @@ use super::saddle::{self, Antipode, Escape, Saddle};
 use super::zone::{self, Region, Zone, ZoneError, ZoneMotion};
 use super::{GradientSign, KeepOutLaw, MAX_ZONES, ZONE_NAME_LEN};
 use crate::attitude::Attitude;
+use crate::figure::Figure;
 use arrayvec::{ArrayString, ArrayVec};
 use geometry::{influences_meet, narrowed, path_exists, ring_angle, RING_KEEP};
 use nalgebra::{Matrix3, Unit, Vector3};
@@ -182,7 +183,10 @@ pub enum PlanError {
         margin_deg: f64,
     },
     /// The target is inside a zone (at some time of the run for a moving one).
-    #[error("the target {axis:?} is inside zone `{zone}` at t = {t} s (margin {margin_deg:.3}°)")]
+    #[error(
+        "the target {axis:?} is inside zone `{zone}` at t = {t} s (margin {margin_deg:.3}°)",
+        t = Figure::of(.t),
+    )]
     TargetInside {
         /// Index in the user's list (None for a merged zone).
         index: Option<usize>,

@@ -12,6 +12,7 @@
 //!
 //! and the potential is `f = H` for λ < 0, `H(1 − 3λ² + 2λ³)` on [0, 1], 0 beyond.
 
+use crate::figure::Figure;
 use arrayvec::ArrayString;
 use core::f64::consts::PI;
 use nalgebra::{Rotation3, Unit, Vector3};
@@ -31,11 +32,16 @@ pub enum ZoneError {
         value: [f64; 3],
     },
     /// A cone half-angle outside (0, π).
-    #[error("half-angle {0} rad must be in (0, π)")]
+    #[error(
+        "half-angle {v0} rad must be in (0, π)",
+        v0 = Figure::of(.0),
+    )]
     HalfAngle(f64),
     /// An influence radius not between the zone's size and π.
     #[error(
-        "influence radius β = {beta} rad must exceed the half-angle α = {alpha} rad and be below π"
+        "influence radius β = {beta} rad must exceed the half-angle α = {alpha} rad and be below π",
+        alpha = Figure::of(.alpha),
+        beta = Figure::of(.beta),
     )]
     Influence {
         /// α, rad.
@@ -44,10 +50,17 @@ pub enum ZoneError {
         beta: f64,
     },
     /// Foci that coincide or are antipodal.
-    #[error("ellipse foci are {0} rad apart: they must be neither coincident nor antipodal")]
+    #[error(
+        "ellipse foci are {v0} rad apart: they must be neither coincident nor antipodal",
+        v0 = Figure::of(.0),
+    )]
     Foci(f64),
     /// An ellipse size not greater than the distance between its foci.
-    #[error("ellipse size A = {size} rad must exceed the distance between the foci, {focal} rad")]
+    #[error(
+        "ellipse size A = {size} rad must exceed the distance between the foci, {focal} rad",
+        size = Figure::of(.size),
+        focal = Figure::of(.focal),
+    )]
     Size {
         /// A, rad.
         size: f64,
@@ -55,7 +68,12 @@ pub enum ZoneError {
         focal: f64,
     },
     /// An ellipse influence size out of range.
-    #[error("ellipse influence B = {influence} rad must exceed A = {size} rad and be below 2π − ∠(F1, F2) = {limit} rad")]
+    #[error(
+        "ellipse influence B = {influence} rad must exceed A = {size} rad and be below 2π − ∠(F1, F2) = {limit} rad",
+        size = Figure::of(.size),
+        influence = Figure::of(.influence),
+        limit = Figure::of(.limit),
+    )]
     EllipseInfluence {
         /// A, rad.
         size: f64,
@@ -65,10 +83,16 @@ pub enum ZoneError {
         limit: f64,
     },
     /// A height that is not positive.
-    #[error("height H = {0} must be positive")]
+    #[error(
+        "height H = {v0} must be positive",
+        v0 = Figure::of(.0),
+    )]
     Height(f64),
     /// A zone rotation that is not finite.
-    #[error("zone rotation rate {0} rad/s must be finite")]
+    #[error(
+        "zone rotation rate {v0} rad/s must be finite",
+        v0 = Figure::of(.0),
+    )]
     Rate(f64),
     /// A name longer than a zone holds.
     #[error("zone name of {length} bytes is longer than the {ZONE_NAME_LEN} a zone holds")]

@@ -1,6 +1,7 @@
 //! Orbits: position and velocity of the centre of mass in inertial axes.
 
 use super::MU_EARTH;
+use lyra_controller::figure::Figure;
 use nalgebra::{Rotation3, Vector3};
 
 /// Anything that gives the spacecraft's inertial position (m) and velocity (m/s) at time t (s).
@@ -113,10 +114,17 @@ pub struct KeplerOrbit {
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum OrbitError {
     /// Not an ellipse.
-    #[error("eccentricity {0} must be in [0, 1)")]
+    #[error(
+        "eccentricity {v0} must be in [0, 1)",
+        v0 = Figure::of(.0),
+    )]
     Eccentricity(f64),
     /// Perigee inside the body.
-    #[error("perigee radius {perigee} m is under the body's radius {radius} m")]
+    #[error(
+        "perigee radius {perigee} m is under the body's radius {radius} m",
+        perigee = Figure::of(.perigee),
+        radius = Figure::of(.radius),
+    )]
     Perigee {
         /// r_p = a(1 − e), m.
         perigee: f64,

@@ -2,6 +2,7 @@
 
 use super::orbit::Orbit;
 use super::sun::{in_shadow, SunModel};
+use lyra_controller::figure::Figure;
 use lyra_controller::Attitude;
 use nalgebra::{Matrix3, Vector3};
 use std::sync::Arc;
@@ -114,7 +115,11 @@ pub enum TableError {
         torques: usize,
     },
     /// A time that does not increase.
-    #[error("torque table times must increase: sample {sample} (t = {t}) follows t = {previous}")]
+    #[error(
+        "torque table times must increase: sample {sample} (t = {t}) follows t = {previous}",
+        t = Figure::of(.t),
+        previous = Figure::of(.previous),
+    )]
     NotIncreasing {
         /// 1-based sample number.
         sample: usize,

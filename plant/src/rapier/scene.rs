@@ -2,6 +2,7 @@
 //! their validation.
 
 use ::nalgebra::{Matrix3, Vector3};
+use lyra_controller::figure::Figure;
 use thiserror::Error;
 
 /// A solid piece of a body, its mass from a density.
@@ -143,7 +144,10 @@ pub enum SceneError {
         axis: [f64; 3],
     },
     /// A negative, zero or non-finite size, density or mass.
-    #[error("{field} = {value} must be positive")]
+    #[error(
+        "{field} = {value} must be positive",
+        value = Figure::of(.value),
+    )]
     NotPositive {
         /// Field name.
         field: String,
@@ -151,7 +155,10 @@ pub enum SceneError {
         value: f64,
     },
     /// A mount stiffness or damping that is NaN or negative.
-    #[error("{field} = {value} must be zero or positive")]
+    #[error(
+        "{field} = {value} must be zero or positive",
+        value = Figure::of(.value),
+    )]
     Negative {
         /// Field name.
         field: String,
@@ -159,7 +166,11 @@ pub enum SceneError {
         value: f64,
     },
     /// A setting past the range the plant accepts.
-    #[error("{field} = {value} is more than {limit}: {why}")]
+    #[error(
+        "{field} = {value} is more than {limit}: {why}",
+        value = Figure::of(.value),
+        limit = Figure::of(.limit),
+    )]
     TooLarge {
         /// Field name.
         field: String,
@@ -171,7 +182,10 @@ pub enum SceneError {
         why: &'static str,
     },
     /// A step too coarse for the mount's frequency.
-    #[error("dt = {dt} s is too large for the mount's natural frequency of {frequency_hz:.3} Hz (period {period:.4} s): use dt ≤ {suggested:.3e} s (a twentieth of the period)")]
+    #[error(
+        "dt = {dt} s is too large for the mount's natural frequency of {frequency_hz:.3} Hz (period {period:.4} s): use dt ≤ {suggested:.3e} s (a twentieth of the period)",
+        dt = Figure::of(.dt),
+    )]
     StepTooLarge {
         /// The step, s.
         dt: f64,

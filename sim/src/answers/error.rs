@@ -2,6 +2,7 @@
 //! spells each refusal.
 
 use lyra_controller::bounds;
+use lyra_controller::figure::Figure;
 use lyra_controller::guidance::desaturation::solver::ProblemError;
 use thiserror::Error;
 
@@ -10,7 +11,10 @@ use thiserror::Error;
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ArgError {
     /// A number that must be finite and positive.
-    #[error("{arg} = {value} must be finite and positive")]
+    #[error(
+        "{arg} = {value} must be finite and positive",
+        value = Figure::of(.value),
+    )]
     NotPositive {
         /// The argument.
         arg: &'static str,
@@ -58,7 +62,12 @@ pub enum ArgError {
     },
     /// A control period the sampled loop's bound does not reach (the held module of
     /// `lyra_controller::bounds`).
-    #[error("period_s = {period} s is not below {longest} s, the longest control period the hold's bound allows at delay_s = {delay} s (1/V of the command's impulse response, on the binding axis)")]
+    #[error(
+        "period_s = {period} s is not below {longest} s, the longest control period the hold's bound allows at delay_s = {delay} s (1/V of the command's impulse response, on the binding axis)",
+        period = Figure::of(.period),
+        delay = Figure::of(.delay),
+        longest = Figure::of(.longest),
+    )]
     HoldTooLong {
         /// The period asked for, s.
         period: f64,
@@ -69,7 +78,11 @@ pub enum ArgError {
     },
     /// A command delay the linearised loop cannot stand, or one so close to its margin that
     /// the response does not settle within the bound's integration.
-    #[error("delay_s = {delay} s destabilises the linearised loop J α̈ + k_ω α̇(t − d) + 2k_a α(t − d) = M about an axis: no bound (its delay margin is {margin} s; or, that close to it, too lightly damped to settle within the bound's integration)")]
+    #[error(
+        "delay_s = {delay} s destabilises the linearised loop J α̈ + k_ω α̇(t − d) + 2k_a α(t − d) = M about an axis: no bound (its delay margin is {margin} s; or, that close to it, too lightly damped to settle within the bound's integration)",
+        delay = Figure::of(.delay),
+        margin = Figure::of(.margin),
+    )]
     UnstableDelay {
         /// The delay, s.
         delay: f64,
@@ -78,7 +91,11 @@ pub enum ArgError {
     },
     /// The sampled loop's response to a gyro reading has not settled (a loop the hold leaves
     /// all but unstable).
-    #[error("the loop sampled at period_s = {period} s with delay_s = {delay} s has not settled from a gyro reading's error within twice its settling horizon: no noise figure")]
+    #[error(
+        "the loop sampled at period_s = {period} s with delay_s = {delay} s has not settled from a gyro reading's error within twice its settling horizon: no noise figure",
+        period = Figure::of(.period),
+        delay = Figure::of(.delay),
+    )]
     NoiseUnsettled {
         /// The period, s.
         period: f64,
@@ -98,7 +115,10 @@ pub enum ArgError {
     #[error(transparent)]
     HeldDesign(#[from] bounds::HeldDesignError),
     /// An argument that must be finite and zero or more.
-    #[error("{arg} = {value} must be finite and zero or more")]
+    #[error(
+        "{arg} = {value} must be finite and zero or more",
+        value = Figure::of(.value),
+    )]
     Negative {
         /// The argument's name.
         arg: &'static str,
@@ -131,7 +151,7 @@ impl ArgError {
     pub fn cli_message(&self) -> String {
         match self {
             ArgError::NotPositive { arg, value } => {
-                format!("{} = {value} must be finite and positive", option(arg))
+                format!("{} = {} must be finite and positive", option(arg), Figure(*value))
             }
             ArgError::OutOfRange { arg, .. } => self.to_string().replacen(arg, &option(arg), 1),
             ArgError::InertiaCount(v) => {
@@ -165,7 +185,7 @@ impl ArgError {
             .iter()
             .fold(self.to_string(), |m, arg| m.replace(arg, &option(arg))),
             ArgError::Negative { arg, value } => {
-                format!("{} = {value} must be finite and zero or more", option(arg))
+                format!("{} = {} must be finite and zero or more", option(arg), Figure(*value))
             }
             ArgError::Desaturation {
                 theta_max_deg,

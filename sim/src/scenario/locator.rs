@@ -31,13 +31,16 @@ impl<'a> Locator<'a> {
         })
     }
 
+    /// The error at `field`. The checks write values into `message` with `{}`, which lays an
+    /// f64 out plainly at any magnitude, so its long numbers are shortened here, once for all
+    /// of them ([`lyra_controller::figure::shortened`]).
     pub(super) fn error(&self, field: &str, message: String) -> ScenarioError {
         ScenarioError {
             file: self.file.clone(),
             line: self.line(field),
             field: field.to_string(),
             value: self.value_text(field),
-            message,
+            message: lyra_controller::figure::shortened(&message).into_owned(),
             cause: None,
         }
     }

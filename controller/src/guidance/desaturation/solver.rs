@@ -26,6 +26,7 @@
 //! added as candidates. Every candidate is polished by Newton's method on G′ (kept only if G
 //! falls), and the global minimum is taken.
 
+use crate::figure::Figure;
 use core::f64::consts::{FRAC_PI_2, PI};
 use thiserror::Error;
 
@@ -59,7 +60,10 @@ pub struct Solution {
 #[derive(Clone, Debug, Error, PartialEq)]
 pub enum ProblemError {
     /// A coefficient is NaN or infinite.
-    #[error("{field} = {value} must be finite")]
+    #[error(
+        "{field} = {value} must be finite",
+        value = Figure::of(.value),
+    )]
     NotFinite {
         /// Which coefficient.
         field: &'static str,
@@ -67,7 +71,11 @@ pub enum ProblemError {
         value: f64,
     },
     /// θ_max outside (0, π/2).
-    #[error("theta_max = {0} rad ({deg}°) must be in (0°, 90°)", deg = .0.to_degrees())]
+    #[error(
+        "theta_max = {v0} rad ({deg}°) must be in (0°, 90°)",
+        deg = .0.to_degrees(),
+        v0 = Figure::of(.0),
+    )]
     ThetaMax(f64),
 }
 
