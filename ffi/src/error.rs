@@ -44,7 +44,9 @@ pub enum ModelError {
 }
 
 impl ModelError {
-    /// `name = value` outside its domain.
+    /// `name = value` outside its domain. The value's text is shortened as every message's
+    /// is ([`lyra_controller::figure::shortened`]): an f64's `{}` runs to hundreds of digits
+    /// at the ends of its range.
     pub fn out_of_domain(
         name: impl Into<std::borrow::Cow<'static, str>>,
         value: impl std::fmt::Display,
@@ -52,7 +54,7 @@ impl ModelError {
     ) -> Self {
         ModelError::OutOfDomain {
             name: name.into(),
-            value: value.to_string(),
+            value: lyra_controller::figure::shortened(&value.to_string()).into_owned(),
             requirement,
         }
     }

@@ -55,7 +55,7 @@ fn at_least(field: &'static str, value: f64, min: f64) -> Result<f64, SensorErro
         Err(SensorError {
             tracker: None,
             field,
-            value: value.to_string(),
+            value: lyra_controller::figure::Figure(value).to_string(),
             why: if min > 0.0 {
                 "must be a finite number, positive"
             } else {

@@ -33,6 +33,16 @@ fn bad_config_is_refused_with_a_message_naming_the_field() {
         .to_string_lossy()
         .into_owned();
     assert!(msg.contains("k_q = -1"), "{msg}");
+    // A figure at the end of f64's range is named as short as it was set.
+    c.k_q = -1e300;
+    assert_eq!(
+        unsafe { lyra_controller_create(&c, &mut h) },
+        LyraStatus::LyraInvalidArgument
+    );
+    let msg = unsafe { CStr::from_ptr(lyra_last_error()) }
+        .to_string_lossy()
+        .into_owned();
+    assert!(msg.contains("k_q = -1e300"), "{msg}");
     assert!(h.is_null());
     assert_eq!(
         unsafe {

@@ -174,7 +174,7 @@ impl StarTracker {
                 return Err(SensorError {
                     tracker: None,
                     field: "star_tracker.exclusions.half_angle",
-                    value: half_angle.to_string(),
+                    value: lyra_controller::figure::Figure(half_angle).to_string(),
                     why: "must be under 180°",
                 });
             }
