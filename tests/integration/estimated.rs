@@ -181,6 +181,22 @@ fn knowledge_keys_are_checked() {
     assert_eq!(e.field, "star_tracker[0].latency_s");
 }
 
+/// The peer scenario for 120 s held at the inertial reference (the tracker's boresight along
+/// inertial z), its tracker with the one `exclusion`, and `section` appended.
+fn held_inertial_excluding(exclusion: &str, section: &str) -> String {
+    PEER.replace("duration = 3600.0", "duration = 120.0")
+        .replace(
+            "attitude = { axis = [1.0, 1.0, 1.0], angle_deg = 90.0 }",
+            "attitude = { quaternion = [1.0, 0.0, 0.0, 0.0] }",
+        )
+        .replace(
+            "latency_s = 0.05",
+            &format!("latency_s = 0.05\nexclusions = [{exclusion}]"),
+        )
+        + "\n"
+        + section
+}
+
 /// `exclusions = [{ body = "sun", .. }]` blinds the tracker while its boresight is within the
 /// cone about the scenario's Sun: at ecliptic longitude 90° the Sun is at (0, cos ε, sin ε),
 /// 90° − ε = 66.56° from the boresight held along inertial z, so a 70° cone blinds every
@@ -189,16 +205,10 @@ fn knowledge_keys_are_checked() {
 #[test]
 fn the_sun_blinds_the_tracker_where_the_sun_model_puts_it() {
     let with_sun = |half: f64| {
-        PEER.replace("duration = 3600.0", "duration = 120.0")
-            .replace(
-                "attitude = { axis = [1.0, 1.0, 1.0], angle_deg = 90.0 }",
-                "attitude = { quaternion = [1.0, 0.0, 0.0, 0.0] }",
-            )
-            .replace(
-                "latency_s = 0.05",
-                &format!("latency_s = 0.05\nexclusions = [{{ body = \"sun\", half_angle_deg = {half} }}]"),
-            )
-            + "\n[sun]\nkind = \"uniform\"\nlongitude_deg = 90.0\n"
+        held_inertial_excluding(
+            &format!("{{ body = \"sun\", half_angle_deg = {half} }}"),
+            "[sun]\nkind = \"uniform\"\nlongitude_deg = 90.0\n",
+        )
     };
     let (_, blinded) = fly(&with_sun(70.0));
     let k = blinded.knowledge.unwrap();
@@ -236,16 +246,10 @@ fn the_earth_blinds_the_tracker_where_the_orbit_puts_it() {
     let disc = (6.378_137e6_f64 / 7.0e6).asin().to_degrees();
     assert!(20.0 + disc < 90.0 && 30.0 + disc > 90.0);
     let with_earth = |half: f64| {
-        PEER.replace("duration = 3600.0", "duration = 120.0")
-            .replace(
-                "attitude = { axis = [1.0, 1.0, 1.0], angle_deg = 90.0 }",
-                "attitude = { quaternion = [1.0, 0.0, 0.0, 0.0] }",
-            )
-            .replace(
-                "latency_s = 0.05",
-                &format!("latency_s = 0.05\nexclusions = [{{ body = \"earth\", half_angle_deg = {half} }}]"),
-            )
-            + "\n[orbit]\nradius = 7.0e6\n"
+        held_inertial_excluding(
+            &format!("{{ body = \"earth\", half_angle_deg = {half} }}"),
+            "[orbit]\nradius = 7.0e6\n",
+        )
     };
     let (_, blinded) = fly(&with_earth(30.0));
     let k = blinded.knowledge.unwrap();

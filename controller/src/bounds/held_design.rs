@@ -477,15 +477,16 @@ fn search(problem: &Problem) -> Result<HeldDesign, HeldDesignError> {
     // A delay past the widest margin of the family's gains at the least k_a is past every
     // larger k_a's too (widest_margin).
     let (widest_k_w, widest) = problem.widest_margin(first);
+    let delay_binds = || HeldDesignError::UnstableDelay {
+        delay_s: delay,
+        attitude_rad,
+        damping_floor: floor,
+        k_a: first,
+        k_w: widest_k_w,
+        margin_s: widest,
+    };
     if delay >= widest {
-        return Err(HeldDesignError::UnstableDelay {
-            delay_s: delay,
-            attitude_rad,
-            damping_floor: floor,
-            k_a: first,
-            k_w: widest_k_w,
-            margin_s: widest,
-        });
+        return Err(delay_binds());
     }
     // The scans' first point: its V (at T = 0, where the factor exists wherever the delay is
     // stood) tells the longest period any gains of the family can be certified at, V growing
@@ -571,14 +572,7 @@ fn search(problem: &Problem) -> Result<HeldDesign, HeldDesignError> {
         // No scan point had figures: the delay is stood only by loops so near their margin
         // that the bound cannot be taken (the period's own limit was ruled out above, at the
         // first point, or the delay rules out that point itself).
-        return Err(HeldDesignError::UnstableDelay {
-            delay_s: delay,
-            attitude_rad,
-            damping_floor: floor,
-            k_a: first,
-            k_w: widest_k_w,
-            margin_s: widest,
-        });
+        return Err(delay_binds());
     }
     Err(HeldDesignError::HoldLimits {
         damping_floor: floor,

@@ -11,39 +11,32 @@ fn version_is_the_crate_version() {
     assert_eq!(s.to_str().unwrap(), env!("CARGO_PKG_VERSION"));
 }
 
+/// `config` refused by `lyra_controller_create` with no handle made, and its message.
+fn refused_config(config: &LyraControllerConfig) -> String {
+    let mut h = std::ptr::null_mut();
+    assert_eq!(
+        unsafe { lyra_controller_create(config, &mut h) },
+        LyraStatus::LyraInvalidArgument
+    );
+    assert!(h.is_null());
+    unsafe { CStr::from_ptr(lyra_last_error()) }
+        .to_string_lossy()
+        .into_owned()
+}
+
 #[test]
 fn bad_config_is_refused_with_a_message_naming_the_field() {
     let mut c = lyra_controller_default_config();
     c.k_q = f64::NAN;
-    let mut h = std::ptr::null_mut();
-    assert_eq!(
-        unsafe { lyra_controller_create(&c, &mut h) },
-        LyraStatus::LyraInvalidArgument
-    );
-    let msg = unsafe { CStr::from_ptr(lyra_last_error()) }
-        .to_string_lossy()
-        .into_owned();
+    let msg = refused_config(&c);
     assert!(msg.contains("k_q") && msg.contains("NaN"), "{msg}");
     c.k_q = -1.0;
-    assert_eq!(
-        unsafe { lyra_controller_create(&c, &mut h) },
-        LyraStatus::LyraInvalidArgument
-    );
-    let msg = unsafe { CStr::from_ptr(lyra_last_error()) }
-        .to_string_lossy()
-        .into_owned();
+    let msg = refused_config(&c);
     assert!(msg.contains("k_q = -1"), "{msg}");
     // A figure at the end of f64's range is named as short as it was set.
     c.k_q = -1e300;
-    assert_eq!(
-        unsafe { lyra_controller_create(&c, &mut h) },
-        LyraStatus::LyraInvalidArgument
-    );
-    let msg = unsafe { CStr::from_ptr(lyra_last_error()) }
-        .to_string_lossy()
-        .into_owned();
+    let msg = refused_config(&c);
     assert!(msg.contains("k_q = -1e300"), "{msg}");
-    assert!(h.is_null());
     assert_eq!(
         unsafe {
             lyra_controller_step(
