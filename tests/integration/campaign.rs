@@ -451,6 +451,56 @@ fn an_estimated_campaign_draws_each_runs_sensor_noise() {
     assert!(drawn.iter().all(|v| (3.0..=7.0).contains(v)), "{drawn:?}");
 }
 
+/// An estimated campaign reports each run's knowledge: on `leo_earth_trackers.toml` with the
+/// first tracker's Earth exclusion α drawn from 20° ± 5°, a run's trackers are blinded for
+/// ((α + ρ) + (20° + ρ))/360° of their epochs, ρ = asin(6378.137/7078.137) the Earth's disc
+/// (each boresight in the orbit's plane, held inertial, through the one orbit the run flies),
+/// each to within its four edges' sample (0.2 s) and the second the run falls short of the
+/// period; the estimation error is arcseconds. On the true state the three are NaN.
+#[test]
+fn an_estimated_campaign_reports_each_runs_knowledge() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/leo_earth_trackers.toml");
+    let file = write_campaign(
+        dir.path(),
+        &format!(
+            "name = \"leo\"\nbase = {:?}\nruns = 4\nseed = 2\n\n[[dispersion]]\n\
+             field = \"star_tracker[0].exclusions[0].half_angle_deg\"\nkind = \"uniform\"\n\
+             half_width = 5.0\n",
+            base.display().to_string()
+        ),
+    );
+    let spec = load(&file).unwrap();
+    let (results, _) = run(&spec, 2, |_| {}).unwrap();
+    let rho = (6.378_137e6_f64 / 7.078_137e6).asin().to_degrees();
+    let period =
+        std::f64::consts::TAU * (7.078_137e6_f64.powi(3) / lyra_plant::env::MU_EARTH).sqrt();
+    for r in &results {
+        let m = closed_loop(r);
+        let alpha = r.values[0];
+        assert!((15.0..=25.0).contains(&alpha), "{alpha}");
+        let expected = ((alpha + rho) + (20.0 + rho)) / 360.0;
+        assert!(
+            (m.tracker_blinded_fraction - expected).abs() < (4.0 * 0.2 + 1.0) / period,
+            "run {}: {} against {expected}",
+            r.index,
+            m.tracker_blinded_fraction
+        );
+        assert!(
+            m.max_est_err_rad > m.rms_est_err_rad && m.max_est_err_rad < 1e-3,
+            "{m:?}"
+        );
+    }
+    let mut truth = load(&campaign_file()).unwrap();
+    truth.runs = 2;
+    let (results, _) = run(&truth, 2, |_| {}).unwrap();
+    for r in &results {
+        let m = closed_loop(r);
+        assert!(m.max_est_err_rad.is_nan() && m.rms_est_err_rad.is_nan());
+        assert!(m.tracker_blinded_fraction.is_nan());
+    }
+}
+
 /// A non-physical inertia is refused with its typed cause kept as the error's source (what
 /// the campaign classifies a draw by), not only as text.
 #[test]

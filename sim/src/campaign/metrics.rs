@@ -7,8 +7,9 @@ use crate::observe::tally::RunStats;
 use crate::recording::Recording;
 use nalgebra::Vector3;
 
-/// Per-run figures, all computed from the recorded samples (every control sample):
-/// the same reductions `python/lyra_dask` applies to the FMUs' outputs.
+/// Per-run figures, computed from the recorded samples (every control sample), the same
+/// reductions `python/lyra_dask` applies to the FMUs' outputs; the keep-out and knowledge
+/// figures are the run's monitors' (every integration step, every gyro sample).
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct Metrics {
     /// Attitude error at the end, rad.
@@ -32,12 +33,21 @@ pub struct Metrics {
     /// Keep-out slews: the samples at which the axis was inside a zone (the monitor checks
     /// every integration step); NaN for other runs.
     pub zone_violation_samples: f64,
+    /// Estimated knowledge: the largest estimation error after the first tracker sample, rad
+    /// (the run's `knowledge` in `summary.json`, over every gyro sample); NaN on the truth.
+    pub max_est_err_rad: f64,
+    /// Estimated knowledge: the RMS estimation error after the first tracker sample, rad; NaN
+    /// on the truth.
+    pub rms_est_err_rad: f64,
+    /// Estimated knowledge: the fraction of the trackers' sample epochs at which an exclusion
+    /// blinded them; NaN on the truth.
+    pub tracker_blinded_fraction: f64,
 }
 
 /// The metric names, in [`Metrics`] order (the columns of `runs.csv`). The first six are
-/// what every run has, and what `python/lyra_dask` computes from the FMUs; the last three are
-/// the keep-out and route runs' own.
-pub const METRICS: [&str; 9] = [
+/// what every run has, and what `python/lyra_dask` computes from the FMUs; then the keep-out
+/// and route runs' own three, and estimated knowledge's three.
+pub const METRICS: [&str; 12] = [
     "final_err_angle_rad",
     "max_err_angle_rad",
     "final_rate_rad_s",
@@ -47,6 +57,9 @@ pub const METRICS: [&str; 9] = [
     "min_zone_margin_rad",
     "max_route_deviation_m",
     "zone_violation_samples",
+    "max_est_err_rad",
+    "rms_est_err_rad",
+    "tracker_blinded_fraction",
 ];
 
 impl Metrics {
@@ -91,11 +104,26 @@ impl Metrics {
                 .slew
                 .as_ref()
                 .map_or(f64::NAN, |slew| slew.violation_samples as f64),
+            max_est_err_rad: stats
+                .knowledge
+                .as_ref()
+                .map_or(f64::NAN, |k| k.max_est_err_rad),
+            rms_est_err_rad: stats
+                .knowledge
+                .as_ref()
+                .map_or(f64::NAN, |k| k.rms_est_err_rad),
+            tracker_blinded_fraction: stats.knowledge.as_ref().map_or(f64::NAN, |k| {
+                let epochs = k.blinded_samples + k.tracker_samples + k.refused_samples;
+                match epochs {
+                    0 => f64::NAN,
+                    n => k.blinded_samples as f64 / n as f64,
+                }
+            }),
         }
     }
 
     /// The values in [`METRICS`] order.
-    pub fn values(&self) -> [f64; 9] {
+    pub fn values(&self) -> [f64; 12] {
         [
             self.final_err_angle_rad,
             self.max_err_angle_rad,
@@ -106,6 +134,9 @@ impl Metrics {
             self.min_zone_margin_rad,
             self.max_route_deviation_m,
             self.zone_violation_samples,
+            self.max_est_err_rad,
+            self.rms_est_err_rad,
+            self.tracker_blinded_fraction,
         ]
     }
 }
