@@ -1,8 +1,8 @@
 //! Every line plot of a run, held to its data: each series' drawn points lie inside the plot's
 //! frame, and a series that shows a recording column is exactly that column of the
 //! `timeseries.csv` written beside it (scaled as its axis says), at every row inside the
-//! plot's span. Covers the three-axis, estimated (with friction), keep-out, route and
-//! desaturation plots.
+//! plot's span. Covers the three-axis, estimated (with friction, and with two trackers the
+//! Earth blinds in turn), keep-out, route and desaturation plots.
 
 use lyra::run::{load_file, simulate};
 use lyra::Outputs;
@@ -16,6 +16,7 @@ fn every_plotted_series_is_its_csv_column_and_lies_inside_its_frame() {
     for name in [
         "peer_basilisk",
         "peer_estimated",
+        "leo_earth_trackers",
         "keepout_fig2_4",
         "route_l3000",
         "desat_geo",

@@ -163,14 +163,20 @@ pub fn draw(dir: &Path, chart: &LineChart) -> Result<(), PlotError> {
                 });
             }
         }
-        let data = chart
+        let data: Vec<_> = chart
             .series
             .iter()
             .zip(&frame.series)
-            .filter(|(s, _)| !s.limit);
-        for (i, (s, points)) in data.enumerate() {
+            .filter(|(s, _)| !s.limit)
+            .collect();
+        let count = data.len();
+        for (i, (s, points)) in data.into_iter().enumerate() {
             let c = COLOURS[i % COLOURS.len()];
-            let style = c.stroke_width(2);
+            let width = match chart.layered {
+                true => 2 + 3 * (count - 1 - i) as u32,
+                false => 2,
+            };
+            let style = c.stroke_width(width);
             let segments = points
                 .windows(2)
                 .map(move |w| PathElement::new(vec![w[0], w[1]], style));
@@ -181,7 +187,7 @@ pub fn draw(dir: &Path, chart: &LineChart) -> Result<(), PlotError> {
                 plot.draw_series(segments).map_err(e)?
             };
             drawn.label(s.label.as_str()).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(width))
             });
         }
         let place = frame.legend_place(legend_size(&plot, chart));
@@ -378,6 +384,7 @@ mod tests {
             }],
             axis: Axis::Linear,
             x_span: None,
+            layered: false,
         };
         let dir = std::env::temp_dir().join("lyra-plots-no-such-folder/inside");
         let e = match draw(&dir, &chart) {

@@ -49,6 +49,9 @@ pub struct LineChart {
     pub axis: Axis,
     /// Only this span of x is shown (a zoomed panel); None: all of it.
     pub x_span: Option<(f64, f64)>,
+    /// Series that may lie on one another (the trackers' valid flags, all 1 while they all
+    /// see): each is drawn wider than the next, so one under another still shows.
+    pub layered: bool,
 }
 
 /// What a chart draws: the frame (x and y ranges, y after the axis's transform) and each

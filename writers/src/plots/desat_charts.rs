@@ -32,6 +32,7 @@ pub fn desaturation_charts(rec: &Recording, theta_max: f64) -> Vec<LineChart> {
         series,
         axis,
         x_span: None,
+        layered: false,
     };
     let mut charts = vec![
         chart(

@@ -23,6 +23,7 @@ fn chart(file: &str, title: &str, y_label: &str, series: Vec<Series>, axis: Axis
         series,
         axis,
         x_span: None,
+        layered: false,
     }
 }
 
@@ -270,16 +271,19 @@ fn estimation_charts(rec: &Recording, span: (f64, f64)) -> Vec<LineChart> {
             c
         })
         .to_vec();
-    charts.push(chart(
-        "tracker_valid.png",
-        "Star tracker samples: 1 fresh and valid, 0 blinded or stale",
-        "valid",
-        valid
-            .iter()
-            .map(|c| col(&c[..c.len() - "_valid".len()], c, 1.0))
-            .collect(),
-        Axis::Linear,
-    ));
+    charts.push(LineChart {
+        layered: true,
+        ..chart(
+            "tracker_valid.png",
+            "Star tracker samples: 1 fresh and valid, 0 blinded or stale",
+            "valid",
+            valid
+                .iter()
+                .map(|c| col(&c[..c.len() - "_valid".len()], c, 1.0))
+                .collect(),
+            Axis::Linear,
+        )
+    });
     charts
 }
 
