@@ -377,7 +377,8 @@ pub enum HeldDesignError {
         "no gains with k_w from {damping_floor} of critical damping (on the largest inertia) up \
          certify |attitude| <= {attitude_rad} rad and |rate| <= {rate_rad_s} rad/s with the \
          command held over period_s = {period_s} s (delay_s = {delay_s} s): the hold's \
-         factor 1/(1 - T V) grows with the gains, and the best sampled-loop bounds found are \
+         factor 1/(1 - T V) grows with the gains (and under a delay so does the response's \
+         ringing, the delay nearing the margin), and the best sampled-loop bounds found are \
          {best_attitude_rad} rad and {best_rate_rad_s} rad/s; a shorter period, a shorter delay \
          or a looser requirement certifies",
         damping_floor = Figure::of(.damping_floor),
