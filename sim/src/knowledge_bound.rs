@@ -128,7 +128,18 @@ pub fn derived_bound(spec: &Sensors, duration: f64) -> Result<DerivedBound, Boun
     let (mut cycle_peak, mut last_cycle_peak, mut cycle_end) = (0.0f64, f64::NAN, cycle);
     // Each diagonal entry's largest over the cycle under way, and the steady state once found.
     let (mut cycle_axes, mut last_axes) = ([0.0f64; 6], [0.0f64; 6]);
-    let samples = (duration / gyro_period).ceil() as u64;
+    let mut samples = (duration / gyro_period).ceil() as u64;
+    if trackers.is_empty() && samples > 0 {
+        // No tracker counted: the recursion is propagation alone, at rest, whose P_θθ grows
+        // with t (`P_θθ(0) + t² P_ββ(0) + (σ_v² t + σ_u² t³/3) I`, the start uncorrelated), so
+        // its largest is at the last gyro sample, reached in one interval: Φ and Q at rest are
+        // exact over any interval (mekf/propagation.rs), and a run of any length costs one
+        // step instead of one a gyro sample.
+        let last = samples as f64 * gyro_period;
+        filter.propagate(last, &Vector3::zeros())?;
+        (worst, worst_t) = (trace(&filter), last);
+        samples = 0;
+    }
     for k in 1..=samples {
         let t = k as f64 * gyro_period;
         filter.propagate(t, &Vector3::zeros())?;
@@ -310,4 +321,94 @@ pub fn longest_held_period(
                 .map(|n| 1.0 / n.command_variation)
         })
         .try_fold(f64::INFINITY, |least, p| p.map(|p| least.min(p)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sensors::{Bright, Exclusion};
+
+    fn gyro() -> GyroSpec {
+        GyroSpec {
+            rate_hz: 10.0,
+            arw: 0.005_f64.to_radians() / 60.0,
+            rrw: 0.02_f64.to_radians() / 3600.0 / 60.0,
+            bias: Vector3::zeros(),
+            scale_factor: Vector3::zeros(),
+        }
+    }
+
+    /// With every tracker counted blinded the bound is propagation alone: δ is
+    /// 3 √(3 (σ_θ² + σ_β² T² + σ_v² T + σ_u² T³/3)) at the run's last gyro sample, derived here
+    /// from the random walks, not the filter, for a minute and for a run of 1e12 s (which the
+    /// recursion, a step a gyro sample, could not fly); and the one interval it takes equals the
+    /// recursion flown sample by sample on the minute, through the filter's own steps.
+    #[test]
+    fn with_every_tracker_blinded_the_bound_is_the_propagations_closed_form() {
+        let gyro = gyro();
+        let blinded = StarTrackerSpec {
+            boresight: Vector3::z(),
+            x_axis: None,
+            noise_cross: 1e-5,
+            noise_about: 1e-4,
+            rate_hz: 5.0,
+            latency: 0.0,
+            exclusions: vec![Exclusion {
+                direction: Bright::Inertial(Vector3::x()),
+                half_angle: 0.3,
+            }],
+        };
+        let (sigma_theta, sigma_beta) = (0.5_f64.to_radians(), 2.0_f64.to_radians() / 3600.0);
+        let spec = Sensors {
+            gyro: &gyro,
+            trackers: std::slice::from_ref(&blinded),
+            attitude_sigma: sigma_theta,
+            bias_sigma: sigma_beta,
+            kept_clear: &[],
+        };
+        let closed = |t: f64| {
+            let per_axis = sigma_theta.powi(2)
+                + sigma_beta.powi(2) * t * t
+                + gyro.arw.powi(2) * t
+                + gyro.rrw.powi(2) * t.powi(3) / 3.0;
+            3.0 * (3.0 * per_axis).sqrt()
+        };
+        for duration in [60.0, 1e12] {
+            let b = derived_bound(&spec, duration).unwrap();
+            assert_eq!(b.trackers_blinded, vec![0]);
+            assert!(b.trackers_counted.is_empty() && b.steady.is_none());
+            assert!(
+                (b.worst_t_s / duration - 1.0).abs() < 1e-12,
+                "{}",
+                b.worst_t_s
+            );
+            assert!(
+                (b.delta_rad / closed(b.worst_t_s) - 1.0).abs() < 1e-12,
+                "{duration}"
+            );
+        }
+        let mut filter = Mekf::<KEPT_INTERVALS>::new(
+            GyroNoise {
+                arw: gyro.arw,
+                rrw: gyro.rrw,
+            },
+            Estimate {
+                t: 0.0,
+                attitude: Attitude::identity(),
+                bias: Vector3::zeros(),
+                covariance: Mekf::<KEPT_INTERVALS>::diagonal_covariance(sigma_theta, sigma_beta),
+            },
+        )
+        .unwrap();
+        for k in 1..=600 {
+            filter.propagate(k as f64 * 0.1, &Vector3::zeros()).unwrap();
+        }
+        let p = &filter.estimate().covariance;
+        let stepped = 3.0 * (p[(0, 0)] + p[(1, 1)] + p[(2, 2)]).sqrt();
+        let one = derived_bound(&spec, 60.0).unwrap().delta_rad;
+        assert!(
+            (one / stepped - 1.0).abs() < 1e-12,
+            "{one} against {stepped}"
+        );
+    }
 }
