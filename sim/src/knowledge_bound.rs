@@ -326,7 +326,8 @@ pub fn longest_held_period(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sensors::{Bright, Exclusion};
+    use crate::scenario::tracker_zones::tests::tracker;
+    use crate::sensors::Bright;
 
     fn gyro() -> GyroSpec {
         GyroSpec {
@@ -346,18 +347,7 @@ mod tests {
     #[test]
     fn with_every_tracker_blinded_the_bound_is_the_propagations_closed_form() {
         let gyro = gyro();
-        let blinded = StarTrackerSpec {
-            boresight: Vector3::z(),
-            x_axis: None,
-            noise_cross: 1e-5,
-            noise_about: 1e-4,
-            rate_hz: 5.0,
-            latency: 0.0,
-            exclusions: vec![Exclusion {
-                direction: Bright::Inertial(Vector3::x()),
-                half_angle: 0.3,
-            }],
-        };
+        let blinded = tracker(Vector3::z(), Bright::Inertial(Vector3::x()), 0.3);
         let (sigma_theta, sigma_beta) = (0.5_f64.to_radians(), 2.0_f64.to_radians() / 3600.0);
         let spec = Sensors {
             gyro: &gyro,

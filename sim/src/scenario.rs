@@ -305,7 +305,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         orbit,
     };
     let knowledge = knowledge::knowledge(loc, &files, control_period)?;
-    if raw.orbit.is_some() && desaturation.is_none() && !knowledge::sees(&knowledge, "earth") {
+    if raw.orbit.is_some() && desaturation.is_none() && !knowledge::sees_earth(&knowledge) {
         return Err(loc.error(
             "orbit",
             "is read only by a desaturation run and by star-tracker exclusions of body = \"earth\": add its [desaturation] section, or such an exclusion".into(),
@@ -487,7 +487,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
     let rapier_plant = built_scene
         .filter(|_| raw.plant == rapier::PlantName::Rapier)
         .map(Box::new);
-    if raw.sun.is_some() && !knowledge::sees(&knowledge, "sun") && raw.desaturation.is_none() {
+    if raw.sun.is_some() && !knowledge::sees_sun(&knowledge) && raw.desaturation.is_none() {
         notes.push(
             "the [sun] section is read only by a desaturation run and by star-tracker exclusions of body = \"sun\", and this run has neither: it changes nothing".to_string(),
         );

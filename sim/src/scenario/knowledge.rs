@@ -91,15 +91,22 @@ pub(super) struct KnowledgeFiles<'a> {
     pub orbit: Option<EarthOrbit>,
 }
 
-/// Whether some tracker of `knowledge` has an exclusion of `body` ("sun" or "earth").
-pub(super) fn sees(knowledge: &Option<KnowledgeSpec>, body: &str) -> bool {
-    knowledge.iter().flat_map(|k| &k.trackers).any(|t| {
-        t.exclusions.iter().any(|e| match e.direction {
-            Bright::Sun(_) => body == "sun",
-            Bright::Earth(_) => body == "earth",
-            _ => false,
-        })
-    })
+/// Whether some tracker of `knowledge` has an exclusion whose bright body is `of_kind`.
+fn sees(knowledge: &Option<KnowledgeSpec>, of_kind: impl Fn(&Bright) -> bool) -> bool {
+    knowledge
+        .iter()
+        .flat_map(|k| &k.trackers)
+        .any(|t| t.exclusions.iter().any(|e| of_kind(&e.direction)))
+}
+
+/// Whether some tracker excludes the Sun, which reads `[sun]`.
+pub(super) fn sees_sun(knowledge: &Option<KnowledgeSpec>) -> bool {
+    sees(knowledge, |b| matches!(b, Bright::Sun(_)))
+}
+
+/// Whether some tracker excludes the Earth, which reads `[orbit]`.
+pub(super) fn sees_earth(knowledge: &Option<KnowledgeSpec>) -> bool {
+    sees(knowledge, |b| matches!(b, Bright::Earth(_)))
 }
 
 /// Validated estimated knowledge: the sensors, the filter's prior, and the run's seed.

@@ -128,11 +128,17 @@ pub fn tracker_zones(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::sensors::Exclusion;
 
-    fn tracker(boresight: Vector3<f64>, direction: Bright, half_angle: f64) -> StarTrackerSpec {
+    /// A 5 Hz tracker without latency along `boresight`, with the one exclusion of
+    /// `half_angle` (rad) about `direction`.
+    pub(crate) fn tracker(
+        boresight: Vector3<f64>,
+        direction: Bright,
+        half_angle: f64,
+    ) -> StarTrackerSpec {
         StarTrackerSpec {
             boresight,
             x_axis: None,

@@ -430,6 +430,11 @@ fn the_delay_margin_peaks_once_in_the_damping_ratio() {
         "peak at ζ = {}",
         zetas[peak]
     );
+    println!(
+        "the margin peaks at ζ = {:.3}, {:.4} times its value at critical damping",
+        zetas[peak],
+        margins[peak] / f(1.0, 0.5)
+    );
     assert!(margins[..=peak].windows(2).all(|w| w[0] < w[1]));
     assert!(margins[peak..].windows(2).all(|w| w[0] > w[1]));
     for &z in &zetas[..10] {

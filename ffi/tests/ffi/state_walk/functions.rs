@@ -3,7 +3,10 @@
 //! and its answer there.
 
 use super::State::{self, *};
-use super::{donor_bytes, donor_state, first, Call, Function, Interface, ANY, INITIALIZED, NEVER};
+use super::{
+    donor_bytes, donor_state, first, Call, Function, Interface, ANY, INITIALIZED,
+    MODEL_EXCHANGE_STATES, NEVER,
+};
 use lyra_ffi::fmi2::exports::*;
 use lyra_ffi::fmi2::types::*;
 use lyra_ffi::variables::{Causality, Kind, Variability};
@@ -341,14 +344,7 @@ pub(super) fn functions() -> Vec<Function> {
         f(
             "fmi2GetNominalsOfContinuousStates",
             ModelExchange,
-            &[
-                Instantiated,
-                InitializationMode,
-                EventMode,
-                ContinuousTimeMode,
-                Terminated,
-                Error,
-            ],
+            &MODEL_EXCHANGE_STATES,
             |c, _, _| unsafe {
                 let mut x = [0.0; 10];
                 fmi2GetNominalsOfContinuousStates(c, x.as_mut_ptr(), 10)
