@@ -391,6 +391,26 @@ impl EarthOrbit {
         }
     }
 
+    /// The greatest distance from the Earth's centre, m: the radius, or the apogee `a(1 + e)`.
+    pub fn apogee_radius(&self) -> f64 {
+        match self {
+            Self::Circular(o) => o.radius,
+            Self::Kepler(o) => o.semi_major_axis * (1.0 + o.eccentricity),
+        }
+    }
+
+    /// The greatest speed, m/s: `n r` on a circle, and at perigee `n a √((1 + e)/(1 − e))` on
+    /// an ellipse (vis-viva, `v² = μ(2/r − 1/a)` at `r = a(1 − e)` with `μ = n² a³`).
+    pub fn max_speed(&self) -> f64 {
+        match self {
+            Self::Circular(o) => o.mean_motion() * o.radius,
+            Self::Kepler(o) => {
+                let e = o.eccentricity;
+                o.mean_motion * o.semi_major_axis * ((1.0 + e) / (1.0 - e)).sqrt()
+            }
+        }
+    }
+
     /// The fastest the direction to the Earth's centre turns, rad/s: `|r × v|/r²` at perigee,
     /// the angular momentum `√(μ a (1 − e²))` over `r_p²`, which is `n √((1 + e)/(1 − e)³)`
     /// (n for a circle). The angular momentum is constant and r least at perigee.
@@ -432,8 +452,9 @@ impl Orbit for EarthOrbit {
 mod earth_orbit_tests {
     use super::*;
 
-    /// The perigee and the fastest turn of the direction to the Earth are those the orbit
-    /// flies: the least |r| and the largest |r × v|/r² over a dense sampling of one period.
+    /// The perigee, the apogee, the greatest speed and the fastest turn of the direction to the
+    /// Earth are those the orbit flies: the least and the greatest |r|, the greatest |v| and
+    /// the largest |r × v|/r² over a dense sampling of one period.
     #[test]
     fn the_perigee_and_the_fastest_turn_are_the_flown_orbits() {
         let orbits = [
@@ -446,14 +467,20 @@ mod earth_orbit_tests {
                 EarthOrbit::Kepler(o) => o.period(),
             };
             let (mut least, mut fastest) = (f64::INFINITY, 0.0_f64);
+            let (mut greatest, mut speed) = (0.0_f64, 0.0_f64);
             for k in 0..200_000 {
                 let (r, v) = orbit.state(period * k as f64 / 200_000.0);
                 least = least.min(r.norm());
+                greatest = greatest.max(r.norm());
+                speed = speed.max(v.norm());
                 fastest = fastest.max(r.cross(&v).norm() / r.norm_squared());
             }
             let (rp, rate) = (orbit.perigee_radius(), orbit.max_turn_rate());
+            let (ra, vmax) = (orbit.apogee_radius(), orbit.max_speed());
             // Within the sampling's second-order miss of the extremes.
             assert!((least / rp - 1.0).abs() < 1e-8, "{rp} {least}");
+            assert!((greatest / ra - 1.0).abs() < 1e-8, "{ra} {greatest}");
+            assert!((speed / vmax - 1.0).abs() < 1e-8, "{vmax} {speed}");
             assert!((fastest / rate - 1.0).abs() < 1e-8, "{rate} {fastest}");
         }
     }

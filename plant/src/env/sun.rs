@@ -21,6 +21,14 @@ pub const J2000_JD: f64 = 2_451_545.0;
 /// The Earth's equatorial radius, m (the shadow cylinder's radius).
 pub const EARTH_EQUATORIAL_RADIUS: f64 = 6.378_137e6;
 
+/// How fast the mean obliquity of the ecliptic drifts, rad/s (4e-7° a day).
+pub const OBLIQUITY_RATE: f64 = 0.000_000_4 * std::f64::consts::PI / 180.0 / 86_400.0;
+
+/// The mean obliquity of the ecliptic `days` days after J2000, rad: 23.439° − 4e-7° a day.
+pub fn mean_obliquity(days: f64) -> f64 {
+    (23.439 - 0.000_000_4 * days).to_radians()
+}
+
 /// Where the Sun is.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum SunModel {
@@ -66,7 +74,7 @@ impl SunModel {
                 let longitude = mean_longitude
                     + 1.915f64.to_radians() * g.sin()
                     + 0.020f64.to_radians() * (2.0 * g).sin();
-                let obliquity = (23.439 - 0.000_000_4 * n).to_radians();
+                let obliquity = mean_obliquity(n);
                 let distance = 1.000_14 - 0.016_71 * g.cos() - 0.000_14 * (2.0 * g).cos();
                 (longitude, obliquity, distance)
             }
