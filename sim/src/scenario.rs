@@ -305,11 +305,8 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         orbit,
     };
     let knowledge = knowledge::knowledge(loc, &files, control_period)?;
-    if raw.orbit.is_some() && desaturation.is_none() && !knowledge::sees_earth(&knowledge) {
-        return Err(loc.error(
-            "orbit",
-            "is read only by a desaturation run and by star-tracker exclusions of body = \"earth\": add its [desaturation] section, or such an exclusion".into(),
-        ));
+    if raw.orbit.is_some() && desaturation.is_none() {
+        knowledge::orbit_is_read(loc, &knowledge)?;
     }
     // With estimated knowledge, the estimator's covariance over the run (knowledge_bound::derived_bound):
     // a guarantee's knowledge bound δ that the file does not give, and the steady state the
@@ -487,10 +484,8 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
     let rapier_plant = built_scene
         .filter(|_| raw.plant == rapier::PlantName::Rapier)
         .map(Box::new);
-    if raw.sun.is_some() && !knowledge::sees_sun(&knowledge) && raw.desaturation.is_none() {
-        notes.push(
-            "the [sun] section is read only by a desaturation run and by star-tracker exclusions of body = \"sun\", and this run has neither: it changes nothing".to_string(),
-        );
+    if raw.sun.is_some() && raw.desaturation.is_none() {
+        notes.extend(knowledge::sun_unread(&knowledge));
     }
     // A three-axis law on estimated knowledge: the pointing bound under the unmodelled
     // disturbances and the bearings' friction, when each has a bound.

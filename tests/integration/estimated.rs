@@ -227,8 +227,9 @@ fn the_sun_blinds_the_tracker_where_the_sun_model_puts_it() {
     let e = refused(no_sun);
     assert_eq!(e.field, "star_tracker[0].exclusions[0].body");
     assert!(e.message.contains("[sun]"), "{e}");
-    let e = refused(&with_sun(70.0).replace("body = \"sun\"", "body = \"moon\""));
+    let e = refused(&with_sun(70.0).replace("body = \"sun\"", "body = \"pluto\""));
     assert_eq!(e.field, "star_tracker[0].exclusions[0].body");
+    assert!(e.message.contains("\"moon\""), "{e}");
     let e = refused(&with_sun(70.0).replace("body = \"sun\"", "zone = \"sun\""));
     assert_eq!(e.field, "star_tracker[0].exclusions[0].zone");
     assert!(e.message.contains("keep-out slew"), "{e}");
@@ -270,8 +271,62 @@ fn the_earth_blinds_the_tracker_where_the_orbit_puts_it() {
     let e = refused(&unread);
     assert_eq!(e.field, "orbit");
     assert!(e.message.contains("body = \"earth\""), "{e}");
-    let e = refused(&with_earth(30.0).replace("body = \"earth\"", "body = \"moon\""));
-    assert!(e.message.contains("\"sun\" or \"earth\""), "{e}");
+    let e = refused(&with_earth(30.0).replace("body = \"earth\"", "body = \"pluto\""));
+    assert!(e.message.contains("\"sun\", \"earth\" or \"moon\""), "{e}");
+}
+
+/// `exclusions = [{ body = "moon", .. }]` blinds the tracker while its boresight is within the
+/// exclusion's angle of the Moon's limb, where the lunar ephemeris puts the Moon on the date of
+/// `[sun]`. At the total lunar eclipse of 2022 November 8 (greatest at 10:59 UTC, γ = 0.2570
+/// in the eclipse catalogue) the Moon is within asin(γ R⊕/r) < 0.25° of the anti-Sun direction
+/// (r > 356 000 km), which lies θ from the boresight held along inertial z; the Moon's disc is
+/// under 0.28°. So a cone reaching 0.6° short of θ blinds no sample and one reaching 0.6°
+/// beyond it blinds every one (the two ephemerides' few arcminutes, and the Moon's 0.02° in
+/// the 120 s, inside the margin). Without an ephemeris's date the key is refused by field; an
+/// `[orbit]` is read (the Moon then seen from it), and the `[sun]` is read for its date.
+#[test]
+fn the_moon_blinds_the_tracker_where_the_eclipse_puts_it() {
+    let epoch_jd = 2_459_891.5 + (10.0 + 59.0 / 60.0) / 24.0;
+    let sun = lyra_plant::env::sun::SunModel::Ephemeris { epoch_jd };
+    let theta = (-sun.direction(0.0).z).acos().to_degrees();
+    let disc = (1.7374e6_f64 / 3.56e8).asin().to_degrees();
+    let sun_section = format!("[sun]\nkind = \"ephemeris\"\nepoch_jd = {epoch_jd}\n");
+    let with_moon = |half: f64, extra: &str| {
+        held_inertial_excluding(
+            &format!("{{ body = \"moon\", half_angle_deg = {half} }}"),
+            &(sun_section.clone() + extra),
+        )
+    };
+    let (_, clear) = fly(&with_moon(theta - 0.25 - 0.6, ""));
+    let k = clear.knowledge.unwrap();
+    assert_eq!(k.blinded_samples, 0);
+    assert!(k.tracker_samples > 590);
+    let text = with_moon(theta + 0.25 - disc + 0.6, "");
+    let s = Scenario::from_toml(&text, "moon.toml", Path::new("scenarios")).unwrap();
+    assert!(
+        !s.notes.iter().any(|n| n.contains("[sun]")),
+        "{:?}",
+        s.notes
+    );
+    let (_, blinded) = fly(&text);
+    let k = blinded.knowledge.unwrap();
+    assert_eq!((k.tracker_samples, k.blinded_samples), (0, 600));
+    // With an [orbit] the Moon is seen from it: the orbit is read, not refused as unread.
+    let from_orbit = with_moon(theta + 0.25 - disc + 0.6, "[orbit]\nradius = 7.0e6\n");
+    let s = Scenario::from_toml(&from_orbit, "moon.toml", Path::new("scenarios")).unwrap();
+    let tracker = &s.knowledge.as_ref().unwrap().trackers[0];
+    assert!(matches!(
+        tracker.exclusions[0].direction,
+        lyra_sim::sensors::Bright::Moon(sight) if sight.from.is_some()
+    ));
+    let uniform = with_moon(30.0, "").replace(
+        "kind = \"ephemeris\"",
+        "kind = \"uniform\"\nlongitude_deg = 90.0",
+    );
+    let uniform = uniform.replace(&format!("epoch_jd = {epoch_jd}\n"), "");
+    let e = refused(&uniform);
+    assert_eq!(e.field, "star_tracker[0].exclusions[0].body");
+    assert!(e.message.contains("epoch_jd"), "{e}");
 }
 
 /// `scenarios/leo_earth_trackers.toml`: two trackers looking out of opposite sides of a 700 km

@@ -5,6 +5,7 @@
 use super::locator::{positive, vector, Locator};
 use crate::error::ScenarioError;
 use crate::sensors::{Bright, Exclusion, GyroSpec, StarTrackerSpec};
+use lyra_plant::env::moon::{MoonEphemeris, MoonSight};
 use lyra_plant::env::orbit::EarthOrbit;
 use lyra_plant::env::sun::SunModel;
 use nalgebra::Vector3;
@@ -29,8 +30,9 @@ pub(super) enum KnowledgeName {
 pub(super) struct ExclusionFile {
     /// A fixed inertial direction,
     direction: Option<[f64; 3]>,
-    /// or a body: "sun", with the scenario's `[sun]` model, or "earth", seen from its
-    /// `[orbit]` (the half-angle then from the Earth's limb),
+    /// or a body: "sun", with the scenario's `[sun]` model, "earth", seen from its `[orbit]`
+    /// (the half-angle then from the Earth's limb), or "moon", on the date of its `[sun]`
+    /// ephemeris, seen from its `[orbit]` if it has one (the half-angle from the Moon's limb),
     body: Option<String>,
     /// or a keep-out zone's name.
     zone: Option<String>,
@@ -87,7 +89,8 @@ pub(super) struct KnowledgeFiles<'a> {
     pub sun: Option<SunModel>,
     /// The keep-out zones, for exclusions of `zone = "name"`.
     pub zones: Vec<super::slew::ZoneDirection>,
-    /// The `[orbit]`, for exclusions of `body = "earth"`.
+    /// The `[orbit]`, for exclusions of `body = "earth"` and where `body = "moon"` is seen
+    /// from.
     pub orbit: Option<EarthOrbit>,
 }
 
@@ -99,14 +102,31 @@ fn sees(knowledge: &Option<KnowledgeSpec>, of_kind: impl Fn(&Bright) -> bool) ->
         .any(|t| t.exclusions.iter().any(|e| of_kind(&e.direction)))
 }
 
-/// Whether some tracker excludes the Sun, which reads `[sun]`.
-pub(super) fn sees_sun(knowledge: &Option<KnowledgeSpec>) -> bool {
-    sees(knowledge, |b| matches!(b, Bright::Sun(_)))
+/// Outside a desaturation run an `[orbit]` is read only by the trackers' exclusions of the
+/// Earth and the Moon: refused by its name when none reads it.
+pub(super) fn orbit_is_read(
+    loc: &Locator,
+    knowledge: &Option<KnowledgeSpec>,
+) -> Result<(), ScenarioError> {
+    if sees(knowledge, |b| {
+        matches!(b, Bright::Earth(_) | Bright::Moon(_))
+    }) {
+        Ok(())
+    } else {
+        Err(loc.error(
+            "orbit",
+            "is read only by a desaturation run and by star-tracker exclusions of body = \"earth\" or \"moon\": add its [desaturation] section, or such an exclusion".into(),
+        ))
+    }
 }
 
-/// Whether some tracker excludes the Earth, which reads `[orbit]`.
-pub(super) fn sees_earth(knowledge: &Option<KnowledgeSpec>) -> bool {
-    sees(knowledge, |b| matches!(b, Bright::Earth(_)))
+/// Outside a desaturation run a `[sun]` is read only by the trackers' exclusions of the Sun
+/// and the Moon (its date): the note that it changes nothing when none reads it.
+pub(super) fn sun_unread(knowledge: &Option<KnowledgeSpec>) -> Option<String> {
+    let read = sees(knowledge, |b| matches!(b, Bright::Sun(_) | Bright::Moon(_)));
+    (!read).then(|| {
+        "the [sun] section is read only by a desaturation run and by star-tracker exclusions of body = \"sun\" or \"moon\", and this run has neither: it changes nothing".to_string()
+    })
 }
 
 /// Validated estimated knowledge: the sensors, the filter's prior, and the run's seed.
@@ -278,10 +298,22 @@ pub(super) fn knowledge(
                         ))
                     }
                 },
+                (None, Some(body), None) if body == "moon" => match files.sun {
+                    Some(SunModel::Ephemeris { epoch_jd }) => Bright::Moon(MoonSight {
+                        moon: MoonEphemeris { epoch_jd },
+                        from: files.orbit,
+                    }),
+                    _ => {
+                        return Err(loc.error(
+                            &f("body"),
+                            "\"moon\" needs the run's date, the epoch_jd of the scenario's [sun] section with kind = \"ephemeris\", to know where the Moon is".into(),
+                        ))
+                    }
+                },
                 (None, Some(body), None) => {
                     return Err(loc.error(
                         &f("body"),
-                        format!("\"{body}\" is not a body lyra knows: \"sun\" or \"earth\""),
+                        format!("\"{body}\" is not a body lyra knows: \"sun\", \"earth\" or \"moon\""),
                     ))
                 }
                 (None, None, Some(zone)) => {

@@ -13,7 +13,10 @@
 //! - a keep-out zone's direction: the cone turns with the zone;
 //! - the Earth: the cone is centred on nadir at the slew's middle and grown by the most nadir
 //!   can turn in half the slew (`EarthOrbit::max_turn_rate`) and by the Earth's angular radius
-//!   at perigee, the widest its disc gets.
+//!   at perigee, the widest its disc gets;
+//! - the Moon: the cone is centred where it is seen at the slew's middle and grown by the most
+//!   its direction can turn in half the slew (`MoonSight::max_turn`, its parallax included)
+//!   and by its widest disc.
 //!
 //! Each cone's potential reaches a band beyond it (the β − α of sec. 2.4): the slew tries the
 //! [`INFLUENCE_BANDS`] widest first, as a wider ring asks less of the control period and the
@@ -87,6 +90,12 @@ pub fn tracker_zones(
                         + (EARTH_EQUATORIAL_RADIUS / orbit.perigee_radius())
                             .min(1.0)
                             .asin(),
+                    None,
+                ),
+                // The Moon where it is seen at the slew's middle, grown the same way.
+                Bright::Moon(moon) => (
+                    e.direction.at(duration / 2.0),
+                    moon.max_turn(duration / 2.0) + moon.max_angular_radius(),
                     None,
                 ),
             };
@@ -301,5 +310,52 @@ pub(crate) mod tests {
         for k in 0..=100 {
             assert!(angle(&nadir(slew * k as f64 / 100.0), &axis) <= turn + 1e-12);
         }
+    }
+
+    /// A Moon exclusion's cone is centred where the Moon is seen at the slew's middle and grown
+    /// by the most its sight can turn in half the slew and by its widest disc. Seen from the
+    /// geostationary radius the orbit's 3 km/s adds to the Moon's own 1 km/s: every sight of a
+    /// 600 s slew lies within the turn of the centre, and every disc within the widest.
+    #[test]
+    fn a_moon_exclusion_is_centred_mid_slew_and_grown_by_its_turn_and_disc() {
+        use lyra_plant::env::moon::{MoonEphemeris, MoonSight};
+        use lyra_plant::env::orbit::{CircularOrbit, EarthOrbit};
+        let deg = std::f64::consts::PI / 180.0;
+        let sight = MoonSight {
+            moon: MoonEphemeris {
+                epoch_jd: 2_461_000.5,
+            },
+            from: Some(EarthOrbit::Circular(CircularOrbit::earth(4.2164e7, 0.0))),
+        };
+        let slew = 600.0;
+        let z = Vector3::z_axis();
+        let t = tracker(Vector3::z(), Bright::Moon(sight), 20.0 * deg);
+        // Start and target away from the Moon's band of declinations.
+        let planned = tracker_zones(
+            &[t],
+            &z,
+            &Attitude::identity(),
+            &z,
+            slew,
+            INFLUENCE_BANDS[0],
+            &[],
+        );
+        assert_eq!(planned.kept_clear, vec![0]);
+        let Region::Cone { axis, alpha, .. } = planned.zones[0].region else {
+            panic!("a cone")
+        };
+        let (turn, disc) = (sight.max_turn(slew / 2.0), sight.max_angular_radius());
+        assert!((alpha - (20.0 * deg + turn + disc)).abs() < 1e-12);
+        assert!((axis.into_inner() - sight.direction(slew / 2.0).into_inner()).norm() < 1e-12);
+        let mut widest = 0.0_f64;
+        for k in 0..=600 {
+            let at = slew * k as f64 / 600.0;
+            let apart = angle(&sight.direction(at), &axis);
+            assert!(apart <= turn + 1e-12, "{apart} {turn}");
+            assert!(sight.angular_radius(at) <= disc);
+            widest = widest.max(apart);
+        }
+        // The parallax's turn is there, and the bound is within three times of it.
+        assert!(widest > 0.1 * deg && turn < 3.0 * widest, "{widest} {turn}");
     }
 }

@@ -1,7 +1,7 @@
 //! A star tracker: the attitude, with its noise in the tracker's own frame (small angles
 //! across the boresight, a larger one about it), describing the instant `latency` before the
 //! sample arrives, and nothing while a bright body lies inside one of its exclusion cones (for
-//! the Earth, a cone the exclusion's angle beyond its limb).
+//! the Earth and the Moon, a cone the exclusion's angle beyond the limb).
 //!
 //! Noise: the tracker measures `C_tb D` (inertial → tracker) turned by a small rotation ν_t of
 //! its frame, `ν_t ~ N(0, diag(σ_c², σ_c², σ_a²))`. Through the mounting `C_bt` (tracker →
@@ -12,6 +12,7 @@
 use super::{at_least, SensorError};
 use lyra_controller::keepout::ZoneMotion;
 use lyra_controller::Attitude;
+use lyra_plant::env::moon::MoonSight;
 use lyra_plant::env::orbit::{EarthOrbit, Orbit};
 use lyra_plant::env::sun::{SunModel, EARTH_EQUATORIAL_RADIUS};
 use nalgebra::{Matrix3, Vector3};
@@ -25,8 +26,8 @@ use rand_distr::StandardNormal;
 pub struct Exclusion {
     /// The bright body's direction.
     pub direction: Bright,
-    /// The cone's half-angle, rad, from the body's edge: for the Earth, the cone is this
-    /// beyond its limb ([`Bright::angular_radius`]); every other body is a point.
+    /// The cone's half-angle, rad, from the body's edge: for the Earth and the Moon, the cone
+    /// is this beyond the limb ([`Bright::angular_radius`]); every other body is a point.
     pub half_angle: f64,
 }
 
@@ -57,6 +58,9 @@ pub enum Bright {
     /// `asin(R⊕/|r|)` with R⊕ the equatorial radius (the larger, so the disc is never
     /// smaller than the Earth's).
     Earth(EarthOrbit),
+    /// The Moon, by the lunar ephemeris on the scenario's date, seen from its `[orbit]` (or
+    /// from the Earth's centre without one): a disc of the Moon's mean radius.
+    Moon(MoonSight),
 }
 
 impl Bright {
@@ -70,16 +74,18 @@ impl Bright {
                 None => *direction,
             },
             Bright::Earth(orbit) => -orbit.position(t).normalize(),
+            Bright::Moon(moon) => moon.direction(t).into_inner(),
         }
     }
 
     /// Its angular radius seen from the spacecraft at time `t` (s), rad: the Earth's
-    /// `asin(R⊕/|r|)`, zero for the rest.
+    /// `asin(R⊕/|r|)`, the Moon's, zero for the rest.
     pub fn angular_radius(&self, t: f64) -> f64 {
         match self {
             Bright::Earth(orbit) => (EARTH_EQUATORIAL_RADIUS / orbit.position(t).norm())
                 .min(1.0)
                 .asin(),
+            Bright::Moon(moon) => moon.angular_radius(t),
             _ => 0.0,
         }
     }
@@ -163,7 +169,7 @@ impl StarTracker {
                 Bright::Inertial(v) => {
                     Bright::Inertial(unit("star_tracker.exclusions.direction", &v)?)
                 }
-                moving @ (Bright::Sun(_) | Bright::Earth(_)) => moving,
+                moving @ (Bright::Sun(_) | Bright::Earth(_) | Bright::Moon(_)) => moving,
                 Bright::Zone { direction, motion } => Bright::Zone {
                     direction: unit("star_tracker.exclusions.zone", &direction)?,
                     motion,
