@@ -241,6 +241,9 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
         (None, None) => None,
     };
     let control_period = positive(loc, "control_period", raw.control_period)?;
+    let replan_note = desaturation
+        .as_ref()
+        .and_then(|d| desat::replan_note(d, control_period));
     let duration = desat::duration(
         loc,
         raw.duration,
@@ -449,36 +452,10 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
     let mut notes = Vec::new();
     let mut built_scene = None;
     if let Some(spec) = &scene {
-        use lyra_plant::rapier::{MassModel, RapierPlant, SceneError};
-        let built = RapierPlant::new(spec, attitude0, w0, &wheel_momenta0).map_err(|e| {
-            let field = match &e {
-                SceneError::ZeroAxis { index, .. } => format!("wheels[{index}].axis"),
-                SceneError::NotPositive { field, .. }
-                | SceneError::Negative { field, .. }
-                | SceneError::Inertia { field, .. }
-                | SceneError::SingularAssembly { field }
-                | SceneError::TooLarge { field, .. } => field.clone(),
-                SceneError::StepTooLarge { .. } => "rapier.dt".into(),
-            };
-            loc.error(&field, e.to_string()).caused_by(e)
-        })?;
-        let from_parts = matches!(spec.bus, MassModel::Parts(_));
-        if from_parts {
-            plant_inertia = built.inertia();
-        }
-        if raw.plant == rapier::PlantName::Analytic {
-            notes.push(if from_parts {
-                let (j, c) = (built.inertia(), built.centre_of_mass());
-                format!(
-                    "the [rapier] section is ignored: plant = \"analytic\", except that the analytic plant takes the scene's locked inertia about its centre of mass, J = [[{:.6}, {:.6}, {:.6}], [{:.6}, {:.6}, {:.6}], [{:.6}, {:.6}, {:.6}]] kg·m², centre of mass ({:.4}, {:.4}, {:.4}) m in bus axes",
-                    j[(0, 0)], j[(0, 1)], j[(0, 2)], j[(1, 0)], j[(1, 1)], j[(1, 2)],
-                    j[(2, 0)], j[(2, 1)], j[(2, 2)], c.x, c.y, c.z
-                )
-            } else {
-                "the [rapier] section is ignored: plant = \"analytic\"".to_string()
-            });
-        }
-        built_scene = Some(built);
+        let built = rapier::built(loc, spec, raw.plant, attitude0, w0, &wheel_momenta0)?;
+        plant_inertia = built.inertia.unwrap_or(inertia);
+        notes.extend(built.note);
+        built_scene = Some(built.plant);
     }
     let rapier_spec = scene.filter(|_| raw.plant == rapier::PlantName::Rapier);
     let rapier_plant = built_scene
@@ -487,6 +464,7 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
     if raw.sun.is_some() && raw.desaturation.is_none() {
         notes.extend(knowledge::sun_unread(&knowledge));
     }
+    notes.extend(replan_note);
     // A three-axis law on estimated knowledge: the pointing bound under the unmodelled
     // disturbances and the bearings' friction, when each has a bound.
     let unmodelled = disturbance::unknown(&disturbances);

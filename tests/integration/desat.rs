@@ -369,3 +369,27 @@ fn ephemeris_sun_gives_the_uniform_suns_result() {
     assert!(k.windows(2).all(|w| w[1] < w[0]), "{k:?}");
     assert!((ephemeris.final_k_norm / uniform.final_k_norm - 1.0).abs() < 0.05);
 }
+
+/// The guidance re-plans only at control samples: a re-plan period under the control period
+/// is remade at every one, and the scenario says so in a note (the shipped 40 000 s is
+/// quiet).
+#[test]
+fn a_replan_period_under_the_control_period_is_noted() {
+    let base = text("desat_heo.toml");
+    let notes = |text: &str| {
+        Scenario::from_toml(text, "edited.toml", Path::new("."))
+            .unwrap()
+            .notes
+    };
+    assert!(!notes(&base).iter().any(|n| n.contains("replan_period")));
+    let every = base.replace("replan_period = 40000.0", "replan_period = 1e-300");
+    let noted = notes(&every);
+    let note = noted
+        .iter()
+        .find(|n| n.contains("replan_period"))
+        .expect("a note");
+    assert!(
+        note.contains("1e-300 s") && note.contains("control_period = 10 s"),
+        "{note}"
+    );
+}

@@ -10,6 +10,7 @@ use super::orbit::{earth_orbit, OrbitFile};
 use super::sun::SunFile;
 use crate::desat::Desaturation;
 use crate::error::ScenarioError;
+use lyra_controller::figure::Figure;
 use lyra_controller::guidance::desaturation::{Method, Settings, Spacecraft};
 use lyra_controller::solar_pressure::{
     Panel, PanelError, TwoPanelModel, SOLAR_FLUX, SPEED_OF_LIGHT,
@@ -140,6 +141,19 @@ const MAX_SAMPLES: f64 = 9_007_199_254_740_992.0;
 
 /// The run's length: `duration` (s), or `orbits` (orbital periods) of a desaturation run; at
 /// most [`MAX_SAMPLES`] control periods.
+/// The note for a re-plan period shorter than the control period: the guidance re-plans only
+/// at control samples, so it re-plans at every one, the most it can.
+pub(super) fn replan_note(desaturation: &Desaturation, control_period: f64) -> Option<String> {
+    let replan = desaturation.settings.replan_period;
+    (replan < control_period).then(|| {
+        format!(
+            "desaturation.replan_period = {} s is shorter than control_period = {} s: the plan is remade at every control sample, the most the guidance can",
+            Figure(replan),
+            Figure(control_period)
+        )
+    })
+}
+
 pub(super) fn duration(
     loc: &Locator,
     duration: Option<f64>,

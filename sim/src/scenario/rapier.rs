@@ -37,10 +37,10 @@
 
 use super::{positive, vector, Locator};
 use crate::error::ScenarioError;
-use lyra_controller::WheelArray;
+use lyra_controller::{Attitude, WheelArray};
 use lyra_plant::rapier::{
-    bus_for_locked_inertia, default_step, MassModel, Mount, Part, PartShape, RapierSpec,
-    RapierWheel, WheelDrive, DEFAULT_SUBSTEPS,
+    bus_for_locked_inertia, default_step, MassModel, Mount, Part, PartShape, RapierPlant,
+    RapierSpec, RapierWheel, SceneError, WheelDrive, DEFAULT_SUBSTEPS,
 };
 use nalgebra::{Matrix3, Vector3};
 use serde::Deserialize;
@@ -188,6 +188,59 @@ fn part(loc: &Locator, i: usize, p: &PartFile) -> Result<Part, ScenarioError> {
 /// [`bus_for_locked_inertia`]: with the wheels (thin discs at their positions) and the platform
 /// locked, the spacecraft has exactly the analytic plant's J about its centre of mass, and that
 /// centre is the body origin.
+/// A scene built at the run's start state.
+pub(super) struct Built {
+    /// The plant a Rapier run flies.
+    pub plant: RapierPlant,
+    /// The inertia the analytic plant takes: the scene's locked inertia when the bus is built
+    /// from parts (None: the scene was made to have the `[spacecraft]` inertia).
+    pub inertia: Option<Matrix3<f64>>,
+    /// For an analytic run, the note that the section is ignored (and what it still gives).
+    pub note: Option<String>,
+}
+
+/// The scene of `spec` built at the start state (attitude, rate rad/s, wheel momenta N·m·s),
+/// its errors named by the field they come from.
+pub(super) fn built(
+    loc: &Locator,
+    spec: &RapierSpec,
+    plant: PlantName,
+    attitude0: Attitude,
+    w0: Vector3<f64>,
+    wheel_momenta0: &[f64],
+) -> Result<Built, ScenarioError> {
+    let built = RapierPlant::new(spec, attitude0, w0, wheel_momenta0).map_err(|e| {
+        let field = match &e {
+            SceneError::ZeroAxis { index, .. } => format!("wheels[{index}].axis"),
+            SceneError::NotPositive { field, .. }
+            | SceneError::Negative { field, .. }
+            | SceneError::Inertia { field, .. }
+            | SceneError::SingularAssembly { field }
+            | SceneError::TooLarge { field, .. } => field.clone(),
+            SceneError::StepTooLarge { .. } => "rapier.dt".into(),
+        };
+        loc.error(&field, e.to_string()).caused_by(e)
+    })?;
+    let from_parts = matches!(spec.bus, MassModel::Parts(_));
+    let note = (plant == PlantName::Analytic).then(|| {
+        if from_parts {
+            let (j, c) = (built.inertia(), built.centre_of_mass());
+            format!(
+                "the [rapier] section is ignored: plant = \"analytic\", except that the analytic plant takes the scene's locked inertia about its centre of mass, J = [[{:.6}, {:.6}, {:.6}], [{:.6}, {:.6}, {:.6}], [{:.6}, {:.6}, {:.6}]] kg·m², centre of mass ({:.4}, {:.4}, {:.4}) m in bus axes",
+                j[(0, 0)], j[(0, 1)], j[(0, 2)], j[(1, 0)], j[(1, 1)], j[(1, 2)],
+                j[(2, 0)], j[(2, 1)], j[(2, 2)], c.x, c.y, c.z
+            )
+        } else {
+            "the [rapier] section is ignored: plant = \"analytic\"".to_string()
+        }
+    });
+    Ok(Built {
+        inertia: from_parts.then(|| built.inertia()),
+        plant: built,
+        note,
+    })
+}
+
 pub(super) fn build(
     loc: &Locator,
     file: Option<&RapierFile>,
