@@ -209,25 +209,34 @@ impl MoonSight {
         (MOON_RADIUS / self.line_of_sight(t).norm()).min(1.0).asin()
     }
 
-    /// The least distance from the spacecraft to the Moon, m.
+    /// The least distance from the spacecraft to the Moon, m: negative for an orbit that may
+    /// reach the Moon's distance, where no bound below holds.
     fn least_distance(&self) -> f64 {
         self.moon.distance_range().0 - self.from.map_or(0.0, |o| o.apogee_radius())
     }
 
-    /// The widest the Moon's disc gets, rad: its radius at [`Self::least_distance`].
+    /// The widest the Moon's disc gets, rad: its radius at [`Self::least_distance`]; a right
+    /// angle (the whole half-sky) for an orbit that may reach the Moon's distance.
     pub fn max_angular_radius(&self) -> f64 {
-        (MOON_RADIUS / self.least_distance()).min(1.0).asin()
+        let least = self.least_distance();
+        if least > MOON_RADIUS {
+            (MOON_RADIUS / least).asin()
+        } else {
+            std::f64::consts::FRAC_PI_2
+        }
     }
 
     /// A bound on the angle the Moon's direction turns in any interval of `duration` s, rad.
     /// From the Earth's centre, `max_rate · duration`. From an orbit r the line of sight is
     /// `d = m − r`, which turns at `|ḋ⊥|/|d| ≤ (|ṁ| + |ṙ|)/(|m| − |r|)`; over a long interval
     /// the bound through the geocentric direction is tighter: that direction's own turn plus,
-    /// at each end, the parallax `asin(|r|/|m|)` between the two.
+    /// at each end, the parallax `asin(|r|/|m|)` between the two. An orbit that may reach the
+    /// Moon's distance can see it anywhere: π.
     pub fn max_turn(&self, duration: f64) -> f64 {
         let geocentric = self.moon.max_rate() * duration;
         match &self.from {
             None => geocentric,
+            Some(_) if self.least_distance() <= 0.0 => std::f64::consts::PI,
             Some(orbit) => {
                 let rate = (self.moon.max_speed() + orbit.max_speed()) / self.least_distance();
                 let parallax = (orbit.apogee_radius() / self.moon.distance_range().0)

@@ -238,3 +238,18 @@ fn the_turn_bound_holds_from_anywhere() {
         }
     }
 }
+
+/// An orbit that may reach the Moon's distance bounds nothing: the turn is π and the disc a
+/// right angle, so a planner given them keeps no cone.
+#[test]
+fn an_orbit_out_to_the_moon_bounds_nothing() {
+    let sight = MoonSight {
+        moon: MoonEphemeris { epoch_jd: J2000_JD },
+        from: Some(EarthOrbit::Kepler(
+            KeplerOrbit::from_radii(7.0e6, 4.0e8, 0.3, 6.371e6).unwrap(),
+        )),
+    };
+    assert_eq!(sight.max_turn(1.0), std::f64::consts::PI);
+    assert_eq!(sight.max_angular_radius(), std::f64::consts::FRAC_PI_2);
+    assert!(sight.direction(0.0).norm().is_finite());
+}
