@@ -335,11 +335,25 @@ fn the_moon_blinds_the_tracker_where_the_eclipse_puts_it() {
 /// (84.30°)/180° = 46.8 % of the samples are blinded over the orbit the run flies; the two
 /// blind arcs, each under half the orbit, never meet, so some tracker is valid at every
 /// recorded row; and the filter's error stays within its 3σ (99.73 % for a Gaussian) in at
-/// least 99 % of them, through the gaps.
+/// least 99 % of them, through the gaps. Their Sun (45°) and Moon (25° from the limb)
+/// exclusions blind no sample: at the December solstice the Sun is at λ = 270°, 90° from
+/// inertial ±x, and moves 0.07° in the run; the Moon, 1.62 days after the new Moon of 2025
+/// December 20 (01:43 UTC), is within 1.62 × 15.4° (its fastest motion, over the Sun's) of
+/// the Sun's longitude and 5.3° of the ecliptic, so more than 90° − 25° − 5.3° − 1.2° (its
+/// parallax and disc) = 58.5° from ±x; the boresights start 10° from ±x. So the blinded share
+/// is the Earth's alone.
 #[test]
 fn the_leo_trackers_are_blinded_by_the_earth_in_turn() {
     let text = include_str!("../../scenarios/leo_earth_trackers.toml");
     let s = Scenario::from_toml(text, "leo_earth_trackers.toml", Path::new("scenarios")).unwrap();
+    use lyra_sim::sensors::Bright;
+    for tracker in &s.knowledge.as_ref().unwrap().trackers {
+        let e = &tracker.exclusions;
+        assert!(matches!(
+            (&e[0].direction, &e[1].direction, &e[2].direction),
+            (Bright::Earth(_), Bright::Sun(_), Bright::Moon(m)) if m.from.is_some()
+        ));
+    }
     let (rec, stats) = Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap();
     let r: f64 = 7.078_137e6;
     let period = std::f64::consts::TAU * (r.powi(3) / lyra_plant::env::MU_EARTH).sqrt();
