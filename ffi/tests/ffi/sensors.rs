@@ -44,6 +44,48 @@ fn bad_sensor_parameters_are_refused_by_their_fmu_names() {
     }
     let e = m.initialise(0.0).err().unwrap();
     assert!(e.to_string().starts_with("st_boresight = "), "{e}");
+    // An exclusion of the Sun or the Moon needs a date the ephemerides hold, and one of the
+    // Earth an orbit; an orbit inside the Earth is refused. Each names the parameter to set.
+    for (settings, named) in [
+        (
+            &[("st_exclusion_body", 1.0), ("epoch_jd", 1.0e6)][..],
+            "epoch_jd",
+        ),
+        (
+            &[("st_exclusion_body", 3.0), ("epoch_jd", 3.0e6)][..],
+            "epoch_jd",
+        ),
+        (&[("st_exclusion_body", 2.0)][..], "st_exclusion_body"),
+        (
+            &[("st_exclusion_body", 3.0), ("orbit_radius", 1.0e6)][..],
+            "orbit_radius",
+        ),
+        (
+            &[("st_exclusion_body", 0.0), ("orbit_inclination", f64::NAN)][..],
+            "orbit_inclination",
+        ),
+    ] {
+        let mut m = PlantModel::default();
+        m.values_mut()[index(plant_table(), "sensors")] = 1.0;
+        m.values_mut()[index(plant_table(), "st_exclusion_half_angle")] = 0.3;
+        for (name, value) in settings {
+            m.values_mut()[index(plant_table(), name)] = *value;
+        }
+        let e = m.initialise(0.0).err().expect("refused");
+        assert!(
+            e.to_string().starts_with(&format!("{named} = ")),
+            "{named}: {e}"
+        );
+    }
+    // Each body with what it needs is taken.
+    for body in [1.0, 2.0, 3.0] {
+        let mut m = PlantModel::default();
+        m.values_mut()[index(plant_table(), "sensors")] = 1.0;
+        m.values_mut()[index(plant_table(), "st_exclusion_half_angle")] = 0.3;
+        m.values_mut()[index(plant_table(), "st_exclusion_body")] = body;
+        m.values_mut()[index(plant_table(), "orbit_radius")] = 7.0e6;
+        m.initialise(0.0).unwrap();
+    }
     // With one tracker (the default) the second's parameters are not read.
     let mut m = PlantModel::default();
     m.values_mut()[index(plant_table(), "sensors")] = 1.0;

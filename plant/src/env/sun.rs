@@ -21,6 +21,10 @@ pub const J2000_JD: f64 = 2_451_545.0;
 /// The Earth's equatorial radius, m (the shadow cylinder's radius).
 pub const EARTH_EQUATORIAL_RADIUS: f64 = 6.378_137e6;
 
+/// The Julian dates (TT) the analytic ephemerides of the Sun and the Moon are held to: 1900 to
+/// 2100.
+pub const EPHEMERIS_SPAN_JD: std::ops::RangeInclusive<f64> = 2_415_020.0..=2_488_070.0;
+
 /// How fast the mean obliquity of the ecliptic drifts, rad/s (4e-7° a day).
 pub const OBLIQUITY_RATE: f64 = 0.000_000_4 * std::f64::consts::PI / 180.0 / 86_400.0;
 

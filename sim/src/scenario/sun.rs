@@ -23,7 +23,7 @@ pub(super) fn sun_model(loc: &Locator, file: &SunFile) -> Result<SunModel, Scena
     Ok(match *file {
         SunFile::Uniform { longitude_deg } => SunModel::uniform(longitude_deg.to_radians()),
         SunFile::Ephemeris { epoch_jd } => {
-            if !(2_415_020.0..=2_488_070.0).contains(&epoch_jd) {
+            if !lyra_plant::env::sun::EPHEMERIS_SPAN_JD.contains(&epoch_jd) {
                 return Err(loc.error(
                     "sun.epoch_jd",
                     format!("{epoch_jd} is outside 1900–2100, where the ephemeris holds"),

@@ -17,6 +17,9 @@ use crate::models::samples::{self, tracker_variable, SampleSlots, TRACKERS};
 use crate::variables::{index, Causality as C, Enumeration, TableBuilder};
 use lyra_controller::estimator::TrackerSample;
 use lyra_controller::{Attitude, BodyState};
+use lyra_plant::env::moon::{MoonEphemeris, MoonSight};
+use lyra_plant::env::orbit::{CircularOrbit, EarthOrbit};
+use lyra_plant::env::sun::{SunModel, EARTH_EQUATORIAL_RADIUS, EPHEMERIS_SPAN_JD, J2000_JD};
 use lyra_plant::PlantError;
 use lyra_sim::clock::same_time;
 use lyra_sim::sensors::{
@@ -66,6 +69,17 @@ const SENSORS_KIND: Enumeration = Enumeration {
     ],
 };
 
+/// Each tracker's `exclusion_body` choices: what its one exclusion cone is about.
+const EXCLUSION_BODY: Enumeration = Enumeration {
+    type_name: "ExclusionBody",
+    items: &[
+        ("direction", "a fixed inertial direction, the tracker's exclusion parameter"),
+        ("sun", "the Sun, by the analytic ephemeris on epoch_jd"),
+        ("earth", "the Earth seen from the circular orbit, the angle from its limb"),
+        ("moon", "the Moon, by the lunar ephemeris on epoch_jd, seen from the orbit when there is one, the angle from its limb"),
+    ],
+};
+
 /// Each tracker's default boresight: three orthogonal heads, the first along body z.
 const BORESIGHTS: [[f64; 3]; TRACKERS] = [[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]];
 
@@ -88,6 +102,27 @@ pub(super) fn variables(b: TableBuilder) -> TableBuilder {
             "trackers",
             1,
             "how many star trackers sample the plant, 0 to 3 (st_, st2_, st3_)",
+        )
+        .scalar(
+            "epoch_jd",
+            J2000_JD,
+            C::Parameter,
+            None,
+            "the Julian date (TT, days) at the start time, 1900 to 2100: where the Sun and the Moon are for the trackers' exclusions of them (lyra run's [sun] epoch_jd)",
+        )
+        .scalar(
+            "orbit_radius",
+            0.0,
+            C::Parameter,
+            Some("m"),
+            "the circular orbit the trackers see the Earth and the Moon from (lyra run's [orbit] radius); 0: none, the Moon seen from the Earth's centre",
+        )
+        .scalar(
+            "orbit_inclination",
+            0.0,
+            C::Parameter,
+            Some("rad"),
+            "that orbit's inclination (node and phase zero at the start time)",
         )
         .scalar(
             "gyro_rate",
@@ -133,7 +168,8 @@ pub(super) fn variables(b: TableBuilder) -> TableBuilder {
             .scalar(&name("noise_about"), ST_ABOUT, C::Parameter, Some("rad"), &format!("star tracker {i}'s 1 sigma of the angle about the boresight"))
             .scalar(&name("rate"), ST_RATE, C::Parameter, Some("1/s"), &format!("star tracker {i}'s samples per second"))
             .scalar(&name("latency"), ST_LATENCY, C::Parameter, Some("s"), &format!("how long before its arrival a sample of star tracker {i} was taken"))
-            .vector(&name("exclusion"), &[1.0, 0.0, 0.0], C::Parameter, None, &format!("a bright body's inertial direction that blinds star tracker {i}"))
+            .enumeration(&name("exclusion_body"), 0, EXCLUSION_BODY, &format!("what star tracker {i}'s exclusion cone is about: 0 = the direction {}, 1 = the Sun, 2 = the Earth, 3 = the Moon", name("exclusion")))
+            .vector(&name("exclusion"), &[1.0, 0.0, 0.0], C::Parameter, None, &format!("a bright body's inertial direction that blinds star tracker {i} (exclusion_body = 0)"))
             .scalar(&name("exclusion_half_angle"), 0.0, C::Parameter, Some("rad"), &format!("the half-angle of star tracker {i}'s exclusion cone (0: none)"));
     }
     samples::variables(b, C::Output)
@@ -147,6 +183,7 @@ struct TrackerSlots {
     noise_about: usize,
     rate: usize,
     latency: usize,
+    exclusion_body: usize,
     exclusion: usize,
     exclusion_half_angle: usize,
 }
@@ -155,6 +192,9 @@ struct Slots {
     sensors: usize,
     seed: usize,
     trackers: usize,
+    epoch_jd: usize,
+    orbit_radius: usize,
+    orbit_inclination: usize,
     gyro_rate: usize,
     gyro_arw: usize,
     gyro_rrw: usize,
@@ -172,6 +212,9 @@ fn slots() -> &'static Slots {
             sensors: index(t, "sensors"),
             seed: index(t, "seed"),
             trackers: index(t, "trackers"),
+            epoch_jd: index(t, "epoch_jd"),
+            orbit_radius: index(t, "orbit_radius"),
+            orbit_inclination: index(t, "orbit_inclination"),
             gyro_rate: index(t, "gyro_rate"),
             gyro_arw: index(t, "gyro_arw"),
             gyro_rrw: index(t, "gyro_rrw"),
@@ -186,12 +229,70 @@ fn slots() -> &'static Slots {
                     noise_about: at("noise_about"),
                     rate: at("rate"),
                     latency: at("latency"),
+                    exclusion_body: at("exclusion_body"),
                     exclusion: at("exclusion[1]"),
                     exclusion_half_angle: at("exclusion_half_angle"),
                 }
             }),
             samples: SampleSlots::of(t),
         }
+    })
+}
+
+/// The bright body tracker `k`'s parameters name, from the plant's date and orbit.
+fn bright(v: &[f64], k: usize, p: &TrackerSlots) -> Result<Bright, ModelError> {
+    let s = slots();
+    let epoch_jd = || {
+        let jd = v[s.epoch_jd];
+        if EPHEMERIS_SPAN_JD.contains(&jd) {
+            Ok(jd)
+        } else {
+            Err(ModelError::out_of_domain(
+                "epoch_jd",
+                jd,
+                "must be a Julian date from 1900 to 2100 (2415020 to 2488070), where the ephemerides hold, for an exclusion of the Sun or the Moon",
+            ))
+        }
+    };
+    let radius = v[s.orbit_radius];
+    if !(radius == 0.0 || radius.is_finite() && radius > EARTH_EQUATORIAL_RADIUS) {
+        return Err(ModelError::out_of_domain(
+            "orbit_radius",
+            radius,
+            "must be 0 (no orbit) or above the Earth's equatorial radius, 6378137 m",
+        ));
+    }
+    let inclination = v[s.orbit_inclination];
+    if !inclination.is_finite() {
+        return Err(ModelError::out_of_domain(
+            "orbit_inclination",
+            inclination,
+            "must be finite",
+        ));
+    }
+    let orbit =
+        (radius > 0.0).then(|| EarthOrbit::Circular(CircularOrbit::earth(radius, inclination)));
+    Ok(match v[p.exclusion_body] as i64 {
+        0 => Bright::Inertial(v3(v, p.exclusion)),
+        1 => Bright::Sun(SunModel::Ephemeris {
+            epoch_jd: epoch_jd()?,
+        }),
+        2 => match orbit {
+            Some(orbit) => Bright::Earth(orbit),
+            None => {
+                return Err(ModelError::out_of_domain(
+                    tracker_variable(k, "exclusion_body"),
+                    2.0,
+                    "the Earth needs the orbit it is seen from: set orbit_radius",
+                ))
+            }
+        },
+        _ => Bright::Moon(MoonSight {
+            moon: MoonEphemeris {
+                epoch_jd: epoch_jd()?,
+            },
+            from: orbit,
+        }),
     })
 }
 
@@ -287,29 +388,27 @@ impl PlantSensors {
                 "must be a whole number from 0 to 3",
             ));
         }
-        let trackers: Vec<StarTrackerSpec> = s.tracker[..count as usize]
-            .iter()
-            .map(|p| {
-                let x_axis = v3(v, p.x_axis);
-                let half_angle = v[p.exclusion_half_angle];
-                StarTrackerSpec {
-                    boresight: v3(v, p.boresight),
-                    x_axis: (x_axis != Vector3::zeros()).then_some(x_axis),
-                    noise_cross: v[p.noise_cross],
-                    noise_about: v[p.noise_about],
-                    rate_hz: v[p.rate],
-                    latency: v[p.latency],
-                    exclusions: if half_angle == 0.0 {
-                        Vec::new()
-                    } else {
-                        vec![Exclusion {
-                            direction: Bright::Inertial(v3(v, p.exclusion)),
-                            half_angle,
-                        }]
-                    },
-                }
-            })
-            .collect();
+        let mut trackers = Vec::with_capacity(count as usize);
+        for (k, p) in s.tracker[..count as usize].iter().enumerate() {
+            let x_axis = v3(v, p.x_axis);
+            let half_angle = v[p.exclusion_half_angle];
+            trackers.push(StarTrackerSpec {
+                boresight: v3(v, p.boresight),
+                x_axis: (x_axis != Vector3::zeros()).then_some(x_axis),
+                noise_cross: v[p.noise_cross],
+                noise_about: v[p.noise_about],
+                rate_hz: v[p.rate],
+                latency: v[p.latency],
+                exclusions: if half_angle == 0.0 {
+                    Vec::new()
+                } else {
+                    vec![Exclusion {
+                        direction: bright(v, k, p)?,
+                        half_angle,
+                    }]
+                },
+            });
+        }
         let mut suite = Suite::new(seed as u64, gyro, &trackers, &truth.attitude).map_err(|e| {
             ModelError::out_of_domain(parameter_of(e.field, e.tracker), e.value, e.why)
         })?;
