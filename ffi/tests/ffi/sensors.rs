@@ -71,7 +71,7 @@ fn bad_sensor_parameters_are_refused_by_their_fmu_names() {
         for (name, value) in settings {
             m.values_mut()[index(plant_table(), name)] = *value;
         }
-        let e = m.initialise(0.0).err().expect("refused");
+        let e = m.initialise(0.0).expect_err("refused");
         assert!(
             e.to_string().starts_with(&format!("{named} = ")),
             "{named}: {e}"
