@@ -290,6 +290,52 @@ fn the_earth_blinds_the_tracker_within_its_angle_of_the_limb() {
     );
 }
 
+/// The Moon blinds the tracker exactly while its boresight is within the exclusion's angle of
+/// the Moon's limb, seen from a geostationary orbit (its parallax up to 7°): the Moon's sight
+/// and disc from the ephemeris (held to the almanac and the eclipse catalogue in
+/// `lyra_plant::env::moon`), the angle computed here from the truth's DCM, sample by sample.
+#[test]
+fn the_moon_blinds_the_tracker_within_its_angle_of_the_limb() {
+    use lyra_plant::env::moon::{MoonEphemeris, MoonSight};
+    use lyra_plant::env::orbit::{CircularOrbit, EarthOrbit};
+    let sight = MoonSight {
+        moon: MoonEphemeris {
+            epoch_jd: 2_461_000.5,
+        },
+        from: Some(EarthOrbit::Circular(CircularOrbit::earth(4.2164e7, 0.1))),
+    };
+    let alpha = 25.0 * DEG;
+    let moon = Exclusion {
+        direction: Bright::Moon(sight),
+        half_angle: alpha,
+    };
+    let spec = tilted_tracker(0.0, vec![moon]);
+    let mut tracker = StarTracker::new(spec.clone(), stream(5, 2, 0)).unwrap();
+    let mut truth = Truth::new();
+    let (mut blind, mut seen) = (0, 0);
+    for _ in 0..12_000 {
+        truth.advance(1.0);
+        let a = truth.attitude();
+        let boresight = a.dcm().transpose() * spec.boresight.normalize();
+        let to_moon = sight.direction(truth.t);
+        let disc = sight.angular_radius(truth.t);
+        assert!(disc > 0.2 * DEG && disc < 0.3 * DEG, "{disc}");
+        let inside = boresight.dot(&to_moon).acos() < alpha + disc;
+        assert_eq!(
+            tracker.measure(&a, truth.t).is_none(),
+            inside,
+            "t = {}",
+            truth.t
+        );
+        if inside {
+            blind += 1;
+        } else {
+            seen += 1;
+        }
+    }
+    assert!(blind > 500 && seen > 500, "{blind} blind, {seen} seen");
+}
+
 /// Wilson–Hilferty: the p-quantile of χ² with k degrees of freedom from the normal z_p,
 /// within 0.1 % for k ≥ 100.
 fn chi2_quantile(k: f64, z: f64) -> f64 {
