@@ -86,6 +86,31 @@ fn bad_sensor_parameters_are_refused_by_their_fmu_names() {
         m.values_mut()[index(plant_table(), "orbit_radius")] = 7.0e6;
         m.initialise(0.0).unwrap();
     }
+    // Any value of the date and the orbit, for any body, is taken or refused, never a panic,
+    // and a taken one flies a second of samples.
+    for body in [0.0, 1.0, 2.0, 3.0] {
+        for (name, value) in [
+            ("epoch_jd", f64::NAN),
+            ("epoch_jd", 2.46e6),
+            ("orbit_radius", f64::INFINITY),
+            ("orbit_radius", 1e300),
+            ("orbit_radius", -7.0e6),
+            ("orbit_inclination", 1e300),
+            ("orbit_inclination", -1e300),
+        ] {
+            let mut m = PlantModel::default();
+            m.values_mut()[index(plant_table(), "sensors")] = 1.0;
+            m.values_mut()[index(plant_table(), "st_exclusion_half_angle")] = 0.3;
+            m.values_mut()[index(plant_table(), "st_exclusion_body")] = body;
+            m.values_mut()[index(plant_table(), "orbit_radius")] = 7.0e6;
+            m.values_mut()[index(plant_table(), name)] = value;
+            if m.initialise(0.0).is_ok() {
+                for k in 0..10 {
+                    m.do_step(k as f64 * 0.1, 0.1).unwrap();
+                }
+            }
+        }
+    }
     // With one tracker (the default) the second's parameters are not read.
     let mut m = PlantModel::default();
     m.values_mut()[index(plant_table(), "sensors")] = 1.0;
