@@ -141,6 +141,76 @@ fn a_tracker_exclusion_beside_the_path_is_planned_as_a_zone_and_never_blinds_it(
     assert!(margin > 0.0);
 }
 
+/// The smallest angle from the tracker's boresight to the Moon's limb over a flown slew, rad.
+fn closest_to_the_moon(s: Scenario, sight: &lyra_plant::env::moon::MoonSight) -> f64 {
+    let deg = std::f64::consts::PI / 180.0;
+    let boresight = Unit::new_normalize(Vector3::new((20.0 * deg).sin(), 0.0, (20.0 * deg).cos()));
+    let (rec, _) = Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap();
+    let t = rec.column("t").unwrap();
+    let q: Vec<Vec<f64>> = ["q_w", "q_x", "q_y", "q_z"]
+        .iter()
+        .map(|c| rec.column(c).unwrap())
+        .collect();
+    (0..rec.rows())
+        .map(|k| {
+            let a =
+                lyra_controller::Attitude::from_scalar_first([q[0][k], q[1][k], q[2][k], q[3][k]])
+                    .unwrap();
+            let b = a.to_inertial(&boresight);
+            let m = sight.direction(t[k]);
+            b.cross(&m).norm().atan2(b.dot(&m)) - sight.angular_radius(t[k])
+        })
+        .fold(f64::MAX, f64::min)
+}
+
+/// The Moon beside the path: on JD 2465083.72 (2037) the Moon, seen from the Earth's centre,
+/// is 11° from the bright direction above. Unplanned, the slew carries the boresight within
+/// c of its limb; an exclusion of c + 2° about the Moon is planned as a zone (centred on its
+/// sight at mid-slew, grown by its turn and disc), the tracker counts as working, and the
+/// flown slew, which now takes another way round, enters no zone and keeps the
+/// boresight outside the exclusion: no sample is blinded.
+#[test]
+fn a_moon_exclusion_beside_the_path_is_planned_and_never_blinds_the_tracker() {
+    use lyra_plant::env::moon::{MoonEphemeris, MoonSight};
+    let deg = std::f64::consts::PI / 180.0;
+    let epoch_jd = 2_465_083.718_75;
+    let sight = MoonSight {
+        moon: MoonEphemeris { epoch_jd },
+        from: None,
+    };
+    let date = format!("\n[sun]\nkind = \"ephemeris\"\nepoch_jd = {epoch_jd}\n");
+    let unplanned = closest_to_the_moon(parse(&(scenario(0, "") + &date)).unwrap(), &sight);
+    let half = unplanned / deg + 2.0;
+    let text = scenario(
+        0,
+        &format!("exclusions = [{{ body = \"moon\", half_angle_deg = {half} }}]"),
+    ) + &date;
+    let s = parse(&text).unwrap();
+    let Control::Slew(slew) = &s.control else {
+        panic!("a slew")
+    };
+    assert!(slew.user_zones.iter().any(|z| z.name == "st1_exclusion1"));
+    let plan = slew.plan_summary();
+    assert_eq!(
+        plan.knowledge_bound_derivation.unwrap().trackers_kept_clear,
+        [0]
+    );
+    assert!(plan.certificate.as_ref().unwrap().certified);
+    let (_, stats) = Simulation::from_scenario(parse(&text).unwrap())
+        .unwrap()
+        .run(|_| {})
+        .unwrap();
+    let planned = closest_to_the_moon(parse(&text).unwrap(), &sight);
+    println!(
+        "Moon exclusion planned: unplanned, the boresight comes {:.2}° from the Moon's limb; the {half:.2}° exclusion planned, {:.2}°",
+        unplanned / deg,
+        planned / deg
+    );
+    assert_eq!(stats.knowledge.unwrap().blinded_samples, 0);
+    assert!(stats.slew.unwrap().first_violation.is_none());
+    assert!(planned > half * deg, "{}", planned / deg);
+}
+
 /// A tracker whose exclusions cannot all be planned (one of them covers nearly all the sky) is
 /// counted blinded all the slew: δ then grows with the 20°/h bias as the filter's propagation
 /// does, to its closed form at the slew's end, 13 times the planned tracker's.
