@@ -14,8 +14,7 @@ from fmu_support import CSV_EST, CSV_STATE, EST, SENSORS, STATE, lyra_run, slave
 def estimated_pair(controller_fmu, plant_fmu, q_est0, plant_parameters=()):
     """The two FMUs with the plant's sensors on and the controller on its MEKF, started from
     the estimate `q_est0`, the plant's parameters as given in (name, value) pairs (Integer for
-    `trackers` and the exclusions' bodies), every other parameter at its start value,
-    initialised."""
+    `trackers`), every other parameter at its start value, initialised."""
     ctrl, cv = slave(controller_fmu, "controller")
     plant, pv = slave(plant_fmu, "plant")
     for f in (ctrl, plant):
@@ -23,7 +22,7 @@ def estimated_pair(controller_fmu, plant_fmu, q_est0, plant_parameters=()):
         f.setupExperiment(startTime=0.0)
     plant.setInteger([pv["sensors"]], [1])
     for name, value in plant_parameters:
-        if name == "trackers" or name.endswith("exclusion_body"):
+        if name == "trackers":
             plant.setInteger([pv[name]], [value])
         else:
             plant.setReal([pv[name]], [value])
@@ -147,10 +146,10 @@ def test_three_trackers_through_the_fmus_reproduce_lyra_run_to_1e9(controller_fm
         f.freeInstance()
 
 
-# Trackers 2 and 3 blinded by the Sun and by the Moon seen from a 7000 km orbit, on the date
-# of the June solstice of 2024 (20:51 UTC), the day before a full Moon: the Sun 23.4° from
-# inertial y, the Moon within 30° of −y. One list, as the scenario's keys and as the plant
-# FMU's parameters.
+# Trackers 2 and 3 excluding the Sun and the Moon, and the Moon and the Earth, seen from a
+# 7000 km orbit on the date of the June solstice of 2024 (20:51 UTC), the day before a full
+# Moon: the Sun 23.4° from inertial y, the Moon within 30° of −y. One list, as the
+# scenario's keys and as the plant FMU's parameters.
 EPOCH_JD = 2460482.369
 BODY_TRACKERS = f"""
 [[star_tracker]]
@@ -159,7 +158,7 @@ noise_cross_arcsec = 10.0
 noise_about_arcsec = 60.0
 rate_hz = 4.0
 latency_s = 0.08
-exclusions = [{{ body = "sun", half_angle_deg = 30.0 }}]
+exclusions = [{{ body = "sun", half_angle_deg = 30.0 }}, {{ body = "moon", half_angle_deg = 10.0 }}]
 
 [[star_tracker]]
 boresight = [0.0, -1.0, 0.0]
@@ -167,7 +166,7 @@ noise_cross_arcsec = 8.0
 noise_about_arcsec = 50.0
 rate_hz = 2.0
 latency_s = 0.12
-exclusions = [{{ body = "moon", half_angle_deg = 35.0 }}]
+exclusions = [{{ body = "moon", half_angle_deg = 35.0 }}, {{ body = "earth", half_angle_deg = 20.0 }}]
 
 [sun]
 kind = "ephemeris"
@@ -179,19 +178,19 @@ radius = 7.0e6
 BODY_TRACKER_PARAMETERS = [
     ("trackers", 3), ("epoch_jd", EPOCH_JD), ("orbit_radius", 7.0e6),
     ("st2_noise_cross", 10.0 * ARCSEC), ("st2_noise_about", 60.0 * ARCSEC), ("st2_rate", 4.0),
-    ("st2_latency", 0.08), ("st2_exclusion_body", 1), ("st2_exclusion_half_angle", np.radians(30.0)),
+    ("st2_latency", 0.08), ("st2_sun_exclusion", np.radians(30.0)), ("st2_moon_exclusion", np.radians(10.0)),
     ("st3_boresight[1]", 0.0), ("st3_boresight[2]", -1.0), ("st3_boresight[3]", 0.0),
     ("st3_noise_cross", 8.0 * ARCSEC), ("st3_noise_about", 50.0 * ARCSEC), ("st3_rate", 2.0),
-    ("st3_latency", 0.12), ("st3_exclusion_body", 3), ("st3_exclusion_half_angle", np.radians(35.0)),
+    ("st3_latency", 0.12), ("st3_moon_exclusion", np.radians(35.0)), ("st3_earth_exclusion", np.radians(20.0)),
 ]
 
 
-def test_sun_and_moon_exclusions_through_the_fmus_reproduce_lyra_run_to_1e9(controller_fmu, plant_fmu, tmp_path):
-    """The plant FMU's `exclusion_body` (1 the Sun, 3 the Moon, from its `epoch_jd` and
-    `orbit_radius`) blinds its trackers where `lyra run` blinds the scenario's on the same date
-    and orbit: the two loops agree to 1e-9 in state and estimate, and each of trackers 2 and 3
-    is seen at first (the initial attitude turns it away) and blinded once the loop has brought
-    its boresight to inertial ±y."""
+def test_sun_earth_and_moon_exclusions_through_the_fmus_reproduce_lyra_run_to_1e9(controller_fmu, plant_fmu, tmp_path):
+    """The plant FMU's `sun_exclusion`, `earth_exclusion` and `moon_exclusion` (from its
+    `epoch_jd` and `orbit_radius`) blind its trackers where `lyra run` blinds the scenario's on
+    the same date and orbit: the two loops agree to 1e-9 in state and estimate, the valid flags
+    sample for sample, and each of trackers 2 and 3 is seen at first (the initial attitude turns
+    it away) and blinded once the loop has brought its boresight to inertial ±y."""
     scenario = tmp_path / "body_trackers.toml"
     scenario.write_text((ROOT / "scenarios" / "fmu_loop_estimated.toml").read_text() + BODY_TRACKERS)
     rows = lyra_run(scenario)
@@ -199,7 +198,7 @@ def test_sun_and_moon_exclusions_through_the_fmus_reproduce_lyra_run_to_1e9(cont
         controller_fmu, plant_fmu, [float(rows[0][c]) for c in CSV_EST], BODY_TRACKER_PARAMETERS)
     worst, worst_estimate, _, watched = estimated_loop_along(
         rows, ctrl, cv, plant, pv, ["st2_valid", "st3_valid"])
-    print(f"Sun and Moon exclusions through the FMUs against lyra run: state {worst:.2e}, estimate {worst_estimate:.2e}")
+    print(f"Sun, Earth and Moon exclusions through the FMUs against lyra run: state {worst:.2e}, estimate {worst_estimate:.2e}")
     assert worst <= 1e-9, worst
     assert worst_estimate <= 1e-9, worst_estimate
     for i, name in enumerate(["st2_valid", "st3_valid"]):

@@ -45,29 +45,38 @@ fn bad_sensor_parameters_are_refused_by_their_fmu_names() {
     let e = m.initialise(0.0).err().unwrap();
     assert!(e.to_string().starts_with("st_boresight = "), "{e}");
     // An exclusion of the Sun or the Moon needs a date the ephemerides hold, and one of the
-    // Earth an orbit; an orbit inside the Earth is refused. Each names the parameter to set.
+    // Earth an orbit; an orbit inside the Earth, and an angle outside [0, π), are refused.
+    // Each names the parameter to set.
     for (settings, named) in [
         (
-            &[("st_exclusion_body", 1.0), ("epoch_jd", 1.0e6)][..],
+            &[("st_sun_exclusion", 0.3), ("epoch_jd", 1.0e6)][..],
             "epoch_jd",
         ),
         (
-            &[("st_exclusion_body", 3.0), ("epoch_jd", 3.0e6)][..],
+            &[("st_moon_exclusion", 0.3), ("epoch_jd", 3.0e6)][..],
             "epoch_jd",
         ),
-        (&[("st_exclusion_body", 2.0)][..], "st_exclusion_body"),
+        (&[("st_earth_exclusion", 0.3)][..], "st_earth_exclusion"),
         (
-            &[("st_exclusion_body", 3.0), ("orbit_radius", 1.0e6)][..],
+            &[("st_moon_exclusion", 0.3), ("orbit_radius", 1.0e6)][..],
             "orbit_radius",
         ),
         (
-            &[("st_exclusion_body", 0.0), ("orbit_inclination", f64::NAN)][..],
+            &[
+                ("st_exclusion_half_angle", 0.3),
+                ("orbit_inclination", f64::NAN),
+            ][..],
             "orbit_inclination",
+        ),
+        (&[("st_sun_exclusion", -0.1)][..], "st_sun_exclusion"),
+        (&[("st_moon_exclusion", 3.2)][..], "st_moon_exclusion"),
+        (
+            &[("st_earth_exclusion", f64::NAN)][..],
+            "st_earth_exclusion",
         ),
     ] {
         let mut m = PlantModel::default();
         m.values_mut()[index(plant_table(), "sensors")] = 1.0;
-        m.values_mut()[index(plant_table(), "st_exclusion_half_angle")] = 0.3;
         for (name, value) in settings {
             m.values_mut()[index(plant_table(), name)] = *value;
         }
@@ -77,37 +86,38 @@ fn bad_sensor_parameters_are_refused_by_their_fmu_names() {
             "{named}: {e}"
         );
     }
-    // Each body with what it needs is taken.
-    for body in [1.0, 2.0, 3.0] {
-        let mut m = PlantModel::default();
+    // All four cones on one tracker, with what they need, are taken; and any value of the
+    // date and the orbit is taken and flown or refused, never a panic.
+    let all_four = |m: &mut PlantModel| {
         m.values_mut()[index(plant_table(), "sensors")] = 1.0;
-        m.values_mut()[index(plant_table(), "st_exclusion_half_angle")] = 0.3;
-        m.values_mut()[index(plant_table(), "st_exclusion_body")] = body;
-        m.values_mut()[index(plant_table(), "orbit_radius")] = 7.0e6;
-        m.initialise(0.0).unwrap();
-    }
-    // Any value of the date and the orbit, for any body, is taken or refused, never a panic,
-    // and a taken one flies a second of samples.
-    for body in [0.0, 1.0, 2.0, 3.0] {
-        for (name, value) in [
-            ("epoch_jd", f64::NAN),
-            ("epoch_jd", 2.46e6),
-            ("orbit_radius", f64::INFINITY),
-            ("orbit_radius", 1e300),
-            ("orbit_radius", -7.0e6),
-            ("orbit_inclination", 1e300),
-            ("orbit_inclination", -1e300),
+        for name in [
+            "st_exclusion_half_angle",
+            "st_sun_exclusion",
+            "st_earth_exclusion",
+            "st_moon_exclusion",
         ] {
-            let mut m = PlantModel::default();
-            m.values_mut()[index(plant_table(), "sensors")] = 1.0;
-            m.values_mut()[index(plant_table(), "st_exclusion_half_angle")] = 0.3;
-            m.values_mut()[index(plant_table(), "st_exclusion_body")] = body;
-            m.values_mut()[index(plant_table(), "orbit_radius")] = 7.0e6;
-            m.values_mut()[index(plant_table(), name)] = value;
-            if m.initialise(0.0).is_ok() {
-                for k in 0..10 {
-                    m.do_step(k as f64 * 0.1, 0.1).unwrap();
-                }
+            m.values_mut()[index(plant_table(), name)] = 0.3;
+        }
+        m.values_mut()[index(plant_table(), "orbit_radius")] = 7.0e6;
+    };
+    let mut m = PlantModel::default();
+    all_four(&mut m);
+    m.initialise(0.0).unwrap();
+    for (name, value) in [
+        ("epoch_jd", f64::NAN),
+        ("epoch_jd", 2.46e6),
+        ("orbit_radius", f64::INFINITY),
+        ("orbit_radius", 1e300),
+        ("orbit_radius", -7.0e6),
+        ("orbit_inclination", 1e300),
+        ("orbit_inclination", -1e300),
+    ] {
+        let mut m = PlantModel::default();
+        all_four(&mut m);
+        m.values_mut()[index(plant_table(), name)] = value;
+        if m.initialise(0.0).is_ok() {
+            for k in 0..10 {
+                m.do_step(k as f64 * 0.1, 0.1).unwrap();
             }
         }
     }

@@ -69,17 +69,6 @@ const SENSORS_KIND: Enumeration = Enumeration {
     ],
 };
 
-/// Each tracker's `exclusion_body` choices: what its one exclusion cone is about.
-const EXCLUSION_BODY: Enumeration = Enumeration {
-    type_name: "ExclusionBody",
-    items: &[
-        ("direction", "a fixed inertial direction, the tracker's exclusion parameter"),
-        ("sun", "the Sun, by the analytic ephemeris on epoch_jd"),
-        ("earth", "the Earth seen from the circular orbit, the angle from its limb"),
-        ("moon", "the Moon, by the lunar ephemeris on epoch_jd, seen from the orbit when there is one, the angle from its limb"),
-    ],
-};
-
 /// Each tracker's default boresight: three orthogonal heads, the first along body z.
 const BORESIGHTS: [[f64; 3]; TRACKERS] = [[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]];
 
@@ -168,9 +157,11 @@ pub(super) fn variables(b: TableBuilder) -> TableBuilder {
             .scalar(&name("noise_about"), ST_ABOUT, C::Parameter, Some("rad"), &format!("star tracker {i}'s 1 sigma of the angle about the boresight"))
             .scalar(&name("rate"), ST_RATE, C::Parameter, Some("1/s"), &format!("star tracker {i}'s samples per second"))
             .scalar(&name("latency"), ST_LATENCY, C::Parameter, Some("s"), &format!("how long before its arrival a sample of star tracker {i} was taken"))
-            .enumeration(&name("exclusion_body"), 0, EXCLUSION_BODY, &format!("what star tracker {i}'s exclusion cone is about: 0 = the direction {}, 1 = the Sun, 2 = the Earth, 3 = the Moon", name("exclusion")))
-            .vector(&name("exclusion"), &[1.0, 0.0, 0.0], C::Parameter, None, &format!("a bright body's inertial direction that blinds star tracker {i} (exclusion_body = 0)"))
-            .scalar(&name("exclusion_half_angle"), 0.0, C::Parameter, Some("rad"), &format!("the half-angle of star tracker {i}'s exclusion cone (0: none)"));
+            .vector(&name("exclusion"), &[1.0, 0.0, 0.0], C::Parameter, None, &format!("a bright body's inertial direction that blinds star tracker {i}"))
+            .scalar(&name("exclusion_half_angle"), 0.0, C::Parameter, Some("rad"), &format!("the half-angle of star tracker {i}'s exclusion cone about that direction (0: none)"))
+            .scalar(&name("sun_exclusion"), 0.0, C::Parameter, Some("rad"), &format!("star tracker {i}'s exclusion half-angle about the Sun, on epoch_jd (0: none)"))
+            .scalar(&name("earth_exclusion"), 0.0, C::Parameter, Some("rad"), &format!("star tracker {i}'s exclusion angle beyond the Earth's limb, seen from the orbit (0: none)"))
+            .scalar(&name("moon_exclusion"), 0.0, C::Parameter, Some("rad"), &format!("star tracker {i}'s exclusion angle beyond the Moon's limb, on epoch_jd, seen from the orbit if any (0: none)"));
     }
     samples::variables(b, C::Output)
 }
@@ -183,9 +174,11 @@ struct TrackerSlots {
     noise_about: usize,
     rate: usize,
     latency: usize,
-    exclusion_body: usize,
     exclusion: usize,
     exclusion_half_angle: usize,
+    sun_exclusion: usize,
+    earth_exclusion: usize,
+    moon_exclusion: usize,
 }
 
 struct Slots {
@@ -229,9 +222,11 @@ fn slots() -> &'static Slots {
                     noise_about: at("noise_about"),
                     rate: at("rate"),
                     latency: at("latency"),
-                    exclusion_body: at("exclusion_body"),
                     exclusion: at("exclusion[1]"),
                     exclusion_half_angle: at("exclusion_half_angle"),
+                    sun_exclusion: at("sun_exclusion"),
+                    earth_exclusion: at("earth_exclusion"),
+                    moon_exclusion: at("moon_exclusion"),
                 }
             }),
             samples: SampleSlots::of(t),
@@ -239,9 +234,29 @@ fn slots() -> &'static Slots {
     })
 }
 
-/// The bright body tracker `k`'s parameters name, from the plant's date and orbit.
-fn bright(v: &[f64], k: usize, p: &TrackerSlots) -> Result<Bright, ModelError> {
+/// Tracker `k`'s exclusions: the cone about its direction, and those about the Sun, the
+/// Earth and the Moon, from the plant's date and orbit, each where its angle is not zero. Each
+/// angle is checked here, by its own name, as the suite checks the scenario's.
+fn exclusions(v: &[f64], k: usize, p: &TrackerSlots) -> Result<Vec<Exclusion>, ModelError> {
     let s = slots();
+    let angle = |at: usize, what: &str| {
+        let a = v[at];
+        if a.is_finite() && (0.0..std::f64::consts::PI).contains(&a) {
+            Ok(a)
+        } else {
+            Err(ModelError::out_of_domain(
+                tracker_variable(k, what),
+                a,
+                "must be at least 0 (none) and under pi",
+            ))
+        }
+    };
+    let (direction, sun, earth, moon) = (
+        angle(p.exclusion_half_angle, "exclusion_half_angle")?,
+        angle(p.sun_exclusion, "sun_exclusion")?,
+        angle(p.earth_exclusion, "earth_exclusion")?,
+        angle(p.moon_exclusion, "moon_exclusion")?,
+    );
     let epoch_jd = || {
         let jd = v[s.epoch_jd];
         if EPHEMERIS_SPAN_JD.contains(&jd) {
@@ -272,28 +287,43 @@ fn bright(v: &[f64], k: usize, p: &TrackerSlots) -> Result<Bright, ModelError> {
     }
     let orbit =
         (radius > 0.0).then(|| EarthOrbit::Circular(CircularOrbit::earth(radius, inclination)));
-    Ok(match v[p.exclusion_body] as i64 {
-        0 => Bright::Inertial(v3(v, p.exclusion)),
-        1 => Bright::Sun(SunModel::Ephemeris {
+    let mut out = Vec::new();
+    let mut cone = |direction: Bright, half_angle: f64| {
+        out.push(Exclusion {
+            direction,
+            half_angle,
+        })
+    };
+    if direction > 0.0 {
+        cone(Bright::Inertial(v3(v, p.exclusion)), direction);
+    }
+    if sun > 0.0 {
+        let epoch_jd = epoch_jd()?;
+        cone(Bright::Sun(SunModel::Ephemeris { epoch_jd }), sun);
+    }
+    if earth > 0.0 {
+        let Some(orbit) = orbit else {
+            return Err(ModelError::out_of_domain(
+                tracker_variable(k, "earth_exclusion"),
+                earth,
+                "the Earth needs the orbit it is seen from: set orbit_radius",
+            ));
+        };
+        cone(Bright::Earth(orbit), earth);
+    }
+    if moon > 0.0 {
+        let moon_at = MoonEphemeris {
             epoch_jd: epoch_jd()?,
-        }),
-        2 => match orbit {
-            Some(orbit) => Bright::Earth(orbit),
-            None => {
-                return Err(ModelError::out_of_domain(
-                    tracker_variable(k, "exclusion_body"),
-                    2.0,
-                    "the Earth needs the orbit it is seen from: set orbit_radius",
-                ))
-            }
-        },
-        _ => Bright::Moon(MoonSight {
-            moon: MoonEphemeris {
-                epoch_jd: epoch_jd()?,
-            },
-            from: orbit,
-        }),
-    })
+        };
+        cone(
+            Bright::Moon(MoonSight {
+                moon: moon_at,
+                from: orbit,
+            }),
+            moon,
+        );
+    }
+    Ok(out)
 }
 
 fn v3(v: &[f64], at: usize) -> Vector3<f64> {
@@ -391,7 +421,6 @@ impl PlantSensors {
         let mut trackers = Vec::with_capacity(count as usize);
         for (k, p) in s.tracker[..count as usize].iter().enumerate() {
             let x_axis = v3(v, p.x_axis);
-            let half_angle = v[p.exclusion_half_angle];
             trackers.push(StarTrackerSpec {
                 boresight: v3(v, p.boresight),
                 x_axis: (x_axis != Vector3::zeros()).then_some(x_axis),
@@ -399,14 +428,7 @@ impl PlantSensors {
                 noise_about: v[p.noise_about],
                 rate_hz: v[p.rate],
                 latency: v[p.latency],
-                exclusions: if half_angle == 0.0 {
-                    Vec::new()
-                } else {
-                    vec![Exclusion {
-                        direction: bright(v, k, p)?,
-                        half_angle,
-                    }]
-                },
+                exclusions: exclusions(v, k, p)?,
             });
         }
         let mut suite = Suite::new(seed as u64, gyro, &trackers, &truth.attitude).map_err(|e| {
