@@ -504,6 +504,10 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
                 .flatten();
         }
     }
+    let every_tracker_blinded = derived.as_ref().is_some_and(|d| d.steady.is_none());
+    if three_axis.is_some() && control.desaturation().is_none() && every_tracker_blinded {
+        no_pointing = Some(actuation::NoPointing::Blinded);
+    }
     if friction.is_some() && rapier_spec.is_none() && matches!(integrator, Integrator::Adaptive(_))
     {
         return Err(loc.error(

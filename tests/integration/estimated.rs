@@ -346,6 +346,20 @@ fn the_moon_blinds_the_tracker_where_the_eclipse_puts_it() {
 fn the_leo_trackers_are_blinded_by_the_earth_in_turn() {
     let text = include_str!("../../scenarios/leo_earth_trackers.toml");
     let s = Scenario::from_toml(text, "leo_earth_trackers.toml", Path::new("scenarios")).unwrap();
+    // Both trackers may be blinded and nothing plans them clear: the knowledge bound counts
+    // neither, so there is no pointing bound, and the run says why. A third tracker with no
+    // exclusion gives the filter a steady state and the bound.
+    let k = s.knowledge.as_ref().unwrap();
+    assert!(k.pointing.is_none());
+    let why = "knowledge.pointing is not given: every star tracker has an exclusion";
+    assert!(s.notes.iter().any(|n| n.starts_with(why)), "{:?}", s.notes);
+    let third = text.replace(
+        "[gyro]",
+        "[[star_tracker]]\nboresight = [0.0, 0.0, 1.0]\nnoise_cross_arcsec = 5.0\nnoise_about_arcsec = 40.0\nrate_hz = 5.0\n\n[gyro]",
+    );
+    let with_third = Scenario::from_toml(&third, "leo3.toml", Path::new("scenarios")).unwrap();
+    assert!(with_third.knowledge.as_ref().unwrap().pointing.is_some());
+    assert!(!with_third.notes.iter().any(|n| n.starts_with(why)));
     use lyra_sim::sensors::Bright;
     for tracker in &s.knowledge.as_ref().unwrap().trackers {
         let e = &tracker.exclusions;

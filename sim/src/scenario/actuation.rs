@@ -47,6 +47,9 @@ pub(super) enum NoPointing {
     Delay { margin: f64 },
     /// The control period is not shorter than the longest the hold's bound allows, s.
     Hold { longest: f64 },
+    /// Every star tracker has an exclusion that nothing keeps it clear of, so the knowledge
+    /// bound counts none working, and the filter's covariance has no steady state.
+    Blinded,
 }
 
 /// The notes a run gets: a delay not shorter than the run (any delay ≥ 0 is valid, and none of
@@ -72,6 +75,9 @@ pub(super) fn notes(
         Some(NoPointing::Hold { longest }) => notes.push(format!(
             "knowledge.pointing is not given: the hold's bound needs control_period below {longest:.4} s (1/V of the command's impulse response, controller/src/bounds/held.rs), and it is {control_period} s"
         )),
+        Some(NoPointing::Blinded) => notes.push(
+            "knowledge.pointing is not given: every star tracker has an exclusion that may blind it, and nothing in the run plans it clear (a keep-out slew does), so the knowledge bound counts each tracker blinded all run, where the filter's covariance has no steady state; a tracker without exclusions gives one".to_string()
+        ),
         None => {}
     }
     if let Some(a) = actuation.filter(|a| a.delay >= duration) {
