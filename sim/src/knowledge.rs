@@ -255,6 +255,15 @@ impl Knowledge {
         }
     }
 
+    /// Tracker `i`'s margin to its nearest exclusion cone at the true attitude `truth` and time
+    /// `t`, rad (negative inside one; NaN without exclusions).
+    pub fn tracker_margin(&self, i: usize, truth: &Attitude, t: f64) -> f64 {
+        self.sensors
+            .tracker(i)
+            .and_then(|s| s.margin(truth, t))
+            .unwrap_or(f64::NAN)
+    }
+
     /// Advance the plant over one hold `[t0, t0 + period]`, from sensor event to sensor event
     /// (`Suite::hold`), the estimator taking each measurement as it is made.
     pub fn hold<P: ?Sized>(

@@ -88,8 +88,9 @@ pub const ESTIMATION_COLUMNS: [&str; 22] = [
 
 /// Star tracker `i`'s columns (from 1): `st<i>_valid` (1 while its last sample is fresh and
 /// saw the stars), `st<i>_q_w..z` (the attitude it reported, held; NaN before the first),
-/// `st<i>_t` (the time that sample describes).
-pub fn tracker_columns(i: usize) -> [String; 6] {
+/// `st<i>_t` (the time that sample describes), `st<i>_margin_rad` (how far the true
+/// boresight is outside its nearest exclusion cone, negative inside; NaN without exclusions).
+pub fn tracker_columns(i: usize) -> [String; 7] {
     [
         format!("st{i}_valid"),
         format!("st{i}_q_w"),
@@ -97,6 +98,7 @@ pub fn tracker_columns(i: usize) -> [String; 6] {
         format!("st{i}_q_y"),
         format!("st{i}_q_z"),
         format!("st{i}_t"),
+        format!("st{i}_margin_rad"),
     ]
 }
 

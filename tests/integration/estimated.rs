@@ -381,6 +381,17 @@ fn the_leo_trackers_are_blinded_by_the_earth_in_turn() {
     assert!((blinded - expected).abs() < 4.0 * 0.2 / period + 1.0 / period);
     let col = |name: &str| rec.column(name).unwrap();
     let (t, st1, st2) = (col("t"), col("st1_valid"), col("st2_valid"));
+    // Each tracker's recorded margin to its nearest cone is negative on the derived share of
+    // the rows (one a second), and never both at once.
+    let (m1, m2) = (col("st1_margin_rad"), col("st2_margin_rad"));
+    for m in [&m1, &m2] {
+        let inside = m.iter().filter(|x| **x < 0.0).count() as f64 / m.len() as f64;
+        assert!(
+            (inside - expected).abs() < 5.0 / m.len() as f64,
+            "{inside} {expected}"
+        );
+    }
+    assert!(m1.iter().zip(&m2).all(|(a, b)| *a >= 0.0 || *b >= 0.0));
     let first = t.iter().position(|&t| t >= 1.0).unwrap();
     for i in first..t.len() {
         assert!(st1[i] + st2[i] >= 1.0, "no tracker valid at t = {}", t[i]);

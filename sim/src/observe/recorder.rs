@@ -136,7 +136,16 @@ impl<'a> Recorder<'a> {
             for i in 0..k.trackers() {
                 let (valid, seen, epoch) = k.tracker_view(i, at.t);
                 let q = seen.map_or([f64::NAN; 4], |a| a.scalar_first());
-                data.extend_from_slice(&[valid as u8 as f64, q[0], q[1], q[2], q[3], epoch]);
+                let margin = k.tracker_margin(i, &at.state.attitude, at.t);
+                data.extend_from_slice(&[
+                    valid as u8 as f64,
+                    q[0],
+                    q[1],
+                    q[2],
+                    q[3],
+                    epoch,
+                    margin,
+                ]);
             }
         }
         // Each wheel's bearing torque, when the plant has friction.

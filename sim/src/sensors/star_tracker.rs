@@ -237,6 +237,26 @@ impl StarTracker {
         })
     }
 
+    /// How far the boresight is outside its nearest exclusion cone at the true attitude `truth`
+    /// and time `t` (s), rad: the least over the cones of the angle to the bright body less
+    /// the cone's half-angle, negative inside one (where [`Self::blinded`]). None without
+    /// exclusions.
+    pub fn margin(&self, truth: &Attitude, t: f64) -> Option<f64> {
+        let boresight = truth.to_inertial(&self.body_from_tracker.column(2).into_owned());
+        self.spec
+            .exclusions
+            .iter()
+            .map(|e| {
+                let to_body = e.direction.at(t);
+                boresight
+                    .cross(&to_body)
+                    .norm()
+                    .atan2(boresight.dot(&to_body))
+                    - e.cone_half_angle(t)
+            })
+            .reduce(f64::min)
+    }
+
     /// The sample of the true attitude `truth` at the sample's epoch `t` (s), or None while
     /// blinded. The noise is drawn either way, so that a sample's noise does not depend on
     /// whether earlier ones were blinded.

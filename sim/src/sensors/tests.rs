@@ -218,8 +218,15 @@ fn the_tracker_is_blind_exactly_inside_its_exclusions() {
         truth.advance(1.0);
         let a = truth.attitude();
         let boresight = a.dcm().transpose() * spec.boresight.normalize();
-        let inside = boresight.dot(&sun_at(truth.t)).acos() < 30.0 * DEG
-            || boresight.dot(&moon).acos() < 20.0 * DEG;
+        let (to_sun, to_moon) = (
+            boresight.dot(&sun_at(truth.t)).acos(),
+            boresight.dot(&moon).acos(),
+        );
+        let inside = to_sun < 30.0 * DEG || to_moon < 20.0 * DEG;
+        // The margin is the nearer cone's, negative exactly inside.
+        let margin = tracker.margin(&a, truth.t).unwrap();
+        assert!((margin - (to_sun - 30.0 * DEG).min(to_moon - 20.0 * DEG)).abs() < 1e-9);
+        assert_eq!(margin < 0.0, inside);
         let got = tracker.measure(&a, truth.t);
         assert_eq!(got.is_none(), inside, "t = {}", truth.t);
         if inside {

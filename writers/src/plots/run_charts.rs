@@ -235,8 +235,8 @@ fn with_limits(
 }
 
 /// Each axis's estimation error against the filter's ±3σ, from the first valid tracker sample
-/// (the prior's σ before it, often a thousand times the tracker's, would set the scale), and
-/// each tracker's valid flag.
+/// (the prior's σ before it, often a thousand times the tracker's, would set the scale), each
+/// tracker's valid flag, and, where a tracker has exclusions, its margin to the nearest.
 fn estimation_charts(rec: &Recording, span: (f64, f64)) -> Vec<LineChart> {
     let t = rec.column("t").unwrap_or_default();
     let valid: Vec<&String> = rec
@@ -284,6 +284,30 @@ fn estimation_charts(rec: &Recording, span: (f64, f64)) -> Vec<LineChart> {
             Axis::Linear,
         )
     });
+    // The margins of the trackers that have exclusions (a tracker without is all NaN).
+    let margins: Vec<&String> = rec
+        .columns
+        .iter()
+        .filter(|c| c.starts_with("st") && c.ends_with("_margin_rad"))
+        .filter(|c| {
+            rec.column(c)
+                .is_some_and(|m| m.iter().any(|x| x.is_finite()))
+        })
+        .collect();
+    if !margins.is_empty() {
+        let mut series: Vec<Series> = margins
+            .iter()
+            .map(|c| col(&c[..c.len() - "_margin_rad".len()], c, DEG))
+            .collect();
+        series.push(limit("exclusion edge", 0.0, span));
+        charts.push(chart(
+            "tracker_margin.png",
+            "Star trackers' margin to the nearest exclusion cone (negative = blinded)",
+            "margin, deg",
+            series,
+            Axis::Linear,
+        ));
+    }
     charts
 }
 
