@@ -456,7 +456,9 @@ fn an_estimated_campaign_draws_each_runs_sensor_noise() {
 /// ((α + ρ) + (20° + ρ))/360° of their epochs, ρ = asin(6378.137/7078.137) the Earth's disc
 /// (each boresight in the orbit's plane, held inertial, through the one orbit the run flies),
 /// each to within its four edges' sample (0.2 s) and the second the run falls short of the
-/// period; the estimation error is arcseconds. On the true state the three are NaN.
+/// period; the estimation error is arcseconds. Nadir passes each boresight once (the second's
+/// at the orbit's end), so the least margin to a cone is the wider cone's `−(max(α, 20°) + ρ)`,
+/// to within the 1e-3 rad nadir turns in that second. On the true state the four are NaN.
 #[test]
 fn an_estimated_campaign_reports_each_runs_knowledge() {
     let dir = tempfile::tempdir().unwrap();
@@ -490,6 +492,13 @@ fn an_estimated_campaign_reports_each_runs_knowledge() {
             m.max_est_err_rad > m.rms_est_err_rad && m.max_est_err_rad < 1e-3,
             "{m:?}"
         );
+        let deepest = -(alpha.max(20.0) + rho).to_radians();
+        assert!(
+            (m.min_tracker_margin_rad - deepest).abs() < 2e-3,
+            "run {}: {} against {deepest}",
+            r.index,
+            m.min_tracker_margin_rad
+        );
     }
     let mut truth = load(&campaign_file()).unwrap();
     truth.runs = 2;
@@ -497,7 +506,7 @@ fn an_estimated_campaign_reports_each_runs_knowledge() {
     for r in &results {
         let m = closed_loop(r);
         assert!(m.max_est_err_rad.is_nan() && m.rms_est_err_rad.is_nan());
-        assert!(m.tracker_blinded_fraction.is_nan());
+        assert!(m.tracker_blinded_fraction.is_nan() && m.min_tracker_margin_rad.is_nan());
     }
 }
 

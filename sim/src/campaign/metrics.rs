@@ -42,12 +42,16 @@ pub struct Metrics {
     /// Estimated knowledge: the fraction of the trackers' sample epochs at which an exclusion
     /// blinded them; NaN on the truth.
     pub tracker_blinded_fraction: f64,
+    /// Estimated knowledge: the least margin of any tracker's boresight to its nearest
+    /// exclusion cone over the recorded samples, rad (negative: it was inside one); NaN on the
+    /// truth and where no tracker has exclusions.
+    pub min_tracker_margin_rad: f64,
 }
 
 /// The metric names, in [`Metrics`] order (the columns of `runs.csv`). The first six are
 /// what every run has, and what `python/lyra_dask` computes from the FMUs; then the keep-out
-/// and route runs' own three, and estimated knowledge's three.
-pub const METRICS: [&str; 12] = [
+/// and route runs' own three, and estimated knowledge's four.
+pub const METRICS: [&str; 13] = [
     "final_err_angle_rad",
     "max_err_angle_rad",
     "final_rate_rad_s",
@@ -60,6 +64,7 @@ pub const METRICS: [&str; 12] = [
     "max_est_err_rad",
     "rms_est_err_rad",
     "tracker_blinded_fraction",
+    "min_tracker_margin_rad",
 ];
 
 impl Metrics {
@@ -119,11 +124,18 @@ impl Metrics {
                     n => k.blinded_samples as f64 / n as f64,
                 }
             }),
+            min_tracker_margin_rad: rec
+                .columns
+                .iter()
+                .filter(|c| c.starts_with("st") && c.ends_with("_margin_rad"))
+                .flat_map(|c| col(c))
+                .filter(|m| !m.is_nan())
+                .fold(f64::NAN, f64::min),
         }
     }
 
     /// The values in [`METRICS`] order.
-    pub fn values(&self) -> [f64; 12] {
+    pub fn values(&self) -> [f64; 13] {
         [
             self.final_err_angle_rad,
             self.max_err_angle_rad,
@@ -137,6 +149,7 @@ impl Metrics {
             self.max_est_err_rad,
             self.rms_est_err_rad,
             self.tracker_blinded_fraction,
+            self.min_tracker_margin_rad,
         ]
     }
 }
