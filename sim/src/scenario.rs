@@ -504,7 +504,9 @@ fn build(raw: File, loc: &Locator, base: &Path) -> Result<Scenario, ScenarioErro
                 .flatten();
         }
     }
-    let every_tracker_blinded = derived.as_ref().is_some_and(|d| d.steady.is_none());
+    let every_tracker_blinded = derived
+        .as_ref()
+        .is_some_and(|d| d.trackers_counted.is_empty());
     if three_axis.is_some() && control.desaturation().is_none() && every_tracker_blinded {
         no_pointing = Some(actuation::NoPointing::Blinded);
     }
