@@ -60,24 +60,37 @@ fn parse(text: &str) -> Result<Scenario, lyra::error::ScenarioError> {
     Scenario::from_toml(text, "tz.toml", Path::new("."))
 }
 
-/// The smallest angle from the tracker's boresight to the bright body over a flown slew, rad.
-fn closest_approach(s: Scenario) -> f64 {
+/// The tracker's boresight (20° from the slewed axis) in inertial axes at each recorded row of
+/// a flown slew, with the row's time.
+fn boresight_path(s: Scenario) -> Vec<(f64, Vector3<f64>)> {
     let deg = std::f64::consts::PI / 180.0;
     let boresight = Unit::new_normalize(Vector3::new((20.0 * deg).sin(), 0.0, (20.0 * deg).cos()));
     let (rec, _) = Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap();
+    let t = rec.column("t").unwrap();
     let q: Vec<Vec<f64>> = ["q_w", "q_x", "q_y", "q_z"]
         .iter()
         .map(|c| rec.column(c).unwrap())
         .collect();
-    let bright = Vector3::from(BRIGHT);
     (0..rec.rows())
         .map(|k| {
             let a =
                 lyra_controller::Attitude::from_scalar_first([q[0][k], q[1][k], q[2][k], q[3][k]])
                     .unwrap();
-            let b = a.to_inertial(&boresight);
-            b.cross(&bright).norm().atan2(b.dot(&bright))
+            (t[k], a.to_inertial(&boresight))
         })
+        .collect()
+}
+
+fn angle(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+    a.cross(b).norm().atan2(a.dot(b))
+}
+
+/// The smallest angle from the tracker's boresight to the bright body over a flown slew, rad.
+fn closest_approach(s: Scenario) -> f64 {
+    let bright = Vector3::from(BRIGHT);
+    boresight_path(s)
+        .iter()
+        .map(|(_, b)| angle(b, &bright))
         .fold(f64::MAX, f64::min)
 }
 
@@ -143,23 +156,9 @@ fn a_tracker_exclusion_beside_the_path_is_planned_as_a_zone_and_never_blinds_it(
 
 /// The smallest angle from the tracker's boresight to the Moon's limb over a flown slew, rad.
 fn closest_to_the_moon(s: Scenario, sight: &lyra_plant::env::moon::MoonSight) -> f64 {
-    let deg = std::f64::consts::PI / 180.0;
-    let boresight = Unit::new_normalize(Vector3::new((20.0 * deg).sin(), 0.0, (20.0 * deg).cos()));
-    let (rec, _) = Simulation::from_scenario(s).unwrap().run(|_| {}).unwrap();
-    let t = rec.column("t").unwrap();
-    let q: Vec<Vec<f64>> = ["q_w", "q_x", "q_y", "q_z"]
+    boresight_path(s)
         .iter()
-        .map(|c| rec.column(c).unwrap())
-        .collect();
-    (0..rec.rows())
-        .map(|k| {
-            let a =
-                lyra_controller::Attitude::from_scalar_first([q[0][k], q[1][k], q[2][k], q[3][k]])
-                    .unwrap();
-            let b = a.to_inertial(&boresight);
-            let m = sight.direction(t[k]);
-            b.cross(&m).norm().atan2(b.dot(&m)) - sight.angular_radius(t[k])
-        })
+        .map(|(t, b)| angle(b, &sight.direction(*t)) - sight.angular_radius(*t))
         .fold(f64::MAX, f64::min)
 }
 

@@ -255,27 +255,9 @@ fn the_earth_blinds_the_tracker_within_its_angle_of_the_limb() {
         half_angle: alpha,
     };
     let spec = tilted_tracker(0.0, vec![earth]);
-    let mut tracker = StarTracker::new(spec.clone(), stream(5, 2, 0)).unwrap();
-    let mut truth = Truth::new();
-    let (mut blind, mut seen) = (0, 0);
-    for _ in 0..12_000 {
-        truth.advance(1.0);
-        let a = truth.attitude();
-        let boresight = a.dcm().transpose() * spec.boresight.normalize();
-        let inside = boresight.dot(&nadir(truth.t)).acos() < alpha + disc;
-        assert_eq!(
-            tracker.measure(&a, truth.t).is_none(),
-            inside,
-            "t = {}",
-            truth.t
-        );
-        if inside {
-            blind += 1;
-        } else {
-            seen += 1;
-        }
-    }
-    assert!(blind > 500 && seen > 500, "{blind} blind, {seen} seen");
+    blind_exactly_where(&spec, 12_000, |t, boresight| {
+        boresight.dot(&nadir(t)).acos() < alpha + disc
+    });
     // Held inertial, boresight along x: blind while nt is within α + disc of π.
     let along_x = StarTracker::new(
         StarTrackerSpec {
@@ -317,24 +299,36 @@ fn the_moon_blinds_the_tracker_within_its_angle_of_the_limb() {
         half_angle: alpha,
     };
     let spec = tilted_tracker(0.0, vec![moon]);
+    blind_exactly_where(&spec, 12_000, |t, boresight| {
+        let disc = sight.angular_radius(t);
+        assert!(disc > 0.2 * DEG && disc < 0.3 * DEG, "{disc}");
+        boresight.dot(&sight.direction(t)).acos() < alpha + disc
+    });
+}
+
+/// Flies `spec`'s tracker under the tumbling truth for `seconds` samples of 1 s and checks that
+/// each sample is blinded exactly where `inside(t, inertial boresight)` says, and that both
+/// kinds of sample occur (over 500 of each).
+fn blind_exactly_where(
+    spec: &StarTrackerSpec,
+    seconds: usize,
+    inside: impl Fn(f64, &Vector3<f64>) -> bool,
+) {
     let mut tracker = StarTracker::new(spec.clone(), stream(5, 2, 0)).unwrap();
     let mut truth = Truth::new();
     let (mut blind, mut seen) = (0, 0);
-    for _ in 0..12_000 {
+    for _ in 0..seconds {
         truth.advance(1.0);
         let a = truth.attitude();
         let boresight = a.dcm().transpose() * spec.boresight.normalize();
-        let to_moon = sight.direction(truth.t);
-        let disc = sight.angular_radius(truth.t);
-        assert!(disc > 0.2 * DEG && disc < 0.3 * DEG, "{disc}");
-        let inside = boresight.dot(&to_moon).acos() < alpha + disc;
+        let expected = inside(truth.t, &boresight);
         assert_eq!(
             tracker.measure(&a, truth.t).is_none(),
-            inside,
+            expected,
             "t = {}",
             truth.t
         );
-        if inside {
+        if expected {
             blind += 1;
         } else {
             seen += 1;
