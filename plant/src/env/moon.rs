@@ -199,14 +199,21 @@ impl MoonSight {
         }
     }
 
+    /// The Moon's direction (unit) and angular radius (rad) at time t (s), from one evaluation
+    /// of the ephemeris.
+    pub fn sight(&self, t: f64) -> (Unit<Vector3<f64>>, f64) {
+        let (direction, distance) = Unit::new_and_get(self.line_of_sight(t));
+        (direction, (MOON_RADIUS / distance).min(1.0).asin())
+    }
+
     /// The Moon's direction at time t (s), unit.
     pub fn direction(&self, t: f64) -> Unit<Vector3<f64>> {
-        Unit::new_normalize(self.line_of_sight(t))
+        self.sight(t).0
     }
 
     /// The Moon's angular radius at time t (s), rad.
     pub fn angular_radius(&self, t: f64) -> f64 {
-        (MOON_RADIUS / self.line_of_sight(t).norm()).min(1.0).asin()
+        self.sight(t).1
     }
 
     /// The least distance from the spacecraft to the Moon, m: negative for an orbit that may

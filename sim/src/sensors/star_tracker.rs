@@ -27,15 +27,16 @@ pub struct Exclusion {
     /// The bright body's direction.
     pub direction: Bright,
     /// The cone's half-angle, rad, from the body's edge: for the Earth and the Moon, the cone
-    /// is this beyond the limb ([`Bright::angular_radius`]); every other body is a point.
+    /// is this beyond the limb ([`Bright::sight`]); every other body is a point.
     pub half_angle: f64,
 }
 
 impl Exclusion {
-    /// The cone's whole half-angle at time `t` (s), rad: `half_angle` plus the body's
-    /// angular radius then.
-    pub fn cone_half_angle(&self, t: f64) -> f64 {
-        self.half_angle + self.direction.angular_radius(t)
+    /// The cone at time `t` (s): its axis, the body's direction (unit), and its whole
+    /// half-angle, rad: `half_angle` plus the body's angular radius then.
+    pub fn cone(&self, t: f64) -> (Vector3<f64>, f64) {
+        let (axis, radius) = self.direction.sight(t);
+        (axis, self.half_angle + radius)
     }
 }
 
@@ -66,27 +67,32 @@ pub enum Bright {
 impl Bright {
     /// Its inertial direction at time `t` (s), unit.
     pub fn at(&self, t: f64) -> Vector3<f64> {
-        match self {
-            Bright::Inertial(v) => *v,
-            Bright::Sun(sun) => sun.direction(t).into_inner(),
-            Bright::Zone { direction, motion } => match motion {
-                Some(m) => m.at(t) * direction,
-                None => *direction,
-            },
-            Bright::Earth(orbit) => -orbit.position(t).normalize(),
-            Bright::Moon(moon) => moon.direction(t).into_inner(),
-        }
+        self.sight(t).0
     }
 
-    /// Its angular radius seen from the spacecraft at time `t` (s), rad: the Earth's
-    /// `asin(R⊕/|r|)`, the Moon's, zero for the rest.
-    pub fn angular_radius(&self, t: f64) -> f64 {
+    /// Its inertial direction (unit) and its angular radius seen from the spacecraft (rad) at
+    /// time `t` (s), from one evaluation of where it is: the Earth's radius `asin(R⊕/|r|)`,
+    /// the Moon's, and zero for the rest.
+    pub fn sight(&self, t: f64) -> (Vector3<f64>, f64) {
         match self {
-            Bright::Earth(orbit) => (EARTH_EQUATORIAL_RADIUS / orbit.position(t).norm())
-                .min(1.0)
-                .asin(),
-            Bright::Moon(moon) => moon.angular_radius(t),
-            _ => 0.0,
+            Bright::Inertial(v) => (*v, 0.0),
+            Bright::Sun(sun) => (sun.direction(t).into_inner(), 0.0),
+            Bright::Zone { direction, motion } => match motion {
+                Some(m) => (m.at(t) * direction, 0.0),
+                None => (*direction, 0.0),
+            },
+            Bright::Earth(orbit) => {
+                let r = orbit.position(t);
+                let distance = r.norm();
+                (
+                    -r / distance,
+                    (EARTH_EQUATORIAL_RADIUS / distance).min(1.0).asin(),
+                )
+            }
+            Bright::Moon(moon) => {
+                let (direction, radius) = moon.sight(t);
+                (direction.into_inner(), radius)
+            }
         }
     }
 }
@@ -229,30 +235,22 @@ impl StarTracker {
     }
 
     /// True while the boresight, at the attitude `truth` at time `t` (s), lies inside an
-    /// exclusion cone.
+    /// exclusion cone: where its [`Self::margin`] is negative.
     pub fn blinded(&self, truth: &Attitude, t: f64) -> bool {
-        let boresight = truth.to_inertial(&self.body_from_tracker.column(2).into_owned());
-        self.spec.exclusions.iter().any(|e| {
-            boresight.dot(&e.direction.at(t)).clamp(-1.0, 1.0).acos() < e.cone_half_angle(t)
-        })
+        self.margin(truth, t).is_some_and(|m| m < 0.0)
     }
 
     /// How far the boresight is outside its nearest exclusion cone at the true attitude `truth`
     /// and time `t` (s), rad: the least over the cones of the angle to the bright body less
-    /// the cone's half-angle, negative inside one (where [`Self::blinded`]). None without
-    /// exclusions.
+    /// the cone's half-angle, negative inside one. None without exclusions.
     pub fn margin(&self, truth: &Attitude, t: f64) -> Option<f64> {
         let boresight = truth.to_inertial(&self.body_from_tracker.column(2).into_owned());
         self.spec
             .exclusions
             .iter()
             .map(|e| {
-                let to_body = e.direction.at(t);
-                boresight
-                    .cross(&to_body)
-                    .norm()
-                    .atan2(boresight.dot(&to_body))
-                    - e.cone_half_angle(t)
+                let (axis, half_angle) = e.cone(t);
+                boresight.cross(&axis).norm().atan2(boresight.dot(&axis)) - half_angle
             })
             .reduce(f64::min)
     }
