@@ -78,25 +78,16 @@ fn dead_band_and_quantum() {
     let dead = WheelArray::orthogonal(0.1, 1.0, 5.0, MinimumTorque::DeadBand(1e-7)).unwrap();
     let quantum = WheelArray::orthogonal(0.1, 1.0, 5.0, MinimumTorque::Quantum(1e-7)).unwrap();
     let m = Vector3::new(-5e-8, -2.5e-7, 3.0e-7);
-    let mut rates = [0.0; 3];
-    dead.realise(
-        &m,
-        &Vector3::zeros(),
-        &Vector3::zeros(),
-        &[0.0; 3],
-        0.1,
-        &mut rates,
-    );
+    let realised = |wheels: &WheelArray| {
+        let mut rates = [0.0; 3];
+        let (w, h) = (Vector3::zeros(), Vector3::zeros());
+        wheels.realise(&m, &w, &h, &[0.0; 3], 0.1, &mut rates);
+        rates
+    };
+    let rates = realised(&dead);
     assert_eq!(rates[0], 0.0);
     assert!((rates[1] - 2.5e-7).abs() < 1e-20);
-    quantum.realise(
-        &m,
-        &Vector3::zeros(),
-        &Vector3::zeros(),
-        &[0.0; 3],
-        0.1,
-        &mut rates,
-    );
+    let rates = realised(&quantum);
     assert_eq!(rates[0], 0.0);
     assert!((rates[1] - 2e-7).abs() < 1e-20 && (rates[2] + 3e-7).abs() < 1e-20);
 }
